@@ -1,0 +1,15 @@
+"""armdyn: Euler-Lagrange dynamics of serial arms from URDF, validated against Pinocchio.
+
+Pipeline, one module per step: ``urdf`` (URDF → chain) → ``chain`` (data) →
+``derive`` (symbolic M, C, g) → ``compile`` (fast numeric functions, cache) →
+``validate`` (report against Pinocchio) → ``cli``.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from .arm import Arm, load_urdf
+from .errors import ArmdynError, ArmdynWarning, URDFError
+
+__all__ = ["Arm", "ArmdynError", "ArmdynWarning", "URDFError", "__version__", "load_urdf"]

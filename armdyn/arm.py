@@ -1,0 +1,69 @@
+"""The user-facing arm: a chain plus lazily derived and compiled dynamics."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from .chain import Chain
+from .urdf import chain_from_string, read_urdf_bytes
+
+
+class Arm:
+    """A serial arm loaded from URDF.
+
+    Attributes:
+        chain: the kinematic chain (:class:`armdyn.chain.Chain`).
+        urdf_bytes: the URDF exactly as read (used for cache keys and reports).
+    """
+
+    def __init__(self, chain: Chain, urdf_bytes: bytes):
+        self.chain = chain
+        self.urdf_bytes = urdf_bytes
+        self._dynamics = {}
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Coordinate order: one per actuated chain joint, base to tip."""
+        return self.chain.joint_names
+
+    @property
+    def dof(self) -> int:
+        return self.chain.dof
+
+    @property
+    def source(self) -> str:
+        return self.chain.source
+
+    @property
+    def urdf_sha256(self) -> str:
+        return hashlib.sha256(self.urdf_bytes).hexdigest()
+
+    def dynamics(self, backend: str | None = None):
+        """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
+
+        Args:
+            backend: ``"c"`` (compiled with the system C compiler), ``"numpy"``, or
+                ``None`` for the fastest available.
+        """
+        from .compile import compile_dynamics
+
+        if backend not in self._dynamics:
+            self._dynamics[backend] = compile_dynamics(self, backend=backend)
+        return self._dynamics[backend]
+
+    def __repr__(self) -> str:
+        return (f"Arm({self.chain.robot_name!r}, {self.dof} dof, base={self.chain.base!r}, "
+                f"tip={self.chain.tip!r})")
+
+
+def load_urdf(path: str | os.PathLike, base: str | None = None, tip: str | None = None) -> Arm:
+    """Load the arm of a URDF file, from ``base`` (default: root) to ``tip``.
+
+    Raises:
+        armdyn.errors.URDFError: for any URDF that would not give a correct model.
+    """
+    data = read_urdf_bytes(path)
+    chain = chain_from_string(data, base=base, tip=tip, source=str(Path(path)))
+    return Arm(chain, data)

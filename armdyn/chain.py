@@ -1,0 +1,151 @@
+"""The kinematic chain: plain frozen data, no SymPy, no I/O.
+
+Conventions (the same as Pinocchio's):
+
+* The world frame is the URDF's root link. ``Chain.base_rotation`` and
+  ``Chain.base_translation`` place the chosen base link in it (through any
+  joints between the root and the base, locked at 0).
+* Joint ``i`` sits in the frame of body ``i - 1`` (the base for ``i = 0``) at
+  ``origin_rotation``/``origin_translation``; its motion is a rotation about, or a
+  translation along, the unit ``axis`` given in the joint frame.
+* Body ``i`` is everything rigidly attached to joint ``i``'s child: the child
+  link, links hanging from it on fixed joints, and whole subtrees behind
+  actuated joints that are not on the chain (locked at 0). Its inertia is
+  expressed in joint ``i``'s frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+REVOLUTE = "revolute"
+CONTINUOUS = "continuous"
+PRISMATIC = "prismatic"
+ACTUATED_TYPES = (REVOLUTE, CONTINUOUS, PRISMATIC)
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Mass properties of a rigid body in some frame.
+
+    Attributes:
+        mass: kg.
+        com: centre of mass, shape (3,), m.
+        inertia: rotational inertia about the centre of mass, shape (3, 3), kg·m².
+    """
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    @staticmethod
+    def zero() -> "Inertia":
+        return Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
+
+    def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> "Inertia":
+        """The same body seen from a frame in which this one sits at (rotation, translation)."""
+        return Inertia(
+            self.mass,
+            rotation @ self.com + translation,
+            rotation @ self.inertia @ rotation.T,
+        )
+
+    def __add__(self, other: "Inertia") -> "Inertia":
+        """Rigid union of two bodies given in the same frame (parallel-axis theorem)."""
+        mass = self.mass + other.mass
+        if mass == 0.0:
+            return Inertia.zero()
+        com = (self.mass * self.com + other.mass * other.com) / mass
+        inertia = np.zeros((3, 3))
+        for body in (self, other):
+            d = body.com - com
+            inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        return Inertia(mass, com, inertia)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One actuated joint of the chain.
+
+    Attributes:
+        name: the URDF joint name.
+        type: ``"revolute"``, ``"continuous"`` or ``"prismatic"``.
+        parent: URDF link the joint hangs from; child: URDF link it moves.
+        origin_rotation: shape (3, 3); origin_translation: shape (3,), m. The joint
+            frame in the frame of the previous body (fixed joints folded in).
+        axis: unit vector, shape (3,), in the joint frame.
+        lower, upper: position limits (rad or m); ``None`` for continuous joints.
+        effort, velocity: limits from the URDF, ``None`` when not given.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin_rotation: np.ndarray
+    origin_translation: np.ndarray
+    axis: np.ndarray
+    lower: float | None = None
+    upper: float | None = None
+    effort: float | None = None
+    velocity: float | None = None
+
+    @property
+    def is_revolute(self) -> bool:
+        return self.type in (REVOLUTE, CONTINUOUS)
+
+
+@dataclass(frozen=True)
+class Body:
+    """The moving body of joint ``i``.
+
+    Attributes:
+        links: URDF links merged into it, the joint's child first.
+        inertia: merged mass properties in the joint frame.
+    """
+
+    links: tuple[str, ...]
+    inertia: Inertia
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial chain from ``base`` to ``tip``: joints[i] moves bodies[i].
+
+    Attributes:
+        source: path of the URDF (or ``"<string>"``).
+        robot_name: the ``<robot name>``.
+        root: the URDF's root link (the world frame).
+        base, tip: the chosen end links.
+        joints, bodies: one per actuated joint, in chain order.
+        base_rotation, base_translation: the base link in the world frame.
+        locked_joints: actuated joints of the URDF not on the chain, locked at 0.
+        gravity: world gravity, shape (3,), m/s² (Pinocchio's default).
+    """
+
+    source: str
+    robot_name: str
+    root: str
+    base: str
+    tip: str
+    joints: tuple[Joint, ...]
+    bodies: tuple[Body, ...]
+    base_rotation: np.ndarray
+    base_translation: np.ndarray
+    locked_joints: tuple[str, ...] = ()
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [joint.name for joint in self.joints]
+
+    @property
+    def total_mass(self) -> float:
+        """Mass that moves with the chain, kg (what is fixed to the base does not count)."""
+        return float(sum(body.inertia.mass for body in self.bodies))

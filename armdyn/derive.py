@@ -1,0 +1,283 @@
+"""Euler-Lagrange equations of motion of a chain, derived symbolically.
+
+The method of the design document (shared/seed/dynamics-report.md, eqs. 2-16):
+
+* centres of mass ``c_i(q)`` by forward kinematics (eqs. 3-8);
+* ``J_v_i = ∂c_i/∂q`` (eq. 9), 3 × n, and ``J_w_i`` = world axes of the revolute
+  joints ``1..i`` as columns, zero for later and prismatic joints (eq. 11; 3 × n);
+* ``M = Σ m_i J_v_iᵀ J_v_i + J_w_iᵀ R_i I_i R_iᵀ J_w_i`` (eq. 2);
+* Christoffel symbols ``c_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)`` and
+  ``C_ij = Σ_k c_ijk dq_k`` (eqs. 13-14, whose typos are corrected here);
+* ``g_i = −Σ_k (J_v_k column i)ᵀ m_k g0`` with ``g0 = (0, 0, −9.81)`` (eq. 16);
+* ``τ = M ddq + C dq + g``.
+
+Written out naively the expressions swell beyond reach (a general 7-DoF arm's
+C has ~10¹⁰ operations unshared). So every intermediate quantity — rotation
+entries, joint origins, axes, centres of mass, Jacobian columns, entries of M —
+becomes a named symbol defined once in a straight-line :class:`Program`, and
+∂/∂q is taken by the chain rule through those symbols (forward mode): each
+symbol carries its own derivatives, as symbols too. ``J_v_i = ∂c_i/∂q`` are the
+derivatives of the centre-of-mass symbols; ``∂M/∂q_k`` follows by the product
+rule through the Jacobians, never by differentiating a fully built M. The
+engine is SymEngine; :class:`SymbolicModel` expands the program into SymPy
+matrices on request.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import symengine as se
+
+from .chain import Chain
+
+
+class Program:
+    """Straight-line symbolic code ``t_i = expr_i`` with forward-mode derivatives.
+
+    ``let(expr)`` names an expression and records its derivatives ``∂/∂q_k``
+    (by the chain rule through the symbols it uses); ``let(expr, track=False)``
+    names one whose derivatives are never needed (a derivative itself).
+    """
+
+    def __init__(self, dof: int):
+        self.dof = dof
+        self.definitions: list[tuple[se.Symbol, se.Basic]] = []
+        # derivatives[s] = {k: ∂s/∂q_k} for every tracked symbol s (absent k: zero)
+        self.derivatives: dict[se.Symbol, dict[int, se.Basic]] = {}
+        self.inputs: list[se.Symbol] = []
+        self._count = 0
+
+    def input(self, name: str, derivatives: dict[int, se.Basic] | None = None) -> se.Symbol:
+        symbol = se.Symbol(name)
+        self.inputs.append(symbol)
+        if derivatives:
+            self.derivatives[symbol] = derivatives
+        return symbol
+
+    def let(self, expr, track: bool = True):
+        expr = se.sympify(expr)
+        if expr.is_Number or expr.is_Symbol:
+            return expr
+        symbol = se.Symbol(f"t{self._count}")
+        self._count += 1
+        self.definitions.append((symbol, expr))
+        if track:
+            derivs = self.derivative(expr)
+            if derivs:
+                self.derivatives[symbol] = {k: self.let(d, track=False)
+                                            for k, d in derivs.items()}
+        return symbol
+
+    def derivative(self, expr) -> dict[int, se.Basic]:
+        """``{k: ∂expr/∂q_k}`` for an expression of tracked symbols (chain rule)."""
+        total: dict[int, se.Basic] = {}
+        for symbol in expr.free_symbols:
+            inner = self.derivatives.get(symbol)
+            if not inner:
+                continue
+            outer = expr.diff(symbol)
+            for k, d in inner.items():
+                total[k] = total.get(k, 0) + outer * d
+        return {k: d for k, d in total.items() if d != 0}
+
+    def d(self, symbol, k: int):
+        """∂symbol/∂q_k (zero when the symbol does not depend on q_k)."""
+        if not isinstance(symbol, se.Symbol):
+            return se.Integer(0)
+        return self.derivatives.get(symbol, {}).get(k, se.Integer(0))
+
+
+def _constant(value: float):
+    """A float as a SymEngine number; exact zeros and ones stay exact so they fold away."""
+    value = float(value)
+    if value == 0.0:
+        return se.Integer(0)
+    if value == 1.0:
+        return se.Integer(1)
+    if value == -1.0:
+        return se.Integer(-1)
+    return se.RealDouble(value)
+
+
+def _matrix(values) -> list[list]:
+    return [[_constant(v) for v in row] for row in np.asarray(values, dtype=float)]
+
+
+def _vector(values) -> list:
+    return [_constant(v) for v in np.asarray(values, dtype=float)]
+
+
+def _matmul(a, b):
+    return [[sum((a[i][k] * b[k][j] for k in range(3)), se.Integer(0)) for j in range(3)]
+            for i in range(3)]
+
+
+def _matvec(a, v):
+    return [sum((a[i][k] * v[k] for k in range(3)), se.Integer(0)) for i in range(3)]
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _dot(a, b):
+    return sum((x * y for x, y in zip(a, b)), se.Integer(0))
+
+
+def _axis_rotation(axis: np.ndarray, c, s):
+    """Rodrigues: rotation by the angle with cosine c, sine s about a unit axis."""
+    x, y, z = (float(v) for v in axis)
+    k = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]
+    out = []
+    for i in range(3):
+        row = []
+        for j in range(3):
+            outer = (x, y, z)[i] * (x, y, z)[j]
+            row.append(_constant((1.0 if i == j else 0.0) - outer) * c
+                       + _constant(k[i][j]) * s + _constant(outer))
+        out.append(row)
+    return out
+
+
+@dataclass
+class Derivation:
+    """The derived model as a program plus the symbols of each output.
+
+    Attributes:
+        program: the straight-line code.
+        q, dq, ddq: input symbols, one per joint in chain order.
+        M: n × n (symmetric; entries are program symbols or expressions).
+        C: n × n Christoffel Coriolis matrix.
+        g: n gravity torques.
+        Cdq: n, the product C·dq.
+        cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
+    """
+
+    chain: Chain
+    program: Program
+    q: list
+    dq: list
+    ddq: list
+    M: list
+    C: list
+    g: list
+    Cdq: list
+    cos_sin: dict = field(default_factory=dict)
+
+    @property
+    def tau(self) -> list:
+        """τ = M ddq + C dq + g as expressions of program symbols."""
+        n = self.chain.dof
+        return [sum((self.M[i][j] * self.ddq[j] for j in range(n)), se.Integer(0))
+                + self.Cdq[i] + self.g[i] for i in range(n)]
+
+
+def derive(chain: Chain) -> Derivation:
+    """Derive M(q), the Christoffel C(q, dq) and g(q) of a chain (see the module docstring)."""
+    n = chain.dof
+    program = Program(n)
+    q, dq, ddq, cos_sin = [], [], [], {}
+    for i, joint in enumerate(chain.joints):
+        q_i = se.Symbol(f"q{i + 1}")
+        if joint.is_revolute:
+            # cos q_i and sin q_i are inputs of the program, computed once per call.
+            s_i = se.Symbol(f"s{i + 1}")
+            c_i = program.input(f"c{i + 1}", {i: -s_i})
+            program.input(f"s{i + 1}", {i: c_i})
+            program.derivatives[s_i] = {i: c_i}
+            cos_sin[i] = (c_i, s_i)
+        else:
+            program.input(f"q{i + 1}", {i: se.Integer(1)})
+        q.append(q_i)
+        dq.append(se.Symbol(f"dq{i + 1}"))
+        ddq.append(se.Symbol(f"ddq{i + 1}"))
+
+    def let_all(values):
+        return [program.let(v) for v in values]
+
+    # Forward kinematics (eqs. 3-8): world rotation R and origin p of each body frame.
+    rotation = _matrix(chain.base_rotation)
+    position = _vector(chain.base_translation)
+    axes, origins, coms, world_inertias = [], [], [], []
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        joint_rotation = _matmul(rotation, _matrix(joint.origin_rotation))
+        origin = let_all(v + p for v, p in zip(_matvec(rotation, _vector(joint.origin_translation)),
+                                               position))
+        # The world axis does not depend on q_i: R(q_i) leaves its own axis unchanged.
+        axis = let_all(_matvec(joint_rotation, _vector(joint.axis)))
+        if joint.is_revolute:
+            c_i, s_i = cos_sin[i]
+            rotation = [let_all(row) for row in
+                        _matmul(joint_rotation, _axis_rotation(joint.axis, c_i, s_i))]
+            position = origin
+        else:
+            rotation = [let_all(row) for row in joint_rotation]
+            position = let_all(o + a * q[i] for o, a in zip(origin, axis))
+        com = let_all(p + v for p, v in zip(position, _matvec(rotation, _vector(body.inertia.com))))
+        inertia = _matrix(body.inertia.inertia)
+        rotated = _matmul(_matmul(rotation, inertia), [list(r) for r in zip(*rotation)])
+        world_inertias.append([[program.let(rotated[a][b]) if a <= b else None
+                                for b in range(3)] for a in range(3)])
+        axes.append(axis)
+        origins.append(origin)
+        coms.append(com)
+
+    def world_inertia(i, a, b):
+        return world_inertias[i][min(a, b)][max(a, b)]
+
+    # Jacobians (eqs. 9, 11). J_v_i column j = ∂c_i/∂q_j, written in its closed form
+    # z_j × (c_i − o_j) (revolute) or z_j (prismatic) so that M needs first derivatives only.
+    zero = se.Integer(0)
+    linear, angular = [], []
+    for i in range(n):
+        columns_v, columns_w = [], []
+        for j in range(n):
+            joint = chain.joints[j]
+            if j > i:
+                columns_v.append([zero] * 3)
+                columns_w.append([zero] * 3)
+            elif joint.is_revolute:
+                lever = [c - o for c, o in zip(coms[i], origins[j])]
+                columns_v.append(let_all(_cross(axes[j], lever)))
+                columns_w.append(axes[j])
+            else:
+                columns_v.append(axes[j])
+                columns_w.append([zero] * 3)
+        linear.append(columns_v)
+        angular.append(columns_w)
+
+    # Mass matrix (eq. 2), upper triangle, then mirrored.
+    M = [[zero] * n for _ in range(n)]
+    for a in range(n):
+        for b in range(a, n):
+            total = zero
+            for i in range(max(a, b), n):
+                mass = _constant(chain.bodies[i].inertia.mass)
+                total += mass * _dot(linear[i][a], linear[i][b])
+                wa, wb = angular[i][a], angular[i][b]
+                total += sum((wa[r] * world_inertia(i, r, c) * wb[c]
+                              for r in range(3) for c in range(3)), zero)
+            M[a][b] = M[b][a] = program.let(total)
+
+    # Gravity (eq. 16).
+    gravity = _vector(chain.gravity)
+    g = [program.let(-sum((_constant(chain.bodies[k].inertia.mass) * _dot(linear[k][i], gravity)
+                          for k in range(n)), zero), track=False) for i in range(n)]
+
+    # Christoffel symbols (eqs. 13-14, corrected): C_ij = Σ_k c_ijk dq_k.
+    def dM(i, j, k):
+        return program.d(M[i][j], k)
+
+    C = [[zero] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(n):
+            total = zero
+            for k in range(n):
+                c_ijk = (dM(i, j, k) + dM(i, k, j) - dM(j, k, i)) / 2
+                total += c_ijk * dq[k]
+            C[i][j] = program.let(total, track=False)
+    Cdq = [program.let(sum((C[i][j] * dq[j] for j in range(n)), zero), track=False)
+           for i in range(n)]
+    return Derivation(chain, program, q, dq, ddq, M, C, g, Cdq, cos_sin)
