@@ -14,8 +14,9 @@ import symengine as se
 
 from .derive import Derivation
 
-# Kernel names and what each returns, in the order the C library exports them.
-KERNELS = ("M", "g", "C", "Cdq", "tau")
+# The generated kernels. τ and forward dynamics are assembled from them
+# (τ = M ddq + C dq + g; ddq by Cholesky), so the large C kernel is compiled once.
+KERNELS = ("M", "g", "C")
 
 
 def _number(expr) -> str:
@@ -27,8 +28,11 @@ def _number(expr) -> str:
 
 
 class _Printer:
-    def __init__(self, language: str):
+    """Prints SymEngine expressions; ``names`` maps symbols to the text that stands for them."""
+
+    def __init__(self, language: str, names: dict | None = None):
         self.language = language
+        self.names = names or {}
 
     def __call__(self, expr) -> str:
         return self.print(expr, 0)
@@ -37,7 +41,7 @@ class _Printer:
     def print(self, expr, parent: int) -> str:
         kind = type(expr).__name__
         if expr.is_Symbol:
-            return expr.name
+            return self.names.get(expr, expr.name)
         if expr.is_Number:
             text = _number(expr)
             return f"({text})" if text.startswith("-") and parent > 0 else text
@@ -79,8 +83,6 @@ def outputs(derivation: Derivation) -> dict[str, list]:
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
         "g": list(derivation.g),
         "C": [derivation.C[i][j] for i in range(n) for j in range(n)],
-        "Cdq": list(derivation.Cdq),
-        "tau": list(derivation.tau),
     }
 
 
@@ -98,10 +100,6 @@ def needed_definitions(derivation: Derivation, expressions) -> list[tuple]:
         stack.extend(s for s in definitions[index[symbol]][1].free_symbols
                      if s in index and s not in needed)
     return [definitions[i] for i in sorted(index[s] for s in needed)]
-
-
-def _inputs_used(derivation: Derivation, kernel: str) -> tuple[bool, bool]:
-    return kernel in ("C", "Cdq", "tau"), kernel == "tau"
 
 
 def python_source(derivation: Derivation) -> str:
@@ -131,47 +129,127 @@ def _python_prologue(derivation: Derivation) -> list[str]:
     return lines
 
 
-def c_source(derivation: Derivation, header_comment: str = "") -> str:
-    """C99 source: ``static void armdyn_<kernel>(const double *q, const double *dq,
-    const double *ddq, double *out)`` for each kernel, plus forward dynamics by Cholesky."""
-    printer = _Printer("c")
+def kernel_statements(derivation: Derivation, kernel: str) -> tuple[list, list]:
+    """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel,
+    after common-subexpression elimination, in an order where every use follows its
+    definition."""
+    exprs = [se.sympify(e) for e in outputs(derivation)[kernel]]
+    definitions = needed_definitions(derivation, exprs)
+    replacements, reduced = se.cse([e for _, e in definitions] + exprs)
+    statements = list(replacements) + [(symbol, e) for (symbol, _), e in
+                                       zip(definitions, reduced[:len(definitions)])]
+    return _topological(statements), reduced[len(definitions):]
+
+
+def _topological(statements: list) -> list:
+    """Order statements so that each follows those it uses (stable, iterative DFS)."""
+    by_symbol = {symbol: i for i, (symbol, _) in enumerate(statements)}
+    done = [False] * len(statements)
+    ordered = []
+    for start in range(len(statements)):
+        if done[start]:
+            continue
+        stack = [(start, False)]
+        while stack:
+            i, expanded = stack.pop()
+            if done[i]:
+                continue
+            if expanded:
+                done[i] = True
+                ordered.append(statements[i])
+                continue
+            stack.append((i, True))
+            for symbol in statements[i][1].free_symbols:
+                j = by_symbol.get(symbol)
+                if j is not None and not done[j]:
+                    stack.append((j, False))
+    return ordered
+
+
+# Statements per generated C function: gcc's register allocation grows faster than
+# linearly with block size (one 420 kB function took 55 s at -O1), so kernels are split
+# into chunks that exchange values through a workspace array.
+C_CHUNK = 200
+
+
+def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_") -> str:
+    """C99 for one kernel: ``void <prefix><kernel>(const double *q, const double *dq,
+    const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major)."""
     n = derivation.chain.dof
+    statements, results = kernel_statements(derivation, kernel)
+    prologue = []
+    for i in range(n):
+        if i in derivation.cos_sin:
+            c_i, s_i = derivation.cos_sin[i]
+            prologue += [(c_i, f"cos(q[{i}])"), (s_i, f"sin(q[{i}])")]
+        else:
+            prologue.append((derivation.q[i], f"q[{i}]"))
+        prologue += [(derivation.dq[i], f"dq[{i}]"), (derivation.ddq[i], f"ddq[{i}]")]
+    used = set().union(*(e.free_symbols for _, e in statements),
+                       *(se.sympify(e).free_symbols for e in results))
+    prologue = [(symbol, value) for symbol, value in prologue if symbol in used]
+    # Every value lives in a workspace slot w[k].
+    slots = {symbol: f"w[{k}]" for k, (symbol, _) in enumerate(prologue + statements)}
+    text = _Printer("c", slots)
+
+    name = f"{prefix}{kernel}"
+    chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
     lines = []
-    if header_comment:
-        lines += ["/*", *(f" * {line}".rstrip() for line in header_comment.splitlines()), " */"]
-    lines += ["#include <math.h>", ""]
-    for kernel, exprs in outputs(derivation).items():
-        lines.append(f"static void armdyn_{kernel}(const double *q, const double *dq, "
-                     "const double *ddq, double *out) {")
-        lines.append("    (void)q; (void)dq; (void)ddq;")
-        for i in range(n):
-            if i in derivation.cos_sin:
-                lines.append(f"    const double c{i + 1} = cos(q[{i}]), s{i + 1} = sin(q[{i}]);")
-            else:
-                lines.append(f"    const double q{i + 1} = q[{i}];")
-            lines.append(f"    const double dq{i + 1} = dq[{i}], ddq{i + 1} = ddq[{i}];")
-            lines.append(f"    (void)dq{i + 1}; (void)ddq{i + 1};")
-        for symbol, expr in needed_definitions(derivation, exprs):
-            lines.append(f"    const double {symbol.name} = {printer(expr)};")
-        for k, expr in enumerate(exprs):
-            lines.append(f"    out[{k}] = {printer(se.sympify(expr))};")
-        lines.append("}")
-        lines.append("")
-    lines.append(_C_FORWARD_DYNAMICS.replace("@N@", str(n)))
+    for c, chunk in enumerate(chunks):
+        lines.append(f"static void {name}_{c}(double *restrict w) {{")
+        lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
+        lines += ["}", ""]
+    lines.append(f"void {name}(const double *q, const double *dq, const double *ddq, "
+                 "double *out) {")
+    lines.append(f"    double w[{max(len(slots), 1)}];")
+    lines.append("    (void)q; (void)dq; (void)ddq;")
+    lines += [f"    {slots[symbol]} = {value};" for symbol, value in prologue]
+    lines += [f"    {name}_{c}(w);" for c in range(len(chunks))]
+    lines += [f"    out[{k}] = {text(expr)};" for k, expr in enumerate(results)]
+    lines += ["}", ""]
     return "\n".join(lines)
 
 
-# Forward dynamics: ddq = M⁻¹ (tau − C dq − g), by Cholesky of the symmetric
-# positive-definite M. Returns 0, or 1 when M is not positive definite.
-_C_FORWARD_DYNAMICS = """\
-static int armdyn_ddq(const double *q, const double *dq, const double *tau, double *out) {
+def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_") -> str:
+    """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``)."""
+    parts = []
+    if header_comment:
+        parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
+                                        for line in header_comment.splitlines()) + "\n */")
+    parts.append("#include <math.h>\n")
+    parts += [c_kernel(derivation, kernel, prefix) for kernel in KERNELS]
+    parts.append(_C_ASSEMBLY.replace("@N@", str(derivation.chain.dof))
+                 .replace("armdyn_", prefix))
+    return "\n".join(parts)
+
+
+# τ and forward dynamics from the kernels. ddq = M⁻¹ (tau − C dq − g) by Cholesky of
+# the symmetric positive-definite M; returns 0, or 1 when M is not positive definite.
+_C_ASSEMBLY = """\
+void armdyn_tau(const double *q, const double *dq, const double *ddq, double *out) {
     enum { n = @N@ };
-    double m[n * n], rhs[n];
-    armdyn_M(q, dq, 0, m);
-    armdyn_Cdq(q, dq, 0, rhs);
-    double g[n];
-    armdyn_g(q, dq, 0, g);
-    for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i] - g[i];
+    double m[n * n], c[n * n], g[n];
+    armdyn_M(q, dq, ddq, m);
+    armdyn_C(q, dq, ddq, c);
+    armdyn_g(q, dq, ddq, g);
+    for (int i = 0; i < n; ++i) {
+        double s = g[i];
+        for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
+        out[i] = s;
+    }
+}
+
+int armdyn_ddq(const double *q, const double *dq, const double *tau, double *out) {
+    enum { n = @N@ };
+    double m[n * n], c[n * n], rhs[n];
+    armdyn_M(q, dq, tau, m);
+    armdyn_C(q, dq, tau, c);
+    armdyn_g(q, dq, tau, rhs);
+    for (int i = 0; i < n; ++i) {
+        double s = tau[i] - rhs[i];
+        for (int j = 0; j < n; ++j) s -= c[i * n + j] * dq[j];
+        rhs[i] = s;
+    }
     /* In-place Cholesky M = L L^T (lower triangle). */
     for (int j = 0; j < n; ++j) {
         double d = m[j * n + j];

@@ -224,8 +224,18 @@ def derive(chain: Chain) -> Derivation:
         origins.append(origin)
         coms.append(com)
 
-    def world_inertia(i, a, b):
-        return world_inertias[i][min(a, b)][max(a, b)]
+    # Σ_{i ≥ j} R_i I_i R_iᵀ: the rotational term of eq. 2 summed over bodies is linear in the
+    # inertias, and J_w_i columns a, b are the same axes for every body i ≥ max(a, b).
+    suffix = [None] * n
+    running = None
+    for i in range(n - 1, -1, -1):
+        running = [[None if a > b else (world_inertias[i][a][b] if running is None
+                                        else program.let(running[a][b] + world_inertias[i][a][b]))
+                    for b in range(3)] for a in range(3)]
+        suffix[i] = running
+
+    def inertia_below(j, a, b):
+        return suffix[j][min(a, b)][max(a, b)]
 
     # Jacobians (eqs. 9, 11). J_v_i column j = ∂c_i/∂q_j, written in its closed form
     # z_j × (c_i − o_j) (revolute) or z_j (prismatic) so that M needs first derivatives only.
@@ -252,13 +262,14 @@ def derive(chain: Chain) -> Derivation:
     M = [[zero] * n for _ in range(n)]
     for a in range(n):
         for b in range(a, n):
+            last = max(a, b)
             total = zero
-            for i in range(max(a, b), n):
+            for i in range(last, n):
                 mass = _constant(chain.bodies[i].inertia.mass)
                 total += mass * _dot(linear[i][a], linear[i][b])
-                wa, wb = angular[i][a], angular[i][b]
-                total += sum((wa[r] * world_inertia(i, r, c) * wb[c]
-                              for r in range(3) for c in range(3)), zero)
+            wa, wb = angular[last][a], angular[last][b]
+            total += sum((wa[r] * inertia_below(last, r, c) * wb[c]
+                          for r in range(3) for c in range(3)), zero)
             M[a][b] = M[b][a] = program.let(total)
 
     # Gravity (eq. 16).
