@@ -1,0 +1,55 @@
+"""Robots of example-robot-data by loader name, as URDF paths (no Pinocchio model built)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import ArmdynError, MissingDependencyError
+
+# example-robot-data-loaders 5.0.0 maps "ur3" to the UR5 loader (ROBOTS["ur3"] is
+# UR5Loader), so `example_robot_data.load("ur3")` returns a UR5. armdyn resolves it
+# to the UR3 loader class, whose URDF is ur3_robot.urdf.
+_LOADER_FIXES = {"ur3": "UR3Loader"}
+
+# Robots whose tree has several actuated paths: the chain armdyn picks for --robot.
+DEFAULT_TIPS = {"panda": "panda_hand", "panda_collision": "panda_hand"}
+
+
+class UnknownRobotError(ArmdynError):
+    """No robot of that name in example-robot-data."""
+
+    def __init__(self, name: str, names):
+        self.name = name
+        self.names = sorted(names)
+        super().__init__(f"robot '{name}' is not in example-robot-data; valid names: "
+                         + ", ".join(self.names))
+
+
+def _loaders():
+    try:
+        import example_robot_data
+        from example_robot_data import robots_loader
+    except ImportError as exc:  # pragma: no cover - a declared dependency
+        raise MissingDependencyError(
+            "--robot needs example-robot-data: pip install example-robot-data-loaders") from exc
+    return example_robot_data, robots_loader
+
+
+def robot_names() -> list[str]:
+    example_robot_data, _ = _loaders()
+    return sorted(example_robot_data.ROBOTS)
+
+
+def robot_urdf(name: str) -> Path:
+    """The URDF file of an example-robot-data robot, by its loader name (e.g. ``"ur5"``)."""
+    example_robot_data, robots_loader = _loaders()
+    if name not in example_robot_data.ROBOTS:
+        raise UnknownRobotError(name, example_robot_data.ROBOTS)
+    loader = example_robot_data.ROBOTS[name]
+    if name in _LOADER_FIXES:
+        loader = getattr(robots_loader, _LOADER_FIXES[name])
+    if not loader.urdf_filename:
+        raise ArmdynError(f"robot '{name}' is described in SDF, not URDF; armdyn reads URDF")
+    relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    return (Path(example_robot_data.getModelPath(relative)) / relative).resolve()
