@@ -61,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
     derive.add_argument("--entry", metavar="I[,J]", action="append",
                         help="1-based entry to print, e.g. 1,2 (repeatable; default all)")
     derive.add_argument("--format", choices=("text", "latex"), default="text")
+    derive.add_argument("--simplify", action="store_true",
+                        help="apply sympy.trigsimp to each entry (slow for large arms)")
     derive.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
 
     validate = commands.add_parser("validate", help="compare the model with Pinocchio")
@@ -159,6 +161,8 @@ def _derive(args) -> int:
             else:
                 source = rows[quantity]
                 value = model.expand(source[entry[0]][entry[1] if len(entry) > 1 else 0])
+            if args.simplify:
+                value = sympy.trigsimp(value)
             label = f"{quantity}[{','.join(str(i + 1) for i in entry)}]"
             text = sympy.latex(value) if args.format == "latex" else sympy.sstr(value)
             lines.append(f"{label} = {text}")

@@ -1,0 +1,70 @@
+"""Shared fixtures: arms loaded and compiled once per session, reproducible states.
+
+Derivation and compilation are the slow steps, so every test that needs a robot's
+dynamics asks :func:`arm_of` / :func:`dynamics_of`, which keep one per session. The
+compiled models go to a session-wide temporary cache (``ARMDYN_CACHE_DIR``), never
+to the user's own.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+URDF_DIR = REPO / "urdf"
+
+# Set before armdyn compiles anything: one cache for the whole session (and for xdist
+# workers, which share it safely: entries are renamed into place atomically).
+os.environ.setdefault("ARMDYN_CACHE_DIR", os.path.join(tempfile.gettempdir(),
+                                                       "armdyn-test-cache"))
+
+# Arms of this repository, and of example-robot-data (loader name, tip link).
+LOCAL_ARMS = ("design_arm", "pendulum", "planar_2r")
+REAL_ARMS = {
+    "ur3": None,
+    "ur5": None,
+    "ur10": None,
+    "panda": "panda_hand",
+    "xarm7": None,
+    "double_pendulum_continuous": None,
+}
+
+
+def urdf_path(name: str) -> Path:
+    """Path of a local URDF (``design_arm``) or of an example-robot-data robot (``ur5``)."""
+    if name in LOCAL_ARMS:
+        return URDF_DIR / f"{name}.urdf"
+    from armdyn.robots import robot_urdf
+
+    return robot_urdf(name)
+
+
+@lru_cache(maxsize=None)
+def arm_of(name: str):
+    import armdyn
+
+    return armdyn.load_urdf(urdf_path(name), tip=REAL_ARMS.get(name))
+
+
+@lru_cache(maxsize=None)
+def dynamics_of(name: str):
+    return arm_of(name).dynamics()
+
+
+def random_states(arm, count: int, seed: int = 0):
+    """q within the joint limits, dq and ddq in [-2, 2]: shape (count, n) each."""
+    from armdyn.validate import sample_states
+
+    states = sample_states(arm, count, seed)
+    return states["q"], states["dq"], states["ddq"]
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

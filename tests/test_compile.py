@@ -1,0 +1,181 @@
+"""Compiled functions: shapes, input checks, backends, and the on-disk cache."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import armdyn
+from armdyn import compile as compile_module
+from armdyn.errors import InputError
+from conftest import arm_of, dynamics_of, random_states, urdf_path
+
+
+def test_shapes_single_and_batch():
+    """One state (n,) gives (n, n)/(n,); a batch (N, n) gives (N, n, n)/(N, n)."""
+    dynamics = dynamics_of("design_arm")
+    n = dynamics.dof
+    q = np.zeros(n)
+    assert dynamics.M(q).shape == (n, n)
+    assert dynamics.C(q, q).shape == (n, n)
+    assert dynamics.g(q).shape == (n,)
+    assert dynamics.tau(q, q, q).shape == (n,)
+    assert dynamics.ddq(q, q, q).shape == (n,)
+    Q = np.zeros((4, n))
+    assert dynamics.M(Q).shape == (4, n, n)
+    assert dynamics.C(Q, Q).shape == (4, n, n)
+    assert dynamics.g(Q).shape == (4, n)
+    assert dynamics.tau(Q, Q, Q).shape == (4, n)
+    assert dynamics.ddq(Q, Q, Q).shape == (4, n)
+    assert dynamics.M(np.zeros((0, n))).shape == (0, n, n)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda d: d.M(np.zeros(5)), r"q has shape \(5,\); expected \(6,\) or \(N, 6\)"),
+    (lambda d: d.M(np.zeros((2, 3, 6))), r"q has shape \(2, 3, 6\)"),
+    (lambda d: d.C(np.zeros((2, 6)), np.zeros((3, 6))), r"dq has batch shape \(3,\)"),
+    (lambda d: d.tau(np.zeros(6), np.zeros(6), np.zeros((1, 6))), r"ddq has batch shape"),
+    (lambda d: d.g([[0, 0, 0, 0, 0, "x"]]), r"q is not an array of numbers"),
+    (lambda d: d.g([0, 0, np.nan, 0, 0, 0]), r"q is not finite"),
+    (lambda d: d.C(np.zeros((3, 6)), np.array([[0.0] * 6, [0.0] * 6, [0, np.inf, 0, 0, 0, 0]])),
+     r"dq \(state 2\) is not finite"),
+    (lambda d: d.ddq(np.zeros(6), np.zeros(6), [0, 0, 0, 0, 0, -np.inf]), r"tau is not finite"),
+])
+def test_bad_input_is_a_clear_error(call, match):
+    """Wrong shapes and non-finite values raise InputError naming the argument."""
+    with pytest.raises(InputError, match=match):
+        call(dynamics_of("design_arm"))
+
+
+def test_joint_order_in_error_message():
+    """A wrong shape tells which joints the columns are."""
+    with pytest.raises(InputError, match="joint1, joint2, joint3"):
+        dynamics_of("design_arm").g(np.zeros(2))
+
+
+def test_numpy_backend_equals_c_backend():
+    """The NumPy fallback computes the same model as the compiled C kernels."""
+    arm = arm_of("ur5")
+    fast, slow = arm.dynamics("c"), arm.dynamics("numpy")
+    assert (fast.backend, slow.backend) == ("c", "numpy")
+    q, dq, ddq = random_states(arm, 7)
+    np.testing.assert_allclose(slow.M(q), fast.M(q), rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(slow.C(q, dq), fast.C(q, dq), rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(slow.g(q), fast.g(q), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(slow.tau(q, dq, ddq), fast.tau(q, dq, ddq), rtol=1e-13,
+                               atol=1e-13)
+    np.testing.assert_allclose(slow.ddq(q, dq, ddq), fast.ddq(q, dq, ddq), rtol=1e-10,
+                               atol=1e-10)
+    np.testing.assert_allclose(slow.M(q[0]), fast.M(q[0]), rtol=1e-13, atol=1e-14)
+    with pytest.raises(InputError, match="q is not finite"):
+        slow.g(np.full(6, np.nan))
+
+
+def test_unknown_backend():
+    """An unknown backend name is an error listing the valid ones."""
+    with pytest.raises(armdyn.ArmdynError, match="valid: c, numpy"):
+        arm_of("pendulum").dynamics("fortran")
+
+
+@pytest.fixture
+def private_cache(tmp_path, monkeypatch):
+    """A fresh cache folder, and no in-process memo, for one test."""
+    monkeypatch.setenv("ARMDYN_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(compile_module, "_loaded", {})
+    return tmp_path / "cache"
+
+
+def test_cache_round_trip(private_cache, monkeypatch):
+    """A second load comes from disk, with the same results, without deriving again."""
+    first = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
+    assert not first.from_cache
+    entries = list(private_cache.iterdir())
+    assert len(entries) == 1 and (entries[0] / "meta.json").exists()
+    monkeypatch.setattr(compile_module, "_loaded", {})
+    from armdyn import derive as derive_module
+
+    def fail(chain):
+        raise AssertionError("derived again despite the cache")
+
+    monkeypatch.setattr(derive_module, "derive", fail)
+    second = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
+    assert second.from_cache
+    q = np.array([0.3, 0.2])
+    np.testing.assert_array_equal(first.M(q), second.M(q))
+
+
+def test_cache_key_follows_the_model(private_cache):
+    """Another base/tip or URDF content gives another entry; the same gives the same."""
+    armdyn.load_urdf(urdf_path("design_arm")).dynamics()
+    armdyn.load_urdf(urdf_path("design_arm"), tip="link3").dynamics()
+    assert len(list(private_cache.iterdir())) == 2
+
+
+@pytest.mark.parametrize("damage", ["artifact", "meta", "format"])
+def test_corrupt_cache_entry_is_rebuilt(private_cache, monkeypatch, damage):
+    """A corrupt or stale entry is rebuilt, never trusted, and results stay right."""
+    arm = armdyn.load_urdf(urdf_path("planar_2r"))
+    reference = arm.dynamics().M([0.1, 0.2])
+    (entry,) = private_cache.iterdir()
+    meta = json.loads((entry / "meta.json").read_text())
+    if damage == "artifact":
+        (entry / meta["artifact"]).write_bytes(b"\x7fELF garbage")
+    elif damage == "meta":
+        (entry / "meta.json").write_text("{not json")
+    else:
+        meta["format"] = 999
+        (entry / "meta.json").write_text(json.dumps(meta))
+    monkeypatch.setattr(compile_module, "_loaded", {})
+    rebuilt = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
+    assert not rebuilt.from_cache
+    np.testing.assert_array_equal(rebuilt.M([0.1, 0.2]), reference)
+
+
+def test_empty_cache_dir_turns_cache_off(tmp_path, monkeypatch):
+    """ARMDYN_CACHE_DIR='' builds in a temporary folder and writes nothing."""
+    monkeypatch.setenv("ARMDYN_CACHE_DIR", "")
+    monkeypatch.setattr(compile_module, "_loaded", {})
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    dynamics = armdyn.load_urdf(urdf_path("pendulum")).dynamics()
+    assert not dynamics.from_cache
+    assert compile_module.cache_dir() is None
+    assert list(tmp_path.iterdir()) == []
+    np.testing.assert_allclose(dynamics.M([0.0]), [[0.51]], rtol=1e-15)
+
+
+def test_concurrent_builders_share_one_entry(tmp_path):
+    """Several processes deriving the same arm at once all succeed; one entry remains."""
+    script = textwrap.dedent(f"""
+        import armdyn, numpy as np
+        d = armdyn.load_urdf({str(urdf_path('planar_2r'))!r}).dynamics()
+        print(repr(float(d.M(np.array([0.3, 0.4]))[0, 1])))
+    """)
+    env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache")}
+    workers = [subprocess.Popen([sys.executable, "-c", script], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for _ in range(4)]
+    outputs = [worker.communicate(timeout=300) for worker in workers]
+    assert all(worker.returncode == 0 for worker in workers), outputs
+    assert len({out for out, _ in outputs}) == 1
+    entries = [p for p in (tmp_path / "cache").iterdir() if not p.name.startswith(".")]
+    assert len(entries) == 1
+    assert not [p for p in (tmp_path / "cache").iterdir() if p.name.startswith(".")]
+
+
+def test_symbolic_view_uses_documented_symbols():
+    """dynamics().symbolic has SymPy matrices M, C, g in q1..qn, dq1..dqn."""
+    import sympy
+
+    model = dynamics_of("planar_2r").symbolic
+    assert isinstance(model.M, sympy.Matrix) and model.M.shape == (2, 2)
+    assert model.C.shape == (2, 2) and model.g.shape == (2, 1)
+    # Unsimplified, M holds cos²q1 + sin²q1; simplified, only q2 is left, as for any 2R arm.
+    assert model.M.applyfunc(sympy.trigsimp).free_symbols == {sympy.Symbol("q2")}
+    assert model.C.free_symbols <= {sympy.Symbol(s) for s in ("q1", "q2", "dq1", "dq2")}

@@ -1,0 +1,189 @@
+"""The derivation: closed forms, and identities every Lagrangian model must satisfy.
+
+Three oracles (see STYLE.md): closed forms of the pendulum and the planar 2R arm
+(symbolically, exact); properties on every arm (M symmetric positive definite,
+Ṁ − 2C skew, C(q, 0) = 0, g = ∂V/∂q against an independent NumPy potential);
+Pinocchio (in test_validate.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy
+
+from conftest import arm_of, dynamics_of, random_states
+
+# Properties are checked on the arms of urdf/ and two real ones.
+PROPERTY_ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda")
+# Round-off of the compiled model is ~1e-15 relative; identities hold to that.
+EXACT_RTOL = 1e-12
+# Central differences with step 1e-6 have truncation error ~h² ~ 1e-12 times third
+# derivatives and cancellation ~1e-16/h ~ 1e-10: so 1e-7 relative.
+FD_STEP = 1e-6
+FD_RTOL = 1e-7
+
+
+def _rational(expr):
+    """Floats to the rationals they print as, so exact comparison is meaningful."""
+    return sympy.nsimplify(expr, rational=True)
+
+
+def _same(expected, actual) -> bool:
+    difference = sympy.simplify(sympy.expand_trig(_rational(expected) - _rational(actual)))
+    return difference == 0
+
+
+def test_pendulum_closed_form():
+    """The pendulum's M = I + m l², C = 0 and g = m g0 l sin q exactly (urdf/pendulum.urdf)."""
+    model = arm_of("pendulum").dynamics().symbolic
+    (q,) = model.q
+    mass, length, inertia = 2.0, 0.5, 0.01
+    assert _same(inertia + mass * length**2, model.M[0, 0])
+    assert model.C[0, 0] == 0
+    assert _same(mass * 9.81 * length * sympy.sin(q), model.g[0])
+
+
+def test_planar_2r_closed_form():
+    """The planar 2R arm's M, Christoffel C and g equal the textbook closed form exactly."""
+    model = arm_of("planar_2r").dynamics().symbolic
+    q1, q2 = model.q
+    dq1, dq2 = model.dq
+    h = sympy.Rational(1, 8) * sympy.sin(q2)  # m2 l1 lc2 sin q2
+    M = sympy.Matrix([[0.96875 + 0.25 * sympy.cos(q2), 0.09375 + 0.125 * sympy.cos(q2)],
+                      [0.09375 + 0.125 * sympy.cos(q2), 0.09375]])
+    C = sympy.Matrix([[-h * dq2, -h * (dq1 + dq2)], [h * dq1, 0]])
+    g = sympy.Matrix([-9.81 * sympy.cos(q1) - 1.22625 * sympy.cos(q1 + q2),
+                      -1.22625 * sympy.cos(q1 + q2)])
+    for i in range(2):
+        assert _same(g[i], model.g[i]), f"g[{i}]"
+        for j in range(2):
+            assert _same(M[i, j], model.M[i, j]), f"M[{i},{j}]"
+            assert _same(C[i, j], model.C[i, j]), f"C[{i},{j}]"
+
+
+def test_symbolic_tau_is_the_equation_of_motion():
+    """symbolic.tau is M ddq + C dq + g in the documented symbols, and agrees numerically."""
+    arm = arm_of("planar_2r")
+    dynamics = arm.dynamics()
+    model = dynamics.symbolic
+    state = {**dict(zip(model.q, (0.3, -0.7))), **dict(zip(model.dq, (0.5, 1.5))),
+             **dict(zip(model.ddq, (-1.0, 2.0)))}
+    value = np.array(model.tau.subs(state).evalf(), dtype=float).ravel()
+    np.testing.assert_allclose(value, dynamics.tau([0.3, -0.7], [0.5, 1.5], [-1.0, 2.0]),
+                               rtol=EXACT_RTOL)
+
+
+def test_symbolic_matches_compiled_on_the_design_arm():
+    """The SymPy matrices and the compiled functions are the same model (design arm)."""
+    dynamics = dynamics_of("design_arm")
+    model = dynamics.symbolic
+    q = np.array([0.1, -0.4, 0.8, 1.2, -0.3, 0.6])
+    M = np.array(model.M.subs(dict(zip(model.q, q))).evalf(), dtype=float)
+    np.testing.assert_allclose(M, dynamics.M(q), rtol=EXACT_RTOL, atol=1e-14)
+    g = np.array(model.g.subs(dict(zip(model.q, q))).evalf(), dtype=float).ravel()
+    np.testing.assert_allclose(g, dynamics.g(q), rtol=EXACT_RTOL, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_mass_matrix_symmetric_positive_definite(name):
+    """M(q) is symmetric positive definite at every sampled state."""
+    arm = arm_of(name)
+    q, _, _ = random_states(arm, 30)
+    M = dynamics_of(name).M(q)
+    np.testing.assert_allclose(M, np.swapaxes(M, 1, 2), rtol=0, atol=1e-15 * np.abs(M).max())
+    assert np.all(np.linalg.eigvalsh(M) > 0), f"{name}: M not positive definite"
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_mdot_minus_2c_is_skew(name):
+    """Ṁ − 2C is skew-symmetric (Ṁ by central differences along dq): C is Christoffel's."""
+    arm = arm_of(name)
+    dynamics = dynamics_of(name)
+    q, dq, _ = random_states(arm, 20, seed=1)
+    M_plus, M_minus = dynamics.M(q + FD_STEP * dq), dynamics.M(q - FD_STEP * dq)
+    Mdot = (M_plus - M_minus) / (2 * FD_STEP)
+    N = Mdot - 2 * dynamics.C(q, dq)
+    # Cancellation error of the difference scales with M itself (a constant M, as the
+    # pendulum's, still differs by round-off between the two evaluations).
+    scale = max(np.abs(Mdot).max(), np.abs(M_plus).max())
+    np.testing.assert_allclose(N + np.swapaxes(N, 1, 2), 0, atol=FD_RTOL * scale,
+                               err_msg=f"{name}")
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_coriolis_vanishes_at_rest(name):
+    """C(q, 0) = 0 exactly."""
+    arm = arm_of(name)
+    q, dq, _ = random_states(arm, 10, seed=2)
+    assert np.all(dynamics_of(name).C(q, np.zeros_like(dq)) == 0.0)
+
+
+def _potential(chain, q):
+    """V(q) = −Σ m_i g0·c_i(q), by plain NumPy forward kinematics (independent of derive)."""
+    rotation, position = chain.base_rotation, chain.base_translation
+    energy = 0.0
+    for joint, body, angle in zip(chain.joints, chain.bodies, q):
+        joint_rotation = rotation @ joint.origin_rotation
+        position = position + rotation @ joint.origin_translation
+        if joint.is_revolute:
+            x, y, z = joint.axis
+            k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+            rotation = joint_rotation @ (np.eye(3) + np.sin(angle) * k
+                                         + (1 - np.cos(angle)) * k @ k)
+        else:
+            rotation = joint_rotation
+            position = position + joint_rotation @ joint.axis * angle
+        com = position + rotation @ body.inertia.com
+        energy -= body.inertia.mass * chain.gravity @ com
+    return energy
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_gravity_is_gradient_of_potential(name):
+    """g(q) = ∂V/∂q, with V from an independent forward kinematics, by central differences."""
+    arm = arm_of(name)
+    q, _, _ = random_states(arm, 10, seed=3)
+    g = dynamics_of(name).g(q)
+    for s in range(q.shape[0]):
+        gradient = np.empty(arm.dof)
+        for k in range(arm.dof):
+            step = np.zeros(arm.dof)
+            step[k] = FD_STEP
+            gradient[k] = (_potential(arm.chain, q[s] + step)
+                           - _potential(arm.chain, q[s] - step)) / (2 * FD_STEP)
+        np.testing.assert_allclose(g[s], gradient, rtol=FD_RTOL, atol=FD_RTOL * np.abs(g).max(),
+                                   err_msg=f"{name} state {s}")
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_batch_equals_single_state(name):
+    """A batch gives, state by state, exactly what single calls give."""
+    arm = arm_of(name)
+    dynamics = dynamics_of(name)
+    q, dq, ddq = random_states(arm, 5, seed=4)
+    tau = dynamics.tau(q, dq, ddq)
+    for s in range(q.shape[0]):
+        np.testing.assert_array_equal(dynamics.M(q[s]), dynamics.M(q)[s])
+        np.testing.assert_array_equal(dynamics.C(q[s], dq[s]), dynamics.C(q, dq)[s])
+        np.testing.assert_array_equal(dynamics.g(q[s]), dynamics.g(q)[s])
+        np.testing.assert_array_equal(dynamics.tau(q[s], dq[s], ddq[s]), tau[s])
+        np.testing.assert_array_equal(dynamics.ddq(q[s], dq[s], tau[s]),
+                                      dynamics.ddq(q, dq, tau)[s])
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_forward_dynamics_inverts_inverse_dynamics(name):
+    """ddq(q, dq, tau(q, dq, ddq)) = ddq."""
+    arm = arm_of(name)
+    dynamics = dynamics_of(name)
+    q, dq, ddq = random_states(arm, 20, seed=5)
+    np.testing.assert_allclose(dynamics.ddq(q, dq, dynamics.tau(q, dq, ddq)), ddq,
+                               rtol=1e-9, atol=1e-9)
+
+
+def test_gravity_is_pinocchios_default():
+    """g0 = (0, 0, −9.81) m/s², the same as pinocchio.Model().gravity."""
+    import pinocchio
+
+    assert np.array_equal(arm_of("ur5").chain.gravity, pinocchio.Model().gravity.linear)
