@@ -8,7 +8,9 @@ to the user's own.
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 from functools import lru_cache
 from pathlib import Path
@@ -19,10 +21,11 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 URDF_DIR = REPO / "urdf"
 
-# Set before armdyn compiles anything: one cache for the whole session (and for xdist
-# workers, which share it safely: entries are renamed into place atomically).
-os.environ.setdefault("ARMDYN_CACHE_DIR", os.path.join(tempfile.gettempdir(),
-                                                       "armdyn-test-cache"))
+# Set before armdyn compiles anything: a fresh cache for the whole session, so that every
+# run exercises derivation and compilation from scratch once, and removed at the end.
+_SESSION_CACHE = tempfile.mkdtemp(prefix="armdyn-test-cache-")
+os.environ["ARMDYN_CACHE_DIR"] = _SESSION_CACHE
+atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
 
 # Arms of this repository, and of example-robot-data (loader name, tip link).
 LOCAL_ARMS = ("design_arm", "pendulum", "planar_2r")
