@@ -114,6 +114,8 @@ class Dynamics:
         self.from_cache = from_cache
         self._kernels = kernels
         self._symbolic = None
+        self._single = (self.dof,)
+        self._square = (self.dof, self.dof)
 
     # -- checks ----------------------------------------------------------------------------
 
@@ -150,13 +152,20 @@ class Dynamics:
                 raise InputError(f"{name}{where} is not finite: {row.tolist()}")
         raise InputError(f"non-finite input at state {state}")
 
-    def _run(self, kernel: str, shape: tuple, **arrays):
-        (checked, batch) = self._states(**arrays)
+    def _run(self, kernel: str, shape: tuple, names: tuple, *values):
+        # Fast path for the common call (one float64 state per argument): no conversions.
+        if all(type(v) is np.ndarray and v.shape == self._single and v.dtype == np.float64
+               and v.flags.c_contiguous for v in values):
+            out = np.empty(shape)
+            padded = values + (values[0],) * (3 - len(values))
+            if self._kernels.run(kernel, padded[0], padded[1], padded[2], out) == 0:
+                return out
+        (checked, batch) = self._states(**dict(zip(names, values)))
         out = np.empty(batch + shape)
         padded = checked + [checked[0]] * (3 - len(checked))
         code = self._kernels.run(kernel, padded[0], padded[1], padded[2], out)
         if code > 0:
-            self._fail_non_finite(list(arrays), checked, code - 1)
+            self._fail_non_finite(list(names), checked, code - 1)
         if code < 0:
             raise ArmdynError(f"M(q) is not positive definite at state {-code - 1}: "
                               "forward dynamics undefined (is a body massless?)")
@@ -166,23 +175,23 @@ class Dynamics:
 
     def M(self, q):
         """Mass matrix, shape (n, n) or (N, n, n), kg·m² (revolute) / kg (prismatic)."""
-        return self._run("M", (self.dof, self.dof), q=q)
+        return self._run("M", self._square, ("q",), q)
 
     def C(self, q, dq):
         """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""
-        return self._run("C", (self.dof, self.dof), q=q, dq=dq)
+        return self._run("C", self._square, ("q", "dq"), q, dq)
 
     def g(self, q):
         """Generalised gravity, shape (n,) or (N, n), N·m or N."""
-        return self._run("g", (self.dof,), q=q)
+        return self._run("g", self._single, ("q",), q)
 
     def tau(self, q, dq, ddq):
         """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
-        return self._run("tau", (self.dof,), q=q, dq=dq, ddq=ddq)
+        return self._run("tau", self._single, ("q", "dq", "ddq"), q, dq, ddq)
 
     def ddq(self, q, dq, tau):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n)."""
-        return self._run("ddq", (self.dof,), q=q, dq=dq, tau=tau)
+        return self._run("ddq", self._single, ("q", "dq", "tau"), q, dq, tau)
 
     @property
     def symbolic(self):

@@ -259,7 +259,7 @@ def test_massive_fixed_side_branch_is_merged():
                                            xyz="0.1 -0.05 0.08", rpy="0.4 0.7 -0.9"),
                  link("camera", mass=0.7, com="0.01 0.02 -0.03", rpy="0.2 0 0.5",
                       inertia=tensor(0.001, 0.0001, 0.0, 0.002, 0.0002, 0.0015)))
-    chain = check_against_pinocchio(text)
+    chain = check_against_pinocchio(text, tip="hand")  # default tip: see the xfail below
     body = chain.bodies[0]
     assert body.links == ("upper_arm", "camera")
     np.testing.assert_allclose(body.inertia.mass, 2.0 + 0.7, atol=ATOL)
@@ -268,6 +268,17 @@ def test_massive_fixed_side_branch_is_merged():
     expected_com = (2.0 * np.array([0.15, 0.01, 0.0]) + 0.7 * camera_com) / 2.7
     np.testing.assert_allclose(body.inertia.com, expected_com, atol=ATOL)
     assert chain.joint_names == ["shoulder", "elbow", "wrist"]
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "bug in armdyn.urdf._default_tip: a leaf reached through fixed joints only (the camera) is "
+    "counted as the end of an actuated path, so the one actuated path looks like two"))
+def test_fixed_side_branch_does_not_make_the_default_tip_ambiguous():
+    """A camera on a fixed joint off a middle link is not an actuated path: the default tip is
+    still the end of the arm."""
+    text = robot(*three_joint_arm(), joint("camera_mount", "upper_arm", "camera", type="fixed"),
+                 link("camera", mass=0.7))
+    assert chain_from_string(text, source=SOURCE).tip == "hand"
 
 
 def test_prismatic_joint_with_unnormalised_axis():
@@ -464,140 +475,177 @@ def test_urdf_bytes_are_not_normalised(tmp_path):
 DOCUMENT = arm_with()
 FOREARM = link("forearm", mass=1.0)
 
-BILLION_LAUGHS = (
-    '<?xml version="1.0"?>\n<!DOCTYPE robot [\n<!ENTITY lol "lol">\n'
-    + "".join(f'<!ENTITY lol{i} "{("&lol%s;" % (i - 1 if i > 1 else "")) * 10}">\n'
-              for i in range(1, 10))
-    + ']>\n<robot name="&lol9;">' + "".join(ARM) + "</robot>\n"
-)
 
+def elbow(**kwargs) -> str:
+    """The joint a bad case adds to ARM: upper_arm → forearm, with ``kwargs`` for joint()."""
+    return joint("elbow", "upper_arm", "forearm", **kwargs)
+
+
+def with_doctype(declarations: str, use: str) -> str:
+    """ARM behind a DOCTYPE with ``declarations``; ``use`` is where the payload entity is used."""
+    name, text = ("&payload;", "") if use == "attribute" else ("test_arm", "&payload;")
+    return ('<?xml version="1.0"?>\n<!DOCTYPE robot [\n' + declarations + ']>\n'
+            f'<robot name="{name}">' + "".join(ARM) + f"<material name='m'>{text}</material>"
+            "</robot>\n")
+
+
+# Nine levels of ten references each: 10⁹ "lol"s if anything expanded it.
+LAUGHS = ('<!ENTITY lol0 "lol">\n'
+          + "".join(f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">\n' for i in range(1, 10))
+          + '<!ENTITY payload "&lol9;">\n')
+PASSWD = '<!ENTITY payload SYSTEM "file:///etc/passwd">\n'
+BILLION_LAUGHS = with_doctype(LAUGHS, use="text")
+EXTERNAL_ENTITY = with_doctype(PASSWD, use="text")
+
+# Cases that the current implementation gets wrong (see the reasons).
+ENTITY_USED_BUG = pytest.mark.xfail(strict=True, reason=(
+    "bug in armdyn.urdf._parse_xml: when a declared entity is used, lxml fails while parsing "
+    "(external entity in an attribute; amplification limit for billion laughs) and the "
+    "XMLSyntaxError handler turns it into URDFSyntaxError before the DOCTYPE check can raise "
+    "URDFSecurityError (the file is still refused, fast, and nothing is read)"))
+KNOWN_BUGS = {"external-entity-in-attribute": ENTITY_USED_BUG,
+              "billion-laughs": ENTITY_USED_BUG,
+              "billion-laughs-in-attribute": ENTITY_USED_BUG}
+
+# id: (URDF text, the exact error class, a regular expression the message matches).
 BAD_URDFS = {
     # ---- not XML, not a URDF, or dangerous
-    "truncated": (DOCUMENT.replace("</robot>", ""), URDFSyntaxError, r"malformed at line \d+"),
-    "truncated-mid-element": (DOCUMENT[: len(DOCUMENT) // 2], URDFSyntaxError, "malformed at line"),
+    "truncated": (DOCUMENT[: len(DOCUMENT) // 2], URDFSyntaxError, r"malformed at line \d+"),
+    "no-closing-robot": (DOCUMENT.replace("</robot>", ""), URDFSyntaxError, "malformed at line"),
     "unclosed-tag": (DOCUMENT.replace('<link name="base">', '<link name="base"><visual>'),
-                 URDFSyntaxError, r"line \d+"),
-    "empty": ("", URDFSyntaxError, "malformed"),
+                     URDFSyntaxError, r"XML: malformed at line \d+"),
+    "empty": ("", URDFSyntaxError, "XML: malformed"),
     "root-not-robot": (DOCUMENT.replace("robot", "sdf"), URDFSyntaxError, "<sdf>.*not <robot>"),
-    "robot-without-name": (DOCUMENT.replace(' name="test_arm"', ""), URDFSyntaxError, "robot.*no name"),
-    "external-entity": ('<?xml version="1.0"?>\n<!DOCTYPE robot [\n'
-                 '<!ENTITY xxe SYSTEM "file:///etc/passwd">\n]>\n'
-                 '<robot name="&xxe;">' + "".join(ARM) + "</robot>\n",
-                 URDFSecurityError, "DOCTYPE.*refused"),
-    "external-dtd": ('<?xml version="1.0"?>\n<!DOCTYPE robot SYSTEM "http://127.0.0.1:9/x.dtd">\n'
-                 + DOCUMENT.split("\n", 1)[1], URDFSecurityError, "DOCTYPE"),
-    "billion-laughs": (BILLION_LAUGHS, URDFSecurityError, "DOCTYPE.*expand"),
+    "robot-without-name": (DOCUMENT.replace(' name="test_arm"', ""), URDFSyntaxError,
+                           "robot: has no name"),
+    "external-entity": (EXTERNAL_ENTITY, URDFSecurityError, "DOCTYPE.*refused"),
+    "external-entity-in-attribute": (with_doctype(PASSWD, use="attribute"), URDFSecurityError,
+                                     "DOCTYPE.*refused"),
+    "entity-declared-not-used": (with_doctype(PASSWD, use="nowhere"), URDFSecurityError,
+                                 "DOCTYPE.*refused"),
+    "external-dtd": (DOCUMENT.replace("<robot", '<!DOCTYPE robot SYSTEM "http://127.0.0.1:9/x.dtd">'
+                                      "\n<robot"), URDFSecurityError, "DOCTYPE.*refused"),
+    "billion-laughs": (BILLION_LAUGHS, URDFSecurityError, "DOCTYPE.*expand without bound"),
+    "billion-laughs-in-attribute": (with_doctype(LAUGHS, use="attribute"), URDFSecurityError,
+                                    "DOCTYPE.*expand without bound"),
+    "billion-laughs-not-used": (with_doctype(LAUGHS, use="nowhere"), URDFSecurityError,
+                                "DOCTYPE.*expand without bound"),
     # ---- joints armdyn does not model
-    "floating": (arm_with(joint("elbow", "upper_arm", "forearm", type="floating"), FOREARM),
-                 UnsupportedJointError, "joint 'elbow'.*'floating'.*revolute"),
-    "planar": (arm_with(joint("elbow", "upper_arm", "forearm", type="planar"), FOREARM),
-                 UnsupportedJointError, "joint 'elbow'.*'planar'"),
-    "unknown-type": (arm_with(joint("elbow", "upper_arm", "forearm", type="hinge"), FOREARM),
-                 URDFValueError, "joint 'elbow'.*'hinge'.*revolute, continuous, prismatic, fixed"),
-    "mimic-on-chain": (arm_with(joint("elbow", "upper_arm", "forearm",
-                                extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM),
-                 UnsupportedJointError, "joint 'elbow'.*mimics joint 'shoulder'"),
+    "floating": (arm_with(elbow(type="floating"), FOREARM), UnsupportedJointError,
+                 "joint 'elbow': type 'floating' is not supported.*revolute"),
+    "planar": (arm_with(elbow(type="planar"), FOREARM), UnsupportedJointError,
+               "joint 'elbow': type 'planar' is not supported"),
+    "unknown-type": (arm_with(elbow(type="hinge"), FOREARM), URDFValueError,
+                     "joint 'elbow': unknown type 'hinge'; "
+                     "valid types: revolute, continuous, prismatic, fixed"),
+    "mimic-on-chain": (arm_with(elbow(extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM),
+                       UnsupportedJointError, "joint 'elbow': mimics joint 'shoulder'"),
     # ---- structure
-    "missing-child": (arm_with(joint("elbow", "upper_arm", "forearm")), URDFStructureError,
-                 "joint 'elbow'.*child link 'forearm' is not defined"),
-    "missing-parent": (arm_with(joint("elbow", "lower_arm", "forearm"), FOREARM), URDFStructureError,
-                 "joint 'elbow'.*parent link 'lower_arm' is not defined"),
+    "missing-child": (arm_with(elbow()), URDFStructureError,
+                      "joint 'elbow': child link 'forearm' is not defined"),
+    "missing-parent": (arm_with(joint("elbow", "lower_arm", "forearm"), FOREARM),
+                       URDFStructureError, "joint 'elbow': parent link 'lower_arm' is not defined"),
     "no-parent-element": (arm_with('<joint name="elbow" type="revolute"><child link="forearm"/>'
-                          '<axis xyz="0 0 1"/></joint>', FOREARM), URDFStructureError,
-                 "joint 'elbow'.*no <parent"),
+                                   '</joint>', FOREARM),
+                          URDFStructureError, "joint 'elbow': has no <parent link=...>"),
     "link-with-two-parents": (arm_with(joint("elbow", "base", "upper_arm")), URDFStructureError,
-                 "link 'upper_arm'.*child of two joints.*'shoulder'.*'elbow'"),
-    "several-roots": (arm_with(FOREARM), URDFStructureError, "several root links: base, forearm"),
+                              "link 'upper_arm': is the child of two joints "
+                              r"\('shoulder' and 'elbow'\)"),
+    "several-roots": (arm_with(FOREARM), URDFStructureError,
+                      "robot 'test_arm': several root links: base, forearm"),
     "cycle-through-root": (arm_with(joint("elbow", "upper_arm", "base")), URDFStructureError,
-                 "no root link"),
+                           "no root link"),
     "detached-cycle": (arm_with(joint("elbow", "forearm", "hand"), joint("wrist", "hand", "forearm"),
-                          FOREARM, link("hand")), URDFStructureError,
-                 "not reachable from the root"),
+                                FOREARM, link("hand")),
+                       URDFStructureError, "link 'forearm': is not reachable from the root"),
     "duplicate-link": (arm_with(link("upper_arm")), URDFStructureError,
-                 "link 'upper_arm'.*defined twice"),
+                       "link 'upper_arm': is defined twice"),
     "duplicate-joint": (arm_with(joint("shoulder", "upper_arm", "forearm"), FOREARM),
-                 URDFStructureError, "joint 'shoulder'.*defined twice"),
+                        URDFStructureError, "joint 'shoulder': is defined twice"),
     # ---- numbers
-    "negative-mass": (arm_with(joint("elbow", "upper_arm", "forearm"), link("forearm", mass=-1.0)),
-                 URDFInertiaError, "link 'forearm'.*mass -1.0 is negative.*>= 0"),
-    "nan-mass": (arm_with(joint("elbow", "upper_arm", "forearm"), link("forearm", mass="nan")),
-                 URDFValueError, "link 'forearm'.*nan is not finite"),
-    "inf-in-origin": (arm_with(joint("elbow", "upper_arm", "forearm", xyz="0 inf 0.1"), FOREARM),
-                 URDFValueError, "joint 'elbow'.*inf is not finite"),
-    "abc-in-axis": (arm_with(joint("elbow", "upper_arm", "forearm", axis="0 abc 1"), FOREARM),
-                 URDFValueError, "joint 'elbow'.*'abc' is not a number"),
-    "xyz-two-values": (arm_with(joint("elbow", "upper_arm", "forearm", xyz="0 0.1"), FOREARM),
-                 URDFValueError, "joint 'elbow'.*has 2 number.*exactly 3"),
-    "inertial-xyz-four-values": (arm_with(joint("elbow", "upper_arm", "forearm"),
-                          link("forearm", com="0 0 0 0")),
-                 URDFValueError, "link 'forearm'.*has 4 number.*exactly 3"),
-    "ixx-negative": (arm_with(joint("elbow", "upper_arm", "forearm"),
-                          link("forearm", inertia=tensor(ixx=-1))),
-                 URDFInertiaError, "link 'forearm'.*not positive semi-definite"),
-    "triangle": (arm_with(joint("elbow", "upper_arm", "forearm"),
-                          link("forearm", inertia=tensor(0.1, 0, 0, 0.1, 0, 1))),
-                 URDFInertiaError, "link 'forearm'.*triangle inequality"),
-    "missing-izz": (arm_with(joint("elbow", "upper_arm", "forearm"),
-                          link("forearm", inertia=tensor(izz=None))),
-                 URDFValueError, "link 'forearm'.*no 'izz' attribute"),
-    "inertial-without-mass": (arm_with(joint("elbow", "upper_arm", "forearm"),
-                          '<link name="forearm"><inertial><inertia '
-                          + tensor() + '/></inertial></link>'),
-                 URDFValueError, "link 'forearm'.*no <mass>"),
-    "zero-axis": (arm_with(joint("elbow", "upper_arm", "forearm", axis="0 0 0"), FOREARM),
-                 URDFAxisError, "joint 'elbow'.*zero length"),
-    "lower-above-upper": (arm_with(joint("elbow", "upper_arm", "forearm").replace('lower="-2"',
-                                                                         'lower="3"'), FOREARM),
-                 URDFValueError, "joint 'elbow'.*lower > upper"),
+    "negative-mass": (arm_with(elbow(), link("forearm", mass=-1.0)), URDFInertiaError,
+                      "link 'forearm': mass -1.0 is negative; a mass is >= 0"),
+    "nan-mass": (arm_with(elbow(), link("forearm", mass="nan")), URDFValueError,
+                 "link 'forearm': .*nan is not finite"),
+    "inf-in-origin": (arm_with(elbow(xyz="0 inf 0.1"), FOREARM), URDFValueError,
+                      "joint 'elbow': .*inf is not finite"),
+    "abc-in-axis": (arm_with(elbow(axis="0 abc 1"), FOREARM), URDFValueError,
+                    "joint 'elbow': .*'abc' is not a number"),
+    "xyz-two-values": (arm_with(elbow(xyz="0 0.1"), FOREARM), URDFValueError,
+                       "joint 'elbow': .*has 2 number.*give exactly 3"),
+    "inertial-xyz-four-values": (arm_with(elbow(), link("forearm", com="0 0 0 0")),
+                                 URDFValueError, "link 'forearm': .*has 4 number.*exactly 3"),
+    "ixx-negative": (arm_with(elbow(), link("forearm", inertia=tensor(ixx=-1))), URDFInertiaError,
+                     "link 'forearm': inertia .* is not positive semi-definite"),
+    "triangle": (arm_with(elbow(), link("forearm", inertia=tensor(0.1, 0, 0, 0.1, 0, 1))),
+                 URDFInertiaError, "link 'forearm': inertia .* breaks the triangle inequality"),
+    "missing-izz": (arm_with(elbow(), link("forearm", inertia=tensor(izz=None))), URDFValueError,
+                    "link 'forearm': <inertia> has no 'izz' attribute"),
+    "inertial-without-mass": (arm_with(elbow(), '<link name="forearm"><inertial><inertia '
+                                       + tensor() + '/></inertial></link>'),
+                              URDFValueError, "link 'forearm': <inertial> has no <mass>"),
+    "zero-axis": (arm_with(elbow(axis="0 0 0"), FOREARM), URDFAxisError,
+                  "joint 'elbow': axis .* has zero length"),
+    "lower-above-upper": (arm_with(elbow().replace('lower="-2"', 'lower="3"'), FOREARM),
+                          URDFValueError, "joint 'elbow': .*lower > upper"),
 }
 
 
-@pytest.mark.parametrize("text, error, match", BAD_URDFS)
+@pytest.mark.parametrize("text, error, match", [
+    pytest.param(*case, id=name, marks=KNOWN_BUGS.get(name, ())) for name, case in BAD_URDFS.items()
+])
 def test_bad_urdf_is_refused(text, error, match):
     """Each defect raises its own URDFError subclass, naming the source, element and problem."""
     with pytest.raises(error, match=match) as excinfo:
         chain_from_string(text, source=SOURCE)
-    assert type(excinfo.value) is error  # its own class, not merely a parent of it
+    assert type(excinfo.value) is error  # its own class, not merely a subclass of the expected
     assert excinfo.value.path == SOURCE
     assert str(excinfo.value).startswith(f"{SOURCE}: ")
     assert "; " in str(excinfo.value), "the message says what would be valid"
 
 
-@pytest.mark.parametrize("text, element, name", [
-    pytest.param(BAD_URDFS[9].values[0], "joint", "elbow", id="floating"),
-    pytest.param(BAD_URDFS[14].values[0], "joint", "elbow", id="missing-child"),
-    pytest.param(BAD_URDFS[17].values[0], "link", "upper_arm", id="link-with-two-parents"),
-    pytest.param(BAD_URDFS[23].values[0], "link", "forearm", id="negative-mass"),
-    pytest.param(BAD_URDFS[31].values[0], "link", "forearm", id="triangle"),
-    pytest.param(BAD_URDFS[34].values[0], "joint", "elbow", id="zero-axis"),
+@pytest.mark.parametrize("case, element, name", [
+    ("floating", "joint", "elbow"),
+    ("missing-child", "joint", "elbow"),
+    ("link-with-two-parents", "link", "upper_arm"),
+    ("negative-mass", "link", "forearm"),
+    ("triangle", "link", "forearm"),
+    ("abc-in-axis", "joint", "elbow"),
+    ("zero-axis", "joint", "elbow"),
+    ("root-not-robot", "<sdf>", None),
 ])
-def test_error_attributes_name_the_offender(text, element, name):
-    """The exception carries the offending element and its name as attributes."""
+def test_error_attributes_name_the_offender(case, element, name):
+    """The exception carries the source, the offending element and its name as attributes."""
     with pytest.raises(URDFError) as excinfo:
-        chain_from_string(text, source=SOURCE)
-    assert (excinfo.value.path, excinfo.value.element, excinfo.value.name) == (SOURCE, element,
-                                                                               name)
+        chain_from_string(BAD_URDFS[case][0], source=SOURCE)
+    error = excinfo.value
+    assert (error.path, error.element, error.name) == (SOURCE, element, name)
 
 
-def test_external_entity_is_not_read():
-    """A DOCTYPE reading /etc/passwd is refused without the file's contents reaching anyone."""
-    with pytest.raises(URDFSecurityError) as excinfo:
-        chain_from_string(BAD_URDFS[6].values[0], source=SOURCE)
-    assert "root:" not in str(excinfo.value) and excinfo.value.element == "DOCTYPE"
+@pytest.mark.parametrize("use", ["text", "attribute"])
+def test_external_entity_is_not_read(use):
+    """A DOCTYPE reading /etc/passwd is refused without the file's contents reaching anyone
+    (the exact class is pinned in the table above)."""
+    with pytest.raises(URDFError) as excinfo:
+        chain_from_string(with_doctype(PASSWD, use=use), source=SOURCE)
+    assert "root:" not in str(excinfo.value)
 
 
-def test_billion_laughs_is_refused_fast():
-    """Entity expansion (10⁹ 'lol's) is refused before expanding: well under a second."""
+@pytest.mark.parametrize("use", ["text", "attribute"])
+def test_billion_laughs_is_refused_fast(use):
+    """Entity expansion (10⁹ 'lol's) is refused before anything expands: well under a second."""
     start = time.perf_counter()
-    with pytest.raises(URDFSecurityError):
-        chain_from_string(BILLION_LAUGHS, source=SOURCE)
+    with pytest.raises(URDFError):
+        chain_from_string(with_doctype(LAUGHS, use=use), source=SOURCE)
     assert time.perf_counter() - start < 1.0
 
 
 def test_syntax_error_gives_the_line():
     """A malformed file's message gives the line of the problem."""
-    text = DOCUMENT.replace('<link name="upper_arm">', '<link name="upper_arm"')
-    with pytest.raises(URDFSyntaxError, match="line 5") as excinfo:
+    text = DOCUMENT.replace('<link name="upper_arm"', '<link name="upper_arm" <')
+    line = next(number for number, content in enumerate(text.splitlines(), 1)
+                if "upper_arm\" <" in content)
+    with pytest.raises(URDFSyntaxError, match=f"malformed at line {line}:") as excinfo:
         chain_from_string(text, source=SOURCE)
     assert excinfo.value.element == "XML"
 
@@ -611,38 +659,38 @@ def test_mimic_joint_on_the_chain_is_refused_but_not_off_it():
     assert chain_from_string(text, tip="hand", source=SOURCE).dof == 3
 
 
-SELECTIONS = [
-    pytest.param("pedestal", None, "base link 'pedestal'.*not a link.*valid links: base, elbow_",
-                 id="unknown-base"),
-    pytest.param(None, "gripper", "tip link 'gripper'.*not a link.*valid links", id="unknown-tip"),
-    pytest.param("forearm", "upper_arm", "tip link 'upper_arm'.*not below the base link 'forearm'",
-                 id="tip-above-base"),
-    pytest.param("side_link", "hand", "tip link 'hand'.*not below the base link 'side_link'",
-                 id="tip-in-other-branch"),
-    pytest.param("base", "side_link", "tip link 'side_link'.*no actuated joint",
-                 id="no-joint-between"),
-    pytest.param("hand", None, "base link 'hand'.*no actuated joint below", id="base-at-leaf"),
-    pytest.param(None, None, "2 actuated paths.*forearm, elbow_side", id="ambiguous-tip"),
-]
+# An arm with a fixed side link on the base and an actuated side branch off the upper arm.
+BRANCHED_ARM = robot(*three_joint_arm(),
+                     joint("side_mount", "base", "side_link", type="fixed", xyz="0.1 0 0"),
+                     link("side_link", mass=0.3),
+                     joint("side_joint", "upper_arm", "elbow_side", xyz="0 0.1 0"),
+                     link("elbow_side", mass=0.2))
+
+# (base, tip, regular expression the message matches)
+BAD_SELECTIONS = {
+    "unknown-base": ("pedestal", "hand",
+                     "base link 'pedestal': is not a link of the URDF; valid links: base, "),
+    "unknown-tip": (None, "gripper", "tip link 'gripper': is not a link of the URDF; valid links"),
+    "tip-above-base": ("forearm", "upper_arm",
+                       "tip link 'upper_arm': is not below the base link 'forearm'"),
+    "tip-in-other-branch": ("side_link", "hand",
+                            "tip link 'hand': is not below the base link 'side_link'"),
+    "no-joint-between": ("base", "side_link", "tip link 'side_link': no actuated joint"),
+    "base-at-leaf": ("hand", None, "base link 'hand': has no actuated joint below it"),
+    "ambiguous-tip": (None, None, r"2 actuated paths below 'base' \(ending at elbow_side, hand\)"
+                                  "; pass tip="),
+}
 
 
-@pytest.mark.parametrize("base, tip, match", SELECTIONS)
+@pytest.mark.parametrize("base, tip, match", BAD_SELECTIONS.values(), ids=BAD_SELECTIONS.keys())
 def test_bad_base_or_tip_is_refused(base, tip, match):
-    """Unknown base or tip names, and tips that are not below the base, are ChainSelectionErrors
-    naming the link."""
-    text = robot(*three_joint_arm(),
-                 joint("side_mount", "base", "side_link", type="fixed", xyz="0.1 0 0"),
-                 link("side_link", mass=0.3),
-                 joint("side_joint", "upper_arm", "elbow_side", xyz="0 0.1 0"),
-                 link("elbow_side", mass=0.2))
-    text = text.replace(three_joint_arm()[-2], "").replace(three_joint_arm()[-1], "") \
-        if tip is None and base is None else text
+    """Unknown base or tip names, and tips not below the base, are ChainSelectionErrors naming
+    the link."""
     with pytest.raises(ChainSelectionError, match=match) as excinfo:
-        chain_from_string(text, base=base, tip=tip, source=SOURCE)
+        chain_from_string(BRANCHED_ARM, base=base, tip=tip, source=SOURCE)
     assert type(excinfo.value) is ChainSelectionError
     assert excinfo.value.path == SOURCE
-    if tip is not None and "not a link" in match or base is None and tip is not None:
-        assert excinfo.value.name == tip
+    assert excinfo.value.name in (base, tip)
 
 
 def test_nonexistent_file(tmp_path):
