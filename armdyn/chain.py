@@ -56,7 +56,9 @@ class Inertia:
         """Rigid union of two bodies given in the same frame (parallel-axis theorem)."""
         mass = self.mass + other.mass
         if mass == 0.0:
-            return Inertia.zero()
+            # Massless but with rotational inertia (URDFs do write this): keep the tensors,
+            # as Pinocchio does; with no mass there is no parallel-axis term.
+            return Inertia(0.0, np.zeros(3), self.inertia + other.inertia)
         com = (self.mass * self.com + other.mass * other.com) / mass
         inertia = np.zeros((3, 3))
         for body in (self, other):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import os
 import warnings
 from pathlib import Path
@@ -104,6 +105,12 @@ def _parse_xml(data: bytes, source: str):
         recover=False,
         remove_comments=True,
     )
+    # Refuse DTDs before lxml sees them: with entities in use it fails (or expands) first.
+    if re.search(rb"<!\s*(DOCTYPE|ENTITY)", data, flags=re.IGNORECASE):
+        raise URDFSecurityError(
+            source, "DOCTYPE", None,
+            "a DTD or entity declaration is present and is refused (it could read other "
+            "files or expand without bound)", "remove the <!DOCTYPE ...> block; URDF needs none")
     try:
         tree = etree.parse(io.BytesIO(data), parser)
     except etree.XMLSyntaxError as exc:
@@ -425,7 +432,8 @@ def _build_chain(robot, source: str, base: str | None, tip: str | None) -> Chain
         chain.append(Joint(joint.name, joint.type, joint.parent, joint.child, rotation,
                            translation, axis, lower, upper, effort, velocity))
     for i, link_name in enumerate(owner_links):
-        if owner_mass[i].mass == 0.0 and i == len(chain) - 1:
+        if (i == len(chain) - 1 and owner_mass[i].mass == 0.0
+                and not np.any(owner_mass[i].inertia)):
             warnings.warn(f"{source}: link '{link_name[0]}': the last body of the chain has no "
                           "mass; its joint has no effect on the dynamics", ArmdynWarning,
                           stacklevel=3)
@@ -456,20 +464,27 @@ def _names_hint(links) -> str:
 
 
 def _default_tip(source, base, children) -> str:
-    """The end of the only actuated path below ``base``; an error naming the candidates if many."""
+    """The end of the only actuated path below ``base``; an error naming the candidates if many.
+
+    An end is the child of an actuated joint with no actuated joint anywhere below it;
+    links hanging on fixed joints only (a camera, a flange) do not make another path.
+    """
     ends = []
 
-    def walk(link_name, last_actuated_child):
-        actuated_below = False
+    def actuated_below(link_name) -> bool:
+        """Whether any actuated joint is below ``link_name``; records the ends on the way."""
+        found = False
         for joint in children[link_name]:
-            child_end = joint.child if joint.type in ACTUATED_TYPES else last_actuated_child
-            actuated_below |= walk(joint.child, child_end) or joint.type in ACTUATED_TYPES
-        if not actuated_below and last_actuated_child is not None:
-            ends.append(last_actuated_child)
-        return actuated_below
+            below = actuated_below(joint.child)
+            if joint.type in ACTUATED_TYPES:
+                found = True
+                if not below:
+                    ends.append(joint.child)
+            found |= below
+        return found
 
-    walk(base, None)
-    ends = sorted(set(ends))
+    actuated_below(base)
+    ends = sorted(ends)
     if len(ends) == 1:
         return ends[0]
     if not ends:
@@ -479,4 +494,3 @@ def _default_tip(source, base, children) -> str:
         source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
         f"(ending at {', '.join(ends)})", "pass tip= (--tip) to pick one")
-

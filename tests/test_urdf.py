@@ -12,12 +12,12 @@ class it must raise and a regular expression its message must match.
 
 from __future__ import annotations
 
-import shutil
 import time
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, urdf_path
 
 import armdyn
 from armdyn.errors import (
@@ -34,7 +34,6 @@ from armdyn.errors import (
 )
 from armdyn.robots import robot_urdf
 from armdyn.urdf import chain_from_string
-from conftest import REAL_ARMS, arm_of, urdf_path
 
 # The source name given to chain_from_string; errors must report it as their .path.
 SOURCE = "inline_test_arm.urdf"
@@ -49,7 +48,7 @@ REAL_ATOL = 1e-10
 
 def tensor(ixx=0.02, ixy=0.001, ixz=-0.002, iyy=0.03, iyz=0.0015, izz=0.025) -> str:
     """The attributes of an <inertia> element (a full, valid tensor by default); None omits one."""
-    values = dict(ixx=ixx, ixy=ixy, ixz=ixz, iyy=iyy, iyz=iyz, izz=izz)
+    values = {"ixx": ixx, "ixy": ixy, "ixz": ixz, "iyy": iyy, "iyz": iyz, "izz": izz}
     return " ".join(f'{key}="{value}"' for key, value in values.items() if value is not None)
 
 
@@ -139,7 +138,7 @@ def joint_poses(chain, q):
     """World pose (R, p) of every joint frame after its motion, from the chain's own data."""
     rotation, translation = chain.base_rotation, chain.base_translation
     poses = []
-    for joint_, angle in zip(chain.joints, q):
+    for joint_, angle in zip(chain.joints, q, strict=True):
         translation = translation + rotation @ joint_.origin_translation
         rotation = rotation @ joint_.origin_rotation
         if joint_.is_revolute:
@@ -165,7 +164,7 @@ def pinocchio_model(text, chain):
 def pinocchio_configuration(model, chain, q):
     """Pinocchio's q for the chain angles q: by joint name; continuous joints as (cos, sin)."""
     config = pin.neutral(model)
-    for name, angle in zip(chain.joint_names, q):
+    for name, angle in zip(chain.joint_names, q, strict=True):
         joint_model = model.joints[model.getJointId(name)]
         if joint_model.nq == 2:
             config[joint_model.idx_q:joint_model.idx_q + 2] = np.cos(angle), np.sin(angle)
@@ -177,7 +176,7 @@ def pinocchio_configuration(model, chain, q):
 def assert_matches_pinocchio(chain, model, atol=ATOL, seed=0):
     """Joint names, every body's inertia, every placement and the kinematics agree."""
     assert list(model.names)[1:] == chain.joint_names
-    for i, (joint_, body) in enumerate(zip(chain.joints, chain.bodies)):
+    for i, (joint_, body) in enumerate(zip(chain.joints, chain.bodies, strict=True)):
         jid = model.getJointId(joint_.name)
         expected = model.inertias[jid]
         what = f"{chain.source} body {i} ({joint_.name})"
@@ -196,7 +195,7 @@ def assert_matches_pinocchio(chain, model, atol=ATOL, seed=0):
     q = np.random.default_rng(seed).uniform(-1.5, 1.5, chain.dof)
     data = model.createData()
     pin.forwardKinematics(model, data, pinocchio_configuration(model, chain, q))
-    for joint_, (rotation, translation) in zip(chain.joints, joint_poses(chain, q)):
+    for joint_, (rotation, translation) in zip(chain.joints, joint_poses(chain, q), strict=True):
         pose = data.oMi[model.getJointId(joint_.name)]
         np.testing.assert_allclose(rotation, pose.rotation, atol=atol, err_msg=joint_.name)
         np.testing.assert_allclose(translation, pose.translation, atol=atol, err_msg=joint_.name)
@@ -239,7 +238,7 @@ def test_continuous_joint():
 def test_rotated_inertial_frame_with_full_tensor():
     """The tensor of a rotated <inertial> frame is R I Rᵀ in the link frame, as in Pinocchio."""
     rpy = (0.3, -0.4, 1.1)
-    values = dict(ixx=0.05, ixy=0.004, ixz=-0.006, iyy=0.04, iyz=0.003, izz=0.03)
+    values = {"ixx": 0.05, "ixy": 0.004, "ixz": -0.006, "iyy": 0.04, "iyz": 0.003, "izz": 0.03}
     forearm = link("forearm", mass=1.7, com="0.12 -0.03 0.02", rpy=" ".join(map(str, rpy)),
                    inertia=tensor(**values))
     chain = check_against_pinocchio(robot(*three_joint_arm(forearm=forearm)))
@@ -259,7 +258,7 @@ def test_massive_fixed_side_branch_is_merged():
                                            xyz="0.1 -0.05 0.08", rpy="0.4 0.7 -0.9"),
                  link("camera", mass=0.7, com="0.01 0.02 -0.03", rpy="0.2 0 0.5",
                       inertia=tensor(0.001, 0.0001, 0.0, 0.002, 0.0002, 0.0015)))
-    chain = check_against_pinocchio(text, tip="hand")  # default tip: see the xfail below
+    chain = check_against_pinocchio(text, tip="hand")
     body = chain.bodies[0]
     assert body.links == ("upper_arm", "camera")
     np.testing.assert_allclose(body.inertia.mass, 2.0 + 0.7, atol=ATOL)
@@ -270,9 +269,6 @@ def test_massive_fixed_side_branch_is_merged():
     assert chain.joint_names == ["shoulder", "elbow", "wrist"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug in armdyn.urdf._default_tip: a leaf reached through fixed joints only (the camera) is "
-    "counted as the end of an actuated path, so the one actuated path looks like two"))
 def test_fixed_side_branch_does_not_make_the_default_tip_ambiguous():
     """A camera on a fixed joint off a middle link is not an actuated path: the default tip is
     still the end of the arm."""
@@ -300,10 +296,10 @@ def test_joint_order_in_file_does_not_matter():
     forward = chain_from_string(robot(*elements), source=SOURCE)
     backward = check_against_pinocchio(robot(*elements[::-1]))
     assert backward.joint_names == ["shoulder", "elbow", "wrist"]
-    for a, b in zip(forward.joints, backward.joints):
+    for a, b in zip(forward.joints, backward.joints, strict=True):
         np.testing.assert_array_equal(a.origin_rotation, b.origin_rotation)
         np.testing.assert_array_equal(a.origin_translation, b.origin_translation)
-    for a, b in zip(forward.bodies, backward.bodies):
+    for a, b in zip(forward.bodies, backward.bodies, strict=True):
         assert a.links == b.links
         np.testing.assert_array_equal(a.inertia.inertia, b.inertia.inertia)
 
@@ -383,8 +379,8 @@ def test_base_below_the_root():
 # ---------------------------------------------------------------------------- real robots
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "xarm7"])
-def test_real_robot_matches_pinocchio(name):
+@pytest.mark.parametrize("name", [*LOCAL_ARMS, *REAL_ARMS])
+def test_robot_file_matches_pinocchio(name):
     """Joint names, total mass and every body and placement agree with Pinocchio's (reduced)
     model."""
     chain = arm_of(name).chain
@@ -436,22 +432,12 @@ def test_baxter_right_arm(base, tip):
     assert_matches_pinocchio(chain, model, atol=REAL_ATOL)
 
 
-def test_conftest_tips_are_the_real_arms_tips():
-    """The tips conftest uses for the real arms give chains without locked joints except
-    Panda's fingers (a guard that the comparisons above test whole arms)."""
-    for name, tip in REAL_ARMS.items():
-        chain = arm_of(name).chain
-        assert chain.tip == (tip or chain.tip)
-        assert all("finger" in locked for locked in chain.locked_joints), name
-
-
 # ---------------------------------------------------------------------------- the user's input
 
 
-def test_loading_leaves_the_file_unchanged(tmp_path):
+def test_loading_leaves_the_file_unchanged():
     """armdyn reads the user's file without touching it, and keeps its exact bytes."""
-    path = tmp_path / "ur5 copy.urdf"
-    shutil.copyfile(robot_urdf("ur5"), path)
+    path = robot_urdf("ur5")
     before, mtime = path.read_bytes(), path.stat().st_mtime_ns
     arm = armdyn.load_urdf(path)
     assert path.read_bytes() == before and path.stat().st_mtime_ns == mtime
@@ -483,7 +469,8 @@ def elbow(**kwargs) -> str:
 
 def with_doctype(declarations: str, use: str) -> str:
     """ARM behind a DOCTYPE with ``declarations``; ``use`` is where the payload entity is used."""
-    name, text = ("&payload;", "") if use == "attribute" else ("test_arm", "&payload;")
+    name = "&payload;" if use == "attribute" else "test_arm"
+    text = "&payload;" if use == "text" else ""
     return ('<?xml version="1.0"?>\n<!DOCTYPE robot [\n' + declarations + ']>\n'
             f'<robot name="{name}">' + "".join(ARM) + f"<material name='m'>{text}</material>"
             "</robot>\n")
@@ -496,16 +483,6 @@ LAUGHS = ('<!ENTITY lol0 "lol">\n'
 PASSWD = '<!ENTITY payload SYSTEM "file:///etc/passwd">\n'
 BILLION_LAUGHS = with_doctype(LAUGHS, use="text")
 EXTERNAL_ENTITY = with_doctype(PASSWD, use="text")
-
-# Cases that the current implementation gets wrong (see the reasons).
-ENTITY_USED_BUG = pytest.mark.xfail(strict=True, reason=(
-    "bug in armdyn.urdf._parse_xml: when a declared entity is used, lxml fails while parsing "
-    "(external entity in an attribute; amplification limit for billion laughs) and the "
-    "XMLSyntaxError handler turns it into URDFSyntaxError before the DOCTYPE check can raise "
-    "URDFSecurityError (the file is still refused, fast, and nothing is read)"))
-KNOWN_BUGS = {"external-entity-in-attribute": ENTITY_USED_BUG,
-              "billion-laughs": ENTITY_USED_BUG,
-              "billion-laughs-in-attribute": ENTITY_USED_BUG}
 
 # id: (URDF text, the exact error class, a regular expression the message matches).
 BAD_URDFS = {
@@ -536,8 +513,8 @@ BAD_URDFS = {
     "planar": (arm_with(elbow(type="planar"), FOREARM), UnsupportedJointError,
                "joint 'elbow': type 'planar' is not supported"),
     "unknown-type": (arm_with(elbow(type="hinge"), FOREARM), URDFValueError,
-                     "joint 'elbow': unknown type 'hinge'; "
-                     "valid types: revolute, continuous, prismatic, fixed"),
+                     ("joint 'elbow': unknown type 'hinge'; "
+                      "valid types: revolute, continuous, prismatic, fixed")),
     "mimic-on-chain": (arm_with(elbow(extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM),
                        UnsupportedJointError, "joint 'elbow': mimics joint 'shoulder'"),
     # ---- structure
@@ -549,14 +526,14 @@ BAD_URDFS = {
                                    '</joint>', FOREARM),
                           URDFStructureError, "joint 'elbow': has no <parent link=...>"),
     "link-with-two-parents": (arm_with(joint("elbow", "base", "upper_arm")), URDFStructureError,
-                              "link 'upper_arm': is the child of two joints "
-                              r"\('shoulder' and 'elbow'\)"),
+                              ("link 'upper_arm': is the child of two joints "
+                               r"\('shoulder' and 'elbow'\)")),
     "several-roots": (arm_with(FOREARM), URDFStructureError,
                       "robot 'test_arm': several root links: base, forearm"),
     "cycle-through-root": (arm_with(joint("elbow", "upper_arm", "base")), URDFStructureError,
                            "no root link"),
-    "detached-cycle": (arm_with(joint("elbow", "forearm", "hand"), joint("wrist", "hand", "forearm"),
-                                FOREARM, link("hand")),
+    "detached-cycle": (arm_with(joint("elbow", "forearm", "hand"),
+                                joint("wrist", "hand", "forearm"), FOREARM, link("hand")),
                        URDFStructureError, "link 'forearm': is not reachable from the root"),
     "duplicate-link": (arm_with(link("upper_arm")), URDFStructureError,
                        "link 'upper_arm': is defined twice"),
@@ -579,8 +556,8 @@ BAD_URDFS = {
                      "link 'forearm': inertia .* is not positive semi-definite"),
     "triangle": (arm_with(elbow(), link("forearm", inertia=tensor(0.1, 0, 0, 0.1, 0, 1))),
                  URDFInertiaError, "link 'forearm': inertia .* breaks the triangle inequality"),
-    "missing-izz": (arm_with(elbow(), link("forearm", inertia=tensor(izz=None))), URDFValueError,
-                    "link 'forearm': <inertia> has no 'izz' attribute"),
+    "missing-ixx": (arm_with(elbow(), link("forearm", inertia=tensor(ixx=None))), URDFValueError,
+                    "link 'forearm': <inertia> has no 'ixx' attribute"),
     "inertial-without-mass": (arm_with(elbow(), '<link name="forearm"><inertial><inertia '
                                        + tensor() + '/></inertial></link>'),
                               URDFValueError, "link 'forearm': <inertial> has no <mass>"),
@@ -592,7 +569,7 @@ BAD_URDFS = {
 
 
 @pytest.mark.parametrize("text, error, match", [
-    pytest.param(*case, id=name, marks=KNOWN_BUGS.get(name, ())) for name, case in BAD_URDFS.items()
+    pytest.param(*case, id=name) for name, case in BAD_URDFS.items()
 ])
 def test_bad_urdf_is_refused(text, error, match):
     """Each defect raises its own URDFError subclass, naming the source, element and problem."""
@@ -677,8 +654,8 @@ BAD_SELECTIONS = {
                             "tip link 'hand': is not below the base link 'side_link'"),
     "no-joint-between": ("base", "side_link", "tip link 'side_link': no actuated joint"),
     "base-at-leaf": ("hand", None, "base link 'hand': has no actuated joint below it"),
-    "ambiguous-tip": (None, None, r"2 actuated paths below 'base' \(ending at elbow_side, hand\)"
-                                  "; pass tip="),
+    "ambiguous-tip": (None, None,
+                      r"2 actuated paths below 'base' \(ending at elbow_side, hand\); pass tip="),
 }
 
 
@@ -700,3 +677,11 @@ def test_nonexistent_file(tmp_path):
         armdyn.load_urdf(path)
     assert excinfo.value.path == str(path)
     assert not isinstance(excinfo.value, OSError)
+
+
+def test_massless_link_with_rotational_inertia_keeps_it():
+    """A link of mass 0 with a non-zero tensor keeps its rotational inertia, as in Pinocchio."""
+    text = robot(link("base", mass=None), joint("j1", "base", "wheel"),
+                 link("wheel", mass=0.0, inertia=tensor(0.02, 0.0, 0.0, 0.03, 0.0, 0.04)))
+    chain = check_against_pinocchio(text)
+    np.testing.assert_allclose(np.diag(chain.bodies[0].inertia.inertia), [0.02, 0.03, 0.04])

@@ -1,0 +1,239 @@
+"""The benchmark harness: generated chains, output structure of a quick run, target checks.
+
+No test here asserts a speed: only that every figure is there, positive and finite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import URDF_DIR
+
+from armdyn import bench
+from armdyn.errors import InputError, MissingDependencyError
+
+
+def _finite_positive(value) -> bool:
+    return isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+
+
+def _args(argv):
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+# --------------------------------------------------------------------------- generated chains
+
+
+def test_general_urdf_is_reproducible():
+    """The same joint count and seed give the same URDF text; another seed another arm."""
+    assert bench.general_urdf(4, seed=1) == bench.general_urdf(4, seed=1)
+    assert bench.general_urdf(4, seed=1) != bench.general_urdf(4, seed=2)
+
+
+def test_general_chain_is_general():
+    """Axes are unit but not along a frame axis, origins are rotated, inertias are full."""
+    chain = bench.general_chain(5, seed=0)
+    assert chain.dof == 5
+    for joint, body in zip(chain.joints, chain.bodies):
+        np.testing.assert_allclose(np.linalg.norm(joint.axis), 1.0, rtol=1e-12)
+        assert np.count_nonzero(np.abs(joint.axis) > 1e-3) == 3
+        assert not np.allclose(joint.origin_rotation, np.eye(3))
+        inertia = body.inertia.inertia
+        assert np.all(np.abs(inertia[np.triu_indices(3, 1)]) > 0)
+        moments = np.linalg.eigvalsh(inertia)
+        assert moments[0] > 0 and moments[0] + moments[1] >= moments[2]
+
+
+def test_general_arm_validates_against_pinocchio():
+    """A generated 3-joint general arm's compiled model matches Pinocchio's."""
+    from armdyn.validate import validate
+
+    report = validate(bench.general_arm(3, seed=0), samples=10)
+    assert report.passed, report.table()
+
+
+def test_general_urdf_needs_a_joint():
+    """Zero joints is refused with the count in the message."""
+    with pytest.raises(InputError, match="got 0"):
+        bench.general_urdf(0)
+
+
+# --------------------------------------------------------------------------- a quick run
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """``armdyn bench urdf/planar_2r.urdf --quick`` with every output, run once."""
+    folder = tmp_path_factory.mktemp("bench")
+    args = _args([str(URDF_DIR / "planar_2r.urdf"), "--quick", "--json",
+                  str(folder / "bench.json"), "--markdown", str(folder / "bench.md"),
+                  "--plots", str(folder / "plots")])
+    code = bench.run(args)
+    return code, folder, json.loads((folder / "bench.json").read_text())
+
+
+def test_quick_run_succeeds(quick_run):
+    """The command returns 0 and writes the JSON and the markdown."""
+    code, folder, _ = quick_run
+    assert code == 0
+    assert (folder / "bench.md").exists()
+
+
+def test_quick_run_json_records_machine_and_versions(quick_run):
+    """The JSON carries its schema, the CPU, the core count and the package versions."""
+    _, _, document = quick_run
+    assert document["schema"] == bench.JSON_SCHEMA
+    assert document["mode"] == "quick"
+    assert document["machine"]["cpu"] and document["machine"]["cores"] >= 1
+    for package in ("armdyn", "pinocchio", "numpy", "sympy", "symengine", "python"):
+        assert document["versions"][package]
+
+
+def test_quick_run_per_call_figures(quick_run):
+    """Every quantity has armdyn and Pinocchio per-call times and a positive, finite ratio."""
+    _, _, document = quick_run
+    (robot,) = document["robots"]
+    assert robot["name"] == "planar_2r" and robot["dof"] == 2
+    for quantity in bench.QUANTITIES:
+        entry = robot["per_call"][quantity]
+        assert entry["pinocchio_function"] == bench.PINOCCHIO_FUNCTIONS[quantity]
+        for library in ("armdyn", "pinocchio"):
+            timing = entry[library]
+            assert _finite_positive(timing["median_us"])
+            assert timing["min_us"] <= timing["p25_us"] <= timing["median_us"]
+            assert timing["median_us"] <= timing["p75_us"] <= timing["max_us"]
+            assert timing["samples"] >= bench.MIN_SAMPLES
+        assert _finite_positive(entry["ratio"])
+
+
+def test_quick_run_batched_figures(quick_run):
+    """Every quantity has a time per state at each N, for armdyn and the Pinocchio loop."""
+    _, _, document = quick_run
+    robot = document["robots"][0]
+    sizes = list(bench.Config.quick_mode().batch_sizes)
+    for quantity in bench.QUANTITIES:
+        entries = robot["batched"][quantity]
+        assert [entry["N"] for entry in entries] == sizes
+        for entry in entries:
+            assert _finite_positive(entry["armdyn"]["median_us"])
+            assert _finite_positive(entry["pinocchio_loop"]["median_us"])
+            assert _finite_positive(entry["ratio"])
+
+
+def test_quick_run_build_figures(quick_run):
+    """Build, cached load and memory figures are there; the cached load used the cache."""
+    _, _, document = quick_run
+    robot = document["robots"][0]
+    build = robot["build"]
+    for key in ("load_urdf_s", "derive_s", "compile_s", "total_s", "import_armdyn_s"):
+        assert _finite_positive(build[key]), key
+    assert build["total_s"] >= build["derive_s"] + build["compile_s"]
+    for key in ("python_peak_mb", "compiler_peak_mb", "peak_bound_mb"):
+        assert _finite_positive(build["memory"][key]), key
+    assert _finite_positive(robot["cached_load"]["total_s"])
+    assert _finite_positive(robot["pinocchio_model_s"])
+
+
+def test_quick_run_targets(quick_run):
+    """Every goal of the issue is reported as met or missed with a positive, finite ratio."""
+    _, _, document = quick_run
+    goals = [target["goal"] for target in document["targets"]]
+    assert len(goals) == 7  # batched tau; single-call tau, M, C; build; memory; cached load
+    for target in document["targets"]:
+        assert isinstance(target["met"], bool)
+        assert _finite_positive(target["ratio_to_target"])
+        assert target["robot"] == "planar_2r"
+
+
+def test_quick_run_scaling(quick_run):
+    """The scaling figures cover the quick mode's generated chains."""
+    _, _, document = quick_run
+    assert [model["dof"] for model in document["scaling"]] == list(
+        bench.Config.quick_mode().scaling_joints)
+    for model in document["scaling"]:
+        assert model["source"].startswith("armdyn.bench.general_urdf(")
+        assert _finite_positive(model["per_call"]["tau"]["ratio"])
+
+
+def test_quick_run_markdown(quick_run, capsys):
+    """The table names the robot and each Pinocchio function, and marks every target."""
+    _, folder, document = quick_run
+    table = (folder / "bench.md").read_text()
+    assert table == bench.markdown(document)
+    assert "planar_2r" in table
+    for function in bench.PINOCCHIO_FUNCTIONS.values():
+        assert f"`{function}`" in table
+    assert table.count("| met |") + table.count("| **missed** |") == len(document["targets"])
+
+
+def test_quick_run_plots(quick_run):
+    """Both plots are written as PNG files when matplotlib is installed."""
+    pytest.importorskip("matplotlib")
+    _, folder, _ = quick_run
+    for name in bench.PLOT_FILES:
+        assert (folder / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_plot_without_matplotlib_says_how_to_install(quick_run, monkeypatch, tmp_path):
+    """Without matplotlib, plotting fails with an install hint (run() then skips plots)."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    with pytest.raises(MissingDependencyError, match="pip install"):
+        bench.plot(quick_run[2], tmp_path)
+
+
+# --------------------------------------------------------------------------- pieces
+
+
+def test_command_line_refuses_a_urdf_and_a_robot():
+    """A URDF and --robot together are a usage error."""
+    with pytest.raises(InputError, match="not both"):
+        bench.run(_args([str(URDF_DIR / "pendulum.urdf"), "--robot", "ur5", "--quick"]))
+
+
+def test_compare_per_call_reports_a_spread():
+    """Per-call timing of trivial functions gives ordered statistics for each candidate."""
+    timed = bench.compare_per_call({"a": (abs, [(-1.0,)]), "b": (max, [(1, 2)])},
+                                   calls=200, warmup=10)
+    for timing in timed.values():
+        assert timing.min <= timing.p25 <= timing.median <= timing.p75 <= timing.max
+        assert timing.samples >= bench.MIN_SAMPLES and timing.per_sample >= 1
+
+
+def _model(armdyn_us: float, pinocchio_us: float, build_s: float) -> dict:
+    """A benchmarked model's figures, every time as given."""
+    def timing(us):
+        return bench.Timing.of([us * 1e-6], 1)
+
+    per_call = {q: {"pinocchio_function": f, "armdyn": timing(armdyn_us),
+                    "pinocchio": timing(pinocchio_us), "ratio": armdyn_us / pinocchio_us}
+                for q, f in bench.PINOCCHIO_FUNCTIONS.items()}
+    batched = {"tau": [{"N": 1000, "armdyn": timing(armdyn_us / 100)}]}
+    return {"name": "arm", "per_call": per_call, "batched": batched, "build_target_s": 2.0,
+            "build": {"total_s": build_s, "memory": {"peak_bound_mb": 300.0}},
+            "cached_load": {"total_s": 0.1}}
+
+
+def test_targets_met_when_armdyn_is_fast():
+    """Figures inside every goal are all reported as met."""
+    targets = bench.check_targets(_model(armdyn_us=1.0, pinocchio_us=2.0, build_s=1.0))
+    assert all(target["met"] for target in targets), targets
+
+
+def test_targets_missed_with_the_ratio():
+    """A slow single call and a slow build are reported missed, with the measured ratio."""
+    targets = {t["goal"]: t for t in bench.check_targets(
+        _model(armdyn_us=3.0, pinocchio_us=2.0, build_s=3.0))}
+    tau = targets["single-call tau <= Pinocchio rnea"]
+    assert not tau["met"] and tau["measured"] == pytest.approx(1.5)
+    build = next(t for goal, t in targets.items() if goal.startswith("URDF -> compiled"))
+    assert not build["met"] and build["ratio_to_target"] == pytest.approx(1.5)
+    batched = next(t for goal, t in targets.items() if goal.startswith("batched tau"))
+    assert batched["met"] and batched["measured"] == pytest.approx(0.015)
