@@ -58,12 +58,16 @@ class Arm:
                 f"tip={self.chain.tip!r})")
 
 
-def load_urdf(path: str | os.PathLike, base: str | None = None, tip: str | None = None) -> Arm:
-    """Load the arm of a URDF file, from ``base`` (default: root) to ``tip``.
+def load_urdf(path: str | os.PathLike, base: str | None = None, tip: str | None = None,
+              xacro_args: dict | None = None) -> Arm:
+    """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
+
+    Args:
+        xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
     """
-    data = read_urdf_bytes(path)
+    data = read_urdf_bytes(path, xacro_args)
     chain = chain_from_string(data, base=base, tip=tip, source=str(Path(path)))
     return Arm(chain, data)

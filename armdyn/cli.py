@@ -1,4 +1,5 @@
-"""The ``armdyn`` command line: ``inspect``, ``derive``, ``validate``.
+"""The ``armdyn`` command line: ``inspect``, ``derive``, ``validate``, and the commands of
+:data:`MODULE_COMMANDS` (``bench``, ...).
 
 Exit codes (the whole CLI):
 
@@ -15,6 +16,7 @@ Errors are one line on stderr; ``-v`` adds the traceback.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import traceback
@@ -25,6 +27,12 @@ from .errors import ArmdynError, InputError, MissingDependencyError, URDFError
 
 EXIT_OK, EXIT_MISMATCH, EXIT_USAGE, EXIT_BAD_URDF, EXIT_MISSING_DEPENDENCY, EXIT_ENVIRONMENT = (
     range(6))
+
+# Commands that live in their own module: (name, module, help). Each module has
+# ``add_arguments(parser)`` and ``run(args) -> int``.
+MODULE_COMMANDS = (
+    ("bench", "armdyn.bench", "time the compiled model against Pinocchio"),
+)
 
 
 class UsageError(ArmdynError):
@@ -40,6 +48,19 @@ def _add_chain_options(parser):
     parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
     parser.add_argument("--tip", metavar="LINK",
                         help="tip link (default: the end of the only actuated path)")
+    parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
+                        help="argument of a .xacro input (repeatable)")
+
+
+def xacro_args(args) -> dict:
+    """``--xacro-arg name:=value`` options as a dict."""
+    out = {}
+    for item in getattr(args, "xacro_arg", None) or []:
+        name, sep, value = item.partition(":=")
+        if not sep or not name:
+            raise UsageError(f"--xacro-arg {item!r}: write NAME:=VALUE")
+        out[name] = value
+    return out
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -84,13 +105,16 @@ def _parser() -> argparse.ArgumentParser:
                           help="compiled backend (default: c when a compiler is found)")
     validate.add_argument("--json", metavar="PATH", help="write the report as JSON ('-': stdout)")
     validate.add_argument("--junit", metavar="PATH", help="write JUnit XML, a testcase per quantity")
+
+    for name, module, summary in MODULE_COMMANDS:
+        importlib.import_module(module).add_arguments(commands.add_parser(name, help=summary))
     return parser
 
 
 def _load(args):
     from .arm import load_urdf
 
-    return load_urdf(args.urdf, base=args.base, tip=args.tip)
+    return load_urdf(args.urdf, base=args.base, tip=args.tip, xacro_args=xacro_args(args))
 
 
 def _inspect(args) -> int:
@@ -192,7 +216,7 @@ def _validate(args) -> int:
         tip = tip or DEFAULT_TIPS.get(args.robot)
     else:
         path = args.urdf
-    arm = load_urdf(path, base=args.base, tip=tip)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend)
     print(report.table())
@@ -215,7 +239,10 @@ def main(argv: list[str] | None = None) -> int:
         args = _parser().parse_args(argv)
         if args.command is None:
             raise UsageError("armdyn: give a command: inspect, derive, validate (see armdyn --help)")
-        return {"inspect": _inspect, "derive": _derive, "validate": _validate}[args.command](args)
+        handlers = {"inspect": _inspect, "derive": _derive, "validate": _validate}
+        for name, module, _ in MODULE_COMMANDS:
+            handlers[name] = importlib.import_module(module).run
+        return handlers[args.command](args)
     except SystemExit as exc:  # --help and --version
         return int(exc.code or 0)
     except Exception as exc:

@@ -59,8 +59,15 @@ INERTIA_RTOL = 1e-6
 AXIS_UNIT_TOL = 1e-6
 
 
-def read_urdf_bytes(path: str | os.PathLike) -> bytes:
-    """Read a URDF file, with an :class:`URDFError` (not OSError) when it cannot be read."""
+def read_urdf_bytes(path: str | os.PathLike, xacro_args: dict | None = None) -> bytes:
+    """Read a URDF file, with an :class:`URDFError` (not OSError) when it cannot be read.
+
+    A ``.xacro`` file is expanded first (:mod:`armdyn.xacro_input`), with ``xacro_args``.
+    """
+    if str(path).endswith(".xacro"):
+        from .xacro_input import expand_xacro
+
+        return expand_xacro(path, xacro_args or {})
     try:
         return Path(path).read_bytes()
     except OSError as exc:
