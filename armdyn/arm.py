@@ -40,18 +40,21 @@ class Arm:
     def urdf_sha256(self) -> str:
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
-    def dynamics(self, backend: str | None = None):
+    def dynamics(self, backend: str | None = None, method: str = "fast"):
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
             backend: ``"c"`` (compiled with the system C compiler), ``"numpy"``, or
                 ``None`` for the fastest available.
+            method: ``"fast"`` or ``"christoffel"`` (see :func:`armdyn.compile.compile_dynamics`;
+                both give the same M, C, g, τ).
         """
         from .compile import compile_dynamics
 
-        if backend not in self._dynamics:
-            self._dynamics[backend] = compile_dynamics(self, backend=backend)
-        return self._dynamics[backend]
+        if (backend, method) not in self._dynamics:
+            self._dynamics[backend, method] = compile_dynamics(self, backend=backend,
+                                                               method=method)
+        return self._dynamics[backend, method]
 
     def __repr__(self) -> str:
         return (f"Arm({self.chain.robot_name!r}, {self.dof} dof, base={self.chain.base!r}, "

@@ -89,7 +89,7 @@ class Config:
         quick: the smoke-test configuration (a few seconds; figures are rough).
     """
 
-    calls: int = 10000
+    calls: int = 20000
     warmup: int = 500
     batch_sizes: tuple = (1000, 10000, 100000)
     batch_repeats: int = 3
@@ -434,27 +434,45 @@ class _Workload:
 
 _BUILD_SCRIPT = r"""
 import json, resource, sys, time
+
+
+def peak_kib():
+    # This process's own peak RSS (VmHWM). Not ru_maxrss: after exec that also holds the
+    # peak of the parent's memory the process was spawned from (vfork shares it).
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 start = time.perf_counter()
 import armdyn
 imported = time.perf_counter()
-memory_imported = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+memory_imported = peak_kib()
 path, base, tip, mode = json.loads(sys.argv[1])
+import yourdfpy  # noqa: F401  (imported by load_urdf anyway: timed apart to show its share)
+parser_imported = time.perf_counter()
 arm = armdyn.load_urdf(path, base=base, tip=tip)
 loaded = time.perf_counter()
-memory_loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+memory_loaded = peak_kib()
 dynamics = arm.dynamics()
 built = time.perf_counter()
-out = {"import_s": imported - start, "load_urdf_s": loaded - imported,
-       "dynamics_s": built - loaded, "from_cache": dynamics.from_cache,
-       "backend": dynamics.backend, "dof": dynamics.dof, "timings": dynamics.timings,
-       "maxrss_imported_kb": memory_imported, "maxrss_loaded_kb": memory_loaded,
-       "maxrss_self_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+out = {"import_s": imported - start, "urdf_parser_import_s": parser_imported - imported,
+       "load_urdf_s": loaded - imported, "dynamics_s": built - loaded,
+       "from_cache": dynamics.from_cache, "backend": dynamics.backend, "dof": dynamics.dof,
+       "timings": dynamics.timings, "maxrss_imported_kb": memory_imported,
+       "maxrss_loaded_kb": memory_loaded, "maxrss_self_kb": peak_kib(),
        "maxrss_children_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}
 if mode == "build" and dynamics.backend == "c":
     # Where compile time goes: code generation (redone here, warm) vs the C compiler.
     from armdyn.codegen import c_source
-    from armdyn.derive import derive
-    derivation = derive(arm.chain)
+    try:  # the derivation the model was built with (armdyn.compile picks it by method)
+        from armdyn.compile import _derivation
+        derivation = _derivation(arm.chain, getattr(dynamics, "method", None))
+    except ImportError:
+        from armdyn.derive import derive
+        derivation = derive(arm.chain)
     again = time.perf_counter()
     c_source(derivation)
     out["codegen_s"] = time.perf_counter() - again
@@ -481,14 +499,17 @@ def _child(path: Path, base, tip, cache: Path, mode: str) -> dict:
 def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) -> dict:
     """URDF → compiled functions in a fresh process with the empty cache folder ``cache``.
 
-    Returns seconds of ``import armdyn``, ``load_urdf``, derivation, compilation
-    (code generation and the C compiler; ``codegen`` alone, measured again after),
-    the total from URDF to compiled functions (``load_urdf`` + ``dynamics()``), and
-    memory: peak resident set of the Python process (``ru_maxrss``, interpreter and
-    imports included; also after ``import armdyn`` and after ``load_urdf``) and of its
-    largest child process (the compiler's ``cc1``, or the forked Python image before
-    it execs, whichever is larger). The two overlap in time, so their sum bounds the
-    peak from above.
+    Returns seconds of ``import armdyn``, ``load_urdf`` (of which the import of the URDF
+    parser, yourdfpy, is also given apart), derivation, compilation (code generation and
+    the C compiler; ``codegen`` alone, measured again after), and the total from URDF to
+    compiled functions (``load_urdf`` + ``dynamics()``).
+
+    Memory, in MB: the peak resident set of the Python process (``VmHWM``: interpreter
+    and imports included; also after ``import armdyn`` and after ``load_urdf``), and
+    ``ru_maxrss`` of its largest child process (``RUSAGE_CHILDREN``), which is the
+    larger of the compiler's peak and the Python process's size when it started the
+    compiler (the kernel counts the memory a child is spawned from). The two overlap
+    in time, so their sum bounds the peak of derivation and compilation from above.
     """
     if cache.exists() and any(cache.iterdir()):
         raise ArmdynError(f"{cache}: the build cache must be empty")
@@ -496,10 +517,11 @@ def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) ->
     if child["from_cache"]:
         raise ArmdynError(f"{path}: the build came from a cache that should be empty")
     timings = child["timings"]
-    mb = 1 / 1024  # ru_maxrss is in KiB on Linux
+    mb = 1 / 1024  # VmHWM and ru_maxrss are in KiB
     build = {
         "import_armdyn_s": child["import_s"],
         "load_urdf_s": child["load_urdf_s"],
+        "urdf_parser_import_s": child["urdf_parser_import_s"],
         "derive_s": timings["derive"],
         "compile_s": timings["compile"],
         "codegen_s": child.get("codegen_s"),
@@ -508,8 +530,9 @@ def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) ->
         "process_wall_s": child["process_wall_s"],
         "backend": child["backend"],
         "memory": {
-            "method": "getrusage ru_maxrss of the build process (RUSAGE_SELF) and of its largest "
-                      "child (RUSAGE_CHILDREN: the C compiler)",
+            "method": "Python: VmHWM of the build process; compiler: getrusage RUSAGE_CHILDREN "
+                      "ru_maxrss (max of the compiler's peak and the Python process it was "
+                      "spawned from); bound: their sum",
             "python_after_import_mb": child["maxrss_imported_kb"] * mb,
             "python_after_load_urdf_mb": child["maxrss_loaded_kb"] * mb,
             "python_peak_mb": child["maxrss_self_kb"] * mb,
@@ -526,8 +549,10 @@ def measure_cached_load(path: Path, base: str | None, tip: str | None, cache: Pa
     """``load_urdf(...).dynamics()`` in a fresh process whose cache holds the model."""
     child = _child(path, base, tip, cache, "load")
     if not child["from_cache"]:
-        raise ArmdynError(f"{path}: the cached load rebuilt the model")
+        raise ArmdynError(f"{path}: the cached load rebuilt the model (did armdyn's source "
+                          "change since the build? its cache key includes the code version)")
     return {"import_armdyn_s": child["import_s"], "load_urdf_s": child["load_urdf_s"],
+            "urdf_parser_import_s": child["urdf_parser_import_s"],
             "dynamics_s": child["dynamics_s"],
             "total_s": child["load_urdf_s"] + child["dynamics_s"],
             "process_wall_s": child["process_wall_s"]}
@@ -592,7 +617,8 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         "name": spec.name, "source": str(spec.path), "robot": arm.chain.robot_name,
         "base": arm.chain.base, "tip": arm.chain.tip, "dof": arm.dof,
         "joint_names": list(arm.joint_names), "urdf_sha256": arm.urdf_sha256,
-        "backend": dynamics.backend, "build": build, "cached_load": cached,
+        "backend": dynamics.backend, "method": getattr(dynamics, "method", None),
+        "build": build, "cached_load": cached,
         "pinocchio_model_s": pinocchio_model_s, "per_call": per_call, "batched": batched,
         "build_target_s": spec.build_target_s,
     }
@@ -688,6 +714,16 @@ def default_models(folder: Path) -> list[ModelSpec]:
     ]
 
 
+def source_fingerprint() -> str:
+    """sha256 of armdyn's own source files: a run whose code changed midway is flagged."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
 def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Config(),
                     scaling: bool = True, progress=None) -> dict:
     """Benchmark ``models`` (default: :func:`default_models`) and the scaling chains.
@@ -698,6 +734,7 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
     from .validate import versions
 
     started = time.perf_counter()
+    source = source_fingerprint()
     folder = Path(tempfile.mkdtemp(prefix="armdyn-bench-urdf-"))
     try:
         if models is None:
@@ -728,6 +765,8 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
         "robots": robots,
         "scaling": scaled,
         "targets": [target for robot in robots for target in robot["targets"]],
+        "armdyn_source_sha256": source,
+        "source_changed_during_run": source_fingerprint() != source,
         "elapsed_s": time.perf_counter() - started,
     }
     return _jsonable(document)
@@ -779,6 +818,8 @@ def markdown(document: dict) -> str:
         "faster). Pinocchio is called from Python on its own coordinates.",
         "",
     ]
+    if document.get("source_changed_during_run"):
+        lines[1:1] = ["**armdyn's source changed during this run: figures may mix versions.**"]
     robots = document["robots"]
     if robots:
         sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]]
@@ -803,9 +844,10 @@ def markdown(document: dict) -> str:
                     + f" | {_us(rows[-1]['pinocchio_loop']['median_us'])} | "
                     f"{_number(ratio(rows[-1]['armdyn']['median_us'], pin))} |")
         lines += ["", "**Build** (fresh process, empty cache; seconds; memory in MB)", "",
-                  "| robot | n | load_urdf | derive | compile (codegen + cc) | URDF → compiled "
-                  "| cached load (import armdyn) | Python peak | compiler peak | "
-                  "Pinocchio model |", "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| robot | n | load_urdf (yourdfpy import) | derive | compile (codegen + cc) "
+                  "| URDF → compiled | cached load: load_urdf + dynamics (import armdyn) "
+                  "| Python peak | compiler peak | Pinocchio model |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         lines += [_build_row(robot) for robot in robots]
     scaling = document.get("scaling") or []
     if scaling:
@@ -855,9 +897,11 @@ def _build_row(robot: dict) -> str:
     compile_cell = f"{build['compile_s']:.2f}"
     if build.get("codegen_s") is not None:
         compile_cell += f" ({build['codegen_s']:.2f} + {build['c_compiler_s']:.2f})"
-    return (f"| {robot['name']} | {robot['dof']} | {build['load_urdf_s']:.2f} | "
+    return (f"| {robot['name']} | {robot['dof']} | {build['load_urdf_s']:.2f} "
+            f"({build['urdf_parser_import_s']:.2f}) | "
             f"{build['derive_s']:.3f} | {compile_cell} | {build['total_s']:.2f} | "
-            f"{cached['total_s']:.2f} ({cached['import_armdyn_s']:.2f}) | "
+            f"{cached['total_s']:.2f} = {cached['load_urdf_s']:.2f} + "
+            f"{cached['dynamics_s']:.3f} ({cached['import_armdyn_s']:.2f}) | "
             f"{memory['python_peak_mb']:.0f} | {memory['compiler_peak_mb']:.0f} | "
             f"{robot['pinocchio_model_s'] * 1e3:.1f} ms |")
 
@@ -962,11 +1006,13 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
             axis.set_ylabel("µs per state")
             axis.set_title(f"{robot['name']} ({robot['dof']} joints)")
             axis.grid(True, which="both", alpha=0.3)
-            axis.legend(fontsize=6, ncol=2)
         for axis in list(axes.flat)[len(robots):]:
             axis.set_visible(False)
-        figure.suptitle(f"Batched time per state against N\n{title}", fontsize=10)
-        figure.tight_layout()
+        handles, labels = axes.flat[0].get_legend_handles_labels()
+        figure.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+        figure.suptitle(f"Batched time per state against N (solid: armdyn, one call on N states;"
+                        f" dashed: Python loop over Pinocchio)\n{title}", fontsize=10)
+        figure.tight_layout(rect=(0, 0.1, 1, 1))
         path = folder / PLOT_FILES[1]
         figure.savefig(path, dpi=110)
         plt.close(figure)

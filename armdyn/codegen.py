@@ -14,8 +14,9 @@ import symengine as se
 
 from .derive import Derivation
 
-# The generated kernels. τ and forward dynamics are assembled from them
-# (τ = M ddq + C dq + g; ddq by Cholesky), so the large C kernel is compiled once.
+# The generated kernels (plus "tau" when the derivation organises τ itself, see
+# armdyn.fast). Otherwise τ = M ddq + C dq + g is assembled in C, and forward dynamics
+# is always assembled (Cholesky), so no large kernel is compiled twice.
 KERNELS = ("M", "g", "C")
 
 
@@ -79,11 +80,14 @@ class _Printer:
 def outputs(derivation: Derivation) -> dict[str, list]:
     """The expressions each kernel returns, flattened row-major."""
     n = derivation.chain.dof
-    return {
+    kernels = {
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
         "g": list(derivation.g),
         "C": [derivation.C[i][j] for i in range(n) for j in range(n)],
     }
+    if derivation.tau_direct is not None:
+        kernels["tau"] = list(derivation.tau_direct)
+    return kernels
 
 
 def needed_definitions(derivation: Derivation, expressions) -> list[tuple]:
@@ -217,15 +221,17 @@ def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "ar
         parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
                                         for line in header_comment.splitlines()) + "\n */")
     parts.append("#include <math.h>\n")
-    parts += [c_kernel(derivation, kernel, prefix) for kernel in KERNELS]
-    parts.append(_C_ASSEMBLY.replace("@N@", str(derivation.chain.dof))
-                 .replace("armdyn_", prefix))
+    kernels = outputs(derivation)
+    parts += [c_kernel(derivation, kernel, prefix) for kernel in kernels]
+    n = str(derivation.chain.dof)
+    if "tau" not in kernels:
+        parts.append(_C_TAU.replace("@N@", n).replace("armdyn_", prefix))
+    parts.append(_C_DDQ.replace("@N@", n).replace("armdyn_", prefix))
     return "\n".join(parts)
 
 
-# τ and forward dynamics from the kernels. ddq = M⁻¹ (tau − C dq − g) by Cholesky of
-# the symmetric positive-definite M; returns 0, or 1 when M is not positive definite.
-_C_ASSEMBLY = """\
+# τ assembled from the kernels when the derivation has no τ of its own.
+_C_TAU = """\
 void armdyn_tau(const double *q, const double *dq, const double *ddq, double *out) {
     enum { n = @N@ };
     double m[n * n], c[n * n], g[n];
@@ -238,18 +244,19 @@ void armdyn_tau(const double *q, const double *dq, const double *ddq, double *ou
         out[i] = s;
     }
 }
+"""
 
+# Forward dynamics ddq = M⁻¹ (tau − b) with the bias b = C dq + g = τ(q, dq, 0), by
+# Cholesky of the symmetric positive-definite M; returns 0, or 1 when M is not
+# positive definite.
+_C_DDQ = """\
 int armdyn_ddq(const double *q, const double *dq, const double *tau, double *out) {
     enum { n = @N@ };
-    double m[n * n], c[n * n], rhs[n];
-    armdyn_M(q, dq, tau, m);
-    armdyn_C(q, dq, tau, c);
-    armdyn_g(q, dq, tau, rhs);
-    for (int i = 0; i < n; ++i) {
-        double s = tau[i] - rhs[i];
-        for (int j = 0; j < n; ++j) s -= c[i * n + j] * dq[j];
-        rhs[i] = s;
-    }
+    double m[n * n], rhs[n], zero[n];
+    for (int i = 0; i < n; ++i) zero[i] = 0.0;
+    armdyn_M(q, dq, zero, m);
+    armdyn_tau(q, dq, zero, rhs);
+    for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i];
     /* In-place Cholesky M = L L^T (lower triangle). */
     for (int j = 0; j < n; ++j) {
         double d = m[j * n + j];

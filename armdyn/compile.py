@@ -41,13 +41,14 @@ from .chain import Chain
 from .errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "1"
+CODEGEN_VERSION = "2"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno")
 BACKENDS = ("c", "numpy")
+METHODS = ("fast", "christoffel")
 
 
 def cache_dir() -> Path | None:
@@ -105,8 +106,10 @@ class Dynamics:
         from_cache: whether the compiled model came from the disk cache.
     """
 
-    def __init__(self, chain: Chain, backend: str, kernels, timings: dict, from_cache: bool):
+    def __init__(self, chain: Chain, backend: str, kernels, timings: dict, from_cache: bool,
+                 method: str = "fast"):
         self.chain = chain
+        self.method = method
         self.joint_names = chain.joint_names
         self.dof = chain.dof
         self.backend = backend
@@ -204,7 +207,8 @@ class Dynamics:
         return self._symbolic
 
     def __repr__(self) -> str:
-        return f"Dynamics({self.chain.robot_name!r}, {self.dof} dof, backend={self.backend!r})"
+        return (f"Dynamics({self.chain.robot_name!r}, {self.dof} dof, backend={self.backend!r}, "
+                f"method={self.method!r})")
 
 
 # --------------------------------------------------------------------------- backends
@@ -216,7 +220,8 @@ class _NumpyKernels:
     def __init__(self, source: str, dof: int):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C")}
+        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
+                          if name in namespace}
         self.dof = dof
 
     def _kernel(self, name, q, dq, ddq):
@@ -225,6 +230,15 @@ class _NumpyKernels:
         states = q.shape[0]
         return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (states,)) for c in columns],
                         axis=-1)
+
+    def _tau(self, q, dq, ddq):
+        if "tau" in self.functions:
+            return self._kernel("tau", q, dq, ddq)
+        states, n = q.shape
+        M = self._kernel("M", q, dq, ddq).reshape(states, n, n)
+        C = self._kernel("C", q, dq, ddq).reshape(states, n, n)
+        return (np.einsum("sij,sj->si", M, ddq) + np.einsum("sij,sj->si", C, dq)
+                + self._kernel("g", q, dq, ddq))
 
     def run(self, name, q, dq, ddq, out):
         n = self.dof
@@ -240,15 +254,13 @@ class _NumpyKernels:
         elif name == "g":
             result = self._kernel("g", q2, dq2, ddq2)
         else:
-            M = self._kernel("M", q2, dq2, ddq2).reshape(states, n, n)
-            Cdq = np.einsum("sij,sj->si", self._kernel("C", q2, dq2, ddq2).reshape(states, n, n),
-                            dq2)
-            g = self._kernel("g", q2, dq2, ddq2)
             if name == "tau":
-                result = np.einsum("sij,sj->si", M, ddq2) + Cdq + g
+                result = self._tau(q2, dq2, ddq2)
             else:
+                M = self._kernel("M", q2, dq2, ddq2).reshape(states, n, n)
+                bias = self._tau(q2, dq2, np.zeros_like(q2))
                 try:
-                    result = np.linalg.solve(M, (ddq2 - Cdq - g)[..., None])[..., 0]
+                    result = np.linalg.solve(M, (ddq2 - bias)[..., None])[..., 0]
                 except np.linalg.LinAlgError:
                     return -1
         out[...] = result.reshape(out.shape)
@@ -398,8 +410,27 @@ class _Progress:
 _loaded: dict[str, object] = {}  # in-process: fingerprint+backend -> kernels
 
 
-def compile_dynamics(arm_or_chain, backend: str | None = None) -> Dynamics:
-    """Derive (or load from the cache) and compile the dynamics of an arm or chain."""
+def _derivation(chain: Chain, method: str):
+    if method == "fast":
+        from .fast import derive_fast
+
+        return derive_fast(chain)
+    from .derive import derive
+
+    return derive(chain)
+
+
+def compile_dynamics(arm_or_chain, backend: str | None = None,
+                     method: str = "fast") -> Dynamics:
+    """Derive (or load from the cache) and compile the dynamics of an arm or chain.
+
+    Args:
+        backend: ``"c"``, ``"numpy"``, or None for C when a compiler is found.
+        method: ``"fast"`` (default: M and g by the design's eqs. 2 and 16, the Christoffel
+            C and τ organised through the Jacobians' time derivatives, :mod:`armdyn.fast`)
+            or ``"christoffel"`` (C summed from Christoffel symbols of ∂M/∂q, eqs. 13-14,
+            and τ = M ddq + C dq + g, as the design document writes it; slower).
+    """
     chain = arm_or_chain if isinstance(arm_or_chain, Chain) else arm_or_chain.chain
     if backend is None:
         backend = "c" if find_c_compiler() else "numpy"
@@ -408,28 +439,31 @@ def compile_dynamics(arm_or_chain, backend: str | None = None) -> Dynamics:
                           "which is much slower per call", ArmdynWarning, stacklevel=3)
     if backend not in BACKENDS:
         raise ArmdynError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    if method not in METHODS:
+        raise ArmdynError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
     compiler = find_c_compiler() if backend == "c" else None
     if backend == "c" and compiler is None:
         raise ArmdynError("backend 'c' needs a C compiler: set CC or install gcc")
 
-    key = hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{__version__}|{CODEGEN_VERSION}|"
+    key = hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|"
+                         f"{CODEGEN_VERSION}|"
                          f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}".encode()
                          ).hexdigest()
     if key in _loaded:
-        return Dynamics(chain, backend, _loaded[key], {"derive": 0.0, "compile": 0.0}, True)
+        return Dynamics(chain, backend, _loaded[key], {"derive": 0.0, "compile": 0.0}, True,
+                        method)
     root = cache_dir()
     if root is not None:
         kernels = _from_cache(root / key, key, backend, chain.dof)
         if kernels is not None:
             _loaded[key] = kernels
-            return Dynamics(chain, backend, kernels, {"derive": 0.0, "compile": 0.0}, True)
-
-    from .derive import derive
+            return Dynamics(chain, backend, kernels, {"derive": 0.0, "compile": 0.0}, True,
+                            method)
 
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:
         start = time.perf_counter()
-        derivation = derive(chain)
+        derivation = _derivation(chain, method)
         derived = time.perf_counter()
         progress.set("generating and compiling code" if backend == "c" else "generating code")
         with tempfile.TemporaryDirectory(prefix="armdyn-build-",
@@ -443,7 +477,7 @@ def compile_dynamics(arm_or_chain, backend: str | None = None) -> Dynamics:
     finally:
         progress.close()
     _loaded[key] = kernels
-    return Dynamics(chain, backend, kernels, timings, False)
+    return Dynamics(chain, backend, kernels, timings, False, method)
 
 
 def _module_name(key: str) -> str:

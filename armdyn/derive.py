@@ -165,19 +165,60 @@ class Derivation:
     g: list
     Cdq: list
     cos_sin: dict = field(default_factory=dict)
+    # τ organised on its own (armdyn.fast); None: assembled as M ddq + C dq + g.
+    tau_direct: list | None = None
+    method: str = "christoffel"
 
     @property
     def tau(self) -> list:
         """τ = M ddq + C dq + g as expressions of program symbols."""
+        if self.tau_direct is not None:
+            return self.tau_direct
         n = self.chain.dof
         return [sum((self.M[i][j] * self.ddq[j] for j in range(n)), se.Integer(0))
                 + self.Cdq[i] + self.g[i] for i in range(n)]
 
 
-def derive(chain: Chain) -> Derivation:
-    """Derive M(q), the Christoffel C(q, dq) and g(q) of a chain (see the module docstring)."""
+@dataclass
+class Kinematics:
+    """World-frame kinematics of every body as program symbols (eqs. 3-11).
+
+    Attributes:
+        q, dq, ddq: input symbols; cos_sin: {i: (cos q_i, sin q_i) symbols} of revolute joints.
+        axes[i]: world axis z_i of joint i; origins[i]: world position o_i of joint i;
+        positions[i]: origin p_i of body i's frame (o_i, or o_i + z_i q_i for prismatic);
+        coms[i]: centre of mass c_i; world_inertias[i][a][b] (a <= b): R_i I_i R_iᵀ;
+        linear[i][j], angular[i][j]: column j of J_v_i and J_w_i;
+        inertia_below(j, a, b): entry (a, b) of Σ_{i ≥ j} R_i I_i R_iᵀ.
+    """
+
+    q: list
+    dq: list
+    ddq: list
+    cos_sin: dict
+    axes: list
+    origins: list
+    positions: list
+    coms: list
+    world_inertias: list
+    linear: list
+    angular: list
+    suffix_inertias: list
+
+    def inertia_below(self, j, a, b):
+        return self.suffix_inertias[j][min(a, b)][max(a, b)]
+
+    def world_inertia(self, i, a, b):
+        return self.world_inertias[i][min(a, b)][max(a, b)]
+
+
+def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics:
+    """Forward kinematics (eqs. 3-8) and Jacobians (eqs. 9, 11) as named symbols.
+
+    With ``track`` every symbol carries its derivatives ∂/∂q (needed for C by Christoffel
+    symbols); without, the program is plain straight-line code.
+    """
     n = chain.dof
-    program = Program(n)
     q, dq, ddq, cos_sin = [], [], [], {}
     for i, joint in enumerate(chain.joints):
         q_i = se.Symbol(f"q{i + 1}")
@@ -195,12 +236,12 @@ def derive(chain: Chain) -> Derivation:
         ddq.append(se.Symbol(f"ddq{i + 1}"))
 
     def let_all(values):
-        return [program.let(v) for v in values]
+        return [program.let(v, track=track) for v in values]
 
     # Forward kinematics (eqs. 3-8): world rotation R and origin p of each body frame.
     rotation = _matrix(chain.base_rotation)
     position = _vector(chain.base_translation)
-    axes, origins, coms, world_inertias = [], [], [], []
+    axes, origins, positions, coms, world_inertias = [], [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         joint_rotation = _matmul(rotation, _matrix(joint.origin_rotation))
         origin = let_all(v + p for v, p in zip(_matvec(rotation, _vector(joint.origin_translation)),
@@ -218,10 +259,11 @@ def derive(chain: Chain) -> Derivation:
         com = let_all(p + v for p, v in zip(position, _matvec(rotation, _vector(body.inertia.com))))
         inertia = _matrix(body.inertia.inertia)
         rotated = _matmul(_matmul(rotation, inertia), [list(r) for r in zip(*rotation)])
-        world_inertias.append([[program.let(rotated[a][b]) if a <= b else None
+        world_inertias.append([[program.let(rotated[a][b], track=track) if a <= b else None
                                 for b in range(3)] for a in range(3)])
         axes.append(axis)
         origins.append(origin)
+        positions.append(position)
         coms.append(com)
 
     # Σ_{i ≥ j} R_i I_i R_iᵀ: the rotational term of eq. 2 summed over bodies is linear in the
@@ -230,12 +272,10 @@ def derive(chain: Chain) -> Derivation:
     running = None
     for i in range(n - 1, -1, -1):
         running = [[None if a > b else (world_inertias[i][a][b] if running is None
-                                        else program.let(running[a][b] + world_inertias[i][a][b]))
+                                        else program.let(running[a][b] + world_inertias[i][a][b],
+                                                         track=track))
                     for b in range(3)] for a in range(3)]
         suffix[i] = running
-
-    def inertia_below(j, a, b):
-        return suffix[j][min(a, b)][max(a, b)]
 
     # Jacobians (eqs. 9, 11). J_v_i column j = ∂c_i/∂q_j, written in its closed form
     # z_j × (c_i − o_j) (revolute) or z_j (prismatic) so that M needs first derivatives only.
@@ -257,25 +297,21 @@ def derive(chain: Chain) -> Derivation:
                 columns_w.append([zero] * 3)
         linear.append(columns_v)
         angular.append(columns_w)
+    return Kinematics(q, dq, ddq, cos_sin, axes, origins, positions, coms, world_inertias,
+                      linear, angular, suffix)
 
-    # Mass matrix (eq. 2), upper triangle, then mirrored.
-    M = [[zero] * n for _ in range(n)]
-    for a in range(n):
-        for b in range(a, n):
-            last = max(a, b)
-            total = zero
-            for i in range(last, n):
-                mass = _constant(chain.bodies[i].inertia.mass)
-                total += mass * _dot(linear[i][a], linear[i][b])
-            wa, wb = angular[last][a], angular[last][b]
-            total += sum((wa[r] * inertia_below(last, r, c) * wb[c]
-                          for r in range(3) for c in range(3)), zero)
-            M[a][b] = M[b][a] = program.let(total)
 
-    # Gravity (eq. 16).
-    gravity = _vector(chain.gravity)
-    g = [program.let(-sum((_constant(chain.bodies[k].inertia.mass) * _dot(linear[k][i], gravity)
-                          for k in range(n)), zero), track=False) for i in range(n)]
+def derive(chain: Chain) -> Derivation:
+    """Derive M(q), the Christoffel C(q, dq) and g(q) of a chain (see the module docstring)."""
+    n = chain.dof
+    program = Program(n)
+    kin = kinematics(chain, program, track=True)
+    q, dq, ddq, cos_sin = kin.q, kin.dq, kin.ddq, kin.cos_sin
+    linear, angular, inertia_below = kin.linear, kin.angular, kin.inertia_below
+    zero = se.Integer(0)
+
+    M = mass_matrix(chain, program, kin, track=True)
+    g = gravity(chain, program, kin)
 
     # Christoffel symbols (eqs. 13-14, corrected): C_ij = Σ_k c_ijk dq_k.
     def dM(i, j, k):
@@ -292,3 +328,29 @@ def derive(chain: Chain) -> Derivation:
     Cdq = [program.let(sum((C[i][j] * dq[j] for j in range(n)), zero), track=False)
            for i in range(n)]
     return Derivation(chain, program, q, dq, ddq, M, C, g, Cdq, cos_sin)
+
+
+def mass_matrix(chain: Chain, program: Program, kin: Kinematics, track: bool) -> list:
+    """M = Σ m_i J_v_iᵀ J_v_i + J_w_iᵀ R_i I_i R_iᵀ J_w_i (eq. 2), as program symbols."""
+    n, zero = chain.dof, se.Integer(0)
+    M = [[zero] * n for _ in range(n)]
+    for a in range(n):
+        for b in range(a, n):
+            last = max(a, b)
+            total = zero
+            for i in range(last, n):
+                mass = _constant(chain.bodies[i].inertia.mass)
+                total += mass * _dot(kin.linear[i][a], kin.linear[i][b])
+            wa, wb = kin.angular[last][a], kin.angular[last][b]
+            total += sum((wa[r] * kin.inertia_below(last, r, c) * wb[c]
+                          for r in range(3) for c in range(3)), zero)
+            M[a][b] = M[b][a] = program.let(total, track=track)
+    return M
+
+
+def gravity(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """g_i = −Σ_k (column i of J_v_k)ᵀ m_k g0 (eq. 16)."""
+    g0 = _vector(chain.gravity)
+    return [program.let(-sum((_constant(chain.bodies[k].inertia.mass) * _dot(kin.linear[k][i], g0)
+                              for k in range(chain.dof)), se.Integer(0)), track=False)
+            for i in range(chain.dof)]

@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     if code == 0 and args.readme:
         table = Path(args.markdown).read_text()
         text = README.read_text()
-        pattern = re.compile(re.escape(START) + ".*?" + re.escape(END), re.S)
+        pattern = re.compile(re.escape(START) + ".*?" + re.escape(END), re.DOTALL)
         if not pattern.search(text):
             print(f"{README}: no {START} ... {END} section to replace", file=sys.stderr)
             return 1

@@ -99,11 +99,13 @@ def test_cache_round_trip(private_cache, monkeypatch):
     assert len(entries) == 1 and (entries[0] / "meta.json").exists()
     monkeypatch.setattr(compile_module, "_loaded", {})
     from armdyn import derive as derive_module
+    from armdyn import fast as fast_module
 
     def fail(chain):
         raise AssertionError("derived again despite the cache")
 
     monkeypatch.setattr(derive_module, "derive", fail)
+    monkeypatch.setattr(fast_module, "derive_fast", fail)
     second = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
     assert second.from_cache
     q = np.array([0.3, 0.2])

@@ -187,3 +187,24 @@ def test_gravity_is_pinocchios_default():
     import pinocchio
 
     assert np.array_equal(arm_of("ur5").chain.gravity, pinocchio.Model().gravity.linear)
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS + ("xarm7", "double_pendulum_continuous"))
+def test_fast_organisation_equals_christoffel(name):
+    """armdyn.fast's C (Jacobian derivatives) and τ (d'Alembert on the Jacobians) equal the
+    design document's Christoffel C and M ddq + C dq + g, entry by entry."""
+    arm = arm_of(name)
+    fast = dynamics_of(name)
+    reference = arm.dynamics(method="christoffel")
+    assert (fast.method, reference.method) == ("fast", "christoffel")
+    q, dq, ddq = random_states(arm, 20, seed=6)
+    # Round-off is relative to the size of the terms that cancel, ~ M dq²: use that scale
+    # (the pendulum's C is exactly zero).
+    M = reference.M(q)
+    scale = np.abs(M).max() * max(1.0, np.abs(dq).max()) ** 2
+    np.testing.assert_allclose(fast.C(q, dq), reference.C(q, dq), rtol=0,
+                               atol=EXACT_RTOL * scale, err_msg=name)
+    tau = reference.tau(q, dq, ddq)
+    np.testing.assert_allclose(fast.tau(q, dq, ddq), tau, rtol=0,
+                               atol=EXACT_RTOL * max(np.abs(tau).max(), scale), err_msg=name)
+    np.testing.assert_allclose(fast.M(q), M, rtol=0, atol=EXACT_RTOL * np.abs(M).max())

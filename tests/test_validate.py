@@ -132,3 +132,11 @@ def test_junit_report_lists_each_quantity():
     failed = [case.get("name").split(" ")[0] for case in cases
               if case.find("failure") is not None]
     assert "M" in failed and root.get("failures") == str(len(failed))
+
+
+@pytest.mark.parametrize("name", ["design_arm", "panda"])
+def test_christoffel_method_matches_pinocchio(name):
+    """The design document's own organisation (Christoffel sums) also matches Pinocchio."""
+    arm = arm_of(name)
+    report = validate(arm, samples=SAMPLES, dynamics=arm.dynamics(method="christoffel"))
+    assert report.passed, report.table()
