@@ -714,6 +714,19 @@ def default_models(folder: Path) -> list[ModelSpec]:
     ]
 
 
+def _git_revision() -> str | None:
+    """``HEAD`` of the checkout armdyn runs from (``+dirty`` with local changes), if any."""
+    folder = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(folder), "status", "--porcelain", "--",
+                                "armdyn"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+dirty" if dirty.strip() else "")
+
+
 def source_fingerprint() -> str:
     """sha256 of armdyn's own source files: a run whose code changed midway is flagged."""
     import hashlib
@@ -765,6 +778,7 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
         "robots": robots,
         "scaling": scaled,
         "targets": [target for robot in robots for target in robot["targets"]],
+        "armdyn_git": _git_revision(),
         "armdyn_source_sha256": source,
         "source_changed_during_run": source_fingerprint() != source,
         "elapsed_s": time.perf_counter() - started,
@@ -809,7 +823,7 @@ def markdown(document: dict) -> str:
     """The results as markdown tables (per call, batched, build, scaling, targets)."""
     machine, versions = document["machine"], document["versions"]
     lines = [
-        f"armdyn {versions.get('armdyn', __version__)} vs Pinocchio "
+        f"armdyn {versions.get('armdyn', __version__)}{_revision_note(document)} vs Pinocchio "
         f"{versions.get('pinocchio', '?')} ({document['mode']} run, {document['created']}): "
         f"{machine['cpu']}, {machine['cores']} cores, Python {machine['python']}, "
         f"NumPy {versions.get('numpy', '?')}, SymEngine {versions.get('symengine', '?')}, "
@@ -885,6 +899,13 @@ def markdown(document: dict) -> str:
                 f"{_number(target['ratio_to_target'])} | "
                 f"{'met' if target['met'] else '**missed**'} |")
     return "\n".join(lines) + "\n"
+
+
+def _revision_note(document: dict) -> str:
+    revision = document.get("armdyn_git")
+    if not revision:
+        return ""
+    return f" (git {revision[:10]}{'+dirty' if revision.endswith('+dirty') else ''})"
 
 
 def _kernel_cell(call: dict) -> str:

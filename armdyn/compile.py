@@ -41,12 +41,12 @@ from .chain import Chain
 from .errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "2"
+CODEGEN_VERSION = "3"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
-C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno")
+C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno", "-pthread")
 BACKENDS = ("c", "numpy")
 METHODS = ("fast", "christoffel")
 
@@ -156,17 +156,12 @@ class Dynamics:
         raise InputError(f"non-finite input at state {state}")
 
     def _run(self, kernel: str, shape: tuple, names: tuple, *values):
-        # Fast path for the common call (one float64 state per argument): no conversions.
-        if all(type(v) is np.ndarray and v.shape == self._single and v.dtype == np.float64
-               and v.flags.c_contiguous for v in values):
-            out = np.empty(shape)
-            padded = values + (values[0],) * (3 - len(values))
-            if self._kernels.run(kernel, padded[0], padded[1], padded[2], out) == 0:
-                return out
+        """The checked path: any array-like input, with errors that say what is wrong."""
         (checked, batch) = self._states(**dict(zip(names, values)))
         out = np.empty(batch + shape)
-        padded = checked + [checked[0]] * (3 - len(checked))
-        code = self._kernels.run(kernel, padded[0], padded[1], padded[2], out)
+        code = getattr(self._kernels, kernel)(*checked, out)
+        if code is None:  # pragma: no cover - _states made the buffers right
+            raise ArmdynError(f"internal error: kernel {kernel} refused checked buffers")
         if code > 0:
             self._fail_non_finite(list(names), checked, code - 1)
         if code < 0:
@@ -175,25 +170,50 @@ class Dynamics:
         return out
 
     # -- the dynamics ----------------------------------------------------------------------
+    # Each method first tries the kernel directly on a 1-D float64 array (the kernel checks
+    # sizes and dtype itself and answers 0 only when all is right), so that a single call
+    # costs little more than the arithmetic; anything else takes the checked path.
 
     def M(self, q):
         """Mass matrix, shape (n, n) or (N, n, n), kg·m² (revolute) / kg (prismatic)."""
+        if type(q) is np.ndarray and q.ndim == 1:
+            out = np.empty(self._square)
+            if self._kernels.M(q, out) == 0:
+                return out
         return self._run("M", self._square, ("q",), q)
 
     def C(self, q, dq):
         """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""
+        if type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1:
+            out = np.empty(self._square)
+            if self._kernels.C(q, dq, out) == 0:
+                return out
         return self._run("C", self._square, ("q", "dq"), q, dq)
 
     def g(self, q):
         """Generalised gravity, shape (n,) or (N, n), N·m or N."""
+        if type(q) is np.ndarray and q.ndim == 1:
+            out = np.empty(self._single)
+            if self._kernels.g(q, out) == 0:
+                return out
         return self._run("g", self._single, ("q",), q)
 
     def tau(self, q, dq, ddq):
         """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
+        if (type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1
+                and type(ddq) is np.ndarray and ddq.ndim == 1):
+            out = np.empty(self._single)
+            if self._kernels.tau(q, dq, ddq, out) == 0:
+                return out
         return self._run("tau", self._single, ("q", "dq", "ddq"), q, dq, ddq)
 
     def ddq(self, q, dq, tau):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n)."""
+        if (type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1
+                and type(tau) is np.ndarray and tau.ndim == 1):
+            out = np.empty(self._single)
+            if self._kernels.ddq(q, dq, tau, out) == 0:
+                return out
         return self._run("ddq", self._single, ("q", "dq", "tau"), q, dq, tau)
 
     @property
@@ -240,116 +260,195 @@ class _NumpyKernels:
         return (np.einsum("sij,sj->si", M, ddq) + np.einsum("sij,sj->si", C, dq)
                 + self._kernel("g", q, dq, ddq))
 
-    def run(self, name, q, dq, ddq, out):
+    def _call(self, name, inputs, out):
         n = self.dof
-        q2, dq2, ddq2 = (np.atleast_2d(a) for a in (q, dq, ddq))
-        used = {"M": (q2,), "g": (q2,), "C": (q2, dq2), "tau": (q2, dq2, ddq2),
-                "ddq": (q2, dq2, ddq2)}[name]
-        finite = np.all(np.isfinite(np.stack(used)), axis=(0, 2))
+        if any(a.dtype != np.float64 or a.shape[-1:] != (n,) or a.shape != inputs[0].shape
+               for a in inputs):
+            return None
+        arrays = [np.atleast_2d(a) for a in inputs]
+        finite = np.all(np.isfinite(np.stack(arrays)), axis=(0, 2))
         if not finite.all():
             return int(np.argmin(finite)) + 1
+        q2 = arrays[0]
+        dq2 = arrays[1] if len(arrays) > 1 else q2
+        ddq2 = arrays[2] if len(arrays) > 2 else q2
         states = q2.shape[0]
         if name in ("M", "C"):
             result = self._kernel(name, q2, dq2, ddq2).reshape(states, n, n)
         elif name == "g":
             result = self._kernel("g", q2, dq2, ddq2)
+        elif name == "tau":
+            result = self._tau(q2, dq2, ddq2)
         else:
-            if name == "tau":
-                result = self._tau(q2, dq2, ddq2)
-            else:
-                M = self._kernel("M", q2, dq2, ddq2).reshape(states, n, n)
-                bias = self._tau(q2, dq2, np.zeros_like(q2))
-                try:
-                    result = np.linalg.solve(M, (ddq2 - bias)[..., None])[..., 0]
-                except np.linalg.LinAlgError:
-                    return -1
+            M = self._kernel("M", q2, dq2, ddq2).reshape(states, n, n)
+            bias = self._tau(q2, dq2, np.zeros_like(q2))
+            try:
+                result = np.linalg.solve(M, (ddq2 - bias)[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                return -1
+        if out.size != result.size:
+            return None
         out[...] = result.reshape(out.shape)
         return 0
+
+    def M(self, q, out):
+        return self._call("M", (q,), out)
+
+    def g(self, q, out):
+        return self._call("g", (q,), out)
+
+    def C(self, q, dq, out):
+        return self._call("C", (q, dq), out)
+
+    def tau(self, q, dq, ddq, out):
+        return self._call("tau", (q, dq, ddq), out)
+
+    def ddq(self, q, dq, tau, out):
+        return self._call("ddq", (q, dq, tau), out)
 
 
 _C_WRAPPER = r"""
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <pthread.h>
 #include <string.h>
 
 enum { DOF = @N@ };
-typedef void (*kernel_fn)(const double *, const double *, const double *, double *);
-typedef int (*solver_fn)(const double *, const double *, const double *, double *);
+/* Batches of at least this many states are split over threads. */
+enum { PARALLEL_MIN = 256, MAX_THREADS = 64 };
+static int threads = 1;
 
-static int tau_adapter(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_tau(q, dq, ddq, out);
-    return 0;
-}
-static int M_adapter(const double *q, const double *dq, const double *ddq, double *out) {
+typedef int (*kernel_fn)(const double *, const double *, const double *, double *);
+
+static int M_k(const double *q, const double *dq, const double *ddq, double *out) {
     armdyn_M(q, dq, ddq, out); return 0;
 }
-static int g_adapter(const double *q, const double *dq, const double *ddq, double *out) {
+static int g_k(const double *q, const double *dq, const double *ddq, double *out) {
     armdyn_g(q, dq, ddq, out); return 0;
 }
-static int C_adapter(const double *q, const double *dq, const double *ddq, double *out) {
+static int C_k(const double *q, const double *dq, const double *ddq, double *out) {
     armdyn_C(q, dq, ddq, out); return 0;
 }
-
-/* run(kernel, q, dq, ddq, out) -> 0 ok; 1 + s: state s has a non-finite input;
-   -(1 + s): M not positive definite at state s. */
-static PyObject *run(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    (void)self;
-    if (nargs != 5) { PyErr_SetString(PyExc_TypeError, "run(kernel, q, dq, ddq, out)"); return NULL; }
-    const char *name = PyUnicode_AsUTF8(args[0]);
-    if (!name) return NULL;
-    solver_fn fn; Py_ssize_t width; int inputs;
-    if (!strcmp(name, "M")) { fn = M_adapter; width = DOF * DOF; inputs = 1; }
-    else if (!strcmp(name, "g")) { fn = g_adapter; width = DOF; inputs = 1; }
-    else if (!strcmp(name, "C")) { fn = C_adapter; width = DOF * DOF; inputs = 2; }
-    else if (!strcmp(name, "tau")) { fn = tau_adapter; width = DOF; inputs = 3; }
-    else if (!strcmp(name, "ddq")) { fn = armdyn_ddq; width = DOF; inputs = 3; }
-    else { PyErr_Format(PyExc_ValueError, "unknown kernel %s", name); return NULL; }
-    Py_buffer b[4];
-    int got = 0;
-    long long code = 0;
-    PyObject *result = NULL;
-    for (; got < 4; ++got) {
-        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got == 3 ? PyBUF_WRITABLE : 0);
-        if (PyObject_GetBuffer(args[got + 1], &b[got], flags) < 0) goto done;
-        if (b[got].itemsize != 8 || !b[got].format || strcmp(b[got].format, "d")) {
-            ++got;
-            PyErr_SetString(PyExc_TypeError, "float64 buffers expected");
-            goto done;
-        }
-    }
-    Py_ssize_t states = b[0].len / (8 * DOF);
-    if (b[0].len != states * 8 * DOF || b[1].len != b[0].len || b[2].len != b[0].len
-        || b[3].len != states * 8 * width) {
-        PyErr_SetString(PyExc_ValueError, "buffer sizes do not match");
-        goto done;
-    }
-    const double *q = b[0].buf, *dq = b[1].buf, *ddq = b[2].buf;
-    double *out = b[3].buf;
-    Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t s = 0; s < states && code == 0; ++s) {
-        for (int i = 0; i < DOF; ++i) {
-            if (!isfinite(q[s * DOF + i]) || (inputs > 1 && !isfinite(dq[s * DOF + i]))
-                || (inputs > 2 && !isfinite(ddq[s * DOF + i]))) {
-                code = 1 + s;
-                break;
-            }
-        }
-        if (code) break;
-        if (fn(q + s * DOF, dq + s * DOF, ddq + s * DOF, out + s * width)) code = -(1 + s);
-    }
-    Py_END_ALLOW_THREADS
-    result = PyLong_FromLongLong(code);
-done:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&b[i]);
-    return result;
+static int tau_k(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_tau(q, dq, ddq, out); return 0;
 }
 
+typedef struct {
+    kernel_fn fn;
+    int inputs;
+    Py_ssize_t width, begin, end;
+    const double *in[3];
+    double *out;
+    long long code; /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
+} job_t;
+
+static void *work(void *arg) {
+    job_t *job = arg;
+    for (Py_ssize_t s = job->begin; s < job->end; ++s) {
+        for (int a = 0; a < job->inputs; ++a)
+            for (int i = 0; i < DOF; ++i)
+                if (!isfinite(job->in[a][s * DOF + i])) { job->code = 1 + s; return NULL; }
+        const double *q = job->in[0] + s * DOF;
+        const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
+        const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
+        if (job->fn(q, dq, ddq, job->out + s * job->width)) { job->code = -(1 + s); return NULL; }
+    }
+    return NULL;
+}
+
+/* kernel(in..., out) -> 0 ok; 1 + s: non-finite input at state s; -(1 + s): M not
+   positive definite at state s; None: the buffers are not float64, C-contiguous, of
+   matching sizes (the caller then checks them itself and says what is wrong). */
+static PyObject *call(kernel_fn fn, int inputs, Py_ssize_t width, PyObject *const *args,
+                      Py_ssize_t nargs) {
+    if (nargs != inputs + 1) {
+        PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
+        return NULL;
+    }
+    Py_buffer b[4];
+    int got = 0, ok = 1;
+    for (; got <= inputs; ++got) {
+        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got == inputs ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(args[got], &b[got], flags) < 0) { PyErr_Clear(); ok = 0; break; }
+        if (b[got].itemsize != 8 || !b[got].format || strcmp(b[got].format, "d")) {
+            ++got; ok = 0; break;
+        }
+    }
+    Py_ssize_t states = ok ? b[0].len / (8 * DOF) : 0;
+    if (ok) {
+        if (b[0].len != states * 8 * DOF || b[inputs].len != states * 8 * width) ok = 0;
+        for (int a = 1; a < inputs; ++a) if (b[a].len != b[0].len) ok = 0;
+    }
+    long long code = 0;
+    if (ok) {
+        int count = states >= PARALLEL_MIN ? threads : 1;
+        if (count > states) count = (int)states;
+        if (count < 1) count = 1;
+        job_t jobs[MAX_THREADS];
+        pthread_t ids[MAX_THREADS];
+        int started[MAX_THREADS] = {0};
+        Py_BEGIN_ALLOW_THREADS
+        for (int t = 0; t < count; ++t) {
+            job_t *job = &jobs[t];
+            job->fn = fn; job->inputs = inputs; job->width = width; job->code = 0;
+            job->begin = states * t / count; job->end = states * (t + 1) / count;
+            for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
+            job->out = b[inputs].buf;
+            if (t > 0) started[t] = pthread_create(&ids[t], NULL, work, job) == 0;
+        }
+        for (int t = 1; t < count; ++t) if (!started[t]) work(&jobs[t]);
+        work(&jobs[0]);
+        for (int t = 1; t < count; ++t) if (started[t]) pthread_join(ids[t], NULL);
+        Py_END_ALLOW_THREADS
+        /* Report the failure at the earliest state (chunks are in order). */
+        for (int t = 0; t < count && !code; ++t) code = jobs[t].code;
+    }
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&b[i]);
+    if (!ok) Py_RETURN_NONE;
+    return PyLong_FromLongLong(code);
+}
+
+static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(M_k, 1, DOF * DOF, args, n);
+}
+static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(g_k, 1, DOF, args, n);
+}
+static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(C_k, 2, DOF * DOF, args, n);
+}
+static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(tau_k, 3, DOF, args, n);
+}
+static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_ddq, 3, DOF, args, n);
+}
+static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
+    (void)self;
+    long value = PyLong_AsLong(arg);
+    if (value == -1 && PyErr_Occurred()) return NULL;
+    threads = value < 1 ? 1 : value > MAX_THREADS ? MAX_THREADS : (int)value;
+    Py_RETURN_NONE;
+}
+
+#define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
 static PyMethodDef methods[] = {
-    {"run", (PyCFunction)(void (*)(void))run, METH_FASTCALL, "run(kernel, q, dq, ddq, out)"},
+    FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
+    FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
+    {"set_threads", py_set_threads, METH_O, "threads for batches"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};
 PyMODINIT_FUNC PyInit_@MODULE@(void) { return PyModule_Create(&module); }
 """
+
+
+def batch_threads() -> int:
+    """Threads for large batches: ``ARMDYN_THREADS``, default the machine's cores."""
+    value = os.environ.get("ARMDYN_THREADS", "")
+    try:
+        return max(1, int(value)) if value.strip() else max(1, os.cpu_count() or 1)
+    except ValueError:
+        raise ArmdynError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1") from None
 
 
 def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
@@ -373,6 +472,7 @@ def _load_extension(path: Path, module: str):
     spec = importlib.util.spec_from_file_location(module, path)
     extension = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(extension)
+    extension.set_threads(batch_threads())
     return extension
 
 
