@@ -32,6 +32,7 @@ EXIT_OK, EXIT_MISMATCH, EXIT_USAGE, EXIT_BAD_URDF, EXIT_MISSING_DEPENDENCY, EXIT
 # ``add_arguments(parser)`` and ``run(args) -> int``.
 MODULE_COMMANDS = (
     ("bench", "armdyn.bench", "time the compiled model against Pinocchio"),
+    ("export", "armdyn.export", "write the model as self-contained C99 (source and header)"),
 )
 
 

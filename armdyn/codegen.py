@@ -176,7 +176,8 @@ def _topological(statements: list) -> list:
 C_CHUNK = 200
 
 
-def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_") -> str:
+def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
+             storage: str = "") -> str:
     """C99 for one kernel: ``void <prefix><kernel>(const double *q, const double *dq,
     const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major)."""
     n = derivation.chain.dof
@@ -203,7 +204,7 @@ def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_") -> st
         lines.append(f"static void {name}_{c}(double *restrict w) {{")
         lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
         lines += ["}", ""]
-    lines.append(f"void {name}(const double *q, const double *dq, const double *ddq, "
+    lines.append(f"{storage}void {name}(const double *q, const double *dq, const double *ddq, "
                  "double *out) {")
     lines.append(f"    double w[{max(len(slots), 1)}];")
     lines.append("    (void)q; (void)dq; (void)ddq;")
@@ -214,19 +215,27 @@ def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_") -> st
     return "\n".join(lines)
 
 
-def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_") -> str:
-    """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``)."""
+def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
+             storage: str = "") -> str:
+    """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``);
+    ``storage="static "`` keeps them private to the file."""
     parts = []
     if header_comment:
         parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
                                         for line in header_comment.splitlines()) + "\n */")
     parts.append("#include <math.h>\n")
     kernels = outputs(derivation)
-    parts += [c_kernel(derivation, kernel, prefix) for kernel in kernels]
+    parts += [c_kernel(derivation, kernel, prefix, storage) for kernel in kernels]
     n = str(derivation.chain.dof)
+
+    def template(text):
+        text = text.replace("void armdyn_tau", f"{storage}void armdyn_tau")
+        text = text.replace("int armdyn_ddq", f"{storage}int armdyn_ddq")
+        return text.replace("@N@", n).replace("armdyn_", prefix)
+
     if "tau" not in kernels:
-        parts.append(_C_TAU.replace("@N@", n).replace("armdyn_", prefix))
-    parts.append(_C_DDQ.replace("@N@", n).replace("armdyn_", prefix))
+        parts.append(template(_C_TAU))
+    parts.append(template(_C_DDQ))
     return "\n".join(parts)
 
 
