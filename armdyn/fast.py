@@ -21,7 +21,11 @@ same when written with the Jacobians' time derivatives instead, which needs no
   Jacobians: τ_j = Σ_i J_v_i[:, j]·m_i (a_i − g0) + J_w_i[:, j]·(I_i α_i + ω_i × I_i ω_i),
   where a_i = J_v_i ddq + J̇_v_i dq and α_i = J_w_i ddq + J̇_w_i dq are the bodies'
   accelerations, computed recursively from base to tip, and the sums over i
-  are suffix sums from tip to base. O(n) instead of O(n³).
+  are suffix sums from tip to base. O(n) instead of O(n³). Every vector is kept
+  in its own body's frame, where the inertia is constant and a joint's rotation is
+  sparse (entries 0, ±1, cos q, sin q for axis-aligned joints): on UR5 this τ is
+  ≈ 400 operations after elimination of common subexpressions, against ≈ 6,500 for
+  M ddq + C dq + g from the Christoffel C.
 
 Both are named symbols of a :class:`~armdyn.derive.Program` without derivative
 tracking; M and g are the design document's eqs. 2 and 16 unchanged.
@@ -159,7 +163,7 @@ def derive_fast(chain: Chain) -> Derivation:
     Cdq = [program.let(sum((C[i][j] * dq[j] for j in range(n)), ZERO), track=False)
            for i in range(n)]
 
-    tau = _newton_euler(chain, program, kin, let_all, revolute)
+    tau = _newton_euler_local(chain, program, kin, let_all, revolute)
     return Derivation(chain, program, kin.q, dq, ddq, M, C, g, Cdq, kin.cos_sin,
                       tau_direct=tau, method="fast")
 
@@ -168,47 +172,78 @@ def _skew(v):
     return [[ZERO, -v[2], v[1]], [v[2], ZERO, -v[0]], [-v[1], v[0], ZERO]]
 
 
-def _newton_euler(chain, program, kin, let_all, revolute) -> list:
-    """τ by d'Alembert's principle on the Jacobians, accelerations base to tip, sums tip to
-    base (gravity enters as an upward acceleration −g0 of the base)."""
+def _transpose_times(matrix, vector):
+    return [sum((matrix[k][j] * vector[k] for k in range(3)), ZERO) for j in range(3)]
+
+
+def _times(matrix, vector):
+    return [sum((matrix[j][k] * vector[k] for k in range(3)), ZERO) for j in range(3)]
+
+
+def _newton_euler_local(chain, program, kin, let_all, revolute) -> list:
+    """The same d'Alembert τ with every vector in its own body's frame, where inertias are
+    constant and joint rotations are sparse (axis-aligned joints give entries 0, ±1, c, s):
+    accelerations base to tip, forces and moments tip to base (gravity as an upward
+    acceleration −g0 of the base)."""
+    from .derive import _axis_rotation, _matmul, _matrix
+
     n, dq, ddq = chain.dof, kin.dq, kin.ddq
     omega, alpha = [ZERO] * 3, [ZERO] * 3
-    acceleration = [-x for x in _vector(chain.gravity)]  # of the point `previous`
-    previous = _vector(chain.base_translation)
-    forces, moments = [], []
-    for i in range(n):
-        position = kin.positions[i]
-        lever = _sub(position, previous)
-        # The body frame origin as a point of body i − 1 ...
-        acceleration = let_all(_add(acceleration, _add(
-            _cross(alpha, lever), _cross(omega, _cross(omega, lever)))))
-        z = kin.axes[i]
+    # The base frame's acceleration, in the base frame: −R_baseᵀ g0.
+    acceleration = [-x for x in _transpose_times(_matrix(chain.base_rotation),
+                                                 _vector(chain.gravity))]
+    rotations, offsets, forces, moments = [], [], [], []
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        axis = _vector(joint.axis)
+        origin_rotation = _matrix(joint.origin_rotation)
+        offset = _vector(joint.origin_translation)  # child origin in the parent frame
         if revolute[i]:
-            alpha = let_all(_add(alpha, _add(_scale(ddq[i], z), _cross(omega, _scale(dq[i], z)))))
-            omega = let_all(_add(omega, _scale(dq[i], z)))
+            c_i, s_i = kin.cos_sin[i]
+            rotation = [let_all(row) for row in
+                        _matmul(origin_rotation, _axis_rotation(joint.axis, c_i, s_i))]
         else:
-            # ... plus its slide along z_i (Coriolis 2 ω × ż q̇ and the slide's acceleration).
-            acceleration = let_all(_add(acceleration, _add(
-                _scale(2 * dq[i], _cross(omega, z)), _scale(ddq[i], z))))
-        arm = _sub(kin.coms[i], position)
-        com_acceleration = _add(acceleration, _add(_cross(alpha, arm),
-                                                   _cross(omega, _cross(omega, arm))))
-        force = let_all(_scale(_constant(chain.bodies[i].inertia.mass), com_acceleration))
-        spin = _sym_matvec(kin, i, omega, suffix=False)
-        moment = let_all(_add(_sym_matvec(kin, i, alpha, suffix=False), _cross(omega, spin)))
-        # Moment about the world origin: c_i × f_i + n_i, so that sums need no lever per joint.
+            rotation = origin_rotation
+            slide = _times(origin_rotation, axis)  # the axis in the parent frame
+            offset = let_all(_add(offset, _scale(kin.q[i], slide)))
+        # Acceleration of the child origin as a point of the parent body, parent frame.
+        moved = _add(acceleration, _add(_cross(alpha, offset), _cross(omega, _cross(omega,
+                                                                                    offset))))
+        if not revolute[i]:
+            moved = _add(moved, _add(_scale(2 * dq[i], _cross(omega, slide)),
+                                     _scale(ddq[i], slide)))
+        acceleration = let_all(_transpose_times(rotation, moved))
+        omega_in = let_all(_transpose_times(rotation, omega))
+        alpha_in = _transpose_times(rotation, alpha)
+        if revolute[i]:
+            omega = let_all(_add(omega_in, _scale(dq[i], axis)))
+            alpha = let_all(_add(alpha_in, _add(_scale(ddq[i], axis),
+                                                _cross(omega_in, _scale(dq[i], axis)))))
+        else:
+            omega, alpha = omega_in, let_all(alpha_in)
+        com = _vector(body.inertia.com)
+        inertia = _matrix(body.inertia.inertia)
+        com_acceleration = _add(acceleration, _add(_cross(alpha, com),
+                                                   _cross(omega, _cross(omega, com))))
+        force = let_all(_scale(_constant(body.inertia.mass), com_acceleration))
+        moment = let_all(_add(_add(_times(inertia, alpha),
+                                   _cross(omega, _times(inertia, omega))), _cross(com, force)))
+        rotations.append(rotation)
+        offsets.append(offset)
         forces.append(force)
-        moments.append(let_all(_add(_cross(kin.coms[i], force), moment)))
-        previous = position
+        moments.append(moment)
     tau = [ZERO] * n
     total_force, total_moment = [ZERO] * 3, [ZERO] * 3
     for j in range(n - 1, -1, -1):
-        total_force = let_all(_add(total_force, forces[j]))
-        total_moment = let_all(_add(total_moment, moments[j]))
-        z = kin.axes[j]
-        if revolute[j]:
-            tau[j] = program.let(_dot(z, _sub(total_moment, _cross(kin.origins[j], total_force))),
-                                 track=False)
+        if j < n - 1:
+            # The child's totals in this body's frame, moments about this body's origin.
+            child_force = let_all(_times(rotations[j + 1], total_force))
+            child_moment = _add(_times(rotations[j + 1], total_moment),
+                                _cross(offsets[j + 1], child_force))
+            total_force = let_all(_add(forces[j], child_force))
+            total_moment = let_all(_add(moments[j], child_moment))
         else:
-            tau[j] = program.let(_dot(z, total_force), track=False)
+            total_force, total_moment = forces[j], moments[j]
+        axis = _vector(chain.joints[j].axis)
+        tau[j] = program.let(_dot(axis, total_moment if revolute[j] else total_force),
+                             track=False)
     return tau
