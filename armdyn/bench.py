@@ -70,6 +70,8 @@ TARGET_CACHED_LOAD_S = 0.5
 # clock's resolution and the overhead of reading it stay below 1 %.
 SAMPLE_SECONDS = 100e-6
 MIN_SAMPLES = 5
+# Batches of fewer states than this get proportionally more repeats (at most 5x).
+BATCH_REPEAT_STATES = 100000
 # States cycled through by the per-call loops.
 PER_CALL_STATES = 64
 STATE_SEED = 0
@@ -83,7 +85,8 @@ class Config:
         calls: timed calls per quantity and library for the per-call figures.
         warmup: untimed calls before them.
         batch_sizes: numbers of states N of the batched figures.
-        batch_repeats: timed repeats of each batched call (the median is reported).
+        batch_repeats: timed repeats of each batched call at N = 10⁵ (the median is
+            reported); smaller N get more, up to five times as many.
         scaling_joints: joint counts of the generated chains of the scaling figures.
         scaling_batch: N of the batched figure of the scaling chains.
         quick: the smoke-test configuration (a few seconds; figures are rough).
@@ -394,13 +397,9 @@ class _Workload:
                     for row in zip(*self._armdyn_arrays(quantity, count))]
             pins = list(zip(*(a[:count] for a in self._pinocchio_arrays(quantity))))
             candidates = {"armdyn": (ours, mine), "pinocchio": (theirs, pins)}
-            if self.dynamics.backend == "c":
-                # The compiled kernel alone (preallocated output, no shape checks): shows
-                # how much of a call is the Python wrapper.
-                kernel = functools.partial(self.dynamics._kernels.run, quantity)
-                shape = (self.dynamics.dof,) * (2 if quantity in ("M", "C") else 1)
-                candidates["armdyn_kernel"] = (kernel, [
-                    (row + (row[0],) * (3 - len(row)))[:3] + (np.empty(shape),) for row in mine])
+            kernel = self._kernel_call(quantity, mine)
+            if kernel is not None:
+                candidates["armdyn_kernel"] = kernel
             timed = compare_per_call(candidates, calls=calls, warmup=warmup)
             results[quantity] = {
                 "pinocchio_function": PINOCCHIO_FUNCTIONS[quantity],
@@ -409,11 +408,33 @@ class _Workload:
                 "ratio": ratio(timed["armdyn"].median, timed["pinocchio"].median)}
         return results
 
+    def _kernel_call(self, quantity: str, rows: list):
+        """The compiled kernel alone on preallocated outputs (no checks), or None.
+
+        Shows how much of a call is the Python around the kernel. Reaches into the
+        compiled module, whose calling convention is private: either one function per
+        quantity, ``M(q, out)``, or ``run(name, q, dq, ddq, out)``.
+        """
+        kernels = getattr(self.dynamics, "_kernels", None)
+        if self.dynamics.backend != "c" or kernels is None:
+            return None
+        shape = (self.dynamics.dof,) * (2 if quantity in ("M", "C") else 1)
+        function = getattr(kernels, quantity, None)
+        if callable(function):
+            return function, [row + (np.empty(shape),) for row in rows]
+        if callable(getattr(kernels, "run", None)):
+            padded = [(row + (row[0],) * (3 - len(row)))[:3] + (np.empty(shape),) for row in rows]
+            return functools.partial(kernels.run, quantity), padded
+        return None
+
     def batched(self, sizes, repeats: int) -> dict:
         results = {quantity: [] for quantity in QUANTITIES}
         for quantity, (ours, theirs, _) in self.functions().items():
             pins = list(zip(*self._pinocchio_arrays(quantity)))
             for size in sizes:
+                # Smaller batches are cheap: more repeats there keep a hiccup of the machine
+                # from becoming the median.
+                count = min(repeats * max(1, BATCH_REPEAT_STATES // size), 5 * repeats)
                 arrays = self._armdyn_arrays(quantity, size)
                 loop = pins[:size]
                 warm = loop[:min(size, 100)]
@@ -422,7 +443,7 @@ class _Workload:
                     "armdyn": (batch, batch),
                     "pinocchio": (functools.partial(_loop_seconds, theirs, loop),
                                   functools.partial(_loop_seconds, theirs, warm)),
-                }, states=size, repeats=repeats)
+                }, states=size, repeats=count)
                 results[quantity].append({
                     "N": int(size), "armdyn": timed["armdyn"], "pinocchio_loop": timed["pinocchio"],
                     "ratio": ratio(timed["armdyn"].median, timed["pinocchio"].median)})
@@ -671,7 +692,8 @@ def _cpu_model() -> str:
 
 
 def machine_info() -> dict:
-    """CPU model (``/proc/cpuinfo``), core count, OS and interpreter."""
+    """CPU model (``/proc/cpuinfo``), core count, OS, interpreter, compiler, batch threads."""
+    from . import compile as compiled
     from .compile import C_FLAGS, find_c_compiler
 
     compiler = find_c_compiler()
@@ -684,7 +706,9 @@ def machine_info() -> dict:
             version = None
     return {"cpu": _cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS)}
+            "c_flags": " ".join(C_FLAGS),
+            "batch_threads": (compiled.batch_threads() if hasattr(compiled, "batch_threads")
+                              else 1)}
 
 
 DESIGN_ARM_URDF = Path(__file__).resolve().parents[1] / "urdf" / "design_arm.urdf"
@@ -829,7 +853,8 @@ def markdown(document: dict) -> str:
         f"NumPy {versions.get('numpy', '?')}, SymEngine {versions.get('symengine', '?')}, "
         f"{machine.get('c_compiler') or 'no C compiler'} {machine.get('c_flags', '')}.",
         "Times are medians [quartiles] in µs; ratio = armdyn / Pinocchio (below 1: armdyn "
-        "faster). Pinocchio is called from Python on its own coordinates.",
+        "faster). Pinocchio is called from Python on its own coordinates; armdyn's batches "
+        f"run on {machine.get('batch_threads', 1)} thread(s), the Pinocchio loop on one.",
         "",
     ]
     if document.get("source_changed_during_run"):

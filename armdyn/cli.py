@@ -105,7 +105,8 @@ def _parser() -> argparse.ArgumentParser:
     validate.add_argument("--backend", choices=("c", "numpy"), default=None,
                           help="compiled backend (default: c when a compiler is found)")
     validate.add_argument("--json", metavar="PATH", help="write the report as JSON ('-': stdout)")
-    validate.add_argument("--junit", metavar="PATH", help="write JUnit XML, a testcase per quantity")
+    validate.add_argument("--junit", metavar="PATH",
+                          help="write JUnit XML, a testcase per quantity")
 
     for name, module, summary in MODULE_COMMANDS:
         importlib.import_module(module).add_arguments(commands.add_parser(name, help=summary))
@@ -239,7 +240,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
         if args.command is None:
-            raise UsageError("armdyn: give a command: inspect, derive, validate (see armdyn --help)")
+            raise UsageError("armdyn: give a command: inspect, derive, validate, ... "
+                             "(see armdyn --help)")
         handlers = {"inspect": _inspect, "derive": _derive, "validate": _validate}
         for name, module, _ in MODULE_COMMANDS:
             handlers[name] = importlib.import_module(module).run

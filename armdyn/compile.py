@@ -48,6 +48,8 @@ CACHE_FORMAT = 1
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno", "-pthread")
 BACKENDS = ("c", "numpy")
+# A build that takes longer than this (seconds) tells a terminal user what it is doing.
+PROGRESS_AFTER = 1.0
 METHODS = ("fast", "christoffel")
 
 
@@ -245,7 +247,6 @@ class _NumpyKernels:
         self.dof = dof
 
     def _kernel(self, name, q, dq, ddq):
-        n = self.dof
         columns = self.functions[name](q.T, dq.T, ddq.T)
         states = q.shape[0]
         return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (states,)) for c in columns],
@@ -489,7 +490,7 @@ class _Progress:
         self.shown = False
         self._timer = None
         if sys.stderr is not None and hasattr(sys.stderr, "isatty") and sys.stderr.isatty():
-            self._timer = threading.Timer(1.0, self._show)
+            self._timer = threading.Timer(PROGRESS_AFTER, self._show)
             self._timer.daemon = True
             self._timer.start()
 

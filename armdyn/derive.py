@@ -307,7 +307,6 @@ def derive(chain: Chain) -> Derivation:
     program = Program(n)
     kin = kinematics(chain, program, track=True)
     q, dq, ddq, cos_sin = kin.q, kin.dq, kin.ddq, kin.cos_sin
-    linear, angular, inertia_below = kin.linear, kin.angular, kin.inertia_below
     zero = se.Integer(0)
 
     M = mass_matrix(chain, program, kin, track=True)

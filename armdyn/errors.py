@@ -79,9 +79,5 @@ class InputError(ArmdynError, ValueError):
     """Numeric input of the wrong shape, or not finite."""
 
 
-class CacheError(ArmdynError):
-    """The on-disk model cache could not be used (never raised for a corrupt entry: it is rebuilt)."""
-
-
 class MissingDependencyError(ArmdynError, ImportError):
     """An optional dependency is not installed; the message says how to install it."""

@@ -75,7 +75,7 @@ def export_c(arm: Arm, folder: str | Path, name: str | None = None) -> tuple[Pat
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n}
     comment = header_comment(arm)
     guard = f"{name.upper()}_DYNAMICS_H"
-    header = (f"/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
+    header = ("/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
               + "\n */\n"
               f"#ifndef {guard}\n#define {guard}\n\n#define {name.upper()}_DOF {n}\n\n"
               "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"

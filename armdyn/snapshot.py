@@ -45,10 +45,9 @@ from . import __version__
 from .errors import InputError, URDFError
 
 __all__ = [
-    "CheckResult", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "ModelChange",
-    "QuantityCheck", "SCHEMA", "SnapshotError", "check_snapshot", "check_urdf",
-    "default_snapshot_path", "load_snapshot", "make_snapshot", "snapshot_text", "snapshot_urdf",
-    "write_snapshot",
+    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "SCHEMA", "CheckResult", "ModelChange",
+    "QuantityCheck", "SnapshotError", "check_snapshot", "check_urdf", "default_snapshot_path",
+    "load_snapshot", "make_snapshot", "snapshot_text", "snapshot_urdf", "write_snapshot",
 ]
 
 FORMAT_VERSION = 1
@@ -301,14 +300,18 @@ def _read_document(document, path) -> dict:
                             f"a snapshot's schema is '{SCHEMA}'; write one with: armdyn snapshot "
                             "URDF -o SNAPSHOT")
     version = document.get("format_version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1 or (
-            schema != f"{SCHEMA_PREFIX}{version}"):
-        reader.fail(f"format_version {version!r} does not match schema '{schema}'")
-    if version > FORMAT_VERSION:
+    suffix = schema[len(SCHEMA_PREFIX):]
+    versions = [int(suffix)] if suffix.isdigit() else []
+    if isinstance(version, int) and not isinstance(version, bool):
+        versions.append(version)
+    # Newer first: a newer format may differ in anything, so it is not called corrupt.
+    if versions and max(versions) > FORMAT_VERSION:
         raise SnapshotError(
-            path, f"has format version {version}, newer than this armdyn {__version__} reads "
-            f"(version {FORMAT_VERSION})", "upgrade armdyn (pip install -U armdyn), or "
+            path, f"has format version {max(versions)}, newer than this armdyn {__version__} "
+            f"reads (version {FORMAT_VERSION})", "upgrade armdyn (pip install -U armdyn), or "
             "rewrite the snapshot with this armdyn: armdyn snapshot URDF -o SNAPSHOT")
+    if len(versions) != 2 or versions[0] != versions[1] or version < 1:
+        reader.fail(f"format_version {version!r} does not match schema '{schema}'")
     checksum = reader.get(document, "checksum", str)
     try:
         expected = _checksum(document)
@@ -424,6 +427,7 @@ class QuantityCheck:
         recorded, current: that entry's value in the snapshot and now.
         joints: joints (rows or columns) with an entry out of tolerance at some state, in
             chain order.
+        failed_states: how many of the ``states`` compared are out of tolerance.
     """
 
     quantity: str
@@ -436,6 +440,8 @@ class QuantityCheck:
     recorded: float
     current: float
     joints: tuple
+    failed_states: int
+    states: int
 
     @property
     def entry_label(self) -> str:
@@ -447,10 +453,10 @@ class QuantityCheck:
         if self.passed:
             return (f"{self.quantity:<4} {label:<9} PASS  max abs diff {self.max_abs_error:.3g}, "
                     f"rel {self.max_rel_error:.3g}")
-        return (f"{self.quantity:<4} {label:<9} FAIL  joints {', '.join(self.joints)}; worst "
-                f"{self.entry_label} at state {self.worst_state}: {_number(self.recorded)} -> "
-                f"{_number(self.current)} (abs {self.max_abs_error:.3g}, rel "
-                f"{self.max_rel_error:.3g})")
+        return (f"{self.quantity:<4} {label:<9} FAIL  at {self.failed_states} of {self.states} "
+                f"states, joints {', '.join(self.joints)}; worst {self.entry_label} at state "
+                f"{self.worst_state}: {_pair(self.recorded, self.current)} (rel "
+                f"{self.max_rel_error:.3g}); largest abs diff {self.max_abs_error:.3g}")
 
 
 @dataclass(frozen=True)
@@ -554,8 +560,9 @@ class CheckResult:
     def message(self) -> str:
         """Readable text: verdict, what changed in the URDF per link, and per quantity."""
         tolerance = f"tolerance {self.atol:g} + {self.rtol:g}*|recorded|"
-        what = (f"{self.robot}, {len(self.joint_names)} joints, {self.states} states, "
-                f"{tolerance}")
+        joints = len(self.joint_names)
+        what = (f"{self.robot}, {joints} joint{'s' if joints != 1 else ''}, {self.states} "
+                f"states, {tolerance}")
         lines = []
         if self.passed:
             lines.append(f"PASS: {self.source} matches {self.snapshot}: M, C, g, tau of armdyn "
@@ -618,8 +625,8 @@ class CheckResult:
         failures = sum(1 for _, failure in cases if failure is not None)
         lines = ['<?xml version="1.0" encoding="UTF-8"?>',
                  f'<testsuites tests="{len(cases)}" failures="{failures}">',
-                 f'  <testsuite name={quoteattr(suite)} tests="{len(cases)}" '
-                 f'failures="{failures}" errors="0">']
+                 (f'  <testsuite name={quoteattr(suite)} tests="{len(cases)}" '
+                  f'failures="{failures}" errors="0">')]
         for name, failure in cases:
             lines.append(f'    <testcase classname={quoteattr(suite)} name={quoteattr(name)}>')
             if failure is not None:
@@ -632,22 +639,19 @@ class CheckResult:
         return "\n".join(lines)
 
 
-def _number(value: float) -> str:
-    return f"{value:.6g}"
-
-
 def _pair(old, new, unit: str = "") -> str:
     """``old -> new unit`` with enough digits that the two differ on the page."""
     old, new = np.atleast_1d(np.asarray(old, dtype=float)), np.atleast_1d(
         np.asarray(new, dtype=float))
-    for digits in (6, 10, 17):
-        def text(values):
-            parts = [f"{v:.{digits}g}" for v in values]
-            return parts[0] if len(parts) == 1 else "(" + ", ".join(parts) + ")"
 
-        if text(old) != text(new):
+    def text(values, digits):
+        parts = [f"{v:.{digits}g}" for v in values]
+        return parts[0] if len(parts) == 1 else "(" + ", ".join(parts) + ")"
+
+    for digits in (6, 10, 17):
+        if text(old, digits) != text(new, digits):
             break
-    return f"{text(old)} -> {text(new)}" + (f" {unit}" if unit else "")
+    return f"{text(old, digits)} -> {text(new, digits)}" + (f" {unit}" if unit else "")
 
 
 def _rpy(rotation: np.ndarray) -> np.ndarray:
@@ -720,7 +724,7 @@ def _chain_changes(chain, recorded: dict, rtol: float, atol: float) -> list:
                                        _pair(old_body["mass"], inertia.mass, "kg") + merged))
         if differs(inertia.com, old_body["com"]):
             changes.append(ModelChange("centre of mass", link, joint.name, _pair(
-                old_body["com"], inertia.com, f"m in joint '{joint.name}''s frame") + merged))
+                old_body["com"], inertia.com, f"m in the frame of joint '{joint.name}'") + merged))
         if differs(inertia.inertia, old_body["inertia"]):
             entries = [f"{name} " + _pair(old_body["inertia"][i, j], inertia.inertia[i, j])
                        for name, i, j in INERTIA_ENTRIES
@@ -754,7 +758,8 @@ def _compare(quantity, source, current, recorded, names, rtol, atol) -> Quantity
         max_abs_error=float(error.max()), max_rel_error=float(relative.max()),
         worst_state=worst, worst_entry=tuple(names[i] for i in entry),
         recorded=float(recorded[(worst,) + entry]), current=float(current[(worst,) + entry]),
-        joints=tuple(names[i] for i in sorted(involved)))
+        joints=tuple(names[i] for i in sorted(involved)),
+        failed_states=int(np.count_nonzero(margin > 1.0)), states=count)
 
 
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,

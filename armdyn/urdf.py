@@ -323,7 +323,6 @@ def _link_inertia(link) -> Inertia:
 
 def _build_chain(robot, source: str, base: str | None, tip: str | None) -> Chain:
     links = {link.name: link for link in robot.links}
-    joints = {joint.name: joint for joint in robot.joints}
     parent_joint = {}
     for joint in robot.joints:
         if joint.child in parent_joint:

@@ -87,7 +87,8 @@ def test_usage_errors_exit_2_with_one_line(capsys, argv, match):
 def test_bad_urdf_exit_3(capsys, tmp_path):
     """A bad URDF exits 3 with one line naming the file and the element."""
     bad = tmp_path / "bad.urdf"
-    bad.write_text(urdf_path("design_arm").read_text().replace('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0 0 0"/>', 1))
+    text = urdf_path("design_arm").read_text()
+    bad.write_text(text.replace('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="0 0 0"/>', 1))
     code, _, err = run(capsys, "validate", str(bad))
     assert code == 3
     assert len(err.strip().splitlines()) == 1

@@ -181,3 +181,37 @@ def test_symbolic_view_uses_documented_symbols():
     # Unsimplified, M holds cos²q1 + sin²q1; simplified, only q2 is left, as for any 2R arm.
     assert model.M.applyfunc(sympy.trigsimp).free_symbols == {sympy.Symbol("q2")}
     assert model.C.free_symbols <= {sympy.Symbol(s) for s in ("q1", "q2", "dq1", "dq2")}
+
+
+class _Terminal:
+    """A stand-in for a terminal's stderr."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_progress_on_a_terminal_only(private_cache, monkeypatch, terminal):
+    """A slow build says what it is doing on stderr when that is a terminal, else nothing."""
+    import io
+    import time
+
+    stream = _Terminal() if terminal else io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stream)
+    monkeypatch.setattr(compile_module, "PROGRESS_AFTER", 0.0)
+    armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
+    time.sleep(0.05)  # let the timer thread finish writing
+    text = stream.text if terminal else stream.getvalue()
+    if terminal:
+        assert "armdyn: planar_2r (2 joints):" in text
+    else:
+        assert text == ""

@@ -1,0 +1,108 @@
+"""pytest plugin: check an arm's dynamics against its snapshot from a user's own test suite.
+
+Registered through the ``pytest11`` entry point, so installing armdyn is enough::
+
+    def test_arm(armdyn_check):
+        armdyn_check("urdf/my_arm.urdf")    # compares with urdf/my_arm.dyn.json
+
+The test fails with :meth:`armdyn.snapshot.CheckResult.message` (which quantities and joints
+changed, by how much, and what changed per link) when the dynamics changed, and when the
+snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` writes (or
+rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
+end of the run.
+
+armdyn itself is imported only when the fixture is used, so the plugin costs nothing in test
+suites that do not use it.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+_WRITTEN = pytest.StashKey[list]()
+
+
+def pytest_addoption(parser) -> None:
+    group = parser.getgroup("armdyn", "armdyn dynamics snapshots")
+    group.addoption("--armdyn-update", action="store_true", default=False,
+                    help="write (or rewrite) the snapshots that armdyn_check compares with, "
+                         "instead of comparing")
+
+
+def pytest_configure(config) -> None:
+    config.stash[_WRITTEN] = []
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
+    written = config.stash.get(_WRITTEN, [])
+    if written:
+        terminalreporter.write_sep("-", f"armdyn: wrote {len(written)} snapshot(s)")
+        for path in written:
+            terminalreporter.write_line(str(path))
+
+
+def _resolve(path, rootpath: Path) -> Path:
+    """A relative path from the working directory, or else from pytest's rootdir."""
+    path = Path(path)
+    if path.is_absolute() or path.exists():
+        return path
+    candidate = rootpath / path
+    return candidate if candidate.exists() else path
+
+
+@pytest.fixture
+def armdyn_check(request):
+    """``armdyn_check(urdf, snapshot=None, base=None, tip=None, xacro_args=None, rtol=None,
+    atol=None, backend=None)``: fail the test unless the arm's dynamics match its snapshot.
+
+    Args of the returned function:
+        urdf: URDF or ``.xacro`` file; a relative path is taken from the working directory,
+            or else from pytest's rootdir.
+        snapshot: the snapshot file (default ``<name>.dyn.json`` next to the URDF).
+        base, tip, xacro_args: default to those recorded in the snapshot.
+        rtol, atol: tolerances (default 1e-9, 1e-10, as ``armdyn check``).
+        backend: compiled backend (default: the fastest available).
+
+    Returns:
+        The passing :class:`armdyn.snapshot.CheckResult`. With ``--armdyn-update`` the
+        snapshot is written first and the result compares with it.
+    """
+    update = request.config.getoption("armdyn_update")
+    written = request.config.stash.get(_WRITTEN, [])
+    rootpath = request.config.rootpath
+
+    def check(urdf: str | os.PathLike, snapshot: str | os.PathLike | None = None,
+              base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
+              rtol: float | None = None, atol: float | None = None,
+              backend: str | None = None):
+        __tracebackhide__ = True
+        from .errors import ArmdynError
+        from .snapshot import check_urdf, default_snapshot_path, snapshot_urdf
+
+        urdf = _resolve(urdf, rootpath)
+        path = Path(snapshot) if snapshot is not None else default_snapshot_path(urdf)
+        if snapshot is not None and not path.is_absolute() and not path.exists():
+            path = _resolve(path, rootpath)
+        try:
+            if update:
+                _, path = snapshot_urdf(urdf, path, base=base, tip=tip,
+                                               xacro_args=xacro_args, backend=backend)
+                written.append(path)
+                return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
+                                  rtol=rtol, atol=atol, backend=backend)
+            if not path.exists():
+                pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
+                            f"--armdyn-update (or armdyn snapshot {urdf} -o {path})",
+                            pytrace=False)
+            result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
+                                rtol=rtol, atol=atol, backend=backend)
+        except ArmdynError as exc:  # a bad URDF or snapshot: its one-line message says it all
+            pytest.fail(f"armdyn: {exc}", pytrace=False)
+        if not result.passed:
+            pytest.fail(result.message(), pytrace=False)
+        return result
+
+    return check
