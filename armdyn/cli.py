@@ -102,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
                           help=f"relative tolerance (default {DEFAULT_RTOL:g})")
     validate.add_argument("--atol", type=float, default=DEFAULT_ATOL,
                           help=f"absolute floor (default {DEFAULT_ATOL:g})")
-    validate.add_argument("--backend", choices=("c", "numpy"), default=None,
+    validate.add_argument("--backend", choices=("c", "llvm", "numpy"), default=None,
                           help="compiled backend (default: c when a compiler is found)")
     validate.add_argument("--json", metavar="PATH", help="write the report as JSON ('-': stdout)")
     validate.add_argument("--junit", metavar="PATH",

@@ -47,7 +47,7 @@ CACHE_FORMAT = 1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno", "-pthread")
-BACKENDS = ("c", "numpy")
+BACKENDS = ("c", "llvm", "numpy")
 # A build that takes longer than this (seconds) tells a terminal user what it is doing.
 PROGRESS_AFTER = 1.0
 METHODS = ("fast", "christoffel")
@@ -236,21 +236,9 @@ class Dynamics:
 # --------------------------------------------------------------------------- backends
 
 
-class _NumpyKernels:
-    """Runs the generated vectorised Python; same calling convention as the C module."""
-
-    def __init__(self, source: str, dof: int):
-        namespace: dict = {}
-        exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
-                          if name in namespace}
-        self.dof = dof
-
-    def _kernel(self, name, q, dq, ddq):
-        columns = self.functions[name](q.T, dq.T, ddq.T)
-        states = q.shape[0]
-        return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (states,)) for c in columns],
-                        axis=-1)
+class _ArrayKernels:
+    """Kernels evaluated by array code, with the C module's calling convention; subclasses
+    give ``_kernel(name, q, dq, ddq) -> (N, width)`` for M, g, C (and τ if derived)."""
 
     def _tau(self, q, dq, ddq):
         if "tau" in self.functions:
@@ -306,6 +294,55 @@ class _NumpyKernels:
 
     def ddq(self, q, dq, tau, out):
         return self._call("ddq", (q, dq, tau), out)
+
+
+class _LLVMKernels(_ArrayKernels):
+    """SymEngine's LLVM ``Lambdify`` of the fully expanded kernels (no C compiler needed).
+
+    Same calling convention as the C module; not cached on disk (it builds in well under
+    a second for 6-7 joints).
+    """
+
+    def __init__(self, derivation):
+        import symengine as se
+
+        from .codegen import outputs
+
+        expanded = {}
+        for i, (c, s) in derivation.cos_sin.items():
+            expanded[c], expanded[s] = se.cos(derivation.q[i]), se.sin(derivation.q[i])
+        for symbol, expr in derivation.program.definitions:
+            expanded[symbol] = expr.xreplace({x: expanded[x] for x in expr.free_symbols
+                                              if x in expanded})
+        inputs = list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
+        self.functions = {}
+        for name, exprs in outputs(derivation).items():
+            exprs = [se.sympify(e) for e in exprs]
+            exprs = [e.xreplace({x: expanded[x] for x in e.free_symbols if x in expanded})
+                     for e in exprs]
+            self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
+        self.dof = derivation.chain.dof
+
+    def _kernel(self, name, q, dq, ddq):
+        values = self.functions[name](np.concatenate([q, dq, ddq], axis=1))
+        return np.asarray(values, dtype=float).reshape(q.shape[0], -1)
+
+
+class _NumpyKernels(_ArrayKernels):
+    """Runs the generated vectorised Python; same calling convention as the C module."""
+
+    def __init__(self, source: str, dof: int):
+        namespace: dict = {}
+        exec(compile(source, "<armdyn generated>", "exec"), namespace)
+        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
+                          if name in namespace}
+        self.dof = dof
+
+    def _kernel(self, name, q, dq, ddq):
+        columns = self.functions[name](q.T, dq.T, ddq.T)
+        states = q.shape[0]
+        return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (states,)) for c in columns],
+                        axis=-1)
 
 
 _C_WRAPPER = r"""
@@ -511,6 +548,12 @@ class _Progress:
 _loaded: dict[str, object] = {}  # in-process: fingerprint+backend -> kernels
 
 
+def _have_llvm() -> bool:
+    import symengine
+
+    return bool(getattr(symengine, "have_llvm", False))
+
+
 def _derivation(chain: Chain, method: str):
     if method == "fast":
         from .fast import derive_fast
@@ -534,10 +577,11 @@ def compile_dynamics(arm_or_chain, backend: str | None = None,
     """
     chain = arm_or_chain if isinstance(arm_or_chain, Chain) else arm_or_chain.chain
     if backend is None:
-        backend = "c" if find_c_compiler() else "numpy"
-        if backend == "numpy":
-            warnings.warn("no C compiler found (set CC, or install gcc): using the NumPy backend, "
-                          "which is much slower per call", ArmdynWarning, stacklevel=3)
+        backend = "c" if find_c_compiler() else "llvm" if _have_llvm() else "numpy"
+        if backend != "c":
+            warnings.warn(f"no C compiler found (set CC, or install gcc): using the {backend} "
+                          "backend (" + ("SymEngine's LLVM" if backend == "llvm" else "NumPy")
+                          + "), which is slower per call", ArmdynWarning, stacklevel=3)
     if backend not in BACKENDS:
         raise ArmdynError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if method not in METHODS:
@@ -545,6 +589,16 @@ def compile_dynamics(arm_or_chain, backend: str | None = None,
     compiler = find_c_compiler() if backend == "c" else None
     if backend == "c" and compiler is None:
         raise ArmdynError("backend 'c' needs a C compiler: set CC or install gcc")
+    if backend == "llvm":
+        if not _have_llvm():
+            raise ArmdynError("backend 'llvm' needs a SymEngine built with LLVM")
+        start = time.perf_counter()
+        derivation = _derivation(chain, method)
+        derived = time.perf_counter()
+        kernels = _LLVMKernels(derivation)
+        return Dynamics(chain, backend, kernels, {"derive": derived - start,
+                                                  "compile": time.perf_counter() - derived},
+                        False, method)
 
     key = hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|"
                          f"{CODEGEN_VERSION}|"

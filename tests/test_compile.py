@@ -77,9 +77,31 @@ def test_numpy_backend_equals_c_backend():
         slow.g(np.full(6, np.nan))
 
 
+def test_llvm_backend_equals_c_backend():
+    """SymEngine's LLVM backend computes the same model as the C kernels."""
+    arm = arm_of("panda")
+    fast, llvm = arm.dynamics("c"), arm.dynamics("llvm")
+    q, dq, ddq = random_states(arm, 7)
+    np.testing.assert_allclose(llvm.M(q), fast.M(q), rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(llvm.C(q[0], dq[0]), fast.C(q[0], dq[0]), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(llvm.tau(q, dq, ddq), fast.tau(q, dq, ddq), rtol=1e-13,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("have_llvm, expected", [(True, "llvm"), (False, "numpy")])
+def test_fallback_without_compiler_warns_which_path(monkeypatch, have_llvm, expected):
+    """With no C compiler, armdyn falls back to LLVM, then NumPy, and warns which it uses."""
+    monkeypatch.setattr(compile_module, "find_c_compiler", lambda: None)
+    monkeypatch.setattr(compile_module, "_have_llvm", lambda: have_llvm)
+    with pytest.warns(armdyn.ArmdynWarning, match=f"no C compiler found.*{expected} backend"):
+        dynamics = compile_module.compile_dynamics(arm_of("planar_2r").chain)
+    assert dynamics.backend == expected
+    np.testing.assert_allclose(dynamics.M([0.0, 0.0]), dynamics_of("planar_2r").M([0.0, 0.0]))
+
+
 def test_unknown_backend():
     """An unknown backend name is an error listing the valid ones."""
-    with pytest.raises(armdyn.ArmdynError, match="valid: c, numpy"):
+    with pytest.raises(armdyn.ArmdynError, match="valid: c, llvm, numpy"):
         arm_of("pendulum").dynamics("fortran")
 
 
