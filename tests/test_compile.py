@@ -91,12 +91,14 @@ def test_llvm_backend_equals_c_backend():
 @pytest.mark.parametrize("have_llvm, expected", [(True, "llvm"), (False, "numpy")])
 def test_fallback_without_compiler_warns_which_path(monkeypatch, have_llvm, expected):
     """With no C compiler, armdyn falls back to LLVM, then NumPy, and warns which it uses."""
+    reference = dynamics_of("planar_2r").M([0.0, 0.0])  # before the compiler "goes missing"
+    monkeypatch.setattr(compile_module, "_loaded", {})
     monkeypatch.setattr(compile_module, "find_c_compiler", lambda: None)
     monkeypatch.setattr(compile_module, "_have_llvm", lambda: have_llvm)
     with pytest.warns(armdyn.ArmdynWarning, match=f"no C compiler found.*{expected} backend"):
         dynamics = compile_module.compile_dynamics(arm_of("planar_2r").chain)
     assert dynamics.backend == expected
-    np.testing.assert_allclose(dynamics.M([0.0, 0.0]), dynamics_of("planar_2r").M([0.0, 0.0]))
+    np.testing.assert_allclose(dynamics.M([0.0, 0.0]), reference)
 
 
 def test_unknown_backend():
