@@ -72,5 +72,45 @@ def load_urdf(path: str | os.PathLike, base: str | None = None, tip: str | None 
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
     """
     data = read_urdf_bytes(path, xacro_args)
-    chain = chain_from_string(data, base=base, tip=tip, source=str(Path(path)))
-    return Arm(chain, data)
+    return Arm(_chain(data, base, tip, str(Path(path))), data)
+
+
+def _chain(data: bytes, base, tip, source: str) -> Chain:
+    """The chain of a URDF, from the model cache when these bytes were read before.
+
+    Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
+    load reads the chain back from JSON instead. Warnings of the first load are replayed.
+    """
+    import dataclasses
+    import json
+    import warnings
+
+    from . import __version__
+    from .compile import atomic_write, cache_dir
+    from .chain import chain_from_dict, chain_to_dict
+    from .errors import ArmdynWarning
+
+    root = cache_dir()
+    key = hashlib.sha256(data + f"|{base}|{tip}|{__version__}".encode()).hexdigest()
+    entry = root / "chains" / f"{key}.json" if root is not None else None
+    if entry is not None and entry.exists():
+        try:
+            stored = json.loads(entry.read_text())
+            for message in stored["warnings"]:
+                warnings.warn(message.replace(stored["source"], source), ArmdynWarning,
+                              stacklevel=3)
+            return dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
+        except Exception:  # a corrupt entry: parse again, and overwrite it below
+            pass
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        chain = chain_from_string(data, base=base, tip=tip, source=source)
+    for warning in caught:
+        warnings.warn_explicit(warning.message, warning.category, warning.filename,
+                               warning.lineno)
+    if entry is not None:
+        stored = {"source": source, "warnings": [str(w.message) for w in caught
+                                                 if issubclass(w.category, ArmdynWarning)],
+                  "chain": chain_to_dict(chain)}
+        atomic_write(entry, json.dumps(stored))
+    return chain

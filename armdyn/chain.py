@@ -151,3 +151,37 @@ class Chain:
     def total_mass(self) -> float:
         """Mass that moves with the chain, kg (what is fixed to the base does not count)."""
         return float(sum(body.inertia.mass for body in self.bodies))
+
+
+def chain_to_dict(chain: Chain) -> dict:
+    """Plain JSON-able data of a chain (arrays as nested lists, floats exact)."""
+
+    def plain(value):
+        return value.tolist() if isinstance(value, np.ndarray) else value
+
+    def record(obj):
+        return {name: plain(getattr(obj, name)) for name in obj.__dataclass_fields__}
+
+    data = record(chain)
+    data["joints"] = [record(joint) for joint in chain.joints]
+    data["bodies"] = [{"links": list(body.links), "inertia": record(body.inertia)}
+                      for body in chain.bodies]
+    data["locked_joints"] = list(chain.locked_joints)
+    return data
+
+
+def chain_from_dict(data: dict) -> Chain:
+    """The inverse of :func:`chain_to_dict`."""
+    array = np.asarray
+    joints = tuple(Joint(**{**j, "origin_rotation": array(j["origin_rotation"]),
+                            "origin_translation": array(j["origin_translation"]),
+                            "axis": array(j["axis"])}) for j in data["joints"])
+    bodies = tuple(Body(tuple(b["links"]), Inertia(b["inertia"]["mass"],
+                                                   array(b["inertia"]["com"]),
+                                                   array(b["inertia"]["inertia"])))
+                   for b in data["bodies"])
+    return Chain(**{**data, "joints": joints, "bodies": bodies,
+                    "base_rotation": array(data["base_rotation"]),
+                    "base_translation": array(data["base_translation"]),
+                    "locked_joints": tuple(data["locked_joints"]),
+                    "gravity": array(data["gravity"])})

@@ -62,6 +62,18 @@ def cache_dir() -> Path | None:
     return Path(base) / "armdyn"
 
 
+def atomic_write(path: Path, text: str) -> None:
+    """Write a file so that readers see the old content or the new, never a part; a cache
+    that cannot be written is skipped (it is only a cache)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = path.parent / f".{path.name}.{uuid.uuid4().hex}"
+        temporary.write_text(text)
+        os.replace(temporary, path)
+    except OSError:
+        pass
+
+
 def chain_fingerprint(chain: Chain) -> str:
     """A hash of every number and name the dynamics depend on."""
     digest = hashlib.sha256()
@@ -607,7 +619,7 @@ def compile_dynamics(arm_or_chain, backend: str | None = None,
     if key in _loaded:
         return Dynamics(chain, backend, _loaded[key], {"derive": 0.0, "compile": 0.0}, True,
                         method)
-    root = cache_dir()
+    root = cache_dir() / "models" if cache_dir() is not None else None
     if root is not None:
         kernels = _from_cache(root / key, key, backend, chain.dof)
         if kernels is not None:

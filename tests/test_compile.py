@@ -119,7 +119,7 @@ def test_cache_round_trip(private_cache, monkeypatch):
     """A second load comes from disk, with the same results, without deriving again."""
     first = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
     assert not first.from_cache
-    entries = list(private_cache.iterdir())
+    entries = list((private_cache / "models").iterdir())
     assert len(entries) == 1 and (entries[0] / "meta.json").exists()
     monkeypatch.setattr(compile_module, "_loaded", {})
     from armdyn import derive as derive_module
@@ -140,7 +140,7 @@ def test_cache_key_follows_the_model(private_cache):
     """Another base/tip or URDF content gives another entry; the same gives the same."""
     armdyn.load_urdf(urdf_path("design_arm")).dynamics()
     armdyn.load_urdf(urdf_path("design_arm"), tip="link3").dynamics()
-    assert len(list(private_cache.iterdir())) == 2
+    assert len(list((private_cache / "models").iterdir())) == 2
 
 
 @pytest.mark.parametrize("damage", ["artifact", "meta", "format"])
@@ -148,7 +148,7 @@ def test_corrupt_cache_entry_is_rebuilt(private_cache, monkeypatch, damage):
     """A corrupt or stale entry is rebuilt, never trusted, and results stay right."""
     arm = armdyn.load_urdf(urdf_path("planar_2r"))
     reference = arm.dynamics().M([0.1, 0.2])
-    (entry,) = private_cache.iterdir()
+    (entry,) = (private_cache / "models").iterdir()
     meta = json.loads((entry / "meta.json").read_text())
     if damage == "artifact":
         (entry / meta["artifact"]).write_bytes(b"\x7fELF garbage")
@@ -190,9 +190,10 @@ def test_concurrent_builders_share_one_entry(tmp_path):
     outputs = [worker.communicate(timeout=300) for worker in workers]
     assert all(worker.returncode == 0 for worker in workers), outputs
     assert len({out for out, _ in outputs}) == 1
-    entries = [p for p in (tmp_path / "cache").iterdir() if not p.name.startswith(".")]
+    models = tmp_path / "cache" / "models"
+    entries = [p for p in models.iterdir() if not p.name.startswith(".")]
     assert len(entries) == 1
-    assert not [p for p in (tmp_path / "cache").iterdir() if p.name.startswith(".")]
+    assert not [p for p in models.iterdir() if p.name.startswith(".")]
 
 
 def test_symbolic_view_uses_documented_symbols():
@@ -239,3 +240,32 @@ def test_progress_on_a_terminal_only(private_cache, monkeypatch, terminal):
         assert "armdyn: planar_2r (2 joints):" in text
     else:
         assert text == ""
+
+
+def test_cached_chain_skips_parsing_and_keeps_warnings(private_cache, monkeypatch, tmp_path):
+    """A second load of the same bytes reads the chain from the cache (no yourdfpy), equal to
+    the parsed one, replays the first load's warnings, and a corrupt entry is parsed again."""
+    import warnings
+
+    from armdyn import urdf as urdf_module
+
+    text = urdf_path("planar_2r").read_text().replace('<axis xyz="0.0 1.0 0.0"/>',
+                                                      '<axis xyz="0 2 0"/>', 1)
+    assert '<axis xyz="0 2 0"/>' in text
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    with pytest.warns(armdyn.ArmdynWarning, match="normalised"):
+        first = armdyn.load_urdf(path).chain
+    monkeypatch.setattr(urdf_module, "_yourdfpy_robot", lambda *a: pytest.fail("parsed again"))
+    with pytest.warns(armdyn.ArmdynWarning, match="normalised"):
+        second = armdyn.load_urdf(path).chain
+    assert compile_module.chain_fingerprint(first) == compile_module.chain_fingerprint(second)
+    assert second.joint_names == first.joint_names and second.source == str(path)
+    (entry,) = (private_cache / "chains").iterdir()
+    entry.write_text("{broken")
+    monkeypatch.undo()
+    monkeypatch.setenv("ARMDYN_CACHE_DIR", str(private_cache))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        third = armdyn.load_urdf(path).chain
+    assert compile_module.chain_fingerprint(third) == compile_module.chain_fingerprint(first)
