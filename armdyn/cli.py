@@ -4,9 +4,9 @@
 Exit codes (the whole CLI):
 
 * 0 ok
-* 1 validation mismatch
+* 1 validation mismatch, or changed dynamics (``check``)
 * 2 usage error (bad arguments, unknown robot name, bad numeric option)
-* 3 bad URDF (the message names the file, the element and what would be valid)
+* 3 bad URDF or snapshot (the message names the file, the element and what would be valid)
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
 
@@ -33,6 +33,8 @@ EXIT_OK, EXIT_MISMATCH, EXIT_USAGE, EXIT_BAD_URDF, EXIT_MISSING_DEPENDENCY, EXIT
 MODULE_COMMANDS = (
     ("bench", "armdyn.bench", "time the compiled model against Pinocchio"),
     ("export", "armdyn.export", "write the model as self-contained C99 (source and header)"),
+    ("snapshot", "armdyn.snapshot", "record the dynamics of a URDF for armdyn check"),
+    ("check", "armdyn.snapshot_check", "compare the dynamics of a URDF with its snapshot"),
 )
 
 

@@ -88,8 +88,8 @@ def armdyn_check(request):
             path = _resolve(path, rootpath)
         try:
             if update:
-                _, path = snapshot_urdf(urdf, path, base=base, tip=tip,
-                                               xacro_args=xacro_args, backend=backend)
+                _, path = snapshot_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
+                                        backend=backend)
                 written.append(path)
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend)

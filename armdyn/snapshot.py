@@ -175,8 +175,9 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     document = {
         "schema": SCHEMA,
         "format_version": FORMAT_VERSION,
-        "inputs": {"urdf": arm.source, "urdf_sha256": arm.urdf_sha256, "base": chain.base,
-                   "tip": chain.tip,
+        # The file's name only: the snapshot's bytes do not depend on where it was made.
+        "inputs": {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
+                   "base": chain.base, "tip": chain.tip,
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed)},
         "robot": chain.robot_name,
@@ -215,14 +216,17 @@ def write_snapshot(document: dict, path: str | os.PathLike) -> Path:
     """Write a snapshot atomically (parallel writers never leave a half-written file)."""
     path = Path(path)
     text = snapshot_text(document)
-    folder = path.parent if str(path.parent) else Path(".")
+    temporary = None
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
         with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as out:
             out.write(text)
+        os.chmod(temporary, 0o644)  # mkstemp's 0600 is not what a file in a repository has
         os.replace(temporary, path)
     except OSError as exc:
+        if temporary is not None and os.path.exists(temporary):
+            os.unlink(temporary)
         raise SnapshotError(path, f"cannot be written ({exc.strerror})",
                             "give a writable path") from exc
     return path
@@ -284,12 +288,12 @@ class _Reader:
     def names(self, mapping: dict, key: str, where: str = "") -> list:
         value = self.get(mapping, key, list, where)
         if not all(isinstance(v, str) for v in value):
-            self.fail(f"'{where}.{key}' is not a list of names")
+            self.fail(f"'{f'{where}.{key}' if where else key}' is not a list of names")
         return value
 
 
 def _read_document(document, path) -> dict:
-    """Check a snapshot document; returns its content with arrays (``_Snapshot`` fields)."""
+    """Check a snapshot document; returns its content, numbers as arrays."""
     reader = _Reader(path)
     if not isinstance(document, dict):
         raise SnapshotError(path, "is not an armdyn snapshot (not a JSON object)",
@@ -502,6 +506,8 @@ class CheckResult:
         changes: :class:`ModelChange` per difference of the chain.
         structure: why the values could not be compared (other joints), else ``None``.
         versions, recorded_versions: library versions now and when recorded.
+        xacro_args: the arguments the ``.xacro`` input was expanded with (for the hint on how
+            to rewrite the snapshot).
     """
 
     source: str
@@ -519,6 +525,7 @@ class CheckResult:
     structure: str | None = None
     versions: dict = field(default_factory=dict)
     recorded_versions: dict = field(default_factory=dict)
+    xacro_args: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -591,8 +598,10 @@ class CheckResult:
             lines.append("  versions changed since the snapshot: " + "; ".join(
                 self.version_changes()))
         if not self.passed:
+            options = "".join(f" --xacro-arg {k}:={v}" for k, v in self.xacro_args.items())
             lines.append("  if the change is intended, rewrite the snapshot: armdyn snapshot "
-                         f"{self.source} -o {self.snapshot} (or pytest --armdyn-update)")
+                         f"{self.source}{options} -o {self.snapshot} (or pytest "
+                         "--armdyn-update)")
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -801,7 +810,8 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         recorded_urdf_sha256=recorded["inputs"]["urdf_sha256"],
         states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
         changes=_chain_changes(arm.chain, recorded["chain"], rtol, atol),
-        versions=_versions(arm.source), recorded_versions=recorded["versions"])
+        versions=_versions(arm.source), recorded_versions=recorded["versions"],
+        xacro_args=dict(recorded["inputs"]["xacro_args"]))
     if names != recorded["joint_names"]:
         result.structure = ("the chain's joints changed: recorded "
                             f"{', '.join(recorded['joint_names'])}; now {', '.join(names)} "
@@ -832,8 +842,10 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                     tip=tip if tip is not None else inputs["tip"],
                     xacro_args=arguments or None)
-    return check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
-                          snapshot_path=str(path))
+    result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
+                            snapshot_path=str(path))
+    result.xacro_args = arguments
+    return result
 
 
 # --------------------------------------------------------------------------- CLI
@@ -893,6 +905,11 @@ def add_check_arguments(parser) -> None:
                           "the snapshot's.")
     parser.add_argument("urdf", metavar="URDF")
     _add_chain_options(parser)
+    for action in parser._actions:  # the shared options, with this command's defaults
+        if action.dest in ("base", "tip"):
+            action.help = f"{action.dest} link (default: the snapshot's)"
+        elif action.dest == "xacro_arg":
+            action.help = "argument of a .xacro input, over the snapshot's (repeatable)"
     parser.add_argument("--against", metavar="SNAPSHOT",
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
     parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
