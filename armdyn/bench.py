@@ -472,7 +472,10 @@ import armdyn
 imported = time.perf_counter()
 memory_imported = peak_kib()
 path, base, tip, mode = json.loads(sys.argv[1])
-import yourdfpy  # noqa: F401  (imported by load_urdf anyway: timed apart to show its share)
+if mode == "build":
+    # A first load parses the URDF with yourdfpy: its import is timed apart to show its share.
+    # A cached load reads the chain from the cache and never imports it.
+    import yourdfpy  # noqa: F401
 parser_imported = time.perf_counter()
 arm = armdyn.load_urdf(path, base=base, tip=tip)
 loaded = time.perf_counter()

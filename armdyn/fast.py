@@ -27,8 +27,12 @@ same when written with the Jacobians' time derivatives instead, which needs no
   ≈ 400 operations after elimination of common subexpressions, against ≈ 6,500 for
   M ddq + C dq + g from the Christoffel C.
 
-Both are named symbols of a :class:`~armdyn.derive.Program` without derivative
-tracking; M and g are the design document's eqs. 2 and 16 unchanged.
+* **M** is eq. 2 regrouped by body: the twist of joint a paired with the momentum the
+  twist of joint b gives the composite body {i ≥ b} (suffix sums of mass, first moment
+  and inertia), O(n²) pairings instead of O(n³) Jacobian products.
+
+All are named symbols of a :class:`~armdyn.derive.Program` without derivative tracking;
+g is the design document's eq. 16 unchanged.
 """
 
 from __future__ import annotations
@@ -69,7 +73,7 @@ def _sym_matvec(kin, i_or_suffix, v, suffix: bool):
 
 
 def derive_fast(chain: Chain) -> Derivation:
-    """M, g (eqs. 2, 16), the Christoffel C and τ in their O(n²)/O(n) organisation."""
+    """M (eq. 2 regrouped), g (eq. 16), the Christoffel C and τ in their O(n²)/O(n) form."""
     n = chain.dof
     program = Program(n)
     kin = kinematics(chain, program, track=False)
@@ -78,9 +82,9 @@ def derive_fast(chain: Chain) -> Derivation:
     def let_all(values):
         return [program.let(v, track=False) for v in values]
 
-    M = mass_matrix(chain, program, kin, track=False)
-    g = gravity(chain, program, kin)
     revolute = [joint.is_revolute for joint in chain.joints]
+    M = _mass_matrix_composite(chain, program, kin, let_all, revolute)
+    g = gravity(chain, program, kin)
 
     # Velocities: ω_i of each body; ż_j = ω_{j-1} × z_j (z_j is fixed in body j − 1);
     # v_o_j, the velocity of joint origin o_j (a point of body j − 1), from that of the
@@ -247,3 +251,46 @@ def _newton_euler_local(chain, program, kin, let_all, revolute) -> list:
         tau[j] = program.let(_dot(axis, total_moment if revolute[j] else total_force),
                              track=False)
     return tau
+
+
+def _mass_matrix_composite(chain, program, kin, let_all, revolute) -> list:
+    """Eq. 2 regrouped by body: M_ab = Σ_{i ≥ b} (m_i J_v_i[:, a]·J_v_i[:, b] + J_w_i[:, a]·
+    I_i J_w_i[:, b]) for a ≤ b is the twist of joint a paired with the momentum that the twist
+    of joint b gives the composite body {i ≥ b}. Its mass m, first moment h = Σ m_i c_i and
+    inertia about the world origin I_O = Σ I_i + m_i (|c_i|² 1 − c_i c_iᵀ) are suffix sums,
+    so M costs O(n²) pairings of 3-vectors instead of O(n³) Jacobian products."""
+    n = chain.dof
+    mass, first, second = ZERO, [ZERO] * 3, [[ZERO] * 3 for _ in range(3)]
+    momenta = [None] * n
+    twists = []
+    for j in range(n):
+        z = kin.axes[j]
+        twists.append((z, let_all(_cross(kin.origins[j], z))) if revolute[j]
+                      else ([ZERO] * 3, z))
+    for i in range(n - 1, -1, -1):
+        m_i = _constant(chain.bodies[i].inertia.mass)
+        c = kin.coms[i]
+        mass = mass + m_i
+        first = let_all(_add(first, _scale(m_i, c)))
+        squared = _dot(c, c)
+        second = [[program.let(second[r][k] + kin.world_inertia(i, r, k)
+                               + m_i * ((squared if r == k else ZERO) - c[r] * c[k]),
+                               track=False) if r <= k else None for k in range(3)]
+                  for r in range(3)]
+        for r in range(3):
+            for k in range(r):
+                second[r][k] = second[k][r]
+        omega, velocity = twists[i]
+        # Momentum of the composite body {i' >= i} moving with the twist of joint i.
+        linear = let_all(_add(_scale(mass, velocity), _cross(omega, first)))
+        angular = let_all(_add(_cross(first, velocity),
+                               [_dot(second[r], omega) for r in range(3)]))
+        momenta[i] = (linear, angular)
+    M = [[ZERO] * n for _ in range(n)]
+    for b in range(n):
+        linear, angular = momenta[b]
+        for a in range(b + 1):
+            omega, velocity = twists[a]
+            M[a][b] = M[b][a] = program.let(_dot(omega, angular) + _dot(velocity, linear),
+                                            track=False)
+    return M
