@@ -94,21 +94,13 @@ def _parser() -> argparse.ArgumentParser:
     validate.add_argument("--robot", metavar="NAME",
                           help="a robot of example-robot-data by loader name (e.g. ur5, panda)")
     _add_chain_options(validate)
-    from .validate import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_SAMPLES, DEFAULT_SEED
+    from .validate import DEFAULT_SAMPLES, DEFAULT_SEED
 
     validate.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
                           help=f"random states (default {DEFAULT_SAMPLES}, plus 6 hand-picked)")
     validate.add_argument("--seed", type=int, default=DEFAULT_SEED,
                           help=f"seed of the states (default {DEFAULT_SEED})")
-    validate.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
-                          help=f"relative tolerance (default {DEFAULT_RTOL:g})")
-    validate.add_argument("--atol", type=float, default=DEFAULT_ATOL,
-                          help=f"absolute floor (default {DEFAULT_ATOL:g})")
-    validate.add_argument("--backend", choices=("c", "llvm", "numpy"), default=None,
-                          help="compiled backend (default: c when a compiler is found)")
-    validate.add_argument("--json", metavar="PATH", help="write the report as JSON ('-': stdout)")
-    validate.add_argument("--junit", metavar="PATH",
-                          help="write JUnit XML, a testcase per quantity")
+    add_report_options(validate)
 
     for name, module, summary in MODULE_COMMANDS:
         importlib.import_module(module).add_arguments(commands.add_parser(name, help=summary))
@@ -224,15 +216,35 @@ def _validate(args) -> int:
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend)
     print(report.table())
+    write_reports(report, args)
+    return EXIT_OK if report.passed else EXIT_MISMATCH
+
+
+def add_report_options(parser, what: str = "the report") -> None:
+    """--rtol, --atol, --backend, --json, --junit: shared by validate and check."""
+    from .validate import DEFAULT_ATOL, DEFAULT_RTOL
+
+    parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
+                        help=f"relative tolerance (default {DEFAULT_RTOL:g})")
+    parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
+                        help=f"absolute floor (default {DEFAULT_ATOL:g})")
+    parser.add_argument("--backend", choices=("c", "llvm", "numpy"), default=None,
+                        help="compiled backend (default: c when a compiler is found)")
+    parser.add_argument("--json", metavar="PATH", help=f"write {what} as JSON ('-': stdout)")
+    parser.add_argument("--junit", metavar="PATH",
+                        help="write JUnit XML, a testcase per quantity")
+
+
+def write_reports(result, args) -> None:
+    """Write ``result.to_json()`` and ``result.to_junit()`` where --json/--junit say."""
     if args.json:
-        text = json.dumps(report.to_json(), indent=2) + "\n"
+        text = json.dumps(result.to_json(), indent=2) + "\n"
         if args.json == "-":
             sys.stdout.write(text)
         else:
             Path(args.json).write_text(text)
     if args.junit:
-        Path(args.junit).write_text(report.to_junit())
-    return EXIT_OK if report.passed else EXIT_MISMATCH
+        Path(args.junit).write_text(result.to_junit())
 
 
 def main(argv: list[str] | None = None) -> int:

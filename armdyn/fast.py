@@ -49,7 +49,6 @@ from .derive import (
     _vector,
     gravity,
     kinematics,
-    mass_matrix,
 )
 
 ZERO = se.Integer(0)

@@ -897,8 +897,7 @@ def run(args) -> int:
 
 def add_check_arguments(parser) -> None:
     """Options of ``armdyn check URDF [--against SNAPSHOT]``."""
-    from .cli import _add_chain_options
-    from .validate import DEFAULT_ATOL, DEFAULT_RTOL
+    from .cli import _add_chain_options, add_report_options
 
     parser.description = ("Compare M, C, g, tau of armdyn and Pinocchio now with a snapshot "
                           "(exit 1 when they changed). --base, --tip and --xacro-arg default to "
@@ -912,19 +911,12 @@ def add_check_arguments(parser) -> None:
             action.help = "argument of a .xacro input, over the snapshot's (repeatable)"
     parser.add_argument("--against", metavar="SNAPSHOT",
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
-    parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
-                        help=f"relative tolerance (default {DEFAULT_RTOL:g})")
-    parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
-                        help=f"absolute floor (default {DEFAULT_ATOL:g})")
-    parser.add_argument("--backend", choices=("c", "numpy"), default=None,
-                        help="compiled backend (default: c when a compiler is found)")
-    parser.add_argument("--json", metavar="PATH", help="write the result as JSON ('-': stdout)")
-    parser.add_argument("--junit", metavar="PATH", help="write JUnit XML")
+    add_report_options(parser, "the result")
 
 
 def run_check(args) -> int:
     """``armdyn check``: print the comparison; exit 0 unchanged, 1 changed."""
-    from .cli import EXIT_MISMATCH, EXIT_OK, UsageError, xacro_args
+    from .cli import EXIT_MISMATCH, EXIT_OK, UsageError, write_reports, xacro_args
 
     if not (args.rtol >= 0 and args.atol >= 0):
         raise UsageError("armdyn check: --rtol and --atol must be >= 0")
@@ -932,12 +924,5 @@ def run_check(args) -> int:
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
                         backend=args.backend)
     print(result.message())
-    if args.json:
-        text = json.dumps(result.to_json(), indent=2) + "\n"
-        if args.json == "-":
-            sys.stdout.write(text)
-        else:
-            Path(args.json).write_text(text)
-    if args.junit:
-        Path(args.junit).write_text(result.to_junit())
+    write_reports(result, args)
     return EXIT_OK if result.passed else EXIT_MISMATCH
