@@ -208,3 +208,24 @@ def test_fast_organisation_equals_christoffel(name):
     np.testing.assert_allclose(fast.tau(q, dq, ddq), tau, rtol=0,
                                atol=EXACT_RTOL * max(np.abs(tau).max(), scale), err_msg=name)
     np.testing.assert_allclose(fast.M(q), M, rtol=0, atol=EXACT_RTOL * np.abs(M).max())
+
+
+@pytest.mark.parametrize("name", PROPERTY_ARMS)
+def test_tau_kernel_consistent_with_M_C_g(name):
+    """Pinocchio's own identities, on armdyn's separately generated kernels: column i of M is
+    τ(q, dq, e_i) − τ(q, dq, 0), and τ(q, dq, 0) − g(q) = C(q, dq) dq."""
+    arm = arm_of(name)
+    dynamics = dynamics_of(name)
+    q, dq, _ = random_states(arm, 10, seed=8)
+    n = arm.dof
+    bias = dynamics.tau(q, dq, np.zeros_like(q))
+    M = dynamics.M(q)
+    scale = max(np.abs(M).max(), np.abs(bias).max())
+    for i in range(n):
+        unit = np.zeros_like(q)
+        unit[:, i] = 1.0
+        np.testing.assert_allclose(dynamics.tau(q, dq, unit) - bias, M[:, :, i], rtol=0,
+                                   atol=EXACT_RTOL * scale, err_msg=f"{name} column {i}")
+    np.testing.assert_allclose(bias - dynamics.g(q),
+                               np.einsum("sij,sj->si", dynamics.C(q, dq), dq), rtol=0,
+                               atol=EXACT_RTOL * scale, err_msg=name)
