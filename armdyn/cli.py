@@ -188,7 +188,7 @@ def _derive(args) -> int:
             lines.append(f"{label} = {text}")
     output = "\n".join(lines) + "\n"
     if args.output:
-        Path(args.output).write_text(output)
+        write_output(args.output, output, "-o")
     else:
         sys.stdout.write(output)
     return EXIT_OK
@@ -215,7 +215,7 @@ def _validate(args) -> int:
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend)
-    print(report.table())
+    print(report.table(), file=sys.stderr if args.json == "-" else sys.stdout)
     write_reports(report, args)
     return EXIT_OK if report.passed else EXIT_MISMATCH
 
@@ -235,16 +235,26 @@ def add_report_options(parser, what: str = "the report") -> None:
                         help="write JUnit XML, a testcase per quantity")
 
 
+def write_output(path, text: str, option: str) -> None:
+    """Write a file the user named; one clear line (exit 2) when that is impossible."""
+    try:
+        Path(path).write_text(text)
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot write it ({exc.strerror}); give a path in an "
+                         "existing, writable folder") from exc
+
+
 def write_reports(result, args) -> None:
-    """Write ``result.to_json()`` and ``result.to_junit()`` where --json/--junit say."""
+    """Write ``result.to_json()`` and ``result.to_junit()`` where --json/--junit say
+    (``--json -``: standard output, and the table goes to standard error)."""
     if args.json:
         text = json.dumps(result.to_json(), indent=2) + "\n"
         if args.json == "-":
             sys.stdout.write(text)
         else:
-            Path(args.json).write_text(text)
+            write_output(args.json, text, "--json")
     if args.junit:
-        Path(args.junit).write_text(result.to_junit())
+        write_output(args.junit, result.to_junit(), "--junit")
 
 
 def main(argv: list[str] | None = None) -> int:

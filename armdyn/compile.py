@@ -669,10 +669,13 @@ def _build(derivation, folder: Path, key: str, backend: str, compiler, chain):
 
 
 def _writable(root: Path | None) -> str | None:
+    """``root`` when a build folder can be made in it, else None (the system's temp folder)."""
     if root is None:
         return None
     try:
         root.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.mkdtemp(prefix=".armdyn-probe-", dir=root)
+        os.rmdir(probe)
         return str(root)
     except OSError:
         return None

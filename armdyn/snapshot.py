@@ -923,6 +923,6 @@ def run_check(args) -> int:
     result = check_urdf(args.urdf, args.against, base=args.base, tip=args.tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
                         backend=args.backend)
-    print(result.message())
+    print(result.message(), file=sys.stderr if args.json == "-" else sys.stdout)
     write_reports(result, args)
     return EXIT_OK if result.passed else EXIT_MISMATCH

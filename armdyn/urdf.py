@@ -55,6 +55,8 @@ INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 # Inertia checks compare eigenvalues with round-off in mind: URDFs print 6-9
 # digits, so a tensor valid to that precision must pass. Relative to the trace.
 INERTIA_RTOL = 1e-6
+# A plain ASCII decimal number, as URDF parsers read it.
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 # An axis further than this from unit length is normalised with a warning.
 AXIS_UNIT_TOL = 1e-6
 
@@ -162,15 +164,17 @@ def _floats(source, element, name, node, attribute, count, default=None, require
                              f"give exactly {count}")
     values = []
     for part in parts:
-        try:
-            value = float(part)
-        except ValueError:
-            raise URDFValueError(source, element, name, f"{what}: '{part}' is not a number",
-                                 "give decimal numbers") from None
-        if not math.isfinite(value):
-            raise URDFValueError(source, element, name, f"{what}: {part} is not finite",
-                                 "give finite numbers")
-        values.append(value)
+        if not _DECIMAL.fullmatch(part):
+            # Python's float() also takes "1_5", "infinity" and non-ASCII digits, which
+            # URDF parsers (urdfdom, hence Pinocchio) refuse or read otherwise.
+            try:
+                finite = math.isfinite(float(part))
+            except ValueError:
+                finite = True
+            problem = f"'{part}' is not a number" if finite else f"{part} is not finite"
+            raise URDFValueError(source, element, name, f"{what}: {problem}",
+                                 "give finite decimal numbers like 0.25 or -1e-3")
+        values.append(float(part))
     return values
 
 

@@ -685,3 +685,12 @@ def test_massless_link_with_rotational_inertia_keeps_it():
                  link("wheel", mass=0.0, inertia=tensor(0.02, 0.0, 0.0, 0.03, 0.0, 0.04)))
     chain = check_against_pinocchio(text)
     np.testing.assert_allclose(np.diag(chain.bodies[0].inertia.inertia), [0.02, 0.03, 0.04])
+
+
+@pytest.mark.parametrize("value", ["1_5", "\uff11.5", "0x1p3", "1.5.2", "infinity"])
+def test_numbers_python_reads_but_urdf_does_not_are_refused(value):
+    """Only plain ASCII decimals are numbers: float() would read "1_5" as 15 and fullwidth
+    digits as digits, which urdfdom (Pinocchio) refuses, so the two models would differ."""
+    text = arm_with(elbow(), link("forearm", mass=value))
+    with pytest.raises(URDFValueError, match="forearm.*(not a number|not finite)"):
+        chain_from_string(text, source=SOURCE)
