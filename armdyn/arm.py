@@ -9,6 +9,9 @@ from pathlib import Path
 from .chain import Chain
 from .urdf import chain_from_string, read_urdf_bytes
 
+# Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
+CHAIN_FORMAT = 1
+
 
 class Arm:
     """A serial arm loaded from URDF.
@@ -79,28 +82,39 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
-    load reads the chain back from JSON instead. Warnings of the first load are replayed.
+    load reads the chain back from JSON instead (checked against its checksum). Warnings of
+    the first load are replayed.
     """
     import dataclasses
     import json
     import warnings
+    from importlib.metadata import PackageNotFoundError, version
 
     from . import __version__
-    from .compile import atomic_write, cache_dir
     from .chain import chain_from_dict, chain_to_dict
+    from .compile import atomic_write, cache_dir
     from .errors import ArmdynWarning
 
     root = cache_dir()
-    key = hashlib.sha256(data + f"|{base}|{tip}|{__version__}".encode()).hexdigest()
+    try:
+        parser = version("yourdfpy")
+    except PackageNotFoundError:  # pragma: no cover - a declared dependency
+        parser = "?"
+    key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
+                                     parser, CHAIN_FORMAT]).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
         try:
             stored = json.loads(entry.read_text())
+            body = json.dumps(stored["chain"], sort_keys=True)
+            if stored["checksum"] != hashlib.sha256(body.encode()).hexdigest():
+                raise ValueError("checksum mismatch")
+            chain = dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
             for message in stored["warnings"]:
                 warnings.warn(message.replace(stored["source"], source), ArmdynWarning,
                               stacklevel=3)
-            return dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
-        except Exception:  # a corrupt entry: parse again, and overwrite it below
+            return chain
+        except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -109,8 +123,10 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
     if entry is not None:
+        document = chain_to_dict(chain)
         stored = {"source": source, "warnings": [str(w.message) for w in caught
                                                  if issubclass(w.category, ArmdynWarning)],
-                  "chain": chain_to_dict(chain)}
+                  "chain": document, "checksum": hashlib.sha256(
+                      json.dumps(document, sort_keys=True).encode()).hexdigest()}
         atomic_write(entry, json.dumps(stored))
     return chain

@@ -20,6 +20,7 @@ import importlib
 import json
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 from . import __version__
@@ -166,12 +167,20 @@ def _derive(args) -> int:
     n = arm.dof
     lines = [f"# {arm.chain.robot_name}: coordinates " + ", ".join(
         f"q{i + 1} = {name}" for i, name in enumerate(arm.joint_names))]
-    for quantity in args.quantity or ["M", "g"]:
+    quantities = args.quantity
+    if not quantities:
+        # Without -q: M and g, or only those an --entry I,J (matrix) / I (vector) fits.
+        arity = {len(e.split(",")) for e in args.entry or []}
+        quantities = [q for q, size in (("M", 2), ("g", 1)) if not arity or size in arity]
+        if not quantities:
+            raise UsageError(f"--entry {args.entry[0]!r}: give I for g or I,J for M (1-based)")
+    for quantity in quantities:
         rows = {"M": model.derivation.M, "C": model.derivation.C,
                 "g": [[e] for e in model.derivation.g]}
         vector = quantity in ("g", "tau")
         if args.entry:
-            entries = [_parse_entry(e, n, vector) for e in args.entry]
+            entries = [_parse_entry(e, n, vector) for e in args.entry
+                       if args.quantity or len(e.split(",")) == (1 if vector else 2)]
         else:
             entries = [(i,) for i in range(n)] if vector else [
                 (i, j) for i in range(n) for j in range(n)]
@@ -261,6 +270,17 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     verbose = "-v" in argv or "--verbose" in argv
+    with warnings.catch_warnings():
+        if not verbose:
+            warnings.showwarning = _one_line_warning
+        return _main(argv, verbose)
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"armdyn: warning: {message}", file=sys.stderr)
+
+
+def _main(argv: list[str], verbose: bool) -> int:
     try:
         args = _parser().parse_args(argv)
         if args.command is None:

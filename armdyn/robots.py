@@ -19,11 +19,10 @@ DEFAULT_TIPS = {"panda": "panda_hand", "panda_collision": "panda_hand"}
 class UnknownRobotError(ArmdynError):
     """No robot of that name in example-robot-data."""
 
-    def __init__(self, name: str, names):
+    def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
         self.name = name
         self.names = sorted(names)
-        super().__init__(f"robot '{name}' is not in example-robot-data; valid names: "
-                         + ", ".join(self.names))
+        super().__init__(f"robot '{name}' {problem}; valid names: " + ", ".join(self.names))
 
 
 def _loaders():
@@ -50,6 +49,8 @@ def robot_urdf(name: str) -> Path:
     if name in _LOADER_FIXES:
         loader = getattr(robots_loader, _LOADER_FIXES[name])
     if not loader.urdf_filename:
-        raise ArmdynError(f"robot '{name}' is described in SDF, not URDF; armdyn reads URDF")
+        raise UnknownRobotError(name, [n for n in example_robot_data.ROBOTS
+                                       if example_robot_data.ROBOTS[n].urdf_filename],
+                                problem="is described in SDF, not URDF (armdyn reads URDF)")
     relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
     return (Path(example_robot_data.getModelPath(relative)) / relative).resolve()

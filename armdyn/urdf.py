@@ -55,6 +55,9 @@ INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 # Inertia checks compare eigenvalues with round-off in mind: URDFs print 6-9
 # digits, so a tensor valid to that precision must pass. Relative to the trace.
 INERTIA_RTOL = 1e-6
+# ... plus an absolute floor, kg·m², for tensors of round-off alone (icub's head: ixz = 2.4e-35
+# and every other entry 0).
+INERTIA_ATOL = 1e-12
 # A plain ASCII decimal number, as URDF parsers read it.
 _DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 # An axis further than this from unit length is normalised with a warning.
@@ -96,9 +99,9 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     """Like :func:`load_chain`, from the URDF's text; ``source`` names it in messages."""
     data = text.encode() if isinstance(text, str) else text
     root = _parse_xml(data, source)
-    _check_raw(root, source)
+    mass_problems = _check_raw(root, source)
     robot = _yourdfpy_robot(data, source)
-    return _build_chain(robot, source, base, tip)
+    return _build_chain(robot, source, base, tip, mass_problems)
 
 
 # --------------------------------------------------------------------------- pass 1: parse
@@ -185,8 +188,14 @@ def _check_origin(source, element, name, parent):
         _floats(source, element, name, origin, "rpy", 3)
 
 
-def _check_raw(root, source: str) -> None:
-    """Every element and number armdyn uses is present, finite and in range."""
+def _check_raw(root, source: str) -> dict:
+    """Every element and number armdyn uses is present, finite and in range.
+
+    Returns the links whose mass properties no rigid body can have (negative mass, an
+    inertia that is not positive semi-definite or breaks the triangle inequality), as
+    {link: error}: an error once the chain shows the link moves with it, else a warning.
+    """
+    mass_problems = {}
     link_names = set()
     for link in root.findall("link"):
         name = link.get("name")
@@ -208,15 +217,18 @@ def _check_raw(root, source: str) -> None:
                                  "massless link")
         (mass,) = _floats(source, "link", name, mass_node, "value", 1, required=True)
         if mass < 0:
-            raise URDFInertiaError(source, "link", name, f"mass {mass} is negative",
-                                   "a mass is >= 0 kg")
+            mass_problems[name] = URDFInertiaError(source, "link", name,
+                                                   f"mass {mass} is negative", "a mass is >= 0 kg")
         inertia_node = inertial.find("inertia")
         if inertia_node is None:
             raise URDFValueError(source, "link", name, "<inertial> has no <inertia>",
                                  "give <inertia ixx ixy ixz iyy iyz izz/> (kg m^2)")
         values = {key: _floats(source, "link", name, inertia_node, key, 1, required=True)[0]
                   for key in INERTIA_KEYS}
-        _check_inertia_tensor(source, name, values)
+        try:
+            _check_inertia_tensor(source, name, values)
+        except URDFInertiaError as problem:
+            mass_problems.setdefault(name, problem)
 
     joint_names = set()
     for joint in root.findall("joint"):
@@ -266,6 +278,7 @@ def _check_raw(root, source: str) -> None:
         if mimic is not None:
             _floats(source, "joint", name, mimic, "multiplier", 1)
             _floats(source, "joint", name, mimic, "offset", 1)
+    return mass_problems
 
 
 def _check_inertia_tensor(source, link, values):
@@ -278,12 +291,13 @@ def _check_inertia_tensor(source, link, values):
     text = " ".join(f"{key}={values[key]:g}" for key in INERTIA_KEYS)
     scale = max(np.trace(np.abs(tensor)), np.finfo(float).tiny)
     moments = np.sort(np.linalg.eigvalsh(tensor))
-    if moments[0] < -INERTIA_RTOL * scale:
+    floor = INERTIA_RTOL * scale + INERTIA_ATOL
+    if moments[0] < -floor:
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) is not positive semi-definite (principal moment {moments[0]:.3g})",
             "a rigid body's principal moments are >= 0")
-    if moments[0] + moments[1] < moments[2] - INERTIA_RTOL * scale:
+    if moments[0] + moments[1] < moments[2] - floor:
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) breaks the triangle inequality: principal moments "
@@ -325,7 +339,8 @@ def _link_inertia(link) -> Inertia:
                    rotation @ np.asarray(inertial.inertia, dtype=float) @ rotation.T)
 
 
-def _build_chain(robot, source: str, base: str | None, tip: str | None) -> Chain:
+def _build_chain(robot, source: str, base: str | None, tip: str | None,
+                 mass_problems: dict) -> Chain:
     links = {link.name: link for link in robot.links}
     parent_joint = {}
     for joint in robot.joints:
@@ -447,6 +462,12 @@ def _build_chain(robot, source: str, base: str | None, tip: str | None) -> Chain
             warnings.warn(f"{source}: link '{link_name[0]}': the last body of the chain has no "
                           "mass; its joint has no effect on the dynamics", ArmdynWarning,
                           stacklevel=3)
+    moving = {name for names in owner_links for name in names}
+    for link_name, problem in mass_problems.items():
+        if link_name in moving:
+            raise problem
+        warnings.warn(f"{problem} (ignored: the link does not move with the chain "
+                      f"{base} -> {tip})", ArmdynWarning, stacklevel=3)
     bodies = tuple(Body(tuple(names), inertia) for names, inertia in zip(owner_links, owner_mass))
     locked = tuple(sorted(j.name for j in robot.joints
                           if j.type in ACTUATED_TYPES and j.name not in chain_index))

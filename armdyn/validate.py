@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import platform
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
@@ -25,7 +25,13 @@ import numpy as np
 from . import __version__
 from .arm import Arm
 from .chain import CONTINUOUS, PRISMATIC
-from .errors import ArmdynError, InputError, MissingDependencyError, URDFStructureError
+from .errors import (
+    ArmdynError,
+    InputError,
+    MissingDependencyError,
+    URDFInertiaError,
+    URDFStructureError,
+)
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
 # on UR5, Panda, xArm7), so 1e-9 leaves six orders of magnitude for round-off, including
@@ -79,6 +85,7 @@ class QuantityResult:
     rtol: float
     atol: float
     passed: bool
+    note: str = ""
 
 
 @dataclass
@@ -124,7 +131,8 @@ class ValidationReport:
             worst = [q for q in self.quantities if not q.passed]
             detail = "; ".join(
                 f"{q.name} off by {q.max_abs_error:.3g} (rel {q.max_rel_error:.3g}) at state "
-                f"{q.worst_sample}, entry {q.worst_entry}" for q in worst)
+                f"{q.worst_sample}, entry {q.worst_entry}" + (f" ({q.note})" if q.note else "")
+                for q in worst)
             lines.append(f"FAIL: {self.source}: {detail}")
         return "\n".join(lines)
 
@@ -198,6 +206,16 @@ def versions() -> dict:
             "python": platform.python_version()}
 
 
+def _joint_id(model, name: str, arm: Arm) -> int:
+    """The index of a URDF joint in Pinocchio's model, by name, never the root joint 0
+    ("universe", which getJointId also answers for a URDF joint of that name)."""
+    for index in range(1, model.njoints):
+        if model.names[index] == name:
+            return index
+    raise URDFStructureError(arm.source, "joint", name, "is not in Pinocchio's model of the file",
+                             "a URDF both armdyn and Pinocchio read the same way")
+
+
 class PinocchioReference:
     """Pinocchio's model of the arm's chain, evaluated in armdyn's coordinates."""
 
@@ -205,17 +223,18 @@ class PinocchioReference:
         pin = _pinocchio()
         self.pin = pin
         try:
-            full = pin.buildModelFromXML(arm.urdf_bytes.decode("utf-8"))
+            # lxml decodes whatever encoding the file declares; Pinocchio takes text.
+            from lxml import etree
+
+            text = etree.tostring(etree.fromstring(arm.urdf_bytes), encoding="unicode")
+            full = pin.buildModelFromXML(text)
         except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
             raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
                                      f"Pinocchio could not build the model ({exc})",
                                      "a URDF both armdyn and Pinocchio accept") from exc
-        missing = [name for name in arm.chain.locked_joints + tuple(arm.joint_names)
-                   if not full.existJointName(name)]
-        if missing:
-            raise ArmdynError(f"{arm.source}: Pinocchio's model has no joint(s) "
-                              f"{', '.join(missing)}")
-        lock = [full.getJointId(name) for name in arm.chain.locked_joints]
+        lock = [_joint_id(full, name, arm) for name in arm.chain.locked_joints]
+        for name in arm.joint_names:
+            _joint_id(full, name, arm)
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
         self.data = self.model.createData()
         gravity = np.asarray(self.model.gravity.linear)
@@ -224,7 +243,7 @@ class PinocchioReference:
                               f"{arm.chain.gravity}")
         self.q_index, self.v_index, self.continuous = [], [], []
         for joint in arm.chain.joints:
-            model_joint = self.model.joints[self.model.getJointId(joint.name)]
+            model_joint = self.model.joints[_joint_id(self.model, joint.name, arm)]
             self.q_index.append(model_joint.idx_q)
             self.v_index.append(model_joint.idx_v)
             self.continuous.append(model_joint.nq == 2)
@@ -234,6 +253,7 @@ class PinocchioReference:
                               f"{self.model.nv}, armdyn's chain {arm.dof} joints")
 
     def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio's q of armdyn's coordinates (continuous joints as cos, sin)."""
         out = self.pin.neutral(self.model)
         for i, angle in enumerate(q):
             start = self.q_index[i]
@@ -308,6 +328,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         raise InputError(f"samples must be >= 0, got {samples}")
     if not (rtol >= 0 and atol >= 0):
         raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
+    _refuse_massless_joints(arm)
     reference = PinocchioReference(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
     states = sample_states(arm, samples, seed)
@@ -325,13 +346,59 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     C = dynamics.C(q, dq)
     ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": dynamics.ddq(q, dq, taus)}
+            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": _forward(dynamics, q, dq,
+                                                                              taus)}
     results = [_compare(name, label, ours[name], np.array(refs[name]), rtol, atol)
                for name, label in QUANTITIES]
+    results = [_explain_forward_dynamics(result, ours["M"]) for result in results]
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions())
+
+
+def _refuse_massless_joints(arm: Arm) -> None:
+    """A joint that moves nothing with mass or inertia makes M singular: forward dynamics,
+    and so the comparison with ABA, is undefined. Say which link, before computing."""
+    bodies = arm.chain.bodies
+    for j, joint in enumerate(arm.chain.joints):
+        if all(b.inertia.mass == 0.0 and not np.any(b.inertia.inertia) for b in bodies[j:]):
+            raise URDFInertiaError(
+                arm.source, "link", joint.child,
+                f"joint '{joint.name}' moves no mass or inertia (this link and all after it "
+                "are massless), so M(q) is singular and forward dynamics is undefined",
+                "give the link an <inertial>, or end the chain before it (--tip)")
+
+
+def _forward(dynamics, q, dq, tau) -> np.ndarray:
+    """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
+    try:
+        return dynamics.ddq(q, dq, tau)
+    except ArmdynError:
+        out = np.empty_like(q)
+        for s in range(q.shape[0]):
+            try:
+                out[s] = dynamics.ddq(q[s], dq[s], tau[s])
+            except ArmdynError:
+                out[s] = np.nan
+        return out
+
+
+# Beyond this condition number of M, forward dynamics has no correct digits left to compare.
+SINGULAR_CONDITION = 1e12
+
+
+def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityResult:
+    """A ddq mismatch where M is singular to working precision is the model's, not a bug of
+    either library: say so in the report."""
+    if result.name != "ddq" or result.passed:
+        return result
+    condition = float(np.linalg.cond(M[result.worst_sample]))
+    if condition < SINGULAR_CONDITION:
+        return result
+    return replace(result, note=f"M is singular to working precision there (condition number "
+                                f"{condition:.1e}): forward dynamics is undefined; a joint moves "
+                                "almost no inertia")
 
 
 def _compare(name, label, ours, refs, rtol, atol) -> QuantityResult:

@@ -130,3 +130,40 @@ def test_installed_console_script():
     module = subprocess.run([sys.executable, "-m", "armdyn", "--version"], capture_output=True,
                             text=True, timeout=60)
     assert module.returncode == 0 and module.stdout.startswith("armdyn ")
+
+
+def test_json_to_stdout_is_pure_json(capsys):
+    """--json - writes only the JSON on stdout (the table goes to stderr), for pipes."""
+    code, out, err = run(capsys, "validate", str(urdf_path("pendulum")), "--samples", "2",
+                         "--json", "-")
+    assert code == 0
+    assert json.loads(out)["passed"] is True
+    assert "PASS" in err
+
+
+def test_unwritable_report_path_is_a_usage_error(capsys, tmp_path):
+    """A report path in a missing folder is one line and exit 2, never a traceback or 1."""
+    target = tmp_path / "missing" / "r.json"
+    code, _, err = run(capsys, "validate", str(urdf_path("pendulum")), "--samples", "1",
+                       "--json", str(target))
+    assert code == 2 and "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("--json") and "cannot write" in err
+
+
+def test_massless_joint_is_a_bad_urdf(capsys, tmp_path):
+    """A chain whose last joint moves no mass exits 3 naming the link, instead of failing on
+    a singular M halfway through the validation."""
+    text = urdf_path("planar_2r").read_text()
+    start = text.index("<inertial>", text.index('<link name="link2"'))
+    end = text.index("</inertial>", start) + len("</inertial>")
+    bad = tmp_path / "massless.urdf"
+    bad.write_text(text[:start] + text[end:])
+    code, _, err = run(capsys, "validate", str(bad), "--samples", "2")
+    assert code == 3 and "link 'link2'" in err and "singular" in err
+    assert len([line for line in err.splitlines() if line.strip()]) == 2  # warning + error
+
+
+def test_sdf_robot_is_a_usage_error(capsys):
+    """--robot of a robot example-robot-data ships only as SDF exits 2 and says so."""
+    code, _, err = run(capsys, "validate", "--robot", "cassie")
+    assert code == 2 and "SDF" in err

@@ -269,3 +269,19 @@ def test_cached_chain_skips_parsing_and_keeps_warnings(private_cache, monkeypatc
         warnings.simplefilter("ignore")
         third = armdyn.load_urdf(path).chain
     assert compile_module.chain_fingerprint(third) == compile_module.chain_fingerprint(first)
+
+
+def test_cached_chain_edited_is_not_trusted(private_cache, monkeypatch):
+    """An edited chain entry (a mass doubled by hand) fails its checksum and is parsed again;
+    base=None and base="None" do not share an entry."""
+    import json as json_module
+
+    first = armdyn.load_urdf(urdf_path("planar_2r")).chain
+    (entry,) = (private_cache / "chains").iterdir()
+    stored = json_module.loads(entry.read_text())
+    stored["chain"]["bodies"][0]["inertia"]["mass"] *= 2
+    entry.write_text(json_module.dumps(stored))
+    again = armdyn.load_urdf(urdf_path("planar_2r")).chain
+    assert again.bodies[0].inertia.mass == first.bodies[0].inertia.mass
+    with pytest.raises(armdyn.URDFError, match="base link 'None'"):
+        armdyn.load_urdf(urdf_path("planar_2r"), base="None")

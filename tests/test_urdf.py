@@ -694,3 +694,26 @@ def test_numbers_python_reads_but_urdf_does_not_are_refused(value):
     text = arm_with(elbow(), link("forearm", mass=value))
     with pytest.raises(URDFValueError, match="forearm.*(not a number|not finite)"):
         chain_from_string(text, source=SOURCE)
+
+
+def test_bad_inertia_off_the_chain_is_a_warning():
+    """A link that cannot move with the chain (fixed to the root) may carry an impossible
+    tensor: it is reported as a warning and ignored; on the chain it is an error."""
+    broken = tensor(-0.5, 0.0, 0.0, 0.1, 0.0, 0.1)
+    text = robot(*three_joint_arm(), joint("antenna_mount", "base", "antenna", type="fixed"),
+                 link("antenna", mass=0.1, inertia=broken))
+    with pytest.warns(ArmdynWarning, match="antenna.*not positive semi-definite.*ignored"):
+        chain = chain_from_string(text, source=SOURCE, tip="hand")
+    assert chain.joint_names == ["shoulder", "elbow", "wrist"]
+    moving = robot(*three_joint_arm(), joint("camera_mount", "forearm", "antenna",
+                                             type="fixed"), link("antenna", mass=0.1,
+                                                                  inertia=broken))
+    with pytest.raises(URDFInertiaError, match="antenna"):
+        chain_from_string(moving, source=SOURCE, tip="hand")
+
+
+def test_round_off_inertia_is_accepted():
+    """A tensor that is zero but for round-off (2.4e-35) is positive semi-definite."""
+    text = robot(*three_joint_arm(hand=link("hand", mass=0.5,
+                                            inertia=tensor(0.0, 0.0, 2.4e-35, 0.0, 0.0, 0.0))))
+    assert chain_from_string(text, source=SOURCE).tip == "hand"

@@ -140,3 +140,37 @@ def test_christoffel_method_matches_pinocchio(name):
     arm = arm_of(name)
     report = validate(arm, samples=SAMPLES, dynamics=arm.dynamics(method="christoffel"))
     assert report.passed, report.table()
+
+
+def test_joint_named_universe_is_mapped_by_name(tmp_path):
+    """A URDF joint named like Pinocchio's root joint ("universe") still maps to itself."""
+    import armdyn
+
+    path = tmp_path / "universe.urdf"
+    path.write_text(urdf_path_text("planar_2r").replace('"joint1"', '"universe"'))
+    arm = armdyn.load_urdf(path)
+    assert arm.joint_names[0] == "universe"
+    assert validate(arm, samples=10).passed
+
+
+def urdf_path_text(name):
+    from conftest import urdf_path
+
+    return urdf_path(name).read_text()
+
+
+def test_singular_mass_matrix_fails_ddq_with_a_reason(tmp_path):
+    """A last joint that spins a point mass on its own axis makes M singular: the report fails
+    ddq and says why, instead of aborting (everything else still matches Pinocchio)."""
+    import armdyn
+
+    text = urdf_path_text("planar_2r")
+    start = text.index("<inertial>", text.index('<link name="link2"'))
+    end = text.index("</inertial>", start) + len("</inertial>")
+    point = ('<inertial><origin xyz="0 0 0"/><mass value="0.5"/>'
+             '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
+    path = tmp_path / "point.urdf"
+    path.write_text(text[:start] + point + text[end:])
+    report = validate(armdyn.load_urdf(path), samples=5)
+    assert report.failed() == ["ddq"]
+    assert "singular" in report.quantities[-1].note and "singular" in report.table()
