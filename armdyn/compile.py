@@ -137,6 +137,8 @@ class Dynamics:
     # -- checks ----------------------------------------------------------------------------
 
     def _state(self, value, name: str):
+        if np.iscomplexobj(value):
+            raise InputError(f"{name} is complex; give real numbers (rad, m)")
         try:
             array = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:

@@ -43,6 +43,7 @@ def test_shapes_single_and_batch():
     (lambda d: d.tau(np.zeros(6), np.zeros(6), np.zeros((1, 6))), r"ddq has batch shape"),
     (lambda d: d.g([[0, 0, 0, 0, 0, "x"]]), r"q is not an array of numbers"),
     (lambda d: d.g([0, 0, np.nan, 0, 0, 0]), r"q is not finite"),
+    (lambda d: d.M(np.zeros(6) + 1j), r"q is complex"),
     (lambda d: d.C(np.zeros((3, 6)), np.array([[0.0] * 6, [0.0] * 6, [0, np.inf, 0, 0, 0, 0]])),
      r"dq \(state 2\) is not finite"),
     (lambda d: d.ddq(np.zeros(6), np.zeros(6), [0, 0, 0, 0, 0, -np.inf]), r"tau is not finite"),
