@@ -5,13 +5,17 @@ Backends:
 * ``"c"``: the generated C kernels (:mod:`armdyn.codegen`) compiled with the
   system C compiler into a small CPython extension that reads the input arrays'
   buffers directly and writes into a preallocated output (no per-call
-  conversion), looping over a batch in C without the GIL.
-* ``"numpy"``: the same straight-line program as vectorised NumPy code, when no
-  C compiler is found (slower per call, no compilation).
+  conversion), looping over a batch in C without the GIL, split over
+  ``ARMDYN_THREADS`` threads.
+* ``"llvm"``: SymEngine's LLVM ``Lambdify`` of the expanded kernels, the fallback
+  when no C compiler is found.
+* ``"numpy"``: the same straight-line program as vectorised NumPy code, the last
+  resort (slower per call, no compilation).
 
 The cache (``ARMDYN_CACHE_DIR``, default ``~/.cache/armdyn``; empty turns it off)
-holds one folder per model, keyed by the chain's content (which the URDF bytes
-and base/tip determine), the backend and the armdyn version. Entries are written
+holds one folder per model under ``models/``, keyed by the chain's content (which
+the URDF bytes and base/tip determine), the backend, the method and the armdyn
+version (parsed chains are under ``chains/``, see :mod:`armdyn.arm`). Entries are written
 to a temporary folder and renamed into place, so concurrent builders never see a
 half-written entry; an entry whose checksum or loading fails is rebuilt.
 """
