@@ -177,46 +177,77 @@ C_CHUNK = 200
 
 
 def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
-             storage: str = "") -> str:
-    """C99 for one kernel: ``void <prefix><kernel>(const double *q, const double *dq,
-    const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major)."""
+             storage: str = "", lanes: tuple = (1,)) -> str:
+    """C for one kernel: ``void <prefix><kernel>(const double *q, const double *dq,
+    const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major), C99.
+
+    With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
+    consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
+    every x86-64 has, does both with one instruction per operation (not C99: for the
+    compiled extension, not for export).
+    """
     n = derivation.chain.dof
     statements, results = kernel_statements(derivation, kernel)
-    prologue = []
+    prologue = []  # (symbol, format of the input expression, index)
     for i in range(n):
         if i in derivation.cos_sin:
             c_i, s_i = derivation.cos_sin[i]
-            prologue += [(c_i, f"cos(q[{i}])"), (s_i, f"sin(q[{i}])")]
+            prologue += [(c_i, "cos(q[{}])", i), (s_i, "sin(q[{}])", i)]
         else:
-            prologue.append((derivation.q[i], f"q[{i}]"))
-        prologue += [(derivation.dq[i], f"dq[{i}]"), (derivation.ddq[i], f"ddq[{i}]")]
+            prologue.append((derivation.q[i], "q[{}]", i))
+        prologue += [(derivation.dq[i], "dq[{}]", i), (derivation.ddq[i], "ddq[{}]", i)]
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
-    prologue = [(symbol, value) for symbol, value in prologue if symbol in used]
+    prologue = [entry for entry in prologue if entry[0] in used]
     # Every value lives in a workspace slot w[k].
-    slots = {symbol: f"w[{k}]" for k, (symbol, _) in enumerate(prologue + statements)}
+    slots = {symbol: f"w[{k}]" for k, symbol in
+             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
     text = _Printer("c", slots)
-
-    name = f"{prefix}{kernel}"
     chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
     lines = []
-    for c, chunk in enumerate(chunks):
-        lines.append(f"static void {name}_{c}(double *restrict w) {{")
-        lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
+    for width in lanes:
+        name = f"{prefix}{kernel}" + ("" if width == 1 else f"_x{width}")
+        value_type = "double" if width == 1 else VECTOR_TYPE
+        for c, chunk in enumerate(chunks):
+            lines.append(f"static void {name}_{c}({value_type} *restrict w) {{")
+            lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
+            lines += ["}", ""]
+        lines.append(f"{storage}void {name}(const double *q, const double *dq, "
+                     "const double *ddq, double *out) {")
+        lines.append(f"    {value_type} w[{max(len(slots), 1)}];")
+        lines.append("    (void)q; (void)dq; (void)ddq;")
+        for symbol, form, i in prologue:
+            if width == 1:
+                lines.append(f"    {slots[symbol]} = {form.format(i)};")
+            else:
+                lanes_text = ", ".join(form.format(lane * n + i) for lane in range(width))
+                lines.append(f"    {slots[symbol]} = ({value_type}){{{lanes_text}}};")
+        lines += [f"    {name}_{c}(w);" for c in range(len(chunks))]
+        for k, expr in enumerate(results):
+            if width == 1:
+                lines.append(f"    out[{k}] = {text(expr)};")
+            else:
+                lines.append(f"    {{ {value_type} r = {value_type}_of({text(expr)}); "
+                             + " ".join(f"out[{lane * len(results) + k}] = r[{lane}];"
+                                        for lane in range(width)) + " }")
         lines += ["}", ""]
-    lines.append(f"{storage}void {name}(const double *q, const double *dq, const double *ddq, "
-                 "double *out) {")
-    lines.append(f"    double w[{max(len(slots), 1)}];")
-    lines.append("    (void)q; (void)dq; (void)ddq;")
-    lines += [f"    {slots[symbol]} = {value};" for symbol, value in prologue]
-    lines += [f"    {name}_{c}(w);" for c in range(len(chunks))]
-    lines += [f"    out[{k}] = {text(expr)};" for k, expr in enumerate(results)]
-    lines += ["}", ""]
     return "\n".join(lines)
 
 
+# GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
+# entry of the output) into one.
+VECTOR_TYPE = "armdyn_v2"
+VECTOR_PRELUDE = """\
+typedef double armdyn_v2 __attribute__((vector_size(16)));
+static inline armdyn_v2 armdyn_v2_of_scalar(double x) { return (armdyn_v2){x, x}; }
+static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
+#define armdyn_v2_of(x) _Generic((x), armdyn_v2: armdyn_v2_of_vector, \\
+                                 default: armdyn_v2_of_scalar)(x)
+"""
+
+
 def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
-             storage: str = "") -> str:
+             storage: str = "", lanes: tuple = (1,)) -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``);
     ``storage="static "`` keeps them private to the file."""
     parts = []
@@ -224,8 +255,10 @@ def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "ar
         parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
                                         for line in header_comment.splitlines()) + "\n */")
     parts.append("#include <math.h>\n")
+    if 2 in lanes:
+        parts.append(VECTOR_PRELUDE)
     kernels = outputs(derivation)
-    parts += [c_kernel(derivation, kernel, prefix, storage) for kernel in kernels]
+    parts += [c_kernel(derivation, kernel, prefix, storage, lanes) for kernel in kernels]
     n = str(derivation.chain.dof)
 
     def template(text):

@@ -45,13 +45,15 @@ from .chain import Chain
 from .errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "5"
+CODEGEN_VERSION = "6"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno", "-pthread")
 BACKENDS = ("c", "llvm", "numpy")
+# Batches evaluate two states per kernel call in GCC vector types (SSE2 on x86-64).
+VECTOR_LANES = True
 # A build that takes longer than this (seconds) tells a terminal user what it is doing.
 PROGRESS_AFTER = 1.0
 METHODS = ("fast", "christoffel")
@@ -388,9 +390,14 @@ static int C_k(const double *q, const double *dq, const double *ddq, double *out
 static int tau_k(const double *q, const double *dq, const double *ddq, double *out) {
     armdyn_tau(q, dq, ddq, out); return 0;
 }
+/* Two states at once, where the kernel has a vector version (@X2@). */
+#define PAIR(name) \
+    static int name##_k2(const double *q, const double *dq, const double *ddq, double *out) { \
+        armdyn_##name##_x2(q, dq, ddq, out); return 0; }
+@PAIRS@
 
 typedef struct {
-    kernel_fn fn;
+    kernel_fn fn, fn2;
     int inputs;
     Py_ssize_t width, begin, end;
     const double *in[3];
@@ -400,14 +407,20 @@ typedef struct {
 
 static void *work(void *arg) {
     job_t *job = arg;
-    for (Py_ssize_t s = job->begin; s < job->end; ++s) {
-        for (int a = 0; a < job->inputs; ++a)
-            for (int i = 0; i < DOF; ++i)
-                if (!isfinite(job->in[a][s * DOF + i])) { job->code = 1 + s; return NULL; }
+    for (Py_ssize_t s = job->begin; s < job->end;) {
+        Py_ssize_t step = job->fn2 && s + 1 < job->end ? 2 : 1;
+        for (Py_ssize_t t = s; t < s + step; ++t)
+            for (int a = 0; a < job->inputs; ++a)
+                for (int i = 0; i < DOF; ++i)
+                    if (!isfinite(job->in[a][t * DOF + i])) { job->code = 1 + t; return NULL; }
         const double *q = job->in[0] + s * DOF;
         const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
         const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
-        if (job->fn(q, dq, ddq, job->out + s * job->width)) { job->code = -(1 + s); return NULL; }
+        if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq, job->out + s * job->width)) {
+            job->code = -(1 + s);
+            return NULL;
+        }
+        s += step;
     }
     return NULL;
 }
@@ -415,8 +428,8 @@ static void *work(void *arg) {
 /* kernel(in..., out) -> 0 ok; 1 + s: non-finite input at state s; -(1 + s): M not
    positive definite at state s; None: the buffers are not float64, C-contiguous, of
    matching sizes (the caller then checks them itself and says what is wrong). */
-static PyObject *call(kernel_fn fn, int inputs, Py_ssize_t width, PyObject *const *args,
-                      Py_ssize_t nargs) {
+static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
+                      PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != inputs + 1) {
         PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
         return NULL;
@@ -446,7 +459,7 @@ static PyObject *call(kernel_fn fn, int inputs, Py_ssize_t width, PyObject *cons
         Py_BEGIN_ALLOW_THREADS
         for (int t = 0; t < count; ++t) {
             job_t *job = &jobs[t];
-            job->fn = fn; job->inputs = inputs; job->width = width; job->code = 0;
+            job->fn = fn; job->fn2 = fn2; job->inputs = inputs; job->width = width; job->code = 0;
             job->begin = states * t / count; job->end = states * (t + 1) / count;
             for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
             job->out = b[inputs].buf;
@@ -465,19 +478,19 @@ static PyObject *call(kernel_fn fn, int inputs, Py_ssize_t width, PyObject *cons
 }
 
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(M_k, 1, DOF * DOF, args, n);
+    (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
 }
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(g_k, 1, DOF, args, n);
+    (void)self; return call(g_k, @g2@, 1, DOF, args, n);
 }
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(C_k, 2, DOF * DOF, args, n);
+    (void)self; return call(C_k, @C2@, 2, DOF * DOF, args, n);
 }
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(tau_k, 3, DOF, args, n);
+    (void)self; return call(tau_k, @tau2@, 3, DOF, args, n);
 }
 static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_ddq, 3, DOF, args, n);
+    (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
 }
 static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
     (void)self;
@@ -510,8 +523,15 @@ def batch_threads() -> int:
 def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
     from .codegen import c_source
 
-    source = c_source(derivation) + _C_WRAPPER.replace("@N@", str(derivation.chain.dof)).replace(
-        "@MODULE@", module)
+    from .codegen import outputs
+
+    paired = list(outputs(derivation)) if VECTOR_LANES else []
+    wrapper = _C_WRAPPER.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
+    wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
+    for name in ("M", "g", "C", "tau"):
+        wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
+    source = c_source(derivation, lanes=(1, 2) if VECTOR_LANES else (1,)) + wrapper
     source_path = folder / "model.c"
     source_path.write_text(source)
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]

@@ -286,3 +286,26 @@ def test_cached_chain_edited_is_not_trusted(private_cache, monkeypatch):
     assert again.bodies[0].inertia.mass == first.bodies[0].inertia.mass
     with pytest.raises(armdyn.URDFError, match="base link 'None'"):
         armdyn.load_urdf(urdf_path("planar_2r"), base="None")
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_large_batches_over_threads_and_vector_pairs(threads):
+    """A batch big enough to be split over threads, of odd size (two-state vector kernels
+    plus a single remainder), gives exactly the single-state results; a non-finite value
+    deep in the batch is reported at its own state."""
+    arm = arm_of("ur5")
+    dynamics = arm.dynamics()
+    dynamics._kernels.set_threads(threads)
+    try:
+        rng = np.random.default_rng(3)
+        q, dq, ddq = (rng.uniform(-2, 2, size=(1001, 6)) for _ in range(3))
+        tau, M, C = dynamics.tau(q, dq, ddq), dynamics.M(q), dynamics.C(q, dq)
+        for s in (0, 1, 500, 999, 1000):
+            np.testing.assert_array_equal(tau[s], dynamics.tau(q[s], dq[s], ddq[s]))
+            np.testing.assert_array_equal(M[s], dynamics.M(q[s]))
+            np.testing.assert_array_equal(C[s], dynamics.C(q[s], dq[s]))
+        dq[777, 3] = np.nan
+        with pytest.raises(InputError, match=r"dq \(state 777\) is not finite"):
+            dynamics.tau(q, dq, ddq)
+    finally:
+        dynamics._kernels.set_threads(compile_module.batch_threads())
