@@ -45,12 +45,13 @@ from .chain import Chain
 from .errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "6"
+CODEGEN_VERSION = "7"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
-C_FLAGS = ("-O1", "-fPIC", "-shared", "-std=gnu11", "-fno-math-errno", "-pthread")
+C_FLAGS = ("-O1", "-fPIC", "-std=gnu11", "-fno-math-errno", "-pthread")
+LINK_FLAGS = ("-shared", "-pthread")
 BACKENDS = ("c", "llvm", "numpy")
 # Batches evaluate two states per kernel call in GCC vector types (SSE2 on x86-64).
 VECTOR_LANES = True
@@ -521,9 +522,9 @@ def batch_threads() -> int:
 
 
 def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
-    from .codegen import c_source
-
-    from .codegen import outputs
+    """Compile the kernels into the extension: scalar kernels, two-state vector kernels and
+    the Python wrapper are separate translation units compiled in parallel, then linked."""
+    from .codegen import KERNELS, VECTOR_PRELUDE, c_kernel, c_source, outputs
 
     paired = list(outputs(derivation)) if VECTOR_LANES else []
     wrapper = _C_WRAPPER.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
@@ -531,16 +532,36 @@ def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
     wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
     for name in ("M", "g", "C", "tau"):
         wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
-    source = c_source(derivation, lanes=(1, 2) if VECTOR_LANES else (1,)) + wrapper
-    source_path = folder / "model.c"
-    source_path.write_text(source)
-    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    target = folder / f"{module}{suffix}"
+    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    prototypes = [f"void armdyn_{name}{signature}" for name in (*KERNELS, "tau")]
+    prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
+    prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
+                      "double *out);")
+    wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
+                              + "\n".join(prototypes) + "\n", 1)
+    units = {"kernels.c": c_source(derivation), "wrapper.c": wrapper}
+    if paired:
+        units["kernels_x2.c"] = "#include <math.h>\n" + VECTOR_PRELUDE + "\n".join(
+            c_kernel(derivation, name, lanes=(2,)) for name in paired)
     include = sysconfig.get_paths()["include"]
-    command = [compiler, *C_FLAGS, f"-I{include}", str(source_path), "-o", str(target), "-lm"]
-    done = subprocess.run(command, capture_output=True, text=True)
+    jobs = []
+    for name, text in units.items():
+        source = folder / name
+        source.write_text(text)
+        command = [compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
+                   str(source.with_suffix(".o"))]
+        jobs.append((command, subprocess.Popen(command, stdout=subprocess.PIPE,
+                                               stderr=subprocess.PIPE, text=True)))
+    target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
+    link = [compiler, *LINK_FLAGS, *(str((folder / n).with_suffix(".o")) for n in units),
+            "-o", str(target), "-lm"]
+    for command, process in jobs:
+        _, errors = process.communicate()
+        if process.returncode != 0:
+            raise ArmdynError(f"C compilation failed ({' '.join(command)}):\n{errors[-2000:]}")
+    done = subprocess.run(link, capture_output=True, text=True)
     if done.returncode != 0:
-        raise ArmdynError(f"C compilation failed ({' '.join(command)}):\n{done.stderr[-2000:]}")
+        raise ArmdynError(f"linking failed ({' '.join(link)}):\n{done.stderr[-2000:]}")
     return target
 
 
