@@ -45,7 +45,7 @@ from .chain import Chain
 from .errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "7"
+CODEGEN_VERSION = "8"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
@@ -373,8 +373,9 @@ _C_WRAPPER = r"""
 #include <string.h>
 
 enum { DOF = @N@ };
-/* Batches of at least this many states are split over threads. */
-enum { PARALLEL_MIN = 256, MAX_THREADS = 64 };
+/* Batches of at least this many states are split over threads (measured on UR5: starting
+   a thread costs about as much as 300 states). */
+enum { PARALLEL_MIN = 512, MAX_THREADS = 64 };
 static int threads = 1;
 
 typedef int (*kernel_fn)(const double *, const double *, const double *, double *);
