@@ -412,8 +412,8 @@ class _Workload:
         """The compiled kernel alone on preallocated outputs (no checks), or None.
 
         Shows how much of a call is the Python around the kernel. Reaches into the
-        compiled module, whose calling convention is private: either one function per
-        quantity, ``M(q, out)``, or ``run(name, q, dq, ddq, out)``.
+        compiled module, whose calling convention is private: one function per quantity,
+        ``M(q, out)``, ``C(q, dq, out)``, ...
         """
         kernels = getattr(self.dynamics, "_kernels", None)
         if self.dynamics.backend != "c" or kernels is None:
@@ -422,9 +422,6 @@ class _Workload:
         function = getattr(kernels, quantity, None)
         if callable(function):
             return function, [row + (np.empty(shape),) for row in rows]
-        if callable(getattr(kernels, "run", None)):
-            padded = [(row + (row[0],) * (3 - len(row)))[:3] + (np.empty(shape),) for row in rows]
-            return functools.partial(kernels.run, quantity), padded
         return None
 
     def batched(self, sizes, repeats: int) -> dict:
@@ -490,7 +487,7 @@ out = {"import_s": imported - start, "urdf_parser_import_s": parser_imported - i
        "maxrss_children_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}
 if mode == "build" and dynamics.backend == "c":
     # Where compile time goes: code generation (redone here, warm) vs the C compiler.
-    from armdyn.codegen import c_source
+    from armdyn.codegen import c_sources
     try:  # the derivation the model was built with (armdyn.compile picks it by method)
         from armdyn.compile import _derivation
         derivation = _derivation(arm.chain, getattr(dynamics, "method", None))
@@ -498,7 +495,7 @@ if mode == "build" and dynamics.backend == "c":
         from armdyn.derive import derive
         derivation = derive(arm.chain)
     again = time.perf_counter()
-    c_source(derivation)
+    c_sources(derivation, vector=True)
     out["codegen_s"] = time.perf_counter() - again
 print(json.dumps(out))
 """

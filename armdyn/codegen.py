@@ -178,7 +178,13 @@ C_CHUNK = 200
 
 def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
              storage: str = "", lanes: tuple = (1,)) -> str:
-    """C for one kernel: ``void <prefix><kernel>(const double *q, const double *dq,
+    """C for one kernel (see :func:`c_kernel_variants`), its variants one after the other."""
+    return "\n".join(c_kernel_variants(derivation, kernel, prefix, storage, lanes).values())
+
+
+def c_kernel_variants(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
+                      storage: str = "", lanes: tuple = (1,)) -> dict:
+    """{lanes: C} for one kernel, from one elimination of common subexpressions: ``void <prefix><kernel>(const double *q, const double *dq,
     const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major), C99.
 
     With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
@@ -204,8 +210,9 @@ def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
              enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
     text = _Printer("c", slots)
     chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
-    lines = []
+    variants = {}
     for width in lanes:
+        lines = []
         name = f"{prefix}{kernel}" + ("" if width == 1 else f"_x{width}")
         value_type = "double" if width == 1 else VECTOR_TYPE
         for c, chunk in enumerate(chunks):
@@ -231,7 +238,8 @@ def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
                              + " ".join(f"out[{lane * len(results) + k}] = r[{lane}];"
                                         for lane in range(width)) + " }")
         lines += ["}", ""]
-    return "\n".join(lines)
+        variants[width] = "\n".join(lines)
+    return variants
 
 
 # GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
@@ -247,18 +255,29 @@ static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
 
 
 def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
-             storage: str = "", lanes: tuple = (1,)) -> str:
+             storage: str = "") -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``);
     ``storage="static "`` keeps them private to the file."""
+    return c_sources(derivation, header_comment, prefix, storage)[0]
+
+
+def c_sources(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
+              storage: str = "", vector: bool = False) -> tuple[str, str]:
+    """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit
+    with the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each kernel's
+    statements derived once for both."""
     parts = []
     if header_comment:
         parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
                                         for line in header_comment.splitlines()) + "\n */")
     parts.append("#include <math.h>\n")
-    if 2 in lanes:
-        parts.append(VECTOR_PRELUDE)
     kernels = outputs(derivation)
-    parts += [c_kernel(derivation, kernel, prefix, storage, lanes) for kernel in kernels]
+    lanes = (1, 2) if vector else (1,)
+    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes)
+                for kernel in kernels]
+    parts += [v[1] for v in variants]
+    paired = "" if not vector else "\n".join(
+        ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])
     n = str(derivation.chain.dof)
 
     def template(text):
@@ -269,7 +288,7 @@ def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "ar
     if "tau" not in kernels:
         parts.append(template(_C_TAU))
     parts.append(template(_C_DDQ))
-    return "\n".join(parts)
+    return "\n".join(parts), paired
 
 
 # τ assembled from the kernels when the derivation has no τ of its own.

@@ -525,7 +525,7 @@ def batch_threads() -> int:
 def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
     """Compile the kernels into the extension: scalar kernels, two-state vector kernels and
     the Python wrapper are separate translation units compiled in parallel, then linked."""
-    from .codegen import KERNELS, VECTOR_PRELUDE, c_kernel, c_source, outputs
+    from .codegen import KERNELS, c_sources, outputs
 
     paired = list(outputs(derivation)) if VECTOR_LANES else []
     wrapper = _C_WRAPPER.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
@@ -540,10 +540,10 @@ def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
                       "double *out);")
     wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                               + "\n".join(prototypes) + "\n", 1)
-    units = {"kernels.c": c_source(derivation), "wrapper.c": wrapper}
+    scalar, vector = c_sources(derivation, vector=bool(paired))
+    units = {"kernels.c": scalar, "wrapper.c": wrapper}
     if paired:
-        units["kernels_x2.c"] = "#include <math.h>\n" + VECTOR_PRELUDE + "\n".join(
-            c_kernel(derivation, name, lanes=(2,)) for name in paired)
+        units["kernels_x2.c"] = vector
     include = sysconfig.get_paths()["include"]
     jobs = []
     for name, text in units.items():
