@@ -184,8 +184,10 @@ def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
 
 def c_kernel_variants(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
                       storage: str = "", lanes: tuple = (1,)) -> dict:
-    """{lanes: C} for one kernel, from one elimination of common subexpressions: ``void <prefix><kernel>(const double *q, const double *dq,
-    const double *ddq, double *out)`` (q, dq, ddq of length n; out row-major), C99.
+    """{lanes: C} for one kernel, from one elimination of common subexpressions.
+
+    Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
+    double *out)`` (q, dq, ddq of length n; out row-major), C99.
 
     With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
     consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
