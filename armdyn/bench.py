@@ -729,8 +729,13 @@ def default_models(folder: Path) -> list[ModelSpec]:
     """
     from .robots import DEFAULT_TIPS, robot_urdf
 
-    return [
-        ModelSpec("design_arm", DESIGN_ARM_URDF, build_target_s=TARGET_BUILD_SMALL_S),
+    # The design arm's URDF lives in the repository (urdf/), not in an installed package.
+    design = ([ModelSpec("design_arm", DESIGN_ARM_URDF, build_target_s=TARGET_BUILD_SMALL_S)]
+              if DESIGN_ARM_URDF.exists() else [])
+    if not design:
+        print(f"armdyn bench: {DESIGN_ARM_URDF} not found (run from the repository to include "
+              "the arm of the design)", file=sys.stderr)
+    return design + [
         ModelSpec("ur5", robot_urdf("ur5"), build_target_s=TARGET_BUILD_SMALL_S),
         ModelSpec("panda", robot_urdf("panda"), tip=DEFAULT_TIPS["panda"],
                   build_target_s=TARGET_BUILD_7DOF_S),

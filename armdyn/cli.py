@@ -270,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     verbose = "-v" in argv or "--verbose" in argv
+    # -v anywhere on the line, before or after the command.
+    argv = [arg for arg in argv if arg not in ("-v", "--verbose")]
     with warnings.catch_warnings():
         if not verbose:
             warnings.showwarning = _one_line_warning

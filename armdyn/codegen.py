@@ -4,7 +4,8 @@ SymEngine's own printers round floats to 15 digits, which would cost the last
 bits of accuracy against Pinocchio, so this small printer writes every
 constant with 17 significant digits (exact round trip of a double).
 
-Each quantity (M, g, C, C·dq, τ) becomes its own function holding only the
+Each kernel (M, g, C, and τ when the derivation organises it itself) becomes its own
+function holding only the
 definitions it needs, in program order.
 """
 

@@ -19,7 +19,7 @@ becomes a named symbol defined once in a straight-line :class:`Program`, and
 symbol carries its own derivatives, as symbols too. ``J_v_i = ∂c_i/∂q`` are the
 derivatives of the centre-of-mass symbols; ``∂M/∂q_k`` follows by the product
 rule through the Jacobians, never by differentiating a fully built M. The
-engine is SymEngine; :class:`SymbolicModel` expands the program into SymPy
+engine is SymEngine; :class:`armdyn.symbolic.SymbolicModel` expands the program into SymPy
 matrices on request.
 """
 

@@ -11,8 +11,8 @@ snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` 
 rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
 end of the run.
 
-armdyn itself is imported only when the fixture is used, so the plugin costs nothing in test
-suites that do not use it.
+Until the fixture is used only armdyn's light core is imported (its package, numpy; about
+0.1 s); derivation, Pinocchio and yourdfpy load when a test asks for ``armdyn_check``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Reproduce the figures of benchmarks/README.md on this machine.
 
-    python benchmarks/run.py            # about 3-4 minutes on 2 cores
+    python benchmarks/run.py            # 1.5-2.5 minutes on 2 cores
     python benchmarks/run.py --readme   # ... and paste the table into benchmarks/README.md
 
 Writes benchmarks/results/bench.json, bench.md, time_vs_joints.png and batch_vs_N.png

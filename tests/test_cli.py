@@ -95,9 +95,12 @@ def test_bad_urdf_exit_3(capsys, tmp_path):
     assert "bad.urdf" in err and "joint 'joint1'" in err and "zero length" in err
 
 
-def test_verbose_shows_traceback(capsys, tmp_path):
-    """-v adds the traceback to the error line."""
-    code, _, err = run(capsys, "-v", "inspect", str(tmp_path / "missing.urdf"))
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_verbose_shows_traceback(capsys, tmp_path, where):
+    """-v, before or after the command, adds the traceback to the error line."""
+    argv = ["inspect", str(tmp_path / "missing.urdf")]
+    argv = ["-v", *argv] if where == "before" else [*argv, "-v"]
+    code, _, err = run(capsys, *argv)
     assert code == 3 and "Traceback" in err and "cannot be read" in err
 
 
