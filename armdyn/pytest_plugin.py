@@ -94,9 +94,12 @@ def armdyn_check(request):
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend)
             if not path.exists():
+                options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (
+                    tip is not None) + [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}
+                                                                           ).items()]
+                command = " ".join([f"armdyn snapshot {urdf}", *options, f"-o {path}"])
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
-                            f"--armdyn-update (or armdyn snapshot {urdf} -o {path})",
-                            pytrace=False)
+                            f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                 rtol=rtol, atol=atol, backend=backend)
         except ArmdynError as exc:  # a bad URDF or snapshot: its one-line message says it all

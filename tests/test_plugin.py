@@ -126,3 +126,13 @@ def test_bad_urdf_fails_with_its_message(project):
 def test_option_is_listed_in_help(pytester):
     result = pytester.runpytest(*_plugin_options(), "--help")
     result.stdout.fnmatch_lines(["*--armdyn-update*"])
+
+
+def test_missing_snapshot_command_carries_the_fixture_options(project):
+    """The suggested `armdyn snapshot` command repeats the fixture's --tip (and base, xacro)."""
+    project.makepyfile(test_arm=(
+        "def test_arm(armdyn_check):\n"
+        "    armdyn_check('urdf/my_arm.urdf', tip='link2')\n"))
+    result = run(project)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*armdyn snapshot urdf/my_arm.urdf --tip link2 -o *"])
