@@ -1001,13 +1001,8 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
             _errorbar(axis, joints,
                       [m["batched"][quantity][0]["pinocchio_loop"] for m in scaling], "--v",
                       "Pinocchio Python loop, per state")
-            axis.set_title(f"{quantity} vs pinocchio.{PINOCCHIO_FUNCTIONS[quantity]}")
-            axis.set_xlabel("joints")
-            axis.set_ylabel("µs")
-            axis.set_yscale("log")
-            axis.set_xticks(joints)
-            axis.grid(True, which="both", alpha=0.3)
-            axis.legend(fontsize=7)
+            _style_joints_axis(axis, f"{quantity} vs pinocchio.{PINOCCHIO_FUNCTIONS[quantity]}",
+                               "µs", joints)
         axis = axes.flat[5]
         builds = [model["build"] for model in scaling]
         axis.plot(joints, [b["derive_s"] for b in builds], "-o", label="armdyn derive")
@@ -1018,13 +1013,7 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
                   label="armdyn cached load")
         axis.plot(joints, [m["pinocchio_model_s"] for m in scaling], "--s",
                   label="Pinocchio model from URDF")
-        axis.set_title("model build")
-        axis.set_xlabel("joints")
-        axis.set_ylabel("s")
-        axis.set_yscale("log")
-        axis.set_xticks(joints)
-        axis.grid(True, which="both", alpha=0.3)
-        axis.legend(fontsize=7)
+        _style_joints_axis(axis, "model build", "s", joints)
         figure.suptitle(f"Time against number of joints (generated general chains)\n{title}",
                         fontsize=10)
         figure.tight_layout()
@@ -1069,6 +1058,17 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
         plt.close(figure)
         written.append(path)
     return written
+
+
+def _style_joints_axis(axis, title: str, unit: str, joints) -> None:
+    """Log scale against the number of joints, with grid and legend."""
+    axis.set_title(title)
+    axis.set_xlabel("joints")
+    axis.set_ylabel(unit)
+    axis.set_yscale("log")
+    axis.set_xticks(joints)
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=7)
 
 
 def _errorbar(axis, x, timings, style, label):

@@ -41,17 +41,14 @@ class Program:
     names one whose derivatives are never needed (a derivative itself).
     """
 
-    def __init__(self, dof: int):
-        self.dof = dof
+    def __init__(self):
         self.definitions: list[tuple[se.Symbol, se.Basic]] = []
         # derivatives[s] = {k: ∂s/∂q_k} for every tracked symbol s (absent k: zero)
         self.derivatives: dict[se.Symbol, dict[int, se.Basic]] = {}
-        self.inputs: list[se.Symbol] = []
         self._count = 0
 
     def input(self, name: str, derivatives: dict[int, se.Basic] | None = None) -> se.Symbol:
         symbol = se.Symbol(name)
-        self.inputs.append(symbol)
         if derivatives:
             self.derivatives[symbol] = derivatives
         return symbol
@@ -304,7 +301,7 @@ def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics
 def derive(chain: Chain) -> Derivation:
     """Derive M(q), the Christoffel C(q, dq) and g(q) of a chain (see the module docstring)."""
     n = chain.dof
-    program = Program(n)
+    program = Program()
     kin = kinematics(chain, program, track=True)
     q, dq, ddq, cos_sin = kin.q, kin.dq, kin.ddq, kin.cos_sin
     zero = se.Integer(0)

@@ -74,7 +74,7 @@ def _sym_matvec(kin, i_or_suffix, v, suffix: bool):
 def derive_fast(chain: Chain) -> Derivation:
     """M (eq. 2 regrouped), g (eq. 16), the Christoffel C and τ in their O(n²)/O(n) form."""
     n = chain.dof
-    program = Program(n)
+    program = Program()
     kin = kinematics(chain, program, track=False)
     dq, ddq = kin.dq, kin.ddq
 

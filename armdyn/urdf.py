@@ -253,8 +253,7 @@ def _check_raw(root, source: str) -> dict:
             if node is None or not node.get("link"):
                 raise URDFStructureError(source, "joint", name, f"has no <{end} link=...>",
                                          f"name the {end} link")
-            if node.get("link") not in link_names and node.get("link") not in {
-                    n.get("name") for n in root.findall("link")}:
+            if node.get("link") not in link_names:
                 raise URDFStructureError(source, "joint", name,
                                          f"{end} link '{node.get('link')}' is not defined",
                                          "add that <link> or fix the name")
