@@ -9,9 +9,9 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .arm import Arm, load_urdf
-from .errors import ArmdynError, ArmdynWarning, URDFError
-from .validate import ValidationReport, validate  # noqa: E402  (the function shadows the module)
+from armdyn.arm import Arm, load_urdf
+from armdyn.errors import ArmdynError, ArmdynWarning, URDFError
+from armdyn.checks.validate import ValidationReport, validate  # noqa: E402  (the function shadows the module)
 
 __all__ = ["Arm", "ArmdynError", "ArmdynWarning", "URDFError", "ValidationReport", "__version__",
            "load_urdf", "validate"]

@@ -6,8 +6,8 @@ import hashlib
 import os
 from pathlib import Path
 
-from .chain import Chain
-from .urdf import chain_from_string, read_urdf_bytes
+from armdyn.chain import Chain
+from armdyn.urdf.build import chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 1
@@ -52,7 +52,7 @@ class Arm:
             method: ``"fast"`` or ``"christoffel"`` (see :func:`armdyn.compile.compile_dynamics`;
                 both give the same M, C, g, τ).
         """
-        from .compile import compile_dynamics
+        from armdyn.compiled.build import compile_dynamics
 
         if (backend, method) not in self._dynamics:
             self._dynamics[backend, method] = compile_dynamics(self, backend=backend,
@@ -90,10 +90,10 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     import warnings
     from importlib.metadata import PackageNotFoundError, version
 
-    from . import __version__
-    from .chain import chain_from_dict, chain_to_dict
-    from .compile import atomic_write, cache_dir
-    from .errors import ArmdynWarning
+    from armdyn import __version__
+    from armdyn.chain import chain_from_dict, chain_to_dict
+    from armdyn._files import atomic_write, cache_dir
+    from armdyn.errors import ArmdynWarning
 
     root = cache_dir()
     try:

@@ -1,6 +1,7 @@
-"""Every error and warning armdyn raises.
+"""Every error and warning armdyn raises, in one tree.
 
-All exceptions derive from :class:`ArmdynError`. URDF problems derive from
+All exceptions derive from :class:`ArmdynError`; each kind of failure has one class, and the
+command line maps classes to exit codes in one table (:mod:`armdyn.cli`). URDF problems derive from
 :class:`URDFError` and carry the pieces of their message as attributes
 (``path``, ``element``, ``name``) so that callers never parse strings. Their
 message has the form::
@@ -17,6 +18,14 @@ class ArmdynError(Exception):
 
 class ArmdynWarning(UserWarning):
     """Soft problems (a massless leaf link, an unnormalised axis): the model is still right."""
+
+
+class URDFWarning(ArmdynWarning):
+    """Something in a URDF that armdyn reads but that looks wrong (off the chain, say)."""
+
+
+class FallbackWarning(ArmdynWarning):
+    """A slower compiled backend is used because the preferred one is unavailable."""
 
 
 class URDFError(ArmdynError):
@@ -75,8 +84,67 @@ class ChainSelectionError(URDFError):
     """Unknown base/tip link names, or a tip that is not below the base."""
 
 
+class XacroError(URDFError):
+    """A ``.xacro`` file that xacro cannot expand (a missing argument, ``$(find PKG)``, ...).
+
+    Attributes:
+        argument: the missing argument's name, when that is the problem (else ``None``).
+    """
+
+    def __init__(self, path, element, name, problem, valid="", argument=None):
+        self.argument = argument
+        super().__init__(path, element, name, problem, valid)
+
+
 class InputError(ArmdynError, ValueError):
-    """Numeric input of the wrong shape, or not finite."""
+    """Input of the wrong shape or value: arrays, options, tolerances, names."""
+
+
+class UsageError(InputError):
+    """Bad command-line arguments."""
+
+
+class UnknownRobotError(InputError):
+    """No robot of that name in example-robot-data."""
+
+    def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
+        self.name = name
+        self.names = sorted(names)
+        super().__init__(f"robot '{name}' {problem}; valid names: " + ", ".join(self.names))
+
+
+class SnapshotError(ArmdynError):
+    """A snapshot file that cannot be used: unreadable, corrupt, edited, or from a newer armdyn.
+
+    Attributes:
+        path: the snapshot file (or ``"<snapshot>"``).
+        problem: what is wrong.
+        valid: what would be valid instead.
+    """
+
+    def __init__(self, path, problem: str, valid: str = ""):
+        self.path = str(path)
+        self.element = "snapshot"
+        self.name = None
+        self.problem = problem
+        self.valid = valid
+        super().__init__(f"{self.path}: snapshot: {problem}" + (f"; {valid}" if valid else ""))
+
+
+class SingularMassMatrixError(ArmdynError):
+    """M(q) is not positive definite at a state, so forward dynamics is undefined there."""
+
+
+class BackendError(ArmdynError):
+    """An unknown backend or method, or one this machine cannot provide (no compiler, no LLVM)."""
+
+
+class CompilationError(ArmdynError):
+    """The C compiler or linker failed on generated code."""
+
+
+class PinocchioMismatchError(ArmdynError):
+    """Pinocchio's model of the chain disagrees with armdyn's on a convention (gravity, nv)."""
 
 
 class MissingDependencyError(ArmdynError, ImportError):

@@ -79,8 +79,8 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None):
         __tracebackhide__ = True
-        from .errors import ArmdynError
-        from .snapshot import check_urdf, default_snapshot_path, snapshot_urdf
+        from armdyn.errors import ArmdynError
+        from armdyn.checks.snapshot import check_urdf, default_snapshot_path, snapshot_urdf
 
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else default_snapshot_path(urdf)

@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from armdyn import bench
+from armdyn.cli import bench
 
 HERE = Path(__file__).resolve().parent
 README = HERE / "README.md"

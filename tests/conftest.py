@@ -43,7 +43,7 @@ def urdf_path(name: str) -> Path:
     """Path of a local URDF (``design_arm``) or of an example-robot-data robot (``ur5``)."""
     if name in LOCAL_ARMS:
         return URDF_DIR / f"{name}.urdf"
-    from armdyn.robots import robot_urdf
+    from armdyn.urdf.example_robots import robot_urdf
 
     return robot_urdf(name)
 
@@ -62,7 +62,7 @@ def dynamics_of(name: str):
 
 def random_states(arm, count: int, seed: int = 0):
     """q within the joint limits, dq and ddq in [-2, 2]: shape (count, n) each."""
-    from armdyn.validate import sample_states
+    from armdyn.checks.validate import sample_states
 
     states = sample_states(arm, count, seed)
     return states["q"], states["dq"], states["ddq"]

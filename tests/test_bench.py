@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from conftest import URDF_DIR
 
-from armdyn import bench
+from armdyn.bench import suite as bench
+from armdyn.cli import bench as bench_cli
 from armdyn.errors import InputError, MissingDependencyError
 
 
@@ -23,7 +24,7 @@ def _finite_positive(value) -> bool:
 
 def _args(argv):
     parser = argparse.ArgumentParser()
-    bench.add_arguments(parser)
+    bench_cli.add_arguments(parser)
     return parser.parse_args(argv)
 
 
@@ -52,7 +53,7 @@ def test_general_chain_is_general():
 
 def test_general_arm_validates_against_pinocchio():
     """A generated 3-joint general arm's compiled model matches Pinocchio's."""
-    from armdyn.validate import validate
+    from armdyn.checks.validate import validate
 
     report = validate(bench.general_arm(3, seed=0), samples=10)
     assert report.passed, report.table()
@@ -74,7 +75,7 @@ def quick_run(tmp_path_factory):
     args = _args([str(URDF_DIR / "planar_2r.urdf"), "--quick", "--json",
                   str(folder / "bench.json"), "--markdown", str(folder / "bench.md"),
                   "--plots", str(folder / "plots")])
-    code = bench.run(args)
+    code = bench_cli.run(args)
     return code, folder, json.loads((folder / "bench.json").read_text())
 
 
@@ -195,7 +196,7 @@ def test_plot_without_matplotlib_says_how_to_install(quick_run, monkeypatch, tmp
 def test_command_line_refuses_a_urdf_and_a_robot():
     """A URDF and --robot together are a usage error."""
     with pytest.raises(InputError, match="not both"):
-        bench.run(_args([str(URDF_DIR / "pendulum.urdf"), "--robot", "ur5", "--quick"]))
+        bench_cli.run(_args([str(URDF_DIR / "pendulum.urdf"), "--robot", "ur5", "--quick"]))
 
 
 def test_compare_per_call_reports_a_spread():

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import armdyn
-from armdyn import compile as compile_module
+from armdyn.compiled import build as compile_module
 from armdyn.errors import InputError
 from conftest import arm_of, dynamics_of, random_states, urdf_path
 
@@ -123,8 +123,8 @@ def test_cache_round_trip(private_cache, monkeypatch):
     entries = list((private_cache / "models").iterdir())
     assert len(entries) == 1 and (entries[0] / "meta.json").exists()
     monkeypatch.setattr(compile_module, "_loaded", {})
-    from armdyn import derive as derive_module
-    from armdyn import fast as fast_module
+    from armdyn.symbolic import christoffel as derive_module
+    from armdyn.symbolic import recursive as fast_module
 
     def fail(chain):
         raise AssertionError("derived again despite the cache")
@@ -248,7 +248,7 @@ def test_cached_chain_skips_parsing_and_keeps_warnings(private_cache, monkeypatc
     the parsed one, replays the first load's warnings, and a corrupt entry is parsed again."""
     import warnings
 
-    from armdyn import urdf as urdf_module
+    from armdyn.urdf import build as urdf_module
 
     text = urdf_path("planar_2r").read_text().replace('<axis xyz="0.0 1.0 0.0"/>',
                                                       '<axis xyz="0 2 0"/>', 1)

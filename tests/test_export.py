@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from armdyn.cli import main
-from armdyn.compile import find_c_compiler
-from armdyn.validate import PinocchioReference
+from armdyn.compiled.build import find_c_compiler
+from armdyn.checks.validate import PinocchioReference
 from conftest import arm_of, random_states, urdf_path
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")

@@ -13,7 +13,7 @@ from importlib.metadata import entry_points
 import pytest
 
 import armdyn.pytest_plugin  # noqa: F401
-from armdyn.snapshot import make_snapshot
+from armdyn.checks.snapshot import make_snapshot
 from conftest import arm_of, urdf_path
 
 pytest_plugins = ["pytester"]
@@ -38,7 +38,7 @@ def _imports_before_inner_runs():
     """Run the plugin's code path once here first: pytester's in-process runs drop the modules
     first imported inside them, and some extension modules (Pinocchio's, trimesh's via
     yourdfpy) abort the process when imported a second time."""
-    import armdyn.derive  # noqa: F401  (the inner runs compile changed URDFs)
+    import armdyn.symbolic.christoffel  # noqa: F401  (the inner runs compile changed URDFs)
 
     make_snapshot(arm_of("planar_2r"))
 

@@ -15,7 +15,7 @@ import pytest
 
 import armdyn
 from armdyn import cli
-from armdyn.snapshot import (
+from armdyn.checks.snapshot import (
     DEFAULT_SAMPLES,
     FORMAT_VERSION,
     SCHEMA,
@@ -33,8 +33,6 @@ from armdyn.snapshot import (
 from conftest import arm_of, urdf_path
 
 HAND_PICKED_STATES = 6  # armdyn.validate.sample_states' fixed states before the random ones
-SNAPSHOT_COMMANDS = (("snapshot", "armdyn.snapshot", "record the dynamics of a URDF"),
-                     ("check", "armdyn.snapshot_check", "compare the dynamics with a snapshot"))
 
 
 @pytest.fixture(scope="module")
@@ -46,15 +44,6 @@ def recorded(tmp_path_factory):
     document = make_snapshot(arm_of("planar_2r"))
     path = write_snapshot(document, default_snapshot_path(urdf))
     return {"urdf": urdf, "path": path, "document": document}
-
-
-@pytest.fixture
-def with_commands(monkeypatch):
-    """``armdyn snapshot`` and ``armdyn check`` in the CLI, whether or not cli.py lists them."""
-    present = {name for name, _, _ in cli.MODULE_COMMANDS}
-    missing = tuple(entry for entry in SNAPSHOT_COMMANDS if entry[0] not in present)
-    monkeypatch.setattr(cli, "MODULE_COMMANDS", cli.MODULE_COMMANDS + missing)
-    return cli.main
 
 
 def changed_copy(folder, old: str, new: str, name: str = "changed.urdf"):
@@ -292,37 +281,40 @@ def test_missing_snapshot(tmp_path):
         load_snapshot(tmp_path / "none.dyn.json")
 
 
-def test_snapshot_error_is_a_urdf_error_for_exit_code_3():
-    assert issubclass(SnapshotError, armdyn.URDFError)
+def test_snapshot_error_exits_3_like_a_bad_urdf():
+    """A bad snapshot is a bad input file: exit 3, from the CLI's one table (not a URDFError)."""
+    error = SnapshotError("x.dyn.json", "is corrupt")
+    assert cli.exit_code(error) == cli.ExitCode.BAD_INPUT_FILE == 3
+    assert isinstance(error, armdyn.ArmdynError) and not isinstance(error, armdyn.URDFError)
 
 
 # --------------------------------------------------------------------------- the commands
 
 
-def test_cli_snapshot_then_check(with_commands, tmp_path, capsys):
+def test_cli_snapshot_then_check(tmp_path, capsys):
     """armdyn snapshot writes NAME.dyn.json next to the URDF; armdyn check passes on it."""
     urdf = tmp_path / "planar_2r.urdf"
     urdf.write_bytes(urdf_path("planar_2r").read_bytes())
-    assert with_commands(["snapshot", str(urdf)]) == cli.EXIT_OK
+    assert cli.main(["snapshot", str(urdf)]) == cli.ExitCode.OK
     out = capsys.readouterr().out
     assert f"wrote {tmp_path / 'planar_2r.dyn.json'}" in out and "26 states" in out
     junit = tmp_path / "check.xml"
     report = tmp_path / "check.json"
-    assert with_commands(["check", str(urdf), "--junit", str(junit), "--json",
-                          str(report)]) == cli.EXIT_OK
+    assert cli.main(["check", str(urdf), "--junit", str(junit), "--json",
+                          str(report)]) == cli.ExitCode.OK
     assert capsys.readouterr().out.startswith("PASS")
     suite = ET.parse(junit).getroot()
     assert suite.get("tests") == "9" and suite.get("failures") == "0"
     assert json.loads(report.read_text())["passed"] is True
 
 
-def test_cli_check_reports_a_change(with_commands, recorded, tmp_path, capsys):
+def test_cli_check_reports_a_change(recorded, tmp_path, capsys):
     """Exit 1, the link and the quantities on stdout, failures in the JUnit XML."""
     urdf = changed_copy(tmp_path, '<mass value="0.5"/>', '<mass value="0.6"/>')
     junit = tmp_path / "check.xml"
-    code = with_commands(["check", str(urdf), "--against", str(recorded["path"]), "--junit",
+    code = cli.main(["check", str(urdf), "--against", str(recorded["path"]), "--junit",
                           str(junit)])
-    assert code == cli.EXIT_MISMATCH
+    assert code == cli.ExitCode.MISMATCH
     out = capsys.readouterr().out
     assert "link 'link2': mass: 0.5 -> 0.6 kg" in out and "M[joint1, joint1]" in out
     suite = ET.parse(junit).getroot()
@@ -332,22 +324,22 @@ def test_cli_check_reports_a_change(with_commands, recorded, tmp_path, capsys):
 
 @pytest.mark.parametrize("text", ["{", '{"schema": "armdyn.snapshot/999", "format_version": 999}'],
                          ids=["corrupt", "future"])
-def test_cli_bad_snapshot_exits_3(with_commands, recorded, tmp_path, capsys, text):
+def test_cli_bad_snapshot_exits_3(recorded, tmp_path, capsys, text):
     path = tmp_path / "bad.dyn.json"
     path.write_text(text)
-    assert with_commands(["check", str(recorded["urdf"]), "--against", str(path)]) == \
-        cli.EXIT_BAD_URDF
+    assert cli.main(["check", str(recorded["urdf"]), "--against", str(path)]) == \
+        cli.ExitCode.BAD_INPUT_FILE
     err = capsys.readouterr().err
     assert str(path) in err and len(err.strip().splitlines()) == 1
 
 
-def test_cli_usage_errors(with_commands, recorded, capsys):
-    assert with_commands(["snapshot", str(recorded["urdf"]), "--samples", "-1"]) == cli.EXIT_USAGE
-    assert with_commands(["check", str(recorded["urdf"]), "--rtol", "-1"]) == cli.EXIT_USAGE
+def test_cli_usage_errors(recorded, capsys):
+    assert cli.main(["snapshot", str(recorded["urdf"]), "--samples", "-1"]) == cli.ExitCode.USAGE
+    assert cli.main(["check", str(recorded["urdf"]), "--rtol", "-1"]) == cli.ExitCode.USAGE
     capsys.readouterr()
 
 
-def test_cli_xacro_snapshot(with_commands, tmp_path, capsys):
+def test_cli_xacro_snapshot(tmp_path, capsys):
     """A .xacro input with arguments: recorded, and used again by check."""
     pytest.importorskip("xacro")
     from conftest import REPO
@@ -356,11 +348,11 @@ def test_cli_xacro_snapshot(with_commands, tmp_path, capsys):
     for name in ("two_link.urdf.xacro", "two_link_macros.xacro"):
         (tmp_path / name).write_bytes((source / name).read_bytes())
     xacro = tmp_path / "two_link.urdf.xacro"
-    assert with_commands(["snapshot", str(xacro), "--xacro-arg", "m2:=0.5"]) == cli.EXIT_OK
+    assert cli.main(["snapshot", str(xacro), "--xacro-arg", "m2:=0.5"]) == cli.ExitCode.OK
     document = load_snapshot(tmp_path / "two_link.dyn.json")
     assert document["inputs"]["xacro_args"] == {"m2": "0.5"} and "xacro" in document["versions"]
-    assert with_commands(["check", str(xacro)]) == cli.EXIT_OK
-    assert with_commands(["check", str(xacro), "--xacro-arg", "m2:=0.6"]) == cli.EXIT_MISMATCH
+    assert cli.main(["check", str(xacro)]) == cli.ExitCode.OK
+    assert cli.main(["check", str(xacro), "--xacro-arg", "m2:=0.6"]) == cli.ExitCode.MISMATCH
     assert "link 'link2': mass: 0.5 -> 0.6 kg" in capsys.readouterr().out
 
 

@@ -11,8 +11,8 @@ import pytest
 
 from armdyn.arm import Arm
 from armdyn.chain import Chain
-from armdyn.compile import compile_dynamics
-from armdyn.validate import (
+from armdyn.compiled.build import compile_dynamics
+from armdyn.checks.validate import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
     JSON_SCHEMA,

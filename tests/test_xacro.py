@@ -13,10 +13,10 @@ import pytest
 
 import armdyn
 from armdyn import cli
-from armdyn.compile import chain_fingerprint
+from armdyn.compiled.build import chain_fingerprint
 from armdyn.errors import ArmdynWarning, MissingDependencyError, URDFError, URDFSecurityError
-from armdyn.urdf import chain_from_string
-from armdyn.xacro_input import XacroError, expand_xacro
+from armdyn.urdf.build import chain_from_string
+from armdyn.urdf.xacro import XacroError, expand_xacro
 from conftest import REPO, URDF_DIR
 
 pytest.importorskip("xacro")
@@ -152,8 +152,8 @@ def test_unreadable_file():
 
 def test_cli_xacro_arg(capsys):
     """The CLI: a missing argument exits 3 with the hint; --xacro-arg passes it."""
-    assert cli.main(["inspect", str(NEEDS_PAYLOAD)]) == cli.EXIT_BAD_URDF
+    assert cli.main(["inspect", str(NEEDS_PAYLOAD)]) == cli.ExitCode.BAD_INPUT_FILE
     err = capsys.readouterr().err
     assert "--xacro-arg payload:=VALUE" in err and len(err.strip().splitlines()) == 1
-    assert cli.main(["inspect", str(NEEDS_PAYLOAD), "--xacro-arg", "payload:=2"]) == cli.EXIT_OK
+    assert cli.main(["inspect", str(NEEDS_PAYLOAD), "--xacro-arg", "payload:=2"]) == cli.ExitCode.OK
     assert "moving mass 2 kg" in capsys.readouterr().out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .errors import ArmdynError, MissingDependencyError
+from armdyn.errors import MissingDependencyError, UnknownRobotError
 
 # example-robot-data-loaders 5.0.0 maps "ur3" to the UR5 loader (ROBOTS["ur3"] is
 # UR5Loader), so `example_robot_data.load("ur3")` returns a UR5. armdyn resolves it
@@ -14,15 +14,6 @@ _LOADER_FIXES = {"ur3": "UR3Loader"}
 
 # Robots whose tree has several actuated paths: the chain armdyn picks for --robot.
 DEFAULT_TIPS = {"panda": "panda_hand", "panda_collision": "panda_hand"}
-
-
-class UnknownRobotError(ArmdynError):
-    """No robot of that name in example-robot-data."""
-
-    def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
-        self.name = name
-        self.names = sorted(names)
-        super().__init__(f"robot '{name}' {problem}; valid names: " + ", ".join(self.names))
 
 
 def _loaders():

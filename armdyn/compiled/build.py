@@ -40,9 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .chain import Chain
-from .errors import ArmdynError, ArmdynWarning, InputError
+from armdyn import __version__
+from armdyn._files import atomic_write, cache_dir
+from armdyn.chain import Chain
+from armdyn.errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "8"
@@ -58,27 +59,6 @@ VECTOR_LANES = True
 # A build that takes longer than this (seconds) tells a terminal user what it is doing.
 PROGRESS_AFTER = 1.0
 METHODS = ("fast", "christoffel")
-
-
-def cache_dir() -> Path | None:
-    """The cache folder, or None when ``ARMDYN_CACHE_DIR`` is set to the empty string."""
-    value = os.environ.get("ARMDYN_CACHE_DIR")
-    if value is not None:
-        return Path(value) if value.strip() else None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "armdyn"
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write a file so that readers see the old content or the new, never a part; a cache
-    that cannot be written is skipped (it is only a cache)."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = path.parent / f".{path.name}.{uuid.uuid4().hex}"
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    except OSError:
-        pass
 
 
 def chain_fingerprint(chain: Chain) -> str:
@@ -243,8 +223,8 @@ class Dynamics:
     def symbolic(self):
         """The model as SymPy matrices (:class:`armdyn.symbolic.SymbolicModel`)."""
         if self._symbolic is None:
-            from .derive import derive
-            from .symbolic import SymbolicModel
+            from armdyn.symbolic.christoffel import derive
+            from armdyn.symbolic.sympy_view import SymbolicModel
 
             self._symbolic = SymbolicModel(derive(self.chain))
         return self._symbolic
@@ -327,7 +307,7 @@ class _LLVMKernels(_ArrayKernels):
     def __init__(self, derivation):
         import symengine as se
 
-        from .codegen import outputs
+        from armdyn.compiled.c_source import outputs
 
         expanded = {}
         for i, (c, s) in derivation.cos_sin.items():
@@ -525,7 +505,7 @@ def batch_threads() -> int:
 def _build_c(derivation, folder: Path, module: str, compiler: str) -> Path:
     """Compile the kernels into the extension: scalar kernels, two-state vector kernels and
     the Python wrapper are separate translation units compiled in parallel, then linked."""
-    from .codegen import KERNELS, c_sources, outputs
+    from armdyn.compiled.c_source import KERNELS, c_sources, outputs
 
     paired = list(outputs(derivation)) if VECTOR_LANES else []
     wrapper = _C_WRAPPER.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
@@ -616,10 +596,10 @@ def _have_llvm() -> bool:
 
 def _derivation(chain: Chain, method: str):
     if method == "fast":
-        from .fast import derive_fast
+        from armdyn.symbolic.recursive import derive_fast
 
         return derive_fast(chain)
-    from .derive import derive
+    from armdyn.symbolic.christoffel import derive
 
     return derive(chain)
 
@@ -704,7 +684,7 @@ def _build(derivation, folder: Path, key: str, backend: str, compiler, chain):
         artifact = _build_c(derivation, folder, _module_name(key), compiler)
         kernels = _load_extension(artifact, _module_name(key))
     else:
-        from .codegen import python_source
+        from armdyn.compiled.c_source import python_source
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(derivation))

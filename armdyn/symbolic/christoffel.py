@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import symengine as se
 
-from .chain import Chain
+from armdyn.chain import Chain
 
 
 class Program:

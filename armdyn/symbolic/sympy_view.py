@@ -11,8 +11,8 @@ from __future__ import annotations
 import symengine as se
 import sympy
 
-from .codegen import needed_definitions
-from .derive import Derivation
+from armdyn.compiled.c_source import needed_definitions
+from armdyn.symbolic.christoffel import Derivation
 
 
 class SymbolicModel:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import symengine as se
 
-from .derive import Derivation
+from armdyn.symbolic.christoffel import Derivation
 
 # The generated kernels (plus "tau" when the derivation organises τ itself, see
 # armdyn.fast). Otherwise τ = M ddq + C dq + g is assembled in C, and forward dynamics

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from .chain import (
+from armdyn.chain import (
     ACTUATED_TYPES,
     CONTINUOUS,
     Body,
@@ -34,7 +34,7 @@ from .chain import (
     Inertia,
     Joint,
 )
-from .errors import (
+from armdyn.errors import (
     ArmdynWarning,
     ChainSelectionError,
     UnsupportedJointError,
@@ -70,7 +70,7 @@ def read_urdf_bytes(path: str | os.PathLike, xacro_args: dict | None = None) -> 
     A ``.xacro`` file is expanded first (:mod:`armdyn.xacro_input`), with ``xacro_args``.
     """
     if str(path).endswith(".xacro"):
-        from .xacro_input import expand_xacro
+        from armdyn.urdf.xacro import expand_xacro
 
         return expand_xacro(path, xacro_args or {})
     try:

@@ -25,12 +25,13 @@ import warnings
 import xml.parsers.expat
 from pathlib import Path
 
-from .errors import (
+from armdyn.errors import (
     ArmdynWarning,
     MissingDependencyError,
     URDFError,
     URDFSecurityError,
     URDFStructureError,
+    XacroError,
 )
 
 __all__ = ["XacroError", "expand_xacro"]
@@ -39,18 +40,6 @@ __all__ = ["XacroError", "expand_xacro"]
 _LOCK = threading.Lock()
 _HOW_TO_PASS = "pass --xacro-arg {name}:=VALUE (command line) or xacro_args={{'{name}': ...}} " \
                "(Python)"
-
-
-class XacroError(URDFError):
-    """A ``.xacro`` file that xacro cannot expand (a missing argument, ``$(find PKG)``, ...).
-
-    Attributes:
-        argument: the missing argument's name, when that is the problem (else ``None``).
-    """
-
-    def __init__(self, path, element, name, problem, valid="", argument=None):
-        self.argument = argument
-        super().__init__(path, element, name, problem, valid)
 
 
 class _RecordingArgs(dict):

@@ -41,8 +41,8 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from . import __version__
-from .errors import InputError, URDFError
+from armdyn import __version__
+from armdyn.errors import InputError, SnapshotError, URDFError
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "SCHEMA", "CheckResult", "ModelChange",
@@ -66,16 +66,6 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
                    ("izz", 2, 2))
 REWRITE_HINT = ("rewrite it deliberately: armdyn snapshot URDF -o SNAPSHOT, or pytest "
                 "--armdyn-update")
-
-
-class SnapshotError(URDFError):
-    """A snapshot file that cannot be used: unreadable, corrupt, edited, or from a newer armdyn.
-
-    A :class:`~armdyn.errors.URDFError` (``element`` is ``"snapshot"``), so the CLI exits 3.
-    """
-
-    def __init__(self, path, problem: str, valid: str = ""):
-        super().__init__(path, "snapshot", None, problem, valid)
 
 
 def default_snapshot_path(urdf: str | os.PathLike) -> Path:
@@ -125,7 +115,7 @@ def _chain_document(chain) -> dict:
 
 
 def _versions(source: str) -> dict:
-    from .validate import versions
+    from armdyn.checks.validate import versions
 
     out = versions()
     if source.endswith(".xacro"):
@@ -159,7 +149,7 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend: compiled backend of armdyn's values (``None``: the fastest available).
         dynamics: compiled model to record (default ``arm.dynamics(backend)``).
     """
-    from .validate import PinocchioReference, sample_states
+    from armdyn.checks.validate import PinocchioReference, sample_states
 
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
@@ -238,7 +228,7 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   seed: int = DEFAULT_SEED, backend: str | None = None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it, write the snapshot (default
     :func:`default_snapshot_path`); returns the document and the path written."""
-    from .arm import load_urdf
+    from armdyn.arm import load_urdf
 
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
@@ -791,7 +781,7 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
     """
-    from .validate import DEFAULT_ATOL, DEFAULT_RTOL, PinocchioReference
+    from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, PinocchioReference
 
     rtol = DEFAULT_RTOL if rtol is None else rtol
     atol = DEFAULT_ATOL if atol is None else atol
@@ -833,7 +823,7 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     """Load a URDF (or ``.xacro``) and check it against a snapshot (default
     :func:`default_snapshot_path`). ``base``, ``tip`` default to the snapshot's; ``xacro_args``
     are merged over the recorded ones."""
-    from .arm import load_urdf
+    from armdyn.arm import load_urdf
 
     path = Path(against) if against is not None else default_snapshot_path(urdf)
     document = load_snapshot(path)
@@ -846,83 +836,3 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                             snapshot_path=str(path))
     result.xacro_args = arguments
     return result
-
-
-# --------------------------------------------------------------------------- CLI
-
-
-def add_arguments(parser) -> None:
-    """Options of ``armdyn snapshot URDF [-o SNAPSHOT]``."""
-    from .cli import _add_chain_options
-
-    parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
-                          "chain, the URDF's sha256 and the versions, for armdyn check.")
-    parser.add_argument("urdf", metavar="URDF")
-    _add_chain_options(parser)
-    parser.add_argument("-o", "--output", metavar="SNAPSHOT",
-                        help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
-    parser.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
-                        help=f"random states (default {DEFAULT_SAMPLES}, plus 6 hand-picked)")
-    parser.add_argument("--seed", type=int, default=DEFAULT_SEED,
-                        help=f"seed of the states (default {DEFAULT_SEED})")
-    parser.add_argument("--backend", choices=("c", "numpy"), default=None,
-                        help="compiled backend (default: c when a compiler is found)")
-
-
-def run(args) -> int:
-    """``armdyn snapshot``: write the snapshot, print what was recorded."""
-    from .cli import EXIT_OK, UsageError, xacro_args
-
-    if args.samples < 0:
-        raise UsageError(f"armdyn snapshot: --samples must be >= 0, got {args.samples}")
-    document, path = snapshot_urdf(args.urdf, args.output, base=args.base, tip=args.tip,
-                                   xacro_args=xacro_args(args), samples=args.samples,
-                                   seed=args.seed, backend=args.backend)
-    names = document["joint_names"]
-    agreement = [_compare(q, "armdyn", np.array(document["armdyn"][q]),
-                          np.array(document["pinocchio"][q]), names, 1e-9, 1e-10)
-                 for q in QUANTITIES]
-    worst = max(c.max_rel_error for c in agreement)
-    print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
-          f"{len(document['states']['q'])} states, URDF sha256 "
-          f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
-          f"{worst:.2g} relative")
-    for check in agreement:
-        if not check.passed:
-            print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
-                  f"{check.max_abs_error:.3g} at state {check.worst_state}; run armdyn validate "
-                  f"{args.urdf}", file=sys.stderr)
-    return EXIT_OK
-
-
-def add_check_arguments(parser) -> None:
-    """Options of ``armdyn check URDF [--against SNAPSHOT]``."""
-    from .cli import _add_chain_options, add_report_options
-
-    parser.description = ("Compare M, C, g, tau of armdyn and Pinocchio now with a snapshot "
-                          "(exit 1 when they changed). --base, --tip and --xacro-arg default to "
-                          "the snapshot's.")
-    parser.add_argument("urdf", metavar="URDF")
-    _add_chain_options(parser)
-    for action in parser._actions:  # the shared options, with this command's defaults
-        if action.dest in ("base", "tip"):
-            action.help = f"{action.dest} link (default: the snapshot's)"
-        elif action.dest == "xacro_arg":
-            action.help = "argument of a .xacro input, over the snapshot's (repeatable)"
-    parser.add_argument("--against", metavar="SNAPSHOT",
-                        help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
-    add_report_options(parser, "the result")
-
-
-def run_check(args) -> int:
-    """``armdyn check``: print the comparison; exit 0 unchanged, 1 changed."""
-    from .cli import EXIT_MISMATCH, EXIT_OK, UsageError, write_reports, xacro_args
-
-    if not (args.rtol >= 0 and args.atol >= 0):
-        raise UsageError("armdyn check: --rtol and --atol must be >= 0")
-    result = check_urdf(args.urdf, args.against, base=args.base, tip=args.tip,
-                        xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
-                        backend=args.backend)
-    print(result.message(), file=sys.stderr if args.json == "-" else sys.stdout)
-    write_reports(result, args)
-    return EXIT_OK if result.passed else EXIT_MISMATCH

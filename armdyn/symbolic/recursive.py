@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import symengine as se
 
-from .chain import Chain
-from .derive import (
+from armdyn.chain import Chain
+from armdyn.symbolic.christoffel import (
     Derivation,
     Program,
     _constant,
@@ -188,7 +188,7 @@ def _newton_euler_local(chain, program, kin, let_all, revolute) -> list:
     constant and joint rotations are sparse (axis-aligned joints give entries 0, ±1, c, s):
     accelerations base to tip, forces and moments tip to base (gravity as an upward
     acceleration −g0 of the base)."""
-    from .derive import _axis_rotation, _matmul, _matrix
+    from armdyn.symbolic.christoffel import _axis_rotation, _matmul, _matrix
 
     n, dq, ddq = chain.dof, kin.dq, kin.ddq
     omega, alpha = [ZERO] * 3, [ZERO] * 3

@@ -10,8 +10,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from . import __version__
-from .arm import Arm
+from armdyn import __version__
+from armdyn._files import write_output
+from armdyn.arm import Arm
+from armdyn.errors import UsageError
 
 # Public functions of the exported C, with what they compute.
 PUBLIC_API = """\
@@ -69,16 +71,14 @@ def header_comment(arm: Arm) -> str:
 
 def export_c(arm: Arm, folder: str | Path, name: str | None = None) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths."""
-    from .codegen import c_source
-    from .fast import derive_fast
+    from armdyn.compiled.c_source import c_source
+    from armdyn.symbolic.recursive import derive_fast
 
     name = identifier(name or arm.chain.robot_name)
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        from .cli import UsageError
-
         raise UsageError(f"-o {folder}: cannot make that folder ({exc.strerror})") from exc
     n = arm.dof
     prefix, internal = f"{name}_", f"{name}_kernel_"
@@ -97,29 +97,6 @@ def export_c(arm: Arm, folder: str | Path, name: str | None = None) -> tuple[Pat
                             f'#include <math.h>\n#include "{name}.h"\n', 1)
     source += PUBLIC_BODIES.format(**fields)
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
-    from .cli import write_output
-
     write_output(header_path, header, "-o")
     write_output(source_path, source, "-o")
     return header_path, source_path
-
-
-def add_arguments(parser) -> None:
-    from .cli import _add_chain_options
-
-    parser.add_argument("urdf", metavar="URDF")
-    _add_chain_options(parser)
-    parser.add_argument("--lang", choices=("c",), default="c", help="output language (C99)")
-    parser.add_argument("-o", "--output", metavar="DIR", required=True,
-                        help="folder for <name>.c and <name>.h")
-    parser.add_argument("--name", help="file and function prefix (default: the robot name)")
-
-
-def run(args) -> int:
-    from .arm import load_urdf
-    from .cli import xacro_args
-
-    arm = load_urdf(args.urdf, base=args.base, tip=args.tip, xacro_args=xacro_args(args))
-    header, source = export_c(arm, args.output, args.name)
-    print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)})")
-    return 0

@@ -47,8 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .errors import ArmdynError, InputError, MissingDependencyError
+from armdyn import __version__
+from armdyn.errors import ArmdynError, InputError, MissingDependencyError
 
 JSON_SCHEMA = "armdyn.bench/1"
 
@@ -238,8 +238,8 @@ def general_urdf(joints: int, seed: int = 0) -> str:
 
 def general_arm(joints: int, seed: int = 0):
     """The :class:`armdyn.Arm` of :func:`general_urdf` (its URDF bytes kept for Pinocchio)."""
-    from .arm import Arm
-    from .urdf import chain_from_string
+    from armdyn.arm import Arm
+    from armdyn.urdf.build import chain_from_string
 
     data = general_urdf(joints, seed).encode()
     return Arm(chain_from_string(data, source=f"<general_urdf({joints}, seed={seed})>"), data)
@@ -336,7 +336,7 @@ class _Workload:
     """The same states for armdyn and Pinocchio, and the calls that time them."""
 
     def __init__(self, arm, dynamics, states: int):
-        from .validate import PinocchioReference, sample_states
+        from armdyn.checks.validate import PinocchioReference, sample_states
 
         self.reference = PinocchioReference(arm)
         self.dynamics = dynamics
@@ -487,12 +487,12 @@ out = {"import_s": imported - start, "urdf_parser_import_s": parser_imported - i
        "maxrss_children_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}
 if mode == "build" and dynamics.backend == "c":
     # Where compile time goes: code generation (redone here, warm) vs the C compiler.
-    from armdyn.codegen import c_sources
+    from armdyn.compiled.c_source import c_sources
     try:  # the derivation the model was built with (armdyn.compile picks it by method)
-        from armdyn.compile import _derivation
+        from armdyn.compiled.build import _derivation
         derivation = _derivation(arm.chain, getattr(dynamics, "method", None))
     except ImportError:
-        from armdyn.derive import derive
+        from armdyn.symbolic.christoffel import derive
         derivation = derive(arm.chain)
     again = time.perf_counter()
     c_sources(derivation, vector=True)
@@ -595,7 +595,7 @@ def _cache_at(folder: Path):
 
 def _pinocchio_model_seconds(arm) -> float:
     """Best of three: Pinocchio's model of the same chain (parse, reduce, create data)."""
-    from .validate import PinocchioReference
+    from armdyn.checks.validate import PinocchioReference
 
     best = math.inf
     for _ in range(3):
@@ -610,8 +610,8 @@ def _pinocchio_model_seconds(arm) -> float:
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None) -> dict:
     """Every figure for one arm (see the module docstring); JSON-ready except Timings."""
-    from .arm import load_urdf
-    from .compile import compile_dynamics
+    from armdyn.arm import load_urdf
+    from armdyn.compiled.build import compile_dynamics
 
     say = progress or (lambda message: None)
     sizes = tuple(batch_sizes if batch_sizes is not None else config.batch_sizes)
@@ -693,8 +693,8 @@ def _cpu_model() -> str:
 
 def machine_info() -> dict:
     """CPU model (``/proc/cpuinfo``), core count, OS, interpreter, compiler, batch threads."""
-    from . import compile as compiled
-    from .compile import C_FLAGS, find_c_compiler
+    from armdyn.compiled import build as compiled
+    from armdyn.compiled.build import C_FLAGS, find_c_compiler
 
     compiler = find_c_compiler()
     version = None
@@ -727,7 +727,7 @@ def default_models(folder: Path) -> list[ModelSpec]:
     Args:
         folder: where the generated arm's URDF is written.
     """
-    from .robots import DEFAULT_TIPS, robot_urdf
+    from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
     # The design arm's URDF lives in the repository (urdf/), not in an installed package.
     design = ([ModelSpec("design_arm", DESIGN_ARM_URDF, build_target_s=TARGET_BUILD_SMALL_S)]
@@ -773,7 +773,7 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
     Returns the JSON document (schema ``armdyn.bench/1``) as a dict; Timings are
     already converted.
     """
-    from .validate import versions
+    from armdyn.checks.validate import versions
 
     started = time.perf_counter()
     source = source_fingerprint()
@@ -1077,84 +1077,3 @@ def _errorbar(axis, x, timings, style, label):
     high = np.array([t["p75_us"] for t in timings]) - medians
     axis.errorbar(x, medians, yerr=[low, high], fmt=style, capsize=2, label=label,
                   markersize=4)
-
-
-# --------------------------------------------------------------------------- command line
-
-
-def add_arguments(parser) -> None:
-    """Add the options of ``armdyn bench`` to an argparse (sub)parser."""
-    parser.add_argument("urdf", metavar="URDF", nargs="?",
-                        help="URDF to benchmark (default: the design arm, UR5, Panda and a "
-                             "generated general 7-DoF arm)")
-    parser.add_argument("--robot", metavar="NAME",
-                        help="a robot of example-robot-data by loader name (e.g. ur5, panda)")
-    parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
-    parser.add_argument("--tip", metavar="LINK",
-                        help="tip link (default: the end of the only actuated path)")
-    parser.add_argument("--quick", action="store_true",
-                        help="smoke test: few calls, N = 10 and 100, one 2-joint scaling chain")
-    parser.add_argument("--json", metavar="PATH", help="write all figures as JSON ('-': stdout, "
-                                                       "instead of the table)")
-    parser.add_argument("--markdown", metavar="PATH", help="write the markdown table to PATH")
-    parser.add_argument("--plots", metavar="DIR", help="write PNG plots (needs matplotlib)")
-    parser.add_argument("--no-scaling", action="store_true",
-                        help="skip the generated chains of 1 to 10 joints")
-    parser.add_argument("--calls", type=int, metavar="N",
-                        help=f"timed calls per quantity and library (default "
-                             f"{Config().calls}; {Config.quick_mode().calls} with --quick)")
-
-
-def models_from_args(args) -> list[ModelSpec] | None:
-    """The models an ``armdyn bench`` command line names (None: the default set)."""
-    if args.urdf is not None and args.robot is not None:
-        raise InputError("armdyn bench: give a URDF path or --robot NAME, not both")
-    if args.urdf is None and args.robot is None:
-        if args.base or args.tip:
-            raise InputError("armdyn bench: --base and --tip need a URDF or --robot")
-        return None
-    from .arm import load_urdf
-
-    tip = args.tip
-    if args.robot is not None:
-        from .robots import DEFAULT_TIPS, robot_urdf
-
-        path = robot_urdf(args.robot)
-        tip = tip or DEFAULT_TIPS.get(args.robot)
-    else:
-        path = Path(args.urdf)
-    arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
-    name, dof = args.robot or arm.chain.robot_name, arm.dof
-    target = (TARGET_BUILD_SMALL_S if name in ("design_arm", "ur5")
-              else TARGET_BUILD_7DOF_S if dof <= 7 else None)
-    return [ModelSpec(name, Path(path), base=args.base, tip=tip, build_target_s=target)]
-
-
-def run(args) -> int:
-    """``armdyn bench``: measure, print the markdown table, write the requested files."""
-    if args.calls is not None and args.calls < 1:
-        raise InputError(f"armdyn bench: --calls must be >= 1, got {args.calls}")
-    config = Config.quick_mode(args.calls) if args.quick else (
-        Config(calls=args.calls) if args.calls else Config())
-    models = models_from_args(args)
-
-    def progress(message):
-        print(f"armdyn bench: {message}", file=sys.stderr, flush=True)
-
-    document = benchmark_suite(models, config, scaling=not args.no_scaling, progress=progress)
-    table = markdown(document)
-    if args.json == "-":
-        sys.stdout.write(json.dumps(document, indent=1) + "\n")
-    else:
-        sys.stdout.write(table)
-        if args.json:
-            Path(args.json).write_text(json.dumps(document, indent=1) + "\n")
-    if args.markdown:
-        Path(args.markdown).write_text(table)
-    if args.plots:
-        try:
-            for path in plot(document, args.plots):
-                progress(f"wrote {path}")
-        except MissingDependencyError as exc:
-            progress(f"no plots: {exc}")
-    return 0

@@ -22,10 +22,10 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from . import __version__
-from .arm import Arm
-from .chain import CONTINUOUS, PRISMATIC
-from .errors import (
+from armdyn import __version__
+from armdyn.arm import Arm
+from armdyn.chain import CONTINUOUS, PRISMATIC
+from armdyn.errors import (
     ArmdynError,
     InputError,
     MissingDependencyError,

@@ -1,0 +1,94 @@
+"""``armdyn bench``: time the compiled model against Pinocchio (benchmarks/run.py reuses it)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from armdyn.errors import InputError, MissingDependencyError
+
+HELP = "time the compiled model against Pinocchio"
+
+
+def add_arguments(parser) -> None:
+    """Add the options of ``armdyn bench`` to an argparse (sub)parser."""
+    from armdyn.bench.suite import Config
+
+    parser.add_argument("urdf", metavar="URDF", nargs="?",
+                        help="URDF to benchmark (default: the design arm, UR5, Panda and a "
+                             "generated general 7-DoF arm)")
+    parser.add_argument("--robot", metavar="NAME",
+                        help="a robot of example-robot-data by loader name (e.g. ur5, panda)")
+    parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
+    parser.add_argument("--tip", metavar="LINK",
+                        help="tip link (default: the end of the only actuated path)")
+    parser.add_argument("--quick", action="store_true",
+                        help="smoke test: few calls, N = 10 and 100, one 2-joint scaling chain")
+    parser.add_argument("--json", metavar="PATH", help="write all figures as JSON ('-': stdout, "
+                                                       "instead of the table)")
+    parser.add_argument("--markdown", metavar="PATH", help="write the markdown table to PATH")
+    parser.add_argument("--plots", metavar="DIR", help="write PNG plots (needs matplotlib)")
+    parser.add_argument("--no-scaling", action="store_true",
+                        help="skip the generated chains of 1 to 10 joints")
+    parser.add_argument("--calls", type=int, metavar="N",
+                        help=f"timed calls per quantity and library (default "
+                             f"{Config().calls}; {Config.quick_mode().calls} with --quick)")
+
+
+def models_from_args(args):
+    """The models an ``armdyn bench`` command line names (None: the default set)."""
+    from armdyn.arm import load_urdf
+    from armdyn.bench.suite import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S, ModelSpec
+
+    if args.urdf is not None and args.robot is not None:
+        raise InputError("armdyn bench: give a URDF path or --robot NAME, not both")
+    if args.urdf is None and args.robot is None:
+        if args.base or args.tip:
+            raise InputError("armdyn bench: --base and --tip need a URDF or --robot")
+        return None
+    tip = args.tip
+    if args.robot is not None:
+        from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
+
+        path = robot_urdf(args.robot)
+        tip = tip or DEFAULT_TIPS.get(args.robot)
+    else:
+        path = Path(args.urdf)
+    arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
+    name, dof = args.robot or arm.chain.robot_name, arm.dof
+    target = (TARGET_BUILD_SMALL_S if name in ("design_arm", "ur5")
+              else TARGET_BUILD_7DOF_S if dof <= 7 else None)
+    return [ModelSpec(name, Path(path), base=args.base, tip=tip, build_target_s=target)]
+
+
+def run(args) -> int:
+    """Measure, print the markdown table, write the requested files."""
+    from armdyn.bench.suite import Config, benchmark_suite, markdown, plot
+
+    if args.calls is not None and args.calls < 1:
+        raise InputError(f"armdyn bench: --calls must be >= 1, got {args.calls}")
+    config = Config.quick_mode(args.calls) if args.quick else (
+        Config(calls=args.calls) if args.calls else Config())
+    models = models_from_args(args)
+
+    def progress(message):
+        print(f"armdyn bench: {message}", file=sys.stderr, flush=True)
+
+    document = benchmark_suite(models, config, scaling=not args.no_scaling, progress=progress)
+    table = markdown(document)
+    if args.json == "-":
+        sys.stdout.write(json.dumps(document, indent=1) + "\n")
+    else:
+        sys.stdout.write(table)
+        if args.json:
+            Path(args.json).write_text(json.dumps(document, indent=1) + "\n")
+    if args.markdown:
+        Path(args.markdown).write_text(table)
+    if args.plots:
+        try:
+            for path in plot(document, args.plots):
+                progress(f"wrote {path}")
+        except MissingDependencyError as exc:
+            progress(f"no plots: {exc}")
+    return 0

@@ -1,0 +1,43 @@
+"""``armdyn inspect``: print the chain of a URDF."""
+
+from __future__ import annotations
+
+from armdyn.cli._options import add_chain_options, load_arm
+
+HELP = "print the chain of a URDF"
+
+
+def add_arguments(parser) -> None:
+    """Options of ``armdyn inspect URDF``."""
+    parser.add_argument("urdf", metavar="URDF")
+    add_chain_options(parser)
+
+
+def _number(value) -> str:
+    return "-" if value is None else f"{value:.4g}"
+
+
+def run(args) -> int:
+    """Print joints (coordinate order) and bodies."""
+    arm = load_arm(args)
+    chain = arm.chain
+    out = [f"robot '{chain.robot_name}' from {chain.source}: {chain.dof} joints, "
+           f"{chain.base} -> {chain.tip}, moving mass {chain.total_mass:.6g} kg",
+           "joints (coordinate order):",
+           f"  {'#':>2}  {'name':<24} {'type':<10} {'axis':<24} {'lower':>9} {'upper':>9} "
+           f"{'effort':>8} {'velocity':>8}"]
+    for i, joint in enumerate(chain.joints):
+        axis = "(" + ", ".join(f"{v:.4g}" for v in joint.axis) + ")"
+        out.append(f"  {i + 1:>2}  {joint.name:<24} {joint.type:<10} {axis:<24} "
+                   f"{_number(joint.lower):>9} {_number(joint.upper):>9} "
+                   f"{_number(joint.effort):>8} {_number(joint.velocity):>8}")
+    out.append("bodies (mass in kg, centre of mass in m in the joint frame):")
+    for i, body in enumerate(chain.bodies):
+        com = "(" + ", ".join(f"{v:.4g}" for v in body.inertia.com) + ")"
+        merged = f"  + {', '.join(body.links[1:])}" if len(body.links) > 1 else ""
+        out.append(f"  {i + 1:>2}  {body.links[0]:<24} mass {body.inertia.mass:<10.6g} "
+                   f"CoM {com}{merged}")
+    if chain.locked_joints:
+        out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
+    print("\n".join(out))
+    return 0

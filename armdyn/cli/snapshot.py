@@ -1,0 +1,90 @@
+"""``armdyn snapshot`` and ``armdyn check``: record the dynamics of a URDF, and compare with it."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from armdyn.checks.snapshot import (
+    DEFAULT_SAMPLES,
+    DEFAULT_SEED,
+    QUANTITIES,
+    SUFFIX,
+    _compare,
+    check_urdf,
+    snapshot_urdf,
+)
+from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
+from armdyn.cli._options import (
+    add_backend_option,
+    add_chain_options,
+    add_report_options,
+    add_state_options,
+    check_numbers,
+    write_reports,
+    xacro_args,
+)
+
+HELP = "record the dynamics of a URDF for armdyn check"
+CHECK_HELP = "compare the dynamics of a URDF with its snapshot"
+
+
+def add_arguments(parser) -> None:
+    """Options of ``armdyn snapshot URDF [-o SNAPSHOT]``."""
+    parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
+                          "chain, the URDF's sha256 and the versions, for armdyn check.")
+    parser.add_argument("urdf", metavar="URDF")
+    add_chain_options(parser)
+    parser.add_argument("-o", "--output", metavar="SNAPSHOT",
+                        help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
+    add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
+    add_backend_option(parser)
+
+
+def run(args) -> int:
+    """Write the snapshot, print what was recorded."""
+    check_numbers(args, "snapshot")
+    document, path = snapshot_urdf(args.urdf, args.output, base=args.base, tip=args.tip,
+                                   xacro_args=xacro_args(args), samples=args.samples,
+                                   seed=args.seed, backend=args.backend)
+    names = document["joint_names"]
+    agreement = [_compare(q, "armdyn", np.array(document["armdyn"][q]),
+                          np.array(document["pinocchio"][q]), names, DEFAULT_RTOL, DEFAULT_ATOL)
+                 for q in QUANTITIES]
+    worst = max(c.max_rel_error for c in agreement)
+    print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
+          f"{len(document['states']['q'])} states, URDF sha256 "
+          f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
+          f"{worst:.2g} relative")
+    for check in agreement:
+        if not check.passed:
+            print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
+                  f"{check.max_abs_error:.3g} at state {check.worst_state}; run armdyn validate "
+                  f"{args.urdf}", file=sys.stderr)
+    return 0
+
+
+def add_check_arguments(parser) -> None:
+    """Options of ``armdyn check URDF [--against SNAPSHOT]``."""
+    parser.description = ("Compare M, C, g, tau of armdyn and Pinocchio now with a snapshot "
+                          "(exit 1 when they changed). --base, --tip and --xacro-arg default to "
+                          "the snapshot's.")
+    parser.add_argument("urdf", metavar="URDF")
+    add_chain_options(parser, base_help="base link (default: the snapshot's)",
+                      tip_help="tip link (default: the snapshot's)",
+                      xacro_help="argument of a .xacro input, over the snapshot's (repeatable)")
+    parser.add_argument("--against", metavar="SNAPSHOT",
+                        help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
+    add_report_options(parser, "the result")
+
+
+def run_check(args) -> int:
+    """Print the comparison; 0 unchanged, 1 changed."""
+    check_numbers(args, "check")
+    result = check_urdf(args.urdf, args.against, base=args.base, tip=args.tip,
+                        xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
+                        backend=args.backend)
+    print(result.message(), file=sys.stderr if args.json == "-" else sys.stdout)
+    write_reports(result, args)
+    return 0 if result.passed else 1
