@@ -16,6 +16,7 @@ Conventions (the same as Pinocchio's):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -185,3 +186,10 @@ def chain_from_dict(data: dict) -> Chain:
                     "base_translation": array(data["base_translation"]),
                     "locked_joints": tuple(data["locked_joints"]),
                     "gravity": array(data["gravity"])})
+
+
+def rpy(rotation) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw (rad) of a rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    pitch = math.asin(max(-1.0, min(1.0, -float(rotation[2, 0]))))
+    return (math.atan2(rotation[2, 1], rotation[2, 2]), pitch,
+            math.atan2(rotation[1, 0], rotation[0, 0]))

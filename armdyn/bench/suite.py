@@ -36,7 +36,6 @@ import gc
 import json
 import math
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -48,6 +47,8 @@ from pathlib import Path
 import numpy as np
 
 from armdyn import __version__
+from armdyn._provenance import git_revision, machine_info, source_fingerprint, versions
+from armdyn.chain import rpy as chain_rpy
 from armdyn.errors import ArmdynError, InputError, MissingDependencyError
 
 JSON_SCHEMA = "armdyn.bench/1"
@@ -168,14 +169,6 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     ])
 
 
-def _rpy(rotation: np.ndarray) -> tuple[float, float, float]:
-    """URDF roll, pitch, yaw of a rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    pitch = math.asin(-max(-1.0, min(1.0, rotation[2, 0])))
-    roll = math.atan2(rotation[2, 1], rotation[2, 2])
-    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    return roll, pitch, yaw
-
-
 def general_urdf(joints: int, seed: int = 0) -> str:
     """URDF text of a random serial arm with ``joints`` revolute joints, nothing special.
 
@@ -205,7 +198,7 @@ def general_urdf(joints: int, seed: int = 0) -> str:
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
         xyz = rng.uniform(-0.3, 0.3, size=3)
-        rpy = _rpy(_random_rotation(rng))
+        rpy = chain_rpy(_random_rotation(rng))
         mass = float(rng.uniform(0.5, 5.0))
         com = rng.uniform(-0.1, 0.1, size=3)
         a, b, c = rng.uniform(0.03, 0.3, size=3)
@@ -681,36 +674,6 @@ def check_targets(model: dict) -> list[dict]:
 # --------------------------------------------------------------------------- whole runs
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def machine_info() -> dict:
-    """CPU model (``/proc/cpuinfo``), core count, OS, interpreter, compiler, batch threads."""
-    from armdyn.compiled import build as compiled
-    from armdyn.compiled.build import C_FLAGS, find_c_compiler
-
-    compiler = find_c_compiler()
-    version = None
-    if compiler:
-        try:
-            version = subprocess.run([compiler, "--version"], capture_output=True, text=True,
-                                     check=False).stdout.splitlines()[0]
-        except (OSError, IndexError):
-            version = None
-    return {"cpu": _cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS),
-            "batch_threads": (compiled.batch_threads() if hasattr(compiled, "batch_threads")
-                              else 1)}
-
-
 DESIGN_ARM_URDF = Path(__file__).resolve().parents[1] / "urdf" / "design_arm.urdf"
 
 
@@ -743,29 +706,6 @@ def default_models(folder: Path) -> list[ModelSpec]:
     ]
 
 
-def _git_revision() -> str | None:
-    """``HEAD`` of the checkout armdyn runs from (``+dirty`` with local changes), if any."""
-    folder = Path(__file__).resolve().parents[1]
-    try:
-        head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"],
-                              capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(folder), "status", "--porcelain", "--",
-                                "armdyn"], capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return head + ("+dirty" if dirty.strip() else "")
-
-
-def source_fingerprint() -> str:
-    """sha256 of armdyn's own source files: a run whose code changed midway is flagged."""
-    import hashlib
-
-    digest = hashlib.sha256()
-    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
-
-
 def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Config(),
                     scaling: bool = True, progress=None) -> dict:
     """Benchmark ``models`` (default: :func:`default_models`) and the scaling chains.
@@ -773,8 +713,6 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
     Returns the JSON document (schema ``armdyn.bench/1``) as a dict; Timings are
     already converted.
     """
-    from armdyn.checks.validate import versions
-
     started = time.perf_counter()
     source = source_fingerprint()
     folder = Path(tempfile.mkdtemp(prefix="armdyn-bench-urdf-"))
@@ -807,7 +745,7 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
         "robots": robots,
         "scaling": scaled,
         "targets": [target for robot in robots for target in robot["targets"]],
-        "armdyn_git": _git_revision(),
+        "armdyn_git": git_revision(),
         "armdyn_source_sha256": source,
         "source_changed_during_run": source_fingerprint() != source,
         "elapsed_s": time.perf_counter() - started,

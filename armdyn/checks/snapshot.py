@@ -33,7 +33,6 @@ import hashlib
 import json
 import math
 import os
-import sys
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -42,7 +41,9 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from armdyn import __version__
-from armdyn.errors import InputError, SnapshotError, URDFError
+from armdyn._provenance import versions
+from armdyn.chain import rpy
+from armdyn.errors import InputError, SnapshotError
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "SCHEMA", "CheckResult", "ModelChange",
@@ -114,20 +115,6 @@ def _chain_document(chain) -> dict:
     }
 
 
-def _versions(source: str) -> dict:
-    from armdyn.checks.validate import versions
-
-    out = versions()
-    if source.endswith(".xacro"):
-        from importlib import metadata
-
-        try:
-            out["xacro"] = metadata.version("xacro")
-        except metadata.PackageNotFoundError:  # pragma: no cover - it expanded the file
-            pass
-    return out
-
-
 def _checksum(document: dict) -> str:
     """sha256 of the content in canonical form (key order, whitespace and line ends free)."""
     content = {k: v for k, v in document.items() if k != "checksum"}
@@ -172,7 +159,7 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                    "samples": int(samples), "seed": int(seed)},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
-        "versions": _versions(arm.source),
+        "versions": versions(("xacro",) if arm.source.endswith(".xacro") else ()),
         "chain": _chain_document(chain),
         "states": {k: states[k].tolist() for k in ("q", "dq", "ddq")},
     }
@@ -653,13 +640,6 @@ def _pair(old, new, unit: str = "") -> str:
     return f"{text(old, digits)} -> {text(new, digits)}" + (f" {unit}" if unit else "")
 
 
-def _rpy(rotation: np.ndarray) -> np.ndarray:
-    """URDF roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll), rad (for messages)."""
-    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
-    return np.array([math.atan2(rotation[2, 1], rotation[2, 2]), pitch,
-                     math.atan2(rotation[1, 0], rotation[0, 0])])
-
-
 def _chain_changes(chain, recorded: dict, rtol: float, atol: float) -> list:
     """Per link and joint, what differs between the chain now and the recorded one."""
 
@@ -709,8 +689,8 @@ def _chain_changes(chain, recorded: dict, rtol: float, atol: float) -> list:
         if differs(joint.origin_rotation, old_joint["origin_rotation"]):
             changes.append(ModelChange("geometry", joint.parent, joint.name,
                                        f"joint '{joint.name}' origin rpy " + _pair(
-                                           _rpy(old_joint["origin_rotation"]),
-                                           _rpy(joint.origin_rotation), "rad")))
+                                           np.array(rpy(old_joint["origin_rotation"])),
+                                           np.array(rpy(joint.origin_rotation)), "rad")))
         link = body.links[0]
         merged = f" (body with {', '.join(body.links[1:])})" if len(body.links) > 1 else ""
         if list(body.links) != list(old_body["links"]):
@@ -800,7 +780,7 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         recorded_urdf_sha256=recorded["inputs"]["urdf_sha256"],
         states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
         changes=_chain_changes(arm.chain, recorded["chain"], rtol, atol),
-        versions=_versions(arm.source), recorded_versions=recorded["versions"],
+        versions=versions(("xacro",) if arm.source.endswith(".xacro") else ()), recorded_versions=recorded["versions"],
         xacro_args=dict(recorded["inputs"]["xacro_args"]))
     if names != recorded["joint_names"]:
         result.structure = ("the chain's joints changed: recorded "

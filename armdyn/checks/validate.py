@@ -16,13 +16,13 @@ roughly when its relative error is at most ``rtol``.
 from __future__ import annotations
 
 import math
-import platform
 from dataclasses import asdict, dataclass, field, replace
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
 from armdyn import __version__
+from armdyn._provenance import versions
 from armdyn.arm import Arm
 from armdyn.chain import CONTINUOUS, PRISMATIC
 from armdyn.errors import (
@@ -194,16 +194,6 @@ def _pinocchio():
         raise MissingDependencyError(
             "validation needs Pinocchio: pip install pin") from exc
     return pinocchio
-
-
-def versions() -> dict:
-    import symengine
-    import sympy
-
-    pinocchio = _pinocchio()
-    return {"armdyn": __version__, "pinocchio": pinocchio.__version__, "sympy": sympy.__version__,
-            "symengine": symengine.__version__, "numpy": np.__version__,
-            "python": platform.python_version()}
 
 
 def _joint_id(model, name: str, arm: Arm) -> int:

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from armdyn import __version__
-from armdyn._files import atomic_write, cache_dir
+from armdyn._files import cache_dir
 from armdyn.chain import Chain
 from armdyn.errors import ArmdynError, ArmdynWarning, InputError
 

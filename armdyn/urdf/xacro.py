@@ -28,7 +28,6 @@ from pathlib import Path
 from armdyn.errors import (
     ArmdynWarning,
     MissingDependencyError,
-    URDFError,
     URDFSecurityError,
     URDFStructureError,
     XacroError,

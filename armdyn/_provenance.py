@@ -1,0 +1,86 @@
+"""Where a result came from: library versions, the machine, armdyn's git revision.
+
+Recorded in validation reports, snapshots and benchmark results so that a figure can be
+traced to what produced it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from armdyn import __version__
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+def versions(extra: tuple[str, ...] = ()) -> dict:
+    """Versions of armdyn, Pinocchio, SymPy, SymEngine, NumPy, Python, and of ``extra``
+    distributions (e.g. ``("xacro",)``) where installed."""
+    import numpy
+    import pinocchio  # deferred: its import costs ~0.2 s
+    import symengine
+    import sympy
+
+    out = {"armdyn": __version__, "pinocchio": pinocchio.__version__, "sympy": sympy.__version__,
+           "symengine": symengine.__version__, "numpy": numpy.__version__,
+           "python": platform.python_version()}
+    for name in extra:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else what :mod:`platform` knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine_info() -> dict:
+    """CPU model, core count, OS, interpreter, C compiler and flags, batch threads."""
+    from armdyn.compiled.build import C_FLAGS, batch_threads, find_c_compiler
+
+    compiler = find_c_compiler()
+    version = None
+    if compiler:
+        try:
+            version = subprocess.run([compiler, "--version"], capture_output=True, text=True,
+                                     check=False).stdout.splitlines()[0]
+        except (OSError, IndexError):
+            version = None
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "c_compiler": version,
+            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads()}
+
+
+def git_revision() -> str | None:
+    """``HEAD`` of the checkout armdyn runs from (``+dirty`` with local changes), if any."""
+    try:
+        head = subprocess.run(["git", "-C", str(PACKAGE), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(PACKAGE), "status", "--porcelain", "--",
+                                str(PACKAGE)], capture_output=True, text=True,
+                               check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+dirty" if dirty.strip() else "")
+
+
+def source_fingerprint() -> str:
+    """sha256 of armdyn's own source files: a run whose code changed midway is flagged."""
+    digest = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        digest.update(str(path.relative_to(PACKAGE)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
