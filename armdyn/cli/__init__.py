@@ -1,9 +1,11 @@
 """The ``armdyn`` command line: parse arguments, call the library, print, return an exit code.
 
 One module per command (``inspect``, ``derive``, ``validate``, ``snapshot``/``check``,
-``bench``, ``export``), each with ``add_arguments(parser)`` and ``run(args) -> int``.
+``bench``, ``export``, ``robots``), each with ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> ExitCode``; the options several commands share are in :mod:`armdyn.cli._options`.
 
-Exit codes (the whole CLI, :class:`ExitCode`):
+Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
+:data:`armdyn.cli.exit_codes.EXIT_CODES`):
 
 * 0 ok
 * 1 validation mismatch, or changed dynamics (``check``)
@@ -12,50 +14,25 @@ Exit codes (the whole CLI, :class:`ExitCode`):
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
 
-Errors are one line on stderr; ``-v`` adds the traceback.
+Errors are one line on stderr; ``-v`` adds the traceback. A standard output closed early
+(``armdyn validate ... | head``) is not an error: what is left of the output is dropped and
+the exit code stays the command's.
 """
 
 from __future__ import annotations
 
 import argparse
-import enum
+import os
 import sys
 import traceback
 import warnings
 
 from armdyn import __version__
-from armdyn.cli import bench, derive, export, inspect, snapshot, validate
-from armdyn.errors import (
-    ArmdynError,
-    BackendError,
-    CompilationError,
-    InputError,
-    MissingDependencyError,
-    SingularMassMatrixError,
-    SnapshotError,
-    URDFError,
-    UsageError,
-)
+from armdyn.cli import bench, derive, export, inspect, robots, snapshot, validate
+from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
+from armdyn.errors import UsageError
 
-
-class ExitCode(enum.IntEnum):
-    """The exit codes of every command."""
-
-    OK = 0
-    MISMATCH = 1
-    USAGE = 2
-    BAD_INPUT_FILE = 3
-    MISSING_DEPENDENCY = 4
-    ENVIRONMENT = 5
-
-
-# Error class -> exit code, most specific first. Any other ArmdynError is the environment's.
-EXIT_CODES = (
-    (InputError, ExitCode.USAGE),
-    ((URDFError, SnapshotError, SingularMassMatrixError), ExitCode.BAD_INPUT_FILE),
-    (MissingDependencyError, ExitCode.MISSING_DEPENDENCY),
-    ((BackendError, CompilationError, ArmdynError), ExitCode.ENVIRONMENT),
-)
+__all__ = ["COMMANDS", "EXIT_CODES", "ExitCode", "exit_code", "main"]
 
 # name -> (add_arguments, run, help)
 COMMANDS = {
@@ -66,6 +43,7 @@ COMMANDS = {
     "export": (export.add_arguments, export.run, export.HELP),
     "snapshot": (snapshot.add_arguments, snapshot.run, snapshot.HELP),
     "check": (snapshot.add_check_arguments, snapshot.run_check, snapshot.CHECK_HELP),
+    "robots": (robots.add_arguments, robots.run, robots.HELP),
 }
 
 
@@ -86,30 +64,47 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (see the module docstring)."""
+    """Run the ``armdyn`` command.
+
+    Args:
+        argv: the arguments after the program name (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit code (see the module docstring).
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     verbose = "-v" in argv or "--verbose" in argv
     # -v anywhere on the line, before or after the command.
     argv = [arg for arg in argv if arg not in ("-v", "--verbose")]
-    with warnings.catch_warnings():
-        if not verbose:
-            warnings.showwarning = _one_line_warning
-        return _main(argv, verbose)
+    stdout = sys.stdout
+    sys.stdout = _PipeGuard(stdout)
+    try:
+        with warnings.catch_warnings():
+            if not verbose:
+                warnings.showwarning = _one_line_warning
+            code = _main(argv, verbose)
+        sys.stdout.flush()
+    finally:
+        sys.stdout = stdout
+    return int(code)
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
     print(f"armdyn: warning: {message}", file=sys.stderr)
 
 
-def _main(argv: list[str], verbose: bool) -> int:
+def _main(argv: list[str], verbose: bool) -> ExitCode:
     try:
         args = _parser().parse_args(argv)
         if args.command is None:
             raise UsageError("armdyn: give a command: " + ", ".join(COMMANDS)
                              + " (see armdyn --help)")
+        if getattr(args, "json", None) == "-" and getattr(args, "junit", None) == "-":
+            raise UsageError(f"armdyn {args.command}: --json - and --junit - both want standard "
+                             "output; give one of them a file")
         return COMMANDS[args.command][1](args)
     except SystemExit as exc:  # --help and --version
-        return int(exc.code or 0)
+        return ExitCode(int(exc.code or 0))
     except Exception as exc:
         code = exit_code(exc)
         if verbose:
@@ -119,12 +114,42 @@ def _main(argv: list[str], verbose: bool) -> int:
         return code
 
 
-def exit_code(exc: Exception) -> int:
-    """The exit code of an armdyn error; anything else is a bug and re-raised."""
-    for classes, code in EXIT_CODES:
-        if isinstance(exc, classes):
-            return int(code)
-    raise exc  # a bug in armdyn: let the traceback show
+class _PipeGuard:
+    """Standard output that a reader may close early: the rest of the output is dropped."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self._closed = False
+
+    def write(self, text: str) -> int:
+        if not self._closed:
+            try:
+                self._stream.write(text)
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self._closed:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def _drop(self) -> None:
+        # What is still buffered would fail again when Python flushes at exit: send it to
+        # the null device instead (a stream without a file descriptor has nothing to flush).
+        self._closed = True
+        try:
+            descriptor = self._stream.fileno()
+        except (AttributeError, OSError, ValueError):
+            return
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, descriptor)
+        os.close(null)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
 
 
 if __name__ == "__main__":  # pragma: no cover

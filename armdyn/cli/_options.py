@@ -1,4 +1,4 @@
-"""Options several commands share, and the writing of their reports."""
+"""Options several commands share, the input they name, and the writing of their reports."""
 
 from __future__ import annotations
 
@@ -9,6 +9,14 @@ from armdyn._files import write_output
 from armdyn.errors import UsageError
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
+ROBOT_HELP = ("a robot of example-robot-data by loader name, e.g. ur5, panda (needs "
+              "armdyn[robots]; armdyn robots lists them)")
+
+
+def add_input_options(parser, urdf_help: str = "URDF or .xacro file") -> None:
+    """``URDF`` or ``--robot NAME``: the input of every command that takes an arm."""
+    parser.add_argument("urdf", metavar="URDF", nargs="?", help=urdf_help)
+    parser.add_argument("--robot", metavar="NAME", help=ROBOT_HELP)
 
 
 def add_chain_options(parser, base_help: str = "base link (default: the URDF's root)",
@@ -54,7 +62,7 @@ def add_report_options(parser, what: str = "the report") -> None:
     add_backend_option(parser)
     parser.add_argument("--json", metavar="PATH", help=f"write {what} as JSON ('-': stdout)")
     parser.add_argument("--junit", metavar="PATH",
-                        help="write JUnit XML, a testcase per quantity")
+                        help="write JUnit XML, a testcase per quantity ('-': stdout)")
 
 
 def xacro_args(args) -> dict:
@@ -68,27 +76,54 @@ def xacro_args(args) -> dict:
     return out
 
 
-def load_arm(args):
-    """The arm a command line names (URDF path, chain options, xacro arguments)."""
-    from armdyn.arm import load_urdf
+def resolve_input(args, command: str, required: bool = True):
+    """The URDF path and tip link a command line names.
 
-    return load_urdf(args.urdf, base=args.base, tip=args.tip, xacro_args=xacro_args(args))
+    Args:
+        args: parsed arguments with ``urdf``, ``robot`` and ``tip``.
+        command: the command's name, for the message.
+        required: whether one of ``URDF`` and ``--robot`` must be given.
 
+    Returns:
+        ``(path, tip)``: the path given, or the URDF of the ``--robot``, whose tip defaults to
+        the one armdyn picks for it (Panda: ``panda_hand``); ``(None, tip)`` when neither was
+        given and ``required`` is false.
 
-def resolve_input(args, command: str):
-    """(path, tip) of a command taking ``URDF`` or ``--robot NAME`` (exactly one)."""
-    if (args.urdf is None) == (args.robot is None):
-        raise UsageError(f"armdyn {command}: give a URDF path or --robot NAME (one of them)")
+    Raises:
+        UsageError: both given, or neither while ``required``.
+        UnknownRobotError: no robot of that name.
+        MissingDependencyError: ``--robot`` without example-robot-data.
+    """
+    if args.urdf is not None and args.robot is not None:
+        raise UsageError(f"armdyn {command}: give a URDF path or --robot NAME, not both")
     if args.robot is None:
+        if args.urdf is None and required:
+            raise UsageError(f"armdyn {command}: give a URDF path or --robot NAME (one of them)")
         return args.urdf, args.tip
     from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
     return robot_urdf(args.robot), args.tip or DEFAULT_TIPS.get(args.robot)
 
 
+def load_arm(args, command: str):
+    """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
+    from armdyn.arm import load_urdf
+
+    path, tip = resolve_input(args, command)
+    return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+
+
+def table_stream(args):
+    """Where a command prints its table: standard error when a report goes to standard output."""
+    to_stdout = "-" in (getattr(args, "json", None), getattr(args, "junit", None))
+    return sys.stderr if to_stdout else sys.stdout
+
+
 def write_reports(result, args) -> None:
-    """Write ``result.to_json()`` and ``result.to_junit()`` where --json/--junit say
-    (``--json -``: standard output, and the table goes to standard error)."""
+    """Write ``result.to_json()`` and ``result.to_junit()`` where --json/--junit say.
+
+    ``-`` is standard output (for one of the two; the command line refuses both).
+    """
     if args.json:
         text = json.dumps(result.to_json(), indent=2) + "\n"
         if args.json == "-":
@@ -96,4 +131,7 @@ def write_reports(result, args) -> None:
         else:
             write_output(args.json, text, "--json")
     if args.junit:
-        write_output(args.junit, result.to_junit(), "--junit")
+        if args.junit == "-":
+            sys.stdout.write(result.to_junit())
+        else:
+            write_output(args.junit, result.to_junit(), "--junit")

@@ -6,6 +6,8 @@ import json
 import sys
 from pathlib import Path
 
+from armdyn.cli._options import add_input_options, resolve_input
+from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import InputError, MissingDependencyError
 
 HELP = "time the compiled model against Pinocchio"
@@ -15,11 +17,8 @@ def add_arguments(parser) -> None:
     """Add the options of ``armdyn bench`` to an argparse (sub)parser."""
     from armdyn.bench.suite import Config
 
-    parser.add_argument("urdf", metavar="URDF", nargs="?",
-                        help="URDF to benchmark (default: the design arm, UR5, Panda and a "
-                             "generated general 7-DoF arm)")
-    parser.add_argument("--robot", metavar="NAME",
-                        help="a robot of example-robot-data by loader name (e.g. ur5, panda)")
+    add_input_options(parser, urdf_help="URDF to benchmark (default: the design arm, UR5, Panda "
+                                        "and a generated general 7-DoF arm)")
     parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
     parser.add_argument("--tip", metavar="LINK",
                         help="tip link (default: the end of the only actuated path)")
@@ -41,20 +40,11 @@ def models_from_args(args):
     from armdyn.arm import load_urdf
     from armdyn.bench.suite import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S, ModelSpec
 
-    if args.urdf is not None and args.robot is not None:
-        raise InputError("armdyn bench: give a URDF path or --robot NAME, not both")
-    if args.urdf is None and args.robot is None:
+    path, tip = resolve_input(args, "bench", required=False)
+    if path is None:
         if args.base or args.tip:
             raise InputError("armdyn bench: --base and --tip need a URDF or --robot")
         return None
-    tip = args.tip
-    if args.robot is not None:
-        from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
-
-        path = robot_urdf(args.robot)
-        tip = tip or DEFAULT_TIPS.get(args.robot)
-    else:
-        path = Path(args.urdf)
     arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
     name, dof = args.robot or arm.chain.robot_name, arm.dof
     target = (TARGET_BUILD_SMALL_S if name in ("design_arm", "ur5")
@@ -91,4 +81,4 @@ def run(args) -> int:
                 progress(f"wrote {path}")
         except MissingDependencyError as exc:
             progress(f"no plots: {exc}")
-    return 0
+    return ExitCode.OK

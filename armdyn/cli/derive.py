@@ -1,19 +1,23 @@
-"""``armdyn derive``: print or write the symbolic M, C, g, tau."""
+"""``armdyn derive URDF|--robot NAME``: print or write the symbolic M, C, g, tau.
+
+Entries of the Christoffel derivation expanded in q1..qn, dq1..dqn, as SymPy text or LaTeX.
+"""
 
 from __future__ import annotations
 
 import sys
 
 from armdyn._files import write_output
-from armdyn.cli._options import add_chain_options, load_arm
+from armdyn.cli._options import add_chain_options, add_input_options, load_arm
+from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
 
 HELP = "print or write the symbolic M, C, g, tau"
 
 
 def add_arguments(parser) -> None:
-    """Options of ``armdyn derive URDF``."""
-    parser.add_argument("urdf", metavar="URDF")
+    """Options of ``armdyn derive URDF|--robot NAME``."""
+    add_input_options(parser)
     add_chain_options(parser)
     parser.add_argument("--quantity", "-q", choices=("M", "C", "g", "tau"), action="append",
                         help="quantity to print (repeatable; default M and g)")
@@ -45,7 +49,7 @@ def run(args) -> int:
     from armdyn.symbolic.christoffel import derive
     from armdyn.symbolic.sympy_view import SymbolicModel
 
-    arm = load_arm(args)
+    arm = load_arm(args, "derive")
     model = SymbolicModel(derive(arm.chain))
     n = arm.dof
     lines = [f"# {arm.chain.robot_name}: coordinates " + ", ".join(
@@ -83,4 +87,4 @@ def run(args) -> int:
         write_output(args.output, output, "-o")
     else:
         sys.stdout.write(output)
-    return 0
+    return ExitCode.OK

@@ -1,15 +1,19 @@
-"""``armdyn export``: write the model as self-contained C99 (source and header)."""
+"""``armdyn export URDF|--robot NAME -o DIR``: write the model as self-contained C99.
+
+The command line of :func:`armdyn.compiled.export.export_c`: ``<name>.h`` and ``<name>.c``.
+"""
 
 from __future__ import annotations
 
-from armdyn.cli._options import add_chain_options, load_arm
+from armdyn.cli._options import add_chain_options, add_input_options, load_arm
+from armdyn.cli.exit_codes import ExitCode
 
 HELP = "write the model as self-contained C99 (source and header)"
 
 
 def add_arguments(parser) -> None:
-    """Options of ``armdyn export URDF -o DIR``."""
-    parser.add_argument("urdf", metavar="URDF")
+    """Options of ``armdyn export URDF|--robot NAME -o DIR``."""
+    add_input_options(parser)
     add_chain_options(parser)
     parser.add_argument("--lang", choices=("c",), default="c", help="output language (C99)")
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
@@ -21,7 +25,7 @@ def run(args) -> int:
     """Write ``<name>.h`` and ``<name>.c``."""
     from armdyn.compiled.export import export_c
 
-    arm = load_arm(args)
+    arm = load_arm(args, "export")
     header, source = export_c(arm, args.output, args.name)
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)})")
-    return 0
+    return ExitCode.OK

@@ -1,15 +1,20 @@
-"""``armdyn inspect``: print the chain of a URDF."""
+"""``armdyn inspect URDF|--robot NAME``: print the chain armdyn reads from a URDF.
+
+Joints in coordinate order (type, axis, limits), the moving bodies (mass, centre of mass, the
+links merged into each) and the joints locked off the chain; nothing is derived or compiled.
+"""
 
 from __future__ import annotations
 
-from armdyn.cli._options import add_chain_options, load_arm
+from armdyn.cli._options import add_chain_options, add_input_options, load_arm
+from armdyn.cli.exit_codes import ExitCode
 
 HELP = "print the chain of a URDF"
 
 
 def add_arguments(parser) -> None:
-    """Options of ``armdyn inspect URDF``."""
-    parser.add_argument("urdf", metavar="URDF")
+    """Options of ``armdyn inspect URDF|--robot NAME``."""
+    add_input_options(parser)
     add_chain_options(parser)
 
 
@@ -19,7 +24,7 @@ def _number(value) -> str:
 
 def run(args) -> int:
     """Print joints (coordinate order) and bodies."""
-    arm = load_arm(args)
+    arm = load_arm(args, "inspect")
     chain = arm.chain
     out = [f"robot '{chain.robot_name}' from {chain.source}: {chain.dof} joints, "
            f"{chain.base} -> {chain.tip}, moving mass {chain.total_mass:.6g} kg",
@@ -40,4 +45,4 @@ def run(args) -> int:
     if chain.locked_joints:
         out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
     print("\n".join(out))
-    return 0
+    return ExitCode.OK

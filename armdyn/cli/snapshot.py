@@ -1,4 +1,8 @@
-"""``armdyn snapshot`` and ``armdyn check``: record the dynamics of a URDF, and compare with it."""
+"""``armdyn snapshot`` and ``armdyn check``: record the dynamics of a URDF, and compare with it.
+
+For ``--robot NAME`` the snapshot defaults to ``NAME.dyn.json`` in the current folder (the
+robot's URDF is in the installed package, not the user's repository).
+"""
 
 from __future__ import annotations
 
@@ -19,22 +23,26 @@ from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
+    add_input_options,
     add_report_options,
     add_state_options,
     check_numbers,
+    resolve_input,
+    table_stream,
     write_reports,
     xacro_args,
 )
+from armdyn.cli.exit_codes import ExitCode, passed
 
 HELP = "record the dynamics of a URDF for armdyn check"
 CHECK_HELP = "compare the dynamics of a URDF with its snapshot"
 
 
 def add_arguments(parser) -> None:
-    """Options of ``armdyn snapshot URDF [-o SNAPSHOT]``."""
+    """Options of ``armdyn snapshot URDF|--robot NAME [-o SNAPSHOT]``."""
     parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
                           "chain, the URDF's sha256 and the versions, for armdyn check.")
-    parser.add_argument("urdf", metavar="URDF")
+    add_input_options(parser)
     add_chain_options(parser)
     parser.add_argument("-o", "--output", metavar="SNAPSHOT",
                         help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
@@ -45,8 +53,9 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     """Write the snapshot, print what was recorded."""
     check_numbers(args, "snapshot")
-    document, path = snapshot_urdf(args.urdf, args.output, base=args.base, tip=args.tip,
-                                   xacro_args=xacro_args(args), samples=args.samples,
+    urdf, tip = resolve_input(args, "snapshot")
+    document, path = snapshot_urdf(urdf, args.output or _robot_snapshot(args), base=args.base,
+                                   tip=tip, xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend)
     names = document["joint_names"]
     agreement = [_compare(q, "armdyn", np.array(document["armdyn"][q]),
@@ -61,16 +70,21 @@ def run(args) -> int:
         if not check.passed:
             print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
                   f"{check.max_abs_error:.3g} at state {check.worst_state}; run armdyn validate "
-                  f"{args.urdf}", file=sys.stderr)
-    return 0
+                  f"{args.urdf or '--robot ' + args.robot}", file=sys.stderr)
+    return ExitCode.OK
+
+
+def _robot_snapshot(args):
+    """The default snapshot of ``--robot NAME``: ``NAME.dyn.json`` here (else None)."""
+    return f"{args.robot}{SUFFIX}" if args.robot else None
 
 
 def add_check_arguments(parser) -> None:
-    """Options of ``armdyn check URDF [--against SNAPSHOT]``."""
+    """Options of ``armdyn check URDF|--robot NAME [--against SNAPSHOT]``."""
     parser.description = ("Compare M, C, g, tau of armdyn and Pinocchio now with a snapshot "
                           "(exit 1 when they changed). --base, --tip and --xacro-arg default to "
                           "the snapshot's.")
-    parser.add_argument("urdf", metavar="URDF")
+    add_input_options(parser)
     add_chain_options(parser, base_help="base link (default: the snapshot's)",
                       tip_help="tip link (default: the snapshot's)",
                       xacro_help="argument of a .xacro input, over the snapshot's (repeatable)")
@@ -82,9 +96,10 @@ def add_check_arguments(parser) -> None:
 def run_check(args) -> int:
     """Print the comparison; 0 unchanged, 1 changed."""
     check_numbers(args, "check")
-    result = check_urdf(args.urdf, args.against, base=args.base, tip=args.tip,
+    urdf, tip = resolve_input(args, "check")
+    result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
                         backend=args.backend)
-    print(result.message(), file=sys.stderr if args.json == "-" else sys.stdout)
+    print(result.message(), file=table_stream(args))
     write_reports(result, args)
-    return 0 if result.passed else 1
+    return passed(result.passed)

@@ -1,18 +1,23 @@
-"""``armdyn validate``: compare the compiled model with Pinocchio."""
+"""``armdyn validate URDF|--robot NAME``: compare the compiled model with Pinocchio.
+
+Prints the table of :meth:`~armdyn.checks.validate.ValidationReport.table` and writes the JSON
+and JUnit reports; exits 0 when every quantity passes, 1 when one does not.
+"""
 
 from __future__ import annotations
 
-import sys
-
 from armdyn.cli._options import (
     add_chain_options,
+    add_input_options,
     add_report_options,
     add_state_options,
     check_numbers,
     resolve_input,
+    table_stream,
     write_reports,
     xacro_args,
 )
+from armdyn.cli.exit_codes import passed
 
 HELP = "compare the model with Pinocchio"
 
@@ -21,9 +26,7 @@ def add_arguments(parser) -> None:
     """Options of ``armdyn validate URDF|--robot NAME``."""
     from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED
 
-    parser.add_argument("urdf", metavar="URDF", nargs="?")
-    parser.add_argument("--robot", metavar="NAME",
-                        help="a robot of example-robot-data by loader name (e.g. ur5, panda)")
+    add_input_options(parser)
     add_chain_options(parser)
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     add_report_options(parser)
@@ -39,6 +42,6 @@ def run(args) -> int:
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend)
-    print(report.table(), file=sys.stderr if args.json == "-" else sys.stdout)
+    print(report.table(), file=table_stream(args))
     write_reports(report, args)
-    return 0 if report.passed else 1
+    return passed(report.passed)

@@ -1,0 +1,54 @@
+"""The exit codes of the ``armdyn`` command, and the one table from error class to exit code."""
+
+from __future__ import annotations
+
+import enum
+
+from armdyn.errors import (
+    ArmdynError,
+    BackendError,
+    CompilationError,
+    InputError,
+    MissingDependencyError,
+    SingularMassMatrixError,
+    SnapshotError,
+    URDFError,
+)
+
+
+class ExitCode(enum.IntEnum):
+    """The exit codes of every command."""
+
+    OK = 0
+    MISMATCH = 1
+    USAGE = 2
+    BAD_INPUT_FILE = 3
+    MISSING_DEPENDENCY = 4
+    ENVIRONMENT = 5
+
+
+# Error class -> exit code, most specific first. Any other ArmdynError is the environment's.
+EXIT_CODES = (
+    (InputError, ExitCode.USAGE),
+    ((URDFError, SnapshotError, SingularMassMatrixError), ExitCode.BAD_INPUT_FILE),
+    (MissingDependencyError, ExitCode.MISSING_DEPENDENCY),
+    ((BackendError, CompilationError, ArmdynError), ExitCode.ENVIRONMENT),
+)
+
+
+def exit_code(exc: Exception) -> ExitCode:
+    """The exit code of an armdyn error.
+
+    Raises:
+        Exception: ``exc`` itself when it is not an :class:`~armdyn.errors.ArmdynError` (a bug
+            in armdyn: its traceback should show).
+    """
+    for classes, code in EXIT_CODES:
+        if isinstance(exc, classes):
+            return code
+    raise exc
+
+
+def passed(ok: bool) -> ExitCode:
+    """:attr:`ExitCode.OK` when a check passed, else :attr:`ExitCode.MISMATCH`."""
+    return ExitCode.OK if ok else ExitCode.MISMATCH
