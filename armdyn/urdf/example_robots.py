@@ -45,3 +45,10 @@ def robot_urdf(name: str) -> Path:
                                 problem="is described in SDF, not URDF (armdyn reads URDF)")
     relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
     return (Path(example_robot_data.getModelPath(relative)) / relative).resolve()
+
+
+def fixed_base_robots() -> list[str]:
+    """Loader names of the example-robot-data robots with a fixed base and a URDF, sorted."""
+    example_robot_data, _ = _loaders()
+    return sorted(name for name, loader in example_robot_data.ROBOTS.items()
+                  if loader.urdf_filename and not loader.free_flyer)
