@@ -20,9 +20,9 @@ def _loaders():
     try:
         import example_robot_data
         from example_robot_data import robots_loader
-    except ImportError as exc:  # pragma: no cover - a declared dependency
+    except ImportError as exc:  # the extra armdyn[robots]
         raise MissingDependencyError(
-            "--robot needs example-robot-data: pip install example-robot-data-loaders") from exc
+            "--robot needs example-robot-data: pip install \"armdyn[robots]\"") from exc
     return example_robot_data, robots_loader
 
 
