@@ -1,8 +1,11 @@
 """armdyn: Euler-Lagrange dynamics of serial arms from URDF, validated against Pinocchio.
 
-Pipeline, one module per step: ``urdf`` (URDF → chain) → ``chain`` (data) →
-``derive`` (symbolic M, C, g) → ``compile`` (fast numeric functions, cache) →
-``validate`` (report against Pinocchio) → ``cli``.
+The pipeline, one subpackage per stage, each importing only the earlier ones:
+:mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the
+equations of motion as one straight-line program) → :mod:`armdyn.compiled` (fast numeric
+functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:func:`load_urdf`) →
+:mod:`armdyn.checks` (against Pinocchio, snapshots) → :mod:`armdyn.bench` → :mod:`armdyn.cli`.
+Every exception is an :class:`ArmdynError`; the classes are in :mod:`armdyn.errors`.
 """
 
 from __future__ import annotations
@@ -10,8 +13,48 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from armdyn.arm import Arm, load_urdf
-from armdyn.errors import ArmdynError, ArmdynWarning, URDFError
-from armdyn.checks.validate import ValidationReport, validate  # noqa: E402  (the function shadows the module)
+from armdyn.checks.snapshot import CheckResult, check_urdf, make_snapshot
+from armdyn.checks.validate import ValidationReport, validate
+from armdyn.compiled.build import Dynamics
+from armdyn.compiled.export import export_c
+from armdyn.errors import (
+    ArmdynError,
+    ArmdynWarning,
+    BackendError,
+    CompilationError,
+    FallbackWarning,
+    InputError,
+    MissingDependencyError,
+    PinocchioMismatchError,
+    SingularMassMatrixError,
+    SnapshotError,
+    URDFError,
+    URDFWarning,
+    UsageError,
+)
 
-__all__ = ["Arm", "ArmdynError", "ArmdynWarning", "URDFError", "ValidationReport", "__version__",
-           "load_urdf", "validate"]
+__all__ = [
+    "Arm",
+    "ArmdynError",
+    "ArmdynWarning",
+    "BackendError",
+    "CheckResult",
+    "CompilationError",
+    "Dynamics",
+    "FallbackWarning",
+    "InputError",
+    "MissingDependencyError",
+    "PinocchioMismatchError",
+    "SingularMassMatrixError",
+    "SnapshotError",
+    "URDFError",
+    "URDFWarning",
+    "UsageError",
+    "ValidationReport",
+    "__version__",
+    "check_urdf",
+    "export_c",
+    "load_urdf",
+    "make_snapshot",
+    "validate",
+]
