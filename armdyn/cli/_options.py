@@ -6,7 +6,10 @@ import json
 import sys
 
 from armdyn._files import write_output
+from armdyn.arm import load_urdf
+from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError
+from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
 ROBOT_HELP = ("a robot of example-robot-data by loader name, e.g. ur5, panda (needs "
@@ -53,8 +56,6 @@ def add_backend_option(parser) -> None:
 
 def add_report_options(parser, what: str = "the report") -> None:
     """--rtol, --atol, --backend, --json, --junit: shared by validate and check."""
-    from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
-
     parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
                         help=f"relative tolerance (default {DEFAULT_RTOL:g})")
     parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
@@ -100,15 +101,11 @@ def resolve_input(args, command: str, required: bool = True):
         if args.urdf is None and required:
             raise UsageError(f"armdyn {command}: give a URDF path or --robot NAME (one of them)")
         return args.urdf, args.tip
-    from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
-
     return robot_urdf(args.robot), args.tip or DEFAULT_TIPS.get(args.robot)
 
 
 def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
-    from armdyn.arm import load_urdf
-
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
 

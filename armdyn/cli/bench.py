@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from armdyn.arm import load_urdf
 from armdyn.cli._options import add_input_options, resolve_input
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import InputError, MissingDependencyError
@@ -15,7 +16,7 @@ HELP = "time the compiled model against Pinocchio"
 
 def add_arguments(parser) -> None:
     """Add the options of ``armdyn bench`` to an argparse (sub)parser."""
-    from armdyn.bench.suite import Config
+    from armdyn.bench.suite import Config  # deferred: ~30 ms for the other commands
 
     add_input_options(parser, urdf_help="URDF to benchmark (default: the design arm, UR5, Panda "
                                         "and a generated general 7-DoF arm)")
@@ -37,8 +38,11 @@ def add_arguments(parser) -> None:
 
 def models_from_args(args):
     """The models an ``armdyn bench`` command line names (None: the default set)."""
-    from armdyn.arm import load_urdf
-    from armdyn.bench.suite import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S, ModelSpec
+    from armdyn.bench.suite import (  # deferred: ~30 ms for the other commands
+        TARGET_BUILD_7DOF_S,
+        TARGET_BUILD_SMALL_S,
+        ModelSpec,
+    )
 
     path, tip = resolve_input(args, "bench", required=False)
     if path is None:
@@ -54,7 +58,12 @@ def models_from_args(args):
 
 def run(args) -> int:
     """Measure, print the markdown table, write the requested files."""
-    from armdyn.bench.suite import Config, benchmark_suite, markdown, plot
+    from armdyn.bench.suite import (  # deferred: ~30 ms for the other commands
+        Config,
+        benchmark_suite,
+        markdown,
+        plot,
+    )
 
     if args.calls is not None and args.calls < 1:
         raise InputError(f"armdyn bench: --calls must be >= 1, got {args.calls}")

@@ -44,7 +44,8 @@ def _parse_entry(text: str, size: int, vector: bool):
 
 def run(args) -> int:
     """Print the requested entries, expanded in q1..qn, dq1..dqn."""
-    import sympy  # deferred: sympy's import costs ~0.3 s
+    # Deferred: sympy's import costs ~0.3 s (sympy_view), symengine's ~30 ms (christoffel).
+    import sympy
 
     from armdyn.symbolic.christoffel import derive
     from armdyn.symbolic.sympy_view import SymbolicModel

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from armdyn.cli._options import add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
+from armdyn.compiled.export import export_c
 
 HELP = "write the model as self-contained C99 (source and header)"
 
@@ -23,8 +24,6 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Write ``<name>.h`` and ``<name>.c``."""
-    from armdyn.compiled.export import export_c
-
     arm = load_arm(args, "export")
     header, source = export_c(arm, args.output, args.name)
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)})")

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import warnings
 
+from armdyn.arm import load_urdf
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import ChainSelectionError, URDFError
+from armdyn.urdf.example_robots import DEFAULT_TIPS, fixed_base_robots, robot_urdf
 
 HELP = "list the fixed-base robots of example-robot-data (--robot NAME) and their default tip"
 
@@ -23,9 +25,6 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Print one line per robot: name, joints, base -> default tip (or why there is none)."""
-    from armdyn.arm import load_urdf
-    from armdyn.urdf.example_robots import DEFAULT_TIPS, fixed_base_robots, robot_urdf
-
     lines = [f"{'robot':<28} {'joints':>6}  chain (base -> default tip)"]
     for name in fixed_base_robots():
         try:

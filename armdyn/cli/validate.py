@@ -6,6 +6,8 @@ and JUnit reports; exits 0 when every quantity passes, 1 when one does not.
 
 from __future__ import annotations
 
+from armdyn.arm import load_urdf
+from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED, validate
 from armdyn.cli._options import (
     add_chain_options,
     add_input_options,
@@ -24,8 +26,6 @@ HELP = "compare the model with Pinocchio"
 
 def add_arguments(parser) -> None:
     """Options of ``armdyn validate URDF|--robot NAME``."""
-    from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED
-
     add_input_options(parser)
     add_chain_options(parser)
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
@@ -34,9 +34,6 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Print the table, write the reports; 0 when every quantity passes, else 1."""
-    from armdyn.arm import load_urdf
-    from armdyn.checks.validate import validate
-
     check_numbers(args, "validate")
     path, tip = resolve_input(args, "validate")
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))

@@ -1,0 +1,230 @@
+"""The package's layers, read from the source with ``ast`` (nothing is imported).
+
+Stages, each importing only itself and earlier ones:
+errors, chain, _files/_provenance -> urdf -> symbolic -> compiled -> arm -> checks -> bench -> cli
+-> pytest_plugin; the package's ``__init__`` and ``__main__`` are on top. Only
+``armdyn/checks/reference.py`` imports pinocchio at module level. An import inside a function
+(deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio or matplotlib says why on
+its line or the line above: the import cost, or that the package is optional.
+
+``PENDING`` lists what is not true yet in this branch, by module: those cases are expected to
+fail (strictly: once a case passes, delete its entry).
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO
+
+PACKAGE = REPO / "armdyn"
+RANK = {"errors": 0, "chain": 1, "_files": 2, "_provenance": 2, "urdf": 3, "symbolic": 4,
+        "compiled": 5, "arm": 6, "checks": 7, "bench": 8, "cli": 9, "pytest_plugin": 10}
+TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
+HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
+# A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.
+REASON = re.compile(r"\d\s*(ms|s|MB)\b|cost|optional|installed|cycle|slow", re.IGNORECASE)
+REFERENCE = "armdyn.checks.reference"
+
+# Test -> module -> why that case fails in this branch: other helpers' work in progress, true
+# after the merge.
+PENDING = {
+    "test_no_stage_imports_a_later_stage": {
+        "armdyn._provenance": "compiled.build (CODEGEN_VERSION, batch_threads): helper compiled",
+        "armdyn.compiled.export": "imports armdyn.arm for the type Arm: helper compiled",
+        "armdyn.symbolic.sympy_view": "imports compiled.c_source: helper symbolic",
+    },
+    "test_only_the_reference_imports_pinocchio_at_module_level": {},
+    "test_the_reference_imports_pinocchio": {
+        REFERENCE: "checks/reference.py not written yet: helper checks",
+    },
+    "test_deferred_imports_name_their_cost": {
+        "armdyn._provenance": "sympy, compiled.build without a cost: helpers compiled/bench",
+        "armdyn.arm": "armdyn, chain, _files, errors, compiled.build: helper compiled",
+        "armdyn.bench.suite": "arm, urdf.build, checks.validate, matplotlib: helper bench",
+        "armdyn.checks.snapshot": "checks.validate, arm: helper checks",
+        "armdyn.checks.validate": "pinocchio (moves to checks/reference.py): helper checks",
+        "armdyn.compiled.build": "c_source, christoffel, recursive, sympy_view: helper compiled",
+        "armdyn.compiled.export": "c_source, recursive: helper compiled",
+        "armdyn.pytest_plugin": "errors, checks.snapshot: helper checks",
+        "armdyn.symbolic.recursive": "symbolic.christoffel: helper symbolic",
+        "armdyn.urdf.build": "yourdfpy, urdf.xacro: helper urdf",
+    },
+    "test_package_init_has_a_sorted_all": {
+        name: f"{name}/__init__.py re-exports nothing yet: helper {name.split('.')[1]}"
+        for name in ("armdyn.urdf", "armdyn.symbolic", "armdyn.compiled", "armdyn.checks",
+                     "armdyn.bench")
+    },
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = list(path.relative_to(REPO).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _cases(test: str, modules):
+    """``modules`` as parameters of ``test``, expected to fail while PENDING lists them."""
+    out = []
+    for module in modules:
+        reason = PENDING[test].get(module)
+        marks = [pytest.mark.xfail(reason=reason, strict=True)] if reason else []
+        out.append(pytest.param(module, marks=marks, id=module))
+    return out
+
+
+def _stage(module: str) -> int:
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] == "__main__":
+        return TOP
+    return RANK[parts[1]]
+
+
+def _imports(path: Path):
+    """(line, imported module, deferred) of every import in a file, relative ones resolved."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = _package_of(path)
+    deferred_nodes = {id(node) for scope in ast.walk(tree)
+                      if isinstance(scope, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+                      for node in ast.walk(scope)}
+    seen = set()
+    for node in ast.walk(tree):
+        deferred = id(node) in deferred_nodes
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name, deferred
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            for alias in node.names:
+                # `from armdyn import cli` imports the module armdyn.cli; `from armdyn import
+                # __version__` only the package.
+                target = f"{base}.{alias.name}"
+                found = (node.lineno, target if target in MODULES else base, deferred)
+                if found not in seen:
+                    seen.add(found)
+                    yield found
+
+
+def _package_of(path: Path) -> str:
+    parts = list(path.relative_to(REPO).parent.parts)
+    return ".".join(parts)
+
+
+def _armdyn_imports(module: str):
+    for line, target, deferred in _imports(MODULES[module]):
+        if target == "armdyn" or target.startswith("armdyn."):
+            yield line, target, deferred
+
+
+@pytest.mark.parametrize("module", _cases("test_no_stage_imports_a_later_stage", MODULES))
+def test_no_stage_imports_a_later_stage(module):
+    """A module imports only its own stage and earlier ones (``armdyn`` itself: __version__)."""
+    later = []
+    for line, target, _ in _armdyn_imports(module):
+        if target == "armdyn":
+            if _is_version_import(MODULES[module], line):
+                continue
+            later.append(f"line {line}: the package armdyn (import from the module instead)")
+        elif _stage(target) > _stage(module):
+            later.append(f"line {line}: {target}")
+    assert not later, f"{module} imports later stages: " + "; ".join(later)
+
+
+def _is_version_import(path: Path, line: int) -> bool:
+    return re.search(r"from armdyn import __version__\b", path.read_text().splitlines()[line - 1])
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) < RANK["cli"]])
+def test_nothing_below_the_cli_imports_it(module):
+    """The library never reaches into the command line (its errors and writers are below it)."""
+    found = [f"line {line}" for line, target, _ in _armdyn_imports(module)
+             if target == "armdyn.cli" or target.startswith("armdyn.cli.")]
+    assert not found, f"{module} imports armdyn.cli at " + ", ".join(found)
+
+
+@pytest.mark.parametrize("module", _cases(
+    "test_only_the_reference_imports_pinocchio_at_module_level",
+    [m for m in MODULES if m != REFERENCE]))
+def test_only_the_reference_imports_pinocchio_at_module_level(module):
+    """Pinocchio (~0.2 s to import) is loaded at import time by checks/reference.py alone."""
+    found = [f"line {line}" for line, target, deferred in _imports(MODULES[module])
+             if target.split(".")[0] == "pinocchio" and not deferred]
+    assert not found, f"{module} imports pinocchio at module level at " + ", ".join(found)
+
+
+@pytest.mark.parametrize("module", _cases("test_the_reference_imports_pinocchio", [REFERENCE]))
+def test_the_reference_imports_pinocchio(module):
+    """checks/reference.py exists and imports pinocchio at module level."""
+    assert module in MODULES, f"{module} does not exist"
+    assert any(target.split(".")[0] == "pinocchio" and not deferred
+               for _, target, deferred in _imports(MODULES[module]))
+
+
+@pytest.mark.parametrize("module", _cases("test_deferred_imports_name_their_cost", MODULES))
+def test_deferred_imports_name_their_cost(module):
+    """A deferred import of armdyn or a heavy dependency has a comment saying why."""
+    path = MODULES[module]
+    lines = path.read_text().splitlines()
+    bare = []
+    for line, target, deferred in _imports(path):
+        top = target.split(".")[0]
+        if not deferred or (top not in HEAVY and top != "armdyn"):
+            continue
+        if not REASON.search(_comments_of(lines, line)):
+            bare.append(f"line {line}: {target}")
+    assert not bare, (f"{module}: deferred imports without a comment naming their cost: "
+                      + "; ".join(bare))
+
+
+def _comments_of(lines: list[str], line: int) -> str:
+    """The comments on an import's line, the imports right above it and the line above those
+    (a comment may head a block of deferred imports)."""
+    found = []
+    index = line - 1
+    while index >= 0:
+        text = lines[index]
+        found.append(text[text.index("#"):] if "#" in text else "")
+        if index < line - 1 and text.strip() and not re.match(r"\s*(import|from)\s", text):
+            break
+        index -= 1
+    return " ".join(found)
+
+
+SUBPACKAGES = ["armdyn"] + [m for m, p in MODULES.items() if p.name == "__init__.py"
+                            and m != "armdyn"]
+
+
+@pytest.mark.parametrize("module", _cases("test_package_init_has_a_sorted_all", SUBPACKAGES))
+def test_package_init_has_a_sorted_all(module):
+    """Each package ``__init__`` re-exports its public names in a sorted ``__all__``."""
+    tree = ast.parse(MODULES[module].read_text())
+    names = None
+    bound = set()
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets):
+            names = ast.literal_eval(node.value)
+        for target in getattr(node, "targets", []):
+            bound.update(n.id for n in ast.walk(target) if isinstance(n, ast.Name))
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            bound.update((a.asname or a.name).split(".")[0] for a in node.names)
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            bound.add(node.name)
+    assert names, f"{module} has no __all__ (or an empty one)"
+    assert list(names) == sorted(names), f"{module}.__all__ is not sorted"
+    assert not set(names) - bound, f"{module}.__all__ names unbound {set(names) - bound}"
