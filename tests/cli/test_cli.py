@@ -72,7 +72,8 @@ def test_validate_mismatch_exit_code(capsys):
     (["validate", "--robot", "no_such_robot"], "not in example-robot-data; valid names:.*ur5"),
     (["validate", DESIGN, "--samples", "-3"], "--samples must be >= 0"),
     (["validate", DESIGN, "--samples", "many"], "invalid int value"),
-    (["inspect"], "the following arguments are required: URDF"),
+    (["inspect"], "give a URDF path or --robot"),  # URDF|--robot on every command
+    (["validate", DESIGN, "--json", "-", "--junit", "-"], "both want standard output"),
     (["frobnicate"], "invalid choice"),
     (["derive", DESIGN, "--entry", "9,9"], "expected i,j in 1..6"),
 ])

@@ -1,0 +1,95 @@
+"""URDF|--robot NAME on every command, ``armdyn robots``, and the robots extra."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import pytest
+
+from armdyn.cli import _parser, bench, main
+
+# A small fixed-base arm of example-robot-data: every command runs on it in seconds.
+ROBOT = "double_pendulum"
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_inspect_derive_export_take_robot(capsys, tmp_path):
+    """inspect, derive and export read the URDF of --robot NAME (Panda: tip panda_hand)."""
+    code, out, err = run(capsys, "inspect", "--robot", "panda")
+    assert code == 0, err
+    assert "7 joints, panda_link0 -> panda_hand" in out
+    code, out, err = run(capsys, "derive", "--robot", ROBOT, "-q", "g", "--entry", "2")
+    assert code == 0, err
+    assert out.splitlines()[-1].startswith("g[2] = ")
+    code, out, err = run(capsys, "export", "--robot", ROBOT, "-o", str(tmp_path), "--name", "dp")
+    assert code == 0, err
+    assert (tmp_path / "dp.c").is_file() and (tmp_path / "dp.h").is_file()
+
+
+def test_snapshot_and_check_take_robot(capsys, tmp_path, monkeypatch):
+    """snapshot --robot writes NAME.dyn.json in the current folder; check --robot finds it."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "snapshot", "--robot", ROBOT, "--samples", "1")
+    assert code == 0, err
+    assert (tmp_path / f"{ROBOT}.dyn.json").is_file()
+    code, out, err = run(capsys, "check", "--robot", ROBOT, "--json", "-")
+    assert code == 0, err
+    assert json.loads(out)["passed"] is True
+
+
+def test_bench_takes_robot():
+    """bench --robot NAME benchmarks that robot's URDF with its default tip."""
+    args = _parser().parse_args(["bench", "--robot", "panda"])
+    (spec,) = bench.models_from_args(args)
+    assert spec.tip == "panda_hand" and spec.path.name.startswith("panda")
+
+
+@pytest.mark.parametrize("command", ["inspect", "derive", "export", "validate", "snapshot",
+                                     "check", "bench"])
+def test_urdf_and_robot_together_is_a_usage_error(capsys, command):
+    """Every command taking an arm refuses a URDF path and --robot together (exit 2)."""
+    extra = ["-o", "out"] if command == "export" else []
+    code, _, err = run(capsys, command, "urdf/pendulum.urdf", "--robot", ROBOT, *extra)
+    assert code == 2 and "give a URDF path or --robot NAME, not both" in err
+
+
+def test_robots_lists_fixed_base_arms_with_their_tip(capsys):
+    """armdyn robots lists the fixed-base robots with joints and default tip, not legged or
+    flying ones; a robot with several actuated paths says to give --tip."""
+    code, out, err = run(capsys, "robots")
+    assert code == 0, err
+    rows = {line.split()[0]: line for line in out.splitlines()[1:]}
+    assert rows["ur5"].split()[1:] == ["6", "world", "->", "wrist_3_link"]
+    assert rows["panda"].split()[1:] == ["7", "panda_link0", "->", "panda_hand"]
+    assert "give --tip" in rows["baxter"]
+    assert not {"anymal", "talos", "solo12", "hector", "cassie"} & set(rows)
+
+
+@pytest.mark.parametrize("argv", [["inspect", "--robot", "ur5"], ["robots"]])
+def test_robot_without_the_extra_exits_4(capsys, monkeypatch, argv):
+    """Without example-robot-data, --robot and armdyn robots exit 4 with one line naming the
+    extra to install."""
+    monkeypatch.setitem(sys.modules, "example_robot_data", None)  # its import now fails
+    code, _, err = run(capsys, *argv)
+    assert code == 4
+    assert len(err.strip().splitlines()) == 1 and 'pip install "armdyn[robots]"' in err
+
+
+def test_example_robot_data_is_an_extra():
+    """example-robot-data is not a core dependency; [robots] and [test] install it."""
+    tomllib = pytest.importorskip("tomllib")
+    from conftest import REPO
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    robots = {"example-robot-data-loaders>=5.0", "example-robot-data>=5.0"}
+    assert not any(d.startswith("example-robot-data") for d in project["dependencies"])
+    assert set(project["optional-dependencies"]["robots"]) == robots
+    assert robots <= set(project["optional-dependencies"]["test"])
+    assert {"hypothesis", "ruff"} <= {d.split(">")[0] for d in
+                                      project["optional-dependencies"]["test"]}
