@@ -23,3 +23,30 @@ def test_ci_runs_the_readme_test_command_verbatim():
     """.ci/run contains the README's test command as one line."""
     tests = _commands()[1]
     assert tests in (REPO / ".ci" / "run").read_text().splitlines()
+
+
+def _workflow() -> dict:
+    yaml = __import__("pytest").importorskip("yaml")
+    text = (REPO / "README.md").read_text()
+    return yaml.safe_load(re.search(r"```yaml\n(.+?)\n```", text, re.S).group(1))
+
+
+def test_ci_example_can_report_and_caches_within_bounds():
+    """The GitHub Actions example: checks: write for the JUnit report, a pip cache, a --tip,
+    and a model cache key without restore-keys (a new key starts empty, so it cannot grow)."""
+    workflow = _workflow()
+    assert workflow["permissions"]["checks"] == "write"
+    steps = workflow["jobs"]["dynamics"]["steps"]
+    python = next(s for s in steps if s.get("uses", "").startswith("actions/setup-python"))
+    assert python["with"]["cache"] == "pip"
+    cache = next(s for s in steps if s.get("uses", "").startswith("actions/cache"))
+    assert "restore-keys" not in cache["with"] and "ARMDYN" in cache["with"]["key"]
+    assert any("armdyn validate" in s.get("run", "") and "--tip" in s["run"] for s in steps)
+
+
+def test_readme_has_platform_notes():
+    """Linux, macOS and Windows each have a note (Windows: no Pinocchio wheel on PyPI)."""
+    text = (REPO / "README.md").read_text()
+    section = text[text.index("### Platforms"):text.index("## The pipeline")]
+    assert "**Linux**" in section and "**macOS**" in section and "sysconfig" in section
+    assert "**Windows**" in section and "WSL" in section and "conda" in section
