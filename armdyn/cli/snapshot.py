@@ -96,8 +96,8 @@ def add_check_arguments(parser) -> None:
 def run_check(args) -> int:
     """Print the comparison; 0 unchanged, 1 changed."""
     check_numbers(args, "check")
-    urdf, tip = resolve_input(args, "check")
-    result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=tip,
+    urdf, _ = resolve_input(args, "check")  # the tip defaults to the snapshot's, not the robot's
+    result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=args.tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
                         backend=args.backend)
     print(result.message(), file=table_stream(args))
