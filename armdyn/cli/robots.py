@@ -14,7 +14,7 @@ from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import ChainSelectionError, URDFError
 from armdyn.urdf.example_robots import DEFAULT_TIPS, fixed_base_robots, robot_urdf
 
-HELP = "list the fixed-base robots of example-robot-data (--robot NAME) and their default tip"
+HELP = "list the robots --robot NAME takes, with their default tip"
 
 
 def add_arguments(parser) -> None:
