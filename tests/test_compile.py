@@ -123,14 +123,12 @@ def test_cache_round_trip(private_cache, monkeypatch):
     entries = list((private_cache / "models").iterdir())
     assert len(entries) == 1 and (entries[0] / "meta.json").exists()
     monkeypatch.setattr(compile_module, "_loaded", {})
-    from armdyn.symbolic import christoffel as derive_module
-    from armdyn.symbolic import recursive as fast_module
+    from armdyn.symbolic import equations as derive_module
 
     def fail(chain):
         raise AssertionError("derived again despite the cache")
 
     monkeypatch.setattr(derive_module, "derive", fail)
-    monkeypatch.setattr(fast_module, "derive_fast", fail)
     second = armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
     assert second.from_cache
     q = np.array([0.3, 0.2])

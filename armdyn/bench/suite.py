@@ -481,12 +481,8 @@ out = {"import_s": imported - start, "urdf_parser_import_s": parser_imported - i
 if mode == "build" and dynamics.backend == "c":
     # Where compile time goes: code generation (redone here, warm) vs the C compiler.
     from armdyn.compiled.c_source import c_sources
-    try:  # the derivation the model was built with (armdyn.compile picks it by method)
-        from armdyn.compiled.build import _derivation
-        derivation = _derivation(arm.chain, getattr(dynamics, "method", None))
-    except ImportError:
-        from armdyn.symbolic.christoffel import derive
-        derivation = derive(arm.chain)
+    from armdyn.symbolic.equations import derive
+    derivation = derive(arm.chain, dynamics.method)  # the method the model was built with
     again = time.perf_counter()
     c_sources(derivation, vector=True)
     out["codegen_s"] = time.perf_counter() - again

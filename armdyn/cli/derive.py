@@ -42,11 +42,11 @@ def run(args) -> int:
     """Print the requested entries, expanded in q1..qn, dq1..dqn."""
     import sympy  # deferred: sympy's import costs ~0.3 s
 
-    from armdyn.symbolic.christoffel import derive
+    from armdyn.symbolic.equations import derive
     from armdyn.symbolic.sympy_view import SymbolicModel
 
     arm = load_arm(args)
-    model = SymbolicModel(derive(arm.chain))
+    model = SymbolicModel(derive(arm.chain, "christoffel"))
     n = arm.dof
     lines = [f"# {arm.chain.robot_name}: coordinates " + ", ".join(
         f"q{i + 1} = {name}" for i, name in enumerate(arm.joint_names))]

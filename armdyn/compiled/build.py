@@ -223,10 +223,10 @@ class Dynamics:
     def symbolic(self):
         """The model as SymPy matrices (:class:`armdyn.symbolic.SymbolicModel`)."""
         if self._symbolic is None:
-            from armdyn.symbolic.christoffel import derive
+            from armdyn.symbolic.equations import derive
             from armdyn.symbolic.sympy_view import SymbolicModel
 
-            self._symbolic = SymbolicModel(derive(self.chain))
+            self._symbolic = SymbolicModel(derive(self.chain, "christoffel"))
         return self._symbolic
 
     def __repr__(self) -> str:
@@ -309,18 +309,10 @@ class _LLVMKernels(_ArrayKernels):
 
         from armdyn.compiled.c_source import outputs
 
-        expanded = {}
-        for i, (c, s) in derivation.cos_sin.items():
-            expanded[c], expanded[s] = se.cos(derivation.q[i]), se.sin(derivation.q[i])
-        for symbol, expr in derivation.program.definitions:
-            expanded[symbol] = expr.xreplace({x: expanded[x] for x in expr.free_symbols
-                                              if x in expanded})
         inputs = list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
         self.functions = {}
         for name, exprs in outputs(derivation).items():
-            exprs = [se.sympify(e) for e in exprs]
-            exprs = [e.xreplace({x: expanded[x] for x in e.free_symbols if x in expanded})
-                     for e in exprs]
+            exprs = [derivation.program.expand(e) for e in exprs]
             self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
         self.dof = derivation.chain.dof
 
@@ -595,13 +587,9 @@ def _have_llvm() -> bool:
 
 
 def _derivation(chain: Chain, method: str):
-    if method == "fast":
-        from armdyn.symbolic.recursive import derive_fast
+    from armdyn.symbolic.equations import derive  # deferred: SymEngine, only when building
 
-        return derive_fast(chain)
-    from armdyn.symbolic.christoffel import derive
-
-    return derive(chain)
+    return derive(chain, method)
 
 
 def compile_dynamics(arm_or_chain, backend: str | None = None,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import symengine as se
 
-from armdyn.symbolic.christoffel import Derivation
+from armdyn.symbolic.equations import EquationsOfMotion
 
 # The generated kernels (plus "tau" when the derivation organises τ itself, see
 # armdyn.fast). Otherwise τ = M ddq + C dq + g is assembled in C, and forward dynamics
@@ -78,7 +78,7 @@ class _Printer:
         raise NotImplementedError(f"cannot print {kind}: {expr}")
 
 
-def outputs(derivation: Derivation) -> dict[str, list]:
+def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     """The expressions each kernel returns, flattened row-major."""
     n = derivation.chain.dof
     kernels = {
@@ -86,28 +86,12 @@ def outputs(derivation: Derivation) -> dict[str, list]:
         "g": list(derivation.g),
         "C": [derivation.C[i][j] for i in range(n) for j in range(n)],
     }
-    if derivation.tau_direct is not None:
-        kernels["tau"] = list(derivation.tau_direct)
+    if not derivation.tau_from_terms:
+        kernels["tau"] = list(derivation.tau)
     return kernels
 
 
-def needed_definitions(derivation: Derivation, expressions) -> list[tuple]:
-    """The program's definitions that ``expressions`` depend on, in program order."""
-    definitions = derivation.program.definitions
-    index = {symbol: i for i, (symbol, _) in enumerate(definitions)}
-    needed = set()
-    stack = [s for e in expressions for s in se.sympify(e).free_symbols if s in index]
-    while stack:
-        symbol = stack.pop()
-        if symbol in needed:
-            continue
-        needed.add(symbol)
-        stack.extend(s for s in definitions[index[symbol]][1].free_symbols
-                     if s in index and s not in needed)
-    return [definitions[i] for i in sorted(index[s] for s in needed)]
-
-
-def python_source(derivation: Derivation) -> str:
+def python_source(derivation: EquationsOfMotion) -> str:
     """A Python module with one function per kernel, vectorised over a batch axis.
 
     Each function takes q, dq, ddq as arrays of shape (n, N) and returns a list of
@@ -118,14 +102,14 @@ def python_source(derivation: Derivation) -> str:
     for kernel, exprs in outputs(derivation).items():
         lines.append(f"def {kernel}(q, dq, ddq):")
         lines.extend(_python_prologue(derivation))
-        for symbol, expr in needed_definitions(derivation, exprs):
+        for symbol, expr in derivation.program.dependencies(exprs):
             lines.append(f"    {symbol.name} = {printer(expr)}")
         lines.append("    return [" + ", ".join(printer(se.sympify(e)) for e in exprs) + "]")
         lines.append("")
     return "\n".join(lines)
 
 
-def _python_prologue(derivation: Derivation) -> list[str]:
+def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
     lines = []
     for i in range(derivation.chain.dof):
         if i in derivation.cos_sin:
@@ -134,12 +118,12 @@ def _python_prologue(derivation: Derivation) -> list[str]:
     return lines
 
 
-def kernel_statements(derivation: Derivation, kernel: str) -> tuple[list, list]:
+def kernel_statements(derivation: EquationsOfMotion, kernel: str) -> tuple[list, list]:
     """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel,
     after common-subexpression elimination, in an order where every use follows its
     definition."""
     exprs = [se.sympify(e) for e in outputs(derivation)[kernel]]
-    definitions = needed_definitions(derivation, exprs)
+    definitions = derivation.program.dependencies(exprs)
     replacements, reduced = se.cse([e for _, e in definitions] + exprs)
     statements = list(replacements) + [(symbol, e) for (symbol, _), e in
                                        zip(definitions, reduced[:len(definitions)])]
@@ -177,13 +161,13 @@ def _topological(statements: list) -> list:
 C_CHUNK = 200
 
 
-def c_kernel(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
+def c_kernel(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
              storage: str = "", lanes: tuple = (1,)) -> str:
     """C for one kernel (see :func:`c_kernel_variants`), its variants one after the other."""
     return "\n".join(c_kernel_variants(derivation, kernel, prefix, storage, lanes).values())
 
 
-def c_kernel_variants(derivation: Derivation, kernel: str, prefix: str = "armdyn_",
+def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
                       storage: str = "", lanes: tuple = (1,)) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
@@ -257,14 +241,14 @@ static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
 """
 
 
-def c_source(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
+def c_source(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
              storage: str = "") -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``);
     ``storage="static "`` keeps them private to the file."""
     return c_sources(derivation, header_comment, prefix, storage)[0]
 
 
-def c_sources(derivation: Derivation, header_comment: str = "", prefix: str = "armdyn_",
+def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
               storage: str = "", vector: bool = False) -> tuple[str, str]:
     """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit
     with the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each kernel's

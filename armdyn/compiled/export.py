@@ -72,7 +72,7 @@ def header_comment(arm: Arm) -> str:
 def export_c(arm: Arm, folder: str | Path, name: str | None = None) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths."""
     from armdyn.compiled.c_source import c_source
-    from armdyn.symbolic.recursive import derive_fast
+    from armdyn.symbolic.equations import derive
 
     name = identifier(name or arm.chain.robot_name)
     folder = Path(folder)
@@ -91,7 +91,7 @@ def export_c(arm: Arm, folder: str | Path, name: str | None = None) -> tuple[Pat
               "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
               + PUBLIC_API.format(**fields)
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    source = c_source(derive_fast(arm.chain), header_comment=comment, prefix=internal,
+    source = c_source(derive(arm.chain, "fast"), header_comment=comment, prefix=internal,
                       storage="static ")
     source = source.replace("#include <math.h>\n",
                             f'#include <math.h>\n#include "{name}.h"\n', 1)

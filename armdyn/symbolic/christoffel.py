@@ -25,65 +25,13 @@ matrices on request.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import symengine as se
 
 from armdyn.chain import Chain
-
-
-class Program:
-    """Straight-line symbolic code ``t_i = expr_i`` with forward-mode derivatives.
-
-    ``let(expr)`` names an expression and records its derivatives ``∂/∂q_k``
-    (by the chain rule through the symbols it uses); ``let(expr, track=False)``
-    names one whose derivatives are never needed (a derivative itself).
-    """
-
-    def __init__(self):
-        self.definitions: list[tuple[se.Symbol, se.Basic]] = []
-        # derivatives[s] = {k: ∂s/∂q_k} for every tracked symbol s (absent k: zero)
-        self.derivatives: dict[se.Symbol, dict[int, se.Basic]] = {}
-        self._count = 0
-
-    def input(self, name: str, derivatives: dict[int, se.Basic] | None = None) -> se.Symbol:
-        symbol = se.Symbol(name)
-        if derivatives:
-            self.derivatives[symbol] = derivatives
-        return symbol
-
-    def let(self, expr, track: bool = True):
-        expr = se.sympify(expr)
-        if expr.is_Number or expr.is_Symbol:
-            return expr
-        symbol = se.Symbol(f"t{self._count}")
-        self._count += 1
-        self.definitions.append((symbol, expr))
-        if track:
-            derivs = self.derivative(expr)
-            if derivs:
-                self.derivatives[symbol] = {k: self.let(d, track=False)
-                                            for k, d in derivs.items()}
-        return symbol
-
-    def derivative(self, expr) -> dict[int, se.Basic]:
-        """``{k: ∂expr/∂q_k}`` for an expression of tracked symbols (chain rule)."""
-        total: dict[int, se.Basic] = {}
-        for symbol in expr.free_symbols:
-            inner = self.derivatives.get(symbol)
-            if not inner:
-                continue
-            outer = expr.diff(symbol)
-            for k, d in inner.items():
-                total[k] = total.get(k, 0) + outer * d
-        return {k: d for k, d in total.items() if d != 0}
-
-    def d(self, symbol, k: int):
-        """∂symbol/∂q_k (zero when the symbol does not depend on q_k)."""
-        if not isinstance(symbol, se.Symbol):
-            return se.Integer(0)
-        return self.derivatives.get(symbol, {}).get(k, se.Integer(0))
+from armdyn.symbolic.program import Program
 
 
 def _constant(value: float):
@@ -139,44 +87,6 @@ def _axis_rotation(axis: np.ndarray, c, s):
 
 
 @dataclass
-class Derivation:
-    """The derived model as a program plus the symbols of each output.
-
-    Attributes:
-        program: the straight-line code.
-        q, dq, ddq: input symbols, one per joint in chain order.
-        M: n × n (symmetric; entries are program symbols or expressions).
-        C: n × n Christoffel Coriolis matrix.
-        g: n gravity torques.
-        Cdq: n, the product C·dq.
-        cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
-    """
-
-    chain: Chain
-    program: Program
-    q: list
-    dq: list
-    ddq: list
-    M: list
-    C: list
-    g: list
-    Cdq: list
-    cos_sin: dict = field(default_factory=dict)
-    # τ organised on its own (armdyn.fast); None: assembled as M ddq + C dq + g.
-    tau_direct: list | None = None
-    method: str = "christoffel"
-
-    @property
-    def tau(self) -> list:
-        """τ = M ddq + C dq + g as expressions of program symbols."""
-        if self.tau_direct is not None:
-            return self.tau_direct
-        n = self.chain.dof
-        return [sum((self.M[i][j] * self.ddq[j] for j in range(n)), se.Integer(0))
-                + self.Cdq[i] + self.g[i] for i in range(n)]
-
-
-@dataclass
 class Kinematics:
     """World-frame kinematics of every body as program symbols (eqs. 3-11).
 
@@ -222,9 +132,8 @@ def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics
         if joint.is_revolute:
             # cos q_i and sin q_i are inputs of the program, computed once per call.
             s_i = se.Symbol(f"s{i + 1}")
-            c_i = program.input(f"c{i + 1}", {i: -s_i})
-            program.input(f"s{i + 1}", {i: c_i})
-            program.derivatives[s_i] = {i: c_i}
+            c_i = program.input(f"c{i + 1}", {i: -s_i}, value=se.cos(q_i))
+            program.input(f"s{i + 1}", {i: c_i}, value=se.sin(q_i))
             cos_sin[i] = (c_i, s_i)
         else:
             program.input(f"q{i + 1}", {i: se.Integer(1)})
@@ -298,18 +207,11 @@ def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics
                       linear, angular, suffix)
 
 
-def derive(chain: Chain) -> Derivation:
-    """Derive M(q), the Christoffel C(q, dq) and g(q) of a chain (see the module docstring)."""
-    n = chain.dof
-    program = Program()
-    kin = kinematics(chain, program, track=True)
-    q, dq, ddq, cos_sin = kin.q, kin.dq, kin.ddq, kin.cos_sin
-    zero = se.Integer(0)
+def coriolis(program: Program, M: list, dq: list) -> list:
+    """C_ij = Σ_k c_ijk dq_k with the Christoffel symbols
+    c_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) of a tracked M."""
+    n, zero = len(M), se.Integer(0)
 
-    M = mass_matrix(chain, program, kin, track=True)
-    g = gravity(chain, program, kin)
-
-    # Christoffel symbols (eqs. 13-14, corrected): C_ij = Σ_k c_ijk dq_k.
     def dM(i, j, k):
         return program.d(M[i][j], k)
 
@@ -321,9 +223,7 @@ def derive(chain: Chain) -> Derivation:
                 c_ijk = (dM(i, j, k) + dM(i, k, j) - dM(j, k, i)) / 2
                 total += c_ijk * dq[k]
             C[i][j] = program.let(total, track=False)
-    Cdq = [program.let(sum((C[i][j] * dq[j] for j in range(n)), zero), track=False)
-           for i in range(n)]
-    return Derivation(chain, program, q, dq, ddq, M, C, g, Cdq, cos_sin)
+    return C
 
 
 def mass_matrix(chain: Chain, program: Program, kin: Kinematics, track: bool) -> list:

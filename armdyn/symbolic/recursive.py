@@ -41,15 +41,13 @@ import symengine as se
 
 from armdyn.chain import Chain
 from armdyn.symbolic.christoffel import (
-    Derivation,
-    Program,
+    Kinematics,
     _constant,
     _cross,
     _dot,
     _vector,
-    gravity,
-    kinematics,
 )
+from armdyn.symbolic.program import Program
 
 ZERO = se.Integer(0)
 
@@ -71,19 +69,30 @@ def _sym_matvec(kin, i_or_suffix, v, suffix: bool):
     return [sum((get(i_or_suffix, r, c) * v[c] for c in range(3)), ZERO) for r in range(3)]
 
 
-def derive_fast(chain: Chain) -> Derivation:
-    """M (eq. 2 regrouped), g (eq. 16), the Christoffel C and τ in their O(n²)/O(n) form."""
-    n = chain.dof
-    program = Program()
-    kin = kinematics(chain, program, track=False)
-    dq, ddq = kin.dq, kin.ddq
-
+def _let_all(program: Program):
     def let_all(values):
         return [program.let(v, track=False) for v in values]
+    return let_all
 
+
+def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """M regrouped by composite bodies (see :func:`_mass_matrix_composite`)."""
+    return _mass_matrix_composite(chain, program, kin, _let_all(program),
+                                  [joint.is_revolute for joint in chain.joints])
+
+
+def tau(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """τ by d'Alembert's principle, recursively in body frames."""
+    return _newton_euler_local(chain, program, kin, _let_all(program),
+                               [joint.is_revolute for joint in chain.joints])
+
+
+def coriolis(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """The Christoffel C through the Jacobians' time derivatives."""
+    n = chain.dof
+    dq = kin.dq
+    let_all = _let_all(program)
     revolute = [joint.is_revolute for joint in chain.joints]
-    M = _mass_matrix_composite(chain, program, kin, let_all, revolute)
-    g = gravity(chain, program, kin)
 
     # Velocities: ω_i of each body; ż_j = ω_{j-1} × z_j (z_j is fixed in body j − 1);
     # v_o_j, the velocity of joint origin o_j (a point of body j − 1), from that of the
@@ -163,12 +172,7 @@ def derive_fast(chain: Chain) -> Derivation:
                     total += sum((za[r] * suffix_b[last][r][c] * zb[c]
                                   for r in range(3) for c in range(3)), ZERO)
             C[a][b] = program.let(total, track=False)
-    Cdq = [program.let(sum((C[i][j] * dq[j] for j in range(n)), ZERO), track=False)
-           for i in range(n)]
-
-    tau = _newton_euler_local(chain, program, kin, let_all, revolute)
-    return Derivation(chain, program, kin.q, dq, ddq, M, C, g, Cdq, kin.cos_sin,
-                      tau_direct=tau, method="fast")
+    return C
 
 
 def _skew(v):

@@ -8,11 +8,9 @@ enormous, while M and g of small arms stay readable.
 
 from __future__ import annotations
 
-import symengine as se
 import sympy
 
-from armdyn.compiled.c_source import needed_definitions
-from armdyn.symbolic.christoffel import Derivation
+from armdyn.symbolic.equations import EquationsOfMotion
 
 
 class SymbolicModel:
@@ -22,28 +20,17 @@ class SymbolicModel:
         q, dq, ddq: SymPy symbols q1..qn, dq1..dqn, ddq1..ddqn.
     """
 
-    def __init__(self, derivation: Derivation):
+    def __init__(self, derivation: EquationsOfMotion):
         self.derivation = derivation
         n = derivation.chain.dof
         self.q = sympy.symbols(f"q1:{n + 1}")
         self.dq = sympy.symbols(f"dq1:{n + 1}")
         self.ddq = sympy.symbols(f"ddq1:{n + 1}")
-        self._expanded: dict = {}
         self._matrices: dict = {}
-        for i, (c, s) in derivation.cos_sin.items():
-            self._expanded[c] = se.cos(derivation.q[i])
-            self._expanded[s] = se.sin(derivation.q[i])
 
     def expand(self, expr) -> sympy.Expr:
         """A program expression as a SymPy expression of q, dq, ddq."""
-        expr = se.sympify(expr)
-        for symbol, definition in needed_definitions(self.derivation, [expr]):
-            if symbol not in self._expanded:
-                self._expanded[symbol] = definition.xreplace(
-                    {s: self._expanded[s] for s in definition.free_symbols
-                     if s in self._expanded})
-        inputs = {s: self._expanded[s] for s in expr.free_symbols if s in self._expanded}
-        return sympy.sympify(expr.xreplace(inputs))
+        return sympy.sympify(self.derivation.program.expand(expr))
 
     def _matrix(self, name, rows):
         if name not in self._matrices:

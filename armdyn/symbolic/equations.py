@@ -1,0 +1,97 @@
+"""The equations of motion ``τ = M(q) ddq + C(q, dq) dq + g(q)`` of a chain, derived symbolically.
+
+One type, :class:`EquationsOfMotion`, whatever the method, and :func:`derive`, which runs a
+method:
+
+* ``"christoffel"`` (:mod:`armdyn.symbolic.christoffel`): M from the link Jacobians, C summed
+  from Christoffel symbols of ∂M/∂q, g = ∂V/∂q, τ assembled as M ddq + C dq + g;
+* ``"fast"`` (:mod:`armdyn.symbolic.recursive`): the same M regrouped by composite bodies, the
+  same Christoffel C written with the Jacobians' time derivatives, the same g, and τ by
+  d'Alembert's principle recursively (O(n)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import symengine as se
+
+from armdyn.chain import Chain
+from armdyn.errors import InputError
+from armdyn.symbolic import christoffel, recursive
+from armdyn.symbolic.christoffel import gravity, kinematics
+from armdyn.symbolic.program import Program
+
+METHODS = ("fast", "christoffel")
+
+
+@dataclass
+class EquationsOfMotion:
+    """The derived model as a program plus the symbols of each output.
+
+    Attributes:
+        chain: the chain it was derived from.
+        program: the straight-line code every output is written in.
+        q, dq, ddq: input symbols, one per joint in chain order.
+        M: n × n mass matrix (symmetric; entries are program symbols or expressions).
+        C: n × n Christoffel Coriolis matrix (Ṁ = C + Cᵀ).
+        g: n gravity torques, g = ∂V/∂q.
+        tau: n joint torques τ = M ddq + C dq + g.
+        tau_from_terms: True when ``tau`` is literally M ddq + C dq + g of the outputs above,
+            so code generators assemble it from their M, C and g kernels rather than
+            compiling those expressions twice; False when τ is organised on its own.
+        cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
+    """
+
+    chain: Chain
+    program: Program
+    q: list
+    dq: list
+    ddq: list
+    M: list
+    C: list
+    g: list
+    tau: list
+    tau_from_terms: bool = False
+    cos_sin: dict = field(default_factory=dict)
+
+
+def derive(chain: Chain, method: str = "fast") -> EquationsOfMotion:
+    """Derive M, C, g and τ of a chain.
+
+    Args:
+        chain: the serial chain.
+        method: ``"fast"`` (composite-body M, C through the Jacobians' time derivatives,
+            recursive τ) or ``"christoffel"`` (C from Christoffel symbols of ∂M/∂q and
+            τ = M ddq + C dq + g). Both give the same M, C, g and τ.
+
+    Raises:
+        InputError: an unknown method.
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    program = Program()
+    by_christoffel = method == "christoffel"
+    # Christoffel symbols need ∂M/∂q, so only that method tracks derivatives.
+    kin = kinematics(chain, program, track=by_christoffel)
+    dq, ddq = kin.dq, kin.ddq
+    if by_christoffel:
+        M = christoffel.mass_matrix(chain, program, kin, track=True)
+        g = gravity(chain, program, kin)
+        C = christoffel.coriolis(program, M, dq)
+        tau = _assembled_tau(M, C, g, dq, ddq)
+    else:
+        M = recursive.mass_matrix(chain, program, kin)
+        g = gravity(chain, program, kin)
+        C = recursive.coriolis(chain, program, kin)
+        tau = recursive.tau(chain, program, kin)
+    return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
+                             tau_from_terms=by_christoffel, cos_sin=kin.cos_sin)
+
+
+def _assembled_tau(M: list, C: list, g: list, dq: list, ddq: list) -> list:
+    """τ_i = Σ_j M_ij ddq_j + Σ_j C_ij dq_j + g_i as expressions of the given symbols."""
+    n = len(g)
+    zero = se.Integer(0)
+    return [sum((M[i][j] * ddq[j] + C[i][j] * dq[j] for j in range(n)), zero) + g[i]
+            for i in range(n)]
