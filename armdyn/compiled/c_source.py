@@ -1,81 +1,24 @@
-"""Print a derived :class:`~armdyn.derive.Program` as straight-line C or Python.
+"""A derived program as source text: straight-line C kernels, or a NumPy module.
 
-SymEngine's own printers round floats to 15 digits, which would cost the last
-bits of accuracy against Pinocchio, so this small printer writes every
-constant with 17 significant digits (exact round trip of a double).
-
-Each kernel (M, g, C, and τ when the derivation organises it itself) becomes its own
-function holding only the
-definitions it needs, in program order.
+Each kernel (M, g, C, and τ when the equations of motion organise it on their own) becomes
+its own function holding only the definitions it needs (:meth:`Program.dependencies
+<armdyn.symbolic.program.Program.dependencies>`), after elimination of common
+subexpressions, in an order where every use follows its definition. Constants are written
+by :mod:`armdyn.compiled.printer` (17 significant digits). When τ is M ddq + C dq + g of the
+other kernels, it is assembled in C from them, and forward dynamics ddq = M⁻¹ (τ − C dq − g)
+always is (Cholesky), so no large kernel is compiled twice.
 """
 
 from __future__ import annotations
 
 import symengine as se
 
+from armdyn.compiled.printer import Printer
 from armdyn.symbolic.equations import EquationsOfMotion
 
-# The generated kernels (plus "tau" when the derivation organises τ itself, see
-# armdyn.fast). Otherwise τ = M ddq + C dq + g is assembled in C, and forward dynamics
-# is always assembled (Cholesky), so no large kernel is compiled twice.
+# The kernels every model has; "tau" too when τ is not assembled from them
+# (EquationsOfMotion.tau_from_terms is False).
 KERNELS = ("M", "g", "C")
-
-
-def _number(expr) -> str:
-    value = float(expr)
-    text = repr(value)
-    if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
-        text += ".0"
-    return text
-
-
-class _Printer:
-    """Prints SymEngine expressions; ``names`` maps symbols to the text that stands for them."""
-
-    def __init__(self, language: str, names: dict | None = None):
-        self.language = language
-        self.names = names or {}
-
-    def __call__(self, expr) -> str:
-        return self.print(expr, 0)
-
-    # precedence: 0 top, 1 sum, 2 product, 3 atom/power operand
-    def print(self, expr, parent: int) -> str:
-        kind = type(expr).__name__
-        if expr.is_Symbol:
-            return self.names.get(expr, expr.name)
-        if expr.is_Number:
-            text = _number(expr)
-            return f"({text})" if text.startswith("-") and parent > 0 else text
-        if kind == "Add":
-            terms = [self.print(a, 1) for a in expr.args]
-            text = terms[0]
-            for term in terms[1:]:
-                text += f" - {term[1:]}" if term.startswith("-") else f" + {term}"
-            return f"({text})" if parent > 1 else text
-        if kind == "Mul":
-            args = list(expr.args)
-            sign = ""
-            if args[0].is_Number and float(args[0]) == -1.0:
-                sign, args = "-", args[1:]
-            text = "*".join(self.print(a, 2) for a in args)
-            text = sign + text
-            return f"({text})" if parent > 1 or (sign and parent > 0) else text
-        if kind == "Pow":
-            base, exponent = expr.args
-            if exponent.is_Integer and 1 <= int(exponent) <= 4:
-                inner = self.print(base, 3)
-                text = "*".join([inner] * int(exponent))
-                return f"({text})"
-            if exponent.is_Integer and int(exponent) == -1:
-                return f"(1.0/{self.print(base, 3)})"
-            if self.language == "c":
-                return f"pow({self.print(base, 0)}, {self.print(exponent, 0)})"
-            return f"({self.print(base, 3)}**{self.print(exponent, 3)})"
-        if kind in ("cos", "sin"):
-            prefix = "" if self.language == "c" else "np."
-            return f"{prefix}{kind}({self.print(expr.args[0], 0)})"
-        raise NotImplementedError(f"cannot print {kind}: {expr}")
 
 
 def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
@@ -97,7 +40,7 @@ def python_source(derivation: EquationsOfMotion) -> str:
     Each function takes q, dq, ddq as arrays of shape (n, N) and returns a list of
     arrays (or scalars broadcastable to N) in row-major output order.
     """
-    printer = _Printer("python")
+    printer = Printer("python")
     lines = ["import numpy as np", ""]
     for kernel, exprs in outputs(derivation).items():
         lines.append(f"def {kernel}(q, dq, ddq):")
@@ -161,12 +104,6 @@ def _topological(statements: list) -> list:
 C_CHUNK = 200
 
 
-def c_kernel(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-             storage: str = "", lanes: tuple = (1,)) -> str:
-    """C for one kernel (see :func:`c_kernel_variants`), its variants one after the other."""
-    return "\n".join(c_kernel_variants(derivation, kernel, prefix, storage, lanes).values())
-
-
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
                       storage: str = "", lanes: tuple = (1,)) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
@@ -195,7 +132,7 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
              enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
-    text = _Printer("c", slots)
+    text = Printer("c", slots)
     chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
     variants = {}
     for width in lanes:

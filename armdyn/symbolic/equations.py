@@ -19,7 +19,8 @@ import symengine as se
 from armdyn.chain import Chain
 from armdyn.errors import InputError
 from armdyn.symbolic import christoffel, recursive
-from armdyn.symbolic.christoffel import gravity, kinematics
+from armdyn.symbolic.christoffel import gravity
+from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.program import Program
 
 METHODS = ("fast", "christoffel")

@@ -1,0 +1,176 @@
+"""Forward kinematics and link Jacobians of a chain, as symbols of a :class:`Program`.
+
+For body i, with R_i its rotation and p_i its frame origin in the world frame:
+
+* joint i sits in body i − 1's frame at a fixed origin, so its origin o_i and unit axis z_i
+  in the world frame follow from R_{i−1}, p_{i−1}; a revolute joint then turns the frame by
+  Rodrigues' formula about z_i, a prismatic one slides it: p_i = o_i + z_i q_i;
+* the centre of mass is c_i = p_i + R_i c_i^body, the inertia R_i I_i R_iᵀ;
+* column j ≤ i of the linear Jacobian J_v_i = ∂c_i/∂q is z_j × (c_i − o_j) (revolute) or z_j
+  (prismatic); of the angular Jacobian J_w_i it is z_j (revolute) or 0 (prismatic); columns
+  j > i are zero.
+
+The inputs are q_i for prismatic joints and (cos q_i, sin q_i) for revolute ones, so that
+each trigonometric function is computed once per call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import symengine as se
+
+from armdyn.chain import Chain
+from armdyn.symbolic.program import Program
+from armdyn.symbolic.vectors import (
+    ZERO,
+    axis_rotation,
+    cross,
+    matmul,
+    matrix,
+    matvec,
+    transpose,
+    vector,
+)
+
+
+@dataclass
+class Kinematics:
+    """World-frame kinematics of every body as program symbols.
+
+    Attributes:
+        q, dq, ddq: input symbols; cos_sin: {i: (cos q_i, sin q_i) symbols} of revolute joints.
+        axes[i]: world axis z_i of joint i; origins[i]: world position o_i of joint i;
+        positions[i]: origin p_i of body i's frame (o_i, or o_i + z_i q_i for prismatic);
+        coms[i]: centre of mass c_i; world_inertias[i][a][b] (a <= b): R_i I_i R_iᵀ;
+        linear[i][j], angular[i][j]: column j of J_v_i and J_w_i;
+        suffix_inertias[j][a][b] (a <= b): Σ_{i ≥ j} R_i I_i R_iᵀ.
+    """
+
+    q: list
+    dq: list
+    ddq: list
+    cos_sin: dict
+    axes: list
+    origins: list
+    positions: list
+    coms: list
+    world_inertias: list
+    linear: list
+    angular: list
+    suffix_inertias: list
+
+    def inertia_below(self, j, a, b):
+        """Entry (a, b) of Σ_{i ≥ j} R_i I_i R_iᵀ."""
+        return self.suffix_inertias[j][min(a, b)][max(a, b)]
+
+    def world_inertia(self, i, a, b):
+        """Entry (a, b) of R_i I_i R_iᵀ."""
+        return self.world_inertias[i][min(a, b)][max(a, b)]
+
+
+def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics:
+    """Forward kinematics and Jacobians of every body as named symbols.
+
+    With ``track`` every symbol carries its derivatives ∂/∂q (needed for C by Christoffel
+    symbols); without, the program is plain straight-line code.
+    """
+    q, dq, ddq, cos_sin = _inputs(chain, program)
+
+    def let_all(values):
+        return [program.let(v, track=track) for v in values]
+
+    frames = _forward_kinematics(chain, program, q, cos_sin, let_all, track)
+    axes, origins, positions, coms, world_inertias = frames
+    suffix = _suffix_inertias(program, world_inertias, track)
+    linear, angular = _jacobian_columns(chain, axes, origins, coms, let_all)
+    return Kinematics(q, dq, ddq, cos_sin, axes, origins, positions, coms, world_inertias,
+                      linear, angular, suffix)
+
+
+def _inputs(chain: Chain, program: Program):
+    """q, dq, ddq symbols and the (cos q_i, sin q_i) inputs of revolute joints."""
+    q, dq, ddq, cos_sin = [], [], [], {}
+    for i, joint in enumerate(chain.joints):
+        q_i = se.Symbol(f"q{i + 1}")
+        if joint.is_revolute:
+            s_i = se.Symbol(f"s{i + 1}")
+            c_i = program.input(f"c{i + 1}", {i: -s_i}, value=se.cos(q_i))
+            program.input(f"s{i + 1}", {i: c_i}, value=se.sin(q_i))
+            cos_sin[i] = (c_i, s_i)
+        else:
+            program.input(f"q{i + 1}", {i: se.Integer(1)})
+        q.append(q_i)
+        dq.append(se.Symbol(f"dq{i + 1}"))
+        ddq.append(se.Symbol(f"ddq{i + 1}"))
+    return q, dq, ddq, cos_sin
+
+
+def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
+    """Axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
+    inertias R_i I_i R_iᵀ (upper triangle) of every body."""
+    rotation = matrix(chain.base_rotation)
+    position = vector(chain.base_translation)
+    axes, origins, positions, coms, world_inertias = [], [], [], [], []
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
+        origin = let_all(v + p for v, p in zip(matvec(rotation, vector(joint.origin_translation)),
+                                               position))
+        # The world axis does not depend on q_i: R(q_i) leaves its own axis unchanged.
+        axis = let_all(matvec(joint_rotation, vector(joint.axis)))
+        if joint.is_revolute:
+            c_i, s_i = cos_sin[i]
+            rotation = [let_all(row) for row in
+                        matmul(joint_rotation, axis_rotation(joint.axis, c_i, s_i))]
+            position = origin
+        else:
+            rotation = [let_all(row) for row in joint_rotation]
+            position = let_all(o + a * q[i] for o, a in zip(origin, axis))
+        com = let_all(p + v for p, v in zip(position, matvec(rotation, vector(body.inertia.com))))
+        rotated = matmul(matmul(rotation, matrix(body.inertia.inertia)), transpose(rotation))
+        world_inertias.append([[program.let(rotated[a][b], track=track) if a <= b else None
+                                for b in range(3)] for a in range(3)])
+        axes.append(axis)
+        origins.append(origin)
+        positions.append(position)
+        coms.append(com)
+    return axes, origins, positions, coms, world_inertias
+
+
+def _suffix_inertias(program, world_inertias, track) -> list:
+    """Σ_{i ≥ j} R_i I_i R_iᵀ for every j: the rotational term of M summed over bodies is
+    linear in the inertias, and J_w_i columns a, b are the same axes for every body
+    i ≥ max(a, b)."""
+    n = len(world_inertias)
+    suffix = [None] * n
+    running = None
+    for i in range(n - 1, -1, -1):
+        running = [[None if a > b else (world_inertias[i][a][b] if running is None
+                                        else program.let(running[a][b] + world_inertias[i][a][b],
+                                                         track=track))
+                    for b in range(3)] for a in range(3)]
+        suffix[i] = running
+    return suffix
+
+
+def _jacobian_columns(chain, axes, origins, coms, let_all):
+    """Columns of J_v_i and J_w_i. J_v_i column j = ∂c_i/∂q_j is written in its closed form
+    z_j × (c_i − o_j) (revolute) or z_j (prismatic) so that M needs first derivatives only."""
+    n = chain.dof
+    linear, angular = [], []
+    for i in range(n):
+        columns_v, columns_w = [], []
+        for j in range(n):
+            if j > i:
+                columns_v.append([ZERO] * 3)
+                columns_w.append([ZERO] * 3)
+            elif chain.joints[j].is_revolute:
+                lever = [c - o for c, o in zip(coms[i], origins[j])]
+                columns_v.append(let_all(cross(axes[j], lever)))
+                columns_w.append(axes[j])
+            else:
+                columns_v.append(axes[j])
+                columns_w.append([ZERO] * 3)
+        linear.append(columns_v)
+        angular.append(columns_w)
+    return linear, angular
