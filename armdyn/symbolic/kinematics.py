@@ -10,6 +10,12 @@ For body i, with R_i its rotation and p_i its frame origin in the world frame:
   (prismatic); of the angular Jacobian J_w_i it is z_j (revolute) or 0 (prismatic); columns
   j > i are zero.
 
+Positions are measured from the first joint's origin o_0, along the world axes: translating
+the whole arm changes none of M, C, g and τ (gravity is uniform), while positions measured
+from a root frame far away would cost accuracy, ~2e-15·(distance in m)² relative, as the
+terms of M and of the Jacobians' cross products cancel. The base's rotation is kept: it
+sets the direction of gravity.
+
 The inputs are q_i for prismatic joints and (cos q_i, sin q_i) for revolute ones, so that
 each trigonometric function is computed once per call.
 """
@@ -24,6 +30,7 @@ from armdyn.chain import Chain
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import (
     ZERO,
+    add,
     axis_rotation,
     cross,
     matmul,
@@ -37,6 +44,9 @@ from armdyn.symbolic.vectors import (
 @dataclass
 class Kinematics:
     """World-frame kinematics of every body as program symbols.
+
+    Positions are relative to the first joint's origin o_0 (so o_0 = 0), directions are in
+    the world frame.
 
     Attributes:
         q, dq, ddq: input symbols; cos_sin: {i: (cos q_i, sin q_i) symbols} of revolute joints.
@@ -108,14 +118,16 @@ def _inputs(chain: Chain, program: Program):
 
 def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
     """Axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
-    inertias R_i I_i R_iᵀ (upper triangle) of every body."""
+    inertias R_i I_i R_iᵀ (upper triangle) of every body, with positions from o_0."""
     rotation = matrix(chain.base_rotation)
-    position = vector(chain.base_translation)
+    position = None
     axes, origins, positions, coms, world_inertias = [], [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
-        origin = let_all(v + p for v, p in zip(matvec(rotation, vector(joint.origin_translation)),
-                                               position))
+        if position is None:  # o_0 is the origin: the base's translation is dropped
+            origin = [ZERO] * 3
+        else:
+            origin = let_all(add(matvec(rotation, vector(joint.origin_translation)), position))
         # The world axis does not depend on q_i: R(q_i) leaves its own axis unchanged.
         axis = let_all(matvec(joint_rotation, vector(joint.axis)))
         if joint.is_revolute:

@@ -135,7 +135,8 @@ def _velocities(chain, kin, let_all, revolute):
     frame origin p_{j−1}."""
     dq = kin.dq
     omegas, axis_rates, origin_velocities = [], [], []
-    omega, frame_velocity, previous = [ZERO] * 3, [ZERO] * 3, vector(chain.base_translation)
+    # The base does not move: its origin's position does not enter (ω = 0 there).
+    omega, frame_velocity, previous = [ZERO] * 3, [ZERO] * 3, [ZERO] * 3
     for j in range(chain.dof):
         origin_velocity = let_all(add(frame_velocity, cross(omega, sub(kin.origins[j], previous))))
         origin_velocities.append(origin_velocity)
