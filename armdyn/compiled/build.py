@@ -46,7 +46,7 @@ from armdyn.chain import Chain
 from armdyn.errors import ArmdynError, ArmdynWarning, InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "8"
+CODEGEN_VERSION = "9"
 CACHE_FORMAT = 1
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
