@@ -129,8 +129,8 @@ def test_gravity_is_pinocchios_default():
 
 @pytest.mark.parametrize("name", PROPERTY_ARMS + ("xarm7", "double_pendulum_continuous"))
 def test_fast_organisation_equals_christoffel(name):
-    """armdyn.fast's C (Jacobian derivatives) and τ (d'Alembert on the Jacobians) equal the
-    design document's Christoffel C and M ddq + C dq + g, entry by entry."""
+    """The recursive method's C (Jacobian derivatives) and τ (d'Alembert on the Jacobians)
+    equal the Christoffel C and M ddq + C dq + g, entry by entry."""
     arm = arm_of(name)
     fast = dynamics_of(name)
     reference = arm.dynamics(method="christoffel")
