@@ -7,7 +7,7 @@ import costs ~0.3 s.
 """
 
 from armdyn.symbolic.equations import METHODS, EquationsOfMotion, derive
-from armdyn.symbolic.kinematics import Kinematics, kinematics
+from armdyn.symbolic.kinematics import Kinematics
 from armdyn.symbolic.program import Program
 
-__all__ = ["METHODS", "EquationsOfMotion", "Kinematics", "Program", "derive", "kinematics"]
+__all__ = ["METHODS", "EquationsOfMotion", "Kinematics", "Program", "derive"]
