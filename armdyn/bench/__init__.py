@@ -1,0 +1,48 @@
+"""Timing of armdyn against Pinocchio (reported, never asserted).
+
+``timing`` (timers), ``workload`` (the same states and calls for both libraries),
+``builds`` (build and cached-load figures from fresh processes, which run ``_child``),
+``generated`` (random general arms), ``suite`` (a whole run as one JSON document),
+``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
+"""
+
+from armdyn.bench.generated import general_arm, general_chain, general_urdf
+from armdyn.bench.markdown import markdown
+from armdyn.bench.plots import PLOT_FILES, plot
+from armdyn.bench.suite import (
+                                JSON_SCHEMA,
+                                Config,
+                                ModelSpec,
+                                benchmark_model,
+                                benchmark_suite,
+                                default_models,
+                                generated_model,
+)
+from armdyn.bench.targets import check_targets
+from armdyn.bench.timing import MIN_SAMPLES, Timing, compare_batched, compare_per_call, ratio
+from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
+
+__all__ = [
+    "JSON_SCHEMA",
+    "MIN_SAMPLES",
+    "PINOCCHIO_FUNCTIONS",
+    "PLOT_FILES",
+    "QUANTITIES",
+    "Config",
+    "ModelSpec",
+    "Timing",
+    "Workload",
+    "benchmark_model",
+    "benchmark_suite",
+    "check_targets",
+    "compare_batched",
+    "compare_per_call",
+    "default_models",
+    "general_arm",
+    "general_chain",
+    "general_urdf",
+    "generated_model",
+    "markdown",
+    "plot",
+    "ratio",
+]

@@ -6,15 +6,17 @@ import json
 import sys
 from pathlib import Path
 
+from armdyn.arm import load_urdf
+from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
+from armdyn.bench.targets import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S
 from armdyn.errors import InputError, MissingDependencyError
+from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 HELP = "time the compiled model against Pinocchio"
 
 
 def add_arguments(parser) -> None:
     """Add the options of ``armdyn bench`` to an argparse (sub)parser."""
-    from armdyn.bench.suite import Config
-
     parser.add_argument("urdf", metavar="URDF", nargs="?",
                         help="URDF to benchmark (default: the design arm, UR5, Panda and a "
                              "generated general 7-DoF arm)")
@@ -38,9 +40,6 @@ def add_arguments(parser) -> None:
 
 def models_from_args(args):
     """The models an ``armdyn bench`` command line names (None: the default set)."""
-    from armdyn.arm import load_urdf
-    from armdyn.bench.suite import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S, ModelSpec
-
     if args.urdf is not None and args.robot is not None:
         raise InputError("armdyn bench: give a URDF path or --robot NAME, not both")
     if args.urdf is None and args.robot is None:
@@ -49,8 +48,6 @@ def models_from_args(args):
         return None
     tip = args.tip
     if args.robot is not None:
-        from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
-
         path = robot_urdf(args.robot)
         tip = tip or DEFAULT_TIPS.get(args.robot)
     else:
@@ -64,8 +61,6 @@ def models_from_args(args):
 
 def run(args) -> int:
     """Measure, print the markdown table, write the requested files."""
-    from armdyn.bench.suite import Config, benchmark_suite, markdown, plot
-
     if args.calls is not None and args.calls < 1:
         raise InputError(f"armdyn bench: --calls must be >= 1, got {args.calls}")
     config = Config.quick_mode(args.calls) if args.quick else (

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from conftest import URDF_DIR
 
-from armdyn.bench import suite as bench
+from armdyn import bench
 from armdyn.cli import bench as bench_cli
 from armdyn.errors import InputError, MissingDependencyError
 

@@ -1,0 +1,152 @@
+"""The benchmark document (:func:`armdyn.bench.benchmark_suite`) as markdown tables."""
+
+from __future__ import annotations
+
+from armdyn import __version__
+from armdyn.bench.timing import ratio
+from armdyn.bench.workload import QUANTITIES
+
+
+def _us(value: float) -> str:
+    return f"{value:.3g}" if value < 100 else f"{value:.0f}"
+
+
+def _spread(timing: dict) -> str:
+    return f"{_us(timing['median_us'])} [{_us(timing['p25_us'])}–{_us(timing['p75_us'])}]"
+
+
+def _number(value) -> str:
+    if isinstance(value, str):
+        return value
+    return f"{value:.3g}"
+
+
+def markdown(document: dict) -> str:
+    """The results as markdown tables (per call, batched, build, scaling, targets)."""
+    lines = _header(document)
+    robots = document["robots"]
+    if robots:
+        lines += _per_call_table(robots) + _build_table(robots)
+    scaling = document.get("scaling") or []
+    if scaling:
+        lines += _scaling_table(scaling)
+    targets = document.get("targets") or []
+    if targets:
+        lines += _targets_table(targets)
+    return "\n".join(lines) + "\n"
+
+
+def _header(document: dict) -> list[str]:
+    machine, versions = document["machine"], document["versions"]
+    lines = [
+        f"armdyn {versions.get('armdyn', __version__)}{_revision_note(document)} vs Pinocchio "
+        f"{versions.get('pinocchio', '?')} ({document['mode']} run, {document['created']}): "
+        f"{machine['cpu']}, {machine['cores']} cores, Python {machine['python']}, "
+        f"NumPy {versions.get('numpy', '?')}, SymEngine {versions.get('symengine', '?')}, "
+        f"{machine.get('c_compiler') or 'no C compiler'} {machine.get('c_flags', '')}.",
+        "Times are medians [quartiles] in µs; ratio = armdyn / Pinocchio (below 1: armdyn "
+        "faster). Pinocchio is called from Python on its own coordinates; armdyn's batches "
+        f"run on {machine.get('batch_threads', 1)} thread(s), the Pinocchio loop on one.",
+        "",
+    ]
+    if document.get("source_changed_during_run"):
+        lines[1:1] = ["**armdyn's source changed during this run: figures may mix versions.**"]
+    return lines
+
+
+def _per_call_table(robots: list[dict]) -> list[str]:
+    sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]]
+    lines = ["**Per call and batched**", "",
+             "| robot | n | quantity | armdyn µs/call | Pinocchio µs/call | ratio | "
+             "armdyn kernel only µs/call | "
+             + " | ".join(f"armdyn µs/state N={size:.0e}" for size in sizes)
+             + f" | Pinocchio loop µs/state N={sizes[-1]:.0e} | batched / Pinocchio "
+             "per call |",
+             "|---|---|---|---|---|---|---|" + "---|" * len(sizes) + "---|---|"]
+    for robot in robots:
+        for quantity in QUANTITIES:
+            call = robot["per_call"][quantity]
+            rows = robot["batched"][quantity]
+            pin = call["pinocchio"]["median_us"]
+            lines.append(
+                f"| {robot['name']} | {robot['dof']} | {quantity} vs "
+                f"`{call['pinocchio_function']}` | {_spread(call['armdyn'])} | "
+                f"{_spread(call['pinocchio'])} | {_number(call['ratio'])} | "
+                f"{_kernel_cell(call)} | "
+                + " | ".join(_us(row["armdyn"]["median_us"]) for row in rows)
+                + f" | {_us(rows[-1]['pinocchio_loop']['median_us'])} | "
+                f"{_number(ratio(rows[-1]['armdyn']['median_us'], pin))} |")
+    return lines
+
+
+def _build_table(robots: list[dict]) -> list[str]:
+    return ["", "**Build** (fresh process, empty cache; seconds; memory in MB)", "",
+            "| robot | n | load_urdf (yourdfpy import) | derive | compile (codegen + cc) "
+            "| URDF → compiled | cached load: load_urdf + dynamics (import armdyn) "
+            "| Python peak | compiler peak | Pinocchio model |",
+            "|---|---|---|---|---|---|---|---|---|---|"] + [_build_row(robot) for robot in robots]
+
+
+def _scaling_table(scaling: list[dict]) -> list[str]:
+    size = scaling[0]["batched"]["tau"][0]["N"]
+    lines = ["", f"**Scaling** (generated general chains; µs per call, batched at "
+             f"N={size:.0e} in µs per state; ratio armdyn / Pinocchio)", "",
+             "| n | derive s | compile s | cached load s | peak MB (Python + cc) | "
+             "M | C | g | tau | ddq | batched tau | Pinocchio loop rnea |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for model in scaling:
+        cells = []
+        for quantity in QUANTITIES:
+            call = model["per_call"][quantity]
+            cells.append(f"{_us(call['armdyn']['median_us'])} / "
+                         f"{_us(call['pinocchio']['median_us'])} "
+                         f"({_number(call['ratio'])})")
+        row = model["batched"]["tau"][0]
+        build = model["build"]
+        lines.append(
+            f"| {model['dof']} | {build['derive_s']:.3f} | {build['compile_s']:.2f} | "
+            f"{model['cached_load']['total_s']:.2f} | "
+            f"{build['memory']['python_peak_mb']:.0f} + "
+            f"{build['memory']['compiler_peak_mb']:.0f} | " + " | ".join(cells)
+            + f" | {_us(row['armdyn']['median_us'])} | "
+            f"{_us(row['pinocchio_loop']['median_us'])} |")
+    return lines
+
+
+def _targets_table(targets: list[dict]) -> list[str]:
+    lines = ["", "**Targets** (goals of issue #5, not tests)", "",
+             "| goal | robot | measured | target | measured / target | |",
+             "|---|---|---|---|---|---|"]
+    for target in targets:
+        lines.append(
+            f"| {target['goal']} | {target['robot']} | {_number(target['measured'])} "
+            f"{target['unit']} | {target['threshold']:g} {target['unit']} | "
+            f"{_number(target['ratio_to_target'])} | "
+            f"{'met' if target['met'] else '**missed**'} |")
+    return lines
+
+
+def _revision_note(document: dict) -> str:
+    revision = document.get("armdyn_git")
+    if not revision:
+        return ""
+    return f" (git {revision[:10]}{'+dirty' if revision.endswith('+dirty') else ''})"
+
+
+def _kernel_cell(call: dict) -> str:
+    kernel = call.get("armdyn_kernel")
+    return _us(kernel["median_us"]) if kernel else "–"
+
+
+def _build_row(robot: dict) -> str:
+    build, cached, memory = robot["build"], robot["cached_load"], robot["build"]["memory"]
+    compile_cell = f"{build['compile_s']:.2f}"
+    if build.get("codegen_s") is not None:
+        compile_cell += f" ({build['codegen_s']:.2f} + {build['c_compiler_s']:.2f})"
+    return (f"| {robot['name']} | {robot['dof']} | {build['load_urdf_s']:.2f} "
+            f"({build['urdf_parser_import_s']:.2f}) | "
+            f"{build['derive_s']:.3f} | {compile_cell} | {build['total_s']:.2f} | "
+            f"{cached['total_s']:.2f} = {cached['load_urdf_s']:.2f} + "
+            f"{cached['dynamics_s']:.3f} ({cached['import_armdyn_s']:.2f}) | "
+            f"{memory['python_peak_mb']:.0f} | {memory['compiler_peak_mb']:.0f} | "
+            f"{robot['pinocchio_model_s'] * 1e3:.1f} ms |")

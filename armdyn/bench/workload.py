@@ -1,0 +1,141 @@
+"""The same states for armdyn and Pinocchio, and the calls that time them.
+
+Pinocchio is called on its own coordinates (the mapping of armdyn's coordinates, done
+once beforehand, is not timed): its best case from Python.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from armdyn.bench.timing import compare_batched, compare_per_call, loop_seconds, ratio
+from armdyn.checks.validate import PinocchioReference, sample_states
+
+# armdyn quantity -> the Pinocchio function it is timed against.
+QUANTITIES = ("M", "C", "g", "tau", "ddq")
+PINOCCHIO_FUNCTIONS = {"M": "crba", "C": "computeCoriolisMatrix",
+                       "g": "computeGeneralizedGravity", "tau": "rnea", "ddq": "aba"}
+# Batches of fewer states than this get proportionally more repeats (at most 5x).
+BATCH_REPEAT_STATES = 100000
+# States cycled through by the per-call loops.
+PER_CALL_STATES = 64
+STATE_SEED = 0
+
+
+class Workload:
+    """The same states for armdyn and Pinocchio, and the calls that time them.
+
+    Args:
+        arm: the :class:`armdyn.Arm` (its URDF also builds Pinocchio's model).
+        dynamics: its compiled :class:`armdyn.Dynamics`.
+        states: number of states drawn (as ``armdyn validate`` draws them, seed ``STATE_SEED``).
+    """
+
+    def __init__(self, arm, dynamics, states: int):
+        self.reference = PinocchioReference(arm)
+        self.dynamics = dynamics
+        drawn = sample_states(arm, max(states - 6, 0), STATE_SEED)
+        self.q, self.dq, self.ddq = (np.ascontiguousarray(drawn[k][:states])
+                                     for k in ("q", "dq", "ddq"))
+        self.tau = dynamics.tau(self.q, self.dq, self.ddq)
+        self.states = states
+        self._pinocchio_states = None
+
+    def pinocchio_states(self):
+        """Per-state arguments in Pinocchio's coordinates: (q, v, a, tau) lists."""
+        if self._pinocchio_states is None:
+            ref = self.reference
+            self._pinocchio_states = (
+                [ref.configuration(q) for q in self.q], [ref.tangent(v) for v in self.dq],
+                [ref.tangent(a) for a in self.ddq], [ref.tangent(t) for t in self.tau])
+        return self._pinocchio_states
+
+    def functions(self):
+        """``{quantity: (armdyn function, Pinocchio function, number of state arrays)}``."""
+        pin, model, data = self.reference.pin, self.reference.model, self.reference.data
+        d = self.dynamics
+
+        def crba(q):
+            return pin.crba(model, data, q)
+
+        def coriolis(q, v):
+            return pin.computeCoriolisMatrix(model, data, q, v)
+
+        def gravity(q):
+            return pin.computeGeneralizedGravity(model, data, q)
+
+        def rnea(q, v, a):
+            return pin.rnea(model, data, q, v, a)
+
+        def aba(q, v, tau):
+            return pin.aba(model, data, q, v, tau)
+
+        return {"M": (d.M, crba, 1), "C": (d.C, coriolis, 2), "g": (d.g, gravity, 1),
+                "tau": (d.tau, rnea, 3), "ddq": (d.ddq, aba, 3)}
+
+    def _armdyn_arrays(self, quantity, count=None):
+        arrays = (self.q, self.dq, self.tau if quantity == "ddq" else self.ddq)
+        used = self.functions()[quantity][2]
+        return tuple(a[:count] if count is not None else a for a in arrays[:used])
+
+    def _pinocchio_arrays(self, quantity):
+        q, v, a, tau = self.pinocchio_states()
+        arrays = (q, v, tau if quantity == "ddq" else a)
+        return arrays[:self.functions()[quantity][2]]
+
+    def per_call(self, calls: int, warmup: int) -> dict:
+        """Per-call figures of every quantity: ``{quantity: {armdyn, pinocchio, ratio, ...}}``."""
+        count = min(PER_CALL_STATES, self.states)
+        results = {}
+        for quantity, (ours, theirs, _) in self.functions().items():
+            mine = [tuple(np.array(x) for x in row)
+                    for row in zip(*self._armdyn_arrays(quantity, count))]
+            pins = list(zip(*(a[:count] for a in self._pinocchio_arrays(quantity))))
+            candidates = {"armdyn": (ours, mine), "pinocchio": (theirs, pins)}
+            kernel = self._kernel_call(quantity, mine)
+            if kernel is not None:
+                candidates["armdyn_kernel"] = kernel
+            timed = compare_per_call(candidates, calls=calls, warmup=warmup)
+            results[quantity] = {
+                "pinocchio_function": PINOCCHIO_FUNCTIONS[quantity],
+                "armdyn": timed["armdyn"], "pinocchio": timed["pinocchio"],
+                "armdyn_kernel": timed.get("armdyn_kernel"),
+                "ratio": ratio(timed["armdyn"].median, timed["pinocchio"].median)}
+        return results
+
+    def _kernel_call(self, quantity: str, rows: list):
+        """The compiled C kernel alone on preallocated outputs (no checks), or None.
+
+        Shows how much of a call is the Python around the kernel. The compiled module
+        has one function per quantity, ``M(q, out)``, ``C(q, dq, out)``, ...
+        """
+        if self.dynamics.backend != "c":
+            return None
+        shape = (self.dynamics.dof,) * (2 if quantity in ("M", "C") else 1)
+        function = getattr(self.dynamics._kernels, quantity)
+        return function, [row + (np.empty(shape),) for row in rows]
+
+    def batched(self, sizes, repeats: int) -> dict:
+        """Batched figures: ``{quantity: [{N, armdyn, pinocchio_loop, ratio}, ...]}``."""
+        results = {quantity: [] for quantity in QUANTITIES}
+        for quantity, (ours, theirs, _) in self.functions().items():
+            pins = list(zip(*self._pinocchio_arrays(quantity)))
+            for size in sizes:
+                # Smaller batches are cheap: more repeats there keep a hiccup of the machine
+                # from becoming the median.
+                count = min(repeats * max(1, BATCH_REPEAT_STATES // size), 5 * repeats)
+                arrays = self._armdyn_arrays(quantity, size)
+                loop = pins[:size]
+                warm = loop[:min(size, 100)]
+                batch = functools.partial(ours, *arrays)
+                timed = compare_batched({
+                    "armdyn": (batch, batch),
+                    "pinocchio": (functools.partial(loop_seconds, theirs, loop),
+                                  functools.partial(loop_seconds, theirs, warm)),
+                }, states=size, repeats=count)
+                results[quantity].append({
+                    "N": int(size), "armdyn": timed["armdyn"], "pinocchio_loop": timed["pinocchio"],
+                    "ratio": ratio(timed["armdyn"].median, timed["pinocchio"].median)})
+        return results
