@@ -29,10 +29,10 @@ def peak_kib() -> int:
 
 def codegen_seconds(arm, dynamics) -> float:
     """Code generation of the C sources alone, redone warm: compile time minus the compiler."""
-    from armdyn.compiled.build import _derivation
     from armdyn.compiled.c_source import c_sources
+    from armdyn.symbolic.equations import derive
 
-    derivation = _derivation(arm.chain, dynamics.method)
+    derivation = derive(arm.chain, dynamics.method)  # the method the model was built with
     again = time.perf_counter()
     c_sources(derivation, vector=True)
     return time.perf_counter() - again
