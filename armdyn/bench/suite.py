@@ -49,7 +49,7 @@ from armdyn.errors import ArmdynWarning
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 JSON_SCHEMA = "armdyn.bench/1"
-DESIGN_ARM_URDF = Path(__file__).resolve().parents[1] / "urdf" / "design_arm.urdf"
+DESIGN_ARM_URDF = Path(__file__).resolve().parents[2] / "urdf" / "design_arm.urdf"
 
 
 @dataclass(frozen=True)

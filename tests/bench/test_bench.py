@@ -238,3 +238,14 @@ def test_targets_missed_with_the_ratio():
     assert not build["met"] and build["ratio_to_target"] == pytest.approx(1.5)
     batched = next(t for goal, t in targets.items() if goal.startswith("batched tau"))
     assert batched["met"] and batched["measured"] == pytest.approx(0.015)
+
+
+def test_default_models_include_the_design_arm_in_a_checkout(tmp_path):
+    """Run from the repository, the default set starts with urdf/design_arm.urdf (no warning)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        specs = bench.default_models(tmp_path)
+    assert specs[0].name == "design_arm"
+    assert specs[0].path.resolve() == (URDF_DIR / "design_arm.urdf").resolve()
