@@ -1,13 +1,14 @@
-"""Reproduce the figures of benchmarks/README.md on this machine.
+"""Reproduce the figures of benchmarks/README.md, and check them against the goals.
 
     python benchmarks/run.py            # 1.5-2.5 minutes on 2 cores
-    python benchmarks/run.py --readme   # ... and paste the table into benchmarks/README.md
+    python benchmarks/run.py --readme   # ... and paste the tables into benchmarks/README.md
 
 Writes benchmarks/results/bench.json, bench.md, time_vs_joints.png and batch_vs_N.png
 (or into --out DIR). Takes every option of ``armdyn bench`` (e.g. ``--quick``,
 ``--robot ur5``, ``--no-scaling``); without a URDF or --robot it measures the design
 arm, UR5, Panda and a generated general 7-DoF arm, plus generated chains of 1 to 10
-joints.
+joints. Unlike ``armdyn bench`` it adds the goals (armdyn.bench.targets: each for named
+models and, for batched figures, one N), as met, missed or not measured.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import re
 import sys
 from pathlib import Path
 
+from armdyn.bench import check_targets
 from armdyn.cli import bench
 
 HERE = Path(__file__).resolve().parent
@@ -25,20 +27,23 @@ START, END = "<!-- bench:start -->", "<!-- bench:end -->"
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Measure, add the goals, write the results (and with --readme the README's tables)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     bench.add_arguments(parser)
     parser.add_argument("--out", metavar="DIR", default=str(HERE / "results"),
                         help="folder of the results (default benchmarks/results)")
     parser.add_argument("--readme", action="store_true",
-                        help=f"replace the table between {START} and {END} in {README.name}")
+                        help=f"replace the tables between {START} and {END} in {README.name}")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     args.json = args.json or str(out / "bench.json")
     args.markdown = args.markdown or str(out / "bench.md")
     args.plots = args.plots or str(out)
-    code = bench.run(args)
-    if code == 0 and args.readme:
+    document = bench.measure(args)
+    document["targets"] = check_targets(document)
+    bench.write(document, args)
+    if args.readme:
         table = Path(args.markdown).read_text()
         text = README.read_text()
         pattern = re.compile(re.escape(START) + ".*?" + re.escape(END), re.DOTALL)
@@ -46,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{README}: no {START} ... {END} section to replace", file=sys.stderr)
             return 1
         README.write_text(pattern.sub(lambda _: f"{START}\n{table}{END}", text))
-    return code
+    return 0
 
 
 if __name__ == "__main__":

@@ -22,7 +22,11 @@ def _number(value) -> str:
 
 
 def markdown(document: dict) -> str:
-    """The results as markdown tables (per call, batched, build, scaling, targets)."""
+    """The results as markdown tables: per call and batched, build, scaling.
+
+    A document that carries goals (``benchmarks/run.py`` adds them, see
+    :mod:`armdyn.bench.targets`) gets a table of them too.
+    """
     lines = _header(document)
     robots = document["robots"]
     if robots:
@@ -39,14 +43,14 @@ def markdown(document: dict) -> str:
 def _header(document: dict) -> list[str]:
     machine, versions = document["machine"], document["versions"]
     lines = [
-        f"armdyn {versions.get('armdyn', __version__)}{_revision_note(document)} vs Pinocchio "
+        (f"armdyn {versions.get('armdyn', __version__)}{_revision_note(document)} vs Pinocchio "
         f"{versions.get('pinocchio', '?')} ({document['mode']} run, {document['created']}): "
         f"{machine['cpu']}, {machine['cores']} cores, Python {machine['python']}, "
         f"NumPy {versions.get('numpy', '?')}, SymEngine {versions.get('symengine', '?')}, "
-        f"{machine.get('c_compiler') or 'no C compiler'} {machine.get('c_flags', '')}.",
-        "Times are medians [quartiles] in µs; ratio = armdyn / Pinocchio (below 1: armdyn "
+        f"{machine.get('c_compiler') or 'no C compiler'} {machine.get('c_flags', '')}."),
+        ("Times are medians [quartiles] in µs; ratio = armdyn / Pinocchio (below 1: armdyn "
         "faster). Pinocchio is called from Python on its own coordinates; armdyn's batches "
-        f"run on {machine.get('batch_threads', 1)} thread(s), the Pinocchio loop on one.",
+        f"run on {machine.get('batch_threads', 1)} thread(s), the Pinocchio loop on one."),
         "",
     ]
     if document.get("source_changed_during_run"):
@@ -81,18 +85,18 @@ def _per_call_table(robots: list[dict]) -> list[str]:
 
 def _build_table(robots: list[dict]) -> list[str]:
     return ["", "**Build** (fresh process, empty cache; seconds; memory in MB)", "",
-            "| robot | n | load_urdf (yourdfpy import) | derive | compile (codegen + cc) "
+            ("| robot | n | load_urdf (yourdfpy import) | derive | compile (codegen + cc) "
             "| URDF → compiled | cached load: load_urdf + dynamics (import armdyn) "
-            "| Python peak | compiler peak | Pinocchio model |",
+            "| Python peak | compiler peak | Pinocchio model |"),
             "|---|---|---|---|---|---|---|---|---|---|"] + [_build_row(robot) for robot in robots]
 
 
 def _scaling_table(scaling: list[dict]) -> list[str]:
     size = scaling[0]["batched"]["tau"][0]["N"]
-    lines = ["", f"**Scaling** (generated general chains; µs per call, batched at "
-             f"N={size:.0e} in µs per state; ratio armdyn / Pinocchio)", "",
-             "| n | derive s | compile s | cached load s | peak MB (Python + cc) | "
-             "M | C | g | tau | ddq | batched tau | Pinocchio loop rnea |",
+    lines = ["", (f"**Scaling** (generated general chains; µs per call, batched at "
+             f"N={size:.0e} in µs per state; ratio armdyn / Pinocchio)"), "",
+             ("| n | derive s | compile s | cached load s | peak MB (Python + cc) | "
+             "M | C | g | tau | ddq | batched tau | Pinocchio loop rnea |"),
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for model in scaling:
         cells = []
@@ -114,15 +118,21 @@ def _scaling_table(scaling: list[dict]) -> list[str]:
 
 
 def _targets_table(targets: list[dict]) -> list[str]:
-    lines = ["", "**Targets** (goals of issue #5, not tests)", "",
+    """The goals benchmarks/run.py checks (``armdyn bench`` documents have none)."""
+    lines = ["", ("**Targets** (performance goals of the benchmarks, not tests; a goal whose "
+             "model or N this run did not measure is \"not measured\")"), "",
              "| goal | robot | measured | target | measured / target | |",
              "|---|---|---|---|---|---|"]
     for target in targets:
-        lines.append(
-            f"| {target['goal']} | {target['robot']} | {_number(target['measured'])} "
-            f"{target['unit']} | {target['threshold']:g} {target['unit']} | "
-            f"{_number(target['ratio_to_target'])} | "
-            f"{'met' if target['met'] else '**missed**'} |")
+        unit, status = target["unit"], target["status"]
+        if target["measured"] is None:
+            measured = ratio_cell = "–"
+        else:
+            measured = f"{_number(target['measured'])} {unit}"
+            ratio_cell = _number(target["ratio_to_target"])
+        lines.append(f"| {target['goal']} | {target['robot']} | {measured} | "
+                     f"{target['threshold']:g} {unit} | {ratio_cell} | "
+                     f"{'**missed**' if status == 'missed' else status} |")
     return lines
 
 

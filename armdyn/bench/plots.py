@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armdyn.bench.targets import TARGET_BATCH_TAU_RATIO
+from armdyn.bench.targets import BATCH_TAU_RATIO
 from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES
 from armdyn.errors import MissingDependencyError
 
@@ -32,7 +32,8 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
     """Write ``time_vs_joints.png`` (from the scaling chains) and ``batch_vs_N.png``.
 
     Args:
-        document: a benchmark document (:func:`armdyn.bench.benchmark_suite`).
+        document: a benchmark document (:func:`armdyn.bench.benchmark_suite`); when it
+            carries goals (``benchmarks/run.py``), the batched plot draws the τ goal.
         folder: where the files go (created if missing).
 
     Returns:
@@ -51,7 +52,8 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
     if document.get("scaling"):
         written.append(_time_vs_joints(plt, document["scaling"], title, folder / PLOT_FILES[0]))
     if document.get("robots"):
-        written.append(_batch_vs_n(plt, document["robots"], title, folder / PLOT_FILES[1]))
+        goal = BATCH_TAU_RATIO if document.get("targets") else None
+        written.append(_batch_vs_n(plt, document["robots"], title, folder / PLOT_FILES[1], goal))
     return written
 
 
@@ -91,12 +93,12 @@ def _build_times(axis, scaling: list[dict], joints: list[int]) -> None:
     _style_joints_axis(axis, "model build", "s", joints)
 
 
-def _batch_vs_n(plt, robots: list[dict], title: str, path: Path) -> Path:
+def _batch_vs_n(plt, robots: list[dict], title: str, path: Path, goal: float | None) -> Path:
     columns = min(len(robots), 2)
     rows = math.ceil(len(robots) / columns)
     figure, axes = plt.subplots(rows, columns, figsize=(7 * columns, 4.8 * rows), squeeze=False)
     for axis, robot in zip(axes.flat, robots):
-        _batch_axis(axis, robot)
+        _batch_axis(axis, robot, goal)
     for axis in list(axes.flat)[len(robots):]:
         axis.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
@@ -109,7 +111,8 @@ def _batch_vs_n(plt, robots: list[dict], title: str, path: Path) -> Path:
     return path
 
 
-def _batch_axis(axis, robot: dict) -> None:
+def _batch_axis(axis, robot: dict, goal: float | None) -> None:
+    """One robot's batched times against N; with ``goal``, its line (goal × one rnea call)."""
     for quantity in QUANTITIES:
         entries = robot["batched"][quantity]
         sizes = [entry["N"] for entry in entries]
@@ -118,9 +121,10 @@ def _batch_axis(axis, robot: dict) -> None:
         axis.plot(sizes, [e["pinocchio_loop"]["median_us"] for e in entries], "--s",
                   color=_COLOURS[quantity], alpha=0.6,
                   label=f"Pinocchio loop {PINOCCHIO_FUNCTIONS[quantity]}")
-    rnea = robot["per_call"]["tau"]["pinocchio"]["median_us"]
-    axis.axhline(TARGET_BATCH_TAU_RATIO * rnea, color=_COLOURS["tau"], linestyle=":",
-                 label=f"target for tau: {TARGET_BATCH_TAU_RATIO:g} × rnea per call")
+    if goal is not None:
+        rnea = robot["per_call"]["tau"]["pinocchio"]["median_us"]
+        axis.axhline(goal * rnea, color=_COLOURS["tau"], linestyle=":",
+                     label=f"target for tau: {goal:g} × rnea per call")
     axis.set_xscale("log")
     axis.set_yscale("log")
     axis.set_xlabel("N states")

@@ -41,14 +41,15 @@ from armdyn.bench.builds import (
     pinocchio_model_seconds,
 )
 from armdyn.bench.generated import general_urdf
-from armdyn.bench.targets import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S, check_targets
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
-JSON_SCHEMA = "armdyn.bench/1"
+# /2: goals ("targets", a model's "build_target_s") left the document; benchmarks/run.py
+# adds its own "targets" list (armdyn.bench.targets).
+JSON_SCHEMA = "armdyn.bench/2"
 DESIGN_ARM_URDF = Path(__file__).resolve().parents[2] / "urdf" / "design_arm.urdf"
 
 
@@ -90,14 +91,12 @@ class ModelSpec:
         name: label in tables and plots.
         path: its URDF file.
         base, tip: chain ends (None: the defaults).
-        build_target_s: the goal for URDF → compiled with an empty cache (None: no goal).
     """
 
     name: str
     path: Path
     base: str | None = None
     tip: str | None = None
-    build_target_s: float | None = None
 
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None) -> dict:
@@ -130,15 +129,14 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         "backend": dynamics.backend, "method": dynamics.method,
         "build": build, "cached_load": cached,
         "pinocchio_model_s": pinocchio_model_s, "per_call": per_call, "batched": batched,
-        "build_target_s": spec.build_target_s,
     }
 
 
-def generated_model(joints: int, folder: Path, build_target_s: float | None = None) -> ModelSpec:
+def generated_model(joints: int, folder: Path) -> ModelSpec:
     """A :func:`general_urdf` arm (seed 0), written to ``folder`` for the child processes."""
     path = Path(folder) / f"general_{joints}dof.urdf"
     path.write_text(general_urdf(joints, seed=0))
-    return ModelSpec(f"general_{joints}dof", path, build_target_s=build_target_s)
+    return ModelSpec(f"general_{joints}dof", path)
 
 
 def default_models(folder: Path) -> list[ModelSpec]:
@@ -152,16 +150,15 @@ def default_models(folder: Path) -> list[ModelSpec]:
             installed package, not from the repository): it is left out.
     """
     # The design arm's URDF lives in the repository (urdf/), not in an installed package.
-    design = ([ModelSpec("design_arm", DESIGN_ARM_URDF, build_target_s=TARGET_BUILD_SMALL_S)]
-              if DESIGN_ARM_URDF.exists() else [])
+    design = [ModelSpec("design_arm", DESIGN_ARM_URDF)] if DESIGN_ARM_URDF.exists() else []
     if not design:
-        warnings.warn(f"{DESIGN_ARM_URDF} not found (run from the repository to include the "
-                      "arm of the design)", ArmdynWarning, stacklevel=2)
+        warnings.warn(f"{DESIGN_ARM_URDF} not found (run from a checkout of the repository to "
+                      "include the design arm, urdf/design_arm.urdf)", ArmdynWarning,
+                      stacklevel=2)
     return design + [
-        ModelSpec("ur5", robot_urdf("ur5"), build_target_s=TARGET_BUILD_SMALL_S),
-        ModelSpec("panda", robot_urdf("panda"), tip=DEFAULT_TIPS["panda"],
-                  build_target_s=TARGET_BUILD_7DOF_S),
-        generated_model(7, folder, build_target_s=TARGET_BUILD_7DOF_S),
+        ModelSpec("ur5", robot_urdf("ur5")),
+        ModelSpec("panda", robot_urdf("panda"), tip=DEFAULT_TIPS["panda"]),
+        generated_model(7, folder),
     ]
 
 
@@ -186,7 +183,7 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
                     scaling: bool = True, progress=None) -> dict:
     """Benchmark ``models`` (default: :func:`default_models`) and the scaling chains.
 
-    Returns the JSON document (schema ``armdyn.bench/1``) as a dict; Timings are
+    Returns the JSON document (schema :data:`JSON_SCHEMA`) as a dict; Timings are
     already converted.
     """
     started = time.perf_counter()
@@ -196,8 +193,6 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
         robots, scaled = _measure_all(models, config, scaling, progress, folder)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    for robot in robots:
-        robot["targets"] = check_targets(robot)
     document = {
         "schema": JSON_SCHEMA,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -209,7 +204,6 @@ def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Conf
         "ratio": "armdyn time / Pinocchio time (below 1: armdyn is faster)",
         "robots": robots,
         "scaling": scaled,
-        "targets": [target for robot in robots for target in robot["targets"]],
         "armdyn_git": git_revision(),
         "armdyn_source_sha256": source,
         "source_changed_during_run": source_fingerprint() != source,

@@ -1,46 +1,115 @@
-"""Performance goals checked against a benchmarked model (reported, never asserted)."""
+"""The performance goals of armdyn's benchmarks, checked by ``benchmarks/run.py``.
+
+Reported, never asserted, and not part of ``armdyn bench``'s output. Each goal is about
+named models (the default set: ``design_arm``, ``ur5``, ``panda``, ``general_7dof``) and,
+for batched figures, one N; a goal whose model or N a run did not measure is reported
+as "not measured", never as missed.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
+from armdyn.bench.suite import jsonable
 from armdyn.bench.timing import ratio
 
-# Goals of issue #5 (reported against, never asserted).
-TARGET_BATCH_TAU_RATIO = 0.1  # batched τ per state ≤ 0.1 × Pinocchio's per-call rnea
-TARGET_SINGLE_CALL_RATIO = 1.0  # single-call τ, M, C no slower than Pinocchio's
-TARGET_SINGLE_CALL_QUANTITIES = ("tau", "M", "C")
-TARGET_BUILD_SMALL_S = 2.0  # URDF → compiled, empty cache: design arm and UR5
-TARGET_BUILD_7DOF_S = 10.0  # ... any general 7-DoF arm (and, here, anything smaller)
-TARGET_MEMORY_MB = 2048.0  # peak memory of derivation and compilation
-TARGET_CACHED_LOAD_S = 0.5
+DEFAULT_SET = ("design_arm", "ur5", "panda", "general_7dof")
+SEVEN_DOF = ("panda", "general_7dof")
+BATCH_TAU_RATIO = 0.1  # batched τ per state ≤ 0.1 × one Pinocchio rnea call from Python
+MET, MISSED, NOT_MEASURED = "met", "missed", "not measured"
 
 
-def _target(goal, robot, measured, threshold, unit) -> dict:
-    finite = math.isfinite(measured)
-    return {"goal": goal, "robot": robot, "measured": measured, "threshold": threshold,
-            "unit": unit, "ratio_to_target": measured / threshold if finite else math.inf,
-            "met": bool(finite and measured <= threshold)}
+@dataclass(frozen=True)
+class Target:
+    """One goal.
+
+    Attributes:
+        goal: what is compared with what, in words.
+        robots: the model names it applies to.
+        threshold: the largest value that meets it, in ``unit``.
+        unit: of the measured value and the threshold.
+        measure: the value from a model's entry of the benchmark document (None: the run
+            did not measure it).
+    """
+
+    goal: str
+    robots: tuple[str, ...]
+    threshold: float
+    unit: str
+    measure: Callable[[dict], float | None]
 
 
-def check_targets(model: dict) -> list[dict]:
-    """The goals of issue #5 for one benchmarked model: met or missed, with the ratio."""
-    name, out = model["name"], []
-    rnea = model["per_call"]["tau"]["pinocchio"].median
-    largest = model["batched"]["tau"][-1]
-    out.append(_target(f"batched tau per state (N = {largest['N']}) <= "
-                       f"{TARGET_BATCH_TAU_RATIO:g} x Pinocchio per-call rnea", name,
-                       ratio(largest["armdyn"].median, rnea), TARGET_BATCH_TAU_RATIO,
-                       "x rnea"))
-    for quantity in TARGET_SINGLE_CALL_QUANTITIES:
-        entry = model["per_call"][quantity]
-        out.append(_target(f"single-call {quantity} <= Pinocchio {entry['pinocchio_function']}",
-                           name, entry["ratio"], TARGET_SINGLE_CALL_RATIO, "x Pinocchio"))
-    if model.get("build_target_s") is not None:
-        out.append(_target(f"URDF -> compiled, empty cache <= {model['build_target_s']:g} s",
-                           name, model["build"]["total_s"], model["build_target_s"], "s"))
-    out.append(_target(f"peak memory of derivation + compilation < {TARGET_MEMORY_MB:g} MB",
-                       name, model["build"]["memory"]["peak_bound_mb"], TARGET_MEMORY_MB, "MB"))
-    out.append(_target(f"cached load <= {TARGET_CACHED_LOAD_S:g} s", name,
-                       model["cached_load"]["total_s"], TARGET_CACHED_LOAD_S, "s"))
-    return out
+def _batched_tau(size: int) -> Callable[[dict], float | None]:
+    """Batched τ per state at N = ``size`` over one per-call Pinocchio rnea (None: N not run)."""
+    def measure(model: dict) -> float | None:
+        for entry in model["batched"]["tau"]:
+            if entry["N"] == size:
+                return ratio(entry["armdyn"]["median_us"],
+                             model["per_call"]["tau"]["pinocchio"]["median_us"])
+        return None
+    return measure
+
+
+def _single_call(quantity: str) -> Callable[[dict], float]:
+    return lambda model: model["per_call"][quantity]["ratio"]
+
+
+TARGETS = (
+    Target(f"batched tau per state, N = 100000, <= {BATCH_TAU_RATIO:g} x one Pinocchio rnea "
+           "call", DEFAULT_SET, BATCH_TAU_RATIO, "x rnea", _batched_tau(100000)),
+    Target(f"batched tau per state, N = 10000, <= {BATCH_TAU_RATIO:g} x one Pinocchio rnea "
+           "call", ("ur5", "panda"), BATCH_TAU_RATIO, "x rnea", _batched_tau(10000)),
+    Target("single-call tau <= Pinocchio rnea", DEFAULT_SET, 1.0, "x Pinocchio",
+           _single_call("tau")),
+    Target("single-call M <= Pinocchio crba", DEFAULT_SET, 1.0, "x Pinocchio",
+           _single_call("M")),
+    Target("single-call C <= Pinocchio computeCoriolisMatrix", DEFAULT_SET, 1.0, "x Pinocchio",
+           _single_call("C")),
+    Target("URDF -> compiled, empty cache <= 2 s", ("design_arm", "ur5"), 2.0, "s",
+           lambda model: model["build"]["total_s"]),
+    Target("URDF -> compiled, empty cache <= 10 s", SEVEN_DOF, 10.0, "s",
+           lambda model: model["build"]["total_s"]),
+    Target("C compiler on the kernels <= 10 s", SEVEN_DOF, 10.0, "s",
+           lambda model: model["build"].get("c_compiler_s")),
+    Target("peak memory of derivation + compilation < 2048 MB", DEFAULT_SET, 2048.0, "MB",
+           lambda model: model["build"]["memory"]["peak_bound_mb"]),
+    Target("cached load (load_urdf + dynamics(), fresh process) <= 0.5 s", DEFAULT_SET, 0.5,
+           "s", lambda model: model["cached_load"]["total_s"]),
+)
+
+
+def _row(target: Target, robot: str, measured: float | None) -> dict:
+    """One goal on one model: met, missed or not measured, with measured / threshold."""
+    row = {"goal": target.goal, "robot": robot, "threshold": target.threshold,
+           "unit": target.unit, "measured": None, "ratio_to_target": None, "met": None,
+           "status": NOT_MEASURED}
+    if measured is None:
+        return row
+    measured = float(measured)  # the document writes a non-finite value as a string
+    met = math.isfinite(measured) and measured <= target.threshold
+    row.update(measured=measured, ratio_to_target=measured / target.threshold, met=met,
+               status=MET if met else MISSED)
+    return row
+
+
+def check_targets(document: dict, targets: tuple[Target, ...] = TARGETS) -> list[dict]:
+    """Every goal on every model it names, from a benchmark document (JSON form).
+
+    Args:
+        document: :func:`armdyn.bench.benchmark_suite`'s result.
+        targets: the goals (default :data:`TARGETS`).
+
+    Returns:
+        One row per (goal, model): ``goal``, ``robot``, ``threshold``, ``unit``,
+        ``measured`` and ``ratio_to_target`` (None when not measured), ``met`` (None when
+        not measured) and ``status`` (``"met"``, ``"missed"`` or ``"not measured"``).
+    """
+    models = {model["name"]: model for model in document["robots"]}
+    rows = []
+    for target in targets:
+        for robot in target.robots:
+            model = models.get(robot)
+            rows.append(_row(target, robot, None if model is None else target.measure(model)))
+    return jsonable(rows)

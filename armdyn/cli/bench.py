@@ -1,4 +1,8 @@
-"""``armdyn bench``: time the compiled model against Pinocchio (benchmarks/run.py reuses it)."""
+"""``armdyn bench``: time the compiled model against Pinocchio; figures and ratios only.
+
+``benchmarks/run.py`` reuses :func:`add_arguments`, :func:`measure` and :func:`write`, and
+adds the comparison with the benchmarks' performance goals (:mod:`armdyn.bench.targets`).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,6 @@ from pathlib import Path
 
 from armdyn.arm import load_urdf
 from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
-from armdyn.bench.targets import TARGET_BUILD_7DOF_S, TARGET_BUILD_SMALL_S
 from armdyn.errors import InputError, MissingDependencyError
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
@@ -53,24 +56,26 @@ def models_from_args(args):
     else:
         path = Path(args.urdf)
     arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
-    name, dof = args.robot or arm.chain.robot_name, arm.dof
-    target = (TARGET_BUILD_SMALL_S if name in ("design_arm", "ur5")
-              else TARGET_BUILD_7DOF_S if dof <= 7 else None)
-    return [ModelSpec(name, Path(path), base=args.base, tip=tip, build_target_s=target)]
+    return [ModelSpec(args.robot or arm.chain.robot_name, Path(path), base=args.base, tip=tip)]
 
 
-def run(args) -> int:
-    """Measure, print the markdown table, write the requested files."""
+def progress(message: str) -> None:
+    """A progress line on stderr."""
+    print(f"armdyn bench: {message}", file=sys.stderr, flush=True)
+
+
+def measure(args) -> dict:
+    """The benchmark document of an ``armdyn bench`` command line (figures and ratios)."""
     if args.calls is not None and args.calls < 1:
         raise InputError(f"armdyn bench: --calls must be >= 1, got {args.calls}")
     config = Config.quick_mode(args.calls) if args.quick else (
         Config(calls=args.calls) if args.calls else Config())
     models = models_from_args(args)
+    return benchmark_suite(models, config, scaling=not args.no_scaling, progress=progress)
 
-    def progress(message):
-        print(f"armdyn bench: {message}", file=sys.stderr, flush=True)
 
-    document = benchmark_suite(models, config, scaling=not args.no_scaling, progress=progress)
+def write(document: dict, args) -> None:
+    """Print the markdown tables (or the JSON for ``--json -``), write the requested files."""
     table = markdown(document)
     if args.json == "-":
         sys.stdout.write(json.dumps(document, indent=1) + "\n")
@@ -86,4 +91,9 @@ def run(args) -> int:
                 progress(f"wrote {path}")
         except MissingDependencyError as exc:
             progress(f"no plots: {exc}")
+
+
+def run(args) -> int:
+    """Measure, print the markdown tables, write the requested files."""
+    write(measure(args), args)
     return 0

@@ -1,4 +1,4 @@
-"""The benchmark harness: generated chains, output structure of a quick run, target checks.
+"""The benchmark harness: generated chains, output structure of a quick ``armdyn bench`` run.
 
 No test here asserts a speed: only that every figure is there, positive and finite.
 """
@@ -141,15 +141,15 @@ def test_quick_run_build_figures(quick_run):
     assert _finite_positive(robot["pinocchio_model_s"])
 
 
-def test_quick_run_targets(quick_run):
-    """Every goal of the issue is reported as met or missed with a positive, finite ratio."""
-    _, _, document = quick_run
-    goals = [target["goal"] for target in document["targets"]]
-    assert len(goals) == 7  # batched tau; single-call tau, M, C; build; memory; cached load
-    for target in document["targets"]:
-        assert isinstance(target["met"], bool)
-        assert _finite_positive(target["ratio_to_target"])
-        assert target["robot"] == "planar_2r"
+def test_bench_output_has_no_targets(quick_run):
+    """``armdyn bench`` reports figures and ratios only: no goal, no met/missed column."""
+    _, folder, document = quick_run
+    assert "targets" not in document
+    assert all("targets" not in robot and "build_target_s" not in robot
+               for robot in document["robots"])
+    table = (folder / "bench.md").read_text()
+    assert "Targets" not in table and "target" not in table.lower()
+    assert "missed" not in table and "| met |" not in table
 
 
 def test_quick_run_scaling(quick_run):
@@ -163,14 +163,13 @@ def test_quick_run_scaling(quick_run):
 
 
 def test_quick_run_markdown(quick_run, capsys):
-    """The table names the robot and each Pinocchio function, and marks every target."""
+    """The table names the robot and each Pinocchio function."""
     _, folder, document = quick_run
     table = (folder / "bench.md").read_text()
     assert table == bench.markdown(document)
     assert "planar_2r" in table
     for function in bench.PINOCCHIO_FUNCTIONS.values():
         assert f"`{function}`" in table
-    assert table.count("| met |") + table.count("| **missed** |") == len(document["targets"])
 
 
 def test_quick_run_plots(quick_run):
@@ -206,38 +205,6 @@ def test_compare_per_call_reports_a_spread():
     for timing in timed.values():
         assert timing.min <= timing.p25 <= timing.median <= timing.p75 <= timing.max
         assert timing.samples >= bench.MIN_SAMPLES and timing.per_sample >= 1
-
-
-def _model(armdyn_us: float, pinocchio_us: float, build_s: float) -> dict:
-    """A benchmarked model's figures, every time as given."""
-    def timing(us):
-        return bench.Timing.of([us * 1e-6], 1)
-
-    per_call = {q: {"pinocchio_function": f, "armdyn": timing(armdyn_us),
-                    "pinocchio": timing(pinocchio_us), "ratio": armdyn_us / pinocchio_us}
-                for q, f in bench.PINOCCHIO_FUNCTIONS.items()}
-    batched = {"tau": [{"N": 1000, "armdyn": timing(armdyn_us / 100)}]}
-    return {"name": "arm", "per_call": per_call, "batched": batched, "build_target_s": 2.0,
-            "build": {"total_s": build_s, "memory": {"peak_bound_mb": 300.0}},
-            "cached_load": {"total_s": 0.1}}
-
-
-def test_targets_met_when_armdyn_is_fast():
-    """Figures inside every goal are all reported as met."""
-    targets = bench.check_targets(_model(armdyn_us=1.0, pinocchio_us=2.0, build_s=1.0))
-    assert all(target["met"] for target in targets), targets
-
-
-def test_targets_missed_with_the_ratio():
-    """A slow single call and a slow build are reported missed, with the measured ratio."""
-    targets = {t["goal"]: t for t in bench.check_targets(
-        _model(armdyn_us=3.0, pinocchio_us=2.0, build_s=3.0))}
-    tau = targets["single-call tau <= Pinocchio rnea"]
-    assert not tau["met"] and tau["measured"] == pytest.approx(1.5)
-    build = next(t for goal, t in targets.items() if goal.startswith("URDF -> compiled"))
-    assert not build["met"] and build["ratio_to_target"] == pytest.approx(1.5)
-    batched = next(t for goal, t in targets.items() if goal.startswith("batched tau"))
-    assert batched["met"] and batched["measured"] == pytest.approx(0.015)
 
 
 def test_default_models_include_the_design_arm_in_a_checkout(tmp_path):
