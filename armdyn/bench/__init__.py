@@ -23,13 +23,13 @@ from armdyn.bench.timing import MIN_SAMPLES, Timing, compare_batched, compare_pe
 from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
 
 __all__ = [
+    "Config",
     "JSON_SCHEMA",
     "MIN_SAMPLES",
+    "ModelSpec",
     "PINOCCHIO_FUNCTIONS",
     "PLOT_FILES",
     "QUANTITIES",
-    "Config",
-    "ModelSpec",
     "Timing",
     "Workload",
     "benchmark_model",

@@ -29,8 +29,9 @@ def peak_kib() -> int:
 
 def codegen_seconds(arm, dynamics) -> float:
     """Code generation of the C sources alone, redone warm: compile time minus the compiler."""
+    # Deferred: this process must not import more than a build does before it is timed (cost).
     from armdyn.compiled.c_source import c_sources
-    from armdyn.symbolic.equations import derive
+    from armdyn.symbolic.equations import derive  # (the same cost reason)
 
     derivation = derive(arm.chain, dynamics.method)  # the method the model was built with
     again = time.perf_counter()
@@ -41,17 +42,18 @@ def codegen_seconds(arm, dynamics) -> float:
 def main(argument: str) -> dict:
     """Import armdyn, load the URDF, build or load its dynamics; the figures as a dict."""
     start = time.perf_counter()
-    import armdyn
+    # Importing armdyn.arm runs the package's __init__ first: this times `import armdyn`.
+    from armdyn.arm import load_urdf  # deferred: its import cost is one of the figures
 
     imported = time.perf_counter()
     memory_imported = peak_kib()
     path, base, tip, mode = json.loads(argument)
     if mode == "build":
-        # A first load parses the URDF with yourdfpy: its import is timed apart to show its
-        # share. A cached load reads the chain from the cache and never imports it.
+        # A first load parses the URDF with yourdfpy (a cached load never imports it): the
+        # import is timed apart to show its cost.
         import yourdfpy  # noqa: F401
     parser_imported = time.perf_counter()
-    arm = armdyn.load_urdf(path, base=base, tip=tip)
+    arm = load_urdf(path, base=base, tip=tip)
     loaded = time.perf_counter()
     memory_loaded = peak_kib()
     dynamics = arm.dynamics()

@@ -19,7 +19,6 @@ import sys
 import time
 from pathlib import Path
 
-from armdyn.checks.validate import PinocchioReference
 from armdyn.errors import ArmdynError
 
 CHILD = Path(__file__).resolve().with_name("_child.py")
@@ -122,6 +121,9 @@ def cache_at(folder: Path):
 
 def pinocchio_model_seconds(arm) -> float:
     """Best of three: Pinocchio's model of the same chain (parse, reduce, create data)."""
+    # Deferred: Pinocchio's import costs ~0.2 s, which `armdyn bench --help` need not pay.
+    from armdyn.checks.validate import PinocchioReference
+
     best = math.inf
     for _ in range(3):
         start = time.perf_counter()

@@ -21,7 +21,7 @@ def _matplotlib():
         import matplotlib
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # (optional, as above)
     except ImportError as exc:
         raise MissingDependencyError("plots need matplotlib: pip install 'armdyn[bench]' "
                                      "(or pip install matplotlib)") from exc

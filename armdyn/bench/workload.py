@@ -11,7 +11,7 @@ import functools
 import numpy as np
 
 from armdyn.bench.timing import compare_batched, compare_per_call, loop_seconds, ratio
-from armdyn.checks.validate import PinocchioReference, sample_states
+from armdyn.checks.validate import sample_states
 
 # armdyn quantity -> the Pinocchio function it is timed against.
 QUANTITIES = ("M", "C", "g", "tau", "ddq")
@@ -34,6 +34,9 @@ class Workload:
     """
 
     def __init__(self, arm, dynamics, states: int):
+        # Deferred: Pinocchio's import costs ~0.2 s, which `armdyn bench --help` need not pay.
+        from armdyn.checks.validate import PinocchioReference
+
         self.reference = PinocchioReference(arm)
         self.dynamics = dynamics
         drawn = sample_states(arm, max(states - 6, 0), STATE_SEED)
