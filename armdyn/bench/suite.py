@@ -618,7 +618,7 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         cached = measure_cached_load(spec.path, spec.base, spec.tip, cache)
         arm = load_urdf(spec.path, base=spec.base, tip=spec.tip)
         with _cache_at(cache):
-            dynamics = compile_dynamics(arm)
+            dynamics = compile_dynamics(arm.chain)
         pinocchio_model_s = _pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
         workload = _Workload(arm, dynamics, max(max(sizes), PER_CALL_STATES))
