@@ -47,15 +47,15 @@ class Arm:
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
-            backend: ``"c"`` (compiled with the system C compiler), ``"numpy"``, or
-                ``None`` for the fastest available.
-            method: ``"fast"`` or ``"christoffel"`` (see :func:`armdyn.compile.compile_dynamics`;
-                both give the same M, C, g, τ).
+            backend: ``"c"`` (compiled with the system C compiler), ``"llvm"`` (SymEngine's
+                LLVM), ``"numpy"``, or ``None`` for the fastest available.
+            method: ``"fast"`` or ``"christoffel"`` (see
+                :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
         """
         from armdyn.compiled.build import compile_dynamics
 
         if (backend, method) not in self._dynamics:
-            self._dynamics[backend, method] = compile_dynamics(self, backend=backend,
+            self._dynamics[backend, method] = compile_dynamics(self.chain, backend=backend,
                                                                method=method)
         return self._dynamics[backend, method]
 

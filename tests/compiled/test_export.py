@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from armdyn.cli import main
-from armdyn.compiled.build import find_c_compiler
+from armdyn.compiled.c_extension import find_c_compiler
 from armdyn.checks.validate import PinocchioReference
 from conftest import arm_of, random_states, urdf_path
 

@@ -1,0 +1,146 @@
+/* CPython extension around the generated kernels (armdyn.compiled.c_extension fills in the
+   @...@ fields): reads the argument buffers directly, loops over a batch without the GIL,
+   split over threads. */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <pthread.h>
+#include <string.h>
+
+enum { DOF = @N@ };
+/* Batches of at least this many states are split over threads (measured on UR5: starting
+   a thread costs about as much as 300 states). */
+enum { PARALLEL_MIN = 512, MAX_THREADS = 64 };
+static int threads = 1;
+
+typedef int (*kernel_fn)(const double *, const double *, const double *, double *);
+
+static int M_k(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_M(q, dq, ddq, out); return 0;
+}
+static int g_k(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_g(q, dq, ddq, out); return 0;
+}
+static int C_k(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_C(q, dq, ddq, out); return 0;
+}
+static int tau_k(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_tau(q, dq, ddq, out); return 0;
+}
+/* Two states at once, where the kernel has a vector version (@X2@). */
+#define PAIR(name) \
+    static int name##_k2(const double *q, const double *dq, const double *ddq, double *out) { \
+        armdyn_##name##_x2(q, dq, ddq, out); return 0; }
+@PAIRS@
+
+typedef struct {
+    kernel_fn fn, fn2;
+    int inputs;
+    Py_ssize_t width, begin, end;
+    const double *in[3];
+    double *out;
+    long long code; /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
+} job_t;
+
+static void *work(void *arg) {
+    job_t *job = arg;
+    for (Py_ssize_t s = job->begin; s < job->end;) {
+        Py_ssize_t step = job->fn2 && s + 1 < job->end ? 2 : 1;
+        for (Py_ssize_t t = s; t < s + step; ++t)
+            for (int a = 0; a < job->inputs; ++a)
+                for (int i = 0; i < DOF; ++i)
+                    if (!isfinite(job->in[a][t * DOF + i])) { job->code = 1 + t; return NULL; }
+        const double *q = job->in[0] + s * DOF;
+        const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
+        const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
+        if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq, job->out + s * job->width)) {
+            job->code = -(1 + s);
+            return NULL;
+        }
+        s += step;
+    }
+    return NULL;
+}
+
+/* kernel(in..., out) -> 0 ok; 1 + s: non-finite input at state s; -(1 + s): M not
+   positive definite at state s; None: the buffers are not float64, C-contiguous, of
+   matching sizes (the caller then checks them itself and says what is wrong). */
+static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
+                      PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != inputs + 1) {
+        PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
+        return NULL;
+    }
+    Py_buffer b[4];
+    int got = 0, ok = 1;
+    for (; got <= inputs; ++got) {
+        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got == inputs ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(args[got], &b[got], flags) < 0) { PyErr_Clear(); ok = 0; break; }
+        if (b[got].itemsize != 8 || !b[got].format || strcmp(b[got].format, "d")) {
+            ++got; ok = 0; break;
+        }
+    }
+    Py_ssize_t states = ok ? b[0].len / (8 * DOF) : 0;
+    if (ok) {
+        if (b[0].len != states * 8 * DOF || b[inputs].len != states * 8 * width) ok = 0;
+        for (int a = 1; a < inputs; ++a) if (b[a].len != b[0].len) ok = 0;
+    }
+    long long code = 0;
+    if (ok) {
+        int count = states >= PARALLEL_MIN ? threads : 1;
+        if (count > states) count = (int)states;
+        if (count < 1) count = 1;
+        job_t jobs[MAX_THREADS];
+        pthread_t ids[MAX_THREADS];
+        int started[MAX_THREADS] = {0};
+        Py_BEGIN_ALLOW_THREADS
+        for (int t = 0; t < count; ++t) {
+            job_t *job = &jobs[t];
+            job->fn = fn; job->fn2 = fn2; job->inputs = inputs; job->width = width; job->code = 0;
+            job->begin = states * t / count; job->end = states * (t + 1) / count;
+            for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
+            job->out = b[inputs].buf;
+            if (t > 0) started[t] = pthread_create(&ids[t], NULL, work, job) == 0;
+        }
+        for (int t = 1; t < count; ++t) if (!started[t]) work(&jobs[t]);
+        work(&jobs[0]);
+        for (int t = 1; t < count; ++t) if (started[t]) pthread_join(ids[t], NULL);
+        Py_END_ALLOW_THREADS
+        /* Report the failure at the earliest state (chunks are in order). */
+        for (int t = 0; t < count && !code; ++t) code = jobs[t].code;
+    }
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&b[i]);
+    if (!ok) Py_RETURN_NONE;
+    return PyLong_FromLongLong(code);
+}
+
+static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
+}
+static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(g_k, @g2@, 1, DOF, args, n);
+}
+static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(C_k, @C2@, 2, DOF * DOF, args, n);
+}
+static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(tau_k, @tau2@, 3, DOF, args, n);
+}
+static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
+}
+static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
+    (void)self;
+    long value = PyLong_AsLong(arg);
+    if (value == -1 && PyErr_Occurred()) return NULL;
+    threads = value < 1 ? 1 : value > MAX_THREADS ? MAX_THREADS : (int)value;
+    Py_RETURN_NONE;
+}
+
+#define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
+static PyMethodDef methods[] = {
+    FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
+    FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
+    {"set_threads", py_set_threads, METH_O, "threads for batches"},
+    {NULL, NULL, 0, NULL}};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};
+PyMODINIT_FUNC PyInit_@MODULE@(void) { return PyModule_Create(&module); }
