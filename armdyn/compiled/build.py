@@ -34,8 +34,8 @@ import threading
 import time
 import uuid
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -43,8 +43,8 @@ from armdyn import __version__
 from armdyn._files import cache_dir
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
-from armdyn.compiled.c_extension import (batch_threads, build_extension, find_c_compiler,
-                                         load_extension)
+from armdyn.compiled.c_extension import batch_threads  # noqa: F401 - tests reset threads with it
+from armdyn.compiled.c_extension import build_extension, find_c_compiler, load_extension
 from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import BackendError, FallbackWarning
 
