@@ -121,18 +121,10 @@ class LLVMKernels(ArrayKernels):
 
         from armdyn.compiled.c_source import outputs
 
-        expanded = {}
-        for i, (c, s) in derivation.cos_sin.items():
-            expanded[c], expanded[s] = se.cos(derivation.q[i]), se.sin(derivation.q[i])
-        for symbol, expr in derivation.program.definitions:
-            expanded[symbol] = expr.xreplace({x: expanded[x] for x in expr.free_symbols
-                                              if x in expanded})
         inputs = list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
         self.functions = {}
         for name, exprs in outputs(derivation).items():
-            exprs = [se.sympify(e) for e in exprs]
-            exprs = [e.xreplace({x: expanded[x] for x in e.free_symbols if x in expanded})
-                     for e in exprs]
+            exprs = [derivation.program.expand(e) for e in exprs]
             self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
         self.dof = derivation.chain.dof
 

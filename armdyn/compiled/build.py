@@ -52,6 +52,8 @@ from armdyn.errors import BackendError, FallbackWarning
 CODEGEN_VERSION = "8"
 CACHE_FORMAT = 1
 BACKENDS = ("c", "llvm", "numpy")
+# The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:
+# SymEngine takes about 65 ms to import, which a load from the cache does without).
 METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
@@ -145,13 +147,9 @@ def _have_llvm() -> bool:
 
 
 def _derivation(chain: Chain, method: str):
-    if method == "fast":
-        from armdyn.symbolic.recursive import derive_fast
+    from armdyn.symbolic.equations import derive  # deferred: SymEngine, only when building
 
-        return derive_fast(chain)
-    from armdyn.symbolic.christoffel import derive
-
-    return derive(chain)
+    return derive(chain, method)
 
 
 def _choose_backend(backend: str | None, method: str) -> str:

@@ -202,10 +202,10 @@ class Dynamics:
         """The model as SymPy matrices (:class:`armdyn.symbolic.sympy_view.SymbolicModel`)."""
         if self._symbolic is None:
             # Deferred: SymPy takes about 0.5 s to import, and only this view needs it.
-            from armdyn.symbolic.christoffel import derive
+            from armdyn.symbolic.equations import derive
             from armdyn.symbolic.sympy_view import SymbolicModel
 
-            self._symbolic = SymbolicModel(derive(self.chain))
+            self._symbolic = SymbolicModel(derive(self.chain, "christoffel"))
         return self._symbolic
 
     def __repr__(self) -> str:

@@ -89,7 +89,7 @@ def export_c(model, folder: str | Path, name: str | None = None) -> tuple[Path, 
         UsageError: the folder cannot be made or the files written.
     """
     from armdyn.compiled.c_source import c_source
-    from armdyn.symbolic.recursive import derive_fast
+    from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
     name = identifier(name or chain.robot_name)
@@ -109,7 +109,7 @@ def export_c(model, folder: str | Path, name: str | None = None) -> tuple[Path, 
               "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
               + PUBLIC_API.format(**fields)
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    source = c_source(derive_fast(chain), header_comment=comment, prefix=internal,
+    source = c_source(derive(chain, "fast"), header_comment=comment, prefix=internal,
                       storage="static ")
     source = source.replace("#include <math.h>\n",
                             f'#include <math.h>\n#include "{name}.h"\n', 1)
