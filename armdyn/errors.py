@@ -140,7 +140,22 @@ class BackendError(ArmdynError):
 
 
 class CompilationError(ArmdynError):
-    """The C compiler or linker failed on generated code."""
+    """The C compiler or linker failed on generated code.
+
+    The message is one line (the compiler's first error); the full output is kept apart and
+    shown with tracebacks (``armdyn -v``).
+
+    Attributes:
+        command: the command line that failed, as a list of words.
+        stderr: the compiler's full output.
+    """
+
+    def __init__(self, message: str, command=(), stderr: str = ""):
+        self.command = list(command)
+        self.stderr = stderr
+        super().__init__(message)
+        if stderr and hasattr(self, "add_note"):  # Python >= 3.11: shown in tracebacks
+            self.add_note(" ".join(self.command) + "\n" + stderr.rstrip())
 
 
 class PinocchioMismatchError(ArmdynError):
