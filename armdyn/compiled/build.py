@@ -23,6 +23,7 @@ half-written entry; an entry whose checksum or loading fails is rebuilt.
 
 from __future__ import annotations
 
+import copyreg
 import hashlib
 import json
 import os
@@ -44,9 +45,10 @@ from armdyn._files import cache_dir
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
 from armdyn.compiled.c_extension import batch_threads  # noqa: F401 - tests reset threads with it
-from armdyn.compiled.c_extension import build_extension, find_c_compiler, load_extension
+from armdyn.compiled.c_extension import (build_extension, compiler_command, find_c_compiler,
+                                         load_extension)
 from armdyn.compiled.dynamics import Dynamics
-from armdyn.errors import BackendError, FallbackWarning
+from armdyn.errors import BackendError, CompilationError, FallbackWarning
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "8"
@@ -140,6 +142,8 @@ def _on_terminal() -> bool:
 # -- backend choice --------------------------------------------------------------------------
 
 _loaded: dict[str, object] = {}  # in-process: cache key -> kernels
+_locks: dict[str, threading.Lock] = {}  # cache key -> the lock its builders take in turn
+_locks_guard = threading.Lock()
 
 
 def _have_llvm() -> bool:
@@ -152,19 +156,38 @@ def _derivation(chain: Chain, method: str):
     return derive(chain, method)
 
 
+def _fallback() -> str:
+    return "llvm" if _have_llvm() else "numpy"
+
+
+def _warn_fallback(problem: str, backend: str, stacklevel: int = 4) -> None:
+    engine = "SymEngine's LLVM" if backend == "llvm" else "NumPy"
+    warnings.warn(f"{problem}: using the {backend} backend ({engine}), which is slower per call",
+                  FallbackWarning, stacklevel=stacklevel)
+
+
+def _compiler_problem() -> str | None:
+    """Why the C backend cannot be used, or None when it can."""
+    try:
+        compiler_command()
+    except BackendError as exc:
+        return str(exc)
+    return None if find_c_compiler() else "no C compiler found (set CC, or install gcc)"
+
+
 def _choose_backend(backend: str | None, method: str) -> str:
     """The backend to use; raises :class:`BackendError` for one that cannot be used."""
-    if backend is None:
-        backend = "c" if find_c_compiler() else "llvm" if _have_llvm() else "numpy"
-        if backend != "c":
-            warnings.warn(f"no C compiler found (set CC, or install gcc): using the {backend} "
-                          "backend (" + ("SymEngine's LLVM" if backend == "llvm" else "NumPy")
-                          + "), which is slower per call", FallbackWarning, stacklevel=4)
-    if backend not in BACKENDS:
-        raise BackendError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if method not in METHODS:
         raise BackendError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
-    if backend == "c" and find_c_compiler() is None:
+    if backend is None:
+        problem = _compiler_problem()
+        if problem is None:
+            return "c"
+        _warn_fallback(problem, _fallback())
+        return _fallback()
+    if backend not in BACKENDS:
+        raise BackendError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    if backend == "c" and (compiler_command() is None or find_c_compiler() is None):
         raise BackendError("backend 'c' needs a C compiler: set CC or install gcc")
     if backend == "llvm" and not _have_llvm():
         raise BackendError("backend 'llvm' needs a SymEngine built with LLVM")
@@ -175,10 +198,15 @@ def compile_dynamics(chain: Chain, backend: str | None = None,
                      method: str = "fast") -> Dynamics:
     """Derive (or load from the cache) and compile the dynamics of a chain.
 
+    Threads asking for the same model at once build it once. The result pickles as
+    (chain, backend, method) and is loaded again, from the cache or by a new build, when
+    unpickled (so it crosses to ``multiprocessing`` workers started with ``spawn``).
+
     Args:
         chain: the chain (``arm.chain``).
         backend: ``"c"``, ``"llvm"``, ``"numpy"``, or None for C when a compiler is found,
-            else LLVM when SymEngine has it, else NumPy.
+            else LLVM when SymEngine has it, else NumPy (with a :class:`FallbackWarning`; a C
+            build that fails falls back the same way).
         method: ``"fast"`` (default: M and g by the Jacobian sums M = Σ (m Jvᵀ Jv + Jωᵀ I Jω)
             and g = −Σ m Jvᵀ g, the Christoffel C and τ organised through the Jacobians' time
             derivatives, :mod:`armdyn.symbolic.recursive`) or ``"christoffel"`` (C summed from
@@ -186,31 +214,55 @@ def compile_dynamics(chain: Chain, backend: str | None = None,
 
     Raises:
         BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
-        CompilationError: the C compiler or linker failed.
+        CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
-    backend = _choose_backend(backend, method)
-    if backend == "llvm":
+    chosen = _choose_backend(backend, method)
+    key = _cache_key(chain, chosen, method)
+    with _lock_of(key):
+        try:
+            kernels, timings, from_cache = _kernels(chain, chosen, method, key)
+        except CompilationError as exc:
+            if backend is not None:
+                raise
+            problem = f"the C build failed ({exc})"
+        else:
+            return Dynamics(chain, chosen, kernels, timings, from_cache, method)
+    _warn_fallback(problem, _fallback(), stacklevel=3)
+    return compile_dynamics(chain, _fallback(), method)
+
+
+def _reduce_dynamics(dynamics: Dynamics):
+    """Pickle a Dynamics as the arguments that load it again."""
+    return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method)
+
+
+copyreg.pickle(Dynamics, _reduce_dynamics)
+
+
+def _lock_of(key: str) -> threading.Lock:
+    with _locks_guard:
+        return _locks.setdefault(key, threading.Lock())
+
+
+def _kernels(chain: Chain, backend: str, method: str, key: str):
+    """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
+    if key in _loaded:
+        return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
+    root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
+    kernels = _from_cache(root / key, key, backend, chain.dof) if root is not None else None
+    if kernels is not None:
+        timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
+    elif backend == "llvm":  # not cached on disk: it builds in well under a second
         start = time.perf_counter()
         derivation = _derivation(chain, method)
         derived = time.perf_counter()
         kernels = LLVMKernels(derivation)
-        return Dynamics(chain, backend, kernels, {"derive": derived - start,
-                                                  "compile": time.perf_counter() - derived},
-                        False, method)
-    key = _cache_key(chain, backend, method)
-    if key in _loaded:
-        return Dynamics(chain, backend, _loaded[key], {"derive": 0.0, "compile": 0.0}, True,
-                        method)
-    root = cache_dir() / "models" if cache_dir() is not None else None
-    if root is not None:
-        kernels = _from_cache(root / key, key, backend, chain.dof)
-        if kernels is not None:
-            _loaded[key] = kernels
-            return Dynamics(chain, backend, kernels, {"derive": 0.0, "compile": 0.0}, True,
-                            method)
-    kernels, timings = _build_and_store(chain, backend, method, key, root)
+        timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
+        from_cache = False
+    else:
+        (kernels, timings), from_cache = _build_and_store(chain, backend, method, key, root), False
     _loaded[key] = kernels
-    return Dynamics(chain, backend, kernels, timings, False, method)
+    return kernels, timings, from_cache
 
 
 def _cache_key(chain: Chain, backend: str, method: str) -> str:
@@ -250,7 +302,7 @@ def _module_name(key: str) -> str:
 
 def _build(derivation, folder: Path, key: str, backend: str, chain: Chain):
     if backend == "c":
-        artifact = build_extension(derivation, folder, _module_name(key), find_c_compiler())
+        artifact = build_extension(derivation, folder, _module_name(key), compiler_command())
         kernels = load_extension(artifact, _module_name(key))
     else:
         from armdyn.compiled.c_source import python_source

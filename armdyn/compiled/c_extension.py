@@ -12,28 +12,63 @@ import importlib.machinery
 import importlib.resources
 import importlib.util
 import os
+import shlex
 import shutil
 import subprocess
 import sysconfig
 from pathlib import Path
 
-from armdyn.errors import CompilationError, InputError
+from armdyn.errors import BackendError, CompilationError, InputError
 
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-std=gnu11", "-fno-math-errno", "-pthread")
-LINK_FLAGS = ("-shared", "-pthread")
+
+
+def compiler_command() -> list[str] | None:
+    """The C compiler as a command line, or None when there is none.
+
+    ``CC`` split as a shell would (``ccache gcc``, ``gcc -m64``), else Python's configured
+    compiler, else ``cc``/``gcc``/``clang`` on PATH.
+
+    Raises:
+        BackendError: ``CC`` is set but names no program on PATH (it is never replaced by
+            another compiler).
+    """
+    cc = os.environ.get("CC", "")
+    if cc.strip():
+        try:
+            words = shlex.split(cc)
+        except ValueError as exc:
+            raise BackendError(f"CC={cc!r} cannot be split into words ({exc}); give a "
+                               "command such as 'gcc' or 'ccache gcc'") from None
+        program = shutil.which(words[0])
+        if program is None:
+            raise BackendError(f"CC={cc!r}: {words[0]!r} is not a program on PATH; set CC to "
+                               "an installed C compiler (gcc, clang) or unset it")
+        return [program, *words[1:]]
+    configured = (sysconfig.get_config_var("CC") or "").split(" ")[0]
+    for candidate in (configured, "cc", "gcc", "clang"):
+        if candidate and shutil.which(candidate):
+            return [shutil.which(candidate)]
+    return None
 
 
 def find_c_compiler() -> str | None:
-    """``$CC``, else Python's configured compiler, else ``cc``/``gcc``/``clang`` on PATH."""
-    candidates = [os.environ.get("CC"), (sysconfig.get_config_var("CC") or "").split(" ")[0],
-                  "cc", "gcc", "clang"]
-    for candidate in candidates:
-        if candidate and shutil.which(candidate):
-            return shutil.which(candidate)
-    return None
+    """The C compiler's program (see :func:`compiler_command`), or None if there is none."""
+    try:
+        command = compiler_command()
+    except BackendError:
+        return None
+    return command[0] if command else None
+
+
+def link_flags() -> list[str]:
+    """The flags Python links its own extensions with (sysconfig's ``LDSHARED`` without its
+    compiler: ``-shared`` on Linux, ``-bundle -undefined dynamic_lookup`` on macOS)."""
+    words = shlex.split(sysconfig.get_config_var("LDSHARED") or "")[1:]
+    return [*(words or ["-shared"]), "-pthread"]
 
 
 def batch_threads() -> int:
@@ -69,11 +104,11 @@ def wrapper_source(derivation, module: str, paired: list[str]) -> str:
                            + "\n".join(prototypes) + "\n", 1)
 
 
-def build_extension(derivation, folder: Path, module: str, compiler: str) -> Path:
+def build_extension(derivation, folder: Path, module: str, compiler: list[str]) -> Path:
     """Compile the kernels into the extension ``module`` in ``folder``; returns its path.
 
     Scalar kernels, two-state vector kernels and the wrapper are compiled in parallel, then
-    linked.
+    linked. A failure is reported once every compiler job has ended.
 
     Raises:
         CompilationError: the compiler or the linker failed.
@@ -85,26 +120,45 @@ def build_extension(derivation, folder: Path, module: str, compiler: str) -> Pat
     units = {"kernels.c": scalar, "wrapper.c": wrapper_source(derivation, module, paired),
              "kernels_x2.c": vector}
     include = sysconfig.get_paths()["include"]
-    jobs = []
+    commands = []
     for name, text in units.items():
         source = folder / name
         source.write_text(text)
-        command = [compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
-                   str(source.with_suffix(".o"))]
-        jobs.append((command, subprocess.Popen(command, stdout=subprocess.PIPE,
-                                               stderr=subprocess.PIPE, text=True)))
+        commands.append([*compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
+                         str(source.with_suffix(".o"))])
+    _run_all(commands, "C compilation")
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
-    link = [compiler, *LINK_FLAGS, *(str((folder / n).with_suffix(".o")) for n in units),
-            "-o", str(target), "-lm"]
-    for command, process in jobs:
-        _, errors = process.communicate()
-        if process.returncode != 0:
-            raise CompilationError(f"C compilation failed ({' '.join(command)}):\n"
-                                   f"{errors[-2000:]}")
-    done = subprocess.run(link, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise CompilationError(f"linking failed ({' '.join(link)}):\n{done.stderr[-2000:]}")
+    _run_all([[*compiler, *link_flags(), *(str((folder / n).with_suffix(".o")) for n in units),
+               "-o", str(target), "-lm"]], "linking")
     return target
+
+
+def _run_all(commands: list[list[str]], what: str) -> None:
+    """Run the commands in parallel and wait for all of them; raise for the first failure."""
+    processes = []
+    try:
+        for command in commands:
+            processes.append(subprocess.Popen(command, stdout=subprocess.PIPE,
+                                              stderr=subprocess.STDOUT, text=True))
+        outputs = [process.communicate()[0] for process in processes]
+    finally:  # an interrupt or a failed start: stop the jobs already running, never orphan them
+        for process in processes:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    for command, process, output in zip(commands, processes, outputs):
+        if process.returncode != 0:
+            raise CompilationError(f"{what} failed: {_summary(output, process.returncode)} "
+                                   "(the full output: armdyn -v, or the exception's .stderr)",
+                                   command, output)
+
+
+def _summary(output: str, status: int) -> str:
+    """The first error line of a compiler's output, on one line."""
+    lines = [line.strip() for line in output.splitlines() if line.strip()]
+    errors = [line for line in lines if "error" in line.lower()]
+    line = (errors or lines or [f"exit status {status}"])[0]
+    return line if len(line) <= 200 else line[:197] + "..."
 
 
 def load_extension(path: Path, module: str):
