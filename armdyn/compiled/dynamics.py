@@ -47,7 +47,15 @@ class Dynamics:
 
     Every method takes one state (arrays of shape (n,)) or a batch (shape (N, n));
     q in rad (revolute, continuous) or m (prismatic), dq in rad/s or m/s, ddq in
-    rad/s² or m/s², tau in N·m or N, all in ``joint_names`` order.
+    rad/s² or m/s², tau in N·m or N, all in ``joint_names`` order. Arguments broadcast
+    like NumPy: ``tau(Q, dq, 0)`` with Q of shape (N, n) uses the one dq for every state, and
+    a number stands for every joint. ``out=`` takes a preallocated float64 array of the
+    result's shape and returns it.
+
+    The fastest call is one state as 1-D float64 arrays without ``out`` (the kernel is called
+    directly); anything else is converted and checked first, which costs a few µs a call
+    (lists and tuples about five times the time of arrays for a 6-joint arm). Batches pay
+    that once for all their states.
 
     Attributes:
         chain: the chain the model was derived from.
@@ -76,31 +84,41 @@ class Dynamics:
     # -- checks ----------------------------------------------------------------------------
 
     def _state(self, value, name: str):
-        if np.iscomplexobj(value):
+        """``value`` as a float64 array of shape (n,) or (N, n) (a scalar: every joint)."""
+        array = np.asarray(value)
+        if array.dtype.kind == "c":
             raise InputError(f"{name} is complex; give real numbers (rad, m)")
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} is not an array of numbers ({exc})") from None
+        if array.dtype != np.float64:
+            try:
+                array = array.astype(float)
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"{name} is not an array of numbers ({exc})") from None
         n = self.dof
-        if array.ndim == 1 and array.shape[0] == n:
-            return np.ascontiguousarray(array), ()
-        if array.ndim == 2 and array.shape[1] == n:
-            return np.ascontiguousarray(array), (array.shape[0],)
+        if array.ndim == 0:
+            return np.full(n, float(array))
+        if array.ndim in (1, 2) and array.shape[-1] == n:
+            return array
         raise InputError(f"{name} has shape {array.shape}; expected ({n},) or (N, {n}) for the "
-                         f"joints {', '.join(self.joint_names)}")
+                         f"joints {', '.join(self.joint_names)} (or a number for all of them)")
 
-    def _states(self, **arrays):
-        checked, batch = [], None
-        for name, value in arrays.items():
-            array, shape = self._state(value, name)
-            if batch is not None and shape != batch:
-                first = next(iter(arrays))
-                raise InputError(f"{name} has batch shape {shape} but {first} has {batch}; "
-                                 "give them the same number of states")
-            batch = shape
-            checked.append(array)
-        return checked, batch
+    def _states(self, names, values):
+        """The inputs as C-contiguous float64 arrays broadcast to one batch shape, like NumPy
+        (a single state (n,) or a number goes with every state of a batch (N, n))."""
+        arrays = [self._state(value, name) for name, value in zip(names, values)]
+        if all(a.shape == arrays[0].shape for a in arrays):  # no broadcasting needed
+            return [np.ascontiguousarray(a) for a in arrays], arrays[0].shape[:-1]
+        batch = ()
+        for k, (name, array) in enumerate(zip(names, arrays)):
+            try:
+                batch = np.broadcast_shapes(batch, array.shape[:-1])
+            except ValueError:
+                raise InputError(f"{name} has batch shape {array.shape[:-1]} but "
+                                 f"{', '.join(names[:k])} {'has' if k == 1 else 'have'} "
+                                 f"{batch}; give them the same number of states, or one state "
+                                 "for all") from None
+        shape = batch + (self.dof,)
+        return [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape))
+                for a in arrays], batch
 
     def _fail_non_finite(self, names, arrays, state):
         for name, array in zip(names, arrays):
@@ -110,10 +128,22 @@ class Dynamics:
                 raise InputError(f"{name}{where} is not finite: {row.tolist()}")
         raise InputError(f"non-finite input at state {state}")
 
-    def _run(self, kernel: str, shape: tuple, names: tuple, *values):
+    @staticmethod
+    def _output(out, shape: tuple):
+        if out is None:
+            return np.empty(shape)
+        if (type(out) is not np.ndarray or out.dtype != np.float64 or out.shape != shape
+                or not out.flags.c_contiguous or not out.flags.writeable):
+            described = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+                         else type(out).__name__)
+            raise InputError(f"out is a {described}; give a writable C-contiguous float64 "
+                             f"array of shape {shape}")
+        return out
+
+    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None):
         """The checked path: any array-like input, with errors that say what is wrong."""
-        (checked, batch) = self._states(**dict(zip(names, values)))
-        out = np.empty(batch + shape)
+        checked, batch = self._states(names, values)
+        out = self._output(out, batch + shape)
         code = getattr(self._kernels, kernel)(*checked, out)
         if code is None:  # pragma: no cover - _states made the buffers right
             raise BackendError(f"internal error: kernel {kernel} refused checked buffers")
@@ -131,51 +161,52 @@ class Dynamics:
     # path is written out in each method on purpose: a shared helper taking *args costs about
     # 0.2 µs a call, a fifth of a single M.
 
-    def M(self, q):
+    def M(self, q, out=None):
         """Mass matrix, shape (n, n) or (N, n, n), kg·m² (revolute) / kg (prismatic)."""
-        if type(q) is np.ndarray and q.ndim == 1:
-            out = np.empty(self._square)
-            if self._kernels.M(q, out) == 0:
-                return out
-        return self._run("M", self._square, ("q",), q)
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if self._kernels.M(q, result) == 0:
+                return result
+        return self._run("M", self._square, ("q",), (q,), out)
 
-    def C(self, q, dq):
+    def C(self, q, dq, out=None):
         """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""
-        if type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1:
-            out = np.empty(self._square)
-            if self._kernels.C(q, dq, out) == 0:
-                return out
-        return self._run("C", self._square, ("q", "dq"), q, dq)
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1):
+            result = np.empty(self._square)
+            if self._kernels.C(q, dq, result) == 0:
+                return result
+        return self._run("C", self._square, ("q", "dq"), (q, dq), out)
 
-    def g(self, q):
+    def g(self, q, out=None):
         """Generalised gravity, shape (n,) or (N, n), N·m or N."""
-        if type(q) is np.ndarray and q.ndim == 1:
-            out = np.empty(self._single)
-            if self._kernels.g(q, out) == 0:
-                return out
-        return self._run("g", self._single, ("q",), q)
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._single)
+            if self._kernels.g(q, result) == 0:
+                return result
+        return self._run("g", self._single, ("q",), (q,), out)
 
-    def tau(self, q, dq, ddq):
+    def tau(self, q, dq, ddq, out=None):
         """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
-        if (type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1
-                and type(ddq) is np.ndarray and ddq.ndim == 1):
-            out = np.empty(self._single)
-            if self._kernels.tau(q, dq, ddq, out) == 0:
-                return out
-        return self._run("tau", self._single, ("q", "dq", "ddq"), q, dq, ddq)
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.tau(q, dq, ddq, result) == 0:
+                return result
+        return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out)
 
-    def ddq(self, q, dq, tau):
+    def ddq(self, q, dq, tau, out=None):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n).
 
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        if (type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray and dq.ndim == 1
-                and type(tau) is np.ndarray and tau.ndim == 1):
-            out = np.empty(self._single)
-            if self._kernels.ddq(q, dq, tau, out) == 0:
-                return out
-        return self._run("ddq", self._single, ("q", "dq", "tau"), q, dq, tau)
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.ddq(q, dq, tau, result) == 0:
+                return result
+        return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
 
     # -- for benchmarks ----------------------------------------------------------------------
 

@@ -40,7 +40,7 @@ def test_shapes_single_and_batch():
     (lambda d: d.M(np.zeros(5)), r"q has shape \(5,\); expected \(6,\) or \(N, 6\)"),
     (lambda d: d.M(np.zeros((2, 3, 6))), r"q has shape \(2, 3, 6\)"),
     (lambda d: d.C(np.zeros((2, 6)), np.zeros((3, 6))), r"dq has batch shape \(3,\)"),
-    (lambda d: d.tau(np.zeros(6), np.zeros(6), np.zeros((1, 6))), r"ddq has batch shape"),
+    (lambda d: d.tau(np.zeros((2, 6)), np.zeros(6), np.zeros((3, 6))), r"ddq has batch shape"),
     (lambda d: d.g([[0, 0, 0, 0, 0, "x"]]), r"q is not an array of numbers"),
     (lambda d: d.g([0, 0, np.nan, 0, 0, 0]), r"q is not finite"),
     (lambda d: d.M(np.zeros(6) + 1j), r"q is complex"),

@@ -1,0 +1,83 @@
+"""Inputs of Dynamics: NumPy broadcasting, out=, and the names benchmarks and reports use."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from armdyn.compiled import QUANTITIES, batch_threads
+from armdyn.errors import InputError
+from conftest import arm_of, random_states
+
+@pytest.fixture(scope="module")
+def ur5():
+    arm = arm_of("ur5")
+    return arm.dynamics(), random_states(arm, 5, seed=2)
+
+
+def test_a_single_state_broadcasts_over_a_batch(ur5):
+    """tau(Q, dq, ddq) with Q of (N, n) and dq, ddq of (n,): the one dq, ddq for every q."""
+    dynamics, (q, dq, ddq) = ur5
+    N = q.shape[0]
+    expected = dynamics.tau(q, np.tile(dq[0], (N, 1)), np.tile(ddq[0], (N, 1)))
+    np.testing.assert_array_equal(dynamics.tau(q, dq[0], ddq[0]), expected)
+    np.testing.assert_array_equal(dynamics.C(q[0], dq), dynamics.C(np.tile(q[0], (N, 1)), dq))
+    np.testing.assert_array_equal(dynamics.ddq(q[:1], dq, ddq),
+                                  dynamics.ddq(np.tile(q[0], (N, 1)), dq, ddq))
+
+
+def test_numbers_stand_for_every_joint(ur5):
+    """tau(Q, 0, 0) is the gravity torque of each state; M(0) is M at the zero pose."""
+    dynamics, (q, _, _) = ur5
+    np.testing.assert_allclose(dynamics.tau(q, 0, 0), dynamics.g(q), rtol=1e-14, atol=1e-14)
+    np.testing.assert_array_equal(dynamics.M(0), dynamics.M(np.zeros(6)))
+    np.testing.assert_array_equal(dynamics.g(0.5), dynamics.g(np.full(6, 0.5)))
+
+
+def test_out_receives_the_result(ur5):
+    """out= is written and returned, for one state and for a batch; a wrong one is refused."""
+    dynamics, (q, dq, ddq) = ur5
+    single, batch = np.empty(6), np.empty((q.shape[0], 6, 6))
+    assert dynamics.tau(q[0], dq[0], ddq[0], out=single) is single
+    np.testing.assert_array_equal(single, dynamics.tau(q[0], dq[0], ddq[0]))
+    assert dynamics.M(q, out=batch) is batch
+    np.testing.assert_array_equal(batch, dynamics.M(q))
+    with pytest.raises(InputError, match=r"out is a float64 array of shape \(6,\); .*\(\d+, 6\)"):
+        dynamics.g(q, out=np.empty(6))
+    with pytest.raises(InputError, match="out is a list"):
+        dynamics.g(q[0], out=[0.0] * 6)
+
+
+def test_lists_give_the_same_results(ur5):
+    """Lists take the checked path and give the same numbers as arrays."""
+    dynamics, (q, dq, ddq) = ur5
+    np.testing.assert_array_equal(dynamics.tau(q[0].tolist(), dq[0].tolist(), ddq[0].tolist()),
+                                  dynamics.tau(q[0], dq[0], ddq[0]))
+
+
+def test_quantities_table_matches_the_methods(ur5):
+    """QUANTITIES names every method with its arguments and its result's shape."""
+    dynamics, (q, dq, ddq) = ur5
+    inputs = {"q": q, "dq": dq, "ddq": ddq, "tau": ddq}
+    assert [quantity.name for quantity in QUANTITIES] == ["M", "C", "g", "tau", "ddq"]
+    for quantity in QUANTITIES:
+        result = getattr(dynamics, quantity.name)(*(inputs[i] for i in quantity.inputs))
+        assert result.shape == (q.shape[0], *quantity.shape(dynamics.dof)), quantity.name
+
+
+def test_unchecked_kernel_and_set_threads(ur5):
+    """unchecked(name) is the bare kernel (status 0, result in out); set_threads keeps
+    results identical."""
+    dynamics, (q, dq, ddq) = ur5
+    kernel, out = dynamics.unchecked("tau"), np.empty(6)
+    assert kernel(q[0], dq[0], ddq[0], out) == 0
+    np.testing.assert_array_equal(out, dynamics.tau(q[0], dq[0], ddq[0]))
+    with pytest.raises(InputError, match="valid: M, C, g, tau, ddq"):
+        dynamics.unchecked("Cdq")
+    big = np.tile(q, (200, 1))
+    dynamics.set_threads(2)
+    try:
+        two = dynamics.M(big)
+    finally:
+        dynamics.set_threads(batch_threads())
+    np.testing.assert_array_equal(two, dynamics.M(big))
