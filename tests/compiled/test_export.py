@@ -18,12 +18,18 @@ pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C com
 RTOL = 1e-9
 
 
-def _build(tmp_path, name, tip=None):
+# Strict C99, or C++11 (g++ compiles a .c file as C++), every warning an error, only libm.
+LANGUAGES = {"c99": lambda: [find_c_compiler(), "-std=c99"],
+             "c++11": lambda: [shutil.which("g++"), "-std=c++11"]}
+
+
+def _build(tmp_path, name, tip=None, language="c99"):
     argv = ["export", str(urdf_path(name)), "-o", str(tmp_path), "--name", "arm"]
     assert main(argv + (["--tip", tip] if tip else [])) == 0
     library = tmp_path / "libarm.so"
-    # Strict C99, every warning an error, nothing but libm.
-    subprocess.run([find_c_compiler(), "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
+    if LANGUAGES[language]()[0] is None:
+        pytest.skip(f"no {language} compiler")
+    subprocess.run([*LANGUAGES[language](), "-pedantic", "-Wall", "-Wextra", "-Werror",
                     "-O1", "-shared", "-fPIC", str(tmp_path / "arm.c"), "-o", str(library),
                     "-lm"], check=True, capture_output=True, text=True)
     return ctypes.CDLL(str(library))
@@ -37,11 +43,13 @@ def _call(function, n, *arrays, out_size):
     return out, code
 
 
+@pytest.mark.parametrize("language", sorted(LANGUAGES))
 @pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
                                        ("double_pendulum_continuous", None)])
-def test_exported_c_matches_pinocchio(tmp_path, name, tip):
-    """The exported functions give Pinocchio's M, C, g, τ and forward dynamics."""
-    library = _build(tmp_path, name, tip)
+def test_exported_c_matches_pinocchio(tmp_path, name, tip, language):
+    """The exported functions, compiled as C99 or as C++, give Pinocchio's M, C, g, τ and
+    forward dynamics."""
+    library = _build(tmp_path, name, tip, language)
     library.arm_ddq.restype = ctypes.c_int
     arm = arm_of(name)
     reference = PinocchioReference(arm)
@@ -81,3 +89,34 @@ def _compile_object(folder):
     subprocess.run([find_c_compiler(), "-std=c99", "-c", str(folder / "design_arm.c"), "-o",
                     str(target)], check=True)
     return target
+
+
+@pytest.mark.parametrize("name, tip", [("panda", "panda_hand"),
+                                       ("double_pendulum_continuous", None)])
+def test_header_carries_joint_names_limits_and_locked_joints(tmp_path, name, tip):
+    """The library exports the joint names and URDF limits in coordinate order (infinite
+    position limits for continuous joints); the header comment lists the locked joints."""
+    library = _build(tmp_path, name, tip)
+    chain = arm_of(name).chain
+    n = chain.dof
+    names = (ctypes.c_char_p * n).in_dll(library, "arm_joint_names")
+    assert [value.decode() for value in names] == chain.joint_names
+    for array, attribute, missing in [("arm_position_lower", "lower", -np.inf),
+                                      ("arm_position_upper", "upper", np.inf),
+                                      ("arm_velocity_limit", "velocity", np.inf),
+                                      ("arm_effort_limit", "effort", np.inf)]:
+        values = list((ctypes.c_double * n).in_dll(library, array))
+        expected = [missing if getattr(j, attribute) is None else getattr(j, attribute)
+                    for j in chain.joints]
+        assert values == expected, array
+    header = (tmp_path / "arm.h").read_text()
+    for locked in chain.locked_joints:
+        assert locked in header.split("Locked at 0")[1]
+
+
+def test_header_records_xacro_arguments(tmp_path):
+    """xacro arguments the URDF was made with are written into the header."""
+    from armdyn.compiled.export import export_c
+
+    header, _ = export_c(arm_of("planar_2r"), tmp_path, "arm", xacro_args={"payload": "2.5"})
+    assert "xacro arguments: payload:=2.5" in header.read_text()
