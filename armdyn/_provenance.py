@@ -50,7 +50,7 @@ def cpu_model() -> str:
 
 def machine_info() -> dict:
     """CPU model, core count, OS, interpreter, C compiler and flags, batch threads."""
-    from armdyn.compiled.build import C_FLAGS, batch_threads, find_c_compiler
+    from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 
     compiler = find_c_compiler()
     version = None
