@@ -224,7 +224,7 @@ def compile_dynamics(chain: Chain, backend: str | None = None,
         except CompilationError as exc:
             if backend is not None:
                 raise
-            problem = f"the C build failed ({exc})"
+            problem = str(exc)
         else:
             return Dynamics(chain, chosen, kernels, timings, from_cache, method)
     _warn_fallback(problem, _fallback(), stacklevel=3)

@@ -148,8 +148,7 @@ def _run_all(commands: list[list[str]], what: str) -> None:
                 process.wait()
     for command, process, output in zip(commands, processes, outputs):
         if process.returncode != 0:
-            raise CompilationError(f"{what} failed: {_summary(output, process.returncode)} "
-                                   "(the full output: armdyn -v, or the exception's .stderr)",
+            raise CompilationError(f"{what} failed: {_summary(output, process.returncode)}",
                                    command, output)
 
 

@@ -57,6 +57,10 @@ class Dynamics:
     (lists and tuples about five times the time of arrays for a 6-joint arm). Batches pay
     that once for all their states.
 
+    A Dynamics pickles and deep-copies as its chain, backend and method, and is loaded again
+    (from the cache, else by a new build) on the other side, so it can be sent to
+    ``multiprocessing`` workers started with ``spawn``.
+
     Attributes:
         chain: the chain the model was derived from.
         method: the derivation method, ``"fast"`` or ``"christoffel"``.

@@ -97,7 +97,7 @@ def test_failed_build_waits_for_its_other_compiler_jobs(fake_cc, monkeypatch):
 def test_failed_build_falls_back_with_a_warning(fake_cc, monkeypatch):
     """Without an explicit backend, a failed C build falls back to LLVM (or NumPy), warning."""
     monkeypatch.setenv("FAKECC_MODE", "fail-all")
-    with pytest.warns(FallbackWarning, match="C build failed"):
+    with pytest.warns(FallbackWarning, match="C compilation failed: .*boom: using the"):
         dynamics = compile_module.compile_dynamics(arm_of("planar_2r").chain)
     assert dynamics.backend in ("llvm", "numpy")
     np.testing.assert_allclose(dynamics.M([0.1, 0.2]), dynamics_of("planar_2r").M([0.1, 0.2]),
