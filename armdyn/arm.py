@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from armdyn.chain import Chain
+from armdyn.compiled.build import compile_dynamics
 from armdyn.urdf.build import chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
@@ -52,8 +53,6 @@ class Arm:
             method: ``"fast"`` or ``"christoffel"`` (see
                 :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
         """
-        from armdyn.compiled.build import compile_dynamics
-
         if (backend, method) not in self._dynamics:
             self._dynamics[backend, method] = compile_dynamics(self.chain, backend=backend,
                                                                method=method)

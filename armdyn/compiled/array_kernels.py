@@ -41,7 +41,7 @@ class KernelSet(Protocol):
 
 def have_llvm() -> bool:
     """Whether SymEngine was built with LLVM (needed by the ``"llvm"`` backend)."""
-    import symengine
+    import symengine  # deferred: about 65 ms to import, needed only to build
 
     return bool(getattr(symengine, "have_llvm", False))
 
@@ -117,6 +117,7 @@ class LLVMKernels(ArrayKernels):
     """
 
     def __init__(self, derivation):
+        # Deferred: SymEngine (imported by both) costs about 65 ms, needed only to build.
         import symengine as se
 
         from armdyn.compiled.c_source import outputs

@@ -305,7 +305,7 @@ def _build(derivation, folder: Path, key: str, backend: str, chain: Chain):
         artifact = build_extension(derivation, folder, _module_name(key), compiler_command())
         kernels = load_extension(artifact, _module_name(key))
     else:
-        from armdyn.compiled.c_source import python_source
+        from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(derivation))

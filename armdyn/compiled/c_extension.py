@@ -87,7 +87,7 @@ def batch_threads() -> int:
 def wrapper_source(derivation, module: str, paired: list[str]) -> str:
     """``wrapper.c`` for this model: its size, module name, kernel prototypes and the kernels
     that have a two-state vector version (``paired``)."""
-    from armdyn.compiled.c_source import KERNELS
+    from armdyn.compiled.c_source import KERNELS  # imports SymEngine (65 ms): builds only
 
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
@@ -113,7 +113,7 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    from armdyn.compiled.c_source import c_sources, outputs
+    from armdyn.compiled.c_source import c_sources, outputs  # SymEngine: 65 ms, builds only
 
     paired = list(outputs(derivation))
     scalar, vector = c_sources(derivation, vector=True)

@@ -145,6 +145,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
     Raises:
         UsageError: the folder cannot be made or the files written.
     """
+    # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
     from armdyn.compiled.c_source import c_source
     from armdyn.symbolic.equations import derive
 
