@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from armdyn.chain import Chain
+from armdyn.compiled.build import compile_dynamics
 from armdyn.urdf.build import chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
@@ -47,15 +48,13 @@ class Arm:
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
-            backend: ``"c"`` (compiled with the system C compiler), ``"numpy"``, or
-                ``None`` for the fastest available.
-            method: ``"fast"`` or ``"christoffel"`` (see :func:`armdyn.compile.compile_dynamics`;
-                both give the same M, C, g, τ).
+            backend: ``"c"`` (compiled with the system C compiler), ``"llvm"`` (SymEngine's
+                LLVM), ``"numpy"``, or ``None`` for the fastest available.
+            method: ``"fast"`` or ``"christoffel"`` (see
+                :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
         """
-        from armdyn.compiled.build import compile_dynamics
-
         if (backend, method) not in self._dynamics:
-            self._dynamics[backend, method] = compile_dynamics(self, backend=backend,
+            self._dynamics[backend, method] = compile_dynamics(self.chain, backend=backend,
                                                                method=method)
         return self._dynamics[backend, method]
 

@@ -1,0 +1,169 @@
+"""The generated C kernels as a CPython extension: compiler discovery, parallel build, loading.
+
+The kernels (scalar and two-state vector versions, :mod:`armdyn.compiled.c_source`) and the
+Python wrapper (``wrapper.c``, package data) are separate translation units compiled in
+parallel, then linked into one extension module. Batches are split over
+``ARMDYN_THREADS`` threads (default: the machine's cores).
+"""
+
+from __future__ import annotations
+
+import importlib.machinery
+import importlib.resources
+import importlib.util
+import os
+import shlex
+import shutil
+import subprocess
+import sysconfig
+from pathlib import Path
+
+from armdyn.errors import BackendError, CompilationError, InputError
+
+# gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
+# compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
+# several times slower. No -ffast-math: it would reorder sums and cost accuracy.
+C_FLAGS = ("-O1", "-fPIC", "-std=gnu11", "-fno-math-errno", "-pthread")
+
+
+def compiler_command() -> list[str] | None:
+    """The C compiler as a command line, or None when there is none.
+
+    ``CC`` split as a shell would (``ccache gcc``, ``gcc -m64``), else Python's configured
+    compiler, else ``cc``/``gcc``/``clang`` on PATH.
+
+    Raises:
+        BackendError: ``CC`` is set but names no program on PATH (it is never replaced by
+            another compiler).
+    """
+    cc = os.environ.get("CC", "")
+    if cc.strip():
+        try:
+            words = shlex.split(cc)
+        except ValueError as exc:
+            raise BackendError(f"CC={cc!r} cannot be split into words ({exc}); give a "
+                               "command such as 'gcc' or 'ccache gcc'") from None
+        program = shutil.which(words[0])
+        if program is None:
+            raise BackendError(f"CC={cc!r}: {words[0]!r} is not a program on PATH; set CC to "
+                               "an installed C compiler (gcc, clang) or unset it")
+        return [program, *words[1:]]
+    configured = (sysconfig.get_config_var("CC") or "").split(" ")[0]
+    for candidate in (configured, "cc", "gcc", "clang"):
+        if candidate and shutil.which(candidate):
+            return [shutil.which(candidate)]
+    return None
+
+
+def find_c_compiler() -> str | None:
+    """The C compiler's program (see :func:`compiler_command`), or None if there is none."""
+    try:
+        command = compiler_command()
+    except BackendError:
+        return None
+    return command[0] if command else None
+
+
+def link_flags() -> list[str]:
+    """The flags Python links its own extensions with (sysconfig's ``LDSHARED`` without its
+    compiler: ``-shared`` on Linux, ``-bundle -undefined dynamic_lookup`` on macOS)."""
+    words = shlex.split(sysconfig.get_config_var("LDSHARED") or "")[1:]
+    return [*(words or ["-shared"]), "-pthread"]
+
+
+def batch_threads() -> int:
+    """Threads for large batches: ``ARMDYN_THREADS``, default the machine's cores.
+
+    Raises:
+        InputError: ``ARMDYN_THREADS`` is not a whole number.
+    """
+    value = os.environ.get("ARMDYN_THREADS", "")
+    try:
+        return max(1, int(value)) if value.strip() else max(1, os.cpu_count() or 1)
+    except ValueError:
+        raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1") from None
+
+
+def wrapper_source(derivation, module: str, paired: list[str]) -> str:
+    """``wrapper.c`` for this model: its size, module name, kernel prototypes and the kernels
+    that have a two-state vector version (``paired``)."""
+    from armdyn.compiled.c_source import KERNELS  # imports SymEngine (65 ms): builds only
+
+    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
+    wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
+    wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
+    for name in ("M", "g", "C", "tau"):
+        wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
+    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    prototypes = [f"void armdyn_{name}{signature}" for name in (*KERNELS, "tau")]
+    prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
+    prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
+                      "double *out);")
+    return wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
+                           + "\n".join(prototypes) + "\n", 1)
+
+
+def build_extension(derivation, folder: Path, module: str, compiler: list[str]) -> Path:
+    """Compile the kernels into the extension ``module`` in ``folder``; returns its path.
+
+    Scalar kernels, two-state vector kernels and the wrapper are compiled in parallel, then
+    linked. A failure is reported once every compiler job has ended.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
+    from armdyn.compiled.c_source import c_sources, outputs  # SymEngine: 65 ms, builds only
+
+    paired = list(outputs(derivation))
+    scalar, vector = c_sources(derivation, vector=True)
+    units = {"kernels.c": scalar, "wrapper.c": wrapper_source(derivation, module, paired),
+             "kernels_x2.c": vector}
+    include = sysconfig.get_paths()["include"]
+    commands = []
+    for name, text in units.items():
+        source = folder / name
+        source.write_text(text)
+        commands.append([*compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
+                         str(source.with_suffix(".o"))])
+    _run_all(commands, "C compilation")
+    target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
+    _run_all([[*compiler, *link_flags(), *(str((folder / n).with_suffix(".o")) for n in units),
+               "-o", str(target), "-lm"]], "linking")
+    return target
+
+
+def _run_all(commands: list[list[str]], what: str) -> None:
+    """Run the commands in parallel and wait for all of them; raise for the first failure."""
+    processes = []
+    try:
+        for command in commands:
+            processes.append(subprocess.Popen(command, stdout=subprocess.PIPE,
+                                              stderr=subprocess.STDOUT, text=True))
+        outputs = [process.communicate()[0] for process in processes]
+    finally:  # an interrupt or a failed start: stop the jobs already running, never orphan them
+        for process in processes:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    for command, process, output in zip(commands, processes, outputs):
+        if process.returncode != 0:
+            raise CompilationError(f"{what} failed: {_summary(output, process.returncode)}",
+                                   command, output)
+
+
+def _summary(output: str, status: int) -> str:
+    """The first error line of a compiler's output, on one line."""
+    lines = [line.strip() for line in output.splitlines() if line.strip()]
+    errors = [line for line in lines if "error" in line.lower()]
+    line = (errors or lines or [f"exit status {status}"])[0]
+    return line if len(line) <= 200 else line[:197] + "..."
+
+
+def load_extension(path: Path, module: str):
+    """Import the built extension at ``path`` and set its batch threads."""
+    spec = importlib.util.spec_from_file_location(module, path)
+    extension = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(extension)
+    extension.set_threads(batch_threads())
+    return extension

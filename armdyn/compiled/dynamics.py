@@ -1,0 +1,248 @@
+"""The runtime object users hold: compiled M, C, g, τ and forward dynamics with input checks."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from armdyn.chain import Chain
+from armdyn.compiled.array_kernels import KernelSet
+from armdyn.errors import BackendError, InputError, SingularMassMatrixError
+
+
+class Quantity(NamedTuple):
+    """One function of a :class:`Dynamics`.
+
+    Attributes:
+        name: the method's name (``"M"``, ``"C"``, ``"g"``, ``"tau"``, ``"ddq"``).
+        inputs: the names of its arguments, in order.
+        matrix: True for an (n, n) result, False for an (n,) one.
+        meaning: what it computes, with units.
+    """
+
+    name: str
+    inputs: tuple[str, ...]
+    matrix: bool
+    meaning: str
+
+    def shape(self, dof: int) -> tuple[int, ...]:
+        """The result's shape for one state."""
+        return (dof, dof) if self.matrix else (dof,)
+
+
+# Every quantity a Dynamics computes: validation, snapshots and benchmarks read this table.
+QUANTITIES = (
+    Quantity("M", ("q",), True, "mass matrix M(q), kg·m² (revolute) / kg (prismatic)"),
+    Quantity("C", ("q", "dq"), True, "Christoffel Coriolis matrix C(q, dq); C·dq is the bias"),
+    Quantity("g", ("q",), False, "generalised gravity g(q), N·m or N"),
+    Quantity("tau", ("q", "dq", "ddq"), False, "inverse dynamics τ = M ddq + C dq + g"),
+    Quantity("ddq", ("q", "dq", "tau"), False, "forward dynamics ddq = M⁻¹ (τ − C dq − g)"),
+)
+_BY_NAME = {quantity.name: quantity for quantity in QUANTITIES}
+
+
+class Dynamics:
+    """Compiled M(q), C(q, dq), g(q), τ(q, dq, ddq) and forward dynamics of one arm.
+
+    Every method takes one state (arrays of shape (n,)) or a batch (shape (N, n));
+    q in rad (revolute, continuous) or m (prismatic), dq in rad/s or m/s, ddq in
+    rad/s² or m/s², tau in N·m or N, all in ``joint_names`` order. Arguments broadcast
+    like NumPy: ``tau(Q, dq, 0)`` with Q of shape (N, n) uses the one dq for every state, and
+    a number stands for every joint. ``out=`` takes a preallocated float64 array of the
+    result's shape and returns it.
+
+    The fastest call is one state as 1-D float64 arrays without ``out`` (the kernel is called
+    directly); anything else is converted and checked first, which costs a few µs a call
+    (lists and tuples about five times the time of arrays for a 6-joint arm). Batches pay
+    that once for all their states.
+
+    A Dynamics pickles and deep-copies as its chain, backend and method, and is loaded again
+    (from the cache, else by a new build) on the other side, so it can be sent to
+    ``multiprocessing`` workers started with ``spawn``.
+
+    Attributes:
+        chain: the chain the model was derived from.
+        method: the derivation method, ``"fast"`` or ``"christoffel"``.
+        joint_names: coordinate order.
+        dof: n.
+        backend: ``"c"``, ``"llvm"`` or ``"numpy"``.
+        timings: seconds spent deriving, generating and compiling (0 when cached).
+        from_cache: whether the compiled model came from the disk cache.
+    """
+
+    def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
+                 from_cache: bool, method: str = "fast"):
+        self.chain = chain
+        self.method = method
+        self.joint_names = chain.joint_names
+        self.dof = chain.dof
+        self.backend = backend
+        self.timings = timings
+        self.from_cache = from_cache
+        self._kernels = kernels
+        self._symbolic = None
+        self._single = (self.dof,)
+        self._square = (self.dof, self.dof)
+
+    # -- checks ----------------------------------------------------------------------------
+
+    def _state(self, value, name: str):
+        """``value`` as a float64 array of shape (n,) or (N, n) (a scalar: every joint)."""
+        array = np.asarray(value)
+        if array.dtype.kind == "c":
+            raise InputError(f"{name} is complex; give real numbers (rad, m)")
+        if array.dtype != np.float64:
+            try:
+                array = array.astype(float)
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"{name} is not an array of numbers ({exc})") from None
+        n = self.dof
+        if array.ndim == 0:
+            return np.full(n, float(array))
+        if array.ndim in (1, 2) and array.shape[-1] == n:
+            return array
+        raise InputError(f"{name} has shape {array.shape}; expected ({n},) or (N, {n}) for the "
+                         f"joints {', '.join(self.joint_names)} (or a number for all of them)")
+
+    def _states(self, names, values):
+        """The inputs as C-contiguous float64 arrays broadcast to one batch shape, like NumPy
+        (a single state (n,) or a number goes with every state of a batch (N, n))."""
+        arrays = [self._state(value, name) for name, value in zip(names, values)]
+        if all(a.shape == arrays[0].shape for a in arrays):  # no broadcasting needed
+            return [np.ascontiguousarray(a) for a in arrays], arrays[0].shape[:-1]
+        batch = ()
+        for k, (name, array) in enumerate(zip(names, arrays)):
+            try:
+                batch = np.broadcast_shapes(batch, array.shape[:-1])
+            except ValueError:
+                raise InputError(f"{name} has batch shape {array.shape[:-1]} but "
+                                 f"{', '.join(names[:k])} {'has' if k == 1 else 'have'} "
+                                 f"{batch}; give them the same number of states, or one state "
+                                 "for all") from None
+        shape = batch + (self.dof,)
+        return [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape))
+                for a in arrays], batch
+
+    def _fail_non_finite(self, names, arrays, state):
+        for name, array in zip(names, arrays):
+            row = array.reshape(-1, self.dof)[state]
+            if not np.all(np.isfinite(row)):
+                where = f" (state {state})" if array.ndim == 2 else ""
+                raise InputError(f"{name}{where} is not finite: {row.tolist()}")
+        raise InputError(f"non-finite input at state {state}")
+
+    @staticmethod
+    def _output(out, shape: tuple):
+        if out is None:
+            return np.empty(shape)
+        if (type(out) is not np.ndarray or out.dtype != np.float64 or out.shape != shape
+                or not out.flags.c_contiguous or not out.flags.writeable):
+            described = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+                         else type(out).__name__)
+            raise InputError(f"out is a {described}; give a writable C-contiguous float64 "
+                             f"array of shape {shape}")
+        return out
+
+    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None):
+        """The checked path: any array-like input, with errors that say what is wrong."""
+        checked, batch = self._states(names, values)
+        out = self._output(out, batch + shape)
+        code = getattr(self._kernels, kernel)(*checked, out)
+        if code is None:  # pragma: no cover - _states made the buffers right
+            raise BackendError(f"internal error: kernel {kernel} refused checked buffers")
+        if code > 0:
+            self._fail_non_finite(list(names), checked, code - 1)
+        if code < 0:
+            raise SingularMassMatrixError(f"M(q) is not positive definite at state {-code - 1}: "
+                                          "forward dynamics undefined (is a body massless?)")
+        return out
+
+    # -- the dynamics ----------------------------------------------------------------------
+    # Each method first tries the kernel directly on a 1-D float64 array (the kernel checks
+    # sizes and dtype itself and answers 0 only when all is right), so that a single call
+    # costs little more than the arithmetic; anything else takes the checked path. The fast
+    # path is written out in each method on purpose: a shared helper taking *args costs about
+    # 0.2 µs a call, a fifth of a single M.
+
+    def M(self, q, out=None):
+        """Mass matrix, shape (n, n) or (N, n, n), kg·m² (revolute) / kg (prismatic)."""
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if self._kernels.M(q, result) == 0:
+                return result
+        return self._run("M", self._square, ("q",), (q,), out)
+
+    def C(self, q, dq, out=None):
+        """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1):
+            result = np.empty(self._square)
+            if self._kernels.C(q, dq, result) == 0:
+                return result
+        return self._run("C", self._square, ("q", "dq"), (q, dq), out)
+
+    def g(self, q, out=None):
+        """Generalised gravity, shape (n,) or (N, n), N·m or N."""
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._single)
+            if self._kernels.g(q, result) == 0:
+                return result
+        return self._run("g", self._single, ("q",), (q,), out)
+
+    def tau(self, q, dq, ddq, out=None):
+        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.tau(q, dq, ddq, result) == 0:
+                return result
+        return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out)
+
+    def ddq(self, q, dq, tau, out=None):
+        """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n).
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.ddq(q, dq, tau, result) == 0:
+                return result
+        return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
+
+    # -- for benchmarks ----------------------------------------------------------------------
+
+    def unchecked(self, name: str):
+        """The bare kernel of a quantity, without checks: ``kernel(*inputs, out) -> status``.
+
+        For timing the arithmetic alone. Inputs and ``out`` must be float64 and C-contiguous
+        (``out`` preallocated with the result's shape); the status code is that of
+        :class:`~armdyn.compiled.array_kernels.KernelSet` (0 when done).
+
+        Raises:
+            InputError: ``name`` is not one of :data:`QUANTITIES`.
+        """
+        if name not in _BY_NAME:
+            raise InputError(f"unknown quantity {name!r}; valid: {', '.join(_BY_NAME)}")
+        return getattr(self._kernels, name)
+
+    def set_threads(self, count: int) -> None:
+        """Threads a large batch is split over (default ``ARMDYN_THREADS`` or the cores)."""
+        self._kernels.set_threads(int(count))
+
+    @property
+    def symbolic(self):
+        """The model as SymPy matrices (:class:`armdyn.symbolic.sympy_view.SymbolicModel`)."""
+        if self._symbolic is None:
+            # Deferred: SymPy takes about 0.5 s to import, and only this view needs it.
+            from armdyn.symbolic.equations import derive
+            from armdyn.symbolic.sympy_view import SymbolicModel
+
+            self._symbolic = SymbolicModel(derive(self.chain, "christoffel"))
+        return self._symbolic
+
+    def __repr__(self) -> str:
+        return (f"Dynamics({self.chain.robot_name!r}, {self.dof} dof, backend={self.backend!r}, "
+                f"method={self.method!r})")
