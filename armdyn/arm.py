@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from armdyn.chain import Chain
-from armdyn.urdf.build import chain_from_string, read_urdf_bytes
+from armdyn.urdf import chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 1

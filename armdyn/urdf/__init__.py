@@ -1,0 +1,14 @@
+"""URDF bytes → :class:`~armdyn.chain.Chain`: the only package that touches XML, yourdfpy, xacro.
+
+Modules, in pipeline order: :mod:`~armdyn.urdf.read` (a file's bytes, ``.xacro`` expanded by
+:mod:`~armdyn.urdf.xacro`), :mod:`~armdyn.urdf._xml` (pass 1: safe parse, strict numbers),
+:mod:`~armdyn.urdf.checks` (pass 2: the raw XML), :mod:`~armdyn.urdf.build` (pass 3: tree,
+base and tip, folding), and :mod:`~armdyn.urdf.example_robots` (example-robot-data's URDFs).
+"""
+
+from armdyn.urdf.build import chain_from_string
+from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
+from armdyn.urdf.read import read_urdf_bytes
+from armdyn.urdf.xacro import expand_xacro
+
+__all__ = ["DEFAULT_TIPS", "chain_from_string", "expand_xacro", "read_urdf_bytes", "robot_urdf"]

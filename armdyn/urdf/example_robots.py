@@ -26,11 +26,6 @@ def _loaders():
     return example_robot_data, robots_loader
 
 
-def robot_names() -> list[str]:
-    example_robot_data, _ = _loaders()
-    return sorted(example_robot_data.ROBOTS)
-
-
 def robot_urdf(name: str) -> Path:
     """The URDF file of an example-robot-data robot, by its loader name (e.g. ``"ur5"``)."""
     example_robot_data, robots_loader = _loaders()

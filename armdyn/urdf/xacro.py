@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import io
 import os
-import re
 import threading
 import warnings
 import xml.parsers.expat
@@ -28,10 +27,10 @@ from pathlib import Path
 from armdyn.errors import (
     ArmdynWarning,
     MissingDependencyError,
-    URDFSecurityError,
     URDFStructureError,
     XacroError,
 )
+from armdyn.urdf._xml import refuse_doctype
 
 __all__ = ["XacroError", "expand_xacro"]
 
@@ -91,12 +90,8 @@ def expand_xacro(path: str | os.PathLike, args: dict | None = None) -> bytes:
     except OSError as exc:
         raise URDFStructureError(path, "file", None, f"cannot be read ({exc.strerror})",
                                  "give the path of a readable .xacro file") from exc
-    # The same refusal as for a URDF (armdyn.urdf), before xacro's parser can expand anything.
-    if re.search(rb"<!\s*(DOCTYPE|ENTITY)", data, flags=re.IGNORECASE):
-        raise URDFSecurityError(
-            source, "DOCTYPE", None,
-            "a DTD or entity declaration is present and is refused (it could read other "
-            "files or expand without bound)", "remove the <!DOCTYPE ...> block; xacro needs none")
+    # The same refusal as for a URDF, before xacro's parser can expand anything.
+    refuse_doctype(data, source, "xacro")
     xacro = _xacro()
     mappings = _RecordingArgs(args)
     with _LOCK:

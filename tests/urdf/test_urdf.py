@@ -32,8 +32,7 @@ from armdyn.errors import (
     URDFSyntaxError,
     URDFValueError,
 )
-from armdyn.urdf.example_robots import robot_urdf
-from armdyn.urdf.build import chain_from_string
+from armdyn.urdf import chain_from_string, robot_urdf
 
 # The source name given to chain_from_string; errors must report it as their .path.
 SOURCE = "inline_test_arm.urdf"

@@ -10,14 +10,14 @@ import sys
 import warnings
 
 import pytest
+from conftest import REPO, URDF_DIR
 
 import armdyn
 from armdyn import cli
 from armdyn.compiled.build import chain_fingerprint
 from armdyn.errors import ArmdynWarning, MissingDependencyError, URDFError, URDFSecurityError
-from armdyn.urdf.build import chain_from_string
+from armdyn.urdf import chain_from_string
 from armdyn.urdf.xacro import XacroError, expand_xacro
-from conftest import REPO, URDF_DIR
 
 pytest.importorskip("xacro")
 

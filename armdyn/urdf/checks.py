@@ -1,0 +1,175 @@
+"""Pass 2 of the URDF import: every element and number armdyn uses, checked on the raw XML.
+
+Nothing is filled in by a library default (yourdfpy would invent ``ixx = 1`` for a missing
+attribute), and every message can name the element.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armdyn.chain import ACTUATED_TYPES
+from armdyn.errors import (
+    UnsupportedJointError,
+    URDFAxisError,
+    URDFInertiaError,
+    URDFStructureError,
+    URDFValueError,
+)
+from armdyn.urdf._xml import floats
+
+__all__ = ["INERTIA_ATOL", "INERTIA_KEYS", "INERTIA_RTOL", "KNOWN_JOINT_TYPES",
+           "UNSUPPORTED_JOINT_TYPES", "check_raw"]
+
+KNOWN_JOINT_TYPES = ACTUATED_TYPES + ("fixed",)
+UNSUPPORTED_JOINT_TYPES = ("floating", "planar")
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+# Inertia checks compare eigenvalues with round-off in mind: URDFs print 6-9
+# digits, so a tensor valid to that precision must pass. Relative to the trace.
+INERTIA_RTOL = 1e-6
+# ... plus an absolute floor, kg·m², for tensors of round-off alone (icub's head: ixz = 2.4e-35
+# and every other entry 0).
+INERTIA_ATOL = 1e-12
+
+_HOW_TO_NAME = {"link": "write <link name=\"...\">",
+                "joint": "write <joint name=\"...\" type=\"...\">"}
+
+
+def check_raw(root, source: str) -> dict:
+    """Every element and number armdyn uses is present, finite and in range.
+
+    Returns the links whose mass properties no rigid body can have (negative mass, an
+    inertia that is not positive semi-definite or breaks the triangle inequality), as
+    {link: error}: an error once the chain shows the link moves with it, else a warning.
+
+    Raises:
+        URDFError: (a subclass of it) for the first element that is wrong.
+    """
+    mass_problems = {}
+    link_names = _unique_names(root, "link", source)
+    for link in root.findall("link"):
+        problem = _check_link(link, source)
+        if problem is not None:
+            mass_problems[link.get("name")] = problem
+    _unique_names(root, "joint", source)
+    for joint in root.findall("joint"):
+        _check_joint(joint, source, link_names)
+    return mass_problems
+
+
+def _unique_names(root, tag: str, source: str) -> set:
+    """The names of the ``<tag>`` elements, each present and given once."""
+    names = set()
+    for node in root.findall(tag):
+        name = node.get("name")
+        if not name:
+            raise URDFStructureError(source, tag, None, "has no name attribute", _HOW_TO_NAME[tag])
+        if name in names:
+            raise URDFStructureError(source, tag, name, "is defined twice",
+                                     f"give every {tag} a unique name")
+        names.add(name)
+    return names
+
+
+def _check_origin(source, element, name, parent):
+    origin = parent.find("origin")
+    if origin is not None:
+        floats(source, element, name, origin, "xyz", 3)
+        floats(source, element, name, origin, "rpy", 3)
+
+
+def _check_link(link, source: str):
+    """The link's inertial numbers; returns its mass problem (an error, not raised) or None."""
+    name = link.get("name")
+    inertial = link.find("inertial")
+    if inertial is None:
+        return None
+    _check_origin(source, "link", name, inertial)
+    mass_node = inertial.find("mass")
+    if mass_node is None:
+        raise URDFValueError(source, "link", name, "<inertial> has no <mass>",
+                             "give <mass value=\"...\"/> (kg), or drop <inertial> for a "
+                             "massless link")
+    (mass,) = floats(source, "link", name, mass_node, "value", 1, required=True)
+    problem = None
+    if mass < 0:
+        problem = URDFInertiaError(source, "link", name, f"mass {mass} is negative",
+                                   "a mass is >= 0 kg")
+    inertia_node = inertial.find("inertia")
+    if inertia_node is None:
+        raise URDFValueError(source, "link", name, "<inertial> has no <inertia>",
+                             "give <inertia ixx ixy ixz iyy iyz izz/> (kg m^2)")
+    values = {key: floats(source, "link", name, inertia_node, key, 1, required=True)[0]
+              for key in INERTIA_KEYS}
+    try:
+        _check_inertia_tensor(source, name, values)
+    except URDFInertiaError as inertia_problem:
+        problem = problem or inertia_problem
+    return problem
+
+
+def _check_joint(joint, source: str, link_names: set) -> None:
+    """The joint's type, links, origin, axis, limits and mimic numbers."""
+    name = joint.get("name")
+    kind = joint.get("type")
+    if kind in UNSUPPORTED_JOINT_TYPES:
+        raise UnsupportedJointError(
+            source, "joint", name, f"type '{kind}' is not supported",
+            "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed")
+    if kind not in KNOWN_JOINT_TYPES:
+        raise URDFValueError(source, "joint", name, f"unknown type '{kind}'",
+                             "valid types: " + ", ".join(KNOWN_JOINT_TYPES))
+    for end in ("parent", "child"):
+        node = joint.find(end)
+        if node is None or not node.get("link"):
+            raise URDFStructureError(source, "joint", name, f"has no <{end} link=...>",
+                                     f"name the {end} link")
+        if node.get("link") not in link_names:
+            raise URDFStructureError(source, "joint", name,
+                                     f"{end} link '{node.get('link')}' is not defined",
+                                     "add that <link> or fix the name")
+    _check_origin(source, "joint", name, joint)
+    axis_node = joint.find("axis")
+    if axis_node is not None and kind != "fixed":
+        axis = floats(source, "joint", name, axis_node, "xyz", 3, required=True)
+        if np.linalg.norm(axis) == 0.0:
+            raise URDFAxisError(source, "joint", name, f"axis xyz=\"{axis_node.get('xyz')}\""
+                                " has zero length", "give a non-zero axis, e.g. \"0 0 1\"")
+    limit = joint.find("limit")
+    if limit is not None:
+        bounds = [(floats(source, "joint", name, limit, key, 1) or [None])[0]
+                  for key in ("lower", "upper", "effort", "velocity")]
+        lower, upper = bounds[0], bounds[1]
+        if lower is not None and upper is not None and lower > upper:
+            raise URDFValueError(source, "joint", name,
+                                 f"<limit lower=\"{lower}\" upper=\"{upper}\">: lower > upper",
+                                 "lower <= upper")
+    mimic = joint.find("mimic")
+    if mimic is not None:
+        floats(source, "joint", name, mimic, "multiplier", 1)
+        floats(source, "joint", name, mimic, "offset", 1)
+
+
+def _check_inertia_tensor(source, link, values):
+    """Positive semi-definite, and principal moments obey the triangle inequality."""
+    tensor = np.array([
+        [values["ixx"], values["ixy"], values["ixz"]],
+        [values["ixy"], values["iyy"], values["iyz"]],
+        [values["ixz"], values["iyz"], values["izz"]],
+    ])
+    text = " ".join(f"{key}={values[key]:g}" for key in INERTIA_KEYS)
+    scale = max(np.trace(np.abs(tensor)), np.finfo(float).tiny)
+    moments = np.sort(np.linalg.eigvalsh(tensor))
+    floor = INERTIA_RTOL * scale + INERTIA_ATOL
+    if moments[0] < -floor:
+        raise URDFInertiaError(
+            source, "link", link,
+            f"inertia ({text}) is not positive semi-definite (principal moment {moments[0]:.3g})",
+            "a rigid body's principal moments are >= 0")
+    if moments[0] + moments[1] < moments[2] - floor:
+        raise URDFInertiaError(
+            source, "link", link,
+            f"inertia ({text}) breaks the triangle inequality: principal moments "
+            f"{moments[0]:.4g} + {moments[1]:.4g} < {moments[2]:.4g}",
+            "each principal moment is at most the sum of the other two")

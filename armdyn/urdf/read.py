@@ -1,0 +1,25 @@
+"""The bytes of a URDF: read from its file, ``.xacro`` files expanded first."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from armdyn.errors import URDFStructureError
+from armdyn.urdf.xacro import expand_xacro
+
+__all__ = ["read_urdf_bytes"]
+
+
+def read_urdf_bytes(path: str | os.PathLike, xacro_args: dict | None = None) -> bytes:
+    """Read a URDF file, with an :class:`URDFError` (not OSError) when it cannot be read.
+
+    A ``.xacro`` file is expanded first (:func:`armdyn.urdf.expand_xacro`), with ``xacro_args``.
+    """
+    if str(path).endswith(".xacro"):
+        return expand_xacro(path, xacro_args or {})
+    try:
+        return Path(path).read_bytes()
+    except OSError as exc:
+        raise URDFStructureError(path, "file", None, f"cannot be read ({exc.strerror})",
+                                 "give the path of a readable URDF file") from exc
