@@ -5,12 +5,15 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import IO
 
 from armdyn.chain import Chain
+from armdyn.errors import InputError, URDFError, one_line
 from armdyn.urdf import chain_from_string, read_urdf_bytes
+from armdyn.urdf.xacro import blame_argument
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 1
+CHAIN_FORMAT = 2
 
 
 class Arm:
@@ -64,18 +67,61 @@ class Arm:
                 f"tip={self.chain.tip!r})")
 
 
-def load_urdf(path: str | os.PathLike, base: str | None = None, tip: str | None = None,
+def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict | None = None) -> Arm:
     """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
 
     Args:
+        path: the URDF or ``.xacro`` file, or an open file object (text or binary) of a URDF.
+            URDF text itself goes to :func:`load_urdf_string`.
+        base: link whose frame is fixed; default the URDF's root link.
+        tip: last link of the chain; default the end of the only actuated path.
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
+        armdyn.errors.InputError: ``path`` is URDF text, not a path.
     """
+    if hasattr(path, "read"):
+        return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
+                                                                           "<file>")))
+    _refuse_text(path)
     data = read_urdf_bytes(path, xacro_args)
-    return Arm(_chain(data, base, tip, str(Path(path))), data)
+    source = str(Path(path))
+    try:
+        return Arm(_chain(data, base, tip, source), data)
+    except URDFError as exc:
+        blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
+        if blamed is None:
+            raise
+        raise blamed from exc
+
+
+def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
+                     source: str = "<string>") -> Arm:
+    """Load the arm of a URDF given as text or bytes (not a path), from ``base`` to ``tip``.
+
+    Args:
+        text: the URDF document.
+        base: link whose frame is fixed; default the URDF's root link.
+        tip: last link of the chain; default the end of the only actuated path.
+        source: names the URDF in messages and reports (a file name, say).
+
+    Raises:
+        armdyn.errors.URDFError: for any URDF that would not give a correct model.
+    """
+    data = text.encode() if isinstance(text, str) else bytes(text)
+    return Arm(_chain(data, base, tip, source), data)
+
+
+def _refuse_text(path) -> None:
+    """An :class:`InputError` for URDF text (or bytes) given where a path is expected."""
+    text = path.decode(errors="replace") if isinstance(path, (bytes, bytearray)) else path
+    if isinstance(path, (bytes, bytearray)) or (isinstance(text, str)
+                                                 and text.lstrip().startswith("<")):
+        start = one_line(" ".join(text.split())[:40])
+        raise InputError(f"load_urdf: got URDF text ('{start}...'), not a path; pass text or "
+                         "bytes to armdyn.load_urdf_string(text)")
 
 
 def _chain(data: bytes, base, tip, source: str) -> Chain:
@@ -91,8 +137,8 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     from importlib.metadata import PackageNotFoundError, version
 
     from armdyn import __version__
-    from armdyn.chain import chain_from_dict, chain_to_dict
     from armdyn._files import atomic_write, cache_dir
+    from armdyn.chain import chain_from_dict, chain_to_dict
     from armdyn.errors import ArmdynWarning
 
     root = cache_dir()

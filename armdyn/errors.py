@@ -11,6 +11,19 @@ message has the form::
 
 from __future__ import annotations
 
+import re
+
+# Characters that would break a one-line message: C0/C1 controls (newline, NUL, escape, ...)
+# and the Unicode line and paragraph separators.
+_LINE_BREAKING = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def one_line(text) -> str:
+    """``str(text)`` with every control character escaped (a newline as ``\\n``, NUL as
+    ``\\x00``), so that a quoted name can never start a second line of a message."""
+    return _LINE_BREAKING.sub(lambda match: match.group().encode("unicode_escape").decode(),
+                              str(text))
+
 
 class ArmdynError(Exception):
     """Root of every exception raised by armdyn."""
@@ -49,7 +62,7 @@ class URDFError(ArmdynError):
         message = f"{self.path}: {where}: {problem}"
         if valid:
             message += f"; {valid}"
-        super().__init__(message)
+        super().__init__(one_line(message))
 
 
 class URDFSyntaxError(URDFError):
@@ -80,10 +93,6 @@ class URDFStructureError(URDFError):
     """Missing parent/child links, duplicate names, cycles, several roots."""
 
 
-class ChainSelectionError(URDFError):
-    """Unknown base/tip link names, or a tip that is not below the base."""
-
-
 class XacroError(URDFError):
     """A ``.xacro`` file that xacro cannot expand (a missing argument, ``$(find PKG)``, ...).
 
@@ -98,6 +107,15 @@ class XacroError(URDFError):
 
 class InputError(ArmdynError, ValueError):
     """Input of the wrong shape or value: arrays, options, tolerances, names."""
+
+
+class ChainSelectionError(URDFError, InputError):
+    """Unknown base/tip link names, a tip that is not below the base, or no single default tip.
+
+    A choice of the caller's (``base=``/``tip=``, ``--base``/``--tip``) that does not fit the
+    file: an :class:`InputError` (a usage error, exit code 2) as well as a :class:`URDFError`
+    (it carries the same attributes).
+    """
 
 
 class UsageError(InputError):

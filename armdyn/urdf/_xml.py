@@ -18,6 +18,7 @@ __all__ = ["DECIMAL", "floats", "parse_xml", "refuse_doctype"]
 
 # A plain ASCII decimal number, as URDF parsers read it.
 DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+_FINITE = "give finite decimal numbers like 0.25 or -1e-3"
 
 
 def _doctype_error(source: str, what: str) -> URDFSecurityError:
@@ -65,7 +66,8 @@ def parse_xml(data: bytes, source: str):
         tree = etree.parse(io.BytesIO(data), parser)
     except etree.XMLSyntaxError as exc:
         line = f" at line {exc.lineno}" if exc.lineno else ""
-        raise URDFSyntaxError(source, "XML", None, f"malformed{line}: {exc.msg}",
+        message = " ".join(str(exc.msg).split())  # libxml2 ends some messages with a newline
+        raise URDFSyntaxError(source, "XML", None, f"malformed{line}: {message}",
                               "fix the XML so that it parses (armdyn never guesses)") from exc
     if tree.docinfo.internalDTD is not None or tree.docinfo.doctype:
         raise _doctype_error(source, "URDF")
@@ -121,7 +123,10 @@ def floats(source, element, name, node, attribute, count, default=None, required
             except ValueError:
                 finite = True
             problem = f"'{part}' is not a number" if finite else f"{part} is not finite"
-            raise URDFValueError(source, element, name, f"{what}: {problem}",
-                                 "give finite decimal numbers like 0.25 or -1e-3")
-        values.append(float(part))
+            raise URDFValueError(source, element, name, f"{what}: {problem}", _FINITE)
+        value = float(part)
+        if not math.isfinite(value):  # a decimal beyond double range: urdfdom refuses it too
+            raise URDFValueError(source, element, name, f"{what}: {part} is not finite in double "
+                                 "precision (its magnitude is above 1.8e308)", _FINITE)
+        values.append(value)
     return values

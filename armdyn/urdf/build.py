@@ -26,14 +26,23 @@ from armdyn.errors import (
     UnsupportedJointError,
     URDFAxisError,
     URDFStructureError,
+    URDFValueError,
+    URDFWarning,
+    one_line,
 )
 from armdyn.urdf._xml import parse_xml
-from armdyn.urdf.checks import check_raw
+from armdyn.urdf.checks import UNSUPPORTED_JOINT_TYPES, check_raw, unsupported_joint
 
 __all__ = ["AXIS_UNIT_TOL", "chain_from_string"]
 
 # An axis further than this from unit length is normalised with a warning.
 AXIS_UNIT_TOL = 1e-6
+# Joints off the chain that are locked at 0 (their motion there is the identity).
+LOCKABLE_TYPES = ACTUATED_TYPES + UNSUPPORTED_JOINT_TYPES
+# A gripper's fingers: at most this many actuated joints on each path below the hand.
+_FINGER_JOINTS = 3
+_SUMS = ("give masses, lengths and inertias whose sums and products stay within double "
+         "precision (magnitudes below 1.8e308)")
 
 
 def chain_from_string(text: str | bytes, base: str | None = None, tip: str | None = None,
@@ -51,25 +60,28 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     """
     data = text.encode() if isinstance(text, str) else text
     root = parse_xml(data, source)
-    mass_problems = check_raw(root, source)
+    deferred = check_raw(root, source)
     robot = _yourdfpy_robot(data, source)
     tree = _Tree.from_robot(robot, source)
     base, tip, chain_joints = _select_chain(tree, base, tip)
-    folded = _fold_bodies(tree, base, chain_joints)
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
+        folded = _fold_bodies(tree, base, chain_joints)
+    moving = {name for names in folded.links for name in names}
+    for link_name, problem in deferred:
+        if link_name in moving:
+            raise problem
+        warnings.warn(one_line(f"{problem} (ignored: the link does not move with the chain "
+                               f"{base} -> {tip})"), URDFWarning, stacklevel=2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        _refuse_non_finite(source, chain_joints, folded)
     joints = tuple(_chain_joint(source, joint, *origin)
                    for joint, origin in zip(chain_joints, folded.origins))
     _warn_massless_tip(source, folded)
-    moving = {name for names in folded.links for name in names}
-    for link_name, problem in mass_problems.items():
-        if link_name in moving:
-            raise problem
-        warnings.warn(f"{problem} (ignored: the link does not move with the chain "
-                      f"{base} -> {tip})", ArmdynWarning, stacklevel=2)
     bodies = tuple(Body(tuple(names), inertia)
                    for names, inertia in zip(folded.links, folded.masses))
     chain_names = {joint.name for joint in chain_joints}
     locked = tuple(sorted(j.name for j in robot.joints
-                          if j.type in ACTUATED_TYPES and j.name not in chain_names))
+                          if j.type in LOCKABLE_TYPES and j.name not in chain_names))
     return Chain(source=source, robot_name=robot.name, root=tree.root, base=base, tip=tip,
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
                  base_translation=folded.base_pose[1], locked_joints=locked)
@@ -161,7 +173,7 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
         raise ChainSelectionError(source, "base link", base, "is not a link of the URDF",
                                   _names_hint(tree.links))
     if tip is None:
-        tip = _default_tip(source, base, tree.children)
+        tip = _default_tip(tree, base)
     elif tip not in tree.links:
         raise ChainSelectionError(source, "tip link", tip, "is not a link of the URDF",
                                   _names_hint(tree.links))
@@ -171,6 +183,9 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
         raise ChainSelectionError(source, "tip link", tip, f"is not below the base link '{base}'",
                                   "choose a tip among the descendants of the base")
     base_depth = links_above_tip.index(base)
+    for joint in tip_path[base_depth:]:
+        if joint.type in UNSUPPORTED_JOINT_TYPES:
+            raise unsupported_joint(source, joint.name, joint.type)
     chain_joints = [joint for joint in tip_path[base_depth:] if joint.type in ACTUATED_TYPES]
     if not chain_joints:
         raise ChainSelectionError(source, "tip link", tip,
@@ -192,37 +207,66 @@ def _names_hint(links) -> str:
     return f"valid links: {shown}"
 
 
-def _default_tip(source, base, children) -> str:
+def _default_tip(tree: _Tree, base: str) -> str:
     """The end of the only actuated path below ``base``; an error naming the candidates if many.
 
     An end is the child of an actuated joint with no actuated joint anywhere below it;
     links hanging on fixed joints only (a camera, a flange) do not make another path.
+    The walk is iterative (children before parents), so any depth works.
     """
-    ends = []
-
-    def actuated_below(link_name) -> bool:
-        """Whether any actuated joint is below ``link_name``; records the ends on the way."""
+    actuated_below, ends = {}, []
+    for link_name in reversed(tree.walk(base)):
         found = False
-        for joint in children[link_name]:
-            below = actuated_below(joint.child)
+        for joint in tree.children[link_name]:
+            below = actuated_below[joint.child]
             if joint.type in ACTUATED_TYPES:
                 found = True
                 if not below:
                     ends.append(joint.child)
             found |= below
-        return found
-
-    actuated_below(base)
+        actuated_below[link_name] = found
     ends = sorted(ends)
     if len(ends) == 1:
         return ends[0]
     if not ends:
-        raise ChainSelectionError(source, "base link", base, "has no actuated joint below it",
+        raise ChainSelectionError(tree.source, "base link", base,
+                                  "has no actuated joint below it",
                                   "choose a base above the arm's joints")
     raise ChainSelectionError(
-        source, "tip link", None,
+        tree.source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
-        f"(ending at {', '.join(ends)})", "pass tip= (--tip) to pick one")
+        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, base, ends),
+        "pass tip= (--tip) to pick one")
+
+
+def _actuated(joints) -> int:
+    return sum(joint.type in ACTUATED_TYPES for joint in joints)
+
+
+def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
+    """When the paths part below a common link into short ones (a gripper's fingers), that
+    link as the proposed tip, with the frames fixed to it (a TCP, a flange); else ``""``."""
+    paths = []
+    for end in ends:
+        path = tree.path_from_root(end)
+        start = next(i for i, joint in enumerate(path) if joint.parent == base)
+        paths.append(path[start:])
+    shared = 0
+    while all(len(path) > shared and path[shared] is paths[0][shared] for path in paths):
+        shared += 1
+    hand = paths[0][shared - 1].child if shared else base
+    trunk = _actuated(paths[0][:shared])
+    branches = max(_actuated(path[shared:]) for path in paths)
+    if trunk <= branches or branches > _FINGER_JOINTS:
+        return ""
+    frames, stack = [], [hand]
+    while stack:
+        fixed = [j.child for j in tree.children[stack.pop()] if j.type == "fixed"]
+        frames += fixed
+        stack += fixed
+    fixed_to = f" (or a frame fixed to it: {', '.join(sorted(frames)[:4])})" if frames else ""
+    return (f"; they branch at '{hand}' into short paths (a gripper?): tip='{hand}' "
+            f"(--tip {hand}) gives the arm with those joints locked{fixed_to}")
 
 
 # --------------------------------------------------------------------------- folding
@@ -309,20 +353,60 @@ def _chain_joint(source: str, joint, rotation, translation) -> Joint:
 
 
 def _unit_axis(source, joint) -> np.ndarray:
+    """The joint's axis divided by its length, computed without overflow or underflow."""
     axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-    norm = float(np.linalg.norm(axis))
-    if norm == 0.0:  # already refused by the raw checks; kept so the chain can never hold one
-        raise URDFAxisError(source, "joint", joint.name, "axis has zero length",
-                            "give a non-zero axis")
-    if abs(norm - 1.0) > AXIS_UNIT_TOL:
-        warnings.warn(f"{source}: joint '{joint.name}': axis {axis.tolist()} has length "
-                      f"{norm:.6g}; normalised", ArmdynWarning, stacklevel=4)
-    return axis / norm
+    # Scaled by the largest component first: the plain norm squares the components, so
+    # 1e200 would overflow and 1e-160 lose digits to subnormal numbers.
+    peak = float(np.max(np.abs(axis)))
+    if not np.isfinite(peak) or peak == 0.0:  # refused by the raw checks; kept as a guard
+        raise URDFAxisError(source, "joint", joint.name,
+                            f"axis {axis.tolist()} has zero or non-finite length",
+                            "give a non-zero finite axis")
+    scaled = axis / peak
+    norm = float(np.linalg.norm(scaled))
+    with np.errstate(over="ignore"):
+        length = peak * norm
+    if abs(length - 1.0) > AXIS_UNIT_TOL:
+        warnings.warn(one_line(f"{source}: joint '{joint.name}': axis {axis.tolist()} has "
+                               f"length {length:.6g}; normalised"), ArmdynWarning, stacklevel=4)
+    return scaled / norm
 
 
 def _warn_massless_tip(source: str, folded: _Folded) -> None:
     last = folded.masses[-1]
     if last.mass == 0.0 and not np.any(last.inertia):
-        warnings.warn(f"{source}: link '{folded.links[-1][0]}': the last body of the chain has "
-                      "no mass; its joint has no effect on the dynamics", ArmdynWarning,
-                      stacklevel=3)
+        warnings.warn(one_line(f"{source}: link '{folded.links[-1][0]}': the last body of the "
+                               "chain has no mass; its joint has no effect on the dynamics"),
+                      ArmdynWarning, stacklevel=3)
+
+
+def _finite(*values) -> bool:
+    return all(np.all(np.isfinite(value)) for value in values)
+
+
+def _refuse_non_finite(source: str, chain_joints: list, folded: _Folded) -> None:
+    """Every number of the folded chain, and a bound on its mass matrix, is finite.
+
+    Finite URDF numbers can still overflow once composed: two masses of 1e308 merged into
+    one body, fixed offsets summed, or m·|c|² of a heavy body far from its joint.
+    """
+    if not _finite(*folded.base_pose):
+        raise URDFValueError(source, "link", chain_joints[0].parent,
+                             "its pose, composed from the joints above it, is not finite", _SUMS)
+    reach = 0.0
+    for joint, (rotation, translation) in zip(chain_joints, folded.origins):
+        if not _finite(rotation, translation):
+            raise URDFValueError(source, "joint", joint.name, "its origin, composed with the "
+                                 "fixed joints before it, is not finite", _SUMS)
+        reach += float(np.linalg.norm(translation))
+    for names, inertia in zip(folded.links, folded.masses):
+        com = inertia.com
+        about_joint = inertia.inertia + inertia.mass * (com @ com * np.eye(3) - np.outer(com, com))
+        # |M| <= total mass x (reach)^2 + rotational inertia: bound it by this body's share.
+        lever = reach + float(np.linalg.norm(com))
+        bound = inertia.mass * lever * lever + float(np.abs(inertia.inertia).sum())
+        if not _finite(inertia.mass, com, inertia.inertia, about_joint, bound * 1e3):
+            raise URDFValueError(source, "link", names[0],
+                                 f"its mass properties are not finite once folded (mass "
+                                 f"{inertia.mass:g}; links {', '.join(names)}), or overflow "
+                                 "the mass matrix", _SUMS)

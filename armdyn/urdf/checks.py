@@ -18,12 +18,14 @@ from armdyn.errors import (
 )
 from armdyn.urdf._xml import floats
 
-__all__ = ["INERTIA_ATOL", "INERTIA_KEYS", "INERTIA_RTOL", "KNOWN_JOINT_TYPES",
-           "UNSUPPORTED_JOINT_TYPES", "check_raw"]
+__all__ = ["INERTIA_ATOL", "INERTIA_KEYS", "INERTIA_RTOL", "KNOWN_JOINT_TYPES", "LIMITED_TYPES",
+           "UNSUPPORTED_JOINT_TYPES", "check_raw", "unsupported_joint"]
 
 KNOWN_JOINT_TYPES = ACTUATED_TYPES + ("fixed",)
 UNSUPPORTED_JOINT_TYPES = ("floating", "planar")
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+LIMITED_TYPES = ("revolute", "prismatic")
+_EFFORT_VELOCITY = "effort=... velocity=..."
 
 # Inertia checks compare eigenvalues with round-off in mind: URDFs print 6-9
 # digits, so a tensor valid to that precision must pass. Relative to the trace.
@@ -36,26 +38,30 @@ _HOW_TO_NAME = {"link": "write <link name=\"...\">",
                 "joint": "write <joint name=\"...\" type=\"...\">"}
 
 
-def check_raw(root, source: str) -> dict:
+def check_raw(root, source: str) -> list:
     """Every element and number armdyn uses is present, finite and in range.
 
-    Returns the links whose mass properties no rigid body can have (negative mass, an
-    inertia that is not positive semi-definite or breaks the triangle inequality), as
-    {link: error}: an error once the chain shows the link moves with it, else a warning.
+    Returns the problems that matter only where the chain moves, as ``(link, error)`` pairs:
+    mass properties no rigid body can have (negative mass, an inertia that is not positive
+    semi-definite or breaks the triangle inequality) and a floating or planar joint (the
+    link is its child). Each is an error once the chain shows the link moves with it, else
+    a warning.
 
     Raises:
         URDFError: (a subclass of it) for the first element that is wrong.
     """
-    mass_problems = {}
+    deferred = []
     link_names = _unique_names(root, "link", source)
     for link in root.findall("link"):
         problem = _check_link(link, source)
         if problem is not None:
-            mass_problems[link.get("name")] = problem
+            deferred.append((link.get("name"), problem))
     _unique_names(root, "joint", source)
     for joint in root.findall("joint"):
-        _check_joint(joint, source, link_names)
-    return mass_problems
+        problem = _check_joint(joint, source, link_names)
+        if problem is not None:
+            deferred.append((joint.find("child").get("link"), problem))
+    return deferred
 
 
 def _unique_names(root, tag: str, source: str) -> set:
@@ -109,15 +115,19 @@ def _check_link(link, source: str):
     return problem
 
 
-def _check_joint(joint, source: str, link_names: set) -> None:
-    """The joint's type, links, origin, axis, limits and mimic numbers."""
+def unsupported_joint(source: str, name: str, kind: str) -> UnsupportedJointError:
+    """The error for a floating or planar joint where the chain moves."""
+    return UnsupportedJointError(
+        source, "joint", name, f"type '{kind}' is not supported",
+        "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed")
+
+
+def _check_joint(joint, source: str, link_names: set):
+    """The joint's type, links, origin, axis, limits and mimic numbers; returns the error of a
+    floating or planar joint (not raised: it matters only if the joint moves) or None."""
     name = joint.get("name")
     kind = joint.get("type")
-    if kind in UNSUPPORTED_JOINT_TYPES:
-        raise UnsupportedJointError(
-            source, "joint", name, f"type '{kind}' is not supported",
-            "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed")
-    if kind not in KNOWN_JOINT_TYPES:
+    if kind not in KNOWN_JOINT_TYPES + UNSUPPORTED_JOINT_TYPES:
         raise URDFValueError(source, "joint", name, f"unknown type '{kind}'",
                              "valid types: " + ", ".join(KNOWN_JOINT_TYPES))
     for end in ("parent", "child"):
@@ -133,22 +143,37 @@ def _check_joint(joint, source: str, link_names: set) -> None:
     axis_node = joint.find("axis")
     if axis_node is not None and kind != "fixed":
         axis = floats(source, "joint", name, axis_node, "xyz", 3, required=True)
-        if np.linalg.norm(axis) == 0.0:
+        if max(map(abs, axis)) == 0.0:  # not the norm: it underflows to 0 below ~1e-162
             raise URDFAxisError(source, "joint", name, f"axis xyz=\"{axis_node.get('xyz')}\""
                                 " has zero length", "give a non-zero axis, e.g. \"0 0 1\"")
-    limit = joint.find("limit")
-    if limit is not None:
-        bounds = [(floats(source, "joint", name, limit, key, 1) or [None])[0]
-                  for key in ("lower", "upper", "effort", "velocity")]
-        lower, upper = bounds[0], bounds[1]
-        if lower is not None and upper is not None and lower > upper:
-            raise URDFValueError(source, "joint", name,
-                                 f"<limit lower=\"{lower}\" upper=\"{upper}\">: lower > upper",
-                                 "lower <= upper")
+    _check_limit(joint, source, name, kind)
     mimic = joint.find("mimic")
     if mimic is not None:
         floats(source, "joint", name, mimic, "multiplier", 1)
         floats(source, "joint", name, mimic, "offset", 1)
+    return unsupported_joint(source, name, kind) if kind in UNSUPPORTED_JOINT_TYPES else None
+
+
+def _check_limit(joint, source: str, name: str, kind: str) -> None:
+    """urdfdom's rules (hence Pinocchio's): revolute and prismatic joints have a <limit>, and
+    every <limit> gives effort and velocity; lower <= upper."""
+    limit = joint.find("limit")
+    if limit is None:
+        if kind in LIMITED_TYPES:
+            raise URDFValueError(source, "joint", name, f"type '{kind}' has no <limit>",
+                                 f"give <limit lower=... upper=... {_EFFORT_VELOCITY}/> "
+                                 "(URDF requires it for revolute and prismatic joints)")
+        return
+    lower, upper, effort, velocity = [(floats(source, "joint", name, limit, key, 1) or [None])[0]
+                                      for key in ("lower", "upper", "effort", "velocity")]
+    for key, value in (("effort", effort), ("velocity", velocity)):
+        if value is None:
+            raise URDFValueError(source, "joint", name, f"<limit> has no '{key}' attribute",
+                                 f"give {_EFFORT_VELOCITY} in every <limit> (URDF requires both)")
+    if lower is not None and upper is not None and lower > upper:
+        raise URDFValueError(source, "joint", name,
+                             f"<limit lower=\"{lower}\" upper=\"{upper}\">: lower > upper",
+                             "lower <= upper")
 
 
 def _check_inertia_tensor(source, link, values):
@@ -159,15 +184,21 @@ def _check_inertia_tensor(source, link, values):
         [values["ixz"], values["iyz"], values["izz"]],
     ])
     text = " ".join(f"{key}={values[key]:g}" for key in INERTIA_KEYS)
-    scale = max(np.trace(np.abs(tensor)), np.finfo(float).tiny)
-    moments = np.sort(np.linalg.eigvalsh(tensor))
-    floor = INERTIA_RTOL * scale + INERTIA_ATOL
-    if moments[0] < -floor:
+    # In units of the largest entry, so that entries near 1e308 neither overflow the trace
+    # nor the eigenvalue solver (the entries are finite: pass 1 refused the others).
+    peak = float(np.max(np.abs(tensor)))
+    if peak == 0.0:
+        return
+    unit = np.sort(np.linalg.eigvalsh(tensor / peak))
+    floor = INERTIA_RTOL * np.trace(np.abs(tensor / peak)) + INERTIA_ATOL / peak
+    with np.errstate(over="ignore"):
+        moments = unit * peak  # for the message only
+    if unit[0] < -floor:
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) is not positive semi-definite (principal moment {moments[0]:.3g})",
             "a rigid body's principal moments are >= 0")
-    if moments[0] + moments[1] < moments[2] - floor:
+    if unit[0] + unit[1] < unit[2] - floor:
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) breaks the triangle inequality: principal moments "

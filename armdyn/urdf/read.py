@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
-from armdyn.errors import URDFStructureError
+from armdyn.errors import ArmdynWarning, URDFStructureError, one_line
 from armdyn.urdf.xacro import expand_xacro
 
 __all__ = ["read_urdf_bytes"]
@@ -15,9 +16,17 @@ def read_urdf_bytes(path: str | os.PathLike, xacro_args: dict | None = None) -> 
     """Read a URDF file, with an :class:`URDFError` (not OSError) when it cannot be read.
 
     A ``.xacro`` file is expanded first (:func:`armdyn.urdf.expand_xacro`), with ``xacro_args``.
+
+    Warns:
+        armdyn.errors.ArmdynWarning: ``xacro_args`` given for a file that is not ``.xacro``
+            (they are ignored).
     """
     if str(path).endswith(".xacro"):
         return expand_xacro(path, xacro_args or {})
+    if xacro_args:
+        warnings.warn(one_line(f"{path}: xacro argument(s) {', '.join(sorted(xacro_args))} "
+                               "given for a file that is not .xacro; ignored"), ArmdynWarning,
+                      stacklevel=3)
     try:
         return Path(path).read_bytes()
     except OSError as exc:

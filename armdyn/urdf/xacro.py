@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import threading
 import warnings
 import xml.parsers.expat
@@ -27,12 +28,15 @@ from pathlib import Path
 from armdyn.errors import (
     ArmdynWarning,
     MissingDependencyError,
+    URDFError,
     URDFStructureError,
+    URDFValueError,
     XacroError,
+    one_line,
 )
 from armdyn.urdf._xml import refuse_doctype
 
-__all__ = ["XacroError", "expand_xacro"]
+__all__ = ["XacroError", "blame_argument", "expand_xacro"]
 
 # xacro keeps its state (arguments, file stack) in module globals: one expansion at a time.
 _LOCK = threading.Lock()
@@ -113,9 +117,9 @@ def expand_xacro(path: str | os.PathLike, args: dict | None = None) -> bytes:
             del xacro.all_includes[:]
     unused = sorted(set(args) - mappings.asked)
     if unused:
-        warnings.warn(f"{source}: xacro argument(s) {', '.join(unused)} given but never used by "
-                      "the file (misspelt? their defaults, if any, were used)", ArmdynWarning,
-                      stacklevel=4)
+        warnings.warn(one_line(f"{source}: xacro argument(s) {', '.join(unused)} given but never "
+                               "used by the file (misspelt? their defaults, if any, were used)"),
+                      ArmdynWarning, stacklevel=4)
     return text
 
 
@@ -154,3 +158,39 @@ def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
                           "declaring it and pass the value (--xacro-arg NAME:=VALUE)")
     return XacroError(source, "xacro", None, f"xacro could not expand it{where}: {message}",
                       "fix the .xacro file (run xacro on it to see the full context)")
+
+
+def blame_argument(error: URDFError, args: dict | None) -> XacroError | None:
+    """The error of an expanded ``.xacro`` file as the fault of the argument whose value it
+    quotes (``--xacro-arg m2:=abc`` making ``<mass value="abc">``), or ``None``.
+
+    Args:
+        error: what the URDF import refused in the expanded file.
+        args: the ``xacro_args`` the file was expanded with.
+    """
+    if not args or not isinstance(error, URDFValueError):
+        return None
+    quoted = set(re.findall(r"[^\s\"'=<>(),;:]+", error.problem))
+    for name, value in args.items():
+        value = str(value).strip()
+        if value and (value in quoted or _same_number(value, quoted)):
+            where = f"{error.element} '{error.name}'" if error.name is not None else error.element
+            return XacroError(error.path, "xacro arg", name,
+                              f"its value '{value}' gives a URDF that is refused ({where}: "
+                              f"{error.problem})", error.valid, argument=name)
+    return None
+
+
+def _same_number(value: str, quoted: set) -> bool:
+    """Whether ``value`` is a number that ``quoted`` holds in another spelling (-1 as -1.0)."""
+    try:
+        number = float(value)
+    except ValueError:
+        return False
+    for token in quoted:
+        try:
+            if float(token) == number:
+                return True
+        except ValueError:
+            continue
+    return False
