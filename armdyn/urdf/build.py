@@ -91,9 +91,12 @@ def _yourdfpy_robot(data: bytes, source: str):
     import yourdfpy  # deferred: its import (of trimesh) alone takes about 0.5 s
 
     try:
-        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                  build_collision_scene_graph=False,
-                                  load_collision_meshes=False)
+        # Quietly: yourdfpy (trimesh) also composes the poses of visuals and collisions, which
+        # armdyn does not use and so does not check; "inf" there would warn from numpy.
+        with np.errstate(all="ignore"):
+            urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False,
+                                      load_meshes=False, build_collision_scene_graph=False,
+                                      load_collision_meshes=False)
     except Exception as exc:  # wrap: the abstraction must not leak yourdfpy's errors
         raise URDFStructureError(source, "robot", None, f"yourdfpy could not read it ({exc})",
                                  "a URDF as specified at wiki.ros.org/urdf/XML") from exc

@@ -313,3 +313,13 @@ def test_bad_xacro_argument_value_is_blamed_on_the_argument(name, value):
     error = excinfo.value
     assert error.argument == name and error.name == name and value in str(error)
     assert str(error).startswith(f"{TWO_LINK_XACRO}: xacro arg '{name}': ")
+
+
+def test_non_finite_visual_origin_does_not_warn_from_numpy():
+    """A visual's pose is not used by the dynamics, so not checked; parsing it stays quiet."""
+    visual = ('<visual><origin xyz="inf" rpy="0 0 0"/><geometry><box size="1 1 1"/></geometry>'
+              '</visual>')
+    text = robot(*ARM).replace("</inertial></link>", "</inertial>" + visual + "</link>", 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert chain_from_string(text, source=SOURCE).dof == 1
