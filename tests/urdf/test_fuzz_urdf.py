@@ -8,13 +8,13 @@ links renamed. For every mutant:
 * only :class:`~armdyn.errors.ArmdynError` subclasses escape ``load_urdf_string``,
   and only :class:`~armdyn.errors.ArmdynWarning` warnings;
 * every error message is one line;
+* every mutant armdyn loads derives and generates its NumPy model without error;
 * whenever armdyn and Pinocchio (``buildModelFromXML`` + ``buildReducedModel`` with armdyn's
-  locked joints at 0) both load it, the mass matrix M(q) and gravity torques g(q) of armdyn's
-  chain agree with Pinocchio's CRBA and generalised gravity at a few states.
+  locked joints at 0) both load it, the mass matrix M(q) and gravity torques g(q) agree with
+  Pinocchio's CRBA and generalised gravity at a few states: both armdyn's NumPy model and
+  M, g computed here from the chain alone (link Jacobians: M = Σ m Jvᵀ Jv + Jωᵀ R I Rᵀ Jω,
+  g = -Σ m Jvᵀ gravity), so a difference points at the import or at the derivation.
 
-armdyn's M and g are computed here from the chain alone (link Jacobians, as in the
-Euler-Lagrange derivation: M = Σ m Jvᵀ Jv + Jωᵀ R I Rᵀ Jω, g = -Σ m Jvᵀ gravity), so the
-test needs no derivation or compilation and many mutants fit in its time budget.
 Derandomised: the same mutants on every run.
 """
 
@@ -155,18 +155,23 @@ def test_mutated_urdf_is_refused_in_one_line_or_matches_pinocchio(mutant):
         assert issubclass(warning.category, ArmdynWarning), (warning.category, str(warning.message))
         assert "\n" not in str(warning.message), repr(str(warning.message))
     chain = arm.chain
+    states = np.random.default_rng(0).uniform(-1.5, 1.5, (STATES, chain.dof))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ArmdynWarning)
+        dynamics = arm.dynamics(backend="numpy")  # derived and generated: must not fail
+    with np.errstate(all="ignore"):  # huge values may overflow at run time; compared below
+        compiled = [(dynamics.M(q), dynamics.g(q)) for q in states]
     model = _pinocchio(text, chain)
     if model is None or not comparable or model.nv != chain.dof:
         return
-    rng = np.random.default_rng(0)
-    for q in rng.uniform(-1.5, 1.5, (STATES, chain.dof)):
-        M, g = chain_mass_matrix_and_gravity(chain, q)
+    for q, (M_compiled, g_compiled) in zip(states, compiled, strict=True):
         M_ref, g_ref = pinocchio_mass_matrix_and_gravity(model, chain, q)
-        assert np.all(np.isfinite(M)) and np.all(np.isfinite(g)), (name, q)
-        scale = 1.0 + np.abs(M_ref).max()
-        np.testing.assert_allclose(M, M_ref, atol=ATOL * scale, rtol=0, err_msg=name)
-        np.testing.assert_allclose(g, g_ref, atol=ATOL * (1.0 + np.abs(g_ref).max()), rtol=0,
-                                   err_msg=name)
+        for M, g in (chain_mass_matrix_and_gravity(chain, q), (M_compiled, g_compiled)):
+            assert np.all(np.isfinite(M)) and np.all(np.isfinite(g)), (name, q)
+            np.testing.assert_allclose(M, M_ref, atol=ATOL * (1.0 + np.abs(M_ref).max()),
+                                       rtol=0, err_msg=name)
+            np.testing.assert_allclose(g, g_ref, atol=ATOL * (1.0 + np.abs(g_ref).max()),
+                                       rtol=0, err_msg=name)
 
 
 @pytest.mark.parametrize("name, tip", SEEDS)
