@@ -9,8 +9,7 @@ from typing import IO
 
 from armdyn.chain import Chain
 from armdyn.errors import InputError, URDFError, one_line
-from armdyn.urdf import chain_from_string, read_urdf_bytes
-from armdyn.urdf.xacro import blame_argument
+from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 2

@@ -7,6 +7,9 @@ command line maps classes to exit codes in one table (:mod:`armdyn.cli`). URDF p
 message has the form::
 
     <file>: <element> '<name>': <what is wrong>; <what would be valid>
+
+with control characters escaped (:func:`one_line`), so that it is always one line whatever
+the file's names hold.
 """
 
 from __future__ import annotations

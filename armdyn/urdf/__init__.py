@@ -9,6 +9,7 @@ base and tip, folding), and :mod:`~armdyn.urdf.example_robots` (example-robot-da
 from armdyn.urdf.build import chain_from_string
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 from armdyn.urdf.read import read_urdf_bytes
-from armdyn.urdf.xacro import expand_xacro
+from armdyn.urdf.xacro import blame_argument, expand_xacro
 
-__all__ = ["DEFAULT_TIPS", "chain_from_string", "expand_xacro", "read_urdf_bytes", "robot_urdf"]
+__all__ = ["DEFAULT_TIPS", "blame_argument", "chain_from_string", "expand_xacro",
+           "read_urdf_bytes", "robot_urdf"]
