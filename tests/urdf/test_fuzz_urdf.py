@@ -139,7 +139,7 @@ def _pinocchio(text, chain):
         return None
 
 
-@settings(max_examples=300, deadline=timedelta(seconds=10), derandomize=True,
+@settings(max_examples=500, deadline=timedelta(seconds=10), derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutants())
 def test_mutated_urdf_is_refused_in_one_line_or_matches_pinocchio(mutant):
