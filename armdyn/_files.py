@@ -23,16 +23,25 @@ def cache_dir() -> Path | None:
     return Path(base) / "armdyn"
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write a file so that readers see the old content or the new, never a part; a cache
-    that cannot be written is skipped (it is only a cache)."""
+def atomic_write(path: Path, text: str, *, must_succeed: bool = False) -> None:
+    """Write a file so that readers see the old content or the new, never a part.
+
+    Args:
+        path: the file; text: its content (UTF-8, ``\n`` line ends).
+        must_succeed: raise the OSError when the file cannot be written; otherwise it is
+            skipped (for the cache, which is only a cache).
+    """
+    temporary = path.parent / f".{path.name}.{uuid.uuid4().hex}"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        temporary = path.parent / f".{path.name}.{uuid.uuid4().hex}"
-        temporary.write_text(text)
+        with open(temporary, "w", encoding="utf-8", newline="\n") as out:
+            out.write(text)
         os.replace(temporary, path)
     except OSError:
-        pass
+        if temporary.exists():
+            temporary.unlink()
+        if must_succeed:
+            raise
 
 
 def write_output(path, text: str, option: str) -> None:

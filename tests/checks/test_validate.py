@@ -1,0 +1,171 @@
+"""Validation against Pinocchio on every arm of urdf/ and on real example-robot-data arms."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ElementTree
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from armdyn.arm import Arm
+from armdyn.chain import Chain
+from armdyn.compiled.build import compile_dynamics
+from armdyn.checks.reference import PinocchioReference
+from armdyn.checks.states import sample_states
+from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, JSON_SCHEMA, validate
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
+
+SAMPLES = 50
+QUANTITY_NAMES = ["M", "C", "C·dq", "g", "tau", "ddq"]
+
+
+@pytest.mark.parametrize("name", LOCAL_ARMS + tuple(REAL_ARMS))
+def test_matches_pinocchio(name):
+    """Every quantity matches Pinocchio at the default tolerances over ≥ 50 random states."""
+    report = validate(arm_of(name), samples=SAMPLES, seed=7, dynamics=dynamics_of(name))
+    assert [q.name for q in report.quantities] == QUANTITY_NAMES
+    assert report.passed, report.table()
+    assert report.states["q"].shape[0] >= SAMPLES
+    assert (report.rtol, report.atol) == (DEFAULT_RTOL, DEFAULT_ATOL)
+
+
+def _perturbed(arm: Arm, body: int, factor: float) -> Arm:
+    bodies = list(arm.chain.bodies)
+    inertia = bodies[body].inertia
+    bodies[body] = replace(bodies[body], inertia=replace(inertia, mass=inertia.mass * factor))
+    chain: Chain = replace(arm.chain, bodies=tuple(bodies))
+    return Arm(chain, arm.urdf_bytes)
+
+
+def test_perturbed_mass_is_reported():
+    """One mass changed by 1e-6 relative is a mismatch, and the report names M."""
+    arm = arm_of("ur5")
+    wrong = compile_dynamics(_perturbed(arm, 2, 1 + 1e-6).chain)
+    report = validate(arm, samples=10, dynamics=wrong)
+    assert not report.passed
+    assert "M" in report.failed() and "tau" in report.failed()
+    assert "FAIL" in report.table() and "M off by" in report.table()
+
+
+def test_wrong_coriolis_alone_is_caught():
+    """A model whose C alone is wrong (transposed) fails C and C·dq but not M or g."""
+    arm = arm_of("planar_2r")
+    good = dynamics_of("planar_2r")
+
+    class TransposedC:
+        def __getattr__(self, name):
+            return getattr(good, name)
+
+        def C(self, q, dq):
+            return np.swapaxes(good.C(q, dq), -1, -2)
+
+    report = validate(arm, samples=20, dynamics=TransposedC())
+    failed = set(report.failed())
+    assert {"C", "C·dq"} <= failed
+    assert "M" not in failed and "g" not in failed
+
+
+def test_states_reproducible_and_within_limits():
+    """States come from the seed, include the hand-picked ones, and respect joint limits."""
+    arm = arm_of("design_arm")
+    a, b = sample_states(arm, 20, seed=3), sample_states(arm, 20, seed=3)
+    for key in ("q", "dq", "ddq"):
+        np.testing.assert_array_equal(a[key], b[key])
+    assert not np.array_equal(a["q"], sample_states(arm, 20, seed=4)["q"])
+    lower = np.array([j.lower for j in arm.chain.joints])
+    upper = np.array([j.upper for j in arm.chain.joints])
+    assert np.all(a["q"] >= lower) and np.all(a["q"] <= upper)
+    assert np.all(a["q"][0] == 0) and np.all(a["dq"][0] == 0)     # zero state
+    np.testing.assert_array_equal(a["q"][1], lower)                # lower limits, at rest
+    np.testing.assert_array_equal(a["q"][2], upper)
+    assert a["q"].shape == (26, 6)
+
+
+def test_continuous_joint_mapping():
+    """A continuous joint is (cos θ, sin θ) in Pinocchio's q, mapped by joint name."""
+    arm = arm_of("double_pendulum_continuous")
+    reference = PinocchioReference(arm)
+    assert reference.model.nq == 4 and reference.model.nv == 2
+    q = reference.configuration(np.array([0.3, -1.2]))
+    assert np.allclose(q, [np.cos(0.3), np.sin(0.3), np.cos(-1.2), np.sin(-1.2)])
+
+
+def test_joints_mapped_by_name_not_position():
+    """Pinocchio's joint order may differ from armdyn's: the mapping follows the names."""
+    arm = arm_of("panda")
+    reference = PinocchioReference(arm)
+    names = [reference.model.names[i] for i in range(1, reference.model.njoints)]
+    assert names == arm.joint_names  # same order here, and indices come from names:
+    for i, joint in enumerate(arm.joint_names):
+        assert reference.v_index[i] == reference.model.joints[
+            reference.model.getJointId(joint)].idx_v
+
+
+def test_json_report_schema():
+    """to_json has the documented schema: inputs, sha256, versions, per-quantity results."""
+    report = validate(arm_of("pendulum"), samples=5)
+    data = json.loads(json.dumps(report.to_json()))
+    assert data["schema"] == JSON_SCHEMA and data["passed"] is True
+    assert data["inputs"]["urdf_sha256"] == arm_of("pendulum").urdf_sha256
+    assert set(data["versions"]) >= {"armdyn", "pinocchio", "sympy", "symengine"}
+    assert [q["name"] for q in data["quantities"]] == QUANTITY_NAMES
+    first = data["quantities"][0]
+    assert {"max_abs_error", "max_rel_error", "worst_sample", "passed", "worst_state"} <= set(
+        first)
+    assert len(first["worst_state"]["q"]) == 1
+
+
+def test_junit_report_lists_each_quantity():
+    """to_junit writes one testcase per quantity, with failures for mismatches."""
+    arm = arm_of("planar_2r")
+    wrong = compile_dynamics(_perturbed(arm, 1, 1.01).chain)
+    root = ElementTree.fromstring(validate(arm, samples=5, dynamics=wrong).to_junit())
+    cases = root.findall(".//testcase")
+    assert len(cases) == 6
+    failed = [case.get("name").split(" ")[0] for case in cases
+              if case.find("failure") is not None]
+    assert "M" in failed and root.get("failures") == str(len(failed))
+
+
+@pytest.mark.parametrize("name", ["design_arm", "panda"])
+def test_christoffel_method_matches_pinocchio(name):
+    """The design document's own organisation (Christoffel sums) also matches Pinocchio."""
+    arm = arm_of(name)
+    report = validate(arm, samples=SAMPLES, dynamics=arm.dynamics(method="christoffel"))
+    assert report.passed, report.table()
+
+
+def test_joint_named_universe_is_mapped_by_name(tmp_path):
+    """A URDF joint named like Pinocchio's root joint ("universe") still maps to itself."""
+    import armdyn
+
+    path = tmp_path / "universe.urdf"
+    path.write_text(urdf_path_text("planar_2r").replace('"joint1"', '"universe"'))
+    arm = armdyn.load_urdf(path)
+    assert arm.joint_names[0] == "universe"
+    assert validate(arm, samples=10).passed
+
+
+def urdf_path_text(name):
+    from conftest import urdf_path
+
+    return urdf_path(name).read_text()
+
+
+def test_singular_mass_matrix_fails_ddq_with_a_reason(tmp_path):
+    """A last joint that spins a point mass on its own axis makes M singular: the report fails
+    ddq and says why, instead of aborting (everything else still matches Pinocchio)."""
+    import armdyn
+
+    text = urdf_path_text("planar_2r")
+    start = text.index("<inertial>", text.index('<link name="link2"'))
+    end = text.index("</inertial>", start) + len("</inertial>")
+    point = ('<inertial><origin xyz="0 0 0"/><mass value="0.5"/>'
+             '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
+    path = tmp_path / "point.urdf"
+    path.write_text(text[:start] + point + text[end:])
+    report = validate(armdyn.load_urdf(path), samples=5)
+    assert report.failed() == ["ddq"]
+    assert "singular" in report.quantities[-1].note and "singular" in report.table()
