@@ -107,6 +107,7 @@ def test_verbose_shows_traceback(capsys, tmp_path, where):
 def test_missing_dependency_exit_4(capsys, monkeypatch):
     """A missing optional dependency exits 4 with an install hint."""
     monkeypatch.setitem(sys.modules, "pinocchio", None)  # import pinocchio now fails
+    monkeypatch.delitem(sys.modules, "armdyn.checks.reference", raising=False)  # ... again
     code, _, err = run(capsys, "validate", DESIGN, "--samples", "1")
     assert code == 4 and "pip install pin" in err
 
