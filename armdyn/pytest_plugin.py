@@ -5,7 +5,7 @@ Registered through the ``pytest11`` entry point, so installing armdyn is enough:
     def test_arm(armdyn_check):
         armdyn_check("urdf/my_arm.urdf")    # compares with urdf/my_arm.dyn.json
 
-The test fails with :meth:`armdyn.snapshot.CheckResult.message` (which quantities and joints
+The test fails with :meth:`armdyn.checks.CheckResult.message` (which quantities and joints
 changed, by how much, and what changed per link) when the dynamics changed, and when the
 snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` writes (or
 rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
@@ -67,7 +67,7 @@ def armdyn_check(request):
         backend: compiled backend (default: the fastest available).
 
     Returns:
-        The passing :class:`armdyn.snapshot.CheckResult`. With ``--armdyn-update`` the
+        The passing :class:`armdyn.checks.CheckResult`. With ``--armdyn-update`` the
         snapshot is written first and the result compares with it.
     """
     update = request.config.getoption("armdyn_update")
@@ -79,8 +79,9 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None):
         __tracebackhide__ = True
+        from armdyn.checks.regression import check_urdf
+        from armdyn.checks.snapshot import default_snapshot_path, snapshot_urdf
         from armdyn.errors import ArmdynError
-        from armdyn.checks.snapshot import check_urdf, default_snapshot_path, snapshot_urdf
 
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else default_snapshot_path(urdf)

@@ -1,0 +1,48 @@
+"""Checks of a compiled model: against Pinocchio (``validate``) and against a snapshot
+(``check``).
+
+Modules: ``reference`` (Pinocchio's model, the only module importing Pinocchio), ``states``
+(the states compared), ``compare`` (the one per-state rule), ``junit`` (JUnit XML),
+``validate``, ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot).
+"""
+
+from __future__ import annotations
+
+from armdyn.checks.compare import Comparison, compare
+from armdyn.checks.junit import junit
+from armdyn.checks.regression import (
+    CheckResult,
+    ModelChange,
+    QuantityCheck,
+    check_snapshot,
+    check_urdf,
+    model_changes,
+)
+from armdyn.checks.snapshot import (
+    Recorded,
+    default_snapshot_path,
+    load_snapshot,
+    make_snapshot,
+    read_document,
+    snapshot_text,
+    snapshot_urdf,
+    write_snapshot,
+)
+from armdyn.checks.states import sample_states
+from armdyn.checks.validate import (  # and PinocchioReference, loaded on first use
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    QuantityResult,
+    ValidationReport,
+    validate,
+)
+from armdyn.checks.validate import __getattr__ as __getattr__
+
+__all__ = [
+    "DEFAULT_ATOL", "DEFAULT_RTOL", "CheckResult", "Comparison", "ModelChange",
+    "PinocchioReference", "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
+    "check_snapshot", "check_urdf", "compare", "default_snapshot_path", "junit", "load_snapshot",
+    "make_snapshot", "model_changes", "read_document", "sample_states", "snapshot_text",
+    "snapshot_urdf", "validate", "write_snapshot",
+]
+

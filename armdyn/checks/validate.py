@@ -1,37 +1,27 @@
-"""Comparison of armdyn's Lagrangian model with Pinocchio's recursive algorithms.
+"""``validate``: armdyn's Lagrangian model against Pinocchio's recursive algorithms.
 
-Pinocchio is built from the same URDF bytes and reduced to the chosen chain
-(``buildReducedModel``: every actuated joint off the chain locked at 0, as armdyn
-does). Coordinates are mapped by joint name, never by position; a continuous
-joint's angle θ is (cos θ, sin θ) in Pinocchio's q.
-
-Each quantity is compared state by state. With ``ref`` the reference and ``err``
-the largest absolute difference of one state (max over entries), the state
-passes when ``err <= atol + rtol * max|ref|``. The reported relative error is
-``err / max(max|ref|, atol / rtol)``: relative to the size of the reference, down to
-the size (``atol / rtol``) below which the absolute floor governs, so a state passes
-roughly when its relative error is at most ``rtol``.
+Pinocchio's model comes from :mod:`armdyn.checks.reference` (mapped by joint name), the states
+from :mod:`armdyn.checks.states` and each quantity is compared state by state with the rule of
+:mod:`armdyn.checks.compare`: a state passes when ``err <= atol + rtol * max|ref|``, and NaN
+never passes.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
-from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
 from armdyn import __version__
 from armdyn._provenance import versions
-from armdyn.arm import Arm
-from armdyn.chain import CONTINUOUS, PRISMATIC
-from armdyn.errors import (
-    ArmdynError,
-    InputError,
-    MissingDependencyError,
-    URDFInertiaError,
-    URDFStructureError,
-)
+from armdyn.checks.compare import compare
+from armdyn.checks.junit import junit
+from armdyn.checks.states import sample_states
+from armdyn.errors import ArmdynError, InputError, URDFInertiaError
+
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "JSON_SCHEMA",
+           "QUANTITIES", "QuantityResult", "ValidationReport", "check_tolerances", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
 # on UR5, Panda, xArm7), so 1e-9 leaves six orders of magnitude for round-off, including
@@ -43,14 +33,6 @@ DEFAULT_RTOL = 1e-9
 DEFAULT_ATOL = 1e-10
 DEFAULT_SAMPLES = 100
 DEFAULT_SEED = 0
-# Velocity and acceleration ranges of random states (rad/s, rad/s² or m/s, m/s²),
-# typical of arm motion; position ranges come from the joint limits.
-VELOCITY_RANGE = 2.0
-ACCELERATION_RANGE = 5.0
-# Position range of joints without limits: continuous joints over a full turn; prismatic
-# joints without limits over ±PRISMATIC_RANGE m.
-PRISMATIC_RANGE = 1.0
-
 JSON_SCHEMA = "armdyn.validate/1"
 
 QUANTITIES = (
@@ -116,9 +98,9 @@ class ValidationReport:
     def table(self) -> str:
         """A readable table and a one-line verdict."""
         header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
-        lines = [f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
-                 f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
-                 f"{self.states['q'].shape[0]} states (seed {self.seed})", header,
+        lines = [(f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
+                  f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
+                  f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
@@ -161,146 +143,26 @@ class ValidationReport:
 
     def to_junit(self) -> str:
         """JUnit XML, one testcase per quantity."""
-        suite = f"armdyn.validate.{self.robot}"
-        failures = len(self.failed())
-        lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-                 f'<testsuites tests="{len(self.quantities)}" failures="{failures}">',
-                 f'  <testsuite name={quoteattr(suite)} tests="{len(self.quantities)}" '
-                 f'failures="{failures}" errors="0">']
+        cases = []
         for q in self.quantities:
-            name = quoteattr(f"{q.name} vs {q.reference}")
-            lines.append(f'    <testcase classname={quoteattr(suite)} name={name}>')
             message = (f"{q.name}: worst abs error {q.max_abs_error:.3g}, rel "
                        f"{q.max_rel_error:.3g}, at state {q.worst_sample} entry {q.worst_entry}; "
                        f"tolerance atol {q.atol:g} + rtol {q.rtol:g}*|ref|")
-            if not q.passed:
-                lines.append(f'      <failure message={quoteattr(message)}>'
-                             f'{escape(message)}</failure>')
-            else:
-                lines.append(f'      <system-out>{escape(message)}</system-out>')
-            lines.append('    </testcase>')
-        lines += ['  </testsuite>', '</testsuites>', '']
-        return "\n".join(lines)
+            cases.append((f"{q.name} vs {q.reference}", None if q.passed else message, message))
+        return junit(f"armdyn.validate.{self.robot}", cases)
 
 
 def _finite_or_str(value: float):
     return value if math.isfinite(value) else str(value)
 
 
-def _pinocchio():
-    try:
-        import pinocchio
-    except ImportError as exc:
-        raise MissingDependencyError(
-            "validation needs Pinocchio: pip install pin") from exc
-    return pinocchio
+def check_tolerances(rtol: float, atol: float) -> None:
+    """Raises InputError unless both tolerances are >= 0 (NaN is not)."""
+    if not (rtol >= 0 and atol >= 0):
+        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
 
 
-def _joint_id(model, name: str, arm: Arm) -> int:
-    """The index of a URDF joint in Pinocchio's model, by name, never the root joint 0
-    ("universe", which getJointId also answers for a URDF joint of that name)."""
-    for index in range(1, model.njoints):
-        if model.names[index] == name:
-            return index
-    raise URDFStructureError(arm.source, "joint", name, "is not in Pinocchio's model of the file",
-                             "a URDF both armdyn and Pinocchio read the same way")
-
-
-class PinocchioReference:
-    """Pinocchio's model of the arm's chain, evaluated in armdyn's coordinates."""
-
-    def __init__(self, arm: Arm):
-        pin = _pinocchio()
-        self.pin = pin
-        try:
-            # lxml decodes whatever encoding the file declares; Pinocchio takes text.
-            from lxml import etree
-
-            text = etree.tostring(etree.fromstring(arm.urdf_bytes), encoding="unicode")
-            full = pin.buildModelFromXML(text)
-        except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
-            raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
-                                     f"Pinocchio could not build the model ({exc})",
-                                     "a URDF both armdyn and Pinocchio accept") from exc
-        lock = [_joint_id(full, name, arm) for name in arm.chain.locked_joints]
-        for name in arm.joint_names:
-            _joint_id(full, name, arm)
-        self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-        self.data = self.model.createData()
-        gravity = np.asarray(self.model.gravity.linear)
-        if not np.array_equal(gravity, arm.chain.gravity):
-            raise ArmdynError(f"Pinocchio's gravity {gravity} differs from armdyn's "
-                              f"{arm.chain.gravity}")
-        self.q_index, self.v_index, self.continuous = [], [], []
-        for joint in arm.chain.joints:
-            model_joint = self.model.joints[_joint_id(self.model, joint.name, arm)]
-            self.q_index.append(model_joint.idx_q)
-            self.v_index.append(model_joint.idx_v)
-            self.continuous.append(model_joint.nq == 2)
-        self.v_index = np.array(self.v_index)
-        if self.model.nv != arm.dof:
-            raise ArmdynError(f"{arm.source}: the reduced Pinocchio model has nv = "
-                              f"{self.model.nv}, armdyn's chain {arm.dof} joints")
-
-    def configuration(self, q: np.ndarray) -> np.ndarray:
-        """Pinocchio's q of armdyn's coordinates (continuous joints as cos, sin)."""
-        out = self.pin.neutral(self.model)
-        for i, angle in enumerate(q):
-            start = self.q_index[i]
-            if self.continuous[i]:
-                out[start:start + 2] = (math.cos(angle), math.sin(angle))
-            else:
-                out[start] = angle
-        return out
-
-    def tangent(self, v: np.ndarray) -> np.ndarray:
-        out = np.zeros(self.model.nv)
-        out[self.v_index] = v
-        return out
-
-    def evaluate(self, q, dq, ddq, tau) -> dict:
-        """Reference values of every quantity at one state (armdyn's coordinate order)."""
-        pin, model, data = self.pin, self.model, self.data
-        qp, vp = self.configuration(q), self.tangent(dq)
-        index = np.ix_(self.v_index, self.v_index)
-        upper = np.triu(pin.crba(model, data, qp))
-        M = (upper + np.triu(upper, 1).T)[index]
-        C = pin.computeCoriolisMatrix(model, data, qp, vp)[index].copy()
-        g = pin.computeGeneralizedGravity(model, data, qp)[self.v_index].copy()
-        bias = pin.rnea(model, data, qp, vp, np.zeros(model.nv))[self.v_index] - g
-        tau_ref = pin.rnea(model, data, qp, vp, self.tangent(ddq))[self.v_index].copy()
-        ddq_ref = pin.aba(model, data, qp, vp, self.tangent(tau))[self.v_index].copy()
-        return {"M": M, "C": C, "C·dq": bias, "g": g, "tau": tau_ref, "ddq": ddq_ref}
-
-
-def sample_states(arm: Arm, samples: int, seed: int) -> dict:
-    """Reproducible states within the joint limits, after a few hand-picked ones.
-
-    The hand-picked states: all zero; every joint at its lower limit and at its upper
-    limit (with dq = 0 and with dq at its range); random q with dq = 0. ``tau`` for
-    forward dynamics is drawn in the range of the torques the random motions need.
-    """
-    n = arm.dof
-    lower, upper = np.empty(n), np.empty(n)
-    for i, joint in enumerate(arm.chain.joints):
-        if joint.type == CONTINUOUS or joint.lower is None or joint.upper is None:
-            span = PRISMATIC_RANGE if joint.type == PRISMATIC else math.pi
-            lower[i], upper[i] = -span, span
-        else:
-            lower[i], upper[i] = joint.lower, joint.upper
-    rng = np.random.default_rng(seed)
-    v, a = VELOCITY_RANGE, ACCELERATION_RANGE
-    ones = np.ones(n)
-    picked_q = [np.zeros(n), lower, upper, lower, upper, rng.uniform(lower, upper)]
-    picked_dq = [np.zeros(n), np.zeros(n), np.zeros(n), v * ones, -v * ones, np.zeros(n)]
-    picked_ddq = [np.zeros(n), np.zeros(n), a * ones, -a * ones, np.zeros(n), a * ones]
-    q = np.vstack(picked_q + [rng.uniform(lower, upper, size=(samples, n))])
-    dq = np.vstack(picked_dq + [rng.uniform(-v, v, size=(samples, n))])
-    ddq = np.vstack(picked_ddq + [rng.uniform(-a, a, size=(samples, n))])
-    return {"q": q, "dq": dq, "ddq": ddq}
-
-
-def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at ``samples`` random states
@@ -316,9 +178,10 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     """
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
-    if not (rtol >= 0 and atol >= 0):
-        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
+    check_tolerances(rtol, atol)
     _refuse_massless_joints(arm)
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
     reference = PinocchioReference(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
     states = sample_states(arm, samples, seed)
@@ -330,15 +193,16 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         taus[s] = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s],
                                      np.zeros(arm.dof))["tau"]
         values = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s], taus[s])
-        for name in refs:
-            refs[name].append(values[name])
+        for name, rows in refs.items():
+            rows.append(values[name])
     states["tau"] = taus
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     C = dynamics.C(q, dq)
     ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
             "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": _forward(dynamics, q, dq,
                                                                               taus)}
-    results = [_compare(name, label, ours[name], np.array(refs[name]), rtol, atol)
+    results = [_result(name, label, compare(ours[name], np.array(refs[name]), rtol, atol,
+                                            arm.joint_names), rtol, atol)
                for name, label in QUANTITIES]
     results = [_explain_forward_dynamics(result, ours["M"]) for result in results]
     return ValidationReport(
@@ -347,7 +211,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions())
 
 
-def _refuse_massless_joints(arm: Arm) -> None:
+def _refuse_massless_joints(arm) -> None:
     """A joint that moves nothing with mass or inertia makes M singular: forward dynamics,
     and so the comparison with ABA, is undefined. Say which link, before computing."""
     bodies = arm.chain.bodies
@@ -391,21 +255,18 @@ def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> Quantity
                                 "almost no inertia")
 
 
-def _compare(name, label, ours, refs, rtol, atol) -> QuantityResult:
-    count = refs.shape[0]
-    difference = np.abs(ours - refs).reshape(count, -1)
-    error = difference.max(axis=1)
-    scale = np.abs(refs).reshape(count, -1).max(axis=1)
-    floor = atol / rtol if rtol > 0 else 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        relative = np.where(error == 0, 0.0, error / np.maximum(scale, floor))
-        margin = np.where(error == 0, 0.0, error / (atol + rtol * scale))
-    margin = np.where(np.isnan(margin), np.inf, margin)  # NaN in our output never passes
-    worst = int(np.argmax(margin))
-    entry = np.unravel_index(int(np.argmax(difference[worst])), refs.shape[1:])
+def _result(name: str, label: str, comparison, rtol: float, atol: float) -> QuantityResult:
     return QuantityResult(
-        name=name, reference=label, max_abs_error=float(np.nanmax(error) if not np.isnan(
-            error).all() else np.nan),
-        max_rel_error=float(np.max(relative)), worst_sample=worst,
-        worst_entry=tuple(int(i) for i in entry), rtol=rtol, atol=atol,
-        passed=bool(np.all(margin <= 1.0)))
+        name=name, reference=label, max_abs_error=comparison.max_abs,
+        max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,
+        worst_entry=comparison.worst_entry, rtol=rtol, atol=atol, passed=comparison.passed)
+
+
+def __getattr__(name: str):
+    # PinocchioReference (also re-exported by armdyn.checks) is imported on first use:
+    # importing Pinocchio costs ~0.1 s, which ``import armdyn`` should not pay.
+    if name == "PinocchioReference":
+        from armdyn.checks.reference import PinocchioReference
+
+        return PinocchioReference
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,15 +6,8 @@ import sys
 
 import numpy as np
 
-from armdyn.checks.snapshot import (
-    DEFAULT_SAMPLES,
-    DEFAULT_SEED,
-    QUANTITIES,
-    SUFFIX,
-    _compare,
-    check_urdf,
-    snapshot_urdf,
-)
+from armdyn.checks.regression import check_urdf, quantity_check
+from armdyn.checks.snapshot import DEFAULT_SAMPLES, DEFAULT_SEED, QUANTITIES, SUFFIX, snapshot_urdf
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.cli._options import (
     add_backend_option,
@@ -49,8 +42,9 @@ def run(args) -> int:
                                    xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend)
     names = document["joint_names"]
-    agreement = [_compare(q, "armdyn", np.array(document["armdyn"][q]),
-                          np.array(document["pinocchio"][q]), names, DEFAULT_RTOL, DEFAULT_ATOL)
+    agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
+                                np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
+                                DEFAULT_ATOL)
                  for q in QUANTITIES]
     worst = max(c.max_rel_error for c in agreement)
     print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "

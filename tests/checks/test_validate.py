@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import json
-import xml.etree.ElementTree as ElementTree
 from dataclasses import replace
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
 
 from armdyn.arm import Arm
 from armdyn.chain import Chain
-from armdyn.compiled.build import compile_dynamics
 from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.states import sample_states
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, JSON_SCHEMA, validate
-from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
+from armdyn.compiled.build import compile_dynamics
 
 SAMPLES = 50
 QUANTITY_NAMES = ["M", "C", "C·dq", "g", "tau", "ddq"]

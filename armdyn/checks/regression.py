@@ -1,0 +1,463 @@
+"""``check``: an arm now against its snapshot: did M, C, g, τ change, and why.
+
+:func:`check_snapshot` evaluates the arm as it is now at the recorded states and compares
+both armdyn's and Pinocchio's values with the recorded ones, state by state, with the rule of
+:mod:`armdyn.checks.compare`: a state passes when ``max|now − recorded| <= atol + rtol ·
+max|recorded|`` (defaults rtol 1e-9, atol 1e-10: the recorded values are exact doubles, so
+only round-off of another machine's libm or of another backend has to fit in). The result
+names the quantities and joints that changed and by how much, and what changed in the chain
+per link (mass, centre of mass, inertia, geometry). Whether armdyn's values, Pinocchio's or
+both changed tells a change of the URDF from a change of one library.
+
+The check passes on the dynamics alone: a change of the URDF that does not change M, C, g, τ
+at the recorded states (an inertia entry about an axis a planar arm never turns about, a
+comment) is reported but passes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from armdyn.arm import load_urdf
+from armdyn.chain import Chain, rpy
+from armdyn.checks.compare import compare
+from armdyn.checks.junit import junit
+from armdyn.checks.snapshot import (
+    QUANTITIES,
+    SOURCE_LABELS,
+    SOURCES,
+    default_snapshot_path,
+    evaluate,
+    library_versions,
+    load_snapshot,
+    read_document,
+)
+from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
+
+__all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
+           "check_urdf", "model_changes", "quantity_check"]
+
+CHECK_SCHEMA = "armdyn.check/1"
+INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
+                   ("izz", 2, 2))
+
+@dataclass(frozen=True)
+class QuantityCheck:
+    """One quantity of one library, now against the snapshot.
+
+    Attributes:
+        quantity: ``"M"``, ``"C"``, ``"g"`` or ``"tau"``.
+        source: ``"armdyn"`` or ``"pinocchio"``.
+        passed: every state within ``atol + rtol * max|recorded|``.
+        max_abs_error: largest ``|now - recorded|`` over states and entries (units of the
+            quantity).
+        max_rel_error: largest per-state error relative to ``max(max|recorded|, atol/rtol)``.
+        worst_state: index of the recorded state with the worst margin.
+        worst_entry: joint names of the worst entry there: (row, column) for M and C, (row,)
+            for g and tau.
+        recorded, current: that entry's value in the snapshot and now.
+        joints: joints (rows or columns) with an entry out of tolerance at some state, in
+            chain order.
+        failed_states: how many of the ``states`` compared are out of tolerance.
+    """
+
+    quantity: str
+    source: str
+    passed: bool
+    max_abs_error: float
+    max_rel_error: float
+    worst_state: int
+    worst_entry: tuple
+    recorded: float
+    current: float
+    joints: tuple
+    failed_states: int
+    states: int
+
+    @property
+    def entry_label(self) -> str:
+        return f"{self.quantity}[{', '.join(self.worst_entry)}]"
+
+    def summary(self) -> str:
+        """One line: what changed, where, by how much."""
+        label = SOURCE_LABELS[self.source]
+        if self.passed:
+            return (f"{self.quantity:<4} {label:<9} PASS  max abs diff {self.max_abs_error:.3g}, "
+                    f"rel {self.max_rel_error:.3g}")
+        return (f"{self.quantity:<4} {label:<9} FAIL  at {self.failed_states} of {self.states} "
+                f"states, joints {', '.join(self.joints)}; worst {self.entry_label} at state "
+                f"{self.worst_state}: {_pair(self.recorded, self.current)} (rel "
+                f"{self.max_rel_error:.3g}); largest abs diff {self.max_abs_error:.3g}")
+
+
+@dataclass(frozen=True)
+class ModelChange:
+    """A difference between the chain now and the snapshot's.
+
+    Attributes:
+        kind: ``"mass"``, ``"centre of mass"``, ``"inertia"``, ``"geometry"`` (a joint's
+            origin, which places the next link), ``"joint"`` (type, axis, links), ``"body"``
+            (the links merged into it) or ``"chain"`` (base, tip, locked joints, gravity).
+        link: the URDF link concerned (for geometry: the link the joint's origin is given
+            in), or ``None``.
+        joint: the joint concerned, or ``None``.
+        detail: what changed, with old and new values and units.
+    """
+
+    kind: str
+    link: str | None
+    joint: str | None
+    detail: str
+
+    def __str__(self) -> str:
+        if self.link is not None:
+            return f"link '{self.link}': {self.kind}: {self.detail}"
+        if self.joint is not None:
+            return f"joint '{self.joint}': {self.kind}: {self.detail}"
+        return f"{self.kind}: {self.detail}"
+
+
+@dataclass
+class CheckResult:
+    """The arm now against a snapshot; ``passed`` when the dynamics are unchanged.
+
+    Attributes:
+        source: the URDF checked; snapshot: the snapshot file (or ``"<snapshot>"``).
+        robot: the robot's name; joint_names: its coordinates now; recorded_joint_names: in
+            the snapshot.
+        urdf_sha256, recorded_urdf_sha256: of the URDF bytes now and when recorded.
+        states: number of recorded states compared.
+        rtol, atol: tolerances.
+        quantities: one :class:`QuantityCheck` per quantity and library (empty when the
+            joints changed, see ``structure``).
+        changes: :class:`ModelChange` per difference of the chain.
+        structure: why the values could not be compared (other joints), else ``None``.
+        versions, recorded_versions: library versions now and when recorded.
+        xacro_args: the arguments the ``.xacro`` input was expanded with (for the hint on how
+            to rewrite the snapshot).
+    """
+
+    source: str
+    snapshot: str
+    robot: str
+    joint_names: list
+    recorded_joint_names: list
+    urdf_sha256: str
+    recorded_urdf_sha256: str
+    states: int
+    rtol: float
+    atol: float
+    quantities: list
+    changes: list
+    structure: str | None = None
+    versions: dict = field(default_factory=dict)
+    recorded_versions: dict = field(default_factory=dict)
+    xacro_args: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return self.structure is None and all(q.passed for q in self.quantities)
+
+    def failed(self) -> list:
+        """``"M (armdyn)"``-style labels of the quantities that changed."""
+        return [f"{q.quantity} ({SOURCE_LABELS[q.source]})" for q in self.quantities
+                if not q.passed]
+
+    def version_changes(self) -> list:
+        """``"pinocchio 3.1.0 -> 3.2.0"`` for each library whose version changed."""
+        out = []
+        for name in sorted(set(self.versions) | set(self.recorded_versions)):
+            old, new = self.recorded_versions.get(name, "-"), self.versions.get(name, "-")
+            if old != new:
+                out.append(f"{name} {old} -> {new}")
+        return out
+
+    def cause(self) -> str | None:
+        """Which side changed: the URDF's model (both libraries agree) or one library."""
+        if self.passed or self.structure is not None:
+            return None
+        changed = {source for source in SOURCES
+                   if any(not q.passed for q in self.quantities if q.source == source)}
+        same_bytes = self.urdf_sha256 == self.recorded_urdf_sha256
+        versions = "; ".join(self.version_changes()) or "same versions"
+        if changed == set(SOURCES):
+            if same_bytes:
+                return ("armdyn and Pinocchio both changed with the same URDF bytes: the "
+                        f"libraries read the URDF differently now ({versions})")
+            return "armdyn and Pinocchio both changed: the arm's model in the URDF changed"
+        if changed == {"armdyn"}:
+            return ("only armdyn's values changed, Pinocchio's did not: a change in armdyn "
+                    f"({versions}); run armdyn validate on this URDF")
+        return (f"only Pinocchio's values changed, armdyn's did not: a change in Pinocchio "
+                f"({versions})")
+
+    def message(self) -> str:
+        """Readable text: verdict, what changed in the URDF per link, and per quantity."""
+        tolerance = f"tolerance {self.atol:g} + {self.rtol:g}*|recorded|"
+        joints = len(self.joint_names)
+        what = (f"{self.robot}, {joints} joint{'s' if joints != 1 else ''}, {self.states} "
+                f"states, {tolerance}")
+        lines = []
+        if self.passed:
+            lines.append(f"PASS: {self.source} matches {self.snapshot}: M, C, g, tau of armdyn "
+                         f"and Pinocchio unchanged ({what})")
+        else:
+            lines.append(f"FAIL: {self.source} differs from {self.snapshot} ({what})")
+            if self.structure is not None:
+                lines.append(f"  {self.structure}")
+        if self.urdf_sha256 != self.recorded_urdf_sha256:
+            lines.append(f"  the URDF changed (sha256 {self.recorded_urdf_sha256[:12]}... -> "
+                         f"{self.urdf_sha256[:12]}...)" + (":" if self.changes else
+                                                          ", its chain did not"))
+        elif self.changes:
+            lines.append("  the chain changed, with the same URDF bytes:")
+        for change in self.changes:
+            lines.append(f"    {change}")
+        if self.passed and self.changes:
+            lines.append("  (these changes do not affect M, C, g, tau at the recorded states)")
+        if not self.passed and self.quantities:
+            lines.append("  dynamics now vs recorded:")
+            lines += [f"    {q.summary()}" for q in self.quantities]
+        cause = self.cause()
+        if cause:
+            lines.append(f"  cause: {cause}")
+        if self.version_changes() and (self.passed or cause is None):
+            lines.append("  versions changed since the snapshot: " + "; ".join(
+                self.version_changes()))
+        if not self.passed:
+            options = "".join(f" --xacro-arg {k}:={v}" for k, v in self.xacro_args.items())
+            lines.append("  if the change is intended, rewrite the snapshot: armdyn snapshot "
+                         f"{self.source}{options} -o {self.snapshot} (or pytest "
+                         "--armdyn-update)")
+        return "\n".join(lines)
+
+    def to_json(self) -> dict:
+        """The check as JSON, schema ``armdyn.check/1``."""
+
+        def finite(value):
+            return value if not isinstance(value, float) or math.isfinite(value) else str(value)
+
+        return {
+            "schema": CHECK_SCHEMA, "passed": self.passed, "urdf": self.source,
+            "snapshot": self.snapshot, "robot": self.robot,
+            "joint_names": list(self.joint_names),
+            "recorded_joint_names": list(self.recorded_joint_names),
+            "urdf_sha256": self.urdf_sha256, "recorded_urdf_sha256": self.recorded_urdf_sha256,
+            "states": self.states, "rtol": self.rtol, "atol": self.atol,
+            "structure": self.structure, "cause": self.cause(),
+            "quantities": [{k: finite(v) if not isinstance(v, tuple) else list(v)
+                            for k, v in asdict(q).items()} for q in self.quantities],
+            "changes": [{**asdict(c), "text": str(c)} for c in self.changes],
+            "versions": dict(self.versions), "recorded_versions": dict(self.recorded_versions),
+        }
+
+    def to_junit(self) -> str:
+        """JUnit XML: a testcase for the chain and one per quantity and library."""
+        changes = "\n".join(str(c) for c in self.changes)
+        rows = [("chain (joints of the snapshot)", self.structure)]
+        rows += [(f"{q.quantity} ({SOURCE_LABELS[q.source]}) vs {self.snapshot}",
+                  None if q.passed else q.summary()) for q in self.quantities]
+        cases = [(name, failure, failure + ("\n" + changes if changes else "")
+                  if failure is not None else "") for name, failure in rows]
+        return junit(f"armdyn.check.{self.robot}", cases, system_out=self.message())
+
+
+def _pair(old, new, unit: str = "") -> str:
+    """``old -> new unit`` with enough digits that the two differ on the page."""
+    old, new = np.atleast_1d(np.asarray(old, dtype=float)), np.atleast_1d(
+        np.asarray(new, dtype=float))
+
+    def text(values, digits):
+        parts = [f"{v:.{digits}g}" for v in values]
+        return parts[0] if len(parts) == 1 else "(" + ", ".join(parts) + ")"
+
+    for digits in (6, 10, 17):
+        if text(old, digits) != text(new, digits):
+            break
+    return f"{text(old, digits)} -> {text(new, digits)}" + (f" {unit}" if unit else "")
+
+
+def model_changes(chain: Chain, recorded: Chain, rtol: float, atol: float) -> list:
+    """Per link and joint, what differs between the chain now and the recorded one.
+
+    Joints are matched by name; a joint of one chain not in the other is not compared here
+    (the result's ``structure`` says that the joints changed).
+    """
+    differs = _differs(rtol, atol)
+    changes = _chain_level_changes(chain, recorded, differs)
+    old = {joint.name: (joint, body) for joint, body in zip(recorded.joints, recorded.bodies)}
+    for joint, body in zip(chain.joints, chain.bodies):
+        if joint.name in old:
+            old_joint, old_body = old[joint.name]
+            changes += _joint_changes(joint, old_joint, differs)
+            changes += _body_changes(joint, body, old_body, differs)
+    return changes
+
+
+def _differs(rtol: float, atol: float):
+    def differs(new, old) -> bool:
+        return not np.allclose(np.asarray(new, dtype=float), np.asarray(old, dtype=float),
+                               rtol=rtol, atol=atol)
+    return differs
+
+
+def _chain_level_changes(chain: Chain, recorded: Chain, differs) -> list:
+    """Base, tip, base placement, gravity, locked joints."""
+    changes = []
+    for key in ("base", "tip"):
+        if getattr(chain, key) != getattr(recorded, key):
+            changes.append(ModelChange("chain", None, None, f"{key} link "
+                                       f"'{getattr(recorded, key)}' -> '{getattr(chain, key)}'"))
+    if differs(chain.base_translation, recorded.base_translation) or differs(
+            chain.base_rotation, recorded.base_rotation):
+        changes.append(ModelChange("geometry", chain.base, None, "placement of the base link "
+                                   "in the root's frame: xyz " + _pair(
+                                       recorded.base_translation, chain.base_translation, "m")))
+    if differs(chain.gravity, recorded.gravity):
+        changes.append(ModelChange("chain", None, None, "gravity " + _pair(
+            recorded.gravity, chain.gravity, "m/s^2")))
+    old_locked, new_locked = set(recorded.locked_joints), set(chain.locked_joints)
+    if old_locked != new_locked:
+        parts = [f"+{name}" for name in sorted(new_locked - old_locked)]
+        parts += [f"-{name}" for name in sorted(old_locked - new_locked)]
+        changes.append(ModelChange("chain", None, None, "joints locked off the chain: "
+                                   + ", ".join(parts)))
+    return changes
+
+
+def _joint_changes(joint, old, differs) -> list:
+    """Type, links, axis and origin of one actuated joint."""
+    changes = []
+    if joint.type != old.type:
+        changes.append(ModelChange("joint", None, joint.name,
+                                   f"type '{old.type}' -> '{joint.type}'"))
+    if (joint.parent, joint.child) != (old.parent, old.child):
+        changes.append(ModelChange("joint", None, joint.name, f"links {old.parent} -> "
+                                   f"{old.child} became {joint.parent} -> {joint.child}"))
+    if differs(joint.axis, old.axis):
+        changes.append(ModelChange("joint", None, joint.name,
+                                   "axis " + _pair(old.axis, joint.axis)))
+    if differs(joint.origin_translation, old.origin_translation):
+        changes.append(ModelChange("geometry", joint.parent, joint.name,
+                                   f"joint '{joint.name}' origin xyz " + _pair(
+                                       old.origin_translation, joint.origin_translation, "m")))
+    if differs(joint.origin_rotation, old.origin_rotation):
+        changes.append(ModelChange("geometry", joint.parent, joint.name,
+                                   f"joint '{joint.name}' origin rpy " + _pair(
+                                       np.array(rpy(old.origin_rotation)),
+                                       np.array(rpy(joint.origin_rotation)), "rad")))
+    return changes
+
+
+def _body_changes(joint, body, old, differs) -> list:
+    """Links, mass, centre of mass and inertia of the body joint ``joint`` moves."""
+    changes = []
+    link = body.links[0]
+    merged = f" (body with {', '.join(body.links[1:])})" if len(body.links) > 1 else ""
+    if list(body.links) != list(old.links):
+        changes.append(ModelChange("body", link, joint.name, "links merged into it: "
+                                   f"{', '.join(old.links)} -> {', '.join(body.links)}"))
+    new, was = body.inertia, old.inertia
+    if differs(new.mass, was.mass):
+        changes.append(ModelChange("mass", link, joint.name,
+                                   _pair(was.mass, new.mass, "kg") + merged))
+    if differs(new.com, was.com):
+        changes.append(ModelChange("centre of mass", link, joint.name, _pair(
+            was.com, new.com, f"m in the frame of joint '{joint.name}'") + merged))
+    if differs(new.inertia, was.inertia):
+        entries = [f"{name} " + _pair(was.inertia[i, j], new.inertia[i, j])
+                   for name, i, j in INERTIA_ENTRIES
+                   if differs(new.inertia[i, j], was.inertia[i, j])]
+        changes.append(ModelChange("inertia", link, joint.name, ", ".join(entries)
+                                   + " kg*m^2 (about the CoM, in the joint's frame)" + merged))
+    return changes
+
+
+def quantity_check(quantity: str, source: str, current, recorded, names, rtol: float,
+                   atol: float) -> QuantityCheck:
+    """One quantity of one library, now against the recorded values (joint names for rows)."""
+    c = compare(current, recorded, rtol, atol, names)
+    return QuantityCheck(
+        quantity=quantity, source=source, passed=c.passed, max_abs_error=c.max_abs,
+        max_rel_error=c.max_rel, worst_state=c.worst_state, worst_entry=c.worst_names,
+        recorded=c.reference, current=c.current, joints=c.joints,
+        failed_states=c.failed_states, states=c.states)
+
+
+def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
+                   backend: str | None = None, dynamics=None,
+                   snapshot_path: str | None = None) -> CheckResult:
+    """Compare the arm now with a snapshot, at the snapshot's states.
+
+    Args:
+        arm: from :func:`armdyn.load_urdf`.
+        snapshot: a snapshot document (:func:`make_snapshot`, :func:`load_snapshot`) or the
+            path of a snapshot file.
+        rtol, atol: a state passes when ``max|now - recorded| <= atol + rtol *
+            max|recorded|``; defaults those of :mod:`armdyn.validate` (1e-9, 1e-10).
+        backend: compiled backend of armdyn's values now.
+        dynamics: compiled model to check (default ``arm.dynamics(backend)``); tests pass a
+            deliberately wrong one.
+        snapshot_path: how to name the snapshot in messages (default its path, or
+            ``"<snapshot>"`` for a document).
+
+    Raises:
+        SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
+    """
+    rtol = DEFAULT_RTOL if rtol is None else rtol
+    atol = DEFAULT_ATOL if atol is None else atol
+    check_tolerances(rtol, atol)
+    if isinstance(snapshot, (str, os.PathLike)):
+        snapshot_path = snapshot_path or str(snapshot)
+        snapshot = load_snapshot(snapshot)
+    name = snapshot_path or "<snapshot>"
+    recorded = read_document(snapshot, name)
+    names = list(arm.joint_names)
+    states = recorded.states
+    result = CheckResult(
+        source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
+        recorded_joint_names=recorded.joint_names, urdf_sha256=arm.urdf_sha256,
+        recorded_urdf_sha256=recorded.inputs["urdf_sha256"],
+        states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
+        changes=model_changes(arm.chain, recorded.chain, rtol, atol),
+        versions=library_versions(arm), recorded_versions=recorded.versions,
+        xacro_args=dict(recorded.inputs["xacro_args"]))
+    if names != recorded.joint_names:
+        result.structure = ("the chain's joints changed: recorded "
+                            f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
+                            "(values cannot be compared)")
+        return result
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
+    values = evaluate(arm, states, dynamics, PinocchioReference(arm))
+    result.quantities = [
+        quantity_check(quantity, source, values[source][quantity],
+                       recorded.values[source][quantity], names, rtol, atol)
+        for quantity in QUANTITIES for source in SOURCES]
+    return result
+
+
+def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
+               base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
+               rtol: float | None = None, atol: float | None = None,
+               backend: str | None = None) -> CheckResult:
+    """Load a URDF (or ``.xacro``) and check it against a snapshot (default
+    :func:`default_snapshot_path`). ``base``, ``tip`` default to the snapshot's; ``xacro_args``
+    are merged over the recorded ones."""
+    path = Path(against) if against is not None else default_snapshot_path(urdf)
+    document = load_snapshot(path)
+    inputs = document["inputs"]
+    arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
+    arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
+                    tip=tip if tip is not None else inputs["tip"],
+                    xacro_args=arguments or None)
+    result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
+                            snapshot_path=str(path))
+    result.xacro_args = arguments
+    return result

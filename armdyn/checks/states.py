@@ -1,0 +1,64 @@
+"""The states at which armdyn is compared with Pinocchio or with a snapshot."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from armdyn.chain import CONTINUOUS, PRISMATIC
+
+__all__ = ["ACCELERATION_RANGE", "HAND_PICKED", "PRISMATIC_RANGE", "VELOCITY_RANGE",
+           "position_ranges", "sample_states"]
+
+# Velocity and acceleration ranges of random states (rad/s, rad/s² or m/s, m/s²),
+# typical of arm motion; position ranges come from the joint limits.
+VELOCITY_RANGE = 2.0
+ACCELERATION_RANGE = 5.0
+# Position range of joints without limits: continuous joints over a full turn; prismatic
+# joints without limits over ±PRISMATIC_RANGE m.
+PRISMATIC_RANGE = 1.0
+# The hand-picked states before the random ones.
+HAND_PICKED = 6
+
+
+def position_ranges(chain) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper positions of the random states: the joint limits, else a full turn
+    (revolute) or ±PRISMATIC_RANGE (prismatic)."""
+    n = chain.dof
+    lower, upper = np.empty(n), np.empty(n)
+    for i, joint in enumerate(chain.joints):
+        if joint.type == CONTINUOUS or joint.lower is None or joint.upper is None:
+            span = PRISMATIC_RANGE if joint.type == PRISMATIC else math.pi
+            lower[i], upper[i] = -span, span
+        else:
+            lower[i], upper[i] = joint.lower, joint.upper
+    return lower, upper
+
+
+def sample_states(arm, samples: int, seed: int) -> dict:
+    """Reproducible states within the joint limits, after a few hand-picked ones.
+
+    The hand-picked states: all zero; every joint at its lower limit and at its upper
+    limit (with dq = 0 and with dq at its range); random q with dq = 0.
+
+    Args:
+        arm: an :class:`armdyn.Arm` (only its chain is read).
+        samples: number of random states after the hand-picked ones.
+        seed: seed of the random states.
+
+    Returns:
+        ``{"q", "dq", "ddq"}``, arrays of shape (HAND_PICKED + samples, dof).
+    """
+    n = arm.dof
+    lower, upper = position_ranges(arm.chain)
+    rng = np.random.default_rng(seed)
+    v, a = VELOCITY_RANGE, ACCELERATION_RANGE
+    ones = np.ones(n)
+    picked_q = [np.zeros(n), lower, upper, lower, upper, rng.uniform(lower, upper)]
+    picked_dq = [np.zeros(n), np.zeros(n), np.zeros(n), v * ones, -v * ones, np.zeros(n)]
+    picked_ddq = [np.zeros(n), np.zeros(n), a * ones, -a * ones, np.zeros(n), a * ones]
+    q = np.vstack(picked_q + [rng.uniform(lower, upper, size=(samples, n))])
+    dq = np.vstack(picked_dq + [rng.uniform(-v, v, size=(samples, n))])
+    ddq = np.vstack(picked_ddq + [rng.uniform(-a, a, size=(samples, n))])
+    return {"q": q, "dq": dq, "ddq": ddq}
