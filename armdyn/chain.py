@@ -101,16 +101,40 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class LinkPart:
+    """One URDF link merged into a body, as the URDF gives it (for telling what changed).
+
+    Attributes:
+        link: the link's name.
+        joint: the URDF joint whose child it is (the chain joint for the body's first link;
+            else a fixed joint, or an actuated joint off the chain locked at 0).
+        parent: that joint's parent link.
+        origin_rotation: shape (3, 3); origin_translation: shape (3,), m. That joint's
+            ``<origin>`` in the frame of ``parent``.
+        inertia: the link's own ``<inertial>`` in the link's frame.
+    """
+
+    link: str
+    joint: str
+    parent: str
+    origin_rotation: np.ndarray
+    origin_translation: np.ndarray
+    inertia: Inertia
+
+
+@dataclass(frozen=True)
 class Body:
     """The moving body of joint ``i``.
 
     Attributes:
         links: URDF links merged into it, the joint's child first.
         inertia: merged mass properties in the joint frame.
+        parts: the same links one by one (empty when not known, e.g. a chain built by hand).
     """
 
     links: tuple[str, ...]
     inertia: Inertia
+    parts: tuple[LinkPart, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -154,38 +178,53 @@ class Chain:
         return float(sum(body.inertia.mass for body in self.bodies))
 
 
+def _plain(value):
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def _record(obj) -> dict:
+    return {name: _plain(getattr(obj, name)) for name in obj.__dataclass_fields__}
+
+
+def _part_record(part: LinkPart) -> dict:
+    return {**_record(part), "inertia": _record(part.inertia)}
+
+
 def chain_to_dict(chain: Chain) -> dict:
-    """Plain JSON-able data of a chain (arrays as nested lists, floats exact)."""
-
-    def plain(value):
-        return value.tolist() if isinstance(value, np.ndarray) else value
-
-    def record(obj):
-        return {name: plain(getattr(obj, name)) for name in obj.__dataclass_fields__}
-
-    data = record(chain)
-    data["joints"] = [record(joint) for joint in chain.joints]
-    data["bodies"] = [{"links": list(body.links), "inertia": record(body.inertia)}
+    """The chain's JSON form: plain data (arrays as nested lists, floats exact)."""
+    data = _record(chain)
+    data["joints"] = [_record(joint) for joint in chain.joints]
+    data["bodies"] = [{"links": list(body.links), "inertia": _record(body.inertia),
+                       "parts": [_part_record(part) for part in body.parts]}
                       for body in chain.bodies]
     data["locked_joints"] = list(chain.locked_joints)
     return data
 
 
+def _inertia(data: dict) -> Inertia:
+    return Inertia(float(data["mass"]), np.asarray(data["com"], dtype=float),
+                   np.asarray(data["inertia"], dtype=float))
+
+
+def _part(data: dict) -> LinkPart:
+    return LinkPart(data["link"], data["joint"], data["parent"],
+                    np.asarray(data["origin_rotation"], dtype=float),
+                    np.asarray(data["origin_translation"], dtype=float), _inertia(data["inertia"]))
+
+
 def chain_from_dict(data: dict) -> Chain:
-    """The inverse of :func:`chain_to_dict`."""
+    """The inverse of :func:`chain_to_dict` (a KeyError or TypeError when data lacks a field)."""
     array = np.asarray
-    joints = tuple(Joint(**{**j, "origin_rotation": array(j["origin_rotation"]),
-                            "origin_translation": array(j["origin_translation"]),
-                            "axis": array(j["axis"])}) for j in data["joints"])
-    bodies = tuple(Body(tuple(b["links"]), Inertia(b["inertia"]["mass"],
-                                                   array(b["inertia"]["com"]),
-                                                   array(b["inertia"]["inertia"])))
-                   for b in data["bodies"])
+    joints = tuple(Joint(**{**j, "origin_rotation": array(j["origin_rotation"], dtype=float),
+                            "origin_translation": array(j["origin_translation"], dtype=float),
+                            "axis": array(j["axis"], dtype=float)}) for j in data["joints"])
+    bodies = tuple(Body(tuple(b["links"]), _inertia(b["inertia"]),
+                        tuple(_part(p) for p in b["parts"])) for b in data["bodies"])
     return Chain(**{**data, "joints": joints, "bodies": bodies,
-                    "base_rotation": array(data["base_rotation"]),
-                    "base_translation": array(data["base_translation"]),
+                    "base_rotation": array(data["base_rotation"], dtype=float),
+                    "base_translation": array(data["base_translation"], dtype=float),
                     "locked_joints": tuple(data["locked_joints"]),
-                    "gravity": array(data["gravity"])})
+                    "gravity": array(data["gravity"], dtype=float)})
 
 
 def rpy(rotation) -> tuple[float, float, float]:
