@@ -33,6 +33,7 @@ from armdyn.chain import (
     Chain,
     Inertia,
     Joint,
+    LinkPart,
 )
 from armdyn.errors import (
     ArmdynWarning,
@@ -414,6 +415,7 @@ def _build_chain(robot, source: str, base: str | None, tip: str | None,
     # where their motion is the identity, so only their origin counts, like fixed joints.
     owner_mass = [Inertia.zero() for _ in chain_joints]
     owner_links = [[joint.child] for joint in chain_joints]
+    owner_parts = [[] for _ in chain_joints]
     origins = [None] * len(chain_joints)
     base_pose = None
     poses = {root: (None, np.eye(3), np.zeros(3))}
@@ -425,6 +427,10 @@ def _build_chain(robot, source: str, base: str | None, tip: str | None,
         if owner is not None:
             owner_mass[owner] = owner_mass[owner] + _link_inertia(links[link_name]).transformed(
                 rotation, translation)
+            above = parent_joint[link_name]
+            owner_parts[owner].append(LinkPart(link_name, above.name, above.parent,
+                                               *_transform(above.origin),
+                                               _link_inertia(links[link_name])))
             if link_name != chain_joints[owner].child:
                 owner_links[owner].append(link_name)
         for joint in children[link_name]:
@@ -467,7 +473,8 @@ def _build_chain(robot, source: str, base: str | None, tip: str | None,
             raise problem
         warnings.warn(f"{problem} (ignored: the link does not move with the chain "
                       f"{base} -> {tip})", ArmdynWarning, stacklevel=3)
-    bodies = tuple(Body(tuple(names), inertia) for names, inertia in zip(owner_links, owner_mass))
+    bodies = tuple(Body(tuple(names), inertia, tuple(parts))
+                   for names, inertia, parts in zip(owner_links, owner_mass, owner_parts))
     locked = tuple(sorted(j.name for j in robot.joints
                           if j.type in ACTUATED_TYPES and j.name not in chain_index))
     return Chain(source=source, robot_name=robot.name, root=root, base=base, tip=tip,
