@@ -42,10 +42,10 @@ class Inertia:
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
 
     @staticmethod
-    def zero() -> "Inertia":
+    def zero() -> Inertia:
         return Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
 
-    def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> "Inertia":
+    def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> Inertia:
         """The same body seen from a frame in which this one sits at (rotation, translation)."""
         return Inertia(
             self.mass,
@@ -53,7 +53,7 @@ class Inertia:
             rotation @ self.inertia @ rotation.T,
         )
 
-    def __add__(self, other: "Inertia") -> "Inertia":
+    def __add__(self, other: Inertia) -> Inertia:
         """Rigid union of two bodies given in the same frame (parallel-axis theorem)."""
         mass = self.mass + other.mass
         if mass == 0.0:

@@ -79,12 +79,12 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None):
         __tracebackhide__ = True
-        from armdyn.checks.regression import check_urdf
-        from armdyn.checks.snapshot import default_snapshot_path, snapshot_urdf
+        from armdyn.checks.regression import check_urdf, snapshot_command
+        from armdyn.checks.snapshot import find_snapshot, snapshot_urdf
         from armdyn.errors import ArmdynError
 
         urdf = _resolve(urdf, rootpath)
-        path = Path(snapshot) if snapshot is not None else default_snapshot_path(urdf)
+        path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)
         if snapshot is not None and not path.is_absolute() and not path.exists():
             path = _resolve(path, rootpath)
         try:
@@ -95,10 +95,7 @@ def armdyn_check(request):
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend)
             if not path.exists():
-                options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (
-                    tip is not None) + [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}
-                                                                           ).items()]
-                command = " ".join([f"armdyn snapshot {urdf}", *options, f"-o {path}"])
+                command = snapshot_command(urdf, path, base, tip, xacro_args)
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
                             f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,

@@ -49,7 +49,8 @@ def test_union_uses_the_parallel_axis_theorem():
 
 
 def test_off_diagonal_products_of_inertia():
-    """Points of 1 kg at (1, 1, 0) and (-1, -1, 0): Ixy = -Σ m x y = -2, Izz = Σ m (x²+y²) = 4."""
+    """Points of 1 kg at (1, 1, 0) and (-1, -1, 0): Ixy = -Σ m x y = -2,
+    Izz = Σ m (x² + y²) = 4."""
     both = Inertia(1.0, np.array([1.0, 1.0, 0.0])) + Inertia(1.0, np.array([-1.0, -1.0, 0.0]))
     expected = np.array([[2.0, -2.0, 0.0], [-2.0, 2.0, 0.0], [0.0, 0.0, 4.0]])
     assert np.allclose(both.inertia, expected, rtol=0, atol=1e-15)

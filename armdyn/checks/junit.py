@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from xml.sax.saxutils import escape, quoteattr
 
-__all__ = ["junit"]
+__all__ = ["junit", "suite_name"]
+
+
+def suite_name(kind: str, robot: str, base: str, tip: str, xacro_args: dict | None = None) -> str:
+    """``armdyn.<kind>.<robot>[<base>-><tip>, name:=value ...]``: one name per variant of a
+    robot (chain and xacro arguments), so two variants' suites do not collide."""
+    variant = ", ".join([f"{base}->{tip}"] + [f"{k}:={v}" for k, v in
+                                                 sorted((xacro_args or {}).items())])
+    return f"armdyn.{kind}.{robot}[{variant}]"
 
 
 def junit(suite: str, cases, system_out: str | None = None) -> str:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +26,13 @@ import numpy as np
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, rpy
 from armdyn.checks.compare import compare
-from armdyn.checks.junit import junit
+from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.snapshot import (
     QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
-    default_snapshot_path,
     evaluate,
+    find_snapshot,
     library_versions,
     load_snapshot,
     read_document,
@@ -40,11 +40,20 @@ from armdyn.checks.snapshot import (
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
-           "check_urdf", "model_changes", "quantity_check"]
+           "check_urdf", "model_changes", "quantity_check", "snapshot_command"]
 
 CHECK_SCHEMA = "armdyn.check/1"
 INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
                    ("izz", 2, 2))
+
+
+def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
+                     xacro_args: dict | None = None) -> str:
+    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain: it
+    repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out)."""
+    options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
+    options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
+    return " ".join([f"armdyn snapshot {urdf}", *options, f"-o {snapshot}"])
 
 @dataclass(frozen=True)
 class QuantityCheck:
@@ -138,8 +147,9 @@ class CheckResult:
         changes: :class:`ModelChange` per difference of the chain.
         structure: why the values could not be compared (other joints), else ``None``.
         versions, recorded_versions: library versions now and when recorded.
-        xacro_args: the arguments the ``.xacro`` input was expanded with (for the hint on how
-            to rewrite the snapshot).
+        xacro_args: the arguments the ``.xacro`` input was expanded with.
+        base, tip: the chain checked (with ``xacro_args``, for the command that rewrites the
+            snapshot and for the JUnit suite's name).
     """
 
     source: str
@@ -158,6 +168,8 @@ class CheckResult:
     versions: dict = field(default_factory=dict)
     recorded_versions: dict = field(default_factory=dict)
     xacro_args: dict = field(default_factory=dict)
+    base: str = ""
+    tip: str = ""
 
     @property
     def passed(self) -> bool:
@@ -230,10 +242,10 @@ class CheckResult:
             lines.append("  versions changed since the snapshot: " + "; ".join(
                 self.version_changes()))
         if not self.passed:
-            options = "".join(f" --xacro-arg {k}:={v}" for k, v in self.xacro_args.items())
-            lines.append("  if the change is intended, rewrite the snapshot: armdyn snapshot "
-                         f"{self.source}{options} -o {self.snapshot} (or pytest "
-                         "--armdyn-update)")
+            command = snapshot_command(self.source, self.snapshot, self.base or None,
+                                       self.tip or None, self.xacro_args)
+            lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
+                         "pytest --armdyn-update)")
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -244,8 +256,8 @@ class CheckResult:
 
         return {
             "schema": CHECK_SCHEMA, "passed": self.passed, "urdf": self.source,
-            "snapshot": self.snapshot, "robot": self.robot,
-            "joint_names": list(self.joint_names),
+            "snapshot": self.snapshot, "robot": self.robot, "base": self.base, "tip": self.tip,
+            "xacro_args": dict(self.xacro_args), "joint_names": list(self.joint_names),
             "recorded_joint_names": list(self.recorded_joint_names),
             "urdf_sha256": self.urdf_sha256, "recorded_urdf_sha256": self.recorded_urdf_sha256,
             "states": self.states, "rtol": self.rtol, "atol": self.atol,
@@ -264,7 +276,8 @@ class CheckResult:
                   None if q.passed else q.summary()) for q in self.quantities]
         cases = [(name, failure, failure + ("\n" + changes if changes else "")
                   if failure is not None else "") for name, failure in rows]
-        return junit(f"armdyn.check.{self.robot}", cases, system_out=self.message())
+        return junit(suite_name("check", self.robot, self.base, self.tip, self.xacro_args), cases,
+                     system_out=self.message())
 
 
 def _pair(old, new, unit: str = "") -> str:
@@ -295,7 +308,7 @@ def model_changes(chain: Chain, recorded: Chain, rtol: float, atol: float) -> li
         if joint.name in old:
             old_joint, old_body = old[joint.name]
             changes += _joint_changes(joint, old_joint, differs)
-            changes += _body_changes(joint, body, old_body, differs)
+            changes += _body_changes(joint, body, old_body, differs, chain.locked_joints)
     return changes
 
 
@@ -354,28 +367,90 @@ def _joint_changes(joint, old, differs) -> list:
     return changes
 
 
-def _body_changes(joint, body, old, differs) -> list:
-    """Links, mass, centre of mass and inertia of the body joint ``joint`` moves."""
-    changes = []
+def _body_changes(joint, body, old, differs, locked=()) -> list:
+    """What changed in the body joint ``joint`` moves: link by link where both records have
+    the links one by one (a moved fixed joint, a merged link's inertial, named as such), else
+    its merged mass properties."""
     link = body.links[0]
-    merged = f" (body with {', '.join(body.links[1:])})" if len(body.links) > 1 else ""
     if list(body.links) != list(old.links):
-        changes.append(ModelChange("body", link, joint.name, "links merged into it: "
-                                   f"{', '.join(old.links)} -> {', '.join(body.links)}"))
-    new, was = body.inertia, old.inertia
+        return [ModelChange("body", link, joint.name, "links merged into it: "
+                            f"{', '.join(old.links)} -> {', '.join(body.links)}")]
+    if body.parts and old.parts:
+        changes = []
+        for part, was in zip(body.parts, old.parts):
+            changes += _part_changes(joint, part, was, differs, part.link == link, locked)
+        return changes
+    merged = f" (body with {', '.join(body.links[1:])})" if len(body.links) > 1 else ""
+    return _inertia_changes(link, joint.name, body.inertia, old.inertia, differs,
+                            f"the frame of joint '{joint.name}'", merged)
+
+
+def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
+    """One merged link: the origin of the joint above it (unless that is the chain joint,
+    compared as such) and its own inertial."""
+    changes = []
+    if not first:
+        kind = "locked joint" if part.joint in locked else "fixed joint"
+        if differs(part.origin_translation, was.origin_translation):
+            changes.append(ModelChange("geometry", part.parent, joint.name,
+                                       f"{kind} '{part.joint}' origin xyz " + _pair(
+                                           was.origin_translation, part.origin_translation,
+                                           "m")))
+        if differs(part.origin_rotation, was.origin_rotation):
+            changes.append(ModelChange("geometry", part.parent, joint.name,
+                                       f"{kind} '{part.joint}' origin rpy " + _pair(
+                                           np.array(rpy(was.origin_rotation)),
+                                           np.array(rpy(part.origin_rotation)), "rad")))
+    merged = "" if first else f" (merged into the body of joint '{joint.name}')"
+    return changes + _inertia_changes(part.link, joint.name, part.inertia, was.inertia, differs,
+                                      f"the frame of link '{part.link}'", merged)
+
+
+def _inertia_changes(link: str, joint: str, new, was, differs, frame: str, note: str) -> list:
+    """Mass, centre of mass and inertia entries that differ."""
+    changes = []
     if differs(new.mass, was.mass):
-        changes.append(ModelChange("mass", link, joint.name,
-                                   _pair(was.mass, new.mass, "kg") + merged))
+        changes.append(ModelChange("mass", link, joint, _pair(was.mass, new.mass, "kg") + note))
     if differs(new.com, was.com):
-        changes.append(ModelChange("centre of mass", link, joint.name, _pair(
-            was.com, new.com, f"m in the frame of joint '{joint.name}'") + merged))
+        changes.append(ModelChange("centre of mass", link, joint,
+                                   _pair(was.com, new.com, f"m in {frame}") + note))
     if differs(new.inertia, was.inertia):
         entries = [f"{name} " + _pair(was.inertia[i, j], new.inertia[i, j])
                    for name, i, j in INERTIA_ENTRIES
                    if differs(new.inertia[i, j], was.inertia[i, j])]
-        changes.append(ModelChange("inertia", link, joint.name, ", ".join(entries)
-                                   + " kg*m^2 (about the CoM, in the joint's frame)" + merged))
+        changes.append(ModelChange("inertia", link, joint, ", ".join(entries)
+                                   + f" kg*m^2 (about the CoM, in {frame})" + note))
     return changes
+
+
+def _renames(chain: Chain, recorded: Chain, rtol: float, atol: float) -> list | None:
+    """The renamed joints, when renaming the recorded joints position by position to the
+    current names leaves no other change (then values compare by position); else None."""
+    if chain.dof != recorded.dof:
+        return None
+    names = dict(zip(recorded.joint_names, chain.joint_names))
+
+    def renamed(body):
+        return replace(body, parts=tuple(replace(p, joint=names.get(p.joint, p.joint))
+                                         for p in body.parts))
+
+    mapped = replace(recorded, joints=tuple(replace(j, name=names[j.name])
+                                            for j in recorded.joints),
+                     bodies=tuple(renamed(b) for b in recorded.bodies))
+    if model_changes(chain, mapped, rtol, atol):
+        return None
+    return [ModelChange("joint", None, new, f"renamed: '{old}' -> '{new}' (same place in the "
+                        "chain)") for old, new in names.items() if old != new]
+
+
+def _joint_list_change(recorded: list, names: list) -> ModelChange:
+    """Which joints were added or removed (or, with the same set, reordered)."""
+    added = [f"+{name}" for name in names if name not in recorded]
+    removed = [f"-{name}" for name in recorded if name not in names]
+    if added or removed:
+        return ModelChange("chain", None, None, "joints: " + ", ".join(added + removed))
+    return ModelChange("chain", None, None, f"joints in another order: {', '.join(recorded)} "
+                       f"-> {', '.join(names)}")
 
 
 def quantity_check(quantity: str, source: str, current, recorded, names, rtol: float,
@@ -426,12 +501,16 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
         changes=model_changes(arm.chain, recorded.chain, rtol, atol),
         versions=library_versions(arm), recorded_versions=recorded.versions,
-        xacro_args=dict(recorded.inputs["xacro_args"]))
+        xacro_args=dict(recorded.inputs["xacro_args"]), base=arm.chain.base, tip=arm.chain.tip)
     if names != recorded.joint_names:
-        result.structure = ("the chain's joints changed: recorded "
-                            f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
-                            "(values cannot be compared)")
-        return result
+        renames = _renames(arm.chain, recorded.chain, rtol, atol)
+        if renames is None:
+            result.changes.insert(0, _joint_list_change(recorded.joint_names, names))
+            result.structure = ("the chain's joints changed: recorded "
+                                f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
+                                "(values cannot be compared)")
+            return result
+        result.changes = renames  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
@@ -448,9 +527,9 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot (default
-    :func:`default_snapshot_path`). ``base``, ``tip`` default to the snapshot's; ``xacro_args``
-    are merged over the recorded ones."""
-    path = Path(against) if against is not None else default_snapshot_path(urdf)
+    :func:`armdyn.checks.snapshot.find_snapshot`). ``base``, ``tip`` default to the snapshot's;
+    ``xacro_args`` are merged over the recorded ones."""
+    path = Path(against) if against is not None else find_snapshot(urdf)
     document = load_snapshot(path)
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}

@@ -1,11 +1,13 @@
-"""The dynamics snapshot file ``armdyn.snapshot/1``: make, checksum, write, read.
+"""The dynamics snapshot file ``armdyn.snapshot/2``: make, checksum, write, read.
 
 A snapshot (``<name>.dyn.json``) holds, at a fixed set of states
 (:func:`armdyn.checks.states.sample_states` with seed 0: six hand-picked states and 20 random
 ones), the values of M, C, g and τ computed by armdyn *and* by Pinocchio, the chain they came
-from (per joint: type, axis, origin; per body: links, mass, centre of mass, inertia), the
-URDF's sha256 and the versions of the libraries. :mod:`armdyn.checks.regression` compares an
-arm with it.
+from in its JSON form (:func:`armdyn.chain.chain_to_dict`: per joint type, axis, origin,
+limits; per body the merged mass properties and, link by link, the URDF joint above the link,
+its origin and the link's own inertial), the URDF's sha256 and the versions of the libraries.
+Version 1 files (the chain without the per-link records) are still read.
+:mod:`armdyn.checks.regression` compares an arm with it.
 
 A snapshot that cannot be read, is not valid JSON, does not have the documented content, has
 been edited (its checksum covers the content) or comes from a newer format version is a
@@ -26,18 +28,19 @@ from armdyn import __version__
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn.arm import load_urdf
-from armdyn.chain import Body, Chain, Inertia, Joint
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states
 from armdyn.errors import InputError, SnapshotError
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "SCHEMA", "SOURCES",
     "SOURCE_LABELS", "SUFFIX", "Recorded", "SnapshotError", "checksum", "default_snapshot_path",
-    "evaluate", "library_versions", "load_snapshot", "make_snapshot", "read_document",
-    "snapshot_text", "snapshot_urdf", "write_snapshot",
+    "evaluate", "find_snapshot", "library_versions", "load_snapshot", "make_snapshot",
+    "read_document", "snapshot_text", "snapshot_urdf", "write_snapshot",
 ]
 
-FORMAT_VERSION = 1
+# Version 2 added the links of each body one by one; version 1 files are still read.
+FORMAT_VERSION = 2
 SCHEMA_PREFIX = "armdyn.snapshot/"
 SCHEMA = f"{SCHEMA_PREFIX}{FORMAT_VERSION}"
 SUFFIX = ".dyn.json"
@@ -53,14 +56,37 @@ REWRITE_HINT = ("rewrite it deliberately: armdyn snapshot URDF -o SNAPSHOT, or p
 
 
 def default_snapshot_path(urdf: str | os.PathLike) -> Path:
-    """``<name>.dyn.json`` next to the URDF (``arm.urdf``, ``arm.urdf.xacro``, ``arm.xacro``
-    all give ``arm.dyn.json``)."""
+    """``<name>.dyn.json`` next to a URDF, ``<name>.xacro.dyn.json`` next to a ``.xacro``
+    (``arm.urdf.xacro`` and ``arm.xacro``), so that ``arm.urdf`` and ``arm.urdf.xacro`` in one
+    folder have a snapshot each."""
+    path = _legacy_snapshot_path(urdf)
+    if Path(urdf).name.endswith(".xacro") and len(Path(urdf).name) > len(".xacro"):
+        return path.with_name(path.name[:-len(SUFFIX)] + ".xacro" + SUFFIX)
+    return path
+
+
+def _legacy_snapshot_path(urdf) -> Path:
+    """The default name before ``.xacro`` inputs had their own: ``<name>.dyn.json``."""
     path = Path(urdf)
     name = path.name
     for suffix in (".xacro", ".urdf"):
         if name.endswith(suffix) and len(name) > len(suffix):
             name = name[:-len(suffix)]
     return path.with_name(name + SUFFIX)
+
+
+def find_snapshot(urdf: str | os.PathLike) -> Path:
+    """The snapshot a URDF is checked against by default: :func:`default_snapshot_path`, or,
+    when that does not exist, a ``.xacro``'s snapshot under the name used before
+    (``<name>.dyn.json``) if it records this file."""
+    path, legacy = default_snapshot_path(urdf), _legacy_snapshot_path(urdf)
+    if path.exists() or legacy == path or not legacy.exists():
+        return path
+    try:
+        recorded = json.loads(legacy.read_text(encoding="utf-8"))["inputs"]["urdf"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return path
+    return legacy if recorded == Path(urdf).name else path
 
 
 def evaluate(arm, states: dict, dynamics, reference) -> dict:
@@ -88,21 +114,10 @@ def library_versions(arm) -> dict:
     return versions(("xacro",) if arm.source.endswith(".xacro") else ())
 
 
-def _chain_block(chain) -> dict:
-    return {
-        "root": chain.root, "base": chain.base, "tip": chain.tip,
-        "base_rotation": chain.base_rotation.tolist(),
-        "base_translation": chain.base_translation.tolist(),
-        "gravity": np.asarray(chain.gravity, dtype=float).tolist(),
-        "locked_joints": list(chain.locked_joints),
-        "joints": [{"name": j.name, "type": j.type, "parent": j.parent, "child": j.child,
-                    "origin_xyz": j.origin_translation.tolist(),
-                    "origin_rotation": j.origin_rotation.tolist(), "axis": j.axis.tolist()}
-                   for j in chain.joints],
-        "bodies": [{"links": list(b.links), "mass": float(b.inertia.mass),
-                    "com": b.inertia.com.tolist(), "inertia": b.inertia.inertia.tolist()}
-                   for b in chain.bodies],
-    }
+def _chain_block(chain: Chain) -> dict:
+    """The chain's JSON form without its source path (a snapshot does not depend on where
+    it was made)."""
+    return {k: v for k, v in chain_to_dict(chain).items() if k != "source"}
 
 
 def checksum(document: dict) -> str:
@@ -330,25 +345,54 @@ def _read_values(document, reader: _Reader, n: int) -> tuple[dict, dict]:
     return arrays, values
 
 
-def _read_joint(reader: _Reader, joint, where: str) -> dict:
+LIMITS = ("lower", "upper", "effort", "velocity")
+
+
+def _read_joint(reader: _Reader, joint, where: str, version: int) -> dict:
+    """One joint of the chain block, in the chain's JSON form (version 1 names its
+    translation ``origin_xyz`` and has no limits)."""
     record = {key: reader.get(joint, key, str, where) for key in ("name", "type", "parent",
                                                                   "child")}
-    return {**record, "origin_translation": reader.array(joint, "origin_xyz", (3,), where),
-            "origin_rotation": reader.array(joint, "origin_rotation", (3, 3), where),
-            "axis": reader.array(joint, "axis", (3,), where)}
+    translation = "origin_xyz" if version == 1 else "origin_translation"
+    record.update(origin_translation=reader.array(joint, translation, (3,), where),
+                  origin_rotation=reader.array(joint, "origin_rotation", (3, 3), where),
+                  axis=reader.array(joint, "axis", (3,), where))
+    for key in LIMITS if version > 1 else ():
+        record[key] = None if joint.get(key) is None else reader.number(joint, key, where)
+    return record
 
 
-def _read_body(reader: _Reader, body, where: str) -> Body:
+def _read_inertia(reader: _Reader, mapping, where: str) -> dict:
+    return {"mass": reader.number(mapping, "mass", where),
+            "com": reader.array(mapping, "com", (3,), where),
+            "inertia": reader.array(mapping, "inertia", (3, 3), where)}
+
+
+def _read_part(reader: _Reader, part, where: str) -> dict:
+    record = {key: reader.get(part, key, str, where) for key in ("link", "joint", "parent")}
+    return {**record, "origin_rotation": reader.array(part, "origin_rotation", (3, 3), where),
+            "origin_translation": reader.array(part, "origin_translation", (3,), where),
+            "inertia": _read_inertia(reader, reader.get(part, "inertia", dict, where),
+                                     f"{where}.inertia")}
+
+
+def _read_body(reader: _Reader, body, where: str, version: int) -> dict:
+    """One body of the chain block, in the chain's JSON form (version 1: mass properties
+    flat in the body, no per-link parts)."""
     links = reader.names(body, "links", where)
     if not links:
         reader.fail(f"'{where}.links' is empty")
-    return Body(tuple(links), Inertia(reader.number(body, "mass", where),
-                                      reader.array(body, "com", (3,), where),
-                                      reader.array(body, "inertia", (3, 3), where)))
+    if version == 1:
+        return {"links": links, "inertia": _read_inertia(reader, body, where), "parts": []}
+    parts = reader.get(body, "parts", list, where)
+    return {"links": links, "inertia": _read_inertia(
+        reader, reader.get(body, "inertia", dict, where), f"{where}.inertia"),
+        "parts": [_read_part(reader, part, f"{where}.parts[{i}]")
+                  for i, part in enumerate(parts)]}
 
 
-def _read_chain(document, reader: _Reader, names: list) -> Chain:
-    """The recorded chain (joints and bodies with their data, base placement, gravity)."""
+def _read_chain(document, reader: _Reader, names: list, version: int) -> Chain:
+    """The recorded chain, checked key by key, then built by :func:`chain_from_dict`."""
     block = reader.get(document, "chain", dict)
     ends = {key: reader.get(block, key, str, "chain") for key in ("root", "base", "tip")}
     locked = reader.names(block, "locked_joints", "chain")
@@ -357,19 +401,19 @@ def _read_chain(document, reader: _Reader, names: list) -> Chain:
     if len(joints) != len(names) or len(bodies) != len(names):
         reader.fail(f"'chain' has {len(joints)} joints and {len(bodies)} bodies for "
                     f"{len(names)} joint names")
-    records = [_read_joint(reader, joint, f"chain.joints[{i}]") for i, joint in enumerate(joints)]
+    records = [_read_joint(reader, joint, f"chain.joints[{i}]", version)
+               for i, joint in enumerate(joints)]
     for i, record in enumerate(records):
         if record["name"] != names[i]:
             reader.fail(f"'chain.joints[{i}].name' is '{record['name']}', joint_names has "
                         f"'{names[i]}'")
-    return Chain(
-        source=reader.path, robot_name=str(document.get("robot", "")), **ends,
-        joints=tuple(Joint(**record) for record in records),
-        bodies=tuple(_read_body(reader, body, f"chain.bodies[{i}]")
-                     for i, body in enumerate(bodies)),
-        base_rotation=reader.array(block, "base_rotation", (3, 3), "chain"),
-        base_translation=reader.array(block, "base_translation", (3,), "chain"),
-        locked_joints=tuple(locked), gravity=reader.array(block, "gravity", (3,), "chain"))
+    return chain_from_dict({
+        "source": reader.path, "robot_name": str(document.get("robot", "")), **ends,
+        "joints": records, "bodies": [_read_body(reader, body, f"chain.bodies[{i}]", version)
+                                      for i, body in enumerate(bodies)],
+        "base_rotation": reader.array(block, "base_rotation", (3, 3), "chain"),
+        "base_translation": reader.array(block, "base_translation", (3,), "chain"),
+        "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain")})
 
 
 def read_document(document, path) -> Recorded:
@@ -385,7 +429,7 @@ def read_document(document, path) -> Recorded:
         reader.fail("'joint_names' is empty or has duplicates")
     inputs = _read_inputs(document, reader)
     states, values = _read_values(document, reader, len(names))
-    chain = _read_chain(document, reader, names)
+    chain = _read_chain(document, reader, names, document["format_version"])
     recorded_versions = reader.get(document, "versions", dict)
     return Recorded(document=document, joint_names=names, inputs=inputs,
                     robot=str(document.get("robot", "")), states=states, values=values,

@@ -16,7 +16,7 @@ import numpy as np
 from armdyn import __version__
 from armdyn._provenance import versions
 from armdyn.checks.compare import compare
-from armdyn.checks.junit import junit
+from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
@@ -87,6 +87,7 @@ class ValidationReport:
     quantities: list
     states: dict = field(repr=False)
     versions: dict = field(default_factory=dict)
+    xacro_args: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -127,8 +128,9 @@ class ValidationReport:
             "schema": JSON_SCHEMA,
             "passed": self.passed,
             "inputs": {"urdf": self.source, "urdf_sha256": self.urdf_sha256, "base": self.base,
-                       "tip": self.tip, "samples": self.samples, "seed": self.seed,
-                       "rtol": self.rtol, "atol": self.atol},
+                       "tip": self.tip, "xacro_args": dict(self.xacro_args),
+                       "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
+                       "atol": self.atol},
             "robot": self.robot,
             "joint_names": list(self.joint_names),
             "versions": dict(self.versions),
@@ -149,7 +151,8 @@ class ValidationReport:
                        f"{q.max_rel_error:.3g}, at state {q.worst_sample} entry {q.worst_entry}; "
                        f"tolerance atol {q.atol:g} + rtol {q.rtol:g}*|ref|")
             cases.append((f"{q.name} vs {q.reference}", None if q.passed else message, message))
-        return junit(f"armdyn.validate.{self.robot}", cases)
+        return junit(suite_name("validate", self.robot, self.base, self.tip, self.xacro_args),
+                     cases)
 
 
 def _finite_or_str(value: float):
@@ -164,7 +167,7 @@ def check_tolerances(rtol: float, atol: float) -> None:
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None) -> ValidationReport:
+             backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at ``samples`` random states
     (plus hand-picked ones).
 
@@ -175,6 +178,13 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
         dynamics: compiled model to check (default ``arm.dynamics(backend)``); tests pass a
             deliberately wrong one to see the check fail.
+        backend: compiled backend (``None``: the fastest available).
+        xacro_args: the arguments a ``.xacro`` input was expanded with (recorded in the
+            report, and in its JUnit suite's name).
+
+    Raises:
+        InputError: negative samples or tolerances.
+        URDFInertiaError: a joint moves no mass (M singular).
     """
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
@@ -208,7 +218,8 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
-        seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions())
+        seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
+        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()})
 
 
 def _refuse_massless_joints(arm) -> None:

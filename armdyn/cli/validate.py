@@ -36,9 +36,10 @@ def run(args) -> int:
 
     check_numbers(args, "validate")
     path, tip = resolve_input(args, "validate")
-    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+    arguments = xacro_args(args)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
-                      backend=args.backend)
+                      backend=args.backend, xacro_args=arguments)
     print(report.table(), file=sys.stderr if args.json == "-" else sys.stdout)
     write_reports(report, args)
     return 0 if report.passed else 1

@@ -72,7 +72,7 @@ def test_update_writes_then_check_passes_then_a_change_fails(project):
     result.stdout.fnmatch_lines(["*armdyn: wrote 1 snapshot(s)*", "*urdf/my_arm.dyn.json"])
     snapshot = project.path / "urdf" / "my_arm.dyn.json"
     written = snapshot.read_text()
-    assert written.startswith('{\n "schema": "armdyn.snapshot/1"')
+    assert written.startswith('{\n "schema": "armdyn.snapshot/2"')
 
     run(project).assert_outcomes(passed=1)
 

@@ -72,7 +72,7 @@ def test_snapshot_content(recorded):
     np.testing.assert_allclose(document["armdyn"]["M"], document["pinocchio"]["M"], rtol=1e-12,
                                atol=1e-12)
     assert [b["links"] for b in document["chain"]["bodies"]] == [["link1"], ["link2"]]
-    assert document["chain"]["joints"][1]["origin_xyz"] == [1.0, 0.0, 0.0]
+    assert document["chain"]["joints"][1]["origin_translation"] == [1.0, 0.0, 0.0]
     assert {"armdyn", "pinocchio", "numpy"} <= set(document["versions"])
 
 
@@ -86,8 +86,8 @@ def test_snapshot_is_deterministic_and_exact(recorded):
 
 @pytest.mark.parametrize("urdf, expected", [
     ("urdf/arm.urdf", "urdf/arm.dyn.json"),
-    ("arm.urdf.xacro", "arm.dyn.json"),
-    ("robot/arm.xacro", "robot/arm.dyn.json"),
+    ("arm.urdf.xacro", "arm.xacro.dyn.json"),
+    ("robot/arm.xacro", "robot/arm.xacro.dyn.json"),
     ("arm", "arm.dyn.json"),
 ])
 def test_default_snapshot_path(urdf, expected):
@@ -263,7 +263,7 @@ def test_future_version_says_to_upgrade(recorded, tmp_path):
     path = tmp_path / "future.dyn.json"
     path.write_text(json.dumps({"schema": "armdyn.snapshot/999", "format_version": 999,
                                 "anything": "new"}))
-    with pytest.raises(SnapshotError, match=r"format version 999.*reads \(version 1\); upgrade "
+    with pytest.raises(SnapshotError, match=r"format version 999.*reads \(version 2\); upgrade "
                        r"armdyn"):
         load_snapshot(path)
 
@@ -348,7 +348,7 @@ def test_cli_xacro_snapshot(tmp_path, capsys):
         (tmp_path / name).write_bytes((source / name).read_bytes())
     xacro = tmp_path / "two_link.urdf.xacro"
     assert cli.main(["snapshot", str(xacro), "--xacro-arg", "m2:=0.5"]) == cli.ExitCode.OK
-    document = load_snapshot(tmp_path / "two_link.dyn.json")
+    document = load_snapshot(tmp_path / "two_link.xacro.dyn.json")
     assert document["inputs"]["xacro_args"] == {"m2": "0.5"} and "xacro" in document["versions"]
     assert cli.main(["check", str(xacro)]) == cli.ExitCode.OK
     assert cli.main(["check", str(xacro), "--xacro-arg", "m2:=0.6"]) == cli.ExitCode.MISMATCH
@@ -371,11 +371,12 @@ FLANGE = """
 
 
 def test_change_of_a_merged_link_names_its_body(tmp_path):
-    """A link on a fixed joint is part of its parent's body: the change names both."""
+    """A link on a fixed joint is part of its parent's body: the change names the link, and
+    the body it is merged into."""
     before = changed_copy(tmp_path, "</robot>", FLANGE.replace("MASS", "0.2"), "before.urdf")
     after = changed_copy(tmp_path, "</robot>", FLANGE.replace("MASS", "0.3"), "after.urdf")
     _, path = snapshot_urdf(before, tmp_path / "before.dyn.json")
     result = check_urdf(after, path)
     assert not result.passed
     assert [str(c) for c in result.changes][0].startswith(
-        "link 'link2': mass: 0.7 -> 0.8 kg (body with flange)")
+        "link 'flange': mass: 0.2 -> 0.3 kg (merged into the body of joint 'joint2')")
