@@ -22,6 +22,10 @@ from pathlib import Path
 
 import pytest
 
+from armdyn.checks.regression import check_urdf, snapshot_command
+from armdyn.checks.snapshot import find_snapshot, snapshot_urdf
+from armdyn.errors import ArmdynError
+
 _WRITTEN = pytest.StashKey[list]()
 
 
@@ -79,10 +83,6 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None):
         __tracebackhide__ = True
-        from armdyn.checks.regression import check_urdf, snapshot_command
-        from armdyn.checks.snapshot import find_snapshot, snapshot_urdf
-        from armdyn.errors import ArmdynError
-
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)
         if snapshot is not None and not path.is_absolute() and not path.exists():

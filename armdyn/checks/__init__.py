@@ -4,6 +4,9 @@
 Modules: ``reference`` (Pinocchio's model, the only module importing Pinocchio), ``states``
 (the states compared), ``compare`` (the one per-state rule), ``junit`` (JUnit XML),
 ``validate``, ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot).
+
+``armdyn.checks.PinocchioReference`` is there too, imported on first use (it imports
+Pinocchio), so it is not in ``__all__``.
 """
 
 from __future__ import annotations
@@ -17,10 +20,12 @@ from armdyn.checks.regression import (
     check_snapshot,
     check_urdf,
     model_changes,
+    snapshot_command,
 )
 from armdyn.checks.snapshot import (
     Recorded,
     default_snapshot_path,
+    find_snapshot,
     load_snapshot,
     make_snapshot,
     read_document,
@@ -39,10 +44,10 @@ from armdyn.checks.validate import (  # and PinocchioReference, loaded on first 
 from armdyn.checks.validate import __getattr__ as __getattr__
 
 __all__ = [
-    "DEFAULT_ATOL", "DEFAULT_RTOL", "CheckResult", "Comparison", "ModelChange",
-    "PinocchioReference", "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
-    "check_snapshot", "check_urdf", "compare", "default_snapshot_path", "junit", "load_snapshot",
-    "make_snapshot", "model_changes", "read_document", "sample_states", "snapshot_text",
-    "snapshot_urdf", "validate", "write_snapshot",
+    "CheckResult", "Comparison", "DEFAULT_ATOL", "DEFAULT_RTOL", "ModelChange",
+    "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
+    "check_snapshot", "check_urdf", "compare", "default_snapshot_path", "find_snapshot", "junit",
+    "load_snapshot", "make_snapshot", "model_changes", "read_document", "sample_states",
+    "snapshot_command", "snapshot_text", "snapshot_urdf", "validate", "write_snapshot",
 ]
 

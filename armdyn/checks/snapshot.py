@@ -33,8 +33,8 @@ from armdyn.checks.states import sample_states
 from armdyn.errors import InputError, SnapshotError
 
 __all__ = [
-    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "SCHEMA", "SOURCES",
-    "SOURCE_LABELS", "SUFFIX", "Recorded", "SnapshotError", "checksum", "default_snapshot_path",
+    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "Recorded", "SCHEMA",
+    "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum", "default_snapshot_path",
     "evaluate", "find_snapshot", "library_versions", "load_snapshot", "make_snapshot",
     "read_document", "snapshot_text", "snapshot_urdf", "write_snapshot",
 ]

@@ -274,10 +274,10 @@ def _result(name: str, label: str, comparison, rtol: float, atol: float) -> Quan
 
 
 def __getattr__(name: str):
-    # PinocchioReference (also re-exported by armdyn.checks) is imported on first use:
-    # importing Pinocchio costs ~0.1 s, which ``import armdyn`` should not pay.
+    # PinocchioReference (also re-exported by armdyn.checks) is imported on first use,
+    # which ``import armdyn`` should not pay for:
     if name == "PinocchioReference":
-        from armdyn.checks.reference import PinocchioReference
+        from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
         return PinocchioReference
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
