@@ -5,7 +5,7 @@ Registered through the ``pytest11`` entry point, so installing armdyn is enough:
     def test_arm(armdyn_check):
         armdyn_check("urdf/my_arm.urdf")    # compares with urdf/my_arm.dyn.json
 
-The test fails with :meth:`armdyn.snapshot.CheckResult.message` (which quantities and joints
+The test fails with :meth:`armdyn.checks.CheckResult.message` (which quantities and joints
 changed, by how much, and what changed per link) when the dynamics changed, and when the
 snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` writes (or
 rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
@@ -21,6 +21,10 @@ import os
 from pathlib import Path
 
 import pytest
+
+from armdyn.checks.regression import check_urdf, snapshot_command
+from armdyn.checks.snapshot import find_snapshot, snapshot_urdf
+from armdyn.errors import ArmdynError
 
 _WRITTEN = pytest.StashKey[list]()
 
@@ -67,7 +71,7 @@ def armdyn_check(request):
         backend: compiled backend (default: the fastest available).
 
     Returns:
-        The passing :class:`armdyn.snapshot.CheckResult`. With ``--armdyn-update`` the
+        The passing :class:`armdyn.checks.CheckResult`. With ``--armdyn-update`` the
         snapshot is written first and the result compares with it.
     """
     update = request.config.getoption("armdyn_update")
@@ -79,11 +83,8 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None):
         __tracebackhide__ = True
-        from armdyn.errors import ArmdynError
-        from armdyn.checks.snapshot import check_urdf, default_snapshot_path, snapshot_urdf
-
         urdf = _resolve(urdf, rootpath)
-        path = Path(snapshot) if snapshot is not None else default_snapshot_path(urdf)
+        path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)
         if snapshot is not None and not path.is_absolute() and not path.exists():
             path = _resolve(path, rootpath)
         try:
@@ -94,10 +95,7 @@ def armdyn_check(request):
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend)
             if not path.exists():
-                options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (
-                    tip is not None) + [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}
-                                                                           ).items()]
-                command = " ".join([f"armdyn snapshot {urdf}", *options, f"-o {path}"])
+                command = snapshot_command(urdf, path, base, tip, xacro_args)
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
                             f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,

@@ -36,9 +36,10 @@ def run(args) -> int:
     """Print the table, write the reports; 0 when every quantity passes, else 1."""
     check_numbers(args, "validate")
     path, tip = resolve_input(args, "validate")
-    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+    arguments = xacro_args(args)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
-                      backend=args.backend)
+                      backend=args.backend, xacro_args=arguments)
     print(report.table(), file=table_stream(args))
     write_reports(report, args)
     return passed(report.passed)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armdyn.chain import ACTUATED_TYPES, CONTINUOUS, Body, Chain, Inertia, Joint
+from armdyn.chain import ACTUATED_TYPES, CONTINUOUS, Body, Chain, Inertia, Joint, LinkPart
 from armdyn.errors import (
     ArmdynWarning,
     ChainSelectionError,
@@ -77,8 +77,8 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     joints = tuple(_chain_joint(source, joint, *origin)
                    for joint, origin in zip(chain_joints, folded.origins))
     _warn_massless_tip(source, folded)
-    bodies = tuple(Body(tuple(names), inertia)
-                   for names, inertia in zip(folded.links, folded.masses))
+    bodies = tuple(Body(tuple(names), inertia, tuple(parts))
+                   for names, inertia, parts in zip(folded.links, folded.masses, folded.parts))
     chain_names = {joint.name for joint in chain_joints}
     locked = tuple(sorted(j.name for j in robot.joints
                           if j.type in LOCKABLE_TYPES and j.name not in chain_names))
@@ -283,6 +283,7 @@ class _Folded:
     origins: list
     masses: list
     links: list
+    parts: list
     base_pose: tuple
 
 
@@ -314,15 +315,19 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
     chain_index = {joint.name: i for i, joint in enumerate(chain_joints)}
     folded = _Folded(origins=[None] * len(chain_joints),
                      masses=[Inertia.zero() for _ in chain_joints],
-                     links=[[joint.child] for joint in chain_joints], base_pose=None)
+                     links=[[joint.child] for joint in chain_joints],
+                     parts=[[] for _ in chain_joints], base_pose=None)
     poses = {tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
         if link_name == base:
             folded.base_pose = (rotation, translation)
         if owner is not None:
-            folded.masses[owner] = folded.masses[owner] + _link_inertia(
-                tree.links[link_name]).transformed(rotation, translation)
+            own = _link_inertia(tree.links[link_name])
+            folded.masses[owner] = folded.masses[owner] + own.transformed(rotation, translation)
+            above = tree.parent_joint[link_name]
+            folded.parts[owner].append(LinkPart(link_name, above.name, above.parent,
+                                                *_transform(above.origin), own))
             if link_name != chain_joints[owner].child:
                 folded.links[owner].append(link_name)
         for joint in tree.children[link_name]:
