@@ -10,12 +10,13 @@ Every exception is an :class:`ArmdynError`; the classes are in :mod:`armdyn.erro
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-from armdyn.arm import Arm, load_urdf
-from armdyn.checks.snapshot import CheckResult, check_urdf, make_snapshot
+from armdyn.arm import Arm, load_urdf, load_urdf_string
+from armdyn.checks.regression import CheckResult, check_urdf
+from armdyn.checks.snapshot import make_snapshot
 from armdyn.checks.validate import ValidationReport, validate
-from armdyn.compiled.build import Dynamics
+from armdyn.compiled import Dynamics
 from armdyn.compiled.export import export_c
 from armdyn.errors import (
     ArmdynError,
@@ -55,6 +56,7 @@ __all__ = [
     "check_urdf",
     "export_c",
     "load_urdf",
+    "load_urdf_string",
     "make_snapshot",
     "validate",
 ]

@@ -1,4 +1,4 @@
-"""Where a result came from: library versions, the machine, armdyn's git revision.
+"""Where a result came from: library versions, the CPU, armdyn's git revision.
 
 Recorded in validation reports, snapshots and benchmark results so that a figure can be
 traced to what produced it.
@@ -7,7 +7,6 @@ traced to what produced it.
 from __future__ import annotations
 
 import hashlib
-import os
 import platform
 import subprocess
 from importlib import metadata
@@ -46,23 +45,6 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
-
-
-def machine_info() -> dict:
-    """CPU model, core count, OS, interpreter, C compiler and flags, batch threads."""
-    from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
-
-    compiler = find_c_compiler()
-    version = None
-    if compiler:
-        try:
-            version = subprocess.run([compiler, "--version"], capture_output=True, text=True,
-                                     check=False).stdout.splitlines()[0]
-        except (OSError, IndexError):
-            version = None
-    return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads()}
 
 
 def git_revision() -> str | None:

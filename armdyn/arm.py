@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import json
 import os
+import warnings
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import IO
 
-from armdyn.chain import Chain
+from armdyn import __version__
+from armdyn._files import atomic_write, cache_dir
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.build import compile_dynamics
-from armdyn.errors import InputError, URDFError, one_line
+from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
@@ -129,16 +135,6 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     load reads the chain back from JSON instead (checked against its checksum). Warnings of
     the first load are replayed.
     """
-    import dataclasses
-    import json
-    import warnings
-    from importlib.metadata import PackageNotFoundError, version
-
-    from armdyn import __version__
-    from armdyn._files import atomic_write, cache_dir
-    from armdyn.chain import chain_from_dict, chain_to_dict
-    from armdyn.errors import ArmdynWarning
-
     root = cache_dir()
     try:
         parser = version("yourdfpy")

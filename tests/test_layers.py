@@ -6,9 +6,6 @@ errors, chain, _files/_provenance -> urdf -> symbolic -> compiled -> arm -> chec
 ``armdyn/checks/reference.py`` imports pinocchio at module level. An import inside a function
 (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio or matplotlib says why on
 its line or the line above: the import cost, or that the package is optional.
-
-``PENDING`` lists what is not true yet in this branch, by module: those cases are expected to
-fail (strictly: once a case passes, delete its entry).
 """
 
 from __future__ import annotations
@@ -32,34 +29,6 @@ REFERENCE = "armdyn.checks.reference"
 
 # Test -> module -> why that case fails in this branch: other helpers' work in progress, true
 # after the merge.
-PENDING = {
-    "test_no_stage_imports_a_later_stage": {
-        "armdyn._provenance": "compiled.build (CODEGEN_VERSION, batch_threads): helper compiled",
-        "armdyn.compiled.export": "imports armdyn.arm for the type Arm: helper compiled",
-        "armdyn.symbolic.sympy_view": "imports compiled.c_source: helper symbolic",
-    },
-    "test_only_the_reference_imports_pinocchio_at_module_level": {},
-    "test_the_reference_imports_pinocchio": {
-        REFERENCE: "checks/reference.py not written yet: helper checks",
-    },
-    "test_deferred_imports_name_their_cost": {
-        "armdyn._provenance": "sympy, compiled.build without a cost: helpers compiled/bench",
-        "armdyn.arm": "armdyn, chain, _files, errors, compiled.build: helper compiled",
-        "armdyn.bench.suite": "arm, urdf.build, checks.validate, matplotlib: helper bench",
-        "armdyn.checks.snapshot": "checks.validate, arm: helper checks",
-        "armdyn.checks.validate": "pinocchio (moves to checks/reference.py): helper checks",
-        "armdyn.compiled.build": "c_source, christoffel, recursive, sympy_view: helper compiled",
-        "armdyn.compiled.export": "c_source, recursive: helper compiled",
-        "armdyn.pytest_plugin": "errors, checks.snapshot: helper checks",
-        "armdyn.symbolic.recursive": "symbolic.christoffel: helper symbolic",
-        "armdyn.urdf.build": "yourdfpy, urdf.xacro: helper urdf",
-    },
-    "test_package_init_has_a_sorted_all": {
-        name: f"{name}/__init__.py re-exports nothing yet: helper {name.split('.')[1]}"
-        for name in ("armdyn.urdf", "armdyn.symbolic", "armdyn.compiled", "armdyn.checks",
-                     "armdyn.bench")
-    },
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -73,16 +42,6 @@ def _modules() -> dict[str, Path]:
 
 
 MODULES = _modules()
-
-
-def _cases(test: str, modules):
-    """``modules`` as parameters of ``test``, expected to fail while PENDING lists them."""
-    out = []
-    for module in modules:
-        reason = PENDING[test].get(module)
-        marks = [pytest.mark.xfail(reason=reason, strict=True)] if reason else []
-        out.append(pytest.param(module, marks=marks, id=module))
-    return out
 
 
 def _stage(module: str) -> int:
@@ -131,7 +90,7 @@ def _armdyn_imports(module: str):
             yield line, target, deferred
 
 
-@pytest.mark.parametrize("module", _cases("test_no_stage_imports_a_later_stage", MODULES))
+@pytest.mark.parametrize("module", MODULES)
 def test_no_stage_imports_a_later_stage(module):
     """A module imports only its own stage and earlier ones (``armdyn`` itself: __version__)."""
     later = []
@@ -157,9 +116,7 @@ def test_nothing_below_the_cli_imports_it(module):
     assert not found, f"{module} imports armdyn.cli at " + ", ".join(found)
 
 
-@pytest.mark.parametrize("module", _cases(
-    "test_only_the_reference_imports_pinocchio_at_module_level",
-    [m for m in MODULES if m != REFERENCE]))
+@pytest.mark.parametrize("module", [m for m in MODULES if m != REFERENCE])
 def test_only_the_reference_imports_pinocchio_at_module_level(module):
     """Pinocchio (~0.2 s to import) is loaded at import time by checks/reference.py alone."""
     found = [f"line {line}" for line, target, deferred in _imports(MODULES[module])
@@ -167,7 +124,7 @@ def test_only_the_reference_imports_pinocchio_at_module_level(module):
     assert not found, f"{module} imports pinocchio at module level at " + ", ".join(found)
 
 
-@pytest.mark.parametrize("module", _cases("test_the_reference_imports_pinocchio", [REFERENCE]))
+@pytest.mark.parametrize("module", [REFERENCE])
 def test_the_reference_imports_pinocchio(module):
     """checks/reference.py exists and imports pinocchio at module level."""
     assert module in MODULES, f"{module} does not exist"
@@ -175,7 +132,7 @@ def test_the_reference_imports_pinocchio(module):
                for _, target, deferred in _imports(MODULES[module]))
 
 
-@pytest.mark.parametrize("module", _cases("test_deferred_imports_name_their_cost", MODULES))
+@pytest.mark.parametrize("module", MODULES)
 def test_deferred_imports_name_their_cost(module):
     """A deferred import of armdyn or a heavy dependency has a comment saying why."""
     path = MODULES[module]
@@ -209,7 +166,7 @@ SUBPACKAGES = ["armdyn"] + [m for m, p in MODULES.items() if p.name == "__init__
                             and m != "armdyn"]
 
 
-@pytest.mark.parametrize("module", _cases("test_package_init_has_a_sorted_all", SUBPACKAGES))
+@pytest.mark.parametrize("module", SUBPACKAGES)
 def test_package_init_has_a_sorted_all(module):
     """Each package ``__init__`` re-exports its public names in a sorted ``__all__``."""
     tree = ast.parse(MODULES[module].read_text())

@@ -23,7 +23,10 @@ from __future__ import annotations
 
 import datetime
 import math
+import os
+import platform
 import shutil
+import subprocess
 import tempfile
 import time
 import warnings
@@ -32,7 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from armdyn._provenance import git_revision, machine_info, source_fingerprint, versions
+from armdyn._provenance import cpu_model, git_revision, source_fingerprint, versions
+from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.arm import load_urdf
 from armdyn.bench.builds import (
     cache_at,
@@ -177,6 +181,21 @@ def _measure_all(models, config: Config, scaling: bool, progress, folder: Path):
         if model["source"].startswith(str(folder)):
             model["source"] = f"armdyn.bench.general_urdf({model['dof']}, seed=0)"
     return robots, scaled
+
+
+def machine_info() -> dict:
+    """CPU model, core count, OS, interpreter, C compiler and flags, batch threads."""
+    compiler = find_c_compiler()
+    version = None
+    if compiler:
+        try:
+            version = subprocess.run([compiler, "--version"], capture_output=True, text=True,
+                                     check=False).stdout.splitlines()[0]
+        except (OSError, IndexError):
+            version = None
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "c_compiler": version,
+            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads()}
 
 
 def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Config(),

@@ -6,6 +6,18 @@ from armdyn.compiled.build import (BACKENDS, CODEGEN_VERSION, METHODS, chain_fin
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.compiled.dynamics import QUANTITIES, Dynamics, Quantity
 
-__all__ = ["BACKENDS", "CODEGEN_VERSION", "C_FLAGS", "METHODS", "QUANTITIES", "Dynamics",
-           "KernelSet", "Quantity", "batch_threads", "chain_fingerprint", "compile_dynamics",
-           "find_c_compiler", "set_progress"]
+__all__ = [
+    "BACKENDS",
+    "CODEGEN_VERSION",
+    "C_FLAGS",
+    "Dynamics",
+    "KernelSet",
+    "METHODS",
+    "QUANTITIES",
+    "Quantity",
+    "batch_threads",
+    "chain_fingerprint",
+    "compile_dynamics",
+    "find_c_compiler",
+    "set_progress",
+]

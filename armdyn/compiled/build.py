@@ -151,7 +151,7 @@ def _have_llvm() -> bool:
 
 
 def _derivation(chain: Chain, method: str):
-    from armdyn.symbolic.equations import derive  # deferred: SymEngine, only when building
+    from armdyn.symbolic.equations import derive  # deferred: SymEngine's import costs ~65 ms
 
     return derive(chain, method)
 

@@ -10,4 +10,10 @@ from armdyn.symbolic.equations import METHODS, EquationsOfMotion, derive
 from armdyn.symbolic.kinematics import Kinematics
 from armdyn.symbolic.program import Program
 
-__all__ = ["METHODS", "EquationsOfMotion", "Kinematics", "Program", "derive"]
+__all__ = [
+    "EquationsOfMotion",
+    "Kinematics",
+    "METHODS",
+    "Program",
+    "derive",
+]
