@@ -105,14 +105,8 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                      source: str = "<string>") -> Arm:
     """Load the arm of a URDF given as text or bytes (not a path), from ``base`` to ``tip``.
 
-    Args:
-        text: the URDF document.
-        base: link whose frame is fixed; default the URDF's root link.
-        tip: last link of the chain; default the end of the only actuated path.
-        source: names the URDF in messages and reports (a file name, say).
-
-    Raises:
-        armdyn.errors.URDFError: for any URDF that would not give a correct model.
+    The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
+    names the URDF in messages and reports (default ``"<string>"``).
     """
     data = text.encode() if isinstance(text, str) else bytes(text)
     return Arm(_chain(data, base, tip, source), data)
