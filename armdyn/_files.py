@@ -24,7 +24,7 @@ def cache_dir() -> Path | None:
 
 
 def atomic_write(path: Path, text: str, *, must_succeed: bool = False) -> None:
-    """Write a file so that readers see the old content or the new, never a part.
+    r"""Write a file so that readers see the old content or the new, never a part.
 
     Args:
         path: the file; text: its content (UTF-8, ``\n`` line ends).

@@ -18,8 +18,11 @@ PACKAGE = Path(__file__).resolve().parent
 
 
 def versions(extra: tuple[str, ...] = ()) -> dict:
-    """Versions of armdyn, Pinocchio, SymPy, SymEngine, NumPy, Python, and of ``extra``
-    distributions (e.g. ``("xacro",)``) where installed."""
+    """Versions of armdyn, its dependencies, Python and ``extra`` distributions.
+
+    Those of armdyn, Pinocchio, SymPy, SymEngine, NumPy and Python, and of the ``extra``
+    distributions (e.g. ``("xacro",)``) where installed.
+    """
     import numpy
     import pinocchio  # deferred: its import costs ~0.2 s
     import symengine

@@ -42,14 +42,17 @@ class Arm:
 
     @property
     def dof(self) -> int:
+        """Number of actuated chain joints (coordinates of q)."""
         return self.chain.dof
 
     @property
     def source(self) -> str:
+        """The URDF file the chain was read from (the chain's ``source``)."""
         return self.chain.source
 
     @property
     def urdf_sha256(self) -> str:
+        """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
     def dynamics(self, backend: str | None = None, method: str = "fast"):

@@ -43,6 +43,7 @@ class Inertia:
 
     @staticmethod
     def zero() -> Inertia:
+        """The inertia of nothing: zero mass, centre of mass and inertia tensor."""
         return Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
 
     def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> Inertia:
@@ -97,6 +98,7 @@ class Joint:
 
     @property
     def is_revolute(self) -> bool:
+        """Whether the joint rotates (revolute or continuous)."""
         return self.type in (REVOLUTE, CONTINUOUS)
 
 
@@ -166,10 +168,12 @@ class Chain:
 
     @property
     def dof(self) -> int:
+        """Number of actuated joints of the chain (coordinates of q)."""
         return len(self.joints)
 
     @property
     def joint_names(self) -> list[str]:
+        """Names of the chain joints, base to tip."""
         return [joint.name for joint in self.joints]
 
     @property

@@ -22,8 +22,11 @@ _LINE_BREAKING = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 
 
 def one_line(text) -> str:
-    """``str(text)`` with every control character escaped (a newline as ``\\n``, NUL as
-    ``\\x00``), so that a quoted name can never start a second line of a message."""
+    r"""``str(text)`` with every control character escaped.
+
+    A newline becomes ``\n``, NUL ``\x00``, so that a quoted name can never start a second
+    line of a message.
+    """
     return _LINE_BREAKING.sub(lambda match: match.group().encode("unicode_escape").decode(),
                               str(text))
 

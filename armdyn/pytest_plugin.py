@@ -30,6 +30,7 @@ _WRITTEN = pytest.StashKey[list]()
 
 
 def pytest_addoption(parser) -> None:
+    """Add the ``--armdyn-update`` option (group "armdyn")."""
     group = parser.getgroup("armdyn", "armdyn dynamics snapshots")
     group.addoption("--armdyn-update", action="store_true", default=False,
                     help="write (or rewrite) the snapshots that armdyn_check compares with, "
@@ -37,10 +38,12 @@ def pytest_addoption(parser) -> None:
 
 
 def pytest_configure(config) -> None:
+    """Start the session's list of the snapshots written."""
     config.stash[_WRITTEN] = []
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
+    """List the snapshots written in the session, if any, at the end of the report."""
     written = config.stash.get(_WRITTEN, [])
     if written:
         terminalreporter.write_sep("-", f"armdyn: wrote {len(written)} snapshot(s)")
@@ -59,8 +62,10 @@ def _resolve(path, rootpath: Path) -> Path:
 
 @pytest.fixture
 def armdyn_check(request):
-    """``armdyn_check(urdf, snapshot=None, base=None, tip=None, xacro_args=None, rtol=None,
-    atol=None, backend=None)``: fail the test unless the arm's dynamics match its snapshot.
+    """Fixture: a function that fails the test unless the arm's dynamics match its snapshot.
+
+    The function is ``armdyn_check(urdf, snapshot=None, base=None, tip=None, xacro_args=None,
+    rtol=None, atol=None, backend=None)``.
 
     Args of the returned function:
         urdf: URDF or ``.xacro`` file; a relative path is taken from the working directory,

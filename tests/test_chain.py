@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import arm_of
 
 from armdyn.chain import Inertia, chain_from_dict, chain_to_dict, rpy
+from conftest import arm_of
 
 
 def test_round_trip_through_json_is_exact():

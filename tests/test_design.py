@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import tomllib
 
 import numpy as np
+import tomllib
 
 from conftest import URDF_DIR, arm_of
 

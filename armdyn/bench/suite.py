@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from armdyn._provenance import cpu_model, git_revision, source_fingerprint, versions
-from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.arm import load_urdf
 from armdyn.bench.builds import (
     cache_at,
@@ -48,6 +47,7 @@ from armdyn.bench.generated import general_urdf
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
+from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.errors import ArmdynWarning
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 

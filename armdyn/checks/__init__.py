@@ -1,5 +1,4 @@
-"""Checks of a compiled model: against Pinocchio (``validate``) and against a snapshot
-(``check``).
+"""Checks of a compiled model: against Pinocchio (``validate``) and a snapshot (``check``).
 
 Modules: ``reference`` (Pinocchio's model, the only module importing Pinocchio), ``states``
 (the states compared), ``compare`` (the one per-state rule), ``junit`` (JUnit XML),

@@ -8,8 +8,11 @@ __all__ = ["junit", "suite_name"]
 
 
 def suite_name(kind: str, robot: str, base: str, tip: str, xacro_args: dict | None = None) -> str:
-    """``armdyn.<kind>.<robot>[<base>-><tip>, name:=value ...]``: one name per variant of a
-    robot (chain and xacro arguments), so two variants' suites do not collide."""
+    """The JUnit suite name of one variant of a robot (chain and xacro arguments).
+
+    ``armdyn.<kind>.<robot>[<base>-><tip>, name:=value ...]``: one name per variant, so two
+    variants' suites do not collide.
+    """
     variant = ", ".join([f"{base}->{tip}"] + [f"{k}:={v}" for k, v in
                                                  sorted((xacro_args or {}).items())])
     return f"armdyn.{kind}.{robot}[{variant}]"

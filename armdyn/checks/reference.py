@@ -24,8 +24,10 @@ __all__ = ["PinocchioReference", "joint_id"]
 
 
 def joint_id(model, name: str, source: str) -> int:
-    """The index of a URDF joint in Pinocchio's model, by name, never the root joint 0
-    ("universe", which getJointId also answers for a URDF joint of that name).
+    """The index of a URDF joint in Pinocchio's model, by name, never the root joint 0.
+
+    The root joint 0 is "universe", which getJointId also answers for a URDF joint of that
+    name.
 
     Raises:
         URDFStructureError: the joint is not in the model (``source`` names the file).

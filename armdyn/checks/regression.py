@@ -49,8 +49,10 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
                      xacro_args: dict | None = None) -> str:
-    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain: it
-    repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out)."""
+    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
+
+    It repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out).
+    """
     options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
     options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
     return " ".join([f"armdyn snapshot {urdf}", *options, f"-o {snapshot}"])
@@ -90,6 +92,7 @@ class QuantityCheck:
 
     @property
     def entry_label(self) -> str:
+        """The worst entry as text: the quantity and the joint names, e.g. ``M[j1, j2]``."""
         return f"{self.quantity}[{', '.join(self.worst_entry)}]"
 
     def summary(self) -> str:
@@ -173,6 +176,7 @@ class CheckResult:
 
     @property
     def passed(self) -> bool:
+        """Whether the structure matches and every quantity is within tolerance."""
         return self.structure is None and all(q.passed for q in self.quantities)
 
     def failed(self) -> list:
@@ -368,9 +372,11 @@ def _joint_changes(joint, old, differs) -> list:
 
 
 def _body_changes(joint, body, old, differs, locked=()) -> list:
-    """What changed in the body joint ``joint`` moves: link by link where both records have
-    the links one by one (a moved fixed joint, a merged link's inertial, named as such), else
-    its merged mass properties."""
+    """What changed in the body the joint ``joint`` moves.
+
+    Link by link where both records have the links one by one (a moved fixed joint, a merged
+    link's inertial, named as such), else its merged mass properties.
+    """
     link = body.links[0]
     if list(body.links) != list(old.links):
         return [ModelChange("body", link, joint.name, "links merged into it: "
@@ -386,8 +392,11 @@ def _body_changes(joint, body, old, differs, locked=()) -> list:
 
 
 def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
-    """One merged link: the origin of the joint above it (unless that is the chain joint,
-    compared as such) and its own inertial."""
+    """What changed in one merged link: the origin of the joint above it and its own inertial.
+
+    The origin of the joint above it is compared unless that is the chain joint (compared as
+    such).
+    """
     changes = []
     if not first:
         kind = "locked joint" if part.joint in locked else "fixed joint"
@@ -424,8 +433,11 @@ def _inertia_changes(link: str, joint: str, new, was, differs, frame: str, note:
 
 
 def _renames(chain: Chain, recorded: Chain, rtol: float, atol: float) -> list | None:
-    """The renamed joints, when renaming the recorded joints position by position to the
-    current names leaves no other change (then values compare by position); else None."""
+    """The renamed joints, when a renaming by position is the only change; else None.
+
+    The recorded joints are renamed position by position to the current names; when that
+    leaves no other change, values compare by position.
+    """
     if chain.dof != recorded.dof:
         return None
     names = dict(zip(recorded.joint_names, chain.joint_names))
@@ -526,9 +538,11 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None) -> CheckResult:
-    """Load a URDF (or ``.xacro``) and check it against a snapshot (default
-    :func:`armdyn.checks.snapshot.find_snapshot`). ``base``, ``tip`` default to the snapshot's;
-    ``xacro_args`` are merged over the recorded ones."""
+    """Load a URDF (or ``.xacro``) and check it against a snapshot.
+
+    The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
+    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
+    """
     path = Path(against) if against is not None else find_snapshot(urdf)
     document = load_snapshot(path)
     inputs = document["inputs"]

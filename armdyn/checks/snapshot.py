@@ -56,9 +56,12 @@ REWRITE_HINT = ("rewrite it deliberately: armdyn snapshot URDF -o SNAPSHOT, or p
 
 
 def default_snapshot_path(urdf: str | os.PathLike) -> Path:
-    """``<name>.dyn.json`` next to a URDF, ``<name>.xacro.dyn.json`` next to a ``.xacro``
+    """The default snapshot path of a URDF or ``.xacro`` file.
+
+    ``<name>.dyn.json`` next to a URDF, ``<name>.xacro.dyn.json`` next to a ``.xacro``
     (``arm.urdf.xacro`` and ``arm.xacro``), so that ``arm.urdf`` and ``arm.urdf.xacro`` in one
-    folder have a snapshot each."""
+    folder have a snapshot each.
+    """
     path = _legacy_snapshot_path(urdf)
     if Path(urdf).name.endswith(".xacro") and len(Path(urdf).name) > len(".xacro"):
         return path.with_name(path.name[:-len(SUFFIX)] + ".xacro" + SUFFIX)
@@ -76,9 +79,11 @@ def _legacy_snapshot_path(urdf) -> Path:
 
 
 def find_snapshot(urdf: str | os.PathLike) -> Path:
-    """The snapshot a URDF is checked against by default: :func:`default_snapshot_path`, or,
-    when that does not exist, a ``.xacro``'s snapshot under the name used before
-    (``<name>.dyn.json``) if it records this file."""
+    """The snapshot a URDF is checked against by default.
+
+    That is :func:`default_snapshot_path`, or, when that does not exist, a ``.xacro``'s
+    snapshot under the name used before (``<name>.dyn.json``) if it records this file.
+    """
     path, legacy = default_snapshot_path(urdf), _legacy_snapshot_path(urdf)
     if path.exists() or legacy == path or not legacy.exists():
         return path
@@ -115,8 +120,10 @@ def library_versions(arm) -> dict:
 
 
 def _chain_block(chain: Chain) -> dict:
-    """The chain's JSON form without its source path (a snapshot does not depend on where
-    it was made)."""
+    """The chain's JSON form without its source path.
+
+    A snapshot does not depend on where it was made.
+    """
     return {k: v for k, v in chain_to_dict(chain).items() if k != "source"}
 
 
@@ -175,8 +182,11 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
 
 
 def snapshot_text(document: dict) -> str:
-    """The snapshot as JSON text: one key per line, each row of numbers on one line (so that
-    a change shows as a readable diff). Floats are written exactly (shortest round trip)."""
+    """The snapshot as JSON text: one key per line, each row of numbers on one line.
+
+    That way a change shows as a readable diff. Floats are written exactly (shortest round
+    trip).
+    """
 
     def dump(value, indent: int) -> str:
         pad = " " * indent
@@ -213,8 +223,11 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   base: str | None = None, tip: str | None = None,
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None) -> tuple[dict, Path]:
-    """Load a URDF (or ``.xacro``), snapshot it, write the snapshot (default
-    :func:`default_snapshot_path`); returns the document and the path written."""
+    """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
+
+    The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
+    document and the path written.
+    """
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
                              backend=backend)
@@ -349,8 +362,10 @@ LIMITS = ("lower", "upper", "effort", "velocity")
 
 
 def _read_joint(reader: _Reader, joint, where: str, version: int) -> dict:
-    """One joint of the chain block, in the chain's JSON form (version 1 names its
-    translation ``origin_xyz`` and has no limits)."""
+    """One joint of the chain block, in the chain's JSON form.
+
+    Version 1 names its translation ``origin_xyz`` and has no limits.
+    """
     record = {key: reader.get(joint, key, str, where) for key in ("name", "type", "parent",
                                                                   "child")}
     translation = "origin_xyz" if version == 1 else "origin_translation"
@@ -377,8 +392,10 @@ def _read_part(reader: _Reader, part, where: str) -> dict:
 
 
 def _read_body(reader: _Reader, body, where: str, version: int) -> dict:
-    """One body of the chain block, in the chain's JSON form (version 1: mass properties
-    flat in the body, no per-link parts)."""
+    """One body of the chain block, in the chain's JSON form.
+
+    Version 1 has the mass properties flat in the body and no per-link parts.
+    """
     links = reader.names(body, "links", where)
     if not links:
         reader.fail(f"'{where}.links' is empty")

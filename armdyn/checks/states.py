@@ -23,8 +23,10 @@ HAND_PICKED = 6
 
 
 def position_ranges(chain) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper positions of the random states: the joint limits, else a full turn
-    (revolute) or ±PRISMATIC_RANGE (prismatic)."""
+    """Lower and upper positions of the random states.
+
+    The joint limits, else a full turn (revolute) or ±PRISMATIC_RANGE (prismatic).
+    """
     n = chain.dof
     lower, upper = np.empty(n), np.empty(n)
     for i, joint in enumerate(chain.joints):

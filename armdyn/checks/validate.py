@@ -91,9 +91,11 @@ class ValidationReport:
 
     @property
     def passed(self) -> bool:
+        """Whether every quantity matched."""
         return all(q.passed for q in self.quantities)
 
     def failed(self) -> list:
+        """Names of the quantities that did not match."""
         return [q.name for q in self.quantities if not q.passed]
 
     def table(self) -> str:
@@ -168,8 +170,9 @@ def check_tolerances(rtol: float, atol: float) -> None:
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
-    """Compare the arm's compiled model with Pinocchio at ``samples`` random states
-    (plus hand-picked ones).
+    """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
+
+    There are ``samples`` random states, plus hand-picked ones.
 
     Args:
         arm: from :func:`armdyn.load_urdf`.
@@ -223,8 +226,11 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
 
 
 def _refuse_massless_joints(arm) -> None:
-    """A joint that moves nothing with mass or inertia makes M singular: forward dynamics,
-    and so the comparison with ABA, is undefined. Say which link, before computing."""
+    """Say, before computing, which link a joint that moves no mass or inertia has.
+
+    A joint that moves nothing with mass or inertia makes M singular: forward dynamics, and so
+    the comparison with ABA, is undefined.
+    """
     bodies = arm.chain.bodies
     for j, joint in enumerate(arm.chain.joints):
         if all(b.inertia.mass == 0.0 and not np.any(b.inertia.inertia) for b in bodies[j:]):
@@ -254,8 +260,10 @@ SINGULAR_CONDITION = 1e12
 
 
 def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityResult:
-    """A ddq mismatch where M is singular to working precision is the model's, not a bug of
-    either library: say so in the report."""
+    """Say in the report when a ddq mismatch is where M is singular to working precision.
+
+    Such a mismatch is the model's, not a bug of either library.
+    """
     if result.name != "ddq" or result.passed:
         return result
     condition = float(np.linalg.cond(M[result.worst_sample]))

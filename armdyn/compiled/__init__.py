@@ -1,8 +1,14 @@
 """Equations of motion → fast numeric functions: C extension, LLVM or NumPy kernels, cache."""
 
 from armdyn.compiled.array_kernels import KernelSet
-from armdyn.compiled.build import (BACKENDS, CODEGEN_VERSION, METHODS, chain_fingerprint,
-                                   compile_dynamics, set_progress)
+from armdyn.compiled.build import (
+                                   BACKENDS,
+                                   CODEGEN_VERSION,
+                                   METHODS,
+                                   chain_fingerprint,
+                                   compile_dynamics,
+                                   set_progress,
+)
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.compiled.dynamics import QUANTITIES, Dynamics, Quantity
 

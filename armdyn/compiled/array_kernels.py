@@ -1,5 +1,6 @@
-"""Kernels evaluated by array code (SymEngine's LLVM, or NumPy), and the calling convention
-every kernel set follows, the C extension's included.
+"""Kernels evaluated by array code (SymEngine's LLVM, or NumPy), and the calling convention.
+
+Every kernel set follows that calling convention, the C extension's included.
 """
 
 from __future__ import annotations
@@ -47,8 +48,11 @@ def have_llvm() -> bool:
 
 
 class ArrayKernels:
-    """A :class:`KernelSet` evaluated by array code; subclasses give
-    ``_kernel(name, q, dq, ddq) -> (N, width)`` for M, g, C (and τ if derived)."""
+    """A :class:`KernelSet` evaluated by array code.
+
+    Subclasses give ``_kernel(name, q, dq, ddq) -> (N, width)`` for M, g, C (and τ if
+    derived).
+    """
 
     def _tau(self, q, dq, ddq):
         if "tau" in self.functions:

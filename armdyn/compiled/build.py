@@ -1,5 +1,6 @@
-"""Chain → :class:`~armdyn.compiled.dynamics.Dynamics`: backend choice, in-process memo and the
-on-disk cache.
+"""Chain → :class:`~armdyn.compiled.dynamics.Dynamics`: backend choice, memo and cache.
+
+The memo is in-process, the cache on disk.
 
 Backends (:data:`BACKENDS`):
 
@@ -44,9 +45,13 @@ from armdyn import __version__
 from armdyn._files import cache_dir
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
-from armdyn.compiled.c_extension import batch_threads  # noqa: F401 - tests reset threads with it
-from armdyn.compiled.c_extension import (build_extension, compiler_command, find_c_compiler,
-                                         load_extension)
+from armdyn.compiled.c_extension import (
+    batch_threads,  # noqa: F401 - tests reset threads with it
+    build_extension,
+    compiler_command,
+    find_c_compiler,
+    load_extension,
+)
 from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
 

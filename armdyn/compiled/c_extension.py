@@ -65,8 +65,11 @@ def find_c_compiler() -> str | None:
 
 
 def link_flags() -> list[str]:
-    """The flags Python links its own extensions with (sysconfig's ``LDSHARED`` without its
-    compiler: ``-shared`` on Linux, ``-bundle -undefined dynamic_lookup`` on macOS)."""
+    """The flags Python links its own extensions with.
+
+    That is sysconfig's ``LDSHARED`` without its compiler: ``-shared`` on Linux, ``-bundle
+    -undefined dynamic_lookup`` on macOS.
+    """
     words = shlex.split(sysconfig.get_config_var("LDSHARED") or "")[1:]
     return [*(words or ["-shared"]), "-pthread"]
 
@@ -85,8 +88,11 @@ def batch_threads() -> int:
 
 
 def wrapper_source(derivation, module: str, paired: list[str]) -> str:
-    """``wrapper.c`` for this model: its size, module name, kernel prototypes and the kernels
-    that have a two-state vector version (``paired``)."""
+    """``wrapper.c`` for this model.
+
+    It has the model's size, module name, kernel prototypes and the kernels that have a
+    two-state vector version (``paired``).
+    """
     from armdyn.compiled.c_source import KERNELS  # imports SymEngine (65 ms): builds only
 
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()

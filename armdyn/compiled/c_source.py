@@ -62,9 +62,11 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
 
 
 def kernel_statements(derivation: EquationsOfMotion, kernel: str) -> tuple[list, list]:
-    """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel,
-    after common-subexpression elimination, in an order where every use follows its
-    definition."""
+    """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel.
+
+    They are after common-subexpression elimination, in an order where every use follows its
+    definition.
+    """
     exprs = [se.sympify(e) for e in outputs(derivation)[kernel]]
     definitions = derivation.program.dependencies(exprs)
     replacements, reduced = se.cse([e for _, e in definitions] + exprs)
@@ -180,16 +182,20 @@ static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
 
 def c_source(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
              storage: str = "") -> str:
-    """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``);
-    ``storage="static "`` keeps them private to the file."""
+    """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``).
+
+    ``storage="static "`` keeps them private to the file.
+    """
     return c_sources(derivation, header_comment, prefix, storage)[0]
 
 
 def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
               storage: str = "", vector: bool = False) -> tuple[str, str]:
-    """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit
-    with the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each kernel's
-    statements derived once for both."""
+    """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit.
+
+    The second has the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each
+    kernel's statements derived once for both.
+    """
     parts = []
     if header_comment:
         parts.append("/*\n" + "\n".join(f" * {line}".rstrip()

@@ -106,8 +106,10 @@ class Dynamics:
                          f"joints {', '.join(self.joint_names)} (or a number for all of them)")
 
     def _states(self, names, values):
-        """The inputs as C-contiguous float64 arrays broadcast to one batch shape, like NumPy
-        (a single state (n,) or a number goes with every state of a batch (N, n))."""
+        """The inputs as C-contiguous float64 arrays broadcast to one batch shape, like NumPy.
+
+        A single state (n,) or a number goes with every state of a batch (N, n).
+        """
         arrays = [self._state(value, name) for name, value in zip(names, values)]
         if all(a.shape == arrays[0].shape for a in arrays):  # no broadcasting needed
             return [np.ascontiguousarray(a) for a in arrays], arrays[0].shape[:-1]
@@ -174,7 +176,7 @@ class Dynamics:
         return self._run("M", self._square, ("q",), (q,), out)
 
     def C(self, q, dq, out=None):
-        """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""
+        """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""  # noqa: D402
         if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
                 and dq.ndim == 1):
             result = np.empty(self._square)

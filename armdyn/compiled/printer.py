@@ -14,8 +14,9 @@ from armdyn.errors import InputError
 
 
 def number_text(expr) -> str:
-    """A SymEngine number as a literal that reads back as the same double (``2.0``, ``-0.5``,
-    ``1.0000000000000002``, ``1e-300``).
+    """A SymEngine number as a literal that reads back as the same double.
+
+    For example ``2.0``, ``-0.5``, ``1.0000000000000002``, ``1e-300``.
 
     Raises:
         InputError: the number is infinite or NaN.
@@ -43,6 +44,7 @@ class Printer:
         self.names = names or {}
 
     def __call__(self, expr) -> str:
+        """``expr`` as an expression in the language, as text."""
         return self.print(expr, 0)
 
     # precedence: 0 top, 1 sum, 2 product, 3 atom/power operand

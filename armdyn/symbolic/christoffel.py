@@ -46,8 +46,10 @@ def mass_matrix(chain: Chain, program: Program, kin: Kinematics, track: bool) ->
 
 
 def coriolis(program: Program, M: list, dq: list) -> list:
-    """C_ij = Σ_k c_ijk dq_k with the Christoffel symbols
-    c_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) of an M built with ``track=True``."""
+    """C_ij = Σ_k c_ijk dq_k with the Christoffel symbols of an M built with ``track=True``.
+
+    The Christoffel symbols are c_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i).
+    """
     n = len(M)
 
     def dM(i, j, k):

@@ -117,8 +117,11 @@ def _inputs(chain: Chain, program: Program):
 
 
 def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
-    """Axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
-    inertias R_i I_i R_iᵀ (upper triangle) of every body, with positions from o_0."""
+    """Axes, joint origins, frame origins, centres of mass and world inertias of every body.
+
+    They are the axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
+    inertias R_i I_i R_iᵀ (upper triangle), with positions from o_0.
+    """
     rotation = matrix(chain.base_rotation)
     position = None
     axes, origins, positions, coms, world_inertias = [], [], [], [], []
@@ -150,9 +153,11 @@ def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
 
 
 def _suffix_inertias(program, world_inertias, track) -> list:
-    """Σ_{i ≥ j} R_i I_i R_iᵀ for every j: the rotational term of M summed over bodies is
-    linear in the inertias, and J_w_i columns a, b are the same axes for every body
-    i ≥ max(a, b)."""
+    """The sums Σ_{i ≥ j} R_i I_i R_iᵀ of the world inertias, for every j.
+
+    They suffice: the rotational term of M summed over bodies is linear in the inertias, and
+    J_w_i columns a, b are the same axes for every body i ≥ max(a, b).
+    """
     n = len(world_inertias)
     suffix = [None] * n
     running = None
@@ -166,8 +171,11 @@ def _suffix_inertias(program, world_inertias, track) -> list:
 
 
 def _jacobian_columns(chain, axes, origins, coms, let_all):
-    """Columns of J_v_i and J_w_i. J_v_i column j = ∂c_i/∂q_j is written in its closed form
-    z_j × (c_i − o_j) (revolute) or z_j (prismatic) so that M needs first derivatives only."""
+    """Columns of J_v_i and J_w_i.
+
+    J_v_i column j = ∂c_i/∂q_j is written in its closed form z_j × (c_i − o_j) (revolute) or
+    z_j (prismatic) so that M needs first derivatives only.
+    """
     n = chain.dof
     linear, angular = [], []
     for i in range(n):

@@ -102,9 +102,11 @@ class Program:
         return [self.definitions[i] for i in sorted(index[s] for s in needed)]
 
     def expand(self, expr) -> se.Basic:
-        """``expr`` in closed form: every program symbol replaced by its definition, and
-        inputs given a ``value`` by that value (``c1`` by ``cos(q1)``). Expansions are kept,
-        so expanding many entries of one program costs each definition once."""
+        """``expr`` in closed form: every program symbol replaced by its definition.
+
+        Inputs given a ``value`` are replaced by that value too (``c1`` by ``cos(q1)``). Expansions
+        are kept, so expanding many entries of one program costs each definition once.
+        """
         expr = se.sympify(expr)
         expanded = self._expanded
         for symbol, definition in self.dependencies([expr]):

@@ -130,9 +130,11 @@ def coriolis(chain: Chain, program: Program, kin: Kinematics) -> list:
 
 
 def _velocities(chain, kin, let_all, revolute):
-    """ω_i of each body; ż_j = ω_{j−1} × z_j (z_j is fixed in body j − 1); v_o_j, the
-    velocity of joint origin o_j (a point of body j − 1), from that of the previous body's
-    frame origin p_{j−1}."""
+    """ω_i of each body, ż_j, and v_o_j, the velocity of joint origin o_j.
+
+    ż_j = ω_{j−1} × z_j (z_j is fixed in body j − 1); v_o_j (o_j is a point of body j − 1)
+    comes from that of the previous body's frame origin p_{j−1}.
+    """
     dq = kin.dq
     omegas, axis_rates, origin_velocities = [], [], []
     # The base does not move: its origin's position does not enter (ω = 0 there).
@@ -153,8 +155,11 @@ def _velocities(chain, kin, let_all, revolute):
 
 
 def _linear_jacobian_rates(kin, axis_rates, origin_velocities, let_all, revolute):
-    """Columns j ≤ i of J̇_v_i: ż_j × (c_i − o_j) + z_j × (v_c_i − v_o_j) for a revolute
-    joint, ż_j for a prismatic one, with the centre-of-mass velocity v_c_i = J_v_i dq."""
+    """Columns j ≤ i of J̇_v_i.
+
+    They are ż_j × (c_i − o_j) + z_j × (v_c_i − v_o_j) for a revolute joint, ż_j for a
+    prismatic one, with the centre-of-mass velocity v_c_i = J_v_i dq.
+    """
     n, dq = len(kin.coms), kin.dq
     com_velocities = [let_all([sum((kin.linear[i][j][r] * dq[j] for j in range(i + 1)), ZERO)
                                for r in range(3)]) for i in range(n)]
@@ -231,9 +236,11 @@ def _coriolis(chain, program, kin, linear_rates, axis_rates, suffix_b, revolute)
 
 
 def tau(chain: Chain, program: Program, kin: Kinematics) -> list:
-    """τ by d'Alembert's principle with every vector in its own body's frame, where inertias
-    are constant and joint rotations are sparse: accelerations and body wrenches base to tip,
-    then their totals tip to base, projected on each joint's axis."""
+    """τ by d'Alembert's principle with every vector in its own body's frame.
+
+    There inertias are constant and joint rotations are sparse: accelerations and body wrenches
+    go base to tip, then their totals tip to base, projected on each joint's axis.
+    """
     let_all, revolute = _untracked(program), _revolute(chain)
     rotations, offsets, forces, moments = _body_wrenches(chain, kin, let_all, revolute)
     n = chain.dof
@@ -256,9 +263,12 @@ def tau(chain: Chain, program: Program, kin: Kinematics) -> list:
 
 
 def _body_wrenches(chain, kin, let_all, revolute):
-    """Base to tip, in each body's frame: the rotation from the parent's frame, the joint
-    offset, and the force m a_c and moment I α + ω × I ω + c × m a_c (about the body's
-    origin) its motion needs; gravity enters as an upward acceleration −g0 of the base."""
+    """Base to tip: each body's rotation, joint offset, and the force and moment its motion needs.
+
+    In each body's frame: the rotation from the parent's frame, the joint offset, and the force
+    m a_c and moment I α + ω × I ω + c × m a_c (about the body's origin) its motion needs;
+    gravity enters as an upward acceleration −g0 of the base.
+    """
     dq, ddq = kin.dq, kin.ddq
     omega, alpha = [ZERO] * 3, [ZERO] * 3
     acceleration = [-x for x in transpose_times(matrix(chain.base_rotation),
@@ -290,7 +300,8 @@ def _body_wrenches(chain, kin, let_all, revolute):
         else:
             omega, alpha = omega_in, let_all(alpha_in)
         com, inertia = vector(body.inertia.com), matrix(body.inertia.inertia)
-        com_acceleration = add(acceleration, add(cross(alpha, com), cross(omega, cross(omega, com))))
+        com_acceleration = add(acceleration, add(cross(alpha, com),
+                                                 cross(omega, cross(omega, com))))
         force = let_all(scale(constant(body.inertia.mass), com_acceleration))
         moment = let_all(add(add(matvec(inertia, alpha), cross(omega, matvec(inertia, omega))),
                              cross(com, force)))

@@ -66,8 +66,10 @@ class SymbolicModel:
         return self.M * ddq + self.C * dq + self.g
 
     def entry(self, quantity: str, index: tuple) -> sympy.Expr:
-        """One entry, 0-based: ``entry("M", (0, 1))``, ``entry("g", (2,))``; only that entry
-        is expanded, except for τ (built from the whole M and C)."""
+        """One entry, 0-based: ``entry("M", (0, 1))``, ``entry("g", (2,))``.
+
+        Only that entry is expanded, except for τ (built from the whole M and C).
+        """
         if quantity == "tau":
             return self.tau[index[0]]
         rows = {"M": self.derivation.M, "C": self.derivation.C,

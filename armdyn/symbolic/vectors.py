@@ -67,17 +67,17 @@ def dot(a, b):
 
 
 def add(a, b) -> list:
-    """a + b."""
+    """A + b."""
     return [x + y for x, y in zip(a, b)]
 
 
 def sub(a, b) -> list:
-    """a − b."""
+    """A − b."""
     return [x - y for x, y in zip(a, b)]
 
 
 def scale(k, a) -> list:
-    """k a for a scalar k."""
+    """K a for a scalar k."""
     return [k * x for x in a]
 
 
@@ -87,8 +87,10 @@ def skew(v) -> list[list]:
 
 
 def axis_rotation(axis: np.ndarray, c, s) -> list[list]:
-    """Rodrigues' rotation by the angle with cosine c and sine s about a unit axis:
-    R = c 1 + s [z]× + (1 − c) z zᵀ."""
+    """Rodrigues' rotation by the angle with cosine c and sine s about a unit axis.
+
+    R = c 1 + s [z]× + (1 − c) z zᵀ.
+    """
     x, y, z = (float(v) for v in axis)
     k = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]
     out = []

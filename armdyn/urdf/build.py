@@ -148,8 +148,10 @@ class _Tree:
         return tree
 
     def walk(self, start: str | None = None) -> list[str]:
-        """The links below ``start`` (default the root), ``start`` first, parents before
-        children."""
+        """The links below ``start`` (default the root): ``start`` first, then the rest.
+
+        Parents come before children.
+        """
         order = [self.root if start is None else start]
         for name in order:
             order.extend(joint.child for joint in self.children[name])
@@ -247,8 +249,11 @@ def _actuated(joints) -> int:
 
 
 def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
-    """When the paths part below a common link into short ones (a gripper's fingers), that
-    link as the proposed tip, with the frames fixed to it (a TCP, a flange); else ``""``."""
+    """A hint proposing a common link as the tip, when the paths part below it into short ones.
+
+    The short paths are e.g. a gripper's fingers; the hint gives that link as the proposed tip,
+    with the frames fixed to it (a TCP, a flange); else it is ``""``.
+    """
     paths = []
     for end in ends:
         path = tree.path_from_root(end)
@@ -277,8 +282,12 @@ def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
 
 @dataclass
 class _Folded:
-    """Per chain joint: its origin (R, p) in its parent body's frame (joint 0: the root's),
-    the mass it moves and the links that make it; and the base link's pose in the root frame."""
+    """Per chain joint its origin, moved mass and links; and the base link's pose.
+
+    A joint's origin (R, p) is in its parent body's frame (joint 0: the root's); its mass is
+    the mass it moves, its links are the links that make it; the base link's pose is in the
+    root frame.
+    """
 
     origins: list
     masses: list

@@ -123,8 +123,11 @@ def unsupported_joint(source: str, name: str, kind: str) -> UnsupportedJointErro
 
 
 def _check_joint(joint, source: str, link_names: set):
-    """The joint's type, links, origin, axis, limits and mimic numbers; returns the error of a
-    floating or planar joint (not raised: it matters only if the joint moves) or None."""
+    """Check the joint's type, links, origin, axis, limits and mimic numbers.
+
+    Returns the error of a floating or planar joint (not raised: it matters only if the joint
+    moves) or None.
+    """
     name = joint.get("name")
     kind = joint.get("type")
     if kind not in KNOWN_JOINT_TYPES + UNSUPPORTED_JOINT_TYPES:
@@ -155,8 +158,11 @@ def _check_joint(joint, source: str, link_names: set):
 
 
 def _check_limit(joint, source: str, name: str, kind: str) -> None:
-    """urdfdom's rules (hence Pinocchio's): revolute and prismatic joints have a <limit>, and
-    every <limit> gives effort and velocity; lower <= upper."""
+    """Check a joint's <limit> by urdfdom's rules (hence Pinocchio's).
+
+    Revolute and prismatic joints have a <limit>, and every <limit> gives effort and velocity;
+    lower <= upper.
+    """
     limit = joint.find("limit")
     if limit is None:
         if kind in LIMITED_TYPES:

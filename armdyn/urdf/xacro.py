@@ -131,7 +131,7 @@ def _where(xacro, absolute: str) -> str:
 
 
 def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
-    """xacro's exception as an :class:`XacroError` saying what to do."""
+    """Xacro's exception as an :class:`XacroError` saying what to do."""
     from xacro.substitution_args import ArgException
 
     inner = getattr(exc, "exc", None)
@@ -161,8 +161,10 @@ def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
 
 
 def blame_argument(error: URDFError, args: dict | None) -> XacroError | None:
-    """The error of an expanded ``.xacro`` file as the fault of the argument whose value it
-    quotes (``--xacro-arg m2:=abc`` making ``<mass value="abc">``), or ``None``.
+    """The error of an expanded ``.xacro`` file as the fault of an argument, or ``None``.
+
+    The argument is the one whose value the error quotes (``--xacro-arg m2:=abc`` making
+    ``<mass value="abc">``).
 
     Args:
         error: what the URDF import refused in the expanded file.

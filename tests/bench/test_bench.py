@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import URDF_DIR
 
 from armdyn import bench
 from armdyn.cli import bench as bench_cli
 from armdyn.errors import InputError, MissingDependencyError
+from conftest import URDF_DIR
 
 
 def _finite_positive(value) -> bool:

@@ -10,10 +10,10 @@ import json
 from pathlib import Path
 
 import pytest
-from conftest import URDF_DIR
 
 from armdyn import bench
 from armdyn.bench.targets import MET, MISSED, NOT_MEASURED, TARGETS, check_targets
+from conftest import URDF_DIR
 
 RUN_PY = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
 

@@ -11,10 +11,10 @@ import os
 from importlib.metadata import entry_points
 
 import pytest
-from conftest import arm_of, urdf_path
 
 import armdyn.pytest_plugin  # noqa: F401
 from armdyn.checks.snapshot import make_snapshot
+from conftest import arm_of, urdf_path
 
 pytest_plugins = ["pytester"]
 

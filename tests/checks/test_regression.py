@@ -8,13 +8,13 @@ import json
 import xml.etree.ElementTree as ET
 
 import pytest
-from conftest import REPO, arm_of, urdf_path
 from test_snapshot import FLANGE
 
 from armdyn import cli
 from armdyn.checks.regression import check_urdf
 from armdyn.checks.snapshot import default_snapshot_path, snapshot_urdf
 from armdyn.checks.validate import validate
+from conftest import REPO, arm_of, urdf_path
 
 # The flange of test_snapshot, as a camera on a mount whose origin the tests move.
 CAMERA = FLANGE.replace("flange", "camera").replace('xyz="0.5 0 0"', 'xyz="XYZ"')

@@ -12,7 +12,6 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from conftest import arm_of, urdf_path
 
 import armdyn
 from armdyn import cli
@@ -30,6 +29,7 @@ from armdyn.checks.snapshot import (
     write_snapshot,
 )
 from armdyn.checks.snapshot import checksum as _checksum
+from conftest import arm_of, urdf_path
 
 HAND_PICKED_STATES = 6  # armdyn.validate.sample_states' fixed states before the random ones
 

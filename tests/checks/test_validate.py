@@ -8,7 +8,6 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
-from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
 
 from armdyn.arm import Arm
 from armdyn.chain import Chain
@@ -16,6 +15,7 @@ from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.states import sample_states
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, JSON_SCHEMA, validate
 from armdyn.compiled.build import compile_dynamics
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
 
 SAMPLES = 50
 QUANTITY_NAMES = ["M", "C", "C·dq", "g", "tau", "ddq"]

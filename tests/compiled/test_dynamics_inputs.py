@@ -9,6 +9,7 @@ from armdyn.compiled import QUANTITIES, batch_threads
 from armdyn.errors import InputError
 from conftest import arm_of, random_states
 
+
 @pytest.fixture(scope="module")
 def ur5():
     arm = arm_of("ur5")

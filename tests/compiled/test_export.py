@@ -9,9 +9,9 @@ import subprocess
 import numpy as np
 import pytest
 
+from armdyn.checks.validate import PinocchioReference
 from armdyn.cli import main
 from armdyn.compiled.c_extension import find_c_compiler
-from armdyn.checks.validate import PinocchioReference
 from conftest import arm_of, random_states, urdf_path
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")

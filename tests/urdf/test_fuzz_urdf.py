@@ -26,7 +26,6 @@ from datetime import timedelta
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import urdf_path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
@@ -34,6 +33,7 @@ from test_urdf import joint_poses, pinocchio_configuration, pinocchio_model
 
 from armdyn.arm import load_urdf_string
 from armdyn.errors import ArmdynError, ArmdynWarning
+from conftest import urdf_path
 
 # (robot, tip): the seeds of every mutant.
 SEEDS = (("design_arm", None), ("ur5", None), ("panda", "panda_hand"))

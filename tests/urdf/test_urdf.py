@@ -17,7 +17,6 @@ import time
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, urdf_path
 
 import armdyn
 from armdyn.errors import (
@@ -33,6 +32,7 @@ from armdyn.errors import (
     URDFValueError,
 )
 from armdyn.urdf import chain_from_string, robot_urdf
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, urdf_path
 
 # The source name given to chain_from_string; errors must report it as their .path.
 SOURCE = "inline_test_arm.urdf"

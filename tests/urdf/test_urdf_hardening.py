@@ -12,7 +12,6 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import REPO, URDF_DIR
 from test_urdf import (
     ARM,
     FOREARM,
@@ -40,6 +39,7 @@ from armdyn.errors import (
     XacroError,
 )
 from armdyn.urdf import chain_from_string, robot_urdf
+from conftest import REPO, URDF_DIR
 
 TWO_LINK_XACRO = REPO / "tests" / "data" / "two_link.urdf.xacro"
 

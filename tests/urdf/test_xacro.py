@@ -10,7 +10,6 @@ import sys
 import warnings
 
 import pytest
-from conftest import REPO, URDF_DIR
 
 import armdyn
 from armdyn import cli
@@ -18,6 +17,7 @@ from armdyn.compiled.build import chain_fingerprint
 from armdyn.errors import ArmdynWarning, MissingDependencyError, URDFError, URDFSecurityError
 from armdyn.urdf import chain_from_string
 from armdyn.urdf.xacro import XacroError, expand_xacro
+from conftest import REPO, URDF_DIR
 
 pytest.importorskip("xacro")
 
