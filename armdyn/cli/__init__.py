@@ -28,7 +28,7 @@ import traceback
 import warnings
 
 from armdyn import __version__
-from armdyn.cli import bench, derive, export, inspect, robots, snapshot, validate
+from armdyn.cli import bench, crosscheck, derive, export, inspect, lint, robots, snapshot, validate
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError
 
@@ -44,6 +44,8 @@ COMMANDS = {
     "snapshot": (snapshot.add_arguments, snapshot.run, snapshot.HELP),
     "check": (snapshot.add_check_arguments, snapshot.run_check, snapshot.CHECK_HELP),
     "robots": (robots.add_arguments, robots.run, robots.HELP),
+    "lint": (lint.add_arguments, lint.run, lint.HELP),
+    "crosscheck": (crosscheck.add_arguments, crosscheck.run, crosscheck.HELP),
 }
 
 
