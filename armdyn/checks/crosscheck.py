@@ -211,8 +211,8 @@ def _engine_result(name, arm, states, ours, rtol, atol) -> EngineResult:
     try:
         engine = load_engine(name, arm)
     except URDFError as exc:
-        return EngineResult(name, _version_of(name), explanation=_refusal(name, arm, states,
-                                                                          ours, exc))
+        explanation = _refusal(name, arm, states, ours, exc, (rtol, atol))
+        return EngineResult(name, _version_of(name), explanation=explanation)
     theirs = engine_values(engine, states)
     comparisons = {q: compare(ours[q], theirs[q], rtol, atol, arm.joint_names)
                    for q in QUANTITIES}
@@ -231,7 +231,7 @@ def _version_of(name: str) -> str:
         return "?"
 
 
-def _refusal(name: str, arm, states, ours, exc: URDFError) -> str:
+def _refusal(name: str, arm, states, ours, exc: URDFError, tolerance) -> str:
     """One line: the engine refuses a link, why, and what its repair would change in M."""
     what = f"link '{exc.name}'" if exc.element == "link" else f"the file ({exc.element})"
     line = f"{name} refuses {what}: {exc.problem.removeprefix('MuJoCo refuses it: ')}"
@@ -248,9 +248,9 @@ def _refusal(name: str, arm, states, ours, exc: URDFError) -> str:
     except URDFError as again:
         return f"{line}; with {options} it still refuses ({again.problem})"
     change = compare(repaired["M"], ours["M"], 0.0, 0.0, arm.joint_names)
-    if change.max_abs == 0.0:
-        return f"{line}; with {options} it would load and M would not change (the link does " \
-               "not move with the chain)"
+    if compare(repaired["M"], ours["M"], *tolerance, arm.joint_names).passed:
+        return (f"{line}; with {options} it would load and M would not change (by "
+                f"{change.max_rel:.1e}: the link does not move with the chain)")
     return (f"{line}; with {options} it would change M by {change.max_rel:.1e} (relative; "
             f"{change.max_abs:.1e} absolute at {'/'.join(change.worst_names)})")
 

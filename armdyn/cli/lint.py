@@ -1,0 +1,38 @@
+"""``armdyn lint URDF|--robot NAME``: physically implausible links and joints of a URDF.
+
+Prints one line per finding (level, id, link or joint, value, expected range); exits 0 with no
+errors, 1 with errors (``--strict``: warnings too). ``--ignore ID,...`` silences findings.
+"""
+
+from __future__ import annotations
+
+from armdyn.checks.plausibility import lint
+from armdyn.cli import _options as options
+from armdyn.cli.exit_codes import passed
+
+HELP = "find physically implausible masses, inertias and limits in a URDF"
+
+
+def add_arguments(parser) -> None:
+    """Options of ``armdyn lint URDF|--robot NAME``."""
+    options.add_input_options(parser)
+    options.add_chain_options(parser)
+    parser.add_argument("--mass", type=float, metavar="KG",
+                        help="the robot's total mass from its datasheet")
+    parser.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")
+    parser.add_argument("--ignore", metavar="ID,...", default="",
+                        help="finding ids to leave out, comma-separated")
+    parser.add_argument("--json", metavar="PATH", help="write the findings as JSON ('-': stdout)")
+    parser.add_argument("--junit", metavar="PATH",
+                        help="write JUnit XML, a testcase per finding ('-': stdout)")
+
+
+def run(args) -> int:
+    """Print the findings, write the reports; 0 when none fails, else 1."""
+    path, tip = options.resolve_input(args, "lint")
+    ignore = [item.strip() for item in args.ignore.split(",") if item.strip()]
+    report = lint(path, base=args.base, tip=tip, mass=args.mass, ignore=ignore,
+                  strict=args.strict, xacro_args=options.xacro_args(args))
+    print(report.table(), file=options.table_stream(args))
+    options.write_reports(report, args)
+    return passed(report.passed)
