@@ -185,3 +185,16 @@ def test_package_init_has_a_sorted_all(module):
     assert names, f"{module} has no __all__ (or an empty one)"
     assert list(names) == sorted(names), f"{module}.__all__ is not sorted"
     assert not set(names) - bound, f"{module}.__all__ names unbound {set(names) - bound}"
+
+
+ENGINE_ADAPTERS = {"idyntree": "armdyn.checks.engine_idyntree",
+                   "mujoco": "armdyn.checks.engine_mujoco"}
+
+
+@pytest.mark.parametrize("engine", ENGINE_ADAPTERS)
+@pytest.mark.parametrize("module", MODULES)
+def test_only_an_engine_adapter_imports_its_engine(module, engine):
+    """iDynTree and MuJoCo are imported by their own adapter module alone (optional extras)."""
+    found = [f"line {line}" for line, target, _ in _imports(MODULES[module])
+             if target.split(".")[0] == engine and module != ENGINE_ADAPTERS[engine]]
+    assert not found, f"{module} imports {engine} at " + ", ".join(found)

@@ -11,7 +11,9 @@ Pinocchio), so it is not in ``__all__``.
 from __future__ import annotations
 
 from armdyn.checks.compare import Comparison, compare
+from armdyn.checks.crosscheck import CrosscheckReport, crosscheck
 from armdyn.checks.junit import junit
+from armdyn.checks.plausibility import Finding, LintReport, lint
 from armdyn.checks.regression import (
     CheckResult,
     ModelChange,
@@ -43,10 +45,10 @@ from armdyn.checks.validate import (  # and PinocchioReference, loaded on first 
 from armdyn.checks.validate import __getattr__ as __getattr__
 
 __all__ = [
-    "CheckResult", "Comparison", "DEFAULT_ATOL", "DEFAULT_RTOL", "ModelChange",
-    "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
-    "check_snapshot", "check_urdf", "compare", "default_snapshot_path", "find_snapshot", "junit",
-    "load_snapshot", "make_snapshot", "model_changes", "read_document", "sample_states",
+    "CheckResult", "Comparison", "CrosscheckReport", "DEFAULT_ATOL", "DEFAULT_RTOL", "Finding",
+    "LintReport", "ModelChange", "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
+    "check_snapshot", "check_urdf", "compare", "crosscheck", "default_snapshot_path",
+    "find_snapshot", "junit", "lint", "load_snapshot", "make_snapshot", "model_changes", "read_document", "sample_states",
     "snapshot_command", "snapshot_text", "snapshot_urdf", "validate", "write_snapshot",
 ]
 

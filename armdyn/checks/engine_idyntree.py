@@ -61,7 +61,7 @@ class IDynTreeEngine:
                                      f"chain {arm.dof}")
 
     def _place_base(self, arm) -> np.ndarray:
-        """iDynTree's base link's pose in armdyn's world (the URDF's root link) frame."""
+        """IDynTree's base link's pose in armdyn's world (the URDF's root link) frame."""
         model, root = self.model, arm.chain.root
         if model.isLinkNameUsed(root):
             self.kin_dyn.setFloatingBase(root)

@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from armdyn.arm import load_urdf
+from armdyn.chain import ACTUATED_TYPES
 from armdyn.checks.geometry import link_geometry
 from armdyn.checks.junit import junit, suite_name
-from armdyn.chain import ACTUATED_TYPES
 from armdyn.errors import ChainSelectionError, InputError
+from armdyn.urdf import read_urdf_bytes
 from armdyn.urdf._xml import parse_xml
 
 __all__ = ["ERROR", "Finding", "INFO", "LINT_SCHEMA", "LintReport", "RANGES", "WARNING", "lint"]
@@ -189,8 +190,6 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
 
 
 def _bytes(path, xacro_args) -> bytes:
-    from armdyn.urdf import read_urdf_bytes
-
     return read_urdf_bytes(path, xacro_args)
 
 
