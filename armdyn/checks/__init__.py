@@ -2,7 +2,9 @@
 
 Modules: ``reference`` (Pinocchio's model, the only module importing Pinocchio), ``states``
 (the states compared), ``compare`` (the one per-state rule), ``junit`` (JUnit XML),
-``validate``, ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot).
+``validate``, ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot);
+``plausibility`` and ``geometry`` (``lint``), ``crosscheck`` with ``engines`` and the adapters
+``engine_idyntree`` and ``engine_mujoco`` (imported on first use: optional extras).
 
 ``armdyn.checks.PinocchioReference`` is there too, imported on first use (it imports
 Pinocchio), so it is not in ``__all__``.
@@ -48,7 +50,8 @@ __all__ = [
     "CheckResult", "Comparison", "CrosscheckReport", "DEFAULT_ATOL", "DEFAULT_RTOL", "Finding",
     "LintReport", "ModelChange", "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
     "check_snapshot", "check_urdf", "compare", "crosscheck", "default_snapshot_path",
-    "find_snapshot", "junit", "lint", "load_snapshot", "make_snapshot", "model_changes", "read_document", "sample_states",
+    "find_snapshot", "junit", "lint", "load_snapshot", "make_snapshot", "model_changes",
+    "read_document", "sample_states",
     "snapshot_command", "snapshot_text", "snapshot_urdf", "validate", "write_snapshot",
 ]
 
