@@ -165,7 +165,7 @@ class _Pinocchio:
 
 def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, seed: int = 0,
                rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-               backend: str | None = None) -> CrosscheckReport:
+               backend: str | None = None, dynamics=None) -> CrosscheckReport:
     """Compare armdyn's compiled model with each engine at the same states.
 
     Args:
@@ -174,6 +174,8 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
         samples, seed: the random states (after the hand-picked ones).
         rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
         backend: armdyn's compiled backend (``None``: the fastest available).
+        dynamics: compiled model to check (default ``arm.dynamics(backend)``); tests pass a
+            deliberately wrong one to see each engine disagree, and the line explaining it.
 
     Raises:
         InputError: negative samples or tolerances, an unknown engine.
@@ -186,7 +188,8 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
     if unknown:
         raise InputError(f"unknown engine(s) {', '.join(unknown)}; valid: {', '.join(ENGINES)}")
     states = sample_states(arm, samples, seed)
-    ours = _armdyn_values(arm.dynamics(backend), states)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
+    ours = _armdyn_values(dynamics, states)
     results = [_engine_result(name, arm, states, ours, rtol, atol) for name in engines]
     return CrosscheckReport(source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base,
                             tip=arm.chain.tip, joint_names=list(arm.joint_names),

@@ -11,6 +11,8 @@ The only module of armdyn that imports MuJoCo. What makes a naive comparison wro
 * armature, damping and friction loss (``mj_inverse`` adds the last two, ``mj_rne`` leaves out
   the first) are set to 0, and constraints (joint limits) are disabled, so ``qfrc_inverse`` is
   ``M ddq + C dq + g`` alone;
+* gravity is armdyn's (and MuJoCo's default), (0, 0, −9.81) m/s² in the root link's frame,
+  which is MuJoCo's world frame;
 * ``mj_forward`` overwrites ``qacc``: it is set after, just before ``mj_inverse``;
 * ``mj_fullM`` takes ``(m, d, dst)`` from MuJoCo 4 on and ``(m, dst, qM)`` before;
 * a continuous joint is one angle (a hinge), as in armdyn; coordinates are mapped by name.
@@ -41,6 +43,9 @@ FIXES = {
     "inertia must satisfy A + B >= C": (
         "inertia breaks A + B ≥ C (MuJoCo's tolerance is tighter than armdyn's round-off floor, "
         "and MuJoCo checks bodies fixed to the world too)", {"balanceinertia": "true"}),
+    "inertia must have positive eigenvalues": (
+        "a principal moment is zero (a rod or a point mass; MuJoCo needs every principal "
+        "moment > 0)", {"boundinertia": "1e-9"}),
     "mass and inertia of moving bodies must be larger than mjMINVAL": (
         "a moving body needs mass and inertia above mjMINVAL (1e-15), this one is massless",
         {"boundmass": "1e-6", "boundinertia": "1e-9"}),
@@ -88,6 +93,7 @@ class MujocoEngine:
         model.dof_frictionloss[:] = 0.0
         model.dof_armature[:] = 0.0
         model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        model.opt.gravity[:] = arm.chain.gravity  # MuJoCo's default is the same (0, 0, -9.81)
         self.data = mujoco.MjData(model)
         self.qpos = [int(model.joint(name).qposadr[0]) for name in arm.joint_names]
         self.dof = np.array([int(model.joint(name).dofadr[0]) for name in arm.joint_names])

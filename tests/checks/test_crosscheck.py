@@ -123,3 +123,31 @@ def test_command_line_codes(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     assert done.returncode == 4, done.stderr
     assert 'pip install "armdyn[engines]"' in done.stderr
+
+
+def _prismatic_and_continuous(root):
+    joints = {joint.get("name"): joint for joint in root.findall("joint")}
+    joints["joint3"].set("type", "prismatic")
+    joints["joint3"].find("limit").attrib.update({"lower": "-0.2", "upper": "0.3"})
+    joints["joint6"].set("type", "continuous")
+
+
+def test_prismatic_and_continuous_joints_agree(tmp_path):
+    report = crosscheck(_load(_design(_prismatic_and_continuous), tmp_path), samples=3)
+    assert report.passed, report.table()
+    assert _worst(report) < 1e-13
+
+
+def test_a_disagreement_names_the_link(tmp_path):
+    # armdyn's model of the file with link3 1 % heavier, against the engines' of the file.
+    def heavier(root):
+        mass = root.find("link[@name='link3']/inertial/mass")
+        mass.set("value", repr(float(mass.get("value")) * 1.01))
+
+    wrong = _load(_design(heavier), tmp_path).dynamics()
+    report = crosscheck(arm_of("design_arm"), samples=2, dynamics=wrong)
+    assert not report.passed
+    for engine in report.engines:
+        assert "disagrees: M by" in engine.explanation, engine.explanation
+        assert "is 'joint3', moving link 'link3'" in engine.explanation
+    assert "FAIL" in report.table() and "link3" in report.table().splitlines()[-1]
