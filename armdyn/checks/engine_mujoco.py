@@ -78,6 +78,11 @@ class MujocoEngine:
         self.version = version("mujoco")
         extra = etree.Element("mujoco")
         etree.SubElement(extra, "compiler", {**COMPILER, **(compiler or {})})
+        self.warnings = []
+        previous = mujoco.get_mju_user_warning()
+        # MuJoCo's compiler prints its warnings (joint limits it ignores, which the comparison
+        # disables anyway): keep them on the engine instead.
+        mujoco.set_mju_user_warning(lambda text: self.warnings.append(" ".join(text.split())))
         try:
             self.model = mujoco.MjModel.from_xml_string(engine_urdf(arm, extra=extra))
         except Exception as exc:  # MuJoCo's ValueError: its message names the element
@@ -88,6 +93,8 @@ class MujocoEngine:
             raise URDFStructureError(arm.source, "link" if link else "robot",
                                      link or arm.chain.robot_name, f"MuJoCo refuses it: {why}",
                                      message) from exc
+        finally:
+            mujoco.set_mju_user_warning(previous)
         model = self.model
         model.dof_damping[:] = 0.0
         model.dof_frictionloss[:] = 0.0
