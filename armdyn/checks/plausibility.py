@@ -253,6 +253,17 @@ def _finding(key, level, element, name, value, expected, message) -> Finding:
                    expected, f"{element} '{name}': {message}")
 
 
+def _ranged(key: str, value: float, name: str, message: str, point_mass: bool = False) -> list:
+    """A finding ``key`` on link ``name`` when ``value`` is outside its range (else none)."""
+    level = _level(value, key)
+    if level and point_mass:  # a point mass (talos's force sensors): a modelling choice
+        level = WARNING
+    if not level:
+        return []
+    return [_finding(key, level, "link", name, value, _range_text(key),
+                     f"{message}, outside {_range_text(key)}")]
+
+
 def _link_findings(links, reach: float) -> list:
     out = []
     for link in links:
@@ -261,42 +272,37 @@ def _link_findings(links, reach: float) -> list:
         out += _com_findings(link, reach)
         if link.mass < NEGLIGIBLE_MASS:  # a simulator's placeholder: its shape does not matter
             continue
-        geometry = link.geometry
-        if geometry is not None and geometry.diagonal < TOKEN_GEOMETRY:
-            what = f"only token geometry (bounding box diagonal {geometry.diagonal:.2g} m)"
-            geometry = None
-        elif geometry is None or geometry.volume is None:
-            what = ("no geometry" if geometry is None else
-                    "geometry that cannot be measured (" + ", ".join(geometry.missing) + ")")
-        if geometry is None or geometry.volume is None:
-            out.append(_finding("geometry-missing", INFO, "link", link.name, None, "",
-                                f"has {what}: its density and the size of its inertia are "
-                                "not checked"))
-        if geometry is None or geometry.diagonal == 0.0:
+        geometry = _measurable(link, out)
+        if geometry is None:
             continue
-        if geometry.volume:
-            density = link.mass / geometry.volume
-            level = _level(density, "density")
-            if level:
-                out.append(_finding("density", level, "link", link.name, density,
-                                    _range_text("density"),
-                                    f"density {density:.3g} kg/m³ (mass {link.mass:g} kg over "
-                                    f"{geometry.volume:.3g} m³ of {geometry.kind} geometry) is "
-                                    f"outside {_range_text('density')} kg/m³: a mass in g "
-                                    "instead of kg, or a missing decimal point?"))
+        density = link.mass / geometry.volume
+        out += _ranged("density", density, link.name,
+                       f"density {density:.3g} kg/m³ (mass {link.mass:g} kg over "
+                       f"{geometry.volume:.3g} m³ of {geometry.kind} geometry; a mass in g "
+                       "instead of kg, or a missing decimal point?)")
         box = float(np.sum((geometry.upper - geometry.lower) ** 2)) / 6.0
         ratio = float(np.sum(link.moments)) / (link.mass * box)
-        level = _level(ratio, "inertia-size")
-        if level and ratio == 0.0:  # a point mass (talos's force sensors): a modelling choice
-            level = WARNING
-        if level:
-            out.append(_finding("inertia-size", level, "link", link.name, ratio,
-                                _range_text("inertia-size"),
-                                f"principal moments {_moments(link)} kg·m² are {ratio:.3g} "
-                                f"times those of a solid box of {link.mass:g} kg filling its "
-                                f"geometry, outside {_range_text('inertia-size')}: inertia in "
-                                "g·mm² or lengths in mm?"))
+        out += _ranged("inertia-size", ratio, link.name,
+                       f"principal moments {_moments(link)} kg·m² are {ratio:.3g} times those "
+                       f"of a solid box of {link.mass:g} kg filling its geometry (inertia in "
+                       "g·mm², or lengths in mm?)", point_mass=ratio == 0.0)
     return out
+
+
+def _measurable(link, out: list):
+    """The link's geometry when its volume and size can be used, else ``None`` (and a note)."""
+    geometry = link.geometry
+    if geometry is not None and geometry.volume and geometry.diagonal >= TOKEN_GEOMETRY:
+        return geometry
+    if geometry is None:
+        what = "no geometry"
+    elif geometry.volume is None:
+        what = "geometry that cannot be measured (" + ", ".join(geometry.missing) + ")"
+    else:
+        what = f"only token geometry (bounding box diagonal {geometry.diagonal:.2g} m)"
+    out.append(_finding("geometry-missing", INFO, "link", link.name, None, "",
+                        f"has {what}: its density and the size of its inertia are not checked"))
+    return None
 
 
 def _moments(link) -> str:
@@ -304,28 +310,20 @@ def _moments(link) -> str:
 
 
 def _com_findings(link, reach: float) -> list:
-    out = []
     distance = float(np.linalg.norm(link.com))
     if distance > reach:
-        out.append(_finding("com-beyond-reach", ERROR, "link", link.name, distance,
-                            f"<= {reach:.3g} m", f"centre of mass {distance:.3g} m from the "
-                            f"link's frame, farther than the arm is long ({reach:.3g} m)"))
-        return out
+        return [_finding("com-beyond-reach", ERROR, "link", link.name, distance,
+                         f"<= {reach:.3g} m", f"centre of mass {distance:.3g} m from the "
+                         f"link's frame, farther than the arm is long ({reach:.3g} m)")]
     geometry = link.geometry
     if geometry is None or geometry.diagonal < TOKEN_GEOMETRY:
-        return out
+        return []
     outside = float(np.linalg.norm(np.maximum(0.0, np.maximum(geometry.lower - link.com,
                                                               link.com - geometry.upper))))
     ratio = outside / geometry.diagonal
-    level = _level(ratio, "com-outside-geometry")
-    if level:
-        out.append(_finding("com-outside-geometry", level, "link", link.name, ratio,
-                            _range_text("com-outside-geometry"),
-                            f"centre of mass {link.com.tolist()} lies {outside:.3g} m outside "
-                            f"the bounding box of its {geometry.kind} geometry "
-                            f"({ratio:.2g} of its diagonal; expected "
-                            f"{_range_text('com-outside-geometry')})"))
-    return out
+    return _ranged("com-outside-geometry", ratio, link.name,
+                   f"centre of mass {link.com.tolist()} lies {outside:.3g} m outside the "
+                   f"bounding box of its {geometry.kind} geometry ({ratio:.2g} of its diagonal)")
 
 
 def _placeholder_findings(links) -> list:
