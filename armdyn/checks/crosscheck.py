@@ -238,6 +238,8 @@ def _refusal(name: str, arm, states, ours, exc: URDFError, tolerance) -> str:
     """One line: the engine refuses a link, why, and what its repair would change in M."""
     what = f"link '{exc.name}'" if exc.element == "link" else f"the file ({exc.element})"
     line = f"{name} refuses {what}: {exc.problem.removeprefix('MuJoCo refuses it: ')}"
+    if exc.element == "link":
+        line += _where(arm, exc.name)
     if name != "mujoco":
         return line
     from armdyn.checks.engine_mujoco import fix_for  # optional, ~0.1 s (already loaded)
@@ -256,6 +258,22 @@ def _refusal(name: str, arm, states, ours, exc: URDFError, tolerance) -> str:
                 f"{change.max_rel:.1e}: the link does not move with the chain)")
     return (f"{line}; with {options} it would change M by {change.max_rel:.1e} (relative; "
             f"{change.max_abs:.1e} absolute at {'/'.join(change.worst_names)})")
+
+
+def _where(arm, link: str) -> str:
+    """Where the refused link is for armdyn: fixed to the world, or how far off a rigid body."""
+    parts = {part.link: part for body in arm.chain.bodies for part in body.parts}
+    if link not in parts:
+        return " (the link does not move with the chain: armdyn leaves it out)"
+    moments = np.linalg.eigvalsh(parts[link].inertia.inertia)
+    trace = float(moments.sum())
+    if trace <= 0.0:
+        return ""
+    excess = (moments[2] - moments[0] - moments[1]) / trace
+    if excess <= 0.0:
+        return ""
+    return (f" (its largest principal moment exceeds the sum of the other two by {excess:.1e} of "
+            "the trace, within armdyn's round-off floor of 1e-6)")
 
 
 def _disagreement(engine: str, arm, comparisons: dict) -> str:

@@ -41,8 +41,7 @@ COMPILER = {"discardvisual": "true", "inertiafromgeom": "false", "fusestatic": "
 # make it load the file, changing the model).
 FIXES = {
     "inertia must satisfy A + B >= C": (
-        "inertia breaks A + B ≥ C (MuJoCo's tolerance is tighter than armdyn's round-off floor, "
-        "and MuJoCo checks bodies fixed to the world too)", {"balanceinertia": "true"}),
+        "inertia breaks A + B ≥ C", {"balanceinertia": "true"}),
     "inertia must have positive eigenvalues": (
         "a principal moment is zero (a rod or a point mass; MuJoCo needs every principal "
         "moment > 0)", {"boundinertia": "1e-9"}),
