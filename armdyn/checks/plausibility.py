@@ -276,16 +276,19 @@ def _link_findings(links, reach: float) -> list:
         if geometry is None:
             continue
         density = link.mass / geometry.volume
+        slip = ("a mass in g instead of kg, or a missing decimal point?" if density > 1000.0
+                else "a mass too small by 1000, or geometry scaled up (mm read as m)?")
         out += _ranged("density", density, link.name,
                        f"density {density:.3g} kg/m³ (mass {link.mass:g} kg over "
-                       f"{geometry.volume:.3g} m³ of {geometry.kind} geometry; a mass in g "
-                       "instead of kg, or a missing decimal point?)")
+                       f"{geometry.volume:.3g} m³ of {geometry.kind} geometry; {slip})")
         box = float(np.sum((geometry.upper - geometry.lower) ** 2)) / 6.0
         ratio = float(np.sum(link.moments)) / (link.mass * box)
+        slip = ("inertia in g·mm² or a placeholder value?" if ratio > 1.0 else
+                "a point mass, an inertia too small by 1e6, or geometry scaled up?")
         out += _ranged("inertia-size", ratio, link.name,
                        f"principal moments {_moments(link)} kg·m² are {ratio:.3g} times those "
-                       f"of a solid box of {link.mass:g} kg filling its geometry (inertia in "
-                       "g·mm², or lengths in mm?)", point_mass=ratio == 0.0)
+                       f"of a solid box of {link.mass:g} kg filling its geometry ({slip})",
+                       point_mass=ratio == 0.0)
     return out
 
 
