@@ -90,3 +90,26 @@ def test_dynamics_and_limits_are_reported(tmp_path):
     path.write_text(text)
     ids = {(f.id, f.name) for f in lint(path).findings}
     assert {("limit-zero", "joint1"), ("dynamics-not-modelled", "joint1")} <= ids
+
+
+def test_massless_links_placeholders_ratios_and_missing_geometry(tmp_path):
+    root = etree.fromstring(urdf_path("design_arm").read_bytes())
+    inertial = root.find("link[@name='link3']/inertial")
+    inertial.getparent().remove(inertial)
+    for name in ("link1", "link2"):
+        inertia = root.find(f"link[@name='{name}']/inertial/inertia")
+        for key in ("ixx", "iyy", "izz"):
+            inertia.set(key, "0.001")
+    root.find("link[@name='link5']/inertial/mass").set("value", "0.005")
+    visual = root.find("link[@name='link6']/visual")
+    visual.find("geometry")[0].tag = "mesh"
+    visual.find("geometry")[0].attrib.clear()
+    visual.find("geometry")[0].set("filename", "package://nowhere/link6.stl")
+    path = tmp_path / "arm.urdf"
+    path.write_bytes(etree.tostring(root))
+    found = {(f.id, f.level, f.name) for f in lint(path).findings}
+    assert ("massless-moving-link", "warning", "link3") in found
+    assert {("placeholder-inertia", "warning", "link1"),
+            ("placeholder-inertia", "warning", "link2")} <= found
+    assert ("mass-ratio", "warning", "link4") in found  # 1 kg next to 5 g
+    assert ("geometry-missing", "info", "link6") in found
