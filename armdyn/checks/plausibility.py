@@ -20,8 +20,7 @@ from armdyn.chain import ACTUATED_TYPES
 from armdyn.checks.geometry import link_geometry
 from armdyn.checks.junit import junit, suite_name
 from armdyn.errors import ChainSelectionError, InputError
-from armdyn.urdf import read_urdf_bytes
-from armdyn.urdf._xml import parse_xml
+from armdyn.urdf import parse_xml, read_urdf_bytes
 
 __all__ = ["ERROR", "Finding", "INFO", "LINT_SCHEMA", "LintReport", "RANGES", "WARNING", "lint"]
 

@@ -6,10 +6,11 @@ Modules, in pipeline order: :mod:`~armdyn.urdf.read` (a file's bytes, ``.xacro``
 base and tip, folding), and :mod:`~armdyn.urdf.example_robots` (example-robot-data's URDFs).
 """
 
+from armdyn.urdf._xml import parse_xml
 from armdyn.urdf.build import chain_from_string
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 from armdyn.urdf.read import read_urdf_bytes
 from armdyn.urdf.xacro import blame_argument, expand_xacro
 
-__all__ = ["DEFAULT_TIPS", "blame_argument", "chain_from_string", "expand_xacro",
+__all__ = ["DEFAULT_TIPS", "blame_argument", "chain_from_string", "expand_xacro", "parse_xml",
            "read_urdf_bytes", "robot_urdf"]
