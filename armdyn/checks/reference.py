@@ -42,6 +42,25 @@ def joint_id(model, name: str, source: str) -> int:
 class PinocchioReference:
     """Pinocchio's model of the arm's chain, evaluated in armdyn's coordinates.
 
+    Built from the arm's URDF bytes and reduced to its chain (``buildReducedModel``: every
+    actuated joint off the chain, gripper fingers say, locked at 0, as armdyn does). The
+    methods take and return armdyn's coordinates, one state at a time: q, dq, ddq, tau as
+    1-D arrays in ``arm.joint_names`` order (rad or m), mapped to Pinocchio's by joint name,
+    never by position. :meth:`to_q` and :meth:`to_v` do the mapping for calls of Pinocchio's
+    own functions on :attr:`model` and :attr:`data`: a continuous joint's angle θ is
+    (cos θ, sin θ) in Pinocchio's q, so padding q with zeros would be wrong.
+
+    The whole arm is translated so that its first moving joint sits at the world's origin
+    (its placement keeps its rotation). The dynamics of a fixed-base arm under uniform gravity
+    do not change with that translation, and Pinocchio's ``computeCoriolisMatrix``, which works
+    with world-frame placements, would otherwise lose precision on an arm far from its URDF's
+    root (about 1e-11 relative at 10 km, 1e-6 at 1000 km).
+
+    Attributes:
+        model, data: Pinocchio's reduced model and its data.
+        pin: the ``pinocchio`` module.
+        v_index: Pinocchio's velocity index of each of armdyn's coordinates.
+
     Raises:
         URDFStructureError: Pinocchio refuses the URDF, or lacks one of the chain's joints.
         PinocchioMismatchError: Pinocchio's gravity or number of coordinates differs.
@@ -49,23 +68,8 @@ class PinocchioReference:
 
     def __init__(self, arm):
         self.pin = pin
-        try:
-            # lxml decodes whatever encoding the file declares; Pinocchio takes text.
-            text = etree.tostring(etree.fromstring(arm.urdf_bytes), encoding="unicode")
-            full = pin.buildModelFromXML(text)
-        except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
-            raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
-                                     f"Pinocchio could not build the model ({exc})",
-                                     "a URDF both armdyn and Pinocchio accept") from exc
-        lock = [joint_id(full, name, arm.source) for name in arm.chain.locked_joints]
-        for name in arm.joint_names:
-            joint_id(full, name, arm.source)
-        self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        self.model = _chain_model(arm)
         self.data = self.model.createData()
-        gravity = np.asarray(self.model.gravity.linear)
-        if not np.array_equal(gravity, arm.chain.gravity):
-            raise PinocchioMismatchError(f"Pinocchio's gravity {gravity} differs from armdyn's "
-                                         f"{arm.chain.gravity}")
         self.q_index, self.v_index, self.continuous = [], [], []
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
@@ -73,14 +77,12 @@ class PinocchioReference:
             self.v_index.append(model_joint.idx_v)
             self.continuous.append(model_joint.nq == 2)
         self.v_index = np.array(self.v_index)
-        if self.model.nv != arm.dof:
-            raise PinocchioMismatchError(f"{arm.source}: the reduced Pinocchio model has nv = "
-                                         f"{self.model.nv}, armdyn's chain {arm.dof} joints")
+        self._square = np.ix_(self.v_index, self.v_index)
 
-    def configuration(self, q: np.ndarray) -> np.ndarray:
-        """Pinocchio's q of armdyn's coordinates (continuous joints as cos, sin)."""
+    def to_q(self, q) -> np.ndarray:
+        """Pinocchio's configuration of armdyn's q (continuous joints as cos θ, sin θ)."""
         out = pin.neutral(self.model)
-        for i, angle in enumerate(q):
+        for i, angle in enumerate(np.asarray(q, dtype=float)):
             start = self.q_index[i]
             if self.continuous[i]:
                 out[start:start + 2] = (math.cos(angle), math.sin(angle))
@@ -88,28 +90,82 @@ class PinocchioReference:
                 out[start] = angle
         return out
 
-    def tangent(self, v: np.ndarray) -> np.ndarray:
-        """Pinocchio's velocity (or acceleration, torque) vector of armdyn's."""
+    def to_v(self, v) -> np.ndarray:
+        """Pinocchio's velocity (or acceleration, torque) vector of armdyn's dq (ddq, tau)."""
         out = np.zeros(self.model.nv)
         out[self.v_index] = v
         return out
 
-    def evaluate(self, q, dq, ddq, tau) -> dict:
+    def M(self, q) -> np.ndarray:
+        """Mass matrix: ``crba`` (its upper triangle, symmetrised)."""
+        upper = np.triu(pin.crba(self.model, self.data, self.to_q(q)))
+        return (upper + np.triu(upper, 1).T)[self._square]
+
+    def C(self, q, dq) -> np.ndarray:
+        """Christoffel Coriolis matrix: ``computeCoriolisMatrix``."""
+        return pin.computeCoriolisMatrix(self.model, self.data, self.to_q(q),
+                                         self.to_v(dq))[self._square]
+
+    def g(self, q) -> np.ndarray:
+        """Generalised gravity: ``computeGeneralizedGravity``."""
+        return pin.computeGeneralizedGravity(self.model, self.data, self.to_q(q))[self.v_index]
+
+    def tau(self, q, dq, ddq) -> np.ndarray:
+        """Inverse dynamics: ``rnea``."""
+        return pin.rnea(self.model, self.data, self.to_q(q), self.to_v(dq),
+                        self.to_v(ddq))[self.v_index]
+
+    def ddq(self, q, dq, tau) -> np.ndarray:
+        """Forward dynamics: ``aba``."""
+        return pin.aba(self.model, self.data, self.to_q(q), self.to_v(dq),
+                       self.to_v(tau))[self.v_index]
+
+    def evaluate(self, q, dq, ddq, tau=None) -> dict:
         """Reference values of every quantity at one state (armdyn's coordinate order).
+
+        Args:
+            q, dq, ddq: the state.
+            tau: the torque of forward dynamics (default: :meth:`tau` of this state, so
+                that ``ddq`` comes back).
 
         Returns:
             ``{"M", "C", "C·dq", "g", "tau", "ddq"}``: crba (upper triangle symmetrised),
             computeCoriolisMatrix, rnea(q, dq, 0) - g, computeGeneralizedGravity,
             rnea(q, dq, ddq), aba(q, dq, tau).
         """
-        model, data = self.model, self.data
-        qp, vp = self.configuration(q), self.tangent(dq)
-        index = np.ix_(self.v_index, self.v_index)
-        upper = np.triu(pin.crba(model, data, qp))
-        M = (upper + np.triu(upper, 1).T)[index]
-        C = pin.computeCoriolisMatrix(model, data, qp, vp)[index].copy()
-        g = pin.computeGeneralizedGravity(model, data, qp)[self.v_index].copy()
-        bias = pin.rnea(model, data, qp, vp, np.zeros(model.nv))[self.v_index] - g
-        tau_ref = pin.rnea(model, data, qp, vp, self.tangent(ddq))[self.v_index].copy()
-        ddq_ref = pin.aba(model, data, qp, vp, self.tangent(tau))[self.v_index].copy()
-        return {"M": M, "C": C, "C·dq": bias, "g": g, "tau": tau_ref, "ddq": ddq_ref}
+        g = self.g(q)
+        torque = self.tau(q, dq, ddq)
+        return {"M": self.M(q), "C": self.C(q, dq), "C·dq": self.tau(q, dq, np.zeros(len(q))) - g,
+                "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
+
+
+def _chain_model(arm):
+    """Pinocchio's model of the arm's chain, its first moving joint moved to the origin.
+
+    Raises:
+        URDFStructureError, PinocchioMismatchError: as :class:`PinocchioReference`.
+    """
+    try:
+        # lxml decodes whatever encoding the file declares; Pinocchio takes text.
+        text = etree.tostring(etree.fromstring(arm.urdf_bytes), encoding="unicode")
+        full = pin.buildModelFromXML(text)
+    except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
+        raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
+                                 f"Pinocchio could not build the model ({exc})",
+                                 "a URDF both armdyn and Pinocchio accept") from exc
+    lock = [joint_id(full, name, arm.source) for name in arm.chain.locked_joints]
+    for name in arm.joint_names:
+        joint_id(full, name, arm.source)
+    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+    gravity = np.asarray(model.gravity.linear)
+    if not np.array_equal(gravity, arm.chain.gravity):
+        raise PinocchioMismatchError(f"Pinocchio's gravity {gravity} differs from armdyn's "
+                                     f"{arm.chain.gravity}")
+    if model.nv != arm.dof:
+        raise PinocchioMismatchError(f"{arm.source}: the reduced Pinocchio model has nv = "
+                                     f"{model.nv}, armdyn's chain {arm.dof} joints")
+    first = joint_id(model, arm.joint_names[0], arm.source) if arm.dof else 0
+    if first and model.parents[first] == 0:  # the chain hangs from the world: translate it
+        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
+                                               np.zeros(3))
+    return model

@@ -21,7 +21,9 @@ from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "JSON_SCHEMA",
-           "QUANTITIES", "QuantityResult", "ValidationReport", "check_tolerances", "validate"]
+           "QUANTITIES", "QuantityResult", "ValidationReport", "check_samples",
+           "check_tolerances", "explain_forward_dynamics", "make_report", "quantity_result",
+           "reference_values", "refuse_massless_joints", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
 # on UR5, Panda, xArm7), so 1e-9 leaves six orders of magnitude for round-off, including
@@ -43,6 +45,7 @@ QUANTITIES = (
     ("tau", "pinocchio.rnea(q, dq, ddq)"),
     ("ddq", "pinocchio.aba(q, dq, tau)"),
 )
+REFERENCES = dict(QUANTITIES)
 
 
 @dataclass(frozen=True)
@@ -54,8 +57,12 @@ class QuantityResult:
         reference: the Pinocchio computation it was compared with.
         max_abs_error: largest absolute difference over all entries and states.
         max_rel_error: largest per-state relative error.
-        worst_sample: index (into the report's states) of the worst margin.
+        worst_sample: index (into the report's states) of the worst margin, or of the state
+            where ``problem`` happened.
         passed: every state within ``atol + rtol * max|ref|``.
+        note: what else the report says about it (a singular M, another factorisation of C).
+        problem: why a user's model could not be compared (it raised, returned the wrong
+            shape or non-finite numbers), with the state; empty when it was compared.
     """
 
     name: str
@@ -68,11 +75,25 @@ class QuantityResult:
     atol: float
     passed: bool
     note: str = ""
+    problem: str = ""
+
+    def detail(self) -> str:
+        """One line on how it compared: the problem, or the worst error and where."""
+        if self.problem:
+            return f"{self.name}: {self.problem}"
+        text = (f"{self.name}: worst abs error {self.max_abs_error:.3g}, rel "
+                f"{self.max_rel_error:.3g}, at state {self.worst_sample} entry {self.worst_entry}; "
+                f"tolerance atol {self.atol:g} + rtol {self.rtol:g}*|ref|")
+        return text + (f"; {self.note}" if self.note else "")
 
 
 @dataclass
 class ValidationReport:
-    """Result of :func:`validate`; ``passed`` is true when every quantity matched."""
+    """Result of :func:`validate` and :func:`armdyn.compare`; ``passed``: every quantity matched.
+
+    ``model`` names what was compared with Pinocchio: empty for armdyn's own compiled model, else
+    the user's model (``armdyn compare``'s ``FILE.py:NAME``).
+    """
 
     source: str
     robot: str
@@ -88,6 +109,7 @@ class ValidationReport:
     states: dict = field(repr=False)
     versions: dict = field(default_factory=dict)
     xacro_args: dict = field(default_factory=dict)
+    model: str = ""
 
     @property
     def passed(self) -> bool:
@@ -99,22 +121,26 @@ class ValidationReport:
         return [q.name for q in self.quantities if not q.passed]
 
     def table(self) -> str:
-        """A readable table and a one-line verdict."""
+        """A readable table, the notes and a one-line verdict."""
         header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
-        lines = [(f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
+        subject = self.model or f"armdyn {__version__}"
+        lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
                   f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
+            verdict = "FAIL" if not q.passed else "PASS*" if q.note else "PASS"
             lines.append(f"{q.name:<6}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
-                         f"{tolerance:>22}  {'PASS' if q.passed else 'FAIL'}")
+                         f"{tolerance:>22}  {verdict}")
+        lines += [f"* {q.name}: {q.note}" for q in self.quantities if q.passed and q.note]
         if self.passed:
             lines.append(f"PASS: {self.source}: all {len(self.quantities)} quantities match "
                          "Pinocchio")
         else:
             worst = [q for q in self.quantities if not q.passed]
             detail = "; ".join(
+                f"{q.name} {q.problem}" if q.problem else
                 f"{q.name} off by {q.max_abs_error:.3g} (rel {q.max_rel_error:.3g}) at state "
                 f"{q.worst_sample}, entry {q.worst_entry}" + (f" ({q.note})" if q.note else "")
                 for q in worst)
@@ -133,6 +159,7 @@ class ValidationReport:
                        "tip": self.tip, "xacro_args": dict(self.xacro_args),
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
                        "atol": self.atol},
+            "model": self.model or "armdyn",
             "robot": self.robot,
             "joint_names": list(self.joint_names),
             "versions": dict(self.versions),
@@ -147,14 +174,10 @@ class ValidationReport:
 
     def to_junit(self) -> str:
         """JUnit XML, one testcase per quantity."""
-        cases = []
-        for q in self.quantities:
-            message = (f"{q.name}: worst abs error {q.max_abs_error:.3g}, rel "
-                       f"{q.max_rel_error:.3g}, at state {q.worst_sample} entry {q.worst_entry}; "
-                       f"tolerance atol {q.atol:g} + rtol {q.rtol:g}*|ref|")
-            cases.append((f"{q.name} vs {q.reference}", None if q.passed else message, message))
-        return junit(suite_name("validate", self.robot, self.base, self.tip, self.xacro_args),
-                     cases)
+        cases = [(f"{q.name} vs {q.reference}", None if q.passed else q.detail(), q.detail())
+                 for q in self.quantities]
+        kind = "compare" if self.model else "validate"
+        return junit(suite_name(kind, self.robot, self.base, self.tip, self.xacro_args), cases)
 
 
 def _finite_or_str(value: float):
@@ -167,20 +190,27 @@ def check_tolerances(rtol: float, atol: float) -> None:
         raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
 
 
+def check_samples(samples: int) -> None:
+    """Raises InputError unless ``samples`` >= 0."""
+    if samples < 0:
+        raise InputError(f"samples must be >= 0, got {samples}")
+
+
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
-    There are ``samples`` random states, plus hand-picked ones.
+    There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
+    (written one state at a time), use :func:`armdyn.compare`.
 
     Args:
         arm: from :func:`armdyn.load_urdf`.
         samples: number of random states.
         seed: seed of the random states.
         rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
-        dynamics: compiled model to check (default ``arm.dynamics(backend)``); tests pass a
-            deliberately wrong one to see the check fail.
+        dynamics: compiled model to check (default ``arm.dynamics(backend)``), with the
+            methods of :class:`armdyn.Dynamics` taking batches.
         backend: compiled backend (``None``: the fastest available).
         xacro_args: the arguments a ``.xacro`` input was expanded with (recorded in the
             report, and in its JUnit suite's name).
@@ -189,47 +219,74 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         InputError: negative samples or tolerances.
         URDFInertiaError: a joint moves no mass (M singular).
     """
-    if samples < 0:
-        raise InputError(f"samples must be >= 0, got {samples}")
+    check_samples(samples)
     check_tolerances(rtol, atol)
-    _refuse_massless_joints(arm)
-    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
-
-    reference = PinocchioReference(arm)
+    refuse_massless_joints(arm)
+    states, refs = reference_values(arm, samples, seed)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
-    states = sample_states(arm, samples, seed)
-    count = states["q"].shape[0]
-    refs = {name: [] for name, _ in QUANTITIES}
-    taus = np.empty((count, arm.dof))
-    for s in range(count):
-        # Forward dynamics is checked at the torque Pinocchio says this motion needs.
-        taus[s] = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s],
-                                     np.zeros(arm.dof))["tau"]
-        values = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s], taus[s])
-        for name, rows in refs.items():
-            rows.append(values[name])
-    states["tau"] = taus
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     C = dynamics.C(q, dq)
     ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": _forward(dynamics, q, dq,
-                                                                              taus)}
-    results = [_result(name, label, compare(ours[name], np.array(refs[name]), rtol, atol,
-                                            arm.joint_names), rtol, atol)
-               for name, label in QUANTITIES]
-    results = [_explain_forward_dynamics(result, ours["M"]) for result in results]
+            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq),
+            "ddq": _forward(dynamics, q, dq, states["tau"])}
+    results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
+               for name, _ in QUANTITIES]
+    return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args)
+
+
+def reference_values(arm, samples: int, seed: int) -> tuple[dict, dict]:
+    """The states and Pinocchio's values of every quantity at them.
+
+    Returns:
+        ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
+        torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
+        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``.
+    """
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
+    reference = PinocchioReference(arm)
+    states = sample_states(arm, samples, seed)
+    rows = [reference.evaluate(q, dq, ddq)
+            for q, dq, ddq in zip(states["q"], states["dq"], states["ddq"])]
+    refs = {name: np.array([row[name] for row in rows]).reshape(
+        (len(rows),) + ((arm.dof, arm.dof) if name in ("M", "C") else (arm.dof,)))
+        for name, _ in QUANTITIES}
+    states["tau"] = refs["tau"].copy()
+    return states, refs
+
+
+def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
+                    joint_names) -> QuantityResult:
+    """How ``current`` (an array over the states) compares with Pinocchio's ``refs[name]``.
+
+    A ddq mismatch where M is singular to working precision says so in its note.
+    """
+    comparison = compare(current, refs[name], rtol, atol, joint_names)
+    result = QuantityResult(
+        name=name, reference=REFERENCES[name], max_abs_error=comparison.max_abs,
+        max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,
+        worst_entry=comparison.worst_entry, rtol=rtol, atol=atol, passed=comparison.passed)
+    return explain_forward_dynamics(result, refs["M"])
+
+
+def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol: float,
+                atol: float, xacro_args: dict | None = None, model: str = "") -> ValidationReport:
+    """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()})
+        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model)
 
 
-def _refuse_massless_joints(arm) -> None:
+def refuse_massless_joints(arm) -> None:
     """Say, before computing, which link a joint that moves no mass or inertia has.
 
     A joint that moves nothing with mass or inertia makes M singular: forward dynamics, and so
     the comparison with ABA, is undefined.
+
+    Raises:
+        URDFInertiaError: naming the link.
     """
     bodies = arm.chain.bodies
     for j, joint in enumerate(arm.chain.joints):
@@ -259,8 +316,8 @@ def _forward(dynamics, q, dq, tau) -> np.ndarray:
 SINGULAR_CONDITION = 1e12
 
 
-def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityResult:
-    """Say in the report when a ddq mismatch is where M is singular to working precision.
+def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityResult:
+    """Say in the report when a ddq mismatch is where M (over the states) is singular.
 
     Such a mismatch is the model's, not a bug of either library.
     """
@@ -272,13 +329,6 @@ def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> Quantity
     return replace(result, note=f"M is singular to working precision there (condition number "
                                 f"{condition:.1e}): forward dynamics is undefined; a joint moves "
                                 "almost no inertia")
-
-
-def _result(name: str, label: str, comparison, rtol: float, atol: float) -> QuantityResult:
-    return QuantityResult(
-        name=name, reference=label, max_abs_error=comparison.max_abs,
-        max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,
-        worst_entry=comparison.worst_entry, rtol=rtol, atol=atol, passed=comparison.passed)
 
 
 def __getattr__(name: str):
