@@ -51,8 +51,8 @@ class Workload:
         if self._pinocchio_states is None:
             ref = self.reference
             self._pinocchio_states = (
-                [ref.configuration(q) for q in self.q], [ref.tangent(v) for v in self.dq],
-                [ref.tangent(a) for a in self.ddq], [ref.tangent(t) for t in self.tau])
+                [ref.to_q(q) for q in self.q], [ref.to_v(v) for v in self.dq],
+                [ref.to_v(a) for a in self.ddq], [ref.to_v(t) for t in self.tau])
         return self._pinocchio_states
 
     def functions(self):

@@ -88,7 +88,7 @@ def test_continuous_joint_mapping():
     arm = arm_of("double_pendulum_continuous")
     reference = PinocchioReference(arm)
     assert reference.model.nq == 4 and reference.model.nv == 2
-    q = reference.configuration(np.array([0.3, -1.2]))
+    q = reference.to_q(np.array([0.3, -1.2]))
     assert np.allclose(q, [np.cos(0.3), np.sin(0.3), np.cos(-1.2), np.sin(-1.2)])
 
 
