@@ -75,9 +75,8 @@ def test_far_arm_equals_arm_at_origin(tmp_path, backend, distance, base):
         np.testing.assert_allclose(getattr(far_dynamics, name)(*args), expected, rtol=FAR_RTOL,
                                    atol=FAR_RTOL * np.abs(expected).max(),
                                    err_msg=f"{name} at {distance} m, backend {backend}")
-    # Pinocchio's computeCoriolisMatrix works with world placements and itself loses ~1e-8
-    # relative at 10 km (M, rnea and aba do not): its C is checked on the arm at the root,
-    # which the far arm equals.
+    # Pinocchio's computeCoriolisMatrix works with world placements and would lose ~1e-11
+    # relative at 10 km, ~1e-6 at 1000 km: armdyn's reference translates the arm to the origin.
     assert armdyn.validate(near, backend=backend).passed
     report = armdyn.validate(far, backend=backend)
-    assert all(q.passed for q in report.quantities if q.name != "C"), report.table()
+    assert report.passed, report.table()
