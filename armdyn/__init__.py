@@ -4,8 +4,12 @@ The pipeline, one subpackage per stage, each importing only the earlier ones:
 :mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the
 equations of motion as one straight-line program) → :mod:`armdyn.compiled` (fast numeric
 functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:func:`load_urdf`) →
-:mod:`armdyn.checks` (against Pinocchio, snapshots) → :mod:`armdyn.bench` → :mod:`armdyn.cli`.
+:mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.bench` →
+:mod:`armdyn.cli`.
 Every exception is an :class:`ArmdynError`; the classes are in :mod:`armdyn.errors`.
+
+``armdyn.PinocchioReference`` (:class:`armdyn.checks.reference.PinocchioReference`) is imported
+on first use, since it imports Pinocchio; it is not in ``__all__`` for that reason.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ __version__ = "0.2.0"
 from armdyn.arm import Arm, load_urdf, load_urdf_string
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
+from armdyn.checks.user_model import compare
 from armdyn.checks.validate import ValidationReport, validate
 from armdyn.compiled import Dynamics
 from armdyn.compiled.export import export_c
@@ -54,9 +59,20 @@ __all__ = [
     "ValidationReport",
     "__version__",
     "check_urdf",
+    "compare",
     "export_c",
     "load_urdf",
     "load_urdf_string",
     "make_snapshot",
     "validate",
 ]
+
+
+def __getattr__(name: str):
+    # PinocchioReference is imported on first use: Pinocchio's import costs ~0.2 s, which
+    # ``import armdyn`` does not pay.
+    if name == "PinocchioReference":
+        from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.2 s)
+
+        return PinocchioReference
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

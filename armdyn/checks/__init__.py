@@ -1,8 +1,9 @@
-"""Checks of a compiled model: against Pinocchio (``validate``) and a snapshot (``check``).
+"""Checks of a model: against Pinocchio (``validate``, ``compare``) and a snapshot (``check``).
 
 Modules: ``reference`` (Pinocchio's model, the only module importing Pinocchio), ``states``
-(the states compared), ``compare`` (the one per-state rule), ``junit`` (JUnit XML),
-``validate``, ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot).
+(the states compared), ``compare`` (the one per-state rule, :func:`armdyn.checks.compare.compare`),
+``junit`` (JUnit XML), ``validate``, ``user_model`` (a model of your own: the package's
+``compare``), ``snapshot`` (the file format) and ``regression`` (a URDF against its snapshot).
 
 ``armdyn.checks.PinocchioReference`` is there too, imported on first use (it imports
 Pinocchio), so it is not in ``__all__``.
@@ -10,7 +11,7 @@ Pinocchio), so it is not in ``__all__``.
 
 from __future__ import annotations
 
-from armdyn.checks.compare import Comparison, compare
+from armdyn.checks.compare import Comparison
 from armdyn.checks.junit import junit
 from armdyn.checks.regression import (
     CheckResult,
@@ -33,6 +34,7 @@ from armdyn.checks.snapshot import (
     write_snapshot,
 )
 from armdyn.checks.states import sample_states
+from armdyn.checks.user_model import compare
 from armdyn.checks.validate import (  # and PinocchioReference, loaded on first use
     DEFAULT_ATOL,
     DEFAULT_RTOL,

@@ -21,7 +21,7 @@ from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "JSON_SCHEMA",
-           "QUANTITIES", "QuantityResult", "ValidationReport", "check_samples",
+           "QUANTITIES", "QuantityResult", "REFERENCES", "ValidationReport", "check_samples",
            "check_tolerances", "explain_forward_dynamics", "make_report", "quantity_result",
            "reference_values", "refuse_massless_joints", "validate"]
 
@@ -139,11 +139,11 @@ class ValidationReport:
                          "Pinocchio")
         else:
             worst = [q for q in self.quantities if not q.passed]
-            detail = "; ".join(
-                f"{q.name} {q.problem}" if q.problem else
+            detail = "; ".join(dict.fromkeys(  # a problem of C is also C·dq's: said once
+                q.problem if q.problem else
                 f"{q.name} off by {q.max_abs_error:.3g} (rel {q.max_rel_error:.3g}) at state "
                 f"{q.worst_sample}, entry {q.worst_entry}" + (f" ({q.note})" if q.note else "")
-                for q in worst)
+                for q in worst))
             lines.append(f"FAIL: {self.source}: {detail}")
         return "\n".join(lines)
 

@@ -1,0 +1,196 @@
+"""``compare``: a model of your own (hand-derived, SymPy, a paper's) against Pinocchio.
+
+Each function of the model takes one state, as people write them: ``M(q)``, ``C(q, dq)``,
+``g(q)``, ``tau(q, dq, ddq)``, ``ddq(q, dq, tau)``, with 1-D float arrays in ``arm.joint_names``
+order, and returns an array-like (a list, a NumPy array or matrix, a SymPy matrix). Only the
+quantities given are compared, with validate's states, reference and rule
+(:mod:`armdyn.checks.validate`). A function that raises, returns the wrong shape or non-finite
+numbers fails its quantity with the state where it happened; the others are still compared.
+
+C is compared entry by entry with the Christoffel C (Pinocchio's ``computeCoriolisMatrix``),
+and C·dq with ``rnea(q, dq, 0) − g``. Only C·dq is unique: when the entries differ but C·dq
+matches, C passes as a different valid factorisation, and the report says whether Ṁ − 2C is
+skew-symmetric, i.e. whether C + Cᵀ = Ṁ, with Ṁ = C* + C*ᵀ of Pinocchio's Christoffel C*
+(exact for a Christoffel C, so no finite differences).
+"""
+
+from __future__ import annotations
+
+import traceback
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from armdyn.checks.compare import compare as compare_values
+from armdyn.checks.validate import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    DEFAULT_SAMPLES,
+    DEFAULT_SEED,
+    REFERENCES,
+    QuantityResult,
+    ValidationReport,
+    check_samples,
+    check_tolerances,
+    make_report,
+    quantity_result,
+    reference_values,
+    refuse_massless_joints,
+)
+from armdyn.compiled.dynamics import QUANTITIES
+from armdyn.errors import InputError, one_line
+
+__all__ = ["MODEL_QUANTITIES", "compare"]
+
+# The functions a model may provide, in the report's order.
+MODEL_QUANTITIES = tuple(quantity.name for quantity in QUANTITIES)
+
+
+def compare(arm, *, M=None, C=None, g=None, tau=None, ddq=None,
+            samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+            rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, model: str = "your model",
+            xacro_args: dict | None = None) -> ValidationReport:
+    """Compare the functions of your own model with Pinocchio at validate's states.
+
+    ``compare(arm, tau=my_tau)`` alone checks inverse dynamics only.
+
+    Args:
+        arm: from :func:`armdyn.load_urdf` (its joint order is the model's).
+        M, C, g, tau, ddq: functions of one state: ``M(q)``, ``C(q, dq)``, ``g(q)``,
+            ``tau(q, dq, ddq)``, ``ddq(q, dq, tau)``; any of them, at least one.
+        samples, seed: the random states (plus six hand-picked ones), as for ``validate``.
+        rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
+        model: the model's name in the report.
+        xacro_args: the arguments a ``.xacro`` input was expanded with (recorded).
+
+    Returns:
+        A :class:`~armdyn.checks.validate.ValidationReport` with a row per quantity given
+        (and C·dq with C); a function that failed at a state has its ``problem``.
+
+    Raises:
+        InputError: no function, something given that is not callable, negative samples or
+            tolerances.
+        URDFInertiaError: ``ddq`` given and a joint moves no mass (M singular).
+    """
+    given = {name: function for name, function in zip(MODEL_QUANTITIES, (M, C, g, tau, ddq))
+             if function is not None}
+    if not given:
+        raise InputError("compare: give at least one of M, C, g, tau, ddq (functions of one "
+                         "state)")
+    for name, function in given.items():
+        if not callable(function):
+            raise InputError(f"compare: {name} is a {type(function).__name__}, not a function "
+                             f"of one state, {_signature(name)}")
+    check_samples(samples)
+    check_tolerances(rtol, atol)
+    if "ddq" in given:
+        refuse_massless_joints(arm)
+    states, refs = reference_values(arm, samples, seed)
+    results = []
+    for quantity in QUANTITIES:
+        if quantity.name in given:
+            results += _results(quantity, given[quantity.name], arm, states, refs, rtol, atol)
+    return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args, model)
+
+
+def _results(quantity, function, arm, states, refs, rtol, atol) -> list:
+    """The rows of one quantity: its comparison, or the problem that stopped it."""
+    values, problem = _evaluate(quantity, function, states, arm)
+    names = ["C", "C·dq"] if quantity.name == "C" else [quantity.name]
+    if problem is not None:
+        state, text = problem
+        return [QuantityResult(name=name, reference=REFERENCES[name], max_abs_error=np.inf,
+                               max_rel_error=np.inf, worst_sample=state, worst_entry=(),
+                               rtol=rtol, atol=atol, passed=False, problem=text)
+                for name in names]
+    result = quantity_result(quantity.name, values, refs, rtol, atol, arm.joint_names)
+    if quantity.name != "C":
+        return [result]
+    product = np.einsum("sij,sj->si", values, states["dq"])
+    bias = quantity_result("C·dq", product, refs, rtol, atol, arm.joint_names)
+    if not result.passed and bias.passed:
+        result = replace(result, passed=True,
+                         note=_other_factorisation(result, values, refs["C"], rtol, atol, arm))
+    return [result, bias]
+
+
+def _other_factorisation(result, C, christoffel, rtol, atol, arm) -> str:
+    """The note of a C whose entries differ from the Christoffel C but whose C·dq matches."""
+    symmetric = compare_values(C + np.swapaxes(C, 1, 2),
+                               christoffel + np.swapaxes(christoffel, 1, 2), rtol, atol,
+                               arm.joint_names)
+    if symmetric.passed:
+        skew = "Ṁ − 2C is skew-symmetric at every state (C + Cᵀ = Ṁ)"
+    else:
+        skew = (f"Ṁ − 2C is not skew-symmetric (C + Cᵀ differs from Ṁ by "
+                f"{symmetric.max_abs:.3g} at state {symmetric.worst_state})")
+    return (f"not the Christoffel C entry by entry (off by {result.max_abs_error:.3g} at state "
+            f"{result.worst_sample}, entry {result.worst_entry}), but C·dq matches: a different "
+            f"valid factorisation of the Coriolis and centrifugal terms; {skew}, with Ṁ = C* + "
+            "C*ᵀ of Pinocchio's Christoffel C*")
+
+
+def _evaluate(quantity, function, states, arm):
+    """The function's values at every state, or ``(None, (state, problem))`` at the first bad one.
+
+    Each call gets copies of the state's arrays, so a function that changes its arguments
+    changes nothing else.
+    """
+    shape = quantity.shape(arm.dof)
+    inputs = [states[name] for name in quantity.inputs]
+    out = np.empty((states["q"].shape[0],) + shape)
+    for s in range(out.shape[0]):
+        try:
+            value = function(*(array[s].copy() for array in inputs))
+        except Exception as exc:  # the user's code: reported with the state, never re-raised
+            return None, (s, _at_state(quantity, s, states, f"raised {_described(exc)}"))
+        try:
+            out[s] = _as_array(value, shape, arm)
+        except ValueError as exc:
+            return None, (s, _at_state(quantity, s, states, str(exc)))
+        if not np.all(np.isfinite(out[s])):
+            return None, (s, _at_state(quantity, s, states, "returned non-finite numbers "
+                                       f"{_numbers(out[s])}"))
+    return out, None
+
+
+def _as_array(value, shape: tuple, arm) -> np.ndarray:
+    """``value`` as a float array of ``shape``; a vector may also be a column or a row.
+
+    Raises:
+        ValueError: not numbers, or another shape (the message says what was expected).
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"returned a {type(value).__name__} that is not an array of numbers "
+                         f"({one_line(exc)})") from None
+    n = arm.dof
+    if array.shape == shape or array.size == 1 == n:
+        return array.reshape(shape)
+    if len(shape) == 1 and array.size == n and array.ndim == 2 and 1 in array.shape:
+        return array.reshape(shape)
+    expected = f"({n}, {n})" if len(shape) == 2 else f"({n},) (or a column ({n}, 1))"
+    raise ValueError(f"returned shape {array.shape}; expected {expected} for the joints "
+                     f"{', '.join(arm.joint_names)}")
+
+
+def _at_state(quantity, s: int, states: dict, text: str) -> str:
+    return f"{_signature(quantity.name)} {text} at state {s} (q = {_numbers(states['q'][s])})"
+
+
+def _signature(name: str) -> str:
+    quantity = next(q for q in QUANTITIES if q.name == name)
+    return f"{name}({', '.join(quantity.inputs)})"
+
+
+def _described(exc: Exception) -> str:
+    """``Type: message (file.py, line N)`` of an exception, at the line that raised it."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" ({Path(frames[-1].filename).name}, line {frames[-1].lineno})" if frames else ""
+    return one_line(f"{type(exc).__name__}: {exc}{where}")
+
+
+def _numbers(array) -> str:
+    return "[" + ", ".join(f"{x:.6g}" for x in np.ravel(array)) + "]"
