@@ -54,13 +54,14 @@ def add_backend_option(parser) -> None:
                         help="compiled backend (default: c when a compiler is found)")
 
 
-def add_report_options(parser, what: str = "the report") -> None:
-    """--rtol, --atol, --backend, --json, --junit: shared by validate and check."""
+def add_report_options(parser, what: str = "the report", backend: bool = True) -> None:
+    """--rtol, --atol, --backend (unless ``backend`` is false), --json, --junit."""
     parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
                         help=f"relative tolerance (default {DEFAULT_RTOL:g})")
     parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
                         help=f"absolute floor (default {DEFAULT_ATOL:g})")
-    add_backend_option(parser)
+    if backend:
+        add_backend_option(parser)
     parser.add_argument("--json", metavar="PATH", help=f"write {what} as JSON ('-': stdout)")
     parser.add_argument("--junit", metavar="PATH",
                         help="write JUnit XML, a testcase per quantity ('-': stdout)")
