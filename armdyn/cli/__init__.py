@@ -1,6 +1,6 @@
 """The ``armdyn`` command line: parse arguments, call the library, print, return an exit code.
 
-One module per command (``inspect``, ``derive``, ``validate``, ``snapshot``/``check``,
+One module per command (``inspect``, ``derive``, ``validate``, ``compare``, ``snapshot``/``check``,
 ``bench``, ``export``, ``robots``), each with ``HELP``, ``add_arguments(parser)`` and
 ``run(args) -> ExitCode``; the options several commands share are in :mod:`armdyn.cli._options`.
 
@@ -28,7 +28,7 @@ import traceback
 import warnings
 
 from armdyn import __version__
-from armdyn.cli import bench, derive, export, inspect, robots, snapshot, validate
+from armdyn.cli import bench, compare, derive, export, inspect, robots, snapshot, validate
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError
 
@@ -39,6 +39,7 @@ COMMANDS = {
     "inspect": (inspect.add_arguments, inspect.run, inspect.HELP),
     "derive": (derive.add_arguments, derive.run, derive.HELP),
     "validate": (validate.add_arguments, validate.run, validate.HELP),
+    "compare": (compare.add_arguments, compare.run, compare.HELP),
     "bench": (bench.add_arguments, bench.run, bench.HELP),
     "export": (export.add_arguments, export.run, export.HELP),
     "snapshot": (snapshot.add_arguments, snapshot.run, snapshot.HELP),
