@@ -58,7 +58,8 @@ def compare(arm, *, M=None, C=None, g=None, tau=None, ddq=None,
     Args:
         arm: from :func:`armdyn.load_urdf` (its joint order is the model's).
         M, C, g, tau, ddq: functions of one state: ``M(q)``, ``C(q, dq)``, ``g(q)``,
-            ``tau(q, dq, ddq)``, ``ddq(q, dq, tau)``; any of them, at least one.
+            ``tau(q, dq, ddq)``, ``ddq(q, dq, tau)``; any of them, at least one. ``ddq`` is
+            given the torque Pinocchio's ``rnea`` says the state's ddq needs.
         samples, seed: the random states (plus six hand-picked ones), as for ``validate``.
         rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
         model: the model's name in the report.
@@ -161,6 +162,10 @@ def _as_array(value, shape: tuple, arm) -> np.ndarray:
     Raises:
         ValueError: not numbers, or another shape (the message says what was expected).
     """
+    if value is None:
+        raise ValueError("returned None (a missing return?)")
+    if np.iscomplexobj(value):  # a float conversion would drop the imaginary parts silently
+        raise ValueError(f"returned complex numbers {np.ravel(value).tolist()}")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -15,6 +15,7 @@ import inspect
 import sys
 import traceback
 from pathlib import Path
+from types import ModuleType
 
 from armdyn.arm import load_urdf
 from armdyn.checks.user_model import MODEL_QUANTITIES, compare
@@ -67,7 +68,8 @@ def model_functions(spec: str, arm) -> dict:
     module = _import(file)
     where = f"armdyn compare: --model {spec}"
     if name and not hasattr(module, name):
-        defined = sorted(k for k in vars(module) if not k.startswith("_"))
+        defined = sorted(k for k, v in vars(module).items() if not k.startswith("_")
+                         and not isinstance(v, (ModuleType, type(annotations))))
         raise UsageError(f"{where}: {file} has no '{name}' (it defines: "
                          f"{', '.join(defined) or 'nothing'})")
     target = getattr(module, name) if name else module

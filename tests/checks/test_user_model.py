@@ -106,6 +106,8 @@ def test_wrong_C_fails_both_rows():
     ("tau", lambda q, dq, ddq: 1 / 0, "raised ZeroDivisionError: division by zero"),
     ("C", lambda q, dq: sp.Matrix([[sp.Symbol("x"), 0], [0, 0]]), "is not an array of numbers"),
     ("ddq", lambda q: q, "raised TypeError"),
+    ("g", lambda q: None, "returned None"),
+    ("M", lambda q: np.eye(2) * (1 + 1j), "returned complex numbers"),
 ])
 def test_bad_function_is_reported_per_quantity(name, function, words):
     """Wrong shape, NaN, an exception: the quantity fails with the state and its q, in every

@@ -91,7 +91,8 @@ def test_mismatch_or_failing_function_exits_1(capsys, model_file, name, words):
     ("import no_such_module_here\n", "", "importing it raised ModuleNotFoundError"),
     ("x = 1\nraise RuntimeError('broken')\n", "", "RuntimeError: broken (line 2)"),
     ("def tau(q:\n", "", "importing it raised SyntaxError"),
-    (MODEL, ":missing", "has no 'missing'"),
+    (MODEL, ":missing", "has no 'missing' (it defines: AS_DICT, M, Model, NOTHING, factory, g, "
+                        "heavier, raising, tau)"),
     (MODEL, ":NOTHING", "provides none of M, C, g, tau, ddq"),
     ("M = 3\n", "", "its M is a int, not a function"),
     ("def make():\n    raise ValueError('no')\n", ":make", "calling it raised ValueError: no"),
