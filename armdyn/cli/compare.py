@@ -115,7 +115,8 @@ def _import(file: Path):
     spec = importlib.util.spec_from_file_location(name, file)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses and pickling look the module up by name
-    sys.path.insert(0, str(file.resolve().parent))
+    folder = str(file.resolve().parent)
+    sys.path.insert(0, folder)
     try:
         spec.loader.exec_module(module)
     except (Exception, SystemExit) as exc:  # the user's code: one line naming the file
@@ -123,7 +124,8 @@ def _import(file: Path):
         raise UsageError(f"armdyn compare: --model {file}: importing it raised "
                          f"{_described(exc, file)}") from exc
     finally:
-        sys.path.remove(str(file.resolve().parent))
+        if folder in sys.path:
+            sys.path.remove(folder)
     return module
 
 
