@@ -3,7 +3,7 @@
 Each engine loads the same bytes (:mod:`armdyn.checks.engines`), every joint off the chain
 locked at 0, and is evaluated at the states of :func:`~armdyn.checks.states.sample_states`
 mapped by joint name; M, g, C·dq and τ are compared with the rule of
-:mod:`armdyn.checks.compare` at ``validate``'s tolerances. An engine that refuses the file or
+:mod:`armdyn.checks.comparison` at ``validate``'s tolerances. An engine that refuses the file or
 disagrees is explained in one line: which engine, which link, why.
 """
 
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armdyn import __version__
-from armdyn.checks.compare import Comparison, compare
+from armdyn.checks.comparison import Comparison, compare
 from armdyn.checks.engines import ENGINES, QUANTITIES
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.states import sample_states
@@ -34,7 +34,7 @@ class EngineResult:
 
     Attributes:
         engine: ``"pinocchio"``, ``"idyntree"`` or ``"mujoco"``; version: its version.
-        comparisons: quantity name -> :class:`~armdyn.checks.compare.Comparison` (empty when
+        comparisons: quantity name -> :class:`~armdyn.checks.comparison.Comparison` (empty when
             the engine refused the file).
         explanation: one line when the engine refused the file or disagreed, else ``""``.
     """

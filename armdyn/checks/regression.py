@@ -2,7 +2,7 @@
 
 :func:`check_snapshot` evaluates the arm as it is now at the recorded states and compares
 both armdyn's and Pinocchio's values with the recorded ones, state by state, with the rule of
-:mod:`armdyn.checks.compare`: a state passes when ``max|now − recorded| <= atol + rtol ·
+:mod:`armdyn.checks.comparison`: a state passes when ``max|now − recorded| <= atol + rtol ·
 max|recorded|`` (defaults rtol 1e-9, atol 1e-10: the recorded values are exact doubles, so
 only round-off of another machine's libm or of another backend has to fit in). The result
 names the quantities and joints that changed and by how much, and what changed in the chain
@@ -25,7 +25,7 @@ import numpy as np
 
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, rpy
-from armdyn.checks.compare import compare
+from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.snapshot import (
     QUANTITIES,

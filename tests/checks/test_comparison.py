@@ -1,4 +1,4 @@
-"""The one per-state comparison rule (armdyn/checks/compare.py) and the JUnit writer."""
+"""The one per-state comparison rule (armdyn/checks/comparison.py) and the JUnit writer."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
-from armdyn.checks.compare import compare
+from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 
 NAMES = ["a", "b"]
