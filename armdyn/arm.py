@@ -17,6 +17,7 @@ from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 2
@@ -34,6 +35,7 @@ class Arm:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self._dynamics = {}
+        self._space = None
 
     @property
     def joint_names(self) -> list[str]:
@@ -55,7 +57,7 @@ class Arm:
         """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
-    def dynamics(self, backend: str | None = None, method: str = "fast"):
+    def dynamics(self, backend: str | None = None, method: str = "fast", parameters=None):
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
@@ -63,11 +65,29 @@ class Arm:
                 LLVM), ``"numpy"``, or ``None`` for the fastest available.
             method: ``"fast"`` or ``"christoffel"`` (see
                 :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
+            parameters: names or glob patterns of URDF numbers kept as symbols
+                (``["*.mass", "gravity.*", "joint3.origin.z"]``, see
+                :mod:`armdyn.urdf.parameters`): the result is a
+                :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
+                their values as ``p``. None or empty: every number is the URDF's.
+
+        Raises:
+            InputError: a name or pattern matches no parameter (with the closest names).
         """
-        if (backend, method) not in self._dynamics:
-            self._dynamics[backend, method] = compile_dynamics(self.chain, backend=backend,
-                                                               method=method)
-        return self._dynamics[backend, method]
+        names = self.parameter_space.select(parameters) if parameters else ()
+        key = (backend, method, names)
+        if key not in self._dynamics:
+            self._dynamics[key] = compile_dynamics(
+                self.chain, backend=backend, method=method,
+                space=self.parameter_space if names else None, parameters=names)
+        return self._dynamics[key]
+
+    @property
+    def parameter_space(self) -> ParameterSpace:
+        """Every number of the URDF that enters the dynamics, by name, with its value."""
+        if self._space is None:
+            self._space = parameter_space(self.chain, self.urdf_bytes)
+        return self._space
 
     def __repr__(self) -> str:
         return (f"Arm({self.chain.robot_name!r}, {self.dof} dof, base={self.chain.base!r}, "

@@ -25,6 +25,9 @@ class KernelSet(Protocol):
 
     ``set_threads(count)`` sets the threads a large batch is split over (a no-op for the
     array kernels, which NumPy vectorises).
+
+    A parametric model's functions take its parameters ``p`` after the states and before
+    ``out``: shape (k,) (one set for every state) or (N, k).
     """
 
     def M(self, q, out) -> int | None: ...  # noqa: D102 - the convention above
@@ -50,26 +53,41 @@ def have_llvm() -> bool:
 class ArrayKernels:
     """A :class:`KernelSet` evaluated by array code.
 
-    Subclasses give ``_kernel(name, q, dq, ddq) -> (N, width)`` for M, g, C (and τ if
-    derived).
+    Subclasses give ``_kernel(name, q, dq, ddq, p) -> (N, width)`` for M, g, C (and τ if
+    derived), and ``count``, the number of parameters (0: not a parametric model).
     """
 
-    def _tau(self, q, dq, ddq):
+    count = 0
+
+    def _tau(self, q, dq, ddq, p):
         if "tau" in self.functions:
-            return self._kernel("tau", q, dq, ddq)
+            return self._kernel("tau", q, dq, ddq, p)
         states, n = q.shape
-        M = self._kernel("M", q, dq, ddq).reshape(states, n, n)
-        C = self._kernel("C", q, dq, ddq).reshape(states, n, n)
+        M = self._kernel("M", q, dq, ddq, p).reshape(states, n, n)
+        C = self._kernel("C", q, dq, ddq, p).reshape(states, n, n)
         return (np.einsum("sij,sj->si", M, ddq) + np.einsum("sij,sj->si", C, dq)
-                + self._kernel("g", q, dq, ddq))
+                + self._kernel("g", q, dq, ddq, p))
+
+    def _parameters(self, inputs):
+        """(states, p as (N, k) or None, the state inputs); (…, False, …) for a bad p."""
+        if not self.count:
+            return inputs, None
+        *inputs, p = inputs
+        k, states = self.count, np.atleast_2d(inputs[0]).shape[0]
+        if p.dtype != np.float64 or p.shape not in ((k,), (states, k)):
+            return inputs, False
+        return inputs, np.broadcast_to(np.atleast_2d(p), (states, k))
 
     def _call(self, name, inputs, out):
         n = self.dof
-        if any(a.dtype != np.float64 or a.shape[-1:] != (n,) or a.shape != inputs[0].shape
-               for a in inputs):
+        inputs, p = self._parameters(inputs)
+        if p is False or any(a.dtype != np.float64 or a.shape[-1:] != (n,)
+                             or a.shape != inputs[0].shape for a in inputs):
             return None
         arrays = [np.atleast_2d(a) for a in inputs]
         finite = np.all(np.isfinite(np.stack(arrays)), axis=(0, 2))
+        if p is not None:
+            finite &= np.all(np.isfinite(p), axis=1)
         if not finite.all():
             return int(np.argmin(finite)) + 1
         q2 = arrays[0]
@@ -77,14 +95,14 @@ class ArrayKernels:
         ddq2 = arrays[2] if len(arrays) > 2 else q2
         states = q2.shape[0]
         if name in ("M", "C"):
-            result = self._kernel(name, q2, dq2, ddq2).reshape(states, n, n)
+            result = self._kernel(name, q2, dq2, ddq2, p).reshape(states, n, n)
         elif name == "g":
-            result = self._kernel("g", q2, dq2, ddq2)
+            result = self._kernel("g", q2, dq2, ddq2, p)
         elif name == "tau":
-            result = self._tau(q2, dq2, ddq2)
+            result = self._tau(q2, dq2, ddq2, p)
         else:
-            M = self._kernel("M", q2, dq2, ddq2).reshape(states, n, n)
-            bias = self._tau(q2, dq2, np.zeros_like(q2))
+            M = self._kernel("M", q2, dq2, ddq2, p).reshape(states, n, n)
+            bias = self._tau(q2, dq2, np.zeros_like(q2), p)
             try:
                 result = np.linalg.solve(M, (ddq2 - bias)[..., None])[..., 0]
             except np.linalg.LinAlgError:
@@ -94,20 +112,20 @@ class ArrayKernels:
         out[...] = result.reshape(out.shape)
         return 0
 
-    def M(self, q, out):  # noqa: D102 - KernelSet
-        return self._call("M", (q,), out)
+    def M(self, q, *out):  # noqa: D102 - KernelSet (out, or p and out)
+        return self._call("M", (q, *out[:-1]), out[-1])
 
-    def g(self, q, out):  # noqa: D102
-        return self._call("g", (q,), out)
+    def g(self, q, *out):  # noqa: D102
+        return self._call("g", (q, *out[:-1]), out[-1])
 
-    def C(self, q, dq, out):  # noqa: D102
-        return self._call("C", (q, dq), out)
+    def C(self, q, dq, *out):  # noqa: D102
+        return self._call("C", (q, dq, *out[:-1]), out[-1])
 
-    def tau(self, q, dq, ddq, out):  # noqa: D102
-        return self._call("tau", (q, dq, ddq), out)
+    def tau(self, q, dq, ddq, *out):  # noqa: D102
+        return self._call("tau", (q, dq, ddq, *out[:-1]), out[-1])
 
-    def ddq(self, q, dq, tau, out):  # noqa: D102
-        return self._call("ddq", (q, dq, tau), out)
+    def ddq(self, q, dq, tau, *out):  # noqa: D102
+        return self._call("ddq", (q, dq, tau, *out[:-1]), out[-1])
 
     def set_threads(self, count: int) -> None:  # noqa: D102
         pass
@@ -126,30 +144,35 @@ class LLVMKernels(ArrayKernels):
 
         from armdyn.compiled.c_source import outputs
 
-        inputs = list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
+        inputs = (list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
+                  + list(derivation.parameters))
         self.functions = {}
         for name, exprs in outputs(derivation).items():
             exprs = [derivation.program.expand(e) for e in exprs]
             self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
         self.dof = derivation.chain.dof
+        self.count = len(derivation.parameters)
 
-    def _kernel(self, name, q, dq, ddq):
-        values = self.functions[name](np.concatenate([q, dq, ddq], axis=1))
+    def _kernel(self, name, q, dq, ddq, p):
+        columns = [q, dq, ddq] if p is None else [q, dq, ddq, p]
+        values = self.functions[name](np.concatenate(columns, axis=1))
         return np.asarray(values, dtype=float).reshape(q.shape[0], -1)
 
 
 class NumpyKernels(ArrayKernels):
     """Runs the generated vectorised Python; same calling convention as the C module."""
 
-    def __init__(self, source: str, dof: int):
+    def __init__(self, source: str, dof: int, count: int = 0):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
         self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
                           if name in namespace}
         self.dof = dof
+        self.count = count
 
-    def _kernel(self, name, q, dq, ddq):
-        columns = self.functions[name](q.T, dq.T, ddq.T)
+    def _kernel(self, name, q, dq, ddq, p):
+        arguments = (q.T, dq.T, ddq.T) if p is None else (q.T, dq.T, ddq.T, p.T)
+        columns = self.functions[name](*arguments)
         states = q.shape[0]
         return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (states,)) for c in columns],
                         axis=-1)

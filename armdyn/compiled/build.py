@@ -52,8 +52,9 @@ from armdyn.compiled.c_extension import (
     find_c_compiler,
     load_extension,
 )
-from armdyn.compiled.dynamics import Dynamics
+from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
+from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "9"
@@ -155,10 +156,10 @@ def _have_llvm() -> bool:
     return have_llvm()
 
 
-def _derivation(chain: Chain, method: str):
+def _derivation(chain: Chain, method: str, space=None, parameters=()):
     from armdyn.symbolic.equations import derive  # deferred: SymEngine's import costs ~65 ms
 
-    return derive(chain, method)
+    return derive(chain, method, space, parameters)
 
 
 def _fallback() -> str:
@@ -199,8 +200,8 @@ def _choose_backend(backend: str | None, method: str) -> str:
     return backend
 
 
-def compile_dynamics(chain: Chain, backend: str | None = None,
-                     method: str = "fast") -> Dynamics:
+def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fast",
+                     space: ParameterSpace | None = None, parameters=()) -> Dynamics:
     """Derive (or load from the cache) and compile the dynamics of a chain.
 
     Threads asking for the same model at once build it once. The result pickles as
@@ -216,32 +217,44 @@ def compile_dynamics(chain: Chain, backend: str | None = None,
             and g = −Σ m Jvᵀ g, the Christoffel C and τ organised through the Jacobians' time
             derivatives, :mod:`armdyn.symbolic.recursive`) or ``"christoffel"`` (C summed from
             Christoffel symbols of ∂M/∂q and τ = M ddq + C dq + g; slower to derive).
+        space: the chain's parameters (:func:`armdyn.urdf.parameters.parameter_space`), needed
+            with ``parameters``.
+        parameters: names of ``space`` kept as symbols: the result is a
+            :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take them
+            as ``p``. Empty (default): every number is the URDF's.
 
     Raises:
         BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     chosen = _choose_backend(backend, method)
-    key = _cache_key(chain, chosen, method)
+    parameters = tuple(parameters)
+    key = _cache_key(chain, chosen, method, space, parameters)
     with _lock_of(key):
         try:
-            kernels, timings, from_cache = _kernels(chain, chosen, method, key)
+            kernels, timings, from_cache = _kernels(chain, chosen, method, key, space, parameters)
         except CompilationError as exc:
             if backend is not None:
                 raise
             problem = str(exc)
         else:
+            if parameters:
+                return ParametricDynamics(chain, chosen, kernels, timings, from_cache, method,
+                                          space, parameters)
             return Dynamics(chain, chosen, kernels, timings, from_cache, method)
     _warn_fallback(problem, _fallback(), stacklevel=3)
-    return compile_dynamics(chain, _fallback(), method)
+    return compile_dynamics(chain, _fallback(), method, space, parameters)
 
 
 def _reduce_dynamics(dynamics: Dynamics):
     """Pickle a Dynamics as the arguments that load it again."""
-    return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method)
+    return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method,
+                              getattr(dynamics, "space", None),
+                              tuple(getattr(dynamics, "parameters", ())))
 
 
 copyreg.pickle(Dynamics, _reduce_dynamics)
+copyreg.pickle(ParametricDynamics, _reduce_dynamics)
 
 
 def _lock_of(key: str) -> threading.Lock:
@@ -249,43 +262,50 @@ def _lock_of(key: str) -> threading.Lock:
         return _locks.setdefault(key, threading.Lock())
 
 
-def _kernels(chain: Chain, backend: str, method: str, key: str):
+def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=()):
     """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
     if key in _loaded:
         return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
     root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
-    kernels = _from_cache(root / key, key, backend, chain.dof) if root is not None else None
+    kernels = (_from_cache(root / key, key, backend, chain.dof, len(parameters))
+               if root is not None else None)
     if kernels is not None:
         timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
     elif backend == "llvm":  # not cached on disk: it builds in well under a second
         start = time.perf_counter()
-        derivation = _derivation(chain, method)
+        derivation = _derivation(chain, method, space, parameters)
         derived = time.perf_counter()
         kernels = LLVMKernels(derivation)
         timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
         from_cache = False
     else:
-        (kernels, timings), from_cache = _build_and_store(chain, backend, method, key, root), False
+        (kernels, timings), from_cache = _build_and_store(chain, backend, method, key, root,
+                                                          space, parameters), False
     _loaded[key] = kernels
     return kernels, timings, from_cache
 
 
-def _cache_key(chain: Chain, backend: str, method: str) -> str:
-    return hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|"
-                          f"{CODEGEN_VERSION}|"
-                          f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}".encode()
-                          ).hexdigest()
+def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=()) -> str:
+    text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
+            f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
+    if parameters:  # the names, and what the chain does not hold: inertial frames, locked axes
+        extra = [list(parameters), sorted((k, v.tolist()) for k, v in
+                                          space.inertial_rotations.items()),
+                 sorted((k, v.type, v.axis.tolist()) for k, v in space.locked.items())]
+        text += "|" + json.dumps(extra)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 # -- building and the disk cache -------------------------------------------------------------
 
 
-def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None):
+def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None,
+                     space=None, parameters=()):
     """Derive, generate and compile in a scratch folder, then publish it into the cache."""
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:
         start = time.perf_counter()
-        derivation = _derivation(chain, method)
+        derivation = _derivation(chain, method, space, parameters)
         derived = time.perf_counter()
         progress.set("generating and compiling code" if backend == "c" else "generating code")
         with tempfile.TemporaryDirectory(prefix="armdyn-build-",
@@ -314,9 +334,10 @@ def _build(derivation, folder: Path, key: str, backend: str, chain: Chain):
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(derivation))
-        kernels = NumpyKernels(artifact.read_text(), chain.dof)
+        kernels = NumpyKernels(artifact.read_text(), chain.dof, len(derivation.parameters))
     meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend,
             "dof": chain.dof, "joint_names": chain.joint_names, "artifact": artifact.name,
+            "parameters": list(derivation.parameter_names),
             "sha256": _file_sha256(artifact), "source": chain.source}
     (folder / "meta.json").write_text(json.dumps(meta, indent=1))
     return kernels
@@ -354,7 +375,7 @@ def _store(folder: Path, entry: Path, timings: dict) -> None:
         shutil.rmtree(staged, ignore_errors=True)
 
 
-def _from_cache(entry: Path, key: str, backend: str, dof: int):
+def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0):
     """Kernels from a cache entry, or None (the entry is then evicted) if it is unusable."""
     meta_path = entry / "meta.json"
     if not meta_path.exists():
@@ -363,11 +384,12 @@ def _from_cache(entry: Path, key: str, backend: str, dof: int):
         meta = json.loads(meta_path.read_text())
         artifact = entry / meta["artifact"]
         if (meta.get("format") != CACHE_FORMAT or meta.get("backend") != backend
-                or meta.get("dof") != dof or _file_sha256(artifact) != meta["sha256"]):
+                or meta.get("dof") != dof or len(meta.get("parameters", ())) != count
+                or _file_sha256(artifact) != meta["sha256"]):
             raise ValueError("stale or corrupt entry")
         if backend == "c":
             return load_extension(artifact, _module_name(key))
-        return NumpyKernels(artifact.read_text(), dof)
+        return NumpyKernels(artifact.read_text(), dof, count)
     except Exception:  # any problem with an entry: rebuild, never trust it
         _evict(entry)
         return None

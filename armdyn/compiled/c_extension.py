@@ -93,19 +93,21 @@ def wrapper_source(derivation, module: str, paired: list[str]) -> str:
     It has the model's size, module name, kernel prototypes and the kernels that have a
     two-state vector version (``paired``).
     """
-    from armdyn.compiled.c_source import KERNELS  # imports SymEngine (65 ms): builds only
+    from armdyn.compiled.c_source import KERNELS, P_ARGUMENT  # SymEngine (65 ms): builds only
 
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
     wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
     wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
     for name in ("M", "g", "C", "tau"):
         wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
-    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    p = P_ARGUMENT if derivation.parameters else ""
+    signature = f"(const double *q, const double *dq, const double *ddq, {p}double *out);"
     prototypes = [f"void armdyn_{name}{signature}" for name in (*KERNELS, "tau")]
     prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
     prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
-                      "double *out);")
+                      f"{p}double *out);")
     return wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                            + "\n".join(prototypes) + "\n", 1)
 

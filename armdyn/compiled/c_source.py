@@ -42,8 +42,9 @@ def python_source(derivation: EquationsOfMotion) -> str:
     """
     printer = Printer("python")
     lines = ["import numpy as np", ""]
+    arguments = "q, dq, ddq, p" if derivation.parameters else "q, dq, ddq"
     for kernel, exprs in outputs(derivation).items():
-        lines.append(f"def {kernel}(q, dq, ddq):")
+        lines.append(f"def {kernel}({arguments}):")
         lines.extend(_python_prologue(derivation))
         for symbol, expr in derivation.program.dependencies(exprs):
             lines.append(f"    {symbol.name} = {printer(expr)}")
@@ -58,6 +59,7 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
         if i in derivation.cos_sin:
             lines.append(f"    c{i + 1} = np.cos(q[{i}]); s{i + 1} = np.sin(q[{i}])")
         lines.append(f"    q{i + 1} = q[{i}]; dq{i + 1} = dq[{i}]; ddq{i + 1} = ddq[{i}]")
+    lines += [f"    {symbol.name} = p[{k}]" for k, symbol in enumerate(derivation.parameters)]
     return lines
 
 
@@ -111,7 +113,8 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
-    double *out)`` (q, dq, ddq of length n; out row-major), C99.
+    double *out)`` (q, dq, ddq of length n; out row-major), C99; a parametric model's kernels
+    take ``const double *p`` (its k parameters) before ``out``.
 
     With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
     consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
@@ -120,40 +123,45 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     """
     n = derivation.chain.dof
     statements, results = kernel_statements(derivation, kernel)
-    prologue = []  # (symbol, format of the input expression, index)
+    prologue = []  # (symbol, format of the input expression, index, values per lane)
     for i in range(n):
         if i in derivation.cos_sin:
             c_i, s_i = derivation.cos_sin[i]
-            prologue += [(c_i, "cos(q[{}])", i), (s_i, "sin(q[{}])", i)]
+            prologue += [(c_i, "cos(q[{}])", i, n), (s_i, "sin(q[{}])", i, n)]
         else:
-            prologue.append((derivation.q[i], "q[{}]", i))
-        prologue += [(derivation.dq[i], "dq[{}]", i), (derivation.ddq[i], "ddq[{}]", i)]
+            prologue.append((derivation.q[i], "q[{}]", i, n))
+        prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
+    k = len(derivation.parameters)
+    prologue += [(symbol, "p[{}]", j, k) for j, symbol in enumerate(derivation.parameters)]
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
     prologue = [entry for entry in prologue if entry[0] in used]
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
              enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
-    text = Printer("c", slots)
+    scalar_text = Printer("c", slots)
+    # cos and sin of a parameter inside the kernel: on two lanes, one call per lane.
+    paired_text = Printer("c", slots, function_prefix=f"{VECTOR_TYPE}_")
     chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
     variants = {}
     for width in lanes:
         lines = []
         name = f"{prefix}{kernel}" + ("" if width == 1 else f"_x{width}")
         value_type = "double" if width == 1 else VECTOR_TYPE
+        text = scalar_text if width == 1 else paired_text
         for c, chunk in enumerate(chunks):
             lines.append(f"static void {name}_{c}({value_type} *restrict w) {{")
             lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
             lines += ["}", ""]
         lines.append(f"{storage}void {name}(const double *q, const double *dq, "
-                     "const double *ddq, double *out) {")
+                     f"const double *ddq, {P_ARGUMENT if k else ''}double *out) {{")
         lines.append(f"    {value_type} w[{max(len(slots), 1)}];")
-        lines.append("    (void)q; (void)dq; (void)ddq;")
-        for symbol, form, i in prologue:
+        lines.append("    (void)q; (void)dq; (void)ddq;" + (" (void)p;" if k else ""))
+        for symbol, form, i, stride in prologue:
             if width == 1:
                 lines.append(f"    {slots[symbol]} = {form.format(i)};")
             else:
-                lanes_text = ", ".join(form.format(lane * n + i) for lane in range(width))
+                lanes_text = ", ".join(form.format(lane * stride + i) for lane in range(width))
                 lines.append(f"    {slots[symbol]} = ({value_type}){{{lanes_text}}};")
         lines += [f"    {name}_{c}(w);" for c in range(len(chunks))]
         for k, expr in enumerate(results):
@@ -168,6 +176,9 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
+# The parameters' argument of a parametric model's kernels.
+P_ARGUMENT = "const double *p, "
+
 # GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
 # entry of the output) into one.
 VECTOR_TYPE = "armdyn_v2"
@@ -177,6 +188,10 @@ static inline armdyn_v2 armdyn_v2_of_scalar(double x) { return (armdyn_v2){x, x}
 static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
 #define armdyn_v2_of(x) _Generic((x), armdyn_v2: armdyn_v2_of_vector, \\
                                  default: armdyn_v2_of_scalar)(x)
+static inline armdyn_v2 armdyn_v2_cos_(armdyn_v2 x) { return (armdyn_v2){cos(x[0]), cos(x[1])}; }
+static inline armdyn_v2 armdyn_v2_sin_(armdyn_v2 x) { return (armdyn_v2){sin(x[0]), sin(x[1])}; }
+#define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
+#define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
 """
 
 
@@ -209,10 +224,13 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     paired = "" if not vector else "\n".join(
         ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])
     n = str(derivation.chain.dof)
+    parametric = bool(derivation.parameters)
 
     def template(text):
         text = text.replace("void armdyn_tau", f"{storage}void armdyn_tau")
         text = text.replace("int armdyn_ddq", f"{storage}int armdyn_ddq")
+        text = text.replace("@P@", P_ARGUMENT if parametric else "")
+        text = text.replace("@p@", "p, " if parametric else "")
         return text.replace("@N@", n).replace("armdyn_", prefix)
 
     if "tau" not in kernels:
@@ -223,12 +241,12 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
 
 # τ assembled from the kernels when the derivation has no τ of its own.
 _C_TAU = """\
-void armdyn_tau(const double *q, const double *dq, const double *ddq, double *out) {
+void armdyn_tau(const double *q, const double *dq, const double *ddq, @P@double *out) {
     enum { n = @N@ };
     double m[n * n], c[n * n], g[n];
-    armdyn_M(q, dq, ddq, m);
-    armdyn_C(q, dq, ddq, c);
-    armdyn_g(q, dq, ddq, g);
+    armdyn_M(q, dq, ddq, @p@m);
+    armdyn_C(q, dq, ddq, @p@c);
+    armdyn_g(q, dq, ddq, @p@g);
     for (int i = 0; i < n; ++i) {
         double s = g[i];
         for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
@@ -241,12 +259,12 @@ void armdyn_tau(const double *q, const double *dq, const double *ddq, double *ou
 # Cholesky of the symmetric positive-definite M; returns 0, or 1 when M is not
 # positive definite.
 _C_DDQ = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, double *out) {
+int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
     enum { n = @N@ };
     double m[n * n], rhs[n], zero[n];
     for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_M(q, dq, zero, m);
-    armdyn_tau(q, dq, zero, rhs);
+    armdyn_M(q, dq, zero, @p@m);
+    armdyn_tau(q, dq, zero, @p@rhs);
     for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i];
     /* In-place Cholesky M = L L^T (lower triangle). */
     for (int j = 0; j < n; ++j) {

@@ -248,3 +248,167 @@ class Dynamics:
     def __repr__(self) -> str:
         return (f"Dynamics({self.chain.robot_name!r}, {self.dof} dof, backend={self.backend!r}, "
                 f"method={self.method!r})")
+
+
+class ParametricDynamics(Dynamics):
+    """A :class:`Dynamics` whose URDF numbers named in ``parameters`` are inputs too.
+
+    Every function takes them as its last argument ``p`` before ``out``: shape (k,) (one set
+    for every state) or (N, k), broadcasting against the states like them; None (default)
+    stands for :attr:`nominal`, the URDF's values. Values that make a body non-physical are
+    not refused by the functions (they are evaluated as given); :meth:`check_parameters`
+    tells.
+
+    Attributes:
+        parameters: the names (:mod:`armdyn.urdf.parameters`), in the order of ``p``.
+        nominal: their URDF values, float64 of shape (k,).
+        space: every parameter of the chain with its URDF value.
+    """
+
+    def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
+                 from_cache: bool, method: str, space, parameters):
+        super().__init__(chain, backend, kernels, timings, from_cache, method)
+        self.space = space
+        self.parameters = list(parameters)
+        self.nominal = space.values(self.parameters)
+        self.nominal.setflags(write=False)
+
+    def _parameter_values(self, p):
+        """``p`` as float64 of shape (k,) or (N, k) (None: the nominal values)."""
+        if p is None:
+            return self.nominal
+        k = len(self.parameters)
+        try:
+            array = np.asarray(p, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"p is not an array of numbers ({exc})") from None
+        if array.ndim in (1, 2) and array.shape[-1] == k:
+            return np.ascontiguousarray(array)
+        raise InputError(f"p has shape {array.shape}; expected ({k},) or (N, {k}) for the "
+                         f"parameters {', '.join(self.parameters[:4])}"
+                         + (", ..." if k > 4 else ""))
+
+    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None, p=None):
+        """The checked path with parameters: states and p broadcast against each other."""
+        params = self._parameter_values(p)
+        if params.ndim == 2:  # a batch of parameters: the states follow it
+            values = values + (np.zeros((params.shape[0], self.dof)),)
+            names = names + ("p",)
+        checked, batch = self._states(names, values)
+        if params.ndim == 2:
+            checked = checked[:-1]
+            if params.shape[0] != checked[0].reshape(-1, self.dof).shape[0]:
+                raise InputError(f"p has {params.shape[0]} sets but the states have batch "
+                                 f"shape {batch}; give one set, or one per state")
+        out = self._output(out, batch + shape)
+        code = getattr(self._kernels, kernel)(*checked, params, out)
+        if code is None:  # pragma: no cover - the buffers were made right above
+            raise BackendError(f"internal error: kernel {kernel} refused checked buffers")
+        if code > 0:
+            self._fail_non_finite_p(list(names), checked, params, code - 1)
+        if code < 0:
+            raise SingularMassMatrixError(f"M(q) is not positive definite at state {-code - 1}: "
+                                          "forward dynamics undefined (is a body massless, or "
+                                          "are the parameters non-physical?)")
+        return out
+
+    def _fail_non_finite_p(self, names, arrays, params, state):
+        row = params.reshape(-1, params.shape[-1])[min(state, params.reshape(
+            -1, params.shape[-1]).shape[0] - 1)]
+        if not np.all(np.isfinite(row)):
+            bad = [name for name, v in zip(self.parameters, row) if not np.isfinite(v)]
+            raise InputError(f"p (state {state}) is not finite: {', '.join(bad)}")
+        self._fail_non_finite(names, arrays, state)
+
+    # The fast path is written out in each method, as in Dynamics.
+
+    def M(self, q, p=None, out=None):
+        """Mass matrix, shape (n, n) or (N, n, n); ``p``: the parameters (None: nominal)."""
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if self._kernels.M(q, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("M", self._square, ("q",), (q,), out, p)
+
+    def C(self, q, dq, p=None, out=None):
+        """Christoffel Coriolis matrix, shape (n, n) or (N, n, n), at parameters ``p``."""
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1):
+            result = np.empty(self._square)
+            if self._kernels.C(q, dq, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("C", self._square, ("q", "dq"), (q, dq), out, p)
+
+    def g(self, q, p=None, out=None):
+        """Generalised gravity, shape (n,) or (N, n), at parameters ``p``."""
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._single)
+            if self._kernels.g(q, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("g", self._single, ("q",), (q,), out, p)
+
+    def tau(self, q, dq, ddq, p=None, out=None):
+        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n), at parameters ``p``."""
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.tau(q, dq, ddq, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out, p)
+
+    def ddq(self, q, dq, tau, p=None, out=None):
+        """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n), at parameters ``p``.
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
+            result = np.empty(self._single)
+            if self._kernels.ddq(q, dq, tau, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out, p)
+
+    def values(self, **named) -> np.ndarray:
+        """``p`` with the nominal values except those given by name (``values(**{"a.mass": 2})``).
+
+        Raises:
+            InputError: a name is not one of :attr:`parameters`.
+        """
+        p = self.nominal.copy()
+        for name, value in named.items():
+            if name not in self.parameters:
+                raise InputError(self.space.unknown_message(name, self.parameters))
+            p[self.parameters.index(name)] = float(value)
+        return p
+
+    def check_parameters(self, p) -> None:
+        """Refuse parameter values that make a link non-physical.
+
+        Raises:
+            InputError: naming the link (and the set, for a batch): a negative mass, or an
+                inertia tensor that is not positive semi-definite or whose principal moments
+                fail the triangle inequality.
+        """
+        params = self._parameter_values(p)
+        for index, row in enumerate(params.reshape(-1, len(self.parameters))):
+            problem = self.space.non_physical(dict(zip(self.parameters, row)))
+            if problem:
+                where = f" (set {index})" if params.ndim == 2 else ""
+                raise InputError(f"p{where}: {problem}")
+
+    @property
+    def symbolic(self):
+        """The model as SymPy matrices, parameters as the symbols ``p0, p1, …``."""
+        if self._symbolic is None:
+            # Deferred: SymPy takes about 0.5 s to import, and only this view needs it.
+            from armdyn.symbolic.equations import derive
+            from armdyn.symbolic.sympy_view import SymbolicModel
+
+            self._symbolic = SymbolicModel(derive(self.chain, "christoffel", self.space,
+                                                  self.parameters))
+        return self._symbolic
+
+    def __repr__(self) -> str:
+        return (f"ParametricDynamics({self.chain.robot_name!r}, {self.dof} dof, "
+                f"{len(self.parameters)} parameters, backend={self.backend!r})")

@@ -37,11 +37,15 @@ class Printer:
     Args:
         language: ``"c"`` (``pow``, ``cos``) or ``"python"`` (``**``, ``np.cos``).
         names: {symbol: text}; other symbols print as their names.
+        function_prefix: when given, cos and sin print as ``<prefix>cos(...)`` (functions of
+            the two-state C kernels).
     """
 
-    def __init__(self, language: str, names: dict | None = None):
+    def __init__(self, language: str, names: dict | None = None, function_prefix: str = ""):
         self.language = language
         self.names = names or {}
+        # cos and sin as <prefix>cos: the two-state C kernels' own (of GCC vector types).
+        self.function_prefix = function_prefix
 
     def __call__(self, expr) -> str:
         """``expr`` as an expression in the language, as text."""
@@ -72,6 +76,8 @@ class Printer:
         if kind == "Pow":
             return self._power(*expr.args)
         if kind in ("cos", "sin"):
+            if self.function_prefix:
+                return f"{self.function_prefix}{kind}({self.print(expr.args[0], 0)})"
             prefix = "" if self.language == "c" else "np."
             return f"{prefix}{kind}({self.print(expr.args[0], 0)})"
         raise NotImplementedError(f"cannot print {kind}: {expr}")

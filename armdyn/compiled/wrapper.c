@@ -6,30 +6,39 @@
 #include <pthread.h>
 #include <string.h>
 
-enum { DOF = @N@ };
+enum { DOF = @N@, NPARAM = @K@ };
+/* A parametric model's kernels take its NPARAM parameters p before out; P_DECL/P_PASS are
+   that argument or nothing. */
+#if @K@
+#define P_DECL , const double *p
+#define P_PASS , p
+#else
+#define P_DECL
+#define P_PASS
+#endif
 /* Batches of at least this many states are split over threads (measured on UR5: starting
    a thread costs about as much as 300 states). */
 enum { PARALLEL_MIN = 512, MAX_THREADS = 64 };
 static int threads = 1;
 
-typedef int (*kernel_fn)(const double *, const double *, const double *, double *);
+typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
 
-static int M_k(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_M(q, dq, ddq, out); return 0;
+static int M_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_M(q, dq, ddq P_PASS, out); return 0;
 }
-static int g_k(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_g(q, dq, ddq, out); return 0;
+static int g_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_g(q, dq, ddq P_PASS, out); return 0;
 }
-static int C_k(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_C(q, dq, ddq, out); return 0;
+static int C_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_C(q, dq, ddq P_PASS, out); return 0;
 }
-static int tau_k(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_tau(q, dq, ddq, out); return 0;
+static int tau_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_tau(q, dq, ddq P_PASS, out); return 0;
 }
 /* Two states at once, where the kernel has a vector version (@X2@). */
 #define PAIR(name) \
-    static int name##_k2(const double *q, const double *dq, const double *ddq, double *out) { \
-        armdyn_##name##_x2(q, dq, ddq, out); return 0; }
+    static int name##_k2(const double *q, const double *dq, const double *ddq P_DECL, \
+                         double *out) { armdyn_##name##_x2(q, dq, ddq P_PASS, out); return 0; }
 @PAIRS@
 
 typedef struct {
@@ -37,6 +46,8 @@ typedef struct {
     int inputs;
     Py_ssize_t width, begin, end;
     const double *in[3];
+    const double *p;      /* the parameters (NPARAM of them per state, or one set for all) */
+    Py_ssize_t p_stride;  /* NPARAM, or 0 for one set */
     double *out;
     long long code; /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
 } job_t;
@@ -52,7 +63,19 @@ static void *work(void *arg) {
         const double *q = job->in[0] + s * DOF;
         const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
         const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
-        if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq, job->out + s * job->width)) {
+#if @K@
+        double pair[2 * NPARAM];
+        const double *p = job->p + s * job->p_stride;
+        for (Py_ssize_t t = 0; t < (job->p_stride ? step : 1); ++t)
+            for (int i = 0; i < NPARAM; ++i)
+                if (!isfinite(p[t * NPARAM + i])) { job->code = 1 + s + t; return NULL; }
+        if (step == 2 && !job->p_stride) {  /* the two-state kernel reads one set per state */
+            memcpy(pair, p, sizeof(double) * NPARAM);
+            memcpy(pair + NPARAM, p, sizeof(double) * NPARAM);
+            p = pair;
+        }
+#endif
+        if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq P_PASS, job->out + s * job->width)) {
             job->code = -(1 + s);
             return NULL;
         }
@@ -66,14 +89,15 @@ static void *work(void *arg) {
    matching sizes (the caller then checks them itself and says what is wrong). */
 static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
                       PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != inputs + 1) {
+    const int last = inputs + (NPARAM ? 1 : 0);  /* the output's argument */
+    if (nargs != last + 1) {
         PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
         return NULL;
     }
-    Py_buffer b[4];
+    Py_buffer b[5];
     int got = 0, ok = 1;
-    for (; got <= inputs; ++got) {
-        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got == inputs ? PyBUF_WRITABLE : 0);
+    for (; got <= last; ++got) {
+        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (got == last ? PyBUF_WRITABLE : 0);
         if (PyObject_GetBuffer(args[got], &b[got], flags) < 0) { PyErr_Clear(); ok = 0; break; }
         if (b[got].itemsize != 8 || !b[got].format || strcmp(b[got].format, "d")) {
             ++got; ok = 0; break;
@@ -81,9 +105,11 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     }
     Py_ssize_t states = ok ? b[0].len / (8 * DOF) : 0;
     if (ok) {
-        if (b[0].len != states * 8 * DOF || b[inputs].len != states * 8 * width) ok = 0;
+        if (b[0].len != states * 8 * DOF || b[last].len != states * 8 * width) ok = 0;
         for (int a = 1; a < inputs; ++a) if (b[a].len != b[0].len) ok = 0;
+        if (NPARAM && b[inputs].len != 8 * NPARAM && b[inputs].len != states * 8 * NPARAM) ok = 0;
     }
+    Py_ssize_t p_stride = NPARAM && ok && b[inputs].len != 8 * NPARAM ? NPARAM : 0;
     long long code = 0;
     if (ok) {
         int count = states >= PARALLEL_MIN ? threads : 1;
@@ -98,7 +124,9 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
             job->fn = fn; job->fn2 = fn2; job->inputs = inputs; job->width = width; job->code = 0;
             job->begin = states * t / count; job->end = states * (t + 1) / count;
             for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
-            job->out = b[inputs].buf;
+            job->p = NPARAM ? b[inputs].buf : NULL;
+            job->p_stride = p_stride;
+            job->out = b[last].buf;
             if (t > 0) started[t] = pthread_create(&ids[t], NULL, work, job) == 0;
         }
         for (int t = 1; t < count; ++t) if (!started[t]) work(&jobs[t]);

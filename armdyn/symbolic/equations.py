@@ -21,7 +21,9 @@ from armdyn.errors import InputError
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
 from armdyn.symbolic.kinematics import kinematics
+from armdyn.symbolic.parametric import parameter_symbols, parametric_chain
 from armdyn.symbolic.program import Program
+from armdyn.urdf.parameters import ParameterSpace
 
 METHODS = ("fast", "christoffel")
 
@@ -42,6 +44,8 @@ class EquationsOfMotion:
             so code generators assemble it from their M, C and g kernels rather than
             compiling those expressions twice; False when τ is organised on its own.
         cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
+        parameters: the symbols ``p0, p1, …`` of a parametric model's parameters (empty: none).
+        parameter_names: their names (:mod:`armdyn.urdf.parameters`), in the same order.
     """
 
     chain: Chain
@@ -55,9 +59,12 @@ class EquationsOfMotion:
     tau: list
     tau_from_terms: bool = False
     cos_sin: dict = field(default_factory=dict)
+    parameters: list = field(default_factory=list)
+    parameter_names: tuple = ()
 
 
-def derive(chain: Chain, method: str = "fast") -> EquationsOfMotion:
+def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
+           names=()) -> EquationsOfMotion:
     """Derive M, C, g and τ of a chain.
 
     Args:
@@ -65,6 +72,9 @@ def derive(chain: Chain, method: str = "fast") -> EquationsOfMotion:
         method: ``"fast"`` (composite-body M, C through the Jacobians' time derivatives,
             recursive τ) or ``"christoffel"`` (C from Christoffel symbols of ∂M/∂q and
             τ = M ddq + C dq + g). Both give the same M, C, g and τ.
+        space: the chain's parameters (:func:`armdyn.urdf.parameters.parameter_space`).
+        names: parameters of ``space`` that stay symbols ``p0, p1, …`` (empty: every number
+            is the URDF's).
 
     Raises:
         InputError: an unknown method.
@@ -72,22 +82,28 @@ def derive(chain: Chain, method: str = "fast") -> EquationsOfMotion:
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
     program = Program()
+    symbols = parameter_symbols(len(names))
+    model = chain
+    if names:
+        model = parametric_chain(chain, space, names, symbols,
+                                 let=lambda expr: program.let(expr, track=False))
     by_christoffel = method == "christoffel"
     # Christoffel symbols need ∂M/∂q, so only that method tracks derivatives.
-    kin = kinematics(chain, program, track=by_christoffel)
+    kin = kinematics(model, program, track=by_christoffel)
     dq, ddq = kin.dq, kin.ddq
     if by_christoffel:
-        M = christoffel.mass_matrix(chain, program, kin, track=True)
-        g = gravity(chain, program, kin)
+        M = christoffel.mass_matrix(model, program, kin, track=True)
+        g = gravity(model, program, kin)
         C = christoffel.coriolis(program, M, dq)
         tau = _assembled_tau(M, C, g, dq, ddq)
     else:
-        M = recursive.mass_matrix(chain, program, kin)
-        g = gravity(chain, program, kin)
-        C = recursive.coriolis(chain, program, kin)
-        tau = recursive.tau(chain, program, kin)
+        M = recursive.mass_matrix(model, program, kin)
+        g = gravity(model, program, kin)
+        C = recursive.coriolis(model, program, kin)
+        tau = recursive.tau(model, program, kin)
     return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
-                             tau_from_terms=by_christoffel, cos_sin=kin.cos_sin)
+                             tau_from_terms=by_christoffel, cos_sin=kin.cos_sin,
+                             parameters=symbols, parameter_names=tuple(names))
 
 
 def _assembled_tau(M: list, C: list, g: list, dq: list, ddq: list) -> list:

@@ -14,7 +14,12 @@ ZERO = se.Integer(0)
 
 
 def constant(value: float):
-    """A float as a SymEngine number; exact zeros and ±1 stay exact so they fold away."""
+    """A float as a SymEngine number; exact zeros and ±1 stay exact so they fold away.
+
+    A SymEngine expression (a parametric model's symbol) is returned as it is.
+    """
+    if isinstance(value, se.Basic):
+        return value
     value = float(value)
     if value == 0.0:
         return se.Integer(0)
@@ -26,12 +31,16 @@ def constant(value: float):
 
 
 def matrix(values) -> list[list]:
-    """A 3 × 3 array of floats as a matrix of constants."""
+    """A 3 × 3 array of floats as a matrix of constants (nested lists of expressions kept)."""
+    if isinstance(values, list):
+        return [[constant(v) for v in row] for row in values]
     return [[constant(v) for v in row] for row in np.asarray(values, dtype=float)]
 
 
 def vector(values) -> list:
-    """A 3-array of floats as a vector of constants."""
+    """A 3-array of floats as a vector of constants (a list of expressions kept)."""
+    if isinstance(values, list):
+        return [constant(v) for v in values]
     return [constant(v) for v in np.asarray(values, dtype=float)]
 
 

@@ -1,0 +1,217 @@
+"""Names for every number that enters a chain's dynamics, their URDF values, and selection.
+
+A parameter is one URDF number, named after the element that holds it:
+
+* ``<link>.mass``, ``<link>.com.{x,y,z}`` (the centre of mass in the link frame) and
+  ``<link>.inertia.{ixx,ixy,ixz,iyy,iyz,izz}`` (the tensor as written, in the link's
+  ``<inertial>`` frame), for every link that moves with the chain, merged links included;
+* ``<joint>.origin.{x,y,z,roll,pitch,yaw}`` for the chain joints and the fixed (or locked)
+  joints inside a moving body;
+* ``<joint>.q`` for an actuated joint off the chain, locked at 0;
+* ``gravity.{x,y,z}`` in the world frame (m/s²).
+
+Joints above the first chain joint only place the base (their effect is the direction of
+gravity, given by ``gravity.*``) and have no parameters.
+"""
+
+from __future__ import annotations
+
+import difflib
+import fnmatch
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armdyn.chain import Chain
+from armdyn.errors import InputError, one_line
+from armdyn.urdf._xml import parse_xml
+
+__all__ = ["ORIGIN_FIELDS", "INERTIA_FIELDS", "ParameterSpace", "parameter_space"]
+
+ORIGIN_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")
+INERTIA_FIELDS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+# (row, column) of each inertia field in the 3 × 3 tensor.
+INERTIA_INDEX = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2),
+                 "izz": (2, 2)}
+
+
+@dataclass(frozen=True)
+class LockedJoint:
+    """An actuated joint off the chain, locked at 0 (its ``q`` may be a parameter).
+
+    Attributes:
+        type: URDF joint type; axis: unit axis in the joint frame.
+    """
+
+    type: str
+    axis: np.ndarray
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """Every parameter of a chain with its URDF (nominal) value.
+
+    Attributes:
+        chain: the chain the names refer to.
+        nominal: ``{name: value}`` in a fixed order (links, joints, gravity).
+        inertial_rotations: ``{link: R}`` of each link's ``<inertial>`` origin rpy (absent:
+            the identity).
+        locked: ``{joint: LockedJoint}`` of the locked joints inside moving bodies.
+    """
+
+    chain: Chain
+    nominal: dict
+    inertial_rotations: dict = field(default_factory=dict)
+    locked: dict = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        """Every parameter name, in order."""
+        return list(self.nominal)
+
+    def select(self, patterns) -> tuple[str, ...]:
+        """The names matching ``patterns`` (names or globs such as ``*.mass``), in order.
+
+        Raises:
+            InputError: a pattern matches no parameter (with the closest names).
+        """
+        if isinstance(patterns, str):
+            patterns = [patterns]
+        chosen = set()
+        for pattern in patterns:
+            pattern = str(pattern).strip()
+            matched = [name for name in self.nominal if fnmatch.fnmatchcase(name, pattern)]
+            if not matched:
+                raise InputError(self.unknown_message(pattern, self.names))
+            chosen.update(matched)
+        return tuple(name for name in self.nominal if name in chosen)
+
+    def unknown_message(self, pattern: str, names) -> str:
+        """One line saying that ``pattern`` matches none of ``names``, with the closest."""
+        names = list(names)
+        close = difflib.get_close_matches(pattern, names, n=3, cutoff=0.5)
+        hint = (f"closest: {', '.join(close)}" if close else
+                f"names look like {', '.join(names[:3])}, ..., {names[-1]}")
+        return one_line(f"{self.chain.source}: parameter '{pattern}' matches no number of the "
+                        f"chain {self.chain.base} -> {self.chain.tip}; {hint}")
+
+    def non_physical(self, values: dict) -> str | None:
+        """Why ``values`` (``{name: value}``, the rest nominal) make a link non-physical, or None.
+
+        A link is physical when its mass is ≥ 0 and its inertia tensor is positive
+        semi-definite with principal moments satisfying the triangle inequality
+        (each ≤ the sum of the other two), within 1e-12 of the tensor's scale.
+        """
+        links = [part.link for body in self.chain.bodies for part in body.parts]
+        for link in links:
+            def value(name, link=link):
+                key = f"{link}.{name}"
+                return float(values.get(key, self.nominal[key]))
+
+            mass = value("mass")
+            if not mass >= 0.0:
+                return f"link '{link}': mass {mass:g} kg is negative; give a mass >= 0"
+            tensor = np.zeros((3, 3))
+            for name, (r, c) in INERTIA_INDEX.items():
+                tensor[r, c] = tensor[c, r] = value(f"inertia.{name}")
+            moments = np.linalg.eigvalsh(tensor)
+            slack = 1e-12 * max(float(np.abs(moments).max()), 1e-300)
+            if moments[0] < -slack:
+                return (f"link '{link}': inertia tensor is not positive semi-definite "
+                        f"(principal moments {_moments(moments)}); give ixx..izz of a real body")
+            if moments[2] > moments[0] + moments[1] + slack:
+                return (f"link '{link}': principal moments {_moments(moments)} fail the triangle "
+                        "inequality (the largest exceeds the sum of the others); give ixx..izz "
+                        "of a real body")
+        return None
+
+    def values(self, names) -> np.ndarray:
+        """The nominal values of ``names``, as a float64 array."""
+        return np.array([self.nominal[name] for name in names], dtype=float)
+
+
+def _moments(moments) -> str:
+    return ", ".join(f"{m:.6g}" for m in moments)
+
+
+def parameter_space(chain: Chain, urdf_bytes: bytes | None = None) -> ParameterSpace:
+    """The parameters of a chain, read with its URDF's bytes for what the chain lacks.
+
+    The chain's bodies must list their links (:attr:`armdyn.chain.Body.parts`, as a chain read
+    from a URDF does); without the URDF, inertias are named in the link frame and locked joints
+    have no ``q`` parameter.
+    """
+    root = parse_xml(urdf_bytes, chain.source) if urdf_bytes is not None else None
+    inertial_rotations, locked, written_rpy = _from_xml(root, chain)
+    nominal: dict = {}
+    for body in chain.bodies:
+        for part in body.parts:
+            own = part.inertia
+            nominal[f"{part.link}.mass"] = float(own.mass)
+            for axis, value in zip("xyz", own.com):
+                nominal[f"{part.link}.com.{axis}"] = float(value)
+            rotation = inertial_rotations.get(part.link, np.eye(3))
+            tensor = rotation.T @ own.inertia @ rotation
+            for name, (r, c) in INERTIA_INDEX.items():
+                nominal[f"{part.link}.inertia.{name}"] = float(tensor[r, c])
+    for body in chain.bodies:
+        for part in body.parts:
+            angles = written_rpy.get(part.joint)
+            pose = (*part.origin_translation,
+                    *(angles if angles is not None else matrix_rpy(part.origin_rotation)))
+            for name, value in zip(ORIGIN_FIELDS, pose):
+                nominal[f"{part.joint}.origin.{name}"] = float(value)
+            if part.joint in locked:
+                nominal[f"{part.joint}.q"] = 0.0
+    for axis, value in zip("xyz", chain.gravity):
+        nominal[f"gravity.{axis}"] = float(value)
+    return ParameterSpace(chain, nominal, inertial_rotations, locked)
+
+
+def _from_xml(root, chain: Chain):
+    """``({link: inertial rotation}, {joint: LockedJoint}, {joint: origin rpy})`` of the XML.
+
+    The rpy are taken as written: recovering them from a rotation matrix loses digits near
+    pitch ±π/2 (a common origin), where the angles are ill-conditioned.
+    """
+    rotations, locked, angles = {}, {}, {}
+    if root is None:
+        return rotations, locked, angles
+    for joint in root.findall("joint"):
+        origin = joint.find("origin")
+        angles[joint.get("name")] = (tuple(float(v) for v in origin.get("rpy").split())
+                                     if origin is not None and origin.get("rpy") else
+                                     (0.0, 0.0, 0.0))
+    for link in root.findall("link"):
+        origin = link.find("inertial/origin")
+        if origin is not None and origin.get("rpy"):
+            roll, pitch, yaw = (float(v) for v in origin.get("rpy").split())
+            rotations[link.get("name")] = rpy_matrix(roll, pitch, yaw)
+    lockable = set(chain.locked_joints)
+    for joint in root.findall("joint"):
+        name = joint.get("name")
+        if name in lockable and joint.get("type") in ("revolute", "continuous", "prismatic"):
+            axis_node = joint.find("axis")
+            axis = np.array([float(v) for v in axis_node.get("xyz").split()]
+                            if axis_node is not None and axis_node.get("xyz") else [1.0, 0, 0])
+            locked[name] = LockedJoint(joint.get("type"), axis / np.linalg.norm(axis))
+    return rotations, locked, angles
+
+
+def matrix_rpy(rotation) -> tuple[float, float, float]:
+    """Roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll), well conditioned at any pitch."""
+    pitch = math.atan2(-float(rotation[2, 0]), math.hypot(rotation[0, 0], rotation[1, 0]))
+    if math.hypot(rotation[0, 0], rotation[1, 0]) < 1e-12:  # gimbal lock: put it all in yaw
+        return 0.0, pitch, math.atan2(-rotation[0, 1], rotation[1, 1])
+    return (math.atan2(rotation[2, 1], rotation[2, 2]), pitch,
+            math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
+    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
