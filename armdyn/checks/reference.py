@@ -42,12 +42,18 @@ def joint_id(model, name: str, source: str) -> int:
 class PinocchioReference:
     """Pinocchio's model of the arm's chain, evaluated in armdyn's coordinates.
 
+    Args:
+        arm: the arm (its URDF bytes and chain).
+        gravity: world gravity to set in Pinocchio's model (default: Pinocchio's own, which
+            must equal the chain's).
+        locked: ``{joint: q}`` positions of locked off-chain joints (default all 0).
+
     Raises:
         URDFStructureError: Pinocchio refuses the URDF, or lacks one of the chain's joints.
         PinocchioMismatchError: Pinocchio's gravity or number of coordinates differs.
     """
 
-    def __init__(self, arm):
+    def __init__(self, arm, gravity=None, locked: dict | None = None):
         self.pin = pin
         try:
             # lxml decodes whatever encoding the file declares; Pinocchio takes text.
@@ -60,11 +66,21 @@ class PinocchioReference:
         lock = [joint_id(full, name, arm.source) for name in arm.chain.locked_joints]
         for name in arm.joint_names:
             joint_id(full, name, arm.source)
-        self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        reference = pin.neutral(full)
+        for name, value in (locked or {}).items():
+            locked_joint = full.joints[joint_id(full, name, arm.source)]
+            start = locked_joint.idx_q
+            if locked_joint.nq == 2:  # continuous: (cos q, sin q)
+                reference[start:start + 2] = (math.cos(value), math.sin(value))
+            else:
+                reference[start] = value
+        self.model = pin.buildReducedModel(full, lock, reference) if lock else full
+        if gravity is not None:
+            self.model.gravity.linear = np.asarray(gravity, dtype=float)
         self.data = self.model.createData()
-        gravity = np.asarray(self.model.gravity.linear)
-        if not np.array_equal(gravity, arm.chain.gravity):
-            raise PinocchioMismatchError(f"Pinocchio's gravity {gravity} differs from armdyn's "
+        own = np.asarray(self.model.gravity.linear)
+        if gravity is None and not np.array_equal(own, arm.chain.gravity):
+            raise PinocchioMismatchError(f"Pinocchio's gravity {own} differs from armdyn's "
                                          f"{arm.chain.gravity}")
         self.q_index, self.v_index, self.continuous = [], [], []
         for joint in arm.chain.joints:

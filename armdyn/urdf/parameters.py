@@ -215,3 +215,90 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
+
+
+def sample_values(space: ParameterSpace, names, rng: np.random.Generator) -> np.ndarray:
+    """Random physical values of ``names`` around their nominal ones.
+
+    Masses and each link's second moments of mass (about its principal axes) are scaled by
+    factors in [0.5, 2], so that the inertia stays physical; lengths (centres of mass, joint
+    origins, gravity) by factors in [0.5, 1.5], angles moved by up to ±0.3 rad, a locked
+    joint's q drawn in [−1, 1].
+    """
+    names = list(names)
+    values = dict(zip(names, space.values(names)))
+    links = {name.split(".inertia.")[0] for name in names if ".inertia." in name}
+    for link in sorted(links):
+        tensor = np.zeros((3, 3))
+        for field_name, (r, c) in INERTIA_INDEX.items():
+            tensor[r, c] = tensor[c, r] = space.nominal[f"{link}.inertia.{field_name}"]
+        moments, axes = np.linalg.eigh(tensor)
+        # Principal moments (b + c, a + c, a + b) of second moments a, b, c >= 0.
+        second = np.clip((moments.sum() - 2 * moments) / 2, 0.0, None)
+        second = second * rng.uniform(0.5, 2.0, 3)
+        scaled = axes @ np.diag(second.sum() - second) @ axes.T
+        for field_name, (r, c) in INERTIA_INDEX.items():
+            key = f"{link}.inertia.{field_name}"
+            if key in values:
+                values[key] = float(scaled[r, c])
+    for name in names:
+        tail = name.rsplit(".", 1)[-1]
+        if name.endswith(".mass"):
+            values[name] *= rng.uniform(0.5, 2.0)
+        elif tail in ("roll", "pitch", "yaw"):
+            values[name] += rng.uniform(-0.3, 0.3)
+        elif name.endswith(".q"):
+            values[name] = rng.uniform(-1.0, 1.0)
+        elif ".inertia." not in name:
+            values[name] *= rng.uniform(0.5, 1.5)
+    return np.array([values[name] for name in names])
+
+
+def urdf_with_values(urdf_bytes: bytes, values: dict, source: str = "<string>") -> bytes:
+    """The URDF with ``values`` (``{name: value}`` of link and joint parameters) written in.
+
+    ``gravity.*`` and ``<joint>.q`` are not URDF numbers and are left out (a reference
+    model takes them separately).
+    """
+    from lxml import etree  # deferred: only a check writes URDFs (lxml loads in ~10 ms)
+
+    root = parse_xml(urdf_bytes, source)
+    links = {node.get("name"): node for node in root.findall("link")}
+    joints = {node.get("name"): node for node in root.findall("joint")}
+    for name, value in values.items():
+        owner, _, rest = name.partition(".")
+        if owner == "gravity" or rest == "q":
+            continue
+        if owner in joints and rest.startswith("origin."):
+            _set_number(_child(joints[owner], "origin"), rest.split(".")[1], value)
+            continue
+        inertial = _child(links[owner], "inertial")
+        if rest == "mass":
+            _child(inertial, "mass").set("value", repr(float(value)))
+        elif rest.startswith("com."):
+            _set_number(_child(inertial, "origin"), rest.split(".")[1], value)
+        else:
+            inertia = _child(inertial, "inertia")
+            for key in INERTIA_FIELDS:
+                inertia.set(key, inertia.get(key, "0"))
+            inertia.set(rest.split(".")[1], repr(float(value)))
+    return etree.tostring(root, xml_declaration=True, encoding="utf-8")
+
+
+def _child(node, tag: str):
+    found = node.find(tag)
+    if found is None:
+        found = node.makeelement(tag, {})
+        node.insert(0, found) if tag == "origin" else node.append(found)
+        if tag == "mass":
+            found.set("value", "0")
+    return found
+
+
+def _set_number(origin, field_name: str, value: float) -> None:
+    """Set x, y, z (attribute xyz) or roll, pitch, yaw (rpy) of an ``<origin>``."""
+    attribute, index = (("xyz", "xyz".index(field_name)) if field_name in "xyz" else
+                        ("rpy", ("roll", "pitch", "yaw").index(field_name)))
+    numbers = (origin.get(attribute) or "0 0 0").split()
+    numbers[index] = repr(float(value))
+    origin.set(attribute, " ".join(numbers))

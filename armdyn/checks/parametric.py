@@ -1,0 +1,54 @@
+"""Reference models of a parametric arm: Pinocchio on the URDF with sampled values written in.
+
+Each set of parameter values (:func:`armdyn.urdf.parameters.sample_values`: masses and
+inertias kept physical, lengths within ±50 %) becomes a URDF of its own, with the values
+written into its ``<inertial>`` and ``<origin>`` elements; Pinocchio reads it like any other
+(gravity and the positions of locked joints are set on Pinocchio's model, as they are not
+URDF numbers). The parametric kernels at those values must match it as the plain model
+matches Pinocchio on the original URDF.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armdyn.arm import load_urdf_string
+from armdyn.errors import InputError
+from armdyn.urdf.parameters import sample_values, urdf_with_values
+
+__all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at"]
+
+# Parameter sets a validation samples (the states are spread over them in turn).
+DEFAULT_PARAMETER_SETS = 4
+
+
+def reference_at(arm, names, values):
+    """Pinocchio's model of ``arm`` with the parameters ``names`` at ``values``.
+
+    Raises:
+        InputError: the values make a link non-physical (the message names it).
+    """
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
+    given = dict(zip(names, (float(v) for v in values)))
+    problem = arm.parameter_space.non_physical(given)
+    if problem:
+        raise InputError(f"{arm.source}: {problem}")
+    edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, given, arm.source),
+                              arm.chain.base, arm.chain.tip, source=arm.source)
+    gravity = [given.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
+                                                                           arm.chain.gravity)]
+    locked = {name[:-2]: value for name, value in given.items() if name.endswith(".q")}
+    return PinocchioReference(edited, gravity=gravity, locked=locked)
+
+
+def parameter_references(arm, names, sets: int = DEFAULT_PARAMETER_SETS, seed: int = 0):
+    """``(references, values)``: Pinocchio's model for each of ``sets`` random value sets.
+
+    ``values`` has shape (sets, k); the first set is the nominal one.
+    """
+    space = arm.parameter_space
+    rng = np.random.default_rng(seed)
+    values = [space.values(names)] + [sample_values(space, names, rng)
+                                      for _ in range(max(sets, 1) - 1)]
+    return [reference_at(arm, names, row) for row in values], np.array(values)
