@@ -17,6 +17,7 @@ from armdyn import __version__
 from armdyn._provenance import versions
 from armdyn.checks.compare import compare
 from armdyn.checks.junit import junit, suite_name
+from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
@@ -88,6 +89,7 @@ class ValidationReport:
     states: dict = field(repr=False)
     versions: dict = field(default_factory=dict)
     xacro_args: dict = field(default_factory=dict)
+    parameters: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -103,7 +105,9 @@ class ValidationReport:
         header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
         lines = [(f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
-                  f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
+                  f"{self.states['q'].shape[0]} states (seed {self.seed})"
+                  + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")),
+                 header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
@@ -132,7 +136,7 @@ class ValidationReport:
             "inputs": {"urdf": self.source, "urdf_sha256": self.urdf_sha256, "base": self.base,
                        "tip": self.tip, "xacro_args": dict(self.xacro_args),
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
-                       "atol": self.atol},
+                       "atol": self.atol, "parameters": list(self.parameters)},
             "robot": self.robot,
             "joint_names": list(self.joint_names),
             "versions": dict(self.versions),
@@ -169,7 +173,8 @@ def check_tolerances(rtol: float, atol: float) -> None:
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
+             backend: str | None = None, xacro_args: dict | None = None,
+             parameters=None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones.
@@ -184,6 +189,10 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend: compiled backend (``None``: the fastest available).
         xacro_args: the arguments a ``.xacro`` input was expanded with (recorded in the
             report, and in its JUnit suite's name).
+        parameters: names or globs of URDF numbers (:mod:`armdyn.urdf.parameters`): the
+            parametric model is checked, the states spread over parameter sets sampled by
+            :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
+            against Pinocchio on the URDF with those values written in (``states["p"]``).
 
     Raises:
         InputError: negative samples or tolerances.
@@ -193,15 +202,13 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         raise InputError(f"samples must be >= 0, got {samples}")
     check_tolerances(rtol, atol)
     _refuse_massless_joints(arm)
-    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
-
-    reference = PinocchioReference(arm)
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
-    states = sample_states(arm, samples, seed)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
+    references, states = _references(arm, dynamics, samples, seed)
     count = states["q"].shape[0]
     refs = {name: [] for name, _ in QUANTITIES}
     taus = np.empty((count, arm.dof))
     for s in range(count):
+        reference = references[s % len(references)]
         # Forward dynamics is checked at the torque Pinocchio says this motion needs.
         taus[s] = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s],
                                      np.zeros(arm.dof))["tau"]
@@ -210,10 +217,11 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             rows.append(values[name])
     states["tau"] = taus
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
-    C = dynamics.C(q, dq)
-    ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": _forward(dynamics, q, dq,
-                                                                              taus)}
+    extra = (states["p"],) if "p" in states else ()
+    C = dynamics.C(q, dq, *extra)
+    ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
+            "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
+            "ddq": _forward(dynamics, q, dq, taus, extra)}
     results = [_result(name, label, compare(ours[name], np.array(refs[name]), rtol, atol,
                                             arm.joint_names), rtol, atol)
                for name, label in QUANTITIES]
@@ -222,7 +230,22 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()})
+        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()},
+        parameters=list(getattr(dynamics, "parameters", [])))
+
+
+def _references(arm, dynamics, samples: int, seed: int):
+    """Pinocchio's models (one per parameter set; one for a plain model) and the states."""
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
+    states = sample_states(arm, samples, seed)
+    names = getattr(dynamics, "parameters", None)
+    if not names:
+        return [PinocchioReference(arm)], states
+    references, values = parameter_references(arm, names, seed=seed)
+    count = states["q"].shape[0]
+    states["p"] = values[np.arange(count) % len(references)]
+    return references, states
 
 
 def _refuse_massless_joints(arm) -> None:
@@ -241,15 +264,15 @@ def _refuse_massless_joints(arm) -> None:
                 "give the link an <inertial>, or end the chain before it (--tip)")
 
 
-def _forward(dynamics, q, dq, tau) -> np.ndarray:
+def _forward(dynamics, q, dq, tau, extra=()) -> np.ndarray:
     """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
     try:
-        return dynamics.ddq(q, dq, tau)
+        return dynamics.ddq(q, dq, tau, *extra)
     except ArmdynError:
         out = np.empty_like(q)
         for s in range(q.shape[0]):
             try:
-                out[s] = dynamics.ddq(q[s], dq[s], tau[s])
+                out[s] = dynamics.ddq(q[s], dq[s], tau[s], *(e[s] for e in extra))
             except ArmdynError:
                 out[s] = np.nan
         return out

@@ -57,7 +57,7 @@ from armdyn.errors import BackendError, CompilationError, FallbackWarning
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "9"
+CODEGEN_VERSION = "10"
 CACHE_FORMAT = 1
 BACKENDS = ("c", "llvm", "numpy")
 # The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:

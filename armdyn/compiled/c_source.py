@@ -131,8 +131,8 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
         else:
             prologue.append((derivation.q[i], "q[{}]", i, n))
         prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
-    k = len(derivation.parameters)
-    prologue += [(symbol, "p[{}]", j, k) for j, symbol in enumerate(derivation.parameters)]
+    count = len(derivation.parameters)
+    prologue += [(symbol, "p[{}]", j, count) for j, symbol in enumerate(derivation.parameters)]
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
     prologue = [entry for entry in prologue if entry[0] in used]
@@ -154,9 +154,9 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
             lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
             lines += ["}", ""]
         lines.append(f"{storage}void {name}(const double *q, const double *dq, "
-                     f"const double *ddq, {P_ARGUMENT if k else ''}double *out) {{")
+                     f"const double *ddq, {P_ARGUMENT if count else ''}double *out) {{")
         lines.append(f"    {value_type} w[{max(len(slots), 1)}];")
-        lines.append("    (void)q; (void)dq; (void)ddq;" + (" (void)p;" if k else ""))
+        lines.append("    (void)q; (void)dq; (void)ddq;" + (" (void)p;" if count else ""))
         for symbol, form, i, stride in prologue:
             if width == 1:
                 lines.append(f"    {slots[symbol]} = {form.format(i)};")
@@ -190,6 +190,10 @@ static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
                                  default: armdyn_v2_of_scalar)(x)
 static inline armdyn_v2 armdyn_v2_cos_(armdyn_v2 x) { return (armdyn_v2){cos(x[0]), cos(x[1])}; }
 static inline armdyn_v2 armdyn_v2_sin_(armdyn_v2 x) { return (armdyn_v2){sin(x[0]), sin(x[1])}; }
+static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
+    return (armdyn_v2){pow(x[0], y), pow(x[1], y)};
+}
+#define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
 #define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
 #define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
 """

@@ -89,6 +89,8 @@ class Printer:
             return "(" + "*".join([inner] * int(exponent)) + ")"
         if exponent.is_Integer and int(exponent) == -1:
             return f"(1.0/{self.print(base, 3)})"
+        if self.function_prefix:
+            return f"{self.function_prefix}pow({self.print(base, 0)}, {self.print(exponent, 0)})"
         if self.language == "c":
             return f"pow({self.print(base, 0)}, {self.print(exponent, 0)})"
         return f"({self.print(base, 3)}**{self.print(exponent, 3)})"

@@ -1,0 +1,94 @@
+"""Parametric models: kernels taking p on every backend, equal to the plain model at the
+nominal values, broadcasting of p against the states, and their checks."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from armdyn.compiled.dynamics import ParametricDynamics
+from armdyn.errors import InputError
+from conftest import arm_of, dynamics_of, random_states
+
+SOME = ["*.mass", "gravity.*", "forearm_link.com.*", "wrist_1_joint.origin.*",
+        "wrist_2_link.inertia.*"]
+
+
+@pytest.mark.parametrize("backend", ["c", "llvm", "numpy"])
+def test_nominal_values_give_the_plain_model(backend):
+    """Without p, and with p = nominal, every function equals the non-parametric model."""
+    arm = arm_of("ur5")
+    plain = dynamics_of("ur5")
+    dyn = arm.dynamics(backend, parameters=SOME)
+    assert isinstance(dyn, ParametricDynamics)
+    assert dyn.parameters == list(arm.parameter_space.select(SOME))
+    assert dyn.nominal.shape == (len(dyn.parameters),)
+    q, dq, ddq = (s[:8] for s in random_states(arm, 8, seed=3))
+    for p in (None, dyn.nominal, np.tile(dyn.nominal, (8, 1))):
+        extra = () if p is None else (p,)
+        for name, args in (("M", (q,)), ("g", (q,)), ("C", (q, dq)), ("tau", (q, dq, ddq)),
+                           ("ddq", (q, dq, ddq))):
+            ours = getattr(dyn, name)(*args, *extra)
+            theirs = getattr(plain, name)(*args)
+            scale = 1.0 + np.abs(theirs).max()
+            assert np.abs(ours - theirs).max() <= 1e-13 * scale, name
+    single = dyn.tau(q[0], dq[0], ddq[0])  # the fast path, p omitted
+    assert np.allclose(single, plain.tau(q[0], dq[0], ddq[0]), rtol=1e-13, atol=1e-13)
+
+
+def test_parameters_change_the_model_and_broadcast():
+    """A heavier payload changes g; p of shape (N, k) broadcasts against one state."""
+    arm = arm_of("ur5")
+    dyn = arm.dynamics(parameters=["wrist_3_link.mass", "gravity.z"])
+    q = random_states(arm, 1, seed=1)[0][0]
+    heavier = dyn.values(**{"wrist_3_link.mass": 5.0})
+    assert not np.allclose(dyn.g(q, heavier), dyn.g(q))
+    zero_gravity = dyn.values(**{"gravity.z": 0.0})
+    assert np.abs(dyn.g(q, zero_gravity)).max() == 0.0
+    sets = np.stack([dyn.nominal, heavier, zero_gravity])
+    batch = dyn.g(q, sets)
+    assert batch.shape == (3, 6)
+    assert np.array_equal(batch[1], dyn.g(q, heavier))
+    Q = np.stack([q, q, q])
+    assert np.array_equal(dyn.g(Q, sets), batch)
+    assert np.array_equal(dyn.g(Q, heavier), np.stack([dyn.g(q, heavier)] * 3))
+    assert np.array_equal(dyn.M(q, list(heavier)), dyn.M(q, heavier))  # a list converts
+    out = np.empty((3, 6))
+    assert dyn.g(Q, sets, out=out) is out
+
+
+def test_bad_p_is_refused_with_the_reason():
+    arm = arm_of("ur5")
+    dyn = arm.dynamics(parameters=["wrist_3_link.mass", "gravity.z"])
+    q = np.zeros(6)
+    with pytest.raises(InputError, match=r"p has shape \(3,\); expected \(2,\)"):
+        dyn.g(q, [1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="batch shape"):
+        dyn.g(np.zeros((4, 6)), np.zeros((3, 2)))
+    with pytest.raises(InputError, match="p .*not finite: gravity.z"):
+        dyn.g(q, [1.0, np.nan])
+    with pytest.raises(InputError, match="wrist_3_link.*negative"):
+        dyn.check_parameters([-1.0, -9.81])
+    dyn.check_parameters(dyn.nominal)
+    with pytest.raises(InputError, match=r"set 1.*wrist_3_link"):
+        dyn.check_parameters([[1.0, -9.81], [-2.0, -9.81]])
+    with pytest.raises(InputError, match="closest: wrist_3_link.mass"):
+        dyn.values(**{"wrist_3_link.mas": 1.0})
+
+
+def test_parametric_model_pickles_with_its_parameters():
+    arm = arm_of("ur5")
+    dyn = arm.dynamics(parameters=["*.mass"])
+    copy = pickle.loads(pickle.dumps(dyn))
+    assert copy.parameters == dyn.parameters
+    q = np.full(6, 0.3)
+    assert np.array_equal(copy.g(q, dyn.nominal * 2), dyn.g(q, dyn.nominal * 2))
+
+
+def test_plain_model_is_unchanged():
+    """Without parameters the result is the plain Dynamics (no p argument, same kernels)."""
+    arm = arm_of("ur5")
+    assert type(arm.dynamics()) is not ParametricDynamics
+    assert arm.dynamics(parameters=[]) is arm.dynamics()
