@@ -17,6 +17,7 @@ from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
@@ -67,20 +68,41 @@ class Arm:
                 :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
             parameters: names or glob patterns of URDF numbers kept as symbols
                 (``["*.mass", "gravity.*", "joint3.origin.z"]``, see
-                :mod:`armdyn.urdf.parameters`): the result is a
+                :mod:`armdyn.urdf.parameters`), or a TOML parameter file (see
+                :meth:`parameter_map`): the result is a
                 :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
                 their values as ``p``. None or empty: every number is the URDF's.
 
         Raises:
             InputError: a name or pattern matches no parameter (with the closest names).
         """
-        names = self.parameter_space.select(parameters) if parameters else ()
-        key = (backend, method, names)
+        chosen = self.parameter_map(parameters) if parameters else None
+        key = (backend, method, chosen)
         if key not in self._dynamics:
             self._dynamics[key] = compile_dynamics(
                 self.chain, backend=backend, method=method,
-                space=self.parameter_space if names else None, parameters=names)
+                space=self.parameter_space if chosen else None, parameters=chosen)
         return self._dynamics[key]
+
+    def parameter_map(self, parameters) -> ParameterMap:
+        """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.
+
+        Args:
+            parameters: a :class:`~armdyn.urdf.parameter_map.ParameterMap`; a path (``str`` or
+                ``os.PathLike``) of a ``.toml`` parameter file; or names and glob patterns of
+                URDF parameters (a list, or one string, comma-separated).
+
+        Raises:
+            InputError: an unknown name (with the closest names), or a bad parameter file.
+        """
+        if isinstance(parameters, ParameterMap):
+            return parameters
+        if isinstance(parameters, os.PathLike) or (
+                isinstance(parameters, str) and parameters.strip().endswith(".toml")):
+            return read_parameter_file(parameters, self.parameter_space)
+        if isinstance(parameters, str):
+            parameters = [part for part in parameters.split(",") if part.strip()]
+        return ParameterMap.of_names(self.parameter_space, self.parameter_space.select(parameters))
 
     @property
     def parameter_space(self) -> ParameterSpace:

@@ -14,41 +14,53 @@ import numpy as np
 
 from armdyn.arm import load_urdf_string
 from armdyn.errors import InputError
+from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import sample_values, urdf_with_values
 
-__all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at"]
+__all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at", "sample_inputs"]
 
 # Parameter sets a validation samples (the states are spread over them in turn).
 DEFAULT_PARAMETER_SETS = 4
 
 
-def reference_at(arm, names, values):
-    """Pinocchio's model of ``arm`` with the parameters ``names`` at ``values``.
+def reference_at(arm, values: dict):
+    """Pinocchio's model of ``arm`` with URDF parameters at ``values`` (``{name: value}``).
 
     Raises:
         InputError: the values make a link non-physical (the message names it).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    given = dict(zip(names, (float(v) for v in values)))
-    problem = arm.parameter_space.non_physical(given)
+    problem = arm.parameter_space.non_physical(values)
     if problem:
         raise InputError(f"{arm.source}: {problem}")
-    edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, given, arm.source),
+    edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
                               arm.chain.base, arm.chain.tip, source=arm.source)
-    gravity = [given.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
-                                                                           arm.chain.gravity)]
-    locked = {name[:-2]: value for name, value in given.items() if name.endswith(".q")}
+    gravity = [values.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
+                                                                            arm.chain.gravity)]
+    locked = {name[:-2]: value for name, value in values.items() if name.endswith(".q")}
     return PinocchioReference(edited, gravity=gravity, locked=locked)
 
 
-def parameter_references(arm, names, sets: int = DEFAULT_PARAMETER_SETS, seed: int = 0):
-    """``(references, values)``: Pinocchio's model for each of ``sets`` random value sets.
+def sample_inputs(arm, parameters: ParameterMap, rng) -> np.ndarray:
+    """Random values of a model's inputs ``p``.
 
-    ``values`` has shape (sets, k); the first set is the nominal one.
+    URDF parameters as :func:`~armdyn.urdf.parameters.sample_values`; a parameter file's
+    symbols each scaled by a factor in [0.5, 1.5] (its expressions keep bodies physical).
     """
-    space = arm.parameter_space
+    if not parameters.expressions:
+        return sample_values(arm.parameter_space, parameters.inputs, rng)
+    return np.array(parameters.nominal) * rng.uniform(0.5, 1.5, len(parameters.inputs))
+
+
+def parameter_references(arm, parameters, sets: int = DEFAULT_PARAMETER_SETS, seed: int = 0):
+    """``(references, values)``: Pinocchio's model for each of ``sets`` random input sets.
+
+    ``parameters`` is what ``arm.dynamics(parameters=...)`` takes; ``values`` has shape
+    (sets, k), the first set the nominal one.
+    """
+    chosen = arm.parameter_map(parameters)
     rng = np.random.default_rng(seed)
-    values = [space.values(names)] + [sample_values(space, names, rng)
-                                      for _ in range(max(sets, 1) - 1)]
-    return [reference_at(arm, names, row) for row in values], np.array(values)
+    values = [np.array(chosen.nominal)] + [sample_inputs(arm, chosen, rng)
+                                           for _ in range(max(sets, 1) - 1)]
+    return [reference_at(arm, chosen.urdf_values(row)) for row in values], np.array(values)

@@ -239,10 +239,10 @@ def _references(arm, dynamics, samples: int, seed: int):
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     states = sample_states(arm, samples, seed)
-    names = getattr(dynamics, "parameters", None)
-    if not names:
+    chosen = getattr(dynamics, "parameter_map", None)
+    if not chosen:
         return [PinocchioReference(arm)], states
-    references, values = parameter_references(arm, names, seed=seed)
+    references, values = parameter_references(arm, chosen, seed=seed)
     count = states["q"].shape[0]
     states["p"] = values[np.arange(count) % len(references)]
     return references, states

@@ -54,6 +54,7 @@ from armdyn.compiled.c_extension import (
 )
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
+from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
@@ -156,7 +157,7 @@ def _have_llvm() -> bool:
     return have_llvm()
 
 
-def _derivation(chain: Chain, method: str, space=None, parameters=()):
+def _derivation(chain: Chain, method: str, space=None, parameters=None):
     from armdyn.symbolic.equations import derive  # deferred: SymEngine's import costs ~65 ms
 
     return derive(chain, method, space, parameters)
@@ -219,16 +220,19 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             Christoffel symbols of ∂M/∂q and τ = M ddq + C dq + g; slower to derive).
         space: the chain's parameters (:func:`armdyn.urdf.parameters.parameter_space`), needed
             with ``parameters``.
-        parameters: names of ``space`` kept as symbols: the result is a
-            :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take them
-            as ``p``. Empty (default): every number is the URDF's.
+        parameters: names of ``space`` kept as symbols, or a
+            :class:`~armdyn.urdf.parameter_map.ParameterMap` (a parameter file): the result
+            is a :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
+            them as ``p``. Empty (default): every number is the URDF's.
 
     Raises:
         BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     chosen = _choose_backend(backend, method)
-    parameters = tuple(parameters)
+    if parameters and not isinstance(parameters, ParameterMap):
+        parameters = ParameterMap.of_names(space, parameters)
+    parameters = parameters or None
     key = _cache_key(chain, chosen, method, space, parameters)
     with _lock_of(key):
         try:
@@ -250,7 +254,7 @@ def _reduce_dynamics(dynamics: Dynamics):
     """Pickle a Dynamics as the arguments that load it again."""
     return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method,
                               getattr(dynamics, "space", None),
-                              tuple(getattr(dynamics, "parameters", ())))
+                              getattr(dynamics, "parameter_map", None))
 
 
 copyreg.pickle(Dynamics, _reduce_dynamics)
@@ -262,12 +266,13 @@ def _lock_of(key: str) -> threading.Lock:
         return _locks.setdefault(key, threading.Lock())
 
 
-def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=()):
+def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=None):
     """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
     if key in _loaded:
         return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
     root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
-    kernels = (_from_cache(root / key, key, backend, chain.dof, len(parameters))
+    count = len(parameters.inputs) if parameters else 0
+    kernels = (_from_cache(root / key, key, backend, chain.dof, count)
                if root is not None else None)
     if kernels is not None:
         timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
@@ -285,12 +290,12 @@ def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, para
     return kernels, timings, from_cache
 
 
-def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=()) -> str:
+def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=None) -> str:
     text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
             f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
     if parameters:  # the names, and what the chain does not hold: inertial frames, locked axes
-        extra = [list(parameters), sorted((k, v.tolist()) for k, v in
-                                          space.inertial_rotations.items()),
+        extra = [list(parameters.inputs), [list(e) for e in parameters.expressions],
+                 sorted((k, v.tolist()) for k, v in space.inertial_rotations.items()),
                  sorted((k, v.type, v.axis.tolist()) for k, v in space.locked.items())]
         text += "|" + json.dumps(extra)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -300,7 +305,7 @@ def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=(
 
 
 def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None,
-                     space=None, parameters=()):
+                     space=None, parameters=None):
     """Derive, generate and compile in a scratch folder, then publish it into the cache."""
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:

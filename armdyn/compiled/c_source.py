@@ -194,6 +194,8 @@ static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
     return (armdyn_v2){pow(x[0], y), pow(x[1], y)};
 }
 #define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
+static inline armdyn_v2 armdyn_v2_tan_(armdyn_v2 x) { return (armdyn_v2){tan(x[0]), tan(x[1])}; }
+#define armdyn_v2_tan(x) armdyn_v2_tan_(armdyn_v2_of(x))
 #define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
 #define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
 """

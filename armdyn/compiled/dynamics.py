@@ -260,17 +260,21 @@ class ParametricDynamics(Dynamics):
     tells.
 
     Attributes:
-        parameters: the names (:mod:`armdyn.urdf.parameters`), in the order of ``p``.
-        nominal: their URDF values, float64 of shape (k,).
+        parameters: the names of the entries of ``p``: URDF parameters
+            (:mod:`armdyn.urdf.parameters`), or a parameter file's symbols.
+        nominal: their nominal values (the URDF's, or the file's), float64 of shape (k,).
         space: every parameter of the chain with its URDF value.
+        parameter_map: what the entries of ``p`` set
+            (:class:`~armdyn.urdf.parameter_map.ParameterMap`).
     """
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
-                 from_cache: bool, method: str, space, parameters):
+                 from_cache: bool, method: str, space, parameter_map):
         super().__init__(chain, backend, kernels, timings, from_cache, method)
         self.space = space
-        self.parameters = list(parameters)
-        self.nominal = space.values(self.parameters)
+        self.parameter_map = parameter_map
+        self.parameters = list(parameter_map.inputs)
+        self.nominal = np.array(parameter_map.nominal, dtype=float)
         self.nominal.setflags(write=False)
 
     def _parameter_values(self, p):
@@ -392,7 +396,7 @@ class ParametricDynamics(Dynamics):
         """
         params = self._parameter_values(p)
         for index, row in enumerate(params.reshape(-1, len(self.parameters))):
-            problem = self.space.non_physical(dict(zip(self.parameters, row)))
+            problem = self.space.non_physical(self.parameter_map.urdf_values(row))
             if problem:
                 where = f" (set {index})" if params.ndim == 2 else ""
                 raise InputError(f"p{where}: {problem}")
@@ -406,7 +410,7 @@ class ParametricDynamics(Dynamics):
             from armdyn.symbolic.sympy_view import SymbolicModel
 
             self._symbolic = SymbolicModel(derive(self.chain, "christoffel", self.space,
-                                                  self.parameters))
+                                                  self.parameter_map))
         return self._symbolic
 
     def __repr__(self) -> str:

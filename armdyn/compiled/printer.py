@@ -75,7 +75,7 @@ class Printer:
             return f"({text})" if parent > 1 or (sign and parent > 0) else text
         if kind == "Pow":
             return self._power(*expr.args)
-        if kind in ("cos", "sin"):
+        if kind in ("cos", "sin", "tan"):
             if self.function_prefix:
                 return f"{self.function_prefix}{kind}({self.print(expr.args[0], 0)})"
             prefix = "" if self.language == "c" else "np."

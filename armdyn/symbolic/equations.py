@@ -21,8 +21,9 @@ from armdyn.errors import InputError
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
 from armdyn.symbolic.kinematics import kinematics
-from armdyn.symbolic.parametric import parameter_symbols, parametric_chain
+from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
+from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
 METHODS = ("fast", "christoffel")
@@ -73,8 +74,9 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
             recursive τ) or ``"christoffel"`` (C from Christoffel symbols of ∂M/∂q and
             τ = M ddq + C dq + g). Both give the same M, C, g and τ.
         space: the chain's parameters (:func:`armdyn.urdf.parameters.parameter_space`).
-        names: parameters of ``space`` that stay symbols ``p0, p1, …`` (empty: every number
-            is the URDF's).
+        names: parameters of ``space`` that stay symbols ``p0, p1, …``, or a
+            :class:`~armdyn.urdf.parameter_map.ParameterMap` (a parameter file's symbols);
+            empty: every number is the URDF's.
 
     Raises:
         InputError: an unknown method.
@@ -82,10 +84,12 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
     program = Program()
-    symbols = parameter_symbols(len(names))
+    if names and not isinstance(names, ParameterMap):
+        names = ParameterMap.of_names(space, names)
+    symbols = parameter_symbols(len(names.inputs) if names else 0)
     model = chain
     if names:
-        model = parametric_chain(chain, space, names, symbols,
+        model = parametric_chain(chain, space, urdf_expressions(names, symbols),
                                  let=lambda expr: program.let(expr, track=False))
     by_christoffel = method == "christoffel"
     # Christoffel symbols need ∂M/∂q, so only that method tracks derivatives.
@@ -103,7 +107,8 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         tau = recursive.tau(model, program, kin)
     return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
                              tau_from_terms=by_christoffel, cos_sin=kin.cos_sin,
-                             parameters=symbols, parameter_names=tuple(names))
+                             parameters=symbols,
+                             parameter_names=tuple(names.inputs) if names else ())
 
 
 def _assembled_tau(M: list, C: list, g: list, dq: list, ddq: list) -> list:

@@ -13,6 +13,7 @@ by the body's total mass, which must then stay non-zero.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import symengine as se
@@ -29,6 +30,7 @@ from armdyn.symbolic.vectors import (
     transpose,
     vector,
 )
+from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import INERTIA_INDEX, ORIGIN_FIELDS, ParameterSpace
 
 
@@ -37,13 +39,25 @@ def parameter_symbols(count: int) -> list:
     return [se.Symbol(f"p{k}") for k in range(count)]
 
 
+def urdf_expressions(parameters: ParameterMap, symbols) -> dict:
+    """``{URDF parameter: expression in symbols}``: what each URDF number becomes."""
+    if not parameters.expressions:
+        return dict(zip(parameters.inputs, symbols))
+    inputs = {se.Symbol(name): symbol for name, symbol in zip(parameters.inputs, symbols)}
+    out = {}
+    for name, text in parameters.expressions:
+        expr = se.sympify(text).xreplace(inputs)
+        out[name] = expr.xreplace({se.pi: se.RealDouble(math.pi)})
+    return out
+
+
 class _Values:
     """Each parameter as a symbol (chosen) or its nominal value (a constant)."""
 
-    def __init__(self, space: ParameterSpace, names, symbols, let):
+    def __init__(self, space: ParameterSpace, expressions: dict, let):
         self.space = space
         self.let = let
-        self.symbols = dict(zip(names, symbols))
+        self.symbols = expressions
         self.cos_sin: dict = {}
 
     def chosen(self, *names) -> bool:
@@ -66,15 +80,16 @@ class _Values:
         return self.cos_sin[name]
 
 
-def parametric_chain(chain: Chain, space: ParameterSpace, names, symbols, let=None) -> Chain:
-    """The chain with ``names`` (parameters of ``space``) replaced by ``symbols``.
+def parametric_chain(chain: Chain, space: ParameterSpace, expressions: dict,
+                     let=None) -> Chain:
+    """The chain with URDF parameters of ``space`` replaced by ``expressions`` (name: expr).
 
     Its arrays become nested lists of SymEngine expressions where a symbol enters; every other
     field is the chain's own. ``let`` (a :meth:`Program.let
     <armdyn.symbolic.program.Program.let>`) names each such expression once.
     """
     let = let or (lambda expr: expr)
-    values = _Values(space, names, symbols, let)
+    values = _Values(space, expressions, let)
     poses = [_link_poses(body, values, space) for body in chain.bodies]
     joints = []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):

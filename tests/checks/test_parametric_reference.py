@@ -29,7 +29,7 @@ def test_every_parameter_at_random_values_matches_pinocchio(robot):
     """All parameters (Panda: merged hand links, locked fingers, joint rpy, gravity)."""
     arm = arm_of(robot)
     dyn = arm.dynamics(parameters=["*"])
-    references, values = parameter_references(arm, dyn.parameters, sets=3, seed=5)
+    references, values = parameter_references(arm, dyn.parameter_map, sets=3, seed=5)
     assert not np.allclose(values[1], values[0])
     for k, (reference, p) in enumerate(zip(references, values)):
         dyn.check_parameters(p)

@@ -1,0 +1,139 @@
+"""What a parametric model's inputs ``p`` stand for: URDF parameters, or a parameter file.
+
+A :class:`ParameterMap` has inputs (the entries of ``p``, with nominal values) and says which
+URDF number each one sets. Chosen by name (``arm.dynamics(parameters=["*.mass"])``), every
+input is one URDF parameter. From a TOML parameter file, inputs are the file's own symbols
+and URDF numbers are expressions in them::
+
+    [symbols]              # the inputs, with their nominal values
+    m2 = 2.0
+    b2 = 0.125
+    c2 = 0.375
+    l2 = 0.375
+
+    [parameters]           # URDF parameter = expression in the symbols
+    "link2.mass" = "m2"
+    "link2.inertia.ixx" = "m2/12*(b2**2 + c2**2)"
+    "joint3.origin.z" = "l2"
+
+Expressions use numbers, the symbols, ``+ - * / **``, parentheses and ``sqrt``, ``sin``,
+``cos``, ``tan``, ``pi``; anything else is refused with one line naming the file and key.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tomllib
+
+from armdyn.errors import InputError, one_line
+from armdyn.urdf.parameters import ParameterSpace
+
+__all__ = ["FUNCTIONS", "ParameterMap", "read_parameter_file"]
+
+# Functions and constants an expression may use (their names in SymEngine are the same).
+FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan}
+CONSTANTS = {"pi": math.pi}
+_ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Load, ast.Call,
+            ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
+
+
+@dataclass(frozen=True)
+class ParameterMap:
+    """The inputs of a parametric model and the URDF numbers they set.
+
+    Attributes:
+        inputs: names of the entries of ``p``, in order.
+        nominal: their nominal values.
+        expressions: ``((URDF parameter, expression in the inputs), ...)``; empty when every
+            input is itself a URDF parameter.
+        source: the parameter file, or ``""``.
+    """
+
+    inputs: tuple
+    nominal: tuple
+    expressions: tuple = ()
+    source: str = ""
+
+    @classmethod
+    def of_names(cls, space: ParameterSpace, names) -> ParameterMap:
+        """Each of ``names`` (URDF parameters of ``space``) an input of its own."""
+        names = tuple(names)
+        return cls(names, tuple(float(v) for v in space.values(names)))
+
+    @property
+    def urdf_names(self) -> tuple:
+        """The URDF parameters the inputs set."""
+        return tuple(name for name, _ in self.expressions) if self.expressions else self.inputs
+
+    def urdf_values(self, p) -> dict:
+        """``{URDF parameter: value}`` at input values ``p`` (shape (k,))."""
+        values = [float(v) for v in np.asarray(p, dtype=float).reshape(-1)]
+        if not self.expressions:
+            return dict(zip(self.inputs, values))
+        scope = {**FUNCTIONS, **CONSTANTS, **dict(zip(self.inputs, values))}
+        return {name: float(eval(compile(ast.parse(text, mode="eval"), name, "eval"),  # noqa: S307
+                                 {"__builtins__": {}}, scope))
+                for name, text in self.expressions}
+
+
+def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
+    """The :class:`ParameterMap` of a TOML parameter file (format in the module docstring).
+
+    Raises:
+        InputError: unreadable TOML, a symbol without a finite number, an unknown URDF
+            parameter (with the closest names), or an expression with a syntax error, an
+            unknown symbol or a construct other than arithmetic (one line naming file and key).
+    """
+    path = Path(path)
+    try:
+        document = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(one_line(f"{path}: cannot read the parameter file ({exc})")) from None
+    symbols = document.get("symbols", {})
+    parameters = document.get("parameters", {})
+    if not isinstance(symbols, dict) or not isinstance(parameters, dict) or not parameters:
+        raise InputError(f"{path}: a parameter file has a [symbols] table (name = nominal "
+                         "value) and a non-empty [parameters] table (URDF name = expression)")
+    for name, value in symbols.items():
+        if (not name.isidentifier() or name in FUNCTIONS or name in CONSTANTS
+                or isinstance(value, bool) or not isinstance(value, (int, float))
+                or not math.isfinite(value)):
+            raise InputError(one_line(f"{path}: symbols.{name} = {value!r}: give an identifier "
+                                      "(not a function name) and a finite number"))
+    known = set(space.names)
+    for name, text in parameters.items():
+        if name not in known:
+            raise InputError(f"{path}: [parameters] " + space.unknown_message(name, space.names))
+        _check_expression(path, name, text, symbols)
+    return ParameterMap(tuple(symbols), tuple(float(v) for v in symbols.values()),
+                        tuple((name, str(text)) for name, text in parameters.items()), str(path))
+
+
+def _check_expression(path, key: str, text, symbols: dict) -> None:
+    where = f"{path}: parameters.\"{key}\" = {text!r}"
+    if not isinstance(text, (str, int, float)) or isinstance(text, bool):
+        raise InputError(one_line(f"{where}: give an expression as a string, or a number"))
+    try:
+        tree = ast.parse(str(text), mode="eval")
+    except SyntaxError as exc:
+        raise InputError(one_line(f"{where}: syntax error ({exc.msg})")) from None
+    for node in ast.walk(tree):
+        if not isinstance(node, _ALLOWED):
+            raise InputError(one_line(f"{where}: '{type(node).__name__}' is not allowed; use "
+                                      "numbers, symbols, + - * / **, sqrt, sin, cos, tan, pi"))
+        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name)
+                                               and node.func.id in FUNCTIONS and node.args
+                                               and len(node.args) == 1 and not node.keywords):
+            raise InputError(one_line(f"{where}: only sqrt, sin, cos, tan of one argument may "
+                                      "be called"))
+        if (isinstance(node, ast.Name) and node.id not in symbols and node.id not in FUNCTIONS
+                and node.id not in CONSTANTS):
+            raise InputError(one_line(f"{where}: unknown symbol '{node.id}'; the file's "
+                                      f"[symbols] are {', '.join(symbols) or 'none'}"))
+        if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
+            raise InputError(one_line(f"{where}: {node.value!r} is not a number"))
