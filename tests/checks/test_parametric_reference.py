@@ -46,3 +46,13 @@ def test_validate_samples_parameter_values():
     assert "parameters sampled" in report.table()
     assert report.states["p"].shape == (report.states["q"].shape[0], len(report.parameters))
     assert report.to_json()["inputs"]["parameters"] == report.parameters
+
+
+def test_design_arm_parameter_file_matches_pinocchio():
+    """The document's symbols (l_i, lc_i, m_i, a_i, b_i, c_i) at random values."""
+    from conftest import URDF_DIR
+
+    report = validate(arm_of("design_arm"), samples=12,
+                      parameters=str(URDF_DIR / "design_arm.params.toml"))
+    assert report.passed, report.table()
+    assert "lc2" in report.parameters
