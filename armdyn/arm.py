@@ -97,8 +97,8 @@ class Arm:
         """
         if isinstance(parameters, ParameterMap):
             return parameters
-        if isinstance(parameters, os.PathLike) or (
-                isinstance(parameters, str) and parameters.strip().endswith(".toml")):
+        if isinstance(parameters, os.PathLike) or (isinstance(parameters, str) and (
+                parameters.strip().endswith(".toml") or os.path.isfile(parameters))):
             return read_parameter_file(parameters, self.parameter_space)
         if isinstance(parameters, str):
             parameters = [part for part in parameters.split(",") if part.strip()]

@@ -48,6 +48,13 @@ def check_numbers(args, command: str) -> None:
         raise UsageError(f"armdyn {command}: --rtol and --atol must be >= 0")
 
 
+def add_parameter_option(parser) -> None:
+    """--parameters NAMES|FILE: a parametric model (names and globs, or a TOML file)."""
+    parser.add_argument("--parameters", metavar="NAMES|FILE",
+                        help="URDF numbers kept as parameters: comma-separated names or globs "
+                             "(link2.mass,*.com.*,gravity.z), or a TOML parameter file")
+
+
 def add_backend_option(parser) -> None:
     """--backend."""
     parser.add_argument("--backend", choices=BACKEND_CHOICES, default=None,

@@ -8,7 +8,12 @@ from __future__ import annotations
 import sys
 
 from armdyn._files import write_output
-from armdyn.cli._options import add_chain_options, add_input_options, load_arm
+from armdyn.cli._options import (
+    add_chain_options,
+    add_input_options,
+    add_parameter_option,
+    load_arm,
+)
 from armdyn.cli.exit_codes import ExitCode
 
 HELP = "print or write the symbolic M, C, g, tau"
@@ -26,6 +31,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--simplify", action="store_true",
                         help="apply sympy.trigsimp to each entry (slow for large arms)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    add_parameter_option(parser)
 
 
 def run(args) -> int:
@@ -37,9 +43,14 @@ def run(args) -> int:
     from armdyn.symbolic.sympy_view import SymbolicModel, select_entries
 
     arm = load_arm(args, "derive")
-    model = SymbolicModel(derive(arm.chain, "christoffel"))
+    chosen = arm.parameter_map(args.parameters) if args.parameters else None
+    model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen)
+                          if chosen else derive(arm.chain, "christoffel"))
     lines = [f"# {arm.chain.robot_name}: coordinates " + ", ".join(
         f"q{i + 1} = {name}" for i, name in enumerate(arm.joint_names))]
+    if chosen:
+        lines.append("# parameters (nominal): " + ", ".join(
+            f"{name} = {value:g}" for name, value in zip(chosen.inputs, chosen.nominal)))
     for quantity, index in select_entries(arm.dof, args.quantity, args.entry):
         value = model.entry(quantity, index)
         if args.simplify:

@@ -20,6 +20,7 @@ def add_arguments(parser) -> None:
     options.add_chain_options(parser)
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser)
+    options.add_parameter_option(parser)
 
 
 def run(args) -> int:
@@ -29,7 +30,7 @@ def run(args) -> int:
     arguments = options.xacro_args(args)
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
-                      backend=args.backend, xacro_args=arguments)
+                      backend=args.backend, xacro_args=arguments, parameters=args.parameters)
     print(report.table(), file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)

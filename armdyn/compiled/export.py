@@ -53,6 +53,32 @@ int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], dou
 """
 
 
+# A parametric model's functions take its parameters p (in the order of
+# <prefix>parameter_names, nominal values <prefix>parameter_nominal) before the result.
+PARAMETER_API = """
+/* The parameters p every function takes, in order, with their nominal values. */
+extern const char *const {p}parameter_names[{k}];
+extern const double {p}parameter_nominal[{k}];
+"""
+_OUTPUT = re.compile(r"(?<!const )double (M|C|g|tau|ddq)\[")
+_KERNEL_CALL = re.compile(r"(\w+kernel_\w+\([^()]*?), (M|C|g|tau|ddq)\)")
+
+
+def parametric_api(text: str, count: int) -> str:
+    """The public prototypes (or bodies) with ``const double p[count]`` before the result."""
+    text = _OUTPUT.sub(lambda m: f"const double p[{count}], double {m.group(1)}[", text)
+    return _KERNEL_CALL.sub(lambda m: f"{m.group(1)}, p, {m.group(2)})", text)
+
+
+def parameter_data(parameters, prefix: str) -> str:
+    """The arrays of parameter names and nominal values."""
+    names = ", ".join(_c_string(name) for name in parameters.inputs)
+    values = ", ".join(_number_text(v) for v in parameters.nominal)
+    k = len(parameters.inputs)
+    return (f"const char *const {prefix}parameter_names[{k}] = {{{names}}};\n"
+            f"const double {prefix}parameter_nominal[{k}] = {{{values}}};\n")
+
+
 # C99's restrict is no C++ keyword: the source compiles as either language.
 CPLUSPLUS_RESTRICT = """\
 #ifdef __cplusplus
@@ -132,7 +158,7 @@ def _chain(model) -> Chain:
 
 
 def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None) -> tuple[Path, Path]:
+             xacro_args: dict | None = None, parameters=None) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -141,6 +167,9 @@ def export_c(model, folder: str | Path, name: str | None = None,
         folder: made if missing.
         name: file and function prefix (default: the robot name, as a C identifier).
         xacro_args: the ``.xacro`` arguments the URDF was made with, recorded in the header.
+        parameters: what ``arm.dynamics(parameters=...)`` takes (an Arm only): every function
+            then takes ``const double p[k]`` before its result, and the header declares
+            ``<name>_parameter_names`` and ``<name>_parameter_nominal``.
 
     Raises:
         UsageError: the folder cannot be made or the files written.
@@ -160,18 +189,28 @@ def export_c(model, folder: str | Path, name: str | None = None,
     prefix, internal = f"{name}_", f"{name}_kernel_"
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n}
     comment = header_comment(model, xacro_args)
+    chosen = model.parameter_map(parameters) if parameters else None
+    api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
+    defines = f"#define {name.upper()}_DOF {n}\n"
+    if chosen:
+        k = len(chosen.inputs)
+        api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
+        bodies = parametric_api(bodies, k)
+        defines += f"#define {name.upper()}_PARAMETERS {k}\n"
     guard = f"{name.upper()}_DYNAMICS_H"
     header = ("/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
               + "\n */\n"
-              f"#ifndef {guard}\n#define {guard}\n\n#define {name.upper()}_DOF {n}\n\n"
-              "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
-              + PUBLIC_API.format(**fields)
+              f"#ifndef {guard}\n#define {guard}\n\n{defines}\n"
+              "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n" + api
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    source = c_source(derive(chain, "fast"), header_comment=comment, prefix=internal,
-                      storage="static ")
+    derivation = (derive(chain, "fast", model.parameter_space, chosen) if chosen
+                  else derive(chain, "fast"))
+    source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)
-    source += PUBLIC_BODIES.format(**fields) + "\n" + joint_data(chain, prefix)
+    source += bodies + "\n" + joint_data(chain, prefix)
+    if chosen:
+        source += parameter_data(chosen, prefix)
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
     write_output(header_path, header, "-o")
     write_output(source_path, source, "-o")

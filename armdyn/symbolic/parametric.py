@@ -12,8 +12,10 @@ by the body's total mass, which must then stay non-zero.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import math
+import operator
 
 import numpy as np
 import symengine as se
@@ -43,12 +45,34 @@ def urdf_expressions(parameters: ParameterMap, symbols) -> dict:
     """``{URDF parameter: expression in symbols}``: what each URDF number becomes."""
     if not parameters.expressions:
         return dict(zip(parameters.inputs, symbols))
-    inputs = {se.Symbol(name): symbol for name, symbol in zip(parameters.inputs, symbols)}
-    out = {}
-    for name, text in parameters.expressions:
-        expr = se.sympify(text).xreplace(inputs)
-        out[name] = expr.xreplace({se.pi: se.RealDouble(math.pi)})
-    return out
+    inputs = dict(zip(parameters.inputs, symbols))
+    return {name: _expression(ast.parse(str(text), mode="eval").body, inputs)
+            for name, text in parameters.expressions}
+
+
+_OPERATORS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+              ast.Div: operator.truediv, ast.Pow: operator.pow}
+_FUNCTIONS = {"sqrt": se.sqrt, "sin": se.sin, "cos": se.cos, "tan": se.tan}
+
+
+def _expression(node, inputs: dict):
+    """A checked expression's syntax tree (:mod:`armdyn.urdf.parameter_map`) in SymEngine.
+
+    Built node by node rather than parsed by SymEngine, which would read ``I`` as the
+    imaginary unit and ``E`` as Euler's number.
+    """
+    if isinstance(node, ast.BinOp):
+        return _OPERATORS[type(node.op)](_expression(node.left, inputs),
+                                         _expression(node.right, inputs))
+    if isinstance(node, ast.UnaryOp):
+        value = _expression(node.operand, inputs)
+        return -value if isinstance(node.op, ast.USub) else value
+    if isinstance(node, ast.Call):
+        return _FUNCTIONS[node.func.id](_expression(node.args[0], inputs))
+    if isinstance(node, ast.Name):
+        return inputs[node.id] if node.id in inputs else se.RealDouble(math.pi)
+    value = node.value
+    return se.Integer(value) if isinstance(value, int) else constant(value)
 
 
 class _Values:

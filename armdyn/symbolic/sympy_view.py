@@ -24,6 +24,8 @@ class SymbolicModel:
     Attributes:
         derivation: the equations of motion it expands.
         q, dq, ddq: SymPy symbols q1..qn, dq1..dqn, ddq1..ddqn.
+        parameters: a parametric model's parameters as real SymPy symbols named as in
+            ``derivation.parameter_names`` (``m2``, ``link2.mass``); empty otherwise.
     """
 
     def __init__(self, derivation: EquationsOfMotion):
@@ -32,11 +34,16 @@ class SymbolicModel:
         self.q = sympy.symbols(f"q1:{n + 1}")
         self.dq = sympy.symbols(f"dq1:{n + 1}")
         self.ddq = sympy.symbols(f"ddq1:{n + 1}")
+        self.parameters = tuple(sympy.Symbol(name, real=True)
+                                for name in derivation.parameter_names)
+        self._names = {sympy.Symbol(str(symbol)): named
+                       for symbol, named in zip(derivation.parameters, self.parameters)}
         self._matrices: dict = {}
 
     def expand(self, expr) -> sympy.Expr:
-        """A program expression as a SymPy expression of q, dq, ddq."""
-        return sympy.sympify(self.derivation.program.expand(expr))
+        """A program expression as a SymPy expression of q, dq, ddq (and the parameters)."""
+        expanded = sympy.sympify(self.derivation.program.expand(expr))
+        return expanded.xreplace(self._names) if self._names else expanded
 
     def _matrix(self, name, rows):
         if name not in self._matrices:

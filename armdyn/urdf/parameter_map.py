@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,10 +102,12 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
                          "value) and a non-empty [parameters] table (URDF name = expression)")
     for name, value in symbols.items():
         if (not name.isidentifier() or name in FUNCTIONS or name in CONSTANTS
+                or re.fullmatch(r"(q|dq|ddq|p)\d+", name)
                 or isinstance(value, bool) or not isinstance(value, (int, float))
                 or not math.isfinite(value)):
             raise InputError(one_line(f"{path}: symbols.{name} = {value!r}: give an identifier "
-                                      "(not a function name) and a finite number"))
+                                      "(not a function name, nor q1, dq1, ddq1, p1, ...: "
+                                      "the model's own) and a finite number"))
     known = set(space.names)
     for name, text in parameters.items():
         if name not in known:
