@@ -1,6 +1,7 @@
 """Per-call cost of a parametric model's τ and M against the plain model's, in one process.
 
 Usage: python benchmarks/parametric_overhead.py [robot] [baseline .so of another build]
+       [parameters, comma-separated; default every inertial parameter]
 
 Times, per call (median of repeated runs): the plain model, the parametric model with every
 inertial parameter (``*.mass``, ``*.com.*``, ``*.inertia.*``) called without p and with p,
@@ -37,11 +38,11 @@ def per_call(function, *args, repeat: int = 7, number: int = 20000) -> float:
     return statistics.median(runs)
 
 
-def main(robot: str = "ur5", baseline: str | None = None) -> None:
+def main(robot: str = "ur5", baseline: str | None = None, parameters: str = "") -> None:
     arm = armdyn.load_urdf(robot_urdf(robot))
     plain = arm.dynamics("c")
     start = time.perf_counter()
-    parametric = arm.dynamics("c", parameters=INERTIAL)
+    parametric = arm.dynamics("c", parameters=parameters.split(",") if parameters else INERTIAL)
     built = time.perf_counter() - start
     n, k = arm.dof, len(parametric.parameters)
     rng = np.random.default_rng(0)
@@ -49,11 +50,11 @@ def main(robot: str = "ur5", baseline: str | None = None) -> None:
     Q, DQ, DDQ = rng.normal(size=(3, 1000, n))
     p = parametric.nominal.copy()
     rows = {"plain": plain}
-    if baseline:
+    if baseline and baseline != "-":
         module = Path(baseline).name.split(".")[0]
         rows["baseline"] = Dynamics(arm.chain, "c", load_extension(Path(baseline), module), {},
                                     True)
-    print(f"{robot}: {k} inertial parameters; parametric build {built:.2f} s "
+    print(f"{robot}: {k} parameters; parametric build {built:.2f} s "
           f"(plain timings {plain.timings})")
     for name, dyn in rows.items():
         print(f"{name:<22} tau {per_call(dyn.tau, q, dq, ddq) * 1e6:6.2f} us   "
