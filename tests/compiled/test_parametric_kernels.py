@@ -92,3 +92,16 @@ def test_plain_model_is_unchanged():
     arm = arm_of("ur5")
     assert type(arm.dynamics()) is not ParametricDynamics
     assert arm.dynamics(parameters=[]) is arm.dynamics()
+
+
+def test_readme_example_runs():
+    """The README's parametric example, as written."""
+    from conftest import REPO
+
+    text = (REPO / "README.md").read_text()
+    section = text[text.index("## Parametric models"):]
+    start = section.index("```python\n") + 10
+    code = section[start:section.index("\n```", start)]
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["dyn"].parameters[0] == "tool0.mass"
