@@ -1,6 +1,9 @@
 """``armdyn derive URDF|--robot NAME``: print or write the symbolic M, C, g, tau.
 
-Entries of the Christoffel derivation expanded in q1..qn, dq1..dqn, as SymPy text or LaTeX.
+By default the straight-line form of the Christoffel derivation: named intermediates, then
+the entries (:func:`armdyn.symbolic.sympy_view.straight_line`). ``--form expanded`` (or
+``--simplify``) expands each entry in q1..qn, dq1..dqn, round-off constants snapped, with
+``trigsimp`` within a time budget. Text, LaTeX or Python (SymPy).
 """
 
 from __future__ import annotations
@@ -27,20 +30,23 @@ def add_arguments(parser) -> None:
                         help="quantity to print (repeatable; default M and g)")
     parser.add_argument("--entry", metavar="I[,J]", action="append",
                         help="1-based entry to print, e.g. 1,2 (repeatable; default all)")
-    parser.add_argument("--format", choices=("text", "latex"), default="text")
+    parser.add_argument("--format", choices=("text", "latex", "python"), default="text")
+    parser.add_argument("--form", choices=("straight", "expanded"), default=None,
+                        help="straight-line code with named intermediates (default), or each "
+                             "entry expanded in closed form")
     parser.add_argument("--simplify", action="store_true",
-                        help="apply sympy.trigsimp to each entry (slow for large arms)")
+                        help="expanded entries, each through sympy.trigsimp (within --budget)")
+    parser.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+                        help="time for trigsimp of one entry (default 10 s; then unsimplified)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     add_parameter_option(parser)
 
 
 def run(args) -> int:
-    """Print the requested entries, expanded in q1..qn, dq1..dqn."""
+    """Print the requested entries: straight-line code, or expanded in q1..qn, dq1..dqn."""
     # Deferred: sympy's import costs ~0.3 s (sympy_view), symengine's ~30 ms (christoffel).
-    import sympy
-
     from armdyn.symbolic.equations import derive
-    from armdyn.symbolic.sympy_view import SymbolicModel, select_entries
+    from armdyn.symbolic.sympy_view import SymbolicModel, select_entries, straight_line
 
     arm = load_arm(args, "derive")
     chosen = arm.parameter_map(args.parameters) if args.parameters else None
@@ -51,16 +57,41 @@ def run(args) -> int:
     if chosen:
         lines.append("# parameters (nominal): " + ", ".join(
             f"{name} = {value:g}" for name, value in zip(chosen.inputs, chosen.nominal)))
-    for quantity, index in select_entries(arm.dof, args.quantity, args.entry):
-        value = model.entry(quantity, index)
-        if args.simplify:
-            value = sympy.trigsimp(value)
-        label = f"{quantity}[{','.join(str(i + 1) for i in index)}]"
-        text = sympy.latex(value) if args.format == "latex" else sympy.sstr(value)
-        lines.append(f"{label} = {text}")
+    entries = select_entries(arm.dof, args.quantity, args.entry)
+    if (args.form or ("expanded" if args.simplify else "straight")) == "straight":
+        lines += straight_line(model, entries, args.format)
+    else:
+        lines += _expanded(model, entries, args)
     output = "\n".join(lines) + "\n"
     if args.output:
         write_output(args.output, output, "-o")
     else:
         sys.stdout.write(output)
     return ExitCode.OK
+
+
+def _expanded(model, entries, args) -> list[str]:
+    """Each entry in closed form (round-off snapped), simplified within the budget if asked."""
+    import sympy  # deferred: sympy's import costs ~0.3 s
+
+    from armdyn.symbolic.sympy_view import simplified, snap_round_off  # imports sympy (~0.3 s)
+
+    lines = []
+    for quantity, index in entries:
+        value = snap_round_off(model.entry(quantity, index))
+        label = f"{quantity}[{','.join(str(i + 1) for i in index)}]"
+        if args.simplify:
+            done = simplified(value, args.budget)
+            if done is None:
+                lines.append(f"# {label}: trigsimp did not finish within {args.budget:g} s; "
+                             "unsimplified")
+            else:
+                value = done
+        if args.format == "latex":
+            text = sympy.latex(value)
+        elif args.format == "python":
+            text = sympy.pycode(value)
+        else:
+            text = sympy.sstr(value)
+        lines.append(f"{label} = {text}")
+    return lines

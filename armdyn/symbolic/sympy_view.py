@@ -9,6 +9,9 @@ choices into the entries to expand.
 
 from __future__ import annotations
 
+import signal
+import threading
+
 import sympy
 
 from armdyn.errors import UsageError
@@ -127,3 +130,97 @@ def _parse_entry(text: str, size: int, vector: bool) -> tuple:
         shape = f"i in 1..{size}" if vector else f"i,j in 1..{size}"
         raise UsageError(f"--entry {text!r}: expected {shape}")
     return tuple(p - 1 for p in parts)
+
+
+# Constants within this of 0 or ±1, relative to the entry's largest constant, are round-off
+# (cos π/2 = 6.1e-17 from an rpy of π/2) and are snapped before expansion.
+ROUND_OFF = 1e-15
+
+
+def snap_round_off(expr, tolerance: float = ROUND_OFF):
+    """``expr`` with its floats within ``tolerance`` × scale of 0 or ±1 made exact."""
+    floats = [atom for atom in expr.atoms(sympy.Float)]
+    if not floats:
+        return expr
+    scale = max(1.0, max(abs(float(f)) for f in floats))
+    replace = {}
+    for atom in floats:
+        value = float(atom)
+        if abs(value) < tolerance * scale:
+            replace[atom] = sympy.Integer(0)
+        elif abs(abs(value) - 1.0) < tolerance:
+            replace[atom] = sympy.Integer(1 if value > 0 else -1)
+    return expr.xreplace(replace) if replace else expr
+
+
+def straight_line(model: SymbolicModel, entries, language: str = "text") -> list[str]:
+    """The entries as straight-line code: named intermediates, then the entries.
+
+    The form of customised symbolic models in the robotics literature (``t12 = c2*l2 + …``):
+    inputs ``c_i = cos(q_i)``, ``s_i = sin(q_i)``, then each intermediate once, in order.
+
+    Args:
+        model: the symbolic model.
+        entries: ``(quantity, index)`` pairs (:func:`select_entries`); τ is written as
+            M ddq + C dq + g of its entries.
+        language: ``"text"`` (SymPy's text), ``"latex"`` or ``"python"`` (SymPy code).
+    """
+    derivation = model.derivation
+    rows = {"M": derivation.M, "C": derivation.C, "g": [[e] for e in derivation.g]}
+    outputs = []
+    for quantity, index in entries:
+        if quantity == "tau":
+            i, n = index[0], derivation.chain.dof
+            expr = (sum((derivation.M[i][j] * derivation.ddq[j] + derivation.C[i][j]
+                         * derivation.dq[j] for j in range(n)), 0) + derivation.g[i])
+        else:
+            expr = rows[quantity][index[0]][index[1] if len(index) > 1 else 0]
+        outputs.append((f"{quantity}[{','.join(str(k + 1) for k in index)}]", expr))
+    definitions = derivation.program.dependencies([e for _, e in outputs])
+    names = dict(model._names)
+    if language == "python":
+        names = {s: sympy.Symbol(str(p).replace(".", "_")) for s, p in names.items()}
+    lines = [_assignment(f"c{i + 1}", sympy.cos(model.q[i]), language) + "\n"
+             + _assignment(f"s{i + 1}", sympy.sin(model.q[i]), language)
+             for i in sorted(derivation.cos_sin)]
+    for symbol, definition in definitions + outputs:
+        value = snap_round_off(sympy.sympify(definition).xreplace(names))
+        label = symbol if isinstance(symbol, str) else str(symbol)
+        if language == "python":
+            label = label.replace("[", "_").replace(",", "_").replace("]", "")
+        lines.append(_assignment(label, value, language))
+    return lines
+
+
+def _assignment(name: str, value, language: str) -> str:
+    if language == "latex":
+        return f"{name} = {sympy.latex(value)}"
+    if language == "python":
+        return f"{name} = {sympy.pycode(value)}"
+    return f"{name} = {sympy.sstr(value)}"
+
+
+def simplified(expr, seconds: float):
+    """``trigsimp`` of ``expr`` within ``seconds`` (main thread, Unix), else None.
+
+    The expression's symbols are declared real first (the Christoffel form has no complex
+    values), which lets SymPy simplify further.
+    """
+    real = {s: sympy.Symbol(s.name, real=True) for s in expr.free_symbols if not s.is_real}
+    expr = expr.xreplace(real)
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+            signal, "setitimer"):
+        return sympy.trigsimp(expr)
+
+    def expire(signum, frame):
+        raise TimeoutError
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        return sympy.trigsimp(expr)
+    except TimeoutError:
+        return None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
