@@ -16,7 +16,7 @@ from armdyn.arm import Arm, load_urdf, load_urdf_string
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
 from armdyn.checks.validate import ValidationReport, validate
-from armdyn.compiled import Dynamics
+from armdyn.compiled import Dynamics, ParametricDynamics
 from armdyn.compiled.export import export_c
 from armdyn.errors import (
     ArmdynError,
@@ -45,6 +45,7 @@ __all__ = [
     "FallbackWarning",
     "InputError",
     "MissingDependencyError",
+    "ParametricDynamics",
     "PinocchioMismatchError",
     "SingularMassMatrixError",
     "SnapshotError",

@@ -39,6 +39,7 @@ def per_call(function, *args, repeat: int = 7, number: int = 20000) -> float:
 
 
 def main(robot: str = "ur5", baseline: str | None = None, parameters: str = "") -> None:
+    """Print the per-call figures of the plain and the parametric model (and a baseline)."""
     arm = armdyn.load_urdf(robot_urdf(robot))
     plain = arm.dynamics("c")
     start = time.perf_counter()

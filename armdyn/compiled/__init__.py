@@ -10,7 +10,7 @@ from armdyn.compiled.build import (
                                    set_progress,
 )
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
-from armdyn.compiled.dynamics import QUANTITIES, Dynamics, Quantity
+from armdyn.compiled.dynamics import QUANTITIES, Dynamics, ParametricDynamics, Quantity
 
 __all__ = [
     "BACKENDS",
@@ -19,6 +19,7 @@ __all__ = [
     "Dynamics",
     "KernelSet",
     "METHODS",
+    "ParametricDynamics",
     "QUANTITIES",
     "Quantity",
     "batch_threads",
