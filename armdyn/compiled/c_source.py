@@ -121,18 +121,9 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     every x86-64 has, does both with one instruction per operation (not C99: for the
     compiled extension, not for export).
     """
-    n = derivation.chain.dof
     statements, results = kernel_statements(derivation, kernel)
-    prologue = []  # (symbol, format of the input expression, index, values per lane)
-    for i in range(n):
-        if i in derivation.cos_sin:
-            c_i, s_i = derivation.cos_sin[i]
-            prologue += [(c_i, "cos(q[{}])", i, n), (s_i, "sin(q[{}])", i, n)]
-        else:
-            prologue.append((derivation.q[i], "q[{}]", i, n))
-        prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
+    prologue = _prologue(derivation)
     count = len(derivation.parameters)
-    prologue += [(symbol, "p[{}]", j, count) for j, symbol in enumerate(derivation.parameters)]
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
     prologue = [entry for entry in prologue if entry[0] in used]
@@ -174,6 +165,22 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
         lines += ["}", ""]
         variants[width] = "\n".join(lines)
     return variants
+
+
+def _prologue(derivation: EquationsOfMotion) -> list:
+    """The kernel's inputs: (symbol, format of the C expression, index, values per lane)."""
+    n = derivation.chain.dof
+    prologue = []
+    for i in range(n):
+        if i in derivation.cos_sin:
+            c_i, s_i = derivation.cos_sin[i]
+            prologue += [(c_i, "cos(q[{}])", i, n), (s_i, "sin(q[{}])", i, n)]
+        else:
+            prologue.append((derivation.q[i], "q[{}]", i, n))
+        prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
+    count = len(derivation.parameters)
+    return prologue + [(symbol, "p[{}]", j, count)
+                       for j, symbol in enumerate(derivation.parameters)]
 
 
 # The parameters' argument of a parametric model's kernels.
