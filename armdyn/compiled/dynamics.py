@@ -317,14 +317,15 @@ class ParametricDynamics(Dynamics):
         return out
 
     def _fail_non_finite_p(self, names, arrays, params, state):
-        row = params.reshape(-1, params.shape[-1])[min(state, params.reshape(
-            -1, params.shape[-1]).shape[0] - 1)]
+        rows = params.reshape(-1, params.shape[-1])  # one set, or one per state
+        row = rows[min(state, rows.shape[0] - 1)]
         if not np.all(np.isfinite(row)):
             bad = [name for name, v in zip(self.parameters, row) if not np.isfinite(v)]
             raise InputError(f"p (state {state}) is not finite: {', '.join(bad)}")
         self._fail_non_finite(names, arrays, state)
 
-    # The fast path is written out in each method, as in Dynamics.
+    # The fast path is written out in each method on purpose, as in Dynamics (a shared helper
+    # taking *args would cost about 0.2 µs a call).
 
     def M(self, q, p=None, out=None):
         """Mass matrix, shape (n, n) or (N, n, n); ``p``: the parameters (None: nominal)."""
