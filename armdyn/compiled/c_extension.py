@@ -87,7 +87,7 @@ def batch_threads() -> int:
         raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1") from None
 
 
-def wrapper_source(derivation, module: str, paired: list[str]) -> str:
+def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
     """``wrapper.c`` for this model.
 
     It has the model's size, module name, kernel prototypes and the kernels that have a
@@ -98,6 +98,7 @@ def wrapper_source(derivation, module: str, paired: list[str]) -> str:
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
     wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
+    wrapper = wrapper.replace("@E@", str(max(prepared, 1)))
     wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
     wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
     for name in ("M", "g", "C", "tau"):
@@ -108,6 +109,8 @@ def wrapper_source(derivation, module: str, paired: list[str]) -> str:
     prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
     prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
                       f"{p}double *out);")
+    if derivation.parameters:
+        prototypes.append("void armdyn_prepare(const double *p, double *e);")
     return wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                            + "\n".join(prototypes) + "\n", 1)
 
@@ -121,11 +124,13 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    from armdyn.compiled.c_source import c_sources, outputs  # SymEngine: 65 ms, builds only
+    # SymEngine: 65 ms, builds only
+    from armdyn.compiled.c_source import c_sources, outputs, prepared_size
 
     paired = list(outputs(derivation))
     scalar, vector = c_sources(derivation, vector=True)
-    units = {"kernels.c": scalar, "wrapper.c": wrapper_source(derivation, module, paired),
+    units = {"kernels.c": scalar,
+             "wrapper.c": wrapper_source(derivation, module, paired, prepared_size(scalar)),
              "kernels_x2.c": vector}
     include = sysconfig.get_paths()["include"]
     commands = []

@@ -11,6 +11,9 @@ always is (Cholesky), so no large kernel is compiled twice.
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
+
 import symengine as se
 
 from armdyn.compiled.printer import Printer
@@ -109,7 +112,7 @@ C_CHUNK = 200
 
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,)) -> dict:
+                      storage: str = "", lanes: tuple = (1,), plan=None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
@@ -120,9 +123,17 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
     every x86-64 has, does both with one instruction per operation (not C99: for the
     compiled extension, not for export).
+
+    ``plan`` (:func:`parameter_plan`, parametric models) gives the statements, and which
+    values the kernel reads from the prepared parameters instead of computing them.
     """
-    statements, results = kernel_statements(derivation, kernel)
-    prologue = _prologue(derivation)
+    if plan is None:
+        statements, results = kernel_statements(derivation, kernel)
+        prologue = _prologue(derivation, len(derivation.parameters))
+    else:
+        statements, results, read = plan.kernels[kernel]
+        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
+                                                       for symbol, index in read.items()]
     count = len(derivation.parameters)
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
@@ -167,8 +178,11 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
-def _prologue(derivation: EquationsOfMotion) -> list:
-    """The kernel's inputs: (symbol, format of the C expression, index, values per lane)."""
+def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
+    """The kernel's inputs: (symbol, format of the C expression, index, values per lane).
+
+    ``stride``: the parameters' values per lane (k, or the prepared parameters' size).
+    """
     n = derivation.chain.dof
     prologue = []
     for i in range(n):
@@ -178,9 +192,71 @@ def _prologue(derivation: EquationsOfMotion) -> list:
         else:
             prologue.append((derivation.q[i], "q[{}]", i, n))
         prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
-    count = len(derivation.parameters)
-    return prologue + [(symbol, "p[{}]", j, count)
+    return prologue + [(symbol, "p[{}]", j, stride)
                        for j, symbol in enumerate(derivation.parameters)]
+
+
+# Marks the prepared parameters' size in the source, for the wrapper (prepared_size).
+PREPARED_MARK = "/* prepared parameters: {} values */"
+
+
+def prepared_size(source: str) -> int:
+    """The prepared parameters' size written into a parametric model's source (0: none)."""
+    match = re.search(re.escape(PREPARED_MARK).replace(r"\{\}", r"(\d+)"), source)
+    return int(match.group(1)) if match else 0
+
+
+@dataclass
+class ParameterPlan:
+    """What a parametric model computes once per parameter set, not once per state.
+
+    The statements of each kernel that depend on the parameters alone are moved into
+    ``<prefix>prepare(p, e)``, which writes the k parameters and then those values into the
+    prepared parameters ``e`` (``size`` doubles); the kernels take ``e`` for ``p``. A batch
+    with one parameter set prepares it once.
+
+    Attributes:
+        size: length of ``e``.
+        kernels: {kernel: (statements left, outputs, {symbol: index into e})}.
+        prepared: {kernel: [(symbol, expr)]} the statements moved, in order.
+    """
+
+    size: int
+    kernels: dict
+    prepared: dict
+
+
+def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
+    """The :class:`ParameterPlan` of a parametric model's kernels."""
+    parameters = set(derivation.parameters)
+    offset, plans, prepared = len(derivation.parameters), {}, {}
+    for kernel in kernels:
+        statements, results = kernel_statements(derivation, kernel)
+        moved, left, index = [], [], {}
+        for symbol, expr in statements:
+            free = expr.free_symbols
+            if free and free <= parameters | index.keys():
+                index[symbol] = offset + len(moved)
+                moved.append((symbol, expr))
+            else:
+                left.append((symbol, expr))
+        offset += len(moved)
+        plans[kernel], prepared[kernel] = (left, results, index), moved
+    return ParameterPlan(max(offset, 1), plans, prepared)
+
+
+def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: str,
+                   storage: str) -> str:
+    """C of ``<prefix>prepare(const double *p, double *e)`` (see :class:`ParameterPlan`)."""
+    count = len(derivation.parameters)
+    lines = [f"{storage}void {prefix}prepare(const double *p, double *e) {{",
+             f"    for (int j = 0; j < {count}; ++j) e[j] = p[j];"]
+    for kernel, moved in plan.prepared.items():
+        names = {symbol: f"e[{j}]" for j, symbol in enumerate(derivation.parameters)}
+        names.update({symbol: f"e[{i}]" for symbol, i in plan.kernels[kernel][2].items()})
+        text = Printer("c", names)
+        lines += [f"    {names[symbol]} = {text(expr)};" for symbol, expr in moved]
+    return "\n".join(lines + ["}", ""])
 
 
 # The parameters' argument of a parametric model's kernels.
@@ -231,8 +307,12 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     parts.append("#include <math.h>\n")
     kernels = outputs(derivation)
     lanes = (1, 2) if vector else (1,)
-    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes)
+    plan = parameter_plan(derivation, kernels) if derivation.parameters else None
+    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan)
                 for kernel in kernels]
+    if plan is not None:
+        parts.append(PREPARED_MARK.format(plan.size))
+        parts.append(prepare_source(derivation, plan, prefix, storage))
     parts += [v[1] for v in variants]
     paired = "" if not vector else "\n".join(
         ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])

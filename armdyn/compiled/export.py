@@ -61,13 +61,19 @@ extern const char *const {p}parameter_names[{k}];
 extern const double {p}parameter_nominal[{k}];
 """
 _OUTPUT = re.compile(r"(?<!const )double (M|C|g|tau|ddq)\[")
-_KERNEL_CALL = re.compile(r"(\w+kernel_\w+\([^()]*?), (M|C|g|tau|ddq)\)")
+_KERNEL_CALL = re.compile(r"((?:return )?)(\w+kernel_)(\w+\([^()]*?), (M|C|g|tau|ddq)\);")
 
 
-def parametric_api(text: str, count: int) -> str:
-    """The public prototypes (or bodies) with ``const double p[count]`` before the result."""
+def parametric_api(text: str, count: int, prepared: int = 0) -> str:
+    """The public prototypes (or bodies) with ``const double p[count]`` before the result.
+
+    In the bodies, the kernels are called with the parameters prepared (``prepared`` values,
+    :class:`~armdyn.compiled.c_source.ParameterPlan`).
+    """
     text = _OUTPUT.sub(lambda m: f"const double p[{count}], double {m.group(1)}[", text)
-    return _KERNEL_CALL.sub(lambda m: f"{m.group(1)}, p, {m.group(2)})", text)
+    return _KERNEL_CALL.sub(
+        lambda m: (f"double e[{prepared}]; {m.group(2)}prepare(p, e); "
+                   f"{m.group(1)}{m.group(2)}{m.group(3)}, e, {m.group(4)});"), text)
 
 
 def parameter_data(parameters, prefix: str) -> str:
@@ -175,7 +181,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
         UsageError: the folder cannot be made or the files written.
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
-    from armdyn.compiled.c_source import c_source
+    from armdyn.compiled.c_source import c_source, prepared_size
     from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
@@ -195,7 +201,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
     if chosen:
         k = len(chosen.inputs)
         api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
-        bodies = parametric_api(bodies, k)
+        bodies = None  # after the kernels: they say how many values the prepared set has
         defines += f"#define {name.upper()}_PARAMETERS {k}\n"
     guard = f"{name.upper()}_DYNAMICS_H"
     header = ("/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
@@ -206,6 +212,8 @@ def export_c(model, folder: str | Path, name: str | None = None,
     derivation = (derive(chain, "fast", model.parameter_space, chosen) if chosen
                   else derive(chain, "fast"))
     source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
+    if chosen:
+        bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)
     source += bodies + "\n" + joint_data(chain, prefix)

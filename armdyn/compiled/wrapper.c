@@ -6,9 +6,10 @@
 #include <pthread.h>
 #include <string.h>
 
-enum { DOF = @N@, NPARAM = @K@ };
-/* A parametric model's kernels take its NPARAM parameters p before out; P_DECL/P_PASS are
-   that argument or nothing. */
+enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
+/* A parametric model's kernels take its prepared parameters (NPREPARED values that
+   armdyn_prepare computes from the NPARAM parameters) before out; P_DECL/P_PASS are that
+   argument or nothing. */
 #if @K@
 #define P_DECL , const double *p
 #define P_PASS , p
@@ -46,8 +47,8 @@ typedef struct {
     int inputs;
     Py_ssize_t width, begin, end;
     const double *in[3];
-    const double *p;      /* the parameters (NPARAM of them per state, or one set for all) */
-    Py_ssize_t p_stride;  /* NPARAM, or 0 for one set */
+    const double *p;      /* NPARAM parameters per state, or (p_stride 0) one set prepared */
+    Py_ssize_t p_stride;  /* NPARAM, or 0 for one prepared set (twice: for the pair kernels) */
     double *out;
     long long code; /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
 } job_t;
@@ -64,15 +65,16 @@ static void *work(void *arg) {
         const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
         const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
 #if @K@
-        double pair[2 * NPARAM];
-        const double *p = job->p + s * job->p_stride;
-        for (Py_ssize_t t = 0; t < (job->p_stride ? step : 1); ++t)
-            for (int i = 0; i < NPARAM; ++i)
-                if (!isfinite(p[t * NPARAM + i])) { job->code = 1 + s + t; return NULL; }
-        if (step == 2 && !job->p_stride) {  /* the two-state kernel reads one set per state */
-            memcpy(pair, p, sizeof(double) * NPARAM);
-            memcpy(pair + NPARAM, p, sizeof(double) * NPARAM);
-            p = pair;
+        double prepared[2 * NPREPARED];  /* one set per state of the step */
+        const double *p = job->p;
+        if (job->p_stride) {
+            for (Py_ssize_t t = 0; t < step; ++t) {
+                const double *raw = job->p + (s + t) * NPARAM;
+                for (int i = 0; i < NPARAM; ++i)
+                    if (!isfinite(raw[i])) { job->code = 1 + s + t; return NULL; }
+                armdyn_prepare(raw, prepared + t * NPREPARED);
+            }
+            p = prepared;
         }
 #endif
         if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq P_PASS, job->out + s * job->width)) {
@@ -83,6 +85,25 @@ static void *work(void *arg) {
     }
     return NULL;
 }
+
+#if @K@
+/* One parameter set for every state: checked and prepared once, twice over for the pair
+   kernels. The last set prepared is kept (under the GIL), so repeated calls at the same
+   parameters skip the preparation. Returns 0, or 1 when a parameter is not finite. */
+static double last_raw[NPARAM], last_prepared[NPREPARED];
+static int have_last = 0;
+static int prepare_shared(const double *raw, double *out, int twice) {
+    for (int i = 0; i < NPARAM; ++i) if (!isfinite(raw[i])) return 1;
+    if (!have_last || memcmp(raw, last_raw, sizeof last_raw)) {
+        armdyn_prepare(raw, last_prepared);
+        memcpy(last_raw, raw, sizeof last_raw);
+        have_last = 1;
+    }
+    memcpy(out, last_prepared, sizeof last_prepared);
+    if (twice) memcpy(out + NPREPARED, last_prepared, sizeof last_prepared);
+    return 0;
+}
+#endif
 
 /* kernel(in..., out) -> 0 ok; 1 + s: non-finite input at state s; -(1 + s): M not
    positive definite at state s; None: the buffers are not float64, C-contiguous, of
@@ -111,7 +132,11 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     }
     Py_ssize_t p_stride = NPARAM && ok && b[inputs].len != 8 * NPARAM ? NPARAM : 0;
     long long code = 0;
-    if (ok) {
+#if @K@
+    double shared[2 * NPREPARED];
+    if (ok && !p_stride && states > 0 && prepare_shared(b[inputs].buf, shared, states > 1)) code = 1;
+#endif
+    if (ok && !code) {
         int count = states >= PARALLEL_MIN ? threads : 1;
         if (count > states) count = (int)states;
         if (count < 1) count = 1;
@@ -124,7 +149,11 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
             job->fn = fn; job->fn2 = fn2; job->inputs = inputs; job->width = width; job->code = 0;
             job->begin = states * t / count; job->end = states * (t + 1) / count;
             for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
-            job->p = NPARAM ? b[inputs].buf : NULL;
+#if @K@
+            job->p = p_stride ? b[inputs].buf : shared;
+#else
+            job->p = NULL;
+#endif
             job->p_stride = p_stride;
             job->out = b[last].buf;
             if (t > 0) started[t] = pthread_create(&ids[t], NULL, work, job) == 0;

@@ -8,6 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
+from armdyn.compiled.c_extension import batch_threads
 from armdyn.compiled.dynamics import ParametricDynamics
 from armdyn.errors import InputError
 from conftest import arm_of, dynamics_of, random_states
@@ -105,3 +106,56 @@ def test_readme_example_runs():
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
     assert namespace["dyn"].parameters[0] == "tool0.mass"
+
+
+def test_exported_c_takes_p(tmp_path):
+    """export --parameters: strict C99 whose functions take p, equal to the compiled model."""
+    import ctypes
+    import subprocess
+
+    from armdyn.compiled.c_extension import find_c_compiler
+    from armdyn.compiled.export import export_c
+
+    if find_c_compiler() is None:
+        pytest.skip("needs a C compiler")
+    arm = arm_of("panda")
+    names = ["*.mass", "panda_hand.com.*", "gravity.*", "panda_joint3.origin.*"]
+    dyn = arm.dynamics(parameters=names)
+    export_c(arm, tmp_path, "arm", parameters=names)
+    library = tmp_path / "libarm.so"
+    subprocess.run([find_c_compiler(), "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
+                    "-O1", "-shared", "-fPIC", str(tmp_path / "arm.c"), "-o", str(library),
+                    "-lm"], check=True, capture_output=True, text=True)
+    lib = ctypes.CDLL(str(library))
+    k = len(dyn.parameters)
+    exported = [n.decode() for n in (ctypes.c_char_p * k).in_dll(lib, "arm_parameter_names")]
+    assert exported == dyn.parameters
+    assert list((ctypes.c_double * k).in_dll(lib, "arm_parameter_nominal")) == list(dyn.nominal)
+    q, dq, ddq = (s[0] for s in random_states(arm, 1, seed=4))
+    p = dyn.nominal * np.linspace(0.8, 1.2, k)
+    pointer = ctypes.POINTER(ctypes.c_double)
+    out = np.empty(7)
+    lib.arm_tau(*(np.ascontiguousarray(a).ctypes.data_as(pointer) for a in (q, dq, ddq, p, out)))
+    assert np.allclose(out, dyn.tau(q, dq, ddq, p), rtol=1e-12, atol=1e-12)
+
+
+def test_large_batches_over_threads_prepare_each_set():
+    """Per-state p and one shared p, over two threads and the two-state kernels, equal the
+    state-by-state results."""
+    arm = arm_of("ur5")
+    dyn = arm.dynamics(parameters=["*.mass", "*.inertia.*", "gravity.z"])
+    q, dq, ddq = random_states(arm, 1100, seed=8)
+    rng = np.random.default_rng(2)
+    P = dyn.nominal * rng.uniform(0.5, 2.0, (q.shape[0], len(dyn.parameters)))
+    dyn.set_threads(2)
+    try:
+        batch, shared = dyn.tau(q, dq, ddq, P), dyn.tau(q, dq, ddq, P[7])
+    finally:
+        dyn.set_threads(batch_threads())
+    for s in (0, 1, 2, 549, 550, 1099):
+        assert np.allclose(batch[s], dyn.tau(q[s], dq[s], ddq[s], P[s]), rtol=1e-13, atol=1e-12)
+        assert np.allclose(shared[s], dyn.tau(q[s], dq[s], ddq[s], P[7]), rtol=1e-13,
+                           atol=1e-12)
+    P[600, 3] = np.inf
+    with pytest.raises(InputError, match=r"p \(state 600\) is not finite"):
+        dyn.tau(q, dq, ddq, P)
