@@ -293,12 +293,23 @@ def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, para
 def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=None) -> str:
     text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
             f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
-    if parameters:  # the names, and what the chain does not hold: inertial frames, locked axes
+    if parameters:
+        # The names; the links one by one (the parametric model folds them again); what the
+        # chain does not hold: inertial frames, locked joints' axes.
         extra = [list(parameters.inputs), [list(e) for e in parameters.expressions],
+                 [[_part_key(part) for part in body.parts] for body in chain.bodies],
                  sorted((k, v.tolist()) for k, v in space.inertial_rotations.items()),
                  sorted((k, v.type, v.axis.tolist()) for k, v in space.locked.items())]
         text += "|" + json.dumps(extra)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _part_key(part) -> list:
+    """A link of a body as plain data (floats exact through repr)."""
+    own = part.inertia
+    return [part.link, part.joint, part.parent, repr(part.origin_rotation.tolist()),
+            repr(part.origin_translation.tolist()), repr(float(own.mass)),
+            repr(own.com.tolist()), repr(own.inertia.tolist())]
 
 
 # -- building and the disk cache -------------------------------------------------------------

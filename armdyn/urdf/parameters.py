@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from lxml import etree
 
 from armdyn.chain import Chain
 from armdyn.errors import InputError, one_line
@@ -260,8 +261,6 @@ def urdf_with_values(urdf_bytes: bytes, values: dict, source: str = "<string>") 
     ``gravity.*`` and ``<joint>.q`` are not URDF numbers and are left out (a reference
     model takes them separately).
     """
-    from lxml import etree  # deferred: only a check writes URDFs (lxml loads in ~10 ms)
-
     root = parse_xml(urdf_bytes, source)
     links = {node.get("name"): node for node in root.findall("link")}
     joints = {node.get("name"): node for node in root.findall("joint")}

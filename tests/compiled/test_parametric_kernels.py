@@ -159,3 +159,28 @@ def test_large_batches_over_threads_prepare_each_set():
     P[600, 3] = np.inf
     with pytest.raises(InputError, match=r"p \(state 600\) is not finite"):
         dyn.tau(q, dq, ddq, P)
+
+
+def test_cache_tells_apart_chains_that_fold_to_the_same_bodies():
+    """Two URDFs whose bodies merge to the same numbers (one link, or two halves on a fixed
+    joint) have one plain model, but "link2.mass" is the whole body in one, half in the other."""
+    import armdyn
+    from conftest import urdf_path
+
+    whole = urdf_path("planar_2r").read_text()
+    half = whole.replace('<mass value="0.5"/>', '<mass value="0.25"/>').replace(
+        'ixx="0.001953125" ixy="0.0" ixz="0.0" iyy="0.0625" iyz="0.0" izz="0.0625"',
+        'ixx="0.0009765625" ixy="0.0" ixz="0.0" iyy="0.03125" iyz="0.0" izz="0.03125"')
+    half = half.replace("</robot>", """
+  <joint name="fix" type="fixed"><parent link="link2"/><child link="half"/></joint>
+  <link name="half"><inertial><origin xyz="0.25 0.0 0.0"/><mass value="0.25"/>
+    <inertia ixx="0.0009765625" ixy="0.0" ixz="0.0" iyy="0.03125" iyz="0.0" izz="0.03125"/>
+  </inertial></link>
+</robot>""")
+    arms = [armdyn.load_urdf_string(text) for text in (whole, half)]
+    assert np.array_equal(arms[0].chain.bodies[1].inertia.inertia,
+                          arms[1].chain.bodies[1].inertia.inertia)
+    q = np.array([0.3, 0.4])
+    assert np.array_equal(arms[0].dynamics().g(q), arms[1].dynamics().g(q))
+    heavier = [arm.dynamics(parameters=["link2.mass"]).g(q, [1.0]) for arm in arms]
+    assert not np.allclose(heavier[0], heavier[1])
