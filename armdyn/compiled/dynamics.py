@@ -257,7 +257,8 @@ class ParametricDynamics(Dynamics):
     for every state) or (N, k), broadcasting against the states like them; None (default)
     stands for :attr:`nominal`, the URDF's values. Values that make a body non-physical are
     not refused by the functions (they are evaluated as given); :meth:`check_parameters`
-    tells.
+    tells. The bare kernels of :meth:`unchecked` take ``p`` (float64, (k,) or (N, k)) after
+    the states and before ``out``.
 
     Attributes:
         parameters: the names of the entries of ``p``: URDF parameters
