@@ -21,7 +21,7 @@ from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
 from armdyn.checks.user_model import compare
 from armdyn.checks.validate import ValidationReport, validate
-from armdyn.compiled import Dynamics
+from armdyn.compiled import Dynamics, ParametricDynamics
 from armdyn.compiled.export import export_c
 from armdyn.errors import (
     ArmdynError,
@@ -50,6 +50,7 @@ __all__ = [
     "FallbackWarning",
     "InputError",
     "MissingDependencyError",
+    "ParametricDynamics",
     "PinocchioMismatchError",
     "SingularMassMatrixError",
     "SnapshotError",

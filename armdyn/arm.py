@@ -17,6 +17,8 @@ from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
+from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 2
@@ -34,6 +36,7 @@ class Arm:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self._dynamics = {}
+        self._space = None
 
     @property
     def joint_names(self) -> list[str]:
@@ -55,7 +58,7 @@ class Arm:
         """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
-    def dynamics(self, backend: str | None = None, method: str = "fast"):
+    def dynamics(self, backend: str | None = None, method: str = "fast", parameters=None):
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
@@ -63,11 +66,50 @@ class Arm:
                 LLVM), ``"numpy"``, or ``None`` for the fastest available.
             method: ``"fast"`` or ``"christoffel"`` (see
                 :func:`armdyn.compiled.build.compile_dynamics`; both give the same M, C, g, τ).
+            parameters: names or glob patterns of URDF numbers kept as symbols
+                (``["*.mass", "gravity.*", "joint3.origin.z"]``, see
+                :mod:`armdyn.urdf.parameters`), or a TOML parameter file (see
+                :meth:`parameter_map`): the result is a
+                :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
+                their values as ``p``. None or empty: every number is the URDF's.
+
+        Raises:
+            InputError: a name or pattern matches no parameter (with the closest names).
         """
-        if (backend, method) not in self._dynamics:
-            self._dynamics[backend, method] = compile_dynamics(self.chain, backend=backend,
-                                                               method=method)
-        return self._dynamics[backend, method]
+        chosen = self.parameter_map(parameters) if parameters else None
+        key = (backend, method, chosen)
+        if key not in self._dynamics:
+            self._dynamics[key] = compile_dynamics(
+                self.chain, backend=backend, method=method,
+                space=self.parameter_space if chosen else None, parameters=chosen)
+        return self._dynamics[key]
+
+    def parameter_map(self, parameters) -> ParameterMap:
+        """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.
+
+        Args:
+            parameters: a :class:`~armdyn.urdf.parameter_map.ParameterMap`; a path (``str`` or
+                ``os.PathLike``) of a ``.toml`` parameter file; or names and glob patterns of
+                URDF parameters (a list, or one string, comma-separated).
+
+        Raises:
+            InputError: an unknown name (with the closest names), or a bad parameter file.
+        """
+        if isinstance(parameters, ParameterMap):
+            return parameters
+        if isinstance(parameters, os.PathLike) or (isinstance(parameters, str) and (
+                parameters.strip().endswith(".toml") or os.path.isfile(parameters))):
+            return read_parameter_file(parameters, self.parameter_space)
+        if isinstance(parameters, str):
+            parameters = [part for part in parameters.split(",") if part.strip()]
+        return ParameterMap.of_names(self.parameter_space, self.parameter_space.select(parameters))
+
+    @property
+    def parameter_space(self) -> ParameterSpace:
+        """Every number of the URDF that enters the dynamics, by name, with its value."""
+        if self._space is None:
+            self._space = parameter_space(self.chain, self.urdf_bytes)
+        return self._space
 
     def __repr__(self) -> str:
         return (f"Arm({self.chain.robot_name!r}, {self.dof} dof, base={self.chain.base!r}, "

@@ -56,6 +56,12 @@ class PinocchioReference:
     with world-frame placements, would otherwise lose precision on an arm far from its URDF's
     root (about 1e-11 relative at 10 km, 1e-6 at 1000 km).
 
+    Args:
+        arm: the arm (its URDF bytes and chain).
+        gravity: world gravity to set in Pinocchio's model (default: Pinocchio's own, which
+            must equal the chain's).
+        locked: ``{joint: q}`` positions of locked off-chain joints (default all 0).
+
     Attributes:
         model, data: Pinocchio's reduced model and its data.
         pin: the ``pinocchio`` module.
@@ -66,9 +72,9 @@ class PinocchioReference:
         PinocchioMismatchError: Pinocchio's gravity or number of coordinates differs.
     """
 
-    def __init__(self, arm):
+    def __init__(self, arm, gravity=None, locked: dict | None = None):
         self.pin = pin
-        self.model = _chain_model(arm)
+        self.model = _chain_model(arm, gravity, locked)
         self.data = self.model.createData()
         self.q_index, self.v_index, self.continuous = [], [], []
         for joint in arm.chain.joints:
@@ -139,8 +145,13 @@ class PinocchioReference:
                 "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
 
 
-def _chain_model(arm):
+def _chain_model(arm, gravity=None, locked: dict | None = None):
     """Pinocchio's model of the arm's chain, its first moving joint moved to the origin.
+
+    Args:
+        arm: the arm.
+        gravity: world gravity to set (default: Pinocchio's own, which must equal the chain's).
+        locked: ``{joint: q}`` positions of locked off-chain joints (default all 0).
 
     Raises:
         URDFStructureError, PinocchioMismatchError: as :class:`PinocchioReference`.
@@ -156,10 +167,20 @@ def _chain_model(arm):
     lock = [joint_id(full, name, arm.source) for name in arm.chain.locked_joints]
     for name in arm.joint_names:
         joint_id(full, name, arm.source)
-    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-    gravity = np.asarray(model.gravity.linear)
-    if not np.array_equal(gravity, arm.chain.gravity):
-        raise PinocchioMismatchError(f"Pinocchio's gravity {gravity} differs from armdyn's "
+    reference = pin.neutral(full)
+    for name, value in (locked or {}).items():
+        locked_joint = full.joints[joint_id(full, name, arm.source)]
+        start = locked_joint.idx_q
+        if locked_joint.nq == 2:  # continuous: (cos q, sin q)
+            reference[start:start + 2] = (math.cos(value), math.sin(value))
+        else:
+            reference[start] = value
+    model = pin.buildReducedModel(full, lock, reference) if lock else full
+    if gravity is not None:
+        model.gravity.linear = np.asarray(gravity, dtype=float)
+    own = np.asarray(model.gravity.linear)
+    if gravity is None and not np.array_equal(own, arm.chain.gravity):
+        raise PinocchioMismatchError(f"Pinocchio's gravity {own} differs from armdyn's "
                                      f"{arm.chain.gravity}")
     if model.nv != arm.dof:
         raise PinocchioMismatchError(f"{arm.source}: the reduced Pinocchio model has nv = "

@@ -17,6 +17,7 @@ from armdyn import __version__
 from armdyn._provenance import versions
 from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
+from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
@@ -110,6 +111,7 @@ class ValidationReport:
     versions: dict = field(default_factory=dict)
     xacro_args: dict = field(default_factory=dict)
     model: str = ""
+    parameters: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -126,7 +128,9 @@ class ValidationReport:
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
-                  f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
+                  f"{self.states['q'].shape[0]} states (seed {self.seed})"
+                  + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")),
+                 header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
@@ -158,7 +162,7 @@ class ValidationReport:
             "inputs": {"urdf": self.source, "urdf_sha256": self.urdf_sha256, "base": self.base,
                        "tip": self.tip, "xacro_args": dict(self.xacro_args),
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
-                       "atol": self.atol},
+                       "atol": self.atol, "parameters": list(self.parameters)},
             "model": self.model or "armdyn",
             "robot": self.robot,
             "joint_names": list(self.joint_names),
@@ -198,7 +202,8 @@ def check_samples(samples: int) -> None:
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
+             backend: str | None = None, xacro_args: dict | None = None,
+             parameters=None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -214,6 +219,10 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend: compiled backend (``None``: the fastest available).
         xacro_args: the arguments a ``.xacro`` input was expanded with (recorded in the
             report, and in its JUnit suite's name).
+        parameters: names or globs of URDF numbers (:mod:`armdyn.urdf.parameters`): the
+            parametric model is checked, the states spread over parameter sets sampled by
+            :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
+            against Pinocchio on the URDF with those values written in (``states["p"]``).
 
     Raises:
         InputError: negative samples or tolerances.
@@ -222,20 +231,26 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     check_samples(samples)
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
-    states, refs = reference_values(arm, samples, seed)
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
+    states, refs = reference_values(arm, samples, seed, getattr(dynamics, "parameter_map", None))
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
-    C = dynamics.C(q, dq)
-    ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq),
-            "ddq": _forward(dynamics, q, dq, states["tau"])}
+    extra = (states["p"],) if "p" in states else ()
+    C = dynamics.C(q, dq, *extra)
+    ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
+            "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
+            "ddq": _forward(dynamics, q, dq, states["tau"], extra)}
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
                for name, _ in QUANTITIES]
-    return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args)
+    return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
+                       parameters=list(getattr(dynamics, "parameters", [])))
 
 
-def reference_values(arm, samples: int, seed: int) -> tuple[dict, dict]:
+def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
+
+    With a ``parameter_map`` (of a parametric model) the states spread over parameter sets
+    sampled by :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
+    against Pinocchio on the URDF with those values written in; ``states["p"]`` holds them.
 
     Returns:
         ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
@@ -244,10 +259,14 @@ def reference_values(arm, samples: int, seed: int) -> tuple[dict, dict]:
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    reference = PinocchioReference(arm)
     states = sample_states(arm, samples, seed)
-    rows = [reference.evaluate(q, dq, ddq)
-            for q, dq, ddq in zip(states["q"], states["dq"], states["ddq"])]
+    if parameter_map:
+        references, values = parameter_references(arm, parameter_map, seed=seed)
+        states["p"] = values[np.arange(states["q"].shape[0]) % len(references)]
+    else:
+        references = [PinocchioReference(arm)]
+    rows = [references[s % len(references)].evaluate(q, dq, ddq)
+            for s, (q, dq, ddq) in enumerate(zip(states["q"], states["dq"], states["ddq"]))]
     refs = {name: np.array([row[name] for row in rows]).reshape(
         (len(rows),) + ((arm.dof, arm.dof) if name in ("M", "C") else (arm.dof,)))
         for name, _ in QUANTITIES}
@@ -270,13 +289,15 @@ def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
 
 
 def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol: float,
-                atol: float, xacro_args: dict | None = None, model: str = "") -> ValidationReport:
+                atol: float, xacro_args: dict | None = None, model: str = "",
+                parameters: list | None = None) -> ValidationReport:
     """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model)
+        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model,
+        parameters=list(parameters or []))
 
 
 def refuse_massless_joints(arm) -> None:
@@ -298,15 +319,15 @@ def refuse_massless_joints(arm) -> None:
                 "give the link an <inertial>, or end the chain before it (--tip)")
 
 
-def _forward(dynamics, q, dq, tau) -> np.ndarray:
+def _forward(dynamics, q, dq, tau, extra=()) -> np.ndarray:
     """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
     try:
-        return dynamics.ddq(q, dq, tau)
+        return dynamics.ddq(q, dq, tau, *extra)
     except ArmdynError:
         out = np.empty_like(q)
         for s in range(q.shape[0]):
             try:
-                out[s] = dynamics.ddq(q[s], dq[s], tau[s])
+                out[s] = dynamics.ddq(q[s], dq[s], tau[s], *(e[s] for e in extra))
             except ArmdynError:
                 out[s] = np.nan
         return out
