@@ -63,7 +63,12 @@ class ArrayKernels:
         return (np.einsum("sij,sj->si", M, ddq) + np.einsum("sij,sj->si", C, dq)
                 + self._kernel("g", q, dq, ddq))
 
-    def _call(self, name, inputs, out):
+    def evaluate(self, name, q, dq, ddq):
+        """The kernel ``name`` at (N, n) inputs, shape (N, width)."""
+        return self._kernel(name, q, dq, ddq)
+
+    def checked(self, inputs):
+        """The inputs as (N, n) arrays, or the status code: None (wrong buffers), 1 + s."""
         n = self.dof
         if any(a.dtype != np.float64 or a.shape[-1:] != (n,) or a.shape != inputs[0].shape
                for a in inputs):
@@ -72,6 +77,13 @@ class ArrayKernels:
         finite = np.all(np.isfinite(np.stack(arrays)), axis=(0, 2))
         if not finite.all():
             return int(np.argmin(finite)) + 1
+        return arrays
+
+    def _call(self, name, inputs, out):
+        n = self.dof
+        arrays = self.checked(inputs)
+        if arrays is None or isinstance(arrays, int):
+            return arrays
         q2 = arrays[0]
         dq2 = arrays[1] if len(arrays) > 1 else q2
         ddq2 = arrays[2] if len(arrays) > 2 else q2
@@ -117,10 +129,10 @@ class LLVMKernels(ArrayKernels):
     """SymEngine's LLVM ``Lambdify`` of the fully expanded kernels (no C compiler needed).
 
     Same calling convention as the C module; not cached on disk (it builds in well under
-    a second for 6-7 joints).
+    a second for 6-7 joints). ``kernels``: ``{name: expressions}`` instead of the model's.
     """
 
-    def __init__(self, derivation):
+    def __init__(self, derivation, kernels: dict | None = None):
         # Deferred: SymEngine (imported by both) costs about 65 ms, needed only to build.
         import symengine as se
 
@@ -128,7 +140,7 @@ class LLVMKernels(ArrayKernels):
 
         inputs = list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
         self.functions = {}
-        for name, exprs in outputs(derivation).items():
+        for name, exprs in (kernels or outputs(derivation)).items():
             exprs = [derivation.program.expand(e) for e in exprs]
             self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
         self.dof = derivation.chain.dof
@@ -144,7 +156,7 @@ class NumpyKernels(ArrayKernels):
     def __init__(self, source: str, dof: int):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
+        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau", "dtau", "dg")
                           if name in namespace}
         self.dof = dof
 

@@ -25,6 +25,7 @@ half-written entry; an entry whose checksum or loading fails is rebuilt.
 from __future__ import annotations
 
 import copyreg
+import functools
 import hashlib
 import json
 import os
@@ -47,11 +48,13 @@ from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
 from armdyn.compiled.c_extension import (
     batch_threads,  # noqa: F401 - tests reset threads with it
+    build_derivative_extension,
     build_extension,
     compiler_command,
     find_c_compiler,
     load_extension,
 )
+from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
 
@@ -64,6 +67,9 @@ BACKENDS = ("c", "llvm", "numpy")
 METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
+# What a cache entry holds: the model's kernels, or the derivative functions (built apart,
+# when first asked for, so that M, C, g and τ cost nothing more).
+PARTS = ("model", "derivatives")
 
 
 def chain_fingerprint(chain: Chain) -> str:
@@ -231,7 +237,8 @@ def compile_dynamics(chain: Chain, backend: str | None = None,
                 raise
             problem = str(exc)
         else:
-            return Dynamics(chain, chosen, kernels, timings, from_cache, method)
+            return Dynamics(chain, chosen, kernels, timings, from_cache, method,
+                            derivatives=functools.partial(_derivatives, chain, chosen, method))
     _warn_fallback(problem, _fallback(), stacklevel=3)
     return compile_dynamics(chain, _fallback(), method)
 
@@ -244,34 +251,46 @@ def _reduce_dynamics(dynamics: Dynamics):
 copyreg.pickle(Dynamics, _reduce_dynamics)
 
 
+def _derivatives(chain: Chain, backend: str, method: str):
+    """(kernels, seconds) of the derivative functions: from the memo, the cache, or a build."""
+    key = _cache_key(chain, backend, method, "derivatives")
+    with _lock_of(key):
+        kernels, timings, _ = _kernels(chain, backend, method, key, "derivatives")
+    return kernels, timings["derive"] + timings["compile"]
+
+
 def _lock_of(key: str) -> threading.Lock:
     with _locks_guard:
         return _locks.setdefault(key, threading.Lock())
 
 
-def _kernels(chain: Chain, backend: str, method: str, key: str):
+def _kernels(chain: Chain, backend: str, method: str, key: str, part: str = "model"):
     """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
     if key in _loaded:
         return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
     root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
-    kernels = _from_cache(root / key, key, backend, chain.dof) if root is not None else None
+    kernels = (_from_cache(root / key, key, backend, chain.dof, part) if root is not None
+               else None)
     if kernels is not None:
         timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
     elif backend == "llvm":  # not cached on disk: it builds in well under a second
         start = time.perf_counter()
         derivation = _derivation(chain, method)
         derived = time.perf_counter()
-        kernels = LLVMKernels(derivation)
+        kernels = (LLVMKernels(derivation) if part == "model"
+                   else ArrayDerivatives(LLVMKernels(derivation, _derivative_outputs(derivation))))
         timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
         from_cache = False
     else:
-        (kernels, timings), from_cache = _build_and_store(chain, backend, method, key, root), False
+        (kernels, timings), from_cache = (_build_and_store(chain, backend, method, key, root, part),
+                                          False)
     _loaded[key] = kernels
     return kernels, timings, from_cache
 
 
-def _cache_key(chain: Chain, backend: str, method: str) -> str:
-    return hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|"
+def _cache_key(chain: Chain, backend: str, method: str, part: str = "model") -> str:
+    suffix = "" if part == "model" else f"|{part}"
+    return hashlib.sha256(f"{chain_fingerprint(chain)}|{backend}|{method}{suffix}|{__version__}|"
                           f"{CODEGEN_VERSION}|"
                           f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}".encode()
                           ).hexdigest()
@@ -280,7 +299,8 @@ def _cache_key(chain: Chain, backend: str, method: str) -> str:
 # -- building and the disk cache -------------------------------------------------------------
 
 
-def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None):
+def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None,
+                     part: str = "model"):
     """Derive, generate and compile in a scratch folder, then publish it into the cache."""
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:
@@ -292,7 +312,7 @@ def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Pa
                                          dir=_writable(root)) as scratch:
             folder = Path(scratch) / "entry"
             folder.mkdir()
-            kernels = _build(derivation, folder, key, backend, chain)
+            kernels = _build(derivation, folder, key, backend, chain, part)
             timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
             if root is not None:
                 _store(folder, root / key, timings)
@@ -305,17 +325,28 @@ def _module_name(key: str) -> str:
     return f"armdyn_model_{key[:20]}"
 
 
-def _build(derivation, folder: Path, key: str, backend: str, chain: Chain):
+def _derivative_outputs(derivation) -> dict:
+    # SymEngine (65 ms), imported by the derivation: builds only.
+    from armdyn.symbolic.derivatives import derivative_outputs
+
+    return derivative_outputs(derivation)
+
+
+def _build(derivation, folder: Path, key: str, backend: str, chain: Chain, part: str = "model"):
+    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
     if backend == "c":
-        artifact = build_extension(derivation, folder, _module_name(key), compiler_command())
-        kernels = load_extension(artifact, _module_name(key))
+        module = _module_name(key)
+        artifact = (build_extension(derivation, folder, module, compiler_command())
+                    if exprs is None else
+                    build_derivative_extension(derivation, exprs, folder, module,
+                                               compiler_command()))
     else:
         from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
-        artifact.write_text(python_source(derivation))
-        kernels = NumpyKernels(artifact.read_text(), chain.dof)
-    meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend,
+        artifact.write_text(python_source(derivation, exprs))
+    kernels = _load(artifact, key, backend, chain.dof, part)
+    meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend, "part": part,
             "dof": chain.dof, "joint_names": chain.joint_names, "artifact": artifact.name,
             "sha256": _file_sha256(artifact), "source": chain.source}
     (folder / "meta.json").write_text(json.dumps(meta, indent=1))
@@ -354,7 +385,15 @@ def _store(folder: Path, entry: Path, timings: dict) -> None:
         shutil.rmtree(staged, ignore_errors=True)
 
 
-def _from_cache(entry: Path, key: str, backend: str, dof: int):
+def _load(artifact: Path, key: str, backend: str, dof: int, part: str):
+    """The kernels of a built artifact (an extension module, or generated NumPy code)."""
+    if backend == "c":
+        return load_extension(artifact, _module_name(key))
+    kernels = NumpyKernels(artifact.read_text(), dof)
+    return kernels if part == "model" else ArrayDerivatives(kernels)
+
+
+def _from_cache(entry: Path, key: str, backend: str, dof: int, part: str = "model"):
     """Kernels from a cache entry, or None (the entry is then evicted) if it is unusable."""
     meta_path = entry / "meta.json"
     if not meta_path.exists():
@@ -365,9 +404,7 @@ def _from_cache(entry: Path, key: str, backend: str, dof: int):
         if (meta.get("format") != CACHE_FORMAT or meta.get("backend") != backend
                 or meta.get("dof") != dof or _file_sha256(artifact) != meta["sha256"]):
             raise ValueError("stale or corrupt entry")
-        if backend == "c":
-            return load_extension(artifact, _module_name(key))
-        return NumpyKernels(artifact.read_text(), dof)
+        return _load(artifact, key, backend, dof, part)
     except Exception:  # any problem with an entry: rebuild, never trust it
         _evict(entry)
         return None

@@ -125,6 +125,39 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     scalar, vector = c_sources(derivation, vector=True)
     units = {"kernels.c": scalar, "wrapper.c": wrapper_source(derivation, module, paired),
              "kernels_x2.c": vector}
+    return compile_units(units, folder, module, compiler)
+
+
+def build_derivative_extension(derivation, kernels: dict, folder: Path, module: str,
+                               compiler: list[str]) -> Path:
+    """Compile the derivative functions into the extension ``module`` in ``folder``.
+
+    ``kernels`` are :func:`armdyn.symbolic.derivatives.derivative_outputs`; the module has
+    the methods ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative`` and ``Minv``
+    (:mod:`armdyn.compiled.derivative_source`), with the calling convention of the model's.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
+    # SymEngine (65 ms), imported by the generator: builds only.
+    from armdyn.compiled.derivative_source import DERIVATIVE_FUNCTIONS, c_derivative_source
+
+    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
+    wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    prototypes = [f"int armdyn_{name}(const double *q, const double *dq, const double *x, "
+                  "double *out);" for name in DERIVATIVE_FUNCTIONS]
+    wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
+                              "#define ARMDYN_DERIVATIVES\n" + "\n".join(prototypes) + "\n", 1)
+    units = {"derivatives.c": c_derivative_source(derivation, kernels), "wrapper.c": wrapper}
+    return compile_units(units, folder, module, compiler)
+
+
+def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str]) -> Path:
+    """Write, compile (in parallel) and link C translation units into the extension ``module``.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
     include = sysconfig.get_paths()["include"]
     commands = []
     for name, text in units.items():

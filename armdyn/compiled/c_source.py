@@ -34,15 +34,16 @@ def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     return kernels
 
 
-def python_source(derivation: EquationsOfMotion) -> str:
+def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) -> str:
     """A Python module with one function per kernel, vectorised over a batch axis.
 
     Each function takes q, dq, ddq as arrays of shape (n, N) and returns a list of
-    arrays (or scalars broadcastable to N) in row-major output order.
+    arrays (or scalars broadcastable to N) in row-major output order. ``kernels``:
+    ``{name: expressions}`` instead of :func:`outputs`.
     """
     printer = Printer("python")
     lines = ["import numpy as np", ""]
-    for kernel, exprs in outputs(derivation).items():
+    for kernel, exprs in (kernels or outputs(derivation)).items():
         lines.append(f"def {kernel}(q, dq, ddq):")
         lines.extend(_python_prologue(derivation))
         for symbol, expr in derivation.program.dependencies(exprs):
@@ -61,13 +62,14 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
     return lines
 
 
-def kernel_statements(derivation: EquationsOfMotion, kernel: str) -> tuple[list, list]:
+def kernel_statements(derivation: EquationsOfMotion, kernel: str,
+                      exprs: list | None = None) -> tuple[list, list]:
     """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel.
 
     They are after common-subexpression elimination, in an order where every use follows its
-    definition.
+    definition. ``exprs``: the kernel's outputs, when it is not one of :func:`outputs`.
     """
-    exprs = [se.sympify(e) for e in outputs(derivation)[kernel]]
+    exprs = [se.sympify(e) for e in (outputs(derivation)[kernel] if exprs is None else exprs)]
     definitions = derivation.program.dependencies(exprs)
     replacements, reduced = se.cse([e for _, e in definitions] + exprs)
     statements = list(replacements) + [(symbol, e) for (symbol, _), e in
@@ -107,7 +109,7 @@ C_CHUNK = 200
 
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,)) -> dict:
+                      storage: str = "", lanes: tuple = (1,), exprs: list | None = None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
@@ -116,10 +118,10 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
     consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
     every x86-64 has, does both with one instruction per operation (not C99: for the
-    compiled extension, not for export).
+    compiled extension, not for export). ``exprs`` as for :func:`kernel_statements`.
     """
     n = derivation.chain.dof
-    statements, results = kernel_statements(derivation, kernel)
+    statements, results = kernel_statements(derivation, kernel, exprs)
     prologue = []  # (symbol, format of the input expression, index)
     for i in range(n):
         if i in derivation.cos_sin:

@@ -25,9 +25,12 @@ class Quantity(NamedTuple):
     inputs: tuple[str, ...]
     matrix: bool
     meaning: str
+    blocks: int = 1
 
     def shape(self, dof: int) -> tuple[int, ...]:
-        """The result's shape for one state."""
+        """The result's shape for one state (``blocks`` matrices stacked when more than one)."""
+        if self.blocks > 1:
+            return (self.blocks, dof, dof)
         return (dof, dof) if self.matrix else (dof,)
 
 
@@ -39,7 +42,17 @@ QUANTITIES = (
     Quantity("tau", ("q", "dq", "ddq"), False, "inverse dynamics τ = M ddq + C dq + g"),
     Quantity("ddq", ("q", "dq", "tau"), False, "forward dynamics ddq = M⁻¹ (τ − C dq − g)"),
 )
+# The derivative functions, built apart when first asked for (each is n × n per block).
+DERIVATIVE_QUANTITIES = (
+    Quantity("tau_derivatives", ("q", "dq", "ddq"), True,
+             "∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M of inverse dynamics", blocks=3),
+    Quantity("ddq_derivatives", ("q", "dq", "tau"), True,
+             "∂ddq/∂q, ∂ddq/∂dq and ∂ddq/∂τ = M⁻¹ of forward dynamics", blocks=3),
+    Quantity("g_derivative", ("q",), True, "∂g/∂q of generalised gravity"),
+    Quantity("Minv", ("q",), True, "inverse mass matrix M(q)⁻¹"),
+)
 _BY_NAME = {quantity.name: quantity for quantity in QUANTITIES}
+_DERIVATIVES = {quantity.name: quantity for quantity in DERIVATIVE_QUANTITIES}
 
 
 class Dynamics:
@@ -72,7 +85,7 @@ class Dynamics:
     """
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
-                 from_cache: bool, method: str = "fast"):
+                 from_cache: bool, method: str = "fast", derivatives=None):
         self.chain = chain
         self.method = method
         self.joint_names = chain.joint_names
@@ -84,6 +97,10 @@ class Dynamics:
         self._symbolic = None
         self._single = (self.dof,)
         self._square = (self.dof, self.dof)
+        self._triple = (3, self.dof, self.dof)
+        # () -> (kernels, seconds to build them): the derivative functions, loaded on first use
+        self._load_derivatives = derivatives
+        self._derivatives = None
 
     # -- checks ----------------------------------------------------------------------------
 
@@ -146,11 +163,12 @@ class Dynamics:
                              f"array of shape {shape}")
         return out
 
-    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None):
+    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None,
+             kernels=None):
         """The checked path: any array-like input, with errors that say what is wrong."""
         checked, batch = self._states(names, values)
         out = self._output(out, batch + shape)
-        code = getattr(self._kernels, kernel)(*checked, out)
+        code = getattr(kernels or self._kernels, kernel)(*checked, out)
         if code is None:  # pragma: no cover - _states made the buffers right
             raise BackendError(f"internal error: kernel {kernel} refused checked buffers")
         if code > 0:
@@ -214,6 +232,85 @@ class Dynamics:
                 return result
         return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
 
+    # -- derivatives ---------------------------------------------------------------------------
+    # Same checks, broadcasting and fast path as above, on the derivative functions' kernels
+    # (built when first asked for). The (3, n, n) results are returned as their three blocks.
+
+    def derivative_kernels(self):
+        """The derivative functions' kernel set, built (or loaded from the cache) on first use.
+
+        The seconds that took are ``timings["derivatives"]``.
+
+        Raises:
+            BackendError: this Dynamics was made without a way to build them.
+            CompilationError: the C compiler failed on them.
+        """
+        if self._derivatives is None:
+            if self._load_derivatives is None:
+                raise BackendError("this Dynamics was made without derivative kernels; "
+                                   "compile it with armdyn.compile_dynamics")
+            kernels, seconds = self._load_derivatives()
+            self.timings = {**self.timings, "derivatives": seconds}
+            self._derivatives = kernels
+        return self._derivatives
+
+    def tau_derivatives(self, q, dq, ddq, out=None):
+        """∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M of τ(q, dq, ddq), each (n, n) or (N, n, n).
+
+        Entry (i, k) of each is ∂τ_i/∂x_k (x = q in rad or m, dq, ddq). ``out``: a float64
+        array of shape (3, n, n) or (N, 3, n, n), whose three blocks are returned.
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(self._triple)
+            if kernels.tau_derivatives(q, dq, ddq, result) == 0:
+                return result[0], result[1], result[2]
+        result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"), (q, dq, ddq),
+                           out, kernels)
+        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+
+    def ddq_derivatives(self, q, dq, tau, out=None):
+        """∂ddq/∂q, ∂ddq/∂dq and ∂ddq/∂τ = M⁻¹ of forward dynamics, each (n, n) or (N, n, n).
+
+        ∂ddq/∂x = −M⁻¹ ∂τ/∂x at ddq = M⁻¹ (τ − C dq − g). ``out`` as for
+        :meth:`tau_derivatives`.
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
+            result = np.empty(self._triple)
+            if kernels.ddq_derivatives(q, dq, tau, result) == 0:
+                return result[0], result[1], result[2]
+        result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"), (q, dq, tau),
+                           out, kernels)
+        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+
+    def g_derivative(self, q, out=None):
+        """∂g/∂q, shape (n, n) or (N, n, n): entry (i, k) is ∂g_i/∂q_k."""
+        kernels = self._derivatives or self.derivative_kernels()
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if kernels.g_derivative(q, result) == 0:
+                return result
+        return self._run("g_derivative", self._square, ("q",), (q,), out, kernels)
+
+    def Minv(self, q, out=None):
+        """The inverse mass matrix M(q)⁻¹, shape (n, n) or (N, n, n).
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if kernels.Minv(q, result) == 0:
+                return result
+        return self._run("Minv", self._square, ("q",), (q,), out, kernels)
+
     # -- for benchmarks ----------------------------------------------------------------------
 
     def unchecked(self, name: str):
@@ -226,8 +323,11 @@ class Dynamics:
         Raises:
             InputError: ``name`` is not one of :data:`QUANTITIES`.
         """
+        if name in _DERIVATIVES:
+            return getattr(self.derivative_kernels(), name)
         if name not in _BY_NAME:
-            raise InputError(f"unknown quantity {name!r}; valid: {', '.join(_BY_NAME)}")
+            raise InputError(f"unknown quantity {name!r}; valid: "
+                             f"{', '.join([*_BY_NAME, *_DERIVATIVES])}")
         return getattr(self._kernels, name)
 
     def set_threads(self, count: int) -> None:

@@ -14,6 +14,9 @@ static int threads = 1;
 
 typedef int (*kernel_fn)(const double *, const double *, const double *, double *);
 
+/* ARMDYN_DERIVATIVES: the module of the derivative functions (armdyn.compiled.derivative_source)
+   instead of the model's kernels; both share the batch machinery below. */
+#ifndef ARMDYN_DERIVATIVES
 static int M_k(const double *q, const double *dq, const double *ddq, double *out) {
     armdyn_M(q, dq, ddq, out); return 0;
 }
@@ -31,6 +34,7 @@ static int tau_k(const double *q, const double *dq, const double *ddq, double *o
     static int name##_k2(const double *q, const double *dq, const double *ddq, double *out) { \
         armdyn_##name##_x2(q, dq, ddq, out); return 0; }
 @PAIRS@
+#endif
 
 typedef struct {
     kernel_fn fn, fn2;
@@ -113,6 +117,7 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     return PyLong_FromLongLong(code);
 }
 
+#ifndef ARMDYN_DERIVATIVES
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
 }
@@ -128,6 +133,20 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
 static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
 }
+#else
+static PyObject *py_tau_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_tau_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
+}
+static PyObject *py_ddq_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
+}
+static PyObject *py_g_derivative(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_g_derivative, NULL, 1, DOF * DOF, args, n);
+}
+static PyObject *py_Minv(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_Minv, NULL, 1, DOF * DOF, args, n);
+}
+#endif
 static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
     (void)self;
     long value = PyLong_AsLong(arg);
@@ -138,8 +157,14 @@ static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
 
 #define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
 static PyMethodDef methods[] = {
+#ifndef ARMDYN_DERIVATIVES
     FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
     FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
+#else
+    FAST(tau_derivatives, "tau_derivatives(q, dq, ddq, out)"),
+    FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),
+    FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
+#endif
     {"set_threads", py_set_threads, METH_O, "threads for batches"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};

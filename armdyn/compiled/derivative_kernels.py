@@ -1,0 +1,85 @@
+"""The derivative functions over array kernels (LLVM or NumPy), as the C module has them.
+
+The straight-line kernels ``dtau`` (∂τ/∂q, ∂τ/∂dq, M), ``dg`` (∂g/∂q), ``M`` and ``tau`` are
+evaluated by an :class:`~armdyn.compiled.array_kernels.ArrayKernels`; M⁻¹ and
+∂ddq/∂x = −M⁻¹ ∂τ/∂x at ddq = M⁻¹ (τ − τ(q, dq, 0)) by NumPy's linear algebra.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armdyn.compiled.array_kernels import ArrayKernels
+
+
+class ArrayDerivatives:
+    """The derivative functions with the calling convention of a KernelSet.
+
+    Each writes into a preallocated output, (3 n²) or (N, 3 n²) for ``tau_derivatives`` and
+    ``ddq_derivatives``, (n²) or (N, n²) for ``g_derivative`` and ``Minv``, and returns the
+    status code of :class:`~armdyn.compiled.array_kernels.KernelSet`.
+    """
+
+    def __init__(self, kernels: ArrayKernels):
+        self.kernels = kernels
+        self.dof = kernels.dof
+
+    def tau_derivatives(self, q, dq, ddq, out):  # noqa: D102 - the convention above
+        return self._call(self._tau_derivatives, (q, dq, ddq), out)
+
+    def ddq_derivatives(self, q, dq, tau, out):  # noqa: D102
+        return self._call(self._ddq_derivatives, (q, dq, tau), out)
+
+    def g_derivative(self, q, out):  # noqa: D102
+        return self._call(lambda q: self.kernels.evaluate("dg", q, q, q), (q,), out)
+
+    def Minv(self, q, out):  # noqa: D102
+        return self._call(self._inverse_mass, (q,), out)
+
+    def set_threads(self, count: int) -> None:  # noqa: D102
+        pass
+
+    def _call(self, function, inputs, out):
+        arrays = self.kernels.checked(inputs)
+        if arrays is None or isinstance(arrays, int):
+            return arrays
+        try:
+            result = function(*arrays)
+        except np.linalg.LinAlgError as exc:
+            return -(1 + exc.args[0])
+        if out.size != result.size:
+            return None
+        out[...] = result.reshape(out.shape)
+        return 0
+
+    def _tau_derivatives(self, q, dq, ddq):
+        return self.kernels.evaluate("dtau", q, dq, ddq)
+
+    def _mass(self, q):
+        """M at every state; raises LinAlgError(s) at the first one not positive definite."""
+        n = self.dof
+        M = self.kernels.evaluate("M", q, q, q).reshape(-1, n, n)
+        if not _positive_definite(M):
+            raise np.linalg.LinAlgError(next(s for s in range(M.shape[0])
+                                             if not _positive_definite(M[s])))
+        return M
+
+    def _inverse_mass(self, q):
+        return np.linalg.inv(self._mass(q))
+
+    def _ddq_derivatives(self, q, dq, tau):
+        n = self.dof
+        M = self._mass(q)
+        bias = self.kernels.evaluate("tau", q, dq, np.zeros_like(q))
+        ddq = np.linalg.solve(M, (tau - bias)[..., None])[..., 0]
+        d = self.kernels.evaluate("dtau", q, dq, ddq).reshape(-1, 3, n, n)
+        inverse = np.linalg.inv(M)
+        return np.stack([-inverse @ d[:, 0], -inverse @ d[:, 1], inverse], axis=1)
+
+
+def _positive_definite(matrix: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True

@@ -1,0 +1,150 @@
+"""The derivative kernels as C source: ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, M⁻¹ and ∂ddq/∂(q, dq, τ).
+
+The straight-line kernels (``dtau``, ``dg``, and the ``M`` and ``tau`` forward dynamics
+needs) come from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same
+generator as the model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is
+fixed C: a Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
+ddq = M⁻¹ (τ − τ(q, dq, 0)).
+
+Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
+const double *x, double *out)`` returning 0, or 1 when M is not positive definite:
+
+* ``tau_derivatives(q, dq, ddq, out[3 n²])``: ∂τ/∂q, ∂τ/∂dq, M, each row-major;
+* ``ddq_derivatives(q, dq, tau, out[3 n²])``: ∂ddq/∂q, ∂ddq/∂dq, M⁻¹;
+* ``g_derivative(q, -, -, out[n²])``: ∂g/∂q;
+* ``Minv(q, -, -, out[n²])``: M⁻¹.
+"""
+
+from __future__ import annotations
+
+import symengine as se
+
+from armdyn.compiled.c_source import c_kernel_variants, kernel_statements, outputs
+
+# The public derivative functions, in the order of their Python methods.
+DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv")
+
+
+def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
+                        storage: str = "") -> str:
+    """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
+
+    The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
+    functions get ``storage``.
+    """
+    parts = ["#include <math.h>\n"]
+    for name, exprs in kernels.items():
+        parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
+                                       exprs=exprs)[1])
+    glue = _C_GLUE.replace("@N@", str(derivation.chain.dof)).replace("armdyn_", prefix)
+    parts.append(glue.replace("\nint ", f"\n{storage}int "))
+    return "\n".join(parts)
+
+
+def operation_counts(derivation, kernels: dict) -> dict[str, int]:
+    """Arithmetic operations of each kernel after common-subexpression elimination.
+
+    The model's kernels (M, g, C, and τ when it is its own) and the derivative kernels
+    (``dtau`` for ∂τ/∂q, ∂τ/∂dq and M; ``dg`` for ∂g/∂q), counted as SymEngine's
+    ``count_ops`` of the statements and outputs each C function evaluates.
+    """
+    counts = {}
+    every = {**outputs(derivation), "dtau": kernels["dtau"], "dg": kernels["dg"]}
+    for name, exprs in every.items():
+        statements, results = kernel_statements(derivation, name, exprs)
+        counts[name] = (sum(se.count_ops(e) for _, e in statements)
+                        + sum(se.count_ops(se.sympify(e)) for e in results))
+    return counts
+
+
+# Cholesky, inverse and the products of forward dynamics' derivatives (n = @N@).
+_C_GLUE = """\
+enum { armdyn_dn = @N@ };
+
+/* M = L L^T in place (lower triangle); 0, or 1 when M is not positive definite. */
+static int armdyn_d_cholesky(double *m) {
+    const int n = armdyn_dn;
+    for (int j = 0; j < n; ++j) {
+        double d = m[j * n + j];
+        for (int k = 0; k < j; ++k) d -= m[j * n + k] * m[j * n + k];
+        if (!(d > 0.0)) return 1;
+        d = sqrt(d);
+        m[j * n + j] = d;
+        for (int i = j + 1; i < n; ++i) {
+            double s = m[i * n + j];
+            for (int k = 0; k < j; ++k) s -= m[i * n + k] * m[j * n + k];
+            m[i * n + j] = s / d;
+        }
+    }
+    return 0;
+}
+
+/* x = (L L^T)^-1 x in place. */
+static void armdyn_d_solve(const double *l, double *x) {
+    const int n = armdyn_dn;
+    for (int i = 0; i < n; ++i) {
+        double s = x[i];
+        for (int k = 0; k < i; ++k) s -= l[i * n + k] * x[k];
+        x[i] = s / l[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        double s = x[i];
+        for (int k = i + 1; k < n; ++k) s -= l[k * n + i] * x[k];
+        x[i] = s / l[i * n + i];
+    }
+}
+
+/* M^-1 (row-major) from its Cholesky factor, column by column. */
+static void armdyn_d_inverse(const double *l, double *out) {
+    const int n = armdyn_dn;
+    double e[armdyn_dn];
+    for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) e[i] = i == j ? 1.0 : 0.0;
+        armdyn_d_solve(l, e);
+        for (int i = 0; i < n; ++i) out[i * n + j] = e[i];
+    }
+}
+
+int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, double *out) {
+    armdyn_d_dtau(q, dq, ddq, out);
+    return 0;
+}
+
+int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, double *out) {
+    (void)dq; (void)ddq;
+    armdyn_d_dg(q, q, q, out);
+    return 0;
+}
+
+int armdyn_Minv(const double *q, const double *dq, const double *ddq, double *out) {
+    double m[armdyn_dn * armdyn_dn];
+    (void)dq; (void)ddq;
+    armdyn_d_M(q, q, q, m);
+    if (armdyn_d_cholesky(m)) return 1;
+    armdyn_d_inverse(m, out);
+    return 0;
+}
+
+int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, double *out) {
+    const int n = armdyn_dn;
+    double m[armdyn_dn * armdyn_dn], ddq[armdyn_dn], zero[armdyn_dn];
+    double d[3 * armdyn_dn * armdyn_dn];
+    for (int i = 0; i < n; ++i) zero[i] = 0.0;
+    armdyn_d_M(q, dq, zero, m);
+    armdyn_d_tau(q, dq, zero, ddq);
+    for (int i = 0; i < n; ++i) ddq[i] = tau[i] - ddq[i];
+    if (armdyn_d_cholesky(m)) return 1;
+    armdyn_d_solve(m, ddq);
+    armdyn_d_dtau(q, dq, ddq, d);
+    double *minv = out + 2 * n * n;
+    armdyn_d_inverse(m, minv);
+    for (int b = 0; b < 2; ++b)
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < n; ++k) {
+                double s = 0.0;
+                for (int j = 0; j < n; ++j) s += minv[i * n + j] * d[b * n * n + j * n + k];
+                out[b * n * n + i * n + k] = -s;
+            }
+    return 0;
+}
+"""
