@@ -113,3 +113,32 @@ class PinocchioReference:
         tau_ref = pin.rnea(model, data, qp, vp, self.tangent(ddq))[self.v_index].copy()
         ddq_ref = pin.aba(model, data, qp, vp, self.tangent(tau))[self.v_index].copy()
         return {"M": M, "C": C, "C·dq": bias, "g": g, "tau": tau_ref, "ddq": ddq_ref}
+
+    def derivatives(self, q, dq, ddq, tau) -> dict:
+        """Pinocchio's analytical derivatives at one state, in armdyn's coordinates.
+
+        Pinocchio differentiates in its tangent space, which for a continuous joint is the
+        angle, as armdyn does.
+
+        Returns:
+            ``{"tau_derivatives": (∂τ/∂q, ∂τ/∂dq, M), "ddq_derivatives": (∂ddq/∂q, ∂ddq/∂dq,
+            M⁻¹), "g_derivative": ∂g/∂q, "Minv": M⁻¹}``: computeRNEADerivatives(q, dq, ddq),
+            computeABADerivatives(q, dq, tau) and computeGeneralizedGravityDerivatives(q)
+            (M and M⁻¹ from their upper triangles, symmetrised).
+        """
+        model, data = self.model, self.data
+        qp, vp = self.configuration(q), self.tangent(dq)
+        index = np.ix_(self.v_index, self.v_index)
+
+        def symmetric(upper):
+            upper = np.triu(upper)
+            return (upper + np.triu(upper, 1).T)[index]
+
+        rnea = pin.computeRNEADerivatives(model, data, qp, vp, self.tangent(ddq))
+        aba = pin.computeABADerivatives(model, data, qp, vp, self.tangent(tau))
+        gravity = pin.computeGeneralizedGravityDerivatives(model, data, qp)
+        Minv = symmetric(aba[2])
+        return {"tau_derivatives": (rnea[0][index].copy(), rnea[1][index].copy(),
+                                    symmetric(rnea[2])),
+                "ddq_derivatives": (aba[0][index].copy(), aba[1][index].copy(), Minv),
+                "g_derivative": gravity[index].copy(), "Minv": Minv}

@@ -10,12 +10,13 @@ from armdyn.compiled.build import (
                                    set_progress,
 )
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
-from armdyn.compiled.dynamics import QUANTITIES, Dynamics, Quantity
+from armdyn.compiled.dynamics import DERIVATIVE_QUANTITIES, QUANTITIES, Dynamics, Quantity
 
 __all__ = [
     "BACKENDS",
     "CODEGEN_VERSION",
     "C_FLAGS",
+    "DERIVATIVE_QUANTITIES",
     "Dynamics",
     "KernelSet",
     "METHODS",
