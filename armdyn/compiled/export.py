@@ -31,7 +31,25 @@ void {p}tau(const double q[{n}], const double dq[{n}], const double ddq[{n}], do
 /* ddq = M(q)^-1 (tau - C(q, dq) dq - g(q)): forward dynamics. Returns 0, or 1 when M is
    not positive definite (no result written). */
 int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], double ddq[{n}]);
+"""
 
+# The derivative functions (entry (i, k) of each n x n matrix is d out_i / d x_k).
+DERIVATIVE_API = """
+/* Derivatives of inverse dynamics: dtau/dq, dtau/ddq and dtau/dddq = M(q). */
+void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]);
+/* Derivatives of forward dynamics at ddq = ddq(q, dq, tau): dddq/dq = -M^-1 dtau/dq,
+   dddq/ddq = -M^-1 dtau/ddq and dddq/dtau = M^-1. Returns 0, or 1 when M is not positive
+   definite (no result written). */
+int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
+                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]);
+/* dg/dq: derivative of generalised gravity. */
+void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]);
+/* M(q)^-1. Returns 0, or 1 when M is not positive definite (no result written). */
+int {p}Minv(const double q[{n}], double Minv[{nn}]);
+"""
+
+JOINT_API = """
 /* The joints in coordinate order, with their URDF limits: position (rad or m; -INFINITY and
    INFINITY for continuous joints), velocity (rad/s or m/s) and effort (N m or N), INFINITY
    where the URDF gives none. */
@@ -50,6 +68,29 @@ void {p}tau(const double q[{n}], const double dq[{n}], const double ddq[{n}], do
 int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], double ddq[{n}]) {{
     return {k}ddq(q, dq, tau, ddq);
 }}
+"""
+
+DERIVATIVE_BODIES = """
+static void {k}split(const double *all, double *a, double *b, double *c) {{
+    for (int i = 0; i < {nn}; ++i) {{
+        a[i] = all[i]; b[i] = all[{nn} + i]; c[i] = all[2 * {nn} + i];
+    }}
+}}
+void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]) {{
+    double all[3 * {nn}];
+    {k}tau_derivatives(q, dq, ddq, all);
+    {k}split(all, dtau_dq, dtau_ddq, M);
+}}
+int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
+                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]) {{
+    double all[3 * {nn}];
+    if ({k}ddq_derivatives(q, dq, tau, all)) return 1;
+    {k}split(all, dddq_dq, dddq_ddq, Minv);
+    return 0;
+}}
+void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]) {{ {k}g_derivative(q, q, q, dg_dq); }}
+int {p}Minv(const double q[{n}], double Minv[{nn}]) {{ return {k}Minv(q, q, q, Minv); }}
 """
 
 
@@ -132,7 +173,7 @@ def _chain(model) -> Chain:
 
 
 def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None) -> tuple[Path, Path]:
+             xacro_args: dict | None = None, derivatives: bool = True) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -141,12 +182,16 @@ def export_c(model, folder: str | Path, name: str | None = None,
         folder: made if missing.
         name: file and function prefix (default: the robot name, as a C identifier).
         xacro_args: the ``.xacro`` arguments the URDF was made with, recorded in the header.
+        derivatives: also export ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative``
+            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`).
 
     Raises:
         UsageError: the folder cannot be made or the files written.
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
     from armdyn.compiled.c_source import c_source
+    from armdyn.compiled.derivative_source import c_derivative_source
+    from armdyn.symbolic.derivatives import derivative_outputs
     from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
@@ -166,12 +211,19 @@ def export_c(model, folder: str | Path, name: str | None = None,
               f"#ifndef {guard}\n#define {guard}\n\n#define {name.upper()}_DOF {n}\n\n"
               "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
               + PUBLIC_API.format(**fields)
+              + (DERIVATIVE_API.format(**fields) if derivatives else "")
+              + JOINT_API.format(**fields)
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    source = c_source(derive(chain, "fast"), header_comment=comment, prefix=internal,
-                      storage="static ")
+    derivation = derive(chain, "fast")
+    source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)
-    source += PUBLIC_BODIES.format(**fields) + "\n" + joint_data(chain, prefix)
+    source += PUBLIC_BODIES.format(**fields)
+    if derivatives:
+        source += c_derivative_source(derivation, derivative_outputs(derivation), internal,
+                                      "static ").replace("#include <math.h>\n", "", 1)
+        source += DERIVATIVE_BODIES.format(**fields)
+    source += "\n" + joint_data(chain, prefix)
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
     write_output(header_path, header, "-o")
     write_output(source_path, source, "-o")

@@ -120,3 +120,32 @@ def test_header_records_xacro_arguments(tmp_path):
 
     header, _ = export_c(arm_of("planar_2r"), tmp_path, "arm", xacro_args={"payload": "2.5"})
     assert "xacro arguments: payload:=2.5" in header.read_text()
+
+
+@pytest.mark.parametrize("language", sorted(LANGUAGES))
+def test_exported_derivatives_match_pinocchio(tmp_path, language):
+    """The exported derivative functions give Pinocchio's computeRNEADerivatives,
+    computeABADerivatives and computeGeneralizedGravityDerivatives."""
+    library = _build(tmp_path, "double_pendulum_continuous", None, language)
+    arm = arm_of("double_pendulum_continuous")
+    reference, n = PinocchioReference(arm), arm.dof
+    pointer = ctypes.POINTER(ctypes.c_double)
+    q, dq, ddq = random_states(arm, 4, seed=12)
+    for s in range(q.shape[0]):
+        tau = reference.evaluate(q[s], dq[s], ddq[s], np.zeros(n))["tau"]
+        ref = reference.derivatives(q[s], dq[s], ddq[s], tau)
+        for name, x, expected in [("tau_derivatives", ddq[s], ref["tau_derivatives"]),
+                                  ("ddq_derivatives", tau, ref["ddq_derivatives"])]:
+            blocks = [np.empty((n, n)) for _ in range(3)]
+            inputs = [np.ascontiguousarray(a, dtype=float) for a in (q[s], dq[s], x)]
+            getattr(library, f"arm_{name}")(*(a.ctypes.data_as(pointer) for a in inputs),
+                                            *(b.ctypes.data_as(pointer) for b in blocks))
+            for block, theirs in zip(blocks, expected):
+                np.testing.assert_allclose(block, theirs, rtol=0,
+                                           atol=RTOL * max(np.abs(theirs).max(), 1.0))
+        dg, _ = _call(library.arm_g_derivative, n, q[s], out_size=n * n)
+        Minv, code = _call(library.arm_Minv, n, q[s], out_size=n * n)
+        assert code == 0
+        np.testing.assert_allclose(dg.reshape(n, n), ref["g_derivative"], rtol=0, atol=RTOL)
+        np.testing.assert_allclose(Minv.reshape(n, n), ref["Minv"], rtol=0,
+                                   atol=RTOL * np.abs(ref["Minv"]).max())
