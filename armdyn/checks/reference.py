@@ -134,11 +134,13 @@ class PinocchioReference:
             upper = np.triu(upper)
             return (upper + np.triu(upper, 1).T)[index]
 
-        rnea = pin.computeRNEADerivatives(model, data, qp, vp, self.tangent(ddq))
-        aba = pin.computeABADerivatives(model, data, qp, vp, self.tangent(tau))
-        gravity = pin.computeGeneralizedGravityDerivatives(model, data, qp)
+        # Each result is a view of ``data``, which the next call overwrites: copied at once.
+        rnea = [x.copy() for x in pin.computeRNEADerivatives(model, data, qp, vp,
+                                                              self.tangent(ddq))]
+        aba = [x.copy() for x in pin.computeABADerivatives(model, data, qp, vp,
+                                                            self.tangent(tau))]
+        gravity = pin.computeGeneralizedGravityDerivatives(model, data, qp).copy()
         Minv = symmetric(aba[2])
-        return {"tau_derivatives": (rnea[0][index].copy(), rnea[1][index].copy(),
-                                    symmetric(rnea[2])),
-                "ddq_derivatives": (aba[0][index].copy(), aba[1][index].copy(), Minv),
-                "g_derivative": gravity[index].copy(), "Minv": Minv}
+        return {"tau_derivatives": (rnea[0][index], rnea[1][index], symmetric(rnea[2])),
+                "ddq_derivatives": (aba[0][index], aba[1][index], Minv),
+                "g_derivative": gravity[index], "Minv": Minv}

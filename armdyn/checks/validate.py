@@ -42,7 +42,15 @@ QUANTITIES = (
     ("g", "pinocchio.computeGeneralizedGravity"),
     ("tau", "pinocchio.rnea(q, dq, ddq)"),
     ("ddq", "pinocchio.aba(q, dq, tau)"),
+    ("∂τ/∂q", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dq"),
+    ("∂τ/∂dq", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dv"),
+    ("∂g/∂q", "pinocchio.computeGeneralizedGravityDerivatives(q)"),
+    ("∂ddq/∂q", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dq"),
+    ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
+    ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
 )
+# The quantities that need M⁻¹, so are undefined where M is singular.
+FORWARD = ("ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")
 
 
 @dataclass(frozen=True)
@@ -50,7 +58,8 @@ class QuantityResult:
     """How one quantity compared over all states.
 
     Attributes:
-        name: ``"M"``, ``"C"``, ``"C·dq"``, ``"g"``, ``"tau"`` or ``"ddq"``.
+        name: ``"M"``, ``"C"``, ``"C·dq"``, ``"g"``, ``"tau"``, ``"ddq"``, or a derivative:
+            ``"∂τ/∂q"``, ``"∂τ/∂dq"``, ``"∂g/∂q"``, ``"∂ddq/∂q"``, ``"∂ddq/∂dq"``, ``"M⁻¹"``.
         reference: the Pinocchio computation it was compared with.
         max_abs_error: largest absolute difference over all entries and states.
         max_rel_error: largest per-state relative error.
@@ -100,14 +109,14 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table and a one-line verdict."""
-        header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
+        header = f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
         lines = [(f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
                   f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
-            lines.append(f"{q.name:<6}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
+            lines.append(f"{q.name:<8}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
                          f"{tolerance:>22}  {'PASS' if q.passed else 'FAIL'}")
         if self.passed:
             lines.append(f"PASS: {self.source}: all {len(self.quantities)} quantities match "
@@ -206,14 +215,21 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         taus[s] = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s],
                                      np.zeros(arm.dof))["tau"]
         values = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s], taus[s])
+        values.update(_derivatives(reference.derivatives(states["q"][s], states["dq"][s],
+                                                         states["ddq"][s], taus[s])))
         for name, rows in refs.items():
             rows.append(values[name])
     states["tau"] = taus
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     C = dynamics.C(q, dq)
     ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq), "ddq": _forward(dynamics, q, dq,
-                                                                              taus)}
+            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq),
+            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,))}
+    ours.update(_derivatives({
+        "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
+        "g_derivative": dynamics.g_derivative(q),
+        "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus, (3, arm.dof, arm.dof)),
+    }))
     results = [_result(name, label, compare(ours[name], np.array(refs[name]), rtol, atol,
                                             arm.joint_names), rtol, atol)
                for name, label in QUANTITIES]
@@ -241,17 +257,37 @@ def _refuse_massless_joints(arm) -> None:
                 "give the link an <inertial>, or end the chain before it (--tip)")
 
 
-def _forward(dynamics, q, dq, tau) -> np.ndarray:
-    """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
+def _derivatives(values: dict) -> dict:
+    """The derivative blocks of ``derivatives()``-style results under their report names."""
+    tau_q, tau_dq, _ = _blocks(values["tau_derivatives"])
+    ddq_q, ddq_dq, Minv = _blocks(values["ddq_derivatives"])
+    return {"∂τ/∂q": tau_q, "∂τ/∂dq": tau_dq, "∂g/∂q": values["g_derivative"],
+            "∂ddq/∂q": ddq_q, "∂ddq/∂dq": ddq_dq, "M⁻¹": Minv}
+
+
+def _blocks(value):
+    """Three (…, n, n) blocks of a tuple of them, or of an array (…, 3, n, n)."""
+    return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
+
+
+def _forward(function, q, dq, tau, shape: tuple) -> np.ndarray:
+    """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
+
+    NaN is a mismatch, explained in the report.
+    """
+
+    def array(result):
+        return np.stack(result, axis=-3) if isinstance(result, tuple) else result
+
     try:
-        return dynamics.ddq(q, dq, tau)
+        return array(function(q, dq, tau))
     except ArmdynError:
-        out = np.empty_like(q)
+        out = np.full((q.shape[0], *shape), np.nan)
         for s in range(q.shape[0]):
             try:
-                out[s] = dynamics.ddq(q[s], dq[s], tau[s])
+                out[s] = array(function(q[s], dq[s], tau[s]))
             except ArmdynError:
-                out[s] = np.nan
+                pass
         return out
 
 
@@ -264,7 +300,7 @@ def _explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> Quantity
 
     Such a mismatch is the model's, not a bug of either library.
     """
-    if result.name != "ddq" or result.passed:
+    if result.name not in FORWARD or result.passed:
         return result
     condition = float(np.linalg.cond(M[result.worst_sample]))
     if condition < SINGULAR_CONDITION:

@@ -18,7 +18,8 @@ from armdyn.compiled.build import compile_dynamics
 from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, dynamics_of
 
 SAMPLES = 50
-QUANTITY_NAMES = ["M", "C", "C·dq", "g", "tau", "ddq"]
+QUANTITY_NAMES = ["M", "C", "C·dq", "g", "tau", "ddq", "∂τ/∂q", "∂τ/∂dq", "∂g/∂q", "∂ddq/∂q",
+                  "∂ddq/∂dq", "M⁻¹"]
 
 
 @pytest.mark.parametrize("name", LOCAL_ARMS + tuple(REAL_ARMS))
@@ -123,7 +124,7 @@ def test_junit_report_lists_each_quantity():
     wrong = compile_dynamics(_perturbed(arm, 1, 1.01).chain)
     root = ElementTree.fromstring(validate(arm, samples=5, dynamics=wrong).to_junit())
     cases = root.findall(".//testcase")
-    assert len(cases) == 6
+    assert len(cases) == len(QUANTITY_NAMES)
     failed = [case.get("name").split(" ")[0] for case in cases
               if case.find("failure") is not None]
     assert "M" in failed and root.get("failures") == str(len(failed))
@@ -167,5 +168,6 @@ def test_singular_mass_matrix_fails_ddq_with_a_reason(tmp_path):
     path = tmp_path / "point.urdf"
     path.write_text(text[:start] + point + text[end:])
     report = validate(armdyn.load_urdf(path), samples=5)
-    assert report.failed() == ["ddq"]
-    assert "singular" in report.quantities[-1].note and "singular" in report.table()
+    assert report.failed() == ["ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹"]
+    assert all("singular" in q.note for q in report.quantities if not q.passed)
+    assert "singular" in report.table()

@@ -44,11 +44,11 @@ def test_validate_pass_writes_json_and_junit(capsys, tmp_path):
                          "--junit", str(junit))
     assert code == 0, err
     assert "PASS" in out.splitlines()[-1]
-    for quantity in ("M ", "C ", "C·dq", "g ", "tau", "ddq"):
+    for quantity in ("M ", "C ", "C·dq", "g ", "tau", "ddq", "∂τ/∂q", "∂ddq/∂dq", "M⁻¹"):
         assert quantity in out
     data = json.loads(report.read_text())
     assert data["schema"] == "armdyn.validate/1" and data["inputs"]["samples"] == 10
-    assert len(ElementTree.parse(junit).getroot().findall(".//testcase")) == 6
+    assert len(ElementTree.parse(junit).getroot().findall(".//testcase")) == 12
 
 
 def test_validate_robot_by_name(capsys):
