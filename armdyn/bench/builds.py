@@ -130,3 +130,26 @@ def pinocchio_model_seconds(arm) -> float:
         PinocchioReference(arm)
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def measure_derivative_build(dynamics) -> dict:
+    """The derivative functions' build on first use, and every kernel's operation count.
+
+    Returns ``build_s`` (wall time of the first ``derivative_kernels()``, from a cache that
+    holds the model but not its derivatives; 0 when they were already loaded) and
+    ``operations``: arithmetic operations after common-subexpression elimination of each C
+    kernel (:func:`armdyn.compiled.derivative_source.operation_counts`), counted on a
+    derivation of its own.
+    """
+    # Deferred: SymEngine (65 ms) and the derivation, which only this figure needs.
+    from armdyn.compiled.derivative_source import operation_counts
+    from armdyn.symbolic.derivatives import derivative_outputs
+    from armdyn.symbolic.equations import derive
+
+    start = time.perf_counter()
+    dynamics.derivative_kernels()
+    build_s = time.perf_counter() - start
+    derivation = derive(dynamics.chain, dynamics.method)
+    operations = operation_counts(derivation, derivative_outputs(derivation))
+    return {"build_s": build_s, "timings_s": dynamics.timings.get("derivatives", 0.0),
+            "operations": operations}

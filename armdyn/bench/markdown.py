@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from armdyn import __version__
 from armdyn.bench.timing import ratio
-from armdyn.bench.workload import QUANTITIES
+from armdyn.bench.workload import DERIVATIVE_QUANTITIES, QUANTITIES
 
 
 def _us(value: float) -> str:
@@ -31,6 +31,8 @@ def markdown(document: dict) -> str:
     robots = document["robots"]
     if robots:
         lines += _per_call_table(robots) + _build_table(robots)
+        if all("derivatives" in robot for robot in robots):
+            lines += _derivatives_table(robots)
     scaling = document.get("scaling") or []
     if scaling:
         lines += _scaling_table(scaling)
@@ -58,9 +60,10 @@ def _header(document: dict) -> list[str]:
     return lines
 
 
-def _per_call_table(robots: list[dict]) -> list[str]:
+def _per_call_table(robots: list[dict], quantities=QUANTITIES,
+                    title: str = "**Per call and batched**") -> list[str]:
     sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]]
-    lines = ["**Per call and batched**", "",
+    lines = [title, "",
              "| robot | n | quantity | armdyn µs/call | Pinocchio µs/call | ratio | "
              "armdyn kernel only µs/call | "
              + " | ".join(f"armdyn µs/state N={size:.0e}" for size in sizes)
@@ -68,7 +71,7 @@ def _per_call_table(robots: list[dict]) -> list[str]:
              "per call |",
              "|---|---|---|---|---|---|---|" + "---|" * len(sizes) + "---|---|"]
     for robot in robots:
-        for quantity in QUANTITIES:
+        for quantity in quantities:
             call = robot["per_call"][quantity]
             rows = robot["batched"][quantity]
             pin = call["pinocchio"]["median_us"]
@@ -80,6 +83,24 @@ def _per_call_table(robots: list[dict]) -> list[str]:
                 + " | ".join(_us(row["armdyn"]["median_us"]) for row in rows)
                 + f" | {_us(rows[-1]['pinocchio_loop']['median_us'])} | "
                 f"{_number(ratio(rows[-1]['armdyn']['median_us'], pin))} |")
+    return lines
+
+
+def _derivatives_table(robots: list[dict]) -> list[str]:
+    """Timings of the derivatives, their build on first use, and the kernels' operations."""
+    lines = [""] + _per_call_table(robots, DERIVATIVE_QUANTITIES, "**Derivatives** (per call "
+                                   "and batched)")
+    kernels = list(robots[0]["derivatives"]["operations"])
+    lines += ["", ("**Derivative build and operations** (build on first use, cache holding "
+              "the model only, seconds; arithmetic operations of each C kernel after "
+              "common-subexpression elimination)"), "",
+              "| robot | n | derivative build s | " + " | ".join(kernels) + " |",
+              "|---|---|---|" + "---|" * len(kernels)]
+    for robot in robots:
+        derivatives = robot["derivatives"]
+        lines.append(f"| {robot['name']} | {robot['dof']} | {derivatives['build_s']:.2f} | "
+                     + " | ".join(str(derivatives["operations"].get(k, "–")) for k in kernels)
+                     + " |")
     return lines
 
 

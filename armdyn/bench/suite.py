@@ -41,6 +41,7 @@ from armdyn.bench.builds import (
     cache_at,
     measure_build,
     measure_cached_load,
+    measure_derivative_build,
     pinocchio_model_seconds,
 )
 from armdyn.bench.generated import general_urdf
@@ -103,8 +104,13 @@ class ModelSpec:
     tip: str | None = None
 
 
-def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None) -> dict:
-    """Every figure for one arm (see the module docstring); JSON-ready except Timings."""
+def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None,
+                    derivatives: bool = True) -> dict:
+    """Every figure for one arm (see the module docstring); JSON-ready except Timings.
+
+    With ``derivatives``, also the derivative functions: their build on first use (empty
+    cache), their operation counts and their per-call and batched timings.
+    """
     say = progress or (lambda message: None)
     sizes = tuple(batch_sizes if batch_sizes is not None else config.batch_sizes)
     scratch = Path(tempfile.mkdtemp(prefix="armdyn-bench-"))
@@ -118,15 +124,19 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         arm = load_urdf(spec.path, base=spec.base, tip=spec.tip)
         with cache_at(cache):
             dynamics = compile_dynamics(arm.chain)
+            if derivatives:
+                say(f"{spec.name}: building the derivative kernels")
+                derivative_build = measure_derivative_build(dynamics)
         pinocchio_model_s = pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
-        workload = Workload(arm, dynamics, max(max(sizes), PER_CALL_STATES))
+        workload = Workload(arm, dynamics, max(max(sizes), PER_CALL_STATES), derivatives)
         per_call = workload.per_call(config.calls, config.warmup)
         say(f"{spec.name}: batched timings (N = {', '.join(str(s) for s in sizes)})")
         batched = workload.batched(sizes, config.batch_repeats)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return {
+        **({"derivatives": derivative_build} if derivatives else {}),
         "name": spec.name, "source": str(spec.path), "robot": arm.chain.robot_name,
         "base": arm.chain.base, "tip": arm.chain.tip, "dof": arm.dof,
         "joint_names": list(arm.joint_names), "urdf_sha256": arm.urdf_sha256,
@@ -176,7 +186,7 @@ def _measure_all(models, config: Config, scaling: bool, progress, folder: Path):
         for joints in config.scaling_joints:
             spec = generated_model(joints, folder)
             scaled.append(benchmark_model(spec, config, batch_sizes=(config.scaling_batch,),
-                                          progress=progress))
+                                          progress=progress, derivatives=False))
     for model in robots + scaled:
         if model["source"].startswith(str(folder)):
             model["source"] = f"armdyn.bench.general_urdf({model['dof']}, seed=0)"

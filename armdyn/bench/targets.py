@@ -18,6 +18,11 @@ from armdyn.bench.timing import ratio
 DEFAULT_SET = ("design_arm", "ur5", "panda", "general_7dof")
 SEVEN_DOF = ("panda", "general_7dof")
 BATCH_TAU_RATIO = 0.1  # batched τ per state ≤ 0.1 × one Pinocchio rnea call from Python
+# Derivatives: per call ≤ 0.5 × Pinocchio's analytical derivatives from Python, batched per
+# state ≤ 0.05 × one such call; their build on first use for a 7-DoF arm ≤ 5 s.
+DERIVATIVE_RATIO = 0.5
+BATCH_DERIVATIVE_RATIO = 0.05
+DERIVATIVE_BUILD_S = 5.0
 MET, MISSED, NOT_MEASURED = "met", "missed", "not measured"
 
 
@@ -41,19 +46,27 @@ class Target:
     measure: Callable[[dict], float | None]
 
 
-def _batched_tau(size: int) -> Callable[[dict], float | None]:
-    """Batched τ per state at N = ``size`` over one per-call Pinocchio rnea (None: N not run)."""
+def _batched_tau(size: int, quantity: str = "tau") -> Callable[[dict], float | None]:
+    """Batched ``quantity`` per state at N = ``size`` over one per-call Pinocchio call.
+
+    None: N or the quantity not run.
+    """
+
     def measure(model: dict) -> float | None:
-        for entry in model["batched"]["tau"]:
+        for entry in model["batched"].get(quantity, ()):
             if entry["N"] == size:
                 return ratio(entry["armdyn"]["median_us"],
-                             model["per_call"]["tau"]["pinocchio"]["median_us"])
+                             model["per_call"][quantity]["pinocchio"]["median_us"])
         return None
     return measure
 
 
-def _single_call(quantity: str) -> Callable[[dict], float]:
-    return lambda model: model["per_call"][quantity]["ratio"]
+def _single_call(quantity: str) -> Callable[[dict], float | None]:
+    return lambda model: model["per_call"].get(quantity, {}).get("ratio")
+
+
+def _derivative_build(model: dict) -> float | None:
+    return model.get("derivatives", {}).get("build_s")
 
 
 TARGETS = (
@@ -67,6 +80,20 @@ TARGETS = (
            _single_call("M")),
     Target("single-call C <= Pinocchio computeCoriolisMatrix", DEFAULT_SET, 1.0, "x Pinocchio",
            _single_call("C")),
+    Target(f"single-call tau_derivatives <= {DERIVATIVE_RATIO:g} x Pinocchio "
+           "computeRNEADerivatives", DEFAULT_SET, DERIVATIVE_RATIO, "x Pinocchio",
+           _single_call("tau_derivatives")),
+    Target(f"single-call ddq_derivatives <= {DERIVATIVE_RATIO:g} x Pinocchio "
+           "computeABADerivatives", DEFAULT_SET, DERIVATIVE_RATIO, "x Pinocchio",
+           _single_call("ddq_derivatives")),
+    Target(f"batched tau_derivatives per state, N = 10000, <= {BATCH_DERIVATIVE_RATIO:g} x one "
+           "Pinocchio computeRNEADerivatives call", DEFAULT_SET, BATCH_DERIVATIVE_RATIO,
+           "x Pinocchio", _batched_tau(10000, "tau_derivatives")),
+    Target(f"batched ddq_derivatives per state, N = 10000, <= {BATCH_DERIVATIVE_RATIO:g} x one "
+           "Pinocchio computeABADerivatives call", DEFAULT_SET, BATCH_DERIVATIVE_RATIO,
+           "x Pinocchio", _batched_tau(10000, "ddq_derivatives")),
+    Target(f"derivative kernels built on first use, empty cache <= {DERIVATIVE_BUILD_S:g} s",
+           SEVEN_DOF, DERIVATIVE_BUILD_S, "s", _derivative_build),
     Target("URDF -> compiled, empty cache <= 2 s", ("design_arm", "ur5"), 2.0, "s",
            lambda model: model["build"]["total_s"]),
     Target("URDF -> compiled, empty cache <= 10 s", SEVEN_DOF, 10.0, "s",

@@ -12,11 +12,21 @@ import numpy as np
 
 from armdyn.bench.timing import compare_batched, compare_per_call, loop_seconds, ratio
 from armdyn.checks.validate import sample_states
+from armdyn.compiled.dynamics import DERIVATIVE_QUANTITIES as DERIVATIVE_TABLE
+from armdyn.compiled.dynamics import QUANTITIES as QUANTITY_TABLE
 
 # armdyn quantity -> the Pinocchio function it is timed against.
 QUANTITIES = ("M", "C", "g", "tau", "ddq")
+# The derivatives, timed when the workload is made with ``derivatives=True``.
+DERIVATIVE_QUANTITIES = ("tau_derivatives", "ddq_derivatives", "g_derivative")
 PINOCCHIO_FUNCTIONS = {"M": "crba", "C": "computeCoriolisMatrix",
-                       "g": "computeGeneralizedGravity", "tau": "rnea", "ddq": "aba"}
+                       "g": "computeGeneralizedGravity", "tau": "rnea", "ddq": "aba",
+                       "tau_derivatives": "computeRNEADerivatives",
+                       "ddq_derivatives": "computeABADerivatives",
+                       "g_derivative": "computeGeneralizedGravityDerivatives"}
+# Quantities whose third argument is τ rather than ddq.
+_TAKES_TAU = ("ddq", "ddq_derivatives")
+_SHAPES = {quantity.name: quantity.shape for quantity in QUANTITY_TABLE + DERIVATIVE_TABLE}
 # Batches of fewer states than this get proportionally more repeats (at most 5x).
 BATCH_REPEAT_STATES = 100000
 # States cycled through by the per-call loops.
@@ -31,9 +41,10 @@ class Workload:
         arm: the :class:`armdyn.Arm` (its URDF also builds Pinocchio's model).
         dynamics: its compiled :class:`armdyn.Dynamics`.
         states: number of states drawn (as ``armdyn validate`` draws them, seed ``STATE_SEED``).
+        derivatives: also time :data:`DERIVATIVE_QUANTITIES`.
     """
 
-    def __init__(self, arm, dynamics, states: int):
+    def __init__(self, arm, dynamics, states: int, derivatives: bool = False):
         # Deferred: Pinocchio's import costs ~0.2 s, which `armdyn bench --help` need not pay.
         from armdyn.checks.validate import PinocchioReference
 
@@ -44,6 +55,7 @@ class Workload:
                                      for k in ("q", "dq", "ddq"))
         self.tau = dynamics.tau(self.q, self.dq, self.ddq)
         self.states = states
+        self.derivatives = derivatives
         self._pinocchio_states = None
 
     def pinocchio_states(self):
@@ -75,17 +87,37 @@ class Workload:
         def aba(q, v, tau):
             return pin.aba(model, data, q, v, tau)
 
-        return {"M": (d.M, crba, 1), "C": (d.C, coriolis, 2), "g": (d.g, gravity, 1),
-                "tau": (d.tau, rnea, 3), "ddq": (d.ddq, aba, 3)}
+        functions = {"M": (d.M, crba, 1), "C": (d.C, coriolis, 2), "g": (d.g, gravity, 1),
+                     "tau": (d.tau, rnea, 3), "ddq": (d.ddq, aba, 3)}
+        if self.derivatives:
+            functions.update(self._derivative_functions())
+        return functions
+
+    def _derivative_functions(self) -> dict:
+        pin, model, data = self.reference.pin, self.reference.model, self.reference.data
+        d = self.dynamics
+
+        def rnea_derivatives(q, v, a):
+            return pin.computeRNEADerivatives(model, data, q, v, a)
+
+        def aba_derivatives(q, v, tau):
+            return pin.computeABADerivatives(model, data, q, v, tau)
+
+        def gravity_derivatives(q):
+            return pin.computeGeneralizedGravityDerivatives(model, data, q)
+
+        return {"tau_derivatives": (d.tau_derivatives, rnea_derivatives, 3),
+                "ddq_derivatives": (d.ddq_derivatives, aba_derivatives, 3),
+                "g_derivative": (d.g_derivative, gravity_derivatives, 1)}
 
     def _armdyn_arrays(self, quantity, count=None):
-        arrays = (self.q, self.dq, self.tau if quantity == "ddq" else self.ddq)
+        arrays = (self.q, self.dq, self.tau if quantity in _TAKES_TAU else self.ddq)
         used = self.functions()[quantity][2]
         return tuple(a[:count] if count is not None else a for a in arrays[:used])
 
     def _pinocchio_arrays(self, quantity):
         q, v, a, tau = self.pinocchio_states()
-        arrays = (q, v, tau if quantity == "ddq" else a)
+        arrays = (q, v, tau if quantity in _TAKES_TAU else a)
         return arrays[:self.functions()[quantity][2]]
 
     def per_call(self, calls: int, warmup: int) -> dict:
@@ -116,13 +148,13 @@ class Workload:
         """
         if self.dynamics.backend != "c":
             return None
-        shape = (self.dynamics.dof,) * (2 if quantity in ("M", "C") else 1)
-        function = getattr(self.dynamics._kernels, quantity)
+        shape = _SHAPES[quantity](self.dynamics.dof)
+        function = self.dynamics.unchecked(quantity)
         return function, [row + (np.empty(shape),) for row in rows]
 
     def batched(self, sizes, repeats: int) -> dict:
         """Batched figures: ``{quantity: [{N, armdyn, pinocchio_loop, ratio}, ...]}``."""
-        results = {quantity: [] for quantity in QUANTITIES}
+        results = {quantity: [] for quantity in self.functions()}
         for quantity, (ours, theirs, _) in self.functions().items():
             pins = list(zip(*self._pinocchio_arrays(quantity)))
             for size in sizes:

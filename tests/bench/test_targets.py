@@ -29,8 +29,10 @@ def _model(name: str, armdyn_us: float, pinocchio_us: float, build_s: float,
                     "pinocchio": _timing(pinocchio_us), "ratio": armdyn_us / pinocchio_us}
                 for q, f in bench.PINOCCHIO_FUNCTIONS.items()}
     each = armdyn_us / 100 if batched_us is None else batched_us
-    batched = {"tau": [{"N": size, "armdyn": _timing(each)} for size in sizes]}
+    batched = {q: [{"N": size, "armdyn": _timing(each)} for size in sizes]
+               for q in ("tau", "tau_derivatives", "ddq_derivatives")}
     return {"name": name, "per_call": per_call, "batched": batched,
+            "derivatives": {"build_s": build_s},
             "build": {"total_s": build_s, "c_compiler_s": build_s / 2,
                       "memory": {"peak_bound_mb": 300.0}},
             "cached_load": {"total_s": 0.1}}
