@@ -61,36 +61,37 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
 _C_GLUE = """\
 enum { armdyn_dn = @N@ };
 
-/* M = L L^T in place (lower triangle); 0, or 1 when M is not positive definite. */
+/* M = L L^T in place (lower triangle), with 1 / L_jj on the diagonal (so that solving
+   multiplies instead of dividing); 0, or 1 when M is not positive definite. */
 static int armdyn_d_cholesky(double *m) {
     const int n = armdyn_dn;
     for (int j = 0; j < n; ++j) {
         double d = m[j * n + j];
         for (int k = 0; k < j; ++k) d -= m[j * n + k] * m[j * n + k];
         if (!(d > 0.0)) return 1;
-        d = sqrt(d);
+        d = 1.0 / sqrt(d);
         m[j * n + j] = d;
         for (int i = j + 1; i < n; ++i) {
             double s = m[i * n + j];
             for (int k = 0; k < j; ++k) s -= m[i * n + k] * m[j * n + k];
-            m[i * n + j] = s / d;
+            m[i * n + j] = s * d;
         }
     }
     return 0;
 }
 
-/* x = (L L^T)^-1 x in place. */
+/* x = (L L^T)^-1 x in place (l from armdyn_d_cholesky). */
 static void armdyn_d_solve(const double *l, double *x) {
     const int n = armdyn_dn;
     for (int i = 0; i < n; ++i) {
         double s = x[i];
         for (int k = 0; k < i; ++k) s -= l[i * n + k] * x[k];
-        x[i] = s / l[i * n + i];
+        x[i] = s * l[i * n + i];
     }
     for (int i = n - 1; i >= 0; --i) {
         double s = x[i];
         for (int k = i + 1; k < n; ++k) s -= l[k * n + i] * x[k];
-        x[i] = s / l[i * n + i];
+        x[i] = s * l[i * n + i];
     }
 }
 
