@@ -17,6 +17,7 @@ from armdyn import __version__
 from armdyn._provenance import versions
 from armdyn.checks.compare import compare
 from armdyn.checks.junit import junit, suite_name
+from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
@@ -97,6 +98,7 @@ class ValidationReport:
     states: dict = field(repr=False)
     versions: dict = field(default_factory=dict)
     xacro_args: dict = field(default_factory=dict)
+    parameters: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -112,7 +114,9 @@ class ValidationReport:
         header = f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
         lines = [(f"armdyn {__version__} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
-                  f"{self.states['q'].shape[0]} states (seed {self.seed})"), header,
+                  f"{self.states['q'].shape[0]} states (seed {self.seed})"
+                  + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")),
+                 header,
                  "-" * len(header)]
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
@@ -141,7 +145,7 @@ class ValidationReport:
             "inputs": {"urdf": self.source, "urdf_sha256": self.urdf_sha256, "base": self.base,
                        "tip": self.tip, "xacro_args": dict(self.xacro_args),
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
-                       "atol": self.atol},
+                       "atol": self.atol, "parameters": list(self.parameters)},
             "robot": self.robot,
             "joint_names": list(self.joint_names),
             "versions": dict(self.versions),
@@ -178,7 +182,8 @@ def check_tolerances(rtol: float, atol: float) -> None:
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None, xacro_args: dict | None = None) -> ValidationReport:
+             backend: str | None = None, xacro_args: dict | None = None,
+             parameters=None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones.
@@ -193,6 +198,10 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend: compiled backend (``None``: the fastest available).
         xacro_args: the arguments a ``.xacro`` input was expanded with (recorded in the
             report, and in its JUnit suite's name).
+        parameters: names or globs of URDF numbers (:mod:`armdyn.urdf.parameters`): the
+            parametric model is checked, the states spread over parameter sets sampled by
+            :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
+            against Pinocchio on the URDF with those values written in (``states["p"]``).
 
     Raises:
         InputError: negative samples or tolerances.
@@ -202,15 +211,13 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         raise InputError(f"samples must be >= 0, got {samples}")
     check_tolerances(rtol, atol)
     _refuse_massless_joints(arm)
-    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
-
-    reference = PinocchioReference(arm)
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
-    states = sample_states(arm, samples, seed)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
+    references, states = _references(arm, dynamics, samples, seed)
     count = states["q"].shape[0]
     refs = {name: [] for name, _ in QUANTITIES}
     taus = np.empty((count, arm.dof))
     for s in range(count):
+        reference = references[s % len(references)]
         # Forward dynamics is checked at the torque Pinocchio says this motion needs.
         taus[s] = reference.evaluate(states["q"][s], states["dq"][s], states["ddq"][s],
                                      np.zeros(arm.dof))["tau"]
@@ -221,24 +228,42 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             rows.append(values[name])
     states["tau"] = taus
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
-    C = dynamics.C(q, dq)
-    ours = {"M": dynamics.M(q), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
-            "g": dynamics.g(q), "tau": dynamics.tau(q, dq, ddq),
-            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,))}
-    ours.update(_derivatives({
-        "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
-        "g_derivative": dynamics.g_derivative(q),
-        "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus, (3, arm.dof, arm.dof)),
-    }))
+    extra = (states["p"],) if "p" in states else ()
+    C = dynamics.C(q, dq, *extra)
+    ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
+            "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
+            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
+    if not extra:  # a parametric model has no derivative kernels (yet)
+        ours.update(_derivatives({
+            "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
+            "g_derivative": dynamics.g_derivative(q),
+            "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus,
+                                        (3, arm.dof, arm.dof)),
+        }))
     results = [_result(name, label, compare(ours[name], np.array(refs[name]), rtol, atol,
                                             arm.joint_names), rtol, atol)
-               for name, label in QUANTITIES]
+               for name, label in QUANTITIES if name in ours]
     results = [_explain_forward_dynamics(result, ours["M"]) for result in results]
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()})
+        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()},
+        parameters=list(getattr(dynamics, "parameters", [])))
+
+
+def _references(arm, dynamics, samples: int, seed: int):
+    """Pinocchio's models (one per parameter set; one for a plain model) and the states."""
+    from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
+
+    states = sample_states(arm, samples, seed)
+    chosen = getattr(dynamics, "parameter_map", None)
+    if not chosen:
+        return [PinocchioReference(arm)], states
+    references, values = parameter_references(arm, chosen, seed=seed)
+    count = states["q"].shape[0]
+    states["p"] = values[np.arange(count) % len(references)]
+    return references, states
 
 
 def _refuse_massless_joints(arm) -> None:
@@ -270,22 +295,22 @@ def _blocks(value):
     return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
 
 
-def _forward(function, q, dq, tau, shape: tuple) -> np.ndarray:
+def _forward(function, q, dq, tau, shape: tuple, extra=()) -> np.ndarray:
     """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
 
-    NaN is a mismatch, explained in the report.
+    NaN is a mismatch, explained in the report. ``extra``: a parametric model's ``p``.
     """
 
     def array(result):
         return np.stack(result, axis=-3) if isinstance(result, tuple) else result
 
     try:
-        return array(function(q, dq, tau))
+        return array(function(q, dq, tau, *extra))
     except ArmdynError:
         out = np.full((q.shape[0], *shape), np.nan)
         for s in range(q.shape[0]):
             try:
-                out[s] = array(function(q[s], dq[s], tau[s]))
+                out[s] = array(function(q[s], dq[s], tau[s], *(e[s] for e in extra)))
             except ArmdynError:
                 pass
         return out

@@ -10,7 +10,13 @@ from armdyn.compiled.build import (
                                    set_progress,
 )
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
-from armdyn.compiled.dynamics import DERIVATIVE_QUANTITIES, QUANTITIES, Dynamics, Quantity
+from armdyn.compiled.dynamics import (
+    DERIVATIVE_QUANTITIES,
+    QUANTITIES,
+    Dynamics,
+    ParametricDynamics,
+    Quantity,
+)
 
 __all__ = [
     "BACKENDS",
@@ -20,6 +26,7 @@ __all__ = [
     "Dynamics",
     "KernelSet",
     "METHODS",
+    "ParametricDynamics",
     "QUANTITIES",
     "Quantity",
     "batch_threads",

@@ -87,25 +87,30 @@ def batch_threads() -> int:
         raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1") from None
 
 
-def wrapper_source(derivation, module: str, paired: list[str]) -> str:
+def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
     """``wrapper.c`` for this model.
 
     It has the model's size, module name, kernel prototypes and the kernels that have a
     two-state vector version (``paired``).
     """
-    from armdyn.compiled.c_source import KERNELS  # imports SymEngine (65 ms): builds only
+    from armdyn.compiled.c_source import KERNELS, P_ARGUMENT  # SymEngine (65 ms): builds only
 
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
+    wrapper = wrapper.replace("@E@", str(max(prepared, 1)))
     wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
     wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
     for name in ("M", "g", "C", "tau"):
         wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
-    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    p = P_ARGUMENT if derivation.parameters else ""
+    signature = f"(const double *q, const double *dq, const double *ddq, {p}double *out);"
     prototypes = [f"void armdyn_{name}{signature}" for name in (*KERNELS, "tau")]
     prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
     prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
-                      "double *out);")
+                      f"{p}double *out);")
+    if derivation.parameters:
+        prototypes.append("void armdyn_prepare(const double *p, double *e);")
     return wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                            + "\n".join(prototypes) + "\n", 1)
 
@@ -119,11 +124,13 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    from armdyn.compiled.c_source import c_sources, outputs  # SymEngine: 65 ms, builds only
+    # SymEngine: 65 ms, builds only
+    from armdyn.compiled.c_source import c_sources, outputs, prepared_size
 
     paired = list(outputs(derivation))
     scalar, vector = c_sources(derivation, vector=True)
-    units = {"kernels.c": scalar, "wrapper.c": wrapper_source(derivation, module, paired),
+    units = {"kernels.c": scalar,
+             "wrapper.c": wrapper_source(derivation, module, paired, prepared_size(scalar)),
              "kernels_x2.c": vector}
     return compile_units(units, folder, module, compiler)
 
@@ -144,6 +151,7 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
 
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1")  # no parameters
     prototypes = [f"int armdyn_{name}(const double *q, const double *dq, const double *x, "
                   "double *out);" for name in DERIVATIVE_FUNCTIONS]
     wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"

@@ -11,6 +11,9 @@ always is (Cholesky), so no large kernel is compiled twice.
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
+
 import symengine as se
 
 from armdyn.compiled.printer import Printer
@@ -43,8 +46,9 @@ def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) ->
     """
     printer = Printer("python")
     lines = ["import numpy as np", ""]
+    arguments = "q, dq, ddq, p" if derivation.parameters else "q, dq, ddq"
     for kernel, exprs in (kernels or outputs(derivation)).items():
-        lines.append(f"def {kernel}(q, dq, ddq):")
+        lines.append(f"def {kernel}({arguments}):")
         lines.extend(_python_prologue(derivation))
         for symbol, expr in derivation.program.dependencies(exprs):
             lines.append(f"    {symbol.name} = {printer(expr)}")
@@ -59,6 +63,7 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
         if i in derivation.cos_sin:
             lines.append(f"    c{i + 1} = np.cos(q[{i}]); s{i + 1} = np.sin(q[{i}])")
         lines.append(f"    q{i + 1} = q[{i}]; dq{i + 1} = dq[{i}]; ddq{i + 1} = ddq[{i}]")
+    lines += [f"    {symbol.name} = p[{k}]" for k, symbol in enumerate(derivation.parameters)]
     return lines
 
 
@@ -109,53 +114,59 @@ C_CHUNK = 200
 
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,), exprs: list | None = None) -> dict:
+                      storage: str = "", lanes: tuple = (1,), exprs: list | None = None,
+                      plan=None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
-    double *out)`` (q, dq, ddq of length n; out row-major), C99.
+    double *out)`` (q, dq, ddq of length n; out row-major), C99; a parametric model's kernels
+    take ``const double *p`` (its k parameters) before ``out``.
 
     With 2 in ``lanes``, also ``<prefix><kernel>_x2`` with the same arguments, for two
     consecutive states at once (q[0..2n), out[0..2 width)) in GCC vector types: SSE2, which
     every x86-64 has, does both with one instruction per operation (not C99: for the
     compiled extension, not for export). ``exprs`` as for :func:`kernel_statements`.
+
+    ``plan`` (:func:`parameter_plan`, parametric models) gives the statements, and which
+    values the kernel reads from the prepared parameters instead of computing them.
     """
-    n = derivation.chain.dof
-    statements, results = kernel_statements(derivation, kernel, exprs)
-    prologue = []  # (symbol, format of the input expression, index)
-    for i in range(n):
-        if i in derivation.cos_sin:
-            c_i, s_i = derivation.cos_sin[i]
-            prologue += [(c_i, "cos(q[{}])", i), (s_i, "sin(q[{}])", i)]
-        else:
-            prologue.append((derivation.q[i], "q[{}]", i))
-        prologue += [(derivation.dq[i], "dq[{}]", i), (derivation.ddq[i], "ddq[{}]", i)]
+    if plan is None:
+        statements, results = kernel_statements(derivation, kernel, exprs)
+        prologue = _prologue(derivation, len(derivation.parameters))
+    else:
+        statements, results, read = plan.kernels[kernel]
+        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
+                                                       for symbol, index in read.items()]
+    count = len(derivation.parameters)
     used = set().union(*(e.free_symbols for _, e in statements),
                        *(se.sympify(e).free_symbols for e in results))
     prologue = [entry for entry in prologue if entry[0] in used]
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
              enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
-    text = Printer("c", slots)
+    scalar_text = Printer("c", slots)
+    # cos and sin of a parameter inside the kernel: on two lanes, one call per lane.
+    paired_text = Printer("c", slots, function_prefix=f"{VECTOR_TYPE}_")
     chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
     variants = {}
     for width in lanes:
         lines = []
         name = f"{prefix}{kernel}" + ("" if width == 1 else f"_x{width}")
         value_type = "double" if width == 1 else VECTOR_TYPE
+        text = scalar_text if width == 1 else paired_text
         for c, chunk in enumerate(chunks):
             lines.append(f"static void {name}_{c}({value_type} *restrict w) {{")
             lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
             lines += ["}", ""]
         lines.append(f"{storage}void {name}(const double *q, const double *dq, "
-                     "const double *ddq, double *out) {")
+                     f"const double *ddq, {P_ARGUMENT if count else ''}double *out) {{")
         lines.append(f"    {value_type} w[{max(len(slots), 1)}];")
-        lines.append("    (void)q; (void)dq; (void)ddq;")
-        for symbol, form, i in prologue:
+        lines.append("    (void)q; (void)dq; (void)ddq;" + (" (void)p;" if count else ""))
+        for symbol, form, i, stride in prologue:
             if width == 1:
                 lines.append(f"    {slots[symbol]} = {form.format(i)};")
             else:
-                lanes_text = ", ".join(form.format(lane * n + i) for lane in range(width))
+                lanes_text = ", ".join(form.format(lane * stride + i) for lane in range(width))
                 lines.append(f"    {slots[symbol]} = ({value_type}){{{lanes_text}}};")
         lines += [f"    {name}_{c}(w);" for c in range(len(chunks))]
         for k, expr in enumerate(results):
@@ -170,6 +181,90 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
+def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
+    """The kernel's inputs: (symbol, format of the C expression, index, values per lane).
+
+    ``stride``: the parameters' values per lane (k, or the prepared parameters' size).
+    """
+    n = derivation.chain.dof
+    prologue = []
+    for i in range(n):
+        if i in derivation.cos_sin:
+            c_i, s_i = derivation.cos_sin[i]
+            prologue += [(c_i, "cos(q[{}])", i, n), (s_i, "sin(q[{}])", i, n)]
+        else:
+            prologue.append((derivation.q[i], "q[{}]", i, n))
+        prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
+    return prologue + [(symbol, "p[{}]", j, stride)
+                       for j, symbol in enumerate(derivation.parameters)]
+
+
+# Marks the prepared parameters' size in the source, for the wrapper (prepared_size).
+PREPARED_MARK = "/* prepared parameters: {} values */"
+
+
+def prepared_size(source: str) -> int:
+    """The prepared parameters' size written into a parametric model's source (0: none)."""
+    match = re.search(re.escape(PREPARED_MARK).replace(r"\{\}", r"(\d+)"), source)
+    return int(match.group(1)) if match else 0
+
+
+@dataclass
+class ParameterPlan:
+    """What a parametric model computes once per parameter set, not once per state.
+
+    The statements of each kernel that depend on the parameters alone are moved into
+    ``<prefix>prepare(p, e)``, which writes the k parameters and then those values into the
+    prepared parameters ``e`` (``size`` doubles); the kernels take ``e`` for ``p``. A batch
+    with one parameter set prepares it once.
+
+    Attributes:
+        size: length of ``e``.
+        kernels: {kernel: (statements left, outputs, {symbol: index into e})}.
+        prepared: {kernel: [(symbol, expr)]} the statements moved, in order.
+    """
+
+    size: int
+    kernels: dict
+    prepared: dict
+
+
+def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
+    """The :class:`ParameterPlan` of a parametric model's kernels."""
+    parameters = set(derivation.parameters)
+    offset, plans, prepared = len(derivation.parameters), {}, {}
+    for kernel in kernels:
+        statements, results = kernel_statements(derivation, kernel)
+        moved, left, index = [], [], {}
+        for symbol, expr in statements:
+            free = expr.free_symbols
+            if free and free <= parameters | index.keys():
+                index[symbol] = offset + len(moved)
+                moved.append((symbol, expr))
+            else:
+                left.append((symbol, expr))
+        offset += len(moved)
+        plans[kernel], prepared[kernel] = (left, results, index), moved
+    return ParameterPlan(max(offset, 1), plans, prepared)
+
+
+def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: str,
+                   storage: str) -> str:
+    """C of ``<prefix>prepare(const double *p, double *e)`` (see :class:`ParameterPlan`)."""
+    count = len(derivation.parameters)
+    lines = [f"{storage}void {prefix}prepare(const double *p, double *e) {{",
+             f"    for (int j = 0; j < {count}; ++j) e[j] = p[j];"]
+    for kernel, moved in plan.prepared.items():
+        names = {symbol: f"e[{j}]" for j, symbol in enumerate(derivation.parameters)}
+        names.update({symbol: f"e[{i}]" for symbol, i in plan.kernels[kernel][2].items()})
+        text = Printer("c", names)
+        lines += [f"    {names[symbol]} = {text(expr)};" for symbol, expr in moved]
+    return "\n".join(lines + ["}", ""])
+
+
+# The parameters' argument of a parametric model's kernels.
+P_ARGUMENT = "const double *p, "
+
 # GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
 # entry of the output) into one.
 VECTOR_TYPE = "armdyn_v2"
@@ -179,6 +274,16 @@ static inline armdyn_v2 armdyn_v2_of_scalar(double x) { return (armdyn_v2){x, x}
 static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
 #define armdyn_v2_of(x) _Generic((x), armdyn_v2: armdyn_v2_of_vector, \\
                                  default: armdyn_v2_of_scalar)(x)
+static inline armdyn_v2 armdyn_v2_cos_(armdyn_v2 x) { return (armdyn_v2){cos(x[0]), cos(x[1])}; }
+static inline armdyn_v2 armdyn_v2_sin_(armdyn_v2 x) { return (armdyn_v2){sin(x[0]), sin(x[1])}; }
+static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
+    return (armdyn_v2){pow(x[0], y), pow(x[1], y)};
+}
+#define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
+static inline armdyn_v2 armdyn_v2_tan_(armdyn_v2 x) { return (armdyn_v2){tan(x[0]), tan(x[1])}; }
+#define armdyn_v2_tan(x) armdyn_v2_tan_(armdyn_v2_of(x))
+#define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
+#define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
 """
 
 
@@ -205,16 +310,23 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     parts.append("#include <math.h>\n")
     kernels = outputs(derivation)
     lanes = (1, 2) if vector else (1,)
-    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes)
+    plan = parameter_plan(derivation, kernels) if derivation.parameters else None
+    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan)
                 for kernel in kernels]
+    if plan is not None:
+        parts.append(PREPARED_MARK.format(plan.size))
+        parts.append(prepare_source(derivation, plan, prefix, storage))
     parts += [v[1] for v in variants]
     paired = "" if not vector else "\n".join(
         ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])
     n = str(derivation.chain.dof)
+    parametric = bool(derivation.parameters)
 
     def template(text):
         text = text.replace("void armdyn_tau", f"{storage}void armdyn_tau")
         text = text.replace("int armdyn_ddq", f"{storage}int armdyn_ddq")
+        text = text.replace("@P@", P_ARGUMENT if parametric else "")
+        text = text.replace("@p@", "p, " if parametric else "")
         return text.replace("@N@", n).replace("armdyn_", prefix)
 
     if "tau" not in kernels:
@@ -225,12 +337,12 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
 
 # τ assembled from the kernels when the derivation has no τ of its own.
 _C_TAU = """\
-void armdyn_tau(const double *q, const double *dq, const double *ddq, double *out) {
+void armdyn_tau(const double *q, const double *dq, const double *ddq, @P@double *out) {
     enum { n = @N@ };
     double m[n * n], c[n * n], g[n];
-    armdyn_M(q, dq, ddq, m);
-    armdyn_C(q, dq, ddq, c);
-    armdyn_g(q, dq, ddq, g);
+    armdyn_M(q, dq, ddq, @p@m);
+    armdyn_C(q, dq, ddq, @p@c);
+    armdyn_g(q, dq, ddq, @p@g);
     for (int i = 0; i < n; ++i) {
         double s = g[i];
         for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
@@ -243,12 +355,12 @@ void armdyn_tau(const double *q, const double *dq, const double *ddq, double *ou
 # Cholesky of the symmetric positive-definite M; returns 0, or 1 when M is not
 # positive definite.
 _C_DDQ = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, double *out) {
+int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
     enum { n = @N@ };
     double m[n * n], rhs[n], zero[n];
     for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_M(q, dq, zero, m);
-    armdyn_tau(q, dq, zero, rhs);
+    armdyn_M(q, dq, zero, @p@m);
+    armdyn_tau(q, dq, zero, @p@rhs);
     for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i];
     /* In-place Cholesky M = L L^T (lower triangle). */
     for (int j = 0; j < n; ++j) {

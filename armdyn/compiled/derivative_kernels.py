@@ -40,11 +40,11 @@ class ArrayDerivatives:
         pass
 
     def _call(self, function, inputs, out):
-        arrays = self.kernels.checked(inputs)
-        if arrays is None or isinstance(arrays, int):
-            return arrays
+        checked = self.kernels.checked(inputs)
+        if checked is None or isinstance(checked, int):
+            return checked
         try:
-            result = function(*arrays)
+            result = function(*checked[0])
         except np.linalg.LinAlgError as exc:
             return -(1 + exc.args[0])
         if out.size != result.size:

@@ -31,6 +31,13 @@ void {p}tau(const double q[{n}], const double dq[{n}], const double ddq[{n}], do
 /* ddq = M(q)^-1 (tau - C(q, dq) dq - g(q)): forward dynamics. Returns 0, or 1 when M is
    not positive definite (no result written). */
 int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], double ddq[{n}]);
+
+/* The joints in coordinate order, with their URDF limits: position (rad or m; -INFINITY and
+   INFINITY for continuous joints), velocity (rad/s or m/s) and effort (N m or N), INFINITY
+   where the URDF gives none. */
+extern const char *const {p}joint_names[{n}];
+extern const double {p}position_lower[{n}], {p}position_upper[{n}];
+extern const double {p}velocity_limit[{n}], {p}effort_limit[{n}];
 """
 
 # The derivative functions (entry (i, k) of each n x n matrix is d out_i / d x_k).
@@ -47,15 +54,6 @@ int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double t
 void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]);
 /* M(q)^-1. Returns 0, or 1 when M is not positive definite (no result written). */
 int {p}Minv(const double q[{n}], double Minv[{nn}]);
-"""
-
-JOINT_API = """
-/* The joints in coordinate order, with their URDF limits: position (rad or m; -INFINITY and
-   INFINITY for continuous joints), velocity (rad/s or m/s) and effort (N m or N), INFINITY
-   where the URDF gives none. */
-extern const char *const {p}joint_names[{n}];
-extern const double {p}position_lower[{n}], {p}position_upper[{n}];
-extern const double {p}velocity_limit[{n}], {p}effort_limit[{n}];
 """
 
 PUBLIC_BODIES = """
@@ -92,6 +90,38 @@ int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double t
 void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]) {{ {k}g_derivative(q, q, q, dg_dq); }}
 int {p}Minv(const double q[{n}], double Minv[{nn}]) {{ return {k}Minv(q, q, q, Minv); }}
 """
+
+
+# A parametric model's functions take its parameters p (in the order of
+# <prefix>parameter_names, nominal values <prefix>parameter_nominal) before the result.
+PARAMETER_API = """
+/* The parameters p every function takes, in order, with their nominal values. */
+extern const char *const {p}parameter_names[{k}];
+extern const double {p}parameter_nominal[{k}];
+"""
+_OUTPUT = re.compile(r"(?<!const )double (M|C|g|tau|ddq)\[")
+_KERNEL_CALL = re.compile(r"((?:return )?)(\w+kernel_)(\w+\([^()]*?), (M|C|g|tau|ddq)\);")
+
+
+def parametric_api(text: str, count: int, prepared: int = 0) -> str:
+    """The public prototypes (or bodies) with ``const double p[count]`` before the result.
+
+    In the bodies, the kernels are called with the parameters prepared (``prepared`` values,
+    :class:`~armdyn.compiled.c_source.ParameterPlan`).
+    """
+    text = _OUTPUT.sub(lambda m: f"const double p[{count}], double {m.group(1)}[", text)
+    return _KERNEL_CALL.sub(
+        lambda m: (f"double e[{prepared}]; {m.group(2)}prepare(p, e); "
+                   f"{m.group(1)}{m.group(2)}{m.group(3)}, e, {m.group(4)});"), text)
+
+
+def parameter_data(parameters, prefix: str) -> str:
+    """The arrays of parameter names and nominal values."""
+    names = ", ".join(_c_string(name) for name in parameters.inputs)
+    values = ", ".join(_number_text(v) for v in parameters.nominal)
+    k = len(parameters.inputs)
+    return (f"const char *const {prefix}parameter_names[{k}] = {{{names}}};\n"
+            f"const double {prefix}parameter_nominal[{k}] = {{{values}}};\n")
 
 
 # C99's restrict is no C++ keyword: the source compiles as either language.
@@ -173,7 +203,8 @@ def _chain(model) -> Chain:
 
 
 def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None, derivatives: bool = True) -> tuple[Path, Path]:
+             xacro_args: dict | None = None, parameters=None,
+             derivatives: bool = True) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -182,14 +213,18 @@ def export_c(model, folder: str | Path, name: str | None = None,
         folder: made if missing.
         name: file and function prefix (default: the robot name, as a C identifier).
         xacro_args: the ``.xacro`` arguments the URDF was made with, recorded in the header.
+        parameters: what ``arm.dynamics(parameters=...)`` takes (an Arm only): every function
+            then takes ``const double p[k]`` before its result, and the header declares
+            ``<name>_parameter_names`` and ``<name>_parameter_nominal``.
         derivatives: also export ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative``
-            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`).
+            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`); not for a parametric
+            model (its derivative kernels do not take p yet).
 
     Raises:
         UsageError: the folder cannot be made or the files written.
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
-    from armdyn.compiled.c_source import c_source
+    from armdyn.compiled.c_source import c_source, prepared_size
     from armdyn.compiled.derivative_source import c_derivative_source
     from armdyn.symbolic.derivatives import derivative_outputs
     from armdyn.symbolic.equations import derive
@@ -205,25 +240,38 @@ def export_c(model, folder: str | Path, name: str | None = None,
     prefix, internal = f"{name}_", f"{name}_kernel_"
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n}
     comment = header_comment(model, xacro_args)
+    chosen = model.parameter_map(parameters) if parameters else None
+    api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
+    defines = f"#define {name.upper()}_DOF {n}\n"
+    derivatives = derivatives and not chosen
+    if derivatives:
+        api += DERIVATIVE_API.format(**fields)
+    if chosen:
+        k = len(chosen.inputs)
+        api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
+        bodies = None  # after the kernels: they say how many values the prepared set has
+        defines += f"#define {name.upper()}_PARAMETERS {k}\n"
     guard = f"{name.upper()}_DYNAMICS_H"
     header = ("/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
               + "\n */\n"
-              f"#ifndef {guard}\n#define {guard}\n\n#define {name.upper()}_DOF {n}\n\n"
-              "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
-              + PUBLIC_API.format(**fields)
-              + (DERIVATIVE_API.format(**fields) if derivatives else "")
-              + JOINT_API.format(**fields)
+              f"#ifndef {guard}\n#define {guard}\n\n{defines}\n"
+              "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n" + api
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    derivation = derive(chain, "fast")
+    derivation = (derive(chain, "fast", model.parameter_space, chosen) if chosen
+                  else derive(chain, "fast"))
     source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
+    if chosen:
+        bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)
-    source += PUBLIC_BODIES.format(**fields)
+    source += bodies
     if derivatives:
         source += c_derivative_source(derivation, derivative_outputs(derivation), internal,
                                       "static ").replace("#include <math.h>\n", "", 1)
         source += DERIVATIVE_BODIES.format(**fields)
     source += "\n" + joint_data(chain, prefix)
+    if chosen:
+        source += parameter_data(chosen, prefix)
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
     write_output(header_path, header, "-o")
     write_output(source_path, source, "-o")
