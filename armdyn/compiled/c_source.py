@@ -114,8 +114,8 @@ C_CHUNK = 200
 
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,), exprs: list | None = None,
-                      plan=None) -> dict:
+                      storage: str = "", lanes: tuple = (1,), plan=None,
+                      exprs: list | None = None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,

@@ -70,14 +70,18 @@ def test_far_arm_equals_arm_at_origin(tmp_path, backend, distance, base):
     far = _arm(tmp_path, f"0 0 {distance}", base)
     q, dq, ddq = random_states(near, 20, seed=11)
     near_dynamics, far_dynamics = near.dynamics(backend), far.dynamics(backend)
-    for name, args in (("M", (q,)), ("g", (q,)), ("C", (q, dq)), ("tau", (q, dq, ddq))):
-        expected = getattr(near_dynamics, name)(*args)
-        np.testing.assert_allclose(getattr(far_dynamics, name)(*args), expected, rtol=FAR_RTOL,
-                                   atol=FAR_RTOL * np.abs(expected).max(),
+    for name, args in (("M", (q,)), ("g", (q,)), ("C", (q, dq)), ("tau", (q, dq, ddq)),
+                       ("tau_derivatives", (q, dq, ddq)), ("ddq_derivatives", (q, dq, ddq)),
+                       ("g_derivative", (q,))):
+        expected = np.array(getattr(near_dynamics, name)(*args))
+        np.testing.assert_allclose(np.array(getattr(far_dynamics, name)(*args)), expected,
+                                   rtol=FAR_RTOL, atol=FAR_RTOL * np.abs(expected).max(),
                                    err_msg=f"{name} at {distance} m, backend {backend}")
-    # Pinocchio's computeCoriolisMatrix works with world placements and itself loses ~1e-8
-    # relative at 10 km (M, rnea and aba do not): its C is checked on the arm at the root,
-    # which the far arm equals.
+    # Pinocchio's computeCoriolisMatrix and its derivatives (of rnea, aba and gravity) work
+    # with world placements and themselves lose ~1e-8 relative at 10 km (M, rnea and aba do
+    # not): they are checked on the arm at the root, which the far arm equals.
     assert armdyn.validate(near, backend=backend).passed
     report = armdyn.validate(far, backend=backend)
-    assert all(q.passed for q in report.quantities if q.name != "C"), report.table()
+    assert all(q.passed for q in report.quantities
+               if q.name not in ("C", "∂τ/∂q", "∂τ/∂dq", "∂g/∂q", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")), (
+        report.table())
