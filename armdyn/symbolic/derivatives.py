@@ -47,21 +47,8 @@ def forward_mode(program, exprs: list, table: dict) -> list[dict]:
     for symbol, definition in program.dependencies(exprs):
         if symbol not in table:
             table[symbol] = {key: program.let(d, track=False)
-                             for key, d in _chain_rule(definition, table).items()}
-    return [_chain_rule(expr, table) for expr in exprs]
-
-
-def _chain_rule(expr, table: dict) -> dict:
-    """``{key: Σ_a ∂expr/∂a · ∂a/∂key}`` over the free symbols ``a`` of ``expr``."""
-    total: dict = {}
-    for symbol in expr.free_symbols:
-        inner = table.get(symbol)
-        if not inner:
-            continue
-        outer = expr.diff(symbol)
-        for key, d in inner.items():
-            total[key] = total.get(key, 0) + outer * d
-    return {key: d for key, d in total.items() if d != 0}
+                             for key, d in program.derivative(definition, table).items()}
+    return [program.derivative(expr, table) for expr in exprs]
 
 
 def jacobian(program, exprs: list, variable: str, dof: int, table: dict) -> list:

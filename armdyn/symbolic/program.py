@@ -69,11 +69,15 @@ class Program:
                                             for k, d in derivs.items()}
         return symbol
 
-    def derivative(self, expr) -> dict[int, se.Basic]:
-        """``{k: ∂expr/∂q_k}`` for an expression of tracked symbols (chain rule)."""
-        total: dict[int, se.Basic] = {}
+    def derivative(self, expr, table: dict | None = None) -> dict:
+        """``{k: ∂expr/∂q_k}`` for an expression of tracked symbols (chain rule).
+
+        ``table``: other derivatives to chain through instead of :attr:`derivatives`,
+        ``{symbol: {key: ∂symbol/∂key}}`` (the result is then keyed the same way).
+        """
+        total: dict = {}
         for symbol in expr.free_symbols:
-            inner = self.derivatives.get(symbol)
+            inner = (self.derivatives if table is None else table).get(symbol)
             if not inner:
                 continue
             outer = expr.diff(symbol)
