@@ -144,6 +144,37 @@ class PinocchioReference:
         return {"M": self.M(q), "C": self.C(q, dq), "C·dq": self.tau(q, dq, np.zeros(len(q))) - g,
                 "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
 
+    def derivatives(self, q, dq, ddq, tau) -> dict:
+        """Pinocchio's analytical derivatives at one state, in armdyn's coordinates.
+
+        Pinocchio differentiates in its tangent space, which for a continuous joint is the
+        angle, as armdyn does.
+
+        Returns:
+            ``{"tau_derivatives": (∂τ/∂q, ∂τ/∂dq, M), "ddq_derivatives": (∂ddq/∂q, ∂ddq/∂dq,
+            M⁻¹), "g_derivative": ∂g/∂q, "Minv": M⁻¹}``: computeRNEADerivatives(q, dq, ddq),
+            computeABADerivatives(q, dq, tau) and computeGeneralizedGravityDerivatives(q)
+            (M and M⁻¹ from their upper triangles, symmetrised).
+        """
+        model, data = self.model, self.data
+        qp, vp = self.to_q(q), self.to_v(dq)
+        index = self._square
+
+        def symmetric(upper):
+            upper = np.triu(upper)
+            return (upper + np.triu(upper, 1).T)[index]
+
+        # Each result is a view of ``data``, which the next call overwrites: copied at once.
+        rnea = [x.copy() for x in pin.computeRNEADerivatives(model, data, qp, vp,
+                                                              self.to_v(ddq))]
+        aba = [x.copy() for x in pin.computeABADerivatives(model, data, qp, vp,
+                                                            self.to_v(tau))]
+        gravity = pin.computeGeneralizedGravityDerivatives(model, data, qp).copy()
+        Minv = symmetric(aba[2])
+        return {"tau_derivatives": (rnea[0][index], rnea[1][index], symmetric(rnea[2])),
+                "ddq_derivatives": (aba[0][index], aba[1][index], Minv),
+                "g_derivative": gravity[index], "Minv": Minv}
+
 
 def _chain_model(arm, gravity=None, locked: dict | None = None):
     """Pinocchio's model of the arm's chain, its first moving joint moved to the origin.

@@ -21,10 +21,11 @@ from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
-__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "JSON_SCHEMA",
-           "QUANTITIES", "QuantityResult", "REFERENCES", "ValidationReport", "check_samples",
-           "check_tolerances", "explain_forward_dynamics", "make_report", "quantity_result",
-           "reference_values", "refuse_massless_joints", "validate"]
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED",
+           "DERIVATIVE_QUANTITIES", "FORWARD", "JSON_SCHEMA", "QUANTITIES", "QuantityResult",
+           "REFERENCES", "ValidationReport", "check_samples", "check_tolerances",
+           "explain_forward_dynamics", "make_report", "quantity_result", "reference_values",
+           "refuse_massless_joints", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
 # on UR5, Panda, xArm7), so 1e-9 leaves six orders of magnitude for round-off, including
@@ -46,7 +47,18 @@ QUANTITIES = (
     ("tau", "pinocchio.rnea(q, dq, ddq)"),
     ("ddq", "pinocchio.aba(q, dq, tau)"),
 )
-REFERENCES = dict(QUANTITIES)
+# The analytical derivatives, validated with the rest for a model without parameters.
+DERIVATIVE_QUANTITIES = (
+    ("∂τ/∂q", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dq"),
+    ("∂τ/∂dq", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dv"),
+    ("∂g/∂q", "pinocchio.computeGeneralizedGravityDerivatives(q)"),
+    ("∂ddq/∂q", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dq"),
+    ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
+    ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
+)
+REFERENCES = dict(QUANTITIES + DERIVATIVE_QUANTITIES)
+# The quantities that need M⁻¹, so are undefined where M is singular.
+FORWARD = ("ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")
 
 
 @dataclass(frozen=True)
@@ -124,7 +136,7 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table, the notes and a one-line verdict."""
-        header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
+        header = f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
@@ -135,7 +147,7 @@ class ValidationReport:
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
             verdict = "FAIL" if not q.passed else "PASS*" if q.note else "PASS"
-            lines.append(f"{q.name:<6}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
+            lines.append(f"{q.name:<8}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
                          f"{tolerance:>22}  {verdict}")
         lines += [f"* {q.name}: {q.note}" for q in self.quantities if q.passed and q.note]
         if self.passed:
@@ -232,20 +244,31 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
-    states, refs = reference_values(arm, samples, seed, getattr(dynamics, "parameter_map", None))
-    q, dq, ddq = states["q"], states["dq"], states["ddq"]
+    parameter_map = getattr(dynamics, "parameter_map", None)
+    # A parametric model has no derivative kernels (yet): only the six quantities.
+    states, refs = reference_values(arm, samples, seed, parameter_map,
+                                    derivatives=not parameter_map)
+    q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
     extra = (states["p"],) if "p" in states else ()
     C = dynamics.C(q, dq, *extra)
     ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
             "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
-            "ddq": _forward(dynamics, q, dq, states["tau"], extra)}
+            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
+    if not parameter_map:
+        ours.update(_derivatives({
+            "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
+            "g_derivative": dynamics.g_derivative(q),
+            "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus,
+                                        (3, arm.dof, arm.dof)),
+        }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
-               for name, _ in QUANTITIES]
+               for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]
     return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                        parameters=list(getattr(dynamics, "parameters", [])))
 
 
-def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[dict, dict]:
+def reference_values(arm, samples: int, seed: int, parameter_map=None,
+                     derivatives: bool = False) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
 
     With a ``parameter_map`` (of a parametric model) the states spread over parameter sets
@@ -255,7 +278,9 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[
     Returns:
         ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
         torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
-        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``.
+        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``
+        (and of ``DERIVATIVE_QUANTITIES`` with ``derivatives``: Pinocchio's analytical
+        derivatives, those of forward dynamics at that torque).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
@@ -265,11 +290,16 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[
         states["p"] = values[np.arange(states["q"].shape[0]) % len(references)]
     else:
         references = [PinocchioReference(arm)]
-    rows = [references[s % len(references)].evaluate(q, dq, ddq)
-            for s, (q, dq, ddq) in enumerate(zip(states["q"], states["dq"], states["ddq"]))]
-    refs = {name: np.array([row[name] for row in rows]).reshape(
-        (len(rows),) + ((arm.dof, arm.dof) if name in ("M", "C") else (arm.dof,)))
-        for name, _ in QUANTITIES}
+    rows = []
+    for s, (q, dq, ddq) in enumerate(zip(states["q"], states["dq"], states["ddq"])):
+        reference = references[s % len(references)]
+        row = reference.evaluate(q, dq, ddq)
+        if derivatives:
+            row.update(_derivatives(reference.derivatives(q, dq, ddq, row["tau"])))
+        rows.append(row)
+    names = [name for name, _ in QUANTITIES + (DERIVATIVE_QUANTITIES if derivatives else ())]
+    # (sample_states always gives the hand-picked states, so rows is never empty)
+    refs = {name: np.array([row[name] for row in rows]) for name in names}
     states["tau"] = refs["tau"].copy()
     return states, refs
 
@@ -319,17 +349,37 @@ def refuse_massless_joints(arm) -> None:
                 "give the link an <inertial>, or end the chain before it (--tip)")
 
 
-def _forward(dynamics, q, dq, tau, extra=()) -> np.ndarray:
-    """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
+def _derivatives(values: dict) -> dict:
+    """The derivative blocks of ``derivatives()``-style results under their report names."""
+    tau_q, tau_dq, _ = _blocks(values["tau_derivatives"])
+    ddq_q, ddq_dq, Minv = _blocks(values["ddq_derivatives"])
+    return {"∂τ/∂q": tau_q, "∂τ/∂dq": tau_dq, "∂g/∂q": values["g_derivative"],
+            "∂ddq/∂q": ddq_q, "∂ddq/∂dq": ddq_dq, "M⁻¹": Minv}
+
+
+def _blocks(value):
+    """Three (…, n, n) blocks of a tuple of them, or of an array (…, 3, n, n)."""
+    return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
+
+
+def _forward(function, q, dq, tau, shape: tuple, extra=()) -> np.ndarray:
+    """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
+
+    NaN is a mismatch, explained in the report. ``extra``: a parametric model's ``p``.
+    """
+
+    def array(result):
+        return np.stack(result, axis=-3) if isinstance(result, tuple) else result
+
     try:
-        return dynamics.ddq(q, dq, tau, *extra)
+        return array(function(q, dq, tau, *extra))
     except ArmdynError:
-        out = np.empty_like(q)
+        out = np.full((q.shape[0], *shape), np.nan)
         for s in range(q.shape[0]):
             try:
-                out[s] = dynamics.ddq(q[s], dq[s], tau[s], *(e[s] for e in extra))
+                out[s] = array(function(q[s], dq[s], tau[s], *(e[s] for e in extra)))
             except ArmdynError:
-                out[s] = np.nan
+                pass
         return out
 
 
@@ -342,7 +392,7 @@ def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityR
 
     Such a mismatch is the model's, not a bug of either library.
     """
-    if result.name != "ddq" or result.passed:
+    if result.name not in FORWARD or result.passed:
         return result
     condition = float(np.linalg.cond(M[result.worst_sample]))
     if condition < SINGULAR_CONDITION:

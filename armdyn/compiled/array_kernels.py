@@ -78,7 +78,15 @@ class ArrayKernels:
             return inputs, False
         return inputs, np.broadcast_to(np.atleast_2d(p), (states, k))
 
-    def _call(self, name, inputs, out):
+    def evaluate(self, name, q, dq, ddq, p=None):
+        """The kernel ``name`` at (N, n) inputs (and (N, k) parameters), shape (N, width)."""
+        return self._kernel(name, q, dq, ddq, p)
+
+    def checked(self, inputs):
+        """(the states as (N, n) arrays, p as (N, k) or None), or the status code.
+
+        The status code is None (wrong buffers) or 1 + s (not finite at state s).
+        """
         n = self.dof
         inputs, p = self._parameters(inputs)
         if p is False or any(a.dtype != np.float64 or a.shape[-1:] != (n,)
@@ -90,6 +98,14 @@ class ArrayKernels:
             finite &= np.all(np.isfinite(p), axis=1)
         if not finite.all():
             return int(np.argmin(finite)) + 1
+        return arrays, p
+
+    def _call(self, name, inputs, out):
+        n = self.dof
+        checked = self.checked(inputs)
+        if checked is None or isinstance(checked, int):
+            return checked
+        arrays, p = checked
         q2 = arrays[0]
         dq2 = arrays[1] if len(arrays) > 1 else q2
         ddq2 = arrays[2] if len(arrays) > 2 else q2
@@ -135,10 +151,10 @@ class LLVMKernels(ArrayKernels):
     """SymEngine's LLVM ``Lambdify`` of the fully expanded kernels (no C compiler needed).
 
     Same calling convention as the C module; not cached on disk (it builds in well under
-    a second for 6-7 joints).
+    a second for 6-7 joints). ``kernels``: ``{name: expressions}`` instead of the model's.
     """
 
-    def __init__(self, derivation):
+    def __init__(self, derivation, kernels: dict | None = None):
         # Deferred: SymEngine (imported by both) costs about 65 ms, needed only to build.
         import symengine as se
 
@@ -147,7 +163,7 @@ class LLVMKernels(ArrayKernels):
         inputs = (list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
                   + list(derivation.parameters))
         self.functions = {}
-        for name, exprs in outputs(derivation).items():
+        for name, exprs in (kernels or outputs(derivation)).items():
             exprs = [derivation.program.expand(e) for e in exprs]
             self.functions[name] = se.Lambdify(inputs, exprs, backend="llvm", cse=True)
         self.dof = derivation.chain.dof
@@ -165,7 +181,7 @@ class NumpyKernels(ArrayKernels):
     def __init__(self, source: str, dof: int, count: int = 0):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
+        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau", "dtau", "dg")
                           if name in namespace}
         self.dof = dof
         self.count = count

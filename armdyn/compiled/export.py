@@ -40,6 +40,22 @@ extern const double {p}position_lower[{n}], {p}position_upper[{n}];
 extern const double {p}velocity_limit[{n}], {p}effort_limit[{n}];
 """
 
+# The derivative functions (entry (i, k) of each n x n matrix is d out_i / d x_k).
+DERIVATIVE_API = """
+/* Derivatives of inverse dynamics: dtau/dq, dtau/ddq and dtau/dddq = M(q). */
+void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]);
+/* Derivatives of forward dynamics at ddq = ddq(q, dq, tau): dddq/dq = -M^-1 dtau/dq,
+   dddq/ddq = -M^-1 dtau/ddq and dddq/dtau = M^-1. Returns 0, or 1 when M is not positive
+   definite (no result written). */
+int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
+                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]);
+/* dg/dq: derivative of generalised gravity. */
+void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]);
+/* M(q)^-1. Returns 0, or 1 when M is not positive definite (no result written). */
+int {p}Minv(const double q[{n}], double Minv[{nn}]);
+"""
+
 PUBLIC_BODIES = """
 void {p}M(const double q[{n}], double M[{nn}]) {{ {k}M(q, q, q, M); }}
 void {p}C(const double q[{n}], const double dq[{n}], double C[{nn}]) {{ {k}C(q, dq, q, C); }}
@@ -50,6 +66,29 @@ void {p}tau(const double q[{n}], const double dq[{n}], const double ddq[{n}], do
 int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], double ddq[{n}]) {{
     return {k}ddq(q, dq, tau, ddq);
 }}
+"""
+
+DERIVATIVE_BODIES = """
+static void {k}split(const double *all, double *a, double *b, double *c) {{
+    for (int i = 0; i < {nn}; ++i) {{
+        a[i] = all[i]; b[i] = all[{nn} + i]; c[i] = all[2 * {nn} + i];
+    }}
+}}
+void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]) {{
+    double all[3 * {nn}];
+    {k}tau_derivatives(q, dq, ddq, all);
+    {k}split(all, dtau_dq, dtau_ddq, M);
+}}
+int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
+                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]) {{
+    double all[3 * {nn}];
+    if ({k}ddq_derivatives(q, dq, tau, all)) return 1;
+    {k}split(all, dddq_dq, dddq_ddq, Minv);
+    return 0;
+}}
+void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]) {{ {k}g_derivative(q, q, q, dg_dq); }}
+int {p}Minv(const double q[{n}], double Minv[{nn}]) {{ return {k}Minv(q, q, q, Minv); }}
 """
 
 
@@ -164,7 +203,8 @@ def _chain(model) -> Chain:
 
 
 def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None, parameters=None) -> tuple[Path, Path]:
+             xacro_args: dict | None = None, parameters=None,
+             derivatives: bool = True) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -176,12 +216,17 @@ def export_c(model, folder: str | Path, name: str | None = None,
         parameters: what ``arm.dynamics(parameters=...)`` takes (an Arm only): every function
             then takes ``const double p[k]`` before its result, and the header declares
             ``<name>_parameter_names`` and ``<name>_parameter_nominal``.
+        derivatives: also export ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative``
+            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`); not for a parametric
+            model (its derivative kernels do not take p yet).
 
     Raises:
         UsageError: the folder cannot be made or the files written.
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
     from armdyn.compiled.c_source import c_source, prepared_size
+    from armdyn.compiled.derivative_source import c_derivative_source
+    from armdyn.symbolic.derivatives import derivative_outputs
     from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
@@ -198,6 +243,9 @@ def export_c(model, folder: str | Path, name: str | None = None,
     chosen = model.parameter_map(parameters) if parameters else None
     api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
     defines = f"#define {name.upper()}_DOF {n}\n"
+    derivatives = derivatives and not chosen
+    if derivatives:
+        api += DERIVATIVE_API.format(**fields)
     if chosen:
         k = len(chosen.inputs)
         api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
@@ -216,7 +264,12 @@ def export_c(model, folder: str | Path, name: str | None = None,
         bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)
-    source += bodies + "\n" + joint_data(chain, prefix)
+    source += bodies
+    if derivatives:
+        source += c_derivative_source(derivation, derivative_outputs(derivation), internal,
+                                      "static ").replace("#include <math.h>\n", "", 1)
+        source += DERIVATIVE_BODIES.format(**fields)
+    source += "\n" + joint_data(chain, prefix)
     if chosen:
         source += parameter_data(chosen, prefix)
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
