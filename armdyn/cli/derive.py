@@ -8,6 +8,7 @@ the entries (:func:`armdyn.symbolic.sympy_view.straight_line`). ``--form expande
 
 from __future__ import annotations
 
+import math
 import sys
 
 from armdyn._files import write_output
@@ -18,6 +19,7 @@ from armdyn.cli._options import (
     load_arm,
 )
 from armdyn.cli.exit_codes import ExitCode
+from armdyn.errors import UsageError
 
 HELP = "print or write the symbolic M, C, g, tau"
 
@@ -48,6 +50,9 @@ def run(args) -> int:
     from armdyn.symbolic.equations import derive
     from armdyn.symbolic.sympy_view import SymbolicModel, select_entries, straight_line
 
+    if not (math.isfinite(args.budget) and args.budget > 0):
+        raise UsageError(f"armdyn derive: --budget {args.budget:g}: give a positive, finite number of seconds "
+                         "for trigsimp of one entry")
     arm = load_arm(args, "derive")
     chosen = arm.parameter_map(args.parameters) if args.parameters else None
     model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen)
@@ -58,10 +63,13 @@ def run(args) -> int:
         lines.append("# parameters (nominal): " + ", ".join(
             f"{name} = {value:g}" for name, value in zip(chosen.inputs, chosen.nominal)))
     entries = select_entries(arm.dof, args.quantity, args.entry)
+    defaults = dict(zip(chosen.inputs, chosen.nominal)) if chosen else None
     if (args.form or ("expanded" if args.simplify else "straight")) == "straight":
-        lines += straight_line(model, entries, args.format)
+        lines += straight_line(model, entries, args.format, defaults)
     else:
-        lines += _expanded(model, entries, args)
+        lines += _expanded(model, entries, args, defaults)
+    if args.format == "latex":  # LaTeX comments
+        lines = ["%" + line[1:] if line.startswith("#") else line for line in lines]
     output = "\n".join(lines) + "\n"
     if args.output:
         write_output(args.output, output, "-o")
@@ -70,28 +78,27 @@ def run(args) -> int:
     return ExitCode.OK
 
 
-def _expanded(model, entries, args) -> list[str]:
+def _expanded(model, entries, args, defaults) -> list[str]:
     """Each entry in closed form (round-off snapped), simplified within the budget if asked."""
-    import sympy  # deferred: sympy's import costs ~0.3 s
+    from armdyn.symbolic.sympy_view import (  # imports sympy (~0.3 s)
+        Writer,
+        simplified,
+        snap_round_off,
+    )
 
-    from armdyn.symbolic.sympy_view import simplified, snap_round_off  # imports sympy (~0.3 s)
-
-    lines = []
+    notes, assignments = [], []
     for quantity, index in entries:
         value = snap_round_off(model.entry(quantity, index))
         label = f"{quantity}[{','.join(str(i + 1) for i in index)}]"
         if args.simplify:
             done = simplified(value, args.budget)
             if done is None:
-                lines.append(f"# {label}: trigsimp did not finish within {args.budget:g} s; "
+                notes.append(f"# {label}: trigsimp did not finish within {args.budget:g} s; "
                              "unsimplified")
             else:
-                value = done
-        if args.format == "latex":
-            text = sympy.latex(value)
-        elif args.format == "python":
-            text = sympy.pycode(value)
-        else:
-            text = sympy.sstr(value)
-        lines.append(f"{label} = {text}")
-    return lines
+                # trigsimp combines terms, which can leave new round-off constants
+                value = snap_round_off(done)
+        assignments.append((label, value))
+    writer = Writer(model, args.format)
+    return notes + writer.lines(assignments, [label for label, _ in assignments], entries,
+                                defaults)

@@ -9,6 +9,7 @@ choices into the entries to expand.
 
 from __future__ import annotations
 
+import re
 import signal
 import threading
 
@@ -153,17 +154,22 @@ def snap_round_off(expr, tolerance: float = ROUND_OFF):
     return expr.xreplace(replace) if replace else expr
 
 
-def straight_line(model: SymbolicModel, entries, language: str = "text") -> list[str]:
+def straight_line(model: SymbolicModel, entries, language: str = "text",
+                  defaults=None) -> list[str]:
     """The entries as straight-line code: named intermediates, then the entries.
 
     The form of customised symbolic models in the robotics literature (``t12 = c2*l2 + …``):
-    inputs ``c_i = cos(q_i)``, ``s_i = sin(q_i)``, then each intermediate once, in order.
+    inputs ``c_i = cos(q_i)``, ``s_i = sin(q_i)``, then each intermediate once, in order. An
+    intermediate family (``c``, ``s``, ``t``) whose name a parameter symbol takes is written
+    with a doubled letter (``cc2``), so no printed name means two things.
 
     Args:
         model: the symbolic model.
         entries: ``(quantity, index)`` pairs (:func:`select_entries`); τ is written as
             M ddq + C dq + g of its entries.
-        language: ``"text"`` (SymPy's text), ``"latex"`` or ``"python"`` (SymPy code).
+        language: ``"text"`` (SymPy's text), ``"latex"`` or ``"python"`` (a runnable module:
+            one function of q, dq, ddq and the parameters returning the entries).
+        defaults: ``{parameter name: nominal value}``, the python function's defaults.
     """
     derivation = model.derivation
     rows = {"M": derivation.M, "C": derivation.C, "g": [[e] for e in derivation.g]}
@@ -175,29 +181,142 @@ def straight_line(model: SymbolicModel, entries, language: str = "text") -> list
                          * derivation.dq[j] for j in range(n)), 0) + derivation.g[i])
         else:
             expr = rows[quantity][index[0]][index[1] if len(index) > 1 else 0]
-        outputs.append((f"{quantity}[{','.join(str(k + 1) for k in index)}]", expr))
+        outputs.append((_label(quantity, index), expr))
     definitions = derivation.program.dependencies([e for _, e in outputs])
-    names = dict(model._names)
-    if language == "python":
-        names = {s: sympy.Symbol(str(p).replace(".", "_")) for s, p in names.items()}
-    lines = [_assignment(f"c{i + 1}", sympy.cos(model.q[i]), language) + "\n"
-             + _assignment(f"s{i + 1}", sympy.sin(model.q[i]), language)
-             for i in sorted(derivation.cos_sin)]
+    internal = [f"{c}{i + 1}" for i in sorted(derivation.cos_sin) for c in "cs"]
+    writer = Writer(model, language, internal + [str(s) for s, _ in definitions])
+    assignments = []
+    for i in sorted(derivation.cos_sin):
+        assignments += [(writer.internal(f"c{i + 1}"), sympy.cos(model.q[i])),
+                        (writer.internal(f"s{i + 1}"), sympy.sin(model.q[i]))]
     for symbol, definition in definitions + outputs:
-        value = snap_round_off(sympy.sympify(definition).xreplace(names))
-        label = symbol if isinstance(symbol, str) else str(symbol)
-        if language == "python":
-            label = label.replace("[", "_").replace(",", "_").replace("]", "")
-        lines.append(_assignment(label, value, language))
-    return lines
+        name = symbol if isinstance(symbol, str) else writer.internal(str(symbol))
+        assignments.append((name, snap_round_off(writer.replaced(sympy.sympify(definition)))))
+    return writer.notes() + writer.lines(assignments, [label for label, _ in outputs],
+                                         entries, defaults)
 
 
-def _assignment(name: str, value, language: str) -> str:
-    if language == "latex":
-        return f"{name} = {sympy.latex(value)}"
-    if language == "python":
-        return f"{name} = {sympy.pycode(value)}"
-    return f"{name} = {sympy.sstr(value)}"
+def _label(quantity: str, index: tuple) -> str:
+    return f"{quantity}[{','.join(str(k + 1) for k in index)}]"
+
+
+class Writer:
+    r"""Names and assignments in one language (text, LaTeX, Python).
+
+    Parameter symbols keep their names (dotted ones become identifiers ``link2_mass`` in
+    Python and upright ``\mathrm{link2.mass}`` in LaTeX); an internal family (``c``, ``s``,
+    ``t`` followed by digits) that a parameter's printed name falls in takes a doubled letter.
+
+    Args:
+        model: the symbolic model (its parameters).
+        language: ``"text"``, ``"latex"`` or ``"python"``.
+        internal: the internal names to be printed (``c1``, ``t12``, ...).
+    """
+
+    def __init__(self, model: SymbolicModel, language: str, internal=()):
+        self.model = model
+        self.language = language
+        self._user = {}
+        self._latex_names = {}
+        for symbol in model.parameters:
+            name = str(symbol)
+            if language == "python":
+                self._user[symbol] = sympy.Symbol(name.replace(".", "_"), real=True)
+            elif language == "latex" and not re.fullmatch(r"[A-Za-z]+\d*", name):
+                self._latex_names[symbol] = r"\mathrm{" + name.replace("_", r"\_") + "}"
+        taken = {self._render(self._user.get(s, s)) for s in model.parameters}
+        self._prefix = {}
+        for name in internal:
+            base = re.fullmatch(r"([a-z]+)\d+", name).group(1)
+            prefix = self._prefix.get(base, base)
+            while self._render(sympy.Symbol(prefix + name[len(base):])) in taken:
+                prefix += base[0]
+            self._prefix[base] = prefix
+        self._internal = {sympy.Symbol(name): sympy.Symbol(self.internal(name))
+                          for name in internal if self.internal(name) != name}
+
+    def _render(self, symbol) -> str:
+        if self.language == "latex":
+            return sympy.latex(symbol, symbol_names=self._latex_names)
+        return str(symbol)
+
+    def internal(self, name: str) -> str:
+        """The printed name of internal symbol ``name`` (``c2``, or ``cc2`` if ``c2`` is taken)."""
+        base = re.fullmatch(r"([a-z]+)\d+", name).group(1)
+        return self._prefix.get(base, base) + name[len(base):]
+
+    def replaced(self, expr):
+        """``expr`` with program symbols and parameter symbols under their printed names."""
+        names = {sympy.Symbol(str(s)): self._user.get(p, p)
+                 for s, p in self.model._names.items()}
+        return expr.xreplace({**self._internal, **names})
+
+    def notes(self) -> list[str]:
+        """Comment lines saying which internal names were changed, and why."""
+        changed = [f"{base}1.. as {prefix}1.." for base, prefix in self._prefix.items()
+                   if prefix != base]
+        if not changed:
+            return []
+        mark = "%" if self.language == "latex" else "#"
+        return [f"{mark} intermediates written {', '.join(changed)} (parameter symbols take "
+                "the shorter names)"]
+
+    def expression(self, value) -> str:
+        """``value`` in the language."""
+        if self.language == "latex":
+            return sympy.latex(value, symbol_names=self._latex_names)
+        if self.language == "python":
+            return sympy.pycode(value.xreplace(self._user) if self._user else value)
+        return sympy.sstr(value)
+
+    def left(self, name: str) -> str:
+        """The printed left side of an assignment (``M[1,1]``, ``t12``)."""
+        entry = re.fullmatch(r"(\w+)\[([\d,]+)\]", name)
+        if self.language == "python":
+            return name.replace("[", "_").replace(",", "_").replace("]", "")
+        if self.language == "latex":
+            if entry:
+                return f"{_LATEX_QUANTITY[entry.group(1)]}_{{{entry.group(2)}}}"
+            return sympy.latex(sympy.Symbol(name))
+        return name
+
+    def lines(self, assignments, outputs, entries, defaults=None) -> list[str]:
+        """``name = value`` lines; in Python a function returning the entries (``outputs``)."""
+        body = [f"{self.left(name)} = {self.expression(value)}" for name, value in assignments]
+        if self.language != "python":
+            return body
+        return self._function(body, outputs, {q for q, _ in entries}, defaults or {})
+
+    def _function(self, body, outputs, quantities, defaults) -> list[str]:
+        n = self.model.derivation.chain.dof
+        inputs = list(self.model.q)
+        if quantities & {"C", "tau"}:
+            inputs += self.model.dq
+        if "tau" in quantities:
+            inputs += self.model.ddq
+        arguments = [str(s) for s in inputs]
+        mapping = []
+        for symbol in self.model.parameters:
+            name = str(self._user.get(symbol, symbol))
+            default = defaults.get(str(symbol))
+            arguments.append(name if default is None else f"{name}={default!r}")
+            if name != str(symbol):
+                mapping.append(f"{name} = {symbol}")
+        header = ["import math", ""]
+        if mapping:
+            header.append("# parameter identifiers: " + ", ".join(mapping))
+        signature = ", ".join(arguments[:len(inputs)])
+        if len(arguments) > len(inputs):
+            signature += ", *, " + ", ".join(arguments[len(inputs):])
+        returned = ", ".join(f"{label!r}: {self.left(label)}" for label in outputs)
+        return header + [
+            f"def entries({signature}):",
+            f'    """{", ".join(outputs)} of the {n}-DoF model, keyed by entry (1-based)."""',
+            *("    " + line for line in body),
+            f"    return {{{returned}}}"]
+
+
+_LATEX_QUANTITY = {"M": "M", "C": "C", "g": "g", "tau": r"\tau"}
 
 
 def simplified(expr, seconds: float):

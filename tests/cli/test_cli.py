@@ -121,7 +121,7 @@ def test_derive_latex_entry(capsys, tmp_path):
     code, out, _ = run(capsys, "derive", str(urdf_path("planar_2r")), "-q", "g", "--entry", "2",
                        "--format", "latex", "--simplify", "-o", str(target))
     assert code == 0 and out == ""
-    assert "g[2] = - 1.22625 \\cos{\\left(q_{1} + q_{2} \\right)}" in target.read_text()
+    assert "g_{2} = - 1.22625 \\cos{\\left(q_{1} + q_{2} \\right)}" in target.read_text()
 
 
 def test_installed_console_script():

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 from armdyn.cli import main
-from conftest import REPO, urdf_path
+from conftest import REPO, dynamics_of, urdf_path
 
 PLANAR_PARAMS = str(REPO / "tests" / "data" / "planar_2r.params.toml")
 
@@ -40,9 +41,11 @@ def test_derive_python_form_and_budget(capsys):
     code, out, err = run(capsys, "derive", str(urdf_path("planar_2r")), "-q", "g",
                          "--format", "python", "--parameters", "link2.mass,gravity.z")
     assert code == 0, err
-    namespace = {"q1": 0.3, "q2": 0.2, "link2_mass": 0.5, "gravity_z": -9.81, "math": math}
-    exec("\n".join(line for line in out.splitlines() if not line.startswith("#")), namespace)
-    assert abs(namespace["g_2"] - (-1.22625 * math.cos(0.5))) < 1e-12
+    namespace = {}
+    exec(out, namespace)  # runs as printed: imports, one function
+    assert "# parameter identifiers: link2_mass = link2.mass, gravity_z = gravity.z" in out
+    g = namespace["entries"](0.3, 0.2, link2_mass=0.5, gravity_z=-9.81)
+    assert abs(g["g[2]"] - (-1.22625 * math.cos(0.5))) < 1e-12
     code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "-q", "M", "--entry",
                          "1,1", "--simplify", "--budget", "1e-6")
     assert code == 0, err
@@ -65,3 +68,75 @@ def test_validate_and_export_take_parameters(capsys, tmp_path):
     code, out, err = run(capsys, "validate", str(urdf_path("design_arm")), "--parameters",
                          "link9.mass")
     assert code == 2 and "matches no number" in err and "\n" not in err.strip()
+
+
+DESIGN_PARAMS = str(REPO / "urdf" / "design_arm.params.toml")
+Q6 = (0.3, -0.4, 0.5, 0.2, -0.6, 0.9)
+
+
+def test_derive_python_with_clashing_symbols_matches_the_model(capsys):
+    """Parameter symbols c1..c6 (cuboid edges) are not the program's cos q_i: values agree."""
+    import numpy as np
+
+    code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--parameters",
+                         DESIGN_PARAMS, "-q", "M", "--format", "python")
+    assert code == 0, err
+    namespace = {}
+    exec(out, namespace)
+    M = namespace["entries"](*Q6)
+    expected = dynamics_of("design_arm").M(np.array(Q6))
+    for i in range(6):
+        for j in range(6):
+            assert abs(M[f"M[{i + 1},{j + 1}]"] - expected[i, j]) < 1e-12
+    code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--parameters",
+                         DESIGN_PARAMS, "-q", "M", "--entry", "1,1")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "c2 = cos(q2)" not in lines and "cc2 = cos(q2)" in lines
+
+
+def test_derive_symbol_named_like_an_intermediate(capsys, tmp_path):
+    """A parameter symbol t65 does not meet the intermediate t65 (t65 = 9.81*t52*t65 before)."""
+    params = tmp_path / "t.toml"
+    params.write_text('[symbols]\nt65 = 0.5\n[parameters]\n"link2.mass" = "t65"\n')
+    code, out, err = run(capsys, "derive", str(urdf_path("planar_2r")), "-q", "g",
+                         "--parameters", str(params))
+    assert code == 0, err
+    for line in out.splitlines():
+        if line.startswith("t") and " = " in line:
+            left, right = line.split(" = ")
+            assert left not in right.replace("*", " ").split(), line
+    namespace = {}
+    code, out, err = run(capsys, "derive", str(urdf_path("planar_2r")), "-q", "g",
+                         "--parameters", str(params), "--format", "python")
+    exec(out, namespace)
+    g = namespace["entries"](0.3, 0.2, t65=0.5)
+    assert abs(g["g[2]"] - (-1.22625 * math.cos(0.5))) < 1e-12
+
+
+def test_derive_latex_names_both_sides_alike(capsys):
+    code, out, err = run(capsys, "derive", str(urdf_path("planar_2r")), "-q", "g",
+                         "--format", "latex", "--parameters", "link2.mass,gravity.z")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert all(line.startswith("%") for line in lines[:2])
+    assert "c_{1} = \\cos{\\left(q_{1} \\right)}" in lines
+    assert "link2.mass" not in out.replace("\\mathrm{link2.mass}", "").split("\n", 2)[2]
+    assert any(line.startswith("g_{2} = ") for line in lines)
+    assert not any(re.match(r"([cst]\d|g\[)", line) for line in lines)
+
+
+def test_simplify_snaps_round_off_after_trigsimp(capsys):
+    """g_4 of the design arm does not depend on q1 (a 2.8e-17 coefficient was left)."""
+    code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--simplify", "-q",
+                         "g", "--entry", "4")
+    assert code == 0, err
+    entry = out.splitlines()[-1]
+    assert entry.startswith("g[4] = ") and "q1" not in entry and "e-17" not in entry
+
+
+def test_derive_budget_must_be_positive(capsys):
+    for budget in ("-1", "0", "nan", "inf"):
+        code, out, err = run(capsys, "derive", str(urdf_path("pendulum")), "--simplify",
+                             "--budget", budget)
+        assert code == 2 and "--budget" in err and "\n" not in err.strip(), (budget, err)
