@@ -51,8 +51,8 @@ def run(args) -> int:
     from armdyn.symbolic.sympy_view import SymbolicModel, select_entries, straight_line
 
     if not (math.isfinite(args.budget) and args.budget > 0):
-        raise UsageError(f"armdyn derive: --budget {args.budget:g}: give a positive, finite number of seconds "
-                         "for trigsimp of one entry")
+        raise UsageError(f"armdyn derive: --budget {args.budget:g}: give a positive, finite "
+                         "number of seconds for trigsimp of one entry")
     arm = load_arm(args, "derive")
     chosen = arm.parameter_map(args.parameters) if args.parameters else None
     model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen)

@@ -120,3 +120,12 @@ def test_header_records_xacro_arguments(tmp_path):
 
     header, _ = export_c(arm_of("planar_2r"), tmp_path, "arm", xacro_args={"payload": "2.5"})
     assert "xacro arguments: payload:=2.5" in header.read_text()
+
+
+def test_parametric_header_says_which_entries_of_p_are_gravity(tmp_path):
+    """Gravity chosen as parameters is p[...], not the URDF's fixed (0, 0, -9.81)."""
+    assert main(["export", str(urdf_path("planar_2r")), "-o", str(tmp_path), "--parameters",
+                 "link2.mass,gravity.*"]) == 0
+    header = " ".join((tmp_path / "planar_2r.h").read_text().replace(" * ", " ").split())
+    assert "Gravity (0, 0, -9.81) m/s^2" not in header
+    assert "gravity.x = p[1], gravity.y = p[2], gravity.z = p[3]" in header
