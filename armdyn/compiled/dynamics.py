@@ -134,16 +134,34 @@ class Dynamics:
                 raise InputError(f"{name}{where} is not finite: {row.tolist()}")
         raise InputError(f"non-finite input at state {state}")
 
-    @staticmethod
-    def _output(out, shape: tuple):
+    # Set by ParametricDynamics: whether the functions take parameters p before out.
+    takes_parameters = False
+
+    def _output(self, out, shape: tuple):
+        """``out`` checked (or a new array); the error says which property is wrong."""
         if out is None:
             return np.empty(shape)
-        if (type(out) is not np.ndarray or out.dtype != np.float64 or out.shape != shape
-                or not out.flags.c_contiguous or not out.flags.writeable):
-            described = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
-                         else type(out).__name__)
-            raise InputError(f"out is a {described}; give a writable C-contiguous float64 "
-                             f"array of shape {shape}")
+        wanted = f"give a writable C-contiguous float64 array of shape {shape}"
+        if type(out) is not np.ndarray:
+            hint = "" if self.takes_parameters else (
+                " (this model has no parameters p; to pass them, build it with "
+                "arm.dynamics(parameters=...))")
+            kind = (f"{type(out).__name__} (an ndarray subclass)" if isinstance(out, np.ndarray)
+                    else type(out).__name__)
+            raise InputError(f"out is a {kind}; {wanted}{hint}")
+        problems = []
+        if out.dtype != np.float64:
+            problems.append(f"its dtype is {out.dtype}, not float64")
+        if out.shape != shape:
+            problems.append(f"its shape is not {shape}")
+        if not out.flags.c_contiguous:
+            problems.append("it is Fortran-order (column-major)" if out.flags.f_contiguous
+                            else "it is not contiguous (a strided view)")
+        if not out.flags.writeable:
+            problems.append("it is read-only")
+        if problems:
+            raise InputError(f"out is a {out.dtype} array of shape {out.shape}; "
+                             f"{', '.join(problems)}: {wanted}")
         return out
 
     def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None):
@@ -274,6 +292,7 @@ class ParametricDynamics(Dynamics):
         super().__init__(chain, backend, kernels, timings, from_cache, method)
         self.space = space
         self.parameter_map = parameter_map
+        self.takes_parameters = True
         self.parameters = list(parameter_map.inputs)
         self.nominal = np.array(parameter_map.nominal, dtype=float)
         self.nominal.setflags(write=False)

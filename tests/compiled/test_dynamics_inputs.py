@@ -82,3 +82,24 @@ def test_unchecked_kernel_and_set_threads(ur5):
     finally:
         dynamics.set_threads(batch_threads())
     np.testing.assert_array_equal(two, dynamics.M(big))
+
+
+def test_out_errors_say_which_property_fails(ur5):
+    """Fortran order, a strided view, read-only and a wrong dtype each get their own words."""
+    dynamics, (q, _, _) = ur5
+    fortran = np.empty((6, 6), order="F")
+    strided = np.empty((6, 12))[:, ::2]
+    readonly = np.empty((6, 6))
+    readonly.setflags(write=False)
+    for out, words in ((fortran, "Fortran-order"), (strided, "not contiguous"),
+                       (readonly, "read-only"), (np.empty((6, 6), dtype=np.float32),
+                                                 "dtype is float32")):
+        with pytest.raises(InputError, match=words):
+            dynamics.M(q[0], out=out)
+
+
+def test_parameters_given_to_a_plain_model(ur5):
+    """tau(q, dq, ddq, [1, 2, 3]) on a model without parameters says so."""
+    dynamics, (q, dq, ddq) = ur5
+    with pytest.raises(InputError, match=r"no parameters p.*arm\.dynamics\(parameters="):
+        dynamics.tau(q[0], dq[0], ddq[0], [1, 2, 3])
