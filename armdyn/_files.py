@@ -9,16 +9,33 @@ from __future__ import annotations
 
 import os
 import uuid
+import warnings
 from pathlib import Path
 
-from armdyn.errors import UsageError
+from armdyn.errors import ArmdynWarning, UsageError
+
+_WARNED: set = set()
 
 
 def cache_dir() -> Path | None:
-    """The cache folder, or None when ``ARMDYN_CACHE_DIR`` is set to the empty string."""
+    """The cache folder, or None when ``ARMDYN_CACHE_DIR`` is set to the empty string.
+
+    A ``ARMDYN_CACHE_DIR`` that is an existing file (not a folder) turns the cache off too,
+    with an :class:`~armdyn.errors.ArmdynWarning` naming it (once per path).
+    """
     value = os.environ.get("ARMDYN_CACHE_DIR")
     if value is not None:
-        return Path(value) if value.strip() else None
+        if not value.strip():
+            return None
+        path = Path(value)
+        if path.exists() and not path.is_dir():
+            if value not in _WARNED:
+                _WARNED.add(value)
+                warnings.warn(f"ARMDYN_CACHE_DIR={value}: that is a file, not a folder; "
+                              "compiled models are not cached (give a folder, or '' to turn "
+                              "the cache off)", ArmdynWarning, stacklevel=2)
+            return None
+        return path
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "armdyn"
 

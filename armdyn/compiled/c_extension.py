@@ -78,13 +78,19 @@ def batch_threads() -> int:
     """Threads for large batches: ``ARMDYN_THREADS``, default the machine's cores.
 
     Raises:
-        InputError: ``ARMDYN_THREADS`` is not a whole number.
+        InputError: ``ARMDYN_THREADS`` is not a whole number >= 1.
     """
     value = os.environ.get("ARMDYN_THREADS", "")
+    if not value.strip():
+        return max(1, os.cpu_count() or 1)
     try:
-        return max(1, int(value)) if value.strip() else max(1, os.cpu_count() or 1)
+        count = int(value)
     except ValueError:
-        raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1") from None
+        count = 0
+    if count < 1:
+        raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1 (or unset it "
+                         "for one thread per core)")
+    return count
 
 
 def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -103,3 +105,24 @@ def test_parameters_given_to_a_plain_model(ur5):
     dynamics, (q, dq, ddq) = ur5
     with pytest.raises(InputError, match=r"no parameters p.*arm\.dynamics\(parameters="):
         dynamics.tau(q[0], dq[0], ddq[0], [1, 2, 3])
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "abc", "2.5"])
+def test_armdyn_threads_must_be_at_least_one(monkeypatch, value):
+    monkeypatch.setenv("ARMDYN_THREADS", value)
+    with pytest.raises(InputError, match=r"ARMDYN_THREADS=.*whole number >= 1"):
+        batch_threads()
+
+
+def test_cache_dir_that_is_a_file_warns_once(monkeypatch, tmp_path):
+    from armdyn import _files
+    from armdyn.errors import ArmdynWarning
+
+    target = tmp_path / "not-a-folder"
+    target.write_text("")
+    monkeypatch.setenv("ARMDYN_CACHE_DIR", str(target))
+    with pytest.warns(ArmdynWarning, match=f"ARMDYN_CACHE_DIR={target}: that is a file"):
+        assert _files.cache_dir() is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _files.cache_dir() is None  # once per path
