@@ -102,6 +102,12 @@ class Arm:
             return read_parameter_file(parameters, self.parameter_space)
         if isinstance(parameters, str):
             parameters = [part for part in parameters.split(",") if part.strip()]
+        if not isinstance(parameters, (list, tuple, set, frozenset)) or not all(
+                isinstance(name, str) for name in parameters):
+            raise InputError(one_line(
+                f"parameters={parameters!r:.60}: give names or glob patterns of URDF parameters "
+                "(a list of str, or one comma-separated str), the path of a .toml parameter "
+                "file, or a ParameterMap"))
         return ParameterMap.of_names(self.parameter_space, self.parameter_space.select(parameters))
 
     @property
@@ -134,6 +140,10 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
                                                                            "<file>")))
+    if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
+        raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
+                                  "the path (str or os.PathLike) of a URDF or .xacro file, or "
+                                  "an open file (URDF text: armdyn.load_urdf_string)"))
     _refuse_text(path)
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
@@ -153,6 +163,10 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
     names the URDF in messages and reports (default ``"<string>"``).
     """
+    if not isinstance(text, (str, bytes, bytearray, memoryview)):
+        raise InputError(one_line(f"load_urdf_string: got {type(text).__name__} "
+                                  f"({text!r:.40}); give the URDF as str or bytes (a path: "
+                                  "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
     return Arm(_chain(data, base, tip, source), data)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -398,13 +399,22 @@ class ParametricDynamics(Dynamics):
         """``p`` with the nominal values except those given by name (``values(**{"a.mass": 2})``).
 
         Raises:
-            InputError: a name is not one of :attr:`parameters`.
+            InputError: a name is not one of :attr:`parameters`, or a value is not a finite
+                number.
         """
         p = self.nominal.copy()
         for name, value in named.items():
             if name not in self.parameters:
                 raise InputError(self.space.unknown_message(name, self.parameters))
-            p[self.parameters.index(name)] = float(value)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                number = math.nan
+            if not math.isfinite(number):
+                nominal = self.nominal[self.parameters.index(name)]
+                raise InputError(f"values: {name} = {value!r:.40} is not a finite number; give "
+                                 f"one (nominal {nominal:g})")
+            p[self.parameters.index(name)] = number
         return p
 
     def check_parameters(self, p) -> None:

@@ -25,13 +25,14 @@ from __future__ import annotations
 import ast
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import tomllib
 
-from armdyn.errors import InputError, one_line
+from armdyn.errors import ArmdynWarning, InputError, one_line
 from armdyn.urdf.parameters import ParameterSpace
 
 __all__ = ["FUNCTIONS", "ParameterMap", "read_parameter_file"]
@@ -86,7 +87,8 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
     """The :class:`ParameterMap` of a TOML parameter file (format in the module docstring).
 
     Raises:
-        InputError: unreadable TOML, a symbol without a finite number, an unknown URDF
+        InputError: unreadable TOML, a table other than [symbols] and [parameters], a
+            symbol without a finite number, an unknown URDF
             parameter (with the closest names), or an expression with a syntax error, an
             unknown symbol or a construct other than arithmetic (one line naming file and key).
     """
@@ -95,6 +97,10 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
         document = tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InputError(one_line(f"{path}: cannot read the parameter file ({exc})")) from None
+    unknown = [key for key in document if key not in ("symbols", "parameters")]
+    if unknown:
+        raise InputError(one_line(f"{path}: unknown table or key '{unknown[0]}'; a parameter "
+                                  "file has only [symbols] and [parameters]"))
     symbols = document.get("symbols", {})
     parameters = document.get("parameters", {})
     if not isinstance(symbols, dict) or not isinstance(parameters, dict) or not parameters:
@@ -111,10 +117,23 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
     known = set(space.names)
     for name, text in parameters.items():
         if name not in known:
-            raise InputError(f"{path}: [parameters] " + space.unknown_message(name, space.names))
+            raise InputError(space.unknown_message(name, space.names,
+                                                   where=f"{path}: [parameters]"))
         _check_expression(path, name, text, symbols)
+    _warn_unused(path, symbols, parameters)
     return ParameterMap(tuple(symbols), tuple(float(v) for v in symbols.values()),
                         tuple((name, str(text)) for name, text in parameters.items()), str(path))
+
+
+def _warn_unused(path, symbols: dict, parameters: dict) -> None:
+    """An :class:`ArmdynWarning` for symbols that no expression uses (a typo, usually)."""
+    used = {node.id for text in parameters.values()
+            for node in ast.walk(ast.parse(str(text), mode="eval")) if isinstance(node, ast.Name)}
+    unused = [name for name in symbols if name not in used]
+    if unused:
+        warnings.warn(one_line(f"{path}: [symbols] {', '.join(unused)} not used by any "
+                               "[parameters] expression; their entries of p change nothing"),
+                      ArmdynWarning, stacklevel=3)
 
 
 def _check_expression(path, key: str, text, symbols: dict) -> None:

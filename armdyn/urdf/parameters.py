@@ -88,13 +88,17 @@ class ParameterSpace:
             chosen.update(matched)
         return tuple(name for name in self.nominal if name in chosen)
 
-    def unknown_message(self, pattern: str, names) -> str:
-        """One line saying that ``pattern`` matches none of ``names``, with the closest."""
+    def unknown_message(self, pattern: str, names, where: str | None = None) -> str:
+        """One line saying that ``pattern`` matches none of ``names``, with the closest.
+
+        ``where`` opens the line (default: the URDF file).
+        """
         names = list(names)
         close = difflib.get_close_matches(pattern, names, n=3, cutoff=0.5)
         hint = (f"closest: {', '.join(close)}" if close else
                 f"names look like {', '.join(names[:3])}, ..., {names[-1]}")
-        return one_line(f"{self.chain.source}: parameter '{pattern}' matches no number of the "
+        where = self.chain.source if where is None else where
+        return one_line(f"{where}: parameter '{pattern}' matches no number of the "
                         f"chain {self.chain.base} -> {self.chain.tip}; {hint}")
 
     def non_physical(self, values: dict) -> str | None:

@@ -62,3 +62,52 @@ def test_unreadable_file(tmp_path):
     path.write_text("[symbols\n")
     with pytest.raises(InputError, match="broken.toml: cannot read the parameter file"):
         arm_of("design_arm").parameter_map(str(path))
+
+
+def test_unknown_key_names_one_file(tmp_path):
+    """The parameter file, not also the URDF, opens the line."""
+    path = _file(tmp_path, '"link2.mas" = "m2"')
+    with pytest.raises(InputError) as caught:
+        arm_of("design_arm").parameter_map(str(path))
+    message = str(caught.value)
+    assert message.startswith(f"{path}: [parameters]") and ".urdf" not in message
+
+
+def test_unknown_tables_are_refused(tmp_path):
+    path = _file(tmp_path, '"link2.mass" = "m2"\n\n[other]\nx = 1')
+    with pytest.raises(InputError, match=r"p.toml: unknown table or key 'other'") as caught:
+        arm_of("design_arm").parameter_map(str(path))
+    assert "\n" not in str(caught.value)
+
+
+def test_unused_symbols_warn(tmp_path):
+    from armdyn.errors import ArmdynWarning
+
+    path = _file(tmp_path, '"link2.mass" = "m2"')  # l2 unused
+    with pytest.warns(ArmdynWarning, match=r"p.toml: \[symbols\] l2 not used"):
+        arm_of("design_arm").parameter_map(str(path))
+
+
+def test_values_refuses_non_finite():
+    dyn = arm_of("design_arm").dynamics(parameters=["link2.mass"])
+    for bad in (float("nan"), float("inf"), "heavy"):
+        with pytest.raises(InputError, match=r"values: link2.mass = .* is not a finite number"):
+            dyn.values(**{"link2.mass": bad})
+    assert dyn.values(**{"link2.mass": 2})[0] == 2.0
+
+
+@pytest.mark.parametrize("parameters", [5, 5.0, [5], {"link2.mass": 1}])
+def test_parameters_of_a_wrong_type(parameters):
+    with pytest.raises(InputError, match=r"parameters=.*: give names or glob patterns") as caught:
+        arm_of("design_arm").dynamics(parameters=parameters)
+    assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize("path", [None, 5])
+def test_load_urdf_of_a_wrong_type(path):
+    import armdyn
+
+    with pytest.raises(InputError, match=r"load_urdf: got .*; give the path"):
+        armdyn.load_urdf(path)
+    with pytest.raises(InputError, match=r"load_urdf_string: got"):
+        armdyn.load_urdf_string(path)
