@@ -227,7 +227,11 @@ def _links(root, folder: Path) -> list:
 
 
 def _reach(root, links) -> float:
-    """The arm's length: the longest sum of joint offsets from the root, plus a link's size."""
+    """The arm's length: the longest sum of joint offsets from the root, plus a link's size.
+
+    A link's size is its geometry's diagonal; a link without geometry reaches at least to its
+    centre of mass (a pendulum's bob hangs below a joint at the origin).
+    """
     children = defaultdict(list)
     parents = set()
     for joint in root.findall("joint"):
@@ -243,7 +247,8 @@ def _reach(root, links) -> float:
         name, length = stack.pop()
         longest = max(longest, length)
         stack.extend((child, length + offset) for child, offset in children[name])
-    size = max([link.geometry.diagonal for link in links if link.geometry] + [0.1])
+    size = max([link.geometry.diagonal if link.geometry else float(np.linalg.norm(link.com))
+                for link in links] + [0.0])
     return longest + size
 
 
@@ -329,7 +334,7 @@ def _com_findings(link, reach: float) -> list:
 
 
 def _placeholder_findings(links) -> list:
-    """Identical diagonal tensors reused across links of different sizes, or round values."""
+    """Identical diagonal tensors reused across links of different sizes, or shared round values."""
     groups = defaultdict(list)
     for link in links:
         if link.mass > 0.0 and link.diagonal is not None and any(link.diagonal):
@@ -338,7 +343,9 @@ def _placeholder_findings(links) -> list:
     for diagonal, members in groups.items():
         masses = [link.mass for link in members]
         reused = len(members) > 1 and max(masses) > 2 * min(masses)
-        rounded = len(set(diagonal)) == 1 and diagonal[0] in PLACEHOLDER_MOMENTS
+        # one link with a round isotropic value is a stated choice (a pendulum's bob)
+        rounded = (len(members) > 1 and len(set(diagonal)) == 1
+                   and diagonal[0] in PLACEHOLDER_MOMENTS)
         if not (reused or rounded):
             continue
         names = ", ".join(link.name for link in members)

@@ -113,3 +113,13 @@ def test_massless_links_placeholders_ratios_and_missing_geometry(tmp_path):
             ("placeholder-inertia", "warning", "link2")} <= found
     assert ("mass-ratio", "warning", "link4") in found  # 1 kg next to 5 g
     assert ("geometry-missing", "info", "link6") in found
+
+
+def test_pendulum_passes():
+    """A bob 0.5 m below a joint at the origin, without geometry, is within reach; its
+    documented I = 0.01 on its one link is not a placeholder."""
+    report = lint(urdf_path("pendulum"))
+    ids = {f.id for f in report.findings}
+    assert report.passed and not {"com-beyond-reach", "placeholder-inertia"} & ids, \
+        report.table()
+    assert main(["lint", str(urdf_path("pendulum"))]) == 0
