@@ -160,7 +160,7 @@ class SingularMassMatrixError(ArmdynError):
 
 
 class BackendError(ArmdynError):
-    """An unknown backend or method, or one this machine cannot provide (no compiler, no LLVM)."""
+    """An unknown backend or method, or one not available here (no C compiler, no LLVM)."""
 
 
 class CompilationError(ArmdynError):

@@ -67,8 +67,8 @@ def derive(links):
         Jw = sp.Matrix.hstack(*axes, sp.zeros(3, n - i - 1))
         mass, inertia = sp.nsimplify(link["mass"]), cuboid_inertia(link["mass"], link["size"])
         world = R * inertia * R.T
-        M += mass * Jv.T * Jv + Jw.T * world * Jw     # eq. 2
-        g += -Jv.T * mass * G0                         # eq. 16
+        M += mass * Jv.T * Jv + Jw.T * world * Jw     # M = Σ m Jvᵀ Jv + Jωᵀ R I Rᵀ Jω
+        g += -Jv.T * mass * G0                         # g = ∂V/∂q = Σ −Jvᵀ m g₀
         for k in range(n):
             dJv, dJw, dR = Jv.diff(q[k]), Jw.diff(q[k]), R.diff(q[k])
             half = mass * dJv.T * Jv + dJw.T * world * Jw
@@ -87,8 +87,8 @@ def build() -> dict:
     def coriolis(q, dq):
         d = np.asarray(derivatives(q))                 # d[k, i, j] = ∂M_ij/∂q_k
         christoffel = 0.5 * (np.einsum("kij->ijk", d) + np.einsum("jik->ijk", d)
-                             - np.einsum("ijk->ijk", d))   # c_ijk, eq. 14
-        return christoffel @ dq                        # eq. 13
+                             - np.einsum("ijk->ijk", d))   # Christoffel symbols c_ijk
+        return christoffel @ dq                        # C_ij = Σ_k c_ijk dq_k
 
     def inverse_dynamics(q, dq, ddq):
         return mass_matrix(q) @ ddq + coriolis(q, dq) @ dq + np.ravel(gravity(q))

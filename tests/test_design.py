@@ -19,7 +19,7 @@ def test_generated_urdf_is_up_to_date():
 
 
 def test_design_axes_and_cuboid_inertias():
-    """Axes z, y, y, z, x, z (eqs. 3-8, eq. 7's R_z a typo for R_x) and cuboid inertias."""
+    """Axes z, y, y, z, x, z (the fifth joint about x: Rx(q5)) and cuboid inertias."""
     chain = arm_of("design_arm").chain
     axes = ["xyz"[int(np.argmax(np.abs(joint.axis)))] for joint in chain.joints]
     assert axes == ["z", "y", "y", "z", "x", "z"]

@@ -1,7 +1,7 @@
 """Generate design_arm.urdf from design_arm.toml.
 
 The arm is the 6-DoF serial chain of the design document (joint axes
-z, y, y, z, x, z; report equations 3-8).  Conventions:
+z, y, y, z, x, z: rotations Rz, Ry, Ry, Rz, Rx, Rz).  Conventions:
 
 * At q = 0 all joint frames, and hence all link frames, are aligned with the
   base frame: every URDF ``<origin>`` has ``rpy="0 0 0"``.

@@ -50,3 +50,16 @@ def test_readme_has_platform_notes():
     section = text[text.index("### Platforms"):text.index("## The pipeline")]
     assert "**Linux**" in section and "**macOS**" in section and "sysconfig" in section
     assert "**Windows**" in section and "WSL" in section and "conda" in section
+
+
+def test_user_facing_text_names_equations_not_numbers():
+    """No "eq. 16", "issue 11" or "this machine": the equations and conventions are named."""
+    pattern = re.compile(r"\beqs?\. ?\d|\bequations? \d|\bissue #?\d|this machine|report's eq",
+                         re.IGNORECASE)
+    files = [REPO / "README.md", *sorted((REPO / "examples").glob("*.py")),
+             *sorted((REPO / "urdf").glob("*.toml")), REPO / "urdf" / "generate.py",
+             *sorted((REPO / "armdyn").rglob("*.py")), *sorted((REPO / "armdyn").rglob("*.c"))]
+    found = [f"{path.relative_to(REPO)}:{number}: {line.strip()}" for path in files
+             for number, line in enumerate(path.read_text().splitlines(), 1)
+             if pattern.search(line)]
+    assert not found, "\n".join(found)
