@@ -149,3 +149,12 @@ def test_exported_derivatives_match_pinocchio(tmp_path, language):
         np.testing.assert_allclose(dg.reshape(n, n), ref["g_derivative"], rtol=0, atol=RTOL)
         np.testing.assert_allclose(Minv.reshape(n, n), ref["Minv"], rtol=0,
                                    atol=RTOL * np.abs(ref["Minv"]).max())
+
+
+def test_parametric_header_says_which_entries_of_p_are_gravity(tmp_path):
+    """Gravity chosen as parameters is p[...], not the URDF's fixed (0, 0, -9.81)."""
+    assert main(["export", str(urdf_path("planar_2r")), "-o", str(tmp_path), "--parameters",
+                 "link2.mass,gravity.*"]) == 0
+    header = " ".join((tmp_path / "planar_2r.h").read_text().replace(" * ", " ").split())
+    assert "Gravity (0, 0, -9.81) m/s^2" not in header
+    assert "gravity.x = p[1], gravity.y = p[2], gravity.z = p[3]" in header
