@@ -46,8 +46,38 @@ def atomic_write(path: Path, text: str, *, must_succeed: bool = False) -> None:
 
 def write_output(path, text: str, option: str) -> None:
     """Write a file the user named; one clear line (:class:`UsageError`) when impossible."""
+    check_output(path, option)
     try:
         Path(path).write_text(text)
     except OSError as exc:
         raise UsageError(f"{option} {path}: cannot write it ({exc.strerror}); give a path in an "
                          "existing, writable folder") from exc
+
+
+def check_output(path, option: str) -> None:
+    """Refuse now (one :class:`UsageError` line) a file the user named that cannot be written.
+
+    A command checks its output paths before its work, so that a long run does not fail at its
+    end: the path must not be a folder, and its folder must exist and be writable.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise UsageError(f"{option} {path}: is a folder; give the path of a file to write")
+    _check_folder(path.parent, path, option)
+
+
+def check_output_folder(path, option: str) -> None:
+    """Like :func:`check_output` for a folder the command writes files into (made if absent)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option} {path}: is a file, not a folder; give a folder to write into")
+    _check_folder(path if path.is_dir() else path.parent, path, option)
+
+
+def _check_folder(folder: Path, path: Path, option: str) -> None:
+    if not folder.is_dir():
+        raise UsageError(f"{option} {path}: cannot write it (folder {folder} does not exist); "
+                         "give a path in an existing, writable folder")
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"{option} {path}: cannot write it (folder {folder} is not writable); "
+                         "give a path in an existing, writable folder")
