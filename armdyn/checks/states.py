@@ -7,9 +7,10 @@ import math
 import numpy as np
 
 from armdyn.chain import CONTINUOUS, PRISMATIC
+from armdyn.errors import InputError
 
-__all__ = ["ACCELERATION_RANGE", "HAND_PICKED", "PRISMATIC_RANGE", "VELOCITY_RANGE",
-           "position_ranges", "sample_states"]
+__all__ = ["ACCELERATION_RANGE", "HAND_PICKED", "MAX_SAMPLES", "PRISMATIC_RANGE",
+           "VELOCITY_RANGE", "check_state_options", "position_ranges", "sample_states"]
 
 # Velocity and acceleration ranges of random states (rad/s, rad/s² or m/s, m/s²),
 # typical of arm motion; position ranges come from the joint limits.
@@ -20,6 +21,19 @@ ACCELERATION_RANGE = 5.0
 PRISMATIC_RANGE = 1.0
 # The hand-picked states before the random ones.
 HAND_PICKED = 6
+# The most random states a check takes (a million states of a 7-joint arm: ~0.5 GB of
+# reference values and a run of minutes).
+MAX_SAMPLES = 1_000_000
+
+
+def check_state_options(samples, seed) -> None:
+    """Raises InputError unless 0 <= ``samples`` <= MAX_SAMPLES and ``seed`` is an integer >= 0."""
+    if samples < 0:
+        raise InputError(f"samples must be >= 0, got {samples}")
+    if samples > MAX_SAMPLES:
+        raise InputError(f"samples must be <= {MAX_SAMPLES:,}, got {samples}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
 
 
 def position_ranges(chain) -> tuple[np.ndarray, np.ndarray]:
@@ -51,7 +65,11 @@ def sample_states(arm, samples: int, seed: int) -> dict:
 
     Returns:
         ``{"q", "dq", "ddq"}``, arrays of shape (HAND_PICKED + samples, dof).
+
+    Raises:
+        InputError: ``samples`` or ``seed`` out of range (:func:`check_state_options`).
     """
+    check_state_options(samples, seed)
     n = arm.dof
     lower, upper = position_ranges(arm.chain)
     rng = np.random.default_rng(seed)

@@ -18,7 +18,7 @@ from armdyn._provenance import versions
 from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
-from armdyn.checks.states import sample_states
+from armdyn.checks.states import check_state_options, sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "JSON_SCHEMA",
@@ -189,15 +189,14 @@ def _finite_or_str(value: float):
 
 
 def check_tolerances(rtol: float, atol: float) -> None:
-    """Raises InputError unless both tolerances are >= 0 (NaN is not)."""
-    if not (rtol >= 0 and atol >= 0):
-        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
+    """Raises InputError unless both tolerances are finite and >= 0 (NaN and inf are not)."""
+    if not (0 <= rtol < math.inf and 0 <= atol < math.inf):
+        raise InputError(f"tolerances must be finite and >= 0, got rtol={rtol}, atol={atol}")
 
 
-def check_samples(samples: int) -> None:
-    """Raises InputError unless ``samples`` >= 0."""
-    if samples < 0:
-        raise InputError(f"samples must be >= 0, got {samples}")
+def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
+    """Raises InputError unless ``samples`` and ``seed`` are in range (``check_state_options``)."""
+    check_state_options(samples, seed)
 
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
@@ -228,7 +227,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         InputError: negative samples or tolerances.
         URDFInertiaError: a joint moves no mass (M singular).
     """
-    check_samples(samples)
+    check_samples(samples, seed)
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)

@@ -40,8 +40,9 @@ from armdyn.cli import (
     snapshot,
     validate,
 )
+from armdyn.cli._options import check_outputs
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
-from armdyn.errors import UsageError
+from armdyn.errors import UsageError, one_line
 
 __all__ = ["COMMANDS", "EXIT_CODES", "ExitCode", "exit_code", "main"]
 
@@ -67,14 +68,42 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
+    """The ``armdyn`` parser; its ``subcommands`` is ``{command: its subparser}``."""
     parser = _Parser(prog="armdyn", description="Euler-Lagrange dynamics of serial arms from "
                      "URDF, checked against Pinocchio.")
     parser.add_argument("--version", action="version", version=f"armdyn {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     commands = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    subparsers = {}
     for name, (add_arguments, _, summary) in COMMANDS.items():
-        add_arguments(commands.add_parser(name, help=summary))
+        subparsers[name] = commands.add_parser(name, help=summary)
+        add_arguments(subparsers[name])
+    parser.subcommands = subparsers
     return parser
+
+
+def _parse(argv: list[str]):
+    """Parsed arguments; an unknown argument is the command's usage error (``armdyn CMD: ...``)."""
+    parser = _parser()
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        parser.subcommands.get(args.command, parser).error(
+            "unrecognized arguments: " + " ".join(unknown))
+    return args
+
+
+def error_message(exc: Exception, command: str | None) -> str:
+    """The one line printed for an error: usage errors as ``armdyn COMMAND: ...``.
+
+    Every control character is escaped (:func:`armdyn.errors.one_line`), so that a quoted
+    value of the user's cannot split the line.
+    """
+    text = one_line(exc)
+    if not isinstance(exc, UsageError):
+        return f"armdyn: error: {text}"
+    if text.startswith("armdyn"):
+        return text
+    return f"armdyn {command}: {text}" if command else f"armdyn: {text}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,13 +138,14 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:
     try:
-        args = _parser().parse_args(argv)
+        args = _parse(argv)
         if args.command is None:
             raise UsageError("armdyn: give a command: " + ", ".join(COMMANDS)
                              + " (see armdyn --help)")
         if getattr(args, "json", None) == "-" and getattr(args, "junit", None) == "-":
             raise UsageError(f"armdyn {args.command}: --json - and --junit - both want standard "
                              "output; give one of them a file")
+        check_outputs(args)
         return COMMANDS[args.command][1](args)
     except SystemExit as exc:  # --help and --version
         return ExitCode(int(exc.code or 0))
@@ -123,8 +153,8 @@ def _main(argv: list[str], verbose: bool) -> ExitCode:
         code = exit_code(exc)
         if verbose:
             traceback.print_exc()
-        print(f"armdyn: error: {exc}" if not isinstance(exc, UsageError) else f"{exc}",
-              file=sys.stderr)
+        command = next((arg for arg in argv if arg in COMMANDS), None)
+        print(error_message(exc, command), file=sys.stderr)
         return code
 
 

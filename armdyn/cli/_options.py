@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 
-from armdyn._files import write_output
+from armdyn._files import check_output, check_output_folder, write_output
 from armdyn.arm import load_urdf
+from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
@@ -41,11 +43,22 @@ def add_state_options(parser, samples: int, seed: int) -> None:
 
 
 def check_numbers(args, command: str) -> None:
-    """--samples >= 0, --rtol and --atol >= 0, where the command has them (one line, exit 2)."""
-    if getattr(args, "samples", 0) < 0:
-        raise UsageError(f"armdyn {command}: --samples must be >= 0, got {args.samples}")
-    if not (getattr(args, "rtol", 0) >= 0 and getattr(args, "atol", 0) >= 0):
-        raise UsageError(f"armdyn {command}: --rtol and --atol must be >= 0")
+    """Refuse --samples outside [0, MAX_SAMPLES], --seed < 0, --rtol/--atol not finite >= 0.
+
+    Only the options the command has are checked (one line, exit 2).
+    """
+    samples = getattr(args, "samples", 0)
+    if samples < 0:
+        raise UsageError(f"armdyn {command}: --samples must be >= 0, got {samples}")
+    if samples > MAX_SAMPLES:
+        raise UsageError(f"armdyn {command}: --samples must be <= {MAX_SAMPLES:,}, got {samples}")
+    if getattr(args, "seed", 0) < 0:
+        raise UsageError(f"armdyn {command}: --seed must be an integer >= 0, got {args.seed}")
+    for option in ("rtol", "atol"):
+        value = getattr(args, option, 0.0)
+        if not 0 <= value < math.inf:
+            raise UsageError(f"armdyn {command}: --{option} must be a finite number >= 0, "
+                             f"got {value}")
 
 
 def add_parameter_option(parser) -> None:
@@ -116,6 +129,20 @@ def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+
+
+def check_outputs(args) -> None:
+    """Refuse, before any work, the files and folders --json, --junit, --markdown, --plots name.
+
+    Raises:
+        UsageError: a path that is a folder, or in a folder that is missing or not writable.
+    """
+    for option in ("json", "junit", "markdown"):
+        path = getattr(args, option, None)
+        if path is not None and path != "-":
+            check_output(path, f"--{option}")
+    if getattr(args, "plots", None) is not None:
+        check_output_folder(args.plots, "--plots")
 
 
 def table_stream(args):

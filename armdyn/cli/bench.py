@@ -10,11 +10,12 @@ import json
 import sys
 from pathlib import Path
 
+from armdyn._files import write_output
 from armdyn.arm import load_urdf
 from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
 from armdyn.cli._options import add_input_options, resolve_input
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.errors import InputError, MissingDependencyError
+from armdyn.errors import InputError, MissingDependencyError, UsageError
 
 HELP = "time the compiled model against Pinocchio"
 
@@ -73,15 +74,18 @@ def write(document: dict, args) -> None:
     else:
         sys.stdout.write(table)
         if args.json:
-            Path(args.json).write_text(json.dumps(document, indent=1) + "\n")
+            write_output(args.json, json.dumps(document, indent=1) + "\n", "--json")
     if args.markdown:
-        Path(args.markdown).write_text(table)
+        write_output(args.markdown, table, "--markdown")
     if args.plots:
         try:
             for path in plot(document, args.plots):
                 progress(f"wrote {path}")
         except MissingDependencyError as exc:
             progress(f"no plots: {exc}")
+        except OSError as exc:
+            raise UsageError(f"--plots {args.plots}: cannot write the plots ({exc.strerror}); "
+                             "give an existing, writable folder") from exc
 
 
 def run(args) -> int:

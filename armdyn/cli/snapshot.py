@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 
+from armdyn._files import check_output
 from armdyn.checks.regression import check_urdf, quantity_check
 from armdyn.checks.snapshot import DEFAULT_SAMPLES, DEFAULT_SEED, QUANTITIES, SUFFIX, snapshot_urdf
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
@@ -46,6 +47,8 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     """Write the snapshot, print what was recorded."""
     check_numbers(args, "snapshot")
+    if args.output:
+        check_output(args.output, "-o")
     urdf, tip = resolve_input(args, "snapshot")
     document, path = snapshot_urdf(urdf, args.output or _robot_snapshot(args), base=args.base,
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,

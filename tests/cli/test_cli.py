@@ -152,7 +152,8 @@ def test_unwritable_report_path_is_a_usage_error(capsys, tmp_path):
     code, _, err = run(capsys, "validate", str(urdf_path("pendulum")), "--samples", "1",
                        "--json", str(target))
     assert code == 2 and "Traceback" not in err
-    assert err.strip().splitlines()[-1].startswith("--json") and "cannot write" in err
+    assert err.strip().splitlines()[-1].startswith("armdyn validate: --json")
+    assert "cannot write" in err
 
 
 def test_massless_joint_is_a_bad_urdf(capsys, tmp_path):
