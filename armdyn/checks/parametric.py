@@ -1,8 +1,8 @@
 """Reference models of a parametric arm: Pinocchio on the URDF with sampled values written in.
 
 Each set of parameter values (:func:`armdyn.urdf.parameters.sample_values`: masses and
-inertias kept physical, lengths within ±50 %) becomes a URDF of its own, with the values
-written into its ``<inertial>`` and ``<origin>`` elements; Pinocchio reads it like any other
+inertias drawn again until physical, lengths within ±50 %) becomes a URDF of its own, with the
+values written into its ``<inertial>`` and ``<origin>`` elements; Pinocchio reads it like any other
 (gravity and the positions of locked joints are set on Pinocchio's model, as they are not
 URDF numbers). The parametric kernels at those values must match it as the plain model
 matches Pinocchio on the original URDF.
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from armdyn.arm import load_urdf_string
-from armdyn.errors import InputError
+from armdyn.errors import InputError, one_line
 from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import sample_values, urdf_with_values
 
@@ -21,6 +21,9 @@ __all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at", "sa
 
 # Parameter sets a validation samples (the states are spread over them in turn).
 DEFAULT_PARAMETER_SETS = 4
+# Draws of a parameter set before its ranges are halved, and the halvings before giving up.
+DRAWS_PER_SPREAD = 8
+SPREAD_HALVINGS = 8
 
 
 def reference_at(arm, values: dict):
@@ -43,14 +46,39 @@ def reference_at(arm, values: dict):
 
 
 def sample_inputs(arm, parameters: ParameterMap, rng) -> np.ndarray:
-    """Random values of a model's inputs ``p``.
+    """Random values of a model's inputs ``p`` that keep every body physical.
 
     URDF parameters as :func:`~armdyn.urdf.parameters.sample_values`; a parameter file's
-    symbols each scaled by a factor in [0.5, 1.5] (its expressions keep bodies physical).
+    symbols each scaled by a factor in [0.5, 1.5]. A draw that makes a body non-physical (one
+    inertia number scaled alone can break the triangle inequality of its principal moments)
+    is drawn again, DRAWS_PER_SPREAD times, then with ranges half as wide, SPREAD_HALVINGS
+    times.
+
+    Raises:
+        InputError: no draw close to the nominal values is physical (the parameters named).
     """
-    if not parameters.expressions:
-        return sample_values(arm.parameter_space, parameters.inputs, rng)
-    return np.array(parameters.nominal) * rng.uniform(0.5, 1.5, len(parameters.inputs))
+    spread, problem = 1.0, None
+    for _ in range(SPREAD_HALVINGS + 1):
+        for _ in range(DRAWS_PER_SPREAD):
+            if parameters.expressions:
+                row = np.array(parameters.nominal) * (
+                    1.0 + spread * (rng.uniform(0.5, 1.5, len(parameters.inputs)) - 1.0))
+            else:
+                row = sample_values(arm.parameter_space, parameters.inputs, rng, spread)
+            problem = arm.parameter_space.non_physical(parameters.urdf_values(row))
+            if problem is None:
+                return row
+        spread /= 2
+    raise InputError(one_line(
+        f"{_parameters_named(arm, parameters)}: no random values within "
+        f"{100 * 2 * spread:.2g} % of the nominal ones keep every body physical ({problem}); "
+        "parameterise all six inertia numbers of the link, or the moments together"))
+
+
+def _parameters_named(arm, parameters: ParameterMap) -> str:
+    """``file (parameters a, b, c)``: where a parametric model's inputs come from, for messages."""
+    names = ", ".join(parameters.inputs)
+    return f"{parameters.source or arm.source} (parameters {names})"
 
 
 def parameter_references(arm, parameters, sets: int = DEFAULT_PARAMETER_SETS, seed: int = 0):
@@ -58,8 +86,15 @@ def parameter_references(arm, parameters, sets: int = DEFAULT_PARAMETER_SETS, se
 
     ``parameters`` is what ``arm.dynamics(parameters=...)`` takes; ``values`` has shape
     (sets, k), the first set the nominal one.
+
+    Raises:
+        InputError: the nominal values, or every draw near them, make a body non-physical.
     """
     chosen = arm.parameter_map(parameters)
+    problem = arm.parameter_space.non_physical(chosen.urdf_values(chosen.nominal))
+    if problem:
+        raise InputError(one_line(f"{_parameters_named(arm, chosen)}: the nominal values make "
+                                  f"a body non-physical: {problem}"))
     rng = np.random.default_rng(seed)
     values = [np.array(chosen.nominal)] + [sample_inputs(arm, chosen, rng)
                                            for _ in range(max(sets, 1) - 1)]

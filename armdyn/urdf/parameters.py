@@ -218,14 +218,21 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def sample_values(space: ParameterSpace, names, rng: np.random.Generator) -> np.ndarray:
-    """Random physical values of ``names`` around their nominal ones.
+def sample_values(space: ParameterSpace, names, rng: np.random.Generator,
+                  spread: float = 1.0) -> np.ndarray:
+    """Random values of ``names`` around their nominal ones.
 
     Masses and each link's second moments of mass (about its principal axes) are scaled by
-    factors in [0.5, 2], so that the inertia stays physical; lengths (centres of mass, joint
-    origins, gravity) by factors in [0.5, 1.5], angles moved by up to ±0.3 rad, a locked
-    joint's q drawn in [−1, 1].
+    factors in [0.5, 2], so that the inertia stays physical when all six of a link's inertia
+    numbers are drawn (fewer are scaled alone: the caller checks the result with
+    :meth:`ParameterSpace.non_physical`); lengths (centres of mass, joint origins, gravity) by
+    factors in [0.5, 1.5], angles moved by up to ±0.3 rad, a locked joint's q drawn in [−1, 1].
+    ``spread`` in (0, 1] narrows every range but q's towards the nominal value (factors
+    1 + spread·(f − 1)).
     """
+    def factor(low, high, size=None):
+        return 1.0 + spread * (rng.uniform(low, high, size) - 1.0)
+
     names = list(names)
     values = dict(zip(names, space.values(names)))
     links = {name.split(".inertia.")[0] for name in names if ".inertia." in name}
@@ -236,7 +243,7 @@ def sample_values(space: ParameterSpace, names, rng: np.random.Generator) -> np.
         moments, axes = np.linalg.eigh(tensor)
         # Principal moments (b + c, a + c, a + b) of second moments a, b, c >= 0.
         second = np.clip((moments.sum() - 2 * moments) / 2, 0.0, None)
-        second = second * rng.uniform(0.5, 2.0, 3)
+        second = second * factor(0.5, 2.0, 3)
         scaled = axes @ np.diag(second.sum() - second) @ axes.T
         for field_name, (r, c) in INERTIA_INDEX.items():
             key = f"{link}.inertia.{field_name}"
@@ -245,13 +252,13 @@ def sample_values(space: ParameterSpace, names, rng: np.random.Generator) -> np.
     for name in names:
         tail = name.rsplit(".", 1)[-1]
         if name.endswith(".mass"):
-            values[name] *= rng.uniform(0.5, 2.0)
+            values[name] *= factor(0.5, 2.0)
         elif tail in ("roll", "pitch", "yaw"):
-            values[name] += rng.uniform(-0.3, 0.3)
+            values[name] += spread * rng.uniform(-0.3, 0.3)
         elif name.endswith(".q"):
             values[name] = rng.uniform(-1.0, 1.0)
         elif ".inertia." not in name:
-            values[name] *= rng.uniform(0.5, 1.5)
+            values[name] *= factor(0.5, 1.5)
     return np.array([values[name] for name in names])
 
 
