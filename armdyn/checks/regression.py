@@ -31,6 +31,8 @@ from armdyn.checks.snapshot import (
     QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
+    SUFFIX,
+    default_snapshot_path,
     evaluate,
     find_snapshot,
     library_versions,
@@ -38,6 +40,7 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
+from armdyn.errors import ChainSelectionError, InputError, one_line
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "snapshot_command"]
@@ -48,14 +51,16 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 
 def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
-                     xacro_args: dict | None = None) -> str:
+                     xacro_args: dict | None = None, robot: str | None = None) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
-    It repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out).
+    It repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out); with
+    ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
     """
     options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
     options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
-    return " ".join([f"armdyn snapshot {urdf}", *options, f"-o {snapshot}"])
+    source = f"--robot {robot}" if robot else str(urdf)
+    return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
 
 @dataclass(frozen=True)
 class QuantityCheck:
@@ -153,6 +158,8 @@ class CheckResult:
         xacro_args: the arguments the ``.xacro`` input was expanded with.
         base, tip: the chain checked (with ``xacro_args``, for the command that rewrites the
             snapshot and for the JUnit suite's name).
+        input_robot: the example-robot-data name the URDF was given by (``--robot``), else
+            ``""``; the rewrite command names it instead of the URDF's path.
     """
 
     source: str
@@ -173,6 +180,7 @@ class CheckResult:
     xacro_args: dict = field(default_factory=dict)
     base: str = ""
     tip: str = ""
+    input_robot: str = ""
 
     @property
     def passed(self) -> bool:
@@ -247,7 +255,7 @@ class CheckResult:
                 self.version_changes()))
         if not self.passed:
             command = snapshot_command(self.source, self.snapshot, self.base or None,
-                                       self.tip or None, self.xacro_args)
+                                       self.tip or None, self.xacro_args, self.input_robot)
             lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
                          "pytest --armdyn-update)")
         return "\n".join(lines)
@@ -537,20 +545,45 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None) -> CheckResult:
+               backend: str | None = None, robot: str | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
-    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
+    default to the snapshot's; ``xacro_args`` are merged over the recorded ones. ``robot``:
+    the example-robot-data name ``urdf`` is the file of (the messages' commands name it).
+
+    Raises:
+        SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
+        InputError: the snapshot's chain is not one of this URDF (another robot's snapshot).
     """
     path = Path(against) if against is not None else find_snapshot(urdf)
-    document = load_snapshot(path)
+    command = snapshot_command(urdf, path, base, tip, xacro_args, robot)
+    document = load_snapshot(path, command)
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
-    arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
-                    tip=tip if tip is not None else inputs["tip"],
-                    xacro_args=arguments or None)
+    try:
+        arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
+                        tip=tip if tip is not None else inputs["tip"],
+                        xacro_args=arguments or None)
+    except ChainSelectionError as exc:
+        if base is not None and tip is not None:
+            raise
+        own = f"{robot}{SUFFIX}" if robot else default_snapshot_path(urdf)
+        raise _other_chain(path, document, urdf, exc,
+                           snapshot_command(urdf, own, base, tip, xacro_args, robot)) from exc
     result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
                             snapshot_path=str(path))
     result.xacro_args = arguments
+    result.input_robot = robot or ""
     return result
+
+
+def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: str):
+    """The error of a snapshot whose chain is not one of the URDF (another robot's snapshot)."""
+    inputs = document["inputs"]
+    where = f"{exc.element} '{exc.name}'" if exc.name is not None else exc.element
+    return InputError(one_line(
+        f"{path}: snapshot: records robot '{document.get('robot', '')}' (file {inputs['urdf']}, "
+        f"chain {inputs['base']} -> {inputs['tip']}), not a chain of {urdf} ({where}: "
+        f"{exc.problem}); give the snapshot of this URDF with --against, or write one: "
+        f"{command}"))

@@ -51,8 +51,14 @@ DEFAULT_SEED = 0
 QUANTITIES = ("M", "C", "g", "tau")
 SOURCES = ("armdyn", "pinocchio")
 SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
-REWRITE_HINT = ("rewrite it deliberately: armdyn snapshot URDF -o SNAPSHOT, or pytest "
-                "--armdyn-update")
+# The command that writes a snapshot, in hints where the URDF is not known (check_urdf and
+# the CLI give the concrete one, :func:`armdyn.checks.regression.snapshot_command`).
+SNAPSHOT_COMMAND = "armdyn snapshot URDF -o SNAPSHOT"
+
+
+def rewrite_hint(command: str | None = None) -> str:
+    """How to rewrite a snapshot deliberately: ``command`` (default the generic one) or pytest."""
+    return f"rewrite it deliberately: {command or SNAPSHOT_COMMAND}, or pytest --armdyn-update"
 
 
 def default_snapshot_path(urdf: str | os.PathLike) -> Path:
@@ -241,11 +247,12 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
 class _Reader:
     """Checks a snapshot document's content, with a :class:`SnapshotError` naming the key."""
 
-    def __init__(self, path):
+    def __init__(self, path, command: str | None = None):
         self.path = path
+        self.command = command
 
     def fail(self, problem: str):
-        raise SnapshotError(self.path, f"is corrupt: {problem}", REWRITE_HINT)
+        raise SnapshotError(self.path, f"is corrupt: {problem}", rewrite_hint(self.command))
 
     def get(self, mapping: dict, key: str, kind, where: str = ""):
         name = f"{where}.{key}" if where else key
@@ -303,14 +310,14 @@ class Recorded:
 
 def _check_version(document, path, reader: _Reader) -> None:
     """The schema and format version: an armdyn snapshot this armdyn reads."""
+    command = reader.command or SNAPSHOT_COMMAND
     if not isinstance(document, dict):
         raise SnapshotError(path, "is not an armdyn snapshot (not a JSON object)",
-                            "write one with: armdyn snapshot URDF -o SNAPSHOT")
+                            f"write one with: {command}")
     schema = document.get("schema")
     if not isinstance(schema, str) or not schema.startswith(SCHEMA_PREFIX):
         raise SnapshotError(path, f"is not an armdyn snapshot (schema {schema!r})",
-                            f"a snapshot's schema is '{SCHEMA}'; write one with: armdyn snapshot "
-                            "URDF -o SNAPSHOT")
+                            f"a snapshot's schema is '{SCHEMA}'; write one with: {command}")
     version = document.get("format_version")
     suffix = schema[len(SCHEMA_PREFIX):]
     found = [int(suffix)] if suffix.isdigit() else []
@@ -321,7 +328,7 @@ def _check_version(document, path, reader: _Reader) -> None:
         raise SnapshotError(
             path, f"has format version {max(found)}, newer than this armdyn {__version__} "
             f"reads (version {FORMAT_VERSION})", "upgrade armdyn (pip install -U armdyn), or "
-            "rewrite the snapshot with this armdyn: armdyn snapshot URDF -o SNAPSHOT")
+            f"rewrite the snapshot with this armdyn: {command}")
     if len(found) != 2 or found[0] != found[1] or version < 1:
         reader.fail(f"format_version {version!r} does not match schema '{schema}'")
     recorded = reader.get(document, "checksum", str)
@@ -433,13 +440,15 @@ def _read_chain(document, reader: _Reader, names: list, version: int) -> Chain:
         "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain")})
 
 
-def read_document(document, path) -> Recorded:
+def read_document(document, path, command: str | None = None) -> Recorded:
     """Check a snapshot document; returns its content, numbers as arrays.
+
+    ``command`` (the ``armdyn snapshot`` command that rewrites it) goes in the hints.
 
     Raises:
         SnapshotError: not a snapshot, corrupt, edited, or of a newer format version.
     """
-    reader = _Reader(path)
+    reader = _Reader(path, command)
     _check_version(document, path, reader)
     names = reader.names(document, "joint_names")
     if not names or len(set(names)) != len(names):
@@ -453,8 +462,11 @@ def read_document(document, path) -> Recorded:
                     chain=chain,
                     versions={str(k): str(v) for k, v in recorded_versions.items()})
 
-def load_snapshot(path: str | os.PathLike) -> dict:
+def load_snapshot(path: str | os.PathLike, command: str | None = None) -> dict:
     """Read and check a snapshot file; returns its JSON document.
+
+    ``command``: the ``armdyn snapshot`` command that (re)writes it, for the hints (default
+    the generic ``armdyn snapshot URDF -o SNAPSHOT``).
 
     Raises:
         SnapshotError: the file cannot be read, is not JSON, not a snapshot, is corrupt or
@@ -464,20 +476,21 @@ def load_snapshot(path: str | os.PathLike) -> dict:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError as exc:
         raise SnapshotError(path, "does not exist",
-                            "write it first: armdyn snapshot URDF -o SNAPSHOT (or pytest "
+                            f"write it first: {command or SNAPSHOT_COMMAND} (or pytest "
                             "--armdyn-update)") from exc
     except OSError as exc:
         raise SnapshotError(path, f"cannot be read ({exc.strerror})",
                             "give the path of a readable snapshot") from exc
     except UnicodeDecodeError as exc:
-        raise SnapshotError(path, "is corrupt: not UTF-8 text", REWRITE_HINT) from exc
+        raise SnapshotError(path, "is corrupt: not UTF-8 text",
+                            rewrite_hint(command)) from exc
     try:
         document = json.loads(text)
     except ValueError as exc:
         line = f" at line {exc.lineno}" if hasattr(exc, "lineno") else ""
         raise SnapshotError(path, f"is corrupt: not valid JSON{line} "
-                            f"({getattr(exc, 'msg', exc)})", REWRITE_HINT) from exc
-    read_document(document, path)
+                            f"({getattr(exc, 'msg', exc)})", rewrite_hint(command)) from exc
+    read_document(document, path, command)
     return document
 
 

@@ -96,7 +96,7 @@ def run_check(args) -> int:
     urdf, _ = resolve_input(args, "check")  # the tip defaults to the snapshot's, not the robot's
     result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=args.tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
-                        backend=args.backend)
+                        backend=args.backend, robot=args.robot)
     print(result.message(), file=table_stream(args))
     write_reports(result, args)
     return passed(result.passed)

@@ -1,0 +1,69 @@
+"""A snapshot that cannot be used names the concrete command that rewrites it, and another
+robot's snapshot is named as such instead of blaming the URDF's links."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from armdyn.checks.regression import check_urdf
+from armdyn.checks.snapshot import checksum, make_snapshot, snapshot_text
+from armdyn.cli import main
+from armdyn.errors import InputError, SnapshotError
+from conftest import arm_of, urdf_path
+
+PLANAR = str(urdf_path("planar_2r"))
+
+
+def _snapshot(tmp_path, name="planar_2r"):
+    path = tmp_path / f"{name}.dyn.json"
+    path.write_text(snapshot_text(make_snapshot(arm_of(name), samples=1)))
+    return path
+
+
+def _broken(kind: str, tmp_path):
+    path = _snapshot(tmp_path)
+    if kind == "missing":
+        path.unlink()
+    elif kind == "corrupt":
+        path.write_text("{")
+    else:
+        document = json.loads(path.read_text())
+        if kind == "edited":
+            document["robot"] = "edited"
+        else:  # newer
+            document["format_version"] = 99
+            document["schema"] = "armdyn.snapshot/99"
+            document["checksum"] = checksum(document)
+        path.write_text(json.dumps(document))
+    return path
+
+
+@pytest.mark.parametrize("kind", ["missing", "corrupt", "edited", "newer"])
+def test_snapshot_problems_give_the_concrete_command(tmp_path, kind):
+    path = _broken(kind, tmp_path)
+    with pytest.raises(SnapshotError) as caught:
+        check_urdf(PLANAR, path, tip="link2", xacro_args={"a": "1"})
+    message = str(caught.value)
+    assert "URDF -o SNAPSHOT" not in message
+    assert f"armdyn snapshot {PLANAR} --tip link2 --xacro-arg a:=1 -o {path}" in message
+
+
+def test_robot_input_names_the_robot_in_the_command(tmp_path, capsys):
+    missing = tmp_path / "ur5.dyn.json"
+    assert main(["check", "--robot", "ur5", "--against", str(missing)]) == 3
+    err = capsys.readouterr().err
+    assert f"write it first: armdyn snapshot --robot ur5 -o {missing}" in err
+
+
+def test_another_robots_snapshot_is_named(tmp_path, capsys):
+    other = _snapshot(tmp_path, "ur5")
+    with pytest.raises(InputError) as caught:
+        check_urdf(PLANAR, other)
+    message = str(caught.value)
+    assert message.startswith(f"{other}: snapshot: records robot 'ur5' (file ")
+    assert f"not a chain of {PLANAR}" in message
+    assert "armdyn snapshot " in message and "planar_2r.dyn.json" in message
+    assert main(["check", PLANAR, "--against", str(other)]) == 2
+    assert "records robot 'ur5'" in capsys.readouterr().err
