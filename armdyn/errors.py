@@ -14,6 +14,7 @@ the file's names hold.
 
 from __future__ import annotations
 
+import difflib
 import re
 
 # Characters that would break a one-line message: C0/C1 controls (newline, NUL, escape, ...)
@@ -134,7 +135,14 @@ class UnknownRobotError(InputError):
     def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
         self.name = name
         self.names = sorted(names)
-        super().__init__(f"robot '{name}' {problem}; valid names: " + ", ".join(self.names))
+        lowered = {n.lower(): n for n in self.names}
+        self.closest = [lowered[n] for n in difflib.get_close_matches(
+            str(name).lower(), list(lowered), n=3, cutoff=0.6)]
+        listed = ("closest: " + ", ".join(self.closest) if self.closest else
+                  "valid names: e.g. " + ", ".join([n for n in ("ur5", "panda") if n in self.names]
+                                                   or self.names[:3]))
+        super().__init__(one_line(f"robot '{name}' {problem}; {listed} (armdyn robots lists "
+                                  f"all {len(self.names)})"))
 
 
 class SnapshotError(ArmdynError):
