@@ -97,3 +97,12 @@ def test_usage_errors_name_their_command(capsys, argv, prefix):
     code, _, err = run(capsys, *argv)
     assert code == 2
     assert one_error_line(err).startswith(prefix)
+
+
+@pytest.mark.parametrize("name,closest", [("UR5", "closest: ur5"), ("ur5x", "closest: ur5")])
+def test_unknown_robot_gives_the_closest_names(capsys, name, closest):
+    code, _, err = run(capsys, "validate", "--robot", name)
+    assert code == 2
+    line = one_error_line(err)
+    assert closest in line and "armdyn robots lists all" in line
+    assert len(line) < 200  # not the whole list of names
