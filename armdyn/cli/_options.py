@@ -10,7 +10,7 @@ from armdyn._files import check_output, check_output_folder, write_output
 from armdyn.arm import load_urdf
 from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
-from armdyn.errors import UsageError
+from armdyn.errors import UsageError, one_line
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
@@ -121,6 +121,10 @@ def resolve_input(args, command: str, required: bool = True):
     if args.robot is None:
         if args.urdf is None and required:
             raise UsageError(f"armdyn {command}: give a URDF path or --robot NAME (one of them)")
+        if args.urdf is not None and args.urdf.lstrip().startswith("<"):
+            start = one_line(" ".join(args.urdf.split())[:40])
+            raise UsageError(f"armdyn {command}: got URDF text ('{start}...'), not a path; give "
+                             "the path of a URDF file")
         return args.urdf, args.tip
     return robot_urdf(args.robot), args.tip or DEFAULT_TIPS.get(args.robot)
 

@@ -106,3 +106,12 @@ def test_unknown_robot_gives_the_closest_names(capsys, name, closest):
     line = one_error_line(err)
     assert closest in line and "armdyn robots lists all" in line
     assert len(line) < 200  # not the whole list of names
+
+
+@pytest.mark.parametrize("command", ["inspect", "validate", "lint", "snapshot"])
+def test_urdf_text_as_the_path_asks_for_a_file(capsys, command):
+    code, _, err = run(capsys, command, '<robot name="x"/>')
+    assert code == 2
+    line = one_error_line(err)
+    assert line.startswith(f"armdyn {command}: got URDF text ('<robot name=\"x\"/>...')")
+    assert line.endswith("give the path of a URDF file") and "load_urdf_string" not in line
