@@ -188,9 +188,12 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
         raise ChainSelectionError(source, "tip link", tip, f"is not below the base link '{base}'",
                                   "choose a tip among the descendants of the base")
     base_depth = links_above_tip.index(base)
+    moving_above = False
     for joint in tip_path[base_depth:]:
         if joint.type in UNSUPPORTED_JOINT_TYPES:
-            raise unsupported_joint(source, joint.name, joint.type)
+            raise unsupported_joint(source, joint.name, joint.type,
+                                    None if moving_above else joint.child)
+        moving_above = moving_above or joint.type in ACTUATED_TYPES
     chain_joints = [joint for joint in tip_path[base_depth:] if joint.type in ACTUATED_TYPES]
     if not chain_joints:
         raise ChainSelectionError(source, "tip link", tip,
