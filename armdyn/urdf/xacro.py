@@ -65,7 +65,8 @@ def _xacro():
         import xacro
     except ImportError as exc:
         raise MissingDependencyError(
-            ".xacro input needs the xacro package: pip install xacro") from exc
+            '.xacro input needs the xacro package: pip install "armdyn[xacro]" (or pip install '
+            'xacro)') from exc
     return xacro
 
 

@@ -157,3 +157,10 @@ def test_cli_xacro_arg(capsys):
     assert "--xacro-arg payload:=VALUE" in err and len(err.strip().splitlines()) == 1
     assert cli.main(["inspect", str(NEEDS_PAYLOAD), "--xacro-arg", "payload:=2"]) == cli.ExitCode.OK
     assert "moving mass 2 kg" in capsys.readouterr().out
+
+
+def test_missing_xacro_package_names_the_extra(monkeypatch):
+    """The install hint is the extra the README documents, armdyn[xacro]."""
+    monkeypatch.setitem(sys.modules, "xacro", None)
+    with pytest.raises(MissingDependencyError, match=r'pip install "armdyn\[xacro\]"'):
+        armdyn.load_urdf(TWO_LINK)
