@@ -109,6 +109,9 @@ def _call_factory(factory, arm, where: str, file: Path):
 
 def _import(file: Path):
     """The user's file as a module (its folder importable while it runs)."""
+    if file.is_dir():
+        raise UsageError(f"armdyn compare: --model {file}: is a folder; give the Python file "
+                         "that defines the model (FILE.py[:NAME])")
     if not file.is_file():
         raise UsageError(f"armdyn compare: --model {file}: no such file")
     name = f"armdyn_user_model_{abs(hash(str(file.resolve())))}"

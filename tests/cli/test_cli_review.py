@@ -115,3 +115,10 @@ def test_urdf_text_as_the_path_asks_for_a_file(capsys, command):
     line = one_error_line(err)
     assert line.startswith(f"armdyn {command}: got URDF text ('<robot name=\"x\"/>...')")
     assert line.endswith("give the path of a URDF file") and "load_urdf_string" not in line
+
+
+def test_compare_model_that_is_a_folder(capsys, tmp_path):
+    code, _, err = run(capsys, "compare", PENDULUM, "--model", str(tmp_path))
+    assert code == 2
+    line = one_error_line(err)
+    assert f"--model {tmp_path}: is a folder" in line and "no such file" not in line
