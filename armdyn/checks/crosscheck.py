@@ -116,7 +116,7 @@ class CrosscheckReport:
                 cases.append((f"{e.engine} loads the file", e.explanation, e.explanation))
             for name, c in e.comparisons.items():
                 detail = (f"{name}: worst abs {c.max_abs:.3g}, rel {c.max_rel:.3g} at state "
-                          f"{c.worst_state} entry {c.worst_entry}")
+                          f"{c.worst_state} entry {list(map(int, c.worst_entry))}")
                 failure = None if c.passed else f"{e.explanation} ({detail})"
                 cases.append((f"{name} vs {e.engine}", failure, detail))
         return junit(suite_name("crosscheck", self.robot, self.base, self.tip), cases)

@@ -78,12 +78,17 @@ class QuantityResult:
     note: str = ""
     problem: str = ""
 
+    @property
+    def entry(self) -> str:
+        """The worst entry's 0-based indices as the JSON report lists them: ``[1]``, ``[0, 2]``."""
+        return "[" + ", ".join(str(int(i)) for i in self.worst_entry) + "]"
+
     def detail(self) -> str:
         """One line on how it compared: the problem, or the worst error and where."""
         if self.problem:
             return f"{self.name}: {self.problem}"
         text = (f"{self.name}: worst abs error {self.max_abs_error:.3g}, rel "
-                f"{self.max_rel_error:.3g}, at state {self.worst_sample} entry {self.worst_entry}; "
+                f"{self.max_rel_error:.3g}, at state {self.worst_sample} entry {self.entry}; "
                 f"tolerance atol {self.atol:g} + rtol {self.rtol:g}*|ref|")
         return text + (f"; {self.note}" if self.note else "")
 
@@ -124,7 +129,8 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table, the notes and a one-line verdict."""
-        header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
+        header = (f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  "
+                  "result")
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
@@ -135,7 +141,7 @@ class ValidationReport:
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
             verdict = "FAIL" if not q.passed else "PASS*" if q.note else "PASS"
-            lines.append(f"{q.name:<6}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
+            lines.append(f"{q.name:<8}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
                          f"{tolerance:>22}  {verdict}")
         lines += [f"* {q.name}: {q.note}" for q in self.quantities if q.passed and q.note]
         if self.passed:
@@ -146,7 +152,7 @@ class ValidationReport:
             detail = "; ".join(dict.fromkeys(  # a problem of C is also C·dq's: said once
                 q.problem if q.problem else
                 f"{q.name} off by {q.max_abs_error:.3g} (rel {q.max_rel_error:.3g}) at state "
-                f"{q.worst_sample}, entry {q.worst_entry}" + (f" ({q.note})" if q.note else "")
+                f"{q.worst_sample}, entry {q.entry}" + (f" ({q.note})" if q.note else "")
                 for q in worst))
             lines.append(f"FAIL: {self.source}: {detail}")
         return "\n".join(lines)

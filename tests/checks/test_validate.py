@@ -169,3 +169,18 @@ def test_singular_mass_matrix_fails_ddq_with_a_reason(tmp_path):
     report = validate(armdyn.load_urdf(path), samples=5)
     assert report.failed() == ["ddq"]
     assert "singular" in report.quantities[-1].note and "singular" in report.table()
+
+
+def test_table_columns_line_up_and_entries_are_lists():
+    """The header's column names end where their values end; entries print as ``[i]``/``[i, j]``
+    (the JSON report's worst_entry), never as Python tuples ``(0,)``."""
+    report = validate(arm_of("planar_2r"), samples=2)
+    header, _, first = report.table().splitlines()[1:4]
+    for name in ("worst abs", "worst rel", "tolerance"):
+        end = header.index(name) + len(name)
+        assert first[end - 1] != " " and (end == len(first) or first[end] == " "), (header, first)
+    assert header.index("result") == first.index("PASS")
+    junit = report.to_junit()
+    assert "entry (" not in junit and ",)" not in junit
+    g = next(q for q in report.quantities if q.name == "g")
+    assert f"entry [{g.worst_entry[0]}];" in g.detail()
