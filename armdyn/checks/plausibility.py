@@ -19,7 +19,7 @@ from armdyn.arm import load_urdf
 from armdyn.chain import ACTUATED_TYPES
 from armdyn.checks.geometry import link_geometry
 from armdyn.checks.junit import junit, suite_name
-from armdyn.errors import ChainSelectionError, InputError
+from armdyn.errors import ChainSelectionError, InputError, one_line
 from armdyn.urdf import parse_xml, read_urdf_bytes
 
 __all__ = ["ERROR", "Finding", "INFO", "LINT_SCHEMA", "LintReport", "RANGES", "WARNING", "lint"]
@@ -162,8 +162,8 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
                            "limit-missing", "limit-range-zero", "dynamics-not-modelled"}
     unknown = sorted(set(ignore) - known)
     if unknown:
-        raise InputError(f"lint: unknown finding id(s) {', '.join(unknown)}; valid ids: "
-                         + ", ".join(sorted(known)))
+        raise InputError(one_line(f"lint: unknown finding id(s) {', '.join(unknown)}; valid "
+                                  "ids: " + ", ".join(sorted(known))))
     if mass is not None and not mass > 0:
         raise InputError(f"lint: --mass must be > 0 kg, got {mass}")
     try:

@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {message}", file=sys.stderr)
+    print(f"armdyn: warning: {one_line(message)}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

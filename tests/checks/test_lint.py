@@ -113,3 +113,12 @@ def test_massless_links_placeholders_ratios_and_missing_geometry(tmp_path):
             ("placeholder-inertia", "warning", "link2")} <= found
     assert ("mass-ratio", "warning", "link4") in found  # 1 kg next to 5 g
     assert ("geometry-missing", "info", "link6") in found
+
+
+def test_unknown_ignore_id_with_a_newline_is_one_line():
+    """A control character in an --ignore id is escaped in the API's message too."""
+    from armdyn.errors import InputError
+
+    with pytest.raises(InputError) as caught:
+        lint(urdf_path("pendulum"), ignore=["x\ny"])
+    assert "\n" not in str(caught.value) and "x\\ny" in str(caught.value)
