@@ -18,7 +18,7 @@ from armdyn._provenance import versions
 from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
-from armdyn.checks.states import sample_states
+from armdyn.checks.states import check_state_options, sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED",
@@ -90,12 +90,17 @@ class QuantityResult:
     note: str = ""
     problem: str = ""
 
+    @property
+    def entry(self) -> str:
+        """The worst entry's 0-based indices as the JSON report lists them: ``[1]``, ``[0, 2]``."""
+        return "[" + ", ".join(str(int(i)) for i in self.worst_entry) + "]"
+
     def detail(self) -> str:
         """One line on how it compared: the problem, or the worst error and where."""
         if self.problem:
             return f"{self.name}: {self.problem}"
         text = (f"{self.name}: worst abs error {self.max_abs_error:.3g}, rel "
-                f"{self.max_rel_error:.3g}, at state {self.worst_sample} entry {self.worst_entry}; "
+                f"{self.max_rel_error:.3g}, at state {self.worst_sample} entry {self.entry}; "
                 f"tolerance atol {self.atol:g} + rtol {self.rtol:g}*|ref|")
         return text + (f"; {self.note}" if self.note else "")
 
@@ -136,7 +141,8 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table, the notes and a one-line verdict."""
-        header = f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
+        header = (f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  "
+                  "result")
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
@@ -158,7 +164,7 @@ class ValidationReport:
             detail = "; ".join(dict.fromkeys(  # a problem of C is also C·dq's: said once
                 q.problem if q.problem else
                 f"{q.name} off by {q.max_abs_error:.3g} (rel {q.max_rel_error:.3g}) at state "
-                f"{q.worst_sample}, entry {q.worst_entry}" + (f" ({q.note})" if q.note else "")
+                f"{q.worst_sample}, entry {q.entry}" + (f" ({q.note})" if q.note else "")
                 for q in worst))
             lines.append(f"FAIL: {self.source}: {detail}")
         return "\n".join(lines)
@@ -201,15 +207,14 @@ def _finite_or_str(value: float):
 
 
 def check_tolerances(rtol: float, atol: float) -> None:
-    """Raises InputError unless both tolerances are >= 0 (NaN is not)."""
-    if not (rtol >= 0 and atol >= 0):
-        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}")
+    """Raises InputError unless both tolerances are finite and >= 0 (NaN and inf are not)."""
+    if not (0 <= rtol < math.inf and 0 <= atol < math.inf):
+        raise InputError(f"tolerances must be finite and >= 0, got rtol={rtol}, atol={atol}")
 
 
-def check_samples(samples: int) -> None:
-    """Raises InputError unless ``samples`` >= 0."""
-    if samples < 0:
-        raise InputError(f"samples must be >= 0, got {samples}")
+def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
+    """Raises InputError unless ``samples`` and ``seed`` are in range (``check_state_options``)."""
+    check_state_options(samples, seed)
 
 
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
@@ -240,7 +245,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         InputError: negative samples or tolerances.
         URDFInertiaError: a joint moves no mass (M singular).
     """
-    check_samples(samples)
+    check_samples(samples, seed)
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)

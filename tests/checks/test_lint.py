@@ -123,3 +123,10 @@ def test_pendulum_passes():
     assert report.passed and not {"com-beyond-reach", "placeholder-inertia"} & ids, \
         report.table()
     assert main(["lint", str(urdf_path("pendulum"))]) == 0
+def test_unknown_ignore_id_with_a_newline_is_one_line():
+    """A control character in an --ignore id is escaped in the API's message too."""
+    from armdyn.errors import InputError
+
+    with pytest.raises(InputError) as caught:
+        lint(urdf_path("pendulum"), ignore=["x\ny"])
+    assert "\n" not in str(caught.value) and "x\\ny" in str(caught.value)

@@ -171,3 +171,18 @@ def test_singular_mass_matrix_fails_ddq_with_a_reason(tmp_path):
     assert report.failed() == ["ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹"]
     assert all("singular" in q.note for q in report.quantities if not q.passed)
     assert "singular" in report.table()
+
+
+def test_table_columns_line_up_and_entries_are_lists():
+    """The header's column names end where their values end; entries print as ``[i]``/``[i, j]``
+    (the JSON report's worst_entry), never as Python tuples ``(0,)``."""
+    report = validate(arm_of("planar_2r"), samples=2)
+    header, _, first = report.table().splitlines()[1:4]
+    for name in ("worst abs", "worst rel", "tolerance"):
+        end = header.index(name) + len(name)
+        assert first[end - 1] != " " and (end == len(first) or first[end] == " "), (header, first)
+    assert header.index("result") == first.index("PASS")
+    junit = report.to_junit()
+    assert "entry (" not in junit and ",)" not in junit
+    g = next(q for q in report.quantities if q.name == "g")
+    assert f"entry [{g.worst_entry[0]}];" in g.detail()
