@@ -11,12 +11,15 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import IO
 
+import numpy as np
+
 from armdyn import __version__
 from armdyn._files import atomic_write, cache_dir
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.joint_terms import JointTerms, joint_terms
 from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
@@ -58,7 +61,8 @@ class Arm:
         """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
-    def dynamics(self, backend: str | None = None, method: str = "fast", parameters=None):
+    def dynamics(self, backend: str | None = None, method: str = "fast", parameters=None,
+                 joint_terms=None):
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
@@ -72,17 +76,54 @@ class Arm:
                 :meth:`parameter_map`): the result is a
                 :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
                 their values as ``p``. None or empty: every number is the URDF's.
+            joint_terms: armature, viscous and Coulomb friction in the model (default none,
+                rigid bodies only, like Pinocchio's ``rnea``): M + diag(Ia) and
+                τ + Ia ddq + fv dq + fc sign(dq), sign(0) = 0. Kind names
+                (``"viscous,coulomb"``) take the URDF's ``<dynamics damping friction>``;
+                ``{kind: values}`` gives them (``{"armature": [0.1] * 6, "viscous": "urdf"}``,
+                see :func:`armdyn.urdf.joint_terms.joint_terms`).
 
         Raises:
-            InputError: a name or pattern matches no parameter (with the closest names).
+            InputError: a name or pattern matches no parameter (with the closest names), or a
+                bad joint term.
         """
         chosen = self.parameter_map(parameters) if parameters else None
-        key = (backend, method, chosen)
+        terms = self.joint_terms(joint_terms) or None
+        key = (backend, method, chosen, terms)
         if key not in self._dynamics:
             self._dynamics[key] = compile_dynamics(
                 self.chain, backend=backend, method=method,
-                space=self.parameter_space if chosen else None, parameters=chosen)
+                space=self.parameter_space if chosen else None, parameters=chosen,
+                joint_terms=terms)
         return self._dynamics[key]
+
+    def joint_terms(self, choice) -> JointTerms:
+        """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
+        return joint_terms(self.chain, self.urdf_bytes, choice)
+
+    def inertial_parameters(self, joint_terms=None, offset: bool = False):
+        """The parameters π of the regressor, with Y @ π = τ, and their names.
+
+        Args:
+            joint_terms: as for :meth:`dynamics`: their values follow the bodies' (armature,
+                viscous, Coulomb, in that order, one per joint each).
+            offset: append a zero torque offset per joint (the regressor's ``"offset"``).
+
+        Returns:
+            (π of shape (10 n + …,), names): per body, about its joint frame's origin,
+            ``<link>.m, .mx, .my, .mz`` (m c), ``.Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz`` (the
+            inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … .
+        """
+        # SymEngine (65 ms) comes with the regressor's module: only for this call.
+        from armdyn.symbolic.regressor import body_parameters, parameter_names
+
+        terms = self.joint_terms(joint_terms)
+        values = [body_parameters(body.inertia) for body in self.chain.bodies]
+        values += [np.asarray(getattr(terms, kind), dtype=float) for kind in terms.kinds]
+        columns = (*terms.kinds, "offset") if offset else terms.kinds
+        if offset:
+            values.append(np.zeros(self.dof))
+        return np.concatenate(values), parameter_names(self.chain, columns)
 
     def parameter_map(self, parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.

@@ -68,6 +68,10 @@ class ArrayKernels:
         return (np.einsum("sij,sj->si", M, ddq) + np.einsum("sij,sj->si", C, dq)
                 + self._kernel("g", q, dq, ddq, p))
 
+    def evaluate(self, name, q, dq, ddq, p=None):
+        """The kernel ``name`` at (N, n) inputs (and p, (N, k), for a parametric model)."""
+        return self._kernel(name, q, dq, ddq, p)
+
     def _parameters(self, inputs):
         """(states, p as (N, k) or None, the state inputs); (…, False, …) for a bad p."""
         if not self.count:
@@ -165,7 +169,7 @@ class NumpyKernels(ArrayKernels):
     def __init__(self, source: str, dof: int, count: int = 0):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau")
+        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau", "Y")
                           if name in namespace}
         self.dof = dof
         self.count = count

@@ -25,6 +25,7 @@ half-written entry; an entry whose checksum or loading fails is rebuilt.
 from __future__ import annotations
 
 import copyreg
+import functools
 import hashlib
 import json
 import os
@@ -38,6 +39,7 @@ import uuid
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,13 +50,16 @@ from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
 from armdyn.compiled.c_extension import (
     batch_threads,  # noqa: F401 - tests reset threads with it
     build_extension,
+    build_regressor_extension,
     compiler_command,
     find_c_compiler,
     load_extension,
 )
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.regressor_kernels import ArrayRegressor
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
 from armdyn.urdf.parameter_map import ParameterMap
+from armdyn.urdf.joint_terms import JointTerms
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
@@ -157,10 +162,30 @@ def _have_llvm() -> bool:
     return have_llvm()
 
 
-def _derivation(chain: Chain, method: str, space=None, parameters=None):
-    from armdyn.symbolic.equations import derive  # deferred: SymEngine's import costs ~65 ms
+class Part(NamedTuple):
+    """What a cache entry holds: the model (with its joint terms), or the regressor Y.
 
-    return derive(chain, method, space, parameters)
+    Attributes:
+        name: ``"model"`` or ``"regressor"`` (built apart, when first asked for).
+        terms: the model's :class:`~armdyn.urdf.joint_terms.JointTerms`, or the regressor's
+            joint columns (kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`).
+    """
+
+    name: str = "model"
+    terms: object = None
+
+
+MODEL = Part()
+
+
+def _derivation(chain: Chain, method: str, space=None, parameters=None, part: Part = MODEL):
+    # deferred: SymEngine's import costs ~65 ms
+    from armdyn.symbolic.equations import derive
+    from armdyn.symbolic.regressor import derive_regressor
+
+    if part.name == "regressor":
+        return derive_regressor(chain, part.terms or ())
+    return derive(chain, method, space, parameters, joint_terms=part.terms)
 
 
 def _fallback() -> str:
@@ -202,7 +227,8 @@ def _choose_backend(backend: str | None, method: str) -> str:
 
 
 def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fast",
-                     space: ParameterSpace | None = None, parameters=()) -> Dynamics:
+                     space: ParameterSpace | None = None, parameters=(),
+                     joint_terms: JointTerms | None = None) -> Dynamics:
     """Derive (or load from the cache) and compile the dynamics of a chain.
 
     Threads asking for the same model at once build it once. The result pickles as
@@ -224,6 +250,8 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             :class:`~armdyn.urdf.parameter_map.ParameterMap` (a parameter file): the result
             is a :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
             them as ``p``. Empty (default): every number is the URDF's.
+        joint_terms: armature, viscous and Coulomb friction in the model
+            (:class:`~armdyn.urdf.joint_terms.JointTerms`); None: rigid bodies only.
 
     Raises:
         BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
@@ -233,32 +261,50 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
     if parameters and not isinstance(parameters, ParameterMap):
         parameters = ParameterMap.of_names(space, parameters)
     parameters = parameters or None
-    key = _cache_key(chain, chosen, method, space, parameters)
+    part = Part("model", joint_terms or None)
+    key = _cache_key(chain, chosen, method, space, parameters, part)
     with _lock_of(key):
         try:
-            kernels, timings, from_cache = _kernels(chain, chosen, method, key, space, parameters)
+            kernels, timings, from_cache = _kernels(chain, chosen, method, key, space, parameters,
+                                                    part)
         except CompilationError as exc:
             if backend is not None:
                 raise
             problem = str(exc)
         else:
+            regressor = functools.partial(regressor_kernels, chain, chosen)
             if parameters:
                 return ParametricDynamics(chain, chosen, kernels, timings, from_cache, method,
-                                          space, parameters)
-            return Dynamics(chain, chosen, kernels, timings, from_cache, method)
+                                          space, parameters, joint_terms=part.terms,
+                                          regressor=regressor)
+            return Dynamics(chain, chosen, kernels, timings, from_cache, method,
+                            joint_terms=part.terms, regressor=regressor)
     _warn_fallback(problem, _fallback(), stacklevel=3)
-    return compile_dynamics(chain, _fallback(), method, space, parameters)
+    return compile_dynamics(chain, _fallback(), method, space, parameters, joint_terms)
 
 
 def _reduce_dynamics(dynamics: Dynamics):
     """Pickle a Dynamics as the arguments that load it again."""
     return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method,
                               getattr(dynamics, "space", None),
-                              getattr(dynamics, "parameter_map", None))
+                              getattr(dynamics, "parameter_map", None), dynamics.joint_terms)
 
 
 copyreg.pickle(Dynamics, _reduce_dynamics)
 copyreg.pickle(ParametricDynamics, _reduce_dynamics)
+
+
+def regressor_kernels(chain: Chain, backend: str, columns=()):
+    """(kernels, seconds) of the regressor Y with these joint columns: memo, cache or build.
+
+    The kernels have ``Y(q, dq, ddq, out)`` with the calling convention of a
+    :class:`~armdyn.compiled.array_kernels.KernelSet` (out: n × width per state).
+    """
+    part = Part("regressor", tuple(columns))
+    key = _cache_key(chain, backend, "fast", part=part)
+    with _lock_of(key):
+        kernels, timings, _ = _kernels(chain, backend, "fast", key, part=part)
+    return kernels, timings["derive"] + timings["compile"]
 
 
 def _lock_of(key: str) -> threading.Lock:
@@ -266,33 +312,37 @@ def _lock_of(key: str) -> threading.Lock:
         return _locks.setdefault(key, threading.Lock())
 
 
-def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=None):
+def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=None,
+             part: Part = MODEL):
     """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
     if key in _loaded:
         return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
     root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
     count = len(parameters.inputs) if parameters else 0
-    kernels = (_from_cache(root / key, key, backend, chain.dof, count)
+    kernels = (_from_cache(root / key, key, backend, chain.dof, count, part.name)
                if root is not None else None)
     if kernels is not None:
         timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
     elif backend == "llvm":  # not cached on disk: it builds in well under a second
         start = time.perf_counter()
-        derivation = _derivation(chain, method, space, parameters)
+        derivation = _derivation(chain, method, space, parameters, part)
         derived = time.perf_counter()
-        kernels = LLVMKernels(derivation)
+        kernels = _loaded_kernels(LLVMKernels(derivation), part.name)
         timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
         from_cache = False
     else:
         (kernels, timings), from_cache = _build_and_store(chain, backend, method, key, root,
-                                                          space, parameters), False
+                                                          space, parameters, part), False
     _loaded[key] = kernels
     return kernels, timings, from_cache
 
 
-def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=None) -> str:
+def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=None,
+               part: Part = MODEL) -> str:
     text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
             f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
+    if part != MODEL:  # the regressor, or a model with joint terms
+        text += f"|{part.name}|{part.terms!r}"
     if parameters:
         # The names; the links one by one (the parametric model folds them again); what the
         # chain does not hold: inertial frames, locked joints' axes.
@@ -316,19 +366,19 @@ def _part_key(part) -> list:
 
 
 def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None,
-                     space=None, parameters=None):
+                     space=None, parameters=None, part: Part = MODEL):
     """Derive, generate and compile in a scratch folder, then publish it into the cache."""
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:
         start = time.perf_counter()
-        derivation = _derivation(chain, method, space, parameters)
+        derivation = _derivation(chain, method, space, parameters, part)
         derived = time.perf_counter()
         progress.set("generating and compiling code" if backend == "c" else "generating code")
         with tempfile.TemporaryDirectory(prefix="armdyn-build-",
                                          dir=_writable(root)) as scratch:
             folder = Path(scratch) / "entry"
             folder.mkdir()
-            kernels = _build(derivation, folder, key, backend, chain)
+            kernels = _build(derivation, folder, key, backend, chain, part.name)
             timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
             if root is not None:
                 _store(folder, root / key, timings)
@@ -341,17 +391,18 @@ def _module_name(key: str) -> str:
     return f"armdyn_model_{key[:20]}"
 
 
-def _build(derivation, folder: Path, key: str, backend: str, chain: Chain):
+def _build(derivation, folder: Path, key: str, backend: str, chain: Chain,
+           part: str = "model"):
     if backend == "c":
-        artifact = build_extension(derivation, folder, _module_name(key), compiler_command())
-        kernels = load_extension(artifact, _module_name(key))
+        build = build_extension if part == "model" else build_regressor_extension
+        artifact = build(derivation, folder, _module_name(key), compiler_command())
     else:
         from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(derivation))
-        kernels = NumpyKernels(artifact.read_text(), chain.dof, len(derivation.parameters))
-    meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend,
+    kernels = _load(artifact, key, backend, chain.dof, len(derivation.parameters), part)
+    meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend, "part": part,
             "dof": chain.dof, "joint_names": chain.joint_names, "artifact": artifact.name,
             "parameters": list(derivation.parameter_names),
             "sha256": _file_sha256(artifact), "source": chain.source}
@@ -391,7 +442,20 @@ def _store(folder: Path, entry: Path, timings: dict) -> None:
         shutil.rmtree(staged, ignore_errors=True)
 
 
-def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0):
+def _load(artifact: Path, key: str, backend: str, dof: int, count: int, part: str):
+    """The kernels of a built artifact (an extension module, or generated NumPy code)."""
+    if backend == "c":
+        return load_extension(artifact, _module_name(key))
+    return _loaded_kernels(NumpyKernels(artifact.read_text(), dof, count), part)
+
+
+def _loaded_kernels(kernels, part: str):
+    """Array kernels as the part's kernel set (the regressor's: :class:`ArrayRegressor`)."""
+    return kernels if part == "model" else ArrayRegressor(kernels)
+
+
+def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0,
+                part: str = "model"):
     """Kernels from a cache entry, or None (the entry is then evicted) if it is unusable."""
     meta_path = entry / "meta.json"
     if not meta_path.exists():
@@ -401,11 +465,10 @@ def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0):
         artifact = entry / meta["artifact"]
         if (meta.get("format") != CACHE_FORMAT or meta.get("backend") != backend
                 or meta.get("dof") != dof or len(meta.get("parameters", ())) != count
+                or meta.get("part", "model") != part
                 or _file_sha256(artifact) != meta["sha256"]):
             raise ValueError("stale or corrupt entry")
-        if backend == "c":
-            return load_extension(artifact, _module_name(key))
-        return NumpyKernels(artifact.read_text(), dof, count)
+        return _load(artifact, key, backend, dof, count, part)
     except Exception:  # any problem with an entry: rebuild, never trust it
         _evict(entry)
         return None

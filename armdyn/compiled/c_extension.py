@@ -132,6 +132,39 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     units = {"kernels.c": scalar,
              "wrapper.c": wrapper_source(derivation, module, paired, prepared_size(scalar)),
              "kernels_x2.c": vector}
+    return compile_units(units, folder, module, compiler)
+
+
+def build_regressor_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
+    """Compile the regressor Y of a :class:`~armdyn.symbolic.regressor.RegressorProgram`.
+
+    The module has the method ``Y(q, dq, ddq, out)`` (out: n × width per state, row-major),
+    with the calling convention of the model's kernels and their batch machinery.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
+    from armdyn.compiled.c_source import c_sources  # SymEngine (65 ms): builds only
+
+    scalar, vector = c_sources(program, vector=True)
+    width = len(program.kernels["Y"]) // program.chain.dof
+    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
+    wrapper = wrapper.replace("@N@", str(program.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1").replace("@X2@", "Y")
+    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    header = (f"#include <Python.h>\n#include <math.h>\n#define ARMDYN_REGRESSOR {width}\n"
+              f"void armdyn_Y{signature}\nvoid armdyn_Y_x2{signature}\n")
+    wrapper = wrapper.replace("#include <Python.h>\n", header, 1)
+    units = {"regressor.c": scalar, "wrapper.c": wrapper, "regressor_x2.c": vector}
+    return compile_units(units, folder, module, compiler)
+
+
+def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str]) -> Path:
+    """Write, compile (in parallel) and link C translation units into the extension ``module``.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
     include = sysconfig.get_paths()["include"]
     commands = []
     for name, text in units.items():

@@ -25,7 +25,14 @@ KERNELS = ("M", "g", "C")
 
 
 def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
-    """The expressions each kernel returns, flattened row-major."""
+    """The expressions each kernel returns, flattened row-major.
+
+    A program of other outputs (:class:`~armdyn.symbolic.regressor.RegressorProgram`) names
+    its kernels itself (``kernels``).
+    """
+    own = getattr(derivation, "kernels", None)
+    if own:
+        return dict(own)
     n = derivation.chain.dof
     kernels = {
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
@@ -279,6 +286,10 @@ static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
 #define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
 static inline armdyn_v2 armdyn_v2_tan_(armdyn_v2 x) { return (armdyn_v2){tan(x[0]), tan(x[1])}; }
 #define armdyn_v2_tan(x) armdyn_v2_tan_(armdyn_v2_of(x))
+static inline armdyn_v2 armdyn_v2_sign_(armdyn_v2 x) {
+    return (armdyn_v2){(x[0] > 0.0) - (x[0] < 0.0), (x[1] > 0.0) - (x[1] < 0.0)};
+}
+#define armdyn_v2_sign(x) armdyn_v2_sign_(armdyn_v2_of(x))
 #define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
 #define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
 """
@@ -326,9 +337,10 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
         text = text.replace("@p@", "p, " if parametric else "")
         return text.replace("@N@", n).replace("armdyn_", prefix)
 
-    if "tau" not in kernels:
-        parts.append(template(_C_TAU))
-    parts.append(template(_C_DDQ))
+    if "M" in kernels:  # the equations of motion (not another program's kernels)
+        if "tau" not in kernels:
+            parts.append(template(_C_TAU))
+        parts.append(template(_C_DDQ))
     return "\n".join(parts), paired
 
 

@@ -9,6 +9,7 @@ import numpy as np
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import KernelSet
 from armdyn.errors import BackendError, InputError, SingularMassMatrixError
+from armdyn.urdf.joint_terms import regressor_columns
 
 
 class Quantity(NamedTuple):
@@ -67,13 +68,19 @@ class Dynamics:
         joint_names: coordinate order.
         dof: n.
         backend: ``"c"``, ``"llvm"`` or ``"numpy"``.
+        joint_terms: armature and friction in the model
+            (:class:`~armdyn.urdf.joint_terms.JointTerms`), or None: rigid bodies only.
         timings: seconds spent deriving, generating and compiling (0 when cached).
         from_cache: whether the compiled model came from the disk cache.
     """
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
-                 from_cache: bool, method: str = "fast"):
+                 from_cache: bool, method: str = "fast", joint_terms=None, regressor=None):
         self.chain = chain
+        self.joint_terms = joint_terms
+        # columns -> (kernels, seconds to build them): the regressor Y, built on first use
+        self._load_regressor = regressor
+        self._regressors = {}
         self.method = method
         self.joint_names = chain.joint_names
         self.dof = chain.dof
@@ -214,6 +221,72 @@ class Dynamics:
                 return result
         return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
 
+    # -- linear in the parameters ------------------------------------------------------------
+
+    def regressor_kernels(self, columns=None):
+        """The kernel set of Y with these joint columns, built (or loaded) on first use.
+
+        Args:
+            columns: kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`; None: the
+                model's joint terms. The seconds the build took are ``timings["regressor"]``.
+
+        Raises:
+            BackendError: this Dynamics was made without a way to build them.
+        """
+        columns = self._columns(columns)
+        kernels = self._regressors.get(columns)
+        if kernels is None:
+            if self._load_regressor is None:
+                raise BackendError("this Dynamics was made without a regressor; compile it "
+                                   "with armdyn.compile_dynamics")
+            kernels, seconds = self._load_regressor(columns)
+            self.timings = {**self.timings, "regressor": seconds}
+            self._regressors[columns] = kernels
+        return kernels
+
+    def _columns(self, columns) -> tuple:
+        if columns is None:
+            return tuple(self.joint_terms.kinds) if self.joint_terms else ()
+        return regressor_columns(columns)
+
+    def regressor_width(self, columns=None) -> int:
+        """Columns of Y: 10 per body, then one per joint for each joint column."""
+        return self.dof * (10 + len(self._columns(columns)))
+
+    def regressor(self, q, dq, ddq, columns=None, out=None):
+        """The regressor Y(q, dq, ddq) with Y @ π = τ, shape (n, w) or (N, n, w).
+
+        π is :meth:`armdyn.Arm.inertial_parameters`: per body, about its joint frame's origin
+        in Pinocchio's order, [m, m c_x, m c_y, m c_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]; then one
+        column per joint for each joint column: ddq_j (armature), dq_j (viscous), sign(dq_j)
+        (Coulomb, sign(0) = 0), 1 (offset). w = 10 n + n · (joint columns).
+
+        Args:
+            q, dq, ddq: the state, as for :meth:`tau`.
+            columns: joint columns (``"armature"``, ``"viscous"``, ``"coulomb"``,
+                ``"offset"``); None: those of the model's joint terms.
+            out: a preallocated float64 array of the result's shape.
+        """
+        if columns is None and self.joint_terms is None:
+            kernels = self._regressors.get(()) or self.regressor_kernels(())
+            shape = (self.dof, 10 * self.dof)
+        else:
+            kernels = self.regressor_kernels(columns)
+            shape = (self.dof, self.regressor_width(columns))
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(shape)
+            if kernels.Y(q, dq, ddq, result) == 0:
+                return result
+        checked, batch = self._states(("q", "dq", "ddq"), (q, dq, ddq))
+        out = self._output(out, batch + shape)
+        code = kernels.Y(*checked, out)
+        if code is None:  # pragma: no cover - _states made the buffers right
+            raise BackendError("internal error: kernel Y refused checked buffers")
+        if code > 0:
+            self._fail_non_finite(["q", "dq", "ddq"], checked, code - 1)
+        return out
+
     # -- for benchmarks ----------------------------------------------------------------------
 
     def unchecked(self, name: str):
@@ -270,8 +343,10 @@ class ParametricDynamics(Dynamics):
     """
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
-                 from_cache: bool, method: str, space, parameter_map):
-        super().__init__(chain, backend, kernels, timings, from_cache, method)
+                 from_cache: bool, method: str, space, parameter_map, joint_terms=None,
+                 regressor=None):
+        super().__init__(chain, backend, kernels, timings, from_cache, method, joint_terms,
+                         regressor)
         self.space = space
         self.parameter_map = parameter_map
         self.parameters = list(parameter_map.inputs)

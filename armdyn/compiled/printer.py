@@ -80,6 +80,13 @@ class Printer:
                 return f"{self.function_prefix}{kind}({self.print(expr.args[0], 0)})"
             prefix = "" if self.language == "c" else "np."
             return f"{prefix}{kind}({self.print(expr.args[0], 0)})"
+        if kind == "sign":  # sign(0) = 0 (Coulomb friction at rest)
+            inner = self.print(expr.args[0], 0)
+            if self.function_prefix:
+                return f"{self.function_prefix}sign({inner})"
+            if self.language == "c":
+                return f"((double)(({inner} > 0.0) - ({inner} < 0.0)))"
+            return f"np.sign({inner})"
         raise NotImplementedError(f"cannot print {kind}: {expr}")
 
     def _power(self, base, exponent) -> str:

@@ -24,6 +24,9 @@ static int threads = 1;
 
 typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
 
+/* ARMDYN_REGRESSOR (its width): the module of the regressor Y (armdyn.symbolic.regressor)
+   instead of the model's kernels; both share the batch machinery below. */
+#ifndef ARMDYN_REGRESSOR
 static int M_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_M(q, dq, ddq P_PASS, out); return 0;
 }
@@ -41,6 +44,14 @@ static int tau_k(const double *q, const double *dq, const double *ddq P_DECL, do
     static int name##_k2(const double *q, const double *dq, const double *ddq P_DECL, \
                          double *out) { armdyn_##name##_x2(q, dq, ddq P_PASS, out); return 0; }
 @PAIRS@
+#else
+static int Y_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_Y(q, dq, ddq P_PASS, out); return 0;
+}
+static int Y_k2(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
+    armdyn_Y_x2(q, dq, ddq P_PASS, out); return 0;
+}
+#endif
 
 typedef struct {
     kernel_fn fn, fn2;
@@ -170,6 +181,7 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     return PyLong_FromLongLong(code);
 }
 
+#ifndef ARMDYN_REGRESSOR
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
 }
@@ -185,6 +197,11 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
 static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
 }
+#else
+static PyObject *py_Y(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, args, n);
+}
+#endif
 static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
     (void)self;
     long value = PyLong_AsLong(arg);
@@ -195,8 +212,12 @@ static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
 
 #define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
 static PyMethodDef methods[] = {
+#ifndef ARMDYN_REGRESSOR
     FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
     FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
+#else
+    FAST(Y, "Y(q, dq, ddq, out)"),
+#endif
     {"set_threads", py_set_threads, METH_O, "threads for batches"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};

@@ -23,6 +23,8 @@ from armdyn.symbolic.christoffel import gravity
 from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
+from armdyn.symbolic.vectors import constant
+from armdyn.urdf.joint_terms import JointTerms
 from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
@@ -65,7 +67,7 @@ class EquationsOfMotion:
 
 
 def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
-           names=()) -> EquationsOfMotion:
+           names=(), joint_terms: JointTerms | None = None) -> EquationsOfMotion:
     """Derive M, C, g and τ of a chain.
 
     Args:
@@ -77,6 +79,9 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         names: parameters of ``space`` that stay symbols ``p0, p1, …``, or a
             :class:`~armdyn.urdf.parameter_map.ParameterMap` (a parameter file's symbols);
             empty: every number is the URDF's.
+        joint_terms: armature, viscous and Coulomb friction
+            (:class:`~armdyn.urdf.joint_terms.JointTerms`): M + diag(Ia) and
+            τ + Ia ddq + fv dq + fc sign(dq), sign(0) = 0; None: rigid bodies only.
 
     Raises:
         InputError: an unknown method.
@@ -105,10 +110,38 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         g = gravity(model, program, kin)
         C = recursive.coriolis(model, program, kin)
         tau = recursive.tau(model, program, kin)
+    if joint_terms:
+        M, tau = _with_joint_terms(program, joint_terms, M, tau, dq, ddq)
     return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
-                             tau_from_terms=by_christoffel, cos_sin=kin.cos_sin,
+                             tau_from_terms=by_christoffel and not _friction(joint_terms),
+                             cos_sin=kin.cos_sin,
                              parameters=symbols,
                              parameter_names=tuple(names.inputs) if names else ())
+
+
+def _friction(joint_terms) -> bool:
+    return bool(joint_terms) and (joint_terms.viscous is not None
+                                  or joint_terms.coulomb is not None)
+
+
+def _with_joint_terms(program: Program, terms: JointTerms, M: list, tau: list, dq, ddq):
+    """M + diag(Ia) and τ + Ia ddq + fv dq + fc sign(dq), each entry named in ``program``."""
+    n = len(tau)
+    M = [list(row) for row in M]
+    tau = list(tau)
+    for j in range(n):
+        extra = se.Integer(0)
+        if terms.armature is not None and terms.armature[j]:
+            armature = constant(terms.armature[j])
+            M[j][j] = program.let(M[j][j] + armature, track=False)
+            extra += armature * ddq[j]
+        if terms.viscous is not None and terms.viscous[j]:
+            extra += constant(terms.viscous[j]) * dq[j]
+        if terms.coulomb is not None and terms.coulomb[j]:
+            extra += constant(terms.coulomb[j]) * se.sign(dq[j])
+        if extra != 0:
+            tau[j] = program.let(tau[j] + extra, track=False)
+    return M, tau
 
 
 def _assembled_tau(M: list, C: list, g: list, dq: list, ddq: list) -> list:

@@ -37,6 +37,8 @@ tracking; g = ∂V/∂q is :func:`armdyn.symbolic.christoffel.gravity`, shared b
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from armdyn.chain import Chain
 from armdyn.symbolic.kinematics import Kinematics
 from armdyn.symbolic.program import Program
@@ -269,12 +271,46 @@ def _body_wrenches(chain, kin, let_all, revolute):
     m a_c and moment I α + ω × I ω + c × m a_c (about the body's origin) its motion needs;
     gravity enters as an upward acceleration −g0 of the base.
     """
-    dq, ddq = kin.dq, kin.ddq
+    rotations, offsets, forces, moments = [], [], [], []
+    for body, motion in zip(chain.bodies, body_motions(chain, kin, let_all)):
+        omega, alpha, acceleration = motion.omega, motion.alpha, motion.acceleration
+        com, inertia = vector(body.inertia.com), matrix(body.inertia.inertia)
+        com_acceleration = add(acceleration, add(cross(alpha, com),
+                                                 cross(omega, cross(omega, com))))
+        force = let_all(scale(constant(body.inertia.mass), com_acceleration))
+        moment = let_all(add(add(matvec(inertia, alpha), cross(omega, matvec(inertia, omega))),
+                             cross(com, force)))
+        rotations.append(motion.rotation)
+        offsets.append(motion.offset)
+        forces.append(force)
+        moments.append(moment)
+    return rotations, offsets, forces, moments
+
+
+class BodyMotion(NamedTuple):
+    """One body's motion in its own frame (see :func:`body_motions`)."""
+
+    rotation: list
+    offset: list
+    omega: list
+    alpha: list
+    acceleration: list
+
+
+def body_motions(chain: Chain, kin: Kinematics, let_all) -> list[BodyMotion]:
+    """Base to tip: each body's frame, velocity and acceleration, in the body's own frame.
+
+    Each :class:`BodyMotion` has the rotation from the parent's frame, the joint offset (the
+    body's origin in the parent's frame), the angular velocity ω and acceleration α, and the
+    acceleration of the body's origin with gravity entering as an upward acceleration −g0 of
+    the base. ``let_all(values)`` names each value in the program.
+    """
+    dq, ddq, revolute = kin.dq, kin.ddq, _revolute(chain)
     omega, alpha = [ZERO] * 3, [ZERO] * 3
     acceleration = [-x for x in transpose_times(matrix(chain.base_rotation),
                                                 vector(chain.gravity))]
-    rotations, offsets, forces, moments = [], [], [], []
-    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+    motions = []
+    for i, joint in enumerate(chain.joints):
         axis = vector(joint.axis)
         origin_rotation = matrix(joint.origin_rotation)
         offset = vector(joint.origin_translation)  # child origin in the parent frame
@@ -299,14 +335,5 @@ def _body_wrenches(chain, kin, let_all, revolute):
                                               cross(omega_in, scale(dq[i], axis)))))
         else:
             omega, alpha = omega_in, let_all(alpha_in)
-        com, inertia = vector(body.inertia.com), matrix(body.inertia.inertia)
-        com_acceleration = add(acceleration, add(cross(alpha, com),
-                                                 cross(omega, cross(omega, com))))
-        force = let_all(scale(constant(body.inertia.mass), com_acceleration))
-        moment = let_all(add(add(matvec(inertia, alpha), cross(omega, matvec(inertia, omega))),
-                             cross(com, force)))
-        rotations.append(rotation)
-        offsets.append(offset)
-        forces.append(force)
-        moments.append(moment)
-    return rotations, offsets, forces, moments
+        motions.append(BodyMotion(rotation, offset, omega, alpha, acceleration))
+    return motions

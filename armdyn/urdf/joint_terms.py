@@ -1,0 +1,155 @@
+"""Joint terms outside URDF's rigid-body model: armature, viscous and Coulomb friction.
+
+Geared arms are dominated by what the rigid bodies leave out: the rotor inertia reflected
+through the gearbox (armature Ia, no URDF tag), viscous friction fv (``<dynamics damping>``)
+and Coulomb friction fc (``<dynamics friction>``). With them the equations of motion are
+
+    τ = (M(q) + diag(Ia)) ddq + C(q, dq) dq + g(q) + fv·dq + fc·sign(dq),
+
+with sign(0) = 0 (a joint at rest has no Coulomb term: what holds it is static friction,
+which no model here describes). :class:`JointTerms` says which of the three a model has and
+their values per joint; :func:`joint_terms` reads a user's choice, taking the URDF's
+``<dynamics>`` values where asked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from armdyn.chain import Chain
+from armdyn.errors import InputError
+from armdyn.urdf._xml import parse_xml
+
+__all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "regressor_columns",
+           "urdf_joint_dynamics"]
+
+# The kinds of joint term, in the order of their regressor columns.
+KINDS = ("armature", "viscous", "coulomb")
+# The regressor's joint columns: one per joint for each kind, and a torque offset.
+REGRESSOR_COLUMNS = (*KINDS, "offset")
+# Where the URDF gives each kind: <dynamics damping="..." friction="..."/>.
+URDF_ATTRIBUTES = {"viscous": "damping", "coulomb": "friction"}
+
+
+@dataclass(frozen=True)
+class JointTerms:
+    """Which joint terms a model has, with one value per chain joint.
+
+    Attributes:
+        armature: Ia per joint (kg·m² or kg), or None: not in the model.
+        viscous: fv per joint (N·m·s/rad or N·s/m), or None.
+        coulomb: fc per joint (N·m or N), or None.
+    """
+
+    armature: tuple[float, ...] | None = None
+    viscous: tuple[float, ...] | None = None
+    coulomb: tuple[float, ...] | None = None
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kinds in the model, in :data:`KINDS` order."""
+        return tuple(kind for kind in KINDS if getattr(self, kind) is not None)
+
+    def __bool__(self) -> bool:
+        return bool(self.kinds)
+
+
+def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes) -> dict[str, dict[str, float]]:
+    """``{joint: {"viscous": fv, "coulomb": fc}}``: the chain joints' ``<dynamics>`` values.
+
+    Joints without a ``<dynamics>`` element, or with both values zero, are left out.
+    """
+    root = parse_xml(urdf_bytes, chain.source)
+    chain_joints = set(chain.joint_names)
+    found = {}
+    for joint in root.iter("joint"):
+        name = joint.get("name")
+        element = joint.find("dynamics")
+        if name not in chain_joints or element is None:
+            continue
+        values = {kind: _number(element, attribute, name, chain.source)
+                  for kind, attribute in URDF_ATTRIBUTES.items()}
+        if any(values.values()):
+            found[name] = values
+    return found
+
+
+def _number(element, attribute: str, joint: str, source: str) -> float:
+    text = element.get(attribute)
+    try:
+        return float(text) if text is not None else 0.0
+    except ValueError:
+        raise InputError(f"{source}: joint {joint!r} <dynamics {attribute}={text!r}>: give a "
+                         "decimal number like 0.5") from None
+
+
+def joint_terms(chain: Chain, urdf_bytes: bytes, choice) -> JointTerms:
+    """The :class:`JointTerms` of a user's choice.
+
+    Args:
+        chain: the chain (joint names and order).
+        urdf_bytes: the URDF, for ``<dynamics>`` values.
+        choice: None or empty (rigid bodies only); a :class:`JointTerms`; kind names (a list,
+            or one comma-separated string, ``"viscous,coulomb"``) taking the URDF's values;
+            or ``{kind: values}`` with values ``"urdf"``, one number for every joint, a
+            sequence in joint order, or ``{joint: value}`` (joints left out: 0).
+
+    Raises:
+        InputError: an unknown kind or joint, a wrong count of values, or armature asked
+            from the URDF (which has no tag for it).
+    """
+    if not choice:
+        return JointTerms()
+    if isinstance(choice, JointTerms):
+        return choice
+    if isinstance(choice, str):
+        choice = [part.strip() for part in choice.split(",") if part.strip()]
+    if not isinstance(choice, dict):
+        choice = {kind: "urdf" for kind in choice}
+    unknown = [kind for kind in choice if kind not in KINDS]
+    if unknown:
+        raise InputError(f"unknown joint term {unknown[0]!r}; valid: {', '.join(KINDS)}")
+    urdf = None
+    values = {}
+    for kind, given in choice.items():
+        if isinstance(given, str) and given == "urdf":
+            if kind == "armature":
+                raise InputError("armature has no URDF tag: give its values, e.g. "
+                                 "joint_terms={'armature': [0.1, ...]} (kg·m² per joint)")
+            urdf = urdf if urdf is not None else urdf_joint_dynamics(chain, urdf_bytes)
+            given = {joint: entry[kind] for joint, entry in urdf.items()}
+        values[kind] = _per_joint(chain, kind, given)
+    return JointTerms(**values)
+
+
+def _per_joint(chain: Chain, kind: str, given) -> tuple[float, ...]:
+    """``given`` (a number, a sequence in joint order, or {joint: value}) as n floats."""
+    names = chain.joint_names
+    if isinstance(given, dict):
+        unknown = [name for name in given if name not in names]
+        if unknown:
+            raise InputError(f"joint_terms[{kind!r}]: unknown joint {unknown[0]!r}; the chain's "
+                             f"joints are {', '.join(names)}")
+        return tuple(float(given.get(name, 0.0)) for name in names)
+    if isinstance(given, (int, float)):
+        return (float(given),) * chain.dof
+    values = tuple(float(v) for v in given)
+    if len(values) != chain.dof:
+        raise InputError(f"joint_terms[{kind!r}] has {len(values)} values; give {chain.dof}, "
+                         f"one per joint ({', '.join(names)}), or one number for all")
+    return values
+
+
+def regressor_columns(columns) -> tuple[str, ...]:
+    """Joint columns (names, or one comma-separated string) in :data:`REGRESSOR_COLUMNS` order.
+
+    Raises:
+        InputError: an unknown column.
+    """
+    if isinstance(columns, str):
+        columns = [part.strip() for part in columns.split(",") if part.strip()]
+    unknown = [kind for kind in columns if kind not in REGRESSOR_COLUMNS]
+    if unknown:
+        raise InputError(f"unknown regressor column {unknown[0]!r}; valid: "
+                         f"{', '.join(REGRESSOR_COLUMNS)}")
+    return tuple(kind for kind in REGRESSOR_COLUMNS if kind in columns)
