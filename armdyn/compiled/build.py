@@ -58,8 +58,8 @@ from armdyn.compiled.c_extension import (
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.regressor_kernels import ArrayRegressor
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
-from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.joint_terms import JointTerms
+from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.

@@ -82,7 +82,8 @@ def derive_regressor(chain: Chain, joint_columns=()) -> RegressorProgram:
 
     Args:
         chain: the serial chain.
-        joint_columns: kinds of :data:`~armdyn.urdf.joint_terms.REGRESSOR_COLUMNS` to append, one column per joint each.
+        joint_columns: kinds of :data:`~armdyn.urdf.joint_terms.REGRESSOR_COLUMNS` to
+            append, one column per joint each.
     """
     program = Program()
     kin = kinematics(chain, program, track=False)
