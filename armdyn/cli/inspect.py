@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from armdyn.cli._options import add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
+from armdyn.urdf.joint_terms import left_out_note
 
 HELP = "print the chain of a URDF"
 
@@ -44,5 +45,8 @@ def run(args) -> int:
                    f"CoM {com}{merged}")
     if chain.locked_joints:
         out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
+    note = left_out_note(chain, arm.urdf_bytes)
+    if note:
+        out.append(note)
     print("\n".join(out))
     return ExitCode.OK

@@ -10,6 +10,7 @@ from armdyn.arm import load_urdf
 from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED, validate
 from armdyn.cli import _options as options
 from armdyn.cli.exit_codes import passed
+from armdyn.urdf.joint_terms import left_out_note
 
 HELP = "compare the model with Pinocchio"
 
@@ -32,5 +33,8 @@ def run(args) -> int:
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters)
     print(report.table(), file=options.table_stream(args))
+    note = left_out_note(arm.chain, arm.urdf_bytes)
+    if note:  # Pinocchio's rnea leaves them out too: the comparison is of rigid bodies
+        print(note, file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)

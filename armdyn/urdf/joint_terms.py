@@ -14,14 +14,17 @@ their values per joint; :func:`joint_terms` reads a user's choice, taking the UR
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from armdyn.chain import Chain
 from armdyn.errors import InputError
 from armdyn.urdf._xml import parse_xml
 
-__all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "regressor_columns",
-           "urdf_joint_dynamics"]
+__all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "left_out_note",
+           "regressor_columns", "urdf_joint_dynamics"]
 
 # The kinds of joint term, in the order of their regressor columns.
 KINDS = ("armature", "viscous", "coulomb")
@@ -130,10 +133,16 @@ def _per_joint(chain: Chain, kind: str, given) -> tuple[float, ...]:
         if unknown:
             raise InputError(f"joint_terms[{kind!r}]: unknown joint {unknown[0]!r}; the chain's "
                              f"joints are {', '.join(names)}")
-        return tuple(float(given.get(name, 0.0)) for name in names)
-    if isinstance(given, (int, float)):
-        return (float(given),) * chain.dof
-    values = tuple(float(v) for v in given)
+        given = [given.get(name, 0.0) for name in names]
+    try:
+        array = np.asarray(given, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"joint_terms[{kind!r}] = {given!r}: give numbers (one per joint, "
+                         "or one for all), or 'urdf'") from None
+    values = tuple(float(v) for v in (np.full(chain.dof, array) if array.ndim == 0
+                                      else array.ravel()))
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"joint_terms[{kind!r}] = {list(values)}: give finite numbers")
     if len(values) != chain.dof:
         raise InputError(f"joint_terms[{kind!r}] has {len(values)} values; give {chain.dof}, "
                          f"one per joint ({', '.join(names)}), or one number for all")
@@ -153,3 +162,25 @@ def regressor_columns(columns) -> tuple[str, ...]:
         raise InputError(f"unknown regressor column {unknown[0]!r}; valid: "
                          f"{', '.join(REGRESSOR_COLUMNS)}")
     return tuple(kind for kind in REGRESSOR_COLUMNS if kind in columns)
+
+
+def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None) -> str | None:
+    """One line naming the URDF's ``<dynamics>`` values that a model leaves out, or None.
+
+    Args:
+        chain: the chain.
+        urdf_bytes: the URDF.
+        terms: the model's joint terms (None: rigid bodies only, the default model).
+    """
+    found = urdf_joint_dynamics(chain, urdf_bytes)
+    left = []
+    for kind, attribute in URDF_ATTRIBUTES.items():
+        if terms is not None and getattr(terms, kind) is not None:
+            continue
+        joints = [joint for joint, values in found.items() if values[kind]]
+        if joints:
+            left.append(f"{attribute} on {', '.join(joints)}")
+    if not left:
+        return None
+    return (f"note: the URDF's <dynamics> ({'; '.join(left)}) is not in this rigid-body model; "
+            "add it with arm.dynamics(joint_terms=\"viscous,coulomb\")")
