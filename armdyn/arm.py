@@ -16,6 +16,7 @@ import numpy as np
 from armdyn import __version__
 from armdyn._files import atomic_write, cache_dir
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.compiled.base_parameters import base_parameters
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
@@ -124,6 +125,25 @@ class Arm:
         if offset:
             values.append(np.zeros(self.dof))
         return np.concatenate(values), parameter_names(self.chain, columns)
+
+    def base_parameters(self, joint_terms=None, offset: bool = False, backend=None):
+        """The base parameters β = K π, the identifiable combinations of the inertial ones.
+
+        Args:
+            joint_terms: as for :meth:`dynamics`: their columns (and values) join the bodies'.
+            offset: a torque-offset column per joint too.
+            backend: the regressor's backend (None: the fastest available).
+
+        Returns:
+            a :class:`~armdyn.compiled.base_parameters.BaseParameters`: ``.names``, ``.count``,
+            ``.matrix`` (K), ``.relations`` (SymPy), ``.regressor(q, dq, ddq)`` (Y_b),
+            ``.no_effect``, ``.values`` (β).
+        """
+        terms = self.joint_terms(joint_terms)
+        pi, names = self.inertial_parameters(terms, offset)
+        columns = (*terms.kinds, "offset") if offset else terms.kinds
+        return base_parameters(self.dynamics(backend, joint_terms=terms or None), pi, names,
+                               columns)
 
     def parameter_map(self, parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.

@@ -29,6 +29,7 @@ import warnings
 
 from armdyn import __version__
 from armdyn.cli import (
+    base_parameters,
     bench,
     compare,
     crosscheck,
@@ -58,6 +59,7 @@ COMMANDS = {
     "robots": (robots.add_arguments, robots.run, robots.HELP),
     "lint": (lint.add_arguments, lint.run, lint.HELP),
     "crosscheck": (crosscheck.add_arguments, crosscheck.run, crosscheck.HELP),
+    "base-parameters": (base_parameters.add_arguments, base_parameters.run, base_parameters.HELP),
 }
 
 

@@ -168,7 +168,8 @@ class Part(NamedTuple):
     Attributes:
         name: ``"model"`` or ``"regressor"`` (built apart, when first asked for).
         terms: the model's :class:`~armdyn.urdf.joint_terms.JointTerms`, or the regressor's
-            joint columns (kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`).
+            (joint columns, kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`;
+            the indices of the columns kept, or None for all).
     """
 
     name: str = "model"
@@ -184,7 +185,8 @@ def _derivation(chain: Chain, method: str, space=None, parameters=None, part: Pa
     from armdyn.symbolic.regressor import derive_regressor
 
     if part.name == "regressor":
-        return derive_regressor(chain, part.terms or ())
+        columns, keep = part.terms
+        return derive_regressor(chain, columns, keep)
     return derive(chain, method, space, parameters, joint_terms=part.terms)
 
 
@@ -294,13 +296,14 @@ copyreg.pickle(Dynamics, _reduce_dynamics)
 copyreg.pickle(ParametricDynamics, _reduce_dynamics)
 
 
-def regressor_kernels(chain: Chain, backend: str, columns=()):
+def regressor_kernels(chain: Chain, backend: str, columns=(), keep=None):
     """(kernels, seconds) of the regressor Y with these joint columns: memo, cache or build.
 
     The kernels have ``Y(q, dq, ddq, out)`` with the calling convention of a
-    :class:`~armdyn.compiled.array_kernels.KernelSet` (out: n × width per state).
+    :class:`~armdyn.compiled.array_kernels.KernelSet` (out: n × width per state); ``keep``:
+    the indices of the columns computed, in order (None: all).
     """
-    part = Part("regressor", tuple(columns))
+    part = Part("regressor", (tuple(columns), None if keep is None else tuple(keep)))
     key = _cache_key(chain, backend, "fast", part=part)
     with _lock_of(key):
         kernels, timings, _ = _kernels(chain, backend, "fast", key, part=part)

@@ -223,25 +223,27 @@ class Dynamics:
 
     # -- linear in the parameters ------------------------------------------------------------
 
-    def regressor_kernels(self, columns=None):
+    def regressor_kernels(self, columns=None, keep=None):
         """The kernel set of Y with these joint columns, built (or loaded) on first use.
 
         Args:
             columns: kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`; None: the
                 model's joint terms. The seconds the build took are ``timings["regressor"]``.
+            keep: indices of the columns computed, in order (None: all).
 
         Raises:
             BackendError: this Dynamics was made without a way to build them.
         """
         columns = self._columns(columns)
-        kernels = self._regressors.get(columns)
+        key = (columns, None if keep is None else tuple(int(c) for c in keep))
+        kernels = self._regressors.get(key)
         if kernels is None:
             if self._load_regressor is None:
                 raise BackendError("this Dynamics was made without a regressor; compile it "
                                    "with armdyn.compile_dynamics")
-            kernels, seconds = self._load_regressor(columns)
+            kernels, seconds = self._load_regressor(*key)
             self.timings = {**self.timings, "regressor": seconds}
-            self._regressors[columns] = kernels
+            self._regressors[key] = kernels
         return kernels
 
     def _columns(self, columns) -> tuple:
@@ -253,7 +255,7 @@ class Dynamics:
         """Columns of Y: 10 per body, then one per joint for each joint column."""
         return self.dof * (10 + len(self._columns(columns)))
 
-    def regressor(self, q, dq, ddq, columns=None, out=None):
+    def regressor(self, q, dq, ddq, columns=None, out=None, keep=None):
         """The regressor Y(q, dq, ddq) with Y @ π = τ, shape (n, w) or (N, n, w).
 
         π is :meth:`armdyn.Arm.inertial_parameters`: per body, about its joint frame's origin
@@ -266,13 +268,15 @@ class Dynamics:
             columns: joint columns (``"armature"``, ``"viscous"``, ``"coulomb"``,
                 ``"offset"``); None: those of the model's joint terms.
             out: a preallocated float64 array of the result's shape.
+            keep: indices of the columns to compute, in order (a kernel of its own, built on
+                first use; the base parameters' Y_b); None: all.
         """
-        if columns is None and self.joint_terms is None:
-            kernels = self._regressors.get(()) or self.regressor_kernels(())
+        if columns is None and self.joint_terms is None and keep is None:
+            kernels = self._regressors.get(((), None)) or self.regressor_kernels(())
             shape = (self.dof, 10 * self.dof)
         else:
-            kernels = self.regressor_kernels(columns)
-            shape = (self.dof, self.regressor_width(columns))
+            kernels = self.regressor_kernels(columns, keep)
+            shape = (self.dof, self.regressor_width(columns) if keep is None else len(keep))
         if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
                 and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
             result = np.empty(shape)

@@ -77,13 +77,15 @@ class RegressorProgram:
     parameter_names: tuple = ()
 
 
-def derive_regressor(chain: Chain, joint_columns=()) -> RegressorProgram:
+def derive_regressor(chain: Chain, joint_columns=(), keep=None) -> RegressorProgram:
     """Derive Y with ``Y @ π == τ`` (π: :func:`body_parameters` of each body, then joint terms).
 
     Args:
         chain: the serial chain.
         joint_columns: kinds of :data:`~armdyn.urdf.joint_terms.REGRESSOR_COLUMNS` to
             append, one column per joint each.
+        keep: indices of the columns the kernel computes, in this order (None: all); the
+            base parameters' regressor Y_b is Y's independent columns.
     """
     program = Program()
     kin = kinematics(chain, program, track=False)
@@ -102,9 +104,13 @@ def derive_regressor(chain: Chain, joint_columns=()) -> RegressorProgram:
         for j in range(n):
             for r in range(n):
                 rows[r].append(_joint_entry(kind, kin, j) if r == j else ZERO)
+    names = parameter_names(chain, joint_columns)
+    if keep is not None:
+        rows = [[row[c] for c in keep] for row in rows]
+        names = [names[c] for c in keep]
     flat = [entry for row in rows for entry in row]
-    return RegressorProgram(chain, program, kin.q, kin.dq, kin.ddq, kin.cos_sin, rows,
-                            parameter_names(chain, joint_columns), {"Y": flat})
+    return RegressorProgram(chain, program, kin.q, kin.dq, kin.ddq, kin.cos_sin, rows, names,
+                            {"Y": flat})
 
 
 def _joint_entry(kind: str, kin, j: int):

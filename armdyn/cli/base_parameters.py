@@ -1,0 +1,68 @@
+"""``armdyn base-parameters URDF|--robot NAME``: print the base parameters β = K π.
+
+The identifiable combinations of the standard inertial parameters (10 per body, about each
+joint frame, Pinocchio's order; joint terms optional), with their relations, exact where the
+geometry allows, and the parameters that have no effect (:mod:`armdyn.compiled.base_parameters`).
+"""
+
+from __future__ import annotations
+
+import json
+
+from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
+from armdyn.cli.exit_codes import ExitCode
+
+HELP = "print the base parameters (identifiable combinations of the inertial parameters)"
+FORMATS = ("text", "latex", "json")
+
+
+def add_arguments(parser) -> None:
+    """Options of ``armdyn base-parameters URDF|--robot NAME``."""
+    add_input_options(parser)
+    add_chain_options(parser)
+    add_backend_option(parser)
+    parser.add_argument("--joint-terms", default="", metavar="KINDS",
+                        help="joint columns to include, comma-separated: armature, viscous, "
+                             "coulomb (values from the URDF's <dynamics>, armature 0), offset")
+    parser.add_argument("--format", choices=FORMATS, default="text", help="output format")
+
+
+def _choice(text: str):
+    kinds = [part.strip() for part in text.split(",") if part.strip()]
+    offset = "offset" in kinds
+    terms = {kind: (0.0 if kind == "armature" else "urdf") for kind in kinds if kind != "offset"}
+    return terms, offset
+
+
+def run(args) -> int:
+    """Print the base parameters in the chosen format."""
+    arm = load_arm(args, "base-parameters")
+    terms, offset = _choice(args.joint_terms)
+    base = arm.base_parameters(terms, offset=offset, backend=args.backend)
+    print(render(base, args.format))
+    return ExitCode.OK
+
+
+def render(base, form: str) -> str:
+    """The base parameters as ``text``, ``latex`` or ``json``."""
+    if form == "json":
+        return json.dumps({"count": base.count, "standard": len(base.standard_names),
+                           "names": base.names, "values": base.values.tolist(),
+                           "relations": [str(eq.rhs) for eq in base.relations],
+                           "matrix": base.matrix.tolist(), "no_effect": base.no_effect},
+                          indent=1)
+    if form == "latex":
+        import sympy  # deferred: SymPy takes about 0.3 s to import, only this format needs it
+
+        lines = [r"\begin{aligned}"]
+        lines += [f"  {sympy.latex(eq.lhs)} &= {sympy.latex(eq.rhs)} \\\\"
+                  for eq in base.relations]
+        return "\n".join(lines + [r"\end{aligned}"])
+    lines = [f"{base.count} base parameters of {len(base.standard_names)} standard "
+             f"({len(base.no_effect)} without effect); exact coefficients "
+             f"{base.recognised[0]} of {base.recognised[1]}:"]
+    lines += [f"  {eq.lhs} = {eq.rhs}    [{value:.6g}]"
+              for eq, value in zip(base.relations, base.values)]
+    if base.no_effect:
+        lines.append("no effect: " + ", ".join(base.no_effect))
+    return "\n".join(lines)

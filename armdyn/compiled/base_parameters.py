@@ -1,0 +1,257 @@
+"""The base parameters: the identifiable combinations β = K π of the inertial parameters.
+
+Engine (numerical, then recognised): Y is stacked over a few hundred random states into W;
+its columns, each scaled to unit norm, are taken in order (bodies base to tip, each body's
+parameters in Pinocchio's order, then the joint columns) and a column is independent when it
+is not in the span of the independent ones before it (Gram-Schmidt, twice, with a relative
+tolerance). That order keeps the classical choice for revolute and prismatic joints: a body's
+parameters that only act through its parent are regrouped into the parent's (Khalil's rules:
+XX_{j-1} + YY_j + …, MX_{j-1} + d_j M_j, …). The numerical rank of W (SVD) must equal the
+count. K is the least-squares solution of W_b K = W (W_b: the independent columns), exact 1
+and 0 on them, so Y_b K = Y with Y_b = Y's independent columns.
+
+Each other entry of K is recognised, where the geometry allows, as a small rational times a
+monomial of degree ≤ 2 in the joint origins (``<joint>.origin.x`` …: joint j's origin in
+body j − 1's frame, fixed joints folded in), or as a small rational: the candidate must also
+give K's entry of the chain with every origin stretched at random, so coincidences of the
+numbers (l = 1 m, l² = l) do not pass. Entries not recognised keep their float value.
+Every relation is checked numerically: Y_b K = Y at states not used to find them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from fractions import Fraction
+
+import numpy as np
+
+from armdyn.chain import Chain
+from armdyn.compiled.build import regressor_kernels
+from armdyn.errors import InputError
+
+# States stacked; relative tolerance of the rank decisions; states of the final check.
+SAMPLES = 300
+RANK_TOLERANCE = 1e-9
+CHECK_STATES = 20
+
+
+@dataclasses.dataclass
+class BaseParameters:
+    """The base parameters of an arm's regressor (see the module's description).
+
+    Attributes:
+        names: the base parameters' names: the independent standard parameter, with ``R``
+            appended when others are regrouped into it (``link2.IzzR``).
+        standard_names: the standard parameters π (:meth:`armdyn.Arm.inertial_parameters`).
+        matrix: K, shape (count, len(π)), with β = K π and Y_b K = Y.
+        independent: indices into π of the independent columns (Y_b = Y[:, independent]).
+        no_effect: names of the standard parameters whose column of Y is identically zero.
+        relations: SymPy equations β_k = Σ K_kj π_j, coefficients exact where recognised.
+        values: β of the arm's own π.
+        columns: the joint columns of Y.
+        recognised: how many entries of K (besides the 1s) were recognised exactly, and of how
+            many.
+    """
+
+    names: list
+    standard_names: list
+    matrix: np.ndarray
+    independent: list
+    no_effect: list
+    relations: list
+    values: np.ndarray
+    columns: tuple
+    recognised: tuple
+    dynamics: object = dataclasses.field(repr=False, default=None)
+
+    @property
+    def count(self) -> int:
+        """Number of base parameters."""
+        return len(self.names)
+
+    def verify(self, seed: int = 1) -> None:
+        """Check Y_b K = Y at random states (not those the relations were found from).
+
+        Raises:
+            InputError: a relation fails (naming the largest error).
+        """
+        chain = self.dynamics.chain
+        Q, dQ, ddQ = _states(chain, CHECK_STATES, seed)
+        Y = self.dynamics.regressor(Q, dQ, ddQ, columns=self.columns)
+        error = np.abs(Y[..., self.independent] @ self.matrix - Y).max()
+        if error > 1e-9 * max(1.0, np.abs(Y).max()):
+            raise InputError(f"{chain.source}: the base parameters' relations fail at random "
+                             f"states (|Y_b K - Y| = {error:.3g})")
+
+    def regressor(self, q, dq, ddq, out=None) -> np.ndarray:
+        """Y_b(q, dq, ddq), shape (n, count) or (N, n, count), with Y_b K = Y, Y_b β = τ."""
+        return self.dynamics.regressor(q, dq, ddq, columns=self.columns, out=out,
+                                       keep=self.independent)
+
+
+def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
+                    samples: int = SAMPLES, seed: int = 0) -> BaseParameters:
+    """The :class:`BaseParameters` of a compiled model's regressor.
+
+    Args:
+        dynamics: the compiled model (:class:`~armdyn.compiled.dynamics.Dynamics`).
+        pi: the standard parameters' values; standard_names: their names.
+        columns: the regressor's joint columns.
+        samples: random states stacked; seed: their seed.
+
+    Raises:
+        InputError: the numerical rank and the independent columns found disagree (the
+            tolerance cannot separate them for this arm), or a relation fails its check.
+    """
+    chain = dynamics.chain
+    states = _states(chain, samples, seed)
+    W = _stacked(dynamics.regressor(*states, columns=columns))
+    scale = np.linalg.norm(W, axis=0)
+    zero = scale <= RANK_TOLERANCE * max(scale.max(), 1.0)
+    independent = _independent(W, scale, zero)
+    rank = _rank(W[:, ~zero] / scale[~zero])
+    if rank != len(independent):
+        raise InputError(f"{chain.source}: the regressor's numerical rank is {rank} but "
+                         f"{len(independent)} columns were found independent; the base "
+                         "parameters cannot be told apart at this tolerance")
+    K = _coefficients(W, independent)
+    stretched = _stretched(chain)
+    backend = "numpy" if dynamics.backend == "c" else dynamics.backend  # built in ~0.1 s
+    kernels, _ = regressor_kernels(stretched, backend, columns)
+    other = np.empty((samples, chain.dof, W.shape[1]))
+    kernels.Y(*states, other)
+    exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)
+    names = [standard_names[j] + ("R" if np.count_nonzero(K[k]) > 1 else "")
+             for k, j in enumerate(independent)]
+    relations = _relations(names, standard_names, K, exact)
+    known = sum(1 for value in exact.values() if value is not None)
+    base = BaseParameters(names, list(standard_names), K, independent,
+                          [standard_names[j] for j in np.flatnonzero(zero)], relations,
+                          K @ pi, tuple(columns), (known, len(exact)), dynamics)
+    base.verify(seed + 1)
+    return base
+
+
+def _states(chain: Chain, count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    n = chain.dof
+    return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),
+            rng.normal(size=(count, n)))
+
+
+def _stacked(Y: np.ndarray) -> np.ndarray:
+    """Y of a batch of states stacked, shape (states · n, width)."""
+    return Y.reshape(-1, Y.shape[-1])
+
+
+def _independent(W: np.ndarray, scale: np.ndarray, zero: np.ndarray) -> list[int]:
+    """Columns not in the span of the independent ones before them (in order)."""
+    basis = []
+    kept = []
+    for j in range(W.shape[1]):
+        if zero[j]:
+            continue
+        v = W[:, j] / scale[j]
+        for _ in range(2):  # Gram-Schmidt twice: orthogonal to working precision
+            for b in basis:
+                v = v - (b @ v) * b
+        norm = np.linalg.norm(v)
+        if norm > 1e3 * RANK_TOLERANCE:
+            basis.append(v / norm)
+            kept.append(j)
+    return kept
+
+
+def _rank(W: np.ndarray) -> int:
+    singular = np.linalg.svd(W, compute_uv=False)
+    return int(np.sum(singular > RANK_TOLERANCE * 1e3 * singular[0]))
+
+
+def _coefficients(W: np.ndarray, independent: list[int]) -> np.ndarray:
+    """K with W[:, independent] K = W (least squares), exactly 1 and 0 on the independent."""
+    K = np.linalg.lstsq(W[:, independent], W, rcond=None)[0]
+    K[np.abs(K) < 1e-10] = 0.0
+    K[:, independent] = np.eye(len(independent))
+    return K
+
+
+def _stretched(chain: Chain) -> Chain:
+    """The chain with every coordinate of every joint origin stretched at random."""
+    rng = np.random.default_rng(7)
+    joints = [dataclasses.replace(joint, origin_translation=joint.origin_translation
+                                  * rng.uniform(0.6, 1.4, 3)) for joint in chain.joints]
+    return dataclasses.replace(chain, joints=tuple(joints))
+
+
+def _geometry(chain: Chain) -> list:
+    """(name, value) of every non-zero joint-origin coordinate."""
+    out = []
+    for joint in chain.joints:
+        for axis, value in zip("xyz", joint.origin_translation):
+            if abs(value) > 1e-12:
+                out.append((f"{joint.name}.origin.{axis}", float(value)))
+    return out
+
+
+_MULTIPLIERS = (Fraction(1), Fraction(-1), Fraction(2), Fraction(-2), Fraction(1, 2),
+                Fraction(-1, 2))
+
+
+def _candidates(chain: Chain) -> list[tuple]:
+    """Monomials of degree 1 and 2 in the joint-origin coordinates, as tuples of names."""
+    names = [name for name, _ in _geometry(chain)]
+    return [(name,) for name in names] + list(itertools.combinations_with_replacement(names, 2))
+
+
+def _recognise(K: np.ndarray, K_other: np.ndarray, chain: Chain, stretched: Chain) -> dict:
+    """{(k, j): (Fraction, monomial) or None} for every entry of K besides the 1s."""
+    values = dict(_geometry(chain))
+    other = dict(_geometry(stretched))
+    monomials = _candidates(chain)
+    exact = {}
+    for k, j in zip(*np.nonzero(K)):
+        if K[k, j] == 1.0 and K_other[k, j] == 1.0 and np.count_nonzero(K[:, j]) == 1:
+            continue
+        exact[(k, j)] = _match(K[k, j], K_other[k, j], monomials, values, other)
+    return exact
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-8 * max(1.0, abs(a), abs(b))
+
+
+def _match(value, stretched, monomials, values, other):
+    for monomial in monomials:
+        here = float(np.prod([values[name] for name in monomial]))
+        there = float(np.prod([other[name] for name in monomial]))
+        for multiplier in _MULTIPLIERS:
+            if _close(value, float(multiplier) * here) and _close(stretched,
+                                                                  float(multiplier) * there):
+                return multiplier, monomial
+    rational = Fraction(value).limit_denominator(64)
+    if _close(value, float(rational)) and _close(stretched, float(rational)):
+        return rational, ()
+    return None
+
+
+def _relations(names, standard_names, K, exact) -> list:
+    """SymPy equations β_k = Σ_j K_kj π_j."""
+    import sympy  # deferred: SymPy takes about 0.3 s to import, and only this needs it
+
+    symbol = {name: sympy.Symbol(name) for name in standard_names}
+    equations = []
+    for k, name in enumerate(names):
+        total = sympy.Integer(0)
+        for j in np.flatnonzero(K[k]):
+            found = exact.get((k, int(j)), (Fraction(1), ()))
+            if found is None:
+                coefficient = sympy.Float(K[k, j], 17)
+            else:
+                multiplier, monomial = found
+                coefficient = sympy.Rational(multiplier.numerator, multiplier.denominator)
+                for part in monomial:
+                    coefficient *= sympy.Symbol(part)
+            total += coefficient * symbol[standard_names[j]]
+        equations.append(sympy.Eq(sympy.Symbol(name), total, evaluate=False))
+    return equations
