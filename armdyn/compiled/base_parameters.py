@@ -64,6 +64,7 @@ class BaseParameters:
     columns: tuple
     recognised: tuple
     dynamics: object = dataclasses.field(repr=False, default=None)
+    _kernels: object = dataclasses.field(repr=False, default=None)
 
     @property
     def count(self) -> int:
@@ -85,9 +86,23 @@ class BaseParameters:
                              f"states (|Y_b K - Y| = {error:.3g})")
 
     def regressor(self, q, dq, ddq, out=None) -> np.ndarray:
-        """Y_b(q, dq, ddq), shape (n, count) or (N, n, count), with Y_b K = Y, Y_b β = τ."""
+        """Y_b(q, dq, ddq), shape (n, count) or (N, n, count), with Y_b K = Y, Y_b β = τ.
+
+        Its own kernel: only the independent columns of Y are computed. Inputs as for
+        :meth:`~armdyn.compiled.dynamics.Dynamics.tau`.
+        """
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            kernels = self._kernels or self._load()
+            result = np.empty((q.shape[0], len(self.independent)))
+            if kernels.Y(q, dq, ddq, result) == 0:
+                return result
         return self.dynamics.regressor(q, dq, ddq, columns=self.columns, out=out,
                                        keep=self.independent)
+
+    def _load(self):
+        self._kernels = self.dynamics.regressor_kernels(self.columns, self.independent)
+        return self._kernels
 
 
 def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
