@@ -46,7 +46,18 @@ QUANTITIES = (
     ("tau", "pinocchio.rnea(q, dq, ddq)"),
     ("ddq", "pinocchio.aba(q, dq, tau)"),
 )
-REFERENCES = dict(QUANTITIES)
+# The derivatives, compared by validate for a plain (not parametric) model.
+DERIVATIVE_QUANTITIES = (
+    ("∂τ/∂q", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dq"),
+    ("∂τ/∂dq", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dv"),
+    ("∂g/∂q", "pinocchio.computeGeneralizedGravityDerivatives(q)"),
+    ("∂ddq/∂q", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dq"),
+    ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
+    ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
+)
+REFERENCES = dict(QUANTITIES + DERIVATIVE_QUANTITIES)
+# The quantities that need M⁻¹, so are undefined where M is singular.
+FORWARD = ("ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")
 
 
 @dataclass(frozen=True)
@@ -54,7 +65,8 @@ class QuantityResult:
     """How one quantity compared over all states.
 
     Attributes:
-        name: ``"M"``, ``"C"``, ``"C·dq"``, ``"g"``, ``"tau"`` or ``"ddq"``.
+        name: ``"M"``, ``"C"``, ``"C·dq"``, ``"g"``, ``"tau"``, ``"ddq"``, or a derivative:
+            ``"∂τ/∂q"``, ``"∂τ/∂dq"``, ``"∂g/∂q"``, ``"∂ddq/∂q"``, ``"∂ddq/∂dq"``, ``"M⁻¹"``.
         reference: the Pinocchio computation it was compared with.
         max_abs_error: largest absolute difference over all entries and states.
         max_rel_error: largest per-state relative error.
@@ -124,7 +136,7 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table, the notes and a one-line verdict."""
-        header = f"{'quantity':<6}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
+        header = f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  result"
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
@@ -135,7 +147,7 @@ class ValidationReport:
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
             verdict = "FAIL" if not q.passed else "PASS*" if q.note else "PASS"
-            lines.append(f"{q.name:<6}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
+            lines.append(f"{q.name:<8}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
                          f"{tolerance:>22}  {verdict}")
         lines += [f"* {q.name}: {q.note}" for q in self.quantities if q.passed and q.note]
         if self.passed:
@@ -232,20 +244,32 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
-    states, refs = reference_values(arm, samples, seed, getattr(dynamics, "parameter_map", None))
+    parameter_map = getattr(dynamics, "parameter_map", None)
+    # A parametric model has no derivative kernels (yet): its derivatives are not compared.
+    derivatives = parameter_map is None and hasattr(dynamics, "tau_derivatives")
+    states, refs = reference_values(arm, samples, seed, parameter_map, derivatives)
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     extra = (states["p"],) if "p" in states else ()
     C = dynamics.C(q, dq, *extra)
+    taus = states["tau"]
     ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
             "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
-            "ddq": _forward(dynamics, q, dq, states["tau"], extra)}
+            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
+    if derivatives:
+        ours.update(_derivatives({
+            "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
+            "g_derivative": dynamics.g_derivative(q),
+            "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus,
+                                        (3, arm.dof, arm.dof)),
+        }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
-               for name, _ in QUANTITIES]
+               for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]
     return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                        parameters=list(getattr(dynamics, "parameters", [])))
 
 
-def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[dict, dict]:
+def reference_values(arm, samples: int, seed: int, parameter_map=None,
+                     derivatives: bool = False) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
 
     With a ``parameter_map`` (of a parametric model) the states spread over parameter sets
@@ -255,7 +279,9 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[
     Returns:
         ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
         torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
-        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``.
+        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``
+        (and of ``DERIVATIVE_QUANTITIES`` with ``derivatives``: Pinocchio's derivatives at the
+        state and that torque).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
@@ -271,6 +297,12 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None) -> tuple[
         (len(rows),) + ((arm.dof, arm.dof) if name in ("M", "C") else (arm.dof,)))
         for name, _ in QUANTITIES}
     states["tau"] = refs["tau"].copy()
+    if derivatives:
+        rows = [_derivatives(references[s % len(references)].derivatives(q, dq, ddq, tau))
+                for s, (q, dq, ddq, tau) in enumerate(zip(states["q"], states["dq"],
+                                                          states["ddq"], states["tau"]))]
+        refs.update({name: np.array([row[name] for row in rows])
+                     for name, _ in DERIVATIVE_QUANTITIES})
     return states, refs
 
 
@@ -319,17 +351,37 @@ def refuse_massless_joints(arm) -> None:
                 "give the link an <inertial>, or end the chain before it (--tip)")
 
 
-def _forward(dynamics, q, dq, tau, extra=()) -> np.ndarray:
-    """Forward dynamics, NaN (a mismatch, explained in the report) where M is singular."""
+def _derivatives(values: dict) -> dict:
+    """The derivative blocks of ``derivatives()``-style results under their report names."""
+    tau_q, tau_dq, _ = _blocks(values["tau_derivatives"])
+    ddq_q, ddq_dq, Minv = _blocks(values["ddq_derivatives"])
+    return {"∂τ/∂q": tau_q, "∂τ/∂dq": tau_dq, "∂g/∂q": values["g_derivative"],
+            "∂ddq/∂q": ddq_q, "∂ddq/∂dq": ddq_dq, "M⁻¹": Minv}
+
+
+def _blocks(value):
+    """Three (…, n, n) blocks of a tuple of them, or of an array (…, 3, n, n)."""
+    return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
+
+
+def _forward(function, q, dq, tau, shape: tuple, extra=()) -> np.ndarray:
+    """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
+
+    NaN is a mismatch, explained in the report. ``extra``: a parametric model's ``p``.
+    """
+
+    def array(result):
+        return np.stack(result, axis=-3) if isinstance(result, tuple) else result
+
     try:
-        return dynamics.ddq(q, dq, tau, *extra)
+        return array(function(q, dq, tau, *extra))
     except ArmdynError:
-        out = np.empty_like(q)
+        out = np.full((q.shape[0], *shape), np.nan)
         for s in range(q.shape[0]):
             try:
-                out[s] = dynamics.ddq(q[s], dq[s], tau[s], *(e[s] for e in extra))
+                out[s] = array(function(q[s], dq[s], tau[s], *(e[s] for e in extra)))
             except ArmdynError:
-                out[s] = np.nan
+                pass
         return out
 
 
@@ -342,7 +394,7 @@ def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityR
 
     Such a mismatch is the model's, not a bug of either library.
     """
-    if result.name != "ddq" or result.passed:
+    if result.name not in FORWARD or result.passed:
         return result
     condition = float(np.linalg.cond(M[result.worst_sample]))
     if condition < SINGULAR_CONDITION:

@@ -49,12 +49,14 @@ from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
 from armdyn.compiled.c_extension import (
     batch_threads,  # noqa: F401 - tests reset threads with it
+    build_derivative_extension,
     build_extension,
     build_regressor_extension,
     compiler_command,
     find_c_compiler,
     load_extension,
 )
+from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.regressor_kernels import ArrayRegressor
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
@@ -71,6 +73,9 @@ BACKENDS = ("c", "llvm", "numpy")
 METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
+# What a cache entry holds (Part.name): the model's kernels, the derivative functions or the
+# regressor (both built apart, when first asked for, so that M, C, g and τ cost nothing more).
+PARTS = ("model", "derivatives", "regressor")
 
 
 def chain_fingerprint(chain: Chain) -> str:
@@ -163,11 +168,13 @@ def _have_llvm() -> bool:
 
 
 class Part(NamedTuple):
-    """What a cache entry holds: the model (with its joint terms), or the regressor Y.
+    """What a cache entry holds: the model, its derivative functions, or the regressor Y.
 
     Attributes:
-        name: ``"model"`` or ``"regressor"`` (built apart, when first asked for).
-        terms: the model's :class:`~armdyn.urdf.joint_terms.JointTerms`, or the regressor's
+        name: ``"model"``, ``"derivatives"`` or ``"regressor"`` (the last two built apart,
+            when first asked for, so that M, C, g and τ cost nothing more).
+        terms: the model's :class:`~armdyn.urdf.joint_terms.JointTerms` (of the model and of
+            its derivatives), or the regressor's
             (joint columns, kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`;
             the indices of the columns kept, or None for all).
     """
@@ -280,7 +287,9 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
                                           space, parameters, joint_terms=part.terms,
                                           regressor=regressor)
             return Dynamics(chain, chosen, kernels, timings, from_cache, method,
-                            joint_terms=part.terms, regressor=regressor)
+                            joint_terms=part.terms, regressor=regressor,
+                            derivatives=functools.partial(_derivatives, chain, chosen, method,
+                                                          part.terms))
     _warn_fallback(problem, _fallback(), stacklevel=3)
     return compile_dynamics(chain, _fallback(), method, space, parameters, joint_terms)
 
@@ -294,6 +303,15 @@ def _reduce_dynamics(dynamics: Dynamics):
 
 copyreg.pickle(Dynamics, _reduce_dynamics)
 copyreg.pickle(ParametricDynamics, _reduce_dynamics)
+
+
+def _derivatives(chain: Chain, backend: str, method: str, joint_terms=None):
+    """(kernels, seconds) of the derivative functions: from the memo, the cache, or a build."""
+    part = Part("derivatives", joint_terms)
+    key = _cache_key(chain, backend, method, part=part)
+    with _lock_of(key):
+        kernels, timings, _ = _kernels(chain, backend, method, key, part=part)
+    return kernels, timings["derive"] + timings["compile"]
 
 
 def regressor_kernels(chain: Chain, backend: str, columns=(), keep=None):
@@ -330,7 +348,7 @@ def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, para
         start = time.perf_counter()
         derivation = _derivation(chain, method, space, parameters, part)
         derived = time.perf_counter()
-        kernels = _loaded_kernels(LLVMKernels(derivation), part.name)
+        kernels = _loaded_kernels(derivation, part.name)
         timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
         from_cache = False
     else:
@@ -344,8 +362,8 @@ def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=N
                part: Part = MODEL) -> str:
     text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
             f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
-    if part != MODEL:  # the regressor, or a model with joint terms
-        text += f"|{part.name}|{part.terms!r}"
+    if part != MODEL:  # the derivatives, the regressor, or a model with joint terms
+        text += f"|{part.name}" + (f"|{part.terms!r}" if part.terms else "")
     if parameters:
         # The names; the links one by one (the parametric model folds them again); what the
         # chain does not hold: inertial frames, locked joints' axes.
@@ -394,16 +412,29 @@ def _module_name(key: str) -> str:
     return f"armdyn_model_{key[:20]}"
 
 
+def _derivative_outputs(derivation) -> dict:
+    # SymEngine (65 ms), imported by the derivation: builds only.
+    from armdyn.symbolic.derivatives import derivative_outputs
+
+    return derivative_outputs(derivation)
+
+
 def _build(derivation, folder: Path, key: str, backend: str, chain: Chain,
            part: str = "model"):
+    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
     if backend == "c":
-        build = build_extension if part == "model" else build_regressor_extension
-        artifact = build(derivation, folder, _module_name(key), compiler_command())
+        module = _module_name(key)
+        if part == "derivatives":
+            artifact = build_derivative_extension(derivation, exprs, folder, module,
+                                                  compiler_command())
+        else:
+            build = build_extension if part == "model" else build_regressor_extension
+            artifact = build(derivation, folder, module, compiler_command())
     else:
         from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
-        artifact.write_text(python_source(derivation))
+        artifact.write_text(python_source(derivation, exprs))
     kernels = _load(artifact, key, backend, chain.dof, len(derivation.parameters), part)
     meta = {"format": CACHE_FORMAT, "armdyn": __version__, "backend": backend, "part": part,
             "dof": chain.dof, "joint_names": chain.joint_names, "artifact": artifact.name,
@@ -449,12 +480,20 @@ def _load(artifact: Path, key: str, backend: str, dof: int, count: int, part: st
     """The kernels of a built artifact (an extension module, or generated NumPy code)."""
     if backend == "c":
         return load_extension(artifact, _module_name(key))
-    return _loaded_kernels(NumpyKernels(artifact.read_text(), dof, count), part)
+    return _array_kernels(NumpyKernels(artifact.read_text(), dof, count), part)
 
 
-def _loaded_kernels(kernels, part: str):
-    """Array kernels as the part's kernel set (the regressor's: :class:`ArrayRegressor`)."""
+def _array_kernels(kernels, part: str):
+    """Array kernels as the part's kernel set (derivatives, regressor: their own wrapper)."""
+    if part == "derivatives":
+        return ArrayDerivatives(kernels)
     return kernels if part == "model" else ArrayRegressor(kernels)
+
+
+def _loaded_kernels(derivation, part: str):
+    """The LLVM kernels of a derivation, as the part's kernel set."""
+    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
+    return _array_kernels(LLVMKernels(derivation, exprs), part)
 
 
 def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0,

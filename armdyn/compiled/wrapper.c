@@ -24,9 +24,10 @@ static int threads = 1;
 
 typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
 
-/* ARMDYN_REGRESSOR (its width): the module of the regressor Y (armdyn.symbolic.regressor)
-   instead of the model's kernels; both share the batch machinery below. */
-#ifndef ARMDYN_REGRESSOR
+/* ARMDYN_DERIVATIVES: the module of the derivative functions (armdyn.compiled.derivative_source);
+   ARMDYN_REGRESSOR (its width): the module of the regressor Y (armdyn.symbolic.regressor);
+   else the model's kernels. All share the batch machinery below. */
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
 static int M_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_M(q, dq, ddq P_PASS, out); return 0;
 }
@@ -44,7 +45,7 @@ static int tau_k(const double *q, const double *dq, const double *ddq P_DECL, do
     static int name##_k2(const double *q, const double *dq, const double *ddq P_DECL, \
                          double *out) { armdyn_##name##_x2(q, dq, ddq P_PASS, out); return 0; }
 @PAIRS@
-#else
+#elif defined(ARMDYN_REGRESSOR)
 static int Y_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_Y(q, dq, ddq P_PASS, out); return 0;
 }
@@ -181,7 +182,7 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     return PyLong_FromLongLong(code);
 }
 
-#ifndef ARMDYN_REGRESSOR
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
 }
@@ -197,9 +198,22 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
 static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
 }
-#else
+#elif defined(ARMDYN_REGRESSOR)
 static PyObject *py_Y(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     (void)self; return call(Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, args, n);
+}
+#else
+static PyObject *py_tau_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_tau_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
+}
+static PyObject *py_ddq_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
+}
+static PyObject *py_g_derivative(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_g_derivative, NULL, 1, DOF * DOF, args, n);
+}
+static PyObject *py_Minv(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    (void)self; return call(armdyn_Minv, NULL, 1, DOF * DOF, args, n);
 }
 #endif
 static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
@@ -212,11 +226,15 @@ static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
 
 #define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
 static PyMethodDef methods[] = {
-#ifndef ARMDYN_REGRESSOR
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
     FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
     FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
-#else
+#elif defined(ARMDYN_REGRESSOR)
     FAST(Y, "Y(q, dq, ddq, out)"),
+#else
+    FAST(tau_derivatives, "tau_derivatives(q, dq, ddq, out)"),
+    FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),
+    FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
 #endif
     {"set_threads", py_set_threads, METH_O, "threads for batches"},
     {NULL, NULL, 0, NULL}};

@@ -100,3 +100,21 @@ def test_left_out_note():
     assert left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms("viscous,coulomb")) is None
     assert left_out_note(arm_of("ur5").chain, arm_of("ur5").urdf_bytes) is None
 
+
+
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+def test_derivatives_with_joint_terms(backend):
+    """∂τ/∂dq includes fv (∂ sign(dq)/∂dq = 0 away from dq = 0), ∂τ/∂ddq = M + diag(Ia)."""
+    arm = armdyn.load_urdf(MIXED, tip="l4")
+    dyn = arm.dynamics(backend=backend, joint_terms={"armature": [0.1, 0.2, 0.3, 0.4],
+                                                     "viscous": "urdf", "coulomb": "urdf"})
+    q, dq, ddq = np.array([0.1, 0.2, 0.3, 0.4]), np.array([0.5, -0.4, 0.3, 0.2]), np.ones(4)
+    _, tau_dq, M = dyn.tau_derivatives(q, dq, ddq)
+    h = 1e-6
+    central = np.array([(dyn.tau(q, dq + h * e, ddq) - dyn.tau(q, dq - h * e, ddq)) / (2 * h)
+                        for e in np.eye(4)]).T
+    np.testing.assert_allclose(tau_dq, central, rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(M, dyn.M(q))
+    rigid = arm.dynamics(backend=backend)
+    np.testing.assert_allclose(tau_dq - rigid.tau_derivatives(q, dq, ddq)[1],
+                               np.diag(dyn.joint_terms.viscous), rtol=0, atol=1e-12)
