@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from armdyn.compiled.array_kernels import ArrayKernels
 
 
@@ -19,15 +17,10 @@ class ArrayRegressor:
         self.dof = kernels.dof
 
     def Y(self, q, dq, ddq, out):  # noqa: D102 - the convention above
-        inputs = (q, dq, ddq)
-        if any(type(a) is not np.ndarray or a.dtype != np.float64 or a.shape[-1:] != (self.dof,)
-               or a.shape != q.shape for a in inputs):
-            return None
-        arrays = [np.atleast_2d(a) for a in inputs]
-        finite = np.all(np.isfinite(np.stack(arrays)), axis=(0, 2))
-        if not finite.all():
-            return int(np.argmin(finite)) + 1
-        result = self.kernels.evaluate("Y", *arrays)
+        checked = self.kernels.checked((q, dq, ddq))
+        if checked is None or isinstance(checked, int):
+            return checked
+        result = self.kernels.evaluate("Y", *checked[0])
         if out.size != result.size:
             return None
         out[...] = result.reshape(out.shape)

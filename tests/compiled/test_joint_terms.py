@@ -118,3 +118,15 @@ def test_derivatives_with_joint_terms(backend):
     rigid = arm.dynamics(backend=backend)
     np.testing.assert_allclose(tau_dq - rigid.tau_derivatives(q, dq, ddq)[1],
                                np.diag(dyn.joint_terms.viscous), rtol=0, atol=1e-12)
+
+
+def test_joint_terms_survive_pickling():
+    import pickle
+
+    arm = armdyn.load_urdf(MIXED, tip="l4")
+    dyn = arm.dynamics(joint_terms="viscous,coulomb")
+    clone = pickle.loads(pickle.dumps(dyn))
+    assert clone.joint_terms == dyn.joint_terms
+    q, dq = np.full(4, 0.2), np.array([1.0, -1.0, 0.5, 0.0])
+    np.testing.assert_array_equal(clone.tau(q, dq, dq), dyn.tau(q, dq, dq))
+    np.testing.assert_array_equal(clone.regressor(q, dq, dq), dyn.regressor(q, dq, dq))
