@@ -250,16 +250,17 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
     parameter_map = getattr(dynamics, "parameter_map", None)
-    # A parametric model has no derivative kernels (yet): only the six quantities.
-    states, refs = reference_values(arm, samples, seed, parameter_map,
-                                    derivatives=not parameter_map)
+    # A parametric model has no derivative kernels (yet), nor may a model passed as ``dynamics``:
+    # then only the six quantities are compared.
+    derivatives = not parameter_map and hasattr(dynamics, "tau_derivatives")
+    states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
     extra = (states["p"],) if "p" in states else ()
     C = dynamics.C(q, dq, *extra)
     ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
             "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
             "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
-    if not parameter_map:
+    if derivatives:
         ours.update(_derivatives({
             "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
             "g_derivative": dynamics.g_derivative(q),

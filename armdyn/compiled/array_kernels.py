@@ -181,7 +181,8 @@ class NumpyKernels(ArrayKernels):
     def __init__(self, source: str, dof: int, count: int = 0):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
-        self.functions = {name: namespace[name] for name in ("M", "g", "C", "tau", "dtau", "dg")
+        self.functions = {name: namespace[name]
+                          for name in ("M", "g", "C", "tau", "dtau", "dg", "Y")
                           if name in namespace}
         self.dof = dof
         self.count = count

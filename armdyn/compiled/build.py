@@ -39,6 +39,7 @@ import uuid
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -50,13 +51,16 @@ from armdyn.compiled.c_extension import (
     batch_threads,  # noqa: F401 - tests reset threads with it
     build_derivative_extension,
     build_extension,
+    build_regressor_extension,
     compiler_command,
     find_c_compiler,
     load_extension,
 )
 from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.regressor_kernels import ArrayRegressor
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
+from armdyn.urdf.joint_terms import JointTerms
 from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
@@ -69,9 +73,9 @@ BACKENDS = ("c", "llvm", "numpy")
 METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
-# What a cache entry holds: the model's kernels, or the derivative functions (built apart,
-# when first asked for, so that M, C, g and τ cost nothing more).
-PARTS = ("model", "derivatives")
+# What a cache entry holds (Part.name): the model's kernels, the derivative functions or the
+# regressor (both built apart, when first asked for, so that M, C, g and τ cost nothing more).
+PARTS = ("model", "derivatives", "regressor")
 
 
 def chain_fingerprint(chain: Chain) -> str:
@@ -163,10 +167,34 @@ def _have_llvm() -> bool:
     return have_llvm()
 
 
-def _derivation(chain: Chain, method: str, space=None, parameters=None):
-    from armdyn.symbolic.equations import derive  # deferred: SymEngine's import costs ~65 ms
+class Part(NamedTuple):
+    """What a cache entry holds: the model, its derivative functions, or the regressor Y.
 
-    return derive(chain, method, space, parameters)
+    Attributes:
+        name: ``"model"``, ``"derivatives"`` or ``"regressor"`` (the last two built apart,
+            when first asked for, so that M, C, g and τ cost nothing more).
+        terms: the model's :class:`~armdyn.urdf.joint_terms.JointTerms` (of the model and of
+            its derivatives), or the regressor's
+            (joint columns, kinds of :data:`armdyn.urdf.joint_terms.REGRESSOR_COLUMNS`;
+            the indices of the columns kept, or None for all).
+    """
+
+    name: str = "model"
+    terms: object = None
+
+
+MODEL = Part()
+
+
+def _derivation(chain: Chain, method: str, space=None, parameters=None, part: Part = MODEL):
+    # deferred: SymEngine's import costs ~65 ms
+    from armdyn.symbolic.equations import derive
+    from armdyn.symbolic.regressor import derive_regressor
+
+    if part.name == "regressor":
+        columns, keep = part.terms
+        return derive_regressor(chain, columns, keep)
+    return derive(chain, method, space, parameters, joint_terms=part.terms)
 
 
 def _fallback() -> str:
@@ -208,7 +236,8 @@ def _choose_backend(backend: str | None, method: str) -> str:
 
 
 def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fast",
-                     space: ParameterSpace | None = None, parameters=()) -> Dynamics:
+                     space: ParameterSpace | None = None, parameters=(),
+                     joint_terms: JointTerms | None = None) -> Dynamics:
     """Derive (or load from the cache) and compile the dynamics of a chain.
 
     Threads asking for the same model at once build it once. The result pickles as
@@ -230,6 +259,8 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             :class:`~armdyn.urdf.parameter_map.ParameterMap` (a parameter file): the result
             is a :class:`~armdyn.compiled.dynamics.ParametricDynamics` whose functions take
             them as ``p``. Empty (default): every number is the URDF's.
+        joint_terms: armature, viscous and Coulomb friction in the model
+            (:class:`~armdyn.urdf.joint_terms.JointTerms`); None: rigid bodies only.
 
     Raises:
         BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
@@ -239,40 +270,61 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
     if parameters and not isinstance(parameters, ParameterMap):
         parameters = ParameterMap.of_names(space, parameters)
     parameters = parameters or None
-    key = _cache_key(chain, chosen, method, space, parameters)
+    part = Part("model", joint_terms or None)
+    key = _cache_key(chain, chosen, method, space, parameters, part)
     with _lock_of(key):
         try:
-            kernels, timings, from_cache = _kernels(chain, chosen, method, key, space, parameters)
+            kernels, timings, from_cache = _kernels(chain, chosen, method, key, space, parameters,
+                                                    part)
         except CompilationError as exc:
             if backend is not None:
                 raise
             problem = str(exc)
         else:
+            regressor = functools.partial(regressor_kernels, chain, chosen)
             if parameters:
                 return ParametricDynamics(chain, chosen, kernels, timings, from_cache, method,
-                                          space, parameters)
+                                          space, parameters, joint_terms=part.terms,
+                                          regressor=regressor)
             return Dynamics(chain, chosen, kernels, timings, from_cache, method,
-                            derivatives=functools.partial(_derivatives, chain, chosen, method))
+                            joint_terms=part.terms, regressor=regressor,
+                            derivatives=functools.partial(_derivatives, chain, chosen, method,
+                                                          part.terms))
     _warn_fallback(problem, _fallback(), stacklevel=3)
-    return compile_dynamics(chain, _fallback(), method, space, parameters)
+    return compile_dynamics(chain, _fallback(), method, space, parameters, joint_terms)
 
 
 def _reduce_dynamics(dynamics: Dynamics):
     """Pickle a Dynamics as the arguments that load it again."""
     return compile_dynamics, (dynamics.chain, dynamics.backend, dynamics.method,
                               getattr(dynamics, "space", None),
-                              getattr(dynamics, "parameter_map", None))
+                              getattr(dynamics, "parameter_map", None), dynamics.joint_terms)
 
 
 copyreg.pickle(Dynamics, _reduce_dynamics)
 copyreg.pickle(ParametricDynamics, _reduce_dynamics)
 
 
-def _derivatives(chain: Chain, backend: str, method: str):
+def _derivatives(chain: Chain, backend: str, method: str, joint_terms=None):
     """(kernels, seconds) of the derivative functions: from the memo, the cache, or a build."""
-    key = _cache_key(chain, backend, method, part="derivatives")
+    part = Part("derivatives", joint_terms)
+    key = _cache_key(chain, backend, method, part=part)
     with _lock_of(key):
-        kernels, timings, _ = _kernels(chain, backend, method, key, part="derivatives")
+        kernels, timings, _ = _kernels(chain, backend, method, key, part=part)
+    return kernels, timings["derive"] + timings["compile"]
+
+
+def regressor_kernels(chain: Chain, backend: str, columns=(), keep=None):
+    """(kernels, seconds) of the regressor Y with these joint columns: memo, cache or build.
+
+    The kernels have ``Y(q, dq, ddq, out)`` with the calling convention of a
+    :class:`~armdyn.compiled.array_kernels.KernelSet` (out: n × width per state); ``keep``:
+    the indices of the columns computed, in order (None: all).
+    """
+    part = Part("regressor", (tuple(columns), None if keep is None else tuple(keep)))
+    key = _cache_key(chain, backend, "fast", part=part)
+    with _lock_of(key):
+        kernels, timings, _ = _kernels(chain, backend, "fast", key, part=part)
     return kernels, timings["derive"] + timings["compile"]
 
 
@@ -282,22 +334,21 @@ def _lock_of(key: str) -> threading.Lock:
 
 
 def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, parameters=None,
-             part: str = "model"):
+             part: Part = MODEL):
     """(kernels, timings, from_cache): from the memo, the disk cache, or a new build."""
     if key in _loaded:
         return _loaded[key], {"derive": 0.0, "compile": 0.0}, True
     root = cache_dir() / "models" if cache_dir() is not None and backend != "llvm" else None
     count = len(parameters.inputs) if parameters else 0
-    kernels = (_from_cache(root / key, key, backend, chain.dof, count, part)
+    kernels = (_from_cache(root / key, key, backend, chain.dof, count, part.name)
                if root is not None else None)
     if kernels is not None:
         timings, from_cache = {"derive": 0.0, "compile": 0.0}, True
     elif backend == "llvm":  # not cached on disk: it builds in well under a second
         start = time.perf_counter()
-        derivation = _derivation(chain, method, space, parameters)
+        derivation = _derivation(chain, method, space, parameters, part)
         derived = time.perf_counter()
-        kernels = (LLVMKernels(derivation) if part == "model"
-                   else ArrayDerivatives(LLVMKernels(derivation, _derivative_outputs(derivation))))
+        kernels = _loaded_kernels(derivation, part.name)
         timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
         from_cache = False
     else:
@@ -308,10 +359,11 @@ def _kernels(chain: Chain, backend: str, method: str, key: str, space=None, para
 
 
 def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=None,
-               part: str = "model") -> str:
-    suffix = "" if part == "model" else f"|{part}"
-    text = (f"{chain_fingerprint(chain)}|{backend}|{method}{suffix}|{__version__}|"
-            f"{CODEGEN_VERSION}|{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
+               part: Part = MODEL) -> str:
+    text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
+            f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
+    if part != MODEL:  # the derivatives, the regressor, or a model with joint terms
+        text += f"|{part.name}" + (f"|{part.terms!r}" if part.terms else "")
     if parameters:
         # The names; the links one by one (the parametric model folds them again); what the
         # chain does not hold: inertial frames, locked joints' axes.
@@ -335,19 +387,19 @@ def _part_key(part) -> list:
 
 
 def _build_and_store(chain: Chain, backend: str, method: str, key: str, root: Path | None,
-                     space=None, parameters=None, part: str = "model"):
+                     space=None, parameters=None, part: Part = MODEL):
     """Derive, generate and compile in a scratch folder, then publish it into the cache."""
     progress = _Progress(f"{chain.robot_name} ({chain.dof} joints)")
     try:
         start = time.perf_counter()
-        derivation = _derivation(chain, method, space, parameters)
+        derivation = _derivation(chain, method, space, parameters, part)
         derived = time.perf_counter()
         progress.set("generating and compiling code" if backend == "c" else "generating code")
         with tempfile.TemporaryDirectory(prefix="armdyn-build-",
                                          dir=_writable(root)) as scratch:
             folder = Path(scratch) / "entry"
             folder.mkdir()
-            kernels = _build(derivation, folder, key, backend, chain, part)
+            kernels = _build(derivation, folder, key, backend, chain, part.name)
             timings = {"derive": derived - start, "compile": time.perf_counter() - derived}
             if root is not None:
                 _store(folder, root / key, timings)
@@ -367,14 +419,17 @@ def _derivative_outputs(derivation) -> dict:
     return derivative_outputs(derivation)
 
 
-def _build(derivation, folder: Path, key: str, backend: str, chain: Chain, part: str = "model"):
+def _build(derivation, folder: Path, key: str, backend: str, chain: Chain,
+           part: str = "model"):
     exprs = _derivative_outputs(derivation) if part == "derivatives" else None
     if backend == "c":
         module = _module_name(key)
-        artifact = (build_extension(derivation, folder, module, compiler_command())
-                    if exprs is None else
-                    build_derivative_extension(derivation, exprs, folder, module,
-                                               compiler_command()))
+        if part == "derivatives":
+            artifact = build_derivative_extension(derivation, exprs, folder, module,
+                                                  compiler_command())
+        else:
+            build = build_extension if part == "model" else build_regressor_extension
+            artifact = build(derivation, folder, module, compiler_command())
     else:
         from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
 
@@ -425,8 +480,20 @@ def _load(artifact: Path, key: str, backend: str, dof: int, count: int, part: st
     """The kernels of a built artifact (an extension module, or generated NumPy code)."""
     if backend == "c":
         return load_extension(artifact, _module_name(key))
-    kernels = NumpyKernels(artifact.read_text(), dof, count)
-    return kernels if part == "model" else ArrayDerivatives(kernels)
+    return _array_kernels(NumpyKernels(artifact.read_text(), dof, count), part)
+
+
+def _array_kernels(kernels, part: str):
+    """Array kernels as the part's kernel set (derivatives, regressor: their own wrapper)."""
+    if part == "derivatives":
+        return ArrayDerivatives(kernels)
+    return kernels if part == "model" else ArrayRegressor(kernels)
+
+
+def _loaded_kernels(derivation, part: str):
+    """The LLVM kernels of a derivation, as the part's kernel set."""
+    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
+    return _array_kernels(LLVMKernels(derivation, exprs), part)
 
 
 def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0,
@@ -440,6 +507,7 @@ def _from_cache(entry: Path, key: str, backend: str, dof: int, count: int = 0,
         artifact = entry / meta["artifact"]
         if (meta.get("format") != CACHE_FORMAT or meta.get("backend") != backend
                 or meta.get("dof") != dof or len(meta.get("parameters", ())) != count
+                or meta.get("part", "model") != part
                 or _file_sha256(artifact) != meta["sha256"]):
             raise ValueError("stale or corrupt entry")
         return _load(artifact, key, backend, dof, count, part)

@@ -80,7 +80,7 @@ class Program:
             inner = (self.derivatives if table is None else table).get(symbol)
             if not inner:
                 continue
-            outer = expr.diff(symbol)
+            outer = _without_sign_derivatives(expr.diff(symbol))
             for k, d in inner.items():
                 total[k] = total.get(k, 0) + outer * d
         return {k: d for k, d in total.items() if d != 0}
@@ -118,3 +118,13 @@ class Program:
                 expanded[symbol] = definition.xreplace(
                     {s: expanded[s] for s in definition.free_symbols if s in expanded})
         return expr.xreplace({s: expanded[s] for s in expr.free_symbols if s in expanded})
+
+
+def _without_sign_derivatives(expr):
+    """``expr`` with ∂sign(x)/∂x = 0, its value wherever it is defined (x ≠ 0).
+
+    sign enters through Coulomb friction fc·sign(dq) (:mod:`armdyn.urdf.joint_terms`);
+    SymEngine leaves its derivative unevaluated.
+    """
+    stuck = [d for d in expr.atoms(se.Derivative) if isinstance(d.args[0], se.sign)]
+    return expr.xreplace({d: se.Integer(0) for d in stuck}) if stuck else expr
