@@ -73,9 +73,10 @@ BACKENDS = ("c", "llvm", "numpy")
 METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
-# What a cache entry holds (Part.name): the model's kernels, the derivative functions or the
-# regressor (both built apart, when first asked for, so that M, C, g and τ cost nothing more).
-PARTS = ("model", "derivatives", "regressor")
+# What a cache entry holds (Part.name): the model's kernels, the derivative functions, the
+# regressor or the energy regressors (built apart, when first asked for, so that M, C, g and τ
+# cost nothing more).
+PARTS = ("model", "derivatives", "regressor", "energy")
 
 
 def chain_fingerprint(chain: Chain) -> str:
@@ -188,9 +189,12 @@ MODEL = Part()
 
 def _derivation(chain: Chain, method: str, space=None, parameters=None, part: Part = MODEL):
     # deferred: SymEngine's import costs ~65 ms
+    from armdyn.symbolic.energy import derive_energy_regressors
     from armdyn.symbolic.equations import derive
     from armdyn.symbolic.regressor import derive_regressor
 
+    if part.name == "energy":
+        return derive_energy_regressors(chain)
     if part.name == "regressor":
         columns, keep = part.terms
         return derive_regressor(chain, columns, keep)
@@ -288,6 +292,7 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
                                           regressor=regressor)
             return Dynamics(chain, chosen, kernels, timings, from_cache, method,
                             joint_terms=part.terms, regressor=regressor,
+                            energy=functools.partial(energy_kernels, chain, chosen),
                             derivatives=functools.partial(_derivatives, chain, chosen, method,
                                                           part.terms))
     _warn_fallback(problem, _fallback(), stacklevel=3)
@@ -322,6 +327,19 @@ def regressor_kernels(chain: Chain, backend: str, columns=(), keep=None):
     the indices of the columns computed, in order (None: all).
     """
     part = Part("regressor", (tuple(columns), None if keep is None else tuple(keep)))
+    key = _cache_key(chain, backend, "fast", part=part)
+    with _lock_of(key):
+        kernels, timings, _ = _kernels(chain, backend, "fast", key, part=part)
+    return kernels, timings["derive"] + timings["compile"]
+
+
+def energy_kernels(chain: Chain, backend: str):
+    """(kernels, seconds) of the energy regressors [y_T, y_V]: memo, cache or build.
+
+    The kernels have ``Y(q, dq, ddq, out)`` (out: 20 n numbers per state, y_T then y_V;
+    :mod:`armdyn.symbolic.energy`).
+    """
+    part = Part("energy")
     key = _cache_key(chain, backend, "fast", part=part)
     with _lock_of(key):
         kernels, timings, _ = _kernels(chain, backend, "fast", key, part=part)

@@ -90,7 +90,7 @@ class Dynamics:
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
                  from_cache: bool, method: str = "fast", joint_terms=None, regressor=None,
-                 derivatives=None):
+                 derivatives=None, energy=None):
         self.chain = chain
         self.joint_terms = joint_terms
         # columns -> (kernels, seconds to build them): the regressor Y, built on first use
@@ -110,6 +110,9 @@ class Dynamics:
         # () -> (kernels, seconds to build them): the derivative functions, loaded on first use
         self._load_derivatives = derivatives
         self._derivatives = None
+        # () -> (kernels, seconds to build them): the energy regressors, built on first use
+        self._load_energy = energy
+        self._energy = None
 
     # -- checks ----------------------------------------------------------------------------
 
@@ -407,6 +410,65 @@ class Dynamics:
             raise BackendError("internal error: kernel Y refused checked buffers")
         if code > 0:
             self._fail_non_finite(["q", "dq", "ddq"], checked, code - 1)
+        return out
+
+    def energy_kernels(self):
+        """The energy regressors' kernel set [y_T, y_V], built (or loaded) on first use.
+
+        The seconds that took are ``timings["energy"]``.
+
+        Raises:
+            BackendError: this Dynamics was made without a way to build them.
+        """
+        if self._energy is None:
+            if self._load_energy is None:
+                raise BackendError(f"{type(self).__name__} has no energy regressors (a "
+                                   "parametric model's do not take p yet): use a model "
+                                   "without parameters, arm.dynamics()")
+            kernels, seconds = self._load_energy()
+            self.timings = {**self.timings, "energy": seconds}
+            self._energy = kernels
+        return self._energy
+
+    def _energy_rows(self, q, dq):
+        """[y_T; y_V], shape (2, 10 n) or (N, 2, 10 n)."""
+        kernels = self._energy or self.energy_kernels()
+        shape = (2, 10 * self.dof)
+        checked, batch = self._states(("q", "dq"), (q, dq))
+        out = np.empty(batch + shape)
+        code = kernels.Y(checked[0], checked[1], checked[1], out)
+        if code is None:  # pragma: no cover - _states made the buffers right
+            raise BackendError("internal error: the energy kernel refused checked buffers")
+        if code > 0:
+            self._fail_non_finite(["q", "dq"], checked, code - 1)
+        return out
+
+    def kinetic_energy_regressor(self, q, dq, out=None):
+        """y_T(q, dq) with y_T @ π = T = ½ dqᵀ M(q) dq, shape (10 n,) or (N, 10 n).
+
+        π is :meth:`armdyn.Arm.inertial_parameters` (the bodies' ten parameters each, without
+        joint terms). T in J; q, dq as for :meth:`tau`; ``out`` as for :meth:`regressor`.
+        """
+        rows = self._energy_rows(q, dq)[..., 0, :]
+        if out is None:
+            return np.ascontiguousarray(rows)
+        out = self._output(out, rows.shape)
+        out[...] = rows
+        return out
+
+    def potential_energy_regressor(self, q, out=None):
+        """y_V(q) with y_V @ π = V, shape (10 n,) or (N, 10 n).
+
+        V = −Σ m_i g0ᵀ c_i (J), c_i the centre of mass in the URDF root's frame: zero for
+        mass at the root's origin, as Pinocchio's ``computePotentialEnergy``; g(q) = ∂V/∂q.
+        Only the mass and first-moment entries (the first four of each body) are nonzero.
+        """
+        q = self._state(q, "q")
+        rows = self._energy_rows(q, np.zeros(q.shape))[..., 1, :]
+        if out is None:
+            return np.ascontiguousarray(rows)
+        out = self._output(out, rows.shape)
+        out[...] = rows
         return out
 
     # -- for benchmarks ----------------------------------------------------------------------
