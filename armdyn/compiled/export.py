@@ -56,6 +56,34 @@ void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]);
 /* M(q)^-1. Returns 0, or 1 when M is not positive definite (no result written). */
 int {p}Minv(const double q[{n}], double Minv[{nn}]);
 """
+# The regressors, linear in the inertial parameters pi (10 per body about its joint frame's
+# origin: m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz, Pinocchio's order).
+REGRESSOR_API = """
+/* Y(q, dq, ddq), row-major n x 10n, with Y pi = tau (rigid bodies, the URDF's gravity). */
+void {p}regressor(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                  double Y[{ny}]);
+/* y_T(q, dq) with y_T pi = T = dq^T M(q) dq / 2. */
+void {p}kinetic_energy_regressor(const double q[{n}], const double dq[{n}], double y_T[{w}]);
+/* y_V(q) with y_V pi = V = -sum m g0^T c (c in the root link's frame). */
+void {p}potential_energy_regressor(const double q[{n}], double y_V[{w}]);
+"""
+
+REGRESSOR_BODIES = """
+void {p}regressor(const double q[{n}], const double dq[{n}], const double ddq[{n}],
+                  double Y[{ny}]) {{
+    {k}regressor_Y(q, dq, ddq, Y);
+}}
+void {p}kinetic_energy_regressor(const double q[{n}], const double dq[{n}], double y_T[{w}]) {{
+    double all[2 * {w}];
+    {k}energy_Y(q, dq, dq, all);
+    for (int i = 0; i < {w}; ++i) y_T[i] = all[i];
+}}
+void {p}potential_energy_regressor(const double q[{n}], double y_V[{w}]) {{
+    double all[2 * {w}];
+    {k}energy_Y(q, q, q, all);
+    for (int i = 0; i < {w}; ++i) y_V[i] = all[{w} + i];
+}}
+"""
 
 PUBLIC_BODIES = """
 void {p}M(const double q[{n}], double M[{nn}]) {{ {k}M(q, q, q, M); }}
@@ -225,9 +253,22 @@ def _chain(model) -> Chain:
     return model if isinstance(model, Chain) else model.chain
 
 
+def regressor_source(chain: Chain, internal: str) -> str:
+    """The static kernels ``<internal>regressor_Y`` (Y) and ``<internal>energy_Y`` ([y_T, y_V])."""
+    # Deferred: SymEngine (about 65 ms), which only exporting needs.
+    from armdyn.compiled.c_source import c_source
+    from armdyn.symbolic.energy import derive_energy_regressors
+    from armdyn.symbolic.regressor import derive_regressor
+
+    return "".join(c_source(program, prefix=f"{internal}{kind}_", storage="static ")
+                   .replace("#include <math.h>\n", "", 1)
+                   for kind, program in (("regressor", derive_regressor(chain)),
+                                         ("energy", derive_energy_regressors(chain))))
+
+
 def export_c(model, folder: str | Path, name: str | None = None,
              xacro_args: dict | None = None, parameters=None,
-             derivatives: bool = True) -> tuple[Path, Path]:
+             derivatives: bool = True, regressors: bool = True) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -242,6 +283,9 @@ def export_c(model, folder: str | Path, name: str | None = None,
         derivatives: also export ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative``
             and ``Minv`` (:mod:`armdyn.compiled.derivative_source`); not for a parametric
             model (its derivative kernels do not take p yet).
+        regressors: also export ``regressor`` (Y, n × 10 n), ``kinetic_energy_regressor``
+            and ``potential_energy_regressor`` (10 n each), linear in the inertial parameters
+            of :meth:`armdyn.Arm.inertial_parameters`; not for a parametric model.
 
     Raises:
         UsageError: the folder cannot be made or the files written.
@@ -261,7 +305,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
         raise UsageError(f"-o {folder}: cannot make that folder ({exc.strerror})") from exc
     n = chain.dof
     prefix, internal = f"{name}_", f"{name}_kernel_"
-    fields = {"p": prefix, "k": internal, "n": n, "nn": n * n}
+    fields = {"p": prefix, "k": internal, "n": n, "nn": n * n, "w": 10 * n, "ny": 10 * n * n}
     chosen = model.parameter_map(parameters) if parameters else None
     comment = header_comment(model, xacro_args, chosen)
     api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
@@ -269,6 +313,9 @@ def export_c(model, folder: str | Path, name: str | None = None,
     derivatives = derivatives and not chosen
     if derivatives:
         api += DERIVATIVE_API.format(**fields)
+    regressors = regressors and not chosen
+    if regressors:
+        api += REGRESSOR_API.format(**fields)
     if chosen:
         k = len(chosen.inputs)
         api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
@@ -292,6 +339,8 @@ def export_c(model, folder: str | Path, name: str | None = None,
         source += c_derivative_source(derivation, derivative_outputs(derivation), internal,
                                       "static ").replace("#include <math.h>\n", "", 1)
         source += DERIVATIVE_BODIES.format(**fields)
+    if regressors:
+        source += regressor_source(chain, internal) + REGRESSOR_BODIES.format(**fields)
     source += "\n" + joint_data(chain, prefix)
     if chosen:
         source += parameter_data(chosen, prefix)

@@ -15,19 +15,18 @@ import armdyn
 from armdyn.bench.generated import general_arm
 from armdyn.checks.reference import PinocchioReference, joint_id
 from armdyn.errors import InputError
-from conftest import REPO, arm_of, random_states
+from conftest import REPO, arm_of, random_states, urdf_path
 
 ARMS = ("design_arm", "ur5", "panda", "double_pendulum_continuous")
 
 
 def root_frame_reference(arm) -> PinocchioReference:
-    """The reference with its first joint put back where the URDF places it."""
+    """The reference with its first joint left where the URDF places it (not translated)."""
     reference = PinocchioReference(arm)
     pin = reference.pin
     full = pin.buildModelFromXML(arm.urdf_bytes.decode())
-    first = joint_id(reference.model, arm.joint_names[0], arm.source)
-    reference.model.jointPlacements[first] = full.jointPlacements[
-        joint_id(full, arm.joint_names[0], arm.source)]
+    lock = [joint_id(full, name, arm.source) for name in arm.chain.locked_joints]
+    reference.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
     reference.data = reference.model.createData()
     return reference
 
@@ -74,6 +73,13 @@ def test_energy_regressors_of_general_arms():
     arm = armdyn.load_urdf(REPO / "tests" / "data" / "mixed_joints.urdf", tip="l4")
     _assert_matches_pinocchio(arm, arm.dynamics(backend="numpy"))
     arm = general_arm(5, seed=2)
+    _assert_matches_pinocchio(arm, arm.dynamics(backend="numpy"), count=3)
+
+
+def test_potential_energy_of_an_arm_on_a_raised_base():
+    """V is measured in the URDF root's frame also when the base link is above it."""
+    arm = armdyn.load_urdf(urdf_path("ur5"), base="shoulder_link")
+    assert arm.chain.base_translation[2] > 0.05
     _assert_matches_pinocchio(arm, arm.dynamics(backend="numpy"), count=3)
 
 

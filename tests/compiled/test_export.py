@@ -9,6 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from armdyn.checks.reference import joint_id
 from armdyn.checks.validate import PinocchioReference
 from armdyn.cli import main
 from armdyn.compiled.c_extension import find_c_compiler
@@ -158,3 +159,43 @@ def test_parametric_header_says_which_entries_of_p_are_gravity(tmp_path):
     header = " ".join((tmp_path / "planar_2r.h").read_text().replace(" * ", " ").split())
     assert "Gravity (0, 0, -9.81) m/s^2" not in header
     assert "gravity.x = p[1], gravity.y = p[2], gravity.z = p[3]" in header
+
+
+def _in_armdyn_order(reference, arm, matrix) -> np.ndarray:
+    """Pinocchio's 10-column blocks (rows of Y: its velocity order) in armdyn's joint order."""
+    matrix = np.atleast_2d(matrix)
+    if len(matrix) > 1:  # Y, not an energy row
+        matrix = matrix[reference.v_index]
+    first = [10 * (joint_id(reference.model, name, arm.source) - 1) for name in arm.joint_names]
+    return np.hstack([matrix[:, k:k + 10] for k in first])
+
+
+@pytest.mark.parametrize("language", sorted(LANGUAGES))
+@pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
+                                       ("double_pendulum_continuous", None)])
+def test_exported_regressors_match_pinocchio(tmp_path, name, tip, language):
+    """<name>_regressor is computeJointTorqueRegressor, <name>_kinetic_energy_regressor
+    computeKineticEnergyRegressor; the potential one is armdyn's (checked against Pinocchio's
+    in the root link's frame by tests/compiled/test_energy_regressors.py)."""
+    library = _build(tmp_path, name, tip, language)
+    arm = arm_of(name)
+    reference, n, dyn = PinocchioReference(arm), arm.dof, arm.dynamics()
+    pin, model, data = reference.pin, reference.model, reference.data
+    pi, _ = arm.inertial_parameters()
+    q, dq, ddq = random_states(arm, 6, seed=13)
+    for s in range(q.shape[0]):
+        Y, _ = _call(library.arm_regressor, n, q[s], dq[s], ddq[s], out_size=10 * n * n)
+        y_T, _ = _call(library.arm_kinetic_energy_regressor, n, q[s], dq[s], out_size=10 * n)
+        y_V, _ = _call(library.arm_potential_energy_regressor, n, q[s], out_size=10 * n)
+        pq, pv, pa = reference.to_q(q[s]), reference.to_v(dq[s]), reference.to_v(ddq[s])
+        for ours, theirs in [
+                (Y.reshape(n, 10 * n), pin.computeJointTorqueRegressor(model, data, pq, pv, pa)),
+                (y_T[None], pin.computeKineticEnergyRegressor(model, data, pq, pv)[None])]:
+            theirs = _in_armdyn_order(reference, arm, theirs)
+            np.testing.assert_allclose(ours, theirs, rtol=0,
+                                       atol=1e-12 * max(np.abs(theirs).max(), 1.0))
+        tau = reference.tau(q[s], dq[s], ddq[s])
+        np.testing.assert_allclose(Y.reshape(n, 10 * n) @ pi, tau, rtol=0,
+                                   atol=1e-12 * max(np.abs(tau).max(), 1.0))
+        np.testing.assert_allclose(y_V, dyn.potential_energy_regressor(q[s]), rtol=0,
+                                   atol=1e-12 * max(np.abs(y_V).max(), 1.0))
