@@ -430,17 +430,27 @@ class Dynamics:
             self._energy = kernels
         return self._energy
 
-    def _energy_rows(self, q, dq):
-        """[y_T; y_V], shape (2, 10 n) or (N, 2, 10 n)."""
+    def _energy_rows(self, q, dq, out, row: int):
+        """Row ``row`` of [y_T; y_V] (10 n numbers, or (N, 10 n)), into ``out`` if given."""
         kernels = self._energy or self.energy_kernels()
-        shape = (2, 10 * self.dof)
-        checked, batch = self._states(("q", "dq"), (q, dq))
-        out = np.empty(batch + shape)
-        code = kernels.Y(checked[0], checked[1], checked[1], out)
+        width = 10 * self.dof
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1):
+            result = np.empty(2 * width)
+            if kernels.Y(q, dq, dq, result) == 0:
+                return result[row * width:(row + 1) * width]
+        names = ("q", "dq") if row == 0 else ("q", "q")
+        checked, batch = self._states(names, (q, dq))
+        rows = np.empty(batch + (2, width))
+        code = kernels.Y(checked[0], checked[1], checked[1], rows)
         if code is None:  # pragma: no cover - _states made the buffers right
             raise BackendError("internal error: the energy kernel refused checked buffers")
         if code > 0:
-            self._fail_non_finite(["q", "dq"], checked, code - 1)
+            self._fail_non_finite(list(names), checked, code - 1)
+        if out is None:
+            return np.ascontiguousarray(rows[..., row, :])
+        out = self._output(out, batch + (width,))
+        out[...] = rows[..., row, :]
         return out
 
     def kinetic_energy_regressor(self, q, dq, out=None):
@@ -449,12 +459,7 @@ class Dynamics:
         π is :meth:`armdyn.Arm.inertial_parameters` (the bodies' ten parameters each, without
         joint terms). T in J; q, dq as for :meth:`tau`; ``out`` as for :meth:`regressor`.
         """
-        rows = self._energy_rows(q, dq)[..., 0, :]
-        if out is None:
-            return np.ascontiguousarray(rows)
-        out = self._output(out, rows.shape)
-        out[...] = rows
-        return out
+        return self._energy_rows(q, dq, out, 0)
 
     def potential_energy_regressor(self, q, out=None):
         """y_V(q) with y_V @ π = V, shape (10 n,) or (N, 10 n).
@@ -463,13 +468,7 @@ class Dynamics:
         mass at the root's origin, as Pinocchio's ``computePotentialEnergy``; g(q) = ∂V/∂q.
         Only the mass and first-moment entries (the first four of each body) are nonzero.
         """
-        q = self._state(q, "q")
-        rows = self._energy_rows(q, np.zeros(q.shape))[..., 1, :]
-        if out is None:
-            return np.ascontiguousarray(rows)
-        out = self._output(out, rows.shape)
-        out[...] = rows
-        return out
+        return self._energy_rows(q, q, out, 1)  # V does not depend on dq: q stands in for it
 
     # -- for benchmarks ----------------------------------------------------------------------
 
