@@ -8,13 +8,15 @@ reference translated to the first joint: V depends on where the arm is mounted.
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
 import armdyn
 from armdyn.bench.generated import general_arm
 from armdyn.checks.reference import PinocchioReference, joint_id
-from armdyn.errors import InputError
+from armdyn.errors import BackendError, InputError
 from conftest import REPO, arm_of, random_states, urdf_path
 
 ARMS = ("design_arm", "ur5", "panda", "double_pendulum_continuous")
@@ -125,3 +127,18 @@ def test_energy_regressor_inputs_are_checked():
     # Lists, broadcasting and a number for every joint, like the other functions.
     np.testing.assert_array_equal(dyn.kinetic_energy_regressor([0.1] * n, 1.0)[None],
                                   dyn.kinetic_energy_regressor(np.full((1, n), 0.1), 1.0))
+
+
+def test_parametric_model_says_it_has_no_energy_regressors():
+    arm = arm_of("planar_2r")
+    dyn = arm.dynamics(parameters=["link2.mass"], backend="numpy")
+    with pytest.raises(BackendError, match="no energy regressors"):
+        dyn.potential_energy_regressor(np.zeros(arm.dof))
+
+
+def test_energy_regressors_survive_pickling():
+    dyn = arm_of("planar_2r").dynamics()
+    copy = pickle.loads(pickle.dumps(dyn))
+    q, dq = np.array([0.3, -0.4]), np.array([1.0, 2.0])
+    np.testing.assert_array_equal(copy.kinetic_energy_regressor(q, dq),
+                                  dyn.kinetic_energy_regressor(q, dq))
