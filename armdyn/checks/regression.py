@@ -12,6 +12,11 @@ both changed tells a change of the URDF from a change of one library.
 The check passes on the dynamics alone: a change of the URDF that does not change M, C, g, τ
 at the recorded states (an inertia entry about an axis a planar arm never turns about, a
 comment) is reported but passes.
+
+A parametric model's snapshot (``inputs.parameters``) is checked with the same parameters,
+rebuilt from the record (names: from the URDF as it is now; a file: from the recorded
+expressions and nominal values), or with the ``parameters`` given; one line says when those
+differ from the recorded ones.
 """
 
 from __future__ import annotations
@@ -37,6 +42,9 @@ from armdyn.checks.snapshot import (
     find_snapshot,
     library_versions,
     load_snapshot,
+    check_nominal,
+    parameter_map_of,
+    parameter_record,
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
@@ -51,14 +59,17 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 
 def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
-                     xacro_args: dict | None = None, robot: str | None = None) -> str:
+                     xacro_args: dict | None = None, robot: str | None = None,
+                     parameters: str | None = None) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
-    It repeats ``--base``, ``--tip`` and ``--xacro-arg`` (given as ``None``: left out); with
-    ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
+    It repeats ``--base``, ``--tip``, ``--xacro-arg`` and ``--parameters`` (given as ``None``:
+    left out); with ``robot`` (an example-robot-data name) the input is ``--robot ROBOT``
+    instead of ``urdf``.
     """
     options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
     options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
+    options += [f"--parameters {parameters}"] * bool(parameters)
     source = f"--robot {robot}" if robot else str(urdf)
     return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
 
@@ -160,6 +171,10 @@ class CheckResult:
             snapshot and for the JUnit suite's name).
         input_robot: the example-robot-data name the URDF was given by (``--robot``), else
             ``""``; the rewrite command names it instead of the URDF's path.
+        parameters: the ``inputs.parameters`` record of the parametric model checked, or
+            ``None``; parameter_change: one line when it differs from the recorded one (or
+            its nominal values no longer reproduce the URDF), else ``None``;
+            parameters_option: the ``--parameters`` of the rewrite command.
     """
 
     source: str
@@ -181,6 +196,9 @@ class CheckResult:
     base: str = ""
     tip: str = ""
     input_robot: str = ""
+    parameters: dict | None = None
+    parameter_change: str | None = None
+    parameters_option: str = ""
 
     @property
     def passed(self) -> bool:
@@ -234,6 +252,8 @@ class CheckResult:
             lines.append(f"FAIL: {self.source} differs from {self.snapshot} ({what})")
             if self.structure is not None:
                 lines.append(f"  {self.structure}")
+        if self.parameter_change:
+            lines.append(f"  {self.parameter_change}")
         if self.urdf_sha256 != self.recorded_urdf_sha256:
             lines.append(f"  the URDF changed (sha256 {self.recorded_urdf_sha256[:12]}... -> "
                          f"{self.urdf_sha256[:12]}...)" + (":" if self.changes else
@@ -255,7 +275,8 @@ class CheckResult:
                 self.version_changes()))
         if not self.passed:
             command = snapshot_command(self.source, self.snapshot, self.base or None,
-                                       self.tip or None, self.xacro_args, self.input_robot)
+                                       self.tip or None, self.xacro_args, self.input_robot,
+                                       self.parameters_option or None)
             lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
                          "pytest --armdyn-update)")
         return "\n".join(lines)
@@ -278,6 +299,7 @@ class CheckResult:
                             for k, v in asdict(q).items()} for q in self.quantities],
             "changes": [{**asdict(c), "text": str(c)} for c in self.changes],
             "versions": dict(self.versions), "recorded_versions": dict(self.recorded_versions),
+            "parameters": self.parameters, "parameter_change": self.parameter_change,
         }
 
     def to_junit(self) -> str:
@@ -484,9 +506,44 @@ def quantity_check(quantity: str, source: str, current, recorded, names, rtol: f
         failed_states=c.failed_states, states=c.states)
 
 
+def _describe(record: dict | None) -> str:
+    """A parameter record in a few words: how many, the first names, the file."""
+    if not record:
+        return "none"
+    names = record["names"]
+    text = f"{len(names)} ({', '.join(names[:4])}{', ...' if len(names) > 4 else ''})"
+    if "file" in record:
+        text += f" from {record['file']} (sha256 {record['file_sha256'][:12]}...)"
+    return text
+
+
+def _parameters_now(arm, recorded: dict | None, parameters):
+    """``(map, record, change)``: the parameters checked, their record, the one-line change."""
+    if parameters:
+        chosen = arm.parameter_map(parameters)
+        now = parameter_record(chosen)
+    elif recorded and "file" not in recorded:  # names: nominal values from the URDF now
+        chosen = arm.parameter_map(list(recorded["names"]))
+        now = parameter_record(chosen)
+    elif recorded:
+        chosen, now = parameter_map_of(recorded), recorded
+    else:
+        return None, None, None
+    keys = ("names", "file_sha256", "expressions")
+    change = None
+    if (recorded is None) or any(now.get(k) != recorded.get(k) for k in keys):
+        change = (f"parameters differ from the snapshot's: recorded {_describe(recorded)}; now "
+                  f"{_describe(now)}")
+    try:
+        check_nominal(arm, chosen)
+    except InputError as exc:
+        change = (change + "; " if change else "") + str(exc)
+    return chosen, now, change
+
+
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
                    backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None) -> CheckResult:
+                   snapshot_path: str | None = None, parameters=None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -500,6 +557,8 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
             deliberately wrong one.
         snapshot_path: how to name the snapshot in messages (default its path, or
             ``"<snapshot>"`` for a document).
+        parameters: the parametric model to check (as for :meth:`armdyn.Arm.dynamics`);
+            default the snapshot's (``inputs.parameters``), none for a plain snapshot.
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
@@ -522,6 +581,13 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         changes=model_changes(arm.chain, recorded.chain, rtol, atol),
         versions=library_versions(arm), recorded_versions=recorded.versions,
         xacro_args=dict(recorded.inputs["xacro_args"]), base=arm.chain.base, tip=arm.chain.tip)
+    recorded_parameters = recorded.inputs.get("parameters")
+    chosen, result.parameters, result.parameter_change = _parameters_now(
+        arm, recorded_parameters, parameters)
+    if chosen is not None:
+        result.parameters_option = (parameters if isinstance(parameters, str) else
+                                    ",".join(parameters) if parameters else
+                                    result.parameters.get("file") or ",".join(chosen.inputs))
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
@@ -533,7 +599,7 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         result.changes = renames  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm))
     result.quantities = [
         quantity_check(quantity, source, values[source][quantity],
@@ -545,19 +611,21 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None, robot: str | None = None) -> CheckResult:
+               backend: str | None = None, robot: str | None = None,
+               parameters=None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's; ``xacro_args`` are merged over the recorded ones. ``robot``:
     the example-robot-data name ``urdf`` is the file of (the messages' commands name it).
+    ``parameters``: see :func:`check_snapshot`.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
         InputError: the snapshot's chain is not one of this URDF (another robot's snapshot).
     """
     path = Path(against) if against is not None else find_snapshot(urdf)
-    command = snapshot_command(urdf, path, base, tip, xacro_args, robot)
+    command = snapshot_command(urdf, path, base, tip, xacro_args, robot, parameters)
     document = load_snapshot(path, command)
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
@@ -572,7 +640,7 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         raise _other_chain(path, document, urdf, exc,
                            snapshot_command(urdf, own, base, tip, xacro_args, robot)) from exc
     result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
-                            snapshot_path=str(path))
+                            snapshot_path=str(path), parameters=parameters)
     result.xacro_args = arguments
     result.input_robot = robot or ""
     return result

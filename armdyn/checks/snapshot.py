@@ -9,6 +9,13 @@ its origin and the link's own inertial), the URDF's sha256 and the versions of t
 Version 1 files (the chain without the per-link records) are still read.
 :mod:`armdyn.checks.regression` compares an arm with it.
 
+A snapshot of a parametric model (``armdyn snapshot URDF --parameters NAMES|FILE``) records
+in ``inputs.parameters`` the entries of ``p`` (``names``, ``nominal``) and, for a parameter
+file, its name, the sha256 of its content and its expressions; armdyn's values are those of
+the parametric model at the nominal values, which must reproduce the URDF's numbers (so the
+snapshot is of the same dynamics as without parameters, and a reader that ignores the
+optional block checks it correctly: the format version is unchanged).
+
 A snapshot that cannot be read, is not valid JSON, does not have the documented content, has
 been edited (its checksum covers the content) or comes from a newer format version is a
 :class:`SnapshotError` (exit code 3), never a pass.
@@ -18,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,13 +38,15 @@ from armdyn._provenance import versions
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states
-from armdyn.errors import InputError, SnapshotError
+from armdyn.errors import InputError, SnapshotError, one_line
+from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "Recorded", "SCHEMA",
-    "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum", "default_snapshot_path",
-    "evaluate", "find_snapshot", "library_versions", "load_snapshot", "make_snapshot",
-    "read_document", "snapshot_text", "snapshot_urdf", "write_snapshot",
+    "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum", "check_nominal",
+    "default_snapshot_path", "evaluate", "find_snapshot", "library_versions", "load_snapshot",
+    "make_snapshot", "parameter_map_of", "parameter_record", "read_document", "snapshot_text",
+    "snapshot_urdf", "write_snapshot",
 ]
 
 # Version 2 added the links of each body one by one; version 1 files are still read.
@@ -140,9 +150,48 @@ def checksum(document: dict) -> str:
     return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
 
 
+def parameter_record(chosen: ParameterMap) -> dict:
+    """The ``inputs.parameters`` block of a parametric model's snapshot.
+
+    The inputs' names and nominal values; for a parameter file also its name, the sha256 of
+    its content and its expressions (enough to rebuild the model without the file).
+    """
+    record = {"names": list(chosen.inputs), "nominal": [float(v) for v in chosen.nominal]}
+    if chosen.source:
+        try:
+            digest = hashlib.sha256(Path(chosen.source).read_bytes()).hexdigest()
+        except OSError as exc:
+            raise InputError(f"{chosen.source}: cannot read the parameter file "
+                             f"({exc.strerror})") from None
+        record.update(file=Path(chosen.source).name, file_sha256=digest,
+                      expressions=dict(chosen.expressions))
+    return record
+
+
+def parameter_map_of(record: dict) -> ParameterMap:
+    """The :class:`ParameterMap` a snapshot's ``inputs.parameters`` block records."""
+    return ParameterMap(tuple(record["names"]), tuple(float(v) for v in record["nominal"]),
+                        tuple(record.get("expressions", {}).items()), record.get("file", ""))
+
+
+def check_nominal(arm, chosen: ParameterMap) -> None:
+    """Refuse nominal values that do not reproduce the URDF's numbers (one line).
+
+    Raises:
+        InputError: a URDF number the nominal values set differs from the URDF's.
+    """
+    values = chosen.urdf_values(chosen.nominal)
+    for (name, value), own in zip(values.items(), arm.parameter_space.values(list(values))):
+        if not math.isclose(value, own, rel_tol=1e-9, abs_tol=1e-12):
+            raise InputError(one_line(
+                f"{chosen.source or arm.source}: {name} is {value:.10g} at the nominal values, "
+                f"the URDF has {own:.10g}; a snapshot records the URDF's dynamics: give "
+                "nominal values that reproduce the URDF's numbers"))
+
+
 def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                   xacro_args: dict | None = None, backend: str | None = None,
-                  dynamics=None) -> dict:
+                  dynamics=None, parameters=None) -> dict:
     """The snapshot of an arm's dynamics, as the JSON document of ``armdyn.snapshot/1``.
 
     Args:
@@ -153,12 +202,23 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             again by :func:`armdyn.checks.regression.check_urdf`).
         backend: compiled backend of armdyn's values (``None``: the fastest available).
         dynamics: compiled model to record (default ``arm.dynamics(backend)``).
+        parameters: names or globs of URDF numbers, or a parameter file (as for
+            :meth:`armdyn.Arm.dynamics`): armdyn's values are the parametric model's at the
+            nominal values, which must reproduce the URDF's numbers; recorded in
+            ``inputs.parameters`` (:func:`parameter_record`).
+
+    Raises:
+        InputError: ``samples`` < 0, a value not finite, or nominal values that do not
+            reproduce the URDF (:func:`check_nominal`).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend)
+    chosen = arm.parameter_map(parameters) if parameters else None
+    if chosen is not None:
+        check_nominal(arm, chosen)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
     states = sample_states(arm, samples, seed)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm))
     for source in SOURCES:
@@ -174,7 +234,8 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         "inputs": {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
                    "base": chain.base, "tip": chain.tip,
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
-                   "samples": int(samples), "seed": int(seed)},
+                   "samples": int(samples), "seed": int(seed),
+                   **({"parameters": parameter_record(chosen)} if chosen is not None else {})},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -228,15 +289,16 @@ def write_snapshot(document: dict, path: str | os.PathLike) -> Path:
 def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = None,
                   base: str | None = None, tip: str | None = None,
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
-                  seed: int = DEFAULT_SEED, backend: str | None = None) -> tuple[dict, Path]:
+                  seed: int = DEFAULT_SEED, backend: str | None = None,
+                  parameters=None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
-    document and the path written.
+    document and the path written. ``parameters``: see :func:`make_snapshot`.
     """
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
-                             backend=backend)
+                             backend=backend, parameters=parameters)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))
     return document, path
 
@@ -347,7 +409,24 @@ def _read_inputs(document, reader: _Reader) -> dict:
     xacro_args = reader.get(inputs, "xacro_args", dict, "inputs")
     if not all(isinstance(v, str) for v in xacro_args.values()):
         reader.fail("'inputs.xacro_args' has a value that is not a string")
+    if "parameters" in inputs:  # optional: a parametric model's snapshot
+        _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
     return inputs
+
+
+def _read_parameters(reader: _Reader, record: dict) -> None:
+    """The ``inputs.parameters`` block: names, as many nominal values, expressions of str."""
+    where = "inputs.parameters"
+    names = reader.names(record, "names", where)
+    if not names:
+        reader.fail(f"'{where}.names' is empty")
+    reader.array(record, "nominal", (len(names),), where)
+    if "file" in record:
+        reader.get(record, "file", str, where)
+        reader.get(record, "file_sha256", str, where)
+        expressions = reader.get(record, "expressions", dict, where)
+        if not expressions or not all(isinstance(v, str) for v in expressions.values()):
+            reader.fail(f"'{where}.expressions' is empty or has a value that is not a string")
 
 
 def _read_values(document, reader: _Reader, n: int) -> tuple[dict, dict]:

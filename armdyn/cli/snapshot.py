@@ -18,6 +18,7 @@ from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
     add_input_options,
+    add_parameter_option,
     add_report_options,
     add_state_options,
     check_numbers,
@@ -42,6 +43,7 @@ def add_arguments(parser) -> None:
                         help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     add_backend_option(parser)
+    add_parameter_option(parser)
 
 
 def run(args) -> int:
@@ -52,7 +54,8 @@ def run(args) -> int:
     urdf, tip = resolve_input(args, "snapshot")
     document, path = snapshot_urdf(urdf, args.output or _robot_snapshot(args), base=args.base,
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,
-                                   seed=args.seed, backend=args.backend)
+                                   seed=args.seed, backend=args.backend,
+                                   parameters=args.parameters)
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
@@ -62,13 +65,22 @@ def run(args) -> int:
     print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
           f"{len(document['states']['q'])} states, URDF sha256 "
           f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
-          f"{worst:.2g} relative")
+          f"{worst:.2g} relative{_parameters_note(document)}")
     for check in agreement:
         if not check.passed:
             print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
                   f"{check.max_abs_error:.3g} at state {check.worst_state}; run armdyn validate "
                   f"{args.urdf or '--robot ' + args.robot}", file=sys.stderr)
     return ExitCode.OK
+
+
+def _parameters_note(document: dict) -> str:
+    """``; parametric model at the nominal values of k parameters (from FILE)``, or ``""``."""
+    record = document["inputs"].get("parameters")
+    if not record:
+        return ""
+    source = f" from {record['file']}" if "file" in record else ""
+    return f"; parametric model at the nominal values of {len(record['names'])} parameters{source}"
 
 
 def _robot_snapshot(args):
@@ -79,8 +91,8 @@ def _robot_snapshot(args):
 def add_check_arguments(parser) -> None:
     """Options of ``armdyn check URDF|--robot NAME [--against SNAPSHOT]``."""
     parser.description = ("Compare M, C, g, tau of armdyn and Pinocchio now with a snapshot "
-                          "(exit 1 when they changed). --base, --tip and --xacro-arg default to "
-                          "the snapshot's.")
+                          "(exit 1 when they changed). --base, --tip, --xacro-arg and "
+                          "--parameters default to the snapshot's.")
     add_input_options(parser)
     add_chain_options(parser, base_help="base link (default: the snapshot's)",
                       tip_help="tip link (default: the snapshot's)",
@@ -88,6 +100,7 @@ def add_check_arguments(parser) -> None:
     parser.add_argument("--against", metavar="SNAPSHOT",
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
     add_report_options(parser, "the result")
+    add_parameter_option(parser)
 
 
 def run_check(args) -> int:
@@ -96,7 +109,7 @@ def run_check(args) -> int:
     urdf, _ = resolve_input(args, "check")  # the tip defaults to the snapshot's, not the robot's
     result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=args.tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
-                        backend=args.backend, robot=args.robot)
+                        backend=args.backend, robot=args.robot, parameters=args.parameters)
     print(result.message(), file=table_stream(args))
     write_reports(result, args)
     return passed(result.passed)
