@@ -33,6 +33,8 @@ def markdown(document: dict) -> str:
         lines += _per_call_table(robots) + _build_table(robots)
         if all("derivatives" in robot for robot in robots):
             lines += _derivatives_table(robots)
+        if any("parametric" in robot for robot in robots):
+            lines += _parametric_table([robot for robot in robots if "parametric" in robot])
     scaling = document.get("scaling") or []
     if scaling:
         lines += _scaling_table(scaling)
@@ -101,6 +103,26 @@ def _derivatives_table(robots: list[dict]) -> list[str]:
         lines.append(f"| {robot['name']} | {robot['dof']} | {derivatives['build_s']:.2f} | "
                      + " | ".join(str(derivatives["operations"].get(k, "–")) for k in kernels)
                      + " |")
+    return lines
+
+
+def _parametric_table(robots: list[dict]) -> list[str]:
+    """The parametric model (p at nominal) against the plain one: τ and M, ratios."""
+    sizes = [entry["N"] for entry in robots[0]["parametric"]["batched"]["tau"]]
+    lines = ["", ("**Parametric model** (p = nominal values) against the plain model: µs per "
+             "call, batched µs per state; ratio = parametric / plain"), "",
+             "| robot | parameters | build s | quantity | plain µs/call | parametric µs/call | "
+             "ratio | " + " | ".join(f"ratio N={size:.0e}" for size in sizes) + " |",
+             "|---|---|---|---|---|---|---|" + "---|" * len(sizes)]
+    for robot in robots:
+        figures = robot["parametric"]
+        for quantity, call in figures["per_call"].items():
+            lines.append(
+                f"| {robot['name']} | {figures['count']} | {figures['build_s']:.2f} | "
+                f"{quantity} | {_spread(call['plain'])} | {_spread(call['parametric'])} | "
+                f"{_number(call['ratio'])} | "
+                + " | ".join(_number(row["ratio"]) for row in figures["batched"][quantity])
+                + " |")
     return lines
 
 

@@ -45,6 +45,7 @@ from armdyn.bench.builds import (
     pinocchio_model_seconds,
 )
 from armdyn.bench.generated import general_urdf
+from armdyn.bench.parametric import build_parametric, parametric_figures
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
@@ -96,12 +97,15 @@ class ModelSpec:
         name: label in tables and plots.
         path: its URDF file.
         base, tip: chain ends (None: the defaults).
+        parameters: names, globs or a parameter file (``--parameters``): its parametric model
+            is timed beside the plain one too (:mod:`armdyn.bench.parametric`); None: not.
     """
 
     name: str
     path: Path
     base: str | None = None
     tip: str | None = None
+    parameters: str | None = None
 
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None,
@@ -109,7 +113,8 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
     """Every figure for one arm (see the module docstring); JSON-ready except Timings.
 
     With ``derivatives``, also the derivative functions: their build on first use (empty
-    cache), their operation counts and their per-call and batched timings.
+    cache), their operation counts and their per-call and batched timings. With
+    ``spec.parameters``, ``"parametric"``: its build and τ, M against the plain model's.
     """
     say = progress or (lambda message: None)
     sizes = tuple(batch_sizes if batch_sizes is not None else config.batch_sizes)
@@ -127,12 +132,20 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
             if derivatives:
                 say(f"{spec.name}: building the derivative kernels")
                 derivative_build = measure_derivative_build(dynamics)
+            if spec.parameters:
+                say(f"{spec.name}: building the parametric model")
+                parametric, parametric_build_s = build_parametric(arm, spec.parameters,
+                                                                  dynamics.backend)
         pinocchio_model_s = pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
         workload = Workload(arm, dynamics, max(max(sizes), PER_CALL_STATES), derivatives)
         per_call = workload.per_call(config.calls, config.warmup)
         say(f"{spec.name}: batched timings (N = {', '.join(str(s) for s in sizes)})")
         batched = workload.batched(sizes, config.batch_repeats)
+        if spec.parameters:
+            say(f"{spec.name}: parametric model (p at nominal) against the plain one")
+            figures = {"build_s": parametric_build_s, **parametric_figures(
+                workload, parametric, config.calls, config.warmup, sizes, config.batch_repeats)}
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return {
@@ -143,6 +156,7 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         "backend": dynamics.backend, "method": dynamics.method,
         "build": build, "cached_load": cached,
         "pinocchio_model_s": pinocchio_model_s, "per_call": per_call, "batched": batched,
+        **({"parametric": figures} if spec.parameters else {}),
     }
 
 

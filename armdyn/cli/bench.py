@@ -13,7 +13,7 @@ from pathlib import Path
 from armdyn._files import write_output
 from armdyn.arm import load_urdf
 from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
-from armdyn.cli._options import add_input_options, resolve_input
+from armdyn.cli._options import add_input_options, add_parameter_option, resolve_input
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import InputError, MissingDependencyError, UsageError
 
@@ -38,17 +38,25 @@ def add_arguments(parser) -> None:
     parser.add_argument("--calls", type=int, metavar="N",
                         help=f"timed calls per quantity and library (default "
                              f"{Config().calls}; {Config.quick_mode().calls} with --quick)")
+    add_parameter_option(parser)
+    parser.description = ("Time armdyn's compiled model against Pinocchio; with --parameters, "
+                          "also its parametric model (p at the nominal values) against the "
+                          "plain one, tau and M per call and batched.")
 
 
 def models_from_args(args):
     """The models an ``armdyn bench`` command line names (None: the default set)."""
     path, tip = resolve_input(args, "bench", required=False)
     if path is None:
-        if args.base or args.tip:
-            raise InputError("armdyn bench: --base and --tip need a URDF or --robot")
+        if args.base or args.tip or args.parameters:
+            raise InputError("armdyn bench: --base, --tip and --parameters need a URDF or "
+                             "--robot")
         return None
     arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
-    return [ModelSpec(args.robot or arm.chain.robot_name, Path(path), base=args.base, tip=tip)]
+    if args.parameters:
+        arm.parameter_map(args.parameters)  # an unknown name or a bad file, likewise
+    return [ModelSpec(args.robot or arm.chain.robot_name, Path(path), base=args.base, tip=tip,
+                      parameters=args.parameters)]
 
 
 def progress(message: str) -> None:
