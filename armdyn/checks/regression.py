@@ -523,7 +523,11 @@ def _parameters_now(arm, recorded: dict | None, parameters):
         chosen = arm.parameter_map(parameters)
         now = parameter_record(chosen)
     elif recorded and "file" not in recorded:  # names: nominal values from the URDF now
-        chosen = arm.parameter_map(list(recorded["names"]))
+        try:
+            chosen = arm.parameter_map(list(recorded["names"]))
+        except InputError as exc:  # renamed links or joints: the plain model is checked
+            return None, None, (f"the snapshot's parameters {_describe(recorded)} are not all "
+                                f"this URDF's ({exc}); checked without parameters")
         now = parameter_record(chosen)
     elif recorded:
         chosen, now = parameter_map_of(recorded), recorded

@@ -65,3 +65,17 @@ def test_nominal_values_must_reproduce_the_urdf(tmp_path):
     assert not result.passed  # armdyn's values at these nominal values are another arm's
     assert "link2.mass is 0.6 at the nominal values" in result.message()
     assert f"--parameters {wrong}" in result.message()
+
+
+def test_recorded_names_the_urdf_lost_are_one_line_not_an_error(tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(urdf_path("planar_2r").read_text())
+    path = tmp_path / "arm.dyn.json"
+    path.write_text(json.dumps(make_snapshot(arm_of("planar_2r"), samples=1,
+                                             parameters="joint2.origin.x")))
+    urdf.write_text(urdf.read_text().replace('"joint2"', '"elbow"'))
+    result = check_urdf(urdf, path)
+    assert result.parameters is None
+    assert "the snapshot's parameters 1 (joint2.origin.x) are not all this URDF's" in (
+        result.parameter_change)
+    assert "checked without parameters" in result.message()
