@@ -276,13 +276,8 @@ class Dynamics:
             CompilationError: the C compiler failed on them.
         """
         if self._derivatives is None:
-            if self._load_derivatives is None:
-                raise BackendError(f"{type(self).__name__} has no derivative kernels (a "
-                                   "parametric model's do not take p yet): use a model "
-                                   "without parameters, arm.dynamics()")
-            kernels, seconds = self._load_derivatives()
-            self.timings = {**self.timings, "derivatives": seconds}
-            self._derivatives = kernels
+            self._derivatives = self._build_on_first_use(self._load_derivatives, "derivatives",
+                                                         "derivative kernels")
         return self._derivatives
 
     def tau_derivatives(self, q, dq, ddq, out=None):
@@ -421,14 +416,22 @@ class Dynamics:
             BackendError: this Dynamics was made without a way to build them.
         """
         if self._energy is None:
-            if self._load_energy is None:
-                raise BackendError(f"{type(self).__name__} has no energy regressors (a "
-                                   "parametric model's do not take p yet): use a model "
-                                   "without parameters, arm.dynamics()")
-            kernels, seconds = self._load_energy()
-            self.timings = {**self.timings, "energy": seconds}
-            self._energy = kernels
+            self._energy = self._build_on_first_use(self._load_energy, "energy",
+                                                    "energy regressors")
         return self._energy
+
+    def _build_on_first_use(self, load, timing: str, what: str):
+        """Kernels of ``load()``, its seconds recorded as ``timings[timing]``.
+
+        Raises:
+            BackendError: ``load`` is None: this Dynamics cannot build them.
+        """
+        if load is None:
+            raise BackendError(f"{type(self).__name__} has no {what} (a parametric model's do "
+                               "not take p yet): use a model without parameters, arm.dynamics()")
+        kernels, seconds = load()
+        self.timings = {**self.timings, timing: seconds}
+        return kernels
 
     def _energy_rows(self, q, dq, out, row: int):
         """Row ``row`` of [y_T; y_V] (10 n numbers, or (N, 10 n)), into ``out`` if given."""
