@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import platform
 import subprocess
-from importlib import metadata
 from pathlib import Path
 
 from armdyn import __version__
@@ -31,6 +30,8 @@ def versions(extra: tuple[str, ...] = ()) -> dict:
     out = {"armdyn": __version__, "pinocchio": pinocchio.__version__, "sympy": sympy.__version__,
            "symengine": symengine.__version__, "numpy": numpy.__version__,
            "python": platform.python_version()}
+    from importlib import metadata  # deferred: ~20 ms at start-up, needed for reports only
+
     for name in extra:
         try:
             out[name] = metadata.version(name)

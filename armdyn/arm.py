@@ -7,7 +7,6 @@ import hashlib
 import json
 import os
 import warnings
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import IO
 
@@ -250,6 +249,9 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     the first load are replayed.
     """
     root = cache_dir()
+    # deferred: importlib.metadata costs ~20 ms at start-up, needed only on a chain-cache load
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
         parser = version("yourdfpy")
     except PackageNotFoundError:  # pragma: no cover - a declared dependency
