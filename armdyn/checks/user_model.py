@@ -127,7 +127,7 @@ def _other_factorisation(result, C, christoffel, rtol, atol, arm) -> str:
         skew = (f"Ṁ − 2C is not skew-symmetric (C + Cᵀ differs from Ṁ by "
                 f"{symmetric.max_abs:.3g} at state {symmetric.worst_state})")
     return (f"not the Christoffel C entry by entry (off by {result.max_abs_error:.3g} at state "
-            f"{result.worst_sample}, entry {result.worst_entry}), but C·dq matches: a different "
+            f"{result.worst_sample}, entry {result.entry}), but C·dq matches: a different "
             f"valid factorisation of the Coriolis and centrifugal terms; {skew}, with Ṁ = C* + "
             "C*ᵀ of Pinocchio's Christoffel C*")
 
