@@ -9,7 +9,9 @@ The test fails with :meth:`armdyn.checks.CheckResult.message` (which quantities 
 changed, by how much, and what changed per link) when the dynamics changed, and when the
 snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` writes (or
 rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
-end of the run.
+end of the run; a parametric model's snapshot keeps its parameters (the names, or the
+parameter file next to the snapshot, else the expressions it recorded) unless the test gives
+``parameters``.
 
 Until the fixture is used only armdyn's light core is imported (its package, numpy; about
 0.1 s); derivation, Pinocchio and yourdfpy load when a test asks for ``armdyn_check``.
@@ -23,7 +25,7 @@ from pathlib import Path
 import pytest
 
 from armdyn.checks.regression import check_urdf, snapshot_command
-from armdyn.checks.snapshot import find_snapshot, snapshot_urdf
+from armdyn.checks.snapshot import find_snapshot, load_snapshot, parameter_map_of, snapshot_urdf
 from armdyn.errors import ArmdynError
 
 _WRITTEN = pytest.StashKey[list]()
@@ -60,12 +62,33 @@ def _resolve(path, rootpath: Path) -> Path:
     return candidate if candidate.exists() else path
 
 
+def _recorded_parameters(path: Path):
+    """The parameters an existing snapshot at ``path`` records, to keep them on rewriting.
+
+    Names as names (nominal values from the URDF now); a parameter file from next to the
+    snapshot if it is there, else the expressions and nominal values recorded. None for a
+    plain snapshot or none at all (an unreadable one is rewritten plain).
+    """
+    if not path.exists():
+        return None
+    try:
+        record = load_snapshot(path).get("inputs", {}).get("parameters")
+    except ArmdynError:
+        return None
+    if not record:
+        return None
+    if "file" not in record:
+        return list(record["names"])
+    beside = path.parent / record["file"]
+    return str(beside) if beside.is_file() else parameter_map_of(record)
+
+
 @pytest.fixture
 def armdyn_check(request):
     """Fixture: a function that fails the test unless the arm's dynamics match its snapshot.
 
     The function is ``armdyn_check(urdf, snapshot=None, base=None, tip=None, xacro_args=None,
-    rtol=None, atol=None, backend=None)``.
+    rtol=None, atol=None, backend=None, parameters=None)``.
 
     Args of the returned function:
         urdf: URDF or ``.xacro`` file; a relative path is taken from the working directory,
@@ -74,6 +97,8 @@ def armdyn_check(request):
         base, tip, xacro_args: default to those recorded in the snapshot.
         rtol, atol: tolerances (default 1e-9, 1e-10, as ``armdyn check``).
         backend: compiled backend (default: the fastest available).
+        parameters: a parametric model's parameters (as for ``armdyn check --parameters``);
+            default the snapshot's, which ``--armdyn-update`` keeps.
 
     Returns:
         The passing :class:`armdyn.checks.CheckResult`. With ``--armdyn-update`` the
@@ -86,7 +111,7 @@ def armdyn_check(request):
     def check(urdf: str | os.PathLike, snapshot: str | os.PathLike | None = None,
               base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
               rtol: float | None = None, atol: float | None = None,
-              backend: str | None = None):
+              backend: str | None = None, parameters=None):
         __tracebackhide__ = True
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)
@@ -94,17 +119,18 @@ def armdyn_check(request):
             path = _resolve(path, rootpath)
         try:
             if update:
+                chosen = parameters if parameters else _recorded_parameters(path)
                 _, path = snapshot_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                        backend=backend)
+                                        backend=backend, parameters=chosen)
                 written.append(path)
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                  rtol=rtol, atol=atol, backend=backend)
+                                  rtol=rtol, atol=atol, backend=backend, parameters=chosen)
             if not path.exists():
                 command = snapshot_command(urdf, path, base, tip, xacro_args)
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
                             f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                rtol=rtol, atol=atol, backend=backend)
+                                rtol=rtol, atol=atol, backend=backend, parameters=parameters)
         except ArmdynError as exc:  # a bad URDF or snapshot: its one-line message says it all
             pytest.fail(f"armdyn: {exc}", pytrace=False)
         if not result.passed:

@@ -13,7 +13,7 @@ from importlib.metadata import entry_points
 import pytest
 
 import armdyn.pytest_plugin  # noqa: F401
-from armdyn.checks.snapshot import make_snapshot
+from armdyn.checks.snapshot import load_snapshot, make_snapshot, snapshot_urdf
 from conftest import arm_of, urdf_path
 
 pytest_plugins = ["pytester"]
@@ -136,3 +136,28 @@ def test_missing_snapshot_command_carries_the_fixture_options(project):
     result = run(project)
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*armdyn snapshot urdf/my_arm.urdf --tip link2 -o *"])
+
+
+def test_update_keeps_a_parametric_snapshots_parameters(project):
+    """--armdyn-update rewrites a parametric snapshot with its parameters, not a plain one."""
+    snapshot = project.path / "urdf" / "my_arm.dyn.json"
+    snapshot_urdf(project.path / "urdf" / "my_arm.urdf", snapshot, parameters="link2.mass")
+    urdf = project.path / "urdf" / "my_arm.urdf"
+    urdf.write_text(urdf.read_text().replace('<mass value="0.5"/>', '<mass value="0.6"/>'))
+    run(project, "--armdyn-update").assert_outcomes(passed=1)
+    record = load_snapshot(snapshot)["inputs"]["parameters"]
+    assert record["names"] == ["link2.mass"] and record["nominal"] == [0.6]
+    run(project).assert_outcomes(passed=1)
+
+
+def test_fixture_takes_parameters(project):
+    """parameters= is passed to the snapshot written and to the check."""
+    project.makepyfile(test_arm="""
+        def test_arm(armdyn_check):
+            result = armdyn_check("urdf/my_arm.urdf", parameters="link*.mass")
+            assert result.parameters["names"] == ["link1.mass", "link2.mass"]
+    """)
+    run(project, "--armdyn-update").assert_outcomes(passed=1)
+    record = load_snapshot(project.path / "urdf" / "my_arm.dyn.json")["inputs"]["parameters"]
+    assert record["names"] == ["link1.mass", "link2.mass"]
+    run(project).assert_outcomes(passed=1)
