@@ -87,7 +87,9 @@ class Arm:
             InputError: a name or pattern matches no parameter (with the closest names), or a
                 bad joint term.
         """
-        chosen = self.parameter_map(parameters) if parameters else None
+        empty = parameters is None or (not parameters and isinstance(
+            parameters, (str, list, tuple, set, frozenset)))  # not 0 or False: refused below
+        chosen = None if empty else self.parameter_map(parameters)
         terms = self.joint_terms(joint_terms) or None
         key = (backend, method, chosen, terms)
         if key not in self._dynamics:

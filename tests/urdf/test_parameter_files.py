@@ -96,7 +96,7 @@ def test_values_refuses_non_finite():
     assert dyn.values(**{"link2.mass": 2})[0] == 2.0
 
 
-@pytest.mark.parametrize("parameters", [5, 5.0, [5], {"link2.mass": 1}])
+@pytest.mark.parametrize("parameters", [5, 5.0, [5], {"link2.mass": 1}, 0, False, {}])
 def test_parameters_of_a_wrong_type(parameters):
     with pytest.raises(InputError, match=r"parameters=.*: give names or glob patterns") as caught:
         arm_of("design_arm").dynamics(parameters=parameters)
