@@ -15,7 +15,7 @@ import re
 from pathlib import Path
 
 from armdyn import __version__
-from armdyn._files import write_output
+from armdyn._files import check_output, write_output
 from armdyn.chain import Chain
 from armdyn.errors import UsageError
 
@@ -303,6 +303,9 @@ def export_c(model, folder: str | Path, name: str | None = None,
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"-o {folder}: cannot make that folder ({exc.strerror})") from exc
+    header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
+    for path in (header_path, source_path):  # now, not after the derivation's seconds
+        check_output(path, "-o")
     n = chain.dof
     prefix, internal = f"{name}_", f"{name}_kernel_"
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n, "w": 10 * n, "ny": 10 * n * n}
@@ -344,7 +347,6 @@ def export_c(model, folder: str | Path, name: str | None = None,
     source += "\n" + joint_data(chain, prefix)
     if chosen:
         source += parameter_data(chosen, prefix)
-    header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
     write_output(header_path, header, "-o")
     write_output(source_path, source, "-o")
     return header_path, source_path

@@ -199,3 +199,19 @@ def test_exported_regressors_match_pinocchio(tmp_path, name, tip, language):
                                    atol=1e-12 * max(np.abs(tau).max(), 1.0))
         np.testing.assert_allclose(y_V, dyn.potential_energy_regressor(q[s]), rtol=0,
                                    atol=1e-12 * max(np.abs(y_V).max(), 1.0))
+
+
+def test_unwritable_output_is_refused_before_the_derivation(tmp_path, monkeypatch):
+    """A <name>.c that is a folder fails at once, in one line, without deriving the model."""
+    import armdyn.symbolic.equations as equations
+
+    (tmp_path / "arm.c").mkdir()
+    derived = []
+    monkeypatch.setattr(equations, "derive", lambda *a, **k: derived.append(a))
+    from armdyn.compiled.export import export_c
+    from armdyn.errors import UsageError
+
+    with pytest.raises(UsageError, match=r"^-o .*arm\.c: is a folder; give the path") as caught:
+        export_c(arm_of("planar_2r"), tmp_path, "arm")
+    assert derived == [] and "\n" not in str(caught.value)
+    assert not (tmp_path / "arm.h").exists()
