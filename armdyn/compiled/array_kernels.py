@@ -43,6 +43,25 @@ class KernelSet(Protocol):
     def set_threads(self, count: int) -> None: ...  # noqa: D102
 
 
+def _no_fast_entry(*arguments):
+    """A kernel set without fast entries: always the checked path."""
+    return None
+
+
+class FastEntries:
+    """The fast single-call entries of a kernel set, one attribute per function.
+
+    ``entries.M(q, out)`` (inputs, p for a parametric model, then out or None) is the kernel
+    set's ``M_fast``: the result, allocated unless ``out`` is given, or None when the
+    arguments or a state need the caller's checked path (the C extension has them,
+    ``wrapper.c``); a kernel set without them answers None always.
+    """
+
+    def __init__(self, kernels, names):
+        for name in names:
+            setattr(self, name, getattr(kernels, f"{name}_fast", _no_fast_entry))
+
+
 def have_llvm() -> bool:
     """Whether SymEngine was built with LLVM (needed by the ``"llvm"`` backend)."""
     import symengine  # deferred: about 65 ms to import, needed only to build

@@ -55,6 +55,7 @@ from armdyn.compiled.c_extension import (
     compiler_command,
     find_c_compiler,
     load_extension,
+    wrapper_fingerprint,
 )
 from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
@@ -380,6 +381,8 @@ def _cache_key(chain: Chain, backend: str, method: str, space=None, parameters=N
                part: Part = MODEL) -> str:
     text = (f"{chain_fingerprint(chain)}|{backend}|{method}|{__version__}|{CODEGEN_VERSION}|"
             f"{sys.implementation.cache_tag}|{sysconfig.get_platform()}")
+    if backend == "c":  # the wrapper (and NumPy's C API) the extension was built with
+        text += f"|{wrapper_fingerprint()}"
     if part != MODEL:  # the derivatives, the regressor, or a model with joint terms
         text += f"|{part.name}" + (f"|{part.terms!r}" if part.terms else "")
     if parameters:

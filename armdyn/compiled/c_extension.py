@@ -2,12 +2,16 @@
 
 The kernels (scalar and two-state vector versions, :mod:`armdyn.compiled.c_source`) and the
 Python wrapper (``wrapper.c``, package data) are separate translation units compiled in
-parallel, then linked into one extension module. Batches are split over
-``ARMDYN_THREADS`` threads (default: the machine's cores).
+parallel, then linked into one extension module (the wrapper uses NumPy's C API, against
+the headers of the NumPy it is built with). Batches are split over ``ARMDYN_THREADS``
+threads (default: the machine's cores), a persistent pool that takes chunks of states as
+its threads get a core.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import importlib.machinery
 import importlib.resources
 import importlib.util
@@ -17,6 +21,8 @@ import shutil
 import subprocess
 import sysconfig
 from pathlib import Path
+
+import numpy as np
 
 from armdyn.errors import BackendError, CompilationError, InputError
 
@@ -91,6 +97,18 @@ def batch_threads() -> int:
         raise InputError(f"ARMDYN_THREADS={value!r}: give a whole number >= 1 (or unset it "
                          "for one thread per core)")
     return count
+
+
+@functools.cache
+def wrapper_fingerprint() -> str:
+    """A hash of ``wrapper.c`` and of the NumPy C-API generation it is compiled against.
+
+    Part of the cache key of C builds, so that an entry built from another wrapper (or
+    against NumPy 1's headers) is never loaded.
+    """
+    text = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_bytes()
+    numpy_major = np.__version__.split(".")[0]
+    return hashlib.sha256(text + f"|numpy {numpy_major}".encode()).hexdigest()[:16]
 
 
 def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
@@ -196,12 +214,12 @@ def compile_units(units: dict[str, str], folder: Path, module: str, compiler: li
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    include = sysconfig.get_paths()["include"]
+    includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}"]
     commands = []
     for name, text in units.items():
         source = folder / name
         source.write_text(text)
-        commands.append([*compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
+        commands.append([*compiler, *C_FLAGS, *includes, "-c", str(source), "-o",
                          str(source.with_suffix(".o"))])
     _run_all(commands, "C compilation")
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"

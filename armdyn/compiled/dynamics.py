@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from armdyn.chain import Chain
-from armdyn.compiled.array_kernels import KernelSet
+from armdyn.compiled.array_kernels import FastEntries, KernelSet
 from armdyn.errors import BackendError, InputError, SingularMassMatrixError
 from armdyn.urdf.joint_terms import regressor_columns
 
@@ -67,10 +67,11 @@ class Dynamics:
     a number stands for every joint. ``out=`` takes a preallocated float64 array of the
     result's shape and returns it.
 
-    The fastest call is one state as 1-D float64 arrays without ``out`` (the kernel is called
-    directly); anything else is converted and checked first, which costs a few µs a call
-    (lists and tuples about five times the time of arrays for a 6-joint arm). Batches pay
-    that once for all their states.
+    The fastest call is float64 C-contiguous arrays, all of shape (n,) or all (N, n), with
+    or without ``out`` (the compiled extension checks them and calls the kernel directly);
+    anything else is converted and checked first, which costs a few µs a call (lists and
+    tuples about five times the time of arrays for a 6-joint arm). Batches pay that once
+    for all their states.
 
     A Dynamics pickles and deep-copies as its chain, backend and method, and is loaded again
     (from the cache, else by a new build) on the other side, so it can be sent to
@@ -103,6 +104,7 @@ class Dynamics:
         self.timings = timings
         self.from_cache = from_cache
         self._kernels = kernels
+        self._fast = FastEntries(kernels, _BY_NAME)
         self._symbolic = None
         self._single = (self.dof,)
         self._square = (self.dof, self.dof)
@@ -110,6 +112,7 @@ class Dynamics:
         # () -> (kernels, seconds to build them): the derivative functions, loaded on first use
         self._load_derivatives = derivatives
         self._derivatives = None
+        self._derivative_fast = None
         # () -> (kernels, seconds to build them): the energy regressors, built on first use
         self._load_energy = energy
         self._energy = None
@@ -209,45 +212,41 @@ class Dynamics:
         return out
 
     # -- the dynamics ----------------------------------------------------------------------
-    # Each method first tries the kernel directly on a 1-D float64 array (the kernel checks
-    # sizes and dtype itself and answers 0 only when all is right), so that a single call
-    # costs little more than the arithmetic; anything else takes the checked path. The fast
-    # path is written out in each method on purpose: a shared helper taking *args costs about
-    # 0.2 µs a call, a fifth of a single M.
+    # Each method first calls the kernel set's fast entry (``M_fast`` ...: it checks the
+    # arrays and allocates the result itself, and answers None unless every input is a
+    # float64 C-contiguous array of shape (n,) or (N, n), all alike, out None or right, and
+    # every state computed), so that a call costs little more than the arithmetic; anything
+    # else takes the checked path, which converts, broadcasts and says what is wrong. The
+    # calls are written out in each method on purpose: a shared helper taking *args costs
+    # about 0.2 µs a call, as much as a single M.
 
     def M(self, q, out=None):
         """Mass matrix, shape (n, n) or (N, n, n), kg·m² (revolute) / kg (prismatic)."""
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if self._kernels.M(q, result) == 0:
-                return result
-        return self._run("M", self._square, ("q",), (q,), out)
+        result = self._fast.M(q, out)
+        if result is None:
+            return self._run("M", self._square, ("q",), (q,), out)
+        return result
 
     def C(self, q, dq, out=None):
         """Christoffel Coriolis matrix, shape (n, n) or (N, n, n); C(q, dq)·dq is the bias."""  # noqa: D402
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1):
-            result = np.empty(self._square)
-            if self._kernels.C(q, dq, result) == 0:
-                return result
-        return self._run("C", self._square, ("q", "dq"), (q, dq), out)
+        result = self._fast.C(q, dq, out)
+        if result is None:
+            return self._run("C", self._square, ("q", "dq"), (q, dq), out)
+        return result
 
     def g(self, q, out=None):
         """Generalised gravity, shape (n,) or (N, n), N·m or N."""
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._single)
-            if self._kernels.g(q, result) == 0:
-                return result
-        return self._run("g", self._single, ("q",), (q,), out)
+        result = self._fast.g(q, out)
+        if result is None:
+            return self._run("g", self._single, ("q",), (q,), out)
+        return result
 
     def tau(self, q, dq, ddq, out=None):
         """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            result = np.empty(self._single)
-            if self._kernels.tau(q, dq, ddq, result) == 0:
-                return result
-        return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out)
+        result = self._fast.tau(q, dq, ddq, out)
+        if result is None:
+            return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out)
+        return result
 
     def ddq(self, q, dq, tau, out=None):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n).
@@ -255,12 +254,10 @@ class Dynamics:
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
-            result = np.empty(self._single)
-            if self._kernels.ddq(q, dq, tau, result) == 0:
-                return result
-        return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
+        result = self._fast.ddq(q, dq, tau, out)
+        if result is None:
+            return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out)
+        return result
 
     # -- derivatives ---------------------------------------------------------------------------
     # Same checks, broadcasting and fast path as above, on the derivative functions' kernels
@@ -280,20 +277,23 @@ class Dynamics:
                                                          "derivative kernels")
         return self._derivatives
 
+    def _derivative_entries(self) -> FastEntries:
+        """The fast entries of :meth:`derivative_kernels` (built on first use)."""
+        if self._derivative_fast is None:
+            self._derivative_fast = FastEntries(self.derivative_kernels(), _DERIVATIVES)
+        return self._derivative_fast
+
     def tau_derivatives(self, q, dq, ddq, out=None):
         """∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M of τ(q, dq, ddq), each (n, n) or (N, n, n).
 
         Entry (i, k) of each is ∂τ_i/∂x_k (x = q in rad or m, dq, ddq). ``out``: a float64
         array of shape (3, n, n) or (N, 3, n, n), whose three blocks are returned.
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            result = np.empty(self._triple)
-            if kernels.tau_derivatives(q, dq, ddq, result) == 0:
-                return result[0], result[1], result[2]
-        result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"), (q, dq, ddq),
-                           out, kernels=kernels)
+        result = (self._derivative_fast or self._derivative_entries()).tau_derivatives(
+            q, dq, ddq, out)
+        if result is None:
+            result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"),
+                               (q, dq, ddq), out, kernels=self._derivatives)
         return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
 
     def ddq_derivatives(self, q, dq, tau, out=None):
@@ -305,24 +305,20 @@ class Dynamics:
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
-            result = np.empty(self._triple)
-            if kernels.ddq_derivatives(q, dq, tau, result) == 0:
-                return result[0], result[1], result[2]
-        result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"), (q, dq, tau),
-                           out, kernels=kernels)
+        result = (self._derivative_fast or self._derivative_entries()).ddq_derivatives(
+            q, dq, tau, out)
+        if result is None:
+            result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"),
+                               (q, dq, tau), out, kernels=self._derivatives)
         return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
 
     def g_derivative(self, q, out=None):
         """∂g/∂q, shape (n, n) or (N, n, n): entry (i, k) is ∂g_i/∂q_k."""
-        kernels = self._derivatives or self.derivative_kernels()
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if kernels.g_derivative(q, result) == 0:
-                return result
-        return self._run("g_derivative", self._square, ("q",), (q,), out, kernels=kernels)
+        result = (self._derivative_fast or self._derivative_entries()).g_derivative(q, out)
+        if result is None:
+            return self._run("g_derivative", self._square, ("q",), (q,), out,
+                             kernels=self._derivatives)
+        return result
 
     def Minv(self, q, out=None):
         """The inverse mass matrix M(q)⁻¹, shape (n, n) or (N, n, n).
@@ -330,12 +326,10 @@ class Dynamics:
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if kernels.Minv(q, result) == 0:
-                return result
-        return self._run("Minv", self._square, ("q",), (q,), out, kernels=kernels)
+        result = (self._derivative_fast or self._derivative_entries()).Minv(q, out)
+        if result is None:
+            return self._run("Minv", self._square, ("q",), (q,), out, kernels=self._derivatives)
+        return result
 
     # -- linear in the parameters ------------------------------------------------------------
 
@@ -393,11 +387,10 @@ class Dynamics:
         else:
             kernels = self.regressor_kernels(columns, keep)
             shape = (self.dof, self.regressor_width(columns) if keep is None else len(keep))
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            result = np.empty(shape)
-            if kernels.Y(q, dq, ddq, result) == 0:
-                return result
+        fast = getattr(kernels, "Y_fast", None)
+        result = None if fast is None else fast(q, dq, ddq, out)
+        if result is not None and result.shape[-2:] == shape:
+            return result
         checked, batch = self._states(("q", "dq", "ddq"), (q, dq, ddq))
         out = self._output(out, batch + shape)
         code = kernels.Y(*checked, out)
@@ -590,42 +583,35 @@ class ParametricDynamics(Dynamics):
             raise InputError(f"p (state {state}) is not finite: {', '.join(bad)}")
         self._fail_non_finite(names, arrays, state)
 
-    # The fast path is written out in each method on purpose, as in Dynamics (a shared helper
-    # taking *args would cost about 0.2 µs a call).
+    # The fast entries as in Dynamics, with p (None: the nominal values) before out.
 
     def M(self, q, p=None, out=None):
         """Mass matrix, shape (n, n) or (N, n, n); ``p``: the parameters (None: nominal)."""
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if self._kernels.M(q, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("M", self._square, ("q",), (q,), out, p)
+        result = self._fast.M(q, self.nominal if p is None else p, out)
+        if result is None:
+            return self._run("M", self._square, ("q",), (q,), out, p)
+        return result
 
     def C(self, q, dq, p=None, out=None):
         """Christoffel Coriolis matrix, shape (n, n) or (N, n, n), at parameters ``p``."""
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1):
-            result = np.empty(self._square)
-            if self._kernels.C(q, dq, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("C", self._square, ("q", "dq"), (q, dq), out, p)
+        result = self._fast.C(q, dq, self.nominal if p is None else p, out)
+        if result is None:
+            return self._run("C", self._square, ("q", "dq"), (q, dq), out, p)
+        return result
 
     def g(self, q, p=None, out=None):
         """Generalised gravity, shape (n,) or (N, n), at parameters ``p``."""
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._single)
-            if self._kernels.g(q, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("g", self._single, ("q",), (q,), out, p)
+        result = self._fast.g(q, self.nominal if p is None else p, out)
+        if result is None:
+            return self._run("g", self._single, ("q",), (q,), out, p)
+        return result
 
     def tau(self, q, dq, ddq, p=None, out=None):
         """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n), at parameters ``p``."""
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            result = np.empty(self._single)
-            if self._kernels.tau(q, dq, ddq, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out, p)
+        result = self._fast.tau(q, dq, ddq, self.nominal if p is None else p, out)
+        if result is None:
+            return self._run("tau", self._single, ("q", "dq", "ddq"), (q, dq, ddq), out, p)
+        return result
 
     def ddq(self, q, dq, tau, p=None, out=None):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n), at parameters ``p``.
@@ -633,12 +619,10 @@ class ParametricDynamics(Dynamics):
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
-            result = np.empty(self._single)
-            if self._kernels.ddq(q, dq, tau, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out, p)
+        result = self._fast.ddq(q, dq, tau, self.nominal if p is None else p, out)
+        if result is None:
+            return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out, p)
+        return result
 
     def values(self, **named) -> np.ndarray:
         """``p`` with the nominal values except those given by name (``values(**{"a.mass": 2})``).

@@ -1,9 +1,24 @@
 /* CPython extension around the generated kernels (armdyn.compiled.c_extension fills in the
-   @...@ fields): reads the argument buffers directly, loops over a batch without the GIL,
-   split over threads. */
+   @...@ fields). Two entries per function:
+
+   * name(in..., out) -> status: the kernel convention (armdyn.compiled.array_kernels.KernelSet)
+     on any float64 C-contiguous buffers of matching sizes;
+   * name_fast(in..., out_or_None) -> result, or None: the single call of the Python methods.
+     It checks the NumPy arrays themselves (exact ndarray, native float64, aligned,
+     C-contiguous, shape (n,) or (N, n), all alike; out None or of the result's shape,
+     writable), allocates the result, and answers None whenever anything is not so or a
+     state fails (not finite, M not positive definite): the caller then takes its checked
+     path, which says what is wrong.
+
+   Batches run over a persistent pool of threads: the states are cut into chunks taken from
+   an atomic counter by the calling thread and by whichever workers get a core, so a worker
+   that never runs costs nothing but its wake-up. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <string.h>
 
 enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
@@ -17,9 +32,12 @@ enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
 #define P_DECL
 #define P_PASS
 #endif
-/* Batches of at least this many states are split over threads (measured on UR5: starting
-   a thread costs about as much as 300 states). */
-enum { PARALLEL_MIN = 512, MAX_THREADS = 64 };
+/* Batches of at least PARALLEL_MIN states wake the pool (waking a sleeping worker costs the
+   caller a few µs, about as much as 30-60 states of a 6-joint arm); chunks hold CHUNK_MIN to
+   CHUNK_MAX states, an even number (so that the states paired for the two-state kernels
+   are the same whatever the threads: results are bitwise those of one thread). Batches of
+   fewer than UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
+enum { PARALLEL_MIN = 128, CHUNK_MIN = 16, CHUNK_MAX = 256, UNLOCKED_MIN = 8, MAX_THREADS = 64 };
 static int threads = 1;
 
 typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
@@ -54,28 +72,42 @@ static int Y_k2(const double *q, const double *dq, const double *ddq P_DECL, dou
 }
 #endif
 
+/* One function: its kernels, inputs, output width per state and result shape per state. */
 typedef struct {
     kernel_fn fn, fn2;
     int inputs;
-    Py_ssize_t width, begin, end;
+    Py_ssize_t width;
+    int ndim;            /* of one state's result */
+    npy_intp dims[3];
+} function_t;
+
+typedef struct {
+    const function_t *f;
+    Py_ssize_t states, chunk;
     const double *in[3];
     const double *p;      /* NPARAM parameters per state, or (p_stride 0) one set prepared */
     Py_ssize_t p_stride;  /* NPARAM, or 0 for one prepared set (twice: for the pair kernels) */
     double *out;
-    long long code; /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
+    atomic_llong next;    /* the first state no thread has taken yet */
+    atomic_llong stop;    /* states from here on need not be computed (a failure before) */
+    int active;           /* workers inside the job (pool lock) */
+    Py_ssize_t failed;    /* the earliest failing state (states: none), with its code */
+    long long code;       /* 0, or 1 + s (non-finite input at state s), or -(1 + s) (M not PD) */
 } job_t;
 
-static void *work(void *arg) {
-    job_t *job = arg;
-    for (Py_ssize_t s = job->begin; s < job->end;) {
-        Py_ssize_t step = job->fn2 && s + 1 < job->end ? 2 : 1;
+/* States [begin, end) (begin even): 0, or the code of the first failing state *where. */
+static long long run_range(const job_t *job, Py_ssize_t begin, Py_ssize_t end,
+                           Py_ssize_t *where) {
+    const function_t *f = job->f;
+    for (Py_ssize_t s = begin; s < end;) {
+        Py_ssize_t step = f->fn2 && s + 1 < end ? 2 : 1;
         for (Py_ssize_t t = s; t < s + step; ++t)
-            for (int a = 0; a < job->inputs; ++a)
+            for (int a = 0; a < f->inputs; ++a)
                 for (int i = 0; i < DOF; ++i)
-                    if (!isfinite(job->in[a][t * DOF + i])) { job->code = 1 + t; return NULL; }
+                    if (!isfinite(job->in[a][t * DOF + i])) { *where = t; return 1 + t; }
         const double *q = job->in[0] + s * DOF;
-        const double *dq = job->inputs > 1 ? job->in[1] + s * DOF : q;
-        const double *ddq = job->inputs > 2 ? job->in[2] + s * DOF : q;
+        const double *dq = f->inputs > 1 ? job->in[1] + s * DOF : q;
+        const double *ddq = f->inputs > 2 ? job->in[2] + s * DOF : q;
 #if @K@
         double prepared[2 * NPREPARED];  /* one set per state of the step */
         const double *p = job->p;
@@ -83,19 +115,127 @@ static void *work(void *arg) {
             for (Py_ssize_t t = 0; t < step; ++t) {
                 const double *raw = job->p + (s + t) * NPARAM;
                 for (int i = 0; i < NPARAM; ++i)
-                    if (!isfinite(raw[i])) { job->code = 1 + s + t; return NULL; }
+                    if (!isfinite(raw[i])) { *where = s + t; return 1 + s + t; }
                 armdyn_prepare(raw, prepared + t * NPREPARED);
             }
             p = prepared;
         }
 #endif
-        if ((step == 2 ? job->fn2 : job->fn)(q, dq, ddq P_PASS, job->out + s * job->width)) {
-            job->code = -(1 + s);
-            return NULL;
+        if ((step == 2 ? f->fn2 : f->fn)(q, dq, ddq P_PASS, job->out + s * f->width)) {
+            *where = s;
+            return -(1 + s);
         }
         s += step;
     }
+    return 0;
+}
+
+/* Take chunks until none is left (or a failure makes the rest unneeded); 0 or the code of
+   this thread's first failure (its earliest: chunks are taken in order) at *where. */
+static long long run_chunks(job_t *job, Py_ssize_t *where) {
+    for (;;) {
+        long long begin = atomic_fetch_add_explicit(&job->next, job->chunk, memory_order_relaxed);
+        if (begin >= atomic_load_explicit(&job->stop, memory_order_relaxed)) return 0;
+        Py_ssize_t end = begin + job->chunk < job->states ? begin + job->chunk : job->states;
+        long long code = run_range(job, (Py_ssize_t)begin, end, where);
+        if (code) {
+            long long seen = atomic_load(&job->stop);
+            while (*where < seen && !atomic_compare_exchange_weak(&job->stop, &seen, *where)) {}
+            return code;
+        }
+    }
+}
+
+/* The pool: workers sleep on `wake` until a job is open, join it, take chunks, and leave.
+   The caller closes the job when no chunk is left and waits only for the workers that
+   joined it. One job at a time: a second concurrent caller runs its batch alone. */
+static struct {
+    pthread_mutex_t lock;
+    pthread_cond_t wake, done;
+    job_t *job;
+    unsigned long generation;
+    int open, busy, workers, wanted;
+} pool = {PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, PTHREAD_COND_INITIALIZER,
+          NULL, 0, 0, 0, 0, 0};
+
+static void *worker(void *arg) {
+    int index = (int)(intptr_t)arg;
+    unsigned long seen = 0;
+    pthread_mutex_lock(&pool.lock);
+    for (;;) {
+        while (!pool.open || pool.generation == seen || index >= pool.wanted)
+            pthread_cond_wait(&pool.wake, &pool.lock);
+        seen = pool.generation;
+        job_t *job = pool.job;
+        ++job->active;
+        pthread_mutex_unlock(&pool.lock);
+        Py_ssize_t where = 0;
+        long long code = run_chunks(job, &where);
+        pthread_mutex_lock(&pool.lock);
+        if (code && where < job->failed) { job->failed = where; job->code = code; }
+        if (--job->active == 0) pthread_cond_signal(&pool.done);
+    }
     return NULL;
+}
+
+/* After fork() the child has no workers: forget them (the lock is held across the fork). */
+static void pool_prepare(void) { pthread_mutex_lock(&pool.lock); }
+static void pool_parent(void) { pthread_mutex_unlock(&pool.lock); }
+static void pool_child(void) {
+    pthread_mutex_init(&pool.lock, NULL);
+    pthread_cond_init(&pool.wake, NULL);
+    pthread_cond_init(&pool.done, NULL);
+    pool.job = NULL; pool.open = pool.busy = pool.workers = 0;
+}
+
+/* Open `job` to the pool (starting workers up to count - 1); 0 when the pool is taken. */
+static int pool_open(job_t *job, int count) {
+    if (pthread_mutex_trylock(&pool.lock)) return 0;
+    if (pool.busy) { pthread_mutex_unlock(&pool.lock); return 0; }
+    while (pool.workers < count - 1) {
+        pthread_t id;
+        if (pthread_create(&id, NULL, worker, (void *)(intptr_t)pool.workers)) break;
+        pthread_detach(id);
+        ++pool.workers;
+    }
+    pool.wanted = count - 1;
+    pool.job = job; pool.busy = pool.open = 1; ++pool.generation;
+    pthread_cond_broadcast(&pool.wake);
+    pthread_mutex_unlock(&pool.lock);
+    return 1;
+}
+
+static void pool_close(job_t *job) {
+    pthread_mutex_lock(&pool.lock);
+    pool.open = 0;
+    while (job->active) pthread_cond_wait(&pool.done, &pool.lock);
+    pool.job = NULL; pool.busy = 0;
+    pthread_mutex_unlock(&pool.lock);
+}
+
+/* Every state of `job` (inputs, p and out set), over the pool when it is large: 0 or the
+   status code of the earliest failing state. */
+static long long execute(job_t *job) {
+    Py_ssize_t states = job->states;
+    int count = states >= PARALLEL_MIN ? threads : 1;
+    Py_ssize_t chunk = states;
+    if (count > 1) {
+        chunk = states / (4 * count);
+        chunk = chunk < CHUNK_MIN ? CHUNK_MIN : chunk > CHUNK_MAX ? CHUNK_MAX : chunk;
+        chunk += chunk & 1;
+    }
+    job->chunk = chunk > 0 ? chunk : 1;
+    atomic_init(&job->next, 0);
+    atomic_init(&job->stop, states);
+    job->active = 0; job->failed = states; job->code = 0;
+    PyThreadState *saved = states >= UNLOCKED_MIN ? PyEval_SaveThread() : NULL;
+    int pooled = count > 1 && pool_open(job, count);
+    Py_ssize_t where = 0;
+    long long code = run_chunks(job, &where);
+    if (pooled) pool_close(job);
+    if (saved) PyEval_RestoreThread(saved);
+    if (code && where < job->failed) { job->failed = where; job->code = code; }
+    return job->code;
 }
 
 #if @K@
@@ -117,12 +257,27 @@ static int prepare_shared(const double *raw, double *out, int twice) {
 }
 #endif
 
+/* Runs `job` with the parameters at `p` (NULL without; p_stride as job_t): the status code.
+   `shared` holds one prepared set twice over. */
+static long long run_job(job_t *job, const double *p, Py_ssize_t p_stride, double *shared) {
+    job->p_stride = p_stride;
+    job->p = p;
+#if @K@
+    if (!p_stride) {
+        if (job->states > 0 && prepare_shared(p, shared, job->states > 1)) return 1;
+        job->p = shared;
+    }
+#else
+    (void)shared;
+#endif
+    return execute(job);
+}
+
 /* kernel(in..., out) -> 0 ok; 1 + s: non-finite input at state s; -(1 + s): M not
    positive definite at state s; None: the buffers are not float64, C-contiguous, of
    matching sizes (the caller then checks them itself and says what is wrong). */
-static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
-                      PyObject *const *args, Py_ssize_t nargs) {
-    const int last = inputs + (NPARAM ? 1 : 0);  /* the output's argument */
+static PyObject *call(const function_t *f, PyObject *const *args, Py_ssize_t nargs) {
+    const int inputs = f->inputs, last = inputs + (NPARAM ? 1 : 0);  /* the output's argument */
     if (nargs != last + 1) {
         PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
         return NULL;
@@ -138,83 +293,125 @@ static PyObject *call(kernel_fn fn, kernel_fn fn2, int inputs, Py_ssize_t width,
     }
     Py_ssize_t states = ok ? b[0].len / (8 * DOF) : 0;
     if (ok) {
-        if (b[0].len != states * 8 * DOF || b[last].len != states * 8 * width) ok = 0;
+        if (b[0].len != states * 8 * DOF || b[last].len != states * 8 * f->width) ok = 0;
         for (int a = 1; a < inputs; ++a) if (b[a].len != b[0].len) ok = 0;
         if (NPARAM && b[inputs].len != 8 * NPARAM && b[inputs].len != states * 8 * NPARAM) ok = 0;
     }
-    Py_ssize_t p_stride = NPARAM && ok && b[inputs].len != 8 * NPARAM ? NPARAM : 0;
     long long code = 0;
-#if @K@
-    double shared[2 * NPREPARED];
-    if (ok && !p_stride && states > 0 && prepare_shared(b[inputs].buf, shared, states > 1)) code = 1;
-#endif
-    if (ok && !code) {
-        int count = states >= PARALLEL_MIN ? threads : 1;
-        if (count > states) count = (int)states;
-        if (count < 1) count = 1;
-        job_t jobs[MAX_THREADS];
-        pthread_t ids[MAX_THREADS];
-        int started[MAX_THREADS] = {0};
-        Py_BEGIN_ALLOW_THREADS
-        for (int t = 0; t < count; ++t) {
-            job_t *job = &jobs[t];
-            job->fn = fn; job->fn2 = fn2; job->inputs = inputs; job->width = width; job->code = 0;
-            job->begin = states * t / count; job->end = states * (t + 1) / count;
-            for (int a = 0; a < inputs; ++a) job->in[a] = b[a].buf;
-#if @K@
-            job->p = p_stride ? b[inputs].buf : shared;
-#else
-            job->p = NULL;
-#endif
-            job->p_stride = p_stride;
-            job->out = b[last].buf;
-            if (t > 0) started[t] = pthread_create(&ids[t], NULL, work, job) == 0;
-        }
-        for (int t = 1; t < count; ++t) if (!started[t]) work(&jobs[t]);
-        work(&jobs[0]);
-        for (int t = 1; t < count; ++t) if (started[t]) pthread_join(ids[t], NULL);
-        Py_END_ALLOW_THREADS
-        /* Report the failure at the earliest state (chunks are in order). */
-        for (int t = 0; t < count && !code; ++t) code = jobs[t].code;
+    if (ok) {
+        job_t job;
+        job.f = f; job.states = states; job.out = b[last].buf;
+        for (int a = 0; a < inputs; ++a) job.in[a] = b[a].buf;
+        double shared[2 * NPREPARED];
+        Py_ssize_t p_stride = NPARAM && b[inputs].len != 8 * NPARAM ? NPARAM : 0;
+        code = run_job(&job, NPARAM ? b[inputs].buf : NULL, p_stride, shared);
     }
     for (int i = 0; i < got; ++i) PyBuffer_Release(&b[i]);
     if (!ok) Py_RETURN_NONE;
     return PyLong_FromLongLong(code);
 }
 
+/* A state argument fit for the fast entry: its data, and its states in *states (-1: a
+   single state, shape (n,)); NULL when it is not an exact, aligned, native float64
+   C-contiguous ndarray of shape (n,) or (N, n). */
+static const double *state_data(PyObject *object, Py_ssize_t *states) {
+    if (!PyArray_CheckExact(object)) return NULL;
+    PyArrayObject *a = (PyArrayObject *)object;
+    if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(a)
+        || !PyArray_CHKFLAGS(a, NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED)) return NULL;
+    int ndim = PyArray_NDIM(a);
+    const npy_intp *dims = PyArray_DIMS(a);
+    if (ndim == 1 && dims[0] == DOF) *states = -1;
+    else if (ndim == 2 && dims[1] == DOF) *states = dims[0];
+    else return NULL;
+    return PyArray_DATA(a);
+}
+
+/* The fast entry (see the top of the file): the result, or None. */
+static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nargs) {
+    const int inputs = f->inputs, last = inputs + (NPARAM ? 1 : 0);
+    if (nargs != last + 1) {
+        PyErr_SetString(PyExc_TypeError, "wrong number of arguments");
+        return NULL;
+    }
+    job_t job;
+    Py_ssize_t batch = 0;
+    for (int a = 0; a < inputs; ++a) {
+        Py_ssize_t states;
+        job.in[a] = state_data(args[a], &states);
+        if (!job.in[a] || (a > 0 && states != batch)) Py_RETURN_NONE;
+        batch = states;
+    }
+    job.states = batch < 0 ? 1 : batch;
+    const double *p = NULL;
+    Py_ssize_t p_stride = 0;
+#if @K@
+    {   /* p: (k,); or, for a batch, (N, k); for one state, any shape of k values */
+        PyObject *object = args[inputs];
+        if (!PyArray_CheckExact(object)) Py_RETURN_NONE;
+        PyArrayObject *a = (PyArrayObject *)object;
+        if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(a)
+            || !PyArray_CHKFLAGS(a, NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED)) Py_RETURN_NONE;
+        int ndim = PyArray_NDIM(a);
+        const npy_intp *dims = PyArray_DIMS(a);
+        if (batch < 0 ? PyArray_SIZE(a) != NPARAM
+                      : !(ndim == 1 && dims[0] == NPARAM)
+                        && !(ndim == 2 && dims[0] == batch && dims[1] == NPARAM))
+            Py_RETURN_NONE;
+        p = PyArray_DATA(a);
+        p_stride = batch >= 0 && ndim == 2 ? NPARAM : 0;
+    }
+#endif
+    npy_intp dims[4];
+    int ndim = 0;
+    if (batch >= 0) dims[ndim++] = batch;
+    for (int i = 0; i < f->ndim; ++i) dims[ndim++] = f->dims[i];
+    PyObject *out = args[last];
+    if (out == Py_None) {
+        out = PyArray_SimpleNew(ndim, dims, NPY_DOUBLE);
+        if (!out) return NULL;
+    } else {
+        if (!PyArray_CheckExact(out)) Py_RETURN_NONE;
+        PyArrayObject *o = (PyArrayObject *)out;
+        if (PyArray_TYPE(o) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(o)
+            || !PyArray_CHKFLAGS(o, NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED
+                                    | NPY_ARRAY_WRITEABLE)
+            || PyArray_NDIM(o) != ndim || memcmp(PyArray_DIMS(o), dims, ndim * sizeof *dims))
+            Py_RETURN_NONE;
+        Py_INCREF(out);
+    }
+    job.f = f;
+    job.out = PyArray_DATA((PyArrayObject *)out);
+    double shared[2 * NPREPARED];
+    if (run_job(&job, p, p_stride, shared)) {
+        Py_DECREF(out);
+        Py_RETURN_NONE;
+    }
+    return out;
+}
+
+/* The functions' table, and both entries of each. */
+#define FUNCTION(name, kernel, pair, count, w, nd, d0, d1, d2) \
+    static const function_t name##_f = {kernel, pair, count, w, nd, {d0, d1, d2}}; \
+    static PyObject *py_##name(PyObject *self, PyObject *const *args, Py_ssize_t n) { \
+        (void)self; return call(&name##_f, args, n); \
+    } \
+    static PyObject *py_##name##_fast(PyObject *self, PyObject *const *args, Py_ssize_t n) { \
+        (void)self; return fast(&name##_f, args, n); \
+    }
 #if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
-static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(M_k, @M2@, 1, DOF * DOF, args, n);
-}
-static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(g_k, @g2@, 1, DOF, args, n);
-}
-static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(C_k, @C2@, 2, DOF * DOF, args, n);
-}
-static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(tau_k, @tau2@, 3, DOF, args, n);
-}
-static PyObject *py_ddq(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_ddq, NULL, 3, DOF, args, n);
-}
+FUNCTION(M, M_k, @M2@, 1, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(g, g_k, @g2@, 1, DOF, 1, DOF, 0, 0)
+FUNCTION(C, C_k, @C2@, 2, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(tau, tau_k, @tau2@, 3, DOF, 1, DOF, 0, 0)
+FUNCTION(ddq, armdyn_ddq, NULL, 3, DOF, 1, DOF, 0, 0)
 #elif defined(ARMDYN_REGRESSOR)
-static PyObject *py_Y(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, args, n);
-}
+FUNCTION(Y, Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, 2, DOF, ARMDYN_REGRESSOR, 0)
 #else
-static PyObject *py_tau_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_tau_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
-}
-static PyObject *py_ddq_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, args, n);
-}
-static PyObject *py_g_derivative(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_g_derivative, NULL, 1, DOF * DOF, args, n);
-}
-static PyObject *py_Minv(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    (void)self; return call(armdyn_Minv, NULL, 1, DOF * DOF, args, n);
-}
+FUNCTION(tau_derivatives, armdyn_tau_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
+FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
+FUNCTION(g_derivative, armdyn_g_derivative, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
 static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
     (void)self;
@@ -224,7 +421,9 @@ static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
     Py_RETURN_NONE;
 }
 
-#define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
+#define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}, \
+    {#name "_fast", (PyCFunction)(void (*)(void))py_##name##_fast, METH_FASTCALL, \
+     doc " as the Python method's single call: the result, or None (take the checked path)"}
 static PyMethodDef methods[] = {
 #if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
     FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
@@ -239,4 +438,8 @@ static PyMethodDef methods[] = {
     {"set_threads", py_set_threads, METH_O, "threads for batches"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};
-PyMODINIT_FUNC PyInit_@MODULE@(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit_@MODULE@(void) {
+    import_array();
+    pthread_atfork(pool_prepare, pool_parent, pool_child);
+    return PyModule_Create(&module);
+}
