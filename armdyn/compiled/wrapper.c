@@ -12,7 +12,13 @@
 
    Batches run over a persistent pool of threads: the states are cut into chunks taken from
    an atomic counter by the calling thread and by whichever workers get a core, so a worker
-   that never runs costs nothing but its wake-up. */
+   that never runs costs nothing but its wake-up. The caller must still wait for a chunk a
+   worker has taken, and a worker that loses its core mid-chunk on a busy machine holds
+   the call for a whole time slice of the scheduler; so workers are woken only for cores
+   that are free (Linux: the runnable threads of /proc/loadavg, read at most once per
+   CHECK_NS), and a call that waited for a worker longer than two of its chunks keeps the
+   following calls on one thread for a while (BACKOFF_MIN_NS, doubling up to
+   BACKOFF_MAX_NS while it recurs). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
@@ -20,6 +26,11 @@
 #include <pthread.h>
 #include <stdatomic.h>
 #include <string.h>
+#include <time.h>
+#ifdef __linux__
+#include <fcntl.h>
+#include <unistd.h>
+#endif
 
 enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
 /* A parametric model's kernels take its prepared parameters (NPREPARED values that
@@ -38,7 +49,10 @@ enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
    are the same whatever the threads: results are bitwise those of one thread). Batches of
    fewer than UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
 enum { PARALLEL_MIN = 128, CHUNK_MIN = 16, CHUNK_MAX = 256, UNLOCKED_MIN = 8, MAX_THREADS = 64 };
-static int threads = 1;
+static int threads = 1, always = 0;
+#define CHECK_NS 1000000LL
+#define BACKOFF_MIN_NS 2000000LL
+#define BACKOFF_MAX_NS 1000000000LL
 
 typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
 
@@ -132,8 +146,8 @@ static long long run_range(const job_t *job, Py_ssize_t begin, Py_ssize_t end,
 
 /* Take chunks until none is left (or a failure makes the rest unneeded); 0 or the code of
    this thread's first failure (its earliest: chunks are taken in order) at *where. */
-static long long run_chunks(job_t *job, Py_ssize_t *where) {
-    for (;;) {
+static long long run_chunks(job_t *job, Py_ssize_t *where, int *chunks) {
+    for (;; ++*chunks) {
         long long begin = atomic_fetch_add_explicit(&job->next, job->chunk, memory_order_relaxed);
         if (begin >= atomic_load_explicit(&job->stop, memory_order_relaxed)) return 0;
         Py_ssize_t end = begin + job->chunk < job->states ? begin + job->chunk : job->states;
@@ -155,8 +169,39 @@ static struct {
     job_t *job;
     unsigned long generation;
     int open, busy, workers, wanted;
+    int free;                        /* cores free at the last check (may be < 0) */
+    long long checked, quiet_until, backoff;  /* ns: that check; one thread until; next */
+    long long pooled, alone, waits;  /* batches: over the pool, alone, that waited long */
 } pool = {PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, PTHREAD_COND_INITIALIZER,
-          NULL, 0, 0, 0, 0, 0};
+          NULL, 0, 0, 0, 0, 0, MAX_THREADS, -CHECK_NS, 0, BACKOFF_MIN_NS, 0, 0, 0};
+
+static long long now_ns(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+/* Cores no runnable thread but the caller wants: online CPUs minus the runnable threads of
+   /proc/loadavg ("0.50 0.40 0.30 3/512 1234": 3 runnable, the caller included), below 0
+   when more threads want a core than there are; MAX_THREADS when that cannot be read (not
+   Linux). */
+static int free_cores(void) {
+#ifdef __linux__
+    char text[128];
+    int fd = open("/proc/loadavg", O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return MAX_THREADS;
+    ssize_t got = read(fd, text, sizeof text - 1);
+    close(fd);
+    if (got <= 0) return MAX_THREADS;
+    text[got] = 0;
+    long running = 0;
+    if (sscanf(text, "%*s %*s %*s %ld/", &running) != 1) return MAX_THREADS;
+    long online = sysconf(_SC_NPROCESSORS_ONLN);
+    return online < 1 ? MAX_THREADS : (int)(online - running);
+#else
+    return MAX_THREADS;
+#endif
+}
 
 static void *worker(void *arg) {
     int index = (int)(intptr_t)arg;
@@ -170,7 +215,8 @@ static void *worker(void *arg) {
         ++job->active;
         pthread_mutex_unlock(&pool.lock);
         Py_ssize_t where = 0;
-        long long code = run_chunks(job, &where);
+        int chunks = 0;
+        long long code = run_chunks(job, &where, &chunks);
         pthread_mutex_lock(&pool.lock);
         if (code && where < job->failed) { job->failed = where; job->code = code; }
         if (--job->active == 0) pthread_cond_signal(&pool.done);
@@ -186,12 +232,22 @@ static void pool_child(void) {
     pthread_cond_init(&pool.wake, NULL);
     pthread_cond_init(&pool.done, NULL);
     pool.job = NULL; pool.open = pool.busy = pool.workers = 0;
+    pool.checked = -CHECK_NS; pool.quiet_until = 0;
 }
 
-/* Open `job` to the pool (starting workers up to count - 1); 0 when the pool is taken. */
+/* Open `job` to the pool (starting workers up to count - 1, fewer when cores are busy); 0
+   when it runs on the caller alone: the pool is taken, no core is free, or backing off. */
 static int pool_open(job_t *job, int count) {
     if (pthread_mutex_trylock(&pool.lock)) return 0;
-    if (pool.busy) { pthread_mutex_unlock(&pool.lock); return 0; }
+    long long now = now_ns();
+    if (now - pool.checked >= CHECK_NS) { pool.free = free_cores(); pool.checked = now; }
+    if (!always && pool.free + 1 < count) count = pool.free + 1;
+    if (pool.busy || count < 2 || (!always && now < pool.quiet_until)) {
+        ++pool.alone;
+        pthread_mutex_unlock(&pool.lock);
+        return 0;
+    }
+    ++pool.pooled;
     while (pool.workers < count - 1) {
         pthread_t id;
         if (pthread_create(&id, NULL, worker, (void *)(intptr_t)pool.workers)) break;
@@ -205,10 +261,21 @@ static int pool_open(job_t *job, int count) {
     return 1;
 }
 
-static void pool_close(job_t *job) {
+/* Close `job` and wait for the workers inside it. `chunk_ns`: the time of one of the
+   caller's chunks; a longer wait than two of them starts (or doubles) the back-off. */
+static void pool_close(job_t *job, long long chunk_ns) {
+    long long start = now_ns();
     pthread_mutex_lock(&pool.lock);
     pool.open = 0;
     while (job->active) pthread_cond_wait(&pool.done, &pool.lock);
+    long long end = now_ns();
+    if (end - start > 2 * chunk_ns + 20000) {
+        ++pool.waits;
+        pool.quiet_until = end + pool.backoff;
+        pool.backoff = 2 * pool.backoff < BACKOFF_MAX_NS ? 2 * pool.backoff : BACKOFF_MAX_NS;
+    } else if (pool.backoff > BACKOFF_MIN_NS) {
+        pool.backoff /= 2;
+    }
     pool.job = NULL; pool.busy = 0;
     pthread_mutex_unlock(&pool.lock);
 }
@@ -229,10 +296,12 @@ static long long execute(job_t *job) {
     atomic_init(&job->stop, states);
     job->active = 0; job->failed = states; job->code = 0;
     PyThreadState *saved = states >= UNLOCKED_MIN ? PyEval_SaveThread() : NULL;
-    int pooled = count > 1 && pool_open(job, count);
+    int pooled = count > 1 && pool_open(job, count), chunks = 0;
+    if (!pooled) job->chunk = states > 0 ? states : 1;  /* no worker sees the job */
+    long long start = pooled ? now_ns() : 0;
     Py_ssize_t where = 0;
-    long long code = run_chunks(job, &where);
-    if (pooled) pool_close(job);
+    long long code = run_chunks(job, &where, &chunks);
+    if (pooled) pool_close(job, (now_ns() - start) / (chunks > 0 ? chunks : 1));
     if (saved) PyEval_RestoreThread(saved);
     if (code && where < job->failed) { job->failed = where; job->code = code; }
     return job->code;
@@ -413,12 +482,28 @@ FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, 
 FUNCTION(g_derivative, armdyn_g_derivative, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
-static PyObject *py_set_threads(PyObject *self, PyObject *arg) {
+/* set_threads(count, always=False): threads for batches; `always` wakes them whatever the
+   load (no check of free cores, no back-off: for tests that must see them work). */
+static PyObject *py_set_threads(PyObject *self, PyObject *args) {
     (void)self;
-    long value = PyLong_AsLong(arg);
-    if (value == -1 && PyErr_Occurred()) return NULL;
+    long value;
+    int force = 0;
+    if (!PyArg_ParseTuple(args, "l|p", &value, &force)) return NULL;
     threads = value < 1 ? 1 : value > MAX_THREADS ? MAX_THREADS : (int)value;
+    pthread_mutex_lock(&pool.lock);
+    always = force;
+    pool.quiet_until = 0;
+    pthread_mutex_unlock(&pool.lock);
     Py_RETURN_NONE;
+}
+
+static PyObject *py_pool_stats(PyObject *self, PyObject *unused) {
+    (void)self; (void)unused;
+    pthread_mutex_lock(&pool.lock);
+    PyObject *stats = Py_BuildValue("{sLsLsLsi}", "pooled", pool.pooled, "alone", pool.alone,
+                                    "waited", pool.waits, "workers", pool.workers);
+    pthread_mutex_unlock(&pool.lock);
+    return stats;
 }
 
 #define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}, \
@@ -435,7 +520,11 @@ static PyMethodDef methods[] = {
     FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),
     FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
 #endif
-    {"set_threads", py_set_threads, METH_O, "threads for batches"},
+    {"set_threads", py_set_threads, METH_VARARGS,
+     "set_threads(count, always=False): threads for batches (always: whatever the load)"},
+    {"pool_stats", py_pool_stats, METH_NOARGS,
+     "batches of at least PARALLEL_MIN states since loading: run over the pool, run alone "
+     "(cores busy, backing off, or the pool taken), that waited long for a worker; workers"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};
 PyMODINIT_FUNC PyInit_@MODULE@(void) {
