@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from armdyn import __version__
+from armdyn.bench.operations import fraction_of_peak
 from armdyn.bench.timing import ratio
 from armdyn.bench.workload import DERIVATIVE_QUANTITIES, QUANTITIES
 
@@ -29,10 +30,14 @@ def markdown(document: dict) -> str:
     """
     lines = _header(document)
     robots = document["robots"]
+    peak = document["machine"].get("peak_operations_per_ns")
     if robots:
-        lines += _per_call_table(robots) + _build_table(robots)
+        lines += _per_call_table(robots, peak=peak) + _build_table(robots)
         if all("derivatives" in robot for robot in robots):
-            lines += _derivatives_table(robots)
+            lines += _derivatives_table(robots, peak)
+        loaded = [robot for robot in robots if "threads_under_load" in robot]
+        if loaded:
+            lines += _under_load_table(loaded)
         if any("parametric" in robot for robot in robots):
             lines += _parametric_table([robot for robot in robots if "parametric" in robot])
     scaling = document.get("scaling") or []
@@ -63,15 +68,19 @@ def _header(document: dict) -> list[str]:
 
 
 def _per_call_table(robots: list[dict], quantities=QUANTITIES,
-                    title: str = "**Per call and batched**") -> list[str]:
+                    title: str = "**Per call and batched**", peak=None) -> list[str]:
     sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]]
-    lines = [title, "",
+    peak_note = (f"; peak of simple double arithmetic measured at {peak:.2f} operations/ns"
+                 if peak else "")
+    lines = [f"{title} (ops: arithmetic operations of the C function after "
+             "common-subexpression elimination; % peak: ops / kernel-only time against the "
+             f"peak{peak_note})", "",
              "| robot | n | quantity | armdyn µs/call | Pinocchio µs/call | ratio | "
-             "armdyn kernel only µs/call | "
+             "armdyn kernel only µs/call | ops | % peak | "
              + " | ".join(f"armdyn µs/state N={size:.0e}" for size in sizes)
              + f" | Pinocchio loop µs/state N={sizes[-1]:.0e} | batched / Pinocchio "
              "per call |",
-             "|---|---|---|---|---|---|---|" + "---|" * len(sizes) + "---|---|"]
+             "|---|---|---|---|---|---|---|---|---|" + "---|" * len(sizes) + "---|---|"]
     for robot in robots:
         for quantity in quantities:
             call = robot["per_call"][quantity]
@@ -81,17 +90,17 @@ def _per_call_table(robots: list[dict], quantities=QUANTITIES,
                 f"| {robot['name']} | {robot['dof']} | {quantity} vs "
                 f"`{call['pinocchio_function']}` | {_spread(call['armdyn'])} | "
                 f"{_spread(call['pinocchio'])} | {_number(call['ratio'])} | "
-                f"{_kernel_cell(call)} | "
+                f"{_kernel_cell(call)} | {_operations_cells(robot, quantity, call, peak)} | "
                 + " | ".join(_us(row["armdyn"]["median_us"]) for row in rows)
                 + f" | {_us(rows[-1]['pinocchio_loop']['median_us'])} | "
                 f"{_number(ratio(rows[-1]['armdyn']['median_us'], pin))} |")
     return lines
 
 
-def _derivatives_table(robots: list[dict]) -> list[str]:
+def _derivatives_table(robots: list[dict], peak=None) -> list[str]:
     """Timings of the derivatives, their build on first use, and the kernels' operations."""
     lines = [""] + _per_call_table(robots, DERIVATIVE_QUANTITIES, "**Derivatives** (per call "
-                                   "and batched)")
+                                   "and batched)", peak)
     kernels = list(robots[0]["derivatives"]["operations"])
     lines += ["", ("**Derivative build and operations** (build on first use, cache holding "
               "the model only, seconds; arithmetic operations of each C kernel after "
@@ -184,6 +193,43 @@ def _revision_note(document: dict) -> str:
     if not revision:
         return ""
     return f" (git {revision[:10]}{'+dirty' if revision.endswith('+dirty') else ''})"
+
+
+def _operations_cells(robot: dict, quantity: str, call: dict, peak) -> str:
+    """``ops | % peak`` of one quantity (– where not counted or not measured)."""
+    operations = robot.get("operations", {}).get(quantity)
+    kernel = call.get("armdyn_kernel")
+    if operations is None:
+        return "– | –"
+    if not (kernel and peak):
+        return f"{operations} | –"
+    return f"{operations} | {100 * fraction_of_peak(operations, kernel['median_us'], peak):.0f}"
+
+
+def _under_load_table(robots: list[dict]) -> list[str]:
+    """Batches on the threads against one thread per state, quiet and under load."""
+    first = robots[0]["threads_under_load"]
+    lines = ["", (f"**Threads under load** (µs per state, batches on {first['threads']} "
+             f"thread(s) against one thread, repeats alternating; under load: "
+             f"{first['competitors']} busy-loop process(es) compete for the cores; ratio = "
+             "threads / one thread, at most 1 is the goal)"), "",
+             "| robot | quantity | N | quiet: threads | quiet: one | quiet ratio | "
+             "loaded: threads | loaded: one | loaded ratio | loaded batches over the pool / "
+             "alone |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for robot in robots:
+        figures = robot["threads_under_load"]
+        pool = figures.get("pool")
+        pool_cell = f"{pool['pooled']} / {pool['alone']}" if pool else "–"
+        for quantity, rows in figures["quiet"].items():
+            for quiet, loaded in zip(rows, figures["under_load"][quantity]):
+                lines.append(
+                    f"| {robot['name']} | {quantity} | {quiet['N']} | "
+                    f"{_us(quiet['threads']['median_us'])} | "
+                    f"{_us(quiet['one_thread']['median_us'])} | {_number(quiet['ratio'])} | "
+                    f"{_us(loaded['threads']['median_us'])} | "
+                    f"{_us(loaded['one_thread']['median_us'])} | {_number(loaded['ratio'])} | "
+                    f"{pool_cell} |")
+    return lines
 
 
 def _kernel_cell(call: dict) -> str:

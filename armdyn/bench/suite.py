@@ -45,12 +45,14 @@ from armdyn.bench.builds import (
     pinocchio_model_seconds,
 )
 from armdyn.bench.generated import general_urdf
+from armdyn.bench.operations import peak_operations_per_ns, quantity_operations
 from armdyn.bench.parametric import build_parametric, parametric_figures
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
+from armdyn.bench.under_load import threads_under_load
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
-from armdyn.errors import ArmdynWarning
+from armdyn.errors import ArmdynError, ArmdynWarning
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 # /2: goals ("targets", a model's "build_target_s") left the document; benchmarks/run.py
@@ -71,6 +73,9 @@ class Config:
             reported); smaller N get more, up to five times as many.
         scaling_joints: joint counts of the generated chains of the scaling figures.
         scaling_batch: N of the batched figure of the scaling chains.
+        load_sizes: N of the threads-against-one-thread figures, quiet and under load
+            (:mod:`armdyn.bench.under_load`).
+        load_repeats: timed repeats of each of them.
         quick: the smoke-test configuration (a few seconds; figures are rough).
     """
 
@@ -80,13 +85,16 @@ class Config:
     batch_repeats: int = 3
     scaling_joints: tuple = tuple(range(1, 11))
     scaling_batch: int = 10000
+    load_sizes: tuple = (1000, 10000)
+    load_repeats: int = 15
     quick: bool = False
 
     @staticmethod
     def quick_mode(calls: int | None = None) -> Config:
         """The smoke-test configuration (``calls`` per-call calls, default 200)."""
         return Config(calls=calls or 200, warmup=20, batch_sizes=(10, 100), batch_repeats=1,
-                      scaling_joints=(2,), scaling_batch=100, quick=True)
+                      scaling_joints=(2,), scaling_batch=100, load_sizes=(1000,),
+                      load_repeats=3, quick=True)
 
 
 @dataclass
@@ -109,12 +117,15 @@ class ModelSpec:
 
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None,
-                    derivatives: bool = True) -> dict:
+                    derivatives: bool = True, under_load: bool = True) -> dict:
     """Every figure for one arm (see the module docstring); JSON-ready except Timings.
 
     With ``derivatives``, also the derivative functions: their build on first use (empty
-    cache), their operation counts and their per-call and batched timings. With
-    ``spec.parameters``, ``"parametric"``: its build and τ, M against the plain model's.
+    cache), their operation counts and their per-call and batched timings, and
+    ``"operations"``: every quantity's (:func:`armdyn.bench.operations.quantity_operations`).
+    With ``under_load`` (C backend), ``"threads_under_load"``: batches on the threads against
+    one thread, quiet and with a competing process per core. With ``spec.parameters``,
+    ``"parametric"``: its build and τ, M against the plain model's.
     """
     say = progress or (lambda message: None)
     sizes = tuple(batch_sizes if batch_sizes is not None else config.batch_sizes)
@@ -138,10 +149,15 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
                                                                   dynamics.backend)
         pinocchio_model_s = pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
-        workload = Workload(arm, dynamics, max(max(sizes), PER_CALL_STATES), derivatives)
+        workload = Workload(arm, dynamics, max(*sizes, *config.load_sizes, PER_CALL_STATES),
+                            derivatives)
         per_call = workload.per_call(config.calls, config.warmup)
         say(f"{spec.name}: batched timings (N = {', '.join(str(s) for s in sizes)})")
         batched = workload.batched(sizes, config.batch_repeats)
+        loaded = None
+        if under_load and dynamics.backend == "c":
+            say(f"{spec.name}: threads against one thread, quiet and under load")
+            loaded = threads_under_load(workload, config.load_sizes, config.load_repeats)
         if spec.parameters:
             say(f"{spec.name}: parametric model (p at nominal) against the plain one")
             figures = {"build_s": parametric_build_s, **parametric_figures(
@@ -149,7 +165,10 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return {
-        **({"derivatives": derivative_build} if derivatives else {}),
+        **({"derivatives": derivative_build,
+            "operations": quantity_operations(derivative_build["operations"], arm.dof)}
+           if derivatives else {}),
+        **({"threads_under_load": loaded} if loaded is not None else {}),
         "name": spec.name, "source": str(spec.path), "robot": arm.chain.robot_name,
         "base": arm.chain.base, "tip": arm.chain.tip, "dof": arm.dof,
         "joint_names": list(arm.joint_names), "urdf_sha256": arm.urdf_sha256,
@@ -200,7 +219,8 @@ def _measure_all(models, config: Config, scaling: bool, progress, folder: Path):
         for joints in config.scaling_joints:
             spec = generated_model(joints, folder)
             scaled.append(benchmark_model(spec, config, batch_sizes=(config.scaling_batch,),
-                                          progress=progress, derivatives=False))
+                                          progress=progress, derivatives=False,
+                                          under_load=False))
     for model in robots + scaled:
         if model["source"].startswith(str(folder)):
             model["source"] = f"armdyn.bench.general_urdf({model['dof']}, seed=0)"
@@ -208,7 +228,11 @@ def _measure_all(models, config: Config, scaling: bool, progress, folder: Path):
 
 
 def machine_info() -> dict:
-    """CPU model, core count, OS, interpreter, C compiler and flags, batch threads."""
+    """CPU model, core count, OS, interpreter, C compiler and flags, batch threads, peak.
+
+    The peak is the measured rate of simple double arithmetic, operations per ns
+    (:func:`armdyn.bench.operations.peak_operations_per_ns`; None without a C compiler).
+    """
     compiler = find_c_compiler()
     version = None
     if compiler:
@@ -217,9 +241,14 @@ def machine_info() -> dict:
                                      check=False).stdout.splitlines()[0]
         except (OSError, IndexError):
             version = None
+    try:
+        peak = peak_operations_per_ns()
+    except ArmdynError:
+        peak = None
     return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads()}
+            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads(),
+            "peak_operations_per_ns": peak}
 
 
 def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Config(),

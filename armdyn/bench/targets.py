@@ -23,6 +23,17 @@ BATCH_TAU_RATIO = 0.1  # batched τ per state ≤ 0.1 × one Pinocchio rnea call
 DERIVATIVE_RATIO = 0.5
 BATCH_DERIVATIVE_RATIO = 0.05
 DERIVATIVE_BUILD_S = 5.0
+# The single call from Python on UR5 and Panda: each quantity at most this fraction of its
+# Pinocchio function's call from Python.
+SPEED_SET = ("ur5", "panda")
+SINGLE_CALL_RATIOS = (("tau", "rnea", 0.5), ("M", "crba", 0.5),
+                      ("g", "computeGeneralizedGravity", 0.5),
+                      ("C", "computeCoriolisMatrix", 0.4), ("ddq", "aba", 0.4))
+# Batched τ and M per state at N = 10⁴ ≤ 0.05 × one Pinocchio call from Python.
+BATCH_RATIO = 0.05
+BATCH_SET = ("ur5", "panda", "general_7dof")
+# Batches on the threads no slower per state than on one thread, quiet and under load.
+THREADS_RATIO = 1.0
 MET, MISSED, NOT_MEASURED = "met", "missed", "not measured"
 
 
@@ -61,6 +72,15 @@ def _batched_tau(size: int, quantity: str = "tau") -> Callable[[dict], float | N
     return measure
 
 
+def _threads(load: str, quantity: str, size: int) -> Callable[[dict], float | None]:
+    """Threads / one thread per state (``load``: "quiet" or "under_load"); None: not run."""
+
+    def measure(model: dict) -> float | None:
+        rows = model.get("threads_under_load", {}).get(load, {}).get(quantity, ())
+        return next((row["ratio"] for row in rows if row["N"] == size), None)
+    return measure
+
+
 def _single_call(quantity: str) -> Callable[[dict], float | None]:
     return lambda model: model["per_call"].get(quantity, {}).get("ratio")
 
@@ -80,6 +100,19 @@ TARGETS = (
            _single_call("M")),
     Target("single-call C <= Pinocchio computeCoriolisMatrix", DEFAULT_SET, 1.0, "x Pinocchio",
            _single_call("C")),
+    *(Target(f"single-call {quantity} <= {limit:g} x Pinocchio {function}", SPEED_SET, limit,
+             "x Pinocchio", _single_call(quantity))
+      for quantity, function, limit in SINGLE_CALL_RATIOS),
+    *(Target(f"batched {quantity} per state (N = 10000) <= {BATCH_RATIO:g} x one Pinocchio "
+             f"{function} call", BATCH_SET, BATCH_RATIO, "x Pinocchio",
+             _batched_tau(10000, quantity))
+      for quantity, function in (("tau", "rnea"), ("M", "crba"))),
+    *(Target(f"batched {quantity} on the threads <= {THREADS_RATIO:g} x one thread per "
+             f"state, N = {size}, {words}", DEFAULT_SET, THREADS_RATIO, "x one thread",
+             _threads(load, quantity, size))
+      for load, words in (("quiet", "quiet machine"),
+                          ("under_load", "a busy-loop process per core"))
+      for quantity in ("tau", "M") for size in (1000, 10000)),
     Target(f"single-call tau_derivatives <= {DERIVATIVE_RATIO:g} x Pinocchio "
            "computeRNEADerivatives", DEFAULT_SET, DERIVATIVE_RATIO, "x Pinocchio",
            _single_call("tau_derivatives")),

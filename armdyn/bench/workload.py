@@ -110,7 +110,8 @@ class Workload:
                 "ddq_derivatives": (d.ddq_derivatives, aba_derivatives, 3),
                 "g_derivative": (d.g_derivative, gravity_derivatives, 1)}
 
-    def _armdyn_arrays(self, quantity, count=None):
+    def armdyn_arrays(self, quantity, count=None):
+        """The state arrays ``quantity`` takes (the first ``count`` states; None: all)."""
         arrays = (self.q, self.dq, self.tau if quantity in _TAKES_TAU else self.ddq)
         used = self.functions()[quantity][2]
         return tuple(a[:count] if count is not None else a for a in arrays[:used])
@@ -126,7 +127,7 @@ class Workload:
         results = {}
         for quantity, (ours, theirs, _) in self.functions().items():
             mine = [tuple(np.array(x) for x in row)
-                    for row in zip(*self._armdyn_arrays(quantity, count))]
+                    for row in zip(*self.armdyn_arrays(quantity, count))]
             pins = list(zip(*(a[:count] for a in self._pinocchio_arrays(quantity))))
             candidates = {"armdyn": (ours, mine), "pinocchio": (theirs, pins)}
             kernel = self._kernel_call(quantity, mine)
@@ -141,15 +142,17 @@ class Workload:
         return results
 
     def _kernel_call(self, quantity: str, rows: list):
-        """The compiled C kernel alone on preallocated outputs (no checks), or None.
+        """The compiled C function alone on preallocated outputs, or None.
 
-        Shows how much of a call is the Python around the kernel. The compiled module
-        has one function per quantity, ``M(q, out)``, ``C(q, dq, out)``, ...
+        Shows how much of a call is the Python method around it: the extension's fast entry
+        (``M_fast(q, out)``, ...: its checks on the arrays, no allocation), else the bare
+        kernel of :meth:`armdyn.Dynamics.unchecked`.
         """
         if self.dynamics.backend != "c":
             return None
         shape = _SHAPES[quantity](self.dynamics.dof)
         function = self.dynamics.unchecked(quantity)
+        function = getattr(function.__self__, f"{quantity}_fast", function)
         return function, [row + (np.empty(shape),) for row in rows]
 
     def batched(self, sizes, repeats: int) -> dict:
@@ -161,7 +164,7 @@ class Workload:
                 # Smaller batches are cheap: more repeats there keep a hiccup of the machine
                 # from becoming the median.
                 count = min(repeats * max(1, BATCH_REPEAT_STATES // size), 5 * repeats)
-                arrays = self._armdyn_arrays(quantity, size)
+                arrays = self.armdyn_arrays(quantity, size)
                 loop = pins[:size]
                 warm = loop[:min(size, 100)]
                 batch = functools.partial(ours, *arrays)

@@ -489,6 +489,17 @@ class Dynamics:
         """Threads a large batch is split over (default ``ARMDYN_THREADS`` or the cores)."""
         self._kernels.set_threads(int(count))
 
+    def pool_stats(self) -> dict | None:
+        """Batches of the model's functions since loading: over the thread pool or alone.
+
+        ``{"pooled", "alone", "waited", "workers"}``: batches large enough for threads that
+        ran over the pool, that ran on the calling thread alone (no core free, backing off
+        after a wait, or the pool busy with another call), that waited long for a worker;
+        and the workers started. None for the array backends (no pool).
+        """
+        stats = getattr(self._kernels, "pool_stats", None)
+        return stats() if stats else None
+
     @property
     def symbolic(self):
         """The model as SymPy matrices (:class:`armdyn.symbolic.sympy_view.SymbolicModel`)."""

@@ -30,8 +30,11 @@ def _model(name: str, armdyn_us: float, pinocchio_us: float, build_s: float,
                 for q, f in bench.PINOCCHIO_FUNCTIONS.items()}
     each = armdyn_us / 100 if batched_us is None else batched_us
     batched = {q: [{"N": size, "armdyn": _timing(each)} for size in sizes]
-               for q in ("tau", "tau_derivatives", "ddq_derivatives")}
+               for q in ("tau", "M", "tau_derivatives", "ddq_derivatives")}
+    threads = {q: [{"N": size, "ratio": armdyn_us / pinocchio_us} for size in sizes]
+               for q in ("tau", "M")}
     return {"name": name, "per_call": per_call, "batched": batched,
+            "threads_under_load": {"quiet": threads, "under_load": threads},
             "derivatives": {"build_s": build_s},
             "build": {"total_s": build_s, "c_compiler_s": build_s / 2,
                       "memory": {"peak_bound_mb": 300.0}},
@@ -50,7 +53,7 @@ def _goal(start: str) -> str:
 
 def test_targets_met_when_armdyn_is_fast():
     """Figures inside every goal of a measured model are all reported as met."""
-    rows = _rows(_model("ur5", armdyn_us=1.0, pinocchio_us=2.0, build_s=1.0))
+    rows = _rows(_model("ur5", armdyn_us=0.5, pinocchio_us=2.0, build_s=1.0))
     ur5 = [row for (_, robot), row in rows.items() if robot == "ur5"]
     assert ur5 and all(row["status"] == MET and row["met"] for row in ur5), ur5
 
