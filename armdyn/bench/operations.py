@@ -7,8 +7,9 @@
   (4 n² operations), forward dynamics' Cholesky factorisation and two triangular solves,
   and for ∂ddq the inverse from the factor (2 n³) and its two products (4 n³).
 * **Peak**: the rate of simple double arithmetic on this machine, measured: a loop of
-  independent multiply-add chains (scalar double, as the single-state kernels; compiled
-  with armdyn's own flags, so without fused multiply-add), in operations per ns. A kernel's
+  independent chains of multiplications and of additions (scalar double, as the
+  single-state kernels; compiled with armdyn's own flags, so without fused multiply-add),
+  in operations per ns. A kernel's
   operations over its kernel-only time, as a fraction of that peak, is how far it is from its
   arithmetic limit; the kernel-only time still holds the call from Python (~0.1 µs) and the
   sines and cosines (one of each per joint, each counted as one operation but costing
@@ -26,9 +27,10 @@ from pathlib import Path
 from armdyn.compiled.c_extension import C_FLAGS, compiler_command, link_flags
 from armdyn.errors import ArmdynError
 
-# Independent accumulators of the peak loop: more than an add's and a multiply's latency
-# times the arithmetic ports, so that the loop is bound by throughput.
-CHAINS = 12
+# Independent accumulators of the peak loop (half of them multiplied, half added to, as
+# many as the 16 SSE registers hold beside the two constants): more than an add's and a
+# multiply's latency times the arithmetic ports, so that the loop is bound by throughput.
+CHAINS = 14
 _PEAK_SOURCE = """\
 double armdyn_peak(long iterations) {
     double a[%(chains)d];
@@ -80,7 +82,8 @@ def peak_operations_per_ns(iterations: int = 5_000_000, repeats: int = 5) -> flo
     compiler = compiler_command()
     if compiler is None:
         raise ArmdynError("measuring the arithmetic peak needs a C compiler")
-    body = "\n".join(f"        a[{k}] = a[{k}] * m + c;" for k in range(CHAINS))
+    body = "\n".join(f"        a[{k}] {'*' if k % 2 else '+'}= {'m' if k % 2 else 'c'};"
+                     for k in range(CHAINS))
     with tempfile.TemporaryDirectory(prefix="armdyn-peak-") as folder:
         source, library = Path(folder) / "peak.c", Path(folder) / "peak.so"
         source.write_text(_PEAK_SOURCE % {"chains": CHAINS, "body": body})
@@ -96,7 +99,7 @@ def peak_operations_per_ns(iterations: int = 5_000_000, repeats: int = 5) -> flo
             start = time.perf_counter()
             peak(iterations)
             best = min(best, time.perf_counter() - start)
-    return 2 * CHAINS * iterations / (best * 1e9)
+    return CHAINS * iterations / (best * 1e9)
 
 
 def fraction_of_peak(operations: int, kernel_us: float, peak_per_ns: float) -> float:

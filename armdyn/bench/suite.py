@@ -86,7 +86,7 @@ class Config:
     scaling_joints: tuple = tuple(range(1, 11))
     scaling_batch: int = 10000
     load_sizes: tuple = (1000, 10000)
-    load_repeats: int = 15
+    load_repeats: int = 31
     quick: bool = False
 
     @staticmethod

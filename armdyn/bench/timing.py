@@ -25,7 +25,7 @@ class Timing:
     """Spread of one measured time, in µs (per call or per state).
 
     Attributes:
-        median, p25, p75, min, max: over the samples.
+        median, p25, p75, min, max, mean: over the samples.
         samples: number of timed samples.
         per_sample: calls (or states) in each sample.
     """
@@ -37,6 +37,7 @@ class Timing:
     max: float
     samples: int
     per_sample: int
+    mean: float = math.nan
 
     @staticmethod
     def of(seconds_per_unit, per_sample: int) -> Timing:
@@ -44,7 +45,7 @@ class Timing:
         us = np.asarray(seconds_per_unit, dtype=float) * 1e6
         p25, median, p75 = np.percentile(us, (25, 50, 75))
         return Timing(float(median), float(p25), float(p75), float(us.min()), float(us.max()),
-                      int(us.size), int(per_sample))
+                      int(us.size), int(per_sample), float(us.mean()))
 
     def to_json(self) -> dict:
         """The fields as a dict, times under ``<name>_us``."""

@@ -40,7 +40,11 @@ def competitors(count: int | None = None):
 
 
 def _threads_against_one(workload, sizes, repeats: int) -> dict:
-    """``{quantity: [{N, threads, one_thread, ratio}]}``, µs per state (ratio threads / one)."""
+    """``{quantity: [{N, threads, one_thread, ratio}]}``, µs per state.
+
+    ``ratio``: threads / one thread of the mean times, the expected cost of a batch (under
+    load the times are bimodal, preempted or not, and a median may land on either mode).
+    """
     dynamics = workload.dynamics
     threads = batch_threads()
 
@@ -60,7 +64,7 @@ def _threads_against_one(workload, sizes, repeats: int) -> dict:
                                     states=size, repeats=repeats)
             rows.append({"N": int(size), "threads": timed["threads"],
                          "one_thread": timed["one_thread"],
-                         "ratio": ratio(timed["threads"].median, timed["one_thread"].median)})
+                         "ratio": ratio(timed["threads"].mean, timed["one_thread"].mean)})
         results[quantity] = rows
     dynamics.set_threads(threads)
     return results

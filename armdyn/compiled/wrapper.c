@@ -50,7 +50,7 @@ enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
    fewer than UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
 enum { PARALLEL_MIN = 128, CHUNK_MIN = 16, CHUNK_MAX = 256, UNLOCKED_MIN = 8, MAX_THREADS = 64 };
 static int threads = 1, always = 0;
-#define CHECK_NS 1000000LL
+#define CHECK_NS 10000000LL
 #define BACKOFF_MIN_NS 2000000LL
 #define BACKOFF_MAX_NS 1000000000LL
 
