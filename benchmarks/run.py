@@ -2,6 +2,7 @@
 
     python benchmarks/run.py            # 1.5-2.5 minutes on 2 cores
     python benchmarks/run.py --readme   # ... and paste the tables into benchmarks/README.md
+                                        # and the README's "Speed" section
 
 Writes benchmarks/results/bench.json, bench.md, time_vs_joints.png and batch_vs_N.png
 (or into --out DIR). Takes every option of ``armdyn bench`` (e.g. ``--quick``,
@@ -19,11 +20,26 @@ import sys
 from pathlib import Path
 
 from armdyn.bench import check_targets
+from armdyn.bench.markdown import speed_summary
 from armdyn.cli import bench
 
 HERE = Path(__file__).resolve().parent
 README = HERE / "README.md"
 START, END = "<!-- bench:start -->", "<!-- bench:end -->"
+# The tables of the top-level README's "Speed" section.
+TOP_README = HERE.parent / "README.md"
+SPEED_START, SPEED_END = "<!-- speed:start -->", "<!-- speed:end -->"
+
+
+def replace_section(path: Path, start: str, end: str, text: str) -> bool:
+    """Put ``text`` between the markers ``start`` and ``end`` of ``path``; False: no markers."""
+    content = path.read_text()
+    pattern = re.compile(re.escape(start) + ".*?" + re.escape(end), re.DOTALL)
+    if not pattern.search(content):
+        print(f"{path}: no {start} ... {end} section to replace", file=sys.stderr)
+        return False
+    path.write_text(pattern.sub(lambda _: f"{start}\n{text}{end}", content))
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,7 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", metavar="DIR", default=str(HERE / "results"),
                         help="folder of the results (default benchmarks/results)")
     parser.add_argument("--readme", action="store_true",
-                        help=f"replace the tables between {START} and {END} in {README.name}")
+                        help=f"replace the tables between {START} and {END} in "
+                        f"benchmarks/{README.name}, and between {SPEED_START} and {SPEED_END} "
+                        "in the top-level README")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -44,13 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     document["targets"] = check_targets(document)
     bench.write(document, args)
     if args.readme:
-        table = Path(args.markdown).read_text()
-        text = README.read_text()
-        pattern = re.compile(re.escape(START) + ".*?" + re.escape(END), re.DOTALL)
-        if not pattern.search(text):
-            print(f"{README}: no {START} ... {END} section to replace", file=sys.stderr)
+        if not replace_section(README, START, END, Path(args.markdown).read_text()):
             return 1
-        README.write_text(pattern.sub(lambda _: f"{START}\n{table}{END}", text))
+        if document["robots"] and not replace_section(TOP_README, SPEED_START, SPEED_END,
+                                                      speed_summary(document)):
+            return 1
     return 0
 
 

@@ -49,6 +49,52 @@ def markdown(document: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+_ROBOT_LABELS = {"design_arm": "design arm", "ur5": "UR5", "panda": "Panda (7)",
+                 "general_7dof": "general 7-DoF"}
+_COLUMNS = {"M": "M vs `crba`", "C": "C vs `computeCoriolisMatrix`", "g": "g vs gravity",
+            "tau": "τ vs `rnea`", "ddq": "ddq vs `aba`"}
+
+
+def _power_of_ten(size: int) -> str:
+    """10³ for 1000; other numbers as they are."""
+    text = str(size)
+    if text.startswith("1") and set(text[1:]) <= {"0"} and len(text) > 1:
+        return "10" + str(len(text) - 1).translate(str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return text
+
+
+def speed_summary(document: dict) -> str:
+    """The two tables of the README's "Speed" section: per call, and batched τ per state."""
+    robots = document["robots"]
+    machine = document["machine"]
+    lines = [f"Measured at {(document.get('armdyn_git') or '?')[:7]} ({document['mode']} run, "
+             f"{machine['cores']} cores, batches on {machine.get('batch_threads', 1)} "
+             "thread(s)).", "", "Per call (µs, armdyn / Pinocchio, ratio):", "",
+             "| robot | " + " | ".join(_COLUMNS.values()) + " |", "|---|" + "---|" * len(_COLUMNS)]
+    for robot in robots:
+        cells = []
+        for quantity in _COLUMNS:
+            call = robot["per_call"][quantity]
+            cells.append(f"{call['armdyn']['median_us']:.2f} / "
+                         f"{call['pinocchio']['median_us']:.2f} ({call['ratio']:.2f})")
+        lines.append(f"| {_ROBOT_LABELS.get(robot['name'], robot['name'])} | "
+                     + " | ".join(cells) + " |")
+    sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]] if robots else []
+    lines += ["", "Batched τ, µs per state, and as a fraction of one Pinocchio `rnea` call "
+              "from Python:", "",
+              "| robot | " + " | ".join(f"N = {_power_of_ten(size)}" for size in sizes)
+              + f" | Pinocchio loop (N = {_power_of_ten(sizes[-1])}) |" if sizes else "",
+              "|---|" + "---|" * (len(sizes) + 1)]
+    for robot in robots:
+        rnea = robot["per_call"]["tau"]["pinocchio"]["median_us"]
+        rows = robot["batched"]["tau"]
+        lines.append(f"| {_ROBOT_LABELS.get(robot['name'], robot['name'])} | "
+                     + " | ".join(f"{row['armdyn']['median_us']:.3f} "
+                                  f"({row['armdyn']['median_us'] / rnea:.3f}×)" for row in rows)
+                     + f" | {rows[-1]['pinocchio_loop']['median_us']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def _header(document: dict) -> list[str]:
     machine, versions = document["machine"], document["versions"]
     lines = [

@@ -6,7 +6,7 @@
   around them: τ assembled as M ddq + C dq + g where the derivation has no τ of its own
   (4 n² operations), forward dynamics' Cholesky factorisation and two triangular solves,
   and for ∂ddq the inverse from the factor (2 n³) and its two products (4 n³).
-* **Peak**: the rate of simple double arithmetic on this machine, measured: a loop of
+* **Peak**: the rate of simple double arithmetic of the machine, measured: a loop of
   independent chains of multiplications and of additions (scalar double, as the
   single-state kernels; compiled with armdyn's own flags, so without fused multiply-add),
   in operations per ns. A kernel's
@@ -74,7 +74,7 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
 
 
 def peak_operations_per_ns(iterations: int = 5_000_000, repeats: int = 5) -> float:
-    """Simple double arithmetic on this machine: operations per ns, best of ``repeats``.
+    """Simple double arithmetic of the machine running it: operations per ns, best of ``repeats``.
 
     Raises:
         ArmdynError: no C compiler, or it failed on the loop.
