@@ -43,12 +43,17 @@ enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
 #define P_DECL
 #define P_PASS
 #endif
-/* Batches of at least PARALLEL_MIN states wake the pool (waking a sleeping worker costs the
-   caller a few µs, about as much as 30-60 states of a 6-joint arm); chunks hold CHUNK_MIN to
-   CHUNK_MAX states, an even number (so that the states paired for the two-state kernels
-   are the same whatever the threads: results are bitwise those of one thread). Batches of
-   fewer than UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
-enum { PARALLEL_MIN = 128, CHUNK_MIN = 16, CHUNK_MAX = 256, UNLOCKED_MIN = 8, MAX_THREADS = 64 };
+/* A batch of at least PARALLEL_MIN states first runs PROBE states on the caller, timed: the
+   pool is woken only when the rest would take at least WORTH_NS on one thread (waking a
+   sleeping worker costs the caller ~4 µs and the worker ~3-4 µs to start, measured on a
+   2-core KVM guest), and then in chunks of about CHUNK_NS of work, CHUNK_MIN to CHUNK_MAX
+   states, an even number (so that the states paired for the two-state kernels are the same
+   whatever the threads: results are bitwise those of one thread). Batches of fewer than
+   UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
+enum { PARALLEL_MIN = 48, PROBE = 16, CHUNK_MIN = 2, CHUNK_MAX = 1024, UNLOCKED_MIN = 8,
+       MAX_THREADS = 64 };
+#define WORTH_NS 30000LL
+#define CHUNK_NS 20000LL
 static int threads = 1, always = 0;
 #define CHECK_NS 10000000LL
 #define BACKOFF_MIN_NS 2000000LL
@@ -158,6 +163,15 @@ static long long run_chunks(job_t *job, Py_ssize_t *where, int *chunks) {
             return code;
         }
     }
+}
+
+/* One chunk, before the pool is open (the caller alone takes it): 0 or its failure's code. */
+static long long run_chunks_once(job_t *job, Py_ssize_t *where) {
+    long long begin = atomic_fetch_add_explicit(&job->next, job->chunk, memory_order_relaxed);
+    Py_ssize_t end = begin + job->chunk < job->states ? begin + job->chunk : job->states;
+    long long code = run_range(job, (Py_ssize_t)begin, end, where);
+    if (code) atomic_store(&job->stop, *where);
+    return code;
 }
 
 /* The pool: workers sleep on `wake` until a job is open, join it, take chunks, and leave.
@@ -280,27 +294,35 @@ static void pool_close(job_t *job, long long chunk_ns) {
     pthread_mutex_unlock(&pool.lock);
 }
 
-/* Every state of `job` (inputs, p and out set), over the pool when it is large: 0 or the
-   status code of the earliest failing state. */
+/* States per chunk for kernels of `state_ns` a state: about CHUNK_NS, even. */
+static Py_ssize_t chunk_of(long long state_ns) {
+    long long chunk = CHUNK_NS / (state_ns > 0 ? state_ns : 1);
+    chunk = chunk < CHUNK_MIN ? CHUNK_MIN : chunk > CHUNK_MAX ? CHUNK_MAX : chunk;
+    return (Py_ssize_t)(chunk + (chunk & 1));
+}
+
+/* Every state of `job` (inputs, p and out set), over the pool when that is worth it: 0 or
+   the status code of the earliest failing state. */
 static long long execute(job_t *job) {
-    Py_ssize_t states = job->states;
-    int count = states >= PARALLEL_MIN ? threads : 1;
-    Py_ssize_t chunk = states;
-    if (count > 1) {
-        chunk = states / (4 * count);
-        chunk = chunk < CHUNK_MIN ? CHUNK_MIN : chunk > CHUNK_MAX ? CHUNK_MAX : chunk;
-        chunk += chunk & 1;
-    }
-    job->chunk = chunk > 0 ? chunk : 1;
+    Py_ssize_t states = job->states, where = 0;
     atomic_init(&job->next, 0);
     atomic_init(&job->stop, states);
     job->active = 0; job->failed = states; job->code = 0;
+    job->chunk = states > 0 ? states : 1;
     PyThreadState *saved = states >= UNLOCKED_MIN ? PyEval_SaveThread() : NULL;
-    int pooled = count > 1 && pool_open(job, count), chunks = 0;
-    if (!pooled) job->chunk = states > 0 ? states : 1;  /* no worker sees the job */
+    long long code = 0;
+    int pooled = 0, chunks = 0;
+    if (threads > 1 && states >= PARALLEL_MIN) {
+        job->chunk = PROBE;
+        long long start = now_ns();
+        code = run_chunks_once(job, &where);
+        long long state_ns = (now_ns() - start) / PROBE;
+        job->chunk = chunk_of(state_ns);
+        if (!code && (always || (states - PROBE) * state_ns >= WORTH_NS)) pooled = pool_open(job, threads);
+        if (!pooled) job->chunk = states;  /* the rest in one go: no worker sees the job */
+    }
     long long start = pooled ? now_ns() : 0;
-    Py_ssize_t where = 0;
-    long long code = run_chunks(job, &where, &chunks);
+    if (!code) code = run_chunks(job, &where, &chunks);
     if (pooled) pool_close(job, (now_ns() - start) / (chunks > 0 ? chunks : 1));
     if (saved) PyEval_RestoreThread(saved);
     if (code && where < job->failed) { job->failed = where; job->code = code; }
@@ -482,8 +504,9 @@ FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, 
 FUNCTION(g_derivative, armdyn_g_derivative, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
-/* set_threads(count, always=False): threads for batches; `always` wakes them whatever the
-   load (no check of free cores, no back-off: for tests that must see them work). */
+/* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
+   of PARALLEL_MIN states whatever the load and the work (no check of free cores, no back-off:
+   for tests that must see them work). */
 static PyObject *py_set_threads(PyObject *self, PyObject *args) {
     (void)self;
     long value;
@@ -523,7 +546,7 @@ static PyMethodDef methods[] = {
     {"set_threads", py_set_threads, METH_VARARGS,
      "set_threads(count, always=False): threads for batches (always: whatever the load)"},
     {"pool_stats", py_pool_stats, METH_NOARGS,
-     "batches of at least PARALLEL_MIN states since loading: run over the pool, run alone "
+     "batches worth the pool since loading: run over the pool, run alone "
      "(cores busy, backing off, or the pool taken), that waited long for a worker; workers"},
     {NULL, NULL, 0, NULL}};
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};

@@ -193,7 +193,7 @@ def test_pool_results_equal_one_thread_bitwise(ur5, count):
     rng = np.random.default_rng(7)
     before = dynamics._kernels.pool_stats()["pooled"]
     try:
-        for size in (127, 128, 129, 1001, 4097):
+        for size in (47, 48, 49, 50, 127, 1001, 4097):
             q, dq, ddq = (rng.uniform(-2, 2, size=(size, 6)) for _ in range(3))
             dynamics.set_threads(1)
             alone = [dynamics.M(q), dynamics.C(q, dq), dynamics.tau(q, dq, ddq),
