@@ -2,7 +2,9 @@
 
 ``timing`` (timers), ``workload`` (the same states and calls for both libraries),
 ``builds`` (build and cached-load figures from fresh processes, which run ``_child``),
-``generated`` (random general arms), ``suite`` (a whole run as one JSON document),
+``generated`` (random general arms), ``operations`` (operation counts, arithmetic peak),
+``under_load`` (threads against one thread under load), ``suite`` (a whole run as one JSON
+document),
 ``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
 """
 

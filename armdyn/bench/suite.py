@@ -14,6 +14,10 @@ and Pinocchio hold on a noisy machine:
 * **Batched**: armdyn called once on arrays of N states against a Python loop
   calling Pinocchio on each state, in µs per state (median of a few repeats,
   alternating the two).
+* **Operations** of every function and the measured arithmetic peak: see
+  :mod:`armdyn.bench.operations`.
+* **Threads under load**: batches on the threads against one thread, quiet and with a
+  busy-loop process per core: see :mod:`armdyn.bench.under_load`.
 
 Ratios are ``armdyn / Pinocchio`` times: below 1, armdyn is faster. Nothing here
 prints; the ``armdyn bench`` command does.
