@@ -4,8 +4,7 @@
 ``builds`` (build and cached-load figures from fresh processes, which run ``_child``),
 ``generated`` (random general arms), ``operations`` (operation counts, arithmetic peak),
 ``under_load`` (threads against one thread under load), ``suite`` (a whole run as one JSON
-document),
-``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
+document), ``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
 """
 
 from armdyn.bench.generated import general_arm, general_chain, general_urdf
