@@ -116,6 +116,26 @@ class Dynamics:
         # () -> (kernels, seconds to build them): the energy regressors, built on first use
         self._load_energy = energy
         self._energy = None
+        self._bind_methods(kernels)
+
+    # Whether the methods of the quantities are bound to the extension's C callables (a
+    # parametric model's take p, which the Python methods default to the nominal values).
+    _binds_methods = True
+
+    def _bind_methods(self, kernels) -> None:
+        """M, C, g, tau, ddq as the extension's C callables, where it has them.
+
+        Each calls the method of the class (bound to this object) unless the fast entry
+        takes its arguments, which saves the Python call around it (≈ 70 ns, a quarter of
+        a 6-joint M); results and errors are the method's.
+        """
+        bind = getattr(kernels, "bind", None)
+        if bind is None or not self._binds_methods:
+            return
+        for name in _BY_NAME:
+            callable_ = bind(name, getattr(type(self), name).__get__(self))
+            if callable_ is not None:
+                setattr(self, name, callable_)
 
     # -- checks ----------------------------------------------------------------------------
 
@@ -534,6 +554,8 @@ class ParametricDynamics(Dynamics):
         parameter_map: what the entries of ``p`` set
             (:class:`~armdyn.urdf.parameter_map.ParameterMap`).
     """
+
+    _binds_methods = False
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
                  from_cache: bool, method: str, space, parameter_map, joint_terms=None,

@@ -481,7 +481,30 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
     return out;
 }
 
-/* The functions' table, and both entries of each. */
+/* A Python method as C (bind below): name(in..., out=None) with `self` the Python method
+   itself, which gets the call whenever the fast entry answers None (or the arguments are
+   anything else than the inputs and out), so that every check and message stays its own. */
+static PyObject *bound(const function_t *f, PyObject *fallback, PyObject *const *args,
+                       size_t nargsf, PyObject *kwnames) {
+    Py_ssize_t n = PyVectorcall_NARGS(nargsf), inputs = f->inputs;
+    PyObject *given[4];
+    if (NPARAM == 0 && n >= inputs && n <= inputs + 1 && inputs <= 3) {
+        Py_ssize_t keywords = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+        int fits = keywords == 0 || (keywords == 1 && n == inputs
+                                     && PyUnicode_CompareWithASCIIString(
+                                            PyTuple_GET_ITEM(kwnames, 0), "out") == 0);
+        if (fits) {
+            for (Py_ssize_t a = 0; a < inputs; ++a) given[a] = args[a];
+            given[inputs] = n + keywords > inputs ? args[inputs] : Py_None;
+            PyObject *result = fast(f, given, inputs + 1);
+            if (result != Py_None) return result;  /* the result, or NULL: an error */
+            Py_DECREF(result);
+        }
+    }
+    return PyObject_Vectorcall(fallback, args, nargsf, kwnames);
+}
+
+/* The functions' table, and the entries of each. */
 #define FUNCTION(name, kernel, pair, count, w, nd, d0, d1, d2) \
     static const function_t name##_f = {kernel, pair, count, w, nd, {d0, d1, d2}}; \
     static PyObject *py_##name(PyObject *self, PyObject *const *args, Py_ssize_t n) { \
@@ -489,7 +512,16 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
     } \
     static PyObject *py_##name##_fast(PyObject *self, PyObject *const *args, Py_ssize_t n) { \
         (void)self; return fast(&name##_f, args, n); \
-    }
+    } \
+    static PyObject *py_##name##_bound(PyObject *self, PyObject *const *args, size_t n, \
+                                       PyObject *kwnames) { \
+        return bound(&name##_f, self, args, n, kwnames); \
+    } \
+    static PyMethodDef name##_bound_def = { \
+        #name, (PyCFunction)(void (*)(void))py_##name##_bound, \
+        METH_FASTCALL | METH_KEYWORDS, \
+        "The Python method " #name " of armdyn.Dynamics, called in C when its fast entry " \
+        "takes the arguments (see help(armdyn.Dynamics." #name "))"};
 #if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
 FUNCTION(M, M_k, @M2@, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(g, g_k, @g2@, 1, DOF, 1, DOF, 0, 0)
@@ -507,6 +539,32 @@ FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 /* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
    of PARALLEL_MIN states whatever the load and the work (no check of free cores, no back-off:
    for tests that must see them work). */
+/* bind(name, method): the function `name` as a C callable that calls `method` (the Python
+   method, bound) unless its fast entry answers; None for a name without one. */
+static PyObject *py_bind(PyObject *self, PyObject *args) {
+    (void)self;
+    const char *name;
+    PyObject *method;
+    if (!PyArg_ParseTuple(args, "sO", &name, &method)) return NULL;
+    PyMethodDef *def = NULL;
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
+    if (!strcmp(name, "M")) def = &M_bound_def;
+    else if (!strcmp(name, "g")) def = &g_bound_def;
+    else if (!strcmp(name, "C")) def = &C_bound_def;
+    else if (!strcmp(name, "tau")) def = &tau_bound_def;
+    else if (!strcmp(name, "ddq")) def = &ddq_bound_def;
+#elif defined(ARMDYN_REGRESSOR)
+    if (!strcmp(name, "Y")) def = &Y_bound_def;
+#else
+    if (!strcmp(name, "g_derivative")) def = &g_derivative_bound_def;
+    else if (!strcmp(name, "Minv")) def = &Minv_bound_def;
+    else if (!strcmp(name, "tau_derivatives")) def = &tau_derivatives_bound_def;
+    else if (!strcmp(name, "ddq_derivatives")) def = &ddq_derivatives_bound_def;
+#endif
+    if (!def || NPARAM) Py_RETURN_NONE;
+    return PyCFunction_NewEx(def, method, NULL);
+}
+
 static PyObject *py_set_threads(PyObject *self, PyObject *args) {
     (void)self;
     long value;
@@ -543,6 +601,8 @@ static PyMethodDef methods[] = {
     FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),
     FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
 #endif
+    {"bind", py_bind, METH_VARARGS,
+     "bind(name, method): the function as a C callable falling back on method; or None"},
     {"set_threads", py_set_threads, METH_VARARGS,
      "set_threads(count, always=False): threads for batches (always: whatever the load)"},
     {"pool_stats", py_pool_stats, METH_NOARGS,

@@ -269,3 +269,33 @@ def test_a_forked_child_runs_batches(ur5):
         assert child.exitcode == 0
     finally:
         dynamics.set_threads(batch_threads())
+
+
+def test_bound_methods_answer_every_call_form_as_the_method(ur5):
+    """The C callables bound as M, C, g, tau, ddq: positional or keyword out, keyword
+    inputs, missing or extra arguments give what the class's method gives."""
+    dynamics, states = ur5
+    assert type(dynamics.M).__name__ == "builtin_function_or_method"
+    for name, inputs in NAMES.items():
+        method = getattr(type(dynamics), name).__get__(dynamics)
+        arguments = tuple(states[k][0] for k in inputs)
+        shape = method(*arguments).shape
+        forms = [((), {}), (arguments, {}), (arguments, {"out": np.empty(shape)}),
+                 (arguments + (np.empty(shape),), {}), (arguments[:-1], {}),
+                 (arguments, {"out": None}), (arguments + (None, None), {}),
+                 ((), dict(zip(inputs, arguments))), (arguments, {"p": 1})]
+        for positional, keywords in forms:
+            got = _outcome_any(lambda: getattr(dynamics, name)(*positional, **keywords))
+            expected = _outcome_any(lambda: method(*positional, **keywords))
+            assert got[0] == expected[0], (name, positional, keywords)
+            if got[0] == "value":
+                np.testing.assert_array_equal(got[1], expected[1])
+            else:
+                assert got[1] == expected[1]
+
+
+def _outcome_any(function):
+    try:
+        return "value", function()
+    except (ArmdynError, TypeError) as exc:
+        return type(exc).__name__, str(exc)
