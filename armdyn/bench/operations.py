@@ -13,7 +13,9 @@
   operations over its kernel-only time, as a fraction of that peak, is how far it is from its
   arithmetic limit; the kernel-only time still holds the call from Python (~0.1 µs) and the
   sines and cosines (one of each per joint, each counted as one operation but costing
-  ~20-40), so the fraction is a lower bound on the kernel's efficiency.
+  ~20-40), so the fraction is a lower bound on the kernel's efficiency; and ``count_ops``
+  counts a subtraction as an addition and a negation (two operations where the machine does
+  one), so a kernel rich in subtractions can show more than 100 %.
 """
 
 from __future__ import annotations
@@ -73,8 +75,11 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     return counts
 
 
-def peak_operations_per_ns(iterations: int = 5_000_000, repeats: int = 5) -> float:
+def peak_operations_per_ns(iterations: int = 500_000, repeats: int = 41) -> float:
     """Simple double arithmetic of the machine running it: operations per ns, best of ``repeats``.
+
+    Many short loops (each ``iterations`` × 14 operations, under a millisecond), so that on a
+    busy machine some run without being preempted.
 
     Raises:
         ArmdynError: no C compiler, or it failed on the loop.
