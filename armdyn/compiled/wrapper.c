@@ -318,7 +318,8 @@ static long long execute(job_t *job) {
         code = run_chunks_once(job, &where);
         long long state_ns = (now_ns() - start) / PROBE;
         job->chunk = chunk_of(state_ns);
-        if (!code && (always || (states - PROBE) * state_ns >= WORTH_NS)) pooled = pool_open(job, threads);
+        if (!code && (always || (states - PROBE) * state_ns >= WORTH_NS))
+            pooled = pool_open(job, threads);
         if (!pooled) job->chunk = states;  /* the rest in one go: no worker sees the job */
     }
     long long start = pooled ? now_ns() : 0;
