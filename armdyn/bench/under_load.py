@@ -21,6 +21,8 @@ from armdyn.compiled.c_extension import batch_threads
 LOAD_QUANTITIES = ("tau", "M")
 # Seconds the competitors run before the timing starts, so that the scheduler sees them.
 SETTLE_S = 0.3
+# Repeats of a batch of N states: at least this / N.
+REPEAT_STATES = 100000
 
 
 @contextlib.contextmanager
@@ -43,7 +45,9 @@ def _threads_against_one(workload, sizes, repeats: int) -> dict:
     """``{quantity: [{N, threads, one_thread, ratio}]}``, µs per state.
 
     ``ratio``: threads / one thread of the mean times, the expected cost of a batch (under
-    load the times are bimodal, preempted or not, and a median may land on either mode).
+    load the times are bimodal, preempted or not, and a median may land on either mode);
+    ``median_ratio`` of the medians. Smaller batches get more repeats (``REPEAT_STATES`` / N
+    at least), so that a few preemptions of many milliseconds weigh little in the mean.
     """
     dynamics = workload.dynamics
     threads = batch_threads()
@@ -61,10 +65,12 @@ def _threads_against_one(workload, sizes, repeats: int) -> dict:
             many = functools.partial(run, threads, function, arrays)
             one = functools.partial(run, 1, function, arrays)
             timed = compare_batched({"threads": (many, many), "one_thread": (one, one)},
-                                    states=size, repeats=repeats)
+                                    states=size, repeats=max(repeats, REPEAT_STATES // size))
             rows.append({"N": int(size), "threads": timed["threads"],
                          "one_thread": timed["one_thread"],
-                         "ratio": ratio(timed["threads"].mean, timed["one_thread"].mean)})
+                         "ratio": ratio(timed["threads"].mean, timed["one_thread"].mean),
+                         "median_ratio": ratio(timed["threads"].median,
+                                               timed["one_thread"].median)})
         results[quantity] = rows
     dynamics.set_threads(threads)
     return results
