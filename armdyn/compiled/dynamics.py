@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -125,17 +126,21 @@ class Dynamics:
     def _bind_methods(self, kernels) -> None:
         """M, C, g, tau, ddq as the extension's C callables, where it has them.
 
-        Each calls the method of the class (bound to this object) unless the fast entry
-        takes its arguments, which saves the Python call around it (≈ 70 ns, a quarter of
-        a 6-joint M); results and errors are the method's.
+        Each answers from the fast entry when it takes the arguments, which saves the Python
+        call around it (≈ 70 ns, a quarter of a 6-joint M); arguments it refuses go to the
+        checked path, other call forms to the class's method (bound to this object), so
+        results and errors are the method's.
         """
         bind = getattr(kernels, "bind", None)
         if bind is None or not self._binds_methods:
             return
-        for name in _BY_NAME:
-            callable_ = bind(name, getattr(type(self), name).__get__(self))
+        for quantity in QUANTITIES:
+            shape = self._square if quantity.matrix else self._single
+            checked = functools.partial(self._run, quantity.name, shape, quantity.inputs)
+            method = getattr(type(self), quantity.name).__get__(self)
+            callable_ = bind(quantity.name, method, checked)
             if callable_ is not None:
-                setattr(self, name, callable_)
+                setattr(self, quantity.name, callable_)
 
     # -- checks ----------------------------------------------------------------------------
 

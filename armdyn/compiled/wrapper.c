@@ -482,27 +482,34 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
     return out;
 }
 
-/* A Python method as C (bind below): name(in..., out=None) with `self` the Python method
-   itself, which gets the call whenever the fast entry answers None (or the arguments are
-   anything else than the inputs and out), so that every check and message stays its own. */
-static PyObject *bound(const function_t *f, PyObject *fallback, PyObject *const *args,
+/* A Python method as C (bind below): name(in..., out=None) with `self` a tuple (method,
+   checked): the Python method gets every call of another form (so that its TypeError is
+   the method's), checked(inputs, out) the calls the fast entry refuses (so that every check
+   and message stays the method's, without trying the fast entry twice). */
+static PyObject *bound(const function_t *f, PyObject *self, PyObject *const *args,
                        size_t nargsf, PyObject *kwnames) {
     Py_ssize_t n = PyVectorcall_NARGS(nargsf), inputs = f->inputs;
-    PyObject *given[4];
-    if (NPARAM == 0 && n >= inputs && n <= inputs + 1 && inputs <= 3) {
-        Py_ssize_t keywords = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
-        int fits = keywords == 0 || (keywords == 1 && n == inputs
+    Py_ssize_t keywords = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    int fits = NPARAM == 0 && inputs <= 3 && n >= inputs && n <= inputs + 1
+               && (keywords == 0 || (keywords == 1 && n == inputs
                                      && PyUnicode_CompareWithASCIIString(
-                                            PyTuple_GET_ITEM(kwnames, 0), "out") == 0);
-        if (fits) {
-            for (Py_ssize_t a = 0; a < inputs; ++a) given[a] = args[a];
-            given[inputs] = n + keywords > inputs ? args[inputs] : Py_None;
-            PyObject *result = fast(f, given, inputs + 1);
-            if (result != Py_None) return result;  /* the result, or NULL: an error */
-            Py_DECREF(result);
-        }
+                                            PyTuple_GET_ITEM(kwnames, 0), "out") == 0));
+    if (!fits) return PyObject_Vectorcall(PyTuple_GET_ITEM(self, 0), args, nargsf, kwnames);
+    PyObject *given[4];
+    for (Py_ssize_t a = 0; a < inputs; ++a) given[a] = args[a];
+    given[inputs] = n + keywords > inputs ? args[inputs] : Py_None;
+    PyObject *result = fast(f, given, inputs + 1);
+    if (result != Py_None) return result;  /* the result, or NULL: an error */
+    Py_DECREF(result);
+    PyObject *values = PyTuple_New(inputs);
+    if (!values) return NULL;
+    for (Py_ssize_t a = 0; a < inputs; ++a) {
+        Py_INCREF(given[a]);
+        PyTuple_SET_ITEM(values, a, given[a]);
     }
-    return PyObject_Vectorcall(fallback, args, nargsf, kwnames);
+    result = PyObject_CallFunctionObjArgs(PyTuple_GET_ITEM(self, 1), values, given[inputs], NULL);
+    Py_DECREF(values);
+    return result;
 }
 
 /* The functions' table, and the entries of each. */
@@ -540,13 +547,13 @@ FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 /* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
    of PARALLEL_MIN states whatever the load and the work (no check of free cores, no back-off:
    for tests that must see them work). */
-/* bind(name, method): the function `name` as a C callable that calls `method` (the Python
-   method, bound) unless its fast entry answers; None for a name without one. */
+/* bind(name, method, checked): the function `name` as a C callable (see bound above); None
+   for a name without one. */
 static PyObject *py_bind(PyObject *self, PyObject *args) {
     (void)self;
     const char *name;
-    PyObject *method;
-    if (!PyArg_ParseTuple(args, "sO", &name, &method)) return NULL;
+    PyObject *method, *checked;
+    if (!PyArg_ParseTuple(args, "sOO", &name, &method, &checked)) return NULL;
     PyMethodDef *def = NULL;
 #if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
     if (!strcmp(name, "M")) def = &M_bound_def;
@@ -563,7 +570,11 @@ static PyObject *py_bind(PyObject *self, PyObject *args) {
     else if (!strcmp(name, "ddq_derivatives")) def = &ddq_derivatives_bound_def;
 #endif
     if (!def || NPARAM) Py_RETURN_NONE;
-    return PyCFunction_NewEx(def, method, NULL);
+    PyObject *pair = PyTuple_Pack(2, method, checked);
+    if (!pair) return NULL;
+    PyObject *function = PyCFunction_NewEx(def, pair, NULL);
+    Py_DECREF(pair);
+    return function;
 }
 
 static PyObject *py_set_threads(PyObject *self, PyObject *args) {
@@ -603,7 +614,8 @@ static PyMethodDef methods[] = {
     FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
 #endif
     {"bind", py_bind, METH_VARARGS,
-     "bind(name, method): the function as a C callable falling back on method; or None"},
+     "bind(name, method, checked): the function as a C callable falling back on method "
+     "(other call forms) or checked(inputs, out) (refused arguments); or None"},
     {"set_threads", py_set_threads, METH_VARARGS,
      "set_threads(count, always=False): threads for batches (always: whatever the load)"},
     {"pool_stats", py_pool_stats, METH_NOARGS,
