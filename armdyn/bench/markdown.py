@@ -258,7 +258,8 @@ def _under_load_table(robots: list[dict]) -> list[str]:
     lines = ["", (f"**Threads under load** (µs per state, batches on {first['threads']} "
              f"thread(s) against one thread, repeats alternating; under load: "
              f"{first['competitors']} busy-loop process(es) compete for the cores; ratio = "
-             "threads / one thread of the mean times, at most 1 is the goal)"), "",
+             "threads / one thread of the mean times without the slowest tenth, at most 1 is "
+             "the goal)"), "",
              "| robot | quantity | N | quiet: threads | quiet: one | quiet ratio | "
              "loaded: threads | loaded: one | loaded ratio | loaded batches over the pool / "
              "alone |", "|---|---|---|---|---|---|---|---|---|---|"]

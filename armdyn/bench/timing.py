@@ -25,7 +25,10 @@ class Timing:
     """Spread of one measured time, in µs (per call or per state).
 
     Attributes:
-        median, p25, p75, min, max, mean: over the samples.
+        median, p25, p75, min, max: over the samples.
+        trimmed_mean: the mean of the samples without the slowest tenth (rare stalls of a
+            busy machine, which hit any candidate, weigh nothing; a slowdown of more
+            than a tenth of the samples still shows).
         samples: number of timed samples.
         per_sample: calls (or states) in each sample.
     """
@@ -37,7 +40,7 @@ class Timing:
     max: float
     samples: int
     per_sample: int
-    mean: float = math.nan
+    trimmed_mean: float = math.nan
 
     @staticmethod
     def of(seconds_per_unit, per_sample: int) -> Timing:
@@ -45,12 +48,18 @@ class Timing:
         us = np.asarray(seconds_per_unit, dtype=float) * 1e6
         p25, median, p75 = np.percentile(us, (25, 50, 75))
         return Timing(float(median), float(p25), float(p75), float(us.min()), float(us.max()),
-                      int(us.size), int(per_sample), float(us.mean()))
+                      int(us.size), int(per_sample), float(_trimmed_mean(us)))
 
     def to_json(self) -> dict:
         """The fields as a dict, times under ``<name>_us``."""
         return {f"{key}_us" if key not in ("samples", "per_sample") else key: value
                 for key, value in asdict(self).items()}
+
+
+def _trimmed_mean(values: np.ndarray) -> float:
+    """The mean without the largest tenth of ``values`` (rounded down)."""
+    ordered = np.sort(values)
+    return float(ordered[:ordered.size - ordered.size // 10].mean())
 
 
 @contextlib.contextmanager

@@ -44,10 +44,12 @@ def competitors(count: int | None = None):
 def _threads_against_one(workload, sizes, repeats: int) -> dict:
     """``{quantity: [{N, threads, one_thread, ratio}]}``, µs per state.
 
-    ``ratio``: threads / one thread of the mean times, the expected cost of a batch (under
-    load the times are bimodal, preempted or not, and a median may land on either mode);
+    ``ratio``: threads / one thread of the trimmed mean times
+    (:class:`armdyn.bench.timing.Timing`: the slowest tenth left out), the expected cost of
+    a batch without the rare preemptions of many milliseconds that hit either (under load
+    the times are bimodal, preempted or not, and a median may land on either mode);
     ``median_ratio`` of the medians. Smaller batches get more repeats (``REPEAT_STATES`` / N
-    at least), so that a few preemptions of many milliseconds weigh little in the mean.
+    at least).
     """
     dynamics = workload.dynamics
     threads = batch_threads()
@@ -68,7 +70,8 @@ def _threads_against_one(workload, sizes, repeats: int) -> dict:
                                     states=size, repeats=max(repeats, REPEAT_STATES // size))
             rows.append({"N": int(size), "threads": timed["threads"],
                          "one_thread": timed["one_thread"],
-                         "ratio": ratio(timed["threads"].mean, timed["one_thread"].mean),
+                         "ratio": ratio(timed["threads"].trimmed_mean,
+                                        timed["one_thread"].trimmed_mean),
                          "median_ratio": ratio(timed["threads"].median,
                                                timed["one_thread"].median)})
         results[quantity] = rows
