@@ -49,6 +49,9 @@ class EquationsOfMotion:
         cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
         parameters: the symbols ``p0, p1, …`` of a parametric model's parameters (empty: none).
         parameter_names: their names (:mod:`armdyn.urdf.parameters`), in the same order.
+        model: the chain the outputs were derived from, with the parameters' symbols in place
+            of their numbers (None: ``chain`` itself).
+        joint_terms: the armature and friction in M and τ, or None.
     """
 
     chain: Chain
@@ -64,6 +67,8 @@ class EquationsOfMotion:
     cos_sin: dict = field(default_factory=dict)
     parameters: list = field(default_factory=list)
     parameter_names: tuple = ()
+    model: Chain | None = None
+    joint_terms: JointTerms | None = None
 
 
 def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
@@ -116,7 +121,8 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
                              tau_from_terms=by_christoffel and not _friction(joint_terms),
                              cos_sin=kin.cos_sin,
                              parameters=symbols,
-                             parameter_names=tuple(names.inputs) if names else ())
+                             parameter_names=tuple(names.inputs) if names else (),
+                             model=model, joint_terms=joint_terms)
 
 
 def _friction(joint_terms) -> bool:
