@@ -4,7 +4,8 @@ The straight-line kernels (``dtau``, ``dg``, and the ``M`` and ``tau`` forward d
 needs) come from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same
 generator as the model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is
 fixed C: a Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
-ddq = M⁻¹ (τ − τ(q, dq, 0)).
+ddq = M⁻¹ (τ − τ(q, dq, 0)), where ∂τ/∂x comes from ``dqv`` (∂τ/∂q and ∂τ/∂dq without M,
+which the factorisation already has).
 
 Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
 const double *x, double *out)`` returning 0, or 1 when M is not positive definite:
@@ -129,14 +130,14 @@ int armdyn_Minv(const double *q, const double *dq, const double *ddq, double *ou
 int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, double *out) {
     const int n = armdyn_dn;
     double m[armdyn_dn * armdyn_dn], ddq[armdyn_dn], zero[armdyn_dn];
-    double d[3 * armdyn_dn * armdyn_dn];
+    double d[2 * armdyn_dn * armdyn_dn];
     for (int i = 0; i < n; ++i) zero[i] = 0.0;
     armdyn_d_M(q, dq, zero, m);
     armdyn_d_tau(q, dq, zero, ddq);
     for (int i = 0; i < n; ++i) ddq[i] = tau[i] - ddq[i];
     if (armdyn_d_cholesky(m)) return 1;
     armdyn_d_solve(m, ddq);
-    armdyn_d_dtau(q, dq, ddq, d);
+    armdyn_d_dqv(q, dq, ddq, d);
     double *minv = out + 2 * n * n;
     armdyn_d_inverse(m, minv);
     for (int b = 0; b < 2; ++b)

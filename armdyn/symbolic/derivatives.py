@@ -16,6 +16,9 @@ from __future__ import annotations
 import symengine as se
 
 from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.kinematics import kinematics
+from armdyn.symbolic.rnea_derivatives import rnea_derivatives
+from armdyn.symbolic.vectors import constant
 
 
 def seeds(derivation: EquationsOfMotion) -> dict:
@@ -58,22 +61,71 @@ def jacobian(program, exprs: list, variable: str, dof: int, table: dict) -> list
     return [row.get((variable, k), zero) for row in rows for k in range(dof)]
 
 
+def operation_count(program, exprs: list) -> int:
+    """Arithmetic operations of ``exprs`` and their definitions after elimination of common
+    subexpressions (SymEngine's ``count_ops``): what a kernel of them evaluates."""
+    definitions = program.dependencies(exprs)
+    replacements, reduced = se.cse([e for _, e in definitions] + [se.sympify(e) for e in exprs])
+    return (sum(se.count_ops(e) for _, e in replacements)
+            + sum(se.count_ops(e) for e in reduced))
+
+
+def forward_mode_blocks(derivation: EquationsOfMotion, outputs: list, table: dict) -> list:
+    """∂outputs/∂q and ∂outputs/∂dq by forward mode over the program, each flattened."""
+    n, program = derivation.chain.dof, derivation.program
+    return [jacobian(program, outputs, variable, n, table) for variable in ("q", "dq")]
+
+
+def recursive_blocks(derivation: EquationsOfMotion, gravity_only: bool = False) -> list:
+    """∂τ/∂q, ∂τ/∂dq and M by :mod:`armdyn.symbolic.rnea_derivatives`, each flattened.
+
+    With the joint terms: armature on M's diagonal, viscous friction on ∂τ/∂dq's (Coulomb
+    friction fc sign(dq) has derivative zero wherever it is defined). ``gravity_only``: at
+    dq = ddq = 0, where the first block is ∂g/∂q.
+    """
+    chain = derivation.model or derivation.chain
+    program, n = derivation.program, chain.dof
+    kin = kinematics(chain, program, track=False)
+    zeros = [se.Integer(0)] * n
+    d_q, d_dq, M = rnea_derivatives(chain, program, kin, *((zeros, zeros) if gravity_only
+                                                           else ()))
+    terms = derivation.joint_terms
+    if terms is not None and not gravity_only:
+        for j in range(n):
+            if terms.armature is not None and terms.armature[j]:
+                M[j][j] = program.let(M[j][j] + constant(terms.armature[j]), track=False)
+            if terms.viscous is not None and terms.viscous[j]:
+                d_dq[j][j] = program.let(d_dq[j][j] + constant(terms.viscous[j]), track=False)
+    return [[x for row in block for x in row] for block in (d_q, d_dq, M)]
+
+
 def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     """The derivative kernels' outputs, flattened row-major, in the derivation's program.
 
     * ``"dtau"``: ∂τ/∂q, ∂τ/∂dq and M (= ∂τ/∂ddq), 3 n² entries, of inputs (q, dq, ddq);
+    * ``"dqv"``: ∂τ/∂q and ∂τ/∂dq alone, 2 n² entries (forward dynamics has M already);
     * ``"dg"``: ∂g/∂q, n² entries, of q;
     * ``"M"`` and ``"tau"``: M and τ as in the derivation (forward dynamics needs them).
+
+    Each derivative is the cheaper (in operations after elimination of common subexpressions)
+    of forward mode over the derivation's τ or g and the recursive algorithm of
+    :mod:`armdyn.symbolic.rnea_derivatives`: forward mode is cheaper where the body frames
+    are sparse (axis-aligned joints, diagonal inertias), the recursive one on general arms.
     """
     n = derivation.chain.dof
     program = derivation.program
     table = seeds(derivation)
     tau = list(derivation.tau)
     M = [derivation.M[i][j] for i in range(n) for j in range(n)]
+    forward = forward_mode_blocks(derivation, tau, table) + [M]
+    recursive = recursive_blocks(derivation)
+    dtau = min(forward, recursive, key=lambda blocks: operation_count(program, sum(blocks, [])))
+    forward_g = jacobian(program, list(derivation.g), "q", n, table)
+    recursive_g = recursive_blocks(derivation, gravity_only=True)[0]
     return {
-        "dtau": (jacobian(program, tau, "q", n, table) + jacobian(program, tau, "dq", n, table)
-                 + M),
-        "dg": jacobian(program, list(derivation.g), "q", n, table),
+        "dtau": sum(dtau, []),
+        "dqv": dtau[0] + dtau[1],
+        "dg": min(forward_g, recursive_g, key=lambda block: operation_count(program, block)),
         "M": M,
         "tau": tau,
     }
