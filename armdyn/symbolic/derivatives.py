@@ -16,8 +16,7 @@ from __future__ import annotations
 import symengine as se
 
 from armdyn.symbolic.equations import EquationsOfMotion
-from armdyn.symbolic.kinematics import kinematics
-from armdyn.symbolic.rnea_derivatives import rnea_derivatives
+from armdyn.symbolic.rnea_derivatives import FRAMES, rnea_derivatives
 from armdyn.symbolic.vectors import constant
 
 
@@ -76,19 +75,21 @@ def forward_mode_blocks(derivation: EquationsOfMotion, outputs: list, table: dic
     return [jacobian(program, outputs, variable, n, table) for variable in ("q", "dq")]
 
 
-def recursive_blocks(derivation: EquationsOfMotion, gravity_only: bool = False) -> list:
+def recursive_blocks(derivation: EquationsOfMotion, frame: str,
+                     gravity_only: bool = False) -> list:
     """∂τ/∂q, ∂τ/∂dq and M by :mod:`armdyn.symbolic.rnea_derivatives`, each flattened.
 
     With the joint terms: armature on M's diagonal, viscous friction on ∂τ/∂dq's (Coulomb
     friction fc sign(dq) has derivative zero wherever it is defined). ``gravity_only``: at
-    dq = ddq = 0, where the first block is ∂g/∂q.
+    dq = ddq = 0, where the first block is ∂g/∂q. ``frame``: one of
+    :data:`~armdyn.symbolic.rnea_derivatives.FRAMES`.
     """
     chain = derivation.model or derivation.chain
     program, n = derivation.program, chain.dof
-    kin = kinematics(chain, program, track=False)
     zeros = [se.Integer(0)] * n
-    d_q, d_dq, M = rnea_derivatives(chain, program, kin, *((zeros, zeros) if gravity_only
-                                                           else ()))
+    d_q, d_dq, M = rnea_derivatives(chain, program, (derivation.cos_sin, derivation.q),
+                                    *((zeros, zeros) if gravity_only
+                                      else (derivation.dq, derivation.ddq)), frame)
     terms = derivation.joint_terms
     if terms is not None and not gravity_only:
         for j in range(n):
@@ -117,15 +118,15 @@ def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     table = seeds(derivation)
     tau = list(derivation.tau)
     M = [derivation.M[i][j] for i in range(n) for j in range(n)]
-    forward = forward_mode_blocks(derivation, tau, table) + [M]
-    recursive = recursive_blocks(derivation)
-    dtau = min(forward, recursive, key=lambda blocks: operation_count(program, sum(blocks, [])))
-    forward_g = jacobian(program, list(derivation.g), "q", n, table)
-    recursive_g = recursive_blocks(derivation, gravity_only=True)[0]
+    candidates = [forward_mode_blocks(derivation, tau, table) + [M]]
+    candidates += [recursive_blocks(derivation, frame) for frame in FRAMES]
+    dtau = min(candidates, key=lambda blocks: operation_count(program, sum(blocks, [])))
+    gravity = [jacobian(program, list(derivation.g), "q", n, table)]
+    gravity += [recursive_blocks(derivation, frame, gravity_only=True)[0] for frame in FRAMES]
     return {
         "dtau": sum(dtau, []),
         "dqv": dtau[0] + dtau[1],
-        "dg": min(forward_g, recursive_g, key=lambda block: operation_count(program, block)),
+        "dg": min(gravity, key=lambda block: operation_count(program, block)),
         "M": M,
         "tau": tau,
     }

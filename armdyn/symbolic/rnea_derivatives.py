@@ -29,8 +29,27 @@ products, where forward mode over τ costs O(n²) rotations of its intermediate 
 
 from __future__ import annotations
 
-from armdyn.symbolic.kinematics import Kinematics
-from armdyn.symbolic.vectors import ZERO, add, constant, cross, dot, scale, sub, vector
+from typing import NamedTuple
+
+import numpy as np
+
+from armdyn.chain import Chain
+from armdyn.symbolic.vectors import (
+    ZERO,
+    add,
+    axis_rotation,
+    constant,
+    cross,
+    dot,
+    matmul,
+    matrix,
+    matvec,
+    scale,
+    sub,
+    transpose,
+    transpose_times,
+    vector,
+)
 
 ZERO6 = ([ZERO] * 3, [ZERO] * 3)
 
@@ -111,23 +130,104 @@ def rate_transpose_times(rate, momentum, x):
     return plus6(inertia_times(rate, x), times6(-1, force_cross(x, momentum)))
 
 
-def body_inertias(chain, kin: Kinematics, let_all):
-    """Each body's spatial inertia (mass, h, I_O) in the world frame about the origin."""
+class FrameKinematics(NamedTuple):
+    """Axes z_k, joint origins o_k, centres of mass c_k, inertias R_k I_k R_kᵀ (about c_k) and
+    gravity g0 in one frame, positions from the first joint's origin."""
+
+    axes: list
+    origins: list
+    coms: list
+    inertias: list
+    gravity: list
+
+
+# The frames the algorithm can work in: the URDF root's, or the first body's.
+FRAMES = ("world", "first body")
+
+
+# Entries of a rotation below this are round-off of an exact zero (cos(π/2) = 6.1e-17 for a
+# URDF's rpy="1.5707963267948966"): written as 0, they fold away and keep frames sparse; the
+# rotation changes by less than its own round-off.
+ROUND_OFF = 1e-15
+
+
+def rotation_matrix(values) -> list[list]:
+    """A rotation's entries as constants, round-off of exact zeros and ±1 made exact."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError, RuntimeError):  # a parametric rotation keeps its symbols
+        return matrix(values)
+    snapped = np.where(np.abs(array) < ROUND_OFF, 0.0, array)
+    snapped = np.where(np.abs(np.abs(snapped) - 1.0) < ROUND_OFF, np.sign(snapped), snapped)
+    return matrix(snapped)
+
+
+def frame_kinematics(chain: Chain, cos_sin: dict, q: list, let_all,
+                     frame: str = "world") -> FrameKinematics:
+    """The kinematics of every body in ``frame`` (one of :data:`FRAMES`).
+
+    Every result of the algorithm is a scalar (a torque, or its derivative), the same in any
+    frame all its vectors share. The first body's frame saves the first joint's rotation
+    from every vector (gravity turns instead: a constant for a vertical first axis).
+    """
+    first_body = frame == FRAMES[1]
+    rotation = (matrix(np.eye(3)) if first_body else rotation_matrix(chain.base_rotation))
+    position = None
+    axes, origins, coms, inertias = [], [], [], []
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        if position is None:  # o_0 is the origin
+            joint_rotation = rotation if first_body else matmul(rotation,
+                                                                rotation_matrix(joint.origin_rotation))
+            origin = [ZERO] * 3
+        else:
+            joint_rotation = matmul(rotation, rotation_matrix(joint.origin_rotation))
+            origin = let_all(add(matvec(rotation, vector(joint.origin_translation)), position))
+        axis = let_all(matvec(joint_rotation, vector(joint.axis)))
+        if joint.is_revolute:
+            turn = axis_rotation(joint.axis, *cos_sin[i])
+            rotation = (joint_rotation if first_body and i == 0 else
+                        [let_all(row) for row in matmul(joint_rotation, turn)])
+            position = origin
+        else:
+            rotation = [let_all(row) for row in joint_rotation]
+            position = let_all(add(origin, scale(q[i], axis)))
+        coms.append(let_all(add(position, matvec(rotation, vector(body.inertia.com)))))
+        rotated = matmul(matmul(rotation, matrix(body.inertia.inertia)), transpose(rotation))
+        inertias.append(_symmetric(let_all([rotated[r][k] for r in range(3)
+                                            for k in range(r, 3)])))
+        axes.append(axis)
+        origins.append(origin)
+    return FrameKinematics(axes, origins, coms, inertias, _gravity(chain, cos_sin, let_all,
+                                                                   first_body))
+
+
+def _gravity(chain, cos_sin, let_all, first_body):
+    """g0 in the root's frame, or in the first body's."""
+    if not first_body:
+        return vector(chain.gravity)
+    first = chain.joints[0]
+    base = matmul(rotation_matrix(chain.base_rotation), rotation_matrix(first.origin_rotation))
+    if first.is_revolute:
+        base = matmul(base, axis_rotation(first.axis, *cos_sin[0]))
+    return let_all(transpose_times(base, vector(chain.gravity)))
+
+
+def body_inertias(chain, kin: FrameKinematics, let_all):
+    """Each body's spatial inertia (mass, h, I_O) about the origin."""
     inertias = []
     for i, body in enumerate(chain.bodies):
         mass = constant(body.inertia.mass)
         com = kin.coms[i]
         h = let_all(scale(mass, com))
         squared = dot(com, com)
-        upper = {(r, k): kin.world_inertia(i, r, k) + mass * ((squared if r == k else ZERO)
-                                                             - com[r] * com[k])
-                 for r in range(3) for k in range(r, 3)}
-        inertias.append((mass, h, _symmetric(let_all(list(upper.values())))))
+        upper = [kin.inertias[i][r][k] + mass * ((squared if r == k else ZERO) - com[r] * com[k])
+                 for r in range(3) for k in range(r, 3)]
+        inertias.append((mass, h, _symmetric(let_all(upper))))
     return inertias
 
 
-def joint_columns(chain, kin: Kinematics, let_all):
-    """S_k of every joint in the world frame."""
+def joint_columns(chain, kin: FrameKinematics, let_all):
+    """S_k of every joint."""
     columns = []
     for k, joint in enumerate(chain.joints):
         z = kin.axes[k]
@@ -138,10 +238,10 @@ def joint_columns(chain, kin: Kinematics, let_all):
     return columns
 
 
-def forward_pass(chain, kin: Kinematics, let_all, columns, inertias, dq, ddq):
+def forward_pass(chain, kin: FrameKinematics, let_all, columns, inertias, dq, ddq):
     """Base to tip: V_k, A_k, and each body's force f_k, inertia rate Ẏ_k and momentum p_k."""
     velocity = ZERO6
-    acceleration = ([-x for x in vector(chain.gravity)], [ZERO] * 3)
+    acceleration = ([-x for x in kin.gravity], [ZERO] * 3)
     rates, accelerations, forces, inertia_rates, momenta = [], [], [], [], []
     for k in range(chain.dof):
         column = columns[k]
@@ -166,18 +266,19 @@ def let6(let_all, a):
     return unflat(let_all(flat(a)))
 
 
-def rnea_derivatives(chain, program, kin: Kinematics, dq=None, ddq=None) -> tuple:
+def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> tuple:
     """(∂τ/∂q, ∂τ/∂dq, M) of the rigid bodies, each n × n (rows of program symbols).
 
-    ``dq``, ``ddq``: the velocities and accelerations (default the kinematics' symbols; zeros
-    give ∂g/∂q as the first matrix).
+    ``inputs``: the program's (cos_sin, q) of the joints (:class:`EquationsOfMotion`'s);
+    ``dq``, ``ddq``: the velocities and accelerations (zeros give ∂g/∂q as the first matrix);
+    ``frame``: where the vectors are written (:data:`FRAMES`), which changes only the cost.
     """
     n = chain.dof
-    dq = kin.dq if dq is None else dq
-    ddq = kin.ddq if ddq is None else ddq
 
     def let_all(values):
         return [program.let(v, track=False) for v in values]
+
+    kin = frame_kinematics(chain, *inputs, let_all, frame)
 
     def let(value):
         return program.let(value, track=False)
