@@ -237,11 +237,15 @@ class ParameterPlan:
 
 
 def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
-    """The :class:`ParameterPlan` of a parametric model's kernels."""
+    """The :class:`ParameterPlan` of a parametric model's kernels.
+
+    ``kernels``: names of :func:`outputs`, or ``{name: expressions}`` of other kernels.
+    """
     parameters = set(derivation.parameters)
     offset, plans, prepared = len(derivation.parameters), {}, {}
     for kernel in kernels:
-        statements, results = kernel_statements(derivation, kernel)
+        exprs = kernels[kernel] if isinstance(kernels, dict) else None
+        statements, results = kernel_statements(derivation, kernel, exprs)
         moved, left, index = [], [], {}
         for symbol, expr in statements:
             free = expr.free_symbols
