@@ -286,15 +286,16 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             problem = str(exc)
         else:
             regressor = functools.partial(regressor_kernels, chain, chosen)
+            derivatives = functools.partial(_derivatives, chain, chosen, method, part.terms,
+                                            space, parameters)
             if parameters:
                 return ParametricDynamics(chain, chosen, kernels, timings, from_cache, method,
                                           space, parameters, joint_terms=part.terms,
-                                          regressor=regressor)
+                                          regressor=regressor, derivatives=derivatives)
             return Dynamics(chain, chosen, kernels, timings, from_cache, method,
                             joint_terms=part.terms, regressor=regressor,
                             energy=functools.partial(energy_kernels, chain, chosen),
-                            derivatives=functools.partial(_derivatives, chain, chosen, method,
-                                                          part.terms))
+                            derivatives=derivatives)
     _warn_fallback(problem, _fallback(), stacklevel=3)
     return compile_dynamics(chain, _fallback(), method, space, parameters, joint_terms)
 
@@ -310,12 +311,16 @@ copyreg.pickle(Dynamics, _reduce_dynamics)
 copyreg.pickle(ParametricDynamics, _reduce_dynamics)
 
 
-def _derivatives(chain: Chain, backend: str, method: str, joint_terms=None):
-    """(kernels, seconds) of the derivative functions: from the memo, the cache, or a build."""
+def _derivatives(chain: Chain, backend: str, method: str, joint_terms=None, space=None,
+                 parameters=None):
+    """(kernels, seconds) of the derivative functions: from the memo, the cache, or a build.
+
+    With ``parameters`` (and their ``space``), those of the parametric model, taking p.
+    """
     part = Part("derivatives", joint_terms)
-    key = _cache_key(chain, backend, method, part=part)
+    key = _cache_key(chain, backend, method, space, parameters, part)
     with _lock_of(key):
-        kernels, timings, _ = _kernels(chain, backend, method, key, part=part)
+        kernels, timings, _ = _kernels(chain, backend, method, key, space, parameters, part)
     return kernels, timings["derive"] + timings["compile"]
 
 

@@ -155,14 +155,21 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
     # SymEngine (65 ms), imported by the generator: builds only.
     from armdyn.compiled.derivative_source import DERIVATIVE_FUNCTIONS, c_derivative_source
 
+    from armdyn.compiled.c_source import P_ARGUMENT, prepared_size  # (the same cost)
+
+    source = c_derivative_source(derivation, kernels)
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
-    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1")  # no parameters
+    wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
+    wrapper = wrapper.replace("@E@", str(max(prepared_size(source), 1)))
+    p = P_ARGUMENT if derivation.parameters else ""
     prototypes = [f"int armdyn_{name}(const double *q, const double *dq, const double *x, "
-                  "double *out);" for name in DERIVATIVE_FUNCTIONS]
+                  f"{p}double *out);" for name in DERIVATIVE_FUNCTIONS]
+    if derivation.parameters:
+        prototypes.append("void armdyn_prepare(const double *p, double *e);")
     wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                               "#define ARMDYN_DERIVATIVES\n" + "\n".join(prototypes) + "\n", 1)
-    units = {"derivatives.c": c_derivative_source(derivation, kernels), "wrapper.c": wrapper}
+    units = {"derivatives.c": source, "wrapper.c": wrapper}
     return compile_units(units, folder, module, compiler)
 
 

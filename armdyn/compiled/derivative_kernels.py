@@ -24,17 +24,20 @@ class ArrayDerivatives:
         self.kernels = kernels
         self.dof = kernels.dof
 
-    def tau_derivatives(self, q, dq, ddq, out):  # noqa: D102 - the convention above
-        return self._call(self._tau_derivatives, (q, dq, ddq), out)
+    # A parametric model's take p after the inputs: the last argument is always out.
 
-    def ddq_derivatives(self, q, dq, tau, out):  # noqa: D102
-        return self._call(self._ddq_derivatives, (q, dq, tau), out)
+    def tau_derivatives(self, q, dq, ddq, *out):  # noqa: D102 - the convention above
+        return self._call(self._tau_derivatives, (q, dq, ddq, *out[:-1]), out[-1])
 
-    def g_derivative(self, q, out):  # noqa: D102
-        return self._call(lambda q: self.kernels.evaluate("dg", q, q, q), (q,), out)
+    def ddq_derivatives(self, q, dq, tau, *out):  # noqa: D102
+        return self._call(self._ddq_derivatives, (q, dq, tau, *out[:-1]), out[-1])
 
-    def Minv(self, q, out):  # noqa: D102
-        return self._call(self._inverse_mass, (q,), out)
+    def g_derivative(self, q, *out):  # noqa: D102
+        return self._call(lambda q, p: self.kernels.evaluate("dg", q, q, q, p), (q, *out[:-1]),
+                          out[-1])
+
+    def Minv(self, q, *out):  # noqa: D102
+        return self._call(self._inverse_mass, (q, *out[:-1]), out[-1])
 
     def set_threads(self, count: int) -> None:  # noqa: D102
         pass
@@ -44,7 +47,7 @@ class ArrayDerivatives:
         if checked is None or isinstance(checked, int):
             return checked
         try:
-            result = function(*checked[0])
+            result = function(*checked[0], checked[1])
         except np.linalg.LinAlgError as exc:
             return -(1 + exc.args[0])
         if out.size != result.size:
@@ -52,27 +55,27 @@ class ArrayDerivatives:
         out[...] = result.reshape(out.shape)
         return 0
 
-    def _tau_derivatives(self, q, dq, ddq):
-        return self.kernels.evaluate("dtau", q, dq, ddq)
+    def _tau_derivatives(self, q, dq, ddq, p):
+        return self.kernels.evaluate("dtau", q, dq, ddq, p)
 
-    def _mass(self, q):
+    def _mass(self, q, p):
         """M at every state; raises LinAlgError(s) at the first one not positive definite."""
         n = self.dof
-        M = self.kernels.evaluate("M", q, q, q).reshape(-1, n, n)
+        M = self.kernels.evaluate("M", q, q, q, p).reshape(-1, n, n)
         if not _positive_definite(M):
             raise np.linalg.LinAlgError(next(s for s in range(M.shape[0])
                                              if not _positive_definite(M[s])))
         return M
 
-    def _inverse_mass(self, q):
-        return np.linalg.inv(self._mass(q))
+    def _inverse_mass(self, q, p):
+        return np.linalg.inv(self._mass(q, p))
 
-    def _ddq_derivatives(self, q, dq, tau):
+    def _ddq_derivatives(self, q, dq, tau, p):
         n = self.dof
-        M = self._mass(q)
-        bias = self.kernels.evaluate("tau", q, dq, np.zeros_like(q))
+        M = self._mass(q, p)
+        bias = self.kernels.evaluate("tau", q, dq, np.zeros_like(q), p)
         ddq = np.linalg.solve(M, (tau - bias)[..., None])[..., 0]
-        d = self.kernels.evaluate("dtau", q, dq, ddq).reshape(-1, 3, n, n)
+        d = self.kernels.evaluate("dtau", q, dq, ddq, p).reshape(-1, 3, n, n)
         inverse = np.linalg.inv(M)
         return np.stack([-inverse @ d[:, 0], -inverse @ d[:, 1], inverse], axis=1)
 

@@ -8,7 +8,8 @@ ddq = M⁻¹ (τ − τ(q, dq, 0)), where ∂τ/∂x comes from ``dqv`` (∂τ/�
 which the factorisation already has).
 
 Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
-const double *x, double *out)`` returning 0, or 1 when M is not positive definite:
+const double *x, double *out)`` (a parametric model's with ``const double *p`` before
+``out``) returning 0, or 1 when M is not positive definite:
 
 * ``tau_derivatives(q, dq, ddq, out[3 n²])``: ∂τ/∂q, ∂τ/∂dq, M, each row-major;
 * ``ddq_derivatives(q, dq, tau, out[3 n²])``: ∂ddq/∂q, ∂ddq/∂dq, M⁻¹;
@@ -20,7 +21,15 @@ from __future__ import annotations
 
 import symengine as se
 
-from armdyn.compiled.c_source import c_kernel_variants, kernel_statements, outputs
+from armdyn.compiled.c_source import (
+    P_ARGUMENT,
+    PREPARED_MARK,
+    c_kernel_variants,
+    kernel_statements,
+    outputs,
+    parameter_plan,
+    prepare_source,
+)
 
 # The public derivative functions, in the order of their Python methods.
 DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv")
@@ -31,13 +40,24 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
     """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
 
     The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
-    functions get ``storage``.
+    functions get ``storage``. A parametric model's functions take its prepared parameters
+    ``const double *p`` before ``out``, from ``<prefix>prepare(p, e)`` (written here too,
+    with :data:`~armdyn.compiled.c_source.PREPARED_MARK`), as its model's kernels do.
     """
     parts = ["#include <math.h>\n"]
+    plan = None
+    if derivation.parameters:
+        plan = parameter_plan(derivation, kernels)
+        parts.append(PREPARED_MARK.format(plan.size))
+        parts.append(prepare_source(derivation, plan, prefix, storage))
     for name, exprs in kernels.items():
         parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
-                                       exprs=exprs)[1])
-    glue = _C_GLUE.replace("@N@", str(derivation.chain.dof)).replace("armdyn_", prefix)
+                                       exprs=exprs, plan=plan)[1])
+    parametric = bool(derivation.parameters)
+    glue = (_C_GLUE.replace("@N@", str(derivation.chain.dof))
+            .replace("@P@", P_ARGUMENT if parametric else "")
+            .replace("@p@", "p, " if parametric else "")
+            .replace("armdyn_", prefix))
     parts.append(glue.replace("\nint ", f"\n{storage}int "))
     return "\n".join(parts)
 
@@ -107,37 +127,37 @@ static void armdyn_d_inverse(const double *l, double *out) {
     }
 }
 
-int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, double *out) {
-    armdyn_d_dtau(q, dq, ddq, out);
+int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, @P@double *out) {
+    armdyn_d_dtau(q, dq, ddq, @p@out);
     return 0;
 }
 
-int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, double *out) {
+int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, @P@double *out) {
     (void)dq; (void)ddq;
-    armdyn_d_dg(q, q, q, out);
+    armdyn_d_dg(q, q, q, @p@out);
     return 0;
 }
 
-int armdyn_Minv(const double *q, const double *dq, const double *ddq, double *out) {
+int armdyn_Minv(const double *q, const double *dq, const double *ddq, @P@double *out) {
     double m[armdyn_dn * armdyn_dn];
     (void)dq; (void)ddq;
-    armdyn_d_M(q, q, q, m);
+    armdyn_d_M(q, q, q, @p@m);
     if (armdyn_d_cholesky(m)) return 1;
     armdyn_d_inverse(m, out);
     return 0;
 }
 
-int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, double *out) {
+int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, @P@double *out) {
     const int n = armdyn_dn;
     double m[armdyn_dn * armdyn_dn], ddq[armdyn_dn], zero[armdyn_dn];
     double d[2 * armdyn_dn * armdyn_dn];
     for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_d_M(q, dq, zero, m);
-    armdyn_d_tau(q, dq, zero, ddq);
+    armdyn_d_M(q, dq, zero, @p@m);
+    armdyn_d_tau(q, dq, zero, @p@ddq);
     for (int i = 0; i < n; ++i) ddq[i] = tau[i] - ddq[i];
     if (armdyn_d_cholesky(m)) return 1;
     armdyn_d_solve(m, ddq);
-    armdyn_d_dqv(q, dq, ddq, d);
+    armdyn_d_dqv(q, dq, ddq, @p@d);
     double *minv = out + 2 * n * n;
     armdyn_d_inverse(m, minv);
     for (int b = 0; b < 2; ++b)

@@ -428,7 +428,7 @@ class Dynamics:
         """
         if load is None:
             raise BackendError(f"{type(self).__name__} has no {what} (a parametric model's do "
-                               "not take p yet): use a model without parameters, arm.dynamics()")
+                               "not take p): use a model without parameters, arm.dynamics()")
         kernels, seconds = load()
         self.timings = {**self.timings, timing: seconds}
         return kernels
@@ -533,9 +533,9 @@ class ParametricDynamics(Dynamics):
 
     def __init__(self, chain: Chain, backend: str, kernels: KernelSet, timings: dict,
                  from_cache: bool, method: str, space, parameter_map, joint_terms=None,
-                 regressor=None):
+                 regressor=None, derivatives=None):
         super().__init__(chain, backend, kernels, timings, from_cache, method, joint_terms,
-                         regressor)
+                         regressor, derivatives)
         self.space = space
         self.parameter_map = parameter_map
         self.takes_parameters = True
@@ -558,7 +558,8 @@ class ParametricDynamics(Dynamics):
                          f"parameters {', '.join(self.parameters[:4])}"
                          + (", ..." if k > 4 else ""))
 
-    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None, p=None):
+    def _run(self, kernel: str, shape: tuple, names: tuple, values: tuple, out=None, p=None,
+             kernels=None):
         """The checked path with parameters: states and p broadcast against each other."""
         params = self._parameter_values(p)
         if params.ndim == 2:  # a batch of parameters: the states follow it
@@ -571,7 +572,7 @@ class ParametricDynamics(Dynamics):
                 raise InputError(f"p has {params.shape[0]} sets but the states have batch "
                                  f"shape {batch}; give one set, or one per state")
         out = self._output(out, batch + shape)
-        code = getattr(self._kernels, kernel)(*checked, params, out)
+        code = getattr(kernels or self._kernels, kernel)(*checked, params, out)
         if code is None:  # pragma: no cover - the buffers were made right above
             raise BackendError(f"internal error: kernel {kernel} refused checked buffers")
         if code > 0:
@@ -639,6 +640,65 @@ class ParametricDynamics(Dynamics):
             if self._kernels.ddq(q, dq, tau, self.nominal if p is None else p, result) == 0:
                 return result
         return self._run("ddq", self._single, ("q", "dq", "tau"), (q, dq, tau), out, p)
+
+    # -- derivatives, at parameters p ---------------------------------------------------------
+
+    def tau_derivatives(self, q, dq, ddq, p=None, out=None):
+        """∂τ/∂q, ∂τ/∂dq and M of τ(q, dq, ddq) at parameters ``p``, each (n, n) or (N, n, n).
+
+        As :meth:`Dynamics.tau_derivatives`; ``p`` as for :meth:`tau` (None: nominal).
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
+            result = np.empty(self._triple)
+            if kernels.tau_derivatives(q, dq, ddq, self.nominal if p is None else p,
+                                       result) == 0:
+                return result[0], result[1], result[2]
+        result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"), (q, dq, ddq),
+                           out, p, kernels)
+        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+
+    def ddq_derivatives(self, q, dq, tau, p=None, out=None):
+        """∂ddq/∂q, ∂ddq/∂dq and M⁻¹ of forward dynamics at parameters ``p``.
+
+        As :meth:`Dynamics.ddq_derivatives`; ``p`` as for :meth:`tau` (None: nominal).
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
+                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
+            result = np.empty(self._triple)
+            if kernels.ddq_derivatives(q, dq, tau, self.nominal if p is None else p,
+                                       result) == 0:
+                return result[0], result[1], result[2]
+        result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"), (q, dq, tau),
+                           out, p, kernels)
+        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+
+    def g_derivative(self, q, p=None, out=None):
+        """∂g/∂q at parameters ``p``, shape (n, n) or (N, n, n)."""
+        kernels = self._derivatives or self.derivative_kernels()
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if kernels.g_derivative(q, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("g_derivative", self._square, ("q",), (q,), out, p, kernels)
+
+    def Minv(self, q, p=None, out=None):
+        """M(q)⁻¹ at parameters ``p``, shape (n, n) or (N, n, n).
+
+        Raises:
+            SingularMassMatrixError: M(q) is not positive definite at a state.
+        """
+        kernels = self._derivatives or self.derivative_kernels()
+        if out is None and type(q) is np.ndarray and q.ndim == 1:
+            result = np.empty(self._square)
+            if kernels.Minv(q, self.nominal if p is None else p, result) == 0:
+                return result
+        return self._run("Minv", self._square, ("q",), (q,), out, p, kernels)
 
     def values(self, **named) -> np.ndarray:
         """``p`` with the nominal values except those given by name (``values(**{"a.mass": 2})``).
