@@ -60,6 +60,22 @@ def dynamics_of(name: str):
     return arm_of(name).dynamics()
 
 
+def prismatic_arm(joints: int = 5, seed: int = 3):
+    """A generated general arm whose even joints are prismatic and whose first is continuous."""
+    from armdyn.arm import Arm
+    from armdyn.bench.generated import general_urdf
+    from armdyn.urdf.build import chain_from_string
+
+    text = general_urdf(joints, seed)
+    for i in range(2, joints + 1, 2):
+        text = text.replace(f'<joint name="joint{i}" type="revolute">',
+                            f'<joint name="joint{i}" type="prismatic">')
+    text = text.replace('<joint name="joint1" type="revolute">',
+                        '<joint name="joint1" type="continuous">')
+    data = text.encode()
+    return Arm(chain_from_string(data, source="<prismatic general arm>"), data)
+
+
 def random_states(arm, count: int, seed: int = 0):
     """q within the joint limits, dq and ddq in [-2, 2]: shape (count, n) each."""
     from armdyn.checks.validate import sample_states

@@ -13,13 +13,12 @@ import re
 import numpy as np
 import pytest
 
-from armdyn.arm import Arm
 from armdyn.bench.generated import general_urdf
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import DERIVATIVE_QUANTITIES, compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, SingularMassMatrixError
 from armdyn.urdf.build import chain_from_string
-from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, random_states
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, prismatic_arm, random_states
 
 # Both sides are exact in double precision: agreement is round-off (measured ≤ 4e-14
 # relative for ∂τ and ∂g on every arm here).
@@ -40,22 +39,10 @@ FD_STEP = 1e-5
 FD_RTOL = 1e-7
 
 
-def prismatic_arm(joints: int = 5, seed: int = 3) -> Arm:
-    """A generated general arm whose even joints are prismatic and whose first is continuous."""
-    text = general_urdf(joints, seed)
-    for i in range(2, joints + 1, 2):
-        text = text.replace(f'<joint name="joint{i}" type="revolute">',
-                            f'<joint name="joint{i}" type="prismatic">')
-    text = text.replace('<joint name="joint1" type="revolute">',
-                        '<joint name="joint1" type="continuous">')
-    data = text.encode()
-    return Arm(chain_from_string(data, source="<prismatic general arm>"), data)
-
-
 ARMS = (*LOCAL_ARMS, *REAL_ARMS, "prismatic_general")
 
 
-def load(name: str) -> Arm:
+def load(name: str):
     return prismatic_arm() if name == "prismatic_general" else arm_of(name)
 
 
