@@ -66,11 +66,12 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     The model's kernels (M, g, C, and τ when it is its own) and the derivative kernels
-    (``dtau`` for ∂τ/∂q, ∂τ/∂dq and M; ``dg`` for ∂g/∂q), counted as SymEngine's
-    ``count_ops`` of the statements and outputs each C function evaluates.
+    (``dtau`` for ∂τ/∂q, ∂τ/∂dq and M; ``dqv`` for ∂τ/∂q and ∂τ/∂dq, as forward dynamics'
+    derivatives use them; ``dg`` for ∂g/∂q), counted as SymEngine's ``count_ops`` of the
+    statements and outputs each C function evaluates.
     """
     counts = {}
-    every = {**outputs(derivation), "dtau": kernels["dtau"], "dg": kernels["dg"]}
+    every = {**outputs(derivation), **{name: kernels[name] for name in ("dtau", "dqv", "dg")}}
     for name, exprs in every.items():
         statements, results = kernel_statements(derivation, name, exprs)
         counts[name] = (sum(se.count_ops(e) for _, e in statements)
