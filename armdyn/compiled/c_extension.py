@@ -152,10 +152,12 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    # SymEngine (65 ms), imported by the generator: builds only.
-    from armdyn.compiled.derivative_source import DERIVATIVE_FUNCTIONS, c_derivative_source
-
-    from armdyn.compiled.c_source import P_ARGUMENT, prepared_size  # (the same cost)
+    # SymEngine (65 ms), imported by the generators: builds only.
+    from armdyn.compiled.c_source import P_ARGUMENT, prepared_size
+    from armdyn.compiled.derivative_source import (  # (the same cost)
+        DERIVATIVE_FUNCTIONS,
+        c_derivative_source,
+    )
 
     source = c_derivative_source(derivation, kernels)
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()

@@ -61,8 +61,11 @@ def jacobian(program, exprs: list, variable: str, dof: int, table: dict) -> list
 
 
 def operation_count(program, exprs: list) -> int:
-    """Arithmetic operations of ``exprs`` and their definitions after elimination of common
-    subexpressions (SymEngine's ``count_ops``): what a kernel of them evaluates."""
+    """Arithmetic operations of ``exprs`` and their definitions, after CSE.
+
+    After elimination of common subexpressions, counted by SymEngine's ``count_ops``: what a
+    kernel of them evaluates.
+    """
     definitions = program.dependencies(exprs)
     replacements, reduced = se.cse([e for _, e in definitions] + [se.sympify(e) for e in exprs])
     return (sum(se.count_ops(e) for _, e in replacements)

@@ -55,12 +55,12 @@ ZERO6 = ([ZERO] * 3, [ZERO] * 3)
 
 
 def motion_cross(a, b):
-    """a × b of two motions."""
+    """A × b of two motions."""
     return add(cross(a[1], b[0]), cross(a[0], b[1])), cross(a[1], b[1])
 
 
 def force_cross(m, f):
-    """m ×* f: the motion m acting on the force f."""
+    """M ×* f: the motion m acting on the force f."""
     return cross(m[1], f[0]), add(cross(m[1], f[1]), cross(m[0], f[0]))
 
 
@@ -72,17 +72,17 @@ def inertia_times(inertia, m):
 
 
 def dot6(a, b):
-    """a · b of a motion and a force (or two 6-vectors as pairs of 3-vectors)."""
+    """A · b of a motion and a force (or two 6-vectors as pairs of 3-vectors)."""
     return dot(a[0], b[0]) + dot(a[1], b[1])
 
 
 def plus6(a, b):
-    """a + b of two 6-vectors."""
+    """A + b of two 6-vectors."""
     return add(a[0], b[0]), add(a[1], b[1])
 
 
 def times6(k, a):
-    """k a of a 6-vector."""
+    """K a of a 6-vector."""
     return scale(k, a[0]), scale(k, a[1])
 
 
@@ -131,8 +131,11 @@ def rate_transpose_times(rate, momentum, x):
 
 
 class FrameKinematics(NamedTuple):
-    """Axes z_k, joint origins o_k, centres of mass c_k, inertias R_k I_k R_kᵀ (about c_k) and
-    gravity g0 in one frame, positions from the first joint's origin."""
+    """The bodies' kinematics in one frame, positions from the first joint's origin.
+
+    Axes z_k, joint origins o_k, centres of mass c_k, inertias R_k I_k R_kᵀ (about c_k), and
+    gravity g0.
+    """
 
     axes: list
     origins: list
