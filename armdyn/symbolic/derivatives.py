@@ -109,7 +109,8 @@ def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     * ``"dtau"``: ∂τ/∂q, ∂τ/∂dq and M (= ∂τ/∂ddq), 3 n² entries, of inputs (q, dq, ddq);
     * ``"dqv"``: ∂τ/∂q and ∂τ/∂dq alone, 2 n² entries (forward dynamics has M already);
     * ``"dg"``: ∂g/∂q, n² entries, of q;
-    * ``"M"`` and ``"tau"``: M and τ as in the derivation (forward dynamics needs them).
+    * ``"M"`` and ``"tau"``: M and τ (forward dynamics needs them), M the cheaper of the
+      derivation's and the recursive algorithm's.
 
     Each derivative is the cheaper (in operations after elimination of common subexpressions)
     of forward mode over the derivation's τ or g and the recursive algorithm of
@@ -124,6 +125,8 @@ def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     candidates = [forward_mode_blocks(derivation, tau, table) + [M]]
     candidates += [recursive_blocks(derivation, frame) for frame in FRAMES]
     dtau = min(candidates, key=lambda blocks: operation_count(program, sum(blocks, [])))
+    # M alone (for M⁻¹ and forward dynamics): the model's, or the recursive one's.
+    M = min((blocks[2] for blocks in candidates), key=lambda m: operation_count(program, m))
     gravity = [jacobian(program, list(derivation.g), "q", n, table)]
     gravity += [recursive_blocks(derivation, frame, gravity_only=True)[0] for frame in FRAMES]
     return {
