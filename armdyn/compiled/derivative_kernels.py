@@ -1,6 +1,6 @@
 """The derivative functions over array kernels (LLVM or NumPy), as the C module has them.
 
-The straight-line kernels ``dtau`` (∂τ/∂q, ∂τ/∂dq, M), ``dg`` (∂g/∂q), ``M`` and ``tau`` are
+The straight-line kernels ``dtau`` (∂τ/∂q, ∂τ/∂dq), ``dg`` (∂g/∂q), ``M`` and ``tau`` are
 evaluated by an :class:`~armdyn.compiled.array_kernels.ArrayKernels`; M⁻¹ and
 ∂ddq/∂x = −M⁻¹ ∂τ/∂x at ddq = M⁻¹ (τ − τ(q, dq, 0)) by NumPy's linear algebra.
 """
@@ -56,7 +56,8 @@ class ArrayDerivatives:
         return 0
 
     def _tau_derivatives(self, q, dq, ddq, p):
-        return self.kernels.evaluate("dtau", q, dq, ddq, p)
+        return np.concatenate([self.kernels.evaluate("dtau", q, dq, ddq, p),
+                               self.kernels.evaluate("M", q, dq, ddq, p)], axis=1)
 
     def _mass(self, q, p):
         """M at every state; raises LinAlgError(s) at the first one not positive definite."""
@@ -75,7 +76,7 @@ class ArrayDerivatives:
         M = self._mass(q, p)
         bias = self.kernels.evaluate("tau", q, dq, np.zeros_like(q), p)
         ddq = np.linalg.solve(M, (tau - bias)[..., None])[..., 0]
-        d = self.kernels.evaluate("dtau", q, dq, ddq, p).reshape(-1, 3, n, n)
+        d = self.kernels.evaluate("dtau", q, dq, ddq, p).reshape(-1, 2, n, n)
         inverse = np.linalg.inv(M)
         return np.stack([-inverse @ d[:, 0], -inverse @ d[:, 1], inverse], axis=1)
 

@@ -1,11 +1,11 @@
 """The derivative kernels as C source: ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, M⁻¹ and ∂ddq/∂(q, dq, τ).
 
-The straight-line kernels (``dtau``, ``dg``, and the ``M`` and ``tau`` forward dynamics
-needs) come from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same
+The straight-line kernels (``dtau`` for ∂τ/∂q and ∂τ/∂dq, ``dg``, and ``M`` and ``tau``)
+come from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same
 generator as the model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is
 fixed C: a Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
-ddq = M⁻¹ (τ − τ(q, dq, 0)), where ∂τ/∂x comes from ``dqv`` (∂τ/∂q and ∂τ/∂dq without M,
-which the factorisation already has).
+ddq = M⁻¹ (τ − τ(q, dq, 0)). M is the model's own kernel (∂τ/∂ddq of ``tau_derivatives`` is
+``M(q)`` bit for bit), computed once by ``ddq_derivatives`` for the solve, M⁻¹ and the products.
 
 Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
 const double *x, double *out)`` (a parametric model's with ``const double *p`` before
@@ -66,12 +66,12 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     The model's kernels (M, g, C, and τ when it is its own) and the derivative kernels
-    (``dtau`` for ∂τ/∂q, ∂τ/∂dq and M; ``dqv`` for ∂τ/∂q and ∂τ/∂dq, as forward dynamics'
-    derivatives use them; ``dg`` for ∂g/∂q), counted as SymEngine's ``count_ops`` of the
-    statements and outputs each C function evaluates.
+    (``dtau`` for ∂τ/∂q and ∂τ/∂dq, whose ∂τ/∂ddq is the kernel M; ``dg`` for ∂g/∂q),
+    counted as SymEngine's ``count_ops`` of the statements and outputs each C function
+    evaluates.
     """
     counts = {}
-    every = {**outputs(derivation), **{name: kernels[name] for name in ("dtau", "dqv", "dg")}}
+    every = {**outputs(derivation), **{name: kernels[name] for name in ("dtau", "dg")}}
     for name, exprs in every.items():
         statements, results = kernel_statements(derivation, name, exprs)
         counts[name] = (sum(se.count_ops(e) for _, e in statements)
@@ -130,6 +130,7 @@ static void armdyn_d_inverse(const double *l, double *out) {
 
 int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, @P@double *out) {
     armdyn_d_dtau(q, dq, ddq, @p@out);
+    armdyn_d_M(q, dq, ddq, @p@out + 2 * armdyn_dn * armdyn_dn);
     return 0;
 }
 
@@ -158,7 +159,7 @@ int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau,
     for (int i = 0; i < n; ++i) ddq[i] = tau[i] - ddq[i];
     if (armdyn_d_cholesky(m)) return 1;
     armdyn_d_solve(m, ddq);
-    armdyn_d_dqv(q, dq, ddq, @p@d);
+    armdyn_d_dtau(q, dq, ddq, @p@d);
     double *minv = out + 2 * n * n;
     armdyn_d_inverse(m, minv);
     for (int b = 0; b < 2; ++b)

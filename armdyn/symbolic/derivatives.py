@@ -106,33 +106,29 @@ def recursive_blocks(derivation: EquationsOfMotion, frame: str,
 def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     """The derivative kernels' outputs, flattened row-major, in the derivation's program.
 
-    * ``"dtau"``: ∂τ/∂q, ∂τ/∂dq and M (= ∂τ/∂ddq), 3 n² entries, of inputs (q, dq, ddq);
-    * ``"dqv"``: ∂τ/∂q and ∂τ/∂dq alone, 2 n² entries (forward dynamics has M already);
+    * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, of inputs (q, dq, ddq) (∂τ/∂ddq is M);
     * ``"dg"``: ∂g/∂q, n² entries, of q;
-    * ``"M"`` and ``"tau"``: M and τ (forward dynamics needs them), M the cheaper of the
-      derivation's and the recursive algorithm's.
+    * ``"M"`` and ``"tau"``: M and τ as in the derivation (∂τ/∂ddq, forward dynamics), so that
+      M is the model's own to the last bit.
 
     Each derivative is the cheaper (in operations after elimination of common subexpressions)
     of forward mode over the derivation's τ or g and the recursive algorithm of
-    :mod:`armdyn.symbolic.rnea_derivatives`: forward mode is cheaper where the body frames
-    are sparse (axis-aligned joints, diagonal inertias), the recursive one on general arms.
+    :mod:`armdyn.symbolic.rnea_derivatives` in each of its frames: forward mode is cheaper
+    where the body frames are sparse (axis-aligned joints, diagonal inertias), the recursive
+    one on general arms.
     """
     n = derivation.chain.dof
     program = derivation.program
     table = seeds(derivation)
     tau = list(derivation.tau)
-    M = [derivation.M[i][j] for i in range(n) for j in range(n)]
-    candidates = [forward_mode_blocks(derivation, tau, table) + [M]]
-    candidates += [recursive_blocks(derivation, frame) for frame in FRAMES]
+    candidates = [forward_mode_blocks(derivation, tau, table)]
+    candidates += [recursive_blocks(derivation, frame)[:2] for frame in FRAMES]
     dtau = min(candidates, key=lambda blocks: operation_count(program, sum(blocks, [])))
-    # M alone (for M⁻¹ and forward dynamics): the model's, or the recursive one's.
-    M = min((blocks[2] for blocks in candidates), key=lambda m: operation_count(program, m))
     gravity = [jacobian(program, list(derivation.g), "q", n, table)]
     gravity += [recursive_blocks(derivation, frame, gravity_only=True)[0] for frame in FRAMES]
     return {
         "dtau": sum(dtau, []),
-        "dqv": dtau[0] + dtau[1],
         "dg": min(gravity, key=lambda block: operation_count(program, block)),
-        "M": M,
+        "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
         "tau": tau,
     }

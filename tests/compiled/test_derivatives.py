@@ -205,3 +205,12 @@ def test_derivative_quantities_table_matches_the_methods():
         kernel = dynamics.unchecked(quantity.name)
         out = np.empty(quantity.shape(2))
         assert kernel(*(np.zeros(2) for _ in quantity.inputs), out) == 0
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "prismatic_general"])
+def test_third_block_of_tau_derivatives_is_m_to_the_last_bit(name):
+    """∂τ/∂ddq is the model's own M kernel, so it equals dyn.M(q) exactly (and M⁻¹ inverts it)."""
+    arm = load(name)
+    dynamics = arm.dynamics()
+    q, dq, ddq = random_states(arm, 12, seed=1)
+    np.testing.assert_array_equal(dynamics.tau_derivatives(q, dq, ddq)[2], dynamics.M(q))
