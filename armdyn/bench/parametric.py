@@ -1,8 +1,8 @@
 """A parametric model (``p`` at its nominal values) timed beside the plain model of one arm.
 
 Per call and batched, τ, M and ``tau_derivatives`` of the
-:class:`~armdyn.compiled.dynamics.ParametricDynamics` called with ``p`` = its nominal values, against the plain model's on the same states; samples
-of the two alternate. Ratios are ``parametric / plain`` times (above 1: the parameters cost
+:class:`~armdyn.compiled.dynamics.ParametricDynamics` called with ``p`` = its nominal values,
+against the plain model's on the same states; samples of the two alternate. Ratios are ``parametric / plain`` times (above 1: the parameters cost
 time). Figures only: the goals are :mod:`armdyn.bench.targets`'.
 """
 
