@@ -3,7 +3,8 @@
 Per call and batched, τ, M and ``tau_derivatives`` of the
 :class:`~armdyn.compiled.dynamics.ParametricDynamics` called with ``p`` = its nominal values,
 against the plain model's on the same states; samples of the two alternate. Ratios are
-``parametric / plain`` times (above 1: the parameters cost time). Figures only: the goals are :mod:`armdyn.bench.targets`'.
+``parametric / plain`` times (above 1: the parameters cost time). Figures only: the goals
+are :mod:`armdyn.bench.targets`'.
 """
 
 from __future__ import annotations
