@@ -103,14 +103,19 @@ def _unit(c):
 
 
 def inertia_rate(inertia, velocity, momentum, let_all):
-    """Ẏ = v ×* Y − Y v× of a body moving with v, as an inertia (0, ḣ, İ_O).
+    """Ẏ = v ×* Y − Y v× of a body moving with v = (v, ω), as an inertia (0, ḣ, İ_O).
 
     A rigid body's inertia stays of the form (m, h, I_O) as it moves, so its rate is one
-    too, with ḣ = m v + ω × h, the linear momentum.
+    too: ḣ = m v + ω × h (the linear momentum) and, with A = [ω]× I_O,
+    İ_O = A + Aᵀ + 2 (v·h) 1 − h vᵀ − v hᵀ.
     """
-    columns = [inertia_times(inertia, motion_cross(velocity, _unit(c)))[1] for c in (3, 4, 5)]
-    moved = [force_cross(velocity, inertia_times(inertia, _unit(c)))[1] for c in (3, 4, 5)]
-    upper = let_all([moved[k][r] - columns[k][r] for r in range(3) for k in range(r, 3)])
+    _, h, second = inertia
+    v, w = velocity
+    turned = [[w[(r + 1) % 3] * second[(r + 2) % 3][k] - w[(r + 2) % 3] * second[(r + 1) % 3][k]
+               for k in range(3)] for r in range(3)]
+    twice = 2 * dot(v, h)
+    upper = let_all([turned[r][k] + turned[k][r] - h[r] * v[k] - v[r] * h[k]
+                     + (twice if r == k else ZERO) for r in range(3) for k in range(r, 3)])
     return ZERO, momentum[0], _symmetric(upper)
 
 
