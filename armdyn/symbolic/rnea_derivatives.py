@@ -1,11 +1,11 @@
 """∂τ/∂q, ∂τ/∂dq and M organised recursively over the chain (Carpentier and Mansard, 2018).
 
-Every quantity is a spatial vector in the world frame about the first joint's origin
-(:mod:`armdyn.symbolic.kinematics`): a motion m = (v, ω) (velocity of the body point at the
-origin, angular velocity), a force f = (f, n) (force, moment about the origin), a body's
-inertia Y = (m, h = m c, I_O = I_c + m (|c|² 1 − c cᵀ)) with Y (v, ω) = (m v − h × ω,
-h × v + I_O ω). Motions cross as m₁ × m₂ = (ω₁ × v₂ + v₁ × ω₂, ω₁ × ω₂), a motion acts on a
-force as m ×* f = (ω × f, ω × n + v × f).
+Every quantity is a spatial vector in one frame (the URDF root's, or the first body's: see
+:func:`frame_kinematics`) about the first joint's origin: a motion m = (v, ω) (velocity of
+the body point at the origin, angular velocity), a force f = (f, n) (force, moment about
+the origin), a body's inertia Y = (m, h = m c, I_O = I_c + m (|c|² 1 − c cᵀ)) with
+Y (v, ω) = (m v − h × ω, h × v + I_O ω). Motions cross as m₁ × m₂ = (ω₁ × v₂ + v₁ × ω₂,
+ω₁ × ω₂), a motion acts on a force as m ×* f = (ω × f, ω × n + v × f).
 
 A joint's column S_k (revolute (o_k × z_k, z_k), prismatic (z_k, 0)) moves with every joint
 before it: ∂S_k/∂q_j = S_j × S_k (j ≤ k). From base to tip, with the velocity v_k and the
@@ -13,18 +13,21 @@ acceleration a_k of body k (gravity as an upward acceleration −g0 of the base)
 
     v_k = v_{k−1} + S_k dq_k,    a_k = a_{k−1} + S_k ddq_k + Ṡ_k dq_k,
     Ṡ_k = v_{k−1} × S_k = ∂v_k/∂q_k (V_k),   ∂a/∂q_k: A_k = a_{k−1} × S_k + v_{k−1} × V_k,
-    body force f_k = Y_k a_k + v_k ×* Y_k v_k, and its rate matrix
-    B_k x = v_k ×* (Y_k x) − Y_k (v_k × x) + x ×* (Y_k v_k).
+    body force f_k = Y_k a_k + v_k ×* p_k with the momentum p_k = Y_k v_k, and the rate
+    matrix B_k x = v_k ×* (Y_k x) − Y_k (v_k × x) + x ×* p_k = Ẏ_k x + x ×* p_k.
 
-From tip to base the composite inertia Yc_j, rate matrix Bc_j and force Fc_j of the bodies
-{i ≥ j} give τ_j = S_j · Fc_j and, for k ≥ j (column k in the subtree of j):
+Ẏ_k, the rate of a moving body's inertia, is again an inertia (0, ḣ, İ_O), so the composite
+rate matrix Bc_j of the bodies {i ≥ j} is kept as the sums of Ẏ_i and of p_i. From tip to
+base, with their composite inertia Yc_j and force Fc_j, τ_j = S_j · Fc_j and, for k ≥ j
+(column k in the subtree of j):
 
     ∂τ_j/∂q_k = S_j · (Bc_k V_k + Yc_k A_k + [k > j] S_k ×* Fc_k),
     ∂τ_j/∂dq_k = S_j · (Bc_k S_k + Yc_k 2 V_k),    M_jk = S_j · Yc_k S_k,
 
 and for k < j: ∂τ_j/∂q_k = (Yc_j S_j) · A_k + (Bc_jᵀ S_j) · V_k, ∂τ_j/∂dq_k =
-(Yc_j S_j) · 2 V_k + (Bc_jᵀ S_j) · S_k. O(n²) dot products of 6-vectors and O(n) 6 × 6
-products, where forward mode over τ costs O(n²) rotations of its intermediate values.
+(Yc_j S_j) · 2 V_k + (Bc_jᵀ S_j) · S_k. O(n²) dot products of 6-vectors and O(n) products
+with composite inertias, where forward mode over τ costs O(n²) rotations of its intermediate
+values; the tests check every entry against Pinocchio.
 """
 
 from __future__ import annotations
@@ -55,12 +58,12 @@ ZERO6 = ([ZERO] * 3, [ZERO] * 3)
 
 
 def motion_cross(a, b):
-    """A × b of two motions."""
+    """The cross product a × b of two motions."""
     return add(cross(a[1], b[0]), cross(a[0], b[1])), cross(a[1], b[1])
 
 
 def force_cross(m, f):
-    """M ×* f: the motion m acting on the force f."""
+    """The motion m acting on the force f, m ×* f."""
     return cross(m[1], f[0]), add(cross(m[1], f[1]), cross(m[0], f[0]))
 
 
@@ -72,17 +75,17 @@ def inertia_times(inertia, m):
 
 
 def dot6(a, b):
-    """A · b of a motion and a force (or two 6-vectors as pairs of 3-vectors)."""
+    """The product a · b of a motion and a force (6-vectors as pairs of 3-vectors)."""
     return dot(a[0], b[0]) + dot(a[1], b[1])
 
 
 def plus6(a, b):
-    """A + b of two 6-vectors."""
+    """The sum a + b of two 6-vectors."""
     return add(a[0], b[0]), add(a[1], b[1])
 
 
 def times6(k, a):
-    """K a of a 6-vector."""
+    """The 6-vector a scaled by k."""
     return scale(k, a[0]), scale(k, a[1])
 
 
@@ -94,12 +97,6 @@ def flat(a) -> list:
 def unflat(values):
     """Six entries as a 6-vector."""
     return list(values[:3]), list(values[3:])
-
-
-def _unit(c):
-    values = [ZERO] * 6
-    values[c] = constant(1.0)
-    return unflat(values)
 
 
 def inertia_rate(inertia, velocity, momentum, let_all):
