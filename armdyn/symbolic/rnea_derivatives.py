@@ -180,13 +180,11 @@ def frame_kinematics(chain: Chain, cos_sin: dict, q: list, let_all,
     position = None
     axes, origins, coms, inertias = [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
-        if position is None:  # o_0 is the origin
-            joint_rotation = rotation if first_body else matmul(rotation,
-                                                                rotation_matrix(joint.origin_rotation))
-            origin = [ZERO] * 3
-        else:
-            joint_rotation = matmul(rotation, rotation_matrix(joint.origin_rotation))
-            origin = let_all(add(matvec(rotation, vector(joint.origin_translation)), position))
+        # The first body's frame is its joint's (turned by q_0); o_0 is the origin.
+        joint_rotation = (rotation if first_body and i == 0
+                          else matmul(rotation, rotation_matrix(joint.origin_rotation)))
+        origin = ([ZERO] * 3 if position is None else
+                  let_all(add(matvec(rotation, vector(joint.origin_translation)), position)))
         axis = let_all(matvec(joint_rotation, vector(joint.axis)))
         if joint.is_revolute:
             turn = axis_rotation(joint.axis, *cos_sin[i])
