@@ -1,10 +1,9 @@
 """A parametric model (``p`` at its nominal values) timed beside the plain model of one arm.
 
-Per call and batched, τ, M and ``tau_derivatives`` of the
-:class:`~armdyn.compiled.dynamics.ParametricDynamics` called with ``p`` = its nominal values,
-against the plain model's on the same states; samples of the two alternate. Ratios are
-``parametric / plain`` times (above 1: the parameters cost time). Figures only: the goals
-are :mod:`armdyn.bench.targets`'.
+Per call and batched, τ and M of the :class:`~armdyn.compiled.dynamics.ParametricDynamics`
+called with ``p`` = its nominal values, against the plain model's on the same states; samples
+of the two alternate. Ratios are ``parametric / plain`` times (above 1: the parameters cost
+time). Figures only: the goals are :mod:`armdyn.bench.targets`'.
 """
 
 from __future__ import annotations
@@ -21,8 +20,7 @@ from armdyn.compiled.build import compile_dynamics
 __all__ = ["PARAMETRIC_QUANTITIES", "build_parametric", "parametric_figures"]
 
 # quantity -> the state arrays it takes (before p).
-PARAMETRIC_QUANTITIES = {"tau": ("q", "dq", "ddq"), "M": ("q",),
-                         "tau_derivatives": ("q", "dq", "ddq")}
+PARAMETRIC_QUANTITIES = {"tau": ("q", "dq", "ddq"), "M": ("q",)}
 
 
 def build_parametric(arm, parameters, backend: str):
@@ -43,7 +41,7 @@ def _arrays(workload, quantity: str, count: int) -> tuple:
 
 def parametric_figures(workload, parametric, calls: int, warmup: int, sizes,
                        repeats: int) -> dict:
-    """Per-call and batched τ, M and ∂τ of ``parametric`` (p nominal) and ``workload.dynamics``.
+    """Per-call and batched τ and M of ``parametric`` (p nominal) and ``workload.dynamics``.
 
     Returns:
         ``{"parameters", "count", "per_call": {quantity: {plain, parametric, ratio}},
