@@ -72,6 +72,34 @@ def operation_count(program, exprs: list) -> int:
             + sum(se.count_ops(e) for e in reduced))
 
 
+# A candidate whose operations before elimination exceed this many times the best count after
+# elimination is not counted (eliminating common subexpressions of forward mode over a
+# Christoffel τ of 160,000 operations takes 25 s; elimination never saves that much).
+SKIP_FACTOR = 10
+
+
+def cheapest(program, candidates: list) -> list:
+    """The candidate (a list of blocks of expressions) with the fewest operations after CSE.
+
+    Candidates are counted in order of their operations before elimination, and one with
+    more than ``SKIP_FACTOR`` times the best count so far is not counted at all.
+    """
+    def unshared(blocks):
+        exprs = sum(blocks, [])
+        return (sum(se.count_ops(e) for _, e in program.dependencies(exprs))
+                + sum(se.count_ops(se.sympify(e)) for e in exprs))
+
+    sizes = [unshared(blocks) for blocks in candidates]
+    best, best_count = None, None
+    for index in sorted(range(len(candidates)), key=sizes.__getitem__):
+        if best_count is not None and sizes[index] > SKIP_FACTOR * best_count:
+            break
+        count = operation_count(program, sum(candidates[index], []))
+        if best_count is None or count < best_count:
+            best, best_count = candidates[index], count
+    return best
+
+
 def forward_mode_blocks(derivation: EquationsOfMotion, outputs: list, table: dict) -> list:
     """∂outputs/∂q and ∂outputs/∂dq by forward mode over the program, each flattened."""
     n, program = derivation.chain.dof, derivation.program
@@ -123,12 +151,11 @@ def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     tau = list(derivation.tau)
     candidates = [forward_mode_blocks(derivation, tau, table)]
     candidates += [recursive_blocks(derivation, frame)[:2] for frame in FRAMES]
-    dtau = min(candidates, key=lambda blocks: operation_count(program, sum(blocks, [])))
-    gravity = [jacobian(program, list(derivation.g), "q", n, table)]
-    gravity += [recursive_blocks(derivation, frame, gravity_only=True)[0] for frame in FRAMES]
+    gravity = [[jacobian(program, list(derivation.g), "q", n, table)]]
+    gravity += [recursive_blocks(derivation, frame, gravity_only=True)[:1] for frame in FRAMES]
     return {
-        "dtau": sum(dtau, []),
-        "dg": min(gravity, key=lambda block: operation_count(program, block)),
+        "dtau": sum(cheapest(program, candidates), []),
+        "dg": cheapest(program, gravity)[0],
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
         "tau": tau,
     }

@@ -214,3 +214,16 @@ def test_third_block_of_tau_derivatives_is_m_to_the_last_bit(name):
     dynamics = arm.dynamics()
     q, dq, ddq = random_states(arm, 12, seed=1)
     np.testing.assert_array_equal(dynamics.tau_derivatives(q, dq, ddq)[2], dynamics.M(q))
+
+
+def test_christoffel_models_derivatives_match_the_fast_ones():
+    """method="christoffel" (τ = M ddq + C dq + g of Christoffel symbols) has the same
+    derivatives as the default method, to round-off."""
+    arm = arm_of("ur5")
+    christoffel, fast = arm.dynamics(method="christoffel"), arm.dynamics()
+    q, dq, ddq = random_states(arm, 3, seed=8)
+    tau = fast.tau(q, dq, ddq)
+    for mine, theirs in zip((*christoffel.tau_derivatives(q, dq, ddq),
+                             *christoffel.ddq_derivatives(q, dq, tau)),
+                            (*fast.tau_derivatives(q, dq, ddq), *fast.ddq_derivatives(q, dq, tau))):
+        assert np.abs(mine - theirs).max() <= PINOCCHIO_RTOL * np.abs(theirs).max()
