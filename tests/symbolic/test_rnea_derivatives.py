@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from armdyn.arm import Arm
+from armdyn.bench.generated import general_urdf
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled.c_source import python_source
 from armdyn.symbolic.derivatives import (
@@ -19,6 +21,7 @@ from armdyn.symbolic.derivatives import (
 )
 from armdyn.symbolic.equations import derive
 from armdyn.symbolic.rnea_derivatives import FRAMES, ROUND_OFF, rotation_matrix
+from armdyn.urdf.build import chain_from_string
 from conftest import arm_of, prismatic_arm, random_states
 
 # Exact on both sides: round-off only (as the compiled derivatives' tests).
@@ -47,10 +50,23 @@ def evaluate(derivation, blocks, q, dq, ddq) -> list:
     return list(flat.reshape(len(blocks), q.size, q.size))
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "double_pendulum_continuous", "prismatic"])
+def prismatic_first_arm():
+    """A generated arm whose first and third joints are prismatic (the first body's frame then
+    slides, and does not turn)."""
+    text = general_urdf(4, 2)
+    for i in (1, 3):
+        text = text.replace(f'<joint name="joint{i}" type="revolute">',
+                            f'<joint name="joint{i}" type="prismatic">')
+    return Arm(chain_from_string(text.encode(), source="<prismatic first joint>"), text.encode())
+
+
+ARMS = {"prismatic": prismatic_arm, "prismatic first": prismatic_first_arm}
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "double_pendulum_continuous", *ARMS])
 def test_every_candidate_matches_pinocchio(name):
     """∂τ/∂q, ∂τ/∂dq, M and ∂g/∂q of each way of deriving them, ≤ 1e-12 relative."""
-    arm = prismatic_arm() if name == "prismatic" else arm_of(name)
+    arm = ARMS[name]() if name in ARMS else arm_of(name)
     derivation = derive(arm.chain, "fast")
     reference = PinocchioReference(arm)
     q, dq, ddq = (x[-2:] for x in random_states(arm, 2, seed=11))
