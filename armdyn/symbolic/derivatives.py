@@ -16,6 +16,8 @@ from __future__ import annotations
 import symengine as se
 
 from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.rnea_derivatives import FRAMES, rnea_derivatives
+from armdyn.symbolic.vectors import constant
 
 
 def seeds(derivation: EquationsOfMotion) -> dict:
@@ -58,22 +60,102 @@ def jacobian(program, exprs: list, variable: str, dof: int, table: dict) -> list
     return [row.get((variable, k), zero) for row in rows for k in range(dof)]
 
 
+def operation_count(program, exprs: list) -> int:
+    """Arithmetic operations of ``exprs`` and their definitions, after CSE.
+
+    After elimination of common subexpressions, counted by SymEngine's ``count_ops``: what a
+    kernel of them evaluates.
+    """
+    definitions = program.dependencies(exprs)
+    replacements, reduced = se.cse([e for _, e in definitions] + [se.sympify(e) for e in exprs])
+    return (sum(se.count_ops(e) for _, e in replacements)
+            + sum(se.count_ops(e) for e in reduced))
+
+
+# A candidate whose operations before elimination exceed this many times the best count after
+# elimination is not counted (eliminating common subexpressions of forward mode over a
+# Christoffel τ of 160,000 operations takes 25 s; elimination never saves that much).
+SKIP_FACTOR = 10
+
+
+def cheapest(program, candidates: list) -> list:
+    """The candidate (a list of blocks of expressions) with the fewest operations after CSE.
+
+    Candidates are counted in order of their operations before elimination, and one with
+    more than ``SKIP_FACTOR`` times the best count so far is not counted at all.
+    """
+    def unshared(blocks):
+        exprs = sum(blocks, [])
+        return (sum(se.count_ops(e) for _, e in program.dependencies(exprs))
+                + sum(se.count_ops(se.sympify(e)) for e in exprs))
+
+    sizes = [unshared(blocks) for blocks in candidates]
+    best, best_count = None, None
+    for index in sorted(range(len(candidates)), key=sizes.__getitem__):
+        if best_count is not None and sizes[index] > SKIP_FACTOR * best_count:
+            break
+        count = operation_count(program, sum(candidates[index], []))
+        if best_count is None or count < best_count:
+            best, best_count = candidates[index], count
+    return best
+
+
+def forward_mode_blocks(derivation: EquationsOfMotion, outputs: list, table: dict) -> list:
+    """∂outputs/∂q and ∂outputs/∂dq by forward mode over the program, each flattened."""
+    n, program = derivation.chain.dof, derivation.program
+    return [jacobian(program, outputs, variable, n, table) for variable in ("q", "dq")]
+
+
+def recursive_blocks(derivation: EquationsOfMotion, frame: str,
+                     gravity_only: bool = False) -> list:
+    """∂τ/∂q, ∂τ/∂dq and M by :mod:`armdyn.symbolic.rnea_derivatives`, each flattened.
+
+    With the joint terms: armature on M's diagonal, viscous friction on ∂τ/∂dq's (Coulomb
+    friction fc sign(dq) has derivative zero wherever it is defined). ``gravity_only``: at
+    dq = ddq = 0, where the first block is ∂g/∂q. ``frame``: one of
+    :data:`~armdyn.symbolic.rnea_derivatives.FRAMES`.
+    """
+    chain = derivation.model or derivation.chain
+    program, n = derivation.program, chain.dof
+    zeros = [se.Integer(0)] * n
+    d_q, d_dq, M = rnea_derivatives(chain, program, (derivation.cos_sin, derivation.q),
+                                    *((zeros, zeros) if gravity_only
+                                      else (derivation.dq, derivation.ddq)), frame)
+    terms = derivation.joint_terms
+    if terms is not None and not gravity_only:
+        for j in range(n):
+            if terms.armature is not None and terms.armature[j]:
+                M[j][j] = program.let(M[j][j] + constant(terms.armature[j]), track=False)
+            if terms.viscous is not None and terms.viscous[j]:
+                d_dq[j][j] = program.let(d_dq[j][j] + constant(terms.viscous[j]), track=False)
+    return [[x for row in block for x in row] for block in (d_q, d_dq, M)]
+
+
 def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     """The derivative kernels' outputs, flattened row-major, in the derivation's program.
 
-    * ``"dtau"``: ∂τ/∂q, ∂τ/∂dq and M (= ∂τ/∂ddq), 3 n² entries, of inputs (q, dq, ddq);
+    * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, of inputs (q, dq, ddq) (∂τ/∂ddq is M);
     * ``"dg"``: ∂g/∂q, n² entries, of q;
-    * ``"M"`` and ``"tau"``: M and τ as in the derivation (forward dynamics needs them).
+    * ``"M"`` and ``"tau"``: M and τ as in the derivation (∂τ/∂ddq, forward dynamics), so that
+      M is the model's own to the last bit.
+
+    Each derivative is the cheaper (in operations after elimination of common subexpressions)
+    of forward mode over the derivation's τ or g and the recursive algorithm of
+    :mod:`armdyn.symbolic.rnea_derivatives` in each of its frames: forward mode is cheaper
+    where the body frames are sparse (axis-aligned joints, diagonal inertias), the recursive
+    one on general arms.
     """
     n = derivation.chain.dof
     program = derivation.program
     table = seeds(derivation)
     tau = list(derivation.tau)
-    M = [derivation.M[i][j] for i in range(n) for j in range(n)]
+    candidates = [forward_mode_blocks(derivation, tau, table)]
+    candidates += [recursive_blocks(derivation, frame)[:2] for frame in FRAMES]
+    gravity = [[jacobian(program, list(derivation.g), "q", n, table)]]
+    gravity += [recursive_blocks(derivation, frame, gravity_only=True)[:1] for frame in FRAMES]
     return {
-        "dtau": (jacobian(program, tau, "q", n, table) + jacobian(program, tau, "dq", n, table)
-                 + M),
-        "dg": jacobian(program, list(derivation.g), "q", n, table),
-        "M": M,
+        "dtau": sum(cheapest(program, candidates), []),
+        "dg": cheapest(program, gravity)[0],
+        "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
         "tau": tau,
     }

@@ -13,13 +13,12 @@ import re
 import numpy as np
 import pytest
 
-from armdyn.arm import Arm
 from armdyn.bench.generated import general_urdf
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import DERIVATIVE_QUANTITIES, compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, SingularMassMatrixError
 from armdyn.urdf.build import chain_from_string
-from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, random_states
+from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, prismatic_arm, random_states
 
 # Both sides are exact in double precision: agreement is round-off (measured ≤ 4e-14
 # relative for ∂τ and ∂g on every arm here).
@@ -40,22 +39,10 @@ FD_STEP = 1e-5
 FD_RTOL = 1e-7
 
 
-def prismatic_arm(joints: int = 5, seed: int = 3) -> Arm:
-    """A generated general arm whose even joints are prismatic and whose first is continuous."""
-    text = general_urdf(joints, seed)
-    for i in range(2, joints + 1, 2):
-        text = text.replace(f'<joint name="joint{i}" type="revolute">',
-                            f'<joint name="joint{i}" type="prismatic">')
-    text = text.replace('<joint name="joint1" type="revolute">',
-                        '<joint name="joint1" type="continuous">')
-    data = text.encode()
-    return Arm(chain_from_string(data, source="<prismatic general arm>"), data)
-
-
 ARMS = (*LOCAL_ARMS, *REAL_ARMS, "prismatic_general")
 
 
-def load(name: str) -> Arm:
+def load(name: str):
     return prismatic_arm() if name == "prismatic_general" else arm_of(name)
 
 
@@ -218,3 +205,25 @@ def test_derivative_quantities_table_matches_the_methods():
         kernel = dynamics.unchecked(quantity.name)
         out = np.empty(quantity.shape(2))
         assert kernel(*(np.zeros(2) for _ in quantity.inputs), out) == 0
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "prismatic_general"])
+def test_third_block_of_tau_derivatives_is_m_to_the_last_bit(name):
+    """∂τ/∂ddq is the model's own M kernel, so it equals dyn.M(q) exactly (and M⁻¹ inverts it)."""
+    arm = load(name)
+    dynamics = arm.dynamics()
+    q, dq, ddq = random_states(arm, 12, seed=1)
+    np.testing.assert_array_equal(dynamics.tau_derivatives(q, dq, ddq)[2], dynamics.M(q))
+
+
+def test_christoffel_models_derivatives_match_the_fast_ones():
+    """method="christoffel" (τ = M ddq + C dq + g of Christoffel symbols) has the same
+    derivatives as the default method, to round-off."""
+    arm = arm_of("ur5")
+    christoffel, fast = arm.dynamics(method="christoffel"), arm.dynamics()
+    q, dq, ddq = random_states(arm, 3, seed=8)
+    tau = fast.tau(q, dq, ddq)
+    for mine, theirs in zip((*christoffel.tau_derivatives(q, dq, ddq),
+                             *christoffel.ddq_derivatives(q, dq, tau)),
+                            (*fast.tau_derivatives(q, dq, ddq), *fast.ddq_derivatives(q, dq, tau))):
+        assert np.abs(mine - theirs).max() <= PINOCCHIO_RTOL * np.abs(theirs).max()
