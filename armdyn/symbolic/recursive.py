@@ -54,7 +54,6 @@ from armdyn.symbolic.vectors import (
     matvec,
     scale,
     skew,
-    sub,
     transpose_times,
     vector,
 )
@@ -74,41 +73,73 @@ def _revolute(chain: Chain) -> list[bool]:
 # --------------------------------------------------------------------------- M
 
 
-def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
-    """M regrouped by composite bodies, O(n²).
+class Composite(NamedTuple):
+    """The composite body {i' ≥ i} about the world origin: its spatial inertia's entries.
 
-    M_ab = Σ_{i ≥ b} (m_i J_v_i[:, a]·J_v_i[:, b] + J_w_i[:, a]·I_i J_w_i[:, b]) for a ≤ b is
-    the twist of joint a paired with the momentum that the twist of joint b gives the
-    composite body {i ≥ b}. Its mass m, first moment h = Σ m_i c_i and inertia about the
-    world origin I_O = Σ I_i + m_i (|c_i|² 1 − c_i c_iᵀ) are suffix sums, so M costs O(n²)
-    pairings of 3-vectors instead of O(n³) Jacobian products.
+    Attributes:
+        mass: Σ m_i'; first: the first moment h = Σ m_i' c_i';
+        second: I_O = Σ I_i' + m_i' (|c_i'|² 1 − c_i' c_i'ᵀ), the inertia about the origin
+            (a full 3 × 3 list of lists, symmetric).
     """
-    n, let_all, revolute = chain.dof, _untracked(program), _revolute(chain)
+
+    mass: object
+    first: list
+    second: list
+
+    def momentum(self, twist) -> tuple[list, list]:
+        """(linear, angular about the origin) momentum of the composite moving with ``twist``.
+
+        ``twist`` = (ω, v_O): angular velocity and velocity of the body point at the origin.
+        """
+        omega, velocity = twist
+        linear = add(scale(self.mass, velocity), cross(omega, self.first))
+        angular = add(cross(self.first, velocity), matvec(self.second, omega))
+        return linear, angular
+
+
+def joint_twists(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """Ψ_j = (z_j, o_j × z_j) of a revolute joint, (0, z_j) of a prismatic one.
+
+    Each is the twist (ω, v_O) per unit joint rate in the world frame: the column of the
+    spatial Jacobian of every body from joint j on.
+    """
+    let_all = _untracked(program)
+    return [(kin.axes[j], let_all(cross(kin.origins[j], kin.axes[j]))) if revolute
+            else ([ZERO] * 3, kin.axes[j]) for j, revolute in enumerate(_revolute(chain))]
+
+
+def composites(chain: Chain, program: Program, kin: Kinematics) -> list[Composite]:
+    """The :class:`Composite` of every body i (suffix sums from the tip), named in ``program``."""
+    let_all = _untracked(program)
     mass, first, second = ZERO, [ZERO] * 3, [[ZERO] * 3 for _ in range(3)]
-    momenta = [None] * n
-    twists = []
-    for j in range(n):
-        z = kin.axes[j]
-        twists.append((z, let_all(cross(kin.origins[j], z))) if revolute[j]
-                      else ([ZERO] * 3, z))
-    for i in range(n - 1, -1, -1):
+    out = [None] * chain.dof
+    for i in range(chain.dof - 1, -1, -1):
         m_i = constant(chain.bodies[i].inertia.mass)
         c = kin.coms[i]
         mass = mass + m_i
         first = let_all(add(first, scale(m_i, c)))
         squared = dot(c, c)
-        second = [[program.let(second[r][k] + kin.world_inertia(i, r, k)
-                               + m_i * ((squared if r == k else ZERO) - c[r] * c[k]),
-                               track=False) if r <= k else None for k in range(3)]
-                  for r in range(3)]
-        for r in range(3):
-            for k in range(r):
-                second[r][k] = second[k][r]
-        omega, velocity = twists[i]
-        # Momentum of the composite body {i' >= i} moving with the twist of joint i.
-        linear = let_all(add(scale(mass, velocity), cross(omega, first)))
-        angular = let_all(add(cross(first, velocity), [dot(second[r], omega) for r in range(3)]))
-        momenta[i] = (linear, angular)
+        upper = [[program.let(second[r][k] + kin.world_inertia(i, r, k)
+                              + m_i * ((squared if r == k else ZERO) - c[r] * c[k]),
+                              track=False) if r <= k else None for k in range(3)]
+                 for r in range(3)]
+        second = [[upper[min(r, k)][max(r, k)] for k in range(3)] for r in range(3)]
+        out[i] = Composite(mass, first, second)
+    return out
+
+
+def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """M regrouped by composite bodies, O(n²).
+
+    M_ab = Σ_{i ≥ b} (m_i J_v_i[:, a]·J_v_i[:, b] + J_w_i[:, a]·I_i J_w_i[:, b]) for a ≤ b is
+    the twist of joint a paired with the momentum that the twist of joint b gives the
+    composite body {i ≥ b} (:class:`Composite`: suffix sums of mass, first moment and inertia),
+    so M costs O(n²) pairings of 3-vectors instead of O(n³) Jacobian products.
+    """
+    n, let_all = chain.dof, _untracked(program)
+    twists = joint_twists(chain, program, kin)
+    momenta = [tuple(let_all(part) for part in composite.momentum(twists[i]))
+               for i, composite in enumerate(composites(chain, program, kin))]
     M = [[ZERO] * n for _ in range(n)]
     for b in range(n):
         linear, angular = momenta[b]
@@ -123,115 +154,91 @@ def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
 
 
 def coriolis(chain: Chain, program: Program, kin: Kinematics) -> list:
-    """The Christoffel C = Σ_i m_i J_v_iᵀ J̇_v_i + J_w_iᵀ (I_i J̇_w_i + B(ω_i) J_w_i)."""
-    let_all, revolute = _untracked(program), _revolute(chain)
-    omegas, axis_rates, origin_velocities = _velocities(chain, kin, let_all, revolute)
-    linear_rates = _linear_jacobian_rates(kin, axis_rates, origin_velocities, let_all, revolute)
-    suffix_b = _rotational_coriolis_sums(program, kin, omegas)
-    return _coriolis(chain, program, kin, linear_rates, axis_rates, suffix_b, revolute)
+    """The Christoffel C from the bodies' spatial velocities and composite bodies, O(n²).
 
+    In the world frame at the origin, with Ψ_j the twist of joint j (:func:`joint_twists`),
+    v_i = Σ_{j ≤ i} Ψ_j dq_j the spatial velocity of body i and Ψ̇_j = v_{j−1} × Ψ_j:
 
-def _velocities(chain, kin, let_all, revolute):
-    """ω_i of each body, ż_j, and v_o_j, the velocity of joint origin o_j.
+        C = Σ_i J_iᵀ (B_i J_i + I_i J̇_i),   B_i = ½ ((v_i ×*) I_i + (I_i v_i)×̄ − I_i (v_i ×))
 
-    ż_j = ω_{j−1} × z_j (z_j is fixed in body j − 1); v_o_j (o_j is a point of body j − 1)
-    comes from that of the previous body's frame origin p_{j−1}.
+    (Echeandía and Wensing, 2021: the Christoffel-consistent factorisation of a body's
+    v ×* I v; Pinocchio's ``computeCoriolisMatrix``). A body's B has only two non-zero
+    blocks, B_ωω = ½([ω]× I_c − I_c [ω]× − [I_c ω]×) − [c]× [p]× and B_vω = −[p]×, with I_c
+    its inertia about its centre of mass c and p = m v_c its momentum. Summed from the tip
+    (B̄_b, Ī_b of the composite body {i ≥ b}):
+
+        C_ab = Ψ_a · (B̄_b Ψ_b + Ī_b Ψ̇_b)           for a ≤ b,
+        C_ab = (B̄_aᵀ Ψ_a) · Ψ_b + (Ī_a Ψ_a) · Ψ̇_b    for a > b,
+
+    O(1) per entry.
     """
-    dq = kin.dq
-    omegas, axis_rates, origin_velocities = [], [], []
-    # The base does not move: its origin's position does not enter (ω = 0 there).
-    omega, frame_velocity, previous = [ZERO] * 3, [ZERO] * 3, [ZERO] * 3
-    for j in range(chain.dof):
-        origin_velocity = let_all(add(frame_velocity, cross(omega, sub(kin.origins[j], previous))))
-        origin_velocities.append(origin_velocity)
-        axis_rates.append(let_all(cross(omega, kin.axes[j])))
-        if revolute[j]:
-            omega = let_all(add(omega, scale(dq[j], kin.axes[j])))
-            frame_velocity = origin_velocity
-        else:  # p_j = o_j + z_j q_j slides along z_j and turns with body j − 1
-            frame_velocity = let_all(add(frame_velocity, add(
-                cross(omega, sub(kin.positions[j], previous)), scale(dq[j], kin.axes[j]))))
-        omegas.append(omega)
-        previous = kin.positions[j]
-    return omegas, axis_rates, origin_velocities
+    n, let_all = chain.dof, _untracked(program)
+    twists = joint_twists(chain, program, kin)
+    velocities = _spatial_velocities(kin, twists, let_all)
+    # Ψ̇_j = v_{j−1} × Ψ_j (the base does not move); v × (s, t) = (ω × s, v_O × s + ω × t).
+    rates = [([ZERO] * 3, [ZERO] * 3)] + [
+        (let_all(cross(omega, s)), let_all(add(cross(v_o, s), cross(omega, t))))
+        for (omega, v_o), (s, t) in zip(velocities, twists[1:])]
+    bodies = composites(chain, program, kin)
+    sums = _coriolis_sums(chain, program, kin, velocities)
+    C = [[ZERO] * n for _ in range(n)]
+    for b in range(n):
+        (s_b, t_b), (b_omega, momentum) = twists[b], sums[b]
+        # B̄_b Ψ_b + Ī_b Ψ̇_b, whose pairing with Ψ_a gives column b above the diagonal.
+        linear, angular = bodies[b].momentum(rates[b])
+        top = let_all(add(matvec(b_omega, s_b), angular))
+        bottom = let_all(add(cross(s_b, momentum), linear))
+        for a in range(b + 1):
+            s_a, t_a = twists[a]
+            C[a][b] = program.let(dot(s_a, top) + dot(t_a, bottom), track=False)
+        if b == 0:
+            continue
+        # B̄_bᵀ Ψ_b (its linear part is zero) and Ī_b Ψ_b, which give row b left of it.
+        back = let_all(add(transpose_times(b_omega, s_b), cross(momentum, t_b)))
+        linear, angular = (let_all(part) for part in bodies[b].momentum(twists[b]))
+        for a in range(b):
+            (s_a, _), (rate_s, rate_t) = twists[a], rates[a]
+            C[b][a] = program.let(dot(back, s_a) + dot(angular, rate_s) + dot(linear, rate_t),
+                                  track=False)
+    return C
 
 
-def _linear_jacobian_rates(kin, axis_rates, origin_velocities, let_all, revolute):
-    """Columns j ≤ i of J̇_v_i.
+def _spatial_velocities(kin, twists, let_all) -> list:
+    """(ω_i, v_O_i) = Σ_{j ≤ i} Ψ_j dq_j of every body.
 
-    They are ż_j × (c_i − o_j) + z_j × (v_c_i − v_o_j) for a revolute joint, ż_j for a
-    prismatic one, with the centre-of-mass velocity v_c_i = J_v_i dq.
+    ω_i is its angular velocity, v_O_i the velocity of its point at the origin.
     """
-    n, dq = len(kin.coms), kin.dq
-    com_velocities = [let_all([sum((kin.linear[i][j][r] * dq[j] for j in range(i + 1)), ZERO)
-                               for r in range(3)]) for i in range(n)]
-    linear_rates = []
-    for i in range(n):
-        columns = []
-        for j in range(i + 1):
-            if revolute[j]:
-                lever = sub(kin.coms[i], kin.origins[j])
-                relative = sub(com_velocities[i], origin_velocities[j])
-                columns.append(let_all(add(cross(axis_rates[j], lever),
-                                           cross(kin.axes[j], relative))))
-            else:
-                columns.append(axis_rates[j])
-        linear_rates.append(columns)
-    return linear_rates
-
-
-def _b_matrix(kin, i, w):
-    """B(ω_i) = ½ ([ω]× I − I [ω]× − [I ω]×) with I = R_i I_i R_iᵀ."""
-    inertia_w = [sum((kin.world_inertia(i, r, c) * w[c] for c in range(3)), ZERO)
-                 for r in range(3)]
-    w_skew, iw_skew = skew(w), skew(inertia_w)
-    out = []
-    for r in range(3):
-        row = []
-        for c in range(3):
-            wx_i = sum((w_skew[r][k] * kin.world_inertia(i, k, c) for k in range(3)), ZERO)
-            i_wx = sum((kin.world_inertia(i, r, k) * w_skew[k][c] for k in range(3)), ZERO)
-            row.append((wx_i - i_wx - iw_skew[r][c]) / 2)
-        out.append(row)
+    omega, v_o, out = [ZERO] * 3, [ZERO] * 3, []
+    for (s, t), rate in zip(twists, kin.dq):
+        omega, v_o = let_all(add(omega, scale(rate, s))), let_all(add(v_o, scale(rate, t)))
+        out.append((omega, v_o))
     return out
 
 
-def _rotational_coriolis_sums(program, kin, omegas):
-    """S_j = Σ_{i ≥ j} B(ω_i), summed over bodies like the inertias."""
-    n = len(omegas)
-    suffix_b = [None] * n
-    running = None
-    for i in range(n - 1, -1, -1):
-        current = _b_matrix(kin, i, omegas[i])
-        running = [[program.let(current[r][c] + (running[r][c] if running else ZERO),
-                                track=False) for c in range(3)] for r in range(3)]
-        suffix_b[i] = running
-    return suffix_b
+def _coriolis_sums(chain, program, kin, velocities) -> list:
+    """(B̄_ωω, p̄) of every composite body: Σ_{i' ≥ i} of B_ωω and of the momenta m v_c.
 
-
-def _coriolis(chain, program, kin, linear_rates, axis_rates, suffix_b, revolute):
-    """C_ab = Σ_{i ≥ max(a,b)} m_i J_v_i[:, a]·J̇_v_i[:, b] + z_a·(Σ I_i) ż_b + z_a·S z_b."""
-    n = chain.dof
-    C = [[ZERO] * n for _ in range(n)]
-    for a in range(n):
-        for b in range(n):
-            last = max(a, b)
-            total = ZERO
-            for i in range(last, n):
-                mass = constant(chain.bodies[i].inertia.mass)
-                total += mass * dot(kin.linear[i][a], linear_rates[i][b])
-            if revolute[a]:
-                za = kin.axes[a]
-                rate_b = axis_rates[b] if revolute[b] else [ZERO] * 3
-                inertia_rate = [sum((kin.inertia_below(last, r, c) * rate_b[c]
-                                     for c in range(3)), ZERO) for r in range(3)]
-                total += dot(za, inertia_rate)
-                if revolute[b]:
-                    zb = kin.axes[b]
-                    total += sum((za[r] * suffix_b[last][r][c] * zb[c]
-                                  for r in range(3) for c in range(3)), ZERO)
-            C[a][b] = program.let(total, track=False)
-    return C
+    B_ωω = ½([ω]× I_c + ([ω]× I_c)ᵀ − [I_c ω]×) + (c·p) 1 − p cᵀ for each body (I_c
+    symmetric makes the first part the symmetric part of [ω]× I_c).
+    """
+    let_all = _untracked(program)
+    total, momentum = None, [ZERO] * 3
+    sums = [None] * chain.dof
+    for i in range(chain.dof - 1, -1, -1):
+        omega, v_o = velocities[i]
+        c = kin.coms[i]
+        inertia = [[kin.world_inertia(i, r, k) for k in range(3)] for r in range(3)]
+        p = let_all(scale(constant(chain.bodies[i].inertia.mass), add(v_o, cross(omega, c))))
+        turned = [let_all(row) for row in matmul(skew(omega), inertia)]
+        spin = skew(matvec(inertia, omega))
+        along = dot(c, p)
+        body = [[(turned[r][k] + turned[k][r] - spin[r][k]) / 2
+                 + (along if r == k else ZERO) - p[r] * c[k] for k in range(3)] for r in range(3)]
+        total = [[program.let(body[r][k] + (total[r][k] if total else ZERO), track=False)
+                  for k in range(3)] for r in range(3)]
+        momentum = let_all(add(momentum, p))
+        sums[i] = (total, momentum)
+    return sums
 
 
 # --------------------------------------------------------------------------- τ
