@@ -24,6 +24,13 @@ from armdyn.errors import BackendError, CompilationError, InputError
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-std=gnu11", "-fno-math-errno", "-pthread")
+# Translation units of more lines than this (a general arm of ~25 joints and more) are compiled
+# without dead-store elimination: the kernels keep every value in a workspace array read by
+# later functions, so its stores are never dead, yet the passes took ~25 % of gcc's time
+# (tree DSE and alias walking, general 30-joint arm); at 7 to 20 joints they make M and τ
+# 1-5 % faster.
+LARGE_UNIT_LINES = 10000
+LARGE_UNIT_FLAGS = ("-fno-tree-dse", "-fno-dse")
 
 
 def compiler_command() -> list[str] | None:
@@ -201,7 +208,8 @@ def compile_units(units: dict[str, str], folder: Path, module: str, compiler: li
     for name, text in units.items():
         source = folder / name
         source.write_text(text)
-        commands.append([*compiler, *C_FLAGS, f"-I{include}", "-c", str(source), "-o",
+        large = LARGE_UNIT_FLAGS if text.count("\n") > LARGE_UNIT_LINES else ()
+        commands.append([*compiler, *C_FLAGS, *large, f"-I{include}", "-c", str(source), "-o",
                          str(source.with_suffix(".o"))])
     _run_all(commands, "C compilation")
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
