@@ -65,7 +65,7 @@ from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "10"
+CODEGEN_VERSION = "11"
 CACHE_FORMAT = 1
 BACKENDS = ("c", "llvm", "numpy")
 # The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:

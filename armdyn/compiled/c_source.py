@@ -116,8 +116,10 @@ def _topological(statements: list) -> list:
 
 # Statements per generated C function: gcc's register allocation grows faster than
 # linearly with block size (one 420 kB function took 55 s at -O1), so kernels are split
-# into chunks that exchange values through a workspace array.
-C_CHUNK = 200
+# into chunks that exchange values through a workspace array. 100 rather than 200: on a
+# general 30-joint arm gcc takes 10 % less time and the kernels run as fast (at 7 joints
+# neither changes).
+C_CHUNK = 100
 
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
