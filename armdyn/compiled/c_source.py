@@ -89,6 +89,20 @@ def kernel_statements(derivation: EquationsOfMotion, kernel: str,
     return _topological(statements), reduced[len(definitions):]
 
 
+def kernel_operations(derivation: EquationsOfMotion, kernels=None) -> dict[str, int]:
+    """Arithmetic operations of each kernel after common-subexpression elimination.
+
+    SymEngine's ``count_ops`` of the statements and outputs the kernel's C function
+    evaluates; ``kernels``: names among :func:`outputs` (default: all of them).
+    """
+    counts = {}
+    for name in kernels or outputs(derivation):
+        statements, results = kernel_statements(derivation, name)
+        counts[name] = (sum(se.count_ops(e) for _, e in statements)
+                        + sum(se.count_ops(se.sympify(e)) for e in results))
+    return counts
+
+
 def _topological(statements: list) -> list:
     """Order statements so that each follows those it uses (stable, iterative DFS)."""
     by_symbol = {symbol: i for i, (symbol, _) in enumerate(statements)}
