@@ -18,7 +18,7 @@ import re
 import sys
 from pathlib import Path
 
-from armdyn.bench import check_targets
+from armdyn.bench import check_targets, long_chains
 from armdyn.cli import bench
 
 HERE = Path(__file__).resolve().parent
@@ -34,6 +34,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="folder of the results (default benchmarks/results)")
     parser.add_argument("--readme", action="store_true",
                         help=f"replace the tables between {START} and {END} in {README.name}")
+    long_chains.add_arguments(parser)
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -42,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     args.plots = args.plots or str(out)
     document = bench.measure(args)
     document["targets"] = check_targets(document)
+    long_chains.measure_into(document, args, bench.progress)
     bench.write(document, args)
+    long_chains.write(document, args)
     if args.readme:
         table = Path(args.markdown).read_text()
         text = README.read_text()

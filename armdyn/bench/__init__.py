@@ -3,10 +3,17 @@
 ``timing`` (timers), ``workload`` (the same states and calls for both libraries),
 ``builds`` (build and cached-load figures from fresh processes, which run ``_child``),
 ``generated`` (random general arms), ``suite`` (a whole run as one JSON document),
-``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
+``targets`` (goals checked by ``benchmarks/run.py``), ``long_chains`` (its 12-, 20- and 30-joint
+section), ``markdown`` and ``plots``.
 """
 
 from armdyn.bench.generated import general_arm, general_chain, general_urdf
+from armdyn.bench.long_chains import (
+    LONG_CHAIN_JOINTS,
+    long_chain_figures,
+    long_chain_markdown,
+    long_chain_targets,
+)
 from armdyn.bench.markdown import markdown
 from armdyn.bench.plots import PLOT_FILES, plot
 from armdyn.bench.suite import (
@@ -25,6 +32,7 @@ from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
 __all__ = [
     "Config",
     "JSON_SCHEMA",
+    "LONG_CHAIN_JOINTS",
     "MIN_SAMPLES",
     "ModelSpec",
     "PINOCCHIO_FUNCTIONS",
@@ -42,6 +50,9 @@ __all__ = [
     "general_chain",
     "general_urdf",
     "generated_model",
+    "long_chain_figures",
+    "long_chain_markdown",
+    "long_chain_targets",
     "markdown",
     "plot",
     "ratio",
