@@ -6,7 +6,8 @@ its own function holding only the definitions it needs (:meth:`Program.dependenc
 subexpressions, in an order where every use follows its definition. Constants are written
 by :mod:`armdyn.compiled.printer` (17 significant digits). When τ is M ddq + C dq + g of the
 other kernels, it is assembled in C from them, and forward dynamics ddq = M⁻¹ (τ − C dq − g)
-always is (Cholesky), so no large kernel is compiled twice.
+is too (Cholesky), so no large kernel is compiled twice, unless the derivation has the
+articulated-body algorithm (long chains): then that is a kernel of its own.
 """
 
 from __future__ import annotations
@@ -93,14 +94,22 @@ def kernel_operations(derivation: EquationsOfMotion, kernels=None) -> dict[str, 
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     SymEngine's ``count_ops`` of the statements and outputs the kernel's C function
-    evaluates; ``kernels``: names among :func:`outputs` (default: all of them).
+    evaluates; ``kernels``: names among :func:`outputs` and ``"ddq"`` when forward dynamics is
+    a kernel of its own (default: all of them).
     """
     counts = {}
-    for name in kernels or outputs(derivation):
-        statements, results = kernel_statements(derivation, name)
+    every = dict(outputs(derivation), **_forward_kernel(derivation))
+    for name in kernels or every:
+        statements, results = kernel_statements(derivation, name, every[name])
         counts[name] = (sum(se.count_ops(e) for _, e in statements)
                         + sum(se.count_ops(se.sympify(e)) for e in results))
     return counts
+
+
+def _forward_kernel(derivation) -> dict:
+    """{"ddq": ddq then the pivots} when forward dynamics is its own kernel, else {}."""
+    forward = getattr(derivation, "forward", None)
+    return {"ddq": list(forward.ddq) + list(forward.pivots)} if forward is not None else {}
 
 
 def _topological(statements: list) -> list:
@@ -359,7 +368,11 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     if "M" in kernels:  # the equations of motion (not another program's kernels)
         if "tau" not in kernels:
             parts.append(template(_C_TAU))
-        parts.append(template(_C_DDQ))
+        forward = _forward_kernel(derivation)
+        if forward:
+            parts.append(c_kernel_variants(derivation, "aba", prefix, "static ",
+                                           exprs=forward["ddq"])[1])
+        parts.append(template(_C_DDQ_ABA if forward else _C_DDQ))
     return "\n".join(parts), paired
 
 
@@ -376,6 +389,21 @@ void armdyn_tau(const double *q, const double *dq, const double *ddq, @P@double 
         for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
         out[i] = s;
     }
+}
+"""
+
+# Forward dynamics from the articulated-body kernel (ddq, then the pivots D_i, which are all
+# positive exactly when M is positive definite); returns 0, or 1 when one is not positive.
+_C_DDQ_ABA = """\
+int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
+    enum { n = @N@ };
+    double r[2 * n];
+    armdyn_aba(q, dq, tau, r);
+    for (int i = 0; i < n; ++i) {
+        if (!(r[n + i] > 0.0)) return 1;
+        out[i] = r[i];
+    }
+    return 0;
 }
 """
 

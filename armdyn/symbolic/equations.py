@@ -6,8 +6,10 @@ method:
 * ``"christoffel"`` (:mod:`armdyn.symbolic.christoffel`): M from the link Jacobians, C summed
   from Christoffel symbols of ∂M/∂q, g = ∂V/∂q, τ assembled as M ddq + C dq + g;
 * ``"fast"`` (:mod:`armdyn.symbolic.recursive`): the same M regrouped by composite bodies, the
-  same Christoffel C written with the Jacobians' time derivatives, the same g, and τ by
-  d'Alembert's principle recursively (O(n)).
+  same Christoffel C from the bodies' spatial velocities and composite bodies (O(n²)), the same
+  g, τ by d'Alembert's principle recursively (O(n)), and forward dynamics by the
+  articulated-body algorithm (:mod:`armdyn.symbolic.forward`, O(n); not for a parametric
+  model, whose forward dynamics is solved from its M).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from armdyn.chain import Chain
 from armdyn.errors import InputError
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
+from armdyn.symbolic.forward import Forward, forward_dynamics
 from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
@@ -49,6 +52,9 @@ class EquationsOfMotion:
         cos_sin: {joint index: (c, s)} input symbols standing for cos q_i, sin q_i.
         parameters: the symbols ``p0, p1, …`` of a parametric model's parameters (empty: none).
         parameter_names: their names (:mod:`armdyn.urdf.parameters`), in the same order.
+        forward: ddq(q, dq, τ) by the articulated-body algorithm and its pivots
+            (:class:`~armdyn.symbolic.forward.Forward`; the ``ddq`` symbols stand for τ
+            there), or None: forward dynamics is solved from M (Cholesky).
     """
 
     chain: Chain
@@ -64,6 +70,7 @@ class EquationsOfMotion:
     cos_sin: dict = field(default_factory=dict)
     parameters: list = field(default_factory=list)
     parameter_names: tuple = ()
+    forward: Forward | None = None
 
 
 def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
@@ -110,13 +117,19 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         g = gravity(model, program, kin)
         C = recursive.coriolis(model, program, kin)
         tau = recursive.tau(model, program, kin)
+    forward = None
+    # The C backend's forward dynamics, instead of a Cholesky solve on M: measured faster at
+    # every size (UR5 0.6×, Panda 0.76×, generated general arms 0.93× at 7 joints, 0.68× at 30).
+    if not by_christoffel and not names:
+        forward = forward_dynamics(model, program, kin, joint_terms)
     if joint_terms:
         M, tau = _with_joint_terms(program, joint_terms, M, tau, dq, ddq)
     return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
                              tau_from_terms=by_christoffel and not _friction(joint_terms),
                              cos_sin=kin.cos_sin,
                              parameters=symbols,
-                             parameter_names=tuple(names.inputs) if names else ())
+                             parameter_names=tuple(names.inputs) if names else (),
+                             forward=forward)
 
 
 def _friction(joint_terms) -> bool:
