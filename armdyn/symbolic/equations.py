@@ -114,7 +114,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         tau = _assembled_tau(M, C, g, dq, ddq)
     else:
         M = recursive.mass_matrix(model, program, kin)
-        g = gravity(model, program, kin)
+        g = recursive.gravity(model, program, kin)
         C = recursive.coriolis(model, program, kin)
         tau = recursive.tau(model, program, kin)
     forward = None

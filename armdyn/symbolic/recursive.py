@@ -5,16 +5,13 @@ large terms (≈ 15,000 operations for a 7-DoF arm after common-subexpression el
 The equations of motion are the same when written with the Jacobians' time derivatives
 instead, which needs no ∂M/∂q at all:
 
-* **C(q, dq)**, still the Christoffel matrix (Ṁ = C + Cᵀ, C_ij = Σ_k Γ_ijk dq_k):
-
-      C = Σ_i m_i J_v_iᵀ J̇_v_i + J_w_iᵀ (I_i J̇_w_i + B(ω_i) J_w_i),
-      B(ω) = ½ ([ω]× I − I [ω]× − [I ω]×),
-
-  with I_i = R_i I_i R_iᵀ in the world frame and ω_i = J_w_i dq. The linear part is
-  Christoffel because J_v_i is the Jacobian of a position; B is the
-  Christoffel-consistent factorisation of the rotational term (Echeandía and
-  Wensing, 2021; it is what Pinocchio's ``computeCoriolisMatrix`` implements).
-  The tests check it against the Christoffel C entry by entry.
+* **C(q, dq)**, still the Christoffel matrix (Ṁ = C + Cᵀ, C_ij = Σ_k Γ_ijk dq_k), from the
+  bodies' spatial velocities and composite bodies in the world frame: C = Σ_i J_iᵀ (B_i J_i +
+  I_i J̇_i) with the spatial Jacobians J_i and B_i the Christoffel-consistent factorisation of
+  a body's v ×* I v (Echeandía and Wensing, 2021; what Pinocchio's ``computeCoriolisMatrix``
+  implements), summed from the tip so that each entry costs O(1): O(n²) instead of the O(n³)
+  Jacobian sums (≈ 30,000 operations instead of 128,000 for a general 30-joint arm). The
+  tests check it against the Christoffel C entry by entry.
 
 * **τ = M ddq + C dq + g** by d'Alembert's principle projected on the same
   Jacobians: τ_j = Σ_i J_v_i[:, j]·m_i (a_i − g0) + J_w_i[:, j]·(I_i α_i + ω_i × I_i ω_i),
@@ -31,8 +28,11 @@ instead, which needs no ∂M/∂q at all:
   (suffix sums of mass, first moment and inertia), O(n²) pairings instead of O(n³)
   Jacobian products.
 
+* **g** = ∂V/∂q from the same composite bodies' masses and first moments, O(n) (the
+  Christoffel method sums the Jacobian columns instead, O(n²)).
+
 All are named symbols of a :class:`~armdyn.symbolic.program.Program` without derivative
-tracking; g = ∂V/∂q is :func:`armdyn.symbolic.christoffel.gravity`, shared by both methods.
+tracking.
 """
 
 from __future__ import annotations
@@ -148,6 +148,28 @@ def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
             M[a][b] = M[b][a] = program.let(dot(omega, angular) + dot(velocity, linear),
                                             track=False)
     return M
+
+
+# --------------------------------------------------------------------------- g
+
+
+def gravity(chain: Chain, program: Program, kin: Kinematics) -> list:
+    """The gravity torques g = ∂V/∂q from the composite bodies' masses and first moments, O(n).
+
+    g_j = −Σ_{i ≥ j} m_i J_v_i[:, j]·g0 is −(z_j × (h − m o_j))·g0 for a revolute joint and
+    −m z_j·g0 for a prismatic one, with m and h = Σ m_i c_i of the composite body {i ≥ j}:
+    the same g as :func:`armdyn.symbolic.christoffel.gravity` without its n²/2 Jacobian columns.
+    """
+    g0 = vector(chain.gravity)
+    out = []
+    for j, (body, revolute) in enumerate(zip(composites(chain, program, kin), _revolute(chain))):
+        z = kin.axes[j]
+        if revolute:
+            lever = [h - body.mass * o for h, o in zip(body.first, kin.origins[j])]
+            out.append(program.let(-dot(cross(z, lever), g0), track=False))
+        else:
+            out.append(program.let(-body.mass * dot(z, g0), track=False))
+    return out
 
 
 # --------------------------------------------------------------------------- C

@@ -1,11 +1,11 @@
-"""The Coriolis matrix of method "fast", organised from spatial velocities and composite bodies.
+"""C (and g) of method "fast", organised from spatial velocities and composite bodies.
 
 It must stay the Christoffel C (Ṁ = C + Cᵀ, C_ij = Σ_k Γ_ijk dq_k): checked against method
 "christoffel" entry by entry, against Pinocchio's ``computeCoriolisMatrix`` at validation's
 default tolerances (revolute, prismatic and continuous joints, a 12-joint general arm), Ṁ − 2C
-skew on arms with prismatic joints and on a long chain, and its operation count growing as n²,
-not n³. Closed forms are in test_closed_forms.py, the other identities in
-test_lagrangian_identities.py.
+skew on arms with prismatic joints and on a long chain, its operation count growing as n², not
+n³, and that of g (from the same composite bodies) as n. Closed forms are in
+test_closed_forms.py, the other identities in test_lagrangian_identities.py.
 """
 
 from __future__ import annotations
@@ -94,3 +94,11 @@ def test_operations_grow_as_n_squared():
     counts = [kernel_operations(derive(general_arm(n, seed=0).chain), ("C",))["C"]
               for n in (10, 20)]
     assert counts[1] < 3 * counts[0], counts
+
+
+def test_gravity_operations_grow_as_n():
+    """g from the composite bodies: tripling the joints at most ×3.5 its operations (×3.1 from
+    10 to 30 joints; summed over the Jacobian columns, O(n²), it was ×4.6)."""
+    counts = [kernel_operations(derive(general_arm(n, seed=0).chain), ("g",))["g"]
+              for n in (10, 30)]
+    assert counts[1] < 3.5 * counts[0], counts
