@@ -7,7 +7,8 @@ Writes benchmarks/results/bench.json, bench.md, time_vs_joints.png and batch_vs_
 (or into --out DIR). Takes every option of ``armdyn bench`` (e.g. ``--quick``,
 ``--robot ur5``, ``--no-scaling``); without a URDF or --robot it measures the design
 arm, UR5, Panda and a generated general 7-DoF arm, plus generated chains of 1 to 10
-joints. Unlike ``armdyn bench`` it adds the goals (armdyn.bench.targets: each for named
+joints and the long chains of 12, 20 and 30 (armdyn.bench.long_chains; --no-long-chains
+skips them). Unlike ``armdyn bench`` it adds the goals (armdyn.bench.targets: each for named
 models and, for batched figures, one N), as met, missed or not measured.
 """
 

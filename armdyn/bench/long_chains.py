@@ -124,17 +124,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-long-chains", action="store_true",
                         help="skip the generated arms of "
                              f"{', '.join(str(n) for n in LONG_CHAIN_JOINTS)} joints (with "
-                             f"--quick: one of {QUICK_JOINTS[0]} joints)")
+                             f"--quick: one of {QUICK_JOINTS[0]} joints; measured only "
+                             "without a URDF or --robot)")
 
 
 def measure_into(document: dict, args, progress=None) -> None:
     """Add ``long_chains`` to a benchmark document and their goals to its ``targets``.
 
     ``args``: the command line of ``benchmarks/run.py`` (``quick``, ``calls``,
-    ``no_long_chains``); nothing is measured with ``--no-long-chains``. ``progress``: as
-    for :func:`long_chain_figures`.
+    ``no_long_chains``, ``urdf``, ``robot``); nothing is measured with ``--no-long-chains`` or
+    when it names a model of its own (like the scaling chains, the section belongs to the
+    default set). ``progress``: as for :func:`long_chain_figures`.
     """
-    if args.no_long_chains:
+    if args.no_long_chains or getattr(args, "urdf", None) or getattr(args, "robot", None):
         return
     config = Config.quick_mode(args.calls) if args.quick else (
         Config(calls=args.calls) if args.calls else Config())
