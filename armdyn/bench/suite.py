@@ -49,7 +49,13 @@ from armdyn.bench.parametric import build_parametric, parametric_figures
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
-from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
+from armdyn.compiled.c_extension import (
+    C_FLAGS,
+    LARGE_UNIT_FLAGS,
+    LARGE_UNIT_LINES,
+    batch_threads,
+    find_c_compiler,
+)
 from armdyn.errors import ArmdynWarning
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
@@ -219,7 +225,9 @@ def machine_info() -> dict:
             version = None
     return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS), "batch_threads": batch_threads()}
+            "c_flags": " ".join(C_FLAGS),
+            "c_flags_large_units": f"{' '.join(LARGE_UNIT_FLAGS)} over {LARGE_UNIT_LINES} lines",
+            "batch_threads": batch_threads()}
 
 
 def benchmark_suite(models: list[ModelSpec] | None = None, config: Config = Config(),
