@@ -7,7 +7,8 @@ subexpressions, in an order where every use follows its definition. Constants ar
 by :mod:`armdyn.compiled.printer` (17 significant digits). When τ is M ddq + C dq + g of the
 other kernels, it is assembled in C from them, and forward dynamics ddq = M⁻¹ (τ − C dq − g)
 is too (Cholesky), so no large kernel is compiled twice, unless the derivation has the
-articulated-body algorithm (long chains): then that is a kernel of its own.
+articulated-body algorithm and it costs fewer operations (:func:`forward_statements`): then
+that is a kernel of its own.
 """
 
 from __future__ import annotations
@@ -95,21 +96,43 @@ def kernel_operations(derivation: EquationsOfMotion, kernels=None) -> dict[str, 
 
     SymEngine's ``count_ops`` of the statements and outputs the kernel's C function
     evaluates; ``kernels``: names among :func:`outputs` and ``"ddq"`` when forward dynamics is
-    a kernel of its own (default: all of them).
+    a kernel of its own (:func:`forward_statements`; default: all of them).
     """
-    counts = {}
-    every = dict(outputs(derivation), **_forward_kernel(derivation))
-    for name in kernels or every:
-        statements, results = kernel_statements(derivation, name, every[name])
-        counts[name] = (sum(se.count_ops(e) for _, e in statements)
-                        + sum(se.count_ops(se.sympify(e)) for e in results))
-    return counts
+    prepared = {name: kernel_statements(derivation, name) for name in outputs(derivation)}
+    forward = forward_statements(derivation, prepared)
+    if forward is not None:
+        prepared["ddq"] = forward
+    return {name: operations(*prepared[name]) for name in kernels or prepared}
 
 
-def _forward_kernel(derivation) -> dict:
-    """{"ddq": ddq then the pivots} when forward dynamics is its own kernel, else {}."""
+def operations(statements: list, results: list) -> int:
+    """SymEngine's ``count_ops`` of a kernel's statements and outputs."""
+    return (sum(se.count_ops(e) for _, e in statements)
+            + sum(se.count_ops(se.sympify(e)) for e in results))
+
+
+# Forward dynamics is the articulated-body kernel when that has at most this many times the
+# operations of M, τ and a Cholesky solve (n³/3 + 2n²), which also compute every sine and
+# cosine twice and call two kernels. Measured per call: the articulated-body kernel is
+# faster on UR5 (0.97× the operations), Panda (1.07×), general arms of 12 joints and more
+# (1.06× at 12, 0.73× at 30), slower on the general 7-DoF arm (1.12×).
+ABA_OPERATIONS_RATIO = 1.08
+
+
+def forward_statements(derivation: EquationsOfMotion, prepared: dict) -> tuple | None:
+    """The articulated-body kernel's statements and outputs (ddq, then the pivots), or None.
+
+    None when the derivation has no articulated-body forward dynamics, or when it would
+    cost more than the solve on M (:data:`ABA_OPERATIONS_RATIO`). ``prepared``: the
+    statements and outputs of the kernels ``M`` and ``tau`` (:func:`kernel_statements`).
+    """
     forward = getattr(derivation, "forward", None)
-    return {"ddq": list(forward.ddq) + list(forward.pivots)} if forward is not None else {}
+    if forward is None or "M" not in prepared or "tau" not in prepared:
+        return None
+    statements = kernel_statements(derivation, "aba", list(forward.ddq) + list(forward.pivots))
+    n = derivation.chain.dof
+    dense = operations(*prepared["M"]) + operations(*prepared["tau"]) + n ** 3 // 3 + 2 * n * n
+    return statements if operations(*statements) <= ABA_OPERATIONS_RATIO * dense else None
 
 
 def _topological(statements: list) -> list:
@@ -147,7 +170,7 @@ C_CHUNK = 100
 
 def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
                       storage: str = "", lanes: tuple = (1,), plan=None,
-                      exprs: list | None = None) -> dict:
+                      exprs: list | None = None, statements: tuple | None = None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
     Lane 1 is ``void <prefix><kernel>(const double *q, const double *dq, const double *ddq,
@@ -160,10 +183,11 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     compiled extension, not for export). ``exprs`` as for :func:`kernel_statements`.
 
     ``plan`` (:func:`parameter_plan`, parametric models) gives the statements, and which
-    values the kernel reads from the prepared parameters instead of computing them.
+    values the kernel reads from the prepared parameters instead of computing them;
+    ``statements``: the kernel's :func:`kernel_statements`, when they are already known.
     """
     if plan is None:
-        statements, results = kernel_statements(derivation, kernel, exprs)
+        statements, results = statements or kernel_statements(derivation, kernel, exprs)
         prologue = _prologue(derivation, len(derivation.parameters))
     else:
         statements, results, read = plan.kernels[kernel]
@@ -347,8 +371,10 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     kernels = outputs(derivation)
     lanes = (1, 2) if vector else (1,)
     plan = parameter_plan(derivation, kernels) if derivation.parameters else None
-    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan)
-                for kernel in kernels]
+    prepared = {} if plan else {kernel: kernel_statements(derivation, kernel)
+                                for kernel in kernels}
+    variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan,
+                                  statements=prepared.get(kernel)) for kernel in kernels]
     if plan is not None:
         parts.append(PREPARED_MARK.format(plan.size))
         parts.append(prepare_source(derivation, plan, prefix, storage))
@@ -368,11 +394,11 @@ def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: s
     if "M" in kernels:  # the equations of motion (not another program's kernels)
         if "tau" not in kernels:
             parts.append(template(_C_TAU))
-        forward = _forward_kernel(derivation)
-        if forward:
+        forward = forward_statements(derivation, prepared)
+        if forward is not None:
             parts.append(c_kernel_variants(derivation, "aba", prefix, "static ",
-                                           exprs=forward["ddq"])[1])
-        parts.append(template(_C_DDQ_ABA if forward else _C_DDQ))
+                                           statements=forward)[1])
+        parts.append(template(_C_DDQ if forward is None else _C_DDQ_ABA))
     return "\n".join(parts), paired
 
 

@@ -9,7 +9,7 @@ method:
   same Christoffel C from the bodies' spatial velocities and composite bodies (O(n²)), the same
   g, τ by d'Alembert's principle recursively (O(n)), and forward dynamics by the
   articulated-body algorithm (:mod:`armdyn.symbolic.forward`, O(n); not for a parametric
-  model, whose forward dynamics is solved from its M).
+  model), which the C backend uses where it is cheaper than a solve on M.
 """
 
 from __future__ import annotations
@@ -118,8 +118,8 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         C = recursive.coriolis(model, program, kin)
         tau = recursive.tau(model, program, kin)
     forward = None
-    # The C backend's forward dynamics, instead of a Cholesky solve on M: measured faster at
-    # every size (UR5 0.6×, Panda 0.76×, generated general arms 0.93× at 7 joints, 0.68× at 30).
+    # The C backend's forward dynamics where it costs fewer operations than a Cholesky solve on
+    # M (armdyn.compiled.c_source.forward_statements decides).
     if not by_christoffel and not names:
         forward = forward_dynamics(model, program, kin, joint_terms)
     if joint_terms:

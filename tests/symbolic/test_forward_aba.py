@@ -40,10 +40,11 @@ def _torques(arm, dynamics, count, seed):
     return q, dq, dynamics.tau(q, dq, ddq)
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda", "general_12", "mixed_joints",
+@pytest.mark.parametrize("name", ["ur5", "panda", "general_7", "general_12", "mixed_joints",
                                   "double_pendulum_continuous"])
 def test_matches_pinocchio_aba(name):
-    """ddq matches Pinocchio's ``aba`` at validation's tolerances."""
+    """ddq matches Pinocchio's ``aba`` at validation's tolerances (the general 7-DoF arm keeps
+    the solve on M)."""
     arm = _arm(name)
     dynamics = arm.dynamics()
     reference = PinocchioReference(arm)
@@ -71,12 +72,21 @@ def test_equals_solve_on_own_mass_matrix(with_terms):
 
 
 def test_kernel_of_its_own_grows_as_n():
-    """The C source has the ABA kernel, whose operations grow as n (×2.1 from 10 to 20 joints;
+    """The C source has the ABA kernel, whose operations grow as n (×2.1 from 12 to 24 joints;
     M + τ + a Cholesky solve grow as n³ at length)."""
-    derivations = [derive(general_arm(n, seed=0).chain) for n in (10, 20)]
+    derivations = [derive(general_arm(n, seed=0).chain) for n in (12, 24)]
     assert "armdyn_aba(" in c_source(derivations[0])
     counts = [kernel_operations(d, ("ddq",))["ddq"] for d in derivations]
     assert counts[1] < 2.5 * counts[0], counts
+
+
+def test_chosen_by_operations():
+    """The ABA kernel where it has at most ABA_OPERATIONS_RATIO times the operations of M, τ
+    and the Cholesky solve (UR5, the mixed-joint arm), the solve where it has more (the
+    general 7-DoF arm: 1.12×, measured slower per call)."""
+    for arm, used in ((arm_of("ur5"), True), (_arm("mixed_joints"), True),
+                      (general_arm(7, seed=0), False)):
+        assert ("armdyn_aba(" in c_source(derive(arm.chain))) is used, arm.chain.robot_name
 
 
 def test_singular_everywhere_falls_back_to_the_solve_on_m():
