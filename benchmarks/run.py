@@ -8,7 +8,8 @@ Writes benchmarks/results/bench.json, bench.md, time_vs_joints.png and batch_vs_
 (or into --out DIR). Takes every option of ``armdyn bench`` (e.g. ``--quick``,
 ``--robot ur5``, ``--no-scaling``); without a URDF or --robot it measures the design
 arm, UR5, Panda and a generated general 7-DoF arm, plus generated chains of 1 to 10
-joints. Unlike ``armdyn bench`` it adds the goals (armdyn.bench.targets: each for named
+joints and the long chains of 12, 20 and 30 (armdyn.bench.long_chains; --no-long-chains
+skips them). Unlike ``armdyn bench`` it adds the goals (armdyn.bench.targets: each for named
 models and, for batched figures, one N), as met, missed or not measured.
 """
 
@@ -19,7 +20,7 @@ import re
 import sys
 from pathlib import Path
 
-from armdyn.bench import check_targets
+from armdyn.bench import check_targets, long_chains
 from armdyn.bench.markdown import speed_summary
 from armdyn.cli import bench
 
@@ -52,6 +53,7 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"replace the tables between {START} and {END} in "
                         f"benchmarks/{README.name}, and between {SPEED_START} and {SPEED_END} "
                         "in the top-level README")
+    long_chains.add_arguments(parser)
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -60,7 +62,9 @@ def main(argv: list[str] | None = None) -> int:
     args.plots = args.plots or str(out)
     document = bench.measure(args)
     document["targets"] = check_targets(document)
+    long_chains.measure_into(document, args, bench.progress)
     bench.write(document, args)
+    long_chains.write(document, args)
     if args.readme:
         if not replace_section(README, START, END, Path(args.markdown).read_text()):
             return 1

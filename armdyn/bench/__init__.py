@@ -4,10 +4,17 @@
 ``builds`` (build and cached-load figures from fresh processes, which run ``_child``),
 ``generated`` (random general arms), ``operations`` (operation counts, arithmetic peak),
 ``under_load`` (threads against one thread under load), ``suite`` (a whole run as one JSON
-document), ``targets`` (goals checked by ``benchmarks/run.py``), ``markdown`` and ``plots``.
+document), ``targets`` (goals checked by ``benchmarks/run.py``), ``long_chains`` (its 12-, 20-
+and 30-joint section), ``markdown`` and ``plots``.
 """
 
 from armdyn.bench.generated import general_arm, general_chain, general_urdf
+from armdyn.bench.long_chains import (
+    LONG_CHAIN_JOINTS,
+    long_chain_figures,
+    long_chain_markdown,
+    long_chain_targets,
+)
 from armdyn.bench.markdown import markdown
 from armdyn.bench.plots import PLOT_FILES, plot
 from armdyn.bench.suite import (
@@ -26,6 +33,7 @@ from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
 __all__ = [
     "Config",
     "JSON_SCHEMA",
+    "LONG_CHAIN_JOINTS",
     "MIN_SAMPLES",
     "ModelSpec",
     "PINOCCHIO_FUNCTIONS",
@@ -43,6 +51,9 @@ __all__ = [
     "general_chain",
     "general_urdf",
     "generated_model",
+    "long_chain_figures",
+    "long_chain_markdown",
+    "long_chain_targets",
     "markdown",
     "plot",
     "ratio",

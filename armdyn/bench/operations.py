@@ -53,7 +53,8 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
 
     Args:
         kernels: operations of the straight-line kernels (``M``, ``g``, ``C``, ``tau`` when
-            the derivation has its own; ``dtau``, ``dg`` for the derivatives).
+            the derivation has its own, ``ddq`` when forward dynamics is the articulated-body
+            kernel; ``dtau``, ``dg`` for the derivatives).
         dof: n.
 
     Returns:
@@ -66,12 +67,12 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     # Cholesky: per column j, 2 j for the diagonal, a square root, and 2 j + 1 below it.
     cholesky = sum(2 * j + 1 + (n - 1 - j) * (2 * j + 1) for j in range(n))
     solves = 2 * n * n
-    forward = M + tau + n + cholesky + solves
-    counts = {"M": M, "C": C, "g": g, "tau": tau, "ddq": forward}
+    solved = M + tau + n + cholesky + solves  # forward dynamics from M (the derivatives' too)
+    counts = {"M": M, "C": C, "g": g, "tau": tau, "ddq": kernels.get("ddq", solved)}
     if "dtau" in kernels and "dg" in kernels:
-        counts["tau_derivatives"] = kernels["dtau"]
+        counts["tau_derivatives"] = kernels["dtau"] + M  # ∂τ/∂q, ∂τ/∂dq, then the kernel M
         counts["g_derivative"] = kernels["dg"]
-        counts["ddq_derivatives"] = forward + n + kernels["dtau"] + 6 * n ** 3
+        counts["ddq_derivatives"] = solved + n + kernels["dtau"] + 6 * n ** 3
     return counts
 
 

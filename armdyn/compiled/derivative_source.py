@@ -19,14 +19,13 @@ const double *x, double *out)`` (a parametric model's with ``const double *p`` b
 
 from __future__ import annotations
 
-import symengine as se
-
 from armdyn.compiled.c_source import (
     P_ARGUMENT,
     PREPARED_MARK,
     c_kernel_variants,
+    kernel_operations,
     kernel_statements,
-    outputs,
+    operations,
     parameter_plan,
     prepare_source,
 )
@@ -65,17 +64,14 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
 def operation_counts(derivation, kernels: dict) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
-    The model's kernels (M, g, C, and τ when it is its own) and the derivative kernels
-    (``dtau`` for ∂τ/∂q and ∂τ/∂dq, whose ∂τ/∂ddq is the kernel M; ``dg`` for ∂g/∂q),
-    counted as SymEngine's ``count_ops`` of the statements and outputs each C function
-    evaluates.
+    The model's kernels (:func:`armdyn.compiled.c_source.kernel_operations`: M, g, C, τ when
+    it is its own, ddq when forward dynamics is a kernel of its own) and the derivative
+    kernels (``dtau`` for ∂τ/∂q and ∂τ/∂dq, whose ∂τ/∂ddq is the kernel M; ``dg`` for
+    ∂g/∂q).
     """
-    counts = {}
-    every = {**outputs(derivation), **{name: kernels[name] for name in ("dtau", "dg")}}
-    for name, exprs in every.items():
-        statements, results = kernel_statements(derivation, name, exprs)
-        counts[name] = (sum(se.count_ops(e) for _, e in statements)
-                        + sum(se.count_ops(se.sympify(e)) for e in results))
+    counts = kernel_operations(derivation)
+    for name in ("dtau", "dg"):
+        counts[name] = operations(*kernel_statements(derivation, name, kernels[name]))
     return counts
 
 

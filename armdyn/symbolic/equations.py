@@ -6,8 +6,10 @@ method:
 * ``"christoffel"`` (:mod:`armdyn.symbolic.christoffel`): M from the link Jacobians, C summed
   from Christoffel symbols of ∂M/∂q, g = ∂V/∂q, τ assembled as M ddq + C dq + g;
 * ``"fast"`` (:mod:`armdyn.symbolic.recursive`): the same M regrouped by composite bodies, the
-  same Christoffel C written with the Jacobians' time derivatives, the same g, and τ by
-  d'Alembert's principle recursively (O(n)).
+  same Christoffel C from the bodies' spatial velocities and composite bodies (O(n²)), the same
+  g, τ by d'Alembert's principle recursively (O(n)), and forward dynamics by the
+  articulated-body algorithm (:mod:`armdyn.symbolic.forward`, O(n); not for a parametric
+  model), which the C backend uses where it is cheaper than a solve on M.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from armdyn.chain import Chain
 from armdyn.errors import InputError
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
+from armdyn.symbolic.forward import Forward, forward_dynamics
 from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
@@ -52,6 +55,9 @@ class EquationsOfMotion:
         model: the chain the outputs were derived from, with the parameters' symbols in place
             of their numbers (None: ``chain`` itself).
         joint_terms: the armature and friction in M and τ, or None.
+        forward: ddq(q, dq, τ) by the articulated-body algorithm and its pivots
+            (:class:`~armdyn.symbolic.forward.Forward`; the ``ddq`` symbols stand for τ
+            there), or None: forward dynamics is solved from M (Cholesky).
     """
 
     chain: Chain
@@ -69,6 +75,7 @@ class EquationsOfMotion:
     parameter_names: tuple = ()
     model: Chain | None = None
     joint_terms: JointTerms | None = None
+    forward: Forward | None = None
 
 
 def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
@@ -112,9 +119,14 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         tau = _assembled_tau(M, C, g, dq, ddq)
     else:
         M = recursive.mass_matrix(model, program, kin)
-        g = gravity(model, program, kin)
+        g = recursive.gravity(model, program, kin)
         C = recursive.coriolis(model, program, kin)
         tau = recursive.tau(model, program, kin)
+    forward = None
+    # The C backend's forward dynamics where it costs fewer operations than a Cholesky solve on
+    # M (armdyn.compiled.c_source.forward_statements decides).
+    if not by_christoffel and not names:
+        forward = forward_dynamics(model, program, kin, joint_terms)
     if joint_terms:
         M, tau = _with_joint_terms(program, joint_terms, M, tau, dq, ddq)
     return EquationsOfMotion(chain, program, kin.q, dq, ddq, M, C, g, tau,
@@ -122,7 +134,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
                              cos_sin=kin.cos_sin,
                              parameters=symbols,
                              parameter_names=tuple(names.inputs) if names else (),
-                             model=model, joint_terms=joint_terms)
+                             model=model, joint_terms=joint_terms, forward=forward)
 
 
 def _friction(joint_terms) -> bool:
