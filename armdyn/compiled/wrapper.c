@@ -45,14 +45,15 @@ enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
 #endif
 /* A batch of at least PARALLEL_MIN states first runs PROBE states on the caller, timed: the
    pool is woken only when the rest would take at least WORTH_NS on one thread (waking a
-   sleeping worker costs the caller ~4 µs and the worker ~3-4 µs to start, measured on a
-   2-core KVM guest), and then in chunks of about CHUNK_NS of work, CHUNK_MIN to CHUNK_MAX
+   sleeping worker costs the caller ~4 µs and the worker ~3-4 µs to start on a busy 2-core
+   KVM guest, much more when its core is idle: on a quiet machine batches of ~70 µs ran
+   1.26x slower over the pool, ~140 µs 0.93x), and then in chunks of about CHUNK_NS of work, CHUNK_MIN to CHUNK_MAX
    states, an even number (so that the states paired for the two-state kernels are the same
    whatever the threads: results are bitwise those of one thread). Batches of fewer than
    UNLOCKED_MIN states keep the GIL (releasing it costs more than they take). */
 enum { PARALLEL_MIN = 48, PROBE = 16, CHUNK_MIN = 2, CHUNK_MAX = 1024, UNLOCKED_MIN = 8,
        MAX_THREADS = 64 };
-#define WORTH_NS 30000LL
+#define WORTH_NS 150000LL
 #define CHUNK_NS 20000LL
 static int threads = 1, always = 0;
 #define CHECK_NS 10000000LL
