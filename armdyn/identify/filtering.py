@@ -1,0 +1,151 @@
+"""From measured q (and τ) to the states of the regressor: low-pass, differentiate, decimate.
+
+When dq or ddq are not measured they are computed from q: q is low-pass filtered with a
+Butterworth filter run forwards and backwards (``scipy.signal.sosfiltfilt``: zero phase, so
+the filtered signal is not delayed against τ), then differentiated by central differences
+(``numpy.gradient``) once for dq and again for ddq. τ goes through the same filter, so that
+both sides of τ = Y(q, dq, ddq) β see the same frequency response. The first and last
+``margin`` samples (one period of the cut-off frequency), where the filter and the one-sided
+differences are least accurate, are dropped; then every ``decimate``-th sample is kept (the
+low-pass filter is the anti-aliasing filter), so that neighbouring samples' noise is nearly
+uncorrelated, which the standard deviations of the estimate assume.
+
+Defaults, sensible for data sampled at 100 Hz–1 kHz with an excitation up to about 0.5 Hz
+(``armdyn excite``'s default): cut-off 5 Hz (at most a quarter of the sampling rate), order 4,
+decimation to about twice the cut-off frequency. A faster trajectory needs a higher cut-off:
+about ten times its highest frequency.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from armdyn.errors import InputError, MissingDependencyError
+from armdyn.identify.data import Measurements
+
+__all__ = ["DEFAULT_CUTOFF", "DEFAULT_ORDER", "FilterSettings", "prepare"]
+
+DEFAULT_CUTOFF = 5.0  # Hz
+DEFAULT_ORDER = 4
+# Sampling times may differ from uniform by this fraction of the median step (jitter).
+JITTER = 0.05
+
+
+@dataclasses.dataclass(frozen=True)
+class FilterSettings:
+    """The low-pass filter and decimation applied when dq or ddq are not measured.
+
+    Attributes:
+        cutoff: cut-off frequency in Hz (None: :data:`DEFAULT_CUTOFF`, at most rate / 4).
+        order: order of the Butterworth filter (run twice: the response is its square).
+        decimate: keep every k-th sample (None: k = rate / (2 cutoff), rounded down; 1 keeps
+            every sample).
+        filter_measured: filter τ (and measured dq, ddq) even when nothing is differentiated.
+    """
+
+    cutoff: float | None = None
+    order: int = DEFAULT_ORDER
+    decimate: int | None = None
+    filter_measured: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
+class Prepared:
+    """The states and torques the regressor is evaluated at, and how they were made.
+
+    Attributes:
+        q, dq, ddq, tau: shape (N', n) each.
+        t: shape (N',), s.
+        rate: the input's sampling rate, Hz (1 / median step).
+        cutoff, order, decimate, margin: the filter used (cutoff None: no filter).
+        differentiated: the kinds computed from q (``("dq", "ddq")``, or fewer).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau: np.ndarray
+    rate: float
+    cutoff: float | None
+    order: int
+    decimate: int
+    margin: int
+    differentiated: tuple
+
+    def settings(self) -> dict:
+        """The filter as JSON: rate, cutoff, order, decimate, margin, differentiated."""
+        return {"rate_hz": self.rate, "cutoff_hz": self.cutoff, "order": self.order,
+                "decimate": self.decimate, "margin": self.margin,
+                "differentiated": list(self.differentiated)}
+
+
+def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepared:
+    """The regressor's states from measured data: q, dq, ddq, τ (see the module's description).
+
+    With dq and ddq measured and ``filter_measured`` false, the data are used as they are
+    (decimated only when ``settings.decimate`` says so).
+
+    Raises:
+        InputError: τ is missing, the sampling is not uniform while filtering, or the
+            cut-off is not below the Nyquist frequency.
+        MissingDependencyError: SciPy is not installed (``pip install armdyn[identify]``).
+    """
+    settings = settings or FilterSettings()
+    if data.tau is None:
+        raise InputError(f"{data.source}: no tau columns; identification needs the measured "
+                         "joint torques (tau.<joint>)")
+    rate = 1.0 / float(np.median(np.diff(data.t)))
+    differentiated = tuple(kind for kind in ("dq", "ddq") if getattr(data, kind) is None)
+    if not differentiated and not settings.filter_measured:
+        step = settings.decimate or 1
+        return Prepared(data.t[::step], data.q[::step], data.dq[::step], data.ddq[::step],
+                        data.tau[::step], rate, None, settings.order, step, 0, ())
+    _check_uniform(data, rate)
+    cutoff = settings.cutoff or min(DEFAULT_CUTOFF, rate / 4)
+    if not 0 < cutoff < rate / 2:
+        raise InputError(f"{data.source}: cut-off {cutoff:g} Hz; give one between 0 and the "
+                         f"Nyquist frequency {rate / 2:g} Hz (half the sampling rate)")
+    margin = math.ceil(rate / cutoff)
+    if data.samples <= 2 * margin:
+        raise InputError(f"{data.source}: {data.samples} samples; the filter drops {margin} "
+                         f"at each end (one period of the {cutoff:g} Hz cut-off): give a longer "
+                         "recording or a higher cut-off")
+    sos = _butterworth(settings.order, cutoff, rate)
+    q = _filtered(sos, data.q)
+    dq = np.gradient(q, data.t, axis=0) if data.dq is None else _filtered(sos, data.dq)
+    ddq = np.gradient(dq, data.t, axis=0) if data.ddq is None else _filtered(sos, data.ddq)
+    tau = _filtered(sos, data.tau)
+    step = settings.decimate or max(1, math.floor(rate / (2 * cutoff)))
+    keep = slice(margin, data.samples - margin, step)
+    return Prepared(data.t[keep], q[keep], dq[keep], ddq[keep], tau[keep], rate, cutoff,
+                    settings.order, step, margin, differentiated)
+
+
+def _check_uniform(data: Measurements, rate: float) -> None:
+    steps = np.diff(data.t)
+    off = np.abs(steps * rate - 1.0)
+    if off.max() > JITTER:
+        k = int(np.argmax(off)) + 1
+        raise InputError(f"{data.source}: column 't', sample {k + 1}: a step of "
+                         f"{steps[k - 1]:.6g} s where the median is {1 / rate:.6g} s; filtering "
+                         "and differentiating need uniformly sampled data (resample it, or give "
+                         "dq and ddq)")
+
+
+def _butterworth(order: int, cutoff: float, rate: float):
+    try:
+        from scipy import signal  # optional (armdyn[identify]); ~0.2 s to import
+    except ImportError as exc:
+        raise MissingDependencyError("filtering measured data needs SciPy: pip install "
+                                     "'armdyn[identify]' (or give dq and ddq)") from exc
+    return signal.butter(order, cutoff, fs=rate, output="sos")
+
+
+def _filtered(sos, values: np.ndarray) -> np.ndarray:
+    from scipy import signal  # optional (armdyn[identify]), imported by _butterworth first
+
+    return signal.sosfiltfilt(sos, values, axis=0)

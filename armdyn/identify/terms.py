@@ -1,0 +1,56 @@
+"""The joint columns identified beside the bodies' inertial parameters, and their base parameters.
+
+Identification estimates armature Ia, viscous fv and Coulomb fc friction per joint (and a
+torque offset, when asked) beside the 10 inertial parameters of each body. The URDF's
+values are the prior (what the consistent method stays close to where the data say nothing):
+``<dynamics damping friction>`` for fv and fc, 0 for the armature (URDF has no tag for it)
+and for the offset.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from armdyn.errors import InputError
+from armdyn.urdf.joint_terms import REGRESSOR_COLUMNS
+
+__all__ = ["DEFAULT_TERMS", "base_of", "columns_of"]
+
+DEFAULT_TERMS = ("armature", "viscous", "coulomb")
+
+
+def columns_of(kinds) -> tuple:
+    """The joint columns of a choice (``"armature,viscous"``, a sequence, or None: none), in
+    the regressor's order.
+
+    Raises:
+        InputError: a kind that is not a joint column.
+    """
+    if kinds is None:
+        return ()
+    if isinstance(kinds, str):
+        kinds = [part.strip() for part in kinds.split(",") if part.strip()]
+    unknown = [kind for kind in kinds if kind not in REGRESSOR_COLUMNS]
+    if unknown:
+        raise InputError(f"joint terms: {', '.join(map(repr, unknown))} not known; give some of "
+                         f"{', '.join(REGRESSOR_COLUMNS)}, comma-separated")
+    return tuple(kind for kind in REGRESSOR_COLUMNS if kind in kinds)
+
+
+def choice_of(columns: tuple):
+    """``(joint_terms, offset)`` of columns, as :meth:`armdyn.Arm.base_parameters` takes them."""
+    terms = {kind: (0.0 if kind == "armature" else "urdf") for kind in columns
+             if kind != "offset"}
+    return terms, "offset" in columns
+
+
+@lru_cache(maxsize=16)
+def _base(arm, columns: tuple, backend):
+    terms, offset = choice_of(columns)
+    return arm.base_parameters(terms, offset=offset, backend=backend)
+
+
+def base_of(arm, kinds=DEFAULT_TERMS, backend=None):
+    """The arm's :class:`~armdyn.compiled.base_parameters.BaseParameters` with these joint
+    columns (kept for the session: finding them stacks a few hundred states)."""
+    return _base(arm, columns_of(kinds), backend)
