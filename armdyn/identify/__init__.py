@@ -1,0 +1,14 @@
+"""Identification of an arm's parameters from measured joint data.
+
+:mod:`armdyn.identify.consistent` fits every body physically consistent (a semidefinite
+program, the ``armdyn[identify]`` extra); :mod:`armdyn.identify.write_back` writes the result
+into a copy of the URDF and the armature into a sidecar file.
+"""
+
+from armdyn.identify.consistent import ConsistentFit, fit_consistent, non_physical_bodies
+
+__all__ = [
+    "ConsistentFit",
+    "fit_consistent",
+    "non_physical_bodies",
+]
