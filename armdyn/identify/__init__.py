@@ -1,14 +1,39 @@
 """Identification of an arm's parameters from measured joint data.
 
-:mod:`armdyn.identify.consistent` fits every body physically consistent (a semidefinite
-program, the ``armdyn[identify]`` extra); :mod:`armdyn.identify.write_back` writes the result
-into a copy of the URDF and the armature into a sidecar file.
+:func:`excite` designs an excitation trajectory (:mod:`armdyn.identify.excitation`);
+:func:`identify` reads the measured data (:mod:`armdyn.identify.data`), prepares the states
+(:mod:`armdyn.identify.filtering`), estimates the base parameters with their standard
+deviations (:mod:`armdyn.identify.estimate`), or fits every body physically consistent (a
+semidefinite program, :mod:`armdyn.identify.consistent`, the ``armdyn[identify]`` extra), and
+returns an :class:`Identification` (:mod:`armdyn.identify.result`, JSON in
+:mod:`armdyn.identify.report`, plots in :mod:`armdyn.identify.plots`);
+:mod:`armdyn.identify.write_back` writes the result into a copy of the URDF and the armature
+into a sidecar file.
 """
 
 from armdyn.identify.consistent import ConsistentFit, fit_consistent, non_physical_bodies
+from armdyn.identify.data import Measurements, measurements, read_csv
+from armdyn.identify.estimate import Estimate, least_squares
+from armdyn.identify.excitation import Excitation, excite
+from armdyn.identify.filtering import FilterSettings, prepare
+from armdyn.identify.pipeline import METHODS, identify
+from armdyn.identify.result import Identification, TorqueFit
 
 __all__ = [
     "ConsistentFit",
+    "Estimate",
+    "Excitation",
+    "FilterSettings",
+    "Identification",
+    "METHODS",
+    "Measurements",
+    "TorqueFit",
+    "excite",
     "fit_consistent",
+    "identify",
+    "least_squares",
+    "measurements",
     "non_physical_bodies",
+    "prepare",
+    "read_csv",
 ]

@@ -116,9 +116,10 @@ def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: i
         return x[:size].reshape(shape), x[size:2 * size].reshape(shape), x[2 * size:]
 
     def cost(x):
+        # cond W = sqrt(cond WᵀW): the Gram matrix's eigenvalues cost far less than W's SVD.
         W = base.regressor(*fourier(*unpack(x), omega, points)).reshape(-1, base.count)
-        singular = np.linalg.svd(W, compute_uv=False)
-        return math.log(singular[0] / max(singular[-1], 1e-300))
+        eigenvalues = np.linalg.eigvalsh(W.T @ W)
+        return 0.5 * math.log(eigenvalues[-1] / max(eigenvalues[0], 1e-300))
 
     x = _optimised(cost, _start(arm.dof, harmonics, seed, limits, G, h), G, h, iterations)
     times = np.arange(round((duration or 1 / base_frequency) * rate)) / rate

@@ -1,14 +1,16 @@
-"""From measured q (and τ) to the states of the regressor: low-pass, differentiate, decimate.
+"""From measured q and τ to the regressor's rows: low-pass, differentiate, filter Y and τ, decimate.
 
 When dq or ddq are not measured they are computed from q: q is low-pass filtered with a
 Butterworth filter run forwards and backwards (``scipy.signal.sosfiltfilt``: zero phase, so
-the filtered signal is not delayed against τ), then differentiated by central differences
-(``numpy.gradient``) once for dq and again for ddq. τ goes through the same filter, so that
-both sides of τ = Y(q, dq, ddq) β see the same frequency response. The first and last
-``margin`` samples (one period of the cut-off frequency), where the filter and the one-sided
-differences are least accurate, are dropped; then every ``decimate``-th sample is kept (the
-low-pass filter is the anti-aliasing filter), so that neighbouring samples' noise is nearly
-uncorrelated, which the standard deviations of the estimate assume.
+nothing is delayed), then differentiated by central differences (``numpy.gradient``) once
+for dq and again for ddq. The same filter is then applied to τ and to every column of the
+regressor evaluated at those states (parallel filtering): the equations τ = Y β stay exact
+for filtered τ and filtered Y, including the Coulomb column sign(dq), whose jumps a filtered
+τ would otherwise smear against an unfiltered sign. The first and last ``margin`` samples
+(one period of the cut-off frequency), where the filter and the one-sided differences are
+least accurate, are dropped; then every ``decimate``-th sample is kept (the low-pass filter
+is the anti-aliasing filter), so that neighbouring samples' noise is nearly uncorrelated,
+which the standard deviations of the estimate assume.
 
 Defaults, sensible for data sampled at 100 Hz–1 kHz with an excitation up to about 0.5 Hz
 (``armdyn excite``'s default): cut-off 5 Hz (at most a quarter of the sampling rate), order 4,
@@ -32,6 +34,7 @@ DEFAULT_CUTOFF = 5.0  # Hz
 DEFAULT_ORDER = 4
 # Sampling times may differ from uniform by this fraction of the median step (jitter).
 JITTER = 0.05
+MARGIN_PERIODS = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,7 +46,7 @@ class FilterSettings:
         order: order of the Butterworth filter (run twice: the response is its square).
         decimate: keep every k-th sample (None: k = rate / (2 cutoff), rounded down; 1 keeps
             every sample).
-        filter_measured: filter τ (and measured dq, ddq) even when nothing is differentiated.
+        filter_measured: filter τ and the regressor even when nothing is differentiated.
     """
 
     cutoff: float | None = None
@@ -54,13 +57,13 @@ class FilterSettings:
 
 @dataclasses.dataclass(frozen=True)
 class Prepared:
-    """The states and torques the regressor is evaluated at, and how they were made.
+    """The states the regressor is evaluated at, and the filter its rows and τ go through.
 
     Attributes:
-        q, dq, ddq, tau: shape (N', n) each.
-        t: shape (N',), s.
+        t: times, shape (N,), s; q, dq, ddq, tau: shape (N, n) each, at the input's rate.
         rate: the input's sampling rate, Hz (1 / median step).
-        cutoff, order, decimate, margin: the filter used (cutoff None: no filter).
+        cutoff, order: the filter (cutoff None: none); sos: its second-order sections.
+        decimate, margin: every ``decimate``-th sample is kept, ``margin`` dropped at each end.
         differentiated: the kinds computed from q (``("dq", "ddq")``, or fewer).
     """
 
@@ -75,6 +78,18 @@ class Prepared:
     decimate: int
     margin: int
     differentiated: tuple
+    sos: np.ndarray | None = None
+
+    @property
+    def kept(self) -> slice:
+        """The samples kept: margins dropped, decimated."""
+        return slice(self.margin, len(self.t) - self.margin, self.decimate)
+
+    def rows(self, values: np.ndarray) -> np.ndarray:
+        """Values per sample (τ, or Y of shape (N, n, w)) filtered like τ, at the kept samples."""
+        if self.sos is not None:
+            values = _filtered(self.sos, values)
+        return values[self.kept]
 
     def settings(self) -> dict:
         """The filter as JSON: rate, cutoff, order, decimate, margin, differentiated."""
@@ -84,10 +99,11 @@ class Prepared:
 
 
 def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepared:
-    """The regressor's states from measured data: q, dq, ddq, τ (see the module's description).
+    """The regressor's states and the filter of its rows (see the module's description).
 
     With dq and ddq measured and ``filter_measured`` false, the data are used as they are
-    (decimated only when ``settings.decimate`` says so).
+    (decimated only when ``settings.decimate`` says so); with ``filter_measured``, τ and the
+    regressor are filtered though nothing is differentiated.
 
     Raises:
         InputError: τ is missing, the sampling is not uniform while filtering, or the
@@ -101,28 +117,25 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
     rate = 1.0 / float(np.median(np.diff(data.t)))
     differentiated = tuple(kind for kind in ("dq", "ddq") if getattr(data, kind) is None)
     if not differentiated and not settings.filter_measured:
-        step = settings.decimate or 1
-        return Prepared(data.t[::step], data.q[::step], data.dq[::step], data.ddq[::step],
-                        data.tau[::step], rate, None, settings.order, step, 0, ())
+        return Prepared(data.t, data.q, data.dq, data.ddq, data.tau, rate, None,
+                        settings.order, settings.decimate or 1, 0, ())
     _check_uniform(data, rate)
     cutoff = settings.cutoff or min(DEFAULT_CUTOFF, rate / 4)
     if not 0 < cutoff < rate / 2:
         raise InputError(f"{data.source}: cut-off {cutoff:g} Hz; give one between 0 and the "
                          f"Nyquist frequency {rate / 2:g} Hz (half the sampling rate)")
-    margin = math.ceil(rate / cutoff)
+    margin = math.ceil(MARGIN_PERIODS * rate / cutoff)
     if data.samples <= 2 * margin:
         raise InputError(f"{data.source}: {data.samples} samples; the filter drops {margin} "
-                         f"at each end (one period of the {cutoff:g} Hz cut-off): give a longer "
+                         f"at each end (three periods of the {cutoff:g} Hz cut-off): give a longer "
                          "recording or a higher cut-off")
     sos = _butterworth(settings.order, cutoff, rate)
     q = _filtered(sos, data.q)
-    dq = np.gradient(q, data.t, axis=0) if data.dq is None else _filtered(sos, data.dq)
-    ddq = np.gradient(dq, data.t, axis=0) if data.ddq is None else _filtered(sos, data.ddq)
-    tau = _filtered(sos, data.tau)
+    dq = np.gradient(q, data.t, axis=0) if data.dq is None else data.dq
+    ddq = np.gradient(dq, data.t, axis=0) if data.ddq is None else data.ddq
     step = settings.decimate or max(1, math.floor(rate / (2 * cutoff)))
-    keep = slice(margin, data.samples - margin, step)
-    return Prepared(data.t[keep], q[keep], dq[keep], ddq[keep], tau[keep], rate, cutoff,
-                    settings.order, step, margin, differentiated)
+    return Prepared(data.t, q, dq, ddq, data.tau, rate, cutoff, settings.order, step, margin,
+                    differentiated, sos)
 
 
 def _check_uniform(data: Measurements, rate: float) -> None:
