@@ -1,8 +1,9 @@
 """The ``armdyn`` command line: parse arguments, call the library, print, return an exit code.
 
 One module per command (``inspect``, ``derive``, ``validate``, ``compare``, ``snapshot``/``check``,
-``bench``, ``export``, ``robots``), each with ``HELP``, ``add_arguments(parser)`` and
-``run(args) -> ExitCode``; the options several commands share are in :mod:`armdyn.cli._options`.
+``bench``, ``export``, ``robots``, ``excite``, ``identify``, ...), each with ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> ExitCode``; the options several commands share
+are in :mod:`armdyn.cli._options`.
 
 Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
 :data:`armdyn.cli.exit_codes.EXIT_CODES`):
@@ -34,7 +35,9 @@ from armdyn.cli import (
     compare,
     crosscheck,
     derive,
+    excite,
     export,
+    identify,
     inspect,
     lint,
     robots,
@@ -61,6 +64,8 @@ COMMANDS = {
     "lint": (lint.add_arguments, lint.run, lint.HELP),
     "crosscheck": (crosscheck.add_arguments, crosscheck.run, crosscheck.HELP),
     "base-parameters": (base_parameters.add_arguments, base_parameters.run, base_parameters.HELP),
+    "excite": (excite.add_arguments, excite.run, excite.HELP),
+    "identify": (identify.add_arguments, identify.run, identify.HELP),
 }
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from armdyn.errors import InputError, MissingDependencyError
 from armdyn.identify.data import Measurements, measurements
+from armdyn.identify.terms import base_of
 
 __all__ = ["DEFAULT_VELOCITY", "Excitation", "excite", "fourier"]
 
@@ -82,7 +83,8 @@ def fourier(a: np.ndarray, b: np.ndarray, q0: np.ndarray, omega: float, t: np.nd
 def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: int = 5,
            base_frequency: float = 0.1, seed: int = 0, joint_terms=("armature", "viscous",
                                                                      "coulomb"),
-           acceleration=None, iterations: int = 100) -> Excitation:
+           acceleration=None, iterations: int = 100, backend: str | None = None
+           ) -> Excitation:
     """An excitation trajectory for identifying ``arm`` (see the module's description).
 
     Args:
@@ -95,15 +97,14 @@ def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: i
             (``armature``, ``viscous``, ``coulomb``, ``offset``).
         acceleration: |ddq| limit, one number or one per joint (rad/s², m/s²); None: none.
         iterations: most SLSQP iterations.
+        backend: the compiled regressor's backend (None: the fastest available).
 
     Raises:
         InputError: an option out of range.
         MissingDependencyError: SciPy is not installed (``pip install 'armdyn[identify]'``).
     """
     _check_options(duration, rate, harmonics, base_frequency, seed, iterations)
-    from armdyn.identify.terms import base_of  # the arm's base parameters (compiles on use)
-
-    base = base_of(arm, joint_terms)
+    base = base_of(arm, joint_terms, backend)
     omega = 2 * math.pi * base_frequency
     limits = _limits(arm, acceleration)
     grid = np.arange(LIMIT_POINTS) / (LIMIT_POINTS * base_frequency)

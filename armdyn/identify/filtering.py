@@ -7,7 +7,7 @@ for dq and again for ddq. The same filter is then applied to τ and to every col
 regressor evaluated at those states (parallel filtering): the equations τ = Y β stay exact
 for filtered τ and filtered Y, including the Coulomb column sign(dq), whose jumps a filtered
 τ would otherwise smear against an unfiltered sign. The first and last ``margin`` samples
-(one period of the cut-off frequency), where the filter and the one-sided differences are
+(three periods of the cut-off frequency), where the filter and the one-sided differences are
 least accurate, are dropped; then every ``decimate``-th sample is kept (the low-pass filter
 is the anti-aliasing filter), so that neighbouring samples' noise is nearly uncorrelated,
 which the standard deviations of the estimate assume.
@@ -127,8 +127,8 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
     margin = math.ceil(MARGIN_PERIODS * rate / cutoff)
     if data.samples <= 2 * margin:
         raise InputError(f"{data.source}: {data.samples} samples; the filter drops {margin} "
-                         f"at each end (three periods of the {cutoff:g} Hz cut-off): give a longer "
-                         "recording or a higher cut-off")
+                         f"at each end (three periods of the {cutoff:g} Hz cut-off): give a "
+                         "longer recording or a higher cut-off")
     sos = _butterworth(settings.order, cutoff, rate)
     q = _filtered(sos, data.q)
     dq = np.gradient(q, data.t, axis=0) if data.dq is None else data.dq

@@ -20,8 +20,10 @@ DEFAULT_TERMS = ("armature", "viscous", "coulomb")
 
 
 def columns_of(kinds) -> tuple:
-    """The joint columns of a choice (``"armature,viscous"``, a sequence, or None: none), in
-    the regressor's order.
+    """The joint columns of a choice, in the regressor's order.
+
+    Args:
+        kinds: ``"armature,viscous"``, a sequence of kinds, or None (none).
 
     Raises:
         InputError: a kind that is not a joint column.
@@ -51,6 +53,9 @@ def _base(arm, columns: tuple, backend):
 
 
 def base_of(arm, kinds=DEFAULT_TERMS, backend=None):
-    """The arm's :class:`~armdyn.compiled.base_parameters.BaseParameters` with these joint
-    columns (kept for the session: finding them stacks a few hundred states)."""
+    """The arm's base parameters with these joint columns, kept for the session.
+
+    Finding them stacks a few hundred states; the result is a
+    :class:`~armdyn.compiled.base_parameters.BaseParameters`.
+    """
     return _base(arm, columns_of(kinds), backend)

@@ -1,0 +1,91 @@
+"""``armdyn identify URDF|--robot NAME --data measured.csv``: the arm's parameters from data.
+
+The command line of :func:`armdyn.identify.identify`: prints the base parameters with their
+standard deviations and the torque RMS per joint; ``--report`` writes the JSON report
+(schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
+identified URDF (and its armature sidecar). Every input is checked before anything is
+written: bad data write nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from armdyn._files import check_output, write_output
+from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
+from armdyn.cli.exit_codes import ExitCode
+from armdyn.errors import UsageError
+from armdyn.identify import METHODS, FilterSettings, identify
+from armdyn.identify.pipeline import DEFAULT_VALIDATION
+from armdyn.identify.terms import DEFAULT_TERMS
+
+HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
+
+
+def add_arguments(parser) -> None:
+    """Options of ``armdyn identify URDF|--robot NAME --data FILE``."""
+    add_input_options(parser)
+    add_chain_options(parser)
+    parser.add_argument("--data", metavar="FILE", required=True,
+                        help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
+                             "tau.<joint> (SI units)")
+    parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
+                        help="joint terms identified: armature, viscous, coulomb, offset "
+                             f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
+    parser.add_argument("--method", choices=METHODS, default="ols",
+                        help="ols, wls (per-joint noise from the residuals) or consistent "
+                             "(every body physically valid; needs armdyn[identify])")
+    parser.add_argument("--validation", default=str(DEFAULT_VALIDATION),
+                        metavar="FRACTION|FILE",
+                        help="fraction of the samples held out at the end (default "
+                             f"{DEFAULT_VALIDATION}; 0: none), or a CSV to validate on")
+    parser.add_argument("-o", "--output", metavar="URDF",
+                        help="write the identified URDF (the armature in a sidecar beside it)")
+    parser.add_argument("--report", metavar="FILE", help="write the JSON report ('-': stdout)")
+    parser.add_argument("--plots", metavar="DIR", help="write torques.png into this folder")
+    parser.add_argument("--cutoff", type=float, default=None, metavar="HZ",
+                        help="low-pass cut-off when dq/ddq are computed (default 5 Hz)")
+    parser.add_argument("--decimate", type=int, default=None, metavar="K",
+                        help="keep every K-th sample (default: about twice the cut-off)")
+    add_backend_option(parser)
+
+
+def _validation(text: str):
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def run(args) -> int:
+    """Identify, print the table, write what the options ask for."""
+    for path, option in ((args.output, "-o"), (args.report, "--report")):
+        if path is not None and path != "-":
+            check_output(path, option)
+    if args.output == "-":
+        raise UsageError("armdyn identify: -o is the identified URDF's path; give a file")
+    if args.decimate is not None and args.decimate < 1:
+        raise UsageError(f"armdyn identify: --decimate must be >= 1, got {args.decimate}")
+    arm = load_arm(args, "identify")
+    result = identify(arm, args.data, args.joint_terms, args.method,
+                      _validation(args.validation),
+                      FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
+                      args.backend)
+    table = result.table()
+    if args.output:
+        from armdyn.identify.write_back import write_identified  # lxml, only when writing
+
+        sidecar = write_identified(arm.source, args.output, arm, result.parameters,
+                                   result.parameter_names)
+        table += f"\nwrote {args.output} and {sidecar}"
+    if args.plots:
+        from armdyn.identify.plots import plot_torques  # matplotlib costs ~0.3 s
+
+        table += f"\nwrote {plot_torques(result, args.plots)}"
+    print(table, file=sys.stderr if args.report == "-" else sys.stdout)
+    if args.report == "-":
+        print(json.dumps(result.to_json(), indent=1))
+    elif args.report:
+        write_output(args.report, json.dumps(result.to_json(), indent=1) + "\n", "--report")
+    return ExitCode.OK
