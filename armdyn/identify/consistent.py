@@ -48,14 +48,19 @@ __all__ = ["ConsistentFit", "body_layout", "fit_consistent", "non_physical_bodie
 NON_NEGATIVE = ("armature", "viscous", "coulomb")
 # Singular values of the scaled regressor below this fraction of the largest: unidentifiable.
 NULL_TOLERANCE = 1e-9
-# Weight of the pull towards the prior in the unidentifiable directions (scaled units, where
-# the measured torques have norm 1 and each parameter's column too).
-PRIOR_WEIGHT = 1e-6
+# Weight γ of the pull towards the prior in the unidentifiable directions, in scaled units
+# (the measured torques' norm 1, each seen column's too). Where a constraint forces a move, a
+# move z there costs γ z², next to σ² δ² for a fitted direction moved by δ: small enough that
+# the fit gives way by a fraction γ/σ² only, large enough to be resolved to ~1e-8.
+PRIOR_WEIGHT = 1e-5
 # Margin of the scaled pseudo-inertia above 0, so solver tolerance cannot leave it non-physical.
 MARGIN = 1e-6
 # Mass and length floors of a body's scale (of the largest prior mass; metres).
 MASS_FLOOR, LENGTH_FLOOR = 1e-3, 1e-2
 STATUS_OK = ("optimal", "optimal_inaccurate")
+# Clarabel's tolerances, tighter than its defaults (1e-8): the pull towards the prior is weak
+# next to the data, and would otherwise be resolved only to about sqrt(1e-8 / PRIOR_WEIGHT).
+SOLVER_SETTINGS = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-10}
 
 
 class InaccurateSolveWarning(ArmdynWarning):
@@ -250,11 +255,12 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
     R, r, rest = square_factor(Y, tau, w)
     norms = np.linalg.norm(R, axis=0)
     unit = (float(np.sqrt(r @ r + rest)) or 1.0)
-    scale = np.where(norms > 1e-12 * max(norms.max(), 1e-300),
-                     1.0 / np.where(norms > 0, norms, 1.0), _physical_scale(prior, bodies,
-                                                                             len(names)))
-    step = scale * unit  # π = prior + step ⊙ z
-    A = R * scale  # unit columns where the data see a column
+    seen = norms > 1e-12 * max(norms.max(), 1e-300)
+    # π = prior + step ⊙ z: a column the data see scaled to unit norm (z in units of the
+    # measured torques' norm), one they do not to the size of its body's parameters.
+    step = np.where(seen, unit / np.where(seen, norms, 1.0),
+                    _physical_scale(prior, bodies))
+    A = R * step / unit
     c = (r - R @ prior) / unit
     z = cp.Variable(len(names))
     objective = cp.sum_squares(A @ z - c) + PRIOR_WEIGHT * cp.sum_squares(_null_basis(A).T @ z)
@@ -272,9 +278,9 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
                          float(problem.solver_stats.solve_time or float("nan")))
 
 
-def _physical_scale(prior, bodies, width) -> np.ndarray:
-    """A scale for columns the data do not see: a body's m, m·L, m·L², else 1."""
-    scale = np.ones(width)
+def _physical_scale(prior, bodies) -> np.ndarray:
+    """A scale for columns the data do not see: a body's m, m·L, m·L², else |prior| or 1."""
+    scale = np.where(prior != 0, np.abs(prior), 1.0)
     for (_, first), congruence in zip(bodies, _body_scales(prior, bodies)):
         m = 1.0 / congruence[3] ** 2
         length = congruence[3] / congruence[0]
@@ -302,7 +308,7 @@ def _pseudo_inertia_expression(cp, p):
 def _solve(cp, problem) -> str:
     """Clarabel's status; an :class:`ArmdynError` unless (perhaps inaccurately) optimal."""
     try:
-        problem.solve(solver="CLARABEL")
+        problem.solve(solver="CLARABEL", **SOLVER_SETTINGS)
     except cp.error.SolverError as exc:
         raise ArmdynError(f"the consistent fit: Clarabel failed ({exc}); check the data for "
                           "outliers and that the trajectory excites the arm") from exc
