@@ -5,7 +5,7 @@ the same way, the ordinary least-squares estimate is β = W⁺ τ. Its covarianc
 joint its own noise level: σ_j² = Σ r_ij² / (N − p / n) from the residuals r of joint j, and
 cov β = W⁺ diag(σ²) W⁺ᵀ (the sandwich form, which equals σ² (WᵀW)⁻¹ when every joint has
 the same noise). Weighted least squares divides each joint's rows by its σ_j (from the OLS
-residuals) and solves again: cov β = s² (WᵀΣ⁻¹W)⁻¹, s² the weighted residual's variance
+residuals) and solves again, three times, each with the σ_j of the last residuals: cov β = s² (WᵀΣ⁻¹W)⁻¹, s² the weighted residual's variance
 (about 1). The relative standard deviation of β_k is σ_k / |β_k|; above
 :data:`POORLY_IDENTIFIED` (10 %) a base parameter is reported as poorly identified.
 
@@ -28,6 +28,9 @@ POORLY_IDENTIFIED = 0.1
 # Relative singular value of the column-scaled regressor below which a direction is not
 # excited (round-off of Y is about 1e-15 relative; noise does not make a column vanish).
 RANK_TOLERANCE = 1e-9
+# WLS solves again with the weights of the last residuals this many times (the first weights,
+# from OLS, overstate a small joint's noise: OLS trades its fit for the large joints').
+REWEIGHTINGS = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,15 +83,16 @@ def least_squares(Yb: np.ndarray, tau: np.ndarray, names, weighted: bool = False
     freedom = max(samples - count / dof, 1.0)
     noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
     weights = np.ones(dof)
-    if weighted:
+    for _ in range(REWEIGHTINGS if weighted else 0):
         weights = 1.0 / np.where(noise > 0, noise, max(noise.max(), 1e-300))
         rows = np.tile(weights, samples)
         beta, _, _, _ = np.linalg.lstsq(W * rows[:, None], rhs * rows, rcond=None)
         residual = (rhs - W @ beta).reshape(samples, dof)
+        noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
+    if weighted:
         scaled = (residual * weights).reshape(-1)
         s2 = scaled @ scaled / max(len(rhs) - count, 1)
         covariance = s2 * np.linalg.inv((W * rows[:, None] ** 2).T @ W)
-        noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
     else:
         pseudo = np.linalg.pinv(W)
         covariance = (pseudo * np.tile(noise ** 2, samples)) @ pseudo.T

@@ -1,0 +1,135 @@
+"""identify() against simulated measurements of a "true" design arm computed by Pinocchio.
+
+The oracle is examples/identify_design_arm.py: Pinocchio's model of the URDF with every body
+changed (masses ±20 %, centres of mass, inertias) and armature and friction added, moved along
+an excitation trajectory; τ = rnea with model.armature + fv dq + fc sign(dq).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+from armdyn.identify import excite, identify, prepare
+from armdyn.identify.terms import base_of
+from conftest import REPO, arm_of
+
+# Y_b β = τ is exact to round-off (~1e-15), the trajectory's condition number ~40: the base
+# parameters come back to this relative accuracy without noise.
+NOISE_FREE_RTOL = 1e-8
+# Held-out torque RMS may exceed the true parameters' own RMS (the noise floor) by this much.
+FLOOR_SLACK = 0.05
+# The consistent fit may give up this much of OLS's held-out RMS.
+CONSISTENT_SLACK = 0.03
+SIGMAS = 3.0
+
+
+def _example():
+    spec = importlib.util.spec_from_file_location(
+        "identify_design_arm", REPO / "examples" / "identify_design_arm.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+EXAMPLE = _example()
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return EXAMPLE.Truth(arm_of("design_arm"), seed=0)
+
+
+@pytest.fixture(scope="module")
+def trajectory():
+    # 60 s (six periods) at 200 Hz, a few optimiser iterations: enough excitation for every base parameter
+    # that matters, in a few seconds.
+    return excite(arm_of("design_arm"), duration=60.0, rate=200.0, iterations=15,
+                  seed=1).measurements()
+
+
+@pytest.fixture(scope="module")
+def true_base(truth):
+    base = base_of(arm_of("design_arm"))
+    return base.matrix @ truth.parameters()
+
+
+@pytest.fixture(scope="module")
+def noisy(truth, trajectory):
+    return EXAMPLE.simulate(truth, trajectory, seed=0)
+
+
+@pytest.fixture(scope="module")
+def results(noisy):
+    arm = arm_of("design_arm")
+    return {method: identify(arm, noisy, method=method) for method in ("ols", "wls", "consistent")}
+
+
+def test_noise_free_data_with_dq_ddq_give_the_true_base_parameters(truth, trajectory, true_base):
+    """Noise-free q, dq, ddq and τ: every base parameter to 1e-8 relative."""
+    clean = EXAMPLE.simulate(truth, trajectory, q_noise=0.0, tau_noise=0.0,
+                             keep_derivatives=True)
+    result = identify(arm_of("design_arm"), clean, validation=0)
+    scale = np.maximum(np.abs(true_base), 1e-6 * np.abs(true_base).max())
+    error = np.abs(result.estimate.values - true_base) / scale
+    worst = int(np.argmax(error))
+    assert error[worst] <= NOISE_FREE_RTOL, (result.base_names[worst], error[worst])
+    assert result.filter["cutoff_hz"] is None and result.fit.samples == trajectory.samples
+
+
+@pytest.mark.parametrize("method", ["ols", "wls"])
+def test_noisy_q_and_tau_each_well_excited_base_parameter_within_three_sigma(results, method,
+                                                                              true_base):
+    """Only q and τ, with noise: each base parameter known to 10 % lies within 3 σ of the
+    truth (and most are known that well)."""
+    result = results[method]
+    estimate = result.estimate
+    well = estimate.relative_std <= 0.1
+    assert well.sum() >= len(true_base) // 2, result.poorly_identified
+    z = np.abs(estimate.values - true_base) / estimate.std
+    outside = [(name, round(float(value), 2)) for name, value, ok
+               in zip(result.base_names, z, well) if ok and value > SIGMAS]
+    assert not outside
+    assert result.filter["differentiated"] == ["dq", "ddq"]
+
+
+def test_held_out_rms_is_at_the_noise_floor(results, noisy, true_base):
+    """WLS: held-out torque RMS per joint within 5 % of what the true parameters give there.
+
+    (OLS minimises the sum over joints, so it trades a small joint's fit for a large one's.)
+    """
+    arm = arm_of("design_arm")
+    base = base_of(arm)
+    prepared = prepare(noisy)
+    Yb = prepared.rows(base.regressor(prepared.q, prepared.dq, prepared.ddq))
+    tau = prepared.rows(prepared.tau)
+    held = results["wls"].validation
+    floor = np.sqrt(np.mean((tau[-held.samples:] - Yb[-held.samples:] @ true_base) ** 2,
+                            axis=0))
+    np.testing.assert_allclose(held.measured, tau[-held.samples:], rtol=0, atol=0)
+    assert np.all(held.rms <= (1 + FLOOR_SLACK) * floor), (held.rms / floor)
+
+
+def _total(fit) -> float:
+    return float(np.sqrt(np.mean((fit.measured - fit.predicted) ** 2)))
+
+
+def test_consistent_is_physical_and_as_good_as_least_squares_held_out(results):
+    """OLS leaves some bodies non-physical; consistent none, its held-out RMS within 3 % of
+    OLS's over all joints, and of WLS's (the same weights) joint by joint."""
+    ols, wls, consistent = results["ols"], results["wls"], results["consistent"]
+    assert ols.non_physical and wls.non_physical, "the oracle should need the consistent fit"
+    assert consistent.non_physical == []
+    assert consistent.solver["status"] == "optimal"
+    assert _total(consistent.validation) <= (1 + CONSISTENT_SLACK) * _total(ols.validation)
+    ratio = consistent.validation.rms / wls.validation.rms
+    assert np.all(ratio <= 1 + CONSISTENT_SLACK), ratio
+
+
+def test_wls_weights_joints_by_their_noise(results):
+    """WLS: each joint's weight is 1 / its residual's standard deviation."""
+    result = results["wls"]
+    np.testing.assert_allclose(result.estimate.weights * result.estimate.noise, 1, rtol=0.05)
+    assert result.to_json()["schema"] == "armdyn.identify/1"
