@@ -1,0 +1,97 @@
+"""``armdyn excite`` and ``armdyn identify``: files written, exit codes, nothing written on errors."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from armdyn.cli import main
+from armdyn.identify import measurements, read_csv
+from conftest import arm_of, urdf_path
+
+PLANAR = str(urdf_path("planar_2r"))
+
+
+def run(capsys, *argv):
+    code = main([str(arg) for arg in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    """The 2R arm's excitation (armdyn excite) and t, q, τ of its own model + friction."""
+    folder = tmp_path_factory.mktemp("identify")
+    trajectory = folder / "trajectory.csv"
+    assert main(["excite", PLANAR, "-o", str(trajectory), "--iterations", "3", "--duration",
+                 "20"]) == 0
+    arm = arm_of("planar_2r")
+    data = read_csv(trajectory, arm.joint_names)
+    tau = arm.dynamics().tau(data.q, data.dq, data.ddq) + 0.3 * data.dq + 0.2 * np.sign(data.dq)
+    tau += np.random.default_rng(0).normal(0.0, 1e-3, tau.shape)
+    path = folder / "measured.csv"
+    measurements(data.t, data.q, tau, joint_names=arm.joint_names).to_csv(path)
+    return trajectory, path
+
+
+def test_excite_writes_q_dq_ddq_and_prints_the_condition_number(capsys, measured):
+    trajectory, _ = measured
+    header = trajectory.read_text().splitlines()[0]
+    assert header == ("t,q.joint1,q.joint2,dq.joint1,dq.joint2,ddq.joint1,ddq.joint2")
+    assert len(trajectory.read_text().splitlines()) == 1 + 2000
+    code, out, _ = run(capsys, "excite", PLANAR, "-o", trajectory.parent / "again.csv",
+                       "--iterations", "3", "--duration", "20")
+    assert code == 0 and "condition number of the base regressor" in out
+    assert (trajectory.parent / "again.csv").read_text() == trajectory.read_text()
+
+
+def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measured):
+    _, data = measured
+    report, plots = tmp_path / "report.json", tmp_path / "plots"
+    code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--method", "wls",
+                         "--report", report, "--plots", plots)
+    assert code == 0, err
+    assert "wls: " in out and "torque RMS per joint" in out
+    document = json.loads(report.read_text())
+    assert document["schema"] == "armdyn.identify/1" and document["method"] == "wls"
+    viscous = {p["name"]: p["estimate"] for p in document["base_parameters"]}
+    assert viscous["joint1.viscous"] == pytest.approx(0.3, rel=0.05)
+    assert (plots / "torques.png").stat().st_size > 1000
+
+
+def test_report_to_stdout_puts_the_table_on_stderr(capsys, measured):
+    _, data = measured
+    code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--report", "-")
+    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/1"
+    assert "torque RMS per joint" in err
+
+
+def test_bad_data_exit_2_and_write_nothing(capsys, tmp_path, measured):
+    _, data = measured
+    bad = tmp_path / "bad.csv"
+    bad.write_text(data.read_text().replace("q.joint2", "q.elbow", 1))
+    report = tmp_path / "report.json"
+    code, out, err = run(capsys, "identify", PLANAR, "--data", bad, "--report", report,
+                         "--plots", tmp_path / "plots")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "'q.elbow' not known" in err
+    assert not report.exists() and not (tmp_path / "plots" / "torques.png").exists()
+
+
+@pytest.mark.parametrize("module, argv, match", [
+    ("cvxpy", ["--method", "consistent"], "CVXPY and Clarabel"),
+    ("scipy", [], "SciPy"),
+])
+def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, module, argv,
+                                            match):
+    """Without CVXPY (consistent) or SciPy (filtering q): exit 4 naming armdyn[identify]."""
+    _, data = measured
+    for name in [name for name in sys.modules if name.split(".")[0] == module]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, module, None)
+    code, _, err = run(capsys, "identify", PLANAR, "--data", data, *argv)
+    assert code == 4, err
+    assert match in err and "armdyn[identify]" in err
