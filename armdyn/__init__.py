@@ -4,7 +4,8 @@ The pipeline, one subpackage per stage, each importing only the earlier ones:
 :mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the
 equations of motion as one straight-line program) → :mod:`armdyn.compiled` (fast numeric
 functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:func:`load_urdf`) →
-:mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.bench` →
+:mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.identify`
+(parameters from measured data: :func:`excite`, :func:`identify`) → :mod:`armdyn.bench` →
 :mod:`armdyn.cli`.
 Every exception is an :class:`ArmdynError`; the classes are in :mod:`armdyn.errors`.
 
@@ -38,6 +39,7 @@ from armdyn.errors import (
     URDFWarning,
     UsageError,
 )
+from armdyn.identify import Identification, excite, identify
 
 __all__ = [
     "Arm",
@@ -48,6 +50,7 @@ __all__ = [
     "CompilationError",
     "Dynamics",
     "FallbackWarning",
+    "Identification",
     "InputError",
     "MissingDependencyError",
     "ParametricDynamics",
@@ -61,7 +64,9 @@ __all__ = [
     "__version__",
     "check_urdf",
     "compare",
+    "excite",
     "export_c",
+    "identify",
     "load_urdf",
     "load_urdf_string",
     "make_snapshot",

@@ -1,8 +1,8 @@
 """The package's layers, read from the source with ``ast`` (nothing is imported).
 
 Stages, each importing only itself and earlier ones:
-errors, chain, _files/_provenance -> urdf -> symbolic -> compiled -> arm -> checks -> bench -> cli
--> pytest_plugin; the package's ``__init__`` and ``__main__`` are on top. Only
+errors, chain, _files/_provenance -> urdf -> symbolic -> compiled -> arm -> checks -> identify
+-> bench -> cli -> pytest_plugin; the package's ``__init__`` and ``__main__`` are on top. Only
 ``armdyn/checks/reference.py`` imports pinocchio at module level. An import inside a function
 (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio or matplotlib says why on
 its line or the line above: the import cost, or that the package is optional.
