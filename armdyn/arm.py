@@ -20,6 +20,7 @@ from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import JointTerms, joint_terms
+from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
@@ -33,11 +34,14 @@ class Arm:
     Attributes:
         chain: the kinematic chain (:class:`armdyn.chain.Chain`).
         urdf_bytes: the URDF exactly as read (used for cache keys and reports).
+        file_joint_terms: ``{"armature": values}`` of the joint-terms file loaded with it
+            (empty: none), used where a model asks for armature.
     """
 
-    def __init__(self, chain: Chain, urdf_bytes: bytes):
+    def __init__(self, chain: Chain, urdf_bytes: bytes, file_joint_terms: dict | None = None):
         self.chain = chain
         self.urdf_bytes = urdf_bytes
+        self.file_joint_terms = file_joint_terms or {}
         self._dynamics = {}
         self._space = None
 
@@ -81,7 +85,8 @@ class Arm:
                 τ + Ia ddq + fv dq + fc sign(dq), sign(0) = 0. Kind names
                 (``"viscous,coulomb"``) take the URDF's ``<dynamics damping friction>``;
                 ``{kind: values}`` gives them (``{"armature": [0.1] * 6, "viscous": "urdf"}``,
-                see :func:`armdyn.urdf.joint_terms.joint_terms`).
+                see :func:`armdyn.urdf.joint_terms.joint_terms`); ``"armature"`` takes the
+                joint-terms file given to :func:`load_urdf`.
 
         Raises:
             InputError: a name or pattern matches no parameter (with the closest names), or a
@@ -99,7 +104,7 @@ class Arm:
 
     def joint_terms(self, choice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
-        return joint_terms(self.chain, self.urdf_bytes, choice)
+        return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms)
 
     def inertial_parameters(self, joint_terms=None, offset: bool = False):
         """The parameters π of the regressor, with Y @ π = τ, and their names.
@@ -183,7 +188,7 @@ class Arm:
 
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
-              xacro_args: dict | None = None) -> Arm:
+              xacro_args: dict | None = None, joint_terms_file=None) -> Arm:
     """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
 
     Args:
@@ -192,11 +197,17 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
         base: link whose frame is fixed; default the URDF's root link.
         tip: last link of the chain; default the end of the only actuated path.
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
+        joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
+            the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
-        armdyn.errors.InputError: ``path`` is URDF text, not a path.
+        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file.
     """
+    if joint_terms_file is not None:
+        arm = load_urdf(path, base, tip, xacro_args)
+        arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
+        return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
                                                                            "<file>")))

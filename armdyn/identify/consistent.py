@@ -41,8 +41,8 @@ import numpy as np
 
 from armdyn.errors import ArmdynError, ArmdynWarning, InputError, MissingDependencyError
 
-__all__ = ["ConsistentFit", "body_layout", "fit_consistent", "non_physical_bodies",
-           "pseudo_inertia"]
+__all__ = ["ConsistentFit", "InaccurateSolveWarning", "body_layout", "fit_consistent",
+           "is_physical", "non_physical_bodies", "pseudo_inertia"]
 
 # Joint columns that are non-negative in a physical model (a torque offset has either sign).
 NON_NEGATIVE = ("armature", "viscous", "coulomb")
@@ -136,12 +136,7 @@ def body_layout(names) -> tuple[list[tuple[str, int]], list[int]]:
 
 
 def non_physical_bodies(values, names, tolerance: float = 1e-9) -> list[str]:
-    """The bodies whose parameters no mass distribution has: m ≤ 0, or J(π) not ⪰ 0.
-
-    With m > 0, J ⪰ 0 is the same as the second moment about the centre of mass,
-    Σ_c = Σ − h hᵀ / m, being ⪰ 0 (the inertia about the centre of mass satisfying the
-    triangle inequalities), which is tested: its smallest eigenvalue ≥ −(tolerance · tr Σ_c
-    + 1e-12 kg·m²).
+    """The bodies whose parameters no mass distribution has (see :func:`is_physical`).
 
     Args:
         values: the parameters, shape (P,).
@@ -152,17 +147,24 @@ def non_physical_bodies(values, names, tolerance: float = 1e-9) -> list[str]:
         the bodies' names (their first link), in chain order.
     """
     values = np.asarray(values, dtype=float)
-    bad = []
-    for link, start in body_layout(names)[0]:
-        J = pseudo_inertia(values[start:start + 10])
-        m, h = J[3, 3], J[:3, 3]
-        if not np.all(np.isfinite(J)) or m <= 0:
-            bad.append(link)
-            continue
-        about_com = J[:3, :3] - np.outer(h, h) / m
-        if np.linalg.eigvalsh(about_com)[0] < -(tolerance * np.trace(about_com) + 1e-12):
-            bad.append(link)
-    return bad
+    return [link for link, start in body_layout(names)[0]
+            if not is_physical(values[start:start + 10], tolerance)]
+
+
+def is_physical(parameters, tolerance: float = 1e-9) -> bool:
+    """Whether ten parameters are a real body's: m > 0 and J(π) ⪰ 0.
+
+    With m > 0, J ⪰ 0 is the same as the second moment about the centre of mass,
+    Σ_c = Σ − h hᵀ / m, being ⪰ 0 (the inertia about the centre of mass satisfying the
+    triangle inequalities), which is tested: its smallest eigenvalue ≥ −(tolerance · tr Σ_c
+    + 1e-12 kg·m²).
+    """
+    J = pseudo_inertia(parameters)
+    m, h = J[3, 3], J[:3, 3]
+    if not np.all(np.isfinite(J)) or m <= 0:
+        return False
+    about_com = J[:3, :3] - np.outer(h, h) / m
+    return bool(np.linalg.eigvalsh(about_com)[0] >= -(tolerance * np.trace(about_com) + 1e-12))
 
 
 def _checked(Y, tau, names, prior, weights):

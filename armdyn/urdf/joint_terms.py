@@ -86,7 +86,7 @@ def _number(element, attribute: str, joint: str, source: str) -> float:
                          "decimal number like 0.5") from None
 
 
-def joint_terms(chain: Chain, urdf_bytes: bytes, choice) -> JointTerms:
+def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None) -> JointTerms:
     """The :class:`JointTerms` of a user's choice.
 
     Args:
@@ -96,6 +96,8 @@ def joint_terms(chain: Chain, urdf_bytes: bytes, choice) -> JointTerms:
             or one comma-separated string, ``"viscous,coulomb"``) taking the URDF's values;
             or ``{kind: values}`` with values ``"urdf"``, one number for every joint, a
             sequence in joint order, or ``{joint: value}`` (joints left out: 0).
+        files: ``{kind: values}`` of a joint-terms file loaded with the URDF
+            (:mod:`armdyn.urdf.joint_terms_file`): where armature is asked "from the URDF".
 
     Raises:
         InputError: an unknown kind or joint, a wrong count of values, or armature asked
@@ -115,10 +117,13 @@ def joint_terms(chain: Chain, urdf_bytes: bytes, choice) -> JointTerms:
     urdf = None
     values = {}
     for kind, given in choice.items():
-        if isinstance(given, str) and given == "urdf":
+        if isinstance(given, str) and given == "urdf" and kind in (files or {}):
+            given = files[kind]
+        elif isinstance(given, str) and given == "urdf":
             if kind == "armature":
                 raise InputError("armature has no URDF tag: give its values, e.g. "
-                                 "joint_terms={'armature': [0.1, ...]} (kg·m² per joint)")
+                                 "joint_terms={'armature': [0.1, ...]} (kg·m² per joint), or "
+                                 "load the URDF with joint_terms_file=")
             urdf = urdf if urdf is not None else urdf_joint_dynamics(chain, urdf_bytes)
             given = {joint: entry[kind] for joint, entry in urdf.items()}
         values[kind] = _per_joint(chain, kind, given)
