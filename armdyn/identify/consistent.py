@@ -275,6 +275,10 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
     problem = cp.Problem(cp.Minimize(objective), constraints)
     status = _solve(cp, problem)
     values = prior + step * np.asarray(z.value, dtype=float)
+    bad = non_physical_bodies(values, names)
+    if bad:
+        raise ArmdynError(f"the consistent fit: Clarabel's {status} solution leaves body "
+                          f"'{bad[0]}' non-physical; check the data for outliers")
     residual = float(np.sum(((R @ values) - r) ** 2) + rest)
     return ConsistentFit(values, status, time.perf_counter() - start, residual,
                          float(problem.solver_stats.solve_time or float("nan")))
