@@ -16,7 +16,7 @@ from armdyn._files import check_output, write_output
 from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
-from armdyn.identify import METHODS, FilterSettings, identify
+from armdyn.identify import METHODS, FilterSettings, identify, write_identified
 from armdyn.identify.pipeline import DEFAULT_VALIDATION
 from armdyn.identify.terms import DEFAULT_TERMS
 
@@ -74,11 +74,9 @@ def run(args) -> int:
                       args.backend)
     table = result.table()
     if args.output:
-        from armdyn.identify.write_back import write_identified  # lxml, only when writing
-
-        sidecar = write_identified(arm.source, args.output, arm, result.parameters,
-                                   result.parameter_names)
-        table += f"\nwrote {args.output} and {sidecar}"
+        sidecar = write_identified(None, args.output, arm, result.parameters,
+                                   result.parameter_names, option="-o")
+        table += f"\nwrote {args.output}" + (f" and {sidecar}" if sidecar else "")
     if args.plots:
         from armdyn.identify.plots import plot_torques  # matplotlib costs ~0.3 s
 

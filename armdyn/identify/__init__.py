@@ -8,7 +8,7 @@ semidefinite program, :mod:`armdyn.identify.consistent`, the ``armdyn[identify]`
 returns an :class:`Identification` (:mod:`armdyn.identify.result`, JSON in
 :mod:`armdyn.identify.report`, plots in :mod:`armdyn.identify.plots`);
 :mod:`armdyn.identify.write_back` writes the result into a copy of the URDF and the armature
-into a sidecar file.
+into a joint-terms file beside it.
 """
 
 from armdyn.identify.consistent import ConsistentFit, fit_consistent, non_physical_bodies
@@ -18,6 +18,7 @@ from armdyn.identify.excitation import Excitation, excite
 from armdyn.identify.filtering import FilterSettings, prepare
 from armdyn.identify.pipeline import METHODS, identify
 from armdyn.identify.result import Identification, TorqueFit
+from armdyn.identify.write_back import write_identified
 
 __all__ = [
     "ConsistentFit",
@@ -36,4 +37,5 @@ __all__ = [
     "non_physical_bodies",
     "prepare",
     "read_csv",
+    "write_identified",
 ]

@@ -5,8 +5,9 @@ the same way, the ordinary least-squares estimate is β = W⁺ τ. Its covarianc
 joint its own noise level: σ_j² = Σ r_ij² / (N − p / n) from the residuals r of joint j, and
 cov β = W⁺ diag(σ²) W⁺ᵀ (the sandwich form, which equals σ² (WᵀW)⁻¹ when every joint has
 the same noise). Weighted least squares divides each joint's rows by its σ_j (from the OLS
-residuals) and solves again, three times, each with the σ_j of the last residuals: cov β = s² (WᵀΣ⁻¹W)⁻¹, s² the weighted residual's variance
-(about 1). The relative standard deviation of β_k is σ_k / |β_k|; above
+residuals) and solves again, three times, each with the σ_j of the last residuals:
+cov β = s² (WᵀΣ⁻¹W)⁻¹, s² the weighted residual's variance (about 1). The relative standard
+deviation of β_k is σ_k / |β_k|; above
 :data:`POORLY_IDENTIFIED` (10 %) a base parameter is reported as poorly identified.
 
 Before solving, the columns of W, each scaled to unit norm, must have full rank: data that do

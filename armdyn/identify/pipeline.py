@@ -96,7 +96,7 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
     fitted, held = _split(_Rows.of(prepared, base), validation, arm, base, filter)
     estimate = least_squares(fitted.Yb, fitted.tau, base.names, weighted=method != "ols",
                              source=measured.source)
-    terms, offset = choice_of(columns)
+    terms, offset = choice_of(arm, columns)
     prior, names = arm.inertial_parameters(terms, offset)
     K = base.matrix
     solver = None

@@ -3,8 +3,8 @@
 Identification estimates armature Ia, viscous fv and Coulomb fc friction per joint (and a
 torque offset, when asked) beside the 10 inertial parameters of each body. The URDF's
 values are the prior (what the consistent method stays close to where the data say nothing):
-``<dynamics damping friction>`` for fv and fc, 0 for the armature (URDF has no tag for it)
-and for the offset.
+``<dynamics damping friction>`` for fv and fc, the armature of the joint-terms file the arm
+was loaded with (URDF has no tag for it; none: 0), 0 for the offset.
 """
 
 from __future__ import annotations
@@ -39,16 +39,20 @@ def columns_of(kinds) -> tuple:
     return tuple(kind for kind in REGRESSOR_COLUMNS if kind in kinds)
 
 
-def choice_of(columns: tuple):
-    """``(joint_terms, offset)`` of columns, as :meth:`armdyn.Arm.base_parameters` takes them."""
-    terms = {kind: (0.0 if kind == "armature" else "urdf") for kind in columns
+def choice_of(arm, columns: tuple):
+    """``(joint_terms, offset)`` of columns, as :meth:`armdyn.Arm.base_parameters` takes them.
+
+    The armature is the arm's joint-terms file's, when it was loaded with one, else 0.
+    """
+    armature = "urdf" if "armature" in arm.file_joint_terms else 0.0
+    terms = {kind: (armature if kind == "armature" else "urdf") for kind in columns
              if kind != "offset"}
     return terms, "offset" in columns
 
 
 @lru_cache(maxsize=16)
 def _base(arm, columns: tuple, backend):
-    terms, offset = choice_of(columns)
+    terms, offset = choice_of(arm, columns)
     return arm.base_parameters(terms, offset=offset, backend=backend)
 
 

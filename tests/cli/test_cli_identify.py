@@ -1,4 +1,4 @@
-"""``armdyn excite`` and ``armdyn identify``: files written, exit codes, nothing written on errors."""
+"""``armdyn excite`` and ``armdyn identify``: files written, exit codes; errors write nothing."""
 
 from __future__ import annotations
 

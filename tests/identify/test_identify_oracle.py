@@ -12,7 +12,9 @@ import importlib.util
 import numpy as np
 import pytest
 
-from armdyn.identify import excite, identify, prepare
+import armdyn
+from armdyn.checks.reference import PinocchioReference
+from armdyn.identify import excite, identify, prepare, write_identified
 from armdyn.identify.terms import base_of
 from conftest import REPO, arm_of
 
@@ -44,8 +46,8 @@ def truth():
 
 @pytest.fixture(scope="module")
 def trajectory():
-    # 60 s (six periods) at 200 Hz, a few optimiser iterations: enough excitation for every base parameter
-    # that matters, in a few seconds.
+    # 60 s (six periods) at 200 Hz, a few optimiser iterations: enough excitation for every
+    # base parameter that matters, in a few seconds.
     return excite(arm_of("design_arm"), duration=60.0, rate=200.0, iterations=15,
                   seed=1).measurements()
 
@@ -69,14 +71,14 @@ def results(noisy):
 
 def test_noise_free_data_with_dq_ddq_give_the_true_base_parameters(truth, trajectory, true_base):
     """Noise-free q, dq, ddq and τ: every base parameter to 1e-8 relative."""
-    clean = EXAMPLE.simulate(truth, trajectory, q_noise=0.0, tau_noise=0.0,
-                             keep_derivatives=True)
+    period = trajectory.rows(slice(0, 2000))  # one period is enough without noise
+    clean = EXAMPLE.simulate(truth, period, q_noise=0.0, tau_noise=0.0, keep_derivatives=True)
     result = identify(arm_of("design_arm"), clean, validation=0)
     scale = np.maximum(np.abs(true_base), 1e-6 * np.abs(true_base).max())
     error = np.abs(result.estimate.values - true_base) / scale
     worst = int(np.argmax(error))
     assert error[worst] <= NOISE_FREE_RTOL, (result.base_names[worst], error[worst])
-    assert result.filter["cutoff_hz"] is None and result.fit.samples == trajectory.samples
+    assert result.filter["cutoff_hz"] is None and result.fit.samples == period.samples
 
 
 @pytest.mark.parametrize("method", ["ols", "wls"])
@@ -133,3 +135,27 @@ def test_wls_weights_joints_by_their_noise(results):
     result = results["wls"]
     np.testing.assert_allclose(result.estimate.weights * result.estimate.noise, 1, rtol=0.05)
     assert result.to_json()["schema"] == "armdyn.identify/1"
+
+
+def test_identified_urdf_and_joint_terms_file_reproduce_the_identified_torques(results,
+                                                                              tmp_path):
+    """The consistent result written back, re-loaded by armdyn and by Pinocchio (rnea with
+    model.armature, plus fv dq + fc sign(dq) from <dynamics>): its torques to 1e-10."""
+    arm = arm_of("design_arm")
+    result = results["consistent"]
+    out = tmp_path / "identified.urdf"
+    sidecar = write_identified(None, out, arm, result.parameters, result.parameter_names)
+    reloaded = armdyn.load_urdf(out, joint_terms_file=sidecar)
+    rng = np.random.default_rng(7)
+    q, dq, ddq = (rng.uniform(-1.5, 1.5, (20, arm.dof)) for _ in range(3))
+    Y = arm.dynamics().regressor(q, dq, ddq, columns=result.columns)
+    expected = Y @ result.parameters
+    scale = np.abs(expected).max()
+    got = reloaded.dynamics(joint_terms="armature,viscous,coulomb").tau(q, dq, ddq)
+    assert np.abs(got - expected).max() <= 1e-10 * scale
+    reference = PinocchioReference(reloaded)
+    terms = reloaded.joint_terms("armature,viscous,coulomb")
+    reference.model.armature[reference.v_index] = terms.armature
+    pinocchio = np.array([reference.tau(*state) for state in zip(q, dq, ddq)])
+    pinocchio += np.asarray(terms.viscous) * dq + np.asarray(terms.coulomb) * np.sign(dq)
+    assert np.abs(pinocchio - expected).max() <= 1e-10 * scale
