@@ -78,34 +78,56 @@ def least_squares(Yb: np.ndarray, tau: np.ndarray, names, weighted: bool = False
     """
     samples, dof, count = Yb.shape
     W, rhs = stacked(Yb), tau.reshape(-1)
-    check_rank(W, names, samples, dof, source)
-    beta, _, _, _ = np.linalg.lstsq(W, rhs, rcond=None)
+    U, singular, Vt, scale = scaled_svd(W, names, samples, dof, source)
+    # W = U S Vᵀ D⁻¹ with D = diag(1 / scale): W⁺ = D V S⁻¹ Uᵀ.
+    right = Vt.T / singular / scale[:, None]
+    beta = right @ (U.T @ rhs)
     residual = (rhs - W @ beta).reshape(samples, dof)
     freedom = max(samples - count / dof, 1.0)
     noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
     weights = np.ones(dof)
-    for _ in range(REWEIGHTINGS if weighted else 0):
-        weights = 1.0 / np.where(noise > 0, noise, max(noise.max(), 1e-300))
-        rows = np.tile(weights, samples)
-        beta, _, _, _ = np.linalg.lstsq(W * rows[:, None], rhs * rows, rcond=None)
-        residual = (rhs - W @ beta).reshape(samples, dof)
-        noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
     if weighted:
-        scaled = (residual * weights).reshape(-1)
-        s2 = scaled @ scaled / max(len(rhs) - count, 1)
-        covariance = s2 * np.linalg.inv((W * rows[:, None] ** 2).T @ W)
+        beta, covariance, weights, noise, residual = _weighted(Yb, tau, noise, freedom, scale)
     else:
-        pseudo = np.linalg.pinv(W)
-        covariance = (pseudo * np.tile(noise ** 2, samples)) @ pseudo.T
+        middle = (U * np.tile(noise ** 2, samples)[:, None]).T @ U
+        covariance = right @ middle @ right.T
     std = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
     with np.errstate(divide="ignore", invalid="ignore"):
         relative = np.where(beta != 0, std / np.abs(beta), np.inf)
-    return Estimate(beta, covariance, std, relative, noise, weights, float(np.linalg.cond(W)),
-                    residual)
+    # W's singular values are those of the p × p S Vᵀ D⁻¹ (U has orthonormal columns).
+    condition = np.linalg.svd(singular[:, None] * Vt * scale, compute_uv=False)
+    return Estimate(beta, covariance, std, relative, noise, weights,
+                    float(condition[0] / condition[-1]), residual)
 
 
-def check_rank(W: np.ndarray, names, samples: int, dof: int, source: str) -> None:
-    """Refuse too few equations or a rank-deficient W (see the module's description)."""
+def _weighted(Yb: np.ndarray, tau: np.ndarray, noise: np.ndarray, freedom: float,
+              scale: np.ndarray):
+    """WLS from the OLS noise, reweighted :data:`REWEIGHTINGS` times.
+
+    Each solve uses the joints' Gram matrices G_j = W_jᵀ W_j (columns scaled to unit norm),
+    so reweighting costs a p × p solve, not a pass over the rows.
+    """
+    samples, dof, count = Yb.shape
+    scaled = Yb / scale
+    gram = np.einsum("sjp,sjq->jpq", scaled, scaled)
+    moment = np.einsum("sjp,sj->jp", scaled, tau)
+    for _ in range(REWEIGHTINGS):
+        weights = 1.0 / np.where(noise > 0, noise, max(noise.max(), 1e-300))
+        normal = np.einsum("j,jpq->pq", weights ** 2, gram)
+        beta = np.linalg.solve(normal, moment.T @ weights ** 2) / scale
+        residual = tau - Yb @ beta
+        noise = np.sqrt((residual ** 2).sum(axis=0) / freedom)
+    s2 = float(((residual * weights) ** 2).sum()) / max(samples * dof - count, 1)
+    covariance = s2 * np.linalg.inv(normal) / np.outer(scale, scale)
+    return beta, covariance, weights, noise, residual
+
+
+def scaled_svd(W: np.ndarray, names, samples: int, dof: int, source: str):
+    """``(U, S, Vᵀ, column norms)`` of W with unit columns.
+
+    Raises:
+        InputError: too few equations, or W rank-deficient (see the module's description).
+    """
     rows, count = W.shape
     if rows < count:
         raise InputError(f"{source}: {samples} samples give {rows} equations ({dof} joints "
@@ -113,7 +135,8 @@ def check_rank(W: np.ndarray, names, samples: int, dof: int, source: str) -> Non
                          f"{-(-count // dof)} samples (many more, for a good estimate)")
     scale = np.linalg.norm(W, axis=0)
     dead = [name for name, value in zip(names, scale) if value == 0]
-    _, singular, vt = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), full_matrices=False)
+    scale = np.where(scale > 0, scale, 1.0)
+    U, singular, vt = np.linalg.svd(W / scale, full_matrices=False)
     small = singular <= RANK_TOLERANCE * singular[0] if singular[0] > 0 else singular >= 0
     if dead or small.any():
         null = np.abs(vt[small]).max(axis=0) if small.any() else np.zeros(count)
@@ -124,3 +147,4 @@ def check_rank(W: np.ndarray, names, samples: int, dof: int, source: str) -> Non
                          f"of {count}; not excited: {', '.join(found[:8])}"
                          f"{' ...' if len(found) > 8 else ''}; record a richer trajectory "
                          "(armdyn excite) in which every joint moves")
+    return U, singular, vt, scale

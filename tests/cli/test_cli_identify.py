@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+import armdyn
 from armdyn.cli import main
 from armdyn.identify import measurements, read_csv
 from conftest import arm_of, urdf_path
@@ -95,3 +96,17 @@ def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, modul
     code, _, err = run(capsys, "identify", PLANAR, "--data", data, *argv)
     assert code == 4, err
     assert match in err and "armdyn[identify]" in err
+
+
+def test_identify_o_writes_the_urdf_and_its_joint_terms_file(capsys, tmp_path, measured):
+    """--method consistent -o: the identified URDF and the armature beside it, loadable."""
+    _, data = measured
+    out = tmp_path / "identified.urdf"
+    code, stdout, err = run(capsys, "identify", PLANAR, "--data", data, "--method",
+                            "consistent", "-o", out)
+    assert code == 0, err
+    sidecar = next(tmp_path.glob("identified*.toml"))
+    assert f"wrote {out} and {sidecar}" in stdout
+    reloaded = armdyn.load_urdf(out, joint_terms_file=sidecar)
+    viscous = reloaded.joint_terms("viscous").viscous
+    assert viscous == pytest.approx((0.3, 0.3), rel=0.05)

@@ -46,10 +46,10 @@ def truth():
 
 @pytest.fixture(scope="module")
 def trajectory():
-    # 60 s (six periods) at 200 Hz, a few optimiser iterations: enough excitation for every
-    # base parameter that matters, in a few seconds.
-    return excite(arm_of("design_arm"), duration=60.0, rate=200.0, iterations=15,
-                  seed=1).measurements()
+    # 60 s (six periods) at 200 Hz of the optimiser's random start (no iterations: the
+    # optimiser's path, and so the trajectory, would depend on round-off, BLAS threads say).
+    return excite(arm_of("design_arm"), duration=60.0, rate=200.0, iterations=0,
+                  seed=2).measurements()
 
 
 @pytest.fixture(scope="module")
