@@ -108,9 +108,9 @@ def _weighted(Yb: np.ndarray, tau: np.ndarray, noise: np.ndarray, freedom: float
     so reweighting costs a p × p solve, not a pass over the rows.
     """
     samples, dof, count = Yb.shape
-    scaled = Yb / scale
-    gram = np.einsum("sjp,sjq->jpq", scaled, scaled)
-    moment = np.einsum("sjp,sj->jp", scaled, tau)
+    by_joint = (Yb / scale).transpose(1, 0, 2)  # (n, N, p)
+    gram = np.matmul(by_joint.transpose(0, 2, 1), by_joint)
+    moment = np.matmul(by_joint.transpose(0, 2, 1), tau.T[:, :, None])[:, :, 0]
     for _ in range(REWEIGHTINGS):
         weights = 1.0 / np.where(noise > 0, noise, max(noise.max(), 1e-300))
         normal = np.einsum("j,jpq->pq", weights ** 2, gram)

@@ -27,7 +27,7 @@ def _pyplot():
 
 
 def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -> Path:
-    """Measured and predicted τ per joint over time; the held-out samples shaded.
+    """Measured and predicted τ per joint over time, and their difference; held-out shaded.
 
     Args:
         result: an :class:`~armdyn.identify.result.Identification`.
@@ -45,28 +45,34 @@ def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -
     folder.mkdir(parents=True, exist_ok=True)
     parts = [part for part in (result.fit, result.validation) if part is not None]
     dof = len(result.joint_names)
-    figure, axes = plt.subplots(dof, 1, figsize=(8, 1.6 * dof + 0.6), sharex=True,
-                                squeeze=False)
-    for j, (axis, joint) in enumerate(zip(axes[:, 0], result.joint_names)):
+    figure, axes = plt.subplots(dof, 2, figsize=(9, 1.2 * dof + 0.6), sharex=True,
+                                squeeze=False, gridspec_kw={"width_ratios": (3, 2)})
+    for j, joint in enumerate(result.joint_names):
+        torque, residual = axes[j]
         for k, part in enumerate(parts):
-            axis.plot(part.t, part.measured[:, j], color="0.45", lw=1.2,
-                      label="measured" if k == 0 else None)
-            axis.plot(part.t, part.predicted[:, j], color="tab:red", lw=0.9, ls="--",
-                      label=f"predicted ({result.method})" if k == 0 else None)
-        if result.validation is not None:
-            axis.axvspan(result.validation.t[0], result.validation.t[-1], color="tab:blue",
-                         alpha=0.08, label="held out" if j == 0 else None)
-        rms = (result.validation or result.fit).rms[j]
-        axis.set_ylabel(joint, fontsize=8)
-        axis.text(0.995, 0.95, f"RMS {rms:.3g}", transform=axis.transAxes, ha="right",
-                  va="top", fontsize=7)
-        axis.tick_params(labelsize=7)
+            torque.plot(part.t, part.measured[:, j], color="0.45", lw=1.2,
+                        label="measured" if k == 0 else None)
+            torque.plot(part.t, part.predicted[:, j], color="tab:red", lw=0.9, ls="--",
+                        label=f"predicted ({result.method})" if k == 0 else None)
+            residual.plot(part.t, part.measured[:, j] - part.predicted[:, j], color="tab:red",
+                          lw=0.7)
+        for axis in (torque, residual):
+            if result.validation is not None:
+                axis.axvspan(result.validation.t[0], result.validation.t[-1], color="tab:blue",
+                             alpha=0.08, label="held out" if axis is torque else None)
+            axis.tick_params(labelsize=7)
+        torque.set_ylabel(joint, fontsize=8)
+        label = "held-out RMS" if result.validation is not None else "RMS"
+        residual.text(0.99, 0.95, f"{label} {(result.validation or result.fit).rms[j]:.3g}",
+                      transform=residual.transAxes, ha="right", va="top", fontsize=7)
     axes[0, 0].legend(fontsize=7, loc="upper left", ncol=3)
-    axes[-1, 0].set_xlabel("t [s]", fontsize=8)
-    figure.suptitle(f"{Path(result.urdf).name}: measured vs predicted τ (N·m; N for a "
-                    "prismatic joint)", fontsize=9)
+    axes[0, 0].set_title("τ (N·m; N for a prismatic joint)", fontsize=8)
+    axes[0, 1].set_title("measured − predicted", fontsize=8)
+    for axis in axes[-1]:
+        axis.set_xlabel("t [s]", fontsize=8)
+    figure.suptitle(f"{Path(result.urdf).name}: measured vs predicted torque", fontsize=9)
     figure.tight_layout()
     path = folder / name
-    figure.savefig(path, dpi=90)
+    figure.savefig(path, dpi=72)
     plt.close(figure)
     return path
