@@ -19,8 +19,8 @@ goal: every method ≤ 10 s. Prints a markdown table.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -33,14 +33,6 @@ from armdyn.urdf import robot_urdf
 REPO = Path(__file__).resolve().parents[1]
 GOAL = 10.0  # s
 METHODS = ("ols", "wls", "consistent")
-
-
-def _example():
-    spec = importlib.util.spec_from_file_location(
-        "identify_design_arm", REPO / "examples" / "identify_design_arm.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _median_seconds(function, repeat: int) -> float:
@@ -67,7 +59,9 @@ def main(argv=None) -> str:
     start = time.perf_counter()
     trajectory = excite(arm, duration=args.samples / 100.0, rate=100.0, iterations=20)
     excitation = time.perf_counter() - start
-    example = _example()
+    sys.path.insert(0, str(REPO / "examples"))  # the simulated arm is an example script
+    import identify_design_arm as example
+
     truth = example.Truth(arm, seed=0)
     inputs = {"q, τ (filtered)": example.simulate(truth, trajectory.measurements()),
               "q, dq, ddq, τ": example.simulate(truth, trajectory.measurements(),

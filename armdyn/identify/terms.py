@@ -11,8 +11,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from armdyn.errors import InputError
-from armdyn.urdf.joint_terms import REGRESSOR_COLUMNS
+from armdyn.urdf.joint_terms import regressor_columns
 
 __all__ = ["DEFAULT_TERMS", "base_of", "columns_of"]
 
@@ -28,15 +27,7 @@ def columns_of(kinds) -> tuple:
     Raises:
         InputError: a kind that is not a joint column.
     """
-    if kinds is None:
-        return ()
-    if isinstance(kinds, str):
-        kinds = [part.strip() for part in kinds.split(",") if part.strip()]
-    unknown = [kind for kind in kinds if kind not in REGRESSOR_COLUMNS]
-    if unknown:
-        raise InputError(f"joint terms: {', '.join(map(repr, unknown))} not known; give some of "
-                         f"{', '.join(REGRESSOR_COLUMNS)}, comma-separated")
-    return tuple(kind for kind in REGRESSOR_COLUMNS if kind in kinds)
+    return () if kinds is None else regressor_columns(kinds)
 
 
 def choice_of(arm, columns: tuple):

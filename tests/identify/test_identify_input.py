@@ -91,7 +91,7 @@ def test_missing_tau_is_refused(planar):
 @pytest.mark.parametrize("kwargs, match", [
     ({"method": "lasso"}, "method 'lasso'; give one of ols, wls, consistent"),
     ({"validation": 1.5}, r"validation = 1.5; give a fraction in \[0, 1\)"),
-    ({"joint_terms": "armature,stiction"}, "'stiction' not known"),
+    ({"joint_terms": "armature,stiction"}, "unknown regressor column 'stiction'"),
 ])
 def test_bad_options_are_one_line(planar, kwargs, match):
     arm, data = planar

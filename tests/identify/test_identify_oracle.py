@@ -7,7 +7,7 @@ an excitation trajectory; τ = rnea with model.armature + fv dq + fc sign(dq).
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 
 import numpy as np
 import pytest
@@ -28,15 +28,9 @@ CONSISTENT_SLACK = 0.03
 SIGMAS = 3.0
 
 
-def _example():
-    spec = importlib.util.spec_from_file_location(
-        "identify_design_arm", REPO / "examples" / "identify_design_arm.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-EXAMPLE = _example()
+# The oracle is an example script, not a package: imported from its folder.
+sys.path.insert(0, str(REPO / "examples"))
+import identify_design_arm as EXAMPLE  # noqa: E402
 
 
 @pytest.fixture(scope="module")
