@@ -120,3 +120,12 @@ def test_measured_dq_ddq_are_used_as_given(planar):
     result = identify(arm, data, validation=0.25)
     assert result.filter["cutoff_hz"] is None and result.validation.samples == 250
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
+
+
+def test_validation_on_another_recording(tmp_path, planar):
+    """validation=<CSV path>: every sample fitted, the other file's held out."""
+    arm, data = planar
+    other = data.rows(slice(0, 300)).to_csv(tmp_path / "other.csv")
+    result = identify(arm, data.rows(slice(300, None)), validation=str(other))
+    assert result.fit.samples == 700 and result.validation.samples == 300
+    assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
