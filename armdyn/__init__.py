@@ -17,6 +17,7 @@ from __future__ import annotations
 
 __version__ = "0.2.0"
 
+import armdyn.identify as identify  # the package, callable: armdyn.identify(arm, data)
 from armdyn.arm import Arm, load_urdf, load_urdf_string
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
@@ -39,7 +40,7 @@ from armdyn.errors import (
     URDFWarning,
     UsageError,
 )
-from armdyn.identify import Identification, excite, identify
+from armdyn.identify import Identification, excite
 
 __all__ = [
     "Arm",

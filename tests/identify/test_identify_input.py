@@ -129,3 +129,13 @@ def test_validation_on_another_recording(tmp_path, planar):
     result = identify(arm, data.rows(slice(300, None)), validation=str(other))
     assert result.fit.samples == 700 and result.validation.samples == 300
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
+
+
+def test_armdyn_identify_is_the_package_and_callable(planar):
+    """armdyn.identify(arm, data) runs identify(); its modules stay reachable by attribute."""
+    import armdyn
+    import armdyn.identify.plots as plots
+
+    arm, data = planar
+    assert armdyn.identify.plots is plots and armdyn.excite is excite
+    assert armdyn.identify(arm, data, validation=0).method == "ols"
