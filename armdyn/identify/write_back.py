@@ -215,6 +215,8 @@ def identified_urdf(arm, data: bytes, values, names) -> bytes:
     edits = Edits(data)
     links, joints = _by_name(edits, root, "link"), _by_name(edits, root, "joint")
     for link, inertia in link_inertias(arm, values, names).items():
+        if inertia.mass == 0 and links[link].child("inertial") is None:
+            continue  # folded away, and massless already
         _edit_inertial(edits, links[link], inertia)
     for joint, terms in _joint_values(arm, values, names).items():
         _edit_dynamics(edits, joints[joint], terms)

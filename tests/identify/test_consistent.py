@@ -47,6 +47,12 @@ def _ols(Y, tau, prior):
     return prior + np.linalg.lstsq(Y, tau - Y @ prior, rcond=None)[0]
 
 
+def test_pinocchio_truth_is_the_regressor_times_its_parameters():
+    """The oracle: Pinocchio's rnea with armature, plus friction, equals Y π of the truth."""
+    _, Y, tau, _, _, truth = _data("ur5", 50, 0.0, seed=7)
+    np.testing.assert_allclose(Y @ truth, tau, rtol=0, atol=1e-12 * np.abs(tau).max())
+
+
 def test_consistent_fit_is_physical_where_least_squares_is_not():
     """UR5 with noise: OLS leaves bodies non-physical; the consistent fit none, at OLS's RMS."""
     arm, Y, tau, names, prior, _ = _data("ur5", 600, 0.01, seed=1)
