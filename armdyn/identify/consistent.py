@@ -9,7 +9,7 @@ inequalities for physically consistent inertial parameter identification", 2017)
 
 is positive semidefinite. J is linear in π, so the fit
 
-    minimise  ‖W (Y π − τ)‖² + γ ‖Nᵀ S⁻¹ (π − π0)‖²
+    minimise  ‖W (Y π − τ)‖² + γ ‖Nᵀ z‖²,    π = π0 + ‖Wτ‖ S z
     subject to  J_b(π) ⪰ ε (per body, scaled),  armature, viscous, Coulomb ≥ 0
 
 is convex. W = diag(√w) are the rows' weights (w = 1/σ², the inverse noise variance of each
@@ -23,7 +23,8 @@ a little (by γ/σ², σ a direction's singular value), the well-identified ones
 
 The problem does not grow with the samples: W Y and W τ are reduced to the triangular factor R
 of their QR decomposition first (‖W(Yπ − τ)‖² = ‖R π − r‖² + a constant), then the parameters
-are scaled (π = π0 + S ‖Wτ‖ z) so the solver sees unit columns, and each body's J is scaled by
+are scaled (z above; a column the data do not see by its body's mass and size instead) so the
+solver sees unit columns, and each body's J is scaled by
 a congruence (its mass and length scale, which keeps ⪰ 0) before the constraint
 J ⪰ ε = 1e-6 (relative to the body's scale), which keeps masses > 0 and the solver's
 tolerance on the feasible side. Solved by Clarabel through CVXPY (``pip install
@@ -248,7 +249,8 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
     Raises:
         InputError: shapes, names or numbers that do not fit together.
         MissingDependencyError: CVXPY or Clarabel is not installed (``armdyn[identify]``).
-        ArmdynError: the solver failed, or found the problem infeasible or unbounded.
+        ArmdynError: the solver failed, found the problem infeasible or unbounded, or left a
+            body non-physical.
     """
     start = time.perf_counter()
     Y, tau, names, prior, w = _checked(Y, tau, names, prior, weights)
