@@ -238,3 +238,14 @@ def test_joint_terms_file_gives_armature_when_asked(tmp_path):
                                rigid + np.diag([0.0, 0.25]), rtol=1e-14)
     with pytest.raises(InputError, match="joint_terms_file"):
         armdyn.load_urdf(urdf_path("planar_2r")).joint_terms("armature")
+
+
+def test_xacro_source_writes_its_expansion(tmp_path):
+    """A .xacro file's macros cannot be edited number by number: its expansion is written."""
+    source = urdf_path("planar_2r").parent.parent / "tests" / "data" / "two_link.urdf.xacro"
+    arm = armdyn.load_urdf(source)
+    prior, names = arm.inertial_parameters(NO_TERMS)
+    values = prior + np.concatenate([prior[:20] * 0.1, [0.01, 0.02, 0.1, 0.2, 0.3, 0.4]])
+    out = tmp_path / "identified.urdf"
+    _check_round_trip(arm, values, names, out, source)
+    assert b"<xacro:" not in out.read_bytes() and out.read_bytes().startswith(b"<?xml")
