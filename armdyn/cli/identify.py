@@ -73,6 +73,11 @@ def run(args) -> int:
                       FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
                       args.backend)
     table = result.table()
+    if args.output and result.non_physical:
+        print(table, file=sys.stderr if args.report == "-" else sys.stdout)
+        raise UsageError(f"armdyn identify: -o {args.output}: not written: with --method "
+                         f"{args.method} the bodies {', '.join(result.non_physical)} are not "
+                         "physically consistent; use --method consistent to write a URDF")
     if args.output:
         sidecar = write_identified(None, args.output, arm, result.parameters,
                                    result.parameter_names, option="-o")

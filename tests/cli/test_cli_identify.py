@@ -110,3 +110,21 @@ def test_identify_o_writes_the_urdf_and_its_joint_terms_file(capsys, tmp_path, m
     reloaded = armdyn.load_urdf(out, joint_terms_file=sidecar)
     viscous = reloaded.joint_terms("viscous").viscous
     assert viscous == pytest.approx((0.3, 0.3), rel=0.05)
+
+
+def test_identify_o_refuses_a_non_physical_result(capsys, tmp_path, measured):
+    """-o with OLS whose bodies are not physical: the table, then one line; nothing written."""
+    _, data = measured
+    bad = tmp_path / "bad.csv"
+    text = data.read_text().splitlines()
+    # the 2R arm's second body made to "weigh" less than nothing: τ of joint 2 negated
+    rows = [line.split(",") for line in text[1:]]
+    for row in rows:
+        row[-1] = repr(-float(row[-1]))
+    bad.write_text("\n".join([text[0]] + [",".join(row) for row in rows]) + "\n")
+    out, report = tmp_path / "identified.urdf", tmp_path / "report.json"
+    code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "-o", out,
+                            "--report", report)
+    assert code == 2 and "torque RMS per joint" in stdout
+    assert "not physically consistent; use --method consistent" in err
+    assert not out.exists() and not report.exists()
