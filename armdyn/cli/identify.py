@@ -41,13 +41,15 @@ def add_arguments(parser) -> None:
                         help="fraction of the samples held out at the end (default "
                              f"{DEFAULT_VALIDATION}; 0: none), or a CSV to validate on")
     parser.add_argument("-o", "--output", metavar="URDF",
-                        help="write the identified URDF (the armature in a sidecar beside it)")
+                        help="write the identified URDF (the armature in a joint-terms file "
+                             "beside it)")
     parser.add_argument("--report", metavar="FILE", help="write the JSON report ('-': stdout)")
     parser.add_argument("--plots", metavar="DIR", help="write torques.png into this folder")
     parser.add_argument("--cutoff", type=float, default=None, metavar="HZ",
                         help="low-pass cut-off when dq/ddq are computed (default 5 Hz)")
     parser.add_argument("--decimate", type=int, default=None, metavar="K",
-                        help="keep every K-th sample (default: about twice the cut-off)")
+                        help="keep every K-th sample (default: down to about twice the cut-off "
+                             "frequency)")
     add_backend_option(parser)
 
 

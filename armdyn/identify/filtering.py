@@ -111,6 +111,10 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         MissingDependencyError: SciPy is not installed (``pip install armdyn[identify]``).
     """
     settings = settings or FilterSettings()
+    for name, value, least in (("order", settings.order, 1),
+                               ("decimate", settings.decimate or 1, 1)):
+        if not isinstance(value, int) or value < least:
+            raise InputError(f"filter {name} = {value!r}; give a whole number >= {least}")
     if data.tau is None:
         raise InputError(f"{data.source}: no tau columns; identification needs the measured "
                          "joint torques (tau.<joint>)")
@@ -120,7 +124,7 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         return Prepared(data.t, data.q, data.dq, data.ddq, data.tau, rate, None,
                         settings.order, settings.decimate or 1, 0, ())
     _check_uniform(data, rate)
-    cutoff = settings.cutoff or min(DEFAULT_CUTOFF, rate / 4)
+    cutoff = min(DEFAULT_CUTOFF, rate / 4) if settings.cutoff is None else settings.cutoff
     if not 0 < cutoff < rate / 2:
         raise InputError(f"{data.source}: cut-off {cutoff:g} Hz; give one between 0 and the "
                          f"Nyquist frequency {rate / 2:g} Hz (half the sampling rate)")

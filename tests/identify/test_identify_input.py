@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from armdyn.errors import InputError
-from armdyn.identify import excite, identify, measurements, read_csv
+from armdyn.identify import FilterSettings, excite, identify, measurements, read_csv
 from conftest import arm_of
 
 JOINTS = ("joint1", "joint2")
@@ -139,3 +139,22 @@ def test_armdyn_identify_is_the_package_and_callable(planar):
     arm, data = planar
     assert armdyn.identify.plots is plots and armdyn.excite is excite
     assert armdyn.identify(arm, data, validation=0).method == "ols"
+
+
+@pytest.mark.parametrize("cutoff", [0.0, -1.0, 60.0])
+def test_a_cutoff_outside_the_nyquist_band_is_refused(planar, cutoff):
+    arm, data = planar
+    with pytest.raises(InputError, match=rf"cut-off {cutoff:g} Hz; give one between 0 and the "
+                                         r"Nyquist frequency 50 Hz"):
+        identify(arm, {"t": data.t, "q": data.q, "tau": data.tau},
+                 filter=FilterSettings(cutoff=cutoff))
+
+
+@pytest.mark.parametrize("settings, match", [
+    (FilterSettings(order=0), "filter order = 0; give a whole number >= 1"),
+    (FilterSettings(decimate=-2), "filter decimate = -2; give a whole number >= 1"),
+])
+def test_bad_filter_settings_are_one_line(planar, settings, match):
+    arm, data = planar
+    with pytest.raises(InputError, match=match):
+        identify(arm, data, filter=settings)
