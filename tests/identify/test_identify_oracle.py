@@ -7,6 +7,7 @@ an excitation trajectory; τ = rnea with model.armature + fv dq + fc sign(dq).
 
 from __future__ import annotations
 
+import json
 import sys
 
 import numpy as np
@@ -153,3 +154,20 @@ def test_identified_urdf_and_joint_terms_file_reproduce_the_identified_torques(r
     pinocchio = np.array([reference.tau(*state) for state in zip(q, dq, ddq)])
     pinocchio += np.asarray(terms.viscous) * dq + np.asarray(terms.coulomb) * np.sign(dq)
     assert np.abs(pinocchio - expected).max() <= 1e-10 * scale
+
+
+def test_the_report_has_the_documented_fields(results):
+    """Schema armdyn.identify/1 as the README documents it; JSON-serialisable, no NaN."""
+    document = results["consistent"].to_json()
+    assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
+                             "filter", "condition_number", "base_parameters",
+                             "poorly_identified", "noise_std", "fit", "validation",
+                             "parameters", "non_physical_bodies", "solver", "seconds",
+                             "versions"}
+    assert set(document["base_parameters"][0]) == {"name", "estimate", "std", "relative_std",
+                                                   "urdf", "identified", "poorly_identified"}
+    assert set(document["validation"]) == {"samples", "rms", "relative_rms"}
+    assert set(document["filter"]) == {"rate_hz", "cutoff_hz", "order", "decimate", "margin",
+                                       "differentiated"}
+    text = json.dumps(document, allow_nan=False)
+    assert json.loads(text)["poorly_identified"] == results["consistent"].poorly_identified
