@@ -26,7 +26,7 @@ import numpy as np
 
 from armdyn.errors import InputError, MissingDependencyError
 from armdyn.identify.data import Measurements, measurements
-from armdyn.identify.terms import base_of
+from armdyn.identify.terms import DEFAULT_TERMS, base_of
 
 __all__ = ["DEFAULT_VELOCITY", "Excitation", "excite", "fourier"]
 
@@ -81,8 +81,7 @@ def fourier(a: np.ndarray, b: np.ndarray, q0: np.ndarray, omega: float, t: np.nd
 
 
 def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: int = 5,
-           base_frequency: float = 0.1, seed: int = 0, joint_terms=("armature", "viscous",
-                                                                     "coulomb"),
+           base_frequency: float = 0.1, seed: int = 0, joint_terms=DEFAULT_TERMS,
            acceleration=None, iterations: int = 100, backend: str | None = None
            ) -> Excitation:
     """An excitation trajectory for identifying ``arm`` (see the module's description).
