@@ -13,7 +13,14 @@ import json
 import sys
 
 from armdyn._files import check_output, write_output
-from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
+from armdyn.arm import load_urdf
+from armdyn.cli._options import (
+    add_backend_option,
+    add_chain_options,
+    add_input_options,
+    resolve_input,
+    xacro_args,
+)
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
 from armdyn.identify import METHODS, FilterSettings, identify, write_identified
@@ -30,6 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--data", metavar="FILE", required=True,
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> (SI units)")
+    parser.add_argument("--joint-terms-file", metavar="FILE",
+                        help="the armature of an earlier identification (the .joint_terms.toml "
+                             "beside its URDF): the prior, like the URDF's values")
     parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
                         help="joint terms identified: armature, viscous, coulomb, offset "
                              f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
@@ -69,7 +79,9 @@ def run(args) -> int:
         raise UsageError("armdyn identify: -o is the identified URDF's path; give a file")
     if args.decimate is not None and args.decimate < 1:
         raise UsageError(f"armdyn identify: --decimate must be >= 1, got {args.decimate}")
-    arm = load_arm(args, "identify")
+    path, tip = resolve_input(args, "identify")
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
+                    joint_terms_file=args.joint_terms_file)
     result = identify(arm, args.data, args.joint_terms, args.method,
                       _validation(args.validation),
                       FilterSettings(cutoff=args.cutoff, decimate=args.decimate),

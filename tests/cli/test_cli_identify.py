@@ -128,3 +128,21 @@ def test_identify_o_refuses_a_non_physical_result(capsys, tmp_path, measured):
     assert code == 2 and "torque RMS per joint" in stdout
     assert "not physically consistent; use --method consistent" in err
     assert not out.exists() and not report.exists()
+
+
+def test_identify_again_from_the_identified_urdf_and_its_joint_terms_file(capsys, tmp_path,
+                                                                           measured):
+    """--joint-terms-file: the earlier armature is the prior (the table's URDF column)."""
+    _, data = measured
+    out = tmp_path / "identified.urdf"
+    assert main(["identify", PLANAR, "--data", str(data), "--method", "consistent", "-o",
+                 str(out)]) == 0
+    sidecar = next(tmp_path.glob("identified*.toml"))
+    prior = armdyn.load_urdf(out, joint_terms_file=sidecar).file_joint_terms["armature"]
+    capsys.readouterr()
+    code, stdout, err = run(capsys, "identify", out, "--joint-terms-file", sidecar, "--data",
+                            data, "--report", tmp_path / "again.json")
+    assert code == 0, err
+    document = json.loads((tmp_path / "again.json").read_text())
+    urdf = {p["name"]: p["urdf"] for p in document["parameters"]}
+    assert urdf["joint2.armature"] == pytest.approx(prior[1], rel=1e-12) and prior[1] > 0
