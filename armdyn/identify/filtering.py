@@ -136,7 +136,10 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
     sos = _butterworth(settings.order, cutoff, rate)
     q = _filtered(sos, data.q)
     dq = np.gradient(q, data.t, axis=0) if data.dq is None else data.dq
-    ddq = np.gradient(dq, data.t, axis=0) if data.ddq is None else data.ddq
+    if data.ddq is None:  # a measured dq is low-passed like q before it is differentiated
+        ddq = np.gradient(dq if data.dq is None else _filtered(sos, dq), data.t, axis=0)
+    else:
+        ddq = data.ddq
     step = settings.decimate or max(1, math.floor(rate / (2 * cutoff)))
     return Prepared(data.t, q, dq, ddq, data.tau, rate, cutoff, settings.order, step, margin,
                     differentiated, sos)
