@@ -4,7 +4,7 @@ The pipeline, one subpackage per stage, each importing only the earlier ones:
 :mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the
 equations of motion as one straight-line program) → :mod:`armdyn.compiled` (fast numeric
 functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:func:`load_urdf`) →
-:mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.identify`
+:mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.identification`
 (parameters from measured data: :func:`excite`, :func:`identify`) → :mod:`armdyn.bench` →
 :mod:`armdyn.cli`.
 Every exception is an :class:`ArmdynError`; the classes are in :mod:`armdyn.errors`.
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 __version__ = "0.2.0"
 
-import armdyn.identify as identify  # the package, callable: armdyn.identify(arm, data)
 from armdyn.arm import Arm, load_urdf, load_urdf_string
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
@@ -40,7 +39,7 @@ from armdyn.errors import (
     URDFWarning,
     UsageError,
 )
-from armdyn.identify import Identification, excite
+from armdyn.identification import Identification, excite, identify
 
 __all__ = [
     "Arm",

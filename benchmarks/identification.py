@@ -26,8 +26,8 @@ from pathlib import Path
 
 import armdyn
 from armdyn._provenance import cpu_model, versions
-from armdyn.identify import excite, identify
-from armdyn.identify.terms import base_of
+from armdyn.identification import excite, identify
+from armdyn.identification.terms import base_of
 from armdyn.urdf import robot_urdf
 
 REPO = Path(__file__).resolve().parents[1]

@@ -27,7 +27,7 @@ import numpy as np
 
 import armdyn
 from armdyn.checks.reference import PinocchioReference, joint_id
-from armdyn.identify import measurements, read_csv
+from armdyn.identification import measurements, read_csv
 
 REPO = Path(__file__).resolve().parents[1]
 DESIGN_ARM = REPO / "urdf" / "design_arm.urdf"

@@ -1,6 +1,6 @@
 """``armdyn excite URDF|--robot NAME -o trajectory.csv``: a trajectory for identification.
 
-The command line of :func:`armdyn.identify.excite`: a periodic Fourier series per joint within
+The command line of :func:`armdyn.identification.excite`: a periodic Fourier series per joint within
 the joint limits, optimised for the condition number of the base regressor; writes t, q, dq,
 ddq per joint as CSV (the format ``armdyn identify --data`` reads) and prints the condition
 number.
@@ -11,8 +11,8 @@ from __future__ import annotations
 from armdyn._files import check_output
 from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.identify import excite
-from armdyn.identify.terms import DEFAULT_TERMS, base_of
+from armdyn.identification import excite
+from armdyn.identification.terms import DEFAULT_TERMS, base_of
 
 HELP = "write an excitation trajectory (Fourier series optimised for identification)"
 

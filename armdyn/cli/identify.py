@@ -1,6 +1,6 @@
 """``armdyn identify URDF|--robot NAME --data measured.csv``: the arm's parameters from data.
 
-The command line of :func:`armdyn.identify.identify`: prints the base parameters with their
+The command line of :func:`armdyn.identification.identify`: prints the base parameters with their
 standard deviations and the torque RMS per joint; ``--report`` writes the JSON report
 (schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
 identified URDF (and its armature sidecar). Every input is checked before anything is
@@ -23,9 +23,9 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
-from armdyn.identify import METHODS, FilterSettings, identify, write_identified
-from armdyn.identify.pipeline import DEFAULT_VALIDATION
-from armdyn.identify.terms import DEFAULT_TERMS
+from armdyn.identification import METHODS, FilterSettings, identify, write_identified
+from armdyn.identification.pipeline import DEFAULT_VALIDATION
+from armdyn.identification.terms import DEFAULT_TERMS
 
 HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
 
@@ -97,7 +97,7 @@ def run(args) -> int:
                                    result.parameter_names, option="-o")
         table += f"\nwrote {args.output}" + (f" and {sidecar}" if sidecar else "")
     if args.plots:
-        from armdyn.identify.plots import plot_torques  # matplotlib costs ~0.3 s
+        from armdyn.identification.plots import plot_torques  # matplotlib costs ~0.3 s
 
         table += f"\nwrote {plot_torques(result, args.plots)}"
     print(table, file=sys.stderr if args.report == "-" else sys.stdout)

@@ -1,6 +1,6 @@
 """The joint-terms file: the armature URDF has no tag for, beside an (identified) URDF.
 
-A small TOML file, written by :func:`armdyn.identify.write_back.write_identified` next to the
+A small TOML file, written by :func:`armdyn.identification.write_back.write_identified` next to the
 URDF it writes, read by ``armdyn.load_urdf(urdf, joint_terms_file=path)``; a model asked for
 armature (``arm.dynamics(joint_terms="armature,viscous,coulomb")``) then takes it from here,
 as viscous and Coulomb friction come from the URDF's ``<dynamics damping friction>``::

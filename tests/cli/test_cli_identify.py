@@ -10,7 +10,7 @@ import pytest
 
 import armdyn
 from armdyn.cli import main
-from armdyn.identify import measurements, read_csv
+from armdyn.identification import measurements, read_csv
 from conftest import arm_of, urdf_path
 
 PLANAR = str(urdf_path("planar_2r"))

@@ -9,7 +9,7 @@ import pytest
 from pinocchio_truth import TERMS, pinocchio_torques, true_parameters
 
 from armdyn.errors import ArmdynError, InputError, MissingDependencyError
-from armdyn.identify.consistent import (
+from armdyn.identification.consistent import (
     ConsistentFit,
     fit_consistent,
     non_physical_bodies,
@@ -159,7 +159,7 @@ def test_a_failed_solve_is_an_error():
     """A status other than optimal is never returned as a result."""
     import cvxpy as cp
 
-    from armdyn.identify.consistent import _solve
+    from armdyn.identification.consistent import _solve
 
     x = cp.Variable()
     with pytest.raises(ArmdynError, match="infeasible"):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from armdyn.errors import InputError
-from armdyn.identify import excite
-from armdyn.identify.excitation import POSITION_MARGIN, fourier
+from armdyn.identification import excite
+from armdyn.identification.excitation import POSITION_MARGIN, fourier
 from conftest import arm_of
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from armdyn.errors import InputError
-from armdyn.identify import FilterSettings, excite, identify, measurements, read_csv
+from armdyn.identification import FilterSettings, excite, identify, measurements, read_csv
 from conftest import arm_of
 
 JOINTS = ("joint1", "joint2")
@@ -131,13 +131,14 @@ def test_validation_on_another_recording(tmp_path, planar):
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
 
 
-def test_armdyn_identify_is_the_package_and_callable(planar):
-    """armdyn.identify(arm, data) runs identify(); its modules stay reachable by attribute."""
+def test_armdyn_identify_is_the_function_beside_its_package(planar):
+    """armdyn.identify(arm, data) runs identify(); the package's modules import and patch."""
     import armdyn
-    import armdyn.identify.plots as plots
+    import armdyn.identification.plots as plots
 
     arm, data = planar
-    assert armdyn.identify.plots is plots and armdyn.excite is excite
+    assert armdyn.identification.plots is plots and armdyn.excite is excite
+    assert armdyn.identify is identify and armdyn.identification.identify is identify
     assert armdyn.identify(arm, data, validation=0).method == "ols"
 
 

@@ -15,8 +15,8 @@ import pytest
 
 import armdyn
 from armdyn.checks.reference import PinocchioReference
-from armdyn.identify import excite, identify, prepare, write_identified
-from armdyn.identify.terms import base_of
+from armdyn.identification import excite, identify, prepare, write_identified
+from armdyn.identification.terms import base_of
 from conftest import REPO, arm_of
 
 # Y_b β = τ is exact to round-off (~1e-15), the trajectory's condition number ~40: the base

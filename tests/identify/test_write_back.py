@@ -13,8 +13,8 @@ from pinocchio_truth import TERMS, true_parameters
 import armdyn
 from armdyn.checks.reference import PinocchioReference, joint_id
 from armdyn.errors import InputError
-from armdyn.identify.consistent import fit_consistent
-from armdyn.identify.write_back import WriteBackWarning, write_identified
+from armdyn.identification.consistent import fit_consistent
+from armdyn.identification.write_back import WriteBackWarning, write_identified
 from armdyn.urdf.joint_terms_file import JOINT_TERMS_FORMAT
 from conftest import arm_of, random_states, urdf_path
 

@@ -1,6 +1,7 @@
 """Write identified parameters back: a copy of the user's URDF, and the armature beside it.
 
-:func:`write_identified` edits, in a copy of the URDF's bytes (:mod:`armdyn.identify.xml_spans`),
+:func:`write_identified` edits, in a copy of the URDF's bytes
+(:mod:`armdyn.identification.xml_spans`),
 only these numbers; every other byte (comments, formatting, visuals, other elements) is kept:
 
 * each moving body's ``<inertial>``: ``<mass value>``, ``<origin xyz>`` (the centre of mass)
@@ -38,8 +39,8 @@ from armdyn._files import check_output
 from armdyn.arm import load_urdf_string
 from armdyn.chain import Inertia
 from armdyn.errors import ArmdynError, ArmdynWarning, InputError, UsageError
-from armdyn.identify.consistent import body_layout, is_physical, non_physical_bodies
-from armdyn.identify.xml_spans import Edits, scan
+from armdyn.identification.consistent import body_layout, is_physical, non_physical_bodies
+from armdyn.identification.xml_spans import Edits, scan
 from armdyn.urdf.joint_terms_file import joint_terms_file_text
 
 __all__ = ["WriteBackWarning", "identified_urdf", "inertia_of", "joint_terms_file_path",
@@ -255,7 +256,7 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
         arm: the arm the parameters are of.
         values: the parameters, shape (P,): ten per body (every body, chain order), then
             joint columns ``<joint>.armature``, ``.viscous``, ``.coulomb`` (``.offset`` is
-            not written), as :func:`armdyn.identify.consistent.fit_consistent` takes them.
+            not written), as :func:`armdyn.identification.consistent.fit_consistent` takes them.
         names: their P names.
         option: how messages name ``out_urdf`` (a command line passes ``"-o"``).
 

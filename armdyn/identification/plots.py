@@ -30,7 +30,7 @@ def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -
     """Measured and predicted τ per joint over time, and their difference; held-out shaded.
 
     Args:
-        result: an :class:`~armdyn.identify.result.Identification`.
+        result: an :class:`~armdyn.identification.result.Identification`.
         folder: where the PNG goes (made if missing).
         name: the file's name.
 

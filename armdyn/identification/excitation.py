@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from armdyn.errors import InputError, MissingDependencyError
-from armdyn.identify.data import Measurements, measurements
-from armdyn.identify.terms import DEFAULT_TERMS, base_of
+from armdyn.identification.data import Measurements, measurements
+from armdyn.identification.terms import DEFAULT_TERMS, base_of
 
 __all__ = ["DEFAULT_VELOCITY", "Excitation", "excite", "fourier"]
 
@@ -62,12 +62,12 @@ class Excitation:
     seed: int
 
     def measurements(self) -> Measurements:
-        """The trajectory as :class:`~armdyn.identify.data.Measurements` (no τ)."""
+        """The trajectory as :class:`~armdyn.identification.data.Measurements` (no τ)."""
         return measurements(self.t, self.q, None, self.dq, self.ddq, self.joint_names,
                             "<excitation>")
 
     def to_csv(self, path):
-        """Write t, q, dq, ddq per joint as CSV (:func:`armdyn.identify.data.read_csv`)."""
+        """Write t, q, dq, ddq per joint as CSV (:func:`armdyn.identification.data.read_csv`)."""
         return self.measurements().to_csv(path)
 
 

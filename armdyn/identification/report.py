@@ -33,7 +33,7 @@ def _torques(fit, joints) -> dict | None:
 
 
 def to_json(result) -> dict:
-    """The :class:`~armdyn.identify.result.Identification` as a JSON-ready dict."""
+    """The :class:`~armdyn.identification.result.Identification` as a JSON-ready dict."""
     estimate, joints = result.estimate, result.joint_names
     poor = set(result.poorly_identified)
     base = [{"name": name, "estimate": _number(value), "std": _number(std),

@@ -1,7 +1,7 @@
 """The result of an identification: base parameters with their uncertainty, full parameters, fit.
 
 :class:`Identification` holds what :func:`armdyn.identify` found; its JSON form (schema
-``armdyn.identify/1``) and its table are in :mod:`armdyn.identify.report`.
+``armdyn.identify/1``) and its table are in :mod:`armdyn.identification.report`.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import dataclasses
 
 import numpy as np
 
-from armdyn.identify import report
-from armdyn.identify.estimate import Estimate
+from armdyn.identification import report
+from armdyn.identification.estimate import Estimate
 
 __all__ = ["Identification", "TorqueFit"]
 
@@ -54,7 +54,7 @@ class Identification:
         method: ``"ols"``, ``"wls"`` or ``"consistent"``.
         joint_names: the chain's joints; columns: the joint columns identified.
         base_names: names of the base parameters β; base_urdf: β of the URDF's values.
-        estimate: the least-squares :class:`~armdyn.identify.estimate.Estimate` of β (OLS, or
+        estimate: the least-squares :class:`~armdyn.identification.estimate.Estimate` of β (OLS, or
             WLS for ``wls`` and ``consistent``).
         base_values: β of the result (the estimate's, or K π of the consistent π).
         parameter_names: the full parameters π (10 per body, then the joint columns);
@@ -62,7 +62,8 @@ class Identification:
         non_physical: bodies whose identified parameters no rigid body can have.
         fit, validation: :class:`TorqueFit` on the samples fitted and on held-out ones
             (None when nothing was held out).
-        filter: how the states were made (:meth:`~armdyn.identify.filtering.Prepared.settings`).
+        filter: how the states were made
+            (:meth:`~armdyn.identification.filtering.Prepared.settings`).
         solver: ``{"name", "status", "seconds", "objective"}`` of the consistent fit, or None.
         source: the data's file (or ``"<arrays>"``); urdf: the arm's source.
         seconds: the identification's wall time.

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from armdyn.errors import InputError, MissingDependencyError
-from armdyn.identify.data import Measurements
+from armdyn.identification.data import Measurements
 
 __all__ = ["DEFAULT_CUTOFF", "DEFAULT_ORDER", "FilterSettings", "prepare"]
 

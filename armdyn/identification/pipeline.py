@@ -1,15 +1,15 @@
 """``identify(arm, data, ...)``: measured data → base parameters, full parameters, torque fit.
 
-The steps: the data (a CSV path, :class:`~armdyn.identify.data.Measurements` or arrays) are
-checked; the states are prepared (:mod:`armdyn.identify.filtering`: dq and ddq from q where
+The steps: the data (a CSV path, :class:`~armdyn.identification.data.Measurements` or arrays) are
+checked; the states are prepared (:mod:`armdyn.identification.filtering`: dq and ddq from q where
 not measured); a tail of them (or another recording) is held out for validation; the base
 regressor Y_b over the rest gives β by least squares with standard deviations
-(:mod:`armdyn.identify.estimate`). The full parameters π (what a URDF holds) are then
+(:mod:`armdyn.identification.estimate`). The full parameters π (what a URDF holds) are then
 
 * ``ols``, ``wls``: the π closest to the URDF's π0 with K π = β (π0 + K⁺ (β − K π0)): the
   data fix the base parameters, the URDF the rest; a body may come out non-physical;
 * ``consistent``: the physically consistent fit of the full regressor, weighted by the WLS
-  noise levels (:func:`armdyn.identify.consistent.fit_consistent`).
+  noise levels (:func:`armdyn.identification.consistent.fit_consistent`).
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ import time
 import numpy as np
 
 from armdyn.errors import InputError
-from armdyn.identify.consistent import fit_consistent, non_physical_bodies
-from armdyn.identify.data import Measurements, measurements, read_csv
-from armdyn.identify.estimate import least_squares, stacked
-from armdyn.identify.filtering import FilterSettings, prepare
-from armdyn.identify.result import Identification, TorqueFit
-from armdyn.identify.terms import DEFAULT_TERMS, base_of, choice_of, columns_of
+from armdyn.identification.consistent import fit_consistent, non_physical_bodies
+from armdyn.identification.data import Measurements, measurements, read_csv
+from armdyn.identification.estimate import least_squares, stacked
+from armdyn.identification.filtering import FilterSettings, prepare
+from armdyn.identification.result import Identification, TorqueFit
+from armdyn.identification.terms import DEFAULT_TERMS, base_of, choice_of, columns_of
 
 __all__ = ["METHODS", "identify", "load_data"]
 
@@ -68,18 +68,18 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
 
     Args:
         arm: the :class:`~armdyn.arm.Arm` (its URDF's values are the prior).
-        data: a CSV path (format in :mod:`armdyn.identify.data`), Measurements, or a dict
+        data: a CSV path (format in :mod:`armdyn.identification.data`), Measurements, or a dict
             of arrays ``{"t", "q", "tau", "dq"?, "ddq"?}``.
         joint_terms: joint columns identified beside the bodies (``"armature,viscous,
             coulomb"``, a sequence, or None for the rigid bodies alone); ``offset`` too.
         method: ``"ols"``, ``"wls"`` or ``"consistent"`` (see the module's description).
         validation: the fraction of the samples held out at the end (0: none), or another
             recording (a path, Measurements or dict) to validate on.
-        filter: the :class:`~armdyn.identify.filtering.FilterSettings` (None: defaults).
+        filter: the :class:`~armdyn.identification.filtering.FilterSettings` (None: defaults).
         backend: the compiled regressor's backend.
 
     Returns:
-        an :class:`~armdyn.identify.result.Identification`.
+        an :class:`~armdyn.identification.result.Identification`.
 
     Raises:
         InputError: bad data or options, too few samples, or data that do not excite every
