@@ -8,24 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
+from armdyn._optional import pyplot
 from armdyn.bench.targets import BATCH_TAU_RATIO
 from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES
-from armdyn.errors import MissingDependencyError
 
 PLOT_FILES = ("time_vs_joints.png", "batch_vs_N.png")
 _COLOURS = dict(zip(QUANTITIES, ("C0", "C1", "C2", "C3", "C4")))
 
-
-def _matplotlib():
-    try:  # deferred: matplotlib is optional and its import costs ~0.3 s
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt  # (optional, as above)
-    except ImportError as exc:
-        raise MissingDependencyError("plots need matplotlib: pip install 'armdyn[bench]' "
-                                     "(or pip install matplotlib)") from exc
-    return plt
 
 
 def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
@@ -42,7 +31,7 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
     Raises:
         MissingDependencyError: matplotlib is not installed.
     """
-    plt = _matplotlib()
+    plt = pyplot()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     title = (f"{document['machine']['cpu']}, {document['machine']['cores']} cores; armdyn "

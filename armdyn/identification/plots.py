@@ -9,21 +9,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from armdyn.errors import MissingDependencyError
+from armdyn._optional import pyplot
 
 __all__ = ["plot_torques"]
 
-
-def _pyplot():
-    try:  # deferred: matplotlib is optional and its import costs ~0.3 s
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt  # (optional, as above)
-    except ImportError as exc:
-        raise MissingDependencyError("plots need matplotlib: pip install matplotlib (or "
-                                     "'armdyn[bench]')") from exc
-    return plt
 
 
 def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -> Path:
@@ -40,7 +29,7 @@ def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -
     Raises:
         MissingDependencyError: matplotlib is not installed.
     """
-    plt = _pyplot()
+    plt = pyplot()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     parts = [part for part in (result.fit, result.validation) if part is not None]
