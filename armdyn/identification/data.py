@@ -148,7 +148,8 @@ def read_csv(path, joint_names) -> Measurements:
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read it ({exc}); give a CSV file of joint data") \
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise InputError(f"{path}: cannot read it ({why}); give a CSV file of joint data") \
             from exc
     lines = text.splitlines()
     if not lines:

@@ -54,6 +54,16 @@ def test_a_bad_csv_is_one_line_naming_what_is_wrong(tmp_path, header, rows, matc
     assert "\n" not in str(caught.value) and str(path) in str(caught.value)
 
 
+def test_a_missing_or_binary_file_is_one_line(tmp_path):
+    """The reason in words (the OS's, or the decoding's), not a Python exception's repr."""
+    with pytest.raises(InputError, match=r"none\.csv: cannot read it \(No such file or "
+                                         r"directory\); give a CSV file of joint data$"):
+        read_csv(tmp_path / "none.csv", JOINTS)
+    (tmp_path / "bin.csv").write_bytes(b"\xff\xfe")
+    with pytest.raises(InputError, match=r"bin\.csv: cannot read it \('utf-8' codec"):
+        read_csv(tmp_path / "bin.csv", JOINTS)
+
+
 def test_the_csv_round_trips(tmp_path, planar):
     """to_csv writes what read_csv reads back, exactly."""
     _, data = planar
