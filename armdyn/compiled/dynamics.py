@@ -670,15 +670,8 @@ class ParametricDynamics(Dynamics):
 
         As :meth:`Dynamics.tau_derivatives`; ``p`` as for :meth:`tau` (None: nominal).
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            result = np.empty(self._triple)
-            if kernels.tau_derivatives(q, dq, ddq, self.nominal if p is None else p,
-                                       result) == 0:
-                return result[0], result[1], result[2]
-        result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"), (q, dq, ddq),
-                           out, p, kernels)
+        result = self._derivative("tau_derivatives", self._triple, ("q", "dq", "ddq"),
+                                  (q, dq, ddq), p, out)
         return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
 
     def ddq_derivatives(self, q, dq, tau, p=None, out=None):
@@ -689,25 +682,13 @@ class ParametricDynamics(Dynamics):
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(tau) is np.ndarray and tau.ndim == 1):
-            result = np.empty(self._triple)
-            if kernels.ddq_derivatives(q, dq, tau, self.nominal if p is None else p,
-                                       result) == 0:
-                return result[0], result[1], result[2]
-        result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"), (q, dq, tau),
-                           out, p, kernels)
+        result = self._derivative("ddq_derivatives", self._triple, ("q", "dq", "tau"),
+                                  (q, dq, tau), p, out)
         return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
 
     def g_derivative(self, q, p=None, out=None):
         """∂g/∂q at parameters ``p``, shape (n, n) or (N, n, n)."""
-        kernels = self._derivatives or self.derivative_kernels()
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if kernels.g_derivative(q, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("g_derivative", self._square, ("q",), (q,), out, p, kernels)
+        return self._derivative("g_derivative", self._square, ("q",), (q,), p, out)
 
     def Minv(self, q, p=None, out=None):
         """M(q)⁻¹ at parameters ``p``, shape (n, n) or (N, n, n).
@@ -715,12 +696,15 @@ class ParametricDynamics(Dynamics):
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        kernels = self._derivatives or self.derivative_kernels()
-        if out is None and type(q) is np.ndarray and q.ndim == 1:
-            result = np.empty(self._square)
-            if kernels.Minv(q, self.nominal if p is None else p, result) == 0:
-                return result
-        return self._run("Minv", self._square, ("q",), (q,), out, p, kernels)
+        return self._derivative("Minv", self._square, ("q",), (q,), p, out)
+
+    def _derivative(self, name, shape, names, inputs, p, out):
+        """A derivative function: its fast entry, or else the checked path (built on first use)."""
+        entries = self._derivative_fast or self._derivative_entries()
+        result = getattr(entries, name)(*inputs, self.nominal if p is None else p, out)
+        if result is None:
+            result = self._run(name, shape, names, inputs, out, p, self._derivatives)
+        return result
 
     def values(self, **named) -> np.ndarray:
         """``p`` with the nominal values except those given by name (``values(**{"a.mass": 2})``).
