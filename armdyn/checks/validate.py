@@ -250,9 +250,9 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     refuse_massless_joints(arm)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
     parameter_map = getattr(dynamics, "parameter_map", None)
-    # A parametric model has no derivative kernels (yet), nor may a model passed as ``dynamics``:
-    # then only the six quantities are compared.
-    derivatives = not parameter_map and hasattr(dynamics, "tau_derivatives")
+    # A model passed as ``dynamics`` may have no derivative functions: then only the six
+    # quantities are compared.
+    derivatives = hasattr(dynamics, "tau_derivatives")
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
     extra = (states["p"],) if "p" in states else ()
@@ -262,10 +262,10 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
     if derivatives:
         ours.update(_derivatives({
-            "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq),
-            "g_derivative": dynamics.g_derivative(q),
+            "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq, *extra),
+            "g_derivative": dynamics.g_derivative(q, *extra),
             "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus,
-                                        (3, arm.dof, arm.dof)),
+                                        (3, arm.dof, arm.dof), extra),
         }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
                for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]

@@ -44,6 +44,9 @@ def test_validate_samples_parameter_values():
                                                    "gravity.*"])
     assert report.passed, report.table()
     assert "parameters sampled" in report.table()
+    # The derivatives too, each at its state's parameter set.
+    assert {"∂τ/∂q", "∂τ/∂dq", "∂g/∂q", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹"} <= {
+        result.name for result in report.quantities}
     assert report.states["p"].shape == (report.states["q"].shape[0], len(report.parameters))
     assert report.to_json()["inputs"]["parameters"] == report.parameters
 
@@ -56,3 +59,22 @@ def test_design_arm_parameter_file_matches_pinocchio():
                       parameters=str(URDF_DIR / "design_arm.params.toml"))
     assert report.passed, report.table()
     assert "lc2" in report.parameters
+
+
+def test_validate_compares_parametric_derivatives_at_each_states_parameters():
+    """Derivatives at p (of the state's set), not at the nominal values: a wrong p fails."""
+    arm = arm_of("design_arm")
+    dyn = arm.dynamics(parameters=["*.mass"])
+    report = validate(arm, samples=12, dynamics=dyn)
+    assert report.passed, report.table()
+
+    class NominalDerivatives:  # the same model, its derivatives always at the nominal values
+        def __getattr__(self, name):
+            return getattr(dyn, name)
+
+        def tau_derivatives(self, q, dq, ddq, p=None):
+            return dyn.tau_derivatives(q, dq, ddq)
+
+    wrong = validate(arm, samples=12, dynamics=NominalDerivatives())
+    failed = {result.name for result in wrong.quantities if not result.passed}
+    assert failed == {"∂τ/∂q", "∂τ/∂dq"}, wrong.table()
