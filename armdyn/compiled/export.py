@@ -45,16 +45,16 @@ extern const double {p}velocity_limit[{n}], {p}effort_limit[{n}];
 DERIVATIVE_API = """
 /* Derivatives of inverse dynamics: dtau/dq, dtau/ddq and dtau/dddq = M(q). */
 void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
-                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]);
+                        {pp}double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]);
 /* Derivatives of forward dynamics at ddq = ddq(q, dq, tau): dddq/dq = -M^-1 dtau/dq,
    dddq/ddq = -M^-1 dtau/ddq and dddq/dtau = M^-1. Returns 0, or 1 when M is not positive
    definite (no result written). */
 int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
-                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]);
+                       {pp}double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]);
 /* dg/dq: derivative of generalised gravity. */
-void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]);
+void {p}g_derivative(const double q[{n}], {pp}double dg_dq[{nn}]);
 /* M(q)^-1. Returns 0, or 1 when M is not positive definite (no result written). */
-int {p}Minv(const double q[{n}], double Minv[{nn}]);
+int {p}Minv(const double q[{n}], {pp}double Minv[{nn}]);
 """
 # The regressors, linear in the inertial parameters pi (10 per body about its joint frame's
 # origin: m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz, Pinocchio's order).
@@ -97,27 +97,32 @@ int {p}ddq(const double q[{n}], const double dq[{n}], const double tau[{n}], dou
 }}
 """
 
+# {d}: the derivative kernels' prefix; {pp}, {e}: a parametric model's p and prepared set.
 DERIVATIVE_BODIES = """
-static void {k}split(const double *all, double *a, double *b, double *c) {{
+static void {d}split(const double *all, double *a, double *b, double *c) {{
     for (int i = 0; i < {nn}; ++i) {{
         a[i] = all[i]; b[i] = all[{nn} + i]; c[i] = all[2 * {nn} + i];
     }}
 }}
 void {p}tau_derivatives(const double q[{n}], const double dq[{n}], const double ddq[{n}],
-                        double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]) {{
-    double all[3 * {nn}];
-    {k}tau_derivatives(q, dq, ddq, all);
-    {k}split(all, dtau_dq, dtau_ddq, M);
+                        {pp}double dtau_dq[{nn}], double dtau_ddq[{nn}], double M[{nn}]) {{
+    double all[3 * {nn}];{prepare}
+    {d}tau_derivatives(q, dq, ddq, {e}all);
+    {d}split(all, dtau_dq, dtau_ddq, M);
 }}
 int {p}ddq_derivatives(const double q[{n}], const double dq[{n}], const double tau[{n}],
-                       double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]) {{
-    double all[3 * {nn}];
-    if ({k}ddq_derivatives(q, dq, tau, all)) return 1;
-    {k}split(all, dddq_dq, dddq_ddq, Minv);
+                       {pp}double dddq_dq[{nn}], double dddq_ddq[{nn}], double Minv[{nn}]) {{
+    double all[3 * {nn}];{prepare}
+    if ({d}ddq_derivatives(q, dq, tau, {e}all)) return 1;
+    {d}split(all, dddq_dq, dddq_ddq, Minv);
     return 0;
 }}
-void {p}g_derivative(const double q[{n}], double dg_dq[{nn}]) {{ {k}g_derivative(q, q, q, dg_dq); }}
-int {p}Minv(const double q[{n}], double Minv[{nn}]) {{ return {k}Minv(q, q, q, Minv); }}
+void {p}g_derivative(const double q[{n}], {pp}double dg_dq[{nn}]) {{{prepare}
+    {d}g_derivative(q, q, q, {e}dg_dq);
+}}
+int {p}Minv(const double q[{n}], {pp}double Minv[{nn}]) {{{prepare}
+    return {d}Minv(q, q, q, {e}Minv);
+}}
 """
 
 
@@ -266,6 +271,27 @@ def regressor_source(chain: Chain, internal: str) -> str:
                                          ("energy", derive_energy_regressors(chain))))
 
 
+def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> str:
+    """The static derivative kernels (named ``<kernels>...``) and the four public functions.
+
+    A parametric model's (``count`` parameters) prepare p with ``<kernels>prepare``, the
+    derivative kernels' own prepared set, apart from the model kernels'.
+    """
+    # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
+    from armdyn.compiled.c_source import prepared_size
+    from armdyn.compiled.derivative_source import c_derivative_source
+    from armdyn.symbolic.derivatives import derivative_outputs
+
+    source = c_derivative_source(derivation, derivative_outputs(derivation), kernels,
+                                 "static ").replace("#include <math.h>\n", "", 1)
+    extra = {"d": kernels, "pp": "", "e": "", "prepare": ""}
+    if count:
+        size = max(prepared_size(source), 1)
+        extra.update(pp=f"const double p[{count}], ", e="e, ",
+                     prepare=f"\n    double e[{size}]; {kernels}prepare(p, e);")
+    return source + DERIVATIVE_BODIES.format(**fields, **extra)
+
+
 def export_c(model, folder: str | Path, name: str | None = None,
              xacro_args: dict | None = None, parameters=None,
              derivatives: bool = True, regressors: bool = True) -> tuple[Path, Path]:
@@ -281,8 +307,8 @@ def export_c(model, folder: str | Path, name: str | None = None,
             then takes ``const double p[k]`` before its result, and the header declares
             ``<name>_parameter_names`` and ``<name>_parameter_nominal``.
         derivatives: also export ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative``
-            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`); not for a parametric
-            model (its derivative kernels do not take p yet).
+            and ``Minv`` (:mod:`armdyn.compiled.derivative_source`), a parametric model's
+            with ``const double p[k]`` before the results as well.
         regressors: also export ``regressor`` (Y, n × 10 n), ``kinetic_energy_regressor``
             and ``potential_energy_regressor`` (10 n each), linear in the inertial parameters
             of :meth:`armdyn.Arm.inertial_parameters`; not for a parametric model.
@@ -292,8 +318,6 @@ def export_c(model, folder: str | Path, name: str | None = None,
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
     from armdyn.compiled.c_source import c_source, prepared_size
-    from armdyn.compiled.derivative_source import c_derivative_source
-    from armdyn.symbolic.derivatives import derivative_outputs
     from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
@@ -313,17 +337,18 @@ def export_c(model, folder: str | Path, name: str | None = None,
     comment = header_comment(model, xacro_args, chosen)
     api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
     defines = f"#define {name.upper()}_DOF {n}\n"
-    derivatives = derivatives and not chosen
-    if derivatives:
-        api += DERIVATIVE_API.format(**fields)
     regressors = regressors and not chosen
     if regressors:
         api += REGRESSOR_API.format(**fields)
+    k = len(chosen.inputs) if chosen else 0
     if chosen:
-        k = len(chosen.inputs)
-        api = parametric_api(api, k) + PARAMETER_API.format(p=prefix, k=k)
+        api = parametric_api(api, k)
         bodies = None  # after the kernels: they say how many values the prepared set has
         defines += f"#define {name.upper()}_PARAMETERS {k}\n"
+    if derivatives:
+        api += DERIVATIVE_API.format(**fields, pp=f"const double p[{k}], " if k else "")
+    if chosen:
+        api += PARAMETER_API.format(p=prefix, k=k)
     guard = f"{name.upper()}_DYNAMICS_H"
     header = ("/*\n" + "\n".join(f" * {line}".rstrip() for line in comment.splitlines())
               + "\n */\n"
@@ -339,9 +364,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
                             + CPLUSPLUS_RESTRICT, 1)
     source += bodies
     if derivatives:
-        source += c_derivative_source(derivation, derivative_outputs(derivation), internal,
-                                      "static ").replace("#include <math.h>\n", "", 1)
-        source += DERIVATIVE_BODIES.format(**fields)
+        source += derivative_functions(derivation, fields, f"{name}_derivative_", k)
     if regressors:
         source += regressor_source(chain, internal) + REGRESSOR_BODIES.format(**fields)
     source += "\n" + joint_data(chain, prefix)

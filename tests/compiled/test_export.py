@@ -24,8 +24,9 @@ LANGUAGES = {"c99": lambda: [find_c_compiler(), "-std=c99"],
              "c++11": lambda: [shutil.which("g++"), "-std=c++11"]}
 
 
-def _build(tmp_path, name, tip=None, language="c99"):
+def _build(tmp_path, name, tip=None, language="c99", parameters=None):
     argv = ["export", str(urdf_path(name)), "-o", str(tmp_path), "--name", "arm"]
+    argv += ["--parameters", ",".join(parameters)] if parameters else []
     assert main(argv + (["--tip", tip] if tip else [])) == 0
     library = tmp_path / "libarm.so"
     if LANGUAGES[language]()[0] is None:
@@ -159,6 +160,54 @@ def test_parametric_header_says_which_entries_of_p_are_gravity(tmp_path):
     header = " ".join((tmp_path / "planar_2r.h").read_text().replace(" * ", " ").split())
     assert "Gravity (0, 0, -9.81) m/s^2" not in header
     assert "gravity.x = p[1], gravity.y = p[2], gravity.z = p[3]" in header
+
+
+def _exported_derivatives(library, n, q, dq, ddq, tau, p) -> dict:
+    """The four exported derivative functions at one state, p before the results."""
+    pointer = ctypes.POINTER(ctypes.c_double)
+
+    def call(name, inputs, blocks):
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in inputs]
+        outs = [np.empty((n, n)) for _ in range(blocks)]
+        getattr(library, f"arm_{name}")(*(a.ctypes.data_as(pointer) for a in arrays),
+                                        *(o.ctypes.data_as(pointer) for o in outs))
+        return tuple(outs) if blocks > 1 else outs[0]
+
+    return {"tau_derivatives": call("tau_derivatives", (q, dq, ddq, p), 3),
+            "ddq_derivatives": call("ddq_derivatives", (q, dq, tau, p), 3),
+            "g_derivative": call("g_derivative", (q, p), 1), "Minv": call("Minv", (q, p), 1)}
+
+
+def _derivative_error(library, arm, reference, p, seed) -> float:
+    """The largest relative error of the exported derivatives against ``reference``."""
+    n, worst = arm.dof, 0.0
+    q, dq, ddq = random_states(arm, 3, seed=seed)
+    for s in range(q.shape[0]):
+        tau = reference.evaluate(q[s], dq[s], ddq[s], np.zeros(n))["tau"]
+        expected = reference.derivatives(q[s], dq[s], ddq[s], tau)
+        ours = _exported_derivatives(library, n, q[s], dq[s], ddq[s], tau, p)
+        for name, value in ours.items():
+            theirs = expected[name] if isinstance(value, tuple) else (expected[name],)
+            for mine, block in zip(value if isinstance(value, tuple) else (value,), theirs):
+                scale = max(np.abs(block).max(), 1.0)
+                worst = max(worst, np.abs(mine - block).max() / scale)
+    return worst
+
+
+@pytest.mark.parametrize("language", sorted(LANGUAGES))
+def test_exported_parametric_derivatives_match_pinocchio(tmp_path, language):
+    """A parametric export's derivative functions take p: at random physical parameter sets
+    they give Pinocchio's on the URDF with those values written in; another set's p does
+    not."""
+    from armdyn.checks.parametric import parameter_references
+
+    parameters = ["*.mass", "joint2.origin.z"]
+    library = _build(tmp_path, "design_arm", None, language, parameters)
+    arm = arm_of("design_arm")
+    references, values = parameter_references(arm, parameters, sets=3, seed=7)
+    for k in (1, 2):
+        assert _derivative_error(library, arm, references[k], values[k], seed=k) <= RTOL, k
+    assert _derivative_error(library, arm, references[1], values[2], seed=0) > 1e-6
 
 
 def _in_armdyn_order(reference, arm, matrix) -> np.ndarray:
