@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from armdyn.compiled.c_extension import C_FLAGS, compiler_command, link_flags
+from armdyn.compiled.c_extension import c_flags, compiler_command, link_flags
 from armdyn.errors import ArmdynError
 
 # Independent accumulators of the peak loop (half of them multiplied, half added to, as
@@ -54,12 +54,12 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     Args:
         kernels: operations of the straight-line kernels (``M``, ``g``, ``C``, ``tau`` when
             the derivation has its own, ``ddq`` when forward dynamics is the articulated-body
-            kernel; ``dtau``, ``dg`` for the derivatives).
+            kernel; ``dtauM``, ``Mb``, ``dtau``, ``dg`` for the derivatives).
         dof: n.
 
     Returns:
         ``{quantity: operations}`` for M, C, g, tau, ddq (and tau_derivatives,
-        ddq_derivatives, g_derivative when ``dtau`` and ``dg`` are given).
+        ddq_derivatives, g_derivative when the derivative kernels are given).
     """
     n = dof
     M, C, g = kernels["M"], kernels["C"], kernels["g"]
@@ -69,10 +69,12 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     solves = 2 * n * n
     solved = M + tau + n + cholesky + solves  # forward dynamics from M (the derivatives' too)
     counts = {"M": M, "C": C, "g": g, "tau": tau, "ddq": kernels.get("ddq", solved)}
-    if "dtau" in kernels and "dg" in kernels:
-        counts["tau_derivatives"] = kernels["dtau"] + M  # ∂τ/∂q, ∂τ/∂dq, then the kernel M
+    if all(name in kernels for name in ("dtauM", "Mb", "dtau", "dg")):
+        counts["tau_derivatives"] = kernels["dtauM"]  # ∂τ/∂q, ∂τ/∂dq and M in one kernel
         counts["g_derivative"] = kernels["dg"]
-        counts["ddq_derivatives"] = solved + n + kernels["dtau"] + 6 * n ** 3
+        # M and the bias, ddq solved, ∂τ/∂q and ∂τ/∂dq there, M⁻¹ (2 n³) and −M⁻¹ ∂τ (4 n³)
+        counts["ddq_derivatives"] = (kernels["Mb"] + n + cholesky + solves + kernels["dtau"]
+                                     + 6 * n ** 3)
     return counts
 
 
@@ -93,7 +95,7 @@ def peak_operations_per_ns(iterations: int = 500_000, repeats: int = 41) -> floa
     with tempfile.TemporaryDirectory(prefix="armdyn-peak-") as folder:
         source, library = Path(folder) / "peak.c", Path(folder) / "peak.so"
         source.write_text(_PEAK_SOURCE % {"chains": CHAINS, "body": body})
-        done = subprocess.run([*compiler, *C_FLAGS, *link_flags(), str(source), "-o",
+        done = subprocess.run([*compiler, *c_flags(), *link_flags(), str(source), "-o",
                                str(library)], capture_output=True, text=True, check=False)
         if done.returncode != 0:
             raise ArmdynError(f"the arithmetic peak loop did not compile: {done.stdout}"

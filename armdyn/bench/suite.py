@@ -56,10 +56,10 @@ from armdyn.bench.under_load import threads_under_load
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
 from armdyn.compiled.build import compile_dynamics
 from armdyn.compiled.c_extension import (
-    C_FLAGS,
     LARGE_UNIT_FLAGS,
     LARGE_UNIT_LINES,
     batch_threads,
+    c_flags,
     find_c_compiler,
 )
 from armdyn.errors import ArmdynError, ArmdynWarning
@@ -257,7 +257,7 @@ def machine_info() -> dict:
         peak = None
     return {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "c_compiler": version,
-            "c_flags": " ".join(C_FLAGS),
+            "c_flags": " ".join(c_flags()),
             "c_flags_large_units": f"{' '.join(LARGE_UNIT_FLAGS)} over {LARGE_UNIT_LINES} lines",
             "batch_threads": batch_threads(), "peak_operations_per_ns": peak}
 

@@ -52,7 +52,9 @@ class FastEntries:
     """The fast single-call entries of a kernel set, one attribute per function.
 
     ``entries.M(q, out)`` (inputs, p for a parametric model, then out or None) is the kernel
-    set's ``M_fast``: the result, allocated unless ``out`` is given, or None when the
+    set's ``M_fast``: the result, allocated unless ``out`` is given (for the functions of
+    three blocks, ``tau_derivatives`` and ``ddq_derivatives``, the tuple of the three blocks'
+    views), or None when the
     arguments or a state need the caller's checked path (the C extension has them,
     ``wrapper.c``); a kernel set without them answers None always.
     """
@@ -201,7 +203,7 @@ class NumpyKernels(ArrayKernels):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
         self.functions = {name: namespace[name]
-                          for name in ("M", "g", "C", "tau", "dtau", "dg", "Y")
+                          for name in ("M", "g", "C", "tau", "dtauM", "Mb", "dtau", "dg", "Y")
                           if name in namespace}
         self.dof = dof
         self.count = count

@@ -16,9 +16,11 @@ import importlib.machinery
 import importlib.resources
 import importlib.util
 import os
+import platform
 import shlex
 import shutil
 import subprocess
+import sys
 import sysconfig
 from pathlib import Path
 
@@ -30,6 +32,39 @@ from armdyn.errors import BackendError, CompilationError, InputError
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
 # several times slower. No -ffast-math: it would reorder sums and cost accuracy.
 C_FLAGS = ("-O1", "-fPIC", "-std=gnu11", "-fno-math-errno", "-pthread")
+# The VEX encoding of the same scalar and two-lane instructions, where the processor has AVX:
+# no other instructions (no FMA, no wider vectors), so results are bit for bit those of SSE2,
+# yet Panda's derivative kernels ran 2.2x faster with it (1.72 -> 0.77 us; SSE2's
+# two-operand forms cost that on this code on a Xeon of the Sapphire Rapids generation).
+AVX_FLAGS = ("-mavx",)
+
+
+def c_flags() -> tuple[str, ...]:
+    """The extension's compiler flags: :data:`C_FLAGS`, with :data:`AVX_FLAGS` where there is AVX.
+
+    AVX: an x86-64 Linux machine whose processor (and kernel) has it.
+
+    Part of the cache key (:func:`wrapper_fingerprint`), so that a cache shared with a
+    machine without AVX is never loaded there.
+    """
+    return C_FLAGS + (AVX_FLAGS if _has_avx() else ())
+
+
+@functools.cache
+def _has_avx() -> bool:
+    linux = sys.platform.startswith("linux")
+    if not linux or platform.machine().lower() not in ("x86_64", "amd64"):
+        return False
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("flags"):
+                    return "avx" in line.split(":", 1)[1].split()
+    except OSError:
+        pass
+    return False
+
+
 # Translation units of more lines than this (a general arm of ~25 joints and more) are compiled
 # without dead-store elimination: the kernels keep every value in a workspace array read by
 # later functions, so its stores are never dead, yet the passes took ~25 % of gcc's time
@@ -115,7 +150,8 @@ def wrapper_fingerprint() -> str:
     """
     text = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_bytes()
     numpy_major = np.__version__.split(".")[0]
-    return hashlib.sha256(text + f"|numpy {numpy_major}".encode()).hexdigest()[:16]
+    return hashlib.sha256(text + f"|numpy {numpy_major}|{' '.join(c_flags())}".encode()
+                          ).hexdigest()[:16]
 
 
 def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
@@ -236,7 +272,7 @@ def compile_units(units: dict[str, str], folder: Path, module: str, compiler: li
         source = folder / name
         source.write_text(text)
         large = LARGE_UNIT_FLAGS if text.count("\n") > LARGE_UNIT_LINES else ()
-        commands.append([*compiler, *C_FLAGS, *large, *includes, "-c", str(source), "-o",
+        commands.append([*compiler, *c_flags(), *large, *includes, "-c", str(source), "-o",
                          str(source.with_suffix(".o"))])
     _run_all(commands, "C compilation")
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"

@@ -1,7 +1,8 @@
 """The derivative functions over array kernels (LLVM or NumPy), as the C module has them.
 
-The straight-line kernels ``dtau`` (∂τ/∂q, ∂τ/∂dq), ``dg`` (∂g/∂q), ``M`` and ``tau`` are
-evaluated by an :class:`~armdyn.compiled.array_kernels.ArrayKernels`; M⁻¹ and
+The straight-line kernels ``dtauM`` (∂τ/∂q, ∂τ/∂dq, M), ``Mb`` (M, τ(q, dq, 0)), ``dtau``
+(∂τ/∂q, ∂τ/∂dq) and ``dg`` (∂g/∂q) are evaluated by an
+:class:`~armdyn.compiled.array_kernels.ArrayKernels`; M⁻¹ and
 ∂ddq/∂x = −M⁻¹ ∂τ/∂x at ddq = M⁻¹ (τ − τ(q, dq, 0)) by NumPy's linear algebra.
 """
 
@@ -56,25 +57,27 @@ class ArrayDerivatives:
         return 0
 
     def _tau_derivatives(self, q, dq, ddq, p):
-        return np.concatenate([self.kernels.evaluate("dtau", q, dq, ddq, p),
-                               self.kernels.evaluate("M", q, dq, ddq, p)], axis=1)
+        return self.kernels.evaluate("dtauM", q, dq, ddq, p)
 
-    def _mass(self, q, p):
-        """M at every state; raises LinAlgError(s) at the first one not positive definite."""
+    def _mass_and_bias(self, q, dq, p):
+        """M and τ(q, dq, 0) at every state.
+
+        Raises LinAlgError(s) at the first state s whose M is not positive definite.
+        """
         n = self.dof
-        M = self.kernels.evaluate("M", q, q, q, p).reshape(-1, n, n)
+        values = self.kernels.evaluate("Mb", q, dq, dq, p)
+        M = values[:, :n * n].reshape(-1, n, n)
         if not _positive_definite(M):
             raise np.linalg.LinAlgError(next(s for s in range(M.shape[0])
                                              if not _positive_definite(M[s])))
-        return M
+        return M, values[:, n * n:]
 
     def _inverse_mass(self, q, p):
-        return np.linalg.inv(self._mass(q, p))
+        return np.linalg.inv(self._mass_and_bias(q, np.zeros_like(q), p)[0])
 
     def _ddq_derivatives(self, q, dq, tau, p):
         n = self.dof
-        M = self._mass(q, p)
-        bias = self.kernels.evaluate("tau", q, dq, np.zeros_like(q), p)
+        M, bias = self._mass_and_bias(q, dq, p)
         ddq = np.linalg.solve(M, (tau - bias)[..., None])[..., 0]
         d = self.kernels.evaluate("dtau", q, dq, ddq, p).reshape(-1, 2, n, n)
         inverse = np.linalg.inv(M)

@@ -1,11 +1,12 @@
 """The derivative kernels as C source: ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, M⁻¹ and ∂ddq/∂(q, dq, τ).
 
-The straight-line kernels (``dtau`` for ∂τ/∂q and ∂τ/∂dq, ``dg``, and ``M`` and ``tau``)
-come from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same
-generator as the model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is
-fixed C: a Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
-ddq = M⁻¹ (τ − τ(q, dq, 0)). M is the model's own kernel (∂τ/∂ddq of ``tau_derivatives`` is
-``M(q)`` bit for bit), computed once by ``ddq_derivatives`` for the solve, M⁻¹ and the products.
+The straight-line kernels (``dtauM`` for ∂τ/∂q, ∂τ/∂dq and M; ``Mb`` for M and the bias
+τ(q, dq, 0); ``dtau`` for ∂τ/∂q and ∂τ/∂dq; ``dg``) come from
+:func:`armdyn.symbolic.derivatives.derivative_outputs` through the same generator as the
+model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is fixed C: a
+Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
+ddq = M⁻¹ (τ − τ(q, dq, 0)). ``tau_derivatives`` is one kernel; ``ddq_derivatives`` and
+``Minv`` take M from ``Mb`` (so their M⁻¹ are the same to the last bit).
 
 Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
 const double *x, double *out)`` (a parametric model's with ``const double *p`` before
@@ -66,11 +67,10 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
 
     The model's kernels (:func:`armdyn.compiled.c_source.kernel_operations`: M, g, C, τ when
     it is its own, ddq when forward dynamics is a kernel of its own) and the derivative
-    kernels (``dtau`` for ∂τ/∂q and ∂τ/∂dq, whose ∂τ/∂ddq is the kernel M; ``dg`` for
-    ∂g/∂q).
+    kernels (``dtauM``, ``Mb``, ``dtau``, ``dg``: see the module).
     """
     counts = kernel_operations(derivation)
-    for name in ("dtau", "dg"):
+    for name in ("dtauM", "Mb", "dtau", "dg"):
         counts[name] = operations(*kernel_statements(derivation, name, kernels[name]))
     return counts
 
@@ -113,20 +113,30 @@ static void armdyn_d_solve(const double *l, double *x) {
     }
 }
 
-/* M^-1 (row-major) from its Cholesky factor, column by column. */
+/* M^-1 (row-major) from its Cholesky factor: L Y = I, then L^T X = Y, a row at a time for
+   every column at once (independent sums, where a column at a time is one chain of
+   dependent operations; each entry is summed in the same order either way). Y is lower
+   triangular: Y_ic = 0 for c > i. */
 static void armdyn_d_inverse(const double *l, double *out) {
     const int n = armdyn_dn;
-    double e[armdyn_dn];
-    for (int j = 0; j < n; ++j) {
-        for (int i = 0; i < n; ++i) e[i] = i == j ? 1.0 : 0.0;
-        armdyn_d_solve(l, e);
-        for (int i = 0; i < n; ++i) out[i * n + j] = e[i];
+    for (int i = 0; i < n; ++i) {
+        for (int c = 0; c <= i; ++c) {
+            double s = i == c ? 1.0 : 0.0;
+            for (int k = c; k < i; ++k) s -= l[i * n + k] * out[k * n + c];
+            out[i * n + c] = s * l[i * n + i];
+        }
+        for (int c = i + 1; c < n; ++c) out[i * n + c] = 0.0;
     }
+    for (int i = n - 1; i >= 0; --i)
+        for (int c = 0; c < n; ++c) {
+            double s = out[i * n + c];
+            for (int k = i + 1; k < n; ++k) s -= l[k * n + i] * out[k * n + c];
+            out[i * n + c] = s * l[i * n + i];
+        }
 }
 
 int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    armdyn_d_dtau(q, dq, ddq, @p@out);
-    armdyn_d_M(q, dq, ddq, @p@out + 2 * armdyn_dn * armdyn_dn);
+    armdyn_d_dtauM(q, dq, ddq, @p@out);
     return 0;
 }
 
@@ -137,34 +147,36 @@ int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, @P
 }
 
 int armdyn_Minv(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    double m[armdyn_dn * armdyn_dn];
+    const int n = armdyn_dn;
+    double mb[armdyn_dn * armdyn_dn + armdyn_dn], zero[armdyn_dn];
     (void)dq; (void)ddq;
-    armdyn_d_M(q, q, q, @p@m);
-    if (armdyn_d_cholesky(m)) return 1;
-    armdyn_d_inverse(m, out);
+    for (int i = 0; i < n; ++i) zero[i] = 0.0;
+    armdyn_d_Mb(q, zero, zero, @p@mb);
+    if (armdyn_d_cholesky(mb)) return 1;
+    armdyn_d_inverse(mb, out);
     return 0;
 }
 
 int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, @P@double *out) {
     const int n = armdyn_dn;
-    double m[armdyn_dn * armdyn_dn], ddq[armdyn_dn], zero[armdyn_dn];
+    double mb[armdyn_dn * armdyn_dn + armdyn_dn], ddq[armdyn_dn];
     double d[2 * armdyn_dn * armdyn_dn];
-    for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_d_M(q, dq, zero, @p@m);
-    armdyn_d_tau(q, dq, zero, @p@ddq);
-    for (int i = 0; i < n; ++i) ddq[i] = tau[i] - ddq[i];
-    if (armdyn_d_cholesky(m)) return 1;
-    armdyn_d_solve(m, ddq);
+    armdyn_d_Mb(q, dq, tau, @p@mb);
+    for (int i = 0; i < n; ++i) ddq[i] = tau[i] - mb[n * n + i];
+    if (armdyn_d_cholesky(mb)) return 1;
+    armdyn_d_solve(mb, ddq);
     armdyn_d_dtau(q, dq, ddq, @p@d);
     double *minv = out + 2 * n * n;
-    armdyn_d_inverse(m, minv);
+    armdyn_d_inverse(mb, minv);
+    /* -M^-1 d, a row at a time (n independent sums; each in the order of j) */
     for (int b = 0; b < 2; ++b)
-        for (int i = 0; i < n; ++i)
-            for (int k = 0; k < n; ++k) {
-                double s = 0.0;
-                for (int j = 0; j < n; ++j) s += minv[i * n + j] * d[b * n * n + j * n + k];
-                out[b * n * n + i * n + k] = -s;
-            }
+        for (int i = 0; i < n; ++i) {
+            double *row = out + b * n * n + i * n, s[armdyn_dn];
+            for (int k = 0; k < n; ++k) s[k] = 0.0;
+            for (int j = 0; j < n; ++j)
+                for (int k = 0; k < n; ++k) s[k] += minv[i * n + j] * d[b * n * n + j * n + k];
+            for (int k = 0; k < n; ++k) row[k] = -s[k];
+        }
     return 0;
 }
 """

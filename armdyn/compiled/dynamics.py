@@ -314,12 +314,12 @@ class Dynamics:
         Entry (i, k) of each is ∂τ_i/∂x_k (x = q in rad or m, dq, ddq). ``out``: a float64
         array of shape (3, n, n) or (N, 3, n, n), whose three blocks are returned.
         """
-        result = (self._derivative_fast or self._derivative_entries()).tau_derivatives(
+        blocks = (self._derivative_fast or self._derivative_entries()).tau_derivatives(
             q, dq, ddq, out)
-        if result is None:
-            result = self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"),
-                               (q, dq, ddq), out, kernels=self._derivatives)
-        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+        if blocks is None:
+            return _blocks(self._run("tau_derivatives", self._triple, ("q", "dq", "ddq"),
+                                     (q, dq, ddq), out, kernels=self._derivatives))
+        return blocks
 
     def ddq_derivatives(self, q, dq, tau, out=None):
         """∂ddq/∂q, ∂ddq/∂dq and ∂ddq/∂τ = M⁻¹ of forward dynamics, each (n, n) or (N, n, n).
@@ -330,12 +330,12 @@ class Dynamics:
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        result = (self._derivative_fast or self._derivative_entries()).ddq_derivatives(
+        blocks = (self._derivative_fast or self._derivative_entries()).ddq_derivatives(
             q, dq, tau, out)
-        if result is None:
-            result = self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"),
-                               (q, dq, tau), out, kernels=self._derivatives)
-        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+        if blocks is None:
+            return _blocks(self._run("ddq_derivatives", self._triple, ("q", "dq", "tau"),
+                                     (q, dq, tau), out, kernels=self._derivatives))
+        return blocks
 
     def g_derivative(self, q, out=None):
         """∂g/∂q, shape (n, n) or (N, n, n): entry (i, k) is ∂g_i/∂q_k."""
@@ -670,9 +670,8 @@ class ParametricDynamics(Dynamics):
 
         As :meth:`Dynamics.tau_derivatives`; ``p`` as for :meth:`tau` (None: nominal).
         """
-        result = self._derivative("tau_derivatives", self._triple, ("q", "dq", "ddq"),
-                                  (q, dq, ddq), p, out)
-        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+        return _blocks(self._derivative("tau_derivatives", self._triple, ("q", "dq", "ddq"),
+                                        (q, dq, ddq), p, out))
 
     def ddq_derivatives(self, q, dq, tau, p=None, out=None):
         """∂ddq/∂q, ∂ddq/∂dq and M⁻¹ of forward dynamics at parameters ``p``.
@@ -682,9 +681,8 @@ class ParametricDynamics(Dynamics):
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
-        result = self._derivative("ddq_derivatives", self._triple, ("q", "dq", "tau"),
-                                  (q, dq, tau), p, out)
-        return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]
+        return _blocks(self._derivative("ddq_derivatives", self._triple, ("q", "dq", "tau"),
+                                        (q, dq, tau), p, out))
 
     def g_derivative(self, q, p=None, out=None):
         """∂g/∂q at parameters ``p``, shape (n, n) or (N, n, n)."""
@@ -758,3 +756,10 @@ class ParametricDynamics(Dynamics):
     def __repr__(self) -> str:
         return (f"ParametricDynamics({self.chain.robot_name!r}, {self.dof} dof, "
                 f"{len(self.parameters)} parameters, backend={self.backend!r})")
+
+
+def _blocks(result):
+    """The three blocks of a (3, n, n) or (N, 3, n, n) result, as views (a tuple: already)."""
+    if isinstance(result, tuple):  # from the extension's fast entry
+        return result
+    return result[..., 0, :, :], result[..., 1, :, :], result[..., 2, :, :]

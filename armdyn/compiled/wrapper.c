@@ -6,7 +6,8 @@
    * name_fast(in..., out_or_None) -> result, or None: the single call of the Python methods.
      It checks the NumPy arrays themselves (exact ndarray, native float64, aligned,
      C-contiguous, shape (n,) or (N, n), all alike; out None or of the result's shape,
-     writable), allocates the result, and answers None whenever anything is not so or a
+     writable), allocates the result (tau_derivatives and ddq_derivatives: a tuple of its
+     three blocks, views of out or of the batch's result), and answers None whenever anything is not so or a
      state fails (not finite, M not positive definite): the caller then takes its checked
      path, which says what is wrong.
 
@@ -420,7 +421,53 @@ static const double *state_data(PyObject *object, Py_ssize_t *states) {
     return PyArray_DATA(a);
 }
 
-/* The fast entry (see the top of the file): the result, or None. */
+/* The three (n, n) blocks of a (3, n, n) result, or (N, n, n) of an (N, 3, n, n) one, as a
+   tuple of views of it (what the Python methods return; slicing there costs ~0.5 µs). */
+static PyObject *blocks(PyObject *whole, Py_ssize_t batch) {
+    PyArrayObject *a = (PyArrayObject *)whole;
+    PyObject *tuple = PyTuple_New(3);
+    if (!tuple) { Py_DECREF(whole); return NULL; }
+    npy_intp dims[3] = {batch, DOF, DOF}, strides[3] = {3 * DOF * DOF * 8, DOF * 8, 8};
+    int nd = batch < 0 ? 2 : 3, first = batch < 0 ? 1 : 0;
+    for (int k = 0; k < 3; ++k) {
+        PyArray_Descr *descr = PyArray_DESCR(a);
+        Py_INCREF(descr);
+        PyObject *view = PyArray_NewFromDescr(
+            &PyArray_Type, descr, nd, dims + first, strides + first,
+            (char *)PyArray_DATA(a) + k * DOF * DOF * 8,
+            PyArray_FLAGS(a) & NPY_ARRAY_WRITEABLE, NULL);
+        if (!view) { Py_DECREF(tuple); Py_DECREF(whole); return NULL; }
+        Py_INCREF(whole);
+        if (PyArray_SetBaseObject((PyArrayObject *)view, whole) < 0) {
+            Py_DECREF(view); Py_DECREF(tuple); Py_DECREF(whole); return NULL;
+        }
+        PyTuple_SET_ITEM(tuple, k, view);
+    }
+    Py_DECREF(whole);
+    return tuple;
+}
+
+/* One state of a function of three blocks without `out`: the three blocks as arrays of their
+   own, copied from the stack (an array of 3 n^2 values is past NumPy's and malloc's caches
+   of small blocks from n = 7: allocating it took ~300 ns, three of n^2 ~40 ns each). */
+static PyObject *three_arrays(job_t *job, const double *p, Py_ssize_t p_stride) {
+    double whole[3 * DOF * DOF], shared[2 * NPREPARED];
+    job->out = whole;
+    if (run_job(job, p, p_stride, shared)) Py_RETURN_NONE;
+    PyObject *tuple = PyTuple_New(3);
+    if (!tuple) return NULL;
+    npy_intp dims[2] = {DOF, DOF};
+    for (int k = 0; k < 3; ++k) {
+        PyObject *block = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+        if (!block) { Py_DECREF(tuple); return NULL; }
+        memcpy(PyArray_DATA((PyArrayObject *)block), whole + k * DOF * DOF, sizeof whole / 3);
+        PyTuple_SET_ITEM(tuple, k, block);
+    }
+    return tuple;
+}
+
+/* The fast entry (see the top of the file): the result, or None; the blocks of it (above)
+   for the functions of three blocks. */
 static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nargs) {
     const int inputs = f->inputs, last = inputs + (NPARAM ? 1 : 0);
     if (nargs != last + 1) {
@@ -460,6 +507,8 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
     if (batch >= 0) dims[ndim++] = batch;
     for (int i = 0; i < f->ndim; ++i) dims[ndim++] = f->dims[i];
     PyObject *out = args[last];
+    job.f = f;
+    if (out == Py_None && f->ndim == 3 && batch < 0) return three_arrays(&job, p, p_stride);
     if (out == Py_None) {
         out = PyArray_SimpleNew(ndim, dims, NPY_DOUBLE);
         if (!out) return NULL;
@@ -473,14 +522,13 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
             Py_RETURN_NONE;
         Py_INCREF(out);
     }
-    job.f = f;
     job.out = PyArray_DATA((PyArrayObject *)out);
     double shared[2 * NPREPARED];
     if (run_job(&job, p, p_stride, shared)) {
         Py_DECREF(out);
         Py_RETURN_NONE;
     }
-    return out;
+    return f->ndim == 3 ? blocks(out, batch) : out;
 }
 
 /* A Python method as C (bind below): name(in..., out=None) with `self` a tuple (method,

@@ -131,31 +131,54 @@ def recursive_blocks(derivation: EquationsOfMotion, frame: str,
     return [[x for row in block for x in row] for block in (d_q, d_dq, M)]
 
 
+def substituted(program, exprs: list, values: dict) -> list:
+    """``exprs`` with inputs replaced by ``values`` (``{symbol: value}``), through the program.
+
+    Every definition the expressions depend on that uses a replaced symbol is defined again
+    with the values (``track=False``); the others are shared as they are. With
+    ``values = {ddq_i: 0}``, τ becomes the bias τ(q, dq, 0) without the work of M ddq.
+    """
+    mapping = dict(values)
+    for symbol, definition in program.dependencies(exprs):
+        free = definition.free_symbols
+        if any(s in mapping for s in free):
+            mapping[symbol] = program.let(
+                definition.xreplace({s: mapping[s] for s in free if s in mapping}), track=False)
+    return [e.xreplace({s: mapping[s] for s in e.free_symbols if s in mapping})
+            for e in (se.sympify(e) for e in exprs)]
+
+
 def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     """The derivative kernels' outputs, flattened row-major, in the derivation's program.
 
-    * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, of inputs (q, dq, ddq) (∂τ/∂ddq is M);
-    * ``"dg"``: ∂g/∂q, n² entries, of q;
-    * ``"M"`` and ``"tau"``: M and τ as in the derivation (∂τ/∂ddq, forward dynamics), so that
-      M is the model's own to the last bit.
+    * ``"dtauM"``: ∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M, 3 n² entries, of inputs (q, dq, ddq):
+      ``tau_derivatives`` in one kernel;
+    * ``"Mb"``: M and the bias τ(q, dq, 0), n² + n entries, of (q, dq): forward dynamics'
+      M and right-hand side, and M for M⁻¹;
+    * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, at the ddq that forward dynamics solved;
+    * ``"dg"``: ∂g/∂q, n² entries, of q.
 
-    Each derivative is the cheaper (in operations after elimination of common subexpressions)
-    of forward mode over the derivation's τ or g and the recursive algorithm of
-    :mod:`armdyn.symbolic.rnea_derivatives` in each of its frames: forward mode is cheaper
-    where the body frames are sparse (axis-aligned joints, diagonal inertias), the recursive
-    one on general arms.
+    Each is the cheapest (in operations after elimination of common subexpressions) of its
+    candidates: forward mode over the derivation's τ or g (with the derivation's M), and the
+    recursive algorithm of :mod:`armdyn.symbolic.rnea_derivatives` (whose composite bodies
+    give M too) in each of its frames. Forward mode is cheaper where the body frames are
+    sparse (axis-aligned joints, diagonal inertias), the recursive one on general arms and
+    wherever M is wanted too. So M is the model's M to round-off, not to the last bit.
     """
     n = derivation.chain.dof
     program = derivation.program
     table = seeds(derivation)
     tau = list(derivation.tau)
-    candidates = [forward_mode_blocks(derivation, tau, table)]
-    candidates += [recursive_blocks(derivation, frame)[:2] for frame in FRAMES]
+    model_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
+    bias = substituted(program, tau, {a: se.Integer(0) for a in derivation.ddq})
+    recursive = [recursive_blocks(derivation, frame) for frame in FRAMES]
+    forward = forward_mode_blocks(derivation, tau, table)
     gravity = [[jacobian(program, list(derivation.g), "q", n, table)]]
     gravity += [recursive_blocks(derivation, frame, gravity_only=True)[:1] for frame in FRAMES]
     return {
-        "dtau": sum(cheapest(program, candidates), []),
+        "dtauM": sum(cheapest(program, [forward + [model_M]] + recursive), []),
+        "Mb": sum(cheapest(program, [[model_M, bias]]
+                           + [[blocks[2], bias] for blocks in recursive]), []),
+        "dtau": sum(cheapest(program, [forward] + [blocks[:2] for blocks in recursive]), []),
         "dg": cheapest(program, gravity)[0],
-        "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
-        "tau": tau,
     }

@@ -208,12 +208,18 @@ def test_derivative_quantities_table_matches_the_methods():
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "prismatic_general"])
-def test_third_block_of_tau_derivatives_is_m_to_the_last_bit(name):
-    """∂τ/∂ddq is the model's own M kernel, so it equals dyn.M(q) exactly (and M⁻¹ inverts it)."""
+def test_third_block_of_tau_derivatives_is_m_to_round_off(name):
+    """∂τ/∂ddq comes from the derivative kernel's own composite bodies (or the model's M,
+    whichever is cheaper with ∂τ/∂q and ∂τ/∂dq): dyn.M(q) to a few units of round-off of M's
+    largest entry, at every state; M⁻¹ of ddq_derivatives is Minv to the last bit."""
     arm = load(name)
     dynamics = arm.dynamics()
     q, dq, ddq = random_states(arm, 12, seed=1)
-    np.testing.assert_array_equal(dynamics.tau_derivatives(q, dq, ddq)[2], dynamics.M(q))
+    M = dynamics.M(q)
+    scale = np.abs(M).max(axis=(1, 2), keepdims=True)
+    difference = np.abs(dynamics.tau_derivatives(q, dq, ddq)[2] - M)
+    assert (difference <= 8 * np.finfo(float).eps * scale).all(), difference.max()
+    np.testing.assert_array_equal(dynamics.ddq_derivatives(q, dq, ddq)[2], dynamics.Minv(q))
 
 
 def test_christoffel_models_derivatives_match_the_fast_ones():

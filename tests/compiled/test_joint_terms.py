@@ -114,7 +114,9 @@ def test_derivatives_with_joint_terms(backend):
     central = np.array([(dyn.tau(q, dq + h * e, ddq) - dyn.tau(q, dq - h * e, ddq)) / (2 * h)
                         for e in np.eye(4)]).T
     np.testing.assert_allclose(tau_dq, central, rtol=0, atol=1e-7)
-    np.testing.assert_array_equal(M, dyn.M(q))
+    np.testing.assert_allclose(M, dyn.M(q), rtol=0, atol=1e-14)  # armature included
+    np.testing.assert_allclose(np.diag(M - arm.dynamics(backend=backend).M(q)),
+                               [0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-14)
     rigid = arm.dynamics(backend=backend)
     np.testing.assert_allclose(tau_dq - rigid.tau_derivatives(q, dq, ddq)[1],
                                np.diag(dyn.joint_terms.viscous), rtol=0, atol=1e-12)
