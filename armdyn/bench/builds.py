@@ -150,6 +150,6 @@ def measure_derivative_build(dynamics) -> dict:
     dynamics.derivative_kernels()
     build_s = time.perf_counter() - start
     derivation = derive(dynamics.chain, dynamics.method)
-    operations = operation_counts(derivation, derivative_outputs(derivation))
+    operations = operation_counts(derivation, derivative_outputs(derivation, fused=True))
     return {"build_s": build_s, "timings_s": dynamics.timings.get("derivatives", 0.0),
             "operations": operations}

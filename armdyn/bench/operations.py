@@ -54,7 +54,7 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     Args:
         kernels: operations of the straight-line kernels (``M``, ``g``, ``C``, ``tau`` when
             the derivation has its own, ``ddq`` when forward dynamics is the articulated-body
-            kernel; ``dtauM``, ``Mb``, ``dtau``, ``dg`` for the derivatives).
+            kernel; ``dtauM``, ``Mb``, ``MbD`` or ``dtau``, ``dg`` for the derivatives).
         dof: n.
 
     Returns:
@@ -69,12 +69,13 @@ def quantity_operations(kernels: dict[str, int], dof: int) -> dict[str, int]:
     solves = 2 * n * n
     solved = M + tau + n + cholesky + solves  # forward dynamics from M (the derivatives' too)
     counts = {"M": M, "C": C, "g": g, "tau": tau, "ddq": kernels.get("ddq", solved)}
-    if all(name in kernels for name in ("dtauM", "Mb", "dtau", "dg")):
+    if "dtauM" in kernels and "dg" in kernels:
         counts["tau_derivatives"] = kernels["dtauM"]  # ∂τ/∂q, ∂τ/∂dq and M in one kernel
         counts["g_derivative"] = kernels["dg"]
-        # M and the bias, ddq solved, ∂τ/∂q and ∂τ/∂dq there, M⁻¹ (2 n³) and −M⁻¹ ∂τ (4 n³)
-        counts["ddq_derivatives"] = (kernels["Mb"] + n + cholesky + solves + kernels["dtau"]
-                                     + 6 * n ** 3)
+        # M and the bias, ddq solved, ∂τ/∂q and ∂τ/∂dq there (one kernel in two phases, or
+        # two), M⁻¹ (2 n³) and −M⁻¹ ∂τ (4 n³)
+        fused = kernels.get("MbD") or kernels["Mb"] + kernels["dtau"]
+        counts["ddq_derivatives"] = fused + n + cholesky + solves + 6 * n ** 3
     return counts
 
 

@@ -438,16 +438,17 @@ def _module_name(key: str) -> str:
     return f"armdyn_model_{key[:20]}"
 
 
-def _derivative_outputs(derivation) -> dict:
+def _derivative_outputs(derivation, backend: str) -> dict:
     # SymEngine (65 ms), imported by the derivation: builds only.
     from armdyn.symbolic.derivatives import derivative_outputs
 
-    return derivative_outputs(derivation)
+    # C has the kernel of M, the bias and ∂τ in two phases; array code evaluates them apart.
+    return derivative_outputs(derivation, fused=backend == "c")
 
 
 def _build(derivation, folder: Path, key: str, backend: str, chain: Chain,
            part: str = "model"):
-    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
+    exprs = _derivative_outputs(derivation, backend) if part == "derivatives" else None
     if backend == "c":
         module = _module_name(key)
         if part == "derivatives":
@@ -518,7 +519,7 @@ def _array_kernels(kernels, part: str):
 
 def _loaded_kernels(derivation, part: str):
     """The LLVM kernels of a derivation, as the part's kernel set."""
-    exprs = _derivative_outputs(derivation) if part == "derivatives" else None
+    exprs = _derivative_outputs(derivation, "llvm") if part == "derivatives" else None
     return _array_kernels(LLVMKernels(derivation, exprs), part)
 
 

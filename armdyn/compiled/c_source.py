@@ -237,6 +237,68 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
+def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, early: int,
+                       prefix: str = "armdyn_", plan=None) -> str:
+    """One kernel as two static C functions over one workspace, for a value solved between.
+
+    ``<prefix><kernel>_early(q, dq, [p,] w, out)`` evaluates the first ``early`` outputs and
+    every statement that does not depend on ddq; ``<prefix><kernel>_late(ddq, w, out)`` the
+    other outputs, from the ddq the caller has computed meanwhile (forward dynamics' from the
+    first outputs) and the values ``early`` left in ``w`` (``double w[<prefix><kernel>_size]``).
+    One elimination of common subexpressions over all the outputs, so the second part reuses
+    what the first computed. ``plan`` as for :func:`c_kernel_variants`.
+    """
+    if plan is None:
+        statements, results = kernel_statements(derivation, kernel, exprs)
+        prologue = _prologue(derivation, len(derivation.parameters))
+    else:
+        statements, results, read = plan.kernels[kernel]
+        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
+                                                       for symbol, index in read.items()]
+    late_inputs = set(derivation.ddq)
+    used = set().union(*(e.free_symbols for _, e in statements),
+                       *(se.sympify(e).free_symbols for e in results))
+    prologue = [entry for entry in prologue if entry[0] in used]
+    late = set(late_inputs)
+    phases = ([], [])
+    for symbol, expr in statements:
+        second = bool(expr.free_symbols & late)
+        if second:
+            late.add(symbol)
+        phases[second].append((symbol, expr))
+    if any(se.sympify(e).free_symbols & late for e in results[:early]):
+        raise ValueError(f"the first {early} outputs of {kernel} depend on ddq")
+    slots = {symbol: f"w[{k}]" for k, symbol in
+             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
+    text = Printer("c", slots)
+    name = f"{prefix}{kernel}"
+    lines = [f"enum {{ {name}_size = {max(len(slots), 1)} }};", ""]
+    for phase, chunk_name in ((phases[0], "early"), (phases[1], "late")):
+        chunks = [phase[i:i + C_CHUNK] for i in range(0, len(phase), C_CHUNK)]
+        for c, chunk in enumerate(chunks):
+            lines.append(f"static void {name}_{chunk_name}_{c}(double *restrict w) {{")
+            lines += [f"    {slots[symbol]} = {text(expr)};" for symbol, expr in chunk]
+            lines += ["}", ""]
+        if chunk_name == "early":
+            p = P_ARGUMENT if derivation.parameters else ""
+            lines += [f"static void {name}_early(const double *q, const double *dq, {p}"
+                      "double *restrict w, double *out) {",
+                      "    (void)q; (void)dq;" + (" (void)p;" if p else "")]
+            lines += [f"    {slots[symbol]} = {form.format(i)};"
+                      for symbol, form, i, _ in prologue if symbol not in late_inputs]
+            outputs = range(early)
+        else:
+            lines += [f"static void {name}_late(const double *ddq, double *restrict w, "
+                      "double *out) {", "    (void)ddq;"]
+            lines += [f"    {slots[symbol]} = {form.format(i)};"
+                      for symbol, form, i, _ in prologue if symbol in late_inputs]
+            outputs = range(early, len(results))
+        lines += [f"    {name}_{chunk_name}_{c}(w);" for c in range(len(chunks))]
+        lines += [f"    out[{k - outputs.start}] = {text(results[k])};" for k in outputs]
+        lines += ["}", ""]
+    return "\n".join(lines)
+
+
 def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
     """The kernel's inputs: (symbol, format of the C expression, index, values per lane).
 

@@ -24,6 +24,7 @@ from armdyn.compiled.c_source import (
     P_ARGUMENT,
     PREPARED_MARK,
     c_kernel_variants,
+    c_two_phase_kernel,
     kernel_operations,
     kernel_statements,
     operations,
@@ -50,9 +51,14 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
         plan = parameter_plan(derivation, kernels)
         parts.append(PREPARED_MARK.format(plan.size))
         parts.append(prepare_source(derivation, plan, prefix, storage))
+    n = derivation.chain.dof
     for name, exprs in kernels.items():
-        parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
-                                       exprs=exprs, plan=plan)[1])
+        if name == "MbD":  # M and the bias, then ∂τ/∂q and ∂τ/∂dq at the ddq solved
+            parts.append(c_two_phase_kernel(derivation, name, exprs, n * n + n, f"{prefix}d_",
+                                            plan))
+        else:
+            parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
+                                           exprs=exprs, plan=plan)[1])
     parametric = bool(derivation.parameters)
     glue = (_C_GLUE.replace("@N@", str(derivation.chain.dof))
             .replace("@P@", P_ARGUMENT if parametric else "")
@@ -70,7 +76,7 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
     kernels (``dtauM``, ``Mb``, ``dtau``, ``dg``: see the module).
     """
     counts = kernel_operations(derivation)
-    for name in ("dtauM", "Mb", "dtau", "dg"):
+    for name in kernels:
         counts[name] = operations(*kernel_statements(derivation, name, kernels[name]))
     return counts
 
@@ -159,13 +165,13 @@ int armdyn_Minv(const double *q, const double *dq, const double *ddq, @P@double 
 
 int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau, @P@double *out) {
     const int n = armdyn_dn;
-    double mb[armdyn_dn * armdyn_dn + armdyn_dn], ddq[armdyn_dn];
+    double w[armdyn_d_MbD_size], mb[armdyn_dn * armdyn_dn + armdyn_dn], ddq[armdyn_dn];
     double d[2 * armdyn_dn * armdyn_dn];
-    armdyn_d_Mb(q, dq, tau, @p@mb);
+    armdyn_d_MbD_early(q, dq, @p@w, mb);
     for (int i = 0; i < n; ++i) ddq[i] = tau[i] - mb[n * n + i];
     if (armdyn_d_cholesky(mb)) return 1;
     armdyn_d_solve(mb, ddq);
-    armdyn_d_dtau(q, dq, ddq, @p@d);
+    armdyn_d_MbD_late(ddq, w, d);
     double *minv = out + 2 * n * n;
     armdyn_d_inverse(mb, minv);
     /* -M^-1 d, a row at a time (n independent sums; each in the order of j) */

@@ -282,7 +282,7 @@ def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> 
     from armdyn.compiled.derivative_source import c_derivative_source
     from armdyn.symbolic.derivatives import derivative_outputs
 
-    source = c_derivative_source(derivation, derivative_outputs(derivation), kernels,
+    source = c_derivative_source(derivation, derivative_outputs(derivation, fused=True), kernels,
                                  "static ").replace("#include <math.h>\n", "", 1)
     extra = {"d": kernels, "pp": "", "e": "", "prepare": ""}
     if count:

@@ -148,14 +148,17 @@ def substituted(program, exprs: list, values: dict) -> list:
             for e in (se.sympify(e) for e in exprs)]
 
 
-def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
+def derivative_outputs(derivation: EquationsOfMotion, fused: bool = False) -> dict[str, list]:
     """The derivative kernels' outputs, flattened row-major, in the derivation's program.
 
     * ``"dtauM"``: ∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M, 3 n² entries, of inputs (q, dq, ddq):
       ``tau_derivatives`` in one kernel;
-    * ``"Mb"``: M and the bias τ(q, dq, 0), n² + n entries, of (q, dq): forward dynamics'
-      M and right-hand side, and M for M⁻¹;
+    * ``"Mb"``: M and the bias τ(q, dq, 0), n² + n entries, of (q, dq): M for M⁻¹, and
+      forward dynamics' M and right-hand side;
     * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, at the ddq that forward dynamics solved;
+      or, ``fused`` (C: :func:`~armdyn.compiled.c_source.c_two_phase_kernel`), ``"MbD"``
+      instead: M, the bias, then ∂τ/∂q and ∂τ/∂dq, one kernel whose derivatives reuse
+      what M and the bias computed (velocities, rotations, composite bodies);
     * ``"dg"``: ∂g/∂q, n² entries, of q.
 
     Each is the cheapest (in operations after elimination of common subexpressions) of its
@@ -179,6 +182,10 @@ def derivative_outputs(derivation: EquationsOfMotion) -> dict[str, list]:
         "dtauM": sum(cheapest(program, [forward + [model_M]] + recursive), []),
         "Mb": sum(cheapest(program, [[model_M, bias]]
                            + [[blocks[2], bias] for blocks in recursive]), []),
-        "dtau": sum(cheapest(program, [forward] + [blocks[:2] for blocks in recursive]), []),
+        **({"MbD": sum(cheapest(program, [[model_M, bias] + forward]
+                                + [[blocks[2], bias] + blocks[:2] for blocks in recursive]), [])}
+           if fused else
+           {"dtau": sum(cheapest(program, [forward] + [blocks[:2] for blocks in recursive]),
+                        [])}),
         "dg": cheapest(program, gravity)[0],
     }

@@ -147,7 +147,8 @@ def test_batches_broadcast_and_out():
     out = np.empty((N, 3, 6, 6))
     blocks = dynamics.ddq_derivatives(q, dq, ddq, out=out)
     assert all(np.shares_memory(block, out) for block in blocks)
-    np.testing.assert_array_equal(out[:, 2], dynamics.Minv(q))
+    inverse = dynamics.Minv(q)  # from its own kernel of M: the same to round-off
+    np.testing.assert_allclose(out[:, 2], inverse, rtol=0, atol=1e-11 * np.abs(inverse).max())
 
 
 def test_bad_inputs_are_refused():
@@ -211,7 +212,7 @@ def test_derivative_quantities_table_matches_the_methods():
 def test_third_block_of_tau_derivatives_is_m_to_round_off(name):
     """∂τ/∂ddq comes from the derivative kernel's own composite bodies (or the model's M,
     whichever is cheaper with ∂τ/∂q and ∂τ/∂dq): dyn.M(q) to a few units of round-off of M's
-    largest entry, at every state; M⁻¹ of ddq_derivatives is Minv to the last bit."""
+    largest entry, at every state; M⁻¹ of ddq_derivatives is Minv to round-off of M⁻¹."""
     arm = load(name)
     dynamics = arm.dynamics()
     q, dq, ddq = random_states(arm, 12, seed=1)
@@ -219,7 +220,11 @@ def test_third_block_of_tau_derivatives_is_m_to_round_off(name):
     scale = np.abs(M).max(axis=(1, 2), keepdims=True)
     difference = np.abs(dynamics.tau_derivatives(q, dq, ddq)[2] - M)
     assert (difference <= 8 * np.finfo(float).eps * scale).all(), difference.max()
-    np.testing.assert_array_equal(dynamics.ddq_derivatives(q, dq, ddq)[2], dynamics.Minv(q))
+    inverse = dynamics.Minv(q)
+    np.testing.assert_allclose(dynamics.ddq_derivatives(q, dq, ddq)[2], inverse, rtol=0,
+                               atol=1e-11 * np.abs(inverse).max())
+    np.testing.assert_allclose(inverse @ M, np.broadcast_to(np.eye(M.shape[1]), M.shape),
+                               rtol=0, atol=1e-11)
 
 
 def test_christoffel_models_derivatives_match_the_fast_ones():
