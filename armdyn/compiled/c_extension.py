@@ -47,22 +47,52 @@ def c_flags() -> tuple[str, ...]:
     Part of the cache key (:func:`wrapper_fingerprint`), so that a cache shared with a
     machine without AVX is never loaded there.
     """
-    return C_FLAGS + (AVX_FLAGS if _has_avx() else ())
+    return C_FLAGS + (AVX_FLAGS if "avx" in _cpu_flags() else ())
+
+
+# The derivative kernels' unit, with GCC: -O2 without its vectoriser of straight-line code
+# (which slowed these kernels by a quarter), and fused multiply-add where the processor has it
+# (one rounding instead of two: results differ from the other functions' in the last bits,
+# well inside the derivatives' tolerances). Measured per state on the general 7-DoF arm:
+# tau_derivatives 1.45 -> 0.72 us, ddq_derivatives 2.31 -> 1.96; Panda 0.57 -> 0.51, 1.12 ->
+# 0.99; either alone gains under 5 %. Compile time +25 %.
+DERIVATIVE_FLAGS = ("-O2", "-fno-tree-slp-vectorize")
+FMA_FLAGS = ("-mfma",)
+
+
+def derivative_flags(compiler: list[str]) -> tuple[str, ...]:
+    """Flags after :func:`c_flags` for the derivative kernels' unit (none but with GCC)."""
+    if not _is_gcc(tuple(compiler)):
+        return ()
+    return DERIVATIVE_FLAGS + (FMA_FLAGS if {"avx", "fma"} <= _cpu_flags() else ())
 
 
 @functools.cache
-def _has_avx() -> bool:
+def _is_gcc(compiler: tuple) -> bool:
+    try:
+        done = subprocess.run([*compiler, "--version"], capture_output=True, text=True,
+                              timeout=30, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    text = done.stdout.lower()
+    named = "gcc" in text or "free software" in text
+    return done.returncode == 0 and "clang" not in text and named
+
+
+@functools.cache
+def _cpu_flags() -> frozenset:
+    """The processor's feature flags on x86-64 Linux (/proc/cpuinfo), else none."""
     linux = sys.platform.startswith("linux")
     if not linux or platform.machine().lower() not in ("x86_64", "amd64"):
-        return False
+        return frozenset()
     try:
         with open("/proc/cpuinfo", encoding="ascii", errors="replace") as cpuinfo:
             for line in cpuinfo:
                 if line.startswith("flags"):
-                    return "avx" in line.split(":", 1)[1].split()
+                    return frozenset(line.split(":", 1)[1].split())
     except OSError:
         pass
-    return False
+    return frozenset()
 
 
 # Translation units of more lines than this (a general arm of ~25 joints and more) are compiled
@@ -150,8 +180,8 @@ def wrapper_fingerprint() -> str:
     """
     text = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_bytes()
     numpy_major = np.__version__.split(".")[0]
-    return hashlib.sha256(text + f"|numpy {numpy_major}|{' '.join(c_flags())}".encode()
-                          ).hexdigest()[:16]
+    flags = [*c_flags(), *DERIVATIVE_FLAGS, *("avx" in _cpu_flags(), "fma" in _cpu_flags())]
+    return hashlib.sha256(text + f"|numpy {numpy_major}|{flags}".encode()).hexdigest()[:16]
 
 
 def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
@@ -220,7 +250,7 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
         c_derivative_source,
     )
 
-    source = c_derivative_source(derivation, kernels)
+    source = c_derivative_source(derivation, kernels, vectorised=True)
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
     wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
@@ -233,7 +263,8 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
     wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                               "#define ARMDYN_DERIVATIVES\n" + "\n".join(prototypes) + "\n", 1)
     units = {"derivatives.c": source, "wrapper.c": wrapper}
-    return compile_units(units, folder, module, compiler)
+    return compile_units(units, folder, module, compiler,
+                         {"derivatives.c": derivative_flags(compiler)})
 
 
 def build_regressor_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
@@ -260,8 +291,11 @@ def build_regressor_extension(program, folder: Path, module: str, compiler: list
     return compile_units(units, folder, module, compiler)
 
 
-def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str]) -> Path:
+def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str],
+                  extra: dict | None = None) -> Path:
     """Write, compile (in parallel) and link C translation units into the extension ``module``.
+
+    ``extra``: flags after :func:`c_flags` for some units, ``{name: flags}``.
 
     Raises:
         CompilationError: the compiler or the linker failed.
@@ -272,8 +306,8 @@ def compile_units(units: dict[str, str], folder: Path, module: str, compiler: li
         source = folder / name
         source.write_text(text)
         large = LARGE_UNIT_FLAGS if text.count("\n") > LARGE_UNIT_LINES else ()
-        commands.append([*compiler, *c_flags(), *large, *includes, "-c", str(source), "-o",
-                         str(source.with_suffix(".o"))])
+        commands.append([*compiler, *c_flags(), *(extra or {}).get(name, ()), *large,
+                         *includes, "-c", str(source), "-o", str(source.with_suffix(".o"))])
     _run_all(commands, "C compilation")
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
     _run_all([[*compiler, *link_flags(), *(str((folder / n).with_suffix(".o")) for n in units),

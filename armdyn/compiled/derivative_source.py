@@ -36,16 +36,30 @@ from armdyn.compiled.c_source import (
 DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv")
 
 
+# The loops of M⁻¹ and of −M⁻¹ ∂τ are sums of independent rows: GCC vectorises them when
+# asked (the extension is -O1), with the same sums in the same order, so the same bits;
+# Panda's ddq_derivatives 1.43 -> 1.09 us. Not in an export, compiled with the user's flags.
+VECTORISED = """\
+#if defined(__GNUC__) && !defined(__clang__)
+#define ARMDYN_VECTORISED __attribute__((optimize("O2", "tree-vectorize")))
+#else
+#define ARMDYN_VECTORISED
+#endif
+"""
+
+
 def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
-                        storage: str = "") -> str:
+                        storage: str = "", vectorised: bool = False) -> str:
     """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
 
     The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
     functions get ``storage``. A parametric model's functions take its prepared parameters
     ``const double *p`` before ``out``, from ``<prefix>prepare(p, e)`` (written here too,
     with :data:`~armdyn.compiled.c_source.PREPARED_MARK`), as its model's kernels do.
+    ``vectorised``: the loops of M⁻¹ and the products are compiled vectorised by GCC
+    (:data:`VECTORISED`; for the extension).
     """
-    parts = ["#include <math.h>\n"]
+    parts = ["#include <math.h>\n"] + ([VECTORISED] if vectorised else [])
     plan = None
     if derivation.parameters:
         plan = parameter_plan(derivation, kernels)
@@ -64,6 +78,8 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
             .replace("@P@", P_ARGUMENT if parametric else "")
             .replace("@p@", "p, " if parametric else "")
             .replace("armdyn_", prefix))
+    if not vectorised:
+        glue = glue.replace("ARMDYN_VECTORISED ", "")
     parts.append(glue.replace("\nint ", f"\n{storage}int "))
     return "\n".join(parts)
 
@@ -123,7 +139,7 @@ static void armdyn_d_solve(const double *l, double *x) {
    every column at once (independent sums, where a column at a time is one chain of
    dependent operations; each entry is summed in the same order either way). Y is lower
    triangular: Y_ic = 0 for c > i. */
-static void armdyn_d_inverse(const double *l, double *out) {
+static ARMDYN_VECTORISED void armdyn_d_inverse(const double *l, double *out) {
     const int n = armdyn_dn;
     for (int i = 0; i < n; ++i) {
         for (int c = 0; c <= i; ++c) {
@@ -138,6 +154,21 @@ static void armdyn_d_inverse(const double *l, double *out) {
             double s = out[i * n + c];
             for (int k = i + 1; k < n; ++k) s -= l[k * n + i] * out[k * n + c];
             out[i * n + c] = s * l[i * n + i];
+        }
+}
+
+/* out = -M^-1 d for the two blocks of d, a row at a time (n independent sums; each in the
+   order of j). */
+static ARMDYN_VECTORISED void armdyn_d_products(const double *minv, const double *d,
+                                                double *out) {
+    const int n = armdyn_dn;
+    for (int b = 0; b < 2; ++b)
+        for (int i = 0; i < n; ++i) {
+            double *row = out + b * n * n + i * n, s[armdyn_dn];
+            for (int k = 0; k < n; ++k) s[k] = 0.0;
+            for (int j = 0; j < n; ++j)
+                for (int k = 0; k < n; ++k) s[k] += minv[i * n + j] * d[b * n * n + j * n + k];
+            for (int k = 0; k < n; ++k) row[k] = -s[k];
         }
 }
 
@@ -174,15 +205,7 @@ int armdyn_ddq_derivatives(const double *q, const double *dq, const double *tau,
     armdyn_d_MbD_late(ddq, w, d);
     double *minv = out + 2 * n * n;
     armdyn_d_inverse(mb, minv);
-    /* -M^-1 d, a row at a time (n independent sums; each in the order of j) */
-    for (int b = 0; b < 2; ++b)
-        for (int i = 0; i < n; ++i) {
-            double *row = out + b * n * n + i * n, s[armdyn_dn];
-            for (int k = 0; k < n; ++k) s[k] = 0.0;
-            for (int j = 0; j < n; ++j)
-                for (int k = 0; k < n; ++k) s[k] += minv[i * n + j] * d[b * n * n + j * n + k];
-            for (int k = 0; k < n; ++k) row[k] = -s[k];
-        }
+    armdyn_d_products(minv, d, out);
     return 0;
 }
 """
