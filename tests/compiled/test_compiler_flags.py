@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armdyn.compiled import c_extension, compile_dynamics
+from armdyn.compiled import build, c_extension, compile_dynamics
 from conftest import arm_of, prismatic_arm, random_states
 
 pytestmark = pytest.mark.skipif("avx" not in c_extension._cpu_flags(),
@@ -22,8 +22,13 @@ def _build(chain, monkeypatch, tmp_path, name, **patched):
         for attribute, value in patched.items():
             patch.setattr(c_extension, attribute, value)
         patch.setenv("ARMDYN_CACHE_DIR", str(tmp_path / name))
+        c_extension.wrapper_fingerprint.cache_clear()  # the flags are part of it
+        build._loaded.clear()
         dynamics = compile_dynamics(chain, "c")
         dynamics.derivative_kernels()
+    c_extension.wrapper_fingerprint.cache_clear()
+    build._loaded.clear()
+    assert not dynamics.from_cache
     return dynamics
 
 
@@ -35,6 +40,7 @@ def test_avx_gives_the_same_bits_as_sse2(monkeypatch, tmp_path):
     with_avx = _build(arm.chain, monkeypatch, tmp_path, "avx")
     without = _build(arm.chain, monkeypatch, tmp_path, "sse2", AVX_FLAGS=())
     assert "-mavx" in c_extension.c_flags()
+    assert with_avx._kernels.__file__ != without._kernels.__file__  # two builds
     for name, inputs in (("M", (q,)), ("C", (q, dq)), ("g", (q,)), ("tau", (q, dq, ddq)),
                          ("ddq", (q, dq, ddq))):
         np.testing.assert_array_equal(getattr(with_avx, name)(*inputs),
