@@ -247,10 +247,11 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
     from armdyn.compiled.c_source import P_ARGUMENT, prepared_size
     from armdyn.compiled.derivative_source import (  # (the same cost)
         DERIVATIVE_FUNCTIONS,
-        c_derivative_source,
+        PAIRED,
+        c_derivative_sources,
     )
 
-    source = c_derivative_source(derivation, kernels, vectorised=True)
+    source, paired = c_derivative_sources(derivation, kernels, vectorised=True)
     wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
     wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
     wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
@@ -258,13 +259,20 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
     p = P_ARGUMENT if derivation.parameters else ""
     prototypes = [f"int armdyn_{name}(const double *q, const double *dq, const double *x, "
                   f"{p}double *out);" for name in DERIVATIVE_FUNCTIONS]
+    for name in PAIRED.values():
+        prototypes.append(f"int armdyn_{name}_x2(const double *q, const double *dq, "
+                          f"const double *x, {p}double *out);")
+    wrapper = wrapper.replace("@TD2@", "armdyn_tau_derivatives_x2")
+    wrapper = wrapper.replace("@GD2@", "armdyn_g_derivative_x2")
     if derivation.parameters:
         prototypes.append("void armdyn_prepare(const double *p, double *e);")
     wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
                               "#define ARMDYN_DERIVATIVES\n" + "\n".join(prototypes) + "\n", 1)
     units = {"derivatives.c": source, "wrapper.c": wrapper}
+    units["derivatives_x2.c"] = paired  # the same flags: a pair's bits are two states' bits
+    flags = derivative_flags(compiler)
     return compile_units(units, folder, module, compiler,
-                         {"derivatives.c": derivative_flags(compiler)})
+                         {"derivatives.c": flags, "derivatives_x2.c": flags})
 
 
 def build_regressor_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:

@@ -23,6 +23,7 @@ from __future__ import annotations
 from armdyn.compiled.c_source import (
     P_ARGUMENT,
     PREPARED_MARK,
+    VECTOR_PRELUDE,
     c_kernel_variants,
     c_two_phase_kernel,
     kernel_operations,
@@ -34,6 +35,9 @@ from armdyn.compiled.c_source import (
 
 # The public derivative functions, in the order of their Python methods.
 DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv")
+# Kernels with a two-state vector version in the extension -> the function that is all of it
+# (the others solve with M between kernels, state by state).
+PAIRED = {"dtauM": "tau_derivatives", "dg": "g_derivative"}
 
 
 # The loops of M⁻¹ and of −M⁻¹ ∂τ are sums of independent rows: GCC vectorises them when
@@ -49,15 +53,31 @@ VECTORISED = """\
 
 
 def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
-                        storage: str = "", vectorised: bool = False) -> str:
+                        storage: str = "") -> str:
     """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
 
     The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
     functions get ``storage``. A parametric model's functions take its prepared parameters
     ``const double *p`` before ``out``, from ``<prefix>prepare(p, e)`` (written here too,
     with :data:`~armdyn.compiled.c_source.PREPARED_MARK`), as its model's kernels do.
-    ``vectorised``: the loops of M⁻¹ and the products are compiled vectorised by GCC
-    (:data:`VECTORISED`; for the extension).
+    """
+    return c_derivative_sources(derivation, kernels, prefix, storage)[0]
+
+
+def c_derivative_sources(derivation, kernels: dict, prefix: str = "armdyn_",
+                         storage: str = "", vectorised: bool = False) -> tuple[str, str]:
+    """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
+
+    The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
+    functions get ``storage``. A parametric model's functions take its prepared parameters
+    ``const double *p`` before ``out``, from ``<prefix>prepare(p, e)`` (written here too,
+    with :data:`~armdyn.compiled.c_source.PREPARED_MARK`), as its model's kernels do.
+    ``vectorised`` (for the extension): the loops of M⁻¹ and the products are compiled
+    vectorised by GCC (:data:`VECTORISED`), and a second translation unit is returned with
+    ``<prefix>tau_derivatives_x2`` and ``<prefix>g_derivative_x2`` (:data:`PAIRED`), two
+    consecutive states at once in GCC vector types (the model's two-state kernels' way), from
+    the same elimination of common subexpressions as the scalar kernels; else the second is
+    "".
     """
     parts = ["#include <math.h>\n"] + ([VECTORISED] if vectorised else [])
     plan = None
@@ -66,14 +86,23 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
         parts.append(PREPARED_MARK.format(plan.size))
         parts.append(prepare_source(derivation, plan, prefix, storage))
     n = derivation.chain.dof
+    parametric = bool(derivation.parameters)
+    paired = ["#include <math.h>\n", VECTOR_PRELUDE]
     for name, exprs in kernels.items():
         if name == "MbD":  # M and the bias, then ∂τ/∂q and ∂τ/∂dq at the ddq solved
             parts.append(c_two_phase_kernel(derivation, name, exprs, n * n + n, f"{prefix}d_",
                                             plan))
-        else:
-            parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
-                                           exprs=exprs, plan=plan)[1])
-    parametric = bool(derivation.parameters)
+            continue
+        lanes = (1, 2) if vectorised and name in PAIRED else (1,)
+        variants = c_kernel_variants(derivation, name, f"{prefix}d_", "static ", lanes,
+                                     exprs=exprs, plan=plan)
+        parts.append(variants[1])
+        if 2 in variants:
+            paired += [variants[2], (
+                f"{storage}int {prefix}{PAIRED[name]}_x2(const double *q, const double *dq, "
+                f"const double *ddq, {P_ARGUMENT if parametric else ''}double *out) {{\n"
+                f"    {prefix}d_{name}_x2(q, dq, ddq, {'p, ' if parametric else ''}out);\n"
+                "    return 0;\n}\n")]
     glue = (_C_GLUE.replace("@N@", str(derivation.chain.dof))
             .replace("@P@", P_ARGUMENT if parametric else "")
             .replace("@p@", "p, " if parametric else "")
@@ -81,7 +110,7 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
     if not vectorised:
         glue = glue.replace("ARMDYN_VECTORISED ", "")
     parts.append(glue.replace("\nint ", f"\n{storage}int "))
-    return "\n".join(parts)
+    return "\n".join(parts), "\n".join(paired) if vectorised else ""
 
 
 def operation_counts(derivation, kernels: dict) -> dict[str, int]:

@@ -588,9 +588,9 @@ FUNCTION(ddq, armdyn_ddq, NULL, 3, DOF, 1, DOF, 0, 0)
 #elif defined(ARMDYN_REGRESSOR)
 FUNCTION(Y, Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, 2, DOF, ARMDYN_REGRESSOR, 0)
 #else
-FUNCTION(tau_derivatives, armdyn_tau_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
+FUNCTION(tau_derivatives, armdyn_tau_derivatives, @TD2@, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
 FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
-FUNCTION(g_derivative, armdyn_g_derivative, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(g_derivative, armdyn_g_derivative, @GD2@, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
 /* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
