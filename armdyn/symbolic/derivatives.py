@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import symengine as se
 
-from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.equations import EquationsOfMotion, tau_with_joint_terms
 from armdyn.symbolic.rnea_derivatives import FRAMES, rnea_derivatives
 from armdyn.symbolic.vectors import constant
 
@@ -108,19 +108,20 @@ def forward_mode_blocks(derivation: EquationsOfMotion, outputs: list, table: dic
 
 def recursive_blocks(derivation: EquationsOfMotion, frame: str,
                      gravity_only: bool = False) -> list:
-    """∂τ/∂q, ∂τ/∂dq and M by :mod:`armdyn.symbolic.rnea_derivatives`, each flattened.
+    """∂τ/∂q, ∂τ/∂dq, M and τ by :mod:`armdyn.symbolic.rnea_derivatives`, each flattened.
 
     With the joint terms: armature on M's diagonal, viscous friction on ∂τ/∂dq's (Coulomb
-    friction fc sign(dq) has derivative zero wherever it is defined). ``gravity_only``: at
+    friction fc sign(dq) has derivative zero wherever it is defined), all three in τ as in
+    the derivation's (:func:`~armdyn.symbolic.equations.tau_with_joint_terms`). ``gravity_only``: at
     dq = ddq = 0, where the first block is ∂g/∂q. ``frame``: one of
     :data:`~armdyn.symbolic.rnea_derivatives.FRAMES`.
     """
     chain = derivation.model or derivation.chain
     program, n = derivation.program, chain.dof
     zeros = [se.Integer(0)] * n
-    d_q, d_dq, M = rnea_derivatives(chain, program, (derivation.cos_sin, derivation.q),
-                                    *((zeros, zeros) if gravity_only
-                                      else (derivation.dq, derivation.ddq)), frame)
+    d_q, d_dq, M, tau = rnea_derivatives(chain, program, (derivation.cos_sin, derivation.q),
+                                         *((zeros, zeros) if gravity_only
+                                           else (derivation.dq, derivation.ddq)), frame)
     terms = derivation.joint_terms
     if terms is not None and not gravity_only:
         for j in range(n):
@@ -128,7 +129,8 @@ def recursive_blocks(derivation: EquationsOfMotion, frame: str,
                 M[j][j] = program.let(M[j][j] + constant(terms.armature[j]), track=False)
             if terms.viscous is not None and terms.viscous[j]:
                 d_dq[j][j] = program.let(d_dq[j][j] + constant(terms.viscous[j]), track=False)
-    return [[x for row in block for x in row] for block in (d_q, d_dq, M)]
+        tau = tau_with_joint_terms(program, terms, tau, derivation.dq, derivation.ddq)
+    return [[x for row in block for x in row] for block in (d_q, d_dq, M)] + [tau]
 
 
 def substituted(program, exprs: list, values: dict) -> list:
@@ -164,28 +166,34 @@ def derivative_outputs(derivation: EquationsOfMotion, fused: bool = False) -> di
     Each is the cheapest (in operations after elimination of common subexpressions) of its
     candidates: forward mode over the derivation's τ or g (with the derivation's M), and the
     recursive algorithm of :mod:`armdyn.symbolic.rnea_derivatives` (whose composite bodies
-    give M too) in each of its frames. Forward mode is cheaper where the body frames are
-    sparse (axis-aligned joints, diagonal inertias), the recursive one on general arms and
-    wherever M is wanted too. So M is the model's M to round-off, not to the last bit.
+    give M too, and a bias of its own) in each of its frames. Forward mode is cheaper where
+    the body frames are sparse (axis-aligned joints, diagonal inertias), the recursive one on
+    general arms and wherever M is wanted too. So M is the model's M to round-off, not to
+    the last bit.
     """
     n = derivation.chain.dof
     program = derivation.program
     table = seeds(derivation)
     tau = list(derivation.tau)
     model_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
-    bias = substituted(program, tau, {a: se.Integer(0) for a in derivation.ddq})
-    recursive = [recursive_blocks(derivation, frame) for frame in FRAMES]
+    at_rest = {a: se.Integer(0) for a in derivation.ddq}
+    bias = substituted(program, tau, at_rest)
+    # each frame's M, ∂τ/∂q, ∂τ/∂dq, and its own bias (sharing its velocities and momenta)
+    recursive = [(M, d_q, d_dq, substituted(program, tau_f, at_rest))
+                 for d_q, d_dq, M, tau_f in (recursive_blocks(derivation, frame)
+                                             for frame in FRAMES)]
     forward = forward_mode_blocks(derivation, tau, table)
     gravity = [[jacobian(program, list(derivation.g), "q", n, table)]]
     gravity += [recursive_blocks(derivation, frame, gravity_only=True)[:1] for frame in FRAMES]
     return {
-        "dtauM": sum(cheapest(program, [forward + [model_M]] + recursive), []),
+        "dtauM": sum(cheapest(program, [forward + [model_M]]
+                              + [[d_q, d_dq, M] for M, d_q, d_dq, _ in recursive]), []),
         "Mb": sum(cheapest(program, [[model_M, bias]]
-                           + [[blocks[2], bias] for blocks in recursive]), []),
+                           + [[M, b] for M, _, _, own in recursive for b in (bias, own)]), []),
         **({"MbD": sum(cheapest(program, [[model_M, bias] + forward]
-                                + [[blocks[2], bias] + blocks[:2] for blocks in recursive]), [])}
+                                + [[M, own, d_q, d_dq] for M, d_q, d_dq, own in recursive]), [])}
            if fused else
-           {"dtau": sum(cheapest(program, [forward] + [blocks[:2] for blocks in recursive]),
-                        [])}),
+           {"dtau": sum(cheapest(program, [forward] + [[d_q, d_dq]
+                                                      for _, d_q, d_dq, _ in recursive]), [])}),
         "dg": cheapest(program, gravity)[0],
     }

@@ -144,22 +144,27 @@ def _friction(joint_terms) -> bool:
 
 def _with_joint_terms(program: Program, terms: JointTerms, M: list, tau: list, dq, ddq):
     """M + diag(Ia) and τ + Ia ddq + fv dq + fc sign(dq), each entry named in ``program``."""
-    n = len(tau)
     M = [list(row) for row in M]
+    for j in range(len(tau)):
+        if terms.armature is not None and terms.armature[j]:
+            M[j][j] = program.let(M[j][j] + constant(terms.armature[j]), track=False)
+    return M, tau_with_joint_terms(program, terms, tau, dq, ddq)
+
+
+def tau_with_joint_terms(program: Program, terms: JointTerms, tau: list, dq, ddq) -> list:
+    """τ + Ia ddq + fv dq + fc sign(dq), each changed entry named in ``program``."""
     tau = list(tau)
-    for j in range(n):
+    for j in range(len(tau)):
         extra = se.Integer(0)
         if terms.armature is not None and terms.armature[j]:
-            armature = constant(terms.armature[j])
-            M[j][j] = program.let(M[j][j] + armature, track=False)
-            extra += armature * ddq[j]
+            extra += constant(terms.armature[j]) * ddq[j]
         if terms.viscous is not None and terms.viscous[j]:
             extra += constant(terms.viscous[j]) * dq[j]
         if terms.coulomb is not None and terms.coulomb[j]:
             extra += constant(terms.coulomb[j]) * se.sign(dq[j])
         if extra != 0:
             tau[j] = program.let(tau[j] + extra, track=False)
-    return M, tau
+    return tau
 
 
 def _assembled_tau(M: list, C: list, g: list, dq: list, ddq: list) -> list:

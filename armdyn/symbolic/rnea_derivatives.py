@@ -270,7 +270,9 @@ def let6(let_all, a):
 
 
 def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> tuple:
-    """(∂τ/∂q, ∂τ/∂dq, M) of the rigid bodies, each n × n (rows of program symbols).
+    """(∂τ/∂q, ∂τ/∂dq, M, τ) of the rigid bodies: n × n (rows of program symbols), and n.
+
+    τ_j = S_j · Fc_j, the inverse dynamics of the same recursion (program symbols too).
 
     ``inputs``: the program's (cos_sin, q) of the joints (:class:`EquationsOfMotion`'s);
     ``dq``, ``ddq``: the velocities and accelerations (zeros give ∂g/∂q as the first matrix);
@@ -292,6 +294,7 @@ def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> t
                                                                   inertias, dq, ddq)
     dq_rates = [times6(2, r) for r in rates]
     d_q, d_dq, M = ([[ZERO] * n for _ in range(n)] for _ in range(3))
+    tau = [ZERO] * n
     composite = None
     df_q, df_dq, df_a = [None] * n, [None] * n, [None] * n
     for j in range(n - 1, -1, -1):
@@ -299,6 +302,7 @@ def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> t
         composite = parts if composite is None else _sum_composite(composite, parts, let_all)
         inertia, rate, momentum, total = composite
         column = columns[j]
+        tau[j] = let(dot6(column, total))
         df_a[j] = let6(let_all, inertia_times(inertia, column))
         df_dq[j] = let6(let_all, plus6(rate_times(rate, momentum, column),
                                        inertia_times(inertia, dq_rates[j])))
@@ -313,7 +317,7 @@ def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> t
         for k in range(j):
             d_q[j][k] = let(dot6(df_a[j], a_rates[k]) + dot6(row_b, rates[k]))
             d_dq[j][k] = let(dot6(df_a[j], dq_rates[k]) + dot6(row_b, columns[k]))
-    return d_q, d_dq, M
+    return d_q, d_dq, M, tau
 
 
 def _sum_inertia(a, b, let_all):

@@ -18,6 +18,7 @@ from armdyn.symbolic.derivatives import (
     forward_mode_blocks,
     recursive_blocks,
     seeds,
+    substituted,
 )
 from armdyn.symbolic.equations import derive
 from armdyn.symbolic.rnea_derivatives import FRAMES, ROUND_OFF, rotation_matrix
@@ -37,7 +38,7 @@ def candidates(derivation) -> dict:
     M = [derivation.M[i][j] for i in range(n) for j in range(n)]
     out = {"forward mode": forward + [M, gravity]}
     for frame in FRAMES:
-        out[frame] = (recursive_blocks(derivation, frame)
+        out[frame] = (recursive_blocks(derivation, frame)[:3]
                       + [recursive_blocks(derivation, frame, gravity_only=True)[0]])
     return out
 
@@ -87,3 +88,24 @@ def test_rotation_round_off_is_made_exact():
     assert snapped[1][1].is_zero
     kept = rotation_matrix([[0.6, -0.8, 0.0], [0.8, 0.6, 0.0], [0.0, 0.0, 1.0 - 10 * ROUND_OFF]])
     assert float(kept[0][0]) == 0.6 and float(kept[2][2]) == 1.0 - 10 * ROUND_OFF
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", *ARMS])
+def test_each_frames_own_tau_and_bias_match_rnea(name):
+    """The recursion's τ = S · Fc (the bias of forward dynamics' derivatives at ddq = 0),
+    in each frame, against Pinocchio's rnea, ≤ 1e-12 relative."""
+    arm = ARMS[name]() if name in ARMS else arm_of(name)
+    derivation = derive(arm.chain, "fast")
+    reference = PinocchioReference(arm)
+    q, dq, ddq = (x[-2:] for x in random_states(arm, 2, seed=12))
+    for frame in FRAMES:
+        tau = recursive_blocks(derivation, frame)[3]
+        bias = substituted(derivation.program, tau, {a: 0 for a in derivation.ddq})
+        namespace: dict = {}
+        exec(python_source(derivation, {"k": list(tau) + list(bias)}), namespace)
+        for s in range(q.shape[0]):
+            values = namespace["k"](q[s][:, None], dq[s][:, None], ddq[s][:, None])
+            got = np.array([float(np.asarray(v).ravel()[0]) for v in values])
+            for mine, acceleration in ((got[:arm.dof], ddq[s]), (got[arm.dof:], 0 * ddq[s])):
+                theirs = reference.tau(q[s], dq[s], acceleration)
+                assert np.abs(mine - theirs).max() <= RTOL * np.abs(theirs).max(), frame
