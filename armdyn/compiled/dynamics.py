@@ -303,10 +303,30 @@ class Dynamics:
         return self._derivatives
 
     def _derivative_entries(self) -> FastEntries:
-        """The fast entries of :meth:`derivative_kernels` (built on first use)."""
+        """The fast entries of :meth:`derivative_kernels` (built on first use).
+
+        The derivative methods are then bound to the extension's C callables, as M, C, g, τ
+        and ddq are when the model loads (:meth:`_bind_methods`).
+        """
         if self._derivative_fast is None:
-            self._derivative_fast = FastEntries(self.derivative_kernels(), _DERIVATIVES)
+            kernels = self.derivative_kernels()
+            self._derivative_fast = FastEntries(kernels, _DERIVATIVES)
+            bind = getattr(kernels, "bind", None)
+            if bind is not None and self._binds_methods:
+                for quantity in DERIVATIVE_QUANTITIES:
+                    shape = self._triple if quantity.blocks == 3 else self._square
+                    checked = functools.partial(self._checked_derivative, quantity.name, shape,
+                                                quantity.inputs)
+                    method = getattr(type(self), quantity.name).__get__(self)
+                    callable_ = bind(quantity.name, method, checked)
+                    if callable_ is not None:
+                        setattr(self, quantity.name, callable_)
         return self._derivative_fast
+
+    def _checked_derivative(self, name, shape, names, inputs, out):
+        """The checked path of a derivative function (the blocks, for those of three)."""
+        result = self._run(name, shape, names, inputs, out, kernels=self._derivatives)
+        return _blocks(result) if shape == self._triple else result
 
     def tau_derivatives(self, q, dq, ddq, out=None):
         """∂τ/∂q, ∂τ/∂dq and ∂τ/∂ddq = M of τ(q, dq, ddq), each (n, n) or (N, n, n).
