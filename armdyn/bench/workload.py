@@ -71,6 +71,7 @@ class Workload:
         """``{quantity: (armdyn function, Pinocchio function, number of state arrays)}``."""
         pin, model, data = self.reference.pin, self.reference.model, self.reference.data
         d = self.dynamics
+        d.derivative_kernels()  # built, and its methods bound: what calls get from the first
 
         def crba(q):
             return pin.crba(model, data, q)
@@ -96,6 +97,7 @@ class Workload:
     def _derivative_functions(self) -> dict:
         pin, model, data = self.reference.pin, self.reference.model, self.reference.data
         d = self.dynamics
+        d.derivative_kernels()  # built, and its methods bound: what calls get from the first
 
         def rnea_derivatives(q, v, a):
             return pin.computeRNEADerivatives(model, data, q, v, a)

@@ -298,30 +298,35 @@ class Dynamics:
             CompilationError: the C compiler failed on them.
         """
         if self._derivatives is None:
-            self._derivatives = self._build_on_first_use(self._load_derivatives, "derivatives",
-                                                         "derivative kernels")
+            kernels = self._build_on_first_use(self._load_derivatives, "derivatives",
+                                               "derivative kernels")
+            self._derivative_fast = FastEntries(kernels, _DERIVATIVES)
+            self._derivatives = kernels
+            self._bind_derivatives(kernels)
         return self._derivatives
 
     def _derivative_entries(self) -> FastEntries:
-        """The fast entries of :meth:`derivative_kernels` (built on first use).
-
-        The derivative methods are then bound to the extension's C callables, as M, C, g, τ
-        and ddq are when the model loads (:meth:`_bind_methods`).
-        """
+        """The fast entries of :meth:`derivative_kernels` (built on first use)."""
         if self._derivative_fast is None:
-            kernels = self.derivative_kernels()
-            self._derivative_fast = FastEntries(kernels, _DERIVATIVES)
-            bind = getattr(kernels, "bind", None)
-            if bind is not None and self._binds_methods:
-                for quantity in DERIVATIVE_QUANTITIES:
-                    shape = self._triple if quantity.blocks == 3 else self._square
-                    checked = functools.partial(self._checked_derivative, quantity.name, shape,
-                                                quantity.inputs)
-                    method = getattr(type(self), quantity.name).__get__(self)
-                    callable_ = bind(quantity.name, method, checked)
-                    if callable_ is not None:
-                        setattr(self, quantity.name, callable_)
+            self.derivative_kernels()
         return self._derivative_fast
+
+    def _bind_derivatives(self, kernels) -> None:
+        """The derivative methods as the extension's C callables (as :meth:`_bind_methods`).
+
+        Bound when the derivative kernels load, as M, C, g, τ and ddq are with the model.
+        """
+        bind = getattr(kernels, "bind", None)
+        if bind is None or not self._binds_methods:
+            return
+        for quantity in DERIVATIVE_QUANTITIES:
+            shape = self._triple if quantity.blocks == 3 else self._square
+            checked = functools.partial(self._checked_derivative, quantity.name, shape,
+                                        quantity.inputs)
+            method = getattr(type(self), quantity.name).__get__(self)
+            callable_ = bind(quantity.name, method, checked)
+            if callable_ is not None:
+                setattr(self, quantity.name, callable_)
 
     def _checked_derivative(self, name, shape, names, inputs, out):
         """The checked path of a derivative function (the blocks, for those of three)."""
