@@ -186,17 +186,8 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     values the kernel reads from the prepared parameters instead of computing them;
     ``statements``: the kernel's :func:`kernel_statements`, when they are already known.
     """
-    if plan is None:
-        statements, results = statements or kernel_statements(derivation, kernel, exprs)
-        prologue = _prologue(derivation, len(derivation.parameters))
-    else:
-        statements, results, read = plan.kernels[kernel]
-        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
-                                                       for symbol, index in read.items()]
+    statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan, statements)
     count = len(derivation.parameters)
-    used = set().union(*(e.free_symbols for _, e in statements),
-                       *(se.sympify(e).free_symbols for e in results))
-    prologue = [entry for entry in prologue if entry[0] in used]
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
              enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
@@ -248,17 +239,8 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
     One elimination of common subexpressions over all the outputs, so the second part reuses
     what the first computed. ``plan`` as for :func:`c_kernel_variants`.
     """
-    if plan is None:
-        statements, results = kernel_statements(derivation, kernel, exprs)
-        prologue = _prologue(derivation, len(derivation.parameters))
-    else:
-        statements, results, read = plan.kernels[kernel]
-        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
-                                                       for symbol, index in read.items()]
+    statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan)
     late_inputs = set(derivation.ddq)
-    used = set().union(*(e.free_symbols for _, e in statements),
-                       *(se.sympify(e).free_symbols for e in results))
-    prologue = [entry for entry in prologue if entry[0] in used]
     late = set(late_inputs)
     phases = ([], [])
     for symbol, expr in statements:
@@ -297,6 +279,20 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
         lines += [f"    out[{k - outputs.start}] = {text(results[k])};" for k in outputs]
         lines += ["}", ""]
     return "\n".join(lines)
+
+
+def _kernel_parts(derivation: EquationsOfMotion, kernel: str, exprs, plan, statements=None):
+    """(statements, outputs, prologue) of one kernel: the prologue's inputs it uses only."""
+    if plan is None:
+        statements, results = statements or kernel_statements(derivation, kernel, exprs)
+        prologue = _prologue(derivation, len(derivation.parameters))
+    else:
+        statements, results, read = plan.kernels[kernel]
+        prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
+                                                       for symbol, index in read.items()]
+    used = set().union(*(e.free_symbols for _, e in statements),
+                       *(se.sympify(e).free_symbols for e in results))
+    return statements, results, [entry for entry in prologue if entry[0] in used]
 
 
 def _prologue(derivation: EquationsOfMotion, stride: int) -> list:

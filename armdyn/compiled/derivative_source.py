@@ -1,12 +1,13 @@
 """The derivative kernels as C source: ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, M⁻¹ and ∂ddq/∂(q, dq, τ).
 
 The straight-line kernels (``dtauM`` for ∂τ/∂q, ∂τ/∂dq and M; ``Mb`` for M and the bias
-τ(q, dq, 0); ``dtau`` for ∂τ/∂q and ∂τ/∂dq; ``dg``) come from
-:func:`armdyn.symbolic.derivatives.derivative_outputs` through the same generator as the
-model's (:func:`armdyn.compiled.c_source.c_kernel_variants`); the rest is fixed C: a
-Cholesky factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at
-ddq = M⁻¹ (τ − τ(q, dq, 0)). ``tau_derivatives`` is one kernel; ``ddq_derivatives`` and
-``Minv`` take M from ``Mb`` (so their M⁻¹ are the same to the last bit).
+τ(q, dq, 0); ``MbD``, M and the bias, then ∂τ/∂q and ∂τ/∂dq in two phases; ``dg``) come
+from :func:`armdyn.symbolic.derivatives.derivative_outputs` through the same generators as
+the model's (:func:`armdyn.compiled.c_source.c_kernel_variants`,
+:func:`~armdyn.compiled.c_source.c_two_phase_kernel`); the rest is fixed C: a Cholesky
+factorisation M = L Lᵀ, M⁻¹ from it, and ∂ddq/∂x = −M⁻¹ ∂τ/∂x at ddq = M⁻¹ (τ − τ(q, dq, 0)).
+``tau_derivatives`` is one kernel; ``ddq_derivatives`` runs ``MbD`` with the solve for ddq
+between its phases; ``Minv`` takes M from ``Mb`` (the same M to round-off).
 
 Four public functions, each ``int <prefix><name>(const double *q, const double *dq,
 const double *x, double *out)`` (a parametric model's with ``const double *p`` before
