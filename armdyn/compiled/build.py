@@ -66,7 +66,7 @@ from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "13"
+CODEGEN_VERSION = "14"
 CACHE_FORMAT = 1
 BACKENDS = ("c", "llvm", "numpy")
 # The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:

@@ -94,17 +94,16 @@ def c_derivative_sources(derivation, kernels: dict, prefix: str = "armdyn_",
             parts.append(c_two_phase_kernel(derivation, name, exprs, n * n + n, f"{prefix}d_",
                                             plan))
             continue
-        lanes = (1, 2) if vectorised and name in PAIRED else (1,)
-        variants = c_kernel_variants(derivation, name, f"{prefix}d_", "static ", lanes,
-                                     exprs=exprs, plan=plan)
-        parts.append(variants[1])
-        if 2 in variants:
-            paired += [variants[2], (
-                f"{storage}int {prefix}{PAIRED[name]}_x2(const double *q, const double *dq, "
-                f"const double *ddq, {P_ARGUMENT if parametric else ''}double *out) {{\n"
-                f"    {prefix}d_{name}_x2(q, dq, ddq, {'p, ' if parametric else ''}out);\n"
-                "    return 0;\n}\n")]
-    glue = (_C_GLUE.replace("@N@", str(derivation.chain.dof))
+        if vectorised and name in PAIRED:
+            variants = c_kernel_variants(derivation, name, f"{prefix}d_", "static ", (2,),
+                                         exprs=exprs, plan=plan)
+            paired += [variants[2], _paired_functions(name, len(exprs), n, prefix, storage,
+                                                      plan.size if plan else 0)]
+        else:
+            parts.append(c_kernel_variants(derivation, name, f"{prefix}d_", "static ",
+                                           exprs=exprs, plan=plan)[1])
+    single = "" if vectorised else _C_SINGLE
+    glue = ((single + _C_GLUE).replace("@N@", str(derivation.chain.dof))
             .replace("@P@", P_ARGUMENT if parametric else "")
             .replace("@p@", "p, " if parametric else "")
             .replace("armdyn_", prefix))
@@ -126,6 +125,53 @@ def operation_counts(derivation, kernels: dict) -> dict[str, int]:
         counts[name] = operations(*kernel_statements(derivation, name, kernels[name]))
     return counts
 
+
+def _paired_functions(kernel: str, width: int, n: int, prefix: str, storage: str,
+                      prepared: int) -> str:
+    """C of ``<function>_x2`` (two states) and ``<function>`` (one) of a :data:`PAIRED` kernel.
+
+    ``width``: the kernel's outputs a state. Two states are the two-lane kernel's lanes; one
+    state is both lanes, so that a batch's rows are a single call's results bit for bit (GCC
+    contracts the multiply-adds of scalar and of vector code apart, not always alike).
+    """
+    function, p = f"{prefix}{PAIRED[kernel]}", P_ARGUMENT if prepared else ""
+    lanes = "p2" if prepared else ""
+    copy_p = (f"    double p2[2 * {prepared}];\n    for (int i = 0; i < {prepared}; ++i) "
+              f"p2[i] = p2[{prepared} + i] = p[i];\n" if prepared else "")
+    return f"""\
+{storage}int {function}_x2(const double *q, const double *dq, const double *ddq, {p}double *out) {{
+    {prefix}d_{kernel}_x2(q, dq, ddq, {"p, " if prepared else ""}out);
+    return 0;
+}}
+
+{storage}int {function}(const double *q, const double *dq, const double *ddq, {p}double *out) {{
+    double q2[2 * {n}], dq2[2 * {n}], ddq2[2 * {n}], out2[2 * {width}];
+{copy_p}    for (int i = 0; i < {n}; ++i) {{
+        q2[i] = q2[{n} + i] = q[i];
+        dq2[i] = dq2[{n} + i] = dq[i];
+        ddq2[i] = ddq2[{n} + i] = ddq[i];
+    }}
+    {prefix}d_{kernel}_x2(q2, dq2, ddq2, {lanes + ", " if prepared else ""}out2);
+    for (int k = 0; k < {width}; ++k) out[k] = out2[k];
+    return 0;
+}}
+"""
+
+
+# Without two-lane kernels (an export): the functions that are one kernel each.
+_C_SINGLE = """
+int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, @P@double *out) {
+    armdyn_d_dtauM(q, dq, ddq, @p@out);
+    return 0;
+}
+
+int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, @P@double *out) {
+    (void)dq; (void)ddq;
+    armdyn_d_dg(q, q, q, @p@out);
+    return 0;
+}
+
+"""
 
 # Cholesky, inverse and the products of forward dynamics' derivatives (n = @N@).
 _C_GLUE = """\
@@ -200,17 +246,6 @@ static ARMDYN_VECTORISED void armdyn_d_products(const double *minv, const double
                 for (int k = 0; k < n; ++k) s[k] += minv[i * n + j] * d[b * n * n + j * n + k];
             for (int k = 0; k < n; ++k) row[k] = -s[k];
         }
-}
-
-int armdyn_tau_derivatives(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    armdyn_d_dtauM(q, dq, ddq, @p@out);
-    return 0;
-}
-
-int armdyn_g_derivative(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    (void)dq; (void)ddq;
-    armdyn_d_dg(q, q, q, @p@out);
-    return 0;
 }
 
 int armdyn_Minv(const double *q, const double *dq, const double *ddq, @P@double *out) {

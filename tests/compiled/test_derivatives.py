@@ -151,6 +151,25 @@ def test_batches_broadcast_and_out():
     np.testing.assert_allclose(out[:, 2], inverse, rtol=0, atol=1e-11 * np.abs(inverse).max())
 
 
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_batch_rows_are_single_calls_bit_for_bit(name):
+    """Batches run two states per kernel call in vector registers (odd counts too): each
+    row is the single call's result to the last bit, at states with every input nonzero."""
+    arm = arm_of(name)
+    dynamics = arm.dynamics()
+    q, dq, ddq = random_states(arm, 9, seed=6)
+    tau = dynamics.tau(q, dq, ddq)
+    for function, inputs in ((dynamics.tau_derivatives, (q, dq, ddq)),
+                             (dynamics.ddq_derivatives, (q, dq, tau)),
+                             (dynamics.g_derivative, (q,)), (dynamics.Minv, (q,))):
+        batch = function(*inputs)
+        for s in range(q.shape[0]):
+            single = function(*(x[s] for x in inputs))
+            for block, one in zip(*((batch, single) if isinstance(batch, tuple)
+                                    else ((batch,), (single,)))):
+                np.testing.assert_array_equal(block[s], one)
+
+
 def test_bad_inputs_are_refused():
     """Shapes, non-finite values and out= are checked as for the other functions."""
     dynamics = arm_of("ur5").dynamics()
