@@ -7,9 +7,9 @@
      It checks the NumPy arrays themselves (exact ndarray, native float64, aligned,
      C-contiguous, shape (n,) or (N, n), all alike; out None or of the result's shape,
      writable), allocates the result (tau_derivatives and ddq_derivatives: a tuple of its
-     three blocks, views of out or of the batch's result), and answers None whenever anything is not so or a
-     state fails (not finite, M not positive definite): the caller then takes its checked
-     path, which says what is wrong.
+     three blocks, views of out or of the batch's result), and answers None whenever
+     anything is not so or a state fails (not finite, M not positive definite): the caller
+     then takes its checked path, which says what is wrong.
 
    Batches run over a persistent pool of threads: the states are cut into chunks taken from
    an atomic counter by the calling thread and by whichever workers get a core, so a worker
