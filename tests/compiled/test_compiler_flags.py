@@ -51,7 +51,10 @@ def test_avx_gives_the_same_bits_as_sse2(monkeypatch, tmp_path):
 
 def test_fused_multiply_add_changes_the_derivatives_by_round_off_only(monkeypatch, tmp_path):
     """The derivative unit (-O2, FMA where there is one) against the plain -O1 build: the same
-    to a few ε of each block's largest entry, on a general arm with prismatic joints."""
+    to 1e-12 of each block's largest entry, on a general arm with prismatic joints; for the
+    blocks that go through M⁻¹ (∂ddq/∂q, ∂ddq/∂dq, M⁻¹) to 4 ε cond(M) where that is larger,
+    the README's bound (a different last bit in M is amplified by the solve: AMD EPYC's FMA
+    contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
     arm = prismatic_arm()
     q, dq, ddq = random_states(arm, 32, seed=5)
     tuned = _build(arm.chain, monkeypatch, tmp_path, "tuned")
@@ -61,10 +64,13 @@ def test_fused_multiply_add_changes_the_derivatives_by_round_off_only(monkeypatc
         # the flags took effect: one rounding instead of two shows in some last bit
         assert not np.array_equal(tuned.tau_derivatives(q, dq, ddq)[0],
                                   plain.tau_derivatives(q, dq, ddq)[0])
+    inversion = np.maximum(1e-12, 4 * np.finfo(float).eps
+                           * np.linalg.cond(plain.M(q)))[:, None, None]
     for name, inputs in (("tau_derivatives", (q, dq, ddq)), ("ddq_derivatives", (q, dq, tau)),
                          ("g_derivative", (q,)), ("Minv", (q,))):
         mine, theirs = getattr(tuned, name)(*inputs), getattr(plain, name)(*inputs)
+        relative = inversion if name in ("ddq_derivatives", "Minv") else 1e-12
         for block, other in zip(*((x,) if name in ("g_derivative", "Minv") else x
                                   for x in (mine, theirs))):
             scale = np.abs(other).max(axis=(-2, -1), keepdims=True)
-            assert (np.abs(block - other) <= 1e-12 * scale).all(), name
+            assert (np.abs(block - other) <= relative * scale).all(), name
