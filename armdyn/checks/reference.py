@@ -176,6 +176,32 @@ class PinocchioReference:
                 "g_derivative": gravity[index], "Minv": Minv}
 
 
+def _unique_frame_names(model) -> None:
+    """Give the frames that share a name (a link named like a joint) names of their own.
+
+    ``buildReducedModel`` looks frames up by name alone and refuses a name that several
+    frames have ("Several frames match the filter"): ANYmal and Unitree name links after
+    their joints. A joint's frame keeps its name (joints are mapped by name, through
+    ``model.names``); each other frame of a shared name gets ``<name>#<type>`` (``LF_HAA#BODY``),
+    and a number after that if still taken. Only frame names change, never the dynamics.
+    """
+    counts = {}
+    for frame in model.frames:
+        counts[frame.name] = counts.get(frame.name, 0) + 1
+    taken = set(counts)
+    for index in range(len(model.frames)):
+        frame = model.frames[index]
+        if counts[frame.name] < 2 or frame.type == pin.FrameType.JOINT:
+            continue
+        name = f"{frame.name}#{frame.type.name}"
+        number = 1
+        while name in taken:
+            number += 1
+            name = f"{frame.name}#{frame.type.name}{number}"
+        taken.add(name)
+        model.frames[index].name = name
+
+
 def _chain_model(arm, gravity=None, locked: dict | None = None):
     """Pinocchio's model of the arm's chain, its first moving joint moved to the origin.
 
@@ -206,7 +232,11 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
             reference[start:start + 2] = (math.cos(value), math.sin(value))
         else:
             reference[start] = value
-    model = pin.buildReducedModel(full, lock, reference) if lock else full
+    if lock:
+        _unique_frame_names(full)
+        model = pin.buildReducedModel(full, lock, reference)
+    else:
+        model = full
     if gravity is not None:
         model.gravity.linear = np.asarray(gravity, dtype=float)
     own = np.asarray(model.gravity.linear)

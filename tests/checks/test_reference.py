@@ -79,3 +79,38 @@ def test_continuous_joint_padding_would_be_wrong():
                      reference.to_v(ddq))[reference.v_index]
     np.testing.assert_allclose(right, arm.dynamics().tau(q, dq, ddq), rtol=1e-12, atol=1e-12)
     assert np.abs(right - wrong).max() > 1e-3
+
+
+@pytest.mark.parametrize(("robot", "tip"), [("anymal_c", "LF_SHANK"), ("b1_z1", "gripperMover")])
+def test_links_named_like_joints_with_locked_joints(robot, tip):
+    """ANYmal and Unitree name links after joints ('LF_HAA' is both): with joints locked,
+    Pinocchio's buildReducedModel refused the shared name ("Several frames match the
+    filter"); the reference now builds, and equals the unreduced model of the same URDF
+    (the locked joints at 0 and at rest) on the chain's rows and columns."""
+    from conftest import urdf_path
+
+    arm = armdyn.load_urdf(urdf_path(robot), tip=tip)
+    assert arm.chain.locked_joints
+    reference = PinocchioReference(arm)
+    full = pin.buildModelFromXML(arm.urdf_bytes.decode())
+    names = [frame.name for frame in full.frames]
+    assert len(set(names)) < len(names)  # a link and a joint of one name: what made it fail
+    data = full.createData()
+    index = np.array([full.joints[full.getJointId(name)].idx_v for name in arm.joint_names])
+    square = np.ix_(index, index)
+    q, dq, ddq = random_states(arm, 5, seed=4)
+    for s in range(q.shape[0]):
+        qp, vp, ap = pin.neutral(full), np.zeros(full.nv), np.zeros(full.nv)
+        for i, name in enumerate(arm.joint_names):
+            qp[full.joints[full.getJointId(name)].idx_q] = q[s, i]
+        vp[index], ap[index] = dq[s], ddq[s]
+        expected = {"M": pin.crba(full, data, qp)[square],
+                    "C": pin.computeCoriolisMatrix(full, data, qp, vp)[square],
+                    "g": pin.computeGeneralizedGravity(full, data, qp)[index],
+                    "tau": pin.rnea(full, data, qp, vp, ap)[index]}
+        ours = {"M": reference.M(q[s]), "C": reference.C(q[s], dq[s]), "g": reference.g(q[s]),
+                "tau": reference.tau(q[s], dq[s], ddq[s])}
+        expected["M"] = np.triu(expected["M"]) + np.triu(expected["M"], 1).T
+        for name, value in expected.items():
+            np.testing.assert_allclose(ours[name], value, rtol=1e-12,
+                                       atol=1e-12 * np.abs(value).max(), err_msg=name)

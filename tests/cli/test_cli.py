@@ -57,6 +57,15 @@ def test_validate_robot_by_name(capsys):
     assert code == 0 and "panda (7 joints" in out
 
 
+def test_validate_links_named_like_joints(capsys):
+    """ANYmal names links after joints; with the other legs locked, validate passes (it
+    crashed in Pinocchio's buildReducedModel with exit 1, the mismatch code)."""
+    code, out, _ = run(capsys, "validate", "--robot", "anymal_c", "--tip", "LF_SHANK",
+                       "--samples", "2")
+    assert code == 0, out
+    assert "PASS" in out
+
+
 def test_validate_mismatch_exit_code(capsys):
     """A tolerance no double-precision model can meet makes validate exit 1 with FAIL."""
     code, out, _ = run(capsys, "validate", DESIGN, "--samples", "5", "--rtol", "0", "--atol",
