@@ -44,7 +44,7 @@ from armdyn.cli import (
     snapshot,
     validate,
 )
-from armdyn.cli._options import check_outputs
+from armdyn.cli._options import check_outputs, forget_robots, shown
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError, one_line
 
@@ -105,7 +105,7 @@ def error_message(exc: Exception, command: str | None) -> str:
     Every control character is escaped (:func:`armdyn.errors.one_line`), so that a quoted
     value of the user's cannot split the line.
     """
-    text = one_line(exc)
+    text = shown(one_line(exc))
     if not isinstance(exc, UsageError):
         return f"armdyn: error: {text}"
     if text.startswith("armdyn"):
@@ -126,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     verbose = "-v" in argv or "--verbose" in argv
     # -v anywhere on the line, before or after the command.
     argv = [arg for arg in argv if arg not in ("-v", "--verbose")]
+    forget_robots()
     stdout = sys.stdout
     sys.stdout = _PipeGuard(stdout)
     try:
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {one_line(message)}", file=sys.stderr)
+    print(f"armdyn: warning: {shown(one_line(message))}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

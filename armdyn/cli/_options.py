@@ -14,6 +14,9 @@ from armdyn.errors import UsageError, one_line
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
+# The URDF path of each --robot of the running command, and the name messages give it instead
+# of the path into site-packages (see :func:`shown`).
+_ROBOT_LABELS: dict[str, str] = {}
 ROBOT_HELP = ("a robot of example-robot-data by loader name, e.g. ur5, panda (needs "
               "armdyn[robots]; armdyn robots lists them)")
 
@@ -126,7 +129,25 @@ def resolve_input(args, command: str, required: bool = True):
             raise UsageError(f"armdyn {command}: got URDF text ('{start}...'), not a path; give "
                              "the path of a URDF file")
         return args.urdf, args.tip
-    return robot_urdf(args.robot), args.tip or DEFAULT_TIPS.get(args.robot)
+    path = robot_urdf(args.robot)
+    _ROBOT_LABELS[str(path)] = f"robot {args.robot} ({path.name})"
+    return path, args.tip or DEFAULT_TIPS.get(args.robot)
+
+
+def shown(text: str) -> str:
+    """A message with each ``--robot``'s URDF path replaced by the robot's name.
+
+    ``robot ur5 (ur5_robot.urdf)`` instead of the path into site-packages, for errors and
+    warnings.
+    """
+    for path, label in _ROBOT_LABELS.items():
+        text = text.replace(path, label)
+    return text
+
+
+def forget_robots() -> None:
+    """Start a command line afresh (:func:`shown` names no robot)."""
+    _ROBOT_LABELS.clear()
 
 
 def load_arm(args, command: str):

@@ -59,16 +59,50 @@ def test_urdf_and_robot_together_is_a_usage_error(capsys, command):
     assert code == 2 and "give a URDF path or --robot NAME, not both" in err
 
 
-def test_robots_lists_fixed_base_arms_with_their_tip(capsys):
-    """armdyn robots lists the fixed-base robots with joints and default tip, not legged or
-    flying ones; a robot with several actuated paths says to give --tip."""
+def test_robots_lists_every_robot_robot_takes(capsys):
+    """armdyn robots lists every robot --robot takes (example-robot-data's loaders with a
+    URDF, read at run time: so100 and so101 too), with joints and default tip, free-flyer
+    robots marked; an unknown name's error counts the same list."""
+    import example_robot_data
+
     code, out, err = run(capsys, "robots")
     assert code == 0, err
-    rows = {line.split()[0]: line for line in out.splitlines()[1:]}
-    assert rows["ur5"].split()[1:] == ["6", "world", "->", "wrist_3_link"]
-    assert rows["panda"].split()[1:] == ["7", "panda_link0", "->", "panda_hand"]
-    assert "give --tip" in rows["baxter"]
-    assert not {"anymal", "talos", "solo12", "hector", "cassie"} & set(rows)
+    lines = out.splitlines()
+    rows = {line.split()[0]: line for line in lines[1:-1]}
+    expected = {name for name, loader in example_robot_data.ROBOTS.items()
+                if loader.urdf_filename}
+    assert set(rows) == expected and "cassie" not in rows  # cassie: SDF only
+    assert lines[-1].startswith(f"{len(expected)} robots.")
+    assert rows["ur5"].split()[1:] == ["fixed", "6", "world", "->", "wrist_3_link"]
+    assert rows["panda"].split()[1:] == ["fixed", "7", "panda_link0", "->", "panda_hand"]
+    assert rows["so100"].split()[1:3] == ["free-flyer", "6"]
+    assert "so101" in rows
+    assert "give --tip" in rows["baxter"] and "give --tip" in rows["anymal_c"]
+    assert "free-flyer" in rows["anymal_c"]
+    assert "base link 'iris__base_link' has no actuated joint below it" in rows["iris"]
+    for name in ("ur55", "cassie"):
+        code, _, err = run(capsys, "inspect", "--robot", name)
+        assert code == 2 and f"armdyn robots lists all {len(expected)})" in err, err
+    code, _, err = run(capsys, "inspect", "--robot", "so101")
+    assert code == 0, err
+
+
+def test_robot_errors_and_warnings_name_the_robot(capsys):
+    """An error or warning about a --robot names the robot and its file, not the path into
+    site-packages."""
+    from armdyn.urdf.example_robots import robot_urdf
+
+    code, _, err = run(capsys, "inspect", "--robot", "ur5", "--tip", "nope")
+    assert code == 2
+    assert err.startswith("armdyn: error: robot ur5 (ur5_robot.urdf): tip link 'nope': ")
+    code, _, err = run(capsys, "inspect", "--robot", "anymal_c", "--tip", "LF_SHANK")
+    assert code == 0
+    warned = [line for line in err.splitlines() if line.startswith("armdyn: warning:")]
+    assert warned and all(line.startswith("armdyn: warning: robot anymal_c (anymal.urdf): ")
+                          for line in warned)
+    assert str(robot_urdf("anymal_c")) not in err
+    code, _, err = run(capsys, "inspect", str(robot_urdf("ur5")), "--tip", "nope")
+    assert err.startswith(f"armdyn: error: {robot_urdf('ur5')}: tip link")  # a path: as given
 
 
 @pytest.mark.parametrize("argv", [["inspect", "--robot", "ur5"], ["robots"]])
