@@ -111,7 +111,7 @@ def expand_xacro(path: str | os.PathLike, args: dict | None = None) -> bytes:
             raise XacroError(source, "xacro", None, f"malformed XML{_where(xacro, absolute)}: "
                              f"{exc}", "fix the XML so that it parses") from exc
         except Exception as exc:  # xacro raises XacroException, but also plain ones
-            raise _translate(xacro, source, absolute, exc) from exc
+            raise _translate(xacro, source, absolute, exc, args, data) from exc
         finally:
             xacro.substitution_args_context.clear()
             xacro.init_stacks(None)
@@ -131,8 +131,13 @@ def _where(xacro, absolute: str) -> str:
     return "" if innermost == absolute else f" (in included file {innermost})"
 
 
-def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
-    """Xacro's exception as an :class:`XacroError` saying what to do."""
+def _translate(xacro, source: str, absolute: str, exc: Exception, args: dict,
+               data: bytes) -> XacroError:
+    """Xacro's exception as an :class:`XacroError` saying what to do.
+
+    An expression that fails on an argument's value (``--xacro-arg payload_mass:=abc`` in
+    ``${1.0 + $(arg payload_mass)}``) blames the argument, not the file.
+    """
     from xacro.substitution_args import ArgException
 
     inner = getattr(exc, "exc", None)
@@ -152,6 +157,16 @@ def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
                           "expand it in the ROS workspace first (xacro FILE > FILE.urdf) and "
                           "give armdyn the URDF, or include by relative path instead of $(find)")
     message = " ".join(str(exc).split()) or type(exc).__name__  # one line, as every error
+    blamed = _failing_argument(message, args, data)
+    if blamed is not None:
+        default = _declared_default(data, blamed)
+        like = f" (its default is {default!r})" if default is not None else ""
+        return XacroError(source, "xacro arg", blamed,
+                          f"its value {args[blamed]!r} does not work in the file{where}: xacro "
+                          f"could not evaluate it ({message})",
+                          f"pass a value the expression takes{like}: --xacro-arg "
+                          f"{blamed}:=VALUE (command line) or xacro_args={{'{blamed}': ...}} "
+                          "(Python), or fix the expression", argument=blamed)
     if "missing attribute 'default'" in message:
         return XacroError(source, "xacro:arg", None,
                           f"declared without a default{where} (xacro requires one)",
@@ -159,6 +174,44 @@ def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
                           "declaring it and pass the value (--xacro-arg NAME:=VALUE)")
     return XacroError(source, "xacro", None, f"xacro could not expand it{where}: {message}",
                       "fix the .xacro file (run xacro on it to see the full context)")
+
+
+def _failing_argument(message: str, args: dict, data: bytes) -> str | None:
+    """The argument whose value made an expression fail, from xacro's message, or ``None``.
+
+    An expression quoted in the message uses it (``$(arg NAME)``, ``xacro.arg('NAME')``, or a
+    ``<xacro:property>`` of the file whose value does, at any depth), or the message quotes
+    its value (``name 'abc' is not defined``).
+    """
+    expressions = re.findall(r"when evaluating expression '(.*?)'(?= when |$)", message)
+    if not expressions:
+        return None
+    text = data.decode("utf-8", "replace")
+    properties = re.findall(r"<xacro:property\s+name=[\"']([^\"']+)[\"']\s+value=[\"']([^\"']*)",
+                            text)
+    for name in args:
+        uses = [rf"\$\(arg\s+{re.escape(name)}\s*\)", rf"arg\(\s*['\"]{re.escape(name)}['\"]\s*\)"]
+        found = True
+        while found:  # the properties whose value uses the argument, or such a property
+            found = False
+            for prop, value in properties:
+                word = rf"(?<![\w.]){re.escape(prop)}(?!\w)"
+                if word not in uses and any(re.search(use, value) for use in uses):
+                    uses.append(word)
+                    found = True
+        if any(re.search(use, expression) for use in uses for expression in expressions):
+            return name
+    for name, value in args.items():
+        if value.strip() and f"'{value}'" in message:
+            return name
+    return None
+
+
+def _declared_default(data: bytes, name: str) -> str | None:
+    """The default of ``<xacro:arg name=NAME default=...>`` in the file's text, if declared."""
+    found = re.search(rb"<xacro:arg\s+name=[\"']" + re.escape(name.encode()) +
+                      rb"[\"']\s+default=[\"']([^\"']*)[\"']", data)
+    return found.group(1).decode("utf-8", "replace") if found else None
 
 
 def blame_argument(error: URDFError, args: dict | None) -> XacroError | None:

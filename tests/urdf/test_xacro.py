@@ -164,3 +164,43 @@ def test_missing_xacro_package_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "xacro", None)
     with pytest.raises(MissingDependencyError, match=r'pip install "armdyn\[xacro\]"'):
         armdyn.load_urdf(TWO_LINK)
+
+
+PAYLOAD = (HEADER + '<xacro:arg name="payload_mass" default="0.5"/>'
+           '<xacro:property name="total" value="${1.0 + $(arg payload_mass)}"/>'
+           '<xacro:property name="pm" value="$(arg payload_mass)"/>' + LINKS.replace(
+               "<axis", '<limit effort="1" velocity="1"/><axis') +
+           '<link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="${total}"/>'
+           '<inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="${1e-3 * pm}"/>'
+           '</inertial></link>\n</robot>\n')
+
+
+@pytest.mark.parametrize("value", ["abc", "2)", "1,,5"])
+def test_bad_argument_value_in_an_expression_names_the_argument(tmp_path, capsys, value):
+    """A value that makes one of the file's expressions fail (``${1.0 + $(arg payload_mass)}``
+    with ``payload_mass:=abc``) blames the argument, with its default, not the file."""
+    path = tmp_path / "payload.urdf.xacro"
+    path.write_text(PAYLOAD)
+    assert armdyn.load_urdf(path, xacro_args={"payload_mass": "0.7"}).chain.total_mass == 1.7
+    with pytest.raises(XacroError) as info:
+        armdyn.load_urdf(path, xacro_args={"payload_mass": value})
+    message = str(info.value)
+    assert info.value.argument == "payload_mass"
+    assert message.startswith(f"{path}: xacro arg 'payload_mass': its value '{value}' does not "
+                              "work in the file")
+    assert "its default is '0.5'" in message and "--xacro-arg payload_mass:=VALUE" in message
+    assert "fix the .xacro file" not in message
+    code = cli.main(["inspect", str(path), "--xacro-arg", f"payload_mass:={value}"])
+    err = capsys.readouterr().err
+    assert code == cli.ExitCode.BAD_INPUT_FILE and len(err.strip().splitlines()) == 1
+    assert "xacro arg 'payload_mass'" in err
+
+
+def test_bad_argument_value_through_a_property_names_the_argument(tmp_path):
+    """The value reaches the failing expression through a property (``${1e-3 * pm}``): the
+    message quotes the value, and the argument is named."""
+    path = tmp_path / "payload.urdf.xacro"
+    path.write_text(PAYLOAD.replace("${1.0 + $(arg payload_mass)}", "1.0"))
+    with pytest.raises(XacroError, match=r"xacro arg 'payload_mass': its value 'abc'") as info:
+        armdyn.load_urdf(path, xacro_args={"payload_mass": "abc"})
+    assert "1e-3 * pm" in str(info.value)
