@@ -66,9 +66,12 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     base, tip, chain_joints = _select_chain(tree, base, tip)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
-    moving = {name for names in folded.links for name in names}
+    carrier = {name: i for i, names in enumerate(folded.links) for name in names}
     for link_name, problem in deferred:
-        if link_name in moving:
+        if link_name in carrier:
+            if isinstance(problem, UnsupportedJointError):  # on the chain: refused above
+                joint = tree.parent_joint[link_name]
+                raise _off_chain(source, joint, base, tip, chain_joints[carrier[link_name]])
             raise problem
         warnings.warn(one_line(f"{problem} (ignored: the link does not move with the chain "
                                f"{base} -> {tip})"), URDFWarning, stacklevel=2)
@@ -177,6 +180,7 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
     if base not in tree.links:
         raise ChainSelectionError(source, "base link", base, "is not a link of the URDF",
                                   _names_hint(tree.links))
+    tip_given = tip is not None
     if tip is None:
         tip = _default_tip(tree, base)
     elif tip not in tree.links:
@@ -201,12 +205,35 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
                                   "choose base and tip with at least one moving joint between")
     for joint in chain_joints:
         if joint.mimic is not None:
-            raise UnsupportedJointError(
-                source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the "
-                "chain; mimic joints are not supported",
-                "armdyn treats each chain joint as independent: remove <mimic>, or end the chain "
-                "before it")
+            raise _mimic_on_chain(source, joint, base, tip, tip_given, chain_joints)
     return base, tip, chain_joints
+
+
+def _off_chain(source: str, joint, base: str, tip: str, carrier) -> UnsupportedJointError:
+    """The error of a floating or planar joint off the chain whose child moves with it."""
+    return UnsupportedJointError(
+        source, "joint", joint.name,
+        f"type '{joint.type}' is not supported where the chain moves: it is off the chain "
+        f"{base} -> {tip}, but its parent link '{joint.parent}' moves with chain joint "
+        f"'{carrier.name}'",
+        "make it a fixed joint (what locking it at its origin gives), or remove it; armdyn "
+        "models fixed-base serial arms: revolute, continuous, prismatic, fixed")
+
+
+def _mimic_on_chain(source: str, joint, base: str, tip: str, tip_given: bool,
+                    chain_joints: list) -> UnsupportedJointError:
+    """The error of a mimic joint on the chain: which chain, and how to choose another."""
+    chosen = ("" if tip_given else
+              " armdyn chose by default (tip not given: the end of the only actuated path)")
+    above = chain_joints[:chain_joints.index(joint)]
+    shorter = (f"end the chain before it: tip='{joint.parent}' (--tip {joint.parent})" if above
+               else "end the chain before it")
+    if not tip_given:
+        shorter += ", or choose another tip (tip=, --tip)"
+    return UnsupportedJointError(
+        source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the chain "
+        f"{base} -> {tip}{chosen}; mimic joints are not supported on the chain",
+        f"armdyn treats each chain joint as independent: remove <mimic>, or {shorter}")
 
 
 def _names_hint(links) -> str:
@@ -236,6 +263,13 @@ def _default_tip(tree: _Tree, base: str) -> str:
     ends = sorted(ends)
     if len(ends) == 1:
         return ends[0]
+    unsupported = [joint for link_name in tree.walk(base) for joint in tree.children[link_name]
+                   if joint.type in UNSUPPORTED_JOINT_TYPES]
+    if not ends and unsupported:  # a URDF whose only moving joints are floating or planar
+        first = unsupported[0]
+        raise unsupported_joint(tree.source, first.name, first.type,
+                                note=f" (base link '{base}' has no other kind of moving joint "
+                                     "below it)")
     if not ends:
         raise ChainSelectionError(tree.source, "base link", base,
                                   "has no actuated joint below it",

@@ -116,17 +116,19 @@ def _check_link(link, source: str):
 
 
 def unsupported_joint(source: str, name: str, kind: str,
-                      below: str | None = None) -> UnsupportedJointError:
+                      below: str | None = None, note: str = "") -> UnsupportedJointError:
     """The error for a floating or planar joint where the chain moves.
 
     ``below``: the link below the joint when no actuated joint is above it on the chain (a
     mobile or floating base): starting the chain there is the fix, and the message says so.
+    ``note``: appended to the problem (why this joint).
     """
     valid = "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed"
     if below is not None:
         valid = (f"{valid}; for the arm on its {kind} base, start the chain below the joint: "
                  f"--base {below} (base='{below}')")
-    return UnsupportedJointError(source, "joint", name, f"type '{kind}' is not supported", valid)
+    return UnsupportedJointError(source, "joint", name, f"type '{kind}' is not supported{note}",
+                                 valid)
 
 
 def _check_joint(joint, source: str, link_names: set):

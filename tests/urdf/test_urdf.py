@@ -635,6 +635,22 @@ def test_mimic_joint_on_the_chain_is_refused_but_not_off_it():
     assert chain_from_string(text, tip="hand", source=SOURCE).dof == 3
 
 
+def test_mimic_joint_on_the_default_chain_says_which_chain_and_how_to_choose():
+    """Without a tip, a mimic joint on the chain armdyn chose by default is named with that
+    chain, and the message says how to choose another (the tip above it)."""
+    text = arm_with(elbow(extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM)
+    with pytest.raises(UnsupportedJointError) as excinfo:
+        chain_from_string(text, source=SOURCE)
+    message = str(excinfo.value)
+    assert "is on the chain base -> forearm armdyn chose by default (tip not given" in message
+    assert "tip='upper_arm' (--tip upper_arm), or choose another tip" in message
+    with pytest.raises(UnsupportedJointError) as excinfo:
+        chain_from_string(text, tip="forearm", source=SOURCE)
+    assert "by default" not in str(excinfo.value)
+    assert "is on the chain base -> forearm;" in str(excinfo.value)
+    assert chain_from_string(text, tip="upper_arm", source=SOURCE).joint_names == ["shoulder"]
+
+
 # An arm with a fixed side link on the base and an actuated side branch off the upper arm.
 BRANCHED_ARM = robot(*three_joint_arm(),
                      joint("side_mount", "base", "side_link", type="fixed", xyz="0.1 0 0"),
