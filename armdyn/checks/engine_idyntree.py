@@ -6,8 +6,10 @@ velocity and acceleration) and placed where armdyn's world frame puts it, the jo
 the mass matrix, and the joint torques of the gravity, bias and inverse-dynamics terms, are
 the fixed-base quantities. The model is loaded reduced to the chain's joints
 (``loadReducedModelFromString``): every other joint is fixed at 0, as armdyn locks it.
-iDynTree merges links on fixed joints into their parent and keeps them as frames: when the
-URDF's root link became such a frame, the base link is placed at the frame's inverse pose.
+iDynTree is given the model below the chain's base (:func:`~armdyn.checks.engines.engine_urdf`),
+placed where the base is in armdyn's world. iDynTree merges links on fixed joints into their
+parent and keeps them as frames: when the base link became such a frame, iDynTree's base link
+is placed at the frame's inverse pose.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from importlib.metadata import version
 
 import numpy as np
 
-from armdyn.checks.engines import engine_urdf, missing_engine
+from armdyn.checks.engines import base_pose, engine_urdf, missing_engine
 from armdyn.errors import URDFStructureError
 
 try:
@@ -61,16 +63,22 @@ class IDynTreeEngine:
                                      f"chain {arm.dof}")
 
     def _place_base(self, arm) -> np.ndarray:
-        """IDynTree's base link's pose in armdyn's world (the URDF's root link) frame."""
-        model, root = self.model, arm.chain.root
-        if model.isLinkNameUsed(root):
-            self.kin_dyn.setFloatingBase(root)
-            return np.eye(4)
-        frame = model.getFrameIndex(root)
+        """IDynTree's base link's pose in armdyn's world (the URDF's root link) frame.
+
+        iDynTree loads the model below the chain's base (:func:`engine_urdf`), whose pose in
+        the world is :func:`base_pose`.
+        """
+        model, base = self.model, arm.chain.base
+        world_base = base_pose(arm)
+        if model.isLinkNameUsed(base):
+            self.kin_dyn.setFloatingBase(base)
+            return world_base
+        frame = model.getFrameIndex(base)
         link = model.getFrameLink(frame)
         self.kin_dyn.setFloatingBase(model.getLinkName(link))
-        # link_H_root is the frame's pose in its link: the link in the root frame is its inverse.
-        return np.linalg.inv(model.getFrameTransform(frame).asHomogeneousTransform().toNumPy())
+        # link_H_base is the frame's pose in its link: the link in the base frame is its inverse.
+        return world_base @ np.linalg.inv(
+            model.getFrameTransform(frame).asHomogeneousTransform().toNumPy())
 
     def evaluate(self, q, dq, ddq) -> dict:
         """``{"M", "g", "C·dq", "tau"}`` at one state, the floating base at rest."""

@@ -11,8 +11,9 @@ The only module of armdyn that imports MuJoCo. What makes a naive comparison wro
 * armature, damping and friction loss (``mj_inverse`` adds the last two, ``mj_rne`` leaves out
   the first) are set to 0, and constraints (joint limits) are disabled, so ``qfrc_inverse`` is
   ``M ddq + C dq + g`` alone;
-* gravity is armdyn's (and MuJoCo's default), (0, 0, −9.81) m/s² in the root link's frame,
-  which is MuJoCo's world frame;
+* gravity is armdyn's (and MuJoCo's default), (0, 0, −9.81) m/s² in the root link's frame;
+  MuJoCo is given the model below the chain's base, whose frame is its world frame, so the
+  gravity is rotated into the base link's frame;
 * ``mj_forward`` overwrites ``qacc``: it is set after, just before ``mj_inverse``;
 * ``mj_fullM`` takes ``(m, d, dst)`` from MuJoCo 4 on and ``(m, dst, qM)`` before;
 * a continuous joint is one angle (a hinge), as in armdyn; coordinates are mapped by name.
@@ -25,7 +26,7 @@ from importlib.metadata import version
 import numpy as np
 from lxml import etree
 
-from armdyn.checks.engines import engine_urdf, missing_engine, refused_element
+from armdyn.checks.engines import base_pose, engine_urdf, missing_engine, refused_element
 from armdyn.errors import URDFStructureError
 
 try:
@@ -99,7 +100,9 @@ class MujocoEngine:
         model.dof_frictionloss[:] = 0.0
         model.dof_armature[:] = 0.0
         model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-        model.opt.gravity[:] = arm.chain.gravity  # MuJoCo's default is the same (0, 0, -9.81)
+        # MuJoCo's world is the base link's frame (the model below it): armdyn's gravity, in
+        # the root link's frame, rotated into it (the default (0, 0, -9.81) when base = root).
+        model.opt.gravity[:] = base_pose(arm)[:3, :3].T @ np.asarray(arm.chain.gravity, float)
         self.data = mujoco.MjData(model)
         self.qpos = [int(model.joint(name).qposadr[0]) for name in arm.joint_names]
         self.dof = np.array([int(model.joint(name).dofadr[0]) for name in arm.joint_names])

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import warnings
 
+import numpy as np
 import pytest
 from lxml import etree
 
@@ -151,3 +152,29 @@ def test_a_disagreement_names_the_link(tmp_path):
         assert "disagrees: M by" in engine.explanation, engine.explanation
         assert "is 'joint3', moving link 'link3'" in engine.explanation
     assert "FAIL" in report.table() and "link3" in report.table().splitlines()[-1]
+
+
+def _on_a_floating_mount(root):
+    """A world link above the arm's root, joined by a rotated, offset floating world_joint."""
+    base = root.find("link").get("name")
+    root.insert(0, etree.fromstring('<link name="world"/>'))
+    root.insert(1, etree.fromstring(
+        f'<joint name="world_joint" type="floating"><parent link="world"/><child link="{base}"/>'
+        '<origin xyz="0.3 -0.2 0.5" rpy="0.4 -0.3 0.9"/></joint>'))
+
+
+@pytest.mark.parametrize("base", ["base_link", "link2"])
+def test_base_below_a_floating_world_joint(tmp_path, base):
+    """With --base below a floating world_joint (or a revolute joint too), each engine is
+    given the model below the base, placed and with gravity where the base is: iDynTree,
+    which refuses a floating joint anywhere in its file, loads it and every engine agrees."""
+    path = tmp_path / "mounted.urdf"
+    path.write_bytes(_design(_on_a_floating_mount))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = armdyn.load_urdf(path, base=base)
+    assert "world_joint" in arm.chain.locked_joints
+    assert np.abs(arm.chain.base_rotation - np.eye(3)).max() > 0.1  # gravity is rotated
+    report = crosscheck(arm, samples=3)
+    assert report.passed, report.table()
+    assert _worst(report) < 1e-13
