@@ -48,6 +48,13 @@ class FallbackWarning(ArmdynWarning):
     """A slower compiled backend is used because the preferred one is unavailable."""
 
 
+class DataWarning(ArmdynWarning):
+    """Measured data changed on the way in: resampled, split at gaps, bad rows dropped.
+
+    Each is said in one line, so that nothing the user gave changes unseen.
+    """
+
+
 class URDFError(ArmdynError):
     """A URDF that cannot be turned into a correct chain.
 
@@ -114,6 +121,34 @@ class XacroError(URDFError):
 
 class InputError(ArmdynError, ValueError):
     """Input of the wrong shape or value: arrays, options, tolerances, names."""
+
+
+class BadRowError(InputError):
+    """A row of measured data that cannot be used.
+
+    A value that is not a number, not finite or absurd for its column, a row with the wrong
+    number of fields, a truncated last line. The message names the file, the row (its line in
+    a file, its sample for arrays) and the column, and ends with how to skip such rows
+    (``drop_bad_rows=True``; the command line says ``--drop-bad-rows``: :meth:`with_skip`).
+
+    Attributes:
+        path: the file (or ``"<arrays>"``); row: ``"line 12"`` or ``"sample 11"``;
+        column: the column's name (None: the whole row); value: the cell's text (or None);
+        problem: what is wrong; valid: what would be valid; skip: how to skip such rows.
+    """
+
+    def __init__(self, path, row: str, column: str | None, value, problem: str, valid: str,
+                 skip: str = "drop_bad_rows=True"):
+        self.path, self.row, self.column, self.value = str(path), row, column, value
+        self.problem, self.valid, self.skip = problem, valid, skip
+        where = f"{row}, column '{column}'" if column is not None else row
+        super().__init__(one_line(f"{self.path}: {where}: {problem}; {valid} (or {skip} to "
+                                  "skip such rows)"))
+
+    def with_skip(self, skip: str) -> BadRowError:
+        """The same error, naming another way to skip such rows (a command-line flag)."""
+        return BadRowError(self.path, self.row, self.column, self.value, self.problem,
+                           self.valid, skip)
 
 
 class ChainSelectionError(URDFError, InputError):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,3 +147,33 @@ def test_identify_again_from_the_identified_urdf_and_its_joint_terms_file(capsys
     document = json.loads((tmp_path / "again.json").read_text())
     urdf = {p["name"]: p["urdf"] for p in document["parameters"]}
     assert urdf["joint2.armature"] == pytest.approx(prior[1], rel=1e-12) and prior[1] > 0
+
+
+PANDA = Path("/work/shared/realdata/panda_gaz2019")
+PANDA_CSV = PANDA / "panda_exciting_traj1.csv"
+
+
+@pytest.mark.skipif(not PANDA_CSV.exists(), reason=f"the real Panda recording is not here: "
+                    f"{PANDA_CSV} (Gaz et al. 2019; see its README)")
+def test_the_real_panda_recording_is_identified_as_recorded(capsys, tmp_path):
+    """The Panda's 1 kHz log (steps 0.7-8.8 ms, 504 longer than 1.5 ms), no preprocessing:
+    one warning line saying what was resampled, and a held-out fit of the last 40 %."""
+    report = tmp_path / "panda.json"
+    code, out, err = run(capsys, "identify", PANDA / "panda_gaz2019_mdh.urdf", "--data",
+                         PANDA_CSV, "--validation", "0.4", "--joint-terms",
+                         "armature,viscous,coulomb,offset", "--report", report)
+    assert code == 0, err
+    warning, = err.strip().splitlines()
+    assert warning.startswith(f"armdyn: warning: {PANDA_CSV}: time stamps resampled onto a "
+                              "uniform grid of the median step 1 ms (1000 Hz)")
+    assert "504 long steps" in warning and "(steps 0.7-8.81 ms)" in warning
+    document = json.loads(report.read_text())
+    timing = document["filter"]["timing"]
+    assert document["filter"]["recorded_samples"] == 20544 and timing["long_steps"] == 504
+    assert timing["gaps"] == [] and document["filter"]["segments"] == 1
+    held = document["validation"]
+    assert held["samples"] > 50
+    # The paper's constrained fit predicts this trajectory to 1.41 %; the joints with large
+    # torques to about 1 % here.
+    assert held["relative_rms"]["panda_joint2"] < 0.02
+    assert held["relative_rms"]["panda_joint4"] < 0.02

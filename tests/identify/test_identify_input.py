@@ -41,9 +41,10 @@ ROWS = [[0.0, 0.1, 0.2, 1.0, 2.0], [0.01, 0.1, 0.2, 1.0, 2.0], [0.02, 0.1, 0.2, 
     (["q.joint1", "q.joint2", "tau.joint1", "tau.joint2"], [r[1:] for r in ROWS],
      r"column 't' is missing"),
     (GOOD, [ROWS[0], [0.01, "nan", 0.2, 1.0, 2.0], ROWS[2]],
-     r"column 'q\.joint1', sample 2 .*not a finite number"),
-    (GOOD, [ROWS[0], ROWS[2], ROWS[1]], r"column 't', sample 3: .*t must increase strictly"),
-    (GOOD, [ROWS[0], [0.01, "abc", 0.2, 1.0, 2.0]], r"line 3: 'abc' is not a number"),
+     r"line 3, column 'q\.joint1': nan is not a finite number"),
+    (GOOD, [ROWS[0], ROWS[2], ROWS[1]], r"column 't', line 4: .*t must increase strictly"),
+    (GOOD, [ROWS[0], [0.01, "abc", 0.2, 1.0, 2.0]],
+     r"line 3, column 'q\.joint1': 'abc' is not a number"),
     (GOOD, [ROWS[0], ROWS[1][:4]], r"line 3: 4 values for 5 columns"),
     (GOOD + ["q.joint1"], [r + [0.0] for r in ROWS], r"'q\.joint1' appears more than once"),
 ])
@@ -113,15 +114,6 @@ def test_arrays_of_the_wrong_shape(planar):
     _, data = planar
     with pytest.raises(InputError, match=r"tau has shape \(3,\); give shape \(1000, 2\)"):
         measurements(data.t, data.q, np.zeros(3), joint_names=JOINTS)
-
-
-def test_filtering_needs_uniform_sampling(planar):
-    """q without dq: filtering and differentiating need a uniform t, else one line."""
-    arm, data = planar
-    t = data.t.copy()
-    t[500:] += 0.5
-    with pytest.raises(InputError, match=r"sample 501: a step of 0\.51 s .* uniformly sampled"):
-        identify(arm, {"t": t, "q": data.q, "tau": data.tau})
 
 
 def test_measured_dq_ddq_are_used_as_given(planar):

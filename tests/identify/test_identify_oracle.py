@@ -168,6 +168,7 @@ def test_the_report_has_the_documented_fields(results):
                                                    "urdf", "identified", "poorly_identified"}
     assert set(document["validation"]) == {"samples", "rms", "relative_rms"}
     assert set(document["filter"]) == {"rate_hz", "cutoff_hz", "order", "decimate", "margin",
-                                       "differentiated"}
+                                       "differentiated", "segments", "recorded_samples",
+                                       "kept_samples", "timing"}
     text = json.dumps(document, allow_nan=False)
     assert json.loads(text)["poorly_identified"] == results["consistent"].poorly_identified
