@@ -22,7 +22,7 @@ from armdyn.cli._options import (
     xacro_args,
 )
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.errors import UsageError
+from armdyn.errors import BadRowError, UsageError
 from armdyn.identification import METHODS, FilterSettings, identify, write_identified
 from armdyn.identification.pipeline import DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
@@ -34,9 +34,18 @@ def add_arguments(parser) -> None:
     """Options of ``armdyn identify URDF|--robot NAME --data FILE``."""
     add_input_options(parser)
     add_chain_options(parser)
-    parser.add_argument("--data", metavar="FILE", required=True,
+    parser.add_argument("--data", metavar="FILE", required=True, action="append",
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
-                             "tau.<joint> (SI units)")
+                             "tau.<joint> or current.<joint> (SI units); repeat it for "
+                             "several recordings, fitted together, each prepared on its own")
+    parser.add_argument("--drive-gains", metavar="JOINT=GAIN,...|FILE",
+                        help="tau = gain x current for current.<joint> columns: N·m/A (N/A "
+                             "for a prismatic joint) per joint, or a TOML file with a "
+                             "[drive_gains] table")
+    parser.add_argument("--drop-bad-rows", action="store_true",
+                        help="skip rows with a value that is not a number, not finite or "
+                             "absurd, or the wrong number of fields (saying how many), "
+                             "instead of refusing the first")
     parser.add_argument("--joint-terms-file", metavar="FILE",
                         help="the armature of an earlier identification (the .joint_terms.toml "
                              "beside its URDF): the prior, like the URDF's values")
@@ -46,10 +55,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=METHODS, default="ols",
                         help="ols, wls (per-joint noise from the residuals) or consistent "
                              "(every body physically valid; needs armdyn[identify])")
-    parser.add_argument("--validation", default=str(DEFAULT_VALIDATION),
-                        metavar="FRACTION|FILE",
-                        help="fraction of the samples held out at the end (default "
-                             f"{DEFAULT_VALIDATION}; 0: none), or a CSV to validate on")
+    parser.add_argument("--validation", action="append", metavar="FRACTION|FILE",
+                        help="fraction of each recording's samples held out at its end "
+                             f"(default {DEFAULT_VALIDATION}; 0: none), or a CSV to validate "
+                             "on (repeat it for several)")
     parser.add_argument("-o", "--output", metavar="URDF",
                         help="write the identified URDF (the armature in a joint-terms file "
                              "beside it)")
@@ -63,11 +72,20 @@ def add_arguments(parser) -> None:
     add_backend_option(parser)
 
 
-def _validation(text: str):
-    try:
-        return float(text)
-    except ValueError:
-        return text
+def _validation(given: list[str] | None):
+    """A fraction, or the validation files (a fraction given once, files any number of times)."""
+    if not given:
+        return DEFAULT_VALIDATION
+    numbers = []
+    for text in given:
+        try:
+            numbers.append(float(text))
+        except ValueError:
+            pass
+    if numbers and len(given) > 1:
+        raise UsageError(f"armdyn identify: --validation {numbers[0]:g} given with other "
+                         "--validation; give one fraction, or validation files")
+    return numbers[0] if numbers else given
 
 
 def run(args) -> int:
@@ -82,10 +100,15 @@ def run(args) -> int:
     path, tip = resolve_input(args, "identify")
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
                     joint_terms_file=args.joint_terms_file)
-    result = identify(arm, args.data, args.joint_terms, args.method,
-                      _validation(args.validation),
-                      FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
-                      args.backend)
+    data = args.data[0] if len(args.data) == 1 else args.data
+    try:
+        result = identify(arm, data, args.joint_terms, args.method,
+                          _validation(args.validation),
+                          FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
+                          args.backend, drop_bad_rows=args.drop_bad_rows,
+                          drive_gains=args.drive_gains)
+    except BadRowError as exc:
+        raise exc.with_skip("--drop-bad-rows") from None
     table = result.table()
     if args.output and result.non_physical:
         print(table, file=sys.stderr if args.report == "-" else sys.stdout)

@@ -1,9 +1,12 @@
 """``identify(arm, data, ...)``: measured data → base parameters, full parameters, torque fit.
 
-The steps: the data (a CSV path, :class:`~armdyn.identification.data.Measurements` or arrays) are
-checked; the states are prepared (:mod:`armdyn.identification.filtering`: dq and ddq from q where
-not measured); a tail of them (or another recording) is held out for validation; the base
-regressor Y_b over the rest gives β by least squares with standard deviations
+The steps: the data (a CSV path, :class:`~armdyn.identification.data.Measurements` or arrays,
+or a list of them: several recordings) are checked, bad rows refused or dropped; motor
+currents become torques (:mod:`armdyn.identification.drives`); each recording's states are
+prepared on its own (:mod:`armdyn.identification.sampling`: time stamps made uniform, gaps
+split; :mod:`armdyn.identification.filtering`: dq and ddq from q where not measured); a tail
+of each (or other recordings) is held out for validation; the base regressor Y_b over the
+rest, all recordings stacked, gives β by least squares with standard deviations
 (:mod:`armdyn.identification.estimate`). The full parameters π (what a URDF holds) are then
 
 * ``ols``, ``wls``: the π closest to the URDF's π0 with K π = β (π0 + K⁺ (β − K π0)): the
@@ -20,12 +23,13 @@ import time
 
 import numpy as np
 
-from armdyn.errors import InputError
+from armdyn.errors import InputError, one_line
 from armdyn.identification.consistent import fit_consistent, non_physical_bodies
 from armdyn.identification.data import Measurements, measurements, read_csv
+from armdyn.identification.drives import drive_gains_of, with_drive_gains
 from armdyn.identification.estimate import least_squares, stacked
 from armdyn.identification.filtering import FilterSettings, prepare
-from armdyn.identification.result import Identification, TorqueFit
+from armdyn.identification.result import Identification, Recording, TorqueFit
 from armdyn.identification.terms import DEFAULT_TERMS, base_of, choice_of, columns_of
 
 __all__ = ["METHODS", "identify", "load_data"]
@@ -34,11 +38,13 @@ METHODS = ("ols", "wls", "consistent")
 DEFAULT_VALIDATION = 0.2
 
 
-def load_data(data, joint_names, source: str = "<arrays>") -> Measurements:
+def load_data(data, joint_names, source: str = "<arrays>", drop_bad_rows: bool = False
+              ) -> Measurements:
     """Measurements of a CSV path, a :class:`Measurements`, or a dict of arrays.
 
-    A dict has ``t``, ``q`` and optionally ``dq``, ``ddq``, ``tau`` (shapes as in
-    :class:`Measurements`).
+    A dict has ``t``, ``q`` and optionally ``dq``, ``ddq``, ``tau``, ``current`` (shapes as
+    in :class:`Measurements`). ``drop_bad_rows`` skips rows with a value that is not a number,
+    not finite or absurd (saying how many) instead of refusing the first.
 
     Raises:
         InputError: data of another kind, or data that fail the checks.
@@ -49,34 +55,45 @@ def load_data(data, joint_names, source: str = "<arrays>") -> Measurements:
                              f"the chain's, in its order: {list(joint_names)}")
         return data
     if isinstance(data, (str, os.PathLike)):
-        return read_csv(data, joint_names)
+        return read_csv(data, joint_names, drop_bad_rows)
     if isinstance(data, dict):
-        unknown = set(data) - {"t", "q", "dq", "ddq", "tau"}
+        unknown = set(data) - {"t", "q", "dq", "ddq", "tau", "current"}
         if unknown or "t" not in data or "q" not in data:
             raise InputError(f"{source}: keys {sorted(data)}; give t, q and optionally dq, "
-                             "ddq, tau")
+                             "ddq, tau or current")
         return measurements(data["t"], data["q"], data.get("tau"), data.get("dq"),
-                            data.get("ddq"), joint_names, source)
+                            data.get("ddq"), joint_names, source, data.get("current"),
+                            drop_bad_rows)
     raise InputError(f"data of type {type(data).__name__}; give a CSV path, Measurements or a "
                      "dict of arrays (t, q, tau, optionally dq, ddq)")
 
 
 def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
              validation=DEFAULT_VALIDATION, filter: FilterSettings | None = None,
-             backend: str | None = None) -> Identification:
+             backend: str | None = None, *, drop_bad_rows: bool = False,
+             drive_gains=None) -> Identification:
     """Identify the arm's base and full parameters from measured data.
 
     Args:
         arm: the :class:`~armdyn.arm.Arm` (its URDF's values are the prior).
         data: a CSV path (format in :mod:`armdyn.identification.data`), Measurements, or a dict
-            of arrays ``{"t", "q", "tau", "dq"?, "ddq"?}``.
+            of arrays ``{"t", "q", "tau" | "current", "dq"?, "ddq"?}``; or a list of these,
+            several recordings fitted together, each prepared (resampled, split at its gaps,
+            filtered) on its own.
         joint_terms: joint columns identified beside the bodies (``"armature,viscous,
             coulomb"``, a sequence, or None for the rigid bodies alone); ``offset`` too.
         method: ``"ols"``, ``"wls"`` or ``"consistent"`` (see the module's description).
-        validation: the fraction of the samples held out at the end (0: none), or another
-            recording (a path, Measurements or dict) to validate on.
+        validation: the fraction of each recording's samples held out at its end (0: none),
+            or other recordings (a path, Measurements or dict, or a list of them) to validate
+            on.
         filter: the :class:`~armdyn.identification.filtering.FilterSettings` (None: defaults).
         backend: the compiled regressor's backend.
+        drop_bad_rows: skip rows with a value that is not a number, not finite or absurd, or
+            the wrong number of fields (saying how many, in a
+            :class:`~armdyn.errors.DataWarning`) instead of refusing the first.
+        drive_gains: τ = gain × current for recordings of motor currents
+            (``current.<joint>``): ``"joint=N·m/A,..."``, a TOML file or a dict
+            (:mod:`armdyn.identification.drives`).
 
     Returns:
         an :class:`~armdyn.identification.result.Identification`.
@@ -90,32 +107,94 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
     if method not in METHODS:
         raise InputError(f"method {method!r}; give one of {', '.join(METHODS)}")
     columns = columns_of(joint_terms)
-    measured = load_data(data, arm.joint_names)
+    gains = drive_gains_of(drive_gains, arm.joint_names)
+    fraction = isinstance(validation, (int, float)) and not isinstance(validation, bool)
+    if fraction and not 0 <= validation < 1:
+        raise InputError(f"validation = {validation!r}; give a fraction in [0, 1) of the "
+                         "samples to hold out, or a recording to validate on")
+    measured = _load_all(data, arm, "", drop_bad_rows)
+    others = [] if fraction else _load_all(validation, arm, "validation ", drop_bad_rows)
+    _check_gains(gains, measured + others)
     base = base_of(arm, columns, backend)
-    prepared = prepare(measured, filter)
-    fitted, held = _split(_Rows.of(prepared, base), validation, arm, base, filter)
+    prepared = [prepare(with_drive_gains(m, gains), filter) for m in measured]
+    rows = [_Rows.of(p, base) for p in prepared]
+    parts = [_split(r, validation if fraction else 0) for r in rows]
+    held_prepared = [prepare(with_drive_gains(m, gains), filter) for m in others]
+    held_rows = [_Rows.of(p, base) for p in held_prepared]
+    fitted = _Rows.joined([fit for fit, _ in parts])
+    held = [h for _, h in parts if h is not None] + held_rows
+    held = _Rows.joined(held) if held else None
+    source = ", ".join(m.source for m in measured)
+    _check_equations(fitted, base, measured, prepared, parts, arm.dof)
     estimate = least_squares(fitted.Yb, fitted.tau, base.names, weighted=method != "ols",
-                             source=measured.source)
+                             source=source)
     terms, offset = choice_of(arm, columns)
     prior, names = arm.inertial_parameters(terms, offset)
     K = base.matrix
     solver = None
     if method == "consistent":
-        Y = prepared.rows(base.dynamics.regressor(prepared.q, prepared.dq, prepared.ddq,
-                                                  columns=columns))[:len(fitted.t)]
-        rows = np.tile(estimate.weights ** 2, len(fitted.t))
-        found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), names, prior, weights=rows)
+        Y = np.concatenate([
+            p.rows(base.dynamics.regressor(p.q, p.dq, p.ddq, columns=columns))[:len(fit.t)]
+            for p, (fit, _) in zip(prepared, parts)])
+        weights = np.tile(estimate.weights ** 2, len(fitted.t))
+        found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), names, prior,
+                               weights=weights)
         pi = found.values
         solver = {"name": "clarabel", "status": found.status, "seconds": found.seconds,
                   "objective": found.objective}
     else:
         pi = prior + np.linalg.pinv(K) @ (estimate.values - K @ prior)
     beta = K @ pi
+    recordings = tuple(
+        Recording(m.source, "fitted", p.settings(), fit.fit(beta),
+                  None if part is None else part.fit(beta))
+        for m, p, (fit, part) in zip(measured, prepared, parts)) + tuple(
+        Recording(m.source, "validation", p.settings(), None, r.fit(beta))
+        for m, p, r in zip(others, held_prepared, held_rows))
     return Identification(
         method, tuple(arm.joint_names), columns, list(base.names), base.values, estimate, beta,
         list(names), pi, prior, non_physical_bodies(pi, names), fitted.fit(beta),
-        None if held is None else held.fit(beta), prepared.settings(), solver, measured.source,
-        arm.source, time.perf_counter() - start)
+        None if held is None else held.fit(beta), prepared[0].settings(), solver, source,
+        arm.source, time.perf_counter() - start, recordings)
+
+
+def _load_all(data, arm, role: str, drop_bad_rows: bool) -> list[Measurements]:
+    """Measurements of one recording or a list of them (arrays named by their place)."""
+    several = isinstance(data, (list, tuple))
+    items = list(data) if several else [data]
+    if not items:
+        raise InputError(f"no {role}recordings; give at least one (a CSV path, Measurements "
+                         "or a dict of arrays)")
+    return [load_data(item, arm.joint_names,
+                      f"<{role}arrays{f' {i + 1}' if several else ''}>", drop_bad_rows)
+            for i, item in enumerate(items)]
+
+
+def _check_gains(gains, recordings) -> None:
+    if gains is not None and all(m.current is None for m in recordings):
+        raise InputError(one_line(
+            f"drive gains given ({', '.join(gains)}) but no recording has current.<joint> "
+            f"columns ({', '.join(m.source for m in recordings)} give tau); give the gains "
+            "only for recordings of motor currents"))
+
+
+def _check_equations(fitted, base, measured, prepared, parts, dof: int) -> None:
+    """Refuse too few samples, saying where each recording's rows went.
+
+    The margins, the decimation, the held-out tail: "299 rows: 240 dropped at the filter
+    margins, decimated by 10 → 6 samples give 12 equations".
+    """
+    samples = len(fitted.t)
+    if samples * dof >= base.count:
+        return
+    held = sum(0 if part is None else len(part.t) for _, part in parts)
+    where = "; ".join(f"{m.source}: {p.accounting()}" for m, p in zip(measured, prepared))
+    raise InputError(one_line(
+        f"{where}{f', {held} held out for validation' if held else ''} → {samples} "
+        f"sample{'s' * (samples != 1)} give {samples * dof} equations ({dof} joints each) for "
+        f"{base.count} base parameters; give at least {-(-base.count // dof)} samples (many "
+        "more, for a good estimate): a longer recording, a higher cut-off (smaller margins) or "
+        "less decimation"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,6 +210,11 @@ class _Rows:
         Yb = base.regressor(prepared.q, prepared.dq, prepared.ddq)
         return cls(prepared.t[prepared.kept], prepared.rows(Yb), prepared.rows(prepared.tau))
 
+    @classmethod
+    def joined(cls, parts):
+        return cls(*(np.concatenate([getattr(part, name) for part in parts])
+                     for name in ("t", "Yb", "tau")))
+
     def part(self, index):
         return _Rows(self.t[index], self.Yb[index], self.tau[index])
 
@@ -138,16 +222,10 @@ class _Rows:
         return TorqueFit(self.t, self.tau, self.Yb @ beta)
 
 
-def _split(rows: _Rows, validation, arm, base, settings):
-    """(fitted, held out) rows: a tail fraction, or another recording prepared alike."""
-    if isinstance(validation, (int, float)) and not isinstance(validation, bool):
-        if not 0 <= validation < 1:
-            raise InputError(f"validation = {validation!r}; give a fraction in [0, 1) of the "
-                             "samples to hold out, or a recording to validate on")
-        count = int(round(len(rows.t) * validation))
-        if count == 0:
-            return rows, None
-        cut = len(rows.t) - count
-        return rows.part(slice(0, cut)), rows.part(slice(cut, None))
-    other = load_data(validation, arm.joint_names, "<validation arrays>")
-    return rows, _Rows.of(prepare(other, settings), base)
+def _split(rows: _Rows, fraction: float):
+    """(fitted, held out or None) rows: the tail ``fraction`` held out."""
+    count = int(round(len(rows.t) * fraction))
+    if count == 0:
+        return rows, None
+    cut = len(rows.t) - count
+    return rows.part(slice(0, cut)), rows.part(slice(cut, None))

@@ -32,6 +32,16 @@ def _torques(fit, joints) -> dict | None:
             "relative_rms": _per_joint(joints, fit.relative_rms)}
 
 
+def _recording(recording, joints) -> dict:
+    return {"data": recording.source, "role": recording.role,
+            "filter": recording.preparation,
+            "fit": _torques(recording.fit, joints),
+            "validation": _torques(recording.validation, joints),
+            "relative_error": {
+                part: None if fit is None else _number(fit.relative_error)
+                for part, fit in (("fit", recording.fit), ("validation", recording.validation))}}
+
+
 def to_json(result) -> dict:
     """The :class:`~armdyn.identification.result.Identification` as a JSON-ready dict."""
     estimate, joints = result.estimate, result.joint_names
@@ -56,6 +66,7 @@ def to_json(result) -> dict:
         "noise_std": _per_joint(joints, estimate.noise),
         "fit": _torques(result.fit, joints),
         "validation": _torques(result.validation, joints),
+        "recordings": [_recording(recording, joints) for recording in result.recordings],
         "parameters": [{"name": name, "identified": _number(value), "urdf": _number(prior)}
                        for name, value, prior in zip(result.parameter_names, result.parameters,
                                                      result.parameters_urdf)],
@@ -82,6 +93,8 @@ def table(result) -> str:
         lines.append(f"  {name:<{width}}  {value:>12.6g}  {std:>10.3g}  {relative:>9.2%}  "
                      f"{urdf:>12.6g}{flag}")
     lines.append(_rms_lines(result))
+    if len(result.recordings) > 1:
+        lines.append(_recording_lines(result))
     if result.solver:
         lines.append(f"solver {result.solver['name']}: {result.solver['status']} in "
                      f"{result.solver['seconds']:.3g} s")
@@ -101,4 +114,15 @@ def _rms_lines(result) -> str:
         if held:
             text += f" / {held.rms[j]:.4g} ({held.relative_rms[j]:.2%})"
         lines.append(text)
+    return "\n".join(lines)
+
+
+def _recording_lines(result) -> str:
+    """Per recording: samples and ‖τ − τ̂‖ / ‖τ‖ over all joints, fitted and held out."""
+    lines = ["per recording, ‖τ − τ̂‖ / ‖τ‖ over all joints:"]
+    for recording in result.recordings:
+        parts = [f"{name} {fit.samples} samples {fit.relative_error:.2%}"
+                 for name, fit in (("fitted", recording.fit), ("held out", recording.validation))
+                 if fit is not None]
+        lines.append(f"  {recording.source}: " + ", ".join(parts))
     return "\n".join(lines)

@@ -13,7 +13,7 @@ import numpy as np
 from armdyn.identification import report
 from armdyn.identification.estimate import Estimate
 
-__all__ = ["Identification", "TorqueFit"]
+__all__ = ["Identification", "Recording", "TorqueFit"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,6 +45,34 @@ class TorqueFit:
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(scale > 0, self.rms / scale, np.inf)
 
+    @property
+    def relative_error(self) -> float:
+        """‖measured − predicted‖ / ‖measured‖ over all joints and samples."""
+        scale = float(np.linalg.norm(self.measured))
+        return float(np.linalg.norm(self.measured - self.predicted)) / scale if scale else \
+            float("inf")
+
+
+@dataclasses.dataclass(frozen=True)
+class Recording:
+    """One recording's part in an identification.
+
+    Attributes:
+        source: its file (or ``"<arrays>"``, ``"<arrays 2>"``, ...).
+        role: ``"fitted"`` (its tail held out when ``validation`` is a fraction) or
+            ``"validation"`` (another recording, held out whole).
+        preparation: how it was prepared
+            (:meth:`~armdyn.identification.filtering.Prepared.settings`).
+        fit: :class:`TorqueFit` on its fitted samples (None for a validation recording);
+            validation: on its held-out samples (None when none).
+    """
+
+    source: str
+    role: str
+    preparation: dict
+    fit: TorqueFit | None
+    validation: TorqueFit | None
+
 
 @dataclasses.dataclass(frozen=True)
 class Identification:
@@ -65,8 +93,11 @@ class Identification:
         filter: how the states were made
             (:meth:`~armdyn.identification.filtering.Prepared.settings`).
         solver: ``{"name", "status", "seconds", "objective"}`` of the consistent fit, or None.
-        source: the data's file (or ``"<arrays>"``); urdf: the arm's source.
+        source: the data's file (or ``"<arrays>"``; several joined by ", "); urdf: the arm's
+            source.
         seconds: the identification's wall time.
+        recordings: each recording's :class:`Recording` (fitted ones first), with figures
+            per file; ``fit`` and ``validation`` are over all of them.
     """
 
     method: str
@@ -87,6 +118,7 @@ class Identification:
     source: str
     urdf: str
     seconds: float = 0.0
+    recordings: tuple = ()
 
     @property
     def poorly_identified(self) -> list[str]:

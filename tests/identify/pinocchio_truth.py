@@ -53,3 +53,33 @@ def pinocchio_torques(arm, parameters, q, dq, ddq) -> np.ndarray:
     viscous, coulomb = parameters[11 * n:12 * n], parameters[12 * n:13 * n]
     rigid = np.array([reference.tau(*state) for state in zip(q, dq, ddq)])
     return rigid + viscous * dq + coulomb * np.sign(dq)
+
+
+def recorder(arm, seed: int = 5, truth_seed: int = 11):
+    """``record(t)``: Measurements of t, q and τ of a true arm at the times t, exactly.
+
+    q from the Fourier series of an excitation (``armdyn.excite``, its random start), so that
+    any time stamps, jittered or gapped, have their exact states; τ by
+    :func:`pinocchio_torques` of :func:`true_parameters`. Also returns the truth.
+    """
+    from armdyn.identification import excite, measurements
+    from armdyn.identification.excitation import fourier
+
+    trajectory = excite(arm, iterations=0, seed=seed)
+    truth = true_parameters(arm, np.random.default_rng(truth_seed))
+    omega = 2 * np.pi * trajectory.base_frequency
+
+    def states(t):
+        return fourier(trajectory.a, trajectory.b, trajectory.q0, omega, t)
+
+    def record(t, current_gains=None):
+        q, dq, ddq = states(t)
+        tau = pinocchio_torques(arm, truth, q, dq, ddq)
+        if current_gains is not None:
+            return measurements(t, q, None, joint_names=arm.joint_names, source="<recorded>",
+                                current=tau / current_gains)
+        return measurements(t, q, tau, joint_names=arm.joint_names, source="<recorded>")
+
+    record.states = states
+    record.truth = truth
+    return record

@@ -162,7 +162,7 @@ def test_the_report_has_the_documented_fields(results):
     assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
                              "filter", "condition_number", "base_parameters",
                              "poorly_identified", "noise_std", "fit", "validation",
-                             "parameters", "non_physical_bodies", "solver", "seconds",
+                             "recordings", "parameters", "non_physical_bodies", "solver", "seconds",
                              "versions"}
     assert set(document["base_parameters"][0]) == {"name", "estimate", "std", "relative_std",
                                                    "urdf", "identified", "poorly_identified"}

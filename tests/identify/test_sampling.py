@@ -10,12 +10,12 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pinocchio_truth
 import pytest
-from pinocchio_truth import TERMS, pinocchio_torques, true_parameters
+from pinocchio_truth import TERMS
 
 from armdyn.errors import DataWarning, InputError
-from armdyn.identification import excite, identify, measurements, read_csv, sampling
-from armdyn.identification.excitation import fourier
+from armdyn.identification import identify, measurements, read_csv, sampling
 from armdyn.identification.filtering import prepare
 from conftest import arm_of
 
@@ -30,16 +30,7 @@ SAME_AS_UNIFORM = 3e-3
 def recorder():
     """``record(t)``: t, q, τ of the true 2R arm at times t (exact, no noise)."""
     arm = arm_of("planar_2r")
-    trajectory = excite(arm, iterations=0, seed=5)
-    truth = true_parameters(arm, np.random.default_rng(11))
-    omega = 2 * np.pi * trajectory.base_frequency
-
-    def record(t):
-        q, dq, ddq = fourier(trajectory.a, trajectory.b, trajectory.q0, omega, t)
-        tau = pinocchio_torques(arm, truth, q, dq, ddq)
-        return measurements(t, q, tau, joint_names=arm.joint_names, source="<recorded>")
-
-    return arm, record
+    return arm, pinocchio_truth.recorder(arm)
 
 
 def _jittered(seed=0, jitter=0.2, missing=60):
@@ -176,9 +167,7 @@ def test_measured_dq_and_ddq_need_no_uniform_time(recorder):
     arm, record = recorder
     t = _jittered()
     data = record(t)
-    trajectory = excite(arm, iterations=0, seed=5)
-    _, dq, ddq = fourier(trajectory.a, trajectory.b, trajectory.q0,
-                         2 * np.pi * trajectory.base_frequency, t)
+    _, dq, ddq = record.states(t)
     full = measurements(t, data.q, data.tau, dq, ddq, arm.joint_names)
     with warnings.catch_warnings():
         warnings.simplefilter("error", DataWarning)
