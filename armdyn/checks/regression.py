@@ -21,8 +21,10 @@ differ from the recorded ones.
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import warnings
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -48,7 +50,8 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
-from armdyn.errors import ChainSelectionError, InputError, one_line
+from armdyn.errors import ChainSelectionError, InputError, SnapshotError, URDFError, one_line
+from armdyn.urdf.example_robots import DEFAULT_TIPS
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "snapshot_command"]
@@ -629,8 +632,13 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         InputError: the snapshot's chain is not one of this URDF (another robot's snapshot).
     """
     path = Path(against) if against is not None else find_snapshot(urdf)
-    command = snapshot_command(urdf, path, base, tip, xacro_args, robot, parameters)
-    document = load_snapshot(path, command)
+    try:
+        document = load_snapshot(path, _PENDING)
+    except SnapshotError as exc:  # the hint's command, worked out only now that it is needed
+        command = _working_command(urdf, path, base, tip, xacro_args, robot, parameters,
+                                   _recorded_inputs(path))
+        raise SnapshotError(exc.path, exc.problem,
+                            exc.valid.replace(_PENDING, command)) from exc
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
@@ -641,13 +649,111 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         if base is not None and tip is not None:
             raise
         own = f"{robot}{SUFFIX}" if robot else default_snapshot_path(urdf)
-        raise _other_chain(path, document, urdf, exc,
-                           snapshot_command(urdf, own, base, tip, xacro_args, robot)) from exc
+        raise _other_chain(path, document, urdf, exc, _working_command(
+            urdf, own, base, tip, xacro_args, robot, parameters)) from exc
     result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
                             snapshot_path=str(path), parameters=parameters)
     result.xacro_args = arguments
     result.input_robot = robot or ""
     return result
+
+
+# Stands for the rewrite command in the hints of load_snapshot until check_urdf knows it.
+_PENDING = "\x00armdyn snapshot command\x00"
+
+
+def _recorded_inputs(path) -> dict:
+    """The ``inputs`` block of an unusable snapshot, as far as it can still be read, or ``{}``.
+
+    A truncated or edited file usually keeps its ``inputs`` (written first) whole: the JSON
+    value after ``"inputs":`` is decoded on its own.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return {}
+    start = text.find('"inputs"')
+    colon = text.find(":", start) if start >= 0 else -1
+    if colon < 0:
+        return {}
+    value = colon + 1
+    while value < len(text) and text[value].isspace():
+        value += 1
+    try:
+        inputs, _ = json.JSONDecoder().raw_decode(text, value)
+    except ValueError:
+        return {}
+    return inputs if isinstance(inputs, dict) else {}
+
+
+def _working_command(urdf, snapshot, base, tip, xacro_args, robot, parameters,
+                     recorded: dict | None = None) -> str:
+    """The ``armdyn snapshot`` command of a hint, with the options that make it work.
+
+    Options not given (``None``) come from ``recorded`` (a snapshot's readable ``inputs``)
+    when the URDF takes them; a URDF with several actuated paths and no tip known gets the
+    gripper's hand the chain's error proposes, else ``--tip TIP`` and the tips to choose from.
+    """
+    recorded = recorded or {}
+
+    def text(value):
+        return value if isinstance(value, str) and value else None
+
+    recorded_args = recorded.get("xacro_args")
+    arguments = {**({str(k): str(v) for k, v in recorded_args.items()}
+                    if isinstance(recorded_args, dict) else {}),
+                 **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
+    if parameters is None and isinstance(recorded.get("parameters"), dict):
+        record = recorded["parameters"]
+        names = record.get("names")
+        parameters = text(record.get("file")) or (",".join(map(str, names))
+                                                  if isinstance(names, list) else None)
+    choices = [(base if base is not None else text(recorded.get("base")),
+                tip if tip is not None else text(recorded.get("tip"))), (base, tip)]
+    choices = list(dict.fromkeys(choices))
+    last = None
+    for chosen_base, chosen_tip in choices:
+        try:
+            with warnings.catch_warnings():  # the URDF's warnings come with the command's run
+                warnings.simplefilter("ignore")
+                arm = load_urdf(urdf, base=chosen_base,
+                                tip=chosen_tip or (DEFAULT_TIPS.get(robot) if robot else None),
+                                xacro_args=arguments or None)
+            # A recorded base or tip that is the default anyway is left out of the command.
+            if base is None and chosen_base == arm.chain.root:
+                chosen_base = None
+            if tip is None and chosen_tip is not None and chosen_tip == _default_tip(
+                    urdf, chosen_base, robot, arguments):
+                chosen_tip = None
+        except ChainSelectionError as exc:
+            last = exc
+            continue
+        except URDFError as exc:  # the command will say what is wrong with the URDF itself
+            missing = getattr(exc, "argument", None)  # a .xacro argument without a value
+            if missing and missing not in arguments:
+                arguments[missing] = "VALUE"
+            break
+        return snapshot_command(urdf, snapshot, chosen_base, chosen_tip, arguments, robot,
+                                parameters)
+    else:
+        proposed, ends = getattr(last, "proposed", None), getattr(last, "choices", None)
+        if proposed and tip is None:  # a gripper's hand, as the chain's own error proposes
+            return snapshot_command(urdf, snapshot, base, proposed, arguments, robot, parameters)
+        if ends and tip is None:
+            return (snapshot_command(urdf, snapshot, base, "TIP", arguments, robot, parameters)
+                    + f" (TIP: one of {', '.join(ends)})")
+    return snapshot_command(urdf, snapshot, base, tip, arguments, robot, parameters)
+
+
+def _default_tip(urdf, base, robot, arguments) -> str | None:
+    """The tip ``armdyn snapshot`` picks without ``--tip``, or ``None`` if it picks none."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return load_urdf(urdf, base=base, tip=DEFAULT_TIPS.get(robot) if robot else None,
+                             xacro_args=arguments or None).chain.tip
+    except URDFError:
+        return None
 
 
 def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: str):

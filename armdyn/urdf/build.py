@@ -274,23 +274,23 @@ def _default_tip(tree: _Tree, base: str) -> str:
         raise ChainSelectionError(tree.source, "base link", base,
                                   "has no actuated joint below it",
                                   "choose a base above the arm's joints")
-    raise ChainSelectionError(
+    hand = _gripper_hand(tree, base, ends)
+    error = ChainSelectionError(
         tree.source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
-        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, base, ends),
+        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, hand),
         "pass tip= (--tip) to pick one")
+    # For the hints that must name a tip (armdyn check's rewrite command).
+    error.choices, error.proposed = ends, hand
+    raise error
 
 
 def _actuated(joints) -> int:
     return sum(joint.type in ACTUATED_TYPES for joint in joints)
 
 
-def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
-    """A hint proposing a common link as the tip, when the paths part below it into short ones.
-
-    The short paths are e.g. a gripper's fingers; the hint gives that link as the proposed tip,
-    with the frames fixed to it (a TCP, a flange); else it is ``""``.
-    """
+def _gripper_hand(tree: _Tree, base: str, ends: list) -> str | None:
+    """The link where the paths part into short ones (a gripper's fingers), or ``None``."""
     paths = []
     for end in ends:
         path = tree.path_from_root(end)
@@ -303,6 +303,17 @@ def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
     trunk = _actuated(paths[0][:shared])
     branches = max(_actuated(path[shared:]) for path in paths)
     if trunk <= branches or branches > _FINGER_JOINTS:
+        return None
+    return hand
+
+
+def _gripper_hint(tree: _Tree, hand: str | None) -> str:
+    """A hint proposing ``hand`` (see :func:`_gripper_hand`) as the tip, or ``""``.
+
+    The hint gives that link as the proposed tip, with the frames fixed to it (a TCP, a
+    flange).
+    """
+    if hand is None:
         return ""
     frames, stack = [], [hand]
     while stack:

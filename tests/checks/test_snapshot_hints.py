@@ -67,3 +67,50 @@ def test_another_robots_snapshot_is_named(tmp_path, capsys):
     assert "armdyn snapshot " in message and "planar_2r.dyn.json" in message
     assert main(["check", PLANAR, "--against", str(other)]) == 2
     assert "records robot 'ur5'" in capsys.readouterr().err
+
+
+def test_rewrite_command_of_a_corrupt_snapshot_names_the_tip_a_urdf_needs(tmp_path):
+    """Panda's URDF has several actuated paths: the rewrite command of a corrupt snapshot
+    (nothing readable) names the tip the chain's own error proposes, so that it works."""
+    panda = str(urdf_path("panda"))
+    path = tmp_path / "panda.dyn.json"
+    path.write_text("{")
+    with pytest.raises(SnapshotError) as caught:
+        check_urdf(panda, path)
+    assert f"armdyn snapshot {panda} --tip panda_hand -o {path}," in str(caught.value)
+    baxter = str(urdf_path("baxter"))  # no gripper's hand to propose: the tips to choose from
+    with pytest.raises(SnapshotError) as caught:
+        check_urdf(baxter, path)
+    assert (f"armdyn snapshot {baxter} --tip TIP -o {path} (TIP: one of head, "
+            "l_gripper_l_finger,") in str(caught.value)
+
+
+def test_rewrite_command_of_a_truncated_snapshot_repeats_its_inputs(tmp_path):
+    """A truncated snapshot keeps its inputs (written first): the rewrite command repeats the
+    recorded tip, xacro arguments and parameters, none of which were given to check."""
+    from conftest import REPO
+
+    xacro = REPO / "tests" / "data" / "two_link.urdf.xacro"
+    pytest.importorskip("xacro")
+    import armdyn
+
+    arm = armdyn.load_urdf(xacro, tip="link1", xacro_args={"l1": "1.5"})
+    text = snapshot_text(make_snapshot(arm, samples=1, xacro_args={"l1": "1.5"},
+                                       parameters="link1.mass"))
+    path = tmp_path / "two_link.xacro.dyn.json"
+    path.write_text(text[:text.index('"joint_names"') + 20])
+    with pytest.raises(SnapshotError, match="is corrupt") as caught:
+        check_urdf(xacro, path)
+    command = (f"armdyn snapshot {xacro} --tip link1 --xacro-arg l1:=1.5 --parameters "
+               f"link1.mass -o {path},")
+    assert command in str(caught.value)
+
+
+def test_write_command_for_another_robots_snapshot_names_the_tip(tmp_path):
+    """The command that writes the URDF's own snapshot, when the one given is another
+    robot's, has the tip the URDF needs."""
+    other = _snapshot(tmp_path, "ur5")
+    panda = str(urdf_path("panda"))
+    with pytest.raises(InputError) as caught:
+        check_urdf(panda, other)
+    assert f"write one: armdyn snapshot {panda} --tip panda_hand -o " in str(caught.value)
