@@ -44,6 +44,13 @@ class URDFWarning(ArmdynWarning):
     """Something in a URDF that armdyn reads but that looks wrong (off the chain, say)."""
 
 
+class ParameterWarning(ArmdynWarning):
+    """A parameter file whose nominal values do not reproduce the URDF's numbers.
+
+    The model without ``p`` (at the nominal values) is then not the URDF's.
+    """
+
+
 class FallbackWarning(ArmdynWarning):
     """A slower compiled backend is used because the preferred one is unavailable."""
 

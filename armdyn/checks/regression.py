@@ -50,7 +50,14 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
-from armdyn.errors import ChainSelectionError, InputError, SnapshotError, URDFError, one_line
+from armdyn.errors import (
+    ChainSelectionError,
+    InputError,
+    ParameterWarning,
+    SnapshotError,
+    URDFError,
+    one_line,
+)
 from armdyn.urdf.example_robots import DEFAULT_TIPS
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
@@ -523,7 +530,9 @@ def _describe(record: dict | None) -> str:
 def _parameters_now(arm, recorded: dict | None, parameters):
     """``(map, record, change)``: the parameters checked, their record, the one-line change."""
     if parameters:
-        chosen = arm.parameter_map(parameters)
+        with warnings.catch_warnings():  # nominal values not the URDF's: a change line below
+            warnings.simplefilter("ignore", ParameterWarning)
+            chosen = arm.parameter_map(parameters)
         now = parameter_record(chosen)
     elif recorded and "file" not in recorded:  # names: nominal values from the URDF now
         try:

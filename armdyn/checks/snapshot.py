@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,8 +38,8 @@ from armdyn._provenance import versions
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states
-from armdyn.errors import InputError, SnapshotError, one_line
-from armdyn.urdf.parameter_map import ParameterMap
+from armdyn.errors import InputError, ParameterWarning, SnapshotError, one_line
+from armdyn.urdf.parameter_map import ParameterMap, nominal_mismatch
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "Recorded", "SCHEMA",
@@ -180,13 +180,13 @@ def check_nominal(arm, chosen: ParameterMap) -> None:
     Raises:
         InputError: a URDF number the nominal values set differs from the URDF's.
     """
-    values = chosen.urdf_values(chosen.nominal)
-    for (name, value), own in zip(values.items(), arm.parameter_space.values(list(values))):
-        if not math.isclose(value, own, rel_tol=1e-9, abs_tol=1e-12):
-            raise InputError(one_line(
-                f"{chosen.source or arm.source}: {name} is {value:.10g} at the nominal values, "
-                f"the URDF has {own:.10g}; a snapshot records the URDF's dynamics: give "
-                "nominal values that reproduce the URDF's numbers"))
+    mismatch = nominal_mismatch(chosen, arm.parameter_space)
+    if mismatch is not None:
+        name, value, own = mismatch
+        raise InputError(one_line(
+            f"{chosen.source or arm.source}: {name} is {value:.10g} at the nominal values, "
+            f"the URDF has {own:.10g}; a snapshot records the URDF's dynamics: give "
+            "nominal values that reproduce the URDF's numbers"))
 
 
 def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
@@ -215,7 +215,9 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
 
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
-    chosen = arm.parameter_map(parameters) if parameters else None
+    with warnings.catch_warnings():  # nominal values not the URDF's: refused just below
+        warnings.simplefilter("ignore", ParameterWarning)
+        chosen = arm.parameter_map(parameters) if parameters else None
     if chosen is not None:
         check_nominal(arm, chosen)
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)

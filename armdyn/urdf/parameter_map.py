@@ -32,10 +32,10 @@ from pathlib import Path
 import numpy as np
 import tomllib
 
-from armdyn.errors import ArmdynWarning, InputError, one_line
+from armdyn.errors import ArmdynWarning, InputError, ParameterWarning, one_line
 from armdyn.urdf.parameters import ParameterSpace
 
-__all__ = ["FUNCTIONS", "ParameterMap", "read_parameter_file"]
+__all__ = ["FUNCTIONS", "ParameterMap", "nominal_mismatch", "read_parameter_file"]
 
 # Functions and constants an expression may use (their names in SymEngine are the same).
 FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan}
@@ -121,8 +121,37 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
                                                    where=f"{path}: [parameters]"))
         _check_expression(path, name, text, symbols)
     _warn_unused(path, symbols, parameters)
-    return ParameterMap(tuple(symbols), tuple(float(v) for v in symbols.values()),
-                        tuple((name, str(text)) for name, text in parameters.items()), str(path))
+    chosen = ParameterMap(tuple(symbols), tuple(float(v) for v in symbols.values()),
+                          tuple((name, str(text)) for name, text in parameters.items()),
+                          str(path))
+    _warn_nominal(chosen, space)
+    return chosen
+
+
+def nominal_mismatch(chosen: ParameterMap, space: ParameterSpace):
+    """The first URDF number the nominal values set to another value than the URDF's.
+
+    Returns:
+        ``(name, value at the nominal values, the URDF's value)``, or ``None`` when the nominal
+        values reproduce every number (to a relative 1e-9, absolute 1e-12: a file's decimals).
+    """
+    values = chosen.urdf_values(chosen.nominal)
+    for (name, value), own in zip(values.items(), space.values(list(values))):
+        if not math.isclose(value, own, rel_tol=1e-9, abs_tol=1e-12):
+            return name, value, float(own)
+    return None
+
+
+def _warn_nominal(chosen: ParameterMap, space: ParameterSpace) -> None:
+    """A :class:`ParameterWarning` when the file's nominal values are not the URDF's model."""
+    mismatch = nominal_mismatch(chosen, space)
+    if mismatch is not None:
+        name, value, own = mismatch
+        warnings.warn(one_line(
+            f"{chosen.source}: [parameters] {name} is {value:.10g} at the file's [symbols], the "
+            f"URDF has {own:.10g}: the model without p (the nominal one) is not the URDF's; give "
+            "[symbols] that reproduce the URDF's numbers, or pass p"), ParameterWarning,
+            stacklevel=4)
 
 
 def _warn_unused(path, symbols: dict, parameters: dict) -> None:

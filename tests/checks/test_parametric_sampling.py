@@ -59,5 +59,7 @@ def test_parameter_file_with_non_physical_nominal_values_blames_the_file(tmp_pat
     code = main(["validate", PLANAR, "--parameters", str(bad), "--samples", "1"])
     err = capsys.readouterr().err
     assert code == 2
-    assert f"{bad} (parameters " in err and "the nominal values make a body non-physical" in err
-    assert len(err.strip().splitlines()) == 1
+    warning, error = err.strip().splitlines()  # the error is one line, after the warning
+    assert warning.startswith(f"armdyn: warning: {bad}: [parameters] link1.inertia.iyy is 0.5 "
+                              "at the file's [symbols], the URDF has 0.125")
+    assert f"{bad} (parameters " in error and "the nominal values make a body non-physical" in error

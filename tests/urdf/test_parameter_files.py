@@ -111,3 +111,33 @@ def test_load_urdf_of_a_wrong_type(path):
         armdyn.load_urdf(path)
     with pytest.raises(InputError, match=r"load_urdf_string: got"):
         armdyn.load_urdf_string(path)
+
+
+PLANAR_PARAMS = URDF_DIR.parent / "tests" / "data" / "planar_2r.params.toml"
+
+
+def test_nominal_values_that_are_not_the_urdfs_warn_when_the_model_loads(tmp_path, capsys):
+    """A parameter file whose [symbols] do not reproduce the URDF gives a "nominal" model
+    that is another arm's: a ParameterWarning naming the file, the URDF parameter and both
+    values when it is read (the API and every command), none when they do reproduce it."""
+    import warnings
+
+    from armdyn.cli import main
+    from armdyn.errors import ParameterWarning
+
+    arm = arm_of("planar_2r")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ParameterWarning)
+        arm.parameter_map(str(PLANAR_PARAMS))  # reproduces the URDF: no warning
+    wrong = tmp_path / "wrong.params.toml"
+    wrong.write_text(PLANAR_PARAMS.read_text().replace("m2 = 0.5", "m2 = 0.6"))
+    expected = (rf"{wrong}: \[parameters\] link2.mass is 0.6 at the file's \[symbols\], the "
+                r"URDF has 0.5: the model without p \(the nominal one\) is not the URDF's")
+    with pytest.warns(ParameterWarning, match=expected):
+        dyn = arm.dynamics(parameters=wrong)
+    q = np.array([0.3, -0.7])
+    assert abs(dyn.g(q) - arm.dynamics().g(q)).max() > 1e-3  # what the warning is about
+    assert main(["validate", str(URDF_DIR / "planar_2r.urdf"), "--parameters", str(wrong),
+                 "--samples", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "armdyn: warning: " in err and "link2.mass is 0.6 at the file's [symbols]" in err
