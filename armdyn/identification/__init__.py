@@ -1,8 +1,10 @@
 """Identification of an arm's parameters from measured joint data.
 
 :func:`excite` designs an excitation trajectory (:mod:`~armdyn.identification.excitation`);
-:func:`identify` reads the measured data (:mod:`~armdyn.identification.data`), prepares the
-states (:mod:`~armdyn.identification.filtering`), estimates the base parameters with their
+:func:`identify` reads the measured data (:mod:`~armdyn.identification.data`; motor currents
+through :mod:`~armdyn.identification.drives`), makes their time stamps uniform
+(:mod:`~armdyn.identification.sampling`), prepares the states
+(:mod:`~armdyn.identification.filtering`), estimates the base parameters with their
 standard deviations (:mod:`~armdyn.identification.estimate`), or fits every body physically
 consistent (a semidefinite program, :mod:`~armdyn.identification.consistent`, the
 ``armdyn[identify]`` extra), and returns an :class:`Identification`
@@ -21,7 +23,7 @@ from armdyn.identification.estimate import Estimate, least_squares
 from armdyn.identification.excitation import Excitation, excite
 from armdyn.identification.filtering import FilterSettings, prepare
 from armdyn.identification.pipeline import METHODS, identify
-from armdyn.identification.result import Identification, TorqueFit
+from armdyn.identification.result import Identification, Recording, TorqueFit
 from armdyn.identification.write_back import write_identified
 
 __all__ = [
@@ -32,6 +34,7 @@ __all__ = [
     "Identification",
     "METHODS",
     "Measurements",
+    "Recording",
     "TorqueFit",
     "excite",
     "fit_consistent",

@@ -212,7 +212,7 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
     def joined(values):
         return None if values[0] is None else np.concatenate(values)
 
-    step_kept = settings.decimate or max(1, math.floor(rate / (2 * cutoff)))
+    step_kept = settings.decimate or max(1, math.floor(round(rate / (2 * cutoff), 6)))
     return Prepared(
         np.concatenate([piece.t for piece in usable]),
         *(np.concatenate([state[k] for state in states]) for k in range(3)),
