@@ -18,6 +18,9 @@ __all__ = ["plot_torques"]
 def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -> Path:
     """Measured and predicted τ per joint over time, and their difference; held-out shaded.
 
+    Each recording is drawn on its own (several recordings' times may overlap; lines never
+    join one file to the next).
+
     Args:
         result: an :class:`~armdyn.identification.result.Identification`.
         folder: where the PNG goes (made if missing).
@@ -32,7 +35,10 @@ def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -
     plt = pyplot()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    parts = [part for part in (result.fit, result.validation) if part is not None]
+    pieces = [(recording.fit, recording.validation) for recording in result.recordings] or \
+        [(result.fit, result.validation)]
+    parts = [part for piece in pieces for part in piece if part is not None]
+    held = [validation for _, validation in pieces if validation is not None]
     dof = len(result.joint_names)
     figure, axes = plt.subplots(dof, 2, figsize=(9, 1.2 * dof + 0.6), sharex=True,
                                 squeeze=False, gridspec_kw={"width_ratios": (3, 2)})
@@ -46,9 +52,9 @@ def plot_torques(result, folder: str | os.PathLike, name: str = "torques.png") -
             residual.plot(part.t, part.measured[:, j] - part.predicted[:, j], color="tab:red",
                           lw=0.7)
         for axis in (torque, residual):
-            if result.validation is not None:
-                axis.axvspan(result.validation.t[0], result.validation.t[-1], color="tab:blue",
-                             alpha=0.08, label="held out" if axis is torque else None)
+            for k, part in enumerate(held):
+                axis.axvspan(part.t[0], part.t[-1], color="tab:blue", alpha=0.08,
+                             label="held out" if axis is torque and k == 0 else None)
             axis.tick_params(labelsize=7)
         torque.set_ylabel(joint, fontsize=8)
         label = "held-out RMS" if result.validation is not None else "RMS"

@@ -225,3 +225,19 @@ def test_a_short_file_says_where_its_rows_went(tmp_path, arm, record):
                                          r"give 10 equations \(2 joints each\) for 13 base "
                                          r"parameters; give at least 7 samples"):
         identify(arm, str(path), TERMS + ",offset")
+
+
+def test_consistent_fit_and_plot_over_two_recordings(tmp_path, arm, record):
+    """method consistent stacks the full regressor of both files alike: physical, and its
+    held-out error per file as small as least squares'; the plot draws each file."""
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("cvxpy")
+    from armdyn.identification.plots import plot_torques
+
+    data = [record(np.arange(3000) / RATE), record(np.arange(3000) / RATE + 50.0)]
+    consistent = _quiet(identify, arm, data, TERMS, method="consistent")
+    ols = _quiet(identify, arm, data, TERMS)
+    assert consistent.non_physical == [] and consistent.solver["status"] == "optimal"
+    for mine, theirs in zip(consistent.recordings, ols.recordings):
+        assert mine.validation.relative_error < theirs.validation.relative_error + NOISE_FREE
+    assert plot_torques(consistent, tmp_path).stat().st_size > 1000
