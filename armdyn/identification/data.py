@@ -314,16 +314,15 @@ def _numbers(path: Path, lines: list[str], header: list[str], ended: bool):
     width = len(header)
     rows, numbers, found = [], [], []
     last = max((number for number, line in enumerate(lines, 2) if line.strip()), default=0)
+    cut = " (the file ends in this line without a line break: truncated?)"
     for number, line in enumerate(lines, 2):
         if not line.strip():
             continue
         cells = line.split(",")
+        truncated = number == last and not ended
         if len(cells) != width:
-            truncated = number == last and not ended and len(cells) < width
-            found.append((number, None, None,
-                          f"{len(cells)} values for {width} columns"
-                          + (" (the file ends in this line without a line break: truncated?)"
-                             if truncated else ""),
+            found.append((number, None, None, f"{len(cells)} values for {width} columns"
+                          + (cut if truncated and len(cells) < width else ""),
                           "give one value per column of the header"))
             continue
         try:
@@ -332,7 +331,8 @@ def _numbers(path: Path, lines: list[str], header: list[str], ended: bool):
         except ValueError:
             column, bad = next((name, cell) for name, cell in zip(header, cells)
                                if not _is_number(cell))
-            found.append((number, column, bad.strip(), f"{bad.strip()!r} is not a number",
+            found.append((number, column, bad.strip(), f"{bad.strip()!r} is not a number"
+                          + (cut if truncated else ""),
                           "give every value as a decimal number (SI units)"))
     table = np.array(rows, dtype=float).reshape(len(rows), width)
     return table, np.array(numbers, dtype=int), found

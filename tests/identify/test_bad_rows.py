@@ -97,6 +97,12 @@ def test_a_truncated_last_line_says_so(tmp_path, arm, clean):
     with pytest.warns(DataWarning, match=rf"dropped 1 bad row of 6000 \(line {len(clean)};"):
         data = read_csv(path, arm.joint_names, drop_bad_rows=True)
     assert data.samples == 5999
+    path = _corrupt(tmp_path, clean, {len(clean): clean[-1].rsplit(",", 1)[0] + ",2e"},
+                    ending="")
+    with pytest.raises(BadRowError, match=rf"line {len(clean)}, column 'tau\.joint2': '2e' is "
+                                          r"not a number \(the file ends in this line without "
+                                          r"a line break: truncated\?\)"):
+        read_csv(path, arm.joint_names)
 
 
 def test_dropped_rows_are_counted_and_the_rest_kept_exactly(tmp_path, arm, clean):
