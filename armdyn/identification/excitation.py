@@ -36,6 +36,7 @@ CONTINUOUS_RANGE = math.pi  # a continuous joint moves within ±π
 # Points per period of the condition number's regressor and of the limits' grid.
 OBJECTIVE_POINTS = 100
 LIMIT_POINTS = 400
+SMALLEST_EIGENVALUE = 1e-300  # of WᵀW, where round-off leaves a rank-deficient W's at <= 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +81,18 @@ def fourier(a: np.ndarray, b: np.ndarray, q0: np.ndarray, omega: float, t: np.nd
     return q, cosine @ a.T + sine @ b.T, (cosine * k) @ b.T - (sine * k) @ a.T
 
 
+def log_condition(W: np.ndarray) -> float:
+    """Natural log of cond W = √cond WᵀW, from WᵀW's eigenvalues (far cheaper than W's SVD).
+
+    A Gram matrix without a positive smallest eigenvalue (W rank-deficient: round-off leaves
+    it at 0 or slightly negative) counts as :data:`SMALLEST_EIGENVALUE`; the logarithms are
+    taken apart, so a large W over it stays finite (their ratio would overflow).
+    """
+    eigenvalues = np.linalg.eigvalsh(W.T @ W)
+    largest = max(float(eigenvalues[-1]), SMALLEST_EIGENVALUE)
+    return 0.5 * (math.log(largest) - math.log(max(float(eigenvalues[0]), SMALLEST_EIGENVALUE)))
+
+
 def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: int = 5,
            base_frequency: float = 0.1, seed: int = 0, joint_terms=DEFAULT_TERMS,
            acceleration=None, iterations: int = 100, backend: str | None = None
@@ -116,10 +129,8 @@ def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: i
         return x[:size].reshape(shape), x[size:2 * size].reshape(shape), x[2 * size:]
 
     def cost(x):
-        # cond W = sqrt(cond WᵀW): the Gram matrix's eigenvalues cost far less than W's SVD.
-        W = base.regressor(*fourier(*unpack(x), omega, points)).reshape(-1, base.count)
-        eigenvalues = np.linalg.eigvalsh(W.T @ W)
-        return 0.5 * math.log(eigenvalues[-1] / max(eigenvalues[0], 1e-300))
+        return log_condition(base.regressor(*fourier(*unpack(x), omega, points))
+                             .reshape(-1, base.count))
 
     x = _optimised(cost, _start(arm.dof, harmonics, seed, limits, G, h), G, h, iterations)
     times = np.arange(round((duration or 1 / base_frequency) * rate)) / rate

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 
 from armdyn.errors import InputError
 from armdyn.identification import excite
-from armdyn.identification.excitation import POSITION_MARGIN, fourier
+from armdyn.identification.excitation import POSITION_MARGIN, fourier, log_condition
+from armdyn.identification.terms import base_of
 from conftest import arm_of
 
 
@@ -63,3 +67,21 @@ def test_the_trajectory_is_periodic():
 def test_bad_options_are_one_line(kwargs, match):
     with pytest.raises(InputError, match=match):
         excite(arm_of("planar_2r"), iterations=0, **kwargs)
+
+
+def test_log_condition_of_a_rank_deficient_regressor_is_finite_without_a_warning():
+    """Joint 2 held still, joint 1 fast: the viscous and Coulomb columns of joint 2 are zero, so
+    WᵀW has a zero eigenvalue next to one of 3e9; their ratio overflowed (issue 24, item 7)."""
+    base = base_of(arm_of("planar_2r"), "viscous,coulomb", None)
+    rng = np.random.default_rng(0)
+    q, dq, ddq = rng.uniform(-1, 1, (100, 2)), 50 * rng.normal(size=(100, 2)), \
+        500 * rng.normal(size=(100, 2))
+    q[:, 1], dq[:, 1], ddq[:, 1] = 0.3, 0.0, 0.0
+    W = base.regressor(q, dq, ddq).reshape(-1, base.count)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value = log_condition(W)
+    largest = np.linalg.eigvalsh(W.T @ W)[-1]
+    assert value == pytest.approx(0.5 * (math.log(largest) + 300 * math.log(10)))
+    good = W[:, np.linalg.norm(W, axis=0) > 0]
+    assert log_condition(good) == pytest.approx(math.log(np.linalg.cond(good)), rel=1e-6)
