@@ -14,6 +14,7 @@ Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
 * 3 bad URDF or snapshot (the message names the file, the element and what would be valid)
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
+* 130 interrupted (Ctrl-C, SIGINT): one line ``armdyn: interrupted``
 
 Errors are one line on stderr; ``-v`` adds the traceback. A standard output closed early
 (``armdyn validate ... | head``) is not an error: what is left of the output is dropped and
@@ -134,6 +135,13 @@ def main(argv: list[str] | None = None) -> int:
                 warnings.showwarning = _one_line_warning
             code = _main(argv, verbose)
         sys.stdout.flush()
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's code for SIGINT. Compiler jobs are killed where they
+        # are waited for, and cache entries are renamed into place whole, so none is half-written.
+        if verbose:
+            traceback.print_exc()
+        print("armdyn: interrupted", file=sys.stderr)
+        code = ExitCode.INTERRUPTED
     finally:
         sys.stdout = stdout
     return int(code)

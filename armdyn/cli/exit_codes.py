@@ -25,6 +25,7 @@ class ExitCode(enum.IntEnum):
     BAD_INPUT_FILE = 3
     MISSING_DEPENDENCY = 4
     ENVIRONMENT = 5
+    INTERRUPTED = 130  # 128 + SIGINT, as shells report a process ended by Ctrl-C
 
 
 # Error class -> exit code, most specific first. Any other ArmdynError is the environment's.

@@ -1,0 +1,61 @@
+"""Ctrl-C: one line and exit 130, compiler jobs ended, the cache still consistent."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO, urdf_path
+
+PLANAR = str(urdf_path("planar_2r"))
+
+
+def _children(pid: int) -> set[int]:
+    """The child processes of every thread of ``pid`` (Linux's /proc)."""
+    found = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            found |= {int(word) for word in (task / "children").read_text().split()}
+        except OSError:  # the thread ended meanwhile
+            pass
+    return found
+
+
+def _running(pid: int) -> str | None:
+    """The command line of process ``pid`` while it runs (None: ended, or a zombie)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        command = Path(f"/proc/{pid}/cmdline").read_text().replace("\0", " ")
+    except OSError:
+        return None
+    return None if state in "ZX" else command
+
+
+@pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task").is_dir(), reason="needs Linux's /proc")
+def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
+    """SIGINT while the C compiler runs (a fresh cache): ``armdyn: interrupted``, exit 130, no
+    compiler left running; the next run builds from that cache and passes, without a warning."""
+    env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache")}
+    argv = [sys.executable, "-m", "armdyn", "validate", PLANAR, "--samples", "2",
+            "--backend", "c"]
+    child = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    compilers = set()
+    while not compilers and child.poll() is None and time.monotonic() < deadline:
+        compilers = _children(child.pid)
+        time.sleep(0.005)
+    assert compilers, "the build ended before a compiler job was seen"
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    assert (child.returncode, err) == (130, "armdyn: interrupted\n"), err
+    assert not [_running(pid) for pid in compilers if _running(pid)]
+    done = subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert (done.returncode, done.stderr) == (0, ""), done.stderr
+    assert done.stdout.splitlines()[-1].startswith("PASS")
