@@ -52,17 +52,22 @@ def render(base, form: str) -> str:
                            "matrix": base.matrix.tolist(), "no_effect": base.no_effect},
                           indent=1)
     if form == "latex":
-        import sympy  # deferred: SymPy takes about 0.3 s to import, only this format needs it
+        # deferred: SymPy takes about 0.3 s to import, only this format needs it
+        import sympy
+
+        from armdyn.symbolic.sympy_view import latex_names
 
         lines = [r"\begin{aligned}"]
-        lines += [f"  {sympy.latex(eq.lhs)} &= {sympy.latex(eq.rhs)} \\\\"
-                  for eq in base.relations]
+        for eq in base.relations:
+            names = latex_names(eq.free_symbols)
+            lines.append(f"  {sympy.latex(eq.lhs, symbol_names=names)} &= "
+                         f"{sympy.latex(eq.rhs, symbol_names=names)} \\\\")
         return "\n".join(lines + [r"\end{aligned}"])
     lines = [f"{base.count} base parameters of {len(base.standard_names)} standard "
              f"({len(base.no_effect)} without effect); exact coefficients "
              f"{base.recognised[0]} of {base.recognised[1]}:"]
     lines += [f"  {eq.lhs} = {eq.rhs}    [{value:.6g}]"
-              for eq, value in zip(base.relations, base.values)]
+              for eq, value in zip(base.relations, base.shown_values())]
     if base.no_effect:
         lines.append("no effect: " + ", ".join(base.no_effect))
     return "\n".join(lines)

@@ -16,6 +16,17 @@ body j − 1's frame, fixed joints folded in), or as a small rational: the candi
 give K's entry of the chain with every origin stretched at random, so coincidences of the
 numbers (l = 1 m, l² = l) do not pass. Entries not recognised keep their float value.
 Every relation is checked numerically: Y_b K = Y at states not used to find them.
+
+Printing (the relations and :meth:`BaseParameters.shown_values`; K and β are not changed): K
+comes from least squares on unit-norm columns, to about 1e-12 relative (≤ 1.2e-12 measured on
+UR5 and Panda), so :data:`ROUND_OFF` = 1e-10 relative separates its round-off from the URDF's
+numbers with a margin of 100. A coefficient not recognised is written as the shortest decimal
+within ROUND_OFF of it (0.0002608225, where K holds 0.00026082250000031553: sums of products of
+the URDF's decimals are decimals); a term whose effect on τ is below ROUND_OFF of the base
+parameter's own column (|K_kj| ‖Y_j‖ ≤ ROUND_OFF ‖Y_b,k‖, over the stacked states) is left out;
+a value β_k below ROUND_OFF of the parameters it combines (Σ_j |K_kj| s_j, s_j the size of
+body j's parameters of that kind: its mass, its largest first moment, its largest inertia
+entry; a joint term's own value) is shown as 0.
 """
 
 from __future__ import annotations
@@ -34,6 +45,8 @@ from armdyn.errors import InputError
 SAMPLES = 300
 RANK_TOLERANCE = 1e-9
 CHECK_STATES = 20
+# Relative round-off of K and β when they are printed (module description).
+ROUND_OFF = 1e-10
 
 
 @dataclasses.dataclass
@@ -47,8 +60,9 @@ class BaseParameters:
         matrix: K, shape (count, len(π)), with β = K π and Y_b K = Y.
         independent: indices into π of the independent columns (Y_b = Y[:, independent]).
         no_effect: names of the standard parameters whose column of Y is identically zero.
-        relations: SymPy equations β_k = Σ K_kj π_j, coefficients exact where recognised.
-        values: β of the arm's own π.
+        relations: SymPy equations β_k = Σ K_kj π_j, coefficients exact where recognised,
+            else the shortest decimal within :data:`ROUND_OFF`; round-off terms left out.
+        values: β of the arm's own π (:meth:`shown_values`: round-off shown as 0).
         columns: the joint columns of Y.
         recognised: how many entries of K (besides the 1s) were recognised exactly, and of how
             many.
@@ -64,12 +78,23 @@ class BaseParameters:
     columns: tuple
     recognised: tuple
     dynamics: object = dataclasses.field(repr=False, default=None)
+    value_scales: np.ndarray = dataclasses.field(repr=False, default=None)
     _kernels: object = dataclasses.field(repr=False, default=None)
 
     @property
     def count(self) -> int:
         """Number of base parameters."""
         return len(self.names)
+
+    def shown_values(self) -> np.ndarray:
+        """β as printed: round-off values 0, the others as they are.
+
+        A value within :data:`ROUND_OFF` of the size of the parameters it combines (module
+        description) is round-off.
+        """
+        if self.value_scales is None:
+            return self.values.copy()
+        return np.where(np.abs(self.values) <= ROUND_OFF * self.value_scales, 0.0, self.values)
 
     def verify(self, seed: int = 1) -> None:
         """Check Y_b K = Y at random states (not those the relations were found from).
@@ -139,11 +164,12 @@ def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
     exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)
     names = [standard_names[j] + ("R" if np.count_nonzero(K[k]) > 1 else "")
              for k, j in enumerate(independent)]
-    relations = _relations(names, standard_names, K, exact)
+    relations = _relations(names, standard_names, K, exact, scale[independent], scale)
     known = sum(1 for value in exact.values() if value is not None)
     base = BaseParameters(names, list(standard_names), K, independent,
                           [standard_names[j] for j in np.flatnonzero(zero)], relations,
-                          K @ pi, tuple(columns), (known, len(exact)), dynamics)
+                          K @ pi, tuple(columns), (known, len(exact)), dynamics,
+                          np.abs(K) @ _parameter_scales(pi, chain.dof))
     base.verify(seed + 1)
     return base
 
@@ -250,8 +276,40 @@ def _match(value, stretched, monomials, values, other):
     return None
 
 
-def _relations(names, standard_names, K, exact) -> list:
-    """SymPy equations β_k = Σ_j K_kj π_j."""
+def _parameter_scales(pi: np.ndarray, bodies: int) -> np.ndarray:
+    """s_j: the size of each standard parameter's kind in its body (module description)."""
+    scales = np.abs(pi).astype(float)
+    for b in range(bodies):
+        body = scales[10 * b:10 * b + 10]
+        body[1:4], body[4:10] = body[1:4].max(), body[4:10].max()
+    return scales
+
+
+def shortest_decimal(value: float, tolerance: float = ROUND_OFF) -> str:
+    """The decimal of fewest significant digits within ``tolerance`` × |value| of ``value``."""
+    for digits in range(1, 18):
+        text = f"{value:.{digits}g}"
+        if abs(float(text) - value) <= tolerance * abs(value):
+            return text
+    return repr(value)
+
+
+def _decimal(value: float):
+    """``value`` as a SymPy number printed as its :func:`shortest_decimal`."""
+    import sympy  # deferred as in _relations (about 0.3 s)
+
+    text = shortest_decimal(value)
+    if float(text).is_integer():
+        return sympy.Integer(int(float(text)))
+    # 17 digits of the decimal (not the float's): SymPy prints it stripped, 0.0002608225*m
+    return sympy.Float(text, 17)
+
+
+def _relations(names, standard_names, K, exact, base_norms, column_norms) -> list:
+    """SymPy equations β_k = Σ_j K_kj π_j, round-off left out (module description).
+
+    ``base_norms``: ‖Y_b,k‖ of each base parameter's column; ``column_norms``: ‖Y_j‖.
+    """
     import sympy  # deferred: SymPy takes about 0.3 s to import, and only this needs it
 
     symbol = {name: sympy.Symbol(name) for name in standard_names}
@@ -261,7 +319,9 @@ def _relations(names, standard_names, K, exact) -> list:
         for j in np.flatnonzero(K[k]):
             found = exact.get((k, int(j)), (Fraction(1), ()))
             if found is None:
-                coefficient = sympy.Float(K[k, j], 17)
+                if abs(K[k, j]) * column_norms[j] <= ROUND_OFF * base_norms[k]:
+                    continue
+                coefficient = _decimal(float(K[k, j]))
             else:
                 multiplier, monomial = found
                 coefficient = sympy.Rational(multiplier.numerator, multiplier.denominator)

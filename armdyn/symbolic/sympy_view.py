@@ -200,6 +200,17 @@ def _label(quantity: str, index: tuple) -> str:
     return f"{quantity}[{','.join(str(k + 1) for k in index)}]"
 
 
+def latex_names(symbols) -> dict:
+    r"""LaTeX names of ``symbols`` for ``sympy.latex(..., symbol_names=...)``.
+
+    A name that is not letters then digits (those, ``m2``, ``c1``, keep SymPy's subscripts) is
+    upright with ``_`` escaped, ``\mathrm{upper\_arm.mass}``, not SymPy's ``upper_{arm.mass}``:
+    the one rule of ``armdyn derive`` and ``armdyn base-parameters``.
+    """
+    return {symbol: r"\mathrm{" + str(symbol).replace("_", r"\_") + "}" for symbol in symbols
+            if not re.fullmatch(r"[A-Za-z]+\d*", str(symbol))}
+
+
 class Writer:
     r"""Names and assignments in one language (text, LaTeX, Python).
 
@@ -217,13 +228,10 @@ class Writer:
         self.model = model
         self.language = language
         self._user = {}
-        self._latex_names = {}
+        self._latex_names = latex_names(model.parameters) if language == "latex" else {}
         for symbol in model.parameters:
-            name = str(symbol)
             if language == "python":
-                self._user[symbol] = sympy.Symbol(name.replace(".", "_"), real=True)
-            elif language == "latex" and not re.fullmatch(r"[A-Za-z]+\d*", name):
-                self._latex_names[symbol] = r"\mathrm{" + name.replace("_", r"\_") + "}"
+                self._user[symbol] = sympy.Symbol(str(symbol).replace(".", "_"), real=True)
         taken = {self._render(self._user.get(s, s)) for s in model.parameters}
         self._prefix = {}
         for name in internal:

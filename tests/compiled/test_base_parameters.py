@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import sympy
@@ -9,6 +11,7 @@ import sympy
 import armdyn
 from armdyn.checks.reference import PinocchioReference, joint_id
 from armdyn.cli import main
+from armdyn.cli.base_parameters import render
 from armdyn.errors import InputError
 from conftest import REPO, arm_of
 
@@ -125,3 +128,86 @@ def test_cli_base_parameters(capsys):
     assert main(["base-parameters", str(MIXED), "--tip", "l4", "--joint-terms",
                  "viscous,coulomb", "--format", "json"]) == 0
     assert '"standard": 48' in capsys.readouterr().out
+
+
+# A spatial 2R arm (z, then y at an offset) with links named like ROS arms' (underscores);
+# the forearm's inertial frame is turned by pi/2 about x, so its Iyz is the round-off of
+# R I R^T (about 1e-18 of 0.03), while its Ixz (the given ixy, 1e-7) is the URDF's own.
+SPATIAL_2R = """<robot name="spatial_2r">
+  <link name="base_link"/>
+  <joint name="shoulder_joint" type="revolute">
+    <parent link="base_link"/><child link="upper_arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/>
+  </joint>
+  <link name="upper_arm">
+    <inertial><origin xyz="0.013 0.021 0.1"/><mass value="1.3"/>
+      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.021" iyz="0" izz="0.003"/></inertial>
+  </link>
+  <joint name="elbow_joint" type="revolute">
+    <parent link="upper_arm"/><child link="fore_arm"/><axis xyz="0 1 0"/>
+    <origin xyz="0.13585 -0.1197 0.425"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/>
+  </joint>
+  <link name="fore_arm">
+    <inertial><origin xyz="0.2 0 0" rpy="1.5707963267948966 0 0"/><mass value="0.7"/>
+      <inertia ixx="0.01" ixy="1e-7" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial>
+  </link>
+</robot>
+"""
+
+
+def _geometry_values(arm) -> dict:
+    return {sympy.Symbol(f"{joint.name}.origin.{axis}"): float(value)
+            for joint in arm.chain.joints for axis, value in zip("xyz", joint.origin_translation)}
+
+
+@pytest.mark.parametrize("name", ["ur5", "design_arm"])
+def test_printed_coefficients_are_the_decimals_and_reproduce_beta(name):
+    """UR5 printed 0.00026082250000031553*forearm_link.m (issue 24, item 18): now the decimal
+    0.0002608225 (0.01615², UR5's offsets 0.13585 − 0.1197), every printed number has at most
+    11 significant digits, and the printed relations still give β from π to 1e-10."""
+    arm = arm_of(name)
+    base = arm.base_parameters()
+    pi, names = arm.inertial_parameters()
+    values = {**_geometry_values(arm), **{sympy.Symbol(n): v for n, v in zip(names, pi)}}
+    for eq, beta, row in zip(base.relations, base.values, base.matrix):
+        scale = np.abs(row) @ np.abs(pi)
+        assert float(eq.rhs.xreplace(values)) == pytest.approx(beta, rel=0, abs=1e-10 * scale)
+    out = render(base, "text")
+    if name == "ur5":
+        assert "+ 0.0002608225*forearm_link.m + 0.0323*forearm_link.my +" in out
+    numbers = re.findall(r"(?<![\w.])\d+\.\d+(?:e-?\d+)?", out)
+    assert numbers and max(len(n.split("e")[0].replace(".", "").lstrip("0"))
+                           for n in numbers) <= 11, numbers
+
+
+def test_round_off_values_are_shown_as_zero_and_real_small_ones_kept(tmp_path, capsys):
+    """A value at round-off of its body's parameters prints [0] (JSON keeps it); 1e-7 stays."""
+    urdf = tmp_path / "spatial_2r.urdf"
+    urdf.write_text(SPATIAL_2R)
+    base = armdyn.load_urdf(urdf).base_parameters()
+    shown = dict(zip(base.names, base.shown_values()))
+    exact = dict(zip(base.names, base.values))
+    assert 0 < abs(exact["fore_arm.Iyz"]) < 1e-15 and shown["fore_arm.Iyz"] == 0
+    assert shown["fore_arm.Ixz"] == exact["fore_arm.Ixz"] == pytest.approx(1e-7, rel=1e-9)
+    assert main(["base-parameters", str(urdf)]) == 0
+    out = capsys.readouterr().out
+    assert "  fore_arm.Iyz = fore_arm.Iyz    [0]\n" in out
+    assert "  fore_arm.Ixz = fore_arm.Ixz    [1e-07]\n" in out
+
+
+def test_latex_names_are_upright_with_underscores_escaped_as_derive_does(tmp_path, capsys):
+    """base-parameters --format latex wrote shoulder_{link.IzzR} (issue 24, item 4): now
+    \\mathrm{upper\\_arm.IzzR}, the rule of derive --format latex (one function for both)."""
+    urdf = tmp_path / "spatial_2r.urdf"
+    urdf.write_text(SPATIAL_2R)
+    assert main(["base-parameters", str(urdf), "--format", "latex"]) == 0
+    out = capsys.readouterr().out
+    assert r"\mathrm{upper\_arm.IzzR} &= " in out and r"\mathrm{fore\_arm.m}" in out
+    # 0.13585² + 0.1197², not recognised as one monomial: its decimal
+    assert (r"&= 2 \mathrm{elbow\_joint.origin.y} \mathrm{fore\_arm.my} + \mathrm{fore\_arm.Izz}"
+            r" + 0.0327833125 \mathrm{fore\_arm.m} + \mathrm{upper\_arm.Izz} \\") in out
+    assert "_{" not in out
+    assert main(["derive", str(urdf), "-q", "g", "--format", "latex",
+                 "--parameters", "fore_arm.mass"]) == 0
+    assert r"\mathrm{fore\_arm.mass}" in capsys.readouterr().out
