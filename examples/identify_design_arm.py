@@ -14,6 +14,10 @@ Usage (the README's "Identify your arm")::
     python examples/identify_design_arm.py trajectory.csv -o measured.csv
     armdyn identify urdf/design_arm.urdf --data measured.csv --method consistent ...
 
+Another arm: ``--urdf FILE`` with the chain options of the ``armdyn`` commands, ``--base``,
+``--tip`` (an arm with a gripper: Panda's ``--tip panda_hand``, fingers locked) and
+``--xacro-arg NAME:=VALUE`` for a ``.xacro`` file; give ``armdyn excite`` the same.
+
 The tests of armdyn's identification import :class:`Truth` from here as their oracle.
 """
 
@@ -27,6 +31,8 @@ import numpy as np
 
 import armdyn
 from armdyn.checks.reference import PinocchioReference, joint_id
+from armdyn.cli import exit_code
+from armdyn.errors import ArmdynError
 from armdyn.identification import measurements, read_csv
 
 REPO = Path(__file__).resolve().parents[1]
@@ -107,20 +113,36 @@ def simulate(truth: Truth, trajectory, seed: int = 0, q_noise: float = Q_NOISE,
 
 def main(argv=None) -> int:
     """``python examples/identify_design_arm.py TRAJECTORY.csv -o MEASURED.csv``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog=Path(__file__).name,
+                                     description=__doc__.splitlines()[0])
     parser.add_argument("trajectory", help="CSV of armdyn excite (t, q, dq, ddq)")
     parser.add_argument("-o", "--output", required=True, help="CSV to write (t, q, tau)")
-    parser.add_argument("--urdf", default=str(DESIGN_ARM), help="the arm's URDF")
+    parser.add_argument("--urdf", default=str(DESIGN_ARM), help="the arm's URDF or .xacro")
+    parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
+    parser.add_argument("--tip", metavar="LINK",
+                        help="tip link (default: the end of the only actuated path)")
+    parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
+                        help="argument of a .xacro input (repeatable)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the true arm and noise")
     parser.add_argument("--q-noise", type=float, default=Q_NOISE, help="rad")
     parser.add_argument("--tau-noise", type=float, default=TAU_NOISE,
                         help="fraction of each joint's torque RMS")
     args = parser.parse_args(argv)
-    arm = armdyn.load_urdf(args.urdf)
-    truth = Truth(arm, args.seed)
-    measured = simulate(truth, read_csv(args.trajectory, arm.joint_names), args.seed,
-                        args.q_noise, args.tau_noise)
-    measured.to_csv(args.output)
+    xacro_args = {}
+    for item in args.xacro_arg:
+        name, sep, value = item.partition(":=")
+        if not sep or not name:
+            parser.error(f"--xacro-arg {item!r}: write NAME:=VALUE")
+        xacro_args[name] = value
+    try:
+        arm = armdyn.load_urdf(args.urdf, base=args.base, tip=args.tip, xacro_args=xacro_args)
+        truth = Truth(arm, args.seed)
+        measured = simulate(truth, read_csv(args.trajectory, arm.joint_names), args.seed,
+                            args.q_noise, args.tau_noise)
+        measured.to_csv(args.output)
+    except ArmdynError as exc:  # one line and the exit code, as the armdyn commands do
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return int(exit_code(exc))
     print(f"{args.output}: {measured.samples} samples of t, q, tau from the true arm "
           f"(seed {args.seed})")
     return 0

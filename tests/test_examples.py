@@ -10,10 +10,13 @@ import shlex
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+import armdyn
 from armdyn.cli import main
-from conftest import REPO, URDF_DIR
+from armdyn.identification import measurements, read_csv
+from conftest import REPO, URDF_DIR, urdf_path
 
 EXAMPLES = REPO / "examples"
 # example model -> (URDF, names of its models)
@@ -87,3 +90,51 @@ def test_readme_commands_of_the_script_run(script, tmp_path, monkeypatch, capsys
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["non_physical_bodies"] == [] and report["solver"]["status"] == "optimal"
     assert (tmp_path / "identified.urdf").exists() and (tmp_path / "plots" / "torques.png").exists()
+
+
+def test_identify_script_simulates_an_arm_with_a_gripper(tmp_path, capsys):
+    """Panda (example-robot-data) with ``--tip panda_hand``: its fingers are a second actuated
+    path, so without ``--tip`` the script says so in one line, exit 2 (issue 24, item 6); with
+    it, the 7 arm joints' t, q, τ are written, τ the true arm's (no noise asked)."""
+    pytest.importorskip("example_robot_data")
+    script = EXAMPLES / "identify_design_arm.py"
+    panda = str(urdf_path("panda"))
+    arm = armdyn.load_urdf(panda, tip="panda_hand")
+    t = np.arange(200) / 100.0
+    phase = np.outer(t, np.linspace(0.5, 1.1, arm.dof))
+    q = 0.5 * np.sin(phase) + np.array([0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0])
+    trajectory = tmp_path / "trajectory.csv"
+    measurements(t, q, None, 0.5 * np.cos(phase) * np.linspace(0.5, 1.1, arm.dof),
+                 -0.5 * np.sin(phase) * np.linspace(0.5, 1.1, arm.dof) ** 2,
+                 arm.joint_names, "<test>").to_csv(trajectory)
+    measured = tmp_path / "measured.csv"
+    argv = [str(trajectory), "-o", str(measured), "--urdf", panda, "--tau-noise", "0"]
+    assert _run_script(script, argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("identify_design_arm.py: error: ") and len(err.splitlines()) == 1
+    assert "(--tip panda_hand)" in err, err
+    assert _run_script(script, [*argv, "--tip", "panda_hand"]) == 0, capsys.readouterr()
+    data = read_csv(measured, arm.joint_names)
+    assert data.samples == 200 and data.joint_names == tuple(arm.joint_names)
+    module = importlib.util.module_from_spec(importlib.util.spec_from_file_location("s", script))
+    module.__spec__.loader.exec_module(module)
+    truth = module.Truth(arm, 0)
+    source = read_csv(trajectory, arm.joint_names)
+    np.testing.assert_allclose(data.tau, truth.tau(source.q, source.dq, source.ddq), rtol=0,
+                               atol=1e-9)
+
+
+def test_identify_script_takes_xacro_arguments(tmp_path, capsys):
+    """``--xacro-arg payload:=2`` reaches the .xacro whose mass needs it."""
+    xacro = str(REPO / "tests" / "data" / "needs_payload.urdf.xacro")
+    arm = armdyn.load_urdf(xacro, xacro_args={"payload": "2"})
+    t = np.arange(50) / 50.0
+    trajectory = tmp_path / "trajectory.csv"
+    measurements(t, np.sin(t)[:, None], None, np.cos(t)[:, None], -np.sin(t)[:, None],
+                 arm.joint_names, "<test>").to_csv(trajectory)
+    argv = [str(trajectory), "-o", str(tmp_path / "m.csv"), "--urdf", xacro]
+    assert _run_script(EXAMPLES / "identify_design_arm.py", argv) == 3
+    assert "payload" in capsys.readouterr().err
+    assert _run_script(EXAMPLES / "identify_design_arm.py",
+                       [*argv, "--xacro-arg", "payload:=2"]) == 0
+    assert read_csv(tmp_path / "m.csv", arm.joint_names).samples == 50
