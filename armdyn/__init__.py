@@ -15,8 +15,7 @@ on first use, since it imports Pinocchio; it is not in ``__all__`` for that reas
 
 from __future__ import annotations
 
-__version__ = "0.2.0"
-
+from armdyn._version import __version__
 from armdyn.arm import Arm, load_urdf, load_urdf_string
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot

@@ -11,7 +11,7 @@ import platform
 import subprocess
 from pathlib import Path
 
-from armdyn import __version__
+from armdyn._version import __version__
 
 PACKAGE = Path(__file__).resolve().parent
 

@@ -12,8 +12,8 @@ from typing import IO
 
 import numpy as np
 
-from armdyn import __version__
 from armdyn._files import atomic_write, cache_dir
+from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.base_parameters import base_parameters
 from armdyn.compiled.build import compile_dynamics

@@ -1,11 +1,11 @@
 """The package's layers, read from the source with ``ast`` (nothing is imported).
 
 Stages, each importing only itself and earlier ones:
-errors, chain, _files/_provenance/_optional -> urdf -> symbolic -> compiled -> arm -> checks
--> identification -> bench -> cli -> pytest_plugin; the package's ``__init__`` and ``__main__``
-are on top. Only ``armdyn/checks/reference.py`` imports pinocchio at module level. An import
-inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio or
-matplotlib says why on its line or the line above: the import cost, or that the package is
+_version, errors, chain, _files/_provenance/_optional -> urdf -> symbolic -> compiled -> arm
+-> checks -> identification -> bench -> cli -> pytest_plugin; the package's ``__init__`` and
+``__main__`` are on top. Only ``armdyn/checks/reference.py`` imports pinocchio at module level.
+An import inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio
+or matplotlib says why on its line or the line above: the import cost, or that the package is
 optional.
 """
 
@@ -20,9 +20,9 @@ import pytest
 from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
-RANK = {"errors": 0, "chain": 1, "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3,
-        "symbolic": 4, "compiled": 5, "arm": 6, "checks": 7, "identification": 8, "bench": 9,
-        "cli": 10, "pytest_plugin": 11}
+RANK = {"_version": 0, "errors": 0, "chain": 1, "_files": 2, "_provenance": 2, "_optional": 2,
+        "urdf": 3, "symbolic": 4, "compiled": 5, "arm": 6, "checks": 7, "identification": 8,
+        "bench": 9, "cli": 10, "pytest_plugin": 11}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
 # A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.
@@ -94,20 +94,16 @@ def _armdyn_imports(module: str):
 
 @pytest.mark.parametrize("module", MODULES)
 def test_no_stage_imports_a_later_stage(module):
-    """A module imports only its own stage and earlier ones (``armdyn`` itself: __version__)."""
+    """A module imports only its own stage and earlier ones, never the package ``armdyn`` itself
+    (whose ``__init__`` imports every stage: ``from armdyn import __version__`` worked only by
+    line order; the version is in ``armdyn/_version.py``)."""
     later = []
     for line, target, _ in _armdyn_imports(module):
         if target == "armdyn":
-            if _is_version_import(MODULES[module], line):
-                continue
             later.append(f"line {line}: the package armdyn (import from the module instead)")
         elif _stage(target) > _stage(module):
             later.append(f"line {line}: {target}")
     assert not later, f"{module} imports later stages: " + "; ".join(later)
-
-
-def _is_version_import(path: Path, line: int) -> bool:
-    return re.search(r"from armdyn import __version__\b", path.read_text().splitlines()[line - 1])
 
 
 @pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) < RANK["cli"]])

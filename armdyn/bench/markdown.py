@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from armdyn import __version__
+from armdyn._version import __version__
 from armdyn.bench.operations import fraction_of_peak
 from armdyn.bench.timing import ratio
 from armdyn.bench.workload import DERIVATIVE_QUANTITIES, QUANTITIES

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armdyn import __version__
+from armdyn._version import __version__
 from armdyn.checks.comparison import Comparison, compare
 from armdyn.checks.engines import ENGINES, QUANTITIES
 from armdyn.checks.junit import junit, suite_name

@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from armdyn import __version__
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
+from armdyn._version import __version__
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states

@@ -13,8 +13,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from armdyn import __version__
 from armdyn._provenance import versions
+from armdyn._version import __version__
 from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references

@@ -28,7 +28,7 @@ import sys
 import traceback
 import warnings
 
-from armdyn import __version__
+from armdyn._version import __version__
 from armdyn.cli import (
     base_parameters,
     bench,

@@ -43,8 +43,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from armdyn import __version__
 from armdyn._files import cache_dir
+from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels, have_llvm
 from armdyn.compiled.c_extension import (

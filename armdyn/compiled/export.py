@@ -14,8 +14,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from armdyn import __version__
 from armdyn._files import check_output, write_output
+from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.errors import UsageError
 
