@@ -61,14 +61,29 @@ def atomic_write(path: Path, text: str, *, must_succeed: bool = False) -> None:
             raise
 
 
+def _named(option: str, path) -> str:
+    """The path as a message names it: ``name='path'``, ``FLAG path`` or the path alone.
+
+    ``option`` is a Python argument as ``"name="``, a command-line flag (``-o``, ``--json``),
+    or ``""`` (a file the library names itself, e.g. in a folder it was given).
+    """
+    if not option:
+        return str(path)
+    return f"{option}{str(path)!r}" if option.endswith("=") else f"{option} {path}"
+
+
 def write_output(path, text: str, option: str) -> None:
-    """Write a file the user named; one clear line (:class:`UsageError`) when impossible."""
+    """Write a file the user named; one clear line (:class:`UsageError`) when impossible.
+
+    ``option``: how messages name the path: the Python argument as ``"name="`` (library
+    callers), or the command line's flag.
+    """
     check_output(path, option)
     try:
         Path(path).write_text(text)
     except OSError as exc:
-        raise UsageError(f"{option} {path}: cannot write it ({exc.strerror}); give a path in an "
-                         "existing, writable folder") from exc
+        raise UsageError(f"{_named(option, path)}: cannot write it ({exc.strerror}); give a path "
+                         "in an existing, writable folder") from exc
 
 
 def check_output(path, option: str) -> None:
@@ -79,7 +94,7 @@ def check_output(path, option: str) -> None:
     """
     path = Path(path)
     if path.is_dir():
-        raise UsageError(f"{option} {path}: is a folder; give the path of a file to write")
+        raise UsageError(f"{_named(option, path)}: is a folder; give the path of a file to write")
     _check_folder(path.parent, path, option)
 
 
@@ -87,14 +102,17 @@ def check_output_folder(path, option: str) -> None:
     """Like :func:`check_output` for a folder the command writes files into (made if absent)."""
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise UsageError(f"{option} {path}: is a file, not a folder; give a folder to write into")
+        raise UsageError(f"{_named(option, path)}: is a file, not a folder; give a folder to "
+                         "write into")
     _check_folder(path if path.is_dir() else path.parent, path, option)
 
 
 def _check_folder(folder: Path, path: Path, option: str) -> None:
     if not folder.is_dir():
-        raise UsageError(f"{option} {path}: cannot write it (folder {folder} does not exist); "
+        raise UsageError(f"{_named(option, path)}: cannot write it (folder {folder} does not "
+                         "exist); "
                          "give a path in an existing, writable folder")
     if not os.access(folder, os.W_OK):
-        raise UsageError(f"{option} {path}: cannot write it (folder {folder} is not writable); "
+        raise UsageError(f"{_named(option, path)}: cannot write it (folder {folder} is not "
+                         "writable); "
                          "give a path in an existing, writable folder")

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from armdyn.checks.regression import check_urdf, snapshot_command
+from armdyn.checks.regression import check_urdf
 from armdyn.checks.snapshot import find_snapshot, load_snapshot, parameter_map_of, snapshot_urdf
 from armdyn.errors import ArmdynError
 
@@ -113,6 +113,13 @@ def armdyn_check(request):
               rtol: float | None = None, atol: float | None = None,
               backend: str | None = None, parameters=None):
         __tracebackhide__ = True
+        # The command line's words for rewriting a snapshot; deferred, since it imports every
+        # command module (costs a session that never uses the fixture).
+        from armdyn.cli.snapshot import snapshot_command
+
+        def rewrite(*arguments) -> str:
+            return f"{snapshot_command(*arguments)} (or pytest --armdyn-update)"
+
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)
         if snapshot is not None and not path.is_absolute() and not path.exists():
@@ -124,13 +131,15 @@ def armdyn_check(request):
                                         backend=backend, parameters=chosen)
                 written.append(path)
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                  rtol=rtol, atol=atol, backend=backend, parameters=chosen)
+                                  rtol=rtol, atol=atol, backend=backend, parameters=chosen,
+                                  rewrite=rewrite)
             if not path.exists():
                 command = snapshot_command(urdf, path, base, tip, xacro_args)
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
                             f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                rtol=rtol, atol=atol, backend=backend, parameters=parameters)
+                                rtol=rtol, atol=atol, backend=backend, parameters=parameters,
+                                rewrite=rewrite)
         except ArmdynError as exc:  # a bad URDF or snapshot: its one-line message says it all
             pytest.fail(f"armdyn: {exc}", pytrace=False)
         if not result.passed:

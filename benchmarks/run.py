@@ -53,7 +53,11 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"replace the tables between {START} and {END} in "
                         f"benchmarks/{README.name}, and between {SPEED_START} and {SPEED_END} "
                         "in the top-level README")
-    long_chains.add_arguments(parser)
+    parser.add_argument("--no-long-chains", action="store_true",
+                        help="skip the generated arms of "
+                             f"{', '.join(str(n) for n in long_chains.LONG_CHAIN_JOINTS)} joints "
+                             f"(with --quick: one of {long_chains.QUICK_JOINTS[0]} joints; "
+                             "measured only without a URDF or --robot)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

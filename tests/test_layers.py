@@ -196,3 +196,34 @@ def test_only_an_engine_adapter_imports_its_engine(module, engine):
     found = [f"line {line}" for line, target, _ in _imports(MODULES[module])
              if target.split(".")[0] == engine and module != ENGINE_ADAPTERS[engine]]
     assert not found, f"{module} imports {engine} at " + ", ".join(found)
+
+
+# A command-line flag in a string of the library: ``--tip``, ``--xacro-arg``, ``--armdyn-update``.
+FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9]+(?:-[a-z0-9]+)*")
+
+
+def _flags_in_strings(path: Path):
+    """(line, flag) of every flag in a string literal that is not a docstring, nor one word of
+    another program's argument list (``[compiler, "--version"]``)."""
+    tree = ast.parse(path.read_text(), str(path))
+    skip = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
+                body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+            skip.add(id(body[0].value))
+        if isinstance(node, (ast.List, ast.Tuple)):
+            skip.update(id(e) for e in node.elts if isinstance(e, ast.Constant)
+                        and isinstance(e.value, str) and FLAG.fullmatch(e.value))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in skip:
+            for match in FLAG.finditer(node.value):
+                yield node.lineno, match.group()
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) < RANK["cli"]])
+def test_no_command_line_flag_below_the_cli(module):
+    """The library's messages name Python arguments (``tip=``), never flags: the command line
+    maps them to its flags (armdyn/cli/_flags.py), so a library user reads their own words."""
+    found = [f"line {line}: {flag}" for line, flag in _flags_in_strings(MODULES[module])]
+    assert not found, f"{module} names command-line flags: " + "; ".join(found)

@@ -6,7 +6,7 @@ against Pinocchio in one process (:meth:`armdyn.bench.workload.Workload.per_call
 arithmetic operations of every kernel after common-subexpression elimination. The goals beside
 them (:data:`LONG_CHAIN_TARGETS`): every quantity per call ≤ Pinocchio, and the build ≤ 10 s at
 20 joints, ≤ 20 s at 30. ``benchmarks/run.py`` adds the section to its document
-(:func:`add_arguments`, :func:`measure_into`, :func:`write`).
+(its option ``--no-long-chains``; :func:`measure_into`, :func:`write`).
 """
 
 from __future__ import annotations
@@ -117,15 +117,6 @@ def long_chain_markdown(chains: list[dict]) -> str:
         cells.append(", ".join(f"{name} {count:,}" for name, count in chain["operations"].items()))
         lines.append(f"| {chain['dof']} joints | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
-
-
-def add_arguments(parser) -> None:
-    """``--no-long-chains``, for ``benchmarks/run.py``'s argparse parser."""
-    parser.add_argument("--no-long-chains", action="store_true",
-                        help="skip the generated arms of "
-                             f"{', '.join(str(n) for n in LONG_CHAIN_JOINTS)} joints (with "
-                             f"--quick: one of {QUICK_JOINTS[0]} joints; measured only "
-                             "without a URDF or --robot)")
 
 
 def measure_into(document: dict, args, progress=None) -> None:

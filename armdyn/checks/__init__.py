@@ -24,7 +24,7 @@ from armdyn.checks.regression import (
     check_snapshot,
     check_urdf,
     model_changes,
-    snapshot_command,
+    rewrite_call,
 )
 from armdyn.checks.snapshot import (
     Recorded,
@@ -53,7 +53,7 @@ __all__ = [
     "LintReport", "ModelChange", "QuantityCheck", "QuantityResult", "Recorded", "ValidationReport",
     "check_snapshot", "check_urdf", "compare", "crosscheck", "default_snapshot_path",
     "find_snapshot", "junit", "lint", "load_snapshot", "make_snapshot", "model_changes",
-    "read_document", "sample_states",
-    "snapshot_command", "snapshot_text", "snapshot_urdf", "validate", "write_snapshot",
+    "read_document", "rewrite_call", "sample_states", "snapshot_text", "snapshot_urdf",
+    "validate", "write_snapshot",
 ]
 

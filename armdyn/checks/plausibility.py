@@ -110,7 +110,7 @@ class LintReport:
         lines = [f"{f.level}: {f.id}: {f.message}" for f in self.findings]
         counts = ", ".join(f"{n} {level}(s)" for level, n in self.counts().items())
         lines.append(f"{'PASS' if self.passed else 'FAIL'}: {self.source}: {counts}"
-                     + (" (--strict: warnings fail)" if self.strict else ""))
+                     + (" (strict: warnings fail)" if self.strict else ""))
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -165,7 +165,7 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
         raise InputError(one_line(f"lint: unknown finding id(s) {', '.join(unknown)}; valid "
                                   "ids: " + ", ".join(sorted(known))))
     if mass is not None and not mass > 0:
-        raise InputError(f"lint: --mass must be > 0 kg, got {mass}")
+        raise InputError(f"lint: mass={mass!r}: must be > 0 kg")
     try:
         arm = load_urdf(path, base=base, tip=tip, xacro_args=xacro_args)
     except ChainSelectionError:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -36,9 +37,7 @@ from armdyn.checks.snapshot import (
     QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
-    SUFFIX,
     check_nominal,
-    default_snapshot_path,
     evaluate,
     find_snapshot,
     library_versions,
@@ -51,27 +50,32 @@ from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
 from armdyn.errors import ChainSelectionError, InputError, one_line
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
-           "check_urdf", "model_changes", "quantity_check", "snapshot_command"]
+           "check_urdf", "model_changes", "quantity_check", "rewrite_call"]
 
 CHECK_SCHEMA = "armdyn.check/1"
 INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
                    ("izz", 2, 2))
 
 
-def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
-                     xacro_args: dict | None = None, robot: str | None = None,
-                     parameters: str | None = None) -> str:
-    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
+def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
+                 xacro_args: dict | None = None, parameters: str | None = None) -> str:
+    """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``--base``, ``--tip``, ``--xacro-arg`` and ``--parameters`` (given as ``None``:
-    left out); with ``robot`` (an example-robot-data name) the input is ``--robot ROBOT``
-    instead of ``urdf``.
+    It repeats ``base``, ``tip``, ``xacro_args`` and ``parameters`` (``None``: left out);
+    ``snapshot`` ``None`` is the default file next to the URDF. This is the default
+    ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
+    of the same arguments that says it in their own words.
     """
-    options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
-    options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
-    options += [f"--parameters {parameters}"] * bool(parameters)
-    source = f"--robot {robot}" if robot else str(urdf)
-    return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
+    arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
+    for name, value in (("base", base), ("tip", tip), ("xacro_args", xacro_args or None),
+                        ("parameters", parameters or None)):
+        if value is not None:
+            arguments.append(f"{name}={dict(value) if name == 'xacro_args' else value!r}")
+    return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
+
+
+# (urdf, snapshot, base, tip, xacro_args, parameters) -> how to (re)write that snapshot.
+Rewrite = Callable[..., str]
 
 @dataclass(frozen=True)
 class QuantityCheck:
@@ -167,14 +171,12 @@ class CheckResult:
         structure: why the values could not be compared (other joints), else ``None``.
         versions, recorded_versions: library versions now and when recorded.
         xacro_args: the arguments the ``.xacro`` input was expanded with.
-        base, tip: the chain checked (with ``xacro_args``, for the command that rewrites the
-            snapshot and for the JUnit suite's name).
-        input_robot: the example-robot-data name the URDF was given by (``--robot``), else
-            ``""``; the rewrite command names it instead of the URDF's path.
+        base, tip: the chain checked (with ``xacro_args``, for the JUnit suite's name).
         parameters: the ``inputs.parameters`` record of the parametric model checked, or
             ``None``; parameter_change: one line when it differs from the recorded one (or
-            its nominal values no longer reproduce the URDF), else ``None``;
-            parameters_option: the ``--parameters`` of the rewrite command.
+            its nominal values no longer reproduce the URDF), else ``None``.
+        rewrite: how to rewrite the snapshot, said when the check fails (the ``rewrite`` of
+            :func:`check_urdf`), or ``""``.
     """
 
     source: str
@@ -195,10 +197,9 @@ class CheckResult:
     xacro_args: dict = field(default_factory=dict)
     base: str = ""
     tip: str = ""
-    input_robot: str = ""
     parameters: dict | None = None
     parameter_change: str | None = None
-    parameters_option: str = ""
+    rewrite: str = ""
 
     @property
     def passed(self) -> bool:
@@ -274,11 +275,8 @@ class CheckResult:
             lines.append("  versions changed since the snapshot: " + "; ".join(
                 self.version_changes()))
         if not self.passed:
-            command = snapshot_command(self.source, self.snapshot, self.base or None,
-                                       self.tip or None, self.xacro_args, self.input_robot,
-                                       self.parameters_option or None)
-            lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
-                         "pytest --armdyn-update)")
+            lines.append("  if the change is intended, rewrite the snapshot"
+                         + (f": {self.rewrite}" if self.rewrite else ""))
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -547,7 +545,8 @@ def _parameters_now(arm, recorded: dict | None, parameters):
 
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
                    backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None, parameters=None) -> CheckResult:
+                   snapshot_path: str | None = None, parameters=None,
+                   xacro_args: dict | None = None, rewrite: Rewrite | None = None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -563,6 +562,9 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
             ``"<snapshot>"`` for a document).
         parameters: the parametric model to check (as for :meth:`armdyn.Arm.dynamics`);
             default the snapshot's (``inputs.parameters``), none for a plain snapshot.
+        xacro_args: the arguments the arm's ``.xacro`` was expanded with (default the
+            snapshot's).
+        rewrite: how messages say to rewrite the snapshot (default :func:`rewrite_call`).
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
@@ -584,14 +586,18 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
         changes=model_changes(arm.chain, recorded.chain, rtol, atol),
         versions=library_versions(arm), recorded_versions=recorded.versions,
-        xacro_args=dict(recorded.inputs["xacro_args"]), base=arm.chain.base, tip=arm.chain.tip)
+        xacro_args=dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args),
+        base=arm.chain.base, tip=arm.chain.tip)
     recorded_parameters = recorded.inputs.get("parameters")
     chosen, result.parameters, result.parameter_change = _parameters_now(
         arm, recorded_parameters, parameters)
+    given = None
     if chosen is not None:
-        result.parameters_option = (parameters if isinstance(parameters, str) else
-                                    ",".join(parameters) if parameters else
-                                    result.parameters.get("file") or ",".join(chosen.inputs))
+        given = (parameters if isinstance(parameters, str) else
+                 ",".join(parameters) if parameters else
+                 result.parameters.get("file") or ",".join(chosen.inputs))
+    result.rewrite = (rewrite or rewrite_call)(arm.source, name, result.base or None,
+                                               result.tip or None, result.xacro_args, given)
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
@@ -615,22 +621,24 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None, robot: str | None = None,
-               parameters=None) -> CheckResult:
+               backend: str | None = None, parameters=None,
+               rewrite: Rewrite | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
-    default to the snapshot's; ``xacro_args`` are merged over the recorded ones. ``robot``:
-    the example-robot-data name ``urdf`` is the file of (the messages' commands name it).
-    ``parameters``: see :func:`check_snapshot`.
+    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
+    ``parameters``: see :func:`check_snapshot`. ``rewrite(urdf, snapshot, base, tip,
+    xacro_args, parameters)`` says how to (re)write a snapshot in messages (default
+    :func:`rewrite_call`, the Python call; ``snapshot`` ``None``: the default file).
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
         InputError: the snapshot's chain is not one of this URDF (another robot's snapshot).
     """
+    rewrite = rewrite or rewrite_call
     path = Path(against) if against is not None else find_snapshot(urdf)
-    command = snapshot_command(urdf, path, base, tip, xacro_args, robot, parameters)
-    document = load_snapshot(path, command)
+    given = parameters if isinstance(parameters, str) or not parameters else ",".join(parameters)
+    document = load_snapshot(path, rewrite(urdf, path, base, tip, xacro_args, given))
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
@@ -640,14 +648,11 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise
-        own = f"{robot}{SUFFIX}" if robot else default_snapshot_path(urdf)
         raise _other_chain(path, document, urdf, exc,
-                           snapshot_command(urdf, own, base, tip, xacro_args, robot)) from exc
-    result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
-                            snapshot_path=str(path), parameters=parameters)
-    result.xacro_args = arguments
-    result.input_robot = robot or ""
-    return result
+                           rewrite(urdf, None, base, tip, xacro_args)) from exc
+    return check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
+                          snapshot_path=str(path), parameters=parameters, xacro_args=arguments,
+                          rewrite=rewrite)
 
 
 def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: str):
@@ -657,5 +662,5 @@ def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: 
     return InputError(one_line(
         f"{path}: snapshot: records robot '{document.get('robot', '')}' (file {inputs['urdf']}, "
         f"chain {inputs['base']} -> {inputs['tip']}), not a chain of {urdf} ({where}: "
-        f"{exc.problem}); give the snapshot of this URDF with --against, or write one: "
+        f"{exc.problem}); give the snapshot of this URDF as against=, or write one: "
         f"{command}"))

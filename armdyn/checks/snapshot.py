@@ -61,14 +61,14 @@ DEFAULT_SEED = 0
 QUANTITIES = ("M", "C", "g", "tau")
 SOURCES = ("armdyn", "pinocchio")
 SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
-# The command that writes a snapshot, in hints where the URDF is not known (check_urdf and
-# the CLI give the concrete one, :func:`armdyn.checks.regression.snapshot_command`).
-SNAPSHOT_COMMAND = "armdyn snapshot URDF -o SNAPSHOT"
+# The call that writes a snapshot, in hints where the URDF is not known (check_urdf gives the
+# concrete one, :func:`armdyn.checks.regression.rewrite_call`, or the caller's words for it).
+SNAPSHOT_COMMAND = "armdyn.checks.snapshot_urdf(URDF, SNAPSHOT)"
 
 
 def rewrite_hint(command: str | None = None) -> str:
-    """How to rewrite a snapshot deliberately: ``command`` (default the generic one) or pytest."""
-    return f"rewrite it deliberately: {command or SNAPSHOT_COMMAND}, or pytest --armdyn-update"
+    """How to rewrite a snapshot deliberately: ``command`` (default the generic call)."""
+    return f"rewrite it deliberately: {command or SNAPSHOT_COMMAND}"
 
 
 def default_snapshot_path(urdf: str | os.PathLike) -> Path:
@@ -522,7 +522,7 @@ def _read_chain(document, reader: _Reader, names: list, version: int) -> Chain:
 def read_document(document, path, command: str | None = None) -> Recorded:
     """Check a snapshot document; returns its content, numbers as arrays.
 
-    ``command`` (the ``armdyn snapshot`` command that rewrites it) goes in the hints.
+    ``command`` (how to rewrite it, as for :func:`load_snapshot`) goes in the hints.
 
     Raises:
         SnapshotError: not a snapshot, corrupt, edited, or of a newer format version.
@@ -544,8 +544,8 @@ def read_document(document, path, command: str | None = None) -> Recorded:
 def load_snapshot(path: str | os.PathLike, command: str | None = None) -> dict:
     """Read and check a snapshot file; returns its JSON document.
 
-    ``command``: the ``armdyn snapshot`` command that (re)writes it, for the hints (default
-    the generic ``armdyn snapshot URDF -o SNAPSHOT``).
+    ``command``: how to (re)write it, for the hints (default the generic call
+    ``armdyn.checks.snapshot_urdf(URDF, SNAPSHOT)``; the command line gives its command).
 
     Raises:
         SnapshotError: the file cannot be read, is not JSON, not a snapshot, is corrupt or
@@ -555,8 +555,7 @@ def load_snapshot(path: str | os.PathLike, command: str | None = None) -> dict:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError as exc:
         raise SnapshotError(path, "does not exist",
-                            f"write it first: {command or SNAPSHOT_COMMAND} (or pytest "
-                            "--armdyn-update)") from exc
+                            f"write it first: {command or SNAPSHOT_COMMAND}") from exc
     except OSError as exc:
         raise SnapshotError(path, f"cannot be read ({exc.strerror})",
                             "give the path of a readable snapshot") from exc

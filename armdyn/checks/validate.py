@@ -352,7 +352,7 @@ def refuse_massless_joints(arm) -> None:
                 arm.source, "link", joint.child,
                 f"joint '{joint.name}' moves no mass or inertia (this link and all after it "
                 "are massless), so M(q) is singular and forward dynamics is undefined",
-                "give the link an <inertial>, or end the chain before it (--tip)")
+                "give the link an <inertial>, or end the chain before it (tip=)")
 
 
 def _derivatives(values: dict) -> dict:

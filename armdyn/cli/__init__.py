@@ -44,6 +44,7 @@ from armdyn.cli import (
     snapshot,
     validate,
 )
+from armdyn.cli._flags import flag_words
 from armdyn.cli._options import check_outputs
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError, one_line
@@ -103,9 +104,10 @@ def error_message(exc: Exception, command: str | None) -> str:
     """The one line printed for an error: usage errors as ``armdyn COMMAND: ...``.
 
     Every control character is escaped (:func:`armdyn.errors.one_line`), so that a quoted
-    value of the user's cannot split the line.
+    value of the user's cannot split the line; the Python arguments a library message names
+    are given as their flags (:func:`armdyn.cli._flags.flag_words`).
     """
-    text = one_line(exc)
+    text = flag_words(one_line(exc))
     if not isinstance(exc, UsageError):
         return f"armdyn: error: {text}"
     if text.startswith("armdyn"):
@@ -140,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {one_line(message)}", file=sys.stderr)
+    print(f"armdyn: warning: {flag_words(one_line(message))}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

@@ -94,7 +94,7 @@ def run(args) -> int:
                          "physically consistent; use --method consistent to write a URDF")
     if args.output:
         sidecar = write_identified(None, args.output, arm, result.parameters,
-                                   result.parameter_names, option="-o")
+                                   result.parameter_names)
         table += f"\nwrote {args.output}" + (f" and {sidecar}" if sidecar else "")
     if args.plots:
         from armdyn.identification.plots import plot_torques  # matplotlib costs ~0.3 s

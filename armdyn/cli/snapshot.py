@@ -6,13 +6,21 @@ robot's URDF is in the installed package, not the user's repository).
 
 from __future__ import annotations
 
+import functools
 import sys
 
 import numpy as np
 
 from armdyn._files import check_output
 from armdyn.checks.regression import check_urdf, quantity_check
-from armdyn.checks.snapshot import DEFAULT_SAMPLES, DEFAULT_SEED, QUANTITIES, SUFFIX, snapshot_urdf
+from armdyn.checks.snapshot import (
+    DEFAULT_SAMPLES,
+    DEFAULT_SEED,
+    QUANTITIES,
+    SUFFIX,
+    default_snapshot_path,
+    snapshot_urdf,
+)
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.cli._options import (
     add_backend_option,
@@ -109,7 +117,27 @@ def run_check(args) -> int:
     urdf, _ = resolve_input(args, "check")  # the tip defaults to the snapshot's, not the robot's
     result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=args.tip,
                         xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
-                        backend=args.backend, robot=args.robot, parameters=args.parameters)
+                        backend=args.backend, parameters=args.parameters,
+                        rewrite=functools.partial(snapshot_command, robot=args.robot))
     print(result.message(), file=table_stream(args))
     write_reports(result, args)
     return passed(result.passed)
+
+
+def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
+                     xacro_args: dict | None = None, parameters: str | None = None,
+                     robot: str | None = None) -> str:
+    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
+
+    The ``rewrite`` of :func:`armdyn.checks.check_urdf` for the command line: it repeats
+    ``--base``, ``--tip``, ``--xacro-arg`` and ``--parameters`` (``None``: left out); with
+    ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
+    ``snapshot`` ``None`` is the default (``ROBOT.dyn.json`` here, or next to the URDF).
+    """
+    if snapshot is None:
+        snapshot = f"{robot}{SUFFIX}" if robot else default_snapshot_path(urdf)
+    options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
+    options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
+    options += [f"--parameters {parameters}"] * bool(parameters)
+    source = f"--robot {robot}" if robot else str(urdf)
+    return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])

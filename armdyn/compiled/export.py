@@ -326,10 +326,11 @@ def export_c(model, folder: str | Path, name: str | None = None,
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise UsageError(f"-o {folder}: cannot make that folder ({exc.strerror})") from exc
+        raise UsageError(f"folder={str(folder)!r}: cannot make that folder ({exc.strerror})"
+                         ) from exc
     header_path, source_path = folder / f"{name}.h", folder / f"{name}.c"
     for path in (header_path, source_path):  # now, not after the derivation's seconds
-        check_output(path, "-o")
+        check_output(path, "")
     n = chain.dof
     prefix, internal = f"{name}_", f"{name}_kernel_"
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n, "w": 10 * n, "ny": 10 * n * n}
@@ -370,6 +371,6 @@ def export_c(model, folder: str | Path, name: str | None = None,
     source += "\n" + joint_data(chain, prefix)
     if chosen:
         source += parameter_data(chosen, prefix)
-    write_output(header_path, header, "-o")
-    write_output(source_path, source, "-o")
+    write_output(header_path, header, "")
+    write_output(source_path, source, "")
     return header_path, source_path

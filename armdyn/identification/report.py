@@ -87,7 +87,7 @@ def table(result) -> str:
                      f"{result.solver['seconds']:.3g} s")
     if result.non_physical:
         lines.append("not physically consistent: " + ", ".join(result.non_physical)
-                     + " (use --method consistent)")
+                     + " (fit with the method 'consistent' for physical bodies)")
     return "\n".join(lines)
 
 

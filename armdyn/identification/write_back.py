@@ -244,8 +244,7 @@ def _check_reload(arm, text: bytes, values, names, source: str) -> None:
                               "identified body; nothing written")
 
 
-def write_identified(source_urdf, out_urdf, arm, values, names, *,
-                     option: str = "out_urdf") -> Path | None:
+def write_identified(source_urdf, out_urdf, arm, values, names) -> Path | None:
     """Write the identified parameters into a copy of the URDF, the armature beside it.
 
     Args:
@@ -258,7 +257,6 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
             joint columns ``<joint>.armature``, ``.viscous``, ``.coulomb`` (``.offset`` is
             not written), as :func:`armdyn.identification.consistent.fit_consistent` takes them.
         names: their P names.
-        option: how messages name ``out_urdf`` (a command line passes ``"-o"``).
 
     Returns:
         the joint-terms file written (:func:`joint_terms_file_path`), or None when no
@@ -281,7 +279,7 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
     values, names = _checked(arm, values, names)
     out = Path(out_urdf)
     sidecar = joint_terms_file_path(out)
-    check_output(out, option)
+    check_output(out, "out_urdf=")
     text = identified_urdf(arm, data, values, names)
     _check_reload(arm, text, values, names, str(out))
     armature = {joint: terms["armature"] for joint, terms in
@@ -291,6 +289,6 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
         if armature:
             sidecar.write_text(joint_terms_file_text(armature, out.name), encoding="utf-8")
     except OSError as exc:
-        raise UsageError(f"{option} {out}: cannot write it ({exc.strerror}); give a path in an "
-                         "existing, writable folder") from exc
+        raise UsageError(f"out_urdf={str(out)!r}: cannot write it ({exc.strerror}); give a path "
+                         "in an existing, writable folder") from exc
     return sidecar if armature else None

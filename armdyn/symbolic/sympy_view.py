@@ -106,7 +106,7 @@ def select_entries(n: int, quantities=None, entries=None) -> list[tuple[str, tup
         arity = {len(e.split(",")) for e in entries}
         chosen = [q for q, size in (("M", 2), ("g", 1)) if not arity or size in arity]
         if not chosen:
-            raise UsageError(f"--entry {entries[0]!r}: give I for g or I,J for M (1-based)")
+            raise UsageError(f"entries={entries[0]!r}: give I for g or I,J for M (1-based)")
     selected = []
     for quantity in chosen:
         vector = quantity in _VECTORS
@@ -124,12 +124,12 @@ def _parse_entry(text: str, size: int, vector: bool) -> tuple:
     try:
         parts = [int(p) for p in text.split(",")]
     except ValueError:
-        raise UsageError(f"--entry {text!r}: give 1-based indices like 1,2") from None
+        raise UsageError(f"entries={text!r}: give 1-based indices like 1,2") from None
     if vector and len(parts) == 2 and parts[1] == 1:
         parts = parts[:1]
     if len(parts) != (1 if vector else 2) or not all(1 <= p <= size for p in parts):
         shape = f"i in 1..{size}" if vector else f"i,j in 1..{size}"
-        raise UsageError(f"--entry {text!r}: expected {shape}")
+        raise UsageError(f"entries={text!r}: expected {shape}")
     return tuple(p - 1 for p in parts)
 
 

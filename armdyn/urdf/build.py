@@ -244,7 +244,7 @@ def _default_tip(tree: _Tree, base: str) -> str:
         tree.source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
         f"(ending at {', '.join(ends)})" + _gripper_hint(tree, base, ends),
-        "pass tip= (--tip) to pick one")
+        "pass tip= to pick one")
 
 
 def _actuated(joints) -> int:
@@ -277,7 +277,7 @@ def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
         stack += fixed
     fixed_to = f" (or a frame fixed to it: {', '.join(sorted(frames)[:4])})" if frames else ""
     return (f"; they branch at '{hand}' into short paths (a gripper?): tip='{hand}' "
-            f"(--tip {hand}) gives the arm with those joints locked{fixed_to}")
+            f"gives the arm with those joints locked{fixed_to}")
 
 
 # --------------------------------------------------------------------------- folding

@@ -125,7 +125,7 @@ def unsupported_joint(source: str, name: str, kind: str,
     valid = "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed"
     if below is not None:
         valid = (f"{valid}; for the arm on its {kind} base, start the chain below the joint: "
-                 f"--base {below} (base='{below}')")
+                 f"base='{below}'")
     return UnsupportedJointError(source, "joint", name, f"type '{kind}' is not supported", valid)
 
 

@@ -22,7 +22,7 @@ def _loaders():
         from example_robot_data import robots_loader
     except ImportError as exc:  # the extra armdyn[robots]
         raise MissingDependencyError(
-            "--robot needs example-robot-data: pip install \"armdyn[robots]\"") from exc
+            "robots by name need example-robot-data: pip install \"armdyn[robots]\"") from exc
     return example_robot_data, robots_loader
 
 

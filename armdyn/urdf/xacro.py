@@ -40,8 +40,7 @@ __all__ = ["XacroError", "blame_argument", "expand_xacro"]
 
 # xacro keeps its state (arguments, file stack) in module globals: one expansion at a time.
 _LOCK = threading.Lock()
-_HOW_TO_PASS = "pass --xacro-arg {name}:=VALUE (command line) or xacro_args={{'{name}': ...}} " \
-               "(Python)"
+_HOW_TO_PASS = "pass xacro_args={{'{name}': ...}}"
 
 
 class _RecordingArgs(dict):
@@ -156,7 +155,7 @@ def _translate(xacro, source: str, absolute: str, exc: Exception) -> XacroError:
         return XacroError(source, "xacro:arg", None,
                           f"declared without a default{where} (xacro requires one)",
                           "give <xacro:arg name=... default=...>, or use $(arg NAME) without "
-                          "declaring it and pass the value (--xacro-arg NAME:=VALUE)")
+                          "declaring it and pass the value (xacro_args={'NAME': ...})")
     return XacroError(source, "xacro", None, f"xacro could not expand it{where}: {message}",
                       "fix the .xacro file (run xacro on it to see the full context)")
 

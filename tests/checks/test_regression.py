@@ -83,8 +83,9 @@ def test_renamed_and_changed_joint_is_one_consistent_story(tmp_path):
 
 def test_check_hint_repeats_the_chain_options(tmp_path, capsys):
     """The command a failed check suggests rewrites the same chain: --base, --tip, and the
-    xacro arguments, as the pytest plugin's suggestion does."""
-    from armdyn.checks.regression import snapshot_command
+    xacro arguments, as the pytest plugin's suggestion does; the library's result names the
+    Python call instead."""
+    from armdyn.cli.snapshot import snapshot_command
 
     urdf = tmp_path / "planar_2r.urdf"
     urdf.write_bytes(urdf_path("planar_2r").read_bytes())
@@ -95,6 +96,10 @@ def test_check_hint_repeats_the_chain_options(tmp_path, capsys):
     command = snapshot_command(urdf, path, base="base_link", tip="link2")
     assert command == f"armdyn snapshot {urdf} --base base_link --tip link2 -o {path}"
     assert f"rewrite the snapshot: {command}" in out
+    result = check_urdf(urdf)
+    assert not result.passed and result.message().endswith(
+        f"rewrite the snapshot: armdyn.checks.snapshot_urdf('{urdf}', '{path}', "
+        "base='base_link', tip='link2')")
 
 
 def test_urdf_and_xacro_of_one_name_get_two_snapshots():

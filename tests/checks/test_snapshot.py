@@ -276,7 +276,8 @@ def test_non_finite_number_is_corrupt(recorded, tmp_path):
 
 
 def test_missing_snapshot(tmp_path):
-    with pytest.raises(SnapshotError, match=r"does not exist; write it first: armdyn snapshot"):
+    with pytest.raises(SnapshotError, match=r"does not exist; write it first: "
+                       r"armdyn\.checks\.snapshot_urdf\(URDF, SNAPSHOT\)"):
         load_snapshot(tmp_path / "none.dyn.json")
 
 

@@ -41,13 +41,20 @@ def _broken(kind: str, tmp_path):
 
 
 @pytest.mark.parametrize("kind", ["missing", "corrupt", "edited", "newer"])
-def test_snapshot_problems_give_the_concrete_command(tmp_path, kind):
+def test_snapshot_problems_give_the_concrete_call(tmp_path, kind, capsys):
+    """The library names the Python call that rewrites the snapshot; the command line, its
+    own command."""
     path = _broken(kind, tmp_path)
     with pytest.raises(SnapshotError) as caught:
         check_urdf(PLANAR, path, tip="link2", xacro_args={"a": "1"})
     message = str(caught.value)
-    assert "URDF -o SNAPSHOT" not in message
-    assert f"armdyn snapshot {PLANAR} --tip link2 --xacro-arg a:=1 -o {path}" in message
+    assert "URDF, SNAPSHOT" not in message and "--" not in message
+    assert (f"armdyn.checks.snapshot_urdf('{PLANAR}', '{path}', tip='link2', "
+            "xacro_args={'a': '1'})") in message
+    assert main(["check", PLANAR, "--against", str(path), "--tip", "link2", "--xacro-arg",
+                 "a:=1"]) == 3
+    err = capsys.readouterr().err
+    assert f"armdyn snapshot {PLANAR} --tip link2 --xacro-arg a:=1 -o {path}" in err
 
 
 def test_robot_input_names_the_robot_in_the_command(tmp_path, capsys):
@@ -64,6 +71,9 @@ def test_another_robots_snapshot_is_named(tmp_path, capsys):
     message = str(caught.value)
     assert message.startswith(f"{other}: snapshot: records robot 'ur5' (file ")
     assert f"not a chain of {PLANAR}" in message
-    assert "armdyn snapshot " in message and "planar_2r.dyn.json" in message
+    assert "as against=, or write one: armdyn.checks.snapshot_urdf(" in message
     assert main(["check", PLANAR, "--against", str(other)]) == 2
-    assert "records robot 'ur5'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "records robot 'ur5'" in err
+    assert (f"as --against, or write one: armdyn snapshot {PLANAR} -o "
+            f"{urdf_path('planar_2r').with_suffix('.dyn.json')}") in err

@@ -64,7 +64,7 @@ def test_nominal_values_must_reproduce_the_urdf(tmp_path):
     result = check_urdf(urdf_path("planar_2r"), path, parameters=str(wrong))
     assert not result.passed  # armdyn's values at these nominal values are another arm's
     assert "link2.mass is 0.6 at the nominal values" in result.message()
-    assert f"--parameters {wrong}" in result.message()
+    assert f"parameters='{wrong}')" in result.message()  # the rewrite keeps them
 
 
 def test_recorded_names_the_urdf_lost_are_one_line_not_an_error(tmp_path):

@@ -90,7 +90,7 @@ def test_control_characters_in_a_quoted_value_stay_on_one_line(capsys):
 
 @pytest.mark.parametrize("argv,prefix", [
     (["validate", PENDULUM, "--bogus"], "armdyn validate: unrecognized arguments: --bogus"),
-    (["derive", PENDULUM, "--entry", "zz"], "armdyn derive: --entry 'zz'"),
+    (["derive", PENDULUM, "--entry", "zz"], "armdyn derive: --entry zz"),
     (["validate", "--samples", "x"], "armdyn validate: argument --samples"),
 ])
 def test_usage_errors_name_their_command(capsys, argv, prefix):

@@ -260,7 +260,7 @@ def test_unwritable_output_is_refused_before_the_derivation(tmp_path, monkeypatc
     from armdyn.compiled.export import export_c
     from armdyn.errors import UsageError
 
-    with pytest.raises(UsageError, match=r"^-o .*arm\.c: is a folder; give the path") as caught:
+    with pytest.raises(UsageError, match=r"^/.*arm\.c: is a folder; give the path") as caught:
         export_c(arm_of("planar_2r"), tmp_path, "arm")
     assert derived == [] and "\n" not in str(caught.value)
     assert not (tmp_path / "arm.h").exists()

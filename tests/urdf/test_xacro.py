@@ -68,7 +68,7 @@ def test_sha256_is_of_the_expanded_bytes_and_independent_of_the_path_spelling(mo
 def test_missing_argument_names_it_and_how_to_pass_it():
     """$(arg payload) without a default: XacroError naming file and argument, exit code 3."""
     with pytest.raises(XacroError,
-                       match=r"payload.*--xacro-arg payload:=VALUE.*xacro_args=") as info:
+                       match=r"payload.*pass xacro_args=\{'payload': \.\.\.\}$") as info:
         armdyn.load_urdf(NEEDS_PAYLOAD)
     assert isinstance(info.value, URDFError)
     assert info.value.argument == "payload"
@@ -108,7 +108,7 @@ def test_missing_xacro_package(monkeypatch):
     ('<link name="a"><inertial><mass value="${undefined_thing}"/></inertial></link>',
      XacroError, r"undefined_thing"),
     ("<link name='a'><inertial><mass value=\"${xacro.arg('mass')}\"/></inertial></link>",
-     XacroError, r"xacro arg 'mass'.*--xacro-arg mass:=VALUE"),
+     XacroError, r"xacro arg 'mass'.*xacro_args=\{'mass'"),
 ], ids=["malformed", "arg-without-default", "missing-include", "undefined-property",
         "python-arg"])
 def test_bad_xacro(tmp_path, body, error, match):

@@ -1,0 +1,34 @@
+"""The command line's words for the library's Python arguments, in the messages it prints.
+
+Library messages name a Python argument as ``name='value'`` or ``name=`` (``tip='hand'``,
+``pass tip= to pick one``) and never a flag; :func:`flag_words` rewrites the arguments that
+have a flag into it (``--tip hand``) before the command line prints an error or a warning.
+"""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["FLAGS", "flag_words"]
+
+# Python argument (of load_urdf, export_c, write_identified, select_entries, lint, check_urdf)
+# -> the flag of the commands that pass it.
+FLAGS = {"against": "--against", "base": "--base", "entries": "--entry", "folder": "-o",
+         "mass": "--mass", "out_urdf": "-o", "tip": "--tip"}
+_ARGUMENT = re.compile(r"(?<![\w.])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
+_XACRO = re.compile(r"(?<![\w.])xacro_args=\{'([^']*)': [^}]*\}")
+
+
+def flag_words(text: str) -> str:
+    """``text`` with its Python arguments in the command line's words.
+
+    ``tip='hand'`` becomes ``--tip hand``, ``tip=`` ``--tip``, ``xacro_args={'m': ...}``
+    ``--xacro-arg m:=VALUE``; anything else is left as it is.
+    """
+    text = _XACRO.sub(lambda match: f"--xacro-arg {match[1]}:=VALUE", text)
+
+    def flag(match: re.Match) -> str:
+        value = match[2] if match[2] is not None else match[3]
+        return FLAGS[match[1]] + (f" {value}" if value is not None else "")
+
+    return _ARGUMENT.sub(flag, text)
