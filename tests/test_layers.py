@@ -1,11 +1,11 @@
 """The package's layers, read from the source with ``ast`` (nothing is imported).
 
 Stages, each importing only itself and earlier ones:
-errors, chain, _files/_provenance/_optional -> urdf -> symbolic -> compiled -> arm -> checks
--> identification -> bench -> cli -> pytest_plugin; the package's ``__init__`` and ``__main__``
-are on top. Only ``armdyn/checks/reference.py`` imports pinocchio at module level. An import
-inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio or
-matplotlib says why on its line or the line above: the import cost, or that the package is
+_version, errors, chain, _files/_provenance/_optional -> urdf -> symbolic -> compiled -> arm
+-> checks -> identification -> bench -> cli -> pytest_plugin; the package's ``__init__`` and
+``__main__`` are on top. Only ``armdyn/checks/reference.py`` imports pinocchio at module level.
+An import inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio
+or matplotlib says why on its line or the line above: the import cost, or that the package is
 optional.
 """
 
@@ -20,9 +20,9 @@ import pytest
 from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
-RANK = {"errors": 0, "chain": 1, "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3,
-        "symbolic": 4, "compiled": 5, "arm": 6, "checks": 7, "identification": 8, "bench": 9,
-        "cli": 10, "pytest_plugin": 11}
+RANK = {"_version": 0, "errors": 0, "chain": 1, "_files": 2, "_provenance": 2, "_optional": 2,
+        "urdf": 3, "symbolic": 4, "compiled": 5, "arm": 6, "checks": 7, "identification": 8,
+        "bench": 9, "cli": 10, "pytest_plugin": 11}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
 # A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.
@@ -94,20 +94,16 @@ def _armdyn_imports(module: str):
 
 @pytest.mark.parametrize("module", MODULES)
 def test_no_stage_imports_a_later_stage(module):
-    """A module imports only its own stage and earlier ones (``armdyn`` itself: __version__)."""
+    """A module imports only its own stage and earlier ones, never the package ``armdyn`` itself
+    (whose ``__init__`` imports every stage: ``from armdyn import __version__`` worked only by
+    line order; the version is in ``armdyn/_version.py``)."""
     later = []
     for line, target, _ in _armdyn_imports(module):
         if target == "armdyn":
-            if _is_version_import(MODULES[module], line):
-                continue
             later.append(f"line {line}: the package armdyn (import from the module instead)")
         elif _stage(target) > _stage(module):
             later.append(f"line {line}: {target}")
     assert not later, f"{module} imports later stages: " + "; ".join(later)
-
-
-def _is_version_import(path: Path, line: int) -> bool:
-    return re.search(r"from armdyn import __version__\b", path.read_text().splitlines()[line - 1])
 
 
 @pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) < RANK["cli"]])
@@ -200,3 +196,34 @@ def test_only_an_engine_adapter_imports_its_engine(module, engine):
     found = [f"line {line}" for line, target, _ in _imports(MODULES[module])
              if target.split(".")[0] == engine and module != ENGINE_ADAPTERS[engine]]
     assert not found, f"{module} imports {engine} at " + ", ".join(found)
+
+
+# A command-line flag in a string of the library: ``--tip``, ``--xacro-arg``, ``--armdyn-update``.
+FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9]+(?:-[a-z0-9]+)*")
+
+
+def _flags_in_strings(path: Path):
+    """(line, flag) of every flag in a string literal that is not a docstring, nor one word of
+    another program's argument list (``[compiler, "--version"]``)."""
+    tree = ast.parse(path.read_text(), str(path))
+    skip = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
+                body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+            skip.add(id(body[0].value))
+        if isinstance(node, (ast.List, ast.Tuple)):
+            skip.update(id(e) for e in node.elts if isinstance(e, ast.Constant)
+                        and isinstance(e.value, str) and FLAG.fullmatch(e.value))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in skip:
+            for match in FLAG.finditer(node.value):
+                yield node.lineno, match.group()
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) < RANK["cli"]])
+def test_no_command_line_flag_below_the_cli(module):
+    """The library's messages name Python arguments (``tip=``), never flags: the command line
+    maps them to its flags (armdyn/cli/_flags.py), so a library user reads their own words."""
+    found = [f"line {line}: {flag}" for line, flag in _flags_in_strings(MODULES[module])]
+    assert not found, f"{module} names command-line flags: " + "; ".join(found)

@@ -25,6 +25,7 @@ import json
 import math
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -38,9 +39,7 @@ from armdyn.checks.snapshot import (
     QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
-    SUFFIX,
     check_nominal,
-    default_snapshot_path,
     evaluate,
     find_snapshot,
     library_versions,
@@ -58,30 +57,34 @@ from armdyn.errors import (
     URDFError,
     one_line,
 )
-from armdyn.urdf.example_robots import DEFAULT_TIPS
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
-           "check_urdf", "model_changes", "quantity_check", "snapshot_command"]
+           "check_urdf", "model_changes", "quantity_check", "rewrite_call"]
 
 CHECK_SCHEMA = "armdyn.check/1"
 INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
                    ("izz", 2, 2))
 
 
-def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
-                     xacro_args: dict | None = None, robot: str | None = None,
-                     parameters: str | None = None) -> str:
-    """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
+def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
+                 xacro_args: dict | None = None, parameters: str | None = None) -> str:
+    """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``--base``, ``--tip``, ``--xacro-arg`` and ``--parameters`` (given as ``None``:
-    left out); with ``robot`` (an example-robot-data name) the input is ``--robot ROBOT``
-    instead of ``urdf``.
+    It repeats ``base``, ``tip``, ``xacro_args`` and ``parameters`` (``None``: left out);
+    ``snapshot`` ``None`` is the default file next to the URDF. This is the default
+    ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
+    of the same arguments that says it in their own words.
     """
-    options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
-    options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
-    options += [f"--parameters {parameters}"] * bool(parameters)
-    source = f"--robot {robot}" if robot else str(urdf)
-    return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
+    arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
+    for name, value in (("base", base), ("tip", tip), ("xacro_args", xacro_args or None),
+                        ("parameters", parameters or None)):
+        if value is not None:
+            arguments.append(f"{name}={dict(value) if name == 'xacro_args' else value!r}")
+    return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
+
+
+# (urdf, snapshot, base, tip, xacro_args, parameters) -> how to (re)write that snapshot.
+Rewrite = Callable[..., str]
 
 @dataclass(frozen=True)
 class QuantityCheck:
@@ -177,14 +180,12 @@ class CheckResult:
         structure: why the values could not be compared (other joints), else ``None``.
         versions, recorded_versions: library versions now and when recorded.
         xacro_args: the arguments the ``.xacro`` input was expanded with.
-        base, tip: the chain checked (with ``xacro_args``, for the command that rewrites the
-            snapshot and for the JUnit suite's name).
-        input_robot: the example-robot-data name the URDF was given by (``--robot``), else
-            ``""``; the rewrite command names it instead of the URDF's path.
+        base, tip: the chain checked (with ``xacro_args``, for the JUnit suite's name).
         parameters: the ``inputs.parameters`` record of the parametric model checked, or
             ``None``; parameter_change: one line when it differs from the recorded one (or
-            its nominal values no longer reproduce the URDF), else ``None``;
-            parameters_option: the ``--parameters`` of the rewrite command.
+            its nominal values no longer reproduce the URDF), else ``None``.
+        rewrite: how to rewrite the snapshot, said when the check fails (the ``rewrite`` of
+            :func:`check_urdf`), or ``""``.
     """
 
     source: str
@@ -205,10 +206,9 @@ class CheckResult:
     xacro_args: dict = field(default_factory=dict)
     base: str = ""
     tip: str = ""
-    input_robot: str = ""
     parameters: dict | None = None
     parameter_change: str | None = None
-    parameters_option: str = ""
+    rewrite: str = ""
 
     @property
     def passed(self) -> bool:
@@ -284,11 +284,8 @@ class CheckResult:
             lines.append("  versions changed since the snapshot: " + "; ".join(
                 self.version_changes()))
         if not self.passed:
-            command = snapshot_command(self.source, self.snapshot, self.base or None,
-                                       self.tip or None, self.xacro_args, self.input_robot,
-                                       self.parameters_option or None)
-            lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
-                         "pytest --armdyn-update)")
+            lines.append("  if the change is intended, rewrite the snapshot"
+                         + (f": {self.rewrite}" if self.rewrite else ""))
         return "\n".join(lines)
 
     def to_json(self) -> dict:
@@ -559,7 +556,8 @@ def _parameters_now(arm, recorded: dict | None, parameters):
 
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
                    backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None, parameters=None) -> CheckResult:
+                   snapshot_path: str | None = None, parameters=None,
+                   xacro_args: dict | None = None, rewrite: Rewrite | None = None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -575,6 +573,9 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
             ``"<snapshot>"`` for a document).
         parameters: the parametric model to check (as for :meth:`armdyn.Arm.dynamics`);
             default the snapshot's (``inputs.parameters``), none for a plain snapshot.
+        xacro_args: the arguments the arm's ``.xacro`` was expanded with (default the
+            snapshot's).
+        rewrite: how messages say to rewrite the snapshot (default :func:`rewrite_call`).
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
@@ -596,14 +597,18 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
         changes=model_changes(arm.chain, recorded.chain, rtol, atol),
         versions=library_versions(arm), recorded_versions=recorded.versions,
-        xacro_args=dict(recorded.inputs["xacro_args"]), base=arm.chain.base, tip=arm.chain.tip)
+        xacro_args=dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args),
+        base=arm.chain.base, tip=arm.chain.tip)
     recorded_parameters = recorded.inputs.get("parameters")
     chosen, result.parameters, result.parameter_change = _parameters_now(
         arm, recorded_parameters, parameters)
+    given = None
     if chosen is not None:
-        result.parameters_option = (parameters if isinstance(parameters, str) else
-                                    ",".join(parameters) if parameters else
-                                    result.parameters.get("file") or ",".join(chosen.inputs))
+        given = (parameters if isinstance(parameters, str) else
+                 ",".join(parameters) if parameters else
+                 result.parameters.get("file") or ",".join(chosen.inputs))
+    result.rewrite = (rewrite or rewrite_call)(arm.source, name, result.base or None,
+                                               result.tip or None, result.xacro_args, given)
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
@@ -627,24 +632,27 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None, robot: str | None = None,
-               parameters=None) -> CheckResult:
+               backend: str | None = None, parameters=None,
+               rewrite: Rewrite | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
-    default to the snapshot's; ``xacro_args`` are merged over the recorded ones. ``robot``:
-    the example-robot-data name ``urdf`` is the file of (the messages' commands name it).
-    ``parameters``: see :func:`check_snapshot`.
+    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
+    ``parameters``: see :func:`check_snapshot`. ``rewrite(urdf, snapshot, base, tip,
+    xacro_args, parameters)`` says how to (re)write a snapshot in messages (default
+    :func:`rewrite_call`, the Python call; ``snapshot`` ``None``: the default file).
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
         InputError: the snapshot's chain is not one of this URDF (another robot's snapshot).
     """
+    rewrite = rewrite or rewrite_call
     path = Path(against) if against is not None else find_snapshot(urdf)
+    given = parameters if isinstance(parameters, str) or not parameters else ",".join(parameters)
     try:
         document = load_snapshot(path, _PENDING)
     except SnapshotError as exc:  # the hint's command, worked out only now that it is needed
-        command = _working_command(urdf, path, base, tip, xacro_args, robot, parameters,
+        command = _working_command(rewrite, urdf, path, base, tip, xacro_args, given,
                                    _recorded_inputs(path))
         raise SnapshotError(exc.path, exc.problem,
                             exc.valid.replace(_PENDING, command)) from exc
@@ -657,14 +665,11 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise
-        own = f"{robot}{SUFFIX}" if robot else default_snapshot_path(urdf)
         raise _other_chain(path, document, urdf, exc, _working_command(
-            urdf, own, base, tip, xacro_args, robot, parameters)) from exc
-    result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
-                            snapshot_path=str(path), parameters=parameters)
-    result.xacro_args = arguments
-    result.input_robot = robot or ""
-    return result
+            rewrite, urdf, None, base, tip, xacro_args, given)) from exc
+    return check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
+                          snapshot_path=str(path), parameters=parameters, xacro_args=arguments,
+                          rewrite=rewrite)
 
 
 # Stands for the rewrite command in the hints of load_snapshot until check_urdf knows it.
@@ -695,13 +700,13 @@ def _recorded_inputs(path) -> dict:
     return inputs if isinstance(inputs, dict) else {}
 
 
-def _working_command(urdf, snapshot, base, tip, xacro_args, robot, parameters,
+def _working_command(rewrite: Rewrite, urdf, snapshot, base, tip, xacro_args, parameters,
                      recorded: dict | None = None) -> str:
-    """The ``armdyn snapshot`` command of a hint, with the options that make it work.
+    """``rewrite``'s words for (re)writing ``snapshot``, with the inputs that make it work.
 
-    Options not given (``None``) come from ``recorded`` (a snapshot's readable ``inputs``)
+    Inputs not given (``None``) come from ``recorded`` (a snapshot's readable ``inputs``)
     when the URDF takes them; a URDF with several actuated paths and no tip known gets the
-    gripper's hand the chain's error proposes, else ``--tip TIP`` and the tips to choose from.
+    gripper's hand the chain's error proposes, else the tip ``TIP`` and the tips to choose from.
     """
     recorded = recorded or {}
 
@@ -725,14 +730,13 @@ def _working_command(urdf, snapshot, base, tip, xacro_args, robot, parameters,
         try:
             with warnings.catch_warnings():  # the URDF's warnings come with the command's run
                 warnings.simplefilter("ignore")
-                arm = load_urdf(urdf, base=chosen_base,
-                                tip=chosen_tip or (DEFAULT_TIPS.get(robot) if robot else None),
+                arm = load_urdf(urdf, base=chosen_base, tip=chosen_tip,
                                 xacro_args=arguments or None)
             # A recorded base or tip that is the default anyway is left out of the command.
             if base is None and chosen_base == arm.chain.root:
                 chosen_base = None
             if tip is None and chosen_tip is not None and chosen_tip == _default_tip(
-                    urdf, chosen_base, robot, arguments):
+                    urdf, chosen_base, arguments):
                 chosen_tip = None
         except ChainSelectionError as exc:
             last = exc
@@ -742,25 +746,23 @@ def _working_command(urdf, snapshot, base, tip, xacro_args, robot, parameters,
             if missing and missing not in arguments:
                 arguments[missing] = "VALUE"
             break
-        return snapshot_command(urdf, snapshot, chosen_base, chosen_tip, arguments, robot,
-                                parameters)
+        return rewrite(urdf, snapshot, chosen_base, chosen_tip, arguments, parameters)
     else:
         proposed, ends = getattr(last, "proposed", None), getattr(last, "choices", None)
         if proposed and tip is None:  # a gripper's hand, as the chain's own error proposes
-            return snapshot_command(urdf, snapshot, base, proposed, arguments, robot, parameters)
+            return rewrite(urdf, snapshot, base, proposed, arguments, parameters)
         if ends and tip is None:
-            return (snapshot_command(urdf, snapshot, base, "TIP", arguments, robot, parameters)
+            return (rewrite(urdf, snapshot, base, "TIP", arguments, parameters)
                     + f" (TIP: one of {', '.join(ends)})")
-    return snapshot_command(urdf, snapshot, base, tip, arguments, robot, parameters)
+    return rewrite(urdf, snapshot, base, tip, arguments, parameters)
 
 
-def _default_tip(urdf, base, robot, arguments) -> str | None:
-    """The tip ``armdyn snapshot`` picks without ``--tip``, or ``None`` if it picks none."""
+def _default_tip(urdf, base, arguments) -> str | None:
+    """The tip :func:`load_urdf` picks without ``tip``, or ``None`` if it picks none."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return load_urdf(urdf, base=base, tip=DEFAULT_TIPS.get(robot) if robot else None,
-                             xacro_args=arguments or None).chain.tip
+            return load_urdf(urdf, base=base, xacro_args=arguments or None).chain.tip
     except URDFError:
         return None
 
@@ -772,5 +774,5 @@ def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: 
     return InputError(one_line(
         f"{path}: snapshot: records robot '{document.get('robot', '')}' (file {inputs['urdf']}, "
         f"chain {inputs['base']} -> {inputs['tip']}), not a chain of {urdf} ({where}: "
-        f"{exc.problem}); give the snapshot of this URDF with --against, or write one: "
+        f"{exc.problem}); give the snapshot of this URDF as against=, or write one: "
         f"{command}"))

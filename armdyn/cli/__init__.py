@@ -29,7 +29,7 @@ import sys
 import traceback
 import warnings
 
-from armdyn import __version__
+from armdyn._version import __version__
 from armdyn.cli import (
     base_parameters,
     bench,
@@ -45,6 +45,7 @@ from armdyn.cli import (
     snapshot,
     validate,
 )
+from armdyn.cli._flags import flag_words
 from armdyn.cli._options import check_outputs, forget_robots, shown
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError, one_line
@@ -104,9 +105,10 @@ def error_message(exc: Exception, command: str | None) -> str:
     """The one line printed for an error: usage errors as ``armdyn COMMAND: ...``.
 
     Every control character is escaped (:func:`armdyn.errors.one_line`), so that a quoted
-    value of the user's cannot split the line.
+    value of the user's cannot split the line; the Python arguments a library message names
+    are given as their flags (:func:`armdyn.cli._flags.flag_words`).
     """
-    text = shown(one_line(exc))
+    text = flag_words(shown(one_line(exc)))
     if not isinstance(exc, UsageError):
         return f"armdyn: error: {text}"
     if text.startswith("armdyn"):
@@ -149,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {shown(one_line(message))}", file=sys.stderr)
+    print(f"armdyn: warning: {flag_words(shown(one_line(message)))}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

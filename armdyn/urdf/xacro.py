@@ -40,8 +40,7 @@ __all__ = ["XacroError", "blame_argument", "expand_xacro"]
 
 # xacro keeps its state (arguments, file stack) in module globals: one expansion at a time.
 _LOCK = threading.Lock()
-_HOW_TO_PASS = "pass --xacro-arg {name}:=VALUE (command line) or xacro_args={{'{name}': ...}} " \
-               "(Python)"
+_HOW_TO_PASS = "pass xacro_args={{'{name}': ...}}"
 
 
 class _RecordingArgs(dict):
@@ -164,14 +163,14 @@ def _translate(xacro, source: str, absolute: str, exc: Exception, args: dict,
         return XacroError(source, "xacro arg", blamed,
                           f"its value {args[blamed]!r} does not work in the file{where}: xacro "
                           f"could not evaluate it ({message})",
-                          f"pass a value the expression takes{like}: --xacro-arg "
-                          f"{blamed}:=VALUE (command line) or xacro_args={{'{blamed}': ...}} "
-                          "(Python), or fix the expression", argument=blamed)
+                          f"pass a value the expression takes{like}: "
+                          f"xacro_args={{'{blamed}': ...}}, or fix the expression",
+                          argument=blamed)
     if "missing attribute 'default'" in message:
         return XacroError(source, "xacro:arg", None,
                           f"declared without a default{where} (xacro requires one)",
                           "give <xacro:arg name=... default=...>, or use $(arg NAME) without "
-                          "declaring it and pass the value (--xacro-arg NAME:=VALUE)")
+                          "declaring it and pass the value (xacro_args={'NAME': ...})")
     return XacroError(source, "xacro", None, f"xacro could not expand it{where}: {message}",
                       "fix the .xacro file (run xacro on it to see the full context)")
 

@@ -10,6 +10,7 @@ import pytest
 from armdyn.checks.regression import check_urdf
 from armdyn.checks.snapshot import checksum, make_snapshot, snapshot_text
 from armdyn.cli import main
+from armdyn.cli.snapshot import snapshot_command
 from armdyn.errors import InputError, SnapshotError
 from conftest import arm_of, urdf_path
 
@@ -41,13 +42,20 @@ def _broken(kind: str, tmp_path):
 
 
 @pytest.mark.parametrize("kind", ["missing", "corrupt", "edited", "newer"])
-def test_snapshot_problems_give_the_concrete_command(tmp_path, kind):
+def test_snapshot_problems_give_the_concrete_call(tmp_path, kind, capsys):
+    """The library names the Python call that rewrites the snapshot; the command line, its
+    own command."""
     path = _broken(kind, tmp_path)
     with pytest.raises(SnapshotError) as caught:
         check_urdf(PLANAR, path, tip="link2", xacro_args={"a": "1"})
     message = str(caught.value)
-    assert "URDF -o SNAPSHOT" not in message
-    assert f"armdyn snapshot {PLANAR} --tip link2 --xacro-arg a:=1 -o {path}" in message
+    assert "URDF, SNAPSHOT" not in message and "--" not in message
+    assert (f"armdyn.checks.snapshot_urdf('{PLANAR}', '{path}', tip='link2', "
+            "xacro_args={'a': '1'})") in message
+    assert main(["check", PLANAR, "--against", str(path), "--tip", "link2", "--xacro-arg",
+                 "a:=1"]) == 3
+    err = capsys.readouterr().err
+    assert f"armdyn snapshot {PLANAR} --tip link2 --xacro-arg a:=1 -o {path}" in err
 
 
 def test_robot_input_names_the_robot_in_the_command(tmp_path, capsys):
@@ -64,9 +72,12 @@ def test_another_robots_snapshot_is_named(tmp_path, capsys):
     message = str(caught.value)
     assert message.startswith(f"{other}: snapshot: records robot 'ur5' (file ")
     assert f"not a chain of {PLANAR}" in message
-    assert "armdyn snapshot " in message and "planar_2r.dyn.json" in message
+    assert "as against=, or write one: armdyn.checks.snapshot_urdf(" in message
     assert main(["check", PLANAR, "--against", str(other)]) == 2
-    assert "records robot 'ur5'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "records robot 'ur5'" in err
+    assert (f"as --against, or write one: armdyn snapshot {PLANAR} -o "
+            f"{urdf_path('planar_2r').with_suffix('.dyn.json')}") in err
 
 
 def test_rewrite_command_of_a_corrupt_snapshot_names_the_tip_a_urdf_needs(tmp_path):
@@ -76,11 +87,11 @@ def test_rewrite_command_of_a_corrupt_snapshot_names_the_tip_a_urdf_needs(tmp_pa
     path = tmp_path / "panda.dyn.json"
     path.write_text("{")
     with pytest.raises(SnapshotError) as caught:
-        check_urdf(panda, path)
-    assert f"armdyn snapshot {panda} --tip panda_hand -o {path}," in str(caught.value)
+        check_urdf(panda, path, rewrite=snapshot_command)
+    assert f"armdyn snapshot {panda} --tip panda_hand -o {path}" in str(caught.value)
     baxter = str(urdf_path("baxter"))  # no gripper's hand to propose: the tips to choose from
     with pytest.raises(SnapshotError) as caught:
-        check_urdf(baxter, path)
+        check_urdf(baxter, path, rewrite=snapshot_command)
     assert (f"armdyn snapshot {baxter} --tip TIP -o {path} (TIP: one of head, "
             "l_gripper_l_finger,") in str(caught.value)
 
@@ -100,9 +111,9 @@ def test_rewrite_command_of_a_truncated_snapshot_repeats_its_inputs(tmp_path):
     path = tmp_path / "two_link.xacro.dyn.json"
     path.write_text(text[:text.index('"joint_names"') + 20])
     with pytest.raises(SnapshotError, match="is corrupt") as caught:
-        check_urdf(xacro, path)
+        check_urdf(xacro, path, rewrite=snapshot_command)
     command = (f"armdyn snapshot {xacro} --tip link1 --xacro-arg l1:=1.5 --parameters "
-               f"link1.mass -o {path},")
+               f"link1.mass -o {path}")
     assert command in str(caught.value)
 
 
@@ -112,5 +123,5 @@ def test_write_command_for_another_robots_snapshot_names_the_tip(tmp_path):
     other = _snapshot(tmp_path, "ur5")
     panda = str(urdf_path("panda"))
     with pytest.raises(InputError) as caught:
-        check_urdf(panda, other)
+        check_urdf(panda, other, rewrite=snapshot_command)
     assert f"write one: armdyn snapshot {panda} --tip panda_hand -o " in str(caught.value)

@@ -643,7 +643,7 @@ def test_mimic_joint_on_the_default_chain_says_which_chain_and_how_to_choose():
         chain_from_string(text, source=SOURCE)
     message = str(excinfo.value)
     assert "is on the chain base -> forearm armdyn chose by default (tip not given" in message
-    assert "tip='upper_arm' (--tip upper_arm), or choose another tip" in message
+    assert "tip='upper_arm', or choose another tip (tip=)" in message
     with pytest.raises(UnsupportedJointError) as excinfo:
         chain_from_string(text, tip="forearm", source=SOURCE)
     assert "by default" not in str(excinfo.value)

@@ -68,7 +68,7 @@ def test_sha256_is_of_the_expanded_bytes_and_independent_of_the_path_spelling(mo
 def test_missing_argument_names_it_and_how_to_pass_it():
     """$(arg payload) without a default: XacroError naming file and argument, exit code 3."""
     with pytest.raises(XacroError,
-                       match=r"payload.*--xacro-arg payload:=VALUE.*xacro_args=") as info:
+                       match=r"payload.*pass xacro_args=\{'payload': \.\.\.\}$") as info:
         armdyn.load_urdf(NEEDS_PAYLOAD)
     assert isinstance(info.value, URDFError)
     assert info.value.argument == "payload"
@@ -108,7 +108,7 @@ def test_missing_xacro_package(monkeypatch):
     ('<link name="a"><inertial><mass value="${undefined_thing}"/></inertial></link>',
      XacroError, r"undefined_thing"),
     ("<link name='a'><inertial><mass value=\"${xacro.arg('mass')}\"/></inertial></link>",
-     XacroError, r"xacro arg 'mass'.*--xacro-arg mass:=VALUE"),
+     XacroError, r"xacro arg 'mass'.*xacro_args=\{'mass'"),
 ], ids=["malformed", "arg-without-default", "missing-include", "undefined-property",
         "python-arg"])
 def test_bad_xacro(tmp_path, body, error, match):
@@ -188,10 +188,11 @@ def test_bad_argument_value_in_an_expression_names_the_argument(tmp_path, capsys
     assert info.value.argument == "payload_mass"
     assert message.startswith(f"{path}: xacro arg 'payload_mass': its value '{value}' does not "
                               "work in the file")
-    assert "its default is '0.5'" in message and "--xacro-arg payload_mass:=VALUE" in message
+    assert "its default is '0.5'" in message and "xacro_args={'payload_mass': ...}" in message
     assert "fix the .xacro file" not in message
     code = cli.main(["inspect", str(path), "--xacro-arg", f"payload_mass:={value}"])
     err = capsys.readouterr().err
+    assert "--xacro-arg payload_mass:=VALUE" in err  # the command line's words
     assert code == cli.ExitCode.BAD_INPUT_FILE and len(err.strip().splitlines()) == 1
     assert "xacro arg 'payload_mass'" in err
 
