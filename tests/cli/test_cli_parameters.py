@@ -127,9 +127,11 @@ def test_derive_latex_names_both_sides_alike(capsys):
 
 
 def test_simplify_snaps_round_off_after_trigsimp(capsys):
-    """g_4 of the design arm does not depend on q1 (a 2.8e-17 coefficient was left)."""
-    code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--simplify", "-q",
-                         "g", "--entry", "4")
+    """g_4 of the design arm does not depend on q1 (a 2.8e-17 coefficient was left). The
+    budget is generous: trigsimp takes ~5 s of CPU here, so a loaded machine ran past the 10 s
+    default and printed the entry unsimplified, which this test is not about."""
+    code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--simplify",
+                         "--budget", "300", "-q", "g", "--entry", "4")
     assert code == 0, err
     entry = out.splitlines()[-1]
     assert entry.startswith("g[4] = ") and "q1" not in entry and "e-17" not in entry
