@@ -1,5 +1,5 @@
 """Every example in examples/ runs and passes: models by ``armdyn compare``, tests by pytest,
-scripts through the README's commands."""
+scripts through the commands of their docs page."""
 
 from __future__ import annotations
 
@@ -21,8 +21,8 @@ MODELS = {
     "design_arm_sympy.py": ("design_arm.urdf", ["MODEL"]),
     "planar_2r.py": ("planar_2r.urdf", ["christoffel", "alternative"]),
 }
-# example script -> the README section whose commands run it
-SCRIPTS = {"identify_design_arm.py": "## Identify your arm"}
+# example script -> the docs page whose first shell block runs it
+SCRIPTS = {"identify_design_arm.py": REPO / "docs" / "guides" / "identify.md"}
 
 
 def test_every_example_is_run():
@@ -52,11 +52,8 @@ def test_example_pytest_file_passes(example):
     assert done.returncode == 0, done.stdout + done.stderr
 
 
-def _readme_commands(section: str) -> list[list[str]]:
-    text = (REPO / "README.md").read_text()
-    start = text.index(section + "\n")
-    body = text[start:text.index("\n## ", start + 1)]
-    block = re.search(r"```sh\n(.+?)\n```", body, re.S).group(1).replace("\\\n", " ")
+def _page_commands(page) -> list[list[str]]:
+    block = re.search(r"```sh\n(.+?)\n```", page.read_text(), re.S).group(1).replace("\\\n", " ")
     return [shlex.split(line) for line in block.splitlines() if line.strip()]
 
 
@@ -69,12 +66,12 @@ def _run_script(path, argv) -> int:
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
 def test_readme_commands_of_the_script_run(script, tmp_path, monkeypatch, capsys):
-    """The README's commands, as written (the optimiser cut to 3 iterations), from a folder
+    """The page's commands, as written (the optimiser cut to 3 iterations), from a folder
     where urdf/ and examples/ are the repository's: the identification end to end."""
     for folder in ("urdf", "examples"):
         (tmp_path / folder).symlink_to(REPO / folder)
     monkeypatch.chdir(tmp_path)
-    commands = _readme_commands(SCRIPTS[script])
+    commands = _page_commands(SCRIPTS[script])
     assert any(words[:2] == ["python", f"examples/{script}"] for words in commands)
     for words in commands:
         if words[0] == "armdyn":

@@ -25,10 +25,18 @@ def test_ci_runs_the_readme_test_command_verbatim():
     assert tests in (REPO / ".ci" / "run").read_text().splitlines()
 
 
-def _workflow() -> dict:
+CI_GUIDE = REPO / "docs" / "guides" / "ci.md"
+
+
+def _workflows() -> list[dict]:
+    """The CI examples of the CI guide: GitHub Actions, then GitLab CI."""
     yaml = __import__("pytest").importorskip("yaml")
-    text = (REPO / "README.md").read_text()
-    return yaml.safe_load(re.search(r"```yaml\n(.+?)\n```", text, re.S).group(1))
+    return [yaml.safe_load(block)
+            for block in re.findall(r"```yaml\n(.+?)\n```", CI_GUIDE.read_text(), re.S)]
+
+
+def _workflow() -> dict:
+    return _workflows()[0]
 
 
 def test_ci_example_can_report_and_caches_within_bounds():
@@ -44,10 +52,23 @@ def test_ci_example_can_report_and_caches_within_bounds():
     assert any("armdyn validate" in s.get("run", "") and "--tip" in s["run"] for s in steps)
 
 
+def test_gitlab_example_reports_both_steps_and_fails_on_either():
+    """The GitLab CI example: JUnit reports kept whatever the outcome, check run after a
+    failed validate, and the job's status the worse of the two."""
+    job = _workflows()[1]["dynamics"]
+    assert job["artifacts"]["when"] == "always" and job["artifacts"]["reports"]["junit"]
+    script = job["script"]
+    validate = next(i for i, line in enumerate(script) if line.startswith("armdyn validate"))
+    check = next(i for i, line in enumerate(script) if line.startswith("armdyn check"))
+    assert validate < check and script[-1] == "exit $status"
+    assert all(script[i].endswith("|| status=1") for i in (validate, check))
+
+
 def test_readme_has_platform_notes():
     """Linux, macOS and Windows each have a note (Windows: no Pinocchio wheel on PyPI)."""
     text = (REPO / "README.md").read_text()
-    section = text[text.index("### Platforms"):text.index("## The pipeline")]
+    start = text.index("### Platforms")
+    section = text[start:text.index("\n## ", start)]
     assert "**Linux**" in section and "**macOS**" in section and "sysconfig" in section
     assert "**Windows**" in section and "WSL" in section and "conda" in section
 

@@ -95,16 +95,15 @@ def test_plain_model_is_unchanged():
     assert arm.dynamics(parameters=[]) is arm.dynamics()
 
 
-def test_readme_example_runs():
-    """The README's parametric example, as written."""
+def test_docs_example_runs():
+    """The parametric guide's first example, as written."""
     from conftest import REPO
 
-    text = (REPO / "README.md").read_text()
-    section = text[text.index("## Parametric models"):]
+    section = (REPO / "docs" / "guides" / "parametric.md").read_text()
     start = section.index("```python\n") + 10
     code = section[start:section.index("\n```", start)]
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    exec(compile(code, "parametric.md", "exec"), namespace)
     assert namespace["dyn"].parameters[0] == "tool0.mass"
 
 
