@@ -192,7 +192,7 @@ def check_nominal(arm, chosen: ParameterMap) -> None:
 def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                   xacro_args: dict | None = None, backend: str | None = None,
                   dynamics=None, parameters=None) -> dict:
-    """The snapshot of an arm's dynamics, the JSON document of :data:`SCHEMA` (``/2``).
+    """The snapshot of an arm's dynamics, the JSON document of ``armdyn.snapshot/2``.
 
     Args:
         arm: from :func:`armdyn.load_urdf`.

@@ -77,7 +77,8 @@ def test_user_facing_text_names_equations_not_numbers():
     """No "eq. 16", "issue 11" or "this machine": the equations and conventions are named."""
     pattern = re.compile(r"\beqs?\. ?\d|\bequations? \d|\bissue #?\d|this machine|report's eq",
                          re.IGNORECASE)
-    files = [REPO / "README.md", *sorted((REPO / "examples").glob("*.py")),
+    files = [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md")),
+             *sorted((REPO / "examples").glob("*.py")),
              *sorted((REPO / "urdf").glob("*.toml")), REPO / "urdf" / "generate.py",
              *sorted((REPO / "armdyn").rglob("*.py")), *sorted((REPO / "armdyn").rglob("*.c"))]
     found = [f"{path.relative_to(REPO)}:{number}: {line.strip()}" for path in files

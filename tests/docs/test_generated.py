@@ -1,0 +1,113 @@
+"""The generated parts of the docs (docs/_hooks/generated.py) cover what they claim to, and
+the figures of the README and the docs come from the benchmark results, not from typing."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+
+import pytest
+
+from conftest import REPO
+
+DOCS = REPO / "docs"
+
+
+@pytest.fixture(scope="module")
+def generated():
+    spec = importlib.util.spec_from_file_location("docs_generated",
+                                                  DOCS / "_hooks" / "generated.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cli_reference_has_every_command_and_option(generated):
+    """Each command has a section, and each of its options appears in its table."""
+    from armdyn.cli import COMMANDS, _parser
+
+    text = generated.cli_reference()
+    parser = _parser()
+    sections = re.split(r"^## ", text, flags=re.MULTILINE)
+    for name in COMMANDS:
+        section = next(s for s in sections if s.startswith(f"`armdyn {name}`"))
+        for action in parser.subcommands[name]._actions:
+            for option in action.option_strings:
+                if option not in ("-h", "--help"):
+                    assert f"`{option}" in section, (name, option)
+
+
+def test_exit_code_table_has_every_code_and_error_class(generated):
+    """Every ExitCode is a row, and every class of EXIT_CODES is named in its code's row."""
+    from armdyn.cli.exit_codes import EXIT_CODES, ExitCode
+
+    rows = {int(line.split("|")[1]): line for line in generated.exit_codes().splitlines()
+            if re.match(r"^\| \d ", line)}
+    assert set(rows) == {int(code) for code in ExitCode}
+    for classes, code in EXIT_CODES:
+        for error in classes if isinstance(classes, tuple) else (classes,):
+            assert f"`{error.__name__}`" in rows[int(code)]
+
+
+def test_api_reference_covers_the_public_surface(generated):
+    """One mkdocstrings block per name of armdyn.__all__ (and PinocchioReference), no other."""
+    import armdyn
+
+    targets = re.findall(r"^::: (\S+)$", generated.api_reference(), re.MULTILINE)
+    names = {target.rsplit(".", 1)[1] for target in targets}
+    assert names == set(armdyn.__all__) - {"__version__"} | {"PinocchioReference"}
+    assert len(targets) == len(names)
+
+
+def test_every_generated_marker_is_known(generated):
+    """A page asks only for parts the hook knows, and expanding replaces the marker."""
+    for page in sorted(DOCS.rglob("*.md")):
+        for name in generated.MARKER.findall(page.read_text()):
+            assert name in generated.GENERATORS, (page, name)
+    with pytest.raises(ValueError, match="unknown generated part"):
+        generated.expand("<!-- generated: nothing-such -->", "page.md")
+    assert "<!-- generated" not in generated.expand("<!-- generated: exit-codes -->")
+
+
+def test_readme_speed_block_is_the_results_summary():
+    """The README's headline tables are what benchmarks/run.py --readme writes from
+    benchmarks/results/bench.json (a hand edit, or results without the README, fail)."""
+    from armdyn.bench.markdown import speed_summary
+
+    text = (REPO / "README.md").read_text()
+    start, end = "<!-- speed:start -->\n", "<!-- speed:end -->"
+    block = text[text.index(start) + len(start):text.index(end)]
+    document = json.loads((REPO / "benchmarks" / "results" / "bench.json").read_text())
+    assert block == speed_summary(document)
+
+
+def test_benchmark_tables_name_their_machine(generated):
+    """Performance, headline, derivative and goal tables say where they were measured."""
+    document = json.loads(generated.BENCH_JSON.read_text())
+    for part in (generated.performance, generated.speed_summary, generated.derivative_figures,
+                 generated.targets):
+        text = part()
+        assert document["machine"]["cpu"] in text and document["created"][:10] in text
+
+
+def test_docs_speed_figures_are_generated_not_typed():
+    """No page (nor the README outside its generated block) holds a typed timing: a µs figure or
+    a ratio to Pinocchio typed into a guide goes stale (as Panda's tau_derivatives did)."""
+    typed = re.compile(r"\d\s?µs\b|\b0\.\d+×")
+    readme = (REPO / "README.md").read_text()
+    readme = re.sub(r"<!-- speed:start -->.*<!-- speed:end -->", "", readme, flags=re.S)
+    texts = [(page.relative_to(REPO), page.read_text()) for page in sorted(DOCS.rglob("*.md"))]
+    found = [f"{name}:{number}: {line.strip()}" for name, text in texts + [("README", readme)]
+             for number, line in enumerate(text.splitlines(), 1) if typed.search(line)]
+    assert not found, "\n".join(found)
+
+
+def test_make_snapshot_documents_the_schema_it_writes():
+    """make_snapshot's docstring names the schema of the snapshot it returns."""
+    from armdyn import make_snapshot
+    from armdyn.checks.snapshot import SCHEMA
+
+    doc = make_snapshot.__doc__
+    assert SCHEMA in doc
+    assert set(re.findall(r"armdyn\.snapshot/\d+", doc)) == {SCHEMA}
