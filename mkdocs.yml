@@ -41,6 +41,8 @@ plugins:
         python:
           paths: ["."]
           options:
+            extensions:
+              - docs/_hooks/sphinx_roles.py:SphinxRoles
             docstring_style: google
             # The package documents several arguments on one line ("q, dq, ddq: ...") and
             # keeps types in the annotations only (STYLE.md): neither is a fault here.

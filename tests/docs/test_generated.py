@@ -111,3 +111,14 @@ def test_make_snapshot_documents_the_schema_it_writes():
     doc = make_snapshot.__doc__
     assert SCHEMA in doc
     assert set(re.findall(r"armdyn\.snapshot/\d+", doc)) == {SCHEMA}
+
+
+def test_sphinx_roles_become_inline_code():
+    """The API reference's griffe extension: a role with ~ keeps the last name, else the path."""
+    pytest.importorskip("griffe")  # the [docs] extra
+    spec = importlib.util.spec_from_file_location("docs_sphinx_roles",
+                                                  DOCS / "_hooks" / "sphinx_roles.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.plain("see :func:`~armdyn.arm.load_urdf` and :class:`armdyn.Arm`.") == (
+        "see `load_urdf` and `armdyn.Arm`.")
