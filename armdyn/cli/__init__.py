@@ -14,6 +14,7 @@ Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
 * 3 bad URDF or snapshot (the message names the file, the element and what would be valid)
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
+* 130 interrupted (Ctrl-C, SIGINT): one line ``armdyn: interrupted``
 
 Errors are one line on stderr; ``-v`` adds the traceback. A standard output closed early
 (``armdyn validate ... | head``) is not an error: what is left of the output is dropped and
@@ -44,7 +45,7 @@ from armdyn.cli import (
     snapshot,
     validate,
 )
-from armdyn.cli._options import check_outputs
+from armdyn.cli._options import check_outputs, forget_robots, shown
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError, one_line
 
@@ -105,7 +106,7 @@ def error_message(exc: Exception, command: str | None) -> str:
     Every control character is escaped (:func:`armdyn.errors.one_line`), so that a quoted
     value of the user's cannot split the line.
     """
-    text = one_line(exc)
+    text = shown(one_line(exc))
     if not isinstance(exc, UsageError):
         return f"armdyn: error: {text}"
     if text.startswith("armdyn"):
@@ -126,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     verbose = "-v" in argv or "--verbose" in argv
     # -v anywhere on the line, before or after the command.
     argv = [arg for arg in argv if arg not in ("-v", "--verbose")]
+    forget_robots()
     stdout = sys.stdout
     sys.stdout = _PipeGuard(stdout)
     try:
@@ -134,13 +136,20 @@ def main(argv: list[str] | None = None) -> int:
                 warnings.showwarning = _one_line_warning
             code = _main(argv, verbose)
         sys.stdout.flush()
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's code for SIGINT. Compiler jobs are killed where they
+        # are waited for, and cache entries are renamed into place whole, so none is half-written.
+        if verbose:
+            traceback.print_exc()
+        print("armdyn: interrupted", file=sys.stderr)
+        code = ExitCode.INTERRUPTED
     finally:
         sys.stdout = stdout
     return int(code)
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {one_line(message)}", file=sys.stderr)
+    print(f"armdyn: warning: {shown(one_line(message))}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

@@ -84,6 +84,23 @@ def cli_reference() -> str:
     return "\n".join(lines)
 
 
+# When each exit code happens, by ExitCode name (a new code needs a line here: the tests check).
+EXIT_MEANINGS = {
+    "OK": "success: every check passed",
+    "MISMATCH": "a check failed: validation mismatch, changed dynamics (`check`), an "
+                "error finding (`lint`), a disagreement or refusal (`crosscheck`)",
+    "USAGE": "usage error: bad arguments, unknown robot, bad data or parameter file",
+    "BAD_INPUT_FILE": "bad URDF or snapshot (the line names the file and element)",
+    "MISSING_DEPENDENCY": "an optional dependency is missing (the line names the "
+                          "extra to install)",
+    "ENVIRONMENT": "the environment failed: no C compiler for `--backend c`, a "
+                   "failed compilation, any other armdyn error",
+    "INTERRUPTED": "interrupted (Ctrl-C, 128 + SIGINT as shells report it): one line "
+                   "`armdyn: interrupted`; running compiler jobs are ended, and the cache "
+                   "stays consistent",
+}
+
+
 def exit_codes() -> str:
     """The exit-code table: code, name, the error classes mapped to it."""
     from armdyn.cli.exit_codes import EXIT_CODES, ExitCode
@@ -92,20 +109,10 @@ def exit_codes() -> str:
     for errors, code in EXIT_CODES:
         for error in errors if isinstance(errors, tuple) else (errors,):
             classes.setdefault(int(code), []).append(f"`{error.__name__}`")
-    meaning = {
-        ExitCode.OK: "success: every check passed",
-        ExitCode.MISMATCH: "a check failed: validation mismatch, changed dynamics (`check`), an "
-                           "error finding (`lint`), a disagreement or refusal (`crosscheck`)",
-        ExitCode.USAGE: "usage error: bad arguments, unknown robot, bad data or parameter file",
-        ExitCode.BAD_INPUT_FILE: "bad URDF or snapshot (the line names the file and element)",
-        ExitCode.MISSING_DEPENDENCY: "an optional dependency is missing (the line names the "
-                                     "extra to install)",
-        ExitCode.ENVIRONMENT: "the environment failed: no C compiler for `--backend c`, a "
-                              "failed compilation, any other armdyn error",
-    }
     lines = ["| code | name | when | error classes |", "|---|---|---|---|"]
     for code in ExitCode:
-        lines.append(f"| {int(code)} | `{code.name}` | {meaning[code]} | "
+        when = EXIT_MEANINGS.get(code.name, code.name.lower().replace("_", " "))
+        lines.append(f"| {int(code)} | `{code.name}` | {when} | "
                      f"{', '.join(classes.get(int(code), [])) or '–'} |")
     lines += ["", "An error's subclasses map like the class (a `ChainSelectionError` is an "
               "`InputError`: exit 2); the first matching row of "

@@ -39,12 +39,14 @@ def test_cli_reference_has_every_command_and_option(generated):
 
 
 def test_exit_code_table_has_every_code_and_error_class(generated):
-    """Every ExitCode is a row, and every class of EXIT_CODES is named in its code's row."""
+    """Every ExitCode is a row saying when it happens, and every class of EXIT_CODES is named
+    in its code's row."""
     from armdyn.cli.exit_codes import EXIT_CODES, ExitCode
 
     rows = {int(line.split("|")[1]): line for line in generated.exit_codes().splitlines()
-            if re.match(r"^\| \d ", line)}
+            if re.match(r"^\| \d+ ", line)}
     assert set(rows) == {int(code) for code in ExitCode}
+    assert {code.name for code in ExitCode} <= set(generated.EXIT_MEANINGS)
     for classes, code in EXIT_CODES:
         for error in classes if isinstance(classes, tuple) else (classes,):
             assert f"`{error.__name__}`" in rows[int(code)]

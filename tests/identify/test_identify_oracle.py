@@ -162,12 +162,13 @@ def test_the_report_has_the_documented_fields(results):
     assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
                              "filter", "condition_number", "base_parameters",
                              "poorly_identified", "noise_std", "fit", "validation",
-                             "parameters", "non_physical_bodies", "solver", "seconds",
+                             "recordings", "parameters", "non_physical_bodies", "solver", "seconds",
                              "versions"}
     assert set(document["base_parameters"][0]) == {"name", "estimate", "std", "relative_std",
                                                    "urdf", "identified", "poorly_identified"}
     assert set(document["validation"]) == {"samples", "rms", "relative_rms"}
     assert set(document["filter"]) == {"rate_hz", "cutoff_hz", "order", "decimate", "margin",
-                                       "differentiated"}
+                                       "differentiated", "segments", "recorded_samples",
+                                       "kept_samples", "timing"}
     text = json.dumps(document, allow_nan=False)
     assert json.loads(text)["poorly_identified"] == results["consistent"].poorly_identified
