@@ -67,9 +67,12 @@ def speed_summary(document: dict) -> str:
     """The two tables of the README's "Speed" section: per call, and batched τ per state."""
     robots = document["robots"]
     machine = document["machine"]
-    lines = [f"Measured at {(document.get('armdyn_git') or '?')[:7]} ({document['mode']} run, "
-             f"{machine['cores']} cores, batches on {machine.get('batch_threads', 1)} "
-             "thread(s)).", "", "Per call (µs, armdyn / Pinocchio, ratio):", "",
+    where = f" on {machine['cpu']}" if machine.get("cpu") else ""
+    when = f", {document['created'][:10]}" if document.get("created") else ""
+    lines = [f"Measured at {(document.get('armdyn_git') or '?')[:7]}{where} ({document['mode']} "
+             f"run{when}, {machine['cores']} cores, batches on "
+             f"{machine.get('batch_threads', 1)} thread(s)).", "",
+             "Per call (µs, armdyn / Pinocchio, ratio):", "",
              "| robot | " + " | ".join(_COLUMNS.values()) + " |", "|---|" + "---|" * len(_COLUMNS)]
     for robot in robots:
         cells = []

@@ -49,3 +49,12 @@ def test_replace_section_writes_between_the_markers_only(tmp_path):
     plain.write_text("no markers\n")
     assert not run_py.replace_section(plain, run_py.SPEED_START, run_py.SPEED_END, "new\n")
     assert plain.read_text() == "no markers\n"
+
+
+def test_speed_summary_names_the_machine_and_date():
+    """The headline says on which CPU and when it was measured."""
+    document = _document()
+    document["machine"]["cpu"] = "Some CPU 3000"
+    document["created"] = "2026-12-14T05:05:06+00:00"
+    assert "Measured at 0123456 on Some CPU 3000 (full run, 2026-12-14, 2 cores" in (
+        speed_summary(document))
