@@ -14,9 +14,9 @@ puts the markdown of that part in its place. The parts:
 * ``api-reference``: one mkdocstrings ``:::`` block per name of ``armdyn.__all__`` (and
   ``armdyn.PinocchioReference``), grouped;
 * ``design-arm-table``: the parameters of ``urdf/design_arm.toml`` (``urdf/generate.py``);
-* ``speed-summary``, ``performance``, ``derivative-figures``, ``targets``: tables from
-  ``benchmarks/results/bench.json`` (:mod:`armdyn.bench.markdown`), with the machine they came
-  from.
+* ``machine``, ``speed-summary``, ``performance``, ``derivative-figures``, ``targets``: the
+  machine and tables of ``benchmarks/results/bench.json`` (:mod:`armdyn.bench.markdown`); each
+  table but the goals names its machine itself.
 
 The functions take no MkDocs objects, so that ``tests/docs/`` can call them without MkDocs.
 """
@@ -24,6 +24,7 @@ The functions take no MkDocs objects, so that ``tests/docs/`` can call them with
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 from pathlib import Path
@@ -60,8 +61,8 @@ def _default(action: argparse.Action) -> str:
 
 
 def _command_section(name: str, summary: str, parser: argparse.ArgumentParser) -> list[str]:
-    usage = " ".join(parser.format_usage().split())
-    usage = usage.removeprefix("usage: ")
+    parser.formatter_class = functools.partial(parser.formatter_class, width=88)
+    usage = parser.format_usage().removeprefix("usage: ").rstrip().replace("\n" + " " * 7, "\n")
     lines = [f"## `armdyn {name}`", "", summary[0].upper() + summary[1:] + ".", "",
              "```text", usage, "```", "", "| argument | default | meaning |", "|---|---|---|"]
     for action in parser._actions:  # argparse keeps no public list of its actions
@@ -77,8 +78,7 @@ def cli_reference() -> str:
     from armdyn.cli import COMMANDS, _parser
 
     parser = _parser()
-    lines = ["Options every command takes: `-v`/`--verbose` (anywhere on the line: tracebacks "
-             "on errors) and, before the command, `--version`.", ""]
+    lines = []
     for name, (_, _, summary) in COMMANDS.items():
         lines += _command_section(name, summary, parser.subcommands[name])
     return "\n".join(lines)
@@ -184,8 +184,7 @@ def speed_summary() -> str:
     """The README's headline tables (:func:`armdyn.bench.markdown.speed_summary`)."""
     from armdyn.bench.markdown import speed_summary as summary
 
-    document = _bench_document()
-    return _machine_line(document) + "\n\n" + summary(document)
+    return summary(_bench_document())
 
 
 def performance() -> str:
@@ -197,7 +196,7 @@ def performance() -> str:
     from armdyn.bench.markdown import markdown
 
     document = _bench_document()
-    text = _machine_line(document) + "\n\n" + markdown(document)
+    text = markdown(document)
     if document.get("long_chains"):
         text += "\n" + long_chain_markdown(document["long_chains"])
     plots = [name for name in PLOTS if (RESULTS / name).exists()]
@@ -260,7 +259,7 @@ def targets() -> str:
     document = _bench_document()
     if not document.get("targets"):
         return "*`benchmarks/results/bench.json` has no goals.*"
-    return _machine_line(document) + "\n" + "\n".join(_targets_table(document["targets"])) + "\n"
+    return "\n".join(_targets_table(document["targets"])) + "\n"
 
 
 def design_arm_table() -> str:
@@ -273,7 +272,13 @@ def design_arm_table() -> str:
     return module.table_text(module.load())
 
 
+def machine() -> str:
+    """Where and when ``bench.json`` was measured: CPU, cores, versions, compiler and flags."""
+    return _machine_line(_bench_document())
+
+
 GENERATORS = {
+    "machine": machine,
     "design-arm-table": design_arm_table,
     "cli-reference": cli_reference,
     "exit-codes": exit_codes,

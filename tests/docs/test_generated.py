@@ -85,10 +85,11 @@ def test_readme_speed_block_is_the_results_summary():
 
 
 def test_benchmark_tables_name_their_machine(generated):
-    """Performance, headline, derivative and goal tables say where they were measured."""
+    """The machine line, performance, headline and derivative tables say where and when they
+    were measured."""
     document = json.loads(generated.BENCH_JSON.read_text())
-    for part in (generated.performance, generated.speed_summary, generated.derivative_figures,
-                 generated.targets):
+    for part in (generated.machine, generated.performance, generated.speed_summary,
+                 generated.derivative_figures):
         text = part()
         assert document["machine"]["cpu"] in text and document["created"][:10] in text
 
