@@ -170,7 +170,7 @@ class ValidationReport:
         return "\n".join(lines)
 
     def to_json(self) -> dict:
-        """The documented schema ``armdyn.validate/1`` (see README)."""
+        """The documented schema ``armdyn.validate/1`` (docs/reference/formats.md)."""
         def state(i):
             return {k: self.states[k][i].tolist() for k in ("q", "dq", "ddq", "tau")}
 

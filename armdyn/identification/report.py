@@ -1,6 +1,6 @@
 """An identification's report: JSON (schema ``armdyn.identify/1``) and a table for people.
 
-The JSON schema is documented in the README ("Identify your arm"). Numbers that are not
+The JSON schema is documented in docs/reference/formats.md. Numbers that are not
 finite (the relative standard deviation of a base parameter estimated as exactly 0) are
 written as ``null``.
 """

@@ -131,7 +131,7 @@ class Identification:
         return self.estimate.condition_number
 
     def to_json(self) -> dict:
-        """The result as JSON (schema ``armdyn.identify/1``, documented in the README)."""
+        """The result as JSON (schema ``armdyn.identify/1``, docs/reference/formats.md)."""
         return report.to_json(self)
 
     def table(self) -> str:

@@ -53,8 +53,8 @@ def test_fused_multiply_add_changes_the_derivatives_by_round_off_only(monkeypatc
     """The derivative unit (-O2, FMA where there is one) against the plain -O1 build: the same
     to 1e-12 of each block's largest entry, on a general arm with prismatic joints; for the
     blocks that go through M⁻¹ (∂ddq/∂q, ∂ddq/∂dq, M⁻¹) to 4 ε cond(M) where that is larger,
-    the README's bound (a different last bit in M is amplified by the solve: AMD EPYC's FMA
-    contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
+    the bound of docs/guides/derivatives.md (a different last bit in M is amplified by the
+    solve: AMD EPYC's FMA contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
     arm = prismatic_arm()
     q, dq, ddq = random_states(arm, 32, seed=5)
     tuned = _build(arm.chain, monkeypatch, tmp_path, "tuned")

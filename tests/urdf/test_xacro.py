@@ -160,7 +160,7 @@ def test_cli_xacro_arg(capsys):
 
 
 def test_missing_xacro_package_names_the_extra(monkeypatch):
-    """The install hint is the extra the README documents, armdyn[xacro]."""
+    """The install hint is the extra the docs document, armdyn[xacro]."""
     monkeypatch.setitem(sys.modules, "xacro", None)
     with pytest.raises(MissingDependencyError, match=r'pip install "armdyn\[xacro\]"'):
         armdyn.load_urdf(TWO_LINK)
