@@ -13,8 +13,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from armdyn import __version__
 from armdyn._provenance import versions
+from armdyn._version import __version__
 from armdyn.checks.comparison import compare
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
@@ -352,7 +352,7 @@ def refuse_massless_joints(arm) -> None:
                 arm.source, "link", joint.child,
                 f"joint '{joint.name}' moves no mass or inertia (this link and all after it "
                 "are massless), so M(q) is singular and forward dynamics is undefined",
-                "give the link an <inertial>, or end the chain before it (--tip)")
+                "give the link an <inertial>, or end the chain before it (tip=)")
 
 
 def _derivatives(values: dict) -> dict:

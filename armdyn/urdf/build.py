@@ -226,10 +226,10 @@ def _mimic_on_chain(source: str, joint, base: str, tip: str, tip_given: bool,
     chosen = ("" if tip_given else
               " armdyn chose by default (tip not given: the end of the only actuated path)")
     above = chain_joints[:chain_joints.index(joint)]
-    shorter = (f"end the chain before it: tip='{joint.parent}' (--tip {joint.parent})" if above
+    shorter = (f"end the chain before it: tip='{joint.parent}'" if above
                else "end the chain before it")
     if not tip_given:
-        shorter += ", or choose another tip (tip=, --tip)"
+        shorter += ", or choose another tip (tip=)"
     return UnsupportedJointError(
         source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the chain "
         f"{base} -> {tip}{chosen}; mimic joints are not supported on the chain",
@@ -279,7 +279,7 @@ def _default_tip(tree: _Tree, base: str) -> str:
         tree.source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
         f"(ending at {', '.join(ends)})" + _gripper_hint(tree, hand),
-        "pass tip= (--tip) to pick one")
+        "pass tip= to pick one")
     # For the hints that must name a tip (armdyn check's rewrite command).
     error.choices, error.proposed = ends, hand
     raise error
@@ -322,7 +322,7 @@ def _gripper_hint(tree: _Tree, hand: str | None) -> str:
         stack += fixed
     fixed_to = f" (or a frame fixed to it: {', '.join(sorted(frames)[:4])})" if frames else ""
     return (f"; they branch at '{hand}' into short paths (a gripper?): tip='{hand}' "
-            f"(--tip {hand}) gives the arm with those joints locked{fixed_to}")
+            f"gives the arm with those joints locked{fixed_to}")
 
 
 # --------------------------------------------------------------------------- folding
