@@ -109,7 +109,7 @@ def test_identify_script_simulates_an_arm_with_a_gripper(tmp_path, capsys):
     assert _run_script(script, argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("identify_design_arm.py: error: ") and len(err.splitlines()) == 1
-    assert "(--tip panda_hand)" in err, err
+    assert "tip='panda_hand'" in err, err  # the library's words: the example prints its errors
     assert _run_script(script, [*argv, "--tip", "panda_hand"]) == 0, capsys.readouterr()
     data = read_csv(measured, arm.joint_names)
     assert data.samples == 200 and data.joint_names == tuple(arm.joint_names)
