@@ -2,7 +2,7 @@
 
 The command line of :func:`armdyn.identification.identify`: prints the base parameters with their
 standard deviations and the torque RMS per joint; ``--report`` writes the JSON report
-(schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
+(schema ``armdyn.identify/2``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
 identified URDF (and its armature sidecar). Every input is checked before anything is
 written: bad data write nothing.
 """
@@ -24,7 +24,7 @@ from armdyn.cli._options import (
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
 from armdyn.identification import METHODS, FilterSettings, identify, write_identified
-from armdyn.identification.pipeline import DEFAULT_VALIDATION
+from armdyn.identification.pipeline import DEFAULT_METHOD, DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
 
 HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
@@ -43,9 +43,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
                         help="joint terms identified: armature, viscous, coulomb, offset "
                              f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
-    parser.add_argument("--method", choices=METHODS, default="ols",
-                        help="ols, wls (per-joint noise from the residuals) or consistent "
-                             "(every body physically valid; needs armdyn[identify])")
+    parser.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
+                        help="consistent (the default: every body physically valid, so -o "
+                             "can write it; needs armdyn[identify]), ols, or wls (per-joint "
+                             "noise from the residuals); ols and wls may leave bodies "
+                             "non-physical, which -o refuses")
     parser.add_argument("--validation", default=str(DEFAULT_VALIDATION),
                         metavar="FRACTION|FILE",
                         help="fraction of the samples held out at the end (default "

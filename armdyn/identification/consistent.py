@@ -223,11 +223,13 @@ def _cvxpy():
         # optional: the armdyn[identify] extra (CVXPY and Clarabel, ~1 s to import)
         import cvxpy
     except ImportError as exc:
-        raise MissingDependencyError("the consistent fit needs CVXPY and Clarabel: pip install "
-                                     "'armdyn[identify]'") from exc
+        raise MissingDependencyError("the consistent fit (the default method) needs CVXPY and "
+                                     "Clarabel: pip install 'armdyn[identify]', or choose "
+                                     "method 'ols' or 'wls'") from exc
     if "CLARABEL" not in cvxpy.installed_solvers():
-        raise MissingDependencyError("the consistent fit needs the Clarabel solver: pip install "
-                                     "'armdyn[identify]'")
+        raise MissingDependencyError("the consistent fit (the default method) needs the Clarabel "
+                                     "solver: pip install 'armdyn[identify]', or choose method "
+                                     "'ols' or 'wls'")
     return cvxpy
 
 

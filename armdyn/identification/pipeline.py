@@ -26,11 +26,14 @@ from armdyn.identification.data import Measurements, measurements, read_csv
 from armdyn.identification.estimate import least_squares, stacked
 from armdyn.identification.filtering import FilterSettings, prepare
 from armdyn.identification.result import Identification, TorqueFit
-from armdyn.identification.terms import DEFAULT_TERMS, base_of, choice_of, columns_of
+from armdyn.identification.terms import DEFAULT_TERMS, base_of, columns_of, prior_of
 
-__all__ = ["METHODS", "identify", "load_data"]
+__all__ = ["DEFAULT_METHOD", "METHODS", "identify", "load_data"]
 
 METHODS = ("ols", "wls", "consistent")
+# The default writes a URDF: every body physical (OLS's and WLS's unidentifiable parts need
+# not be), and on held-out data about as good as least squares (see the README).
+DEFAULT_METHOD = "consistent"
 DEFAULT_VALIDATION = 0.2
 
 
@@ -61,7 +64,7 @@ def load_data(data, joint_names, source: str = "<arrays>") -> Measurements:
                      "dict of arrays (t, q, tau, optionally dq, ddq)")
 
 
-def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
+def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
              validation=DEFAULT_VALIDATION, filter: FilterSettings | None = None,
              backend: str | None = None) -> Identification:
     """Identify the arm's base and full parameters from measured data.
@@ -72,7 +75,8 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
             of arrays ``{"t", "q", "tau", "dq"?, "ddq"?}``.
         joint_terms: joint columns identified beside the bodies (``"armature,viscous,
             coulomb"``, a sequence, or None for the rigid bodies alone); ``offset`` too.
-        method: ``"ols"``, ``"wls"`` or ``"consistent"`` (see the module's description).
+        method: ``"consistent"`` (the default: every body physical, so the result can be
+            written as a URDF), ``"ols"`` or ``"wls"`` (see the module's description).
         validation: the fraction of the samples held out at the end (0: none), or another
             recording (a path, Measurements or dict) to validate on.
         filter: the :class:`~armdyn.identification.filtering.FilterSettings` (None: defaults).
@@ -96,8 +100,7 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
     fitted, held = _split(_Rows.of(prepared, base), validation, arm, base, filter)
     estimate = least_squares(fitted.Yb, fitted.tau, base.names, weighted=method != "ols",
                              source=measured.source)
-    terms, offset = choice_of(arm, columns)
-    prior, names = arm.inertial_parameters(terms, offset)
+    prior, names = prior_of(arm, columns)
     K = base.matrix
     solver = None
     if method == "consistent":
@@ -110,12 +113,15 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
                   "objective": found.objective}
     else:
         pi = prior + np.linalg.pinv(K) @ (estimate.values - K @ prior)
-    beta = K @ pi
+    beta, beta_urdf = K @ pi, K @ prior
     return Identification(
-        method, tuple(arm.joint_names), columns, list(base.names), base.values, estimate, beta,
-        list(names), pi, prior, non_physical_bodies(pi, names), fitted.fit(beta),
-        None if held is None else held.fit(beta), prepared.settings(), solver, measured.source,
-        arm.source, time.perf_counter() - start)
+        method=method, joint_names=tuple(arm.joint_names), columns=columns,
+        base_names=list(base.names), base_urdf=beta_urdf, estimate=estimate, base_values=beta,
+        parameter_names=list(names), parameters=pi, parameters_urdf=prior,
+        non_physical=non_physical_bodies(pi, names), fit=fitted.fit(beta, beta_urdf),
+        validation=None if held is None else held.fit(beta, beta_urdf),
+        filter=prepared.settings(), solver=solver, source=measured.source, urdf=arm.source,
+        seconds=time.perf_counter() - start)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,8 +140,9 @@ class _Rows:
     def part(self, index):
         return _Rows(self.t[index], self.Yb[index], self.tau[index])
 
-    def fit(self, beta) -> TorqueFit:
-        return TorqueFit(self.t, self.tau, self.Yb @ beta)
+    def fit(self, beta, beta_urdf) -> TorqueFit:
+        return TorqueFit(t=self.t, measured=self.tau, predicted=self.Yb @ beta,
+                         urdf=self.Yb @ beta_urdf)
 
 
 def _split(rows: _Rows, validation, arm, base, settings):

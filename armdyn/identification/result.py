@@ -1,7 +1,7 @@
 """The result of an identification: base parameters with their uncertainty, full parameters, fit.
 
 :class:`Identification` holds what :func:`armdyn.identify` found; its JSON form (schema
-``armdyn.identify/1``) and its table are in :mod:`armdyn.identification.report`.
+``armdyn.identify/2``) and its table are in :mod:`armdyn.identification.report`.
 """
 
 from __future__ import annotations
@@ -13,20 +13,44 @@ import numpy as np
 from armdyn.identification import report
 from armdyn.identification.estimate import Estimate
 
-__all__ = ["Identification", "TorqueFit"]
+# The joint columns of the full parameters (``<joint>.<kind>``), in the regressor's order.
+JOINT_KINDS = ("armature", "viscous", "coulomb", "offset")
+
+__all__ = ["Identification", "TorqueFit", "relative_error"]
 
 
-@dataclasses.dataclass(frozen=True)
+def relative_error(measured: np.ndarray, predicted: np.ndarray) -> float:
+    """‖τ − τ̂‖ / ‖τ‖ over every sample and joint (Frobenius norms); inf where τ = 0."""
+    scale = float(np.linalg.norm(measured))
+    return float(np.linalg.norm(measured - predicted)) / scale if scale > 0 else float("inf")
+
+
+def _rms(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean((measured - predicted) ** 2, axis=0))
+
+
+def _relative_rms(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    scale = np.sqrt(np.mean(measured ** 2, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(scale > 0, _rms(measured, predicted) / scale, np.inf)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class TorqueFit:
-    """Measured and predicted torques over a set of samples.
+    """Measured torques over a set of samples, predicted by the identified model and the URDF.
 
     Attributes:
-        t: times, shape (N,), s; measured, predicted: τ, shape (N, n), N·m or N.
+        t: times, shape (N,), s.
+        measured: τ, shape (N, n), N·m or N (filtered as the regressor's rows are).
+        predicted: τ of the identified parameters, shape (N, n).
+        urdf: τ of the URDF as given (its inertials, its ``<dynamics>`` friction, the armature
+            of its joint-terms file, no offset), shape (N, n); None: not computed.
     """
 
     t: np.ndarray
     measured: np.ndarray
     predicted: np.ndarray
+    urdf: np.ndarray | None = None
 
     @property
     def samples(self) -> int:
@@ -36,17 +60,40 @@ class TorqueFit:
     @property
     def rms(self) -> np.ndarray:
         """RMS of measured − predicted per joint, shape (n,)."""
-        return np.sqrt(np.mean((self.measured - self.predicted) ** 2, axis=0))
+        return _rms(self.measured, self.predicted)
 
     @property
     def relative_rms(self) -> np.ndarray:
-        """:attr:`rms` divided by the RMS of the measured torque, per joint."""
-        scale = np.sqrt(np.mean(self.measured ** 2, axis=0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(scale > 0, self.rms / scale, np.inf)
+        """:attr:`rms` divided by the RMS of the measured torque, per joint: ‖τ_j − τ̂_j‖ / ‖τ_j‖."""
+        return _relative_rms(self.measured, self.predicted)
+
+    @property
+    def relative_error(self) -> float:
+        """‖τ − τ̂‖ / ‖τ‖ over all joints (:func:`relative_error`)."""
+        return relative_error(self.measured, self.predicted)
+
+    @property
+    def mean_residual(self) -> np.ndarray:
+        """The mean of measured − predicted per joint, shape (n,): a sensor's bias shows here."""
+        return np.mean(self.measured - self.predicted, axis=0)
+
+    @property
+    def urdf_rms(self) -> np.ndarray | None:
+        """:attr:`rms` of the URDF's prediction."""
+        return None if self.urdf is None else _rms(self.measured, self.urdf)
+
+    @property
+    def urdf_relative_rms(self) -> np.ndarray | None:
+        """:attr:`relative_rms` of the URDF's prediction."""
+        return None if self.urdf is None else _relative_rms(self.measured, self.urdf)
+
+    @property
+    def urdf_relative_error(self) -> float | None:
+        """:attr:`relative_error` of the URDF's prediction."""
+        return None if self.urdf is None else relative_error(self.measured, self.urdf)
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Identification:
     """What identification found (:func:`armdyn.identify`).
 
@@ -94,12 +141,22 @@ class Identification:
         return self.estimate.poorly_identified(self.base_names)
 
     @property
+    def joint_parameters(self) -> dict[str, dict[str, float]]:
+        """The identified joint terms per joint, ``{joint: {kind: value}}`` (chain order)."""
+        found: dict[str, dict[str, float]] = {joint: {} for joint in self.joint_names}
+        for name, value in zip(self.parameter_names, self.parameters):
+            joint, _, kind = name.rpartition(".")
+            if joint in found and kind in JOINT_KINDS:
+                found[joint][kind] = float(value)
+        return {joint: terms for joint, terms in found.items() if terms}
+
+    @property
     def condition_number(self) -> float:
         """Condition number of the stacked base regressor of the fitted samples."""
         return self.estimate.condition_number
 
     def to_json(self) -> dict:
-        """The result as JSON (schema ``armdyn.identify/1``, documented in the README)."""
+        """The result as JSON (schema ``armdyn.identify/2``, documented in the README)."""
         return report.to_json(self)
 
     def table(self) -> str:

@@ -12,8 +12,9 @@ only these numbers; every other byte (comments, formatting, visuals, other eleme
   (friction) term was identified (the element added when absent).
 * the armature, which URDF has no tag for, goes to a joint-terms file next to the output,
   ``<name>.joint_terms.toml`` (:mod:`armdyn.urdf.joint_terms_file`); ``armdyn.load_urdf(urdf,
-  joint_terms_file=...)`` reads it. A torque offset is not a property of the arm and is not
-  written.
+  joint_terms_file=...)`` reads it. An identified torque offset (the sensor's bias, not the
+  arm's) goes there too, in its own table ``[offset]``, which no model takes: it is for
+  correcting the measured torques, and the next identification's prior.
 
 **Bodies merged from several links** (a flange or tool on a fixed joint, a hand with its
 fingers locked): the identification sees only their sum. The other links keep their own
@@ -255,14 +256,15 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
         out_urdf: the URDF to write.
         arm: the arm the parameters are of.
         values: the parameters, shape (P,): ten per body (every body, chain order), then
-            joint columns ``<joint>.armature``, ``.viscous``, ``.coulomb`` (``.offset`` is
-            not written), as :func:`armdyn.identification.consistent.fit_consistent` takes them.
+            joint columns ``<joint>.armature``, ``.viscous``, ``.coulomb``, ``.offset`` (the
+            offset into the joint-terms file only), as
+            :func:`armdyn.identification.consistent.fit_consistent` takes them.
         names: their P names.
         option: how messages name ``out_urdf`` (a command line passes ``"-o"``).
 
     Returns:
-        the joint-terms file written (:func:`joint_terms_file_path`), or None when no
-        armature was identified (none written).
+        the joint-terms file written (:func:`joint_terms_file_path`), or None when neither
+        armature nor offset was identified (none written).
 
     Raises:
         InputError: names that do not fit the arm, a non-physical body or a negative joint
@@ -284,13 +286,15 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
     check_output(out, option)
     text = identified_urdf(arm, data, values, names)
     _check_reload(arm, text, values, names, str(out))
-    armature = {joint: terms["armature"] for joint, terms in
-                _joint_values(arm, values, names).items() if "armature" in terms}
+    joints = _joint_values(arm, values, names)
+    armature, offset = ({joint: terms[kind] for joint, terms in joints.items() if kind in terms}
+                        for kind in ("armature", "offset"))
     try:
         out.write_bytes(text)
-        if armature:
-            sidecar.write_text(joint_terms_file_text(armature, out.name), encoding="utf-8")
+        if armature or offset:
+            sidecar.write_text(joint_terms_file_text(armature, out.name, offset=offset or None),
+                               encoding="utf-8")
     except OSError as exc:
         raise UsageError(f"{option} {out}: cannot write it ({exc.strerror}); give a path in an "
                          "existing, writable folder") from exc
-    return sidecar if armature else None
+    return sidecar if armature or offset else None

@@ -57,7 +57,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
     assert code == 0, err
     assert "wls: " in out and "torque RMS per joint" in out
     document = json.loads(report.read_text())
-    assert document["schema"] == "armdyn.identify/1" and document["method"] == "wls"
+    assert document["schema"] == "armdyn.identify/2" and document["method"] == "wls"
     viscous = {p["name"]: p["estimate"] for p in document["base_parameters"]}
     assert viscous["joint1.viscous"] == pytest.approx(0.3, rel=0.05)
     assert (plots / "torques.png").stat().st_size > 1000
@@ -66,7 +66,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
 def test_report_to_stdout_puts_the_table_on_stderr(capsys, measured):
     _, data = measured
     code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--report", "-")
-    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/1"
+    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/2"
     assert "torque RMS per joint" in err
 
 
@@ -123,8 +123,8 @@ def test_identify_o_refuses_a_non_physical_result(capsys, tmp_path, measured):
         row[-1] = repr(-float(row[-1]))
     bad.write_text("\n".join([text[0]] + [",".join(row) for row in rows]) + "\n")
     out, report = tmp_path / "identified.urdf", tmp_path / "report.json"
-    code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "-o", out,
-                            "--report", report)
+    code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "--method", "ols",
+                            "-o", out, "--report", report)
     assert code == 2 and "torque RMS per joint" in stdout
     assert "not physically consistent; use --method consistent" in err
     assert not out.exists() and not report.exists()

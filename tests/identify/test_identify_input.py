@@ -125,9 +125,10 @@ def test_filtering_needs_uniform_sampling(planar):
 
 
 def test_measured_dq_ddq_are_used_as_given(planar):
-    """With dq and ddq measured nothing is filtered; noise-free data fit to round-off."""
+    """With dq and ddq measured nothing is filtered; noise-free data fit to round-off (by
+    least squares: the consistent fit keeps a margin inside the physical bodies)."""
     arm, data = planar
-    result = identify(arm, data, validation=0.25)
+    result = identify(arm, data, method="ols", validation=0.25)
     assert result.filter["cutoff_hz"] is None and result.validation.samples == 250
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
 
@@ -136,7 +137,7 @@ def test_validation_on_another_recording(tmp_path, planar):
     """validation=<CSV path>: every sample fitted, the other file's held out."""
     arm, data = planar
     other = data.rows(slice(0, 300)).to_csv(tmp_path / "other.csv")
-    result = identify(arm, data.rows(slice(300, None)), validation=str(other))
+    result = identify(arm, data.rows(slice(300, None)), method="ols", validation=str(other))
     assert result.fit.samples == 700 and result.validation.samples == 300
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
 
@@ -149,7 +150,7 @@ def test_armdyn_identify_is_the_function_beside_its_package(planar):
     arm, data = planar
     assert armdyn.identification.plots is plots and armdyn.excite is excite
     assert armdyn.identify is identify and armdyn.identification.identify is identify
-    assert armdyn.identify(arm, data, validation=0).method == "ols"
+    assert armdyn.identify(arm, data, validation=0).method == "consistent"  # the default
 
 
 @pytest.mark.parametrize("cutoff", [0.0, -1.0, 60.0])

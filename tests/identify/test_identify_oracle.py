@@ -129,7 +129,7 @@ def test_wls_weights_joints_by_their_noise(results):
     """WLS: each joint's weight is 1 / its residual's standard deviation."""
     result = results["wls"]
     np.testing.assert_allclose(result.estimate.weights * result.estimate.noise, 1, rtol=0.05)
-    assert result.to_json()["schema"] == "armdyn.identify/1"
+    assert result.to_json()["schema"] == "armdyn.identify/2"
 
 
 def test_identified_urdf_and_joint_terms_file_reproduce_the_identified_torques(results,
@@ -157,17 +157,35 @@ def test_identified_urdf_and_joint_terms_file_reproduce_the_identified_torques(r
 
 
 def test_the_report_has_the_documented_fields(results):
-    """Schema armdyn.identify/1 as the README documents it; JSON-serialisable, no NaN."""
+    """Schema armdyn.identify/2 as the README documents it; JSON-serialisable, no NaN."""
     document = results["consistent"].to_json()
     assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
                              "filter", "condition_number", "base_parameters",
                              "poorly_identified", "noise_std", "fit", "validation",
-                             "parameters", "non_physical_bodies", "solver", "seconds",
-                             "versions"}
+                             "parameters", "joint_parameters", "non_physical_bodies", "solver",
+                             "seconds", "versions"}
     assert set(document["base_parameters"][0]) == {"name", "estimate", "std", "relative_std",
                                                    "urdf", "identified", "poorly_identified"}
-    assert set(document["validation"]) == {"samples", "rms", "relative_rms"}
+    assert set(document["validation"]) == {"samples", "rms", "relative_rms", "relative_error",
+                                           "mean_residual", "urdf"}
+    assert set(document["joint_parameters"]["joint1"]) == {"armature", "viscous", "coulomb"}
     assert set(document["filter"]) == {"rate_hz", "cutoff_hz", "order", "decimate", "margin",
                                        "differentiated"}
     text = json.dumps(document, allow_nan=False)
     assert json.loads(text)["poorly_identified"] == results["consistent"].poorly_identified
+
+
+def test_the_default_method_writes_a_urdf_where_ols_would_refuse(capsys, tmp_path, noisy):
+    """armdyn identify URDF --data CSV -o out.urdf, no --method: the consistent fit, written
+    (on these data OLS leaves bodies non-physical, which -o refuses), and it reloads."""
+    from armdyn.cli import main
+
+    data = noisy.to_csv(tmp_path / "measured.csv")
+    out = tmp_path / "identified.urdf"
+    code = main(["identify", str(REPO / "urdf" / "design_arm.urdf"), "--data", str(data),
+                 "-o", str(out)])
+    stdout, err = capsys.readouterr()
+    assert code == 0, err
+    assert stdout.startswith("consistent: ") and f"wrote {out}" in stdout
+    reloaded = armdyn.load_urdf(out)
+    assert reloaded.dof == 6 and "→ identified" in stdout
