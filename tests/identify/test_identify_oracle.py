@@ -170,7 +170,8 @@ def test_the_report_has_the_documented_fields(results):
                                            "mean_residual", "urdf"}
     assert set(document["joint_parameters"]["joint1"]) == {"armature", "viscous", "coulomb"}
     assert set(document["filter"]) == {"rate_hz", "cutoff_hz", "order", "decimate", "margin",
-                                       "differentiated"}
+                                       "differentiated", "segments", "recorded_samples",
+                                       "kept_samples", "timing"}
     text = json.dumps(document, allow_nan=False)
     assert json.loads(text)["poorly_identified"] == results["consistent"].poorly_identified
 
