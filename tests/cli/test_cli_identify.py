@@ -177,3 +177,9 @@ def test_the_real_panda_recording_is_identified_as_recorded(capsys, tmp_path):
     # torques to about 1 % here.
     assert held["relative_rms"]["panda_joint2"] < 0.02
     assert held["relative_rms"]["panda_joint4"] < 0.02
+    # Over all joints, the default (consistent) fit: about 0.9 % held out, every body
+    # physical. The URDF as given (the paper's parameters, without its friction or the
+    # sensors' offsets) predicts the same samples to about 4 %: a model that far off fails.
+    assert document["method"] == "consistent" and document["non_physical_bodies"] == []
+    assert held["relative_error"] < 0.02 < held["urdf"]["relative_error"]
+    assert f"URDF {100 * held['urdf']['relative_error']:.3g} % → identified" in out
