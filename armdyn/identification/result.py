@@ -16,7 +16,7 @@ from armdyn.identification.estimate import Estimate
 # The joint columns of the full parameters (``<joint>.<kind>``), in the regressor's order.
 JOINT_KINDS = ("armature", "viscous", "coulomb", "offset")
 
-__all__ = ["Identification", "TorqueFit", "relative_error"]
+__all__ = ["Identification", "Recording", "TorqueFit", "relative_error"]
 
 
 def relative_error(measured: np.ndarray, predicted: np.ndarray) -> float:
@@ -94,6 +94,27 @@ class TorqueFit:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
+class Recording:
+    """One recording's part in an identification.
+
+    Attributes:
+        source: its file (or ``"<arrays>"``, ``"<arrays 2>"``, ...).
+        role: ``"fitted"`` (its tail held out when ``validation`` is a fraction) or
+            ``"validation"`` (another recording, held out whole).
+        preparation: how it was prepared
+            (:meth:`~armdyn.identification.filtering.Prepared.settings`).
+        fit: :class:`TorqueFit` on its fitted samples (None for a validation recording);
+            validation: on its held-out samples (None when none).
+    """
+
+    source: str
+    role: str
+    preparation: dict
+    fit: TorqueFit | None
+    validation: TorqueFit | None
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Identification:
     """What identification found (:func:`armdyn.identify`).
 
@@ -112,8 +133,11 @@ class Identification:
         filter: how the states were made
             (:meth:`~armdyn.identification.filtering.Prepared.settings`).
         solver: ``{"name", "status", "seconds", "objective"}`` of the consistent fit, or None.
-        source: the data's file (or ``"<arrays>"``); urdf: the arm's source.
+        source: the data's file (or ``"<arrays>"``; several joined by ", "); urdf: the arm's
+            source.
         seconds: the identification's wall time.
+        recordings: each recording's :class:`Recording` (fitted ones first), with figures
+            per file; ``fit`` and ``validation`` are over all of them.
     """
 
     method: str
@@ -134,6 +158,7 @@ class Identification:
     source: str
     urdf: str
     seconds: float = 0.0
+    recordings: tuple = ()
 
     @property
     def poorly_identified(self) -> list[str]:

@@ -162,8 +162,8 @@ def test_the_report_has_the_documented_fields(results):
     assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
                              "filter", "condition_number", "base_parameters",
                              "poorly_identified", "noise_std", "fit", "validation",
-                             "parameters", "joint_parameters", "non_physical_bodies", "solver",
-                             "seconds", "versions"}
+                             "recordings", "parameters", "joint_parameters",
+                             "non_physical_bodies", "solver", "seconds", "versions"}
     assert set(document["base_parameters"][0]) == {"name", "estimate", "std", "relative_std",
                                                    "urdf", "identified", "poorly_identified"}
     assert set(document["validation"]) == {"samples", "rms", "relative_rms", "relative_error",
