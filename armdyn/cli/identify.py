@@ -9,6 +9,7 @@ written: bad data write nothing.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -38,6 +39,11 @@ def add_arguments(parser) -> None:
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> or current.<joint> (SI units); repeat it for "
                              "several recordings, fitted together, each prepared on its own")
+    parser.add_argument("--payload", action=_AfterData, metavar="LINK=KG[,X,Y,Z]",
+                        help="a known payload the --data just before carries (a point mass "
+                             "on LINK, its centre of mass X,Y,Z in the link's frame, m): the "
+                             "drive gains of the current.<joint> recordings are then "
+                             "identified; needs a recording without it (or another payload)")
     parser.add_argument("--drive-gains", metavar="JOINT=GAIN,...|FILE",
                         help="tau = gain x current for current.<joint> columns: N·m/A (N/A "
                              "for a prismatic joint) per joint, or a TOML file with a "
@@ -74,6 +80,32 @@ def add_arguments(parser) -> None:
     add_backend_option(parser)
 
 
+class _AfterData(argparse.Action):
+    """Records ``(index of the last --data so far, value)``: the option is that file's."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        data = getattr(namespace, "data", None) or []
+        found = list(getattr(namespace, self.dest, None) or [])
+        found.append((len(data) - 1, values))
+        setattr(namespace, self.dest, found)
+
+
+def _payloads(args):
+    """The payload of each --data (None where none), or None when no --payload is given."""
+    if not args.payload:
+        return None
+    payloads = [None] * len(args.data)
+    for index, spec in args.payload:
+        if index < 0:
+            raise UsageError(f"armdyn identify: --payload {spec} before any --data; give it "
+                             "after the --data of the recording that carries it")
+        if payloads[index] is not None:
+            raise UsageError(f"armdyn identify: two --payload after --data {args.data[index]}; "
+                             "give one per recording")
+        payloads[index] = spec
+    return payloads[0] if len(payloads) == 1 else payloads
+
+
 def _validation(given: list[str] | None):
     """A fraction, or the validation files (a fraction given once, files any number of times)."""
     if not given:
@@ -108,7 +140,7 @@ def run(args) -> int:
                           _validation(args.validation),
                           FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
                           args.backend, drop_bad_rows=args.drop_bad_rows,
-                          drive_gains=args.drive_gains)
+                          drive_gains=args.drive_gains, payload=_payloads(args))
     except BadRowError as exc:
         raise exc.with_skip("--drop-bad-rows") from None
     table = result.table()

@@ -6,8 +6,8 @@ one: the motor's torque constant times the gear ratio, on the link side) times t
 The gains come as
 
 * text: ``"shoulder=12.5,elbow=9.8"`` (the command line's ``--drive-gains``);
-* a TOML file with a ``[drive_gains]`` table (the joint-terms file's ``format``, ``urdf``
-  and ``[armature]`` may be beside it; nothing else)::
+* a TOML file with a ``[drive_gains]`` table (the joint-terms file's ``format``, ``urdf``,
+  ``[armature]`` and ``[offset]`` may be beside it; nothing else)::
 
       [drive_gains]  # N·m/A (revolute) or N/A (prismatic)
       "shoulder" = 12.5
@@ -36,7 +36,7 @@ from armdyn.identification.data import Measurements
 
 __all__ = ["drive_gains_of", "with_drive_gains"]
 
-_FILE_KEYS = ("format", "urdf", "armature", "drive_gains")
+_FILE_KEYS = ("format", "urdf", "armature", "offset", "drive_gains")
 
 
 def drive_gains_of(gains, joint_names) -> dict[str, float] | None:

@@ -29,6 +29,13 @@ from armdyn.identification.data import Measurements, measurements, read_csv
 from armdyn.identification.drives import drive_gains_of, with_drive_gains
 from armdyn.identification.estimate import least_squares, stacked
 from armdyn.identification.filtering import FilterSettings, prepare
+from armdyn.identification.payload import (
+    GAIN_KIND,
+    body_links,
+    check_gain_data,
+    payload_parameters,
+    payloads_of,
+)
 from armdyn.identification.result import Identification, Recording, TorqueFit
 from armdyn.identification.terms import DEFAULT_TERMS, base_of, columns_of, prior_of
 
@@ -74,7 +81,7 @@ def load_data(data, joint_names, source: str = "<arrays>", drop_bad_rows: bool =
 def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
              validation=DEFAULT_VALIDATION, filter: FilterSettings | None = None,
              backend: str | None = None, *, drop_bad_rows: bool = False,
-             drive_gains=None) -> Identification:
+             drive_gains=None, payload=None) -> Identification:
     """Identify the arm's base and full parameters from measured data.
 
     Args:
@@ -97,7 +104,12 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
             :class:`~armdyn.errors.DataWarning`) instead of refusing the first.
         drive_gains: τ = gain × current for recordings of motor currents
             (``current.<joint>``): ``"joint=N·m/A,..."``, a TOML file or a dict
-            (:mod:`armdyn.identification.drives`).
+            (:mod:`armdyn.identification.drives`); with ``payload``, only the prior of the
+            gains identified.
+        payload: a known payload added in a recording, ``"link=kg[,x,y,z]"`` (a list, one
+            per recording, None where none): the drive gains of the recordings of currents
+            are then identified with the other parameters (:mod:`armdyn.identification.payload`:
+            two recordings that differ in their payload, or a torque recording, are needed).
 
     Returns:
         an :class:`~armdyn.identification.result.Identification`.
@@ -119,35 +131,56 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     measured = _load_all(data, arm, "", drop_bad_rows)
     others = [] if fraction else _load_all(validation, arm, "validation ", drop_bad_rows)
     _check_gains(gains, measured + others)
+    payloads = payloads_of(payload, len(measured), body_links(arm))
+    identifying = any(p is not None for p in payloads)
+    if identifying:
+        check_gain_data(measured, payloads)
+    # gains identified: the rows get the currents themselves (a gain of 1), and gain columns
+    convert = dict.fromkeys(arm.joint_names, 1.0) if identifying else gains
     base = base_of(arm, columns, backend)
-    prepared = [prepare(with_drive_gains(m, gains), filter) for m in measured]
+    prior, names = prior_of(arm, columns)
+    prepared = [prepare(with_drive_gains(m, convert), filter) for m in measured]
     rows = [_Rows.of(p, base) for p in prepared]
-    parts = [_split(r, validation if fraction else 0) for r in rows]
-    held_prepared = [prepare(with_drive_gains(m, gains), filter) for m in others]
+    held_prepared = [prepare(with_drive_gains(m, convert), filter) for m in others]
     held_rows = [_Rows.of(p, base) for p in held_prepared]
+    if identifying:
+        rows = [r.with_gains(base.matrix @ payload_parameters(arm, p, names),
+                             m.current is not None)
+                for r, p, m in zip(rows, payloads, measured)]
+        held_rows = [r.with_gains(np.zeros(base.count), m.current is not None)
+                     for r, m in zip(held_rows, others)]
+    parts = [_split(r, validation if fraction else 0) for r in rows]
     fitted = _Rows.joined([fit for fit, _ in parts])
     held = [h for _, h in parts if h is not None] + held_rows
     held = _Rows.joined(held) if held else None
     source = ", ".join(m.source for m in measured)
     _check_equations(fitted, base, measured, prepared, parts, arm.dof)
-    estimate = least_squares(fitted.Yb, fitted.tau, base.names, weighted=method != "ols",
-                             source=source)
-    prior, names = prior_of(arm, columns)
-    K = base.matrix
+    gain_names = [f"{joint}.{GAIN_KIND}" for joint in arm.joint_names] if identifying else []
+    estimate = least_squares(fitted.Yb, fitted.tau, list(base.names) + gain_names,
+                             weighted=method != "ols", source=source)
+    K, count = base.matrix, base.count
+    # the gains' prior: those given, else the least-squares estimate's (both seen by the data)
+    gains_prior = np.array([(gains or {}).get(joint, value) for joint, value
+                            in zip(arm.joint_names, estimate.values[count:])])
     solver = None
     if method == "consistent":
         Y = np.concatenate([
             p.rows(base.dynamics.regressor(p.q, p.dq, p.ddq, columns=columns))[:len(fit.t)]
             for p, (fit, _) in zip(prepared, parts)])
+        Y = np.concatenate([Y, fitted.Yb[..., count:]], axis=2)
         weights = np.tile(estimate.weights ** 2, len(fitted.t))
-        found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), names, prior,
-                               weights=weights)
-        pi = found.values
+        found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), list(names) + gain_names,
+                               np.concatenate([prior, gains_prior]), weights=weights)
+        pi, identified_gains = found.values[:len(names)], found.values[len(names):]
         solver = {"name": "clarabel", "status": found.status, "seconds": found.seconds,
                   "objective": found.objective}
     else:
-        pi = prior + np.linalg.pinv(K) @ (estimate.values - K @ prior)
-    beta, urdf = K @ pi, K @ prior
+        pi = prior + np.linalg.pinv(K) @ (estimate.values[:count] - K @ prior)
+        identified_gains = estimate.values[count:]
+    beta = np.concatenate([K @ pi, identified_gains])
+    urdf = np.concatenate([K @ prior, gains_prior])
+    names = list(names) + gain_names
+    pi, prior = np.concatenate([pi, identified_gains]), np.concatenate([prior, gains_prior])
     recordings = tuple(
         Recording(source=m.source, role="fitted", preparation=p.settings(),
                   fit=fit.fit(beta, urdf), validation=None if part is None
@@ -158,7 +191,8 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
         for m, p, r in zip(others, held_prepared, held_rows))
     return Identification(
         method=method, joint_names=tuple(arm.joint_names), columns=columns,
-        base_names=list(base.names), base_urdf=urdf, estimate=estimate, base_values=beta,
+        base_names=list(base.names) + gain_names, base_urdf=urdf, estimate=estimate,
+        base_values=beta,
         parameter_names=list(names), parameters=pi, parameters_urdf=prior,
         non_physical=non_physical_bodies(pi, names), fit=fitted.fit(beta, urdf),
         validation=None if held is None else held.fit(beta, urdf),
@@ -207,11 +241,18 @@ def _check_equations(fitted, base, measured, prepared, parts, dof: int) -> None:
 
 @dataclasses.dataclass(frozen=True)
 class _Rows:
-    """The kept samples: times, Y_b (N, n, p) and τ (N, n), both filtered alike."""
+    """The kept samples: times, Y_b (N, n, p) and τ (N, n), both filtered alike.
+
+    With drive gains identified (:meth:`with_gains`), Y_b has n gain columns more (−current
+    on its joint's rows, of a recording of currents), τ is the right-hand side (−τ of the
+    payload, or τ − τ of the payload), and ``known`` holds the payload's τ.
+    """
 
     t: np.ndarray
     Yb: np.ndarray
     tau: np.ndarray
+    known: np.ndarray | None = None
+    gains: int = 0
 
     @classmethod
     def of(cls, prepared, base):
@@ -220,16 +261,39 @@ class _Rows:
 
     @classmethod
     def joined(cls, parts):
+        known = None if parts[0].known is None else np.concatenate([p.known for p in parts])
         return cls(*(np.concatenate([getattr(part, name) for part in parts])
-                     for name in ("t", "Yb", "tau")))
+                     for name in ("t", "Yb", "tau")), known, parts[0].gains)
 
     def part(self, index):
-        return _Rows(self.t[index], self.Yb[index], self.tau[index])
+        return _Rows(self.t[index], self.Yb[index], self.tau[index],
+                     None if self.known is None else self.known[index], self.gains)
+
+    def with_gains(self, payload_beta, current: bool):
+        """The rows with gain columns (see the class): [Y_b, −diag(i)] [β; k] = −Y_b K π_p."""
+        known = self.Yb @ payload_beta
+        dof = self.tau.shape[1]
+        columns = np.zeros(self.tau.shape + (dof,))
+        if current:
+            joints = np.arange(dof)
+            columns[:, joints, joints] = -self.tau
+        rhs = -known if current else self.tau - known
+        return _Rows(self.t, np.concatenate([self.Yb, columns], axis=2), rhs, known, dof)
 
     def fit(self, beta, beta_urdf) -> TorqueFit:
-        """Measured τ against the prediction of β and of the URDF's β."""
-        return TorqueFit(t=self.t, measured=self.tau, predicted=self.Yb @ beta,
-                         urdf=self.Yb @ beta_urdf)
+        """Measured τ against the prediction of β and of the URDF's β.
+
+        With gains identified, the measured τ is the identified gain × current, and both
+        predictions include the payload's τ.
+        """
+        if not self.gains:
+            return TorqueFit(t=self.t, measured=self.tau, predicted=self.Yb @ beta,
+                             urdf=self.Yb @ beta_urdf)
+        count = self.Yb.shape[-1] - self.gains
+        rigid, columns = self.Yb[..., :count], self.Yb[..., count:]
+        return TorqueFit(t=self.t, measured=self.tau - columns @ beta[count:] + self.known,
+                         predicted=rigid @ beta[:count] + self.known,
+                         urdf=rigid @ beta_urdf[:count] + self.known)
 
 
 def _split(rows: _Rows, fraction: float):

@@ -14,7 +14,7 @@ from armdyn.identification import report
 from armdyn.identification.estimate import Estimate
 
 # The joint columns of the full parameters (``<joint>.<kind>``), in the regressor's order.
-JOINT_KINDS = ("armature", "viscous", "coulomb", "offset")
+JOINT_KINDS = ("armature", "viscous", "coulomb", "offset", "drive_gain")
 
 __all__ = ["Identification", "Recording", "TorqueFit", "relative_error"]
 

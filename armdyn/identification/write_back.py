@@ -14,7 +14,9 @@ only these numbers; every other byte (comments, formatting, visuals, other eleme
   ``<name>.joint_terms.toml`` (:mod:`armdyn.urdf.joint_terms_file`); ``armdyn.load_urdf(urdf,
   joint_terms_file=...)`` reads it. An identified torque offset (the sensor's bias, not the
   arm's) goes there too, in its own table ``[offset]``, which no model takes: it is for
-  correcting the measured torques, and the next identification's prior.
+  correcting the measured torques, and the next identification's prior; identified drive
+  gains likewise in ``[drive_gains]`` (the file can be given as the drive gains of a later
+  identification).
 
 **Bodies merged from several links** (a flange or tool on a fixed joint, a hand with its
 fingers locked): the identification sees only their sum. The other links keep their own
@@ -51,7 +53,7 @@ __all__ = ["WriteBackWarning", "identified_urdf", "inertia_of", "joint_terms_fil
 RELOAD_RTOL = 1e-10
 # URDF's <dynamics> attribute of each identified joint term.
 DYNAMICS_ATTRIBUTES = {"viscous": "damping", "coulomb": "friction"}
-JOINT_KINDS = ("armature", "viscous", "coulomb", "offset")
+JOINT_KINDS = ("armature", "viscous", "coulomb", "offset", "drive_gain")
 _INERTIA = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
             ("izz", 2, 2))
 
@@ -136,7 +138,7 @@ def _checked(arm, values, names):
                          "consistent method")
     for joint, terms in _joint_values(arm, values, names).items():
         for kind, value in terms.items():
-            if kind != "offset" and value < 0:
+            if kind in ("armature", "viscous", "coulomb") and value < 0:
                 raise InputError(f"write_identified: {joint}.{kind} = {value!r}: give a value "
                                  ">= 0 (identify with the consistent method)")
     return values, names
@@ -287,14 +289,15 @@ def write_identified(source_urdf, out_urdf, arm, values, names, *,
     text = identified_urdf(arm, data, values, names)
     _check_reload(arm, text, values, names, str(out))
     joints = _joint_values(arm, values, names)
-    armature, offset = ({joint: terms[kind] for joint, terms in joints.items() if kind in terms}
-                        for kind in ("armature", "offset"))
+    armature, offset, gains = ({joint: terms[kind] for joint, terms in joints.items()
+                                if kind in terms} for kind in ("armature", "offset", "drive_gain"))
     try:
         out.write_bytes(text)
-        if armature or offset:
-            sidecar.write_text(joint_terms_file_text(armature, out.name, offset=offset or None),
+        if armature or offset or gains:
+            sidecar.write_text(joint_terms_file_text(armature, out.name, offset=offset or None,
+                                                     drive_gains=gains or None),
                                encoding="utf-8")
     except OSError as exc:
         raise UsageError(f"{option} {out}: cannot write it ({exc.strerror}); give a path in an "
                          "existing, writable folder") from exc
-    return sidecar if armature or offset else None
+    return sidecar if armature or offset or gains else None

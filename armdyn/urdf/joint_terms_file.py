@@ -14,7 +14,7 @@ as viscous and Coulomb friction come from the URDF's ``<dynamics damping frictio
     [offset]                          # N·m or N: the torque sensor's bias (optional)
     "shoulder_pan_joint" = -0.13
 
-    [drive_gain]                      # N·m/A or N/A: τ = gain × motor current (optional)
+    [drive_gains]                     # N·m/A or N/A: τ = gain × motor current (optional)
     "shoulder_pan_joint" = 0.77
 
 The offset and the drive gains are the measurement's, not the arm's: no model takes them (a
@@ -23,7 +23,7 @@ current to it). An identification loaded with the file starts from them (its pri
 Chain joints left out have armature and offset 0; a drive gain left out is not known. Format
 ``armdyn.joint_terms/1`` (armature only) is read too. Anything else (another table or key, a
 joint not on the chain, a value that is not a finite number, an armature < 0, a drive gain
-<= 0, another format) is refused in one line naming the file, the key and the value.
+of 0, another format) is refused in one line naming the file, the key and the value.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ TABLES = {
     "armature": "kg·m² (revolute) or kg (prismatic): reflected rotor inertia",
     "offset": "N·m or N: the torque sensor's bias (measured = joint torque + offset); "
               "the measurement's, in no model",
-    "drive_gain": "N·m/A or N/A: joint torque = gain × motor current; the measurement's, "
+    "drive_gains": "N·m/A or N/A: joint torque = gain × motor current; the measurement's, "
                   "in no model",
 }
 _KEYS = ("format", "urdf", *TABLES)
@@ -55,14 +55,14 @@ _KEYS = ("format", "urdf", *TABLES)
 
 def joint_terms_file_text(armature: dict[str, float], urdf_name: str, *,
                           offset: dict[str, float] | None = None,
-                          drive_gain: dict[str, float] | None = None) -> str:
+                          drive_gains: dict[str, float] | None = None) -> str:
     """The file's text for ``{joint: value}`` tables (chain order), beside ``urdf_name``.
 
     Args:
         armature: per joint, kg·m² or kg.
         urdf_name: the URDF written with it.
         offset: the torque sensor's bias per joint, N·m or N (None: no table).
-        drive_gain: per joint, N·m/A or N/A (None: no table).
+        drive_gains: per joint, N·m/A or N/A (None: no table).
     """
     lines = ["# What URDF has no tag for: each joint's armature (reflected rotor inertia), and",
              "# the measurement's torque offset and drive gains where they were identified.",
@@ -70,7 +70,7 @@ def joint_terms_file_text(armature: dict[str, float], urdf_name: str, *,
              f"format = {json.dumps(JOINT_TERMS_FORMAT)}",
              f"urdf = {json.dumps(urdf_name)}"]
     for name, table in (("armature", armature), ("offset", offset),
-                        ("drive_gain", drive_gain)):
+                        ("drive_gains", drive_gains)):
         if table is None:
             continue
         lines += ["", f"[{name}]  # {TABLES[name]}"]
@@ -81,12 +81,12 @@ def joint_terms_file_text(armature: dict[str, float], urdf_name: str, *,
 def read_joint_terms_file(path, chain: Chain) -> dict[str, tuple[float, ...]]:
     """The tables of a joint-terms file, each as values in chain-joint order.
 
-    ``{"armature": values}``, and ``"offset"`` and ``"drive_gain"`` where the file has them
+    ``{"armature": values}``, and ``"offset"`` and ``"drive_gains"`` where the file has them
     (a gain left out: NaN, not known).
 
     Raises:
         InputError: an unreadable file, another format, an unknown key or joint, or a value
-            that is not a finite number (an armature < 0, a drive gain <= 0): one line naming
+            that is not a finite number (an armature < 0, a drive gain 0): one line naming
             the file, the key, the value.
     """
     path = Path(path)
@@ -107,7 +107,7 @@ def read_joint_terms_file(path, chain: Chain) -> dict[str, tuple[float, ...]]:
         raise InputError(one_line(f"{path}: [{extra}] in format {FORMATS[0]!r}, which has "
                                   f"[armature] only; write format = {JOINT_TERMS_FORMAT!r}"))
     found = {"armature": _table(path, document, "armature", chain, 0.0)}
-    for name in ("offset", "drive_gain"):
+    for name in ("offset", "drive_gains"):
         if name in document:
             found[name] = _table(path, document, name, chain,
                                  0.0 if name == "offset" else math.nan)
@@ -123,7 +123,8 @@ def _table(path: Path, document: dict, name: str, chain: Chain, missing: float):
     names = chain.joint_names
     valid = {"armature": ("a finite number >= 0 (kg·m² or kg)", lambda v: v >= 0),
              "offset": ("a finite number (N·m or N)", lambda v: True),
-             "drive_gain": ("a finite number > 0 (N·m/A or N/A)", lambda v: v > 0)}[name]
+             "drive_gains": ("a finite number other than 0 (N·m/A or N/A)",
+                             lambda v: v != 0)}[name]
     for joint, value in table.items():
         if joint not in names:
             raise InputError(one_line(f"{path}: {name}.{joint} = {value!r}: {joint!r} is not "

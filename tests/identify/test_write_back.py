@@ -222,8 +222,8 @@ def _sidecar(tmp_path, text):
      r"\[offset\] in format 'armdyn.joint_terms/1'"),
     ("format = 'armdyn.joint_terms/2'\n[offset]\njoint1 = 'big'\n",
      r"offset\.joint1 = 'big': give a finite number \(N·m or N\)"),
-    ("format = 'armdyn.joint_terms/2'\n[drive_gain]\njoint2 = -1.5\n",
-     r"drive_gain\.joint2 = -1\.5: give a finite number > 0"),
+    ("format = 'armdyn.joint_terms/2'\n[drive_gains]\njoint2 = 0.0\n",
+     r"drive_gains\.joint2 = 0\.0: give a finite number other than 0"),
     ("format = 'armdyn.joint_terms/2'\n[offset]\nelbow = 0.1\n", r"offset\.elbow = 0\.1"),
 ])
 def test_bad_joint_terms_file_is_one_line(tmp_path, text, match):
@@ -248,12 +248,12 @@ def test_joint_terms_file_gives_armature_when_asked(tmp_path):
 
 
 def test_joint_terms_file_2_reads_offset_and_drive_gains(tmp_path):
-    """Format 2: [offset] (a negative bias too) and [drive_gain] (a joint left out: NaN)."""
+    """Format 2: [offset] (a negative bias too) and [drive_gains] (a joint left out: NaN)."""
     path = _sidecar(tmp_path, "format = 'armdyn.joint_terms/2'\n[armature]\njoint2 = 0.25\n"
-                              "[offset]\njoint1 = -0.13\n[drive_gain]\njoint2 = 0.77\n")
+                              "[offset]\njoint1 = -0.13\n[drive_gains]\njoint2 = -0.77\n")
     terms = armdyn.load_urdf(urdf_path("planar_2r"), joint_terms_file=path).file_joint_terms
     assert terms["armature"] == (0.0, 0.25) and terms["offset"] == (-0.13, 0.0)
-    assert np.isnan(terms["drive_gain"][0]) and terms["drive_gain"][1] == 0.77
+    assert np.isnan(terms["drive_gains"][0]) and terms["drive_gains"][1] == -0.77
 
 
 def test_xacro_source_writes_its_expansion(tmp_path):
