@@ -139,16 +139,10 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     convert = dict.fromkeys(arm.joint_names, 1.0) if identifying else gains
     base = base_of(arm, columns, backend)
     prior, names = prior_of(arm, columns)
-    prepared = [prepare(with_drive_gains(m, convert), filter) for m in measured]
-    rows = [_Rows.of(p, base) for p in prepared]
-    held_prepared = [prepare(with_drive_gains(m, convert), filter) for m in others]
-    held_rows = [_Rows.of(p, base) for p in held_prepared]
-    if identifying:
-        rows = [r.with_gains(base.matrix @ payload_parameters(arm, p, names),
-                             m.current is not None)
-                for r, p, m in zip(rows, payloads, measured)]
-        held_rows = [r.with_gains(np.zeros(base.count), m.current is not None)
-                     for r, m in zip(held_rows, others)]
+    prepared, rows = _prepared(arm, measured, payloads if identifying else None, convert,
+                               filter, base, names)
+    held_prepared, held_rows = _prepared(arm, others, [None] * len(others) if identifying
+                                         else None, convert, filter, base, names)
     parts = [_split(r, validation if fraction else 0) for r in rows]
     fitted = _Rows.joined([fit for fit, _ in parts])
     held = [h for _, h in parts if h is not None] + held_rows
@@ -158,29 +152,15 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     gain_names = [f"{joint}.{GAIN_KIND}" for joint in arm.joint_names] if identifying else []
     estimate = least_squares(fitted.Yb, fitted.tau, list(base.names) + gain_names,
                              weighted=method != "ols", source=source)
-    K, count = base.matrix, base.count
     # the gains' prior: those given, else the least-squares estimate's (both seen by the data)
-    gains_prior = np.array([(gains or {}).get(joint, value) for joint, value
-                            in zip(arm.joint_names, estimate.values[count:])])
-    solver = None
-    if method == "consistent":
-        Y = np.concatenate([
-            p.rows(base.dynamics.regressor(p.q, p.dq, p.ddq, columns=columns))[:len(fit.t)]
-            for p, (fit, _) in zip(prepared, parts)])
-        Y = np.concatenate([Y, fitted.Yb[..., count:]], axis=2)
-        weights = np.tile(estimate.weights ** 2, len(fitted.t))
-        found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), list(names) + gain_names,
-                               np.concatenate([prior, gains_prior]), weights=weights)
-        pi, identified_gains = found.values[:len(names)], found.values[len(names):]
-        solver = {"name": "clarabel", "status": found.status, "seconds": found.seconds,
-                  "objective": found.objective}
-    else:
-        pi = prior + np.linalg.pinv(K) @ (estimate.values[:count] - K @ prior)
-        identified_gains = estimate.values[count:]
-    beta = np.concatenate([K @ pi, identified_gains])
-    urdf = np.concatenate([K @ prior, gains_prior])
+    prior = np.concatenate([prior, [(gains or {}).get(joint, value) for joint, value
+                                    in zip(arm.joint_names, estimate.values[base.count:])]])
     names = list(names) + gain_names
-    pi, prior = np.concatenate([pi, identified_gains]), np.concatenate([prior, gains_prior])
+    pi, solver = _parameters(method, estimate, fitted, prepared, parts, base, columns, prior,
+                             names)
+    standard = len(names) - len(gain_names)  # the gains come after the standard parameters
+    beta = np.concatenate([base.matrix @ pi[:standard], pi[standard:]])
+    urdf = np.concatenate([base.matrix @ prior[:standard], prior[standard:]])
     recordings = tuple(
         Recording(source=m.source, role="fitted", preparation=p.settings(),
                   fit=fit.fit(beta, urdf), validation=None if part is None
@@ -192,12 +172,43 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     return Identification(
         method=method, joint_names=tuple(arm.joint_names), columns=columns,
         base_names=list(base.names) + gain_names, base_urdf=urdf, estimate=estimate,
-        base_values=beta,
-        parameter_names=list(names), parameters=pi, parameters_urdf=prior,
+        base_values=beta, parameter_names=names, parameters=pi, parameters_urdf=prior,
         non_physical=non_physical_bodies(pi, names), fit=fitted.fit(beta, urdf),
         validation=None if held is None else held.fit(beta, urdf),
         filter=prepared[0].settings(), solver=solver, source=source, urdf=arm.source,
         seconds=time.perf_counter() - start, recordings=recordings)
+
+
+def _prepared(arm, recordings, payloads, gains, settings, base, names):
+    """Each recording prepared, and its rows (with gain columns where ``payloads``)."""
+    prepared = [prepare(with_drive_gains(m, gains), settings) for m in recordings]
+    rows = [_Rows.of(p, base) for p in prepared]
+    if payloads is not None:
+        rows = [r.with_gains(base.matrix @ payload_parameters(arm, load, names),
+                             m.current is not None)
+                for r, load, m in zip(rows, payloads, recordings)]
+    return prepared, rows
+
+
+def _parameters(method, estimate, fitted, prepared, parts, base, columns, prior, names):
+    """``(π, solver)``: the full parameters (and identified gains, after them) of a method.
+
+    ``consistent`` fits the full regressor of the fitted rows (with their gain columns) by
+    :func:`fit_consistent`; ``ols``/``wls`` take the π closest to the prior with K π = β.
+    """
+    count, gains = base.count, len(names) - len(base.standard_names)
+    if method != "consistent":
+        K, standard = base.matrix, prior[:len(prior) - gains]
+        pi = standard + np.linalg.pinv(K) @ (estimate.values[:count] - K @ standard)
+        return np.concatenate([pi, estimate.values[count:]]), None
+    Y = np.concatenate([
+        p.rows(base.dynamics.regressor(p.q, p.dq, p.ddq, columns=columns))[:len(fit.t)]
+        for p, (fit, _) in zip(prepared, parts)])
+    Y = np.concatenate([Y, fitted.Yb[..., count:]], axis=2)
+    weights = np.tile(estimate.weights ** 2, len(fitted.t))
+    found = fit_consistent(stacked(Y), fitted.tau.reshape(-1), names, prior, weights=weights)
+    return found.values, {"name": "clarabel", "status": found.status,
+                          "seconds": found.seconds, "objective": found.objective}
 
 
 def _load_all(data, arm, role: str, drop_bad_rows: bool) -> list[Measurements]:
