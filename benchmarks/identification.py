@@ -16,7 +16,9 @@ the held-out samples (filtered alike: the torques the regressor's rows are fitte
 the URDF as given on the same samples. armdyn's default (``method="consistent"``, joint terms
 armature, viscous, Coulomb) against a plain least-squares fit of the same columns
 (``method="ols"``: β = W⁺ τ on the same rows), and both again with a torque offset per joint;
-the paper reports 1.41 % for its constrained fit on this trajectory.
+the paper reports 1.41 % for its constrained fit on this trajectory. Then the default and
+least squares again from example-robot-data's ``panda.urdf`` (with the 0.73 kg hand the
+recording did not have, merged into link 7; needs armdyn[robots]): a URDF that is wrong.
 
 **Speed**: UR5, an excitation at 100 Hz moved by the "true" arm of
 examples/identify_design_arm.py (Pinocchio, every body changed, armature and friction added,
@@ -39,6 +41,7 @@ from pathlib import Path
 
 import armdyn
 from armdyn._provenance import cpu_model, git_revision, versions
+from armdyn.errors import ArmdynError
 from armdyn.identification import excite, identify
 
 REPO = Path(__file__).resolve().parents[1]
@@ -53,6 +56,9 @@ PANDA_FITS = (("armdyn default", "consistent", DEFAULT_TERMS),
               ("plain least squares", "ols", DEFAULT_TERMS),
               ("armdyn default + offset", "consistent", DEFAULT_TERMS + ",offset"),
               ("plain least squares + offset", "ols", DEFAULT_TERMS + ",offset"))
+# From example-robot-data's panda.urdf (its hand merged into link 7: the chain ends at link8).
+ERD_FITS = (("armdyn default", "consistent", DEFAULT_TERMS),
+            ("plain least squares", "ols", DEFAULT_TERMS))
 
 
 def _median_seconds(function, repeat: int) -> float:
@@ -69,31 +75,44 @@ def panda(folder: Path = PANDA) -> dict:
     csv, urdf = folder / "panda_exciting_traj1.csv", folder / "panda_gaz2019_mdh.urdf"
     if not csv.exists() or not urdf.exists():
         return {"skipped": f"{folder}: the Panda recording is not there"}
-    arm = armdyn.load_urdf(urdf)
+    arms = [("the recording's (the paper's parameters)", armdyn.load_urdf(urdf), PANDA_FITS)]
+    try:
+        from armdyn.urdf import robot_urdf
+
+        arms.append(("example-robot-data's, with a hand",
+                     armdyn.load_urdf(robot_urdf("panda"), tip="panda_link8"), ERD_FITS))
+    except ArmdynError as exc:  # armdyn[robots] not installed
+        print(f"example-robot-data's panda skipped: {exc}", file=sys.stderr)
     fits, notes = [], []
-    for label, method, terms in PANDA_FITS:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            start = time.perf_counter()
-            result = identify(arm, str(csv), joint_terms=terms, method=method,
-                              validation=HELD_OUT)
-            seconds = time.perf_counter() - start
-        notes += [str(w.message) for w in caught if str(w.message) not in notes]
-        held, fitted = result.validation, result.fit
-        fits.append({
-            "fit": label, "method": method, "joint_terms": terms.split(","),
-            "held_out_error": held.relative_error, "fitted_error": fitted.relative_error,
-            "urdf_held_out_error": held.urdf_relative_error,
-            "held_out_relative_rms": dict(zip(result.joint_names,
-                                              map(float, held.relative_rms))),
-            "fitted_samples": fitted.samples, "held_out_samples": held.samples,
-            "held_out_from_s": float(held.t[0]), "held_out_to_s": float(held.t[-1]),
-            "non_physical_bodies": len(result.non_physical),
-            "offsets": {joint: terms_["offset"] for joint, terms_
-                        in result.joint_parameters.items() if "offset" in terms_},
-            "seconds": seconds})
+    for source, arm, fit_list in arms:
+        for label, method, terms in fit_list:
+            fits.append(_panda_fit(arm, csv, source, label, method, terms, notes))
     return {"csv": str(csv), "urdf": str(urdf), "held_out_fraction": HELD_OUT,
             "paper_held_out_error": PAPER, "warnings": notes, "fits": fits}
+
+
+def _panda_fit(arm, csv, source, label, method, terms, notes) -> dict:
+    """One fit of the Panda recording, its figures as JSON."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        start = time.perf_counter()
+        result = identify(arm, str(csv), joint_terms=terms, method=method,
+                          validation=HELD_OUT)
+        seconds = time.perf_counter() - start
+    notes += [str(w.message) for w in caught if str(w.message) not in notes]
+    held, fitted = result.validation, result.fit
+    return {
+        "fit": label, "urdf": source, "method": method, "joint_terms": terms.split(","),
+        "held_out_error": held.relative_error, "fitted_error": fitted.relative_error,
+        "urdf_held_out_error": held.urdf_relative_error,
+        "held_out_relative_rms": dict(zip(result.joint_names,
+                                          map(float, held.relative_rms))),
+        "fitted_samples": fitted.samples, "held_out_samples": held.samples,
+        "held_out_from_s": float(held.t[0]), "held_out_to_s": float(held.t[-1]),
+        "non_physical_bodies": len(result.non_physical),
+        "offsets": {joint: terms_["offset"] for joint, terms_
+                    in result.joint_parameters.items() if "offset" in terms_},
+        "seconds": seconds}
 
 
 def speed(robot: str, samples: int, repeat: int) -> dict:
@@ -143,17 +162,18 @@ def markdown(document: dict) -> str:
                   f"{first['fitted_samples']} samples, held out {first['held_out_samples']} "
                   f"(t = {first['held_out_from_s']:.1f}–{first['held_out_to_s']:.1f} s, the "
                   f"last {part['held_out_fraction']:.0%}); ‖τ − τ̂‖/‖τ‖ over all joints", "",
-                  "| fit | method | joint terms | held out | fitted | URDF as given, held out "
-                  "| non-physical bodies | seconds |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| URDF | fit | method | joint terms | held out | fitted | URDF as given, held "
+                  "out | non-physical bodies | seconds |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for fit in part["fits"]:
-            lines.append(f"| {fit['fit']} | {fit['method']} | {', '.join(fit['joint_terms'])} "
+            lines.append(f"| {fit['urdf']} | {fit['fit']} | {fit['method']} | "
+                         f"{', '.join(fit['joint_terms'])} "
                          f"| {_percent(fit['held_out_error'])} | "
                          f"{_percent(fit['fitted_error'])} | "
                          f"{_percent(fit['urdf_held_out_error'])} | "
                          f"{fit['non_physical_bodies']} | {fit['seconds']:.1f} |")
-        lines.append(f"| the paper's constrained fit | | | {_percent(part['paper_held_out_error'])}"
-                     " | | | | |")
+        lines.append(f"| | the paper's constrained fit | | | "
+                     f"{_percent(part['paper_held_out_error'])} | | | | |")
         lines += [""] + [f"armdyn said: {note}" for note in part["warnings"]] + [""]
     part = document.get("speed")
     if part:
