@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -85,6 +86,8 @@ def test_bad_data_exit_2_and_write_nothing(capsys, tmp_path, measured):
 
 @pytest.mark.parametrize("module, argv, match", [
     ("cvxpy", ["--method", "consistent"], "CVXPY and Clarabel"),
+    ("cvxpy", [], r"the consistent fit \(the default method\) needs CVXPY and Clarabel: pip "
+                  r"install 'armdyn\[identify\]', or choose method 'ols' or 'wls'"),
     ("scipy", [], "SciPy"),
 ])
 def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, module, argv,
@@ -96,7 +99,7 @@ def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, modul
     monkeypatch.setitem(sys.modules, module, None)
     code, _, err = run(capsys, "identify", PLANAR, "--data", data, *argv)
     assert code == 4, err
-    assert match in err and "armdyn[identify]" in err
+    assert re.search(match, err) and "armdyn[identify]" in err
 
 
 def test_identify_o_writes_the_urdf_and_its_joint_terms_file(capsys, tmp_path, measured):
