@@ -2,12 +2,13 @@
 
 The JSON schema is documented in the README ("Identify your arm"). Numbers that are not
 finite (the relative standard deviation of a base parameter estimated as exactly 0) are
-written as ``null``. Schema 2 (armdyn 0.3) added to ``fit`` and ``validation`` the relative
-error over all joints, the mean residual per joint and the same figures for the URDF as given
-(``urdf``), and ``joint_parameters`` (the identified joint terms per joint).
+written as ``null``. Schema 2 added to ``fit`` and ``validation`` the relative error over
+all joints, the mean residual per joint and the same figures for the URDF as given (``urdf``),
+``joint_parameters`` (the identified joint terms and drive gains per joint) and
+``recordings`` (figures per file).
 
 Both show the torque error of the URDF as given next to the identified model's, so one line
-says what identification gained ("URDF 36.1 % → identified 5.20 %"); where a joint's residual
+says what identification gained ("URDF 27.5 % → identified 0.221 %"); where a joint's residual
 has a mean of at least :data:`BIAS_HINT` of its RMS and no offset was identified, the table
 suggests one (a torque sensor's bias looks like that).
 """
