@@ -11,8 +11,13 @@ rest, all recordings stacked, gives β by least squares with standard deviations
 
 * ``ols``, ``wls``: the π closest to the URDF's π0 with K π = β (π0 + K⁺ (β − K π0)): the
   data fix the base parameters, the URDF the rest; a body may come out non-physical;
-* ``consistent``: the physically consistent fit of the full regressor, weighted by the WLS
-  noise levels (:func:`armdyn.identification.consistent.fit_consistent`).
+* ``consistent`` (the default, so that the result can always be written as a URDF): the
+  physically consistent fit of the full regressor, weighted by the WLS noise levels
+  (:func:`armdyn.identification.consistent.fit_consistent`).
+
+With a known payload in a recording of currents (``payload``), the drive gains are unknowns
+too: each recording's rows get gain columns (:mod:`armdyn.identification.payload`).
+The torques are compared with those of the URDF as given (its β) on the same rows.
 """
 
 from __future__ import annotations
