@@ -2,13 +2,14 @@
 
 The command line of :func:`armdyn.identification.identify`: prints the base parameters with their
 standard deviations and the torque RMS per joint; ``--report`` writes the JSON report
-(schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
+(schema ``armdyn.identify/2``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
 identified URDF (and its armature sidecar). Every input is checked before anything is
 written: bad data write nothing.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -24,7 +25,7 @@ from armdyn.cli._options import (
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import BadRowError, UsageError
 from armdyn.identification import METHODS, FilterSettings, identify, write_identified
-from armdyn.identification.pipeline import DEFAULT_VALIDATION
+from armdyn.identification.pipeline import DEFAULT_METHOD, DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
 
 HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
@@ -38,6 +39,11 @@ def add_arguments(parser) -> None:
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> or current.<joint> (SI units); repeat it for "
                              "several recordings, fitted together, each prepared on its own")
+    parser.add_argument("--payload", action=_AfterData, metavar="LINK=KG[,X,Y,Z]",
+                        help="a known payload the --data just before carries (a point mass "
+                             "on LINK, its centre of mass X,Y,Z in the link's frame, m): the "
+                             "drive gains of the current.<joint> recordings are then "
+                             "identified; needs a recording without it (or another payload)")
     parser.add_argument("--drive-gains", metavar="JOINT=GAIN,...|FILE",
                         help="tau = gain x current for current.<joint> columns: N·m/A (N/A "
                              "for a prismatic joint) per joint, or a TOML file with a "
@@ -52,9 +58,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
                         help="joint terms identified: armature, viscous, coulomb, offset "
                              f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
-    parser.add_argument("--method", choices=METHODS, default="ols",
-                        help="ols, wls (per-joint noise from the residuals) or consistent "
-                             "(every body physically valid; needs armdyn[identify])")
+    parser.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
+                        help="consistent (the default: every body physically valid, so -o "
+                             "can write it; needs armdyn[identify]), ols, or wls (per-joint "
+                             "noise from the residuals); ols and wls may leave bodies "
+                             "non-physical, which -o refuses")
     parser.add_argument("--validation", action="append", metavar="FRACTION|FILE",
                         help="fraction of each recording's samples held out at its end "
                              f"(default {DEFAULT_VALIDATION}; 0: none), or a CSV to validate "
@@ -70,6 +78,32 @@ def add_arguments(parser) -> None:
                         help="keep every K-th sample (default: down to about twice the cut-off "
                              "frequency)")
     add_backend_option(parser)
+
+
+class _AfterData(argparse.Action):
+    """Records ``(index of the last --data so far, value)``: the option is that file's."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        data = getattr(namespace, "data", None) or []
+        found = list(getattr(namespace, self.dest, None) or [])
+        found.append((len(data) - 1, values))
+        setattr(namespace, self.dest, found)
+
+
+def _payloads(args):
+    """The payload of each --data (None where none), or None when no --payload is given."""
+    if not args.payload:
+        return None
+    payloads = [None] * len(args.data)
+    for index, spec in args.payload:
+        if index < 0:
+            raise UsageError(f"armdyn identify: --payload {spec} before any --data; give it "
+                             "after the --data of the recording that carries it")
+        if payloads[index] is not None:
+            raise UsageError(f"armdyn identify: two --payload after --data {args.data[index]}; "
+                             "give one per recording")
+        payloads[index] = spec
+    return payloads[0] if len(payloads) == 1 else payloads
 
 
 def _validation(given: list[str] | None):
@@ -106,7 +140,7 @@ def run(args) -> int:
                           _validation(args.validation),
                           FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
                           args.backend, drop_bad_rows=args.drop_bad_rows,
-                          drive_gains=args.drive_gains)
+                          drive_gains=args.drive_gains, payload=_payloads(args))
     except BadRowError as exc:
         raise exc.with_skip("--drop-bad-rows") from None
     table = result.table()
