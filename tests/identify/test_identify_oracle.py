@@ -157,7 +157,7 @@ def test_identified_urdf_and_joint_terms_file_reproduce_the_identified_torques(r
 
 
 def test_the_report_has_the_documented_fields(results):
-    """Schema armdyn.identify/2 as docs/reference/formats.md documents it; JSON-serialisable, no NaN."""
+    """Schema armdyn.identify/2 as docs/reference/formats.md documents it; no NaN."""
     document = results["consistent"].to_json()
     assert set(document) == {"schema", "method", "urdf", "data", "joints", "joint_terms",
                              "filter", "condition_number", "base_parameters",
