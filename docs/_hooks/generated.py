@@ -16,7 +16,12 @@ puts the markdown of that part in its place. The parts:
 * ``design-arm-table``: the parameters of ``urdf/design_arm.toml`` (``urdf/generate.py``);
 * ``machine``, ``speed-summary``, ``performance``, ``derivative-figures``, ``targets``: the
   machine and tables of ``benchmarks/results/bench.json`` (:mod:`armdyn.bench.markdown`); each
-  table but the goals names its machine itself.
+  table but the goals names its machine itself;
+* ``identification-panda``, ``identification-speed``: the two sections of
+  ``benchmarks/results/identification.md`` (the real Panda recording; the seconds of 10⁴
+  samples), each with its machine line, as ``benchmarks/identification.py`` writes them from
+  ``identification.json``; ``identification-offsets``: the torque offsets of that run's Panda
+  fits with an offset.
 
 The functions take no MkDocs objects, so that ``tests/docs/`` can call them without MkDocs.
 """
@@ -32,6 +37,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / "benchmarks" / "results"
 BENCH_JSON = RESULTS / "bench.json"
+IDENTIFICATION_JSON = RESULTS / "identification.json"
 MARKER = re.compile(r"^<!-- generated: ([a-z-]+) -->$", re.MULTILINE)
 # Plots of benchmarks/results/ copied into the site, under performance/.
 PLOTS = ("time_vs_joints.png", "batch_vs_N.png")
@@ -272,6 +278,50 @@ def design_arm_table() -> str:
     return module.table_text(module.load())
 
 
+def _identification_script():
+    """``benchmarks/identification.py`` as a module (its :func:`markdown` writes the tables)."""
+    import importlib.util
+
+    path = REPO / "benchmarks" / "identification.py"
+    spec = importlib.util.spec_from_file_location("benchmarks_identification", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _identification_part(part: str) -> str:
+    document = json.loads(IDENTIFICATION_JSON.read_text())
+    if not document.get(part):
+        return f"*`benchmarks/results/identification.json` has no {part} section.*"
+    other = {"panda": "speed", "speed": "panda"}[part]
+    return _identification_script().markdown({**document, other: None})
+
+
+def identification_panda() -> str:
+    """The real Panda recording's table of ``identification.md``, with its machine line."""
+    return _identification_part("panda")
+
+
+def identification_speed() -> str:
+    """The seconds of identification (per method and input) of ``identification.md``."""
+    return _identification_part("speed")
+
+
+def identification_offsets() -> str:
+    """The Panda fits' identified torque offsets per joint, N·m (fits without one left out)."""
+    document = json.loads(IDENTIFICATION_JSON.read_text())
+    fits = [fit for fit in (document.get("panda") or {}).get("fits", []) if fit.get("offsets")]
+    if not fits:
+        return "*`benchmarks/results/identification.json` has no fit with offsets.*"
+    joints = list(fits[0]["offsets"])
+    lines = ["| URDF | fit | " + " | ".join(f"`{joint}`" for joint in joints) + " |",
+             "|---|---|" + "---|" * len(joints)]
+    for fit in fits:  # round(x, 2) + 0.0: no "-0.00"
+        lines.append(f"| {_cell(fit['urdf'])} | {_cell(fit['fit'])} | " + " | ".join(
+            f"{round(fit['offsets'][joint], 2) + 0.0:.2f}" for joint in joints) + " |")
+    return "\n".join(lines) + "\n\nSource: `benchmarks/results/identification.json`.\n"
+
+
 def machine() -> str:
     """Where and when ``bench.json`` was measured: CPU, cores, versions, compiler and flags."""
     return _machine_line(_bench_document())
@@ -287,6 +337,9 @@ GENERATORS = {
     "performance": performance,
     "derivative-figures": derivative_figures,
     "targets": targets,
+    "identification-panda": identification_panda,
+    "identification-speed": identification_speed,
+    "identification-offsets": identification_offsets,
 }
 
 

@@ -125,3 +125,39 @@ def test_sphinx_roles_become_inline_code():
     spec.loader.exec_module(module)
     assert module.plain("see :func:`~armdyn.arm.load_urdf` and :class:`armdyn.Arm`.") == (
         "see `load_urdf` and `armdyn.Arm`.")
+
+
+IDENTIFICATION_PARTS = ("identification-panda", "identification-speed", "identification-offsets")
+
+
+def test_identification_tables_are_the_results_file(generated):
+    """The identification guide shows benchmarks/results/identification.md as written from its
+    JSON: the file is current with the JSON, and each generated part is a piece of it."""
+    results = REPO / "benchmarks" / "results"
+    text = (results / "identification.md").read_text()
+    document = json.loads((results / "identification.json").read_text())
+    assert generated._identification_script().markdown(document) == text
+    lines = set(text.splitlines())
+    for part in (generated.identification_panda(), generated.identification_speed()):
+        assert "|---|" in part and set(part.splitlines()) <= lines
+    offsets = generated.identification_offsets()
+    fit = next(fit for fit in document["panda"]["fits"] if fit["offsets"])
+    assert f"{round(fit['offsets']['panda_joint2'], 2):.2f}" in offsets
+    guide = (DOCS / "guides" / "identify.md").read_text()
+    for name in IDENTIFICATION_PARTS:
+        assert f"<!-- generated: {name} -->" in guide, name
+
+
+def test_identification_figures_are_generated_not_typed(generated):
+    """No page (nor the README) types a percentage or a time of the identification results:
+    they come into the guide from benchmarks/results/identification.json when the site is
+    built."""
+    parts = generated.identification_panda() + generated.identification_speed()
+    figures = set(re.findall(r"\b\d+\.\d+ (?:%|s\b)", parts))
+    assert len(figures) > 10
+    texts = [(page.relative_to(REPO), page.read_text())
+             for page in [REPO / "README.md", *sorted(DOCS.rglob("*.md"))]]
+    found = [f"{name}:{number}: {figure}" for name, text in texts
+             for number, line in enumerate(text.splitlines(), 1)
+             for figure in figures if re.search(rf"(?<![\d.]){re.escape(figure)}", line)]
+    assert not found, "\n".join(found)
