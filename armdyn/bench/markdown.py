@@ -40,6 +40,8 @@ def markdown(document: dict) -> str:
             lines += _under_load_table(loaded)
         if any("parametric" in robot for robot in robots):
             lines += _parametric_table([robot for robot in robots if "parametric" in robot])
+        if any("joint_terms" in robot for robot in robots):
+            lines += _joint_terms_table([robot for robot in robots if "joint_terms" in robot])
     scaling = document.get("scaling") or []
     if scaling:
         lines += _scaling_table(scaling)
@@ -175,6 +177,26 @@ def _parametric_table(robots: list[dict]) -> list[str]:
             lines.append(
                 f"| {robot['name']} | {figures['count']} | {figures['build_s']:.2f} | "
                 f"{quantity} | {_spread(call['plain'])} | {_spread(call['parametric'])} | "
+                f"{_number(call['ratio'])} | "
+                + " | ".join(_number(row["ratio"]) for row in figures["batched"][quantity])
+                + " |")
+    return lines
+
+
+def _joint_terms_table(robots: list[dict]) -> list[str]:
+    """The model with joint terms against the plain one: τ and M, ratios."""
+    sizes = [entry["N"] for entry in robots[0]["joint_terms"]["batched"]["tau"]]
+    lines = ["", ("**Joint terms** (armature, friction) against the plain model: µs per call, "
+                  "batched µs per state; ratio = with joint terms / plain"), "",
+             "| robot | joint terms | build s | quantity | plain µs/call | with µs/call | "
+             "ratio | " + " | ".join(f"ratio N={size:.0e}" for size in sizes) + " |",
+             "|---|---|---|---|---|---|---|" + "---|" * len(sizes)]
+    for robot in robots:
+        figures = robot["joint_terms"]
+        for quantity, call in figures["per_call"].items():
+            lines.append(
+                f"| {robot['name']} | {', '.join(figures['kinds'])} | {figures['build_s']:.2f} "
+                f"| {quantity} | {_spread(call['plain'])} | {_spread(call['joint_terms'])} | "
                 f"{_number(call['ratio'])} | "
                 + " | ".join(_number(row["ratio"]) for row in figures["batched"][quantity])
                 + " |")

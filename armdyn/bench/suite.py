@@ -50,7 +50,12 @@ from armdyn.bench.builds import (
 )
 from armdyn.bench.generated import general_urdf
 from armdyn.bench.operations import peak_operations_per_ns, quantity_operations
-from armdyn.bench.parametric import build_parametric, parametric_figures
+from armdyn.bench.parametric import (
+    build_joint_terms,
+    build_parametric,
+    joint_terms_figures,
+    parametric_figures,
+)
 from armdyn.bench.timing import SAMPLE_SECONDS, Timing
 from armdyn.bench.under_load import threads_under_load
 from armdyn.bench.workload import PER_CALL_STATES, STATE_SEED, Workload
@@ -117,6 +122,8 @@ class ModelSpec:
         base, tip: chain ends (None: the defaults).
         parameters: names, globs or a parameter file (``--parameters``): its parametric model
             is timed beside the plain one too (:mod:`armdyn.bench.parametric`); None: not.
+        joint_terms: kinds (``--joint-terms``): the model with them is timed beside the plain
+            one too; joint_terms_file: the armature file it takes armature from.
     """
 
     name: str
@@ -124,6 +131,8 @@ class ModelSpec:
     base: str | None = None
     tip: str | None = None
     parameters: str | None = None
+    joint_terms: str | None = None
+    joint_terms_file: str | None = None
 
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None,
@@ -135,7 +144,8 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
     ``"operations"``: every quantity's (:func:`armdyn.bench.operations.quantity_operations`).
     With ``under_load`` (C backend), ``"threads_under_load"``: batches on the threads against
     one thread, quiet and with a competing process per core. With ``spec.parameters``,
-    ``"parametric"``: its build and τ, M against the plain model's.
+    ``"parametric"``: its build and τ, M against the plain model's; with
+    ``spec.joint_terms``, ``"joint_terms"``: the same for the model with them.
     """
     say = progress or (lambda message: None)
     sizes = tuple(batch_sizes if batch_sizes is not None else config.batch_sizes)
@@ -147,7 +157,8 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         build = measure_build(spec.path, spec.base, spec.tip, cache)
         say(f"{spec.name}: cached load")
         cached = measure_cached_load(spec.path, spec.base, spec.tip, cache)
-        arm = load_urdf(spec.path, base=spec.base, tip=spec.tip)
+        arm = load_urdf(spec.path, base=spec.base, tip=spec.tip,
+                        joint_terms_file=spec.joint_terms_file)
         with cache_at(cache):
             dynamics = compile_dynamics(arm.chain)
             if derivatives:
@@ -157,6 +168,10 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
                 say(f"{spec.name}: building the parametric model")
                 parametric, parametric_build_s = build_parametric(arm, spec.parameters,
                                                                   dynamics.backend)
+            if spec.joint_terms:
+                say(f"{spec.name}: building the model with joint terms")
+                with_terms, terms_build_s = build_joint_terms(arm, spec.joint_terms,
+                                                              dynamics.backend)
         pinocchio_model_s = pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
         workload = Workload(arm, dynamics, max(*sizes, *config.load_sizes, PER_CALL_STATES),
@@ -172,6 +187,10 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
             say(f"{spec.name}: parametric model (p at nominal) against the plain one")
             figures = {"build_s": parametric_build_s, **parametric_figures(
                 workload, parametric, config.calls, config.warmup, sizes, config.batch_repeats)}
+        if spec.joint_terms:
+            say(f"{spec.name}: model with joint terms against the plain one")
+            terms_figures = {"build_s": terms_build_s, **joint_terms_figures(
+                workload, with_terms, config.calls, config.warmup, sizes, config.batch_repeats)}
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return {
@@ -186,6 +205,7 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         "build": build, "cached_load": cached,
         "pinocchio_model_s": pinocchio_model_s, "per_call": per_call, "batched": batched,
         **({"parametric": figures} if spec.parameters else {}),
+        **({"joint_terms": terms_figures} if spec.joint_terms else {}),
     }
 
 

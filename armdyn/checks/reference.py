@@ -61,6 +61,12 @@ class PinocchioReference:
         gravity: world gravity to set in Pinocchio's model (default: Pinocchio's own, which
             must equal the chain's).
         locked: ``{joint: q}`` positions of locked off-chain joints (default all 0).
+        joint_terms: armature, viscous and Coulomb friction
+            (:class:`~armdyn.urdf.joint_terms.JointTerms`; None: rigid bodies only). The
+            armature is Pinocchio's own ``model.armature`` (in crba, rnea, aba and their
+            derivatives); friction, which Pinocchio's algorithms leave out, is added to τ as
+            fv dq + fc sign(dq) (sign(0) = 0) and taken from it before ``aba``, and
+            ∂τ/∂dq, ∂ddq/∂dq get diag(fv) and −M⁻¹ diag(fv).
 
     Attributes:
         model, data: Pinocchio's reduced model and its data.
@@ -72,10 +78,9 @@ class PinocchioReference:
         PinocchioMismatchError: Pinocchio's gravity or number of coordinates differs.
     """
 
-    def __init__(self, arm, gravity=None, locked: dict | None = None):
+    def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
         self.model = _chain_model(arm, gravity, locked)
-        self.data = self.model.createData()
         self.q_index, self.v_index, self.continuous = [], [], []
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
@@ -84,6 +89,13 @@ class PinocchioReference:
             self.continuous.append(model_joint.nq == 2)
         self.v_index = np.array(self.v_index)
         self._square = np.ix_(self.v_index, self.v_index)
+        n = arm.dof
+        terms = joint_terms
+        if terms is not None and terms.armature is not None:
+            self.model.armature[self.v_index] = terms.armature
+        self.data = self.model.createData()
+        self._viscous = np.array(getattr(terms, "viscous", None) or np.zeros(n), dtype=float)
+        self._coulomb = np.array(getattr(terms, "coulomb", None) or np.zeros(n), dtype=float)
 
     def to_q(self, q) -> np.ndarray:
         """Pinocchio's configuration of armdyn's q (continuous joints as cos θ, sin θ)."""
@@ -116,15 +128,20 @@ class PinocchioReference:
         """Generalised gravity: ``computeGeneralizedGravity``."""
         return pin.computeGeneralizedGravity(self.model, self.data, self.to_q(q))[self.v_index]
 
+    def friction(self, dq) -> np.ndarray:
+        """The friction torque fv dq + fc sign(dq) of the joint terms (0 without friction)."""
+        dq = np.asarray(dq, dtype=float)
+        return self._viscous * dq + self._coulomb * np.sign(dq)
+
     def tau(self, q, dq, ddq) -> np.ndarray:
-        """Inverse dynamics: ``rnea``."""
+        """Inverse dynamics: ``rnea`` (+ friction)."""
         return pin.rnea(self.model, self.data, self.to_q(q), self.to_v(dq),
-                        self.to_v(ddq))[self.v_index]
+                        self.to_v(ddq))[self.v_index] + self.friction(dq)
 
     def ddq(self, q, dq, tau) -> np.ndarray:
-        """Forward dynamics: ``aba``."""
+        """Forward dynamics: ``aba`` (of τ − friction)."""
         return pin.aba(self.model, self.data, self.to_q(q), self.to_v(dq),
-                       self.to_v(tau))[self.v_index]
+                       self.to_v(np.asarray(tau, dtype=float) - self.friction(dq)))[self.v_index]
 
     def evaluate(self, q, dq, ddq, tau=None) -> dict:
         """Reference values of every quantity at one state (armdyn's coordinate order).
@@ -141,7 +158,8 @@ class PinocchioReference:
         """
         g = self.g(q)
         torque = self.tau(q, dq, ddq)
-        return {"M": self.M(q), "C": self.C(q, dq), "C·dq": self.tau(q, dq, np.zeros(len(q))) - g,
+        bias = self.tau(q, dq, np.zeros(len(q))) - self.friction(dq)
+        return {"M": self.M(q), "C": self.C(q, dq), "C·dq": bias - g,
                 "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
 
     def derivatives(self, q, dq, ddq, tau) -> dict:
@@ -167,12 +185,16 @@ class PinocchioReference:
         # Each result is a view of ``data``, which the next call overwrites: copied at once.
         rnea = [x.copy() for x in pin.computeRNEADerivatives(model, data, qp, vp,
                                                               self.to_v(ddq))]
+        rigid_tau = np.asarray(tau, dtype=float) - self.friction(dq)
         aba = [x.copy() for x in pin.computeABADerivatives(model, data, qp, vp,
-                                                            self.to_v(tau))]
+                                                            self.to_v(rigid_tau))]
         gravity = pin.computeGeneralizedGravityDerivatives(model, data, qp).copy()
         Minv = symmetric(aba[2])
-        return {"tau_derivatives": (rnea[0][index], rnea[1][index], symmetric(rnea[2])),
-                "ddq_derivatives": (aba[0][index], aba[1][index], Minv),
+        # Friction: d(fv dq + fc sign dq)/d dq = diag(fv) (sign's derivative is 0 off dq = 0).
+        tau_dq = rnea[1][index] + np.diag(self._viscous)
+        ddq_dq = aba[1][index] - Minv * self._viscous
+        return {"tau_derivatives": (rnea[0][index], tau_dq, symmetric(rnea[2])),
+                "ddq_derivatives": (aba[0][index], ddq_dq, Minv),
                 "g_derivative": gravity[index], "Minv": Minv}
 
 

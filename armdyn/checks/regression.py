@@ -60,16 +60,19 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 def snapshot_command(urdf, snapshot, base: str | None = None, tip: str | None = None,
                      xacro_args: dict | None = None, robot: str | None = None,
-                     parameters: str | None = None) -> str:
+                     parameters: str | None = None, joint_terms: str | None = None,
+                     joint_terms_file: str | None = None) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
-    It repeats ``--base``, ``--tip``, ``--xacro-arg`` and ``--parameters`` (given as ``None``:
-    left out); with ``robot`` (an example-robot-data name) the input is ``--robot ROBOT``
-    instead of ``urdf``.
+    It repeats ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms`` and
+    ``--joint-terms-file`` (given as ``None``: left out); with ``robot`` (an example-robot-data
+    name) the input is ``--robot ROBOT`` instead of ``urdf``.
     """
     options = [f"--base {base}"] * (base is not None) + [f"--tip {tip}"] * (tip is not None)
     options += [f"--xacro-arg {k}:={v}" for k, v in (xacro_args or {}).items()]
     options += [f"--parameters {parameters}"] * bool(parameters)
+    options += [f"--joint-terms {joint_terms}"] * bool(joint_terms)
+    options += [f"--joint-terms-file {joint_terms_file}"] * bool(joint_terms_file)
     source = f"--robot {robot}" if robot else str(urdf)
     return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
 
@@ -175,6 +178,8 @@ class CheckResult:
             ``None``; parameter_change: one line when it differs from the recorded one (or
             its nominal values no longer reproduce the URDF), else ``None``;
             parameters_option: the ``--parameters`` of the rewrite command.
+        joint_terms_option, joint_terms_file: the ``--joint-terms`` (the kinds checked) and
+            ``--joint-terms-file`` of the rewrite command ("" for none).
     """
 
     source: str
@@ -199,6 +204,8 @@ class CheckResult:
     parameters: dict | None = None
     parameter_change: str | None = None
     parameters_option: str = ""
+    joint_terms_option: str = ""
+    joint_terms_file: str = ""
 
     @property
     def passed(self) -> bool:
@@ -276,7 +283,9 @@ class CheckResult:
         if not self.passed:
             command = snapshot_command(self.source, self.snapshot, self.base or None,
                                        self.tip or None, self.xacro_args, self.input_robot,
-                                       self.parameters_option or None)
+                                       self.parameters_option or None,
+                                       self.joint_terms_option or None,
+                                       self.joint_terms_file or None)
             lines.append(f"  if the change is intended, rewrite the snapshot: {command} (or "
                          "pytest --armdyn-update)")
         return "\n".join(lines)
@@ -547,7 +556,8 @@ def _parameters_now(arm, recorded: dict | None, parameters):
 
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
                    backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None, parameters=None) -> CheckResult:
+                   snapshot_path: str | None = None, parameters=None,
+                   joint_terms=None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -563,9 +573,15 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
             ``"<snapshot>"`` for a document).
         parameters: the parametric model to check (as for :meth:`armdyn.Arm.dynamics`);
             default the snapshot's (``inputs.parameters``), none for a plain snapshot.
+        joint_terms: the joint terms of the model checked (as for
+            :meth:`armdyn.Arm.dynamics`); default the kinds the snapshot records
+            (``inputs.joint_terms``), their values taken from the URDF now and the joint-terms
+            file loaded with ``arm``.
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
+        InputError: the snapshot records armature and ``arm`` was loaded without a
+            joint-terms file.
     """
     rtol = DEFAULT_RTOL if rtol is None else rtol
     atol = DEFAULT_ATOL if atol is None else atol
@@ -603,8 +619,16 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         result.changes = renames  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
-    values = evaluate(arm, states, dynamics, PinocchioReference(arm))
+    kinds = list(recorded.inputs.get("joint_terms", {}))
+    if joint_terms is None and "armature" in kinds and not arm.file_joint_terms:
+        raise InputError(one_line(
+            f"{name}: records the armature of its joints, which URDF has no tag for; load "
+            f"{arm.source} with the joint-terms file the snapshot was made with"))
+    terms = arm.joint_terms(joint_terms if joint_terms is not None else kinds) or None
+    result.joint_terms_option = ",".join(terms.kinds) if terms else ""
+    dynamics = dynamics if dynamics is not None else arm.dynamics(
+        backend, parameters=chosen, joint_terms=terms)
+    values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
     result.quantities = [
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
@@ -616,13 +640,14 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None, robot: str | None = None,
-               parameters=None) -> CheckResult:
+               parameters=None, joint_terms=None, joint_terms_file=None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's; ``xacro_args`` are merged over the recorded ones. ``robot``:
     the example-robot-data name ``urdf`` is the file of (the messages' commands name it).
-    ``parameters``: see :func:`check_snapshot`.
+    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``: as for
+    :func:`armdyn.load_urdf`.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
@@ -636,7 +661,7 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     try:
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                         tip=tip if tip is not None else inputs["tip"],
-                        xacro_args=arguments or None)
+                        xacro_args=arguments or None, joint_terms_file=joint_terms_file)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise
@@ -644,9 +669,11 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         raise _other_chain(path, document, urdf, exc,
                            snapshot_command(urdf, own, base, tip, xacro_args, robot)) from exc
     result = check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
-                            snapshot_path=str(path), parameters=parameters)
+                            snapshot_path=str(path), parameters=parameters,
+                            joint_terms=joint_terms)
     result.xacro_args = arguments
     result.input_robot = robot or ""
+    result.joint_terms_file = str(joint_terms_file or "")
     return result
 
 

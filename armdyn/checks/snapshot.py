@@ -16,6 +16,12 @@ the parametric model at the nominal values, which must reproduce the URDF's numb
 snapshot is of the same dynamics as without parameters, and a reader that ignores the
 optional block checks it correctly: the format version is unchanged).
 
+A snapshot of a model with joint terms (``armdyn snapshot URDF --joint-terms KINDS``)
+records in ``inputs.joint_terms`` ``{kind: values per joint}``; armdyn's and Pinocchio's
+values include them (Pinocchio's ``model.armature``, friction added to its τ) and
+:mod:`armdyn.checks.regression` checks the same kinds, their values taken again from the
+URDF's ``<dynamics>`` and the joint-terms file (so a changed damping shows as a change of τ).
+
 A snapshot that cannot be read, is not valid JSON, does not have the documented content, has
 been edited (its checksum covers the content) or comes from a newer format version is a
 :class:`SnapshotError` (exit code 3), never a pass.
@@ -191,7 +197,7 @@ def check_nominal(arm, chosen: ParameterMap) -> None:
 
 def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                   xacro_args: dict | None = None, backend: str | None = None,
-                  dynamics=None, parameters=None) -> dict:
+                  dynamics=None, parameters=None, joint_terms=None) -> dict:
     """The snapshot of an arm's dynamics, as the JSON document of ``armdyn.snapshot/1``.
 
     Args:
@@ -206,21 +212,29 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             :meth:`armdyn.Arm.dynamics`): armdyn's values are the parametric model's at the
             nominal values, which must reproduce the URDF's numbers; recorded in
             ``inputs.parameters`` (:func:`parameter_record`).
+        joint_terms: armature and friction in the model (as :meth:`armdyn.Arm.dynamics`
+            takes them), recorded in ``inputs.joint_terms``; not with ``parameters``.
 
     Raises:
-        InputError: ``samples`` < 0, a value not finite, or nominal values that do not
-            reproduce the URDF (:func:`check_nominal`).
+        InputError: ``samples`` < 0, a value not finite, nominal values that do not
+            reproduce the URDF (:func:`check_nominal`), a bad joint term, or joint terms
+            with parameters.
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
     chosen = arm.parameter_map(parameters) if parameters else None
+    terms = arm.joint_terms(joint_terms) or None
+    if terms is not None and chosen is not None:
+        raise InputError("snapshot: joint terms and parameters together are not recorded; "
+                         "give one of them")
     if chosen is not None:
         check_nominal(arm, chosen)
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
+    dynamics = dynamics if dynamics is not None else arm.dynamics(
+        backend, parameters=chosen, joint_terms=terms)
     states = sample_states(arm, samples, seed)
-    values = evaluate(arm, states, dynamics, PinocchioReference(arm))
+    values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
     for source in SOURCES:
         for name in QUANTITIES:
             if not np.all(np.isfinite(values[source][name])):
@@ -235,7 +249,8 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                    "base": chain.base, "tip": chain.tip,
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed),
-                   **({"parameters": parameter_record(chosen)} if chosen is not None else {})},
+                   **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
+                   **({"joint_terms": joint_terms_record(terms)} if terms else {})},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -246,6 +261,11 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         document[source] = {name: values[source][name].tolist() for name in QUANTITIES}
     document["checksum"] = checksum(document)
     return document
+
+
+def joint_terms_record(terms) -> dict:
+    """The ``inputs.joint_terms`` block: ``{kind: [value per chain joint]}``."""
+    return {kind: [float(v) for v in getattr(terms, kind)] for kind in terms.kinds}
 
 
 def snapshot_text(document: dict) -> str:
@@ -290,15 +310,18 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   base: str | None = None, tip: str | None = None,
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None,
-                  parameters=None) -> tuple[dict, Path]:
+                  parameters=None, joint_terms=None,
+                  joint_terms_file=None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
-    document and the path written. ``parameters``: see :func:`make_snapshot`.
+    document and the path written. ``parameters``, ``joint_terms``: see
+    :func:`make_snapshot`; ``joint_terms_file``: as for :func:`armdyn.load_urdf`.
     """
-    arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args)
+    arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args,
+                    joint_terms_file=joint_terms_file)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
-                             backend=backend, parameters=parameters)
+                             backend=backend, parameters=parameters, joint_terms=joint_terms)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))
     return document, path
 
@@ -411,6 +434,15 @@ def _read_inputs(document, reader: _Reader) -> dict:
         reader.fail("'inputs.xacro_args' has a value that is not a string")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
+    if "joint_terms" in inputs:  # optional: a model with joint terms
+        record = reader.get(inputs, "joint_terms", dict, "inputs")
+        for kind in record:
+            if kind not in ("armature", "viscous", "coulomb"):
+                reader.fail(f"'inputs.joint_terms' has the unknown kind {kind!r}")
+            if not isinstance(record[kind], list) or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    for v in record[kind]):
+                reader.fail(f"'inputs.joint_terms.{kind}' is not a list of finite numbers")
     return inputs
 
 

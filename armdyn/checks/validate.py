@@ -129,6 +129,7 @@ class ValidationReport:
     xacro_args: dict = field(default_factory=dict)
     model: str = ""
     parameters: list = field(default_factory=list)
+    joint_terms: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -147,7 +148,8 @@ class ValidationReport:
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
                   f"{self.states['q'].shape[0]} states (seed {self.seed})"
-                  + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")),
+                  + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")
+                  + (f", joint terms {', '.join(self.joint_terms)}" if self.joint_terms else "")),
                  header,
                  "-" * len(header)]
         for q in self.quantities:
@@ -180,7 +182,9 @@ class ValidationReport:
             "inputs": {"urdf": self.source, "urdf_sha256": self.urdf_sha256, "base": self.base,
                        "tip": self.tip, "xacro_args": dict(self.xacro_args),
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
-                       "atol": self.atol, "parameters": list(self.parameters)},
+                       "atol": self.atol, "parameters": list(self.parameters),
+                       "joint_terms": {kind: list(values)
+                                       for kind, values in self.joint_terms.items()}},
             "model": self.model or "armdyn",
             "robot": self.robot,
             "joint_names": list(self.joint_names),
@@ -220,7 +224,7 @@ def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None, xacro_args: dict | None = None,
-             parameters=None) -> ValidationReport:
+             parameters=None, joint_terms=None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -240,20 +244,32 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             parametric model is checked, the states spread over parameter sets sampled by
             :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
             against Pinocchio on the URDF with those values written in (``states["p"]``).
+        joint_terms: armature and friction in the model, as ``arm.dynamics(joint_terms=...)``
+            takes them (``"armature,viscous,coulomb"``: the URDF's ``<dynamics>`` and the
+            joint-terms file loaded with the arm); Pinocchio gets the armature as
+            ``model.armature`` and the friction added to its torques
+            (:class:`~armdyn.checks.reference.PinocchioReference`).
 
     Raises:
-        InputError: negative samples or tolerances.
+        InputError: negative samples or tolerances; a bad joint term; joint terms together
+            with parameters.
         URDFInertiaError: a joint moves no mass (M singular).
     """
     check_samples(samples, seed)
     check_tolerances(rtol, atol)
     refuse_massless_joints(arm)
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=parameters)
+    terms = arm.joint_terms(joint_terms) or None
+    if terms is not None and parameters:
+        raise InputError("validate: joint terms and parameters together are not compared "
+                         "with Pinocchio; validate them one at a time")
+    dynamics = dynamics if dynamics is not None else arm.dynamics(
+        backend, parameters=parameters, joint_terms=terms)
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
     # quantities are compared.
     derivatives = hasattr(dynamics, "tau_derivatives")
-    states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives)
+    states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives,
+                                    joint_terms=terms)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
     extra = (states["p"],) if "p" in states else ()
     C = dynamics.C(q, dq, *extra)
@@ -269,12 +285,15 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
                for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]
-    return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
-                       parameters=list(getattr(dynamics, "parameters", [])))
+    report = make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
+                         parameters=list(getattr(dynamics, "parameters", [])))
+    report.joint_terms = {kind: list(getattr(terms, kind)) for kind in terms.kinds} if terms \
+        else {}
+    return report
 
 
 def reference_values(arm, samples: int, seed: int, parameter_map=None,
-                     derivatives: bool = False) -> tuple[dict, dict]:
+                     derivatives: bool = False, joint_terms=None) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
 
     With a ``parameter_map`` (of a parametric model) the states spread over parameter sets
@@ -286,7 +305,8 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
         torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
         it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``
         (and of ``DERIVATIVE_QUANTITIES`` with ``derivatives``: Pinocchio's analytical
-        derivatives, those of forward dynamics at that torque).
+        derivatives, those of forward dynamics at that torque). ``joint_terms``: the
+        :class:`~armdyn.urdf.joint_terms.JointTerms` in the reference (not with parameters).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
@@ -295,7 +315,7 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
         references, values = parameter_references(arm, parameter_map, seed=seed)
         states["p"] = values[np.arange(states["q"].shape[0]) % len(references)]
     else:
-        references = [PinocchioReference(arm)]
+        references = [PinocchioReference(arm, joint_terms=joint_terms)]
     rows = []
     for s, (q, dq, ddq) in enumerate(zip(states["q"], states["dq"], states["ddq"])):
         reference = references[s % len(references)]

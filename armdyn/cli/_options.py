@@ -68,6 +68,44 @@ def add_parameter_option(parser) -> None:
                              "(link2.mass,*.com.*,gravity.z), or a TOML parameter file")
 
 
+JOINT_TERMS_HELP = ("joint terms in the model, comma-separated: armature (from "
+                    "--joint-terms-file), viscous, coulomb (the URDF's <dynamics damping "
+                    "friction>); default none: rigid bodies, as Pinocchio's rnea")
+JOINT_TERMS_FILE_HELP = ("the armature per joint, which URDF has no tag for: the "
+                         ".joint_terms.toml armdyn identify writes beside its URDF")
+
+
+def add_joint_terms_options(parser, default: str = "", joint_terms_help: str = JOINT_TERMS_HELP,
+                            file_help: str | None = JOINT_TERMS_FILE_HELP) -> None:
+    """--joint-terms KINDS and --joint-terms-file FILE (the armature file beside a URDF).
+
+    The one definition of both for every command; ``file_help=None``: --joint-terms only (a
+    command whose joint terms are columns, not values: ``excite``).
+    """
+    parser.add_argument("--joint-terms", default=default, metavar="KINDS", help=joint_terms_help)
+    if file_help is not None:
+        parser.add_argument("--joint-terms-file", metavar="FILE", help=file_help)
+
+
+def joint_terms_choice(args, command: str) -> str:
+    """The ``--joint-terms`` kinds for ``arm.dynamics(joint_terms=...)`` ('' for none).
+
+    Raises:
+        UsageError: armature asked without --joint-terms-file (URDF has no tag for it), or a
+            --joint-terms-file whose armature --joint-terms leaves out (it would be ignored).
+    """
+    kinds = [kind.strip() for kind in (args.joint_terms or "").split(",") if kind.strip()]
+    if "armature" in kinds and not args.joint_terms_file:
+        raise UsageError(f"armdyn {command}: --joint-terms armature: URDF has no tag for the "
+                         "armature; give --joint-terms-file FILE (the .joint_terms.toml armdyn "
+                         "identify writes beside its URDF)")
+    if args.joint_terms_file and "armature" not in kinds:
+        raise UsageError(f"armdyn {command}: --joint-terms-file {args.joint_terms_file} gives "
+                         "the armature, which --joint-terms leaves out; add armature to "
+                         "--joint-terms (e.g. --joint-terms armature,viscous,coulomb)")
+    return ",".join(kinds)
+
+
 def add_backend_option(parser) -> None:
     """--backend."""
     parser.add_argument("--backend", choices=BACKEND_CHOICES, default=None,
@@ -132,7 +170,8 @@ def resolve_input(args, command: str, required: bool = True):
 def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
-    return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+    return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
+                     joint_terms_file=getattr(args, "joint_terms_file", None))
 
 
 def check_outputs(args) -> None:

@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import json
 
-from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
+from armdyn.cli._options import (
+    add_backend_option,
+    add_chain_options,
+    add_input_options,
+    add_joint_terms_options,
+    load_arm,
+)
 from armdyn.cli.exit_codes import ExitCode
 
 HELP = "print the base parameters (identifiable combinations of the inertial parameters)"
@@ -21,23 +27,29 @@ def add_arguments(parser) -> None:
     add_input_options(parser)
     add_chain_options(parser)
     add_backend_option(parser)
-    parser.add_argument("--joint-terms", default="", metavar="KINDS",
-                        help="joint columns to include, comma-separated: armature, viscous, "
-                             "coulomb (values from the URDF's <dynamics>, armature 0), offset")
+    add_joint_terms_options(
+        parser, joint_terms_help=("joint columns to include, comma-separated: armature, "
+                                  "viscous, coulomb (values from the URDF's <dynamics>; armature "
+                                  "from --joint-terms-file, else 0), offset"))
     parser.add_argument("--format", choices=FORMATS, default="text", help="output format")
 
 
-def _choice(text: str):
+def _choice(text: str, armature_file: bool):
+    """The joint terms asked for, and whether the offset columns are.
+
+    Armature is 0 without a joint-terms file: only its columns matter then.
+    """
     kinds = [part.strip() for part in text.split(",") if part.strip()]
     offset = "offset" in kinds
-    terms = {kind: (0.0 if kind == "armature" else "urdf") for kind in kinds if kind != "offset"}
+    terms = {kind: (0.0 if kind == "armature" and not armature_file else "urdf")
+             for kind in kinds if kind != "offset"}
     return terms, offset
 
 
 def run(args) -> int:
     """Print the base parameters in the chosen format."""
     arm = load_arm(args, "base-parameters")
-    terms, offset = _choice(args.joint_terms)
+    terms, offset = _choice(args.joint_terms, bool(args.joint_terms_file))
     base = arm.base_parameters(terms, offset=offset, backend=args.backend)
     print(render(base, args.format))
     return ExitCode.OK

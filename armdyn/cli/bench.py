@@ -13,7 +13,13 @@ from pathlib import Path
 from armdyn._files import write_output
 from armdyn.arm import load_urdf
 from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
-from armdyn.cli._options import add_input_options, add_parameter_option, resolve_input
+from armdyn.cli._options import (
+    add_input_options,
+    add_joint_terms_options,
+    add_parameter_option,
+    joint_terms_choice,
+    resolve_input,
+)
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import InputError, MissingDependencyError, UsageError
 
@@ -39,24 +45,32 @@ def add_arguments(parser) -> None:
                         help=f"timed calls per quantity and library (default "
                              f"{Config().calls}; {Config.quick_mode().calls} with --quick)")
     add_parameter_option(parser)
+    add_joint_terms_options(parser, joint_terms_help=(
+        "also time the model with these joint terms against the plain one: armature (from "
+        "--joint-terms-file), viscous, coulomb (the URDF's <dynamics>)"))
     parser.description = ("Time armdyn's compiled model against Pinocchio; with --parameters, "
                           "also its parametric model (p at the nominal values) against the "
-                          "plain one, tau and M per call and batched.")
+                          "plain one, tau and M per call and batched; with --joint-terms, the "
+                          "model with armature and friction likewise.")
 
 
 def models_from_args(args):
     """The models an ``armdyn bench`` command line names (None: the default set)."""
     path, tip = resolve_input(args, "bench", required=False)
+    terms = joint_terms_choice(args, "bench")
     if path is None:
-        if args.base or args.tip or args.parameters:
-            raise InputError("armdyn bench: --base, --tip and --parameters need a URDF or "
-                             "--robot")
+        if args.base or args.tip or args.parameters or terms:
+            raise InputError("armdyn bench: --base, --tip, --parameters and --joint-terms "
+                             "need a URDF or --robot")
         return None
-    arm = load_urdf(path, base=args.base, tip=tip)  # bad input fails here, before any timing
+    # bad input fails here, before any timing
+    arm = load_urdf(path, base=args.base, tip=tip, joint_terms_file=args.joint_terms_file)
     if args.parameters:
         arm.parameter_map(args.parameters)  # an unknown name or a bad file, likewise
+    arm.joint_terms(terms or None)  # a bad kind, likewise
     return [ModelSpec(args.robot or arm.chain.robot_name, Path(path), base=args.base, tip=tip,
-                      parameters=args.parameters)]
+                      parameters=args.parameters, joint_terms=terms or None,
+                      joint_terms_file=args.joint_terms_file)]
 
 
 def progress(message: str) -> None:

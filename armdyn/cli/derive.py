@@ -15,7 +15,9 @@ from armdyn._files import write_output
 from armdyn.cli._options import (
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     add_parameter_option,
+    joint_terms_choice,
     load_arm,
 )
 from armdyn.cli.exit_codes import ExitCode
@@ -42,6 +44,7 @@ def add_arguments(parser) -> None:
                         help="time for trigsimp of one entry (default 10 s; then unsimplified)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     add_parameter_option(parser)
+    add_joint_terms_options(parser)
 
 
 def run(args) -> int:
@@ -53,12 +56,20 @@ def run(args) -> int:
     if not (math.isfinite(args.budget) and args.budget > 0):
         raise UsageError(f"armdyn derive: --budget {args.budget:g}: give a positive, finite "
                          "number of seconds for trigsimp of one entry")
+    choice = joint_terms_choice(args, "derive")
     arm = load_arm(args, "derive")
     chosen = arm.parameter_map(args.parameters) if args.parameters else None
-    model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen)
-                          if chosen else derive(arm.chain, "christoffel"))
+    terms = arm.joint_terms(choice or None) or None
+    model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen,
+                                 joint_terms=terms)
+                          if chosen else derive(arm.chain, "christoffel", joint_terms=terms))
     lines = [f"# {arm.chain.robot_name}: coordinates " + ", ".join(
         f"q{i + 1} = {name}" for i, name in enumerate(arm.joint_names))]
+    if terms:
+        lines.append("# joint terms: M + diag(armature), tau + armature ddq + viscous dq + "
+                     "coulomb sign(dq): " + "; ".join(
+                         f"{kind} " + ", ".join(f"{value:g}" for value in getattr(terms, kind))
+                         for kind in terms.kinds))
     if chosen:
         lines.append("# parameters (nominal): " + ", ".join(
             f"{name} = {value:g}" for name, value in zip(chosen.inputs, chosen.nominal)))

@@ -9,7 +9,13 @@ number.
 from __future__ import annotations
 
 from armdyn._files import check_output
-from armdyn.cli._options import add_backend_option, add_chain_options, add_input_options, load_arm
+from armdyn.cli._options import (
+    add_backend_option,
+    add_chain_options,
+    add_input_options,
+    add_joint_terms_options,
+    load_arm,
+)
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.identification import excite
 from armdyn.identification.terms import DEFAULT_TERMS, base_of
@@ -32,9 +38,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--base-frequency", type=float, default=0.1, metavar="HZ",
                         help="the series' base frequency (default 0.1 Hz)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the optimisation's start")
-    parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
-                        help="joint columns of the base regressor: armature, viscous, coulomb, "
-                             f"offset (default {','.join(DEFAULT_TERMS)}; '' for none)")
+    add_joint_terms_options(
+        parser, default=",".join(DEFAULT_TERMS), file_help=None,
+        joint_terms_help=("joint columns of the base regressor: armature, viscous, coulomb, "
+                          f"offset (default {','.join(DEFAULT_TERMS)}; '' for none)"))
     parser.add_argument("--max-acceleration", type=float, default=None, metavar="A",
                         help="|ddq| limit of every joint, rad/s² or m/s² (default none)")
     parser.add_argument("--iterations", type=int, default=100, metavar="N",

@@ -5,16 +5,25 @@ The command line of :func:`armdyn.compiled.export.export_c`: ``<name>.h`` and ``
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 from armdyn.cli._options import (
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     add_parameter_option,
+    joint_terms_choice,
     load_arm,
+    resolve_input,
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.compiled.export import export_c
+from armdyn.errors import ArmdynWarning, UsageError
 
 HELP = "write the model as self-contained C99 (source and header)"
+HINT = {"friction": "--joint-terms viscous,coulomb",
+        "armature": "--joint-terms armature,... --joint-terms-file FILE"}
 
 
 def add_arguments(parser) -> None:
@@ -26,15 +35,35 @@ def add_arguments(parser) -> None:
                         help="folder for <name>.c and <name>.h")
     parser.add_argument("--name", help="file and function prefix (default: the robot name)")
     add_parameter_option(parser)
+    add_joint_terms_options(parser)
 
 
 def run(args) -> int:
     """Write ``<name>.h`` and ``<name>.c``."""
+    terms = joint_terms_choice(args, "export")
+    if terms and args.parameters:
+        raise UsageError("armdyn export: --joint-terms and --parameters together are not "
+                         "exported; give one of them")
     arm = load_arm(args, "export")
-    header, source = export_c(arm, args.output, args.name, parameters=args.parameters)
+    _beside(args)
+    header, source = export_c(arm, args.output, args.name, parameters=args.parameters,
+                              joint_terms=terms or None, hint=HINT)
     taking = ""
     if args.parameters:
         taking = f"; functions take p[{len(arm.parameter_map(args.parameters).inputs)}]"
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)}"
           f"{taking})")
     return ExitCode.OK
+
+
+def _beside(args) -> None:
+    """Warn about an armature file beside the URDF (``identified.joint_terms.toml``) not given."""
+    path, _ = resolve_input(args, "export")
+    if args.joint_terms_file or path is None:
+        return
+    # armdyn identify -o NAME.urdf writes NAME.joint_terms.toml beside it
+    beside = Path(path).with_name(f"{Path(path).name.split('.')[0]}.joint_terms.toml")
+    if beside.is_file():
+        warnings.warn(f"{beside} beside the URDF holds armature this export leaves out; add "
+                      f"--joint-terms armature,viscous,coulomb --joint-terms-file {beside}",
+                      ArmdynWarning, stacklevel=2)

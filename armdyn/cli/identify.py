@@ -18,6 +18,7 @@ from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     resolve_input,
     xacro_args,
 )
@@ -37,12 +38,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--data", metavar="FILE", required=True,
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> (SI units)")
-    parser.add_argument("--joint-terms-file", metavar="FILE",
-                        help="the armature of an earlier identification (the .joint_terms.toml "
-                             "beside its URDF): the prior, like the URDF's values")
-    parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
-                        help="joint terms identified: armature, viscous, coulomb, offset "
-                             f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
+    add_joint_terms_options(
+        parser, default=",".join(DEFAULT_TERMS),
+        joint_terms_help=("joint terms identified: armature, viscous, coulomb, offset "
+                          f"(default {','.join(DEFAULT_TERMS)}; '' for none)"),
+        file_help=("the armature of an earlier identification (the .joint_terms.toml beside "
+                   "its URDF): the prior, like the URDF's values"))
     parser.add_argument("--method", choices=METHODS, default="ols",
                         help="ols, wls (per-joint noise from the residuals) or consistent "
                              "(every body physically valid; needs armdyn[identify])")

@@ -45,7 +45,7 @@ def run(args) -> int:
                    f"CoM {com}{merged}")
     if chain.locked_joints:
         out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
-    note = left_out_note(chain, arm.urdf_bytes)
+    note = left_out_note(chain, arm.urdf_bytes, how="--joint-terms viscous,coulomb")
     if note:
         out.append(note)
     print("\n".join(out))

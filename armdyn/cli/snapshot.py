@@ -18,16 +18,19 @@ from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     add_parameter_option,
     add_report_options,
     add_state_options,
     check_numbers,
+    joint_terms_choice,
     resolve_input,
     table_stream,
     write_reports,
     xacro_args,
 )
 from armdyn.cli.exit_codes import ExitCode, passed
+from armdyn.errors import InputError, UsageError
 
 HELP = "record the dynamics of a URDF for armdyn check"
 CHECK_HELP = "compare the dynamics of a URDF with its snapshot"
@@ -44,18 +47,24 @@ def add_arguments(parser) -> None:
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     add_backend_option(parser)
     add_parameter_option(parser)
+    add_joint_terms_options(parser)
 
 
 def run(args) -> int:
     """Write the snapshot, print what was recorded."""
     check_numbers(args, "snapshot")
+    terms = joint_terms_choice(args, "snapshot")
+    if terms and args.parameters:
+        raise UsageError("armdyn snapshot: --joint-terms and --parameters together are not "
+                         "recorded; give one of them")
     if args.output:
         check_output(args.output, "-o")
     urdf, tip = resolve_input(args, "snapshot")
     document, path = snapshot_urdf(urdf, args.output or _robot_snapshot(args), base=args.base,
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend,
-                                   parameters=args.parameters)
+                                   parameters=args.parameters, joint_terms=terms or None,
+                                   joint_terms_file=args.joint_terms_file)
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
@@ -65,7 +74,7 @@ def run(args) -> int:
     print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
           f"{len(document['states']['q'])} states, URDF sha256 "
           f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
-          f"{worst:.2g} relative{_parameters_note(document)}")
+          f"{worst:.2g} relative{_parameters_note(document)}{_joint_terms_note(document)}")
     for check in agreement:
         if not check.passed:
             print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
@@ -81,6 +90,12 @@ def _parameters_note(document: dict) -> str:
         return ""
     source = f" from {record['file']}" if "file" in record else ""
     return f"; parametric model at the nominal values of {len(record['names'])} parameters{source}"
+
+
+def _joint_terms_note(document: dict) -> str:
+    """``; joint terms armature, viscous``, or ``""``."""
+    kinds = list(document["inputs"].get("joint_terms", {}))
+    return f"; joint terms {', '.join(kinds)}" if kinds else ""
 
 
 def _robot_snapshot(args):
@@ -101,15 +116,26 @@ def add_check_arguments(parser) -> None:
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
     add_report_options(parser, "the result")
     add_parameter_option(parser)
+    add_joint_terms_options(parser, joint_terms_help=(
+        "joint terms in the model checked (default: the kinds the snapshot records, their "
+        "values from the URDF's <dynamics> and --joint-terms-file now)"))
 
 
 def run_check(args) -> int:
     """Print the comparison; 0 unchanged, 1 changed."""
     check_numbers(args, "check")
+    terms = joint_terms_choice(args, "check") if args.joint_terms else None
     urdf, _ = resolve_input(args, "check")  # the tip defaults to the snapshot's, not the robot's
-    result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base, tip=args.tip,
-                        xacro_args=xacro_args(args), rtol=args.rtol, atol=args.atol,
-                        backend=args.backend, robot=args.robot, parameters=args.parameters)
+    try:
+        result = check_urdf(urdf, args.against or _robot_snapshot(args), base=args.base,
+                            tip=args.tip, xacro_args=xacro_args(args), rtol=args.rtol,
+                            atol=args.atol, backend=args.backend, robot=args.robot,
+                            parameters=args.parameters, joint_terms=terms,
+                            joint_terms_file=args.joint_terms_file)
+    except InputError as exc:
+        if "records the armature" not in str(exc):
+            raise
+        raise UsageError(f"armdyn check: {exc}: give --joint-terms-file FILE") from exc
     print(result.message(), file=table_stream(args))
     write_reports(result, args)
     return passed(result.passed)

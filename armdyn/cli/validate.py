@@ -10,6 +10,7 @@ from armdyn.arm import load_urdf
 from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED, validate
 from armdyn.cli import _options as options
 from armdyn.cli.exit_codes import passed
+from armdyn.errors import UsageError
 from armdyn.urdf.joint_terms import left_out_note
 
 HELP = "compare the model with Pinocchio"
@@ -22,18 +23,26 @@ def add_arguments(parser) -> None:
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser)
     options.add_parameter_option(parser)
+    options.add_joint_terms_options(parser)
 
 
 def run(args) -> int:
     """Print the table, write the reports; 0 when every quantity passes, else 1."""
     options.check_numbers(args, "validate")
+    terms = options.joint_terms_choice(args, "validate")
+    if terms and args.parameters:
+        raise UsageError("armdyn validate: --joint-terms and --parameters together are not "
+                         "compared with Pinocchio; validate them one at a time")
     path, tip = options.resolve_input(args, "validate")
     arguments = options.xacro_args(args)
-    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments,
+                    joint_terms_file=args.joint_terms_file)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
-                      backend=args.backend, xacro_args=arguments, parameters=args.parameters)
+                      backend=args.backend, xacro_args=arguments, parameters=args.parameters,
+                      joint_terms=terms or None)
     print(report.table(), file=options.table_stream(args))
-    note = left_out_note(arm.chain, arm.urdf_bytes)
+    note = left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms(terms or None) or None,
+                         "--joint-terms viscous,coulomb")
     if note:  # Pinocchio's rnea leaves them out too: the comparison is of rigid bodies
         print(note, file=options.table_stream(args))
     options.write_reports(report, args)

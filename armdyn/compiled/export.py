@@ -12,12 +12,14 @@ derivatives, forward dynamics by Cholesky).
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 from armdyn import __version__
 from armdyn._files import check_output, write_output
 from armdyn.chain import Chain
-from armdyn.errors import UsageError
+from armdyn.errors import ArmdynWarning, UsageError
+from armdyn.urdf.joint_terms import JointTerms, left_out_note
 
 # Public functions of the exported C, with what they compute.
 PUBLIC_API = """\
@@ -177,11 +179,13 @@ def _comment_safe(text: str) -> str:
     return text.replace("*/", "* /")
 
 
-def header_comment(model, xacro_args: dict | None = None, parameters=None) -> str:
+def header_comment(model, xacro_args: dict | None = None, parameters=None,
+                   joint_terms: JointTerms | None = None, notes=()) -> str:
     """The comment opening both files: origin, joint order and limits, units, gravity.
 
     ``parameters``: a parametric model's :class:`~armdyn.urdf.parameter_map.ParameterMap`,
-    which says which entries of p set gravity, if any.
+    which says which entries of p set gravity, if any. ``joint_terms``: the armature and
+    friction in the model, listed per joint; ``notes``: lines on what the model leaves out.
     """
     chain = _chain(model)
     digest = getattr(model, "urdf_sha256", None)
@@ -200,9 +204,50 @@ def header_comment(model, xacro_args: dict | None = None, parameters=None) -> st
     if chain.locked_joints:
         lines += ["", "Locked at 0 (actuated joints off the chain): " + ", ".join(
             chain.locked_joints) + "."]
-    lines += ["", _gravity_text(chain, parameters),
+    if joint_terms:
+        lines += ["", _joint_terms_text(chain, joint_terms)]
+    lines += [*(["", *notes] if notes else []), "", _gravity_text(chain, parameters),
               "Matrices are row-major. Needs only <math.h> (link with -lm). C99 or C++."]
     return _comment_safe("\n".join(lines))
+
+
+_JOINT_TERM_TEXT = {"armature": "armature Ia (kg m^2 or kg)",
+                    "viscous": "viscous friction fv (N m s/rad or N s/m)",
+                    "coulomb": "Coulomb friction fc (N m or N)"}
+
+
+def _joint_terms_text(chain: Chain, terms: JointTerms) -> str:
+    """The joint terms of the model, per joint, and where they enter."""
+    lines = ["Joint terms in the model: M + diag(Ia); tau + Ia ddq + fv dq + fc sign(dq),",
+             "sign(0) = 0 (ddq and the derivatives likewise; the regressors are of the rigid",
+             "bodies only):"]
+    for kind in terms.kinds:
+        values = ", ".join(f"{joint.name} {_number_text(value)}"
+                           for joint, value in zip(chain.joints, getattr(terms, kind)))
+        lines.append(f"  {_JOINT_TERM_TEXT[kind]}: {values}")
+    return "\n".join(lines)
+
+
+def _left_out(model, terms: JointTerms | None, hint: dict | None = None) -> list[str]:
+    """Lines on the URDF's <dynamics> and the joint-terms file's armature the model leaves out.
+
+    ``hint``: how to add each (``{"friction": ..., "armature": ...}``), in the caller's words.
+    """
+    if isinstance(model, Chain):
+        return []
+    hint = {**_HINT, **(hint or {})}
+    notes = []
+    note = left_out_note(model.chain, model.urdf_bytes, terms, hint["friction"])
+    if note:
+        notes.append(note)
+    armature = getattr(model, "file_joint_terms", {}).get("armature")
+    if armature and any(armature) and (terms is None or terms.armature is None):
+        notes.append("note: the armature of the joint-terms file loaded with the URDF is not "
+                     f"in this model; add it with {hint['armature']}")
+    return notes
+
+
+_HINT = {"friction": 'joint_terms="viscous,coulomb"', "armature": 'joint_terms="armature"'}
 
 
 def _gravity_text(chain: Chain, parameters=None) -> str:
@@ -294,7 +339,8 @@ def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> 
 
 def export_c(model, folder: str | Path, name: str | None = None,
              xacro_args: dict | None = None, parameters=None,
-             derivatives: bool = True, regressors: bool = True) -> tuple[Path, Path]:
+             derivatives: bool = True, regressors: bool = True,
+             joint_terms=None, hint: dict | None = None) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -312,9 +358,18 @@ def export_c(model, folder: str | Path, name: str | None = None,
         regressors: also export ``regressor`` (Y, n × 10 n), ``kinetic_energy_regressor``
             and ``potential_energy_regressor`` (10 n each), linear in the inertial parameters
             of :meth:`armdyn.Arm.inertial_parameters`; not for a parametric model.
+        joint_terms: armature and friction in M, τ, ddq and the derivatives, as
+            ``arm.dynamics(joint_terms=...)`` takes them (a
+            :class:`~armdyn.urdf.joint_terms.JointTerms` for a Chain), listed in the header.
+            The URDF's ``<dynamics>`` values, or the armature of the joint-terms file loaded
+            with the arm, that the model leaves out are said in the header and warned about
+            (:class:`~armdyn.errors.ArmdynWarning`).
+        hint: how to add what is left out, ``{"friction": ..., "armature": ...}`` (default
+            the ``joint_terms=`` to give), in the caller's words.
 
     Raises:
         UsageError: the folder cannot be made or the files written.
+        InputError: a bad joint term.
     """
     # Deferred: both import SymEngine (about 65 ms), which only exporting needs.
     from armdyn.compiled.c_source import c_source, prepared_size
@@ -334,7 +389,15 @@ def export_c(model, folder: str | Path, name: str | None = None,
     prefix, internal = f"{name}_", f"{name}_kernel_"
     fields = {"p": prefix, "k": internal, "n": n, "nn": n * n, "w": 10 * n, "ny": 10 * n * n}
     chosen = model.parameter_map(parameters) if parameters else None
-    comment = header_comment(model, xacro_args, chosen)
+    if isinstance(model, Chain):
+        terms = joint_terms or None
+    else:
+        terms = model.joint_terms(joint_terms) or None
+    notes = _left_out(model, terms, hint)
+    for note in notes:
+        warnings.warn(f"{Path(chain.source).name}: {note.removeprefix('note: ')}",
+                      ArmdynWarning, stacklevel=2)
+    comment = header_comment(model, xacro_args, chosen, terms, notes)
     api, bodies = PUBLIC_API.format(**fields), PUBLIC_BODIES.format(**fields)
     defines = f"#define {name.upper()}_DOF {n}\n"
     regressors = regressors and not chosen
@@ -355,8 +418,8 @@ def export_c(model, folder: str | Path, name: str | None = None,
               f"#ifndef {guard}\n#define {guard}\n\n{defines}\n"
               "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n" + api
               + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-    derivation = (derive(chain, "fast", model.parameter_space, chosen) if chosen
-                  else derive(chain, "fast"))
+    derivation = (derive(chain, "fast", model.parameter_space, chosen, joint_terms=terms)
+                  if chosen else derive(chain, "fast", joint_terms=terms))
     source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
     if chosen:
         bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))

@@ -71,10 +71,12 @@ class SymbolicModel:
 
     @property
     def tau(self) -> sympy.Matrix:
-        """τ = M ddq + C dq + g, n × 1."""
+        """τ = M ddq + C dq + g (+ fv dq + fc sign(dq) with friction), n × 1."""
         ddq = sympy.Matrix(self.ddq)
         dq = sympy.Matrix(self.dq)
-        return self.M * ddq + self.C * dq + self.g
+        # in the derivation's dq1..dqn, which are SymPy's dq1..dqn once sympified
+        friction = sympy.Matrix([sympy.sympify(e) for e in friction_terms(self.derivation)])
+        return self.M * ddq + self.C * dq + self.g + friction
 
     def entry(self, quantity: str, index: tuple) -> sympy.Expr:
         """One entry, 0-based: ``entry("M", (0, 1))``, ``entry("g", (2,))``.
@@ -86,6 +88,23 @@ class SymbolicModel:
         rows = {"M": self.derivation.M, "C": self.derivation.C,
                 "g": [[e] for e in self.derivation.g]}[quantity]
         return self.expand(rows[index[0]][index[1] if len(index) > 1 else 0])
+
+
+def friction_terms(derivation: EquationsOfMotion) -> list:
+    """The friction fv_i dq_i + fc_i sign(dq_i) of the derivation's joint terms, per joint.
+
+    SymEngine expressions of its dq (0 without friction); the armature is already in M.
+    """
+    import symengine  # deferred as the derivation's own import of it (about 65 ms)
+
+    terms, n = derivation.joint_terms, derivation.chain.dof
+    out = [symengine.Integer(0)] * n
+    for i in range(n):
+        if terms is not None and terms.viscous is not None and terms.viscous[i]:
+            out[i] += symengine.Float(terms.viscous[i]) * derivation.dq[i]
+        if terms is not None and terms.coulomb is not None and terms.coulomb[i]:
+            out[i] += symengine.Float(terms.coulomb[i]) * symengine.sign(derivation.dq[i])
+    return out
 
 
 def select_entries(n: int, quantities=None, entries=None) -> list[tuple[str, tuple]]:
@@ -178,7 +197,8 @@ def straight_line(model: SymbolicModel, entries, language: str = "text",
         if quantity == "tau":
             i, n = index[0], derivation.chain.dof
             expr = (sum((derivation.M[i][j] * derivation.ddq[j] + derivation.C[i][j]
-                         * derivation.dq[j] for j in range(n)), 0) + derivation.g[i])
+                         * derivation.dq[j] for j in range(n)), 0) + derivation.g[i]
+                    + friction_terms(derivation)[i])
         else:
             expr = rows[quantity][index[0]][index[1] if len(index) > 1 else 0]
         outputs.append((_label(quantity, index), expr))

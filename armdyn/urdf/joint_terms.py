@@ -169,13 +169,15 @@ def regressor_columns(columns) -> tuple[str, ...]:
     return tuple(kind for kind in REGRESSOR_COLUMNS if kind in columns)
 
 
-def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None) -> str | None:
+def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None,
+                  how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
     """One line naming the URDF's ``<dynamics>`` values that a model leaves out, or None.
 
     Args:
         chain: the chain.
         urdf_bytes: the URDF.
         terms: the model's joint terms (None: rigid bodies only, the default model).
+        how: how to add them, said at the end (the command line's option, say).
     """
     found = urdf_joint_dynamics(chain, urdf_bytes)
     left = []
@@ -188,4 +190,4 @@ def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = No
     if not left:
         return None
     return (f"note: the URDF's <dynamics> ({'; '.join(left)}) is not in this rigid-body model; "
-            "add it with arm.dynamics(joint_terms=\"viscous,coulomb\")")
+            f"add it with {how}")

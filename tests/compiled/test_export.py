@@ -5,15 +5,17 @@ from __future__ import annotations
 import ctypes
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import armdyn
 from armdyn.checks.reference import joint_id
 from armdyn.checks.validate import PinocchioReference
 from armdyn.cli import main
 from armdyn.compiled.c_extension import find_c_compiler
-from conftest import arm_of, random_states, urdf_path
+from conftest import REPO, arm_of, random_states, urdf_path
 
 pytestmark = pytest.mark.skipif(find_c_compiler() is None, reason="needs a C compiler")
 RTOL = 1e-9
@@ -264,3 +266,78 @@ def test_unwritable_output_is_refused_before_the_derivation(tmp_path, monkeypatc
         export_c(arm_of("planar_2r"), tmp_path, "arm")
     assert derived == [] and "\n" not in str(caught.value)
     assert not (tmp_path / "arm.h").exists()
+
+
+MIXED = str(REPO / "tests" / "data" / "mixed_joints.urdf")
+
+
+def _compile(folder):
+    library = folder / "libarm.so"
+    subprocess.run([find_c_compiler(), "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
+                    "-O1", "-shared", "-fPIC", str(folder / "arm.c"), "-o", str(library), "-lm"],
+                   check=True, capture_output=True, text=True)
+    return ctypes.CDLL(str(library))
+
+
+def test_exported_joint_terms_match_pinocchio(tmp_path, capsys):
+    """export --joint-terms armature,viscous,coulomb --joint-terms-file (what armdyn identify
+    writes): M, τ, ddq and their derivatives carry them, as Pinocchio with model.armature and
+    the friction added; the header lists the values (issue 24, item 5)."""
+    terms_file = tmp_path / "mixed.joint_terms.toml"
+    terms_file.write_text('format = "armdyn.joint_terms/1"\nurdf = "m.urdf"\n\n[armature]\n'
+                          '"j1" = 0.05\n"j2" = 0.4\n"j3" = 0.02\n"j4" = 0.01\n')
+    out = tmp_path / "out"
+    assert main(["export", MIXED, "--tip", "l4", "-o", str(out), "--name", "arm",
+                 "--joint-terms", "armature,viscous,coulomb", "--joint-terms-file",
+                 str(terms_file)]) == 0
+    assert capsys.readouterr().err == ""
+    header = (out / "arm.h").read_text()
+    assert " *   armature Ia (kg m^2 or kg): j1 0.05, j2 0.4, j3 0.02, j4 0.01\n" in header
+    assert " *   viscous friction fv (N m s/rad or N s/m): j1 0.7, j2 2.0, j3 0.0, j4 0.0\n" \
+        in header and "<dynamics>" not in header
+    library = _compile(out)
+    arm = armdyn.load_urdf(MIXED, tip="l4", joint_terms_file=terms_file)
+    reference = PinocchioReference(arm, joint_terms=arm.joint_terms("armature,viscous,coulomb"))
+    n = arm.dof
+    pointer = ctypes.POINTER(ctypes.c_double)
+    q, dq, ddq = random_states(arm, 5, seed=13)
+    for s in range(q.shape[0]):
+        ref = reference.evaluate(q[s], dq[s], ddq[s])
+        M, _ = _call(library.arm_M, n, q[s], out_size=n * n)
+        tau, _ = _call(library.arm_tau, n, q[s], dq[s], ddq[s], out_size=n)
+        acc, code = _call(library.arm_ddq, n, q[s], dq[s], ref["tau"], out_size=n)
+        assert code == 0
+        derivatives = reference.derivatives(q[s], dq[s], ddq[s], ref["tau"])
+        for label, ours, theirs in [("M", M.reshape(n, n), ref["M"]), ("tau", tau, ref["tau"]),
+                                    ("ddq", acc, ddq[s])]:
+            np.testing.assert_allclose(ours, theirs, rtol=0,
+                                       atol=RTOL * max(np.abs(theirs).max(), 1.0),
+                                       err_msg=f"{label} state {s}")
+        for name, x in [("tau_derivatives", ddq[s]), ("ddq_derivatives", ref["tau"])]:
+            blocks = [np.empty((n, n)) for _ in range(3)]
+            inputs = [np.ascontiguousarray(a, dtype=float) for a in (q[s], dq[s], x)]
+            getattr(library, f"arm_{name}")(*(a.ctypes.data_as(pointer) for a in inputs),
+                                            *(b.ctypes.data_as(pointer) for b in blocks))
+            for block, theirs in zip(blocks, derivatives[name]):
+                np.testing.assert_allclose(block, theirs, rtol=0,
+                                           atol=RTOL * max(np.abs(theirs).max(), 1.0),
+                                           err_msg=f"{name} state {s}")
+
+
+def test_export_says_what_it_leaves_out(tmp_path, capsys):
+    """Without --joint-terms, the URDF's <dynamics> and an armature file beside the URDF (as
+    armdyn identify -o writes it) are not silently dropped: a header note and warnings."""
+    urdf = tmp_path / "identified.urdf"
+    urdf.write_text(Path(MIXED).read_text())
+    (tmp_path / "identified.joint_terms.toml").write_text(
+        'format = "armdyn.joint_terms/1"\nurdf = "identified.urdf"\n\n[armature]\n"j1" = 0.1\n')
+    assert main(["export", str(urdf), "--tip", "l4", "-o", str(tmp_path / "out"), "--name",
+                 "arm"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and all(line.startswith("armdyn: warning: ") for line in err), err
+    assert "identified.joint_terms.toml beside the URDF holds armature this export leaves " \
+           "out; add --joint-terms armature,viscous,coulomb --joint-terms-file" in err[0]
+    assert "(damping on j1, j2; friction on j1) is not in this rigid-body model; add it with " \
+           "--joint-terms viscous,coulomb" in err[1]
+    header = (tmp_path / "out" / "arm.h").read_text()
+    assert " * note: the URDF's <dynamics> (damping on j1, j2; friction on j1)" in header
