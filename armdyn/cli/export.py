@@ -61,8 +61,8 @@ def _beside(args) -> None:
     path, _ = resolve_input(args, "export")
     if args.joint_terms_file or path is None:
         return
-    # armdyn identify -o NAME.urdf writes NAME.joint_terms.toml beside it
-    beside = Path(path).with_name(f"{Path(path).name.split('.')[0]}.joint_terms.toml")
+    # armdyn identify -o NAME.urdf writes NAME.joint_terms.toml beside it (write_back's rule)
+    beside = Path(path).with_name(f"{Path(path).stem}.joint_terms.toml")
     if beside.is_file():
         warnings.warn(f"{beside} beside the URDF holds armature this export leaves out; add "
                       f"--joint-terms armature,viscous,coulomb --joint-terms-file {beside}",

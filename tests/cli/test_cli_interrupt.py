@@ -40,7 +40,8 @@ def _running(pid: int) -> str | None:
 @pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task").is_dir(), reason="needs Linux's /proc")
 def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
     """SIGINT while the C compiler runs (a fresh cache): ``armdyn: interrupted``, exit 130, no
-    compiler left running; the next run builds from that cache and passes, without a warning."""
+    compiler left running; the next run builds from that cache and passes, without a warning,
+    and the one after it loads the model from the cache (no compiler job)."""
     env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache")}
     argv = [sys.executable, "-m", "armdyn", "validate", PLANAR, "--samples", "2",
             "--backend", "c"]
@@ -59,3 +60,13 @@ def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
     done = subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
     assert (done.returncode, done.stderr) == (0, ""), done.stderr
     assert done.stdout.splitlines()[-1].startswith("PASS")
+    # and the run after that loads the model from the cache: no compiler job at all
+    again = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    jobs = set()
+    while again.poll() is None:
+        jobs |= {command for command in map(_running, _children(again.pid))
+                 if command and " -c " in command}
+        time.sleep(0.005)
+    out, err = again.communicate(timeout=60)
+    assert (again.returncode, err, jobs) == (0, "", set())
