@@ -211,3 +211,19 @@ def test_latex_names_are_upright_with_underscores_escaped_as_derive_does(tmp_pat
     assert main(["derive", str(urdf), "-q", "g", "--format", "latex",
                  "--parameters", "fore_arm.mass"]) == 0
     assert r"\mathrm{fore\_arm.mass}" in capsys.readouterr().out
+
+
+def test_round_off_terms_left_out_by_their_effect_on_tau():
+    """A coefficient whose column's effect on τ is below ROUND_OFF of its base parameter's
+    column is left out; the same coefficient on a column of full effect is kept as it is."""
+    from armdyn.compiled.base_parameters import ROUND_OFF, _relations, shortest_decimal
+
+    K = np.array([[1.0, 3e-10, 0.00026082250000031553]])
+    exact = {(0, 1): None, (0, 2): None}
+    names, standard = ["a.IzzR"], ["a.Izz", "b.m", "c.m"]
+    small = _relations(names, standard, K, exact, [1.0], np.array([1.0, 0.1, 1.0]))[0].rhs
+    full = _relations(names, standard, K, exact, [1.0], np.array([1.0, 1.0, 1.0]))[0].rhs
+    assert str(small) == "a.Izz + 0.0002608225*c.m"
+    assert str(full) == "a.Izz + 3.0e-10*b.m + 0.0002608225*c.m"
+    assert shortest_decimal(0.1 + 3e-10) == "0.1000000003"  # 3e-9 relative: kept
+    assert abs(float(shortest_decimal(1 / 3)) - 1 / 3) <= ROUND_OFF / 3
