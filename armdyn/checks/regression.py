@@ -21,6 +21,7 @@ differ from the recorded ones.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -67,23 +68,28 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 
 def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
-                 xacro_args: dict | None = None, parameters: str | None = None) -> str:
+                 xacro_args: dict | None = None, parameters: str | None = None,
+                 joint_terms: str | None = None, joint_terms_file: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``base``, ``tip``, ``xacro_args`` and ``parameters`` (``None``: left out);
+    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms`` and
+    ``joint_terms_file`` (``None``: left out; the last two are passed by keyword, and only
+    when the snapshot has joint terms);
     ``snapshot`` ``None`` is the default file next to the URDF. This is the default
     ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
     of the same arguments that says it in their own words.
     """
     arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
     for name, value in (("base", base), ("tip", tip), ("xacro_args", xacro_args or None),
-                        ("parameters", parameters or None)):
+                        ("parameters", parameters or None), ("joint_terms", joint_terms or None),
+                        ("joint_terms_file", joint_terms_file or None)):
         if value is not None:
             arguments.append(f"{name}={dict(value) if name == 'xacro_args' else value!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
-# (urdf, snapshot, base, tip, xacro_args, parameters) -> how to (re)write that snapshot.
+# (urdf, snapshot, base, tip, xacro_args, parameters[, joint_terms=, joint_terms_file=]) -> how
+# to (re)write that snapshot.
 Rewrite = Callable[..., str]
 
 @dataclass(frozen=True)
@@ -557,7 +563,8 @@ def _parameters_now(arm, recorded: dict | None, parameters):
 def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
                    backend: str | None = None, dynamics=None,
                    snapshot_path: str | None = None, parameters=None,
-                   xacro_args: dict | None = None, rewrite: Rewrite | None = None) -> CheckResult:
+                   xacro_args: dict | None = None, rewrite: Rewrite | None = None,
+                   joint_terms=None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -576,9 +583,15 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         xacro_args: the arguments the arm's ``.xacro`` was expanded with (default the
             snapshot's).
         rewrite: how messages say to rewrite the snapshot (default :func:`rewrite_call`).
+        joint_terms: the joint terms of the model checked (as for
+            :meth:`armdyn.Arm.dynamics`); default the kinds the snapshot records
+            (``inputs.joint_terms``), their values taken from the URDF now and the joint-terms
+            file loaded with ``arm``.
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
+        InputError: the snapshot records armature and ``arm`` was loaded without a
+            joint-terms file.
     """
     rtol = DEFAULT_RTOL if rtol is None else rtol
     atol = DEFAULT_ATOL if atol is None else atol
@@ -607,8 +620,17 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         given = (parameters if isinstance(parameters, str) else
                  ",".join(parameters) if parameters else
                  result.parameters.get("file") or ",".join(chosen.inputs))
-    result.rewrite = (rewrite or rewrite_call)(arm.source, name, result.base or None,
-                                               result.tip or None, result.xacro_args, given)
+    kinds = list(recorded.inputs.get("joint_terms", {}))
+    if joint_terms is None and "armature" in kinds and not arm.file_joint_terms:
+        raise InputError(one_line(
+            f"{name}: records the armature of its joints, which URDF has no tag for; load "
+            f"{arm.source} with the joint-terms file the snapshot was made with"))
+    terms = arm.joint_terms(joint_terms if joint_terms is not None else kinds) or None
+    rewrite = rewrite or rewrite_call
+    if terms:  # only then by keyword: a rewrite of six arguments still serves the rest
+        rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
+    result.rewrite = rewrite(arm.source, name, result.base or None, result.tip or None,
+                             result.xacro_args, given)
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
@@ -620,8 +642,9 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
         result.changes = renames  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
-    values = evaluate(arm, states, dynamics, PinocchioReference(arm))
+    dynamics = dynamics if dynamics is not None else arm.dynamics(
+        backend, parameters=chosen, joint_terms=terms)
+    values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
     result.quantities = [
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
@@ -633,14 +656,17 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None, parameters=None,
-               rewrite: Rewrite | None = None) -> CheckResult:
+               rewrite: Rewrite | None = None, joint_terms=None,
+               joint_terms_file=None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
-    ``parameters``: see :func:`check_snapshot`. ``rewrite(urdf, snapshot, base, tip,
-    xacro_args, parameters)`` says how to (re)write a snapshot in messages (default
-    :func:`rewrite_call`, the Python call; ``snapshot`` ``None``: the default file).
+    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``: as for
+    :func:`armdyn.load_urdf`. ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)``
+    says how to (re)write a snapshot in messages (default :func:`rewrite_call`, the Python
+    call; ``snapshot`` ``None``: the default file); with joint terms it is also passed
+    ``joint_terms=`` and ``joint_terms_file=``.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
@@ -661,15 +687,17 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     try:
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                         tip=tip if tip is not None else inputs["tip"],
-                        xacro_args=arguments or None)
+                        xacro_args=arguments or None, joint_terms_file=joint_terms_file)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise
         raise _other_chain(path, document, urdf, exc, _working_command(
             rewrite, urdf, None, base, tip, xacro_args, given)) from exc
+    if joint_terms_file:  # the check's rewrite repeats it
+        rewrite = functools.partial(rewrite, joint_terms_file=str(joint_terms_file))
     return check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
                           snapshot_path=str(path), parameters=parameters, xacro_args=arguments,
-                          rewrite=rewrite)
+                          rewrite=rewrite, joint_terms=joint_terms)
 
 
 # Stands for the rewrite command in the hints of load_snapshot until check_urdf knows it.
