@@ -152,6 +152,11 @@ class Chain:
         base_rotation, base_translation: the base link in the world frame.
         locked_joints: actuated joints of the URDF not on the chain, locked at 0.
         gravity: world gravity, shape (3,), m/s² (Pinocchio's default).
+        links: every link of the URDF, in the file's order (empty: not known, e.g. a chain
+            built by hand or read from an older cache).
+        fixed_parts: the links fixed to the world (not moving with the chain) but the root,
+            parents first, each with the URDF joint above it (fixed, or actuated and locked
+            at 0): where :func:`link_frames` places them.
     """
 
     source: str
@@ -165,6 +170,8 @@ class Chain:
     base_translation: np.ndarray
     locked_joints: tuple[str, ...] = ()
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    links: tuple[str, ...] = ()
+    fixed_parts: tuple[LinkPart, ...] = ()
 
     @property
     def dof(self) -> int:
@@ -202,6 +209,8 @@ def chain_to_dict(chain: Chain) -> dict:
                        "parts": [_part_record(part) for part in body.parts]}
                       for body in chain.bodies]
     data["locked_joints"] = list(chain.locked_joints)
+    data["links"] = list(chain.links)
+    data["fixed_parts"] = [_part_record(part) for part in chain.fixed_parts]
     return data
 
 
@@ -228,7 +237,55 @@ def chain_from_dict(data: dict) -> Chain:
                     "base_rotation": array(data["base_rotation"], dtype=float),
                     "base_translation": array(data["base_translation"], dtype=float),
                     "locked_joints": tuple(data["locked_joints"]),
-                    "gravity": array(data["gravity"], dtype=float)})
+                    "gravity": array(data["gravity"], dtype=float),
+                    # absent from chains written before frames were kept (snapshots, caches)
+                    "links": tuple(data.get("links", ())),
+                    "fixed_parts": tuple(_part(p) for p in data.get("fixed_parts", ()))})
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A URDF link as a frame: where it sits on the body that carries it.
+
+    Attributes:
+        name: the link's name.
+        body: index of the chain body it is fixed to; -1: fixed to the world (the root frame).
+        rotation: shape (3, 3); translation: shape (3,), m. The link's frame in the frame of
+            joint ``body`` (body -1: in the root frame).
+    """
+
+    name: str
+    body: int
+    rotation: np.ndarray
+    translation: np.ndarray
+
+
+def link_frames(chain: Chain) -> tuple[Frame, ...]:
+    """Every link of the chain's URDF as a :class:`Frame`, in the URDF's order.
+
+    A link merged into a body (by a fixed joint, or behind an off-chain joint locked at 0)
+    sits where the joints' origins put it; links fixed to the world are placed from the
+    root. A chain that does not know its links' parts (built by hand, or from an older cache)
+    gives the root, the base and each body's first link only.
+    """
+    identity, zero = np.eye(3), np.zeros(3)
+    poses = {chain.root: (-1, identity, zero), chain.base: (-1, chain.base_rotation,
+                                                            chain.base_translation)}
+
+    def place(part: LinkPart, body: int) -> None:
+        _, rotation, translation = poses[part.parent]
+        poses[part.link] = (body, rotation @ part.origin_rotation,
+                            rotation @ part.origin_translation + translation)
+
+    for part in chain.fixed_parts:
+        place(part, -1)
+    for i, body in enumerate(chain.bodies):
+        poses[body.links[0]] = (i, identity, zero)
+        for part in body.parts:
+            if part.link != body.links[0]:
+                place(part, i)
+    order = list(chain.links) or list(poses)
+    return tuple(Frame(name, *poses[name]) for name in order if name in poses)
 
 
 def rpy(rotation) -> tuple[float, float, float]:

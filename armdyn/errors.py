@@ -187,6 +187,24 @@ class UnknownRobotError(InputError):
                                   f"all {len(self.names)})"))
 
 
+class FrameNotFoundError(InputError):
+    """A frame name that is no link of the URDF.
+
+    Attributes:
+        name: the name given; frames: every frame's name; closest: the closest of them.
+    """
+
+    def __init__(self, name, frames):
+        self.name = name
+        self.frames = list(frames)
+        self.closest = difflib.get_close_matches(str(name), self.frames, n=3, cutoff=0.4)
+        listed = ("closest: " + ", ".join(self.closest) if self.closest
+                  else "frames: " + ", ".join(self.frames[:8])
+                  + (", ..." if len(self.frames) > 8 else ""))
+        super().__init__(one_line(f"frame {name!r:.60} is not a link of the URDF; {listed} "
+                                  f"({len(self.frames)} frames: arm.frames)"))
+
+
 class SnapshotError(ArmdynError):
     """A snapshot file that cannot be used: unreadable, corrupt, edited, or from a newer armdyn.
 

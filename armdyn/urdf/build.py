@@ -87,7 +87,9 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
                           if j.type in LOCKABLE_TYPES and j.name not in chain_names))
     return Chain(source=source, robot_name=robot.name, root=tree.root, base=base, tip=tip,
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
-                 base_translation=folded.base_pose[1], locked_joints=locked)
+                 base_translation=folded.base_pose[1], locked_joints=locked,
+                 links=tuple(link.name for link in robot.links),
+                 fixed_parts=tuple(folded.fixed_parts))
 
 
 def _yourdfpy_robot(data: bytes, source: str):
@@ -334,7 +336,7 @@ class _Folded:
 
     A joint's origin (R, p) is in its parent body's frame (joint 0: the root's); its mass is
     the mass it moves, its links are the links that make it; the base link's pose is in the
-    root frame.
+    root frame. ``fixed_parts``: the links fixed to the world but the root, parents first.
     """
 
     origins: list
@@ -342,6 +344,7 @@ class _Folded:
     links: list
     parts: list
     base_pose: tuple
+    fixed_parts: list
 
 
 def _transform(matrix):
@@ -373,7 +376,7 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
     folded = _Folded(origins=[None] * len(chain_joints),
                      masses=[Inertia.zero() for _ in chain_joints],
                      links=[[joint.child] for joint in chain_joints],
-                     parts=[[] for _ in chain_joints], base_pose=None)
+                     parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[])
     poses = {tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
@@ -387,6 +390,11 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
                                                 *_transform(above.origin), own))
             if link_name != chain_joints[owner].child:
                 folded.links[owner].append(link_name)
+        elif link_name != tree.root:  # fixed to the world: kept as a frame
+            above = tree.parent_joint[link_name]
+            folded.fixed_parts.append(LinkPart(link_name, above.name, above.parent,
+                                               *_transform(above.origin),
+                                               _link_inertia(tree.links[link_name])))
         for joint in tree.children[link_name]:
             joint_rotation, joint_translation = _transform(joint.origin)
             pose_rotation = rotation @ joint_rotation

@@ -1,0 +1,419 @@
+"""Frames (URDF links) of a compiled model: placement, Jacobians, velocity, acceleration, wrenches.
+
+Functions of ``(dyn, q, ..., frame)`` for any :class:`~armdyn.compiled.dynamics.Dynamics`;
+:class:`FrameMethods` binds them as methods (``dyn.placement(q, "tool0")``). Each frame's
+kernels are derived (:mod:`armdyn.symbolic.frames`) and compiled on first use, by SymEngine's
+LLVM ``Lambdify`` (its ``"lambda"`` backend without LLVM), and kept in memory with the model.
+
+Every function takes one state (arrays of shape (n,)) or a batch (N, n) and returns one
+result, or one per state (a leading N axis); inputs broadcast against each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armdyn.chain import Frame, link_frames
+from armdyn.errors import FrameNotFoundError, InputError, one_line
+
+__all__ = ["REFERENCES", "FrameKernels", "FrameMethods", "acceleration", "com",
+           "com_jacobian", "frame_kernels", "jacobian", "jacobian_dot", "placement",
+           "tau_with_wrenches", "velocity"]
+
+REFERENCES = ("local", "world", "local_world_aligned")
+WRENCH_REFERENCES = ("local", "local_world_aligned")
+
+
+class FrameKernels:
+    """The compiled kernels of one chain's frames, built on first use and kept.
+
+    Attributes:
+        chain: the chain; frames: ``{name: Frame}`` in URDF order.
+        timings: ``{(frame, kind): seconds}`` spent deriving and compiling each kernel.
+    """
+
+    def __init__(self, chain):
+        self.chain = chain
+        self.frames = {frame.name: frame for frame in link_frames(chain)}
+        self.timings = {}
+        self._expressions = {}
+        self._kernels = {}
+        self._com = None
+
+    def frame(self, name) -> Frame:
+        """The frame of a link name.
+
+        Raises:
+            FrameNotFoundError: no link of that name (the message lists the closest).
+        """
+        frame = self.frames.get(name) if isinstance(name, str) else None
+        if frame is None:
+            raise FrameNotFoundError(name, list(self.frames))
+        return frame
+
+    def _frame_expressions(self, frame: Frame):
+        if frame.name not in self._expressions:
+            # SymEngine (65 ms to import) is needed only to build kernels
+            from armdyn.symbolic.frames import frame_expressions
+
+            self._expressions[frame.name] = frame_expressions(self.chain, frame)
+        return self._expressions[frame.name]
+
+    def kernel(self, frame: Frame, kind: str, reference: str | None = None):
+        """The compiled function of one quantity, (N, inputs) → (N, width), and its width.
+
+        Args:
+            frame: a moving frame (``frame.body`` ≥ 0).
+            kind: ``"placement"``, ``"jacobian"``, ``"velocity"``, ``"acceleration"``,
+                ``"classical"`` or ``"jacobian_dot"``.
+            reference: one of :data:`REFERENCES` (not for ``"placement"``).
+        """
+        key = (frame.name, kind, reference)
+        if key not in self._kernels:
+            import time
+
+            start = time.perf_counter()
+            exprs = self._frame_expressions(frame)
+            values = getattr(exprs, kind)
+            values = values if reference is None else values[reference]
+            flat = [v for row in values for v in row] if kind in ("jacobian",
+                                                                   "jacobian_dot") else values
+            inputs = list(exprs.q)
+            if kind != "placement" and kind != "jacobian":
+                inputs += list(exprs.dq)
+            if kind in ("acceleration", "classical"):
+                inputs += list(exprs.ddq)
+            self._kernels[key] = (_lambdify(exprs.program, inputs, flat), len(flat))
+            self.timings[key] = time.perf_counter() - start
+        return self._kernels[key]
+
+    def com_kernels(self):
+        """(com, its Jacobian, the moving mass): (function, width) of q each, and kg."""
+        if self._com is None:
+            import time
+
+            # SymEngine (65 ms to import) is needed only to build kernels
+            from armdyn.symbolic.frames import centre_of_mass
+
+            start = time.perf_counter()
+            model = centre_of_mass(self.chain)
+            flat = [v for row in model.jacobian for v in row]
+            self._com = ((_lambdify(model.program, model.q, model.com), 3),
+                         (_lambdify(model.program, model.q, flat), len(flat)), model.mass)
+            self.timings[("<com>", "com")] = time.perf_counter() - start
+        return self._com
+
+
+def _lambdify(program, inputs, exprs):
+    """SymEngine's LLVM Lambdify of the closed forms (its Python backend without LLVM)."""
+    import symengine as se  # 65 ms to import, needed only to build
+
+    closed = [program.expand(e) for e in exprs]
+    backend = "llvm" if getattr(se, "have_llvm", False) else "lambda"
+    return se.Lambdify(inputs, closed, backend=backend, cse=True)
+
+
+def frame_kernels(dyn) -> FrameKernels:
+    """The :class:`FrameKernels` of a model, made on first use and kept with it."""
+    kernels = dyn.__dict__.get("_frame_kernels")
+    if kernels is None:
+        kernels = dyn.__dict__["_frame_kernels"] = FrameKernels(dyn.chain)
+    return kernels
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def _states(dyn, names, values):
+    """The inputs as float64 arrays of one shape, (n,) or (N, n), checked finite.
+
+    Raises:
+        InputError: a shape that is neither (n,) nor (N, n), arrays that do not broadcast,
+            or a value that is not finite (naming the argument and the state).
+    """
+    n = dyn.dof
+    arrays = []
+    for name, value in zip(names, values):
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(one_line(f"{name}: {value!r:.40} is not an array of numbers; "
+                                      f"give shape ({n},) or (N, {n})")) from exc
+        if array.ndim == 0:
+            array = np.full(n, float(array))
+        if array.ndim not in (1, 2) or array.shape[-1] != n:
+            raise InputError(f"{name}: shape {array.shape}; give shape ({n},) or (N, {n}) "
+                             f"(joints {', '.join(dyn.joint_names)})")
+        arrays.append(array)
+    try:
+        arrays = np.broadcast_arrays(*arrays)
+    except ValueError as exc:
+        shapes = ", ".join(f"{name} {a.shape}" for name, a in zip(names, arrays))
+        raise InputError(f"{shapes}: the batches differ in length; give one N for all "
+                         "(or a single state to broadcast)") from exc
+    for name, array in zip(names, arrays):
+        bad = ~np.isfinite(array)
+        if bad.any():
+            where = np.argwhere(bad)[0]
+            state = f" at state {where[0]}" if array.ndim == 2 else ""
+            raise InputError(f"{name}: {array[tuple(where)]} for joint "
+                             f"'{dyn.joint_names[where[-1]]}'{state}; give finite values")
+    return arrays
+
+
+def _reference(reference, valid=REFERENCES, argument="reference") -> str:
+    if reference not in valid:
+        raise InputError(one_line(f"{argument}={reference!r}: not a reference frame; valid: "
+                                  + ", ".join(repr(r) for r in valid)))
+    return reference
+
+
+def _result(values, single: bool, shape: tuple, out):
+    """The (N, width) kernel values shaped (N, *shape), or shape for one state, into out."""
+    result = values.reshape((-1, *shape))
+    if single:
+        result = result[0]
+    if out is None:
+        return np.ascontiguousarray(result)
+    if not isinstance(out, np.ndarray) or out.shape != result.shape or out.dtype != np.float64:
+        got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+               else type(out).__name__)
+        raise InputError(f"out: {got}; give a float64 array of shape {result.shape}")
+    out[...] = result
+    return out
+
+
+def _call(kernel, batch: list) -> np.ndarray:
+    """A (Lambdify, width) kernel at (N, ·) inputs: (N, width).
+
+    One state goes through the unchecked entry: the plain call costs several µs of argument
+    handling (the inputs are checked here).
+    """
+    function, width = kernel
+    if batch[0].shape[0] == 1:
+        inputs = np.concatenate([a[0] for a in batch])
+        result = np.empty(width)
+        function.unsafe_real(inputs, result)
+        return result.reshape(1, -1)
+    values = np.asarray(function(np.concatenate(batch, axis=1)), dtype=float)
+    return values.reshape(batch[0].shape[0], -1)
+
+
+def _evaluate(dyn, frame_name, kind, reference, names, values, shape, out):
+    kernels = frame_kernels(dyn)
+    frame = kernels.frame(frame_name)
+    arrays = _states(dyn, names, values)
+    single = arrays[0].ndim == 1
+    batch = [np.atleast_2d(a) for a in arrays]
+    states = batch[0].shape[0]
+    if frame.body < 0:  # fixed to the world: a constant placement, no motion
+        width = int(np.prod(shape))
+        if kind == "placement":
+            values = np.tile(np.concatenate([frame.rotation.ravel(), frame.translation]),
+                             (states, 1))
+        else:
+            values = np.zeros((states, width))
+    else:
+        values = _call(kernels.kernel(frame, kind, reference), batch)
+    if kind == "placement":
+        homogeneous = np.zeros((states, 4, 4))
+        homogeneous[:, :3, :3] = values[:, :9].reshape(states, 3, 3)
+        homogeneous[:, :3, 3] = values[:, 9:]
+        homogeneous[:, 3, 3] = 1.0
+        values = homogeneous
+    return _result(values, single, shape, out)
+
+
+# --------------------------------------------------------------------------- the functions
+
+
+def placement(dyn, q, frame: str, out=None) -> np.ndarray:
+    """The frame's homogeneous transform in the root frame.
+
+    Args:
+        dyn: the compiled model.
+        q: joint positions, shape (n,) or (N, n), rad or m.
+        frame: a link name of the URDF (:attr:`FrameKernels.frames`).
+        out: optional float64 array of the result's shape.
+
+    Returns:
+        shape (4, 4) or (N, 4, 4): [[R, p], [0, 1]], p in m.
+
+    Raises:
+        FrameNotFoundError: an unknown frame; InputError: a bad q or out.
+    """
+    return _evaluate(dyn, frame, "placement", None, ("q",), (q,), (4, 4), out)
+
+
+def jacobian(dyn, q, frame: str, reference: str = "local_world_aligned", out=None):
+    """The frame's Jacobian, rows [linear; angular], as Pinocchio's ``getFrameJacobian``.
+
+    Args:
+        dyn, q, frame, out: as :func:`placement`.
+        reference: ``"local_world_aligned"`` (the frame origin's velocity and the angular
+            velocity in world axes), ``"world"`` (the spatial velocity at the root's origin,
+            world axes) or ``"local"`` (the frame origin's velocity and the angular velocity
+            in the frame's axes).
+
+    Returns:
+        shape (6, n) or (N, 6, n): m/rad or m/m (linear rows), 1 or 0 (angular rows).
+    """
+    reference = _reference(reference)
+    return _evaluate(dyn, frame, "jacobian", reference, ("q",), (q,), (6, dyn.dof), out)
+
+
+def velocity(dyn, q, dq, frame: str, reference: str = "local_world_aligned", out=None):
+    """The frame's velocity J(q) dq, [linear (m/s); angular (rad/s)], in ``reference``.
+
+    As Pinocchio's ``getFrameVelocity``; arguments as :func:`jacobian`, dq in rad/s or m/s.
+
+    Returns:
+        shape (6,) or (N, 6).
+    """
+    reference = _reference(reference)
+    return _evaluate(dyn, frame, "velocity", reference, ("q", "dq"), (q, dq), (6,), out)
+
+
+def acceleration(dyn, q, dq, ddq, frame: str, reference: str = "local_world_aligned",
+                 classical: bool = True, out=None):
+    """The frame's acceleration J ddq + J̇ dq, [linear (m/s²); angular (rad/s²)].
+
+    With ``ddq = 0`` this is the drift J̇ dq of task-space control.
+
+    Args:
+        dyn, q, dq, frame, reference, out: as :func:`velocity`; ddq in rad/s² or m/s².
+        classical: True: the classical acceleration (the second derivative of the frame
+            origin's position for ``"local_world_aligned"``), as Pinocchio's
+            ``getFrameClassicalAcceleration``; False: the spatial acceleration, as its
+            ``getFrameAcceleration``.
+
+    Returns:
+        shape (6,) or (N, 6).
+    """
+    reference = _reference(reference)
+    if not isinstance(classical, (bool, np.bool_)):
+        raise InputError(f"classical={classical!r}: give True (classical) or False (spatial)")
+    kind = "classical" if classical else "acceleration"
+    return _evaluate(dyn, frame, kind, reference, ("q", "dq", "ddq"), (q, dq, ddq), (6,), out)
+
+
+def jacobian_dot(dyn, q, dq, frame: str, reference: str = "local_world_aligned", out=None):
+    """The Jacobian's time variation, as Pinocchio's ``getFrameJacobianTimeVariation``.
+
+    dJ/dt of the Jacobian in ``reference`` (so that J ddq + J̇ dq is the spatial acceleration
+    for ``"local"`` and ``"world"``, the classical one for ``"local_world_aligned"``).
+    Arguments as :func:`velocity`.
+
+    Returns:
+        shape (6, n) or (N, 6, n), per second.
+    """
+    reference = _reference(reference)
+    return _evaluate(dyn, frame, "jacobian_dot", reference, ("q", "dq"), (q, dq),
+                     (6, dyn.dof), out)
+
+
+def com(dyn, q, out=None) -> np.ndarray:
+    """The centre of mass of the moving bodies in the root frame, m, shape (3,) or (N, 3).
+
+    As Pinocchio's ``centerOfMass``: links fixed to the world do not count.
+    """
+    return _com(dyn, q, 0, (3,), out)
+
+
+def com_jacobian(dyn, q, out=None) -> np.ndarray:
+    """∂com/∂q, shape (3, n) or (N, 3, n), as Pinocchio's ``jacobianCenterOfMass``."""
+    return _com(dyn, q, 1, (3, dyn.dof), out)
+
+
+def _com(dyn, q, which, shape, out):
+    (q,) = _states(dyn, ("q",), (q,))
+    function = frame_kernels(dyn).com_kernels()[which]
+    return _result(_call(function, [np.atleast_2d(q)]), q.ndim == 1, shape, out)
+
+
+def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "local",
+                      out=None) -> np.ndarray:
+    """Inverse dynamics with external wrenches on frames: τ = RNEA − Σ J(frame)ᵀ w.
+
+    Args:
+        dyn, q, dq, ddq: as ``dyn.tau``.
+        wrenches: ``{frame: w}``, w = [force (N); torque (N·m)] applied at the frame's origin,
+            shape (6,) (the same at every state) or (N, 6).
+        wrench_reference: ``"local"``: w in the frame's axes; ``"local_world_aligned"``: in
+            the world's axes.
+        out: optional float64 array of τ's shape.
+
+    Returns:
+        τ in N·m or N, shape (n,) or (N, n).
+
+    Raises:
+        FrameNotFoundError: an unknown frame; InputError: a wrench that is not of shape (6,)
+            or (N, 6) or not finite, an unknown wrench_reference, or bad states.
+    """
+    wrench_reference = _reference(wrench_reference, WRENCH_REFERENCES, "wrench_reference")
+    if not isinstance(wrenches, dict):
+        raise InputError(f"wrenches: {type(wrenches).__name__}; give a dict {{frame: w}} with "
+                         "w = [force; torque] of shape (6,) or (N, 6)")
+    q, dq, ddq = _states(dyn, ("q", "dq", "ddq"), (q, dq, ddq))
+    tau = np.atleast_2d(np.asarray(dyn.tau(q, dq, ddq), dtype=float)).copy()
+    states = tau.shape[0]
+    for name, wrench in wrenches.items():
+        frame_kernels(dyn).frame(name)
+        w = _wrench(name, wrench, states)
+        J = jacobian(dyn, q, name, wrench_reference).reshape(-1, 6, dyn.dof)
+        tau -= np.einsum("sri,sr->si", J, w)
+    return _result(tau, q.ndim == 1, (dyn.dof,), out)
+
+
+def _wrench(name, wrench, states: int) -> np.ndarray:
+    """A wrench as shape (states, 6), checked."""
+    try:
+        w = np.asarray(wrench, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(one_line(f"wrenches['{name}']: {wrench!r:.40} is not an array of "
+                                  "numbers; give [fx, fy, fz, tx, ty, tz]")) from exc
+    if w.shape not in ((6,), (states, 6)):
+        valid = "(6,)" + (f" or ({states}, 6)" if states > 1 else "")
+        raise InputError(one_line(f"wrenches['{name}']: shape {w.shape}; give shape {valid}, "
+                                  "[force (N); torque (N·m)]"))
+    if not np.all(np.isfinite(w)):
+        raise InputError(one_line(f"wrenches['{name}']: {w.tolist()!s:.80} is not finite; "
+                                  "give finite values"))
+    return np.broadcast_to(w, (states, 6))
+
+
+class FrameMethods:
+    """The frame functions as methods of a model (a mixin of ``Dynamics``).
+
+    ``dyn.placement(q, frame)`` is ``placement(dyn, q, frame)``, and so on; ``dyn.frames``
+    lists the frames' names in URDF order.
+    """
+
+    @property
+    def frames(self) -> list[str]:
+        """Every link of the URDF, in the file's order."""
+        return list(frame_kernels(self).frames)
+
+    def placement(self, q, frame, out=None):  # noqa: D102 - see the function
+        return placement(self, q, frame, out)
+
+    def jacobian(self, q, frame, reference="local_world_aligned", out=None):  # noqa: D102
+        return jacobian(self, q, frame, reference, out)
+
+    def velocity(self, q, dq, frame, reference="local_world_aligned", out=None):  # noqa: D102
+        return velocity(self, q, dq, frame, reference, out)
+
+    def acceleration(self, q, dq, ddq, frame, reference="local_world_aligned",  # noqa: D102
+                     classical=True, out=None):
+        return acceleration(self, q, dq, ddq, frame, reference, classical, out)
+
+    def jacobian_dot(self, q, dq, frame, reference="local_world_aligned",  # noqa: D102
+                     out=None):
+        return jacobian_dot(self, q, dq, frame, reference, out)
+
+    def com(self, q, out=None):  # noqa: D102
+        return com(self, q, out)
+
+    def com_jacobian(self, q, out=None):  # noqa: D102
+        return com_jacobian(self, q, out)
+

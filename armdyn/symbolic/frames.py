@@ -1,0 +1,212 @@
+"""Kinematics of one frame (a URDF link) as symbols of a :class:`Program`.
+
+For a frame fixed to body b at (R_fb, p_fb) in joint b's frame, with R_b, p_b the body's
+rotation and frame origin (positions from the first joint's origin o_0, as in
+:mod:`armdyn.symbolic.kinematics`), the frame sits at R = R_b R_fb, p = p_b + R_b p_fb;
+in the root frame its origin is o_0 + p (o_0 a constant: the base's pose and the first
+joint's origin).
+
+The Jacobians are Pinocchio's, rows [linear; angular], in its three references:
+
+* ``local_world_aligned``: the frame origin's velocity and the angular velocity, world axes:
+  column j ≤ b is [z_j × (p − o_j); z_j] (revolute) or [z_j; 0] (prismatic);
+* ``world``: the spatial velocity at the root's origin: [o_j × z_j; z_j] (o_j in the root
+  frame) or [z_j; 0];
+* ``local``: ``local_world_aligned`` in the frame's axes, Rᵀ times each half.
+
+Time derivatives d/dt = Σ_k dq_k ∂/∂q_k are taken by the program's forward mode. Pinocchio's
+``getFrameJacobianTimeVariation`` is d/dt of the Jacobian in each of the three references
+(checked against it, and against finite differences). The spatial accelerations are those of
+``getFrameAcceleration``: d/dt of the ``local`` or ``world`` velocity, and for
+``local_world_aligned`` the ``local`` one in world axes; the classical accelerations add
+ω × v to the linear half (in the same reference), as ``getFrameClassicalAcceleration``.
+
+The centre of mass is that of the moving bodies (Pinocchio's ``centerOfMass``: what is fixed
+to the world does not move and does not count), its Jacobian ∂c/∂q.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import symengine as se
+
+from armdyn.chain import Chain, Frame
+from armdyn.symbolic.kinematics import _inputs
+from armdyn.symbolic.program import Program
+from armdyn.symbolic.vectors import (
+    ZERO,
+    add,
+    axis_rotation,
+    constant,
+    cross,
+    matmul,
+    matrix,
+    matvec,
+    transpose_times,
+    vector,
+)
+
+REFERENCES = ("local", "world", "local_world_aligned")
+
+
+@dataclass
+class FrameExpressions:
+    """One frame's kinematics as symbols of :attr:`program` (lists of expressions).
+
+    Attributes:
+        program: the straight-line program defining every symbol.
+        q, dq, ddq: the input symbols (q_i stands for cos q_i, sin q_i of revolute joints
+            through the program's inputs; :meth:`Program.expand` gives closed forms in q).
+        placement: 12 entries, the rotation row by row then the translation (root frame).
+        jacobian, jacobian_dot: {reference: 6 × n nested list}, rows [linear; angular].
+        velocity: {reference: 6}; acceleration, classical: {reference: 6}, spatial and
+            classical accelerations.
+    """
+
+    program: Program
+    q: list
+    dq: list
+    ddq: list
+    placement: list
+    jacobian: dict
+    jacobian_dot: dict
+    velocity: dict
+    acceleration: dict
+    classical: dict
+
+
+def first_origin(chain: Chain) -> np.ndarray:
+    """The first joint's origin o_0 in the root frame, shape (3,), m."""
+    return chain.base_rotation @ chain.joints[0].origin_translation + chain.base_translation
+
+
+def _bodies(chain: Chain, program: Program, cos_sin: dict, q: list, last: int):
+    """Rotation, frame origin, joint axis and joint origin of bodies 0 … last (tracked)."""
+    rotation = matrix(chain.base_rotation)
+    position = None
+    rotations, positions, axes, origins = [], [], [], []
+
+    def let_all(values):
+        return [program.let(v) for v in values]
+
+    for i in range(last + 1):
+        joint = chain.joints[i]
+        joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
+        origin = ([ZERO] * 3 if position is None
+                  else let_all(add(matvec(rotation, vector(joint.origin_translation)), position)))
+        axis = let_all(matvec(joint_rotation, vector(joint.axis)))
+        if joint.is_revolute:
+            c_i, s_i = cos_sin[i]
+            rotation = [let_all(row) for row in
+                        matmul(joint_rotation, axis_rotation(joint.axis, c_i, s_i))]
+            position = origin
+        else:
+            rotation = [let_all(row) for row in joint_rotation]
+            position = let_all(o + a * q[i] for o, a in zip(origin, axis))
+        rotations.append(rotation)
+        positions.append(position)
+        axes.append(axis)
+        origins.append(origin)
+    return rotations, positions, axes, origins
+
+
+def _time_derivative(program: Program, expr, dq):
+    """d/dt of an expression of tracked symbols: Σ_k dq_k ∂expr/∂q_k (a symbol)."""
+    derivative = program.derivative(se.sympify(expr))
+    return program.let(sum((d * dq[k] for k, d in derivative.items()), ZERO), track=False)
+
+
+def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
+    """The kinematics of a frame fixed to a moving body (``frame.body`` ≥ 0) as symbols."""
+    program = Program()
+    q, dq, ddq, cos_sin = _inputs(chain, program)
+    n, b = chain.dof, frame.body
+    rotations, positions, axes, origins = _bodies(chain, program, cos_sin, q, b)
+    R = [[program.let(v) for v in row]
+         for row in matmul(rotations[b], matrix(frame.rotation))]
+    p = [program.let(v) for v in add(positions[b], matvec(rotations[b],
+                                                          vector(frame.translation)))]
+    o0 = vector(first_origin(chain))
+    placement = [v for row in R for v in row] + [program.let(o + v, track=False)
+                                                 for o, v in zip(o0, p)]
+    aligned, world = [], []  # columns [linear; angular]
+    for j in range(n):
+        if j > b:
+            aligned.append([ZERO] * 6)
+            world.append([ZERO] * 6)
+        elif chain.joints[j].is_revolute:
+            lever = [program.let(v) for v in cross(axes[j], [a - o for a, o in
+                                                               zip(p, origins[j])])]
+            moment = [program.let(v) for v in cross(add(o0, origins[j]), axes[j])]
+            aligned.append(lever + axes[j])
+            world.append(moment + axes[j])
+        else:
+            aligned.append(axes[j] + [ZERO] * 3)
+            world.append(axes[j] + [ZERO] * 3)
+    local = [[program.let(v) for v in transpose_times(R, c[:3]) + transpose_times(R, c[3:])]
+             for c in aligned]
+    columns = {"local": local, "world": world, "local_world_aligned": aligned}
+    jacobian = {ref: [[cols[j][r] for j in range(n)] for r in range(6)]
+                for ref, cols in columns.items()}
+    velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
+                      for r in range(6)] for ref, J in jacobian.items()}
+    rate = {ref: [[_time_derivative(program, J[r][j], dq) for j in range(n)] for r in range(6)]
+            for ref, J in jacobian.items()}
+
+    def combine(J, dJ):
+        return [program.let(sum((J[r][j] * ddq[j] + dJ[r][j] * dq[j] for j in range(n)), ZERO),
+                            track=False) for r in range(6)]
+
+    spatial = {ref: combine(jacobian[ref], rate[ref]) for ref in ("local", "world")}
+    derivative_aligned = combine(jacobian["local_world_aligned"], rate["local_world_aligned"])
+    v = velocity["local_world_aligned"]
+    drift = cross(v[3:], v[:3])  # ω × v, world axes
+    spatial["local_world_aligned"] = [program.let(x, track=False) for x in (
+        [a - d for a, d in zip(derivative_aligned[:3], drift)] + derivative_aligned[3:])]
+    classical = {"local_world_aligned": derivative_aligned}
+    for ref in ("local", "world"):
+        w = velocity[ref]
+        extra = cross(w[3:], w[:3])
+        classical[ref] = [program.let(a + e, track=False)
+                          for a, e in zip(spatial[ref][:3], extra)] + spatial[ref][3:]
+    return FrameExpressions(program, q, dq, ddq, placement, jacobian, rate, velocity, spatial,
+                            classical)
+
+
+@dataclass
+class CentreOfMass:
+    """The moving bodies' centre of mass as symbols of :attr:`program`.
+
+    Attributes:
+        program, q: the program and its input symbols.
+        com: 3 expressions, root frame, m; jacobian: 3 × n nested list, ∂com/∂q.
+        mass: the moving mass, kg.
+    """
+
+    program: Program
+    q: list
+    com: list
+    jacobian: list
+    mass: float
+
+
+def centre_of_mass(chain: Chain) -> CentreOfMass:
+    """The centre of mass of the chain's moving bodies and its Jacobian, as symbols."""
+    program = Program()
+    q, _, _, cos_sin = _inputs(chain, program)
+    n = chain.dof
+    rotations, positions, _, _ = _bodies(chain, program, cos_sin, q, n - 1)
+    mass = chain.total_mass
+    weighted = [ZERO] * 3
+    for i, body in enumerate(chain.bodies):
+        c = add(positions[i], matvec(rotations[i], vector(body.inertia.com)))
+        weighted = add(weighted, [constant(body.inertia.mass) * v for v in c])
+    o0 = vector(first_origin(chain))
+    share = constant(1.0 / mass) if mass > 0 else ZERO
+    relative = [program.let(share * w) for w in weighted]
+    com = [program.let(o + v, track=False) for o, v in zip(o0, relative)]
+    jacobian = [[program.d(v, j) for j in range(n)] for v in relative]
+    return CentreOfMass(program, q, com, jacobian, mass)
+
