@@ -109,8 +109,11 @@ def _lambdify(program, inputs, exprs):
     import symengine as se  # 65 ms to import, needed only to build
 
     closed = [program.expand(e) for e in exprs]
-    backend = "llvm" if getattr(se, "have_llvm", False) else "lambda"
-    return se.Lambdify(inputs, closed, backend=backend, cse=True)
+    if not getattr(se, "have_llvm", False):
+        return se.Lambdify(inputs, closed, backend="lambda", cse=True)
+    # opt_level 2: a quarter of the compile time of 3 for Panda's jacobian_dot, within 10 % of
+    # its speed
+    return se.Lambdify(inputs, closed, backend="llvm", cse=True, opt_level=2)
 
 
 def frame_kernels(dyn) -> FrameKernels:
