@@ -14,7 +14,7 @@ import numpy as np
 
 from armdyn._files import atomic_write, cache_dir
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
 from armdyn.compiled.base_parameters import base_parameters
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
@@ -54,6 +54,15 @@ class Arm:
     def dof(self) -> int:
         """Number of actuated chain joints (coordinates of q)."""
         return self.chain.dof
+
+    @property
+    def frames(self) -> list[str]:
+        """Every link of the URDF, in the file's order: the names frame functions take.
+
+        Links merged into a moving body (by fixed joints, or behind joints off the chain locked
+        at 0: ``tool0``, a gripper's fingers) and links fixed to the world are frames too.
+        """
+        return [frame.name for frame in link_frames(self.chain)]
 
     @property
     def source(self) -> str:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from armdyn.chain import Inertia, chain_from_dict, chain_to_dict, rpy
+from armdyn.chain import Inertia, chain_from_dict, chain_to_dict, link_frames, rpy
 from conftest import arm_of
 
 
@@ -26,6 +26,23 @@ def test_round_trip_through_json_is_exact():
     for new, old in zip(again.bodies, chain.bodies):
         assert new.links == old.links and new.inertia.mass == old.inertia.mass
         assert np.array_equal(new.inertia.inertia, old.inertia.inertia)
+
+
+def test_frames_survive_the_round_trip_and_older_chains_load():
+    """links and fixed_parts go through JSON; a chain written before they were kept (no such
+    keys: older caches, snapshots) still loads, without the links fixed to the world below
+    the root."""
+    chain = arm_of("ur5").chain
+    again = chain_from_dict(json.loads(json.dumps(chain_to_dict(chain))))
+    assert again.links == chain.links and [p.link for p in again.fixed_parts] == [
+        "base_link", "base"]  # below the root, "world"
+    for new, old in zip(link_frames(again), link_frames(chain)):
+        assert (new.name, new.body) == (old.name, old.body)
+        assert np.array_equal(new.translation, old.translation)
+    older = {k: v for k, v in chain_to_dict(chain).items() if k not in ("links", "fixed_parts")}
+    names = [frame.name for frame in link_frames(chain_from_dict(older))]
+    assert names[:2] == ["world", "shoulder_link"] and "tool0" in names
+    assert "base_link" not in names
 
 
 def test_union_of_two_point_masses():
