@@ -76,7 +76,8 @@ def test_frames_are_every_link_in_urdf_order():
     for each."""
     for robot in ARMS:
         arm = arm_of(robot)
-        names = [frame.name for frame in link_frames(arm.chain)]
+        names = arm.frames
+        assert names == [frame.name for frame in link_frames(arm.chain)]
         document = etree.fromstring(arm.urdf_bytes)
         assert names == [link.get("name") for link in document.iter("link")], robot
         model = reference(robot).model
