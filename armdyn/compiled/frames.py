@@ -11,6 +11,8 @@ result, or one per state (a leading N axis); inputs broadcast against each other
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from armdyn.chain import Frame, link_frames
@@ -76,8 +78,8 @@ class FrameKernels:
             exprs = self._frame_expressions(frame)
             values = getattr(exprs, kind)
             values = values if reference is None else values[reference]
-            flat = [v for row in values for v in row] if kind in ("jacobian",
-                                                                   "jacobian_dot") else values
+            flat = [v for row in values for v in row] if kind in (
+                "placement", "jacobian", "jacobian_dot") else values
             inputs = list(exprs.q)
             if kind != "placement" and kind != "jacobian":
                 inputs += list(exprs.dq)
@@ -202,28 +204,51 @@ def _call(kernel, batch: list) -> np.ndarray:
     return values.reshape(batch[0].shape[0], -1)
 
 
+def _single(values, n: int):
+    """The inputs of one state as one float64 array for the unchecked entry, or None.
+
+    None unless every input is a finite float64 C-contiguous array of shape (n,): anything
+    else goes through :func:`_states`, which converts, broadcasts and says what is wrong.
+    """
+    for value in values:
+        if (type(value) is not np.ndarray or value.dtype != np.float64 or value.shape != (n,)
+                or not value.flags.c_contiguous):
+            return None
+    if len(values) == 1:
+        inputs = values[0]
+    else:  # slice copies cost a third of np.concatenate's call
+        inputs = np.empty(len(values) * n)
+        for k, value in enumerate(values):
+            inputs[k * n:(k + 1) * n] = value
+    # One dot product: not finite if an input is not (or if it overflows, beyond 1e154: the
+    # checked path then looks at each value).
+    return inputs if math.isfinite(inputs @ inputs) else None
+
+
 def _evaluate(dyn, frame_name, kind, reference, names, values, shape, out):
     kernels = frame_kernels(dyn)
-    frame = kernels.frame(frame_name)
+    frame = kernels.frames.get(frame_name) if type(frame_name) is str else None
+    if frame is None:
+        frame = kernels.frame(frame_name)  # raises, naming the closest frames
+    if out is None and frame.body >= 0:
+        inputs = _single(values, dyn.dof)
+        if inputs is not None:
+            function, _ = kernels.kernel(frame, kind, reference)
+            result = np.empty(shape)
+            function.unsafe_real(inputs, result.reshape(-1))
+            return result
     arrays = _states(dyn, names, values)
     single = arrays[0].ndim == 1
     batch = [np.atleast_2d(a) for a in arrays]
     states = batch[0].shape[0]
-    if frame.body < 0:  # fixed to the world: a constant placement, no motion
-        width = int(np.prod(shape))
-        if kind == "placement":
-            values = np.tile(np.concatenate([frame.rotation.ravel(), frame.translation]),
-                             (states, 1))
-        else:
-            values = np.zeros((states, width))
-    else:
+    if frame.body >= 0:
         values = _call(kernels.kernel(frame, kind, reference), batch)
-    if kind == "placement":
-        homogeneous = np.zeros((states, 4, 4))
-        homogeneous[:, :3, :3] = values[:, :9].reshape(states, 3, 3)
-        homogeneous[:, :3, 3] = values[:, 9:]
-        homogeneous[:, 3, 3] = 1.0
-        values = homogeneous
+    elif kind == "placement":  # fixed to the world: a constant placement, no motion
+        constant = np.eye(4)
+        constant[:3, :3], constant[:3, 3] = frame.rotation, frame.translation
+        values = np.tile(constant.ravel(), (states, 1))
+    else:
+        values = np.zeros((states, int(np.prod(shape))))
     return _result(values, single, shape, out)
 
 
@@ -357,7 +382,16 @@ def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "
     if not isinstance(wrenches, dict):
         raise InputError(f"wrenches: {type(wrenches).__name__}; give a dict {{frame: w}} with "
                          "w = [force; torque] of shape (6,) or (N, 6)")
-    q, dq, ddq = _states(dyn, ("q", "dq", "ddq"), (q, dq, ddq))
+    inputs = (q, dq, ddq)
+    if out is None and _single(inputs, dyn.dof) is not None:
+        tau = dyn.tau(q, dq, ddq)
+        for name, wrench in wrenches.items():
+            if not (type(wrench) is np.ndarray and wrench.dtype == np.float64
+                    and wrench.shape == (6,) and math.isfinite(wrench @ wrench)):
+                wrench = _wrench(name, wrench, 1)[0]
+            tau -= jacobian(dyn, q, name, wrench_reference).T @ wrench
+        return tau
+    q, dq, ddq = _states(dyn, ("q", "dq", "ddq"), inputs)
     tau = np.atleast_2d(np.asarray(dyn.tau(q, dq, ddq), dtype=float)).copy()
     states = tau.shape[0]
     for name, wrench in wrenches.items():

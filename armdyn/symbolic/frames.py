@@ -59,7 +59,7 @@ class FrameExpressions:
         program: the straight-line program defining every symbol.
         q, dq, ddq: the input symbols (q_i stands for cos q_i, sin q_i of revolute joints
             through the program's inputs; :meth:`Program.expand` gives closed forms in q).
-        placement: 12 entries, the rotation row by row then the translation (root frame).
+        placement: 4 × 4 nested list, [[R, p], [0, 1]] in the root frame.
         jacobian, jacobian_dot: {reference: 6 × n nested list}, rows [linear; angular].
         velocity: {reference: 6}; acceleration, classical: {reference: 6}, spatial and
             classical accelerations.
@@ -129,8 +129,10 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
     p = [program.let(v) for v in add(positions[b], matvec(rotations[b],
                                                           vector(frame.translation)))]
     o0 = vector(first_origin(chain))
-    placement = [v for row in R for v in row] + [program.let(o + v, track=False)
-                                                 for o, v in zip(o0, p)]
+    p_root = [program.let(o + v, track=False) for o, v in zip(o0, p)]
+    one = se.Integer(1)
+    placement = [R[0] + [p_root[0]], R[1] + [p_root[1]], R[2] + [p_root[2]],
+                 [ZERO, ZERO, ZERO, one]]
     aligned, world = [], []  # columns [linear; angular]
     for j in range(n):
         if j > b:

@@ -33,8 +33,8 @@ def test_planar_2r_placement_and_jacobian():
     q1 + q2 about y; its Jacobian's first column is y × p, the second [0; y]."""
     _, exprs, (q1, q2, *_) = _link2()
     c, s = sympy.cos(q1 + q2), sympy.sin(q1 + q2)
-    expected = [c, 0, s, 0, 1, 0, -s, 0, c, sympy.cos(q1), 0, -sympy.sin(q1)]
-    assert _same(expected, _closed(exprs.program, exprs.placement))
+    expected = [c, 0, s, sympy.cos(q1), 0, 1, 0, 0, -s, 0, c, -sympy.sin(q1), 0, 0, 0, 1]
+    assert _same(expected, _closed(exprs.program, [v for row in exprs.placement for v in row]))
     J = exprs.jacobian["local_world_aligned"]
     column1 = [-sympy.sin(q1), 0, -sympy.cos(q1), 0, 1, 0]
     column2 = [0, 0, 0, 0, 1, 0]
