@@ -12,6 +12,7 @@ result, or one per state (a leading N axis); inputs broadcast against each other
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -72,8 +73,6 @@ class FrameKernels:
         """
         key = (frame.name, kind, reference)
         if key not in self._kernels:
-            import time
-
             start = time.perf_counter()
             exprs = self._frame_expressions(frame)
             values = getattr(exprs, kind)
@@ -92,8 +91,6 @@ class FrameKernels:
     def com_kernels(self):
         """(com, its Jacobian, the moving mass): (function, width) of q each, and kg."""
         if self._com is None:
-            import time
-
             # SymEngine (65 ms to import) is needed only to build kernels
             from armdyn.symbolic.frames import centre_of_mass
 
