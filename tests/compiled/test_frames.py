@@ -15,15 +15,29 @@ from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import frames as F
 from armdyn.errors import FrameNotFoundError, InputError
 from armdyn.symbolic.frames import first_origin
-from conftest import arm_of, dynamics_of, random_states
+from conftest import arm_of as conftest_arm
+from conftest import dynamics_of, prismatic_arm, random_states
 
-ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda")
+ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic")
 # Both sides are exact in double precision: round-off of a few dozen operations, relative to
 # the size of the quantity (its largest entry, or 1).
 RTOL = 1e-12
 STATES = 3
 REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
               "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+
+
+@lru_cache(maxsize=None)
+def arm_of(robot: str):
+    """The arms of conftest, and ``prismatic``: a generated arm whose even joints are
+    prismatic and whose first is continuous."""
+    return prismatic_arm() if robot == "prismatic" else conftest_arm(robot)
+
+
+@lru_cache(maxsize=None)
+def model_of(robot: str):
+    """The compiled model of :func:`arm_of`, one per session."""
+    return arm_of(robot).dynamics() if robot == "prismatic" else dynamics_of(robot)
 
 
 def states(arm, count: int, seed: int):
@@ -92,7 +106,7 @@ def test_frames_are_every_link_in_urdf_order():
 def test_every_frame_against_pinocchio(robot):
     """Placement, Jacobian, velocity, spatial and classical acceleration and J̇ in the three
     references, for every frame, equal Pinocchio's to 1e-12 relative at random states."""
-    arm, dyn, ref = arm_of(robot), dynamics_of(robot), reference(robot)
+    arm, dyn, ref = arm_of(robot), model_of(robot), reference(robot)
     model, data = ref.model, ref.data
     Q, DQ, DDQ = states(arm, STATES, seed=7)
     for s in range(STATES):
@@ -130,7 +144,7 @@ def test_every_frame_against_pinocchio(robot):
 
 def test_drift_is_jacobian_dot_times_dq():
     """With ddq = 0 the classical acceleration in world axes is J̇ dq (the task-space drift)."""
-    dyn = dynamics_of("panda")
+    dyn = model_of("panda")
     q, dq, _ = states(arm_of("panda"), 1, seed=3)
     drift = F.acceleration(dyn, q[0], dq[0], np.zeros(7), "panda_hand")
     close(drift, F.jacobian_dot(dyn, q[0], dq[0], "panda_hand") @ dq[0], "drift")
@@ -139,7 +153,7 @@ def test_drift_is_jacobian_dot_times_dq():
 def test_batches_equal_single_states():
     """A batch (N, n) gives (N, ...) equal to the states one by one, broadcasting one dq, and
     out= is filled and returned."""
-    arm, dyn = arm_of("ur5"), dynamics_of("ur5")
+    arm, dyn = arm_of("ur5"), model_of("ur5")
     Q, DQ, DDQ = states(arm, 4, seed=11)
     placements = F.placement(dyn, Q, "tool0")
     assert placements.shape == (4, 4, 4)
@@ -179,7 +193,7 @@ def _pinocchio_tau_with_wrench(ref, q, dq, ddq, frame: str, wrench, world_axes: 
 def test_wrench_against_rnea_with_fext(robot, frame, wrench_reference):
     """τ = RNEA − Jᵀ w equals Pinocchio's rnea with the wrench moved to the joint's frame, for
     a wrench in the frame's axes and one in world axes."""
-    arm, dyn, ref = arm_of(robot), dynamics_of(robot), reference(robot)
+    arm, dyn, ref = arm_of(robot), model_of(robot), reference(robot)
     Q, DQ, DDQ = states(arm, STATES, seed=5)
     wrenches = np.random.default_rng(2).uniform(-20, 20, (STATES, 6))
     ours = F.tau_with_wrenches(dyn, Q, DQ, DDQ, {frame: wrenches},
@@ -193,7 +207,7 @@ def test_wrench_against_rnea_with_fext(robot, frame, wrench_reference):
 def test_wrench_at_the_joint_is_not_at_the_frame():
     """The trap the test above avoids: fext given at the joint unmoved (tool0 is 0.0823 m
     from wrist_3's joint) differs from the wrench at the frame, so the check can fail."""
-    arm, dyn, ref = arm_of("ur5"), dynamics_of("ur5"), reference("ur5")
+    arm, dyn, ref = arm_of("ur5"), model_of("ur5"), reference("ur5")
     q, dq, ddq = (x[0] for x in states(arm, 1, seed=5))
     wrench = np.array([10.0, -5.0, 3.0, 0.5, 0.2, -0.1])
     model = ref.model
@@ -207,7 +221,7 @@ def test_wrench_at_the_joint_is_not_at_the_frame():
 
 def test_two_wrenches_add():
     """Wrenches on several frames add up: τ(w1, w2) − τ = (τ(w1) − τ) + (τ(w2) − τ)."""
-    arm, dyn = arm_of("panda"), dynamics_of("panda")
+    arm, dyn = arm_of("panda"), model_of("panda")
     q, dq, ddq = (x[0] for x in states(arm, 1, seed=9))
     w1, w2 = np.arange(6.0), np.ones(6)
     base = dyn.tau(q, dq, ddq)
@@ -238,21 +252,21 @@ def test_bad_input_is_one_line(call, error, match):
     """An unknown frame lists the closest names; a bad reference, state or wrench names the
     argument and what is valid; each in one line."""
     with pytest.raises(error, match=match) as caught:
-        call(dynamics_of("ur5"))
+        call(model_of("ur5"))
     assert "\n" not in str(caught.value)
 
 
 def test_frame_not_found_carries_its_data():
     """FrameNotFoundError stores the name, every frame and the closest (an InputError)."""
     with pytest.raises(FrameNotFoundError) as caught:
-        F.placement(dynamics_of("panda"), np.zeros(7), "panda_hnd")
+        F.placement(model_of("panda"), np.zeros(7), "panda_hnd")
     assert caught.value.name == "panda_hnd" and caught.value.closest[0] == "panda_hand"
     assert "panda_leftfinger" in caught.value.frames and isinstance(caught.value, InputError)
 
 
 def test_frame_methods_bind_the_functions():
     """FrameMethods gives a model the functions as methods (dyn.placement(q, frame))."""
-    dyn = dynamics_of("ur5")
+    dyn = model_of("ur5")
     bound = type("WithFrames", (F.FrameMethods, type(dyn)), {})
     model = bound.__new__(bound)
     model.__dict__.update(dyn.__dict__)
