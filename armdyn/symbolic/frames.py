@@ -16,10 +16,11 @@ The Jacobians are Pinocchio's, rows [linear; angular], in its three references:
 
 Time derivatives d/dt = Σ_k dq_k ∂/∂q_k are taken by the program's forward mode. Pinocchio's
 ``getFrameJacobianTimeVariation`` is d/dt of the Jacobian in each of the three references
-(checked against it, and against finite differences). The spatial accelerations are those of
-``getFrameAcceleration``: d/dt of the ``local`` or ``world`` velocity, and for
-``local_world_aligned`` the ``local`` one in world axes; the classical accelerations add
-ω × v to the linear half (in the same reference), as ``getFrameClassicalAcceleration``.
+(checked against it); the local one is Rᵀ J̇ − ω × J of the aligned one, half by half. The
+spatial accelerations are those of ``getFrameAcceleration``: d/dt of the ``local`` or
+``world`` velocity, and for ``local_world_aligned`` the ``local`` one in world axes; the
+classical accelerations add ω × v to the linear half (in the same reference), as
+``getFrameClassicalAcceleration``.
 
 The centre of mass is that of the moving bodies (Pinocchio's ``centerOfMass``: what is fixed
 to the world does not move and does not count), its Jacobian ∂c/∂q.
@@ -155,7 +156,18 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
     velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
                       for r in range(6)] for ref, J in jacobian.items()}
     rate = {ref: [[_time_derivative(program, J[r][j], dq) for j in range(n)] for r in range(6)]
-            for ref, J in jacobian.items()}
+            for ref, J in jacobian.items() if ref != "local"}
+    # d/dt (Rᵀ J_aligned) = Rᵀ J̇_aligned − ω_local × J_local, half by half (Ṙ = [ω]× R):
+    # far cheaper than forward mode through Rᵀ.
+    omega = velocity["local"][3:]
+    aligned_rate = rate["local_world_aligned"]
+    rate["local"] = [[None] * n for _ in range(6)]
+    for j in range(n):
+        for half in (0, 3):
+            turned = transpose_times(R, [aligned_rate[half + r][j] for r in range(3)])
+            carried = cross(omega, [local[j][half + r] for r in range(3)])
+            for r in range(3):
+                rate["local"][half + r][j] = program.let(turned[r] - carried[r], track=False)
 
     def combine(J, dJ):
         return [program.let(sum((J[r][j] * ddq[j] + dJ[r][j] * dq[j] for j in range(n)), ZERO),
