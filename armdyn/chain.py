@@ -156,7 +156,8 @@ class Chain:
             built by hand or read from an older cache).
         fixed_parts: the links fixed to the world (not moving with the chain) but the root,
             parents first, each with the URDF joint above it (fixed, or actuated and locked
-            at 0): where :func:`link_frames` places them.
+            at 0): where :func:`link_frames` places them. Their inertia is left zero: it does
+            not enter the model.
     """
 
     source: str

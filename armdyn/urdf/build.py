@@ -392,9 +392,10 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
                 folded.links[owner].append(link_name)
         elif link_name != tree.root:  # fixed to the world: kept as a frame
             above = tree.parent_joint[link_name]
+            # Its inertia does not enter the model (and an off-chain link's is only warned
+            # about): zero, so that the chain's numbers stay those the model uses.
             folded.fixed_parts.append(LinkPart(link_name, above.name, above.parent,
-                                               *_transform(above.origin),
-                                               _link_inertia(tree.links[link_name])))
+                                               *_transform(above.origin), Inertia.zero()))
         for joint in tree.children[link_name]:
             joint_rotation, joint_translation = _transform(joint.origin)
             pose_rotation = rotation @ joint_rotation

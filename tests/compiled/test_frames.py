@@ -10,15 +10,16 @@ import pinocchio as pin
 import pytest
 from lxml import etree
 
+import armdyn
 from armdyn.chain import link_frames
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import frames as F
 from armdyn.errors import FrameNotFoundError, InputError
 from armdyn.symbolic.frames import first_origin
+from conftest import LOCAL_ARMS, REAL_ARMS, dynamics_of, prismatic_arm, random_states, urdf_path
 from conftest import arm_of as conftest_arm
-from conftest import dynamics_of, prismatic_arm, random_states
 
-ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic")
+ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic", "ur5_from_shoulder")
 # Both sides are exact in double precision: round-off of a few dozen operations, relative to
 # the size of the quantity (its largest entry, or 1).
 RTOL = 1e-12
@@ -29,15 +30,22 @@ REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
 
 @lru_cache(maxsize=None)
 def arm_of(robot: str):
-    """The arms of conftest, and ``prismatic``: a generated arm whose even joints are
-    prismatic and whose first is continuous."""
-    return prismatic_arm() if robot == "prismatic" else conftest_arm(robot)
+    """The arms of conftest; ``prismatic``: a generated arm whose even joints are prismatic
+    and whose first is continuous; ``ur5_from_shoulder``: UR5 from base shoulder_link (its
+    first joint locked above the base, the links below the root fixed to the world)."""
+    if robot == "prismatic":
+        return prismatic_arm()
+    if robot == "ur5_from_shoulder":
+        return armdyn.load_urdf(urdf_path("ur5"), base="shoulder_link")
+    return conftest_arm(robot)
 
 
 @lru_cache(maxsize=None)
 def model_of(robot: str):
     """The compiled model of :func:`arm_of`, one per session."""
-    return arm_of(robot).dynamics() if robot == "prismatic" else dynamics_of(robot)
+    if robot in LOCAL_ARMS or robot in REAL_ARMS:
+        return dynamics_of(robot)
+    return arm_of(robot).dynamics()
 
 
 def states(arm, count: int, seed: int):
