@@ -20,8 +20,8 @@ from armdyn.chain import Frame, link_frames
 from armdyn.errors import FrameNotFoundError, InputError, one_line
 
 __all__ = ["REFERENCES", "FrameKernels", "FrameMethods", "acceleration", "com",
-           "com_jacobian", "frame_kernels", "jacobian", "jacobian_dot", "placement",
-           "tau_with_wrenches", "velocity"]
+           "com_jacobian", "ddq_with_wrenches", "frame_kernels", "jacobian", "jacobian_dot",
+           "placement", "static_torque", "tau_with_wrenches", "velocity"]
 
 REFERENCES = ("local", "world", "local_world_aligned")
 WRENCH_REFERENCES = ("local", "local_world_aligned")
@@ -375,28 +375,63 @@ def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "
         FrameNotFoundError: an unknown frame; InputError: a wrench that is not of shape (6,)
             or (N, 6) or not finite, an unknown wrench_reference, or bad states.
     """
+    return _with_wrenches(dyn, ("q", "dq", "ddq"), (q, dq, ddq), wrenches, wrench_reference,
+                          out, lambda *x: dyn.tau(*x), -1.0)
+
+
+def ddq_with_wrenches(dyn, q, dq, tau, wrenches: dict, wrench_reference: str = "local",
+                      out=None) -> np.ndarray:
+    """Forward dynamics with external wrenches on frames: ddq = M⁻¹ (τ + Σ Jᵀ w − C dq − g).
+
+    As Pinocchio's ``aba(..., fext)``; arguments as :func:`tau_with_wrenches`, tau in N·m or
+    N, the result in rad/s² or m/s².
+    """
+    return _with_wrenches(dyn, ("q", "dq", "tau"), (q, dq, tau), wrenches, wrench_reference,
+                          out, None, 1.0)
+
+
+def static_torque(dyn, q, wrenches: dict, wrench_reference: str = "local", out=None):
+    """The torque that holds the arm still against gravity and the wrenches: g − Σ Jᵀ w.
+
+    Arguments as :func:`tau_with_wrenches` (τ at dq = ddq = 0).
+    """
+    return _with_wrenches(dyn, ("q",), (q,), wrenches, wrench_reference, out,
+                          lambda q: dyn.g(q), -1.0)
+
+
+def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, sign):
+    """model(*inputs) + sign Σ Jᵀ w (model None: ddq at τ + Σ Jᵀ w)."""
     wrench_reference = _reference(wrench_reference, WRENCH_REFERENCES, "wrench_reference")
     if not isinstance(wrenches, dict):
         raise InputError(f"wrenches: {type(wrenches).__name__}; give a dict {{frame: w}} with "
                          "w = [force; torque] of shape (6,) or (N, 6)")
-    inputs = (q, dq, ddq)
+    q = inputs[0]
     if out is None and _single(inputs, dyn.dof) is not None:
-        tau = dyn.tau(q, dq, ddq)
+        total = np.zeros(dyn.dof)
         for name, wrench in wrenches.items():
             if not (type(wrench) is np.ndarray and wrench.dtype == np.float64
                     and wrench.shape == (6,) and math.isfinite(wrench @ wrench)):
                 wrench = _wrench(name, wrench, 1)[0]
-            tau -= jacobian(dyn, q, name, wrench_reference).T @ wrench
-        return tau
-    q, dq, ddq = _states(dyn, ("q", "dq", "ddq"), inputs)
-    tau = np.atleast_2d(np.asarray(dyn.tau(q, dq, ddq), dtype=float)).copy()
-    states = tau.shape[0]
+            total += jacobian(dyn, q, name, wrench_reference).T @ wrench
+        if model is None:
+            return dyn.ddq(q, inputs[1], inputs[2] + total)
+        return model(*inputs) + sign * total
+    arrays = _states(dyn, names, inputs)
+    q = arrays[0]
+    states = np.atleast_2d(q).shape[0]
+    total = np.zeros((states, dyn.dof))
     for name, wrench in wrenches.items():
         frame_kernels(dyn).frame(name)
         w = _wrench(name, wrench, states)
         J = jacobian(dyn, q, name, wrench_reference).reshape(-1, 6, dyn.dof)
-        tau -= np.einsum("sri,sr->si", J, w)
-    return _result(tau, q.ndim == 1, (dyn.dof,), out)
+        total += np.einsum("sri,sr->si", J, w)
+    if q.ndim == 1:
+        total = total[0]
+    if model is None:
+        result = dyn.ddq(q, arrays[1], arrays[2] + total)
+    else:
+        result = np.asarray(model(*arrays), dtype=float) + sign * total
+    return _result(np.asarray(result).reshape(states, -1), q.ndim == 1, (dyn.dof,), out)
 
 
 def _wrench(name, wrench, states: int) -> np.ndarray:
@@ -420,7 +455,8 @@ class FrameMethods:
     """The frame functions as methods of a model (a mixin of ``Dynamics``).
 
     ``dyn.placement(q, frame)`` is ``placement(dyn, q, frame)``, and so on; ``dyn.frames``
-    lists the frames' names in URDF order.
+    lists the frames' names in URDF order. ``tau`` and ``ddq`` with ``wrenches=`` are
+    :func:`tau_with_wrenches` and :func:`ddq_with_wrenches`, for ``Dynamics`` to call.
     """
 
     @property
@@ -450,4 +486,7 @@ class FrameMethods:
 
     def com_jacobian(self, q, out=None):  # noqa: D102
         return com_jacobian(self, q, out)
+
+    def static_torque(self, q, wrenches, wrench_reference="local", out=None):  # noqa: D102
+        return static_torque(self, q, wrenches, wrench_reference, out)
 

@@ -179,8 +179,8 @@ def test_batches_equal_single_states():
     assert world.shape == (4, 6, 6) and not world.any()
 
 
-def _pinocchio_tau_with_wrench(ref, q, dq, ddq, frame: str, wrench, world_axes: bool):
-    """rnea with fext: the wrench moved from the frame to its joint, in the joint's frame."""
+def _fext(ref, q, frame: str, wrench, world_axes: bool) -> list:
+    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
     model, data = ref.model, ref.data
     qp = ref.to_q(q)
     i = frame_id(model, frame)
@@ -191,7 +191,7 @@ def _pinocchio_tau_with_wrench(ref, q, dq, ddq, frame: str, wrench, world_axes: 
         force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
     fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
-    return pin.rnea(model, data, qp, ref.to_v(dq), ref.to_v(ddq), fext)[ref.v_index]
+    return fext
 
 
 @pytest.mark.parametrize("robot, frame", [("ur5", "tool0"), ("ur5", "wrist_2_link"),
@@ -200,16 +200,29 @@ def _pinocchio_tau_with_wrench(ref, q, dq, ddq, frame: str, wrench, world_axes: 
 @pytest.mark.parametrize("wrench_reference", ["local", "local_world_aligned"])
 def test_wrench_against_rnea_with_fext(robot, frame, wrench_reference):
     """τ = RNEA − Jᵀ w equals Pinocchio's rnea with the wrench moved to the joint's frame, for
-    a wrench in the frame's axes and one in world axes."""
+    a wrench in the frame's axes and one in world axes; ddq with wrenches its aba, the static
+    torque g − Jᵀ w its rnea at rest; one state as a batch's."""
     arm, dyn, ref = arm_of(robot), model_of(robot), reference(robot)
     Q, DQ, DDQ = states(arm, STATES, seed=5)
     wrenches = np.random.default_rng(2).uniform(-20, 20, (STATES, 6))
     ours = F.tau_with_wrenches(dyn, Q, DQ, DDQ, {frame: wrenches},
                                wrench_reference=wrench_reference)
+    TAU = np.stack([model_of(robot).tau(Q[s], DQ[s], DDQ[s]) for s in range(STATES)])
+    forward = F.ddq_with_wrenches(dyn, Q, DQ, TAU, {frame: wrenches},
+                                  wrench_reference=wrench_reference)
+    static = F.static_torque(dyn, Q, {frame: wrenches}, wrench_reference=wrench_reference)
+    model, data, v = ref.model, ref.data, ref.v_index
     for s in range(STATES):
-        theirs = _pinocchio_tau_with_wrench(ref, Q[s], DQ[s], DDQ[s], frame, wrenches[s],
-                                            wrench_reference == "local_world_aligned")
-        close(ours[s], theirs, f"{robot} {frame} {wrench_reference} state {s}")
+        fext = _fext(ref, Q[s], frame, wrenches[s], wrench_reference == "local_world_aligned")
+        qp, vp, zero = ref.to_q(Q[s]), ref.to_v(DQ[s]), np.zeros(model.nv)
+        where = f"{robot} {frame} {wrench_reference} state {s}"
+        close(ours[s], pin.rnea(model, data, qp, vp, ref.to_v(DDQ[s]), fext)[v], f"tau {where}")
+        close(forward[s], pin.aba(model, data, qp, vp, ref.to_v(TAU[s]), fext)[v],
+              f"ddq {where}")
+        close(static[s], pin.rnea(model, data, qp, zero, zero, fext)[v], f"static {where}")
+        single = F.tau_with_wrenches(dyn, Q[s], DQ[s], DDQ[s], {frame: wrenches[s]},
+                                     wrench_reference=wrench_reference)
+        np.testing.assert_allclose(single, ours[s], rtol=0, atol=1e-12 * np.abs(ours).max())
 
 
 def test_wrench_at_the_joint_is_not_at_the_frame():
