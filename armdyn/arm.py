@@ -65,6 +65,11 @@ class Arm:
         return [frame.name for frame in link_frames(self.chain)]
 
     @property
+    def mass(self) -> float:
+        """The mass that moves with the chain, kg (links fixed to the world do not count)."""
+        return self.chain.total_mass
+
+    @property
     def source(self) -> str:
         """The URDF file the chain was read from (the chain's ``source``)."""
         return self.chain.source

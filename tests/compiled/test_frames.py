@@ -3,6 +3,7 @@ external wrenches, against Pinocchio at random states (armdyn.compiled.frames)."
 
 from __future__ import annotations
 
+import pickle
 from functools import lru_cache
 
 import numpy as np
@@ -283,6 +284,20 @@ def test_frame_not_found_carries_its_data():
         F.placement(model_of("panda"), np.zeros(7), "panda_hnd")
     assert caught.value.name == "panda_hnd" and caught.value.closest[0] == "panda_hand"
     assert "panda_leftfinger" in caught.value.frames and isinstance(caught.value, InputError)
+
+
+def test_mass_and_pickling():
+    """arm.mass is Pinocchio's mass of the moving subtree; a model whose frame kernels were
+    built pickles (without them) and computes the same placement on the other side."""
+    for robot in ("ur5", "panda", "ur5_from_shoulder"):
+        ref = reference(robot)
+        pin.centerOfMass(ref.model, ref.data, ref.to_q(np.zeros(arm_of(robot).dof)))
+        assert abs(arm_of(robot).mass - ref.data.mass[0]) <= 1e-12 * ref.data.mass[0], robot
+    dyn = model_of("ur5")
+    q = states(arm_of("ur5"), 1, seed=6)[0][0]
+    before = F.placement(dyn, q, "tool0")
+    again = pickle.loads(pickle.dumps(dyn))
+    np.testing.assert_array_equal(F.placement(again, q, "tool0"), before)
 
 
 def test_frame_methods_bind_the_functions():
