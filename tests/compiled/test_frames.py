@@ -4,6 +4,7 @@ external wrenches, against Pinocchio at random states (armdyn.compiled.frames)."
 from __future__ import annotations
 
 import pickle
+import warnings
 from functools import lru_cache
 
 import numpy as np
@@ -15,12 +16,13 @@ import armdyn
 from armdyn.chain import link_frames
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import frames as F
-from armdyn.errors import FrameNotFoundError, InputError
+from armdyn.errors import FrameNotFoundError, InputError, URDFWarning
 from armdyn.symbolic.frames import first_origin
 from conftest import LOCAL_ARMS, REAL_ARMS, dynamics_of, prismatic_arm, random_states, urdf_path
 from conftest import arm_of as conftest_arm
 
-ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic", "ur5_from_shoulder")
+ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic", "ur5_from_shoulder",
+        "anymal_leg")
 # Both sides are exact in double precision: round-off of a few dozen operations, relative to
 # the size of the quantity (its largest entry, or 1).
 RTOL = 1e-12
@@ -33,11 +35,16 @@ REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
 def arm_of(robot: str):
     """The arms of conftest; ``prismatic``: a generated arm whose even joints are prismatic
     and whose first is continuous; ``ur5_from_shoulder``: UR5 from base shoulder_link (its
-    first joint locked above the base, the links below the root fixed to the world)."""
+    first joint locked above the base, the links below the root fixed to the world);
+    ``anymal_leg``: ANYmal's front left leg, whose links share names with joints."""
     if robot == "prismatic":
         return prismatic_arm()
     if robot == "ur5_from_shoulder":
         return armdyn.load_urdf(urdf_path("ur5"), base="shoulder_link")
+    if robot == "anymal_leg":  # links named like joints; the other legs locked
+        with warnings.catch_warnings():  # about links off the chain (a camera's inertia)
+            warnings.simplefilter("ignore", URDFWarning)
+            return armdyn.load_urdf(urdf_path("anymal_c"), tip="LF_SHANK")
     return conftest_arm(robot)
 
 
