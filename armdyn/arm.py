@@ -14,7 +14,7 @@ import numpy as np
 
 from armdyn._files import atomic_write, cache_dir
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
 from armdyn.compiled.base_parameters import base_parameters
 from armdyn.compiled.build import compile_dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
@@ -25,7 +25,7 @@ from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 2
+CHAIN_FORMAT = 3
 
 
 class Arm:
@@ -54,6 +54,20 @@ class Arm:
     def dof(self) -> int:
         """Number of actuated chain joints (coordinates of q)."""
         return self.chain.dof
+
+    @property
+    def frames(self) -> list[str]:
+        """Every link of the URDF, in the file's order: the names frame functions take.
+
+        Links merged into a moving body (by fixed joints, or behind joints off the chain locked
+        at 0: ``tool0``, a gripper's fingers) and links fixed to the world are frames too.
+        """
+        return [frame.name for frame in link_frames(self.chain)]
+
+    @property
+    def mass(self) -> float:
+        """The mass that moves with the chain, kg (links fixed to the world do not count)."""
+        return self.chain.total_mass
 
     @property
     def source(self) -> str:
