@@ -9,6 +9,7 @@ fixed-base arms of example-robot-data: none of those trips an error.
 from __future__ import annotations
 
 import math
+import os
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -17,10 +18,11 @@ import numpy as np
 
 from armdyn.arm import load_urdf
 from armdyn.chain import ACTUATED_TYPES
-from armdyn.checks.geometry import link_geometry
+from armdyn.checks.geometry import MeshResolver, Note, link_geometry
 from armdyn.checks.junit import junit, suite_name
 from armdyn.errors import ChainSelectionError, InputError, one_line
 from armdyn.urdf import parse_xml, read_urdf_bytes
+from armdyn.urdf.checks import INERTIA_ATOL, INERTIA_RTOL
 
 __all__ = ["ERROR", "Finding", "INFO", "LINT_SCHEMA", "LintReport", "RANGES", "WARNING", "lint"]
 
@@ -39,8 +41,12 @@ RANGES = {
     # How far the centre of mass lies outside the geometry's bounding box, in units of the
     # box's diagonal.
     "com-outside-geometry": ((0.0, 0.25), (0.0, 1.0)),
-    # |CoM| from the link's frame (its joint) over the arm's length.
+    # |CoM| from the link's frame (its joint) over the arm's length measured without the link
+    # (:func:`_sizes`).
     "com-beyond-reach": ((0.0, 1.0), (0.0, 1.0)),
+    # Largest radius of gyration sqrt(I_max / m) about the CoM over the same length: a rod as
+    # long as the whole arm gives 0.29, a ring around it 0.5.
+    "radius-of-gyration": ((0.0, 0.5), (0.0, 1.0)),
     # Mass of a body moved by an actuated joint, kg.
     "massless-moving-link": ((1e-3, math.inf), (0.0, math.inf)),
     # Ratio of the masses of neighbouring bodies along the chain.
@@ -142,7 +148,8 @@ def _range_text(key: str) -> str:
 
 
 def lint(path, base: str | None = None, tip: str | None = None, mass: float | None = None,
-         ignore=(), strict: bool = False, xacro_args: dict | None = None) -> LintReport:
+         ignore=(), strict: bool = False, xacro_args: dict | None = None,
+         package_paths: dict | None = None) -> LintReport:
     """Findings about a URDF that armdyn imports but that look physically wrong.
 
     Args:
@@ -153,19 +160,29 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
         ignore: finding ids to leave out.
         strict: warnings fail the lint too.
         xacro_args: arguments of a ``.xacro`` file.
+        package_paths: ``{NAME: folder}`` of ``package://NAME/...`` meshes, looked in before
+            anything else (:class:`~armdyn.checks.geometry.MeshResolver` says where else).
 
     Raises:
         URDFError: the import refuses the file (lint looks at what it accepts).
-        InputError: a mass that is not positive, an unknown id in ``ignore``.
+        InputError: a mass that is not positive, an unknown id in ``ignore``, a package
+            folder that is not a folder.
     """
     known = set(RANGES) | {"placeholder-inertia", "geometry-missing", "limit-zero",
-                           "limit-missing", "limit-range-zero", "dynamics-not-modelled"}
+                           "limit-missing", "limit-range-zero", "dynamics-not-modelled",
+                           "inertia-invalid", "mesh-found", "mesh-unreadable",
+                           "mesh-not-closed", "mesh-scale"}
     unknown = sorted(set(ignore) - known)
     if unknown:
         raise InputError(one_line(f"lint: unknown finding id(s) {', '.join(unknown)}; valid "
                                   "ids: " + ", ".join(sorted(known))))
     if mass is not None and not mass > 0:
         raise InputError(f"lint: mass={mass!r}: must be > 0 kg")
+    package_paths = dict(package_paths or {})
+    for name, folder in package_paths.items():
+        if not Path(folder).is_dir():
+            raise InputError(one_line(f"lint: package_paths= '{name}': '{folder}' is not a "
+                                      "folder; give the folder holding the package's files"))
     try:
         arm = load_urdf(path, base=base, tip=tip, xacro_args=xacro_args)
     except ChainSelectionError:
@@ -174,8 +191,11 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
         arm = None
     data = arm.urdf_bytes if arm is not None else _bytes(path, xacro_args)
     root = parse_xml(data, str(path))
-    links = _links(root, Path(path).resolve().parent)
-    findings = _link_findings(links, _reach(root, links))
+    resolver = MeshResolver(Path(path).resolve().parent, package_paths)
+    links = _links(root, resolver)
+    moving = _moving_links(root)
+    findings = _geometry_notes(links) + _tensor_findings(links, moving)
+    findings += _link_findings(links, _sizes(root, links), resolver)
     findings += _placeholder_findings(links) + _joint_findings(root)
     if arm is not None:
         findings += _chain_findings(arm.chain)
@@ -202,7 +222,7 @@ class _Link:
     geometry: object
 
 
-def _links(root, folder: Path) -> list:
+def _links(root, resolver: MeshResolver) -> list:
     out = []
     for node in root.findall("link"):
         inertial = node.find("inertial")
@@ -222,16 +242,12 @@ def _links(root, folder: Path) -> list:
         diagonal = (tensor[0, 0], tensor[1, 1], tensor[2, 2]) if not np.any(
             tensor - np.diag(np.diag(tensor))) else None
         out.append(_Link(node.get("name"), mass, com, np.linalg.eigvalsh(tensor), diagonal,
-                         link_geometry(node, folder)))
+                         link_geometry(node, resolver.urdf_dir, resolver)))
     return out
 
 
-def _reach(root, links) -> float:
-    """The arm's length: the longest sum of joint offsets from the root, plus a link's size.
-
-    A link's size is its geometry's diagonal; a link without geometry reaches at least to its
-    centre of mass (a pendulum's bob hangs below a joint at the origin).
-    """
+def _joint_tree(root):
+    """``{parent link: [(child link, joint type, offset length m)]}`` and the root links."""
     children = defaultdict(list)
     parents = set()
     for joint in root.findall("joint"):
@@ -239,17 +255,99 @@ def _reach(root, links) -> float:
         xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None
                                   else "0 0 0").split()]
         children[joint.find("parent").get("link")].append(
-            (joint.find("child").get("link"), float(np.linalg.norm(xyz))))
+            (joint.find("child").get("link"), joint.get("type"), float(np.linalg.norm(xyz))))
         parents.add(joint.find("child").get("link"))
-    start = [link.name for link in links if link.name not in parents]
-    longest, stack = 0.0, [(name, 0.0) for name in start]
+    starts = [node.get("name") for node in root.findall("link") if node.get("name") not in parents]
+    return children, starts
+
+
+def _moving_links(root) -> set:
+    """Links moved by an actuated joint (the others are fixed to the root)."""
+    children, starts = _joint_tree(root)
+    moving, stack = set(), [(name, False) for name in starts]
+    while stack:
+        name, moves = stack.pop()
+        if moves:
+            moving.add(name)
+        stack.extend((child, moves or kind in ACTUATED_TYPES)
+                     for child, kind, _ in children[name])
+    return moving
+
+
+def _sizes(root, links) -> dict:
+    """The arm's length for each link's checks, measured without that link, m.
+
+    The longest sum of joint offsets from a root, plus the largest extent of any *other* link
+    (its geometry's diagonal; without geometry, its CoM's distance from its frame: a
+    pendulum's bob hangs below a joint at the origin), so that a link's own slip (a CoM 10×
+    too far) cannot stretch the length it is measured against.
+    """
+    children, starts = _joint_tree(root)
+    longest, stack = 0.0, [(name, 0.0) for name in starts]
     while stack:
         name, length = stack.pop()
         longest = max(longest, length)
-        stack.extend((child, length + offset) for child, offset in children[name])
-    size = max([link.geometry.diagonal if link.geometry else float(np.linalg.norm(link.com))
-                for link in links] + [0.0])
-    return longest + size
+        stack.extend((child, length + offset) for child, _, offset in children[name])
+    extents = [(link.geometry.diagonal if link.geometry and link.geometry.volume is not None
+                else float(np.linalg.norm(link.com)) if link.mass > 0 else 0.0, link.name)
+               for link in links]
+    extents.sort(reverse=True)
+    out = {}
+    for link in links:
+        others = [extent for extent, name in extents[:2] if name != link.name]
+        out[link.name] = longest + (others[0] if others else 0.0)
+    return out
+
+
+def _geometry_notes(links) -> list:
+    """What was said while measuring geometry, and one line per folder meshes were found in."""
+    out, found = [], defaultdict(int)
+    for link in links:
+        for note in link.geometry.notes if link.geometry else ():
+            if isinstance(note, Note):
+                level = {"warning": WARNING, "info": INFO}[note.level]
+                out.append(_finding(note.id, level, "link", link.name, None, "", note.text))
+            elif note[0] == "found":
+                filename, lookup = note[1], note[2]
+                prefix = (filename.split("/")[2] if filename.startswith("package://")
+                          else None)
+                found[(prefix, lookup.how, str(lookup.root))] += 1
+    for (package, how, folder), count in sorted(found.items(), key=str):
+        what = f"package://{package}/..." if package else "relative or absolute paths"
+        out.append(Finding("mesh-found", INFO, "robot", "meshes", float(count), "",
+                           f"{count} mesh file(s) of {what} found in {folder} (by {how})"))
+    return out
+
+
+def _tensor_findings(links, moving: set) -> list:
+    """Inertias no rigid body has, on every link (moving: error; fixed to the root: warning).
+
+    The same test and tolerance as the import's (:mod:`armdyn.urdf.checks`), which runs only
+    on the chain loaded.
+    """
+    out = []
+    for link in links:
+        if link.mass <= 0.0 or not np.any(link.moments):
+            continue
+        peak = float(np.max(np.abs(link.moments)))
+        unit = np.sort(link.moments / peak)
+        floor = INERTIA_RTOL * float(np.sum(np.abs(unit))) + INERTIA_ATOL / peak
+        level = ERROR if link.name in moving else WARNING
+        where = "a link moved by a joint" if link.name in moving else "a link fixed to the root"
+        m = np.sort(link.moments)
+        if unit[0] < -floor:
+            problem = (f"principal moment {m[0]:.4g} kg·m² < 0: not positive semi-definite "
+                       "(a sign slip in an off-diagonal entry?)")
+        elif unit[0] + unit[1] < unit[2] - floor:
+            problem = (f"principal moments {m[0]:.4g} + {m[1]:.4g} < {m[2]:.4g} kg·m²: break "
+                       "the triangle inequality (an off-diagonal entry or one moment in other "
+                       "units?)")
+        else:
+            continue
+        out.append(_finding("inertia-invalid", level, "link", link.name, float(m[0]),
+                            "principal moments >= 0, each <= the sum of the others",
+                            f"{problem}; no rigid body has this inertia ({where})"))
+    return out
 
 
 def _finding(key, level, element, name, value, expected, message) -> Finding:
@@ -268,15 +366,16 @@ def _ranged(key: str, value: float, name: str, message: str, point_mass: bool = 
                      f"{message}, outside {_range_text(key)}")]
 
 
-def _link_findings(links, reach: float) -> list:
+def _link_findings(links, sizes: dict, resolver: MeshResolver) -> list:
     out = []
     for link in links:
         if link.mass <= 0.0:
             continue
-        out += _com_findings(link, reach)
+        out += _com_findings(link, sizes[link.name])
         if link.mass < NEGLIGIBLE_MASS:  # a simulator's placeholder: its shape does not matter
             continue
-        geometry = _measurable(link, out)
+        out += _gyration_findings(link, sizes[link.name])
+        geometry = _measurable(link, out, resolver)
         if geometry is None:
             continue
         density = link.mass / geometry.volume
@@ -296,20 +395,64 @@ def _link_findings(links, reach: float) -> list:
     return out
 
 
-def _measurable(link, out: list):
-    """The link's geometry when its volume and size can be used, else ``None`` (and a note)."""
+def _measurable(link, out: list, resolver: MeshResolver):
+    """The link's geometry when its volume and size can be used, else ``None`` (and a note).
+
+    A mesh that was found but not read has had its own line (``mesh-unreadable``,
+    ``mesh-scale``); a mesh not found is said here with where it was looked for.
+    """
     geometry = link.geometry
     if geometry is not None and geometry.volume and geometry.diagonal >= TOKEN_GEOMETRY:
         return geometry
     if geometry is None:
         what = "no geometry"
     elif geometry.volume is None:
-        what = "geometry that cannot be measured (" + ", ".join(geometry.missing) + ")"
+        lost = {note[1]: note[2] for note in geometry.notes
+                if not isinstance(note, Note) and note[0] == "not-found"}
+        said = {note[1] for note in geometry.notes if not isinstance(note, Note)}
+        unread = [item for item in geometry.missing if item not in said]
+        if not lost and not unread:
+            return None
+        what = "; ".join([_not_found(name, lookup, resolver) for name, lookup in lost.items()]
+                         + ([f"geometry that cannot be measured ({', '.join(unread)})"]
+                            if unread else []))
     else:
         what = f"only token geometry (bounding box diagonal {geometry.diagonal:.2g} m)"
     out.append(_finding("geometry-missing", INFO, "link", link.name, None, "",
                         f"has {what}: its density and the size of its inertia are not checked"))
     return None
+
+
+def _not_found(filename: str, lookup, resolver: MeshResolver) -> str:
+    """``mesh X not found (looked in ...; pass ...)``."""
+    if not filename.startswith("package://"):
+        return (f"mesh {filename} not found ({lookup.how}; looked in "
+                f"{', '.join(lookup.searched)})")
+    name = filename[len("package://"):].partition("/")[0]
+    env = [f"{variable} ({'unset' if not os.environ.get(variable) else 'no ' + name})"
+           for variable in ("ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH")]
+    given = "package_paths" if name in resolver.package_paths else ""
+    return (f"mesh {filename} not found ({lookup.how}; looked in {given + ', ' if given else ''}"
+            f"{', '.join(env)}, then for a package.xml naming {name}, a folder named {name} "
+            f"or the path's tail in {', '.join(lookup.searched)} and their subfolders; pass "
+            f"package_paths={{'{name}': FOLDER}})")
+
+
+def _gyration_findings(link, size: float) -> list:
+    """The largest radius of gyration about the CoM, sqrt(I_max / m), against the arm's size."""
+    if size <= 0.0 or not np.all(np.isfinite(link.moments)):
+        return []
+    radius = math.sqrt(max(float(np.max(link.moments)), 0.0) / link.mass)
+    ratio = radius / size
+    if ratio <= RANGES["radius-of-gyration"][0][1]:
+        return []
+    slip = ("an inertia in g·mm² (1e9 times kg·m²) or kg·mm² (1e6)?" if ratio > 30.0 else
+            "an inertia in g·cm² or kg·cm² (1e7, 1e4), or a mass in kg that was in tonnes?"
+            if ratio > 3.0 else "a placeholder inertia, or a mass too small (g read as kg)?")
+    return _ranged("radius-of-gyration", ratio, link.name,
+                   f"radius of gyration {radius:.3g} m (sqrt of its largest principal moment "
+                   f"{float(np.max(link.moments)):.3g} kg·m² over {link.mass:g} kg) is {ratio:.3g} "
+                   f"times the arm's length without this link ({size:.3g} m; {slip})")
 
 
 def _moments(link) -> str:
@@ -318,10 +461,14 @@ def _moments(link) -> str:
 
 def _com_findings(link, reach: float) -> list:
     distance = float(np.linalg.norm(link.com))
-    if distance > reach:
+    if reach > 0.0 and distance > reach:
+        slip = ("a CoM in mm instead of m?" if distance > 100.0 * reach else
+                "a misplaced decimal point (a CoM 10 times too far)?" if distance < 30 * reach
+                else "a CoM in cm instead of m?")
         return [_finding("com-beyond-reach", ERROR, "link", link.name, distance,
                          f"<= {reach:.3g} m", f"centre of mass {distance:.3g} m from the "
-                         f"link's frame, farther than the arm is long ({reach:.3g} m)")]
+                         f"link's frame, farther than the arm is long without this link "
+                         f"({reach:.3g} m; {slip})")]
     geometry = link.geometry
     if geometry is None or geometry.diagonal < TOKEN_GEOMETRY:
         return []

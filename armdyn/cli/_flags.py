@@ -14,18 +14,22 @@ __all__ = ["FLAGS", "flag_words"]
 # Python argument (of load_urdf, export_c, write_identified, select_entries, lint, check_urdf)
 # -> the flag of the commands that pass it.
 FLAGS = {"against": "--against", "base": "--base", "entries": "--entry", "folder": "-o",
-         "mass": "--mass", "out_urdf": "-o", "tip": "--tip"}
+         "mass": "--mass", "out_urdf": "-o", "package_paths": "--package-path",
+         "tip": "--tip"}
 _ARGUMENT = re.compile(r"(?<![\w.])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
 _XACRO = re.compile(r"(?<![\w.])xacro_args=\{'([^']*)': [^}]*\}")
+_PACKAGE = re.compile(r"(?<![\w.])package_paths=\{'([^']*)': ([A-Z]+)\}")
 
 
 def flag_words(text: str) -> str:
     """``text`` with its Python arguments in the command line's words.
 
     ``tip='hand'`` becomes ``--tip hand``, ``tip=`` ``--tip``, ``xacro_args={'m': ...}``
-    ``--xacro-arg m:=VALUE``; anything else is left as it is.
+    ``--xacro-arg m:=VALUE``, ``package_paths={'arm': FOLDER}`` ``--package-path
+    arm=FOLDER``; anything else is left as it is.
     """
     text = _XACRO.sub(lambda match: f"--xacro-arg {match[1]}:=VALUE", text)
+    text = _PACKAGE.sub(lambda match: f"--package-path {match[1]}={match[2]}", text)
 
     def flag(match: re.Match) -> str:
         value = match[2] if match[2] is not None else match[3]

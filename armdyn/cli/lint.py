@@ -1,14 +1,19 @@
 """``armdyn lint URDF|--robot NAME``: physically implausible links and joints of a URDF.
 
 Prints one line per finding (level, id, link or joint, value, expected range); exits 0 with no
-errors, 1 with errors (``--strict``: warnings too). ``--ignore ID,...`` silences findings.
+errors, 1 with errors (``--strict``: warnings too). ``--ignore ID,...`` silences findings;
+``--package-path NAME=DIR`` says where the meshes of ``package://NAME/...`` are.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from armdyn.checks.plausibility import lint
 from armdyn.cli import _options as options
+from armdyn.cli._flags import flag_words
 from armdyn.cli.exit_codes import passed
+from armdyn.errors import UsageError, one_line
 
 HELP = "find physically implausible masses, inertias and limits in a URDF"
 
@@ -22,6 +27,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")
     parser.add_argument("--ignore", metavar="ID,...", default="",
                         help="finding ids to leave out, comma-separated")
+    parser.add_argument("--package-path", metavar="NAME=DIR", action="append", default=[],
+                        help="folder of the package NAME of package://NAME/... meshes "
+                             "(repeatable; looked in first)")
     parser.add_argument("--json", metavar="PATH", help="write the findings as JSON ('-': stdout)")
     parser.add_argument("--junit", metavar="PATH",
                         help="write JUnit XML, a testcase per finding ('-': stdout)")
@@ -32,7 +40,28 @@ def run(args) -> int:
     path, tip = options.resolve_input(args, "lint")
     ignore = [item.strip() for item in args.ignore.split(",") if item.strip()]
     report = lint(path, base=args.base, tip=tip, mass=args.mass, ignore=ignore,
-                  strict=args.strict, xacro_args=options.xacro_args(args))
-    print(report.table(), file=options.table_stream(args))
+                  strict=args.strict, xacro_args=options.xacro_args(args),
+                  package_paths=_package_paths(args, path))
+    print(flag_words(report.table()), file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)
+
+
+def _package_paths(args, path) -> dict:
+    """``--package-path NAME=DIR`` options; for ``--robot``, example-robot-data's own folder."""
+    out = {}
+    if args.robot is not None:
+        for folder in Path(path).parents:  # share/example-robot-data/robots/.../urdf/x.urdf
+            if folder.name == "example-robot-data":
+                out["example-robot-data"] = str(folder)
+                break
+    for item in args.package_path:
+        name, sep, folder = item.partition("=")
+        if not sep or not name or not folder or "/" in name:
+            raise UsageError(one_line(f"armdyn lint: --package-path {item!r}: write NAME=DIR "
+                                      "(the package's name, its folder)"))
+        if not Path(folder).is_dir():
+            raise UsageError(one_line(f"armdyn lint: --package-path {item!r}: {folder!r} is "
+                                      "not a folder"))
+        out[name] = folder
+    return out
