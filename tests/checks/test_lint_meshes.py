@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
 import pytest
 from lxml import etree
 
-from armdyn.checks.geometry import MeshResolver, resolve_mesh
+from armdyn.checks.geometry import MAX_MESH_BYTES, MeshResolver, resolve_mesh
 from armdyn.checks.plausibility import ERROR, lint
 from armdyn.cli import main
 from armdyn.errors import InputError
@@ -130,7 +131,7 @@ ONE_LINK = """<robot name="probe">
     <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
     <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
   <link name="tip">
-    <inertial><mass value="0.5"/>
+    <inertial><mass value="{tip_mass}"/>
       <inertia ixx="1e-3" ixy="0" ixz="0" iyy="2e-3" iyz="0" izz="1.5e-3"/></inertial>
     <collision><geometry><box size="0.1 0.1 0.2"/></geometry></collision>
   </link>
@@ -138,10 +139,11 @@ ONE_LINK = """<robot name="probe">
 """
 
 
-def _probe(path: Path, filename: str, mass: float = 2.7, scale: str = "") -> Path:
+def _probe(path: Path, filename: str, mass: float = 2.7, scale: str = "",
+           tip_mass: float = 0.5) -> Path:
     """A two-link arm whose link 'body' is a 10 cm box mesh of aluminium (2.7 kg/dm³)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(ONE_LINK.format(mass=mass, filename=filename,
+    path.write_text(ONE_LINK.format(mass=mass, filename=filename, tip_mass=tip_mass,
                                     scale=f' scale="{scale}"' if scale else ""))
     return path
 
@@ -226,3 +228,153 @@ def test_robot_uses_example_robot_datas_own_folder(capsys):
     assert main(["lint", "--robot", "z1"]) == 0
     out = capsys.readouterr().out
     assert "by package_paths" in out and "geometry-missing" not in out, out
+
+
+def _without_geometry(robot: str, out: Path, link: str | None = None, slip: str = "") -> Path:
+    """The robot's URDF with every <visual> and <collision> removed, one slip on ``link``."""
+    root = etree.fromstring(urdf_path(robot).read_bytes())
+    for node in list(root.iter("visual", "collision")):
+        node.getparent().remove(node)
+    if slip == "inertia x 1e9":  # g·mm² typed as kg·m²
+        inertia = root.find(f"link[@name='{link}']/inertial/inertia")
+        for key, value in inertia.attrib.items():
+            inertia.set(key, repr(float(value) * 1e9))
+    elif slip == "com x 10":
+        origin = root.find(f"link[@name='{link}']/inertial/origin")
+        origin.set("xyz", " ".join(repr(float(v) * 10) for v in origin.get("xyz").split()))
+    out.write_bytes(etree.tostring(root))
+    return out
+
+
+@pytest.mark.parametrize("robot, link", [("ur5", "forearm_link"), ("design_arm", "link3"),
+                                         ("ur5", "upper_arm_link")])
+@pytest.mark.parametrize("slip, finding", [("inertia x 1e9", "radius-of-gyration"),
+                                           ("com x 10", "com-beyond-reach")])
+def test_slips_without_any_geometry_are_errors_naming_the_link(tmp_path, robot, link, slip,
+                                                                finding):
+    """No mesh, no primitive: a 6-DoF arm's inertia in g·mm² or CoM 10× too far still fails."""
+    clean = lint(_without_geometry(robot, tmp_path / "clean.urdf"))
+    assert clean.passed, clean.table()
+    report = lint(_without_geometry(robot, tmp_path / "slip.urdf", link, slip))
+    errors = [f for f in report.findings if f.level == ERROR]
+    assert errors and all(f.name == link for f in errors), report.table()
+    assert finding in {f.id for f in errors}, report.table()
+    hint = {"radius-of-gyration": "g·mm²", "com-beyond-reach": "10 times"}[finding]
+    assert hint in next(f.message for f in errors if f.id == finding)
+
+
+@pytest.mark.parametrize("robot", ["allegro_left_hand", "alex_psyonic_hands"])
+def test_inertias_armdyn_refuses_fail_the_lint_without_a_tip(robot):
+    """Several actuated paths, no tip: a tensor no rigid body has is an error on its link."""
+    import armdyn
+    from armdyn.errors import URDFInertiaError
+
+    report = lint(urdf_path(robot))
+    bad = [f for f in report.findings if f.id == "inertia-invalid"]
+    assert not report.passed and bad and all(f.level == ERROR for f in bad), report.table()
+    tip = bad[0].name
+    with pytest.raises(URDFInertiaError):  # the import refuses that link's chain
+        armdyn.load_urdf(urdf_path(robot), tip=tip)
+    assert main(["lint", str(urdf_path(robot))]) == 1
+
+
+def test_an_invalid_inertia_on_the_fixed_root_is_a_warning(tmp_path):
+    """Panda's root link (fixed, not part of any moving body) breaking the triangle inequality
+    is a warning there, with or without a tip; the import, which checks the chain, accepts it."""
+    root = etree.fromstring(urdf_path("panda").read_bytes())
+    inertia = root.find("link[@name='panda_link0']/inertial/inertia")
+    inertia.set("izz", repr(10 * (float(inertia.get("ixx")) + float(inertia.get("iyy")))))
+    path = tmp_path / "panda.urdf"
+    path.write_bytes(etree.tostring(root))
+    for tip in ("panda_hand", None):
+        report = lint(path, tip=tip)
+        found = {(f.name, f.level) for f in report.findings if f.id == "inertia-invalid"}
+        assert found == {("panda_link0", "warning")}, report.table()
+
+
+BOMB = b"""<?xml version="1.0"?>
+<!DOCTYPE lolz [<!ENTITY lol "lollollollollollollollollollol">
+<!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+<!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">
+<!ENTITY lol9 "&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;">]>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><contributor><author>&lol9;</author></contributor></asset></COLLADA>
+"""
+EXTERNAL = b"""<?xml version="1.0"?>
+<!DOCTYPE c [<!ENTITY secret SYSTEM "file://{secret}">]>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><contributor><author>&secret;</author></contributor></asset></COLLADA>
+"""
+
+
+def _bad_mesh(kind: str, folder: Path) -> tuple[str, str]:
+    """(file name, scale) of a mesh that is bad in the way ``kind`` says."""
+    if kind == "corrupt STL":
+        (folder / "body.stl").write_bytes(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 1")
+        return "body.stl", ""
+    if kind == "unsupported format":
+        (folder / "body.blend").write_bytes(b"BLENDER-v293" + bytes(100))
+        return "body.blend", ""
+    if kind == "entity bomb":
+        (folder / "body.dae").write_bytes(BOMB)
+        return "body.dae", ""
+    if kind == "external entity":
+        (folder / "secret.txt").write_text("do not read")
+        (folder / "body.dae").write_bytes(EXTERNAL.replace(b"{secret}",
+                                                           str(folder / "secret.txt").encode()))
+        return "body.dae", ""
+    if kind == "multi-GB STL":
+        with open(folder / "body.stl", "wb") as handle:  # sparse: no disk used
+            handle.truncate(3 * 2 ** 30)
+        return "body.stl", ""
+    _box_stl(folder / "body.stl")
+    return "body.stl", "0 0 0"
+
+
+@pytest.mark.parametrize("kind, level, key, words", [
+    ("corrupt STL", "warning", "mesh-unreadable", "cannot be read|holds no triangles"),
+    ("unsupported format", "info", "mesh-unreadable", "is not read"),
+    ("entity bomb", "warning", "mesh-unreadable", "DTD or entity"),
+    ("external entity", "warning", "mesh-unreadable", "DTD or entity"),
+    ("multi-GB STL", "warning", "mesh-unreadable", "3 GB, over the 256 MB"),
+    ("zero scale", "warning", "mesh-scale", "three non-zero numbers"),
+])
+def test_a_bad_mesh_is_one_line_naming_file_and_link_and_the_rest_is_checked(
+        tmp_path, kind, level, key, words):
+    filename, scale = _bad_mesh(kind, tmp_path)
+    # the other link's mass x 1000: still found while the bad mesh is skipped
+    urdf = _probe(tmp_path / "arm.urdf", filename, scale=scale, tip_mass=500.0)
+    report = lint(urdf)
+    about = [f for f in report.findings if f.name == "body"]
+    assert len(about) == 1, report.table()
+    (line,) = about
+    assert (line.level, line.id) == (level, key), report.table()
+    assert re.search(words, line.message) and str(tmp_path / filename) in line.message
+    assert "link 'body'" in line.message and "\n" not in line.message
+    assert "density" in [f.id for f in report.findings if f.name == "tip" and f.level == ERROR], \
+        report.table()
+    assert main(["lint", str(urdf)]) == 1
+
+
+def test_mesh_size_cap_is_the_documented_one():
+    assert MAX_MESH_BYTES == 256 * 2 ** 20
+
+
+def test_open_and_mirrored_meshes_are_measured_and_said(tmp_path):
+    """An open mesh: its convex hull's volume (said); a negative scale: mirrored (said)."""
+    _box_stl(tmp_path / "open.stl", open_top=True)
+    report = lint(_probe(tmp_path / "arm.urdf", "open.stl"))
+    (line,) = [f for f in report.findings if f.name == "body"]
+    assert line.id == "mesh-not-closed" and "convex hull's volume 0.001 m³" in line.message
+    assert report.passed  # 2.7 kg in the 1 dm³ hull: aluminium
+    _box_stl(tmp_path / "box.stl")
+    report = lint(_probe(tmp_path / "arm.urdf", "box.stl", scale="-1 1 1", mass=2700.0))
+    ids = {(f.id, f.level) for f in report.findings if f.name == "body"}
+    assert ("mesh-scale", "info") in ids and ("density", ERROR) in ids, report.table()
+
+
+def test_mesh_scaled_from_mm_is_a_density_error(tmp_path):
+    _box_stl(tmp_path / "box.stl")
+    assert lint(_probe(tmp_path / "arm.urdf", "box.stl")).passed
+    report = lint(_probe(tmp_path / "arm.urdf", "box.stl", scale="1000 1000 1000"))
+    assert {f.id for f in report.findings if f.level == ERROR} >= {"density"}, report.table()
