@@ -4,7 +4,9 @@
 
 Lints every robot of example-robot-data whose URDF names at least one mesh (the chain armdyn
 picks for ``--robot``; robots with several actuated paths link by link) and prints, per robot,
-its links, the links with an error, the errors by id and how many meshes were found; then the
+its links, the links with an error, the errors and warnings by id and how many meshes were
+measured (collision meshes, visual ones where a link has no collision geometry) and not found;
+then the
 false-alarm rate: links with an error over links checked, and robots with an error over robots.
 These files are taken as correct, so every error is a false alarm or a real slip in the file
 (the README's lint section says which).
@@ -54,20 +56,28 @@ def main(argv=None) -> int:
         errors = [f for f in report.findings if f.level == ERROR]
         bad = sorted({f.name for f in errors if f.element == "link"})
         missing = sum(f.id == "geometry-missing" for f in report.findings)
+        not_found = sum(f.message.count(" not found (") for f in report.findings
+                        if f.id == "geometry-missing")
+        warnings = Counter(f.id for f in report.findings if f.level == "warning"
+                           and f.id != "dynamics-not-modelled")
         found = sum(int(f.value) for f in report.findings if f.id == "mesh-found")
-        rows.append({"robot": name, "links": links, "meshes": meshes, "meshes_found": found,
+        rows.append({"robot": name, "links": links, "meshes": meshes, "meshes_used": found,
+                     "meshes_not_found": not_found, "warnings": dict(warnings),
                      "links_without_geometry_checks": missing, "links_with_error": len(bad),
                      "errors": dict(Counter(f.id for f in errors)), "error_links": bad,
                      "seconds": round(seconds, 2)})
         links_total += links
         links_bad += len(bad)
         robots_bad += bool(errors)
-    print("| robot | links | meshes found | links with an error | errors by id | s |")
-    print("|---|---:|---:|---:|---|---:|")
+    print("| robot | links | meshes measured / named | not found | links with an error | "
+          "errors by id | warnings by id (without dynamics-not-modelled) | s |")
+    print("|---|---:|---:|---:|---:|---|---|---:|")
     for row in rows:
         ids = ", ".join(f"{k} {v}" for k, v in sorted(row["errors"].items())) or "–"
-        print(f"| {row['robot']} | {row['links']} | {row['meshes_found']}/{row['meshes']} | "
-              f"{row['links_with_error']} | {ids} | {row['seconds']:.1f} |")
+        warned = ", ".join(f"{k} {v}" for k, v in sorted(row["warnings"].items())) or "–"
+        print(f"| {row['robot']} | {row['links']} | {row['meshes_used']}/{row['meshes']} | "
+              f"{row['meshes_not_found']} | {row['links_with_error']} | {ids} | {warned} | "
+              f"{row['seconds']:.1f} |")
     print(f"\nlinks with an error: {links_bad}/{links_total} "
           f"({100.0 * links_bad / max(links_total, 1):.2f} %); robots with an error: "
           f"{robots_bad}/{len(rows)}")

@@ -11,11 +11,12 @@ import re
 
 __all__ = ["FLAGS", "flag_words"]
 
-# Python argument (of load_urdf, export_c, write_identified, select_entries, lint, check_urdf)
+# Python argument (of load_urdf, export_c, write_identified, select_entries, lint, check_urdf,
+# mesh_inertials)
 # -> the flag of the commands that pass it.
-FLAGS = {"against": "--against", "base": "--base", "entries": "--entry", "folder": "-o",
-         "mass": "--mass", "out_urdf": "-o", "package_paths": "--package-path",
-         "tip": "--tip"}
+FLAGS = {"against": "--against", "base": "--base", "density": "--density",
+         "entries": "--entry", "folder": "-o", "mass": "--mass", "masses": "--mass",
+         "out_urdf": "-o", "package_paths": "--package-path", "tip": "--tip"}
 _ARGUMENT = re.compile(r"(?<![\w.])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
 _XACRO = re.compile(r"(?<![\w.])xacro_args=\{'([^']*)': [^}]*\}")
 _PACKAGE = re.compile(r"(?<![\w.])package_paths=\{'([^']*)': ([A-Z]+)\}")
