@@ -447,8 +447,8 @@ def _gyration_findings(link, size: float) -> list:
     if ratio <= RANGES["radius-of-gyration"][0][1]:
         return []
     slip = ("an inertia in g·mm² (1e9 times kg·m²) or kg·mm² (1e6)?" if ratio > 30.0 else
-            "an inertia in g·cm² or kg·cm² (1e7, 1e4), or a mass in kg that was in tonnes?"
-            if ratio > 3.0 else "a placeholder inertia, or a mass too small (g read as kg)?")
+            "a placeholder inertia, an inertia in g·cm² or kg·cm² (1e7, 1e4), or a mass with "
+            "a misplaced decimal point?")
     return _ranged("radius-of-gyration", ratio, link.name,
                    f"radius of gyration {radius:.3g} m (sqrt of its largest principal moment "
                    f"{float(np.max(link.moments)):.3g} kg·m² over {link.mass:g} kg) is {ratio:.3g} "
