@@ -350,6 +350,8 @@ def read_mesh(path: Path):
             return None, ("warning", "mesh-unreadable", f"cannot be read ({text})")
         if not isinstance(mesh, trimesh.Trimesh) or mesh.is_empty or len(mesh.faces) == 0:
             return None, ("warning", "mesh-unreadable", "holds no triangles")
+        if not np.all(np.isfinite(mesh.vertices)):
+            return None, ("warning", "mesh-unreadable", "has vertices that are not finite")
         if len(_MESH_CACHE) >= _MESH_CACHE_SIZE:
             _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
         _MESH_CACHE[key] = mesh
@@ -370,6 +372,11 @@ def _scale(shape):
 def _mesh(shape, resolver: MeshResolver, link: str, notes: list):
     """(volume, lower, upper) of a mesh (its convex hull's volume unless closed), or ``None``."""
     filename = shape.get("filename", "")
+    if not filename.strip():
+        notes.append(("noted", filename, None))
+        notes.append(Note("warning", "mesh-unreadable",
+                          "has a <mesh> without a filename: not measured"))
+        return None
     lookup = resolver.locate(filename)
     if lookup.path is None:
         notes.append(("not-found", filename, lookup))
@@ -412,7 +419,7 @@ def link_geometry(link, urdf_dir: Path, resolver: MeshResolver | None = None):
 
     Returns:
         A :class:`LinkGeometry` whose ``notes`` hold :class:`Note` items and, for each mesh,
-        ``("found" | "not-found", filename, MeshLookup)``.
+        ``("found" | "not-found" | "noted", filename, MeshLookup | None)``.
     """
     resolver = resolver or MeshResolver(Path(urdf_dir))
     for kind in ("collision", "visual"):
@@ -429,7 +436,8 @@ def link_geometry(link, urdf_dir: Path, resolver: MeshResolver | None = None):
             _mesh(shape, resolver, link.get("name"), notes) if shape.tag == "mesh"
             else _primitive(shape))
         if measured is None:
-            missing.append(shape.get("filename", shape.tag) if shape is not None else kind)
+            missing.append(kind if shape is None else shape.get("filename", "")
+                           if shape.tag == "mesh" else shape.tag)
             continue
         rotation, translation = _pose(node)
         part_volume, lower, upper = measured

@@ -323,6 +323,8 @@ def _bad_mesh(kind: str, folder: Path) -> tuple[str, str]:
         (folder / "body.dae").write_bytes(EXTERNAL.replace(b"{secret}",
                                                            str(folder / "secret.txt").encode()))
         return "body.dae", ""
+    if kind == "no filename":
+        return "", ""
     if kind == "multi-GB STL":
         with open(folder / "body.stl", "wb") as handle:  # sparse: no disk used
             handle.truncate(3 * 2 ** 30)
@@ -338,6 +340,7 @@ def _bad_mesh(kind: str, folder: Path) -> tuple[str, str]:
     ("external entity", "warning", "mesh-unreadable", "DTD or entity"),
     ("multi-GB STL", "warning", "mesh-unreadable", "3 GB, over the 256 MB"),
     ("zero scale", "warning", "mesh-scale", "three non-zero numbers"),
+    ("no filename", "warning", "mesh-unreadable", "without a filename"),
 ])
 def test_a_bad_mesh_is_one_line_naming_file_and_link_and_the_rest_is_checked(
         tmp_path, kind, level, key, words):
@@ -349,7 +352,8 @@ def test_a_bad_mesh_is_one_line_naming_file_and_link_and_the_rest_is_checked(
     assert len(about) == 1, report.table()
     (line,) = about
     assert (line.level, line.id) == (level, key), report.table()
-    assert re.search(words, line.message) and str(tmp_path / filename) in line.message
+    assert re.search(words, line.message)
+    assert not filename or str(tmp_path / filename) in line.message
     assert "link 'body'" in line.message and "\n" not in line.message
     assert "density" in [f.id for f in report.findings if f.name == "tip" and f.level == ERROR], \
         report.table()
