@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from armdyn._files import check_output, check_output_folder
+from armdyn.checks.pictures import write_html, write_plot
 from armdyn.checks.plausibility import lint
 from armdyn.cli import _options as options
 from armdyn.cli._flags import flag_words
@@ -30,6 +32,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--package-path", metavar="NAME=DIR", action="append", default=[],
                         help="folder of the package NAME of package://NAME/... meshes "
                              "(repeatable; looked in first)")
+    parser.add_argument("--plot", metavar="DIR",
+                        help="write DIR/<robot>.png: each link's shape, the box of its URDF "
+                             "inertia and its CoM at the zero pose (findings in red)")
+    parser.add_argument("--html", metavar="FILE",
+                        help="write the same as an interactive 3-D view for a browser")
     parser.add_argument("--json", metavar="PATH", help="write the findings as JSON ('-': stdout)")
     parser.add_argument("--junit", metavar="PATH",
                         help="write JUnit XML, a testcase per finding ('-': stdout)")
@@ -38,11 +45,22 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     """Print the findings, write the reports; 0 when none fails, else 1."""
     path, tip = options.resolve_input(args, "lint")
+    if args.plot is not None:
+        check_output_folder(args.plot, "--plot")
+    if args.html is not None:
+        check_output(args.html, "--html")
+    packages = _package_paths(args, path)
     ignore = [item.strip() for item in args.ignore.split(",") if item.strip()]
     report = lint(path, base=args.base, tip=tip, mass=args.mass, ignore=ignore,
                   strict=args.strict, xacro_args=options.xacro_args(args),
-                  package_paths=_package_paths(args, path))
+                  package_paths=packages)
     print(flag_words(report.table()), file=options.table_stream(args))
+    if args.plot is not None:
+        out = write_plot(path, report, args.plot, packages, options.xacro_args(args))
+        print(f"wrote {out}", file=options.table_stream(args))
+    if args.html is not None:
+        out = write_html(path, report, args.html, packages, options.xacro_args(args))
+        print(f"wrote {out}", file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)
 
