@@ -1,5 +1,5 @@
 """Every example in examples/ runs and passes: models by ``armdyn compare``, tests by pytest,
-scripts through the README's commands."""
+scripts through the commands of their docs page."""
 
 from __future__ import annotations
 
@@ -24,8 +24,8 @@ MODELS = {
     "design_arm_sympy.py": ("design_arm.urdf", ["MODEL"]),
     "planar_2r.py": ("planar_2r.urdf", ["christoffel", "alternative"]),
 }
-# example script -> the README section whose commands run it
-SCRIPTS = {"identify_design_arm.py": "## Identify your arm"}
+# example script -> the docs page whose first shell block runs it
+SCRIPTS = {"identify_design_arm.py": REPO / "docs" / "guides" / "identify.md"}
 
 
 def test_every_example_is_run():
@@ -55,11 +55,8 @@ def test_example_pytest_file_passes(example):
     assert done.returncode == 0, done.stdout + done.stderr
 
 
-def _readme_commands(section: str) -> list[list[str]]:
-    text = (REPO / "README.md").read_text()
-    start = text.index(section + "\n")
-    body = text[start:text.index("\n## ", start + 1)]
-    block = re.search(r"```sh\n(.+?)\n```", body, re.S).group(1).replace("\\\n", " ")
+def _page_commands(page) -> list[list[str]]:
+    block = re.search(r"```sh\n(.+?)\n```", page.read_text(), re.S).group(1).replace("\\\n", " ")
     return [shlex.split(line) for line in block.splitlines() if line.strip()]
 
 
@@ -72,12 +69,12 @@ def _run_script(path, argv) -> int:
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
 def test_readme_commands_of_the_script_run(script, tmp_path, monkeypatch, capsys):
-    """The README's commands, as written (the optimiser cut to 3 iterations), from a folder
+    """The page's commands, as written (the optimiser cut to 3 iterations), from a folder
     where urdf/ and examples/ are the repository's: the identification end to end."""
     for folder in ("urdf", "examples"):
         (tmp_path / folder).symlink_to(REPO / folder)
     monkeypatch.chdir(tmp_path)
-    commands = _readme_commands(SCRIPTS[script])
+    commands = _page_commands(SCRIPTS[script])
     assert any(words[:2] == ["python", f"examples/{script}"] for words in commands)
     for words in commands:
         if words[0] == "armdyn":
@@ -112,7 +109,7 @@ def test_identify_script_simulates_an_arm_with_a_gripper(tmp_path, capsys):
     assert _run_script(script, argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("identify_design_arm.py: error: ") and len(err.splitlines()) == 1
-    assert "(--tip panda_hand)" in err, err
+    assert "tip='panda_hand'" in err, err  # the library's words: the example prints its errors
     assert _run_script(script, [*argv, "--tip", "panda_hand"]) == 0, capsys.readouterr()
     data = read_csv(measured, arm.joint_names)
     assert data.samples == 200 and data.joint_names == tuple(arm.joint_names)

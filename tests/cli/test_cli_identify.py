@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -58,7 +59,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
     assert code == 0, err
     assert "wls: " in out and "torque RMS per joint" in out
     document = json.loads(report.read_text())
-    assert document["schema"] == "armdyn.identify/1" and document["method"] == "wls"
+    assert document["schema"] == "armdyn.identify/2" and document["method"] == "wls"
     viscous = {p["name"]: p["estimate"] for p in document["base_parameters"]}
     assert viscous["joint1.viscous"] == pytest.approx(0.3, rel=0.05)
     assert (plots / "torques.png").stat().st_size > 1000
@@ -67,7 +68,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
 def test_report_to_stdout_puts_the_table_on_stderr(capsys, measured):
     _, data = measured
     code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--report", "-")
-    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/1"
+    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/2"
     assert "torque RMS per joint" in err
 
 
@@ -85,6 +86,8 @@ def test_bad_data_exit_2_and_write_nothing(capsys, tmp_path, measured):
 
 @pytest.mark.parametrize("module, argv, match", [
     ("cvxpy", ["--method", "consistent"], "CVXPY and Clarabel"),
+    ("cvxpy", [], r"the consistent fit \(the default method\) needs CVXPY and Clarabel: pip "
+                  r"install 'armdyn\[identify\]', or choose method 'ols' or 'wls'"),
     ("scipy", [], "SciPy"),
 ])
 def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, module, argv,
@@ -96,7 +99,7 @@ def test_a_missing_optional_package_exits_4(capsys, monkeypatch, measured, modul
     monkeypatch.setitem(sys.modules, module, None)
     code, _, err = run(capsys, "identify", PLANAR, "--data", data, *argv)
     assert code == 4, err
-    assert match in err and "armdyn[identify]" in err
+    assert re.search(match, err) and "armdyn[identify]" in err
 
 
 def test_identify_o_writes_the_urdf_and_its_joint_terms_file(capsys, tmp_path, measured):
@@ -124,8 +127,8 @@ def test_identify_o_refuses_a_non_physical_result(capsys, tmp_path, measured):
         row[-1] = repr(-float(row[-1]))
     bad.write_text("\n".join([text[0]] + [",".join(row) for row in rows]) + "\n")
     out, report = tmp_path / "identified.urdf", tmp_path / "report.json"
-    code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "-o", out,
-                            "--report", report)
+    code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "--method", "ols",
+                            "-o", out, "--report", report)
     assert code == 2 and "torque RMS per joint" in stdout
     assert "not physically consistent; use --method consistent" in err
     assert not out.exists() and not report.exists()
@@ -177,3 +180,9 @@ def test_the_real_panda_recording_is_identified_as_recorded(capsys, tmp_path):
     # torques to about 1 % here.
     assert held["relative_rms"]["panda_joint2"] < 0.02
     assert held["relative_rms"]["panda_joint4"] < 0.02
+    # Over all joints, the default (consistent) fit: about 0.9 % held out, every body
+    # physical. The URDF as given (the paper's parameters, without its friction or the
+    # sensors' offsets) predicts the same samples to about 4 %: a model that far off fails.
+    assert document["method"] == "consistent" and document["non_physical_bodies"] == []
+    assert held["relative_error"] < 0.02 < held["urdf"]["relative_error"]
+    assert f"URDF {100 * held['urdf']['relative_error']:.3g} % → identified" in out
