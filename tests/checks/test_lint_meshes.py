@@ -19,7 +19,8 @@ pytest.importorskip("trimesh")
 
 # robot -> (its description folder under example-robot-data/robots, a link to seed slips on)
 COPIED = {"z1": ("z1_description", "gripperStator"), "panda": ("panda_description", "panda_link4"),
-          "ur5": ("ur_description", "forearm_link")}
+          "ur5": ("ur_description", "forearm_link"),
+          "kinova": ("kinova_description", "j2s6s200_link_3")}
 PREFIX = "package://example-robot-data/robots/"
 
 
@@ -32,7 +33,7 @@ def _copy_description(robot: str, project: Path) -> Path:
     """
     source = urdf_path(robot)
     folder = COPIED[robot][0]
-    share = next(p for p in source.parents if p.name == "robots")
+    share = next(p for p in source.parents if p.name == "example-robot-data") / "robots"
     target = project / folder / source.relative_to(share / folder)
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(source, target)
@@ -47,7 +48,7 @@ def _copy_description(robot: str, project: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def copied(tmp_path_factory):
-    """Z1, Panda and UR5 copied into one temporary project, each its own folder."""
+    """Z1, Panda, UR5 and Kinova copied into one temporary project, each its own folder."""
     project = tmp_path_factory.mktemp("project")
     return {robot: _copy_description(robot, project) for robot in COPIED}
 
