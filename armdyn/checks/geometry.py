@@ -111,12 +111,12 @@ class MeshResolver:
     """Finds the files of a URDF's meshes as users lay them out.
 
     ``package://NAME/rest`` is looked up, in order, in ``package_paths[NAME]``; in
-    ``ROS_PACKAGE_PATH`` (a folder NAME, or one whose ``package.xml`` names NAME, in or just
-    below each entry) and ``AMENT_PREFIX_PATH`` (``share/NAME``); then among the URDF's folder,
-    its ancestors (:data:`MAX_ANCESTORS`) and their subfolders, a folder whose ``package.xml``
-    names NAME or that is named NAME; and, when NAME is nowhere, by the longest tail of
-    ``rest`` (at least a folder and the file) found under those folders, nearest first (a
-    copied ``z1_description/`` resolves ``package://example-robot-data/robots/z1_description/
+    ``ROS_PACKAGE_PATH`` (a folder NAME, or one whose ``package.xml`` names NAME, in each entry
+    or up to two levels below it) and ``AMENT_PREFIX_PATH`` (``share/NAME``); then among the
+    URDF's folder, its ancestors (:data:`MAX_ANCESTORS`) and their subfolders, a folder whose
+    ``package.xml`` names NAME or that is named NAME; and, when NAME is nowhere, by the longest
+    tail of ``rest`` (at least a folder and the file) found under those folders, nearest first
+    (a copied ``z1_description/`` resolves ``package://example-robot-data/robots/z1_description/
     meshes/...``). A relative path is taken from the URDF's folder, ``file://`` and absolute
     paths as they are. A path never leaves the folder it was looked up in (``..`` out of a
     package is refused), and only regular files are taken.
@@ -169,7 +169,9 @@ class MeshResolver:
         if name in self.package_paths:
             found = (self.package_paths[name], "package_paths")
         for entry in _env_paths("ROS_PACKAGE_PATH") if found is None else []:
-            for folder in [entry, *_subfolders(entry)]:
+            # a workspace's src/ holds packages, or repositories of packages: two levels
+            below = _subfolders(entry)
+            for folder in [entry, *below, *(f for sub in below for f in _subfolders(sub))]:
                 if folder.name == name or _package_name(folder) == name:
                     found = (folder, "ROS_PACKAGE_PATH")
                     break

@@ -169,7 +169,7 @@ def test_gripper_in_a_sibling_package_is_found_by_its_package_xml(tmp_path):
 
 def test_ros_and_ament_paths_and_package_paths(tmp_path, monkeypatch):
     """ROS_PACKAGE_PATH, AMENT_PREFIX_PATH (share/NAME) and package_paths= each find a package."""
-    _box_stl(tmp_path / "ws" / "src" / "parts" / "meshes" / "body.stl")
+    _box_stl(tmp_path / "ws" / "src" / "repo" / "parts" / "meshes" / "body.stl")  # 2 deep
     _box_stl(tmp_path / "install" / "share" / "parts" / "meshes" / "body.stl")
     _box_stl(tmp_path / "mine" / "meshes" / "body.stl")
     # four levels down: the folders above that are searched do not reach tmp_path's others
