@@ -12,7 +12,7 @@ from lxml import etree
 from armdyn.checks.geometry import MAX_MESH_BYTES, MeshResolver, resolve_mesh
 from armdyn.checks.plausibility import ERROR, lint
 from armdyn.cli import main
-from armdyn.errors import InputError
+from armdyn.errors import InputError, URDFWarning
 from conftest import REAL_ARMS, urdf_path
 
 pytest.importorskip("trimesh")
@@ -281,14 +281,16 @@ def test_inertias_armdyn_refuses_fail_the_lint_without_a_tip(robot):
 
 def test_an_invalid_inertia_on_the_fixed_root_is_a_warning(tmp_path):
     """Panda's root link (fixed, not part of any moving body) breaking the triangle inequality
-    is a warning there, with or without a tip; the import, which checks the chain, accepts it."""
+    is a warning there, with or without a tip, as the import (which warns and ignores it) has it."""
     root = etree.fromstring(urdf_path("panda").read_bytes())
     inertia = root.find("link[@name='panda_link0']/inertial/inertia")
     inertia.set("izz", repr(10 * (float(inertia.get("ixx")) + float(inertia.get("iyy")))))
     path = tmp_path / "panda.urdf"
     path.write_bytes(etree.tostring(root))
-    for tip in ("panda_hand", None):
-        report = lint(path, tip=tip)
+    with pytest.warns(URDFWarning, match="panda_link0"):  # the import's, on the chain
+        reports = [lint(path, tip="panda_hand")]
+    reports.append(lint(path))  # several actuated paths: link by link, no import warning
+    for report in reports:
         found = {(f.name, f.level) for f in report.findings if f.id == "inertia-invalid"}
         assert found == {("panda_link0", "warning")}, report.table()
 
