@@ -8,6 +8,7 @@ error. A file the user named (``--json PATH``, ``-o DIR``) that cannot be writte
 from __future__ import annotations
 
 import os
+import tempfile
 import uuid
 import warnings
 from pathlib import Path
@@ -38,6 +39,30 @@ def cache_dir() -> Path | None:
         return path
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "armdyn"
+
+
+def cache_writable(root: Path) -> bool:
+    """Whether files can be made below ``root`` (a folder of the cache), made if absent.
+
+    When they cannot (a read-only mount, a pseudo-filesystem, a path below a regular file),
+    an :class:`~armdyn.errors.ArmdynWarning` says so, once per folder: nothing built is kept,
+    so every run builds again. Entries already there are still read.
+    """
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        os.rmdir(tempfile.mkdtemp(prefix=".armdyn-probe-", dir=root))
+        return True
+    except OSError as exc:
+        once = ("unwritable", str(root.parent))  # one warning for chains/ and models/
+        if once not in _WARNED:
+            _WARNED.add(once)
+            value = os.environ.get("ARMDYN_CACHE_DIR")
+            where = f"ARMDYN_CACHE_DIR={value}" if value else f"the cache folder {root.parent}"
+            warnings.warn(f"{where}: cannot write {root} ({exc.strerror or exc}); compiled "
+                          "models are not cached, so every run builds them again (set "
+                          "ARMDYN_CACHE_DIR to a writable folder, or to '' to turn the cache "
+                          "off)", ArmdynWarning, stacklevel=2)
+        return False
 
 
 def atomic_write(path: Path, text: str, *, must_succeed: bool = False) -> None:

@@ -16,7 +16,7 @@ from armdyn import __version__
 from armdyn._files import atomic_write, cache_dir
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.base_parameters import base_parameters
-from armdyn.compiled.build import compile_dynamics
+from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import JointTerms, joint_terms
@@ -43,6 +43,7 @@ class Arm:
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
         self._dynamics = {}
+        self._regressors = {}
         self._space = None
 
     @property
@@ -138,7 +139,8 @@ class Arm:
         Args:
             joint_terms: as for :meth:`dynamics`: their columns (and values) join the bodies'.
             offset: a torque-offset column per joint too.
-            backend: the regressor's backend (None: the fastest available).
+            backend: the regressor's backend (None: the fastest available). Only the
+                regressor is compiled, not the model's M, C, g and τ.
 
         Returns:
             a :class:`~armdyn.compiled.base_parameters.BaseParameters`: ``.names``, ``.count``,
@@ -148,8 +150,9 @@ class Arm:
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds
-        return base_parameters(self.dynamics(backend, joint_terms=terms or None), pi, names,
-                               columns)
+        if backend not in self._regressors:
+            self._regressors[backend] = open_regressors(self.chain, backend)
+        return base_parameters(self._regressors[backend], pi, names, columns)
 
     def parameter_map(self, parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.

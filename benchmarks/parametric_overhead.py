@@ -20,8 +20,10 @@ from pathlib import Path
 import numpy as np
 
 import armdyn
+from armdyn.compiled.build import LOADER
 from armdyn.compiled.c_extension import load_extension
 from armdyn.compiled.dynamics import Dynamics
+from armdyn.compiled.request import BuildRequest
 from armdyn.urdf import robot_urdf
 
 INERTIAL = ["*.mass", "*.com.*", "*.inertia.*"]
@@ -53,8 +55,8 @@ def main(robot: str = "ur5", baseline: str | None = None, parameters: str = "") 
     rows = {"plain": plain}
     if baseline and baseline != "-":
         module = Path(baseline).name.split(".")[0]
-        rows["baseline"] = Dynamics(arm.chain, "c", load_extension(Path(baseline), module), {},
-                                    True)
+        rows["baseline"] = Dynamics(BuildRequest(arm.chain, "c"),
+                                    load_extension(Path(baseline), module), LOADER, {}, True)
     print(f"{robot}: {k} parameters; parametric build {built:.2f} s "
           f"(plain timings {plain.timings})")
     for name, dyn in rows.items():

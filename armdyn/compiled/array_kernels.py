@@ -203,7 +203,8 @@ class NumpyKernels(ArrayKernels):
         namespace: dict = {}
         exec(compile(source, "<armdyn generated>", "exec"), namespace)
         self.functions = {name: namespace[name]
-                          for name in ("M", "g", "C", "tau", "dtauM", "Mb", "dtau", "dg", "Y")
+                          for name in ("M", "g", "C", "tau", "dtauM", "Mb", "dtau", "dg", "Y",
+                                       "T", "V")
                           if name in namespace}
         self.dof = dof
         self.count = count

@@ -27,7 +27,7 @@ from fractions import Fraction
 import numpy as np
 
 from armdyn.chain import Chain
-from armdyn.compiled.build import regressor_kernels
+from armdyn.compiled.regressors import Regressors
 from armdyn.errors import InputError
 
 # States stacked; relative tolerance of the rank decisions; states of the final check.
@@ -52,6 +52,9 @@ class BaseParameters:
         columns: the joint columns of Y.
         recognised: how many entries of K (besides the 1s) were recognised exactly, and of how
             many.
+        dynamics: the regressors they were found from
+            (:class:`~armdyn.compiled.regressors.Regressors`, or a
+            :class:`~armdyn.compiled.dynamics.Dynamics`): anything with ``regressor``.
     """
 
     names: list
@@ -101,16 +104,19 @@ class BaseParameters:
                                        keep=self.independent)
 
     def _load(self):
-        self._kernels = self.dynamics.regressor_kernels(self.columns, self.independent)
+        source = self.dynamics
+        kernels = getattr(source, "regressor_kernels", None) or source.kernels
+        self._kernels = kernels(self.columns, self.independent)
         return self._kernels
 
 
-def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
+def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, columns=(),
                     samples: int = SAMPLES, seed: int = 0) -> BaseParameters:
-    """The :class:`BaseParameters` of a compiled model's regressor.
+    """The :class:`BaseParameters` of an arm's regressor.
 
     Args:
-        dynamics: the compiled model (:class:`~armdyn.compiled.dynamics.Dynamics`).
+        dynamics: its regressors (:func:`armdyn.compiled.build.open_regressors`; a
+            :class:`~armdyn.compiled.dynamics.Dynamics` works too, through its own).
         pi: the standard parameters' values; standard_names: their names.
         columns: the regressor's joint columns.
         samples: random states stacked; seed: their seed.
@@ -133,7 +139,8 @@ def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
     K = _coefficients(W, independent)
     stretched = _stretched(chain)
     backend = "numpy" if dynamics.backend == "c" else dynamics.backend  # built in ~0.1 s
-    kernels, _ = regressor_kernels(stretched, backend, columns)
+    regressors = getattr(dynamics, "_regressors", dynamics)  # a Dynamics: its regressors
+    kernels = regressors.of_chain(stretched, backend).kernels(tuple(columns))
     other = np.empty((samples, chain.dof, W.shape[1]))
     kernels.Y(*states, other)
     exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)

@@ -299,6 +299,31 @@ def build_regressor_extension(program, folder: Path, module: str, compiler: list
     return compile_units(units, folder, module, compiler)
 
 
+def build_energy_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
+    """Compile the energy regressors of :func:`armdyn.symbolic.energy.derive_energy_regressors`.
+
+    ``program``: derived with ``split=True``. The module has the methods ``T(q, dq, out)``
+    (y_T) and ``V(q, out)`` (y_V), 10 n numbers per state each, with the calling convention
+    of the model's kernels and their batch machinery.
+
+    Raises:
+        CompilationError: the compiler or the linker failed.
+    """
+    from armdyn.compiled.c_source import c_sources  # SymEngine (65 ms): builds only
+
+    scalar, vector = c_sources(program, vector=True)
+    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
+    wrapper = wrapper.replace("@N@", str(program.chain.dof)).replace("@MODULE@", module)
+    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1").replace("@X2@", "T, V")
+    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
+    prototypes = [f"void armdyn_{name}{suffix}{signature}" for name in ("T", "V")
+                  for suffix in ("", "_x2")]
+    header = "#include <Python.h>\n#include <math.h>\n#define ARMDYN_ENERGY\n"
+    wrapper = wrapper.replace("#include <Python.h>\n", header + "\n".join(prototypes) + "\n", 1)
+    units = {"energy.c": scalar, "wrapper.c": wrapper, "energy_x2.c": vector}
+    return compile_units(units, folder, module, compiler)
+
+
 def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str],
                   extra: dict | None = None) -> Path:
     """Write, compile (in parallel) and link C translation units into the extension ``module``.

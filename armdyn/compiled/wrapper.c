@@ -65,8 +65,9 @@ typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, 
 
 /* ARMDYN_DERIVATIVES: the module of the derivative functions (armdyn.compiled.derivative_source);
    ARMDYN_REGRESSOR (its width): the module of the regressor Y (armdyn.symbolic.regressor);
+   ARMDYN_ENERGY: the module of the energy regressors y_T(q, dq), y_V(q) (armdyn.symbolic.energy);
    else the model's kernels. All share the batch machinery below. */
-#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR) && !defined(ARMDYN_ENERGY)
 static int M_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_M(q, dq, ddq P_PASS, out); return 0;
 }
@@ -91,6 +92,14 @@ static int Y_k(const double *q, const double *dq, const double *ddq P_DECL, doub
 static int Y_k2(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_Y_x2(q, dq, ddq P_PASS, out); return 0;
 }
+#elif defined(ARMDYN_ENERGY)
+#define ENERGY(name) \
+    static int name##_k(const double *q, const double *dq, const double *ddq P_DECL, \
+                        double *out) { armdyn_##name(q, dq, ddq P_PASS, out); return 0; } \
+    static int name##_k2(const double *q, const double *dq, const double *ddq P_DECL, \
+                         double *out) { armdyn_##name##_x2(q, dq, ddq P_PASS, out); return 0; }
+ENERGY(T)
+ENERGY(V)
 #endif
 
 /* One function: its kernels, inputs, output width per state and result shape per state. */
@@ -579,7 +588,7 @@ static PyObject *bound(const function_t *f, PyObject *self, PyObject *const *arg
         METH_FASTCALL | METH_KEYWORDS, \
         "The Python method " #name " of armdyn.Dynamics, called in C when its fast entry " \
         "takes the arguments (see help(armdyn.Dynamics." #name "))"};
-#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR) && !defined(ARMDYN_ENERGY)
 FUNCTION(M, M_k, @M2@, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(g, g_k, @g2@, 1, DOF, 1, DOF, 0, 0)
 FUNCTION(C, C_k, @C2@, 2, DOF * DOF, 2, DOF, DOF, 0)
@@ -587,6 +596,9 @@ FUNCTION(tau, tau_k, @tau2@, 3, DOF, 1, DOF, 0, 0)
 FUNCTION(ddq, armdyn_ddq, NULL, 3, DOF, 1, DOF, 0, 0)
 #elif defined(ARMDYN_REGRESSOR)
 FUNCTION(Y, Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, 2, DOF, ARMDYN_REGRESSOR, 0)
+#elif defined(ARMDYN_ENERGY)
+FUNCTION(T, T_k, T_k2, 2, 10 * DOF, 1, 10 * DOF, 0, 0)
+FUNCTION(V, V_k, V_k2, 1, 10 * DOF, 1, 10 * DOF, 0, 0)
 #else
 FUNCTION(tau_derivatives, armdyn_tau_derivatives, @TD2@, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
 FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
@@ -604,7 +616,7 @@ static PyObject *py_bind(PyObject *self, PyObject *args) {
     PyObject *method, *checked;
     if (!PyArg_ParseTuple(args, "sOO", &name, &method, &checked)) return NULL;
     PyMethodDef *def = NULL;
-#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR) && !defined(ARMDYN_ENERGY)
     if (!strcmp(name, "M")) def = &M_bound_def;
     else if (!strcmp(name, "g")) def = &g_bound_def;
     else if (!strcmp(name, "C")) def = &C_bound_def;
@@ -612,6 +624,9 @@ static PyObject *py_bind(PyObject *self, PyObject *args) {
     else if (!strcmp(name, "ddq")) def = &ddq_bound_def;
 #elif defined(ARMDYN_REGRESSOR)
     if (!strcmp(name, "Y")) def = &Y_bound_def;
+#elif defined(ARMDYN_ENERGY)
+    if (!strcmp(name, "T")) def = &T_bound_def;
+    else if (!strcmp(name, "V")) def = &V_bound_def;
 #else
     if (!strcmp(name, "g_derivative")) def = &g_derivative_bound_def;
     else if (!strcmp(name, "Minv")) def = &Minv_bound_def;
@@ -652,11 +667,13 @@ static PyObject *py_pool_stats(PyObject *self, PyObject *unused) {
     {#name "_fast", (PyCFunction)(void (*)(void))py_##name##_fast, METH_FASTCALL, \
      doc " as the Python method's single call: the result, or None (take the checked path)"}
 static PyMethodDef methods[] = {
-#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR)
+#if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR) && !defined(ARMDYN_ENERGY)
     FAST(M, "M(q, out)"), FAST(g, "g(q, out)"), FAST(C, "C(q, dq, out)"),
     FAST(tau, "tau(q, dq, ddq, out)"), FAST(ddq, "ddq(q, dq, tau, out)"),
 #elif defined(ARMDYN_REGRESSOR)
     FAST(Y, "Y(q, dq, ddq, out)"),
+#elif defined(ARMDYN_ENERGY)
+    FAST(T, "T(q, dq, out)"), FAST(V, "V(q, out)"),
 #else
     FAST(tau_derivatives, "tau_derivatives(q, dq, ddq, out)"),
     FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),

@@ -38,11 +38,12 @@ from armdyn.symbolic.vectors import (
 HALF = se.Rational(1, 2)
 
 
-def derive_energy_regressors(chain: Chain) -> RegressorProgram:
+def derive_energy_regressors(chain: Chain, split: bool = False) -> RegressorProgram:
     """y_T and y_V (10 n entries each) as one program: its kernel ``Y`` is [y_T, y_V].
 
     The kernel takes (q, dq, ddq) like the regressor's (ddq unused; y_V uses q only) and
-    writes 20 n numbers: n rows of 20, read as the two rows (2, 10 n).
+    writes 20 n numbers: n rows of 20, read as the two rows (2, 10 n). With ``split``, the
+    kernels are ``T`` (y_T, of q and dq) and ``V`` (y_V, of q alone) instead.
     """
     program = Program()
     kin = kinematics(chain, program, track=False)
@@ -68,8 +69,10 @@ def derive_energy_regressors(chain: Chain) -> RegressorProgram:
         potential += _potential_row(position, rotation, gravity)
     flat = [program.let(entry, track=False) for entry in kinetic + potential]
     rows = [flat[20 * r:20 * r + 20] for r in range(chain.dof)]
+    width = 10 * chain.dof
+    kernels = {"T": flat[:width], "V": flat[width:]} if split else {"Y": flat}
     return RegressorProgram(chain, program, kin.q, kin.dq, kin.ddq, kin.cos_sin, rows,
-                            parameter_names(chain), {"Y": flat})
+                            parameter_names(chain), kernels)
 
 
 def _parent_omega(motions, i):

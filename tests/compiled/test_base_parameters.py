@@ -125,3 +125,21 @@ def test_cli_base_parameters(capsys):
     assert main(["base-parameters", str(MIXED), "--tip", "l4", "--joint-terms",
                  "viscous,coulomb", "--format", "json"]) == 0
     assert '"standard": 48' in capsys.readouterr().out
+
+
+def test_base_parameters_compile_the_regressor_alone(monkeypatch):
+    """Arm.base_parameters builds the regressor's kernels only, never the model's M, C, g, τ;
+    Y_b β is still τ."""
+    from armdyn.compiled import build
+
+    def refuse(request):
+        raise AssertionError(f"the model was compiled ({request.part})")
+
+    arm = armdyn.load_urdf(REPO / "urdf" / "planar_2r.urdf")  # a fresh Arm, no model yet
+    with monkeypatch.context() as patch:
+        patch.setattr(build, "open_model", refuse)
+        base = arm.base_parameters()
+    assert base.count == 6 and not arm._dynamics
+    q, dq, ddq = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([-0.4, 2.0])
+    np.testing.assert_allclose(base.regressor(q, dq, ddq) @ base.values,
+                               arm.dynamics().tau(q, dq, ddq), rtol=1e-12, atol=1e-12)

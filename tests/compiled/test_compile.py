@@ -12,7 +12,11 @@ import numpy as np
 import pytest
 
 import armdyn
+from armdyn._files import cache_dir
+from armdyn.compiled import backend_choice, progress
 from armdyn.compiled import build as compile_module
+from armdyn.compiled.c_extension import batch_threads
+from armdyn.compiled.request import chain_fingerprint
 from armdyn.errors import InputError
 from conftest import arm_of, dynamics_of, random_states, urdf_path
 
@@ -94,8 +98,8 @@ def test_fallback_without_compiler_warns_which_path(monkeypatch, have_llvm, expe
     """With no C compiler, armdyn falls back to LLVM, then NumPy, and warns which it uses."""
     reference = dynamics_of("planar_2r").M([0.0, 0.0])  # before the compiler "goes missing"
     monkeypatch.setattr(compile_module, "_loaded", {})
-    monkeypatch.setattr(compile_module, "find_c_compiler", lambda: None)
-    monkeypatch.setattr(compile_module, "_have_llvm", lambda: have_llvm)
+    monkeypatch.setattr(backend_choice, "find_c_compiler", lambda: None)
+    monkeypatch.setattr(backend_choice, "_have_llvm", lambda: have_llvm)
     with pytest.warns(armdyn.ArmdynWarning, match=f"no C compiler found.*{expected} backend"):
         dynamics = compile_module.compile_dynamics(arm_of("planar_2r").chain)
     assert dynamics.backend == expected
@@ -170,7 +174,7 @@ def test_empty_cache_dir_turns_cache_off(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     dynamics = armdyn.load_urdf(urdf_path("pendulum")).dynamics()
     assert not dynamics.from_cache
-    assert compile_module.cache_dir() is None
+    assert cache_dir() is None
     assert list(tmp_path.iterdir()) == []
     np.testing.assert_allclose(dynamics.M([0.0]), [[0.51]], rtol=1e-15)
 
@@ -231,7 +235,7 @@ def test_progress_on_a_terminal_only(private_cache, monkeypatch, terminal):
 
     stream = _Terminal() if terminal else io.StringIO()
     monkeypatch.setattr(sys, "stderr", stream)
-    monkeypatch.setattr(compile_module, "PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr(progress, "PROGRESS_AFTER", 0.0)
     armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
     time.sleep(0.05)  # let the timer thread finish writing
     text = stream.text if terminal else stream.getvalue()
@@ -258,7 +262,7 @@ def test_cached_chain_skips_parsing_and_keeps_warnings(private_cache, monkeypatc
     monkeypatch.setattr(urdf_module, "_yourdfpy_robot", lambda *a: pytest.fail("parsed again"))
     with pytest.warns(armdyn.ArmdynWarning, match="normalised"):
         second = armdyn.load_urdf(path).chain
-    assert compile_module.chain_fingerprint(first) == compile_module.chain_fingerprint(second)
+    assert chain_fingerprint(first) == chain_fingerprint(second)
     assert second.joint_names == first.joint_names and second.source == str(path)
     (entry,) = (private_cache / "chains").iterdir()
     entry.write_text("{broken")
@@ -267,7 +271,7 @@ def test_cached_chain_skips_parsing_and_keeps_warnings(private_cache, monkeypatc
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         third = armdyn.load_urdf(path).chain
-    assert compile_module.chain_fingerprint(third) == compile_module.chain_fingerprint(first)
+    assert chain_fingerprint(third) == chain_fingerprint(first)
 
 
 def test_cached_chain_edited_is_not_trusted(private_cache, monkeypatch):
@@ -293,7 +297,7 @@ def test_large_batches_over_threads_and_vector_pairs(threads):
     deep in the batch is reported at its own state."""
     arm = arm_of("ur5")
     dynamics = arm.dynamics()
-    dynamics._kernels.set_threads(threads)
+    dynamics.set_threads(threads)
     try:
         rng = np.random.default_rng(3)
         q, dq, ddq = (rng.uniform(-2, 2, size=(1001, 6)) for _ in range(3))
@@ -306,4 +310,4 @@ def test_large_batches_over_threads_and_vector_pairs(threads):
         with pytest.raises(InputError, match=r"dq \(state 777\) is not finite"):
             dynamics.tau(q, dq, ddq)
     finally:
-        dynamics._kernels.set_threads(compile_module.batch_threads())
+        dynamics.set_threads(batch_threads())

@@ -40,7 +40,7 @@ def test_avx_gives_the_same_bits_as_sse2(monkeypatch, tmp_path):
     with_avx = _build(arm.chain, monkeypatch, tmp_path, "avx")
     without = _build(arm.chain, monkeypatch, tmp_path, "sse2", AVX_FLAGS=())
     assert "-mavx" in c_extension.c_flags()
-    assert with_avx._kernels.__file__ != without._kernels.__file__  # two builds
+    assert with_avx._model.kernels.__file__ != without._model.kernels.__file__  # two builds
     for name, inputs in (("M", (q,)), ("C", (q, dq)), ("g", (q,)), ("tau", (q, dq, ddq)),
                          ("ddq", (q, dq, ddq))):
         np.testing.assert_array_equal(getattr(with_avx, name)(*inputs),

@@ -126,3 +126,35 @@ def test_cache_dir_that_is_a_file_warns_once(monkeypatch, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert _files.cache_dir() is None  # once per path
+
+
+@pytest.mark.parametrize("value, match", [
+    (None, r"q is None; give an array of numbers of shape \(6,\) or \(N, 6\)"),
+    ([0.0, None, 0, 0, 0, 0], r"q holds None \(\[0\.0, None, .*\); give numbers"),
+])
+def test_none_is_named_not_called_non_finite(ur5, value, match):
+    """None (or a None inside a list) says so, not 'q is not finite: [nan, ...]'."""
+    dynamics, _ = ur5
+    with pytest.raises(InputError, match=match):
+        dynamics.M(value)
+    with pytest.raises(InputError, match=match.replace("q ", "dq ", 1)):
+        dynamics.C(np.zeros(6), value)
+
+
+def test_straight_line_form_of_the_symbolic_model():
+    """dyn.straight_line() is the CSE'd program armdyn derive prints; its python form runs
+    and gives the compiled M and g."""
+    arm = arm_of("planar_2r")
+    dynamics = arm.dynamics()
+    text = dynamics.straight_line(("M", "g"))
+    assert "c1 = cos(q1)" in text and "M[1,1]" in text
+    namespace: dict = {}
+    exec(dynamics.straight_line(("M", "g"), language="python"), namespace)
+    q = np.array([0.3, -0.7])
+    values = namespace["entries"](*q)
+    np.testing.assert_allclose([values[f"M[{i},{j}]"] for i in (1, 2) for j in (1, 2)],
+                               dynamics.M(q).ravel(), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose([values["g[1]"], values["g[2]"]], dynamics.g(q), rtol=1e-12,
+                               atol=1e-12)
+    with pytest.raises(InputError, match="quantities='X'"):
+        dynamics.straight_line("X")

@@ -16,7 +16,7 @@ import pytest
 import armdyn
 from armdyn.bench.generated import general_arm
 from armdyn.checks.reference import PinocchioReference, joint_id
-from armdyn.errors import BackendError, InputError
+from armdyn.errors import InputError
 from conftest import REPO, arm_of, random_states, urdf_path
 
 ARMS = ("design_arm", "ur5", "panda", "double_pendulum_continuous")
@@ -129,11 +129,26 @@ def test_energy_regressor_inputs_are_checked():
                                   dyn.kinetic_energy_regressor(np.full((1, n), 0.1), 1.0))
 
 
-def test_parametric_model_says_it_has_no_energy_regressors():
+def test_parametric_model_has_no_energy_regressors():
+    """A parametric model is a sibling of Dynamics: it has no functions it cannot run."""
     arm = arm_of("planar_2r")
     dyn = arm.dynamics(parameters=["link2.mass"], backend="numpy")
-    with pytest.raises(BackendError, match="no energy regressors"):
-        dyn.potential_energy_regressor(np.zeros(arm.dof))
+    for name in ("potential_energy_regressor", "kinetic_energy_regressor", "regressor"):
+        assert not hasattr(dyn, name), name
+
+
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+def test_energy_regressors_have_kernels_of_their_own(backend):
+    """y_T is a kernel of (q, dq) and y_V one of q alone (not the regressor's Y with dq as
+    ddq): each writes its 10 n numbers, and they agree with the methods."""
+    dyn = arm_of("planar_2r").dynamics(backend=backend)
+    kernels = dyn.energy_kernels()
+    q, dq = np.array([0.3, -0.4]), np.array([1.0, 2.0])
+    kinetic, potential = np.empty(20), np.empty(20)
+    assert kernels.T(q, dq, kinetic) == 0 and kernels.V(q, potential) == 0
+    assert not hasattr(kernels, "Y")
+    np.testing.assert_array_equal(kinetic, dyn.kinetic_energy_regressor(q, dq))
+    np.testing.assert_array_equal(potential, dyn.potential_energy_regressor(q))
 
 
 def test_energy_regressors_survive_pickling():

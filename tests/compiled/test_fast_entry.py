@@ -34,8 +34,7 @@ def ur5():
 
 def _checked(dynamics, name, arguments, out=None):
     """The checked path alone (what every refused argument used to get)."""
-    quantity = {"M": dynamics._square, "C": dynamics._square}.get(name, dynamics._single)
-    return dynamics._run(name, quantity, NAMES[name], arguments, out)
+    return dynamics._model.checked(name, arguments, out)
 
 
 def _outcome(function):
@@ -148,8 +147,8 @@ def test_derivatives_and_regressor_take_the_fast_entry_too(ur5):
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     for args in ((q[0], dq[0], ddq[0]), (q, dq, ddq)):
         blocks = dynamics.tau_derivatives(*args)
-        checked = dynamics._run("tau_derivatives", dynamics._triple, ("q", "dq", "ddq"), args,
-                                kernels=dynamics.derivative_kernels())
+        # the checked path's blocks, stacked again
+        checked = np.stack(dynamics._derivatives.checked("tau_derivatives", args), axis=-3)
         for k in range(3):
             np.testing.assert_array_equal(blocks[k], checked[..., k, :, :])
         out = np.empty(checked.shape)
@@ -182,7 +181,7 @@ def test_parametric_fast_entry_takes_p_as_before():
 
 
 def _pooled(dynamics, count):
-    dynamics._kernels.set_threads(count, True)
+    dynamics._model.kernels.set_threads(count, True)
 
 
 @pytest.mark.parametrize("count", [2, 3])
@@ -191,7 +190,7 @@ def test_pool_results_equal_one_thread_bitwise(ur5, count):
     around the chunking; the earliest non-finite state is named."""
     dynamics, _ = ur5
     rng = np.random.default_rng(7)
-    before = dynamics._kernels.pool_stats()["pooled"]
+    before = dynamics.pool_stats()["pooled"]
     try:
         for size in (47, 48, 49, 50, 127, 1001, 4097):
             q, dq, ddq = (rng.uniform(-2, 2, size=(size, 6)) for _ in range(3))
@@ -209,7 +208,7 @@ def test_pool_results_equal_one_thread_bitwise(ur5, count):
                 dynamics.tau(q, dq, ddq)
     finally:
         dynamics.set_threads(batch_threads())
-    assert dynamics._kernels.pool_stats()["pooled"] > before
+    assert dynamics.pool_stats()["pooled"] > before
 
 
 def test_concurrent_callers_share_the_pool(ur5):
