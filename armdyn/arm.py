@@ -13,7 +13,7 @@ from typing import IO
 import numpy as np
 
 from armdyn import __version__
-from armdyn._files import atomic_write, cache_dir
+from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.base_parameters import base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
@@ -294,7 +294,7 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
-    if entry is not None:
+    if entry is not None and cache_writable(entry.parent):
         document = chain_to_dict(chain)
         stored = {"source": source, "warnings": [str(w.message) for w in caught
                                                  if issubclass(w.category, ArmdynWarning)],
