@@ -220,7 +220,7 @@ def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None, xacro_args: dict | None = None,
-             parameters=None) -> ValidationReport:
+             parameters=None, derivatives: bool = True) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -240,6 +240,9 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             parametric model is checked, the states spread over parameter sets sampled by
             :func:`armdyn.checks.parametric.parameter_references` (the first nominal), each
             against Pinocchio on the URDF with those values written in (``states["p"]``).
+        derivatives: compare ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, ∂ddq/∂q, ∂ddq/∂dq and M⁻¹ too (default:
+            every function the model has is checked; their extension is built apart, on
+            first use, so False builds and compares only M, C, g, τ and ddq).
 
     Raises:
         InputError: negative samples or tolerances.
@@ -252,7 +255,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
     # quantities are compared.
-    derivatives = hasattr(dynamics, "tau_derivatives")
+    derivatives = derivatives and hasattr(dynamics, "tau_derivatives")
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
     extra = (states["p"],) if "p" in states else ()

@@ -22,6 +22,9 @@ def add_arguments(parser) -> None:
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser)
     options.add_parameter_option(parser)
+    parser.add_argument("--no-derivatives", dest="derivatives", action="store_false",
+                        help="compare M, C, g, tau and ddq only (the derivative functions are "
+                             "then not built)")
 
 
 def run(args) -> int:
@@ -31,7 +34,8 @@ def run(args) -> int:
     arguments = options.xacro_args(args)
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
-                      backend=args.backend, xacro_args=arguments, parameters=args.parameters)
+                      backend=args.backend, xacro_args=arguments, parameters=args.parameters,
+                      derivatives=args.derivatives)
     print(report.table(), file=options.table_stream(args))
     note = left_out_note(arm.chain, arm.urdf_bytes)
     if note:  # Pinocchio's rnea leaves them out too: the comparison is of rigid bodies

@@ -53,8 +53,7 @@ class BaseParameters:
         recognised: how many entries of K (besides the 1s) were recognised exactly, and of how
             many.
         dynamics: the regressors they were found from
-            (:class:`~armdyn.compiled.regressors.Regressors`, or a
-            :class:`~armdyn.compiled.dynamics.Dynamics`): anything with ``regressor``.
+            (:class:`~armdyn.compiled.regressors.Regressors`).
     """
 
     names: list
@@ -66,8 +65,7 @@ class BaseParameters:
     values: np.ndarray
     columns: tuple
     recognised: tuple
-    dynamics: object = dataclasses.field(repr=False, default=None)
-    _kernels: object = dataclasses.field(repr=False, default=None)
+    dynamics: Regressors | None = dataclasses.field(repr=False, default=None)
 
     @property
     def count(self) -> int:
@@ -91,23 +89,11 @@ class BaseParameters:
     def regressor(self, q, dq, ddq, out=None) -> np.ndarray:
         """Y_b(q, dq, ddq), shape (n, count) or (N, n, count), with Y_b K = Y, Y_b β = τ.
 
-        Its own kernel: only the independent columns of Y are computed. Inputs as for
+        The independent columns of Y, from Y's own kernel (no other kernel is built: an
+        identification compiles one extension). Inputs as for
         :meth:`~armdyn.compiled.dynamics.Dynamics.tau`.
         """
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            kernels = self._kernels or self._load()
-            result = np.empty((q.shape[0], len(self.independent)))
-            if kernels.Y(q, dq, ddq, result) == 0:
-                return result
-        return self.dynamics.regressor(q, dq, ddq, columns=self.columns, out=out,
-                                       keep=self.independent)
-
-    def _load(self):
-        source = self.dynamics
-        kernels = getattr(source, "regressor_kernels", None) or source.kernels
-        self._kernels = kernels(self.columns, self.independent)
-        return self._kernels
+        return self.dynamics.selected(q, dq, ddq, self.columns, self.independent, out)
 
 
 def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, columns=(),
@@ -125,6 +111,7 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
         InputError: the numerical rank and the independent columns found disagree (the
             tolerance cannot separate them for this arm), or a relation fails its check.
     """
+    dynamics = getattr(dynamics, "_regressors", dynamics)  # a Dynamics: its regressors
     chain = dynamics.chain
     states = _states(chain, samples, seed)
     W = _stacked(dynamics.regressor(*states, columns=columns))
@@ -139,8 +126,7 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
     K = _coefficients(W, independent)
     stretched = _stretched(chain)
     backend = "numpy" if dynamics.backend == "c" else dynamics.backend  # built in ~0.1 s
-    regressors = getattr(dynamics, "_regressors", dynamics)  # a Dynamics: its regressors
-    kernels = regressors.of_chain(stretched, backend).kernels(tuple(columns))
+    kernels = dynamics.of_chain(stretched, backend).kernels(tuple(columns))
     other = np.empty((samples, chain.dof, W.shape[1]))
     kernels.Y(*states, other)
     exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)

@@ -86,3 +86,16 @@ class Regressors:
         if result is not None and result.shape[-2:] == shape:
             return result
         return self._inputs.run(kernels, "Y", shape, _STATE, (q, dq, ddq), out)
+
+    def selected(self, q, dq, ddq, columns, keep, out=None) -> np.ndarray:
+        """Columns ``keep`` of Y(q, dq, ddq) with these joint columns, from Y's own kernel.
+
+        Shape (n, len(keep)) or (N, n, len(keep)): the base regressor Y_b, without a kernel
+        of its own (:meth:`regressor` with ``keep`` builds one).
+        """
+        full = self.regressor(q, dq, ddq, columns)
+        if out is None:
+            return full[..., list(keep)]
+        out = self._inputs.output(out, full.shape[:-1] + (len(keep),))
+        np.take(full, list(keep), axis=-1, out=out)
+        return out

@@ -51,6 +51,22 @@ def test_validate_pass_writes_json_and_junit(capsys, tmp_path):
     assert len(ElementTree.parse(junit).getroot().findall(".//testcase")) == 12
 
 
+def test_validate_without_derivatives_builds_only_the_model(capsys, monkeypatch):
+    """--no-derivatives compares M, C, C·dq, g, τ and ddq, and never builds the derivatives."""
+    from armdyn.compiled import build
+
+    loaded = build.load_part
+
+    def no_derivatives(request):
+        assert request.part != "derivatives", "the derivative functions were built"
+        return loaded(request)
+
+    monkeypatch.setattr(build, "load_part", no_derivatives)
+    code, out, err = run(capsys, "validate", DESIGN, "--samples", "3", "--no-derivatives")
+    assert code == 0, err
+    assert "all 6 quantities match" in out and "∂τ/∂q" not in out
+
+
 def test_validate_robot_by_name(capsys):
     """--robot takes an example-robot-data robot (Panda: the 7-DoF arm, fingers locked)."""
     code, out, _ = run(capsys, "validate", "--robot", "panda", "--samples", "5")
