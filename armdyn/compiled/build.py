@@ -117,16 +117,6 @@ class _Loader:
 LOADER = _Loader()
 
 
-def regressor_kernels(chain: Chain, backend: str, columns=(), keep=None):
-    """(kernels, seconds) of the regressor Y with these joint columns: memo, cache or build.
-
-    The kernels have ``Y(q, dq, ddq, out)`` with the calling convention of a
-    :class:`~armdyn.compiled.array_kernels.KernelSet` (out: n × width per state); ``keep``:
-    the indices of the columns computed, in order (None: all).
-    """
-    return load_part(BuildRequest(chain, backend).regressor(columns, keep))
-
-
 def _lock_of(key: str) -> threading.Lock:
     with _locks_guard:
         return _locks.setdefault(key, threading.Lock())
