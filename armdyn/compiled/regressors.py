@@ -43,6 +43,10 @@ class Regressors:
         self._inputs = inputs or Inputs(request.chain.joint_names)
         self._kernels: dict = {}
 
+    def __reduce__(self):
+        """Pickled as its request and loader: the kernels are loaded again when used."""
+        return Regressors, (self._request, self._loader, self.joint_terms)
+
     def of_chain(self, chain, backend: str) -> Regressors:
         """The regressors of another chain (with this loader), e.g. a stretched copy."""
         return Regressors(BuildRequest(chain, backend), self._loader)

@@ -136,10 +136,22 @@ def test_base_parameters_compile_the_regressor_alone(monkeypatch):
         raise AssertionError(f"the model was compiled ({request.part})")
 
     arm = armdyn.load_urdf(REPO / "urdf" / "planar_2r.urdf")  # a fresh Arm, no model yet
+    loaded, requests = build.load_part, []
+
+    def record(request):
+        requests.append((request.part, request.backend, request.keep))
+        return loaded(request)
+
+    q, dq, ddq = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([-0.4, 2.0])
     with monkeypatch.context() as patch:
         patch.setattr(build, "open_model", refuse)
+        patch.setattr(build, "load_part", record)
         base = arm.base_parameters()
+        Yb = base.regressor(q, dq, ddq)
     assert base.count == 6 and not arm._dynamics
-    q, dq, ddq = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([-0.4, 2.0])
+    # One compiled extension (Y; Y_b is its independent columns), and the stretched chain's
+    # NumPy kernels for recognising the coefficients.
+    assert [r for r in requests if r[1] != "numpy"] == [("regressor", "c", None)], requests
+    np.testing.assert_array_equal(Yb, base.dynamics.regressor(q, dq, ddq)[:, base.independent])
     np.testing.assert_allclose(base.regressor(q, dq, ddq) @ base.values,
                                arm.dynamics().tau(q, dq, ddq), rtol=1e-12, atol=1e-12)

@@ -25,13 +25,17 @@ def test_dynamics_pickles_and_deep_copies():
 
 
 def test_arm_pickles_after_dynamics():
-    """An Arm whose dynamics were compiled pickles and deep-copies, dynamics included."""
+    """An Arm whose dynamics (and base parameters' regressors) were compiled pickles and
+    deep-copies, dynamics included."""
     arm = arm_of("planar_2r")
     arm.dynamics()
+    arm.base_parameters()
     for clone in (pickle.loads(pickle.dumps(arm)), copy.deepcopy(arm)):
         assert clone.urdf_bytes == arm.urdf_bytes
         np.testing.assert_array_equal(clone.dynamics().M([0.1, 0.2]),
                                       arm.dynamics().M([0.1, 0.2]))
+        np.testing.assert_array_equal(clone.base_parameters().values,
+                                      arm.base_parameters().values)
 
 
 def test_spawned_worker_computes_tau():
