@@ -12,11 +12,11 @@ from typing import IO
 
 import numpy as np
 
-from armdyn._files import atomic_write, cache_dir
+from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
 from armdyn.compiled.base_parameters import base_parameters
-from armdyn.compiled.build import compile_dynamics
+from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import JointTerms, joint_terms
@@ -43,6 +43,7 @@ class Arm:
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
         self._dynamics = {}
+        self._regressors = {}
         self._space = None
 
     @property
@@ -152,7 +153,8 @@ class Arm:
         Args:
             joint_terms: as for :meth:`dynamics`: their columns (and values) join the bodies'.
             offset: a torque-offset column per joint too.
-            backend: the regressor's backend (None: the fastest available).
+            backend: the regressor's backend (None: the fastest available). Only the
+                regressor is compiled, not the model's M, C, g and τ.
 
         Returns:
             a :class:`~armdyn.compiled.base_parameters.BaseParameters`: ``.names``, ``.count``,
@@ -162,8 +164,9 @@ class Arm:
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds
-        return base_parameters(self.dynamics(backend, joint_terms=terms or None), pi, names,
-                               columns)
+        if backend not in self._regressors:
+            self._regressors[backend] = open_regressors(self.chain, backend)
+        return base_parameters(self._regressors[backend], pi, names, columns)
 
     def parameter_map(self, parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.
@@ -305,7 +308,7 @@ def _chain(data: bytes, base, tip, source: str) -> Chain:
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
-    if entry is not None:
+    if entry is not None and cache_writable(entry.parent):
         document = chain_to_dict(chain)
         stored = {"source": source, "warnings": [str(w.message) for w in caught
                                                  if issubclass(w.category, ArmdynWarning)],

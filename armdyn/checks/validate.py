@@ -224,7 +224,8 @@ def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
 def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
              backend: str | None = None, xacro_args: dict | None = None,
-             parameters=None, joint_terms=None) -> ValidationReport:
+             parameters=None, joint_terms=None,
+             derivatives: bool = True) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -249,6 +250,9 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             joint-terms file loaded with the arm); Pinocchio gets the armature as
             ``model.armature`` and the friction added to its torques
             (:class:`~armdyn.checks.reference.PinocchioReference`).
+        derivatives: compare ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, ∂ddq/∂q, ∂ddq/∂dq and M⁻¹ too (default:
+            every function the model has is checked; their extension is built apart, on
+            first use, so False builds and compares only M, C, g, τ and ddq).
 
     Raises:
         InputError: negative samples or tolerances; a bad joint term; joint terms together
@@ -267,7 +271,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
     # quantities are compared.
-    derivatives = hasattr(dynamics, "tau_derivatives")
+    derivatives = derivatives and hasattr(dynamics, "tau_derivatives")
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives,
                                     joint_terms=terms)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]

@@ -24,6 +24,9 @@ def add_arguments(parser) -> None:
     options.add_report_options(parser)
     options.add_parameter_option(parser)
     options.add_joint_terms_options(parser)
+    parser.add_argument("--no-derivatives", dest="derivatives", action="store_false",
+                        help="compare M, C, g, tau and ddq only (the derivative functions are "
+                             "then not built)")
 
 
 def run(args) -> int:
@@ -39,7 +42,7 @@ def run(args) -> int:
                     joint_terms_file=args.joint_terms_file)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
-                      joint_terms=terms or None)
+                      joint_terms=terms or None, derivatives=args.derivatives)
     print(report.table(), file=options.table_stream(args))
     note = left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms(terms or None) or None,
                          "--joint-terms viscous,coulomb")

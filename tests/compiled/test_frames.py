@@ -308,11 +308,10 @@ def test_mass_and_pickling():
 
 
 def test_frame_methods_bind_the_functions():
-    """FrameMethods gives a model the functions as methods (dyn.placement(q, frame))."""
+    """A model has the frame functions as methods (dyn.placement(q, frame), dyn.frames)."""
     dyn = model_of("ur5")
-    bound = type("WithFrames", (F.FrameMethods, type(dyn)), {})
-    model = bound.__new__(bound)
-    model.__dict__.update(dyn.__dict__)
     q = states(arm_of("ur5"), 1, seed=4)[0][0]
-    np.testing.assert_array_equal(model.placement(q, "tool0"), F.placement(dyn, q, "tool0"))
-    assert model.frames[-1] == "world" and "tool0" in model.frames
+    np.testing.assert_array_equal(dyn.placement(q, "tool0"), F.placement(dyn, q, "tool0"))
+    np.testing.assert_array_equal(dyn.jacobian(q, "tool0", "world"),
+                                  F.jacobian(dyn, q, "tool0", "world"))
+    assert dyn.frames[-1] == "world" and "tool0" in dyn.frames
