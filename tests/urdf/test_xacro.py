@@ -13,7 +13,7 @@ import pytest
 
 import armdyn
 from armdyn import cli
-from armdyn.compiled.build import chain_fingerprint
+from armdyn.compiled.request import chain_fingerprint
 from armdyn.errors import ArmdynWarning, MissingDependencyError, URDFError, URDFSecurityError
 from armdyn.urdf import chain_from_string
 from armdyn.urdf.xacro import XacroError, expand_xacro
