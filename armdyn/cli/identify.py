@@ -19,6 +19,7 @@ from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     resolve_input,
     xacro_args,
 )
@@ -52,12 +53,12 @@ def add_arguments(parser) -> None:
                         help="skip rows with a value that is not a number, not finite or "
                              "absurd, or the wrong number of fields (saying how many), "
                              "instead of refusing the first")
-    parser.add_argument("--joint-terms-file", metavar="FILE",
-                        help="the armature of an earlier identification (the .joint_terms.toml "
-                             "beside its URDF): the prior, like the URDF's values")
-    parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
-                        help="joint terms identified: armature, viscous, coulomb, offset "
-                             f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
+    add_joint_terms_options(
+        parser, default=",".join(DEFAULT_TERMS),
+        joint_terms_help=("joint terms identified: armature, viscous, coulomb, offset "
+                          f"(default {','.join(DEFAULT_TERMS)}; '' for none)"),
+        file_help=("the armature of an earlier identification (the .joint_terms.toml beside "
+                   "its URDF): the prior, like the URDF's values"))
     parser.add_argument("--method", choices=METHODS, default=DEFAULT_METHOD,
                         help="consistent (the default: every body physically valid, so -o "
                              "can write it; needs armdyn[identify]), ols, or wls (per-joint "

@@ -38,7 +38,7 @@ from fractions import Fraction
 import numpy as np
 
 from armdyn.chain import Chain
-from armdyn.compiled.build import regressor_kernels
+from armdyn.compiled.regressors import Regressors
 from armdyn.errors import InputError
 
 # States stacked; relative tolerance of the rank decisions; states of the final check.
@@ -66,6 +66,8 @@ class BaseParameters:
         columns: the joint columns of Y.
         recognised: how many entries of K (besides the 1s) were recognised exactly, and of how
             many.
+        dynamics: the regressors they were found from
+            (:class:`~armdyn.compiled.regressors.Regressors`).
     """
 
     names: list
@@ -77,9 +79,8 @@ class BaseParameters:
     values: np.ndarray
     columns: tuple
     recognised: tuple
-    dynamics: object = dataclasses.field(repr=False, default=None)
+    dynamics: Regressors | None = dataclasses.field(repr=False, default=None)
     value_scales: np.ndarray = dataclasses.field(repr=False, default=None)
-    _kernels: object = dataclasses.field(repr=False, default=None)
 
     @property
     def count(self) -> int:
@@ -113,29 +114,20 @@ class BaseParameters:
     def regressor(self, q, dq, ddq, out=None) -> np.ndarray:
         """Y_b(q, dq, ddq), shape (n, count) or (N, n, count), with Y_b K = Y, Y_b β = τ.
 
-        Its own kernel: only the independent columns of Y are computed. Inputs as for
+        The independent columns of Y, from Y's own kernel (no other kernel is built: an
+        identification compiles one extension). Inputs as for
         :meth:`~armdyn.compiled.dynamics.Dynamics.tau`.
         """
-        if (out is None and type(q) is np.ndarray and q.ndim == 1 and type(dq) is np.ndarray
-                and dq.ndim == 1 and type(ddq) is np.ndarray and ddq.ndim == 1):
-            kernels = self._kernels or self._load()
-            result = np.empty((q.shape[0], len(self.independent)))
-            if kernels.Y(q, dq, ddq, result) == 0:
-                return result
-        return self.dynamics.regressor(q, dq, ddq, columns=self.columns, out=out,
-                                       keep=self.independent)
-
-    def _load(self):
-        self._kernels = self.dynamics.regressor_kernels(self.columns, self.independent)
-        return self._kernels
+        return self.dynamics.selected(q, dq, ddq, self.columns, self.independent, out)
 
 
-def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
+def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, columns=(),
                     samples: int = SAMPLES, seed: int = 0) -> BaseParameters:
-    """The :class:`BaseParameters` of a compiled model's regressor.
+    """The :class:`BaseParameters` of an arm's regressor.
 
     Args:
-        dynamics: the compiled model (:class:`~armdyn.compiled.dynamics.Dynamics`).
+        dynamics: its regressors (:func:`armdyn.compiled.build.open_regressors`; a
+            :class:`~armdyn.compiled.dynamics.Dynamics` works too, through its own).
         pi: the standard parameters' values; standard_names: their names.
         columns: the regressor's joint columns.
         samples: random states stacked; seed: their seed.
@@ -144,6 +136,7 @@ def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
         InputError: the numerical rank and the independent columns found disagree (the
             tolerance cannot separate them for this arm), or a relation fails its check.
     """
+    dynamics = getattr(dynamics, "_regressors", dynamics)  # a Dynamics: its regressors
     chain = dynamics.chain
     states = _states(chain, samples, seed)
     W = _stacked(dynamics.regressor(*states, columns=columns))
@@ -158,7 +151,7 @@ def base_parameters(dynamics, pi: np.ndarray, standard_names: list, columns=(),
     K = _coefficients(W, independent)
     stretched = _stretched(chain)
     backend = "numpy" if dynamics.backend == "c" else dynamics.backend  # built in ~0.1 s
-    kernels, _ = regressor_kernels(stretched, backend, columns)
+    kernels = dynamics.of_chain(stretched, backend).kernels(tuple(columns))
     other = np.empty((samples, chain.dof, W.shape[1]))
     kernels.Y(*states, other)
     exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)
