@@ -128,8 +128,10 @@ def test_derive_latex_names_both_sides_alike(capsys):
 
 def test_simplify_snaps_round_off_after_trigsimp(capsys):
     """g_4 of the design arm does not depend on q1 (a 2.8e-17 coefficient was left)."""
+    # A budget far above the ~4 s of CPU it takes: the default 10 s of wall time ran out on a
+    # loaded machine (the budget is not what this checks).
     code, out, err = run(capsys, "derive", str(urdf_path("design_arm")), "--simplify", "-q",
-                         "g", "--entry", "4")
+                         "g", "--entry", "4", "--budget", "300")
     assert code == 0, err
     entry = out.splitlines()[-1]
     assert entry.startswith("g[4] = ") and "q1" not in entry and "e-17" not in entry

@@ -1,7 +1,8 @@
 """The extension's machine flags: AVX changes no bit; the derivative unit's FMA only round-off.
 
-The builds here use the flags of this machine and, patched away, the ones without them (each
-in a cache folder of its own: the flags are part of the cache key anyway).
+The builds here use the flags of this machine (the session's models, as every other test has
+them) and, patched away, the ones without them (each in a cache folder of its own, though the
+flags are part of the cache key anyway).
 """
 
 from __future__ import annotations
@@ -22,13 +23,20 @@ def _build(chain, monkeypatch, tmp_path, name, **patched):
         for attribute, value in patched.items():
             patch.setattr(c_extension, attribute, value)
         patch.setenv("ARMDYN_CACHE_DIR", str(tmp_path / name))
+        patch.setattr(build, "_loaded", {})  # the session's memo is back afterwards
         c_extension.wrapper_fingerprint.cache_clear()  # the flags are part of it
-        build._loaded.clear()
         dynamics = compile_dynamics(chain, "c")
         dynamics.derivative_kernels()
     c_extension.wrapper_fingerprint.cache_clear()
-    build._loaded.clear()
     assert not dynamics.from_cache
+    return dynamics
+
+
+def _as_built(chain):
+    """The C model of ``chain`` with this machine's flags, as the other tests have it (from the
+    session's cache when built before: the flags are part of its key, so it is the same)."""
+    dynamics = compile_dynamics(chain, "c")
+    dynamics.derivative_kernels()
     return dynamics
 
 
@@ -37,7 +45,7 @@ def test_avx_gives_the_same_bits_as_sse2(monkeypatch, tmp_path):
     those of the SSE2 build, single states and batches (two-state vector kernels)."""
     arm = arm_of("ur5")
     q, dq, ddq = random_states(arm, 64, seed=4)
-    with_avx = _build(arm.chain, monkeypatch, tmp_path, "avx")
+    with_avx = _as_built(arm.chain)
     without = _build(arm.chain, monkeypatch, tmp_path, "sse2", AVX_FLAGS=())
     assert "-mavx" in c_extension.c_flags()
     assert with_avx._kernels.__file__ != without._kernels.__file__  # two builds
@@ -57,7 +65,7 @@ def test_fused_multiply_add_changes_the_derivatives_by_round_off_only(monkeypatc
     contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
     arm = prismatic_arm()
     q, dq, ddq = random_states(arm, 32, seed=5)
-    tuned = _build(arm.chain, monkeypatch, tmp_path, "tuned")
+    tuned = _as_built(arm.chain)
     plain = _build(arm.chain, monkeypatch, tmp_path, "plain", DERIVATIVE_FLAGS=(), FMA_FLAGS=())
     tau = tuned.tau(q, dq, ddq)
     if c_extension.derivative_flags(c_extension.compiler_command())[-1:] == ("-mfma",):

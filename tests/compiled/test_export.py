@@ -25,16 +25,46 @@ LANGUAGES = {"c99": lambda: [find_c_compiler(), "-std=c99"],
 
 
 def _build(tmp_path, name, tip=None, language="c99", parameters=None):
-    argv = ["export", str(urdf_path(name)), "-o", str(tmp_path), "--name", "arm"]
+    _export(tmp_path, name, tip, parameters)
+    return _compile(tmp_path, language)
+
+
+def _export(folder, name, tip=None, parameters=None):
+    """``armdyn export URDF -o folder --name arm``: arm.h and arm.c in ``folder``."""
+    argv = ["export", str(urdf_path(name)), "-o", str(folder), "--name", "arm"]
     argv += ["--parameters", ",".join(parameters)] if parameters else []
     assert main(argv + (["--tip", tip] if tip else [])) == 0
-    library = tmp_path / "libarm.so"
+
+
+def _compile(folder, language):
+    """arm.c of ``folder`` compiled alone as ``language``, every warning an error, loaded."""
+    library = folder / f"libarm-{language}.so"
     if LANGUAGES[language]()[0] is None:
         pytest.skip(f"no {language} compiler")
     subprocess.run([*LANGUAGES[language](), "-pedantic", "-Wall", "-Wextra", "-Werror",
-                    "-O1", "-shared", "-fPIC", str(tmp_path / "arm.c"), "-o", str(library),
+                    "-O1", "-shared", "-fPIC", str(folder / "arm.c"), "-o", str(library),
                     "-lm"], check=True, capture_output=True, text=True)
     return ctypes.CDLL(str(library))
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """``exported(name, tip, language)`` -> (library, folder): each robot's default export
+    (derivatives and regressors included) made once, and compiled once per language, for the
+    tests that only read it (an export and a build of a 7-DoF arm take seconds each)."""
+    folders, libraries = {}, {}
+
+    def get(name, tip=None, language="c99"):
+        if (name, tip) not in folders:
+            folder = tmp_path_factory.mktemp(f"export-{name}")
+            _export(folder, name, tip)
+            folders[name, tip] = folder
+        folder = folders[name, tip]
+        if (name, tip, language) not in libraries:
+            libraries[name, tip, language] = _compile(folder, language)
+        return libraries[name, tip, language], folder
+
+    return get
 
 
 def _call(function, n, *arrays, out_size):
@@ -48,10 +78,10 @@ def _call(function, n, *arrays, out_size):
 @pytest.mark.parametrize("language", sorted(LANGUAGES))
 @pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
                                        ("double_pendulum_continuous", None)])
-def test_exported_c_matches_pinocchio(tmp_path, name, tip, language):
+def test_exported_c_matches_pinocchio(exported, name, tip, language):
     """The exported functions, compiled as C99 or as C++, give Pinocchio's M, C, g, τ and
     forward dynamics."""
-    library = _build(tmp_path, name, tip, language)
+    library, _ = exported(name, tip, language)
     library.arm_ddq.restype = ctypes.c_int
     arm = arm_of(name)
     reference = PinocchioReference(arm)
@@ -95,10 +125,10 @@ def _compile_object(folder):
 
 @pytest.mark.parametrize("name, tip", [("panda", "panda_hand"),
                                        ("double_pendulum_continuous", None)])
-def test_header_carries_joint_names_limits_and_locked_joints(tmp_path, name, tip):
+def test_header_carries_joint_names_limits_and_locked_joints(exported, name, tip):
     """The library exports the joint names and URDF limits in coordinate order (infinite
     position limits for continuous joints); the header comment lists the locked joints."""
-    library = _build(tmp_path, name, tip)
+    library, folder = exported(name, tip)
     chain = arm_of(name).chain
     n = chain.dof
     names = (ctypes.c_char_p * n).in_dll(library, "arm_joint_names")
@@ -111,7 +141,7 @@ def test_header_carries_joint_names_limits_and_locked_joints(tmp_path, name, tip
         expected = [missing if getattr(j, attribute) is None else getattr(j, attribute)
                     for j in chain.joints]
         assert values == expected, array
-    header = (tmp_path / "arm.h").read_text()
+    header = (folder / "arm.h").read_text()
     for locked in chain.locked_joints:
         assert locked in header.split("Locked at 0")[1]
 
@@ -125,10 +155,10 @@ def test_header_records_xacro_arguments(tmp_path):
 
 
 @pytest.mark.parametrize("language", sorted(LANGUAGES))
-def test_exported_derivatives_match_pinocchio(tmp_path, language):
+def test_exported_derivatives_match_pinocchio(exported, language):
     """The exported derivative functions give Pinocchio's computeRNEADerivatives,
     computeABADerivatives and computeGeneralizedGravityDerivatives."""
-    library = _build(tmp_path, "double_pendulum_continuous", None, language)
+    library, _ = exported("double_pendulum_continuous", None, language)
     arm = arm_of("double_pendulum_continuous")
     reference, n = PinocchioReference(arm), arm.dof
     pointer = ctypes.POINTER(ctypes.c_double)
@@ -222,11 +252,11 @@ def _in_armdyn_order(reference, arm, matrix) -> np.ndarray:
 @pytest.mark.parametrize("language", sorted(LANGUAGES))
 @pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
                                        ("double_pendulum_continuous", None)])
-def test_exported_regressors_match_pinocchio(tmp_path, name, tip, language):
+def test_exported_regressors_match_pinocchio(exported, name, tip, language):
     """<name>_regressor is computeJointTorqueRegressor, <name>_kinetic_energy_regressor
     computeKineticEnergyRegressor; the potential one is armdyn's (checked against Pinocchio's
     in the root link's frame by tests/compiled/test_energy_regressors.py)."""
-    library = _build(tmp_path, name, tip, language)
+    library, _ = exported(name, tip, language)
     arm = arm_of(name)
     reference, n, dyn = PinocchioReference(arm), arm.dof, arm.dynamics()
     pin, model, data = reference.pin, reference.model, reference.data

@@ -30,8 +30,8 @@ MIXED = REPO / "tests" / "data" / "mixed_joints.urdf"
 def _arm(name: str):
     if name == "mixed_joints":  # a prismatic joint, rotated inertial frames
         return armdyn.load_urdf(MIXED, tip="l4")
-    if name.startswith("general_"):
-        return general_arm(int(name.split("_")[1]), seed=4)
+    if name.startswith("general_"):  # seed 3: test_coriolis_spatial's general_12, built once
+        return general_arm(int(name.split("_")[1]), seed=3)
     return arm_of(name)
 
 
