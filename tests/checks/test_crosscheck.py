@@ -17,6 +17,11 @@ from conftest import REPO, arm_of, urdf_path
 pytest.importorskip("mujoco")
 pytest.importorskip("idyntree")
 
+# armdyn's side of the tests about an engine's explanation (a refused link, a disagreement
+# naming the link): NumPy evaluates the same derivation without compiling a variant of the
+# design arm each (~5 s of gcc); the agreement tests keep the default, compiled backend.
+EXPLAINED = "numpy"
+
 
 def _worst(report) -> float:
     return max(c.max_rel for e in report.engines for c in e.comparisons.values())
@@ -80,7 +85,7 @@ def test_triangle_violation_on_a_link_fixed_to_the_world_is_explained(tmp_path):
             '<inertial><mass value="3"/><inertia ixx="0.01" iyy="0.01" izz="0.05" ixy="0" '
             'ixz="0" iyz="0"/></inertial>'))
 
-    report = crosscheck(_load(_design(edit), tmp_path), samples=1)
+    report = crosscheck(_load(_design(edit), tmp_path), samples=1, backend=EXPLAINED)
     mujoco = report.engines[2]
     assert not report.passed and not mujoco.comparisons
     assert "mujoco refuses link 'base_link': inertia breaks A + B ≥ C" in mujoco.explanation
@@ -92,11 +97,13 @@ def test_triangle_violation_within_round_off_on_the_chain_is_explained(tmp_path)
     # link2: ixx + iyy = izz (1 + 2e-9): armdyn reads it (its floor is 1e-6 of the trace),
     # MuJoCo refuses it.
     report = crosscheck(_load(_design(lambda root: _inertia(
-        root, "link2", izz=repr((0.05208333333333333 * 2) * (1 + 2e-9)))), tmp_path), samples=1)
+        root, "link2", izz=repr((0.05208333333333333 * 2) * (1 + 2e-9)))), tmp_path), samples=1,
+        backend=EXPLAINED)
     line = report.engines[2].explanation
     assert "mujoco refuses link 'link2': inertia breaks A + B ≥ C" in line, line
     assert 'with balanceinertia="true" it would change M by' in line
-    assert main(["crosscheck", str(tmp_path / "variant.urdf"), "--samples", "0"]) == 1
+    assert main(["crosscheck", str(tmp_path / "variant.urdf"), "--samples", "0",
+                 "--backend", EXPLAINED]) == 1
 
 
 def test_massless_moving_link_is_explained(tmp_path):
@@ -104,7 +111,7 @@ def test_massless_moving_link_is_explained(tmp_path):
         inertial = root.find("link[@name='link3']/inertial")
         inertial.getparent().remove(inertial)
 
-    report = crosscheck(_load(_design(edit), tmp_path), samples=1)
+    report = crosscheck(_load(_design(edit), tmp_path), samples=1, backend=EXPLAINED)
     line = report.engines[2].explanation
     assert "mujoco refuses link 'link3'" in line and "massless" in line, line
     assert "boundmass" in line and "would change M by" in line
@@ -144,7 +151,7 @@ def test_a_disagreement_names_the_link(tmp_path):
         mass = root.find("link[@name='link3']/inertial/mass")
         mass.set("value", repr(float(mass.get("value")) * 1.01))
 
-    wrong = _load(_design(heavier), tmp_path).dynamics()
+    wrong = _load(_design(heavier), tmp_path).dynamics(backend=EXPLAINED)
     report = crosscheck(arm_of("design_arm"), samples=2, dynamics=wrong)
     assert not report.passed
     for engine in report.engines:

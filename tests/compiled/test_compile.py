@@ -136,9 +136,10 @@ def test_cache_round_trip(private_cache, monkeypatch):
 
 
 def test_cache_key_follows_the_model(private_cache):
-    """Another base/tip or URDF content gives another entry; the same gives the same."""
-    armdyn.load_urdf(urdf_path("design_arm")).dynamics()
-    armdyn.load_urdf(urdf_path("design_arm"), tip="link3").dynamics()
+    """Another base/tip or URDF content gives another entry; the same gives the same (a
+    2-joint arm: a 6-joint one cost 4 s of gcc for the same check)."""
+    armdyn.load_urdf(urdf_path("planar_2r")).dynamics()
+    armdyn.load_urdf(urdf_path("planar_2r"), tip="link1").dynamics()
     assert len(list((private_cache / "models").iterdir())) == 2
 
 
