@@ -41,9 +41,10 @@ def _perturbed(arm: Arm, body: int, factor: float) -> Arm:
 
 
 def test_perturbed_mass_is_reported():
-    """One mass changed by 1e-6 relative is a mismatch, and the report names M."""
+    """One mass changed by 1e-6 relative is a mismatch, and the report names M (the wrong
+    model on the NumPy backend: what is checked is the report, not a C build of it)."""
     arm = arm_of("ur5")
-    wrong = compile_dynamics(_perturbed(arm, 2, 1 + 1e-6).chain)
+    wrong = compile_dynamics(_perturbed(arm, 2, 1 + 1e-6).chain, "numpy")
     report = validate(arm, samples=10, dynamics=wrong)
     assert not report.passed
     assert "M" in report.failed() and "tau" in report.failed()
@@ -121,7 +122,7 @@ def test_json_report_schema():
 def test_junit_report_lists_each_quantity():
     """to_junit writes one testcase per quantity, with failures for mismatches."""
     arm = arm_of("planar_2r")
-    wrong = compile_dynamics(_perturbed(arm, 1, 1.01).chain)
+    wrong = compile_dynamics(_perturbed(arm, 1, 1.01).chain, "numpy")
     root = ElementTree.fromstring(validate(arm, samples=5, dynamics=wrong).to_junit())
     cases = root.findall(".//testcase")
     assert len(cases) == len(QUANTITY_NAMES)
