@@ -90,9 +90,11 @@ def _identified(arm, seed=0):
 
 
 def _reloaded_torques(out, sidecar, arm, q, dq, ddq):
-    """(armdyn's τ, Pinocchio's τ) of the written URDF and joint-terms file."""
+    """(armdyn's τ, Pinocchio's τ) of the written URDF and joint-terms file (armdyn's on the
+    NumPy backend: the same derivation, without a C build of every file written, ~4 s of gcc
+    for the Panda; what is checked is the files)."""
     again = armdyn.load_urdf(out, tip=arm.chain.tip, joint_terms_file=sidecar)
-    ours = again.dynamics(joint_terms=TERMS).tau(q, dq, ddq)
+    ours = again.dynamics(backend="numpy", joint_terms=TERMS).tau(q, dq, ddq)
     reference = PinocchioReference(again)
     model = reference.model
     index = [model.joints[joint_id(model, name, again.source)].idx_v
