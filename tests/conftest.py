@@ -23,9 +23,15 @@ URDF_DIR = REPO / "urdf"
 
 # Set before armdyn compiles anything: a fresh cache for the whole session, so that every
 # run exercises derivation and compilation from scratch once, and removed at the end.
-_SESSION_CACHE = tempfile.mkdtemp(prefix="armdyn-test-cache-")
+# pytest-xdist's workers (``-n 2``) use their controller's, which is in their environment, so
+# that a model one worker built the other loads.
+_SESSION_CACHE = (os.environ.get("ARMDYN_TEST_SESSION_CACHE")
+                  if os.environ.get("PYTEST_XDIST_WORKER") else None)
+if not _SESSION_CACHE:
+    _SESSION_CACHE = tempfile.mkdtemp(prefix="armdyn-test-cache-")
+    os.environ["ARMDYN_TEST_SESSION_CACHE"] = _SESSION_CACHE
+    atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
 os.environ["ARMDYN_CACHE_DIR"] = _SESSION_CACHE
-atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
 
 # Arms of this repository, and of example-robot-data (loader name, tip link).
 LOCAL_ARMS = ("design_arm", "pendulum", "planar_2r")
@@ -37,6 +43,17 @@ REAL_ARMS = {
     "xarm7": None,
     "double_pendulum_continuous": None,
 }
+
+
+# pytest-xdist workers for "-n auto" (pyproject's addopts): one per core, at most this many
+# (each holds Pinocchio, SymPy and the compiled models: ~0.4 GB).
+MAX_WORKERS = 4
+
+
+def pytest_xdist_auto_num_workers(config):
+    """How many workers ``-n auto`` starts: the cores this process may use, at most 4."""
+    return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0))
+                      if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
 
 
 def urdf_path(name: str) -> Path:
