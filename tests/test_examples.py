@@ -46,9 +46,10 @@ def test_example_model_passes_armdyn_compare(capsys, example, name):
 @pytest.mark.parametrize("example", sorted(p.name for p in EXAMPLES.glob("test_*.py")))
 def test_example_pytest_file_passes(example):
     """The pytest examples pass when run by pytest."""
+    # -n 0: one process, as in a user's project (pyproject's addopts start xdist workers).
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           str(EXAMPLES / example)], cwd=REPO, capture_output=True, text=True,
-                          timeout=600)
+                           "-n", "0", str(EXAMPLES / example)], cwd=REPO, capture_output=True,
+                          text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
 
 
