@@ -68,6 +68,7 @@ nav:
       - Linear in the parameters: guides/regressor.md
       - Identifying your arm: guides/identify.md
       - Derivatives: guides/derivatives.md
+      - Frames: guides/frames.md
       - The C export: guides/export.md
       - Lint and cross-engine checks: guides/lint-crosscheck.md
       - Robots of example-robot-data: guides/robots.md
