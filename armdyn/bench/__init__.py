@@ -28,7 +28,7 @@ from armdyn.bench.suite import (
 )
 from armdyn.bench.targets import check_targets
 from armdyn.bench.timing import MIN_SAMPLES, Timing, compare_batched, compare_per_call, ratio
-from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
+from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, TIMED, Workload
 
 __all__ = [
     "Config",
@@ -38,7 +38,7 @@ __all__ = [
     "ModelSpec",
     "PINOCCHIO_FUNCTIONS",
     "PLOT_FILES",
-    "QUANTITIES",
+    "TIMED",
     "Timing",
     "Workload",
     "benchmark_model",

@@ -20,7 +20,7 @@ from armdyn.arm import load_urdf
 from armdyn.bench.builds import cache_at, measure_build
 from armdyn.bench.suite import Config, generated_model, jsonable
 from armdyn.bench.targets import Target, check_targets
-from armdyn.bench.workload import PER_CALL_STATES, PINOCCHIO_FUNCTIONS, QUANTITIES, Workload
+from armdyn.bench.workload import PER_CALL_STATES, PINOCCHIO_FUNCTIONS, TIMED, Workload
 from armdyn.compiled.build import compile_dynamics
 
 LONG_CHAIN_JOINTS = (12, 20, 30)
@@ -82,7 +82,7 @@ def _names(joints) -> tuple[str, ...]:
 LONG_CHAIN_TARGETS = tuple(
     Target(f"long chain: single-call {quantity} <= Pinocchio {PINOCCHIO_FUNCTIONS[quantity]}",
            _names(LONG_CHAIN_JOINTS), 1.0, "x Pinocchio", _per_call_ratio(quantity))
-    for quantity in QUANTITIES) + tuple(
+    for quantity in TIMED) + tuple(
     Target(f"long chain: URDF -> compiled, empty cache <= {limit:g} s", _names((count,)), limit,
            "s", lambda chain: chain["build"]["total_s"])
     for count, limit in BUILD_TARGETS_S.items())
@@ -102,15 +102,15 @@ def long_chain_markdown(chains: list[dict]) -> str:
              + ", ".join(f"{limit:g} s at {count} joints"
                          for count, limit in BUILD_TARGETS_S.items()) + "."), "",
              "| arm | build s (compiler) | " + " | ".join(
-                 f"{quantity} vs `{PINOCCHIO_FUNCTIONS[quantity]}`" for quantity in QUANTITIES)
+                 f"{quantity} vs `{PINOCCHIO_FUNCTIONS[quantity]}`" for quantity in TIMED)
              + " | operations |",
-             "|---" * (len(QUANTITIES) + 3) + "|"]
+             "|---" * (len(TIMED) + 3) + "|"]
     for chain in chains:
         build = chain["build"]
         compiler = build.get("c_compiler_s")
         cells = [f"{build['total_s']:.1f}" + (f" ({compiler:.1f})" if compiler is not None
                                                 else "")]
-        for quantity in QUANTITIES:
+        for quantity in TIMED:
             call = chain["per_call"][quantity]
             cells.append(f"{call['armdyn']['median_us']:.3g} / "
                          f"{call['pinocchio']['median_us']:.3g} ({call['ratio']:.2f})")

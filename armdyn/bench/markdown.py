@@ -5,7 +5,7 @@ from __future__ import annotations
 from armdyn._version import __version__
 from armdyn.bench.operations import fraction_of_peak
 from armdyn.bench.timing import ratio
-from armdyn.bench.workload import DERIVATIVE_QUANTITIES, QUANTITIES
+from armdyn.bench.workload import TIMED, TIMED_DERIVATIVES
 
 
 def _us(value: float) -> str:
@@ -113,7 +113,7 @@ def _header(document: dict) -> list[str]:
     return lines
 
 
-def _per_call_table(robots: list[dict], quantities=QUANTITIES,
+def _per_call_table(robots: list[dict], quantities=TIMED,
                     title: str = "**Per call and batched**", peak=None) -> list[str]:
     sizes = [entry["N"] for entry in robots[0]["batched"]["tau"]]
     peak_note = (f"; peak of simple double arithmetic measured at {peak:.2f} operations/ns"
@@ -145,7 +145,7 @@ def _per_call_table(robots: list[dict], quantities=QUANTITIES,
 
 def _derivatives_table(robots: list[dict], peak=None) -> list[str]:
     """Timings of the derivatives, their build on first use, and the kernels' operations."""
-    lines = [""] + _per_call_table(robots, DERIVATIVE_QUANTITIES, "**Derivatives** (per call "
+    lines = [""] + _per_call_table(robots, TIMED_DERIVATIVES, "**Derivatives** (per call "
                                    "and batched)", peak)
     kernels = list(robots[0]["derivatives"]["operations"])
     lines += ["", ("**Derivative build and operations** (build on first use, cache holding "
@@ -198,7 +198,7 @@ def _scaling_table(scaling: list[dict]) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for model in scaling:
         cells = []
-        for quantity in QUANTITIES:
+        for quantity in TIMED:
             call = model["per_call"][quantity]
             cells.append(f"{_us(call['armdyn']['median_us'])} / "
                          f"{_us(call['pinocchio']['median_us'])} "

@@ -10,10 +10,10 @@ import numpy as np
 
 from armdyn._optional import pyplot
 from armdyn.bench.targets import BATCH_TAU_RATIO
-from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, QUANTITIES
+from armdyn.bench.workload import PINOCCHIO_FUNCTIONS, TIMED
 
 PLOT_FILES = ("time_vs_joints.png", "batch_vs_N.png")
-_COLOURS = dict(zip(QUANTITIES, ("C0", "C1", "C2", "C3", "C4")))
+_COLOURS = dict(zip(TIMED, ("C0", "C1", "C2", "C3", "C4")))
 
 
 
@@ -49,7 +49,7 @@ def plot(document: dict, folder: str | os.PathLike) -> list[Path]:
 def _time_vs_joints(plt, scaling: list[dict], title: str, path: Path) -> Path:
     joints = [model["dof"] for model in scaling]
     figure, axes = plt.subplots(2, 3, figsize=(15, 8.5))
-    for axis, quantity in zip(axes.flat, QUANTITIES):
+    for axis, quantity in zip(axes.flat, TIMED):
         for library, style, key in (("armdyn", "-o", "armdyn"),
                                     ("Pinocchio", "--s", "pinocchio")):
             timings = [model["per_call"][quantity][key] for model in scaling]
@@ -102,7 +102,7 @@ def _batch_vs_n(plt, robots: list[dict], title: str, path: Path, goal: float | N
 
 def _batch_axis(axis, robot: dict, goal: float | None) -> None:
     """One robot's batched times against N; with ``goal``, its line (goal × one rnea call)."""
-    for quantity in QUANTITIES:
+    for quantity in TIMED:
         entries = robot["batched"][quantity]
         sizes = [entry["N"] for entry in entries]
         axis.plot(sizes, [e["armdyn"]["median_us"] for e in entries], "-o",

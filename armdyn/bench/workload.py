@@ -15,10 +15,13 @@ from armdyn.checks.validate import sample_states
 from armdyn.compiled.dynamics import DERIVATIVE_QUANTITIES as DERIVATIVE_TABLE
 from armdyn.compiled.dynamics import QUANTITIES as QUANTITY_TABLE
 
-# armdyn quantity -> the Pinocchio function it is timed against.
-QUANTITIES = ("M", "C", "g", "tau", "ddq")
-# The derivatives, timed when the workload is made with ``derivatives=True``.
-DERIVATIVE_QUANTITIES = ("tau_derivatives", "ddq_derivatives", "g_derivative")
+# The quantities timed against Pinocchio (every one of the table), each against
+# PINOCCHIO_FUNCTIONS[name].
+TIMED = tuple(quantity.name for quantity in QUANTITY_TABLE)
+# The derivatives, timed when the workload is made with ``derivatives=True`` (M⁻¹ alone has
+# no Pinocchio function of its own).
+TIMED_DERIVATIVES = tuple(quantity.name for quantity in DERIVATIVE_TABLE
+                          if quantity.name != "Minv")
 PINOCCHIO_FUNCTIONS = {"M": "crba", "C": "computeCoriolisMatrix",
                        "g": "computeGeneralizedGravity", "tau": "rnea", "ddq": "aba",
                        "tau_derivatives": "computeRNEADerivatives",
@@ -41,7 +44,7 @@ class Workload:
         arm: the :class:`armdyn.Arm` (its URDF also builds Pinocchio's model).
         dynamics: its compiled :class:`armdyn.Dynamics`.
         states: number of states drawn (as ``armdyn validate`` draws them, seed ``STATE_SEED``).
-        derivatives: also time :data:`DERIVATIVE_QUANTITIES`.
+        derivatives: also time :data:`TIMED_DERIVATIVES`.
     """
 
     def __init__(self, arm, dynamics, states: int, derivatives: bool = False):

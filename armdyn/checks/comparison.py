@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Comparison", "compare"]
+__all__ = ["Comparison", "compare_states"]
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class Comparison:
     states: int
 
 
-def compare(current, reference, rtol: float, atol: float, joint_names) -> Comparison:
+def compare_states(current, reference, rtol: float, atol: float, joint_names) -> Comparison:
     """Compare ``current`` with ``reference`` state by state (first axis: states).
 
     Args:

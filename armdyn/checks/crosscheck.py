@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.checks.comparison import Comparison, compare
-from armdyn.checks.engines import ENGINES, QUANTITIES
+from armdyn.checks.comparison import Comparison, compare_states
+from armdyn.checks.engines import CROSSCHECKED, ENGINES
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.states import sample_states
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
@@ -160,7 +160,7 @@ class _Pinocchio:
 
     def evaluate(self, q, dq, ddq) -> dict:
         values = self.reference.evaluate(q, dq, ddq, np.zeros(len(q)))
-        return {name: values[name] for name in QUANTITIES}
+        return {name: values[name] for name in CROSSCHECKED}
 
 
 def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, seed: int = 0,
@@ -207,7 +207,7 @@ def engine_values(engine, states) -> dict:
     """Every quantity of one engine at every state, stacked (first axis: states)."""
     rows = [engine.evaluate(q, dq, ddq)
             for q, dq, ddq in zip(states["q"], states["dq"], states["ddq"])]
-    return {name: np.array([row[name] for row in rows]) for name in QUANTITIES}
+    return {name: np.array([row[name] for row in rows]) for name in CROSSCHECKED}
 
 
 def _engine_result(name, arm, states, ours, rtol, atol) -> EngineResult:
@@ -217,8 +217,8 @@ def _engine_result(name, arm, states, ours, rtol, atol) -> EngineResult:
         explanation = _refusal(name, arm, states, ours, exc, (rtol, atol))
         return EngineResult(name, _version_of(name), explanation=explanation)
     theirs = engine_values(engine, states)
-    comparisons = {q: compare(ours[q], theirs[q], rtol, atol, arm.joint_names)
-                   for q in QUANTITIES}
+    comparisons = {q: compare_states(ours[q], theirs[q], rtol, atol, arm.joint_names)
+                   for q in CROSSCHECKED}
     result = EngineResult(name, engine.version, comparisons)
     if not result.passed:
         result.explanation = _disagreement(engine.name, arm, comparisons)
@@ -252,8 +252,8 @@ def _refusal(name: str, arm, states, ours, exc: URDFError, tolerance) -> str:
         repaired = engine_values(load_engine(name, arm, compiler=fix[1]), states)
     except URDFError as again:
         return f"{line}; with {options} it still refuses ({again.problem})"
-    change = compare(repaired["M"], ours["M"], 0.0, 0.0, arm.joint_names)
-    if compare(repaired["M"], ours["M"], *tolerance, arm.joint_names).passed:
+    change = compare_states(repaired["M"], ours["M"], 0.0, 0.0, arm.joint_names)
+    if compare_states(repaired["M"], ours["M"], *tolerance, arm.joint_names).passed:
         return (f"{line}; with {options} it would load and M would not change (by "
                 f"{change.max_rel:.1e}: the link does not move with the chain)")
     return (f"{line}; with {options} it would change M by {change.max_rel:.1e} (relative; "

@@ -16,14 +16,14 @@ from lxml import etree
 
 from armdyn.errors import MissingDependencyError
 
-__all__ = ["ENGINES", "ENGINES_EXTRA", "QUANTITIES", "engine_urdf", "missing_engine",
+__all__ = ["ENGINES", "ENGINES_EXTRA", "CROSSCHECKED", "engine_urdf", "missing_engine",
            "refused_element"]
 
 # The engines ``armdyn crosscheck`` knows, in the order they are reported.
 ENGINES = ("pinocchio", "idyntree", "mujoco")
 ENGINES_EXTRA = 'pip install "armdyn[engines]"'
 # Compared at every state, and what each is in the engines.
-QUANTITIES = ("M", "g", "C·dq", "tau")
+CROSSCHECKED = ("M", "g", "C·dq", "tau")
 
 
 def missing_engine(engine: str, exc: ImportError) -> MissingDependencyError:

@@ -31,10 +31,10 @@ import numpy as np
 
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, rpy
-from armdyn.checks.comparison import compare
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.snapshot import (
-    QUANTITIES,
+    SNAPSHOT_QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
     check_nominal,
@@ -496,7 +496,7 @@ def _joint_list_change(recorded: list, names: list) -> ModelChange:
 def quantity_check(quantity: str, source: str, current, recorded, names, rtol: float,
                    atol: float) -> QuantityCheck:
     """One quantity of one library, now against the recorded values (joint names for rows)."""
-    c = compare(current, recorded, rtol, atol, names)
+    c = compare_states(current, recorded, rtol, atol, names)
     return QuantityCheck(
         quantity=quantity, source=source, passed=c.passed, max_abs_error=c.max_abs,
         max_rel_error=c.max_rel, worst_state=c.worst_state, worst_entry=c.worst_names,
@@ -614,7 +614,7 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     result.quantities = [
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
-        for quantity in QUANTITIES for source in SOURCES]
+        for quantity in SNAPSHOT_QUANTITIES for source in SOURCES]
     return result
 
 

@@ -42,8 +42,9 @@ from armdyn.errors import InputError, SnapshotError, one_line
 from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = [
-    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "QUANTITIES", "Recorded", "SCHEMA",
-    "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum", "check_nominal",
+    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "Recorded", "SCHEMA",
+    "SNAPSHOT_QUANTITIES", "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum",
+    "check_nominal",
     "default_snapshot_path", "evaluate", "find_snapshot", "library_versions", "load_snapshot",
     "make_snapshot", "parameter_map_of", "parameter_record", "read_document", "snapshot_text",
     "snapshot_urdf", "write_snapshot",
@@ -58,7 +59,7 @@ SUFFIX = ".dyn.json"
 # exercised away from special poses, and a snapshot of a 7-DoF arm stays ~100 kB.
 DEFAULT_SAMPLES = 20
 DEFAULT_SEED = 0
-QUANTITIES = ("M", "C", "g", "tau")
+SNAPSHOT_QUANTITIES = ("M", "C", "g", "tau")
 SOURCES = ("armdyn", "pinocchio")
 SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
 # The call that writes a snapshot, in hints where the URDF is not known (check_urdf gives the
@@ -120,11 +121,11 @@ def evaluate(arm, states: dict, dynamics, reference) -> dict:
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     ours = {"M": dynamics.M(q), "C": dynamics.C(q, dq), "g": dynamics.g(q),
             "tau": dynamics.tau(q, dq, ddq)}
-    theirs = {name: [] for name in QUANTITIES}
+    theirs = {name: [] for name in SNAPSHOT_QUANTITIES}
     zero = np.zeros(arm.dof)
     for s in range(q.shape[0]):
         values = reference.evaluate(q[s], dq[s], ddq[s], zero)
-        for name in QUANTITIES:
+        for name in SNAPSHOT_QUANTITIES:
             theirs[name].append(values[name])
     return {"armdyn": {k: np.asarray(v, dtype=float) for k, v in ours.items()},
             "pinocchio": {k: np.array(v, dtype=float) for k, v in theirs.items()}}
@@ -222,7 +223,7 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     states = sample_states(arm, samples, seed)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm))
     for source in SOURCES:
-        for name in QUANTITIES:
+        for name in SNAPSHOT_QUANTITIES:
             if not np.all(np.isfinite(values[source][name])):
                 raise InputError(f"{arm.source}: {SOURCE_LABELS[source]}'s {name} is not finite "
                                  "at some state; no snapshot written")
@@ -243,7 +244,7 @@ def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         "states": {k: states[k].tolist() for k in ("q", "dq", "ddq")},
     }
     for source in SOURCES:
-        document[source] = {name: values[source][name].tolist() for name in QUANTITIES}
+        document[source] = {name: values[source][name].tolist() for name in SNAPSHOT_QUANTITIES}
     document["checksum"] = checksum(document)
     return document
 
@@ -440,7 +441,8 @@ def _read_values(document, reader: _Reader, n: int) -> tuple[dict, dict]:
     for source in SOURCES:
         block = reader.get(document, source, dict)
         values[source] = {name: reader.array(block, name, (count, n, n) if name in ("M", "C")
-                                             else (count, n), source) for name in QUANTITIES}
+                                             else (count, n), source)
+                          for name in SNAPSHOT_QUANTITIES}
     return arrays, values
 
 

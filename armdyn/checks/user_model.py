@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armdyn.checks.comparison import compare as compare_values
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.validate import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
@@ -118,7 +118,7 @@ def _results(quantity, function, arm, states, refs, rtol, atol) -> list:
 
 def _other_factorisation(result, C, christoffel, rtol, atol, arm) -> str:
     """The note of a C whose entries differ from the Christoffel C but whose C·dq matches."""
-    symmetric = compare_values(C + np.swapaxes(C, 1, 2),
+    symmetric = compare_states(C + np.swapaxes(C, 1, 2),
                                christoffel + np.swapaxes(christoffel, 1, 2), rtol, atol,
                                arm.joint_names)
     if symmetric.passed:

@@ -15,15 +15,15 @@ import numpy as np
 
 from armdyn._provenance import versions
 from armdyn._version import __version__
-from armdyn.checks.comparison import compare
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import check_state_options, sample_states
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
-__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED",
-           "DERIVATIVE_QUANTITIES", "FORWARD", "JSON_SCHEMA", "QUANTITIES", "QuantityResult",
-           "REFERENCES", "ValidationReport", "check_samples", "check_tolerances",
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
+           "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
+           "ValidationReport", "check_samples", "check_tolerances",
            "explain_forward_dynamics", "make_report", "quantity_result", "reference_values",
            "refuse_massless_joints", "validate"]
 
@@ -39,7 +39,8 @@ DEFAULT_SAMPLES = 100
 DEFAULT_SEED = 0
 JSON_SCHEMA = "armdyn.validate/1"
 
-QUANTITIES = (
+# What validation compares: the report's label (its JSON key) and the Pinocchio function.
+VALIDATED = (
     ("M", "pinocchio.crba (upper triangle symmetrised)"),
     ("C", "pinocchio.computeCoriolisMatrix"),
     ("C·dq", "pinocchio.rnea(q, dq, 0) - computeGeneralizedGravity(q)"),
@@ -48,7 +49,7 @@ QUANTITIES = (
     ("ddq", "pinocchio.aba(q, dq, tau)"),
 )
 # The analytical derivatives, validated with the rest for a model without parameters.
-DERIVATIVE_QUANTITIES = (
+VALIDATED_DERIVATIVES = (
     ("∂τ/∂q", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dq"),
     ("∂τ/∂dq", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dv"),
     ("∂g/∂q", "pinocchio.computeGeneralizedGravityDerivatives(q)"),
@@ -56,7 +57,7 @@ DERIVATIVE_QUANTITIES = (
     ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
     ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
 )
-REFERENCES = dict(QUANTITIES + DERIVATIVE_QUANTITIES)
+REFERENCES = dict(VALIDATED + VALIDATED_DERIVATIVES)
 # The quantities that need M⁻¹, so are undefined where M is singular.
 FORWARD = ("ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")
 
@@ -268,7 +269,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                                         (3, arm.dof, arm.dof), extra),
         }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
-               for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]
+               for name, _ in VALIDATED + VALIDATED_DERIVATIVES if name in ours]
     return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                        parameters=list(getattr(dynamics, "parameters", [])))
 
@@ -284,8 +285,8 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
     Returns:
         ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
         torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
-        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``
-        (and of ``DERIVATIVE_QUANTITIES`` with ``derivatives``: Pinocchio's analytical
+        it), and ``{quantity: array over the states}`` for the quantities of ``VALIDATED``
+        (and of ``VALIDATED_DERIVATIVES`` with ``derivatives``: Pinocchio's analytical
         derivatives, those of forward dynamics at that torque).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
@@ -303,7 +304,7 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
         if derivatives:
             row.update(_derivatives(reference.derivatives(q, dq, ddq, row["tau"])))
         rows.append(row)
-    names = [name for name, _ in QUANTITIES + (DERIVATIVE_QUANTITIES if derivatives else ())]
+    names = [name for name, _ in VALIDATED + (VALIDATED_DERIVATIVES if derivatives else ())]
     # (sample_states always gives the hand-picked states, so rows is never empty)
     refs = {name: np.array([row[name] for row in rows]) for name in names}
     states["tau"] = refs["tau"].copy()
@@ -316,7 +317,7 @@ def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
 
     A ddq mismatch where M is singular to working precision says so in its note.
     """
-    comparison = compare(current, refs[name], rtol, atol, joint_names)
+    comparison = compare_states(current, refs[name], rtol, atol, joint_names)
     result = QuantityResult(
         name=name, reference=REFERENCES[name], max_abs_error=comparison.max_abs,
         max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,

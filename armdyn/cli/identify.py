@@ -1,7 +1,7 @@
 """``armdyn identify URDF|--robot NAME --data measured.csv``: the arm's parameters from data.
 
 The command line of :func:`armdyn.identification.identify`: prints the base parameters with their
-standard deviations and the torque RMS per joint; ``--report`` writes the JSON report
+standard deviations and the torque RMS per joint; ``--json`` writes the JSON report
 (schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
 identified URDF (and its armature sidecar). Every input is checked before anything is
 written: bad data write nothing.
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 
 from armdyn._files import check_output, write_output
 from armdyn.arm import load_urdf
@@ -23,7 +24,7 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import UsageError
-from armdyn.identification import METHODS, FilterSettings, identify, write_identified
+from armdyn.identification import FIT_METHODS, FilterSettings, identify, write_identified
 from armdyn.identification.pipeline import DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
 
@@ -43,7 +44,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
                         help="joint terms identified: armature, viscous, coulomb, offset "
                              f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
-    parser.add_argument("--method", choices=METHODS, default="ols",
+    parser.add_argument("--method", choices=FIT_METHODS, default="ols",
                         help="ols, wls (per-joint noise from the residuals) or consistent "
                              "(every body physically valid; needs armdyn[identify])")
     parser.add_argument("--validation", default=str(DEFAULT_VALIDATION),
@@ -53,7 +54,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="URDF",
                         help="write the identified URDF (the armature in a joint-terms file "
                              "beside it)")
-    parser.add_argument("--report", metavar="FILE", help="write the JSON report ('-': stdout)")
+    parser.add_argument("--json", metavar="FILE", help="write the JSON report ('-': stdout)")
+    parser.add_argument("--report", metavar="FILE",
+                        help="deprecated: the old spelling of --json (warns; removed in 0.3)")
     parser.add_argument("--plots", metavar="DIR", help="write torques.png into this folder")
     parser.add_argument("--cutoff", type=float, default=None, metavar="HZ",
                         help="low-pass cut-off when dq/ddq are computed (default 5 Hz)")
@@ -70,9 +73,21 @@ def _validation(text: str):
         return text
 
 
+def _json_option(args) -> None:
+    """``--report``, the old spelling of ``--json``: warn and use it as ``--json``."""
+    if args.report is None:
+        return
+    if args.json is not None:
+        raise UsageError("armdyn identify: give --json alone (--report is its old spelling)")
+    warnings.warn("armdyn identify: --report is deprecated, use --json (the same report); "
+                  "--report is removed in 0.3", FutureWarning, stacklevel=2)
+    args.json, args.report = args.report, None
+
+
 def run(args) -> int:
     """Identify, print the table, write what the options ask for."""
-    for path, option in ((args.output, "-o"), (args.report, "--report")):
+    _json_option(args)
+    for path, option in ((args.output, "-o"), (args.json, "--json")):
         if path is not None and path != "-":
             check_output(path, option)
     if args.output == "-":
@@ -88,7 +103,7 @@ def run(args) -> int:
                       args.backend)
     table = result.table()
     if args.output and result.non_physical:
-        print(table, file=sys.stderr if args.report == "-" else sys.stdout)
+        print(table, file=sys.stderr if args.json == "-" else sys.stdout)
         raise UsageError(f"armdyn identify: -o {args.output}: not written: with --method "
                          f"{args.method} the bodies {', '.join(result.non_physical)} are not "
                          "physically consistent; use --method consistent to write a URDF")
@@ -100,9 +115,9 @@ def run(args) -> int:
         from armdyn.identification.plots import plot_torques  # matplotlib costs ~0.3 s
 
         table += f"\nwrote {plot_torques(result, args.plots)}"
-    print(table, file=sys.stderr if args.report == "-" else sys.stdout)
-    if args.report == "-":
+    print(table, file=sys.stderr if args.json == "-" else sys.stdout)
+    if args.json == "-":
         print(json.dumps(result.to_json(), indent=1))
-    elif args.report:
-        write_output(args.report, json.dumps(result.to_json(), indent=1) + "\n", "--report")
+    elif args.json:
+        write_output(args.json, json.dumps(result.to_json(), indent=1) + "\n", "--json")
     return ExitCode.OK

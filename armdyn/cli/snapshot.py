@@ -16,7 +16,7 @@ from armdyn.checks.regression import check_urdf, quantity_check
 from armdyn.checks.snapshot import (
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
-    QUANTITIES,
+    SNAPSHOT_QUANTITIES,
     SUFFIX,
     default_snapshot_path,
     snapshot_urdf,
@@ -68,7 +68,7 @@ def run(args) -> int:
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
                                 DEFAULT_ATOL)
-                 for q in QUANTITIES]
+                 for q in SNAPSHOT_QUANTITIES]
     worst = max(c.max_rel_error for c in agreement)
     print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
           f"{len(document['states']['q'])} states, URDF sha256 "

@@ -4,19 +4,19 @@ from armdyn.compiled.array_kernels import KernelSet
 from armdyn.compiled.build import (
                                    BACKENDS,
                                    CODEGEN_VERSION,
-                                   METHODS,
                                    chain_fingerprint,
                                    compile_dynamics,
                                    set_progress,
 )
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.compiled.dynamics import (
-    DERIVATIVE_QUANTITIES,
-    QUANTITIES,
-    Dynamics,
-    ParametricDynamics,
-    Quantity,
+                                   DERIVATIVE_QUANTITIES,
+                                   QUANTITIES,
+                                   Dynamics,
+                                   ParametricDynamics,
+                                   Quantity,
 )
+from armdyn.methods import METHODS
 
 __all__ = [
     "BACKENDS",

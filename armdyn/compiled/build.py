@@ -61,6 +61,7 @@ from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.regressor_kernels import ArrayRegressor
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
+from armdyn.methods import check_method
 from armdyn.urdf.joint_terms import JointTerms
 from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
@@ -69,9 +70,6 @@ from armdyn.urdf.parameters import ParameterSpace
 CODEGEN_VERSION = "14"
 CACHE_FORMAT = 1
 BACKENDS = ("c", "llvm", "numpy")
-# The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:
-# SymEngine takes about 65 ms to import, which a load from the cache does without).
-METHODS = ("fast", "christoffel")
 # A build that takes longer than this (seconds) tells the progress hook what it is doing.
 PROGRESS_AFTER = 1.0
 # What a cache entry holds (Part.name): the model's kernels, the derivative functions, the
@@ -223,8 +221,7 @@ def _compiler_problem() -> str | None:
 
 def _choose_backend(backend: str | None, method: str) -> str:
     """The backend to use; raises :class:`BackendError` for one that cannot be used."""
-    if method not in METHODS:
-        raise BackendError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    check_method(method)  # InputError (exit 2), as derive's
     if backend is None:
         problem = _compiler_problem()
         if problem is None:
@@ -268,7 +265,8 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             (:class:`~armdyn.urdf.joint_terms.JointTerms`); None: rigid bodies only.
 
     Raises:
-        BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
+        BackendError: unknown backend, or no compiler / LLVM for the one asked.
+        InputError: unknown method (as :func:`armdyn.symbolic.equations.derive`).
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     chosen = _choose_backend(backend, method)

@@ -20,7 +20,7 @@ from armdyn.identification.data import Measurements, measurements, read_csv
 from armdyn.identification.estimate import Estimate, least_squares
 from armdyn.identification.excitation import Excitation, excite
 from armdyn.identification.filtering import FilterSettings, prepare
-from armdyn.identification.pipeline import METHODS, identify
+from armdyn.identification.pipeline import FIT_METHODS, identify
 from armdyn.identification.result import Identification, TorqueFit
 from armdyn.identification.write_back import write_identified
 
@@ -28,9 +28,9 @@ __all__ = [
     "ConsistentFit",
     "Estimate",
     "Excitation",
+    "FIT_METHODS",
     "FilterSettings",
     "Identification",
-    "METHODS",
     "Measurements",
     "TorqueFit",
     "excite",

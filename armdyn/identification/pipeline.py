@@ -28,9 +28,9 @@ from armdyn.identification.filtering import FilterSettings, prepare
 from armdyn.identification.result import Identification, TorqueFit
 from armdyn.identification.terms import DEFAULT_TERMS, base_of, choice_of, columns_of
 
-__all__ = ["METHODS", "identify", "load_data"]
+__all__ = ["FIT_METHODS", "identify", "load_data"]
 
-METHODS = ("ols", "wls", "consistent")
+FIT_METHODS = ("ols", "wls", "consistent")
 DEFAULT_VALIDATION = 0.2
 
 
@@ -87,8 +87,8 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = "ols",
         MissingDependencyError: SciPy (filtering) or CVXPY/Clarabel (``consistent``) missing.
     """
     start = time.perf_counter()
-    if method not in METHODS:
-        raise InputError(f"method {method!r}; give one of {', '.join(METHODS)}")
+    if method not in FIT_METHODS:
+        raise InputError(f"method {method!r}; give one of {', '.join(FIT_METHODS)}")
     columns = columns_of(joint_terms)
     measured = load_data(data, arm.joint_names)
     base = base_of(arm, columns, backend)

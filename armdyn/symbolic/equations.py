@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import symengine as se
 
 from armdyn.chain import Chain
-from armdyn.errors import InputError
+from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
 from armdyn.symbolic.forward import Forward, forward_dynamics
@@ -31,7 +31,7 @@ from armdyn.urdf.joint_terms import JointTerms
 from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import ParameterSpace
 
-METHODS = ("fast", "christoffel")
+__all__ = ["METHODS", "EquationsOfMotion", "derive"]
 
 
 @dataclass
@@ -98,8 +98,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     Raises:
         InputError: an unknown method.
     """
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    check_method(method)
     program = Program()
     if names and not isinstance(names, ParameterMap):
         names = ParameterMap.of_names(space, names)

@@ -18,7 +18,7 @@ import sympy
 from armdyn.errors import UsageError
 from armdyn.symbolic.equations import EquationsOfMotion
 
-QUANTITIES = ("M", "C", "g", "tau")
+SYMBOLIC_QUANTITIES = ("M", "C", "g", "tau")
 _VECTORS = ("g", "tau")
 
 
@@ -93,8 +93,8 @@ def select_entries(n: int, quantities=None, entries=None) -> list[tuple[str, tup
 
     Args:
         n: degrees of freedom.
-        quantities: names from :data:`QUANTITIES`; None or empty: M and g, or only those that
-            the ``entries`` fit (``I,J`` a matrix, ``I`` a vector).
+        quantities: names from :data:`SYMBOLIC_QUANTITIES`; None or empty: M and g, or only
+            those that the ``entries`` fit (``I,J`` a matrix, ``I`` a vector).
         entries: 1-based ``"I,J"`` or ``"I"`` texts; None or empty: every entry.
 
     Raises:

@@ -101,7 +101,7 @@ def test_quick_run_per_call_figures(quick_run):
     _, _, document = quick_run
     (robot,) = document["robots"]
     assert robot["name"] == "planar_2r" and robot["dof"] == 2
-    for quantity in bench.QUANTITIES:
+    for quantity in bench.TIMED:
         entry = robot["per_call"][quantity]
         assert entry["pinocchio_function"] == bench.PINOCCHIO_FUNCTIONS[quantity]
         for library in ("armdyn", "pinocchio"):
@@ -118,7 +118,7 @@ def test_quick_run_batched_figures(quick_run):
     _, _, document = quick_run
     robot = document["robots"][0]
     sizes = list(bench.Config.quick_mode().batch_sizes)
-    for quantity in bench.QUANTITIES:
+    for quantity in bench.TIMED:
         entries = robot["batched"][quantity]
         assert [entry["N"] for entry in entries] == sizes
         for entry in entries:

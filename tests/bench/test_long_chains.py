@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from armdyn.bench import Config, long_chain_figures, long_chain_markdown, long_chain_targets
-from armdyn.bench.workload import QUANTITIES
+from armdyn.bench.workload import TIMED
 
 
 def test_long_chain_figures_and_table():
@@ -13,7 +13,7 @@ def test_long_chain_figures_and_table():
     chains = long_chain_figures((2,), Config.quick_mode(20))
     (chain,) = chains
     assert (chain["name"], chain["dof"]) == ("general_2dof", 2)
-    assert chain["build"]["total_s"] > 0 and set(chain["per_call"]) == set(QUANTITIES)
+    assert chain["build"]["total_s"] > 0 and set(chain["per_call"]) == set(TIMED)
     assert set(chain["operations"]) >= {"M", "C", "g"}
     assert all(count > 0 for count in chain["operations"].values())
     table = long_chain_markdown(chains)

@@ -53,7 +53,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
     _, data = measured
     report, plots = tmp_path / "report.json", tmp_path / "plots"
     code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--method", "wls",
-                         "--report", report, "--plots", plots)
+                         "--json", report, "--plots", plots)
     assert code == 0, err
     assert "wls: " in out and "torque RMS per joint" in out
     document = json.loads(report.read_text())
@@ -65,7 +65,7 @@ def test_identify_prints_writes_the_report_and_the_plot(capsys, tmp_path, measur
 
 def test_report_to_stdout_puts_the_table_on_stderr(capsys, measured):
     _, data = measured
-    code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--report", "-")
+    code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--json", "-")
     assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/1"
     assert "torque RMS per joint" in err
 
@@ -75,7 +75,7 @@ def test_bad_data_exit_2_and_write_nothing(capsys, tmp_path, measured):
     bad = tmp_path / "bad.csv"
     bad.write_text(data.read_text().replace("q.joint2", "q.elbow", 1))
     report = tmp_path / "report.json"
-    code, out, err = run(capsys, "identify", PLANAR, "--data", bad, "--report", report,
+    code, out, err = run(capsys, "identify", PLANAR, "--data", bad, "--json", report,
                          "--plots", tmp_path / "plots")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "'q.elbow' not known" in err
@@ -124,7 +124,7 @@ def test_identify_o_refuses_a_non_physical_result(capsys, tmp_path, measured):
     bad.write_text("\n".join([text[0]] + [",".join(row) for row in rows]) + "\n")
     out, report = tmp_path / "identified.urdf", tmp_path / "report.json"
     code, stdout, err = run(capsys, "identify", PLANAR, "--data", bad, "-o", out,
-                            "--report", report)
+                            "--json", report)
     assert code == 2 and "torque RMS per joint" in stdout
     assert "not physically consistent; use --method consistent" in err
     assert not out.exists() and not report.exists()
@@ -141,8 +141,17 @@ def test_identify_again_from_the_identified_urdf_and_its_joint_terms_file(capsys
     prior = armdyn.load_urdf(out, joint_terms_file=sidecar).file_joint_terms["armature"]
     capsys.readouterr()
     code, stdout, err = run(capsys, "identify", out, "--joint-terms-file", sidecar, "--data",
-                            data, "--report", tmp_path / "again.json")
+                            data, "--json", tmp_path / "again.json")
     assert code == 0, err
     document = json.loads((tmp_path / "again.json").read_text())
     urdf = {p["name"]: p["urdf"] for p in document["parameters"]}
     assert urdf["joint2.armature"] == pytest.approx(prior[1], rel=1e-12) and prior[1] > 0
+
+
+def test_report_is_the_deprecated_spelling_of_json(capsys, measured):
+    """identify says --json like every command; --report still works for a release, warning."""
+    _, data = measured
+    assert run(capsys, "identify", PLANAR, "--data", data, "--json", "x", "--report", "y")[0] == 2
+    code, out, err = run(capsys, "identify", PLANAR, "--data", data, "--report", "-")
+    assert code == 0 and json.loads(out)["schema"] == "armdyn.identify/1"
+    assert "armdyn: warning: armdyn identify: --report is deprecated, use --json" in err

@@ -17,7 +17,7 @@ import pytest
 
 import armdyn
 from armdyn.bench import general_arm
-from armdyn.checks.comparison import compare
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.compiled.c_source import kernel_operations
@@ -72,7 +72,7 @@ def test_matches_pinocchio_coriolis(name):
     theirs = np.array([reference.C(a, b) for a, b in zip(q, dq)])
     for current, expected in ((ours, theirs), (np.einsum("sij,sj->si", ours, dq),
                                                np.einsum("sij,sj->si", theirs, dq))):
-        result = compare(current, expected, DEFAULT_RTOL, DEFAULT_ATOL, arm.joint_names)
+        result = compare_states(current, expected, DEFAULT_RTOL, DEFAULT_ATOL, arm.joint_names)
         assert result.passed, (name, result)
 
 

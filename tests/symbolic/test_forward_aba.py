@@ -15,7 +15,7 @@ import pytest
 
 import armdyn
 from armdyn.bench import general_arm
-from armdyn.checks.comparison import compare
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.compiled.c_source import c_source, kernel_operations
@@ -50,7 +50,7 @@ def test_matches_pinocchio_aba(name):
     reference = PinocchioReference(arm)
     q, dq, tau = _torques(arm, dynamics, 30, seed=21)
     expected = np.array([reference.ddq(a, b, c) for a, b, c in zip(q, dq, tau)])
-    result = compare(dynamics.ddq(q, dq, tau), expected, DEFAULT_RTOL, DEFAULT_ATOL,
+    result = compare_states(dynamics.ddq(q, dq, tau), expected, DEFAULT_RTOL, DEFAULT_ATOL,
                      arm.joint_names)
     assert result.passed, (name, result)
 
