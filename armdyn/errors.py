@@ -190,6 +190,23 @@ class CompilationError(ArmdynError):
             self.add_note(" ".join(self.command) + "\n" + stderr.rstrip())
 
 
+class IdentificationError(ArmdynError):
+    """Identification found no result it can stand by in the data, or could not write it.
+
+    The consistent fit's solver stopped without an optimal solution (outliers, a trajectory
+    that does not excite the arm), or the identified URDF does not read back as the fit (its
+    text could not be edited safely). Exit code 3, like a bad input file: the measured data
+    or the URDF are what to look at.
+    """
+
+
+class BenchmarkError(ArmdynError):
+    """A benchmark could not be measured (exit code 5, the environment).
+
+    Its fresh child process failed, or its build cache was not as the measurement needs it.
+    """
+
+
 class PinocchioMismatchError(ArmdynError):
     """Pinocchio's model of the chain disagrees with armdyn's on a convention (gravity, nv)."""
 

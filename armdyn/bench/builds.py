@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from armdyn.errors import ArmdynError
+from armdyn.errors import BenchmarkError
 
 CHILD = Path(__file__).resolve().with_name("_child.py")
 
@@ -32,8 +32,8 @@ def run_child(path: Path, base, tip, cache: Path, mode: str) -> dict:
                           capture_output=True, text=True, env=environment, check=False)
     wall = time.perf_counter() - started
     if done.returncode != 0:
-        raise ArmdynError(f"{path}: benchmark child process failed ({mode}):\n"
-                          f"{done.stderr[-2000:]}")
+        raise BenchmarkError(f"{path}: benchmark child process failed ({mode}):\n"
+                             f"{done.stderr[-2000:]}")
     result = json.loads(done.stdout.strip().splitlines()[-1])
     result["process_wall_s"] = wall
     return result
@@ -69,10 +69,10 @@ def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) ->
     in time, so their sum bounds the peak of derivation and compilation from above.
     """
     if cache.exists() and any(cache.iterdir()):
-        raise ArmdynError(f"{cache}: the build cache must be empty")
+        raise BenchmarkError(f"{cache}: the build cache must be empty")
     child = run_child(path, base, tip, cache, "build")
     if child["from_cache"]:
-        raise ArmdynError(f"{path}: the build came from a cache that should be empty")
+        raise BenchmarkError(f"{path}: the build came from a cache that should be empty")
     timings = child["timings"]
     build = {
         "import_armdyn_s": child["import_s"],
@@ -96,8 +96,8 @@ def measure_cached_load(path: Path, base: str | None, tip: str | None, cache: Pa
     """``load_urdf(...).dynamics()`` in a fresh process whose cache holds the model."""
     child = run_child(path, base, tip, cache, "load")
     if not child["from_cache"]:
-        raise ArmdynError(f"{path}: the cached load rebuilt the model (did armdyn's source "
-                          "change since the build? its cache key includes the code version)")
+        raise BenchmarkError(f"{path}: the cached load rebuilt the model (did armdyn's source "
+                             "change since the build? its cache key includes the code version)")
     return {"import_armdyn_s": child["import_s"], "load_urdf_s": child["load_urdf_s"],
             "urdf_parser_import_s": child["urdf_parser_import_s"],
             "dynamics_s": child["dynamics_s"],

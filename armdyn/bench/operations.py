@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from armdyn.compiled.c_extension import c_flags, compiler_command, link_flags
-from armdyn.errors import ArmdynError
+from armdyn.errors import BackendError, CompilationError
 
 # Independent accumulators of the peak loop (half of them multiplied, half added to, as
 # many as the 16 SSE registers hold beside the two constants): more than an add's and a
@@ -86,11 +86,11 @@ def peak_operations_per_ns(iterations: int = 500_000, repeats: int = 41) -> floa
     busy machine some run without being preempted.
 
     Raises:
-        ArmdynError: no C compiler, or it failed on the loop.
+        BackendError: no C compiler; CompilationError: it failed on the loop.
     """
     compiler = compiler_command()
     if compiler is None:
-        raise ArmdynError("measuring the arithmetic peak needs a C compiler")
+        raise BackendError("measuring the arithmetic peak needs a C compiler")
     body = "\n".join(f"        a[{k}] {'*' if k % 2 else '+'}= {'m' if k % 2 else 'c'};"
                      for k in range(CHAINS))
     with tempfile.TemporaryDirectory(prefix="armdyn-peak-") as folder:
@@ -99,8 +99,8 @@ def peak_operations_per_ns(iterations: int = 500_000, repeats: int = 41) -> floa
         done = subprocess.run([*compiler, *c_flags(), *link_flags(), str(source), "-o",
                                str(library)], capture_output=True, text=True, check=False)
         if done.returncode != 0:
-            raise ArmdynError(f"the arithmetic peak loop did not compile: {done.stdout}"
-                              f"{done.stderr}"[:500])
+            raise CompilationError(f"the arithmetic peak loop did not compile: {done.stdout}"
+                                   f"{done.stderr}"[:500], done.args, done.stdout + done.stderr)
         peak = ctypes.CDLL(str(library)).armdyn_peak
         peak.argtypes, peak.restype = [ctypes.c_long], ctypes.c_double
         best = float("inf")

@@ -37,6 +37,7 @@ from armdyn.checks.snapshot import (
     SNAPSHOT_QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
+    Recorded,
     check_nominal,
     evaluate,
     find_snapshot,
@@ -154,9 +155,11 @@ class ModelChange:
         return f"{self.kind}: {self.detail}"
 
 
-@dataclass
+@dataclass(frozen=True)
 class CheckResult:
     """The arm now against a snapshot; ``passed`` when the dynamics are unchanged.
+
+    Built once, by :func:`check_snapshot`, with every field named; frozen.
 
     Attributes:
         source: the URDF checked; snapshot: the snapshot file (or ``"<snapshot>"``).
@@ -182,15 +185,15 @@ class CheckResult:
     source: str
     snapshot: str
     robot: str
-    joint_names: list
-    recorded_joint_names: list
+    joint_names: list[str]
+    recorded_joint_names: list[str]
     urdf_sha256: str
     recorded_urdf_sha256: str
     states: int
     rtol: float
     atol: float
-    quantities: list
-    changes: list
+    quantities: tuple[QuantityCheck, ...]
+    changes: tuple[ModelChange, ...]
     structure: str | None = None
     versions: dict = field(default_factory=dict)
     recorded_versions: dict = field(default_factory=dict)
@@ -578,44 +581,51 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     name = snapshot_path or "<snapshot>"
     recorded = read_document(snapshot, name)
     names = list(arm.joint_names)
-    states = recorded.states
-    result = CheckResult(
-        source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
-        recorded_joint_names=recorded.joint_names, urdf_sha256=arm.urdf_sha256,
-        recorded_urdf_sha256=recorded.inputs["urdf_sha256"],
-        states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
-        changes=model_changes(arm.chain, recorded.chain, rtol, atol),
-        versions=library_versions(arm), recorded_versions=recorded.versions,
-        xacro_args=dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args),
-        base=arm.chain.base, tip=arm.chain.tip)
-    recorded_parameters = recorded.inputs.get("parameters")
-    chosen, result.parameters, result.parameter_change = _parameters_now(
-        arm, recorded_parameters, parameters)
+    chosen, record, change = _parameters_now(arm, recorded.inputs.get("parameters"), parameters)
     given = None
     if chosen is not None:
-        given = (parameters if isinstance(parameters, str) else
-                 ",".join(parameters) if parameters else
-                 result.parameters.get("file") or ",".join(chosen.inputs))
-    result.rewrite = (rewrite or rewrite_call)(arm.source, name, result.base or None,
-                                               result.tip or None, result.xacro_args, given)
+        given = (parameters if isinstance(parameters, str) else ",".join(parameters)
+                 if parameters else record.get("file") or ",".join(chosen.inputs))
+    arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
+    base, tip = arm.chain.base, arm.chain.tip
+    changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,
+                                               chosen)
+    return CheckResult(
+        source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
+        recorded_joint_names=list(recorded.joint_names), urdf_sha256=arm.urdf_sha256,
+        recorded_urdf_sha256=recorded.inputs["urdf_sha256"],
+        states=int(recorded.states["q"].shape[0]), rtol=rtol, atol=atol,
+        quantities=quantities, changes=changes, structure=structure,
+        versions=library_versions(arm), recorded_versions=recorded.versions,
+        xacro_args=arguments, base=base, tip=tip, parameters=record, parameter_change=change,
+        rewrite=(rewrite or rewrite_call)(arm.source, name, base or None, tip or None,
+                                          arguments, given))
+
+
+def _compared(arm, recorded: Recorded, rtol: float, atol: float, backend, dynamics, chosen):
+    """``(changes, structure, quantities)``: the arm now against the recorded chain and values.
+
+    The values are compared only when the joints are the same (or only renamed).
+    """
+    names = list(arm.joint_names)
+    changes = tuple(model_changes(arm.chain, recorded.chain, rtol, atol))
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
-            result.changes.insert(0, _joint_list_change(recorded.joint_names, names))
-            result.structure = ("the chain's joints changed: recorded "
-                                f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
-                                "(values cannot be compared)")
-            return result
-        result.changes = renames  # the chains are the same but for these names
+            structure = ("the chain's joints changed: recorded "
+                         f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
+                         "(values cannot be compared)")
+            return (_joint_list_change(recorded.joint_names, names), *changes), structure, ()
+        changes = tuple(renames)  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
-    values = evaluate(arm, states, dynamics, PinocchioReference(arm))
-    result.quantities = [
+    values = evaluate(arm, recorded.states, dynamics, PinocchioReference(arm))
+    quantities = tuple(
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
-        for quantity in SNAPSHOT_QUANTITIES for source in SOURCES]
-    return result
+        for quantity in SNAPSHOT_QUANTITIES for source in SOURCES)
+    return changes, None, quantities
 
 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,

@@ -11,7 +11,8 @@ Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
 * 0 ok
 * 1 validation mismatch, or changed dynamics (``check``)
 * 2 usage error (bad arguments, unknown robot name, bad numeric option)
-* 3 bad URDF or snapshot (the message names the file, the element and what would be valid)
+* 3 bad URDF or snapshot (the message names the file, the element and what would be valid),
+  or measured data the identification finds no result in
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
 

@@ -7,9 +7,12 @@ import enum
 from armdyn.errors import (
     ArmdynError,
     BackendError,
+    BenchmarkError,
     CompilationError,
+    IdentificationError,
     InputError,
     MissingDependencyError,
+    PinocchioMismatchError,
     SingularMassMatrixError,
     SnapshotError,
     URDFError,
@@ -27,12 +30,15 @@ class ExitCode(enum.IntEnum):
     ENVIRONMENT = 5
 
 
-# Error class -> exit code, most specific first. Any other ArmdynError is the environment's.
+# Error class -> exit code, most specific first. Every class of armdyn.errors has its row
+# (tests/cli/test_cli.py checks it); a bare ArmdynError (none is raised) is the environment's.
 EXIT_CODES = (
     (InputError, ExitCode.USAGE),
-    ((URDFError, SnapshotError, SingularMassMatrixError), ExitCode.BAD_INPUT_FILE),
+    ((URDFError, SnapshotError, SingularMassMatrixError, IdentificationError),
+     ExitCode.BAD_INPUT_FILE),
     (MissingDependencyError, ExitCode.MISSING_DEPENDENCY),
-    ((BackendError, CompilationError, ArmdynError), ExitCode.ENVIRONMENT),
+    ((BackendError, CompilationError, BenchmarkError, PinocchioMismatchError, ArmdynError),
+     ExitCode.ENVIRONMENT),
 )
 
 

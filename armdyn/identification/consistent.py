@@ -40,7 +40,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armdyn.errors import ArmdynError, ArmdynWarning, InputError, MissingDependencyError
+from armdyn.errors import (
+    ArmdynWarning,
+    IdentificationError,
+    InputError,
+    MissingDependencyError,
+)
 
 __all__ = ["ConsistentFit", "InaccurateSolveWarning", "body_layout", "fit_consistent",
            "is_physical", "non_physical_bodies", "pseudo_inertia"]
@@ -249,7 +254,7 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
     Raises:
         InputError: shapes, names or numbers that do not fit together.
         MissingDependencyError: CVXPY or Clarabel is not installed (``armdyn[identify]``).
-        ArmdynError: the solver failed, found the problem infeasible or unbounded, or left a
+        IdentificationError: the solver failed, found the problem infeasible or unbounded, or left a
             body non-physical.
     """
     start = time.perf_counter()
@@ -279,7 +284,7 @@ def fit_consistent(Y, tau, names, prior, *, weights=None) -> ConsistentFit:
     values = prior + step * np.asarray(z.value, dtype=float)
     bad = non_physical_bodies(values, names)
     if bad:
-        raise ArmdynError(f"the consistent fit: Clarabel's {status} solution leaves body "
+        raise IdentificationError(f"the consistent fit: Clarabel's {status} solution leaves body "
                           f"'{bad[0]}' non-physical; check the data for outliers")
     residual = float(np.sum(((R @ values) - r) ** 2) + rest)
     return ConsistentFit(values, status, time.perf_counter() - start, residual,
@@ -314,16 +319,17 @@ def _pseudo_inertia_expression(cp, p):
 
 
 def _solve(cp, problem) -> str:
-    """Clarabel's status; an :class:`ArmdynError` unless (perhaps inaccurately) optimal."""
+    """Clarabel's status; an :class:`IdentificationError` unless (perhaps inaccurately) optimal."""
     try:
         problem.solve(solver="CLARABEL", **SOLVER_SETTINGS)
     except cp.error.SolverError as exc:
-        raise ArmdynError(f"the consistent fit: Clarabel failed ({exc}); check the data for "
-                          "outliers and that the trajectory excites the arm") from exc
+        raise IdentificationError(f"the consistent fit: Clarabel failed ({exc}); check the data "
+                                  "for outliers and that the trajectory excites the arm") from exc
     status = problem.status
     if status not in STATUS_OK:
-        raise ArmdynError(f"the consistent fit: Clarabel's status is {status!r}, not optimal; "
-                          "check the data for outliers and that the trajectory excites the arm")
+        raise IdentificationError(f"the consistent fit: Clarabel's status is {status!r}, not "
+                                  "optimal; check the data for outliers and that the trajectory "
+                                  "excites the arm")
     if status != "optimal":
         warnings.warn(f"the consistent fit: Clarabel's status is {status!r}: the parameters "
                       "are optimal only to reduced accuracy", InaccurateSolveWarning,

@@ -38,7 +38,7 @@ import numpy as np
 from armdyn._files import check_output
 from armdyn.arm import load_urdf_string
 from armdyn.chain import Inertia
-from armdyn.errors import ArmdynError, ArmdynWarning, InputError, UsageError
+from armdyn.errors import ArmdynWarning, IdentificationError, InputError, UsageError
 from armdyn.identification.consistent import body_layout, is_physical, non_physical_bodies
 from armdyn.identification.xml_spans import Edits, scan
 from armdyn.urdf.joint_terms_file import joint_terms_file_text
@@ -240,8 +240,8 @@ def _check_reload(arm, text: bytes, values, names, source: str) -> None:
         expected = values[start:start + 10]
         error = np.abs(reloaded[start:start + 10] - expected).max()
         if error > RELOAD_RTOL * np.abs(expected).max():
-            raise ArmdynError(f"{source}: link '{link}' reloads {error:.3g} away from the "
-                              "identified body; nothing written")
+            raise IdentificationError(f"{source}: link '{link}' reloads {error:.3g} away from "
+                                      "the identified body; nothing written")
 
 
 def write_identified(source_urdf, out_urdf, arm, values, names) -> Path | None:

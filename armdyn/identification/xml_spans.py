@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from armdyn.errors import ArmdynError
+from armdyn.errors import IdentificationError
 
 __all__ = ["Edits", "Element", "scan"]
 
@@ -86,7 +86,8 @@ def scan(data: bytes) -> Element:
         else:
             stack.append(element)
     if root is None or stack:
-        raise ArmdynError("the URDF's text could not be scanned for editing (unbalanced tags)")
+        raise IdentificationError("the URDF's text could not be scanned for editing "
+                                  "(unbalanced tags)")
     return root
 
 
@@ -139,7 +140,7 @@ class Edits:
         out, position = [], 0
         for start, end, text in sorted(self._changes, key=lambda change: change[:2]):
             if start < position:
-                raise ArmdynError("overlapping edits of the URDF's text")
+                raise IdentificationError("overlapping edits of the URDF's text")
             out += [self.data[position:start], text]
             position = end
         return b"".join(out) + self.data[position:]

@@ -149,3 +149,16 @@ def test_junit_suite_names_differ_between_variants():
     short = validate(load_urdf(urdf_path("planar_2r"), tip="link1"), samples=1)
     names = [ET.fromstring(r.to_junit()).find("testsuite").get("name") for r in (whole, short)]
     assert names[0] != names[1] and "link1" in names[1]
+
+
+def test_check_result_is_frozen(tmp_path):
+    """A CheckResult is built once with named fields and cannot be changed afterwards."""
+    import dataclasses
+
+    urdf = tmp_path / "planar_2r.urdf"
+    urdf.write_bytes(urdf_path("planar_2r").read_bytes())
+    snapshot_urdf(urdf)
+    result = check_urdf(urdf)
+    assert result.passed and isinstance(result.quantities, tuple)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.structure = "edited"

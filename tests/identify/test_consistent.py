@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pinocchio_truth import TERMS, pinocchio_torques, true_parameters
 
-from armdyn.errors import ArmdynError, InputError, MissingDependencyError
+from armdyn.errors import IdentificationError, InputError, MissingDependencyError
 from armdyn.identification.consistent import (
     ConsistentFit,
     fit_consistent,
@@ -156,11 +156,14 @@ def test_missing_solver_names_the_extra(monkeypatch):
 
 
 def test_a_failed_solve_is_an_error():
-    """A status other than optimal is never returned as a result."""
+    """A status other than optimal is never returned as a result: an IdentificationError,
+    exit 3 (the data), not 5 (the environment)."""
     import cvxpy as cp
 
+    from armdyn.cli.exit_codes import ExitCode, exit_code
     from armdyn.identification.consistent import _solve
 
     x = cp.Variable()
-    with pytest.raises(ArmdynError, match="infeasible"):
+    with pytest.raises(IdentificationError, match="infeasible") as caught:
         _solve(cp, cp.Problem(cp.Minimize(x), [x >= 1, x <= 0]))
+    assert exit_code(caught.value) == ExitCode.BAD_INPUT_FILE
