@@ -75,7 +75,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> type:
     # PinocchioReference is imported on first use: Pinocchio's import costs ~0.2 s, which
     # ``import armdyn`` does not pay.
     if name == "PinocchioReference":

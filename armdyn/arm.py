@@ -7,22 +7,30 @@ import hashlib
 import json
 import os
 import warnings
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, Union
 
 import numpy as np
 
 from armdyn._files import atomic_write, cache_dir
 from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
-from armdyn.compiled.base_parameters import base_parameters
+from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics
+from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import JointTerms, joint_terms
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
+
+# What ``parameters=`` takes: a map, a TOML file, or names and globs (one comma-separated str).
+Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
+# What ``joint_terms=`` takes: JointTerms, kind names (``"viscous,coulomb"``), or
+# ``{kind: values or "urdf"}``.
+JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 2
@@ -38,12 +46,13 @@ class Arm:
             (empty: none), used where a model asks for armature.
     """
 
-    def __init__(self, chain: Chain, urdf_bytes: bytes, file_joint_terms: dict | None = None):
+    def __init__(self, chain: Chain, urdf_bytes: bytes,
+                 file_joint_terms: dict[str, Any] | None = None) -> None:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
-        self._dynamics = {}
-        self._space = None
+        self._dynamics: dict[tuple, Dynamics] = {}
+        self._space: ParameterSpace | None = None
 
     @property
     def joint_names(self) -> list[str]:
@@ -65,8 +74,8 @@ class Arm:
         """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
-    def dynamics(self, backend: str | None = None, method: str = "fast", parameters=None,
-                 joint_terms=None):
+    def dynamics(self, backend: str | None = None, method: str = "fast",
+                 parameters: Parameters = None, joint_terms: JointTermsChoice = None) -> Dynamics:
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
@@ -104,11 +113,12 @@ class Arm:
                 joint_terms=terms)
         return self._dynamics[key]
 
-    def joint_terms(self, choice) -> JointTerms:
+    def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
         return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms)
 
-    def inertial_parameters(self, joint_terms=None, offset: bool = False):
+    def inertial_parameters(self, joint_terms: JointTermsChoice = None,
+                            offset: bool = False) -> tuple[np.ndarray, list[str]]:
         """The parameters π of the regressor, with Y @ π = τ, and their names.
 
         Args:
@@ -132,7 +142,8 @@ class Arm:
             values.append(np.zeros(self.dof))
         return np.concatenate(values), parameter_names(self.chain, columns)
 
-    def base_parameters(self, joint_terms=None, offset: bool = False, backend=None):
+    def base_parameters(self, joint_terms: JointTermsChoice = None, offset: bool = False,
+                        backend: str | None = None) -> BaseParameters:
         """The base parameters β = K π, the identifiable combinations of the inertial ones.
 
         Args:
@@ -151,7 +162,7 @@ class Arm:
         return base_parameters(self.dynamics(backend, joint_terms=terms or None), pi, names,
                                columns)
 
-    def parameter_map(self, parameters) -> ParameterMap:
+    def parameter_map(self, parameters: Parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.
 
         Args:
@@ -190,7 +201,8 @@ class Arm:
 
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
-              xacro_args: dict | None = None, joint_terms_file=None) -> Arm:
+              xacro_args: dict[str, str] | None = None,
+              joint_terms_file: str | os.PathLike[str] | None = None) -> Arm:
     """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
 
     Args:
@@ -244,17 +256,20 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
     return Arm(_chain(data, base, tip, source), data)
 
 
-def _refuse_text(path) -> None:
+def _refuse_text(path: object) -> None:
     """An :class:`InputError` for URDF text (or bytes) given where a path is expected."""
-    text = path.decode(errors="replace") if isinstance(path, (bytes, bytearray)) else path
-    if isinstance(path, (bytes, bytearray)) or (isinstance(text, str)
-                                                 and text.lstrip().startswith("<")):
-        start = one_line(" ".join(text.split())[:40])
-        raise InputError(f"load_urdf: got URDF text ('{start}...'), not a path; pass text or "
-                         "bytes to armdyn.load_urdf_string(text)")
+    if isinstance(path, (bytes, bytearray)):
+        text = path.decode(errors="replace")
+    elif isinstance(path, str) and path.lstrip().startswith("<"):
+        text = path
+    else:
+        return
+    start = one_line(" ".join(text.split())[:40])
+    raise InputError(f"load_urdf: got URDF text ('{start}...'), not a path; pass text or "
+                     "bytes to armdyn.load_urdf_string(text)")
 
 
-def _chain(data: bytes, base, tip, source: str) -> Chain:
+def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -182,11 +183,11 @@ class Chain:
         return float(sum(body.inertia.mass for body in self.bodies))
 
 
-def _plain(value):
+def _plain(value: object) -> object:
     return value.tolist() if isinstance(value, np.ndarray) else value
 
 
-def _record(obj) -> dict:
+def _record(obj: Any) -> dict[str, Any]:
     return {name: _plain(getattr(obj, name)) for name in obj.__dataclass_fields__}
 
 
@@ -231,7 +232,7 @@ def chain_from_dict(data: dict) -> Chain:
                     "gravity": array(data["gravity"], dtype=float)})
 
 
-def rpy(rotation) -> tuple[float, float, float]:
+def rpy(rotation: np.ndarray) -> tuple[float, float, float]:
     """URDF roll, pitch, yaw (rad) of a rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
     pitch = math.asin(max(-1.0, min(1.0, -float(rotation[2, 0]))))
     return (math.atan2(rotation[2, 1], rotation[2, 2]), pitch,

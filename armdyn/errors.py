@@ -15,14 +15,16 @@ the file's names hold.
 from __future__ import annotations
 
 import difflib
+import os
 import re
+from collections.abc import Iterable
 
 # Characters that would break a one-line message: C0/C1 controls (newline, NUL, escape, ...)
 # and the Unicode line and paragraph separators.
 _LINE_BREAKING = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 
 
-def one_line(text) -> str:
+def one_line(text: object) -> str:
     r"""``str(text)`` with every control character escaped.
 
     A newline becomes ``\n``, NUL ``\x00``, so that a quoted name can never start a second
@@ -59,7 +61,8 @@ class URDFError(ArmdynError):
         valid: what would be valid instead.
     """
 
-    def __init__(self, path, element: str, name: str | None, problem: str, valid: str = ""):
+    def __init__(self, path: str | os.PathLike[str], element: str, name: str | None,
+                 problem: str, valid: str = "") -> None:
         self.path = str(path)
         self.element = element
         self.name = name
@@ -107,7 +110,8 @@ class XacroError(URDFError):
         argument: the missing argument's name, when that is the problem (else ``None``).
     """
 
-    def __init__(self, path, element, name, problem, valid="", argument=None):
+    def __init__(self, path: str | os.PathLike[str], element: str, name: str | None,
+                 problem: str, valid: str = "", argument: str | None = None) -> None:
         self.argument = argument
         super().__init__(path, element, name, problem, valid)
 
@@ -132,7 +136,8 @@ class UsageError(InputError):
 class UnknownRobotError(InputError):
     """No robot of that name in example-robot-data."""
 
-    def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
+    def __init__(self, name: str, names: Iterable[str],
+                 problem: str = "is not in example-robot-data") -> None:
         self.name = name
         self.names = sorted(names)
         lowered = {n.lower(): n for n in self.names}
@@ -154,7 +159,7 @@ class SnapshotError(ArmdynError):
         valid: what would be valid instead.
     """
 
-    def __init__(self, path, problem: str, valid: str = ""):
+    def __init__(self, path: str | os.PathLike[str], problem: str, valid: str = "") -> None:
         self.path = str(path)
         self.element = "snapshot"
         self.name = None
@@ -182,7 +187,7 @@ class CompilationError(ArmdynError):
         stderr: the compiler's full output.
     """
 
-    def __init__(self, message: str, command=(), stderr: str = ""):
+    def __init__(self, message: str, command: Iterable[str] = (), stderr: str = "") -> None:
         self.command = list(command)
         self.stderr = stderr
         super().__init__(message)

@@ -23,14 +23,15 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from armdyn.arm import load_urdf
-from armdyn.chain import Chain, rpy
+from armdyn.arm import Arm, Parameters, load_urdf
+from armdyn.chain import Body, Chain, Inertia, Joint, LinkPart, rpy
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.snapshot import (
@@ -48,7 +49,9 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
+from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import ChainSelectionError, InputError, one_line
+from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "rewrite_call"]
@@ -58,8 +61,9 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
                    ("izz", 2, 2))
 
 
-def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
-                 xacro_args: dict | None = None, parameters: str | None = None) -> str:
+def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] | None = None,
+                 base: str | None = None, tip: str | None = None,
+                 xacro_args: dict[str, str] | None = None, parameters: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
     It repeats ``base``, ``tip``, ``xacro_args`` and ``parameters`` (``None``: left out);
@@ -68,10 +72,11 @@ def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None =
     of the same arguments that says it in their own words.
     """
     arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
-    for name, value in (("base", base), ("tip", tip), ("xacro_args", xacro_args or None),
-                        ("parameters", parameters or None)):
+    for name, value in (("base", base), ("tip", tip), ("parameters", parameters or None)):
         if value is not None:
-            arguments.append(f"{name}={dict(value) if name == 'xacro_args' else value!r}")
+            arguments.append(f"{name}={value!r}")
+    if xacro_args:
+        arguments.insert(len(arguments) - bool(parameters), f"xacro_args={dict(xacro_args)!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
@@ -285,7 +290,7 @@ class CheckResult:
     def to_json(self) -> dict:
         """The check as JSON, schema ``armdyn.check/1``."""
 
-        def finite(value):
+        def finite(value: Any) -> Any:
             return value if not isinstance(value, float) or math.isfinite(value) else str(value)
 
         return {
@@ -315,12 +320,12 @@ class CheckResult:
                      system_out=self.message())
 
 
-def _pair(old, new, unit: str = "") -> str:
+def _pair(old: Any, new: Any, unit: str = "") -> str:
     """``old -> new unit`` with enough digits that the two differ on the page."""
     old, new = np.atleast_1d(np.asarray(old, dtype=float)), np.atleast_1d(
         np.asarray(new, dtype=float))
 
-    def text(values, digits):
+    def text(values: np.ndarray, digits: int) -> str:
         parts = [f"{v:.{digits}g}" for v in values]
         return parts[0] if len(parts) == 1 else "(" + ", ".join(parts) + ")"
 
@@ -347,14 +352,18 @@ def model_changes(chain: Chain, recorded: Chain, rtol: float, atol: float) -> li
     return changes
 
 
-def _differs(rtol: float, atol: float):
-    def differs(new, old) -> bool:
+# (new, old) -> whether they differ beyond the tolerances.
+Differs = Callable[[Any, Any], bool]
+
+
+def _differs(rtol: float, atol: float) -> Differs:
+    def differs(new: Any, old: Any) -> bool:
         return not np.allclose(np.asarray(new, dtype=float), np.asarray(old, dtype=float),
                                rtol=rtol, atol=atol)
     return differs
 
 
-def _chain_level_changes(chain: Chain, recorded: Chain, differs) -> list:
+def _chain_level_changes(chain: Chain, recorded: Chain, differs: Differs) -> list[ModelChange]:
     """Base, tip, base placement, gravity, locked joints."""
     changes = []
     for key in ("base", "tip"):
@@ -378,7 +387,7 @@ def _chain_level_changes(chain: Chain, recorded: Chain, differs) -> list:
     return changes
 
 
-def _joint_changes(joint, old, differs) -> list:
+def _joint_changes(joint: Joint, old: Joint, differs: Differs) -> list[ModelChange]:
     """Type, links, axis and origin of one actuated joint."""
     changes = []
     if joint.type != old.type:
@@ -402,7 +411,8 @@ def _joint_changes(joint, old, differs) -> list:
     return changes
 
 
-def _body_changes(joint, body, old, differs, locked=()) -> list:
+def _body_changes(joint: Joint, body: Body, old: Body, differs: Differs,
+                  locked: Sequence[str] = ()) -> list[ModelChange]:
     """What changed in the body the joint ``joint`` moves.
 
     Link by link where both records have the links one by one (a moved fixed joint, a merged
@@ -422,7 +432,8 @@ def _body_changes(joint, body, old, differs, locked=()) -> list:
                             f"the frame of joint '{joint.name}'", merged)
 
 
-def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
+def _part_changes(joint: Joint, part: LinkPart, was: LinkPart, differs: Differs, first: bool,
+                  locked: Sequence[str]) -> list[ModelChange]:
     """What changed in one merged link: the origin of the joint above it and its own inertial.
 
     The origin of the joint above it is compared unless that is the chain joint (compared as
@@ -446,7 +457,8 @@ def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
                                       f"the frame of link '{part.link}'", merged)
 
 
-def _inertia_changes(link: str, joint: str, new, was, differs, frame: str, note: str) -> list:
+def _inertia_changes(link: str, joint: str, new: Inertia, was: Inertia, differs: Differs,
+                     frame: str, note: str) -> list[ModelChange]:
     """Mass, centre of mass and inertia entries that differ."""
     changes = []
     if differs(new.mass, was.mass):
@@ -473,7 +485,7 @@ def _renames(chain: Chain, recorded: Chain, rtol: float, atol: float) -> list | 
         return None
     names = dict(zip(recorded.joint_names, chain.joint_names))
 
-    def renamed(body):
+    def renamed(body: Body) -> Body:
         return replace(body, parts=tuple(replace(p, joint=names.get(p.joint, p.joint))
                                          for p in body.parts))
 
@@ -496,8 +508,8 @@ def _joint_list_change(recorded: list, names: list) -> ModelChange:
                        f"-> {', '.join(names)}")
 
 
-def quantity_check(quantity: str, source: str, current, recorded, names, rtol: float,
-                   atol: float) -> QuantityCheck:
+def quantity_check(quantity: str, source: str, current: np.ndarray, recorded: np.ndarray,
+                   names: Sequence[str], rtol: float, atol: float) -> QuantityCheck:
     """One quantity of one library, now against the recorded values (joint names for rows)."""
     c = compare_states(current, recorded, rtol, atol, names)
     return QuantityCheck(
@@ -518,7 +530,8 @@ def _describe(record: dict | None) -> str:
     return text
 
 
-def _parameters_now(arm, recorded: dict | None, parameters):
+def _parameters_now(arm: Arm, recorded: dict | None, parameters: Parameters
+                    ) -> tuple[ParameterMap | None, dict | None, str | None]:
     """``(map, record, change)``: the parameters checked, their record, the one-line change."""
     if parameters:
         chosen = arm.parameter_map(parameters)
@@ -546,9 +559,10 @@ def _parameters_now(arm, recorded: dict | None, parameters):
     return chosen, now, change
 
 
-def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
-                   backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None, parameters=None,
+def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
+                   rtol: float | None = None, atol: float | None = None,
+                   backend: str | None = None, dynamics: Dynamics | None = None,
+                   snapshot_path: str | None = None, parameters: Parameters = None,
                    xacro_args: dict | None = None, rewrite: Rewrite | None = None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
@@ -584,8 +598,8 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     chosen, record, change = _parameters_now(arm, recorded.inputs.get("parameters"), parameters)
     given = None
     if chosen is not None:
-        given = (parameters if isinstance(parameters, str) else ",".join(parameters)
-                 if parameters else record.get("file") or ",".join(chosen.inputs))
+        given = (_given(parameters) or (record or {}).get("file")
+                 or ",".join(chosen.inputs))
     arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
     base, tip = arm.chain.base, arm.chain.tip
     changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,
@@ -602,7 +616,20 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
                                           arguments, given))
 
 
-def _compared(arm, recorded: Recorded, rtol: float, atol: float, backend, dynamics, chosen):
+def _given(parameters: Parameters) -> str | None:
+    """Parameters as a rewrite names them: the file, or the names comma-separated."""
+    if not parameters:
+        return None
+    if isinstance(parameters, (str, os.PathLike)):
+        return str(parameters)
+    if isinstance(parameters, ParameterMap):
+        return ",".join(parameters.inputs)
+    return ",".join(parameters)
+
+
+def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: str | None,
+              dynamics: Dynamics | None, chosen: ParameterMap | None
+              ) -> tuple[tuple[ModelChange, ...], str | None, tuple[QuantityCheck, ...]]:
     """``(changes, structure, quantities)``: the arm now against the recorded chain and values.
 
     The values are compared only when the joints are the same (or only renamed).
@@ -631,7 +658,7 @@ def _compared(arm, recorded: Recorded, rtol: float, atol: float, backend, dynami
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None, parameters=None,
+               backend: str | None = None, parameters: Parameters = None,
                rewrite: Rewrite | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
@@ -647,8 +674,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     """
     rewrite = rewrite or rewrite_call
     path = Path(against) if against is not None else find_snapshot(urdf)
-    given = parameters if isinstance(parameters, str) or not parameters else ",".join(parameters)
-    document = load_snapshot(path, rewrite(urdf, path, base, tip, xacro_args, given))
+    document = load_snapshot(path, rewrite(urdf, path, base, tip, xacro_args,
+                                           _given(parameters)))
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
@@ -665,7 +692,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                           rewrite=rewrite)
 
 
-def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: str):
+def _other_chain(path: str | os.PathLike[str], document: dict, urdf: str | os.PathLike[str],
+                 exc: ChainSelectionError, command: str) -> InputError:
     """The error of a snapshot whose chain is not one of the URDF (another robot's snapshot)."""
     inputs = document["inputs"]
     where = f"{exc.element} '{exc.name}'" if exc.name is not None else exc.element

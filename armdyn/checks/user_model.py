@@ -17,11 +17,14 @@ skew-symmetric, i.e. whether C + Cᵀ = Ṁ, with Ṁ = C* + C*ᵀ of Pinocchio'
 from __future__ import annotations
 
 import traceback
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from armdyn.arm import Arm
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.validate import (
     DEFAULT_ATOL,
@@ -38,7 +41,7 @@ from armdyn.checks.validate import (
     reference_values,
     refuse_massless_joints,
 )
-from armdyn.compiled.dynamics import QUANTITIES
+from armdyn.compiled.dynamics import QUANTITIES, Quantity
 from armdyn.errors import InputError, one_line
 
 __all__ = ["MODEL_QUANTITIES", "compare"]
@@ -47,7 +50,12 @@ __all__ = ["MODEL_QUANTITIES", "compare"]
 MODEL_QUANTITIES = tuple(quantity.name for quantity in QUANTITIES)
 
 
-def compare(arm, *, M=None, C=None, g=None, tau=None, ddq=None,
+# A function of the user's model: arrays (n,) in, an array out (or anything array-like).
+Function = Callable[..., Any]
+
+
+def compare(arm: Arm, *, M: Function | None = None, C: Function | None = None,
+            g: Function | None = None, tau: Function | None = None, ddq: Function | None = None,
             samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, model: str = "your model",
             xacro_args: dict | None = None) -> ValidationReport:
@@ -95,7 +103,8 @@ def compare(arm, *, M=None, C=None, g=None, tau=None, ddq=None,
     return make_report(arm, results, states, samples, seed, rtol, atol, xacro_args, model)
 
 
-def _results(quantity, function, arm, states, refs, rtol, atol) -> list:
+def _results(quantity: Quantity, function: Function, arm: Arm, states: dict, refs: dict,
+             rtol: float, atol: float) -> list[QuantityResult]:
     """The rows of one quantity: its comparison, or the problem that stopped it."""
     values, problem = _evaluate(quantity, function, states, arm)
     names = ["C", "C·dq"] if quantity.name == "C" else [quantity.name]
@@ -105,6 +114,7 @@ def _results(quantity, function, arm, states, refs, rtol, atol) -> list:
                                max_rel_error=np.inf, worst_sample=state, worst_entry=(),
                                rtol=rtol, atol=atol, passed=False, problem=text)
                 for name in names]
+    assert values is not None  # _evaluate gives values or a problem
     result = quantity_result(quantity.name, values, refs, rtol, atol, arm.joint_names)
     if quantity.name != "C":
         return [result]
@@ -116,7 +126,8 @@ def _results(quantity, function, arm, states, refs, rtol, atol) -> list:
     return [result, bias]
 
 
-def _other_factorisation(result, C, christoffel, rtol, atol, arm) -> str:
+def _other_factorisation(result: QuantityResult, C: np.ndarray, christoffel: np.ndarray,
+                         rtol: float, atol: float, arm: Arm) -> str:
     """The note of a C whose entries differ from the Christoffel C but whose C·dq matches."""
     symmetric = compare_states(C + np.swapaxes(C, 1, 2),
                                christoffel + np.swapaxes(christoffel, 1, 2), rtol, atol,
@@ -132,7 +143,8 @@ def _other_factorisation(result, C, christoffel, rtol, atol, arm) -> str:
             "C*ᵀ of Pinocchio's Christoffel C*")
 
 
-def _evaluate(quantity, function, states, arm):
+def _evaluate(quantity: Quantity, function: Function, states: dict, arm: Arm
+              ) -> tuple[np.ndarray | None, tuple[int, str] | None]:
     """The function's values at every state, or ``(None, (state, problem))`` at the first bad one.
 
     Each call gets copies of the state's arrays, so a function that changes its arguments
@@ -156,7 +168,7 @@ def _evaluate(quantity, function, states, arm):
     return out, None
 
 
-def _as_array(value, shape: tuple, arm) -> np.ndarray:
+def _as_array(value: Any, shape: tuple, arm: Arm) -> np.ndarray:
     """``value`` as a float array of ``shape``; a vector may also be a column or a row.
 
     Raises:
@@ -181,7 +193,7 @@ def _as_array(value, shape: tuple, arm) -> np.ndarray:
                      f"{', '.join(arm.joint_names)}")
 
 
-def _at_state(quantity, s: int, states: dict, text: str) -> str:
+def _at_state(quantity: Quantity, s: int, states: dict, text: str) -> str:
     return f"{_signature(quantity.name)} {text} at state {s} (q = {_numbers(states['q'][s])})"
 
 
@@ -197,5 +209,5 @@ def _described(exc: Exception) -> str:
     return one_line(f"{type(exc).__name__}: {exc}{where}")
 
 
-def _numbers(array) -> str:
+def _numbers(array: Any) -> str:
     return "[" + ", ".join(f"{x:.6g}" for x in np.ravel(array)) + "]"

@@ -9,17 +9,22 @@ never passes.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from armdyn._provenance import versions
 from armdyn._version import __version__
+from armdyn.arm import Arm, Parameters
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import check_state_options, sample_states
+from armdyn.compiled.dynamics import Dynamics
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
+from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
            "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
@@ -172,7 +177,7 @@ class ValidationReport:
 
     def to_json(self) -> dict:
         """The documented schema ``armdyn.validate/1`` (see README)."""
-        def state(i):
+        def state(i: int) -> dict:
             return {k: self.states[k][i].tolist() for k in ("q", "dq", "ddq", "tau")}
 
         return {
@@ -203,7 +208,7 @@ class ValidationReport:
         return junit(suite_name(kind, self.robot, self.base, self.tip, self.xacro_args), cases)
 
 
-def _finite_or_str(value: float):
+def _finite_or_str(value: float) -> float | str:
     return value if math.isfinite(value) else str(value)
 
 
@@ -218,10 +223,10 @@ def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
     check_state_options(samples, seed)
 
 
-def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
-             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None, xacro_args: dict | None = None,
-             parameters=None) -> ValidationReport:
+def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+             dynamics: Dynamics | None = None, backend: str | None = None,
+             xacro_args: dict | None = None, parameters: Parameters = None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -274,7 +279,8 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                        parameters=list(getattr(dynamics, "parameters", [])))
 
 
-def reference_values(arm, samples: int, seed: int, parameter_map=None,
+def reference_values(arm: Arm, samples: int, seed: int,
+                     parameter_map: ParameterMap | None = None,
                      derivatives: bool = False) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
 
@@ -311,8 +317,8 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
     return states, refs
 
 
-def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
-                    joint_names) -> QuantityResult:
+def quantity_result(name: str, current: np.ndarray, refs: dict, rtol: float, atol: float,
+                    joint_names: Sequence[str]) -> QuantityResult:
     """How ``current`` (an array over the states) compares with Pinocchio's ``refs[name]``.
 
     A ddq mismatch where M is singular to working precision says so in its note.
@@ -325,7 +331,7 @@ def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
     return explain_forward_dynamics(result, refs["M"])
 
 
-def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol: float,
+def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, rtol: float,
                 atol: float, xacro_args: dict | None = None, model: str = "",
                 parameters: list | None = None) -> ValidationReport:
     """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
@@ -337,7 +343,7 @@ def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol:
         parameters=list(parameters or []))
 
 
-def refuse_massless_joints(arm) -> None:
+def refuse_massless_joints(arm: Arm) -> None:
     """Say, before computing, which link a joint that moves no mass or inertia has.
 
     A joint that moves nothing with mass or inertia makes M singular: forward dynamics, and so
@@ -364,18 +370,19 @@ def _derivatives(values: dict) -> dict:
             "∂ddq/∂q": ddq_q, "∂ddq/∂dq": ddq_dq, "M⁻¹": Minv}
 
 
-def _blocks(value):
+def _blocks(value: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Three (…, n, n) blocks of a tuple of them, or of an array (…, 3, n, n)."""
     return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
 
 
-def _forward(function, q, dq, tau, shape: tuple, extra=()) -> np.ndarray:
+def _forward(function: Callable[..., Any], q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
+             shape: tuple, extra: tuple = ()) -> np.ndarray:
     """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
 
     NaN is a mismatch, explained in the report. ``extra``: a parametric model's ``p``.
     """
 
-    def array(result):
+    def array(result: Any) -> np.ndarray:
         return np.stack(result, axis=-3) if isinstance(result, tuple) else result
 
     try:
@@ -409,7 +416,7 @@ def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityR
                                 "almost no inertia")
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> type:
     # PinocchioReference (also re-exported by armdyn.checks) is imported on first use,
     # which ``import armdyn`` should not pay for:
     if name == "PinocchioReference":
