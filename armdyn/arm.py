@@ -33,7 +33,7 @@ Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
 JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 2
+CHAIN_FORMAT = 3
 
 
 class Arm:

@@ -130,7 +130,7 @@ def unsupported_joint(source: str, name: str, kind: str,
 
 
 def _check_joint(joint, source: str, link_names: set):
-    """Check the joint's type, links, origin, axis, limits and mimic numbers.
+    """Check the joint's type, links, origin, axis, limits, dynamics and mimic numbers.
 
     Returns the error of a floating or planar joint (not raised: it matters only if the joint
     moves) or None.
@@ -157,6 +157,9 @@ def _check_joint(joint, source: str, link_names: set):
             raise URDFAxisError(source, "joint", name, f"axis xyz=\"{axis_node.get('xyz')}\""
                                 " has zero length", "give a non-zero axis, e.g. \"0 0 1\"")
     _check_limit(joint, source, name, kind)
+    dynamics = joint.find("dynamics")  # damping and friction: joint terms (urdf/joint_terms.py)
+    for attribute in ("damping", "friction"):
+        floats(source, "joint", name, dynamics, attribute, 1)
     mimic = joint.find("mimic")
     if mimic is not None:
         floats(source, "joint", name, mimic, "multiplier", 1)

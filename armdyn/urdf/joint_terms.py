@@ -21,7 +21,7 @@ import numpy as np
 
 from armdyn.chain import Chain
 from armdyn.errors import InputError
-from armdyn.urdf._xml import parse_xml
+from armdyn.urdf._xml import floats, parse_xml
 
 __all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "left_out_note",
            "regressor_columns", "urdf_joint_dynamics"]
@@ -70,20 +70,12 @@ def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes) -> dict[str, dict[str, 
         element = joint.find("dynamics")
         if name not in chain_joints or element is None:
             continue
-        values = {kind: _number(element, attribute, name, chain.source)
+        # The numbers the URDF checks passed when the chain was read (urdf/checks.py).
+        values = {kind: floats(chain.source, "joint", name, element, attribute, 1, [0.0])[0]
                   for kind, attribute in URDF_ATTRIBUTES.items()}
         if any(values.values()):
             found[name] = values
     return found
-
-
-def _number(element, attribute: str, joint: str, source: str) -> float:
-    text = element.get(attribute)
-    try:
-        return float(text) if text is not None else 0.0
-    except ValueError:
-        raise InputError(f"{source}: joint {joint!r} <dynamics {attribute}={text!r}>: give a "
-                         "decimal number like 0.5") from None
 
 
 def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None) -> JointTerms:

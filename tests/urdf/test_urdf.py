@@ -564,6 +564,14 @@ BAD_URDFS = {
                   "joint 'elbow': axis .* has zero length"),
     "lower-above-upper": (arm_with(elbow().replace('lower="-2"', 'lower="3"'), FOREARM),
                           URDFValueError, "joint 'elbow': .*lower > upper"),
+    # <dynamics>: read by the same checks, not by a plain float() where joint terms ask.
+    "nan-damping": (arm_with(elbow().replace("</joint>", '<dynamics damping="nan"/></joint>'),
+                             FOREARM), URDFValueError,
+                    "joint 'elbow': <dynamics damping=\"nan\">: nan is not finite"),
+    "two-frictions": (arm_with(elbow().replace("</joint>",
+                                              '<dynamics friction="0.1 0.2"/></joint>'),
+                              FOREARM), URDFValueError,
+                     "joint 'elbow': <dynamics friction=\"0.1 0.2\"> has 2 number"),
 }
 
 
