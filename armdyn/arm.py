@@ -19,12 +19,19 @@ from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics
 from armdyn.compiled.dynamics import Dynamics
+from armdyn.description import (
+    JointTerms,
+    ParameterMap,
+    ParameterSpace,
+    body_parameters,
+    parameter_names,
+)
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
-from armdyn.urdf.joint_terms import JointTerms, joint_terms
+from armdyn.urdf.joint_terms import joint_terms
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
-from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
-from armdyn.urdf.parameters import ParameterSpace, parameter_space
+from armdyn.urdf.parameter_map import read_parameter_file
+from armdyn.urdf.parameters import parameter_space
 
 # What ``parameters=`` takes: a map, a TOML file, or names and globs (one comma-separated str).
 Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
@@ -131,9 +138,6 @@ class Arm:
             ``<link>.m, .mx, .my, .mz`` (m c), ``.Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz`` (the
             inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … .
         """
-        # SymEngine (65 ms) comes with the regressor's module: only for this call.
-        from armdyn.symbolic.regressor import body_parameters, parameter_names
-
         terms = self.joint_terms(joint_terms)
         values = [body_parameters(body.inertia) for body in self.chain.bodies]
         values += [np.asarray(getattr(terms, kind), dtype=float) for kind in terms.kinds]

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from armdyn.arm import load_urdf_string
+from armdyn.description import ParameterMap
 from armdyn.errors import InputError, one_line
-from armdyn.urdf.parameter_map import ParameterMap
 from armdyn.urdf.parameters import sample_values, urdf_with_values
 
 __all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at", "sample_inputs"]

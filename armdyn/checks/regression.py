@@ -50,8 +50,8 @@ from armdyn.checks.snapshot import (
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
 from armdyn.compiled.dynamics import Dynamics
+from armdyn.description import ParameterMap
 from armdyn.errors import ChainSelectionError, InputError, one_line
-from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "rewrite_call"]

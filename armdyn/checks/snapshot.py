@@ -38,8 +38,8 @@ from armdyn._version import __version__
 from armdyn.arm import load_urdf
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states
+from armdyn.description import ParameterMap
 from armdyn.errors import InputError, SnapshotError, one_line
-from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = [
     "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "Recorded", "SCHEMA",

@@ -23,8 +23,8 @@ from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import check_state_options, sample_states
 from armdyn.compiled.dynamics import Dynamics
+from armdyn.description import ParameterMap
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
-from armdyn.urdf.parameter_map import ParameterMap
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
            "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",

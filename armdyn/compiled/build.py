@@ -60,11 +60,9 @@ from armdyn.compiled.c_extension import (
 from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.regressor_kernels import ArrayRegressor
+from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import BackendError, CompilationError, FallbackWarning
 from armdyn.methods import check_method
-from armdyn.urdf.joint_terms import JointTerms
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "14"

@@ -10,8 +10,8 @@ import numpy as np
 
 from armdyn.chain import Chain
 from armdyn.compiled.array_kernels import FastEntries, KernelSet
+from armdyn.description import regressor_columns
 from armdyn.errors import BackendError, InputError, SingularMassMatrixError
-from armdyn.urdf.joint_terms import regressor_columns
 
 
 class Quantity(NamedTuple):

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armdyn.description import INERTIAL_FIELDS
 from armdyn.errors import (
     ArmdynWarning,
     IdentificationError,
@@ -116,9 +117,6 @@ def body_layout(names) -> tuple[list[tuple[str, int]], list[int]]:
     Raises:
         InputError: a body's ten columns are not together in :data:`INERTIAL_FIELDS` order.
     """
-    # SymEngine (65 ms) comes with the regressor's module, which owns the fields' names
-    from armdyn.symbolic.regressor import INERTIAL_FIELDS
-
     names = list(names)
     bodies, non_negative, column = [], [], 0
     while column < len(names):

@@ -38,6 +38,7 @@ import numpy as np
 from armdyn._files import check_output
 from armdyn.arm import load_urdf_string
 from armdyn.chain import Inertia
+from armdyn.description import body_parameters
 from armdyn.errors import ArmdynWarning, IdentificationError, InputError, UsageError
 from armdyn.identification.consistent import body_layout, is_physical, non_physical_bodies
 from armdyn.identification.xml_spans import Edits, scan
@@ -68,9 +69,6 @@ def inertia_of(parameters) -> Inertia:
 
 
 def _parameters(inertia: Inertia) -> np.ndarray:
-    # SymEngine (65 ms) comes with the regressor's module, which owns the parameters' order
-    from armdyn.symbolic.regressor import body_parameters
-
     return body_parameters(inertia)
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import symengine as se
 
 from armdyn.chain import Chain
+from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
@@ -27,9 +28,6 @@ from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import constant
-from armdyn.urdf.joint_terms import JointTerms
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import ParameterSpace
 
 __all__ = ["METHODS", "EquationsOfMotion", "derive"]
 

@@ -21,6 +21,7 @@ import numpy as np
 import symengine as se
 
 from armdyn.chain import Body, Chain, Inertia
+from armdyn.description import INERTIA_INDEX, ORIGIN_FIELDS, ParameterMap, ParameterSpace
 from armdyn.symbolic.vectors import (
     ZERO,
     add,
@@ -32,8 +33,6 @@ from armdyn.symbolic.vectors import (
     transpose,
     vector,
 )
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import INERTIA_INDEX, ORIGIN_FIELDS, ParameterSpace
 
 
 def parameter_symbols(count: int) -> list:

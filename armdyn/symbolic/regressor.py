@@ -21,35 +21,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 import symengine as se
 
-from armdyn.chain import Chain, Inertia
+from armdyn.chain import Chain
+from armdyn.description import (  # noqa: F401 - re-exported (moved to the shared stage)
+    INERTIAL_ENTRIES,
+    INERTIAL_FIELDS,
+    REGRESSOR_COLUMNS,
+    body_parameters,
+    parameter_names,
+    regressor_columns,
+)
 from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.recursive import body_motions
 from armdyn.symbolic.vectors import ZERO, add, cross, dot, matvec, vector
-from armdyn.urdf.joint_terms import REGRESSOR_COLUMNS, regressor_columns
-
-# The ten inertial parameters of a body, Pinocchio's order.
-INERTIAL_FIELDS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
-# (row, column) of each rotational-inertia parameter (the 5th to the 10th).
-_INERTIA_ENTRIES = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
-
-
-def body_parameters(inertia: Inertia) -> np.ndarray:
-    """A body's ten parameters :data:`INERTIAL_FIELDS` about its frame's origin (shape (10,))."""
-    m, c = float(inertia.mass), np.asarray(inertia.com, dtype=float)
-    about_origin = np.asarray(inertia.inertia, dtype=float) + m * (np.dot(c, c) * np.eye(3)
-                                                                   - np.outer(c, c))
-    return np.array([m, *(m * c), *(about_origin[r, k] for r, k in _INERTIA_ENTRIES)])
-
-
-def parameter_names(chain: Chain, joint_columns=()) -> list[str]:
-    """Names of the columns: ``<link>.<field>`` per body, then ``<joint>.<kind>`` per kind."""
-    names = [f"{body.links[0]}.{name}" for body in chain.bodies for name in INERTIAL_FIELDS]
-    return names + [f"{joint}.{kind}" for kind in regressor_columns(joint_columns)
-                    for joint in chain.joint_names]
 
 
 @dataclass
@@ -132,7 +118,7 @@ def _unit_wrenches(motion, let_all):
         e[k] = se.Integer(1)
         wrenches.append((let_all(add(cross(alpha, e), cross(omega, cross(omega, e)))),
                          let_all(cross(e, a))))
-    for r, c in _INERTIA_ENTRIES:
+    for r, c in INERTIAL_ENTRIES:
         basis = [[ZERO] * 3 for _ in range(3)]
         basis[r][c] = basis[c][r] = se.Integer(1)
         moment = add(matvec(basis, alpha), cross(omega, matvec(basis, omega)))

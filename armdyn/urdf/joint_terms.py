@@ -15,46 +15,19 @@ their values per joint; :func:`joint_terms` reads a user's choice, taking the UR
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from armdyn.chain import Chain
+from armdyn.description import KINDS, REGRESSOR_COLUMNS, JointTerms, regressor_columns
 from armdyn.errors import InputError
 from armdyn.urdf._xml import floats, parse_xml
 
 __all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "left_out_note",
            "regressor_columns", "urdf_joint_dynamics"]
 
-# The kinds of joint term, in the order of their regressor columns.
-KINDS = ("armature", "viscous", "coulomb")
-# The regressor's joint columns: one per joint for each kind, and a torque offset.
-REGRESSOR_COLUMNS = (*KINDS, "offset")
 # Where the URDF gives each kind: <dynamics damping="..." friction="..."/>.
 URDF_ATTRIBUTES = {"viscous": "damping", "coulomb": "friction"}
-
-
-@dataclass(frozen=True)
-class JointTerms:
-    """Which joint terms a model has, with one value per chain joint.
-
-    Attributes:
-        armature: Ia per joint (kg·m² or kg), or None: not in the model.
-        viscous: fv per joint (N·m·s/rad or N·s/m), or None.
-        coulomb: fc per joint (N·m or N), or None.
-    """
-
-    armature: tuple[float, ...] | None = None
-    viscous: tuple[float, ...] | None = None
-    coulomb: tuple[float, ...] | None = None
-
-    @property
-    def kinds(self) -> tuple[str, ...]:
-        """The kinds in the model, in :data:`KINDS` order."""
-        return tuple(kind for kind in KINDS if getattr(self, kind) is not None)
-
-    def __bool__(self) -> bool:
-        return bool(self.kinds)
 
 
 def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes) -> dict[str, dict[str, float]]:
@@ -144,21 +117,6 @@ def _per_joint(chain: Chain, kind: str, given) -> tuple[float, ...]:
         raise InputError(f"joint_terms[{kind!r}] has {len(values)} values; give {chain.dof}, "
                          f"one per joint ({', '.join(names)}), or one number for all")
     return values
-
-
-def regressor_columns(columns) -> tuple[str, ...]:
-    """Joint columns (names, or one comma-separated string) in :data:`REGRESSOR_COLUMNS` order.
-
-    Raises:
-        InputError: an unknown column.
-    """
-    if isinstance(columns, str):
-        columns = [part.strip() for part in columns.split(",") if part.strip()]
-    unknown = [kind for kind in columns if kind not in REGRESSOR_COLUMNS]
-    if unknown:
-        raise InputError(f"unknown regressor column {unknown[0]!r}; valid: "
-                         f"{', '.join(REGRESSOR_COLUMNS)}")
-    return tuple(kind for kind in REGRESSOR_COLUMNS if kind in columns)
 
 
 def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None) -> str | None:

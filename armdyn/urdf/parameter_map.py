@@ -26,61 +26,17 @@ import ast
 import math
 import re
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import tomllib
 
+from armdyn.description import CONSTANTS, FUNCTIONS, ParameterMap, ParameterSpace
 from armdyn.errors import ArmdynWarning, InputError, one_line
-from armdyn.urdf.parameters import ParameterSpace
 
 __all__ = ["FUNCTIONS", "ParameterMap", "read_parameter_file"]
 
-# Functions and constants an expression may use (their names in SymEngine are the same).
-FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan}
-CONSTANTS = {"pi": math.pi}
 _ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Load, ast.Call,
             ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
-
-
-@dataclass(frozen=True)
-class ParameterMap:
-    """The inputs of a parametric model and the URDF numbers they set.
-
-    Attributes:
-        inputs: names of the entries of ``p``, in order.
-        nominal: their nominal values.
-        expressions: ``((URDF parameter, expression in the inputs), ...)``; empty when every
-            input is itself a URDF parameter.
-        source: the parameter file, or ``""``.
-    """
-
-    inputs: tuple
-    nominal: tuple
-    expressions: tuple = ()
-    source: str = ""
-
-    @classmethod
-    def of_names(cls, space: ParameterSpace, names) -> ParameterMap:
-        """Each of ``names`` (URDF parameters of ``space``) an input of its own."""
-        names = tuple(names)
-        return cls(names, tuple(float(v) for v in space.values(names)))
-
-    @property
-    def urdf_names(self) -> tuple:
-        """The URDF parameters the inputs set."""
-        return tuple(name for name, _ in self.expressions) if self.expressions else self.inputs
-
-    def urdf_values(self, p) -> dict:
-        """``{URDF parameter: value}`` at input values ``p`` (shape (k,))."""
-        values = [float(v) for v in np.asarray(p, dtype=float).reshape(-1)]
-        if not self.expressions:
-            return dict(zip(self.inputs, values))
-        scope = {**FUNCTIONS, **CONSTANTS, **dict(zip(self.inputs, values))}
-        return {name: float(eval(compile(ast.parse(text, mode="eval"), name, "eval"),  # noqa: S307
-                                 {"__builtins__": {}}, scope))
-                for name, text in self.expressions}
 
 
 def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:

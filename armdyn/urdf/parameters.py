@@ -16,129 +16,22 @@ gravity, given by ``gravity.*``) and have no parameters.
 
 from __future__ import annotations
 
-import difflib
-import fnmatch
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from lxml import etree
 
 from armdyn.chain import Chain
-from armdyn.errors import InputError, one_line
+from armdyn.description import (
+    INERTIA_FIELDS,
+    INERTIA_INDEX,
+    ORIGIN_FIELDS,
+    LockedJoint,
+    ParameterSpace,
+)
 from armdyn.urdf._xml import parse_xml
 
 __all__ = ["ORIGIN_FIELDS", "INERTIA_FIELDS", "ParameterSpace", "parameter_space"]
-
-ORIGIN_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")
-INERTIA_FIELDS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-# (row, column) of each inertia field in the 3 × 3 tensor.
-INERTIA_INDEX = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2),
-                 "izz": (2, 2)}
-
-
-@dataclass(frozen=True)
-class LockedJoint:
-    """An actuated joint off the chain, locked at 0 (its ``q`` may be a parameter).
-
-    Attributes:
-        type: URDF joint type; axis: unit axis in the joint frame.
-    """
-
-    type: str
-    axis: np.ndarray
-
-
-@dataclass(frozen=True)
-class ParameterSpace:
-    """Every parameter of a chain with its URDF (nominal) value.
-
-    Attributes:
-        chain: the chain the names refer to.
-        nominal: ``{name: value}`` in a fixed order (links, joints, gravity).
-        inertial_rotations: ``{link: R}`` of each link's ``<inertial>`` origin rpy (absent:
-            the identity).
-        locked: ``{joint: LockedJoint}`` of the locked joints inside moving bodies.
-    """
-
-    chain: Chain
-    nominal: dict
-    inertial_rotations: dict = field(default_factory=dict)
-    locked: dict = field(default_factory=dict)
-
-    @property
-    def names(self) -> list[str]:
-        """Every parameter name, in order."""
-        return list(self.nominal)
-
-    def select(self, patterns) -> tuple[str, ...]:
-        """The names matching ``patterns`` (names or globs such as ``*.mass``), in order.
-
-        Raises:
-            InputError: a pattern matches no parameter (with the closest names).
-        """
-        if isinstance(patterns, str):
-            patterns = [patterns]
-        chosen = set()
-        for pattern in patterns:
-            pattern = str(pattern).strip()
-            matched = [name for name in self.nominal if fnmatch.fnmatchcase(name, pattern)]
-            if not matched:
-                raise InputError(self.unknown_message(pattern, self.names))
-            chosen.update(matched)
-        return tuple(name for name in self.nominal if name in chosen)
-
-    def unknown_message(self, pattern: str, names, where: str | None = None) -> str:
-        """One line saying that ``pattern`` matches none of ``names``, with the closest.
-
-        ``where`` opens the line (default: the URDF file).
-        """
-        names = list(names)
-        close = difflib.get_close_matches(pattern, names, n=3, cutoff=0.5)
-        hint = (f"closest: {', '.join(close)}" if close else
-                f"names look like {', '.join(names[:3])}, ..., {names[-1]}")
-        where = self.chain.source if where is None else where
-        return one_line(f"{where}: parameter '{pattern}' matches no number of the "
-                        f"chain {self.chain.base} -> {self.chain.tip}; {hint}")
-
-    def non_physical(self, values: dict) -> str | None:
-        """Why ``values`` (``{name: value}``, the rest nominal) make a link non-physical, or None.
-
-        A link is physical when its mass is ≥ 0 and its inertia tensor is positive
-        semi-definite with principal moments satisfying the triangle inequality
-        (each ≤ the sum of the other two), within 1e-12 of the tensor's scale.
-        """
-        links = [part.link for body in self.chain.bodies for part in body.parts]
-        for link in links:
-            def value(name, link=link):
-                key = f"{link}.{name}"
-                return float(values.get(key, self.nominal[key]))
-
-            mass = value("mass")
-            if not mass >= 0.0:
-                return f"link '{link}': mass {mass:g} kg is negative; give a mass >= 0"
-            tensor = np.zeros((3, 3))
-            for name, (r, c) in INERTIA_INDEX.items():
-                tensor[r, c] = tensor[c, r] = value(f"inertia.{name}")
-            moments = np.linalg.eigvalsh(tensor)
-            slack = 1e-12 * max(float(np.abs(moments).max()), 1e-300)
-            if moments[0] < -slack:
-                return (f"link '{link}': inertia tensor is not positive semi-definite "
-                        f"(principal moments {_moments(moments)}); give ixx..izz of a real body")
-            if moments[2] > moments[0] + moments[1] + slack:
-                return (f"link '{link}': principal moments {_moments(moments)} fail the triangle "
-                        "inequality (the largest exceeds the sum of the others); give ixx..izz "
-                        "of a real body")
-        return None
-
-    def values(self, names) -> np.ndarray:
-        """The nominal values of ``names``, as a float64 array."""
-        return np.array([self.nominal[name] for name in names], dtype=float)
-
-
-def _moments(moments) -> str:
-    return ", ".join(f"{m:.6g}" for m in moments)
-
 
 def parameter_space(chain: Chain, urdf_bytes: bytes | None = None) -> ParameterSpace:
     """The parameters of a chain, read with its URDF's bytes for what the chain lacks.
