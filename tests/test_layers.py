@@ -238,3 +238,11 @@ def test_the_model_stages_do_not_reach_into_the_urdf_reader(module):
     found = [f"line {line}: {target}" for line, target, _ in _armdyn_imports(module)
              if target == "armdyn.urdf" or target.startswith("armdyn.urdf.")]
     assert not found, f"{module} imports the URDF reader: " + "; ".join(found)
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if _stage(m) != RANK["urdf"]])
+def test_only_the_urdf_stage_reads_xml(module):
+    """lxml is imported by armdyn/urdf/ alone: the checks hand engines the text it makes."""
+    found = [f"line {line}" for line, target, _ in _imports(MODULES[module])
+             if target.split(".")[0] == "lxml"]
+    assert not found, f"{module} imports lxml at " + ", ".join(found)

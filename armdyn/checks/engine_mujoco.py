@@ -23,7 +23,6 @@ from __future__ import annotations
 from importlib.metadata import version
 
 import numpy as np
-from lxml import etree
 
 from armdyn.checks.engines import engine_urdf, missing_engine, refused_element
 from armdyn.errors import URDFStructureError
@@ -75,8 +74,7 @@ class MujocoEngine:
 
     def __init__(self, arm, compiler: dict | None = None):
         self.version = version("mujoco")
-        extra = etree.Element("mujoco")
-        etree.SubElement(extra, "compiler", {**COMPILER, **(compiler or {})})
+        extra = ("mujoco", {"compiler": {**COMPILER, **(compiler or {})}})
         self.warnings = []
         previous = mujoco.get_mju_user_warning()
         # MuJoCo's compiler prints its warnings (joint limits it ignores, which the comparison

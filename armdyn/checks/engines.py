@@ -11,10 +11,11 @@ link and the engine's reason.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
-from lxml import etree
-
+from armdyn.arm import Arm
 from armdyn.errors import MissingDependencyError
+from armdyn.urdf.text import engine_text
 
 __all__ = ["ENGINES", "ENGINES_EXTRA", "CROSSCHECKED", "engine_urdf", "missing_engine",
            "refused_element"]
@@ -32,7 +33,8 @@ def missing_engine(engine: str, exc: ImportError) -> MissingDependencyError:
                                   f"{ENGINES_EXTRA}")
 
 
-def engine_urdf(arm, lock: bool = True, extra=None) -> str:
+def engine_urdf(arm: Arm, lock: bool = True,
+                extra: tuple[str, Mapping[str, Mapping[str, str]]] | None = None) -> str:
     """The arm's URDF as text an engine can load exactly as armdyn reads it.
 
     ``<visual>`` and ``<collision>`` are removed (their ``package://`` meshes would have to be
@@ -44,23 +46,11 @@ def engine_urdf(arm, lock: bool = True, extra=None) -> str:
     Args:
         arm: the :class:`~armdyn.arm.Arm`.
         lock: turn the joints off the chain into fixed joints.
-        extra: an element (lxml) appended to ``<robot>`` (MuJoCo's ``<mujoco>``), replacing
-            any element of the same tag already there.
+        extra: ``(tag, {child tag: attributes})`` appended to ``<robot>`` (MuJoCo's
+            ``<mujoco><compiler .../></mujoco>``), replacing any element of the same tag.
     """
-    root = etree.fromstring(arm.urdf_bytes)
-    for node in root.xpath("//visual|//collision"):
-        node.getparent().remove(node)
-    locked = set(arm.chain.locked_joints) if lock else set()
-    for joint in root.findall("joint"):
-        if joint.get("name") in locked:
-            joint.set("type", "fixed")
-            for child in joint.findall("mimic"):
-                joint.remove(child)
-    if extra is not None:
-        for old in root.findall(extra.tag):
-            root.remove(old)
-        root.append(extra)
-    return etree.tostring(root, encoding="unicode")
+    locked = arm.chain.locked_joints if lock else ()
+    return engine_text(arm.urdf_bytes, arm.source, locked, extra)
 
 
 def refused_element(message: str) -> str | None:

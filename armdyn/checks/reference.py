@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from lxml import etree
 
 from armdyn.errors import MissingDependencyError, PinocchioMismatchError, URDFStructureError
+from armdyn.urdf.text import urdf_text
 
 try:
     import pinocchio as pin
@@ -188,8 +188,7 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
         URDFStructureError, PinocchioMismatchError: as :class:`PinocchioReference`.
     """
     try:
-        # lxml decodes whatever encoding the file declares; Pinocchio takes text.
-        text = etree.tostring(etree.fromstring(arm.urdf_bytes), encoding="unicode")
+        text = urdf_text(arm.urdf_bytes, arm.source)
         full = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,

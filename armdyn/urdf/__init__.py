@@ -5,7 +5,9 @@ Modules, in pipeline order: :mod:`~armdyn.urdf.read` (a file's bytes, ``.xacro``
 :mod:`~armdyn.urdf.checks` (pass 2: the raw XML), :mod:`~armdyn.urdf.build` (pass 3: tree,
 base and tip, folding), and :mod:`~armdyn.urdf.example_robots` (example-robot-data's URDFs);
 :mod:`~armdyn.urdf.parameters` names every number of a chain's dynamics,
-:mod:`~armdyn.urdf.parameter_map` reads parameter files.
+:mod:`~armdyn.urdf.parameter_map` reads parameter files (the types they fill are in
+:mod:`armdyn.description`), :mod:`~armdyn.urdf.joint_terms` reads ``<dynamics>``, and
+:mod:`~armdyn.urdf.text` gives the URDF as text to Pinocchio and the other engines.
 """
 
 from armdyn.urdf._xml import parse_xml

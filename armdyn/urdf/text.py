@@ -1,0 +1,54 @@
+"""The URDF as text for the other readers of it: Pinocchio, iDynTree and MuJoCo.
+
+The XML is parsed here, by the same safe parser as the import (:func:`armdyn.urdf._xml.
+parse_xml`), so that the checks hand the engines text and never read XML themselves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from lxml import etree
+
+from armdyn.urdf._xml import parse_xml
+
+__all__ = ["engine_text", "urdf_text"]
+
+
+def urdf_text(urdf_bytes: bytes, source: str) -> str:
+    """The URDF decoded to text, whatever encoding it declares (Pinocchio takes text)."""
+    return etree.tostring(parse_xml(urdf_bytes, source), encoding="unicode")
+
+
+def engine_text(urdf_bytes: bytes, source: str, locked: Iterable[str] = (),
+                extra: tuple[str, Mapping[str, Mapping[str, str]]] | None = None) -> str:
+    """The URDF as text an engine loads exactly as armdyn reads it.
+
+    ``<visual>`` and ``<collision>`` are removed (their ``package://`` meshes would have to be
+    found, and an engine could derive inertia from them); every joint named in ``locked``
+    becomes a fixed joint at its ``<origin>`` (its ``<mimic>`` dropped), which is exactly the
+    joint locked at 0.
+
+    Args:
+        urdf_bytes: the URDF; source: its name, for errors.
+        locked: joints to make fixed.
+        extra: ``(tag, {child tag: attributes})``, an element appended to ``<robot>``
+            (MuJoCo's ``("mujoco", {"compiler": {...}})``), replacing any element of that tag.
+    """
+    root = parse_xml(urdf_bytes, source)
+    for node in root.xpath("//visual|//collision"):
+        node.getparent().remove(node)
+    locked = set(locked)
+    for joint in root.findall("joint"):
+        if joint.get("name") in locked:
+            joint.set("type", "fixed")
+            for child in joint.findall("mimic"):
+                joint.remove(child)
+    if extra is not None:
+        tag, children = extra
+        for old in root.findall(tag):
+            root.remove(old)
+        element = etree.SubElement(root, tag)
+        for child, attributes in children.items():
+            etree.SubElement(element, child, dict(attributes))
+    return etree.tostring(root, encoding="unicode")
