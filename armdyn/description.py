@@ -18,9 +18,11 @@ import ast
 import difflib
 import fnmatch
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from armdyn.chain import Chain, Inertia
 from armdyn.errors import InputError, one_line
@@ -59,7 +61,7 @@ class JointTerms:
         return bool(self.kinds)
 
 
-def regressor_columns(columns) -> tuple[str, ...]:
+def regressor_columns(columns: str | Iterable[str]) -> tuple[str, ...]:
     """Joint columns (names, or one comma-separated string) in :data:`REGRESSOR_COLUMNS` order.
 
     Raises:
@@ -115,7 +117,7 @@ class ParameterSpace:
         """Every parameter name, in order."""
         return list(self.nominal)
 
-    def select(self, patterns) -> tuple[str, ...]:
+    def select(self, patterns: str | Iterable[str]) -> tuple[str, ...]:
         """The names matching ``patterns`` (names or globs such as ``*.mass``), in order.
 
         Raises:
@@ -132,7 +134,8 @@ class ParameterSpace:
             chosen.update(matched)
         return tuple(name for name in self.nominal if name in chosen)
 
-    def unknown_message(self, pattern: str, names, where: str | None = None) -> str:
+    def unknown_message(self, pattern: str, names: Iterable[str],
+                        where: str | None = None) -> str:
         """One line saying that ``pattern`` matches none of ``names``, with the closest.
 
         ``where`` opens the line (default: the URDF file).
@@ -154,7 +157,7 @@ class ParameterSpace:
         """
         links = [part.link for body in self.chain.bodies for part in body.parts]
         for link in links:
-            def value(name, link=link):
+            def value(name: str, link: str = link) -> float:
                 key = f"{link}.{name}"
                 return float(values.get(key, self.nominal[key]))
 
@@ -175,12 +178,12 @@ class ParameterSpace:
                         "of a real body")
         return None
 
-    def values(self, names) -> np.ndarray:
+    def values(self, names: Iterable[str]) -> np.ndarray:
         """The nominal values of ``names``, as a float64 array."""
         return np.array([self.nominal[name] for name in names], dtype=float)
 
 
-def _moments(moments) -> str:
+def _moments(moments: np.ndarray) -> str:
     return ", ".join(f"{m:.6g}" for m in moments)
 
 
@@ -206,7 +209,7 @@ class ParameterMap:
     source: str = ""
 
     @classmethod
-    def of_names(cls, space: ParameterSpace, names) -> ParameterMap:
+    def of_names(cls, space: ParameterSpace, names: Iterable[str]) -> ParameterMap:
         """Each of ``names`` (URDF parameters of ``space``) an input of its own."""
         names = tuple(names)
         return cls(names, tuple(float(v) for v in space.values(names)))
@@ -216,7 +219,7 @@ class ParameterMap:
         """The URDF parameters the inputs set."""
         return tuple(name for name, _ in self.expressions) if self.expressions else self.inputs
 
-    def urdf_values(self, p) -> dict:
+    def urdf_values(self, p: ArrayLike) -> dict[str, float]:
         """``{URDF parameter: value}`` at input values ``p`` (shape (k,))."""
         values = [float(v) for v in np.asarray(p, dtype=float).reshape(-1)]
         if not self.expressions:
@@ -241,7 +244,7 @@ def body_parameters(inertia: Inertia) -> np.ndarray:
     return np.array([m, *(m * c), *(about_origin[r, k] for r, k in INERTIAL_ENTRIES)])
 
 
-def parameter_names(chain: Chain, joint_columns=()) -> list[str]:
+def parameter_names(chain: Chain, joint_columns: str | Iterable[str] = ()) -> list[str]:
     """Names of the columns: ``<link>.<field>`` per body, then ``<joint>.<kind>`` per kind."""
     names = [f"{body.links[0]}.{name}" for body in chain.bodies for name in INERTIAL_FIELDS]
     return names + [f"{joint}.{kind}" for kind in regressor_columns(joint_columns)

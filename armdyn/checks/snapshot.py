@@ -29,15 +29,17 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn._version import __version__
-from armdyn.arm import load_urdf
+from armdyn.arm import Arm, Parameters, load_urdf
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict
 from armdyn.checks.states import sample_states
+from armdyn.compiled.dynamics import Dynamics
 from armdyn.description import ParameterMap
 from armdyn.errors import InputError, SnapshotError, one_line
 
@@ -85,7 +87,7 @@ def default_snapshot_path(urdf: str | os.PathLike) -> Path:
     return path
 
 
-def _legacy_snapshot_path(urdf) -> Path:
+def _legacy_snapshot_path(urdf: str | os.PathLike[str]) -> Path:
     """The default name before ``.xacro`` inputs had their own: ``<name>.dyn.json``."""
     path = Path(urdf)
     name = path.name
@@ -111,7 +113,7 @@ def find_snapshot(urdf: str | os.PathLike) -> Path:
     return legacy if recorded == Path(urdf).name else path
 
 
-def evaluate(arm, states: dict, dynamics, reference) -> dict:
+def evaluate(arm: Arm, states: dict, dynamics: Dynamics, reference: Any) -> dict:
     """M, C, g, τ of armdyn and of Pinocchio at the states: {source: {quantity: array}}.
 
     Args:
@@ -121,7 +123,7 @@ def evaluate(arm, states: dict, dynamics, reference) -> dict:
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     ours = {"M": dynamics.M(q), "C": dynamics.C(q, dq), "g": dynamics.g(q),
             "tau": dynamics.tau(q, dq, ddq)}
-    theirs = {name: [] for name in SNAPSHOT_QUANTITIES}
+    theirs: dict[str, list] = {name: [] for name in SNAPSHOT_QUANTITIES}
     zero = np.zeros(arm.dof)
     for s in range(q.shape[0]):
         values = reference.evaluate(q[s], dq[s], ddq[s], zero)
@@ -131,7 +133,7 @@ def evaluate(arm, states: dict, dynamics, reference) -> dict:
             "pinocchio": {k: np.array(v, dtype=float) for k, v in theirs.items()}}
 
 
-def library_versions(arm) -> dict:
+def library_versions(arm: Arm) -> dict:
     """The versions a snapshot records (xacro's too for a ``.xacro`` input)."""
     return versions(("xacro",) if arm.source.endswith(".xacro") else ())
 
@@ -157,7 +159,8 @@ def parameter_record(chosen: ParameterMap) -> dict:
     The inputs' names and nominal values; for a parameter file also its name, the sha256 of
     its content and its expressions (enough to rebuild the model without the file).
     """
-    record = {"names": list(chosen.inputs), "nominal": [float(v) for v in chosen.nominal]}
+    record: dict[str, Any] = {"names": list(chosen.inputs),
+                              "nominal": [float(v) for v in chosen.nominal]}
     if chosen.source:
         try:
             digest = hashlib.sha256(Path(chosen.source).read_bytes()).hexdigest()
@@ -175,7 +178,7 @@ def parameter_map_of(record: dict) -> ParameterMap:
                         tuple(record.get("expressions", {}).items()), record.get("file", ""))
 
 
-def check_nominal(arm, chosen: ParameterMap) -> None:
+def check_nominal(arm: Arm, chosen: ParameterMap) -> None:
     """Refuse nominal values that do not reproduce the URDF's numbers (one line).
 
     Raises:
@@ -190,9 +193,9 @@ def check_nominal(arm, chosen: ParameterMap) -> None:
                 "nominal values that reproduce the URDF's numbers"))
 
 
-def make_snapshot(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                   xacro_args: dict | None = None, backend: str | None = None,
-                  dynamics=None, parameters=None) -> dict:
+                  dynamics: Dynamics | None = None, parameters: Parameters = None) -> dict:
     """The snapshot of an arm's dynamics, as the JSON document of ``armdyn.snapshot/1``.
 
     Args:
@@ -256,7 +259,7 @@ def snapshot_text(document: dict) -> str:
     trip).
     """
 
-    def dump(value, indent: int) -> str:
+    def dump(value: Any, indent: int) -> str:
         pad = " " * indent
         if isinstance(value, dict) and value:
             items = [f"{pad} {json.dumps(k)}: {dump(v, indent + 1)}" for k, v in value.items()]
@@ -291,7 +294,7 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   base: str | None = None, tip: str | None = None,
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None,
-                  parameters=None) -> tuple[dict, Path]:
+                  parameters: Parameters = None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
@@ -310,14 +313,14 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
 class _Reader:
     """Checks a snapshot document's content, with a :class:`SnapshotError` naming the key."""
 
-    def __init__(self, path, command: str | None = None):
+    def __init__(self, path: str | os.PathLike[str], command: str | None = None) -> None:
         self.path = path
         self.command = command
 
-    def fail(self, problem: str):
+    def fail(self, problem: str) -> NoReturn:
         raise SnapshotError(self.path, f"is corrupt: {problem}", rewrite_hint(self.command))
 
-    def get(self, mapping: dict, key: str, kind, where: str = ""):
+    def get(self, mapping: dict, key: str, kind: type | tuple[type, ...], where: str = "") -> Any:
         name = f"{where}.{key}" if where else key
         if not isinstance(mapping, dict) or key not in mapping:
             self.fail(f"'{name}' is missing")
@@ -371,7 +374,7 @@ class Recorded:
     versions: dict
 
 
-def _check_version(document, path, reader: _Reader) -> None:
+def _check_version(document: Any, path: str | os.PathLike[str], reader: _Reader) -> None:
     """The schema and format version: an armdyn snapshot this armdyn reads."""
     command = reader.command or SNAPSHOT_COMMAND
     if not isinstance(document, dict):
@@ -392,7 +395,7 @@ def _check_version(document, path, reader: _Reader) -> None:
             path, f"has format version {max(found)}, newer than this armdyn {__version__} "
             f"reads (version {FORMAT_VERSION})", "upgrade armdyn (pip install -U armdyn), or "
             f"rewrite the snapshot with this armdyn: {command}")
-    if len(found) != 2 or found[0] != found[1] or version < 1:
+    if len(found) != 2 or found[0] != found[1] or not isinstance(version, int) or version < 1:
         reader.fail(f"format_version {version!r} does not match schema '{schema}'")
     recorded = reader.get(document, "checksum", str)
     try:
@@ -403,7 +406,7 @@ def _check_version(document, path, reader: _Reader) -> None:
         reader.fail("its checksum does not match its content (edited by hand, or damaged)")
 
 
-def _read_inputs(document, reader: _Reader) -> dict:
+def _read_inputs(document: dict, reader: _Reader) -> dict:
     inputs = reader.get(document, "inputs", dict)
     for key in ("urdf", "urdf_sha256", "base", "tip"):
         reader.get(inputs, key, str, "inputs")
@@ -430,7 +433,7 @@ def _read_parameters(reader: _Reader, record: dict) -> None:
             reader.fail(f"'{where}.expressions' is empty or has a value that is not a string")
 
 
-def _read_values(document, reader: _Reader, n: int) -> tuple[dict, dict]:
+def _read_values(document: dict, reader: _Reader, n: int) -> tuple[dict, dict]:
     """The states and the recorded values of both libraries, as arrays."""
     states = reader.get(document, "states", dict)
     count = len(reader.get(states, "q", list, "states"))
@@ -449,7 +452,7 @@ def _read_values(document, reader: _Reader, n: int) -> tuple[dict, dict]:
 LIMITS = ("lower", "upper", "effort", "velocity")
 
 
-def _read_joint(reader: _Reader, joint, where: str, version: int) -> dict:
+def _read_joint(reader: _Reader, joint: Any, where: str, version: int) -> dict:
     """One joint of the chain block, in the chain's JSON form.
 
     Version 1 names its translation ``origin_xyz`` and has no limits.
@@ -465,13 +468,13 @@ def _read_joint(reader: _Reader, joint, where: str, version: int) -> dict:
     return record
 
 
-def _read_inertia(reader: _Reader, mapping, where: str) -> dict:
+def _read_inertia(reader: _Reader, mapping: Any, where: str) -> dict:
     return {"mass": reader.number(mapping, "mass", where),
             "com": reader.array(mapping, "com", (3,), where),
             "inertia": reader.array(mapping, "inertia", (3, 3), where)}
 
 
-def _read_part(reader: _Reader, part, where: str) -> dict:
+def _read_part(reader: _Reader, part: Any, where: str) -> dict:
     record = {key: reader.get(part, key, str, where) for key in ("link", "joint", "parent")}
     return {**record, "origin_rotation": reader.array(part, "origin_rotation", (3, 3), where),
             "origin_translation": reader.array(part, "origin_translation", (3,), where),
@@ -479,7 +482,7 @@ def _read_part(reader: _Reader, part, where: str) -> dict:
                                      f"{where}.inertia")}
 
 
-def _read_body(reader: _Reader, body, where: str, version: int) -> dict:
+def _read_body(reader: _Reader, body: Any, where: str, version: int) -> dict:
     """One body of the chain block, in the chain's JSON form.
 
     Version 1 has the mass properties flat in the body and no per-link parts.
@@ -496,7 +499,7 @@ def _read_body(reader: _Reader, body, where: str, version: int) -> dict:
                   for i, part in enumerate(parts)]}
 
 
-def _read_chain(document, reader: _Reader, names: list, version: int) -> Chain:
+def _read_chain(document: dict, reader: _Reader, names: list, version: int) -> Chain:
     """The recorded chain, checked key by key, then built by :func:`chain_from_dict`."""
     block = reader.get(document, "chain", dict)
     ends = {key: reader.get(block, key, str, "chain") for key in ("root", "base", "tip")}
@@ -521,7 +524,8 @@ def _read_chain(document, reader: _Reader, names: list, version: int) -> Chain:
         "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain")})
 
 
-def read_document(document, path, command: str | None = None) -> Recorded:
+def read_document(document: Any, path: str | os.PathLike[str],
+                  command: str | None = None) -> Recorded:
     """Check a snapshot document; returns its content, numbers as arrays.
 
     ``command`` (how to rewrite it, as for :func:`load_snapshot`) goes in the hints.

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 from armdyn._files import check_output, write_output
 from armdyn._version import __version__
 from armdyn.chain import Chain
+from armdyn.description import ParameterMap
 from armdyn.errors import UsageError
 
 # Public functions of the exported C, with what they compute.
@@ -149,7 +151,7 @@ def parametric_api(text: str, count: int, prepared: int = 0) -> str:
                    f"{m.group(1)}{m.group(2)}{m.group(3)}, e, {m.group(4)});"), text)
 
 
-def parameter_data(parameters, prefix: str) -> str:
+def parameter_data(parameters: ParameterMap, prefix: str) -> str:
     """The arrays of parameter names and nominal values."""
     names = ", ".join(_c_string(name) for name in parameters.inputs)
     values = ", ".join(_number_text(v) for v in parameters.nominal)
@@ -177,7 +179,8 @@ def _comment_safe(text: str) -> str:
     return text.replace("*/", "* /")
 
 
-def header_comment(model, xacro_args: dict | None = None, parameters=None) -> str:
+def header_comment(model: Any, xacro_args: dict | None = None,
+                   parameters: ParameterMap | None = None) -> str:
     """The comment opening both files: origin, joint order and limits, units, gravity.
 
     ``parameters``: a parametric model's :class:`~armdyn.urdf.parameter_map.ParameterMap`,
@@ -194,7 +197,7 @@ def header_comment(model, xacro_args: dict | None = None, parameters=None) -> st
               "dq in rad/s or m/s, ddq in rad/s^2 or m/s^2; tau in N m or N), with the URDF's",
               "position limits:"]
     for i, joint in enumerate(chain.joints):
-        limits = ("" if joint.lower is None else
+        limits = ("" if joint.lower is None or joint.upper is None else
                   f", {_number_text(joint.lower)} .. {_number_text(joint.upper)}")
         lines.append(f"  [{i}] {joint.name} ({joint.type}{limits})")
     if chain.locked_joints:
@@ -205,7 +208,7 @@ def header_comment(model, xacro_args: dict | None = None, parameters=None) -> st
     return _comment_safe("\n".join(lines))
 
 
-def _gravity_text(chain: Chain, parameters=None) -> str:
+def _gravity_text(chain: Chain, parameters: ParameterMap | None = None) -> str:
     """Gravity in the root link's frame: the URDF's, or the entries of p that set it."""
     gravity = ", ".join(f"{v:g}" for v in chain.gravity)
     fixed = f"Gravity ({gravity}) m/s^2 in the frame of the root link '{chain.root}'."
@@ -253,7 +256,7 @@ def joint_data(chain: Chain, prefix: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _chain(model) -> Chain:
+def _chain(model: Any) -> Chain:
     """The chain of an :class:`~armdyn.arm.Arm` (which also knows its URDF), or a chain."""
     return model if isinstance(model, Chain) else model.chain
 
@@ -265,13 +268,14 @@ def regressor_source(chain: Chain, internal: str) -> str:
     from armdyn.symbolic.energy import derive_energy_regressors
     from armdyn.symbolic.regressor import derive_regressor
 
-    return "".join(c_source(program, prefix=f"{internal}{kind}_", storage="static ")
+    return "".join(c_source(program, prefix=f"{internal}{kind}_",  # type: ignore[arg-type]
+                            storage="static ")  # a RegressorProgram prints like equations
                    .replace("#include <math.h>\n", "", 1)
                    for kind, program in (("regressor", derive_regressor(chain)),
                                          ("energy", derive_energy_regressors(chain))))
 
 
-def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> str:
+def derivative_functions(derivation: Any, fields: dict, kernels: str, count: int) -> str:
     """The static derivative kernels (named ``<kernels>...``) and the four public functions.
 
     A parametric model's (``count`` parameters) prepare p with ``<kernels>prepare``, the
@@ -292,8 +296,8 @@ def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> 
     return source + DERIVATIVE_BODIES.format(**fields, **extra)
 
 
-def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None, parameters=None,
+def export_c(model: Any, folder: str | Path, name: str | None = None,
+             xacro_args: dict | None = None, parameters: Any = None,
              derivatives: bool = True, regressors: bool = True) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
@@ -344,7 +348,6 @@ def export_c(model, folder: str | Path, name: str | None = None,
     k = len(chosen.inputs) if chosen else 0
     if chosen:
         api = parametric_api(api, k)
-        bodies = None  # after the kernels: they say how many values the prepared set has
         defines += f"#define {name.upper()}_PARAMETERS {k}\n"
     if derivatives:
         api += DERIVATIVE_API.format(**fields, pp=f"const double p[{k}], " if k else "")
@@ -359,7 +362,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
     derivation = (derive(chain, "fast", model.parameter_space, chosen) if chosen
                   else derive(chain, "fast"))
     source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
-    if chosen:
+    if chosen:  # after the kernels: they say how many values the prepared set has
         bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)

@@ -73,7 +73,9 @@ def _from_xml(root, chain: Chain):
     The rpy are taken as written: recovering them from a rotation matrix loses digits near
     pitch ±π/2 (a common origin), where the angles are ill-conditioned.
     """
-    rotations, locked, angles = {}, {}, {}
+    rotations: dict[str, np.ndarray] = {}
+    locked: dict[str, LockedJoint] = {}
+    angles: dict[str, tuple[float, ...]] = {}
     if root is None:
         return rotations, locked, angles
     for joint in root.findall("joint"):
