@@ -26,13 +26,12 @@ from pathlib import Path
 
 import armdyn
 from armdyn._provenance import cpu_model, versions
-from armdyn.identification import excite, identify
+from armdyn.identification import FIT_METHODS, excite, identify
 from armdyn.identification.terms import base_of
 from armdyn.urdf import robot_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 GOAL = 10.0  # s
-METHODS = ("ols", "wls", "consistent")
 
 
 def _median_seconds(function, repeat: int) -> float:
@@ -70,7 +69,7 @@ def main(argv=None) -> str:
              f"Coulomb), {args.samples:,} samples; median of {args.repeat} runs",
              "", "| method | " + " | ".join(inputs) + " | goal |",
              "|---|" + "---|" * len(inputs) + "---|"]
-    for method in METHODS:
+    for method in FIT_METHODS:
         cells = []
         for data in inputs.values():
             identify(arm, data, method=method)  # warm-up (CVXPY's import, first solve)
