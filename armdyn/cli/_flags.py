@@ -15,8 +15,10 @@ __all__ = ["FLAGS", "flag_words"]
 # -> the flag of the commands that pass it.
 FLAGS = {"against": "--against", "base": "--base", "entries": "--entry", "folder": "-o",
          "mass": "--mass", "out_urdf": "-o", "tip": "--tip"}
-_ARGUMENT = re.compile(r"(?<![\w.])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
-_XACRO = re.compile(r"(?<![\w.])xacro_args=\{'([^']*)': [^}]*\}")
+# An argument starts the message or follows a space or "(": never inside a quoted name of the
+# user's (a link named 'tip=x' stays as it is).
+_ARGUMENT = re.compile(r"(?<![^\s(])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
+_XACRO = re.compile(r"(?<![^\s(])xacro_args=\{'([^']*)': [^}]*\}")
 
 
 def flag_words(text: str) -> str:

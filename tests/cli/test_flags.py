@@ -20,6 +20,7 @@ from conftest import urdf_path
     # Not an argument with a flag: left alone.
     ("<xacro:arg name=... default=...>", "<xacro:arg name=... default=...>"),
     ("joint.tip='x' and mytip='y'", "joint.tip='x' and mytip='y'"),
+    ("link 'tip=x': mass", "link 'tip=x': mass"),
 ])
 def test_flag_words(library, command_line):
     assert flag_words(library) == command_line
