@@ -13,12 +13,13 @@ from typing import IO, Any, Union
 
 import numpy as np
 
-from armdyn._files import atomic_write, cache_dir
+from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
-from armdyn.compiled.build import compile_dynamics
-from armdyn.compiled.dynamics import Dynamics
+from armdyn.compiled.build import compile_dynamics, open_regressors
+from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
     JointTerms,
     ParameterMap,
@@ -28,7 +29,7 @@ from armdyn.description import (
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
-from armdyn.urdf.joint_terms import joint_terms
+from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import read_parameter_file
 from armdyn.urdf.parameters import parameter_space
@@ -38,6 +39,8 @@ Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
 # What ``joint_terms=`` takes: JointTerms, kind names (``"viscous,coulomb"``), or
 # ``{kind: values or "urdf"}``.
 JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
+# What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
+Model = Union[Dynamics, ParametricDynamics]
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 3
@@ -58,7 +61,8 @@ class Arm:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
-        self._dynamics: dict[tuple, Dynamics] = {}
+        self._dynamics: dict[tuple, Model] = {}
+        self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
 
     @property
@@ -72,6 +76,20 @@ class Arm:
         return self.chain.dof
 
     @property
+    def frames(self) -> list[str]:
+        """Every link of the URDF, in the file's order: the names frame functions take.
+
+        Links merged into a moving body (by fixed joints, or behind joints off the chain locked
+        at 0: ``tool0``, a gripper's fingers) and links fixed to the world are frames too.
+        """
+        return [frame.name for frame in link_frames(self.chain)]
+
+    @property
+    def mass(self) -> float:
+        """The mass that moves with the chain, kg (links fixed to the world do not count)."""
+        return self.chain.total_mass
+
+    @property
     def source(self) -> str:
         """The URDF file the chain was read from (the chain's ``source``)."""
         return self.chain.source
@@ -82,7 +100,8 @@ class Arm:
         return hashlib.sha256(self.urdf_bytes).hexdigest()
 
     def dynamics(self, backend: str | None = None, method: str = "fast",
-                 parameters: Parameters = None, joint_terms: JointTermsChoice = None) -> Dynamics:
+                 parameters: Parameters = None,
+                 joint_terms: JointTermsChoice = None) -> Model:
         """Compiled M, C, g, tau and forward dynamics (derived on first use, cached on disk).
 
         Args:
@@ -124,6 +143,15 @@ class Arm:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
         return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms)
 
+    def left_out_note(self, terms: JointTerms | None = None,
+                      how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
+        """The line naming the URDF's ``<dynamics>`` values a model leaves out, or None.
+
+        ``terms``: the model's joint terms (None: rigid bodies only); the line ends with
+        ``how`` to add them (see :func:`armdyn.urdf.joint_terms.left_out_note`).
+        """
+        return left_out_note(self.chain, self.urdf_bytes, terms, how)
+
     def inertial_parameters(self, joint_terms: JointTermsChoice = None,
                             offset: bool = False) -> tuple[np.ndarray, list[str]]:
         """The parameters π of the regressor, with Y @ π = τ, and their names.
@@ -153,7 +181,8 @@ class Arm:
         Args:
             joint_terms: as for :meth:`dynamics`: their columns (and values) join the bodies'.
             offset: a torque-offset column per joint too.
-            backend: the regressor's backend (None: the fastest available).
+            backend: the regressor's backend (None: the fastest available). Only the
+                regressor is compiled, not the model's M, C, g and τ.
 
         Returns:
             a :class:`~armdyn.compiled.base_parameters.BaseParameters`: ``.names``, ``.count``,
@@ -163,8 +192,9 @@ class Arm:
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds
-        return base_parameters(self.dynamics(backend, joint_terms=terms or None), pi, names,
-                               columns)
+        if backend not in self._regressors:
+            self._regressors[backend] = open_regressors(self.chain, backend)
+        return base_parameters(self._regressors[backend], pi, names, columns)
 
     def parameter_map(self, parameters: Parameters) -> ParameterMap:
         """What ``parameters`` chooses: names and globs, a TOML parameter file, or a map.
@@ -310,7 +340,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
-    if entry is not None:
+    if entry is not None and cache_writable(entry.parent):
         document = chain_to_dict(chain)
         stored = {"source": source, "warnings": [str(w.message) for w in caught
                                                  if issubclass(w.category, ArmdynWarning)],

@@ -46,8 +46,22 @@ class URDFWarning(ArmdynWarning):
     """Something in a URDF that armdyn reads but that looks wrong (off the chain, say)."""
 
 
+class ParameterWarning(ArmdynWarning):
+    """A parameter file whose nominal values do not reproduce the URDF's numbers.
+
+    The model without ``p`` (at the nominal values) is then not the URDF's.
+    """
+
+
 class FallbackWarning(ArmdynWarning):
     """A slower compiled backend is used because the preferred one is unavailable."""
+
+
+class DataWarning(ArmdynWarning):
+    """Measured data changed on the way in: resampled, split at gaps, bad rows dropped.
+
+    Each is said in one line, so that nothing the user gave changes unseen.
+    """
 
 
 class URDFError(ArmdynError):
@@ -120,6 +134,34 @@ class InputError(ArmdynError, ValueError):
     """Input of the wrong shape or value: arrays, options, tolerances, names."""
 
 
+class BadRowError(InputError):
+    """A row of measured data that cannot be used.
+
+    A value that is not a number, not finite or absurd for its column, a row with the wrong
+    number of fields, a truncated last line. The message names the file, the row (its line in
+    a file, its sample for arrays) and the column, and ends with how to skip such rows
+    (``drop_bad_rows=True``; the command line says ``--drop-bad-rows``: :meth:`with_skip`).
+
+    Attributes:
+        path: the file (or ``"<arrays>"``); row: ``"line 12"`` or ``"sample 11"``;
+        column: the column's name (None: the whole row); value: the cell's text (or None);
+        problem: what is wrong; valid: what would be valid; skip: how to skip such rows.
+    """
+
+    def __init__(self, path: object, row: str, column: str | None, value: str | None,
+                 problem: str, valid: str, skip: str = "drop_bad_rows=True") -> None:
+        self.path, self.row, self.column, self.value = str(path), row, column, value
+        self.problem, self.valid, self.skip = problem, valid, skip
+        where = f"{row}, column '{column}'" if column is not None else row
+        super().__init__(one_line(f"{self.path}: {where}: {problem}; {valid} (or {skip} to "
+                                  "skip such rows)"))
+
+    def with_skip(self, skip: str) -> BadRowError:
+        """The same error, naming another way to skip such rows (a command-line flag)."""
+        return BadRowError(self.path, self.row, self.column, self.value, self.problem,
+                           self.valid, skip)
+
+
 class ChainSelectionError(URDFError, InputError):
     """Unknown base/tip link names, a tip that is not below the base, or no single default tip.
 
@@ -148,6 +190,24 @@ class UnknownRobotError(InputError):
                                                    or self.names[:3]))
         super().__init__(one_line(f"robot '{name}' {problem}; {listed} (armdyn robots lists "
                                   f"all {len(self.names)})"))
+
+
+class FrameNotFoundError(InputError):
+    """A frame name that is no link of the URDF.
+
+    Attributes:
+        name: the name given; frames: every frame's name; closest: the closest of them.
+    """
+
+    def __init__(self, name: object, frames: Iterable[str]) -> None:
+        self.name = name
+        self.frames = list(frames)
+        self.closest = difflib.get_close_matches(str(name), self.frames, n=3, cutoff=0.4)
+        listed = ("closest: " + ", ".join(self.closest) if self.closest
+                  else "frames: " + ", ".join(self.frames[:8])
+                  + (", ..." if len(self.frames) > 8 else ""))
+        super().__init__(one_line(f"frame {name!r:.60} is not a link of the URDF; {listed} "
+                                  f"({len(self.frames)} frames: arm.frames)"))
 
 
 class SnapshotError(ArmdynError):

@@ -117,8 +117,8 @@ def armdyn_check(request):
         # command module (costs a session that never uses the fixture).
         from armdyn.cli.snapshot import snapshot_command
 
-        def rewrite(*arguments) -> str:
-            return f"{snapshot_command(*arguments)} (or pytest --armdyn-update)"
+        def rewrite(*arguments, **options) -> str:
+            return f"{snapshot_command(*arguments, **options)} (or pytest --armdyn-update)"
 
         urdf = _resolve(urdf, rootpath)
         path = Path(snapshot) if snapshot is not None else find_snapshot(urdf)

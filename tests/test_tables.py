@@ -17,7 +17,7 @@ from armdyn.symbolic.sympy_view import SYMBOLIC_QUANTITIES
 from conftest import REPO, arm_of
 
 # A name bound at module level -> the one module that may bind it.
-ONE_DEFINITION = {"QUANTITIES": "armdyn/compiled/dynamics.py", "METHODS": "armdyn/methods.py",
+ONE_DEFINITION = {"QUANTITIES": "armdyn/compiled/quantities.py", "METHODS": "armdyn/methods.py",
                   "compare": "armdyn/checks/user_model.py"}
 
 

@@ -21,8 +21,11 @@ differ from the recorded ones.
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -30,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from armdyn.arm import Arm, Parameters, load_urdf
+from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
 from armdyn.chain import Body, Chain, Inertia, Joint, LinkPart, rpy
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
@@ -49,9 +52,15 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
-from armdyn.compiled.dynamics import Dynamics
-from armdyn.description import ParameterMap
-from armdyn.errors import ChainSelectionError, InputError, one_line
+from armdyn.description import JointTerms, ParameterMap
+from armdyn.errors import (
+    ChainSelectionError,
+    InputError,
+    ParameterWarning,
+    SnapshotError,
+    URDFError,
+    one_line,
+)
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "rewrite_call"]
@@ -63,24 +72,32 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
 
 def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] | None = None,
                  base: str | None = None, tip: str | None = None,
-                 xacro_args: dict[str, str] | None = None, parameters: str | None = None) -> str:
+                 xacro_args: dict[str, str] | None = None, parameters: str | None = None,
+                 joint_terms: str | None = None, joint_terms_file: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``base``, ``tip``, ``xacro_args`` and ``parameters`` (``None``: left out);
+    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms`` and
+    ``joint_terms_file`` (``None``: left out; the last two are passed by keyword, and only
+    when the snapshot has joint terms);
     ``snapshot`` ``None`` is the default file next to the URDF. This is the default
     ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
     of the same arguments that says it in their own words.
     """
     arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
-    for name, value in (("base", base), ("tip", tip), ("parameters", parameters or None)):
+    for name, value in (("base", base), ("tip", tip)):
         if value is not None:
             arguments.append(f"{name}={value!r}")
     if xacro_args:
-        arguments.insert(len(arguments) - bool(parameters), f"xacro_args={dict(xacro_args)!r}")
+        arguments.append(f"xacro_args={dict(xacro_args)!r}")
+    for name, value in (("parameters", parameters or None), ("joint_terms", joint_terms or None),
+                        ("joint_terms_file", joint_terms_file or None)):
+        if value is not None:
+            arguments.append(f"{name}={value!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
-# (urdf, snapshot, base, tip, xacro_args, parameters) -> how to (re)write that snapshot.
+# (urdf, snapshot, base, tip, xacro_args, parameters[, joint_terms=, joint_terms_file=]) -> how
+# to (re)write that snapshot.
 Rewrite = Callable[..., str]
 
 @dataclass(frozen=True)
@@ -534,7 +551,9 @@ def _parameters_now(arm: Arm, recorded: dict | None, parameters: Parameters
                     ) -> tuple[ParameterMap | None, dict | None, str | None]:
     """``(map, record, change)``: the parameters checked, their record, the one-line change."""
     if parameters:
-        chosen = arm.parameter_map(parameters)
+        with warnings.catch_warnings():  # nominal values not the URDF's: a change line below
+            warnings.simplefilter("ignore", ParameterWarning)
+            chosen = arm.parameter_map(parameters)
         now = parameter_record(chosen)
     elif recorded and "file" not in recorded:  # names: nominal values from the URDF now
         try:
@@ -561,9 +580,10 @@ def _parameters_now(arm: Arm, recorded: dict | None, parameters: Parameters
 
 def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
                    rtol: float | None = None, atol: float | None = None,
-                   backend: str | None = None, dynamics: Dynamics | None = None,
+                   backend: str | None = None, dynamics: Model | None = None,
                    snapshot_path: str | None = None, parameters: Parameters = None,
-                   xacro_args: dict | None = None, rewrite: Rewrite | None = None) -> CheckResult:
+                   xacro_args: dict | None = None, rewrite: Rewrite | None = None,
+                   joint_terms: JointTermsChoice = None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -582,9 +602,15 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
         xacro_args: the arguments the arm's ``.xacro`` was expanded with (default the
             snapshot's).
         rewrite: how messages say to rewrite the snapshot (default :func:`rewrite_call`).
+        joint_terms: the joint terms of the model checked (as for
+            :meth:`armdyn.Arm.dynamics`); default the kinds the snapshot records
+            (``inputs.joint_terms``), their values taken from the URDF now and the joint-terms
+            file loaded with ``arm``.
 
     Raises:
         SnapshotError: the snapshot is unusable (see :func:`load_snapshot`).
+        InputError: the snapshot records armature and ``arm`` was loaded without a
+            joint-terms file.
     """
     rtol = DEFAULT_RTOL if rtol is None else rtol
     atol = DEFAULT_ATOL if atol is None else atol
@@ -600,10 +626,19 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
     if chosen is not None:
         given = (_given(parameters) or (record or {}).get("file")
                  or ",".join(chosen.inputs))
+    kinds = list(recorded.inputs.get("joint_terms", {}))
+    if joint_terms is None and "armature" in kinds and not arm.file_joint_terms:
+        raise InputError(one_line(
+            f"{name}: records the armature of its joints, which URDF has no tag for; load "
+            f"{arm.source} with the joint-terms file the snapshot was made with"))
+    terms = arm.joint_terms(joint_terms if joint_terms is not None else kinds) or None
+    rewrite = rewrite or rewrite_call
+    if terms:  # only then by keyword: a rewrite of six arguments still serves the rest
+        rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
     arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
     base, tip = arm.chain.base, arm.chain.tip
     changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,
-                                               chosen)
+                                               chosen, terms)
     return CheckResult(
         source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
         recorded_joint_names=list(recorded.joint_names), urdf_sha256=arm.urdf_sha256,
@@ -612,8 +647,7 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
         quantities=quantities, changes=changes, structure=structure,
         versions=library_versions(arm), recorded_versions=recorded.versions,
         xacro_args=arguments, base=base, tip=tip, parameters=record, parameter_change=change,
-        rewrite=(rewrite or rewrite_call)(arm.source, name, base or None, tip or None,
-                                          arguments, given))
+        rewrite=rewrite(arm.source, name, base or None, tip or None, arguments, given))
 
 
 def _given(parameters: Parameters) -> str | None:
@@ -628,7 +662,8 @@ def _given(parameters: Parameters) -> str | None:
 
 
 def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: str | None,
-              dynamics: Dynamics | None, chosen: ParameterMap | None
+              dynamics: Model | None, chosen: ParameterMap | None,
+              terms: JointTerms | None = None
               ) -> tuple[tuple[ModelChange, ...], str | None, tuple[QuantityCheck, ...]]:
     """``(changes, structure, quantities)``: the arm now against the recorded chain and values.
 
@@ -646,8 +681,9 @@ def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: s
         changes = tuple(renames)  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    dynamics = dynamics if dynamics is not None else arm.dynamics(backend, parameters=chosen)
-    values = evaluate(arm, recorded.states, dynamics, PinocchioReference(arm))
+    dynamics = dynamics if dynamics is not None else arm.dynamics(
+        backend, parameters=chosen, joint_terms=terms)
+    values = evaluate(arm, recorded.states, dynamics, PinocchioReference(arm, joint_terms=terms))
     quantities = tuple(
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
@@ -659,14 +695,17 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None, parameters: Parameters = None,
-               rewrite: Rewrite | None = None) -> CheckResult:
+               rewrite: Rewrite | None = None, joint_terms: JointTermsChoice = None,
+               joint_terms_file: str | os.PathLike[str] | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
-    ``parameters``: see :func:`check_snapshot`. ``rewrite(urdf, snapshot, base, tip,
-    xacro_args, parameters)`` says how to (re)write a snapshot in messages (default
-    :func:`rewrite_call`, the Python call; ``snapshot`` ``None``: the default file).
+    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``: as for
+    :func:`armdyn.load_urdf`. ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)``
+    says how to (re)write a snapshot in messages (default :func:`rewrite_call`, the Python
+    call; ``snapshot`` ``None``: the default file); with joint terms it is also passed
+    ``joint_terms=`` and ``joint_terms_file=``.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
@@ -674,22 +713,128 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     """
     rewrite = rewrite or rewrite_call
     path = Path(against) if against is not None else find_snapshot(urdf)
-    document = load_snapshot(path, rewrite(urdf, path, base, tip, xacro_args,
-                                           _given(parameters)))
+    given = _given(parameters)
+    try:
+        document = load_snapshot(path, _PENDING)
+    except SnapshotError as exc:  # the hint's command, worked out only now that it is needed
+        command = _working_command(rewrite, urdf, path, base, tip, xacro_args, given,
+                                   _recorded_inputs(path))
+        raise SnapshotError(exc.path, exc.problem,
+                            exc.valid.replace(_PENDING, command)) from exc
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                         tip=tip if tip is not None else inputs["tip"],
-                        xacro_args=arguments or None)
+                        xacro_args=arguments or None, joint_terms_file=joint_terms_file)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise
-        raise _other_chain(path, document, urdf, exc,
-                           rewrite(urdf, None, base, tip, xacro_args)) from exc
+        raise _other_chain(path, document, urdf, exc, _working_command(
+            rewrite, urdf, None, base, tip, xacro_args, given)) from exc
+    if joint_terms_file:  # the check's rewrite repeats it
+        rewrite = functools.partial(rewrite, joint_terms_file=str(joint_terms_file))
     return check_snapshot(arm, document, rtol=rtol, atol=atol, backend=backend,
                           snapshot_path=str(path), parameters=parameters, xacro_args=arguments,
-                          rewrite=rewrite)
+                          rewrite=rewrite, joint_terms=joint_terms)
+
+
+# Stands for the rewrite command in the hints of load_snapshot until check_urdf knows it.
+_PENDING = "\x00armdyn snapshot command\x00"
+
+
+def _recorded_inputs(path: str | os.PathLike[str]) -> dict:
+    """The ``inputs`` block of an unusable snapshot, as far as it can still be read, or ``{}``.
+
+    A truncated or edited file usually keeps its ``inputs`` (written first) whole: the JSON
+    value after ``"inputs":`` is decoded on its own.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return {}
+    start = text.find('"inputs"')
+    colon = text.find(":", start) if start >= 0 else -1
+    if colon < 0:
+        return {}
+    value = colon + 1
+    while value < len(text) and text[value].isspace():
+        value += 1
+    try:
+        inputs, _ = json.JSONDecoder().raw_decode(text, value)
+    except ValueError:
+        return {}
+    return inputs if isinstance(inputs, dict) else {}
+
+
+def _working_command(rewrite: Rewrite, urdf: str | os.PathLike[str],
+                     snapshot: str | os.PathLike[str] | None, base: str | None,
+                     tip: str | None, xacro_args: dict | None, parameters: str | None,
+                     recorded: dict | None = None) -> str:
+    """``rewrite``'s words for (re)writing ``snapshot``, with the inputs that make it work.
+
+    Inputs not given (``None``) come from ``recorded`` (a snapshot's readable ``inputs``)
+    when the URDF takes them; a URDF with several actuated paths and no tip known gets the
+    gripper's hand the chain's error proposes, else the tip ``TIP`` and the tips to choose from.
+    """
+    recorded = recorded or {}
+
+    def text(value: object) -> str | None:
+        return value if isinstance(value, str) and value else None
+
+    recorded_args = recorded.get("xacro_args")
+    arguments = {**({str(k): str(v) for k, v in recorded_args.items()}
+                    if isinstance(recorded_args, dict) else {}),
+                 **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
+    if parameters is None and isinstance(recorded.get("parameters"), dict):
+        record = recorded["parameters"]
+        names = record.get("names")
+        parameters = text(record.get("file")) or (",".join(map(str, names))
+                                                  if isinstance(names, list) else None)
+    choices = [(base if base is not None else text(recorded.get("base")),
+                tip if tip is not None else text(recorded.get("tip"))), (base, tip)]
+    choices = list(dict.fromkeys(choices))
+    last = None
+    for chosen_base, chosen_tip in choices:
+        try:
+            with warnings.catch_warnings():  # the URDF's warnings come with the command's run
+                warnings.simplefilter("ignore")
+                arm = load_urdf(urdf, base=chosen_base, tip=chosen_tip,
+                                xacro_args=arguments or None)
+            # A recorded base or tip that is the default anyway is left out of the command.
+            if base is None and chosen_base == arm.chain.root:
+                chosen_base = None
+            if tip is None and chosen_tip is not None and chosen_tip == _default_tip(
+                    urdf, chosen_base, arguments):
+                chosen_tip = None
+        except ChainSelectionError as exc:
+            last = exc
+            continue
+        except URDFError as exc:  # the command will say what is wrong with the URDF itself
+            missing = getattr(exc, "argument", None)  # a .xacro argument without a value
+            if missing and missing not in arguments:
+                arguments[missing] = "VALUE"
+            break
+        return rewrite(urdf, snapshot, chosen_base, chosen_tip, arguments, parameters)
+    else:
+        proposed, ends = getattr(last, "proposed", None), getattr(last, "choices", None)
+        if proposed and tip is None:  # a gripper's hand, as the chain's own error proposes
+            return rewrite(urdf, snapshot, base, proposed, arguments, parameters)
+        if ends and tip is None:
+            return (rewrite(urdf, snapshot, base, "TIP", arguments, parameters)
+                    + f" (TIP: one of {', '.join(ends)})")
+    return rewrite(urdf, snapshot, base, tip, arguments, parameters)
+
+
+def _default_tip(urdf: str | os.PathLike[str], base: str | None,
+                 arguments: dict[str, str]) -> str | None:
+    """The tip :func:`load_urdf` picks without ``tip``, or ``None`` if it picks none."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return load_urdf(urdf, base=base, xacro_args=arguments or None).chain.tip
+    except URDFError:
+        return None
 
 
 def _other_chain(path: str | os.PathLike[str], document: dict, urdf: str | os.PathLike[str],

@@ -15,6 +15,7 @@ Exit codes (the whole CLI, :class:`ExitCode`; errors map to them in one table,
   or measured data the identification finds no result in
 * 4 missing optional dependency
 * 5 the environment failed (no C compiler, compilation failed)
+* 130 interrupted (Ctrl-C, SIGINT): one line ``armdyn: interrupted``
 
 Errors are one line on stderr; ``-v`` adds the traceback. A standard output closed early
 (``armdyn validate ... | head``) is not an error: what is left of the output is dropped and
@@ -39,6 +40,7 @@ from armdyn.cli import (
     excite,
     export,
     identify,
+    inertia,
     inspect,
     lint,
     robots,
@@ -46,7 +48,7 @@ from armdyn.cli import (
     validate,
 )
 from armdyn.cli._flags import flag_words
-from armdyn.cli._options import check_outputs
+from armdyn.cli._options import check_outputs, forget_robots, shown
 from armdyn.cli.exit_codes import EXIT_CODES, ExitCode, exit_code
 from armdyn.errors import UsageError, one_line
 
@@ -64,6 +66,7 @@ COMMANDS = {
     "check": (snapshot.add_check_arguments, snapshot.run_check, snapshot.CHECK_HELP),
     "robots": (robots.add_arguments, robots.run, robots.HELP),
     "lint": (lint.add_arguments, lint.run, lint.HELP),
+    "inertia": (inertia.add_arguments, inertia.run, inertia.HELP),
     "crosscheck": (crosscheck.add_arguments, crosscheck.run, crosscheck.HELP),
     "base-parameters": (base_parameters.add_arguments, base_parameters.run, base_parameters.HELP),
     "excite": (excite.add_arguments, excite.run, excite.HELP),
@@ -108,7 +111,7 @@ def error_message(exc: Exception, command: str | None) -> str:
     value of the user's cannot split the line; the Python arguments a library message names
     are given as their flags (:func:`armdyn.cli._flags.flag_words`).
     """
-    text = flag_words(one_line(exc))
+    text = flag_words(shown(one_line(exc)))
     if not isinstance(exc, UsageError):
         return f"armdyn: error: {text}"
     if text.startswith("armdyn"):
@@ -129,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     verbose = "-v" in argv or "--verbose" in argv
     # -v anywhere on the line, before or after the command.
     argv = [arg for arg in argv if arg not in ("-v", "--verbose")]
+    forget_robots()
     stdout = sys.stdout
     sys.stdout = _PipeGuard(stdout)
     try:
@@ -137,13 +141,20 @@ def main(argv: list[str] | None = None) -> int:
                 warnings.showwarning = _one_line_warning
             code = _main(argv, verbose)
         sys.stdout.flush()
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's code for SIGINT. Compiler jobs are killed where they
+        # are waited for, and cache entries are renamed into place whole, so none is half-written.
+        if verbose:
+            traceback.print_exc()
+        print("armdyn: interrupted", file=sys.stderr)
+        code = ExitCode.INTERRUPTED
     finally:
         sys.stdout = stdout
     return int(code)
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"armdyn: warning: {flag_words(one_line(message))}", file=sys.stderr)
+    print(f"armdyn: warning: {flag_words(shown(one_line(message)))}", file=sys.stderr)
 
 
 def _main(argv: list[str], verbose: bool) -> ExitCode:

@@ -14,6 +14,9 @@ from armdyn.errors import UsageError, one_line
 from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
+# The URDF path of each --robot of the running command, and the name messages give it instead
+# of the path into site-packages (see :func:`shown`).
+_ROBOT_LABELS: dict[str, str] = {}
 ROBOT_HELP = ("a robot of example-robot-data by loader name, e.g. ur5, panda (needs "
               "armdyn[robots]; armdyn robots lists them)")
 
@@ -66,6 +69,44 @@ def add_parameter_option(parser) -> None:
     parser.add_argument("--parameters", metavar="NAMES|FILE",
                         help="URDF numbers kept as parameters: comma-separated names or globs "
                              "(link2.mass,*.com.*,gravity.z), or a TOML parameter file")
+
+
+JOINT_TERMS_HELP = ("joint terms in the model, comma-separated: armature (from "
+                    "--joint-terms-file), viscous, coulomb (the URDF's <dynamics damping "
+                    "friction>); default none: rigid bodies, as Pinocchio's rnea")
+JOINT_TERMS_FILE_HELP = ("the armature per joint, which URDF has no tag for: the "
+                         ".joint_terms.toml armdyn identify writes beside its URDF")
+
+
+def add_joint_terms_options(parser, default: str = "", joint_terms_help: str = JOINT_TERMS_HELP,
+                            file_help: str | None = JOINT_TERMS_FILE_HELP) -> None:
+    """--joint-terms KINDS and --joint-terms-file FILE (the armature file beside a URDF).
+
+    The one definition of both for every command; ``file_help=None``: --joint-terms only (a
+    command whose joint terms are columns, not values: ``excite``).
+    """
+    parser.add_argument("--joint-terms", default=default, metavar="KINDS", help=joint_terms_help)
+    if file_help is not None:
+        parser.add_argument("--joint-terms-file", metavar="FILE", help=file_help)
+
+
+def joint_terms_choice(args, command: str) -> str:
+    """The ``--joint-terms`` kinds for ``arm.dynamics(joint_terms=...)`` ('' for none).
+
+    Raises:
+        UsageError: armature asked without --joint-terms-file (URDF has no tag for it), or a
+            --joint-terms-file whose armature --joint-terms leaves out (it would be ignored).
+    """
+    kinds = [kind.strip() for kind in (args.joint_terms or "").split(",") if kind.strip()]
+    if "armature" in kinds and not args.joint_terms_file:
+        raise UsageError(f"armdyn {command}: --joint-terms armature: URDF has no tag for the "
+                         "armature; give --joint-terms-file FILE (the .joint_terms.toml armdyn "
+                         "identify writes beside its URDF)")
+    if args.joint_terms_file and "armature" not in kinds:
+        raise UsageError(f"armdyn {command}: --joint-terms-file {args.joint_terms_file} gives "
+                         "the armature, which --joint-terms leaves out; add armature to "
+                         "--joint-terms (e.g. --joint-terms armature,viscous,coulomb)")
+    return ",".join(kinds)
 
 
 def add_backend_option(parser) -> None:
@@ -126,13 +167,32 @@ def resolve_input(args, command: str, required: bool = True):
             raise UsageError(f"armdyn {command}: got URDF text ('{start}...'), not a path; give "
                              "the path of a URDF file")
         return args.urdf, args.tip
-    return robot_urdf(args.robot), args.tip or DEFAULT_TIPS.get(args.robot)
+    path = robot_urdf(args.robot)
+    _ROBOT_LABELS[str(path)] = f"robot {args.robot} ({path.name})"
+    return path, args.tip or DEFAULT_TIPS.get(args.robot)
+
+
+def shown(text: str) -> str:
+    """A message with each ``--robot``'s URDF path replaced by the robot's name.
+
+    ``robot ur5 (ur5_robot.urdf)`` instead of the path into site-packages, for errors and
+    warnings.
+    """
+    for path, label in _ROBOT_LABELS.items():
+        text = text.replace(path, label)
+    return text
+
+
+def forget_robots() -> None:
+    """Start a command line afresh (:func:`shown` names no robot)."""
+    _ROBOT_LABELS.clear()
 
 
 def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
-    return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args))
+    return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
+                     joint_terms_file=getattr(args, "joint_terms_file", None))
 
 
 def check_outputs(args) -> None:

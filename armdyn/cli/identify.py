@@ -2,13 +2,14 @@
 
 The command line of :func:`armdyn.identification.identify`: prints the base parameters with their
 standard deviations and the torque RMS per joint; ``--json`` writes the JSON report
-(schema ``armdyn.identify/1``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
+(schema ``armdyn.identify/2``), ``--plots`` a PNG of measured vs predicted torque, ``-o`` the
 identified URDF (and its armature sidecar). Every input is checked before anything is
 written: bad data write nothing.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import warnings
@@ -19,13 +20,14 @@ from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
     add_input_options,
+    add_joint_terms_options,
     resolve_input,
     xacro_args,
 )
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.errors import UsageError
+from armdyn.errors import BadRowError, UsageError
 from armdyn.identification import FIT_METHODS, FilterSettings, identify, write_identified
-from armdyn.identification.pipeline import DEFAULT_VALIDATION
+from armdyn.identification.pipeline import DEFAULT_METHOD, DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
 
 HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
@@ -35,22 +37,38 @@ def add_arguments(parser) -> None:
     """Options of ``armdyn identify URDF|--robot NAME --data FILE``."""
     add_input_options(parser)
     add_chain_options(parser)
-    parser.add_argument("--data", metavar="FILE", required=True,
+    parser.add_argument("--data", metavar="FILE", required=True, action="append",
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
-                             "tau.<joint> (SI units)")
-    parser.add_argument("--joint-terms-file", metavar="FILE",
-                        help="the armature of an earlier identification (the .joint_terms.toml "
-                             "beside its URDF): the prior, like the URDF's values")
-    parser.add_argument("--joint-terms", default=",".join(DEFAULT_TERMS), metavar="KINDS",
-                        help="joint terms identified: armature, viscous, coulomb, offset "
-                             f"(default {','.join(DEFAULT_TERMS)}; '' for none)")
-    parser.add_argument("--method", choices=FIT_METHODS, default="ols",
-                        help="ols, wls (per-joint noise from the residuals) or consistent "
-                             "(every body physically valid; needs armdyn[identify])")
-    parser.add_argument("--validation", default=str(DEFAULT_VALIDATION),
-                        metavar="FRACTION|FILE",
-                        help="fraction of the samples held out at the end (default "
-                             f"{DEFAULT_VALIDATION}; 0: none), or a CSV to validate on")
+                             "tau.<joint> or current.<joint> (SI units); repeat it for "
+                             "several recordings, fitted together, each prepared on its own")
+    parser.add_argument("--payload", action=_AfterData, metavar="LINK=KG[,X,Y,Z]",
+                        help="a known payload the --data just before carries (a point mass "
+                             "on LINK, its centre of mass X,Y,Z in the link's frame, m): the "
+                             "drive gains of the current.<joint> recordings are then "
+                             "identified; needs a recording without it (or another payload)")
+    parser.add_argument("--drive-gains", metavar="JOINT=GAIN,...|FILE",
+                        help="tau = gain x current for current.<joint> columns: N·m/A (N/A "
+                             "for a prismatic joint) per joint, or a TOML file with a "
+                             "[drive_gains] table")
+    parser.add_argument("--drop-bad-rows", action="store_true",
+                        help="skip rows with a value that is not a number, not finite or "
+                             "absurd, or the wrong number of fields (saying how many), "
+                             "instead of refusing the first")
+    add_joint_terms_options(
+        parser, default=",".join(DEFAULT_TERMS),
+        joint_terms_help=("joint terms identified: armature, viscous, coulomb, offset "
+                          f"(default {','.join(DEFAULT_TERMS)}; '' for none)"),
+        file_help=("the armature of an earlier identification (the .joint_terms.toml beside "
+                   "its URDF): the prior, like the URDF's values"))
+    parser.add_argument("--method", choices=FIT_METHODS, default=DEFAULT_METHOD,
+                        help="consistent (the default: every body physically valid, so -o "
+                             "can write it; needs armdyn[identify]), ols, or wls (per-joint "
+                             "noise from the residuals); ols and wls may leave bodies "
+                             "non-physical, which -o refuses")
+    parser.add_argument("--validation", action="append", metavar="FRACTION|FILE",
+                        help="fraction of each recording's samples held out at its end "
+                             f"(default {DEFAULT_VALIDATION}; 0: none), or a CSV to validate "
+                             "on (repeat it for several)")
     parser.add_argument("-o", "--output", metavar="URDF",
                         help="write the identified URDF (the armature in a joint-terms file "
                              "beside it)")
@@ -66,11 +84,46 @@ def add_arguments(parser) -> None:
     add_backend_option(parser)
 
 
-def _validation(text: str):
-    try:
-        return float(text)
-    except ValueError:
-        return text
+class _AfterData(argparse.Action):
+    """Records ``(index of the last --data so far, value)``: the option is that file's."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        data = getattr(namespace, "data", None) or []
+        found = list(getattr(namespace, self.dest, None) or [])
+        found.append((len(data) - 1, values))
+        setattr(namespace, self.dest, found)
+
+
+def _payloads(args):
+    """The payload of each --data (None where none), or None when no --payload is given."""
+    if not args.payload:
+        return None
+    payloads = [None] * len(args.data)
+    for index, spec in args.payload:
+        if index < 0:
+            raise UsageError(f"armdyn identify: --payload {spec} before any --data; give it "
+                             "after the --data of the recording that carries it")
+        if payloads[index] is not None:
+            raise UsageError(f"armdyn identify: two --payload after --data {args.data[index]}; "
+                             "give one per recording")
+        payloads[index] = spec
+    return payloads[0] if len(payloads) == 1 else payloads
+
+
+def _validation(given: list[str] | None):
+    """A fraction, or the validation files (a fraction given once, files any number of times)."""
+    if not given:
+        return DEFAULT_VALIDATION
+    numbers = []
+    for text in given:
+        try:
+            numbers.append(float(text))
+        except ValueError:
+            pass
+    if numbers and len(given) > 1:
+        raise UsageError(f"armdyn identify: --validation {numbers[0]:g} given with other "
+                         "--validation; give one fraction, or validation files")
+    return numbers[0] if numbers else given
 
 
 def _json_option(args) -> None:
@@ -97,10 +150,15 @@ def run(args) -> int:
     path, tip = resolve_input(args, "identify")
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
                     joint_terms_file=args.joint_terms_file)
-    result = identify(arm, args.data, args.joint_terms, args.method,
-                      _validation(args.validation),
-                      FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
-                      args.backend)
+    data = args.data[0] if len(args.data) == 1 else args.data
+    try:
+        result = identify(arm, data, args.joint_terms, args.method,
+                          _validation(args.validation),
+                          FilterSettings(cutoff=args.cutoff, decimate=args.decimate),
+                          args.backend, drop_bad_rows=args.drop_bad_rows,
+                          drive_gains=args.drive_gains, payload=_payloads(args))
+    except BadRowError as exc:
+        raise exc.with_skip("--drop-bad-rows") from None
     table = result.table()
     if args.output and result.non_physical:
         print(table, file=sys.stderr if args.json == "-" else sys.stdout)

@@ -66,9 +66,12 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     base, tip, chain_joints = _select_chain(tree, base, tip)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
-    moving = {name for names in folded.links for name in names}
+    carrier = {name: i for i, names in enumerate(folded.links) for name in names}
     for link_name, problem in deferred:
-        if link_name in moving:
+        if link_name in carrier:
+            if isinstance(problem, UnsupportedJointError):  # on the chain: refused above
+                joint = tree.parent_joint[link_name]
+                raise _off_chain(source, joint, base, tip, chain_joints[carrier[link_name]])
             raise problem
         warnings.warn(one_line(f"{problem} (ignored: the link does not move with the chain "
                                f"{base} -> {tip})"), URDFWarning, stacklevel=2)
@@ -84,7 +87,9 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
                           if j.type in LOCKABLE_TYPES and j.name not in chain_names))
     return Chain(source=source, robot_name=robot.name, root=tree.root, base=base, tip=tip,
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
-                 base_translation=folded.base_pose[1], locked_joints=locked)
+                 base_translation=folded.base_pose[1], locked_joints=locked,
+                 links=tuple(link.name for link in robot.links),
+                 fixed_parts=tuple(folded.fixed_parts))
 
 
 def _yourdfpy_robot(data: bytes, source: str):
@@ -177,6 +182,7 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
     if base not in tree.links:
         raise ChainSelectionError(source, "base link", base, "is not a link of the URDF",
                                   _names_hint(tree.links))
+    tip_given = tip is not None
     if tip is None:
         tip = _default_tip(tree, base)
     elif tip not in tree.links:
@@ -201,12 +207,35 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
                                   "choose base and tip with at least one moving joint between")
     for joint in chain_joints:
         if joint.mimic is not None:
-            raise UnsupportedJointError(
-                source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the "
-                "chain; mimic joints are not supported",
-                "armdyn treats each chain joint as independent: remove <mimic>, or end the chain "
-                "before it")
+            raise _mimic_on_chain(source, joint, base, tip, tip_given, chain_joints)
     return base, tip, chain_joints
+
+
+def _off_chain(source: str, joint, base: str, tip: str, carrier) -> UnsupportedJointError:
+    """The error of a floating or planar joint off the chain whose child moves with it."""
+    return UnsupportedJointError(
+        source, "joint", joint.name,
+        f"type '{joint.type}' is not supported where the chain moves: it is off the chain "
+        f"{base} -> {tip}, but its parent link '{joint.parent}' moves with chain joint "
+        f"'{carrier.name}'",
+        "make it a fixed joint (what locking it at its origin gives), or remove it; armdyn "
+        "models fixed-base serial arms: revolute, continuous, prismatic, fixed")
+
+
+def _mimic_on_chain(source: str, joint, base: str, tip: str, tip_given: bool,
+                    chain_joints: list) -> UnsupportedJointError:
+    """The error of a mimic joint on the chain: which chain, and how to choose another."""
+    chosen = ("" if tip_given else
+              " armdyn chose by default (tip not given: the end of the only actuated path)")
+    above = chain_joints[:chain_joints.index(joint)]
+    shorter = (f"end the chain before it: tip='{joint.parent}'" if above
+               else "end the chain before it")
+    if not tip_given:
+        shorter += ", or choose another tip (tip=)"
+    return UnsupportedJointError(
+        source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the chain "
+        f"{base} -> {tip}{chosen}; mimic joints are not supported on the chain",
+        f"armdyn treats each chain joint as independent: remove <mimic>, or {shorter}")
 
 
 def _names_hint(links) -> str:
@@ -236,27 +265,34 @@ def _default_tip(tree: _Tree, base: str) -> str:
     ends = sorted(ends)
     if len(ends) == 1:
         return ends[0]
+    unsupported = [joint for link_name in tree.walk(base) for joint in tree.children[link_name]
+                   if joint.type in UNSUPPORTED_JOINT_TYPES]
+    if not ends and unsupported:  # a URDF whose only moving joints are floating or planar
+        first = unsupported[0]
+        raise unsupported_joint(tree.source, first.name, first.type,
+                                note=f" (base link '{base}' has no other kind of moving joint "
+                                     "below it)")
     if not ends:
         raise ChainSelectionError(tree.source, "base link", base,
                                   "has no actuated joint below it",
                                   "choose a base above the arm's joints")
-    raise ChainSelectionError(
+    hand = _gripper_hand(tree, base, ends)
+    error = ChainSelectionError(
         tree.source, "tip link", None,
         f"not given and there are {len(ends)} actuated paths below '{base}' "
-        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, base, ends),
+        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, hand),
         "pass tip= to pick one")
+    # For the hints that must name a tip (armdyn check's rewrite command).
+    error.choices, error.proposed = ends, hand
+    raise error
 
 
 def _actuated(joints) -> int:
     return sum(joint.type in ACTUATED_TYPES for joint in joints)
 
 
-def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
-    """A hint proposing a common link as the tip, when the paths part below it into short ones.
-
-    The short paths are e.g. a gripper's fingers; the hint gives that link as the proposed tip,
-    with the frames fixed to it (a TCP, a flange); else it is ``""``.
-    """
+def _gripper_hand(tree: _Tree, base: str, ends: list) -> str | None:
+    """The link where the paths part into short ones (a gripper's fingers), or ``None``."""
     paths = []
     for end in ends:
         path = tree.path_from_root(end)
@@ -269,6 +305,17 @@ def _gripper_hint(tree: _Tree, base: str, ends: list) -> str:
     trunk = _actuated(paths[0][:shared])
     branches = max(_actuated(path[shared:]) for path in paths)
     if trunk <= branches or branches > _FINGER_JOINTS:
+        return None
+    return hand
+
+
+def _gripper_hint(tree: _Tree, hand: str | None) -> str:
+    """A hint proposing ``hand`` (see :func:`_gripper_hand`) as the tip, or ``""``.
+
+    The hint gives that link as the proposed tip, with the frames fixed to it (a TCP, a
+    flange).
+    """
+    if hand is None:
         return ""
     frames, stack = [], [hand]
     while stack:
@@ -289,7 +336,7 @@ class _Folded:
 
     A joint's origin (R, p) is in its parent body's frame (joint 0: the root's); its mass is
     the mass it moves, its links are the links that make it; the base link's pose is in the
-    root frame.
+    root frame. ``fixed_parts``: the links fixed to the world but the root, parents first.
     """
 
     origins: list
@@ -297,6 +344,7 @@ class _Folded:
     links: list
     parts: list
     base_pose: tuple
+    fixed_parts: list
 
 
 def _transform(matrix):
@@ -328,7 +376,7 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
     folded = _Folded(origins=[None] * len(chain_joints),
                      masses=[Inertia.zero() for _ in chain_joints],
                      links=[[joint.child] for joint in chain_joints],
-                     parts=[[] for _ in chain_joints], base_pose=None)
+                     parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[])
     poses = {tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
@@ -342,6 +390,12 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
                                                 *_transform(above.origin), own))
             if link_name != chain_joints[owner].child:
                 folded.links[owner].append(link_name)
+        elif link_name != tree.root:  # fixed to the world: kept as a frame
+            above = tree.parent_joint[link_name]
+            # Its inertia does not enter the model (and an off-chain link's is only warned
+            # about): zero, so that the chain's numbers stay those the model uses.
+            folded.fixed_parts.append(LinkPart(link_name, above.name, above.parent,
+                                               *_transform(above.origin), Inertia.zero()))
         for joint in tree.children[link_name]:
             joint_rotation, joint_translation = _transform(joint.origin)
             pose_rotation = rotation @ joint_rotation

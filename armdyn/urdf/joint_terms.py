@@ -119,13 +119,15 @@ def _per_joint(chain: Chain, kind: str, given) -> tuple[float, ...]:
     return values
 
 
-def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None) -> str | None:
+def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None,
+                  how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
     """One line naming the URDF's ``<dynamics>`` values that a model leaves out, or None.
 
     Args:
         chain: the chain.
         urdf_bytes: the URDF.
         terms: the model's joint terms (None: rigid bodies only, the default model).
+        how: how to add them, said at the end (the command line's option, say).
     """
     found = urdf_joint_dynamics(chain, urdf_bytes)
     left = []
@@ -138,4 +140,4 @@ def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = No
     if not left:
         return None
     return (f"note: the URDF's <dynamics> ({'; '.join(left)}) is not in this rigid-body model; "
-            "add it with arm.dynamics(joint_terms=\"viscous,coulomb\")")
+            f"add it with {how}")

@@ -51,10 +51,35 @@ def test_validate_pass_writes_json_and_junit(capsys, tmp_path):
     assert len(ElementTree.parse(junit).getroot().findall(".//testcase")) == 12
 
 
+def test_validate_without_derivatives_builds_only_the_model(capsys, monkeypatch):
+    """--no-derivatives compares M, C, C·dq, g, τ and ddq, and never builds the derivatives."""
+    from armdyn.compiled import build
+
+    loaded = build.load_part
+
+    def no_derivatives(request):
+        assert request.part != "derivatives", "the derivative functions were built"
+        return loaded(request)
+
+    monkeypatch.setattr(build, "load_part", no_derivatives)
+    code, out, err = run(capsys, "validate", DESIGN, "--samples", "3", "--no-derivatives")
+    assert code == 0, err
+    assert "all 6 quantities match" in out and "∂τ/∂q" not in out
+
+
 def test_validate_robot_by_name(capsys):
     """--robot takes an example-robot-data robot (Panda: the 7-DoF arm, fingers locked)."""
     code, out, _ = run(capsys, "validate", "--robot", "panda", "--samples", "5")
     assert code == 0 and "panda (7 joints" in out
+
+
+def test_validate_links_named_like_joints(capsys):
+    """ANYmal names links after joints; with the other legs locked, validate passes (it
+    crashed in Pinocchio's buildReducedModel with exit 1, the mismatch code)."""
+    code, out, _ = run(capsys, "validate", "--robot", "anymal_c", "--tip", "LF_SHANK",
+                       "--samples", "2")
+    assert code == 0, out
+    assert "PASS" in out
 
 
 def test_validate_mismatch_exit_code(capsys):

@@ -40,7 +40,7 @@ def test_avx_gives_the_same_bits_as_sse2(monkeypatch, tmp_path):
     with_avx = _build(arm.chain, monkeypatch, tmp_path, "avx")
     without = _build(arm.chain, monkeypatch, tmp_path, "sse2", AVX_FLAGS=())
     assert "-mavx" in c_extension.c_flags()
-    assert with_avx._kernels.__file__ != without._kernels.__file__  # two builds
+    assert with_avx._model.kernels.__file__ != without._model.kernels.__file__  # two builds
     for name, inputs in (("M", (q,)), ("C", (q, dq)), ("g", (q,)), ("tau", (q, dq, ddq)),
                          ("ddq", (q, dq, ddq))):
         np.testing.assert_array_equal(getattr(with_avx, name)(*inputs),
@@ -53,8 +53,8 @@ def test_fused_multiply_add_changes_the_derivatives_by_round_off_only(monkeypatc
     """The derivative unit (-O2, FMA where there is one) against the plain -O1 build: the same
     to 1e-12 of each block's largest entry, on a general arm with prismatic joints; for the
     blocks that go through M⁻¹ (∂ddq/∂q, ∂ddq/∂dq, M⁻¹) to 4 ε cond(M) where that is larger,
-    the README's bound (a different last bit in M is amplified by the solve: AMD EPYC's FMA
-    contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
+    the bound of docs/guides/derivatives.md (a different last bit in M is amplified by the
+    solve: AMD EPYC's FMA contractions gave 1.06e-12 at cond(M) = 5.6e3)."""
     arm = prismatic_arm()
     q, dq, ddq = random_states(arm, 32, seed=5)
     tuned = _build(arm.chain, monkeypatch, tmp_path, "tuned")

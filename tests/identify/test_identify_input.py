@@ -41,9 +41,10 @@ ROWS = [[0.0, 0.1, 0.2, 1.0, 2.0], [0.01, 0.1, 0.2, 1.0, 2.0], [0.02, 0.1, 0.2, 
     (["q.joint1", "q.joint2", "tau.joint1", "tau.joint2"], [r[1:] for r in ROWS],
      r"column 't' is missing"),
     (GOOD, [ROWS[0], [0.01, "nan", 0.2, 1.0, 2.0], ROWS[2]],
-     r"column 'q\.joint1', sample 2 .*not a finite number"),
-    (GOOD, [ROWS[0], ROWS[2], ROWS[1]], r"column 't', sample 3: .*t must increase strictly"),
-    (GOOD, [ROWS[0], [0.01, "abc", 0.2, 1.0, 2.0]], r"line 3: 'abc' is not a number"),
+     r"line 3, column 'q\.joint1': nan is not a finite number"),
+    (GOOD, [ROWS[0], ROWS[2], ROWS[1]], r"column 't', line 4: .*t must increase strictly"),
+    (GOOD, [ROWS[0], [0.01, "abc", 0.2, 1.0, 2.0]],
+     r"line 3, column 'q\.joint1': 'abc' is not a number"),
     (GOOD, [ROWS[0], ROWS[1][:4]], r"line 3: 4 values for 5 columns"),
     (GOOD + ["q.joint1"], [r + [0.0] for r in ROWS], r"'q\.joint1' appears more than once"),
 ])
@@ -115,19 +116,11 @@ def test_arrays_of_the_wrong_shape(planar):
         measurements(data.t, data.q, np.zeros(3), joint_names=JOINTS)
 
 
-def test_filtering_needs_uniform_sampling(planar):
-    """q without dq: filtering and differentiating need a uniform t, else one line."""
-    arm, data = planar
-    t = data.t.copy()
-    t[500:] += 0.5
-    with pytest.raises(InputError, match=r"sample 501: a step of 0\.51 s .* uniformly sampled"):
-        identify(arm, {"t": t, "q": data.q, "tau": data.tau})
-
-
 def test_measured_dq_ddq_are_used_as_given(planar):
-    """With dq and ddq measured nothing is filtered; noise-free data fit to round-off."""
+    """With dq and ddq measured nothing is filtered; noise-free data fit to round-off (by
+    least squares: the consistent fit keeps a margin inside the physical bodies)."""
     arm, data = planar
-    result = identify(arm, data, validation=0.25)
+    result = identify(arm, data, method="ols", validation=0.25)
     assert result.filter["cutoff_hz"] is None and result.validation.samples == 250
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
 
@@ -136,7 +129,7 @@ def test_validation_on_another_recording(tmp_path, planar):
     """validation=<CSV path>: every sample fitted, the other file's held out."""
     arm, data = planar
     other = data.rows(slice(0, 300)).to_csv(tmp_path / "other.csv")
-    result = identify(arm, data.rows(slice(300, None)), validation=str(other))
+    result = identify(arm, data.rows(slice(300, None)), method="ols", validation=str(other))
     assert result.fit.samples == 700 and result.validation.samples == 300
     assert np.all(result.validation.rms <= 1e-9 * np.abs(data.tau).max())
 
@@ -149,7 +142,7 @@ def test_armdyn_identify_is_the_function_beside_its_package(planar):
     arm, data = planar
     assert armdyn.identification.plots is plots and armdyn.excite is excite
     assert armdyn.identify is identify and armdyn.identification.identify is identify
-    assert armdyn.identify(arm, data, validation=0).method == "ols"
+    assert armdyn.identify(arm, data, validation=0).method == "consistent"  # the default
 
 
 @pytest.mark.parametrize("cutoff", [0.0, -1.0, 60.0])
