@@ -301,14 +301,6 @@ def test_unwritable_output_is_refused_before_the_derivation(tmp_path, monkeypatc
 MIXED = str(REPO / "tests" / "data" / "mixed_joints.urdf")
 
 
-def _compile(folder):
-    library = folder / "libarm.so"
-    subprocess.run([find_c_compiler(), "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
-                    "-O1", "-shared", "-fPIC", str(folder / "arm.c"), "-o", str(library), "-lm"],
-                   check=True, capture_output=True, text=True)
-    return ctypes.CDLL(str(library))
-
-
 def test_exported_joint_terms_match_pinocchio(tmp_path, capsys):
     """export --joint-terms armature,viscous,coulomb --joint-terms-file (what armdyn identify
     writes): M, τ, ddq and their derivatives carry them, as Pinocchio with model.armature and
@@ -325,7 +317,7 @@ def test_exported_joint_terms_match_pinocchio(tmp_path, capsys):
     assert " *   armature Ia (kg m^2 or kg): j1 0.05, j2 0.4, j3 0.02, j4 0.01\n" in header
     assert " *   viscous friction fv (N m s/rad or N s/m): j1 0.7, j2 2.0, j3 0.0, j4 0.0\n" \
         in header and "<dynamics>" not in header
-    library = _compile(out)
+    library = _compile(out, "c99")
     arm = armdyn.load_urdf(MIXED, tip="l4", joint_terms_file=terms_file)
     reference = PinocchioReference(arm, joint_terms=arm.joint_terms("armature,viscous,coulomb"))
     n = arm.dof
