@@ -29,6 +29,7 @@ from armdyn.errors import (
     BackendError,
     CompilationError,
     FallbackWarning,
+    IdentificationError,
     InputError,
     MissingDependencyError,
     ParameterWarning,
@@ -51,6 +52,7 @@ __all__ = [
     "Dynamics",
     "FallbackWarning",
     "Identification",
+    "IdentificationError",
     "InputError",
     "MissingDependencyError",
     "ParameterWarning",
@@ -75,7 +77,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> type:
     # PinocchioReference is imported on first use: Pinocchio's import costs ~0.2 s, which
     # ``import armdyn`` does not pay.
     if name == "PinocchioReference":

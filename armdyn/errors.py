@@ -15,14 +15,16 @@ the file's names hold.
 from __future__ import annotations
 
 import difflib
+import os
 import re
+from collections.abc import Iterable
 
 # Characters that would break a one-line message: C0/C1 controls (newline, NUL, escape, ...)
 # and the Unicode line and paragraph separators.
 _LINE_BREAKING = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 
 
-def one_line(text) -> str:
+def one_line(text: object) -> str:
     r"""``str(text)`` with every control character escaped.
 
     A newline becomes ``\n``, NUL ``\x00``, so that a quoted name can never start a second
@@ -73,7 +75,8 @@ class URDFError(ArmdynError):
         valid: what would be valid instead.
     """
 
-    def __init__(self, path, element: str, name: str | None, problem: str, valid: str = ""):
+    def __init__(self, path: str | os.PathLike[str], element: str, name: str | None,
+                 problem: str, valid: str = "") -> None:
         self.path = str(path)
         self.element = element
         self.name = name
@@ -121,7 +124,8 @@ class XacroError(URDFError):
         argument: the missing argument's name, when that is the problem (else ``None``).
     """
 
-    def __init__(self, path, element, name, problem, valid="", argument=None):
+    def __init__(self, path: str | os.PathLike[str], element: str, name: str | None,
+                 problem: str, valid: str = "", argument: str | None = None) -> None:
         self.argument = argument
         super().__init__(path, element, name, problem, valid)
 
@@ -144,8 +148,8 @@ class BadRowError(InputError):
         problem: what is wrong; valid: what would be valid; skip: how to skip such rows.
     """
 
-    def __init__(self, path, row: str, column: str | None, value, problem: str, valid: str,
-                 skip: str = "drop_bad_rows=True"):
+    def __init__(self, path: object, row: str, column: str | None, value: str | None,
+                 problem: str, valid: str, skip: str = "drop_bad_rows=True") -> None:
         self.path, self.row, self.column, self.value = str(path), row, column, value
         self.problem, self.valid, self.skip = problem, valid, skip
         where = f"{row}, column '{column}'" if column is not None else row
@@ -174,7 +178,8 @@ class UsageError(InputError):
 class UnknownRobotError(InputError):
     """No robot of that name in example-robot-data."""
 
-    def __init__(self, name: str, names, problem: str = "is not in example-robot-data"):
+    def __init__(self, name: str, names: Iterable[str],
+                 problem: str = "is not in example-robot-data") -> None:
         self.name = name
         self.names = sorted(names)
         lowered = {n.lower(): n for n in self.names}
@@ -194,7 +199,7 @@ class FrameNotFoundError(InputError):
         name: the name given; frames: every frame's name; closest: the closest of them.
     """
 
-    def __init__(self, name, frames):
+    def __init__(self, name: object, frames: Iterable[str]) -> None:
         self.name = name
         self.frames = list(frames)
         self.closest = difflib.get_close_matches(str(name), self.frames, n=3, cutoff=0.4)
@@ -214,7 +219,7 @@ class SnapshotError(ArmdynError):
         valid: what would be valid instead.
     """
 
-    def __init__(self, path, problem: str, valid: str = ""):
+    def __init__(self, path: str | os.PathLike[str], problem: str, valid: str = "") -> None:
         self.path = str(path)
         self.element = "snapshot"
         self.name = None
@@ -242,12 +247,29 @@ class CompilationError(ArmdynError):
         stderr: the compiler's full output.
     """
 
-    def __init__(self, message: str, command=(), stderr: str = ""):
+    def __init__(self, message: str, command: Iterable[str] = (), stderr: str = "") -> None:
         self.command = list(command)
         self.stderr = stderr
         super().__init__(message)
         if stderr and hasattr(self, "add_note"):  # Python >= 3.11: shown in tracebacks
             self.add_note(" ".join(self.command) + "\n" + stderr.rstrip())
+
+
+class IdentificationError(ArmdynError):
+    """Identification found no result it can stand by in the data, or could not write it.
+
+    The consistent fit's solver stopped without an optimal solution (outliers, a trajectory
+    that does not excite the arm), or the identified URDF does not read back as the fit (its
+    text could not be edited safely). Exit code 3, like a bad input file: the measured data
+    or the URDF are what to look at.
+    """
+
+
+class BenchmarkError(ArmdynError):
+    """A benchmark could not be measured (exit code 5, the environment).
+
+    Its fresh child process failed, or its build cache was not as the measurement needs it.
+    """
 
 
 class PinocchioMismatchError(ArmdynError):

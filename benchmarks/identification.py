@@ -42,7 +42,7 @@ from pathlib import Path
 import armdyn
 from armdyn._provenance import cpu_model, git_revision, versions
 from armdyn.errors import ArmdynError
-from armdyn.identification import excite, identify
+from armdyn.identification import FIT_METHODS, excite, identify
 
 REPO = Path(__file__).resolve().parents[1]
 PANDA = REPO.parent / "shared" / "realdata" / "panda_gaz2019"
@@ -50,7 +50,6 @@ SCHEMA = "armdyn.bench.identification/1"
 GOAL = 10.0  # s, for 10⁴ samples
 PAPER = 0.0141  # Gaz et al. 2019: held-out error of their constrained fit on this trajectory
 HELD_OUT = 0.4
-METHODS = ("ols", "wls", "consistent")
 DEFAULT_TERMS = "armature,viscous,coulomb"
 PANDA_FITS = (("armdyn default", "consistent", DEFAULT_TERMS),
               ("plain least squares", "ols", DEFAULT_TERMS),
@@ -136,7 +135,7 @@ def speed(robot: str, samples: int, repeat: int) -> dict:
               "q, dq, ddq, τ": example.simulate(truth, trajectory.measurements(),
                                                 keep_derivatives=True)}
     seconds = {}
-    for method in METHODS:
+    for method in FIT_METHODS:
         for name, data in inputs.items():
             identify(arm, data, method=method)  # warm-up (CVXPY's import, first solve)
             seconds.setdefault(method, {})[name] = _median_seconds(

@@ -12,20 +12,22 @@ link and the engine's reason.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
 import numpy as np
-from lxml import etree
 
+from armdyn.arm import Arm
 from armdyn.errors import MissingDependencyError
+from armdyn.urdf.text import engine_text
 
-__all__ = ["ENGINES", "ENGINES_EXTRA", "QUANTITIES", "base_pose", "engine_urdf",
+__all__ = ["CROSSCHECKED", "ENGINES", "ENGINES_EXTRA", "base_pose", "engine_urdf",
            "missing_engine", "refused_element"]
 
 # The engines ``armdyn crosscheck`` knows, in the order they are reported.
 ENGINES = ("pinocchio", "idyntree", "mujoco")
 ENGINES_EXTRA = 'pip install "armdyn[engines]"'
 # Compared at every state, and what each is in the engines.
-QUANTITIES = ("M", "g", "C·dq", "tau")
+CROSSCHECKED = ("M", "g", "C·dq", "tau")
 
 
 def missing_engine(engine: str, exc: ImportError) -> MissingDependencyError:
@@ -34,7 +36,8 @@ def missing_engine(engine: str, exc: ImportError) -> MissingDependencyError:
                                   f"{ENGINES_EXTRA}")
 
 
-def engine_urdf(arm, lock: bool = True, extra=None) -> str:
+def engine_urdf(arm: Arm, lock: bool = True,
+                extra: tuple[str, Mapping[str, Mapping[str, str]]] | None = None) -> str:
     """The arm's URDF as text an engine can load exactly as armdyn reads it.
 
     The model below the chain's base: with a base below the URDF's root (``--base``), the
@@ -51,27 +54,14 @@ def engine_urdf(arm, lock: bool = True, extra=None) -> str:
     Args:
         arm: the :class:`~armdyn.arm.Arm`.
         lock: turn the joints off the chain into fixed joints.
-        extra: an element (lxml) appended to ``<robot>`` (MuJoCo's ``<mujoco>``), replacing
-            any element of the same tag already there.
+        extra: ``(tag, {child tag: attributes})`` appended to ``<robot>`` (MuJoCo's
+            ``<mujoco><compiler .../></mujoco>``), replacing any element of the same tag.
     """
-    root = etree.fromstring(arm.urdf_bytes)
-    for node in root.xpath("//visual|//collision"):
-        node.getparent().remove(node)
-    _cut_below(root, arm.chain.base)
-    locked = set(arm.chain.locked_joints) if lock else set()
-    for joint in root.findall("joint"):
-        if joint.get("name") in locked or joint.get("type") in ("floating", "planar"):
-            joint.set("type", "fixed")
-            for child in joint.findall("mimic"):
-                joint.remove(child)
-    if extra is not None:
-        for old in root.findall(extra.tag):
-            root.remove(old)
-        root.append(extra)
-    return etree.tostring(root, encoding="unicode")
+    locked = arm.chain.locked_joints if lock else ()
+    return engine_text(arm.urdf_bytes, arm.source, locked, extra, base=arm.chain.base)
 
 
-def base_pose(arm) -> np.ndarray:
+def base_pose(arm: Arm) -> np.ndarray:
     """The base link's pose in the URDF's root frame (armdyn's world), 4 × 4.
 
     The world frame of an engine given :func:`engine_urdf` is the base link's: gravity there
@@ -81,37 +71,6 @@ def base_pose(arm) -> np.ndarray:
     pose[:3, :3] = arm.chain.base_rotation
     pose[:3, 3] = arm.chain.base_translation
     return pose
-
-
-def _cut_below(root, base: str) -> None:
-    """Keep ``base`` and the links below it as the whole ``<robot>``.
-
-    Every other link is removed, with the joints to it (and to ``base``) and their
-    transmissions.
-    """
-    joints = root.findall("joint")
-    children = {}
-    for joint in joints:
-        parent, child = joint.find("parent"), joint.find("child")
-        if parent is not None and child is not None:
-            children.setdefault(parent.get("link"), []).append(child.get("link"))
-    kept = [base]
-    for link in kept:
-        kept.extend(children.get(link, []))
-    kept = set(kept)
-    removed_joints = set()
-    for joint in joints:
-        child = joint.find("child")
-        if child is None or child.get("link") not in kept or child.get("link") == base:
-            removed_joints.add(joint.get("name"))
-            root.remove(joint)
-    for link in root.findall("link"):
-        if link.get("name") not in kept:
-            root.remove(link)
-    for transmission in root.findall("transmission"):
-        names = {node.get("name") for node in transmission.findall("joint")}
-        if names & removed_joints:
-            root.remove(transmission)
 
 
 def refused_element(message: str) -> str | None:

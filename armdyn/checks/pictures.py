@@ -152,8 +152,8 @@ def _size(links) -> float:
                + ([com] if com is not None else []))]
     if not points:
         return 1.0
-    points = np.array(points)
-    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
+    stacked = np.array(points)
+    return float(np.linalg.norm(stacked.max(axis=0) - stacked.min(axis=0))) or 1.0
 
 
 def write_plot(path, report, folder, package_paths=None, xacro_args=None) -> Path:

@@ -26,20 +26,22 @@ import json
 import math
 import os
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from armdyn.arm import load_urdf
-from armdyn.chain import Chain, rpy
-from armdyn.checks.comparison import compare
+from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
+from armdyn.chain import Body, Chain, Inertia, Joint, LinkPart, rpy
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.snapshot import (
-    QUANTITIES,
+    SNAPSHOT_QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
+    Recorded,
     check_nominal,
     evaluate,
     find_snapshot,
@@ -50,6 +52,7 @@ from armdyn.checks.snapshot import (
     read_document,
 )
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
+from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import (
     ChainSelectionError,
     InputError,
@@ -67,8 +70,9 @@ INERTIA_ENTRIES = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), (
                    ("izz", 2, 2))
 
 
-def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
-                 xacro_args: dict | None = None, parameters: str | None = None,
+def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] | None = None,
+                 base: str | None = None, tip: str | None = None,
+                 xacro_args: dict[str, str] | None = None, parameters: str | None = None,
                  joint_terms: str | None = None, joint_terms_file: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
@@ -80,11 +84,15 @@ def rewrite_call(urdf, snapshot=None, base: str | None = None, tip: str | None =
     of the same arguments that says it in their own words.
     """
     arguments = [repr(str(urdf))] + [repr(str(snapshot))] * (snapshot is not None)
-    for name, value in (("base", base), ("tip", tip), ("xacro_args", xacro_args or None),
-                        ("parameters", parameters or None), ("joint_terms", joint_terms or None),
+    for name, value in (("base", base), ("tip", tip)):
+        if value is not None:
+            arguments.append(f"{name}={value!r}")
+    if xacro_args:
+        arguments.append(f"xacro_args={dict(xacro_args)!r}")
+    for name, value in (("parameters", parameters or None), ("joint_terms", joint_terms or None),
                         ("joint_terms_file", joint_terms_file or None)):
         if value is not None:
-            arguments.append(f"{name}={dict(value) if name == 'xacro_args' else value!r}")
+            arguments.append(f"{name}={value!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
@@ -169,9 +177,11 @@ class ModelChange:
         return f"{self.kind}: {self.detail}"
 
 
-@dataclass
+@dataclass(frozen=True)
 class CheckResult:
     """The arm now against a snapshot; ``passed`` when the dynamics are unchanged.
+
+    Built once, by :func:`check_snapshot`, with every field named; frozen.
 
     Attributes:
         source: the URDF checked; snapshot: the snapshot file (or ``"<snapshot>"``).
@@ -197,15 +207,15 @@ class CheckResult:
     source: str
     snapshot: str
     robot: str
-    joint_names: list
-    recorded_joint_names: list
+    joint_names: list[str]
+    recorded_joint_names: list[str]
     urdf_sha256: str
     recorded_urdf_sha256: str
     states: int
     rtol: float
     atol: float
-    quantities: list
-    changes: list
+    quantities: tuple[QuantityCheck, ...]
+    changes: tuple[ModelChange, ...]
     structure: str | None = None
     versions: dict = field(default_factory=dict)
     recorded_versions: dict = field(default_factory=dict)
@@ -297,7 +307,7 @@ class CheckResult:
     def to_json(self) -> dict:
         """The check as JSON, schema ``armdyn.check/1``."""
 
-        def finite(value):
+        def finite(value: Any) -> Any:
             return value if not isinstance(value, float) or math.isfinite(value) else str(value)
 
         return {
@@ -327,12 +337,12 @@ class CheckResult:
                      system_out=self.message())
 
 
-def _pair(old, new, unit: str = "") -> str:
+def _pair(old: Any, new: Any, unit: str = "") -> str:
     """``old -> new unit`` with enough digits that the two differ on the page."""
     old, new = np.atleast_1d(np.asarray(old, dtype=float)), np.atleast_1d(
         np.asarray(new, dtype=float))
 
-    def text(values, digits):
+    def text(values: np.ndarray, digits: int) -> str:
         parts = [f"{v:.{digits}g}" for v in values]
         return parts[0] if len(parts) == 1 else "(" + ", ".join(parts) + ")"
 
@@ -359,14 +369,18 @@ def model_changes(chain: Chain, recorded: Chain, rtol: float, atol: float) -> li
     return changes
 
 
-def _differs(rtol: float, atol: float):
-    def differs(new, old) -> bool:
+# (new, old) -> whether they differ beyond the tolerances.
+Differs = Callable[[Any, Any], bool]
+
+
+def _differs(rtol: float, atol: float) -> Differs:
+    def differs(new: Any, old: Any) -> bool:
         return not np.allclose(np.asarray(new, dtype=float), np.asarray(old, dtype=float),
                                rtol=rtol, atol=atol)
     return differs
 
 
-def _chain_level_changes(chain: Chain, recorded: Chain, differs) -> list:
+def _chain_level_changes(chain: Chain, recorded: Chain, differs: Differs) -> list[ModelChange]:
     """Base, tip, base placement, gravity, locked joints."""
     changes = []
     for key in ("base", "tip"):
@@ -390,7 +404,7 @@ def _chain_level_changes(chain: Chain, recorded: Chain, differs) -> list:
     return changes
 
 
-def _joint_changes(joint, old, differs) -> list:
+def _joint_changes(joint: Joint, old: Joint, differs: Differs) -> list[ModelChange]:
     """Type, links, axis and origin of one actuated joint."""
     changes = []
     if joint.type != old.type:
@@ -414,7 +428,8 @@ def _joint_changes(joint, old, differs) -> list:
     return changes
 
 
-def _body_changes(joint, body, old, differs, locked=()) -> list:
+def _body_changes(joint: Joint, body: Body, old: Body, differs: Differs,
+                  locked: Sequence[str] = ()) -> list[ModelChange]:
     """What changed in the body the joint ``joint`` moves.
 
     Link by link where both records have the links one by one (a moved fixed joint, a merged
@@ -434,7 +449,8 @@ def _body_changes(joint, body, old, differs, locked=()) -> list:
                             f"the frame of joint '{joint.name}'", merged)
 
 
-def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
+def _part_changes(joint: Joint, part: LinkPart, was: LinkPart, differs: Differs, first: bool,
+                  locked: Sequence[str]) -> list[ModelChange]:
     """What changed in one merged link: the origin of the joint above it and its own inertial.
 
     The origin of the joint above it is compared unless that is the chain joint (compared as
@@ -458,7 +474,8 @@ def _part_changes(joint, part, was, differs, first: bool, locked) -> list:
                                       f"the frame of link '{part.link}'", merged)
 
 
-def _inertia_changes(link: str, joint: str, new, was, differs, frame: str, note: str) -> list:
+def _inertia_changes(link: str, joint: str, new: Inertia, was: Inertia, differs: Differs,
+                     frame: str, note: str) -> list[ModelChange]:
     """Mass, centre of mass and inertia entries that differ."""
     changes = []
     if differs(new.mass, was.mass):
@@ -485,7 +502,7 @@ def _renames(chain: Chain, recorded: Chain, rtol: float, atol: float) -> list | 
         return None
     names = dict(zip(recorded.joint_names, chain.joint_names))
 
-    def renamed(body):
+    def renamed(body: Body) -> Body:
         return replace(body, parts=tuple(replace(p, joint=names.get(p.joint, p.joint))
                                          for p in body.parts))
 
@@ -508,10 +525,10 @@ def _joint_list_change(recorded: list, names: list) -> ModelChange:
                        f"-> {', '.join(names)}")
 
 
-def quantity_check(quantity: str, source: str, current, recorded, names, rtol: float,
-                   atol: float) -> QuantityCheck:
+def quantity_check(quantity: str, source: str, current: np.ndarray, recorded: np.ndarray,
+                   names: Sequence[str], rtol: float, atol: float) -> QuantityCheck:
     """One quantity of one library, now against the recorded values (joint names for rows)."""
-    c = compare(current, recorded, rtol, atol, names)
+    c = compare_states(current, recorded, rtol, atol, names)
     return QuantityCheck(
         quantity=quantity, source=source, passed=c.passed, max_abs_error=c.max_abs,
         max_rel_error=c.max_rel, worst_state=c.worst_state, worst_entry=c.worst_names,
@@ -530,7 +547,8 @@ def _describe(record: dict | None) -> str:
     return text
 
 
-def _parameters_now(arm, recorded: dict | None, parameters):
+def _parameters_now(arm: Arm, recorded: dict | None, parameters: Parameters
+                    ) -> tuple[ParameterMap | None, dict | None, str | None]:
     """``(map, record, change)``: the parameters checked, their record, the one-line change."""
     if parameters:
         with warnings.catch_warnings():  # nominal values not the URDF's: a change line below
@@ -560,11 +578,12 @@ def _parameters_now(arm, recorded: dict | None, parameters):
     return chosen, now, change
 
 
-def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None = None,
-                   backend: str | None = None, dynamics=None,
-                   snapshot_path: str | None = None, parameters=None,
+def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
+                   rtol: float | None = None, atol: float | None = None,
+                   backend: str | None = None, dynamics: Model | None = None,
+                   snapshot_path: str | None = None, parameters: Parameters = None,
                    xacro_args: dict | None = None, rewrite: Rewrite | None = None,
-                   joint_terms=None) -> CheckResult:
+                   joint_terms: JointTermsChoice = None) -> CheckResult:
     """Compare the arm now with a snapshot, at the snapshot's states.
 
     Args:
@@ -602,24 +621,11 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     name = snapshot_path or "<snapshot>"
     recorded = read_document(snapshot, name)
     names = list(arm.joint_names)
-    states = recorded.states
-    result = CheckResult(
-        source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
-        recorded_joint_names=recorded.joint_names, urdf_sha256=arm.urdf_sha256,
-        recorded_urdf_sha256=recorded.inputs["urdf_sha256"],
-        states=int(states["q"].shape[0]), rtol=rtol, atol=atol, quantities=[],
-        changes=model_changes(arm.chain, recorded.chain, rtol, atol),
-        versions=library_versions(arm), recorded_versions=recorded.versions,
-        xacro_args=dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args),
-        base=arm.chain.base, tip=arm.chain.tip)
-    recorded_parameters = recorded.inputs.get("parameters")
-    chosen, result.parameters, result.parameter_change = _parameters_now(
-        arm, recorded_parameters, parameters)
+    chosen, record, change = _parameters_now(arm, recorded.inputs.get("parameters"), parameters)
     given = None
     if chosen is not None:
-        given = (parameters if isinstance(parameters, str) else
-                 ",".join(parameters) if parameters else
-                 result.parameters.get("file") or ",".join(chosen.inputs))
+        given = (_given(parameters) or (record or {}).get("file")
+                 or ",".join(chosen.inputs))
     kinds = list(recorded.inputs.get("joint_terms", {}))
     if joint_terms is None and "armature" in kinds and not arm.file_joint_terms:
         raise InputError(one_line(
@@ -629,35 +635,68 @@ def check_snapshot(arm, snapshot, rtol: float | None = None, atol: float | None 
     rewrite = rewrite or rewrite_call
     if terms:  # only then by keyword: a rewrite of six arguments still serves the rest
         rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
-    result.rewrite = rewrite(arm.source, name, result.base or None, result.tip or None,
-                             result.xacro_args, given)
+    arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
+    base, tip = arm.chain.base, arm.chain.tip
+    changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,
+                                               chosen, terms)
+    return CheckResult(
+        source=arm.source, snapshot=name, robot=arm.chain.robot_name, joint_names=names,
+        recorded_joint_names=list(recorded.joint_names), urdf_sha256=arm.urdf_sha256,
+        recorded_urdf_sha256=recorded.inputs["urdf_sha256"],
+        states=int(recorded.states["q"].shape[0]), rtol=rtol, atol=atol,
+        quantities=quantities, changes=changes, structure=structure,
+        versions=library_versions(arm), recorded_versions=recorded.versions,
+        xacro_args=arguments, base=base, tip=tip, parameters=record, parameter_change=change,
+        rewrite=rewrite(arm.source, name, base or None, tip or None, arguments, given))
+
+
+def _given(parameters: Parameters) -> str | None:
+    """Parameters as a rewrite names them: the file, or the names comma-separated."""
+    if not parameters:
+        return None
+    if isinstance(parameters, (str, os.PathLike)):
+        return str(parameters)
+    if isinstance(parameters, ParameterMap):
+        return ",".join(parameters.inputs)
+    return ",".join(parameters)
+
+
+def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: str | None,
+              dynamics: Model | None, chosen: ParameterMap | None,
+              terms: JointTerms | None = None
+              ) -> tuple[tuple[ModelChange, ...], str | None, tuple[QuantityCheck, ...]]:
+    """``(changes, structure, quantities)``: the arm now against the recorded chain and values.
+
+    The values are compared only when the joints are the same (or only renamed).
+    """
+    names = list(arm.joint_names)
+    changes = tuple(model_changes(arm.chain, recorded.chain, rtol, atol))
     if names != recorded.joint_names:
         renames = _renames(arm.chain, recorded.chain, rtol, atol)
         if renames is None:
-            result.changes.insert(0, _joint_list_change(recorded.joint_names, names))
-            result.structure = ("the chain's joints changed: recorded "
-                                f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
-                                "(values cannot be compared)")
-            return result
-        result.changes = renames  # the chains are the same but for these names
+            structure = ("the chain's joints changed: recorded "
+                         f"{', '.join(recorded.joint_names)}; now {', '.join(names)} "
+                         "(values cannot be compared)")
+            return (_joint_list_change(recorded.joint_names, names), *changes), structure, ()
+        changes = tuple(renames)  # the chains are the same but for these names
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     dynamics = dynamics if dynamics is not None else arm.dynamics(
         backend, parameters=chosen, joint_terms=terms)
-    values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
-    result.quantities = [
+    values = evaluate(arm, recorded.states, dynamics, PinocchioReference(arm, joint_terms=terms))
+    quantities = tuple(
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
-        for quantity in QUANTITIES for source in SOURCES]
-    return result
+        for quantity in SNAPSHOT_QUANTITIES for source in SOURCES)
+    return changes, None, quantities
 
 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,
                base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
                rtol: float | None = None, atol: float | None = None,
-               backend: str | None = None, parameters=None,
-               rewrite: Rewrite | None = None, joint_terms=None,
-               joint_terms_file=None) -> CheckResult:
+               backend: str | None = None, parameters: Parameters = None,
+               rewrite: Rewrite | None = None, joint_terms: JointTermsChoice = None,
+               joint_terms_file: str | os.PathLike[str] | None = None) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
@@ -674,7 +713,7 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     """
     rewrite = rewrite or rewrite_call
     path = Path(against) if against is not None else find_snapshot(urdf)
-    given = parameters if isinstance(parameters, str) or not parameters else ",".join(parameters)
+    given = _given(parameters)
     try:
         document = load_snapshot(path, _PENDING)
     except SnapshotError as exc:  # the hint's command, worked out only now that it is needed
@@ -704,7 +743,7 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
 _PENDING = "\x00armdyn snapshot command\x00"
 
 
-def _recorded_inputs(path) -> dict:
+def _recorded_inputs(path: str | os.PathLike[str]) -> dict:
     """The ``inputs`` block of an unusable snapshot, as far as it can still be read, or ``{}``.
 
     A truncated or edited file usually keeps its ``inputs`` (written first) whole: the JSON
@@ -728,7 +767,9 @@ def _recorded_inputs(path) -> dict:
     return inputs if isinstance(inputs, dict) else {}
 
 
-def _working_command(rewrite: Rewrite, urdf, snapshot, base, tip, xacro_args, parameters,
+def _working_command(rewrite: Rewrite, urdf: str | os.PathLike[str],
+                     snapshot: str | os.PathLike[str] | None, base: str | None,
+                     tip: str | None, xacro_args: dict | None, parameters: str | None,
                      recorded: dict | None = None) -> str:
     """``rewrite``'s words for (re)writing ``snapshot``, with the inputs that make it work.
 
@@ -738,7 +779,7 @@ def _working_command(rewrite: Rewrite, urdf, snapshot, base, tip, xacro_args, pa
     """
     recorded = recorded or {}
 
-    def text(value):
+    def text(value: object) -> str | None:
         return value if isinstance(value, str) and value else None
 
     recorded_args = recorded.get("xacro_args")
@@ -785,7 +826,8 @@ def _working_command(rewrite: Rewrite, urdf, snapshot, base, tip, xacro_args, pa
     return rewrite(urdf, snapshot, base, tip, arguments, parameters)
 
 
-def _default_tip(urdf, base, arguments) -> str | None:
+def _default_tip(urdf: str | os.PathLike[str], base: str | None,
+                 arguments: dict[str, str]) -> str | None:
     """The tip :func:`load_urdf` picks without ``tip``, or ``None`` if it picks none."""
     try:
         with warnings.catch_warnings():
@@ -795,7 +837,8 @@ def _default_tip(urdf, base, arguments) -> str | None:
         return None
 
 
-def _other_chain(path, document: dict, urdf, exc: ChainSelectionError, command: str):
+def _other_chain(path: str | os.PathLike[str], document: dict, urdf: str | os.PathLike[str],
+                 exc: ChainSelectionError, command: str) -> InputError:
     """The error of a snapshot whose chain is not one of the URDF (another robot's snapshot)."""
     inputs = document["inputs"]
     where = f"{exc.element} '{exc.name}'" if exc.name is not None else exc.element

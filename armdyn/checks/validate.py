@@ -9,21 +9,25 @@ never passes.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from armdyn._provenance import versions
 from armdyn._version import __version__
-from armdyn.checks.comparison import compare
+from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
+from armdyn.checks.comparison import compare_states
 from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import check_state_options, sample_states
+from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import ArmdynError, InputError, URDFInertiaError
 
-__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED",
-           "DERIVATIVE_QUANTITIES", "FORWARD", "JSON_SCHEMA", "QUANTITIES", "QuantityResult",
-           "REFERENCES", "ValidationReport", "check_samples", "check_tolerances",
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
+           "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
+           "ValidationReport", "check_samples", "check_tolerances",
            "explain_forward_dynamics", "make_report", "quantity_result", "reference_values",
            "refuse_massless_joints", "validate"]
 
@@ -39,7 +43,8 @@ DEFAULT_SAMPLES = 100
 DEFAULT_SEED = 0
 JSON_SCHEMA = "armdyn.validate/1"
 
-QUANTITIES = (
+# What validation compares: the report's label (its JSON key) and the Pinocchio function.
+VALIDATED = (
     ("M", "pinocchio.crba (upper triangle symmetrised)"),
     ("C", "pinocchio.computeCoriolisMatrix"),
     ("C·dq", "pinocchio.rnea(q, dq, 0) - computeGeneralizedGravity(q)"),
@@ -48,7 +53,7 @@ QUANTITIES = (
     ("ddq", "pinocchio.aba(q, dq, tau)"),
 )
 # The analytical derivatives, validated with the rest for a model without parameters.
-DERIVATIVE_QUANTITIES = (
+VALIDATED_DERIVATIVES = (
     ("∂τ/∂q", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dq"),
     ("∂τ/∂dq", "pinocchio.computeRNEADerivatives(q, dq, ddq): dtau_dv"),
     ("∂g/∂q", "pinocchio.computeGeneralizedGravityDerivatives(q)"),
@@ -56,7 +61,7 @@ DERIVATIVE_QUANTITIES = (
     ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
     ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
 )
-REFERENCES = dict(QUANTITIES + DERIVATIVE_QUANTITIES)
+REFERENCES = dict(VALIDATED + VALIDATED_DERIVATIVES)
 # The quantities that need M⁻¹, so are undefined where M is singular.
 FORWARD = ("ddq", "∂ddq/∂q", "∂ddq/∂dq", "M⁻¹")
 
@@ -173,7 +178,7 @@ class ValidationReport:
 
     def to_json(self) -> dict:
         """The documented schema ``armdyn.validate/1`` (docs/reference/formats.md)."""
-        def state(i):
+        def state(i: int) -> dict:
             return {k: self.states[k][i].tolist() for k in ("q", "dq", "ddq", "tau")}
 
         return {
@@ -206,7 +211,7 @@ class ValidationReport:
         return junit(suite_name(kind, self.robot, self.base, self.tip, self.xacro_args), cases)
 
 
-def _finite_or_str(value: float):
+def _finite_or_str(value: float) -> float | str:
     return value if math.isfinite(value) else str(value)
 
 
@@ -221,10 +226,11 @@ def check_samples(samples: int, seed: int = DEFAULT_SEED) -> None:
     check_state_options(samples, seed)
 
 
-def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
-             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, dynamics=None,
-             backend: str | None = None, xacro_args: dict | None = None,
-             parameters=None, joint_terms=None,
+def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+             dynamics: Model | None = None, backend: str | None = None,
+             xacro_args: dict | None = None, parameters: Parameters = None,
+             joint_terms: JointTermsChoice = None,
              derivatives: bool = True) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
@@ -288,7 +294,7 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                                         (3, arm.dof, arm.dof), extra),
         }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
-               for name, _ in QUANTITIES + DERIVATIVE_QUANTITIES if name in ours]
+               for name, _ in VALIDATED + VALIDATED_DERIVATIVES if name in ours]
     report = make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                          parameters=list(getattr(dynamics, "parameters", [])))
     report.joint_terms = {kind: list(getattr(terms, kind)) for kind in terms.kinds} if terms \
@@ -296,8 +302,10 @@ def validate(arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     return report
 
 
-def reference_values(arm, samples: int, seed: int, parameter_map=None,
-                     derivatives: bool = False, joint_terms=None) -> tuple[dict, dict]:
+def reference_values(arm: Arm, samples: int, seed: int,
+                     parameter_map: ParameterMap | None = None,
+                     derivatives: bool = False,
+                     joint_terms: JointTerms | None = None) -> tuple[dict, dict]:
     """The states and Pinocchio's values of every quantity at them.
 
     With a ``parameter_map`` (of a parametric model) the states spread over parameter sets
@@ -307,10 +315,10 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
     Returns:
         ``(states, refs)``: :func:`~armdyn.checks.states.sample_states` plus ``"tau"``, the
         torque Pinocchio's ``rnea`` says each motion needs (forward dynamics is checked at
-        it), and ``{quantity: array over the states}`` for the quantities of ``QUANTITIES``
-        (and of ``DERIVATIVE_QUANTITIES`` with ``derivatives``: Pinocchio's analytical
+        it), and ``{quantity: array over the states}`` for the quantities of ``VALIDATED``
+        (and of ``VALIDATED_DERIVATIVES`` with ``derivatives``: Pinocchio's analytical
         derivatives, those of forward dynamics at that torque). ``joint_terms``: the
-        :class:`~armdyn.urdf.joint_terms.JointTerms` in the reference (not with parameters).
+        :class:`~armdyn.description.JointTerms` in the reference (not with parameters).
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
@@ -327,20 +335,20 @@ def reference_values(arm, samples: int, seed: int, parameter_map=None,
         if derivatives:
             row.update(_derivatives(reference.derivatives(q, dq, ddq, row["tau"])))
         rows.append(row)
-    names = [name for name, _ in QUANTITIES + (DERIVATIVE_QUANTITIES if derivatives else ())]
+    names = [name for name, _ in VALIDATED + (VALIDATED_DERIVATIVES if derivatives else ())]
     # (sample_states always gives the hand-picked states, so rows is never empty)
     refs = {name: np.array([row[name] for row in rows]) for name in names}
     states["tau"] = refs["tau"].copy()
     return states, refs
 
 
-def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
-                    joint_names) -> QuantityResult:
+def quantity_result(name: str, current: np.ndarray, refs: dict, rtol: float, atol: float,
+                    joint_names: Sequence[str]) -> QuantityResult:
     """How ``current`` (an array over the states) compares with Pinocchio's ``refs[name]``.
 
     A ddq mismatch where M is singular to working precision says so in its note.
     """
-    comparison = compare(current, refs[name], rtol, atol, joint_names)
+    comparison = compare_states(current, refs[name], rtol, atol, joint_names)
     result = QuantityResult(
         name=name, reference=REFERENCES[name], max_abs_error=comparison.max_abs,
         max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,
@@ -348,7 +356,7 @@ def quantity_result(name: str, current, refs: dict, rtol: float, atol: float,
     return explain_forward_dynamics(result, refs["M"])
 
 
-def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol: float,
+def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, rtol: float,
                 atol: float, xacro_args: dict | None = None, model: str = "",
                 parameters: list | None = None) -> ValidationReport:
     """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
@@ -360,7 +368,7 @@ def make_report(arm, results: list, states: dict, samples: int, seed: int, rtol:
         parameters=list(parameters or []))
 
 
-def refuse_massless_joints(arm) -> None:
+def refuse_massless_joints(arm: Arm) -> None:
     """Say, before computing, which link a joint that moves no mass or inertia has.
 
     A joint that moves nothing with mass or inertia makes M singular: forward dynamics, and so
@@ -387,18 +395,19 @@ def _derivatives(values: dict) -> dict:
             "∂ddq/∂q": ddq_q, "∂ddq/∂dq": ddq_dq, "M⁻¹": Minv}
 
 
-def _blocks(value):
+def _blocks(value: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Three (…, n, n) blocks of a tuple of them, or of an array (…, 3, n, n)."""
     return value if isinstance(value, tuple) else tuple(np.moveaxis(value, -3, 0))
 
 
-def _forward(function, q, dq, tau, shape: tuple, extra=()) -> np.ndarray:
+def _forward(function: Callable[..., Any], q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
+             shape: tuple, extra: tuple = ()) -> np.ndarray:
     """Forward dynamics or its derivatives (blocks stacked on axis -3), NaN where M is singular.
 
     NaN is a mismatch, explained in the report. ``extra``: a parametric model's ``p``.
     """
 
-    def array(result):
+    def array(result: Any) -> np.ndarray:
         return np.stack(result, axis=-3) if isinstance(result, tuple) else result
 
     try:
@@ -432,7 +441,7 @@ def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityR
                                 "almost no inertia")
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> type:
     # PinocchioReference (also re-exported by armdyn.checks) is imported on first use,
     # which ``import armdyn`` should not pay for:
     if name == "PinocchioReference":

@@ -17,9 +17,11 @@ __all__ = ["FLAGS", "flag_words"]
 FLAGS = {"against": "--against", "base": "--base", "density": "--density",
          "entries": "--entry", "folder": "-o", "mass": "--mass", "masses": "--mass",
          "out_urdf": "-o", "package_paths": "--package-path", "tip": "--tip"}
-_ARGUMENT = re.compile(r"(?<![\w.])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
-_XACRO = re.compile(r"(?<![\w.])xacro_args=\{'([^']*)': [^}]*\}")
-_PACKAGE = re.compile(r"(?<![\w.])package_paths=\{'([^']*)': ([A-Z]+)\}")
+# An argument starts the message or follows a space or "(": never inside a quoted name of the
+# user's (a link named 'tip=x' stays as it is).
+_ARGUMENT = re.compile(r"(?<![^\s(])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
+_XACRO = re.compile(r"(?<![^\s(])xacro_args=\{'([^']*)': [^}]*\}")
+_PACKAGE = re.compile(r"(?<![^\s(])package_paths=\{'([^']*)': ([A-Z]+)\}")
 
 
 def flag_words(text: str) -> str:

@@ -4,21 +4,21 @@ from armdyn.compiled.array_kernels import KernelSet
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.c_extension import C_FLAGS, batch_threads, find_c_compiler
 from armdyn.compiled.dynamics import (
-    DERIVATIVE_QUANTITIES,
-    QUANTITIES,
-    Dynamics,
-    ParametricDynamics,
-    Quantity,
+                                   DERIVATIVE_QUANTITIES,
+                                   QUANTITIES,
+                                   Dynamics,
+                                   ParametricDynamics,
+                                   Quantity,
 )
 from armdyn.compiled.progress import set_progress
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import (
     BACKENDS,
     CODEGEN_VERSION,
-    METHODS,
     BuildRequest,
     chain_fingerprint,
 )
+from armdyn.methods import METHODS
 
 __all__ = [
     "BACKENDS",

@@ -19,8 +19,9 @@ import warnings
 
 from armdyn.compiled.array_kernels import have_llvm
 from armdyn.compiled.c_extension import compiler_command, find_c_compiler
-from armdyn.compiled.request import BACKENDS, METHODS
+from armdyn.compiled.request import BACKENDS
 from armdyn.errors import BackendError, FallbackWarning
+from armdyn.methods import check_method
 
 
 def _have_llvm() -> bool:
@@ -52,10 +53,10 @@ def choose_backend(backend: str | None, method: str = "fast") -> str:
     """The backend to use (None: the fastest available, warning when it is not C).
 
     Raises:
-        BackendError: an unknown backend or method, or no compiler / LLVM for the one asked.
+        BackendError: an unknown backend, or no compiler / LLVM for the one asked.
+        InputError: an unknown method (as :func:`armdyn.symbolic.equations.derive`).
     """
-    if method not in METHODS:
-        raise BackendError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    check_method(method)  # InputError (exit 2), as derive's
     if backend is None:
         problem = _compiler_problem()
         if problem is None:

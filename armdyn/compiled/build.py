@@ -23,10 +23,8 @@ from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.progress import Progress
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import BuildRequest
+from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import CompilationError
-from armdyn.urdf.joint_terms import JointTerms
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import ParameterSpace
 
 _loaded: dict[str, object] = {}  # in-process: cache key -> kernels
 _locks: dict[str, threading.Lock] = {}  # cache key -> the lock its builders take in turn
@@ -61,7 +59,8 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
             (:class:`~armdyn.urdf.joint_terms.JointTerms`); None: rigid bodies only.
 
     Raises:
-        BackendError: unknown backend or method, or no compiler / LLVM for the one asked.
+        BackendError: unknown backend, or no compiler / LLVM for the one asked.
+        InputError: unknown method (as :func:`armdyn.symbolic.equations.derive`).
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     chosen = backend_choice.choose_backend(backend, method)

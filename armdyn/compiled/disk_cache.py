@@ -26,7 +26,7 @@ from armdyn._files import cache_dir, cache_writable
 try:  # POSIX; elsewhere (Windows) concurrent builders each build, as before
     import fcntl
 except ImportError:  # pragma: no cover - not on Linux or macOS
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]
 
 CACHE_FORMAT = 1
 

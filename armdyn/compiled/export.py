@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import re
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from armdyn._files import check_output, write_output
 from armdyn._version import __version__
 from armdyn.chain import Chain
+from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import ArmdynWarning, UsageError
-from armdyn.urdf.joint_terms import JointTerms, left_out_note
 
 # Public functions of the exported C, with what they compute.
 PUBLIC_API = """\
@@ -151,7 +153,7 @@ def parametric_api(text: str, count: int, prepared: int = 0) -> str:
                    f"{m.group(1)}{m.group(2)}{m.group(3)}, e, {m.group(4)});"), text)
 
 
-def parameter_data(parameters, prefix: str) -> str:
+def parameter_data(parameters: ParameterMap, prefix: str) -> str:
     """The arrays of parameter names and nominal values."""
     names = ", ".join(_c_string(name) for name in parameters.inputs)
     values = ", ".join(_number_text(v) for v in parameters.nominal)
@@ -179,8 +181,9 @@ def _comment_safe(text: str) -> str:
     return text.replace("*/", "* /")
 
 
-def header_comment(model, xacro_args: dict | None = None, parameters=None,
-                   joint_terms: JointTerms | None = None, notes=()) -> str:
+def header_comment(model: Any, xacro_args: dict | None = None,
+                   parameters: ParameterMap | None = None,
+                   joint_terms: JointTerms | None = None, notes: Sequence[str] = ()) -> str:
     """The comment opening both files: origin, joint order and limits, units, gravity.
 
     ``parameters``: a parametric model's :class:`~armdyn.urdf.parameter_map.ParameterMap`,
@@ -198,7 +201,7 @@ def header_comment(model, xacro_args: dict | None = None, parameters=None,
               "dq in rad/s or m/s, ddq in rad/s^2 or m/s^2; tau in N m or N), with the URDF's",
               "position limits:"]
     for i, joint in enumerate(chain.joints):
-        limits = ("" if joint.lower is None else
+        limits = ("" if joint.lower is None or joint.upper is None else
                   f", {_number_text(joint.lower)} .. {_number_text(joint.upper)}")
         lines.append(f"  [{i}] {joint.name} ({joint.type}{limits})")
     if chain.locked_joints:
@@ -228,7 +231,7 @@ def _joint_terms_text(chain: Chain, terms: JointTerms) -> str:
     return "\n".join(lines)
 
 
-def _left_out(model, terms: JointTerms | None, hint: dict | None = None) -> list[str]:
+def _left_out(model: Any, terms: JointTerms | None, hint: dict | None = None) -> list[str]:
     """Lines on the URDF's <dynamics> and the joint-terms file's armature the model leaves out.
 
     ``hint``: how to add each (``{"friction": ..., "armature": ...}``), in the caller's words.
@@ -237,7 +240,7 @@ def _left_out(model, terms: JointTerms | None, hint: dict | None = None) -> list
         return []
     hint = {**_HINT, **(hint or {})}
     notes = []
-    note = left_out_note(model.chain, model.urdf_bytes, terms, hint["friction"])
+    note = model.left_out_note(terms, hint["friction"])  # the Arm reads its URDF's <dynamics>
     if note:
         notes.append(note)
     armature = getattr(model, "file_joint_terms", {}).get("armature")
@@ -250,7 +253,7 @@ def _left_out(model, terms: JointTerms | None, hint: dict | None = None) -> list
 _HINT = {"friction": 'joint_terms="viscous,coulomb"', "armature": 'joint_terms="armature"'}
 
 
-def _gravity_text(chain: Chain, parameters=None) -> str:
+def _gravity_text(chain: Chain, parameters: ParameterMap | None = None) -> str:
     """Gravity in the root link's frame: the URDF's, or the entries of p that set it."""
     gravity = ", ".join(f"{v:g}" for v in chain.gravity)
     fixed = f"Gravity ({gravity}) m/s^2 in the frame of the root link '{chain.root}'."
@@ -298,7 +301,7 @@ def joint_data(chain: Chain, prefix: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _chain(model) -> Chain:
+def _chain(model: Any) -> Chain:
     """The chain of an :class:`~armdyn.arm.Arm` (which also knows its URDF), or a chain."""
     return model if isinstance(model, Chain) else model.chain
 
@@ -310,13 +313,14 @@ def regressor_source(chain: Chain, internal: str) -> str:
     from armdyn.symbolic.energy import derive_energy_regressors
     from armdyn.symbolic.regressor import derive_regressor
 
-    return "".join(c_source(program, prefix=f"{internal}{kind}_", storage="static ")
+    return "".join(c_source(program, prefix=f"{internal}{kind}_",  # type: ignore[arg-type]
+                            storage="static ")  # a RegressorProgram prints like equations
                    .replace("#include <math.h>\n", "", 1)
                    for kind, program in (("regressor", derive_regressor(chain)),
                                          ("energy", derive_energy_regressors(chain))))
 
 
-def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> str:
+def derivative_functions(derivation: Any, fields: dict, kernels: str, count: int) -> str:
     """The static derivative kernels (named ``<kernels>...``) and the four public functions.
 
     A parametric model's (``count`` parameters) prepare p with ``<kernels>prepare``, the
@@ -337,10 +341,10 @@ def derivative_functions(derivation, fields: dict, kernels: str, count: int) -> 
     return source + DERIVATIVE_BODIES.format(**fields, **extra)
 
 
-def export_c(model, folder: str | Path, name: str | None = None,
-             xacro_args: dict | None = None, parameters=None,
+def export_c(model: Any, folder: str | Path, name: str | None = None,
+             xacro_args: dict | None = None, parameters: Any = None,
              derivatives: bool = True, regressors: bool = True,
-             joint_terms=None, hint: dict | None = None) -> tuple[Path, Path]:
+             joint_terms: Any = None, hint: dict | None = None) -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c`` into ``folder``; returns their paths.
 
     Args:
@@ -407,7 +411,6 @@ def export_c(model, folder: str | Path, name: str | None = None,
     k = len(chosen.inputs) if chosen else 0
     if chosen:
         api = parametric_api(api, k)
-        bodies = None  # after the kernels: they say how many values the prepared set has
         defines += f"#define {name.upper()}_PARAMETERS {k}\n"
     if derivatives:
         api += DERIVATIVE_API.format(**fields, pp=f"const double p[{k}], " if k else "")
@@ -422,7 +425,7 @@ def export_c(model, folder: str | Path, name: str | None = None,
     derivation = (derive(chain, "fast", model.parameter_space, chosen, joint_terms=terms)
                   if chosen else derive(chain, "fast", joint_terms=terms))
     source = c_source(derivation, header_comment=comment, prefix=internal, storage="static ")
-    if chosen:
+    if chosen:  # after the kernels: they say how many values the prepared set has
         bodies = parametric_api(PUBLIC_BODIES.format(**fields), k, prepared_size(source))
     source = source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{name}.h"\n'
                             + CPLUSPLUS_RESTRICT, 1)

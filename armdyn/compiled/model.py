@@ -115,7 +115,7 @@ class CompiledModel:
             InputError: an unknown quantity or language.
         """
         # Deferred: SymPy takes about 0.5 s to import, and only this view needs it.
-        from armdyn.symbolic.sympy_view import QUANTITIES as SYMBOLIC
+        from armdyn.symbolic.sympy_view import SYMBOLIC_QUANTITIES as SYMBOLIC
         from armdyn.symbolic.sympy_view import select_entries, straight_line
 
         chosen = [quantities] if isinstance(quantities, str) else list(quantities)

@@ -11,7 +11,7 @@ import numpy as np
 from armdyn.compiled.families import Loader
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.request import BuildRequest
-from armdyn.urdf.joint_terms import JointTerms, regressor_columns
+from armdyn.description import JointTerms, regressor_columns
 
 _STATE = ("q", "dq", "ddq")
 

@@ -20,16 +20,11 @@ import numpy as np
 from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.compiled.c_extension import wrapper_fingerprint
-from armdyn.urdf.joint_terms import JointTerms
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import ParameterSpace
+from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "15"
 BACKENDS = ("c", "llvm", "numpy")
-# The derivation methods, as armdyn.symbolic.equations.METHODS (not imported from there:
-# SymEngine takes about 65 ms to import, which a load from the cache does without).
-METHODS = ("fast", "christoffel")
 # The families of kernels a request can name (each built apart, when first asked for, so that
 # M, C, g and τ cost nothing more).
 PARTS = ("model", "derivatives", "regressor", "energy")

@@ -44,9 +44,9 @@ from armdyn.identification.payload import (
 from armdyn.identification.result import Identification, Recording, TorqueFit
 from armdyn.identification.terms import DEFAULT_TERMS, base_of, columns_of, prior_of
 
-__all__ = ["DEFAULT_METHOD", "METHODS", "identify", "load_data"]
+__all__ = ["DEFAULT_METHOD", "FIT_METHODS", "identify", "load_data"]
 
-METHODS = ("ols", "wls", "consistent")
+FIT_METHODS = ("ols", "wls", "consistent")
 # The default writes a URDF: every body physical (OLS's and WLS's unidentifiable parts need
 # not be), and on held-out data about as good as least squares (see the README).
 DEFAULT_METHOD = "consistent"
@@ -125,8 +125,8 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
         MissingDependencyError: SciPy (filtering) or CVXPY/Clarabel (``consistent``) missing.
     """
     start = time.perf_counter()
-    if method not in METHODS:
-        raise InputError(f"method {method!r}; give one of {', '.join(METHODS)}")
+    if method not in FIT_METHODS:
+        raise InputError(f"method {method!r}; give one of {', '.join(FIT_METHODS)}")
     columns = columns_of(joint_terms)
     gains = drive_gains_of(drive_gains, arm.joint_names)
     fraction = isinstance(validation, (int, float)) and not isinstance(validation, bool)

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import symengine as se
 
 from armdyn.chain import Chain
-from armdyn.errors import InputError
+from armdyn.description import JointTerms, ParameterMap, ParameterSpace
+from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
 from armdyn.symbolic.forward import Forward, forward_dynamics
@@ -27,11 +28,8 @@ from armdyn.symbolic.kinematics import kinematics
 from armdyn.symbolic.parametric import parameter_symbols, parametric_chain, urdf_expressions
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import constant
-from armdyn.urdf.joint_terms import JointTerms
-from armdyn.urdf.parameter_map import ParameterMap
-from armdyn.urdf.parameters import ParameterSpace
 
-METHODS = ("fast", "christoffel")
+__all__ = ["METHODS", "EquationsOfMotion", "derive"]
 
 
 @dataclass
@@ -98,8 +96,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     Raises:
         InputError: an unknown method.
     """
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    check_method(method)
     program = Program()
     if names and not isinstance(names, ParameterMap):
         names = ParameterMap.of_names(space, names)

@@ -96,11 +96,12 @@ EXIT_MEANINGS = {
     "MISMATCH": "a check failed: validation mismatch, changed dynamics (`check`), an "
                 "error finding (`lint`), a disagreement or refusal (`crosscheck`)",
     "USAGE": "usage error: bad arguments, unknown robot, bad data or parameter file",
-    "BAD_INPUT_FILE": "bad URDF or snapshot (the line names the file and element)",
+    "BAD_INPUT_FILE": "bad URDF or snapshot (the line names the file and element), or "
+                      "measured data `identify` finds no consistent fit in",
     "MISSING_DEPENDENCY": "an optional dependency is missing (the line names the "
                           "extra to install)",
     "ENVIRONMENT": "the environment failed: no C compiler for `--backend c`, a "
-                   "failed compilation, any other armdyn error",
+                   "failed compilation, a benchmark's child process failed",
     "INTERRUPTED": "interrupted (Ctrl-C, 128 + SIGINT as shells report it): one line "
                    "`armdyn: interrupted`; running compiler jobs are ended, and the cache "
                    "stays consistent",
@@ -248,9 +249,9 @@ def derivative_figures() -> str:
                      "Pinocchio call | " + " | ".join(cells) + " |")
     lines.append("| derivative build on first use (empty cache), s | "
                  + " | ".join(f"{r['derivatives']['build_s']:.2f}" for r in robots) + " |")
-    from armdyn.bench.workload import QUANTITIES
+    from armdyn.bench.workload import TIMED
 
-    kernels = [k for k in robots[0]["derivatives"]["operations"] if k not in QUANTITIES]
+    kernels = [k for k in robots[0]["derivatives"]["operations"] if k not in TIMED]
     for kernel in kernels:
         lines.append(f"| operations of kernel `{kernel}` | "
                      + " | ".join(_count(r["derivatives"]["operations"].get(kernel))

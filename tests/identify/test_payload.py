@@ -120,7 +120,7 @@ def test_the_cli_takes_a_payload_after_its_data_file(capsys, tmp_path, recording
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         code = main(["identify", str(urdf_path("planar_2r")), "--data", str(paths[0]),
-                     "--data", str(paths[1]), "--payload", PAYLOAD, "--report", str(report)])
+                     "--data", str(paths[1]), "--payload", PAYLOAD, "--json", str(report)])
     out, err = capsys.readouterr()
     assert code == 0, err
     document = json.loads(report.read_text())

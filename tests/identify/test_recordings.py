@@ -97,7 +97,7 @@ def test_the_cli_takes_several_data_and_validation_files(capsys, tmp_path, recor
     report = tmp_path / "report.json"
     code = main(["identify", str(urdf_path("planar_2r")), "--data", str(paths[0]), "--data",
                  str(paths[1]), "--validation", str(paths[2]), "--validation", str(paths[3]),
-                 "--report", str(report)])
+                 "--json", str(report)])
     out, err = capsys.readouterr()
     assert code == 0, err
     assert "per recording, ‖τ − τ̂‖ / ‖τ‖ over all joints:" in out
@@ -147,7 +147,7 @@ def test_drive_gains_as_text_and_as_toml_on_the_cli(capsys, tmp_path, arm, recor
     for gains in ("joint1=12.5,joint2=-8", str(toml)):
         report = tmp_path / f"report{len(reports)}.json"
         code = main(["identify", planar, "--data", str(path), "--drive-gains", gains,
-                     "--report", str(report)])
+                     "--json", str(report)])
         _, err = capsys.readouterr()
         assert code == 0, err
         reports.append(json.loads(report.read_text()))
