@@ -28,18 +28,18 @@ to the world does not move and does not count), its Jacobian ∂c/∂q.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 import symengine as se
 
 from armdyn.chain import Chain, Frame
-from armdyn.symbolic.kinematics import _inputs
+from armdyn.symbolic.kinematics import _inputs, body_frames
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import (
     ZERO,
     add,
-    axis_rotation,
     constant,
     cross,
     matmul,
@@ -85,31 +85,12 @@ def first_origin(chain: Chain) -> np.ndarray:
 
 def _bodies(chain: Chain, program: Program, cos_sin: dict, q: list, last: int):
     """Rotation, frame origin, joint axis and joint origin of bodies 0 … last (tracked)."""
-    rotation = matrix(chain.base_rotation)
-    position = None
-    rotations, positions, axes, origins = [], [], [], []
 
     def let_all(values):
         return [program.let(v) for v in values]
 
-    for i in range(last + 1):
-        joint = chain.joints[i]
-        joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
-        origin = ([ZERO] * 3 if position is None
-                  else let_all(add(matvec(rotation, vector(joint.origin_translation)), position)))
-        axis = let_all(matvec(joint_rotation, vector(joint.axis)))
-        if joint.is_revolute:
-            c_i, s_i = cos_sin[i]
-            rotation = [let_all(row) for row in
-                        matmul(joint_rotation, axis_rotation(joint.axis, c_i, s_i))]
-            position = origin
-        else:
-            rotation = [let_all(row) for row in joint_rotation]
-            position = let_all(o + a * q[i] for o, a in zip(origin, axis))
-        rotations.append(rotation)
-        positions.append(position)
-        axes.append(axis)
-        origins.append(origin)
+    frames = list(itertools.islice(body_frames(chain, q, cos_sin, let_all), last + 1))
+    rotations, positions, axes, origins = (list(part) for part in zip(*frames))
     return rotations, positions, axes, origins
 
 

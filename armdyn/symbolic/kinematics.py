@@ -116,16 +116,15 @@ def _inputs(chain: Chain, program: Program):
     return q, dq, ddq, cos_sin
 
 
-def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
-    """Axes, joint origins, frame origins, centres of mass and world inertias of every body.
+def body_frames(chain, q, cos_sin, let_all):
+    """Per body, in chain order: rotation R_i, frame origin p_i, joint axis z_i, joint origin o_i.
 
-    They are the axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
-    inertias R_i I_i R_iᵀ (upper triangle), with positions from o_0.
+    Positions are measured from o_0; a generator, so stop it after the bodies needed.
+    ``let_all`` names a list of expressions in the program (and returns their symbols).
     """
     rotation = matrix(chain.base_rotation)
     position = None
-    axes, origins, positions, coms, world_inertias = [], [], [], [], []
-    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+    for i, joint in enumerate(chain.joints):
         joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
         if position is None:  # o_0 is the origin: the base's translation is dropped
             origin = [ZERO] * 3
@@ -141,6 +140,18 @@ def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
         else:
             rotation = [let_all(row) for row in joint_rotation]
             position = let_all(o + a * q[i] for o, a in zip(origin, axis))
+        yield rotation, position, axis, origin
+
+
+def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
+    """Axes, joint origins, frame origins, centres of mass and world inertias of every body.
+
+    They are the axes z_i, joint origins o_i, frame origins p_i, centres of mass c_i and world
+    inertias R_i I_i R_iᵀ (upper triangle), with positions from o_0.
+    """
+    axes, origins, positions, coms, world_inertias = [], [], [], [], []
+    for body, (rotation, position, axis, origin) in zip(
+            chain.bodies, body_frames(chain, q, cos_sin, let_all)):
         com = let_all(p + v for p, v in zip(position, matvec(rotation, vector(body.inertia.com))))
         rotated = matmul(matmul(rotation, matrix(body.inertia.inertia)), transpose(rotation))
         world_inertias.append([[program.let(rotated[a][b], track=track) if a <= b else None
