@@ -1,7 +1,7 @@
 """The package's layers, read from the source with ``ast`` (nothing is imported).
 
 Stages, each importing only itself and earlier ones:
-_version, errors, chain/description/methods, _files/_provenance/_optional -> urdf -> symbolic
+_version/_toml, errors, chain/description/methods, _files/_provenance/_optional -> urdf -> symbolic
 -> compiled -> arm -> checks -> identification -> bench -> cli -> pytest_plugin; the package's
 ``__init__`` and ``__main__`` are on top. Only ``armdyn/checks/reference.py`` imports pinocchio
 at module level.
@@ -21,8 +21,8 @@ import pytest
 from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
-RANK = {"_version": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1, "_files": 2,
-        "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "compiled": 5, "arm": 6,
+RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1,
+        "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "compiled": 5, "arm": 6,
         "checks": 7, "identification": 8, "bench": 9, "cli": 10, "pytest_plugin": 11}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")

@@ -29,8 +29,7 @@ import math
 import os
 from pathlib import Path
 
-import tomllib
-
+from armdyn._toml import toml
 from armdyn.errors import InputError, one_line
 from armdyn.identification.data import Measurements
 
@@ -99,8 +98,8 @@ def _parse_text(text: str) -> list:
 
 def _read_file(path: Path) -> list:
     try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        document = toml.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, toml.TOMLDecodeError) as exc:
         why = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
         raise InputError(one_line(f"{path}: cannot read the drive gains ({why}); give a TOML "
                                   "file with a [drive_gains] table, or 'joint=N·m/A,...'")) \

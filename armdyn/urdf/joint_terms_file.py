@@ -32,8 +32,7 @@ import json
 import math
 from pathlib import Path
 
-import tomllib
-
+from armdyn._toml import toml
 from armdyn.chain import Chain
 from armdyn.errors import InputError, one_line
 
@@ -91,8 +90,8 @@ def read_joint_terms_file(path, chain: Chain) -> dict[str, tuple[float, ...]]:
     """
     path = Path(path)
     try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        document = toml.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, toml.TOMLDecodeError) as exc:
         raise InputError(one_line(f"{path}: cannot read the joint-terms file ({exc}); give the "
                                   "TOML file armdyn wrote beside an identified URDF")) from None
     unknown = [key for key in document if key not in _KEYS]

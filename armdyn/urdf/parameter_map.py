@@ -28,8 +28,7 @@ import re
 import warnings
 from pathlib import Path
 
-import tomllib
-
+from armdyn._toml import toml
 from armdyn.description import CONSTANTS, FUNCTIONS, ParameterMap, ParameterSpace
 from armdyn.errors import ArmdynWarning, InputError, ParameterWarning, one_line
 
@@ -50,8 +49,8 @@ def read_parameter_file(path, space: ParameterSpace) -> ParameterMap:
     """
     path = Path(path)
     try:
-        document = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        document = toml.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, toml.TOMLDecodeError) as exc:
         raise InputError(one_line(f"{path}: cannot read the parameter file ({exc})")) from None
     unknown = [key for key in document if key not in ("symbols", "parameters")]
     if unknown:
