@@ -22,8 +22,8 @@ from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
 RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1,
-        "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "compiled": 5, "arm": 6,
-        "checks": 7, "identification": 8, "bench": 9, "cli": 10, "pytest_plugin": 11}
+        "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "compiled": 5,
+        "arm": 6, "checks": 7, "identification": 8, "bench": 9, "cli": 10, "pytest_plugin": 11}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
 # A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.
