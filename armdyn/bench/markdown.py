@@ -168,38 +168,38 @@ def _derivatives_table(robots: list[dict], peak=None) -> list[str]:
 
 def _parametric_table(robots: list[dict]) -> list[str]:
     """The parametric model (p at nominal) against the plain one: τ and M, ratios."""
-    sizes = [entry["N"] for entry in robots[0]["parametric"]["batched"]["tau"]]
-    lines = ["", ("**Parametric model** (p = nominal values) against the plain model: µs per "
-             "call, batched µs per state; ratio = parametric / plain"), "",
-             "| robot | parameters | build s | quantity | plain µs/call | parametric µs/call | "
-             "ratio | " + " | ".join(f"ratio N={size:.0e}" for size in sizes) + " |",
-             "|---|---|---|---|---|---|---|" + "---|" * len(sizes)]
-    for robot in robots:
-        figures = robot["parametric"]
-        for quantity, call in figures["per_call"].items():
-            lines.append(
-                f"| {robot['name']} | {figures['count']} | {figures['build_s']:.2f} | "
-                f"{quantity} | {_spread(call['plain'])} | {_spread(call['parametric'])} | "
-                f"{_number(call['ratio'])} | "
-                + " | ".join(_number(row["ratio"]) for row in figures["batched"][quantity])
-                + " |")
-    return lines
+    return _beside_plain_table(
+        robots, "parametric", "**Parametric model** (p = nominal values) against the plain "
+        "model: µs per call, batched µs per state; ratio = parametric / plain",
+        ("parameters", "parametric µs/call"), lambda figures: str(figures["count"]))
 
 
 def _joint_terms_table(robots: list[dict]) -> list[str]:
     """The model with joint terms against the plain one: τ and M, ratios."""
-    sizes = [entry["N"] for entry in robots[0]["joint_terms"]["batched"]["tau"]]
-    lines = ["", ("**Joint terms** (armature, friction) against the plain model: µs per call, "
-                  "batched µs per state; ratio = with joint terms / plain"), "",
-             "| robot | joint terms | build s | quantity | plain µs/call | with µs/call | "
+    return _beside_plain_table(
+        robots, "joint_terms", "**Joint terms** (armature, friction) against the plain model: "
+        "µs per call, batched µs per state; ratio = with joint terms / plain",
+        ("joint terms", "with µs/call"), lambda figures: ", ".join(figures["kinds"]))
+
+
+def _beside_plain_table(robots: list[dict], key: str, title: str, headings: tuple,
+                        what) -> list[str]:
+    """A variant of the model (``robot[key]``) against the plain one, per call and batched.
+
+    ``headings``: the columns naming the variant and its per-call time; ``what(figures)``:
+    the variant's cell (its parameter count, its joint terms).
+    """
+    sizes = [entry["N"] for entry in robots[0][key]["batched"]["tau"]]
+    lines = ["", title, "",
+             f"| robot | {headings[0]} | build s | quantity | plain µs/call | {headings[1]} | "
              "ratio | " + " | ".join(f"ratio N={size:.0e}" for size in sizes) + " |",
              "|---|---|---|---|---|---|---|" + "---|" * len(sizes)]
     for robot in robots:
-        figures = robot["joint_terms"]
+        figures = robot[key]
         for quantity, call in figures["per_call"].items():
             lines.append(
-                f"| {robot['name']} | {', '.join(figures['kinds'])} | {figures['build_s']:.2f} "
-                f"| {quantity} | {_spread(call['plain'])} | {_spread(call['joint_terms'])} | "
+                f"| {robot['name']} | {what(figures)} | {figures['build_s']:.2f} | "
+                f"{quantity} | {_spread(call['plain'])} | {_spread(call[key])} | "
                 f"{_number(call['ratio'])} | "
                 + " | ".join(_number(row["ratio"]) for row in figures["batched"][quantity])
                 + " |")
