@@ -19,32 +19,13 @@ import pinocchio as pin
 
 import armdyn
 from armdyn.bench.timing import compare_batched, compare_per_call, ratio
-from armdyn.checks.reference import PinocchioReference
+from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.compiled import frames as F
-from armdyn.symbolic.frames import first_origin
 from armdyn.urdf.example_robots import robot_urdf
 
 TIPS = {"panda": "panda_hand"}
 REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
               "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
-
-
-def root_reference(arm) -> PinocchioReference:
-    """Pinocchio's chain with the first joint back at its place in the root frame."""
-    ref = PinocchioReference(arm)
-    model = ref.model
-    first = next(i for i in range(1, model.njoints) if model.names[i] == arm.joint_names[0])
-    if model.parents[first] == 0:
-        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
-                                               first_origin(arm.chain))
-    ref.data = model.createData()
-    return ref
-
-
-def frame_id(model, name: str) -> int:
-    """Pinocchio's BODY frame of a link."""
-    return next(i for i, f in enumerate(model.frames)
-                if f.type == pin.FrameType.BODY and f.name in (name, f"{name}#BODY"))
 
 
 def accuracy(arm, dyn, ref, states: int = 20) -> dict:
@@ -95,7 +76,7 @@ def main(robot: str = "panda", frame: str = "panda_hand") -> None:
     arm = armdyn.load_urdf(robot_urdf(robot), tip=TIPS.get(robot))
     n = arm.dof
     dyn = arm.dynamics()
-    ref = root_reference(arm)
+    ref = root_frame_reference(arm)
     model, data = ref.model, ref.data
     rng = np.random.default_rng(1)
     q, dq, ddq = rng.uniform(-2, 2, (3, n))

@@ -20,7 +20,7 @@ try:
 except ImportError as exc:  # a core dependency: only a broken installation lacks it
     raise MissingDependencyError("armdyn's checks need Pinocchio: pip install pin") from exc
 
-__all__ = ["PinocchioReference", "joint_id"]
+__all__ = ["PinocchioReference", "frame_id", "joint_id", "root_frame_reference"]
 
 
 def joint_id(model, name: str, source: str) -> int:
@@ -196,6 +196,40 @@ class PinocchioReference:
         return {"tau_derivatives": (rnea[0][index], tau_dq, symmetric(rnea[2])),
                 "ddq_derivatives": (aba[0][index], ddq_dq, Minv),
                 "g_derivative": gravity[index], "Minv": Minv}
+
+
+def frame_id(model, name: str) -> int:
+    """The index of a URDF link's BODY frame in Pinocchio's model.
+
+    A joint's frame may share the link's name; :func:`_unique_frame_names` then renamed the
+    link's frame ``<name>#BODY``.
+
+    Raises:
+        KeyError: no BODY frame of that link.
+    """
+    for index, frame in enumerate(model.frames):
+        if frame.type == pin.FrameType.BODY and frame.name in (name, f"{name}#BODY"):
+            return index
+    raise KeyError(name)
+
+
+def root_frame_reference(arm) -> PinocchioReference:
+    """Pinocchio's chain with its first joint back at its place in the root frame.
+
+    :class:`PinocchioReference` measures from the first joint's origin, as armdyn's model does
+    (the dynamics do not depend on it); frame placements and world-frame Jacobians do, so
+    comparing those needs the model of this function.
+    """
+    from armdyn.symbolic.frames import first_origin  # imports SymEngine (~65 ms)
+
+    ref = PinocchioReference(arm)
+    model = ref.model
+    first = joint_id(model, arm.joint_names[0], arm.source)
+    if model.parents[first] == 0:
+        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
+                                               first_origin(arm.chain))
+    ref.data = model.createData()
+    return ref
 
 
 def _unique_frame_names(model) -> None:

@@ -14,10 +14,9 @@ from lxml import etree
 
 import armdyn
 from armdyn.chain import link_frames
-from armdyn.checks.reference import PinocchioReference
+from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.compiled import frames as F
 from armdyn.errors import FrameNotFoundError, InputError, URDFWarning
-from armdyn.symbolic.frames import first_origin
 from conftest import LOCAL_ARMS, REAL_ARMS, dynamics_of, prismatic_arm, random_states, urdf_path
 from conftest import arm_of as conftest_arm
 
@@ -64,29 +63,8 @@ def states(arm, count: int, seed: int):
 
 @lru_cache(maxsize=None)
 def reference(robot: str):
-    """Pinocchio's model of the chain with the first joint back at its place in the root frame.
-
-    PinocchioReference translates the arm to the first joint's origin (the dynamics do not
-    change); frame placements and world Jacobians do, so it is undone here.
-    """
-    arm = arm_of(robot)
-    ref = PinocchioReference(arm)
-    model = ref.model
-    first = next(i for i in range(1, model.njoints) if model.names[i] == arm.joint_names[0])
-    if model.parents[first] == 0:
-        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
-                                               first_origin(arm.chain))
-    ref.data = model.createData()
-    return ref
-
-
-def frame_id(model, name: str) -> int:
-    """Pinocchio's BODY frame of a link (a joint's frame may share the link's name)."""
-    for index, frame in enumerate(model.frames):
-        # buildReducedModel needs unique names: clashing ones become "<name>#BODY"
-        if frame.type == pin.FrameType.BODY and frame.name in (name, f"{name}#BODY"):
-            return index
-    raise KeyError(name)
+    """Pinocchio's model of the chain in the root frame (frame placements need it)."""
+    return root_frame_reference(arm_of(robot))
 
 
 def columns(matrix, rows: int, index) -> np.ndarray:
