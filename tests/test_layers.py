@@ -1,10 +1,10 @@
 """The package's layers, read from the source with ``ast`` (nothing is imported).
 
 Stages, each importing only itself and earlier ones:
-_version/_toml, errors, chain/description/methods, _files/_provenance/_optional -> urdf -> symbolic
--> compiled -> arm -> checks -> identification -> bench -> cli -> pytest_plugin; the package's
-``__init__`` and ``__main__`` are on top. Only ``armdyn/checks/reference.py`` imports pinocchio
-at module level.
+_version/_toml, errors, chain/description/methods, _files/_provenance/_optional -> urdf
+-> symbolic -> codegen -> compiled -> arm -> checks -> identification -> bench -> cli
+-> pytest_plugin; the package's ``__init__`` and ``__main__`` are on top. Only
+``armdyn/checks/reference.py`` imports pinocchio at module level.
 An import inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio
 or matplotlib says why on its line or the line above: the import cost, or that the package is
 optional.
@@ -22,8 +22,9 @@ from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
 RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1,
-        "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "compiled": 5,
-        "arm": 6, "checks": 7, "identification": 8, "bench": 9, "cli": 10, "pytest_plugin": 11}
+        "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "codegen": 5,
+        "compiled": 6, "arm": 7, "checks": 8, "identification": 9, "bench": 10, "cli": 11,
+        "pytest_plugin": 12}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
 # A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.
@@ -231,7 +232,8 @@ def test_no_command_line_flag_below_the_cli(module):
 
 
 @pytest.mark.parametrize("module", [m for m in MODULES
-                                    if _stage(m) in (RANK["symbolic"], RANK["compiled"])])
+                                    if _stage(m) in (RANK["symbolic"], RANK["codegen"],
+                                                     RANK["compiled"])])
 def test_the_model_stages_do_not_reach_into_the_urdf_reader(module):
     """The symbolic and compiled stages take the model description (chain, joint terms,
     parameters) from the shared stage (armdyn/description.py), not from the URDF reader."""

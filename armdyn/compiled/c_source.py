@@ -4,7 +4,7 @@ Each kernel (M, g, C, and τ when the equations of motion organise it on their o
 its own function holding only the definitions it needs (:meth:`Program.dependencies
 <armdyn.symbolic.program.Program.dependencies>`), after elimination of common
 subexpressions, in an order where every use follows its definition. Constants are written
-by :mod:`armdyn.compiled.printer` (17 significant digits). When τ is M ddq + C dq + g of the
+by :mod:`armdyn.codegen.printer` (17 significant digits). When τ is M ddq + C dq + g of the
 other kernels, it is assembled in C from them, and forward dynamics ddq = M⁻¹ (τ − C dq − g)
 is too (Cholesky), so no large kernel is compiled twice, unless the derivation has the
 articulated-body algorithm and it costs fewer operations (:func:`forward_statements`): then
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import symengine as se
 
-from armdyn.compiled.printer import Printer
+from armdyn.codegen.printer import Printer
 from armdyn.symbolic.equations import EquationsOfMotion
 
 # The kernels every model has; "tau" too when τ is not assembled from them

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import symengine as se
 
-from armdyn.compiled.printer import Printer, number_text
+from armdyn.codegen.printer import Printer, number_text
 from armdyn.errors import ArmdynError
 
 # Doubles whose shortest exact form needs all 17 significant digits, or an exponent.
