@@ -5,4 +5,6 @@ Between :mod:`armdyn.symbolic` (the straight-line program of each quantity) and
 compiles or imports a generated module.
 """
 
-__all__: list[str] = []
+from armdyn.codegen.printer import Printer, number_text
+
+__all__ = ["Printer", "number_text"]
