@@ -23,8 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from armdyn.chain import Inertia
+
 __all__ = ["LinkGeometry", "MAX_MESH_BYTES", "MeshLookup", "MeshResolver", "Note",
-           "link_geometry", "resolve_mesh"]
+           "inertial_of", "link_geometry", "resolve_mesh"]
 
 # Largest mesh file read, bytes: the meshes of example-robot-data are at most ~20 MB.
 MAX_MESH_BYTES = 256 * 2 ** 20
@@ -287,6 +289,24 @@ def _pose(node) -> tuple[np.ndarray, np.ndarray]:
                          [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                          [-sp, cp * sr, cp * cr]])
     return rotation, np.array(xyz)
+
+
+def inertial_of(node) -> Inertia | None:
+    """A URDF ``<link>`` element's ``<inertial>`` in the link frame, as written (None: none).
+
+    Missing ``<inertia>`` entries read as 0. The numbers are taken as they are: the URDF
+    checks (``armdyn.urdf``) have already refused the ones that are not finite.
+    """
+    inertial = node.find("inertial")
+    if inertial is None or inertial.find("mass") is None:
+        return None
+    rotation, com = _pose(inertial)
+    values = inertial.find("inertia")
+    get = (lambda k: float(values.get(k, "0"))) if values is not None else (lambda k: 0.0)
+    tensor = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
+                       [get("ixz"), get("iyz"), get("izz")]])
+    return Inertia(float(inertial.find("mass").get("value")), com,
+                   rotation @ tensor @ rotation.T)
 
 
 def _primitive(shape) -> tuple[float, np.ndarray, np.ndarray] | None:

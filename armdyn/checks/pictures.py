@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from armdyn._optional import pyplot
-from armdyn.checks.geometry import MeshResolver, _pose, _scale, read_mesh
+from armdyn.checks.geometry import MeshResolver, _pose, _scale, inertial_of, read_mesh
 from armdyn.errors import MissingDependencyError
 from armdyn.urdf import parse_xml, read_urdf_bytes
 
@@ -64,18 +64,6 @@ def equivalent_box(mass: float, tensor: np.ndarray):
     total = np.sum(moments)
     extents = np.sqrt(np.maximum(6.0 * (total - 2.0 * moments) / mass, 0.0))
     return extents, axes
-
-
-def _inertial(node):
-    inertial = node.find("inertial")
-    if inertial is None or inertial.find("mass") is None:
-        return None
-    rotation, com = _pose(inertial)
-    values = inertial.find("inertia")
-    get = (lambda k: float(values.get(k, "0"))) if values is not None else (lambda k: 0.0)
-    tensor = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
-                       [get("ixz"), get("iyz"), get("izz")]])
-    return float(inertial.find("mass").get("value")), com, rotation @ tensor @ rotation.T
 
 
 def _shapes(node, resolver: MeshResolver) -> list:
@@ -134,9 +122,9 @@ def _model(path, report, package_paths, xacro_args):
         pose = poses.get(name, np.eye(4))
         meshes = [mesh.copy().apply_transform(pose) for mesh in _shapes(node, resolver)]
         box = com = None
-        inertial = _inertial(node)
+        inertial = inertial_of(node)
         if inertial is not None:
-            mass, centre, tensor = inertial
+            mass, centre, tensor = inertial.mass, inertial.com, inertial.inertia
             com = pose[:3, :3] @ centre + pose[:3, 3]
             found = equivalent_box(mass, tensor)
             if found is not None:

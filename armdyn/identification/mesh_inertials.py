@@ -20,7 +20,7 @@ import numpy as np
 
 from armdyn._files import check_output
 from armdyn.chain import Inertia
-from armdyn.checks.geometry import MeshResolver, _pose, _scale, read_mesh
+from armdyn.checks.geometry import MeshResolver, _pose, _scale, inertial_of, read_mesh
 from armdyn.errors import InputError, URDFValueError, one_line
 from armdyn.identification.write_back import _edit_inertial
 from armdyn.identification.xml_spans import Edits, scan
@@ -128,19 +128,6 @@ def _combined(parts) -> Inertia:
     return Inertia(mass, com, (inertia + inertia.T) / 2.0)
 
 
-def _old(node) -> Inertia | None:
-    inertial = node.find("inertial")
-    if inertial is None or inertial.find("mass") is None:
-        return None
-    rotation, xyz = _pose(inertial)
-    values = inertial.find("inertia")
-    get = (lambda k: float(values.get(k, "0"))) if values is not None else (lambda k: 0.0)
-    tensor = np.array([[get("ixx"), get("ixy"), get("ixz")], [get("ixy"), get("iyy"), get("iyz")],
-                       [get("ixz"), get("iyz"), get("izz")]])
-    return Inertia(float(inertial.find("mass").get("value")), xyz,
-                   rotation @ tensor @ rotation.T)
-
-
 def _unit_parts(node, resolver: MeshResolver, source: str):
     """([Inertia of each part at density 1], what, notes) of a link's geometry, or a reason."""
     for kind in ("collision", "visual"):
@@ -238,7 +225,7 @@ def mesh_inertials(path, masses: dict | None = None, density: float | None = Non
         unit = _combined(parts)
         link_density = masses[name] / unit.mass if name in masses else density
         new = Inertia(unit.mass * link_density, unit.com, unit.inertia * link_density)
-        out.append(LinkShape(name, what, unit.mass, link_density, new, _old(node), notes))
+        out.append(LinkShape(name, what, unit.mass, link_density, new, inertial_of(node), notes))
     return MeshInertials(str(path), data, out)
 
 
