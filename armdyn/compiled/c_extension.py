@@ -10,6 +10,7 @@ its threads get a core.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.machinery
@@ -19,6 +20,7 @@ import os
 import platform
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -349,22 +351,49 @@ def compile_units(units: dict[str, str], folder: Path, module: str, compiler: li
 
 
 def _run_all(commands: list[list[str]], what: str) -> None:
-    """Run the commands in parallel and wait for all of them; raise for the first failure."""
-    processes = []
+    """Run the commands in parallel and wait for all of them; raise for the first failure.
+
+    Each job runs in a process group of its own, so that an interrupt stops the compiler
+    driver and the programs it started (cc1, as) alike, never leaving one running.
+    """
+    processes: list[subprocess.Popen] = []
     try:
         for command in commands:
-            processes.append(subprocess.Popen(command, stdout=subprocess.PIPE,
-                                              stderr=subprocess.STDOUT, text=True))
+            with _interrupts_held():  # Ctrl-C between the fork and the append would orphan it
+                processes.append(subprocess.Popen(command, stdout=subprocess.PIPE,
+                                                  stderr=subprocess.STDOUT, text=True,
+                                                  process_group=0))
         outputs = [process.communicate()[0] for process in processes]
     finally:  # an interrupt or a failed start: stop the jobs already running, never orphan them
         for process in processes:
             if process.poll() is None:
-                process.kill()
-                process.wait()
+                _kill_group(process)
     for command, process, output in zip(commands, processes, outputs):
         if process.returncode != 0:
             raise CompilationError(f"{what} failed: {_summary(output, process.returncode)}",
                                    command, output)
+
+
+@contextlib.contextmanager
+def _interrupts_held():
+    """SIGINT held back (delivered on leaving) where the platform allows it."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def _kill_group(process: subprocess.Popen) -> None:
+    """Kill a job started by :func:`_run_all` and everything in its process group."""
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError, AttributeError):  # gone, or no killpg
+        process.kill()
+    process.wait()
 
 
 def _summary(output: str, status: int) -> str:

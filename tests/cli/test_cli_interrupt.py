@@ -27,6 +27,16 @@ def _children(pid: int) -> set[int]:
     return found
 
 
+def _descendants(pid: int) -> set[int]:
+    """``pid``'s children, their children and so on (the compiler driver's cc1 and as)."""
+    found, todo = set(), [pid]
+    while todo:
+        new = _children(todo.pop()) - found
+        found |= new
+        todo.extend(new)
+    return found
+
+
 def _running(pid: int) -> str | None:
     """The command line of process ``pid`` while it runs (None: ended, or a zombie)."""
     try:
@@ -53,6 +63,7 @@ def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
         compilers = _children(child.pid)
         time.sleep(0.005)
     assert compilers, "the build ended before a compiler job was seen"
+    compilers |= _descendants(child.pid)
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=120)
     assert (child.returncode, err) == (130, "armdyn: interrupted\n"), err
