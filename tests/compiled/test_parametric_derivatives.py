@@ -58,7 +58,8 @@ def test_parametric_derivatives_match_pinocchio(robot):
 def test_nominal_values_give_the_plain_models_derivatives():
     """p omitted is the URDF's model: the same derivatives as arm.dynamics() to round-off."""
     arm = arm_of("ur5")
-    dyn, plain = arm.dynamics(parameters=["tool0.mass", "*.com.*", "gravity.*"]), arm.dynamics()
+    # every parameter: the model test_parametric_derivatives_match_pinocchio[ur5] builds
+    dyn, plain = arm.dynamics(parameters=["*"]), arm.dynamics()
     q, dq, ddq = random_states(arm, 3, seed=2)
     tau = plain.tau(q, dq, ddq)
     for name, args in (("tau_derivatives", (q, dq, ddq)), ("ddq_derivatives", (q, dq, tau)),
@@ -71,10 +72,12 @@ def test_nominal_values_give_the_plain_models_derivatives():
 def test_a_batch_of_parameter_sets_gives_each_states_derivatives():
     """p of shape (N, k) goes with the N states, one set (k,) with every state; out= works."""
     arm = arm_of("ur5")
-    dyn = arm.dynamics(parameters=["tool0.mass", "gravity.z"])
+    dyn = arm.dynamics(parameters=["*"])  # built once for the file (the Pinocchio test's)
     q, dq, ddq = random_states(arm, 3, seed=4)
     N = q.shape[0]
-    p = np.column_stack([np.linspace(0.5, 3.0, N), np.linspace(-9.81, -1.0, N)])
+    p = np.tile(dyn.nominal, (N, 1))
+    p[:, dyn.parameters.index("tool0.mass")] = np.linspace(0.5, 3.0, N)
+    p[:, dyn.parameters.index("gravity.z")] = np.linspace(-9.81, -1.0, N)
     batch = dyn.tau_derivatives(q, dq, ddq, p)
     out = np.empty((N, 3, 6, 6))
     blocks = dyn.ddq_derivatives(q, dq, dyn.tau(q, dq, ddq, p), p, out=out)
