@@ -43,7 +43,7 @@ JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None
 Model = Union[Dynamics, ParametricDynamics]
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 3
+CHAIN_FORMAT = 4  # 4: kinematic trees (parents, tips; whole tree by default)
 
 
 class Arm:
@@ -236,14 +236,18 @@ class Arm:
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict[str, str] | None = None,
-              joint_terms_file: str | os.PathLike[str] | None = None) -> Arm:
-    """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
+              joint_terms_file: str | os.PathLike[str] | None = None,
+              tips: Sequence[str] | None = None) -> Arm:
+    """Load the robot of a URDF (or ``.xacro``) file below ``base`` (default: root).
 
     Args:
         path: the URDF or ``.xacro`` file, or an open file object (text or binary) of a URDF.
             URDF text itself goes to :func:`load_urdf_string`.
         base: link whose frame is fixed; default the URDF's root link.
-        tip: last link of the chain; default the end of the only actuated path.
+        tip: last link of one chain, every actuated joint off it locked at 0; default: every
+            actuated joint below ``base`` (the whole kinematic tree).
+        tips: end links of several chains, their union modelled (the rest locked at 0); not
+            together with ``tip``.
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
         joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
             the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
@@ -253,12 +257,12 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
         armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file.
     """
     if joint_terms_file is not None:
-        arm = load_urdf(path, base, tip, xacro_args)
+        arm = load_urdf(path, base, tip, xacro_args, tips=tips)
         arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
         return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
-                                                                           "<file>")))
+                                                                           "<file>")), tips=tips)
     if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
         raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
                                   "the path (str or os.PathLike) of a URDF or .xacro file, or "
@@ -267,7 +271,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source), data)
+        return Arm(_chain(data, base, tip, source, tips), data)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -276,8 +280,8 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
 
 
 def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                     source: str = "<string>") -> Arm:
-    """Load the arm of a URDF given as text or bytes (not a path), from ``base`` to ``tip``.
+                     source: str = "<string>", tips: Sequence[str] | None = None) -> Arm:
+    """Load the robot of a URDF given as text or bytes (not a path), below ``base``.
 
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
     names the URDF in messages and reports (default ``"<string>"``).
@@ -287,7 +291,7 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source), data)
+    return Arm(_chain(data, base, tip, source, tips), data)
 
 
 def _refuse_text(path: object) -> None:
@@ -303,7 +307,8 @@ def _refuse_text(path: object) -> None:
                      "bytes to armdyn.load_urdf_string(text)")
 
 
-def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain:
+def _chain(data: bytes, base: str | None, tip: str | None, source: str,
+           tips: Sequence[str] | None = None) -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
@@ -318,8 +323,10 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
         parser = version("yourdfpy")
     except PackageNotFoundError:  # pragma: no cover - a declared dependency
         parser = "?"
+    tips = [tips] if isinstance(tips, str) else (None if tips is None else list(tips))
     key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
-                                     parser, CHAIN_FORMAT]).encode()).hexdigest()
+                                     parser, CHAIN_FORMAT]
+                                    + ([tips] if tips is not None else [])).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
         try:
@@ -336,7 +343,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        chain = chain_from_string(data, base=base, tip=tip, source=source)
+        chain = chain_from_string(data, base=base, tip=tip, source=source, tips=tips)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)

@@ -5,13 +5,18 @@ Conventions (the same as Pinocchio's):
 * The world frame is the URDF's root link. ``Chain.base_rotation`` and
   ``Chain.base_translation`` place the chosen base link in it (through any
   joints between the root and the base, locked at 0).
-* Joint ``i`` sits in the frame of body ``i - 1`` (the base for ``i = 0``) at
+* The joints form a tree: joint ``i`` hangs from body ``Chain.parent(i)`` (``-1``: the
+  base), always a lower index (parents before children, Pinocchio's depth-first order). A
+  serial chain stores no parents (``Chain.parents == ()``): joint ``i`` hangs from body
+  ``i - 1``.
+* Joint ``i`` sits in the frame of its parent body (the base for ``-1``) at
   ``origin_rotation``/``origin_translation``; its motion is a rotation about, or a
   translation along, the unit ``axis`` given in the joint frame.
 * Body ``i`` is everything rigidly attached to joint ``i``'s child: the child
   link, links hanging from it on fixed joints, and whole subtrees behind
-  actuated joints that are not on the chain (locked at 0). Its inertia is
+  actuated joints that are not modelled (locked at 0). Its inertia is
   expressed in joint ``i``'s frame.
+* The base is fixed (a floating base would be a root joint above body ``-1``; not modelled).
 """
 
 from __future__ import annotations
@@ -142,14 +147,17 @@ class Body:
 
 @dataclass(frozen=True)
 class Chain:
-    """A serial chain from ``base`` to ``tip``: joints[i] moves bodies[i].
+    """A kinematic tree (a serial chain from ``base`` to ``tip`` as its simplest case).
+
+    joints[i] moves bodies[i]; joint i hangs from body :meth:`parent` (i) (-1: the base).
 
     Attributes:
         source: path of the URDF (or ``"<string>"``).
         robot_name: the ``<robot name>``.
         root: the URDF's root link (the world frame).
-        base, tip: the chosen end links.
-        joints, bodies: one per actuated joint, in chain order.
+        base, tip: the chosen end links (a tree: ``tip`` is its first end, ``tips`` all).
+        joints, bodies: one per actuated joint, in chain order (a tree: depth first,
+            sibling joints by name, as Pinocchio's ``buildModelFromUrdf``).
         base_rotation, base_translation: the base link in the world frame.
         locked_joints: actuated joints of the URDF not on the chain, locked at 0.
         gravity: world gravity, shape (3,), m/s² (Pinocchio's default).
@@ -159,6 +167,10 @@ class Chain:
             parents first, each with the URDF joint above it (fixed, or actuated and locked
             at 0): where :func:`link_frames` places them. Their inertia is left zero: it does
             not enter the model.
+        parents: index of the body each joint hangs from (-1: the base), each lower than
+            the joint's own; empty: a serial chain (joint i hangs from body i - 1).
+        tips: the end links of a tree (each the first link of a body with no child
+            joint); empty: a serial chain, whose end is ``tip``.
     """
 
     source: str
@@ -174,6 +186,48 @@ class Chain:
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
     links: tuple[str, ...] = ()
     fixed_parts: tuple[LinkPart, ...] = ()
+    parents: tuple[int, ...] = ()
+    tips: tuple[str, ...] = ()
+
+    @property
+    def is_serial(self) -> bool:
+        """Whether every joint hangs from the body before it (joint 0 from the base)."""
+        return all(parent == i - 1 for i, parent in enumerate(self.parent_indices))
+
+    @property
+    def parent_indices(self) -> tuple[int, ...]:
+        """The parent body of every joint (-1: the base), serial chains included."""
+        return self.parents or tuple(range(-1, len(self.joints) - 1))
+
+    def parent(self, i: int) -> int:
+        """The body joint ``i`` hangs from (-1: the base)."""
+        return self.parents[i] if self.parents else i - 1
+
+    def supports(self, i: int) -> list[int]:
+        """The joints that move body ``i``: its ancestors' and its own, from the base."""
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = self.parent(i)
+        return out[::-1]
+
+    def children(self, i: int) -> list[int]:
+        """The joints hanging from body ``i`` (-1: from the base), in order."""
+        return [k for k, parent in enumerate(self.parent_indices) if parent == i]
+
+    def subtree(self, i: int) -> list[int]:
+        """Body ``i`` and every body below it, in order (the bodies joint ``i`` moves)."""
+        parents, inside = self.parent_indices, {i}
+        for k in range(i + 1, len(parents)):
+            if parents[k] in inside:
+                inside.add(k)
+        return sorted(inside)
+
+    def supported(self, j: int, i: int) -> bool:
+        """Whether joint ``j`` moves body ``i`` (j is i or one of its ancestors)."""
+        while i > j:
+            i = self.parent(i)
+        return i == j
 
     @property
     def dof(self) -> int:
@@ -213,6 +267,12 @@ def chain_to_dict(chain: Chain) -> dict:
     data["locked_joints"] = list(chain.locked_joints)
     data["links"] = list(chain.links)
     data["fixed_parts"] = [_part_record(part) for part in chain.fixed_parts]
+    # A serial chain's form is as before trees (snapshots and caches unchanged).
+    for name in ("parents", "tips"):
+        if data[name]:
+            data[name] = list(data[name])
+        else:
+            del data[name]
     return data
 
 
@@ -242,7 +302,10 @@ def chain_from_dict(data: dict) -> Chain:
                     "gravity": array(data["gravity"], dtype=float),
                     # absent from chains written before frames were kept (snapshots, caches)
                     "links": tuple(data.get("links", ())),
-                    "fixed_parts": tuple(_part(p) for p in data.get("fixed_parts", ()))})
+                    "fixed_parts": tuple(_part(p) for p in data.get("fixed_parts", ())),
+                    # absent from chains written before trees (serial chains)
+                    "parents": tuple(int(p) for p in data.get("parents", ())),
+                    "tips": tuple(data.get("tips", ()))})
 
 
 @dataclass(frozen=True)

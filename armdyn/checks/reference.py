@@ -225,9 +225,13 @@ def root_frame_reference(arm) -> PinocchioReference:
     ref = PinocchioReference(arm)
     model = ref.model
     first = joint_id(model, arm.joint_names[0], arm.source)
-    if model.parents[first] == 0:
-        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
-                                               first_origin(arm.chain))
+    if model.parents[first] == 0:  # every joint on the world back by the same shift
+        shift = first_origin(arm.chain) - np.array(model.jointPlacements[first].translation)
+        for index in range(1, model.njoints):
+            if model.parents[index] == 0:
+                placement = model.jointPlacements[index]
+                model.jointPlacements[index] = pin.SE3(placement.rotation,
+                                                       placement.translation + shift)
     ref.data = model.createData()
     return ref
 
@@ -303,6 +307,10 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
                                      f"{model.nv}, armdyn's chain {arm.dof} joints")
     first = joint_id(model, arm.joint_names[0], arm.source) if arm.dof else 0
     if first and model.parents[first] == 0:  # the chain hangs from the world: translate it
-        model.jointPlacements[first] = pin.SE3(model.jointPlacements[first].rotation,
-                                               np.zeros(3))
+        shift = np.array(model.jointPlacements[first].translation)
+        for index in range(1, model.njoints):  # a tree's other joints on the world with it
+            if model.parents[index] == 0:
+                placement = model.jointPlacements[index]
+                model.jointPlacements[index] = pin.SE3(placement.rotation,
+                                                       placement.translation - shift)
     return model

@@ -557,7 +557,10 @@ def _read_chain(document: dict, reader: _Reader, names: list, version: int) -> C
                                       for i, body in enumerate(bodies)],
         "base_rotation": reader.array(block, "base_rotation", (3, 3), "chain"),
         "base_translation": reader.array(block, "base_translation", (3,), "chain"),
-        "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain")})
+        "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain"),
+        # a tree's (absent: a serial chain)
+        "parents": [int(p) for p in block.get("parents", [])],
+        "tips": [str(t) for t in block.get("tips", [])]})
 
 
 def read_document(document: Any, path: str | os.PathLike[str],

@@ -26,16 +26,19 @@ from armdyn.symbolic.vectors import ZERO, constant, dot, vector
 def mass_matrix(chain: Chain, program: Program, kin: Kinematics, track: bool) -> list:
     """M = Σ m_i J_v_iᵀ J_v_i + J_w_iᵀ R_i I_i R_iᵀ J_w_i, as program symbols.
 
-    Entry (a, b) has contributions from bodies i ≥ max(a, b) only; their rotational terms
-    share the same two axes, so they use the suffix sums of the world inertias.
+    Entry (a, b), a ≤ b, has contributions from the bodies below b only, and only when joint a
+    supports body b (else it is a structural zero of a tree); their rotational terms share
+    the same two axes, so they use the sums of the world inertias below b.
     """
     n = chain.dof
     M = [[ZERO] * n for _ in range(n)]
     for a in range(n):
         for b in range(a, n):
-            last = max(a, b)
+            if not chain.supported(a, b):
+                continue
+            last = b
             total = ZERO
-            for i in range(last, n):
+            for i in chain.subtree(b):
                 mass = constant(chain.bodies[i].inertia.mass)
                 total += mass * dot(kin.linear[i][a], kin.linear[i][b])
             wa, wb = kin.angular[last][a], kin.angular[last][b]
@@ -67,8 +70,8 @@ def coriolis(program: Program, M: list, dq: list) -> list:
 
 
 def gravity(chain: Chain, program: Program, kin: Kinematics) -> list:
-    """g_i = ∂V/∂q_i = −Σ_k (column i of J_v_k)·m_k g0."""
+    """g_i = ∂V/∂q_i = −Σ_k (column i of J_v_k)·m_k g0 (the bodies k below joint i)."""
     g0 = vector(chain.gravity)
     return [program.let(-sum((constant(chain.bodies[k].inertia.mass) * dot(kin.linear[k][i], g0)
-                              for k in range(chain.dof)), se.Integer(0)), track=False)
+                              for k in chain.subtree(i)), se.Integer(0)), track=False)
             for i in range(chain.dof)]

@@ -53,18 +53,21 @@ def derive_energy_regressors(chain: Chain, split: bool = False) -> RegressorProg
 
     motions = body_motions(chain, kin, let_all)
     gravity = vector(chain.gravity)
-    velocity = [ZERO] * 3
-    position, rotation = vector(chain.base_translation), matrix(chain.base_rotation)
+    base = ([ZERO] * 3, vector(chain.base_translation), matrix(chain.base_rotation))
+    frames: list[tuple] = []
     kinetic, potential = [], []
     for i, (joint, motion) in enumerate(zip(chain.joints, motions)):
+        parent = chain.parent(i)
+        velocity, position, rotation = frames[parent] if parent >= 0 else base
         # the origin's velocity, carried from the parent's origin (in the parent's frame)
-        moved = add(velocity, cross(_parent_omega(motions, i), motion.offset))
+        moved = add(velocity, cross(_parent_omega(chain, motions, i), motion.offset))
         if not joint.is_revolute:
             moved = add(moved, scale(kin.dq[i], matvec(matrix(joint.origin_rotation),
                                                         vector(joint.axis))))
         velocity = let_all(transpose_times(motion.rotation, moved))
         position = let_all(add(position, matvec(rotation, motion.offset)))
         rotation = [let_all(row) for row in matmul(rotation, motion.rotation)]
+        frames.append((velocity, position, rotation))
         kinetic += _kinetic_row(velocity, motion.omega)
         potential += _potential_row(position, rotation, gravity)
     flat = [program.let(entry, track=False) for entry in kinetic + potential]
@@ -75,9 +78,10 @@ def derive_energy_regressors(chain: Chain, split: bool = False) -> RegressorProg
                             parameter_names(chain), kernels)
 
 
-def _parent_omega(motions, i):
-    """ω of body i − 1 in its own frame (zero for the base)."""
-    return motions[i - 1].omega if i else [ZERO] * 3
+def _parent_omega(chain, motions, i):
+    """ω of body i's parent in its own frame (zero for the base)."""
+    parent = chain.parent(i)
+    return motions[parent].omega if parent >= 0 else [ZERO] * 3
 
 
 def _kinetic_row(v, w):

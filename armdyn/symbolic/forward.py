@@ -5,12 +5,16 @@ origin (as τ in :mod:`armdyn.symbolic.recursive`), motion vectors (ω, v) and f
 (n, f) as pairs of 3-vectors, a 6 × 6 inertia as its blocks (A, B, C) with
 n = A ω + B v, f = Bᵀ ω + C v (A, C symmetric):
 
-1. base to tip: the velocity v_i = X_i v_{i−1} + S_i dq_i, its bias acceleration
-   c_i = v_i × S_i dq_i and bias force p_i = v_i ×* I_i v_i;
+1. base to tip: the velocity v_i = X_i v_λ(i) + S_i dq_i (λ(i) the parent body, i − 1 on a
+   serial chain), its bias acceleration c_i = v_i × S_i dq_i and bias force
+   p_i = v_i ×* I_i v_i;
 2. tip to base: U_i = I^A_i S_i, D_i = S_iᵀ U_i, u_i = τ_i − S_iᵀ p^A_i, and the parent
    receives X_iᵀ (I^A_i − U_i U_iᵀ / D_i) X_i and X_iᵀ (p^A_i + I^a_i c_i + U_i u_i / D_i);
-3. base to tip: a'_i = X_i a_{i−1} + c_i, ddq_i = (u_i − U_iᵀ a'_i) / D_i,
+3. base to tip: a'_i = X_i a_λ(i) + c_i, ddq_i = (u_i − U_iᵀ a'_i) / D_i,
    a_i = a'_i + S_i ddq_i, with gravity as an upward acceleration −g0 of the base.
+
+On a tree each body's articulated inertia collects all its children's, and the pivots are
+those of the branch-induced sparse factorisation of M (Featherstone's LTL): no fill-in.
 
 The pivots D_i are those of a factorisation M = Lᵀ D L (L unit triangular): all positive
 exactly when M is positive definite. Joint armature adds to D_i, friction subtracts from u_i.
@@ -136,12 +140,14 @@ def _apply(inertia, motion) -> tuple[list, list]:
 
 def _velocity_pass(chain, kin, joints, let_all):
     """Base to tip: c_i = v_i × S_i dq_i and p_i = v_i ×* I_i v_i of every body."""
-    velocity = ([ZERO] * 3, [ZERO] * 3)
-    biases, forces = [], []
+    biases, forces, velocities = [], [], []
     for i, (joint, body) in enumerate(zip(joints, chain.bodies)):
+        parent = chain.parent(i)
+        velocity = velocities[parent] if parent >= 0 else ([ZERO] * 3, [ZERO] * 3)
         rate = (scale(kin.dq[i], joint.motion[0]), scale(kin.dq[i], joint.motion[1]))
         moved = _to_child(joint, velocity)
         velocity = (let_all(add(moved[0], rate[0])), let_all(add(moved[1], rate[1])))
+        velocities.append(velocity)
         biases.append(tuple(let_all(part) for part in _cross_motion(velocity, rate)))
         n, f = _apply(_rigid_inertia(body), velocity)
         omega, v = velocity
@@ -182,17 +188,18 @@ def _articulated_pass(chain, kin, joints, biases, forces, joint_terms, program) 
             return None
         inverse = let(1 / pivot)
         out[i] = _Projection(u_force, inverse, pivot, torque)
-        if i == 0:
-            break
+        parent = chain.parent(i)
+        if parent < 0:
+            continue
         articulated = _minus_outer(inertia, u_force, inverse, let)
         pushed = _apply(articulated, biases[i])
         weight = let(torque * inverse)
         parent_force = tuple([let(p + q + weight * u) for p, q, u in zip(bias, push, uf)]
                              for bias, push, uf in zip(bias_forces[i], pushed, u_force))
-        bias_forces[i - 1] = _add_force(bias_forces[i - 1],
-                                        _force_to_parent(joint, parent_force), let)
-        inertias[i - 1] = _add_inertia(inertias[i - 1], _inertia_to_parent(joint, articulated,
-                                                                           let), let)
+        bias_forces[parent] = _add_force(bias_forces[parent],
+                                         _force_to_parent(joint, parent_force), let)
+        inertias[parent] = _add_inertia(inertias[parent], _inertia_to_parent(joint, articulated,
+                                                                             let), let)
     return out
 
 
@@ -263,15 +270,16 @@ def _add_inertia(a, b, let):
 
 
 def _acceleration_pass(chain, kin, joints, biases, projections, program) -> Forward:
-    """Base to tip: a'_i = X_i a_{i−1} + c_i, ddq_i = (u_i − U_iᵀ a'_i) / D_i."""
+    """Base to tip: a'_i = X_i a_λ(i) + c_i, ddq_i = (u_i − U_iᵀ a'_i) / D_i."""
     def let(e):
         return program.let(e, track=False)
 
-    acceleration = ([ZERO] * 3, [-x for x in transpose_times(matrix(chain.base_rotation),
-                                                             vector(chain.gravity))])
-    ddq = []
+    base = ([ZERO] * 3, [-x for x in transpose_times(matrix(chain.base_rotation),
+                                                     vector(chain.gravity))])
+    ddq, accelerations = [], []
     for i, joint in enumerate(joints):
-        moved = _to_child(joint, acceleration)
+        parent = chain.parent(i)
+        moved = _to_child(joint, accelerations[parent] if parent >= 0 else base)
         bias = biases[i]
         prime = ([let(x + y) for x, y in zip(moved[0], bias[0])],
                  [let(x + y) for x, y in zip(moved[1], bias[1])])
@@ -279,7 +287,7 @@ def _acceleration_pass(chain, kin, joints, biases, projections, program) -> Forw
         ddq_i = let((p.torque - dot(p.force[0], prime[0]) - dot(p.force[1], prime[1]))
                     * p.inverse)
         ddq.append(ddq_i)
-        acceleration = (add(prime[0], scale(ddq_i, joint.motion[0])),
-                        add(prime[1], scale(ddq_i, joint.motion[1])))
+        accelerations.append((add(prime[0], scale(ddq_i, joint.motion[0])),
+                              add(prime[1], scale(ddq_i, joint.motion[1]))))
     return Forward(ddq, [p.pivot for p in projections])
 

@@ -9,7 +9,8 @@ joint's origin).
 The Jacobians are Pinocchio's, rows [linear; angular], in its three references:
 
 * ``local_world_aligned``: the frame origin's velocity and the angular velocity, world axes:
-  column j ≤ b is [z_j × (p − o_j); z_j] (revolute) or [z_j; 0] (prismatic);
+  column j of a joint supporting b is [z_j × (p − o_j); z_j] (revolute) or [z_j; 0]
+  (prismatic), the others zero;
 * ``world``: the spatial velocity at the root's origin: [o_j × z_j; z_j] (o_j in the root
   frame) or [z_j; 0];
 * ``local``: ``local_world_aligned`` in the frame's axes, Rᵀ times each half.
@@ -117,7 +118,7 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
                  [ZERO, ZERO, ZERO, one]]
     aligned, world = [], []  # columns [linear; angular]
     for j in range(n):
-        if j > b:
+        if not chain.supported(j, b):  # j does not move body b (j > b, or another branch)
             aligned.append([ZERO] * 6)
             world.append([ZERO] * 6)
         elif chain.joints[j].is_revolute:

@@ -2,13 +2,15 @@
 
 For body i, with R_i its rotation and p_i its frame origin in the world frame:
 
-* joint i sits in body i − 1's frame at a fixed origin, so its origin o_i and unit axis z_i
-  in the world frame follow from R_{i−1}, p_{i−1}; a revolute joint then turns the frame by
-  Rodrigues' formula about z_i, a prismatic one slides it: p_i = o_i + z_i q_i;
+* joint i sits in its parent body λ(i)'s frame at a fixed origin (λ(i) = i − 1 on a serial
+  chain, the base for −1), so its origin o_i and unit axis z_i in the world frame follow from
+  R_λ(i), p_λ(i); a revolute joint then turns the frame by Rodrigues' formula about z_i, a
+  prismatic one slides it: p_i = o_i + z_i q_i;
 * the centre of mass is c_i = p_i + R_i c_i^body, the inertia R_i I_i R_iᵀ;
-* column j ≤ i of the linear Jacobian J_v_i = ∂c_i/∂q is z_j × (c_i − o_j) (revolute) or z_j
-  (prismatic); of the angular Jacobian J_w_i it is z_j (revolute) or 0 (prismatic); columns
-  j > i are zero.
+* column j of the linear Jacobian J_v_i = ∂c_i/∂q for a joint j that supports body i (j = i or
+  an ancestor of it) is z_j × (c_i − o_j) (revolute) or z_j (prismatic); of the angular
+  Jacobian J_w_i it is z_j (revolute) or 0 (prismatic); the other columns are structural
+  zeros (on a tree, a joint's terms involve only its supporting joints).
 
 Positions are measured from the first joint's origin o_0, along the world axes: translating
 the whole arm changes none of M, C, g and τ (gravity is uniform), while positions measured
@@ -54,7 +56,8 @@ class Kinematics:
         positions[i]: origin p_i of body i's frame (o_i, or o_i + z_i q_i for prismatic);
         coms[i]: centre of mass c_i; world_inertias[i][a][b] (a <= b): R_i I_i R_iᵀ;
         linear[i][j], angular[i][j]: column j of J_v_i and J_w_i;
-        suffix_inertias[j][a][b] (a <= b): Σ_{i ≥ j} R_i I_i R_iᵀ.
+        suffix_inertias[j][a][b] (a <= b): Σ_{i in subtree(j)} R_i I_i R_iᵀ (a serial
+            chain: Σ_{i ≥ j}).
     """
 
     q: list
@@ -71,7 +74,7 @@ class Kinematics:
     suffix_inertias: list
 
     def inertia_below(self, j, a, b):
-        """Entry (a, b) of Σ_{i ≥ j} R_i I_i R_iᵀ."""
+        """Entry (a, b) of Σ_{i in subtree(j)} R_i I_i R_iᵀ."""
         return self.suffix_inertias[j][min(a, b)][max(a, b)]
 
     def world_inertia(self, i, a, b):
@@ -92,7 +95,7 @@ def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics
 
     frames = _forward_kinematics(chain, program, q, cos_sin, let_all, track)
     axes, origins, positions, coms, world_inertias = frames
-    suffix = _suffix_inertias(program, world_inertias, track)
+    suffix = _suffix_inertias(chain, program, world_inertias, track)
     linear, angular = _jacobian_columns(chain, axes, origins, coms, let_all)
     return Kinematics(q, dq, ddq, cos_sin, axes, origins, positions, coms, world_inertias,
                       linear, angular, suffix)
@@ -121,13 +124,20 @@ def body_frames(chain, q, cos_sin, let_all):
 
     Positions are measured from o_0; a generator, so stop it after the bodies needed.
     ``let_all`` names a list of expressions in the program (and returns their symbols).
+    Each body's frame follows from its parent body's (:meth:`Chain.parent`).
     """
-    rotation = matrix(chain.base_rotation)
-    position = None
+    base_rotation = matrix(chain.base_rotation)
+    frames = []
+    first_offset = vector(chain.joints[0].origin_translation) if chain.joints else None
     for i, joint in enumerate(chain.joints):
+        parent = chain.parent(i)
+        rotation, position = ((base_rotation, None) if parent < 0 else frames[parent])
         joint_rotation = matmul(rotation, matrix(joint.origin_rotation))
-        if position is None:  # o_0 is the origin: the base's translation is dropped
+        if i == 0:  # o_0 is the origin: the base's translation is dropped
             origin = [ZERO] * 3
+        elif position is None:  # another joint on the base: from o_0, in the world frame
+            offset = [t - t0 for t, t0 in zip(vector(joint.origin_translation), first_offset)]
+            origin = let_all(matvec(rotation, offset))
         else:
             origin = let_all(add(matvec(rotation, vector(joint.origin_translation)), position))
         # The world axis does not depend on q_i: R(q_i) leaves its own axis unchanged.
@@ -140,6 +150,7 @@ def body_frames(chain, q, cos_sin, let_all):
         else:
             rotation = [let_all(row) for row in joint_rotation]
             position = let_all(o + a * q[i] for o, a in zip(origin, axis))
+        frames.append((rotation, position))
         yield rotation, position, axis, origin
 
 
@@ -163,21 +174,31 @@ def _forward_kinematics(chain, program, q, cos_sin, let_all, track):
     return axes, origins, positions, coms, world_inertias
 
 
-def _suffix_inertias(program, world_inertias, track) -> list:
-    """The sums Σ_{i ≥ j} R_i I_i R_iᵀ of the world inertias, for every j.
+def _suffix_inertias(chain, program, world_inertias, track) -> list:
+    """The sums Σ_{i in subtree(j)} R_i I_i R_iᵀ of the world inertias, for every j.
 
     They suffice: the rotational term of M summed over bodies is linear in the inertias, and
-    J_w_i columns a, b are the same axes for every body i ≥ max(a, b).
+    J_w_i columns a, b are the same axes for every body i below both a and b. Summed from
+    the leaves: each body's sum is added into its parent's.
     """
     n = len(world_inertias)
     suffix = [None] * n
-    running = None
+    below = [None] * n  # the sums of each body's children's subtrees
     for i in range(n - 1, -1, -1):
-        running = [[None if a > b else (world_inertias[i][a][b] if running is None
-                                        else program.let(running[a][b] + world_inertias[i][a][b],
-                                                         track=track))
+        children = below[i]
+        suffix[i] = [[None if a > b else (world_inertias[i][a][b] if children is None
+                                          else program.let(children[a][b]
+                                                           + world_inertias[i][a][b],
+                                                           track=track))
+                      for b in range(3)] for a in range(3)]
+        parent = chain.parent(i)
+        if parent >= 0:
+            if below[parent] is None:
+                below[parent] = suffix[i]
+            else:
+                below[parent] = [[None if a > b else program.let(
+                    below[parent][a][b] + suffix[i][a][b], track=track)
                     for b in range(3)] for a in range(3)]
-        suffix[i] = running
     return suffix
 
 
@@ -191,8 +212,9 @@ def _jacobian_columns(chain, axes, origins, coms, let_all):
     linear, angular = [], []
     for i in range(n):
         columns_v, columns_w = [], []
+        supports = set(chain.supports(i))
         for j in range(n):
-            if j > i:
+            if j not in supports:
                 columns_v.append([ZERO] * 3)
                 columns_w.append([ZERO] * 3)
             elif chain.joints[j].is_revolute:

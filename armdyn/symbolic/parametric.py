@@ -117,14 +117,15 @@ def parametric_chain(chain: Chain, space: ParameterSpace, expressions: dict,
     joints = []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         first = body.parts[0]
-        if i == 0 or first.parent not in poses[i - 1]:
-            # The parent's pose in the previous body (or the base) is fixed: the folded origin
+        above = chain.parent(i)
+        if above < 0 or first.parent not in poses[above]:
+            # The parent's pose in the parent body (or the base) is fixed: the folded origin
             # is that pose times the joint's own origin.
             parent = _inverse_times(joint, first)
         else:
-            parent = poses[i - 1][first.parent]
+            parent = poses[above][first.parent]
         own = _joint_origin(first, values)
-        if own is None and (i == 0 or not _symbolic(parent)):
+        if own is None and (above < 0 or not _symbolic(parent)):
             joints.append(joint)
             continue
         own = own or (matrix(first.origin_rotation), vector(first.origin_translation))

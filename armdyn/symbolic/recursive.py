@@ -109,11 +109,15 @@ def joint_twists(chain: Chain, program: Program, kin: Kinematics) -> list:
 
 
 def composites(chain: Chain, program: Program, kin: Kinematics) -> list[Composite]:
-    """The :class:`Composite` of every body i (suffix sums from the tip), named in ``program``."""
+    """The :class:`Composite` of every body's subtree (sums from the leaves), named in ``program``.
+
+    On a serial chain the subtree of body i is {i' ≥ i}: suffix sums from the tip.
+    """
     let_all = _untracked(program)
-    mass, first, second = ZERO, [ZERO] * 3, [[ZERO] * 3 for _ in range(3)]
     out = [None] * chain.dof
+    below = [None] * chain.dof  # the sum of each body's children's composites
     for i in range(chain.dof - 1, -1, -1):
+        mass, first, second = below[i] or (ZERO, [ZERO] * 3, [[ZERO] * 3 for _ in range(3)])
         m_i = constant(chain.bodies[i].inertia.mass)
         c = kin.coms[i]
         mass = mass + m_i
@@ -125,7 +129,20 @@ def composites(chain: Chain, program: Program, kin: Kinematics) -> list[Composit
                  for r in range(3)]
         second = [[upper[min(r, k)][max(r, k)] for k in range(3)] for r in range(3)]
         out[i] = Composite(mass, first, second)
+        parent = chain.parent(i)
+        if parent >= 0:
+            below[parent] = out[i] if below[parent] is None else _sum_composites(
+                below[parent], out[i], program)
     return out
+
+
+def _sum_composites(a: Composite, b: Composite, program: Program) -> Composite:
+    """The composite of two bodies' subtrees (siblings on a tree), named in ``program``."""
+    let_all = _untracked(program)
+    upper = [[program.let(a.second[r][k] + b.second[r][k], track=False) if r <= k else None
+              for k in range(3)] for r in range(3)]
+    return Composite(a.mass + b.mass, let_all(add(a.first, b.first)),
+                     [[upper[min(r, k)][max(r, k)] for k in range(3)] for r in range(3)])
 
 
 def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
@@ -133,8 +150,9 @@ def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
 
     M_ab = Σ_{i ≥ b} (m_i J_v_i[:, a]·J_v_i[:, b] + J_w_i[:, a]·I_i J_w_i[:, b]) for a ≤ b is
     the twist of joint a paired with the momentum that the twist of joint b gives the
-    composite body {i ≥ b} (:class:`Composite`: suffix sums of mass, first moment and inertia),
-    so M costs O(n²) pairings of 3-vectors instead of O(n³) Jacobian products.
+    composite body {i ≥ b} (:class:`Composite`: suffix sums of mass, first moment and inertia;
+    on a tree the subtree of b, and M_ab = 0 unless a supports b), so M costs O(n²)
+    pairings of 3-vectors instead of O(n³) Jacobian products.
     """
     n, let_all = chain.dof, _untracked(program)
     twists = joint_twists(chain, program, kin)
@@ -143,7 +161,7 @@ def mass_matrix(chain: Chain, program: Program, kin: Kinematics) -> list:
     M = [[ZERO] * n for _ in range(n)]
     for b in range(n):
         linear, angular = momenta[b]
-        for a in range(b + 1):
+        for a in chain.supports(b):  # the other entries are a tree's structural zeros
             omega, velocity = twists[a]
             M[a][b] = M[b][a] = program.let(dot(omega, angular) + dot(velocity, linear),
                                             track=False)
@@ -196,11 +214,17 @@ def coriolis(chain: Chain, program: Program, kin: Kinematics) -> list:
     """
     n, let_all = chain.dof, _untracked(program)
     twists = joint_twists(chain, program, kin)
-    velocities = _spatial_velocities(kin, twists, let_all)
-    # Ψ̇_j = v_{j−1} × Ψ_j (the base does not move); v × (s, t) = (ω × s, v_O × s + ω × t).
-    rates = [([ZERO] * 3, [ZERO] * 3)] + [
-        (let_all(cross(omega, s)), let_all(add(cross(v_o, s), cross(omega, t))))
-        for (omega, v_o), (s, t) in zip(velocities, twists[1:])]
+    velocities = _spatial_velocities(chain, kin, twists, let_all)
+    # Ψ̇_j = v_λ(j) × Ψ_j, λ(j) the parent body (the base does not move);
+    # v × (s, t) = (ω × s, v_O × s + ω × t).
+    rates = []
+    for j, (s, t) in enumerate(twists):
+        parent = chain.parent(j)
+        if parent < 0:
+            rates.append(([ZERO] * 3, [ZERO] * 3))
+            continue
+        omega, v_o = velocities[parent]
+        rates.append((let_all(cross(omega, s)), let_all(add(cross(v_o, s), cross(omega, t)))))
     bodies = composites(chain, program, kin)
     sums = _coriolis_sums(chain, program, kin, velocities)
     C = [[ZERO] * n for _ in range(n)]
@@ -210,43 +234,46 @@ def coriolis(chain: Chain, program: Program, kin: Kinematics) -> list:
         linear, angular = bodies[b].momentum(rates[b])
         top = let_all(add(matvec(b_omega, s_b), angular))
         bottom = let_all(add(cross(s_b, momentum), linear))
-        for a in range(b + 1):
+        supports = chain.supports(b)  # the other entries are a tree's structural zeros
+        for a in supports:
             s_a, t_a = twists[a]
             C[a][b] = program.let(dot(s_a, top) + dot(t_a, bottom), track=False)
-        if b == 0:
+        if len(supports) == 1:
             continue
         # B̄_bᵀ Ψ_b (its linear part is zero) and Ī_b Ψ_b, which give row b left of it.
         back = let_all(add(transpose_times(b_omega, s_b), cross(momentum, t_b)))
         linear, angular = (let_all(part) for part in bodies[b].momentum(twists[b]))
-        for a in range(b):
+        for a in supports[:-1]:
             (s_a, _), (rate_s, rate_t) = twists[a], rates[a]
             C[b][a] = program.let(dot(back, s_a) + dot(angular, rate_s) + dot(linear, rate_t),
                                   track=False)
     return C
 
 
-def _spatial_velocities(kin, twists, let_all) -> list:
-    """(ω_i, v_O_i) = Σ_{j ≤ i} Ψ_j dq_j of every body.
+def _spatial_velocities(chain, kin, twists, let_all) -> list:
+    """(ω_i, v_O_i) = Σ_{j supports i} Ψ_j dq_j of every body.
 
     ω_i is its angular velocity, v_O_i the velocity of its point at the origin.
     """
-    omega, v_o, out = [ZERO] * 3, [ZERO] * 3, []
-    for (s, t), rate in zip(twists, kin.dq):
-        omega, v_o = let_all(add(omega, scale(rate, s))), let_all(add(v_o, scale(rate, t)))
-        out.append((omega, v_o))
+    out = []
+    for i, ((s, t), rate) in enumerate(zip(twists, kin.dq)):
+        parent = chain.parent(i)
+        omega, v_o = out[parent] if parent >= 0 else ([ZERO] * 3, [ZERO] * 3)
+        out.append((let_all(add(omega, scale(rate, s))), let_all(add(v_o, scale(rate, t)))))
     return out
 
 
 def _coriolis_sums(chain, program, kin, velocities) -> list:
-    """(B̄_ωω, p̄) of every composite body: Σ_{i' ≥ i} of B_ωω and of the momenta m v_c.
+    """(B̄_ωω, p̄) of every composite body: sums over its subtree of B_ωω and of the momenta m v_c.
 
     B_ωω = ½([ω]× I_c + ([ω]× I_c)ᵀ − [I_c ω]×) + (c·p) 1 − p cᵀ for each body (I_c
     symmetric makes the first part the symmetric part of [ω]× I_c).
     """
     let_all = _untracked(program)
-    total, momentum = None, [ZERO] * 3
     sums = [None] * chain.dof
+    below = [None] * chain.dof  # the sums of each body's children's subtrees
     for i in range(chain.dof - 1, -1, -1):
+        total, momentum = below[i] or (None, [ZERO] * 3)
         omega, v_o = velocities[i]
         c = kin.coms[i]
         inertia = [[kin.world_inertia(i, r, k) for k in range(3)] for r in range(3)]
@@ -260,6 +287,15 @@ def _coriolis_sums(chain, program, kin, velocities) -> list:
                   for k in range(3)] for r in range(3)]
         momentum = let_all(add(momentum, p))
         sums[i] = (total, momentum)
+        parent = chain.parent(i)
+        if parent >= 0:
+            if below[parent] is None:
+                below[parent] = sums[i]
+            else:
+                other, other_momentum = below[parent]
+                below[parent] = ([[program.let(other[r][k] + total[r][k], track=False)
+                                   for k in range(3)] for r in range(3)],
+                                 let_all(add(other_momentum, momentum)))
     return sums
 
 
@@ -270,26 +306,32 @@ def tau(chain: Chain, program: Program, kin: Kinematics) -> list:
     """τ by d'Alembert's principle with every vector in its own body's frame.
 
     There inertias are constant and joint rotations are sparse: accelerations and body wrenches
-    go base to tip, then their totals tip to base, projected on each joint's axis.
+    go base to tip, then their totals tip to base (each body's into its parent's), projected
+    on each joint's axis.
     """
     let_all, revolute = _untracked(program), _revolute(chain)
     rotations, offsets, forces, moments = _body_wrenches(chain, kin, let_all, revolute)
     n = chain.dof
     torques = [ZERO] * n
-    total_force, total_moment = [ZERO] * 3, [ZERO] * 3
+    # Per body, its children's totals in its frame, moments about its origin.
+    from_children: list[list] = [[] for _ in range(n)]
     for j in range(n - 1, -1, -1):
-        if j < n - 1:
-            # The child's totals in this body's frame, moments about this body's origin.
-            child_force = let_all(matvec(rotations[j + 1], total_force))
-            child_moment = add(matvec(rotations[j + 1], total_moment),
-                               cross(offsets[j + 1], child_force))
-            total_force = let_all(add(forces[j], child_force))
-            total_moment = let_all(add(moments[j], child_moment))
+        if from_children[j]:
+            force, moment = forces[j], moments[j]
+            for child_force, child_moment in from_children[j]:
+                force, moment = add(force, child_force), add(moment, child_moment)
+            total_force, total_moment = let_all(force), let_all(moment)
         else:
             total_force, total_moment = forces[j], moments[j]
         axis = vector(chain.joints[j].axis)
         torques[j] = program.let(dot(axis, total_moment if revolute[j] else total_force),
                                  track=False)
+        parent = chain.parent(j)
+        if parent >= 0:
+            child_force = let_all(matvec(rotations[j], total_force))
+            child_moment = add(matvec(rotations[j], total_moment),
+                               cross(offsets[j], child_force))
+            from_children[parent].append((child_force, child_moment))
     return torques
 
 
@@ -329,17 +371,23 @@ class BodyMotion(NamedTuple):
 def body_motions(chain: Chain, kin: Kinematics, let_all) -> list[BodyMotion]:
     """Base to tip: each body's frame, velocity and acceleration, in the body's own frame.
 
-    Each :class:`BodyMotion` has the rotation from the parent's frame, the joint offset (the
+    Each body's motion follows from its parent body's (:meth:`Chain.parent`). Each
+    :class:`BodyMotion` has the rotation from the parent's frame, the joint offset (the
     body's origin in the parent's frame), the angular velocity ω and acceleration α, and the
     acceleration of the body's origin with gravity entering as an upward acceleration −g0 of
     the base. ``let_all(values)`` names each value in the program.
     """
     dq, ddq, revolute = kin.dq, kin.ddq, _revolute(chain)
-    omega, alpha = [ZERO] * 3, [ZERO] * 3
-    acceleration = [-x for x in transpose_times(matrix(chain.base_rotation),
-                                                vector(chain.gravity))]
-    motions = []
+    base_acceleration = [-x for x in transpose_times(matrix(chain.base_rotation),
+                                                     vector(chain.gravity))]
+    motions: list[BodyMotion] = []
     for i, joint in enumerate(chain.joints):
+        parent = chain.parent(i)
+        if parent < 0:
+            omega, alpha, acceleration = [ZERO] * 3, [ZERO] * 3, base_acceleration
+        else:
+            omega, alpha = motions[parent].omega, motions[parent].alpha
+            acceleration = motions[parent].acceleration
         axis = vector(joint.axis)
         origin_rotation = matrix(joint.origin_rotation)
         offset = vector(joint.origin_translation)  # child origin in the parent frame

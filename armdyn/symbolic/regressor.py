@@ -127,17 +127,23 @@ def _unit_wrenches(motion, let_all):
 
 
 def _carry(chain, motions, i, column, force, moment, Y, program, let_all):
-    """Project a wrench of body i on joints i, i − 1, …, 0, carrying it towards the base."""
-    for j in range(i, -1, -1):
+    """Project a wrench of body i on the joints supporting it, carrying it towards the base.
+
+    Those are joint i, its parent's, and so on up to a joint on the base.
+    """
+    j = i
+    while True:
         joint = chain.joints[j]
         axis = vector(joint.axis)
         Y[j][column] = program.let(dot(axis, moment if joint.is_revolute else force),
                                    track=False)
-        if j == 0:
+        parent = chain.parent(j)
+        if parent < 0:
             break
         motion = motions[j]
         force = let_all(matvec(motion.rotation, force))
         moment = let_all(add(matvec(motion.rotation, moment), cross(motion.offset, force)))
+        j = parent
 
 
 __all__ = ["INERTIAL_FIELDS", "REGRESSOR_COLUMNS", "RegressorProgram", "body_parameters",

@@ -8,26 +8,28 @@ Y (v, ω) = (m v − h × ω, h × v + I_O ω). Motions cross as m₁ × m₂ = 
 ω₁ × ω₂), a motion acts on a force as m ×* f = (ω × f, ω × n + v × f).
 
 A joint's column S_k (revolute (o_k × z_k, z_k), prismatic (z_k, 0)) moves with every joint
-before it: ∂S_k/∂q_j = S_j × S_k (j ≤ k). From base to tip, with the velocity v_k and the
-acceleration a_k of body k (gravity as an upward acceleration −g0 of the base):
+supporting it: ∂S_k/∂q_j = S_j × S_k (j an ancestor of k). From base to tip, with the
+velocity v_k and the acceleration a_k of body k, λ(k) its parent body (k − 1 on a serial
+chain; gravity as an upward acceleration −g0 of the base):
 
-    v_k = v_{k−1} + S_k dq_k,    a_k = a_{k−1} + S_k ddq_k + Ṡ_k dq_k,
-    Ṡ_k = v_{k−1} × S_k = ∂v_k/∂q_k (V_k),   ∂a/∂q_k: A_k = a_{k−1} × S_k + v_{k−1} × V_k,
+    v_k = v_λ(k) + S_k dq_k,    a_k = a_λ(k) + S_k ddq_k + Ṡ_k dq_k,
+    Ṡ_k = v_λ(k) × S_k = ∂v_k/∂q_k (V_k),   ∂a/∂q_k: A_k = a_λ(k) × S_k + v_λ(k) × V_k,
     body force f_k = Y_k a_k + v_k ×* p_k with the momentum p_k = Y_k v_k, and the rate
     matrix B_k x = v_k ×* (Y_k x) − Y_k (v_k × x) + x ×* p_k = Ẏ_k x + x ×* p_k.
 
 Ẏ_k, the rate of a moving body's inertia, is again an inertia (0, ḣ, İ_O), so the composite
-rate matrix Bc_j of the bodies {i ≥ j} is kept as the sums of Ẏ_i and of p_i. From tip to
-base, with their composite inertia Yc_j and force Fc_j, τ_j = S_j · Fc_j and, for k ≥ j
-(column k in the subtree of j):
+rate matrix Bc_j of the bodies below j ({i ≥ j} on a serial chain) is kept as the sums of
+Ẏ_i and of p_i. From tip to base, with their composite inertia Yc_j and force Fc_j,
+τ_j = S_j · Fc_j and, for k in the subtree of j:
 
     ∂τ_j/∂q_k = S_j · (Bc_k V_k + Yc_k A_k + [k > j] S_k ×* Fc_k),
     ∂τ_j/∂dq_k = S_j · (Bc_k S_k + Yc_k 2 V_k),    M_jk = S_j · Yc_k S_k,
 
-and for k < j: ∂τ_j/∂q_k = (Yc_j S_j) · A_k + (Bc_jᵀ S_j) · V_k, ∂τ_j/∂dq_k =
+and for k supporting j: ∂τ_j/∂q_k = (Yc_j S_j) · A_k + (Bc_jᵀ S_j) · V_k, ∂τ_j/∂dq_k =
 (Yc_j S_j) · 2 V_k + (Bc_jᵀ S_j) · S_k. O(n²) dot products of 6-vectors and O(n) products
 with composite inertias, where forward mode over τ costs O(n²) rotations of its intermediate
-values; the tests check every entry against Pinocchio.
+values; the tests check every entry against Pinocchio. On a tree the other entries (joints
+on different branches) are structural zeros.
 """
 
 from __future__ import annotations
@@ -175,16 +177,26 @@ def frame_kinematics(chain: Chain, cos_sin: dict, q: list, let_all,
     frame all its vectors share. The first body's frame saves the first joint's rotation
     from every vector (gravity turns instead: a constant for a vertical first axis).
     """
-    first_body = frame == FRAMES[1]
-    rotation = (matrix(np.eye(3)) if first_body else rotation_matrix(chain.base_rotation))
-    position = None
+    # The first body's frame needs every other body below it: a tree with several joints on
+    # the base is written in the world frame.
+    first_body = frame == FRAMES[1] and chain.children(-1) == [0]
+    base_rotation = (matrix(np.eye(3)) if first_body else rotation_matrix(chain.base_rotation))
+    first_offset = vector(chain.joints[0].origin_translation) if chain.joints else None
+    frames: list[tuple] = []
     axes, origins, coms, inertias = [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        parent = chain.parent(i)
+        rotation, position = frames[parent] if parent >= 0 else (base_rotation, None)
         # The first body's frame is its joint's (turned by q_0); o_0 is the origin.
         joint_rotation = (rotation if first_body and i == 0
                           else matmul(rotation, rotation_matrix(joint.origin_rotation)))
-        origin = ([ZERO] * 3 if position is None else
-                  let_all(add(matvec(rotation, vector(joint.origin_translation)), position)))
+        if i == 0:
+            origin = [ZERO] * 3
+        elif position is None:  # another joint on the base: from o_0
+            origin = let_all(matvec(rotation, [t - t0 for t, t0 in zip(
+                vector(joint.origin_translation), first_offset)]))
+        else:
+            origin = let_all(add(matvec(rotation, vector(joint.origin_translation)), position))
         axis = let_all(matvec(joint_rotation, vector(joint.axis)))
         if joint.is_revolute:
             turn = axis_rotation(joint.axis, *cos_sin[i])
@@ -194,6 +206,7 @@ def frame_kinematics(chain: Chain, cos_sin: dict, q: list, let_all,
         else:
             rotation = [let_all(row) for row in joint_rotation]
             position = let_all(add(origin, scale(q[i], axis)))
+        frames.append((rotation, position))
         coms.append(let_all(add(position, matvec(rotation, vector(body.inertia.com)))))
         rotated = matmul(matmul(rotation, matrix(body.inertia.inertia)), transpose(rotation))
         inertias.append(_symmetric(let_all([rotated[r][k] for r in range(3)
@@ -242,11 +255,16 @@ def joint_columns(chain, kin: FrameKinematics, let_all):
 
 
 def forward_pass(chain, kin: FrameKinematics, let_all, columns, inertias, dq, ddq):
-    """Base to tip: V_k, A_k, and each body's force f_k, inertia rate Ẏ_k and momentum p_k."""
-    velocity = ZERO6
-    acceleration = ([-x for x in kin.gravity], [ZERO] * 3)
+    """Base to tip: V_k, A_k, and each body's force f_k, inertia rate Ẏ_k and momentum p_k.
+
+    Each body's velocity and acceleration follow from its parent body's.
+    """
+    base = (ZERO6, ([-x for x in kin.gravity], [ZERO] * 3))
+    motions: list[tuple] = []
     rates, accelerations, forces, inertia_rates, momenta = [], [], [], [], []
     for k in range(chain.dof):
+        parent = chain.parent(k)
+        velocity, acceleration = motions[parent] if parent >= 0 else base
         column = columns[k]
         rate = let6(let_all, motion_cross(velocity, column))
         accelerations.append(let6(let_all, plus6(motion_cross(acceleration, column),
@@ -254,6 +272,7 @@ def forward_pass(chain, kin: FrameKinematics, let_all, columns, inertias, dq, dd
         velocity = let6(let_all, plus6(velocity, times6(dq[k], column)))
         acceleration = let6(let_all, plus6(acceleration, plus6(times6(ddq[k], column),
                                                                times6(dq[k], rate))))
+        motions.append((velocity, acceleration))
         inertia = inertias[k]
         momentum = let6(let_all, inertia_times(inertia, velocity))
         forces.append(let6(let_all, plus6(inertia_times(inertia, acceleration),
@@ -295,11 +314,18 @@ def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> t
     dq_rates = [times6(2, r) for r in rates]
     d_q, d_dq, M = ([[ZERO] * n for _ in range(n)] for _ in range(3))
     tau = [ZERO] * n
-    composite = None
+    below: list[list] = [[] for _ in range(n)]  # each body's children's composites
     df_q, df_dq, df_a = [None] * n, [None] * n, [None] * n
     for j in range(n - 1, -1, -1):
         parts = (inertias[j], inertia_rates[j], momenta[j], forces[j])
-        composite = parts if composite is None else _sum_composite(composite, parts, let_all)
+        composite = parts
+        if below[j]:
+            children = below[j][0]
+            for other in below[j][1:]:
+                children = _sum_composite(children, other, let_all)
+            composite = _sum_composite(children, parts, let_all)
+        if chain.parent(j) >= 0:
+            below[chain.parent(j)].append(composite)
         inertia, rate, momentum, total = composite
         column = columns[j]
         tau[j] = let(dot6(column, total))
@@ -308,13 +334,15 @@ def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> t
                                        inertia_times(inertia, dq_rates[j])))
         df_q[j] = let6(let_all, plus6(rate_times(rate, momentum, rates[j]),
                                       inertia_times(inertia, a_rates[j])))
-        for k in range(j, n):
+        # Columns k in the subtree of j, then the joints supporting j: the other entries are
+        # a tree's structural zeros.
+        for k in chain.subtree(j):
             M[j][k] = M[k][j] = let(dot6(column, df_a[k]))
             d_dq[j][k] = let(dot6(column, df_dq[k]))
             d_q[j][k] = let(dot6(column, df_q[k]))
         df_q[j] = let6(let_all, plus6(df_q[j], force_cross(column, total)))
         row_b = let6(let_all, rate_transpose_times(rate, momentum, column))
-        for k in range(j):
+        for k in chain.supports(j)[:-1]:
             d_q[j][k] = let(dot6(df_a[j], a_rates[k]) + dot6(row_b, rates[k]))
             d_dq[j][k] = let(dot6(df_a[j], dq_rates[k]) + dot6(row_b, columns[k]))
     return d_q, d_dq, M, tau

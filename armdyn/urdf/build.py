@@ -39,21 +39,22 @@ __all__ = ["AXIS_UNIT_TOL", "chain_from_string"]
 AXIS_UNIT_TOL = 1e-6
 # Joints off the chain that are locked at 0 (their motion there is the identity).
 LOCKABLE_TYPES = ACTUATED_TYPES + UNSUPPORTED_JOINT_TYPES
-# A gripper's fingers: at most this many actuated joints on each path below the hand.
-_FINGER_JOINTS = 3
 _SUMS = ("give masses, lengths and inertias whose sums and products stay within double "
          "precision (magnitudes below 1.8e308)")
 
 
 def chain_from_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                      source: str = "<string>") -> Chain:
-    """The chain of a URDF's text, from ``base`` to ``tip``.
+                      source: str = "<string>", tips=None) -> Chain:
+    """The chain (a kinematic tree) of a URDF's text below ``base``.
 
     Args:
         text: the URDF document.
         base: link whose frame is fixed; default the URDF's root link.
-        tip: last link of the chain; default the end of the only actuated path.
+        tip: last link of one chain (every actuated joint off it locked at 0); default:
+            every actuated joint below ``base`` is modelled (the whole tree).
         source: names the URDF in messages (a file name).
+        tips: end links of several chains whose union is modelled (the rest locked at 0);
+            not together with ``tip``.
 
     Raises:
         URDFError: (a subclass of it) for anything that would not give a correct model.
@@ -63,7 +64,8 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     deferred = check_raw(root, source)
     robot = _yourdfpy_robot(data, source)
     tree = _Tree.from_robot(robot, source)
-    base, tip, chain_joints = _select_chain(tree, base, tip)
+    base, ends, chain_joints = _select_joints(tree, base, tip, tips)
+    tip = ends[0]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
     carrier = {name: i for i, names in enumerate(folded.links) for name in names}
@@ -85,11 +87,14 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     chain_names = {joint.name for joint in chain_joints}
     locked = tuple(sorted(j.name for j in robot.joints
                           if j.type in LOCKABLE_TYPES and j.name not in chain_names))
+    serial = all(parent == i - 1 for i, parent in enumerate(folded.parents))
     return Chain(source=source, robot_name=robot.name, root=tree.root, base=base, tip=tip,
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
                  base_translation=folded.base_pose[1], locked_joints=locked,
                  links=tuple(link.name for link in robot.links),
-                 fixed_parts=tuple(folded.fixed_parts))
+                 fixed_parts=tuple(folded.fixed_parts),
+                 parents=() if serial else tuple(folded.parents),
+                 tips=() if serial else tuple(ends))
 
 
 def _yourdfpy_robot(data: bytes, source: str):
@@ -172,20 +177,75 @@ class _Tree:
         return path[::-1]
 
 
-# --------------------------------------------------------------------------- base and tip
+# --------------------------------------------------------------------------- base and joints
 
 
-def _select_chain(tree: _Tree, base: str | None, tip: str | None):
-    """``(base, tip, actuated joints from base to tip)``, defaults filled in and checked."""
+def _select_joints(tree: _Tree, base: str | None, tip: str | None, tips):
+    """``(base, end links, modelled actuated joints in Pinocchio's order)``, checked.
+
+    The order is Pinocchio's (``buildModelFromUrdf``): depth first from the root, the joints
+    below a link by name (urdfdom keeps them in a name-sorted map).
+    """
     source = tree.source
     base = tree.root if base is None else base
     if base not in tree.links:
         raise ChainSelectionError(source, "base link", base, "is not a link of the URDF",
                                   _names_hint(tree.links))
-    tip_given = tip is not None
-    if tip is None:
-        tip = _default_tip(tree, base)
-    elif tip not in tree.links:
+    if tip is not None and tips is not None:
+        raise ChainSelectionError(source, "tip link", tip, "given together with tips=",
+                                  "pass either tip= (one chain) or tips= (several)")
+    if tips is not None:
+        tips = [tips] if isinstance(tips, str) else list(tips)
+        if not tips:
+            raise ChainSelectionError(source, "tips", None, "is empty",
+                                      "name at least one end link, or leave tips out")
+    chosen = None if tip is None and tips is None else ([tip] if tip is not None else tips)
+    if chosen is None:
+        selected = _joints_below(tree, base)
+    else:
+        selected = {}
+        for end in chosen:
+            for joint in _path_joints(tree, base, end):
+                selected[joint.name] = joint
+        selected = list(selected.values())
+    names = {joint.name for joint in selected}
+    ordered = [joint for joint in _depth_first(tree, base) if joint.name in names]
+    if chosen is not None:
+        ends = list(dict.fromkeys(chosen))
+    else:
+        has_child = {_modelled_parent(tree, joint, base, names) for joint in ordered}
+        ends = [joint.child for joint in ordered if joint.name not in has_child]
+    return base, ends, ordered
+
+
+def _modelled_parent(tree: _Tree, joint, base: str, names: set) -> str | None:
+    """The name of the nearest modelled joint above ``joint`` (None: it hangs from the base)."""
+    link_name = joint.parent
+    while link_name != base and link_name in tree.parent_joint:
+        above = tree.parent_joint[link_name]
+        if above.name in names:
+            return above.name
+        link_name = above.parent
+    return None
+
+
+def _depth_first(tree: _Tree, base: str) -> list:
+    """Every joint below ``base``, depth first, the joints below a link sorted by name.
+
+    Iterative, so any depth works.
+    """
+    order, stack = [], sorted(tree.children[base], key=lambda j: j.name, reverse=True)
+    while stack:
+        joint = stack.pop()
+        order.append(joint)
+        stack.extend(sorted(tree.children[joint.child], key=lambda j: j.name, reverse=True))
+    return order
+
+
+def _path_joints(tree: _Tree, base: str, tip: str) -> list:
+    """The actuated joints from ``base`` to the link ``tip``, checked."""
+    source = tree.source
+    if tip not in tree.links:
         raise ChainSelectionError(source, "tip link", tip, "is not a link of the URDF",
                                   _names_hint(tree.links))
     tip_path = tree.path_from_root(tip)
@@ -205,10 +265,53 @@ def _select_chain(tree: _Tree, base: str | None, tip: str | None):
         raise ChainSelectionError(source, "tip link", tip,
                                   f"no actuated joint between base '{base}' and it",
                                   "choose base and tip with at least one moving joint between")
-    for joint in chain_joints:
-        if joint.mimic is not None:
-            raise _mimic_on_chain(source, joint, base, tip, tip_given, chain_joints)
-    return base, tip, chain_joints
+    return chain_joints
+
+
+def _joints_below(tree: _Tree, base: str) -> list:
+    """Every actuated joint below ``base`` with no floating or planar joint above it.
+
+    A floating or planar joint whose subtree has actuated joints is refused (its child
+    would move); one with none below it is locked like any joint not modelled.
+    """
+    selected, blocked = [], {}
+    for joint in _depth_first(tree, base):
+        above = blocked.get(joint.parent)
+        if joint.type in UNSUPPORTED_JOINT_TYPES and above is None:
+            blocked[joint.child] = joint
+        else:
+            if above is not None:
+                blocked[joint.child] = above
+            if joint.type in ACTUATED_TYPES:
+                if above is not None:
+                    moving = any(j.type in ACTUATED_TYPES for j in selected
+                                 if _above(tree, j, above, base))
+                    raise unsupported_joint(tree.source, above.name, above.type,
+                                            None if moving else above.child)
+                selected.append(joint)
+    if not selected:
+        unsupported = [joint for joint in _depth_first(tree, base)
+                       if joint.type in UNSUPPORTED_JOINT_TYPES]
+        if unsupported:  # a URDF whose only moving joints are floating or planar
+            first = unsupported[0]
+            raise unsupported_joint(tree.source, first.name, first.type,
+                                    note=f" (base link '{base}' has no other kind of moving "
+                                         "joint below it)")
+        raise ChainSelectionError(tree.source, "base link", base,
+                                  "has no actuated joint below it",
+                                  "choose a base above the arm's joints")
+    return selected
+
+
+def _above(tree: _Tree, joint, other, base: str) -> bool:
+    """Whether ``joint`` is on the path from ``base`` to ``other``."""
+    link_name = other.parent
+    while link_name != base and link_name in tree.parent_joint:
+        above = tree.parent_joint[link_name]
+        if above is joint:
+            return True
+        link_name = above.parent
+    return False
 
 
 def _off_chain(source: str, joint, base: str, tip: str, carrier) -> UnsupportedJointError:
@@ -222,109 +325,10 @@ def _off_chain(source: str, joint, base: str, tip: str, carrier) -> UnsupportedJ
         "models fixed-base serial arms: revolute, continuous, prismatic, fixed")
 
 
-def _mimic_on_chain(source: str, joint, base: str, tip: str, tip_given: bool,
-                    chain_joints: list) -> UnsupportedJointError:
-    """The error of a mimic joint on the chain: which chain, and how to choose another."""
-    chosen = ("" if tip_given else
-              " armdyn chose by default (tip not given: the end of the only actuated path)")
-    above = chain_joints[:chain_joints.index(joint)]
-    shorter = (f"end the chain before it: tip='{joint.parent}'" if above
-               else "end the chain before it")
-    if not tip_given:
-        shorter += ", or choose another tip (tip=)"
-    return UnsupportedJointError(
-        source, "joint", joint.name, f"mimics joint '{joint.mimic.joint}' and is on the chain "
-        f"{base} -> {tip}{chosen}; mimic joints are not supported on the chain",
-        f"armdyn treats each chain joint as independent: remove <mimic>, or {shorter}")
-
-
 def _names_hint(links) -> str:
     names = sorted(links)
     shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
     return f"valid links: {shown}"
-
-
-def _default_tip(tree: _Tree, base: str) -> str:
-    """The end of the only actuated path below ``base``; an error naming the candidates if many.
-
-    An end is the child of an actuated joint with no actuated joint anywhere below it;
-    links hanging on fixed joints only (a camera, a flange) do not make another path.
-    The walk is iterative (children before parents), so any depth works.
-    """
-    actuated_below, ends = {}, []
-    for link_name in reversed(tree.walk(base)):
-        found = False
-        for joint in tree.children[link_name]:
-            below = actuated_below[joint.child]
-            if joint.type in ACTUATED_TYPES:
-                found = True
-                if not below:
-                    ends.append(joint.child)
-            found |= below
-        actuated_below[link_name] = found
-    ends = sorted(ends)
-    if len(ends) == 1:
-        return ends[0]
-    unsupported = [joint for link_name in tree.walk(base) for joint in tree.children[link_name]
-                   if joint.type in UNSUPPORTED_JOINT_TYPES]
-    if not ends and unsupported:  # a URDF whose only moving joints are floating or planar
-        first = unsupported[0]
-        raise unsupported_joint(tree.source, first.name, first.type,
-                                note=f" (base link '{base}' has no other kind of moving joint "
-                                     "below it)")
-    if not ends:
-        raise ChainSelectionError(tree.source, "base link", base,
-                                  "has no actuated joint below it",
-                                  "choose a base above the arm's joints")
-    hand = _gripper_hand(tree, base, ends)
-    error = ChainSelectionError(
-        tree.source, "tip link", None,
-        f"not given and there are {len(ends)} actuated paths below '{base}' "
-        f"(ending at {', '.join(ends)})" + _gripper_hint(tree, hand),
-        "pass tip= to pick one")
-    # For the hints that must name a tip (armdyn check's rewrite command).
-    error.choices, error.proposed = ends, hand
-    raise error
-
-
-def _actuated(joints) -> int:
-    return sum(joint.type in ACTUATED_TYPES for joint in joints)
-
-
-def _gripper_hand(tree: _Tree, base: str, ends: list) -> str | None:
-    """The link where the paths part into short ones (a gripper's fingers), or ``None``."""
-    paths = []
-    for end in ends:
-        path = tree.path_from_root(end)
-        start = next(i for i, joint in enumerate(path) if joint.parent == base)
-        paths.append(path[start:])
-    shared = 0
-    while all(len(path) > shared and path[shared] is paths[0][shared] for path in paths):
-        shared += 1
-    hand = paths[0][shared - 1].child if shared else base
-    trunk = _actuated(paths[0][:shared])
-    branches = max(_actuated(path[shared:]) for path in paths)
-    if trunk <= branches or branches > _FINGER_JOINTS:
-        return None
-    return hand
-
-
-def _gripper_hint(tree: _Tree, hand: str | None) -> str:
-    """A hint proposing ``hand`` (see :func:`_gripper_hand`) as the tip, or ``""``.
-
-    The hint gives that link as the proposed tip, with the frames fixed to it (a TCP, a
-    flange).
-    """
-    if hand is None:
-        return ""
-    frames, stack = [], [hand]
-    while stack:
-        fixed = [j.child for j in tree.children[stack.pop()] if j.type == "fixed"]
-        frames += fixed
-        stack += fixed
-    fixed_to = f" (or a frame fixed to it: {', '.join(sorted(frames)[:4])})" if frames else ""
-    return (f"; they branch at '{hand}' into short paths (a gripper?): tip='{hand}' "
-            f"gives the arm with those joints locked{fixed_to}")
 
 
 # --------------------------------------------------------------------------- folding
@@ -345,6 +349,7 @@ class _Folded:
     parts: list
     base_pose: tuple
     fixed_parts: list
+    parents: list
 
 
 def _transform(matrix):
@@ -376,7 +381,8 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
     folded = _Folded(origins=[None] * len(chain_joints),
                      masses=[Inertia.zero() for _ in chain_joints],
                      links=[[joint.child] for joint in chain_joints],
-                     parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[])
+                     parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[],
+                     parents=[-1] * len(chain_joints))
     poses = {tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
@@ -403,14 +409,17 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
             if joint.name in chain_index:
                 i = chain_index[joint.name]
                 folded.origins[i] = (pose_rotation, pose_translation)
+                folded.parents[i] = -1 if owner is None else owner
                 poses[joint.child] = (i, np.eye(3), np.zeros(3))
             else:
                 poses[joint.child] = (owner, pose_rotation, pose_translation)
-    # Joint 0 from the base frame: base_pose^-1 * (root-to-joint pose).
-    rotation, translation = folded.origins[0]
+    # Joints on the base from the base frame: base_pose^-1 * (root-to-joint pose).
     base_rotation, base_translation = folded.base_pose
-    folded.origins[0] = (base_rotation.T @ rotation,
-                         base_rotation.T @ (translation - base_translation))
+    for i, parent in enumerate(folded.parents):
+        if parent == -1:
+            rotation, translation = folded.origins[i]
+            folded.origins[i] = (base_rotation.T @ rotation,
+                                 base_rotation.T @ (translation - base_translation))
     return folded
 
 
@@ -447,11 +456,14 @@ def _unit_axis(source, joint) -> np.ndarray:
 
 
 def _warn_massless_tip(source: str, folded: _Folded) -> None:
-    last = folded.masses[-1]
-    if last.mass == 0.0 and not np.any(last.inertia):
-        warnings.warn(one_line(f"{source}: link '{folded.links[-1][0]}': the last body of the "
-                               "chain has no mass; its joint has no effect on the dynamics"),
-                      ArmdynWarning, stacklevel=3)
+    """A warning for each last body of a chain (a leaf of the tree) with no mass."""
+    for i, last in enumerate(folded.masses):
+        if i in folded.parents:
+            continue
+        if last.mass == 0.0 and not np.any(last.inertia):
+            warnings.warn(one_line(f"{source}: link '{folded.links[i][0]}': the last body of "
+                                   "the chain has no mass; its joint has no effect on the "
+                                   "dynamics"), ArmdynWarning, stacklevel=3)
 
 
 def _finite(*values) -> bool:
