@@ -20,7 +20,7 @@ from armdyn.arm import load_urdf
 from armdyn.chain import ACTUATED_TYPES
 from armdyn.checks.geometry import MeshResolver, Note, link_geometry
 from armdyn.checks.junit import junit, suite_name
-from armdyn.errors import ChainSelectionError, InputError, one_line
+from armdyn.errors import ChainSelectionError, InputError, URDFInertiaError, one_line
 from armdyn.urdf import parse_xml, read_urdf_bytes
 from armdyn.urdf.checks import INERTIA_ATOL, INERTIA_RTOL
 
@@ -185,7 +185,8 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
                                       "folder; give the folder holding the package's files"))
     try:
         arm = load_urdf(path, base=base, tip=tip, xacro_args=xacro_args)
-    except ChainSelectionError:
+    except (ChainSelectionError, URDFInertiaError):
+        # The whole tree refused (a tensor no rigid body has): the lint goes link by link.
         if base is not None or tip is not None:
             raise
         arm = None

@@ -266,7 +266,8 @@ def test_slips_without_any_geometry_are_errors_naming_the_link(tmp_path, robot, 
 
 @pytest.mark.parametrize("robot", ["allegro_left_hand", "alex_psyonic_hands"])
 def test_inertias_armdyn_refuses_fail_the_lint_without_a_tip(robot):
-    """Several actuated paths, no tip: a tensor no rigid body has is an error on its link."""
+    """No tip, the whole tree refused by the import: a tensor no rigid body has is an error on
+    its link."""
     import armdyn
     from armdyn.errors import URDFInertiaError
 

@@ -80,20 +80,16 @@ def test_another_robots_snapshot_is_named(tmp_path, capsys):
             f"{urdf_path('planar_2r').with_suffix('.dyn.json')}") in err
 
 
-def test_rewrite_command_of_a_corrupt_snapshot_names_the_tip_a_urdf_needs(tmp_path):
-    """Panda's URDF has several actuated paths: the rewrite command of a corrupt snapshot
-    (nothing readable) names the tip the chain's own error proposes, so that it works."""
-    panda = str(urdf_path("panda"))
+def test_rewrite_command_of_a_corrupt_snapshot_of_a_tree_needs_no_tip(tmp_path):
+    """Panda's and Baxter's URDFs have several actuated paths, modelled whole by default: the
+    rewrite command of a corrupt snapshot (nothing readable) names no tip."""
     path = tmp_path / "panda.dyn.json"
     path.write_text("{")
-    with pytest.raises(SnapshotError) as caught:
-        check_urdf(panda, path, rewrite=snapshot_command)
-    assert f"armdyn snapshot {panda} --tip panda_hand -o {path}" in str(caught.value)
-    baxter = str(urdf_path("baxter"))  # no gripper's hand to propose: the tips to choose from
-    with pytest.raises(SnapshotError) as caught:
-        check_urdf(baxter, path, rewrite=snapshot_command)
-    assert (f"armdyn snapshot {baxter} --tip TIP -o {path} (TIP: one of head, "
-            "l_gripper_l_finger,") in str(caught.value)
+    for name in ("panda", "baxter"):
+        urdf = str(urdf_path(name))
+        with pytest.raises(SnapshotError) as caught:
+            check_urdf(urdf, path, rewrite=snapshot_command)
+        assert f"armdyn snapshot {urdf} -o {path}" in str(caught.value)
 
 
 def test_rewrite_command_of_a_truncated_snapshot_repeats_its_inputs(tmp_path):
@@ -117,11 +113,11 @@ def test_rewrite_command_of_a_truncated_snapshot_repeats_its_inputs(tmp_path):
     assert command in str(caught.value)
 
 
-def test_write_command_for_another_robots_snapshot_names_the_tip(tmp_path):
+def test_write_command_for_another_robots_snapshot_names_the_urdf(tmp_path):
     """The command that writes the URDF's own snapshot, when the one given is another
-    robot's, has the tip the URDF needs."""
+    robot's, is the URDF's (Panda's whole tree: no tip needed)."""
     other = _snapshot(tmp_path, "ur5")
     panda = str(urdf_path("panda"))
     with pytest.raises(InputError) as caught:
         check_urdf(panda, other, rewrite=snapshot_command)
-    assert f"write one: armdyn snapshot {panda} --tip panda_hand -o " in str(caught.value)
+    assert f"write one: armdyn snapshot {panda} -o " in str(caught.value)

@@ -135,9 +135,11 @@ def rotation_about(axis, angle) -> np.ndarray:
 
 def joint_poses(chain, q):
     """World pose (R, p) of every joint frame after its motion, from the chain's own data."""
-    rotation, translation = chain.base_rotation, chain.base_translation
     poses = []
-    for joint_, angle in zip(chain.joints, q, strict=True):
+    for i, (joint_, angle) in enumerate(zip(chain.joints, q, strict=True)):
+        parent = chain.parent(i)
+        rotation, translation = (poses[parent] if parent >= 0
+                                 else (chain.base_rotation, chain.base_translation))
         translation = translation + rotation @ joint_.origin_translation
         rotation = rotation @ joint_.origin_rotation
         if joint_.is_revolute:
@@ -184,7 +186,7 @@ def assert_matches_pinocchio(chain, model, atol=ATOL, seed=0):
         np.testing.assert_allclose(body.inertia.inertia, expected.inertia, atol=atol,
                                    err_msg=what)
         rotation, translation = joint_.origin_rotation, joint_.origin_translation
-        if i == 0:  # Pinocchio's world is the root link; armdyn's joint 0 sits in the base
+        if chain.parent(i) < 0:  # Pinocchio's world is the root link; armdyn's sit in the base
             translation = chain.base_rotation @ translation + chain.base_translation
             rotation = chain.base_rotation @ rotation
         placement = model.jointPlacements[jid]
@@ -403,12 +405,15 @@ def test_panda_hand_chain():
     np.testing.assert_allclose(chain.total_mass, moving_mass, atol=REAL_ATOL)
 
 
-def test_panda_without_tip_is_ambiguous():
-    """Panda has an actuated path to each finger, so the default tip is refused, naming both."""
-    with pytest.raises(ChainSelectionError, match="actuated paths") as excinfo:
-        armdyn.load_urdf(robot_urdf("panda"))
-    assert "panda_leftfinger" in str(excinfo.value) and "panda_rightfinger" in str(excinfo.value)
-    assert excinfo.value.path == str(robot_urdf("panda"))
+def test_panda_without_tip_is_the_whole_tree():
+    """Without a tip Panda is its arm and both fingers, in Pinocchio's order and placements."""
+    chain = armdyn.load_urdf(robot_urdf("panda")).chain
+    model = pin.buildModelFromUrdf(str(robot_urdf("panda")))
+    assert_matches_pinocchio(chain, model)
+    assert chain.joint_names[-2:] == ["panda_finger_joint1", "panda_finger_joint2"]
+    assert chain.parents == (-1, 0, 1, 2, 3, 4, 5, 6, 6) and not chain.is_serial
+    assert chain.tips == ("panda_leftfinger", "panda_rightfinger")
+    assert chain.locked_joints == ()
 
 
 BAXTER_RIGHT_ARM = ["right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1",
@@ -514,8 +519,6 @@ BAD_URDFS = {
     "unknown-type": (arm_with(elbow(type="hinge"), FOREARM), URDFValueError,
                      ("joint 'elbow': unknown type 'hinge'; "
                       "valid types: revolute, continuous, prismatic, fixed")),
-    "mimic-on-chain": (arm_with(elbow(extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM),
-                       UnsupportedJointError, "joint 'elbow': mimics joint 'shoulder'"),
     # ---- structure
     "missing-child": (arm_with(elbow()), URDFStructureError,
                       "joint 'elbow': child link 'forearm' is not defined"),
@@ -634,29 +637,17 @@ def test_syntax_error_gives_the_line():
     assert excinfo.value.element == "XML"
 
 
-def test_mimic_joint_on_the_chain_is_refused_but_not_off_it():
-    """The same mimic finger is refused when the chain runs through it, accepted when locked."""
+def test_mimic_joint_is_an_independent_joint():
+    """A mimic finger is modelled as an independent joint, as Pinocchio's default model does;
+    with the chain ending above it, it is locked."""
     text = gripper_robot('<mimic joint="left_finger_joint"/>')
-    with pytest.raises(UnsupportedJointError, match="right_finger_joint") as excinfo:
-        chain_from_string(text, tip="right_finger", source=SOURCE)
-    assert excinfo.value.name == "right_finger_joint"
+    chain = check_against_pinocchio(text)
+    assert chain.joint_names == ["shoulder", "elbow", "wrist", "left_finger_joint",
+                                 "right_finger_joint"]
+    assert chain.parents == (-1, 0, 1, 2, 2)
+    assert check_against_pinocchio(text, tip="right_finger").joint_names[-1] == \
+        "right_finger_joint"
     assert chain_from_string(text, tip="hand", source=SOURCE).dof == 3
-
-
-def test_mimic_joint_on_the_default_chain_says_which_chain_and_how_to_choose():
-    """Without a tip, a mimic joint on the chain armdyn chose by default is named with that
-    chain, and the message says how to choose another (the tip above it)."""
-    text = arm_with(elbow(extra='<mimic joint="shoulder" multiplier="2"/>'), FOREARM)
-    with pytest.raises(UnsupportedJointError) as excinfo:
-        chain_from_string(text, source=SOURCE)
-    message = str(excinfo.value)
-    assert "is on the chain base -> forearm armdyn chose by default (tip not given" in message
-    assert "tip='upper_arm', or choose another tip (tip=)" in message
-    with pytest.raises(UnsupportedJointError) as excinfo:
-        chain_from_string(text, tip="forearm", source=SOURCE)
-    assert "by default" not in str(excinfo.value)
-    assert "is on the chain base -> forearm;" in str(excinfo.value)
-    assert chain_from_string(text, tip="upper_arm", source=SOURCE).joint_names == ["shoulder"]
 
 
 # An arm with a fixed side link on the base and an actuated side branch off the upper arm.
@@ -677,8 +668,6 @@ BAD_SELECTIONS = {
                             "tip link 'hand': is not below the base link 'side_link'"),
     "no-joint-between": ("base", "side_link", "tip link 'side_link': no actuated joint"),
     "base-at-leaf": ("hand", None, "base link 'hand': has no actuated joint below it"),
-    "ambiguous-tip": (None, None,
-                      r"2 actuated paths below 'base' \(ending at elbow_side, hand\); pass tip="),
 }
 
 
@@ -691,6 +680,40 @@ def test_bad_base_or_tip_is_refused(base, tip, match):
     assert type(excinfo.value) is ChainSelectionError
     assert excinfo.value.path == SOURCE
     assert excinfo.value.name in (base, tip)
+
+
+def test_branched_arm_is_a_tree_by_default_and_tips_choose_chains():
+    """No tip: every actuated joint, in Pinocchio's order, the side joint hanging from the
+    upper arm; tips= the union of the chains to those links; tip= one chain."""
+    chain = check_against_pinocchio(BRANCHED_ARM)
+    assert chain.joint_names == ["shoulder", "elbow", "wrist", "side_joint"]
+    assert chain.parents == (-1, 0, 1, 0) and chain.tips == ("hand", "elbow_side")
+    assert chain.supports(3) == [0, 3] and chain.children(0) == [1, 3]
+    assert chain.subtree(0) == [0, 1, 2, 3] and chain.subtree(1) == [1, 2]
+    both = chain_from_string(BRANCHED_ARM, tips=["elbow_side", "forearm"], source=SOURCE)
+    assert both.joint_names == ["shoulder", "elbow", "side_joint"]
+    assert both.parents == (-1, 0, 0) and both.locked_joints == ("wrist",)
+    assert_matches_pinocchio(both, pinocchio_model(BRANCHED_ARM, both))
+    one = chain_from_string(BRANCHED_ARM, tips=["hand"], source=SOURCE)
+    assert one.is_serial and one.parents == () and one.tips == ()
+    assert one.joint_names == ["shoulder", "elbow", "wrist"] and one.tip == "hand"
+
+
+@pytest.mark.parametrize("tips, match", [
+    (["hand", "pedestal"], "tip link 'pedestal': is not a link of the URDF"),
+    (["side_link"], "tip link 'side_link': no actuated joint"),
+    ([], "tips: is empty"),
+])
+def test_bad_tips_are_refused(tips, match):
+    """A tips= link that is not a link, has no joint above it, or no tips at all: one line."""
+    with pytest.raises(ChainSelectionError, match=match):
+        chain_from_string(BRANCHED_ARM, tips=tips, source=SOURCE)
+
+
+def test_tip_and_tips_together_are_refused():
+    """tip= and tips= at once is a ChainSelectionError saying to pass one of them."""
+    with pytest.raises(ChainSelectionError, match="either tip= .* or tips="):
+        chain_from_string(BRANCHED_ARM, tip="hand", tips=["hand"], source=SOURCE)
 
 
 def test_nonexistent_file(tmp_path):

@@ -30,7 +30,6 @@ import armdyn.arm
 from armdyn import cli
 from armdyn.errors import (
     ArmdynWarning,
-    ChainSelectionError,
     InputError,
     UnsupportedJointError,
     URDFError,
@@ -260,24 +259,11 @@ def test_urdf_text_given_as_a_path_says_which_function_to_use(as_bytes):
 # ---------------------------------------------------------------------------- grippers
 
 
-def test_gripper_default_tip_proposes_the_hand():
-    """Panda's fingers branch off panda_hand: the error proposes it (and its fixed TCP frame),
-    and is a usage error (exit 2)."""
-    with pytest.raises(ChainSelectionError) as excinfo:
-        armdyn.load_urdf(robot_urdf("panda"))
-    message = str(excinfo.value)
-    assert "tip='panda_hand'" in message and "panda_hand_tcp" in message
-    assert isinstance(excinfo.value, InputError) and isinstance(excinfo.value, URDFError)
-    assert cli.exit_code(excinfo.value) == 2
-
-
-def test_branch_that_is_not_a_gripper_proposes_nothing():
-    """An actuated side branch as long as the arm above it is not a gripper: no proposal."""
-    text = robot(*three_joint_arm(),
-                 joint("side_joint", "upper_arm", "elbow_side", xyz="0 0.1 0"),
-                 link("elbow_side", mass=0.2))
-    error = refused(text, ChainSelectionError)
-    assert "branch" not in str(error)
+def test_gripper_without_tip_models_the_fingers():
+    """Panda with no tip is the arm and both fingers (the whole tree); tip='panda_hand' locks
+    the fingers."""
+    assert armdyn.load_urdf(robot_urdf("panda")).dof == 9
+    assert armdyn.load_urdf(robot_urdf("panda"), tip="panda_hand").dof == 7
 
 
 # ---------------------------------------------------------------------------- floating above base
