@@ -647,7 +647,8 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
         quantities=quantities, changes=changes, structure=structure,
         versions=library_versions(arm), recorded_versions=recorded.versions,
         xacro_args=arguments, base=base, tip=tip, parameters=record, parameter_change=change,
-        rewrite=rewrite(arm.source, name, base or None, tip or None, arguments, given))
+        rewrite=rewrite(arm.source, name, base or None,
+                        (tip if arm.chain.is_serial else None) or None, arguments, given))
 
 
 def _given(parameters: Parameters) -> str | None:
@@ -724,9 +725,11 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     inputs = document["inputs"]
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
+        recorded_tips = inputs.get("tips") if tip is None else None  # a tree's end links
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
-                        tip=tip if tip is not None else inputs["tip"],
-                        xacro_args=arguments or None, joint_terms_file=joint_terms_file)
+                        tip=tip if tip is not None or recorded_tips else inputs["tip"],
+                        xacro_args=arguments or None, joint_terms_file=joint_terms_file,
+                        tips=recorded_tips or None)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise

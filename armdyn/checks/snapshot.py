@@ -255,6 +255,8 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         # The file's name only: the snapshot's bytes do not depend on where it was made.
         "inputs": {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
                    "base": chain.base, "tip": chain.tip,
+                   # a tree's end links: loading with tips= gives the same joints again
+                   **({"tips": list(chain.tips)} if chain.tips else {}),
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed),
                    **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
@@ -440,6 +442,8 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
     xacro_args = reader.get(inputs, "xacro_args", dict, "inputs")
     if not all(isinstance(v, str) for v in xacro_args.values()):
         reader.fail("'inputs.xacro_args' has a value that is not a string")
+    if "tips" in inputs:  # optional: a tree's end links
+        reader.names(inputs, "tips", "inputs")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
     if "joint_terms" in inputs:  # optional: a model with joint terms

@@ -28,11 +28,17 @@ def add_input_options(parser, urdf_help: str = "URDF or .xacro file") -> None:
 
 
 def add_chain_options(parser, base_help: str = "base link (default: the URDF's root)",
-                      tip_help: str = "tip link (default: the end of the only actuated path)",
-                      xacro_help: str = "argument of a .xacro input (repeatable)") -> None:
-    """--base, --tip, --xacro-arg."""
+                      tip_help: str = ("tip link of one chain, the other joints locked "
+                                       "(default: every actuated joint below the base)"),
+                      xacro_help: str = "argument of a .xacro input (repeatable)",
+                      tips: bool = True) -> None:
+    """--base, --tip, --tips (unless ``tips`` is false), --xacro-arg."""
     parser.add_argument("--base", metavar="LINK", help=base_help)
     parser.add_argument("--tip", metavar="LINK", help=tip_help)
+    if tips:
+        parser.add_argument("--tips", metavar="LINK,LINK", help=(
+            "end links of several chains, comma-separated: their union is modelled, the other "
+            "joints locked (not with --tip)"))
     parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
                         help=xacro_help)
 
@@ -169,7 +175,26 @@ def resolve_input(args, command: str, required: bool = True):
         return args.urdf, args.tip
     path = robot_urdf(args.robot)
     _ROBOT_LABELS[str(path)] = f"robot {args.robot} ({path.name})"
+    if getattr(args, "tips", None):
+        return path, args.tip
     return path, args.tip or DEFAULT_TIPS.get(args.robot)
+
+
+def chain_tips(args, command: str) -> list[str] | None:
+    """The links of ``--tips a,b`` (None: not given).
+
+    Raises:
+        UsageError: an empty name in the list.
+    """
+    text = getattr(args, "tips", None)
+    if text is None:
+        return None
+    names = [name.strip() for name in text.split(",")]
+    if not all(names):
+        raise UsageError(one_line(f"armdyn {command}: --tips {text!r}: an empty link name; give "
+                                  "link names separated by commas, e.g. --tips left_tool,"
+                                  "right_tool"))
+    return names
 
 
 def shown(text: str) -> str:
@@ -192,7 +217,8 @@ def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                     joint_terms_file=getattr(args, "joint_terms_file", None))
+                     joint_terms_file=getattr(args, "joint_terms_file", None),
+                     tips=chain_tips(args, command))
 
 
 def check_outputs(args) -> None:

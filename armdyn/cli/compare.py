@@ -35,7 +35,7 @@ def add_arguments(parser) -> None:
                         help=f"the module-level object (or factory, dict, module) of FILE.py "
                              f"providing {PROVIDES}, functions of one state in the arm's joint "
                              "order (default: the file's own functions)")
-    options.add_chain_options(parser)
+    options.add_chain_options(parser, tips=False)
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser, backend=False)
 

@@ -36,7 +36,7 @@ HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau
 def add_arguments(parser) -> None:
     """Options of ``armdyn identify URDF|--robot NAME --data FILE``."""
     add_input_options(parser)
-    add_chain_options(parser)
+    add_chain_options(parser, tips=False)
     parser.add_argument("--data", metavar="FILE", required=True, action="append",
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> or current.<joint> (SI units); repeat it for "

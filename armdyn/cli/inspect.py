@@ -2,6 +2,8 @@
 
 Joints in coordinate order (type, axis, limits), the moving bodies (mass, centre of mass, the
 links merged into each) and the joints locked off the chain; nothing is derived or compiled.
+A kinematic tree has a parent column (the joint each joint's body hangs from) and its joint
+names indented by depth.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from armdyn.cli._options import add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.urdf.joint_terms import left_out_note
 
-HELP = "print the chain of a URDF"
+HELP = "print the chain (or kinematic tree) of a URDF"
 
 
 def add_arguments(parser) -> None:
@@ -27,14 +29,23 @@ def run(args) -> int:
     """Print joints (coordinate order) and bodies."""
     arm = load_arm(args, "inspect")
     chain = arm.chain
+    tree = not chain.is_serial
+    shape = (f"a tree below {chain.base} (ends: {', '.join(chain.tips)})" if tree
+             else f"{chain.base} -> {chain.tip}")
+    parent_head = f" {'parent':<24}" if tree else ""
     out = [f"robot '{chain.robot_name}' from {chain.source}: {chain.dof} joints, "
-           f"{chain.base} -> {chain.tip}, moving mass {chain.total_mass:.6g} kg",
+           f"{shape}, moving mass {chain.total_mass:.6g} kg",
            "joints (coordinate order):",
-           f"  {'#':>2}  {'name':<24} {'type':<10} {'axis':<24} {'lower':>9} {'upper':>9} "
-           f"{'effort':>8} {'velocity':>8}"]
+           f"  {'#':>2}  {'name':<24}{parent_head} {'type':<10} {'axis':<24} {'lower':>9} "
+           f"{'upper':>9} {'effort':>8} {'velocity':>8}"]
     for i, joint in enumerate(chain.joints):
         axis = "(" + ", ".join(f"{v:.4g}" for v in joint.axis) + ")"
-        out.append(f"  {i + 1:>2}  {joint.name:<24} {joint.type:<10} {axis:<24} "
+        name, parent = joint.name, ""
+        if tree:
+            above = chain.parent(i)
+            name = "  " * (len(chain.supports(i)) - 1) + name
+            parent = f" {chain.joints[above].name if above >= 0 else '(base)':<24}"
+        out.append(f"  {i + 1:>2}  {name:<24}{parent} {joint.type:<10} {axis:<24} "
                    f"{_number(joint.lower):>9} {_number(joint.upper):>9} "
                    f"{_number(joint.effort):>8} {_number(joint.velocity):>8}")
     out.append("bodies (mass in kg, centre of mass in m in the joint frame):")

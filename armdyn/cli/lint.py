@@ -23,7 +23,7 @@ HELP = "find physically implausible masses, inertias and limits in a URDF"
 def add_arguments(parser) -> None:
     """Options of ``armdyn lint URDF|--robot NAME``."""
     options.add_input_options(parser)
-    options.add_chain_options(parser)
+    options.add_chain_options(parser, tips=False)
     parser.add_argument("--mass", type=float, metavar="KG",
                         help="the robot's total mass from its datasheet")
     parser.add_argument("--strict", action="store_true", help="warnings fail too (exit 1)")

@@ -49,8 +49,11 @@ def run(args) -> int:
         except URDFError as exc:
             lines.append(f"{name:<28} {kind:<10} {'-':>6}  not loadable: {exc.problem}")
         else:
-            lines.append(f"{name:<28} {kind:<10} {chain.dof:>6}  {chain.base} -> {chain.tip}")
+            shape = (f"{chain.base} -> {chain.tip}" if chain.is_serial else
+                     f"{chain.base}: a tree, {len(chain.tips)} ends")
+            lines.append(f"{name:<28} {kind:<10} {chain.dof:>6}  {shape}")
     lines.append(f"{len(names)} robots. free-flyer: example-robot-data gives the robot a "
-                 "floating root joint; armdyn holds its root link fixed (--tip picks a limb).")
+                 "floating root joint; armdyn holds its root link fixed (--tip picks a limb, "
+                 "--tips several).")
     print("\n".join(lines))
     return ExitCode.OK

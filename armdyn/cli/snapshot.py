@@ -49,7 +49,7 @@ def add_arguments(parser) -> None:
     parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
                           "chain, the URDF's sha256 and the versions, for armdyn check.")
     add_input_options(parser)
-    add_chain_options(parser)
+    add_chain_options(parser, tips=False)
     parser.add_argument("-o", "--output", metavar="SNAPSHOT",
                         help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
@@ -119,7 +119,8 @@ def add_check_arguments(parser) -> None:
     add_input_options(parser)
     add_chain_options(parser, base_help="base link (default: the snapshot's)",
                       tip_help="tip link (default: the snapshot's)",
-                      xacro_help="argument of a .xacro input, over the snapshot's (repeatable)")
+                      xacro_help="argument of a .xacro input, over the snapshot's (repeatable)",
+                      tips=False)
     parser.add_argument("--against", metavar="SNAPSHOT",
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
     add_report_options(parser, "the result")

@@ -77,7 +77,8 @@ def test_robots_lists_every_robot_robot_takes(capsys):
     assert rows["panda"].split()[1:] == ["fixed", "7", "panda_link0", "->", "panda_hand"]
     assert rows["so100"].split()[1:3] == ["free-flyer", "6"]
     assert "so101" in rows
-    assert "give --tip" in rows["baxter"] and "give --tip" in rows["anymal_c"]
+    assert rows["baxter"].split()[1:] == ["fixed", "19", "base:", "a", "tree,", "5", "ends"]
+    assert "a tree" in rows["anymal_c"]
     assert "free-flyer" in rows["anymal_c"]
     assert "base link 'iris__base_link' has no actuated joint below it" in rows["iris"]
     for name in ("ur55", "cassie"):
