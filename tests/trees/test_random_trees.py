@@ -1,0 +1,131 @@
+"""Kinematic trees against Pinocchio: random generated trees and real robots.
+
+Random trees (:mod:`random_trees`: 2–12 joints, branching 1–4, revolute, continuous and
+prismatic joints with random axes, rotated origins and inertial frames, fixed joints between)
+agree with Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba,
+computeRNEADerivatives, computeABADerivatives, and with the regressor times Pinocchio's own
+inertial parameters, to 1e-12 relative (both sides are exact in double precision). The NumPy
+backend keeps the builds cheap; the C backend evaluates the same programs.
+
+Real robots of example-robot-data with no options (the whole tree): Panda with its fingers, a
+quadruped (Solo-12), Baxter (two arms, grippers and the head), through ``armdyn.validate``.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from random_trees import random_tree
+
+import armdyn
+from armdyn.checks.reference import PinocchioReference
+from armdyn.description import body_parameters
+from armdyn.symbolic.equations import derive
+from armdyn.urdf import robot_urdf
+
+# Relative to the largest entry of the reference (at least 1): a few hundred roundings of
+# double precision (measured at most 5e-14, ddq and the ABA derivatives included).
+RTOL = 1e-12
+STATES = 4
+# (joints, branching, seed): serial, binary, wide and mixed trees.
+TREES = [(2, 2, 0), (4, 4, 1), (6, 2, 2), (8, 3, 3), (10, 4, 4), (12, 2, 5), (7, 1, 6)]
+
+
+@lru_cache(maxsize=None)
+def _tree(joints: int, branching: int, seed: int):
+    text = random_tree(joints, branching, seed)
+    arm = armdyn.load_urdf_string(text, source=f"<random tree {joints}/{branching}/{seed}>")
+    return arm, arm.dynamics(backend="numpy"), PinocchioReference(arm)
+
+
+def _states(arm, seed):
+    rng = np.random.default_rng(seed)
+    shape = (STATES, arm.dof)
+    return rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape)
+
+
+def _close(actual, expected, what, rtol=RTOL):
+    scale = max(float(np.abs(expected).max()), 1.0)
+    np.testing.assert_allclose(actual, expected, rtol=0, atol=rtol * scale, err_msg=what)
+
+
+@pytest.mark.parametrize("joints, branching, seed", TREES)
+def test_random_tree_matches_pinocchio(joints, branching, seed):
+    """M, C, g, τ, ddq and the derivatives of τ and ddq equal Pinocchio's on the same tree."""
+    arm, dyn, ref = _tree(joints, branching, seed)
+    assert arm.joint_names == list(pin.buildModelFromXML(random_tree(
+        joints, branching, seed)).names)[1:]
+    for k, (q, dq, ddq) in enumerate(zip(*_states(arm, seed))):
+        what = f"{arm.source} state {k}"
+        expected = ref.evaluate(q, dq, ddq)
+        tau = expected["tau"]
+        _close(dyn.M(q), expected["M"], f"M {what}")
+        _close(dyn.C(q, dq), expected["C"], f"C {what}")
+        _close(dyn.g(q), expected["g"], f"g {what}")
+        _close(dyn.tau(q, dq, ddq), tau, f"tau {what}")
+        _close(dyn.ddq(q, dq, tau), ddq, f"ddq {what}")
+        derivatives = ref.derivatives(q, dq, ddq, tau)
+        for got, want, name in zip(dyn.tau_derivatives(q, dq, ddq),
+                                   derivatives["tau_derivatives"], ("dtau/dq", "dtau/ddq", "M")):
+            _close(got, want, f"{name} {what}")
+        for got, want, name in zip(dyn.ddq_derivatives(q, dq, tau),
+                                   derivatives["ddq_derivatives"],
+                                   ("dddq/dq", "dddq/ddq", "Minv")):
+            _close(got, want, f"{name} {what}")
+        _close(dyn.g_derivative(q), derivatives["g_derivative"], f"dg/dq {what}")
+
+
+@pytest.mark.parametrize("joints, branching, seed", TREES[1:5])
+def test_regressor_times_pinocchio_parameters_is_rnea(joints, branching, seed):
+    """Y(q, dq, ddq) π = rnea with π Pinocchio's own inertial parameters of each body, mapped
+    by joint name; and π of armdyn's bodies is the same vector."""
+    arm, dyn, ref = _tree(joints, branching, seed)
+    model = ref.model
+    pi = np.concatenate([model.inertias[model.getJointId(name)].toDynamicParameters()
+                         for name in arm.joint_names])
+    own = np.concatenate([body_parameters(body.inertia) for body in arm.chain.bodies])
+    _close(own, pi, "inertial parameters")
+    for k, (q, dq, ddq) in enumerate(zip(*_states(arm, seed))):
+        _close(dyn.regressor(q, dq, ddq) @ pi, ref.tau(q, dq, ddq), f"Y pi state {k}")
+
+
+def _inputs_of(program, expr) -> set[int]:
+    """The joints (0-based) whose inputs (q_i, or cos q_i and sin q_i) ``expr`` depends on."""
+    symbols = set()
+    for _, definition in program.dependencies([expr]):
+        symbols |= {str(s) for s in definition.free_symbols}
+    symbols |= {str(s) for s in getattr(expr, "free_symbols", ())}
+    return {int(m.group(1)) - 1 for s in symbols if (m := re.fullmatch(r"[cs]?q?(\d+)", s))}
+
+
+@pytest.mark.parametrize("method", ["fast", "christoffel"])
+def test_branches_are_structural_zeros(method):
+    """Entries of M and C between joints on different branches are exact zeros, and each
+    entry of M and g involves only the joints above or below its own."""
+    arm, _, _ = _tree(8, 3, 3)
+    chain = arm.chain
+    derivation = derive(chain, method=method)
+    related = [set(chain.supports(i)) | set(chain.subtree(i)) for i in range(chain.dof)]
+    assert any(len(r) < chain.dof for r in related)  # the tree does have branches
+    for a in range(chain.dof):
+        for b in range(chain.dof):
+            if not (chain.supported(a, b) or chain.supported(b, a)):
+                assert derivation.M[a][b] == 0 and derivation.C[a][b] == 0, (a, b)
+        assert _inputs_of(derivation.program, derivation.g[a]) <= related[a], a
+        for b in chain.subtree(a):
+            assert _inputs_of(derivation.program, derivation.M[a][b]) <= related[b], (a, b)
+
+
+@pytest.mark.parametrize("name, dof", [("panda", 9), ("solo12", 12), ("baxter", 19)])
+def test_real_tree_validates_with_no_options(name, dof):
+    """A gripper arm, a quadruped and a dual arm, whole, validate against Pinocchio."""
+    arm = armdyn.load_urdf(robot_urdf(name))
+    assert arm.dof == dof and not arm.chain.is_serial
+    # Baxter's derivatives are left to the random trees (they double its build).
+    report = armdyn.validate(arm, samples=3, seed=0, backend="numpy",
+                             derivatives=name != "baxter")
+    assert report.passed, report.table()
