@@ -72,6 +72,7 @@ nav:
       - The C export: guides/export.md
       - Lint and cross-engine checks: guides/lint-crosscheck.md
       - Robots of example-robot-data: guides/robots.md
+      - Kinematic trees: guides/trees.md
   - Concepts:
       - Conventions: concepts/conventions.md
       - The derivation: concepts/derivation.md
