@@ -129,3 +129,30 @@ def test_real_tree_validates_with_no_options(name, dof):
     report = armdyn.validate(arm, samples=3, seed=0, backend="numpy",
                              derivatives=name != "baxter")
     assert report.passed, report.table()
+
+
+def test_frames_of_a_tree_match_pinocchio():
+    """Every link's placement and Jacobian (Pinocchio's three references) on a tree with three
+    joints on the base: the columns of other branches are zero, the root shift is shared."""
+    from armdyn.checks.reference import frame_id, root_frame_reference
+    from armdyn.compiled import frames
+
+    text = random_tree(6, 3, 11)
+    arm = armdyn.load_urdf_string(text)
+    assert arm.chain.children(-1) == [0, 2, 5]
+    dyn = arm.dynamics(backend="numpy")
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    references = {"local": pin.LOCAL, "world": pin.WORLD,
+                  "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+    for k, (q, _, _) in enumerate(zip(*_states(arm, 11))):
+        pin.forwardKinematics(model, data, ref.to_q(q))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, ref.to_q(q))
+        for frame in arm.frames:
+            i = frame_id(model, frame)
+            _close(frames.placement(dyn, q, frame), data.oMf[i].homogeneous, f"{frame} {k}")
+            for name, reference in references.items():
+                expected = np.asarray(pin.getFrameJacobian(model, data, i, reference))
+                _close(frames.jacobian(dyn, q, frame, name), expected[:, ref.v_index],
+                       f"J {name} {frame} {k}")
