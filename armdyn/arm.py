@@ -13,6 +13,7 @@ from typing import IO, Any, Union
 
 import numpy as np
 
+from armdyn import errors
 from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
@@ -29,6 +30,7 @@ from armdyn.description import (
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.checks import allowing_nonphysical
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import read_parameter_file
@@ -42,6 +44,9 @@ JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
 Model = Union[Dynamics, ParametricDynamics]
 
+# The ``root_joint`` names load_urdf takes: how the base link is attached to the world.
+ROOT_JOINTS = ("fixed",)
+
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
 CHAIN_FORMAT = 3
 
@@ -54,13 +59,17 @@ class Arm:
         urdf_bytes: the URDF exactly as read (used for cache keys and reports).
         file_joint_terms: ``{"armature": values}`` of the joint-terms file loaded with it
             (empty: none), used where a model asks for armature.
+        allow_nonphysical: whether it was loaded with ``allow_nonphysical=True`` (its URDF
+            is read again that way wherever armdyn edits and reloads it).
     """
 
     def __init__(self, chain: Chain, urdf_bytes: bytes,
-                 file_joint_terms: dict[str, Any] | None = None) -> None:
+                 file_joint_terms: dict[str, Any] | None = None,
+                 allow_nonphysical: bool = False) -> None:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
+        self.allow_nonphysical = allow_nonphysical
         self._dynamics: dict[tuple, Model] = {}
         self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
@@ -236,7 +245,8 @@ class Arm:
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict[str, str] | None = None,
-              joint_terms_file: str | os.PathLike[str] | None = None) -> Arm:
+              joint_terms_file: str | os.PathLike[str] | None = None, *,
+              root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
     """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
 
     Args:
@@ -247,18 +257,28 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
         joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
             the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
+        root_joint: how ``base`` is attached to the world, one of :data:`ROOT_JOINTS`; only
+            ``"fixed"`` (the base link held still) so far.
+        allow_nonphysical: model a link whose mass is negative or whose inertia is not
+            positive semi-definite or breaks the triangle inequality, with the numbers as
+            given (a :class:`~armdyn.errors.NonPhysicalWarning` per link), as Pinocchio
+            does; by default such a link is refused where the chain moves.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
-        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file.
+        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file;
+            a ``root_joint`` not in :data:`ROOT_JOINTS`.
     """
+    check_root_joint(root_joint)
     if joint_terms_file is not None:
-        arm = load_urdf(path, base, tip, xacro_args)
+        arm = load_urdf(path, base, tip, xacro_args, root_joint=root_joint,
+                        allow_nonphysical=allow_nonphysical)
         arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
         return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
-                                                                           "<file>")))
+                                                                           "<file>")),
+                                root_joint=root_joint, allow_nonphysical=allow_nonphysical)
     if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
         raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
                                   "the path (str or os.PathLike) of a URDF or .xacro file, or "
@@ -267,7 +287,8 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source), data)
+        return Arm(_chain(data, base, tip, source, allow_nonphysical), data,
+                   allow_nonphysical=allow_nonphysical)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -276,18 +297,35 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
 
 
 def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                     source: str = "<string>") -> Arm:
+                     source: str = "<string>", *, root_joint: str = "fixed",
+                     allow_nonphysical: bool = False) -> Arm:
     """Load the arm of a URDF given as text or bytes (not a path), from ``base`` to ``tip``.
 
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
-    names the URDF in messages and reports (default ``"<string>"``).
+    names the URDF in messages and reports (default ``"<string>"``); ``root_joint`` and
+    ``allow_nonphysical`` are those of :func:`load_urdf`.
     """
+    check_root_joint(root_joint)
     if not isinstance(text, (str, bytes, bytearray, memoryview)):
         raise InputError(one_line(f"load_urdf_string: got {type(text).__name__} "
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source), data)
+    return Arm(_chain(data, base, tip, source, allow_nonphysical), data,
+               allow_nonphysical=allow_nonphysical)
+
+
+def check_root_joint(root_joint: object) -> None:
+    """Refuse a ``root_joint`` armdyn does not model, in one line naming the valid ones.
+
+    Raises:
+        InputError: ``root_joint`` is not one of :data:`ROOT_JOINTS`.
+    """
+    if not isinstance(root_joint, str) or root_joint not in ROOT_JOINTS:
+        raise InputError(one_line(
+            f"load_urdf: root_joint={root_joint!r:.40} is not a root joint armdyn models; valid: "
+            + ", ".join(repr(name) for name in ROOT_JOINTS)
+            + " (the base link held still; a free-flyer base is not modelled yet)"))
 
 
 def _refuse_text(path: object) -> None:
@@ -303,7 +341,8 @@ def _refuse_text(path: object) -> None:
                      "bytes to armdyn.load_urdf_string(text)")
 
 
-def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain:
+def _chain(data: bytes, base: str | None, tip: str | None, source: str,
+           allow_nonphysical: bool = False) -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
@@ -319,7 +358,9 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
     except PackageNotFoundError:  # pragma: no cover - a declared dependency
         parser = "?"
     key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
-                                     parser, CHAIN_FORMAT]).encode()).hexdigest()
+                                     parser, CHAIN_FORMAT]
+                                    + (["allow_nonphysical"] if allow_nonphysical else [])
+                                    ).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
         try:
@@ -328,23 +369,32 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
             if stored["checksum"] != hashlib.sha256(body.encode()).hexdigest():
                 raise ValueError("checksum mismatch")
             chain = dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
-            for message in stored["warnings"]:
-                warnings.warn(message.replace(stored["source"], source), ArmdynWarning,
+            kinds = stored.get("categories") or ["ArmdynWarning"] * len(stored["warnings"])
+            for message, kind in zip(stored["warnings"], kinds):
+                warnings.warn(message.replace(stored["source"], source), _warning_class(kind),
                               stacklevel=3)
             return chain
         except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        chain = chain_from_string(data, base=base, tip=tip, source=source)
+        with allowing_nonphysical(allow_nonphysical):
+            chain = chain_from_string(data, base=base, tip=tip, source=source)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
     if entry is not None and cache_writable(entry.parent):
         document = chain_to_dict(chain)
-        stored = {"source": source, "warnings": [str(w.message) for w in caught
-                                                 if issubclass(w.category, ArmdynWarning)],
-                  "chain": document, "checksum": hashlib.sha256(
+        ours = [w for w in caught if issubclass(w.category, ArmdynWarning)]
+        stored = {"source": source, "warnings": [str(w.message) for w in ours],
+                  "categories": [w.category.__name__ for w in ours], "chain": document,
+                  "checksum": hashlib.sha256(
                       json.dumps(document, sort_keys=True).encode()).hexdigest()}
         atomic_write(entry, json.dumps(stored))
     return chain
+
+
+def _warning_class(name: str) -> type[Warning]:
+    """The armdyn warning class of that name (a cached chain's warnings are replayed as such)."""
+    kind = getattr(errors, name, None)
+    return kind if isinstance(kind, type) and issubclass(kind, ArmdynWarning) else ArmdynWarning

@@ -46,6 +46,14 @@ class URDFWarning(ArmdynWarning):
     """Something in a URDF that armdyn reads but that looks wrong (off the chain, say)."""
 
 
+class NonPhysicalWarning(URDFWarning):
+    """A link with a mass or inertia no rigid body has, modelled as given on request.
+
+    ``allow_nonphysical=True`` (``--allow-nonphysical``): Pinocchio computes with such a
+    tensor, so armdyn does too, and says so once per link.
+    """
+
+
 class ParameterWarning(ArmdynWarning):
     """A parameter file whose nominal values do not reproduce the URDF's numbers.
 

@@ -10,11 +10,13 @@ matches Pinocchio on the original URDF.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from armdyn.arm import load_urdf_string
 from armdyn.description import ParameterMap
-from armdyn.errors import InputError, one_line
+from armdyn.errors import InputError, NonPhysicalWarning, one_line
 from armdyn.urdf.parameters import sample_values, urdf_with_values
 
 __all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at", "sample_inputs"]
@@ -34,11 +36,14 @@ def reference_at(arm, values: dict):
     """
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
-    problem = arm.parameter_space.non_physical(values)
+    problem = _non_physical(arm, values)
     if problem:
         raise InputError(f"{arm.source}: {problem}")
-    edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
-                              arm.chain.base, arm.chain.tip, source=arm.source)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPhysicalWarning)  # said when the arm was loaded
+        edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
+                                  arm.chain.base, arm.chain.tip, source=arm.source,
+                                  allow_nonphysical=arm.allow_nonphysical)
     gravity = [values.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
                                                                             arm.chain.gravity)]
     locked = {name[:-2]: value for name, value in values.items() if name.endswith(".q")}
@@ -65,7 +70,7 @@ def sample_inputs(arm, parameters: ParameterMap, rng) -> np.ndarray:
                     1.0 + spread * (rng.uniform(0.5, 1.5, len(parameters.inputs)) - 1.0))
             else:
                 row = sample_values(arm.parameter_space, parameters.inputs, rng, spread)
-            problem = arm.parameter_space.non_physical(parameters.urdf_values(row))
+            problem = _non_physical(arm, parameters.urdf_values(row))
             if problem is None:
                 return row
         spread /= 2
@@ -73,6 +78,17 @@ def sample_inputs(arm, parameters: ParameterMap, rng) -> np.ndarray:
         f"{_parameters_named(arm, parameters)}: no random values within "
         f"{100 * 2 * spread:.2g} % of the nominal ones keep every body physical ({problem}); "
         "parameterise all six inertia numbers of the link, or the moments together"))
+
+
+def _non_physical(arm, values: dict) -> str | None:
+    """Why ``values`` make a body non-physical, or ``None``.
+
+    Always ``None`` for an arm loaded with ``allow_nonphysical=True``: its bodies are
+    modelled as given, whatever the values.
+    """
+    if getattr(arm, "allow_nonphysical", False):
+        return None
+    return arm.parameter_space.non_physical(values)
 
 
 def _parameters_named(arm, parameters: ParameterMap) -> str:
@@ -91,7 +107,7 @@ def parameter_references(arm, parameters, sets: int = DEFAULT_PARAMETER_SETS, se
         InputError: the nominal values, or every draw near them, make a body non-physical.
     """
     chosen = arm.parameter_map(parameters)
-    problem = arm.parameter_space.non_physical(chosen.urdf_values(chosen.nominal))
+    problem = _non_physical(arm, chosen.urdf_values(chosen.nominal))
     if problem:
         raise InputError(one_line(f"{_parameters_named(arm, chosen)}: the nominal values make "
                                   f"a body non-physical: {problem}"))

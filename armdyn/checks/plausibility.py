@@ -149,7 +149,8 @@ def _range_text(key: str) -> str:
 
 def lint(path, base: str | None = None, tip: str | None = None, mass: float | None = None,
          ignore=(), strict: bool = False, xacro_args: dict | None = None,
-         package_paths: dict | None = None) -> LintReport:
+         package_paths: dict | None = None, *, root_joint: str = "fixed",
+         allow_nonphysical: bool = False) -> LintReport:
     """Findings about a URDF that armdyn imports but that look physically wrong.
 
     Args:
@@ -162,6 +163,8 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
         xacro_args: arguments of a ``.xacro`` file.
         package_paths: ``{NAME: folder}`` of ``package://NAME/...`` meshes, looked in before
             anything else (:class:`~armdyn.checks.geometry.MeshResolver` says where else).
+        root_joint, allow_nonphysical: as for :func:`armdyn.load_urdf` (a non-physical
+            inertia is still a finding; allowed, the chain checks look at its chain too).
 
     Raises:
         URDFError: the import refuses the file (lint looks at what it accepts).
@@ -184,7 +187,8 @@ def lint(path, base: str | None = None, tip: str | None = None, mass: float | No
             raise InputError(one_line(f"lint: package_paths= '{name}': '{folder}' is not a "
                                       "folder; give the folder holding the package's files"))
     try:
-        arm = load_urdf(path, base=base, tip=tip, xacro_args=xacro_args)
+        arm = load_urdf(path, base=base, tip=tip, xacro_args=xacro_args, root_joint=root_joint,
+                        allow_nonphysical=allow_nonphysical)
     except ChainSelectionError:
         if base is not None or tip is not None:
             raise

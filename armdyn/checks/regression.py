@@ -696,16 +696,18 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None, parameters: Parameters = None,
                rewrite: Rewrite | None = None, joint_terms: JointTermsChoice = None,
-               joint_terms_file: str | os.PathLike[str] | None = None) -> CheckResult:
+               joint_terms_file: str | os.PathLike[str] | None = None, *,
+               root_joint: str = "fixed", allow_nonphysical: bool = False) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
-    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``: as for
-    :func:`armdyn.load_urdf`. ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)``
-    says how to (re)write a snapshot in messages (default :func:`rewrite_call`, the Python
-    call; ``snapshot`` ``None``: the default file); with joint terms it is also passed
-    ``joint_terms=`` and ``joint_terms_file=``.
+    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``,
+    ``root_joint``, ``allow_nonphysical``: as for :func:`armdyn.load_urdf`.
+    ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)`` says how to (re)write a
+    snapshot in messages (default :func:`rewrite_call`, the Python call; ``snapshot``
+    ``None``: the default file); with joint terms it is also passed ``joint_terms=`` and
+    ``joint_terms_file=``.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
@@ -726,7 +728,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     try:
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                         tip=tip if tip is not None else inputs["tip"],
-                        xacro_args=arguments or None, joint_terms_file=joint_terms_file)
+                        xacro_args=arguments or None, joint_terms_file=joint_terms_file,
+                        root_joint=root_joint, allow_nonphysical=allow_nonphysical)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise

@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["FLAGS", "flag_words"]
+__all__ = ["FLAGS", "SWITCHES", "flag_words"]
 
 # Python argument (of load_urdf, export_c, write_identified, select_entries, lint, check_urdf,
 # mesh_inertials)
 # -> the flag of the commands that pass it.
 FLAGS = {"against": "--against", "base": "--base", "density": "--density",
          "entries": "--entry", "folder": "-o", "mass": "--mass", "masses": "--mass",
-         "out_urdf": "-o", "package_paths": "--package-path", "tip": "--tip"}
+         "out_urdf": "-o", "package_paths": "--package-path", "root_joint": "--root-joint",
+         "tip": "--tip"}
+# Boolean arguments written ``name=True``: the flag alone.
+SWITCHES = {"allow_nonphysical": "--allow-nonphysical"}
+_SWITCH = re.compile(r"(?<![^\s(])(" + "|".join(SWITCHES) + r")=True\b")
 # An argument starts the message or follows a space or "(": never inside a quoted name of the
 # user's (a link named 'tip=x' stays as it is).
 _ARGUMENT = re.compile(r"(?<![^\s(])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
@@ -29,8 +33,10 @@ def flag_words(text: str) -> str:
 
     ``tip='hand'`` becomes ``--tip hand``, ``tip=`` ``--tip``, ``xacro_args={'m': ...}``
     ``--xacro-arg m:=VALUE``, ``package_paths={'arm': FOLDER}`` ``--package-path
-    arm=FOLDER``; anything else is left as it is.
+    arm=FOLDER``, ``allow_nonphysical=True`` ``--allow-nonphysical``; anything else is left
+    as it is.
     """
+    text = _SWITCH.sub(lambda match: SWITCHES[match[1]], text)
     text = _XACRO.sub(lambda match: f"--xacro-arg {match[1]}:=VALUE", text)
     text = _PACKAGE.sub(lambda match: f"--package-path {match[1]}={match[2]}", text)
 

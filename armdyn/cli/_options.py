@@ -7,7 +7,7 @@ import math
 import sys
 
 from armdyn._files import check_output, check_output_folder, write_output
-from armdyn.arm import load_urdf
+from armdyn.arm import ROOT_JOINTS, load_urdf
 from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError, one_line
@@ -35,6 +35,34 @@ def add_chain_options(parser, base_help: str = "base link (default: the URDF's r
     parser.add_argument("--tip", metavar="LINK", help=tip_help)
     parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
                         help=xacro_help)
+    add_model_options(parser)
+
+
+def add_model_options(parser) -> None:
+    """--root-joint, --allow-nonphysical: how the URDF is modelled (every command loading one)."""
+    parser.add_argument("--root-joint", metavar="NAME", default="fixed",
+                        help="how the base link is attached to the world: "
+                             + ", ".join(ROOT_JOINTS) + " (default fixed)")
+    parser.add_argument("--allow-nonphysical", action="store_true",
+                        help="model links whose inertia breaks the triangle inequality or is "
+                             "not positive semi-definite (or whose mass is negative) as given, "
+                             "as Pinocchio does, with a warning each; default: refused")
+
+
+def model_keywords(args) -> dict:
+    """``root_joint=`` and ``allow_nonphysical=`` of :func:`armdyn.load_urdf` from the flags.
+
+    Raises:
+        UsageError: a --root-joint armdyn does not model (the valid names listed).
+    """
+    root_joint = getattr(args, "root_joint", "fixed")
+    if root_joint not in ROOT_JOINTS:
+        raise UsageError(one_line(
+            f"--root-joint {root_joint}: not a root joint armdyn models; valid: "
+            + ", ".join(ROOT_JOINTS) + " (the base link held still; a free-flyer base is not "
+            "modelled yet)"))
+    return {"root_joint": root_joint,
+            "allow_nonphysical": bool(getattr(args, "allow_nonphysical", False))}
 
 
 def add_state_options(parser, samples: int, seed: int) -> None:
@@ -192,7 +220,8 @@ def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                     joint_terms_file=getattr(args, "joint_terms_file", None))
+                     joint_terms_file=getattr(args, "joint_terms_file", None),
+                     **model_keywords(args))
 
 
 def check_outputs(args) -> None:

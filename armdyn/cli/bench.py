@@ -16,8 +16,10 @@ from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
 from armdyn.cli._options import (
     add_input_options,
     add_joint_terms_options,
+    add_model_options,
     add_parameter_option,
     joint_terms_choice,
+    model_keywords,
     resolve_input,
 )
 from armdyn.cli.exit_codes import ExitCode
@@ -33,6 +35,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
     parser.add_argument("--tip", metavar="LINK",
                         help="tip link (default: the end of the only actuated path)")
+    add_model_options(parser)
     parser.add_argument("--quick", action="store_true",
                         help="smoke test: few calls, N = 10 and 100, one 2-joint scaling chain")
     parser.add_argument("--json", metavar="PATH", help="write all figures as JSON ('-': stdout, "
@@ -64,7 +67,8 @@ def models_from_args(args):
                              "need a URDF or --robot")
         return None
     # bad input fails here, before any timing
-    arm = load_urdf(path, base=args.base, tip=tip, joint_terms_file=args.joint_terms_file)
+    arm = load_urdf(path, base=args.base, tip=tip, joint_terms_file=args.joint_terms_file,
+                    **model_keywords(args))
     if args.parameters:
         arm.parameter_map(args.parameters)  # an unknown name or a bad file, likewise
     arm.joint_terms(terms or None)  # a bad kind, likewise

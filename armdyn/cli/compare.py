@@ -45,7 +45,8 @@ def run(args) -> int:
     options.check_numbers(args, "compare")
     path, tip = options.resolve_input(args, "compare")
     arguments = options.xacro_args(args)
-    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments,
+                    **options.model_keywords(args))
     functions = model_functions(args.model, arm)
     report = compare(arm, **functions, samples=args.samples, seed=args.seed, rtol=args.rtol,
                      atol=args.atol, model=args.model, xacro_args=arguments)

@@ -21,6 +21,7 @@ from armdyn.cli._options import (
     add_chain_options,
     add_input_options,
     add_joint_terms_options,
+    model_keywords,
     resolve_input,
     xacro_args,
 )
@@ -149,7 +150,7 @@ def run(args) -> int:
         raise UsageError(f"armdyn identify: --decimate must be >= 1, got {args.decimate}")
     path, tip = resolve_input(args, "identify")
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                    joint_terms_file=args.joint_terms_file)
+                    joint_terms_file=args.joint_terms_file, **model_keywords(args))
     data = args.data[0] if len(args.data) == 1 else args.data
     try:
         result = identify(arm, data, args.joint_terms, args.method,

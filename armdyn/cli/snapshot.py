@@ -32,6 +32,7 @@ from armdyn.cli._options import (
     add_state_options,
     check_numbers,
     joint_terms_choice,
+    model_keywords,
     resolve_input,
     table_stream,
     write_reports,
@@ -72,7 +73,8 @@ def run(args) -> int:
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend,
                                    parameters=args.parameters, joint_terms=terms or None,
-                                   joint_terms_file=args.joint_terms_file)
+                                   joint_terms_file=args.joint_terms_file,
+                                   **model_keywords(args))
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
@@ -139,7 +141,8 @@ def run_check(args) -> int:
                             tip=args.tip, xacro_args=xacro_args(args), rtol=args.rtol,
                             atol=args.atol, backend=args.backend, parameters=args.parameters,
                             rewrite=functools.partial(snapshot_command, robot=args.robot),
-                            joint_terms=terms, joint_terms_file=args.joint_terms_file)
+                            joint_terms=terms, joint_terms_file=args.joint_terms_file,
+                            **model_keywords(args))
     except InputError as exc:
         if "records the armature" not in str(exc):
             raise

@@ -39,7 +39,7 @@ def run(args) -> int:
     path, tip = options.resolve_input(args, "validate")
     arguments = options.xacro_args(args)
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments,
-                    joint_terms_file=args.joint_terms_file)
+                    joint_terms_file=args.joint_terms_file, **options.model_keywords(args))
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
                       joint_terms=terms or None, derivatives=args.derivatives)

@@ -57,7 +57,7 @@ class Dynamics(FrameMethods, CompiledModel):
     def __init__(self, request: BuildRequest, kernels, loader: Loader, timings: dict,
                  from_cache: bool):
         super().__init__(request, kernels, loader, timings, from_cache,
-                         Inputs(request.chain.joint_names))
+                         Inputs.of_chain(request.chain))
         self._regressors = Regressors(request, loader, request.joint_terms, self._inputs,
                                       loaded=lambda seconds: self._record("regressor", seconds))
         self._energy = EnergyRegressors(self._inputs, request.energy(), loader,
@@ -244,7 +244,7 @@ class ParametricDynamics(CompiledModel):
         self.parameters = list(parameter_map.inputs)
         self.nominal = nominal
         super().__init__(request, kernels, loader, timings, from_cache,
-                         Inputs(request.chain.joint_names, self.parameters, nominal))
+                         Inputs.of_chain(request.chain, self.parameters, nominal))
 
     # The fast entries as in Dynamics, with p (None: the nominal values) before out.
 

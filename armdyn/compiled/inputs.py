@@ -20,14 +20,24 @@ class Inputs:
         parameters: the names of the entries of ``p`` of a parametric model; None: the
             functions take no ``p``.
         nominal: the values ``p=None`` stands for (with ``parameters``).
+        continuous: the names of the continuous joints among ``joint_names`` (Pinocchio
+            gives each two entries of its q: a wrong length that matches says so).
     """
 
     def __init__(self, joint_names: list[str], parameters: list[str] | None = None,
-                 nominal: np.ndarray | None = None):
+                 nominal: np.ndarray | None = None, continuous: tuple[str, ...] = ()):
         self.joint_names = joint_names
         self.dof = len(joint_names)
         self.parameters = parameters
         self.nominal = nominal
+        self.continuous = tuple(continuous)
+
+    @classmethod
+    def of_chain(cls, chain, parameters: list[str] | None = None,
+                 nominal: np.ndarray | None = None) -> Inputs:
+        """The inputs of ``chain``'s functions (its joints, which of them are continuous)."""
+        return cls(chain.joint_names, parameters, nominal,
+                   tuple(joint.name for joint in chain.joints if joint.type == "continuous"))
 
     def state(self, value, name: str) -> np.ndarray:
         """``value`` as a float64 array of shape (n,) or (N, n) (a scalar: every joint)."""
@@ -48,7 +58,25 @@ class Inputs:
             return np.full(self.dof, float(array))
         if array.ndim in (1, 2) and array.shape[-1] == self.dof:
             return array
-        raise InputError(f"{name} has shape {array.shape}; expected {self._wanted()}")
+        raise InputError(f"{name} has shape {array.shape}; expected {self._wanted()}"
+                         + (self._length_hint(array.shape[-1]) if array.ndim else ""))
+
+    def _length_hint(self, length: int) -> str:
+        """Why a state of ``length`` entries may have been given: Pinocchio's nq or nv."""
+        n, joints = self.dof, len(self.continuous)
+        if joints and length == n + joints:
+            return (f"; {length} = {n} + {joints} is Pinocchio's nq, which stores each "
+                    f"continuous joint ({', '.join(self.continuous)}) as (cos, sin): give "
+                    "each joint's angle (rad), one entry per joint")
+        if length == n + 7:
+            return (f"; {length} = {n} + 7 is a free-flyer q (base position and quaternion "
+                    "first), but this model's base is fixed (root_joint='fixed'): give the "
+                    "joints only")
+        if length == n + 6:
+            return (f"; {length} = {n} + 6 is a free-flyer velocity or torque (the base's "
+                    "6 first), but this model's base is fixed (root_joint='fixed'): give the "
+                    "joints only")
+        return ""
 
     def _wanted(self) -> str:
         n = self.dof

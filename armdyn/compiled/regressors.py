@@ -40,7 +40,7 @@ class Regressors:
         self._request = request
         self._loader = loader
         self._loaded = loaded
-        self._inputs = inputs or Inputs(request.chain.joint_names)
+        self._inputs = inputs or Inputs.of_chain(request.chain)
         self._kernels: dict = {}
 
     def __reduce__(self):

@@ -6,20 +6,28 @@ attribute), and every message can name the element.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import warnings
+from collections.abc import Iterator
+
 import numpy as np
 
 from armdyn.chain import ACTUATED_TYPES
 from armdyn.errors import (
+    NonPhysicalWarning,
     UnsupportedJointError,
     URDFAxisError,
     URDFInertiaError,
     URDFStructureError,
     URDFValueError,
+    one_line,
 )
 from armdyn.urdf._xml import floats
 
 __all__ = ["INERTIA_ATOL", "INERTIA_KEYS", "INERTIA_RTOL", "KNOWN_JOINT_TYPES", "LIMITED_TYPES",
-           "UNSUPPORTED_JOINT_TYPES", "check_raw", "unsupported_joint"]
+           "NONPHYSICAL_HINT", "UNSUPPORTED_JOINT_TYPES", "allowing_nonphysical", "check_raw",
+           "unsupported_joint"]
 
 KNOWN_JOINT_TYPES = ACTUATED_TYPES + ("fixed",)
 UNSUPPORTED_JOINT_TYPES = ("floating", "planar")
@@ -34,8 +42,30 @@ INERTIA_RTOL = 1e-6
 # and every other entry 0).
 INERTIA_ATOL = 1e-12
 
+# The way out a refused mass or inertia names (Pinocchio computes with any tensor).
+NONPHYSICAL_HINT = "or load with allow_nonphysical=True to model it as given, as Pinocchio does"
+
+# Set by :func:`allowing_nonphysical` around one load (armdyn.arm.load_urdf): pass 2 then
+# warns about a mass or inertia no rigid body has instead of deferring it as an error. A
+# context variable, so that pass 3 (urdf/build.py) need not pass the option along.
+_ALLOW_NONPHYSICAL = contextvars.ContextVar("armdyn_allow_nonphysical", default=False)
+
 _HOW_TO_NAME = {"link": "write <link name=\"...\">",
                 "joint": "write <joint name=\"...\" type=\"...\">"}
+
+
+@contextlib.contextmanager
+def allowing_nonphysical(allow: bool = True) -> Iterator[None]:
+    """Within the block, :func:`check_raw` models non-physical masses and inertias (a warning each).
+
+    ``allow=False`` is the default behaviour (refused where the chain moves); the previous
+    setting is restored on exit.
+    """
+    token = _ALLOW_NONPHYSICAL.set(bool(allow))
+    try:
+        yield
+    finally:
+        _ALLOW_NONPHYSICAL.reset(token)
 
 
 def check_raw(root, source: str) -> list:
@@ -45,16 +75,23 @@ def check_raw(root, source: str) -> list:
     mass properties no rigid body can have (negative mass, an inertia that is not positive
     semi-definite or breaks the triangle inequality) and a floating or planar joint (the
     link is its child). Each is an error once the chain shows the link moves with it, else
-    a warning.
+    a warning. Inside :func:`allowing_nonphysical`, a mass property problem is not returned
+    but warned about (:class:`~armdyn.errors.NonPhysicalWarning`, one per link): the link is
+    modelled with the numbers as given.
 
     Raises:
         URDFError: (a subclass of it) for the first element that is wrong.
     """
     deferred = []
+    allow = _ALLOW_NONPHYSICAL.get()
     link_names = _unique_names(root, "link", source)
     for link in root.findall("link"):
         problem = _check_link(link, source)
-        if problem is not None:
+        if problem is not None and allow:
+            text = f"{problem.path}: link '{problem.name}': {problem.problem}"
+            warnings.warn(one_line(f"{text} (modelled as given: allow_nonphysical=True)"),
+                          NonPhysicalWarning, stacklevel=2)
+        elif problem is not None:
             deferred.append((link.get("name"), problem))
     _unique_names(root, "joint", source)
     for joint in root.findall("joint"):
@@ -101,7 +138,7 @@ def _check_link(link, source: str):
     problem = None
     if mass < 0:
         problem = URDFInertiaError(source, "link", name, f"mass {mass} is negative",
-                                   "a mass is >= 0 kg")
+                                   f"a mass is >= 0 kg ({NONPHYSICAL_HINT})")
     inertia_node = inertial.find("inertia")
     if inertia_node is None:
         raise URDFValueError(source, "link", name, "<inertial> has no <inertia>",
@@ -215,10 +252,10 @@ def _check_inertia_tensor(source, link, values):
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) is not positive semi-definite (principal moment {moments[0]:.3g})",
-            "a rigid body's principal moments are >= 0")
+            f"a rigid body's principal moments are >= 0 ({NONPHYSICAL_HINT})")
     if unit[0] + unit[1] < unit[2] - floor:
         raise URDFInertiaError(
             source, "link", link,
             f"inertia ({text}) breaks the triangle inequality: principal moments "
             f"{moments[0]:.4g} + {moments[1]:.4g} < {moments[2]:.4g}",
-            "each principal moment is at most the sum of the other two")
+            f"each principal moment is at most the sum of the other two ({NONPHYSICAL_HINT})")

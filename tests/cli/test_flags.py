@@ -17,10 +17,14 @@ from conftest import urdf_path
     ("entries='zz': give 1-based indices", "--entry zz: give 1-based indices"),
     ("lint: mass=-1.0: must be > 0 kg", "lint: --mass -1.0: must be > 0 kg"),
     ("give the snapshot as against=, or", "give the snapshot as --against, or"),
+    ("(or load with allow_nonphysical=True to", "(or load with --allow-nonphysical to"),
+    ("(modelled as given: allow_nonphysical=True)", "(modelled as given: --allow-nonphysical)"),
+    ("load_urdf: root_joint='x' is not", "load_urdf: --root-joint x is not"),
     # Not an argument with a flag: left alone.
     ("<xacro:arg name=... default=...>", "<xacro:arg name=... default=...>"),
     ("joint.tip='x' and mytip='y'", "joint.tip='x' and mytip='y'"),
     ("link 'tip=x': mass", "link 'tip=x': mass"),
+    ("allow_nonphysical=False", "allow_nonphysical=False"),
 ])
 def test_flag_words(library, command_line):
     assert flag_words(library) == command_line

@@ -158,3 +158,25 @@ def test_straight_line_form_of_the_symbolic_model():
                                atol=1e-12)
     with pytest.raises(InputError, match="quantities='X'"):
         dynamics.straight_line("X")
+
+
+@pytest.mark.parametrize("shape, hint", [
+    ((4,), "4 = 2 + 2 is Pinocchio's nq, which stores each continuous joint (joint1, joint2) "
+           "as (cos, sin)"),
+    ((9,), "9 = 2 + 7 is a free-flyer q (base position and quaternion first), but this "
+           "model's base is fixed (root_joint='fixed')"),
+    ((5, 8), "8 = 2 + 6 is a free-flyer velocity or torque"),
+    ((3,), None),
+])
+def test_a_wrong_length_says_what_was_expected_and_what_it_looks_like(shape, hint):
+    """The expected length and joints, and Pinocchio's nq or nv when the length is theirs."""
+    dynamics = arm_of("double_pendulum_continuous").dynamics()
+    with pytest.raises(InputError) as caught:
+        dynamics.M(np.zeros(shape))
+    message = str(caught.value)
+    assert message.startswith(f"q has shape {shape}; expected (2,) or (N, 2) for the joints "
+                              "joint1, joint2")
+    if hint is None:
+        assert message.endswith("(or a number for all of them)")
+    else:
+        assert hint in message
