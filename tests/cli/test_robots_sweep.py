@@ -1,0 +1,85 @@
+"""``armdyn robots --validate``: each robot of example-robot-data through ``armdyn validate`` in
+a process of its own, one row each (PASS, FAIL, REFUSED) with its dof, times, worst error and
+reason, written as JSON and markdown."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from armdyn import cli
+from armdyn.cli._sweep import SWEEP_SCHEMA, sweep_document, sweep_markdown, sweep_robot
+
+
+def _cache() -> str:
+    return os.environ["ARMDYN_CACHE_DIR"]  # the test session's: models built once
+
+
+def test_the_sweep_passes_a_serial_arm_and_refuses_a_tree(tmp_path, capsys):
+    """A row per robot as armdyn validate ends: the pendulum passes (2 dof, error ~1e-15), baxter
+    is refused for its several actuated paths; the JSON and markdown hold both rows."""
+    out, table = tmp_path / "robots.json", tmp_path / "robots.md"
+    code = cli.main(["robots", "--validate", "--only", "double_pendulum,baxter", "--samples",
+                     "1", "--json", str(out), "--markdown", str(table)])
+    assert code == cli.ExitCode.OK
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[1].split()[:4] == ["double_pendulum", "default", "PASS", "2"]
+    assert printed[2].split()[:4] == ["baxter", "default", "REFUSED", "-"]
+    assert printed[-1] == "2 robots: 1 PASS, 0 FAIL, 1 REFUSED (default runs)"
+    document = json.loads(out.read_text())
+    assert document["schema"] == SWEEP_SCHEMA and not document["every_robot"]
+    passed, refused = document["rows"]
+    assert passed["result"] == "PASS" and passed["dof"] == 2 and passed["exit_code"] == 0
+    assert passed["joint_names"] == ["joint1", "joint2"]
+    assert 0 <= passed["worst"][1] < 1e-9 and passed["reason"] == ""
+    assert refused["result"] == "REFUSED" and refused["exit_code"] == 2
+    assert refused["reason"].startswith("tip link: not given and there are 5 actuated paths")
+    markdown = table.read_text()
+    assert "**1 PASS, 0 FAIL, 1 REFUSED**" in markdown
+    assert "| double_pendulum | PASS | 2 |" in markdown and "| baxter | REFUSED | – |" in markdown
+
+
+def test_a_non_physical_refusal_names_the_option_the_sweep_retries_with():
+    """Refused for its inertias, the reason names --allow-nonphysical (which the sweep keys its
+    extra row on); with it, the same chain passes."""
+    tip = ["--tip", "link_3.0"]
+    refused = sweep_robot("allegro_left_hand", options=tip, samples=1, cache_dir=_cache())
+    assert refused.result == "REFUSED", refused
+    assert refused.reason.startswith("link 'link_3.0': inertia (")
+    assert "--allow-nonphysical" in refused.reason
+    allowed = sweep_robot("allegro_left_hand", "allow-nonphysical",
+                          tip + ["--allow-nonphysical"], samples=1, cache_dir=_cache())
+    assert allowed.result == "PASS" and allowed.dof == 4, allowed
+
+
+def test_a_run_out_of_time_is_killed_and_fails():
+    """The process (and its compiler jobs) is killed at the time limit: FAIL, no exit code."""
+    row = sweep_robot("double_pendulum", samples=1, timeout=0.2)
+    assert row.result == "FAIL" and row.exit_code is None
+    assert row.reason == "out of time: killed after 0.2 s" and row.wall_s < 30
+
+
+def test_the_markdown_marks_extra_runs_and_escapes_pipes():
+    """Rows of extra runs are in italics with their options; a | in a reason is escaped."""
+    from armdyn.cli._sweep import SweepRow
+
+    rows = [SweepRow("hand", "default", [], "REFUSED", reason="a | b --allow-nonphysical"),
+            SweepRow("hand", "allow-nonphysical", ["--allow-nonphysical"], "PASS", dof=4,
+                     build_s=1.5, wall_s=3.0, worst=("M", 1e-15))]
+    markdown = sweep_markdown(sweep_document(rows, 5, 60.0))
+    assert "| hand | REFUSED | – | – | 0.0 | – | a \\| b --allow-nonphysical |" in markdown
+    assert "| *hand --allow-nonphysical* | PASS | 4 | 1.5 | 3.0 | 1.0e-15 (M) |  |" in markdown
+    assert "**0 PASS, 0 FAIL, 1 REFUSED**" in markdown
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--json", "x.json"], "armdyn robots: --json goes with --validate"),
+    (["--validate", "--only", "nosuchrobot"], "unknown robot(s) nosuchrobot"),
+    (["--validate", "--timeout", "0"], "--timeout must be > 0 s, got 0.0"),
+])
+def test_bad_options_are_one_line(args, message, capsys):
+    assert cli.main(["robots", *args]) == cli.ExitCode.USAGE
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
