@@ -138,7 +138,8 @@ API_GROUPS = {
     "Errors and warnings": ["ArmdynError", "InputError", "UsageError", "URDFError",
                             "SnapshotError", "SingularMassMatrixError", "MissingDependencyError",
                             "BackendError", "CompilationError", "PinocchioMismatchError",
-                            "ArmdynWarning", "URDFWarning", "FallbackWarning"],
+                            "ArmdynWarning", "URDFWarning", "NonPhysicalWarning",
+                            "FallbackWarning"],
 }
 # Where a name of the public surface is defined (mkdocstrings renders it from there).
 _EXTRA = {"PinocchioReference": "armdyn.checks.reference.PinocchioReference"}

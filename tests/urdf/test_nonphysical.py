@@ -119,3 +119,18 @@ def test_an_unknown_root_joint_is_refused_listing_the_valid_ones(capsys):
     assert err == ("armdyn inspect: --root-joint free-flyer: not a root joint armdyn models; "
                    "valid: fixed (the base link held still; a free-flyer base is not modelled "
                    "yet)\n")
+
+
+def test_lint_looks_at_an_allowed_chain_and_still_reports_its_links():
+    """lint refuses the chain by default (the import does); allowed, it lints it and each
+    non-physical link is an inertia-invalid error."""
+    from armdyn.checks.plausibility import ERROR, lint
+
+    with pytest.raises(URDFInertiaError, match="link2"):
+        lint(NONPHYSICAL)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPhysicalWarning)
+        report = lint(NONPHYSICAL, allow_nonphysical=True)
+    found = {(f.name, f.level) for f in report.findings if f.id == "inertia-invalid"}
+    assert found == {("link2", ERROR), ("link3", ERROR)}, report.table()
+    assert report.tip == "link3" and not report.passed
