@@ -39,7 +39,8 @@ from armdyn.errors import InputError, one_line
 from armdyn.urdf.example_robots import free_flyer, robot_names
 
 __all__ = ["DEFAULT_SWEEP_SAMPLES", "DEFAULT_TIMEOUT", "SWEEP_SCHEMA", "SweepRow",
-           "sweep_document", "sweep_markdown", "sweep_modes", "sweep_robot", "sweep_robots"]
+           "refusal_causes", "sweep_document", "sweep_markdown", "sweep_modes", "sweep_robot",
+           "sweep_robots"]
 
 SWEEP_SCHEMA = "armdyn.robots-sweep/1"
 # Random states per robot (plus the 6 hand-picked ones): few, the sweep is about coverage.
@@ -263,8 +264,26 @@ def sweep_document(rows: list[SweepRow], samples: int, timeout: float,
     }
 
 
+# Why a default run was refused, by a phrase of its reason: (phrase, cause), first match wins.
+_CAUSES = (("actuated paths", "several actuated paths (a tree: --tip picks a chain)"),
+           (_ALLOW, "a non-physical inertia"),
+           ("mimic", "a mimic joint on the chain"),
+           ("no actuated joint", "no actuated joint"),
+           ("is not supported", "a joint type armdyn does not model"))
+
+
+def refusal_causes(rows: Iterable[dict]) -> dict[str, int]:
+    """``{cause: default runs refused for it}`` of a document's rows, most frequent first."""
+    counts: dict[str, int] = {}
+    for row in rows:
+        if row["mode"] == "default" and row["result"] == "REFUSED":
+            cause = next((c for phrase, c in _CAUSES if phrase in row["reason"]), "other")
+            counts[cause] = counts.get(cause, 0) + 1
+    return dict(sorted(counts.items(), key=lambda item: -item[1]))
+
+
 def sweep_markdown(document: dict) -> str:
-    """The sweep as a markdown section: the counts, then a table row per run."""
+    """The sweep as a markdown section: the counts and causes, then a table row per run."""
     counts = document["counts"]
     machine = document["machine"]
     found = document["versions"]
@@ -279,6 +298,10 @@ def sweep_markdown(document: dict) -> str:
         f"{machine['cpu']}, {machine['cores']} cores; each robot in a process of its own with "
         f"an empty model cache, at most {document['timeout_s']:g} s). Rows in italics are the "
         "extra runs: `--allow-nonphysical` for a robot refused for its inertias.",
+        "",
+        "Refused for: " + ("; ".join(f"{cause} {count}" for cause, count in
+                                     refusal_causes(document["rows"]).items()) or "nothing")
+        + ".",
         "",
         "| robot | result | dof | build (s) | wall (s) | worst relative error | reason |",
         "|---|---|---:|---:|---:|---|---|",

@@ -38,6 +38,7 @@ def test_the_sweep_passes_a_serial_arm_and_refuses_a_tree(tmp_path, capsys):
     assert refused["reason"].startswith("tip link: not given and there are 5 actuated paths")
     markdown = table.read_text()
     assert "**1 PASS, 0 FAIL, 1 REFUSED**" in markdown
+    assert "Refused for: several actuated paths (a tree: --tip picks a chain) 1." in markdown
     assert "| double_pendulum | PASS | 2 |" in markdown and "| baxter | REFUSED | – |" in markdown
 
 
@@ -72,6 +73,7 @@ def test_the_markdown_marks_extra_runs_and_escapes_pipes():
     assert "| hand | REFUSED | – | – | 0.0 | – | a \\| b --allow-nonphysical |" in markdown
     assert "| *hand --allow-nonphysical* | PASS | 4 | 1.5 | 3.0 | 1.0e-15 (M) |  |" in markdown
     assert "**0 PASS, 0 FAIL, 1 REFUSED**" in markdown
+    assert "Refused for: a non-physical inertia 1." in markdown
 
 
 @pytest.mark.parametrize("args, message", [
