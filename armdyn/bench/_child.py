@@ -47,13 +47,13 @@ def main(argument: str) -> dict:
 
     imported = time.perf_counter()
     memory_imported = peak_kib()
-    path, base, tip, mode = json.loads(argument)
+    path, base, tip, mode, *allow = json.loads(argument)
     if mode == "build":
         # A first load parses the URDF with yourdfpy (a cached load never imports it): the
         # import is timed apart to show its cost.
         import yourdfpy  # noqa: F401
     parser_imported = time.perf_counter()
-    arm = load_urdf(path, base=base, tip=tip)
+    arm = load_urdf(path, base=base, tip=tip, allow_nonphysical=bool(allow))
     loaded = time.perf_counter()
     memory_loaded = peak_kib()
     dynamics = arm.dynamics()

@@ -24,11 +24,16 @@ from armdyn.errors import BenchmarkError
 CHILD = Path(__file__).resolve().with_name("_child.py")
 
 
-def run_child(path: Path, base, tip, cache: Path, mode: str) -> dict:
-    """Run :mod:`armdyn.bench._child` in a fresh interpreter with ``ARMDYN_CACHE_DIR=cache``."""
+def run_child(path: Path, base, tip, cache: Path, mode: str,
+              allow_nonphysical: bool = False) -> dict:
+    """Run :mod:`armdyn.bench._child` in a fresh interpreter with ``ARMDYN_CACHE_DIR=cache``.
+
+    ``allow_nonphysical``: load the URDF so (:func:`armdyn.load_urdf`).
+    """
     environment = dict(os.environ, ARMDYN_CACHE_DIR=str(cache))
     started = time.perf_counter()
-    done = subprocess.run([sys.executable, str(CHILD), json.dumps([str(path), base, tip, mode])],
+    argument = [str(path), base, tip, mode] + [True] * bool(allow_nonphysical)
+    done = subprocess.run([sys.executable, str(CHILD), json.dumps(argument)],
                           capture_output=True, text=True, env=environment, check=False)
     wall = time.perf_counter() - started
     if done.returncode != 0:
@@ -53,7 +58,8 @@ def _memory(child: dict) -> dict:
     }
 
 
-def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) -> dict:
+def measure_build(path: Path, base: str | None, tip: str | None, cache: Path,
+                  allow_nonphysical: bool = False) -> dict:
     """URDF → compiled functions in a fresh process with the empty cache folder ``cache``.
 
     Returns seconds of ``import armdyn``, ``load_urdf`` (of which the import of the URDF
@@ -70,7 +76,7 @@ def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) ->
     """
     if cache.exists() and any(cache.iterdir()):
         raise BenchmarkError(f"{cache}: the build cache must be empty")
-    child = run_child(path, base, tip, cache, "build")
+    child = run_child(path, base, tip, cache, "build", allow_nonphysical)
     if child["from_cache"]:
         raise BenchmarkError(f"{path}: the build came from a cache that should be empty")
     timings = child["timings"]
@@ -92,9 +98,10 @@ def measure_build(path: Path, base: str | None, tip: str | None, cache: Path) ->
     return build
 
 
-def measure_cached_load(path: Path, base: str | None, tip: str | None, cache: Path) -> dict:
+def measure_cached_load(path: Path, base: str | None, tip: str | None, cache: Path,
+                        allow_nonphysical: bool = False) -> dict:
     """``load_urdf(...).dynamics()`` in a fresh process whose cache holds the model."""
-    child = run_child(path, base, tip, cache, "load")
+    child = run_child(path, base, tip, cache, "load", allow_nonphysical)
     if not child["from_cache"]:
         raise BenchmarkError(f"{path}: the cached load rebuilt the model (did armdyn's source "
                              "change since the build? its cache key includes the code version)")

@@ -124,6 +124,8 @@ class ModelSpec:
             is timed beside the plain one too (:mod:`armdyn.bench.parametric`); None: not.
         joint_terms: kinds (``--joint-terms``): the model with them is timed beside the plain
             one too; joint_terms_file: the armature file it takes armature from.
+        allow_nonphysical: load it with non-physical inertias as given
+            (:func:`armdyn.load_urdf`).
     """
 
     name: str
@@ -133,6 +135,7 @@ class ModelSpec:
     parameters: str | None = None
     joint_terms: str | None = None
     joint_terms_file: str | None = None
+    allow_nonphysical: bool = False
 
 
 def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=None,
@@ -154,11 +157,13 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         cache = scratch / "cache"
         cache.mkdir()
         say(f"{spec.name}: building with an empty cache")
-        build = measure_build(spec.path, spec.base, spec.tip, cache)
+        build = measure_build(spec.path, spec.base, spec.tip, cache, spec.allow_nonphysical)
         say(f"{spec.name}: cached load")
-        cached = measure_cached_load(spec.path, spec.base, spec.tip, cache)
+        cached = measure_cached_load(spec.path, spec.base, spec.tip, cache,
+                                     spec.allow_nonphysical)
         arm = load_urdf(spec.path, base=spec.base, tip=spec.tip,
-                        joint_terms_file=spec.joint_terms_file)
+                        joint_terms_file=spec.joint_terms_file,
+                        allow_nonphysical=spec.allow_nonphysical)
         with cache_at(cache):
             dynamics = compile_dynamics(arm.chain)
             if derivatives:

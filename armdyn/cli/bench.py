@@ -74,7 +74,8 @@ def models_from_args(args):
     arm.joint_terms(terms or None)  # a bad kind, likewise
     return [ModelSpec(args.robot or arm.chain.robot_name, Path(path), base=args.base, tip=tip,
                       parameters=args.parameters, joint_terms=terms or None,
-                      joint_terms_file=args.joint_terms_file)]
+                      joint_terms_file=args.joint_terms_file,
+                      allow_nonphysical=args.allow_nonphysical)]
 
 
 def progress(message: str) -> None:

@@ -134,3 +134,13 @@ def test_lint_looks_at_an_allowed_chain_and_still_reports_its_links():
     found = {(f.name, f.level) for f in report.findings if f.id == "inertia-invalid"}
     assert found == {("link2", ERROR), ("link3", ERROR)}, report.table()
     assert report.tip == "link3" and not report.passed
+
+
+def test_the_benchmark_builds_an_allowed_arm_in_its_fresh_process(tmp_path):
+    """armdyn bench's build and cached-load children load the URDF as the parent did."""
+    from armdyn.bench.builds import measure_build, measure_cached_load
+
+    build = measure_build(NONPHYSICAL, None, None, tmp_path, allow_nonphysical=True)
+    assert build["derive_s"] > 0 and build["compile_s"] > 0
+    cached = measure_cached_load(NONPHYSICAL, None, None, tmp_path, allow_nonphysical=True)
+    assert cached["dynamics_s"] >= 0
