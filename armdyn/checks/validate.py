@@ -115,7 +115,8 @@ class ValidationReport:
     """Result of :func:`validate` and :func:`armdyn.compare`; ``passed``: every quantity matched.
 
     ``model`` names what was compared with Pinocchio: empty for armdyn's own compiled model, else
-    the user's model (``armdyn compare``'s ``FILE.py:NAME``).
+    the user's model (``armdyn compare``'s ``FILE.py:NAME``). ``allow_nonphysical``: the arm
+    was loaded with non-physical inertias modelled as given (:func:`armdyn.load_urdf`).
     """
 
     source: str
@@ -135,6 +136,7 @@ class ValidationReport:
     model: str = ""
     parameters: list = field(default_factory=list)
     joint_terms: dict = field(default_factory=dict)
+    allow_nonphysical: bool = False
 
     @property
     def passed(self) -> bool:
@@ -154,7 +156,8 @@ class ValidationReport:
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
                   f"{self.states['q'].shape[0]} states (seed {self.seed})"
                   + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")
-                  + (f", joint terms {', '.join(self.joint_terms)}" if self.joint_terms else "")),
+                  + (f", joint terms {', '.join(self.joint_terms)}" if self.joint_terms else "")
+                  + (", non-physical inertias allowed" if self.allow_nonphysical else "")),
                  header,
                  "-" * len(header)]
         for q in self.quantities:
@@ -189,7 +192,8 @@ class ValidationReport:
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
                        "atol": self.atol, "parameters": list(self.parameters),
                        "joint_terms": {kind: list(values)
-                                       for kind, values in self.joint_terms.items()}},
+                                       for kind, values in self.joint_terms.items()},
+                       **({"allow_nonphysical": True} if self.allow_nonphysical else {})},
             "model": self.model or "armdyn",
             "robot": self.robot,
             "joint_names": list(self.joint_names),
@@ -365,7 +369,8 @@ def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, 
         joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
         seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
         xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model,
-        parameters=list(parameters or []))
+        parameters=list(parameters or []),
+        allow_nonphysical=bool(getattr(arm, "allow_nonphysical", False)))
 
 
 def refuse_massless_joints(arm: Arm) -> None:

@@ -52,6 +52,11 @@ def test_allowed_each_link_is_warned_about_and_the_model_matches_pinocchio():
     assert arm.allow_nonphysical and arm.dof == 3
     report = armdyn.validate(arm, samples=5, seed=1)
     assert report.passed, report.table()
+    assert report.to_json()["inputs"]["allow_nonphysical"] is True
+    assert ", non-physical inertias allowed" in report.table().splitlines()[0]
+    plain = armdyn.validate(armdyn.load_urdf(urdf_path("planar_2r")), samples=1,
+                            derivatives=False)
+    assert "allow_nonphysical" not in plain.to_json()["inputs"]
 
 
 def test_the_cached_chain_says_it_again_and_does_not_serve_the_refusing_load():
