@@ -701,7 +701,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
-    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
+    default to the snapshot's, and so does ``allow_nonphysical=True``; ``xacro_args`` are
+    merged over the recorded ones.
     ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``,
     ``root_joint``, ``allow_nonphysical``: as for :func:`armdyn.load_urdf`.
     ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)`` says how to (re)write a
@@ -724,6 +725,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         raise SnapshotError(exc.path, exc.problem,
                             exc.valid.replace(_PENDING, command)) from exc
     inputs = document["inputs"]
+    # Recorded with non-physical inertias allowed: checked so too, as base and tip default.
+    allow_nonphysical = allow_nonphysical or inputs.get("allow_nonphysical") is True
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],

@@ -258,7 +258,9 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed),
                    **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
-                   **({"joint_terms": joint_terms_record(terms)} if terms else {})},
+                   **({"joint_terms": joint_terms_record(terms)} if terms else {}),
+                   **({"allow_nonphysical": True}
+                      if getattr(arm, "allow_nonphysical", False) else {})},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -446,6 +448,8 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
         reader.fail("'inputs.xacro_args' has a value that is not a string")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
+    if "allow_nonphysical" in inputs and inputs["allow_nonphysical"] is not True:
+        reader.fail("'inputs.allow_nonphysical' is not true (it is absent when not allowed)")
     if "joint_terms" in inputs:  # optional: a model with joint terms
         record = reader.get(inputs, "joint_terms", dict, "inputs")
         for kind in record:

@@ -149,3 +149,17 @@ def test_the_benchmark_builds_an_allowed_arm_in_its_fresh_process(tmp_path):
     assert build["derive_s"] > 0 and build["compile_s"] > 0
     cached = measure_cached_load(NONPHYSICAL, None, None, tmp_path, allow_nonphysical=True)
     assert cached["dynamics_s"] >= 0
+
+
+def test_a_snapshot_records_the_option_and_the_check_loads_so_too(tmp_path):
+    """snapshot_urdf(allow_nonphysical=True) records it; check_urdf without it passes."""
+    from armdyn.checks import check_urdf
+    from armdyn.checks.snapshot import snapshot_urdf
+
+    out = tmp_path / "arm.dyn.json"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPhysicalWarning)
+        document, _ = snapshot_urdf(NONPHYSICAL, out, samples=2, allow_nonphysical=True)
+        assert document["inputs"]["allow_nonphysical"] is True
+        result = check_urdf(NONPHYSICAL, out)
+    assert result.passed, result.message()
