@@ -697,16 +697,19 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                rtol: float | None = None, atol: float | None = None,
                backend: str | None = None, parameters: Parameters = None,
                rewrite: Rewrite | None = None, joint_terms: JointTermsChoice = None,
-               joint_terms_file: str | os.PathLike[str] | None = None) -> CheckResult:
+               joint_terms_file: str | os.PathLike[str] | None = None, *,
+               root_joint: str = "fixed", allow_nonphysical: bool = False) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
-    default to the snapshot's; ``xacro_args`` are merged over the recorded ones.
-    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``: as for
-    :func:`armdyn.load_urdf`. ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)``
-    says how to (re)write a snapshot in messages (default :func:`rewrite_call`, the Python
-    call; ``snapshot`` ``None``: the default file); with joint terms it is also passed
-    ``joint_terms=`` and ``joint_terms_file=``.
+    default to the snapshot's, and so does ``allow_nonphysical=True``; ``xacro_args`` are
+    merged over the recorded ones.
+    ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``,
+    ``root_joint``, ``allow_nonphysical``: as for :func:`armdyn.load_urdf`.
+    ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)`` says how to (re)write a
+    snapshot in messages (default :func:`rewrite_call`, the Python call; ``snapshot``
+    ``None``: the default file); with joint terms it is also passed ``joint_terms=`` and
+    ``joint_terms_file=``.
 
     Raises:
         SnapshotError: the snapshot cannot be used (the hint is the command that rewrites it).
@@ -723,13 +726,16 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
         raise SnapshotError(exc.path, exc.problem,
                             exc.valid.replace(_PENDING, command)) from exc
     inputs = document["inputs"]
+    # Recorded with non-physical inertias allowed: checked so too, as base and tip default.
+    allow_nonphysical = allow_nonphysical or inputs.get("allow_nonphysical") is True
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
         recorded_tips = inputs.get("tips") if tip is None else None  # a tree's end links
         arm = load_urdf(urdf, base=base if base is not None else inputs["base"],
                         tip=tip if tip is not None or recorded_tips else inputs["tip"],
                         xacro_args=arguments or None, joint_terms_file=joint_terms_file,
-                        tips=recorded_tips or None)
+                        tips=recorded_tips or None, root_joint=root_joint,
+                        allow_nonphysical=allow_nonphysical)
     except ChainSelectionError as exc:
         if base is not None and tip is not None:
             raise

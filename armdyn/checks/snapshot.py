@@ -260,7 +260,9 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed),
                    **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
-                   **({"joint_terms": joint_terms_record(terms)} if terms else {})},
+                   **({"joint_terms": joint_terms_record(terms)} if terms else {}),
+                   **({"allow_nonphysical": True}
+                      if getattr(arm, "allow_nonphysical", False) else {})},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -321,15 +323,19 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None,
                   parameters: Parameters = None, joint_terms: JointTermsChoice = None,
-                  joint_terms_file: str | os.PathLike[str] | None = None) -> tuple[dict, Path]:
+                  joint_terms_file: str | os.PathLike[str] | None = None, *,
+                  root_joint: str = "fixed",
+                  allow_nonphysical: bool = False) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
     document and the path written. ``parameters``, ``joint_terms``: see
-    :func:`make_snapshot`; ``joint_terms_file``: as for :func:`armdyn.load_urdf`.
+    :func:`make_snapshot`; ``joint_terms_file``, ``root_joint``, ``allow_nonphysical``: as for
+    :func:`armdyn.load_urdf`.
     """
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args,
-                    joint_terms_file=joint_terms_file)
+                    joint_terms_file=joint_terms_file, root_joint=root_joint,
+                    allow_nonphysical=allow_nonphysical)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
                              backend=backend, parameters=parameters, joint_terms=joint_terms)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))
@@ -446,6 +452,8 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
         reader.names(inputs, "tips", "inputs")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
+    if "allow_nonphysical" in inputs and inputs["allow_nonphysical"] is not True:
+        reader.fail("'inputs.allow_nonphysical' is not true (it is absent when not allowed)")
     if "joint_terms" in inputs:  # optional: a model with joint terms
         record = reader.get(inputs, "joint_terms", dict, "inputs")
         for kind in record:
