@@ -30,6 +30,7 @@ from armdyn.errors import (
     URDFStructureError,
     URDFSyntaxError,
     URDFValueError,
+    URDFWarning,
 )
 from armdyn.urdf import chain_from_string, robot_urdf
 from conftest import LOCAL_ARMS, REAL_ARMS, arm_of, urdf_path
@@ -708,6 +709,24 @@ def test_bad_tips_are_refused(tips, match):
     """A tips= link that is not a link, has no joint above it, or no tips at all: one line."""
     with pytest.raises(ChainSelectionError, match=match):
         chain_from_string(BRANCHED_ARM, tips=tips, source=SOURCE)
+
+
+@pytest.mark.parametrize("kind", ["floating", "planar"])
+def test_floating_joint_inside_the_tree_is_refused_where_it_would_move(kind):
+    """A floating or planar joint with actuated joints below it, on a side branch of the whole
+    tree, is one UnsupportedJointError naming it and its type; the same joint on a leaf fixed
+    to the base is locked (a warning), and the tree is the arm."""
+    above = robot(*three_joint_arm(), joint("side", "base", "side_link", type=kind),
+                  link("side_link", mass=0.3),
+                  joint("side_joint", "side_link", "side_tip", xyz="0 0.1 0"),
+                  link("side_tip", mass=0.2))
+    with pytest.raises(UnsupportedJointError, match=f"joint 'side': type '{kind}'"):
+        chain_from_string(above, source=SOURCE)
+    leaf = robot(*three_joint_arm(), joint("side", "base", "side_link", type=kind),
+                 link("side_link", mass=0.3))
+    with pytest.warns(URDFWarning, match="side"):
+        chain = chain_from_string(leaf, source=SOURCE)
+    assert chain.joint_names == ["shoulder", "elbow", "wrist"] and "side" in chain.locked_joints
 
 
 def test_tip_and_tips_together_are_refused():
