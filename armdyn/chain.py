@@ -230,6 +230,11 @@ class Chain:
         return i == j
 
     @property
+    def selection(self) -> dict[str, Any]:
+        """The ``tip=`` (a serial chain) or ``tips=`` (a tree) that loads these joints again."""
+        return {"tips": list(self.tips)} if self.tips else {"tip": self.tip}
+
+    @property
     def dof(self) -> int:
         """Number of actuated joints of the chain (coordinates of q)."""
         return len(self.joints)

@@ -38,7 +38,7 @@ def reference_at(arm, values: dict):
     if problem:
         raise InputError(f"{arm.source}: {problem}")
     edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
-                              arm.chain.base, arm.chain.tip, source=arm.source)
+                              arm.chain.base, source=arm.source, **arm.chain.selection)
     gravity = [values.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
                                                                             arm.chain.gravity)]
     locked = {name[:-2]: value for name, value in values.items() if name.endswith(".q")}

@@ -321,15 +321,16 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None,
                   parameters: Parameters = None, joint_terms: JointTermsChoice = None,
-                  joint_terms_file: str | os.PathLike[str] | None = None) -> tuple[dict, Path]:
+                  joint_terms_file: str | os.PathLike[str] | None = None,
+                  tips: list[str] | None = None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
     document and the path written. ``parameters``, ``joint_terms``: see
-    :func:`make_snapshot`; ``joint_terms_file``: as for :func:`armdyn.load_urdf`.
+    :func:`make_snapshot`; ``joint_terms_file``, ``tips``: as for :func:`armdyn.load_urdf`.
     """
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args,
-                    joint_terms_file=joint_terms_file)
+                    joint_terms_file=joint_terms_file, tips=tips)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
                              backend=backend, parameters=parameters, joint_terms=joint_terms)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))

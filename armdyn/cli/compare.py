@@ -35,7 +35,7 @@ def add_arguments(parser) -> None:
                         help=f"the module-level object (or factory, dict, module) of FILE.py "
                              f"providing {PROVIDES}, functions of one state in the arm's joint "
                              "order (default: the file's own functions)")
-    options.add_chain_options(parser, tips=False)
+    options.add_chain_options(parser)
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser, backend=False)
 
@@ -45,7 +45,8 @@ def run(args) -> int:
     options.check_numbers(args, "compare")
     path, tip = options.resolve_input(args, "compare")
     arguments = options.xacro_args(args)
-    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments)
+    arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments,
+                    tips=options.chain_tips(args, "compare"))
     functions = model_functions(args.model, arm)
     report = compare(arm, **functions, samples=args.samples, seed=args.seed, rtol=args.rtol,
                      atol=args.atol, model=args.model, xacro_args=arguments)

@@ -21,6 +21,7 @@ from armdyn.cli._options import (
     add_chain_options,
     add_input_options,
     add_joint_terms_options,
+    chain_tips,
     resolve_input,
     xacro_args,
 )
@@ -36,7 +37,7 @@ HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau
 def add_arguments(parser) -> None:
     """Options of ``armdyn identify URDF|--robot NAME --data FILE``."""
     add_input_options(parser)
-    add_chain_options(parser, tips=False)
+    add_chain_options(parser)
     parser.add_argument("--data", metavar="FILE", required=True, action="append",
                         help="CSV: t, q.<joint>, optionally dq.<joint>, ddq.<joint>, and "
                              "tau.<joint> or current.<joint> (SI units); repeat it for "
@@ -149,7 +150,7 @@ def run(args) -> int:
         raise UsageError(f"armdyn identify: --decimate must be >= 1, got {args.decimate}")
     path, tip = resolve_input(args, "identify")
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                    joint_terms_file=args.joint_terms_file)
+                    joint_terms_file=args.joint_terms_file, tips=chain_tips(args, "identify"))
     data = args.data[0] if len(args.data) == 1 else args.data
     try:
         result = identify(arm, data, args.joint_terms, args.method,

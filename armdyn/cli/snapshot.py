@@ -30,6 +30,7 @@ from armdyn.cli._options import (
     add_parameter_option,
     add_report_options,
     add_state_options,
+    chain_tips,
     check_numbers,
     joint_terms_choice,
     resolve_input,
@@ -49,7 +50,7 @@ def add_arguments(parser) -> None:
     parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
                           "chain, the URDF's sha256 and the versions, for armdyn check.")
     add_input_options(parser)
-    add_chain_options(parser, tips=False)
+    add_chain_options(parser)
     parser.add_argument("-o", "--output", metavar="SNAPSHOT",
                         help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
@@ -72,7 +73,8 @@ def run(args) -> int:
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend,
                                    parameters=args.parameters, joint_terms=terms or None,
-                                   joint_terms_file=args.joint_terms_file)
+                                   joint_terms_file=args.joint_terms_file,
+                                   tips=chain_tips(args, "snapshot"))
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,

@@ -235,7 +235,8 @@ def _check_reload(arm, text: bytes, values, names, source: str) -> None:
     """The written URDF, loaded again, gives the identified bodies and friction (else raise)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the user saw the file's warnings when loading it
-        again = load_urdf_string(text, base=arm.chain.base, tip=arm.chain.tip, source=source)
+        again = load_urdf_string(text, base=arm.chain.base, source=source,
+                                 **arm.chain.selection)
     reloaded, _ = again.inertial_parameters()
     for link, start in body_layout(names)[0]:
         expected = values[start:start + 10]

@@ -156,3 +156,24 @@ def test_frames_of_a_tree_match_pinocchio():
                 expected = np.asarray(pin.getFrameJacobian(model, data, i, reference))
                 _close(frames.jacobian(dyn, q, frame, name), expected[:, ref.v_index],
                        f"J {name} {frame} {k}")
+
+
+def test_parametric_model_of_a_tree_validates():
+    """A parametric tree (a leg's mass and gravity as symbols) against Pinocchio on the URDF
+    with those values written in, reloaded as the same tree."""
+    arm = armdyn.load_urdf(robot_urdf("solo12"))
+    report = armdyn.validate(arm, samples=2, seed=0, backend="numpy", derivatives=False,
+                             parameters=["FL_UPPER_LEG.mass", "gravity.*"])
+    assert report.passed, report.table()
+
+
+def test_cli_tips_choose_the_chains(capsys):
+    """--tips a,b on the command line: the union of both arms, shown as a tree."""
+    from armdyn.cli import main
+
+    assert main(["inspect", "--robot", "baxter", "--tips", "left_gripper,right_gripper"]) == 0
+    out = capsys.readouterr().out
+    assert "14 joints, a tree below base (ends: left_gripper, right_gripper)" in out
+    assert " right_s0                 (base)" in out
+    assert main(["inspect", "--robot", "baxter", "--tips", "left_gripper,,x"]) == 2
+    assert "--tips 'left_gripper,,x': an empty link name" in capsys.readouterr().err
