@@ -65,7 +65,7 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     robot = _yourdfpy_robot(data, source)
     tree = _Tree.from_robot(robot, source)
     base, ends, chain_joints = _select_joints(tree, base, tip, tips)
-    tip = ends[0]
+    tip = max(ends, key=lambda end: len(tree.path_from_root(end)))  # a serial chain's end
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
     carrier = {name: i for i, names in enumerate(folded.links) for name in names}

@@ -698,6 +698,7 @@ def test_branched_arm_is_a_tree_by_default_and_tips_choose_chains():
     one = chain_from_string(BRANCHED_ARM, tips=["hand"], source=SOURCE)
     assert one.is_serial and one.parents == () and one.tips == ()
     assert one.joint_names == ["shoulder", "elbow", "wrist"] and one.tip == "hand"
+    assert chain_from_string(BRANCHED_ARM, tips=["hand", "forearm"], source=SOURCE).tip == "hand"
 
 
 @pytest.mark.parametrize("tips, match", [
