@@ -69,14 +69,16 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
     carrier = {name: i for i, names in enumerate(folded.links) for name in names}
+    serial = all(parent == i - 1 for i, parent in enumerate(folded.parents))
+    modelled = f"the chain {base} -> {tip}" if serial else f"the tree below {base}"
     for link_name, problem in deferred:
         if link_name in carrier:
             if isinstance(problem, UnsupportedJointError):  # on the chain: refused above
                 joint = tree.parent_joint[link_name]
-                raise _off_chain(source, joint, base, tip, chain_joints[carrier[link_name]])
+                raise _off_chain(source, joint, modelled, chain_joints[carrier[link_name]])
             raise problem
-        warnings.warn(one_line(f"{problem} (ignored: the link does not move with the chain "
-                               f"{base} -> {tip})"), URDFWarning, stacklevel=2)
+        warnings.warn(one_line(f"{problem} (ignored: the link does not move with "
+                               f"{modelled})"), URDFWarning, stacklevel=2)
     with np.errstate(over="ignore", invalid="ignore"):
         _refuse_non_finite(source, chain_joints, folded)
     joints = tuple(_chain_joint(source, joint, *origin)
@@ -87,7 +89,6 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
     chain_names = {joint.name for joint in chain_joints}
     locked = tuple(sorted(j.name for j in robot.joints
                           if j.type in LOCKABLE_TYPES and j.name not in chain_names))
-    serial = all(parent == i - 1 for i, parent in enumerate(folded.parents))
     return Chain(source=source, robot_name=robot.name, root=tree.root, base=base, tip=tip,
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
                  base_translation=folded.base_pose[1], locked_joints=locked,
@@ -314,13 +315,15 @@ def _above(tree: _Tree, joint, other, base: str) -> bool:
     return False
 
 
-def _off_chain(source: str, joint, base: str, tip: str, carrier) -> UnsupportedJointError:
-    """The error of a floating or planar joint off the chain whose child moves with it."""
+def _off_chain(source: str, joint, modelled: str, carrier) -> UnsupportedJointError:
+    """The error of a floating or planar joint not modelled whose child moves with one that is.
+
+    ``modelled`` names what is: "the chain BASE -> TIP" or "the tree below BASE".
+    """
     return UnsupportedJointError(
         source, "joint", joint.name,
-        f"type '{joint.type}' is not supported where the chain moves: it is off the chain "
-        f"{base} -> {tip}, but its parent link '{joint.parent}' moves with chain joint "
-        f"'{carrier.name}'",
+        f"type '{joint.type}' is not supported where the chain moves: it is off {modelled}, "
+        f"but its parent link '{joint.parent}' moves with chain joint '{carrier.name}'",
         "make it a fixed joint (what locking it at its origin gives), or remove it; armdyn "
         "models fixed-base serial arms: revolute, continuous, prismatic, fixed")
 
