@@ -42,8 +42,8 @@ def reference_at(arm, values: dict):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NonPhysicalWarning)  # said when the arm was loaded
         edited = load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
-                                  arm.chain.base, arm.chain.tip, source=arm.source,
-                                  allow_nonphysical=arm.allow_nonphysical)
+                                  arm.chain.base, source=arm.source,
+                                  allow_nonphysical=arm.allow_nonphysical, **arm.chain.selection)
     gravity = [values.get(f"gravity.{axis}", value) for axis, value in zip("xyz",
                                                                             arm.chain.gravity)]
     locked = {name[:-2]: value for name, value in values.items() if name.endswith(".q")}
