@@ -30,12 +30,12 @@ def peak_kib() -> int:
 def codegen_seconds(arm, dynamics) -> float:
     """Code generation of the C sources alone, redone warm: compile time minus the compiler."""
     # Deferred: this process must not import more than a build does before it is timed (cost).
-    from armdyn.compiled.c_source import c_sources
+    from armdyn.codegen.c_source import CTarget, c_program_source
     from armdyn.symbolic.equations import derive  # (the same cost reason)
 
     derivation = derive(arm.chain, dynamics.method)  # the method the model was built with
     again = time.perf_counter()
-    c_sources(derivation, vector=True)
+    c_program_source(derivation, CTarget(vector=True))
     return time.perf_counter() - again
 
 

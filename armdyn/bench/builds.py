@@ -138,11 +138,11 @@ def measure_derivative_build(dynamics) -> dict:
     Returns ``build_s`` (wall time of the first ``derivative_kernels()``, from a cache that
     holds the model but not its derivatives; 0 when they were already loaded) and
     ``operations``: arithmetic operations after common-subexpression elimination of each C
-    kernel (:func:`armdyn.compiled.derivative_source.operation_counts`), counted on a
+    kernel (:func:`armdyn.codegen.derivative_source.operation_counts`), counted on a
     derivation of its own.
     """
     # Deferred: SymEngine (65 ms) and the derivation, which only this figure needs.
-    from armdyn.compiled.derivative_source import operation_counts
+    from armdyn.codegen.derivative_source import operation_counts
     from armdyn.symbolic.derivatives import derivative_outputs
     from armdyn.symbolic.equations import derive
 

@@ -43,7 +43,7 @@ def long_chain_figures(joints=LONG_CHAIN_JOINTS, config: Config = Config(),
         :meth:`~armdyn.bench.workload.Workload.per_call`) and ``operations`` ({kernel: count}).
     """
     # Deferred: SymEngine (65 ms) and a derivation, which only the operation counts need.
-    from armdyn.compiled.c_source import kernel_operations
+    from armdyn.codegen.c_source import kernel_operations
     from armdyn.symbolic.equations import derive
 
     say = progress or (lambda message: None)

@@ -2,7 +2,7 @@
 
 * **Operations**: each straight-line C kernel's operations after common-subexpression
   elimination (SymEngine's ``count_ops`` of what the C function evaluates, as
-  :func:`armdyn.compiled.derivative_source.operation_counts` counts them), plus the fixed C
+  :func:`armdyn.codegen.derivative_source.operation_counts` counts them), plus the fixed C
   around them: τ assembled as M ddq + C dq + g where the derivation has no τ of its own
   (4 n² operations), forward dynamics' Cholesky factorisation and two triangular solves,
   and for ∂ddq the inverse from the factor (2 n³) and its two products (4 n³).

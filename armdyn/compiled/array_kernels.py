@@ -179,7 +179,7 @@ class LLVMKernels(ArrayKernels):
         # Deferred: SymEngine (imported by both) costs about 65 ms, needed only to build.
         import symengine as se
 
-        from armdyn.compiled.c_source import outputs
+        from armdyn.codegen.c_source import outputs
 
         inputs = (list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
                   + list(derivation.parameters))

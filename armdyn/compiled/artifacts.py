@@ -75,7 +75,7 @@ def build_artifact(request: BuildRequest, program, folder: Path):
         else:
             artifact = _C_BUILDS[part](program, folder, module_name(request), compiler_command())
     else:
-        from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
+        from armdyn.codegen.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(program, exprs))

@@ -2,7 +2,7 @@
 
 Backends (:data:`~armdyn.compiled.request.BACKENDS`):
 
-* ``"c"``: the generated C kernels (:mod:`armdyn.compiled.c_source`) compiled with the
+* ``"c"``: the generated C kernels (:mod:`armdyn.codegen.c_source`) compiled with the
   system C compiler into a small CPython extension that reads the input arrays' buffers
   directly and writes into a preallocated output (no per-call conversion), looping over a
   batch in C without the GIL, split over ``ARMDYN_THREADS`` threads

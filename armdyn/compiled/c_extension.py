@@ -1,9 +1,9 @@
 """The generated C kernels as a CPython extension: compiler discovery, parallel build, loading.
 
-The kernels (scalar and two-state vector versions, :mod:`armdyn.compiled.c_source`) and the
-Python wrapper (``wrapper.c``, package data) are separate translation units compiled in
-parallel, then linked into one extension module (the wrapper uses NumPy's C API, against
-the headers of the NumPy it is built with). Batches are split over ``ARMDYN_THREADS``
+The kernels (scalar and two-state vector versions, :mod:`armdyn.codegen.c_source`) and the
+Python wrapper (``wrapper.c``, :mod:`armdyn.codegen.extension_source`) are separate translation
+units compiled in parallel, then linked into one extension module (the wrapper uses NumPy's C
+API, against the headers of the NumPy it is built with). Batches are split over ``ARMDYN_THREADS``
 threads (default: the machine's cores), a persistent pool that takes chunks of states as
 its threads get a core.
 """
@@ -13,7 +13,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.machinery
-import importlib.resources
 import importlib.util
 import os
 import platform
@@ -23,10 +22,15 @@ import subprocess
 import sys
 import sysconfig
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from armdyn.codegen.template import template_bytes
 from armdyn.errors import BackendError, CompilationError, InputError
+
+if TYPE_CHECKING:
+    from armdyn.codegen.extension_source import ExtensionSource
 
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
@@ -178,58 +182,25 @@ def wrapper_fingerprint() -> str:
     Part of the cache key of C builds, so that an entry built from another wrapper (or
     against NumPy 1's headers) is never loaded.
     """
-    text = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_bytes()
+    text = template_bytes("wrapper.c")
     numpy_major = np.__version__.split(".")[0]
     flags = [*c_flags(), *DERIVATIVE_FLAGS, *("avx" in _cpu_flags(), "fma" in _cpu_flags())]
     return hashlib.sha256(text + f"|numpy {numpy_major}|{flags}".encode()).hexdigest()[:16]
-
-
-def wrapper_source(derivation, module: str, paired: list[str], prepared: int = 0) -> str:
-    """``wrapper.c`` for this model.
-
-    It has the model's size, module name, kernel prototypes and the kernels that have a
-    two-state vector version (``paired``).
-    """
-    from armdyn.compiled.c_source import KERNELS, P_ARGUMENT  # SymEngine (65 ms): builds only
-
-    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
-    wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
-    wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
-    wrapper = wrapper.replace("@E@", str(max(prepared, 1)))
-    wrapper = wrapper.replace("@X2@", ", ".join(paired) or "none")
-    wrapper = wrapper.replace("@PAIRS@", "\n".join(f"PAIR({name})" for name in paired))
-    for name in ("M", "g", "C", "tau"):
-        wrapper = wrapper.replace(f"@{name}2@", f"{name}_k2" if name in paired else "NULL")
-    p = P_ARGUMENT if derivation.parameters else ""
-    signature = f"(const double *q, const double *dq, const double *ddq, {p}double *out);"
-    prototypes = [f"void armdyn_{name}{signature}" for name in (*KERNELS, "tau")]
-    prototypes += [f"void armdyn_{name}_x2{signature}" for name in paired]
-    prototypes.append("int armdyn_ddq(const double *q, const double *dq, const double *tau, "
-                      f"{p}double *out);")
-    if derivation.parameters:
-        prototypes.append("void armdyn_prepare(const double *p, double *e);")
-    return wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
-                           + "\n".join(prototypes) + "\n", 1)
 
 
 def build_extension(derivation, folder: Path, module: str, compiler: list[str]) -> Path:
     """Compile the kernels into the extension ``module`` in ``folder``; returns its path.
 
     Scalar kernels, two-state vector kernels and the wrapper are compiled in parallel, then
-    linked. A failure is reported once every compiler job has ended.
+    linked (:func:`armdyn.codegen.extension_source.model_units`). A failure is reported once
+    every compiler job has ended.
 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    # SymEngine: 65 ms, builds only
-    from armdyn.compiled.c_source import c_sources, outputs, prepared_size
+    from armdyn.codegen.extension_source import model_units  # SymEngine: 65 ms, builds only
 
-    paired = list(outputs(derivation))
-    scalar, vector = c_sources(derivation, vector=True)
-    units = {"kernels.c": scalar,
-             "wrapper.c": wrapper_source(derivation, module, paired, prepared_size(scalar)),
-             "kernels_x2.c": vector}
-    return compile_units(units, folder, module, compiler)
+    return compile_source(model_units(derivation, module), folder, compiler)
 
 
 def build_derivative_extension(derivation, kernels: dict, folder: Path, module: str,
@@ -238,41 +209,17 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
 
     ``kernels`` are :func:`armdyn.symbolic.derivatives.derivative_outputs`; the module has
     the methods ``tau_derivatives``, ``ddq_derivatives``, ``g_derivative`` and ``Minv``
-    (:mod:`armdyn.compiled.derivative_source`), with the calling convention of the model's.
+    (:mod:`armdyn.codegen.derivative_source`), with the calling convention of the model's.
 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    # SymEngine (65 ms), imported by the generators: builds only.
-    from armdyn.compiled.c_source import P_ARGUMENT, prepared_size
-    from armdyn.compiled.derivative_source import (  # (the same cost)
-        DERIVATIVE_FUNCTIONS,
-        PAIRED,
-        c_derivative_sources,
-    )
+    from armdyn.codegen.extension_source import derivative_units  # SymEngine (65 ms): builds
 
-    source, paired = c_derivative_sources(derivation, kernels, vectorised=True)
-    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
-    wrapper = wrapper.replace("@N@", str(derivation.chain.dof)).replace("@MODULE@", module)
-    wrapper = wrapper.replace("@K@", str(len(derivation.parameters)))
-    wrapper = wrapper.replace("@E@", str(max(prepared_size(source), 1)))
-    p = P_ARGUMENT if derivation.parameters else ""
-    prototypes = [f"int armdyn_{name}(const double *q, const double *dq, const double *x, "
-                  f"{p}double *out);" for name in DERIVATIVE_FUNCTIONS]
-    for name in PAIRED.values():
-        prototypes.append(f"int armdyn_{name}_x2(const double *q, const double *dq, "
-                          f"const double *x, {p}double *out);")
-    wrapper = wrapper.replace("@TD2@", "armdyn_tau_derivatives_x2")
-    wrapper = wrapper.replace("@GD2@", "armdyn_g_derivative_x2")
-    if derivation.parameters:
-        prototypes.append("void armdyn_prepare(const double *p, double *e);")
-    wrapper = wrapper.replace("#include <Python.h>\n", "#include <Python.h>\n#include <math.h>\n"
-                              "#define ARMDYN_DERIVATIVES\n" + "\n".join(prototypes) + "\n", 1)
-    units = {"derivatives.c": source, "wrapper.c": wrapper}
-    units["derivatives_x2.c"] = paired  # the same flags: a pair's bits are two states' bits
     flags = derivative_flags(compiler)
-    return compile_units(units, folder, module, compiler,
-                         {"derivatives.c": flags, "derivatives_x2.c": flags})
+    # derivatives_x2.c with the same flags: a pair's bits are two states' bits
+    return compile_source(derivative_units(derivation, kernels, module), folder, compiler,
+                          {"derivatives.c": flags, "derivatives_x2.c": flags})
 
 
 def build_regressor_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
@@ -284,19 +231,9 @@ def build_regressor_extension(program, folder: Path, module: str, compiler: list
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    from armdyn.compiled.c_source import c_sources  # SymEngine (65 ms): builds only
+    from armdyn.codegen.extension_source import regressor_units  # SymEngine (65 ms): builds
 
-    scalar, vector = c_sources(program, vector=True)
-    width = len(program.kernels["Y"]) // program.chain.dof
-    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
-    wrapper = wrapper.replace("@N@", str(program.chain.dof)).replace("@MODULE@", module)
-    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1").replace("@X2@", "Y")
-    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
-    header = (f"#include <Python.h>\n#include <math.h>\n#define ARMDYN_REGRESSOR {width}\n"
-              f"void armdyn_Y{signature}\nvoid armdyn_Y_x2{signature}\n")
-    wrapper = wrapper.replace("#include <Python.h>\n", header, 1)
-    units = {"regressor.c": scalar, "wrapper.c": wrapper, "regressor_x2.c": vector}
-    return compile_units(units, folder, module, compiler)
+    return compile_source(regressor_units(program, module), folder, compiler)
 
 
 def build_energy_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
@@ -309,19 +246,17 @@ def build_energy_extension(program, folder: Path, module: str, compiler: list[st
     Raises:
         CompilationError: the compiler or the linker failed.
     """
-    from armdyn.compiled.c_source import c_sources  # SymEngine (65 ms): builds only
+    from armdyn.codegen.extension_source import energy_units  # SymEngine (65 ms): builds only
 
-    scalar, vector = c_sources(program, vector=True)
-    wrapper = importlib.resources.files("armdyn.compiled").joinpath("wrapper.c").read_text()
-    wrapper = wrapper.replace("@N@", str(program.chain.dof)).replace("@MODULE@", module)
-    wrapper = wrapper.replace("@K@", "0").replace("@E@", "1").replace("@X2@", "T, V")
-    signature = "(const double *q, const double *dq, const double *ddq, double *out);"
-    prototypes = [f"void armdyn_{name}{suffix}{signature}" for name in ("T", "V")
-                  for suffix in ("", "_x2")]
-    header = "#include <Python.h>\n#include <math.h>\n#define ARMDYN_ENERGY\n"
-    wrapper = wrapper.replace("#include <Python.h>\n", header + "\n".join(prototypes) + "\n", 1)
-    units = {"energy.c": scalar, "wrapper.c": wrapper, "energy_x2.c": vector}
-    return compile_units(units, folder, module, compiler)
+    return compile_source(energy_units(program, module), folder, compiler)
+
+
+def compile_source(source: ExtensionSource, folder: Path, compiler: list[str],
+                   extra: dict | None = None) -> Path:
+    """Write the headers of ``source`` into ``folder``, then :func:`compile_units` its units."""
+    for name, text in source.headers.items():
+        (folder / name).write_text(text)
+    return compile_units(source.units, folder, source.config.module, compiler, extra)
 
 
 def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str],

@@ -23,7 +23,7 @@ from armdyn.compiled.c_extension import wrapper_fingerprint
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "15"
+CODEGEN_VERSION = "16"
 BACKENDS = ("c", "llvm", "numpy")
 # The families of kernels a request can name (each built apart, when first asked for, so that
 # M, C, g and τ cost nothing more).

@@ -158,7 +158,7 @@ def derivative_outputs(derivation: EquationsOfMotion, fused: bool = False) -> di
     * ``"Mb"``: M and the bias τ(q, dq, 0), n² + n entries, of (q, dq): M for M⁻¹, and
       forward dynamics' M and right-hand side;
     * ``"dtau"``: ∂τ/∂q and ∂τ/∂dq, 2 n² entries, at the ddq that forward dynamics solved;
-      or, ``fused`` (C: :func:`~armdyn.compiled.c_source.c_two_phase_kernel`), ``"MbD"``
+      or, ``fused`` (C: :func:`~armdyn.codegen.c_source.c_two_phase_kernel`), ``"MbD"``
       instead: M, the bias, then ∂τ/∂q and ∂τ/∂dq, one kernel whose derivatives reuse
       what M and the bias computed (velocities, rotations, composite bodies);
     * ``"dg"``: ∂g/∂q, n² entries, of q.

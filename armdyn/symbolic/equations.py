@@ -121,7 +121,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         tau = recursive.tau(model, program, kin)
     forward = None
     # The C backend's forward dynamics where it costs fewer operations than a Cholesky solve on
-    # M (armdyn.compiled.c_source.forward_statements decides).
+    # M (armdyn.codegen.c_source.forward_statements decides).
     if not by_christoffel and not names:
         forward = forward_dynamics(model, program, kin, joint_terms)
     if joint_terms:

@@ -20,7 +20,7 @@ from armdyn.bench import general_arm
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
-from armdyn.compiled.c_source import kernel_operations
+from armdyn.codegen.c_source import kernel_operations
 from armdyn.symbolic.equations import derive
 from conftest import REPO, arm_of, random_states
 

@@ -18,7 +18,7 @@ from armdyn.bench import general_arm
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.reference import PinocchioReference
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
-from armdyn.compiled.c_source import c_source, kernel_operations
+from armdyn.codegen.c_source import c_source, kernel_operations
 from armdyn.symbolic.equations import derive
 from armdyn.urdf.build import chain_from_string
 from conftest import REPO, arm_of, random_states

@@ -13,7 +13,7 @@ import pytest
 from armdyn.arm import Arm
 from armdyn.bench.generated import general_urdf
 from armdyn.checks.reference import PinocchioReference
-from armdyn.compiled.c_source import python_source
+from armdyn.codegen.c_source import python_source
 from armdyn.symbolic.derivatives import (
     forward_mode_blocks,
     recursive_blocks,

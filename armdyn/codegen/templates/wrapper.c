@@ -1,5 +1,6 @@
-/* CPython extension around the generated kernels (armdyn.compiled.c_extension fills in the
-   @...@ fields). Two entries per function:
+/* CPython extension around the generated kernels, compiled as written: the model's size, the
+   module's name and which kernels it wraps come from armdyn_config.h, which
+   armdyn.codegen.extension_source writes beside it (ExtensionConfig). Two entries per function:
 
    * name(in..., out) -> status: the kernel convention (armdyn.compiled.array_kernels.KernelSet)
      on any float64 C-contiguous buffers of matching sizes;
@@ -22,6 +23,57 @@
    BACKOFF_MAX_NS while it recurs). */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
+/* ARMDYN_MODULE_NAME, ARMDYN_MODULE_INIT, ARMDYN_DOF, ARMDYN_NPARAM, ARMDYN_NPREPARED; which
+   module (ARMDYN_DERIVATIVES, ARMDYN_REGRESSOR, ARMDYN_ENERGY, else the model's kernels);
+   ARMDYN_TAU_KERNEL (the model has a tau kernel of its own, with a two-state version). */
+#include "armdyn_config.h"
+
+/* A parametric model's kernels take its prepared parameters (NPREPARED values that
+   armdyn_prepare computes from the NPARAM parameters) before out; P_DECL/P_PASS are that
+   argument or nothing. */
+#if ARMDYN_NPARAM
+#define P_DECL , const double *p
+#define P_PASS , p
+#else
+#define P_DECL
+#define P_PASS
+#endif
+
+/* The generated kernels (armdyn.codegen.c_source, armdyn.codegen.derivative_source). */
+#if defined(ARMDYN_DERIVATIVES)
+int armdyn_tau_derivatives(const double *q, const double *dq, const double *x P_DECL, double *out);
+int armdyn_ddq_derivatives(const double *q, const double *dq, const double *x P_DECL, double *out);
+int armdyn_g_derivative(const double *q, const double *dq, const double *x P_DECL, double *out);
+int armdyn_Minv(const double *q, const double *dq, const double *x P_DECL, double *out);
+int armdyn_tau_derivatives_x2(const double *q, const double *dq, const double *x P_DECL,
+                              double *out);
+int armdyn_g_derivative_x2(const double *q, const double *dq, const double *x P_DECL,
+                           double *out);
+#elif defined(ARMDYN_REGRESSOR)
+void armdyn_Y(const double *q, const double *dq, const double *ddq, double *out);
+void armdyn_Y_x2(const double *q, const double *dq, const double *ddq, double *out);
+#elif defined(ARMDYN_ENERGY)
+void armdyn_T(const double *q, const double *dq, const double *ddq, double *out);
+void armdyn_T_x2(const double *q, const double *dq, const double *ddq, double *out);
+void armdyn_V(const double *q, const double *dq, const double *ddq, double *out);
+void armdyn_V_x2(const double *q, const double *dq, const double *ddq, double *out);
+#else
+void armdyn_M(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_g(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_C(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_tau(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_M_x2(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_g_x2(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+void armdyn_C_x2(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+#if ARMDYN_TAU_KERNEL
+void armdyn_tau_x2(const double *q, const double *dq, const double *ddq P_DECL, double *out);
+#endif
+int armdyn_ddq(const double *q, const double *dq, const double *tau P_DECL, double *out);
+#endif
+#if ARMDYN_NPARAM
+void armdyn_prepare(const double *p, double *e);
+#endif
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 #include <pthread.h>
@@ -33,17 +85,7 @@
 #include <unistd.h>
 #endif
 
-enum { DOF = @N@, NPARAM = @K@, NPREPARED = @E@ };
-/* A parametric model's kernels take its prepared parameters (NPREPARED values that
-   armdyn_prepare computes from the NPARAM parameters) before out; P_DECL/P_PASS are that
-   argument or nothing. */
-#if @K@
-#define P_DECL , const double *p
-#define P_PASS , p
-#else
-#define P_DECL
-#define P_PASS
-#endif
+enum { DOF = ARMDYN_DOF, NPARAM = ARMDYN_NPARAM, NPREPARED = ARMDYN_NPREPARED };
 /* A batch of at least PARALLEL_MIN states first runs PROBE states on the caller, timed: the
    pool is woken only when the rest would take at least WORTH_NS on one thread (waking a
    sleeping worker costs the caller ~4 µs and the worker ~3-4 µs to start on a busy 2-core
@@ -63,7 +105,7 @@ static int threads = 1, always = 0;
 
 typedef int (*kernel_fn)(const double *, const double *, const double * P_DECL, double *);
 
-/* ARMDYN_DERIVATIVES: the module of the derivative functions (armdyn.compiled.derivative_source);
+/* ARMDYN_DERIVATIVES: the module of the derivative functions (armdyn.codegen.derivative_source);
    ARMDYN_REGRESSOR (its width): the module of the regressor Y (armdyn.symbolic.regressor);
    ARMDYN_ENERGY: the module of the energy regressors y_T(q, dq), y_V(q) (armdyn.symbolic.energy);
    else the model's kernels. All share the batch machinery below. */
@@ -80,11 +122,19 @@ static int C_k(const double *q, const double *dq, const double *ddq P_DECL, doub
 static int tau_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_tau(q, dq, ddq P_PASS, out); return 0;
 }
-/* Two states at once, where the kernel has a vector version (@X2@). */
+/* Two states at once: M, g, C, and tau where it is a kernel of its own. */
 #define PAIR(name) \
     static int name##_k2(const double *q, const double *dq, const double *ddq P_DECL, \
                          double *out) { armdyn_##name##_x2(q, dq, ddq P_PASS, out); return 0; }
-@PAIRS@
+PAIR(M)
+PAIR(g)
+PAIR(C)
+#if ARMDYN_TAU_KERNEL
+PAIR(tau)
+#define TAU_PAIR tau_k2
+#else
+#define TAU_PAIR NULL
+#endif
 #elif defined(ARMDYN_REGRESSOR)
 static int Y_k(const double *q, const double *dq, const double *ddq P_DECL, double *out) {
     armdyn_Y(q, dq, ddq P_PASS, out); return 0;
@@ -138,7 +188,7 @@ static long long run_range(const job_t *job, Py_ssize_t begin, Py_ssize_t end,
         const double *q = job->in[0] + s * DOF;
         const double *dq = f->inputs > 1 ? job->in[1] + s * DOF : q;
         const double *ddq = f->inputs > 2 ? job->in[2] + s * DOF : q;
-#if @K@
+#if ARMDYN_NPARAM
         double prepared[2 * NPREPARED];  /* one set per state of the step */
         const double *p = job->p;
         if (job->p_stride) {
@@ -341,7 +391,7 @@ static long long execute(job_t *job) {
     return job->code;
 }
 
-#if @K@
+#if ARMDYN_NPARAM
 /* One parameter set for every state: checked and prepared once, twice over for the pair
    kernels. The last set prepared is kept (under the GIL), so repeated calls at the same
    parameters skip the preparation. Returns 0, or 1 when a parameter is not finite. */
@@ -365,7 +415,7 @@ static int prepare_shared(const double *raw, double *out, int twice) {
 static long long run_job(job_t *job, const double *p, Py_ssize_t p_stride, double *shared) {
     job->p_stride = p_stride;
     job->p = p;
-#if @K@
+#if ARMDYN_NPARAM
     if (!p_stride) {
         if (job->states > 0 && prepare_shared(p, shared, job->states > 1)) return 1;
         job->p = shared;
@@ -494,7 +544,7 @@ static PyObject *fast(const function_t *f, PyObject *const *args, Py_ssize_t nar
     job.states = batch < 0 ? 1 : batch;
     const double *p = NULL;
     Py_ssize_t p_stride = 0;
-#if @K@
+#if ARMDYN_NPARAM
     {   /* p: (k,); or, for a batch, (N, k); for one state, any shape of k values */
         PyObject *object = args[inputs];
         if (!PyArray_CheckExact(object)) Py_RETURN_NONE;
@@ -589,10 +639,10 @@ static PyObject *bound(const function_t *f, PyObject *self, PyObject *const *arg
         "The Python method " #name " of armdyn.Dynamics, called in C when its fast entry " \
         "takes the arguments (see help(armdyn.Dynamics." #name "))"};
 #if !defined(ARMDYN_DERIVATIVES) && !defined(ARMDYN_REGRESSOR) && !defined(ARMDYN_ENERGY)
-FUNCTION(M, M_k, @M2@, 1, DOF * DOF, 2, DOF, DOF, 0)
-FUNCTION(g, g_k, @g2@, 1, DOF, 1, DOF, 0, 0)
-FUNCTION(C, C_k, @C2@, 2, DOF * DOF, 2, DOF, DOF, 0)
-FUNCTION(tau, tau_k, @tau2@, 3, DOF, 1, DOF, 0, 0)
+FUNCTION(M, M_k, M_k2, 1, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(g, g_k, g_k2, 1, DOF, 1, DOF, 0, 0)
+FUNCTION(C, C_k, C_k2, 2, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(tau, tau_k, TAU_PAIR, 3, DOF, 1, DOF, 0, 0)
 FUNCTION(ddq, armdyn_ddq, NULL, 3, DOF, 1, DOF, 0, 0)
 #elif defined(ARMDYN_REGRESSOR)
 FUNCTION(Y, Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, 2, DOF, ARMDYN_REGRESSOR, 0)
@@ -600,9 +650,9 @@ FUNCTION(Y, Y_k, Y_k2, 3, DOF * ARMDYN_REGRESSOR, 2, DOF, ARMDYN_REGRESSOR, 0)
 FUNCTION(T, T_k, T_k2, 2, 10 * DOF, 1, 10 * DOF, 0, 0)
 FUNCTION(V, V_k, V_k2, 1, 10 * DOF, 1, 10 * DOF, 0, 0)
 #else
-FUNCTION(tau_derivatives, armdyn_tau_derivatives, @TD2@, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
+FUNCTION(tau_derivatives, armdyn_tau_derivatives, armdyn_tau_derivatives_x2, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
 FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, DOF, DOF)
-FUNCTION(g_derivative, armdyn_g_derivative, @GD2@, 1, DOF * DOF, 2, DOF, DOF, 0)
+FUNCTION(g_derivative, armdyn_g_derivative, armdyn_g_derivative_x2, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
 /* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
@@ -688,8 +738,8 @@ static PyMethodDef methods[] = {
      "batches worth the pool since loading: run over the pool, run alone "
      "(cores busy, backing off, or the pool taken), that waited long for a worker; workers"},
     {NULL, NULL, 0, NULL}};
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "@MODULE@", NULL, -1, methods};
-PyMODINIT_FUNC PyInit_@MODULE@(void) {
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, ARMDYN_MODULE_NAME, NULL, -1, methods};
+PyMODINIT_FUNC ARMDYN_MODULE_INIT(void) {
     import_array();
     pthread_atfork(pool_prepare, pool_parent, pool_child);
     return PyModule_Create(&module);

@@ -13,12 +13,12 @@ that is a kernel of its own.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import symengine as se
 
 from armdyn.codegen.printer import Printer
+from armdyn.codegen.template import render
 from armdyn.symbolic.equations import EquationsOfMotion
 
 # The kernels every model has; "tau" too when τ is not assembled from them
@@ -313,16 +313,6 @@ def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
                        for j, symbol in enumerate(derivation.parameters)]
 
 
-# Marks the prepared parameters' size in the source, for the wrapper (prepared_size).
-PREPARED_MARK = "/* prepared parameters: {} values */"
-
-
-def prepared_size(source: str) -> int:
-    """The prepared parameters' size written into a parametric model's source (0: none)."""
-    match = re.search(re.escape(PREPARED_MARK).replace(r"\{\}", r"(\d+)"), source)
-    return int(match.group(1)) if match else 0
-
-
 @dataclass
 class ParameterPlan:
     """What a parametric model computes once per parameter set, not once per state.
@@ -383,153 +373,103 @@ def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: s
 # The parameters' argument of a parametric model's kernels.
 P_ARGUMENT = "const double *p, "
 
-# GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
-# entry of the output) into one.
+# GCC's vector of two doubles (its operations and casts: the template kernels_vector.h).
 VECTOR_TYPE = "armdyn_v2"
-VECTOR_PRELUDE = """\
-typedef double armdyn_v2 __attribute__((vector_size(16)));
-static inline armdyn_v2 armdyn_v2_of_scalar(double x) { return (armdyn_v2){x, x}; }
-static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
-#define armdyn_v2_of(x) _Generic((x), armdyn_v2: armdyn_v2_of_vector, \\
-                                 default: armdyn_v2_of_scalar)(x)
-static inline armdyn_v2 armdyn_v2_cos_(armdyn_v2 x) { return (armdyn_v2){cos(x[0]), cos(x[1])}; }
-static inline armdyn_v2 armdyn_v2_sin_(armdyn_v2 x) { return (armdyn_v2){sin(x[0]), sin(x[1])}; }
-static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
-    return (armdyn_v2){pow(x[0], y), pow(x[1], y)};
-}
-#define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
-static inline armdyn_v2 armdyn_v2_tan_(armdyn_v2 x) { return (armdyn_v2){tan(x[0]), tan(x[1])}; }
-#define armdyn_v2_tan(x) armdyn_v2_tan_(armdyn_v2_of(x))
-static inline armdyn_v2 armdyn_v2_sign_(armdyn_v2 x) {
-    return (armdyn_v2){(x[0] > 0.0) - (x[0] < 0.0), (x[1] > 0.0) - (x[1] < 0.0)};
-}
-#define armdyn_v2_sign(x) armdyn_v2_sign_(armdyn_v2_of(x))
-#define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
-#define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
-"""
 
 
-def c_source(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
-             storage: str = "") -> str:
+@dataclass(frozen=True)
+class CTarget:
+    """How one C target names and links the kernels' functions.
+
+    Attributes:
+        prefix: of every function's name (``armdyn_`` in the extension, the export's own).
+        storage: before the public functions: ``""``, or ``"static "`` to keep them private
+            to their file (an export's kernels, behind its public functions).
+        vector: also the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types: for
+            the extension, not C99), as a second translation unit.
+    """
+
+    prefix: str = "armdyn_"
+    storage: str = ""
+    vector: bool = False
+
+
+@dataclass(frozen=True)
+class CSource:
+    """The C of a program's kernels, and what the code around them needs to know of it.
+
+    Attributes:
+        body: the kernels and the functions built on them, after the file's includes.
+        paired: the two-state kernels' translation unit (complete), or ``""``.
+        prepared: values of the prepared parameters (``<prefix>prepare``), 0 when the program
+            has no parameters.
+        kernels: the kernels' names (each has a two-state version when ``paired``).
+    """
+
+    body: str
+    paired: str
+    prepared: int
+    kernels: tuple[str, ...]
+
+    def text(self) -> str:
+        """The scalar kernels as a complete translation unit."""
+        return MATH_INCLUDE + "\n" + self.body
+
+
+MATH_INCLUDE = "#include <math.h>\n"
+
+
+def c_source(derivation: EquationsOfMotion, prefix: str = "armdyn_", storage: str = "") -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``).
 
     ``storage="static "`` keeps them private to the file.
     """
-    return c_sources(derivation, header_comment, prefix, storage)[0]
+    return c_program_source(derivation, CTarget(prefix, storage)).text()
 
 
-def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
-              storage: str = "", vector: bool = False) -> tuple[str, str]:
-    """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit.
+def c_program_source(derivation: EquationsOfMotion, target: CTarget = CTarget()) -> CSource:
+    """The C of a program's kernels for ``target``.
 
-    The second has the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each
-    kernel's statements derived once for both.
+    With ``target.vector``, also the second translation unit, of the two-state kernels
+    ``<prefix><kernel>_x2``, each kernel's statements derived once for both. The equations
+    of motion also get τ assembled from M, C and g when they have no τ kernel (template
+    ``kernels_tau.c``), and forward dynamics: the articulated-body kernel when it is cheaper
+    (``kernels_ddq_aba.c``), else a Cholesky solve on M (``kernels_ddq_cholesky.c``).
     """
-    parts = []
-    if header_comment:
-        parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
-                                        for line in header_comment.splitlines()) + "\n */")
-    parts.append("#include <math.h>\n")
+    prefix, storage = target.prefix, target.storage
     kernels = outputs(derivation)
-    lanes = (1, 2) if vector else (1,)
+    lanes = (1, 2) if target.vector else (1,)
     plan = parameter_plan(derivation, kernels) if derivation.parameters else None
     prepared = {} if plan else {kernel: kernel_statements(derivation, kernel)
                                 for kernel in kernels}
     variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan,
                                   statements=prepared.get(kernel)) for kernel in kernels]
+    parts = []
     if plan is not None:
-        parts.append(PREPARED_MARK.format(plan.size))
+        parts.append(prepared_comment(plan.size))
         parts.append(prepare_source(derivation, plan, prefix, storage))
     parts += [v[1] for v in variants]
-    paired = "" if not vector else "\n".join(
-        ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])
-    n = str(derivation.chain.dof)
-    parametric = bool(derivation.parameters)
-
-    def template(text):
-        text = text.replace("void armdyn_tau", f"{storage}void armdyn_tau")
-        text = text.replace("int armdyn_ddq", f"{storage}int armdyn_ddq")
-        text = text.replace("@P@", P_ARGUMENT if parametric else "")
-        text = text.replace("@p@", "p, " if parametric else "")
-        return text.replace("@N@", n).replace("armdyn_", prefix)
-
+    paired = "" if not target.vector else "\n".join(
+        [MATH_INCLUDE, render("kernels_vector.h")] + [v[2] for v in variants])
+    fields = {"storage": storage, "prefix": prefix, "n": derivation.chain.dof,
+              **parameter_fields(bool(derivation.parameters))}
     if "M" in kernels:  # the equations of motion (not another program's kernels)
         if "tau" not in kernels:
-            parts.append(template(_C_TAU))
+            parts.append(render("kernels_tau.c", **fields))
         forward = forward_statements(derivation, prepared)
         if forward is not None:
             parts.append(c_kernel_variants(derivation, "aba", prefix, "static ",
                                            statements=forward)[1])
-        parts.append(template(_C_DDQ if forward is None else _C_DDQ_ABA))
-    return "\n".join(parts), paired
+        parts.append(render("kernels_ddq_cholesky.c" if forward is None
+                            else "kernels_ddq_aba.c", **fields))
+    return CSource("\n".join(parts), paired, plan.size if plan else 0, tuple(kernels))
 
 
-# τ assembled from the kernels when the derivation has no τ of its own.
-_C_TAU = """\
-void armdyn_tau(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    enum { n = @N@ };
-    double m[n * n], c[n * n], g[n];
-    armdyn_M(q, dq, ddq, @p@m);
-    armdyn_C(q, dq, ddq, @p@c);
-    armdyn_g(q, dq, ddq, @p@g);
-    for (int i = 0; i < n; ++i) {
-        double s = g[i];
-        for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
-        out[i] = s;
-    }
-}
-"""
+def parameter_fields(parametric: bool) -> dict[str, str]:
+    """The template fields of the parameters' argument: declared and passed, or nothing."""
+    return {"p_decl": P_ARGUMENT if parametric else "", "p_pass": "p, " if parametric else ""}
 
-# Forward dynamics from the articulated-body kernel (ddq, then the pivots D_i, which are all
-# positive exactly when M is positive definite); returns 0, or 1 when one is not positive.
-_C_DDQ_ABA = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
-    enum { n = @N@ };
-    double r[2 * n];
-    armdyn_aba(q, dq, tau, r);
-    for (int i = 0; i < n; ++i) {
-        if (!(r[n + i] > 0.0)) return 1;
-        out[i] = r[i];
-    }
-    return 0;
-}
-"""
 
-# Forward dynamics ddq = M⁻¹ (tau − b) with the bias b = C dq + g = τ(q, dq, 0), by
-# Cholesky of the symmetric positive-definite M; returns 0, or 1 when M is not
-# positive definite.
-_C_DDQ = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
-    enum { n = @N@ };
-    double m[n * n], rhs[n], zero[n];
-    for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_M(q, dq, zero, @p@m);
-    armdyn_tau(q, dq, zero, @p@rhs);
-    for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i];
-    /* In-place Cholesky M = L L^T (lower triangle). */
-    for (int j = 0; j < n; ++j) {
-        double d = m[j * n + j];
-        for (int k = 0; k < j; ++k) d -= m[j * n + k] * m[j * n + k];
-        if (!(d > 0.0)) return 1;
-        d = sqrt(d);
-        m[j * n + j] = d;
-        for (int i = j + 1; i < n; ++i) {
-            double s = m[i * n + j];
-            for (int k = 0; k < j; ++k) s -= m[i * n + k] * m[j * n + k];
-            m[i * n + j] = s / d;
-        }
-    }
-    for (int i = 0; i < n; ++i) {          /* L y = rhs */
-        double s = rhs[i];
-        for (int k = 0; k < i; ++k) s -= m[i * n + k] * rhs[k];
-        rhs[i] = s / m[i * n + i];
-    }
-    for (int i = n - 1; i >= 0; --i) {     /* L^T x = y */
-        double s = rhs[i];
-        for (int k = i + 1; k < n; ++k) s -= m[k * n + i] * rhs[k];
-        rhs[i] = s / m[i * n + i];
-    }
-    for (int i = 0; i < n; ++i) out[i] = rhs[i];
-    return 0;
-}
-"""
+def prepared_comment(size: int) -> str:
+    """The comment before ``<prefix>prepare``, for a reader of the source."""
+    return f"/* prepared parameters: {size} values */"
