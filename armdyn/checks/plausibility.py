@@ -160,7 +160,7 @@ class _Link:
     mass: float
     com: np.ndarray
     moments: np.ndarray
-    diagonal: tuple
+    diagonal: tuple | None
     geometry: object
 
 

@@ -242,7 +242,7 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
     statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan)
     late_inputs = set(derivation.ddq)
     late = set(late_inputs)
-    phases = ([], [])
+    phases: tuple[list, list] = ([], [])
     for symbol, expr in statements:
         second = bool(expr.free_symbols & late)
         if second:
@@ -343,7 +343,9 @@ def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
     for kernel in kernels:
         exprs = kernels[kernel] if isinstance(kernels, dict) else None
         statements, results = kernel_statements(derivation, kernel, exprs)
-        moved, left, index = [], [], {}
+        moved: list = []
+        left: list = []
+        index: dict = {}
         for symbol, expr in statements:
             free = expr.free_symbols
             if free and free <= parameters | index.keys():

@@ -79,6 +79,7 @@ class ArrayKernels:
     """
 
     count = 0
+    dof: int  # joints, set by the subclass
 
     def _tau(self, q, dq, ddq, p):
         if "tau" in self.functions:

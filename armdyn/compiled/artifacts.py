@@ -24,6 +24,7 @@ from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.disk_cache import write_meta
 from armdyn.compiled.regressor_kernels import ArrayEnergy, ArrayRegressor
 from armdyn.compiled.request import BuildRequest
+from armdyn.errors import BackendError
 
 
 def derivation(request: BuildRequest):
@@ -69,11 +70,15 @@ def build_artifact(request: BuildRequest, program, folder: Path):
     part = request.part
     exprs = _derivative_outputs(program, request.backend) if part == "derivatives" else None
     if request.backend == "c":
-        if part == "derivatives":
+        compiler = compiler_command()
+        if compiler is None:  # the backend choice found one: it was removed meanwhile
+            raise BackendError("no C compiler (cc, gcc, clang) on PATH any more; install one "
+                               "or choose backend='llvm'")
+        if exprs is not None:
             artifact = build_derivative_extension(program, exprs, folder, module_name(request),
-                                                  compiler_command())
+                                                  compiler)
         else:
-            artifact = _C_BUILDS[part](program, folder, module_name(request), compiler_command())
+            artifact = _C_BUILDS[part](program, folder, module_name(request), compiler)
     else:
         from armdyn.codegen.c_source import python_source  # SymEngine: 65 ms, builds only
 

@@ -22,6 +22,7 @@ import subprocess
 import sys
 import sysconfig
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -132,8 +133,9 @@ def compiler_command() -> list[str] | None:
         return [program, *words[1:]]
     configured = (sysconfig.get_config_var("CC") or "").split(" ")[0]
     for candidate in (configured, "cc", "gcc", "clang"):
-        if candidate and shutil.which(candidate):
-            return [shutil.which(candidate)]
+        found = shutil.which(candidate) if candidate else None
+        if found:
+            return [found]
     return None
 
 
@@ -310,9 +312,16 @@ def _summary(output: str, status: int) -> str:
     return line if len(line) <= 200 else line[:197] + "..."
 
 
-def load_extension(path: Path, module: str):
-    """Import the built extension at ``path`` and set its batch threads."""
+def load_extension(path: Path, module: str) -> ModuleType:
+    """Import the built extension at ``path`` and set its batch threads.
+
+    Raises:
+        BackendError: ``path`` is not an extension module Python can load.
+    """
     spec = importlib.util.spec_from_file_location(module, path)
+    if spec is None or spec.loader is None:
+        raise BackendError(f"{path}: not an extension module Python can load; delete the "
+                           "cache entry (ARMDYN_CACHE_DIR) to rebuild it")
     extension = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(extension)
     extension.set_threads(batch_threads())

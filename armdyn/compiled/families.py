@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, cast
 
 from armdyn.compiled.array_kernels import FastEntries
 from armdyn.compiled.inputs import Inputs
@@ -68,7 +68,7 @@ class KernelFamily:
         """The fast entries (:class:`~armdyn.compiled.array_kernels.FastEntries`), loaded."""
         if self.fast is None:
             _ = self.kernels  # loads them, and with them the fast entries
-        return self.fast
+        return cast(FastEntries, self.fast)
 
     def shape(self, quantity: Quantity) -> tuple[int, ...]:
         """The result's shape for one state."""
