@@ -28,7 +28,7 @@ from armdyn.description import (
     parameter_names,
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
-from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf import blame_argument, chain_and_document, parse_xml, read_urdf_bytes
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import read_parameter_file
@@ -57,13 +57,25 @@ class Arm:
     """
 
     def __init__(self, chain: Chain, urdf_bytes: bytes,
-                 file_joint_terms: dict[str, Any] | None = None) -> None:
+                 file_joint_terms: dict[str, Any] | None = None, document: Any = None) -> None:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
+        self._document = document
         self._dynamics: dict[tuple, Model] = {}
         self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
+
+    @property
+    def urdf_document(self) -> Any:
+        """The URDF as parsed (safely), once for every reader of this arm; not to be modified.
+
+        The parse of the import when the chain was read now, else parsed on first use (a
+        chain from the cache was not).
+        """
+        if self._document is None:
+            self._document = parse_xml(self.urdf_bytes, self.source)
+        return self._document
 
     @property
     def joint_names(self) -> list[str]:
@@ -141,7 +153,10 @@ class Arm:
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
-        return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms)
+        if not choice or isinstance(choice, JointTerms):
+            return joint_terms(self.chain, self.urdf_bytes, choice)
+        return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms,
+                           self.urdf_document)
 
     def left_out_note(self, terms: JointTerms | None = None,
                       how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
@@ -150,7 +165,7 @@ class Arm:
         ``terms``: the model's joint terms (None: rigid bodies only); the line ends with
         ``how`` to add them (see :func:`armdyn.urdf.joint_terms.left_out_note`).
         """
-        return left_out_note(self.chain, self.urdf_bytes, terms, how)
+        return left_out_note(self.chain, self.urdf_bytes, terms, how, self.urdf_document)
 
     def inertial_parameters(self, joint_terms: JointTermsChoice = None,
                             offset: bool = False) -> tuple[np.ndarray, list[str]]:
@@ -226,7 +241,7 @@ class Arm:
     def parameter_space(self) -> ParameterSpace:
         """Every number of the URDF that enters the dynamics, by name, with its value."""
         if self._space is None:
-            self._space = parameter_space(self.chain, self.urdf_bytes)
+            self._space = parameter_space(self.chain, self.urdf_bytes, self.urdf_document)
         return self._space
 
     def __repr__(self) -> str:
@@ -267,7 +282,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source), data)
+        return Arm(*_chain(data, base, tip, source))
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -287,7 +302,7 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source), data)
+    return Arm(*_chain(data, base, tip, source))
 
 
 def _refuse_text(path: object) -> None:
@@ -303,8 +318,12 @@ def _refuse_text(path: object) -> None:
                      "bytes to armdyn.load_urdf_string(text)")
 
 
-def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain:
-    """The chain of a URDF, from the model cache when these bytes were read before.
+def _chain(data: bytes, base: str | None, tip: str | None, source: str
+           ) -> tuple[Chain, bytes, None, Any]:
+    """An Arm's arguments: the chain, the bytes, no joint-terms file, the document if parsed.
+
+    The chain comes from the model cache when these bytes were read before (then the document
+    is None: parsed on first use); else from the import, whose parse travels with it.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
     load reads the chain back from JSON instead (checked against its checksum). Warnings of
@@ -331,12 +350,12 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
             for message in stored["warnings"]:
                 warnings.warn(message.replace(stored["source"], source), ArmdynWarning,
                               stacklevel=3)
-            return chain
+            return chain, data, None, None
         except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        chain = chain_from_string(data, base=base, tip=tip, source=source)
+        chain, parsed = chain_and_document(data, base=base, tip=tip, source=source)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
@@ -347,4 +366,4 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
                   "chain": document, "checksum": hashlib.sha256(
                       json.dumps(document, sort_keys=True).encode()).hexdigest()}
         atomic_write(entry, json.dumps(stored))
-    return chain
+    return chain, data, None, parsed

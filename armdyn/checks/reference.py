@@ -81,13 +81,15 @@ class PinocchioReference:
     def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
         self.model = _chain_model(arm, gravity, locked)
-        self.q_index, self.v_index, self.continuous = [], [], []
+        self.q_index: list[int] = []
+        self.continuous: list[bool] = []
+        v_index = []
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
             self.q_index.append(model_joint.idx_q)
-            self.v_index.append(model_joint.idx_v)
+            v_index.append(model_joint.idx_v)
             self.continuous.append(model_joint.nq == 2)
-        self.v_index = np.array(self.v_index)
+        self.v_index = np.array(v_index)
         self._square = np.ix_(self.v_index, self.v_index)
         n = arm.dof
         terms = joint_terms
@@ -241,7 +243,7 @@ def _unique_frame_names(model) -> None:
     ``model.names``); each other frame of a shared name gets ``<name>#<type>`` (``LF_HAA#BODY``),
     and a number after that if still taken. Only frame names change, never the dynamics.
     """
-    counts = {}
+    counts: dict[str, int] = {}
     for frame in model.frames:
         counts[frame.name] = counts.get(frame.name, 0) + 1
     taken = set(counts)
@@ -270,7 +272,7 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
         URDFStructureError, PinocchioMismatchError: as :class:`PinocchioReference`.
     """
     try:
-        text = urdf_text(arm.urdf_bytes, arm.source)
+        text = urdf_text(arm.urdf_bytes, arm.source, arm.urdf_document)
         full = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,

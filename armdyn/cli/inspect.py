@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from armdyn.cli._options import add_chain_options, add_input_options, load_arm
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.urdf.joint_terms import left_out_note
 
 HELP = "print the chain of a URDF"
 
@@ -45,7 +44,7 @@ def run(args) -> int:
                    f"CoM {com}{merged}")
     if chain.locked_joints:
         out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
-    note = left_out_note(chain, arm.urdf_bytes, how="--joint-terms viscous,coulomb")
+    note = arm.left_out_note(how="--joint-terms viscous,coulomb")
     if note:
         out.append(note)
     print("\n".join(out))

@@ -11,7 +11,6 @@ from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED, validate
 from armdyn.cli import _options as options
 from armdyn.cli.exit_codes import passed
 from armdyn.errors import UsageError
-from armdyn.urdf.joint_terms import left_out_note
 
 HELP = "compare the model with Pinocchio"
 
@@ -44,8 +43,8 @@ def run(args) -> int:
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
                       joint_terms=terms or None, derivatives=args.derivatives)
     print(report.table(), file=options.table_stream(args))
-    note = left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms(terms or None) or None,
-                         "--joint-terms viscous,coulomb")
+    note = arm.left_out_note(arm.joint_terms(terms or None) or None,
+                             "--joint-terms viscous,coulomb")
     if note:  # Pinocchio's rnea leaves them out too: the comparison is of rigid bodies
         print(note, file=options.table_stream(args))
     options.write_reports(report, args)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import io
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from armdyn.errors import (
 from armdyn.urdf._xml import parse_xml
 from armdyn.urdf.checks import UNSUPPORTED_JOINT_TYPES, check_raw, unsupported_joint
 
-__all__ = ["AXIS_UNIT_TOL", "chain_from_string"]
+__all__ = ["AXIS_UNIT_TOL", "chain_and_document", "chain_from_string"]
 
 # An axis further than this from unit length is normalised with a warning.
 AXIS_UNIT_TOL = 1e-6
@@ -57,6 +58,17 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
 
     Raises:
         URDFError: (a subclass of it) for anything that would not give a correct model.
+    """
+    return chain_and_document(text, base, tip, source)[0]
+
+
+def chain_and_document(text: str | bytes, base: str | None = None, tip: str | None = None,
+                       source: str = "<string>") -> tuple[Chain, Any]:
+    """The chain of a URDF's text, and the document as parsed (safely) for its checks.
+
+    The document travels with the chain (:class:`armdyn.arm.Arm` keeps it), so that the
+    readers of the same bytes (``<dynamics>``, the text for Pinocchio, the parameters) do not
+    parse them again; they must not modify it. Arguments and errors: :func:`chain_from_string`.
     """
     data = text.encode() if isinstance(text, str) else text
     root = parse_xml(data, source)
@@ -89,7 +101,7 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
                  joints=joints, bodies=bodies, base_rotation=folded.base_pose[0],
                  base_translation=folded.base_pose[1], locked_joints=locked,
                  links=tuple(link.name for link in robot.links),
-                 fixed_parts=tuple(folded.fixed_parts))
+                 fixed_parts=tuple(folded.fixed_parts)), root
 
 
 def _yourdfpy_robot(data: bytes, source: str):

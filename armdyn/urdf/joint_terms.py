@@ -15,6 +15,7 @@ their values per joint; :func:`joint_terms` reads a user's choice, taking the UR
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -30,12 +31,15 @@ __all__ = ["KINDS", "REGRESSOR_COLUMNS", "JointTerms", "joint_terms", "left_out_
 URDF_ATTRIBUTES = {"viscous": "damping", "coulomb": "friction"}
 
 
-def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes) -> dict[str, dict[str, float]]:
+def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes,
+                        document: Any = None) -> dict[str, dict[str, float]]:
     """``{joint: {"viscous": fv, "coulomb": fc}}``: the chain joints' ``<dynamics>`` values.
 
     Joints without a ``<dynamics>`` element, or with both values zero, are left out.
+    ``document``: the URDF already parsed (:func:`armdyn.urdf.build.chain_and_document`),
+    read instead of parsing ``urdf_bytes`` again.
     """
-    root = parse_xml(urdf_bytes, chain.source)
+    root = document if document is not None else parse_xml(urdf_bytes, chain.source)
     chain_joints = set(chain.joint_names)
     found = {}
     for joint in root.iter("joint"):
@@ -51,7 +55,8 @@ def urdf_joint_dynamics(chain: Chain, urdf_bytes: bytes) -> dict[str, dict[str, 
     return found
 
 
-def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None) -> JointTerms:
+def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None,
+                document: Any = None) -> JointTerms:
     """The :class:`JointTerms` of a user's choice.
 
     Args:
@@ -63,6 +68,7 @@ def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None) -> JointTer
             sequence in joint order, or ``{joint: value}`` (joints left out: 0).
         files: ``{kind: values}`` of a joint-terms file loaded with the URDF
             (:mod:`armdyn.urdf.joint_terms_file`): where armature is asked "from the URDF".
+        document: the URDF already parsed, as for :func:`urdf_joint_dynamics`.
 
     Raises:
         InputError: an unknown kind or joint, a wrong count of values, or armature asked
@@ -89,7 +95,8 @@ def joint_terms(chain: Chain, urdf_bytes: bytes, choice, files=None) -> JointTer
                 raise InputError("armature has no URDF tag: give its values, e.g. "
                                  "joint_terms={'armature': [0.1, ...]} (kg·m² per joint), or "
                                  "load the URDF with joint_terms_file=")
-            urdf = urdf if urdf is not None else urdf_joint_dynamics(chain, urdf_bytes)
+            urdf = urdf if urdf is not None else urdf_joint_dynamics(chain, urdf_bytes,
+                                                                         document)
             given = {joint: entry[kind] for joint, entry in urdf.items()}
         values[kind] = _per_joint(chain, kind, given)
     return JointTerms(**values)
@@ -120,7 +127,8 @@ def _per_joint(chain: Chain, kind: str, given) -> tuple[float, ...]:
 
 
 def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = None,
-                  how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
+                  how: str = 'arm.dynamics(joint_terms="viscous,coulomb")',
+                  document: Any = None) -> str | None:
     """One line naming the URDF's ``<dynamics>`` values that a model leaves out, or None.
 
     Args:
@@ -128,8 +136,9 @@ def left_out_note(chain: Chain, urdf_bytes: bytes, terms: JointTerms | None = No
         urdf_bytes: the URDF.
         terms: the model's joint terms (None: rigid bodies only, the default model).
         how: how to add them, said at the end (the command line's option, say).
+        document: the URDF already parsed, as for :func:`urdf_joint_dynamics`.
     """
-    found = urdf_joint_dynamics(chain, urdf_bytes)
+    found = urdf_joint_dynamics(chain, urdf_bytes, document)
     left = []
     for kind, attribute in URDF_ATTRIBUTES.items():
         if terms is not None and getattr(terms, kind) is not None:

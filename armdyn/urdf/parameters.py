@@ -17,6 +17,7 @@ gravity, given by ``gravity.*``) and have no parameters.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from lxml import etree
@@ -33,14 +34,18 @@ from armdyn.urdf._xml import parse_xml
 
 __all__ = ["ORIGIN_FIELDS", "INERTIA_FIELDS", "ParameterSpace", "parameter_space"]
 
-def parameter_space(chain: Chain, urdf_bytes: bytes | None = None) -> ParameterSpace:
+def parameter_space(chain: Chain, urdf_bytes: bytes | None = None,
+                    document: Any = None) -> ParameterSpace:
     """The parameters of a chain, read with its URDF's bytes for what the chain lacks.
 
     The chain's bodies must list their links (:attr:`armdyn.chain.Body.parts`, as a chain read
     from a URDF does); without the URDF, inertias are named in the link frame and locked joints
-    have no ``q`` parameter.
+    have no ``q`` parameter. ``document``: the URDF already parsed
+    (:func:`armdyn.urdf.build.chain_and_document`), read instead of parsing the bytes again.
     """
-    root = parse_xml(urdf_bytes, chain.source) if urdf_bytes is not None else None
+    root = document
+    if root is None and urdf_bytes is not None:
+        root = parse_xml(urdf_bytes, chain.source)
     inertial_rotations, locked, written_rpy = _from_xml(root, chain)
     nominal: dict = {}
     for body in chain.bodies:

@@ -7,6 +7,7 @@ parse_xml`), so that the checks hand the engines text and never read XML themsel
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 from lxml import etree
 
@@ -15,9 +16,14 @@ from armdyn.urdf._xml import parse_xml
 __all__ = ["engine_text", "urdf_text"]
 
 
-def urdf_text(urdf_bytes: bytes, source: str) -> str:
-    """The URDF decoded to text, whatever encoding it declares (Pinocchio takes text)."""
-    return etree.tostring(parse_xml(urdf_bytes, source), encoding="unicode")
+def urdf_text(urdf_bytes: bytes, source: str, document: Any = None) -> str:
+    """The URDF decoded to text, whatever encoding it declares (Pinocchio takes text).
+
+    ``document``: the URDF already parsed (:func:`armdyn.urdf.build.chain_and_document`),
+    serialised instead of parsing ``urdf_bytes`` again.
+    """
+    root = document if document is not None else parse_xml(urdf_bytes, source)
+    return etree.tostring(root, encoding="unicode")
 
 
 def engine_text(urdf_bytes: bytes, source: str, locked: Iterable[str] = (),
