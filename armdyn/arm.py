@@ -66,6 +66,10 @@ class Arm:
         self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        # lxml's tree does not pickle: a copy parses the bytes again when it is first read.
+        return {**self.__dict__, "_document": None}
+
     @property
     def urdf_document(self) -> Any:
         """The URDF as parsed (safely), once for every reader of this arm; not to be modified.
