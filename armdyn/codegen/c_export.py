@@ -19,6 +19,7 @@ from armdyn.codegen.template import render
 from armdyn.description import ParameterMap
 from armdyn.symbolic.derivatives import derivative_outputs
 from armdyn.symbolic.energy import derive_energy_regressors
+from armdyn.symbolic.equations import EquationsOfMotion
 from armdyn.symbolic.regressor import derive_regressor
 
 __all__ = ["ExportConfig", "comment_block", "export_header", "export_source", "identifier",
@@ -95,8 +96,8 @@ def export_header(config: ExportConfig, comment: str) -> str:
                   guard=f"{config.name.upper()}_DYNAMICS_H", defines=defines, api=api)
 
 
-def export_source(config: ExportConfig, comment: str, derivation, chain: Chain,
-                  parameters: ParameterMap | None = None) -> str:
+def export_source(config: ExportConfig, comment: str, derivation: EquationsOfMotion,
+                  chain: Chain, parameters: ParameterMap | None = None) -> str:
     """``<name>.c``: the kernels of ``derivation`` and the public functions on them.
 
     ``chain``: for the joint arrays and the regressors (derived here from it);
@@ -125,7 +126,7 @@ def _prepared_fields(target: CTarget, prepared: int) -> dict[str, str]:
     return {"prepare": f"double e[{prepared}]; {target.prefix}prepare(p, e); ", "e": "e, "}
 
 
-def _derivative_functions(config: ExportConfig, derivation) -> str:
+def _derivative_functions(config: ExportConfig, derivation: EquationsOfMotion) -> str:
     """The static derivative kernels and the four public functions."""
     target = config.derivative_kernels
     source = c_derivative_program(derivation, derivative_outputs(derivation, fused=True), target)
@@ -140,9 +141,7 @@ def _regressor_kernels(config: ExportConfig, chain: Chain) -> str:
     """The static kernels ``<kernel prefix>regressor_Y`` (Y) and ``..._energy_Y`` ([y_T, y_V])."""
     internal = config.kernels.prefix
     programs = (("regressor", derive_regressor(chain)), ("energy", derive_energy_regressors(chain)))
-    # A RegressorProgram prints like equations of motion (it names its kernels itself).
-    return "".join("\n" + c_program_source(program,  # type: ignore[arg-type]
-                                           CTarget(f"{internal}{kind}_", "static ")).body
+    return "".join("\n" + c_program_source(program, CTarget(f"{internal}{kind}_", "static ")).body
                    for kind, program in programs)
 
 

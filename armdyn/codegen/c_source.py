@@ -13,28 +13,34 @@ that is a kernel of its own.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Union
 
 import symengine as se
 
 from armdyn.codegen.printer import Printer
 from armdyn.codegen.template import render
 from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.regressor import RegressorProgram
+
+# What the generators print: the equations of motion, or a program of other kernels shaped
+# like them that names its kernels itself (the regressor, the energy regressors).
+Program = Union[EquationsOfMotion, RegressorProgram]
 
 # The kernels every model has; "tau" too when τ is not assembled from them
 # (EquationsOfMotion.tau_from_terms is False).
 KERNELS = ("M", "g", "C")
 
 
-def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
+def outputs(derivation: Program) -> dict[str, list]:
     """The expressions each kernel returns, flattened row-major.
 
     A program of other outputs (:class:`~armdyn.symbolic.regressor.RegressorProgram`) names
     its kernels itself (``kernels``).
     """
-    own = getattr(derivation, "kernels", None)
-    if own:
-        return dict(own)
+    if isinstance(derivation, RegressorProgram):
+        return dict(derivation.kernels)
     n = derivation.chain.dof
     kernels = {
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
@@ -46,7 +52,7 @@ def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     return kernels
 
 
-def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) -> str:
+def python_source(derivation: Program, kernels: dict | None = None) -> str:
     """A Python module with one function per kernel, vectorised over a batch axis.
 
     Each function takes q, dq, ddq as arrays of shape (n, N) and returns a list of
@@ -66,7 +72,7 @@ def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) ->
     return "\n".join(lines)
 
 
-def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
+def _python_prologue(derivation: Program) -> list[str]:
     lines = []
     for i in range(derivation.chain.dof):
         if i in derivation.cos_sin:
@@ -76,7 +82,7 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
     return lines
 
 
-def kernel_statements(derivation: EquationsOfMotion, kernel: str,
+def kernel_statements(derivation: Program, kernel: str,
                       exprs: list | None = None) -> tuple[list, list]:
     """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel.
 
@@ -91,7 +97,8 @@ def kernel_statements(derivation: EquationsOfMotion, kernel: str,
     return _topological(statements), reduced[len(definitions):]
 
 
-def kernel_operations(derivation: EquationsOfMotion, kernels=None) -> dict[str, int]:
+def kernel_operations(derivation: EquationsOfMotion,
+                      kernels: Sequence[str] | None = None) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     SymEngine's ``count_ops`` of the statements and outputs the kernel's C function
@@ -119,7 +126,7 @@ def operations(statements: list, results: list) -> int:
 ABA_OPERATIONS_RATIO = 1.08
 
 
-def forward_statements(derivation: EquationsOfMotion, prepared: dict) -> tuple | None:
+def forward_statements(derivation: Program, prepared: dict) -> tuple | None:
     """The articulated-body kernel's statements and outputs (ddq, then the pivots), or None.
 
     None when the derivation has no articulated-body forward dynamics, or when it would
@@ -168,8 +175,8 @@ def _topological(statements: list) -> list:
 C_CHUNK = 100
 
 
-def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,), plan=None,
+def c_kernel_variants(derivation: Program, kernel: str, prefix: str = "armdyn_",
+                      storage: str = "", lanes: tuple = (1,), plan: ParameterPlan | None = None,
                       exprs: list | None = None, statements: tuple | None = None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
@@ -186,15 +193,15 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     values the kernel reads from the prepared parameters instead of computing them;
     ``statements``: the kernel's :func:`kernel_statements`, when they are already known.
     """
-    statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan, statements)
+    body, results, prologue = _kernel_parts(derivation, kernel, exprs, plan, statements)
     count = len(derivation.parameters)
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
-             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
+             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in body])}
     scalar_text = Printer("c", slots)
     # cos and sin of a parameter inside the kernel: on two lanes, one call per lane.
     paired_text = Printer("c", slots, function_prefix=f"{VECTOR_TYPE}_")
-    chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
+    chunks = [body[i:i + C_CHUNK] for i in range(0, len(body), C_CHUNK)]
     variants = {}
     for width in lanes:
         lines = []
@@ -228,8 +235,8 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
-def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, early: int,
-                       prefix: str = "armdyn_", plan=None) -> str:
+def c_two_phase_kernel(derivation: Program, kernel: str, exprs: list, early: int,
+                       prefix: str = "armdyn_", plan: ParameterPlan | None = None) -> str:
     """One kernel as two static C functions over one workspace, for a value solved between.
 
     ``<prefix><kernel>_early(q, dq, [p,] w, out)`` evaluates the first ``early`` outputs and
@@ -281,21 +288,23 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
     return "\n".join(lines)
 
 
-def _kernel_parts(derivation: EquationsOfMotion, kernel: str, exprs, plan, statements=None):
+def _kernel_parts(derivation: Program, kernel: str, exprs: list | None,
+                  plan: ParameterPlan | None, statements: tuple | None = None
+                  ) -> tuple[list, list, list]:
     """(statements, outputs, prologue) of one kernel: the prologue's inputs it uses only."""
     if plan is None:
-        statements, results = statements or kernel_statements(derivation, kernel, exprs)
+        body, results = statements or kernel_statements(derivation, kernel, exprs)
         prologue = _prologue(derivation, len(derivation.parameters))
     else:
-        statements, results, read = plan.kernels[kernel]
+        body, results, read = plan.kernels[kernel]
         prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
                                                        for symbol, index in read.items()]
-    used = set().union(*(e.free_symbols for _, e in statements),
+    used = set().union(*(e.free_symbols for _, e in body),
                        *(se.sympify(e).free_symbols for e in results))
-    return statements, results, [entry for entry in prologue if entry[0] in used]
+    return list(body), list(results), [entry for entry in prologue if entry[0] in used]
 
 
-def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
+def _prologue(derivation: Program, stride: int) -> list:
     """The kernel's inputs: (symbol, format of the C expression, index, values per lane).
 
     ``stride``: the parameters' values per lane (k, or the prepared parameters' size).
@@ -333,7 +342,8 @@ class ParameterPlan:
     prepared: dict
 
 
-def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
+def parameter_plan(derivation: Program, kernels: Iterable[str] | dict[str, list]
+                   ) -> ParameterPlan:
     """The :class:`ParameterPlan` of a parametric model's kernels.
 
     ``kernels``: names of :func:`outputs`, or ``{name: expressions}`` of other kernels.
@@ -358,7 +368,7 @@ def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
     return ParameterPlan(max(offset, 1), plans, prepared)
 
 
-def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: str,
+def prepare_source(derivation: Program, plan: ParameterPlan, prefix: str,
                    storage: str) -> str:
     """C of ``<prefix>prepare(const double *p, double *e)`` (see :class:`ParameterPlan`)."""
     count = len(derivation.parameters)
@@ -421,7 +431,7 @@ class CSource:
 MATH_INCLUDE = "#include <math.h>\n"
 
 
-def c_source(derivation: EquationsOfMotion, prefix: str = "armdyn_", storage: str = "") -> str:
+def c_source(derivation: Program, prefix: str = "armdyn_", storage: str = "") -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``).
 
     ``storage="static "`` keeps them private to the file.
@@ -429,7 +439,7 @@ def c_source(derivation: EquationsOfMotion, prefix: str = "armdyn_", storage: st
     return c_program_source(derivation, CTarget(prefix, storage)).text()
 
 
-def c_program_source(derivation: EquationsOfMotion, target: CTarget = CTarget()) -> CSource:
+def c_program_source(derivation: Program, target: CTarget = CTarget()) -> CSource:
     """The C of a program's kernels for ``target``.
 
     With ``target.vector``, also the second translation unit, of the two-state kernels

@@ -37,6 +37,7 @@ from armdyn.codegen.c_source import (
     prepared_comment,
 )
 from armdyn.codegen.template import render
+from armdyn.symbolic.equations import EquationsOfMotion
 
 # The public derivative functions, in the order of their Python methods.
 DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv")
@@ -45,7 +46,7 @@ DERIVATIVE_FUNCTIONS = ("tau_derivatives", "ddq_derivatives", "g_derivative", "M
 PAIRED = {"dtauM": "tau_derivatives", "dg": "g_derivative"}
 
 
-def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
+def c_derivative_source(derivation: EquationsOfMotion, kernels: dict, prefix: str = "armdyn_",
                         storage: str = "") -> str:
     """C99 source of the derivative functions (``kernels`` from ``derivative_outputs``).
 
@@ -57,7 +58,8 @@ def c_derivative_source(derivation, kernels: dict, prefix: str = "armdyn_",
     return c_derivative_program(derivation, kernels, CTarget(prefix, storage)).text()
 
 
-def c_derivative_program(derivation, kernels: dict, target: CTarget = CTarget()) -> CSource:
+def c_derivative_program(derivation: EquationsOfMotion, kernels: dict,
+                         target: CTarget = CTarget()) -> CSource:
     """The derivative functions' C for ``target`` (``kernels`` from ``derivative_outputs``).
 
     The straight-line kernels are ``static`` (named ``<prefix>d_<kernel>``); the four public
@@ -101,7 +103,7 @@ def c_derivative_program(derivation, kernels: dict, target: CTarget = CTarget())
                    plan.size if plan else 0, tuple(kernels))
 
 
-def operation_counts(derivation, kernels: dict) -> dict[str, int]:
+def operation_counts(derivation: EquationsOfMotion, kernels: dict) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     The model's kernels (:func:`armdyn.codegen.c_source.kernel_operations`: M, g, C, τ when

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from armdyn.codegen.c_source import CTarget, c_program_source
 from armdyn.codegen.derivative_source import c_derivative_program
 from armdyn.codegen.template import template_bytes
+from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.regressor import RegressorProgram
 
 __all__ = ["CONFIG_HEADER", "KINDS", "ExtensionConfig", "ExtensionSource", "derivative_units",
            "energy_units", "model_units", "regressor_units", "wrapper_text"]
@@ -86,7 +88,7 @@ def wrapper_text() -> str:
     return template_bytes("wrapper.c").decode()
 
 
-def model_units(derivation, module: str) -> ExtensionSource:
+def model_units(derivation: EquationsOfMotion, module: str) -> ExtensionSource:
     """The model's module: M, g, C, τ, ddq (scalar and two-state kernels) and the wrapper."""
     source = c_program_source(derivation, EXTENSION)
     config = ExtensionConfig(module, derivation.chain.dof, "model", len(derivation.parameters),
@@ -95,7 +97,7 @@ def model_units(derivation, module: str) -> ExtensionSource:
                                     "kernels_x2.c": source.paired})
 
 
-def derivative_units(derivation, kernels: dict, module: str) -> ExtensionSource:
+def derivative_units(derivation: EquationsOfMotion, kernels: dict, module: str) -> ExtensionSource:
     """The derivative functions' module (``kernels`` from ``derivative_outputs``)."""
     source = c_derivative_program(derivation, kernels, EXTENSION)
     config = ExtensionConfig(module, derivation.chain.dof, "derivatives",
@@ -105,7 +107,7 @@ def derivative_units(derivation, kernels: dict, module: str) -> ExtensionSource:
                                     "derivatives_x2.c": source.paired})
 
 
-def regressor_units(program, module: str) -> ExtensionSource:
+def regressor_units(program: RegressorProgram, module: str) -> ExtensionSource:
     """The module of the regressor Y of a :class:`~armdyn.symbolic.regressor.RegressorProgram`."""
     source = c_program_source(program, EXTENSION)
     width = len(program.kernels["Y"]) // program.chain.dof
@@ -114,7 +116,7 @@ def regressor_units(program, module: str) -> ExtensionSource:
                                     "regressor_x2.c": source.paired})
 
 
-def energy_units(program, module: str) -> ExtensionSource:
+def energy_units(program: RegressorProgram, module: str) -> ExtensionSource:
     """The module of the energy regressors y_T (kernel ``T``) and y_V (``V``)."""
     source = c_program_source(program, EXTENSION)
     config = ExtensionConfig(module, program.chain.dof, "energy")

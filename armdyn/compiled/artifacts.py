@@ -8,7 +8,9 @@ calling convention of :class:`~armdyn.compiled.array_kernels.KernelSet`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from armdyn._version import __version__
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels
@@ -55,8 +57,10 @@ def _derivative_outputs(program, backend: str) -> dict:
     return derivative_outputs(program, fused=backend == "c")
 
 
-_C_BUILDS = {"model": build_extension, "regressor": build_regressor_extension,
-             "energy": build_energy_extension}
+# The builds of one program each (the derivatives take their kernels too).
+_C_BUILDS: dict[str, Callable[[Any, Path, str, list[str]], Path]] = {
+    "model": build_extension, "regressor": build_regressor_extension,
+    "energy": build_energy_extension}
 
 
 def build_artifact(request: BuildRequest, program, folder: Path):

@@ -30,8 +30,10 @@ import numpy as np
 from armdyn.codegen.template import template_bytes
 from armdyn.errors import BackendError, CompilationError, InputError
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # SymEngine (65 ms) behind these: only builds import them
     from armdyn.codegen.extension_source import ExtensionSource
+    from armdyn.symbolic.equations import EquationsOfMotion
+    from armdyn.symbolic.regressor import RegressorProgram
 
 # gcc optimisation level, chosen by measurement (benchmarks/): on Panda's C kernel -O1
 # compiles in about half the time of -O2 and runs within a few per cent of it; -O0 runs
@@ -190,7 +192,8 @@ def wrapper_fingerprint() -> str:
     return hashlib.sha256(text + f"|numpy {numpy_major}|{flags}".encode()).hexdigest()[:16]
 
 
-def build_extension(derivation, folder: Path, module: str, compiler: list[str]) -> Path:
+def build_extension(derivation: EquationsOfMotion, folder: Path, module: str,
+                    compiler: list[str]) -> Path:
     """Compile the kernels into the extension ``module`` in ``folder``; returns its path.
 
     Scalar kernels, two-state vector kernels and the wrapper are compiled in parallel, then
@@ -205,8 +208,8 @@ def build_extension(derivation, folder: Path, module: str, compiler: list[str]) 
     return compile_source(model_units(derivation, module), folder, compiler)
 
 
-def build_derivative_extension(derivation, kernels: dict, folder: Path, module: str,
-                               compiler: list[str]) -> Path:
+def build_derivative_extension(derivation: EquationsOfMotion, kernels: dict, folder: Path,
+                               module: str, compiler: list[str]) -> Path:
     """Compile the derivative functions into the extension ``module`` in ``folder``.
 
     ``kernels`` are :func:`armdyn.symbolic.derivatives.derivative_outputs`; the module has
@@ -224,7 +227,8 @@ def build_derivative_extension(derivation, kernels: dict, folder: Path, module: 
                           {"derivatives.c": flags, "derivatives_x2.c": flags})
 
 
-def build_regressor_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
+def build_regressor_extension(program: RegressorProgram, folder: Path, module: str,
+                              compiler: list[str]) -> Path:
     """Compile the regressor Y of a :class:`~armdyn.symbolic.regressor.RegressorProgram`.
 
     The module has the method ``Y(q, dq, ddq, out)`` (out: n × width per state, row-major),
@@ -238,7 +242,8 @@ def build_regressor_extension(program, folder: Path, module: str, compiler: list
     return compile_source(regressor_units(program, module), folder, compiler)
 
 
-def build_energy_extension(program, folder: Path, module: str, compiler: list[str]) -> Path:
+def build_energy_extension(program: RegressorProgram, folder: Path, module: str,
+                           compiler: list[str]) -> Path:
     """Compile the energy regressors of :func:`armdyn.symbolic.energy.derive_energy_regressors`.
 
     ``program``: derived with ``split=True``. The module has the methods ``T(q, dq, out)``
