@@ -24,7 +24,7 @@ from armdyn.compiled.progress import Progress
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import BuildRequest
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
-from armdyn.errors import CompilationError
+from armdyn.errors import CompilationError, InputError
 
 _loaded: dict[str, object] = {}  # in-process: cache key -> kernels
 _locks: dict[str, threading.Lock] = {}  # cache key -> the lock its builders take in turn
@@ -60,12 +60,17 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
 
     Raises:
         BackendError: unknown backend, or no compiler / LLVM for the one asked.
-        InputError: unknown method (as :func:`armdyn.symbolic.equations.derive`).
+        InputError: unknown method (as :func:`armdyn.symbolic.equations.derive`);
+            ``parameters`` without ``space``.
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     chosen = backend_choice.choose_backend(backend, method)
-    if parameters and not isinstance(parameters, ParameterMap):
-        parameters = ParameterMap.of_names(space, parameters)
+    if parameters:
+        if space is None:
+            raise InputError("compile_dynamics: parameters= needs the chain's parameters as "
+                             "space= (arm.parameter_space)")
+        if not isinstance(parameters, ParameterMap):
+            parameters = ParameterMap.of_names(space, parameters)
     request = BuildRequest(chain, chosen, method, "model", joint_terms or None,
                            space if parameters else None, parameters or None)
     try:

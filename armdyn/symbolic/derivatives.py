@@ -90,7 +90,8 @@ def cheapest(program, candidates: list) -> list:
                 + sum(se.count_ops(se.sympify(e)) for e in exprs))
 
     sizes = [unshared(blocks) for blocks in candidates]
-    best, best_count = None, None
+    best: list = []
+    best_count: int | None = None
     for index in sorted(range(len(candidates)), key=sizes.__getitem__):
         if best_count is not None and sizes[index] > SKIP_FACTOR * best_count:
             break

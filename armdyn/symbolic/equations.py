@@ -20,6 +20,7 @@ import symengine as se
 
 from armdyn.chain import Chain
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
+from armdyn.errors import InputError
 from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
@@ -94,15 +95,19 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
             τ + Ia ddq + fv dq + fc sign(dq), sign(0) = 0; None: rigid bodies only.
 
     Raises:
-        InputError: an unknown method.
+        InputError: an unknown method; ``names`` without ``space``.
     """
     check_method(method)
     program = Program()
-    if names and not isinstance(names, ParameterMap):
-        names = ParameterMap.of_names(space, names)
-    symbols = parameter_symbols(len(names.inputs) if names else 0)
+    symbols = parameter_symbols(0)
     model = chain
     if names:
+        if space is None:
+            raise InputError("derive: names= needs the chain's parameters as space= "
+                             "(arm.parameter_space, or armdyn.urdf.parameter_space(chain, urdf))")
+        if not isinstance(names, ParameterMap):
+            names = ParameterMap.of_names(space, names)
+        symbols = parameter_symbols(len(names.inputs))
         model = parametric_chain(chain, space, urdf_expressions(names, symbols),
                                  let=lambda expr: program.let(expr, track=False))
     by_christoffel = method == "christoffel"

@@ -312,3 +312,16 @@ def test_large_batches_over_threads_and_vector_pairs(threads):
             dynamics.tau(q, dq, ddq)
     finally:
         dynamics.set_threads(batch_threads())
+
+
+def test_parameter_names_without_their_space_are_an_input_error():
+    """Parameter names given without the chain's parameters (space=) are an InputError naming
+    the argument, from the derivation and from compile_dynamics, before anything is built."""
+    from armdyn.compiled.build import compile_dynamics
+    from armdyn.symbolic.equations import derive
+
+    chain = arm_of("planar_2r").chain
+    with pytest.raises(InputError, match=r"names= needs .* space="):
+        derive(chain, names=["link2.mass"])
+    with pytest.raises(InputError, match=r"parameters= needs .* space="):
+        compile_dynamics(chain, parameters=["link2.mass"])
