@@ -21,6 +21,7 @@ from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.compiled.c_extension import wrapper_fingerprint
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
+from armdyn.errors import InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
 CODEGEN_VERSION = "16"
@@ -57,6 +58,11 @@ class BuildRequest:
     parameters: ParameterMap | None = None
     columns: tuple = ()
     keep: tuple | None = None
+
+    def __post_init__(self) -> None:
+        if self.parameters and self.space is None:
+            raise InputError("BuildRequest: parameters= needs the chain's parameters as space= "
+                             "(arm.parameter_space)")
 
     def derivatives(self) -> BuildRequest:
         """The derivative functions of this model (same method, terms and parameters)."""
@@ -128,8 +134,8 @@ def _cache_key(request: BuildRequest) -> str:
     terms = _terms(request)
     if request.part != "model" or terms:
         text += f"|{request.part}" + (f"|{terms!r}" if terms else "")
-    if parameters:
-        space = request.space
+    space = request.space
+    if parameters and space is not None:  # (a space always comes with parameters)
         # The names; the links one by one (the parametric model folds them again); what the
         # chain does not hold: inertial frames, locked joints' axes.
         extra = [list(parameters.inputs), [list(e) for e in parameters.expressions],
