@@ -29,7 +29,7 @@ from armdyn.description import (
     parameter_names,
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
-from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf import blame_argument, chain_and_document, parse_xml, read_urdf_bytes
 from armdyn.urdf.checks import allowing_nonphysical
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
@@ -64,15 +64,31 @@ class Arm:
     """
 
     def __init__(self, chain: Chain, urdf_bytes: bytes,
-                 file_joint_terms: dict[str, Any] | None = None,
+                 file_joint_terms: dict[str, Any] | None = None, document: Any = None,
                  allow_nonphysical: bool = False) -> None:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
+        self._document = document
         self.allow_nonphysical = allow_nonphysical
         self._dynamics: dict[tuple, Model] = {}
         self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # lxml's tree does not pickle: a copy parses the bytes again when it is first read.
+        return {**self.__dict__, "_document": None}
+
+    @property
+    def urdf_document(self) -> Any:
+        """The URDF as parsed (safely), once for every reader of this arm; not to be modified.
+
+        The parse of the import when the chain was read now, else parsed on first use (a
+        chain from the cache was not).
+        """
+        if self._document is None:
+            self._document = parse_xml(self.urdf_bytes, self.source)
+        return self._document
 
     @property
     def joint_names(self) -> list[str]:
@@ -150,7 +166,10 @@ class Arm:
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
-        return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms)
+        if not choice or isinstance(choice, JointTerms):
+            return joint_terms(self.chain, self.urdf_bytes, choice)
+        return joint_terms(self.chain, self.urdf_bytes, choice, self.file_joint_terms,
+                           self.urdf_document)
 
     def left_out_note(self, terms: JointTerms | None = None,
                       how: str = 'arm.dynamics(joint_terms="viscous,coulomb")') -> str | None:
@@ -159,7 +178,7 @@ class Arm:
         ``terms``: the model's joint terms (None: rigid bodies only); the line ends with
         ``how`` to add them (see :func:`armdyn.urdf.joint_terms.left_out_note`).
         """
-        return left_out_note(self.chain, self.urdf_bytes, terms, how)
+        return left_out_note(self.chain, self.urdf_bytes, terms, how, self.urdf_document)
 
     def inertial_parameters(self, joint_terms: JointTermsChoice = None,
                             offset: bool = False) -> tuple[np.ndarray, list[str]]:
@@ -235,7 +254,7 @@ class Arm:
     def parameter_space(self) -> ParameterSpace:
         """Every number of the URDF that enters the dynamics, by name, with its value."""
         if self._space is None:
-            self._space = parameter_space(self.chain, self.urdf_bytes)
+            self._space = parameter_space(self.chain, self.urdf_bytes, self.urdf_document)
         return self._space
 
     def __repr__(self) -> str:
@@ -292,7 +311,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source, tips, allow_nonphysical), data,
+        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical),
                    allow_nonphysical=allow_nonphysical)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
@@ -316,7 +335,7 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source, tips, allow_nonphysical), data,
+    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical),
                allow_nonphysical=allow_nonphysical)
 
 
@@ -347,8 +366,12 @@ def _refuse_text(path: object) -> None:
 
 
 def _chain(data: bytes, base: str | None, tip: str | None, source: str,
-           tips: Sequence[str] | None = None, allow_nonphysical: bool = False) -> Chain:
-    """The chain of a URDF, from the model cache when these bytes were read before.
+           tips: Sequence[str] | None = None, allow_nonphysical: bool = False
+           ) -> tuple[Chain, bytes, None, Any]:
+    """An Arm's arguments: the chain, the bytes, no joint-terms file, the document if parsed.
+
+    The chain comes from the model cache when these bytes were read before (then the document
+    is None: parsed on first use); else from the import, whose parse travels with it.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
     load reads the chain back from JSON instead (checked against its checksum). Warnings of
@@ -380,13 +403,14 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
             for message, kind in zip(stored["warnings"], kinds):
                 warnings.warn(message.replace(stored["source"], source), _warning_class(kind),
                               stacklevel=3)
-            return chain
+            return chain, data, None, None
         except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with allowing_nonphysical(allow_nonphysical):
-            chain = chain_from_string(data, base=base, tip=tip, source=source, tips=tips)
+            chain, parsed = chain_and_document(data, base=base, tip=tip, source=source,
+                                               tips=tips)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
@@ -398,7 +422,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
                   "checksum": hashlib.sha256(
                       json.dumps(document, sort_keys=True).encode()).hexdigest()}
         atomic_write(entry, json.dumps(stored))
-    return chain
+    return chain, data, None, parsed
 
 
 def _warning_class(name: str) -> type[Warning]:

@@ -8,7 +8,9 @@ calling convention of :class:`~armdyn.compiled.array_kernels.KernelSet`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from armdyn._version import __version__
 from armdyn.compiled.array_kernels import LLVMKernels, NumpyKernels
@@ -24,6 +26,7 @@ from armdyn.compiled.derivative_kernels import ArrayDerivatives
 from armdyn.compiled.disk_cache import write_meta
 from armdyn.compiled.regressor_kernels import ArrayEnergy, ArrayRegressor
 from armdyn.compiled.request import BuildRequest
+from armdyn.errors import BackendError
 
 
 def derivation(request: BuildRequest):
@@ -54,8 +57,10 @@ def _derivative_outputs(program, backend: str) -> dict:
     return derivative_outputs(program, fused=backend == "c")
 
 
-_C_BUILDS = {"model": build_extension, "regressor": build_regressor_extension,
-             "energy": build_energy_extension}
+# The builds of one program each (the derivatives take their kernels too).
+_C_BUILDS: dict[str, Callable[[Any, Path, str, list[str]], Path]] = {
+    "model": build_extension, "regressor": build_regressor_extension,
+    "energy": build_energy_extension}
 
 
 def build_artifact(request: BuildRequest, program, folder: Path):
@@ -69,13 +74,17 @@ def build_artifact(request: BuildRequest, program, folder: Path):
     part = request.part
     exprs = _derivative_outputs(program, request.backend) if part == "derivatives" else None
     if request.backend == "c":
-        if part == "derivatives":
+        compiler = compiler_command()
+        if compiler is None:  # the backend choice found one: it was removed meanwhile
+            raise BackendError("no C compiler (cc, gcc, clang) on PATH any more; install one "
+                               "or choose backend='llvm'")
+        if exprs is not None:
             artifact = build_derivative_extension(program, exprs, folder, module_name(request),
-                                                  compiler_command())
+                                                  compiler)
         else:
-            artifact = _C_BUILDS[part](program, folder, module_name(request), compiler_command())
+            artifact = _C_BUILDS[part](program, folder, module_name(request), compiler)
     else:
-        from armdyn.compiled.c_source import python_source  # SymEngine: 65 ms, builds only
+        from armdyn.codegen.c_source import python_source  # SymEngine: 65 ms, builds only
 
         artifact = folder / "model.py"
         artifact.write_text(python_source(program, exprs))

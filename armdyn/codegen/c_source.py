@@ -13,28 +13,34 @@ that is a kernel of its own.
 
 from __future__ import annotations
 
-import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Union
 
 import symengine as se
 
 from armdyn.codegen.printer import Printer
+from armdyn.codegen.template import render
 from armdyn.symbolic.equations import EquationsOfMotion
+from armdyn.symbolic.regressor import RegressorProgram
+
+# What the generators print: the equations of motion, or a program of other kernels shaped
+# like them that names its kernels itself (the regressor, the energy regressors).
+Program = Union[EquationsOfMotion, RegressorProgram]
 
 # The kernels every model has; "tau" too when τ is not assembled from them
 # (EquationsOfMotion.tau_from_terms is False).
 KERNELS = ("M", "g", "C")
 
 
-def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
+def outputs(derivation: Program) -> dict[str, list]:
     """The expressions each kernel returns, flattened row-major.
 
     A program of other outputs (:class:`~armdyn.symbolic.regressor.RegressorProgram`) names
     its kernels itself (``kernels``).
     """
-    own = getattr(derivation, "kernels", None)
-    if own:
-        return dict(own)
+    if isinstance(derivation, RegressorProgram):
+        return dict(derivation.kernels)
     n = derivation.chain.dof
     kernels = {
         "M": [derivation.M[i][j] for i in range(n) for j in range(n)],
@@ -46,7 +52,7 @@ def outputs(derivation: EquationsOfMotion) -> dict[str, list]:
     return kernels
 
 
-def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) -> str:
+def python_source(derivation: Program, kernels: dict | None = None) -> str:
     """A Python module with one function per kernel, vectorised over a batch axis.
 
     Each function takes q, dq, ddq as arrays of shape (n, N) and returns a list of
@@ -66,7 +72,7 @@ def python_source(derivation: EquationsOfMotion, kernels: dict | None = None) ->
     return "\n".join(lines)
 
 
-def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
+def _python_prologue(derivation: Program) -> list[str]:
     lines = []
     for i in range(derivation.chain.dof):
         if i in derivation.cos_sin:
@@ -76,7 +82,7 @@ def _python_prologue(derivation: EquationsOfMotion) -> list[str]:
     return lines
 
 
-def kernel_statements(derivation: EquationsOfMotion, kernel: str,
+def kernel_statements(derivation: Program, kernel: str,
                       exprs: list | None = None) -> tuple[list, list]:
     """Straight-line statements ``(symbol, expr)`` and output expressions of one kernel.
 
@@ -91,7 +97,8 @@ def kernel_statements(derivation: EquationsOfMotion, kernel: str,
     return _topological(statements), reduced[len(definitions):]
 
 
-def kernel_operations(derivation: EquationsOfMotion, kernels=None) -> dict[str, int]:
+def kernel_operations(derivation: EquationsOfMotion,
+                      kernels: Sequence[str] | None = None) -> dict[str, int]:
     """Arithmetic operations of each kernel after common-subexpression elimination.
 
     SymEngine's ``count_ops`` of the statements and outputs the kernel's C function
@@ -119,7 +126,7 @@ def operations(statements: list, results: list) -> int:
 ABA_OPERATIONS_RATIO = 1.08
 
 
-def forward_statements(derivation: EquationsOfMotion, prepared: dict) -> tuple | None:
+def forward_statements(derivation: Program, prepared: dict) -> tuple | None:
     """The articulated-body kernel's statements and outputs (ddq, then the pivots), or None.
 
     None when the derivation has no articulated-body forward dynamics, or when it would
@@ -168,8 +175,8 @@ def _topological(statements: list) -> list:
 C_CHUNK = 100
 
 
-def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = "armdyn_",
-                      storage: str = "", lanes: tuple = (1,), plan=None,
+def c_kernel_variants(derivation: Program, kernel: str, prefix: str = "armdyn_",
+                      storage: str = "", lanes: tuple = (1,), plan: ParameterPlan | None = None,
                       exprs: list | None = None, statements: tuple | None = None) -> dict:
     """{lanes: C} for one kernel, from one elimination of common subexpressions.
 
@@ -186,15 +193,15 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     values the kernel reads from the prepared parameters instead of computing them;
     ``statements``: the kernel's :func:`kernel_statements`, when they are already known.
     """
-    statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan, statements)
+    body, results, prologue = _kernel_parts(derivation, kernel, exprs, plan, statements)
     count = len(derivation.parameters)
     # Every value lives in a workspace slot w[k].
     slots = {symbol: f"w[{k}]" for k, symbol in
-             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in statements])}
+             enumerate([entry[0] for entry in prologue] + [symbol for symbol, _ in body])}
     scalar_text = Printer("c", slots)
     # cos and sin of a parameter inside the kernel: on two lanes, one call per lane.
     paired_text = Printer("c", slots, function_prefix=f"{VECTOR_TYPE}_")
-    chunks = [statements[i:i + C_CHUNK] for i in range(0, len(statements), C_CHUNK)]
+    chunks = [body[i:i + C_CHUNK] for i in range(0, len(body), C_CHUNK)]
     variants = {}
     for width in lanes:
         lines = []
@@ -228,8 +235,8 @@ def c_kernel_variants(derivation: EquationsOfMotion, kernel: str, prefix: str = 
     return variants
 
 
-def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, early: int,
-                       prefix: str = "armdyn_", plan=None) -> str:
+def c_two_phase_kernel(derivation: Program, kernel: str, exprs: list, early: int,
+                       prefix: str = "armdyn_", plan: ParameterPlan | None = None) -> str:
     """One kernel as two static C functions over one workspace, for a value solved between.
 
     ``<prefix><kernel>_early(q, dq, [p,] w, out)`` evaluates the first ``early`` outputs and
@@ -242,7 +249,7 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
     statements, results, prologue = _kernel_parts(derivation, kernel, exprs, plan)
     late_inputs = set(derivation.ddq)
     late = set(late_inputs)
-    phases = ([], [])
+    phases: tuple[list, list] = ([], [])
     for symbol, expr in statements:
         second = bool(expr.free_symbols & late)
         if second:
@@ -281,21 +288,23 @@ def c_two_phase_kernel(derivation: EquationsOfMotion, kernel: str, exprs: list, 
     return "\n".join(lines)
 
 
-def _kernel_parts(derivation: EquationsOfMotion, kernel: str, exprs, plan, statements=None):
+def _kernel_parts(derivation: Program, kernel: str, exprs: list | None,
+                  plan: ParameterPlan | None, statements: tuple | None = None
+                  ) -> tuple[list, list, list]:
     """(statements, outputs, prologue) of one kernel: the prologue's inputs it uses only."""
     if plan is None:
-        statements, results = statements or kernel_statements(derivation, kernel, exprs)
+        body, results = statements or kernel_statements(derivation, kernel, exprs)
         prologue = _prologue(derivation, len(derivation.parameters))
     else:
-        statements, results, read = plan.kernels[kernel]
+        body, results, read = plan.kernels[kernel]
         prologue = _prologue(derivation, plan.size) + [(symbol, "p[{}]", index, plan.size)
                                                        for symbol, index in read.items()]
-    used = set().union(*(e.free_symbols for _, e in statements),
+    used = set().union(*(e.free_symbols for _, e in body),
                        *(se.sympify(e).free_symbols for e in results))
-    return statements, results, [entry for entry in prologue if entry[0] in used]
+    return list(body), list(results), [entry for entry in prologue if entry[0] in used]
 
 
-def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
+def _prologue(derivation: Program, stride: int) -> list:
     """The kernel's inputs: (symbol, format of the C expression, index, values per lane).
 
     ``stride``: the parameters' values per lane (k, or the prepared parameters' size).
@@ -311,16 +320,6 @@ def _prologue(derivation: EquationsOfMotion, stride: int) -> list:
         prologue += [(derivation.dq[i], "dq[{}]", i, n), (derivation.ddq[i], "ddq[{}]", i, n)]
     return prologue + [(symbol, "p[{}]", j, stride)
                        for j, symbol in enumerate(derivation.parameters)]
-
-
-# Marks the prepared parameters' size in the source, for the wrapper (prepared_size).
-PREPARED_MARK = "/* prepared parameters: {} values */"
-
-
-def prepared_size(source: str) -> int:
-    """The prepared parameters' size written into a parametric model's source (0: none)."""
-    match = re.search(re.escape(PREPARED_MARK).replace(r"\{\}", r"(\d+)"), source)
-    return int(match.group(1)) if match else 0
 
 
 @dataclass
@@ -343,7 +342,8 @@ class ParameterPlan:
     prepared: dict
 
 
-def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
+def parameter_plan(derivation: Program, kernels: Iterable[str] | dict[str, list]
+                   ) -> ParameterPlan:
     """The :class:`ParameterPlan` of a parametric model's kernels.
 
     ``kernels``: names of :func:`outputs`, or ``{name: expressions}`` of other kernels.
@@ -353,7 +353,9 @@ def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
     for kernel in kernels:
         exprs = kernels[kernel] if isinstance(kernels, dict) else None
         statements, results = kernel_statements(derivation, kernel, exprs)
-        moved, left, index = [], [], {}
+        moved: list = []
+        left: list = []
+        index: dict = {}
         for symbol, expr in statements:
             free = expr.free_symbols
             if free and free <= parameters | index.keys():
@@ -366,7 +368,7 @@ def parameter_plan(derivation: EquationsOfMotion, kernels) -> ParameterPlan:
     return ParameterPlan(max(offset, 1), plans, prepared)
 
 
-def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: str,
+def prepare_source(derivation: Program, plan: ParameterPlan, prefix: str,
                    storage: str) -> str:
     """C of ``<prefix>prepare(const double *p, double *e)`` (see :class:`ParameterPlan`)."""
     count = len(derivation.parameters)
@@ -383,153 +385,103 @@ def prepare_source(derivation: EquationsOfMotion, plan: ParameterPlan, prefix: s
 # The parameters' argument of a parametric model's kernels.
 P_ARGUMENT = "const double *p, "
 
-# GCC's vector of two doubles, and a cast that also turns a scalar result (a constant
-# entry of the output) into one.
+# GCC's vector of two doubles (its operations and casts: the template kernels_vector.h).
 VECTOR_TYPE = "armdyn_v2"
-VECTOR_PRELUDE = """\
-typedef double armdyn_v2 __attribute__((vector_size(16)));
-static inline armdyn_v2 armdyn_v2_of_scalar(double x) { return (armdyn_v2){x, x}; }
-static inline armdyn_v2 armdyn_v2_of_vector(armdyn_v2 x) { return x; }
-#define armdyn_v2_of(x) _Generic((x), armdyn_v2: armdyn_v2_of_vector, \\
-                                 default: armdyn_v2_of_scalar)(x)
-static inline armdyn_v2 armdyn_v2_cos_(armdyn_v2 x) { return (armdyn_v2){cos(x[0]), cos(x[1])}; }
-static inline armdyn_v2 armdyn_v2_sin_(armdyn_v2 x) { return (armdyn_v2){sin(x[0]), sin(x[1])}; }
-static inline armdyn_v2 armdyn_v2_pow_(armdyn_v2 x, double y) {
-    return (armdyn_v2){pow(x[0], y), pow(x[1], y)};
-}
-#define armdyn_v2_pow(x, y) armdyn_v2_pow_(armdyn_v2_of(x), (y))
-static inline armdyn_v2 armdyn_v2_tan_(armdyn_v2 x) { return (armdyn_v2){tan(x[0]), tan(x[1])}; }
-#define armdyn_v2_tan(x) armdyn_v2_tan_(armdyn_v2_of(x))
-static inline armdyn_v2 armdyn_v2_sign_(armdyn_v2 x) {
-    return (armdyn_v2){(x[0] > 0.0) - (x[0] < 0.0), (x[1] > 0.0) - (x[1] < 0.0)};
-}
-#define armdyn_v2_sign(x) armdyn_v2_sign_(armdyn_v2_of(x))
-#define armdyn_v2_cos(x) armdyn_v2_cos_(armdyn_v2_of(x))
-#define armdyn_v2_sin(x) armdyn_v2_sin_(armdyn_v2_of(x))
-"""
 
 
-def c_source(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
-             storage: str = "") -> str:
+@dataclass(frozen=True)
+class CTarget:
+    """How one C target names and links the kernels' functions.
+
+    Attributes:
+        prefix: of every function's name (``armdyn_`` in the extension, the export's own).
+        storage: before the public functions: ``""``, or ``"static "`` to keep them private
+            to their file (an export's kernels, behind its public functions).
+        vector: also the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types: for
+            the extension, not C99), as a second translation unit.
+    """
+
+    prefix: str = "armdyn_"
+    storage: str = ""
+    vector: bool = False
+
+
+@dataclass(frozen=True)
+class CSource:
+    """The C of a program's kernels, and what the code around them needs to know of it.
+
+    Attributes:
+        body: the kernels and the functions built on them, after the file's includes.
+        paired: the two-state kernels' translation unit (complete), or ``""``.
+        prepared: values of the prepared parameters (``<prefix>prepare``), 0 when the program
+            has no parameters.
+        kernels: the kernels' names (each has a two-state version when ``paired``).
+    """
+
+    body: str
+    paired: str
+    prepared: int
+    kernels: tuple[str, ...]
+
+    def text(self) -> str:
+        """The scalar kernels as a complete translation unit."""
+        return MATH_INCLUDE + "\n" + self.body
+
+
+MATH_INCLUDE = "#include <math.h>\n"
+
+
+def c_source(derivation: Program, prefix: str = "armdyn_", storage: str = "") -> str:
     """C99 source of the kernels, τ (``<prefix>tau``) and forward dynamics (``<prefix>ddq``).
 
     ``storage="static "`` keeps them private to the file.
     """
-    return c_sources(derivation, header_comment, prefix, storage)[0]
+    return c_program_source(derivation, CTarget(prefix, storage)).text()
 
 
-def c_sources(derivation: EquationsOfMotion, header_comment: str = "", prefix: str = "armdyn_",
-              storage: str = "", vector: bool = False) -> tuple[str, str]:
-    """The C99 source of :func:`c_source`, and (with ``vector``) a second translation unit.
+def c_program_source(derivation: Program, target: CTarget = CTarget()) -> CSource:
+    """The C of a program's kernels for ``target``.
 
-    The second has the two-state kernels ``<prefix><kernel>_x2`` (GCC vector types), each
-    kernel's statements derived once for both.
+    With ``target.vector``, also the second translation unit, of the two-state kernels
+    ``<prefix><kernel>_x2``, each kernel's statements derived once for both. The equations
+    of motion also get τ assembled from M, C and g when they have no τ kernel (template
+    ``kernels_tau.c``), and forward dynamics: the articulated-body kernel when it is cheaper
+    (``kernels_ddq_aba.c``), else a Cholesky solve on M (``kernels_ddq_cholesky.c``).
     """
-    parts = []
-    if header_comment:
-        parts.append("/*\n" + "\n".join(f" * {line}".rstrip()
-                                        for line in header_comment.splitlines()) + "\n */")
-    parts.append("#include <math.h>\n")
+    prefix, storage = target.prefix, target.storage
     kernels = outputs(derivation)
-    lanes = (1, 2) if vector else (1,)
+    lanes = (1, 2) if target.vector else (1,)
     plan = parameter_plan(derivation, kernels) if derivation.parameters else None
     prepared = {} if plan else {kernel: kernel_statements(derivation, kernel)
                                 for kernel in kernels}
     variants = [c_kernel_variants(derivation, kernel, prefix, storage, lanes, plan,
                                   statements=prepared.get(kernel)) for kernel in kernels]
+    parts = []
     if plan is not None:
-        parts.append(PREPARED_MARK.format(plan.size))
+        parts.append(prepared_comment(plan.size))
         parts.append(prepare_source(derivation, plan, prefix, storage))
     parts += [v[1] for v in variants]
-    paired = "" if not vector else "\n".join(
-        ["#include <math.h>\n", VECTOR_PRELUDE] + [v[2] for v in variants])
-    n = str(derivation.chain.dof)
-    parametric = bool(derivation.parameters)
-
-    def template(text):
-        text = text.replace("void armdyn_tau", f"{storage}void armdyn_tau")
-        text = text.replace("int armdyn_ddq", f"{storage}int armdyn_ddq")
-        text = text.replace("@P@", P_ARGUMENT if parametric else "")
-        text = text.replace("@p@", "p, " if parametric else "")
-        return text.replace("@N@", n).replace("armdyn_", prefix)
-
+    paired = "" if not target.vector else "\n".join(
+        [MATH_INCLUDE, render("kernels_vector.h")] + [v[2] for v in variants])
+    fields = {"storage": storage, "prefix": prefix, "n": derivation.chain.dof,
+              **parameter_fields(bool(derivation.parameters))}
     if "M" in kernels:  # the equations of motion (not another program's kernels)
         if "tau" not in kernels:
-            parts.append(template(_C_TAU))
+            parts.append(render("kernels_tau.c", **fields))
         forward = forward_statements(derivation, prepared)
         if forward is not None:
             parts.append(c_kernel_variants(derivation, "aba", prefix, "static ",
                                            statements=forward)[1])
-        parts.append(template(_C_DDQ if forward is None else _C_DDQ_ABA))
-    return "\n".join(parts), paired
+        parts.append(render("kernels_ddq_cholesky.c" if forward is None
+                            else "kernels_ddq_aba.c", **fields))
+    return CSource("\n".join(parts), paired, plan.size if plan else 0, tuple(kernels))
 
 
-# τ assembled from the kernels when the derivation has no τ of its own.
-_C_TAU = """\
-void armdyn_tau(const double *q, const double *dq, const double *ddq, @P@double *out) {
-    enum { n = @N@ };
-    double m[n * n], c[n * n], g[n];
-    armdyn_M(q, dq, ddq, @p@m);
-    armdyn_C(q, dq, ddq, @p@c);
-    armdyn_g(q, dq, ddq, @p@g);
-    for (int i = 0; i < n; ++i) {
-        double s = g[i];
-        for (int j = 0; j < n; ++j) s += m[i * n + j] * ddq[j] + c[i * n + j] * dq[j];
-        out[i] = s;
-    }
-}
-"""
+def parameter_fields(parametric: bool) -> dict[str, str]:
+    """The template fields of the parameters' argument: declared and passed, or nothing."""
+    return {"p_decl": P_ARGUMENT if parametric else "", "p_pass": "p, " if parametric else ""}
 
-# Forward dynamics from the articulated-body kernel (ddq, then the pivots D_i, which are all
-# positive exactly when M is positive definite); returns 0, or 1 when one is not positive.
-_C_DDQ_ABA = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
-    enum { n = @N@ };
-    double r[2 * n];
-    armdyn_aba(q, dq, tau, r);
-    for (int i = 0; i < n; ++i) {
-        if (!(r[n + i] > 0.0)) return 1;
-        out[i] = r[i];
-    }
-    return 0;
-}
-"""
 
-# Forward dynamics ddq = M⁻¹ (tau − b) with the bias b = C dq + g = τ(q, dq, 0), by
-# Cholesky of the symmetric positive-definite M; returns 0, or 1 when M is not
-# positive definite.
-_C_DDQ = """\
-int armdyn_ddq(const double *q, const double *dq, const double *tau, @P@double *out) {
-    enum { n = @N@ };
-    double m[n * n], rhs[n], zero[n];
-    for (int i = 0; i < n; ++i) zero[i] = 0.0;
-    armdyn_M(q, dq, zero, @p@m);
-    armdyn_tau(q, dq, zero, @p@rhs);
-    for (int i = 0; i < n; ++i) rhs[i] = tau[i] - rhs[i];
-    /* In-place Cholesky M = L L^T (lower triangle). */
-    for (int j = 0; j < n; ++j) {
-        double d = m[j * n + j];
-        for (int k = 0; k < j; ++k) d -= m[j * n + k] * m[j * n + k];
-        if (!(d > 0.0)) return 1;
-        d = sqrt(d);
-        m[j * n + j] = d;
-        for (int i = j + 1; i < n; ++i) {
-            double s = m[i * n + j];
-            for (int k = 0; k < j; ++k) s -= m[i * n + k] * m[j * n + k];
-            m[i * n + j] = s / d;
-        }
-    }
-    for (int i = 0; i < n; ++i) {          /* L y = rhs */
-        double s = rhs[i];
-        for (int k = 0; k < i; ++k) s -= m[i * n + k] * rhs[k];
-        rhs[i] = s / m[i * n + i];
-    }
-    for (int i = n - 1; i >= 0; --i) {     /* L^T x = y */
-        double s = rhs[i];
-        for (int k = i + 1; k < n; ++k) s -= m[k * n + i] * rhs[k];
-        rhs[i] = s / m[i * n + i];
-    }
-    for (int i = 0; i < n; ++i) out[i] = rhs[i];
-    return 0;
-}
-"""
+def prepared_comment(size: int) -> str:
+    """The comment before ``<prefix>prepare``, for a reader of the source."""
+    return f"/* prepared parameters: {size} values */"
