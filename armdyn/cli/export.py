@@ -1,6 +1,8 @@
 """``armdyn export URDF|--robot NAME -o DIR``: write the model as self-contained C99.
 
-The command line of :func:`armdyn.compiled.export.export_c`: ``<name>.h`` and ``<name>.c``.
+The command line of :func:`armdyn.compiled.export.export_c`: ``<name>.h`` and ``<name>.c``;
+with ``--lang jax|torch|casadi -o FILE.py``, of
+:func:`armdyn.compiled.python_export.export_python`: one standalone Python module.
 """
 
 from __future__ import annotations
@@ -19,9 +21,11 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.compiled.export import export_c
+from armdyn.compiled.python_export import FRAMEWORKS, export_python, framework
 from armdyn.errors import ArmdynWarning, UsageError
 
-HELP = "write the model as self-contained C99 (source and header)"
+HELP = ("write the model as self-contained C99 (source and header), or as a Python module for "
+        "JAX, PyTorch or CasADi")
 HINT = {"friction": "--joint-terms viscous,coulomb",
         "armature": "--joint-terms armature,... --joint-terms-file FILE"}
 
@@ -30,9 +34,12 @@ def add_arguments(parser) -> None:
     """Options of ``armdyn export URDF|--robot NAME -o DIR``."""
     add_input_options(parser)
     add_chain_options(parser)
-    parser.add_argument("--lang", choices=("c",), default="c", help="output language (C99)")
-    parser.add_argument("-o", "--output", metavar="DIR", required=True,
-                        help="folder for <name>.c and <name>.h")
+    parser.add_argument("--lang", choices=("c", *FRAMEWORKS), default="c",
+                        help="output language: C99 (default), or a Python module for jax, "
+                             "torch or casadi")
+    parser.add_argument("-o", "--output", metavar="DIR|FILE.py", required=True,
+                        help="folder for <name>.c and <name>.h; with --lang jax|torch|casadi "
+                             "the .py file to write")
     parser.add_argument("--name", help="file and function prefix (default: the robot name)")
     add_parameter_option(parser)
     add_joint_terms_options(parser)
@@ -44,6 +51,8 @@ def run(args) -> int:
     if terms and args.parameters:
         raise UsageError("armdyn export: --joint-terms and --parameters together are not "
                          "exported; give one of them")
+    if args.lang != "c":
+        return _python(args, terms)
     arm = load_arm(args, "export")
     _beside(args)
     header, source = export_c(arm, args.output, args.name, parameters=args.parameters,
@@ -52,6 +61,26 @@ def run(args) -> int:
     if args.parameters:
         taking = f"; functions take p[{len(arm.parameter_map(args.parameters).inputs)}]"
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)}"
+          f"{taking})")
+    return ExitCode.OK
+
+
+def _python(args, terms) -> int:
+    """Write the standalone module of ``--lang jax|torch|casadi``."""
+    if args.name:
+        raise UsageError("armdyn export: --name names the C files and functions; with "
+                         f"--lang {args.lang} give the file with -o FILE.py")
+    if not str(args.output).endswith(".py"):
+        raise UsageError(f"-o {args.output}: with --lang {args.lang} give the .py file to write")
+    framework(args.lang)  # now, not after the derivation: exit 4 naming the extra
+    arm = load_arm(args, "export")
+    _beside(args)
+    path = export_python(arm, args.output, args.lang, parameters=args.parameters,
+                         joint_terms=terms or None, option="-o")
+    taking = ""
+    if args.parameters:
+        taking = f"; functions take p ({len(arm.parameter_map(args.parameters).inputs)}) last"
+    print(f"wrote {path} for {args.lang} ({arm.dof} joints: {', '.join(arm.joint_names)}"
           f"{taking})")
     return ExitCode.OK
 

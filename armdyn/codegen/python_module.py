@@ -20,12 +20,14 @@ A parametric model's functions take ``p`` last.
 
 from __future__ import annotations
 
+import textwrap
 from importlib import resources
 from pathlib import Path
 
+from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.codegen.printer import number_text
-from armdyn.codegen.python_program import Kernel, function_text, signature
+from armdyn.codegen.python_program import Kernel, function_text, prepare, signature
 from armdyn.codegen.targets import Target, target
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 
@@ -77,66 +79,89 @@ def module_source(chain: Chain, lang: str, method: str = "fast",
     Raises:
         InputError: an unknown ``lang``.
     """
-    # Deferred: SymEngine's derivations (about 65 ms to import), for generating only.
-    from armdyn.symbolic.derivatives import derivative_outputs, substituted
-    from armdyn.symbolic.equations import derive
-    from armdyn.symbolic.regressor import derive_regressor
+    target(lang)
+    return PythonModel(chain, method, space, parameters, joint_terms).source(lang, title)
 
-    chosen = target(lang)
-    derivation = derive(chain, method, space, parameters or (), joint_terms=joint_terms)
-    n = chain.dof
-    program = derivation.program
-    square = (n, n)
-    flat_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
-    kernels = [
-        Kernel("M", ("q",), (("M", square, flat_M),), _DOCS["M"]),
-        Kernel("C", ("q", "dq"), (("C", square, [derivation.C[i][j] for i in range(n)
-                                                 for j in range(n)]),), _DOCS["C"]),
-        Kernel("g", ("q",), (("g", (n,), list(derivation.g)),), _DOCS["g"]),
-        Kernel("tau", ("q", "dq", "ddq"), (("tau", (n,), list(derivation.tau)),),
-               _DOCS["tau"]),
-    ]
-    forward = derivation.forward
-    if forward is not None:
-        kernels.append(Kernel("_aba", ("q", "dq", "tau"), (("ddq", (n,), list(forward.ddq)),),
-                              _DOCS["_aba"]))
-    else:
-        bias = substituted(program, list(derivation.tau), {a: 0 for a in derivation.ddq})
-        kernels.append(Kernel("_mass_bias", ("q", "dq"),
-                              (("M", square, flat_M), ("b", (n,), bias)), _DOCS["_mass_bias"]))
-    outputs = derivative_outputs(derivation)
-    nn = n * n
-    dtau_m = outputs["dtauM"]
-    kernels.append(Kernel("tau_derivatives", ("q", "dq", "ddq"),
-                          tuple((name, square, dtau_m[k * nn:(k + 1) * nn])
-                                for k, name in enumerate(("dtau_dq", "dtau_ddq", "M"))),
-                          _DOCS["tau_derivatives"]))
-    kernels.append(Kernel("_dtau", ("q", "dq", "ddq"),
-                          (("dtau_dq", square, outputs["dtau"][:nn]),
-                           ("dtau_ddq", square, outputs["dtau"][nn:])), _DOCS["_dtau"]))
-    kernels.append(Kernel("g_derivative", ("q",), (("dg_dq", square, outputs["dg"]),),
-                          _DOCS["g_derivative"]))
-    regressor = None
-    if not derivation.parameters:
-        columns = joint_terms.kinds if joint_terms else ()
-        regressor = derive_regressor(chain, columns)
-        width = len(regressor.names)
-        kernels.append(Kernel("regressor", ("q", "dq", "ddq"),
-                              (("Y", (n, width), regressor.kernels["Y"]),), _DOCS["regressor"]))
-    parametric = bool(derivation.parameters)
-    if parametric:
-        kernels = [Kernel(k.name, (*k.arguments, "p"), k.blocks, k.doc) for k in kernels]
-    functions = [function_text(regressor if k.name == "regressor" else derivation, k, chosen)
-                 for k in kernels]
-    functions += _composed(chosen, parametric, forward is not None)
-    names = [name for name in FUNCTIONS if name != "regressor" or regressor is not None]
-    if chosen.prefix:  # CasADi: the Functions of the printed bodies
-        functions.append("\n".join(_casadi_function(name, parametric) for name in names) + "\n")
-    constants = _constants(chain, parameters, regressor)
-    docstring = _docstring(chain, chosen, parameters, joint_terms, names, title,
-                           forward is not None, regressor is not None)
-    return _fill(_template(chosen), {"docstring": docstring, "constants": constants,
-                                     "functions": "\n\n".join(functions)})
+
+class PythonModel:
+    """A chain's model derived once, its kernels' statements ready for any Python target.
+
+    Args: as :func:`module_source`.
+    """
+
+    def __init__(self, chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
+                 parameters: ParameterMap | None = None, joint_terms: JointTerms | None = None):
+        # Deferred: SymEngine's derivations (about 65 ms to import), for generating only.
+        from armdyn.symbolic.derivatives import derivative_outputs, substituted
+        from armdyn.symbolic.equations import derive
+        from armdyn.symbolic.regressor import derive_regressor
+
+        self.chain, self.parameters, self.joint_terms = chain, parameters, joint_terms
+        derivation = derive(chain, method, space, parameters or (), joint_terms=joint_terms)
+        n = chain.dof
+        program = derivation.program
+        square = (n, n)
+        flat_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
+        kernels = [
+            Kernel("M", ("q",), (("M", square, flat_M),), _DOCS["M"]),
+            Kernel("C", ("q", "dq"), (("C", square, [derivation.C[i][j] for i in range(n)
+                                                     for j in range(n)]),), _DOCS["C"]),
+            Kernel("g", ("q",), (("g", (n,), list(derivation.g)),), _DOCS["g"]),
+            Kernel("tau", ("q", "dq", "ddq"), (("tau", (n,), list(derivation.tau)),),
+                   _DOCS["tau"]),
+        ]
+        forward = derivation.forward
+        self.aba = forward is not None
+        if forward is not None:
+            kernels.append(Kernel("_aba", ("q", "dq", "tau"),
+                                  (("ddq", (n,), list(forward.ddq)),), _DOCS["_aba"]))
+        else:
+            bias = substituted(program, list(derivation.tau), {a: 0 for a in derivation.ddq})
+            kernels.append(Kernel("_mass_bias", ("q", "dq"),
+                                  (("M", square, flat_M), ("b", (n,), bias)),
+                                  _DOCS["_mass_bias"]))
+        outputs = derivative_outputs(derivation)
+        nn = n * n
+        dtau_m = outputs["dtauM"]
+        kernels.append(Kernel("tau_derivatives", ("q", "dq", "ddq"),
+                              tuple((name, square, dtau_m[k * nn:(k + 1) * nn])
+                                    for k, name in enumerate(("dtau_dq", "dtau_ddq", "M"))),
+                              _DOCS["tau_derivatives"]))
+        kernels.append(Kernel("_dtau", ("q", "dq", "ddq"),
+                              (("dtau_dq", square, outputs["dtau"][:nn]),
+                               ("dtau_ddq", square, outputs["dtau"][nn:])), _DOCS["_dtau"]))
+        kernels.append(Kernel("g_derivative", ("q",), (("dg_dq", square, outputs["dg"]),),
+                              _DOCS["g_derivative"]))
+        self.regressor = None
+        if not derivation.parameters:
+            columns = joint_terms.kinds if joint_terms else ()
+            self.regressor = derive_regressor(chain, columns)
+            width = len(self.regressor.names)
+            kernels.append(Kernel("regressor", ("q", "dq", "ddq"),
+                                  (("Y", (n, width), self.regressor.kernels["Y"]),),
+                                  _DOCS["regressor"]))
+        self.parametric = bool(derivation.parameters)
+        if self.parametric:
+            kernels = [Kernel(k.name, (*k.arguments, "p"), k.blocks, k.doc) for k in kernels]
+        self.kernels = [(self.regressor if k.name == "regressor" else derivation, k)
+                        for k in kernels]
+        self.prepared = [prepare(source, k) for source, k in self.kernels]
+
+    def source(self, lang: str, title: str = "") -> str:
+        """The module for ``lang`` (see :func:`module_source`)."""
+        chosen = target(lang)
+        functions = [function_text(source, k, chosen, prepared)
+                     for (source, k), prepared in zip(self.kernels, self.prepared)]
+        functions += _composed(chosen, self.parametric, self.aba)
+        names = [name for name in FUNCTIONS if name != "regressor" or self.regressor is not None]
+        if chosen.prefix:  # CasADi: the Functions of the printed bodies
+            functions.append("\n".join(_casadi_function(name, self.parametric)
+                                       for name in names) + "\n")
+        constants = _constants(self.chain, self.parameters, self.regressor)
+        docstring = _docstring(self.chain, chosen, self.parameters, self.joint_terms, names,
+                               title, self.aba, self.regressor is not None)
+        return _fill(_template(chosen), {"docstring": docstring, "constants": constants,
+                                         "functions": "\n\n".join(functions)})
 
 
 def _composed(chosen: Target, parametric: bool, aba: bool) -> list[str]:
@@ -242,8 +267,6 @@ def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
                joint_terms: JointTerms | None, names: list, title: str, aba: bool,
                regressor: bool) -> str:
     framework = {"jax": "JAX", "torch": "PyTorch", "casadi": "CasADi"}[chosen.name]
-    from armdyn._version import __version__
-
     lines = [title or f"{chain.robot_name}: dynamics for {framework}, written by armdyn "
              f"{__version__}.", "",
              f"From {Path(chain.source).name}, chain {chain.base} -> {chain.tip}, {chain.dof} "
@@ -278,7 +301,8 @@ def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
     if regressor:
         lines.append("regressor: Y with Y pi = tau, pi's entries named by REGRESSOR (per body "
                      "about its joint frame's origin: m, m c, I in Pinocchio's order).")
-    body = "\n".join(line.rstrip() for line in lines).replace("\\", "\\\\")
+    body = "\n".join(line if line.startswith("    ") else textwrap.fill(line, 92)
+                     for line in lines).replace("\\", "\\\\").replace('"', '\\"')
     return f'"""{body}\n"""\n'
 
 

@@ -122,17 +122,33 @@ def _prologue(source, kernel: Kernel, target: Target, used: set) -> list[str]:
     return lines
 
 
-def function_text(source, kernel: Kernel, target: Target) -> str:
+@dataclass(frozen=True)
+class Prepared:
+    """A kernel's statements after elimination, its results, and the symbols they use."""
+
+    statements: list
+    results: list
+    used: frozenset
+
+
+def prepare(source, kernel: Kernel) -> Prepared:
+    """The :class:`Prepared` statements of a kernel, the same for every target."""
+    exprs = [e for _, _, block in kernel.blocks for e in block]
+    found, results = statements(source.program, exprs)
+    used = frozenset().union(*(e.free_symbols for _, e in found),
+                             *(se.sympify(e).free_symbols for e in results))
+    return Prepared(found, results, used)
+
+
+def function_text(source, kernel: Kernel, target: Target,
+                  prepared: Prepared | None = None) -> str:
     """The Python function of ``kernel`` (see the module) for ``target``.
 
     ``source``: the program's derivation (:class:`~armdyn.symbolic.EquationsOfMotion`, or a
     regressor's program), whose ``q``, ``dq``, ``ddq``, ``cos_sin`` and ``parameters`` are
-    the inputs.
+    the inputs; ``prepared``: its :func:`prepare` (default: computed here).
     """
-    exprs = [e for _, _, block in kernel.blocks for e in block]
-    found, results = statements(source.program, exprs)
-    used = set().union(*(e.free_symbols for _, e in found),
-                       *(se.sympify(e).free_symbols for e in results))
+    prepared = prepared or prepare(source, kernel)
     text = TargetPrinter(target)
     states = [a for a in kernel.arguments if a != "p"]
     lines = [f"def {target.prefix}{kernel.name}({signature(kernel.arguments, target)}):",
@@ -140,9 +156,9 @@ def function_text(source, kernel: Kernel, target: Target) -> str:
              f"    {', '.join(states)}, = _states({', '.join(f'{a}={a}' for a in states)})"]
     if "p" in kernel.arguments:
         lines.append(f"    p = _parameters(p, {states[0]})")
-    lines += [f"    {line}" for line in _prologue(source, kernel, target, used)]
-    lines += [f"    {symbol.name} = {text(expr)}" for symbol, expr in found]
-    returned, start = [], 0
+    lines += [f"    {line}" for line in _prologue(source, kernel, target, prepared.used)]
+    lines += [f"    {symbol.name} = {text(expr)}" for symbol, expr in prepared.statements]
+    returned, start, results = [], 0, prepared.results
     for _, shape, block in kernel.blocks:
         entries = ", ".join(_entry_text(text, e) for e in results[start:start + len(block)])
         returned.append(f"_stack([{entries}], {states[0]}, {tuple(shape)!r})")

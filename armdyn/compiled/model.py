@@ -8,6 +8,7 @@ derivatives, :mod:`armdyn.compiled.families`).
 
 from __future__ import annotations
 
+from armdyn.compiled import python_export
 from armdyn.compiled.families import Derivatives, Loader, ModelFunctions
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.quantities import DERIVATIVE_QUANTITIES, QUANTITIES
@@ -131,6 +132,41 @@ class CompiledModel:
         lines = straight_line(self.symbolic, select_entries(self.dof, chosen), language,
                               defaults)
         return "\n".join(lines) + "\n"
+
+    def to_jax(self):
+        """The model's functions for JAX: pure functions of jax arrays, ``p`` last.
+
+        A module object with ``M, C, g, tau, ddq, Minv, tau_derivatives, ddq_derivatives,
+        g_derivative`` and (without parameters) ``regressor``, each taking arrays of any
+        leading batch shape (..., n); jit, vmap and grad work through them. float64 needs
+        ``jax.config.update("jax_enable_x64", True)``. Generated on first use in a process
+        (as ``armdyn export --lang jax`` writes it: :mod:`armdyn.compiled.python_export`).
+
+        Raises:
+            MissingDependencyError: JAX is not installed (``pip install 'armdyn[jax]'``).
+        """
+        return python_export.namespace(self._request, "jax")
+
+    def to_torch(self):
+        """The model's functions for PyTorch: tensors of any leading batch shape, ``p`` last.
+
+        As :meth:`to_jax`; autograd through every output, on the inputs' device.
+
+        Raises:
+            MissingDependencyError: PyTorch is not installed (``pip install 'armdyn[torch]'``).
+        """
+        return python_export.namespace(self._request, "torch")
+
+    def to_casadi(self):
+        """The model's functions as ``casadi.Function`` objects (SX), ``p`` last.
+
+        As :meth:`to_jax`, with named inputs and outputs (column vectors); ``.map(N)`` for
+        batches.
+
+        Raises:
+            MissingDependencyError: CasADi is not installed (``pip install 'armdyn[casadi]'``).
+        """
+        return python_export.namespace(self._request, "casadi")
 
     @property
     def symbolic(self):
