@@ -157,7 +157,7 @@ def function_text(source, kernel: Kernel, target: Target,
     if "p" in kernel.arguments:
         lines.append(f"    p = _parameters(p, {states[0]})")
     lines += [f"    {line}" for line in _prologue(source, kernel, target, prepared.used)]
-    lines += [f"    {symbol.name} = {text(expr)}" for symbol, expr in prepared.statements]
+    lines += _statement_lines(prepared, text, target)
     returned, start, results = [], 0, prepared.results
     for _, shape, block in kernel.blocks:
         entries = ", ".join(_entry_text(text, e) for e in results[start:start + len(block)])
@@ -165,6 +165,36 @@ def function_text(source, kernel: Kernel, target: Target,
         start += len(block)
     lines.append("    return " + ", ".join(returned))
     return "\n".join(lines) + "\n"
+
+
+def _statement_lines(prepared: Prepared, text: TargetPrinter, target: Target) -> list[str]:
+    """The statements, with the target's barrier after every ``target.barrier_every``.
+
+    A barrier line ``t3, t7 = _barrier((t3, t7))`` passes the values of the chunk before it
+    that later statements or the results use: XLA then computes them once, where without it
+    one fusion of the whole program recomputes shared values in each use (Panda's τ: 10 ms a
+    state instead of µs).
+    """
+    found = prepared.statements
+    every = target.barrier_every
+    if not every or len(found) <= every:
+        return [f"    {symbol.name} = {text(expr)}" for symbol, expr in found]
+    last_use: dict = {}
+    for position, (_, expr) in enumerate(found):
+        for symbol in expr.free_symbols:
+            last_use[symbol] = position
+    for expr in prepared.results:
+        for symbol in se.sympify(expr).free_symbols:
+            last_use[symbol] = len(found)
+    lines = []
+    for start in range(0, len(found), every):
+        chunk = found[start:start + every]
+        lines += [f"    {symbol.name} = {text(expr)}" for symbol, expr in chunk]
+        end = start + len(chunk) - 1
+        live = [symbol.name for symbol, _ in chunk if last_use.get(symbol, -1) > end]
+        if live and end < len(found) - 1:
+            lines.append(f"    {', '.join(live)}, = _barrier(({', '.join(live)},))")
+    return lines
 
 
 def _entry_text(text: TargetPrinter, expr) -> str:

@@ -32,6 +32,9 @@ class Target:
             nominal values) or nothing (CasADi: ``p`` is a Function input).
         solver: which solver forward dynamics uses without the articulated-body program,
             in words (for the docstrings).
+        barrier_every: statements between the template's ``_barrier`` lines (0: none), which
+            keep XLA from fusing the whole program into one loop that recomputes every shared
+            value in each of its uses (:mod:`armdyn.codegen.python_program`).
     """
 
     name: str
@@ -43,13 +46,17 @@ class Target:
     prefix: str = ""
     parameter_default: str = " = None"
     solver: str = ""
+    barrier_every: int = 0
 
 
 TARGETS = {
     "jax": Target("jax", "jax", "jax",
                   {"cos": "jnp.cos", "sin": "jnp.sin", "tan": "jnp.tan", "sign": "jnp.sign"},
                   "{array}[..., {i}]", "jax_module.py",
-                  solver="jax.numpy.linalg.solve (LU with partial pivoting)"),
+                  solver="jax.numpy.linalg.solve (LU with partial pivoting)",
+                  # measured on Panda's M and τ, jit(vmap), N = 10⁴: 10 ms a state without
+                  # barriers; every 10, 25, 60, 150 statements: τ 8.0, 7.9, 10.7, 23 µs
+                  barrier_every=25),
     "torch": Target("torch", "torch", "torch",
                     {"cos": "torch.cos", "sin": "torch.sin", "tan": "torch.tan",
                      "sign": "torch.sign"},

@@ -72,6 +72,19 @@ def _stack(entries, like, shape):
     return jnp.stack(parts, axis=-1).reshape(batch + tuple(shape))
 
 
+def _barrier(values):
+    """The values, each computed once before what follows.
+
+    XLA on CPU fuses the elementwise program into loops that recompute a shared value in each
+    of its uses, exponentially in the program's depth (Panda's τ: 10 ms a state); a product
+    with the identity matrix (exact: x·1 + Σ 0·y) is an operation it does not fuse through.
+    ``jax.lax.optimization_barrier`` does not help: XLA's CPU pipeline removes it before fusion.
+    """
+    stacked = jnp.stack(values, axis=-1)
+    out = stacked @ jnp.eye(len(values), dtype=stacked.dtype)
+    return tuple(out[..., k] for k in range(len(values)))
+
+
 def _solve(matrix, vector):
     """matrix⁻¹ vector for a batch of (n, n) matrices and (n,) vectors."""
     return jnp.linalg.solve(matrix, vector[..., None])[..., 0]

@@ -1,0 +1,234 @@
+"""The JAX, PyTorch and CasADi exports: speed beside issue 28's targets, in one process.
+
+Usage: python benchmarks/exports.py [N]   (default N = 10000 states)
+
+Writes benchmarks/results/exports.json and exports.md. Per state of a batch of N: JAX
+``jit(vmap(f))`` of M and τ (compiled first, outputs ready: ``block_until_ready``) and PyTorch's
+τ (eager, on CUDA when available, printed), against armdyn's own C batch (``dyn.M(Q)``) of the
+same states; adam's JAX where ``import adam`` works (it is not a dependency; otherwise said).
+JAX's compile time (lower + compile of ``jit(vmap(f))``) for the 7-DoF Panda. CasADi: one call of
+the exported M and τ Functions from Python with NumPy arrays, against armdyn's C call and
+Pinocchio's. Medians of alternating repeats (armdyn.bench.timing). No assertions.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+import armdyn
+from armdyn._provenance import cpu_model, git_revision, versions
+from armdyn.bench.timing import compare_batched, compare_per_call
+from armdyn.checks.reference import PinocchioReference
+from armdyn.urdf.example_robots import robot_urdf
+
+RESULTS = Path(__file__).resolve().parent / "results"
+ROBOTS = {"ur5": None, "panda": "panda_hand"}
+# Issue 28's targets, and adam's figures there (UR5, this machine, measured by the issue's author).
+TARGETS = {"jax_vs_c": 2.0, "jax_vs_adam": 0.05, "jax_compile_s": 10.0, "casadi_vs_adam": 0.1,
+           "torch_vs_c": 2.0}
+ADAM_ISSUE = {"jax_M_us": 9.4, "jax_tau_us": 12.2, "casadi_M_us": 71.0}
+
+
+def _states(arm, count: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    lower = np.array([j.lower if j.lower is not None else -np.pi for j in arm.chain.joints])
+    upper = np.array([j.upper if j.upper is not None else np.pi for j in arm.chain.joints])
+    q = rng.uniform(lower, upper, (count, arm.dof))
+    return q, rng.uniform(-2, 2, (count, arm.dof)), rng.uniform(-2, 2, (count, arm.dof))
+
+
+def jax_figures(arm, dyn, count: int) -> dict:
+    """µs per state of jit(vmap(M)), jit(vmap(tau)) against the C batch; compile seconds."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    ns = dyn.to_jax()
+    Q, DQ, DDQ = (jax.numpy.asarray(x) for x in _states(arm, count))
+    q, dq, ddq = (np.asarray(x) for x in (Q, DQ, DDQ))
+    out = {}
+    for name, function, arguments, theirs in (
+            ("M", ns.M, (Q,), lambda: dyn.M(q)),
+            ("tau", ns.tau, (Q, DQ, DDQ), lambda: dyn.tau(q, dq, ddq))):
+        start = time.perf_counter()
+        compiled = jax.jit(jax.vmap(function)).lower(*arguments).compile()
+        compile_seconds = time.perf_counter() - start
+
+        def ours(compiled=compiled, arguments=arguments):
+            compiled(*arguments).block_until_ready()
+
+        timing = compare_batched({"jax": (ours, ours), "c": (theirs, theirs)}, count, repeats=7)
+        error = float(np.max(np.abs(np.asarray(compiled(*arguments)) - theirs())))
+        out[name] = {"jax_us": timing["jax"].median, "c_us": timing["c"].median,
+                     "compile_s": compile_seconds, "max_abs_difference": error}
+    return out
+
+
+def adam_figures(arm, count: int) -> dict | None:
+    """The JAX M and τ of adam per state under jit(vmap); None when adam is not importable."""
+    try:
+        from adam.jax import KinDynComputations  # optional: not a dependency of armdyn
+    except ImportError:
+        return None
+    import jax
+    import jax.numpy as jnp
+
+    kin = KinDynComputations(str(arm.chain.source), list(arm.joint_names))
+    Q, DQ, DDQ = (jnp.asarray(x) for x in _states(arm, count))
+    eye = jnp.eye(4)
+
+    def mass(q):
+        return kin.mass_matrix(eye, q)[6:, 6:]
+
+    def torque(q, dq, ddq):  # τ as the issue measured it: bias_force + M ddq
+        return kin.bias_force(eye, q, jnp.zeros(6), dq)[6:] + mass(q) @ ddq
+
+    out = {}
+    try:
+        for name, function, arguments in (("M", mass, (Q,)), ("tau", torque, (Q, DQ, DDQ))):
+            compiled = jax.jit(jax.vmap(function))
+
+            def run(compiled=compiled, arguments=arguments):
+                compiled(*arguments).block_until_ready()
+
+            out[name] = compare_batched({"adam": (run, run)}, count, repeats=3)["adam"].median
+    except Exception as exc:  # adam's own failures (issue 28 names two): reported, not raised
+        return {"error": f"{type(exc).__name__}: {exc}"[:200]}
+    return out
+
+
+def casadi_figures(arm, dyn) -> dict:
+    """µs per call of the exported CasADi M and τ from Python, armdyn's C, Pinocchio."""
+    ns = dyn.to_casadi()
+    q, dq, ddq = (x[:64] for x in _states(arm, 64, seed=1))
+    reference = PinocchioReference(arm)
+    model, data = reference.model, reference.data
+    qp = [reference.to_q(x) for x in q]
+    vp = [reference.to_v(x) for x in dq]
+    ap = [reference.to_v(x) for x in ddq]
+    out = {}
+    for name, casadi_f, ours, pinocchio_f, args, pin_args in (
+            ("M", ns.M, dyn.M, pin.crba, [(x,) for x in q],
+             [(model, data, x) for x in qp]),
+            ("tau", ns.tau, dyn.tau, pin.rnea, list(zip(q, dq, ddq)),
+             [(model, data, *s) for s in zip(qp, vp, ap)])):
+        timing = compare_per_call({"casadi": (casadi_f, args), "c": (ours, args),
+                                   "pinocchio": (pinocchio_f, pin_args)}, calls=3000)
+        out[name] = {label: t.median for label, t in timing.items()}
+    return out
+
+
+def torch_figures(arm, dyn, count: int) -> dict:
+    """µs per state of the exported τ on a batch (eager), against the C batch; the device."""
+    import torch
+
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    ns = dyn.to_torch()
+    q, dq, ddq = _states(arm, count)
+    Q, DQ, DDQ = (torch.as_tensor(x, device=device) for x in (q, dq, ddq))
+
+    def ours():
+        ns.tau(Q, DQ, DDQ)
+        if device == "cuda":
+            torch.cuda.synchronize()
+
+    def theirs():
+        dyn.tau(q, dq, ddq)
+
+    timing = compare_batched({"torch": (ours, ours), "c": (theirs, theirs)}, count, repeats=5)
+    return {"device": device, "threads": torch.get_num_threads(),
+            "tau": {"torch_us": timing["torch"].median, "c_us": timing["c"].median}}
+
+
+def main(count: int = 10000) -> None:
+    """Measure, print, and write the results."""
+    results: dict = {"schema": 1, "created": datetime.datetime.now(datetime.timezone.utc)
+                     .isoformat(timespec="seconds"), "states": count, "targets": TARGETS,
+                     "adam_issue": ADAM_ISSUE, "cpu": cpu_model(), "git": git_revision(),
+                     "versions": versions(("jax", "jaxlib", "torch", "casadi")), "robots": {}}
+    for robot, tip in ROBOTS.items():
+        arm = armdyn.load_urdf(robot_urdf(robot), tip=tip)
+        dyn = arm.dynamics()
+        start = time.perf_counter()
+        dyn.to_jax()
+        generated = time.perf_counter() - start
+        entry = {"dof": arm.dof, "generate_s": generated,
+                 "jax": jax_figures(arm, dyn, count), "adam_jax": adam_figures(arm, count),
+                 "casadi": casadi_figures(arm, dyn), "torch": torch_figures(arm, dyn, count)}
+        results["robots"][robot] = entry
+        print(robot, json.dumps(entry, indent=1))
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "exports.json").write_text(json.dumps(results, indent=1) + "\n")
+    (RESULTS / "exports.md").write_text(markdown(results))
+    print(markdown(results))
+
+
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.2f}×" if b else "–"
+
+
+def markdown(results: dict) -> str:
+    """The tables of exports.md, each figure beside its target."""
+    count = results["states"]
+    lines = [f"JAX `jit(vmap(f))` and PyTorch (eager) over N = {count:,} states, CasADi one "
+             "call from Python; armdyn's C beside them in the same process.", "",
+             "| arm | quantity | JAX µs/state | C batch µs/state | JAX / C (target ≤ 2×) | "
+             "JAX / adam (target ≤ 0.05×) | jit compile (target ≤ 10 s) |",
+             "|---|---|---|---|---|---|---|"]
+    for robot, entry in results["robots"].items():
+        adam = entry["adam_jax"]
+        for name in ("M", "tau"):
+            figure = entry["jax"][name]
+            if adam and name in adam:
+                versus = _ratio(figure["jax_us"], adam[name])
+            elif robot == "ur5":
+                versus = (f"{figure['jax_us'] / ADAM_ISSUE[f'jax_{name}_us']:.3f}× of the "
+                          "issue's adam figure (adam not measured here)")
+            else:
+                versus = "adam not measured"
+            lines.append(f"| {robot} ({entry['dof']}) | {name} | {figure['jax_us']:.3f} | "
+                         f"{figure['c_us']:.3f} | {_ratio(figure['jax_us'], figure['c_us'])} | "
+                         f"{versus} | {figure['compile_s']:.2f} s |")
+    lines += ["", "| arm | quantity | CasADi µs/call | C µs/call | Pinocchio µs/call | "
+              "CasADi / adam's CasADi (target ≤ 0.1×) |", "|---|---|---|---|---|---|"]
+    for robot, entry in results["robots"].items():
+        for name in ("M", "tau"):
+            figure = entry["casadi"][name]
+            versus = (f"{figure['casadi'] / ADAM_ISSUE['casadi_M_us']:.3f}× of the issue's "
+                      "adam figure" if robot == "ur5" and name == "M" else "–")
+            lines.append(f"| {robot} | {name} | {figure['casadi']:.2f} | {figure['c']:.2f} | "
+                         f"{figure['pinocchio']:.2f} | {versus} |")
+    lines += ["", "| arm | device (threads) | PyTorch τ µs/state | C batch µs/state | "
+              "PyTorch / C (target ≤ 2×) |", "|---|---|---|---|---|"]
+    for robot, entry in results["robots"].items():
+        figure = entry["torch"]["tau"]
+        lines.append(f"| {robot} | {entry['torch']['device']} ({entry['torch']['threads']}) | "
+                     f"{figure['torch_us']:.3f} | {figure['c_us']:.3f} | "
+                     f"{_ratio(figure['torch_us'], figure['c_us'])} |")
+    adam_said = [f"{robot}: {entry['adam_jax']['error']}" for robot, entry in
+                 results["robots"].items() if entry["adam_jax"] and "error" in entry["adam_jax"]]
+    measured = any(entry["adam_jax"] for entry in results["robots"].values())
+    lines += ["", ("adam: " + "; ".join(adam_said)) if adam_said else (
+        "adam measured in the same process." if measured else
+        "adam was not measured: `import adam` fails here (it is not a dependency of armdyn); "
+        f"the issue's figures for UR5 on this machine: JAX M {ADAM_ISSUE['jax_M_us']} µs, τ "
+        f"{ADAM_ISSUE['jax_tau_us']} µs per state, CasADi M {ADAM_ISSUE['casadi_M_us']} µs a "
+        "call.")]
+    generate = ", ".join(f"{robot} {entry['generate_s']:.1f} s" for robot, entry in
+                         results["robots"].items())
+    version = results["versions"]
+    lines += ["", f"Not in the figures: generating the module (derivation, derivatives, "
+              f"printing) once per arm and process: {generate}.", "",
+              f"CPU: {results['cpu']}; " + ", ".join(f"{k} {v}" for k, v in version.items())
+              + f"; git {results['git']}; {results['created']}", ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main(*(int(a) for a in sys.argv[1:2]))
