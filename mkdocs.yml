@@ -70,6 +70,7 @@ nav:
       - Derivatives: guides/derivatives.md
       - Frames: guides/frames.md
       - The C export: guides/export.md
+      - JAX, PyTorch and CasADi: guides/exports.md
       - Lint and cross-engine checks: guides/lint-crosscheck.md
       - Robots of example-robot-data: guides/robots.md
   - Concepts:

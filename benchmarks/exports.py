@@ -105,6 +105,8 @@ def adam_figures(arm, count: int) -> dict | None:
 
 def casadi_figures(arm, dyn) -> dict:
     """µs per call of the exported CasADi M and τ from Python, armdyn's C, Pinocchio."""
+    import casadi as ca
+
     ns = dyn.to_casadi()
     q, dq, ddq = (x[:64] for x in _states(arm, 64, seed=1))
     reference = PinocchioReference(arm)
@@ -112,7 +114,10 @@ def casadi_figures(arm, dyn) -> dict:
     qp = [reference.to_q(x) for x in q]
     vp = [reference.to_v(x) for x in dq]
     ap = [reference.to_v(x) for x in ddq]
-    out = {}
+    x = ca.SX.sym("x", arm.dof)
+    trivial = ca.Function("trivial", [x], [2 * x])  # CasADi's own cost of a call from Python
+    out = {"trivial_us": compare_per_call({"trivial": (trivial, [(s,) for s in q])},
+                                          calls=3000)["trivial"].median}
     for name, casadi_f, ours, pinocchio_f, args, pin_args in (
             ("M", ns.M, dyn.M, pin.crba, [(x,) for x in q],
              [(model, data, x) for x in qp]),
@@ -198,7 +203,11 @@ def markdown(results: dict) -> str:
     lines += ["", "| arm | quantity | CasADi µs/call | C µs/call | Pinocchio µs/call | "
               "CasADi / adam's CasADi (target ≤ 0.1×) |", "|---|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():
-        for name in ("M", "tau"):
+        for name in ("M", "tau", "trivial_us"):
+            if name == "trivial_us":
+                lines.append(f"| {robot} | a Function of 2 x (CasADi's own cost of a call) | "
+                             f"{entry['casadi'][name]:.2f} | | | |")
+                continue
             figure = entry["casadi"][name]
             versus = (f"{figure['casadi'] / ADAM_ISSUE['casadi_M_us']:.3f}× of the issue's "
                       "adam figure" if robot == "ur5" and name == "M" else "–")

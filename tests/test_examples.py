@@ -26,12 +26,16 @@ MODELS = {
 }
 # example script -> the docs page whose first shell block runs it
 SCRIPTS = {"identify_design_arm.py": REPO / "docs" / "guides" / "identify.md"}
+# example script -> the package it needs (the test skips without it), run by
+# test_export_examples_solve
+EXPORT_SCRIPTS = {"casadi_opti_design_arm.py": "casadi", "jax_payload_fit.py": "jax"}
 
 
 def test_every_example_is_run():
     """A new example file must be added here (models) or be a pytest file (test_*.py)."""
     files = {path.name for path in EXAMPLES.glob("*.py")}
-    assert files - set(MODELS) - set(SCRIPTS) == {path.name for path in EXAMPLES.glob("test_*.py")}
+    assert files - set(MODELS) - set(SCRIPTS) - set(EXPORT_SCRIPTS) == {
+        path.name for path in EXAMPLES.glob("test_*.py")}
 
 
 @pytest.mark.parametrize("example, name", [(e, n) for e, (_, names) in MODELS.items()
@@ -44,6 +48,27 @@ def test_example_model_passes_armdyn_compare(capsys, example, name):
     assert code == 0, out
     if name == "alternative":
         assert "different valid factorisation" in out
+
+
+@pytest.mark.parametrize("script", sorted(EXPORT_SCRIPTS))
+def test_export_examples_solve(script, tmp_path, capsys):
+    """The Opti example solves (IPOPT from the casadi wheel) with the exported τ equal to
+    dyn.tau and writes its plot; the JAX fit finds the simulated mass within 1 %."""
+    pytest.importorskip(EXPORT_SCRIPTS[script], reason=f"{script} needs it")
+    if script.startswith("casadi"):
+        import casadi
+
+        if not casadi.has_nlpsol("ipopt"):
+            pytest.skip("this casadi has no IPOPT")
+    plot = tmp_path / "torques.png"
+    argv = ["--plot", str(plot)] if script.startswith("casadi") else ["--mass", "0.9"]
+    assert _run_script(EXAMPLES / script, argv) == 0, capsys.readouterr()
+    out = capsys.readouterr().out
+    if script.startswith("casadi"):
+        assert "against dyn.tau" in out and plot.stat().st_size > 0
+    else:
+        fitted = float(re.search(r"fitted (\S+) kg", out).group(1))
+        assert "simulated 0.9 kg" in out and abs(fitted - 0.9) <= 0.009
 
 
 @pytest.mark.parametrize("example", sorted(p.name for p in EXAMPLES.glob("test_*.py")))

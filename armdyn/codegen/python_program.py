@@ -97,7 +97,7 @@ def _ordered(found: list) -> list:
     return ordered
 
 
-def _prologue(source, kernel: Kernel, target: Target, used: set) -> list[str]:
+def _prologue(source, kernel: Kernel, target: Target, used: frozenset) -> list[str]:
     """Lines reading the inputs the statements use: ``c1 = jnp.cos(q[..., 0])``, ``p0 = ...``."""
     third = kernel.arguments[2] if len(kernel.arguments) > 2 and kernel.arguments[2] != "p" \
         else "ddq"

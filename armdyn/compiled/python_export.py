@@ -74,7 +74,7 @@ def namespace(request: BuildRequest, lang: str) -> types.ModuleType:
     module.__file__ = filename
     exec(compile(text, filename, "exec"), module.__dict__)  # noqa: S102 - armdyn's own text
     if hasattr(module, "InputError"):
-        module.InputError = InputError  # a ValueError, as the standalone module's
+        setattr(module, "InputError", InputError)  # a ValueError, as the standalone one
     return module
 
 
