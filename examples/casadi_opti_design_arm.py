@@ -5,8 +5,8 @@ Usage: python examples/casadi_opti_design_arm.py [--plot FILE.png] [--knots N]
 The exported τ (``dyn.to_casadi()``, a casadi.Function of SX) inside an optimisation: knots
 k = 0..N over T = 1.5 s, the accelerations piecewise constant (q and dq integrated exactly for
 that), rest at both ends, the joints within their URDF position and effort limits; minimise
-Σ |τ_k|² h. The solution's torques are then checked against armdyn's own ``dyn.tau`` on the same
-states, and plotted when asked.
+Σ |τ_k|² h (plus a small weight on the accelerations). The solution's torques are then checked
+against armdyn's own ``dyn.tau`` on the same states, and plotted when asked.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ URDF = Path(__file__).resolve().parents[1] / "urdf" / "design_arm.urdf"
 DURATION = 1.5  # s
 START = np.array([0.0, -0.5, 1.0, 0.0, 0.5, 0.0])
 GOAL = np.array([1.2, 0.4, -0.6, 1.0, -0.4, 1.5])
+SMOOTHING = 1e-3  # (N m)² per (rad/s²)²
 
 
 def solve(knots: int = 30):
@@ -48,7 +49,9 @@ def solve(knots: int = 30):
             opti.subject_to(opti.bounded(joint.lower, q[i, :], joint.upper))
         if joint.effort is not None:
             opti.subject_to(opti.bounded(-joint.effort, tau[i, :], joint.effort))
-    opti.minimize(h * ca.sumsqr(tau))
+    # A small weight on the accelerations: without it the light wrist joints chatter between
+    # knots (τ² alone barely sees their tiny inertia).
+    opti.minimize(h * ca.sumsqr(tau) + SMOOTHING * h * ca.sumsqr(ddq))
     for k in range(knots + 1):  # a straight line as the first guess
         opti.set_initial(q[:, k], START + (GOAL - START) * k / knots)
     opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
