@@ -266,6 +266,7 @@ def sweep_document(rows: list[SweepRow], samples: int, timeout: float,
 
 # Why a default run was refused, by a phrase of its reason: (phrase, cause), first match wins.
 _CAUSES = (("actuated paths", "several actuated paths (a tree: --tip picks a chain)"),
+           ("moves no mass or inertia", "a joint that moves no mass (M singular)"),
            (_ALLOW, "a non-physical inertia"),
            ("mimic", "a mimic joint on the chain"),
            ("no actuated joint", "no actuated joint"),

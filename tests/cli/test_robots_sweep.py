@@ -17,16 +17,16 @@ def _cache() -> str:
     return os.environ["ARMDYN_CACHE_DIR"]  # the test session's: models built once
 
 
-def test_the_sweep_passes_a_serial_arm_and_refuses_a_tree(tmp_path, capsys):
-    """A row per robot as armdyn validate ends: the pendulum passes (2 dof, error ~1e-15), baxter
-    is refused for its several actuated paths; the JSON and markdown hold both rows."""
+def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, capsys):
+    """A row per robot as armdyn validate ends: the pendulum passes (2 dof, error ~1e-15),
+    hector (a quadrotor: no actuated joint) is refused; the JSON and markdown hold both rows."""
     out, table = tmp_path / "robots.json", tmp_path / "robots.md"
-    code = cli.main(["robots", "--validate", "--only", "double_pendulum,baxter", "--samples",
+    code = cli.main(["robots", "--validate", "--only", "double_pendulum,hector", "--samples",
                      "1", "--json", str(out), "--markdown", str(table)])
     assert code == cli.ExitCode.OK
     printed = capsys.readouterr().out.splitlines()
     assert printed[1].split()[:4] == ["double_pendulum", "default", "PASS", "2"]
-    assert printed[2].split()[:4] == ["baxter", "default", "REFUSED", "-"]
+    assert printed[2].split()[:4] == ["hector", "default", "REFUSED", "-"]
     assert printed[-1] == "2 robots: 1 PASS, 0 FAIL, 1 REFUSED (default runs)"
     document = json.loads(out.read_text())
     assert document["schema"] == SWEEP_SCHEMA and not document["every_robot"]
@@ -35,11 +35,17 @@ def test_the_sweep_passes_a_serial_arm_and_refuses_a_tree(tmp_path, capsys):
     assert passed["joint_names"] == ["joint1", "joint2"]
     assert 0 <= passed["worst"][1] < 1e-9 and passed["reason"] == ""
     assert refused["result"] == "REFUSED" and refused["exit_code"] == 2
-    assert refused["reason"].startswith("tip link: not given and there are 5 actuated paths")
+    assert "has no actuated joint below it" in refused["reason"]
     markdown = table.read_text()
     assert "**1 PASS, 0 FAIL, 1 REFUSED**" in markdown
-    assert "Refused for: several actuated paths (a tree: --tip picks a chain) 1." in markdown
-    assert "| double_pendulum | PASS | 2 |" in markdown and "| baxter | REFUSED | – |" in markdown
+    assert "Refused for: no actuated joint 1." in markdown
+    assert "| double_pendulum | PASS | 2 |" in markdown and "| hector | REFUSED | – |" in markdown
+
+
+def test_a_tree_is_validated_whole():
+    """Baxter (two arms, a head pan: 19 joints, 5 actuated paths) passes with no options."""
+    row = sweep_robot("baxter", samples=1, cache_dir=_cache())
+    assert (row.result, row.dof, row.reason) == ("PASS", 19, ""), row
 
 
 def test_a_non_physical_refusal_names_the_option_the_sweep_retries_with():
