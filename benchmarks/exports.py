@@ -194,7 +194,7 @@ def markdown(results: dict) -> str:
                 versus = _ratio(figure["jax_us"], adam[name])
             elif robot == "ur5":
                 versus = (f"{figure['jax_us'] / ADAM_ISSUE[f'jax_{name}_us']:.3f}× of the "
-                          "issue's adam figure (adam not measured here)")
+                          "adam 0.5's figure (measured apart, adam not importable here)")
             else:
                 versus = "adam not measured"
             lines.append(f"| {robot} ({entry['dof']}) | {name} | {figure['jax_us']:.3f} | "
@@ -209,8 +209,8 @@ def markdown(results: dict) -> str:
                              f"{entry['casadi'][name]:.2f} | | | |")
                 continue
             figure = entry["casadi"][name]
-            versus = (f"{figure['casadi'] / ADAM_ISSUE['casadi_M_us']:.3f}× of the issue's "
-                      "adam figure" if robot == "ur5" and name == "M" else "–")
+            versus = (f"{figure['casadi'] / ADAM_ISSUE['casadi_M_us']:.3f}× of adam 0.5's "
+                      "figure" if robot == "ur5" and name == "M" else "–")
             lines.append(f"| {robot} | {name} | {figure['casadi']:.2f} | {figure['c']:.2f} | "
                          f"{figure['pinocchio']:.2f} | {versus} |")
     lines += ["", "| arm | device (threads) | PyTorch τ µs/state | C batch µs/state | "
@@ -226,7 +226,7 @@ def markdown(results: dict) -> str:
     lines += ["", ("adam: " + "; ".join(adam_said)) if adam_said else (
         "adam measured in the same process." if measured else
         "adam was not measured: `import adam` fails here (it is not a dependency of armdyn); "
-        f"the issue's figures for UR5 on this machine: JAX M {ADAM_ISSUE['jax_M_us']} µs, τ "
+        f"adam 0.5's figures for UR5 on this machine, measured apart: JAX M {ADAM_ISSUE['jax_M_us']} µs, τ "
         f"{ADAM_ISSUE['jax_tau_us']} µs per state, CasADi M {ADAM_ISSUE['casadi_M_us']} µs a "
         "call.")]
     generate = ", ".join(f"{robot} {entry['generate_s']:.1f} s" for robot, entry in

@@ -120,7 +120,7 @@ def main(argv=None) -> int:
     parser.add_argument("--urdf", default=str(DESIGN_ARM), help="the arm's URDF or .xacro")
     parser.add_argument("--base", metavar="LINK", help="base link (default: the URDF's root)")
     parser.add_argument("--tip", metavar="LINK",
-                        help="tip link (default: the end of the only actuated path)")
+                        help="tip link (default: every actuated joint, the whole tree)")
     parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
                         help="argument of a .xacro input (repeatable)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the true arm and noise")

@@ -116,9 +116,10 @@ def test_readme_commands_of_the_script_run(script, tmp_path, monkeypatch, capsys
 
 
 def test_identify_script_simulates_an_arm_with_a_gripper(tmp_path, capsys):
-    """Panda (example-robot-data) with ``--tip panda_hand``: its fingers are a second actuated
-    path, so without ``--tip`` the script says so in one line, exit 2 (issue 24, item 6); with
-    it, the 7 arm joints' t, q, τ are written, τ the true arm's (no noise asked)."""
+    """Panda (example-robot-data) with ``--tip panda_hand``: without ``--tip`` the whole robot
+    (fingers too) is modelled, so a trajectory of the 7 arm joints is refused in one line
+    naming the fingers' columns, exit 2; with it, the 7 arm joints' t, q, τ are written, τ the
+    true arm's (no noise asked)."""
     pytest.importorskip("example_robot_data")
     script = EXAMPLES / "identify_design_arm.py"
     panda = str(urdf_path("panda"))
@@ -135,7 +136,7 @@ def test_identify_script_simulates_an_arm_with_a_gripper(tmp_path, capsys):
     assert _run_script(script, argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("identify_design_arm.py: error: ") and len(err.splitlines()) == 1
-    assert "tip='panda_hand'" in err, err  # the library's words: the example prints its errors
+    assert "q.panda_finger_joint1, q.panda_finger_joint2 missing" in err, err  # the library's
     assert _run_script(script, [*argv, "--tip", "panda_hand"]) == 0, capsys.readouterr()
     data = read_csv(measured, arm.joint_names)
     assert data.samples == 200 and data.joint_names == tuple(arm.joint_names)

@@ -127,12 +127,16 @@ def test_an_unknown_root_joint_is_refused_listing_the_valid_ones(capsys):
 
 
 def test_lint_looks_at_an_allowed_chain_and_still_reports_its_links():
-    """lint refuses the chain by default (the import does); allowed, it lints it and each
-    non-physical link is an inertia-invalid error."""
+    """By default the import refuses the tree and lint goes link by link (each non-physical
+    link an inertia-invalid error, no chain checks); allowed, it lints the chain too."""
     from armdyn.checks.plausibility import ERROR, lint
 
-    with pytest.raises(URDFInertiaError, match="link2"):
-        lint(NONPHYSICAL)
+    refused = lint(NONPHYSICAL)
+    found = {(f.name, f.level) for f in refused.findings if f.id == "inertia-invalid"}
+    assert found == {("link2", ERROR), ("link3", ERROR)}, refused.table()
+    assert refused.tip == "" and not refused.passed  # no chain: linted link by link
+    with pytest.raises(URDFInertiaError, match="link2"):  # the import itself refuses it
+        armdyn.load_urdf(NONPHYSICAL)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NonPhysicalWarning)
         report = lint(NONPHYSICAL, allow_nonphysical=True)
