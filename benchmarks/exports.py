@@ -226,7 +226,8 @@ def markdown(results: dict) -> str:
     lines += ["", ("adam: " + "; ".join(adam_said)) if adam_said else (
         "adam measured in the same process." if measured else
         "adam was not measured: `import adam` fails here (it is not a dependency of armdyn); "
-        f"adam 0.5's figures for UR5 on this machine, measured apart: JAX M {ADAM_ISSUE['jax_M_us']} µs, τ "
+        "adam 0.5's figures for UR5 on this machine, measured apart: "
+        f"JAX M {ADAM_ISSUE['jax_M_us']} µs, τ "
         f"{ADAM_ISSUE['jax_tau_us']} µs per state, CasADi M {ADAM_ISSUE['casadi_M_us']} µs a "
         "call.")]
     generate = ", ".join(f"{robot} {entry['generate_s']:.1f} s" for robot, entry in
