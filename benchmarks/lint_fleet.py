@@ -24,7 +24,7 @@ from lxml import etree
 
 from armdyn.checks.plausibility import ERROR, lint
 from armdyn.errors import ArmdynError
-from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_names, robot_urdf
+from armdyn.urdf.example_robots import robot_names, robot_urdf
 
 
 def _meshed(path) -> tuple[int, int]:
@@ -47,7 +47,7 @@ def main(argv=None) -> int:
         share = next((str(p) for p in path.parents if p.name == "example-robot-data"), None)
         start = time.perf_counter()
         try:
-            report = lint(path, tip=DEFAULT_TIPS.get(name),
+            report = lint(path,
                           package_paths={"example-robot-data": share} if share else None)
         except ArmdynError as exc:  # the import refuses the file: not a lint finding
             print(f"{name}: refused on import: {exc}", file=sys.stderr)

@@ -68,7 +68,7 @@ from armdyn.compiled.c_extension import (
     find_c_compiler,
 )
 from armdyn.errors import ArmdynError, ArmdynWarning
-from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
+from armdyn.urdf.example_robots import robot_urdf
 
 # /2: goals ("targets", a model's "build_target_s") left the document; benchmarks/run.py
 # adds its own "targets" list (armdyn.bench.targets).
@@ -239,7 +239,7 @@ def default_models(folder: Path) -> list[ModelSpec]:
                       stacklevel=2)
     return design + [
         ModelSpec("ur5", robot_urdf("ur5")),
-        ModelSpec("panda", robot_urdf("panda"), tip=DEFAULT_TIPS["panda"]),
+        ModelSpec("panda", robot_urdf("panda"), tip="panda_hand"),  # the 7-DoF arm
         generated_model(7, folder),
     ]
 

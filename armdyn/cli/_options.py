@@ -11,7 +11,7 @@ from armdyn.arm import ROOT_JOINTS, load_urdf
 from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError, one_line
-from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
+from armdyn.urdf.example_robots import robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")
 # The URDF path of each --robot of the running command, and the name messages give it instead
@@ -203,9 +203,7 @@ def resolve_input(args, command: str, required: bool = True):
         return args.urdf, args.tip
     path = robot_urdf(args.robot)
     _ROBOT_LABELS[str(path)] = f"robot {args.robot} ({path.name})"
-    if getattr(args, "tips", None):
-        return path, args.tip
-    return path, args.tip or DEFAULT_TIPS.get(args.robot)
+    return path, args.tip
 
 
 def chain_tips(args, command: str) -> list[str] | None:

@@ -31,9 +31,9 @@ from armdyn.cli._sweep import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import ChainSelectionError, URDFError, UsageError
-from armdyn.urdf.example_robots import DEFAULT_TIPS, free_flyer, robot_names, robot_urdf
+from armdyn.urdf.example_robots import free_flyer, robot_names, robot_urdf
 
-HELP = "list the robots --robot NAME takes, with their default tip"
+HELP = "list the robots --robot NAME takes, with their joints (the whole tree)"
 
 
 def add_arguments(parser) -> None:
@@ -97,17 +97,17 @@ def _validate_all(args) -> int:
 def _list() -> int:
     """Print one line per robot, and a note on free-flyer robots.
 
-    Each line: name, base in example-robot-data, joints, base -> default tip (or why there
-    is none).
+    Each line: name, base in example-robot-data, joints of the whole robot, base -> tip (a
+    tree: its number of ends), or why it is not loadable.
     """
     names = robot_names()
-    lines = [f"{'robot':<28} {'base':<10} {'joints':>6}  chain (base -> default tip)"]
+    lines = [f"{'robot':<28} {'base':<10} {'joints':>6}  model (base -> tip, or a tree)"]
     for name in names:
         kind = "free-flyer" if free_flyer(name) else "fixed"
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                chain = load_urdf(robot_urdf(name), tip=DEFAULT_TIPS.get(name)).chain
+                chain = load_urdf(robot_urdf(name)).chain
         except ChainSelectionError as exc:
             several = exc.element == "tip link" and exc.name is None
             why = ("several actuated paths: give --tip LINK" if several else

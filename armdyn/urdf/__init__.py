@@ -12,12 +12,12 @@ base and tip, folding), and :mod:`~armdyn.urdf.example_robots` (example-robot-da
 
 from armdyn.urdf._xml import parse_xml
 from armdyn.urdf.build import chain_and_document, chain_from_string
-from armdyn.urdf.example_robots import DEFAULT_TIPS, robot_urdf
+from armdyn.urdf.example_robots import robot_urdf
 from armdyn.urdf.parameter_map import ParameterMap, read_parameter_file
 from armdyn.urdf.parameters import ParameterSpace, parameter_space
 from armdyn.urdf.read import read_urdf_bytes
 from armdyn.urdf.xacro import blame_argument, expand_xacro
 
-__all__ = ["DEFAULT_TIPS", "ParameterMap", "ParameterSpace", "blame_argument",
+__all__ = ["ParameterMap", "ParameterSpace", "blame_argument",
            "chain_and_document", "chain_from_string", "expand_xacro", "parameter_space",
            "parse_xml", "read_parameter_file", "read_urdf_bytes", "robot_urdf"]

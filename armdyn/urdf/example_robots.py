@@ -13,9 +13,6 @@ from armdyn.errors import MissingDependencyError, UnknownRobotError
 _LOADER_FIXES = {"ur3": "UR3Loader"}
 
 # Robots whose tree has several actuated paths: the chain armdyn picks for --robot.
-DEFAULT_TIPS = {"panda": "panda_hand", "panda_collision": "panda_hand"}
-
-
 def _loaders():
     try:
         import example_robot_data

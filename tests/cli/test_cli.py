@@ -68,9 +68,10 @@ def test_validate_without_derivatives_builds_only_the_model(capsys, monkeypatch)
 
 
 def test_validate_robot_by_name(capsys):
-    """--robot takes an example-robot-data robot (Panda: the 7-DoF arm, fingers locked)."""
+    """--robot takes an example-robot-data robot, modelled whole with no options (Panda: the
+    7-DoF arm and its two fingers, as Pinocchio's model of the URDF)."""
     code, out, _ = run(capsys, "validate", "--robot", "panda", "--samples", "5")
-    assert code == 0 and "panda (7 joints" in out
+    assert code == 0 and "panda (9 joints" in out
 
 
 def test_validate_links_named_like_joints(capsys):

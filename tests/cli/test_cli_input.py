@@ -20,8 +20,12 @@ def run(capsys, *argv):
 
 
 def test_inspect_derive_export_take_robot(capsys, tmp_path):
-    """inspect, derive and export read the URDF of --robot NAME (Panda: tip panda_hand)."""
+    """inspect, derive and export read the URDF of --robot NAME (Panda: the whole robot, or
+    the arm with --tip panda_hand)."""
     code, out, err = run(capsys, "inspect", "--robot", "panda")
+    assert code == 0, err
+    assert "9 joints" in out and "panda_finger_joint2" in out
+    code, out, err = run(capsys, "inspect", "--robot", "panda", "--tip", "panda_hand")
     assert code == 0, err
     assert "7 joints, panda_link0 -> panda_hand" in out
     code, out, err = run(capsys, "derive", "--robot", ROBOT, "-q", "g", "--entry", "2")
@@ -44,10 +48,13 @@ def test_snapshot_and_check_take_robot(capsys, tmp_path, monkeypatch):
 
 
 def test_bench_takes_robot():
-    """bench --robot NAME benchmarks that robot's URDF with its default tip."""
+    """bench --robot NAME benchmarks that robot's URDF (the whole robot; --tip one chain)."""
     args = _parser().parse_args(["bench", "--robot", "panda"])
     (spec,) = bench.models_from_args(args)
-    assert spec.tip == "panda_hand" and spec.path.name.startswith("panda")
+    assert spec.tip is None and spec.path.name.startswith("panda")
+    args = _parser().parse_args(["bench", "--robot", "panda", "--tip", "panda_hand"])
+    (spec,) = bench.models_from_args(args)
+    assert spec.tip == "panda_hand"
 
 
 @pytest.mark.parametrize("command", ["inspect", "derive", "export", "validate", "snapshot",
@@ -61,7 +68,7 @@ def test_urdf_and_robot_together_is_a_usage_error(capsys, command):
 
 def test_robots_lists_every_robot_robot_takes(capsys):
     """armdyn robots lists every robot --robot takes (example-robot-data's loaders with a
-    URDF, read at run time: so100 and so101 too), with joints and default tip, free-flyer
+    URDF, read at run time: so100 and so101 too), with the whole robot's joints, free-flyer
     robots marked; an unknown name's error counts the same list."""
     import example_robot_data
 
@@ -74,7 +81,7 @@ def test_robots_lists_every_robot_robot_takes(capsys):
     assert set(rows) == expected and "cassie" not in rows  # cassie: SDF only
     assert lines[-1].startswith(f"{len(expected)} robots.")
     assert rows["ur5"].split()[1:] == ["fixed", "6", "world", "->", "wrist_3_link"]
-    assert rows["panda"].split()[1:] == ["fixed", "7", "panda_link0", "->", "panda_hand"]
+    assert rows["panda"].split()[1:] == ["fixed", "9", "panda_link0:", "a", "tree,", "2", "ends"]
     assert rows["so100"].split()[1:3] == ["free-flyer", "6"]
     assert "so101" in rows
     assert rows["baxter"].split()[1:] == ["fixed", "19", "base:", "a", "tree,", "5", "ends"]
