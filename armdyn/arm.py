@@ -19,6 +19,7 @@ from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.floating import FloatingDynamics, virtual_chain
 from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
     JointTerms,
@@ -28,6 +29,7 @@ from armdyn.description import (
     parameter_names,
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
+from armdyn.methods import check_method
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
@@ -40,10 +42,10 @@ Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
 # ``{kind: values or "urdf"}``.
 JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
-Model = Union[Dynamics, ParametricDynamics]
+Model = Union[Dynamics, ParametricDynamics, FloatingDynamics]
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 4  # 4: kinematic trees (parents, tips; whole tree by default)
+CHAIN_FORMAT = 5  # 4: kinematic trees (parents, tips; whole tree by default); 5: root_joint
 
 
 class Arm:
@@ -72,8 +74,23 @@ class Arm:
 
     @property
     def dof(self) -> int:
-        """Number of actuated chain joints (coordinates of q)."""
+        """Number of actuated chain joints (a fixed base: the coordinates of q)."""
         return self.chain.dof
+
+    @property
+    def root_joint(self) -> str:
+        """``"fixed"`` or ``"free-flyer"`` (the base floats: see :attr:`nq`, :attr:`nv`)."""
+        return self.chain.root_joint
+
+    @property
+    def nq(self) -> int:
+        """Entries of q: n (fixed base), n + 7 for a free flyer ([x, y, z, qx, qy, qz, qw, …])."""
+        return self.chain.nq
+
+    @property
+    def nv(self) -> int:
+        """Entries of v, τ, ddq: n (fixed base), n + 6 for a free flyer ([linear, angular, …])."""
+        return self.chain.nv
 
     @property
     def frames(self) -> list[str]:
@@ -127,6 +144,8 @@ class Arm:
             InputError: a name or pattern matches no parameter (with the closest names), or a
                 bad joint term.
         """
+        if self.chain.floating:
+            return self._floating_dynamics(backend, method, parameters, joint_terms)
         empty = parameters is None or (not parameters and isinstance(
             parameters, (str, list, tuple, set, frozenset)))  # not 0 or False: refused below
         chosen = None if empty else self.parameter_map(parameters)
@@ -137,6 +156,24 @@ class Arm:
                 self.chain, backend=backend, method=method,
                 space=self.parameter_space if chosen else None, parameters=chosen,
                 joint_terms=terms)
+        return self._dynamics[key]
+
+    def _floating_dynamics(self, backend: str | None, method: str, parameters: Parameters,
+                           joint_terms: JointTermsChoice) -> Model:
+        """The free-flyer model (:mod:`armdyn.compiled.floating`) on the virtual chain's."""
+        if method == "christoffel":
+            raise InputError("method='christoffel' with a floating base: Christoffel symbols "
+                             "do not apply to the base's velocities (quasi-velocities in its own "
+                             "frame); use method='fast' (the recursive algorithms)")
+        check_method(method)
+        if parameters or joint_terms:
+            raise InputError("a floating base (root_joint='free-flyer') has no parametric model "
+                             "and no joint terms yet; load the arm with root_joint='fixed' for "
+                             "parameters= or joint_terms=")
+        key = ("floating", backend, method)
+        if key not in self._dynamics:
+            inner = compile_dynamics(virtual_chain(self.chain), backend=backend, method=method)
+            self._dynamics[key] = FloatingDynamics(self.chain, inner)
         return self._dynamics[key]
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
@@ -237,7 +274,7 @@ class Arm:
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict[str, str] | None = None,
               joint_terms_file: str | os.PathLike[str] | None = None,
-              tips: Sequence[str] | None = None) -> Arm:
+              tips: Sequence[str] | None = None, root_joint: str = "fixed") -> Arm:
     """Load the robot of a URDF (or ``.xacro``) file below ``base`` (default: root).
 
     Args:
@@ -251,18 +288,25 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
         joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
             the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
+        root_joint: ``"fixed"`` (default: the base does not move) or ``"free-flyer"``: the
+            URDF's root link floats, with Pinocchio's conventions (``JointModelFreeFlyer``):
+            q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7), v = [linear, angular
+            velocity of the base in the base frame, dq] (nv = n + 6), M of nv × nv, τ and
+            ddq of nv entries (the base's wrench and acceleration first).
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
-        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file.
+        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file;
+            an unknown ``root_joint``, or a floating base with a ``base`` not the root link.
     """
     if joint_terms_file is not None:
-        arm = load_urdf(path, base, tip, xacro_args, tips=tips)
+        arm = load_urdf(path, base, tip, xacro_args, tips=tips, root_joint=root_joint)
         arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
         return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
-                                                                           "<file>")), tips=tips)
+                                                                           "<file>")), tips=tips,
+                                root_joint=root_joint)
     if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
         raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
                                   "the path (str or os.PathLike) of a URDF or .xacro file, or "
@@ -271,7 +315,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source, tips), data)
+        return Arm(_chain(data, base, tip, source, tips, root_joint), data)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -280,7 +324,8 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
 
 
 def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                     source: str = "<string>", tips: Sequence[str] | None = None) -> Arm:
+                     source: str = "<string>", tips: Sequence[str] | None = None,
+                     root_joint: str = "fixed") -> Arm:
     """Load the robot of a URDF given as text or bytes (not a path), below ``base``.
 
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
@@ -291,7 +336,7 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source, tips), data)
+    return Arm(_chain(data, base, tip, source, tips, root_joint), data)
 
 
 def _refuse_text(path: object) -> None:
@@ -308,7 +353,7 @@ def _refuse_text(path: object) -> None:
 
 
 def _chain(data: bytes, base: str | None, tip: str | None, source: str,
-           tips: Sequence[str] | None = None) -> Chain:
+           tips: Sequence[str] | None = None, root_joint: str = "fixed") -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
@@ -326,7 +371,9 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
     tips = [tips] if isinstance(tips, str) else (None if tips is None else list(tips))
     key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
                                      parser, CHAIN_FORMAT]
-                                    + ([tips] if tips is not None else [])).encode()).hexdigest()
+                                    + ([tips] if tips is not None else [])
+                                    + ([root_joint] if root_joint != "fixed" else [])
+                                    ).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
         try:
@@ -343,7 +390,8 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        chain = chain_from_string(data, base=base, tip=tip, source=source, tips=tips)
+        chain = chain_from_string(data, base=base, tip=tip, source=source, tips=tips,
+                                  root_joint=root_joint)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)

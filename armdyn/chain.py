@@ -16,7 +16,11 @@ Conventions (the same as Pinocchio's):
   link, links hanging from it on fixed joints, and whole subtrees behind
   actuated joints that are not modelled (locked at 0). Its inertia is
   expressed in joint ``i``'s frame.
-* The base is fixed (a floating base would be a root joint above body ``-1``; not modelled).
+* The base is fixed (``Chain.root_joint == "fixed"``), or floats (``"free-flyer"``): then
+  the base is the URDF's root link, a body of its own (``Chain.base_inertia``: the root link
+  and everything fixed to it, in its frame) moved by a root joint with Pinocchio's
+  conventions, q = [x, y, z, qx, qy, qz, qw, joints…] and v = [linear, angular velocity of
+  the base in the base frame, dq] (nq = n + 7, nv = n + 6).
 """
 
 from __future__ import annotations
@@ -31,6 +35,10 @@ REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
 PRISMATIC = "prismatic"
 ACTUATED_TYPES = (REVOLUTE, CONTINUOUS, PRISMATIC)
+FIXED_BASE = "fixed"
+FREE_FLYER = "free-flyer"
+# The root joints a chain can have: name -> (entries of q, entries of v) it adds.
+ROOT_JOINTS = {FIXED_BASE: (0, 0), FREE_FLYER: (7, 6)}
 
 
 @dataclass(frozen=True)
@@ -171,6 +179,11 @@ class Chain:
             the joint's own; empty: a serial chain (joint i hangs from body i - 1).
         tips: the end links of a tree (each the first link of a body with no child
             joint); empty: a serial chain, whose end is ``tip``.
+        root_joint: ``"fixed"`` (the base does not move) or ``"free-flyer"`` (the base is a
+            free body: q gains [x, y, z, qx, qy, qz, qw] and v [linear, angular], first).
+        base_inertia: with a floating base, the mass properties of the base body (the root
+            link and every link fixed to it, or behind joints locked at 0) in the root
+            link's frame; None for a fixed base, whose own mass does not enter the model.
     """
 
     source: str
@@ -188,6 +201,23 @@ class Chain:
     fixed_parts: tuple[LinkPart, ...] = ()
     parents: tuple[int, ...] = ()
     tips: tuple[str, ...] = ()
+    root_joint: str = FIXED_BASE
+    base_inertia: Inertia | None = None
+
+    @property
+    def floating(self) -> bool:
+        """Whether the base moves (a root joint other than ``"fixed"``)."""
+        return self.root_joint != FIXED_BASE
+
+    @property
+    def nq(self) -> int:
+        """Entries of q: the root joint's (7 for a free flyer) and one per joint."""
+        return ROOT_JOINTS[self.root_joint][0] + len(self.joints)
+
+    @property
+    def nv(self) -> int:
+        """Entries of v, τ and ddq: the root joint's (6 for a free flyer) and one per joint."""
+        return ROOT_JOINTS[self.root_joint][1] + len(self.joints)
 
     @property
     def is_serial(self) -> bool:
@@ -241,8 +271,9 @@ class Chain:
 
     @property
     def total_mass(self) -> float:
-        """Mass that moves with the chain, kg (what is fixed to the base does not count)."""
-        return float(sum(body.inertia.mass for body in self.bodies))
+        """Mass that moves, kg (a fixed base's own mass does not count; a floating one's does)."""
+        base = self.base_inertia.mass if self.base_inertia is not None else 0.0
+        return float(base + sum(body.inertia.mass for body in self.bodies))
 
 
 def _plain(value: object) -> object:
@@ -273,6 +304,13 @@ def chain_to_dict(chain: Chain) -> dict:
             data[name] = list(data[name])
         else:
             del data[name]
+    # So is a fixed base's (as before floating bases).
+    if chain.root_joint == FIXED_BASE:
+        del data["root_joint"]
+    if chain.base_inertia is None:
+        del data["base_inertia"]
+    else:
+        data["base_inertia"] = _record(chain.base_inertia)
     return data
 
 
@@ -305,7 +343,11 @@ def chain_from_dict(data: dict) -> Chain:
                     "fixed_parts": tuple(_part(p) for p in data.get("fixed_parts", ())),
                     # absent from chains written before trees (serial chains)
                     "parents": tuple(int(p) for p in data.get("parents", ())),
-                    "tips": tuple(data.get("tips", ()))})
+                    "tips": tuple(data.get("tips", ())),
+                    # absent from chains written before floating bases (fixed bases)
+                    "root_joint": data.get("root_joint", FIXED_BASE),
+                    "base_inertia": (_inertia(data["base_inertia"]) if data.get("base_inertia")
+                                     else None)})
 
 
 @dataclass(frozen=True)

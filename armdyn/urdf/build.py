@@ -19,10 +19,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armdyn.chain import ACTUATED_TYPES, CONTINUOUS, Body, Chain, Inertia, Joint, LinkPart
+from armdyn.chain import (
+    ACTUATED_TYPES,
+    CONTINUOUS,
+    FIXED_BASE,
+    ROOT_JOINTS,
+    Body,
+    Chain,
+    Inertia,
+    Joint,
+    LinkPart,
+)
 from armdyn.errors import (
     ArmdynWarning,
     ChainSelectionError,
+    InputError,
     UnsupportedJointError,
     URDFAxisError,
     URDFStructureError,
@@ -44,7 +55,8 @@ _SUMS = ("give masses, lengths and inertias whose sums and products stay within 
 
 
 def chain_from_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                      source: str = "<string>", tips=None) -> Chain:
+                      source: str = "<string>", tips=None,
+                      root_joint: str = FIXED_BASE) -> Chain:
     """The chain (a kinematic tree) of a URDF's text below ``base``.
 
     Args:
@@ -55,15 +67,24 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
         source: names the URDF in messages (a file name).
         tips: end links of several chains whose union is modelled (the rest locked at 0);
             not together with ``tip``.
+        root_joint: ``"fixed"`` (default) or ``"free-flyer"``: the root link floats, a body
+            of its own (``Chain.base_inertia``), as Pinocchio's ``JointModelFreeFlyer``.
 
     Raises:
         URDFError: (a subclass of it) for anything that would not give a correct model.
+        InputError: an unknown ``root_joint``; a floating base with a ``base`` other than the
+            root link.
     """
+    check_root_joint(root_joint)
     data = text.encode() if isinstance(text, str) else text
     root = parse_xml(data, source)
     deferred = check_raw(root, source)
     robot = _yourdfpy_robot(data, source)
     tree = _Tree.from_robot(robot, source)
+    if root_joint != FIXED_BASE and base is not None and base != tree.root:
+        raise InputError(one_line(
+            f"{source}: base='{base}' with root_joint='{root_joint}': the root joint floats "
+            f"the URDF's root link '{tree.root}'; leave base out (or give base='{tree.root}')"))
     base, ends, chain_joints = _select_joints(tree, base, tip, tips)
     tip = ends[0]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
@@ -94,7 +115,16 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
                  links=tuple(link.name for link in robot.links),
                  fixed_parts=tuple(folded.fixed_parts),
                  parents=() if serial else tuple(folded.parents),
-                 tips=() if serial else tuple(ends))
+                 tips=() if serial else tuple(ends), root_joint=root_joint,
+                 base_inertia=None if root_joint == FIXED_BASE else folded.base_mass)
+
+
+def check_root_joint(root_joint: object) -> None:
+    """An :class:`InputError` unless ``root_joint`` names a root joint armdyn models."""
+    if root_joint not in ROOT_JOINTS:
+        known = ", ".join(f"'{name}'" for name in ROOT_JOINTS)
+        raise InputError(one_line(f"root_joint={root_joint!r:.40}: not a root joint armdyn "
+                                  f"models; give one of {known}"))
 
 
 def _yourdfpy_robot(data: bytes, source: str):
@@ -350,6 +380,7 @@ class _Folded:
     base_pose: tuple
     fixed_parts: list
     parents: list
+    base_mass: Inertia
 
 
 def _transform(matrix):
@@ -382,7 +413,7 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
                      masses=[Inertia.zero() for _ in chain_joints],
                      links=[[joint.child] for joint in chain_joints],
                      parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[],
-                     parents=[-1] * len(chain_joints))
+                     parents=[-1] * len(chain_joints), base_mass=Inertia.zero())
     poses = {tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
@@ -396,7 +427,10 @@ def _fold_bodies(tree: _Tree, base: str, chain_joints: list) -> _Folded:
                                                 *_transform(above.origin), own))
             if link_name != chain_joints[owner].child:
                 folded.links[owner].append(link_name)
-        elif link_name != tree.root:  # fixed to the world: kept as a frame
+        else:  # the mass of a floating base: links fixed to the root, in the root's frame
+            own = _link_inertia(tree.links[link_name])
+            folded.base_mass = folded.base_mass + own.transformed(rotation, translation)
+        if owner is None and link_name != tree.root:  # fixed to the world: kept as a frame
             above = tree.parent_joint[link_name]
             # Its inertia does not enter the model (and an off-chain link's is only warned
             # about): zero, so that the chain's numbers stay those the model uses.
