@@ -81,7 +81,11 @@ class PinocchioReference:
     def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
         self.model = _chain_model(arm, gravity, locked)
-        self.q_index, self.v_index, self.continuous = [], [], []
+        # A floating base: Pinocchio's free flyer is joint 1, q[0:7] and v[0:6], as armdyn's.
+        self.floating = arm.chain.floating
+        self.q_index = list(range(7)) if self.floating else []
+        self.v_index = list(range(6)) if self.floating else []
+        self.continuous = [False] * 7 if self.floating else []
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
             self.q_index.append(model_joint.idx_q)
@@ -89,7 +93,7 @@ class PinocchioReference:
             self.continuous.append(model_joint.nq == 2)
         self.v_index = np.array(self.v_index)
         self._square = np.ix_(self.v_index, self.v_index)
-        n = arm.dof
+        n = arm.chain.nv
         terms = joint_terms
         if terms is not None and terms.armature is not None:
             self.model.armature[self.v_index] = terms.armature
@@ -158,7 +162,7 @@ class PinocchioReference:
         """
         g = self.g(q)
         torque = self.tau(q, dq, ddq)
-        bias = self.tau(q, dq, np.zeros(len(q))) - self.friction(dq)
+        bias = self.tau(q, dq, np.zeros(len(dq))) - self.friction(dq)
         return {"M": self.M(q), "C": self.C(q, dq), "C·dq": bias - g,
                 "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
 
@@ -275,7 +279,8 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
     """
     try:
         text = urdf_text(arm.urdf_bytes, arm.source)
-        full = pin.buildModelFromXML(text)
+        full = (pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if arm.chain.floating
+                else pin.buildModelFromXML(text))
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
                                  f"Pinocchio could not build the model ({exc})",
@@ -302,9 +307,9 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
     if gravity is None and not np.array_equal(own, arm.chain.gravity):
         raise PinocchioMismatchError(f"Pinocchio's gravity {own} differs from armdyn's "
                                      f"{arm.chain.gravity}")
-    if model.nv != arm.dof:
+    if model.nv != arm.chain.nv:
         raise PinocchioMismatchError(f"{arm.source}: the reduced Pinocchio model has nv = "
-                                     f"{model.nv}, armdyn's chain {arm.dof} joints")
+                                     f"{model.nv}, armdyn's chain nv = {arm.chain.nv}")
     first = joint_id(model, arm.joint_names[0], arm.source) if arm.dof else 0
     if first and model.parents[first] == 0:  # the chain hangs from the world: translate it
         shift = np.array(model.jointPlacements[first].translation)

@@ -64,7 +64,8 @@ def sample_states(arm, samples: int, seed: int) -> dict:
         seed: seed of the random states.
 
     Returns:
-        ``{"q", "dq", "ddq"}``, arrays of shape (HAND_PICKED + samples, dof).
+        ``{"q", "dq", "ddq"}``, arrays of shape (HAND_PICKED + samples, dof); with a floating
+        base (HAND_PICKED + samples, nq) and (…, nv), the base's entries first.
 
     Raises:
         InputError: ``samples`` or ``seed`` out of range (:func:`check_state_options`).
@@ -81,4 +82,27 @@ def sample_states(arm, samples: int, seed: int) -> dict:
     q = np.vstack(picked_q + [rng.uniform(lower, upper, size=(samples, n))])
     dq = np.vstack(picked_dq + [rng.uniform(-v, v, size=(samples, n))])
     ddq = np.vstack(picked_ddq + [rng.uniform(-a, a, size=(samples, n))])
+    if arm.chain.floating:
+        return _with_floating_base(q, dq, ddq, seed)
     return {"q": q, "dq": dq, "ddq": ddq}
+
+
+def _with_floating_base(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, seed: int) -> dict:
+    """The joints' states with a free-flyer base's in front, Pinocchio's order.
+
+    The base's q is [x, y, z, qx, qy, qz, qw]: the first state at the origin with the identity
+    orientation, the others at random positions within ±PRISMATIC_RANGE m and uniformly
+    random unit quaternions; its velocity and acceleration are random within the ranges
+    (zero in the first state). A random stream of their own, so the joints' states are those
+    of the fixed base.
+    """
+    rng = np.random.default_rng([seed, 1])
+    count = q.shape[0]
+    position = rng.uniform(-PRISMATIC_RANGE, PRISMATIC_RANGE, size=(count, 3))
+    quaternion = rng.normal(size=(count, 4))
+    quaternion /= np.linalg.norm(quaternion, axis=1, keepdims=True)
+    velocity = rng.uniform(-VELOCITY_RANGE, VELOCITY_RANGE, size=(count, 6))
+    acceleration = rng.uniform(-ACCELERATION_RANGE, ACCELERATION_RANGE, size=(count, 6))
+    position[0], quaternion[0], velocity[0], acceleration[0] = 0.0, (0, 0, 0, 1), 0.0, 0.0
+    return {"q": np.hstack([position, quaternion, q]), "dq": np.hstack([velocity, dq]),
+            "ddq": np.hstack([acceleration, ddq])}

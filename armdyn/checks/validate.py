@@ -285,15 +285,16 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     C = dynamics.C(q, dq, *extra)
     ours = {"M": dynamics.M(q, *extra), "C": C, "C·dq": np.einsum("sij,sj->si", C, dq),
             "g": dynamics.g(q, *extra), "tau": dynamics.tau(q, dq, ddq, *extra),
-            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.dof,), extra)}
+            "ddq": _forward(dynamics.ddq, q, dq, taus, (arm.chain.nv,), extra)}
     if derivatives:
         ours.update(_derivatives({
             "tau_derivatives": dynamics.tau_derivatives(q, dq, ddq, *extra),
             "g_derivative": dynamics.g_derivative(q, *extra),
             "ddq_derivatives": _forward(dynamics.ddq_derivatives, q, dq, taus,
-                                        (3, arm.dof, arm.dof), extra),
+                                        (3, arm.chain.nv, arm.chain.nv), extra),
         }))
-    results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
+    coordinates = getattr(dynamics, "coordinates", arm.joint_names)  # a floating base's v
+    results = [quantity_result(name, ours[name], refs, rtol, atol, coordinates)
                for name, _ in VALIDATED + VALIDATED_DERIVATIVES if name in ours]
     report = make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                          parameters=list(getattr(dynamics, "parameters", [])))

@@ -16,7 +16,8 @@ __all__ = ["FLAGS", "flag_words"]
 # -> the flag of the commands that pass it.
 FLAGS = {"against": "--against", "base": "--base", "density": "--density",
          "entries": "--entry", "folder": "-o", "mass": "--mass", "masses": "--mass",
-         "out_urdf": "-o", "package_paths": "--package-path", "tip": "--tip"}
+         "out_urdf": "-o", "package_paths": "--package-path", "root_joint": "--root-joint",
+         "tip": "--tip"}
 # An argument starts the message or follows a space or "(": never inside a quoted name of the
 # user's (a link named 'tip=x' stays as it is).
 _ARGUMENT = re.compile(r"(?<![^\s(])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")

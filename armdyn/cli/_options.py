@@ -37,6 +37,14 @@ def add_chain_options(parser, base_help: str = "base link (default: the URDF's r
                         help=xacro_help)
 
 
+def add_root_joint_option(parser) -> None:
+    """--root-joint: a fixed base (default) or a floating one."""
+    parser.add_argument("--root-joint", metavar="NAME", default="fixed",
+                        help="the base's root joint: 'fixed' (default) or 'free-flyer' (the "
+                             "URDF's root link floats, Pinocchio's JointModelFreeFlyer: q is "
+                             "[x, y, z, qx, qy, qz, qw, joints], v [linear, angular, dq])")
+
+
 def add_state_options(parser, samples: int, seed: int) -> None:
     """--samples, --seed."""
     parser.add_argument("--samples", type=int, default=samples,
@@ -192,7 +200,8 @@ def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                     joint_terms_file=getattr(args, "joint_terms_file", None))
+                     joint_terms_file=getattr(args, "joint_terms_file", None),
+                     root_joint=getattr(args, "root_joint", "fixed"))
 
 
 def check_outputs(args) -> None:

@@ -20,6 +20,7 @@ def add_arguments(parser) -> None:
     """Options of ``armdyn validate URDF|--robot NAME``."""
     options.add_input_options(parser)
     options.add_chain_options(parser)
+    options.add_root_joint_option(parser)
     options.add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
     options.add_report_options(parser)
     options.add_parameter_option(parser)
@@ -39,7 +40,7 @@ def run(args) -> int:
     path, tip = options.resolve_input(args, "validate")
     arguments = options.xacro_args(args)
     arm = load_urdf(path, base=args.base, tip=tip, xacro_args=arguments,
-                    joint_terms_file=args.joint_terms_file)
+                    joint_terms_file=args.joint_terms_file, root_joint=args.root_joint)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
                       joint_terms=terms or None, derivatives=args.derivatives)

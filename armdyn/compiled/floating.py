@@ -161,6 +161,10 @@ def _integrate_base(base_q: np.ndarray, base_v: np.ndarray) -> np.ndarray:
     R = rotation_matrices(quaternion)
     moved = position + np.einsum("...ij,...j->...i", R, step)
     turned = _quaternion_product(quaternion, _exp3_quaternion(omega))
+    # Pinocchio's choice of sign: the hemisphere of q0 (a turn by more than π flips it), then
+    # its first-order normalisation.
+    turned = np.where(np.sum(turned * quaternion, axis=-1, keepdims=True) < 0, -turned, turned)
+    turned *= (3 - np.sum(turned * turned, axis=-1, keepdims=True)) / 2
     return np.concatenate([moved, turned], axis=-1)
 
 
@@ -291,8 +295,9 @@ class FloatingDynamics:
         if bad.size:
             s = int(bad[0])
             where = f" (state {s})" if q.shape[0] > 1 else ""
+            norm = float(norms[s])
             raise InputError(f"q{where}: the base quaternion q[3:7] = [qx, qy, qz, qw] = "
-                             f"{quaternion[s].tolist()} has norm {norms[s]!r}, not 1 (within "
+                             f"{quaternion[s].tolist()} has norm {norm!r}, not 1 (within "
                              f"{QUATERNION_TOL:g}); give a unit quaternion (armdyn never "
                              "normalises it for you)")
         virtual = np.zeros((q.shape[0], self.dof + 6))

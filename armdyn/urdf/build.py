@@ -96,6 +96,11 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
                 joint = tree.parent_joint[link_name]
                 raise _off_chain(source, joint, base, tip, chain_joints[carrier[link_name]])
             raise problem
+        if root_joint != FIXED_BASE and not isinstance(problem, UnsupportedJointError):
+            # a link fixed to the root: part of the floating base's body
+            warnings.warn(one_line(f"{problem} (kept as Pinocchio does: the link is part of "
+                                   "the floating base)"), URDFWarning, stacklevel=2)
+            continue
         warnings.warn(one_line(f"{problem} (ignored: the link does not move with the chain "
                                f"{base} -> {tip})"), URDFWarning, stacklevel=2)
     with np.errstate(over="ignore", invalid="ignore"):

@@ -1,0 +1,236 @@
+"""A floating base (``root_joint="free-flyer"``) against Pinocchio's ``JointModelFreeFlyer``.
+
+Real Pinocchio, real URDFs (solo12 and ANYmal of example-robot-data, the design arm on a
+floating base) and generated trees, at random states with random unit quaternions; the
+conventions are Pinocchio's exactly (q = [x, y, z, qx, qy, qz, qw, joints], v = [linear,
+angular velocity in the base frame, dq]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import armdyn
+from armdyn.chain import chain_from_dict, chain_to_dict
+from armdyn.checks.reference import PinocchioReference
+from armdyn.compiled import floating
+from armdyn.errors import InputError
+from conftest import urdf_path
+
+# Both sides are exact in double precision: relative 1e-12 of each quantity's largest entry
+# (M⁻¹ and the forward-dynamics derivatives carry M's condition number, ~1e3 on solo12).
+RTOL = 1e-12
+ATOL = 1e-12
+
+_arms: dict = {}
+
+
+def floating_arm(name: str):
+    """A robot (local or example-robot-data) on a free flyer, loaded once per session.
+
+    ``"design_arm"``: the design arm with a mass on its base link, which has none in the file
+    (a massless base makes M singular: turning the base about joint 1's axis and turning
+    joint 1 move the same bodies).
+    """
+    if name not in _arms:
+        if name == "design_arm":
+            text = urdf_path(name).read_text().replace(
+                '<link name="base_link"/>',
+                '<link name="base_link"><inertial><origin xyz="0.01 -0.02 0.03" rpy="0.3 0.2 '
+                '0.1"/><mass value="4.0"/><inertia ixx="0.03" ixy="0.001" ixz="0" iyy="0.04" '
+                'iyz="0.002" izz="0.05"/></inertial></link>')
+            assert "<mass value=\"4.0\"/>" in text
+            _arms[name] = armdyn.load_urdf_string(text, source="design_arm_floating.urdf",
+                                                  root_joint="free-flyer")
+        else:
+            _arms[name] = armdyn.load_urdf(urdf_path(name), root_joint="free-flyer")
+    return _arms[name]
+
+
+def random_tree_urdf(joints: int, seed: int) -> str:
+    """A URDF tree: each link hangs from a random earlier one (branching), all joint types.
+
+    Origins, axes and inertial frames are rotated at random; the inertias are physical.
+    """
+    rng = np.random.default_rng(seed)
+    kinds = ("revolute", "continuous", "prismatic")
+
+    def inertial() -> str:
+        principal = rng.uniform(0.01, 0.1, 3)
+        a, b, c = principal
+        # keep the triangle inequality: each moment below the sum of the others
+        principal = np.array([min(a, b + c), min(b, a + c), min(c, a + b)])
+        rpy = " ".join(f"{x:.6f}" for x in rng.uniform(-np.pi, np.pi, 3))
+        xyz = " ".join(f"{x:.6f}" for x in rng.uniform(-0.1, 0.1, 3))
+        return (f'<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="'
+                f'{rng.uniform(0.5, 3):.6f}"/><inertia ixx="{principal[0]:.6f}" ixy="0" ixz="0"'
+                f' iyy="{principal[1]:.6f}" iyz="0" izz="{principal[2]:.6f}"/></inertial>')
+
+    parts = [f'<robot name="tree{seed}"><link name="base">{inertial()}</link>']
+    for j in range(joints):
+        parent = "base" if j == 0 else rng.choice(["base", *[f"l{k}" for k in range(j)]])
+        kind = kinds[j % 3]
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        xyz = " ".join(f"{x:.6f}" for x in rng.uniform(-0.3, 0.3, 3))
+        rpy = " ".join(f"{x:.6f}" for x in rng.uniform(-np.pi, np.pi, 3))
+        limit = '' if kind == "continuous" else \
+            '<limit lower="-1.5" upper="1.5" effort="10" velocity="2"/>'
+        parts.append(f'<link name="l{j}">{inertial()}</link>'
+                     f'<joint name="j{j}" type="{kind}"><parent link="{parent}"/>'
+                     f'<child link="l{j}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
+                     f'<axis xyz="{" ".join(f"{x:.9f}" for x in axis)}"/>{limit}</joint>')
+    return "".join(parts) + "</robot>"
+
+
+def _check(arm, derivatives: bool = False, samples: int = 10):
+    report = armdyn.validate(arm, samples=samples, rtol=RTOL, atol=ATOL,
+                             derivatives=derivatives)
+    assert report.passed, report.table()
+    return report
+
+
+def test_solo12_every_quantity_and_derivative_matches_pinocchio():
+    """solo12 on a free flyer: M, C, C·v, g, τ, ddq and the tangent-space derivatives."""
+    arm = floating_arm("solo12")
+    assert (arm.nq, arm.nv, arm.dof) == (19, 18, 12)
+    report = _check(arm, derivatives=True)
+    assert {"M", "C·dq", "tau", "ddq", "∂τ/∂q", "∂ddq/∂dq"} <= {
+        q.name for q in report.quantities}
+
+
+def test_anymal_matches_pinocchio():
+    """ANYmal (its loader's free flyer): M, C, g, τ and ddq."""
+    _check(floating_arm("anymal"))
+
+
+def test_serial_arm_on_a_floating_base_matches_pinocchio():
+    """The design arm with its base link floating (a serial chain on a free flyer)."""
+    arm = floating_arm("design_arm")
+    assert arm.chain.base_inertia.mass == 4.0
+    _check(arm, derivatives=True)
+
+
+@pytest.mark.parametrize("joints, seed", [(4, 1), (9, 2)])
+def test_generated_trees_match_pinocchio(joints, seed):
+    """Random trees (branching, revolute, continuous and prismatic joints, rotated inertias)."""
+    arm = armdyn.load_urdf_string(random_tree_urdf(joints, seed), root_joint="free-flyer")
+    assert not arm.chain.is_serial
+    _check(arm)
+
+
+def test_entries_are_pinocchios_at_a_random_unit_quaternion(rng):
+    """The functions themselves (not only the report): rnea, aba, nonLinearEffects, crba."""
+    arm = floating_arm("solo12")
+    dyn = arm.dynamics()
+    reference = PinocchioReference(arm)
+    model, data = reference.model, reference.data
+    quaternion = rng.normal(size=4)
+    q = np.concatenate([rng.uniform(-1, 1, 3), quaternion / np.linalg.norm(quaternion),
+                        rng.uniform(-1, 1, arm.dof)])
+    v, a = rng.uniform(-2, 2, arm.nv), rng.uniform(-5, 5, arm.nv)
+    qp, vp, ap = reference.to_q(q), reference.to_v(v), reference.to_v(a)
+    scale = np.max(np.abs(pin.rnea(model, data, qp, vp, ap)))
+    np.testing.assert_allclose(dyn.tau(q, v, a), pin.rnea(model, data, qp, vp, ap)[
+        reference.v_index], rtol=0, atol=RTOL * scale)
+    np.testing.assert_allclose(dyn.nle(q, v), pin.nonLinearEffects(model, data, qp, vp)[
+        reference.v_index], rtol=0, atol=RTOL * scale)
+    np.testing.assert_allclose(dyn.M(q), reference.M(q), rtol=0, atol=1e-14)
+    # A batch gives the single states' results.
+    batch = dyn.tau(np.stack([q, q]), v, np.stack([a, 0 * a]))
+    np.testing.assert_allclose(batch[0], dyn.tau(q, v, a), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(batch[1], dyn.nle(q, v), rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("left_out, wrong", [
+    ("velocity_product", {"tau", "ddq"}), ("_coriolis_correction", {"C", "C·dq"})])
+def test_the_check_fails_without_the_base_corrections(monkeypatch, left_out, wrong):
+    """The free flyer differs from the virtual chain by c(v) (τ, ddq) and Δ(v) (C): caught."""
+    arm = floating_arm("design_arm")
+    monkeypatch.setattr(floating, left_out, lambda v: np.zeros(v.shape + (
+        (6,) if left_out == "_coriolis_correction" else ())))
+    report = armdyn.validate(arm, samples=4, rtol=RTOL, atol=ATOL, derivatives=False)
+    assert set(report.failed()) == wrong
+
+
+def test_neutral_integrate_difference_are_pinocchios(rng):
+    """neutral, integrate (SE(3) exponential) and difference (its logarithm) as Pinocchio's."""
+    arm = floating_arm("design_arm")  # no continuous joint: q is Pinocchio's q
+    dyn = arm.dynamics()
+    model = PinocchioReference(arm).model
+    np.testing.assert_array_equal(dyn.neutral(), pin.neutral(model))
+    for _ in range(5):
+        q0, q1 = (pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+                  for _ in range(2))
+        v = rng.uniform(-3, 3, arm.nv)
+        np.testing.assert_allclose(dyn.integrate(q0, v), pin.integrate(model, q0, v),
+                                   rtol=0, atol=1e-14)
+        np.testing.assert_allclose(dyn.difference(q0, q1), pin.difference(model, q0, q1),
+                                   rtol=0, atol=1e-12)
+        # the same configuration (q and -q are the same orientation)
+        back = dyn.integrate(q0, dyn.difference(q0, q1))
+        np.testing.assert_allclose(pin.difference(model, q1, back), 0, rtol=0, atol=1e-12)
+    small = np.full(arm.nv, 1e-9)  # the series near the identity
+    np.testing.assert_allclose(dyn.difference(q0, pin.integrate(model, q0, small)), small,
+                               rtol=1e-6, atol=0)
+
+
+def test_a_quaternion_not_of_unit_length_is_refused():
+    """Never normalised: one line naming q, the quaternion and its norm."""
+    dyn = floating_arm("design_arm").dynamics()
+    q = dyn.neutral()
+    q[3:7] = (0.0, 0.0, 0.0, 1.1)
+    with pytest.raises(InputError, match=r"^q: the base quaternion .* has norm 1\.1, not 1"):
+        dyn.M(q)
+    with pytest.raises(InputError, match=r"q \(state 1\): the base quaternion"):
+        dyn.g(np.stack([dyn.neutral(), q]))
+
+
+def test_wrong_lengths_say_nq_versus_nv():
+    """q given as long as v (or v as long as q) says which was expected and why."""
+    dyn = floating_arm("design_arm").dynamics()
+    n = dyn.dof
+    with pytest.raises(InputError, match=rf"^q has shape \({n + 6},\); expected \({n + 7},\) "
+                                         r".*q has 7 entries more than v: q is \[x, y, z, qx"):
+        dyn.M(np.zeros(n + 6))
+    with pytest.raises(InputError, match=rf"^v has shape \({n + 7},\); expected \({n + 6},\) "
+                                         r".*one entry fewer than q"):
+        dyn.C(dyn.neutral(), np.zeros(n + 7))
+    with pytest.raises(InputError, match=r"^ddq has shape \(3,\)"):
+        dyn.tau(dyn.neutral(), 0.0, np.zeros(3))
+
+
+def test_bad_root_joint_arguments_are_one_line_each():
+    """An unknown root joint, a base other than the root, the Christoffel method."""
+    with pytest.raises(InputError, match=r"root_joint='planer': not a root joint .* "
+                                         r"'fixed', 'free-flyer'"):
+        armdyn.load_urdf(urdf_path("design_arm"), root_joint="planer")
+    with pytest.raises(InputError, match=r"base='link2' with root_joint='free-flyer'"):
+        armdyn.load_urdf(urdf_path("design_arm"), base="link2", root_joint="free-flyer")
+    with pytest.raises(InputError, match=r"method='christoffel' with a floating base"):
+        floating_arm("design_arm").dynamics(method="christoffel")
+
+
+def test_chain_json_keeps_the_root_joint_and_old_chains_load_as_fixed():
+    """A floating chain round-trips; a chain written before floating bases is fixed."""
+    chain = floating_arm("design_arm").chain
+    back = chain_from_dict(chain_to_dict(chain))
+    assert back.root_joint == "free-flyer" and back.nq == chain.dof + 7
+    np.testing.assert_array_equal(back.base_inertia.inertia, chain.base_inertia.inertia)
+    fixed = armdyn.load_urdf(urdf_path("design_arm")).chain
+    data = chain_to_dict(fixed)
+    assert "root_joint" not in data and "base_inertia" not in data  # as before
+    assert chain_from_dict(data).root_joint == "fixed" and fixed.nq == fixed.nv == fixed.dof
+
+
+def test_validate_command_takes_root_joint(capsys):
+    """``armdyn validate --root-joint free-flyer`` compares with the free-flyer model."""
+    from armdyn.cli import main
+
+    code = main(["validate", "--robot", "solo12", "--root-joint", "free-flyer",
+                 "--samples", "2", "--no-derivatives"])
+    assert code == 0, capsys.readouterr()
+    assert main(["validate", str(urdf_path("design_arm")), "--root-joint", "planer"]) == 2
+    assert "--root-joint planer: not a root joint" in capsys.readouterr().err
