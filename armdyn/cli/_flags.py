@@ -17,7 +17,7 @@ __all__ = ["FLAGS", "flag_words"]
 FLAGS = {"against": "--against", "base": "--base", "density": "--density",
          "entries": "--entry", "folder": "-o", "mass": "--mass", "masses": "--mass",
          "out_urdf": "-o", "package_paths": "--package-path", "root_joint": "--root-joint",
-         "tip": "--tip"}
+         "tip": "--tip", "tips": "--tips"}
 # An argument starts the message or follows a space or "(": never inside a quoted name of the
 # user's (a link named 'tip=x' stays as it is).
 _ARGUMENT = re.compile(r"(?<![^\s(])(" + "|".join(FLAGS) + r")=(?:'([^']*)'|([-+\w.]+))?")
