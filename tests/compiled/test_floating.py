@@ -1,9 +1,9 @@
 """A floating base (``root_joint="free-flyer"``) against Pinocchio's ``JointModelFreeFlyer``.
 
 Real Pinocchio, real URDFs (solo12 and ANYmal of example-robot-data, the design arm on a
-floating base) and generated trees, at random states with random unit quaternions; the
-conventions are Pinocchio's exactly (q = [x, y, z, qx, qy, qz, qw, joints], v = [linear,
-angular velocity in the base frame, dq]).
+floating base; generated trees in ``tests/trees/test_floating_trees.py``), at random states
+with random unit quaternions; the conventions are Pinocchio's exactly (q = [x, y, z, qx, qy,
+qz, qw, joints], v = [linear, angular velocity in the base frame, dq]).
 """
 
 from __future__ import annotations
@@ -49,42 +49,6 @@ def floating_arm(name: str):
     return _arms[name]
 
 
-def random_tree_urdf(joints: int, seed: int) -> str:
-    """A URDF tree: each link hangs from a random earlier one (branching), all joint types.
-
-    Origins, axes and inertial frames are rotated at random; the inertias are physical.
-    """
-    rng = np.random.default_rng(seed)
-    kinds = ("revolute", "continuous", "prismatic")
-
-    def inertial() -> str:
-        principal = rng.uniform(0.01, 0.1, 3)
-        a, b, c = principal
-        # keep the triangle inequality: each moment below the sum of the others
-        principal = np.array([min(a, b + c), min(b, a + c), min(c, a + b)])
-        rpy = " ".join(f"{x:.6f}" for x in rng.uniform(-np.pi, np.pi, 3))
-        xyz = " ".join(f"{x:.6f}" for x in rng.uniform(-0.1, 0.1, 3))
-        return (f'<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="'
-                f'{rng.uniform(0.5, 3):.6f}"/><inertia ixx="{principal[0]:.6f}" ixy="0" ixz="0"'
-                f' iyy="{principal[1]:.6f}" iyz="0" izz="{principal[2]:.6f}"/></inertial>')
-
-    parts = [f'<robot name="tree{seed}"><link name="base">{inertial()}</link>']
-    for j in range(joints):
-        parent = "base" if j == 0 else rng.choice(["base", *[f"l{k}" for k in range(j)]])
-        kind = kinds[j % 3]
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        xyz = " ".join(f"{x:.6f}" for x in rng.uniform(-0.3, 0.3, 3))
-        rpy = " ".join(f"{x:.6f}" for x in rng.uniform(-np.pi, np.pi, 3))
-        limit = '' if kind == "continuous" else \
-            '<limit lower="-1.5" upper="1.5" effort="10" velocity="2"/>'
-        parts.append(f'<link name="l{j}">{inertial()}</link>'
-                     f'<joint name="j{j}" type="{kind}"><parent link="{parent}"/>'
-                     f'<child link="l{j}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
-                     f'<axis xyz="{" ".join(f"{x:.9f}" for x in axis)}"/>{limit}</joint>')
-    return "".join(parts) + "</robot>"
-
-
 def _check(arm, derivatives: bool = False, samples: int = 10):
     report = armdyn.validate(arm, samples=samples, rtol=RTOL, atol=ATOL,
                              derivatives=derivatives)
@@ -111,14 +75,6 @@ def test_serial_arm_on_a_floating_base_matches_pinocchio():
     arm = floating_arm("design_arm")
     assert arm.chain.base_inertia.mass == 4.0
     _check(arm, derivatives=True)
-
-
-@pytest.mark.parametrize("joints, seed", [(4, 1), (9, 2)])
-def test_generated_trees_match_pinocchio(joints, seed):
-    """Random trees (branching, revolute, continuous and prismatic joints, rotated inertias)."""
-    arm = armdyn.load_urdf_string(random_tree_urdf(joints, seed), root_joint="free-flyer")
-    assert not arm.chain.is_serial
-    _check(arm)
 
 
 def test_entries_are_pinocchios_at_a_random_unit_quaternion(rng):
