@@ -25,7 +25,9 @@ derivatives) serves it unchanged; these functions map the states and results.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import math
 
 import numpy as np
 
@@ -224,6 +226,7 @@ class FloatingDynamics:
         self.method = model.method
         self.joint_terms = model.joint_terms
         self._gravity = np.asarray(chain.gravity, dtype=float)
+        self._gravity_list = [float(x) for x in self._gravity]
 
     @property
     def timings(self) -> dict:
@@ -322,16 +325,64 @@ class FloatingDynamics:
         out[...] = result
         return out
 
+    # -- the fast path: one state as float64 arrays of the right shapes, no out ------------
+    # Python floats for the base's few numbers (NumPy's per-call overhead on 3- and 6-vectors
+    # costs more than the kernel); anything else, or a quaternion to refuse, takes the
+    # checked path above.
+
+    def _fast_base(self, q, *others):
+        """(virtual q, g_B as floats) of one state, or None: take the checked path."""
+        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.nq,):
+            return None
+        for other in others:
+            if type(other) is not np.ndarray or other.dtype != np.float64 or \
+                    other.shape != (self.nv,):
+                return None
+        px, py, pz, x, y, z, w = q[:7].tolist()
+        # (written so that NaN fails too; the joints' entries the kernels check)
+        if not (abs(math.sqrt(x * x + y * y + z * z + w * w) - 1) <= QUATERNION_TOL
+                and math.isfinite(px + py + pz)):
+            return None
+        tx, ty, tz = 2 * x, 2 * y, 2 * z
+        twx, twy, twz, txx, txy, txz = tx * w, ty * w, tz * w, tx * x, ty * x, tz * x
+        tyy, tyz, tzz = ty * y, tz * y, tz * z
+        g0, g1, g2 = self._gravity_list
+        gravity = (g0 * (1 - (tyy + tzz)) + g1 * (txy + twz) + g2 * (txz - twy),
+                   g0 * (txy - twz) + g1 * (1 - (txx + tzz)) + g2 * (tyz + twx),
+                   g0 * (txz + twy) + g1 * (tyz - twx) + g2 * (1 - (txx + tyy)))
+        virtual = np.zeros(self.dof + 6)
+        virtual[6:] = q[7:]
+        return virtual, gravity
+
+    @staticmethod
+    def _fast_shift(v, gravity) -> list:
+        """c(v) + [g_B; 0] as six floats."""
+        vx, vy, vz, wx, wy, wz = v[:6].tolist()
+        return [vy * wz - vz * wy + gravity[0], vz * wx - vx * wz + gravity[1],
+                vx * wy - vy * wx + gravity[2], wy * wz, -wx * wz, wx * wy]
+
     # -- the dynamics ------------------------------------------------------------------------
 
     def M(self, q, out=None):
         """Mass matrix, shape (nv, nv) or (N, nv, nv) (the base's rows and columns first)."""
+        fast = self._fast_base(q) if out is None else None
+        if fast is not None:
+            with contextlib.suppress(InputError):  # a non-finite joint: said below
+                return self.model.M(fast[0])
         (q,), batch = self._states([("q", q)])
         virtual, _ = self._configuration(q)
         return self._shaped(self.model.M(virtual), batch, out)
 
     def g(self, q, out=None):
         """Generalised gravity, shape (nv,) or (N, nv): −M[:, :3] Rᵀ g (the base's first)."""
+        fast = self._fast_base(q) if out is None else None
+        if fast is not None:
+            virtual, gravity = fast
+            zero = np.zeros(self.nv)
+            acceleration = zero.copy()
+            acceleration[:3] = gravity
+            with contextlib.suppress(InputError):
+                return self.model.tau(virtual, zero, -acceleration)
         (q,), batch = self._states([("q", q)])
         virtual, gravity = self._configuration(q)
         M = self.model.M(virtual)
@@ -339,6 +390,12 @@ class FloatingDynamics:
 
     def nle(self, q, v, out=None):
         """Nonlinear effects C(q, v) v + g(q) (Pinocchio's ``nonLinearEffects``), (nv,)."""
+        fast = self._fast_base(q, v) if out is None else None
+        if fast is not None:
+            acceleration = np.zeros(self.nv)
+            acceleration[:6] = self._fast_shift(v, fast[1])
+            with contextlib.suppress(InputError):
+                return self.model.tau(fast[0], v, -acceleration)
         (q, v), batch = self._states([("q", q), ("v", v)])
         virtual, gravity = self._configuration(q)
         ddq = -self._base_acceleration(gravity, v)
@@ -360,6 +417,12 @@ class FloatingDynamics:
 
     def tau(self, q, v, ddq, out=None):
         """Inverse dynamics τ = M ddq + C v + g, shape (nv,) or (N, nv) (Pinocchio's ``rnea``)."""
+        fast = self._fast_base(q, v, ddq) if out is None else None
+        if fast is not None:
+            shifted = ddq.copy()
+            shifted[:6] -= self._fast_shift(v, fast[1])
+            with contextlib.suppress(InputError):
+                return self.model.tau(fast[0], v, shifted)
         (q, v, ddq), batch = self._states([("q", q), ("v", v), ("ddq", ddq)])
         virtual, gravity = self._configuration(q)
         shifted = ddq.copy()
@@ -372,6 +435,12 @@ class FloatingDynamics:
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
+        fast = self._fast_base(q, v, tau) if out is None else None
+        if fast is not None:
+            with contextlib.suppress(InputError):
+                ddq = self.model.ddq(fast[0], v, tau)
+                ddq[:6] += self._fast_shift(v, fast[1])
+                return ddq
         (q, v, tau), batch = self._states([("q", q), ("v", v), ("tau", tau)])
         virtual, gravity = self._configuration(q)
         ddq = self.model.ddq(virtual, v, tau)

@@ -94,10 +94,19 @@ def test_entries_are_pinocchios_at_a_random_unit_quaternion(rng):
     np.testing.assert_allclose(dyn.nle(q, v), pin.nonLinearEffects(model, data, qp, vp)[
         reference.v_index], rtol=0, atol=RTOL * scale)
     np.testing.assert_allclose(dyn.M(q), reference.M(q), rtol=0, atol=1e-14)
-    # A batch gives the single states' results.
+    # A batch (the checked path) gives the single states' results (the fast path).
     batch = dyn.tau(np.stack([q, q]), v, np.stack([a, 0 * a]))
     np.testing.assert_allclose(batch[0], dyn.tau(q, v, a), rtol=0, atol=1e-13)
     np.testing.assert_allclose(batch[1], dyn.nle(q, v), rtol=0, atol=1e-13)
+    for name, args in (("M", (q,)), ("g", (q,)), ("nle", (q, v)), ("C", (q, v)),
+                       ("ddq", (q, v, a))):
+        single = getattr(dyn, name)(*args)
+        together = getattr(dyn, name)(*(np.stack([x, x]) for x in args))
+        np.testing.assert_allclose(together[1], single, rtol=0, atol=1e-12, err_msg=name)
+    bad = q.copy()
+    bad[9] = np.nan  # a joint: said of q, not of the virtual chain's coordinates
+    with pytest.raises(InputError, match=r"^q is not finite$"):
+        dyn.tau(bad, v, a)
 
 
 @pytest.mark.parametrize("left_out, wrong", [
