@@ -15,7 +15,7 @@ import numpy as np
 
 from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames, refuse_floating
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
@@ -203,6 +203,7 @@ class Arm:
             ``<link>.m, .mx, .my, .mz`` (m c), ``.Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz`` (the
             inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … .
         """
+        refuse_floating(self.chain, "inertial_parameters")
         terms = self.joint_terms(joint_terms)
         values = [body_parameters(body.inertia) for body in self.chain.bodies]
         values += [np.asarray(getattr(terms, kind), dtype=float) for kind in terms.kinds]
@@ -226,6 +227,7 @@ class Arm:
             ``.matrix`` (K), ``.relations`` (SymPy), ``.regressor(q, dq, ddq)`` (Y_b),
             ``.no_effect``, ``.values`` (β).
         """
+        refuse_floating(self.chain, "base_parameters")
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds

@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from armdyn.errors import InputError
+
 REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
 PRISMATIC = "prismatic"
@@ -274,6 +276,18 @@ class Chain:
         """Mass that moves, kg (a fixed base's own mass does not count; a floating one's does)."""
         base = self.base_inertia.mass if self.base_inertia is not None else 0.0
         return float(base + sum(body.inertia.mass for body in self.bodies))
+
+
+def refuse_floating(chain: Chain, what: str) -> None:
+    """An :class:`~armdyn.errors.InputError` when ``what`` meets a floating base (not modelled).
+
+    For the functions that would otherwise compute the fixed base's result of a floating
+    chain without saying so.
+    """
+    if chain.floating:
+        raise InputError(f"{what}: not modelled for a floating base yet "
+                         f"(root_joint='{chain.root_joint}'); load the robot with "
+                         "root_joint='fixed' (the default) for it")
 
 
 def _plain(value: object) -> object:

@@ -44,7 +44,7 @@ from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn._version import __version__
 from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.chain import Chain, chain_from_dict, chain_to_dict, refuse_floating
 from armdyn.checks.states import sample_states
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import InputError, ParameterWarning, SnapshotError, one_line
@@ -226,6 +226,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
             reproduce the URDF (:func:`check_nominal`), a bad joint term, or joint terms
             with parameters.
     """
+    refuse_floating(arm.chain, "snapshot")
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:

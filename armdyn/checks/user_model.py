@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from armdyn.arm import Arm
+from armdyn.chain import refuse_floating
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.validate import (
     DEFAULT_ATOL,
@@ -82,6 +83,7 @@ def compare(arm: Arm, *, M: Function | None = None, C: Function | None = None,
             tolerances.
         URDFInertiaError: ``ddq`` given and a joint moves no mass (M singular).
     """
+    refuse_floating(arm.chain, "compare")
     given = {name: function for name, function in zip(MODEL_QUANTITIES, (M, C, g, tau, ddq))
              if function is not None}
     if not given:

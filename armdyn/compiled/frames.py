@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from armdyn.chain import Frame, link_frames
+from armdyn.chain import Frame, link_frames, refuse_floating
 from armdyn.errors import FrameNotFoundError, InputError, one_line
 
 __all__ = ["REFERENCES", "FrameKernels", "FrameMethods", "acceleration", "com",
@@ -117,6 +117,7 @@ def _lambdify(program, inputs, exprs):
 
 def frame_kernels(dyn) -> FrameKernels:
     """The :class:`FrameKernels` of a model, made on first use and kept with it."""
+    refuse_floating(dyn.chain, "frames")
     kernels = dyn.__dict__.get("_frame_kernels")
     if kernels is None:
         kernels = dyn.__dict__["_frame_kernels"] = FrameKernels(dyn.chain)

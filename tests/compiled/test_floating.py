@@ -199,3 +199,31 @@ def test_validate_command_takes_root_joint(capsys):
     assert code == 0, capsys.readouterr()
     assert main(["validate", str(urdf_path("design_arm")), "--root-joint", "planer"]) == 2
     assert "--root-joint planer: not a root joint" in capsys.readouterr().err
+
+
+def _refused_calls(arm, tmp_path):
+    from armdyn.checks.crosscheck import crosscheck
+    from armdyn.checks.snapshot import make_snapshot
+    from armdyn.compiled import frames
+    from armdyn.identification.pipeline import identify
+
+    dyn = arm.dynamics()
+    return {"export_c": lambda: armdyn.export_c(arm, tmp_path),
+            "compare": lambda: armdyn.compare(arm, M=lambda q: np.eye(arm.nv)),
+            "snapshot": lambda: make_snapshot(arm),
+            "crosscheck": lambda: crosscheck(arm),
+            "identify": lambda: identify(arm, "measured.csv"),
+            "inertial_parameters": arm.inertial_parameters,
+            "base_parameters": arm.base_parameters,
+            "frames": lambda: frames.placement(dyn, dyn.neutral(), "link1")}
+
+
+@pytest.mark.parametrize("what", ["export_c", "compare", "snapshot", "crosscheck", "identify",
+                                  "inertial_parameters", "base_parameters", "frames"])
+def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
+    """Not silently the fixed base's result: one line naming the function and the fix."""
+    call = _refused_calls(floating_arm("design_arm"), tmp_path)[what]
+    with pytest.raises(InputError, match=rf"^{what}: not modelled for a floating base yet "
+                                         r"\(root_joint='free-flyer'\); load the robot with "
+                                         r"root_joint='fixed'"):
+        call()
