@@ -15,11 +15,18 @@ import numpy as np
 
 from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames, refuse_floating
+from armdyn.chain import (
+    PLANAR_BASE,
+    Chain,
+    chain_from_dict,
+    chain_to_dict,
+    link_frames,
+    refuse_floating,
+)
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
-from armdyn.compiled.floating import FloatingDynamics, virtual_chain
+from armdyn.compiled.floating import FloatingDynamics, floating_dynamics, virtual_chain
 from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
     JointTerms,
@@ -170,10 +177,13 @@ class Arm:
             raise InputError("a floating base (root_joint='free-flyer') has no parametric model "
                              "and no joint terms yet; load the arm with root_joint='fixed' for "
                              "parameters= or joint_terms=")
+        if self.chain.root_joint == PLANAR_BASE and np.any(self.chain.gravity[:2]):
+            raise InputError(f"root_joint='planar' with gravity {self.chain.gravity.tolist()}: "
+                             "a planar base moves in the x-y plane, so gravity must be along z")
         key = ("floating", backend, method)
         if key not in self._dynamics:
             inner = compile_dynamics(virtual_chain(self.chain), backend=backend, method=method)
-            self._dynamics[key] = FloatingDynamics(self.chain, inner)
+            self._dynamics[key] = floating_dynamics(self.chain, inner)
         return self._dynamics[key]
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
@@ -294,7 +304,9 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
             URDF's root link floats, with Pinocchio's conventions (``JointModelFreeFlyer``):
             q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7), v = [linear, angular
             velocity of the base in the base frame, dq] (nv = n + 6), M of nv × nv, τ and
-            ddq of nv entries (the base's wrench and acceleration first).
+            ddq of nv entries (the base's wrench and acceleration first); ``"planar"``: it
+            moves in the x-y plane (``JointModelPlanar``: q = [x, y, cos θ, sin θ, …],
+            v = [vx, vy, ω, …]).
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.

@@ -16,7 +16,8 @@ Conventions (the same as Pinocchio's):
   link, links hanging from it on fixed joints, and whole subtrees behind
   actuated joints that are not modelled (locked at 0). Its inertia is
   expressed in joint ``i``'s frame.
-* The base is fixed (``Chain.root_joint == "fixed"``), or floats (``"free-flyer"``): then
+* The base is fixed (``Chain.root_joint == "fixed"``), or floats (``"free-flyer"``; or moves
+  in the world's x-y plane, ``"planar"``: q = [x, y, cos θ, sin θ, …], v = [vx, vy, ω, …]): then
   the base is the URDF's root link, a body of its own (``Chain.base_inertia``: the root link
   and everything fixed to it, in its frame) moved by a root joint with Pinocchio's
   conventions, q = [x, y, z, qx, qy, qz, qw, joints…] and v = [linear, angular velocity of
@@ -39,8 +40,9 @@ PRISMATIC = "prismatic"
 ACTUATED_TYPES = (REVOLUTE, CONTINUOUS, PRISMATIC)
 FIXED_BASE = "fixed"
 FREE_FLYER = "free-flyer"
+PLANAR_BASE = "planar"
 # The root joints a chain can have: name -> (entries of q, entries of v) it adds.
-ROOT_JOINTS = {FIXED_BASE: (0, 0), FREE_FLYER: (7, 6)}
+ROOT_JOINTS = {FIXED_BASE: (0, 0), FREE_FLYER: (7, 6), PLANAR_BASE: (4, 3)}
 
 
 @dataclass(frozen=True)
@@ -181,8 +183,10 @@ class Chain:
             the joint's own; empty: a serial chain (joint i hangs from body i - 1).
         tips: the end links of a tree (each the first link of a body with no child
             joint); empty: a serial chain, whose end is ``tip``.
-        root_joint: ``"fixed"`` (the base does not move) or ``"free-flyer"`` (the base is a
-            free body: q gains [x, y, z, qx, qy, qz, qw] and v [linear, angular], first).
+        root_joint: ``"fixed"`` (the base does not move), ``"free-flyer"`` (the base is a
+            free body: q gains [x, y, z, qx, qy, qz, qw] and v [linear, angular], first) or
+            ``"planar"`` (it moves in the x-y plane: q gains [x, y, cos θ, sin θ], v
+            [vx, vy, ω]).
         base_inertia: with a floating base, the mass properties of the base body (the root
             link and every link fixed to it, or behind joints locked at 0) in the root
             link's frame; None for a fixed base, whose own mass does not enter the model.

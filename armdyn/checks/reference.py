@@ -81,11 +81,12 @@ class PinocchioReference:
     def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
         self.model = _chain_model(arm, gravity, locked)
-        # A floating base: Pinocchio's free flyer is joint 1, q[0:7] and v[0:6], as armdyn's.
+        # A floating base: Pinocchio's root joint is joint 1, its q and v first, as armdyn's.
         self.floating = arm.chain.floating
-        self.q_index = list(range(7)) if self.floating else []
-        self.v_index = list(range(6)) if self.floating else []
-        self.continuous = [False] * 7 if self.floating else []
+        base_q, base_v = arm.chain.nq - arm.dof, arm.chain.nv - arm.dof
+        self.q_index = list(range(base_q))
+        self.v_index = list(range(base_v))
+        self.continuous = [False] * base_q
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
             self.q_index.append(model_joint.idx_q)
@@ -279,8 +280,9 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
     """
     try:
         text = urdf_text(arm.urdf_bytes, arm.source)
-        full = (pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if arm.chain.floating
-                else pin.buildModelFromXML(text))
+        root = {"free-flyer": pin.JointModelFreeFlyer, "planar": pin.JointModelPlanar}.get(
+            arm.chain.root_joint)
+        full = pin.buildModelFromXML(text, root()) if root else pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
                                  f"Pinocchio could not build the model ({exc})",

@@ -82,6 +82,8 @@ def sample_states(arm, samples: int, seed: int) -> dict:
     q = np.vstack(picked_q + [rng.uniform(lower, upper, size=(samples, n))])
     dq = np.vstack(picked_dq + [rng.uniform(-v, v, size=(samples, n))])
     ddq = np.vstack(picked_ddq + [rng.uniform(-a, a, size=(samples, n))])
+    if arm.chain.root_joint == "planar":
+        return _with_planar_base(q, dq, ddq, seed)
     if arm.chain.floating:
         return _with_floating_base(q, dq, ddq, seed)
     return {"q": q, "dq": dq, "ddq": ddq}
@@ -106,3 +108,20 @@ def _with_floating_base(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, seed: in
     position[0], quaternion[0], velocity[0], acceleration[0] = 0.0, (0, 0, 0, 1), 0.0, 0.0
     return {"q": np.hstack([position, quaternion, q]), "dq": np.hstack([velocity, dq]),
             "ddq": np.hstack([acceleration, ddq])}
+
+
+def _with_planar_base(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, seed: int) -> dict:
+    """The joints' states with a planar base's in front: [x, y, cos θ, sin θ], [vx, vy, ω].
+
+    As :func:`_with_floating_base`: the first state at the origin, the others random.
+    """
+    rng = np.random.default_rng([seed, 2])
+    count = q.shape[0]
+    position = rng.uniform(-PRISMATIC_RANGE, PRISMATIC_RANGE, size=(count, 2))
+    angle = np.asarray(rng.uniform(-math.pi, math.pi, size=count))
+    angle[0] = 0.0
+    velocity = rng.uniform(-VELOCITY_RANGE, VELOCITY_RANGE, size=(count, 3))
+    acceleration = rng.uniform(-ACCELERATION_RANGE, ACCELERATION_RANGE, size=(count, 3))
+    position[0], velocity[0], acceleration[0] = 0.0, 0.0, 0.0
+    return {"q": np.hstack([position, np.cos(angle)[:, None], np.sin(angle)[:, None], q]),
+            "dq": np.hstack([velocity, dq]), "ddq": np.hstack([acceleration, ddq])}

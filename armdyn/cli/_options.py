@@ -46,9 +46,11 @@ def add_chain_options(parser, base_help: str = "base link (default: the URDF's r
 def add_root_joint_option(parser) -> None:
     """--root-joint: a fixed base (default) or a floating one."""
     parser.add_argument("--root-joint", metavar="NAME", default="fixed",
-                        help="the base's root joint: 'fixed' (default) or 'free-flyer' (the "
+                        help="the base's root joint: 'fixed' (default), 'free-flyer' (the "
                              "URDF's root link floats, Pinocchio's JointModelFreeFlyer: q is "
-                             "[x, y, z, qx, qy, qz, qw, joints], v [linear, angular, dq])")
+                             "[x, y, z, qx, qy, qz, qw, joints], v [linear, angular, dq]) or "
+                             "'planar' (it moves in the x-y plane, JointModelPlanar: q is "
+                             "[x, y, cos, sin, joints], v [vx, vy, w, dq])")
 
 
 def add_state_options(parser, samples: int, seed: int) -> None:

@@ -31,10 +31,20 @@ import math
 
 import numpy as np
 
-from armdyn.chain import FIXED_BASE, PRISMATIC, REVOLUTE, Body, Chain, Inertia, Joint
+from armdyn.chain import (
+    FIXED_BASE,
+    PLANAR_BASE,
+    PRISMATIC,
+    REVOLUTE,
+    Body,
+    Chain,
+    Inertia,
+    Joint,
+)
 from armdyn.errors import InputError, SingularMassMatrixError
 
-__all__ = ["BASE_Q", "BASE_V", "FloatingDynamics", "QUATERNION_TOL", "virtual_chain"]
+__all__ = ["BASE_Q", "BASE_V", "FloatingDynamics", "PlanarDynamics", "QUATERNION_TOL",
+           "floating_dynamics", "virtual_chain"]
 
 # The base's entries of q and of v, in Pinocchio's order.
 BASE_Q = ("x", "y", "z", "qx", "qy", "qz", "qw")
@@ -44,28 +54,36 @@ BASE_V = ("vx", "vy", "vz", "wx", "wy", "wz")
 QUATERNION_TOL = 1e-9
 # The virtual joints' names (not URDF names: '#' is not in a URDF joint name armdyn loads).
 _VIRTUAL = ("#base_x", "#base_y", "#base_z", "#base_rx", "#base_ry", "#base_rz")
+_VIRTUAL_PLANAR = ("#base_x", "#base_y", "#base_rz")
 
 
 def virtual_chain(chain: Chain) -> Chain:
     """The fixed-base chain whose model gives the floating one's (module docstring).
 
-    Six joints at the base (prismatic x, y, z, revolute x, y, z; bodies massless but the
-    last, which carries ``chain.base_inertia``), the chain's joints below them, no gravity.
+    A free flyer: six joints at the base (prismatic x, y, z, revolute x, y, z; bodies
+    massless but the last, which carries ``chain.base_inertia``), the chain's joints below
+    them, no gravity. A planar base: three (prismatic x, y, revolute z), with gravity (along
+    z, it is the same in the base frame whatever θ).
     """
     identity, zero = np.eye(3), np.zeros(3)
-    axes = list(np.eye(3)) * 2
+    planar = chain.root_joint == PLANAR_BASE
+    names = _VIRTUAL_PLANAR if planar else _VIRTUAL
+    axes = [np.eye(3)[k] for k in ((0, 1, 2) if planar else (0, 1, 2, 0, 1, 2))]
+    kinds = (PRISMATIC, PRISMATIC, REVOLUTE) if planar else (PRISMATIC,) * 3 + (REVOLUTE,) * 3
+    last = len(names) - 1
     root = chain.root
-    joints = tuple(Joint(name, PRISMATIC if k < 3 else REVOLUTE,
-                         root if k == 0 else f"{root}{_VIRTUAL[k - 1]}",
-                         root if k == 5 else f"{root}{name}", identity, zero, axes[k].copy())
-                   for k, name in enumerate(_VIRTUAL))
-    bodies = tuple(Body((f"{root}{name}",), Inertia.zero()) for name in _VIRTUAL[:5])
+    joints = tuple(Joint(name, kinds[k], root if k == 0 else f"{root}{names[k - 1]}",
+                         root if k == last else f"{root}{name}", identity, zero, axes[k].copy())
+                   for k, name in enumerate(names))
+    bodies = tuple(Body((f"{root}{name}",), Inertia.zero()) for name in names[:last])
     bodies += (Body((root,), chain.base_inertia or Inertia.zero()),)
-    parents = tuple(range(-1, 5)) + tuple(5 if p < 0 else p + 6 for p in chain.parent_indices)
+    parents = tuple(range(-1, last)) + tuple(last if p < 0 else p + last + 1
+                                             for p in chain.parent_indices)
     serial = all(p == i - 1 for i, p in enumerate(parents))
     return dataclasses.replace(
         chain, joints=joints + chain.joints, bodies=bodies + chain.bodies,
-        base_rotation=identity, base_translation=zero, gravity=np.zeros(3), links=(),
+        base_rotation=identity, base_translation=zero,
+        gravity=np.array(chain.gravity, dtype=float) if planar else np.zeros(3), links=(),
         fixed_parts=(), parents=() if serial else parents, root_joint=FIXED_BASE,
         base_inertia=None)
 
@@ -215,13 +233,17 @@ class FloatingDynamics:
         coordinates: the names of v's entries (``vx`` … ``wz``, then the joints).
     """
 
+    # Entries of the base in q and in v; the names of the base's entries of v.
+    _KQ, _KV = 7, 6
+    _BASE_V: tuple[str, ...] = BASE_V
+
     def __init__(self, chain: Chain, model) -> None:
         self.chain = chain
         self.model = model
         self.joint_names = chain.joint_names
         self.dof = chain.dof
         self.nq, self.nv = chain.nq, chain.nv
-        self.coordinates = [*BASE_V, *self.joint_names]
+        self.coordinates = [*self._BASE_V, *self.joint_names]
         self.backend = model.backend
         self.method = model.method
         self.joint_terms = model.joint_terms
@@ -239,7 +261,8 @@ class FloatingDynamics:
         return self.model.from_cache
 
     def __repr__(self) -> str:
-        return (f"FloatingDynamics({self.chain.robot_name!r}, free-flyer, nq={self.nq}, "
+        return (f"{type(self).__name__}({self.chain.robot_name!r}, {self.chain.root_joint}, "
+                f"nq={self.nq}, "
                 f"nv={self.nv}, backend={self.backend!r})")
 
     # -- inputs ------------------------------------------------------------------------------
@@ -314,6 +337,28 @@ class FloatingDynamics:
         out[:, :3] += gravity
         return out
 
+    def _base_q_derivative(self, M: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+        """∂τ/∂q of the base's tangent: translations 0, rotations −M[:, :3] [g_B]×."""
+        out = np.zeros(M.shape[:-1] + (6,))
+        out[:, :, 3:6] = -M[:, :, :3] @ _skew(gravity)
+        return out
+
+    @staticmethod
+    def _velocity_product_jacobian(base_v: np.ndarray) -> np.ndarray:
+        return velocity_product_jacobian(base_v)
+
+    @staticmethod
+    def _coriolis_correction(base_v: np.ndarray) -> np.ndarray:
+        return _coriolis_correction(base_v)
+
+    @staticmethod
+    def _integrate_base(base_q: np.ndarray, base_v: np.ndarray) -> np.ndarray:
+        return _integrate_base(base_q, base_v)
+
+    @staticmethod
+    def _difference_base(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        return _difference_base(q0, q1)
+
     @staticmethod
     def _shaped(result: np.ndarray, batch: tuple, out):
         result = result.reshape(batch + result.shape[1:])
@@ -380,27 +425,29 @@ class FloatingDynamics:
             virtual, gravity = fast
             zero = np.zeros(self.nv)
             acceleration = zero.copy()
-            acceleration[:3] = gravity
+            acceleration[:self._KV] = self._fast_shift(zero, gravity)
             with contextlib.suppress(InputError):
                 return self.model.tau(virtual, zero, -acceleration)
         (q,), batch = self._states([("q", q)])
         virtual, gravity = self._configuration(q)
-        M = self.model.M(virtual)
-        return self._shaped(-np.einsum("sij,sj->si", M[:, :, :3], gravity), batch, out)
+        zero = np.zeros((q.shape[0], self.nv))
+        full = zero.copy()
+        full[:, :self._KV] = -self._base_acceleration(gravity, zero)
+        return self._shaped(self.model.tau(virtual, zero, full), batch, out)
 
     def nle(self, q, v, out=None):
         """Nonlinear effects C(q, v) v + g(q) (Pinocchio's ``nonLinearEffects``), (nv,)."""
         fast = self._fast_base(q, v) if out is None else None
         if fast is not None:
             acceleration = np.zeros(self.nv)
-            acceleration[:6] = self._fast_shift(v, fast[1])
+            acceleration[:self._KV] = self._fast_shift(v, fast[1])
             with contextlib.suppress(InputError):
                 return self.model.tau(fast[0], v, -acceleration)
         (q, v), batch = self._states([("q", q), ("v", v)])
         virtual, gravity = self._configuration(q)
         ddq = -self._base_acceleration(gravity, v)
         full = np.zeros_like(v)
-        full[:, :6] = ddq
+        full[:, :self._KV] = ddq
         return self._shaped(self.model.tau(virtual, v, full), batch, out)
 
     def C(self, q, v, out=None):
@@ -412,7 +459,8 @@ class FloatingDynamics:
         virtual, _ = self._configuration(q)
         M = self.model.M(virtual)
         C = self.model.C(virtual, v)
-        C[:, :, :6] += M[:, :, :6] @ _coriolis_correction(v[:, :6])
+        k = self._KV
+        C[:, :, :k] += M[:, :, :k] @ self._coriolis_correction(v[:, :k])
         return self._shaped(C, batch, out)
 
     def tau(self, q, v, ddq, out=None):
@@ -420,13 +468,13 @@ class FloatingDynamics:
         fast = self._fast_base(q, v, ddq) if out is None else None
         if fast is not None:
             shifted = ddq.copy()
-            shifted[:6] -= self._fast_shift(v, fast[1])
+            shifted[:self._KV] -= self._fast_shift(v, fast[1])
             with contextlib.suppress(InputError):
                 return self.model.tau(fast[0], v, shifted)
         (q, v, ddq), batch = self._states([("q", q), ("v", v), ("ddq", ddq)])
         virtual, gravity = self._configuration(q)
         shifted = ddq.copy()
-        shifted[:, :6] -= self._base_acceleration(gravity, v)
+        shifted[:, :self._KV] -= self._base_acceleration(gravity, v)
         return self._shaped(self.model.tau(virtual, v, shifted), batch, out)
 
     def ddq(self, q, v, tau, out=None):
@@ -439,12 +487,12 @@ class FloatingDynamics:
         if fast is not None:
             with contextlib.suppress(InputError):
                 ddq = self.model.ddq(fast[0], v, tau)
-                ddq[:6] += self._fast_shift(v, fast[1])
+                ddq[:self._KV] += self._fast_shift(v, fast[1])
                 return ddq
         (q, v, tau), batch = self._states([("q", q), ("v", v), ("tau", tau)])
         virtual, gravity = self._configuration(q)
         ddq = self.model.ddq(virtual, v, tau)
-        ddq[:, :6] += self._base_acceleration(gravity, v)
+        ddq[:, :self._KV] += self._base_acceleration(gravity, v)
         return self._shaped(ddq, batch, out)
 
     # -- derivatives (Pinocchio's, in the tangent space) --------------------------------------
@@ -460,14 +508,15 @@ class FloatingDynamics:
 
     def _tau_derivatives(self, q, v, ddq):
         virtual, gravity = self._configuration(q)
+        k = self._KV
         shifted = ddq.copy()
-        shifted[:, :6] -= self._base_acceleration(gravity, v)
+        shifted[:, :k] -= self._base_acceleration(gravity, v)
         d_q, d_v, M = (np.array(x) for x in self.model.tau_derivatives(virtual, v, shifted))
-        # The base's pose enters only through g_B = Rᵀ g: R exp(δ) gives g_B + [g_B]× δ,
-        # and τ takes −g_B as the base's acceleration (∂τ/∂ddq = M).
-        d_q[:, :, :6] = 0.0
-        d_q[:, :, 3:6] = -M[:, :, :3] @ _skew(gravity)
-        d_v[:, :, :6] -= M[:, :, :6] @ velocity_product_jacobian(v[:, :6])
+        # The base's pose enters only through gravity in the base frame (a free flyer:
+        # g_B = Rᵀ g, R exp(δ) giving g_B + [g_B]× δ, and τ takes −g_B as the base's
+        # acceleration, ∂τ/∂ddq = M); the virtual joints' own columns do not apply.
+        d_q[:, :, :k] = self._base_q_derivative(M, gravity)
+        d_v[:, :, :k] -= M[:, :, :k] @ self._velocity_product_jacobian(v[:, :k])
         return d_q, d_v, M
 
     def ddq_derivatives(self, q, v, tau):
@@ -479,7 +528,7 @@ class FloatingDynamics:
         (q, v, tau), batch = self._states([("q", q), ("v", v), ("tau", tau)])
         virtual, gravity = self._configuration(q)
         ddq = self.model.ddq(virtual, v, tau)
-        ddq[:, :6] += self._base_acceleration(gravity, v)
+        ddq[:, :self._KV] += self._base_acceleration(gravity, v)
         d_q, d_v, M = self._tau_derivatives(q, v, ddq)
         Minv = _inverse(M)
         return tuple(x.reshape(batch + x.shape[1:]) for x in (-Minv @ d_q, -Minv @ d_v, Minv))
@@ -513,8 +562,9 @@ class FloatingDynamics:
         """The configuration q ⊕ v (Pinocchio's ``integrate``): the base moved by exp6(v)."""
         (q, v), batch = self._states([("q", q), ("v", v)])
         self._configuration(q)
-        out = np.concatenate([_integrate_base(q[:, :7], v[:, :6]), q[:, 7:] + v[:, 6:]],
-                             axis=1)
+        kq, kv = self._KQ, self._KV
+        out = np.concatenate([self._integrate_base(q[:, :kq], v[:, :kv]),
+                              q[:, kq:] + v[:, kv:]], axis=1)
         return out.reshape(batch + (self.nq,))
 
     def difference(self, q0, q1):
@@ -522,9 +572,132 @@ class FloatingDynamics:
         (q0, q1), batch = self._states([("q", q0), ("q", q1)])
         self._configuration(q0)
         self._configuration(q1)
-        out = np.concatenate([_difference_base(q0[:, :7], q1[:, :7]), q1[:, 7:] - q0[:, 7:]],
-                             axis=1)
+        kq = self._KQ
+        out = np.concatenate([self._difference_base(q0[:, :kq], q1[:, :kq]),
+                              q1[:, kq:] - q0[:, kq:]], axis=1)
         return out.reshape(batch + (self.nv,))
+
+
+class PlanarDynamics(FloatingDynamics):
+    """The same functions for a base moving in the world's x-y plane (``root_joint="planar"``).
+
+    Pinocchio's ``JointModelPlanar``: q = [x, y, cos θ, sin θ, joints…] (nq = n + 4), v =
+    [vx, vy, ω, dq…] (nv = n + 3), the base's velocity in its own frame; (cos θ, sin θ) not of
+    unit length is refused. The virtual chain (prismatic x, y, revolute z) keeps gravity,
+    which must be along z (then it is the same in the base frame whatever θ); its joints'
+    velocity product is c(v) = [ω vy, −ω vx, 0], Pinocchio's planar joint has none.
+    """
+
+    _KQ, _KV = 4, 3
+    _BASE_V = ("vx", "vy", "wz")
+
+    def _length_message(self, name: str, shape: tuple, size: int) -> str:
+        got = shape[-1] if shape else None
+        if name == "q":
+            why = f"q is [x, y, cos θ, sin θ, …] (nq = n + 4 = {self.nq} for {self.dof} joints)"
+            if got == self.nv:
+                why = f"q has one entry more than v: {why}; this looks like a v"
+        else:
+            why = f"{name} is [vx, vy, ω, …] (nv = n + 3 = {self.nv} for {self.dof} joints)"
+            if got == self.nq:
+                why = f"{name} has one entry fewer than q: {why}; this looks like a q"
+        return f"{name} has shape {shape}; expected ({size},) or (N, {size}): {why}"
+
+    def _configuration(self, q):
+        angle = q[:, 2:4]
+        norms = np.linalg.norm(angle, axis=1)
+        bad = np.flatnonzero(~(np.abs(norms - 1) <= QUATERNION_TOL))
+        if bad.size:
+            s = int(bad[0])
+            where = f" (state {s})" if q.shape[0] > 1 else ""
+            raise InputError(f"q{where}: the base's q[2:4] = [cos θ, sin θ] = "
+                             f"{angle[s].tolist()} has norm {float(norms[s])!r}, not 1 (within "
+                             f"{QUATERNION_TOL:g}); give a unit (cos θ, sin θ)")
+        virtual = np.zeros((q.shape[0], self.dof + 3))
+        virtual[:, 3:] = q[:, 4:]
+        return virtual, None
+
+    def _base_acceleration(self, gravity, v):
+        vx, vy, w = v[:, 0], v[:, 1], v[:, 2]
+        return np.stack([w * vy, -w * vx, np.zeros_like(w)], axis=1)
+
+    def _base_q_derivative(self, M, gravity):
+        return np.zeros(M.shape[:-1] + (3,))
+
+    @staticmethod
+    def _velocity_product_jacobian(base_v):
+        out = np.zeros(base_v.shape[:-1] + (3, 3))
+        vx, vy, w = np.moveaxis(base_v, -1, 0)
+        out[..., 0, 1], out[..., 0, 2] = w, vy
+        out[..., 1, 0], out[..., 1, 2] = -w, -vx
+        return out
+
+    @staticmethod
+    def _coriolis_correction(base_v):
+        out = np.zeros(base_v.shape[:-1] + (3, 3))
+        out[..., 1, 0] = base_v[..., 2]
+        out[..., 0, 1] = -base_v[..., 2]
+        return out
+
+    @staticmethod
+    def _integrate_base(base_q, base_v):
+        """The SE(2) exponential: p + R(θ) V(ω) v, θ + ω (as Pinocchio's, normalised)."""
+        c, s = base_q[:, 2], base_q[:, 3]
+        vx, vy, w = base_v[:, 0], base_v[:, 1], base_v[:, 2]
+        small = np.abs(w) < 1e-6
+        t = np.where(small, 1.0, w)
+        a = np.where(small, 1 - w**2 / 6, np.sin(t) / t)          # sin ω / ω
+        b = np.where(small, w / 2 - w**3 / 24, (1 - np.cos(t)) / t)  # (1 − cos ω) / ω
+        lx, ly = a * vx - b * vy, b * vx + a * vy
+        cw, sw = np.cos(w), np.sin(w)
+        c1, s1 = c * cw - s * sw, s * cw + c * sw
+        scale = (3 - (c1 * c1 + s1 * s1)) / 2
+        return np.stack([base_q[:, 0] + c * lx - s * ly, base_q[:, 1] + s * lx + c * ly,
+                         c1 * scale, s1 * scale], axis=1)
+
+    @staticmethod
+    def _difference_base(q0, q1):
+        """The SE(2) logarithm of M0⁻¹ M1."""
+        c0, s0, c1, s1 = q0[:, 2], q0[:, 3], q1[:, 2], q1[:, 3]
+        w = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+        dx, dy = q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]
+        px, py = c0 * dx + s0 * dy, -s0 * dx + c0 * dy
+        small = np.abs(w) < 1e-6
+        t = np.where(small, 1.0, w)
+        a = np.where(small, 1 - w**2 / 6, np.sin(t) / t)
+        b = np.where(small, w / 2 - w**3 / 24, (1 - np.cos(t)) / t)
+        det = a * a + b * b  # V = [[a, −b], [b, a]]
+        return np.stack([(a * px + b * py) / det, (-b * px + a * py) / det, w], axis=1)
+
+    def _fast_base(self, q, *others):
+        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.nq,):
+            return None
+        for other in others:
+            if type(other) is not np.ndarray or other.dtype != np.float64 or \
+                    other.shape != (self.nv,):
+                return None
+        px, py, c, s = q[:4].tolist()
+        if not (abs(math.sqrt(c * c + s * s) - 1) <= QUATERNION_TOL and math.isfinite(px + py)):
+            return None
+        virtual = np.zeros(self.dof + 3)
+        virtual[3:] = q[4:]
+        return virtual, None
+
+    @staticmethod
+    def _fast_shift(v, gravity) -> list:
+        vx, vy, w = v[:3].tolist()
+        return [w * vy, -w * vx, 0.0]
+
+    def neutral(self) -> np.ndarray:
+        """The origin of q: the base at the world's origin, θ = 0, joints at 0."""
+        q = np.zeros(self.nq)
+        q[2] = 1.0
+        return q
+
+
+def floating_dynamics(chain: Chain, model) -> FloatingDynamics:
+    """The model of a floating chain (free flyer or planar) on its virtual chain's ``model``."""
+    return (PlanarDynamics if chain.root_joint == PLANAR_BASE else FloatingDynamics)(chain, model)
 
 
 def _inverse(M: np.ndarray) -> np.ndarray:

@@ -27,14 +27,15 @@ ATOL = 1e-12
 _arms: dict = {}
 
 
-def floating_arm(name: str):
+def floating_arm(name: str, root_joint: str = "free-flyer"):
     """A robot (local or example-robot-data) on a free flyer, loaded once per session.
 
     ``"design_arm"``: the design arm with a mass on its base link, which has none in the file
     (a massless base makes M singular: turning the base about joint 1's axis and turning
     joint 1 move the same bodies).
     """
-    if name not in _arms:
+    key = (name, root_joint)
+    if key not in _arms:
         if name == "design_arm":
             text = urdf_path(name).read_text().replace(
                 '<link name="base_link"/>',
@@ -42,11 +43,11 @@ def floating_arm(name: str):
                 '0.1"/><mass value="4.0"/><inertia ixx="0.03" ixy="0.001" ixz="0" iyy="0.04" '
                 'iyz="0.002" izz="0.05"/></inertial></link>')
             assert "<mass value=\"4.0\"/>" in text
-            _arms[name] = armdyn.load_urdf_string(text, source="design_arm_floating.urdf",
-                                                  root_joint="free-flyer")
+            _arms[key] = armdyn.load_urdf_string(text, source="design_arm_floating.urdf",
+                                                 root_joint=root_joint)
         else:
-            _arms[name] = armdyn.load_urdf(urdf_path(name), root_joint="free-flyer")
-    return _arms[name]
+            _arms[key] = armdyn.load_urdf(urdf_path(name), root_joint=root_joint)
+    return _arms[key]
 
 
 def _check(arm, derivatives: bool = False, samples: int = 10):
@@ -170,7 +171,7 @@ def test_wrong_lengths_say_nq_versus_nv():
 def test_bad_root_joint_arguments_are_one_line_each():
     """An unknown root joint, a base other than the root, the Christoffel method."""
     with pytest.raises(InputError, match=r"root_joint='planer': not a root joint .* "
-                                         r"'fixed', 'free-flyer'"):
+                                         r"'fixed', 'free-flyer', 'planar'"):
         armdyn.load_urdf(urdf_path("design_arm"), root_joint="planer")
     with pytest.raises(InputError, match=r"base='link2' with root_joint='free-flyer'"):
         armdyn.load_urdf(urdf_path("design_arm"), base="link2", root_joint="free-flyer")
@@ -227,3 +228,51 @@ def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
                                          r"\(root_joint='free-flyer'\); load the robot with "
                                          r"root_joint='fixed'"):
         call()
+
+
+# --------------------------------------------------------------------------- planar
+
+
+@pytest.mark.parametrize("name", ["solo12", "design_arm"])
+def test_a_planar_base_matches_pinocchio(name):
+    """``root_joint="planar"``: q = [x, y, cos θ, sin θ, …], every quantity and derivative."""
+    arm = floating_arm(name, "planar")
+    assert (arm.nq, arm.nv) == (arm.dof + 4, arm.dof + 3)
+    report = armdyn.validate(arm, samples=8, rtol=RTOL, atol=ATOL,
+                             dynamics=arm.dynamics(backend="numpy"))
+    assert report.passed, report.table()
+
+
+def test_planar_neutral_integrate_difference_are_pinocchios(rng):
+    """The SE(2) exponential and logarithm as Pinocchio's JointModelPlanar's."""
+    arm = floating_arm("design_arm", "planar")
+    dyn = arm.dynamics(backend="numpy")
+    model = PinocchioReference(arm).model
+    np.testing.assert_array_equal(dyn.neutral(), pin.neutral(model))
+    for _ in range(5):
+        q0, q1 = (pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+                  for _ in range(2))
+        v = rng.uniform(-3, 3, arm.nv)
+        np.testing.assert_allclose(dyn.integrate(q0, v), pin.integrate(model, q0, v),
+                                   rtol=0, atol=1e-14)
+        np.testing.assert_allclose(dyn.difference(q0, q1), pin.difference(model, q0, q1),
+                                   rtol=0, atol=1e-12)
+
+
+def test_planar_bad_inputs_are_one_line():
+    """(cos θ, sin θ) not unit, q as long as v, gravity not along z."""
+    import dataclasses
+
+    arm = floating_arm("design_arm", "planar")
+    dyn = arm.dynamics(backend="numpy")
+    q = dyn.neutral()
+    q[2:4] = (0.6, 0.7)
+    with pytest.raises(InputError, match=r"^q: the base's q\[2:4\] = \[cos θ, sin θ\] = "
+                                         r"\[0\.6, 0\.7\] has norm"):
+        dyn.tau(q, 0.0, 0.0)
+    with pytest.raises(InputError, match=r"q has one entry more than v: q is \[x, y, cos θ"):
+        dyn.M(np.zeros(arm.nv))
+    tilted = armdyn.Arm(dataclasses.replace(arm.chain, gravity=np.array([1.0, 0.0, -9.8])),
+                        arm.urdf_bytes)
+    with pytest.raises(InputError, match=r"gravity must be along z"):
+        tilted.dynamics()

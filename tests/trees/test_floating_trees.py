@@ -1,4 +1,4 @@
-"""Random trees on a free-flyer base against Pinocchio's ``JointModelFreeFlyer``.
+"""Random trees on a floating base against Pinocchio's ``JointModelFreeFlyer`` (and planar).
 
 The trees of :mod:`random_trees` (branching 1–4, revolute, continuous and prismatic joints,
 rotated origins and inertial frames, fixed joints between) with a mass on their base link (a
@@ -21,15 +21,18 @@ BASE = ('<link name="base"><inertial><origin xyz="0.02 -0.01 0.03" rpy="0.4 -0.2
         'iyz="0.001" izz="0.04"/></inertial></link>')
 
 
-@pytest.mark.parametrize("joints, branching, seed", [(3, 3, 0), (6, 2, 1), (9, 4, 2),
-                                                     (5, 1, 3)])
-def test_random_trees_on_a_free_flyer_match_pinocchio(joints, branching, seed):
-    """M, C, C·v, g, τ, ddq and the tangent-space derivatives of each tree on a free flyer."""
+@pytest.mark.parametrize("joints, branching, seed, root_joint", [
+    (3, 3, 0, "free-flyer"), (6, 2, 1, "free-flyer"), (9, 4, 2, "free-flyer"),
+    (5, 1, 3, "free-flyer"), (4, 2, 4, "planar"), (7, 3, 5, "planar")])
+def test_random_trees_on_a_floating_base_match_pinocchio(joints, branching, seed, root_joint):
+    """M, C, C·v, g, τ, ddq and the tangent-space derivatives of each tree on a free flyer
+    (or a planar base, Pinocchio's JointModelPlanar)."""
     text = random_tree(joints, branching, seed)
     assert '<link name="base"/>' in text
     arm = armdyn.load_urdf_string(text.replace('<link name="base"/>', BASE),
-                                  root_joint="free-flyer")
-    assert (arm.nq, arm.nv) == (joints + 7, joints + 6)
+                                  root_joint=root_joint)
+    extra = {"free-flyer": (7, 6), "planar": (4, 3)}[root_joint]
+    assert (arm.nq, arm.nv) == (joints + extra[0], joints + extra[1])
     report = armdyn.validate(arm, samples=4, rtol=RTOL, atol=RTOL,
                              dynamics=arm.dynamics(backend="numpy"))
     assert report.passed, report.table()
