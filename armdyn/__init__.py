@@ -21,7 +21,7 @@ from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
 from armdyn.checks.user_model import compare
 from armdyn.checks.validate import ValidationReport, validate
-from armdyn.compiled import Dynamics, ParametricDynamics
+from armdyn.compiled import Dynamics, FloatingDynamics, ParametricDynamics, PlanarDynamics
 from armdyn.compiled.export import export_c
 from armdyn.errors import (
     ArmdynError,
@@ -51,6 +51,7 @@ __all__ = [
     "CompilationError",
     "Dynamics",
     "FallbackWarning",
+    "FloatingDynamics",
     "Identification",
     "IdentificationError",
     "InputError",
@@ -58,6 +59,7 @@ __all__ = [
     "ParameterWarning",
     "ParametricDynamics",
     "PinocchioMismatchError",
+    "PlanarDynamics",
     "SingularMassMatrixError",
     "SnapshotError",
     "URDFError",

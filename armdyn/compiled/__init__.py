@@ -10,6 +10,7 @@ from armdyn.compiled.dynamics import (
                                    ParametricDynamics,
                                    Quantity,
 )
+from armdyn.compiled.floating import FloatingDynamics, PlanarDynamics
 from armdyn.compiled.progress import set_progress
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import (
@@ -27,9 +28,11 @@ __all__ = [
     "C_FLAGS",
     "DERIVATIVE_QUANTITIES",
     "Dynamics",
+    "FloatingDynamics",
     "KernelSet",
     "METHODS",
     "ParametricDynamics",
+    "PlanarDynamics",
     "QUANTITIES",
     "Quantity",
     "Regressors",
