@@ -16,7 +16,7 @@ import threading
 import time
 from pathlib import Path
 
-from armdyn.chain import Chain
+from armdyn.chain import Chain, refuse_floating
 from armdyn.compiled import artifacts, backend_choice
 from armdyn.compiled.disk_cache import entry_lock, models_folder, read_entry, store, writable
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
@@ -63,6 +63,7 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
         InputError: unknown method (as :func:`armdyn.symbolic.equations.derive`).
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
+    refuse_floating(chain, "compile_dynamics (arm.dynamics() builds a floating base's model)")
     chosen = backend_choice.choose_backend(backend, method)
     if parameters and not isinstance(parameters, ParameterMap):
         parameters = ParameterMap.of_names(space, parameters)

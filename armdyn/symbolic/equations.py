@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import symengine as se
 
-from armdyn.chain import Chain
+from armdyn.chain import Chain, refuse_floating
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
@@ -96,6 +96,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     Raises:
         InputError: an unknown method.
     """
+    refuse_floating(chain, "derive")
     check_method(method)
     program = Program()
     if names and not isinstance(names, ParameterMap):

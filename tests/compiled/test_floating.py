@@ -206,7 +206,9 @@ def _refused_calls(arm, tmp_path):
     from armdyn.checks.crosscheck import crosscheck
     from armdyn.checks.snapshot import make_snapshot
     from armdyn.compiled import frames
+    from armdyn.compiled.build import compile_dynamics
     from armdyn.identification.pipeline import identify
+    from armdyn.symbolic.equations import derive
 
     dyn = arm.dynamics()
     return {"export_c": lambda: armdyn.export_c(arm, tmp_path),
@@ -216,15 +218,18 @@ def _refused_calls(arm, tmp_path):
             "identify": lambda: identify(arm, "measured.csv"),
             "inertial_parameters": arm.inertial_parameters,
             "base_parameters": arm.base_parameters,
-            "frames": lambda: frames.placement(dyn, dyn.neutral(), "link1")}
+            "frames": lambda: frames.placement(dyn, dyn.neutral(), "link1"),
+            "derive": lambda: derive(arm.chain),
+            "compile_dynamics": lambda: compile_dynamics(arm.chain)}
 
 
 @pytest.mark.parametrize("what", ["export_c", "compare", "snapshot", "crosscheck", "identify",
-                                  "inertial_parameters", "base_parameters", "frames"])
+                                  "inertial_parameters", "base_parameters", "frames", "derive",
+                                  "compile_dynamics"])
 def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
     """Not silently the fixed base's result: one line naming the function and the fix."""
     call = _refused_calls(floating_arm("design_arm"), tmp_path)[what]
-    with pytest.raises(InputError, match=rf"^{what}: not modelled for a floating base yet "
+    with pytest.raises(InputError, match=rf"^{what}\b.*: not modelled for a floating base yet "
                                          r"\(root_joint='free-flyer'\); load the robot with "
                                          r"root_joint='fixed'"):
         call()
