@@ -47,7 +47,9 @@ def run(args) -> int:
                       joint_terms=terms or None, derivatives=args.derivatives)
     print(report.table(), file=options.table_stream(args))
     note = left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms(terms or None) or None,
-                         "--joint-terms viscous,coulomb")
+                         "--joint-terms viscous,coulomb" + (
+                             " and --root-joint fixed (not yet for a floating base)"
+                             if arm.chain.floating else ""))
     if note:  # Pinocchio's rnea leaves them out too: the comparison is of rigid bodies
         print(note, file=options.table_stream(args))
     options.write_reports(report, args)
