@@ -16,10 +16,19 @@ import numpy as np
 from armdyn import errors
 from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
+from armdyn.chain import (
+    PLANAR_BASE,
+    Chain,
+    chain_from_dict,
+    chain_to_dict,
+    link_frames,
+    refuse_floating,
+)
+from armdyn.chain import ROOT_JOINTS as CHAIN_ROOT_JOINTS
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.floating import FloatingDynamics, floating_dynamics, virtual_chain
 from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
     JointTerms,
@@ -29,7 +38,9 @@ from armdyn.description import (
     parameter_names,
 )
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
+from armdyn.methods import check_method
 from armdyn.urdf import blame_argument, chain_and_document, parse_xml, read_urdf_bytes
+from armdyn.urdf.build import check_root_joint
 from armdyn.urdf.checks import allowing_nonphysical
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
@@ -42,13 +53,15 @@ Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
 # ``{kind: values or "urdf"}``.
 JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
-Model = Union[Dynamics, ParametricDynamics]
+Model = Union[Dynamics, ParametricDynamics, FloatingDynamics]
 
 # The ``root_joint`` names load_urdf takes: how the base link is attached to the world.
-ROOT_JOINTS = ("fixed",)
+# How the base link is attached to the world: held still, or floating as Pinocchio's
+# JointModelFreeFlyer / JointModelPlanar.
+ROOT_JOINTS = tuple(CHAIN_ROOT_JOINTS)
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 4  # 4: kinematic trees (parents, tips; whole tree by default)
+CHAIN_FORMAT = 5  # 4: kinematic trees (parents, tips; whole tree by default); 5: root_joint
 
 
 class Arm:
@@ -97,8 +110,23 @@ class Arm:
 
     @property
     def dof(self) -> int:
-        """Number of actuated chain joints (coordinates of q)."""
+        """Number of actuated chain joints (a fixed base: the coordinates of q)."""
         return self.chain.dof
+
+    @property
+    def root_joint(self) -> str:
+        """``"fixed"`` or ``"free-flyer"`` (the base floats: see :attr:`nq`, :attr:`nv`)."""
+        return self.chain.root_joint
+
+    @property
+    def nq(self) -> int:
+        """Entries of q: n (fixed base), n + 7 for a free flyer ([x, y, z, qx, qy, qz, qw, …])."""
+        return self.chain.nq
+
+    @property
+    def nv(self) -> int:
+        """Entries of v, τ, ddq: n (fixed base), n + 6 for a free flyer ([linear, angular, …])."""
+        return self.chain.nv
 
     @property
     def frames(self) -> list[str]:
@@ -152,6 +180,8 @@ class Arm:
             InputError: a name or pattern matches no parameter (with the closest names), or a
                 bad joint term.
         """
+        if self.chain.floating:
+            return self._floating_dynamics(backend, method, parameters, joint_terms)
         empty = parameters is None or (not parameters and isinstance(
             parameters, (str, list, tuple, set, frozenset)))  # not 0 or False: refused below
         chosen = None if empty else self.parameter_map(parameters)
@@ -162,6 +192,27 @@ class Arm:
                 self.chain, backend=backend, method=method,
                 space=self.parameter_space if chosen else None, parameters=chosen,
                 joint_terms=terms)
+        return self._dynamics[key]
+
+    def _floating_dynamics(self, backend: str | None, method: str, parameters: Parameters,
+                           joint_terms: JointTermsChoice) -> Model:
+        """The free-flyer model (:mod:`armdyn.compiled.floating`) on the virtual chain's."""
+        if method == "christoffel":
+            raise InputError("method='christoffel' with a floating base: Christoffel symbols "
+                             "do not apply to the base's velocities (quasi-velocities in its own "
+                             "frame); use method='fast' (the recursive algorithms)")
+        check_method(method)
+        if parameters or joint_terms:
+            raise InputError("a floating base (root_joint='free-flyer') has no parametric model "
+                             "and no joint terms yet; load the arm with root_joint='fixed' for "
+                             "parameters= or joint_terms=")
+        if self.chain.root_joint == PLANAR_BASE and np.any(self.chain.gravity[:2]):
+            raise InputError(f"root_joint='planar' with gravity {self.chain.gravity.tolist()}: "
+                             "a planar base moves in the x-y plane, so gravity must be along z")
+        key = ("floating", backend, method)
+        if key not in self._dynamics:
+            inner = compile_dynamics(virtual_chain(self.chain), backend=backend, method=method)
+            self._dynamics[key] = floating_dynamics(self.chain, inner)
         return self._dynamics[key]
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
@@ -194,6 +245,7 @@ class Arm:
             ``<link>.m, .mx, .my, .mz`` (m c), ``.Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz`` (the
             inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … .
         """
+        refuse_floating(self.chain, "inertial_parameters")
         terms = self.joint_terms(joint_terms)
         values = [body_parameters(body.inertia) for body in self.chain.bodies]
         values += [np.asarray(getattr(terms, kind), dtype=float) for kind in terms.kinds]
@@ -217,6 +269,7 @@ class Arm:
             ``.matrix`` (K), ``.relations`` (SymPy), ``.regressor(q, dq, ddq)`` (Y_b),
             ``.no_effect``, ``.values`` (β).
         """
+        refuse_floating(self.chain, "base_parameters")
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds
@@ -280,8 +333,13 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
         joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
             the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
-        root_joint: how ``base`` is attached to the world, one of :data:`ROOT_JOINTS`; only
-            ``"fixed"`` (the base link held still) so far.
+        root_joint: ``"fixed"`` (default: the base does not move) or ``"free-flyer"``: the
+            URDF's root link floats, with Pinocchio's conventions (``JointModelFreeFlyer``):
+            q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7), v = [linear, angular
+            velocity of the base in the base frame, dq] (nv = n + 6), M of nv × nv, τ and
+            ddq of nv entries (the base's wrench and acceleration first); ``"planar"``: it
+            moves in the x-y plane (``JointModelPlanar``: q = [x, y, cos θ, sin θ, …],
+            v = [vx, vy, ω, …]).
         allow_nonphysical: model a link whose mass is negative or whose inertia is not
             positive semi-definite or breaks the triangle inequality, with the numbers as
             given (a :class:`~armdyn.errors.NonPhysicalWarning` per link), as Pinocchio
@@ -290,7 +348,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
         armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file;
-            a ``root_joint`` not in :data:`ROOT_JOINTS`.
+            an unknown ``root_joint``, or a floating base with a ``base`` not the root link.
     """
     check_root_joint(root_joint)
     if joint_terms_file is not None:
@@ -311,7 +369,7 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical),
+        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
                    allow_nonphysical=allow_nonphysical)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
@@ -335,21 +393,8 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical),
+    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
                allow_nonphysical=allow_nonphysical)
-
-
-def check_root_joint(root_joint: object) -> None:
-    """Refuse a ``root_joint`` armdyn does not model, in one line naming the valid ones.
-
-    Raises:
-        InputError: ``root_joint`` is not one of :data:`ROOT_JOINTS`.
-    """
-    if not isinstance(root_joint, str) or root_joint not in ROOT_JOINTS:
-        raise InputError(one_line(
-            f"load_urdf: root_joint={root_joint!r:.40} is not a root joint armdyn models; valid: "
-            + ", ".join(repr(name) for name in ROOT_JOINTS)
-            + " (the base link held still; a free-flyer base is not modelled yet)"))
 
 
 def _refuse_text(path: object) -> None:
@@ -366,8 +411,8 @@ def _refuse_text(path: object) -> None:
 
 
 def _chain(data: bytes, base: str | None, tip: str | None, source: str,
-           tips: Sequence[str] | None = None, allow_nonphysical: bool = False
-           ) -> tuple[Chain, bytes, None, Any]:
+           tips: Sequence[str] | None = None, allow_nonphysical: bool = False,
+           root_joint: str = "fixed") -> tuple[Chain, bytes, None, Any]:
     """An Arm's arguments: the chain, the bytes, no joint-terms file, the document if parsed.
 
     The chain comes from the model cache when these bytes were read before (then the document
@@ -390,6 +435,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
                                      parser, CHAIN_FORMAT]
                                     + ([tips] if tips is not None else [])
                                     + (["allow_nonphysical"] if allow_nonphysical else [])
+                                    + ([root_joint] if root_joint != "fixed" else [])
                                     ).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
@@ -410,7 +456,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
         warnings.simplefilter("always")
         with allowing_nonphysical(allow_nonphysical):
             chain, parsed = chain_and_document(data, base=base, tip=tip, source=source,
-                                               tips=tips)
+                                               tips=tips, root_joint=root_joint)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)

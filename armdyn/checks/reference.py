@@ -81,9 +81,12 @@ class PinocchioReference:
     def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
         self.model = _chain_model(arm, gravity, locked)
-        self.q_index: list[int] = []
-        self.continuous: list[bool] = []
-        v_index = []
+        # A floating base: Pinocchio's root joint is joint 1, its q and v first, as armdyn's.
+        self.floating = arm.chain.floating
+        base_q, base_v = arm.chain.nq - arm.dof, arm.chain.nv - arm.dof
+        self.q_index: list[int] = list(range(base_q))
+        v_index = list(range(base_v))
+        self.continuous: list[bool] = [False] * base_q
         for joint in arm.chain.joints:
             model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
             self.q_index.append(model_joint.idx_q)
@@ -91,7 +94,7 @@ class PinocchioReference:
             self.continuous.append(model_joint.nq == 2)
         self.v_index = np.array(v_index)
         self._square = np.ix_(self.v_index, self.v_index)
-        n = arm.dof
+        n = arm.chain.nv
         terms = joint_terms
         if terms is not None and terms.armature is not None:
             self.model.armature[self.v_index] = terms.armature
@@ -160,7 +163,7 @@ class PinocchioReference:
         """
         g = self.g(q)
         torque = self.tau(q, dq, ddq)
-        bias = self.tau(q, dq, np.zeros(len(q))) - self.friction(dq)
+        bias = self.tau(q, dq, np.zeros(len(dq))) - self.friction(dq)
         return {"M": self.M(q), "C": self.C(q, dq), "C·dq": bias - g,
                 "g": g, "tau": torque, "ddq": self.ddq(q, dq, torque if tau is None else tau)}
 
@@ -277,7 +280,9 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
     """
     try:
         text = urdf_text(arm.urdf_bytes, arm.source, arm.urdf_document)
-        full = pin.buildModelFromXML(text)
+        root = {"free-flyer": pin.JointModelFreeFlyer, "planar": pin.JointModelPlanar}.get(
+            arm.chain.root_joint)
+        full = pin.buildModelFromXML(text, root()) if root else pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
                                  f"Pinocchio could not build the model ({exc})",
@@ -304,9 +309,9 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
     if gravity is None and not np.array_equal(own, arm.chain.gravity):
         raise PinocchioMismatchError(f"Pinocchio's gravity {own} differs from armdyn's "
                                      f"{arm.chain.gravity}")
-    if model.nv != arm.dof:
+    if model.nv != arm.chain.nv:
         raise PinocchioMismatchError(f"{arm.source}: the reduced Pinocchio model has nv = "
-                                     f"{model.nv}, armdyn's chain {arm.dof} joints")
+                                     f"{model.nv}, armdyn's chain nv = {arm.chain.nv}")
     first = joint_id(model, arm.joint_names[0], arm.source) if arm.dof else 0
     if first and model.parents[first] == 0:  # the chain hangs from the world: translate it
         shift = np.array(model.jointPlacements[first].translation)

@@ -47,8 +47,12 @@ def add_chain_options(parser, base_help: str = "base link (default: the URDF's r
 def add_model_options(parser) -> None:
     """--root-joint, --allow-nonphysical: how the URDF is modelled (every command loading one)."""
     parser.add_argument("--root-joint", metavar="NAME", default="fixed",
-                        help="how the base link is attached to the world: "
-                             + ", ".join(ROOT_JOINTS) + " (default fixed)")
+                        help="how the base link is attached to the world: 'fixed' (default), "
+                             "'free-flyer' (the URDF's root link floats, Pinocchio's "
+                             "JointModelFreeFlyer: q is [x, y, z, qx, qy, qz, qw, joints], v "
+                             "[linear, angular, dq]) or 'planar' (it moves in the x-y plane, "
+                             "JointModelPlanar: q is [x, y, cos, sin, joints], v [vx, vy, w, "
+                             "dq])")
     parser.add_argument("--allow-nonphysical", action="store_true",
                         help="model links whose inertia breaks the triangle inequality or is "
                              "not positive semi-definite (or whose mass is negative) as given, "
@@ -65,8 +69,7 @@ def model_keywords(args) -> dict:
     if root_joint not in ROOT_JOINTS:
         raise UsageError(one_line(
             f"--root-joint {root_joint}: not a root joint armdyn models; valid: "
-            + ", ".join(ROOT_JOINTS) + " (the base link held still; a free-flyer base is not "
-            "modelled yet)"))
+            + ", ".join(ROOT_JOINTS)))
     return {"root_joint": root_joint,
             "allow_nonphysical": bool(getattr(args, "allow_nonphysical", False))}
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import symengine as se
 
-from armdyn.chain import Chain
+from armdyn.chain import Chain, refuse_floating
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import InputError
 from armdyn.methods import METHODS, check_method
@@ -97,6 +97,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     Raises:
         InputError: an unknown method; ``names`` without ``space``.
     """
+    refuse_floating(chain, "derive")
     check_method(method)
     program = Program()
     symbols = parameter_symbols(0)
