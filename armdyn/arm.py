@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import warnings
 from collections.abc import Mapping, Sequence
@@ -27,7 +28,7 @@ from armdyn.description import (
     body_parameters,
     parameter_names,
 )
-from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
+from armdyn.errors import ArmdynWarning, FrameNotFoundError, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
@@ -138,6 +139,75 @@ class Arm:
                 space=self.parameter_space if chosen else None, parameters=chosen,
                 joint_terms=terms)
         return self._dynamics[key]
+
+    def with_payload(self, frame: str, mass: float, com: Sequence[float] = (0.0, 0.0, 0.0),
+                     inertia: Any = None, name: str | None = None) -> Arm:
+        """A new arm holding a payload rigidly at a frame (a gripper holding a part).
+
+        The payload becomes a link of the URDF (``name``, default ``"<frame>_payload"``) on a
+        fixed joint ``"<name>_joint"`` at the frame, merged into the frame's body as every
+        fixed link is, so it is a frame itself, its numbers are parameters
+        (``"<name>.mass"``) and the new arm's ``urdf_bytes`` say what it holds. As
+        Pinocchio's ``appendBodyToJoint`` with the payload placed at the frame.
+
+        Args:
+            frame: a link name (:attr:`frames`).
+            mass: kg, finite and > 0.
+            com: the payload's centre of mass in the frame's axes, from its origin, m.
+            inertia: its rotational inertia about ``com`` in the frame's axes, kg·m²: a
+                symmetric positive semi-definite (3, 3), or (ixx, iyy, izz); None: a point
+                mass.
+            name: the payload link's name.
+
+        Raises:
+            FrameNotFoundError: an unknown frame; InputError: a bad mass, com, inertia or a
+                name the URDF already has.
+        """
+        if not isinstance(frame, str) or frame not in self.frames:
+            raise FrameNotFoundError(frame, self.frames)
+        link = f"{frame}_payload" if name is None else name
+        joint = f"{link}_joint"
+        if not isinstance(link, str) or not link.strip() or link in self.frames or (
+                joint in self.joint_names):
+            raise InputError(one_line(f"with_payload: name={link!r}: the URDF has that link "
+                                      "(or its joint); give another name"))
+        try:
+            mass_value = float(mass)
+            centre = np.asarray(com, dtype=float)
+            tensor = (np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise InputError(one_line(f"with_payload: {exc}; give numbers (mass kg, com m, "
+                                      "inertia kg·m²)")) from None
+        if not (math.isfinite(mass_value) and mass_value > 0):
+            raise InputError(f"with_payload: mass={mass!r}: give a finite mass > 0 kg")
+        if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+            raise InputError(one_line(f"with_payload: com={com!r:.60}: give (x, y, z), finite, "
+                                      "m in the frame's axes"))
+        if tensor.shape == (3,):
+            tensor = np.diag(tensor)
+        if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)) or not np.array_equal(
+                tensor, tensor.T) or np.linalg.eigvalsh(tensor).min() < -1e-12 * max(
+                1.0, float(np.abs(tensor).max())):
+            raise InputError(one_line(f"with_payload: inertia={inertia!r:.80}: give a finite "
+                                      "symmetric positive semi-definite (3, 3) about the "
+                                      "centre of mass, or (ixx, iyy, izz), kg·m²"))
+        number = repr
+        xyz = " ".join(number(float(x)) for x in centre)
+        moments = " ".join(f'{key}="{number(float(tensor[i, j]))}"' for key, i, j in (
+            ("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
+            ("izz", 2, 2)))
+        text = (f'  <link name="{link}">\n    <inertial>\n      <origin xyz="{xyz}" rpy="0 0 0"/>'
+                f'\n      <mass value="{number(mass_value)}"/>\n      <inertia {moments}/>\n'
+                f'    </inertial>\n  </link>\n  <joint name="{joint}" type="fixed">\n'
+                f'    <parent link="{frame}"/>\n    <child link="{link}"/>\n'
+                '    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n')
+        end = self.urdf_bytes.rfind(b"</robot>")
+        if end < 0:  # pragma: no cover - every URDF read has its </robot>
+            raise InputError(f"{self.source}: no </robot> to add the payload before")
+        data = self.urdf_bytes[:end] + text.encode() + self.urdf_bytes[end:]
+        source = f"{self.source} + {link}"
+        return Arm(_chain(data, self.chain.base, self.chain.tip, source), data,
+                   self.file_joint_terms)
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""

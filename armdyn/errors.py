@@ -210,6 +210,24 @@ class FrameNotFoundError(InputError):
                                   f"({len(self.frames)} frames: arm.frames)"))
 
 
+class SingularJacobianError(InputError):
+    """A frame's Jacobian of less than full row rank at a state: no task-space inertia there.
+
+    Attributes:
+        frame: the frame; rank: the Jacobian's rank; rows: its rows (6, or 3 linear);
+        state: the index of the state in the batch (0 for one state); q: that state.
+    """
+
+    def __init__(self, frame: str, rank: int, rows: int, state: int, q: Iterable[float]) -> None:
+        self.frame, self.rank, self.rows, self.state = frame, rank, rows, state
+        self.q = [float(x) for x in q]
+        shown = ", ".join(f"{x:.6g}" for x in self.q)
+        super().__init__(one_line(
+            f"frame '{frame}': Jacobian of rank {rank} < {rows} at state {state} "
+            f"(q = [{shown}]), so J M⁻¹ Jᵀ is singular there; give a state away from "
+            "the singularity" + ("" if rows == 3 else ", or linear=True for the 3 linear rows")))
+
+
 class SnapshotError(ArmdynError):
     """A snapshot file that cannot be used: unreadable, corrupt, edited, or from a newer armdyn.
 

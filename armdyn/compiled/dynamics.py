@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from armdyn.compiled.families import EnergyRegressors, Loader
-from armdyn.compiled.frames import FrameMethods
+from armdyn.compiled.frames import FrameMethods, ddq_with_wrenches, tau_with_wrenches
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.model import CompiledModel
 from armdyn.compiled.quantities import DERIVATIVE_QUANTITIES, QUANTITIES, Quantity
@@ -94,17 +94,30 @@ class Dynamics(FrameMethods, CompiledModel):
         result = self._fast.g(q, out)
         return self._model.checked("g", (q,), out) if result is None else result
 
-    def tau(self, q, dq, ddq, out=None):
-        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n)."""
+    def tau(self, q, dq, ddq, out=None, *, wrenches=None, wrench_reference="local"):
+        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n).
+
+        ``wrenches``: ``{frame: w}``, w = [force (N); torque (N·m)] at the frame's origin, in
+        the frame's axes (``wrench_reference="local_world_aligned"``: world axes), shape (6,)
+        or (N, 6); then τ = M ddq + C dq + g − Σ J(frame)ᵀ w, as Pinocchio's ``rnea`` with
+        ``fext`` (:func:`armdyn.compiled.frames.tau_with_wrenches`).
+        """
+        if wrenches is not None:
+            return tau_with_wrenches(self, q, dq, ddq, wrenches, wrench_reference, out)
         result = self._fast.tau(q, dq, ddq, out)
         return self._model.checked("tau", (q, dq, ddq), out) if result is None else result
 
-    def ddq(self, q, dq, tau, out=None):
+    def ddq(self, q, dq, tau, out=None, *, wrenches=None, wrench_reference="local"):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n).
+
+        ``wrenches``, ``wrench_reference``: external wrenches on frames, as for :meth:`tau`;
+        then ddq = M⁻¹ (τ + Σ Jᵀ w − C dq − g), as Pinocchio's ``aba`` with ``fext``.
 
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
+        if wrenches is not None:
+            return ddq_with_wrenches(self, q, dq, tau, wrenches, wrench_reference, out)
         result = self._fast.ddq(q, dq, tau, out)
         return self._model.checked("ddq", (q, dq, tau), out) if result is None else result
 

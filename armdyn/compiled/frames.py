@@ -17,11 +17,17 @@ import time
 import numpy as np
 
 from armdyn.chain import Frame, link_frames
-from armdyn.errors import FrameNotFoundError, InputError, one_line
+from armdyn.errors import (
+    FrameNotFoundError,
+    InputError,
+    SingularJacobianError,
+    SingularMassMatrixError,
+    one_line,
+)
 
 __all__ = ["REFERENCES", "FrameKernels", "FrameMethods", "acceleration", "com",
            "com_jacobian", "ddq_with_wrenches", "frame_kernels", "jacobian", "jacobian_dot",
-           "placement", "static_torque", "tau_with_wrenches", "velocity"]
+           "placement", "static_torque", "task_inertia", "tau_with_wrenches", "velocity"]
 
 REFERENCES = ("local", "world", "local_world_aligned")
 WRENCH_REFERENCES = ("local", "local_world_aligned")
@@ -356,6 +362,48 @@ def _com(dyn, q, which, shape, out):
     return _result(_call(function, [np.atleast_2d(q)]), q.ndim == 1, shape, out)
 
 
+def task_inertia(dyn, q, frame: str, linear: bool = False,
+                 reference: str = "local_world_aligned", out=None) -> np.ndarray:
+    """The operational-space (task) inertia Λ = (J M⁻¹ Jᵀ)⁻¹ of a frame.
+
+    Args:
+        dyn, q, frame, out: as :func:`jacobian`.
+        linear: True: the 3 × 3 of the linear rows of J only (the frame origin's motion).
+        reference: the Jacobian's reference (as :func:`jacobian`); Λ maps the frame's
+            acceleration in it to the wrench in the same axes.
+
+    Returns:
+        shape (6, 6) (or (3, 3) with ``linear``), or one per state: kg (linear block),
+        kg·m² (angular block), kg·m (mixed).
+
+    Raises:
+        SingularJacobianError: J is of less than full row rank at a state (naming the frame,
+            the rank and the state); SingularMassMatrixError: M(q) is not positive definite.
+    """
+    if not isinstance(linear, (bool, np.bool_)):
+        raise InputError(f"linear={linear!r}: give True (3 linear rows) or False (all 6 rows)")
+    J = jacobian(dyn, q, frame, reference)
+    single = J.ndim == 2
+    rows = 3 if linear else 6
+    J = J.reshape(-1, 6, dyn.dof)[:, :rows, :]
+    Q = np.broadcast_to(np.asarray(q, dtype=float), (J.shape[0], dyn.dof))
+    # The rank from the singular values, with NumPy's tolerance (σ_max · max(shape) · eps).
+    ranks = np.linalg.matrix_rank(J)
+    for state in np.flatnonzero(ranks < rows)[:1]:
+        raise SingularJacobianError(frame, int(ranks[state]), rows, int(state), Q[state])
+    M = np.asarray(dyn.M(Q if not single else Q[0])).reshape(-1, dyn.dof, dyn.dof)
+    try:  # M = L Lᵀ: J M⁻¹ Jᵀ = (L⁻¹ Jᵀ)ᵀ (L⁻¹ Jᵀ), symmetric by construction
+        L = np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        raise SingularMassMatrixError("M(q) is not positive definite at a state: task_inertia "
+                                      "undefined (is a body massless?)") from None
+    X = np.linalg.solve(L, np.swapaxes(J, 1, 2))
+    inverse = np.swapaxes(X, 1, 2) @ X
+    result = np.linalg.inv(inverse)
+    result = 0.5 * (result + np.swapaxes(result, 1, 2))
+    return _result(result, single, (rows, rows), out)
+
+
 def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "local",
                       out=None) -> np.ndarray:
     """Inverse dynamics with external wrenches on frames: τ = RNEA − Σ J(frame)ᵀ w.
@@ -489,4 +537,8 @@ class FrameMethods:
 
     def static_torque(self, q, wrenches, wrench_reference="local", out=None):  # noqa: D102
         return static_torque(self, q, wrenches, wrench_reference, out)
+
+    def task_inertia(self, q, frame, linear=False, reference="local_world_aligned",  # noqa: D102
+                     out=None):
+        return task_inertia(self, q, frame, linear, reference, out)
 
