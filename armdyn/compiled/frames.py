@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
+from types import MappingProxyType
 
 import numpy as np
 
 from armdyn.chain import Frame, link_frames
+from armdyn.compiled.c_extension import compiler_command
+from armdyn.compiled.frame_c import build_kernels, caller
 from armdyn.errors import (
     FrameNotFoundError,
     InputError,
@@ -41,12 +45,18 @@ class FrameKernels:
         timings: ``{(frame, kind): seconds}`` spent deriving and compiling each kernel.
     """
 
-    def __init__(self, chain):
+    def __init__(self, chain, c: bool = False):
         self.chain = chain
         self.frames = {frame.name: frame for frame in link_frames(chain)}
-        self.timings = {}
-        self._expressions = {}
-        self._kernels = {}
+        self.timings: dict[tuple, float] = {}
+        self.c = c
+        # The C kernels built so far: fast[kind][frame] (placement), else
+        # fast[kind][reference][frame]; "wrench" is x − Jᵀ w (wrench references).
+        self.fast: dict = {kind: {} if kind == "placement" else {r: {} for r in REFERENCES}
+                           for kind in C_KINDS}
+        self.fast["wrench"] = {r: {} for r in WRENCH_REFERENCES}
+        self._expressions: dict[str, object] = {}
+        self._kernels: dict[tuple, tuple] = {}
         self._com = None
 
     def frame(self, name) -> Frame:
@@ -94,6 +104,111 @@ class FrameKernels:
             self.timings[key] = time.perf_counter() - start
         return self._kernels[key]
 
+    def c_kernel(self, frame: Frame, kind: str, reference: str | None = None):
+        """The C kernel (:mod:`armdyn.compiled.frame_c`) of one quantity, built on first use.
+
+        ``kind`` as for :meth:`kernel`, or ``"wrench"``: x − J(reference)ᵀ w of (q, x, w).
+        """
+        table = self.fast[kind] if kind == "placement" else self.fast[kind][reference]
+        kernel = table.get(frame.name)
+        if kernel is None:
+            self.prepare([(frame.name, kind, reference)])
+            kernel = table[frame.name]
+        return kernel
+
+    def prepare(self, wanted) -> None:
+        """Build (or load from the cache) the C kernels of ``(frame, kind, reference)`` at once.
+
+        One compiler run per kernel, all in parallel: what a test or a program that needs
+        many frames calls first. Frames fixed to the world have no kernels (nothing moves).
+        """
+        if not self.c:
+            return
+        n = self.chain.dof
+        missing, seen = [], set()
+        for name, kind, reference in wanted:
+            frame = self.frame(name)
+            table = self.fast[kind] if kind == "placement" else self.fast[kind][reference]
+            if frame.body >= 0 and frame.name not in table and (name, kind, reference) not in seen:
+                seen.add((name, kind, reference))
+                missing.append((frame, kind, reference, table))
+        if not missing:
+            return
+        start = time.perf_counter()
+        units = [(frame, kind, reference,
+                  lambda frame=frame, kind=kind, reference=reference:
+                  self._flat(frame, kind, reference)) for frame, kind, reference, _ in missing]
+        built = build_kernels(self.chain, units, compiler_command() or [])
+        Kernel = caller().Kernel
+        for (frame, kind, reference, table), (library, address) in zip(missing, built):
+            inputs, rows, cols, extra = _signature(kind, n)
+            table[frame.name] = Kernel(address, n, inputs, rows, cols, library, extra)
+        seconds = (time.perf_counter() - start) / len(missing)
+        for frame, kind, reference, _ in missing:
+            self.timings[(frame.name, kind, reference)] = seconds
+
+    def prepare_frames(self, names) -> None:
+        """Build one C kernel per frame that computes every quantity of it at once.
+
+        Every quantity of the frame then comes from it (its part of the whole: each call
+        computes them all), from one elimination of common subexpressions and one compiler
+        run per frame, several times cheaper to build than the 16 kernels one by one: for
+        code that needs every quantity of many frames (tests, validation). Quantities already
+        built are kept. Nothing for a model without C kernels (:attr:`c` False).
+        """
+        if not self.c:
+            return
+        n = self.chain.dof
+        frames = [self.frame(name) for name in dict.fromkeys(names)]
+        frames = [frame for frame in frames if frame.body >= 0]
+        if not frames:
+            return
+        start = time.perf_counter()
+        units = [(frame, "every", None, lambda frame=frame: self._every(frame))
+                 for frame in frames]
+        built = build_kernels(self.chain, units, compiler_command() or [])
+        Kernel = caller().Kernel
+        parts = _every_layout(n)
+        total = sum(width for *_, width in parts)
+        for frame, (library, address) in zip(frames, built):
+            offset = 0
+            for kind, reference, width in parts:
+                inputs, rows, cols, _ = _signature(kind, n)
+                table = self.fast[kind] if kind == "placement" else self.fast[kind][reference]
+                if frame.name not in table:
+                    table[frame.name] = Kernel(address, n, inputs, rows, cols, library, 0,
+                                               offset, total)
+                offset += width
+        seconds = (time.perf_counter() - start) / len(frames)
+        for frame in frames:
+            self.timings[(frame.name, "every", None)] = seconds
+
+    def _every(self, frame: Frame):
+        """(program, inputs, every quantity flat in :func:`_every_layout`'s order, ())."""
+        flat = []
+        for kind, reference, _ in _every_layout(self.chain.dof):
+            program, inputs, values, _ = self._flat(frame, kind, reference)
+            flat += values
+        return program, inputs, flat, ()
+
+    def _flat(self, frame: Frame, kind: str, reference: str | None):
+        """(program, (q, dq, ddq), flat expressions, parameters) of one quantity."""
+        exprs = self._frame_expressions(frame)
+        inputs = (exprs.q, exprs.dq, exprs.ddq)
+        if kind == "wrench":
+            import symengine as se  # 65 ms to import, needed only to build
+
+            w = [se.Symbol(f"wrench_{r + 1}") for r in range(6)]
+            J = exprs.jacobian[reference]
+            flat = [exprs.dq[j] - sum((J[r][j] * w[r] for r in range(6)), se.Integer(0))
+                    for j in range(self.chain.dof)]
+            return exprs.program, inputs, flat, tuple(w)
+        values = getattr(exprs, kind)
+        values = values if reference is None else values[reference]
+        flat = [v for row in values for v in row] if kind in (
+            "placement", "jacobian", "jacobian_dot") else list(values)
+        return exprs.program, inputs, flat, ()
+
     def com_kernels(self):
         """(com, its Jacobian, the moving mass): (function, width) of q each, and kg."""
         if self._com is None:
@@ -121,12 +236,62 @@ def _lambdify(program, inputs, exprs):
     return se.Lambdify(inputs, closed, backend="llvm", cse=True, opt_level=2)
 
 
+C_KINDS = ("placement", "jacobian", "velocity", "acceleration", "classical", "jacobian_dot")
+
+
+def _signature(kind: str, n: int) -> tuple[int, int, int, int]:
+    """(state inputs, rows, columns (0: a vector), wrench width) of a C kernel's call."""
+    return {"placement": (1, 4, 4, 0), "jacobian": (1, 6, n, 0), "velocity": (2, 6, 0, 0),
+            "acceleration": (3, 6, 0, 0), "classical": (3, 6, 0, 0),
+            "jacobian_dot": (2, 6, n, 0), "wrench": (2, n, 0, 6)}[kind]
+
+
+def _every_layout(n: int) -> list[tuple[str, str | None, int]]:
+    """(kind, reference, width) of a frame's kernel of every quantity, in its order."""
+    parts: list[tuple[str, str | None, int]] = [("placement", None, 16)]
+    for kind in C_KINDS[1:]:
+        width = 6 * n if kind in ("jacobian", "jacobian_dot") else 6
+        parts += [(kind, reference, width) for reference in REFERENCES]
+    return parts
+
+
 def frame_kernels(dyn) -> FrameKernels:
-    """The :class:`FrameKernels` of a model, made on first use and kept with it."""
+    """The :class:`FrameKernels` of a model, made on first use and kept with it.
+
+    A model of the C backend gets C kernels (:mod:`armdyn.compiled.frame_c`), the others
+    SymEngine's LLVM (or its Python backend). ``dyn._frame_fast`` is the table of the C
+    kernels built, which the methods call first.
+    """
     kernels = dyn.__dict__.get("_frame_kernels")
     if kernels is None:
-        kernels = dyn.__dict__["_frame_kernels"] = FrameKernels(dyn.chain)
+        c = getattr(dyn, "backend", None) == "c"
+        kernels = dyn.__dict__["_frame_kernels"] = FrameKernels(dyn.chain, c)
+        dyn.__dict__["_frame_fast"] = kernels.fast
+        if c and isinstance(dyn, FrameMethods):
+            _bind(dyn, kernels.fast)
     return kernels
+
+
+def _bind(dyn, fast: dict) -> None:
+    """The model's frame methods as C callables (``frame_call.c``'s ``Dispatch``).
+
+    Each looks the frame's kernel up in ``fast`` and calls it, and hands every call it does
+    not take (a kernel not built yet, other arrays, a bad argument) to the class's method,
+    so that results and errors are the method's; it saves the Python layers of a call
+    (about 0.2 µs, as much as the kernel). Set on the instance, as the model's C callables
+    are (the model pickles without them).
+    """
+    dispatch = caller().Dispatch
+    methods = type(dyn)
+    default = "local_world_aligned"
+    for name, tables, spatial, states, referenced in (
+            ("placement", fast["placement"], None, 1, False),
+            ("jacobian", fast["jacobian"], None, 1, True),
+            ("velocity", fast["velocity"], None, 2, True),
+            ("jacobian_dot", fast["jacobian_dot"], None, 2, True),
+            ("acceleration", fast["classical"], fast["acceleration"], 3, True)):
+        method = getattr(methods, name).__get__(dyn)
+        dyn.__dict__[name] = dispatch(tables, spatial, method, states, referenced, default)
 
 
 # --------------------------------------------------------------------------- inputs
@@ -233,6 +398,16 @@ def _evaluate(dyn, frame_name, kind, reference, names, values, shape, out):
     frame = kernels.frames.get(frame_name) if type(frame_name) is str else None
     if frame is None:
         frame = kernels.frame(frame_name)  # raises, naming the closest frames
+    if kernels.c and frame.body >= 0:
+        kernel = kernels.c_kernel(frame, kind, reference)
+        result = kernel(*values, out)
+        if result is not None:
+            return result
+        arrays = _states(dyn, names, values)
+        single = arrays[0].ndim == 1
+        batch = [np.ascontiguousarray(np.atleast_2d(a)) for a in arrays]
+        result = kernel(*batch)
+        return _result(result.reshape(batch[0].shape[0], -1), single, shape, out)
     if out is None and frame.body >= 0:
         inputs = _single(values, dyn.dof)
         if inputs is not None:
@@ -423,6 +598,16 @@ def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "
         FrameNotFoundError: an unknown frame; InputError: a wrench that is not of shape (6,)
             or (N, 6) or not finite, an unknown wrench_reference, or bad states.
     """
+    if out is None and type(wrenches) is dict:  # the C kernels x − Jᵀ w, when built
+        try:
+            table = dyn._frame_fast["wrench"][wrench_reference]
+            tau = dyn.tau(q, dq, ddq)
+            for name, wrench in wrenches.items():
+                tau = table[name](q, tau, wrench)
+            if tau is not None:
+                return tau
+        except (KeyError, TypeError, AttributeError):
+            pass
     return _with_wrenches(dyn, ("q", "dq", "ddq"), (q, dq, ddq), wrenches, wrench_reference,
                           out, lambda *x: dyn.tau(*x), -1.0)
 
@@ -454,6 +639,11 @@ def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, s
         raise InputError(f"wrenches: {type(wrenches).__name__}; give a dict {{frame: w}} with "
                          "w = [force; torque] of shape (6,) or (N, 6)")
     q = inputs[0]
+    kernels = frame_kernels(dyn)
+    if kernels.c and out is None:
+        result = _wrenches_in_c(dyn, kernels, inputs, wrenches, wrench_reference, model)
+        if result is not None:
+            return result
     if out is None and _single(inputs, dyn.dof) is not None:
         total = np.zeros(dyn.dof)
         for name, wrench in wrenches.items():
@@ -482,6 +672,33 @@ def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, s
     return _result(np.asarray(result).reshape(states, -1), q.ndim == 1, (dyn.dof,), out)
 
 
+def _wrenches_in_c(dyn, kernels, inputs, wrenches, wrench_reference, model):
+    """model(*inputs) − Σ Jᵀ w by the C kernels x − Jᵀ w (model None: ddq at τ + Σ Jᵀ w).
+
+    None unless every array is one the kernels take as it is (then the checked path runs).
+    """
+    fast = kernels.fast["wrench"][wrench_reference]
+    q = inputs[0]
+    x = inputs[-1] if model is None else model(*inputs)
+    if type(x) is not np.ndarray:
+        return None
+    for name, wrench in wrenches.items():
+        kernel = fast.get(name) if type(name) is str else None
+        if kernel is None:
+            frame = kernels.frames.get(name) if type(name) is str else None
+            if frame is None or frame.body < 0:
+                return None
+            kernel = kernels.c_kernel(frame, "wrench", wrench_reference)
+        if model is None:
+            if type(wrench) is not np.ndarray:
+                return None
+            wrench = -wrench  # x − Jᵀ(−w) = τ + Jᵀ w
+        x = kernel(q, x, wrench)
+        if x is None:
+            return None
+    return dyn.ddq(q, inputs[1], x) if model is None else x
+
+
 def _wrench(name, wrench, states: int) -> np.ndarray:
     """A wrench as shape (states, 6), checked."""
     try:
@@ -507,27 +724,55 @@ class FrameMethods:
     :func:`tau_with_wrenches` and :func:`ddq_with_wrenches`, for ``Dynamics`` to call.
     """
 
+    # The C kernels built (frame_kernels sets it per model): the methods call them first, as
+    # Dynamics calls its fast entries, which answer None for anything they do not take.
+    _frame_fast: Mapping = MappingProxyType({})
+
     @property
     def frames(self) -> list[str]:
         """Every link of the URDF, in the file's order."""
         return list(frame_kernels(self).frames)
 
     def placement(self, q, frame, out=None):  # noqa: D102 - see the function
-        return placement(self, q, frame, out)
+        try:
+            result = self._frame_fast["placement"][frame](q, out)
+        except (KeyError, TypeError):
+            result = None
+        return placement(self, q, frame, out) if result is None else result
 
     def jacobian(self, q, frame, reference="local_world_aligned", out=None):  # noqa: D102
-        return jacobian(self, q, frame, reference, out)
+        try:
+            result = self._frame_fast["jacobian"][reference][frame](q, out)
+        except (KeyError, TypeError):
+            result = None
+        return jacobian(self, q, frame, reference, out) if result is None else result
 
     def velocity(self, q, dq, frame, reference="local_world_aligned", out=None):  # noqa: D102
-        return velocity(self, q, dq, frame, reference, out)
+        try:
+            result = self._frame_fast["velocity"][reference][frame](q, dq, out)
+        except (KeyError, TypeError):
+            result = None
+        return velocity(self, q, dq, frame, reference, out) if result is None else result
 
     def acceleration(self, q, dq, ddq, frame, reference="local_world_aligned",  # noqa: D102
                      classical=True, out=None):
-        return acceleration(self, q, dq, ddq, frame, reference, classical, out)
+        try:
+            kind = "classical" if classical is True else (
+                "acceleration" if classical is False else None)
+            result = self._frame_fast[kind][reference][frame](q, dq, ddq, out)
+        except (KeyError, TypeError):
+            result = None
+        if result is None:
+            return acceleration(self, q, dq, ddq, frame, reference, classical, out)
+        return result
 
     def jacobian_dot(self, q, dq, frame, reference="local_world_aligned",  # noqa: D102
                      out=None):
-        return jacobian_dot(self, q, dq, frame, reference, out)
+        try:
+            result = self._frame_fast["jacobian_dot"][reference][frame](q, dq, out)
+        except (KeyError, TypeError):
+            result = None
+        return jacobian_dot(self, q, dq, frame, reference, out) if result is None else result
 
     def com(self, q, out=None):  # noqa: D102
         return com(self, q, out)
@@ -541,4 +786,3 @@ class FrameMethods:
     def task_inertia(self, q, frame, linear=False, reference="local_world_aligned",  # noqa: D102
                      out=None):
         return task_inertia(self, q, frame, linear, reference, out)
-

@@ -21,7 +21,10 @@ puts the markdown of that part in its place. The parts:
   ``benchmarks/results/identification.md`` (the real Panda recording; the seconds of 10⁴
   samples), each with its machine line, as ``benchmarks/identification.py`` writes them from
   ``identification.json``; ``identification-offsets``: the torque offsets of that run's Panda
-  fits with an offset.
+  fits with an offset;
+* ``frames-speed``: ``benchmarks/results/frames.md``, as ``benchmarks/frames_timing.py``
+  writes it from ``frames.json`` (frame functions against Pinocchio, beside issue 27's
+  targets).
 
 The functions take no MkDocs objects, so that ``tests/docs/`` can call them without MkDocs.
 """
@@ -323,6 +326,15 @@ def identification_offsets() -> str:
     return "\n".join(lines) + "\n\nSource: `benchmarks/results/identification.json`.\n"
 
 
+def frames_speed() -> str:
+    """``benchmarks/results/frames.md``: the frame functions' figures beside their targets."""
+    path = RESULTS / "frames.md"
+    if not path.exists():
+        return ("*`benchmarks/results/frames.md` is not there: run "
+                "`python benchmarks/frames_timing.py`.*")
+    return path.read_text()
+
+
 def machine() -> str:
     """Where and when ``bench.json`` was measured: CPU, cores, versions, compiler and flags."""
     return _machine_line(_bench_document())
@@ -330,6 +342,7 @@ def machine() -> str:
 
 GENERATORS = {
     "machine": machine,
+    "frames-speed": frames_speed,
     "design-arm-table": design_arm_table,
     "cli-reference": cli_reference,
     "exit-codes": exit_codes,

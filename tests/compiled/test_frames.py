@@ -99,8 +99,11 @@ def test_frames_are_every_link_in_urdf_order():
 @pytest.mark.parametrize("robot", ARMS)
 def test_every_frame_against_pinocchio(robot):
     """Placement, Jacobian, velocity, spatial and classical acceleration and J̇ in the three
-    references, for every frame, equal Pinocchio's to 1e-12 relative at random states."""
+    references, for every frame, equal Pinocchio's to 1e-12 relative at random states (with
+    the C backend from one kernel per frame of every quantity, which builds several times
+    faster than 16 kernels; test_task_space checks those against it)."""
     arm, dyn, ref = arm_of(robot), model_of(robot), reference(robot)
+    F.frame_kernels(dyn).prepare_frames(arm.frames)
     model, data = ref.model, ref.data
     Q, DQ, DDQ = states(arm, STATES, seed=7)
     for s in range(STATES):

@@ -1,0 +1,147 @@
+"""The C frame kernels (armdyn.compiled.frame_c): one per quantity, built on first use,
+cached on disk, called through the model's methods as C callables; against Pinocchio."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import armdyn
+from armdyn.checks.reference import frame_id, root_frame_reference
+from armdyn.compiled import c_extension, frame_c
+from armdyn.compiled import frames as F
+from armdyn.errors import FrameNotFoundError, InputError
+from conftest import arm_of, random_states
+
+RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
+REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
+              "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+
+pytestmark = pytest.mark.skipif(c_extension.find_c_compiler() is None,
+                                reason="no C compiler: frames use LLVM")
+
+
+def fresh(robot: str):
+    """A new model object of the arm (its M, C, g from the cache), without frame kernels."""
+    arm = arm_of(robot)
+    return armdyn.load_urdf_string(arm.urdf_bytes, arm.chain.base, arm.chain.tip).dynamics()
+
+
+def close(actual, expected, what: str) -> None:
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    error = float(np.max(np.abs(np.asarray(actual) - expected)))
+    assert error <= RTOL * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
+
+
+@pytest.mark.parametrize("robot, frame", [("panda", "panda_leftfinger"), ("ur5", "tool0")])
+def test_kernels_one_by_one_against_pinocchio(robot, frame):
+    """Each quantity's own kernel (built by its first call, not the kernel of every quantity
+    test_frames uses) equals Pinocchio's in the three references, through the methods."""
+    arm, dyn = arm_of(robot), fresh(robot)
+    assert dyn.backend == "c"
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    i = frame_id(model, frame)
+    Q, DQ, DDQ = (x[-2:] for x in random_states(arm, 2, 21))
+    for s in range(2):
+        q, dq, ddq = Q[s], DQ[s], DDQ[s]
+        qp, vp = ref.to_q(q), ref.to_v(dq)
+        pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, qp)
+        pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+        where = f"{robot} {frame} state {s}"
+        close(dyn.placement(q, frame), data.oMf[i].homogeneous, f"placement {where}")
+        for name, rf in REFERENCES.items():
+            J = np.asarray(pin.getFrameJacobian(model, data, i, rf)).reshape(6, -1)
+            close(dyn.jacobian(q, frame, name), J[:, ref.v_index], f"J {name} {where}")
+            close(dyn.velocity(q, dq, frame, reference=name),
+                  pin.getFrameVelocity(model, data, i, rf).vector, f"v {name} {where}")
+            close(dyn.acceleration(q, dq, ddq, frame, name, classical=False),
+                  pin.getFrameAcceleration(model, data, i, rf).vector, f"a {name} {where}")
+            close(dyn.acceleration(q, dq, ddq, frame, name),
+                  pin.getFrameClassicalAcceleration(model, data, i, rf).vector,
+                  f"classical {name} {where}")
+            dJ = np.asarray(pin.getFrameJacobianTimeVariation(model, data, i, rf))
+            close(dyn.jacobian_dot(q, dq, frame, name), dJ.reshape(6, -1)[:, ref.v_index],
+                  f"J̇ {name} {where}")
+    kinds = {key[1] for key in F.frame_kernels(dyn).timings}
+    assert kinds == {"placement", "jacobian", "velocity", "acceleration", "classical",
+                     "jacobian_dot"}
+
+
+def test_call_forms_are_the_methods():
+    """Every way of calling a method gives the function's result: positional or keyword
+    reference and out, lists (converted), batches, classical=False; a kernel not built yet
+    is built by the call."""
+    dyn = fresh("ur5")
+    q, dq = np.full(6, 0.3), np.linspace(-1, 1, 6)
+    J = F.jacobian(dyn, q, "tool0", "world")
+    assert type(dyn.__dict__["jacobian"]).__name__ == "Dispatch"
+    np.testing.assert_array_equal(dyn.jacobian(q, "tool0", "world"), J)
+    np.testing.assert_array_equal(dyn.jacobian(q, "tool0", reference="world"), J)
+    np.testing.assert_array_equal(dyn.jacobian(list(q), "tool0", "world"), J)
+    out = np.empty((6, 6))
+    assert dyn.jacobian(q, "tool0", "world", out) is out
+    assert dyn.jacobian(q, "tool0", out=out, reference="world") is out
+    np.testing.assert_array_equal(out, J)
+    Q = np.stack([q, 2 * q])
+    np.testing.assert_array_equal(dyn.jacobian(Q, "tool0", "world")[1],
+                                  F.jacobian(dyn, 2 * q, "tool0", "world"))
+    spatial = dyn.acceleration(q, dq, 0 * q, "tool0", classical=False)
+    np.testing.assert_array_equal(spatial, F.acceleration(dyn, q, dq, 0 * q, "tool0",
+                                                          classical=False))
+    assert not np.allclose(spatial, dyn.acceleration(q, dq, 0 * q, "tool0"))
+    np.testing.assert_array_equal(dyn.placement(q, "world"), np.eye(4))  # fixed to the world
+
+
+@pytest.mark.parametrize("call, error, match", [
+    (lambda d: d.jacobian(np.zeros(6), "tool"), FrameNotFoundError, "closest: tool0"),
+    (lambda d: d.jacobian(np.zeros(6), "tool0", reference="global"), InputError,
+     "reference='global'"),
+    (lambda d: d.placement(np.full(6, np.nan), "tool0"), InputError, "q: nan for joint"),
+    (lambda d: d.velocity(np.zeros(6), np.zeros(5), "tool0"), InputError, r"dq: shape \(5,\)"),
+    (lambda d: d.jacobian(np.zeros(6), "tool0", out=np.empty((6, 5))), InputError,
+     r"out: float64 array of shape \(6, 5\)"),
+    (lambda d: d.acceleration(np.zeros(6), 0, 0, "tool0", classical="yes"), InputError,
+     "classical='yes'"),
+])
+def test_errors_are_the_methods(call, error, match):
+    """What the C callables do not take reaches the method, whose one-line error it is."""
+    dyn = fresh("ur5")
+    F.frame_kernels(dyn).prepare([("tool0", kind, reference) for kind in F.C_KINDS
+                                  for reference in ((None,) if kind == "placement"
+                                                    else F.REFERENCES)])
+    with pytest.raises(error, match=match) as caught:
+        call(dyn)
+    assert "\n" not in str(caught.value)
+
+
+def test_kernels_come_from_the_disk_cache(monkeypatch):
+    """A kernel built once is loaded by a new model without running the compiler."""
+    q = np.full(6, 0.2)
+    first = fresh("ur5").jacobian_dot(q, q, "wrist_2_link", "local")
+
+    def no_compiler(*args, **kwargs):
+        raise AssertionError("the compiler ran")
+
+    monkeypatch.setattr(frame_c, "_run_all", no_compiler)
+    np.testing.assert_array_equal(fresh("ur5").jacobian_dot(q, q, "wrist_2_link", "local"),
+                                  first)
+
+
+def test_wrench_kernel_against_rnea():
+    """τ with a wrench through the C kernel x − Jᵀ w equals Pinocchio's rnea with fext."""
+    arm, dyn = arm_of("panda"), fresh("panda")
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    q, dq, ddq = (x[-1] for x in random_states(arm, 1, 23))
+    w = np.array([5.0, -3.0, 12.0, 0.4, -0.2, 0.7])
+    i = frame_id(model, "panda_hand")
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(pin.Force(w))
+    expected = pin.rnea(model, data, ref.to_q(q), ref.to_v(dq), ref.to_v(ddq), fext)[ref.v_index]
+    for _ in range(2):  # the first call builds the kernel, the second takes it
+        close(dyn.tau(q, dq, ddq, wrenches={"panda_hand": w}), expected, "tau")
+    assert "panda_hand" in F.frame_kernels(dyn).fast["wrench"]["local"]
