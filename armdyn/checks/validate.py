@@ -23,13 +23,19 @@ from armdyn.checks.junit import junit, suite_name
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.states import check_state_options, sample_states
 from armdyn.description import JointTerms, ParameterMap
-from armdyn.errors import ArmdynError, InputError, URDFInertiaError
+from armdyn.errors import (
+    ArmdynError,
+    FrameNotFoundError,
+    InputError,
+    URDFInertiaError,
+    one_line,
+)
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
            "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
-           "ValidationReport", "check_samples", "check_tolerances",
-           "explain_forward_dynamics", "make_report", "quantity_result", "reference_values",
-           "refuse_massless_joints", "validate"]
+           "VALIDATED_FRAMES", "ValidationReport", "check_samples", "check_tolerances",
+           "explain_forward_dynamics", "frame_results", "make_report", "quantity_result",
+           "reference_values", "refuse_massless_joints", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
 # on UR5, Panda, xArm7), so 1e-9 leaves six orders of magnitude for round-off, including
@@ -60,6 +66,14 @@ VALIDATED_DERIVATIVES = (
     ("∂ddq/∂q", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dq"),
     ("∂ddq/∂dq", "pinocchio.computeABADerivatives(q, dq, tau): ddq_dv"),
     ("M⁻¹", "pinocchio.computeABADerivatives(q, dq, tau): Minv"),
+)
+# Compared per frame with ``frames=`` (``--frames``): the report's label after the frame's
+# name, and the Pinocchio computation (the Jacobian and the drift in world axes at the frame).
+VALIDATED_FRAMES = (
+    ("placement", "pinocchio.framesForwardKinematics(q): oMf"),
+    ("jacobian", "pinocchio.computeFrameJacobian(q, LOCAL_WORLD_ALIGNED)"),
+    ("drift", "pinocchio.forwardKinematics(q, dq, 0): "
+              "getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED)"),
 )
 REFERENCES = dict(VALIDATED + VALIDATED_DERIVATIVES)
 # The quantities that need M⁻¹, so are undefined where M is singular.
@@ -135,6 +149,7 @@ class ValidationReport:
     model: str = ""
     parameters: list = field(default_factory=list)
     joint_terms: dict = field(default_factory=dict)
+    frames: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -147,8 +162,9 @@ class ValidationReport:
 
     def table(self) -> str:
         """A readable table, the notes and a one-line verdict."""
-        header = (f"{'quantity':<8}  {'worst abs':>10}  {'worst rel':>10}  {'tolerance':>22}  "
-                  "result")
+        width = max([8] + [len(q.name) for q in self.quantities])
+        header = (f"{'quantity':<{width}}  {'worst abs':>10}  {'worst rel':>10}  "
+                  f"{'tolerance':>22}  result")
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
                   f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
@@ -160,7 +176,7 @@ class ValidationReport:
         for q in self.quantities:
             tolerance = f"{q.atol:.0e} + {q.rtol:.0e}*|ref|"
             verdict = "FAIL" if not q.passed else "PASS*" if q.note else "PASS"
-            lines.append(f"{q.name:<8}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
+            lines.append(f"{q.name:<{width}}  {q.max_abs_error:10.2e}  {q.max_rel_error:10.2e}  "
                          f"{tolerance:>22}  {verdict}")
         lines += [f"* {q.name}: {q.note}" for q in self.quantities if q.passed and q.note]
         if self.passed:
@@ -189,7 +205,8 @@ class ValidationReport:
                        "samples": self.samples, "seed": self.seed, "rtol": self.rtol,
                        "atol": self.atol, "parameters": list(self.parameters),
                        "joint_terms": {kind: list(values)
-                                       for kind, values in self.joint_terms.items()}},
+                                       for kind, values in self.joint_terms.items()},
+                       "frames": list(self.frames)},
             "model": self.model or "armdyn",
             "robot": self.robot,
             "joint_names": list(self.joint_names),
@@ -231,7 +248,8 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
              dynamics: Model | None = None, backend: str | None = None,
              xacro_args: dict | None = None, parameters: Parameters = None,
              joint_terms: JointTermsChoice = None,
-             derivatives: bool = True) -> ValidationReport:
+             derivatives: bool = True,
+             frames: Sequence[str] | str | None = None) -> ValidationReport:
     """Compare the arm's compiled model with Pinocchio at random and hand-picked states.
 
     There are ``samples`` random states, plus hand-picked ones. To compare a model of your own
@@ -259,10 +277,14 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         derivatives: compare ∂τ/∂q, ∂τ/∂dq, ∂g/∂q, ∂ddq/∂q, ∂ddq/∂dq and M⁻¹ too (default:
             every function the model has is checked; their extension is built apart, on
             first use, so False builds and compares only M, C, g, τ and ddq).
+        frames: link names (a list, or one comma-separated str): per frame, rows
+            ``"<frame> placement"``, ``"<frame> jacobian"`` (world axes at the frame) and
+            ``"<frame> drift"`` (the classical acceleration at ddq = 0, J̇ dq) against
+            Pinocchio's (:data:`VALIDATED_FRAMES`), in the model without parameters.
 
     Raises:
         InputError: negative samples or tolerances; a bad joint term; joint terms together
-            with parameters.
+            with parameters; frames with parameters. FrameNotFoundError: an unknown frame.
         URDFInertiaError: a joint moves no mass (M singular).
     """
     check_samples(samples, seed)
@@ -272,6 +294,10 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     if terms is not None and parameters:
         raise InputError("validate: joint terms and parameters together are not compared "
                          "with Pinocchio; validate them one at a time")
+    frame_names = _frame_names(arm, frames)
+    if frame_names and parameters:
+        raise InputError("validate: frames of a parametric model are not compared with "
+                         "Pinocchio yet; validate the frames without parameters")
     dynamics = dynamics if dynamics is not None else arm.dynamics(
         backend, parameters=parameters, joint_terms=terms)
     parameter_map = getattr(dynamics, "parameter_map", None)
@@ -295,11 +321,81 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         }))
     results = [quantity_result(name, ours[name], refs, rtol, atol, arm.joint_names)
                for name, _ in VALIDATED + VALIDATED_DERIVATIVES if name in ours]
+    if frame_names:
+        model = dynamics if hasattr(dynamics, "chain") and hasattr(dynamics, "backend") \
+            else arm.dynamics(backend)
+        results += frame_results(arm, model, frame_names, states, rtol, atol)
     report = make_report(arm, results, states, samples, seed, rtol, atol, xacro_args,
                          parameters=list(getattr(dynamics, "parameters", [])))
+    report.frames = frame_names
     report.joint_terms = {kind: list(getattr(terms, kind)) for kind in terms.kinds} if terms \
         else {}
     return report
+
+
+def _frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
+    """``frames`` as a list of link names, checked (FrameNotFoundError names the closest)."""
+    if frames is None:
+        return []
+    if isinstance(frames, str):
+        frames = [name.strip() for name in frames.split(",") if name.strip()]
+    if not isinstance(frames, (list, tuple)) or not all(isinstance(f, str) for f in frames):
+        raise InputError(one_line(f"validate: frames={frames!r:.60}: give link names (a list "
+                                  "of str, or one comma-separated str)"))
+    known = arm.frames
+    for name in frames:
+        if name not in known:
+            raise FrameNotFoundError(name, known)
+    return list(dict.fromkeys(frames))
+
+
+def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,
+                  atol: float) -> list[QuantityResult]:
+    """Per frame, placement, Jacobian and drift at ``states`` against Pinocchio's.
+
+    Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
+    placements depend on the first joint's place in the root frame).
+    """
+    import pinocchio as pin  # ~0.1 s, as the reference needs it anyway
+
+    from armdyn.checks.reference import frame_id, root_frame_reference  # (the same import)
+    from armdyn.compiled import frames as F
+
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    q, dq = states["q"], states["dq"]
+    aligned = pin.LOCAL_WORLD_ALIGNED
+    F.frame_kernels(dynamics).prepare([(name, kind, reference) for name in frames
+                                       for kind, reference in (
+                                           ("placement", None),
+                                           ("jacobian", "local_world_aligned"),
+                                           ("classical", "local_world_aligned"))])
+    labels = [str(i) for i in range(max(6, arm.dof))]  # entries of 4 × 4 and 6 × n arrays
+    results = []
+    for name in frames:
+        i = frame_id(model, name)
+        theirs: dict[str, list] = {"placement": [], "jacobian": [], "drift": []}
+        for s in range(q.shape[0]):
+            qp, vp, zero = ref.to_q(q[s]), ref.to_v(dq[s]), np.zeros(model.nv)
+            pin.framesForwardKinematics(model, data, qp)
+            theirs["placement"].append(data.oMf[i].homogeneous.copy())
+            J = pin.computeFrameJacobian(model, data, qp, i, aligned)
+            theirs["jacobian"].append(np.asarray(J).reshape(6, -1)[:, ref.v_index])
+            pin.forwardKinematics(model, data, qp, vp, zero)
+            theirs["drift"].append(pin.getFrameClassicalAcceleration(model, data, i,
+                                                                     aligned).vector.copy())
+        ours = {"placement": F.placement(dynamics, q, name),
+                "jacobian": F.jacobian(dynamics, q, name),
+                "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+        for quantity, reference in VALIDATED_FRAMES:
+            comparison = compare_states(ours[quantity], np.array(theirs[quantity]), rtol, atol,
+                                        labels)
+            results.append(QuantityResult(
+                name=f"{name} {quantity}", reference=reference,
+                max_abs_error=comparison.max_abs, max_rel_error=comparison.max_rel,
+                worst_sample=comparison.worst_state, worst_entry=comparison.worst_entry,
+                rtol=rtol, atol=atol, passed=comparison.passed))
+    return results
 
 
 def reference_values(arm: Arm, samples: int, seed: int,

@@ -27,6 +27,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-derivatives", dest="derivatives", action="store_false",
                         help="compare M, C, g, tau and ddq only (the derivative functions are "
                              "then not built)")
+    parser.add_argument("--frames", metavar="LINKS",
+                        help="also compare these frames' placement, Jacobian (world axes) and "
+                             "drift with Pinocchio: comma-separated link names (tool0,...)")
 
 
 def run(args) -> int:
@@ -42,7 +45,8 @@ def run(args) -> int:
                     joint_terms_file=args.joint_terms_file)
     report = validate(arm, samples=args.samples, seed=args.seed, rtol=args.rtol, atol=args.atol,
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
-                      joint_terms=terms or None, derivatives=args.derivatives)
+                      joint_terms=terms or None, derivatives=args.derivatives,
+                      frames=args.frames)
     print(report.table(), file=options.table_stream(args))
     note = left_out_note(arm.chain, arm.urdf_bytes, arm.joint_terms(terms or None) or None,
                          "--joint-terms viscous,coulomb")
