@@ -21,7 +21,7 @@ from armdyn.cli._options import (
     load_arm,
 )
 from armdyn.cli.exit_codes import ExitCode
-from armdyn.errors import UsageError
+from armdyn.errors import FrameNotFoundError, UsageError
 
 HELP = "print or write the symbolic M, C, g, tau"
 
@@ -45,6 +45,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     add_parameter_option(parser)
     add_joint_terms_options(parser)
+    parser.add_argument("--frame", metavar="LINK",
+                        help="print this frame's placement and Jacobian instead (straight-line "
+                             "code; text or latex)")
+    parser.add_argument("--reference", choices=("local_world_aligned", "world", "local"),
+                        default="local_world_aligned",
+                        help="the Jacobian's reference frame with --frame (Pinocchio's)")
 
 
 def run(args) -> int:
@@ -58,6 +64,8 @@ def run(args) -> int:
                          "number of seconds for trigsimp of one entry")
     choice = joint_terms_choice(args, "derive")
     arm = load_arm(args, "derive")
+    if args.frame is not None:
+        return _frame(arm, args)
     chosen = arm.parameter_map(args.parameters) if args.parameters else None
     terms = arm.joint_terms(choice or None) or None
     model = SymbolicModel(derive(arm.chain, "christoffel", arm.parameter_space, chosen,
@@ -81,6 +89,32 @@ def run(args) -> int:
         lines += _expanded(model, entries, args, defaults)
     if args.format == "latex":  # LaTeX comments
         lines = ["%" + line[1:] if line.startswith("#") else line for line in lines]
+    output = "\n".join(lines) + "\n"
+    if args.output:
+        write_output(args.output, output, "-o")
+    else:
+        sys.stdout.write(output)
+    return ExitCode.OK
+
+
+def _frame(arm, args) -> int:
+    """``--frame LINK``: the frame's placement and Jacobian as straight-line code."""
+    from armdyn.symbolic.frame_view import frame_straight_line  # imports sympy (~0.3 s)
+
+    given = [flag for flag, value in (("--quantity", args.quantity), ("--entry", args.entry),
+                                      ("--parameters", args.parameters),
+                                      ("--form expanded", args.form == "expanded"),
+                                      ("--simplify", args.simplify)) if value]
+    if given:
+        raise UsageError(f"armdyn derive --frame: {', '.join(given)} not with --frame (it "
+                         "prints the frame's placement and Jacobian, straight-line)")
+    if args.format == "python":
+        raise UsageError("armdyn derive --frame: --format python is not written for frames; "
+                         "give --format text or latex")
+    if args.frame not in arm.frames:
+        raise FrameNotFoundError(args.frame, arm.frames)
+    lines = frame_straight_line(arm.chain, args.frame, ("placement", "jacobian"), args.reference,
+                                args.format)
     output = "\n".join(lines) + "\n"
     if args.output:
         write_output(args.output, output, "-o")

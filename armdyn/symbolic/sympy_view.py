@@ -78,6 +78,40 @@ class SymbolicModel:
         friction = sympy.Matrix([sympy.sympify(e) for e in friction_terms(self.derivation)])
         return self.M * ddq + self.C * dq + self.g + friction
 
+    @property
+    def frames(self):
+        """The chain's frames (:class:`armdyn.symbolic.frame_view.SymbolicFrames`), on use.
+
+        The frames of a parametric model are those of the URDF's values.
+        """
+        if "frames" not in self._matrices:
+            # a cycle otherwise: frame_view imports this module
+            from armdyn.symbolic.frame_view import SymbolicFrames
+
+            self._matrices["frames"] = SymbolicFrames(self.derivation.chain)
+        return self._matrices["frames"]
+
+    def placement(self, frame: str) -> sympy.Matrix:
+        """The frame's 4 × 4 placement in the root frame, in q (:attr:`frames`)."""
+        return self.frames.placement(frame)
+
+    def jacobian(self, frame: str, reference: str = "local_world_aligned") -> sympy.Matrix:
+        """The frame's 6 × n Jacobian, rows [linear; angular], in Pinocchio's reference."""
+        return self.frames.jacobian(frame, reference)
+
+    def velocity(self, frame: str, reference: str = "local_world_aligned") -> sympy.Matrix:
+        """The frame's velocity J dq, 6 × 1."""
+        return self.frames.velocity(frame, reference)
+
+    def acceleration(self, frame: str, reference: str = "local_world_aligned",
+                     classical: bool = True) -> sympy.Matrix:
+        """The frame's acceleration J ddq + J̇ dq (classical) or spatial, 6 × 1."""
+        return self.frames.acceleration(frame, reference, classical)
+
+    def jacobian_dot(self, frame: str, reference: str = "local_world_aligned") -> sympy.Matrix:
+        """The frame's J̇, 6 × n."""
+        return self.frames.jacobian_dot(frame, reference)
+
     def entry(self, quantity: str, index: tuple) -> sympy.Expr:
         """One entry, 0-based: ``entry("M", (0, 1))``, ``entry("g", (2,))``.
 
