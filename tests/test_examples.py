@@ -26,12 +26,15 @@ MODELS = {
 }
 # example script -> the docs page whose first shell block runs it
 SCRIPTS = {"identify_design_arm.py": REPO / "docs" / "guides" / "identify.md"}
+# example script -> the test below that runs it
+RUN_HERE = {"task_space_pd.py": "test_task_space_pd_tracks_the_circle"}
 
 
 def test_every_example_is_run():
     """A new example file must be added here (models) or be a pytest file (test_*.py)."""
     files = {path.name for path in EXAMPLES.glob("*.py")}
-    assert files - set(MODELS) - set(SCRIPTS) == {path.name for path in EXAMPLES.glob("test_*.py")}
+    assert files - set(MODELS) - set(SCRIPTS) - set(RUN_HERE) == {
+        path.name for path in EXAMPLES.glob("test_*.py")}
 
 
 @pytest.mark.parametrize("example, name", [(e, n) for e, (_, names) in MODELS.items()
@@ -136,3 +139,17 @@ def test_identify_script_takes_xacro_arguments(tmp_path, capsys):
     assert _run_script(EXAMPLES / "identify_design_arm.py",
                        [*argv, "--xacro-arg", "payload:=2"]) == 0
     assert read_csv(tmp_path / "m.csv", arm.joint_names).samples == 50
+
+
+def test_task_space_pd_tracks_the_circle(tmp_path, capsys):
+    """The task-space PD example: with the 2 kg payload in its gravity compensation the tool
+    follows the circle within 1 cm after 1 s, without it sags by over 2 cm; the plot is
+    written."""
+    pytest.importorskip("matplotlib")
+    path = EXAMPLES / "task_space_pd.py"
+    plot = tmp_path / "tracking.png"
+    assert _run_script(path, ["--duration", "2", "--plot", str(plot)]) == 0
+    out = capsys.readouterr().out
+    rms = [float(x) for x in re.findall(r"RMS ([\d.]+) mm", out)]
+    assert len(rms) == 2 and rms[0] < 10 < 20 < rms[1], out
+    assert plot.stat().st_size > 10000
