@@ -35,7 +35,7 @@ from armdyn.compiled.disk_cache import entry_lock, read_entry, store, write_meta
 from armdyn.errors import BackendError
 
 # Bump when the generated source or the calling convention changes.
-FRAME_FORMAT = 1
+FRAME_FORMAT = 2  # 2: the drift by recursion (armdyn.symbolic.frame_drift)
 # The gcc level of the frame kernels: a tenth of Panda's jacobian_dot's compile time of -O2 at
 # -O1, as fast (straight-line code with few branches).
 FRAME_FLAGS = ("-O1",)

@@ -193,6 +193,14 @@ class FrameKernels:
 
     def _flat(self, frame: Frame, kind: str, reference: str | None):
         """(program, (q, dq, ddq), flat expressions, parameters) of one quantity."""
+        if kind == "classical" and reference == "local_world_aligned":
+            # the drift of task-space control: by the O(n) recursion, not from J̇ (far fewer
+            # operations to compile and to run), and without deriving the frame's J̇
+            # (SymEngine, 65 ms to import, needed only to build)
+            from armdyn.symbolic.frame_drift import frame_drift
+
+            drift = frame_drift(self.chain, frame)
+            return drift.program, (drift.q, drift.dq, drift.ddq), list(drift.classical), ()
         exprs = self._frame_expressions(frame)
         inputs = (exprs.q, exprs.dq, exprs.ddq)
         if kind == "wrench":

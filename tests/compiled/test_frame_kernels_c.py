@@ -145,3 +145,23 @@ def test_wrench_kernel_against_rnea():
     for _ in range(2):  # the first call builds the kernel, the second takes it
         close(dyn.tau(q, dq, ddq, wrenches={"panda_hand": w}), expected, "tau")
     assert "panda_hand" in F.frame_kernels(dyn).fast["wrench"]["local"]
+
+
+def test_drift_by_recursion_on_prismatic_and_continuous_joints():
+    """The drift kernel (the O(n) recursion of armdyn.symbolic.frame_drift) equals Pinocchio's
+    classical acceleration in world axes for every frame of a generated arm whose even joints
+    are prismatic and whose first is continuous, with ddq ≠ 0."""
+    from conftest import prismatic_arm
+
+    arm = prismatic_arm()
+    dyn = arm.dynamics()
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    Q, DQ, DDQ = (x[-2:] for x in random_states(arm, 2, 29))
+    for s in range(2):
+        pin.forwardKinematics(model, data, ref.to_q(Q[s]), ref.to_v(DQ[s]), ref.to_v(DDQ[s]))
+        for frame in arm.frames:
+            expected = pin.getFrameClassicalAcceleration(model, data, frame_id(model, frame),
+                                                         pin.LOCAL_WORLD_ALIGNED).vector
+            close(dyn.acceleration(Q[s], DQ[s], DDQ[s], frame), expected,
+                  f"{frame} state {s}")
