@@ -19,7 +19,8 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.compiled.export import export_c
-from armdyn.errors import ArmdynWarning, UsageError
+from armdyn.compiled.frame_export import export_frames_c
+from armdyn.errors import ArmdynWarning, FrameNotFoundError, UsageError
 
 HELP = "write the model as self-contained C99 (source and header)"
 HINT = {"friction": "--joint-terms viscous,coulomb",
@@ -36,6 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--name", help="file and function prefix (default: the robot name)")
     add_parameter_option(parser)
     add_joint_terms_options(parser)
+    parser.add_argument("--frames", metavar="LINKS",
+                        help="also write <name>_frames.h/.c: placement, Jacobian (world axes) "
+                             "and classical acceleration of these links (comma-separated)")
 
 
 def run(args) -> int:
@@ -45,6 +49,10 @@ def run(args) -> int:
         raise UsageError("armdyn export: --joint-terms and --parameters together are not "
                          "exported; give one of them")
     arm = load_arm(args, "export")
+    frames = [name.strip() for name in (args.frames or "").split(",") if name.strip()]
+    for frame in frames:  # before writing anything
+        if frame not in arm.frames:
+            raise FrameNotFoundError(frame, arm.frames)
     _beside(args)
     header, source = export_c(arm, args.output, args.name, parameters=args.parameters,
                               joint_terms=terms or None, hint=HINT)
@@ -53,6 +61,9 @@ def run(args) -> int:
         taking = f"; functions take p[{len(arm.parameter_map(args.parameters).inputs)}]"
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)}"
           f"{taking})")
+    if frames:
+        written = export_frames_c(arm.chain, args.output, frames, header.stem)
+        print(f"wrote {written[0]} and {written[1]} (frames {', '.join(frames)})")
     return ExitCode.OK
 
 
