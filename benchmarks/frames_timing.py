@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import functools
 import json
 import os
 import sys
@@ -151,7 +152,7 @@ def measure(robot: str, frame: str) -> dict:
          "forwardKinematics(q, v, 0) + getFrameClassicalAcceleration",
          (dyn.acceleration, [(q, dq, nodq, frame)]), (pin_drift, [()]), 0.3),
         ("tau_one_wrench", "dyn.tau(q, dq, ddq, wrenches={frame: w})", "rnea with fext",
-         (lambda *x: dyn.tau(*x, wrenches=wrenches), [(q, dq, ddq)]),
+         (functools.partial(dyn.tau, wrenches=wrenches), [(q, dq, ddq)]),
          (pin.rnea, [(model, data, qp, vp, ref.to_v(ddq), fext)]), 0.5),
     ]
     per_call = []

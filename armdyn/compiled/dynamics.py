@@ -103,6 +103,16 @@ class Dynamics(FrameMethods, CompiledModel):
         ``fext`` (:func:`armdyn.compiled.frames.tau_with_wrenches`).
         """
         if wrenches is not None:
+            if out is None and type(wrenches) is dict:  # the C kernels x − Jᵀ w, if built
+                try:
+                    table = self._frame_fast["wrench"][wrench_reference]
+                    tau = self.tau(q, dq, ddq)
+                    for name, wrench in wrenches.items():
+                        tau = table[name](q, tau, wrench)
+                    if tau is not None:
+                        return tau
+                except (KeyError, TypeError):
+                    pass
             return tau_with_wrenches(self, q, dq, ddq, wrenches, wrench_reference, out)
         result = self._fast.tau(q, dq, ddq, out)
         return self._model.checked("tau", (q, dq, ddq), out) if result is None else result
