@@ -14,6 +14,7 @@ from typing import IO, Any, Union
 
 import numpy as np
 
+from armdyn import errors
 from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict, chain_to_dict, link_frames
@@ -30,6 +31,7 @@ from armdyn.description import (
 )
 from armdyn.errors import ArmdynWarning, FrameNotFoundError, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_from_string, read_urdf_bytes
+from armdyn.urdf.checks import allowing_nonphysical
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
 from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import read_parameter_file
@@ -43,8 +45,11 @@ JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
 Model = Union[Dynamics, ParametricDynamics]
 
+# The ``root_joint`` names load_urdf takes: how the base link is attached to the world.
+ROOT_JOINTS = ("fixed",)
+
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 3
+CHAIN_FORMAT = 4  # 4: kinematic trees (parents, tips; whole tree by default)
 
 
 class Arm:
@@ -55,13 +60,17 @@ class Arm:
         urdf_bytes: the URDF exactly as read (used for cache keys and reports).
         file_joint_terms: ``{"armature": values}`` of the joint-terms file loaded with it
             (empty: none), used where a model asks for armature.
+        allow_nonphysical: whether it was loaded with ``allow_nonphysical=True`` (its URDF
+            is read again that way wherever armdyn edits and reloads it).
     """
 
     def __init__(self, chain: Chain, urdf_bytes: bytes,
-                 file_joint_terms: dict[str, Any] | None = None) -> None:
+                 file_joint_terms: dict[str, Any] | None = None,
+                 allow_nonphysical: bool = False) -> None:
         self.chain = chain
         self.urdf_bytes = urdf_bytes
         self.file_joint_terms = file_joint_terms or {}
+        self.allow_nonphysical = allow_nonphysical
         self._dynamics: dict[tuple, Model] = {}
         self._regressors: dict[str | None, Regressors] = {}
         self._space: ParameterSpace | None = None
@@ -206,8 +215,10 @@ class Arm:
             raise InputError(f"{self.source}: no </robot> to add the payload before")
         data = self.urdf_bytes[:end] + text.encode() + self.urdf_bytes[end:]
         source = f"{self.source} + {link}"
-        return Arm(_chain(data, self.chain.base, self.chain.tip, source), data,
-                   self.file_joint_terms)
+        chain = self.chain  # the same joints again: a tree's end links, else the chain's tip
+        tip, tips = (None, list(chain.tips)) if chain.tips else (chain.tip, None)
+        return Arm(_chain(data, chain.base, tip, source, tips, self.allow_nonphysical), data,
+                   self.file_joint_terms, allow_nonphysical=self.allow_nonphysical)
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
@@ -306,29 +317,45 @@ class Arm:
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict[str, str] | None = None,
-              joint_terms_file: str | os.PathLike[str] | None = None) -> Arm:
-    """Load the arm of a URDF (or ``.xacro``) file, from ``base`` (default: root) to ``tip``.
+              joint_terms_file: str | os.PathLike[str] | None = None,
+              tips: Sequence[str] | None = None, *,
+              root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
+    """Load the robot of a URDF (or ``.xacro``) file below ``base`` (default: root).
 
     Args:
         path: the URDF or ``.xacro`` file, or an open file object (text or binary) of a URDF.
             URDF text itself goes to :func:`load_urdf_string`.
         base: link whose frame is fixed; default the URDF's root link.
-        tip: last link of the chain; default the end of the only actuated path.
+        tip: last link of one chain, every actuated joint off it locked at 0; default: every
+            actuated joint below ``base`` (the whole kinematic tree).
+        tips: end links of several chains, their union modelled (the rest locked at 0); not
+            together with ``tip``.
         xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
         joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
             the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
+        root_joint: how ``base`` is attached to the world, one of :data:`ROOT_JOINTS`; only
+            ``"fixed"`` (the base link held still) so far.
+        allow_nonphysical: model a link whose mass is negative or whose inertia is not
+            positive semi-definite or breaks the triangle inequality, with the numbers as
+            given (a :class:`~armdyn.errors.NonPhysicalWarning` per link), as Pinocchio
+            does; by default such a link is refused where the chain moves.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
-        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file.
+        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file;
+            a ``root_joint`` not in :data:`ROOT_JOINTS`.
     """
+    check_root_joint(root_joint)
     if joint_terms_file is not None:
-        arm = load_urdf(path, base, tip, xacro_args)
+        arm = load_urdf(path, base, tip, xacro_args, tips=tips, root_joint=root_joint,
+                        allow_nonphysical=allow_nonphysical)
         arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
         return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
-                                                                           "<file>")))
+                                                                           "<file>")),
+                                tips=tips, root_joint=root_joint,
+                                allow_nonphysical=allow_nonphysical)
     if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
         raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
                                   "the path (str or os.PathLike) of a URDF or .xacro file, or "
@@ -337,7 +364,8 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(_chain(data, base, tip, source), data)
+        return Arm(_chain(data, base, tip, source, tips, allow_nonphysical), data,
+                   allow_nonphysical=allow_nonphysical)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -346,18 +374,35 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
 
 
 def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                     source: str = "<string>") -> Arm:
-    """Load the arm of a URDF given as text or bytes (not a path), from ``base`` to ``tip``.
+                     source: str = "<string>", tips: Sequence[str] | None = None, *,
+                     root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
+    """Load the robot of a URDF given as text or bytes (not a path), below ``base``.
 
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
-    names the URDF in messages and reports (default ``"<string>"``).
+    names the URDF in messages and reports (default ``"<string>"``); ``root_joint`` and
+    ``allow_nonphysical`` are those of :func:`load_urdf`.
     """
+    check_root_joint(root_joint)
     if not isinstance(text, (str, bytes, bytearray, memoryview)):
         raise InputError(one_line(f"load_urdf_string: got {type(text).__name__} "
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(_chain(data, base, tip, source), data)
+    return Arm(_chain(data, base, tip, source, tips, allow_nonphysical), data,
+               allow_nonphysical=allow_nonphysical)
+
+
+def check_root_joint(root_joint: object) -> None:
+    """Refuse a ``root_joint`` armdyn does not model, in one line naming the valid ones.
+
+    Raises:
+        InputError: ``root_joint`` is not one of :data:`ROOT_JOINTS`.
+    """
+    if not isinstance(root_joint, str) or root_joint not in ROOT_JOINTS:
+        raise InputError(one_line(
+            f"load_urdf: root_joint={root_joint!r:.40} is not a root joint armdyn models; valid: "
+            + ", ".join(repr(name) for name in ROOT_JOINTS)
+            + " (the base link held still; a free-flyer base is not modelled yet)"))
 
 
 def _refuse_text(path: object) -> None:
@@ -373,7 +418,8 @@ def _refuse_text(path: object) -> None:
                      "bytes to armdyn.load_urdf_string(text)")
 
 
-def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain:
+def _chain(data: bytes, base: str | None, tip: str | None, source: str,
+           tips: Sequence[str] | None = None, allow_nonphysical: bool = False) -> Chain:
     """The chain of a URDF, from the model cache when these bytes were read before.
 
     Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
@@ -388,8 +434,12 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
         parser = version("yourdfpy")
     except PackageNotFoundError:  # pragma: no cover - a declared dependency
         parser = "?"
+    tips = [tips] if isinstance(tips, str) else (None if tips is None else list(tips))
     key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
-                                     parser, CHAIN_FORMAT]).encode()).hexdigest()
+                                     parser, CHAIN_FORMAT]
+                                    + ([tips] if tips is not None else [])
+                                    + (["allow_nonphysical"] if allow_nonphysical else [])
+                                    ).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
         try:
@@ -398,23 +448,32 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str) -> Chain
             if stored["checksum"] != hashlib.sha256(body.encode()).hexdigest():
                 raise ValueError("checksum mismatch")
             chain = dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
-            for message in stored["warnings"]:
-                warnings.warn(message.replace(stored["source"], source), ArmdynWarning,
+            kinds = stored.get("categories") or ["ArmdynWarning"] * len(stored["warnings"])
+            for message, kind in zip(stored["warnings"], kinds):
+                warnings.warn(message.replace(stored["source"], source), _warning_class(kind),
                               stacklevel=3)
             return chain
         except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
             pass
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        chain = chain_from_string(data, base=base, tip=tip, source=source)
+        with allowing_nonphysical(allow_nonphysical):
+            chain = chain_from_string(data, base=base, tip=tip, source=source, tips=tips)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)
     if entry is not None and cache_writable(entry.parent):
         document = chain_to_dict(chain)
-        stored = {"source": source, "warnings": [str(w.message) for w in caught
-                                                 if issubclass(w.category, ArmdynWarning)],
-                  "chain": document, "checksum": hashlib.sha256(
+        ours = [w for w in caught if issubclass(w.category, ArmdynWarning)]
+        stored = {"source": source, "warnings": [str(w.message) for w in ours],
+                  "categories": [w.category.__name__ for w in ours], "chain": document,
+                  "checksum": hashlib.sha256(
                       json.dumps(document, sort_keys=True).encode()).hexdigest()}
         atomic_write(entry, json.dumps(stored))
     return chain
+
+
+def _warning_class(name: str) -> type[Warning]:
+    """The armdyn warning class of that name (a cached chain's warnings are replayed as such)."""
+    kind = getattr(errors, name, None)
+    return kind if isinstance(kind, type) and issubclass(kind, ArmdynWarning) else ArmdynWarning

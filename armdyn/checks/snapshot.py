@@ -255,10 +255,14 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         # The file's name only: the snapshot's bytes do not depend on where it was made.
         "inputs": {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
                    "base": chain.base, "tip": chain.tip,
+                   # a tree's end links: loading with tips= gives the same joints again
+                   **({"tips": list(chain.tips)} if chain.tips else {}),
                    "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
                    "samples": int(samples), "seed": int(seed),
                    **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
-                   **({"joint_terms": joint_terms_record(terms)} if terms else {})},
+                   **({"joint_terms": joint_terms_record(terms)} if terms else {}),
+                   **({"allow_nonphysical": True}
+                      if getattr(arm, "allow_nonphysical", False) else {})},
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -319,15 +323,19 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   xacro_args: dict | None = None, samples: int = DEFAULT_SAMPLES,
                   seed: int = DEFAULT_SEED, backend: str | None = None,
                   parameters: Parameters = None, joint_terms: JointTermsChoice = None,
-                  joint_terms_file: str | os.PathLike[str] | None = None) -> tuple[dict, Path]:
+                  joint_terms_file: str | os.PathLike[str] | None = None, *,
+                  root_joint: str = "fixed",
+                  allow_nonphysical: bool = False) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
     document and the path written. ``parameters``, ``joint_terms``: see
-    :func:`make_snapshot`; ``joint_terms_file``: as for :func:`armdyn.load_urdf`.
+    :func:`make_snapshot`; ``joint_terms_file``, ``root_joint``, ``allow_nonphysical``: as for
+    :func:`armdyn.load_urdf`.
     """
     arm = load_urdf(urdf, base=base, tip=tip, xacro_args=xacro_args,
-                    joint_terms_file=joint_terms_file)
+                    joint_terms_file=joint_terms_file, root_joint=root_joint,
+                    allow_nonphysical=allow_nonphysical)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
                              backend=backend, parameters=parameters, joint_terms=joint_terms)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))
@@ -440,8 +448,12 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
     xacro_args = reader.get(inputs, "xacro_args", dict, "inputs")
     if not all(isinstance(v, str) for v in xacro_args.values()):
         reader.fail("'inputs.xacro_args' has a value that is not a string")
+    if "tips" in inputs:  # optional: a tree's end links
+        reader.names(inputs, "tips", "inputs")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
+    if "allow_nonphysical" in inputs and inputs["allow_nonphysical"] is not True:
+        reader.fail("'inputs.allow_nonphysical' is not true (it is absent when not allowed)")
     if "joint_terms" in inputs:  # optional: a model with joint terms
         record = reader.get(inputs, "joint_terms", dict, "inputs")
         for kind in record:
@@ -557,7 +569,10 @@ def _read_chain(document: dict, reader: _Reader, names: list, version: int) -> C
                                       for i, body in enumerate(bodies)],
         "base_rotation": reader.array(block, "base_rotation", (3, 3), "chain"),
         "base_translation": reader.array(block, "base_translation", (3,), "chain"),
-        "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain")})
+        "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain"),
+        # a tree's (absent: a serial chain)
+        "parents": [int(p) for p in block.get("parents", [])],
+        "tips": [str(t) for t in block.get("tips", [])]})
 
 
 def read_document(document: Any, path: str | os.PathLike[str],

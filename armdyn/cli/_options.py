@@ -7,7 +7,7 @@ import math
 import sys
 
 from armdyn._files import check_output, check_output_folder, write_output
-from armdyn.arm import load_urdf
+from armdyn.arm import ROOT_JOINTS, load_urdf
 from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError, one_line
@@ -28,13 +28,47 @@ def add_input_options(parser, urdf_help: str = "URDF or .xacro file") -> None:
 
 
 def add_chain_options(parser, base_help: str = "base link (default: the URDF's root)",
-                      tip_help: str = "tip link (default: the end of the only actuated path)",
-                      xacro_help: str = "argument of a .xacro input (repeatable)") -> None:
-    """--base, --tip, --xacro-arg."""
+                      tip_help: str = ("tip link of one chain, the other joints locked "
+                                       "(default: every actuated joint below the base)"),
+                      xacro_help: str = "argument of a .xacro input (repeatable)",
+                      tips: bool = True) -> None:
+    """--base, --tip, --tips (unless ``tips`` is false), --xacro-arg."""
     parser.add_argument("--base", metavar="LINK", help=base_help)
     parser.add_argument("--tip", metavar="LINK", help=tip_help)
+    if tips:
+        parser.add_argument("--tips", metavar="LINK,LINK", help=(
+            "end links of several chains, comma-separated: their union is modelled, the other "
+            "joints locked (not with --tip)"))
     parser.add_argument("--xacro-arg", metavar="NAME:=VALUE", action="append", default=[],
                         help=xacro_help)
+    add_model_options(parser)
+
+
+def add_model_options(parser) -> None:
+    """--root-joint, --allow-nonphysical: how the URDF is modelled (every command loading one)."""
+    parser.add_argument("--root-joint", metavar="NAME", default="fixed",
+                        help="how the base link is attached to the world: "
+                             + ", ".join(ROOT_JOINTS) + " (default fixed)")
+    parser.add_argument("--allow-nonphysical", action="store_true",
+                        help="model links whose inertia breaks the triangle inequality or is "
+                             "not positive semi-definite (or whose mass is negative) as given, "
+                             "as Pinocchio does, with a warning each; default: refused")
+
+
+def model_keywords(args) -> dict:
+    """``root_joint=`` and ``allow_nonphysical=`` of :func:`armdyn.load_urdf` from the flags.
+
+    Raises:
+        UsageError: a --root-joint armdyn does not model (the valid names listed).
+    """
+    root_joint = getattr(args, "root_joint", "fixed")
+    if root_joint not in ROOT_JOINTS:
+        raise UsageError(one_line(
+            f"--root-joint {root_joint}: not a root joint armdyn models; valid: "
+            + ", ".join(ROOT_JOINTS) + " (the base link held still; a free-flyer base is not "
+            "modelled yet)"))
+    return {"root_joint": root_joint,
+            "allow_nonphysical": bool(getattr(args, "allow_nonphysical", False))}
 
 
 def add_state_options(parser, samples: int, seed: int) -> None:
@@ -169,7 +203,26 @@ def resolve_input(args, command: str, required: bool = True):
         return args.urdf, args.tip
     path = robot_urdf(args.robot)
     _ROBOT_LABELS[str(path)] = f"robot {args.robot} ({path.name})"
+    if getattr(args, "tips", None):
+        return path, args.tip
     return path, args.tip or DEFAULT_TIPS.get(args.robot)
+
+
+def chain_tips(args, command: str) -> list[str] | None:
+    """The links of ``--tips a,b`` (None: not given).
+
+    Raises:
+        UsageError: an empty name in the list.
+    """
+    text = getattr(args, "tips", None)
+    if text is None:
+        return None
+    names = [name.strip() for name in text.split(",")]
+    if not all(names):
+        raise UsageError(one_line(f"armdyn {command}: --tips {text!r}: an empty link name; give "
+                                  "link names separated by commas, e.g. --tips left_tool,"
+                                  "right_tool"))
+    return names
 
 
 def shown(text: str) -> str:
@@ -192,7 +245,8 @@ def load_arm(args, command: str):
     """The :class:`~armdyn.arm.Arm` a command line names (input, chain options, xacro args)."""
     path, tip = resolve_input(args, command)
     return load_urdf(path, base=args.base, tip=tip, xacro_args=xacro_args(args),
-                     joint_terms_file=getattr(args, "joint_terms_file", None))
+                     joint_terms_file=getattr(args, "joint_terms_file", None),
+                     tips=chain_tips(args, command), **model_keywords(args))
 
 
 def check_outputs(args) -> None:

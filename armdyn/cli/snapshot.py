@@ -32,6 +32,7 @@ from armdyn.cli._options import (
     add_state_options,
     check_numbers,
     joint_terms_choice,
+    model_keywords,
     resolve_input,
     table_stream,
     write_reports,
@@ -49,7 +50,7 @@ def add_arguments(parser) -> None:
     parser.description = ("Record M, C, g, tau of armdyn and Pinocchio at fixed states, the "
                           "chain, the URDF's sha256 and the versions, for armdyn check.")
     add_input_options(parser)
-    add_chain_options(parser)
+    add_chain_options(parser, tips=False)
     parser.add_argument("-o", "--output", metavar="SNAPSHOT",
                         help=f"file to write (default: next to the URDF, NAME{SUFFIX})")
     add_state_options(parser, DEFAULT_SAMPLES, DEFAULT_SEED)
@@ -72,7 +73,8 @@ def run(args) -> int:
                                    tip=tip, xacro_args=xacro_args(args), samples=args.samples,
                                    seed=args.seed, backend=args.backend,
                                    parameters=args.parameters, joint_terms=terms or None,
-                                   joint_terms_file=args.joint_terms_file)
+                                   joint_terms_file=args.joint_terms_file,
+                                   **model_keywords(args))
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
@@ -119,7 +121,8 @@ def add_check_arguments(parser) -> None:
     add_input_options(parser)
     add_chain_options(parser, base_help="base link (default: the snapshot's)",
                       tip_help="tip link (default: the snapshot's)",
-                      xacro_help="argument of a .xacro input, over the snapshot's (repeatable)")
+                      xacro_help="argument of a .xacro input, over the snapshot's (repeatable)",
+                      tips=False)
     parser.add_argument("--against", metavar="SNAPSHOT",
                         help=f"snapshot to compare with (default: next to the URDF, NAME{SUFFIX})")
     add_report_options(parser, "the result")
@@ -139,7 +142,8 @@ def run_check(args) -> int:
                             tip=args.tip, xacro_args=xacro_args(args), rtol=args.rtol,
                             atol=args.atol, backend=args.backend, parameters=args.parameters,
                             rewrite=functools.partial(snapshot_command, robot=args.robot),
-                            joint_terms=terms, joint_terms_file=args.joint_terms_file)
+                            joint_terms=terms, joint_terms_file=args.joint_terms_file,
+                            **model_keywords(args))
     except InputError as exc:
         if "records the armature" not in str(exc):
             raise

@@ -3,8 +3,9 @@
 The task-space drift (J̇ dq, with J ddq when ddq ≠ 0) as :mod:`armdyn.symbolic.frames` has it
 from forward-mode J̇ costs O(n²) and most of a frame's derivation; the recursion of the
 velocities and accelerations of the joints' origins gives the same six numbers in a few
-cross products per joint. In world axes, positions from o_0, for joints j = 0 … b (the
-frame's body): ω_j, α_j the angular velocity and acceleration of body j (ω_{-1} = α_{-1} = 0),
+cross products per joint. In world axes, positions from o_0, for the joints j from the base
+to the frame's body b (a tree: its branch; j + 1 below is the next joint on it): ω_j, α_j
+the angular velocity and acceleration of body j (ω_{-1} = α_{-1} = 0),
 U_j, A_j the velocity and acceleration of body j − 1's point at joint j's origin o_j
 (U_0 = A_0 = 0), z_j the axis, π_j = z_j dq_j for a prismatic joint (else 0):
 
@@ -57,7 +58,8 @@ def frame_drift(chain: Chain, frame: Frame) -> FrameDrift:
 
     zero = [ZERO] * 3
     omega, alpha, U, A = zero, zero, zero, zero
-    for j in range(b + 1):
+    path = chain.supports(b)  # the joints from the base to body b (a tree: one branch)
+    for step, j in enumerate(path):
         z = axes[j]
         turning = let(scale(dq[j], cross(omega, z)))  # ż_j dq_j
         rate = let(add(turning, scale(ddq[j], z)))
@@ -69,7 +71,7 @@ def frame_drift(chain: Chain, frame: Frame) -> FrameDrift:
             pi, pi_rate = let(scale(dq[j], z)), rate
         if j == b:
             break
-        lever = let(sub(origins[j + 1], origins[j]))
+        lever = let(sub(origins[path[step + 1]], origins[j]))
         U_next = let(add(add(U, cross(omega, lever)), pi))
         A = let(add(add(add(A, cross(alpha, lever)), cross(omega, sub(U_next, U))), pi_rate))
         U = U_next
