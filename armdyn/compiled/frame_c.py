@@ -35,7 +35,9 @@ from armdyn.compiled.disk_cache import entry_lock, read_entry, store, write_meta
 from armdyn.errors import BackendError
 
 # Bump when the generated source or the calling convention changes.
-FRAME_FORMAT = 2  # 2: the drift by recursion (armdyn.symbolic.frame_drift)
+# 2: the drift by recursion (armdyn.symbolic.frame_drift); 3: the kernel of every quantity
+# with the drift from J̇ again (2 mixed two programs' symbols there)
+FRAME_FORMAT = 3
 # The gcc level of the frame kernels: a tenth of Panda's jacobian_dot's compile time of -O2 at
 # -O1, as fast (straight-line code with few branches).
 FRAME_FLAGS = ("-O1",)

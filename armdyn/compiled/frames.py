@@ -187,13 +187,18 @@ class FrameKernels:
         """(program, inputs, every quantity flat in :func:`_every_layout`'s order, ())."""
         flat = []
         for kind, reference, _ in _every_layout(self.chain.dof):
-            program, inputs, values, _ = self._flat(frame, kind, reference)
+            # one program for all: the drift from J̇ here, not from its own recursion
+            program, inputs, values, _ = self._flat(frame, kind, reference, recursion=False)
             flat += values
         return program, inputs, flat, ()
 
-    def _flat(self, frame: Frame, kind: str, reference: str | None):
-        """(program, (q, dq, ddq), flat expressions, parameters) of one quantity."""
-        if kind == "classical" and reference == "local_world_aligned":
+    def _flat(self, frame: Frame, kind: str, reference: str | None, recursion: bool = True):
+        """(program, (q, dq, ddq), flat expressions, parameters) of one quantity.
+
+        ``recursion``: the drift (classical, world axes) by its recursion, a program of its
+        own; False: from the frame's J̇, in the frame's program.
+        """
+        if recursion and kind == "classical" and reference == "local_world_aligned":
             # the drift of task-space control: by the O(n) recursion, not from J̇ (far fewer
             # operations to compile and to run), and without deriving the frame's J̇
             # (SymEngine, 65 ms to import, needed only to build)
