@@ -79,12 +79,33 @@ def kernel_source(chain: Chain, program, inputs: tuple, exprs: list, name: str,
     return "#include <math.h>\n\n" + text
 
 
+# The modules whose code makes a frame kernel: their text is part of the cache key, so that
+# a change to any of them (between versions, or in a working copy) builds the kernels again.
+GENERATORS = ("armdyn.symbolic.frames", "armdyn.symbolic.frame_drift",
+              "armdyn.symbolic.kinematics", "armdyn.symbolic.program",
+              "armdyn.symbolic.vectors", "armdyn.compiled.c_source", "armdyn.codegen.printer",
+              "armdyn.compiled.frame_c", "armdyn.compiled.frames", "armdyn.chain")
+
+
+@functools.cache
+def generator_fingerprint() -> str:
+    """A hash of the text of :data:`GENERATORS` (read, not imported)."""
+    import importlib.util
+
+    digest = hashlib.sha256()
+    for name in GENERATORS:
+        spec = importlib.util.find_spec(name)
+        origin = spec.origin if spec is not None else None
+        digest.update(Path(origin).read_bytes() if origin else name.encode())
+    return digest.hexdigest()[:16]
+
+
 def unit_key(chain: Chain, frame: Frame, kind: str, reference: str | None,
              compiler: list[str]) -> str:
     """The cache key of one frame quantity's library."""
     document = json.dumps([chain_to_dict(chain), frame.name, kind, reference, __version__,
-                           FRAME_FORMAT, list(c_flags()), list(FRAME_FLAGS), compiler],
-                          sort_keys=True, default=str)
+                           FRAME_FORMAT, generator_fingerprint(), list(c_flags()),
+                           list(FRAME_FLAGS), compiler], sort_keys=True, default=str)
     return hashlib.sha256(document.encode()).hexdigest()[:32]
 
 

@@ -165,3 +165,31 @@ def test_drift_by_recursion_on_prismatic_and_continuous_joints():
                                                          pin.LOCAL_WORLD_ALIGNED).vector
             close(dyn.acceleration(Q[s], DQ[s], DDQ[s], frame), expected,
                   f"{frame} state {s}")
+
+
+def test_drift_on_a_tree():
+    """On Panda as a tree (both fingers prismatic joints on the hand) the drift recursion walks
+    each frame's branch: every frame's classical acceleration and Jacobian equal Pinocchio's;
+    with_payload keeps the tree."""
+    import warnings
+
+    from armdyn.urdf.example_robots import robot_urdf
+
+    pytest.importorskip("example_robot_data")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = armdyn.load_urdf(robot_urdf("panda"))
+    assert arm.chain.tips == ("panda_leftfinger", "panda_rightfinger")
+    dyn = arm.dynamics()
+    ref = root_frame_reference(arm)
+    model, data = ref.model, ref.data
+    q, dq, ddq = np.random.default_rng(0).uniform(-1, 1, (3, arm.dof))
+    for frame in arm.frames:
+        i = frame_id(model, frame)
+        pin.forwardKinematics(model, data, ref.to_q(q), ref.to_v(dq), ref.to_v(ddq))
+        close(dyn.acceleration(q, dq, ddq, frame),
+              pin.getFrameClassicalAcceleration(model, data, i, pin.LOCAL_WORLD_ALIGNED).vector,
+              f"drift {frame}")
+        J = pin.computeFrameJacobian(model, data, ref.to_q(q), i, pin.LOCAL_WORLD_ALIGNED)
+        close(dyn.jacobian(q, frame), np.asarray(J)[:, ref.v_index], f"J {frame}")
+    assert arm.with_payload("panda_hand", 1.0).chain.tips == arm.chain.tips
