@@ -21,8 +21,9 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.compiled.export import export_c
+from armdyn.compiled.frame_export import export_frames_c
 from armdyn.compiled.python_export import FRAMEWORKS, export_python, framework
-from armdyn.errors import ArmdynWarning, UsageError
+from armdyn.errors import ArmdynWarning, FrameNotFoundError, UsageError
 
 HELP = ("write the model as self-contained C99 (source and header), or as a Python module for "
         "JAX, PyTorch or CasADi")
@@ -43,6 +44,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--name", help="file and function prefix (default: the robot name)")
     add_parameter_option(parser)
     add_joint_terms_options(parser)
+    parser.add_argument("--frames", metavar="LINKS",
+                        help="also write <name>_frames.h/.c: placement, Jacobian (world axes) "
+                             "and classical acceleration of these links (comma-separated)")
 
 
 def run(args) -> int:
@@ -54,6 +58,10 @@ def run(args) -> int:
     if args.lang != "c":
         return _python(args, terms)
     arm = load_arm(args, "export")
+    frames = [name.strip() for name in (args.frames or "").split(",") if name.strip()]
+    for frame in frames:  # before writing anything
+        if frame not in arm.frames:
+            raise FrameNotFoundError(frame, arm.frames)
     _beside(args)
     header, source = export_c(arm, args.output, args.name, parameters=args.parameters,
                               joint_terms=terms or None, hint=HINT)
@@ -62,6 +70,9 @@ def run(args) -> int:
         taking = f"; functions take p[{len(arm.parameter_map(args.parameters).inputs)}]"
     print(f"wrote {header} and {source} ({arm.dof} joints: {', '.join(arm.joint_names)}"
           f"{taking})")
+    if frames:
+        written = export_frames_c(arm.chain, args.output, frames, header.stem)
+        print(f"wrote {written[0]} and {written[1]} (frames {', '.join(frames)})")
     return ExitCode.OK
 
 
