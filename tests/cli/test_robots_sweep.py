@@ -27,10 +27,13 @@ def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, ca
     printed = capsys.readouterr().out.splitlines()
     assert printed[1].split()[:4] == ["double_pendulum", "default", "PASS", "2"]
     assert printed[2].split()[:4] == ["hector", "default", "REFUSED", "-"]
+    assert printed[3].split()[:4] == ["hector", "free-flyer", "REFUSED", "-"]
     assert printed[-1] == "2 robots: 1 PASS, 0 FAIL, 1 REFUSED (default runs)"
     document = json.loads(out.read_text())
     assert document["schema"] == SWEEP_SCHEMA and not document["every_robot"]
-    passed, refused = document["rows"]
+    passed, refused, floating = document["rows"]  # hector is a free flyer: a row of its own
+    assert (floating["robot"], floating["mode"], floating["result"]) == (
+        "hector", "free-flyer", "REFUSED")
     assert passed["result"] == "PASS" and passed["dof"] == 2 and passed["exit_code"] == 0
     assert passed["joint_names"] == ["joint1", "joint2"]
     assert 0 <= passed["worst"][1] < 1e-9 and passed["reason"] == ""

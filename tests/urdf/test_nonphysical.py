@@ -110,20 +110,21 @@ def test_example_robot_data_robots_validate_when_allowed(robot, tip, link):
 
 
 def test_an_unknown_root_joint_is_refused_listing_the_valid_ones(capsys):
-    """root_joint="fixed" is the default; any other name is one line listing the valid ones."""
+    """root_joint="fixed" is the default; a name armdyn does not model is one line listing
+    the valid ones (Python's names from the library, the flag's from the command line)."""
     assert armdyn.load_urdf(urdf_path("planar_2r"), root_joint="fixed").dof == 2
-    for call in (lambda: armdyn.load_urdf(urdf_path("planar_2r"), root_joint="free-flyer"),
+    for call in (lambda: armdyn.load_urdf(urdf_path("planar_2r"), root_joint="floating"),
                  lambda: armdyn.load_urdf_string(urdf_path("planar_2r").read_text(),
-                                                 root_joint="floating")):
-        with pytest.raises(InputError, match=r"root_joint='(free-flyer|floating)' is not a "
-                                             r"root joint armdyn models; valid: 'fixed'"):
+                                                 root_joint="free_flyer")):
+        with pytest.raises(InputError, match=r"root_joint='(floating|free_flyer)': not a root "
+                                             r"joint armdyn models; give one of 'fixed', "
+                                             r"'free-flyer', 'planar'"):
             call()
-    assert cli.main(["inspect", str(urdf_path("planar_2r")), "--root-joint", "free-flyer"]
+    assert cli.main(["inspect", str(urdf_path("planar_2r")), "--root-joint", "floating"]
                     ) == cli.ExitCode.USAGE
     err = capsys.readouterr().err
-    assert err == ("armdyn inspect: --root-joint free-flyer: not a root joint armdyn models; "
-                   "valid: fixed (the base link held still; a free-flyer base is not modelled "
-                   "yet)\n")
+    assert err == ("armdyn inspect: --root-joint floating: not a root joint armdyn models; "
+                   "valid: fixed, free-flyer, planar\n")
 
 
 def test_lint_looks_at_an_allowed_chain_and_still_reports_its_links():
