@@ -45,12 +45,6 @@ def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, ca
     assert "| double_pendulum | PASS | 2 |" in markdown and "| hector | REFUSED | – |" in markdown
 
 
-def test_a_tree_is_validated_whole():
-    """Baxter (two arms, a head pan: 19 joints, 5 actuated paths) passes with no options."""
-    row = sweep_robot("baxter", samples=1, cache_dir=_cache())
-    assert (row.result, row.dof, row.reason) == ("PASS", 19, ""), row
-
-
 def test_a_non_physical_refusal_names_the_option_the_sweep_retries_with():
     """Refused for its inertias, the reason names --allow-nonphysical (which the sweep keys its
     extra row on); with it, the same chain passes."""

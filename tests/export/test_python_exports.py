@@ -24,6 +24,19 @@ torch = pytest.importorskip("torch", reason="the PyTorch export's tests need tor
 
 LANGS = ("jax", "torch", "casadi")
 ROBOTS = ("design_arm", "ur5", "panda")
+# JAX runs the printed programs op by op (about 5 µs of dispatch each): every arm for the
+# model functions against Pinocchio, fewer for the long derivative programs (the printer is
+# the same for every arm; PyTorch and CasADi take all three).
+JAX_SKIPS = {("test_every_function_matches_the_c_model", "panda"),
+             ("test_autodiff_jacobians_equal_the_analytic_derivatives", "panda"),
+             ("test_autodiff_jacobians_equal_the_analytic_derivatives", "design_arm")}
+
+
+def _robots_for(test: str) -> list:
+    return [pytest.param(lang, robot, marks=pytest.mark.skip(
+                reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
+                if lang == "jax" and (test, robot) in JAX_SKIPS else ())
+            for lang in LANGS for robot in ROBOTS]
 # Both sides evaluate the same programs in float64: agreement is round-off (relative to each
 # block's largest entry).
 RTOL = 1e-12
@@ -84,8 +97,7 @@ def _worst(mine, theirs, rtol):
     return worst
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("lang", LANGS)
+@pytest.mark.parametrize(("lang", "robot"), _robots_for("test_every_function_matches_the_c_model"))
 def test_every_function_matches_the_c_model(lang, robot):
     """Every function, batch of states, float64: the C model's values to round-off (M⁻¹ and
     ∂ddq within their condition number)."""
@@ -142,8 +154,8 @@ def _autodiff(lang, function, arguments):
     return [np.array(j) for j in jacobian(*arguments)]
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("lang", LANGS)
+@pytest.mark.parametrize(("lang", "robot"),
+                         _robots_for("test_autodiff_jacobians_equal_the_analytic_derivatives"))
 def test_autodiff_jacobians_equal_the_analytic_derivatives(lang, robot):
     """jax.jacfwd / torch.autograd.functional.jacobian / casadi.jacobian of τ and ddq equal
     dyn.tau_derivatives and dyn.ddq_derivatives."""
