@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from trees_timing import print_pairs  # the sibling script: python benchmarks/floating_timing.py
 
 import armdyn
-from armdyn.bench.timing import compare_per_call, ratio
 from armdyn.checks.reference import PinocchioReference
 from armdyn.urdf.example_robots import robot_urdf
 
@@ -68,11 +68,7 @@ def measure(name: str) -> None:
         "ddq / aba": ((dyn.ddq, taus),
                       (lambda q, v, t: pin.aba(model, data, q, v, t), their_taus)),
     }
-    print(f"  {'quantity':<12} {'armdyn µs':>10} {'Pinocchio µs':>13} {'ratio':>6}")
-    for label, (mine, other) in pairs.items():
-        timing = compare_per_call({"armdyn": mine, "pinocchio": other}, calls=3000)
-        a, p = timing["armdyn"].median, timing["pinocchio"].median
-        print(f"  {label:<12} {a:>10.2f} {p:>13.2f} {ratio(a, p):>6.2f}")
+    print_pairs(pairs)
 
 
 def main(names: list[str]) -> None:

@@ -52,6 +52,14 @@ def measure(name: str) -> None:
         "ddq / aba": ((dyn.ddq, taus),
                       (lambda q, v, t: pin.aba(model, data, q, v, t), their_taus)),
     }
+    print_pairs(pairs)
+
+
+def print_pairs(pairs: dict) -> None:
+    """Per-call medians and their ratio, one line per quantity (alternating timers).
+
+    ``pairs``: ``{label: ((armdyn's function, arguments), (Pinocchio's, arguments))}``.
+    """
     print(f"  {'quantity':<12} {'armdyn µs':>10} {'Pinocchio µs':>13} {'ratio':>6}")
     for label, (mine, other) in pairs.items():
         timing = compare_per_call({"armdyn": mine, "pinocchio": other}, calls=3000)
