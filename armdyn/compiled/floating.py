@@ -377,12 +377,8 @@ class FloatingDynamics:
 
     def _fast_base(self, q, *others):
         """(virtual q, g_B as floats) of one state, or None: take the checked path."""
-        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.nq,):
+        if not _one_state(q, others, self.nq, self.nv):
             return None
-        for other in others:
-            if type(other) is not np.ndarray or other.dtype != np.float64 or \
-                    other.shape != (self.nv,):
-                return None
         px, py, pz, x, y, z, w = q[:7].tolist()
         # (written so that NaN fails too; the joints' entries the kernels check)
         if not (abs(math.sqrt(x * x + y * y + z * z + w * w) - 1) <= QUATERNION_TOL
@@ -670,12 +666,8 @@ class PlanarDynamics(FloatingDynamics):
         return np.stack([(a * px + b * py) / det, (-b * px + a * py) / det, w], axis=1)
 
     def _fast_base(self, q, *others):
-        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.nq,):
+        if not _one_state(q, others, self.nq, self.nv):
             return None
-        for other in others:
-            if type(other) is not np.ndarray or other.dtype != np.float64 or \
-                    other.shape != (self.nv,):
-                return None
         px, py, c, s = q[:4].tolist()
         if not (abs(math.sqrt(c * c + s * s) - 1) <= QUATERNION_TOL and math.isfinite(px + py)):
             return None
@@ -710,3 +702,14 @@ def _inverse(M: np.ndarray) -> np.ndarray:
     eye = np.broadcast_to(np.eye(M.shape[-1]), M.shape)
     inverse_L = np.linalg.solve(L, eye)
     return np.swapaxes(inverse_L, -1, -2) @ inverse_L
+
+
+def _one_state(q, others, nq: int, nv: int) -> bool:
+    """Whether q (nq,) and the velocity-like ``others`` (nv,) are one state's float64 arrays.
+
+    The fast paths' precondition: anything else takes the checked path.
+    """
+    if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (nq,):
+        return False
+    return all(type(other) is np.ndarray and other.dtype == np.float64
+               and other.shape == (nv,) for other in others)
