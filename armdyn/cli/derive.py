@@ -89,6 +89,11 @@ def run(args) -> int:
         lines += _expanded(model, entries, args, defaults)
     if args.format == "latex":  # LaTeX comments
         lines = ["%" + line[1:] if line.startswith("#") else line for line in lines]
+    return _emit(lines, args)
+
+
+def _emit(lines: list[str], args) -> int:
+    """Write the lines to ``-o FILE`` or standard output; exit 0."""
     output = "\n".join(lines) + "\n"
     if args.output:
         write_output(args.output, output, "-o")
@@ -115,12 +120,7 @@ def _frame(arm, args) -> int:
         raise FrameNotFoundError(args.frame, arm.frames)
     lines = frame_straight_line(arm.chain, args.frame, ("placement", "jacobian"), args.reference,
                                 args.format)
-    output = "\n".join(lines) + "\n"
-    if args.output:
-        write_output(args.output, output, "-o")
-    else:
-        sys.stdout.write(output)
-    return ExitCode.OK
+    return _emit(lines, args)
 
 
 def _expanded(model, entries, args, defaults) -> list[str]:
