@@ -275,7 +275,7 @@ def _where(arm, link: str) -> str:
     if excess <= 0.0:
         return ""
     return (f" (its largest principal moment exceeds the sum of the other two by {excess:.1e} of "
-            "the trace, within armdyn's round-off floor of 1e-6)")
+            "the trace, within the 1e-6 of the trace armdyn accepts as round-off)")
 
 
 def _disagreement(engine: str, arm, comparisons: dict) -> str:
