@@ -72,12 +72,13 @@ __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check
 def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] | None = None,
                  base: str | None = None, tip: str | None = None,
                  xacro_args: dict[str, str] | None = None, parameters: str | None = None,
-                 joint_terms: str | None = None, joint_terms_file: str | None = None) -> str:
+                 joint_terms: str | None = None, joint_terms_file: str | None = None,
+                 allow_nonphysical: bool = False) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms`` and
-    ``joint_terms_file`` (``None``: left out; the last two are passed by keyword, and only
-    when the snapshot has joint terms);
+    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms``,
+    ``joint_terms_file`` and ``allow_nonphysical`` (``None``/``False``: left out; the last
+    three are passed by keyword, and only when the snapshot has them);
     ``snapshot`` ``None`` is the default file next to the URDF. This is the default
     ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
     of the same arguments that says it in their own words.
@@ -92,6 +93,8 @@ def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] 
                         ("joint_terms_file", joint_terms_file or None)):
         if value is not None:
             arguments.append(f"{name}={value!r}")
+    if allow_nonphysical:
+        arguments.append("allow_nonphysical=True")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
@@ -198,6 +201,8 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
     rewrite = rewrite or rewrite_call
     if terms:  # only then by keyword: a rewrite of six arguments still serves the rest
         rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
+    if getattr(arm, "allow_nonphysical", False):
+        rewrite = functools.partial(rewrite, allow_nonphysical=True)
     arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
     base, tip = arm.chain.base, arm.chain.tip
     changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,

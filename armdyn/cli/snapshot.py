@@ -157,12 +157,12 @@ def run_check(args) -> int:
 def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
                      xacro_args: dict | None = None, parameters: str | None = None,
                      robot: str | None = None, joint_terms: str | None = None,
-                     joint_terms_file: str | None = None) -> str:
+                     joint_terms_file: str | None = None, allow_nonphysical: bool = False) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
     The ``rewrite`` of :func:`armdyn.checks.check_urdf` for the command line: it repeats
-    ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms`` and
-    ``--joint-terms-file`` (``None``: left out); with
+    ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms``,
+    ``--joint-terms-file`` and ``--allow-nonphysical`` (``None``/``False``: left out); with
     ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
     ``snapshot`` ``None`` is the default (``ROBOT.dyn.json`` here, or next to the URDF).
     """
@@ -173,5 +173,6 @@ def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | No
     options += [f"--parameters {parameters}"] * bool(parameters)
     options += [f"--joint-terms {joint_terms}"] * bool(joint_terms)
     options += [f"--joint-terms-file {joint_terms_file}"] * bool(joint_terms_file)
+    options += ["--allow-nonphysical"] * bool(allow_nonphysical)
     source = f"--robot {robot}" if robot else str(urdf)
     return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])

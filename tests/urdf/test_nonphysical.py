@@ -168,3 +168,18 @@ def test_a_snapshot_records_the_option_and_the_check_loads_so_too(tmp_path):
         assert document["inputs"]["allow_nonphysical"] is True
         result = check_urdf(NONPHYSICAL, out)
     assert result.passed, result.message()
+    assert "allow_nonphysical=True" in result.rewrite
+
+
+def test_the_command_line_rewrite_hint_repeats_the_option(tmp_path):
+    """The command `check` prints to rewrite the snapshot keeps --allow-nonphysical."""
+    from armdyn.checks import check_urdf
+    from armdyn.checks.snapshot import snapshot_urdf
+    from armdyn.cli.snapshot import snapshot_command
+
+    out = tmp_path / "arm.dyn.json"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPhysicalWarning)
+        snapshot_urdf(NONPHYSICAL, out, samples=2, allow_nonphysical=True)
+        result = check_urdf(NONPHYSICAL, out, rewrite=snapshot_command)
+    assert result.rewrite.endswith(f"--allow-nonphysical -o {out}"), result.rewrite
