@@ -231,6 +231,13 @@ class Chain:
         return all(parent == i - 1 for i, parent in enumerate(self.parent_indices))
 
     @property
+    def span(self) -> str:
+        """What is modelled, for messages: ``"base -> tip"``, or the tree below ``base``."""
+        if self.is_serial:
+            return f"{self.base} -> {self.tip}"
+        return f"the tree below {self.base} (ends: {', '.join(self.tips)})"
+
+    @property
     def parent_indices(self) -> tuple[int, ...]:
         """The parent body of every joint (-1: the base), serial chains included."""
         return self.parents or tuple(range(-1, len(self.joints) - 1))

@@ -146,7 +146,7 @@ class ParameterSpace:
                 f"names look like {', '.join(names[:3])}, ..., {names[-1]}")
         where = self.chain.source if where is None else where
         return one_line(f"{where}: parameter '{pattern}' matches no number of the "
-                        f"chain {self.chain.base} -> {self.chain.tip}; {hint}")
+                        f"model ({self.chain.span}); {hint}")
 
     def non_physical(self, values: dict) -> str | None:
         """Why ``values`` (``{name: value}``, the rest nominal) make a link non-physical, or None.

@@ -65,6 +65,7 @@ class CrosscheckReport:
     rtol: float
     atol: float
     engines: list
+    span: str = ""  # what is modelled, as Chain.span says it
 
     @property
     def passed(self) -> bool:
@@ -73,8 +74,9 @@ class CrosscheckReport:
 
     def table(self) -> str:
         """One line per engine and quantity, each failure explained, and a verdict."""
+        span = self.span or f"{self.base} -> {self.tip}"
         lines = [f"armdyn {__version__} crosscheck: {self.robot} ({len(self.joint_names)} joints, "
-                 f"{self.base} -> {self.tip}), {self.samples} random states + hand-picked "
+                 f"{span}), {self.samples} random states + hand-picked "
                  f"(seed {self.seed}), tolerance {self.atol:.0e} + {self.rtol:.0e}*|ref|"]
         for engine in self.engines:
             label = f"{engine.engine} {engine.version}"
@@ -194,7 +196,8 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
     ours = _armdyn_values(dynamics, states)
     results = [_engine_result(name, arm, states, ours, rtol, atol) for name in engines]
     return CrosscheckReport(source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base,
-                            tip=arm.chain.tip, joint_names=list(arm.joint_names),
+                            tip=arm.chain.tip, span=arm.chain.span,
+                            joint_names=list(arm.joint_names),
                             samples=samples, seed=seed, rtol=rtol, atol=atol, engines=results)
 
 

@@ -29,11 +29,9 @@ def run(args) -> int:
     arm = load_arm(args, "inspect")
     chain = arm.chain
     tree = not chain.is_serial
-    shape = (f"a tree below {chain.base} (ends: {', '.join(chain.tips)})" if tree
-             else f"{chain.base} -> {chain.tip}")
     parent_head = f" {'parent':<24}" if tree else ""
     out = [f"robot '{chain.robot_name}' from {chain.source}: {chain.dof} joints, "
-           f"{shape}, moving mass {chain.total_mass:.6g} kg",
+           f"{chain.span}, moving mass {chain.total_mass:.6g} kg",
            "joints (coordinate order):",
            f"  {'#':>2}  {'name':<24}{parent_head} {'type':<10} {'axis':<24} {'lower':>9} "
            f"{'upper':>9} {'effort':>8} {'velocity':>8}"]

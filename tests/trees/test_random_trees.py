@@ -24,6 +24,7 @@ from random_trees import random_tree
 import armdyn
 from armdyn.checks.reference import PinocchioReference
 from armdyn.description import body_parameters
+from armdyn.errors import InputError
 from armdyn.symbolic.equations import derive
 from armdyn.urdf import robot_urdf
 
@@ -173,7 +174,17 @@ def test_cli_tips_choose_the_chains(capsys):
 
     assert main(["inspect", "--robot", "baxter", "--tips", "left_gripper,right_gripper"]) == 0
     out = capsys.readouterr().out
-    assert "14 joints, a tree below base (ends: left_gripper, right_gripper)" in out
+    assert "14 joints, the tree below base (ends: left_gripper, right_gripper)" in out
     assert " right_s0                 (base)" in out
     assert main(["inspect", "--robot", "baxter", "--tips", "left_gripper,,x"]) == 2
     assert "--tips 'left_gripper,,x': an empty link name" in capsys.readouterr().err
+
+
+def test_messages_name_a_tree_as_a_tree():
+    """A parameter that matches nothing names the tree, not ``base -> first end``."""
+    arm = armdyn.load_urdf(robot_urdf("baxter"), tips=["left_gripper", "right_gripper"])
+    assert arm.chain.span == "the tree below base (ends: left_gripper, right_gripper)"
+    with pytest.raises(InputError, match="matches no number") as caught:
+        arm.dynamics("numpy", parameters=["nothing.*"])
+    assert "the tree below base (ends: left_gripper, right_gripper)" in str(caught.value)
+    assert "->" not in str(caught.value)
