@@ -3,7 +3,8 @@
 The pipeline, one subpackage per stage, each importing only the earlier ones:
 :mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the
 equations of motion as one straight-line program) → :mod:`armdyn.compiled` (fast numeric
-functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:func:`load_urdf`) →
+functions, :class:`Dynamics`, cache, C export) → :mod:`armdyn.arm` (:class:`Arm`) and
+:mod:`armdyn.loading` (:func:`load_urdf`) →
 :mod:`armdyn.checks` (against Pinocchio, your own model, snapshots) → :mod:`armdyn.identification`
 (parameters from measured data: :func:`excite`, :func:`identify`) → :mod:`armdyn.bench` →
 :mod:`armdyn.cli`.
@@ -16,7 +17,7 @@ on first use, since it imports Pinocchio; it is not in ``__all__`` for that reas
 from __future__ import annotations
 
 from armdyn._version import __version__
-from armdyn.arm import Arm, load_urdf, load_urdf_string
+from armdyn.arm import Arm
 from armdyn.checks.regression import CheckResult, check_urdf
 from armdyn.checks.snapshot import make_snapshot
 from armdyn.checks.user_model import compare
@@ -42,6 +43,7 @@ from armdyn.errors import (
     UsageError,
 )
 from armdyn.identification import Identification, excite, identify
+from armdyn.loading import load_urdf, load_urdf_string
 
 __all__ = [
     "Arm",

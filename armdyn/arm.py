@@ -1,31 +1,19 @@
-"""The user-facing arm: a chain plus lazily derived and compiled dynamics."""
+"""The user-facing arm: a chain plus lazily derived and compiled dynamics.
+
+:class:`Arm` is built by :func:`armdyn.loading.load_urdf` / :func:`~armdyn.loading.load_urdf_string`
+(also importable from here and from ``armdyn``).
+"""
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
-import json
-import math
 import os
-import warnings
 from collections.abc import Mapping, Sequence
-from pathlib import Path
-from typing import IO, Any, Union
+from typing import Any, Union
 
 import numpy as np
 
-from armdyn import errors
-from armdyn._files import atomic_write, cache_dir, cache_writable
-from armdyn._version import __version__
-from armdyn.chain import (
-    PLANAR_BASE,
-    Chain,
-    chain_from_dict,
-    chain_to_dict,
-    link_frames,
-    refuse_floating,
-)
-from armdyn.chain import ROOT_JOINTS as CHAIN_ROOT_JOINTS
+from armdyn.chain import PLANAR_BASE, Chain, link_frames, refuse_floating
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
@@ -38,15 +26,13 @@ from armdyn.description import (
     body_parameters,
     parameter_names,
 )
-from armdyn.errors import ArmdynWarning, FrameNotFoundError, InputError, URDFError, one_line
+from armdyn.errors import InputError, one_line
 from armdyn.methods import check_method
-from armdyn.urdf import blame_argument, chain_and_document, parse_xml, read_urdf_bytes
-from armdyn.urdf.build import check_root_joint
-from armdyn.urdf.checks import allowing_nonphysical
+from armdyn.urdf import parse_xml
 from armdyn.urdf.joint_terms import joint_terms, left_out_note
-from armdyn.urdf.joint_terms_file import read_joint_terms_file
 from armdyn.urdf.parameter_map import read_parameter_file
 from armdyn.urdf.parameters import parameter_space
+from armdyn.urdf.payload import payload_urdf
 
 # What ``parameters=`` takes: a map, a TOML file, or names and globs (one comma-separated str).
 Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
@@ -56,53 +42,12 @@ JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
 Model = Union[Dynamics, ParametricDynamics, FloatingDynamics]
 
-# The ``root_joint`` names load_urdf takes: how the base link is attached to the world.
-# How the base link is attached to the world: held still, or floating as Pinocchio's
-# JointModelFreeFlyer / JointModelPlanar.
-ROOT_JOINTS = tuple(CHAIN_ROOT_JOINTS)
 
-# Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 5  # 4: kinematic trees (parents, tips; whole tree by default); 5: root_joint
+class ChainViews:
+    """The numbers and names of an arm that are views of its chain (``chain``) and bytes."""
 
-
-class Arm:
-    """A serial arm loaded from URDF.
-
-    Attributes:
-        chain: the kinematic chain (:class:`armdyn.chain.Chain`).
-        urdf_bytes: the URDF exactly as read (used for cache keys and reports).
-        file_joint_terms: ``{"armature": values}`` of the joint-terms file loaded with it
-            (empty: none), used where a model asks for armature.
-        allow_nonphysical: whether it was loaded with ``allow_nonphysical=True`` (its URDF
-            is read again that way wherever armdyn edits and reloads it).
-    """
-
-    def __init__(self, chain: Chain, urdf_bytes: bytes,
-                 file_joint_terms: dict[str, Any] | None = None, document: Any = None,
-                 allow_nonphysical: bool = False) -> None:
-        self.chain = chain
-        self.urdf_bytes = urdf_bytes
-        self.file_joint_terms = file_joint_terms or {}
-        self._document = document
-        self.allow_nonphysical = allow_nonphysical
-        self._dynamics: dict[tuple, Model] = {}
-        self._regressors: dict[str | None, Regressors] = {}
-        self._space: ParameterSpace | None = None
-
-    def __getstate__(self) -> dict[str, Any]:
-        # lxml's tree does not pickle: a copy parses the bytes again when it is first read.
-        return {**self.__dict__, "_document": None}
-
-    @property
-    def urdf_document(self) -> Any:
-        """The URDF as parsed (safely), once for every reader of this arm; not to be modified.
-
-        The parse of the import when the chain was read now, else parsed on first use (a
-        chain from the cache was not).
-        """
-        if self._document is None:
-            self._document = parse_xml(self.urdf_bytes, self.source)
-        return self._document
+    chain: Chain
+    urdf_bytes: bytes
 
     @property
     def joint_names(self) -> list[str]:
@@ -152,6 +97,46 @@ class Arm:
     def urdf_sha256(self) -> str:
         """SHA-256 of ``urdf_bytes``, as a hex string."""
         return hashlib.sha256(self.urdf_bytes).hexdigest()
+
+
+class Arm(ChainViews):
+    """A serial arm loaded from URDF.
+
+    Attributes:
+        chain: the kinematic chain (:class:`armdyn.chain.Chain`).
+        urdf_bytes: the URDF exactly as read (used for cache keys and reports).
+        file_joint_terms: ``{"armature": values}`` of the joint-terms file loaded with it
+            (empty: none), used where a model asks for armature.
+        allow_nonphysical: whether it was loaded with ``allow_nonphysical=True`` (its URDF
+            is read again that way wherever armdyn edits and reloads it).
+    """
+
+    def __init__(self, chain: Chain, urdf_bytes: bytes,
+                 file_joint_terms: dict[str, Any] | None = None, document: Any = None,
+                 allow_nonphysical: bool = False) -> None:
+        self.chain = chain
+        self.urdf_bytes = urdf_bytes
+        self.file_joint_terms = file_joint_terms or {}
+        self._document = document
+        self.allow_nonphysical = allow_nonphysical
+        self._dynamics: dict[tuple, Model] = {}
+        self._regressors: dict[str | None, Regressors] = {}
+        self._space: ParameterSpace | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # lxml's tree does not pickle: a copy parses the bytes again when it is first read.
+        return {**self.__dict__, "_document": None}
+
+    @property
+    def urdf_document(self) -> Any:
+        """The URDF as parsed (safely), once for every reader of this arm; not to be modified.
+
+        The parse of the import when the chain was read now, else parsed on first use (a
+        chain from the cache was not).
+        """
+        if self._document is None:
+            self._document = parse_xml(self.urdf_bytes, self.source)
+        return self._document
 
     def dynamics(self, backend: str | None = None, method: str = "fast",
                  parameters: Parameters = None,
@@ -239,55 +224,18 @@ class Arm:
             FrameNotFoundError: an unknown frame; InputError: a bad mass, com, inertia or a
                 name the URDF already has.
         """
-        if not isinstance(frame, str) or frame not in self.frames:
-            raise FrameNotFoundError(frame, self.frames)
-        link = f"{frame}_payload" if name is None else name
-        joint = f"{link}_joint"
-        if not isinstance(link, str) or not link.strip() or link in self.frames or (
-                joint in self.joint_names):
-            raise InputError(one_line(f"with_payload: name={link!r}: the URDF has that link "
-                                      "(or its joint); give another name"))
-        try:
-            mass_value = float(mass)
-            centre = np.asarray(com, dtype=float)
-            tensor = (np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float))
-        except (TypeError, ValueError) as exc:
-            raise InputError(one_line(f"with_payload: {exc}; give numbers (mass kg, com m, "
-                                      "inertia kg·m²)")) from None
-        if not (math.isfinite(mass_value) and mass_value > 0):
-            raise InputError(f"with_payload: mass={mass!r}: give a finite mass > 0 kg")
-        if centre.shape != (3,) or not np.all(np.isfinite(centre)):
-            raise InputError(one_line(f"with_payload: com={com!r:.60}: give (x, y, z), finite, "
-                                      "m in the frame's axes"))
-        if tensor.shape == (3,):
-            tensor = np.diag(tensor)
-        if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)) or not np.array_equal(
-                tensor, tensor.T) or np.linalg.eigvalsh(tensor).min() < -1e-12 * max(
-                1.0, float(np.abs(tensor).max())):
-            raise InputError(one_line(f"with_payload: inertia={inertia!r:.80}: give a finite "
-                                      "symmetric positive semi-definite (3, 3) about the "
-                                      "centre of mass, or (ixx, iyy, izz), kg·m²"))
-        number = repr
-        xyz = " ".join(number(float(x)) for x in centre)
-        moments = " ".join(f'{key}="{number(float(tensor[i, j]))}"' for key, i, j in (
-            ("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2),
-            ("izz", 2, 2)))
-        text = (f'  <link name="{link}">\n    <inertial>\n      <origin xyz="{xyz}" rpy="0 0 0"/>'
-                f'\n      <mass value="{number(mass_value)}"/>\n      <inertia {moments}/>\n'
-                f'    </inertial>\n  </link>\n  <joint name="{joint}" type="fixed">\n'
-                f'    <parent link="{frame}"/>\n    <child link="{link}"/>\n'
-                '    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n')
-        end = self.urdf_bytes.rfind(b"</robot>")
-        if end < 0:  # pragma: no cover - every URDF read has its </robot>
-            raise InputError(f"{self.source}: no </robot> to add the payload before")
-        data = self.urdf_bytes[:end] + text.encode() + self.urdf_bytes[end:]
-        source = f"{self.source} + {link}"
+        data, link = payload_urdf(self.urdf_bytes, self.source, self.frames, self.joint_names,
+                                  frame, mass, com, inertia, name)
         chain = self.chain  # the same joints again: a tree's end links, else the chain's tip
         tip, tips = (None, list(chain.tips)) if chain.tips else (chain.tip, None)
         refuse_floating(chain, "with_payload")
-        parsed = _chain(data, chain.base, tip, source, tips, self.allow_nonphysical)
-        return Arm(parsed[0], data, self.file_joint_terms, parsed[3],
-                   allow_nonphysical=self.allow_nonphysical)
+        # deferred: armdyn.loading imports this module (a cycle)
+        from armdyn.loading import load_urdf_string
+
+        arm = load_urdf_string(data, chain.base, tip, f"{self.source} + {link}", tips,
+                               allow_nonphysical=self.allow_nonphysical)
+        arm.file_joint_terms = self.file_joint_terms
+        return arm
 
     def joint_terms(self, choice: JointTermsChoice) -> JointTerms:
         """The :class:`~armdyn.urdf.joint_terms.JointTerms` of a choice (see :meth:`dynamics`)."""
@@ -389,163 +337,11 @@ class Arm:
                 f"tip={self.chain.tip!r})")
 
 
-def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
-              xacro_args: dict[str, str] | None = None,
-              joint_terms_file: str | os.PathLike[str] | None = None,
-              tips: Sequence[str] | None = None, *,
-              root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
-    """Load the robot of a URDF (or ``.xacro``) file below ``base`` (default: root).
+def __getattr__(name: str) -> Any:
+    """``armdyn.arm.load_urdf`` and the other names of :mod:`armdyn.loading`, as before."""
+    if name in ("CHAIN_FORMAT", "ROOT_JOINTS", "load_urdf", "load_urdf_string"):
+        # deferred: armdyn.loading imports this module (a cycle)
+        import armdyn.loading
 
-    Args:
-        path: the URDF or ``.xacro`` file, or an open file object (text or binary) of a URDF.
-            URDF text itself goes to :func:`load_urdf_string`.
-        base: link whose frame is fixed; default the URDF's root link.
-        tip: last link of one chain, every actuated joint off it locked at 0; default: every
-            actuated joint below ``base`` (the whole kinematic tree).
-        tips: end links of several chains, their union modelled (the rest locked at 0); not
-            together with ``tip``.
-        xacro_args: ``{name: value}`` arguments of a ``.xacro`` file.
-        joint_terms_file: a joint-terms file (TOML, :mod:`armdyn.urdf.joint_terms_file`) with
-            the armature URDF has no tag for, as ``armdyn identify`` writes beside its URDF.
-        root_joint: ``"fixed"`` (default: the base does not move) or ``"free-flyer"``: the
-            URDF's root link floats, with Pinocchio's conventions (``JointModelFreeFlyer``):
-            q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7), v = [linear, angular
-            velocity of the base in the base frame, dq] (nv = n + 6), M of nv × nv, τ and
-            ddq of nv entries (the base's wrench and acceleration first); ``"planar"``: it
-            moves in the x-y plane (``JointModelPlanar``: q = [x, y, cos θ, sin θ, …],
-            v = [vx, vy, ω, …]).
-        allow_nonphysical: model a link whose mass is negative or whose inertia is not
-            positive semi-definite or breaks the triangle inequality, with the numbers as
-            given (a :class:`~armdyn.errors.NonPhysicalWarning` per link), as Pinocchio
-            does; by default such a link is refused where the chain moves.
-
-    Raises:
-        armdyn.errors.URDFError: for any URDF that would not give a correct model.
-        armdyn.errors.InputError: ``path`` is URDF text, not a path; a bad joint-terms file;
-            an unknown ``root_joint``, or a floating base with a ``base`` not the root link.
-    """
-    check_root_joint(root_joint)
-    if joint_terms_file is not None:
-        arm = load_urdf(path, base, tip, xacro_args, tips=tips, root_joint=root_joint,
-                        allow_nonphysical=allow_nonphysical)
-        arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
-        return arm
-    if hasattr(path, "read"):
-        return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
-                                                                           "<file>")),
-                                tips=tips, root_joint=root_joint,
-                                allow_nonphysical=allow_nonphysical)
-    if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
-        raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
-                                  "the path (str or os.PathLike) of a URDF or .xacro file, or "
-                                  "an open file (URDF text: armdyn.load_urdf_string)"))
-    _refuse_text(path)
-    data = read_urdf_bytes(path, xacro_args)
-    source = str(Path(path))
-    try:
-        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
-                   allow_nonphysical=allow_nonphysical)
-    except URDFError as exc:
-        blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
-        if blamed is None:
-            raise
-        raise blamed from exc
-
-
-def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
-                     source: str = "<string>", tips: Sequence[str] | None = None, *,
-                     root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
-    """Load the robot of a URDF given as text or bytes (not a path), below ``base``.
-
-    The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
-    names the URDF in messages and reports (default ``"<string>"``); ``root_joint`` and
-    ``allow_nonphysical`` are those of :func:`load_urdf`.
-    """
-    check_root_joint(root_joint)
-    if not isinstance(text, (str, bytes, bytearray, memoryview)):
-        raise InputError(one_line(f"load_urdf_string: got {type(text).__name__} "
-                                  f"({text!r:.40}); give the URDF as str or bytes (a path: "
-                                  "armdyn.load_urdf)"))
-    data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
-               allow_nonphysical=allow_nonphysical)
-
-
-def _refuse_text(path: object) -> None:
-    """An :class:`InputError` for URDF text (or bytes) given where a path is expected."""
-    if isinstance(path, (bytes, bytearray)):
-        text = path.decode(errors="replace")
-    elif isinstance(path, str) and path.lstrip().startswith("<"):
-        text = path
-    else:
-        return
-    start = one_line(" ".join(text.split())[:40])
-    raise InputError(f"load_urdf: got URDF text ('{start}...'), not a path; pass text or "
-                     "bytes to armdyn.load_urdf_string(text)")
-
-
-def _chain(data: bytes, base: str | None, tip: str | None, source: str,
-           tips: Sequence[str] | None = None, allow_nonphysical: bool = False,
-           root_joint: str = "fixed") -> tuple[Chain, bytes, None, Any]:
-    """An Arm's arguments: the chain, the bytes, no joint-terms file, the document if parsed.
-
-    The chain comes from the model cache when these bytes were read before (then the document
-    is None: parsed on first use); else from the import, whose parse travels with it.
-
-    Parsing needs yourdfpy, whose import (of trimesh) alone takes about 0.5 s; a cached
-    load reads the chain back from JSON instead (checked against its checksum). Warnings of
-    the first load are replayed.
-    """
-    root = cache_dir()
-    # deferred: importlib.metadata costs ~20 ms at start-up, needed only on a chain-cache load
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        parser = version("yourdfpy")
-    except PackageNotFoundError:  # pragma: no cover - a declared dependency
-        parser = "?"
-    tips = [tips] if isinstance(tips, str) else (None if tips is None else list(tips))
-    key = hashlib.sha256(json.dumps([hashlib.sha256(data).hexdigest(), base, tip, __version__,
-                                     parser, CHAIN_FORMAT]
-                                    + ([tips] if tips is not None else [])
-                                    + (["allow_nonphysical"] if allow_nonphysical else [])
-                                    + ([root_joint] if root_joint != "fixed" else [])
-                                    ).encode()).hexdigest()
-    entry = root / "chains" / f"{key}.json" if root is not None else None
-    if entry is not None and entry.exists():
-        try:
-            stored = json.loads(entry.read_text())
-            body = json.dumps(stored["chain"], sort_keys=True)
-            if stored["checksum"] != hashlib.sha256(body.encode()).hexdigest():
-                raise ValueError("checksum mismatch")
-            chain = dataclasses.replace(chain_from_dict(stored["chain"]), source=source)
-            kinds = stored.get("categories") or ["ArmdynWarning"] * len(stored["warnings"])
-            for message, kind in zip(stored["warnings"], kinds):
-                warnings.warn(message.replace(stored["source"], source), _warning_class(kind),
-                              stacklevel=3)
-            return chain, data, None, None
-        except Exception:  # a corrupt or edited entry: parse again, and overwrite it below
-            pass
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        with allowing_nonphysical(allow_nonphysical):
-            chain, parsed = chain_and_document(data, base=base, tip=tip, source=source,
-                                               tips=tips, root_joint=root_joint)
-    for warning in caught:
-        warnings.warn_explicit(warning.message, warning.category, warning.filename,
-                               warning.lineno)
-    if entry is not None and cache_writable(entry.parent):
-        document = chain_to_dict(chain)
-        ours = [w for w in caught if issubclass(w.category, ArmdynWarning)]
-        stored = {"source": source, "warnings": [str(w.message) for w in ours],
-                  "categories": [w.category.__name__ for w in ours], "chain": document,
-                  "checksum": hashlib.sha256(
-                      json.dumps(document, sort_keys=True).encode()).hexdigest()}
-        atomic_write(entry, json.dumps(stored))
-    return chain, data, None, parsed
-
-
-def _warning_class(name: str) -> type[Warning]:
-    """The armdyn warning class of that name (a cached chain's warnings are replayed as such)."""
-    kind = getattr(errors, name, None)
-    return kind if isinstance(kind, type) and issubclass(kind, ArmdynWarning) else ArmdynWarning
+        return getattr(armdyn.loading, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,7 +2,7 @@
 
 Stages, each importing only itself and earlier ones:
 _version/_toml, errors, chain/description/methods, _files/_provenance/_optional -> urdf
--> symbolic -> codegen -> compiled -> arm -> checks -> identification -> bench -> cli
+-> symbolic -> codegen -> compiled -> arm/loading -> checks -> identification -> bench -> cli
 -> pytest_plugin; the package's ``__init__`` and ``__main__`` are on top. Only
 ``armdyn/checks/reference.py`` imports pinocchio at module level.
 An import inside a function (deferred) of armdyn's own modules or of yourdfpy, sympy, pinocchio
@@ -23,8 +23,8 @@ from conftest import REPO
 PACKAGE = REPO / "armdyn"
 RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1,
         "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "codegen": 5,
-        "compiled": 6, "arm": 7, "checks": 8, "identification": 9, "bench": 10, "cli": 11,
-        "pytest_plugin": 12}
+        "compiled": 6, "arm": 7, "loading": 7, "checks": 8, "identification": 9, "bench": 10,
+        "cli": 11, "pytest_plugin": 12}
 TOP = max(RANK.values()) + 1  # armdyn/__init__.py, armdyn/__main__.py
 HEAVY = ("yourdfpy", "sympy", "pinocchio", "matplotlib")
 # A deferred import's comment names its cost ("~0.3 s", "costs") or why it may be missing.

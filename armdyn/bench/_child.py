@@ -43,7 +43,7 @@ def main(argument: str) -> dict:
     """Import armdyn, load the URDF, build or load its dynamics; the figures as a dict."""
     start = time.perf_counter()
     # Importing armdyn.arm runs the package's __init__ first: this times `import armdyn`.
-    from armdyn.arm import load_urdf  # deferred: its import cost is one of the figures
+    from armdyn.loading import load_urdf  # deferred: its import cost is one of the figures
 
     imported = time.perf_counter()
     memory_imported = peak_kib()

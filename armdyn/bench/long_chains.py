@@ -16,12 +16,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from armdyn.arm import load_urdf
 from armdyn.bench.builds import cache_at, measure_build
 from armdyn.bench.suite import Config, generated_model, jsonable
 from armdyn.bench.targets import Target, check_targets
 from armdyn.bench.workload import PER_CALL_STATES, PINOCCHIO_FUNCTIONS, TIMED, Workload
 from armdyn.compiled.build import compile_dynamics
+from armdyn.loading import load_urdf
 
 LONG_CHAIN_JOINTS = (12, 20, 30)
 QUICK_JOINTS = (3,)  # --quick: one short chain, a few seconds

@@ -40,7 +40,6 @@ from pathlib import Path
 import numpy as np
 
 from armdyn._provenance import cpu_model, git_revision, source_fingerprint, versions
-from armdyn.arm import load_urdf
 from armdyn.bench.builds import (
     cache_at,
     measure_build,
@@ -68,6 +67,7 @@ from armdyn.compiled.c_extension import (
     find_c_compiler,
 )
 from armdyn.errors import ArmdynError, ArmdynWarning
+from armdyn.loading import load_urdf
 from armdyn.urdf.example_robots import robot_urdf
 
 # /2: goals ("targets", a model's "build_target_s") left the document; benchmarks/run.py

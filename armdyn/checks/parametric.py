@@ -14,9 +14,9 @@ import warnings
 
 import numpy as np
 
-from armdyn.arm import load_urdf_string
 from armdyn.description import ParameterMap
 from armdyn.errors import InputError, NonPhysicalWarning, one_line
+from armdyn.loading import load_urdf_string
 from armdyn.urdf.parameters import sample_values, urdf_with_values
 
 __all__ = ["DEFAULT_PARAMETER_SETS", "parameter_references", "reference_at", "sample_inputs"]

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-from armdyn.arm import load_urdf
 from armdyn.chain import ACTUATED_TYPES
 from armdyn.checks.geometry import MeshResolver, link_geometry
 from armdyn.checks.junit import junit, suite_name
@@ -34,6 +33,7 @@ from armdyn.checks.lint_findings import (
     tensor_findings,
 )
 from armdyn.errors import ChainSelectionError, InputError, URDFInertiaError, one_line
+from armdyn.loading import load_urdf
 from armdyn.urdf import parse_xml, read_urdf_bytes
 
 __all__ = ["ERROR", "Finding", "INFO", "LINT_SCHEMA", "LintReport", "RANGES", "WARNING", "lint"]

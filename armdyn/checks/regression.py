@@ -31,7 +31,7 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
+from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
 from armdyn.checks.check_result import (
     CHECK_SCHEMA,
     CheckResult,
@@ -63,6 +63,7 @@ from armdyn.errors import (
     URDFError,
     one_line,
 )
+from armdyn.loading import load_urdf
 
 __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check_snapshot",
            "check_urdf", "model_changes", "quantity_check", "rewrite_call"]

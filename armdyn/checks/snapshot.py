@@ -41,7 +41,7 @@ import numpy as np
 
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
-from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
+from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
 from armdyn.chain import Chain, chain_to_dict, refuse_floating
 from armdyn.checks.snapshot_file import (
     DEFAULT_SAMPLES,
@@ -60,6 +60,7 @@ from armdyn.checks.snapshot_file import (
 from armdyn.checks.states import sample_states
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import InputError, ParameterWarning, SnapshotError, one_line
+from armdyn.loading import load_urdf
 from armdyn.urdf.parameter_map import nominal_mismatch
 
 __all__ = [

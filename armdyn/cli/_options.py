@@ -7,10 +7,10 @@ import math
 import sys
 
 from armdyn._files import check_output, check_output_folder, write_output
-from armdyn.arm import ROOT_JOINTS, load_urdf
 from armdyn.checks.states import MAX_SAMPLES
 from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL
 from armdyn.errors import UsageError, one_line
+from armdyn.loading import ROOT_JOINTS, load_urdf
 from armdyn.urdf.example_robots import robot_urdf
 
 BACKEND_CHOICES = ("c", "llvm", "numpy")

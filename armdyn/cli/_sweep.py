@@ -15,7 +15,7 @@ build time is that of a first use: the derive and compile seconds the cache entr
 
 A robot refused for a non-physical inertia gets a second row with ``--allow-nonphysical``
 (the issue's target: it validates then). Robots that example-robot-data loads with a free
-flyer get a ``--root-joint free-flyer`` row once :data:`armdyn.arm.ROOT_JOINTS` has that name
+flyer get a ``--root-joint free-flyer`` row once :data:`armdyn.loading.ROOT_JOINTS` has that name
 (:func:`sweep_modes`: the hook for the floating-base work).
 """
 
@@ -34,8 +34,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from armdyn._provenance import cpu_model, git_revision, versions
-from armdyn.arm import ROOT_JOINTS
 from armdyn.errors import InputError, one_line
+from armdyn.loading import ROOT_JOINTS
 from armdyn.urdf.example_robots import free_flyer, robot_names
 
 __all__ = ["DEFAULT_SWEEP_SAMPLES", "DEFAULT_TIMEOUT", "SWEEP_SCHEMA", "SweepRow",

@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 from armdyn._files import write_output
-from armdyn.arm import load_urdf
 from armdyn.bench import Config, ModelSpec, benchmark_suite, markdown, plot
 from armdyn.cli._options import (
     add_input_options,
@@ -24,6 +23,7 @@ from armdyn.cli._options import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import InputError, MissingDependencyError, UsageError
+from armdyn.loading import load_urdf
 
 HELP = "time the compiled model against Pinocchio"
 

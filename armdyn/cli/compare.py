@@ -17,12 +17,12 @@ import traceback
 from pathlib import Path
 from types import ModuleType
 
-from armdyn.arm import load_urdf
 from armdyn.checks.user_model import MODEL_QUANTITIES, compare
 from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED
 from armdyn.cli import _options as options
 from armdyn.cli.exit_codes import passed
 from armdyn.errors import UsageError, one_line
+from armdyn.loading import load_urdf
 
 HELP = "compare your own model (a Python file) with Pinocchio"
 PROVIDES = "any of " + ", ".join(MODEL_QUANTITIES)

@@ -15,7 +15,6 @@ import sys
 import warnings
 
 from armdyn._files import check_output, write_output
-from armdyn.arm import load_urdf
 from armdyn.cli._options import (
     add_backend_option,
     add_chain_options,
@@ -31,6 +30,7 @@ from armdyn.errors import BadRowError, UsageError
 from armdyn.identification import FIT_METHODS, FilterSettings, identify, write_identified
 from armdyn.identification.pipeline import DEFAULT_METHOD, DEFAULT_VALIDATION
 from armdyn.identification.terms import DEFAULT_TERMS
+from armdyn.loading import load_urdf
 
 HELP = "identify the arm's parameters from measured joint data (CSV of t, q, tau)"
 

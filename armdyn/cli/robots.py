@@ -20,7 +20,6 @@ import sys
 import warnings
 
 from armdyn._files import write_output
-from armdyn.arm import load_urdf
 from armdyn.cli._sweep import (
     DEFAULT_SWEEP_SAMPLES,
     DEFAULT_TIMEOUT,
@@ -31,6 +30,7 @@ from armdyn.cli._sweep import (
 )
 from armdyn.cli.exit_codes import ExitCode
 from armdyn.errors import ChainSelectionError, URDFError, UsageError
+from armdyn.loading import load_urdf
 from armdyn.urdf.example_robots import free_flyer, robot_names, robot_urdf
 
 HELP = "list the robots --robot NAME takes, with their joints (the whole tree)"

@@ -6,11 +6,11 @@ and JUnit reports; exits 0 when every quantity passes, 1 when one does not.
 
 from __future__ import annotations
 
-from armdyn.arm import load_urdf
 from armdyn.checks.validate import DEFAULT_SAMPLES, DEFAULT_SEED, validate
 from armdyn.cli import _options as options
 from armdyn.cli.exit_codes import passed
 from armdyn.errors import UsageError
+from armdyn.loading import load_urdf
 
 HELP = "compare the model with Pinocchio"
 

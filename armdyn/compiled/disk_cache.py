@@ -3,7 +3,7 @@
 The cache (``ARMDYN_CACHE_DIR``, default ``~/.cache/armdyn``; empty turns it off) holds one
 folder per build request under ``models/``, named by its key (which the chain's content, the
 backend, the method and the armdyn version determine; parsed chains are under ``chains/``,
-see :mod:`armdyn.arm`). Entries are written to a temporary folder and renamed into place, so
+see :mod:`armdyn.loading`). Entries are written to a temporary folder and renamed into place, so
 concurrent builders never see a half-written entry; an entry whose checksum or loading fails
 is evicted and rebuilt. Processes building the same entry at once take its lock in turn
 (``locks/``, an advisory ``flock`` released when the process ends), so the later ones load

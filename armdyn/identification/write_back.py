@@ -39,12 +39,12 @@ from pathlib import Path
 import numpy as np
 
 from armdyn._files import check_output
-from armdyn.arm import load_urdf_string
 from armdyn.chain import Inertia
 from armdyn.description import body_parameters
 from armdyn.errors import ArmdynWarning, IdentificationError, InputError, UsageError
 from armdyn.identification.consistent import body_layout, is_physical, non_physical_bodies
 from armdyn.identification.xml_spans import Edits, scan
+from armdyn.loading import load_urdf_string
 from armdyn.urdf.joint_terms_file import joint_terms_file_text
 
 __all__ = ["WriteBackWarning", "identified_urdf", "inertia_of", "joint_terms_file_path",

@@ -45,7 +45,7 @@ INERTIA_ATOL = 1e-12
 # The way out a refused mass or inertia names (Pinocchio computes with any tensor).
 NONPHYSICAL_HINT = "or load with allow_nonphysical=True to model it as given, as Pinocchio does"
 
-# Set by :func:`allowing_nonphysical` around one load (armdyn.arm.load_urdf): pass 2 then
+# Set by :func:`allowing_nonphysical` around one load (armdyn.loading.load_urdf): pass 2 then
 # warns about a mass or inertia no rigid body has instead of deferring it as an error. A
 # context variable, so that pass 3 (urdf/build.py) need not pass the option along.
 _ALLOW_NONPHYSICAL = contextvars.ContextVar("armdyn_allow_nonphysical", default=False)

@@ -31,8 +31,8 @@ from hypothesis import strategies as st
 from lxml import etree
 from test_urdf import joint_poses, pinocchio_configuration, pinocchio_model
 
-from armdyn.arm import load_urdf_string
 from armdyn.errors import ArmdynError, ArmdynWarning
+from armdyn.loading import load_urdf_string
 from conftest import urdf_path
 
 # (robot, tip): the seeds of every mutant.

@@ -26,7 +26,7 @@ from test_urdf import (
 )
 
 import armdyn
-import armdyn.arm
+import armdyn.loading
 from armdyn import cli
 from armdyn.errors import (
     ArmdynWarning,
@@ -231,8 +231,8 @@ def test_every_urdf_of_the_repository_has_its_limits():
 
 def test_load_urdf_string_from_text_and_bytes():
     text = (URDF_DIR / "planar_2r.urdf").read_text()
-    from_text = armdyn.arm.load_urdf_string(text)
-    from_bytes = armdyn.arm.load_urdf_string(text.encode(), source="planar.urdf", tip="link2")
+    from_text = armdyn.loading.load_urdf_string(text)
+    from_bytes = armdyn.loading.load_urdf_string(text.encode(), source="planar.urdf", tip="link2")
     assert from_text.joint_names == from_bytes.joint_names == ["joint1", "joint2"]
     assert from_text.source == "<string>" and from_bytes.source == "planar.urdf"
     assert from_bytes.urdf_bytes == text.encode()
