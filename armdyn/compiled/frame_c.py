@@ -84,7 +84,7 @@ def kernel_source(chain: Chain, program, inputs: tuple, exprs: list, name: str,
 GENERATORS = ("armdyn.symbolic.frames", "armdyn.symbolic.frame_drift",
               "armdyn.symbolic.kinematics", "armdyn.symbolic.program",
               "armdyn.symbolic.vectors", "armdyn.compiled.c_source", "armdyn.codegen.printer",
-              "armdyn.compiled.frame_c", "armdyn.compiled.frames", "armdyn.chain")
+              "armdyn.compiled.frame_c", "armdyn.compiled.frame_kernels", "armdyn.chain")
 
 
 @functools.cache

@@ -116,8 +116,21 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
     one = se.Integer(1)
     placement = [R[0] + [p_root[0]], R[1] + [p_root[1]], R[2] + [p_root[2]],
                  [ZERO, ZERO, ZERO, one]]
-    aligned, world = [], []  # columns [linear; angular]
-    for j in range(n):
+    columns = _columns(chain, program, b, R, p, o0, axes, origins)
+    jacobian = {ref: [[cols[j][r] for j in range(n)] for r in range(6)]
+                for ref, cols in columns.items()}
+    velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
+                      for r in range(6)] for ref, J in jacobian.items()}
+    rate = _rates(program, R, jacobian, columns["local"], velocity["local"][3:], dq)
+    spatial, classical = _accelerations(program, jacobian, rate, velocity, dq, ddq)
+    return FrameExpressions(program, q, dq, ddq, placement, jacobian, rate, velocity, spatial,
+                            classical)
+
+
+def _columns(chain: Chain, program: Program, b: int, R, p, o0, axes, origins) -> dict:
+    """{reference: n columns [linear; angular]} of the Jacobian of a frame of body b at (R, p)."""
+    aligned, world = [], []
+    for j in range(chain.dof):
         if not chain.supported(j, b):  # j does not move body b (j > b, or another branch)
             aligned.append([ZERO] * 6)
             world.append([ZERO] * 6)
@@ -132,16 +145,19 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
             world.append(axes[j] + [ZERO] * 3)
     local = [[program.let(v) for v in transpose_times(R, c[:3]) + transpose_times(R, c[3:])]
              for c in aligned]
-    columns = {"local": local, "world": world, "local_world_aligned": aligned}
-    jacobian = {ref: [[cols[j][r] for j in range(n)] for r in range(6)]
-                for ref, cols in columns.items()}
-    velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
-                      for r in range(6)] for ref, J in jacobian.items()}
+    return {"local": local, "world": world, "local_world_aligned": aligned}
+
+
+def _rates(program: Program, R, jacobian: dict, local: list, omega: list, dq: list) -> dict:
+    """{reference: J̇ (6 × n)}: forward mode for world and aligned; local from the aligned.
+
+    ``local``: the local Jacobian's columns; ``omega``: the local angular velocity.
+    """
+    n = len(dq)
     rate = {ref: [[_time_derivative(program, J[r][j], dq) for j in range(n)] for r in range(6)]
             for ref, J in jacobian.items() if ref != "local"}
     # d/dt (Rᵀ J_aligned) = Rᵀ J̇_aligned − ω_local × J_local, half by half (Ṙ = [ω]× R):
     # far cheaper than forward mode through Rᵀ.
-    omega = velocity["local"][3:]
     aligned_rate = rate["local_world_aligned"]
     rate["local"] = [[None] * n for _ in range(6)]
     for j in range(n):
@@ -150,6 +166,13 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
             carried = cross(omega, [local[j][half + r] for r in range(3)])
             for r in range(3):
                 rate["local"][half + r][j] = program.let(turned[r] - carried[r], track=False)
+    return rate
+
+
+def _accelerations(program: Program, jacobian: dict, rate: dict, velocity: dict, dq: list,
+                   ddq: list) -> tuple[dict, dict]:
+    """({reference: spatial acceleration}, {reference: classical acceleration}), 6 each."""
+    n = len(dq)
 
     def combine(J, dJ):
         return [program.let(sum((J[r][j] * ddq[j] + dJ[r][j] * dq[j] for j in range(n)), ZERO),
@@ -167,8 +190,7 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
         extra = cross(w[3:], w[:3])
         classical[ref] = [program.let(a + e, track=False)
                           for a, e in zip(spatial[ref][:3], extra)] + spatial[ref][3:]
-    return FrameExpressions(program, q, dq, ddq, placement, jacobian, rate, velocity, spatial,
-                            classical)
+    return spatial, classical
 
 
 @dataclass
