@@ -20,202 +20,117 @@ are exactly the free flyer's v (the frames coincide), so
   virtual chain's only in the base columns' time derivative, Δ(v) v = −c(v).
 
 The virtual chain is an ordinary fixed-base chain, so every stage (C extension, cache,
-derivatives) serves it unchanged; these functions map the states and results.
+derivatives) serves it unchanged; this module's model object maps the states and results
+(the state maps and Lie-group operations are in :mod:`armdyn.compiled.floating_state`, the
+derivatives in :mod:`armdyn.compiled.floating_derivatives`).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import math
 
 import numpy as np
 
-from armdyn.chain import (
-    FIXED_BASE,
-    PLANAR_BASE,
-    PRISMATIC,
-    REVOLUTE,
-    Body,
-    Chain,
-    Inertia,
-    Joint,
+from armdyn.chain import PLANAR_BASE, Chain
+from armdyn.compiled.floating_derivatives import FloatingDerivatives
+from armdyn.compiled.floating_state import (
+    BASE_Q,
+    BASE_V,
+    QUATERNION_TOL,
+    coriolis_correction,
+    difference_base,
+    free_flyer_configuration,
+    free_flyer_shift,
+    integrate_base,
+    one_free_flyer_state,
+    one_planar_state,
+    one_state,
+    planar_configuration,
+    planar_coriolis_correction,
+    planar_difference_base,
+    planar_integrate_base,
+    planar_velocity_product,
+    planar_velocity_product_jacobian,
+    skew,
+    velocity_product,
+    velocity_product_jacobian,
+    virtual_chain,
 )
-from armdyn.errors import InputError, SingularMassMatrixError
+from armdyn.errors import InputError
 
-__all__ = ["BASE_Q", "BASE_V", "FloatingDynamics", "PlanarDynamics", "QUATERNION_TOL",
-           "floating_dynamics", "virtual_chain"]
+__all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "FloatingDynamics", "FloatingInputs",
+           "PlanarDynamics", "floating_dynamics", "virtual_chain"]
 
-# The base's entries of q and of v, in Pinocchio's order.
-BASE_Q = ("x", "y", "z", "qx", "qy", "qz", "qw")
-BASE_V = ("vx", "vy", "vz", "wx", "wy", "wz")
-# A quaternion whose norm is further than this from 1 is refused (never normalised): unit
-# quaternions from integrate() or a normalisation are within a few 1e-16.
-QUATERNION_TOL = 1e-9
-# The virtual joints' names (not URDF names: '#' is not in a URDF joint name armdyn loads).
-_VIRTUAL = ("#base_x", "#base_y", "#base_z", "#base_rx", "#base_ry", "#base_rz")
-_VIRTUAL_PLANAR = ("#base_x", "#base_y", "#base_rz")
+# The Δ(v) of the free flyer's C (a module name, so that a test can leave it out).
+_coriolis_correction = coriolis_correction
 
 
-def virtual_chain(chain: Chain) -> Chain:
-    """The fixed-base chain whose model gives the floating one's (module docstring).
+class FloatingInputs:
+    """The input checks of a floating base's functions: lengths nq vs nv, batches, ``out``."""
 
-    A free flyer: six joints at the base (prismatic x, y, z, revolute x, y, z; bodies
-    massless but the last, which carries ``chain.base_inertia``), the chain's joints below
-    them, no gravity. A planar base: three (prismatic x, y, revolute z), with gravity (along
-    z, it is the same in the base frame whatever θ).
-    """
-    identity, zero = np.eye(3), np.zeros(3)
-    planar = chain.root_joint == PLANAR_BASE
-    names = _VIRTUAL_PLANAR if planar else _VIRTUAL
-    axes = [np.eye(3)[k] for k in ((0, 1, 2) if planar else (0, 1, 2, 0, 1, 2))]
-    kinds = (PRISMATIC, PRISMATIC, REVOLUTE) if planar else (PRISMATIC,) * 3 + (REVOLUTE,) * 3
-    last = len(names) - 1
-    root = chain.root
-    joints = tuple(Joint(name, kinds[k], root if k == 0 else f"{root}{names[k - 1]}",
-                         root if k == last else f"{root}{name}", identity, zero, axes[k].copy())
-                   for k, name in enumerate(names))
-    bodies = tuple(Body((f"{root}{name}",), Inertia.zero()) for name in names[:last])
-    bodies += (Body((root,), chain.base_inertia or Inertia.zero()),)
-    parents = tuple(range(-1, last)) + tuple(last if p < 0 else p + last + 1
-                                             for p in chain.parent_indices)
-    serial = all(p == i - 1 for i, p in enumerate(parents))
-    return dataclasses.replace(
-        chain, joints=joints + chain.joints, bodies=bodies + chain.bodies,
-        base_rotation=identity, base_translation=zero,
-        gravity=np.array(chain.gravity, dtype=float) if planar else np.zeros(3), links=(),
-        fixed_parts=(), parents=() if serial else parents, root_joint=FIXED_BASE,
-        base_inertia=None)
+    dof: int
+    nq: int
+    nv: int
 
+    def _array(self, value, name: str, size: int) -> np.ndarray:
+        if value is None:
+            raise InputError(f"{name} is None; give an array of numbers of shape ({size},) or "
+                             f"(N, {size})")
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{name} is not an array of numbers ({exc})") from None
+        if array.ndim == 0 and name != "q":
+            return np.full(size, float(array))
+        if array.ndim in (1, 2) and array.shape[-1] == size:
+            return array
+        raise InputError(self._length_message(name, array.shape, size))
 
-def rotation_matrices(quaternions: np.ndarray) -> np.ndarray:
-    """R of quaternions (…, 4) as [qx, qy, qz, qw] (Eigen's formula, as Pinocchio), (…, 3, 3)."""
-    x, y, z, w = np.moveaxis(quaternions, -1, 0)
-    tx, ty, tz = 2 * x, 2 * y, 2 * z
-    twx, twy, twz = tx * w, ty * w, tz * w
-    txx, txy, txz = tx * x, ty * x, tz * x
-    tyy, tyz, tzz = ty * y, tz * y, tz * z
-    rows = [[1 - (tyy + tzz), txy - twz, txz + twy],
-            [txy + twz, 1 - (txx + tzz), tyz - twx],
-            [txz - twy, tyz + twx, 1 - (txx + tyy)]]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+    def _length_message(self, name: str, shape: tuple, size: int) -> str:
+        n, joints = self.dof, "…" if self.dof else ""
+        got = shape[-1] if shape else None
+        if name == "q":
+            why = (f"q is [x, y, z, qx, qy, qz, qw, {joints}] (nq = n + 7 = {self.nq} for "
+                   f"{n} joints)")
+            if got == self.nv:
+                why = f"q has 7 entries more than v: {why}; this looks like a v"
+        else:
+            why = (f"{name} is [vx, vy, vz, wx, wy, wz, {joints}] (nv = n + 6 = {self.nv} for "
+                   f"{n} joints: the base's linear and angular velocity in its own frame)")
+            if got == self.nq:
+                why = f"{name} has one entry fewer than q: {why}; this looks like a q"
+        return f"{name} has shape {shape}; expected ({size},) or (N, {size}): {why}"
 
+    def _states(self, named: list[tuple[str, object]]) -> tuple[list[np.ndarray], tuple]:
+        """The inputs as 2-D arrays (N, size) broadcast to one batch, and the batch shape."""
+        arrays = [self._array(value, name, self.nq if name == "q" else self.nv)
+                  for name, value in named]
+        try:
+            batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+        except ValueError:
+            shapes = ", ".join(f"{name} {a.shape}" for (name, _), a in zip(named, arrays))
+            raise InputError(f"the inputs' batch shapes differ ({shapes}); give them the same "
+                             "number of states, or one state for all") from None
+        flat = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])
+                                     ).reshape(-1, a.shape[-1]) for a in arrays]
+        if not all(np.all(np.isfinite(a)) for a in flat):
+            bad = next(name for (name, _), a in zip(named, flat) if not np.all(np.isfinite(a)))
+            raise InputError(f"{bad} is not finite")
+        return flat, batch
 
-def velocity_product(v: np.ndarray) -> np.ndarray:
-    """c(v) = [v × ω, (ω_y ω_z, −ω_x ω_z, ω_x ω_y)] of base velocities (…, 6), (…, 6)."""
-    linear, omega = v[..., :3], v[..., 3:6]
-    wx, wy, wz = np.moveaxis(omega, -1, 0)
-    return np.concatenate([np.cross(linear, omega),
-                           np.stack([wy * wz, -wx * wz, wx * wy], axis=-1)], axis=-1)
-
-
-def velocity_product_jacobian(v: np.ndarray) -> np.ndarray:
-    """∂c/∂v of :func:`velocity_product`, (…, 6, 6)."""
-    linear, omega = v[..., :3], v[..., 3:6]
-    out = np.zeros(v.shape[:-1] + (6, 6))
-    out[..., :3, :3] = -_skew(omega)
-    out[..., :3, 3:] = _skew(linear)
-    wx, wy, wz = np.moveaxis(omega, -1, 0)
-    out[..., 3, 4], out[..., 3, 5] = wz, wy
-    out[..., 4, 3], out[..., 4, 5] = -wz, -wx
-    out[..., 5, 3], out[..., 5, 4] = wy, wx
-    return out
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    x, y, z = np.moveaxis(a, -1, 0)
-    zero = np.zeros_like(x)
-    return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
-                     np.stack([-y, x, zero], -1)], -2)
+    @staticmethod
+    def _shaped(result: np.ndarray, batch: tuple, out):
+        result = result.reshape(batch + result.shape[1:])
+        if out is None:
+            return result
+        if not isinstance(out, np.ndarray) or out.shape != result.shape or \
+                out.dtype != np.float64:
+            raise InputError(f"out: give a float64 array of shape {result.shape}")
+        out[...] = result
+        return out
 
 
-def _coriolis_correction(v: np.ndarray) -> np.ndarray:
-    """Δ(v) (…, 6, 6): C = C_virtual + M[:, :6] Δ, with Δ v = −c(v)."""
-    omega = v[..., 3:6]
-    out = np.zeros(v.shape[:-1] + (6, 6))
-    out[..., :3, :3] = _skew(omega)
-    out[..., 3:, 3] = np.cross(omega, [1.0, 0.0, 0.0])
-    out[..., 3:, 4] = np.cross(omega, [0.0, 1.0, 0.0])
-    out[..., 5, 4] -= omega[..., 0]
-    return out
-
-
-# --------------------------------------------------------------------------- Lie group
-
-
-def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The product a ⊗ b of quaternions [x, y, z, w]."""
-    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
-    return np.concatenate([aw * bv + bw * av + np.cross(av, bv),
-                           aw * bw - np.sum(av * bv, axis=-1, keepdims=True)], axis=-1)
-
-
-def _exp3_quaternion(omega: np.ndarray) -> np.ndarray:
-    """The unit quaternion of the rotation exp([ω]×)."""
-    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
-    half = theta / 2
-    small = theta < 1e-6
-    # sin(θ/2)/θ, with its series near 0
-    ratio = np.where(small, 0.5 - theta**2 / 48, np.sin(half) / np.where(small, 1.0, theta))
-    return np.concatenate([ratio * omega, np.cos(half)], axis=-1)
-
-
-def _v_matrix_coefficients(theta: np.ndarray):
-    """(1 − cos θ)/θ² and (θ − sin θ)/θ³, with their series near 0."""
-    small = theta < 1e-4
-    t = np.where(small, 1.0, theta)
-    a = np.where(small, 0.5 - theta**2 / 24, (1 - np.cos(t)) / t**2)
-    b = np.where(small, 1 / 6 - theta**2 / 120, (t - np.sin(t)) / t**3)
-    return a, b
-
-
-def _integrate_base(base_q: np.ndarray, base_v: np.ndarray) -> np.ndarray:
-    """M exp6(v) of base poses (…, 7) and body twists (…, 6): the SE(3) exponential."""
-    position, quaternion = base_q[..., :3], base_q[..., 3:]
-    linear, omega = base_v[..., :3], base_v[..., 3:]
-    theta = np.linalg.norm(omega, axis=-1)
-    a, b = _v_matrix_coefficients(theta)
-    skew = _skew(omega)
-    V = (np.eye(3) + a[..., None, None] * skew + b[..., None, None] * (skew @ skew))
-    step = np.einsum("...ij,...j->...i", V, linear)
-    R = rotation_matrices(quaternion)
-    moved = position + np.einsum("...ij,...j->...i", R, step)
-    turned = _quaternion_product(quaternion, _exp3_quaternion(omega))
-    # Pinocchio's choice of sign: the hemisphere of q0 (a turn by more than π flips it), then
-    # its first-order normalisation.
-    turned = np.where(np.sum(turned * quaternion, axis=-1, keepdims=True) < 0, -turned, turned)
-    turned *= (3 - np.sum(turned * turned, axis=-1, keepdims=True)) / 2
-    return np.concatenate([moved, turned], axis=-1)
-
-
-def _difference_base(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-    """log6(M0⁻¹ M1) of base poses (…, 7): the body twist from q0 to q1 in unit time."""
-    conjugate = q0[..., 3:] * np.array([-1.0, -1.0, -1.0, 1.0])
-    relative = _quaternion_product(conjugate, q1[..., 3:])
-    relative = np.where(relative[..., 3:] < 0, -relative, relative)  # the shorter rotation
-    vector, w = relative[..., :3], relative[..., 3]
-    sine = np.linalg.norm(vector, axis=-1)
-    theta = 2 * np.arctan2(sine, w)
-    small = sine < 1e-8
-    scale = np.where(small, 2 / np.where(w == 0, 1.0, w), theta / np.where(small, 1.0, sine))
-    omega = scale[..., None] * vector
-    R0 = rotation_matrices(q0[..., 3:])
-    translation = np.einsum("...ji,...j->...i", R0, q1[..., :3] - q0[..., :3])
-    # V⁻¹ = 1 − ½[ω]× + (1/θ²)(1 − θ sin θ / (2 (1 − cos θ))) [ω]×²
-    tiny = theta < 1e-4
-    t = np.where(tiny, 1.0, theta)
-    coefficient = np.where(tiny, 1 / 12 + theta**2 / 720,
-                           (1 - t * np.sin(t) / (2 * (1 - np.cos(t)))) / t**2)
-    skew = _skew(omega)
-    V_inverse = np.eye(3) - 0.5 * skew + coefficient[..., None, None] * (skew @ skew)
-    linear = np.einsum("...ij,...j->...i", V_inverse, translation)
-    return np.concatenate([linear, omega], axis=-1)
-
-
-# --------------------------------------------------------------------------- the model
-
-
-class FloatingDynamics:
+class FloatingDynamics(FloatingInputs, FloatingDerivatives):
     """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the
@@ -265,71 +180,11 @@ class FloatingDynamics:
                 f"nq={self.nq}, "
                 f"nv={self.nv}, backend={self.backend!r})")
 
-    # -- inputs ------------------------------------------------------------------------------
-
-    def _array(self, value, name: str, size: int) -> np.ndarray:
-        if value is None:
-            raise InputError(f"{name} is None; give an array of numbers of shape ({size},) or "
-                             f"(N, {size})")
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} is not an array of numbers ({exc})") from None
-        if array.ndim == 0 and name != "q":
-            return np.full(size, float(array))
-        if array.ndim in (1, 2) and array.shape[-1] == size:
-            return array
-        raise InputError(self._length_message(name, array.shape, size))
-
-    def _length_message(self, name: str, shape: tuple, size: int) -> str:
-        n, joints = self.dof, "…" if self.dof else ""
-        got = shape[-1] if shape else None
-        if name == "q":
-            why = (f"q is [x, y, z, qx, qy, qz, qw, {joints}] (nq = n + 7 = {self.nq} for "
-                   f"{n} joints)")
-            if got == self.nv:
-                why = f"q has 7 entries more than v: {why}; this looks like a v"
-        else:
-            why = (f"{name} is [vx, vy, vz, wx, wy, wz, {joints}] (nv = n + 6 = {self.nv} for "
-                   f"{n} joints: the base's linear and angular velocity in its own frame)")
-            if got == self.nq:
-                why = f"{name} has one entry fewer than q: {why}; this looks like a q"
-        return f"{name} has shape {shape}; expected ({size},) or (N, {size}): {why}"
-
-    def _states(self, named: list[tuple[str, object]]) -> tuple[list[np.ndarray], tuple]:
-        """The inputs as 2-D arrays (N, size) broadcast to one batch, and the batch shape."""
-        arrays = [self._array(value, name, self.nq if name == "q" else self.nv)
-                  for name, value in named]
-        try:
-            batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        except ValueError:
-            shapes = ", ".join(f"{name} {a.shape}" for (name, _), a in zip(named, arrays))
-            raise InputError(f"the inputs' batch shapes differ ({shapes}); give them the same "
-                             "number of states, or one state for all") from None
-        flat = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])
-                                     ).reshape(-1, a.shape[-1]) for a in arrays]
-        if not all(np.all(np.isfinite(a)) for a in flat):
-            bad = next(name for (name, _), a in zip(named, flat) if not np.all(np.isfinite(a)))
-            raise InputError(f"{bad} is not finite")
-        return flat, batch
+    # -- the state maps (armdyn.compiled.floating_state) ----------------------------------
 
     def _configuration(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(virtual q (N, n + 6), gravity in the base frame (N, 3)) of checked q (N, nq)."""
-        quaternion = q[:, 3:7]
-        norms = np.linalg.norm(quaternion, axis=1)
-        bad = np.flatnonzero(np.abs(norms - 1) > QUATERNION_TOL)
-        if bad.size:
-            s = int(bad[0])
-            where = f" (state {s})" if q.shape[0] > 1 else ""
-            norm = float(norms[s])
-            raise InputError(f"q{where}: the base quaternion q[3:7] = [qx, qy, qz, qw] = "
-                             f"{quaternion[s].tolist()} has norm {norm!r}, not 1 (within "
-                             f"{QUATERNION_TOL:g}); give a unit quaternion (armdyn never "
-                             "normalises it for you)")
-        virtual = np.zeros((q.shape[0], self.dof + 6))
-        virtual[:, 6:] = q[:, 7:]
-        gravity = np.einsum("sji,j->si", rotation_matrices(quaternion), self._gravity)
-        return virtual, gravity
+        return free_flyer_configuration(q, self._gravity, self.dof)
 
     def _base_acceleration(self, gravity: np.ndarray, v: np.ndarray) -> np.ndarray:
         """c(v) + [g_B; 0]: what the virtual chain's ddq lacks of the free flyer's a."""
@@ -340,7 +195,7 @@ class FloatingDynamics:
     def _base_q_derivative(self, M: np.ndarray, gravity: np.ndarray) -> np.ndarray:
         """∂τ/∂q of the base's tangent: translations 0, rotations −M[:, :3] [g_B]×."""
         out = np.zeros(M.shape[:-1] + (6,))
-        out[:, :, 3:6] = -M[:, :, :3] @ _skew(gravity)
+        out[:, :, 3:6] = -M[:, :, :3] @ skew(gravity)
         return out
 
     @staticmethod
@@ -353,22 +208,11 @@ class FloatingDynamics:
 
     @staticmethod
     def _integrate_base(base_q: np.ndarray, base_v: np.ndarray) -> np.ndarray:
-        return _integrate_base(base_q, base_v)
+        return integrate_base(base_q, base_v)
 
     @staticmethod
     def _difference_base(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        return _difference_base(q0, q1)
-
-    @staticmethod
-    def _shaped(result: np.ndarray, batch: tuple, out):
-        result = result.reshape(batch + result.shape[1:])
-        if out is None:
-            return result
-        if not isinstance(out, np.ndarray) or out.shape != result.shape or \
-                out.dtype != np.float64:
-            raise InputError(f"out: give a float64 array of shape {result.shape}")
-        out[...] = result
-        return out
+        return difference_base(q0, q1)
 
     # -- the fast path: one state as float64 arrays of the right shapes, no out ------------
     # Python floats for the base's few numbers (NumPy's per-call overhead on 3- and 6-vectors
@@ -377,30 +221,14 @@ class FloatingDynamics:
 
     def _fast_base(self, q, *others):
         """(virtual q, g_B as floats) of one state, or None: take the checked path."""
-        if not _one_state(q, others, self.nq, self.nv):
+        if not one_state(q, others, self.nq, self.nv):
             return None
-        px, py, pz, x, y, z, w = q[:7].tolist()
-        # (written so that NaN fails too; the joints' entries the kernels check)
-        if not (abs(math.sqrt(x * x + y * y + z * z + w * w) - 1) <= QUATERNION_TOL
-                and math.isfinite(px + py + pz)):
-            return None
-        tx, ty, tz = 2 * x, 2 * y, 2 * z
-        twx, twy, twz, txx, txy, txz = tx * w, ty * w, tz * w, tx * x, ty * x, tz * x
-        tyy, tyz, tzz = ty * y, tz * y, tz * z
-        g0, g1, g2 = self._gravity_list
-        gravity = (g0 * (1 - (tyy + tzz)) + g1 * (txy + twz) + g2 * (txz - twy),
-                   g0 * (txy - twz) + g1 * (1 - (txx + tzz)) + g2 * (tyz + twx),
-                   g0 * (txz + twy) + g1 * (tyz - twx) + g2 * (1 - (txx + tyy)))
-        virtual = np.zeros(self.dof + 6)
-        virtual[6:] = q[7:]
-        return virtual, gravity
+        return one_free_flyer_state(q, self._gravity_list)
 
     @staticmethod
     def _fast_shift(v, gravity) -> list:
         """c(v) + [g_B; 0] as six floats."""
-        vx, vy, vz, wx, wy, wz = v[:6].tolist()
-        return [vy * wz - vz * wy + gravity[0], vz * wx - vx * wz + gravity[1],
-                vx * wy - vy * wx + gravity[2], wy * wz, -wx * wz, wx * wy]
+        return free_flyer_shift(v, gravity)
 
     # -- the dynamics ------------------------------------------------------------------------
 
@@ -491,61 +319,6 @@ class FloatingDynamics:
         ddq[:, :self._KV] += self._base_acceleration(gravity, v)
         return self._shaped(ddq, batch, out)
 
-    # -- derivatives (Pinocchio's, in the tangent space) --------------------------------------
-
-    def tau_derivatives(self, q, v, ddq):
-        """(∂τ/∂q, ∂τ/∂v, M), each (nv, nv) or (N, nv, nv), as ``computeRNEADerivatives``.
-
-        ∂/∂q is in the tangent space: column k is the derivative along integrate(q, ε e_k)
-        (the base's columns: a translation or rotation in the base frame).
-        """
-        (q, v, ddq), batch = self._states([("q", q), ("v", v), ("ddq", ddq)])
-        return tuple(x.reshape(batch + x.shape[1:]) for x in self._tau_derivatives(q, v, ddq))
-
-    def _tau_derivatives(self, q, v, ddq):
-        virtual, gravity = self._configuration(q)
-        k = self._KV
-        shifted = ddq.copy()
-        shifted[:, :k] -= self._base_acceleration(gravity, v)
-        d_q, d_v, M = (np.array(x) for x in self.model.tau_derivatives(virtual, v, shifted))
-        # The base's pose enters only through gravity in the base frame (a free flyer:
-        # g_B = Rᵀ g, R exp(δ) giving g_B + [g_B]× δ, and τ takes −g_B as the base's
-        # acceleration, ∂τ/∂ddq = M); the virtual joints' own columns do not apply.
-        d_q[:, :, :k] = self._base_q_derivative(M, gravity)
-        d_v[:, :, :k] -= M[:, :, :k] @ self._velocity_product_jacobian(v[:, :k])
-        return d_q, d_v, M
-
-    def ddq_derivatives(self, q, v, tau):
-        """(∂ddq/∂q, ∂ddq/∂v, M⁻¹), each (nv, nv) or (N, nv, nv), as ``computeABADerivatives``.
-
-        Raises:
-            SingularMassMatrixError: M(q) is not positive definite at a state.
-        """
-        (q, v, tau), batch = self._states([("q", q), ("v", v), ("tau", tau)])
-        virtual, gravity = self._configuration(q)
-        ddq = self.model.ddq(virtual, v, tau)
-        ddq[:, :self._KV] += self._base_acceleration(gravity, v)
-        d_q, d_v, M = self._tau_derivatives(q, v, ddq)
-        Minv = _inverse(M)
-        return tuple(x.reshape(batch + x.shape[1:]) for x in (-Minv @ d_q, -Minv @ d_v, Minv))
-
-    def g_derivative(self, q):
-        """∂g/∂q in the tangent space, (nv, nv) or (N, nv, nv) (as Pinocchio's)."""
-        (q,), batch = self._states([("q", q)])
-        zero = np.zeros((q.shape[0], self.nv))
-        d_q = self._tau_derivatives(q, zero, zero)[0]
-        return d_q.reshape(batch + d_q.shape[1:])
-
-    def Minv(self, q):
-        """M(q)⁻¹, (nv, nv) or (N, nv, nv).
-
-        Raises:
-            SingularMassMatrixError: M(q) is not positive definite at a state.
-        """
-        (q,), batch = self._states([("q", q)])
-        inverse = _inverse(self.model.M(self._configuration(q)[0]))
-        return inverse.reshape(batch + inverse.shape[1:])
-
     # -- the configuration space (Pinocchio's neutral, integrate, difference) -----------------
 
     def neutral(self) -> np.ndarray:
@@ -600,80 +373,35 @@ class PlanarDynamics(FloatingDynamics):
         return f"{name} has shape {shape}; expected ({size},) or (N, {size}): {why}"
 
     def _configuration(self, q):
-        angle = q[:, 2:4]
-        norms = np.linalg.norm(angle, axis=1)
-        bad = np.flatnonzero(~(np.abs(norms - 1) <= QUATERNION_TOL))
-        if bad.size:
-            s = int(bad[0])
-            where = f" (state {s})" if q.shape[0] > 1 else ""
-            raise InputError(f"q{where}: the base's q[2:4] = [cos θ, sin θ] = "
-                             f"{angle[s].tolist()} has norm {float(norms[s])!r}, not 1 (within "
-                             f"{QUATERNION_TOL:g}); give a unit (cos θ, sin θ)")
-        virtual = np.zeros((q.shape[0], self.dof + 3))
-        virtual[:, 3:] = q[:, 4:]
-        return virtual, None
+        return planar_configuration(q, self.dof), None
 
     def _base_acceleration(self, gravity, v):
-        vx, vy, w = v[:, 0], v[:, 1], v[:, 2]
-        return np.stack([w * vy, -w * vx, np.zeros_like(w)], axis=1)
+        return planar_velocity_product(v)
 
     def _base_q_derivative(self, M, gravity):
         return np.zeros(M.shape[:-1] + (3,))
 
     @staticmethod
     def _velocity_product_jacobian(base_v):
-        out = np.zeros(base_v.shape[:-1] + (3, 3))
-        vx, vy, w = np.moveaxis(base_v, -1, 0)
-        out[..., 0, 1], out[..., 0, 2] = w, vy
-        out[..., 1, 0], out[..., 1, 2] = -w, -vx
-        return out
+        return planar_velocity_product_jacobian(base_v)
 
     @staticmethod
     def _coriolis_correction(base_v):
-        out = np.zeros(base_v.shape[:-1] + (3, 3))
-        out[..., 1, 0] = base_v[..., 2]
-        out[..., 0, 1] = -base_v[..., 2]
-        return out
+        return planar_coriolis_correction(base_v)
 
     @staticmethod
     def _integrate_base(base_q, base_v):
-        """The SE(2) exponential: p + R(θ) V(ω) v, θ + ω (as Pinocchio's, normalised)."""
-        c, s = base_q[:, 2], base_q[:, 3]
-        vx, vy, w = base_v[:, 0], base_v[:, 1], base_v[:, 2]
-        small = np.abs(w) < 1e-6
-        t = np.where(small, 1.0, w)
-        a = np.where(small, 1 - w**2 / 6, np.sin(t) / t)          # sin ω / ω
-        b = np.where(small, w / 2 - w**3 / 24, (1 - np.cos(t)) / t)  # (1 − cos ω) / ω
-        lx, ly = a * vx - b * vy, b * vx + a * vy
-        cw, sw = np.cos(w), np.sin(w)
-        c1, s1 = c * cw - s * sw, s * cw + c * sw
-        scale = (3 - (c1 * c1 + s1 * s1)) / 2
-        return np.stack([base_q[:, 0] + c * lx - s * ly, base_q[:, 1] + s * lx + c * ly,
-                         c1 * scale, s1 * scale], axis=1)
+        return planar_integrate_base(base_q, base_v)
 
     @staticmethod
     def _difference_base(q0, q1):
-        """The SE(2) logarithm of M0⁻¹ M1."""
-        c0, s0, c1, s1 = q0[:, 2], q0[:, 3], q1[:, 2], q1[:, 3]
-        w = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
-        dx, dy = q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]
-        px, py = c0 * dx + s0 * dy, -s0 * dx + c0 * dy
-        small = np.abs(w) < 1e-6
-        t = np.where(small, 1.0, w)
-        a = np.where(small, 1 - w**2 / 6, np.sin(t) / t)
-        b = np.where(small, w / 2 - w**3 / 24, (1 - np.cos(t)) / t)
-        det = a * a + b * b  # V = [[a, −b], [b, a]]
-        return np.stack([(a * px + b * py) / det, (-b * px + a * py) / det, w], axis=1)
+        return planar_difference_base(q0, q1)
 
     def _fast_base(self, q, *others):
-        if not _one_state(q, others, self.nq, self.nv):
+        if not one_state(q, others, self.nq, self.nv):
             return None
-        px, py, c, s = q[:4].tolist()
-        if not (abs(math.sqrt(c * c + s * s) - 1) <= QUATERNION_TOL and math.isfinite(px + py)):
-            return None
-        virtual = np.zeros(self.dof + 3)
-        virtual[3:] = q[4:]
-        return virtual, None
+        virtual = one_planar_state(q)
+        return None if virtual is None else (virtual, None)
 
     @staticmethod
     def _fast_shift(v, gravity) -> list:
@@ -691,25 +419,3 @@ def floating_dynamics(chain: Chain, model) -> FloatingDynamics:
     """The model of a floating chain (free flyer or planar) on its virtual chain's ``model``."""
     return (PlanarDynamics if chain.root_joint == PLANAR_BASE else FloatingDynamics)(chain, model)
 
-
-def _inverse(M: np.ndarray) -> np.ndarray:
-    """M⁻¹ of positive definite matrices (…, n, n) by Cholesky, or SingularMassMatrixError."""
-    try:
-        L = np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        raise SingularMassMatrixError("M(q) is not positive definite: forward dynamics "
-                                      "undefined (is a body massless?)") from None
-    eye = np.broadcast_to(np.eye(M.shape[-1]), M.shape)
-    inverse_L = np.linalg.solve(L, eye)
-    return np.swapaxes(inverse_L, -1, -2) @ inverse_L
-
-
-def _one_state(q, others, nq: int, nv: int) -> bool:
-    """Whether q (nq,) and the velocity-like ``others`` (nv,) are one state's float64 arrays.
-
-    The fast paths' precondition: anything else takes the checked path.
-    """
-    if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (nq,):
-        return False
-    return all(type(other) is np.ndarray and other.dtype == np.float64
-               and other.shape == (nv,) for other in others)
