@@ -305,10 +305,10 @@ def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, 
     """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
-        joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
-        seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model,
-        parameters=list(parameters or []),
+        span=arm.chain.span, joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256,
+        samples=samples, seed=seed, rtol=rtol, atol=atol, quantities=results, states=states,
+        versions=versions(), xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()},
+        model=model, parameters=list(parameters or []),
         allow_nonphysical=bool(getattr(arm, "allow_nonphysical", False)))
 
 

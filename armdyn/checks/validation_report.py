@@ -90,6 +90,7 @@ class ValidationReport:
     joint_terms: dict = field(default_factory=dict)
     allow_nonphysical: bool = False
     frames: list = field(default_factory=list)
+    span: str = ""  # what is modelled, as Chain.span says it
 
     @property
     def passed(self) -> bool:
@@ -107,7 +108,8 @@ class ValidationReport:
                   f"{'tolerance':>22}  result")
         subject = self.model or f"armdyn {__version__}"
         lines = [(f"{subject} vs Pinocchio {self.versions.get('pinocchio', '?')}: "
-                  f"{self.robot} ({len(self.joint_names)} joints, {self.base} -> {self.tip}), "
+                  f"{self.robot} ({len(self.joint_names)} joints, "
+                  f"{self.span or f'{self.base} -> {self.tip}'}), "
                   f"{self.states['q'].shape[0]} states (seed {self.seed})"
                   + (f", {len(self.parameters)} parameters sampled" if self.parameters else "")
                   + (f", joint terms {', '.join(self.joint_terms)}" if self.joint_terms else "")

@@ -188,3 +188,12 @@ def test_messages_name_a_tree_as_a_tree():
         arm.dynamics("numpy", parameters=["nothing.*"])
     assert "the tree below base (ends: left_gripper, right_gripper)" in str(caught.value)
     assert "->" not in str(caught.value)
+
+
+def test_the_validation_header_names_the_tree():
+    """validate's table opens with the tree and its ends, not with ``base -> first end``."""
+    arm = armdyn.load_urdf_string(random_tree(4, 3, 5))
+    assert not arm.chain.is_serial
+    report = armdyn.validate(arm, samples=1, seed=0, backend="numpy", derivatives=False)
+    assert f"4 joints, {arm.chain.span})" in report.table().splitlines()[0]
+    assert arm.chain.span.startswith(f"the tree below {arm.chain.base} (ends: ")
