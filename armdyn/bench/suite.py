@@ -36,6 +36,7 @@ import time
 import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -164,19 +165,7 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         arm = load_urdf(spec.path, base=spec.base, tip=spec.tip,
                         joint_terms_file=spec.joint_terms_file,
                         allow_nonphysical=spec.allow_nonphysical)
-        with cache_at(cache):
-            dynamics = compile_dynamics(arm.chain)
-            if derivatives:
-                say(f"{spec.name}: building the derivative kernels")
-                derivative_build = measure_derivative_build(dynamics)
-            if spec.parameters:
-                say(f"{spec.name}: building the parametric model")
-                parametric, parametric_build_s = build_parametric(arm, spec.parameters,
-                                                                  dynamics.backend)
-            if spec.joint_terms:
-                say(f"{spec.name}: building the model with joint terms")
-                with_terms, terms_build_s = build_joint_terms(arm, spec.joint_terms,
-                                                              dynamics.backend)
+        dynamics, built = _builds(spec, arm, cache, derivatives, say)
         pinocchio_model_s = pinocchio_model_seconds(arm)
         say(f"{spec.name}: per-call timings")
         workload = Workload(arm, dynamics, max(*sizes, *config.load_sizes, PER_CALL_STATES),
@@ -188,19 +177,12 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         if under_load and dynamics.backend == "c":
             say(f"{spec.name}: threads against one thread, quiet and under load")
             loaded = threads_under_load(workload, config.load_sizes, config.load_repeats)
-        if spec.parameters:
-            say(f"{spec.name}: parametric model (p at nominal) against the plain one")
-            figures = {"build_s": parametric_build_s, **parametric_figures(
-                workload, parametric, config.calls, config.warmup, sizes, config.batch_repeats)}
-        if spec.joint_terms:
-            say(f"{spec.name}: model with joint terms against the plain one")
-            terms_figures = {"build_s": terms_build_s, **joint_terms_figures(
-                workload, with_terms, config.calls, config.warmup, sizes, config.batch_repeats)}
+        variants = _variant_figures(spec, workload, built, config, sizes, say)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return {
-        **({"derivatives": derivative_build,
-            "operations": quantity_operations(derivative_build["operations"], arm.dof)}
+        **({"derivatives": built["derivatives"],
+            "operations": quantity_operations(built["derivatives"]["operations"], arm.dof)}
            if derivatives else {}),
         **({"threads_under_load": loaded} if loaded is not None else {}),
         "name": spec.name, "source": str(spec.path), "robot": arm.chain.robot_name,
@@ -209,9 +191,52 @@ def benchmark_model(spec: ModelSpec, config: Config, batch_sizes=None, progress=
         "backend": dynamics.backend, "method": dynamics.method,
         "build": build, "cached_load": cached,
         "pinocchio_model_s": pinocchio_model_s, "per_call": per_call, "batched": batched,
-        **({"parametric": figures} if spec.parameters else {}),
-        **({"joint_terms": terms_figures} if spec.joint_terms else {}),
+        **variants,
     }
+
+
+def _builds(spec: ModelSpec, arm, cache: Path, derivatives: bool, say) -> tuple[Any, dict]:
+    """The plain model and, in the cache ``cache``, the builds of the variants timed.
+
+    Returns:
+        (the plain model, ``{"derivatives": their build's figures, "parametric": (model,
+        build s), "joint_terms": (model, build s)}``, each key only when asked for).
+    """
+    built: dict[str, Any] = {}
+    with cache_at(cache):
+        dynamics = compile_dynamics(arm.chain)
+        if derivatives:
+            say(f"{spec.name}: building the derivative kernels")
+            built["derivatives"] = measure_derivative_build(dynamics)
+        if spec.parameters:
+            say(f"{spec.name}: building the parametric model")
+            built["parametric"] = build_parametric(arm, spec.parameters, dynamics.backend)
+        if spec.joint_terms:
+            say(f"{spec.name}: building the model with joint terms")
+            built["joint_terms"] = build_joint_terms(arm, spec.joint_terms, dynamics.backend)
+    return dynamics, built
+
+
+def _variant_figures(spec: ModelSpec, workload: Workload, built: dict, config: Config,
+                     sizes: tuple, say) -> dict:
+    """Each variant's build and figures against the plain model's, those ``spec`` asks for.
+
+    Returns:
+        ``{"parametric": …, "joint_terms": …}``, each key only when asked for.
+    """
+    figures = {}
+    timing = (config.calls, config.warmup, sizes, config.batch_repeats)
+    if spec.parameters:
+        say(f"{spec.name}: parametric model (p at nominal) against the plain one")
+        model, build_s = built["parametric"]
+        figures["parametric"] = {"build_s": build_s,
+                                 **parametric_figures(workload, model, *timing)}
+    if spec.joint_terms:
+        say(f"{spec.name}: model with joint terms against the plain one")
+        model, build_s = built["joint_terms"]
+        figures["joint_terms"] = {"build_s": build_s,
+                                  **joint_terms_figures(workload, model, *timing)}
+    return figures
 
 
 def generated_model(joints: int, folder: Path) -> ModelSpec:

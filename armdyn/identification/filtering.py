@@ -155,6 +155,17 @@ class Prepared:
                 + f" → {kept} sample{'s' * (kept != 1)}")
 
 
+def _check_inputs(data: Measurements, settings: FilterSettings) -> None:
+    """Refuse a filter order or decimation that is not a whole number >= 1, or no τ."""
+    for name, value, least in (("order", settings.order, 1),
+                               ("decimate", settings.decimate or 1, 1)):
+        if not isinstance(value, int) or value < least:
+            raise InputError(f"filter {name} = {value!r}; give a whole number >= {least}")
+    if data.tau is None:
+        raise InputError(f"{data.source}: no tau columns; identification needs the measured "
+                         "joint torques (tau.<joint>, or current.<joint> with drive gains)")
+
+
 def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepared:
     """The regressor's states and the filter of its rows (see the module's description).
 
@@ -171,13 +182,7 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         MissingDependencyError: SciPy is not installed (``pip install armdyn[identify]``).
     """
     settings = settings or FilterSettings()
-    for name, value, least in (("order", settings.order, 1),
-                               ("decimate", settings.decimate or 1, 1)):
-        if not isinstance(value, int) or value < least:
-            raise InputError(f"filter {name} = {value!r}; give a whole number >= {least}")
-    if data.tau is None:
-        raise InputError(f"{data.source}: no tau columns; identification needs the measured "
-                         "joint torques (tau.<joint>, or current.<joint> with drive gains)")
+    _check_inputs(data, settings)
     step = float(np.median(np.diff(data.t)))
     rate = 1.0 / step
     differentiated = tuple(kind for kind in ("dq", "ddq") if getattr(data, kind) is None)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+from typing import Any
 
 import numpy as np
 
@@ -127,14 +128,9 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     """
     refuse_floating(arm.chain, "identify")
     start = time.perf_counter()
-    if method not in FIT_METHODS:
-        raise InputError(f"method {method!r}; give one of {', '.join(FIT_METHODS)}")
+    fraction = _check_options(method, validation)
     columns = columns_of(joint_terms)
     gains = drive_gains_of(drive_gains, arm.joint_names)
-    fraction = isinstance(validation, (int, float)) and not isinstance(validation, bool)
-    if fraction and not 0 <= validation < 1:
-        raise InputError(f"validation = {validation!r}; give a fraction in [0, 1) of the "
-                         "samples to hold out, or a recording to validate on")
     measured = _load_all(data, arm, "", drop_bad_rows)
     others = [] if fraction else _load_all(validation, arm, "validation ", drop_bad_rows)
     _check_gains(gains, measured + others)
@@ -168,14 +164,8 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
     standard = len(names) - len(gain_names)  # the gains come after the standard parameters
     beta = np.concatenate([base.matrix @ pi[:standard], pi[standard:]])
     urdf = np.concatenate([base.matrix @ prior[:standard], prior[standard:]])
-    recordings = tuple(
-        Recording(source=m.source, role="fitted", preparation=p.settings(),
-                  fit=fit.fit(beta, urdf), validation=None if part is None
-                  else part.fit(beta, urdf))
-        for m, p, (fit, part) in zip(measured, prepared, parts)) + tuple(
-        Recording(source=m.source, role="validation", preparation=p.settings(), fit=None,
-                  validation=r.fit(beta, urdf))
-        for m, p, r in zip(others, held_prepared, held_rows))
+    recordings = (_recordings(measured, prepared, parts, beta, urdf)
+                  + _held_recordings(others, held_prepared, held_rows, beta, urdf))
     return Identification(
         method=method, joint_names=tuple(arm.joint_names), columns=columns,
         base_names=list(base.names) + gain_names, base_urdf=urdf, estimate=estimate,
@@ -184,6 +174,34 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
         validation=None if held is None else held.fit(beta, urdf),
         filter=prepared[0].settings(), solver=solver, source=source, urdf=arm.source,
         seconds=time.perf_counter() - start, recordings=recordings)
+
+
+def _check_options(method: str, validation: Any) -> bool:
+    """Refuse an unknown method or a bad held-out fraction; whether ``validation`` is one."""
+    if method not in FIT_METHODS:
+        raise InputError(f"method {method!r}; give one of {', '.join(FIT_METHODS)}")
+    fraction = isinstance(validation, (int, float)) and not isinstance(validation, bool)
+    if fraction and not 0 <= validation < 1:
+        raise InputError(f"validation = {validation!r}; give a fraction in [0, 1) of the "
+                         "samples to hold out, or a recording to validate on")
+    return fraction
+
+
+def _recordings(measured, prepared, parts, beta, urdf) -> tuple[Recording, ...]:
+    """The fitted recordings: their fit, and that of their held-out tail (if any)."""
+    return tuple(
+        Recording(source=m.source, role="fitted", preparation=p.settings(),
+                  fit=fit.fit(beta, urdf), validation=None if part is None
+                  else part.fit(beta, urdf))
+        for m, p, (fit, part) in zip(measured, prepared, parts))
+
+
+def _held_recordings(others, prepared, rows, beta, urdf) -> tuple[Recording, ...]:
+    """The recordings given for validation alone, each with its fit."""
+    return tuple(
+        Recording(source=m.source, role="validation", preparation=p.settings(), fit=None,
+                  validation=r.fit(beta, urdf))
+        for m, p, r in zip(others, prepared, rows))
 
 
 def _prepared(arm, recordings, payloads, gains, settings, base, names):
