@@ -81,7 +81,8 @@ def _beside_plain(workload, other, extra: tuple, label: str, calls: int, warmup:
                   repeats: int) -> dict:
     """τ and M of ``other`` (called with ``extra`` after the states) and of the plain model."""
     plain = workload.dynamics
-    per_call, batched = {}, {}
+    per_call: dict[str, dict] = {}
+    batched: dict[str, list] = {}
     for quantity in PARAMETRIC_QUANTITIES:
         ours, theirs = getattr(plain, quantity), getattr(other, quantity)
         rows = [tuple(np.array(x) for x in row)

@@ -105,7 +105,7 @@ def compare_per_call(candidates: dict, calls: int = 10000, warmup: int = 500) ->
     samples = max(MIN_SAMPLES, math.ceil(calls / per_sample))
     loops = {label: [arguments[i % len(arguments)] for i in range(per_sample)]
              for label, (_, arguments) in candidates.items()}
-    seconds = {label: [] for label in candidates}
+    seconds: dict[str, list[float]] = {label: [] for label in candidates}
     with no_gc():
         for _ in range(samples):
             for label, (function, _) in candidates.items():
@@ -128,7 +128,7 @@ def compare_batched(candidates: dict, states: int, repeats: int = 3) -> dict:
     for _, warm_up in candidates.values():
         if warm_up is not None:
             warm_up()
-    seconds = {label: [] for label in candidates}
+    seconds: dict[str, list[float]] = {label: [] for label in candidates}
     with no_gc():
         for _ in range(max(repeats, 1)):
             for label, (run, _) in candidates.items():

@@ -162,7 +162,7 @@ class Workload:
 
     def batched(self, sizes, repeats: int) -> dict:
         """Batched figures: ``{quantity: [{N, armdyn, pinocchio_loop, ratio}, ...]}``."""
-        results = {quantity: [] for quantity in self.functions()}
+        results: dict[str, list[dict]] = {quantity: [] for quantity in self.functions()}
         for quantity, (ours, theirs, _) in self.functions().items():
             pins = list(zip(*self._pinocchio_arrays(quantity)))
             for size in sizes:

@@ -236,11 +236,12 @@ def _version_of(name: str) -> str:
         return "?"
 
 
-def _refusal(name: str, arm, states, ours, exc: URDFError, tolerance) -> str:
+def _refusal(name: str, arm, states, ours, exc: URDFError,
+             tolerance: tuple[float, float]) -> str:
     """One line: the engine refuses a link, why, and what its repair would change in M."""
     what = f"link '{exc.name}'" if exc.element == "link" else f"the file ({exc.element})"
     line = f"{name} refuses {what}: {exc.problem.removeprefix('MuJoCo refuses it: ')}"
-    if exc.element == "link":
+    if exc.element == "link" and exc.name is not None:
         line += _where(arm, exc.name)
     if name != "mujoco":
         return line

@@ -76,7 +76,7 @@ class MujocoEngine:
     def __init__(self, arm, compiler: dict | None = None):
         self.version = version("mujoco")
         extra = ("mujoco", {"compiler": {**COMPILER, **(compiler or {})}})
-        self.warnings = []
+        self.warnings: list[str] = []
         previous = mujoco.get_mju_user_warning()
         # MuJoCo's compiler prints its warnings (joint limits it ignores, which the comparison
         # disables anyway): keep them on the engine instead.

@@ -20,6 +20,7 @@ import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -248,7 +249,7 @@ def _env_paths(variable: str) -> list:
 def _subfolders(folder: Path) -> list:
     try:
         with os.scandir(folder) as entries:
-            out = []
+            out: list[Path] = []
             for entry in entries:
                 if len(out) >= MAX_SUBFOLDERS:
                     break
@@ -450,7 +451,8 @@ def link_geometry(link, urdf_dir: Path, resolver: MeshResolver | None = None):
             break
     else:
         return None
-    volume, corners, missing, notes = 0.0, [], [], []
+    volume, corners, missing = 0.0, [], []
+    notes: list[Any] = []  # Note items and (kind, filename, MeshLookup | None)
     for node in nodes:
         shape = next(iter(node.find("geometry") if node.find("geometry") is not None else []),
                      None)

@@ -75,18 +75,20 @@ COMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
+    subcommands: dict[str, argparse.ArgumentParser]  # the top parser's: {command: its parser}
+
     def error(self, message):  # one line, our exit code, no usage dump
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser() -> _Parser:
     """The ``armdyn`` parser; its ``subcommands`` is ``{command: its subparser}``."""
     parser = _Parser(prog="armdyn", description="Euler-Lagrange dynamics of serial arms from "
                      "URDF, checked against Pinocchio.")
     parser.add_argument("--version", action="version", version=f"armdyn {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     commands = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    subparsers = {}
+    subparsers: dict[str, argparse.ArgumentParser] = {}
     for name, (add_arguments, _, summary) in COMMANDS.items():
         subparsers[name] = commands.add_parser(name, help=summary)
         add_arguments(subparsers[name])
@@ -157,7 +159,7 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     print(f"armdyn: warning: {flag_words(shown(one_line(message)))}", file=sys.stderr)
 
 
-def _main(argv: list[str], verbose: bool) -> ExitCode:
+def _main(argv: list[str], verbose: bool) -> int:
     try:
         args = _parse(argv)
         if args.command is None:

@@ -117,6 +117,9 @@ def _import(file: Path):
         raise UsageError(f"armdyn compare: --model {file}: no such file")
     name = f"armdyn_user_model_{abs(hash(str(file.resolve())))}"
     spec = importlib.util.spec_from_file_location(name, file)
+    if spec is None or spec.loader is None:  # a suffix Python does not import (model.txt)
+        raise UsageError(f"armdyn compare: --model {file}: not a Python file; give the .py "
+                         "file that defines the model (FILE.py[:NAME])")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses and pickling look the module up by name
     folder = str(file.resolve().parent)

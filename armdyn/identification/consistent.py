@@ -37,6 +37,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -201,7 +202,8 @@ def square_factor(Y, tau, weights) -> tuple[np.ndarray, np.ndarray, float]:
     """
     root = np.sqrt(weights)
     stacked = np.column_stack([Y * root[:, None], tau * root])
-    factor = np.linalg.qr(stacked, mode="r")
+    # NumPy's stubs say QRResult for every mode; mode="r" returns R alone
+    factor = cast(np.ndarray, np.linalg.qr(stacked, mode="r"))
     width = Y.shape[1]
     full = np.zeros((width + 1, width + 1))
     full[:factor.shape[0]] = factor[:width + 1]

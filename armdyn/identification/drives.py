@@ -125,12 +125,13 @@ def with_drive_gains(data: Measurements, gains: dict | None) -> Measurements:
     """
     if data.current is None:
         return data
-    missing = [joint for joint in data.joint_names if gains is None or joint not in gains]
+    known = gains or {}
+    missing = [joint for joint in data.joint_names if joint not in known]
     if missing:
         raise InputError(one_line(
             f"{data.source}: current.{missing[0]} recorded but no drive gain for "
             f"{', '.join(missing)}; give each joint's gain (τ = gain × current): "
             f"{', '.join(joint + '=N·m/A' for joint in missing[:2])}"
             f"{',...' if len(missing) > 2 else ''}"))
-    scale = [gains[joint] for joint in data.joint_names]
+    scale = [known[joint] for joint in data.joint_names]
     return dataclasses.replace(data, tau=data.current * scale)

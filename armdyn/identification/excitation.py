@@ -124,7 +124,7 @@ def excite(arm, duration: float | None = None, rate: float = 100.0, harmonics: i
     shape = (arm.dof, harmonics)
     G, h = _limit_constraints(limits, omega, grid, shape)
 
-    def unpack(x):
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         size = arm.dof * harmonics
         return x[:size].reshape(shape), x[size:2 * size].reshape(shape), x[2 * size:]
 

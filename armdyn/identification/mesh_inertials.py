@@ -11,7 +11,6 @@ the URDF's bytes, changing only ``<mass>``, ``<origin xyz>`` and ``<inertia>`` o
 
 from __future__ import annotations
 
-import html
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,7 @@ from armdyn.chain import Inertia
 from armdyn.checks.geometry import MeshResolver, _pose, _scale, inertial_of, read_mesh
 from armdyn.errors import InputError, URDFValueError, one_line
 from armdyn.identification.write_back import _edit_inertial
-from armdyn.identification.xml_spans import Edits, scan
+from armdyn.identification.xml_spans import Edits, by_name, scan
 from armdyn.urdf import parse_xml, read_urdf_bytes
 
 __all__ = ["LinkShape", "MeshInertials", "mesh_inertials", "shape_inertia", "write_inertials"]
@@ -83,9 +82,7 @@ class MeshInertials:
         """The URDF's bytes with these links' inertials written in (every other byte kept)."""
         root = scan(self.data)
         edits = Edits(self.data)
-        links = {html.unescape(edits.value(element, "name")): element
-                 for element in root.children
-                 if element.name == "link" and edits.value(element, "name") is not None}
+        links = by_name(edits, root, "link")
         for shape in self.links:
             _edit_inertial(edits, links[shape.link], shape.new)
         return edits.apply()
@@ -120,7 +117,7 @@ def shape_inertia(kind: str, size, density: float) -> tuple[float, Inertia]:
 
 def _combined(parts) -> Inertia:
     mass = sum(part.mass for part in parts)
-    com = sum(part.mass * part.com for part in parts) / mass
+    com = np.sum([part.mass * part.com for part in parts], axis=0) / mass
     inertia = np.zeros((3, 3))
     for part in parts:
         d = part.com - com
@@ -223,7 +220,12 @@ def mesh_inertials(path, masses: dict | None = None, density: float | None = Non
                                      "a link with box, cylinder, sphere or closed mesh geometry")
             continue
         unit = _combined(parts)
-        link_density = masses[name] / unit.mass if name in masses else density
+        if name in masses:
+            link_density = masses[name] / unit.mass
+        elif density is not None:
+            link_density = density
+        else:  # pragma: no cover - such a link was skipped above
+            continue
         new = Inertia(unit.mass * link_density, unit.com, unit.inertia * link_density)
         out.append(LinkShape(name, what, unit.mass, link_density, new, inertial_of(node), notes))
     return MeshInertials(str(path), data, out)

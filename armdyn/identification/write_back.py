@@ -31,7 +31,6 @@ before anything is written.
 
 from __future__ import annotations
 
-import html
 import math
 import warnings
 from pathlib import Path
@@ -43,7 +42,7 @@ from armdyn.chain import Inertia
 from armdyn.description import body_parameters
 from armdyn.errors import ArmdynWarning, IdentificationError, InputError, UsageError
 from armdyn.identification.consistent import body_layout, is_physical, non_physical_bodies
-from armdyn.identification.xml_spans import Edits, scan
+from armdyn.identification.xml_spans import Edits, by_name, scan
 from armdyn.loading import load_urdf_string
 from armdyn.urdf.joint_terms_file import joint_terms_file_text
 
@@ -107,7 +106,7 @@ def link_inertias(arm, values, names) -> dict[str, Inertia]:
 
 def _joint_values(arm, values, names) -> dict[str, dict[str, float]]:
     """``{joint: {kind: value}}`` of the joint columns (``<joint>.<kind>``)."""
-    found = {}
+    found: dict[str, dict[str, float]] = {}
     for value, name in zip(values, names):
         joint, _, kind = name.rpartition(".")
         if kind in JOINT_KINDS:
@@ -154,12 +153,6 @@ def _rpy_matrix(rpy) -> np.ndarray:
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
-
-
-def _by_name(edits: Edits, root, tag: str) -> dict:
-    """The root's ``<tag name=...>`` children by (unescaped) name."""
-    return {html.unescape(edits.value(element, "name")): element for element in root.children
-            if element.name == tag and edits.value(element, "name") is not None}
 
 
 def _edit_inertial(edits: Edits, link, inertia: Inertia) -> None:
@@ -215,7 +208,7 @@ def identified_urdf(arm, data: bytes, values, names) -> bytes:
     values, names = _checked(arm, values, names)
     root = scan(data)
     edits = Edits(data)
-    links, joints = _by_name(edits, root, "link"), _by_name(edits, root, "joint")
+    links, joints = by_name(edits, root, "link"), by_name(edits, root, "joint")
     for link, inertia in link_inertias(arm, values, names).items():
         if inertia.mass == 0 and links[link].child("inertial") is None:
             continue  # folded away, and massless already

@@ -10,12 +10,13 @@ parsed safely (:mod:`armdyn.urdf._xml`), so well-formed and without a DTD.
 
 from __future__ import annotations
 
+import html
 import re
 from dataclasses import dataclass, field
 
 from armdyn.errors import IdentificationError
 
-__all__ = ["Edits", "Element", "scan"]
+__all__ = ["Edits", "Element", "by_name", "scan"]
 
 _SKIPPED = re.compile(rb"<!--.*?-->|<!\[CDATA\[.*?\]\]>|<\?.*?\?>|<!DOCTYPE[^>]*>", re.DOTALL)
 _TAG = re.compile(rb"<(/?)([^\s/>!?]+)((?:\s+[^\s=/>]+\s*=\s*(?:\"[^\"]*\"|'[^']*'))*)\s*(/?)>")
@@ -56,7 +57,9 @@ class Element:
 
 def scan(data: bytes) -> Element:
     """The root element of a document, with every element's spans (see :class:`Element`)."""
-    stack, root, position = [], None, 0
+    stack: list[Element] = []
+    root: Element | None = None
+    position = 0
     skipped = _SKIPPED.search(data)
     while True:
         tag = _TAG.search(data, position)
@@ -73,8 +76,8 @@ def scan(data: bytes) -> Element:
             element = stack.pop()
             element.end_start, element.end = tag.start(), tag.end()
             continue
-        values = {match.group(1).decode(): (tag.start(3) + match.start(match.lastindex),
-                                            tag.start(3) + match.end(match.lastindex))
+        values = {match.group(1).decode(): (tag.start(3) + match.start(_quoted(match)),
+                                            tag.start(3) + match.end(_quoted(match)))
                   for match in _ATTRIBUTE.finditer(attributes)}
         element = Element(name, tag.start(), tag.end(), tag.end(3), values)
         if stack:
@@ -91,13 +94,28 @@ def scan(data: bytes) -> Element:
     return root
 
 
+def _quoted(match: re.Match[bytes]) -> int:
+    """The group of an attribute's value: 2 in double quotes, 3 in single ones."""
+    return 2 if match.group(2) is not None else 3
+
+
+def by_name(edits: Edits, root: Element, tag: str) -> dict[str, Element]:
+    """The root's ``<tag name=...>`` children by (unescaped) name."""
+    found = {}
+    for element in root.children:
+        name = edits.value(element, "name")
+        if element.name == tag and name is not None:
+            found[html.unescape(name)] = element
+    return found
+
+
 class Edits:
     """Replacements and insertions in a document's bytes, applied together by :meth:`apply`."""
 
     def __init__(self, data: bytes):
         self.data = data
         self.newline = b"\r\n" if b"\r\n" in data else b"\n"
-        self._changes = []
+        self._changes: list[tuple[int, int, bytes]] = []
 
     def value(self, element: Element, name: str) -> str | None:
         """An attribute's value as written (None: absent)."""

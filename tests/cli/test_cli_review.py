@@ -122,3 +122,12 @@ def test_compare_model_that_is_a_folder(capsys, tmp_path):
     assert code == 2
     line = one_error_line(err)
     assert f"--model {tmp_path}: is a folder" in line and "no such file" not in line
+
+
+def test_compare_model_that_is_not_a_python_file(capsys, tmp_path):
+    """A model file whose suffix Python does not import is one usage line, not a traceback."""
+    model = tmp_path / "model.txt"
+    model.write_text("def M(q):\n    return q\n")
+    code, _, err = run(capsys, "compare", PENDULUM, "--model", str(model))
+    assert code == 2
+    assert f"--model {model}: not a Python file; give the .py file" in one_error_line(err)
