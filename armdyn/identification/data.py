@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,7 +92,8 @@ class Measurements:
 
     def rows(self, index) -> Measurements:
         """The samples at ``index`` (a slice or index array), as Measurements."""
-        pick = {kind: None if getattr(self, kind) is None else getattr(self, kind)[index]
+        pick: dict[str, Any] = {kind: None if getattr(self, kind) is None
+                                else getattr(self, kind)[index]
                 for kind in KINDS}
         lines = None if self.lines is None else self.lines[index]
         return dataclasses.replace(self, t=self.t[index], lines=lines, **pick)
@@ -120,7 +122,7 @@ def measurements(t, q, tau=None, dq=None, ddq=None, joint_names=(), source: str 
     if t.ndim != 1 or len(t) < 2:
         raise InputError(f"{source}: t has shape {t.shape}; give a 1-D array of at least two "
                          "times (s)")
-    arrays = {}
+    arrays: dict[str, Any] = {}  # {kind: its array or None}, Measurements' keywords
     for kind, value in zip(KINDS, (q, dq, ddq, tau, current)):
         if value is None:
             arrays[kind] = None
@@ -151,8 +153,9 @@ def _screened(data: Measurements, drop_bad_rows: bool, found=()) -> Measurements
     """
     bad = _bad_values(data)
     if found or bad:
-        named = [(int(data.lines[i]) if data.lines is not None else i + 1, data.row_name(i),
-                  column, value, problem, valid) for i, column, value, problem, valid in bad]
+        named: list[tuple[Any, ...]] = [
+            (int(data.lines[i]) if data.lines is not None else i + 1, data.row_name(i),
+             column, value, problem, valid) for i, column, value, problem, valid in bad]
         named += [(line, f"line {line}", *rest) for line, *rest in found]
         named.sort(key=lambda row: row[0])
         first = named[0]
@@ -211,9 +214,9 @@ def check(data: Measurements) -> None:
         i, column, value, problem, valid = bad[0]
         raise BadRowError(data.source, data.row_name(i), column, value, problem, valid)
     steps = np.diff(data.t)
-    bad = np.flatnonzero(steps <= 0)
-    if bad.size:
-        k = bad[0] + 1
+    backwards = np.flatnonzero(steps <= 0)
+    if backwards.size:
+        k = backwards[0] + 1
         raise InputError(f"{data.source}: column 't', {data.row_name(k)}: t = {data.t[k]:.9g} s "
                          f"does not come after the previous sample's {data.t[k - 1]:.9g} s; t "
                          "must increase strictly")
@@ -255,7 +258,8 @@ def read_csv(path, joint_names, drop_bad_rows: bool = False) -> Measurements:
     order = _header_order(path, header, tuple(joint_names))
     ended = text.endswith(("\n", "\r"))
     table, numbers, found = _numbers(path, lines[1:], header, ended)
-    arrays = {kind: None if order.get(kind) is None else table[:, order[kind]] for kind in KINDS}
+    arrays: dict[str, Any] = {kind: None if order.get(kind) is None else table[:, order[kind]]
+                              for kind in KINDS}
     data = Measurements(table[:, header.index("t")], joint_names=tuple(joint_names),
                         source=str(path), lines=numbers, **arrays)
     return _screened(data, drop_bad_rows, found)
@@ -320,7 +324,10 @@ def _numbers(path: Path, lines: list[str], header: list[str], ended: bool):
             return table, np.array([number for number, _ in filled], dtype=int), []
     except ValueError:
         pass
-    rows, numbers, found = [], [], []
+    rows: list[list[float]] = []
+    numbers: list[int] = []
+    # (line, column or None, value or None, problem, valid) of the lines that did not parse
+    found: list[tuple[int, str | None, str | None, str, str]] = []
     last = filled[-1][0] if filled else 0
     cut = " (the file ends in this line without a line break: truncated?)"
     for number, line in enumerate(lines, 2):

@@ -155,8 +155,8 @@ class Prepared:
                 + f" → {kept} sample{'s' * (kept != 1)}")
 
 
-def _check_inputs(data: Measurements, settings: FilterSettings) -> None:
-    """Refuse a filter order or decimation that is not a whole number >= 1, or no τ."""
+def _check_inputs(data: Measurements, settings: FilterSettings) -> np.ndarray:
+    """The measured τ; refuse a filter order or decimation not a whole number >= 1, or no τ."""
     for name, value, least in (("order", settings.order, 1),
                                ("decimate", settings.decimate or 1, 1)):
         if not isinstance(value, int) or value < least:
@@ -164,6 +164,7 @@ def _check_inputs(data: Measurements, settings: FilterSettings) -> None:
     if data.tau is None:
         raise InputError(f"{data.source}: no tau columns; identification needs the measured "
                          "joint torques (tau.<joint>, or current.<joint> with drive gains)")
+    return data.tau
 
 
 def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepared:
@@ -182,12 +183,12 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         MissingDependencyError: SciPy is not installed (``pip install armdyn[identify]``).
     """
     settings = settings or FilterSettings()
-    _check_inputs(data, settings)
+    tau = _check_inputs(data, settings)
     step = float(np.median(np.diff(data.t)))
     rate = 1.0 / step
     differentiated = tuple(kind for kind in ("dq", "ddq") if getattr(data, kind) is None)
-    if not differentiated and not settings.filter_measured:
-        return Prepared(data.t, data.q, data.dq, data.ddq, data.tau, rate, None,
+    if data.dq is not None and data.ddq is not None and not settings.filter_measured:
+        return Prepared(data.t, data.q, data.dq, data.ddq, tau, rate, None,
                         settings.order, settings.decimate or 1, 0, (), current=data.current,
                         recorded=data.samples)
     cutoff = min(DEFAULT_CUTOFF, rate / 4) if settings.cutoff is None else settings.cutoff
@@ -208,8 +209,9 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         raise InputError(f"{data.source}: {data.samples} samples{split}; the filter drops "
                          f"{margin} at each end (three periods of the {cutoff:g} Hz cut-off): "
                          "give a longer recording or a higher cut-off")
-    if timing.message():
-        warnings.warn(timing.message(), DataWarning, stacklevel=3)
+    message = timing.message()
+    if message:
+        warnings.warn(message, DataWarning, stacklevel=3)
     sos = _butterworth(settings.order, cutoff, rate)
     states = [_differentiated(sos, piece) for piece in usable]
     bounds = np.cumsum([0] + [piece.samples for piece in usable])
@@ -218,9 +220,9 @@ def prepare(data: Measurements, settings: FilterSettings | None = None) -> Prepa
         return None if values[0] is None else np.concatenate(values)
 
     step_kept = settings.decimate or max(1, math.floor(round(rate / (2 * cutoff), 6)))
+    q, dq, ddq = (np.concatenate([state[k] for state in states]) for k in range(3))
     return Prepared(
-        np.concatenate([piece.t for piece in usable]),
-        *(np.concatenate([state[k] for state in states]) for k in range(3)),
+        np.concatenate([piece.t for piece in usable]), q, dq, ddq,
         np.concatenate([piece.tau for piece in usable]), rate, cutoff, settings.order,
         step_kept, margin, differentiated, sos,
         tuple(zip(bounds[:-1].tolist(), bounds[1:].tolist())),
