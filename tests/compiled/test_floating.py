@@ -121,10 +121,12 @@ def test_the_check_fails_without_the_base_corrections(monkeypatch, left_out, wro
     assert set(report.failed()) == wrong
 
 
-def test_neutral_integrate_difference_are_pinocchios(rng):
-    """neutral, integrate (SE(3) exponential) and difference (its logarithm) as Pinocchio's."""
-    arm = floating_arm("design_arm")  # no continuous joint: q is Pinocchio's q
-    dyn = arm.dynamics()
+@pytest.mark.parametrize("root_joint,backend", [("free-flyer", None), ("planar", "numpy")])
+def test_neutral_integrate_difference_are_pinocchios(rng, root_joint, backend):
+    """neutral, integrate (the SE(3) or SE(2) exponential) and difference (its logarithm) as
+    Pinocchio's JointModelFreeFlyer and JointModelPlanar."""
+    arm = floating_arm("design_arm", root_joint)  # no continuous joint: q is Pinocchio's q
+    dyn = arm.dynamics(backend=backend)
     model = PinocchioReference(arm).model
     np.testing.assert_array_equal(dyn.neutral(), pin.neutral(model))
     for _ in range(5):
@@ -246,22 +248,6 @@ def test_a_planar_base_matches_pinocchio(name):
     report = armdyn.validate(arm, samples=8, rtol=RTOL, atol=ATOL,
                              dynamics=arm.dynamics(backend="numpy"))
     assert report.passed, report.table()
-
-
-def test_planar_neutral_integrate_difference_are_pinocchios(rng):
-    """The SE(2) exponential and logarithm as Pinocchio's JointModelPlanar's."""
-    arm = floating_arm("design_arm", "planar")
-    dyn = arm.dynamics(backend="numpy")
-    model = PinocchioReference(arm).model
-    np.testing.assert_array_equal(dyn.neutral(), pin.neutral(model))
-    for _ in range(5):
-        q0, q1 = (pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
-                  for _ in range(2))
-        v = rng.uniform(-3, 3, arm.nv)
-        np.testing.assert_allclose(dyn.integrate(q0, v), pin.integrate(model, q0, v),
-                                   rtol=0, atol=1e-14)
-        np.testing.assert_allclose(dyn.difference(q0, q1), pin.difference(model, q0, q1),
-                                   rtol=0, atol=1e-12)
 
 
 def test_planar_bad_inputs_are_one_line():
