@@ -43,6 +43,17 @@ FREE_FLYER = "free-flyer"
 PLANAR_BASE = "planar"
 # The root joints a chain can have: name -> (entries of q, entries of v) it adds.
 ROOT_JOINTS = {FIXED_BASE: (0, 0), FREE_FLYER: (7, 6), PLANAR_BASE: (4, 3)}
+# The joints of the fixed-base chain a floating base is modelled on (armdyn.compiled.
+# floating_state.virtual_chain), first in it: not URDF names ('#' is not in a joint name
+# armdyn loads), so a chain that starts with them is such a virtual chain.
+VIRTUAL_FREE_FLYER = ("#base_x", "#base_y", "#base_z", "#base_rx", "#base_ry", "#base_rz")
+VIRTUAL_PLANAR = ("#base_x", "#base_y", "#base_rz")
+
+
+def is_virtual_free_flyer(chain: Chain) -> bool:
+    """Whether ``chain`` is the virtual chain of a free flyer (its six joints first, no gravity)."""
+    names = tuple(joint.name for joint in chain.joints[:6])
+    return names == VIRTUAL_FREE_FLYER and not np.any(chain.gravity)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from armdyn.chain import is_virtual_free_flyer
 from armdyn.codegen.c_source import CTarget, c_program_source
 from armdyn.codegen.derivative_source import c_derivative_program
 from armdyn.codegen.template import template_bytes
@@ -43,6 +44,10 @@ class ExtensionConfig:
         tau_kernel: the model's τ is a kernel of its own (with a two-state version), not
             assembled from M, C and g.
         width: the regressor's columns (``kind="regressor"``).
+        free_flyer: the model is a free flyer's virtual chain (:func:`armdyn.chain.
+            is_virtual_free_flyer`): the wrapper adds the free flyer's entries
+            (``bind_free_flyer``), which map its state in C. Written only when set, so that
+            every other module's header and wrapper are the same as without it.
     """
 
     module: str
@@ -52,6 +57,7 @@ class ExtensionConfig:
     prepared: int = 0
     tau_kernel: bool = False
     width: int = 0
+    free_flyer: bool = False
 
     def header(self) -> str:
         """The text of ``armdyn_config.h``."""
@@ -63,6 +69,8 @@ class ExtensionConfig:
                  f"#define ARMDYN_NPARAM {self.parameters}",
                  f"#define ARMDYN_NPREPARED {max(self.prepared, 1)}",
                  f"#define ARMDYN_TAU_KERNEL {int(self.tau_kernel)}"]
+        if self.free_flyer:
+            lines.append("#define ARMDYN_FREE_FLYER 1")
         macro = KINDS[self.kind]
         if macro is not None:
             lines.append(f"#define {macro}" + (f" {self.width}" if self.kind == "regressor"
@@ -91,8 +99,10 @@ def wrapper_text() -> str:
 def model_units(derivation: EquationsOfMotion, module: str) -> ExtensionSource:
     """The model's module: M, g, C, τ, ddq (scalar and two-state kernels) and the wrapper."""
     source = c_program_source(derivation, EXTENSION)
+    free_flyer = is_virtual_free_flyer(derivation.chain) and not derivation.parameters
     config = ExtensionConfig(module, derivation.chain.dof, "model", len(derivation.parameters),
-                             source.prepared, tau_kernel="tau" in source.kernels)
+                             source.prepared, tau_kernel="tau" in source.kernels,
+                             free_flyer=free_flyer)
     return ExtensionSource(config, {"kernels.c": source.text(), "wrapper.c": wrapper_text(),
                                     "kernels_x2.c": source.paired})
 

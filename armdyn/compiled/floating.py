@@ -164,6 +164,26 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives):
         self.joint_terms = model.joint_terms
         self._gravity = np.asarray(chain.gravity, dtype=float)
         self._gravity_list = [float(x) for x in self._gravity]
+        self._bind_c_entries()
+
+    def _bind_c_entries(self) -> None:
+        """M, g, nle, C, τ and ddq as the C extension's free-flyer entries, where it has them.
+
+        Each computes one state of float64 arrays (q of nq, the others of nv, no ``out``) in
+        one C call, mapping the state as the methods below do (``bind_free_flyer`` in
+        ``wrapper.c``); every other call, and every state it does not take (a quaternion to
+        refuse, a non-finite entry, M not positive definite), goes to the method, so results
+        and errors are the method's.
+        """
+        entry = getattr(self.model, "kernel_entry", None)
+        bind = entry("bind_free_flyer") if entry is not None else None
+        if bind is None:  # another backend, or a planar base
+            return
+        for name in ("M", "g", "nle", "C", "tau", "ddq"):
+            method = getattr(type(self), name).__get__(self)
+            function = bind(name, method, tuple(self._gravity_list), QUATERNION_TOL)
+            if function is not None:
+                setattr(self, name, function)
 
     @property
     def timings(self) -> dict:

@@ -19,7 +19,18 @@ import math
 
 import numpy as np
 
-from armdyn.chain import FIXED_BASE, PLANAR_BASE, PRISMATIC, REVOLUTE, Body, Chain, Inertia, Joint
+from armdyn.chain import (
+    FIXED_BASE,
+    PLANAR_BASE,
+    PRISMATIC,
+    REVOLUTE,
+    VIRTUAL_FREE_FLYER,
+    VIRTUAL_PLANAR,
+    Body,
+    Chain,
+    Inertia,
+    Joint,
+)
 from armdyn.errors import InputError
 
 __all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "base_gravity", "coriolis_correction",
@@ -36,9 +47,8 @@ BASE_V = ("vx", "vy", "vz", "wx", "wy", "wz")
 # A quaternion whose norm is further than this from 1 is refused (never normalised): unit
 # quaternions from integrate() or a normalisation are within a few 1e-16.
 QUATERNION_TOL = 1e-9
-# The virtual joints' names (not URDF names: '#' is not in a URDF joint name armdyn loads).
-_VIRTUAL = ("#base_x", "#base_y", "#base_z", "#base_rx", "#base_ry", "#base_rz")
-_VIRTUAL_PLANAR = ("#base_x", "#base_y", "#base_rz")
+# The virtual joints' names (armdyn.chain: the C extension knows a free flyer's by them).
+_VIRTUAL, _VIRTUAL_PLANAR = VIRTUAL_FREE_FLYER, VIRTUAL_PLANAR
 
 
 def virtual_chain(chain: Chain) -> Chain:

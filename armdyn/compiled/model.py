@@ -51,6 +51,10 @@ class CompiledModel:
         self._derivatives = Derivatives(inputs, request.derivatives(), loader,
                                         loaded=self._derivatives_loaded)
 
+    def kernel_entry(self, name: str):
+        """The compiled kernels' entry ``name`` (a C extension module's function), or None."""
+        return getattr(self._model.kernels, name, None)
+
     def _record(self, timing: str, seconds: float) -> None:
         self.timings = {**self.timings, timing: seconds}
 

@@ -281,3 +281,47 @@ def test_planar_bad_inputs_are_one_line():
                         arm.urdf_bytes)
     with pytest.raises(InputError, match=r"gravity must be along z"):
         tilted.dynamics()
+
+
+def test_one_free_flyer_state_is_one_c_call_with_the_methods_results_and_errors(rng):
+    """M, g, nle, C, τ, ddq of one state: the extension's free-flyer entries, as the methods.
+
+    The entries map the state in C (``bind_free_flyer``); the batch path maps it in NumPy:
+    the same numbers. Calls they do not take (``out=``, lists, a quaternion to refuse, a
+    non-finite entry) are the Python methods', with their messages.
+    """
+    arm = floating_arm("solo12")
+    dyn = arm.dynamics()
+    if dyn.backend != "c":
+        pytest.skip("the free-flyer entries are the C extension's")
+    quaternion = rng.normal(size=4)
+    q = np.concatenate([rng.uniform(-1, 1, 3), quaternion / np.linalg.norm(quaternion),
+                        rng.uniform(-1, 1, arm.dof)])
+    v, a = rng.uniform(-2, 2, arm.nv), rng.uniform(-5, 5, arm.nv)
+    reference = PinocchioReference(arm)
+    model, data = reference.model, reference.data
+    qp, vp = reference.to_q(q), reference.to_v(v)
+    pin.computeCoriolisMatrix(model, data, qp, vp)
+    order = np.ix_(reference.v_index, reference.v_index)
+    np.testing.assert_allclose(dyn.C(q, v), data.C[order], rtol=0, atol=1e-12)
+    for name, args in (("M", (q,)), ("g", (q,)), ("nle", (q, v)), ("C", (q, v)),
+                       ("tau", (q, v, a)), ("ddq", (q, v, a))):
+        function = getattr(dyn, name)
+        assert type(function).__name__ == "builtin_function_or_method", name
+        method = getattr(type(dyn), name).__get__(dyn)
+        batch = method(*(np.stack([x]) for x in args))[0]
+        np.testing.assert_allclose(function(*args), batch, rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(function(*(list(x) for x in args)), batch, rtol=0,
+                                   atol=1e-12, err_msg=name)
+        out = np.zeros_like(batch)
+        assert function(*args, out=out) is out
+    bad = q.copy()
+    bad[3:7] = (0.0, 0.0, 0.0, 1.1)
+    with pytest.raises(InputError, match=r"^q: the base quaternion .* has norm 1\.1"):
+        dyn.tau(bad, v, a)
+    v_bad = v.copy()
+    v_bad[4] = np.inf
+    with pytest.raises(InputError, match=r"^v is not finite$"):
+        dyn.nle(q, v_bad)
+    with pytest.raises(InputError, match=r"q has 7 entries more than v"):
+        dyn.g(np.zeros(arm.nv))

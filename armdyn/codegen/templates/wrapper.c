@@ -26,7 +26,7 @@
 #include <math.h>
 /* ARMDYN_MODULE_NAME, ARMDYN_MODULE_INIT, ARMDYN_DOF, ARMDYN_NPARAM, ARMDYN_NPREPARED; which
    module (ARMDYN_DERIVATIVES, ARMDYN_REGRESSOR, ARMDYN_ENERGY, else the model's kernels);
-   ARMDYN_TAU_KERNEL (the model has a tau kernel of its own, with a two-state version). */
+   ARMDYN_TAU_KERNEL (a tau kernel of its own, paired); ARMDYN_FREE_FLYER (see ff_entry). */
 #include "armdyn_config.h"
 
 /* A parametric model's kernels take its prepared parameters (NPREPARED values that
@@ -655,6 +655,166 @@ FUNCTION(ddq_derivatives, armdyn_ddq_derivatives, NULL, 3, 3 * DOF * DOF, 3, 3, 
 FUNCTION(g_derivative, armdyn_g_derivative, armdyn_g_derivative_x2, 1, DOF * DOF, 2, DOF, DOF, 0)
 FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
 #endif
+#if defined(ARMDYN_FREE_FLYER) && !ARMDYN_NPARAM
+/* A free flyer's entries (armdyn.compiled.floating): the model is its virtual chain (six
+   joints at the base, then the robot's; DOF = nv = n + 6), and these take the free flyer's
+   own state, q = [x, y, z, qx, qy, qz, qw, joints] (NQ = n + 7 entries) and v, a, tau of nv,
+   mapping it in C as FloatingDynamics does in Python: the virtual joints at 0, gravity in
+   the base frame g_B = R^T g, and the base's velocity product and gravity c(v) + [g_B; 0]
+   moved into the base's acceleration. One state of exact, aligned, C-contiguous float64
+   ndarrays of shape (NQ,) / (DOF,), every entry finite, the quaternion of unit length
+   (within the tolerance bound with the entry), no `out`; any other call is the Python
+   method's (bound below), which takes batches and says what is wrong. */
+enum { NQ = DOF + 1 };
+enum { FF_M, FF_G, FF_NLE, FF_C, FF_TAU, FF_DDQ };
+static const int ff_inputs[] = {1, 1, 2, 2, 3, 3};
+static const double ff_zero[DOF];
+
+/* A vector argument fit for the free flyer's entries (all finite), or NULL. */
+static const double *ff_vector(PyObject *object, npy_intp size) {
+    if (!PyArray_CheckExact(object)) return NULL;
+    PyArrayObject *a = (PyArrayObject *)object;
+    if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(a)
+        || !PyArray_CHKFLAGS(a, NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED)
+        || PyArray_NDIM(a) != 1 || PyArray_DIMS(a)[0] != size) return NULL;
+    const double *data = PyArray_DATA(a);
+    for (npy_intp i = 0; i < size; ++i) if (!isfinite(data[i])) return NULL;
+    return data;
+}
+
+/* The virtual chain's q and g_B = R^T g (Eigen's rotation of [qx, qy, qz, qw], as Pinocchio
+   and armdyn.compiled.floating_state.one_free_flyer_state) of a free flyer's q: 0, or 1 when
+   the quaternion's norm is not within `tol` of 1. */
+static int ff_configuration(const double *q, const double *g, double tol, double *virtual,
+                            double *gb) {
+    const double x = q[3], y = q[4], z = q[5], w = q[6];
+    if (!(fabs(sqrt(x * x + y * y + z * z + w * w) - 1) <= tol)) return 1;
+    const double tx = 2 * x, ty = 2 * y, tz = 2 * z;
+    const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x;
+    const double txz = tz * x, tyy = ty * y, tyz = tz * y, tzz = tz * z;
+    gb[0] = g[0] * (1 - (tyy + tzz)) + g[1] * (txy + twz) + g[2] * (txz - twy);
+    gb[1] = g[0] * (txy - twz) + g[1] * (1 - (txx + tzz)) + g[2] * (tyz + twx);
+    gb[2] = g[0] * (txz + twy) + g[1] * (tyz - twx) + g[2] * (1 - (txx + tyy));
+    for (int i = 0; i < 6; ++i) virtual[i] = 0;
+    for (int i = 6; i < DOF; ++i) virtual[i] = q[i + 1];
+    return 0;
+}
+
+/* c(v) + [g_B; 0]: what the virtual chain's ddq lacks of the free flyer's (v NULL: 0). */
+static void ff_shift(const double *v, const double *gb, double *shift) {
+    if (!v) v = ff_zero;
+    const double vx = v[0], vy = v[1], vz = v[2], wx = v[3], wy = v[4], wz = v[5];
+    shift[0] = vy * wz - vz * wy + gb[0];
+    shift[1] = vz * wx - vx * wz + gb[1];
+    shift[2] = vx * wy - vy * wx + gb[2];
+    shift[3] = wy * wz; shift[4] = -wx * wz; shift[5] = wx * wy;
+}
+
+/* C = C_virtual + M[:, :6] Delta(v) (armdyn.compiled.floating_state.coriolis_correction):
+   Delta = [[w]x, 0; 0, D] with D's columns w x e_x, (-w_z, 0, 0), 0. 0, or -1 (no memory). */
+static int ff_coriolis(const double *virtual, const double *v, double *out) {
+    double *M = PyMem_Malloc(sizeof(double) * DOF * DOF);
+    if (!M) return -1;
+    armdyn_C(virtual, v, v, out);
+    armdyn_M(virtual, v, v, M);
+    const double wx = v[3], wy = v[4], wz = v[5];
+    const double delta[6][6] = {{0, -wz, wy, 0, 0, 0}, {wz, 0, -wx, 0, 0, 0},
+                                {-wy, wx, 0, 0, 0, 0}, {0, 0, 0, 0, -wz, 0},
+                                {0, 0, 0, wz, 0, 0}, {0, 0, 0, -wy, 0, 0}};
+    for (int i = 0; i < DOF; ++i)
+        for (int j = 0; j < 6; ++j) {
+            double sum = 0;
+            for (int k = 0; k < 6; ++k) sum += M[i * DOF + k] * delta[k][j];
+            out[i * DOF + j] += sum;
+        }
+    PyMem_Free(M);
+    return 0;
+}
+
+/* One free-flyer function `kind` of one state (the inputs checked): 0, 1 when it is not
+   computed here (M not positive definite: the Python method says so), -1 on an error set. */
+static int ff_compute(int kind, const double *virtual, const double *gb, const double *x1,
+                      const double *x2, double *out) {
+    double shift[6], a[DOF];
+    ff_shift(kind == FF_M || kind == FF_G ? NULL : x1, gb, shift);
+    switch (kind) {
+    case FF_M: armdyn_M(virtual, virtual, virtual, out); return 0;
+    case FF_C: return ff_coriolis(virtual, x1, out);
+    case FF_DDQ:
+        if (armdyn_ddq(virtual, x1, x2, out)) return 1;
+        for (int k = 0; k < 6; ++k) out[k] += shift[k];
+        return 0;
+    default:  /* g, nle, tau: the virtual chain's tau at a - c(v) - [g_B; 0] */
+        for (int k = 0; k < DOF; ++k) a[k] = kind == FF_TAU ? x2[k] : 0;
+        for (int k = 0; k < 6; ++k) a[k] -= shift[k];
+        armdyn_tau(virtual, kind == FF_G ? ff_zero : x1, a, out);
+        return 0;
+    }
+}
+
+/* The entry of `kind`, bound with self = (method, g_x, g_y, g_z, tol): the result of one
+   state computed here, else the Python method's. */
+static PyObject *ff_entry(int kind, PyObject *self, PyObject *const *args, size_t nargsf,
+                          PyObject *kwnames) {
+    PyObject *method = PyTuple_GET_ITEM(self, 0);
+    const int inputs = ff_inputs[kind];
+    if (kwnames || PyVectorcall_NARGS(nargsf) != inputs)
+        return PyObject_Vectorcall(method, args, nargsf, kwnames);
+    const double *q = ff_vector(args[0], NQ);
+    const double *x1 = q && inputs > 1 ? ff_vector(args[1], DOF) : NULL;
+    const double *x2 = x1 && inputs > 2 ? ff_vector(args[2], DOF) : NULL;
+    double g[3], virtual[DOF], gb[3];
+    for (int i = 0; i < 3; ++i) g[i] = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(self, 1 + i));
+    double tol = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(self, 4));
+    if (!q || (inputs > 1 && !x1) || (inputs > 2 && !x2)
+        || ff_configuration(q, g, tol, virtual, gb))
+        return PyObject_Vectorcall(method, args, nargsf, kwnames);
+    npy_intp dims[2] = {DOF, DOF};
+    PyObject *out = PyArray_SimpleNew(kind == FF_M || kind == FF_C ? 2 : 1, dims, NPY_DOUBLE);
+    if (!out) return NULL;
+    int status = ff_compute(kind, virtual, gb, x1, x2, PyArray_DATA((PyArrayObject *)out));
+    if (status == 0) return out;
+    Py_DECREF(out);
+    return status < 0 ? PyErr_NoMemory() : PyObject_Vectorcall(method, args, nargsf, kwnames);
+}
+
+#define FF_ENTRY(name, kind) \
+    static PyObject *py_ff_##name(PyObject *self, PyObject *const *args, size_t n, \
+                                  PyObject *kwnames) { \
+        return ff_entry(kind, self, args, n, kwnames); \
+    } \
+    static PyMethodDef ff_##name##_def = { \
+        #name, (PyCFunction)(void (*)(void))py_ff_##name, METH_FASTCALL | METH_KEYWORDS, \
+        "The Python method " #name " of armdyn.FloatingDynamics, with one state of a free " \
+        "flyer computed in C (see help(armdyn.FloatingDynamics." #name "))"};
+FF_ENTRY(M, FF_M)
+FF_ENTRY(g, FF_G)
+FF_ENTRY(nle, FF_NLE)
+FF_ENTRY(C, FF_C)
+FF_ENTRY(tau, FF_TAU)
+FF_ENTRY(ddq, FF_DDQ)
+
+/* bind_free_flyer(name, method, gravity, tol): the free flyer's function `name` (M, g, nle,
+   C, tau, ddq) as a C callable falling back on `method`; gravity: the world's (3 floats). */
+static PyObject *py_bind_free_flyer(PyObject *self, PyObject *args) {
+    (void)self;
+    const char *name;
+    PyObject *method;
+    double gx, gy, gz, tol;
+    if (!PyArg_ParseTuple(args, "sO(ddd)d", &name, &method, &gx, &gy, &gz, &tol)) return NULL;
+    PyMethodDef *def = !strcmp(name, "M") ? &ff_M_def : !strcmp(name, "g") ? &ff_g_def
+                     : !strcmp(name, "nle") ? &ff_nle_def : !strcmp(name, "C") ? &ff_C_def
+                     : !strcmp(name, "tau") ? &ff_tau_def : !strcmp(name, "ddq") ? &ff_ddq_def
+                     : NULL;
+    if (!def) Py_RETURN_NONE;
+    PyObject *bound_self = Py_BuildValue("(Odddd)", method, gx, gy, gz, tol);
+    if (!bound_self) return NULL;
+    PyObject *function = PyCFunction_NewEx(def, bound_self, NULL);
+    Py_DECREF(bound_self);
+    return function;
+}
+#endif
+
 /* set_threads(count, always=False): threads for batches; `always` wakes them for every batch
    of PARALLEL_MIN states whatever the load and the work (no check of free cores, no back-off:
    for tests that must see them work). */
@@ -728,6 +888,11 @@ static PyMethodDef methods[] = {
     FAST(tau_derivatives, "tau_derivatives(q, dq, ddq, out)"),
     FAST(ddq_derivatives, "ddq_derivatives(q, dq, tau, out)"),
     FAST(g_derivative, "g_derivative(q, out)"), FAST(Minv, "Minv(q, out)"),
+#endif
+#if defined(ARMDYN_FREE_FLYER) && !ARMDYN_NPARAM
+    {"bind_free_flyer", py_bind_free_flyer, METH_VARARGS,
+     "bind_free_flyer(name, method, gravity, tol): a free flyer's function as a C callable "
+     "taking its own state (q of nv + 1), falling back on method"},
 #endif
     {"bind", py_bind, METH_VARARGS,
      "bind(name, method, checked): the function as a C callable falling back on method "
