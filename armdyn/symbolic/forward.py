@@ -22,7 +22,7 @@ exactly when M is positive definite. Joint armature adds to D_i, friction subtra
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import symengine as se
 
@@ -162,7 +162,8 @@ class _Projection(NamedTuple):
     torque: object  # u_i = τ_i − S_iᵀ p^A_i (− friction)
 
 
-def _articulated_pass(chain, kin, joints, biases, forces, joint_terms, program) -> list:
+def _articulated_pass(chain, kin, joints, biases, forces, joint_terms,
+                      program) -> list[_Projection] | None:
     """Tip to base: U_i, D_i, u_i of every joint, the articulated inertias summed into parents.
 
     None when a pivot is exactly zero.
@@ -173,7 +174,7 @@ def _articulated_pass(chain, kin, joints, biases, forces, joint_terms, program) 
     n = chain.dof
     inertias = [_rigid_inertia(body) for body in chain.bodies]
     bias_forces = [tuple(part) for part in forces]
-    out = [None] * n
+    out: list[Any] = [None] * n  # each joint's _Projection, filled tip to base
     for i in range(n - 1, -1, -1):
         joint, inertia = joints[i], inertias[i]
         u_force = tuple(program.let(x, track=False) for x in
@@ -276,7 +277,8 @@ def _acceleration_pass(chain, kin, joints, biases, projections, program) -> Forw
 
     base = ([ZERO] * 3, [-x for x in transpose_times(matrix(chain.base_rotation),
                                                      vector(chain.gravity))])
-    ddq, accelerations = [], []
+    ddq: list[Any] = []
+    accelerations: list[tuple[list, list]] = []
     for i, joint in enumerate(joints):
         parent = chain.parent(i)
         moved = _to_child(joint, accelerations[parent] if parent >= 0 else base)

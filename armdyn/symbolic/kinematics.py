@@ -25,6 +25,7 @@ each trigonometric function is computed once per call.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import symengine as se
 
@@ -182,8 +183,8 @@ def _suffix_inertias(chain, program, world_inertias, track) -> list:
     the leaves: each body's sum is added into its parent's.
     """
     n = len(world_inertias)
-    suffix = [None] * n
-    below = [None] * n  # the sums of each body's children's subtrees
+    suffix: list[Any] = [None] * n
+    below: list[Any] = [None] * n  # the sums of each body's children's subtrees
     for i in range(n - 1, -1, -1):
         children = below[i]
         suffix[i] = [[None if a > b else (world_inertias[i][a][b] if children is None

@@ -37,7 +37,7 @@ tracking.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from armdyn.chain import Chain
 from armdyn.symbolic.kinematics import Kinematics
@@ -82,7 +82,7 @@ class Composite(NamedTuple):
             (a full 3 × 3 list of lists, symmetric).
     """
 
-    mass: object
+    mass: Any  # a SymEngine expression
     first: list
     second: list
 
@@ -114,8 +114,8 @@ def composites(chain: Chain, program: Program, kin: Kinematics) -> list[Composit
     On a serial chain the subtree of body i is {i' ≥ i}: suffix sums from the tip.
     """
     let_all = _untracked(program)
-    out = [None] * chain.dof
-    below = [None] * chain.dof  # the sum of each body's children's composites
+    out: list[Any] = [None] * chain.dof  # each body's Composite, filled tip to base
+    below: list[Any] = [None] * chain.dof  # the sum of each body's children's composites
     for i in range(chain.dof - 1, -1, -1):
         mass, first, second = below[i] or (ZERO, [ZERO] * 3, [[ZERO] * 3 for _ in range(3)])
         m_i = constant(chain.bodies[i].inertia.mass)
@@ -255,7 +255,7 @@ def _spatial_velocities(chain, kin, twists, let_all) -> list:
 
     ω_i is its angular velocity, v_O_i the velocity of its point at the origin.
     """
-    out = []
+    out: list[tuple[list, list]] = []
     for i, ((s, t), rate) in enumerate(zip(twists, kin.dq)):
         parent = chain.parent(i)
         omega, v_o = out[parent] if parent >= 0 else ([ZERO] * 3, [ZERO] * 3)
@@ -270,8 +270,8 @@ def _coriolis_sums(chain, program, kin, velocities) -> list:
     symmetric makes the first part the symmetric part of [ω]× I_c).
     """
     let_all = _untracked(program)
-    sums = [None] * chain.dof
-    below = [None] * chain.dof  # the sums of each body's children's subtrees
+    sums: list[Any] = [None] * chain.dof  # each body's (B̄_ωω, p̄), filled tip to base
+    below: list[Any] = [None] * chain.dof  # the sums of each body's children's subtrees
     for i in range(chain.dof - 1, -1, -1):
         total, momentum = below[i] or (None, [ZERO] * 3)
         omega, v_o = velocities[i]

@@ -181,7 +181,8 @@ def frame_kinematics(chain: Chain, cos_sin: dict, q: list, let_all,
     # the base is written in the world frame.
     first_body = frame == FRAMES[1] and chain.children(-1) == [0]
     base_rotation = (matrix(np.eye(3)) if first_body else rotation_matrix(chain.base_rotation))
-    first_offset = vector(chain.joints[0].origin_translation) if chain.joints else None
+    # o_0, from which the other joints on the base are placed (no joints: none is)
+    first_offset = vector(chain.joints[0].origin_translation) if chain.joints else [ZERO] * 3
     frames: list[tuple] = []
     axes, origins, coms, inertias = [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
@@ -288,7 +289,8 @@ def let6(let_all, a):
     return unflat(let_all(flat(a)))
 
 
-def rnea_derivatives(chain, program, inputs, dq, ddq, frame: str = "world") -> tuple:
+def rnea_derivatives(chain, program, inputs: tuple[dict, list], dq, ddq,
+                     frame: str = "world") -> tuple:
     """(∂τ/∂q, ∂τ/∂dq, M, τ) of the rigid bodies: n × n (rows of program symbols), and n.
 
     τ_j = S_j · Fc_j, the inverse dynamics of the same recursion (program symbols too).

@@ -287,9 +287,9 @@ class Writer:
             if language == "python":
                 self._user[symbol] = sympy.Symbol(str(symbol).replace(".", "_"), real=True)
         taken = {self._render(self._user.get(s, s)) for s in model.parameters}
-        self._prefix = {}
+        self._prefix: dict[str, str] = {}  # {letters of internal names: their printed prefix}
         for name in internal:
-            base = re.fullmatch(r"([a-z]+)\d+", name).group(1)
+            base = name.rstrip("0123456789")  # internal names are letters, then digits
             prefix = self._prefix.get(base, base)
             while self._render(sympy.Symbol(prefix + name[len(base):])) in taken:
                 prefix += base[0]
@@ -304,7 +304,7 @@ class Writer:
 
     def internal(self, name: str) -> str:
         """The printed name of internal symbol ``name`` (``c2``, or ``cc2`` if ``c2`` is taken)."""
-        base = re.fullmatch(r"([a-z]+)\d+", name).group(1)
+        base = name.rstrip("0123456789")
         return self._prefix.get(base, base) + name[len(base):]
 
     def replaced(self, expr):
