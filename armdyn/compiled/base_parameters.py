@@ -80,7 +80,7 @@ class BaseParameters:
     columns: tuple
     recognised: tuple
     dynamics: Regressors | None = dataclasses.field(repr=False, default=None)
-    value_scales: np.ndarray = dataclasses.field(repr=False, default=None)
+    value_scales: np.ndarray | None = dataclasses.field(repr=False, default=None)
 
     @property
     def count(self) -> int:
@@ -103,9 +103,10 @@ class BaseParameters:
         Raises:
             InputError: a relation fails (naming the largest error).
         """
-        chain = self.dynamics.chain
+        dynamics = self._regressors()
+        chain = dynamics.chain
         Q, dQ, ddQ = _states(chain, CHECK_STATES, seed)
-        Y = self.dynamics.regressor(Q, dQ, ddQ, columns=self.columns)
+        Y = dynamics.regressor(Q, dQ, ddQ, columns=self.columns)
         error = np.abs(Y[..., self.independent] @ self.matrix - Y).max()
         if error > 1e-9 * max(1.0, np.abs(Y).max()):
             raise InputError(f"{chain.source}: the base parameters' relations fail at random "
@@ -118,7 +119,15 @@ class BaseParameters:
         identification compiles one extension). Inputs as for
         :meth:`~armdyn.compiled.dynamics.Dynamics.tau`.
         """
-        return self.dynamics.selected(q, dq, ddq, self.columns, self.independent, out)
+        return self._regressors().selected(q, dq, ddq, self.columns, self.independent, out)
+
+    def _regressors(self) -> Regressors:
+        """The regressors these were found from (``dynamics``), which Y_b and the check need."""
+        if self.dynamics is None:
+            raise InputError("these base parameters were made with dynamics=None: Y_b and "
+                             "the check need the regressors they were found from (as "
+                             "armdyn.compiled.base_parameters.base_parameters gives them)")
+        return self.dynamics
 
 
 def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, columns=(),
@@ -167,7 +176,8 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
     return base
 
 
-def _states(chain: Chain, count: int, seed: int):
+def _states(chain: Chain, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``count`` random states (q, dq, ddq), each (count, n), from ``seed``."""
     rng = np.random.default_rng(seed)
     n = chain.dof
     return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),
@@ -181,7 +191,7 @@ def _stacked(Y: np.ndarray) -> np.ndarray:
 
 def _independent(W: np.ndarray, scale: np.ndarray, zero: np.ndarray) -> list[int]:
     """Columns not in the span of the independent ones before them (in order)."""
-    basis = []
+    basis: list[np.ndarray] = []
     kept = []
     for j in range(W.shape[1]):
         if zero[j]:

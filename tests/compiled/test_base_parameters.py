@@ -112,6 +112,17 @@ def test_pendulum_relations():
     np.testing.assert_allclose(base.values, [0.0, -1.0, 0.01 + 2.0 * 0.25])
 
 
+def test_base_parameters_without_their_regressors_say_so():
+    """Made with dynamics=None, Y_b and the check are one InputError, not an AttributeError."""
+    import dataclasses
+
+    bare = dataclasses.replace(arm_of("pendulum").base_parameters(), dynamics=None)
+    with pytest.raises(InputError, match="dynamics=None"):
+        bare.regressor(np.zeros(1), np.zeros(1), np.zeros(1))
+    with pytest.raises(InputError, match="dynamics=None"):
+        bare.verify()
+
+
 def test_perturbed_relation_is_caught():
     base = arm_of("planar_2r").base_parameters()
     base.verify()
