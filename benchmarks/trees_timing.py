@@ -116,15 +116,21 @@ def shape(arm) -> dict:
             "ends": len(arm.chain.tips)}
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its children waited for (the compiler jobs)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def measure(robot: Robot, calls: int = 3000) -> dict:
     """One robot's build time (empty cache) and per-call table."""
     os.environ["ARMDYN_CACHE_DIR"] = tempfile.mkdtemp(prefix="armdyn-trees-")
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _cpu_seconds()
     arm = load(robot)
     dyn = arm.dynamics()
     drawn = states(arm, 16)
     dyn.M(drawn[0][0])
-    build = time.perf_counter() - start
+    build, build_cpu = time.perf_counter() - start, _cpu_seconds() - cpu
     ref = PinocchioReference(arm)
     model, data = ref.model, ref.data
     theirs = [(ref.to_q(q), ref.to_v(v), ref.to_v(a)) for q, v, a in drawn]
@@ -148,22 +154,22 @@ def measure(robot: Robot, calls: int = 3000) -> dict:
                           "ratio": ratio(a, p)}
     return {"key": robot.key, "label": robot.label, "source": robot.source,
             "root_joint": robot.root_joint, **shape(arm), "backend": dyn.backend,
-            "build_s": build, "build_target_s": robot.build_target_s,
+            "build_s": build, "build_cpu_s": build_cpu, "build_target_s": robot.build_target_s,
             "timings": {k: float(v) for k, v in dyn.timings.items()},
             "target": robot.target, "per_call": per_call}
 
 
 def scaling(rows: list[dict]) -> dict:
-    """Least-squares fits of log build time on log size: joints, and Σ depth (M's entries).
+    """Least-squares fits of log build CPU time on log size: joints, and Σ depth (M's entries).
 
     Σ depth (every joint's supporting joints, itself included) is the count of M's structural
     non-zeros below its diagonal: the work of the recursions over the tree.
     """
-    built = [row for row in rows if row["build_s"] > 0]
+    built = [row for row in rows if row.get("build_cpu_s", 0) > 0]
     fits = {}
     for measure_name in ("nv", "sum_depth"):
         x = np.log([row[measure_name] for row in built])
-        y = np.log([row["build_s"] for row in built])
+        y = np.log([row["build_cpu_s"] for row in built])
         if len(built) < 3 or np.ptp(x) == 0:
             return {}
         slope, intercept = np.polyfit(x, y, 1)
@@ -181,10 +187,11 @@ def _cell(entry: dict, target: float) -> str:
 
 def _build_cell(row: dict) -> str:
     target = row["build_target_s"]
+    cpu = f" / {row['build_cpu_s']:.1f}" if "build_cpu_s" in row else ""
     if target is None:
-        return f"{row['build_s']:.1f}"
+        return f"{row['build_s']:.1f}{cpu}"
     missed = " (missed)" if row["build_s"] > target else ""
-    return f"{row['build_s']:.1f} (≤ {target:g}){missed}"
+    return f"{row['build_s']:.1f}{cpu} (≤ {target:g}){missed}"
 
 
 def markdown(document: dict) -> str:
@@ -193,9 +200,10 @@ def markdown(document: dict) -> str:
     lines = ["Per call from Python, one state as 1-D float64 arrays: armdyn's time over "
              "Pinocchio's (medians of alternating samples, one process; less is faster), "
              "target beside it; build: load, derive and compile with an empty cache, wall "
-             "seconds. Depth: the most joints on a path from the base (a free flyer's six "
-             "virtual joints included).", "",
-             f"| robot | joints (nv) | depth | {names} | target | build s |",
+             "seconds (the target's) / CPU seconds of the process and its compiler jobs (what "
+             "a busy machine does not inflate). Depth: the most joints on a path from the "
+             "base (a free flyer's six virtual joints included).", "",
+             f"| robot | joints (nv) | depth | {names} | target | build s (wall / CPU) |",
              "|---|---|---|" + "---|" * len(QUANTITIES) + "---|---|"]
     for row in document["robots"]:
         cells = " | ".join(_cell(row["per_call"][name], row["target"]) for name, _ in QUANTITIES)
@@ -204,13 +212,13 @@ def markdown(document: dict) -> str:
     fits = document.get("scaling") or {}
     if fits:
         nv, depth = fits["nv"], fits["sum_depth"]
-        lines += ["", f"Build time grows about as nv^{nv['exponent']:.1f} with the tree's size "
-                  f"(R² {nv['r2']:.2f}) and as (Σ depth)^{depth['exponent']:.1f} with the sum "
-                  "over joints of their supporting joints, M's structural non-zeros "
-                  f"(R² {depth['r2']:.2f}): "
-                  + ("depth explains it better than size alone"
-                     if depth["r2"] > nv["r2"] else "size alone explains it as well as depth")
-                  + f" (least squares on the log of the {len(document['robots'])} rows)."]
+        better = ("the depth-weighted size fits better" if depth["r2"] > nv["r2"]
+                  else "the size alone fits better")
+        lines += ["", f"Build time (CPU) grows about as nv^{nv['exponent']:.1f} with the tree's "
+                  f"size (R² {nv['r2']:.2f}) and as (Σ depth)^{depth['exponent']:.1f} with the "
+                  "sum over joints of their supporting joints, M's structural non-zeros "
+                  f"(R² {depth['r2']:.2f}): {better} (least squares on the logs of the "
+                  f"{len(document['robots'])} rows)."]
     machine, versions = document["machine"], document["versions"]
     lines += ["", f"Measured {document['date']} ({machine['cpu']}, {machine['cores']} cores, "
               f"load average {document['load_average']:.1f} at the start; armdyn "
@@ -223,7 +231,7 @@ def markdown(document: dict) -> str:
 def print_row(row: dict) -> None:
     """One robot's figures on stdout."""
     print(f"{row['label']}: {row['joints']} joints (nv {row['nv']}), depth {row['depth']}; "
-          f"build (empty cache) {row['build_s']:.1f} s")
+          f"build (empty cache) {row['build_s']:.1f} s, CPU {row.get('build_cpu_s', 0):.1f} s")
     print(f"  {'quantity':<10} {'armdyn µs':>10} {'Pinocchio µs':>13} {'ratio':>6}")
     for name, entry in row["per_call"].items():
         print(f"  {name:<10} {entry['armdyn_us']:>10.2f} {entry['pinocchio_us']:>13.2f} "

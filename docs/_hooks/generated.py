@@ -24,7 +24,10 @@ puts the markdown of that part in its place. The parts:
   fits with an offset;
 * ``frames-speed``: ``benchmarks/results/frames.md``, as ``benchmarks/frames_timing.py``
   writes it from ``frames.json`` (frame functions against Pinocchio, beside issue 27's
-  targets).
+  targets);
+* ``trees-speed``: ``benchmarks/results/trees.md``, as ``benchmarks/trees_timing.py`` writes it
+  from ``trees.json`` (whole robots, trees and free flyers, against Pinocchio and their build
+  times, beside issue 26's targets).
 
 The functions take no MkDocs objects, so that ``tests/docs/`` can call them without MkDocs.
 """
@@ -336,6 +339,15 @@ def frames_speed() -> str:
     return path.read_text()
 
 
+def trees_speed() -> str:
+    """``benchmarks/results/trees.md``: whole robots' figures beside issue 26's targets."""
+    path = RESULTS / "trees.md"
+    if not path.exists():
+        return ("*`benchmarks/results/trees.md` is not there: run "
+                "`python benchmarks/trees_timing.py`.*")
+    return path.read_text()
+
+
 def machine() -> str:
     """Where and when ``bench.json`` was measured: CPU, cores, versions, compiler and flags."""
     return _machine_line(_bench_document())
@@ -344,6 +356,7 @@ def machine() -> str:
 GENERATORS = {
     "machine": machine,
     "frames-speed": frames_speed,
+    "trees-speed": trees_speed,
     "design-arm-table": design_arm_table,
     "cli-reference": cli_reference,
     "exit-codes": exit_codes,

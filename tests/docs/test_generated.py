@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import re
+import sys
 
 import pytest
 
@@ -161,3 +162,26 @@ def test_identification_figures_are_generated_not_typed(generated):
              for number, line in enumerate(text.splitlines(), 1)
              for figure in figures if re.search(rf"(?<![\d.]){re.escape(figure)}", line)]
     assert not found, "\n".join(found)
+
+
+def test_trees_table_is_the_results_with_their_targets(generated, monkeypatch):
+    """benchmarks/results/trees.md is what benchmarks/trees_timing.py writes from trees.json
+    (a hand edit fails), and every figure over its target, only those, says "(missed)"."""
+    spec = importlib.util.spec_from_file_location("trees_timing",
+                                                  REPO / "benchmarks" / "trees_timing.py")
+    script = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "trees_timing", script)  # its dataclass looks itself up
+    spec.loader.exec_module(script)
+    document = json.loads((REPO / "benchmarks" / "results" / "trees.json").read_text())
+    assert generated.trees_speed() == script.markdown(document)
+    assert document["machine"]["cpu"] in generated.trees_speed()
+    slower = json.loads(json.dumps(document))
+    slower["robots"][0]["per_call"]["M"]["ratio"] = slower["robots"][0]["target"] * 1.01
+    for doc in (document, slower):
+        lines = script.markdown(doc).splitlines()
+        for row in doc["robots"]:
+            line = next(text for text in lines if text.startswith(f"| {row['label']} |"))
+            over = sum(entry["ratio"] > row["target"] for entry in row["per_call"].values())
+            target = row["build_target_s"]
+            over += target is not None and row["build_s"] > target
+            assert line.count("(missed)") == over, line
