@@ -107,8 +107,8 @@ class Dynamics(FrameMethods, CompiledModel):
                 try:
                     table = self._frame_fast["wrench"][wrench_reference]
                     tau = self.tau(q, dq, ddq)
-                    for name, wrench in wrenches.items():
-                        tau = table[name](q, tau, wrench)
+                    for name, wrench in wrenches.items():  # in place: τ is this call's own
+                        tau = table[name](q, tau, wrench, tau)
                     if tau is not None:
                         return tau
                 except (KeyError, TypeError):

@@ -11,7 +11,13 @@
    `total` values of which the result is those from `offset` on (a frame's kernel of every
    quantity, armdyn.compiled.frames.FrameKernels.prepare). The result is (rows, cols), or (rows,) when cols is 0, with a leading N for a
    batch. Any other call answers None, and the caller takes its checked path, which converts,
-   broadcasts and says what is wrong. */
+   broadcasts and says what is wrong.
+
+   A result is a new array, or one of the last two this kernel returned if nothing else holds
+   it any more (its reference count is the kernel's own, no view, weak reference or buffer
+   holds it, and it still has the result's shape and flags), for one state (a batch's array
+   is not kept): the allocation and release of a small array cost as much as a placement's
+   kernel, and a loop that drops each result (or rebinds one name) reuses them. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
@@ -31,6 +37,8 @@ typedef struct {
     void *kernel;
     Py_ssize_t n, inputs, rows, cols, width, extra, offset, total;
     PyObject *library; /* keeps the shared library loaded */
+    PyObject *spare[2]; /* the last two results returned (or NULL), reused once dropped */
+    int next;           /* the slot the next new result replaces */
 } Kernel;
 
 static int usable(PyObject *object, int ndim, const npy_intp *dims) {
@@ -48,6 +56,32 @@ static int all_finite(const double *x, Py_ssize_t count) {
     double sum = 0.0; /* x·0 is 0 for every finite x and NaN for inf and NaN */
     for (Py_ssize_t i = 0; i < count; ++i) sum += x[i] * 0.0;
     return sum == 0.0;
+}
+
+/* A result array of `shape`: a spare no one else holds, or a new one kept as a spare. */
+static PyObject *result_array(Kernel *self, int rank, const npy_intp *shape) {
+#ifndef Py_GIL_DISABLED /* reference counts say who holds an array only with the GIL */
+    for (int k = 0; k < 2; ++k) {
+        PyObject *spare = self->spare[k];
+        if (spare == NULL || Py_REFCNT(spare) != 1) continue;
+        PyArrayObject *a = (PyArrayObject *)spare;
+        if (((PyArrayObject_fields *)a)->weakreflist != NULL || !usable(spare, rank, shape)
+            || !PyArray_CHKFLAGS(a, NPY_ARRAY_OWNDATA | NPY_ARRAY_WRITEABLE)
+            || PyArray_BASE(a) != NULL)
+            continue;
+        Py_INCREF(spare);
+        return spare;
+    }
+#endif
+    PyObject *out = PyArray_SimpleNew(rank, (npy_intp *)shape, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+#ifndef Py_GIL_DISABLED
+    Py_INCREF(out);
+    Py_XDECREF(self->spare[self->next]);
+    self->spare[self->next] = out;
+    self->next ^= 1;
+#endif
+    return out;
 }
 
 static PyObject *kernel_call(PyObject *self_, PyObject *const *args, size_t nargsf,
@@ -90,7 +124,8 @@ static PyObject *kernel_call(PyObject *self_, PyObject *const *args, size_t narg
             Py_RETURN_NONE;
         Py_INCREF(out);
     } else {
-        out = PyArray_SimpleNew(rank, shape, NPY_DOUBLE);
+        out = ndim == 1 ? result_array(self, rank, shape)
+                        : PyArray_SimpleNew(rank, shape, NPY_DOUBLE);
         if (out == NULL) return NULL;
     }
     double *result = (double *)PyArray_DATA((PyArrayObject *)out);
@@ -157,6 +192,8 @@ static PyObject *kernel_new(PyTypeObject *type, PyObject *args, PyObject *kwargs
 }
 
 static void kernel_dealloc(PyObject *self) {
+    Py_XDECREF(((Kernel *)self)->spare[0]);
+    Py_XDECREF(((Kernel *)self)->spare[1]);
     Py_XDECREF(((Kernel *)self)->library);
     Py_TYPE(self)->tp_free(self);
 }

@@ -193,3 +193,35 @@ def test_drift_on_a_tree():
         J = pin.computeFrameJacobian(model, data, ref.to_q(q), i, pin.LOCAL_WORLD_ALIGNED)
         close(dyn.jacobian(q, frame), np.asarray(J)[:, ref.v_index], f"J {frame}")
     assert arm.with_payload("panda_hand", 1.0).chain.tips == arm.chain.tips
+
+
+def test_results_held_are_never_reused():
+    """A result the caller still holds (by name, through a view, a weak reference or a
+    buffer) keeps its values when later calls reuse the arrays of dropped results."""
+    import weakref
+
+    dyn = fresh("ur5")
+    states = np.random.default_rng(5).uniform(-2, 2, (9, 6))
+    kept = dyn.jacobian(states[0], "tool0")
+    weak_result = dyn.jacobian(states[1], "tool0")  # the kernel's two spares: these two
+    weak, weak_copy = weakref.ref(weak_result), weak_result.copy()
+    del weak_result
+    dyn.jacobian(states[2], "tool0")  # neither spare is free: a new array
+    assert weak() is not None
+    np.testing.assert_array_equal(weak(), weak_copy)
+    view = dyn.jacobian(states[3], "tool0")[0]
+    buffer = memoryview(dyn.jacobian(states[4], "tool0"))
+    reshaped = dyn.jacobian(states[5], "tool0")
+    reshaped.shape = (36,)
+    del reshaped
+    for state in states[6:]:  # dropped at once: these may reuse arrays
+        dyn.jacobian(state, "tool0")
+    expected = [F.jacobian(dyn, x.tolist(), "tool0") for x in states]  # the checked path
+    np.testing.assert_array_equal(kept, expected[0])
+    np.testing.assert_array_equal(weak_copy, expected[1])
+    np.testing.assert_array_equal(view, expected[3][0])
+    np.testing.assert_array_equal(np.asarray(buffer), expected[4])
+    for state, values in zip(states, expected):  # every new result: its state's, its shape
+        result = dyn.jacobian(state, "tool0")
+        np.testing.assert_array_equal(result, values)
+        assert result.shape == (6, 6)
