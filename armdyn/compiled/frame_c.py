@@ -20,6 +20,7 @@ import functools
 import hashlib
 import importlib.resources
 import json
+import re
 import shutil
 import tempfile
 from dataclasses import dataclass, field
@@ -36,8 +37,9 @@ from armdyn.errors import BackendError
 
 # Bump when the generated source or the calling convention changes.
 # 2: the drift by recursion (armdyn.symbolic.frame_drift); 3: the kernel of every quantity
-# with the drift from J̇ again (2 mixed two programs' symbols there)
-FRAME_FORMAT = 3
+# with the drift from J̇ again (2 mixed two programs' symbols there); 4: the joints' cos and
+# sin by frame_trig.c
+FRAME_FORMAT = 4
 # The gcc level of the frame kernels: a tenth of Panda's jacobian_dot's compile time of -O2 at
 # -O1, as fast (straight-line code with few branches).
 FRAME_FLAGS = ("-O1",)
@@ -76,11 +78,42 @@ def kernel_source(chain: Chain, program, inputs: tuple, exprs: list, name: str,
     derivation = _derivation(chain, program, *inputs)
     derivation.parameters = tuple(parameters)
     text = c_kernel_variants(derivation, name, prefix="", exprs=exprs)[1]  # type: ignore[arg-type]
-    return "#include <math.h>\n\n" + text
+    return with_vector_trig(text)
 
 
-# The modules whose code makes a frame kernel: their text is part of the cache key, so that
-# a change to any of them (between versions, or in a working copy) builds the kernels again.
+# A joint's cosine or sine as the generator writes it in a kernel (and nowhere else).
+_TRIG_LINE = re.compile(r"^    w\[(\d+)\] = (cos|sin)\(q\[(\d+)\]\);$", re.MULTILINE)
+
+
+def with_vector_trig(text: str) -> str:
+    """A kernel's source whose joints' cos and sin come from ``frame_trig.c``, four at once.
+
+    The generator's ``w[k] = cos(q[i]);`` and ``sin`` lines become reads of arrays that one
+    call of ``armdyn_sincos`` fills (libm's sincos is three quarters of a 7-joint
+    placement's time); the rest of the text is unchanged.
+    """
+    joints = sorted({int(match.group(3)) for match in _TRIG_LINE.finditer(text)})
+    if not joints:
+        return "#include <math.h>\n\n" + text
+    slot = {joint: k for k, joint in enumerate(joints)}
+    count = -(-len(joints) // 4) * 4
+    angles = ", ".join([f"q[{joint}]" for joint in joints] + ["0.0"] * (count - len(joints)))
+    first = _TRIG_LINE.search(text)
+    assert first is not None
+    prologue = (f"    const double angles[{count}] = {{{angles}}};\n"
+                f"    double cosines[{count}], sines[{count}];\n"
+                f"    armdyn_sincos(angles, {count}, cosines, sines);\n")
+    body = _TRIG_LINE.sub(lambda m: f"    w[{m.group(1)}] = "
+                          f"{'cosines' if m.group(2) == 'cos' else 'sines'}"
+                          f"[{slot[int(m.group(3))]}];", text)
+    body = body[:first.start()] + prologue + body[first.start():]
+    trig = importlib.resources.files("armdyn.compiled").joinpath("frame_trig.c").read_text()
+    return trig + "\n" + body
+
+
+# The modules whose code makes a frame kernel (and frame_trig.c): their text is part of the
+# cache key, so that a change to any of them (between versions, or in a working copy) builds
+# the kernels again.
 GENERATORS = ("armdyn.symbolic.frames", "armdyn.symbolic.frame_drift",
               "armdyn.symbolic.kinematics", "armdyn.symbolic.program",
               "armdyn.symbolic.vectors", "armdyn.compiled.c_source", "armdyn.codegen.printer",
@@ -97,6 +130,8 @@ def generator_fingerprint() -> str:
         spec = importlib.util.find_spec(name)
         origin = spec.origin if spec is not None else None
         digest.update(Path(origin).read_bytes() if origin else name.encode())
+    digest.update(importlib.resources.files("armdyn.compiled").joinpath("frame_trig.c")
+                  .read_bytes())
     return digest.hexdigest()[:16]
 
 

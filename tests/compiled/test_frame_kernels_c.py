@@ -225,3 +225,21 @@ def test_results_held_are_never_reused():
         result = dyn.jacobian(state, "tool0")
         np.testing.assert_array_equal(result, values)
         assert result.shape == (6, 6)
+
+
+def test_joint_cosines_and_sines_to_libm():
+    """The kernels' own cos and sin of the joint angles (frame_trig.c, four at a time) are
+    libm's to 2 ulp: random angles, multiples of pi/2 and angles just beside them, tiny and
+    signed zeros, and beyond 2^19 (where libm's are called)."""
+    dyn = armdyn.load_urdf("urdf/pendulum.urdf").dynamics()  # R(q) = Ry(q) for link1
+    rng = np.random.default_rng(11)
+    k = np.arange(-400, 401)
+    angles = np.concatenate([rng.uniform(-100, 100, 4000), rng.uniform(-4, 4, 4000),
+                             k * (np.pi / 2), k * (np.pi / 2) + rng.uniform(-1e-9, 1e-9, k.size),
+                             [0.0, -0.0, 1e-300, -5e-324, 2.0 ** 19 - 1, 2.0 ** 19, 1e7, -3e9]])
+    R = dyn.placement(angles[:, None], "link1")[:, :3, :3]
+    for got, expected in ((R[:, 0, 0], np.cos(angles)), (R[:, 0, 2], np.sin(angles))):
+        error = np.abs(got - expected) / np.spacing(np.abs(expected))
+        assert error.max() <= 2, f"angle {angles[error.argmax()]!r}: {error.max():.2f} ulp"
+    one = [dyn.placement(np.array([x]), "link1") for x in angles[:50]]  # the one-state entry
+    np.testing.assert_array_equal(np.array(one), dyn.placement(angles[:50, None], "link1"))
