@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from armdyn.compiled.families import EnergyRegressors, Loader
+from armdyn.compiled.frame_parametric import ParametricFrameMethods
 from armdyn.compiled.frames import FrameMethods, ddq_with_wrenches, tau_with_wrenches
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.model import CompiledModel
@@ -235,7 +236,7 @@ class Dynamics(FrameMethods, CompiledModel):
                 f"method={self.method!r})")
 
 
-class ParametricDynamics(CompiledModel):
+class ParametricDynamics(ParametricFrameMethods, CompiledModel):
     """A compiled model whose URDF numbers named in ``parameters`` are inputs too.
 
     As :class:`Dynamics`, but every function takes them as its last argument ``p`` before

@@ -16,7 +16,7 @@ from armdyn.compiled.frame_c import build_kernels, caller
 from armdyn.errors import FrameNotFoundError
 
 __all__ = ["C_KINDS", "REFERENCES", "WRENCH_REFERENCES", "FrameKernels", "bind",
-           "frame_kernels"]
+           "frame_kernels", "lambdify"]
 
 REFERENCES = ("local", "world", "local_world_aligned")
 WRENCH_REFERENCES = ("local", "local_world_aligned")
@@ -85,7 +85,7 @@ class FrameKernels:
                 inputs += list(exprs.dq)
             if kind in ("acceleration", "classical"):
                 inputs += list(exprs.ddq)
-            self._kernels[key] = (_lambdify(exprs.program, inputs, flat), len(flat))
+            self._kernels[key] = (lambdify(exprs.program, inputs, flat), len(flat))
             self.timings[key] = time.perf_counter() - start
         return self._kernels[key]
 
@@ -216,13 +216,13 @@ class FrameKernels:
             start = time.perf_counter()
             model = centre_of_mass(self.chain)
             flat = [v for row in model.jacobian for v in row]
-            self._com = ((_lambdify(model.program, model.q, model.com), 3),
-                         (_lambdify(model.program, model.q, flat), len(flat)), model.mass)
+            self._com = ((lambdify(model.program, model.q, model.com), 3),
+                         (lambdify(model.program, model.q, flat), len(flat)), model.mass)
             self.timings[("<com>", "com")] = time.perf_counter() - start
         return self._com
 
 
-def _lambdify(program, inputs, exprs):
+def lambdify(program, inputs, exprs):
     """SymEngine's LLVM Lambdify of the closed forms (its Python backend without LLVM)."""
     import symengine as se  # 65 ms to import, needed only to build
 

@@ -37,6 +37,12 @@ import symengine as se
 
 from armdyn.chain import Chain, Frame
 from armdyn.symbolic.kinematics import _inputs, body_frames
+from armdyn.symbolic.parametric import (
+    link_pose,
+    parameter_symbols,
+    parametric_chain,
+    urdf_expressions,
+)
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import (
     ZERO,
@@ -101,17 +107,24 @@ def _time_derivative(program: Program, expr, dq):
     return program.let(sum((d * dq[k] for k, d in derivative.items()), ZERO), track=False)
 
 
-def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
-    """The kinematics of a frame fixed to a moving body (``frame.body`` ≥ 0) as symbols."""
-    program = Program()
+def frame_expressions(chain: Chain, frame: Frame, program: Program | None = None,
+                      pose: tuple | None = None, origin: list | None = None) -> FrameExpressions:
+    """The kinematics of a frame fixed to a moving body (``frame.body`` ≥ 0) as symbols.
+
+    A parametric model's chain (:func:`parametric_frame_expressions`) gives its ``program``,
+    the frame's ``pose`` (R, t) in its body and the first joint's ``origin`` o_0 as
+    expressions; by default they are the frame's and the chain's numbers.
+    """
+    program = program or Program()
     q, dq, ddq, cos_sin = _inputs(chain, program)
     n, b = chain.dof, frame.body
     rotations, positions, axes, origins = _bodies(chain, program, cos_sin, q, b)
+    rotation, translation = pose or (frame.rotation, frame.translation)
     R = [[program.let(v) for v in row]
-         for row in matmul(rotations[b], matrix(frame.rotation))]
+         for row in matmul(rotations[b], matrix(rotation))]
     p = [program.let(v) for v in add(positions[b], matvec(rotations[b],
-                                                          vector(frame.translation)))]
-    o0 = vector(first_origin(chain))
+                                                          vector(translation)))]
+    o0 = vector(first_origin(chain)) if origin is None else origin
     p_root = [program.let(o + v, track=False) for o, v in zip(o0, p)]
     one = se.Integer(1)
     placement = [R[0] + [p_root[0]], R[1] + [p_root[1]], R[2] + [p_root[2]],
@@ -191,6 +204,35 @@ def _accelerations(program: Program, jacobian: dict, rate: dict, velocity: dict,
         classical[ref] = [program.let(a + e, track=False)
                           for a, e in zip(spatial[ref][:3], extra)] + spatial[ref][3:]
     return spatial, classical
+
+
+def parametric_frame_expressions(chain: Chain, space, parameters, frame: Frame):
+    """A frame's kinematics with the URDF numbers of ``parameters`` as symbols p0, p1, ….
+
+    Joint origins among them move the frame (through the bodies' joints, and through the
+    fixed joints between the frame's link and its body's first link).
+
+    Args:
+        chain: the chain; space: its :class:`~armdyn.description.ParameterSpace`;
+        parameters: a :class:`~armdyn.description.ParameterMap` (the model's inputs).
+        frame: a frame of a moving body.
+
+    Returns:
+        (:class:`FrameExpressions`, the symbols p0 … p<k-1>).
+    """
+    program = Program()
+    symbols = parameter_symbols(len(parameters.inputs))
+    expressions = urdf_expressions(parameters, symbols)
+
+    def let(expr):
+        return program.let(expr, track=False)
+
+    model = parametric_chain(chain, space, expressions, let=let)
+    pose = link_pose(chain.bodies[frame.body], space, expressions, frame.name)
+    first = model.joints[0].origin_translation
+    origin = [let(v) for v in add(matvec(matrix(chain.base_rotation), vector(first)),
+                                  vector(chain.base_translation))]
+    return frame_expressions(model, frame, program, pose, origin), symbols
 
 
 @dataclass

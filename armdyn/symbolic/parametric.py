@@ -138,6 +138,17 @@ def parametric_chain(chain: Chain, space: ParameterSpace, expressions: dict,
     return dataclasses.replace(chain, joints=tuple(joints), bodies=tuple(bodies), gravity=gravity)
 
 
+def link_pose(body: Body, space: ParameterSpace, expressions: dict, link: str) -> tuple:
+    """(R, t) of a link of ``body`` in the body's frame, the parameters ``expressions`` in it.
+
+    The chosen origins of the fixed joints between the body's first link and ``link`` (and
+    the positions of locked joints among them) are symbols; the rest the URDF's numbers.
+    """
+    values = _Values(space, expressions, lambda expr: expr)
+    identity = (matrix(np.eye(3)), [ZERO] * 3)  # a body without parts: its first link
+    return _link_poses(body, values, space).get(link, identity)
+
+
 def _named(values, let):
     """Every entry of a vector or matrix given a name (``let``)."""
     if isinstance(values[0], list):

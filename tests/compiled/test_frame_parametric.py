@@ -1,0 +1,124 @@
+"""Frames of a parametric model (armdyn.compiled.frame_parametric): joint origins as
+parameters move the frames, checked against Pinocchio on the URDF with the values written in."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import armdyn
+from armdyn.checks.parametric import sample_inputs
+from armdyn.checks.reference import frame_id, root_frame_reference
+from armdyn.errors import FrameNotFoundError, InputError
+from armdyn.urdf.parameters import urdf_with_values
+from conftest import arm_of, dynamics_of
+
+RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
+REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
+              "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+
+
+def close(actual, expected, what: str) -> None:
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    error = float(np.max(np.abs(np.asarray(actual) - expected)))
+    assert error <= RTOL * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
+
+
+def edited_reference(arm, dyn, p):
+    """Pinocchio's model (first joint at its place in the root) of the URDF with p written in."""
+    values = dyn.parameter_map.urdf_values(p)
+    edited = armdyn.load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
+                                     arm.chain.base, **arm.chain.selection)
+    return root_frame_reference(edited)
+
+
+@pytest.mark.parametrize("robot, parameters, frames", [
+    ("ur5", ["*.origin.*"], ["tool0", "wrist_2_link", "shoulder_link"]),
+    # the hand, its fingers and the flange merged into panda_link7's body by fixed joints
+    ("panda", ["panda_joint1.origin.*", "panda_joint4.origin.*", "panda_hand_joint.origin.*",
+               "panda_finger_joint1.origin.*", "panda_joint8.origin.*"],
+     ["panda_leftfinger", "panda_hand", "panda_link4"]),
+])
+def test_joint_origins_move_the_frames_as_pinocchio(robot, parameters, frames):
+    """Placement, the Jacobian, velocity, both accelerations and J̇ in the three references
+    at random values of joint origins (translations and rpy) equal Pinocchio's on the URDF
+    with those values, and differ from the nominal model's."""
+    arm = arm_of(robot)
+    dyn = arm.dynamics(parameters=parameters)
+    rng = np.random.default_rng(7)
+    p = sample_inputs(arm, dyn.parameter_map, rng)
+    ref = edited_reference(arm, dyn, p)
+    model, data = ref.model, ref.data
+    q, dq, ddq = rng.uniform(-2, 2, (3, arm.dof))
+    qp, vp = ref.to_q(q), ref.to_v(dq)
+    pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
+    pin.updateFramePlacements(model, data)
+    pin.computeJointJacobians(model, data, qp)
+    pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+    for frame in frames:
+        i = frame_id(model, frame)
+        close(dyn.placement(q, frame, p), data.oMf[i].homogeneous, f"{frame} placement")
+        assert not np.allclose(dyn.placement(q, frame), data.oMf[i].homogeneous)  # nominal
+        for name, rf in REFERENCES.items():
+            what = f"{frame} {name}"
+            J = np.asarray(pin.getFrameJacobian(model, data, i, rf)).reshape(6, -1)
+            close(dyn.jacobian(q, frame, name, p), J[:, ref.v_index], f"{what} jacobian")
+            close(dyn.velocity(q, dq, frame, name, p),
+                  pin.getFrameVelocity(model, data, i, rf).vector, f"{what} velocity")
+            close(dyn.acceleration(q, dq, ddq, frame, name, p=p),
+                  pin.getFrameClassicalAcceleration(model, data, i, rf).vector,
+                  f"{what} classical acceleration")
+            close(dyn.acceleration(q, dq, ddq, frame, name, classical=False, p=p),
+                  pin.getFrameAcceleration(model, data, i, rf).vector,
+                  f"{what} spatial acceleration")
+            dJ = np.asarray(pin.getFrameJacobianTimeVariation(model, data, i, rf)).reshape(6, -1)
+            close(dyn.jacobian_dot(q, dq, frame, name, p), dJ[:, ref.v_index],
+                  f"{what} jacobian_dot")
+
+
+def test_nominal_values_and_batches():
+    """p=None is the URDF's values (the model without parameters'); a batch of p gives each
+    state its own set, a single state broadcasts against the sets."""
+    arm = arm_of("ur5")
+    dyn = arm.dynamics(parameters=["wrist_1_joint.origin.z", "elbow_joint.origin.pitch"])
+    plain = dynamics_of("ur5")
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(-2, 2, (4, arm.dof))
+    close(dyn.placement(Q, "tool0"), plain.placement(Q, "tool0"), "nominal placement")
+    close(dyn.jacobian(Q[0], "tool0", "world"), plain.jacobian(Q[0], "tool0", "world"),
+          "nominal jacobian")
+    P = dyn.nominal + rng.uniform(-0.1, 0.1, (4, 2))
+    batch = dyn.jacobian(Q, "tool0", p=P)
+    assert batch.shape == (4, 6, 6)
+    for s in range(4):
+        np.testing.assert_allclose(batch[s], dyn.jacobian(Q[s], "tool0", p=P[s]), atol=1e-15)
+    spread = dyn.placement(Q[0], "tool0", P)  # one state, four sets
+    assert spread.shape == (4, 4, 4) and not np.allclose(spread[0], spread[1])
+    out = np.empty((4, 4))
+    assert dyn.placement(Q[0], "tool0", P[1], out=out) is out
+    np.testing.assert_array_equal(out, spread[1])
+    np.testing.assert_array_equal(dyn.placement(Q, "world"), np.broadcast_to(np.eye(4), (4, 4, 4)))
+    assert dyn.frames == plain.frames
+
+
+@pytest.mark.parametrize("call, error, match", [
+    (lambda d: d.placement(np.zeros(6), "tool"), FrameNotFoundError, "closest: tool0"),
+    (lambda d: d.jacobian(np.zeros(6), "tool0", "global"), InputError, "reference='global'"),
+    (lambda d: d.placement(np.zeros(6), "tool0", [0.1, 0.2, 0.3]), InputError,
+     r"p has shape \(3,\); expected \(2,\)"),
+    (lambda d: d.placement(np.zeros(6), "tool0", [0.1, np.nan]), InputError,
+     "p: nan for parameter 'wrist_1_joint.origin.z'"),  # p in the URDF's order
+    (lambda d: d.placement(np.zeros((3, 6)), "tool0", np.zeros((2, 2))), InputError,
+     "p has 2 sets but the states have 3"),
+    (lambda d: d.velocity(np.zeros(6), np.zeros(5), "tool0"), InputError, r"dq: shape \(5,\)"),
+    (lambda d: d.acceleration(np.zeros(6), 0, 0, "tool0", classical="yes"), InputError,
+     "classical='yes'"),
+])
+def test_bad_input(call, error, match):
+    """Each bad argument: one line naming it and what is valid."""
+    dyn = arm_of("ur5").dynamics(parameters=["wrist_1_joint.origin.z",
+                                             "elbow_joint.origin.pitch"])
+    with pytest.raises(error, match=match) as caught:
+        call(dyn)
+    assert "\n" not in str(caught.value)
