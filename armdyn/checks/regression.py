@@ -31,6 +31,8 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from armdyn.arm import Arm, JointTermsChoice, Model, Parameters, load_urdf
 from armdyn.checks.check_result import (
     CHECK_SCHEMA,
@@ -41,6 +43,7 @@ from armdyn.checks.check_result import (
 )
 from armdyn.checks.model_changes import joint_list_change, model_changes, renamed_joints
 from armdyn.checks.snapshot import (
+    FRAME_QUANTITIES,
     SNAPSHOT_QUANTITIES,
     SOURCES,
     Recorded,
@@ -53,7 +56,13 @@ from armdyn.checks.snapshot import (
     parameter_record,
     read_document,
 )
-from armdyn.checks.validate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerances
+from armdyn.checks.validate import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    check_tolerances,
+    frame_labels,
+    frame_values,
+)
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import (
     ChainSelectionError,
@@ -72,12 +81,13 @@ __all__ = ["CHECK_SCHEMA", "CheckResult", "ModelChange", "QuantityCheck", "check
 def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] | None = None,
                  base: str | None = None, tip: str | None = None,
                  xacro_args: dict[str, str] | None = None, parameters: str | None = None,
-                 joint_terms: str | None = None, joint_terms_file: str | None = None) -> str:
+                 joint_terms: str | None = None, joint_terms_file: str | None = None,
+                 frames: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
-    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms`` and
-    ``joint_terms_file`` (``None``: left out; the last two are passed by keyword, and only
-    when the snapshot has joint terms);
+    It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms``,
+    ``joint_terms_file`` and ``frames`` (``None``: left out; the last three are passed by
+    keyword, and only when the snapshot has joint terms or frames);
     ``snapshot`` ``None`` is the default file next to the URDF. This is the default
     ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
     of the same arguments that says it in their own words.
@@ -89,14 +99,15 @@ def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] 
     if xacro_args:
         arguments.append(f"xacro_args={dict(xacro_args)!r}")
     for name, value in (("parameters", parameters or None), ("joint_terms", joint_terms or None),
-                        ("joint_terms_file", joint_terms_file or None)):
+                        ("joint_terms_file", joint_terms_file or None),
+                        ("frames", frames or None)):
         if value is not None:
             arguments.append(f"{name}={value!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
-# (urdf, snapshot, base, tip, xacro_args, parameters[, joint_terms=, joint_terms_file=]) -> how
-# to (re)write that snapshot.
+# (urdf, snapshot, base, tip, xacro_args, parameters[, joint_terms=, joint_terms_file=,
+# frames=]) -> how to (re)write that snapshot.
 Rewrite = Callable[..., str]
 
 def _describe(record: dict | None) -> str:
@@ -198,6 +209,8 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
     rewrite = rewrite or rewrite_call
     if terms:  # only then by keyword: a rewrite of six arguments still serves the rest
         rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
+    if recorded.inputs.get("frames"):  # the same: only for a snapshot with frames
+        rewrite = functools.partial(rewrite, frames=",".join(recorded.inputs["frames"]))
     arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
     base, tip = arm.chain.base, arm.chain.tip
     changes, structure, quantities = _compared(arm, recorded, rtol, atol, backend, dynamics,
@@ -252,7 +265,32 @@ def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: s
         quantity_check(quantity, source, values[source][quantity],
                        recorded.values[source][quantity], names, rtol, atol)
         for quantity in SNAPSHOT_QUANTITIES for source in SOURCES)
-    return changes, None, quantities
+    return changes, None, quantities + _frames_compared(arm, recorded, dynamics, rtol, atol)
+
+
+def _frames_compared(arm: Arm, recorded: Recorded, dynamics: Model, rtol: float,
+                     atol: float) -> tuple[QuantityCheck, ...]:
+    """The frames a snapshot records (``inputs.frames``), now against it, per quantity.
+
+    A recorded frame the URDF no longer has fails (all its quantities, as not finite now).
+    """
+    frames = list(recorded.inputs.get("frames", []))
+    if not frames:
+        return ()
+    known = set(arm.frames)
+    present = [frame for frame in frames if frame in known]
+    now = frame_values(arm, dynamics, present, recorded.states) if present else {}
+    labels = frame_labels(arm)
+    checks = []
+    for frame in frames:
+        for quantity in FRAME_QUANTITIES:
+            for source in SOURCES:
+                old = recorded.frames[source][frame][quantity]
+                new = now[source][frame][quantity] if frame in known else np.full_like(
+                    old, np.nan)
+                checks.append(quantity_check(f"{frame} {quantity}", source, new, old, labels,
+                                             rtol, atol))
+    return tuple(checks)
 
 
 def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None,

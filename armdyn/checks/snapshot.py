@@ -34,6 +34,7 @@ import hashlib
 import json
 import os
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,7 @@ from armdyn.checks.snapshot_file import (
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
     FORMAT_VERSION,
+    FRAME_QUANTITIES,
     SCHEMA,
     SNAPSHOT_QUANTITIES,
     SOURCE_LABELS,
@@ -58,12 +60,13 @@ from armdyn.checks.snapshot_file import (
     read_document,
 )
 from armdyn.checks.states import sample_states
+from armdyn.checks.validate import checked_frame_names, frame_values
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import InputError, ParameterWarning, SnapshotError, one_line
 from armdyn.urdf.parameter_map import nominal_mismatch
 
 __all__ = [
-    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "Recorded", "SCHEMA",
+    "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "FRAME_QUANTITIES", "Recorded", "SCHEMA",
     "SNAPSHOT_QUANTITIES", "SOURCES", "SOURCE_LABELS", "SUFFIX", "SnapshotError", "checksum",
     "check_nominal",
     "default_snapshot_path", "evaluate", "find_snapshot", "library_versions", "load_snapshot",
@@ -186,7 +189,8 @@ def check_nominal(arm: Arm, chosen: ParameterMap) -> None:
 def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
                   xacro_args: dict | None = None, backend: str | None = None,
                   dynamics: Model | None = None, parameters: Parameters = None,
-                  joint_terms: JointTermsChoice = None) -> dict:
+                  joint_terms: JointTermsChoice = None,
+                  frames: Sequence[str] | str | None = None) -> dict:
     """The snapshot of an arm's dynamics, the JSON document of ``armdyn.snapshot/2``.
 
     Args:
@@ -203,8 +207,13 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
             ``inputs.parameters`` (:func:`parameter_record`).
         joint_terms: armature and friction in the model (as :meth:`armdyn.Arm.dynamics`
             takes them), recorded in ``inputs.joint_terms``; not with ``parameters``.
+        frames: link names (a list, or one comma-separated str): per frame armdyn's and
+            Pinocchio's placement, Jacobian (world axes) and drift at the states are
+            recorded too (``inputs.frames``, ``<source>.frames.<frame>``;
+            :func:`armdyn.checks.validate.frame_values`), and checked by ``check``.
 
     Raises:
+        FrameNotFoundError: an unknown frame (the message lists the closest).
         InputError: ``samples`` < 0, a value not finite, nominal values that do not
             reproduce the URDF (:func:`check_nominal`), a bad joint term, or joint terms
             with parameters.
@@ -223,10 +232,12 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
                          "give one of them")
     if chosen is not None:
         check_nominal(arm, chosen)
+    frame_names = checked_frame_names(arm, frames)
     dynamics = dynamics if dynamics is not None else arm.dynamics(
         backend, parameters=chosen, joint_terms=terms)
     states = sample_states(arm, samples, seed)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
+    framed = frame_values(arm, dynamics, frame_names, states) if frame_names else {}
     for source in SOURCES:
         for name in SNAPSHOT_QUANTITIES:
             if not np.all(np.isfinite(values[source][name])):
@@ -245,6 +256,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
                    "samples": int(samples), "seed": int(seed),
                    **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
                    **({"joint_terms": joint_terms_record(terms)} if terms else {}),
+                   **({"frames": frame_names} if frame_names else {}),
                    **({"allow_nonphysical": True}
                       if getattr(arm, "allow_nonphysical", False) else {})},
         "robot": chain.robot_name,
@@ -254,7 +266,13 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         "states": {k: states[k].tolist() for k in ("q", "dq", "ddq")},
     }
     for source in SOURCES:
-        document[source] = {name: values[source][name].tolist() for name in SNAPSHOT_QUANTITIES}
+        block: dict[str, Any] = {name: values[source][name].tolist()
+                                 for name in SNAPSHOT_QUANTITIES}
+        if frame_names:
+            block["frames"] = {frame: {quantity: framed[source][frame][quantity].tolist()
+                                       for quantity in FRAME_QUANTITIES}
+                               for frame in frame_names}
+        document[source] = block
     document["checksum"] = checksum(document)
     return document
 
@@ -309,11 +327,12 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                   parameters: Parameters = None, joint_terms: JointTermsChoice = None,
                   joint_terms_file: str | os.PathLike[str] | None = None,
                   tips: list[str] | None = None, *, root_joint: str = "fixed",
-                  allow_nonphysical: bool = False) -> tuple[dict, Path]:
+                  allow_nonphysical: bool = False,
+                  frames: Sequence[str] | str | None = None) -> tuple[dict, Path]:
     """Load a URDF (or ``.xacro``), snapshot it and write the snapshot.
 
     The snapshot is written to ``output``, default :func:`default_snapshot_path`; returns the
-    document and the path written. ``parameters``, ``joint_terms``: see
+    document and the path written. ``parameters``, ``joint_terms``, ``frames``: see
     :func:`make_snapshot`; ``joint_terms_file``, ``tips``, ``root_joint``,
     ``allow_nonphysical``: as for :func:`armdyn.load_urdf`.
     """
@@ -321,6 +340,7 @@ def snapshot_urdf(urdf: str | os.PathLike, output: str | os.PathLike | None = No
                     joint_terms_file=joint_terms_file, tips=tips, root_joint=root_joint,
                     allow_nonphysical=allow_nonphysical)
     document = make_snapshot(arm, samples=samples, seed=seed, xacro_args=xacro_args,
-                             backend=backend, parameters=parameters, joint_terms=joint_terms)
+                             backend=backend, parameters=parameters, joint_terms=joint_terms,
+                             frames=frames)
     path = write_snapshot(document, output if output is not None else default_snapshot_path(urdf))
     return document, path

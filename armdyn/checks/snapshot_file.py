@@ -12,7 +12,7 @@ import hashlib
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -22,8 +22,8 @@ from armdyn._version import __version__
 from armdyn.chain import Chain, chain_from_dict
 from armdyn.errors import SnapshotError
 
-__all__ = ["DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "Recorded", "SCHEMA",
-           "SCHEMA_PREFIX", "SNAPSHOT_COMMAND", "SNAPSHOT_QUANTITIES", "SOURCES",
+__all__ = ["DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "FRAME_QUANTITIES", "Recorded",
+           "SCHEMA", "SCHEMA_PREFIX", "SNAPSHOT_COMMAND", "SNAPSHOT_QUANTITIES", "SOURCES",
            "SOURCE_LABELS", "SUFFIX", "checksum", "load_snapshot", "read_document",
            "rewrite_hint"]
 
@@ -37,6 +37,10 @@ SUFFIX = ".dyn.json"
 DEFAULT_SAMPLES = 20
 DEFAULT_SEED = 0
 SNAPSHOT_QUANTITIES = ("M", "C", "g", "tau")
+# What a snapshot taken with frames records per frame (``<source>.frames.<frame>``), and the
+# shape of one state's value for n joints: placement, Jacobian (world axes), drift J̇ dq.
+FRAME_QUANTITIES = {"placement": lambda n: (4, 4), "jacobian": lambda n: (6, n),
+                    "drift": lambda n: (6,)}
 SOURCES = ("armdyn", "pinocchio")
 SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
 # The call that writes a snapshot, in hints where the URDF is not known (check_urdf gives the
@@ -108,6 +112,8 @@ class Recorded:
             block; robot: the robot's name.
         states: ``{"q", "dq", "ddq"}`` arrays; values: ``{source: {quantity: array}}``.
         chain: the recorded :class:`armdyn.chain.Chain`; versions: library versions.
+        frames: ``{source: {frame: {quantity: array}}}`` of a snapshot taken with frames
+            (``inputs.frames``; quantities :data:`FRAME_QUANTITIES`), else empty.
     """
 
     document: dict
@@ -118,6 +124,7 @@ class Recorded:
     values: dict
     chain: Chain
     versions: dict
+    frames: dict = field(default_factory=dict)
 
 
 def _check_version(document: Any, path: str | os.PathLike[str], reader: _Reader) -> None:
@@ -163,6 +170,10 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
         reader.names(inputs, "tips", "inputs")
     if "parameters" in inputs:  # optional: a parametric model's snapshot
         _read_parameters(reader, reader.get(inputs, "parameters", dict, "inputs"))
+    if "frames" in inputs:  # optional: a snapshot taken with frames
+        frames = reader.names(inputs, "frames", "inputs")
+        if not frames or len(set(frames)) != len(frames):
+            reader.fail("'inputs.frames' is empty or has duplicates")
     if "allow_nonphysical" in inputs and inputs["allow_nonphysical"] is not True:
         reader.fail("'inputs.allow_nonphysical' is not true (it is absent when not allowed)")
     if "joint_terms" in inputs:  # optional: a model with joint terms
@@ -206,6 +217,22 @@ def _read_values(document: dict, reader: _Reader, n: int) -> tuple[dict, dict]:
                                              else (count, n), source)
                           for name in SNAPSHOT_QUANTITIES}
     return arrays, values
+
+
+def _read_frames(document: dict, reader: _Reader, inputs: dict, count: int, n: int) -> dict:
+    """``{source: {frame: {quantity: array}}}`` of the frames ``inputs.frames`` names."""
+    frames = inputs.get("frames", [])
+    values: dict = {}
+    for source in SOURCES if frames else ():
+        block = reader.get(reader.get(document, source, dict), "frames", dict, source)
+        values[source] = {}
+        for frame in frames:
+            where = f"{source}.frames"
+            record = reader.get(block, frame, dict, where)
+            values[source][frame] = {
+                quantity: reader.array(record, quantity, (count, *shape(n)), f"{where}.{frame}")
+                for quantity, shape in FRAME_QUANTITIES.items()}
+    return values
 
 
 LIMITS = ("lower", "upper", "effort", "velocity")
@@ -302,12 +329,14 @@ def read_document(document: Any, path: str | os.PathLike[str],
         reader.fail("'joint_names' is empty or has duplicates")
     inputs = _read_inputs(document, reader)
     states, values = _read_values(document, reader, len(names))
+    frames = _read_frames(document, reader, inputs, states["q"].shape[0], len(names))
     chain = _read_chain(document, reader, names, document["format_version"])
     recorded_versions = reader.get(document, "versions", dict)
     return Recorded(document=document, joint_names=names, inputs=inputs,
                     robot=str(document.get("robot", "")), states=states, values=values,
                     chain=chain,
-                    versions={str(k): str(v) for k, v in recorded_versions.items()})
+                    versions={str(k): str(v) for k, v in recorded_versions.items()},
+                    frames=frames)
 
 def load_snapshot(path: str | os.PathLike, command: str | None = None) -> dict:
     """Read and check a snapshot file; returns its JSON document.

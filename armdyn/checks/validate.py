@@ -34,7 +34,9 @@ from armdyn.errors import (
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
            "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
            "VALIDATED_FRAMES", "ValidationReport", "check_samples", "check_tolerances",
-           "explain_forward_dynamics", "frame_results", "make_report", "quantity_result",
+           "checked_frame_names",
+           "explain_forward_dynamics", "frame_labels", "frame_results", "frame_values",
+           "make_report", "quantity_result",
            "reference_values", "refuse_massless_joints", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
@@ -298,7 +300,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     if terms is not None and parameters:
         raise InputError("validate: joint terms and parameters together are not compared "
                          "with Pinocchio; validate them one at a time")
-    frame_names = _frame_names(arm, frames)
+    frame_names = checked_frame_names(arm, frames)
     if frame_names and parameters:
         raise InputError("validate: frames of a parametric model are not compared with "
                          "Pinocchio yet; validate the frames without parameters")
@@ -338,7 +340,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     return report
 
 
-def _frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
+def checked_frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
     """``frames`` as a list of link names, checked (FrameNotFoundError names the closest)."""
     if frames is None:
         return []
@@ -354,12 +356,14 @@ def _frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
     return list(dict.fromkeys(frames))
 
 
-def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,
-                  atol: float) -> list[QuantityResult]:
-    """Per frame, placement, Jacobian and drift at ``states`` against Pinocchio's.
+def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> dict:
+    """Per frame, placement, Jacobian (world axes) and drift of armdyn and of Pinocchio.
 
-    Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
-    placements depend on the first joint's place in the root frame).
+    Returns:
+        ``{"armdyn" | "pinocchio": {frame: {"placement": (S, 4, 4), "jacobian": (S, 6, n),
+        "drift": (S, 6)}}}`` at the S states ``states["q"]``, ``states["dq"]`` (ddq = 0).
+        Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
+        placements depend on the first joint's place in the root frame).
     """
     import pinocchio as pin  # ~0.1 s, as the reference needs it anyway
 
@@ -375,8 +379,7 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
                                            ("placement", None),
                                            ("jacobian", "local_world_aligned"),
                                            ("classical", "local_world_aligned"))])
-    labels = [str(i) for i in range(max(6, arm.dof))]  # entries of 4 × 4 and 6 × n arrays
-    results = []
+    values: dict[str, dict] = {"armdyn": {}, "pinocchio": {}}
     for name in frames:
         i = frame_id(model, name)
         theirs: dict[str, list] = {"placement": [], "jacobian": [], "drift": []}
@@ -389,12 +392,32 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
             pin.forwardKinematics(model, data, qp, vp, zero)
             theirs["drift"].append(pin.getFrameClassicalAcceleration(model, data, i,
                                                                      aligned).vector.copy())
-        ours = {"placement": F.placement(dynamics, q, name),
-                "jacobian": F.jacobian(dynamics, q, name),
-                "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+        values["pinocchio"][name] = {k: np.array(v, dtype=float) for k, v in theirs.items()}
+        values["armdyn"][name] = {
+            "placement": F.placement(dynamics, q, name),
+            "jacobian": F.jacobian(dynamics, q, name),
+            "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+    return values
+
+
+def frame_labels(arm: Arm) -> list[str]:
+    """Names of the entries of a frame quantity's axes (4 × 4, 6 × n, 6): their indices."""
+    return [str(i) for i in range(max(6, arm.dof))]
+
+
+def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,
+                  atol: float) -> list[QuantityResult]:
+    """Per frame, placement, Jacobian and drift at ``states`` against Pinocchio's.
+
+    The values of :func:`frame_values`.
+    """
+    values = frame_values(arm, dynamics, frames, states)
+    labels = frame_labels(arm)
+    results = []
+    for name in frames:
+        ours, theirs = values["armdyn"][name], values["pinocchio"][name]
         for quantity, reference in VALIDATED_FRAMES:
-            comparison = compare_states(ours[quantity], np.array(theirs[quantity]), rtol, atol,
-                                        labels)
+            comparison = compare_states(ours[quantity], theirs[quantity], rtol, atol, labels)
             results.append(QuantityResult(
                 name=f"{name} {quantity}", reference=reference,
                 max_abs_error=comparison.max_abs, max_rel_error=comparison.max_rel,

@@ -58,6 +58,9 @@ def add_arguments(parser) -> None:
     add_backend_option(parser)
     add_parameter_option(parser)
     add_joint_terms_options(parser)
+    parser.add_argument("--frames", metavar="LINKS",
+                        help="also record these frames' placement, Jacobian (world axes) and "
+                             "drift (comma-separated link names), which armdyn check compares")
 
 
 def run(args) -> int:
@@ -75,7 +78,8 @@ def run(args) -> int:
                                    seed=args.seed, backend=args.backend,
                                    parameters=args.parameters, joint_terms=terms or None,
                                    joint_terms_file=args.joint_terms_file,
-                                   tips=chain_tips(args, "snapshot"), **model_keywords(args))
+                                   tips=chain_tips(args, "snapshot"), frames=args.frames,
+                                   **model_keywords(args))
     names = document["joint_names"]
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
                                 np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
@@ -85,7 +89,8 @@ def run(args) -> int:
     print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
           f"{len(document['states']['q'])} states, URDF sha256 "
           f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
-          f"{worst:.2g} relative{_parameters_note(document)}{_joint_terms_note(document)}")
+          f"{worst:.2g} relative{_parameters_note(document)}{_joint_terms_note(document)}"
+          f"{_frames_note(document)}")
     for check in agreement:
         if not check.passed:
             print(f"armdyn: warning: armdyn and Pinocchio differ on {check.entry_label} by "
@@ -101,6 +106,12 @@ def _parameters_note(document: dict) -> str:
         return ""
     source = f" from {record['file']}" if "file" in record else ""
     return f"; parametric model at the nominal values of {len(record['names'])} parameters{source}"
+
+
+def _frames_note(document: dict) -> str:
+    """``; frames tool0, wrist_2_link``, or ``""``."""
+    frames = document["inputs"].get("frames", [])
+    return f"; frames {', '.join(frames)}" if frames else ""
 
 
 def _joint_terms_note(document: dict) -> str:
@@ -157,12 +168,12 @@ def run_check(args) -> int:
 def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | None = None,
                      xacro_args: dict | None = None, parameters: str | None = None,
                      robot: str | None = None, joint_terms: str | None = None,
-                     joint_terms_file: str | None = None) -> str:
+                     joint_terms_file: str | None = None, frames: str | None = None) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
     The ``rewrite`` of :func:`armdyn.checks.check_urdf` for the command line: it repeats
-    ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms`` and
-    ``--joint-terms-file`` (``None``: left out); with
+    ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms``,
+    ``--joint-terms-file`` and ``--frames`` (``None``: left out); with
     ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
     ``snapshot`` ``None`` is the default (``ROBOT.dyn.json`` here, or next to the URDF).
     """
@@ -173,5 +184,6 @@ def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | No
     options += [f"--parameters {parameters}"] * bool(parameters)
     options += [f"--joint-terms {joint_terms}"] * bool(joint_terms)
     options += [f"--joint-terms-file {joint_terms_file}"] * bool(joint_terms_file)
+    options += [f"--frames {frames}"] * bool(frames)
     source = f"--robot {robot}" if robot else str(urdf)
     return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])
