@@ -9,6 +9,7 @@ by name).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from armdyn.chain import ACTUATED_TYPES
 from armdyn.errors import ChainSelectionError, URDFStructureError
@@ -33,7 +34,7 @@ class Tree:
     def from_robot(cls, robot, source: str) -> Tree:
         """The tree of a yourdfpy robot; an error if the links are not exactly one tree."""
         links = {link.name: link for link in robot.links}
-        parent_joint = {}
+        parent_joint: dict[str, Any] = {}
         for joint in robot.joints:
             if joint.child in parent_joint:
                 raise URDFStructureError(
@@ -48,7 +49,7 @@ class Tree:
                        else "several root links: " + ", ".join(sorted(roots)))
             raise URDFStructureError(source, "robot", robot.name, problem,
                                      "a URDF is one tree with exactly one root link")
-        children = {name: [] for name in links}
+        children: dict[str, list] = {name: [] for name in links}
         for joint in robot.joints:
             children[joint.parent].append(joint)
         tree = cls(source, links, parent_joint, children, roots[0])
@@ -106,11 +107,11 @@ def select_joints(tree: Tree, base: str | None, tip: str | None, tips):
     if chosen is None:
         selected = _joints_below(tree, base)
     else:
-        selected = {}
+        by_name: dict[str, Any] = {}
         for end in chosen:
             for joint in _path_joints(tree, base, end):
-                selected[joint.name] = joint
-        selected = list(selected.values())
+                by_name[joint.name] = joint
+        selected = list(by_name.values())
     names = {joint.name for joint in selected}
     ordered = [joint for joint in depth_first(tree, base) if joint.name in names]
     if chosen is not None:
@@ -177,7 +178,8 @@ def _joints_below(tree: Tree, base: str) -> list:
     A floating or planar joint whose subtree has actuated joints is refused (its child
     would move); one with none below it is locked like any joint not modelled.
     """
-    selected, blocked = [], {}
+    selected: list = []
+    blocked: dict[str, Any] = {}
     for joint in depth_first(tree, base):
         above = blocked.get(joint.parent)
         if joint.type in UNSUPPORTED_JOINT_TYPES and above is None:
