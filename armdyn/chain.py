@@ -27,12 +27,12 @@ Conventions (the same as Pinocchio's):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from armdyn.errors import InputError
+from armdyn.errors import InputError, one_line
 
 REVOLUTE = "revolute"
 CONTINUOUS = "continuous"
@@ -88,6 +88,20 @@ class Inertia:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """A joint that follows another (URDF ``<mimic>``): q = multiplier · q_leader + offset.
+
+    Attributes:
+        joint: the leader, a modelled joint that mimics none.
+        multiplier: finite; offset: rad or m, finite.
+    """
+
+    joint: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
 class Joint:
     """One actuated joint of the chain.
 
@@ -100,6 +114,8 @@ class Joint:
         axis: unit vector, shape (3,), in the joint frame.
         lower, upper: position limits (rad or m); ``None`` for continuous joints.
         effort, velocity: limits from the URDF, ``None`` when not given.
+        mimic: the joint it follows (``load_urdf(..., mimic=True)``): it has no coordinate
+            of its own; None: an independent joint (a coordinate of q).
     """
 
     name: str
@@ -113,6 +129,7 @@ class Joint:
     upper: float | None = None
     effort: float | None = None
     velocity: float | None = None
+    mimic: Mimic | None = None
 
     @property
     def is_revolute(self) -> bool:
@@ -217,13 +234,42 @@ class Chain:
 
     @property
     def nq(self) -> int:
-        """Entries of q: the root joint's (7 for a free flyer) and one per joint."""
-        return ROOT_JOINTS[self.root_joint][0] + len(self.joints)
+        """Entries of q: the root joint's (7 for a free flyer) and one per coordinate."""
+        return ROOT_JOINTS[self.root_joint][0] + self.dof
 
     @property
     def nv(self) -> int:
-        """Entries of v, τ and ddq: the root joint's (6 for a free flyer) and one per joint."""
-        return ROOT_JOINTS[self.root_joint][1] + len(self.joints)
+        """Entries of v, τ and ddq: the root joint's (6 for a free flyer), one per coordinate."""
+        return ROOT_JOINTS[self.root_joint][1] + self.dof
+
+    @property
+    def mimic(self) -> bool:
+        """Whether a joint follows another (``Joint.mimic``: fewer coordinates than joints)."""
+        return any(joint.mimic is not None for joint in self.joints)
+
+    def mimic_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, b)``: every joint's position from the coordinates, q_joints = G q + b.
+
+        G has shape (joints, dof): column k is coordinate k's joint (1) and the joints that
+        mimic it (their multiplier); b holds the mimic joints' offsets. Velocities and
+        accelerations map by G alone, and forces back by Gᵀ (virtual work).
+        """
+        column = {joint.name: k for k, joint in enumerate(
+            j for j in self.joints if j.mimic is None)}
+        G, b = np.zeros((len(self.joints), len(column))), np.zeros(len(self.joints))
+        for i, joint in enumerate(self.joints):
+            if joint.mimic is None:
+                G[i, column[joint.name]] = 1.0
+            else:
+                G[i, column[joint.mimic.joint]] = joint.mimic.multiplier
+                b[i] = joint.mimic.offset
+        return G, b
+
+    def independent(self) -> Chain:
+        """The same chain with every joint independent (a coordinate each, mimic dropped)."""
+        if not self.mimic:
+            return self
+        return replace(self, joints=tuple(replace(joint, mimic=None) for joint in self.joints))
 
     @property
     def is_serial(self) -> bool:
@@ -272,13 +318,13 @@ class Chain:
 
     @property
     def dof(self) -> int:
-        """Number of actuated joints of the chain (coordinates of q)."""
-        return len(self.joints)
+        """Number of coordinates: the actuated joints of the chain but those that mimic one."""
+        return sum(joint.mimic is None for joint in self.joints)
 
     @property
     def joint_names(self) -> list[str]:
-        """Names of the chain joints, base to tip."""
-        return [joint.name for joint in self.joints]
+        """Names of the chain joints that are coordinates (none that mimics), base to tip."""
+        return [joint.name for joint in self.joints if joint.mimic is None]
 
     @property
     def total_mass(self) -> float:
@@ -299,6 +345,19 @@ def refuse_floating(chain: Chain, what: str) -> None:
                          "root_joint='fixed' (the default) for it")
 
 
+def refuse_mimic(chain: Chain, what: str) -> None:
+    """An :class:`~armdyn.errors.InputError` when ``what`` meets mimic joints (not modelled).
+
+    For the stages that model every joint as independent and would otherwise give the result
+    of a chain with more coordinates than the mimic one without saying so.
+    """
+    if chain.mimic:
+        names = ", ".join(j.name for j in chain.joints if j.mimic is not None)
+        raise InputError(one_line(f"{what}: not modelled with mimic joints yet ({names:.80}); "
+                                  "load the robot with mimic=False (the default: every joint "
+                                  "independent) for it"))
+
+
 def _plain(value: object) -> object:
     return value.tolist() if isinstance(value, np.ndarray) else value
 
@@ -311,10 +370,19 @@ def _part_record(part: LinkPart) -> dict:
     return {**_record(part), "inertia": _record(part.inertia)}
 
 
+def _joint_record(joint: Joint) -> dict:
+    data = _record(joint)
+    if joint.mimic is None:  # the form of a joint as before mimic joints
+        del data["mimic"]
+    else:
+        data["mimic"] = _record(joint.mimic)
+    return data
+
+
 def chain_to_dict(chain: Chain) -> dict:
     """The chain's JSON form: plain data (arrays as nested lists, floats exact)."""
     data = _record(chain)
-    data["joints"] = [_record(joint) for joint in chain.joints]
+    data["joints"] = [_joint_record(joint) for joint in chain.joints]
     data["bodies"] = [{"links": list(body.links), "inertia": _record(body.inertia),
                        "parts": [_part_record(part) for part in body.parts]}
                       for body in chain.bodies]
@@ -353,7 +421,10 @@ def chain_from_dict(data: dict) -> Chain:
     array = np.asarray
     joints = tuple(Joint(**{**j, "origin_rotation": array(j["origin_rotation"], dtype=float),
                             "origin_translation": array(j["origin_translation"], dtype=float),
-                            "axis": array(j["axis"], dtype=float)}) for j in data["joints"])
+                            "axis": array(j["axis"], dtype=float),
+                            # absent from chains written before mimic joints
+                            "mimic": Mimic(**j["mimic"]) if j.get("mimic") else None})
+                   for j in data["joints"])
     bodies = tuple(Body(tuple(b["links"]), _inertia(b["inertia"]),
                         tuple(_part(p) for p in b["parts"])) for b in data["bodies"])
     return Chain(**{**data, "joints": joints, "bodies": bodies,

@@ -12,7 +12,12 @@ import math
 
 import numpy as np
 
-from armdyn.errors import MissingDependencyError, PinocchioMismatchError, URDFStructureError
+from armdyn.errors import (
+    InputError,
+    MissingDependencyError,
+    PinocchioMismatchError,
+    URDFStructureError,
+)
 from armdyn.urdf.text import urdf_text
 
 try:
@@ -80,15 +85,27 @@ class PinocchioReference:
 
     def __init__(self, arm, gravity=None, locked: dict | None = None, joint_terms=None):
         self.pin = pin
-        self.model = _chain_model(arm, gravity, locked)
+        self.mimic = arm.chain.mimic
+        if self.mimic and joint_terms is not None:
+            raise InputError("validate: joint terms with mimic joints are not compared with "
+                             "Pinocchio; load the arm with mimic=False for them")
+        self.model = _chain_model(arm, gravity, locked, mimic=self.mimic)
+        if self.mimic:  # mimic=True (JointModelMimic): module docstring
+            self._independent = PinocchioReference(_Independent(arm), gravity, locked)
+            kq, kv = arm.chain.nq - arm.dof, arm.chain.nv - arm.dof
+            joints_G, joints_b = arm.chain.mimic_map()
+            self._G = np.zeros((kv + len(joints_b), arm.chain.nv))
+            self._G[:kv, :kv] = np.eye(kv)
+            self._G[kv:, kv:] = joints_G
+            self._b, self._joints_G, self._kq = joints_b, joints_G, kq
         # A floating base: Pinocchio's root joint is joint 1, its q and v first, as armdyn's.
         self.floating = arm.chain.floating
         base_q, base_v = arm.chain.nq - arm.dof, arm.chain.nv - arm.dof
         self.q_index: list[int] = list(range(base_q))
         v_index = list(range(base_v))
         self.continuous: list[bool] = [False] * base_q
-        for joint in arm.chain.joints:
-            model_joint = self.model.joints[joint_id(self.model, joint.name, arm.source)]
+        for name in arm.joint_names:  # the coordinates: mimic joints have none
+            model_joint = self.model.joints[joint_id(self.model, name, arm.source)]
             self.q_index.append(model_joint.idx_q)
             v_index.append(model_joint.idx_v)
             self.continuous.append(model_joint.nq == 2)
@@ -120,12 +137,28 @@ class PinocchioReference:
         return out
 
     def M(self, q) -> np.ndarray:
-        """Mass matrix: ``crba`` (its upper triangle, symmetrised)."""
-        upper = np.triu(pin.crba(self.model, self.data, self.to_q(q)))
+        """Mass matrix: ``crba`` (its upper triangle, symmetrised).
+
+        With mimic joints on data of its own each time: Pinocchio 4.1's ``crba`` of a mimic
+        model adds the mimic joints' terms to what ``data.M`` held (a second call on the same
+        data gives another M, by 5e-2 on a random tree).
+        """
+        data = self.model.createData() if self.mimic else self.data
+        upper = np.triu(pin.crba(self.model, data, self.to_q(q)))
         return (upper + np.triu(upper, 1).T)[self._square]
 
     def C(self, q, dq) -> np.ndarray:
-        """Christoffel Coriolis matrix: ``computeCoriolisMatrix``."""
+        """Christoffel Coriolis matrix: ``computeCoriolisMatrix``.
+
+        With mimic joints, Gᵀ C G of the independent joints' model at (G q + b, G dq): Pinocchio
+        4.1's ``computeCoriolisMatrix`` of a mimic model is not the Christoffel matrix (its
+        C dq differs from ``nonLinearEffects`` − g, by 1e-2 on Panda's fingers).
+        """
+        if self.mimic:
+            q = np.asarray(q, dtype=float)
+            full_q = np.concatenate([q[:self._kq], self._joints_G @ q[self._kq:] + self._b])
+            full = self._independent.C(full_q, self._G @ np.asarray(dq, dtype=float))
+            return self._G.T @ full @ self._G
         return pin.computeCoriolisMatrix(self.model, self.data, self.to_q(q),
                                          self.to_v(dq))[self._square]
 
@@ -144,7 +177,15 @@ class PinocchioReference:
                         self.to_v(ddq))[self.v_index] + self.friction(dq)
 
     def ddq(self, q, dq, tau) -> np.ndarray:
-        """Forward dynamics: ``aba`` (of τ − friction)."""
+        """Forward dynamics: ``aba`` (of τ − friction).
+
+        With mimic joints, which Pinocchio 4.1's ``aba`` refuses: M⁻¹ (τ − nle) by ``crba`` and
+        ``nonLinearEffects`` of the mimic model.
+        """
+        if self.mimic:
+            bias = pin.nonLinearEffects(self.model, self.data, self.to_q(q),
+                                        self.to_v(dq))[self.v_index]
+            return np.linalg.solve(self.M(q), np.asarray(tau, dtype=float) - bias)
         return pin.aba(self.model, self.data, self.to_q(q), self.to_v(dq),
                        self.to_v(np.asarray(tau, dtype=float) - self.friction(dq)))[self.v_index]
 
@@ -267,11 +308,22 @@ def _unique_frame_names(model) -> None:
         model.frames[index].name = name
 
 
-def _chain_model(arm, gravity=None, locked: dict | None = None):
+class _Independent:
+    """An arm as loaded with ``mimic=False``: the same URDF, every joint a coordinate."""
+
+    def __init__(self, arm) -> None:
+        self.chain = arm.chain.independent()
+        self.urdf_bytes, self.source, self.urdf_document = (arm.urdf_bytes, arm.source,
+                                                            arm.urdf_document)
+        self.joint_names, self.dof = self.chain.joint_names, self.chain.dof
+
+
+def _chain_model(arm, gravity=None, locked: dict | None = None, mimic: bool = False):
     """Pinocchio's model of the arm's chain, its first moving joint moved to the origin.
 
     Args:
         arm: the arm.
+        mimic: Pinocchio's ``mimic=True`` (``JointModelMimic`` for each ``<mimic>``).
         gravity: world gravity to set (default: Pinocchio's own, which must equal the chain's).
         locked: ``{joint: q}`` positions of locked off-chain joints (default all 0).
 
@@ -282,7 +334,8 @@ def _chain_model(arm, gravity=None, locked: dict | None = None):
         text = urdf_text(arm.urdf_bytes, arm.source, arm.urdf_document)
         root = {"free-flyer": pin.JointModelFreeFlyer, "planar": pin.JointModelPlanar}.get(
             arm.chain.root_joint)
-        full = pin.buildModelFromXML(text, root()) if root else pin.buildModelFromXML(text)
+        full = (pin.buildModelFromXML(text, root(), mimic=mimic) if root
+                else pin.buildModelFromXML(text, mimic=mimic))
     except Exception as exc:  # Pinocchio refuses what armdyn accepted: say so plainly
         raise URDFStructureError(arm.source, "robot", arm.chain.robot_name,
                                  f"Pinocchio could not build the model ({exc})",

@@ -43,7 +43,8 @@ def position_ranges(chain) -> tuple[np.ndarray, np.ndarray]:
     """
     n = chain.dof
     lower, upper = np.empty(n), np.empty(n)
-    for i, joint in enumerate(chain.joints):
+    coordinates = [joint for joint in chain.joints if joint.mimic is None]  # mimic: none
+    for i, joint in enumerate(coordinates):
         if joint.type == CONTINUOUS or joint.lower is None or joint.upper is None:
             span = PRISMATIC_RANGE if joint.type == PRISMATIC else math.pi
             lower[i], upper[i] = -span, span

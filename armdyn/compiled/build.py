@@ -20,6 +20,7 @@ from armdyn.chain import Chain, refuse_floating
 from armdyn.compiled import artifacts, backend_choice
 from armdyn.compiled.disk_cache import entry_lock, models_folder, read_entry, store, writable
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
+from armdyn.compiled.mimic import MimicDynamics
 from armdyn.compiled.progress import Progress
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import BuildRequest
@@ -33,8 +34,13 @@ _locks_guard = threading.Lock()
 
 def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fast",
                      space: ParameterSpace | None = None, parameters=(),
-                     joint_terms: JointTerms | None = None) -> Dynamics | ParametricDynamics:
+                     joint_terms: JointTerms | None = None,
+                     ) -> Dynamics | ParametricDynamics | MimicDynamics:
     """Derive (or load from the cache) and compile the dynamics of a chain.
+
+    A chain with mimic joints gets a :class:`~armdyn.compiled.mimic.MimicDynamics` on the
+    model of its independent joints (the cached model of the same robot loaded with
+    ``mimic=False``).
 
     Threads and processes asking for the same model at once build it once. The result
     pickles as its build request and is loaded again, from the cache or by a new build, when
@@ -65,6 +71,11 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
         CompilationError: ``backend="c"`` and the C compiler or linker failed.
     """
     refuse_floating(chain, "compile_dynamics (arm.dynamics() builds a floating base's model)")
+    if chain.mimic:
+        if parameters or joint_terms:
+            raise InputError("mimic joints: no parametric model and no joint terms yet; load "
+                             "the arm with mimic=False for parameters= or joint_terms=")
+        return MimicDynamics(chain, compile_dynamics(chain.independent(), backend, method))
     chosen = backend_choice.choose_backend(backend, method)
     if parameters:
         if space is None:

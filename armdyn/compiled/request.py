@@ -18,7 +18,7 @@ import sysconfig
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.chain import Chain
+from armdyn.chain import Chain, refuse_mimic
 from armdyn.compiled.c_extension import wrapper_fingerprint
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import InputError
@@ -60,6 +60,9 @@ class BuildRequest:
     keep: tuple | None = None
 
     def __post_init__(self) -> None:
+        # Every kernel models each joint as a coordinate: a mimic chain's model is built on
+        # its independent joints (armdyn.compiled.mimic), and the other stages refuse it.
+        refuse_mimic(self.chain, f"the compiled {self.part}")
         if self.parameters and self.space is None:
             raise InputError("BuildRequest: parameters= needs the chain's parameters as space= "
                              "(arm.parameter_space)")

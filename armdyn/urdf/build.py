@@ -30,6 +30,7 @@ from armdyn.chain import (
     Inertia,
     Joint,
     LinkPart,
+    Mimic,
 )
 from armdyn.errors import (
     ArmdynWarning,
@@ -57,7 +58,7 @@ _SUMS = ("give masses, lengths and inertias whose sums and products stay within 
 
 def chain_from_string(text: str | bytes, base: str | None = None, tip: str | None = None,
                       source: str = "<string>", tips=None,
-                      root_joint: str = FIXED_BASE) -> Chain:
+                      root_joint: str = FIXED_BASE, mimic: bool = False) -> Chain:
     """The chain (a kinematic tree) of a URDF's text below ``base``.
 
     Args:
@@ -70,18 +71,21 @@ def chain_from_string(text: str | bytes, base: str | None = None, tip: str | Non
             not together with ``tip``.
         root_joint: ``"fixed"`` (default) or ``"free-flyer"``: the root link floats, a body
             of its own (``Chain.base_inertia``), as Pinocchio's ``JointModelFreeFlyer``.
+        mimic: model each modelled joint with a ``<mimic>`` as following its leader
+            (``Joint.mimic``: no coordinate of its own), as Pinocchio's
+            ``buildModelFromUrdf(..., mimic=True)``; default: every joint independent.
 
     Raises:
         URDFError: (a subclass of it) for anything that would not give a correct model.
         InputError: an unknown ``root_joint``; a floating base with a ``base`` other than the
             root link.
     """
-    return chain_and_document(text, base, tip, source, tips, root_joint)[0]
+    return chain_and_document(text, base, tip, source, tips, root_joint, mimic)[0]
 
 
 def chain_and_document(text: str | bytes, base: str | None = None, tip: str | None = None,
                        source: str = "<string>", tips=None,
-                       root_joint: str = FIXED_BASE) -> tuple[Chain, Any]:
+                       root_joint: str = FIXED_BASE, mimic: bool = False) -> tuple[Chain, Any]:
     """The chain of a URDF's text, and the document as parsed (safely) for its checks.
 
     The document travels with the chain (:class:`armdyn.arm.Arm` keeps it), so that the
@@ -120,7 +124,8 @@ def chain_and_document(text: str | bytes, base: str | None = None, tip: str | No
                                f"{modelled})"), URDFWarning, stacklevel=2)
     with np.errstate(over="ignore", invalid="ignore"):
         _refuse_non_finite(source, chain_joints, folded)
-    joints = tuple(_chain_joint(source, joint, *origin)
+    mimics = _mimics(source, robot, chain_joints) if mimic else {}
+    joints = tuple(_chain_joint(source, joint, *origin, mimics.get(joint.name))
                    for joint, origin in zip(chain_joints, folded.origins))
     _warn_massless_tip(source, folded)
     bodies = tuple(Body(tuple(names), inertia, tuple(parts))
@@ -271,7 +276,7 @@ def _fold_bodies(tree: Tree, base: str, chain_joints: list) -> _Folded:
     return folded
 
 
-def _chain_joint(source: str, joint, rotation, translation) -> Joint:
+def _chain_joint(source: str, joint, rotation, translation, mimic: Mimic | None = None) -> Joint:
     """The chain's :class:`Joint` for a yourdfpy joint whose origin is (rotation, translation)."""
     axis = _unit_axis(source, joint)
     lower = upper = effort = velocity = None
@@ -280,7 +285,58 @@ def _chain_joint(source: str, joint, rotation, translation) -> Joint:
         if joint.type != CONTINUOUS:
             lower, upper = joint.limit.lower, joint.limit.upper
     return Joint(joint.name, joint.type, joint.parent, joint.child, rotation, translation, axis,
-                 lower, upper, effort, velocity)
+                 lower, upper, effort, velocity, mimic)
+
+
+def _mimics(source: str, robot, chain_joints: list) -> dict[str, Mimic]:
+    """``{joint: Mimic}`` of the modelled joints with a ``<mimic>``, checked.
+
+    As Pinocchio's ``mimic=True``: a ``<mimic>`` of a fixed joint (or of one not modelled,
+    locked at 0) is ignored; the leader must be a modelled joint that mimics none.
+    """
+    modelled = {joint.name for joint in chain_joints}
+    followers = {joint.name for joint in chain_joints if joint.mimic is not None}
+    kinds = {joint.name: joint.type for joint in robot.joints}
+    out = {}
+    for joint in chain_joints:
+        if joint.mimic is None:
+            continue
+        leader = joint.mimic.joint
+        value = f"<mimic joint=\"{leader}\">"
+        if leader not in modelled:
+            why = ("is not a joint of the URDF" if leader not in kinds else
+                   f"is a {kinds[leader]} joint, not modelled" if kinds[leader] not in
+                   ACTUATED_TYPES else "is locked (not on the modelled chains)")
+            raise URDFStructureError(source, "joint", joint.name, f"{value}: the leader {why}",
+                                     "mimic a modelled joint (with tip=/tips=, include its "
+                                     "chain), or load with mimic=False")
+        if leader in followers:
+            raise URDFStructureError(source, "joint", joint.name, f"{value}: the leader mimics "
+                                     f"'{_leader_of(chain_joints, leader)}' itself",
+                                     "mimic the first joint of the two (a mimic of a mimic is "
+                                     "not modelled, as in Pinocchio)")
+        if (kinds[leader] == CONTINUOUS) != (joint.type == CONTINUOUS):
+            raise URDFStructureError(source, "joint", joint.name, f"{value}: a {joint.type} "
+                                     f"joint mimics a {kinds[leader]} one", "mimic a joint "
+                                     "with as many configuration entries (continuous joints "
+                                     "have cos θ, sin θ: Pinocchio refuses the mix), or load "
+                                     "with mimic=False")
+        values = []
+        for attribute, default in (("multiplier", 1.0), ("offset", 0.0)):
+            number = getattr(joint.mimic, attribute)
+            number = default if number is None else float(number)
+            if not np.isfinite(number):  # refused by the raw checks; kept as a guard
+                raise URDFValueError(source, "joint", joint.name,
+                                     f"<mimic {attribute}=\"{number}\"> is not finite",
+                                     "give a finite number")
+            values.append(number)
+        out[joint.name] = Mimic(leader, *values)
+    return out
+
+
+def _leader_of(chain_joints: list, name: str) -> str:
+    """The leader of the mimic joint ``name`` (yourdfpy joints)."""
+    return next(joint.mimic.joint for joint in chain_joints if joint.name == name)
 
 
 def _unit_axis(source, joint) -> np.ndarray:

@@ -37,9 +37,12 @@ def _origin(rng) -> str:
             f'rpy="{_numbers(rng.uniform(-np.pi, np.pi, 3))}"/>')
 
 
-def random_tree(joints: int, branching: int, seed: int) -> str:
+def random_tree(joints: int, branching: int, seed: int, mimics: int = 0,
+                kinds=MOVING_TYPES) -> str:
     """The URDF of a random tree of ``joints`` moving joints, at most ``branching`` children
-    per body (1: a serial chain)."""
+    per body (1: a serial chain); ``mimics`` of them mimic an earlier joint (in Pinocchio's
+    order, which Pinocchio needs) with a random multiplier and offset; ``kinds``: the joint
+    types drawn from."""
     rng = np.random.default_rng(seed)
     parts = ['<robot name="random_tree">', '<link name="base"/>']
     bodies, children = ["base"], {"base": 0}
@@ -55,6 +58,7 @@ def random_tree(joints: int, branching: int, seed: int) -> str:
                       f'<link name="{fixed}_link">{_inertial(rng)}</link>']
             parent = f"{fixed}_link"
         kind = MOVING_TYPES[rng.integers(3)]
+        kind = kind if kind in kinds else kinds[int(rng.integers(len(kinds)))]
         name = f"j{names[k]:02d}"
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
@@ -67,4 +71,32 @@ def random_tree(joints: int, branching: int, seed: int) -> str:
         bodies.append(f"{name}_link")
         children[f"{name}_link"] = 0
     parts.append("</robot>")
-    return "\n".join(parts)
+    text = "\n".join(parts)
+    return _with_mimics(text, mimics, seed) if mimics else text
+
+
+def _with_mimics(text: str, mimics: int, seed: int) -> str:
+    """``text`` with (up to) ``mimics`` joints given a ``<mimic>`` of an earlier independent
+    joint of the same kind of configuration (Pinocchio refuses a continuous joint mimicking
+    another kind, and a leader after its mimic in its order)."""
+    import pinocchio as pin  # the order Pinocchio builds the joints in
+
+    rng = np.random.default_rng(seed + 1000)
+    order = list(pin.buildModelFromXML(text).names)[1:]
+    continuous = {name: f'<joint name="{name}" type="continuous">' in text for name in order}
+    followers: dict[str, str] = {}
+    for k in rng.permutation(np.arange(1, len(order))):
+        name = order[k]
+        if len(followers) == mimics or name in followers.values():
+            continue
+        leaders = [other for other in order[:k] if other not in followers
+                   and continuous[other] == continuous[name]]
+        if leaders:
+            followers[name] = leaders[int(rng.integers(len(leaders)))]
+    for name, leader in followers.items():
+        multiplier, offset = rng.uniform(-2, 2), rng.uniform(-0.5, 0.5)
+        mimic = f'<mimic joint="{leader}" multiplier="{multiplier!r}" offset="{offset!r}"/>'
+        start = text.index(f'<joint name="{name}" ')
+        end = text.index("</joint>", start)
+        text = text[:end] + mimic + text[end:]
+    return text
