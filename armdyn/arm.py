@@ -18,6 +18,7 @@ from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.floating import FloatingDynamics, floating_dynamics, virtual_chain
+from armdyn.compiled.mimic import MimicDynamics
 from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
     JointTerms,
@@ -40,7 +41,7 @@ Parameters = Union[ParameterMap, str, "os.PathLike[str]", Sequence[str], None]
 # ``{kind: values or "urdf"}``.
 JointTermsChoice = Union[JointTerms, str, Sequence[str], Mapping[str, Any], None]
 # What ``dynamics()`` returns: the plain model, or one whose functions take ``p``.
-Model = Union[Dynamics, ParametricDynamics, FloatingDynamics]
+Model = Union[Dynamics, ParametricDynamics, FloatingDynamics, MimicDynamics]
 
 
 class ChainViews:
@@ -233,7 +234,7 @@ class Arm(ChainViews):
         from armdyn.loading import load_urdf_string
 
         arm = load_urdf_string(data, chain.base, tip, f"{self.source} + {link}", tips,
-                               allow_nonphysical=self.allow_nonphysical)
+                               allow_nonphysical=self.allow_nonphysical, mimic=chain.mimic)
         arm.file_joint_terms = self.file_joint_terms
         return arm
 

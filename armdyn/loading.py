@@ -36,14 +36,15 @@ __all__ = ["CHAIN_FORMAT", "ROOT_JOINTS", "load_urdf", "load_urdf_string"]
 ROOT_JOINTS = tuple(CHAIN_ROOT_JOINTS)
 
 # Bump when the chain's JSON form or the URDF import changes, so cached chains are re-read.
-CHAIN_FORMAT = 5  # 4: kinematic trees (parents, tips; whole tree by default); 5: root_joint
+CHAIN_FORMAT = 6  # 4: trees (parents, tips; whole tree by default); 5: root_joint; 6: mimic
 
 
 def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | None = None,
               xacro_args: dict[str, str] | None = None,
               joint_terms_file: str | os.PathLike[str] | None = None,
               tips: Sequence[str] | None = None, *,
-              root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
+              root_joint: str = "fixed", allow_nonphysical: bool = False,
+              mimic: bool = False) -> Arm:
     """Load the robot of a URDF (or ``.xacro``) file below ``base`` (default: root).
 
     Args:
@@ -68,6 +69,11 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
             positive semi-definite or breaks the triangle inequality, with the numbers as
             given (a :class:`~armdyn.errors.NonPhysicalWarning` per link), as Pinocchio
             does; by default such a link is refused where the chain moves.
+        mimic: model the joints with a ``<mimic>`` as Pinocchio's ``buildModelFromUrdf(...,
+            mimic=True)``: each follows its leader (multiplier · q_leader + offset) and has
+            no coordinate of its own (``arm.joint_names`` leaves it out; M, C, g, τ, ddq are
+            in the remaining coordinates). Default: every joint independent, as
+            Pinocchio's default.
 
     Raises:
         armdyn.errors.URDFError: for any URDF that would not give a correct model.
@@ -77,14 +83,14 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     check_root_joint(root_joint)
     if joint_terms_file is not None:
         arm = load_urdf(path, base, tip, xacro_args, tips=tips, root_joint=root_joint,
-                        allow_nonphysical=allow_nonphysical)
+                        allow_nonphysical=allow_nonphysical, mimic=mimic)
         arm.file_joint_terms = read_joint_terms_file(joint_terms_file, arm.chain)
         return arm
     if hasattr(path, "read"):
         return load_urdf_string(path.read(), base, tip, source=str(getattr(path, "name",
                                                                            "<file>")),
                                 tips=tips, root_joint=root_joint,
-                                allow_nonphysical=allow_nonphysical)
+                                allow_nonphysical=allow_nonphysical, mimic=mimic)
     if not isinstance(path, (str, bytes, bytearray, os.PathLike)):
         raise InputError(one_line(f"load_urdf: got {type(path).__name__} ({path!r:.40}); give "
                                   "the path (str or os.PathLike) of a URDF or .xacro file, or "
@@ -93,8 +99,8 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
     data = read_urdf_bytes(path, xacro_args)
     source = str(Path(path))
     try:
-        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
-                   allow_nonphysical=allow_nonphysical)
+        return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint,
+                           mimic), allow_nonphysical=allow_nonphysical)
     except URDFError as exc:
         blamed = blame_argument(exc, xacro_args) if source.endswith(".xacro") else None
         if blamed is None:
@@ -104,12 +110,13 @@ def load_urdf(path: str | os.PathLike | IO, base: str | None = None, tip: str | 
 
 def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None = None,
                      source: str = "<string>", tips: Sequence[str] | None = None, *,
-                     root_joint: str = "fixed", allow_nonphysical: bool = False) -> Arm:
+                     root_joint: str = "fixed", allow_nonphysical: bool = False,
+                     mimic: bool = False) -> Arm:
     """Load the robot of a URDF given as text or bytes (not a path), below ``base``.
 
     The arguments and errors are those of :func:`armdyn.urdf.chain_from_string`; ``source``
-    names the URDF in messages and reports (default ``"<string>"``); ``root_joint`` and
-    ``allow_nonphysical`` are those of :func:`load_urdf`.
+    names the URDF in messages and reports (default ``"<string>"``); ``root_joint``,
+    ``allow_nonphysical`` and ``mimic`` are those of :func:`load_urdf`.
     """
     check_root_joint(root_joint)
     if not isinstance(text, (str, bytes, bytearray, memoryview)):
@@ -117,7 +124,7 @@ def load_urdf_string(text: str | bytes, base: str | None = None, tip: str | None
                                   f"({text!r:.40}); give the URDF as str or bytes (a path: "
                                   "armdyn.load_urdf)"))
     data = text.encode() if isinstance(text, str) else bytes(text)
-    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint),
+    return Arm(*_chain(data, base, tip, source, tips, allow_nonphysical, root_joint, mimic),
                allow_nonphysical=allow_nonphysical)
 
 
@@ -136,7 +143,7 @@ def _refuse_text(path: object) -> None:
 
 def _chain(data: bytes, base: str | None, tip: str | None, source: str,
            tips: Sequence[str] | None = None, allow_nonphysical: bool = False,
-           root_joint: str = "fixed") -> tuple[Chain, bytes, None, Any]:
+           root_joint: str = "fixed", mimic: bool = False) -> tuple[Chain, bytes, None, Any]:
     """An Arm's arguments: the chain, the bytes, no joint-terms file, the document if parsed.
 
     The chain comes from the model cache when these bytes were read before (then the document
@@ -160,6 +167,7 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
                                     + ([tips] if tips is not None else [])
                                     + (["allow_nonphysical"] if allow_nonphysical else [])
                                     + ([root_joint] if root_joint != "fixed" else [])
+                                    + (["mimic"] if mimic else [])
                                     ).encode()).hexdigest()
     entry = root / "chains" / f"{key}.json" if root is not None else None
     if entry is not None and entry.exists():
@@ -180,7 +188,8 @@ def _chain(data: bytes, base: str | None, tip: str | None, source: str,
         warnings.simplefilter("always")
         with allowing_nonphysical(allow_nonphysical):
             chain, parsed = chain_and_document(data, base=base, tip=tip, source=source,
-                                               tips=tips, root_joint=root_joint)
+                                               tips=tips, root_joint=root_joint,
+                                               mimic=mimic)
     for warning in caught:
         warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                warning.lineno)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.chain import refuse_floating
+from armdyn.chain import refuse_floating, refuse_mimic
 from armdyn.checks.comparison import Comparison, compare_states
 from armdyn.checks.engines import CROSSCHECKED, ENGINES
 from armdyn.checks.junit import junit, suite_name
@@ -183,6 +183,7 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
         MissingDependencyError: an engine is not installed.
     """
     refuse_floating(arm.chain, "crosscheck")
+    refuse_mimic(arm.chain, "crosscheck")
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
     check_tolerances(rtol, atol)

@@ -139,12 +139,19 @@ class PinocchioReference:
     def M(self, q) -> np.ndarray:
         """Mass matrix: ``crba`` (its upper triangle, symmetrised).
 
-        With mimic joints on data of its own each time: Pinocchio 4.1's ``crba`` of a mimic
-        model adds the mimic joints' terms to what ``data.M`` held (a second call on the same
-        data gives another M, by 5e-2 on a random tree).
+        With mimic joints, column i is ``rnea(q, 0, e_i) − rnea(q, 0, 0)`` of the mimic model
+        (Pinocchio's own identity): Pinocchio 4.1's ``crba`` of a mimic model adds to what
+        ``data.M`` held (a second call on the same data differs by 5e-2 on a random tree),
+        and even on fresh data misses terms on some trees (by 0.16 on one, against its own
+        ``rnea``, which agrees with armdyn's τ to rounding).
         """
-        data = self.model.createData() if self.mimic else self.data
-        upper = np.triu(pin.crba(self.model, data, self.to_q(q)))
+        if self.mimic:
+            qp, zero = self.to_q(q), np.zeros(self.model.nv)
+            rest = pin.rnea(self.model, self.data, qp, zero, zero).copy()
+            columns = [pin.rnea(self.model, self.data, qp, zero, unit) - rest
+                       for unit in np.eye(self.model.nv)]
+            return np.array(columns).T[self._square]
+        upper = np.triu(pin.crba(self.model, self.data, self.to_q(q)))
         return (upper + np.triu(upper, 1).T)[self._square]
 
     def C(self, q, dq) -> np.ndarray:
@@ -179,8 +186,8 @@ class PinocchioReference:
     def ddq(self, q, dq, tau) -> np.ndarray:
         """Forward dynamics: ``aba`` (of τ − friction).
 
-        With mimic joints, which Pinocchio 4.1's ``aba`` refuses: M⁻¹ (τ − nle) by ``crba`` and
-        ``nonLinearEffects`` of the mimic model.
+        With mimic joints, which Pinocchio 4.1's ``aba`` refuses: M⁻¹ (τ − nle), M of
+        :meth:`M` and ``nonLinearEffects`` of the mimic model.
         """
         if self.mimic:
             bias = pin.nonLinearEffects(self.model, self.data, self.to_q(q),

@@ -42,7 +42,7 @@ import numpy as np
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
-from armdyn.chain import Chain, chain_to_dict, refuse_floating
+from armdyn.chain import Chain, chain_to_dict, refuse_floating, refuse_mimic
 from armdyn.checks.snapshot_file import (
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
@@ -211,6 +211,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
             with parameters.
     """
     refuse_floating(arm.chain, "snapshot")
+    refuse_mimic(arm.chain, "snapshot")
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:

@@ -306,8 +306,8 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend, parameters=parameters, joint_terms=terms)
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
-    # quantities are compared.
-    derivatives = derivatives and hasattr(dynamics, "tau_derivatives")
+    # quantities are compared; so with mimic joints (Pinocchio 4.1 has no mimic derivatives).
+    derivatives = derivatives and hasattr(dynamics, "tau_derivatives") and not arm.chain.mimic
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives,
                                     joint_terms=terms)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
@@ -370,11 +370,13 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
     model, data = ref.model, ref.data
     q, dq = states["q"], states["dq"]
     aligned = pin.LOCAL_WORLD_ALIGNED
-    F.frame_kernels(dynamics).prepare([(name, kind, reference) for name in frames
-                                       for kind, reference in (
-                                           ("placement", None),
-                                           ("jacobian", "local_world_aligned"),
-                                           ("classical", "local_world_aligned"))])
+    # Mimic joints: the frame functions are those of the independent joints' model, mapped
+    model_frames: Any = dynamics
+    kernels = F.frame_kernels(model_frames.model if arm.chain.mimic else dynamics)
+    kernels.prepare([(name, kind, reference) for name in frames
+                     for kind, reference in (("placement", None),
+                                             ("jacobian", "local_world_aligned"),
+                                             ("classical", "local_world_aligned"))])
     labels = [str(i) for i in range(max(6, arm.dof))]  # entries of 4 × 4 and 6 × n arrays
     results = []
     for name in frames:
@@ -389,9 +391,14 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
             pin.forwardKinematics(model, data, qp, vp, zero)
             theirs["drift"].append(pin.getFrameClassicalAcceleration(model, data, i,
                                                                      aligned).vector.copy())
-        ours = {"placement": F.placement(dynamics, q, name),
-                "jacobian": F.jacobian(dynamics, q, name),
-                "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+        if arm.chain.mimic:  # MimicDynamics' frame methods, mapped
+            ours = {"placement": model_frames.placement(q, name),
+                    "jacobian": model_frames.jacobian(q, name),
+                    "drift": model_frames.acceleration(q, dq, np.zeros_like(dq), name)}
+        else:  # the functions on the model itself (its own chain's frames)
+            ours = {"placement": F.placement(dynamics, q, name),
+                    "jacobian": F.jacobian(dynamics, q, name),
+                    "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
         for quantity, reference in VALIDATED_FRAMES:
             comparison = compare_states(ours[quantity], np.array(theirs[quantity]), rtol, atol,
                                         labels)

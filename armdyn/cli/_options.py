@@ -45,7 +45,7 @@ def add_chain_options(parser, base_help: str = "base link (default: the URDF's r
 
 
 def add_model_options(parser) -> None:
-    """--root-joint, --allow-nonphysical: how the URDF is modelled (every command loading one)."""
+    """--root-joint, --allow-nonphysical, --mimic: how the URDF is modelled (every command)."""
     parser.add_argument("--root-joint", metavar="NAME", default="fixed",
                         help="how the base link is attached to the world: 'fixed' (default), "
                              "'free-flyer' (the URDF's root link floats, Pinocchio's "
@@ -57,21 +57,39 @@ def add_model_options(parser) -> None:
                         help="model links whose inertia breaks the triangle inequality or is "
                              "not positive semi-definite (or whose mass is negative) as given, "
                              "as Pinocchio does, with a warning each; default: refused")
+    parser.add_argument("--mimic", action="store_true",
+                        help="model the joints with a <mimic> as following their leader "
+                             "(no coordinate of their own), as Pinocchio's "
+                             "buildModelFromUrdf(..., mimic=True); default: every joint "
+                             "independent")
+
+
+# The commands whose models take --mimic (the others refuse it: their stages, snapshots and
+# identification among them, model every joint independent).
+MIMIC_COMMANDS = ("validate", "inspect", "compare")
 
 
 def model_keywords(args) -> dict:
-    """``root_joint=`` and ``allow_nonphysical=`` of :func:`armdyn.load_urdf` from the flags.
+    """``root_joint=``, ``allow_nonphysical=`` (and ``mimic=True``) of :func:`armdyn.load_urdf`.
 
     Raises:
-        UsageError: a --root-joint armdyn does not model (the valid names listed).
+        UsageError: a --root-joint armdyn does not model (the valid names listed); --mimic
+            with a command that does not model mimic joints.
     """
     root_joint = getattr(args, "root_joint", "fixed")
     if root_joint not in ROOT_JOINTS:
         raise UsageError(one_line(
             f"--root-joint {root_joint}: not a root joint armdyn models; valid: "
             + ", ".join(ROOT_JOINTS)))
-    return {"root_joint": root_joint,
-            "allow_nonphysical": bool(getattr(args, "allow_nonphysical", False))}
+    keywords = {"root_joint": root_joint,
+                "allow_nonphysical": bool(getattr(args, "allow_nonphysical", False))}
+    if getattr(args, "mimic", False):
+        command = getattr(args, "command", None)
+        if command not in MIMIC_COMMANDS:
+            raise UsageError("--mimic: this command does not model mimic joints yet; "
+                             f"leave --mimic out (it works with {', '.join(MIMIC_COMMANDS)})")
+        keywords["mimic"] = True
+    return keywords
 
 
 def add_state_options(parser, samples: int, seed: int) -> None:

@@ -32,7 +32,9 @@ def run(args) -> int:
     shape = (f"a tree below {chain.base} (ends: {', '.join(chain.tips)})" if tree
              else f"{chain.base} -> {chain.tip}")
     parent_head = f" {'parent':<24}" if tree else ""
-    out = [f"robot '{chain.robot_name}' from {chain.source}: {chain.dof} joints, "
+    count = (f"{chain.dof} joints" if not chain.mimic else
+             f"{chain.dof} coordinates ({len(chain.joints)} joints)")
+    out = [f"robot '{chain.robot_name}' from {chain.source}: {count}, "
            f"{shape}, moving mass {chain.total_mass:.6g} kg",
            "joints (coordinate order):",
            f"  {'#':>2}  {'name':<24}{parent_head} {'type':<10} {'axis':<24} {'lower':>9} "
@@ -55,6 +57,13 @@ def run(args) -> int:
                    f"CoM {com}{merged}")
     if chain.locked_joints:
         out.append("locked at 0 (not on the chain): " + ", ".join(chain.locked_joints))
+    mimics = [joint for joint in chain.joints if joint.mimic is not None]
+    if mimics:  # (--mimic) listed among the joints, but with no coordinate of their own
+        out.append(f"mimic joints ({len(mimics)}, no coordinate: q = multiplier · q_leader "
+                   "+ offset): " + ", ".join(
+                       f"{j.name} = {j.mimic.multiplier:.6g} · {j.mimic.joint} "
+                       f"{'+' if j.mimic.offset >= 0 else '-'} {abs(j.mimic.offset):.6g}"
+                       for j in mimics))
     note = arm.left_out_note(how="--joint-terms viscous,coulomb")
     if note:
         out.append(note)

@@ -18,7 +18,7 @@ from typing import Any
 
 from armdyn._files import check_output, write_output
 from armdyn._version import __version__
-from armdyn.chain import Chain, refuse_floating
+from armdyn.chain import Chain, refuse_floating, refuse_mimic
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import ArmdynWarning, UsageError
 
@@ -163,6 +163,7 @@ def export_c(model: Any, folder: str | Path, name: str | None = None,
 
     chain = _chain(model)
     refuse_floating(chain, "export_c")
+    refuse_mimic(chain, "export_c")
     name = identifier(name or chain.robot_name)
     folder = Path(folder)
     try:

@@ -13,10 +13,12 @@ motions, and by virtual work (forces map back by Gᵀ):
   independent-joint model's is, since G has full column rank);
 * every Jacobian J_J G: the leader's column gains ``multiplier ×`` the mimic joint's column.
 
-This is Pinocchio's ``buildModelFromUrdf(..., mimic=True)`` (``JointModelMimic``): crba, rnea,
-nonLinearEffects and the frame Jacobians agree with it to rounding. Pinocchio 4.1's aba, its
+This is Pinocchio's ``buildModelFromUrdf(..., mimic=True)`` (``JointModelMimic``): its rnea,
+nonLinearEffects and frame Jacobians agree with it to rounding (its crba does not always:
+:meth:`armdyn.checks.reference.PinocchioReference.M`). Pinocchio 4.1's aba, its
 derivatives and ``computeMinverse`` refuse a mimic model, so the derivatives are not offered
-here (nothing to check them against); and its ``computeCoriolisMatrix`` of a mimic model is
+here (nothing to check them against), nor external wrenches, task-space inertia and static
+torques (not written for mimic joints yet); and its ``computeCoriolisMatrix`` of a mimic model is
 not the Christoffel matrix (C v differs from nle − g, by 1e-2 on Panda's fingers), so armdyn's
 C is checked against Gᵀ C G of Pinocchio's independent-joint model instead
 (:mod:`armdyn.checks.reference`).
@@ -36,7 +38,7 @@ __all__ = ["MimicDynamics"]
 # What Pinocchio 4.1 cannot compute for a mimic model: not offered (nothing to check against).
 _NOT_OFFERED = ("tau_derivatives", "ddq_derivatives", "g_derivative", "Minv", "regressor",
                 "energy_kernels", "regressor_kernels", "to_jax", "to_torch", "to_casadi",
-                "straight_line", "symbolic")
+                "straight_line", "symbolic", "static_torque", "task_inertia")
 
 
 class _Refused(AttributeError):
@@ -183,3 +185,52 @@ class MimicDynamics:
             raise SingularMassMatrixError(f"the mass matrix of the coordinates is singular "
                                           f"({exc}); forward dynamics is undefined") from None
         return self._out(result, out)
+
+    # -- frames (a fixed base: the independent joints' frame functions at G q + b) -----------
+
+    def _frames_model(self):
+        if self._kq:
+            raise InputError("frames: not modelled for a floating base yet (root_joint="
+                             f"'{self.chain.root_joint}'); load the robot with "
+                             "root_joint='fixed' (the default) for them")
+        return self.model
+
+    @property
+    def frames(self) -> list[str]:
+        """Every link of the URDF, in the file's order."""
+        return self._frames_model().frames
+
+    def placement(self, q, frame, out=None):
+        """The frame's placement (4 × 4) at q (:func:`armdyn.compiled.frames.placement`)."""
+        return self._frames_model().placement(self._position(q), frame, out)
+
+    def jacobian(self, q, frame, reference="local_world_aligned", out=None):
+        """The frame's Jacobian J G, shape (6, nv): a leader's column gains its mimics'."""
+        full = self._frames_model().jacobian(self._position(q), frame, reference)
+        return self._out(full @ self.G, out)
+
+    def velocity(self, q, dq, frame, reference="local_world_aligned", out=None):
+        """The frame's spatial velocity J G dq."""
+        return self._frames_model().velocity(self._position(q), self._velocity(dq, "dq"),
+                                             frame, reference, out)
+
+    def acceleration(self, q, dq, ddq, frame, reference="local_world_aligned", classical=True,
+                     out=None):
+        """The frame's acceleration at (G q + b, G dq, G ddq): G is constant, no extra term."""
+        return self._frames_model().acceleration(
+            self._position(q), self._velocity(dq, "dq"), self._velocity(ddq, "ddq"), frame,
+            reference, classical, out)
+
+    def jacobian_dot(self, q, dq, frame, reference="local_world_aligned", out=None):
+        """J̇ G of the frame, shape (6, nv)."""
+        full = self._frames_model().jacobian_dot(self._position(q), self._velocity(dq, "dq"),
+                                                 frame, reference)
+        return self._out(full @ self.G, out)
+
+    def com(self, q, out=None):
+        """The centre of mass of the moving bodies in the world frame, m."""
+        return self._frames_model().com(self._position(q), out)
+
+    def com_jacobian(self, q, out=None):
+        """The Jacobian of the centre of mass, shape (3, nv)."""
+        return self._out(self._frames_model().com_jacobian(self._position(q)) @ self.G, out)

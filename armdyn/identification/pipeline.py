@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from armdyn.chain import refuse_floating
+from armdyn.chain import refuse_floating, refuse_mimic
 from armdyn.errors import InputError, one_line
 from armdyn.identification.consistent import fit_consistent, non_physical_bodies
 from armdyn.identification.data import Measurements, measurements, read_csv
@@ -126,6 +126,7 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
         MissingDependencyError: SciPy (filtering) or CVXPY/Clarabel (``consistent``) missing.
     """
     refuse_floating(arm.chain, "identify")
+    refuse_mimic(arm.chain, "identify")
     start = time.perf_counter()
     if method not in FIT_METHODS:
         raise InputError(f"method {method!r}; give one of {', '.join(FIT_METHODS)}")

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import symengine as se
 
-from armdyn.chain import Chain, refuse_floating
+from armdyn.chain import Chain, refuse_floating, refuse_mimic
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import InputError
 from armdyn.methods import METHODS, check_method
@@ -98,6 +98,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
         InputError: an unknown method; ``names`` without ``space``.
     """
     refuse_floating(chain, "derive")
+    refuse_mimic(chain, "derive")
     check_method(method)
     program = Program()
     symbols = parameter_symbols(0)
