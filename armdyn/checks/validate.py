@@ -150,8 +150,8 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend, parameters=parameters, joint_terms=terms)
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
-    # quantities are compared.
-    derivatives = derivatives and hasattr(dynamics, "tau_derivatives")
+    # quantities are compared; so with mimic joints (Pinocchio 4.1 has no mimic derivatives).
+    derivatives = derivatives and hasattr(dynamics, "tau_derivatives") and not arm.chain.mimic
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives,
                                     joint_terms=terms)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
@@ -216,11 +216,12 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
     model, data = ref.model, ref.data
     q, dq = states["q"], states["dq"]
     aligned = pin.LOCAL_WORLD_ALIGNED
-    F.frame_kernels(dynamics).prepare([(name, kind, reference) for name in frames
-                                       for kind, reference in (
-                                           ("placement", None),
-                                           ("jacobian", "local_world_aligned"),
-                                           ("classical", "local_world_aligned"))])
+    # Mimic joints: the frame functions are those of the independent joints' model, mapped
+    model_frames: Any = dynamics
+    F.frame_kernels(model_frames.model if arm.chain.mimic else dynamics).prepare(
+        [(name, kind, reference) for name in frames
+         for kind, reference in (("placement", None), ("jacobian", "local_world_aligned"),
+                                 ("classical", "local_world_aligned"))])
     values: dict[str, dict] = {"armdyn": {}, "pinocchio": {}}
     for name in frames:
         i = frame_id(model, name)
@@ -235,10 +236,16 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
             theirs["drift"].append(pin.getFrameClassicalAcceleration(model, data, i,
                                                                      aligned).vector.copy())
         values["pinocchio"][name] = {k: np.array(v, dtype=float) for k, v in theirs.items()}
-        values["armdyn"][name] = {
-            "placement": F.placement(dynamics, q, name),
-            "jacobian": F.jacobian(dynamics, q, name),
-            "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+        if arm.chain.mimic:  # MimicDynamics' frame methods, mapped
+            values["armdyn"][name] = {
+                "placement": model_frames.placement(q, name),
+                "jacobian": model_frames.jacobian(q, name),
+                "drift": model_frames.acceleration(q, dq, np.zeros_like(dq), name)}
+        else:  # the functions on the model itself (its own chain's frames)
+            values["armdyn"][name] = {
+                "placement": F.placement(dynamics, q, name),
+                "jacobian": F.jacobian(dynamics, q, name),
+                "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
     return values
 
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from armdyn.chain import refuse_floating
+from armdyn.chain import refuse_floating, refuse_mimic
 from armdyn.errors import InputError, one_line
 from armdyn.identification.consistent import fit_consistent, non_physical_bodies
 from armdyn.identification.data import Measurements, measurements, read_csv
@@ -127,6 +127,7 @@ def identify(arm, data, joint_terms=DEFAULT_TERMS, method: str = DEFAULT_METHOD,
         MissingDependencyError: SciPy (filtering) or CVXPY/Clarabel (``consistent``) missing.
     """
     refuse_floating(arm.chain, "identify")
+    refuse_mimic(arm.chain, "identify")
     start = time.perf_counter()
     fraction = _check_options(method, validation)
     columns = columns_of(joint_terms)
