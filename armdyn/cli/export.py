@@ -46,7 +46,9 @@ def add_arguments(parser) -> None:
     add_joint_terms_options(parser)
     parser.add_argument("--frames", metavar="LINKS",
                         help="also write <name>_frames.h/.c: placement, Jacobian (world axes) "
-                             "and classical acceleration of these links (comma-separated)")
+                             "and classical acceleration of these links (comma-separated); "
+                             "with --lang jax|torch|casadi every frame function of them in "
+                             "the module")
 
 
 def run(args) -> int:
@@ -58,10 +60,7 @@ def run(args) -> int:
     if args.lang != "c":
         return _python(args, terms)
     arm = load_arm(args, "export")
-    frames = [name.strip() for name in (args.frames or "").split(",") if name.strip()]
-    for frame in frames:  # before writing anything
-        if frame not in arm.frames:
-            raise FrameNotFoundError(frame, arm.frames)
+    frames = _frames(args, arm)
     _beside(args)
     header, source = export_c(arm, args.output, args.name, parameters=args.parameters,
                               joint_terms=terms or None, hint=HINT)
@@ -85,15 +84,31 @@ def _python(args, terms) -> int:
         raise UsageError(f"-o {args.output}: with --lang {args.lang} give the .py file to write")
     framework(args.lang)  # now, not after the derivation: exit 4 naming the extra
     arm = load_arm(args, "export")
+    frames = _frames(args, arm)
+    if frames and args.parameters:
+        raise UsageError("armdyn export: --frames and --parameters together: a model with "
+                         "parameters has no frame functions; export the frames without "
+                         "--parameters")
     _beside(args)
     path = export_python(arm, args.output, args.lang, parameters=args.parameters,
-                         joint_terms=terms or None, option="-o")
+                         joint_terms=terms or None, option="-o", frames=frames)
     taking = ""
     if args.parameters:
         taking = f"; functions take p ({len(arm.parameter_map(args.parameters).inputs)}) last"
+    if frames:
+        taking += f"; frames {', '.join(frames)}"
     print(f"wrote {path} for {args.lang} ({arm.dof} joints: {', '.join(arm.joint_names)}"
           f"{taking})")
     return ExitCode.OK
+
+
+def _frames(args, arm) -> list[str]:
+    """The links of ``--frames``, checked before anything is written."""
+    frames = [name.strip() for name in (args.frames or "").split(",") if name.strip()]
+    for frame in frames:
+        if frame not in arm.frames:
+            raise FrameNotFoundError(frame, arm.frames)
+    return frames
 
 
 def _beside(args) -> None:

@@ -13,7 +13,9 @@ functions; nothing printed is read back.
 * ``tau_derivatives(q, dq, ddq)``: ∂τ/∂q, ∂τ/∂dq, M; ``g_derivative(q)``: ∂g/∂q
   (:func:`armdyn.symbolic.derivatives.derivative_outputs`);
 * ``ddq_derivatives(q, dq, tau)``: −M⁻¹ ∂τ/∂q and −M⁻¹ ∂τ/∂dq at the ddq solved, and M⁻¹;
-* ``regressor(q, dq, ddq)``: Y with Y π = τ (a model without parameters).
+* ``regressor(q, dq, ddq)``: Y with Y π = τ (a parametric model's with the geometry and
+  gravity of ``p``);
+* with ``frames=``: the frame functions of :mod:`armdyn.codegen.python_frames`.
 
 A parametric model's functions take ``p`` last.
 """
@@ -64,7 +66,8 @@ _DOCS = {
 
 def module_source(chain: Chain, lang: str, method: str = "fast",
                   space: ParameterSpace | None = None, parameters: ParameterMap | None = None,
-                  joint_terms: JointTerms | None = None, title: str = "") -> str:
+                  joint_terms: JointTerms | None = None, title: str = "",
+                  frames: tuple = ()) -> str:
     """The Python module of a chain's model for ``lang`` (``"jax"``, ``"torch"``, ``"casadi"``).
 
     Args:
@@ -75,12 +78,16 @@ def module_source(chain: Chain, lang: str, method: str = "fast",
         joint_terms: armature and friction in M, τ, ddq and the derivatives; the regressor
             gets their columns.
         title: the docstring's first line (default: the robot and the framework).
+        frames: links whose frame functions the module has (:mod:`armdyn.codegen.python_frames`;
+            a model without parameters).
 
     Raises:
-        InputError: an unknown ``lang``.
+        InputError: an unknown ``lang``; frames with parameters.
+        FrameNotFoundError: a frame that is not a link of the URDF.
     """
     target(lang)
-    return PythonModel(chain, method, space, parameters, joint_terms).source(lang, title)
+    return PythonModel(chain, method, space, parameters, joint_terms, frames).source(lang,
+                                                                                     title)
 
 
 class PythonModel:
@@ -90,78 +97,109 @@ class PythonModel:
     """
 
     def __init__(self, chain: Chain, method: str = "fast", space: ParameterSpace | None = None,
-                 parameters: ParameterMap | None = None, joint_terms: JointTerms | None = None):
+                 parameters: ParameterMap | None = None, joint_terms: JointTerms | None = None,
+                 frames: tuple = ()):
         # Deferred: SymEngine's derivations (about 65 ms to import), for generating only.
-        from armdyn.symbolic.derivatives import derivative_outputs, substituted
+        from armdyn.codegen.python_frames import frame_kernels, refuse_parameters
         from armdyn.symbolic.equations import derive
-        from armdyn.symbolic.regressor import derive_regressor
 
+        refuse_parameters(frames, bool(parameters))
         self.chain, self.parameters, self.joint_terms = chain, parameters, joint_terms
         derivation = derive(chain, method, space, parameters or (), joint_terms=joint_terms)
-        n = chain.dof
-        program = derivation.program
-        square = (n, n)
-        flat_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
-        kernels = [
-            Kernel("M", ("q",), (("M", square, flat_M),), _DOCS["M"]),
-            Kernel("C", ("q", "dq"), (("C", square, [derivation.C[i][j] for i in range(n)
-                                                     for j in range(n)]),), _DOCS["C"]),
-            Kernel("g", ("q",), (("g", (n,), list(derivation.g)),), _DOCS["g"]),
-            Kernel("tau", ("q", "dq", "ddq"), (("tau", (n,), list(derivation.tau)),),
-                   _DOCS["tau"]),
-        ]
-        forward = derivation.forward
-        self.aba = forward is not None
-        if forward is not None:
-            kernels.append(Kernel("_aba", ("q", "dq", "tau"),
-                                  (("ddq", (n,), list(forward.ddq)),), _DOCS["_aba"]))
-        else:
-            bias = substituted(program, list(derivation.tau), {a: 0 for a in derivation.ddq})
-            kernels.append(Kernel("_mass_bias", ("q", "dq"),
-                                  (("M", square, flat_M), ("b", (n,), bias)),
-                                  _DOCS["_mass_bias"]))
-        outputs = derivative_outputs(derivation)
-        nn = n * n
-        dtau_m = outputs["dtauM"]
-        kernels.append(Kernel("tau_derivatives", ("q", "dq", "ddq"),
-                              tuple((name, square, dtau_m[k * nn:(k + 1) * nn])
-                                    for k, name in enumerate(("dtau_dq", "dtau_ddq", "M"))),
-                              _DOCS["tau_derivatives"]))
-        kernels.append(Kernel("_dtau", ("q", "dq", "ddq"),
-                              (("dtau_dq", square, outputs["dtau"][:nn]),
-                               ("dtau_ddq", square, outputs["dtau"][nn:])), _DOCS["_dtau"]))
-        kernels.append(Kernel("g_derivative", ("q",), (("dg_dq", square, outputs["dg"]),),
-                              _DOCS["g_derivative"]))
-        self.regressor = None
-        if not derivation.parameters:
-            columns = joint_terms.kinds if joint_terms else ()
-            self.regressor = derive_regressor(chain, columns)
-            width = len(self.regressor.names)
-            kernels.append(Kernel("regressor", ("q", "dq", "ddq"),
-                                  (("Y", (n, width), self.regressor.kernels["Y"]),),
-                                  _DOCS["regressor"]))
+        self.aba = derivation.forward is not None
         self.parametric = bool(derivation.parameters)
+        kernels = _model_kernels(derivation)
+        self.regressor = _regressor(chain, space, parameters, joint_terms, derivation)
+        width = len(self.regressor.names)
+        kernels.append((self.regressor, Kernel(
+            "regressor", ("q", "dq", "ddq"),
+            (("Y", (chain.dof, width), self.regressor.kernels["Y"]),), _DOCS["regressor"])))
         if self.parametric:
-            kernels = [Kernel(k.name, (*k.arguments, "p"), k.blocks, k.doc) for k in kernels]
-        self.kernels = [(self.regressor if k.name == "regressor" else derivation, k)
-                        for k in kernels]
+            kernels = [(source, Kernel(k.name, (*k.arguments, "p"), k.blocks, k.doc))
+                       for source, k in kernels]
+        self.frame_table: list = []
+        if frames:
+            framed, self.frame_table = frame_kernels(chain, list(frames))
+            kernels += framed
+        self.kernels = kernels
         self.prepared = [prepare(source, k) for source, k in self.kernels]
 
     def source(self, lang: str, title: str = "") -> str:
         """The module for ``lang`` (see :func:`module_source`)."""
+        # Deferred: SymEngine's frame programs (about 65 ms to import), for generating only.
+        from armdyn.codegen.python_frames import frame_functions
+
         chosen = target(lang)
         functions = [function_text(source, k, chosen, prepared)
                      for (source, k), prepared in zip(self.kernels, self.prepared)]
         functions += _composed(chosen, self.parametric, self.aba)
-        names = [name for name in FUNCTIONS if name != "regressor" or self.regressor is not None]
+        names = list(FUNCTIONS)
         if chosen.prefix:  # CasADi: the Functions of the printed bodies
             functions.append("\n".join(_casadi_function(name, self.parametric)
                                        for name in names) + "\n")
+        if self.frame_table:
+            functions.append(frame_functions(chosen, self.frame_table, bool(chosen.prefix)))
         constants = _constants(self.chain, self.parameters, self.regressor)
         docstring = _docstring(self.chain, chosen, self.parameters, self.joint_terms, names,
-                               title, self.aba, self.regressor is not None)
+                               title, self.aba, self.frame_table)
         return _fill(_template(chosen), {"docstring": docstring, "constants": constants,
                                          "functions": "\n\n".join(functions)})
+
+
+def _model_kernels(derivation) -> list:
+    """``[(derivation, Kernel)]`` of M, C, g, τ, forward dynamics and the derivatives."""
+    # Deferred: SymEngine (about 65 ms to import), for generating only.
+    from armdyn.symbolic.derivatives import derivative_outputs, substituted
+
+    n = derivation.chain.dof
+    square, nn = (n, n), n * n
+    flat_M = [derivation.M[i][j] for i in range(n) for j in range(n)]
+    flat_C = [derivation.C[i][j] for i in range(n) for j in range(n)]
+    kernels = [Kernel("M", ("q",), (("M", square, flat_M),), _DOCS["M"]),
+               Kernel("C", ("q", "dq"), (("C", square, flat_C),), _DOCS["C"]),
+               Kernel("g", ("q",), (("g", (n,), list(derivation.g)),), _DOCS["g"]),
+               Kernel("tau", ("q", "dq", "ddq"), (("tau", (n,), list(derivation.tau)),),
+                      _DOCS["tau"])]
+    if derivation.forward is not None:
+        kernels.append(Kernel("_aba", ("q", "dq", "tau"),
+                              (("ddq", (n,), list(derivation.forward.ddq)),), _DOCS["_aba"]))
+    else:
+        bias = substituted(derivation.program, list(derivation.tau),
+                           {a: 0 for a in derivation.ddq})
+        kernels.append(Kernel("_mass_bias", ("q", "dq"),
+                              (("M", square, flat_M), ("b", (n,), bias)), _DOCS["_mass_bias"]))
+    outputs = derivative_outputs(derivation)
+    kernels += [
+        Kernel("tau_derivatives", ("q", "dq", "ddq"),
+               tuple((name, square, outputs["dtauM"][k * nn:(k + 1) * nn])
+                     for k, name in enumerate(("dtau_dq", "dtau_ddq", "M"))),
+               _DOCS["tau_derivatives"]),
+        Kernel("_dtau", ("q", "dq", "ddq"), (("dtau_dq", square, outputs["dtau"][:nn]),
+                                             ("dtau_ddq", square, outputs["dtau"][nn:])),
+               _DOCS["_dtau"]),
+        Kernel("g_derivative", ("q",), (("dg_dq", square, outputs["dg"]),),
+               _DOCS["g_derivative"])]
+    return [(derivation, kernel) for kernel in kernels]
+
+
+def _regressor(chain: Chain, space, parameters, joint_terms, derivation):
+    """The regressor's program (a parametric model's: of the chain with its symbols ``p<k>``).
+
+    The geometry and gravity of ``p`` are inputs; its columns are the URDF's bodies'
+    parameters.
+    """
+    # Deferred: SymEngine (about 65 ms to import), for generating only.
+    from armdyn.symbolic.parametric import parametric_chain, urdf_expressions
+    from armdyn.symbolic.regressor import derive_regressor
+
+    columns = joint_terms.kinds if joint_terms else ()
+    if not derivation.parameters:
+        return derive_regressor(chain, columns)
+    symbols = list(derivation.parameters)
+    model = parametric_chain(chain, space, urdf_expressions(parameters, symbols))
+    regressor = derive_regressor(model, columns)
+    regressor.chain, regressor.parameters = chain, symbols
+    return regressor
 
 
 def _composed(chosen: Target, parametric: bool, aba: bool) -> list[str]:
@@ -258,14 +296,13 @@ def _constants(chain: Chain, parameters: ParameterMap | None, regressor) -> str:
              f"GRAVITY: tuple = {_tuple(number_text(float(v)) for v in chain.gravity)}",
              f"PARAMETERS: tuple = {_tuple(repr(name) for name in inputs)}",
              f"NOMINAL: tuple = {_tuple(number_text(float(v)) for v in nominal)}"]
-    if regressor is not None:
-        lines.append(f"REGRESSOR: tuple = {_tuple(repr(name) for name in regressor.names)}")
+    lines.append(f"REGRESSOR: tuple = {_tuple(repr(name) for name in regressor.names)}")
     return "\n".join(lines) + "\n"
 
 
 def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
                joint_terms: JointTerms | None, names: list, title: str, aba: bool,
-               regressor: bool) -> str:
+               frame_table: list) -> str:
     framework = {"jax": "JAX", "torch": "PyTorch", "casadi": "CasADi"}[chosen.name]
     lines = [title or f"{chain.robot_name}: dynamics for {framework}, written by armdyn "
              f"{__version__}.", "",
@@ -298,9 +335,18 @@ def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
     lines += ["", "ddq: " + ("the articulated-body algorithm (no check that M is positive "
                               "definite)." if aba else f"a solve of M ddq = tau - C dq - g by "
                               f"{chosen.solver}.")]
-    if regressor:
-        lines.append("regressor: Y with Y pi = tau, pi's entries named by REGRESSOR (per body "
-                     "about its joint frame's origin: m, m c, I in Pinocchio's order).")
+    lines.append("regressor: Y with Y pi = tau, pi's entries named by REGRESSOR (per body "
+                 "about its joint frame's origin: m, m c, I in Pinocchio's order)"
+                 + ("; p sets its geometry and gravity (pi holds the inertial parameters)."
+                    if parameters else "."))
+    if frame_table:
+        frames = ", ".join(dict.fromkeys(name for name, *_ in frame_table))
+        lines += ["", f"Frames (FRAMES): {frames}. placement(q, frame), jacobian(q, frame, "
+                  "reference), velocity(q, dq, frame, reference), acceleration(q, dq, ddq, "
+                  "frame, reference, classical=True), jacobian_dot(q, dq, frame, reference) "
+                  "with reference 'local_world_aligned' (default), 'world' or 'local' as "
+                  "Pinocchio's; com(q), com_jacobian(q) of the moving bodies; "
+                  "frame_function(frame, kind, reference) gives one quantity's function."]
     body = "\n".join(line if line.startswith("    ") else textwrap.fill(line, 92)
                      for line in lines).replace("\\", "\\\\").replace('"', '\\"')
     return f'"""{body}\n"""\n'

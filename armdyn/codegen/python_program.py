@@ -10,8 +10,9 @@ arguments they are functions of. :func:`function_text` prints it as
         return _stack([t12, t13, ...], q, (6, 6))
 
 the statements after common-subexpression elimination, in an order where every use follows
-its definition; ``_states`` (checks the inputs) and ``_stack`` (builds the result's array of
-shape batch + block) are the template's (:mod:`armdyn.codegen.templates`). Each entry of an
+its definition (the C kernels' own, :func:`armdyn.codegen.c_source.kernel_statements`);
+``_states`` (checks the inputs) and ``_stack`` (builds the result's array of shape batch +
+block) are the template's (:mod:`armdyn.codegen.templates`). Each entry of an
 input is an array of the batch's shape (JAX, PyTorch) or an SX scalar (CasADi), so the same
 arithmetic serves all three.
 """
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 
 import symengine as se
 
+from armdyn.codegen.c_source import kernel_statements
 from armdyn.codegen.printer import Printer, number_text
 from armdyn.codegen.targets import Target
 
@@ -62,41 +64,6 @@ class Kernel:
     doc: str
 
 
-def statements(program, exprs: list) -> tuple[list, list]:
-    """Straight-line ``(symbol, expr)`` statements and the results of ``exprs``.
-
-    The definitions ``exprs`` depend on, after SymEngine's common-subexpression elimination,
-    ordered so that each follows those it uses.
-    """
-    exprs = [se.sympify(e) for e in exprs]
-    definitions = program.dependencies(exprs)
-    replacements, reduced = se.cse([e for _, e in definitions] + exprs)
-    found = list(replacements) + [(symbol, e) for (symbol, _), e in
-                                  zip(definitions, reduced[:len(definitions)])]
-    return _ordered(found), reduced[len(definitions):]
-
-
-def _ordered(found: list) -> list:
-    """``found`` with each statement after those it uses (stable, iterative depth first)."""
-    position = {symbol: i for i, (symbol, _) in enumerate(found)}
-    done = [False] * len(found)
-    ordered = []
-    for start in range(len(found)):
-        stack = [(start, False)]
-        while stack:
-            i, children_done = stack.pop()
-            if done[i]:
-                continue
-            if children_done:
-                done[i] = True
-                ordered.append(found[i])
-                continue
-            stack.append((i, True))
-            stack.extend((position[s], False) for s in found[i][1].free_symbols
-                         if s in position and not done[position[s]])
-    return ordered
-
-
 def _prologue(source, kernel: Kernel, target: Target, used: frozenset) -> list[str]:
     """Lines reading the inputs the statements use: ``c1 = jnp.cos(q[..., 0])``, ``p0 = ...``."""
     third = kernel.arguments[2] if len(kernel.arguments) > 2 and kernel.arguments[2] != "p" \
@@ -134,7 +101,7 @@ class Prepared:
 def prepare(source, kernel: Kernel) -> Prepared:
     """The :class:`Prepared` statements of a kernel, the same for every target."""
     exprs = [e for _, _, block in kernel.blocks for e in block]
-    found, results = statements(source.program, exprs)
+    found, results = kernel_statements(source, kernel.name, exprs)
     used = frozenset().union(*(e.free_symbols for _, e in found),
                              *(se.sympify(e).free_symbols for e in results))
     return Prepared(found, results, used)

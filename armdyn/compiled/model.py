@@ -133,21 +133,28 @@ class CompiledModel:
                               defaults)
         return "\n".join(lines) + "\n"
 
-    def to_jax(self):
+    def to_jax(self, frames=None):
         """The model's functions for JAX: pure functions of jax arrays, ``p`` last.
 
         A module object with ``M, C, g, tau, ddq, Minv, tau_derivatives, ddq_derivatives,
-        g_derivative`` and (without parameters) ``regressor``, each taking arrays of any
-        leading batch shape (..., n); jit, vmap and grad work through them. float64 needs
-        ``jax.config.update("jax_enable_x64", True)``. Generated on first use in a process
-        (as ``armdyn export --lang jax`` writes it: :mod:`armdyn.compiled.python_export`).
+        g_derivative, regressor``, each taking arrays of any leading batch shape (..., n); jit,
+        vmap and grad work through them. float64 needs ``jax.config.update("jax_enable_x64",
+        True)``. Generated on first use in a process (as ``armdyn export --lang jax`` writes
+        it: :mod:`armdyn.compiled.python_export`).
+
+        Args:
+            frames: link names (``["tool0"]``) whose frame functions it has too:
+                ``placement(q, frame)``, ``jacobian(q, frame, reference)``, ``velocity``,
+                ``acceleration``, ``jacobian_dot``, and ``com``, ``com_jacobian``, as the
+                model's methods (a model without parameters).
 
         Raises:
             MissingDependencyError: JAX is not installed (``pip install 'armdyn[jax]'``).
+            FrameNotFoundError: an unknown frame; InputError: frames of a parametric model.
         """
-        return python_export.namespace(self._request, "jax")
+        return python_export.namespace(self._request, "jax", frames)
 
-    def to_torch(self):
+    def to_torch(self, frames=None):
         """The model's functions for PyTorch: tensors of any leading batch shape, ``p`` last.
 
         As :meth:`to_jax`; autograd through every output, on the inputs' device.
@@ -155,9 +162,9 @@ class CompiledModel:
         Raises:
             MissingDependencyError: PyTorch is not installed (``pip install 'armdyn[torch]'``).
         """
-        return python_export.namespace(self._request, "torch")
+        return python_export.namespace(self._request, "torch", frames)
 
-    def to_casadi(self):
+    def to_casadi(self, frames=None):
         """The model's functions as ``casadi.Function`` objects (SX), ``p`` last.
 
         As :meth:`to_jax`, with named inputs and outputs (column vectors); ``.map(N)`` for
@@ -166,7 +173,7 @@ class CompiledModel:
         Raises:
             MissingDependencyError: CasADi is not installed (``pip install 'armdyn[casadi]'``).
         """
-        return python_export.namespace(self._request, "casadi")
+        return python_export.namespace(self._request, "casadi", frames)
 
     @property
     def symbolic(self):

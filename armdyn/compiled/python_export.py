@@ -21,8 +21,9 @@ from armdyn.errors import InputError, MissingDependencyError
 # The frameworks: the package imported, and the extra of armdyn that installs it.
 FRAMEWORKS = {"jax": "jax", "torch": "torch", "casadi": "casadi"}
 
-_models: dict[str, Any] = {}  # request key -> PythonModel (derived once, printed per target)
-_texts: dict[tuple[str, str], str] = {}  # (request key, lang) -> module text
+# (request key, frames) -> PythonModel (derived once, printed per target)
+_models: dict[tuple[str, tuple], Any] = {}
+_texts: dict[tuple[str, tuple, str], str] = {}  # (request key, frames, lang) -> module text
 _lock = threading.Lock()
 
 
@@ -43,43 +44,63 @@ def framework(lang: str) -> types.ModuleType:
             f"install {FRAMEWORKS[lang]})") from exc
 
 
-def module_text(request: BuildRequest, lang: str) -> str:
+def frame_names(frames: Any) -> tuple:
+    """``frames=`` as a tuple of link names (None: none).
+
+    Raises:
+        InputError: not a list of names.
+    """
+    if frames is None:
+        return ()
+    if isinstance(frames, str) or not all(isinstance(f, str) for f in frames):
+        raise InputError(f"frames={frames!r}: give a list of link names, e.g. ['tool0']")
+    return tuple(dict.fromkeys(frames))
+
+
+def module_text(request: BuildRequest, lang: str, frames: tuple = ()) -> str:
     """The module of a model's build request for ``lang`` (derived once per process)."""
     # Deferred: SymEngine (about 65 ms), for generating only.
     from armdyn.codegen.python_module import PythonModel
 
-    key = (request.key, lang)
+    model_key = (request.key, frames)
+    key = (request.key, frames, lang)
     with _lock:
         if key not in _texts:
-            if request.key not in _models:
-                _models[request.key] = PythonModel(request.chain, request.method, request.space,
-                                                   request.parameters, request.joint_terms)
-            _texts[key] = _models[request.key].source(lang)
+            if model_key not in _models:
+                _models[model_key] = PythonModel(request.chain, request.method, request.space,
+                                                 request.parameters, request.joint_terms,
+                                                 frames)
+            _texts[key] = _models[model_key].source(lang)
         return _texts[key]
 
 
-def namespace(request: BuildRequest, lang: str) -> types.ModuleType:
+def namespace(request: BuildRequest, lang: str, frames: Any = None) -> types.ModuleType:
     """The model's functions for ``lang``, as a module object run from the generated text.
+
+    ``frames``: link names whose frame functions it has too.
 
     Raises:
         MissingDependencyError: the framework is not installed.
+        FrameNotFoundError: an unknown frame; InputError: frames of a parametric model.
     """
     framework(lang)
-    text = module_text(request, lang)
-    name = f"armdyn_{lang}_{request.chain.robot_name}_{request.key[:12]}"
+    chosen = frame_names(frames)
+    text = module_text(request, lang, chosen)
+    suffix = "_frames_" + "_".join(chosen) if chosen else ""
+    name = f"armdyn_{lang}_{request.chain.robot_name}_{request.key[:12]}{suffix}"
     filename = f"<armdyn {lang} export of {request.chain.robot_name}>"
     # Tracebacks and inspect.getsource show the generated lines.
     linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)
     module = types.ModuleType(name)
     module.__file__ = filename
     exec(compile(text, filename, "exec"), module.__dict__)  # noqa: S102 - armdyn's own text
-    if hasattr(module, "InputError"):
-        setattr(module, "InputError", InputError)  # a ValueError, as the standalone one
+    setattr(module, "InputError", InputError)  # a ValueError, as the standalone one
     return module
 
 
 def export_python(model: Any, path: str | Path, lang: str, parameters: Any = None,
-                  joint_terms: Any = None, method: str = "fast", option: str = "path=") -> Path:
+                  joint_terms: Any = None, method: str = "fast", option: str = "path=",
+                  frames: Any = None) -> Path:
     """Write the model as a standalone Python module for ``lang``; returns its path.
 
     Args:
@@ -90,10 +111,13 @@ def export_python(model: Any, path: str | Path, lang: str, parameters: Any = Non
         joint_terms: as ``arm.dynamics(joint_terms=...)``.
         method: the derivation, ``"fast"`` or ``"christoffel"``.
         option: how messages name ``path`` (``"path="``, or the command line's flag).
+        frames: link names whose frame functions the module has too (a model without
+            parameters).
 
     Raises:
         UsageError: the file cannot be written.
-        InputError: an unknown ``lang``, parameter or joint term.
+        InputError: an unknown ``lang``, parameter or joint term; frames with parameters.
+        FrameNotFoundError: an unknown frame.
     """
     # Deferred: SymEngine (about 65 ms), for generating only.
     from armdyn.codegen.python_module import module_source
@@ -105,6 +129,6 @@ def export_python(model: Any, path: str | Path, lang: str, parameters: Any = Non
     chosen = model.parameter_map(parameters) if parameters else None
     terms = model.joint_terms(joint_terms) or None
     text = module_source(model.chain, lang, method, model.parameter_space if chosen else None,
-                         chosen, terms)
+                         chosen, terms, frames=frame_names(frames))
     write_output(path, text, option)
     return path

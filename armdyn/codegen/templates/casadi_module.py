@@ -16,6 +16,10 @@ PARAMETERS: tuple = ()
 NOMINAL: tuple = ()
 # armdyn: end
 
+# Raised for a frame or reference that the module does not have (dyn.to_casadi() makes it
+# armdyn's InputError, a ValueError too).
+InputError = ValueError
+
 # The sizes of the Functions' inputs (column vectors).
 _SIZES = {"q": DOF, "dq": DOF, "ddq": DOF, "tau": DOF, "p": len(PARAMETERS)}
 
