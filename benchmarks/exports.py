@@ -104,7 +104,14 @@ def adam_figures(arm, count: int) -> dict | None:
 
 
 def casadi_figures(arm, dyn) -> dict:
-    """µs per call of the exported CasADi M and τ from Python, armdyn's C, Pinocchio."""
+    """µs per call of the exported CasADi M and τ from Python, armdyn's C, Pinocchio.
+
+    Four ways of calling each Function: the plain call with NumPy arrays (``usual``), its
+    buffer (``FastCall``: the SX virtual machine without conversions, ``buffer``), and both
+    of the jit-compiled Function (``compiled(f)``: ``jit_usual``, ``jit_buffer``); a
+    buffered call copies the state into the input arrays first. The seconds ``compiled``
+    takes (CasADi's C generation and gcc) and the virtual machine's instruction count.
+    """
     import casadi as ca
 
     ns = dyn.to_casadi()
@@ -123,10 +130,37 @@ def casadi_figures(arm, dyn) -> dict:
              [(model, data, x) for x in qp]),
             ("tau", ns.tau, dyn.tau, pin.rnea, list(zip(q, dq, ddq)),
              [(model, data, *s) for s in zip(qp, vp, ap)])):
-        timing = compare_per_call({"casadi": (casadi_f, args), "c": (ours, args),
-                                   "pinocchio": (pinocchio_f, pin_args)}, calls=3000)
+        start = time.perf_counter()
+        jit = ns.compiled(casadi_f)
+        compile_seconds = time.perf_counter() - start
+        candidates = {"casadi": (casadi_f, args), "jit_usual": (jit, args),
+                      "c": (ours, args), "pinocchio": (pinocchio_f, pin_args)}
+        for label, function in (("buffer", casadi_f), ("jit_buffer", jit)):
+            fast = ns.FastCall(function, [np.zeros(arm.dof) for _ in args[0]],
+                               [np.zeros(function.nnz_out(0))])
+            candidates[label] = (_buffered(fast), args)
+        timing = compare_per_call(candidates, calls=3000)
         out[name] = {label: t.median for label, t in timing.items()}
+        out[name]["compile_s"] = compile_seconds
+        out[name]["instructions"] = casadi_f.n_instructions()
+        fast = ns.FastCall(jit, [np.array(a) for a in args[0]], [np.zeros(jit.nnz_out(0))])
+        fast()
+        expected = np.asarray(ours(*args[0]), dtype=float)
+        out[name]["max_abs_difference"] = float(np.max(np.abs(
+            fast.outputs[0].reshape(expected.shape[::-1]).T - expected)))
     return out
+
+
+def _buffered(fast):
+    """A call of a FastCall that first copies its arguments into the input arrays."""
+    inputs = fast.inputs
+
+    def call(*arrays):
+        for target, array in zip(inputs, arrays):
+            target[:] = array
+        fast.run()
+
+    return call
 
 
 def torch_figures(arm, dyn, count: int) -> dict:
@@ -200,19 +234,27 @@ def markdown(results: dict) -> str:
             lines.append(f"| {robot} ({entry['dof']}) | {name} | {figure['jax_us']:.3f} | "
                          f"{figure['c_us']:.3f} | {_ratio(figure['jax_us'], figure['c_us'])} | "
                          f"{versus} | {figure['compile_s']:.2f} s |")
-    lines += ["", "| arm | quantity | CasADi µs/call | C µs/call | Pinocchio µs/call | "
-              "CasADi / adam's CasADi (target ≤ 0.1×) |", "|---|---|---|---|---|---|"]
+    lines += ["", "CasADi, one call from Python, µs (`f(q)`: the plain call with NumPy arrays; "
+              "`FastCall`: through the Function's buffer, the state copied into its input "
+              "arrays; `compiled(f)`: CasADi's jit with gcc -O1):", "",
+              "| arm | quantity | SX instructions | `f(q)` | `FastCall(f)` | `compiled(f)(q)` | "
+              "`FastCall(compiled(f))` | C | Pinocchio | fast path / adam's CasADi (target "
+              "≤ 0.1×) | compiled in |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():
         for name in ("M", "tau", "trivial_us"):
             if name == "trivial_us":
-                lines.append(f"| {robot} | a Function of 2 x (CasADi's own cost of a call) | "
-                             f"{entry['casadi'][name]:.2f} | | | |")
+                lines.append(f"| {robot} | a Function of 2 x (CasADi's own cost of a call) | | "
+                             f"{entry['casadi'][name]:.2f} | | | | | | | |")
                 continue
             figure = entry["casadi"][name]
-            versus = (f"{figure['casadi'] / ADAM_ISSUE['casadi_M_us']:.3f}× of adam 0.5's "
-                      "figure" if robot == "ur5" and name == "M" else "–")
-            lines.append(f"| {robot} | {name} | {figure['casadi']:.2f} | {figure['c']:.2f} | "
-                         f"{figure['pinocchio']:.2f} | {versus} |")
+            versus = (f"{figure['jit_buffer'] / ADAM_ISSUE['casadi_M_us']:.4f}× of adam 0.5's "
+                      f"{ADAM_ISSUE['casadi_M_us']} µs" if robot == "ur5" and name == "M"
+                      else "–")
+            lines.append(f"| {robot} | {name} | {figure['instructions']} | "
+                         f"{figure['casadi']:.2f} | {figure['buffer']:.2f} | "
+                         f"{figure['jit_usual']:.2f} | {figure['jit_buffer']:.2f} | "
+                         f"{figure['c']:.2f} | {figure['pinocchio']:.2f} | {versus} | "
+                         f"{figure['compile_s']:.1f} s |")
     lines += ["", "| arm | device (threads) | PyTorch τ µs/state | C batch µs/state | "
               "PyTorch / C (target ≤ 2×) |", "|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():

@@ -368,5 +368,9 @@ _USAGE = {
              "broadcasting; a ValueError says which).",
     "casadi": "casadi.Function objects (SX) with named inputs and outputs (column vectors of "
               "n entries; f.name_in(), f.name_out()), for Opti, nlpsol and acados; "
-              "f.map(N) evaluates N states given as the columns of (n, N) matrices.",
+              "f.map(N) evaluates N states given as the columns of (n, N) matrices. Fast calls "
+              "from Python: FastCall(f, inputs, outputs) evaluates f on arrays in place "
+              "(about 0.2 us of CasADi per call, where f(q) costs some 20 us converting "
+              "arrays), compiled(f) the same Function evaluated as machine code (CasADi's "
+              "jit with gcc).",
 }

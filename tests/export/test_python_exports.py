@@ -5,6 +5,7 @@ the regressor, the written module without armdyn, and bad input."""
 from __future__ import annotations
 
 import functools
+import shutil
 import subprocess
 import sys
 
@@ -274,6 +275,48 @@ def test_casadi_functions_have_named_inputs_and_outputs():
     assert ns.M.is_a("SXFunction")
     with pytest.raises(RuntimeError, match="dimension mismatch|mismatching shape"):
         ns.M(np.zeros(5))
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="CasADi's jit here runs gcc")
+def test_casadi_fast_calls():
+    """FastCall (the Function's buffer) of the plain and of the compiled (jit) Function gives
+    the C model's τ and C in place, for each new state written into its inputs; the compiled
+    Function is still SX (its jacobian is the analytic ∂τ/∂q); a wrong buffer is refused."""
+    dyn, ns = exported("ur5", "casadi")
+    q, dq, ddq = (x[-2:] for x in random_states(arm_of("ur5"), 2, seed=23))
+    for function in (ns.tau, ns.compiled(ns.tau)):
+        fast = ns.FastCall(function, [np.zeros(6) for _ in range(3)], [np.zeros(6)])
+        for s in range(2):
+            for target, value in zip(fast.inputs, (q[s], dq[s], ddq[s])):
+                target[:] = value
+            fast()
+            np.testing.assert_allclose(fast.outputs[0], dyn.tau(q[s], dq[s], ddq[s]),
+                                       rtol=RTOL, atol=RTOL * 100)
+    compiled = ns.compiled(ns.C)
+    out = np.zeros(36)
+    ns.FastCall(compiled, [q[0].copy(), dq[0].copy()], [out])()
+    np.testing.assert_allclose(out.reshape(6, 6).T, dyn.C(q[0], dq[0]), rtol=RTOL, atol=1e-12)
+    assert not np.allclose(out.reshape(6, 6), dyn.C(q[0], dq[0]), rtol=RTOL, atol=1e-12)
+    jitted = ns.compiled(ns.tau)
+    assert jitted.is_a("SXFunction") and jitted.name_in() == ["q", "dq", "ddq"]
+    x = ca.SX.sym("q", 6)
+    jacobian = ca.Function("J", [x], [ca.jacobian(jitted(x, dq[0], ddq[0]), x)])
+    np.testing.assert_allclose(np.array(jacobian(q[0])),
+                               dyn.tau_derivatives(q[0], dq[0], ddq[0])[0], rtol=1e-10,
+                               atol=1e-10)
+    with pytest.raises(InputError, match=r"q: a buffer of format 'l', 48 bytes; give 6 "
+                                         "contiguous float64 values"):
+        ns.FastCall(ns.M, [np.zeros(6, dtype=np.int64)], [np.zeros(36)])
+    with pytest.raises(InputError, match="M: a buffer .*288 bytes, read-only; give 36"):
+        ns.FastCall(ns.M, [np.zeros(6)], [_read_only(36)])
+    with pytest.raises(InputError, match="M: 2 inputs and 1 outputs; give 1 \\(q\\)"):
+        ns.FastCall(ns.M, [np.zeros(6), np.zeros(6)], [np.zeros(36)])
+
+
+def _read_only(size):
+    array = np.zeros(size)
+    array.setflags(write=False)
+    return array
 
 
 def test_torch_outputs_follow_the_inputs_device_and_autograd():
