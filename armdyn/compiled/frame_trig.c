@@ -5,7 +5,14 @@
    Cody-Waite with pi/2 in three parts (about 118 bits) to y0 + y1, |y0| <= pi/4, then
    fdlibm's polynomials __kernel_sin and __kernel_cos (under 1 ulp each), in GCC/Clang vector
    types (AVX where the flags allow it). Angles of magnitude 2^19 and more (where fn * pio2_1
-   would no longer be exact) go to libm's cos and sin instead. */
+   would no longer be exact) go to libm's cos and sin instead.
+
+   The reduction constants and the polynomials' coefficients are fdlibm's (e_rem_pio2.c,
+   k_sin.c, k_cos.c), whose notice says:
+   Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+   Developed at SunPro, a Sun Microsystems, Inc. business.
+   Permission to use, copy, modify, and distribute this software is freely granted, provided
+   that this notice is preserved. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
