@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import symengine as se
 
-from armdyn.chain import Chain, refuse_floating
+from armdyn.chain import Chain, is_virtual_free_flyer, refuse_floating
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import InputError
 from armdyn.methods import METHODS, check_method
@@ -113,7 +113,11 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
                                  let=lambda expr: program.let(expr, track=False))
     by_christoffel = method == "christoffel"
     # Christoffel symbols need ∂M/∂q, so only that method tracks derivatives.
-    kin = kinematics(model, program, track=by_christoffel)
+    # A free flyer's virtual chain is only ever evaluated with its six virtual joints at 0
+    # (armdyn.compiled.floating): their positions as numbers halve its kernels (Solo-12).
+    at_zero = (frozenset(range(6)) if is_virtual_free_flyer(chain) and not by_christoffel
+               and not names else frozenset())
+    kin = kinematics(model, program, track=by_christoffel, at_zero=at_zero)
     dq, ddq = kin.dq, kin.ddq
     if by_christoffel:
         M = christoffel.mass_matrix(model, program, kin, track=True)

@@ -82,13 +82,17 @@ class Kinematics:
         return self.world_inertias[i][min(a, b)][max(a, b)]
 
 
-def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics:
+def kinematics(chain: Chain, program: Program, track: bool = True,
+               at_zero: frozenset = frozenset()) -> Kinematics:
     """Forward kinematics and Jacobians of every body as named symbols.
 
     With ``track`` every symbol carries its derivatives ∂/∂q (needed for C by Christoffel
-    symbols); without, the program is plain straight-line code.
+    symbols); without, the program is plain straight-line code. ``at_zero``: joints whose
+    position is always 0 where the model is used (a free flyer's virtual joints): their q
+    (or cos q, sin q) are the numbers 0 (1, 0), so the expressions they enter simplify; their
+    rates stay inputs, and derivatives with respect to their positions are not the chain's.
     """
-    q, dq, ddq, cos_sin = _inputs(chain, program)
+    q, dq, ddq, cos_sin = _inputs(chain, program, at_zero)
 
     def let_all(values):
         return [program.let(v, track=track) for v in values]
@@ -101,12 +105,19 @@ def kinematics(chain: Chain, program: Program, track: bool = True) -> Kinematics
                       linear, angular, suffix)
 
 
-def _inputs(chain: Chain, program: Program):
-    """q, dq, ddq symbols and the (cos q_i, sin q_i) inputs of revolute joints."""
+def _inputs(chain: Chain, program: Program, at_zero: frozenset = frozenset()):
+    """q, dq, ddq symbols and the (cos q_i, sin q_i) inputs of revolute joints.
+
+    The joints of ``at_zero`` have the numbers q_i = 0 (cos q_i = 1, sin q_i = 0) instead.
+    """
     q, dq, ddq, cos_sin = [], [], [], {}
     for i, joint in enumerate(chain.joints):
         q_i = se.Symbol(f"q{i + 1}")
-        if joint.is_revolute:
+        if i in at_zero:
+            q_i = se.Integer(0)
+            if joint.is_revolute:
+                cos_sin[i] = (se.Integer(1), se.Integer(0))
+        elif joint.is_revolute:
             s_i = se.Symbol(f"s{i + 1}")
             c_i = program.input(f"c{i + 1}", {i: -s_i}, value=se.cos(q_i))
             program.input(f"s{i + 1}", {i: c_i}, value=se.sin(q_i))
