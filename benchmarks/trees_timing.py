@@ -221,7 +221,8 @@ def markdown(document: dict) -> str:
                   f"{len(document['robots'])} rows)."]
     machine, versions = document["machine"], document["versions"]
     lines += ["", f"Measured {document['date']} ({machine['cpu']}, {machine['cores']} cores, "
-              f"load average {document['load_average']:.1f} at the start; armdyn "
+              f"load average {document['load_average']:.1f} at the start of the last run, "
+              "whose rows replace those it measured; armdyn "
               f"{versions['armdyn']}, Pinocchio {versions['pinocchio']}, Python "
               f"{machine['python']}). Source: `benchmarks/results/trees.json`, written by "
               "`python benchmarks/trees_timing.py`."]
