@@ -19,7 +19,7 @@ from armdyn.compiled.model import CompiledModel
 from armdyn.compiled.quantities import DERIVATIVE_QUANTITIES, QUANTITIES, Quantity
 from armdyn.compiled.regressors import Regressors
 from armdyn.compiled.request import BuildRequest
-from armdyn.errors import InputError
+from armdyn.errors import BackendError, InputError
 
 
 class Dynamics(FrameMethods, CompiledModel):
@@ -259,10 +259,13 @@ class ParametricDynamics(CompiledModel):
 
     def __init__(self, request: BuildRequest, kernels, loader: Loader, timings: dict,
                  from_cache: bool):
-        parameter_map = request.parameters
+        parameter_map, space = request.parameters, request.space
+        if parameter_map is None or space is None:  # pragma: no cover - compile_dynamics
+            raise BackendError("internal error: a parametric model's build request without "
+                               "its parameters and their space")
         nominal = np.array(parameter_map.nominal, dtype=float)
         nominal.setflags(write=False)
-        self.space = request.space
+        self.space = space
         self.parameter_map = parameter_map
         self.parameters = list(parameter_map.inputs)
         self.nominal = nominal

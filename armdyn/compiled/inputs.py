@@ -28,8 +28,14 @@ class Inputs:
                  nominal: np.ndarray | None = None, continuous: tuple[str, ...] = ()):
         self.joint_names = joint_names
         self.dof = len(joint_names)
+        if parameters is not None and nominal is None:  # pragma: no cover - models give both
+            raise BackendError("internal error: a parametric model's inputs without the "
+                               "parameters' nominal values")
         self.parameters = parameters
         self.nominal = nominal
+        # the same, for the functions that run only with parameters (empty without them)
+        self._names: list[str] = parameters or []
+        self._nominal: np.ndarray = np.empty(0) if nominal is None else nominal
         self.continuous = tuple(continuous)
 
     @classmethod
@@ -134,8 +140,8 @@ class Inputs:
     def parameter_values(self, p) -> np.ndarray:
         """``p`` as float64 of shape (k,) or (N, k) (None: the nominal values)."""
         if p is None:
-            return self.nominal
-        k = len(self.parameters)
+            return self._nominal
+        k = len(self._names)
         try:
             array = np.asarray(p, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -143,7 +149,7 @@ class Inputs:
         if array.ndim in (1, 2) and array.shape[-1] == k:
             return np.ascontiguousarray(array)
         raise InputError(f"p has shape {array.shape}; expected ({k},) or (N, {k}) for the "
-                         f"parameters {', '.join(self.parameters[:4])}"
+                         f"parameters {', '.join(self._names[:4])}"
                          + (", ..." if k > 4 else ""))
 
     def run(self, kernels, name: str, shape: tuple, names: tuple, values: tuple, out=None,
@@ -196,7 +202,7 @@ class Inputs:
             rows = extra[0].reshape(-1, extra[0].shape[-1])  # one set, or one per state
             row = rows[min(state, rows.shape[0] - 1)]
             if not np.all(np.isfinite(row)):
-                bad = [name for name, v in zip(self.parameters, row) if not np.isfinite(v)]
+                bad = [name for name, v in zip(self._names, row) if not np.isfinite(v)]
                 raise InputError(f"p (state {state}) is not finite: {', '.join(bad)}")
         for name, array in zip(names, arrays):
             row = array.reshape(-1, self.dof)[state]
