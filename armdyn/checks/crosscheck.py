@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.chain import refuse_floating
+from armdyn.chain import refuse_floating, refuse_mimic
 from armdyn.checks.comparison import Comparison, compare_states
 from armdyn.checks.engines import CROSSCHECKED, ENGINES
 from armdyn.checks.junit import junit, suite_name
@@ -65,6 +65,7 @@ class CrosscheckReport:
     rtol: float
     atol: float
     engines: list
+    span: str = ""  # what is modelled, as Chain.span says it
 
     @property
     def passed(self) -> bool:
@@ -73,8 +74,9 @@ class CrosscheckReport:
 
     def table(self) -> str:
         """One line per engine and quantity, each failure explained, and a verdict."""
+        span = self.span or f"{self.base} -> {self.tip}"
         lines = [f"armdyn {__version__} crosscheck: {self.robot} ({len(self.joint_names)} joints, "
-                 f"{self.base} -> {self.tip}), {self.samples} random states + hand-picked "
+                 f"{span}), {self.samples} random states + hand-picked "
                  f"(seed {self.seed}), tolerance {self.atol:.0e} + {self.rtol:.0e}*|ref|"]
         for engine in self.engines:
             label = f"{engine.engine} {engine.version}"
@@ -183,6 +185,7 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
         MissingDependencyError: an engine is not installed.
     """
     refuse_floating(arm.chain, "crosscheck")
+    refuse_mimic(arm.chain, "crosscheck")
     if samples < 0:
         raise InputError(f"samples must be >= 0, got {samples}")
     check_tolerances(rtol, atol)
@@ -194,7 +197,8 @@ def crosscheck(arm, engines=ENGINES, samples: int = DEFAULT_CROSSCHECK_SAMPLES, 
     ours = _armdyn_values(dynamics, states)
     results = [_engine_result(name, arm, states, ours, rtol, atol) for name in engines]
     return CrosscheckReport(source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base,
-                            tip=arm.chain.tip, joint_names=list(arm.joint_names),
+                            tip=arm.chain.tip, span=arm.chain.span,
+                            joint_names=list(arm.joint_names),
                             samples=samples, seed=seed, rtol=rtol, atol=atol, engines=results)
 
 
@@ -276,7 +280,7 @@ def _where(arm, link: str) -> str:
     if excess <= 0.0:
         return ""
     return (f" (its largest principal moment exceeds the sum of the other two by {excess:.1e} of "
-            "the trace, within armdyn's round-off floor of 1e-6)")
+            "the trace, within the 1e-6 of the trace armdyn accepts as round-off)")
 
 
 def _disagreement(engine: str, arm, comparisons: dict) -> str:

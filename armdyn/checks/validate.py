@@ -33,7 +33,9 @@ from armdyn.errors import (
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "DEFAULT_SAMPLES", "DEFAULT_SEED", "FORWARD",
            "JSON_SCHEMA", "QuantityResult", "REFERENCES", "VALIDATED", "VALIDATED_DERIVATIVES",
            "VALIDATED_FRAMES", "ValidationReport", "check_samples", "check_tolerances",
-           "explain_forward_dynamics", "frame_results", "make_report", "quantity_result",
+           "checked_frame_names",
+           "explain_forward_dynamics", "frame_labels", "frame_results", "frame_values",
+           "make_report", "quantity_result",
            "reference_values", "refuse_massless_joints", "validate"]
 
 # Both sides are exact in double precision (measured here: agreement to ~1e-15 relative
@@ -140,7 +142,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     if terms is not None and parameters:
         raise InputError("validate: joint terms and parameters together are not compared "
                          "with Pinocchio; validate them one at a time")
-    frame_names = _frame_names(arm, frames)
+    frame_names = checked_frame_names(arm, frames)
     if frame_names and parameters:
         raise InputError("validate: frames of a parametric model are not compared with "
                          "Pinocchio yet; validate the frames without parameters")
@@ -148,8 +150,8 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
         backend, parameters=parameters, joint_terms=terms)
     parameter_map = getattr(dynamics, "parameter_map", None)
     # A model passed as ``dynamics`` may have no derivative functions: then only the six
-    # quantities are compared.
-    derivatives = derivatives and hasattr(dynamics, "tau_derivatives")
+    # quantities are compared; so with mimic joints (Pinocchio 4.1 has no mimic derivatives).
+    derivatives = derivatives and hasattr(dynamics, "tau_derivatives") and not arm.chain.mimic
     states, refs = reference_values(arm, samples, seed, parameter_map, derivatives=derivatives,
                                     joint_terms=terms)
     q, dq, ddq, taus = states["q"], states["dq"], states["ddq"], states["tau"]
@@ -180,7 +182,7 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
     return report
 
 
-def _frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
+def checked_frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
     """``frames`` as a list of link names, checked (FrameNotFoundError names the closest)."""
     if frames is None:
         return []
@@ -196,12 +198,14 @@ def _frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
     return list(dict.fromkeys(frames))
 
 
-def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,
-                  atol: float) -> list[QuantityResult]:
-    """Per frame, placement, Jacobian and drift at ``states`` against Pinocchio's.
+def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> dict:
+    """Per frame, placement, Jacobian (world axes) and drift of armdyn and of Pinocchio.
 
-    Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
-    placements depend on the first joint's place in the root frame).
+    Returns:
+        ``{"armdyn" | "pinocchio": {frame: {"placement": (S, 4, 4), "jacobian": (S, 6, n),
+        "drift": (S, 6)}}}`` at the S states ``states["q"]``, ``states["dq"]`` (ddq = 0).
+        Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
+        placements depend on the first joint's place in the root frame).
     """
     import pinocchio as pin  # ~0.1 s, as the reference needs it anyway
 
@@ -212,13 +216,13 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
     model, data = ref.model, ref.data
     q, dq = states["q"], states["dq"]
     aligned = pin.LOCAL_WORLD_ALIGNED
-    F.frame_kernels(dynamics).prepare([(name, kind, reference) for name in frames
-                                       for kind, reference in (
-                                           ("placement", None),
-                                           ("jacobian", "local_world_aligned"),
-                                           ("classical", "local_world_aligned"))])
-    labels = [str(i) for i in range(max(6, arm.dof))]  # entries of 4 × 4 and 6 × n arrays
-    results = []
+    # Mimic joints: the frame functions are those of the independent joints' model, mapped
+    model_frames: Any = dynamics
+    F.frame_kernels(model_frames.model if arm.chain.mimic else dynamics).prepare(
+        [(name, kind, reference) for name in frames
+         for kind, reference in (("placement", None), ("jacobian", "local_world_aligned"),
+                                 ("classical", "local_world_aligned"))])
+    values: dict[str, dict] = {"armdyn": {}, "pinocchio": {}}
     for name in frames:
         i = frame_id(model, name)
         theirs: dict[str, list] = {"placement": [], "jacobian": [], "drift": []}
@@ -231,12 +235,38 @@ def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rt
             pin.forwardKinematics(model, data, qp, vp, zero)
             theirs["drift"].append(pin.getFrameClassicalAcceleration(model, data, i,
                                                                      aligned).vector.copy())
-        ours = {"placement": F.placement(dynamics, q, name),
+        values["pinocchio"][name] = {k: np.array(v, dtype=float) for k, v in theirs.items()}
+        if arm.chain.mimic:  # MimicDynamics' frame methods, mapped
+            values["armdyn"][name] = {
+                "placement": model_frames.placement(q, name),
+                "jacobian": model_frames.jacobian(q, name),
+                "drift": model_frames.acceleration(q, dq, np.zeros_like(dq), name)}
+        else:  # the functions on the model itself (its own chain's frames)
+            values["armdyn"][name] = {
+                "placement": F.placement(dynamics, q, name),
                 "jacobian": F.jacobian(dynamics, q, name),
                 "drift": F.acceleration(dynamics, q, dq, np.zeros_like(dq), name)}
+    return values
+
+
+def frame_labels(arm: Arm) -> list[str]:
+    """Names of the entries of a frame quantity's axes (4 × 4, 6 × n, 6): their indices."""
+    return [str(i) for i in range(max(6, arm.dof))]
+
+
+def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,
+                  atol: float) -> list[QuantityResult]:
+    """Per frame, placement, Jacobian and drift at ``states`` against Pinocchio's.
+
+    The values of :func:`frame_values`.
+    """
+    values = frame_values(arm, dynamics, frames, states)
+    labels = frame_labels(arm)
+    results = []
+    for name in frames:
+        ours, theirs = values["armdyn"][name], values["pinocchio"][name]
         for quantity, reference in VALIDATED_FRAMES:
-            comparison = compare_states(ours[quantity], np.array(theirs[quantity]), rtol, atol,
-                                        labels)
+            comparison = compare_states(ours[quantity], theirs[quantity], rtol, atol, labels)
             results.append(QuantityResult(
                 name=f"{name} {quantity}", reference=reference,
                 max_abs_error=comparison.max_abs, max_rel_error=comparison.max_rel,
@@ -305,10 +335,10 @@ def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, 
     """The :class:`ValidationReport` of ``results`` (one per quantity) at ``states``."""
     return ValidationReport(
         source=arm.source, robot=arm.chain.robot_name, base=arm.chain.base, tip=arm.chain.tip,
-        joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256, samples=samples,
-        seed=seed, rtol=rtol, atol=atol, quantities=results, states=states, versions=versions(),
-        xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()}, model=model,
-        parameters=list(parameters or []),
+        span=arm.chain.span, joint_names=list(arm.joint_names), urdf_sha256=arm.urdf_sha256,
+        samples=samples, seed=seed, rtol=rtol, atol=atol, quantities=results, states=states,
+        versions=versions(), xacro_args={str(k): str(v) for k, v in (xacro_args or {}).items()},
+        model=model, parameters=list(parameters or []),
         allow_nonphysical=bool(getattr(arm, "allow_nonphysical", False)))
 
 

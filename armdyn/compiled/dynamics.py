@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from armdyn.compiled.families import EnergyRegressors, Loader
+from armdyn.compiled.frame_parametric import ParametricFrameMethods
 from armdyn.compiled.frames import FrameMethods, ddq_with_wrenches, tau_with_wrenches
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.model import CompiledModel
@@ -107,8 +108,8 @@ class Dynamics(FrameMethods, CompiledModel):
                 try:
                     table = self._frame_fast["wrench"][wrench_reference]
                     tau = self.tau(q, dq, ddq)
-                    for name, wrench in wrenches.items():
-                        tau = table[name](q, tau, wrench)
+                    for name, wrench in wrenches.items():  # in place: τ is this call's own
+                        tau = table[name](q, tau, wrench, tau)
                     if tau is not None:
                         return tau
                 except (KeyError, TypeError):
@@ -235,7 +236,7 @@ class Dynamics(FrameMethods, CompiledModel):
                 f"method={self.method!r})")
 
 
-class ParametricDynamics(CompiledModel):
+class ParametricDynamics(ParametricFrameMethods, CompiledModel):
     """A compiled model whose URDF numbers named in ``parameters`` are inputs too.
 
     As :class:`Dynamics`, but every function takes them as its last argument ``p`` before

@@ -37,6 +37,12 @@ import symengine as se
 
 from armdyn.chain import Chain, Frame
 from armdyn.symbolic.kinematics import _inputs, body_frames
+from armdyn.symbolic.parametric import (
+    link_pose,
+    parameter_symbols,
+    parametric_chain,
+    urdf_expressions,
+)
 from armdyn.symbolic.program import Program
 from armdyn.symbolic.vectors import (
     ZERO,
@@ -101,23 +107,43 @@ def _time_derivative(program: Program, expr, dq):
     return program.let(sum((d * dq[k] for k, d in derivative.items()), ZERO), track=False)
 
 
-def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
-    """The kinematics of a frame fixed to a moving body (``frame.body`` ≥ 0) as symbols."""
-    program = Program()
+def frame_expressions(chain: Chain, frame: Frame, program: Program | None = None,
+                      pose: tuple | None = None, origin: list | None = None) -> FrameExpressions:
+    """The kinematics of a frame fixed to a moving body (``frame.body`` ≥ 0) as symbols.
+
+    A parametric model's chain (:func:`parametric_frame_expressions`) gives its ``program``,
+    the frame's ``pose`` (R, t) in its body and the first joint's ``origin`` o_0 as
+    expressions; by default they are the frame's and the chain's numbers.
+    """
+    program = program or Program()
     q, dq, ddq, cos_sin = _inputs(chain, program)
     n, b = chain.dof, frame.body
     rotations, positions, axes, origins = _bodies(chain, program, cos_sin, q, b)
+    rotation, translation = pose or (frame.rotation, frame.translation)
     R = [[program.let(v) for v in row]
-         for row in matmul(rotations[b], matrix(frame.rotation))]
+         for row in matmul(rotations[b], matrix(rotation))]
     p = [program.let(v) for v in add(positions[b], matvec(rotations[b],
-                                                          vector(frame.translation)))]
-    o0 = vector(first_origin(chain))
+                                                          vector(translation)))]
+    o0 = vector(first_origin(chain)) if origin is None else origin
     p_root = [program.let(o + v, track=False) for o, v in zip(o0, p)]
     one = se.Integer(1)
     placement = [R[0] + [p_root[0]], R[1] + [p_root[1]], R[2] + [p_root[2]],
                  [ZERO, ZERO, ZERO, one]]
-    aligned, world = [], []  # columns [linear; angular]
-    for j in range(n):
+    columns = _columns(chain, program, b, R, p, o0, axes, origins)
+    jacobian = {ref: [[cols[j][r] for j in range(n)] for r in range(6)]
+                for ref, cols in columns.items()}
+    velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
+                      for r in range(6)] for ref, J in jacobian.items()}
+    rate = _rates(program, R, jacobian, columns["local"], velocity["local"][3:], dq)
+    spatial, classical = _accelerations(program, jacobian, rate, velocity, dq, ddq)
+    return FrameExpressions(program, q, dq, ddq, placement, jacobian, rate, velocity, spatial,
+                            classical)
+
+
+def _columns(chain: Chain, program: Program, b: int, R, p, o0, axes, origins) -> dict:
+    """{reference: n columns [linear; angular]} of the Jacobian of a frame of body b at (R, p)."""
+    aligned, world = [], []
+    for j in range(chain.dof):
         if not chain.supported(j, b):  # j does not move body b (j > b, or another branch)
             aligned.append([ZERO] * 6)
             world.append([ZERO] * 6)
@@ -132,16 +158,19 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
             world.append(axes[j] + [ZERO] * 3)
     local = [[program.let(v) for v in transpose_times(R, c[:3]) + transpose_times(R, c[3:])]
              for c in aligned]
-    columns = {"local": local, "world": world, "local_world_aligned": aligned}
-    jacobian = {ref: [[cols[j][r] for j in range(n)] for r in range(6)]
-                for ref, cols in columns.items()}
-    velocity = {ref: [program.let(sum((J[r][j] * dq[j] for j in range(n)), ZERO))
-                      for r in range(6)] for ref, J in jacobian.items()}
+    return {"local": local, "world": world, "local_world_aligned": aligned}
+
+
+def _rates(program: Program, R, jacobian: dict, local: list, omega: list, dq: list) -> dict:
+    """{reference: J̇ (6 × n)}: forward mode for world and aligned; local from the aligned.
+
+    ``local``: the local Jacobian's columns; ``omega``: the local angular velocity.
+    """
+    n = len(dq)
     rate = {ref: [[_time_derivative(program, J[r][j], dq) for j in range(n)] for r in range(6)]
             for ref, J in jacobian.items() if ref != "local"}
     # d/dt (Rᵀ J_aligned) = Rᵀ J̇_aligned − ω_local × J_local, half by half (Ṙ = [ω]× R):
     # far cheaper than forward mode through Rᵀ.
-    omega = velocity["local"][3:]
     aligned_rate = rate["local_world_aligned"]
     rate["local"] = [[None] * n for _ in range(6)]
     for j in range(n):
@@ -150,6 +179,13 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
             carried = cross(omega, [local[j][half + r] for r in range(3)])
             for r in range(3):
                 rate["local"][half + r][j] = program.let(turned[r] - carried[r], track=False)
+    return rate
+
+
+def _accelerations(program: Program, jacobian: dict, rate: dict, velocity: dict, dq: list,
+                   ddq: list) -> tuple[dict, dict]:
+    """({reference: spatial acceleration}, {reference: classical acceleration}), 6 each."""
+    n = len(dq)
 
     def combine(J, dJ):
         return [program.let(sum((J[r][j] * ddq[j] + dJ[r][j] * dq[j] for j in range(n)), ZERO),
@@ -167,8 +203,36 @@ def frame_expressions(chain: Chain, frame: Frame) -> FrameExpressions:
         extra = cross(w[3:], w[:3])
         classical[ref] = [program.let(a + e, track=False)
                           for a, e in zip(spatial[ref][:3], extra)] + spatial[ref][3:]
-    return FrameExpressions(program, q, dq, ddq, placement, jacobian, rate, velocity, spatial,
-                            classical)
+    return spatial, classical
+
+
+def parametric_frame_expressions(chain: Chain, space, parameters, frame: Frame):
+    """A frame's kinematics with the URDF numbers of ``parameters`` as symbols p0, p1, ….
+
+    Joint origins among them move the frame (through the bodies' joints, and through the
+    fixed joints between the frame's link and its body's first link).
+
+    Args:
+        chain: the chain; space: its :class:`~armdyn.description.ParameterSpace`;
+        parameters: a :class:`~armdyn.description.ParameterMap` (the model's inputs).
+        frame: a frame of a moving body.
+
+    Returns:
+        (:class:`FrameExpressions`, the symbols p0 … p<k-1>).
+    """
+    program = Program()
+    symbols = parameter_symbols(len(parameters.inputs))
+    expressions = urdf_expressions(parameters, symbols)
+
+    def let(expr):
+        return program.let(expr, track=False)
+
+    model = parametric_chain(chain, space, expressions, let=let)
+    pose = link_pose(chain.bodies[frame.body], space, expressions, frame.name)
+    first = model.joints[0].origin_translation
+    origin = [let(v) for v in add(matvec(matrix(chain.base_rotation), vector(first)),
+                                  vector(chain.base_translation))]
+    return frame_expressions(model, frame, program, pose, origin), symbols
 
 
 @dataclass

@@ -193,3 +193,53 @@ def test_drift_on_a_tree():
         J = pin.computeFrameJacobian(model, data, ref.to_q(q), i, pin.LOCAL_WORLD_ALIGNED)
         close(dyn.jacobian(q, frame), np.asarray(J)[:, ref.v_index], f"J {frame}")
     assert arm.with_payload("panda_hand", 1.0).chain.tips == arm.chain.tips
+
+
+def test_results_held_are_never_reused():
+    """A result the caller still holds (by name, through a view, a weak reference or a
+    buffer) keeps its values when later calls reuse the arrays of dropped results."""
+    import weakref
+
+    dyn = fresh("ur5")
+    states = np.random.default_rng(5).uniform(-2, 2, (9, 6))
+    kept = dyn.jacobian(states[0], "tool0")
+    weak_result = dyn.jacobian(states[1], "tool0")  # the kernel's two spares: these two
+    weak, weak_copy = weakref.ref(weak_result), weak_result.copy()
+    del weak_result
+    dyn.jacobian(states[2], "tool0")  # neither spare is free: a new array
+    assert weak() is not None
+    np.testing.assert_array_equal(weak(), weak_copy)
+    view = dyn.jacobian(states[3], "tool0")[0]
+    buffer = memoryview(dyn.jacobian(states[4], "tool0"))
+    reshaped = dyn.jacobian(states[5], "tool0")
+    reshaped.shape = (36,)
+    del reshaped
+    for state in states[6:]:  # dropped at once: these may reuse arrays
+        dyn.jacobian(state, "tool0")
+    expected = [F.jacobian(dyn, x.tolist(), "tool0") for x in states]  # the checked path
+    np.testing.assert_array_equal(kept, expected[0])
+    np.testing.assert_array_equal(weak_copy, expected[1])
+    np.testing.assert_array_equal(view, expected[3][0])
+    np.testing.assert_array_equal(np.asarray(buffer), expected[4])
+    for state, values in zip(states, expected):  # every new result: its state's, its shape
+        result = dyn.jacobian(state, "tool0")
+        np.testing.assert_array_equal(result, values)
+        assert result.shape == (6, 6)
+
+
+def test_joint_cosines_and_sines_to_libm():
+    """The kernels' own cos and sin of the joint angles (frame_trig.c, four at a time) are
+    libm's to 2 ulp: random angles, multiples of pi/2 and angles just beside them, tiny and
+    signed zeros, and beyond 2^19 (where libm's are called)."""
+    dyn = armdyn.load_urdf("urdf/pendulum.urdf").dynamics()  # R(q) = Ry(q) for link1
+    rng = np.random.default_rng(11)
+    k = np.arange(-400, 401)
+    angles = np.concatenate([rng.uniform(-100, 100, 4000), rng.uniform(-4, 4, 4000),
+                             k * (np.pi / 2), k * (np.pi / 2) + rng.uniform(-1e-9, 1e-9, k.size),
+                             [0.0, -0.0, 1e-300, -5e-324, 2.0 ** 19 - 1, 2.0 ** 19, 1e7, -3e9]])
+    R = dyn.placement(angles[:, None], "link1")[:, :3, :3]
+    for got, expected in ((R[:, 0, 0], np.cos(angles)), (R[:, 0, 2], np.sin(angles))):
+        error = np.abs(got - expected) / np.spacing(np.abs(expected))
+        assert error.max() <= 2, f"angle {angles[error.argmax()]!r}: {error.max():.2f} ulp"
+    one = [dyn.placement(np.array([x]), "link1") for x in angles[:50]]  # the one-state entry
+    np.testing.assert_array_equal(np.array(one), dyn.placement(angles[:50, None], "link1"))
