@@ -249,18 +249,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
     document = {
         "schema": SCHEMA,
         "format_version": FORMAT_VERSION,
-        # The file's name only: the snapshot's bytes do not depend on where it was made.
-        "inputs": {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
-                   "base": chain.base, "tip": chain.tip,
-                   # a tree's end links: loading with tips= gives the same joints again
-                   **({"tips": list(chain.tips)} if chain.tips else {}),
-                   "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
-                   "samples": int(samples), "seed": int(seed),
-                   **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
-                   **({"joint_terms": joint_terms_record(terms)} if terms else {}),
-                   **({"frames": frame_names} if frame_names else {}),
-                   **({"allow_nonphysical": True}
-                      if getattr(arm, "allow_nonphysical", False) else {})},
+        "inputs": _inputs_block(arm, xacro_args, samples, seed, chosen, terms, frame_names),
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
         "versions": library_versions(arm),
@@ -268,15 +257,38 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         "states": {k: states[k].tolist() for k in ("q", "dq", "ddq")},
     }
     for source in SOURCES:
-        block: dict[str, Any] = {name: values[source][name].tolist()
-                                 for name in SNAPSHOT_QUANTITIES}
-        if frame_names:
-            block["frames"] = {frame: {quantity: framed[source][frame][quantity].tolist()
-                                       for quantity in FRAME_QUANTITIES}
-                               for frame in frame_names}
-        document[source] = block
+        document[source] = _values_block(values[source], framed.get(source), frame_names)
     document["checksum"] = checksum(document)
     return document
+
+
+def _inputs_block(arm: Arm, xacro_args: dict | None, samples: int, seed: int,
+                  chosen: ParameterMap | None, terms: JointTerms | None,
+                  frame_names: list[str]) -> dict:
+    """The snapshot's ``inputs``: what it was made from, enough to make it again."""
+    chain = arm.chain
+    # The file's name only: the snapshot's bytes do not depend on where it was made.
+    return {"urdf": Path(arm.source).name, "urdf_sha256": arm.urdf_sha256,
+            "base": chain.base, "tip": chain.tip,
+            # a tree's end links: loading with tips= gives the same joints again
+            **({"tips": list(chain.tips)} if chain.tips else {}),
+            "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
+            "samples": int(samples), "seed": int(seed),
+            **({"parameters": parameter_record(chosen)} if chosen is not None else {}),
+            **({"joint_terms": joint_terms_record(terms)} if terms else {}),
+            **({"frames": frame_names} if frame_names else {}),
+            **({"allow_nonphysical": True}
+               if getattr(arm, "allow_nonphysical", False) else {})}
+
+
+def _values_block(values: dict, framed: dict | None, frame_names: list[str]) -> dict[str, Any]:
+    """One source's values (armdyn's or Pinocchio's) as JSON lists, with its frames'."""
+    block: dict[str, Any] = {name: values[name].tolist() for name in SNAPSHOT_QUANTITIES}
+    if frame_names and framed is not None:
+        block["frames"] = {frame: {quantity: framed[frame][quantity].tolist()
+                                   for quantity in FRAME_QUANTITIES}
+                           for frame in frame_names}
+    return block
 
 
 def joint_terms_record(terms: JointTerms) -> dict:
