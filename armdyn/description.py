@@ -214,6 +214,21 @@ class ParameterMap:
         names = tuple(names)
         return cls(names, tuple(float(v) for v in space.values(names)))
 
+    @classmethod
+    def chosen(cls, names: ParameterMap | Iterable[str], space: ParameterSpace | None,
+               argument: str) -> tuple[ParameterMap, ParameterSpace]:
+        """``names`` as a map (a map as it is; names each an input), and the space they are in.
+
+        Args:
+            names: a map, or names of URDF parameters of ``space``.
+            space: the chain's parameters; None is refused, naming ``argument``
+                (``"derive: names="``), since no names can be read without it.
+        """
+        if space is None:
+            raise InputError(f"{argument} needs the chain's parameters as space= "
+                             "(arm.parameter_space, or armdyn.urdf.parameter_space(chain, urdf))")
+        return (names if isinstance(names, ParameterMap) else cls.of_names(space, names)), space
+
     @property
     def urdf_names(self) -> tuple:
         """The URDF parameters the inputs set."""

@@ -78,11 +78,7 @@ def compile_dynamics(chain: Chain, backend: str | None = None, method: str = "fa
         return MimicDynamics(chain, compile_dynamics(chain.independent(), backend, method))
     chosen = backend_choice.choose_backend(backend, method)
     if parameters:
-        if space is None:
-            raise InputError("compile_dynamics: parameters= needs the chain's parameters as "
-                             "space= (arm.parameter_space)")
-        if not isinstance(parameters, ParameterMap):
-            parameters = ParameterMap.of_names(space, parameters)
+        parameters, space = ParameterMap.chosen(parameters, space, "compile_dynamics: parameters=")
     request = BuildRequest(chain, chosen, method, "model", joint_terms or None,
                            space if parameters else None, parameters or None)
     try:

@@ -20,7 +20,6 @@ import symengine as se
 
 from armdyn.chain import Chain, refuse_floating, refuse_mimic
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
-from armdyn.errors import InputError
 from armdyn.methods import METHODS, check_method
 from armdyn.symbolic import christoffel, recursive
 from armdyn.symbolic.christoffel import gravity
@@ -104,11 +103,7 @@ def derive(chain: Chain, method: str = "fast", space: ParameterSpace | None = No
     symbols = parameter_symbols(0)
     model = chain
     if names:
-        if space is None:
-            raise InputError("derive: names= needs the chain's parameters as space= "
-                             "(arm.parameter_space, or armdyn.urdf.parameter_space(chain, urdf))")
-        if not isinstance(names, ParameterMap):
-            names = ParameterMap.of_names(space, names)
+        names, space = ParameterMap.chosen(names, space, "derive: names=")
         symbols = parameter_symbols(len(names.inputs))
         model = parametric_chain(chain, space, urdf_expressions(names, symbols),
                                  let=lambda expr: program.let(expr, track=False))
