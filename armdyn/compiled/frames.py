@@ -21,6 +21,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+from armdyn.chain import FREE_FLYER
+from armdyn.compiled.frame_floating import floating_jacobian, floating_placement
 from armdyn.compiled.frame_inputs import (
     call_lambdify,
     check_reference,
@@ -59,6 +61,8 @@ def placement(dyn, q, frame: str, out=None) -> np.ndarray:
     Raises:
         FrameNotFoundError: an unknown frame; InputError: a bad q or out.
     """
+    if _free_flyer(dyn):
+        return floating_placement(dyn, q, frame, out)
     return evaluate(dyn, frame, "placement", None, ("q",), (q,), (4, 4), out)
 
 
@@ -75,8 +79,15 @@ def jacobian(dyn, q, frame: str, reference: str = "local_world_aligned", out=Non
     Returns:
         shape (6, n) or (N, 6, n): m/rad or m/m (linear rows), 1 or 0 (angular rows).
     """
+    if _free_flyer(dyn):
+        return floating_jacobian(dyn, q, frame, reference, out)
     reference = check_reference(reference)
     return evaluate(dyn, frame, "jacobian", reference, ("q",), (q,), (6, dyn.dof), out)
+
+
+def _free_flyer(dyn) -> bool:
+    """Whether ``dyn`` is a robot on a free flyer (placement and jacobian then map it)."""
+    return dyn.chain.root_joint == FREE_FLYER
 
 
 def velocity(dyn, q, dq, frame: str, reference: str = "local_world_aligned", out=None):

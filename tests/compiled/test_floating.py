@@ -218,7 +218,8 @@ def _refused_calls(arm, tmp_path):
             "identify": lambda: identify(arm, "measured.csv"),
             "inertial_parameters": arm.inertial_parameters,
             "base_parameters": arm.base_parameters,
-            "frames": lambda: frames.placement(dyn, dyn.neutral(), "link1"),
+            # placement and jacobian are modelled (tests/compiled/test_frame_floating.py)
+            "frames": lambda: frames.velocity(dyn, dyn.neutral(), np.zeros(dyn.nv), "link1"),
             "derive": lambda: derive(arm.chain),
             "compile_dynamics": lambda: compile_dynamics(arm.chain)}
 
