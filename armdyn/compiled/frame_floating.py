@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 
 from armdyn.chain import Frame, link_frames
-from armdyn.compiled.floating import QUATERNION_TOL, rotation_matrices
+from armdyn.compiled.floating import QUATERNION_TOL
 from armdyn.compiled.frame_inputs import check_reference, shaped
 from armdyn.compiled.frame_kernels import frame_kernels
 from armdyn.errors import FrameNotFoundError, InputError
@@ -75,10 +75,23 @@ def _configuration(dyn, q) -> tuple[np.ndarray, np.ndarray, bool]:
     return Q, virtual, array.ndim == 1
 
 
+def _rotations(quaternions: np.ndarray) -> np.ndarray:
+    """R (N, 3, 3) of unit quaternions (N, 4) as [qx, qy, qz, qw], as Pinocchio's.
+
+    Written here so as to depend on floating.py's public names only.
+    """
+    x, y, z, w = quaternions.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)],
+        axis=-2)
+
+
 def _placements(dyn, Q, virtual, frame) -> np.ndarray:
     """The frame in the world, (N, 4, 4): the base pose times the frame in the base frame."""
     base = np.zeros((Q.shape[0], 4, 4))
-    base[:, :3, :3] = rotation_matrices(Q[:, 3:7])
+    base[:, :3, :3] = _rotations(Q[:, 3:7])
     base[:, :3, 3] = Q[:, :3]
     base[:, 3, 3] = 1.0
     local = np.asarray(dyn.model.placement(virtual, frame.name)).reshape(-1, 4, 4)
