@@ -238,11 +238,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
     states = sample_states(arm, samples, seed)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
     framed = frame_values(arm, dynamics, frame_names, states) if frame_names else {}
-    for source in SOURCES:
-        for name in SNAPSHOT_QUANTITIES:
-            if not np.all(np.isfinite(values[source][name])):
-                raise InputError(f"{arm.source}: {SOURCE_LABELS[source]}'s {name} is not finite "
-                                 "at some state; no snapshot written")
+    _check_finite(arm, values)
     chain = arm.chain
     document = {
         "schema": SCHEMA,
@@ -266,15 +262,27 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         "states": {k: states[k].tolist() for k in ("q", "dq", "ddq")},
     }
     for source in SOURCES:
-        block: dict[str, Any] = {name: values[source][name].tolist()
-                                 for name in SNAPSHOT_QUANTITIES}
-        if frame_names:
-            block["frames"] = {frame: {quantity: framed[source][frame][quantity].tolist()
-                                       for quantity in FRAME_QUANTITIES}
-                               for frame in frame_names}
-        document[source] = block
+        document[source] = _values_block(values[source], framed.get(source, {}))
     document["checksum"] = checksum(document)
     return document
+
+
+def _check_finite(arm: Arm, values: dict) -> None:
+    """Refuse to record a quantity that is not finite at some state (InputError)."""
+    for source in SOURCES:
+        for name in SNAPSHOT_QUANTITIES:
+            if not np.all(np.isfinite(values[source][name])):
+                raise InputError(f"{arm.source}: {SOURCE_LABELS[source]}'s {name} is not finite "
+                                 "at some state; no snapshot written")
+
+
+def _values_block(values: dict, framed: dict) -> dict:
+    """One library's block: M, C, g, tau, and ``frames`` when frames were recorded."""
+    block: dict[str, Any] = {name: values[name].tolist() for name in SNAPSHOT_QUANTITIES}
+    if framed:
+        block["frames"] = {frame: {quantity: framed[frame][quantity].tolist()
+                                   for quantity in FRAME_QUANTITIES} for frame in framed}
+    return block
 
 
 def joint_terms_record(terms: JointTerms) -> dict:
