@@ -240,11 +240,7 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
     states = sample_states(arm, samples, seed)
     values = evaluate(arm, states, dynamics, PinocchioReference(arm, joint_terms=terms))
     framed = frame_values(arm, dynamics, frame_names, states) if frame_names else {}
-    for source in SOURCES:
-        for name in SNAPSHOT_QUANTITIES:
-            if not np.all(np.isfinite(values[source][name])):
-                raise InputError(f"{arm.source}: {SOURCE_LABELS[source]}'s {name} is not finite "
-                                 "at some state; no snapshot written")
+    _check_finite(arm, values)
     chain = arm.chain
     document = {
         "schema": SCHEMA,
@@ -260,6 +256,15 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         document[source] = _values_block(values[source], framed.get(source), frame_names)
     document["checksum"] = checksum(document)
     return document
+
+
+def _check_finite(arm: Arm, values: dict) -> None:
+    """Refuse to record a quantity that is not finite at some state (InputError)."""
+    for source in SOURCES:
+        for name in SNAPSHOT_QUANTITIES:
+            if not np.all(np.isfinite(values[source][name])):
+                raise InputError(f"{arm.source}: {SOURCE_LABELS[source]}'s {name} is not finite "
+                                 "at some state; no snapshot written")
 
 
 def _inputs_block(arm: Arm, xacro_args: dict | None, samples: int, seed: int,
