@@ -33,6 +33,7 @@ import numpy as np
 
 from armdyn.chain import PLANAR_BASE, Chain
 from armdyn.compiled.floating_derivatives import FloatingDerivatives
+from armdyn.compiled.floating_frames import FloatingFrames
 from armdyn.compiled.floating_state import (
     BASE_Q,
     BASE_V,
@@ -130,7 +131,7 @@ class FloatingInputs:
         return out
 
 
-class FloatingDynamics(FloatingInputs, FloatingDerivatives):
+class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames):
     """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the

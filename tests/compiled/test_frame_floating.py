@@ -96,3 +96,21 @@ def test_bad_input_and_what_is_not_modelled(call, error, match):
     with pytest.raises(error, match=match) as caught:
         call(dyn, random_configurations(dyn, 1, seed=1)[0])
     assert "\n" not in str(caught.value)
+
+
+def test_the_model_has_the_frame_methods():
+    """dyn.placement / dyn.jacobian on the floating model are the functions above; dyn.frames
+    lists every link; the quantities not modelled yet refuse in one line, not AttributeError."""
+    arm = armdyn.load_urdf(urdf_path("solo12"), root_joint="free-flyer")
+    dyn = arm.dynamics()
+    assert dyn.frames == arm.frames
+    q = random_configurations(dyn, 2, seed=3)
+    np.testing.assert_array_equal(dyn.placement(q, "FL_FOOT"), F.placement(dyn, q, "FL_FOOT"))
+    np.testing.assert_array_equal(dyn.jacobian(q[0], "FL_FOOT", "local"),
+                                  F.jacobian(dyn, q[0], "FL_FOOT", "local"))
+    for call in (lambda: dyn.velocity(q[0], np.zeros(dyn.nv), "FL_FOOT"),
+                 lambda: dyn.acceleration(q[0], np.zeros(dyn.nv), np.zeros(dyn.nv), "FL_FOOT"),
+                 lambda: dyn.jacobian_dot(q[0], np.zeros(dyn.nv), "FL_FOOT")):
+        with pytest.raises(InputError, match="not modelled for a floating base yet") as caught:
+            call()
+        assert "\n" not in str(caught.value)
