@@ -7,17 +7,21 @@ Runs ``armdyn robots --validate`` (the sweep of :mod:`armdyn.cli._sweep`: ``armd
 after ``--timeout`` seconds) and writes ``benchmarks/results/robots.json`` (every row, the
 machine and versions) and ``benchmarks/results/robots.md`` (the table the docs' robots guide
 includes). Heavy: it builds a model per robot that validates; run it with ``nice`` on a shared
-machine. ``--only`` writes the files too, for a partial run (the table says so).
+machine. ``--only`` writes the files too, for a partial run (the table says so); with
+``--merge`` it replaces only those robots' rows of the recorded files instead (re-running the
+robots a change affects, never the whole sweep), the counts recomputed.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import tempfile
 from pathlib import Path
 
 from armdyn.cli import main as armdyn_main
-from armdyn.cli._sweep import DEFAULT_SWEEP_SAMPLES, DEFAULT_TIMEOUT
+from armdyn.cli._sweep import DEFAULT_SWEEP_SAMPLES, DEFAULT_TIMEOUT, sweep_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -28,13 +32,51 @@ def main(argv=None) -> int:
     parser.add_argument("--samples", type=int, default=DEFAULT_SWEEP_SAMPLES)
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT)
     parser.add_argument("--only", metavar="NAME,...", help="these robots only")
+    parser.add_argument("--merge", action="store_true",
+                        help="with --only: replace those robots' rows in the recorded results")
     args = parser.parse_args(argv)
-    command = ["robots", "--validate", "--samples", str(args.samples), "--timeout",
-               str(args.timeout), "--json", str(RESULTS / "robots.json"), "--markdown",
-               str(RESULTS / "robots.md")]
-    if args.only:
-        command += ["--only", args.only]
-    return armdyn_main(command)
+    if args.merge and not args.only:
+        parser.error("--merge goes with --only")
+    target = RESULTS / "robots.json"
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "robots.json" if args.merge else target
+        command = ["robots", "--validate", "--samples", str(args.samples), "--timeout",
+                   str(args.timeout), "--json", str(out)]
+        if not args.merge:
+            command += ["--markdown", str(RESULTS / "robots.md")]
+        if args.only:
+            command += ["--only", args.only]
+        code = armdyn_main(command)
+        if args.merge:
+            document = merged(json.loads(target.read_text()), json.loads(out.read_text()))
+            target.write_text(json.dumps(document, indent=1) + "\n")
+            (RESULTS / "robots.md").write_text(sweep_markdown(document))
+    return code
+
+
+def merged(recorded: dict, new: dict) -> dict:
+    """``recorded`` with the rows of ``new``'s robots replaced by ``new``'s, counts recomputed.
+
+    A robot's new rows take the place of its old ones (a robot not recorded goes last); the
+    samples must match, and the document's versions and revision become the new run's.
+    """
+    if recorded["samples"] != new["samples"]:
+        raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
+                         f"this run {new['samples']}; run with the same --samples")
+    robots = {row["robot"] for row in new["rows"]}
+    rows, placed = [], set()
+    for row in recorded["rows"]:
+        if row["robot"] not in robots:
+            rows.append(row)
+        elif row["robot"] not in placed:
+            placed.add(row["robot"])
+            rows += [r for r in new["rows"] if r["robot"] == row["robot"]]
+    rows += [r for r in new["rows"] if r["robot"] not in placed]
+    default = [row for row in rows if row["mode"] == "default"]
+    counts = {result: sum(row["result"] == result for row in default)
+              for result in ("PASS", "FAIL", "REFUSED")}
+    return {**recorded, "rows": rows, "counts": counts, "versions": new["versions"],
+            "git_revision": new["git_revision"]}
 
 
 if __name__ == "__main__":

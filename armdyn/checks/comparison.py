@@ -51,12 +51,13 @@ class Comparison:
     states: int
 
 
-def compare_states(current, reference, rtol: float, atol: float, joint_names) -> Comparison:
+def compare_states(current, reference, rtol, atol, joint_names) -> Comparison:
     """Compare ``current`` with ``reference`` state by state (first axis: states).
 
     Args:
         current, reference: arrays of the same shape (states, n) or (states, n, n).
-        rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
+        rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``; each may be one
+            per state (shape (states,)).
         joint_names: the names of the n coordinates (for ``worst_names`` and ``joints``).
 
     Returns:
@@ -68,8 +69,11 @@ def compare_states(current, reference, rtol: float, atol: float, joint_names) ->
     difference = np.where(np.isnan(difference), np.inf, difference)
     error = difference.reshape(count, -1).max(axis=1)
     scale = np.nan_to_num(np.abs(reference).reshape(count, -1).max(axis=1), nan=0.0)
+    rtol = np.broadcast_to(np.asarray(rtol, dtype=float), (count,))
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (count,))
     bound = atol + rtol * scale
-    floor = atol / rtol if rtol > 0 else 0.0
+    with np.errstate(divide="ignore"):
+        floor = np.where(rtol > 0, atol / np.where(rtol > 0, rtol, 1.0), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         relative = np.where(error == 0, 0.0, error / np.maximum(scale, floor))
         margin = np.where(error == 0, 0.0, error / bound)

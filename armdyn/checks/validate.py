@@ -454,14 +454,70 @@ def quantity_result(name: str, current: np.ndarray, refs: dict, rtol: float, ato
                     joint_names: Sequence[str]) -> QuantityResult:
     """How ``current`` (an array over the states) compares with Pinocchio's ``refs[name]``.
 
-    A ddq mismatch where M is singular to working precision says so in its note.
+    Forward dynamics (ddq, its derivatives, M⁻¹) is judged per state by the larger of ``rtol``
+    and :func:`forward_rtol` (4 ε cond(M), the round-off of solving with M), and its note says
+    where that bound was needed.
     """
-    comparison = compare_states(current, refs[name], rtol, atol, joint_names)
+    forward = name in FORWARD and "M" in refs
+    per_rtol, per_atol = forward_tolerances(name, refs, rtol, atol) if forward else (rtol, atol)
+    comparison = compare_states(current, refs[name], per_rtol, per_atol, joint_names)
     result = QuantityResult(
         name=name, reference=REFERENCES[name], max_abs_error=comparison.max_abs,
         max_rel_error=comparison.max_rel, worst_sample=comparison.worst_state,
         worst_entry=comparison.worst_entry, rtol=rtol, atol=atol, passed=comparison.passed)
-    return explain_forward_dynamics(result, refs["M"])
+    if forward and comparison.passed and not compare_states(current, refs[name], rtol, atol,
+                                                            joint_names).passed:
+        return replace(result, note=_conditioning_note(refs["M"]))
+    return explain_forward_dynamics(result, refs["M"], joint_names)
+
+
+def forward_tolerances(name: str, refs: dict, rtol: float,
+                       atol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per state, ``(rtol, atol)`` of a forward-dynamics quantity (:func:`forward_rtol`).
+
+    ddq also gets the absolute allowance 4 ε ‖M⁻¹‖ (|τ| + |nle|): the right-hand side τ − nle
+    is itself rounded at the size of τ and nle, which a static state (ddq = 0, τ = g) cancels
+    to nothing, so its error there is relative to the torques, not to ddq.
+    """
+    per_rtol = forward_rtol(refs["M"], rtol)
+    per_atol = np.full(per_rtol.shape, float(atol))
+    if name == "ddq" and all(key in refs for key in ("tau", "g", "C·dq")):
+        M = np.asarray(refs["M"], dtype=float)
+        count = M.shape[0]
+        with np.errstate(all="ignore"):
+            inverse = np.array([1.0 / abs(np.linalg.eigvalsh(m)[0]) if np.all(np.isfinite(m))
+                                else np.inf for m in M])  # ‖M⁻¹‖₂: 1 / smallest eigenvalue
+        torques = (np.abs(refs["tau"]).reshape(count, -1).max(axis=1)
+                   + np.abs(refs["g"] + refs["C·dq"]).reshape(count, -1).max(axis=1))
+        widened = per_rtol > rtol  # only where cond(M) governs (not where M is singular)
+        per_atol = np.where(widened, np.maximum(atol, 4 * np.finfo(float).eps * inverse
+                                                * torques), atol)
+    return per_rtol, per_atol
+
+
+def forward_rtol(M: np.ndarray, rtol: float) -> np.ndarray:
+    """Per state, the relative tolerance of forward dynamics: max(rtol, 4 ε cond(M)).
+
+    Two backward-stable solutions of M x = b (armdyn's and Pinocchio's, each exact for an M
+    within a few ε of the true one) differ by up to about 4 ε cond(M) relative (a factor 2 for
+    each side); beyond ``rtol`` this bound, not a model error, governs.
+    """
+    M = np.asarray(M, dtype=float)
+    with np.errstate(all="ignore"):
+        condition = np.array([np.linalg.cond(m) for m in M.reshape(-1, *M.shape[-2:])])
+    bound = 4 * np.finfo(float).eps * np.where(np.isfinite(condition), condition, np.inf)
+    # Singular to working precision (no digit defined): not widened, the state fails.
+    return np.where(condition < SINGULAR_CONDITION, np.maximum(rtol, bound), rtol)
+
+
+def _conditioning_note(M: np.ndarray) -> str:
+    """The note of forward dynamics passed by 4 ε cond(M): the worst state and its digits."""
+    condition = forward_rtol(M, 0.0) / (4 * np.finfo(float).eps)
+    worst = int(np.argmax(condition))
+    digits = -math.log10(4 * np.finfo(float).eps * condition[worst])
+    return (f"judged by the round-off of solving with M (4 ε cond(M)) where larger than rtol: "
+            f"cond(M) up to {condition[worst]:.1e} (state {worst}: about {digits:.0f} correct "
+            "digits there)")
 
 
 def make_report(arm: Arm, results: list, states: dict, samples: int, seed: int, rtol: float,
@@ -531,23 +587,32 @@ def _forward(function: Callable[..., Any], q: np.ndarray, dq: np.ndarray, tau: n
         return out
 
 
-# Beyond this condition number of M, forward dynamics has no correct digits left to compare.
-SINGULAR_CONDITION = 1e12
+# From this condition number of M on, 4 ε cond(M) >= 1: forward dynamics has no correct digit
+# left to compare (M is singular to working precision), so such a state fails, with a note.
+SINGULAR_CONDITION = 1 / (4 * np.finfo(float).eps)
 
 
-def explain_forward_dynamics(result: QuantityResult, M: np.ndarray) -> QuantityResult:
+def explain_forward_dynamics(result: QuantityResult, M: np.ndarray,
+                             joint_names: Sequence[str] | None = None) -> QuantityResult:
     """Say in the report when a ddq mismatch is where M (over the states) is singular.
 
-    Such a mismatch is the model's, not a bug of either library.
+    Such a mismatch is the model's, not a bug of either library. With ``joint_names``, the
+    note names the joints of the motion that moves (almost) no inertia.
     """
     if result.name not in FORWARD or result.passed:
         return result
-    condition = float(np.linalg.cond(M[result.worst_sample]))
+    at = M[result.worst_sample]
+    condition = float(np.linalg.cond(at))
     if condition < SINGULAR_CONDITION:
         return result
+    which = "a joint moves almost no inertia"
+    if joint_names is not None and at.shape[0] == len(joint_names):
+        direction = np.linalg.eigh(at)[1][:, 0]  # the motion of (almost) no kinetic energy
+        names = [joint_names[i] for i in np.argsort(-np.abs(direction))
+                 if abs(direction[i]) > 0.05][:3]
+        which = f"moving {' and '.join(names)} together takes almost no inertia there"
     return replace(result, note=f"M is singular to working precision there (condition number "
-                                f"{condition:.1e}): forward dynamics is undefined; a joint moves "
-                                "almost no inertia")
+                                f"{condition:.1e}): forward dynamics is undefined; {which}")
 
 
 def __getattr__(name: str) -> type:

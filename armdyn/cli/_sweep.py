@@ -181,6 +181,10 @@ def _classify(row: SweepRow, err: str, report_path: Path) -> None:
             f"{len(failed)} of {len(quantities)} quantities differ: {first['name']} by "
             f"{first['max_abs_error']:.3g} ({first['max_rel_error']:.3g} relative)"
             + (f": {first['problem']}" if first.get("problem") else ""))
+    else:  # a pass that needed more than rtol says how it was judged (forward dynamics)
+        noted = [q for q in quantities if q.get("note")]
+        if noted:
+            row.reason = one_line(f"{', '.join(q['name'] for q in noted)}: {noted[0]['note']}")
 
 
 def _reason(line: str) -> str:

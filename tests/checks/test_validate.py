@@ -187,3 +187,45 @@ def test_table_columns_line_up_and_entries_are_lists():
     assert "entry (" not in junit and ",)" not in junit
     g = next(q for q in report.quantities if q.name == "g")
     assert f"entry [{g.worst_entry[0]}];" in g.detail()
+
+
+def _conditioned(condition: float, n: int = 4, seed: int = 0) -> np.ndarray:
+    """A symmetric positive definite M of that condition number (random eigenvectors)."""
+    rng = np.random.default_rng(seed)
+    Q = np.linalg.qr(rng.normal(size=(n, n)))[0]
+    return Q @ np.diag(np.geomspace(1.0, 1.0 / condition, n)) @ Q.T
+
+
+JUDGED = "judged by the round-off of solving with M"
+
+
+@pytest.mark.parametrize("condition, static, error, passed, note", [
+    (10.0, False, 1e-6, False, ""),       # well conditioned: the bound hides nothing
+    (1e13, False, 1e-5, True, JUDGED),    # within 4 ε cond(M) ≈ 9e-3
+    (1e13, False, 1e-1, False, ""),       # beyond it: a real mismatch
+    (1e17, False, 1e-3, False, "singular to working precision"),  # no digit defined: fails
+    (1e13, True, 1e-3, True, JUDGED),     # ddq = 0 (τ = g): within 4 ε ‖M⁻¹‖ (|τ| + |nle|)
+    (10.0, True, 1e-6, False, ""),        # ... which is tiny for a well-conditioned M
+])
+def test_forward_dynamics_is_judged_by_the_condition_number(condition, static, error, passed,
+                                                            note):
+    """ddq passes within the round-off of solving with M (4 ε cond(M) relative, and
+    4 ε ‖M⁻¹‖ (|τ| + |nle|) absolute) per state, says so in its note, and still fails beyond
+    it, or where M is singular to working precision (no digit defined)."""
+    from armdyn.checks.validate import quantity_result
+
+    M = np.array([np.eye(4), _conditioned(condition)])
+    ddq = np.zeros((2, 4)) if static else np.ones((2, 4))
+    gravity = np.full((2, 4), 30.0 if static else 0.0)  # static: τ = g = nle
+    current = ddq.copy()
+    current[1, 2] += error
+    refs = {"M": M, "ddq": ddq, "tau": np.einsum("sij,sj->si", M, ddq) + gravity, "g": gravity,
+            "C·dq": np.zeros((2, 4))}
+    result = quantity_result("ddq", current, refs, 1e-9, 1e-10, ["a", "b", "c", "d"])
+    assert result.passed is passed
+    assert note in result.note
+    if passed:
+        assert "state 1: about 2 correct digits" in result.note
+    # M itself is never judged by the condition number
+    M_result = quantity_result("M", M + 1e-6, {"M": M}, 1e-9, 1e-10, ["a", "b", "c", "d"])
+    assert not M_result.passed

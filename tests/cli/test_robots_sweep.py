@@ -88,3 +88,29 @@ def test_bad_options_are_one_line(args, message, capsys):
     assert cli.main(["robots", *args]) == cli.ExitCode.USAGE
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_merge_replaces_only_the_rerun_robots_rows():
+    """benchmarks/robots_sweep.py --only A --merge: A's rows (each mode) take the place of its
+    recorded ones, the others stay, the counts follow; another --samples is refused."""
+    import sys
+    from pathlib import Path
+
+    from armdyn.cli._sweep import SweepRow
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from robots_sweep import merged
+
+    old = sweep_document([SweepRow("a", "default", [], "FAIL", reason="ddq"),
+                          SweepRow("a", "free-flyer", ["--root-joint", "free-flyer"], "FAIL"),
+                          SweepRow("b", "default", [], "PASS")], 2, 300.0, every_robot=True)
+    new = sweep_document([SweepRow("a", "default", [], "PASS", reason="ddq: judged by"),
+                          SweepRow("a", "free-flyer", ["--root-joint", "free-flyer"], "PASS")],
+                         2, 300.0)
+    document = merged(old, new)
+    assert [(r["robot"], r["mode"], r["result"]) for r in document["rows"]] == [
+        ("a", "default", "PASS"), ("a", "free-flyer", "PASS"), ("b", "default", "PASS")]
+    assert document["counts"] == {"PASS": 2, "FAIL": 0, "REFUSED": 0}
+    assert document["every_robot"]  # still the whole sweep's table
+    with pytest.raises(SystemExit, match="--samples 2"):
+        merged(old, {**new, "samples": 5})
