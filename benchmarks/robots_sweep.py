@@ -58,7 +58,8 @@ def merged(recorded: dict, new: dict) -> dict:
     """``recorded`` with the rows of ``new``'s robots replaced by ``new``'s, counts recomputed.
 
     A robot's new rows take the place of its old ones (a robot not recorded goes last); the
-    samples must match, and the document's versions and revision become the new run's.
+    samples must match, the document's versions and revision become the new run's, its time
+    limit the larger of the two.
     """
     if recorded["samples"] != new["samples"]:
         raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
@@ -75,8 +76,10 @@ def merged(recorded: dict, new: dict) -> dict:
     default = [row for row in rows if row["mode"] == "default"]
     counts = {result: sum(row["result"] == result for row in default)
               for result in ("PASS", "FAIL", "REFUSED")}
+    # (a longer time limit for the re-run robots: the table's "at most" is the larger one)
     return {**recorded, "rows": rows, "counts": counts, "versions": new["versions"],
-            "git_revision": new["git_revision"]}
+            "git_revision": new["git_revision"],
+            "timeout_s": max(recorded["timeout_s"], new["timeout_s"])}
 
 
 if __name__ == "__main__":

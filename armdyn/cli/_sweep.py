@@ -180,7 +180,8 @@ def _classify(row: SweepRow, err: str, report_path: Path) -> None:
         row.reason = one_line(
             f"{len(failed)} of {len(quantities)} quantities differ: {first['name']} by "
             f"{first['max_abs_error']:.3g} ({first['max_rel_error']:.3g} relative)"
-            + (f": {first['problem']}" if first.get("problem") else ""))
+            + (f": {first['problem']}" if first.get("problem") else "")
+            + (f"; {first['note']}" if first.get("note") else ""))
     else:  # a pass that needed more than rtol says how it was judged (forward dynamics)
         noted = [q for q in quantities if q.get("note")]
         if noted:

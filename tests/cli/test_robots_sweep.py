@@ -112,5 +112,6 @@ def test_merge_replaces_only_the_rerun_robots_rows():
         ("a", "default", "PASS"), ("a", "free-flyer", "PASS"), ("b", "default", "PASS")]
     assert document["counts"] == {"PASS": 2, "FAIL": 0, "REFUSED": 0}
     assert document["every_robot"]  # still the whole sweep's table
+    assert merged(old, {**new, "timeout_s": 600.0})["timeout_s"] == 600.0  # the larger limit
     with pytest.raises(SystemExit, match="--samples 2"):
         merged(old, {**new, "samples": 5})
