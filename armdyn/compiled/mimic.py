@@ -162,18 +162,27 @@ class MimicDynamics:
         """Coriolis, centrifugal and gravity torques Gᵀ (C v + g) = τ(q, v, 0)."""
         return self.tau(q, v, np.zeros(self.nv), out)
 
-    def tau(self, q, v, ddq, out=None):
+    @staticmethod
+    def _refuse_wrenches(wrenches) -> None:
+        if wrenches is not None:
+            raise InputError("wrenches=: external wrenches are not modelled with mimic joints "
+                             "yet; load the robot with mimic=False for them")
+
+    def tau(self, q, v, ddq, out=None, *, wrenches=None, wrench_reference="local"):
         """Inverse dynamics Gᵀ τ(G q + b, G v, G a), shape (nv,) or (N, nv)."""
+        self._refuse_wrenches(wrenches)
         full = self.model.tau(self._position(q), self._velocity(v, "dq"),
                               self._velocity(ddq, "ddq"))
         return self._out(full @ self.G, out)
 
-    def ddq(self, q, v, tau, out=None):
+    def ddq(self, q, v, tau, out=None, *, wrenches=None, wrench_reference="local"):
         """Forward dynamics M⁻¹ (τ − nle) in the coordinates, shape (nv,) or (N, nv).
 
         Raises:
             SingularMassMatrixError: M is singular at a state.
+            InputError: ``wrenches`` given (not modelled with mimic joints yet).
         """
+        self._refuse_wrenches(wrenches)
         tau = self._array(tau, "tau", self.nv)
         M = self.M(q)
         rhs = tau - self.nle(q, v)

@@ -171,6 +171,8 @@ def test_stages_without_mimic_refuse_in_one_line():
         arm.base_parameters()
     with pytest.raises(AttributeError, match="tau_derivatives: not offered with mimic"):
         dyn.tau_derivatives
+    with pytest.raises(InputError, match="wrenches=: external wrenches are not modelled"):
+        dyn.tau(np.zeros(4), np.zeros(4), np.zeros(4), wrenches={arm.frames[-1]: np.ones(6)})
     with pytest.raises(InputError, match=r"q has shape \(6,\); expected \(4,\).*the 2 mimic"):
         dyn.M(np.zeros(6))
 
