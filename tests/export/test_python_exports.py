@@ -161,13 +161,17 @@ def test_autodiff_jacobians_equal_the_analytic_derivatives(lang, robot):
     dyn.tau_derivatives and dyn.ddq_derivatives."""
     dyn, ns = exported(robot, lang)
     q, dq, ddq = (x[3:] for x in random_states(arm_of(robot), 1, seed=11))
-    for s in range(q.shape[0]):
-        tau = dyn.tau(q[s], dq[s], ddq[s])
-        for name, analytic, arguments in (
-                ("tau", dyn.tau_derivatives(q[s], dq[s], ddq[s]), (q[s], dq[s], ddq[s])),
-                ("ddq", dyn.ddq_derivatives(q[s], dq[s], tau), (q[s], dq[s], tau))):
-            jacobians = _autodiff(lang, getattr(ns, name), arguments)
-            assert _worst(jacobians, analytic, JACOBIAN_RTOL) <= 1.0, (name, s)
+    tau = dyn.tau(q, dq, ddq)
+    for name, arguments in (("tau", (q, dq, ddq)), ("ddq", (q, dq, tau))):
+        analytic = getattr(dyn, f"{name}_derivatives")
+        if lang == "jax":  # all states in one op-by-op pass (vmap), not one pass per state
+            batched = [np.asarray(j) for j in jax.vmap(jax.jacfwd(
+                getattr(ns, name), argnums=(0, 1, 2)))(*arguments)]
+        for s in range(q.shape[0]):
+            jacobians = ([j[s] for j in batched] if lang == "jax"
+                         else _autodiff(lang, getattr(ns, name), [a[s] for a in arguments]))
+            assert _worst(jacobians, analytic(*(a[s] for a in arguments)),
+                          JACOBIAN_RTOL) <= 1.0, (name, s)
 
 
 def _mass_columns(arm, names):
