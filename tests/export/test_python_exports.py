@@ -25,9 +25,11 @@ torch = pytest.importorskip("torch", reason="the PyTorch export's tests need tor
 LANGS = ("jax", "torch", "casadi")
 ROBOTS = ("design_arm", "ur5", "panda")
 # JAX runs the printed programs op by op (about 5 µs of dispatch each): every arm for the
-# model functions against Pinocchio, fewer for the long derivative programs (the printer is
-# the same for every arm; PyTorch and CasADi take all three).
+# model functions against Pinocchio, one (UR5) for all ten functions against the C model and
+# for the long derivative programs (the printer is the same for every arm; PyTorch and
+# CasADi take all three).
 JAX_SKIPS = {("test_every_function_matches_the_c_model", "panda"),
+             ("test_every_function_matches_the_c_model", "design_arm"),
              ("test_autodiff_jacobians_equal_the_analytic_derivatives", "panda"),
              ("test_autodiff_jacobians_equal_the_analytic_derivatives", "design_arm")}
 
