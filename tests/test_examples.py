@@ -40,8 +40,11 @@ def test_every_example_is_run():
         path.name for path in EXAMPLES.glob("test_*.py")}
 
 
-@pytest.mark.parametrize("example, name", [(e, n) for e, (_, names) in MODELS.items()
-                                           for n in names])
+# The SymPy model of the design arm takes ~14 s of CPU to compare: a slow test (.ci/run runs
+# them as their own step, pytest -m slow).
+@pytest.mark.parametrize("example, name", [
+    pytest.param(e, n, marks=pytest.mark.slow if e == "design_arm_sympy.py" else ())
+    for e, (_, names) in MODELS.items() for n in names])
 def test_example_model_passes_armdyn_compare(capsys, example, name):
     """``armdyn compare URDF --model examples/FILE.py:NAME`` exits 0."""
     code = main(["compare", str(URDF_DIR / MODELS[example][0]), "--model",
@@ -95,6 +98,7 @@ def _run_script(path, argv) -> int:
     return module.main(argv)
 
 
+@pytest.mark.slow  # the identification end to end: ~14 s of CPU (.ci/run: pytest -m slow)
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
 def test_readme_commands_of_the_script_run(script, tmp_path, monkeypatch, capsys):
     """The page's commands, as written (the optimiser cut to 3 iterations), from a folder

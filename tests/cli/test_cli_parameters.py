@@ -6,6 +6,8 @@ import json
 import math
 import re
 
+import pytest
+
 from armdyn.cli import main
 from conftest import REPO, dynamics_of, urdf_path
 
@@ -126,6 +128,7 @@ def test_derive_latex_names_both_sides_alike(capsys):
     assert not any(re.match(r"([cst]\d|g\[)", line) for line in lines)
 
 
+@pytest.mark.slow  # trigsimp: ~8 s of CPU (.ci/run: pytest -m slow)
 def test_simplify_snaps_round_off_after_trigsimp(capsys):
     """g_4 of the design arm does not depend on q1 (a 2.8e-17 coefficient was left). The
     budget is generous: trigsimp takes ~5 s of CPU here, so a loaded machine ran past the 10 s

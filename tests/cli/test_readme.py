@@ -25,6 +25,22 @@ def test_ci_runs_the_readme_test_command_verbatim():
     assert tests in (REPO / ".ci" / "run").read_text().splitlines()
 
 
+def test_ci_runs_the_slow_tests_the_readme_command_leaves_out():
+    """pyproject's addopts deselect the tests marked slow (so the README's command stays
+    short); .ci/run runs exactly those as a step of its own, so CI checks every test."""
+    import shlex
+
+    from armdyn._toml import toml
+
+    options = toml.loads((REPO / "pyproject.toml").read_text())["tool"]["pytest"][
+        "ini_options"]
+    addopts = shlex.split(options["addopts"])
+    assert addopts[addopts.index("-m") + 1] == "not slow"
+    assert any(line.startswith("slow:") for line in options["markers"])
+    assert ".venv/bin/python -m pytest -q -m slow" in (REPO / ".ci" / "run").read_text(
+        ).splitlines()
+
+
 CI_GUIDE = REPO / "docs" / "guides" / "ci.md"
 
 

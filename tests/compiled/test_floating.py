@@ -57,6 +57,7 @@ def _check(arm, derivatives: bool = False, samples: int = 10):
     return report
 
 
+@pytest.mark.slow  # solo12's derivative kernels: ~24 s of CPU (.ci/run: pytest -m slow)
 def test_solo12_every_quantity_and_derivative_matches_pinocchio():
     """solo12 on a free flyer: M, C, C·v, g, τ, ddq and the tangent-space derivatives."""
     arm = floating_arm("solo12")

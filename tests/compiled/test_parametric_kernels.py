@@ -107,6 +107,7 @@ def test_docs_example_runs():
     assert namespace["dyn"].parameters[0] == "tool0.mass"
 
 
+@pytest.mark.slow  # Panda with 19 parameters built and exported: ~12 s of CPU
 def test_exported_c_takes_p(tmp_path):
     """export --parameters: strict C99 whose functions take p, equal to the compiled model."""
     import ctypes
