@@ -55,7 +55,8 @@ TARGETS = {
                   "{array}[..., {i}]", "jax_module.py",
                   solver="jax.numpy.linalg.solve (LU with partial pivoting)",
                   # measured on Panda's M and τ, jit(vmap), N = 10⁴: 10 ms a state without
-                  # barriers; every 10, 25, 60, 150 statements: τ 8.0, 7.9, 10.7, 23 µs
+                  # barriers; every 10, 25, 60, 150 statements: τ 8.0, 7.9, 10.7, 23 µs (the
+                  # template's _barrier says what else was tried)
                   barrier_every=25),
     "torch": Target("torch", "torch", "torch",
                     {"cos": "torch.cos", "sin": "torch.sin", "tan": "torch.tan",

@@ -78,11 +78,19 @@ def _barrier(values):
     XLA on CPU fuses the elementwise program into loops that recompute a shared value in each
     of its uses, exponentially in the program's depth (Panda's τ: 10 ms a state); a product
     with the identity matrix (exact: x·1 + Σ 0·y) is an operation it does not fuse through.
-    ``jax.lax.optimization_barrier`` does not help: XLA's CPU pipeline removes it before fusion.
+    ``jax.lax.optimization_barrier`` does not help (Panda's τ: 2.7 ms a state with it). The
+    values go through in groups of ``_GROUP``: k values cost k·_GROUP multiplications a state
+    rather than k² (Panda's M 5.8 µs a state of CPU time instead of 7.5).
     """
-    stacked = jnp.stack(values, axis=-1)
-    out = stacked @ jnp.eye(len(values), dtype=stacked.dtype)
-    return tuple(out[..., k] for k in range(len(values)))
+    out = []
+    for start in range(0, len(values), _GROUP):
+        part = values[start:start + _GROUP]
+        stacked = jnp.stack(part, axis=-1) @ jnp.eye(len(part), dtype=part[0].dtype)
+        out += [stacked[..., k] for k in range(len(part))]
+    return tuple(out)
+
+
+_GROUP = 8
 
 
 def _solve(matrix, vector):
