@@ -8,7 +8,8 @@ Writes benchmarks/results/exports.json and exports.md. Per state of a batch of N
 same states; adam's JAX where ``import adam`` works (it is not a dependency; otherwise said).
 JAX's compile time (lower + compile of ``jit(vmap(f))``) for the 7-DoF Panda. CasADi: one call of
 the exported M and τ Functions from Python with NumPy arrays, against armdyn's C call and
-Pinocchio's. Medians of alternating repeats (armdyn.bench.timing). No assertions.
+Pinocchio's, four ways (the plain call, FastCall, compiled, both). Medians of alternating
+repeats (armdyn.bench.timing), and for the batches the process's CPU time. No assertions.
 """
 
 from __future__ import annotations
@@ -66,8 +67,23 @@ def jax_figures(arm, dyn, count: int) -> dict:
         timing = compare_batched({"jax": (ours, ours), "c": (theirs, theirs)}, count, repeats=7)
         error = float(np.max(np.abs(np.asarray(compiled(*arguments)) - theirs())))
         out[name] = {"jax_us": timing["jax"].median, "c_us": timing["c"].median,
+                     "jax_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count),
                      "compile_s": compile_seconds, "max_abs_difference": error}
     return out
+
+
+def _cpu_us(function, count: int, repeats: int = 5) -> float:
+    """CPU time of the process (every thread) per state of one batch call, µs.
+
+    The least of ``repeats``: what the work costs, apart from other processes' load.
+    """
+    function()
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.process_time()
+        function()
+        best = min(best, time.process_time() - start)
+    return best / count * 1e6
 
 
 def adam_figures(arm, count: int) -> dict | None:
@@ -182,7 +198,8 @@ def torch_figures(arm, dyn, count: int) -> dict:
 
     timing = compare_batched({"torch": (ours, ours), "c": (theirs, theirs)}, count, repeats=5)
     return {"device": device, "threads": torch.get_num_threads(),
-            "tau": {"torch_us": timing["torch"].median, "c_us": timing["c"].median}}
+            "tau": {"torch_us": timing["torch"].median, "c_us": timing["c"].median,
+                    "torch_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count)}}
 
 
 def main(count: int = 10000) -> None:
@@ -218,8 +235,8 @@ def markdown(results: dict) -> str:
     lines = [f"JAX `jit(vmap(f))` and PyTorch (eager) over N = {count:,} states, CasADi one "
              "call from Python; armdyn's C beside them in the same process.", "",
              "| arm | quantity | JAX µs/state | C batch µs/state | JAX / C (target ≤ 2×) | "
-             "JAX / adam (target ≤ 0.05×) | jit compile (target ≤ 10 s) |",
-             "|---|---|---|---|---|---|---|"]
+             "CPU time: JAX / C µs/state | JAX / adam (target ≤ 0.05×) | jit compile (target "
+             "≤ 10 s) |", "|---|---|---|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():
         adam = entry["adam_jax"]
         for name in ("M", "tau"):
@@ -233,6 +250,8 @@ def markdown(results: dict) -> str:
                 versus = "adam not measured"
             lines.append(f"| {robot} ({entry['dof']}) | {name} | {figure['jax_us']:.3f} | "
                          f"{figure['c_us']:.3f} | {_ratio(figure['jax_us'], figure['c_us'])} | "
+                         f"{figure['jax_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
+                         f"{_ratio(figure['jax_cpu_us'], figure['c_cpu_us'])} | "
                          f"{versus} | {figure['compile_s']:.2f} s |")
     lines += ["", "CasADi, one call from Python, µs (`f(q)`: the plain call with NumPy arrays; "
               "`FastCall`: through the Function's buffer, the state copied into its input "
@@ -256,12 +275,15 @@ def markdown(results: dict) -> str:
                          f"{figure['c']:.2f} | {figure['pinocchio']:.2f} | {versus} | "
                          f"{figure['compile_s']:.1f} s |")
     lines += ["", "| arm | device (threads) | PyTorch τ µs/state | C batch µs/state | "
-              "PyTorch / C (target ≤ 2×) |", "|---|---|---|---|---|"]
+              "PyTorch / C (target ≤ 2×) | CPU time: PyTorch / C µs/state |",
+              "|---|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():
         figure = entry["torch"]["tau"]
         lines.append(f"| {robot} | {entry['torch']['device']} ({entry['torch']['threads']}) | "
                      f"{figure['torch_us']:.3f} | {figure['c_us']:.3f} | "
-                     f"{_ratio(figure['torch_us'], figure['c_us'])} |")
+                     f"{_ratio(figure['torch_us'], figure['c_us'])} | "
+                     f"{figure['torch_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
+                     f"{_ratio(figure['torch_cpu_us'], figure['c_cpu_us'])} |")
     adam_said = [f"{robot}: {entry['adam_jax']['error']}" for robot, entry in
                  results["robots"].items() if entry["adam_jax"] and "error" in entry["adam_jax"]]
     measured = any(entry["adam_jax"] for entry in results["robots"].values())
@@ -275,7 +297,10 @@ def markdown(results: dict) -> str:
     generate = ", ".join(f"{robot} {entry['generate_s']:.1f} s" for robot, entry in
                          results["robots"].items())
     version = results["versions"]
-    lines += ["", f"Not in the figures: generating the module (derivation, derivatives, "
+    lines += ["", "µs/state columns are wall-clock medians; the CPU-time columns are the "
+              "process's CPU time (every thread) per state, the least of 5 batch calls: on a "
+              "machine others load they tell the work apart from the waiting.", "",
+              f"Not in the figures: generating the module (derivation, derivatives, "
               f"printing) once per arm and process: {generate}.", "",
               f"CPU: {results['cpu']}; " + ", ".join(f"{k} {v}" for k, v in version.items())
               + f"; git {results['git']}; {results['created']}", ""]
