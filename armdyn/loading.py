@@ -22,7 +22,8 @@ from armdyn._files import atomic_write, cache_dir, cache_writable
 from armdyn._version import __version__
 from armdyn.arm import Arm
 from armdyn.chain import ROOT_JOINTS as CHAIN_ROOT_JOINTS
-from armdyn.chain import Chain, chain_from_dict, chain_to_dict
+from armdyn.chain import Chain
+from armdyn.chain_json import chain_from_dict, chain_to_dict
 from armdyn.errors import ArmdynWarning, InputError, URDFError, one_line
 from armdyn.urdf import blame_argument, chain_and_document, read_urdf_bytes
 from armdyn.urdf.build import check_root_joint

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from armdyn.chain import Inertia, chain_from_dict, chain_to_dict, link_frames, rpy
+from armdyn.chain import Inertia, link_frames, rpy
+from armdyn.chain_json import chain_from_dict, chain_to_dict
 from conftest import arm_of
 
 

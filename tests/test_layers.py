@@ -21,7 +21,8 @@ import pytest
 from conftest import REPO
 
 PACKAGE = REPO / "armdyn"
-RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "description": 1, "methods": 1,
+RANK = {"_version": 0, "_toml": 0, "errors": 0, "chain": 1, "chain_json": 1, "description": 1,
+        "methods": 1,
         "_files": 2, "_provenance": 2, "_optional": 2, "urdf": 3, "symbolic": 4, "codegen": 5,
         "compiled": 6, "arm": 7, "loading": 7, "checks": 8, "identification": 9, "bench": 10,
         "cli": 11, "pytest_plugin": 12}

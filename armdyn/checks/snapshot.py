@@ -3,7 +3,7 @@
 A snapshot (``<name>.dyn.json``) holds, at a fixed set of states
 (:func:`armdyn.checks.states.sample_states` with seed 0: six hand-picked states and 20 random
 ones), the values of M, C, g and τ computed by armdyn *and* by Pinocchio, the chain they came
-from in its JSON form (:func:`armdyn.chain.chain_to_dict`: per joint type, axis, origin,
+from in its JSON form (:func:`armdyn.chain_json.chain_to_dict`: per joint type, axis, origin,
 limits; per body the merged mass properties and, link by link, the URDF joint above the link,
 its origin and the link's own inertial), the URDF's sha256 and the versions of the libraries.
 Version 1 files (the chain without the per-link records) are still read
@@ -43,7 +43,8 @@ import numpy as np
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
-from armdyn.chain import Chain, chain_to_dict, refuse_floating, refuse_mimic
+from armdyn.chain import Chain, refuse_floating, refuse_mimic
+from armdyn.chain_json import chain_to_dict
 from armdyn.checks.snapshot_file import (
     DEFAULT_SAMPLES,
     DEFAULT_SEED,

@@ -19,7 +19,8 @@ from typing import Any, NoReturn
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.chain import Chain, chain_from_dict
+from armdyn.chain import Chain
+from armdyn.chain_json import chain_from_dict
 from armdyn.errors import SnapshotError
 
 __all__ = ["DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "FRAME_QUANTITIES", "Recorded",

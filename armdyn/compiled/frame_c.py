@@ -30,7 +30,8 @@ import numpy as np
 
 from armdyn._files import cache_dir, cache_writable
 from armdyn._version import __version__
-from armdyn.chain import Chain, Frame, chain_to_dict
+from armdyn.chain import Chain, Frame
+from armdyn.chain_json import chain_to_dict
 from armdyn.compiled.c_extension import _run_all, c_flags, compile_units, compiler_command
 from armdyn.compiled.disk_cache import entry_lock, read_entry, store, write_meta
 from armdyn.errors import BackendError

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 import armdyn
-from armdyn.chain import chain_from_dict, chain_to_dict
+from armdyn.chain_json import chain_from_dict, chain_to_dict
 from armdyn.checks.reference import PinocchioReference
 from armdyn.compiled import floating
 from armdyn.errors import InputError

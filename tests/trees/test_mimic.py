@@ -20,7 +20,7 @@ import pytest
 from random_trees import random_tree
 
 import armdyn
-from armdyn.chain import chain_from_dict, chain_to_dict
+from armdyn.chain_json import chain_from_dict, chain_to_dict
 from armdyn.checks.reference import PinocchioReference, frame_id, root_frame_reference
 from armdyn.errors import InputError, URDFStructureError, URDFValueError
 from armdyn.urdf import robot_urdf

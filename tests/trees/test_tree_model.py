@@ -7,7 +7,7 @@ import json
 import pinocchio as pin
 from random_trees import random_tree
 
-from armdyn.chain import chain_from_dict, chain_to_dict
+from armdyn.chain_json import chain_from_dict, chain_to_dict
 from armdyn.urdf.build import chain_from_string
 
 
