@@ -102,8 +102,9 @@ def chain_and_document(text: str | bytes, base: str | None = None, tip: str | No
         raise InputError(one_line(
             f"{source}: base='{base}' with root_joint='{root_joint}': the root joint floats "
             f"the URDF's root link '{tree.root}'; leave base out (or give base='{tree.root}')"))
-    base, ends, chain_joints = select_joints(tree, base, tip, tips)
-    tip = max(ends, key=lambda end: len(tree.path_from_root(end)))  # a serial chain's end
+    base, ends, chain_joints = select_joints(tree, base, tip, tips, root_joint != FIXED_BASE)
+    # a serial chain's end (no joint at all, a single floating body: the base)
+    tip = max(ends, key=lambda end: len(tree.path_from_root(end)), default=base)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
         folded = _fold_bodies(tree, base, chain_joints)
     carrier = {name: i for i, names in enumerate(folded.links) for name in names}

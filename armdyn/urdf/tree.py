@@ -84,11 +84,14 @@ class Tree:
 # --------------------------------------------------------------------------- base and joints
 
 
-def select_joints(tree: Tree, base: str | None, tip: str | None, tips):
+def select_joints(tree: Tree, base: str | None, tip: str | None, tips,
+                  floating: bool = False):
     """``(base, end links, modelled actuated joints in Pinocchio's order)``, checked.
 
     The order is Pinocchio's (``buildModelFromUrdf``): depth first from the root, the joints
-    below a link by name (urdfdom keeps them in a name-sorted map).
+    below a link by name (urdfdom keeps them in a name-sorted map). ``floating``: the root
+    link floats (a free-flyer or planar root joint), so no actuated joint at all is a model
+    too (one rigid floating body: a drone), with no joints and no end links.
     """
     source = tree.source
     base = tree.root if base is None else base
@@ -105,7 +108,7 @@ def select_joints(tree: Tree, base: str | None, tip: str | None, tips):
                                       "name at least one end link, or leave tips out")
     chosen = None if tip is None and tips is None else ([tip] if tip is not None else tips)
     if chosen is None:
-        selected = _joints_below(tree, base)
+        selected = _joints_below(tree, base, floating)
     else:
         by_name: dict[str, Any] = {}
         for end in chosen:
@@ -172,7 +175,7 @@ def _path_joints(tree: Tree, base: str, tip: str) -> list:
     return chain_joints
 
 
-def _joints_below(tree: Tree, base: str) -> list:
+def _joints_below(tree: Tree, base: str, floating: bool = False) -> list:
     """Every actuated joint below ``base`` with no floating or planar joint above it.
 
     A floating or planar joint whose subtree has actuated joints is refused (its child
@@ -202,9 +205,11 @@ def _joints_below(tree: Tree, base: str) -> list:
             raise unsupported_joint(tree.source, first.name, first.type,
                                     note=f" (base link '{base}' has no other kind of moving "
                                          "joint below it)")
-        raise ChainSelectionError(tree.source, "base link", base,
-                                  "has no actuated joint below it",
-                                  "choose a base above the arm's joints")
+        if not floating:
+            raise ChainSelectionError(tree.source, "base link", base,
+                                      "has no actuated joint below it",
+                                      "choose a base above the arm's joints, or "
+                                      "root_joint='free-flyer' to model a single floating body")
     return selected
 
 

@@ -19,7 +19,8 @@ def _cache() -> str:
 
 def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, capsys):
     """A row per robot as armdyn validate ends: the pendulum passes (2 dof, error ~1e-15),
-    hector (a quadrotor: no actuated joint) is refused; the JSON and markdown hold both rows."""
+    hector (a quadrotor: no actuated joint) is refused with its root link fixed and passes on
+    a free flyer (one floating body, 0 joints); the JSON and markdown hold every row."""
     out, table = tmp_path / "robots.json", tmp_path / "robots.md"
     code = cli.main(["robots", "--validate", "--only", "double_pendulum,hector", "--samples",
                      "1", "--json", str(out), "--markdown", str(table)])
@@ -27,13 +28,14 @@ def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, ca
     printed = capsys.readouterr().out.splitlines()
     assert printed[1].split()[:4] == ["double_pendulum", "default", "PASS", "2"]
     assert printed[2].split()[:4] == ["hector", "default", "REFUSED", "-"]
-    assert printed[3].split()[:4] == ["hector", "free-flyer", "REFUSED", "-"]
+    assert printed[3].split()[:4] == ["hector", "free-flyer", "PASS", "0"]
     assert printed[-1] == "2 robots: 1 PASS, 0 FAIL, 1 REFUSED (default runs)"
     document = json.loads(out.read_text())
     assert document["schema"] == SWEEP_SCHEMA and not document["every_robot"]
     passed, refused, floating = document["rows"]  # hector is a free flyer: a row of its own
-    assert (floating["robot"], floating["mode"], floating["result"]) == (
-        "hector", "free-flyer", "REFUSED")
+    assert (floating["robot"], floating["mode"], floating["result"], floating["dof"]) == (
+        "hector", "free-flyer", "PASS", 0)
+    assert floating["joint_names"] == [] and 0 <= floating["worst"][1] < 1e-9
     assert passed["result"] == "PASS" and passed["dof"] == 2 and passed["exit_code"] == 0
     assert passed["joint_names"] == ["joint1", "joint2"]
     assert 0 <= passed["worst"][1] < 1e-9 and passed["reason"] == ""
@@ -43,6 +45,7 @@ def test_the_sweep_passes_an_arm_and_refuses_a_robot_without_joints(tmp_path, ca
     assert "**1 PASS, 0 FAIL, 1 REFUSED**" in markdown
     assert "Refused for: no actuated joint 1." in markdown
     assert "| double_pendulum | PASS | 2 |" in markdown and "| hector | REFUSED | – |" in markdown
+    assert "| *hector --root-joint free-flyer* | PASS | 0 |" in markdown
 
 
 def test_a_non_physical_refusal_names_the_option_the_sweep_retries_with():
