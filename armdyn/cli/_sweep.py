@@ -39,8 +39,8 @@ from armdyn.loading import ROOT_JOINTS
 from armdyn.urdf.example_robots import free_flyer, robot_names
 
 __all__ = ["DEFAULT_SWEEP_SAMPLES", "DEFAULT_TIMEOUT", "SWEEP_SCHEMA", "SweepRow",
-           "refusal_causes", "sweep_document", "sweep_markdown", "sweep_modes", "sweep_robot",
-           "sweep_robots"]
+           "merge_sweep", "refusal_causes", "sweep_document", "sweep_markdown", "sweep_modes",
+           "sweep_robot", "sweep_robots"]
 
 SWEEP_SCHEMA = "armdyn.robots-sweep/1"
 # Random states per robot (plus the 6 hand-picked ones): few, the sweep is about coverage.
@@ -249,19 +249,48 @@ def sweep_document(rows: list[SweepRow], samples: int, timeout: float,
 
     ``every_robot``: the rows are of every robot (not a chosen few), as the table then says.
     """
-    default = [row for row in rows if row.mode == "default"]
+    records = [asdict(row) for row in rows]
     return {
         "schema": SWEEP_SCHEMA,
         "every_robot": every_robot,
         "samples": samples,
         "timeout_s": timeout,
-        "counts": {result: sum(row.result == result for row in default)
-                   for result in ("PASS", "FAIL", "REFUSED")},
+        "counts": _counts(records),
         "machine": {"cpu": cpu_model(), "cores": os.cpu_count()},
         "versions": versions(("example-robot-data",)),
         "git_revision": git_revision(),
-        "rows": [asdict(row) for row in rows],
+        "rows": records,
     }
+
+
+def _counts(rows: Iterable[dict]) -> dict[str, int]:
+    """``{result: default runs with it}`` of a document's rows."""
+    default = [row["result"] for row in rows if row["mode"] == "default"]
+    return {result: default.count(result) for result in ("PASS", "FAIL", "REFUSED")}
+
+
+def merge_sweep(document: dict, rerun: dict) -> dict:
+    """``document`` with every row of ``rerun``'s robots replaced by ``rerun``'s rows.
+
+    A partial run (``--only``) merged into a whole one, so that the results still hold every
+    robot's rows; the counts are those of the merged rows, and ``reruns`` records which
+    robots were run again, at which revision and with which versions.
+
+    Raises:
+        InputError: the two were run with different samples or timeouts (the table states
+            one of each).
+    """
+    for key in ("samples", "timeout_s"):
+        if rerun[key] != document[key]:
+            raise InputError(one_line(
+                f"robots sweep: the rerun has {key}={rerun[key]!r} but the results it is merged "
+                f"into have {document[key]!r}; run it with the same {key}"))
+    robots = sorted({row["robot"] for row in rerun["rows"]})
+    rows = [row for row in document["rows"] if row["robot"] not in robots] + rerun["rows"]
+    rows.sort(key=lambda row: row["robot"])  # stable: a robot's rows keep their order
+    reruns = [*document.get("reruns", []), {
+        "robots": robots, "git_revision": rerun["git_revision"], "versions": rerun["versions"]}]
+    return {**document, "counts": _counts(rows), "rows": rows, "reruns": reruns}
 
 
 # Why a default run was refused, by a phrase of its reason: (phrase, cause), first match wins.
@@ -299,6 +328,10 @@ def sweep_markdown(document: dict) -> str:
         f"{machine['cpu']}, {machine['cores']} cores; each robot in a process of its own with "
         f"an empty model cache, at most {document['timeout_s']:g} s). Rows in italics are the "
         "extra runs: `--allow-nonphysical` for a robot refused for its inertias.",
+        *(["", "Run again later (merged into the table): " + "; ".join(
+            f"{', '.join(rerun['robots'])} (armdyn {rerun['versions'].get('armdyn', '?')}, "
+            f"revision {str(rerun['git_revision'])[:10]})" for rerun in document["reruns"])
+            + "."] if document.get("reruns") else []),
         "",
         "Refused for: " + ("; ".join(f"{cause} {count}" for cause, count in
                                      refusal_causes(document["rows"]).items()) or "nothing")

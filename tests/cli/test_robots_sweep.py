@@ -11,6 +11,7 @@ import pytest
 
 from armdyn import cli
 from armdyn.cli._sweep import SWEEP_SCHEMA, sweep_document, sweep_markdown, sweep_robot
+from armdyn.errors import InputError
 
 
 def _cache() -> str:
@@ -80,6 +81,35 @@ def test_the_markdown_marks_extra_runs_and_escapes_pipes():
     assert "| *hand --allow-nonphysical* | PASS | 4 | 1.5 | 3.0 | 1.0e-15 (M) |  |" in markdown
     assert "**0 PASS, 0 FAIL, 1 REFUSED**" in markdown
     assert "Refused for: a non-physical inertia 1." in markdown
+
+
+def test_a_partial_run_merged_keeps_every_other_robots_rows():
+    """merge_sweep replaces the rerun robots' rows (all their modes) and keeps the others in
+    order; the counts are the merged rows', the table names the rerun; other samples refused."""
+    from armdyn.cli._sweep import SweepRow, merge_sweep
+
+    whole = sweep_document([
+        SweepRow("arm", "default", [], "PASS", dof=6, worst=("M", 1e-14)),
+        SweepRow("drone", "default", [], "REFUSED", reason="no actuated joint"),
+        SweepRow("drone", "free-flyer", ["--root-joint", "free-flyer"], "REFUSED",
+                 reason="no actuated joint"),
+        SweepRow("zed", "default", [], "FAIL", reason="M differs")], 2, 300.0, every_robot=True)
+    rerun = sweep_document([
+        SweepRow("drone", "default", [], "REFUSED", reason="no actuated joint"),
+        SweepRow("drone", "free-flyer", ["--root-joint", "free-flyer"], "PASS", dof=0,
+                 worst=("ddq", 1e-14))], 2, 300.0)
+    merged = merge_sweep(whole, rerun)
+    assert [(row["robot"], row["mode"], row["result"]) for row in merged["rows"]] == [
+        ("arm", "default", "PASS"), ("drone", "default", "REFUSED"),
+        ("drone", "free-flyer", "PASS"), ("zed", "default", "FAIL")]
+    assert merged["counts"] == {"PASS": 1, "FAIL": 1, "REFUSED": 1} and merged["every_robot"]
+    assert merged["reruns"][0]["robots"] == ["drone"]
+    markdown = sweep_markdown(merged)
+    assert "Run again later (merged into the table): drone (armdyn " in markdown
+    assert "| *drone --root-joint free-flyer* | PASS | 0 |" in markdown
+    assert "| zed | FAIL |" in markdown
+    with pytest.raises(InputError, match="the rerun has samples=5 but the results"):
+        merge_sweep(whole, {**rerun, "samples": 5})
 
 
 @pytest.mark.parametrize("args, message", [
