@@ -47,7 +47,13 @@ def run(args) -> int:
         out.append(f"  {i + 1:>2}  {name:<24}{parent} {joint.type:<10} {axis:<24} "
                    f"{_number(joint.lower):>9} {_number(joint.upper):>9} "
                    f"{_number(joint.effort):>8} {_number(joint.velocity):>8}")
+    if not chain.joints:  # a floating base with no joint below it (a drone)
+        out.append(f"  (none: one rigid body on a {chain.root_joint} root joint)")
     out.append("bodies (mass in kg, centre of mass in m in the joint frame):")
+    if chain.floating and chain.base_inertia is not None:  # row 0: the floating base
+        com = "(" + ", ".join(f"{v:.4g}" for v in chain.base_inertia.com) + ")"
+        out.append(f"  {0:>2}  {chain.base:<24} mass {chain.base_inertia.mass:<10.6g} "
+                   f"CoM {com}  (the floating base, in its own frame)")
     for i, body in enumerate(chain.bodies):
         com = "(" + ", ".join(f"{v:.4g}" for v in body.inertia.com) + ")"
         merged = f"  + {', '.join(body.links[1:])}" if len(body.links) > 1 else ""

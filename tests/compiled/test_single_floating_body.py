@@ -122,3 +122,14 @@ def test_a_fixed_base_with_no_joint_is_still_refused_naming_the_free_flyer(capsy
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1
     assert "or --root-joint free-flyer to model a single floating body" in err
+
+
+def test_inspect_shows_the_floating_body_and_no_joints(capsys):
+    """``armdyn inspect --robot iris --root-joint free-flyer``: no joint rows, a line that says
+    why, and the floating base's mass and centre of mass as body 0."""
+    assert main(["inspect", "--robot", "iris", "--root-joint", "free-flyer"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert ": 0 joints, iris__base_link -> iris__base_link, moving mass 1.535 kg" in lines[0]
+    assert lines[3] == "  (none: one rigid body on a free-flyer root joint)"
+    assert lines[5].split()[:4] == ["0", "iris__base_link", "mass", "1.535"]
+    assert lines[5].endswith("(the floating base, in its own frame)")
