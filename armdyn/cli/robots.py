@@ -112,6 +112,8 @@ def _list() -> int:
             several = exc.element == "tip link" and exc.name is None
             why = ("several actuated paths: give --tip LINK" if several else
                    f"{exc.element} '{exc.name}' {exc.problem}")
+            if kind == "free-flyer" and exc.element == "base link" and not several:
+                why += " (--root-joint free-flyer: one floating body)"  # a drone
             lines.append(f"{name:<28} {kind:<10} {'-':>6}  {why}")
         except URDFError as exc:
             lines.append(f"{name:<28} {kind:<10} {'-':>6}  not loadable: {exc.problem}")

@@ -87,7 +87,8 @@ def test_robots_lists_every_robot_robot_takes(capsys):
     assert rows["baxter"].split()[1:] == ["fixed", "19", "base:", "a", "tree,", "5", "ends"]
     assert "a tree" in rows["anymal_c"]
     assert "free-flyer" in rows["anymal_c"]
-    assert "base link 'iris__base_link' has no actuated joint below it" in rows["iris"]
+    assert rows["iris"].endswith("base link 'iris__base_link' has no actuated joint below it "
+                                 "(--root-joint free-flyer: one floating body)")
     for name in ("ur55", "cassie"):
         code, _, err = run(capsys, "inspect", "--robot", name)
         assert code == 2 and f"armdyn robots lists all {len(expected)})" in err, err
