@@ -184,6 +184,10 @@ class LLVMKernels(ArrayKernels):
 
         inputs = (list(derivation.q) + list(derivation.dq) + list(derivation.ddq)
                   + list(derivation.parameters))
+        # Lambdify takes symbols only: a coordinate fixed to a number (a floating base's
+        # virtual joints, at 0) gets a placeholder, which no expression holds.
+        inputs = [x if isinstance(x, se.Symbol) else se.Symbol(f"_unused{i}")
+                  for i, x in enumerate(inputs)]
         self.functions = {}
         for name, exprs in (kernels or outputs(derivation)).items():
             exprs = [derivation.program.expand(e) for e in exprs]

@@ -133,3 +133,15 @@ def test_inspect_shows_the_floating_body_and_no_joints(capsys):
     assert lines[3] == "  (none: one rigid body on a free-flyer root joint)"
     assert lines[5].split()[:4] == ["0", "iris__base_link", "mass", "1.535"]
     assert lines[5].endswith("(the floating base, in its own frame)")
+
+
+@pytest.mark.parametrize("name, root_joint", [("hector", "free-flyer"), ("brick", "planar")])
+def test_the_llvm_backend_builds_a_floating_base(name, root_joint):
+    """backend="llvm" on a floating base (planar too): a free flyer's virtual joints'
+    coordinates are the number 0, not symbols, which SymEngine's Lambdify refused ("Input
+    contains a non-symbol") for every free-flyer robot."""
+    arm = _load(name, root_joint)[0]
+    dyn = arm.dynamics(backend="llvm")
+    assert dyn.backend == "llvm"
+    report = armdyn.validate(arm, samples=4, rtol=RTOL, atol=RTOL, dynamics=dyn)
+    assert report.passed, report.table()
