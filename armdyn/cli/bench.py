@@ -69,6 +69,10 @@ def models_from_args(args):
     # bad input fails here, before any timing
     arm = load_urdf(path, base=args.base, tip=tip, joint_terms_file=args.joint_terms_file,
                     **model_keywords(args))
+    if arm.chain.floating:  # (--mimic is refused above) ModelSpec has no root joint
+        raise UsageError(f"armdyn bench: --root-joint {arm.root_joint} is not timed by armdyn "
+                         "bench yet (it would time the fixed-base model); "
+                         "benchmarks/trees_timing.py times floating bases")
     if args.parameters:
         arm.parameter_map(args.parameters)  # an unknown name or a bad file, likewise
     arm.joint_terms(terms or None)  # a bad kind, likewise

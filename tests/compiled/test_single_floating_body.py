@@ -145,3 +145,13 @@ def test_the_llvm_backend_builds_a_floating_base(name, root_joint):
     assert dyn.backend == "llvm"
     report = armdyn.validate(arm, samples=4, rtol=RTOL, atol=RTOL, dynamics=dyn)
     assert report.passed, report.table()
+
+
+def test_bench_refuses_a_root_joint_it_would_not_time(capsys):
+    """``armdyn bench --root-joint free-flyer`` timed the fixed-base model (the option was
+    dropped on the way): one usage line instead, naming the benchmark that times it."""
+    assert main(["bench", "--robot", "hector", "--root-joint", "free-flyer"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "--root-joint free-flyer is not timed by armdyn bench yet" in err
+    assert "benchmarks/trees_timing.py" in err
