@@ -166,6 +166,10 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives):
         self._gravity_list = [float(x) for x in self._gravity]
         self._bind_c_entries()
 
+    def __reduce__(self):
+        """Pickle (and deep-copy) as the chain and the virtual chain's model, bound again."""
+        return floating_dynamics, (self.chain, self.model)
+
     def _bind_c_entries(self) -> None:
         """M, g, nle, C, τ and ddq as the C extension's free-flyer entries, where it has them.
 

@@ -155,3 +155,19 @@ def test_bench_refuses_a_root_joint_it_would_not_time(capsys):
     assert err.count("\n") == 1
     assert "--root-joint free-flyer is not timed by armdyn bench yet" in err
     assert "benchmarks/trees_timing.py" in err
+
+
+@pytest.mark.parametrize("root_joint", ["free-flyer", "planar"])
+def test_floating_dynamics_pickle_and_deep_copy(rng, root_joint):
+    """A floating base's dynamics pickles and deep-copies (a free flyer's unpickled as a tuple
+    before: its bound C entries were pickled as they are)."""
+    import copy
+    import pickle
+
+    _, dyn, model, _ = _load("brick", root_joint)
+    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+    v, a = rng.uniform(-2, 2, model.nv), rng.uniform(-2, 2, model.nv)
+    for clone in (pickle.loads(pickle.dumps(dyn)), copy.deepcopy(dyn)):
+        assert type(clone) is type(dyn) and (clone.nq, clone.nv) == (dyn.nq, dyn.nv)
+        np.testing.assert_array_equal(clone.tau(q, v, a), dyn.tau(q, v, a))
+        np.testing.assert_array_equal(clone.ddq(q, v, a), dyn.ddq(q, v, a))
