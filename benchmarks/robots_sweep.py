@@ -7,10 +7,9 @@ Runs ``armdyn robots --validate`` (the sweep of :mod:`armdyn.cli._sweep`: ``armd
 after ``--timeout`` seconds) and writes ``benchmarks/results/robots.json`` (every row, the
 machine and versions) and ``benchmarks/results/robots.md`` (the table the docs' robots guide
 includes). Heavy: it builds a model per robot that validates; run it with ``nice`` on a shared
-machine. ``--only`` runs those robots again and merges their rows into the existing results
-(:func:`armdyn.cli._sweep.merge_sweep`: every other robot's rows are kept, the counts are
-recomputed, the document's ``reruns`` and the table say which robots were run again), with the
-existing results' ``--samples`` and ``--timeout`` unless given.
+machine. ``--only`` writes the files too, for a partial run (the table says so); with
+``--merge`` it replaces only those robots' rows of the recorded files instead (re-running the
+robots a change affects, never the whole sweep), the counts recomputed.
 """
 
 from __future__ import annotations
@@ -22,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from armdyn.cli import main as armdyn_main
-from armdyn.cli._sweep import DEFAULT_SWEEP_SAMPLES, DEFAULT_TIMEOUT, merge_sweep, sweep_markdown
+from armdyn.cli._sweep import DEFAULT_SWEEP_SAMPLES, DEFAULT_TIMEOUT, sweep_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -30,31 +29,57 @@ RESULTS = Path(__file__).resolve().parent / "results"
 def main(argv=None) -> int:
     """Run the sweep and write the results; the exit code of ``armdyn robots --validate``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=None,
-                        help=f"default {DEFAULT_SWEEP_SAMPLES} (with --only: the results')")
-    parser.add_argument("--timeout", type=float, default=None,
-                        help=f"default {DEFAULT_TIMEOUT:g} s (with --only: the results')")
-    parser.add_argument("--only", metavar="NAME,...",
-                        help="these robots only, merged into the existing results")
+    parser.add_argument("--samples", type=int, default=DEFAULT_SWEEP_SAMPLES)
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT)
+    parser.add_argument("--only", metavar="NAME,...", help="these robots only")
+    parser.add_argument("--merge", action="store_true",
+                        help="with --only: replace those robots' rows in the recorded results")
     args = parser.parse_args(argv)
-    results, table = RESULTS / "robots.json", RESULTS / "robots.md"
-    existing = json.loads(results.read_text()) if args.only else {}
-    samples = args.samples if args.samples is not None else existing.get(
-        "samples", DEFAULT_SWEEP_SAMPLES)
-    timeout = args.timeout if args.timeout is not None else existing.get(
-        "timeout_s", DEFAULT_TIMEOUT)
-    command = ["robots", "--validate", "--samples", str(samples), "--timeout", str(timeout)]
-    if not args.only:
-        return armdyn_main(command + ["--json", str(results), "--markdown", str(table)])
-    with tempfile.TemporaryDirectory() as work:
-        rerun_path = Path(work) / "rerun.json"
-        code = armdyn_main(command + ["--only", args.only, "--json", str(rerun_path)])
-        if code != 0:
-            return code
-        merged = merge_sweep(existing, json.loads(rerun_path.read_text()))
-    results.write_text(json.dumps(merged, indent=1) + "\n")
-    table.write_text(sweep_markdown(merged))
-    return 0
+    if args.merge and not args.only:
+        parser.error("--merge goes with --only")
+    target = RESULTS / "robots.json"
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "robots.json" if args.merge else target
+        command = ["robots", "--validate", "--samples", str(args.samples), "--timeout",
+                   str(args.timeout), "--json", str(out)]
+        if not args.merge:
+            command += ["--markdown", str(RESULTS / "robots.md")]
+        if args.only:
+            command += ["--only", args.only]
+        code = armdyn_main(command)
+        if args.merge:
+            document = merged(json.loads(target.read_text()), json.loads(out.read_text()))
+            target.write_text(json.dumps(document, indent=1) + "\n")
+            (RESULTS / "robots.md").write_text(sweep_markdown(document))
+    return code
+
+
+def merged(recorded: dict, new: dict) -> dict:
+    """``recorded`` with the rows of ``new``'s robots replaced by ``new``'s, counts recomputed.
+
+    A robot's new rows take the place of its old ones (a robot not recorded goes last); the
+    samples must match, the document's versions and revision become the new run's, its time
+    limit the larger of the two.
+    """
+    if recorded["samples"] != new["samples"]:
+        raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
+                         f"this run {new['samples']}; run with the same --samples")
+    robots = {row["robot"] for row in new["rows"]}
+    rows, placed = [], set()
+    for row in recorded["rows"]:
+        if row["robot"] not in robots:
+            rows.append(row)
+        elif row["robot"] not in placed:
+            placed.add(row["robot"])
+            rows += [r for r in new["rows"] if r["robot"] == row["robot"]]
+    rows += [r for r in new["rows"] if r["robot"] not in placed]
+    default = [row for row in rows if row["mode"] == "default"]
+    counts = {result: sum(row["result"] == result for row in default)
+              for result in ("PASS", "FAIL", "REFUSED")}
+    # (a longer time limit for the re-run robots: the table's "at most" is the larger one)
+    return {**recorded, "rows": rows, "counts": counts, "versions": new["versions"],
+            "git_revision": new["git_revision"],
+            "timeout_s": max(recorded["timeout_s"], new["timeout_s"])}
 
 
 if __name__ == "__main__":

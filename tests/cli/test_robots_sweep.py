@@ -11,7 +11,6 @@ import pytest
 
 from armdyn import cli
 from armdyn.cli._sweep import SWEEP_SCHEMA, sweep_document, sweep_markdown, sweep_robot
-from armdyn.errors import InputError
 
 
 def _cache() -> str:
@@ -83,35 +82,6 @@ def test_the_markdown_marks_extra_runs_and_escapes_pipes():
     assert "Refused for: a non-physical inertia 1." in markdown
 
 
-def test_a_partial_run_merged_keeps_every_other_robots_rows():
-    """merge_sweep replaces the rerun robots' rows (all their modes) and keeps the others in
-    order; the counts are the merged rows', the table names the rerun; other samples refused."""
-    from armdyn.cli._sweep import SweepRow, merge_sweep
-
-    whole = sweep_document([
-        SweepRow("arm", "default", [], "PASS", dof=6, worst=("M", 1e-14)),
-        SweepRow("drone", "default", [], "REFUSED", reason="no actuated joint"),
-        SweepRow("drone", "free-flyer", ["--root-joint", "free-flyer"], "REFUSED",
-                 reason="no actuated joint"),
-        SweepRow("zed", "default", [], "FAIL", reason="M differs")], 2, 300.0, every_robot=True)
-    rerun = sweep_document([
-        SweepRow("drone", "default", [], "REFUSED", reason="no actuated joint"),
-        SweepRow("drone", "free-flyer", ["--root-joint", "free-flyer"], "PASS", dof=0,
-                 worst=("ddq", 1e-14))], 2, 300.0)
-    merged = merge_sweep(whole, rerun)
-    assert [(row["robot"], row["mode"], row["result"]) for row in merged["rows"]] == [
-        ("arm", "default", "PASS"), ("drone", "default", "REFUSED"),
-        ("drone", "free-flyer", "PASS"), ("zed", "default", "FAIL")]
-    assert merged["counts"] == {"PASS": 1, "FAIL": 1, "REFUSED": 1} and merged["every_robot"]
-    assert merged["reruns"][0]["robots"] == ["drone"]
-    markdown = sweep_markdown(merged)
-    assert "Run again later (merged into the table): drone (armdyn " in markdown
-    assert "| *drone --root-joint free-flyer* | PASS | 0 |" in markdown
-    assert "| zed | FAIL |" in markdown
-    with pytest.raises(InputError, match="the rerun has samples=5 but the results"):
-        merge_sweep(whole, {**rerun, "samples": 5})
-
-
 @pytest.mark.parametrize("args, message", [
     (["--json", "x.json"], "armdyn robots: --json goes with --validate"),
     (["--validate", "--only", "nosuchrobot"], "unknown robot(s) nosuchrobot"),
@@ -121,3 +91,30 @@ def test_bad_options_are_one_line(args, message, capsys):
     assert cli.main(["robots", *args]) == cli.ExitCode.USAGE
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_merge_replaces_only_the_rerun_robots_rows():
+    """benchmarks/robots_sweep.py --only A --merge: A's rows (each mode) take the place of its
+    recorded ones, the others stay, the counts follow; another --samples is refused."""
+    import sys
+    from pathlib import Path
+
+    from armdyn.cli._sweep import SweepRow
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from robots_sweep import merged
+
+    old = sweep_document([SweepRow("a", "default", [], "FAIL", reason="ddq"),
+                          SweepRow("a", "free-flyer", ["--root-joint", "free-flyer"], "FAIL"),
+                          SweepRow("b", "default", [], "PASS")], 2, 300.0, every_robot=True)
+    new = sweep_document([SweepRow("a", "default", [], "PASS", reason="ddq: judged by"),
+                          SweepRow("a", "free-flyer", ["--root-joint", "free-flyer"], "PASS")],
+                         2, 300.0)
+    document = merged(old, new)
+    assert [(r["robot"], r["mode"], r["result"]) for r in document["rows"]] == [
+        ("a", "default", "PASS"), ("a", "free-flyer", "PASS"), ("b", "default", "PASS")]
+    assert document["counts"] == {"PASS": 2, "FAIL": 0, "REFUSED": 0}
+    assert document["every_robot"]  # still the whole sweep's table
+    assert merged(old, {**new, "timeout_s": 600.0})["timeout_s"] == 600.0  # the larger limit
+    with pytest.raises(SystemExit, match="--samples 2"):
+        merged(old, {**new, "samples": 5})

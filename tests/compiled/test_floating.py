@@ -57,6 +57,7 @@ def _check(arm, derivatives: bool = False, samples: int = 10):
     return report
 
 
+@pytest.mark.slow  # solo12's derivative kernels: ~24 s of CPU (.ci/run: pytest -m slow)
 def test_solo12_every_quantity_and_derivative_matches_pinocchio():
     """solo12 on a free flyer: M, C, C·v, g, τ, ddq and the tangent-space derivatives."""
     arm = floating_arm("solo12")
@@ -220,7 +221,8 @@ def _refused_calls(arm, tmp_path):
             "identify": lambda: identify(arm, "measured.csv"),
             "inertial_parameters": arm.inertial_parameters,
             "base_parameters": arm.base_parameters,
-            "frames": lambda: frames.placement(dyn, dyn.neutral(), "link1"),
+            # placement and jacobian are modelled (tests/compiled/test_frame_floating.py)
+            "frames": lambda: frames.velocity(dyn, dyn.neutral(), np.zeros(dyn.nv), "link1"),
             "derive": lambda: derive(arm.chain),
             "compile_dynamics": lambda: compile_dynamics(arm.chain)}
 

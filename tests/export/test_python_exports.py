@@ -26,17 +26,24 @@ torch = pytest.importorskip("torch", reason="the PyTorch export's tests need tor
 LANGS = ("jax", "torch", "casadi")
 ROBOTS = ("design_arm", "ur5", "panda")
 # JAX runs the printed programs op by op (about 5 µs of dispatch each): every arm for the
-# model functions against Pinocchio, fewer for the long derivative programs (the printer is
-# the same for every arm; PyTorch and CasADi take all three).
+# model functions against Pinocchio, one (UR5) for all ten functions against the C model and
+# for the long derivative programs (the printer is the same for every arm; PyTorch and
+# CasADi take all three).
 JAX_SKIPS = {("test_every_function_matches_the_c_model", "panda"),
+             ("test_every_function_matches_the_c_model", "design_arm"),
              ("test_autodiff_jacobians_equal_the_analytic_derivatives", "panda"),
              ("test_autodiff_jacobians_equal_the_analytic_derivatives", "design_arm")}
+
+
+# JAX's one long case left: a slow test, run by .ci/run as its own step (pytest -m slow).
+JAX_SLOW = {("test_autodiff_jacobians_equal_the_analytic_derivatives", "ur5")}
 
 
 def _robots_for(test: str) -> list:
     return [pytest.param(lang, robot, marks=pytest.mark.skip(
                 reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
-                if lang == "jax" and (test, robot) in JAX_SKIPS else ())
+                if lang == "jax" and (test, robot) in JAX_SKIPS
+                else pytest.mark.slow if lang == "jax" and (test, robot) in JAX_SLOW else ())
             for lang in LANGS for robot in ROBOTS]
 # Both sides evaluate the same programs in float64: agreement is round-off (relative to each
 # block's largest entry).
@@ -162,13 +169,17 @@ def test_autodiff_jacobians_equal_the_analytic_derivatives(lang, robot):
     dyn.tau_derivatives and dyn.ddq_derivatives."""
     dyn, ns = exported(robot, lang)
     q, dq, ddq = (x[3:] for x in random_states(arm_of(robot), 1, seed=11))
-    for s in range(q.shape[0]):
-        tau = dyn.tau(q[s], dq[s], ddq[s])
-        for name, analytic, arguments in (
-                ("tau", dyn.tau_derivatives(q[s], dq[s], ddq[s]), (q[s], dq[s], ddq[s])),
-                ("ddq", dyn.ddq_derivatives(q[s], dq[s], tau), (q[s], dq[s], tau))):
-            jacobians = _autodiff(lang, getattr(ns, name), arguments)
-            assert _worst(jacobians, analytic, JACOBIAN_RTOL) <= 1.0, (name, s)
+    tau = dyn.tau(q, dq, ddq)
+    for name, arguments in (("tau", (q, dq, ddq)), ("ddq", (q, dq, tau))):
+        analytic = getattr(dyn, f"{name}_derivatives")
+        if lang == "jax":  # all states in one op-by-op pass (vmap), not one pass per state
+            batched = [np.asarray(j) for j in jax.vmap(jax.jacfwd(
+                getattr(ns, name), argnums=(0, 1, 2)))(*arguments)]
+        for s in range(q.shape[0]):
+            jacobians = ([j[s] for j in batched] if lang == "jax"
+                         else _autodiff(lang, getattr(ns, name), [a[s] for a in arguments]))
+            assert _worst(jacobians, analytic(*(a[s] for a in arguments)),
+                          JACOBIAN_RTOL) <= 1.0, (name, s)
 
 
 def _mass_columns(arm, names):
