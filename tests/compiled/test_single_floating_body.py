@@ -171,3 +171,22 @@ def test_floating_dynamics_pickle_and_deep_copy(rng, root_joint):
         assert type(clone) is type(dyn) and (clone.nq, clone.nv) == (dyn.nq, dyn.nv)
         np.testing.assert_array_equal(clone.tau(q, v, a), dyn.tau(q, v, a))
         np.testing.assert_array_equal(clone.ddq(q, v, a), dyn.ddq(q, v, a))
+
+
+def test_the_rotor_frames_of_a_drone_are_pinocchios():
+    """iris on a free flyer: each rotor frame's placement and Jacobian (where its thrust acts)
+    as Pinocchio's oMf and computeFrameJacobian (LOCAL_WORLD_ALIGNED)."""
+    arm, dyn, model, data = _load("iris", "free-flyer")
+    rotors = [frame for frame in dyn.frames if "rotor" in frame]
+    assert len(rotors) == 4
+    q = pin.randomConfiguration(model, -np.ones(7), np.ones(7))
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    for frame in rotors:
+        index = model.getFrameId(frame)
+        np.testing.assert_allclose(dyn.placement(q, frame), data.oMf[index].homogeneous,
+                                   rtol=0, atol=1e-14, err_msg=frame)
+        np.testing.assert_allclose(
+            dyn.jacobian(q, frame),
+            pin.computeFrameJacobian(model, data, q, index, pin.LOCAL_WORLD_ALIGNED),
+            rtol=0, atol=1e-14, err_msg=frame)
