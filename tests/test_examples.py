@@ -55,7 +55,10 @@ def test_example_model_passes_armdyn_compare(capsys, example, name):
         assert "different valid factorisation" in out
 
 
-@pytest.mark.parametrize("script", sorted(EXPORT_SCRIPTS))
+# The JAX fit runs its optimiser op by op: ~10 s of CPU, a slow test (.ci/run: pytest -m slow).
+@pytest.mark.parametrize("script", [
+    pytest.param(s, marks=pytest.mark.slow if s == "jax_payload_fit.py" else ())
+    for s in sorted(EXPORT_SCRIPTS)])
 def test_export_examples_solve(script, tmp_path, capsys):
     """The Opti example solves (IPOPT from the casadi wheel) with the exported τ equal to
     dyn.tau and writes its plot; the JAX fit finds the simulated mass within 1 %."""

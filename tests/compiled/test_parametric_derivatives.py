@@ -43,7 +43,9 @@ def _worst(dyn, reference, p, arm, seed) -> float:
     return worst
 
 
-@pytest.mark.parametrize("robot", ["ur5", "panda"])
+# Panda with every number a parameter: ~19 s of CPU (its derivative kernels), a slow test
+# (.ci/run: pytest -m slow).
+@pytest.mark.parametrize("robot", ["ur5", pytest.param("panda", marks=pytest.mark.slow)])
 def test_parametric_derivatives_match_pinocchio(robot):
     """Every parameter (Panda: merged hand links, locked fingers, joint rpy, gravity) at random
     physical values; the check can fail (one set's values against another's reference)."""

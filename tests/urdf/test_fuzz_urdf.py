@@ -139,6 +139,7 @@ def _pinocchio(text, chain):
         return None
 
 
+@pytest.mark.slow  # 500 mutants: ~9 s of CPU (.ci/run: pytest -m slow)
 @settings(max_examples=500, deadline=timedelta(seconds=10), derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutants())
