@@ -16,6 +16,7 @@ import ast
 import dataclasses
 import math
 import operator
+from typing import Any
 
 import numpy as np
 import symengine as se
@@ -66,7 +67,7 @@ def _expression(node, inputs: dict):
     if isinstance(node, ast.UnaryOp):
         value = _expression(node.operand, inputs)
         return -value if isinstance(node.op, ast.USub) else value
-    if isinstance(node, ast.Call):
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
         return _FUNCTIONS[node.func.id](_expression(node.args[0], inputs))
     if isinstance(node, ast.Name):
         return inputs[node.id] if node.id in inputs else se.RealDouble(math.pi)
@@ -133,7 +134,9 @@ def parametric_chain(chain: Chain, space: ParameterSpace, expressions: dict,
         joints.append(dataclasses.replace(joint, origin_rotation=_named(rotation, let),
                                           origin_translation=_named(translation, let)))
     bodies = [_body(body, pose, values, space, let) for body, pose in zip(chain.bodies, poses)]
-    gravity = ([values(f"gravity.{axis}") for axis in "xyz"]
+    # A symbolic chain's numbers are expressions where the data chain has arrays (as its
+    # origins above): gravity too, a list of three.
+    gravity: Any = ([values(f"gravity.{axis}") for axis in "xyz"]
                if values.chosen("gravity.x", "gravity.y", "gravity.z") else chain.gravity)
     return dataclasses.replace(chain, joints=tuple(joints), bodies=tuple(bodies), gravity=gravity)
 

@@ -126,8 +126,8 @@ def chain_and_document(text: str | bytes, base: str | None = None, tip: str | No
     with np.errstate(over="ignore", invalid="ignore"):
         _refuse_non_finite(source, chain_joints, folded)
     mimics = _mimics(source, robot, chain_joints) if mimic else {}
-    joints = tuple(_chain_joint(source, joint, *origin, mimics.get(joint.name))
-                   for joint, origin in zip(chain_joints, folded.origins))
+    joints = tuple(_chain_joint(source, joint, rotation, translation, mimics.get(joint.name))
+                   for joint, (rotation, translation) in zip(chain_joints, folded.origins))
     _warn_massless_tip(source, folded)
     bodies = tuple(Body(tuple(names), inertia, tuple(parts))
                    for names, inertia, parts in zip(folded.links, folded.masses, folded.parts))
@@ -197,13 +197,14 @@ class _Folded:
     masses: list
     links: list
     parts: list
-    base_pose: tuple
+    base_pose: tuple[np.ndarray, np.ndarray]
     fixed_parts: list
     parents: list
     base_mass: Inertia
 
 
-def _transform(matrix):
+def _transform(matrix) -> tuple[np.ndarray, np.ndarray]:
+    """(R, p) of a 4 × 4 origin (None: the identity)."""
     if matrix is None:
         return np.eye(3), np.zeros(3)
     matrix = np.asarray(matrix, dtype=float)
@@ -232,9 +233,12 @@ def _fold_bodies(tree: Tree, base: str, chain_joints: list) -> _Folded:
     folded = _Folded(origins=[None] * len(chain_joints),
                      masses=[Inertia.zero() for _ in chain_joints],
                      links=[[joint.child] for joint in chain_joints],
-                     parts=[[] for _ in chain_joints], base_pose=None, fixed_parts=[],
+                     parts=[[] for _ in chain_joints],
+                     base_pose=(np.eye(3), np.zeros(3)), fixed_parts=[],
                      parents=[-1] * len(chain_joints), base_mass=Inertia.zero())
-    poses = {tree.root: (None, np.eye(3), np.zeros(3))}
+    # link -> (the chain body that carries it, or None: the world; its pose in that body)
+    poses: dict[str, tuple[int | None, np.ndarray, np.ndarray]] = {
+        tree.root: (None, np.eye(3), np.zeros(3))}
     for link_name in tree.walk():
         owner, rotation, translation = poses[link_name]
         if link_name == base:
@@ -243,8 +247,9 @@ def _fold_bodies(tree: Tree, base: str, chain_joints: list) -> _Folded:
             own = _link_inertia(tree.links[link_name])
             folded.masses[owner] = folded.masses[owner] + own.transformed(rotation, translation)
             above = tree.parent_joint[link_name]
+            above_rotation, above_translation = _transform(above.origin)
             folded.parts[owner].append(LinkPart(link_name, above.name, above.parent,
-                                                *_transform(above.origin), own))
+                                                above_rotation, above_translation, own))
             if link_name != chain_joints[owner].child:
                 folded.links[owner].append(link_name)
         else:  # the mass of a floating base: links fixed to the root, in the root's frame
@@ -254,8 +259,10 @@ def _fold_bodies(tree: Tree, base: str, chain_joints: list) -> _Folded:
             above = tree.parent_joint[link_name]
             # Its inertia does not enter the model (and an off-chain link's is only warned
             # about): zero, so that the chain's numbers stay those the model uses.
+            above_rotation, above_translation = _transform(above.origin)
             folded.fixed_parts.append(LinkPart(link_name, above.name, above.parent,
-                                               *_transform(above.origin), Inertia.zero()))
+                                               above_rotation, above_translation,
+                                               Inertia.zero()))
         for joint in tree.children[link_name]:
             joint_rotation, joint_translation = _transform(joint.origin)
             pose_rotation = rotation @ joint_rotation
