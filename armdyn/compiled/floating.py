@@ -57,6 +57,7 @@ from armdyn.compiled.floating_state import (
     velocity_product_jacobian,
     virtual_chain,
 )
+from armdyn.compiled.mapped_model import MappedModel, state_array
 from armdyn.errors import InputError
 
 __all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "FloatingDynamics", "FloatingInputs",
@@ -74,18 +75,7 @@ class FloatingInputs:
     nv: int
 
     def _array(self, value, name: str, size: int) -> np.ndarray:
-        if value is None:
-            raise InputError(f"{name} is None; give an array of numbers of shape ({size},) or "
-                             f"(N, {size})")
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} is not an array of numbers ({exc})") from None
-        if array.ndim == 0 and name != "q":
-            return np.full(size, float(array))
-        if array.ndim in (1, 2) and array.shape[-1] == size:
-            return array
-        raise InputError(self._length_message(name, array.shape, size))
+        return state_array(value, name, size, self._length_message)
 
     def _length_message(self, name: str, shape: tuple, size: int) -> str:
         n, joints = self.dof, "…" if self.dof else ""
@@ -131,7 +121,7 @@ class FloatingInputs:
         return out
 
 
-class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames):
+class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, MappedModel):
     """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the
@@ -189,16 +179,6 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames):
             function = bind(name, method, tuple(self._gravity_list), QUATERNION_TOL)
             if function is not None:
                 setattr(self, name, function)
-
-    @property
-    def timings(self) -> dict:
-        """Seconds spent deriving, generating and compiling the virtual chain's model."""
-        return self.model.timings
-
-    @property
-    def from_cache(self) -> bool:
-        """Whether the compiled model came from the disk cache."""
-        return self.model.from_cache
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}({self.chain.robot_name!r}, {self.chain.root_joint}, "

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from armdyn.chain import ROOT_JOINTS, Chain
+from armdyn.compiled.mapped_model import MappedModel, state_array
 from armdyn.errors import InputError, SingularMassMatrixError
 
 __all__ = ["MimicDynamics"]
@@ -45,7 +46,7 @@ class _Refused(AttributeError):
     """A model function not offered with mimic joints (an AttributeError: ``hasattr`` is False)."""
 
 
-class MimicDynamics:
+class MimicDynamics(MappedModel):
     """M, C, g, τ and forward dynamics of a robot with mimic joints, in its coordinates.
 
     q, v, a, τ have an entry per coordinate (``joint_names``: the joints that mimic none, in
@@ -79,16 +80,6 @@ class MimicDynamics:
         self.method = model.method
         self.joint_terms = model.joint_terms
 
-    @property
-    def timings(self) -> dict:
-        """Seconds spent deriving, generating and compiling the independent joints' model."""
-        return self.model.timings
-
-    @property
-    def from_cache(self) -> bool:
-        """Whether the compiled model came from the disk cache."""
-        return self.model.from_cache
-
     def __repr__(self) -> str:
         mimic = len(self.chain.joints) - self.dof
         return (f"MimicDynamics({self.chain.robot_name!r}, {self.dof} coordinates, {mimic} "
@@ -104,27 +95,17 @@ class MimicDynamics:
     # -- inputs ------------------------------------------------------------------------------
 
     def _array(self, value, name: str, size: int) -> np.ndarray:
-        if value is None:
-            raise InputError(f"{name} is None; give an array of numbers of shape ({size},) or "
-                             f"(N, {size})")
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} is not an array of numbers ({exc})") from None
-        if array.ndim == 0 and name != "q":
-            return np.full(size, float(array))
-        if array.ndim in (1, 2) and array.shape[-1] == size:
-            return array
-        shape = array.shape
+        return state_array(value, name, size, self._length_message)
+
+    def _length_message(self, name: str, shape: tuple, size: int) -> str:
         joints = len(self.chain.joints)
         hint = ""
         if shape and shape[-1] == joints + (self.nq - self.dof if name == "q" else
                                             self.nv - self.dof):
             hint = (f"; this has an entry for every joint, but the {joints - self.dof} mimic "
                     "joints have none (they follow their leaders)")
-        raise InputError(f"{name} has shape {shape}; expected ({size},) or (N, {size}): one "
-                         f"entry per coordinate {self.coordinates[:4]}{'…' if size > 4 else ''}"
-                         f"{hint}")
+        return (f"{name} has shape {shape}; expected ({size},) or (N, {size}): one entry per "
+                f"coordinate {self.coordinates[:4]}{'…' if size > 4 else ''}{hint}")
 
     def _position(self, q) -> np.ndarray:
         """The model's q of ours (a floating base's entries as they are)."""
