@@ -53,7 +53,7 @@ class FrameSource:
     parameters: tuple = ()
 
 
-def _source(chain: Chain, program: Program, q, dq, ddq) -> FrameSource:
+def frame_source(chain: Chain, program: Program, q, dq, ddq) -> FrameSource:
     """The program's inputs as the printer reads them (``c<i>``, ``s<i>``: cos, sin of q)."""
     cos_sin = {i: (se.Symbol(f"c{i + 1}"), se.Symbol(f"s{i + 1}"))
                for i, joint in enumerate(chain.joints) if joint.is_revolute}
@@ -89,7 +89,7 @@ def frame_kernels(chain: Chain, names: list[str]) -> tuple[list, list]:
             table.append((name, kind, reference, kernel))
     model = centre_of_mass(chain)
     unused = [se.Symbol(f"unused{i}") for i in range(chain.dof)]
-    source = _source(chain, model.program, model.q, unused, unused)
+    source = frame_source(chain, model.program, model.q, unused, unused)
     n = chain.dof
     kernels.append((source, Kernel("com", ("q",), (("com", (3,), list(model.com)),),
                                    "The centre of mass of the moving bodies in the root frame, "
@@ -106,7 +106,7 @@ def _quantities(chain: Chain, frame: Frame):
     if frame.body < 0:  # fixed to the world: nothing moves
         program = Program()
         q, dq, ddq, _ = _inputs(chain, program)
-        source = _source(chain, program, q, dq, ddq)
+        source = frame_source(chain, program, q, dq, ddq)
         rows = [[*frame.rotation[i], frame.translation[i]] for i in range(3)] + [[0, 0, 0, 1]]
         yield "placement", None, source, [se.Float(float(v)) for row in rows for v in row]
         for kind in list(KINDS)[1:]:
@@ -117,14 +117,14 @@ def _quantities(chain: Chain, frame: Frame):
                 yield kind, reference, source, [se.Integer(0)] * size
         return
     exprs = frame_expressions(chain, frame)
-    source = _source(chain, exprs.program, exprs.q, exprs.dq, exprs.ddq)
+    source = frame_source(chain, exprs.program, exprs.q, exprs.dq, exprs.ddq)
     yield "placement", None, source, _flat(exprs.placement)
     for kind in list(KINDS)[1:]:
         for reference in REFERENCES:
             if kind == "classical" and reference == "local_world_aligned":
                 # the drift of task-space control by its O(n) recursion, as the C kernel
                 drift = frame_drift(chain, frame)
-                yield kind, reference, _source(chain, drift.program, drift.q, drift.dq,
+                yield kind, reference, frame_source(chain, drift.program, drift.q, drift.dq,
                                                drift.ddq), list(drift.classical)
             else:
                 yield kind, reference, source, _flat(getattr(exprs, KINDS[kind][1])[reference])

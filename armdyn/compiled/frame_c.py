@@ -23,7 +23,6 @@ import json
 import re
 import shutil
 import tempfile
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,25 +45,11 @@ FRAME_FORMAT = 4
 FRAME_FLAGS = ("-O1",)
 
 
-@dataclass
-class _Derivation:
-    """What :func:`~armdyn.compiled.c_source.c_kernel_variants` reads of a derivation."""
+def _derivation(chain: Chain, program, q, dq, ddq):
+    """The program's inputs as the C printer reads them (the Python printers' FrameSource)."""
+    from armdyn.codegen.python_frames import frame_source  # SymEngine (65 ms): builds only
 
-    chain: Chain
-    program: object
-    q: list
-    dq: list
-    ddq: list
-    cos_sin: dict = field(default_factory=dict)
-    parameters: tuple = ()
-
-
-def _derivation(chain: Chain, program, q, dq, ddq) -> _Derivation:
-    import symengine as se  # 65 ms: builds only
-
-    cos_sin = {i: (se.Symbol(f"c{i + 1}"), se.Symbol(f"s{i + 1}"))
-               for i, joint in enumerate(chain.joints) if joint.is_revolute}
-    return _Derivation(chain, program, list(q), list(dq), list(ddq), cos_sin)
+    return frame_source(chain, program, q, dq, ddq)
 
 
 def kernel_source(chain: Chain, program, inputs: tuple, exprs: list, name: str,
