@@ -104,3 +104,20 @@ def random_states(arm, count: int, seed: int = 0):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def pinocchio_frames_at(ref, q, dq, ddq):
+    """Pinocchio's ``ref.data`` with every frame quantity at one state of ours: placements,
+    velocities and accelerations, the joint Jacobians and their time variation.
+
+    Returns Pinocchio's configuration of ``q`` (for ``centerOfMass`` and the like).
+    """
+    import pinocchio as pin  # only the frame tests need it here
+
+    model, data = ref.model, ref.data
+    qp, vp = ref.to_q(q), ref.to_v(dq)
+    pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
+    pin.updateFramePlacements(model, data)
+    pin.computeJointJacobians(model, data, qp)
+    pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+    return qp

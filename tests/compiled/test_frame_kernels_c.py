@@ -12,7 +12,7 @@ from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.compiled import c_extension, frame_c
 from armdyn.compiled import frames as F
 from armdyn.errors import FrameNotFoundError, InputError
-from conftest import arm_of, random_states
+from conftest import arm_of, pinocchio_frames_at, random_states
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
 REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
@@ -46,11 +46,7 @@ def test_kernels_one_by_one_against_pinocchio(robot, frame):
     Q, DQ, DDQ = (x[-2:] for x in random_states(arm, 2, 21))
     for s in range(2):
         q, dq, ddq = Q[s], DQ[s], DDQ[s]
-        qp, vp = ref.to_q(q), ref.to_v(dq)
-        pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, qp)
-        pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+        pinocchio_frames_at(ref, q, dq, ddq)
         where = f"{robot} {frame} state {s}"
         close(dyn.placement(q, frame), data.oMf[i].homogeneous, f"placement {where}")
         for name, rf in REFERENCES.items():

@@ -12,7 +12,7 @@ from armdyn.checks.parametric import sample_inputs
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.errors import FrameNotFoundError, InputError
 from armdyn.urdf.parameters import urdf_with_values
-from conftest import arm_of, dynamics_of
+from conftest import arm_of, dynamics_of, pinocchio_frames_at
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
 REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
@@ -51,11 +51,7 @@ def test_joint_origins_move_the_frames_as_pinocchio(robot, parameters, frames):
     ref = edited_reference(arm, dyn, p)
     model, data = ref.model, ref.data
     q, dq, ddq = rng.uniform(-2, 2, (3, arm.dof))
-    qp, vp = ref.to_q(q), ref.to_v(dq)
-    pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-    pin.updateFramePlacements(model, data)
-    pin.computeJointJacobians(model, data, qp)
-    pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+    pinocchio_frames_at(ref, q, dq, ddq)
     for frame in frames:
         i = frame_id(model, frame)
         close(dyn.placement(q, frame, p), data.oMf[i].homogeneous, f"{frame} placement")

@@ -17,7 +17,15 @@ from armdyn.chain import link_frames
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.compiled import frames as F
 from armdyn.errors import FrameNotFoundError, InputError, URDFWarning
-from conftest import LOCAL_ARMS, REAL_ARMS, dynamics_of, prismatic_arm, random_states, urdf_path
+from conftest import (
+    LOCAL_ARMS,
+    REAL_ARMS,
+    dynamics_of,
+    pinocchio_frames_at,
+    prismatic_arm,
+    random_states,
+    urdf_path,
+)
 from conftest import arm_of as conftest_arm
 
 ARMS = ("design_arm", "pendulum", "planar_2r", "ur5", "panda", "prismatic", "ur5_from_shoulder",
@@ -108,11 +116,7 @@ def test_every_frame_against_pinocchio(robot):
     Q, DQ, DDQ = states(arm, STATES, seed=7)
     for s in range(STATES):
         q, dq, ddq = Q[s], DQ[s], DDQ[s]
-        qp, vp = ref.to_q(q), ref.to_v(dq)
-        pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, qp)
-        pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+        qp = pinocchio_frames_at(ref, q, dq, ddq)
         for frame in F.frame_kernels(dyn).frames:
             i = frame_id(model, frame)
             where = f"{robot} {frame} state {s}"

@@ -13,7 +13,7 @@ import pytest
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
-from conftest import arm_of, random_states
+from conftest import arm_of, pinocchio_frames_at, random_states
 
 jax = pytest.importorskip("jax", reason="the JAX export's tests need jax (armdyn[jax])")
 jax.config.update("jax_enable_x64", True)  # float64, as the accuracy targets are
@@ -66,11 +66,7 @@ def test_every_frame_quantity_matches_pinocchio(lang, robot):
     Q, DQ, DDQ = (x[-2:] for x in random_states(arm, 2, seed=13))
     for s in range(2):
         q, dq, ddq = Q[s], DQ[s], DDQ[s]
-        qp, vp = ref.to_q(q), ref.to_v(dq)
-        pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, qp)
-        pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+        qp = pinocchio_frames_at(ref, q, dq, ddq)
         for frame in FRAMES[robot]:
             i = frame_id(model, frame)
             where = f"{lang} {robot} {frame} state {s}"

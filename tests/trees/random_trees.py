@@ -100,3 +100,16 @@ def _with_mimics(text: str, mimics: int, seed: int) -> str:
         end = text.index("</joint>", start)
         text = text[:end] + mimic + text[end:]
     return text
+
+
+def random_states(arm, seed: int, count: int = 4):
+    """(q, dq, ddq), each (count, dof), uniform in [-2, 2]."""
+    rng = np.random.default_rng(seed)
+    shape = (count, arm.dof)
+    return rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape)
+
+
+def assert_close(actual, expected, what, rtol=1e-12):
+    """Equal within ``rtol`` of the larger of 1 and the expected value's size."""
+    scale = max(float(np.abs(expected).max()), 1.0)
+    np.testing.assert_allclose(actual, expected, rtol=0, atol=rtol * scale, err_msg=what)

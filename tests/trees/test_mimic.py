@@ -17,7 +17,7 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 import pytest
-from random_trees import random_tree
+from random_trees import assert_close, random_states, random_tree
 
 import armdyn
 from armdyn.chain_json import chain_from_dict, chain_to_dict
@@ -42,14 +42,11 @@ def _tree(joints: int, branching: int, seed: int, mimics: int):
 
 
 def _states(arm, seed):
-    rng = np.random.default_rng(seed)
-    shape = (STATES, arm.dof)
-    return rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape), rng.uniform(-2, 2, shape)
+    return random_states(arm, seed, STATES)
 
 
 def _close(actual, expected, what, rtol=RTOL):
-    scale = max(float(np.abs(expected).max()), 1.0)
-    np.testing.assert_allclose(actual, expected, rtol=0, atol=rtol * scale, err_msg=what)
+    assert_close(actual, expected, what, rtol)
 
 
 @pytest.mark.parametrize("joints, branching, seed, mimics", TREES)
