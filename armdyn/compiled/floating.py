@@ -144,15 +144,8 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Mapp
     _BASE_V: tuple[str, ...] = BASE_V
 
     def __init__(self, chain: Chain, model) -> None:
-        self.chain = chain
-        self.model = model
-        self.joint_names = chain.joint_names
-        self.dof = chain.dof
-        self.nq, self.nv = chain.nq, chain.nv
+        super().__init__(chain, model)
         self.coordinates = [*self._BASE_V, *self.joint_names]
-        self.backend = model.backend
-        self.method = model.method
-        self.joint_terms = model.joint_terms
         self._gravity = np.asarray(chain.gravity, dtype=float)
         self._gravity_list = [float(x) for x in self._gravity]
         self._bind_c_entries()

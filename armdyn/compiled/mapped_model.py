@@ -40,9 +40,23 @@ def state_array(value: Any, name: str, size: int,
 
 
 class MappedModel:
-    """``timings`` and ``from_cache`` of the compiled model ``self.model`` mapped onto."""
+    """A model of ``chain`` computed by the compiled model ``model`` it maps its states onto.
+
+    Holds the chain's coordinates (``joint_names``, ``dof``, ``nq``, ``nv``) and, from
+    ``model``, its backend, method, joint terms and build figures.
+    """
 
     model: Any
+
+    def __init__(self, chain: Any, model: Any) -> None:
+        self.chain = chain
+        self.model = model
+        self.joint_names = chain.joint_names
+        self.dof = chain.dof
+        self.nq, self.nv = chain.nq, chain.nv
+        self.backend = model.backend
+        self.method = model.method
+        self.joint_terms = model.joint_terms
 
     @property
     def timings(self) -> dict:

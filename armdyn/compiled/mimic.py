@@ -62,11 +62,7 @@ class MimicDynamics(MappedModel):
     """
 
     def __init__(self, chain: Chain, model) -> None:
-        self.chain = chain
-        self.model = model
-        self.joint_names = chain.joint_names
-        self.dof = chain.dof
-        self.nq, self.nv = chain.nq, chain.nv
+        super().__init__(chain, model)
         kq, kv = ROOT_JOINTS[chain.root_joint]
         self._kq, self._kv = kq, kv
         joints_G, joints_b = chain.mimic_map()
@@ -76,9 +72,6 @@ class MimicDynamics(MappedModel):
         self.G[kv:, kv:] = joints_G
         self.b = np.concatenate([np.zeros(kq), joints_b])
         self.coordinates = [*getattr(model, "coordinates", [])[:kv], *self.joint_names]
-        self.backend = model.backend
-        self.method = model.method
-        self.joint_terms = model.joint_terms
 
     def __repr__(self) -> str:
         mimic = len(self.chain.joints) - self.dof
