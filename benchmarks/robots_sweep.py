@@ -9,7 +9,8 @@ machine and versions) and ``benchmarks/results/robots.md`` (the table the docs' 
 includes). Heavy: it builds a model per robot that validates; run it with ``nice`` on a shared
 machine. ``--only`` writes the files too, for a partial run (the table says so); with
 ``--merge`` it replaces only those robots' rows of the recorded files instead (re-running the
-robots a change affects, never the whole sweep), the counts recomputed.
+robots a change affects, never the whole sweep), the counts recomputed and the re-run's versions,
+revision and time limit recorded beside the sweep's (``reruns``).
 """
 
 from __future__ import annotations
@@ -58,8 +59,9 @@ def merged(recorded: dict, new: dict) -> dict:
     """``recorded`` with the rows of ``new``'s robots replaced by ``new``'s, counts recomputed.
 
     A robot's new rows take the place of its old ones (a robot not recorded goes last); the
-    samples must match, the document's versions and revision become the new run's, its time
-    limit the larger of the two.
+    samples must match. The document keeps the recorded sweep's versions, revision and time
+    limit; the re-run's are added to its ``reruns`` (the robots, versions, revision and time
+    limit of each ``--merge``), which the table states beside the sweep's.
     """
     if recorded["samples"] != new["samples"]:
         raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
@@ -76,11 +78,13 @@ def merged(recorded: dict, new: dict) -> dict:
     default = [row for row in rows if row["mode"] == "default"]
     counts = {result: sum(row["result"] == result for row in default)
               for result in ("PASS", "FAIL", "REFUSED")}
-    # (a longer time limit for the re-run robots: the table's "at most" is the larger one)
-    return {**recorded, "rows": rows, "counts": counts, "versions": new["versions"],
-            "git_revision": new["git_revision"],
-            "timeout_s": max(recorded["timeout_s"], new["timeout_s"])}
-
+    rerun = {"robots": sorted(robots), "versions": new["versions"],
+             "git_revision": new["git_revision"], "timeout_s": new["timeout_s"]}
+    # A robot re-run again is stated once, with its latest run.
+    earlier = [{**r, "robots": [n for n in r["robots"] if n not in robots]}
+               for r in recorded.get("reruns", [])]
+    reruns = [r for r in earlier if r["robots"]] + [rerun]
+    return {**recorded, "rows": rows, "counts": counts, "reruns": reruns}
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -288,6 +288,15 @@ def refusal_causes(rows: Iterable[dict]) -> dict[str, int]:
     return dict(sorted(counts.items(), key=lambda item: -item[1]))
 
 
+def _rerun_sentence(rerun: dict, sweep_versions: dict) -> str:
+    """`` Re-run later: a, b (…).``: the robots one ``--merge`` replaced, with what it ran."""
+    changed = [f"{name} {version}" for name, version in rerun["versions"].items()
+               if sweep_versions.get(name) != version]
+    stamp = ", ".join([*changed, f"revision {rerun['git_revision'][:10]}",
+                       f"at most {rerun['timeout_s']:g} s"])
+    return f" Re-run later: {', '.join(rerun['robots'])} ({stamp})."
+
+
 def sweep_markdown(document: dict) -> str:
     """The sweep as a markdown section: the counts and causes, then a table row per run."""
     counts = document["counts"]
@@ -303,7 +312,8 @@ def sweep_markdown(document: dict) -> str:
         f"(armdyn {found.get('armdyn', '?')}, Pinocchio {found.get('pinocchio', '?')}; "
         f"{machine['cpu']}, {machine['cores']} cores; each robot in a process of its own with "
         f"an empty model cache, at most {document['timeout_s']:g} s). Rows in italics are the "
-        "extra runs: `--allow-nonphysical` for a robot refused for its inertias.",
+        "extra runs: `--allow-nonphysical` for a robot refused for its inertias."
+        + "".join(_rerun_sentence(rerun, found) for rerun in document.get("reruns", [])),
         "",
         "Refused for: " + ("; ".join(f"{cause} {count}" for cause, count in
                                      refusal_causes(document["rows"]).items()) or "nothing")

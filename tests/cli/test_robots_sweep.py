@@ -115,6 +115,15 @@ def test_merge_replaces_only_the_rerun_robots_rows():
         ("a", "default", "PASS"), ("a", "free-flyer", "PASS"), ("b", "default", "PASS")]
     assert document["counts"] == {"PASS": 2, "FAIL": 0, "REFUSED": 0}
     assert document["every_robot"]  # still the whole sweep's table
-    assert merged(old, {**new, "timeout_s": 600.0})["timeout_s"] == 600.0  # the larger limit
+    # The sweep's stamps stay; the re-run's are recorded and stated beside them.
+    again = merged(old, {**new, "timeout_s": 600.0, "git_revision": "f" * 40,
+                         "versions": {**new["versions"], "armdyn": "9.9"}})
+    assert again["timeout_s"] == 300.0 and again["git_revision"] == old["git_revision"]
+    assert again["reruns"] == [{"robots": ["a"], "timeout_s": 600.0, "git_revision": "f" * 40,
+                                "versions": {**new["versions"], "armdyn": "9.9"}}]
+    assert "Re-run later: a (armdyn 9.9, revision ffffffffff, at most 600 s)." in (
+        sweep_markdown(again))
+    # Re-run once more: stated once, with its latest run.
+    assert [r["robots"] for r in merged(again, new)["reruns"]] == [["a"]]
     with pytest.raises(SystemExit, match="--samples 2"):
         merged(old, {**new, "samples": 5})
