@@ -39,6 +39,8 @@ def main(argv=None) -> int:
     if args.merge and not args.only:
         parser.error("--merge goes with --only")
     target = RESULTS / "robots.json"
+    if args.merge:  # before the run, not after it: a sweep row can take many minutes
+        check_samples(json.loads(target.read_text()), args.samples)
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "robots.json" if args.merge else target
         command = ["robots", "--validate", "--samples", str(args.samples), "--timeout",
@@ -55,6 +57,13 @@ def main(argv=None) -> int:
     return code
 
 
+def check_samples(recorded: dict, samples: int) -> None:
+    """Exit with a line when a re-run's ``--samples`` is not the recorded sweep's."""
+    if recorded["samples"] != samples:
+        raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
+                         f"this run {samples}; run with the same --samples")
+
+
 def merged(recorded: dict, new: dict) -> dict:
     """``recorded`` with the rows of ``new``'s robots replaced by ``new``'s, counts recomputed.
 
@@ -63,9 +72,7 @@ def merged(recorded: dict, new: dict) -> dict:
     limit; the re-run's are added to its ``reruns`` (the robots, versions, revision and time
     limit of each ``--merge``), which the table states beside the sweep's.
     """
-    if recorded["samples"] != new["samples"]:
-        raise SystemExit(f"--merge: the recorded sweep used --samples {recorded['samples']}, "
-                         f"this run {new['samples']}; run with the same --samples")
+    check_samples(recorded, new["samples"])
     robots = {row["robot"] for row in new["rows"]}
     rows, placed = [], set()
     for row in recorded["rows"]:
