@@ -85,10 +85,6 @@ def _python(args, terms) -> int:
     framework(args.lang)  # now, not after the derivation: exit 4 naming the extra
     arm = load_arm(args, "export")
     frames = _frames(args, arm)
-    if frames and args.parameters:
-        raise UsageError("armdyn export: --frames and --parameters together: a model with "
-                         "parameters has no frame functions; export the frames without "
-                         "--parameters")
     _beside(args)
     path = export_python(arm, args.output, args.lang, parameters=args.parameters,
                          joint_terms=terms or None, option="-o", frames=frames)

@@ -79,10 +79,10 @@ def module_source(chain: Chain, lang: str, method: str = "fast",
             gets their columns.
         title: the docstring's first line (default: the robot and the framework).
         frames: links whose frame functions the module has (:mod:`armdyn.codegen.python_frames`;
-            a model without parameters).
+            a parametric model's take ``p`` last, and it has no centre of mass).
 
     Raises:
-        InputError: an unknown ``lang``; frames with parameters.
+        InputError: an unknown ``lang``.
         FrameNotFoundError: a frame that is not a link of the URDF.
     """
     target(lang)
@@ -100,10 +100,9 @@ class PythonModel:
                  parameters: ParameterMap | None = None, joint_terms: JointTerms | None = None,
                  frames: tuple = ()):
         # Deferred: SymEngine's derivations (about 65 ms to import), for generating only.
-        from armdyn.codegen.python_frames import frame_kernels, refuse_parameters
+        from armdyn.codegen.python_frames import frame_kernels
         from armdyn.symbolic.equations import derive
 
-        refuse_parameters(frames, bool(parameters))
         self.chain, self.parameters, self.joint_terms = chain, parameters, joint_terms
         derivation = derive(chain, method, space, parameters or (), joint_terms=joint_terms)
         self.aba = derivation.forward is not None
@@ -119,7 +118,8 @@ class PythonModel:
                        for source, k in kernels]
         self.frame_table: list = []
         if frames:
-            framed, self.frame_table = frame_kernels(chain, list(frames))
+            framed, self.frame_table = frame_kernels(chain, list(frames), space,
+                                                     parameters if self.parametric else None)
             kernels += framed
         self.kernels = kernels
         self.prepared = [prepare(source, k) for source, k in self.kernels]
@@ -138,10 +138,11 @@ class PythonModel:
             functions.append("\n".join(_casadi_function(name, self.parametric)
                                        for name in names) + "\n")
         if self.frame_table:
-            functions.append(frame_functions(chosen, self.frame_table, bool(chosen.prefix)))
+            functions.append(frame_functions(chosen, self.frame_table, bool(chosen.prefix),
+                                             self.parametric))
         constants = _constants(self.chain, self.parameters, self.regressor)
         docstring = _docstring(self.chain, chosen, self.parameters, self.joint_terms, names,
-                               title, self.aba, self.frame_table)
+                               title, self.aba, self.frame_table, self.parametric)
         return _fill(_template(chosen), {"docstring": docstring, "constants": constants,
                                          "functions": "\n\n".join(functions)})
 
@@ -302,7 +303,7 @@ def _constants(chain: Chain, parameters: ParameterMap | None, regressor) -> str:
 
 def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
                joint_terms: JointTerms | None, names: list, title: str, aba: bool,
-               frame_table: list) -> str:
+               frame_table: list, parametric: bool = False) -> str:
     framework = {"jax": "JAX", "torch": "PyTorch", "casadi": "CasADi"}[chosen.name]
     lines = [title or f"{chain.robot_name}: dynamics for {framework}, written by armdyn "
              f"{__version__}.", "",
@@ -341,12 +342,17 @@ def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
                     if parameters else "."))
     if frame_table:
         frames = ", ".join(dict.fromkeys(name for name, *_ in frame_table))
-        lines += ["", f"Frames (FRAMES): {frames}. placement(q, frame), jacobian(q, frame, "
-                  "reference), velocity(q, dq, frame, reference), acceleration(q, dq, ddq, "
-                  "frame, reference, classical=True), jacobian_dot(q, dq, frame, reference) "
-                  "with reference 'local_world_aligned' (default), 'world' or 'local' as "
-                  "Pinocchio's; com(q), com_jacobian(q) of the moving bodies; "
-                  "frame_function(frame, kind, reference) gives one quantity's function."]
+        p = ", p=None" if parametric else ""
+        lines += ["", f"Frames (FRAMES): {frames}. placement(q, frame{p}), jacobian(q, frame, "
+                  f"reference{p}), velocity(q, dq, frame, reference{p}), acceleration(q, dq, "
+                  f"ddq, frame, reference, classical=True{p}), jacobian_dot(q, dq, frame, "
+                  f"reference{p}) with reference 'local_world_aligned' (default), 'world' or "
+                  "'local' as Pinocchio's; "
+                  + ("p (None: NOMINAL) moves them where it holds joint origins; no centre of "
+                     "mass with parameters; " if parametric else
+                     "com(q), com_jacobian(q) of the moving bodies; ")
+                  + "frame_function(frame, kind, reference) gives one quantity's function"
+                  + (" (of q, ..., p)." if parametric else ".")]
     body = "\n".join(line if line.startswith("    ") else textwrap.fill(line, 92)
                      for line in lines).replace("\\", "\\\\").replace('"', '\\"')
     return f'"""{body}\n"""\n'

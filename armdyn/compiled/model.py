@@ -150,11 +150,12 @@ class CompiledModel:
             frames: link names (``["tool0"]``) whose frame functions it has too:
                 ``placement(q, frame)``, ``jacobian(q, frame, reference)``, ``velocity``,
                 ``acceleration``, ``jacobian_dot``, and ``com``, ``com_jacobian``, as the
-                model's methods (a model without parameters).
+                model's methods; a parametric model's take ``p`` last (None: the nominal
+                values) and it has no ``com`` yet.
 
         Raises:
             MissingDependencyError: JAX is not installed (``pip install 'armdyn[jax]'``).
-            FrameNotFoundError: an unknown frame; InputError: frames of a parametric model.
+            FrameNotFoundError: an unknown frame; InputError: ``frames`` not a list of names.
         """
         return python_export.namespace(self._request, "jax", frames)
 

@@ -81,7 +81,7 @@ def namespace(request: BuildRequest, lang: str, frames: Any = None) -> types.Mod
 
     Raises:
         MissingDependencyError: the framework is not installed.
-        FrameNotFoundError: an unknown frame; InputError: frames of a parametric model.
+        FrameNotFoundError: an unknown frame; InputError: ``frames`` not a list of names.
     """
     framework(lang)
     chosen = frame_names(frames)
@@ -111,12 +111,12 @@ def export_python(model: Any, path: str | Path, lang: str, parameters: Any = Non
         joint_terms: as ``arm.dynamics(joint_terms=...)``.
         method: the derivation, ``"fast"`` or ``"christoffel"``.
         option: how messages name ``path`` (``"path="``, or the command line's flag).
-        frames: link names whose frame functions the module has too (a model without
-            parameters).
+        frames: link names whose frame functions the module has too (with ``p`` last for a
+            parametric model).
 
     Raises:
         UsageError: the file cannot be written.
-        InputError: an unknown ``lang``, parameter or joint term; frames with parameters.
+        InputError: an unknown ``lang``, parameter or joint term.
         FrameNotFoundError: an unknown frame.
     """
     # Deferred: SymEngine (about 65 ms), for generating only.

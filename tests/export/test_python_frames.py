@@ -10,9 +10,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import armdyn
+from armdyn.checks.parametric import sample_inputs
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
+from armdyn.urdf.parameters import urdf_with_values
 from conftest import arm_of, pinocchio_frames_at, random_states
 
 jax = pytest.importorskip("jax", reason="the JAX export's tests need jax (armdyn[jax])")
@@ -149,16 +152,13 @@ def test_parametric_regressor_takes_the_geometry_and_gravity(lang):
 
 
 def test_frames_bad_input():
-    """An unknown frame, frames of a parametric model, a frame not exported, a bad reference
-    and a non-bool classical: armdyn's errors naming the value and what is valid."""
+    """An unknown frame, frames not a list, a frame not exported, a bad reference and a
+    non-bool classical: armdyn's errors naming the value and what is valid."""
     dyn, ns = exported("ur5", "jax")
     with pytest.raises(FrameNotFoundError, match="tool00"):
         dyn.to_jax(frames=["tool00"])
     with pytest.raises(InputError, match="frames=.*give a list of link names"):
         dyn.to_torch(frames="tool0")
-    parametric = arm_of("ur5").dynamics(parameters=["tool0.mass"])
-    with pytest.raises(InputError, match="a model with parameters has no frame functions"):
-        parametric.to_casadi(frames=["tool0"])
     q = np.zeros(6)
     with pytest.raises(InputError, match="frame='ee_link': not a frame of this module; give "
                                          "one of tool0, forearm_link, world"):
@@ -174,7 +174,8 @@ def test_frames_bad_input():
 
 def test_export_command_writes_the_frames(tmp_path, capsys):
     """armdyn export --lang torch --frames: the module has them (its jacobian is the model's);
-    --frames with --parameters is refused (exit 2), an unknown frame too (before writing)."""
+    with --parameters they take p last (a joint origin moves the jacobian as the parametric
+    model's); an unknown frame is refused before writing."""
     from armdyn.cli import main
 
     path = tmp_path / "ur5_torch.py"
@@ -186,9 +187,124 @@ def test_export_command_writes_the_frames(tmp_path, capsys):
     q = np.linspace(-0.4, 0.8, 6)
     close(namespace["jacobian"](torch.as_tensor(q), "tool0").numpy(),
           arm_of("ur5").dynamics().jacobian(q, "tool0"), "written jacobian")
-    assert main(["export", "--robot", "ur5", "--lang", "jax", "-o", str(tmp_path / "x.py"),
-                 "--frames", "tool0", "--parameters", "tool0.mass"]) == 2
-    assert "--frames and --parameters" in capsys.readouterr().err
+    path = tmp_path / "x.py"
+    assert main(["export", "--robot", "ur5", "--lang", "torch", "-o", str(path),
+                 "--frames", "tool0", "--parameters", "wrist_2_joint.origin.z"]) == 0
+    assert "functions take p (1) last; frames tool0" in capsys.readouterr().out
+    namespace = {}
+    exec(compile(path.read_text(), str(path), "exec"), namespace)  # noqa: S102
+    dyn = arm_of("ur5").dynamics(parameters=["wrist_2_joint.origin.z"])
+    p = dyn.nominal + 0.1
+    close(namespace["jacobian"](torch.as_tensor(q), "tool0", "world", torch.as_tensor(p)).numpy(),
+          dyn.jacobian(q, "tool0", "world", p), "written parametric jacobian")
     assert main(["export", "--robot", "ur5", "--lang", "jax", "-o", str(tmp_path / "y.py"),
                  "--frames", "nowhere"]) != 0
     assert not (tmp_path / "y.py").exists()
+
+
+# Joint origins of a body's joint and of a fixed joint inside a body (tool0's), and gravity
+# (which moves no frame): every frame function takes p last.
+PARAMETRIC = ("elbow_joint.origin.y", "wrist_3_joint.origin.*",
+              "wrist_3_link-tool0_fixed_joint.origin.*", "gravity.z")
+# Central differences of step h against autodiff: truncation h² times the third derivative
+# (placements of order 1 m) and round-off ε / h.
+DIFFERENCE_STEP, DIFFERENCE_ATOL = 1e-5, 1e-8
+
+
+@functools.lru_cache(maxsize=None)
+def exported_parametric(lang: str):
+    dyn = arm_of("ur5").dynamics(parameters=list(PARAMETRIC))
+    return dyn, getattr(dyn, f"to_{lang}")(frames=["tool0", "forearm_link", "world"])
+
+
+def _edited_reference(arm, dyn, p):
+    """Pinocchio's model (first joint at its place in the root) of the URDF with p written in."""
+    values = dyn.parameter_map.urdf_values(p)
+    edited = armdyn.load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
+                                     arm.chain.base, **arm.chain.selection)
+    return root_frame_reference(edited)
+
+
+@pytest.mark.parametrize("lang", LANGS)
+def test_parametric_frames_match_pinocchio_at_other_values(lang):
+    """A parametric model's frame functions at random joint origins: Pinocchio's on the URDF
+    with those values written in and the compiled parametric model's, to 1e-12; p=None the
+    nominal model's; the changed values do move the frames."""
+    arm = arm_of("ur5")
+    dyn, ns = exported_parametric(lang)
+    plain = arm.dynamics()
+    rng = np.random.default_rng(23)
+    p = sample_inputs(arm, dyn.parameter_map, rng)
+    ref = _edited_reference(arm, dyn, p)
+    model, data = ref.model, ref.data
+    q, dq, ddq = rng.uniform(-2, 2, (3, arm.dof))
+    pinocchio_frames_at(ref, q, dq, ddq)
+    for frame in ("tool0", "forearm_link", "world"):
+        i = frame_id(model, frame)
+        where = f"{lang} {frame}"
+        close(call(lang, lambda x, c: ns.placement(x, frame, c), q, p),
+              data.oMf[i].homogeneous, f"placement {where}")
+        close(call(lang, lambda x: ns.placement(x, frame), q), plain.placement(q, frame),
+              f"nominal placement {where}")
+        for name, rf in REFERENCES.items():
+            J = np.asarray(pin.getFrameJacobian(model, data, i, rf))[:, ref.v_index]
+            close(call(lang, lambda x, c: ns.jacobian(x, frame, name, c), q, p), J,
+                  f"jacobian {name} {where}")
+            close(call(lang, lambda x, v, c: ns.velocity(x, v, frame, name, c), q, dq, p),
+                  pin.getFrameVelocity(model, data, i, rf).vector, f"velocity {name} {where}")
+            for classical, expected in (
+                    (False, pin.getFrameAcceleration(model, data, i, rf).vector),
+                    (True, pin.getFrameClassicalAcceleration(model, data, i, rf).vector)):
+                close(call(lang, lambda x, v, a, c: ns.acceleration(
+                    x, v, a, frame, name, classical, c), q, dq, ddq, p), expected,
+                    f"acceleration {name} classical={classical} {where}")
+                close(call(lang, lambda x, v, a, c: ns.acceleration(
+                    x, v, a, frame, name, classical, c), q, dq, ddq, p),
+                    dyn.acceleration(q, dq, ddq, frame, name, classical, p),
+                    f"acceleration {name} classical={classical} {where} (compiled)")
+            close(call(lang, lambda x, v, c: ns.jacobian_dot(x, v, frame, name, c), q, dq, p),
+                  np.asarray(pin.getFrameJacobianTimeVariation(model, data, i, rf))[
+                      :, ref.v_index], f"jacobian_dot {name} {where}")
+    with pytest.raises(AssertionError, match="placement"):  # p moves the tool
+        close(call(lang, lambda x: ns.placement(x, "tool0"), q),
+              data.oMf[frame_id(model, "tool0")].homogeneous, "placement")
+    assert not hasattr(ns, "com")  # not with parameters (as the compiled model)
+
+
+@pytest.mark.parametrize("lang", LANGS)
+def test_autodiff_of_the_frames_in_p_equals_finite_differences(lang):
+    """d placement / dp and d jacobian / dp of the tool by autodiff through p (jax.jacfwd,
+    torch.autograd.functional.jacobian, CasADi jacobian) equal central differences of the
+    compiled parametric model's frames."""
+    arm = arm_of("ur5")
+    dyn, ns = exported_parametric(lang)
+    rng = np.random.default_rng(29)
+    p = sample_inputs(arm, dyn.parameter_map, rng)
+    q = rng.uniform(-2, 2, arm.dof)
+    k = p.size
+
+    def placement(x, c):
+        return ns.placement(x, "tool0", c)
+
+    def jacobian(x, c):
+        return ns.jacobian(x, "tool0", "world", c)
+
+    found = {}
+    for name, function in (("placement", placement), ("jacobian", jacobian)):
+        if lang == "jax":
+            found[name] = np.asarray(jax.jacfwd(function, argnums=1)(q, p))
+        elif lang == "torch":
+            found[name] = torch.autograd.functional.jacobian(
+                lambda c, f=function: f(torch.as_tensor(q), c), torch.as_tensor(p)).numpy()
+        else:
+            x, c = ca.SX.sym("q", arm.dof), ca.SX.sym("p", k)
+            value = function(x, c)
+            derivative = ca.Function("d", [x, c], [ca.jacobian(ca.vec(value.T), c)])(q, p)
+            found[name] = np.asarray(derivative).reshape(*value.shape, k)
+    h = DIFFERENCE_STEP
+    for name, compiled in (("placement", lambda c: dyn.placement(q, "tool0", c)),
+                           ("jacobian", lambda c: dyn.jacobian(q, "tool0", "world", c))):
+        differences = np.stack([(compiled(p + h * e) - compiled(p - h * e)) / (2 * h)
+                                for e in np.eye(k)], axis=-1)
+        assert np.abs(found[name] - differences).max() <= DIFFERENCE_ATOL, name
+        assert np.abs(differences).max() > 0.1, name  # the origins do move the tool
