@@ -57,6 +57,7 @@ from armdyn.compiled.floating_state import (
     velocity_product_jacobian,
     virtual_chain,
 )
+from armdyn.compiled.frame_floating import floating_with_wrenches
 from armdyn.compiled.mapped_model import MappedModel, state_array
 from armdyn.errors import InputError
 
@@ -285,8 +286,15 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Mapp
         C[:, :, :k] += M[:, :, :k] @ self._coriolis_correction(v[:, :k])
         return self._shaped(C, batch, out)
 
-    def tau(self, q, v, ddq, out=None):
-        """Inverse dynamics τ = M ddq + C v + g, shape (nv,) or (N, nv) (Pinocchio's ``rnea``)."""
+    def tau(self, q, v, ddq, out=None, *, wrenches=None, wrench_reference="local"):
+        """Inverse dynamics τ = M ddq + C v + g, shape (nv,) or (N, nv) (Pinocchio's ``rnea``).
+
+        ``wrenches``, ``wrench_reference``: external wrenches on frames, τ − Σ J(frame)ᵀ w
+        (:meth:`armdyn.compiled.dynamics.Dynamics.tau`; J with the base's columns).
+        """
+        if wrenches is not None:
+            return floating_with_wrenches(self, ("q", "v", "ddq"), (q, v, ddq), wrenches,
+                                          wrench_reference, out, self.tau, -1.0)
         fast = self._fast_base(q, v, ddq) if out is None else None
         if fast is not None:
             shifted = ddq.copy()
@@ -299,12 +307,17 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Mapp
         shifted[:, :self._KV] -= self._base_acceleration(gravity, v)
         return self._shaped(self.model.tau(virtual, v, shifted), batch, out)
 
-    def ddq(self, q, v, tau, out=None):
+    def ddq(self, q, v, tau, out=None, *, wrenches=None, wrench_reference="local"):
         """Forward dynamics M⁻¹ (τ − C v − g), shape (nv,) or (N, nv) (Pinocchio's ``aba``).
+
+        ``wrenches``: as for :meth:`tau`; then M⁻¹ (τ + Σ Jᵀ w − C v − g).
 
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
+        if wrenches is not None:
+            return floating_with_wrenches(self, ("q", "v", "tau"), (q, v, tau), wrenches,
+                                          wrench_reference, out, None, 1.0)
         fast = self._fast_base(q, v, tau) if out is None else None
         if fast is not None:
             with contextlib.suppress(InputError):

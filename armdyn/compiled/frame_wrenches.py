@@ -22,7 +22,7 @@ from armdyn.compiled.frame_inputs import (
 from armdyn.compiled.frame_kernels import WRENCH_REFERENCES, frame_kernels
 from armdyn.errors import InputError, one_line
 
-__all__ = ["ddq_with_wrenches", "static_torque", "tau_with_wrenches"]
+__all__ = ["ddq_with_wrenches", "static_torque", "tau_with_wrenches", "wrench_array"]
 
 
 def tau_with_wrenches(dyn, q, dq, ddq, wrenches: dict, wrench_reference: str = "local",
@@ -80,6 +80,11 @@ def static_torque(dyn, q, wrenches: dict, wrench_reference: str = "local", out=N
 
 def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, sign):
     """model(*inputs) + sign Σ Jᵀ w (model None: ddq at τ + Σ Jᵀ w)."""
+    if dyn.chain.floating:  # J with the base's columns (an import cycle: it imports this module)
+        from armdyn.compiled.frame_floating import floating_with_wrenches
+
+        return floating_with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out,
+                                      model, sign)
     wrench_reference = check_reference(wrench_reference, WRENCH_REFERENCES, "wrench_reference")
     if not isinstance(wrenches, dict):
         raise InputError(f"wrenches: {type(wrenches).__name__}; give a dict {{frame: w}} with "
@@ -95,7 +100,7 @@ def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, s
         for name, wrench in wrenches.items():
             if not (type(wrench) is np.ndarray and wrench.dtype == np.float64
                     and wrench.shape == (6,) and math.isfinite(wrench @ wrench)):
-                wrench = _wrench(name, wrench, 1)[0]
+                wrench = wrench_array(name, wrench, 1)[0]
             total += _jacobian(dyn, q, name, wrench_reference).T @ wrench
         if model is None:
             return dyn.ddq(q, inputs[1], inputs[2] + total)
@@ -106,7 +111,7 @@ def _with_wrenches(dyn, names, inputs, wrenches, wrench_reference, out, model, s
     total = np.zeros((states, dyn.dof))
     for name, wrench in wrenches.items():
         frame_kernels(dyn).frame(name)
-        w = _wrench(name, wrench, states)
+        w = wrench_array(name, wrench, states)
         J = _jacobian(dyn, q, name, wrench_reference).reshape(-1, 6, dyn.dof)
         total += np.einsum("sri,sr->si", J, w)
     if q.ndim == 1:
@@ -150,7 +155,7 @@ def _jacobian(dyn, q, name, wrench_reference: str) -> np.ndarray:
     return evaluate(dyn, name, "jacobian", wrench_reference, ("q",), (q,), (6, dyn.dof), None)
 
 
-def _wrench(name, wrench, states: int) -> np.ndarray:
+def wrench_array(name, wrench, states: int) -> np.ndarray:
     """A wrench as shape (states, 6), checked."""
     try:
         w = np.asarray(wrench, dtype=float)

@@ -21,8 +21,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from armdyn.chain import FREE_FLYER
-from armdyn.compiled.frame_floating import floating_jacobian, floating_placement
+from armdyn.compiled import frame_floating as floating
 from armdyn.compiled.frame_inputs import (
     call_lambdify,
     check_reference,
@@ -61,8 +60,8 @@ def placement(dyn, q, frame: str, out=None) -> np.ndarray:
     Raises:
         FrameNotFoundError: an unknown frame; InputError: a bad q or out.
     """
-    if _free_flyer(dyn):
-        return floating_placement(dyn, q, frame, out)
+    if dyn.chain.floating:
+        return floating.floating_placement(dyn, q, frame, out)
     return evaluate(dyn, frame, "placement", None, ("q",), (q,), (4, 4), out)
 
 
@@ -79,15 +78,10 @@ def jacobian(dyn, q, frame: str, reference: str = "local_world_aligned", out=Non
     Returns:
         shape (6, n) or (N, 6, n): m/rad or m/m (linear rows), 1 or 0 (angular rows).
     """
-    if _free_flyer(dyn):
-        return floating_jacobian(dyn, q, frame, reference, out)
+    if dyn.chain.floating:
+        return floating.floating_jacobian(dyn, q, frame, reference, out)
     reference = check_reference(reference)
     return evaluate(dyn, frame, "jacobian", reference, ("q",), (q,), (6, dyn.dof), out)
-
-
-def _free_flyer(dyn) -> bool:
-    """Whether ``dyn`` is a robot on a free flyer (placement and jacobian then map it)."""
-    return dyn.chain.root_joint == FREE_FLYER
 
 
 def velocity(dyn, q, dq, frame: str, reference: str = "local_world_aligned", out=None):
@@ -98,6 +92,8 @@ def velocity(dyn, q, dq, frame: str, reference: str = "local_world_aligned", out
     Returns:
         shape (6,) or (N, 6).
     """
+    if dyn.chain.floating:
+        return floating.floating_velocity(dyn, q, dq, frame, reference, out)
     reference = check_reference(reference)
     return evaluate(dyn, frame, "velocity", reference, ("q", "dq"), (q, dq), (6,), out)
 
@@ -118,6 +114,8 @@ def acceleration(dyn, q, dq, ddq, frame: str, reference: str = "local_world_alig
     Returns:
         shape (6,) or (N, 6).
     """
+    if dyn.chain.floating:
+        return floating.floating_acceleration(dyn, q, dq, ddq, frame, reference, classical, out)
     reference = check_reference(reference)
     if not isinstance(classical, (bool, np.bool_)):
         raise InputError(f"classical={classical!r}: give True (classical) or False (spatial)")
@@ -135,6 +133,8 @@ def jacobian_dot(dyn, q, dq, frame: str, reference: str = "local_world_aligned",
     Returns:
         shape (6, n) or (N, 6, n), per second.
     """
+    if dyn.chain.floating:
+        return floating.floating_jacobian_dot(dyn, q, dq, frame, reference, out)
     reference = check_reference(reference)
     return evaluate(dyn, frame, "jacobian_dot", reference, ("q", "dq"), (q, dq),
                      (6, dyn.dof), out)
@@ -143,13 +143,21 @@ def jacobian_dot(dyn, q, dq, frame: str, reference: str = "local_world_aligned",
 def com(dyn, q, out=None) -> np.ndarray:
     """The centre of mass of the moving bodies in the root frame, m, shape (3,) or (N, 3).
 
-    As Pinocchio's ``centerOfMass``: links fixed to the world do not count.
+    As Pinocchio's ``centerOfMass``: links fixed to the world do not count (a floating
+    base's do: it moves), in the world.
     """
+    if dyn.chain.floating:
+        return floating.floating_com(dyn, q, out)
     return _com(dyn, q, 0, (3,), out)
 
 
 def com_jacobian(dyn, q, out=None) -> np.ndarray:
-    """∂com/∂q, shape (3, n) or (N, 3, n), as Pinocchio's ``jacobianCenterOfMass``."""
+    """∂com/∂q, shape (3, n) or (N, 3, n), as Pinocchio's ``jacobianCenterOfMass``.
+
+    On a floating base, (3, nv): d com / dt = J_com v.
+    """
+    if dyn.chain.floating:
+        return floating.floating_com_jacobian(dyn, q, out)
     return _com(dyn, q, 1, (3, dyn.dof), out)
 
 
@@ -177,6 +185,8 @@ def task_inertia(dyn, q, frame: str, linear: bool = False,
         SingularJacobianError: J is of less than full row rank at a state (naming the frame,
             the rank and the state); SingularMassMatrixError: M(q) is not positive definite.
     """
+    if dyn.chain.floating:
+        return floating.floating_task_inertia(dyn, q, frame, linear, reference, out)
     if not isinstance(linear, (bool, np.bool_)):
         raise InputError(f"linear={linear!r}: give True (3 linear rows) or False (all 6 rows)")
     J = jacobian(dyn, q, frame, reference)
