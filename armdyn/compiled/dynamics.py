@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from armdyn.compiled.families import EnergyRegressors, Loader
-from armdyn.compiled.frame_parametric import ParametricFrameMethods
+from armdyn.compiled.frame_parametric import ParametricFrameMethods, with_wrenches
 from armdyn.compiled.frames import FrameMethods, ddq_with_wrenches, tau_with_wrenches
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.model import CompiledModel
@@ -290,17 +290,28 @@ class ParametricDynamics(ParametricFrameMethods, CompiledModel):
         result = self._fast.g(q, self.nominal if p is None else p, out)
         return self._model.checked("g", (q,), out, p) if result is None else result
 
-    def tau(self, q, dq, ddq, p=None, out=None):
-        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n), at parameters ``p``."""
+    def tau(self, q, dq, ddq, p=None, out=None, *, wrenches=None, wrench_reference="local"):
+        """Inverse dynamics τ = M ddq + C dq + g, shape (n,) or (N, n), at parameters ``p``.
+
+        ``wrenches``, ``wrench_reference``: as for :meth:`Dynamics.tau`, τ − Σ J(frame, p)ᵀ w.
+        """
+        if wrenches is not None:
+            return with_wrenches(self, ("q", "dq", "ddq"), (q, dq, ddq), wrenches,
+                                 wrench_reference, p, out, self.tau, -1.0)
         result = self._fast.tau(q, dq, ddq, self.nominal if p is None else p, out)
         return self._model.checked("tau", (q, dq, ddq), out, p) if result is None else result
 
-    def ddq(self, q, dq, tau, p=None, out=None):
+    def ddq(self, q, dq, tau, p=None, out=None, *, wrenches=None, wrench_reference="local"):
         """Forward dynamics ddq = M⁻¹ (τ − C dq − g), shape (n,) or (N, n), at parameters ``p``.
+
+        ``wrenches``: as for :meth:`tau`; then M⁻¹ (τ + Σ J(frame, p)ᵀ w − C dq − g).
 
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
+        if wrenches is not None:
+            return with_wrenches(self, ("q", "dq", "tau"), (q, dq, tau), wrenches,
+                                 wrench_reference, p, out, None, 1.0)
         result = self._fast.ddq(q, dq, tau, self.nominal if p is None else p, out)
         return self._model.checked("ddq", (q, dq, tau), out, p) if result is None else result
 

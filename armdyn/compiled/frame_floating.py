@@ -36,13 +36,8 @@ from armdyn.compiled.floating_state import rotation_matrices
 from armdyn.compiled.frame_inputs import check_reference
 from armdyn.compiled.frame_kernels import WRENCH_REFERENCES, frame_kernels
 from armdyn.compiled.frame_wrenches import wrench_array
-from armdyn.errors import (
-    FrameNotFoundError,
-    InputError,
-    SingularJacobianError,
-    SingularMassMatrixError,
-    one_line,
-)
+from armdyn.compiled.task_inertia import check_linear, operational_inertia
+from armdyn.errors import FrameNotFoundError, InputError
 
 __all__ = ["floating_acceleration", "floating_com", "floating_com_jacobian",
            "floating_jacobian", "floating_jacobian_dot", "floating_placement",
@@ -337,30 +332,16 @@ def floating_task_inertia(dyn, q, frame, linear=False, reference="local_world_al
 
     As :func:`armdyn.compiled.frames.task_inertia`, J and M with the base's rows and columns.
     """
-    if not isinstance(linear, (bool, np.bool_)):
-        raise InputError(f"linear={linear!r}: give True (3 linear rows) or False (all 6 rows)")
+    rows = check_linear(linear)
     reference = check_reference(reference)
     name = frame
     frame = _frame(dyn, frame)
     (Q,), virtual, batch = _states(dyn, [("q", q)])
-    rows = 3 if linear else 6
     J = _local_jacobian(dyn, virtual, frame)
     if reference != "local":
         J = _in_reference(reference, _world_placements(dyn, Q, virtual, frame), J)
-    J = J[:, :rows, :]
-    ranks = np.linalg.matrix_rank(J)
-    for state in np.flatnonzero(ranks < rows)[:1]:
-        raise SingularJacobianError(name, int(ranks[state]), rows, int(state), Q[state])
     M = np.asarray(dyn.M(Q)).reshape(-1, dyn.nv, dyn.nv)
-    try:
-        L = np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        raise SingularMassMatrixError(one_line(
-            "M(q) is not positive definite at a state: task_inertia undefined (is a body "
-            "massless?)")) from None
-    X = np.linalg.solve(L, np.swapaxes(J, 1, 2))
-    result = np.linalg.inv(np.swapaxes(X, 1, 2) @ X)
-    return dyn._shaped(0.5 * (result + np.swapaxes(result, 1, 2)), batch, out)
+    return dyn._shaped(operational_inertia(J[:, :rows, :], M, name, Q), batch, out)
 
 
 def prepare_floating_frames(dyn, names) -> None:

@@ -37,7 +37,8 @@ from armdyn.compiled.frame_kernels import (
     frame_kernels,
 )
 from armdyn.compiled.frame_wrenches import ddq_with_wrenches, static_torque, tau_with_wrenches
-from armdyn.errors import InputError, SingularJacobianError, SingularMassMatrixError
+from armdyn.compiled.task_inertia import check_linear, operational_inertia
+from armdyn.errors import InputError
 
 __all__ = ["C_KINDS", "REFERENCES", "WRENCH_REFERENCES", "FrameKernels", "FrameMethods",
            "acceleration", "com", "com_jacobian", "ddq_with_wrenches", "frame_kernels",
@@ -187,27 +188,13 @@ def task_inertia(dyn, q, frame: str, linear: bool = False,
     """
     if dyn.chain.floating:
         return floating.floating_task_inertia(dyn, q, frame, linear, reference, out)
-    if not isinstance(linear, (bool, np.bool_)):
-        raise InputError(f"linear={linear!r}: give True (3 linear rows) or False (all 6 rows)")
+    rows = check_linear(linear)
     J = jacobian(dyn, q, frame, reference)
     single = J.ndim == 2
-    rows = 3 if linear else 6
     J = J.reshape(-1, 6, dyn.dof)[:, :rows, :]
     Q = np.broadcast_to(np.asarray(q, dtype=float), (J.shape[0], dyn.dof))
-    # The rank from the singular values, with NumPy's tolerance (σ_max · max(shape) · eps).
-    ranks = np.linalg.matrix_rank(J)
-    for state in np.flatnonzero(ranks < rows)[:1]:
-        raise SingularJacobianError(frame, int(ranks[state]), rows, int(state), Q[state])
     M = np.asarray(dyn.M(Q if not single else Q[0])).reshape(-1, dyn.dof, dyn.dof)
-    try:  # M = L Lᵀ: J M⁻¹ Jᵀ = (L⁻¹ Jᵀ)ᵀ (L⁻¹ Jᵀ), symmetric by construction
-        L = np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        raise SingularMassMatrixError("M(q) is not positive definite at a state: task_inertia "
-                                      "undefined (is a body massless?)") from None
-    X = np.linalg.solve(L, np.swapaxes(J, 1, 2))
-    inverse = np.swapaxes(X, 1, 2) @ X
-    result = np.linalg.inv(inverse)
-    result = 0.5 * (result + np.swapaxes(result, 1, 2))
+    result = operational_inertia(J, M, frame, Q)
     return shaped(result, single, (rows, rows), out)
 
 

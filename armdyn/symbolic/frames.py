@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import symengine as se
@@ -242,31 +243,63 @@ class CentreOfMass:
     Attributes:
         program, q: the program and its input symbols.
         com: 3 expressions, root frame, m; jacobian: 3 × n nested list, ∂com/∂q.
-        mass: the moving mass, kg.
+        mass: the moving mass, kg (an expression of a parametric model's symbols).
     """
 
     program: Program
     q: list
     com: list
     jacobian: list
-    mass: float
+    mass: Any
 
 
-def centre_of_mass(chain: Chain) -> CentreOfMass:
-    """The centre of mass of the chain's moving bodies and its Jacobian, as symbols."""
-    program = Program()
+def centre_of_mass(chain: Chain, program: Program | None = None,
+                   origin: list | None = None) -> CentreOfMass:
+    """The centre of mass of the chain's moving bodies and its Jacobian, as symbols.
+
+    A parametric model's chain (:func:`parametric_centre_of_mass`) gives its ``program``
+    and the first joint's ``origin`` o_0 as expressions; its masses and centres of mass may
+    be expressions too (:attr:`CentreOfMass.mass` is then one).
+    """
+    program = program or Program()
     q, _, _, cos_sin = _inputs(chain, program)
     n = chain.dof
     rotations, positions, _, _ = _bodies(chain, program, cos_sin, q, n - 1)
-    mass = chain.total_mass
+    total = sum((constant(body.inertia.mass) for body in chain.bodies), ZERO)
+    base = chain.base_inertia.mass if chain.base_inertia is not None else 0.0
+    mass = chain.total_mass if total.is_Number else program.let(total + base, track=False)
     weighted = [ZERO] * 3
     for i, body in enumerate(chain.bodies):
         c = add(positions[i], matvec(rotations[i], vector(body.inertia.com)))
         weighted = add(weighted, [constant(body.inertia.mass) * v for v in c])
-    o0 = vector(first_origin(chain))
-    share = constant(1.0 / mass) if mass > 0 else ZERO
+    o0 = vector(first_origin(chain)) if origin is None else origin
+    if total.is_Number:
+        share = constant(1.0 / float(total)) if float(total) > 0 else ZERO
+    else:  # the moving bodies' mass as an expression of the parameters
+        share = program.let(1 / total, track=False)
     relative = [program.let(share * w) for w in weighted]
     com = [program.let(o + v, track=False) for o, v in zip(o0, relative)]
     jacobian = [[program.d(v, j) for j in range(n)] for v in relative]
     return CentreOfMass(program, q, com, jacobian, mass)
 
+
+def parametric_centre_of_mass(chain: Chain, space, parameters):
+    """The centre of mass and its Jacobian with the URDF numbers of ``parameters`` as symbols.
+
+    Masses, centres of mass and joint origins among them move it.
+
+    Returns:
+        (:class:`CentreOfMass`, the symbols p0 … p<k-1>).
+    """
+    program = Program()
+    symbols = parameter_symbols(len(parameters.inputs))
+    expressions = urdf_expressions(parameters, symbols)
+
+    def let(expr):
+        return program.let(expr, track=False)
+
+    model = parametric_chain(chain, space, expressions, let=let)
+    first = model.joints[0].origin_translation
+    origin = [let(v) for v in add(matvec(matrix(chain.base_rotation), vector(first)),
+                                  vector(chain.base_translation))]
+    return centre_of_mass(model, program, origin), symbols

@@ -1,5 +1,7 @@
 """Frames of a parametric model (armdyn.compiled.frame_parametric): joint origins as
-parameters move the frames, checked against Pinocchio on the URDF with the values written in."""
+parameters move the frames, masses and centres of mass the centre of mass, all of them the
+wrenches' dynamics and the task inertia, checked against Pinocchio on the URDF with the values
+written in."""
 
 from __future__ import annotations
 
@@ -10,19 +12,21 @@ import pytest
 import armdyn
 from armdyn.checks.parametric import sample_inputs
 from armdyn.checks.reference import frame_id, root_frame_reference
-from armdyn.errors import FrameNotFoundError, InputError
+from armdyn.errors import FrameNotFoundError, InputError, SingularJacobianError
 from armdyn.urdf.parameters import urdf_with_values
 from conftest import arm_of, dynamics_of, pinocchio_frames_at
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
+# The task inertia is an inverse of an inverse: its round-off grows with cond(J M⁻¹ Jᵀ).
+TASK_RTOL = 1e-9
 REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD,
               "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
 
 
-def close(actual, expected, what: str) -> None:
+def close(actual, expected, what: str, rtol: float = RTOL) -> None:
     scale = max(1.0, float(np.max(np.abs(expected))))
     error = float(np.max(np.abs(np.asarray(actual) - expected)))
-    assert error <= RTOL * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
+    assert error <= rtol * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
 
 
 def edited_reference(arm, dyn, p):
@@ -73,6 +77,74 @@ def test_joint_origins_move_the_frames_as_pinocchio(robot, parameters, frames):
                   f"{what} jacobian_dot")
 
 
+def fext_of(ref, q, frame: str, wrench, world_axes: bool) -> list:
+    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
+    model, data = ref.model, ref.data
+    i = frame_id(model, frame)
+    force = pin.Force(np.asarray(wrench, dtype=float))
+    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
+        pin.framesForwardKinematics(model, data, ref.to_q(q))
+        rotation = data.oMf[i].rotation
+        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
+    return fext
+
+
+@pytest.mark.parametrize("robot, parameters, frame", [
+    ("ur5", ["*.mass", "forearm_link.com.*", "wrist_2_link.inertia.*", "elbow_joint.origin.*",
+             "wrist_3_joint.origin.*"], "tool0"),
+    ("panda", ["panda_link7.mass", "panda_hand.com.*", "panda_hand.mass",
+               "panda_joint4.origin.*", "panda_hand_joint.origin.*"], "panda_leftfinger"),
+])
+def test_com_wrenches_and_task_inertia_at_parameters(robot, parameters, frame):
+    """The centre of mass and its Jacobian, τ and ddq with a wrench on a frame (in its axes and
+    in the world's), the static torque and the task inertia, at the nominal p and at random p
+    (masses, centres of mass, inertias, joint origins), equal Pinocchio's on the URDF with p
+    written in; the random p's centre of mass differs from the nominal one."""
+    arm = arm_of(robot)
+    dyn = arm.dynamics(parameters=parameters)
+    rng = np.random.default_rng(21)
+    Q, DQ, DDQ, TAU = rng.uniform(-2, 2, (4, 2, arm.dof))
+    W = rng.uniform(-20, 20, (2, 6))
+    coms = {}
+    for label, p in (("nominal", dyn.nominal), ("random", sample_inputs(arm, dyn.parameter_map,
+                                                                          rng))):
+        ref = edited_reference(arm, dyn, p)
+        model, data, index = ref.model, ref.data, ref.v_index
+        coms[label] = dyn.com(Q, p)
+        for s in range(2):
+            qp, where = ref.to_q(Q[s]), f"{robot} {label} p, state {s}"
+            close(coms[label][s], pin.centerOfMass(model, data, qp), f"com {where}")
+            close(dyn.com_jacobian(Q[s], p),
+                  np.asarray(pin.jacobianCenterOfMass(model, data, qp))[:, index],
+                  f"com_jacobian {where}")
+        for wrench_reference in ("local", "local_world_aligned"):
+            wrenches = {frame: W}
+            tau = dyn.tau(Q, DQ, DDQ, p, wrenches=wrenches, wrench_reference=wrench_reference)
+            ddq = dyn.ddq(Q, DQ, TAU, p, wrenches=wrenches, wrench_reference=wrench_reference)
+            static = dyn.static_torque(Q, wrenches, wrench_reference, p)
+            for s in range(2):
+                qp, vp, zero = ref.to_q(Q[s]), ref.to_v(DQ[s]), np.zeros(model.nv)
+                fext = fext_of(ref, Q[s], frame, W[s], wrench_reference != "local")
+                where = f"{robot} {label} p, {wrench_reference}, state {s}"
+                close(tau[s], pin.rnea(model, data, qp, vp, ref.to_v(DDQ[s]), fext)[index],
+                      f"tau {where}")
+                close(ddq[s], pin.aba(model, data, qp, vp, ref.to_v(TAU[s]), fext)[index],
+                      f"ddq {where}")
+                close(static[s], pin.rnea(model, data, qp, zero, zero, fext)[index],
+                      f"static {where}")
+        for s in range(2):
+            qp = ref.to_q(Q[s])
+            M = pin.crba(model, data, qp)
+            M = (np.triu(M) + np.triu(M, 1).T)[np.ix_(index, index)]
+            J = np.asarray(pin.computeFrameJacobian(model, data, qp, frame_id(model, frame),
+                                                    pin.LOCAL_WORLD_ALIGNED))[:, index]
+            close(dyn.task_inertia(Q[s], frame, p=p), np.linalg.inv(J @ np.linalg.solve(M, J.T)),
+                  f"task_inertia {robot} {label} p, state {s}", TASK_RTOL)
+    assert not np.allclose(coms["nominal"], coms["random"])
+
+
 def test_nominal_values_and_batches():
     """p=None is the URDF's values (the model without parameters'); a batch of p gives each
     state its own set, a single state broadcasts against the sets."""
@@ -110,6 +182,18 @@ def test_nominal_values_and_batches():
     (lambda d: d.velocity(np.zeros(6), np.zeros(5), "tool0"), InputError, r"dq: shape \(5,\)"),
     (lambda d: d.acceleration(np.zeros(6), 0, 0, "tool0", classical="yes"), InputError,
      "classical='yes'"),
+    (lambda d: d.tau(np.zeros(6), 0, 0, wrenches={"tool0": np.ones(3)}), InputError,
+     r"wrenches\['tool0'\]: shape \(3,\)"),
+    (lambda d: d.ddq(np.zeros(6), 0, 0, wrenches={"tool": np.ones(6)}), FrameNotFoundError,
+     "closest: tool0"),
+    (lambda d: d.static_torque(np.zeros(6), {"tool0": np.ones(6)}, "world"), InputError,
+     "wrench_reference='world'"),
+    (lambda d: d.static_torque(np.zeros(6), [np.ones(6)]), InputError, "wrenches: list"),
+    (lambda d: d.com(np.zeros((3, 6)), np.zeros((2, 2))), InputError,
+     "p has 2 sets but the states have 3"),
+    (lambda d: d.task_inertia(np.zeros(6), "tool0", linear=1), InputError, "linear=1"),
+    (lambda d: d.task_inertia(np.zeros(6), "tool0"), SingularJacobianError,
+     "frame 'tool0': Jacobian of rank"),
 ])
 def test_bad_input(call, error, match):
     """Each bad argument: one line naming it and what is valid."""
