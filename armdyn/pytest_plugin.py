@@ -11,7 +11,8 @@ snapshot is missing, corrupt or from a newer armdyn. ``pytest --armdyn-update`` 
 rewrites) every snapshot the tests ask for instead of checking them, and lists them at the
 end of the run; a parametric model's snapshot keeps its parameters (the names, or the
 parameter file next to the snapshot, else the expressions it recorded) unless the test gives
-``parameters``.
+``parameters``, and a snapshot with frames (``armdyn snapshot --frames``) records the same
+frames again.
 
 Until the fixture is used only armdyn's light core is imported (its package, numpy; about
 0.1 s); derivation, Pinocchio and yourdfpy load when a test asks for ``armdyn_check``.
@@ -62,6 +63,26 @@ def _resolve(path, rootpath: Path) -> Path:
     return candidate if candidate.exists() else path
 
 
+def _recorded_inputs(path: Path) -> dict:
+    """The ``inputs`` of an existing snapshot at ``path`` ({} for none, or an unreadable one)."""
+    if not path.exists():
+        return {}
+    try:
+        return load_snapshot(path).get("inputs", {})
+    except ArmdynError:
+        return {}
+
+
+def _recorded_frames(path: Path) -> list[str] | None:
+    """The frames an existing snapshot at ``path`` records, to record them again on rewriting.
+
+    None for a snapshot without frames, or none at all (an unreadable one is rewritten
+    without).
+    """
+    frames = _recorded_inputs(path).get("frames")
+    return list(frames) if frames else None
+
+
 def _recorded_parameters(path: Path):
     """The parameters an existing snapshot at ``path`` records, to keep them on rewriting.
 
@@ -69,12 +90,7 @@ def _recorded_parameters(path: Path):
     snapshot if it is there, else the expressions and nominal values recorded. None for a
     plain snapshot or none at all (an unreadable one is rewritten plain).
     """
-    if not path.exists():
-        return None
-    try:
-        record = load_snapshot(path).get("inputs", {}).get("parameters")
-    except ArmdynError:
-        return None
+    record = _recorded_inputs(path).get("parameters")
     if not record:
         return None
     if "file" not in record:
@@ -128,7 +144,8 @@ def armdyn_check(request):
             if update:
                 chosen = parameters if parameters else _recorded_parameters(path)
                 _, path = snapshot_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                        backend=backend, parameters=chosen)
+                                        backend=backend, parameters=chosen,
+                                        frames=_recorded_frames(path))
                 written.append(path)
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend, parameters=chosen,

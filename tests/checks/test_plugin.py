@@ -150,6 +150,26 @@ def test_update_keeps_a_parametric_snapshots_parameters(project):
     run(project).assert_outcomes(passed=1)
 
 
+def test_update_records_a_snapshots_frames_again(project):
+    """--armdyn-update rewrites a snapshot with frames (snapshot --frames) with the same frames,
+    their values those of the changed URDF, and the check after it passes."""
+    urdf = project.path / "urdf" / "my_arm.urdf"
+    snapshot = project.path / "urdf" / "my_arm.dyn.json"
+    snapshot_urdf(urdf, snapshot, frames="link2")
+    before = load_snapshot(snapshot)["armdyn"]["frames"]["link2"]["placement"]
+    text = urdf.read_text()
+    assert text.count('<origin xyz="1.0 0.0 0.0" rpy="0 0 0"/>') == 1  # joint2's origin
+    urdf.write_text(text.replace('<origin xyz="1.0 0.0 0.0" rpy="0 0 0"/>',
+                                 '<origin xyz="1.2 0.0 0.0" rpy="0 0 0"/>'))
+    run(project).assert_outcomes(failed=1)
+    run(project, "--armdyn-update").assert_outcomes(passed=1)
+    document = load_snapshot(snapshot)
+    assert document["inputs"]["frames"] == ["link2"]
+    after = document["armdyn"]["frames"]["link2"]["placement"]
+    assert abs(after[0][0][3] - before[0][0][3] - 0.2) < 1e-12  # link2 moved 0.2 m along x at q=0
+    run(project).assert_outcomes(passed=1)
+
+
 def test_fixture_takes_parameters(project):
     """parameters= is passed to the snapshot written and to the check."""
     project.makepyfile(test_arm="""
