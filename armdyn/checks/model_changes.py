@@ -51,7 +51,7 @@ def _differs(rtol: float, atol: float) -> Differs:
 
 
 def _chain_level_changes(chain: Chain, recorded: Chain, differs: Differs) -> list[ModelChange]:
-    """Base, tip, base placement, gravity, locked joints."""
+    """Base, tip, base placement, gravity, locked joints, a floating base's mass properties."""
     changes = []
     for key in ("base", "tip"):
         if getattr(chain, key) != getattr(recorded, key):
@@ -71,6 +71,10 @@ def _chain_level_changes(chain: Chain, recorded: Chain, differs: Differs) -> lis
         parts += [f"-{name}" for name in sorted(old_locked - new_locked)]
         changes.append(ModelChange("chain", None, None, "joints locked off the chain: "
                                    + ", ".join(parts)))
+    if chain.base_inertia is not None and recorded.base_inertia is not None:  # floating
+        changes += _inertia_changes(chain.root, None, chain.base_inertia,
+                                    recorded.base_inertia, differs,
+                                    f"the frame of link '{chain.root}'", " (the floating base)")
     return changes
 
 
@@ -144,7 +148,7 @@ def _part_changes(joint: Joint, part: LinkPart, was: LinkPart, differs: Differs,
                                       f"the frame of link '{part.link}'", merged)
 
 
-def _inertia_changes(link: str, joint: str, new: Inertia, was: Inertia, differs: Differs,
+def _inertia_changes(link: str, joint: str | None, new: Inertia, was: Inertia, differs: Differs,
                      frame: str, note: str) -> list[ModelChange]:
     """Mass, centre of mass and inertia entries that differ."""
     changes = []

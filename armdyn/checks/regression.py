@@ -63,6 +63,7 @@ from armdyn.checks.validate import (
     frame_labels,
     frame_values,
 )
+from armdyn.compiled.floating_state import coordinates
 from armdyn.description import JointTerms, ParameterMap
 from armdyn.errors import (
     ChainSelectionError,
@@ -83,12 +84,14 @@ def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] 
                  base: str | None = None, tip: str | None = None,
                  xacro_args: dict[str, str] | None = None, parameters: str | None = None,
                  joint_terms: str | None = None, joint_terms_file: str | None = None,
-                 frames: str | None = None, allow_nonphysical: bool = False) -> str:
+                 frames: str | None = None, allow_nonphysical: bool = False,
+                 root_joint: str | None = None) -> str:
     """The Python call that (re)writes ``snapshot`` of the same chain, for messages.
 
     It repeats ``base``, ``tip``, ``xacro_args``, ``parameters``, ``joint_terms``,
-    ``joint_terms_file``, ``frames`` and ``allow_nonphysical`` (``None``/``False``: left out;
-    the last four are passed by keyword, and only when the snapshot has them);
+    ``joint_terms_file``, ``frames``, ``allow_nonphysical`` and ``root_joint``
+    (``None``/``False``: left out; the last five are passed by keyword, and only when the
+    snapshot has them);
     ``snapshot`` ``None`` is the default file next to the URDF. This is the default
     ``rewrite`` of :func:`check_urdf`; the command line and the pytest plugin pass a function
     of the same arguments that says it in their own words.
@@ -106,6 +109,8 @@ def rewrite_call(urdf: str | os.PathLike[str], snapshot: str | os.PathLike[str] 
             arguments.append(f"{name}={value!r}")
     if allow_nonphysical:
         arguments.append("allow_nonphysical=True")
+    if root_joint:
+        arguments.append(f"root_joint={root_joint!r}")
     return f"armdyn.checks.snapshot_urdf({', '.join(arguments)})"
 
 
@@ -214,6 +219,8 @@ def check_snapshot(arm: Arm, snapshot: dict | str | os.PathLike[str],
         rewrite = functools.partial(rewrite, joint_terms=",".join(terms.kinds))
     if getattr(arm, "allow_nonphysical", False):
         rewrite = functools.partial(rewrite, allow_nonphysical=True)
+    if arm.chain.floating:  # the same: only for a floating base
+        rewrite = functools.partial(rewrite, root_joint=arm.chain.root_joint)
     if recorded.inputs.get("frames"):  # the same: only for a snapshot with frames
         rewrite = functools.partial(rewrite, frames=",".join(recorded.inputs["frames"]))
     arguments = dict(recorded.inputs["xacro_args"] if xacro_args is None else xacro_args)
@@ -252,6 +259,10 @@ def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: s
     The values are compared only when the joints are the same (or only renamed).
     """
     names = list(arm.joint_names)
+    if arm.chain.root_joint != recorded.root_joint:  # states of another length
+        structure = (f"the root joint changed: recorded '{recorded.root_joint}'; now "
+                     f"'{arm.chain.root_joint}' (values cannot be compared)")
+        return (), structure, ()
     changes = tuple(model_changes(arm.chain, recorded.chain, rtol, atol))
     if names != recorded.joint_names:
         renames = renamed_joints(arm.chain, recorded.chain, rtol, atol)
@@ -266,9 +277,10 @@ def _compared(arm: Arm, recorded: Recorded, rtol: float, atol: float, backend: s
     dynamics = dynamics if dynamics is not None else arm.dynamics(
         backend, parameters=chosen, joint_terms=terms)
     values = evaluate(arm, recorded.states, dynamics, PinocchioReference(arm, joint_terms=terms))
+    rows = coordinates(arm.chain.root_joint, names)  # a floating base: its v entries first
     quantities = tuple(
         quantity_check(quantity, source, values[source][quantity],
-                       recorded.values[source][quantity], names, rtol, atol)
+                       recorded.values[source][quantity], rows, rtol, atol)
         for quantity in SNAPSHOT_QUANTITIES for source in SOURCES)
     return changes, None, quantities + _frames_compared(arm, recorded, dynamics, rtol, atol)
 
@@ -304,14 +316,15 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
                backend: str | None = None, parameters: Parameters = None,
                rewrite: Rewrite | None = None, joint_terms: JointTermsChoice = None,
                joint_terms_file: str | os.PathLike[str] | None = None, *,
-               root_joint: str = "fixed", allow_nonphysical: bool = False) -> CheckResult:
+               root_joint: str | None = None, allow_nonphysical: bool = False) -> CheckResult:
     """Load a URDF (or ``.xacro``) and check it against a snapshot.
 
     The snapshot defaults to :func:`armdyn.checks.snapshot.find_snapshot`. ``base``, ``tip``
     default to the snapshot's, and so does ``allow_nonphysical=True``; ``xacro_args`` are
     merged over the recorded ones.
     ``parameters``, ``joint_terms``: see :func:`check_snapshot`; ``joint_terms_file``,
-    ``root_joint``, ``allow_nonphysical``: as for :func:`armdyn.load_urdf`.
+    ``root_joint``, ``allow_nonphysical``: as for :func:`armdyn.load_urdf` (``root_joint``
+    defaults to the snapshot's: ``inputs.root_joint``, ``"fixed"`` when absent).
     ``rewrite(urdf, snapshot, base, tip, xacro_args, parameters)`` says how to (re)write a
     snapshot in messages (default :func:`rewrite_call`, the Python call; ``snapshot``
     ``None``: the default file); with joint terms it is also passed ``joint_terms=`` and
@@ -334,6 +347,8 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     inputs = document["inputs"]
     # Recorded with non-physical inertias allowed: checked so too, as base and tip default.
     allow_nonphysical = allow_nonphysical or inputs.get("allow_nonphysical") is True
+    if root_joint is None:
+        root_joint = inputs.get("root_joint", "fixed")
     arguments = {**inputs["xacro_args"], **{str(k): str(v) for k, v in (xacro_args or {}).items()}}
     try:
         recorded_tips = inputs.get("tips") if tip is None else None  # a tree's end links

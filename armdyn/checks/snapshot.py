@@ -1,4 +1,4 @@
-"""The dynamics snapshot file ``armdyn.snapshot/2``: make, checksum, write, read.
+"""The dynamics snapshot file ``armdyn.snapshot/3``: make, checksum, write, read.
 
 A snapshot (``<name>.dyn.json``) holds, at a fixed set of states
 (:func:`armdyn.checks.states.sample_states` with seed 0: six hand-picked states and 20 random
@@ -9,6 +9,12 @@ its origin and the link's own inertial), the URDF's sha256 and the versions of t
 Version 1 files (the chain without the per-link records) are still read
 (:mod:`armdyn.checks.snapshot_file`: the format, its checksum, reading a file back).
 :mod:`armdyn.checks.regression` compares an arm with it.
+
+A snapshot of a floating base (``load_urdf(..., root_joint="free-flyer")`` or ``"planar"``) is
+format version 3: ``inputs.root_joint`` names the root joint, the chain records the base
+body's mass properties, the states are Pinocchio's (q of nq entries with unit quaternions, dq
+and ddq of nv) and M, C, g, τ have nv rows. A fixed base's snapshot is written as version 2,
+as before (older armdyn reads it); a file without ``inputs.root_joint`` is of a fixed base.
 
 A snapshot of a parametric model (``armdyn snapshot URDF --parameters NAMES|FILE``) records
 in ``inputs.parameters`` the entries of ``p`` (``names``, ``nominal``) and, for a parameter
@@ -43,7 +49,7 @@ import numpy as np
 from armdyn._files import atomic_write
 from armdyn._provenance import versions
 from armdyn.arm import Arm, JointTermsChoice, Model, Parameters
-from armdyn.chain import Chain, refuse_floating, refuse_mimic
+from armdyn.chain import Chain, refuse_mimic
 from armdyn.chain_json import chain_to_dict
 from armdyn.checks.snapshot_file import (
     DEFAULT_SAMPLES,
@@ -51,12 +57,14 @@ from armdyn.checks.snapshot_file import (
     FORMAT_VERSION,
     FRAME_QUANTITIES,
     SCHEMA,
+    SCHEMA_PREFIX,
     SNAPSHOT_QUANTITIES,
     SOURCE_LABELS,
     SOURCES,
     SUFFIX,
     Recorded,
     checksum,
+    format_version,
     load_snapshot,
     read_document,
 )
@@ -126,7 +134,7 @@ def evaluate(arm: Arm, states: dict, dynamics: Model, reference: Any) -> dict:
     ours = {"M": dynamics.M(q), "C": dynamics.C(q, dq), "g": dynamics.g(q),
             "tau": dynamics.tau(q, dq, ddq)}
     theirs: dict[str, list] = {name: [] for name in SNAPSHOT_QUANTITIES}
-    zero = np.zeros(arm.dof)
+    zero = np.zeros(arm.chain.nv)
     for s in range(q.shape[0]):
         values = reference.evaluate(q[s], dq[s], ddq[s], zero)
         for name in SNAPSHOT_QUANTITIES:
@@ -193,7 +201,10 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
                   dynamics: Model | None = None, parameters: Parameters = None,
                   joint_terms: JointTermsChoice = None,
                   frames: Sequence[str] | str | None = None) -> dict:
-    """The snapshot of an arm's dynamics, the JSON document of ``armdyn.snapshot/2``.
+    """The snapshot of an arm's dynamics, the JSON document of ``armdyn.snapshot/3``.
+
+    Written as version 2 for a fixed base (:func:`~armdyn.checks.snapshot_file.
+    format_version`); a floating base's records its root joint (module docstring).
 
     Args:
         arm: from :func:`armdyn.load_urdf`.
@@ -218,10 +229,13 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         FrameNotFoundError: an unknown frame (the message lists the closest).
         InputError: ``samples`` < 0, a value not finite, nominal values that do not
             reproduce the URDF (:func:`check_nominal`), a bad joint term, or joint terms
-            with parameters.
+            with parameters; frames or joint terms of a floating base (not recorded yet).
     """
-    refuse_floating(arm.chain, "snapshot")
     refuse_mimic(arm.chain, "snapshot")
+    if arm.chain.floating and (frames or joint_terms):
+        raise InputError(f"snapshot: {'frames' if frames else 'joint terms'} of a floating "
+                         f"base (root_joint='{arm.chain.root_joint}') are not recorded yet; "
+                         "leave them out, or load the robot with root_joint='fixed'")
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:
@@ -243,9 +257,10 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
     framed = frame_values(arm, dynamics, frame_names, states) if frame_names else {}
     _check_finite(arm, values)
     chain = arm.chain
+    version = format_version(chain)
     document = {
-        "schema": SCHEMA,
-        "format_version": FORMAT_VERSION,
+        "schema": f"{SCHEMA_PREFIX}{version}",
+        "format_version": version,
         "inputs": _inputs_block(arm, xacro_args, samples, seed, chosen, terms, frame_names),
         "robot": chain.robot_name,
         "joint_names": list(arm.joint_names),
@@ -278,6 +293,8 @@ def _inputs_block(arm: Arm, xacro_args: dict | None, samples: int, seed: int,
             "base": chain.base, "tip": chain.tip,
             # a tree's end links: loading with tips= gives the same joints again
             **({"tips": list(chain.tips)} if chain.tips else {}),
+            # a floating base's (format version 3; absent: fixed)
+            **({"root_joint": chain.root_joint} if chain.floating else {}),
             "xacro_args": {str(k): str(v) for k, v in (xacro_args or {}).items()},
             "samples": int(samples), "seed": int(seed),
             **({"parameters": parameter_record(chosen)} if chosen is not None else {}),

@@ -1,4 +1,4 @@
-"""The snapshot file ``armdyn.snapshot/2``: its schema and constants, checksum, and reading.
+"""The snapshot file ``armdyn.snapshot/3``: its schema and constants, checksum, and reading.
 
 A file read back is checked in full (:func:`load_snapshot`, :func:`read_document`): valid
 JSON, the documented content, the checksum over it, a format version this armdyn reads. Any
@@ -19,17 +19,21 @@ from typing import Any, NoReturn
 import numpy as np
 
 from armdyn._version import __version__
-from armdyn.chain import Chain
+from armdyn.chain import FIXED_BASE, ROOT_JOINTS, Chain
 from armdyn.chain_json import chain_from_dict
 from armdyn.errors import SnapshotError
 
-__all__ = ["DEFAULT_SAMPLES", "DEFAULT_SEED", "FORMAT_VERSION", "FRAME_QUANTITIES", "Recorded",
-           "SCHEMA", "SCHEMA_PREFIX", "SNAPSHOT_COMMAND", "SNAPSHOT_QUANTITIES", "SOURCES",
-           "SOURCE_LABELS", "SUFFIX", "checksum", "load_snapshot", "read_document",
-           "rewrite_hint"]
+__all__ = ["DEFAULT_SAMPLES", "DEFAULT_SEED", "FIXED_BASE_VERSION", "FORMAT_VERSION",
+           "FRAME_QUANTITIES", "Recorded", "SCHEMA", "SCHEMA_PREFIX", "SNAPSHOT_COMMAND",
+           "SNAPSHOT_QUANTITIES", "SOURCES", "SOURCE_LABELS", "SUFFIX", "checksum",
+           "format_version", "load_snapshot", "read_document", "rewrite_hint"]
 
-# Version 2 added the links of each body one by one; version 1 files are still read.
-FORMAT_VERSION = 2
+# Version 2 added the links of each body one by one; version 3 a floating base
+# (``inputs.root_joint``; q of nq, v and the quantities of nv entries, which a version 2 reader
+# would call corrupt). A fixed base's snapshot is still written as version 2 (the same bytes
+# as before, readable by older armdyn: :func:`format_version`); versions 1 and 2 read as fixed.
+FORMAT_VERSION = 3
+FIXED_BASE_VERSION = 2
 SCHEMA_PREFIX = "armdyn.snapshot/"
 SCHEMA = f"{SCHEMA_PREFIX}{FORMAT_VERSION}"
 SUFFIX = ".dyn.json"
@@ -47,6 +51,11 @@ SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
 # The call that writes a snapshot, in hints where the URDF is not known (check_urdf gives the
 # concrete one, :func:`armdyn.checks.regression.rewrite_call`, or the caller's words for it).
 SNAPSHOT_COMMAND = "armdyn.checks.snapshot_urdf(URDF, SNAPSHOT)"
+
+
+def format_version(chain: Chain) -> int:
+    """The format version a snapshot of ``chain`` is written in: 3 floating, 2 fixed."""
+    return FORMAT_VERSION if chain.floating else FIXED_BASE_VERSION
 
 
 def rewrite_hint(command: str | None = None) -> str:
@@ -115,6 +124,7 @@ class Recorded:
         chain: the recorded :class:`armdyn.chain.Chain`; versions: library versions.
         frames: ``{source: {frame: {quantity: array}}}`` of a snapshot taken with frames
             (``inputs.frames``; quantities :data:`FRAME_QUANTITIES`), else empty.
+        root_joint: ``inputs.root_joint`` (``"fixed"`` when absent, as in versions 1, 2).
     """
 
     document: dict
@@ -126,6 +136,7 @@ class Recorded:
     chain: Chain
     versions: dict
     frames: dict = field(default_factory=dict)
+    root_joint: str = FIXED_BASE
 
 
 def _check_version(document: Any, path: str | os.PathLike[str], reader: _Reader) -> None:
@@ -175,6 +186,15 @@ def _read_inputs(document: dict, reader: _Reader) -> dict:
         frames = reader.names(inputs, "frames", "inputs")
         if not frames or len(set(frames)) != len(frames):
             reader.fail("'inputs.frames' is empty or has duplicates")
+    if "root_joint" in inputs:  # optional: a floating base (format version 3)
+        root = reader.get(inputs, "root_joint", str, "inputs")
+        if root not in ROOT_JOINTS or root == FIXED_BASE:
+            reader.fail(f"'inputs.root_joint' is {root!r}, not one of "
+                        f"{', '.join(r for r in ROOT_JOINTS if r != FIXED_BASE)} (it is absent "
+                        "for a fixed base)")
+        if document["format_version"] < 3:
+            reader.fail(f"'inputs.root_joint' in format version {document['format_version']} "
+                        "(a floating base is recorded from version 3 on)")
     if "allow_nonphysical" in inputs and inputs["allow_nonphysical"] is not True:
         reader.fail("'inputs.allow_nonphysical' is not true (it is absent when not allowed)")
     if "joint_terms" in inputs:  # optional: a model with joint terms
@@ -204,18 +224,25 @@ def _read_parameters(reader: _Reader, record: dict) -> None:
             reader.fail(f"'{where}.expressions' is empty or has a value that is not a string")
 
 
-def _read_values(document: dict, reader: _Reader, n: int) -> tuple[dict, dict]:
-    """The states and the recorded values of both libraries, as arrays."""
+def _read_values(document: dict, reader: _Reader, n: int,
+                 root_joint: str) -> tuple[dict, dict]:
+    """The states and the recorded values of both libraries, as arrays.
+
+    q has nq entries, dq, ddq and the quantities nv (n of each for a fixed base).
+    """
     states = reader.get(document, "states", dict)
     count = len(reader.get(states, "q", list, "states"))
     if count == 0:
         reader.fail("'states.q' is empty")
-    arrays = {k: reader.array(states, k, (count, n), "states") for k in ("q", "dq", "ddq")}
+    extra_q, extra_v = ROOT_JOINTS[root_joint]
+    nq, nv = n + extra_q, n + extra_v
+    arrays = {k: reader.array(states, k, (count, nq if k == "q" else nv), "states")
+              for k in ("q", "dq", "ddq")}
     values = {}
     for source in SOURCES:
         block = reader.get(document, source, dict)
-        values[source] = {name: reader.array(block, name, (count, n, n) if name in ("M", "C")
-                                             else (count, n), source)
+        values[source] = {name: reader.array(block, name, (count, nv, nv) if name in ("M", "C")
+                                             else (count, nv), source)
                           for name in SNAPSHOT_QUANTITIES}
     return arrays, values
 
@@ -286,9 +313,21 @@ def _read_body(reader: _Reader, body: Any, where: str, version: int) -> dict:
                   for i, part in enumerate(parts)]}
 
 
-def _read_chain(document: dict, reader: _Reader, names: list, version: int) -> Chain:
-    """The recorded chain, checked key by key, then built by :func:`chain_from_dict`."""
+def _read_chain(document: dict, reader: _Reader, names: list, version: int,
+                root_joint: str) -> Chain:
+    """The recorded chain, checked key by key, then built by :func:`chain_from_dict`.
+
+    A floating base's chain has the root joint of ``inputs.root_joint`` and the base body's
+    mass properties (``chain.base_inertia``).
+    """
     block = reader.get(document, "chain", dict)
+    if block.get("root_joint", FIXED_BASE) != root_joint:
+        reader.fail(f"'chain.root_joint' is {block.get('root_joint', FIXED_BASE)!r}, "
+                    f"'inputs.root_joint' {root_joint!r}")
+    floating = {}
+    if root_joint != FIXED_BASE:
+        floating = {"root_joint": root_joint, "base_inertia": _read_inertia(
+            reader, reader.get(block, "base_inertia", dict, "chain"), "chain.base_inertia")}
     ends = {key: reader.get(block, key, str, "chain") for key in ("root", "base", "tip")}
     locked = reader.names(block, "locked_joints", "chain")
     joints = reader.get(block, "joints", list, "chain")
@@ -311,7 +350,7 @@ def _read_chain(document: dict, reader: _Reader, names: list, version: int) -> C
         "locked_joints": locked, "gravity": reader.array(block, "gravity", (3,), "chain"),
         # a tree's (absent: a serial chain)
         "parents": [int(p) for p in block.get("parents", [])],
-        "tips": [str(t) for t in block.get("tips", [])]})
+        "tips": [str(t) for t in block.get("tips", [])], **floating})
 
 
 def read_document(document: Any, path: str | os.PathLike[str],
@@ -329,15 +368,16 @@ def read_document(document: Any, path: str | os.PathLike[str],
     if not names or len(set(names)) != len(names):
         reader.fail("'joint_names' is empty or has duplicates")
     inputs = _read_inputs(document, reader)
-    states, values = _read_values(document, reader, len(names))
+    root_joint = inputs.get("root_joint", FIXED_BASE)
+    states, values = _read_values(document, reader, len(names), root_joint)
     frames = _read_frames(document, reader, inputs, states["q"].shape[0], len(names))
-    chain = _read_chain(document, reader, names, document["format_version"])
+    chain = _read_chain(document, reader, names, document["format_version"], root_joint)
     recorded_versions = reader.get(document, "versions", dict)
     return Recorded(document=document, joint_names=names, inputs=inputs,
                     robot=str(document.get("robot", "")), states=states, values=values,
                     chain=chain,
                     versions={str(k): str(v) for k, v in recorded_versions.items()},
-                    frames=frames)
+                    frames=frames, root_joint=root_joint)
 
 def load_snapshot(path: str | os.PathLike, command: str | None = None) -> dict:
     """Read and check a snapshot file; returns its JSON document.

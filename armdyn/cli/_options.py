@@ -77,7 +77,7 @@ def model_keywords(args) -> dict:
             with a command that does not model mimic joints.
     """
     root_joint = getattr(args, "root_joint", "fixed")
-    if root_joint not in ROOT_JOINTS:
+    if root_joint is not None and root_joint not in ROOT_JOINTS:  # None: check's default
         raise UsageError(one_line(
             f"--root-joint {root_joint}: not a root joint armdyn models; valid: "
             + ", ".join(ROOT_JOINTS)))

@@ -40,6 +40,7 @@ from armdyn.cli._options import (
     xacro_args,
 )
 from armdyn.cli.exit_codes import ExitCode, passed
+from armdyn.compiled.floating_state import coordinates
 from armdyn.errors import InputError, UsageError
 
 HELP = "record the dynamics of a URDF for armdyn check"
@@ -81,12 +82,14 @@ def run(args) -> int:
                                    tips=chain_tips(args, "snapshot"), frames=args.frames,
                                    **model_keywords(args))
     names = document["joint_names"]
+    root_joint = document["inputs"].get("root_joint", "fixed")
     agreement = [quantity_check(q, "armdyn", np.array(document["armdyn"][q]),
-                                np.array(document["pinocchio"][q]), names, DEFAULT_RTOL,
-                                DEFAULT_ATOL)
+                                np.array(document["pinocchio"][q]),
+                                coordinates(root_joint, names), DEFAULT_RTOL, DEFAULT_ATOL)
                  for q in SNAPSHOT_QUANTITIES]
     worst = max(c.max_rel_error for c in agreement)
-    print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}), "
+    print(f"wrote {path}: {document['robot']} ({len(names)} joints: {', '.join(names)}"
+          f"{_root_note(document)}), "
           f"{len(document['states']['q'])} states, URDF sha256 "
           f"{document['inputs']['urdf_sha256'][:12]}...; armdyn and Pinocchio agree to "
           f"{worst:.2g} relative{_parameters_note(document)}{_joint_terms_note(document)}"
@@ -97,6 +100,16 @@ def run(args) -> int:
                   f"{check.max_abs_error:.3g} at state {check.worst_state}; run armdyn validate "
                   f"{args.urdf or '--robot ' + args.robot}", file=sys.stderr)
     return ExitCode.OK
+
+
+def _root_note(document: dict) -> str:
+    """``; on a free-flyer base, q of 19 and v of 18 entries``, or ``""`` (a fixed base)."""
+    root_joint = document["inputs"].get("root_joint")
+    if not root_joint:
+        return ""
+    states = document["states"]
+    return (f"; on a {root_joint} base, q of {len(states['q'][0])} and v of "
+            f"{len(states['dq'][0])} entries")
 
 
 def _parameters_note(document: dict) -> str:
@@ -142,6 +155,7 @@ def add_check_arguments(parser) -> None:
     add_joint_terms_options(parser, joint_terms_help=(
         "joint terms in the model checked (default: the kinds the snapshot records, their "
         "values from the URDF's <dynamics> and --joint-terms-file now)"))
+    parser.set_defaults(root_joint=None)  # --root-joint: default the snapshot's
 
 
 def run_check(args) -> int:
@@ -169,13 +183,13 @@ def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | No
                      xacro_args: dict | None = None, parameters: str | None = None,
                      robot: str | None = None, joint_terms: str | None = None,
                      joint_terms_file: str | None = None, frames: str | None = None,
-                     allow_nonphysical: bool = False) -> str:
+                     allow_nonphysical: bool = False, root_joint: str | None = None) -> str:
     """The ``armdyn snapshot`` command that (re)writes ``snapshot`` of the same chain.
 
     The ``rewrite`` of :func:`armdyn.checks.check_urdf` for the command line: it repeats
     ``--base``, ``--tip``, ``--xacro-arg``, ``--parameters``, ``--joint-terms``,
-    ``--joint-terms-file``, ``--frames`` and ``--allow-nonphysical`` (``None``/``False``: left
-    out); with
+    ``--joint-terms-file``, ``--frames``, ``--allow-nonphysical`` and ``--root-joint``
+    (``None``/``False``: left out); with
     ``robot`` (an example-robot-data name) the input is ``--robot ROBOT`` instead of ``urdf``.
     ``snapshot`` ``None`` is the default (``ROBOT.dyn.json`` here, or next to the URDF).
     """
@@ -188,5 +202,6 @@ def snapshot_command(urdf, snapshot=None, base: str | None = None, tip: str | No
     options += [f"--joint-terms-file {joint_terms_file}"] * bool(joint_terms_file)
     options += [f"--frames {frames}"] * bool(frames)
     options += ["--allow-nonphysical"] * bool(allow_nonphysical)
+    options += [f"--root-joint {root_joint}"] * bool(root_joint)
     source = f"--robot {robot}" if robot else str(urdf)
     return " ".join([f"armdyn snapshot {source}", *options, f"-o {snapshot}"])

@@ -37,6 +37,7 @@ from armdyn.compiled.floating_frames import FloatingFrames
 from armdyn.compiled.floating_state import (
     BASE_Q,
     BASE_V,
+    PLANAR_BASE_V,
     QUATERNION_TOL,
     coriolis_correction,
     difference_base,
@@ -356,7 +357,7 @@ class PlanarDynamics(FloatingDynamics):
     """
 
     _KQ, _KV = 4, 3
-    _BASE_V = ("vx", "vy", "wz")
+    _BASE_V = PLANAR_BASE_V
 
     def _length_message(self, name: str, shape: tuple, size: int) -> str:
         got = shape[-1] if shape else None

@@ -33,7 +33,8 @@ from armdyn.chain import (
 )
 from armdyn.errors import InputError
 
-__all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "base_gravity", "coriolis_correction",
+__all__ = ["BASE_Q", "BASE_V", "PLANAR_BASE_V", "QUATERNION_TOL", "base_gravity",
+           "coriolis_correction", "coordinates",
            "difference_base", "free_flyer_configuration", "integrate_base", "one_state",
            "one_free_flyer_state", "one_planar_state", "free_flyer_shift",
            "planar_configuration", "planar_coriolis_correction",
@@ -44,6 +45,7 @@ __all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "base_gravity", "coriolis_corre
 # The base's entries of q and of v, in Pinocchio's order.
 BASE_Q = ("x", "y", "z", "qx", "qy", "qz", "qw")
 BASE_V = ("vx", "vy", "vz", "wx", "wy", "wz")
+PLANAR_BASE_V = ("vx", "vy", "wz")
 # A quaternion whose norm is further than this from 1 is refused (never normalised): unit
 # quaternions from integrate() or a normalisation are within a few 1e-16.
 QUATERNION_TOL = 1e-9
@@ -80,6 +82,12 @@ def virtual_chain(chain: Chain) -> Chain:
         gravity=np.array(chain.gravity, dtype=float) if planar else np.zeros(3), links=(),
         fixed_parts=(), parents=() if serial else parents, root_joint=FIXED_BASE,
         base_inertia=None)
+
+
+def coordinates(root_joint: str, joint_names) -> list[str]:
+    """The names of v's entries: the base's (:data:`BASE_V`, :data:`PLANAR_BASE_V`), joints'."""
+    base = {FIXED_BASE: (), PLANAR_BASE: PLANAR_BASE_V}.get(root_joint, BASE_V)
+    return [*base, *joint_names]
 
 
 # --------------------------------------------------------------------------- free flyer

@@ -18,8 +18,6 @@ from armdyn import cli
 from armdyn.checks.regression import check_snapshot, check_urdf
 from armdyn.checks.snapshot import (
     DEFAULT_SAMPLES,
-    FORMAT_VERSION,
-    SCHEMA,
     SnapshotError,
     default_snapshot_path,
     load_snapshot,
@@ -58,10 +56,12 @@ def changed_copy(folder, old: str, new: str, name: str = "changed.urdf"):
 
 
 def test_snapshot_content(recorded):
-    """Format, version, states, both libraries' values, the chain and the sha256 are recorded."""
+    """Format, version, states, both libraries' values, the chain and the sha256 are recorded;
+    a fixed base's snapshot is format version 2, as before floating bases (version 3)."""
     document, arm = recorded["document"], arm_of("planar_2r")
-    assert document["schema"] == SCHEMA == f"armdyn.snapshot/{FORMAT_VERSION}"
-    assert document["format_version"] == FORMAT_VERSION
+    assert document["schema"] == "armdyn.snapshot/2"
+    assert document["format_version"] == 2
+    assert "root_joint" not in document["inputs"] and "root_joint" not in document["chain"]
     assert document["inputs"]["urdf_sha256"] == arm.urdf_sha256
     assert document["joint_names"] == ["joint1", "joint2"]
     count = HAND_PICKED_STATES + DEFAULT_SAMPLES
@@ -263,7 +263,7 @@ def test_future_version_says_to_upgrade(recorded, tmp_path):
     path = tmp_path / "future.dyn.json"
     path.write_text(json.dumps({"schema": "armdyn.snapshot/999", "format_version": 999,
                                 "anything": "new"}))
-    with pytest.raises(SnapshotError, match=r"format version 999.*reads \(version 2\); upgrade "
+    with pytest.raises(SnapshotError, match=r"format version 999.*reads \(version 3\); upgrade "
                        r"armdyn"):
         load_snapshot(path)
 
