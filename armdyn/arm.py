@@ -18,6 +18,11 @@ from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
 from armdyn.compiled.floating import FloatingDynamics, floating_dynamics, virtual_chain
+from armdyn.compiled.floating_regressors import (
+    FloatingRegressors,
+    floating_parameters,
+    refuse_joint_columns,
+)
 from armdyn.compiled.mimic import MimicDynamics
 from armdyn.compiled.regressors import Regressors
 from armdyn.description import (
@@ -121,7 +126,7 @@ class Arm(ChainViews):
         self._document = document
         self.allow_nonphysical = allow_nonphysical
         self._dynamics: dict[tuple, Model] = {}
-        self._regressors: dict[str | None, Regressors] = {}
+        self._regressors: dict[str | None, Regressors | FloatingRegressors] = {}
         self._space: ParameterSpace | None = None
 
     def __getstate__(self) -> dict[str, Any]:
@@ -266,9 +271,13 @@ class Arm(ChainViews):
         Returns:
             (π of shape (10 n + …,), names): per body, about its joint frame's origin,
             ``<link>.m, .mx, .my, .mz`` (m c), ``.Ixx, .Ixy, .Iyy, .Ixz, .Iyz, .Izz`` (the
-            inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … .
+            inertia about the origin, Pinocchio's order); then ``<joint>.armature`` … . A
+            floating base's body first (10 (n + 1) parameters: the root link's, about its
+            origin, as Pinocchio's free-flyer joint 1); no joint terms for it yet.
         """
-        refuse_floating(self.chain, "inertial_parameters")
+        if self.chain.floating:
+            refuse_joint_columns(joint_terms or offset, "inertial_parameters")
+            return floating_parameters(self.chain)
         terms = self.joint_terms(joint_terms)
         values = [body_parameters(body.inertia) for body in self.chain.bodies]
         values += [np.asarray(getattr(terms, kind), dtype=float) for kind in terms.kinds]
@@ -292,7 +301,12 @@ class Arm(ChainViews):
             ``.matrix`` (K), ``.relations`` (SymPy), ``.regressor(q, dq, ddq)`` (Y_b),
             ``.no_effect``, ``.values`` (β).
         """
-        refuse_floating(self.chain, "base_parameters")
+        if self.chain.floating:  # on the virtual chain's regressors
+            refuse_joint_columns(joint_terms or offset, "base_parameters")
+            if backend not in self._regressors:
+                self._regressors[backend] = FloatingRegressors(
+                    self.chain, open_regressors(virtual_chain(self.chain), backend))
+            return base_parameters(self._regressors[backend], *floating_parameters(self.chain))
         terms = self.joint_terms(joint_terms)
         pi, names = self.inertial_parameters(terms, offset)
         columns = (*terms.kinds, "offset") if offset else terms.kinds

@@ -34,12 +34,19 @@ from __future__ import annotations
 import dataclasses
 import itertools
 from fractions import Fraction
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
 
 from armdyn.chain import Chain
 from armdyn.compiled.regressors import Regressors
 from armdyn.errors import InputError
+
+if TYPE_CHECKING:
+    from armdyn.compiled.floating_regressors import FloatingRegressors
+
+# What the engine takes: a chain's regressors, or a floating chain's on its virtual chain's.
+AnyRegressors = Union[Regressors, "FloatingRegressors"]
 
 # States stacked; relative tolerance of the rank decisions; states of the final check.
 SAMPLES = 300
@@ -79,7 +86,7 @@ class BaseParameters:
     values: np.ndarray
     columns: tuple
     recognised: tuple
-    dynamics: Regressors | None = dataclasses.field(repr=False, default=None)
+    dynamics: AnyRegressors | None = dataclasses.field(repr=False, default=None)
     value_scales: np.ndarray | None = dataclasses.field(repr=False, default=None)
 
     @property
@@ -105,7 +112,7 @@ class BaseParameters:
         """
         dynamics = self._regressors()
         chain = dynamics.chain
-        Q, dQ, ddQ = _states(chain, CHECK_STATES, seed)
+        Q, dQ, ddQ = _states(dynamics, CHECK_STATES, seed)
         Y = dynamics.regressor(Q, dQ, ddQ, columns=self.columns)
         error = np.abs(Y[..., self.independent] @ self.matrix - Y).max()
         if error > 1e-9 * max(1.0, np.abs(Y).max()):
@@ -121,7 +128,7 @@ class BaseParameters:
         """
         return self._regressors().selected(q, dq, ddq, self.columns, self.independent, out)
 
-    def _regressors(self) -> Regressors:
+    def _regressors(self) -> AnyRegressors:
         """The regressors these were found from (``dynamics``), which Y_b and the check need."""
         if self.dynamics is None:
             raise InputError("these base parameters were made with dynamics=None: Y_b and "
@@ -130,7 +137,7 @@ class BaseParameters:
         return self.dynamics
 
 
-def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, columns=(),
+def base_parameters(dynamics: AnyRegressors, pi: np.ndarray, standard_names: list, columns=(),
                     samples: int = SAMPLES, seed: int = 0) -> BaseParameters:
     """The :class:`BaseParameters` of an arm's regressor.
 
@@ -147,7 +154,7 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
     """
     dynamics = getattr(dynamics, "_regressors", dynamics)  # a Dynamics: its regressors
     chain = dynamics.chain
-    states = _states(chain, samples, seed)
+    states = _states(dynamics, samples, seed)
     W = _stacked(dynamics.regressor(*states, columns=columns))
     scale = np.linalg.norm(W, axis=0)
     zero = scale <= RANK_TOLERANCE * max(scale.max(), 1.0)
@@ -160,9 +167,7 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
     K = _coefficients(W, independent)
     stretched = _stretched(chain)
     backend = "numpy" if dynamics.backend == "c" else dynamics.backend  # built in ~0.1 s
-    kernels = dynamics.of_chain(stretched, backend).kernels(tuple(columns))
-    other = np.empty((samples, chain.dof, W.shape[1]))
-    kernels.Y(*states, other)
+    other = dynamics.of_chain(stretched, backend).regressor(*states, columns=tuple(columns))
     exact = _recognise(K, _coefficients(_stacked(other), independent), chain, stretched)
     names = [standard_names[j] + ("R" if np.count_nonzero(K[k]) > 1 else "")
              for k, j in enumerate(independent)]
@@ -171,13 +176,22 @@ def base_parameters(dynamics: Regressors, pi: np.ndarray, standard_names: list, 
     base = BaseParameters(names, list(standard_names), K, independent,
                           [standard_names[j] for j in np.flatnonzero(zero)], relations,
                           K @ pi, tuple(columns), (known, len(exact)), dynamics,
-                          np.abs(K) @ _parameter_scales(pi, chain.dof))
+                          np.abs(K) @ _parameter_scales(pi, getattr(dynamics, "bodies",
+                                                                    chain.dof)))
     base.verify(seed + 1)
     return base
 
 
-def _states(chain: Chain, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``count`` random states (q, dq, ddq), each (count, n), from ``seed``."""
+def _states(dynamics, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``count`` random states (q, dq, ddq), each (count, n), from ``seed``.
+
+    The regressors' own ``random_states`` where they have them (a floating base's:
+    :class:`armdyn.compiled.floating_regressors.FloatingRegressors`).
+    """
+    own = getattr(dynamics, "random_states", None)
+    if own is not None:
+        return own(count, seed)
+    chain = dynamics.chain
     rng = np.random.default_rng(seed)
     n = chain.dof
     return (rng.uniform(-np.pi, np.pi, (count, n)), rng.normal(size=(count, n)),

@@ -34,6 +34,7 @@ import numpy as np
 from armdyn.chain import PLANAR_BASE, Chain
 from armdyn.compiled.floating_derivatives import FloatingDerivatives
 from armdyn.compiled.floating_frames import FloatingFrames
+from armdyn.compiled.floating_regressors import FloatingRegressor
 from armdyn.compiled.floating_state import (
     BASE_Q,
     BASE_V,
@@ -122,8 +123,9 @@ class FloatingInputs:
         return out
 
 
-class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, MappedModel):
-    """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
+class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, FloatingRegressor,
+                       MappedModel):
+    """M, C, g, τ, forward dynamics (derivatives, regressor) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the
     base's position in the world, its orientation as a unit quaternion, then the joints in
