@@ -34,9 +34,11 @@ import numpy as np
 from armdyn.chain import PLANAR_BASE, Chain
 from armdyn.compiled.floating_derivatives import FloatingDerivatives
 from armdyn.compiled.floating_frames import FloatingFrames
+from armdyn.compiled.floating_regressors import FloatingRegressor
 from armdyn.compiled.floating_state import (
     BASE_Q,
     BASE_V,
+    PLANAR_BASE_V,
     QUATERNION_TOL,
     coriolis_correction,
     difference_base,
@@ -122,8 +124,9 @@ class FloatingInputs:
         return out
 
 
-class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, MappedModel):
-    """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
+class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, FloatingRegressor,
+                       MappedModel):
+    """M, C, g, τ, forward dynamics (derivatives, regressor) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the
     base's position in the world, its orientation as a unit quaternion, then the joints in
@@ -369,7 +372,7 @@ class PlanarDynamics(FloatingDynamics):
     """
 
     _KQ, _KV = 4, 3
-    _BASE_V = ("vx", "vy", "wz")
+    _BASE_V = PLANAR_BASE_V
 
     def _length_message(self, name: str, shape: tuple, size: int) -> str:
         got = shape[-1] if shape else None
