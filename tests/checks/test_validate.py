@@ -131,11 +131,14 @@ def test_junit_report_lists_each_quantity():
     assert "M" in failed and root.get("failures") == str(len(failed))
 
 
-@pytest.mark.parametrize("name", ["design_arm", "panda"])
-def test_christoffel_method_matches_pinocchio(name):
-    """The design document's own organisation (Christoffel sums) also matches Pinocchio."""
+@pytest.mark.parametrize("name, backend", [("design_arm", "c"), ("panda", "numpy")])
+def test_christoffel_method_matches_pinocchio(name, backend):
+    """The design document's own organisation (Christoffel sums) also matches Pinocchio: in C
+    on the design arm, and Panda's by the NumPy backend (the same program; its C model and
+    derivatives took 14 s of compiling)."""
     arm = arm_of(name)
-    report = validate(arm, samples=SAMPLES, dynamics=arm.dynamics(method="christoffel"))
+    report = validate(arm, samples=SAMPLES,
+                      dynamics=arm.dynamics(method="christoffel", backend=backend))
     assert report.passed, report.table()
 
 

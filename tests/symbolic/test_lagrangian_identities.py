@@ -130,10 +130,14 @@ def test_gravity_is_pinocchios_default():
 @pytest.mark.parametrize("name", PROPERTY_ARMS + ("xarm7", "double_pendulum_continuous"))
 def test_fast_organisation_equals_christoffel(name):
     """The recursive method's C (Jacobian derivatives) and τ (d'Alembert on the Jacobians)
-    equal the Christoffel C and M ddq + C dq + g, entry by entry."""
+    equal the Christoffel C and M ddq + C dq + g, entry by entry.
+
+    The Christoffel program is evaluated by the NumPy backend (a claim about the derivation,
+    built in 0.3 s where C took 8 s on a 7-DoF arm); its C code is checked against Pinocchio
+    in test_validate (design_arm) and test_joint_terms (UR5)."""
     arm = arm_of(name)
     fast = dynamics_of(name)
-    reference = arm.dynamics(method="christoffel")
+    reference = arm.dynamics(method="christoffel", backend="numpy")
     assert (fast.method, reference.method) == ("fast", "christoffel")
     q, dq, ddq = random_states(arm, 20, seed=6)
     # Round-off is relative to the size of the terms that cancel, ~ M dq²: use that scale
