@@ -34,9 +34,11 @@ import numpy as np
 from armdyn.chain import PLANAR_BASE, Chain
 from armdyn.compiled.floating_derivatives import FloatingDerivatives
 from armdyn.compiled.floating_frames import FloatingFrames
+from armdyn.compiled.floating_regressors import FloatingRegressor
 from armdyn.compiled.floating_state import (
     BASE_Q,
     BASE_V,
+    PLANAR_BASE_V,
     QUATERNION_TOL,
     coriolis_correction,
     difference_base,
@@ -57,6 +59,7 @@ from armdyn.compiled.floating_state import (
     velocity_product_jacobian,
     virtual_chain,
 )
+from armdyn.compiled.frame_floating import floating_with_wrenches
 from armdyn.compiled.mapped_model import MappedModel, state_array
 from armdyn.errors import InputError
 
@@ -121,8 +124,9 @@ class FloatingInputs:
         return out
 
 
-class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, MappedModel):
-    """M, C, g, τ, forward dynamics (and derivatives) of a robot on a free-flyer base.
+class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, FloatingRegressor,
+                       MappedModel):
+    """M, C, g, τ, forward dynamics (derivatives, regressor) of a robot on a free-flyer base.
 
     Pinocchio's conventions exactly: q = [x, y, z, qx, qy, qz, qw, joints…] (nq = n + 7: the
     base's position in the world, its orientation as a unit quaternion, then the joints in
@@ -285,8 +289,15 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Mapp
         C[:, :, :k] += M[:, :, :k] @ self._coriolis_correction(v[:, :k])
         return self._shaped(C, batch, out)
 
-    def tau(self, q, v, ddq, out=None):
-        """Inverse dynamics τ = M ddq + C v + g, shape (nv,) or (N, nv) (Pinocchio's ``rnea``)."""
+    def tau(self, q, v, ddq, out=None, *, wrenches=None, wrench_reference="local"):
+        """Inverse dynamics τ = M ddq + C v + g, shape (nv,) or (N, nv) (Pinocchio's ``rnea``).
+
+        ``wrenches``, ``wrench_reference``: external wrenches on frames, τ − Σ J(frame)ᵀ w
+        (:meth:`armdyn.compiled.dynamics.Dynamics.tau`; J with the base's columns).
+        """
+        if wrenches is not None:
+            return floating_with_wrenches(self, ("q", "v", "ddq"), (q, v, ddq), wrenches,
+                                          wrench_reference, out, self.tau, -1.0)
         fast = self._fast_base(q, v, ddq) if out is None else None
         if fast is not None:
             shifted = ddq.copy()
@@ -299,12 +310,17 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Mapp
         shifted[:, :self._KV] -= self._base_acceleration(gravity, v)
         return self._shaped(self.model.tau(virtual, v, shifted), batch, out)
 
-    def ddq(self, q, v, tau, out=None):
+    def ddq(self, q, v, tau, out=None, *, wrenches=None, wrench_reference="local"):
         """Forward dynamics M⁻¹ (τ − C v − g), shape (nv,) or (N, nv) (Pinocchio's ``aba``).
+
+        ``wrenches``: as for :meth:`tau`; then M⁻¹ (τ + Σ Jᵀ w − C v − g).
 
         Raises:
             SingularMassMatrixError: M(q) is not positive definite at a state.
         """
+        if wrenches is not None:
+            return floating_with_wrenches(self, ("q", "v", "tau"), (q, v, tau), wrenches,
+                                          wrench_reference, out, None, 1.0)
         fast = self._fast_base(q, v, tau) if out is None else None
         if fast is not None:
             with contextlib.suppress(InputError):
@@ -356,7 +372,7 @@ class PlanarDynamics(FloatingDynamics):
     """
 
     _KQ, _KV = 4, 3
-    _BASE_V = ("vx", "vy", "wz")
+    _BASE_V = PLANAR_BASE_V
 
     def _length_message(self, name: str, shape: tuple, size: int) -> str:
         got = shape[-1] if shape else None
