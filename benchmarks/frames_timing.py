@@ -30,7 +30,7 @@ import pinocchio as pin
 import armdyn
 from armdyn.bench.suite import machine_info
 from armdyn.bench.timing import compare_batched, compare_per_call, ratio
-from armdyn.checks.reference import frame_id, root_frame_reference
+from armdyn.checks.reference import frame_id, frames_at, root_frame_reference
 from armdyn.compiled import frame_c
 from armdyn.compiled import frames as F
 from armdyn.urdf.example_robots import robot_urdf
@@ -54,11 +54,7 @@ def accuracy(arm, dyn, ref, states: int = 20) -> dict:
 
     for _ in range(states):
         q, dq, ddq = rng.uniform(-2, 2, (3, arm.dof))
-        qp, vp = ref.to_q(q), ref.to_v(dq)
-        pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, qp)
-        pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+        qp = frames_at(ref, q, dq, ddq)
         for frame in arm.frames:
             i = frame_id(model, frame)
             record("placement", F.placement(dyn, q, frame), data.oMf[i].homogeneous)

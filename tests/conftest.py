@@ -108,16 +108,11 @@ def rng():
 
 def pinocchio_frames_at(ref, q, dq, ddq):
     """Pinocchio's ``ref.data`` with every frame quantity at one state of ours: placements,
-    velocities and accelerations, the joint Jacobians and their time variation.
+    velocities and accelerations, the joint Jacobians and their time variation
+    (:func:`armdyn.checks.reference.frames_at`, which benchmarks/frames_timing.py uses too).
 
     Returns Pinocchio's configuration of ``q`` (for ``centerOfMass`` and the like).
     """
-    import pinocchio as pin  # only the frame tests need it here
+    from armdyn.checks.reference import frames_at  # imports Pinocchio: only frame tests need it
 
-    model, data = ref.model, ref.data
-    qp, vp = ref.to_q(q), ref.to_v(dq)
-    pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
-    pin.updateFramePlacements(model, data)
-    pin.computeJointJacobians(model, data, qp)
-    pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
-    return qp
+    return frames_at(ref, q, dq, ddq)

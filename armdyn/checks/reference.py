@@ -25,7 +25,7 @@ try:
 except ImportError as exc:  # a core dependency: only a broken installation lacks it
     raise MissingDependencyError("armdyn's checks need Pinocchio: pip install pin") from exc
 
-__all__ = ["PinocchioReference", "frame_id", "joint_id", "root_frame_reference"]
+__all__ = ["PinocchioReference", "frame_id", "frames_at", "joint_id", "root_frame_reference"]
 
 
 def joint_id(model, name: str, source: str) -> int:
@@ -264,6 +264,27 @@ def frame_id(model, name: str) -> int:
         if frame.type == pin.FrameType.BODY and frame.name in (name, f"{name}#BODY"):
             return index
     raise KeyError(name)
+
+
+def frames_at(ref: PinocchioReference, q, dq, ddq) -> np.ndarray:
+    """Pinocchio's ``ref.data`` with every frame quantity at one state of armdyn's.
+
+    Placements, velocities and accelerations (``forwardKinematics`` with q, v, a and
+    ``updateFramePlacements``), the joint Jacobians and their time variation: what
+    ``getFrameJacobian``, ``getFrameVelocity``, ``getFrameAcceleration``,
+    ``getFrameClassicalAcceleration`` and ``getFrameJacobianTimeVariation`` read. Shared by
+    the frame tests and ``benchmarks/frames_timing.py``.
+
+    Returns:
+        Pinocchio's configuration of ``q`` (for ``centerOfMass`` and the like).
+    """
+    model, data = ref.model, ref.data
+    qp, vp = ref.to_q(q), ref.to_v(dq)
+    pin.forwardKinematics(model, data, qp, vp, ref.to_v(ddq))
+    pin.updateFramePlacements(model, data)
+    pin.computeJointJacobians(model, data, qp)
+    pin.computeJointJacobiansTimeVariation(model, data, qp, vp)
+    return qp
 
 
 def root_frame_reference(arm) -> PinocchioReference:

@@ -69,6 +69,11 @@ DERIVATIVE_FLAGS = ("-O2", "-fno-tree-slp-vectorize")
 FMA_FLAGS = ("-mfma",)
 
 
+def fma_flags(compiler: list[str]) -> tuple[str, ...]:
+    """:data:`FMA_FLAGS` with GCC on a processor that has fused multiply-add, else none."""
+    return FMA_FLAGS if _is_gcc(tuple(compiler)) and {"avx", "fma"} <= _cpu_flags() else ()
+
+
 def derivative_flags(compiler: list[str]) -> tuple[str, ...]:
     """Flags after :func:`c_flags` for the derivative kernels' unit (none but with GCC)."""
     if not _is_gcc(tuple(compiler)):

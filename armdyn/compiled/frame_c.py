@@ -31,18 +31,46 @@ from armdyn._files import cache_dir, cache_writable
 from armdyn._version import __version__
 from armdyn.chain import Chain, Frame
 from armdyn.chain_json import chain_to_dict
-from armdyn.compiled.c_extension import _run_all, c_flags, compile_units, compiler_command
+from armdyn.compiled.c_extension import (
+    _run_all,
+    c_flags,
+    compile_units,
+    compiler_command,
+    fma_flags,
+)
 from armdyn.compiled.disk_cache import entry_lock, read_entry, store, write_meta
 from armdyn.errors import BackendError
 
 # Bump when the generated source or the calling convention changes.
 # 2: the drift by recursion (armdyn.symbolic.frame_drift); 3: the kernel of every quantity
 # with the drift from J̇ again (2 mixed two programs' symbols there); 4: the joints' cos and
-# sin by frame_trig.c
-FRAME_FORMAT = 4
-# The gcc level of the frame kernels: a tenth of Panda's jacobian_dot's compile time of -O2 at
-# -O1, as fast (straight-line code with few branches).
+# sin by frame_trig.c; 5: the small kernels at -O2 with fused multiply-add, frame_trig.c's
+# quadrant from the rounding shift
+FRAME_FORMAT = 5
+# The gcc level of the large frame kernels (J̇, the spatial accelerations from it, a frame's
+# kernel of every quantity): a tenth of Panda's jacobian_dot's compile time of -O2 at -O1, as
+# fast (straight-line code with few branches).
 FRAME_FLAGS = ("-O1",)
+# The small ones (placement, Jacobian, velocity, the drift by recursion, x − Jᵀ w) compile in
+# 0.1-0.2 s at either level; -O2 (its vectoriser pairs the cos and sin work and the rows) and
+# fused multiply-add where GCC and the processor have it take a quarter off their time
+# (measured per state in a C loop: UR5 placement 67 -> 48 ns, Jacobian 71 -> 59 ns; Panda
+# 76 -> 61, 87 -> 74 ns). Results move in the last bits only.
+SMALL_FRAME_FLAGS = ("-O2",)
+SMALL_KINDS = frozenset({("placement", None), ("classical", "local_world_aligned")}
+                        | {(kind, reference) for kind in ("jacobian", "velocity", "wrench")
+                           for reference in ("local", "world", "local_world_aligned")})
+
+
+def frame_flags(kind: str, reference: str | None, compiler: list[str]) -> tuple[str, ...]:
+    """The flags after :func:`c_flags` of one kernel (``kind``, ``reference`` of its unit).
+
+    :data:`SMALL_FRAME_FLAGS` (and fused multiply-add) for :data:`SMALL_KINDS`, else
+    :data:`FRAME_FLAGS` (the kernel of every quantity, ``"every"``, is large).
+    """
+    if (kind, reference) in SMALL_KINDS:
+        return SMALL_FRAME_FLAGS + fma_flags(compiler)
+    return FRAME_FLAGS
 
 
 def _derivation(chain: Chain, program, q, dq, ddq):
@@ -126,7 +154,8 @@ def unit_key(chain: Chain, frame: Frame, kind: str, reference: str | None,
     """The cache key of one frame quantity's library."""
     document = json.dumps([chain_to_dict(chain), frame.name, kind, reference, __version__,
                            FRAME_FORMAT, generator_fingerprint(), list(c_flags()),
-                           list(FRAME_FLAGS), compiler], sort_keys=True, default=str)
+                           list(frame_flags(kind, reference, compiler)), compiler],
+                          sort_keys=True, default=str)
     return hashlib.sha256(document.encode()).hexdigest()[:32]
 
 
@@ -239,12 +268,13 @@ def build_kernels(chain: Chain, units: list[tuple], compiler: list[str]) -> list
         try:
             commands = []
             for i in pending:
-                program, inputs, flat, parameters = units[i][3]()
+                _, kind, reference, expressions = units[i]
+                program, inputs, flat, parameters = expressions()
                 source = folder / f"f{i}.c"
                 source.write_text(kernel_source(chain, program, inputs, flat, "kernel",
                                                 parameters))
-                commands.append([*compiler, *c_flags(), *FRAME_FLAGS, "-shared", str(source),
-                                 "-o", str(folder / f"f{i}.so"), "-lm"])
+                commands.append([*compiler, *c_flags(), *frame_flags(kind, reference, compiler),
+                                 "-shared", str(source), "-o", str(folder / f"f{i}.so"), "-lm"])
             _run_all(commands, "C compilation of frame kernels")
             for i in pending:
                 built = folder / f"f{i}.so"

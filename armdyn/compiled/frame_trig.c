@@ -19,13 +19,13 @@
 
 typedef double armdyn_v4d __attribute__((vector_size(32)));
 typedef uint64_t armdyn_v4u __attribute__((vector_size(32)));
-typedef int64_t armdyn_v4i __attribute__((vector_size(32)));
 
 static void armdyn_sincos4(const double *x, double *c, double *s) {
     armdyn_v4d X;
     memcpy(&X, x, sizeof X);
     const armdyn_v4d shift = X * 0.0 + 0x1.8p52; /* adding it rounds to an integer */
-    const armdyn_v4d fn = (X * 6.36619772367581382433e-01 + shift) - shift;
+    const armdyn_v4d shifted = X * 6.36619772367581382433e-01 + shift;
+    const armdyn_v4d fn = shifted - shift;
     const armdyn_v4d t = X - fn * 1.57079632673412561417e+00; /* exact for |fn| < 2^20 */
     armdyn_v4d w = fn * 6.07710050630396597660e-11;
     const armdyn_v4d r = t - w;
@@ -43,8 +43,10 @@ static void armdyn_sincos4(const double *x, double *c, double *s) {
         + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
     const armdyn_v4d hz = 0.5 * z, wc = 1.0 - hz;
     const armdyn_v4d cs = wc + (((1.0 - wc) - hz) + (z * rc - y0 * y1));
-    /* the quadrant n mod 4: odd swaps sine and cosine; the signs by quadrant */
-    const armdyn_v4u n = (armdyn_v4u)__builtin_convertvector(fn, armdyn_v4i);
+    /* the quadrant n mod 4: odd swaps sine and cosine; the signs by quadrant. n's low bits
+       are those of the shifted sum's significand (1.5 2^52 + fn, two's complement for a
+       negative fn): no conversion to integers, which AVX does one lane at a time */
+    const armdyn_v4u n = (armdyn_v4u)shifted;
     const armdyn_v4u swap = (armdyn_v4u){0, 0, 0, 0} - (n & 1);
     const armdyn_v4u sbits = (armdyn_v4u)sn, cbits = (armdyn_v4u)cs;
     const armdyn_v4u sine = ((sbits & ~swap) | (cbits & swap)) ^ ((n & 2) << 62);

@@ -289,7 +289,10 @@ def test_mass_and_pickling():
     q = states(arm_of("ur5"), 1, seed=6)[0][0]
     before = F.placement(dyn, q, "tool0")
     again = pickle.loads(pickle.dumps(dyn))
-    np.testing.assert_array_equal(F.placement(again, q, "tool0"), before)
+    # the same up to rounding: ``before`` may come from the kernel of every quantity built for
+    # this model earlier in the session (-O1), ``again`` from the placement's own (-O2, fused
+    # multiply-add: armdyn.compiled.frame_c.frame_flags)
+    np.testing.assert_allclose(F.placement(again, q, "tool0"), before, rtol=0, atol=4e-16)
 
 
 def test_frame_methods_bind_the_functions():
