@@ -106,6 +106,26 @@ def rng():
     return np.random.default_rng(12345)
 
 
+def pinocchio_fext(ref, q, frame: str, wrench, world_axes: bool) -> list:
+    """Pinocchio's ``fext`` of a wrench [f; τ] at a frame's origin (in the frame's axes, or the
+    world's with ``world_axes``): per joint, moved to the frame's joint, in that joint's frame.
+    """
+    import pinocchio as pin
+
+    from armdyn.checks.reference import frame_id
+
+    model, data = ref.model, ref.data
+    i = frame_id(model, frame)
+    force = pin.Force(np.asarray(wrench, dtype=float))
+    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
+        pin.framesForwardKinematics(model, data, ref.to_q(q))
+        rotation = data.oMf[i].rotation
+        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
+    return fext
+
+
 def pinocchio_frames_at(ref, q, dq, ddq):
     """Pinocchio's ``ref.data`` with every frame quantity at one state of ours: placements,
     velocities and accelerations, the joint Jacobians and their time variation

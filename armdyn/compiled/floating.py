@@ -107,9 +107,13 @@ class FloatingInputs:
                              "number of states, or one state for all") from None
         flat = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])
                                      ).reshape(-1, a.shape[-1]) for a in arrays]
-        if not all(np.all(np.isfinite(a)) for a in flat):
-            bad = next(name for (name, _), a in zip(named, flat) if not np.all(np.isfinite(a)))
-            raise InputError(f"{bad} is not finite")
+        for (name, _), array in zip(named, flat):
+            bad = np.argwhere(~np.isfinite(array))
+            if bad.size:
+                s, k = bad[0]
+                state = f" (state {s})" if array.shape[0] > 1 else ""
+                raise InputError(f"{name}: {array[s, k]} at entry {k}{state}; give finite "
+                                 "values")
         return flat, batch
 
     @staticmethod

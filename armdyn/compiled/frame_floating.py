@@ -77,22 +77,7 @@ def _states(dyn, named) -> tuple[list[np.ndarray], np.ndarray, tuple]:
             value that is not finite (naming the argument, the entry and the state), or a
             base orientation not of unit length (never normalised).
     """
-    arrays = [dyn._array(value, name, dyn.nq if name == "q" else dyn.nv)
-              for name, value in named]
-    try:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-    except ValueError:
-        shapes = ", ".join(f"{name} {a.shape}" for (name, _), a in zip(named, arrays))
-        raise InputError(f"the inputs' batch shapes differ ({shapes}); give them the same "
-                         "number of states, or one state for all") from None
-    flat = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])).reshape(
-        -1, a.shape[-1]) for a in arrays]
-    for (name, _), array in zip(named, flat):
-        bad = np.argwhere(~np.isfinite(array))
-        if bad.size:
-            s, k = bad[0]
-            state = f" (state {s})" if array.shape[0] > 1 else ""
-            raise InputError(f"{name}: {array[s, k]} at entry {k}{state}; give finite values")
+    flat, batch = dyn._states(named)
     virtual, _ = dyn._configuration(flat[0])
     return flat, virtual, batch
 

@@ -221,6 +221,18 @@ def parametric_frame_expressions(chain: Chain, space, parameters, frame: Frame):
     Returns:
         (:class:`FrameExpressions`, the symbols p0 … p<k-1>).
     """
+    program, symbols, expressions, model, origin = _parametric_model(chain, space, parameters)
+    pose = link_pose(chain.bodies[frame.body], space, expressions, frame.name)
+    return frame_expressions(model, frame, program, pose, origin), symbols
+
+
+def _parametric_model(chain: Chain, space, parameters):
+    """The chain's model with the URDF numbers of ``parameters`` as symbols.
+
+    Returns:
+        (program, the symbols p0 …, the URDF's numbers as expressions of them, the model,
+        the first joint's origin in the root frame).
+    """
     program = Program()
     symbols = parameter_symbols(len(parameters.inputs))
     expressions = urdf_expressions(parameters, symbols)
@@ -229,11 +241,10 @@ def parametric_frame_expressions(chain: Chain, space, parameters, frame: Frame):
         return program.let(expr, track=False)
 
     model = parametric_chain(chain, space, expressions, let=let)
-    pose = link_pose(chain.bodies[frame.body], space, expressions, frame.name)
     first = model.joints[0].origin_translation
     origin = [let(v) for v in add(matvec(matrix(chain.base_rotation), vector(first)),
                                   vector(chain.base_translation))]
-    return frame_expressions(model, frame, program, pose, origin), symbols
+    return program, symbols, expressions, model, origin
 
 
 @dataclass
@@ -291,15 +302,5 @@ def parametric_centre_of_mass(chain: Chain, space, parameters):
     Returns:
         (:class:`CentreOfMass`, the symbols p0 … p<k-1>).
     """
-    program = Program()
-    symbols = parameter_symbols(len(parameters.inputs))
-    expressions = urdf_expressions(parameters, symbols)
-
-    def let(expr):
-        return program.let(expr, track=False)
-
-    model = parametric_chain(chain, space, expressions, let=let)
-    first = model.joints[0].origin_translation
-    origin = [let(v) for v in add(matvec(matrix(chain.base_rotation), vector(first)),
-                                  vector(chain.base_translation))]
+    program, symbols, _, model, origin = _parametric_model(chain, space, parameters)
     return centre_of_mass(model, program, origin), symbols

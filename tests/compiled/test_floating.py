@@ -107,7 +107,7 @@ def test_entries_are_pinocchios_at_a_random_unit_quaternion(rng):
         np.testing.assert_allclose(together[1], single, rtol=0, atol=1e-12, err_msg=name)
     bad = q.copy()
     bad[9] = np.nan  # a joint: said of q, not of the virtual chain's coordinates
-    with pytest.raises(InputError, match=r"^q is not finite$"):
+    with pytest.raises(InputError, match=r"^q: nan at entry 9; give finite values$"):
         dyn.tau(bad, v, a)
 
 
@@ -303,7 +303,7 @@ def test_one_free_flyer_state_is_one_c_call_with_the_methods_results_and_errors(
         dyn.tau(bad, v, a)
     v_bad = v.copy()
     v_bad[4] = np.inf
-    with pytest.raises(InputError, match=r"^v is not finite$"):
+    with pytest.raises(InputError, match=r"^v: inf at entry 4; give finite values$"):
         dyn.nle(q, v_bad)
     with pytest.raises(InputError, match=r"q has 7 entries more than v"):
         dyn.g(np.zeros(arm.nv))

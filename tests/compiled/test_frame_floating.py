@@ -13,7 +13,7 @@ from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.compiled import frames as F
 from armdyn.compiled.frame_floating import prepare_floating_frames
 from armdyn.errors import FrameNotFoundError, InputError, SingularJacobianError
-from conftest import pinocchio_frames_at, urdf_path
+from conftest import pinocchio_fext, pinocchio_frames_at, urdf_path
 from trees.random_trees import random_tree
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
@@ -60,19 +60,6 @@ def floating_arm(robot: str, root_joint: str):
         return armdyn.load_urdf_string(text, root_joint=root_joint)
     return armdyn.load_urdf(urdf_path(robot), root_joint=root_joint)
 
-
-def fext_of(ref, q, frame: str, wrench, world_axes: bool) -> list:
-    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
-    model, data = ref.model, ref.data
-    i = frame_id(model, frame)
-    force = pin.Force(np.asarray(wrench, dtype=float))
-    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
-        pin.framesForwardKinematics(model, data, ref.to_q(q))
-        rotation = data.oMf[i].rotation
-        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
-    fext = [pin.Force.Zero() for _ in range(model.njoints)]
-    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
-    return fext
 
 
 @pytest.mark.parametrize("robot, root_joint, backend", [
@@ -153,7 +140,7 @@ def test_wrenches_against_rnea_and_aba_with_fext(robot, root_joint, frames, wren
     for s in range(2):
         fext = [pin.Force.Zero() for _ in range(model.njoints)]
         for frame, w in W.items():
-            for joint, force in enumerate(fext_of(ref, Q[s], frame, w[s],
+            for joint, force in enumerate(pinocchio_fext(ref, Q[s], frame, w[s],
                                                   wrench_reference != "local")):
                 fext[joint] = fext[joint] + force
         qp, vp, zero = ref.to_q(Q[s]), ref.to_v(V[s]), np.zeros(model.nv)

@@ -14,7 +14,7 @@ from armdyn.checks.parametric import sample_inputs
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.errors import FrameNotFoundError, InputError, SingularJacobianError
 from armdyn.urdf.parameters import urdf_with_values
-from conftest import arm_of, dynamics_of, pinocchio_frames_at
+from conftest import arm_of, dynamics_of, pinocchio_fext, pinocchio_frames_at
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
 # The task inertia is an inverse of an inverse: its round-off grows with cond(J M⁻¹ Jᵀ).
@@ -77,19 +77,6 @@ def test_joint_origins_move_the_frames_as_pinocchio(robot, parameters, frames):
                   f"{what} jacobian_dot")
 
 
-def fext_of(ref, q, frame: str, wrench, world_axes: bool) -> list:
-    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
-    model, data = ref.model, ref.data
-    i = frame_id(model, frame)
-    force = pin.Force(np.asarray(wrench, dtype=float))
-    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
-        pin.framesForwardKinematics(model, data, ref.to_q(q))
-        rotation = data.oMf[i].rotation
-        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
-    fext = [pin.Force.Zero() for _ in range(model.njoints)]
-    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
-    return fext
-
 
 @pytest.mark.parametrize("robot, parameters, frame", [
     ("ur5", ["*.mass", "forearm_link.com.*", "wrist_2_link.inertia.*", "elbow_joint.origin.*",
@@ -126,7 +113,7 @@ def test_com_wrenches_and_task_inertia_at_parameters(robot, parameters, frame):
             static = dyn.static_torque(Q, wrenches, wrench_reference, p)
             for s in range(2):
                 qp, vp, zero = ref.to_q(Q[s]), ref.to_v(DQ[s]), np.zeros(model.nv)
-                fext = fext_of(ref, Q[s], frame, W[s], wrench_reference != "local")
+                fext = pinocchio_fext(ref, Q[s], frame, W[s], wrench_reference != "local")
                 where = f"{robot} {label} p, {wrench_reference}, state {s}"
                 close(tau[s], pin.rnea(model, data, qp, vp, ref.to_v(DDQ[s]), fext)[index],
                       f"tau {where}")

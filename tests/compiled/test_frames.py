@@ -21,6 +21,7 @@ from conftest import (
     LOCAL_ARMS,
     REAL_ARMS,
     dynamics_of,
+    pinocchio_fext,
     pinocchio_frames_at,
     prismatic_arm,
     random_states,
@@ -172,20 +173,6 @@ def test_batches_equal_single_states():
     assert world.shape == (4, 6, 6) and not world.any()
 
 
-def _fext(ref, q, frame: str, wrench, world_axes: bool) -> list:
-    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
-    model, data = ref.model, ref.data
-    qp = ref.to_q(q)
-    i = frame_id(model, frame)
-    force = pin.Force(np.asarray(wrench, dtype=float))
-    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
-        pin.framesForwardKinematics(model, data, qp)
-        rotation = data.oMf[i].rotation
-        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
-    fext = [pin.Force.Zero() for _ in range(model.njoints)]
-    fext[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
-    return fext
-
 
 @pytest.mark.parametrize("robot, frame", [("ur5", "tool0"), ("ur5", "wrist_2_link"),
                                           ("panda", "panda_leftfinger"), ("panda", "panda_hand"),
@@ -206,7 +193,8 @@ def test_wrench_against_rnea_with_fext(robot, frame, wrench_reference):
     static = F.static_torque(dyn, Q, {frame: wrenches}, wrench_reference=wrench_reference)
     model, data, v = ref.model, ref.data, ref.v_index
     for s in range(STATES):
-        fext = _fext(ref, Q[s], frame, wrenches[s], wrench_reference == "local_world_aligned")
+        fext = pinocchio_fext(ref, Q[s], frame, wrenches[s],
+                              wrench_reference == "local_world_aligned")
         qp, vp, zero = ref.to_q(Q[s]), ref.to_v(DQ[s]), np.zeros(model.nv)
         where = f"{robot} {frame} {wrench_reference} state {s}"
         close(ours[s], pin.rnea(model, data, qp, vp, ref.to_v(DDQ[s]), fext)[v], f"tau {where}")

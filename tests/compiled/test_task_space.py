@@ -11,7 +11,7 @@ import pytest
 
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.errors import FrameNotFoundError, InputError, SingularJacobianError
-from conftest import arm_of, dynamics_of, random_states
+from conftest import arm_of, dynamics_of, pinocchio_fext, random_states
 
 # Both sides are exact in double precision: round-off of a few dozen operations, relative to
 # the size of the quantity (its largest entry, or 1).
@@ -37,19 +37,6 @@ def close(actual, expected, what: str, rtol: float = RTOL) -> None:
     assert error <= rtol * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
 
 
-def fext(ref, q, frame: str, wrench, world_axes: bool) -> list:
-    """Pinocchio's fext: the wrench moved from the frame to its joint, in the joint's frame."""
-    model, data = ref.model, ref.data
-    i = frame_id(model, frame)
-    force = pin.Force(np.asarray(wrench, dtype=float))
-    if world_axes:  # [f; τ] in world axes at the frame origin: into the frame's axes first
-        pin.framesForwardKinematics(model, data, ref.to_q(q))
-        rotation = data.oMf[i].rotation
-        force = pin.Force(rotation.T @ force.linear, rotation.T @ force.angular)
-    forces = [pin.Force.Zero() for _ in range(model.njoints)]
-    forces[model.frames[i].parentJoint] = model.frames[i].placement.act(force)
-    return forces
-
 
 @pytest.mark.parametrize("robot, frame", [("ur5", "tool0"), ("panda", "panda_leftfinger"),
                                           ("design_arm", "link4")])
@@ -66,7 +53,7 @@ def test_tau_and_ddq_take_wrenches(robot, frame, wrench_reference):
     forward = dyn.ddq(Q, DQ, TAU, wrenches={frame: W}, wrench_reference=wrench_reference)
     model, data, v = ref.model, ref.data, ref.v_index
     for s in range(STATES):
-        forces = fext(ref, Q[s], frame, W[s], wrench_reference == "local_world_aligned")
+        forces = pinocchio_fext(ref, Q[s], frame, W[s], wrench_reference == "local_world_aligned")
         qp, vp = ref.to_q(Q[s]), ref.to_v(DQ[s])
         where = f"{robot} {frame} {wrench_reference} state {s}"
         expected = pin.rnea(model, data, qp, vp, ref.to_v(DDQ[s]), forces)[v]
