@@ -15,15 +15,16 @@ from dataclasses import dataclass
 from armdyn.chain import Chain
 from armdyn.codegen.c_source import CTarget, c_program_source
 from armdyn.codegen.derivative_source import c_derivative_program
-from armdyn.codegen.template import render
+from armdyn.codegen.template import render, template_bytes
 from armdyn.description import ParameterMap
 from armdyn.symbolic.derivatives import derivative_outputs
 from armdyn.symbolic.energy import derive_energy_regressors
 from armdyn.symbolic.equations import EquationsOfMotion
 from armdyn.symbolic.regressor import derive_regressor
 
-__all__ = ["ExportConfig", "comment_block", "export_header", "export_source", "identifier",
-           "joint_data", "parameter_data"]
+__all__ = ["ExportConfig", "comment_block", "export_header", "export_source",
+           "free_flyer_header", "free_flyer_source", "identifier", "joint_data",
+           "parameter_data"]
 
 
 def identifier(text: str) -> str:
@@ -117,6 +118,47 @@ def export_source(config: ExportConfig, comment: str, derivation: EquationsOfMot
     if parameters is not None:
         source += parameter_data(parameters, config.prefix)
     return source
+
+
+def _free_flyer_fields(config: ExportConfig) -> dict[str, object]:
+    """The free flyer's template fields: ``config.dof`` is the virtual chain's (nv = n + 6)."""
+    nv = config.dof
+    return {"p": config.prefix, "P": f"{config.name.upper()}_", "k": config.kernels.prefix,
+            "n": nv - 6, "nq": nv + 1, "nv": nv, "nvnv": nv * nv}
+
+
+def free_flyer_header(config: ExportConfig, comment: str, tolerance: float) -> str:
+    """``<name>.h`` of a free flyer: its functions of q (nq) and v (nv), Pinocchio's order.
+
+    ``config``: of the virtual chain (``dof`` = nv); ``tolerance``: of the quaternion's norm.
+    """
+    fields = _free_flyer_fields(config)
+    upper = config.name.upper()
+    defines = (f"#define {upper}_DOF {fields['n']}\n#define {upper}_NQ {fields['nq']}\n"
+               f"#define {upper}_NV {fields['nv']}\n"
+               f"#define {upper}_QUATERNION_TOL {tolerance!r}\n")
+    return render("export.h", comment=comment_block(comment),
+                  guard=f"{upper}_DYNAMICS_H", defines=defines,
+                  api=render("export_free_flyer_api.h", **fields))
+
+
+def free_flyer_source(config: ExportConfig, comment: str, derivation: EquationsOfMotion,
+                      chain: Chain) -> str:
+    """``<name>.c`` of a free flyer: kernels, the shared state map, the public functions.
+
+    The virtual chain's kernels (``derivation``), the state map ``templates/free_flyer.c``
+    (the text the CPython extension includes, pasted as written) and the public functions on
+    them; ``chain``: the floating chain (its joints' arrays, its gravity).
+    """
+    # g of the virtual chain (no gravity) is never called when τ has a kernel of its own
+    omit = ("g",) if not derivation.tau_from_terms else ()
+    kernels = c_program_source(derivation, config.kernels, omit)
+    gravity = ", ".join(number_text(value) for value in chain.gravity)
+    functions = render("export_free_flyer_bodies.c", **_free_flyer_fields(config),
+                       gravity=gravity, free_flyer=template_bytes("free_flyer.c").decode())
+    source = render("export.c", comment=comment_block(comment), name=config.name,
+                    kernels=kernels.body, functions=functions)
+    return source + joint_data(chain, config.prefix)
 
 
 def _prepared_fields(target: CTarget, prepared: int) -> dict[str, str]:

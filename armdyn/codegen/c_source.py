@@ -439,17 +439,19 @@ def c_source(derivation: Program, prefix: str = "armdyn_", storage: str = "") ->
     return c_program_source(derivation, CTarget(prefix, storage)).text()
 
 
-def c_program_source(derivation: Program, target: CTarget = CTarget()) -> CSource:
-    """The C of a program's kernels for ``target``.
+def c_program_source(derivation: Program, target: CTarget = CTarget(),
+                     omit: tuple[str, ...] = ()) -> CSource:
+    """The C of a program's kernels for ``target`` (but those named in ``omit``).
 
     With ``target.vector``, also the second translation unit, of the two-state kernels
     ``<prefix><kernel>_x2``, each kernel's statements derived once for both. The equations
     of motion also get τ assembled from M, C and g when they have no τ kernel (template
     ``kernels_tau.c``), and forward dynamics: the articulated-body kernel when it is cheaper
     (``kernels_ddq_aba.c``), else a Cholesky solve on M (``kernels_ddq_cholesky.c``).
+    ``omit``: kernels a file would not call (a free flyer's export: g, when τ has a kernel).
     """
     prefix, storage = target.prefix, target.storage
-    kernels = outputs(derivation)
+    kernels = {name: v for name, v in outputs(derivation).items() if name not in omit}
     lanes = (1, 2) if target.vector else (1,)
     plan = parameter_plan(derivation, kernels) if derivation.parameters else None
     prepared = {} if plan else {kernel: kernel_statements(derivation, kernel)

@@ -19,11 +19,14 @@ from armdyn.codegen.template import template_bytes
 from armdyn.symbolic.equations import EquationsOfMotion
 from armdyn.symbolic.regressor import RegressorProgram
 
-__all__ = ["CONFIG_HEADER", "KINDS", "ExtensionConfig", "ExtensionSource", "derivative_units",
-           "energy_units", "model_units", "regressor_units", "wrapper_text"]
+__all__ = ["CONFIG_HEADER", "FREE_FLYER_HEADER", "KINDS", "ExtensionConfig", "ExtensionSource",
+           "derivative_units", "energy_units", "free_flyer_text", "model_units",
+           "regressor_units", "wrapper_text"]
 
-# The header wrapper.c includes, written beside it in the build folder.
+# The headers wrapper.c includes, written beside it in the build folder (the second for a
+# free flyer only).
 CONFIG_HEADER = "armdyn_config.h"
+FREE_FLYER_HEADER = "armdyn_free_flyer.h"
 # The families of kernels a module wraps, and the macro wrapper.c selects each by.
 KINDS = {"model": None, "derivatives": "ARMDYN_DERIVATIVES", "regressor": "ARMDYN_REGRESSOR",
          "energy": "ARMDYN_ENERGY"}
@@ -87,13 +90,28 @@ class ExtensionSource:
 
     @property
     def headers(self) -> dict[str, str]:
-        """{file name: text} of the headers the units include from their folder."""
-        return {CONFIG_HEADER: self.config.header()}
+        """{file name: text} of the headers the units include from their folder.
+
+        A free flyer's module also gets :data:`FREE_FLYER_HEADER`: the state map the C export
+        shares (``templates/free_flyer.c``, :func:`free_flyer_text`).
+        """
+        headers = {CONFIG_HEADER: self.config.header()}
+        if self.config.free_flyer:
+            headers[FREE_FLYER_HEADER] = free_flyer_text()
+        return headers
 
 
 def wrapper_text() -> str:
     """``wrapper.c`` as written (the same for every module)."""
     return template_bytes("wrapper.c").decode()
+
+
+def free_flyer_text() -> str:
+    """``templates/free_flyer.c`` as written (shared by ``wrapper.c`` and the C export).
+
+    A free flyer's state map and functions on its virtual chain's kernels.
+    """
+    return template_bytes("free_flyer.c").decode()
 
 
 def model_units(derivation: EquationsOfMotion, module: str) -> ExtensionSource:

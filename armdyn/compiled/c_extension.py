@@ -183,12 +183,12 @@ def batch_threads() -> int:
 
 @functools.cache
 def wrapper_fingerprint() -> str:
-    """A hash of ``wrapper.c`` and of the NumPy C-API generation it is compiled against.
+    """A hash of ``wrapper.c``, the free flyer's part it includes, and the NumPy C-API generation.
 
     Part of the cache key of C builds, so that an entry built from another wrapper (or
     against NumPy 1's headers) is never loaded.
     """
-    text = template_bytes("wrapper.c")
+    text = template_bytes("wrapper.c") + template_bytes("free_flyer.c")  # what it includes
     numpy_major = np.__version__.split(".")[0]
     flags = [*c_flags(), *DERIVATIVE_FLAGS, *("avx" in _cpu_flags(), "fma" in _cpu_flags())]
     return hashlib.sha256(text + f"|numpy {numpy_major}|{flags}".encode()).hexdigest()[:16]

@@ -18,9 +18,9 @@ from typing import Any
 
 from armdyn._files import check_output, write_output
 from armdyn._version import __version__
-from armdyn.chain import Chain, refuse_floating, refuse_mimic
+from armdyn.chain import PLANAR_BASE, Chain, refuse_mimic
 from armdyn.description import JointTerms, ParameterMap
-from armdyn.errors import ArmdynWarning, UsageError
+from armdyn.errors import ArmdynWarning, InputError, UsageError
 
 
 def header_comment(model: Any, xacro_args: dict | None = None,
@@ -39,9 +39,18 @@ def header_comment(model: Any, xacro_args: dict | None = None,
              f"chain {chain.base} -> {chain.tip}, {chain.dof} joints."]
     if xacro_args:
         lines.append("xacro arguments: " + " ".join(f"{k}:={v}" for k, v in xacro_args.items()))
-    lines += ["", "Coordinates, in this order (q in rad for revolute/continuous, m for prismatic;",
-              "dq in rad/s or m/s, ddq in rad/s^2 or m/s^2; tau in N m or N), with the URDF's",
-              "position limits:"]
+    if chain.floating:
+        lines += ["", f"On a free-flyer base (the root link '{chain.root}' floats; Pinocchio's",
+                  "JointModelFreeFlyer): q = [x, y, z, qx, qy, qz, qw, joints] (nq = n + 7),",
+                  "v = [vx, vy, vz, wx, wy, wz, dq] (nv = n + 6: the base's linear and angular",
+                  "velocity in the base frame), tau = [force, moment on the base in the base",
+                  "frame, joint torques]; the quaternion must be of unit length (never",
+                  "normalised).", "", "Joints, in this order (q[7 + i], v[6 + i]; rad or m),",
+                  "with the URDF's position limits:"]
+    else:
+        lines += ["", "Coordinates, in this order (q in rad for revolute/continuous, m for "
+                  "prismatic;", "dq in rad/s or m/s, ddq in rad/s^2 or m/s^2; tau in N m or "
+                  "N), with the URDF's", "position limits:"]
     for i, joint in enumerate(chain.joints):
         limits = ("" if joint.lower is None or joint.upper is None else
                   f", {_number_text(joint.lower)} .. {_number_text(joint.upper)}")
@@ -98,6 +107,8 @@ _HINT = {"friction": 'joint_terms="viscous,coulomb"', "armature": 'joint_terms="
 def _gravity_text(chain: Chain, parameters: ParameterMap | None = None) -> str:
     """Gravity in the root link's frame: the URDF's, or the entries of p that set it."""
     gravity = ", ".join(f"{v:g}" for v in chain.gravity)
+    if chain.floating:
+        return f"Gravity ({gravity}) m/s^2 in the world's frame (in the base frame: R^T g)."
     fixed = f"Gravity ({gravity}) m/s^2 in the frame of the root link '{chain.root}'."
     if parameters is None:
         return fixed
@@ -162,8 +173,14 @@ def export_c(model: Any, folder: str | Path, name: str | None = None,
     from armdyn.symbolic.equations import derive
 
     chain = _chain(model)
-    refuse_floating(chain, "export_c")
     refuse_mimic(chain, "export_c")
+    if chain.root_joint == PLANAR_BASE:
+        raise InputError("export_c: not modelled for a planar base yet (root_joint='planar'); "
+                         "load the robot with root_joint='free-flyer' or 'fixed' for it")
+    if chain.floating and (parameters or joint_terms):
+        raise InputError(f"export_c: {'parameters' if parameters else 'joint terms'} of a "
+                         "floating base are not exported yet (root_joint='free-flyer'); "
+                         "leave them out, or load the robot with root_joint='fixed'")
     name = identifier(name or chain.robot_name)
     folder = Path(folder)
     try:
@@ -183,6 +200,9 @@ def export_c(model: Any, folder: str | Path, name: str | None = None,
     for note in notes:
         warnings.warn(f"{Path(chain.source).name}: {note.removeprefix('note: ')}",
                       ArmdynWarning, stacklevel=2)
+    if chain.floating:
+        return _export_free_flyer(model, chain, name, header_path, source_path, xacro_args,
+                                  notes, derivatives, regressors)
     comment = header_comment(model, xacro_args, chosen, terms, notes)
     config = ExportConfig(name, chain.dof, len(chosen.inputs) if chosen else 0, derivatives,
                           regressors and not chosen)
@@ -190,4 +210,34 @@ def export_c(model: Any, folder: str | Path, name: str | None = None,
                   if chosen else derive(chain, "fast", joint_terms=terms))
     write_output(header_path, export_header(config, comment), "")
     write_output(source_path, export_source(config, comment, derivation, chain, chosen), "")
+    return header_path, source_path
+
+
+def _export_free_flyer(model: Any, chain: Chain, name: str, header_path: Path,
+                       source_path: Path, xacro_args: dict | None, notes: list[str],
+                       derivatives: bool, regressors: bool) -> tuple[Path, Path]:
+    """The free flyer's export: M, C, g, nle, τ, ddq of q (nq) and v (nv).
+
+    On the kernels of its virtual chain (:mod:`armdyn.compiled.floating`), with the state
+    map in C shared with the CPython extension (``templates/free_flyer.c``).
+    """
+    # Deferred, as export_c's: SymEngine (about 65 ms), which only exporting needs.
+    from armdyn.codegen.c_export import ExportConfig, free_flyer_header, free_flyer_source
+    from armdyn.compiled.floating_state import QUATERNION_TOL, virtual_chain
+    from armdyn.symbolic.equations import derive
+
+    left = [what for what, asked in (("derivatives", derivatives), ("regressors", regressors))
+            if asked]
+    if left:  # the default asks for them: said, not refused
+        note = (f"note: the {' and '.join(left)} of a floating base are not exported yet "
+                "(M, C, g, nle, tau and ddq are)")
+        warnings.warn(f"{Path(chain.source).name}: {note.removeprefix('note: ')}",
+                      ArmdynWarning, stacklevel=3)
+        notes = [*notes, note]
+    virtual = virtual_chain(chain)
+    config = ExportConfig(name, virtual.dof, 0, False, False)
+    comment = header_comment(model, xacro_args, notes=notes)
+    write_output(header_path, free_flyer_header(config, comment, QUATERNION_TOL), "")
+    write_output(source_path, free_flyer_source(config, comment, derive(virtual, "fast"),
+                                                chain), "")
     return header_path, source_path

@@ -666,9 +666,7 @@ FUNCTION(Minv, armdyn_Minv, NULL, 1, DOF * DOF, 2, DOF, DOF, 0)
    (within the tolerance bound with the entry), no `out`; any other call is the Python
    method's (bound below), which takes batches and says what is wrong. */
 enum { NQ = DOF + 1 };
-enum { FF_M, FF_G, FF_NLE, FF_C, FF_TAU, FF_DDQ };
 static const int ff_inputs[] = {1, 1, 2, 2, 3, 3};
-static const double ff_zero[DOF];
 
 /* A vector argument fit for the free flyer's entries (all finite), or NULL. */
 static const double *ff_vector(PyObject *object, npy_intp size) {
@@ -682,75 +680,14 @@ static const double *ff_vector(PyObject *object, npy_intp size) {
     return data;
 }
 
-/* The virtual chain's q and g_B = R^T g (Eigen's rotation of [qx, qy, qz, qw], as Pinocchio
-   and armdyn.compiled.floating_state.one_free_flyer_state) of a free flyer's q: 0, or 1 when
-   the quaternion's norm is not within `tol` of 1. */
-static int ff_configuration(const double *q, const double *g, double tol, double *virtual,
-                            double *gb) {
-    const double x = q[3], y = q[4], z = q[5], w = q[6];
-    if (!(fabs(sqrt(x * x + y * y + z * z + w * w) - 1) <= tol)) return 1;
-    const double tx = 2 * x, ty = 2 * y, tz = 2 * z;
-    const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x;
-    const double txz = tz * x, tyy = ty * y, tyz = tz * y, tzz = tz * z;
-    gb[0] = g[0] * (1 - (tyy + tzz)) + g[1] * (txy + twz) + g[2] * (txz - twy);
-    gb[1] = g[0] * (txy - twz) + g[1] * (1 - (txx + tzz)) + g[2] * (tyz + twx);
-    gb[2] = g[0] * (txz + twy) + g[1] * (tyz - twx) + g[2] * (1 - (txx + tyy));
-    for (int i = 0; i < 6; ++i) virtual[i] = 0;
-    for (int i = 6; i < DOF; ++i) virtual[i] = q[i + 1];
-    return 0;
-}
-
-/* c(v) + [g_B; 0]: what the virtual chain's ddq lacks of the free flyer's (v NULL: 0). */
-static void ff_shift(const double *v, const double *gb, double *shift) {
-    if (!v) v = ff_zero;
-    const double vx = v[0], vy = v[1], vz = v[2], wx = v[3], wy = v[4], wz = v[5];
-    shift[0] = vy * wz - vz * wy + gb[0];
-    shift[1] = vz * wx - vx * wz + gb[1];
-    shift[2] = vx * wy - vy * wx + gb[2];
-    shift[3] = wy * wz; shift[4] = -wx * wz; shift[5] = wx * wy;
-}
-
-/* C = C_virtual + M[:, :6] Delta(v) (armdyn.compiled.floating_state.coriolis_correction):
-   Delta = [[w]x, 0; 0, D] with D's columns w x e_x, (-w_z, 0, 0), 0. 0, or -1 (no memory). */
-static int ff_coriolis(const double *virtual, const double *v, double *out) {
-    double *M = PyMem_Malloc(sizeof(double) * DOF * DOF);
-    if (!M) return -1;
-    armdyn_C(virtual, v, v, out);
-    armdyn_M(virtual, v, v, M);
-    const double wx = v[3], wy = v[4], wz = v[5];
-    const double delta[6][6] = {{0, -wz, wy, 0, 0, 0}, {wz, 0, -wx, 0, 0, 0},
-                                {-wy, wx, 0, 0, 0, 0}, {0, 0, 0, 0, -wz, 0},
-                                {0, 0, 0, wz, 0, 0}, {0, 0, 0, -wy, 0, 0}};
-    for (int i = 0; i < DOF; ++i)
-        for (int j = 0; j < 6; ++j) {
-            double sum = 0;
-            for (int k = 0; k < 6; ++k) sum += M[i * DOF + k] * delta[k][j];
-            out[i * DOF + j] += sum;
-        }
-    PyMem_Free(M);
-    return 0;
-}
-
-/* One free-flyer function `kind` of one state (the inputs checked): 0, 1 when it is not
-   computed here (M not positive definite: the Python method says so), -1 on an error set. */
-static int ff_compute(int kind, const double *virtual, const double *gb, const double *x1,
-                      const double *x2, double *out) {
-    double shift[6], a[DOF];
-    ff_shift(kind == FF_M || kind == FF_G ? NULL : x1, gb, shift);
-    switch (kind) {
-    case FF_M: armdyn_M(virtual, virtual, virtual, out); return 0;
-    case FF_C: return ff_coriolis(virtual, x1, out);
-    case FF_DDQ:
-        if (armdyn_ddq(virtual, x1, x2, out)) return 1;
-        for (int k = 0; k < 6; ++k) out[k] += shift[k];
-        return 0;
-    default:  /* g, nle, tau: the virtual chain's tau at a - c(v) - [g_B; 0] */
-        for (int k = 0; k < DOF; ++k) a[k] = kind == FF_TAU ? x2[k] : 0;
-        for (int k = 0; k < 6; ++k) a[k] -= shift[k];
-        armdyn_tau(virtual, kind == FF_G ? ff_zero : x1, a, out);
-        return 0;
-    }
-}
+/* The state map and ff_compute: the text the C export shares (templates/free_flyer.c,
+   written beside this file as armdyn_free_flyer.h), on this module's kernels. */
+#define FF_NV DOF
+#define FF_KERNEL_M armdyn_M
+#define FF_KERNEL_C armdyn_C
+#define FF_KERNEL_TAU armdyn_tau
+#define FF_KERNEL_DDQ armdyn_ddq
+#include "armdyn_free_flyer.h"
 
 /* The entry of `kind`, bound with self = (method, g_x, g_y, g_z, tol): the result of one
    state computed here, else the Python method's. */
@@ -772,10 +709,17 @@ static PyObject *ff_entry(int kind, PyObject *self, PyObject *const *args, size_
     npy_intp dims[2] = {DOF, DOF};
     PyObject *out = PyArray_SimpleNew(kind == FF_M || kind == FF_C ? 2 : 1, dims, NPY_DOUBLE);
     if (!out) return NULL;
-    int status = ff_compute(kind, virtual, gb, x1, x2, PyArray_DATA((PyArrayObject *)out));
+    double *scratch = NULL;  /* C's M */
+    if (kind == FF_C && !(scratch = PyMem_Malloc(sizeof(double) * DOF * DOF))) {
+        Py_DECREF(out);
+        return PyErr_NoMemory();
+    }
+    int status = ff_compute(kind, virtual, gb, x1, x2, scratch,
+                            PyArray_DATA((PyArrayObject *)out));
+    PyMem_Free(scratch);
     if (status == 0) return out;
     Py_DECREF(out);
-    return status < 0 ? PyErr_NoMemory() : PyObject_Vectorcall(method, args, nargsf, kwnames);
+    return PyObject_Vectorcall(method, args, nargsf, kwnames);
 }
 
 #define FF_ENTRY(name, kind) \
