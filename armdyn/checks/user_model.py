@@ -6,6 +6,9 @@ order, and returns an array-like (a list, a NumPy array or matrix, a SymPy matri
 quantities given are compared, with validate's states, reference and rule
 (:mod:`armdyn.checks.validate`). A function that raises, returns the wrong shape or non-finite
 numbers fails its quantity with the state where it happened; the others are still compared.
+On a floating base (``root_joint="free-flyer"`` or ``"planar"``) the functions take
+Pinocchio's states, q of nq (a unit quaternion) and v, a, τ of nv, and return nv entries (M,
+C: nv × nv), the base's first.
 
 C is compared entry by entry with the Christoffel C (Pinocchio's ``computeCoriolisMatrix``),
 and C·dq with ``rnea(q, dq, 0) − g``. Only C·dq is unique: when the entries differ but C·dq
@@ -25,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from armdyn.arm import Arm
-from armdyn.chain import refuse_floating
 from armdyn.checks.comparison import compare_states
 from armdyn.checks.validate import (
     DEFAULT_ATOL,
@@ -43,6 +45,7 @@ from armdyn.checks.validate import (
     refuse_massless_joints,
 )
 from armdyn.compiled.dynamics import QUANTITIES, Quantity
+from armdyn.compiled.floating_state import coordinates
 from armdyn.errors import InputError, one_line
 
 __all__ = ["MODEL_QUANTITIES", "compare"]
@@ -68,7 +71,8 @@ def compare(arm: Arm, *, M: Function | None = None, C: Function | None = None,
         arm: from :func:`armdyn.load_urdf` (its joint order is the model's).
         M, C, g, tau, ddq: functions of one state: ``M(q)``, ``C(q, dq)``, ``g(q)``,
             ``tau(q, dq, ddq)``, ``ddq(q, dq, tau)``; any of them, at least one. ``ddq`` is
-            given the torque Pinocchio's ``rnea`` says the state's ddq needs.
+            given the torque Pinocchio's ``rnea`` says the state's ddq needs. On a floating
+            base, of Pinocchio's q (nq) and v (nv), results of nv entries.
         samples, seed: the random states (plus six hand-picked ones), as for ``validate``.
         rtol, atol: a state passes when ``err <= atol + rtol * max|ref|``.
         model: the model's name in the report.
@@ -83,7 +87,6 @@ def compare(arm: Arm, *, M: Function | None = None, C: Function | None = None,
             tolerances.
         URDFInertiaError: ``ddq`` given and a joint moves no mass (M singular).
     """
-    refuse_floating(arm.chain, "compare")
     given = {name: function for name, function in zip(MODEL_QUANTITIES, (M, C, g, tau, ddq))
              if function is not None}
     if not given:
@@ -117,15 +120,21 @@ def _results(quantity: Quantity, function: Function, arm: Arm, states: dict, ref
                                rtol=rtol, atol=atol, passed=False, problem=text)
                 for name in names]
     assert values is not None  # _evaluate gives values or a problem
-    result = quantity_result(quantity.name, values, refs, rtol, atol, arm.joint_names)
+    rows = _rows(arm)
+    result = quantity_result(quantity.name, values, refs, rtol, atol, rows)
     if quantity.name != "C":
         return [result]
     product = np.einsum("sij,sj->si", values, states["dq"])
-    bias = quantity_result("C·dq", product, refs, rtol, atol, arm.joint_names)
+    bias = quantity_result("C·dq", product, refs, rtol, atol, rows)
     if not result.passed and bias.passed:
         result = replace(result, passed=True,
                          note=_other_factorisation(result, values, refs["C"], rtol, atol, arm))
     return [result, bias]
+
+
+def _rows(arm: Arm) -> list[str]:
+    """The names of the results' rows: the joints (a floating base's v entries first)."""
+    return coordinates(arm.chain.root_joint, arm.joint_names)
 
 
 def _other_factorisation(result: QuantityResult, C: np.ndarray, christoffel: np.ndarray,
@@ -133,7 +142,7 @@ def _other_factorisation(result: QuantityResult, C: np.ndarray, christoffel: np.
     """The note of a C whose entries differ from the Christoffel C but whose C·dq matches."""
     symmetric = compare_states(C + np.swapaxes(C, 1, 2),
                                christoffel + np.swapaxes(christoffel, 1, 2), rtol, atol,
-                               arm.joint_names)
+                               _rows(arm))
     if symmetric.passed:
         skew = "Ṁ − 2C is skew-symmetric at every state (C + Cᵀ = Ṁ)"
     else:
@@ -152,7 +161,7 @@ def _evaluate(quantity: Quantity, function: Function, states: dict, arm: Arm
     Each call gets copies of the state's arrays, so a function that changes its arguments
     changes nothing else.
     """
-    shape = quantity.shape(arm.dof)
+    shape = quantity.shape(arm.chain.nv)
     inputs = [states[name] for name in quantity.inputs]
     out = np.empty((states["q"].shape[0],) + shape)
     for s in range(out.shape[0]):
@@ -185,14 +194,16 @@ def _as_array(value: Any, shape: tuple, arm: Arm) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise ValueError(f"returned a {type(value).__name__} that is not an array of numbers "
                          f"({one_line(exc)})") from None
-    n = arm.dof
+    n = arm.chain.nv
     if array.shape == shape or array.size == 1 == n:
         return array.reshape(shape)
     if len(shape) == 1 and array.size == n and array.ndim == 2 and 1 in array.shape:
         return array.reshape(shape)
     expected = f"({n}, {n})" if len(shape) == 2 else f"({n},) (or a column ({n}, 1))"
-    raise ValueError(f"returned shape {array.shape}; expected {expected} for the joints "
-                     f"{', '.join(arm.joint_names)}")
+    rows = (f"v's entries {', '.join(_rows(arm))} (nv = n + {n - arm.dof}: a "
+            f"{arm.chain.root_joint} base's first)" if arm.chain.floating
+            else f"the joints {', '.join(arm.joint_names)}")
+    raise ValueError(f"returned shape {array.shape}; expected {expected} for {rows}")
 
 
 def _at_state(quantity: Quantity, s: int, states: dict, text: str) -> str:

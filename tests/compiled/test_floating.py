@@ -213,19 +213,19 @@ def _refused_calls(arm, tmp_path):
     from armdyn.symbolic.equations import derive
 
     dyn = arm.dynamics()
-    return {"compare": lambda: armdyn.compare(arm, M=lambda q: np.eye(arm.nv)),
-            "crosscheck": lambda: crosscheck(arm),
+    return {"crosscheck": lambda: crosscheck(arm),
             "identify": lambda: identify(arm, "measured.csv"),
-            # snapshots, inertial and base parameters, the C export are modelled (tests/
-            # checks/test_snapshot_floating.py, tests/compiled/test_floating_regressor.py,
-            # tests/compiled/test_export_floating.py)
+            # snapshots, inertial and base parameters, the C export and compare are modelled
+            # (tests/checks/test_snapshot_floating.py, tests/compiled/
+            # test_floating_regressor.py, tests/compiled/test_export_floating.py,
+            # tests/checks/test_user_model_floating.py)
             # placement and jacobian are modelled (tests/compiled/test_frame_floating.py)
             "frames": lambda: frames.velocity(dyn, dyn.neutral(), np.zeros(dyn.nv), "link1"),
             "derive": lambda: derive(arm.chain),
             "compile_dynamics": lambda: compile_dynamics(arm.chain)}
 
 
-@pytest.mark.parametrize("what", ["compare", "crosscheck", "identify", "frames", "derive",
+@pytest.mark.parametrize("what", ["crosscheck", "identify", "frames", "derive",
                                   "compile_dynamics"])
 def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
     """Not silently the fixed base's result: one line naming the function and the fix."""
