@@ -13,7 +13,7 @@ from typing import Any, Union
 
 import numpy as np
 
-from armdyn.chain import PLANAR_BASE, Chain, link_frames, refuse_floating
+from armdyn.chain import PLANAR_BASE, Chain, link_frames
 from armdyn.compiled.base_parameters import BaseParameters, base_parameters
 from armdyn.compiled.build import compile_dynamics, open_regressors
 from armdyn.compiled.dynamics import Dynamics, ParametricDynamics
@@ -226,6 +226,9 @@ class Arm(ChainViews):
                 mass.
             name: the payload link's name.
 
+        On a floating base the new arm floats the same way (its ``root_joint``); a payload on
+        the root link joins the base body.
+
         Raises:
             FrameNotFoundError: an unknown frame; InputError: a bad mass, com, inertia or a
                 name the URDF already has.
@@ -234,11 +237,12 @@ class Arm(ChainViews):
                                   frame, mass, com, inertia, name)
         chain = self.chain  # the same joints again: a tree's end links, else the chain's tip
         tip, tips = (None, list(chain.tips)) if chain.tips else (chain.tip, None)
-        refuse_floating(chain, "with_payload")
         # deferred: armdyn.loading imports this module (a cycle)
         from armdyn.loading import load_urdf_string
 
+        # on the same root joint: a payload on a floating base's root link joins the base body
         arm = load_urdf_string(data, chain.base, tip, f"{self.source} + {link}", tips,
+                               root_joint=chain.root_joint,
                                allow_nonphysical=self.allow_nonphysical, mimic=chain.mimic)
         arm.file_joint_terms = self.file_joint_terms
         return arm
