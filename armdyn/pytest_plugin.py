@@ -83,12 +83,22 @@ def _recorded_parameters(path: Path):
     return str(beside) if beside.is_file() else parameter_map_of(record)
 
 
+def _recorded_root_joint(path: Path) -> str | None:
+    """The root joint an existing snapshot at ``path`` records (None: fixed, or none)."""
+    if not path.exists():
+        return None
+    try:
+        return load_snapshot(path).get("inputs", {}).get("root_joint")
+    except ArmdynError:
+        return None
+
+
 @pytest.fixture
 def armdyn_check(request):
     """Fixture: a function that fails the test unless the arm's dynamics match its snapshot.
 
     The function is ``armdyn_check(urdf, snapshot=None, base=None, tip=None, xacro_args=None,
-    rtol=None, atol=None, backend=None, parameters=None)``.
+    rtol=None, atol=None, backend=None, parameters=None, root_joint=None)``.
 
     Args of the returned function:
         urdf: URDF or ``.xacro`` file; a relative path is taken from the working directory,
@@ -99,6 +109,9 @@ def armdyn_check(request):
         backend: compiled backend (default: the fastest available).
         parameters: a parametric model's parameters (as for ``armdyn check --parameters``);
             default the snapshot's, which ``--armdyn-update`` keeps.
+        root_joint: ``"free-flyer"`` or ``"planar"`` for a floating base (as for
+            :func:`armdyn.load_urdf`); default the snapshot's, which ``--armdyn-update``
+            keeps (fixed when it records none).
 
     Returns:
         The passing :class:`armdyn.checks.CheckResult`. With ``--armdyn-update`` the
@@ -111,7 +124,7 @@ def armdyn_check(request):
     def check(urdf: str | os.PathLike, snapshot: str | os.PathLike | None = None,
               base: str | None = None, tip: str | None = None, xacro_args: dict | None = None,
               rtol: float | None = None, atol: float | None = None,
-              backend: str | None = None, parameters=None):
+              backend: str | None = None, parameters=None, root_joint: str | None = None):
         __tracebackhide__ = True
         # The command line's words for rewriting a snapshot; deferred, since it imports every
         # command module (costs a session that never uses the fixture).
@@ -127,19 +140,22 @@ def armdyn_check(request):
         try:
             if update:
                 chosen = parameters if parameters else _recorded_parameters(path)
+                root = root_joint or _recorded_root_joint(path) or "fixed"
                 _, path = snapshot_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
-                                        backend=backend, parameters=chosen)
+                                        backend=backend, parameters=chosen, root_joint=root)
                 written.append(path)
                 return check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                   rtol=rtol, atol=atol, backend=backend, parameters=chosen,
-                                  rewrite=rewrite)
+                                  rewrite=rewrite, root_joint=root)
             if not path.exists():
-                command = snapshot_command(urdf, path, base, tip, xacro_args)
+                floating = root_joint if root_joint not in (None, "fixed") else None
+                command = snapshot_command(urdf, path, base, tip, xacro_args,
+                                           root_joint=floating)
                 pytest.fail(f"{path}: no armdyn snapshot of {urdf} yet; write it with: pytest "
                             f"--armdyn-update (or {command})", pytrace=False)
             result = check_urdf(urdf, path, base=base, tip=tip, xacro_args=xacro_args,
                                 rtol=rtol, atol=atol, backend=backend, parameters=parameters,
-                                rewrite=rewrite)
+                                rewrite=rewrite, root_joint=root_joint)
         except ArmdynError as exc:  # a bad URDF or snapshot: its one-line message says it all
             pytest.fail(f"armdyn: {exc}", pytrace=False)
         if not result.passed:

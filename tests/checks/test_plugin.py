@@ -161,3 +161,23 @@ def test_fixture_takes_parameters(project):
     record = load_snapshot(project.path / "urdf" / "my_arm.dyn.json")["inputs"]["parameters"]
     assert record["names"] == ["link1.mass", "link2.mass"]
     run(project).assert_outcomes(passed=1)
+
+
+def test_a_floating_base_is_recorded_checked_and_kept(pytester):
+    """``armdyn_check(urdf, root_joint="free-flyer")`` with --armdyn-update records the root
+    joint; a check without it takes the snapshot's; a rewrite without it keeps it."""
+    (pytester.path / "urdf").mkdir()
+    (pytester.path / "urdf" / "solo.urdf").write_bytes(urdf_path("solo12").read_bytes())
+    snapshot = pytester.path / "urdf" / "solo.dyn.json"
+    call = 'def test_solo(armdyn_check):\n    assert armdyn_check("urdf/solo.urdf"{}).passed\n'
+    pytester.makepyfile(test_solo=call.format(', root_joint="free-flyer"'))
+    run(pytester, "--armdyn-update").assert_outcomes(passed=1)
+    assert load_snapshot(snapshot)["inputs"]["root_joint"] == "free-flyer"
+    pytester.makepyfile(test_solo=call.format(""))
+    run(pytester).assert_outcomes(passed=1)
+    run(pytester, "--armdyn-update").assert_outcomes(passed=1)
+    assert load_snapshot(snapshot)["inputs"]["root_joint"] == "free-flyer"
+    pytester.makepyfile(test_solo=call.format(', root_joint="fixed"'))
+    result = run(pytester)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*the root joint changed: recorded 'free-flyer'; now 'fixed'*"])
