@@ -123,8 +123,10 @@ def export_source(config: ExportConfig, comment: str, derivation: EquationsOfMot
 def _free_flyer_fields(config: ExportConfig) -> dict[str, object]:
     """The free flyer's template fields: ``config.dof`` is the virtual chain's (nv = n + 6)."""
     nv = config.dof
+    w = 10 * (nv - 5)  # the base body's ten parameters, then each body's
     return {"p": config.prefix, "P": f"{config.name.upper()}_", "k": config.kernels.prefix,
-            "n": nv - 6, "nq": nv + 1, "nv": nv, "nvnv": nv * nv}
+            "n": nv - 6, "nq": nv + 1, "nv": nv, "nvnv": nv * nv, "w": w, "wv": 10 * nv,
+            "ny": nv * w}
 
 
 def free_flyer_header(config: ExportConfig, comment: str, tolerance: float) -> str:
@@ -137,9 +139,11 @@ def free_flyer_header(config: ExportConfig, comment: str, tolerance: float) -> s
     defines = (f"#define {upper}_DOF {fields['n']}\n#define {upper}_NQ {fields['nq']}\n"
                f"#define {upper}_NV {fields['nv']}\n"
                f"#define {upper}_QUATERNION_TOL {tolerance!r}\n")
+    api = render("export_free_flyer_api.h", **fields)
+    if config.regressors:
+        api += render("export_free_flyer_regressor_api.h", **fields)
     return render("export.h", comment=comment_block(comment),
-                  guard=f"{upper}_DYNAMICS_H", defines=defines,
-                  api=render("export_free_flyer_api.h", **fields))
+                  guard=f"{upper}_DYNAMICS_H", defines=defines, api=api)
 
 
 def free_flyer_source(config: ExportConfig, comment: str, derivation: EquationsOfMotion,
@@ -154,8 +158,14 @@ def free_flyer_source(config: ExportConfig, comment: str, derivation: EquationsO
     omit = ("g",) if not derivation.tau_from_terms else ()
     kernels = c_program_source(derivation, config.kernels, omit)
     gravity = ", ".join(number_text(value) for value in chain.gravity)
-    functions = render("export_free_flyer_bodies.c", **_free_flyer_fields(config),
-                       gravity=gravity, free_flyer=template_bytes("free_flyer.c").decode())
+    fields = _free_flyer_fields(config)
+    functions = render("export_free_flyer_bodies.c", **fields, gravity=gravity,
+                       free_flyer=template_bytes("free_flyer.c").decode())
+    if config.regressors:  # the torque regressor (not the energy regressors yet)
+        program = derive_regressor(derivation.chain)
+        functions += "\n" + c_program_source(program, CTarget(
+            f"{config.kernels.prefix}regressor_", "static ")).body
+        functions += render("export_free_flyer_regressor_bodies.c", **fields)
     source = render("export.c", comment=comment_block(comment), name=config.name,
                     kernels=kernels.body, functions=functions)
     return source + joint_data(chain, config.prefix)

@@ -216,7 +216,7 @@ def export_c(model: Any, folder: str | Path, name: str | None = None,
 def _export_free_flyer(model: Any, chain: Chain, name: str, header_path: Path,
                        source_path: Path, xacro_args: dict | None, notes: list[str],
                        derivatives: bool, regressors: bool) -> tuple[Path, Path]:
-    """The free flyer's export: M, C, g, nle, τ, ddq of q (nq) and v (nv).
+    """The free flyer's export: M, C, g, nle, τ, ddq (and Y) of q (nq) and v (nv).
 
     On the kernels of its virtual chain (:mod:`armdyn.compiled.floating`), with the state
     map in C shared with the CPython extension (``templates/free_flyer.c``).
@@ -226,16 +226,17 @@ def _export_free_flyer(model: Any, chain: Chain, name: str, header_path: Path,
     from armdyn.compiled.floating_state import QUATERNION_TOL, virtual_chain
     from armdyn.symbolic.equations import derive
 
-    left = [what for what, asked in (("derivatives", derivatives), ("regressors", regressors))
-            if asked]
+    left = [what for what, asked in (("derivatives", derivatives),
+                                     ("energy regressors", regressors)) if asked]
     if left:  # the default asks for them: said, not refused
         note = (f"note: the {' and '.join(left)} of a floating base are not exported yet "
-                "(M, C, g, nle, tau and ddq are)")
+                "(M, C, g, nle, tau, ddq" + (" and the regressor" if regressors else "")
+                + " are)")
         warnings.warn(f"{Path(chain.source).name}: {note.removeprefix('note: ')}",
                       ArmdynWarning, stacklevel=3)
         notes = [*notes, note]
     virtual = virtual_chain(chain)
-    config = ExportConfig(name, virtual.dof, 0, False, False)
+    config = ExportConfig(name, virtual.dof, 0, False, regressors)
     comment = header_comment(model, xacro_args, notes=notes)
     write_output(header_path, free_flyer_header(config, comment, QUATERNION_TOL), "")
     write_output(source_path, free_flyer_source(config, comment, derive(virtual, "fast"),

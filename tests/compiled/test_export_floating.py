@@ -2,8 +2,9 @@
 
 Against Pinocchio's own free-flyer model (``buildModelFromUrdf(path, JointModelFreeFlyer())``)
 on solo12 of example-robot-data and on a random floating tree, at random states with unit
-quaternions: M, C, g, nle, τ and forward dynamics of q (nq = n + 7) and v (nv = n + 6), and the
-state map is the C text the extension compiles (``templates/free_flyer.c``), not a copy.
+quaternions: M, C, g, nle, τ, forward dynamics and the regressor of q (nq = n + 7) and v
+(nv = n + 6); the state map is the C text the extension compiles (``templates/free_flyer.c``),
+not a copy.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ def _states(arm, count, seed):
         yield q, rng.normal(size=arm.nv), rng.normal(size=arm.nv), reference.to_q(q)
 
 
-def _check_against_pinocchio(library, arm, urdf, count=6, seed=0):
+def _check_against_pinocchio(library, arm, urdf, count=6, seed=0, regressor=True):
     model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
     data = model.createData()
     nv = arm.nv
@@ -96,11 +97,19 @@ def _check_against_pinocchio(library, arm, urdf, count=6, seed=0):
             np.testing.assert_allclose(ours.reshape(theirs.shape), theirs, rtol=0,
                                        atol=RTOL * scale, err_msg=f"{name} state {s}")
         assert theirs.shape == (nv,)
+        if regressor:  # Y (nv x 10 (n + 1)): the base body's columns first
+            theirs = pin.computeJointTorqueRegressor(model, data, qp, v, a)
+            ours, code = _call(library.arm_regressor, q, v, a, out_size=theirs.size)
+            assert code == 0 and theirs.shape == (nv, 10 * (arm.dof + 1))
+            scale = max(float(np.abs(theirs).max()), 1.0)
+            np.testing.assert_allclose(ours.reshape(theirs.shape), theirs, rtol=0,
+                                       atol=RTOL * scale, err_msg=f"Y state {s}")
 
 
 @pytest.mark.parametrize("language", sorted(LANGUAGES))
 def test_exported_free_flyer_matches_pinocchio(solo, language):
-    """solo12's M, C, g, nle, τ, ddq of q (19) and v (18), compiled as C99 or as C++."""
+    """solo12's M, C, g, nle, τ, ddq and the regressor Y of q (19) and v (18), compiled as
+    C99 or as C++."""
     folder, arm = solo
     _check_against_pinocchio(_compile(folder, language), arm, urdf_path("solo12"))
 
@@ -130,7 +139,9 @@ def test_the_header_documents_the_free_flyer(solo):
                  "q = [x, y, z, qx, qy, qz, qw, joints]", "v = [vx, vy, vz, wx, wy, wz, dq]",
                  "(q[7 + i], v[6 + i]", "[0] FL_HAA (revolute", "in the world's frame",
                  "int arm_ddq(const double q[19], const double v[18], const double tau[18], "
-                 "double a[18]);", "derivatives and regressors of a floating base are not"):
+                 "double a[18]);", "int arm_regressor(const double q[19], const double "
+                 "v[18], const double a[18], double Y[2340]);",
+                 "derivatives and energy regressors of a floating base are not"):
         assert text in header, text
 
 
@@ -154,11 +165,13 @@ def test_a_random_floating_tree_exports(tmp_path):
     urdf.write_text(random_tree(6, 3, 4).replace('<link name="base"/>', BASE))
     arm = armdyn.load_urdf(urdf, root_joint="free-flyer")
     armdyn.export_c(arm, tmp_path, "arm", derivatives=False, regressors=False)
-    _check_against_pinocchio(_compile(tmp_path, "c99"), arm, urdf, count=4, seed=5)
+    library = _compile(tmp_path, "c99")
+    assert not hasattr(library, "arm_regressor")
+    _check_against_pinocchio(library, arm, urdf, count=4, seed=5, regressor=False)
 
 
 def test_what_a_floating_export_refuses_or_leaves_out(tmp_path):
-    """A planar base, parameters and joint terms: one line each; the derivatives and
+    """A planar base, parameters and joint terms: one line each; the derivatives and energy
     regressors the default asks for: a warning (and the header's note)."""
     planar = armdyn.load_urdf(urdf_path("solo12"), root_joint="planar")
     with pytest.raises(InputError, match=r"^export_c: not modelled for a planar base yet"):
@@ -169,6 +182,6 @@ def test_what_a_floating_export_refuses_or_leaves_out(tmp_path):
         armdyn.export_c(floating, tmp_path, parameters=["base_link.mass"])
     with pytest.raises(InputError, match=r"^export_c: joint terms of a floating base"):
         armdyn.export_c(floating, tmp_path, joint_terms="viscous")
-    with pytest.warns(ArmdynWarning, match=r"solo12.urdf: the derivatives and regressors of a "
-                      r"floating base are not exported yet"):
+    with pytest.warns(ArmdynWarning, match=r"solo12.urdf: the derivatives and energy regressors "
+                      r"of a floating base are not exported yet"):
         armdyn.export_c(floating, tmp_path, "solo")
