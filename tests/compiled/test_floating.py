@@ -211,18 +211,17 @@ def _refused_calls(arm, tmp_path):
     from armdyn.identification.pipeline import identify
     from armdyn.symbolic.equations import derive
 
-    return {"export_c": lambda: armdyn.export_c(arm, tmp_path),
-            "compare": lambda: armdyn.compare(arm, M=lambda q: np.eye(arm.nv)),
-            "crosscheck": lambda: crosscheck(arm),
+    return {"crosscheck": lambda: crosscheck(arm),
             "identify": lambda: identify(arm, "measured.csv"),
-            # snapshots, inertial and base parameters are modelled (tests/checks/
-            # test_snapshot_floating.py, tests/compiled/test_floating_regressor.py);
-            # frames too (tests/compiled/test_frame_floating.py)
+            # snapshots, inertial and base parameters, the C export, compare and frames are
+            # modelled (tests/checks/test_snapshot_floating.py, tests/compiled/
+            # test_floating_regressor.py, tests/compiled/test_export_floating.py,
+            # tests/checks/test_user_model_floating.py, tests/compiled/test_frame_floating.py)
             "derive": lambda: derive(arm.chain),
             "compile_dynamics": lambda: compile_dynamics(arm.chain)}
 
 
-@pytest.mark.parametrize("what", ["export_c", "compare", "crosscheck", "identify", "derive",
+@pytest.mark.parametrize("what", ["crosscheck", "identify", "derive",
                                   "compile_dynamics"])
 def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
     """Not silently the fixed base's result: one line naming the function and the fix."""
