@@ -24,6 +24,13 @@ RTOL = 1e-9
 # Strict C99, or C++11 (g++ compiles a .c file as C++), every warning an error, only libm.
 LANGUAGES = {"c99": lambda: [find_c_compiler(), "-std=c99"],
              "c++11": lambda: [shutil.which("g++"), "-std=c++11"]}
+# Each robot's export in C99, and in C++ on UR5 and the double pendulum: the printer and the
+# language are the same for every arm (Panda's export took 6.4 s of g++ more).
+EXPORTS = [pytest.param(name, tip, language, id=f"{name}-{tip}-{language}")
+           for language in sorted(LANGUAGES)
+           for name, tip in [("ur5", None), ("panda", "panda_hand"),
+                             ("double_pendulum_continuous", None)]
+           if language == "c99" or name != "panda"]
 
 
 def _build(tmp_path, name, tip=None, language="c99", parameters=None):
@@ -77,9 +84,7 @@ def _call(function, n, *arrays, out_size):
     return out, code
 
 
-@pytest.mark.parametrize("language", sorted(LANGUAGES))
-@pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
-                                       ("double_pendulum_continuous", None)])
+@pytest.mark.parametrize("name, tip, language", EXPORTS)
 def test_exported_c_matches_pinocchio(exported, name, tip, language):
     """The exported functions, compiled as C99 or as C++, give Pinocchio's M, C, g, τ and
     forward dynamics."""
@@ -251,9 +256,7 @@ def _in_armdyn_order(reference, arm, matrix) -> np.ndarray:
     return np.hstack([matrix[:, k:k + 10] for k in first])
 
 
-@pytest.mark.parametrize("language", sorted(LANGUAGES))
-@pytest.mark.parametrize("name, tip", [("ur5", None), ("panda", "panda_hand"),
-                                       ("double_pendulum_continuous", None)])
+@pytest.mark.parametrize("name, tip, language", EXPORTS)
 def test_exported_regressors_match_pinocchio(exported, name, tip, language):
     """<name>_regressor is computeJointTorqueRegressor, <name>_kinetic_energy_regressor
     computeKineticEnergyRegressor; the potential one is armdyn's (checked against Pinocchio's
