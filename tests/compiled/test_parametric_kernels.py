@@ -13,6 +13,7 @@ from armdyn.compiled.dynamics import ParametricDynamics
 from armdyn.errors import InputError
 from conftest import arm_of, dynamics_of, random_states
 
+# UR5's parameters of every test here that needs some of each kind (one model built for all).
 SOME = ["*.mass", "gravity.*", "forearm_link.com.*", "wrist_1_joint.origin.*",
         "wrist_2_link.inertia.*"]
 
@@ -81,7 +82,7 @@ def test_bad_p_is_refused_with_the_reason():
 
 def test_parametric_model_pickles_with_its_parameters():
     arm = arm_of("ur5")
-    dyn = arm.dynamics(parameters=["*.mass"])
+    dyn = arm.dynamics(parameters=SOME)
     copy = pickle.loads(pickle.dumps(dyn))
     assert copy.parameters == dyn.parameters
     q = np.full(6, 0.3)
@@ -143,7 +144,7 @@ def test_large_batches_over_threads_prepare_each_set():
     """Per-state p and one shared p, over two threads and the two-state kernels, equal the
     state-by-state results."""
     arm = arm_of("ur5")
-    dyn = arm.dynamics(parameters=["*.mass", "*.inertia.*", "gravity.z"])
+    dyn = arm.dynamics(parameters=SOME)
     q, dq, ddq = random_states(arm, 1100, seed=8)
     rng = np.random.default_rng(2)
     P = dyn.nominal * rng.uniform(0.5, 2.0, (q.shape[0], len(dyn.parameters)))
