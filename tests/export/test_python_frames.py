@@ -54,8 +54,16 @@ def close(actual, expected, what: str, rtol=RTOL) -> None:
     assert error <= rtol * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
 
 
-@pytest.mark.parametrize("robot", ("ur5", "panda"))
-@pytest.mark.parametrize("lang", LANGS)
+# JAX runs the printed frame programs op by op (7.6 s of CPU for Panda's): one arm (UR5) for
+# JAX, both for PyTorch and CasADi (the printer is the same for every arm), as
+# tests/export/test_python_exports.py does for the model's functions.
+ROBOT_LANGS = [pytest.param(lang, robot, marks=pytest.mark.skip(
+                   reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
+                   if (lang, robot) == ("jax", "panda") else ())
+               for lang in LANGS for robot in ("ur5", "panda")]
+
+
+@pytest.mark.parametrize("lang, robot", ROBOT_LANGS)
 def test_every_frame_quantity_matches_pinocchio(lang, robot):
     """Placement, Jacobian, velocity, spatial and classical acceleration and J̇ in the three
     references, the centre of mass and its Jacobian: Pinocchio's to 1e-12 relative."""
