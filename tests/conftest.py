@@ -56,6 +56,43 @@ def pytest_xdist_auto_num_workers(config):
                       if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
 
 
+class LazyModule:
+    """A module imported when first used, so that collecting a test file that needs it does
+    not import it (JAX, PyTorch and CasADi: ~4 s of CPU in every worker, which collects every
+    file, for the one worker that runs them).
+
+    Pair it with :func:`needs` (the file's skip when the module is missing) and call
+    :meth:`load` in an autouse fixture where a test may run code that imports it first
+    (JAX's float64 switch is then set before that code runs).
+    """
+
+    def __init__(self, name: str, setup=None):
+        self._name, self._setup, self._module = name, setup, None
+
+    def load(self):
+        """The module, imported (and set up) on the first call."""
+        if self._module is None:
+            import importlib
+
+            module = importlib.import_module(self._name)
+            if self._setup is not None:
+                self._setup(module)
+            self._module = module
+        return self._module
+
+    def __getattr__(self, attribute: str):
+        if attribute.startswith("_"):  # pytest's collection looks for its markers on it
+            raise AttributeError(attribute)
+        return getattr(self.load(), attribute)
+
+
+def needs(name: str, reason: str):
+    """A skip mark for a module that is not installed (found without importing it)."""
+    from importlib.util import find_spec
+
+    return pytest.mark.skipif(find_spec(name) is None, reason=reason)
+
+
 def urdf_path(name: str) -> Path:
     """Path of a local URDF (``design_arm``) or of an example-robot-data robot (``ur5``)."""
     if name in LOCAL_ARMS:

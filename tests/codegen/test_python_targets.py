@@ -13,10 +13,10 @@ import pytest
 from armdyn.codegen import python_module
 from armdyn.codegen.targets import TARGETS, target
 from armdyn.errors import InputError
-from conftest import arm_of, random_states
+from conftest import LazyModule, arm_of, needs, random_states
 
-jax = pytest.importorskip("jax", reason="needs jax (armdyn[jax])")
-jax.config.update("jax_enable_x64", True)
+# Imported by the test that runs JAX, not at collection (LazyModule); in float64.
+jax = LazyModule("jax", lambda jax: jax.config.update("jax_enable_x64", True))
 
 
 def _run(text: str):
@@ -25,9 +25,11 @@ def _run(text: str):
     return module
 
 
+@needs("jax", "needs jax (armdyn[jax])")
 def test_barriers_change_no_value(monkeypatch):
     """Barriers every 2 statements (each passing the values used later) give the same bits as
     none: the live values are passed on, none lost."""
+    jax.load()  # in float64 before the exported modules run
     model = python_module.PythonModel(arm_of("design_arm").chain)
     q, dq, ddq = random_states(arm_of("design_arm"), 2, seed=1)
     modules = []

@@ -13,12 +13,23 @@ import pytest
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
-from conftest import arm_of, pinocchio_frames_at, random_states
+from conftest import LazyModule, arm_of, needs, pinocchio_frames_at, random_states
 
-jax = pytest.importorskip("jax", reason="the JAX export's tests need jax (armdyn[jax])")
-jax.config.update("jax_enable_x64", True)  # float64, as the accuracy targets are
-ca = pytest.importorskip("casadi", reason="the CasADi export's tests need casadi")
-torch = pytest.importorskip("torch", reason="the PyTorch export's tests need torch")
+pytestmark = [needs("jax", "the JAX export's tests need jax (armdyn[jax])"),
+              needs("casadi", "the CasADi export's tests need casadi"),
+              needs("torch", "the PyTorch export's tests need torch")]
+# Imported by the first test that runs, not at collection (LazyModule); JAX in float64, as
+# the accuracy targets are.
+jax = LazyModule("jax", lambda jax: jax.config.update("jax_enable_x64", True))
+ca = LazyModule("casadi")
+torch = LazyModule("torch")
+
+
+@pytest.fixture(autouse=True)
+def _frameworks():
+    """JAX (in float64), CasADi and PyTorch imported before a test runs exported code."""
+    for module in (jax, ca, torch):
+        module.load()
 
 LANGS = ("jax", "torch", "casadi")
 # The frame at the tip, one in the middle, and one fixed to the world (constant placement).
