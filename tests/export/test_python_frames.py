@@ -16,12 +16,23 @@ from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
 from armdyn.urdf.parameters import urdf_with_values
-from conftest import arm_of, pinocchio_frames_at, random_states
+from conftest import LazyModule, arm_of, needs, pinocchio_frames_at, random_states
 
-jax = pytest.importorskip("jax", reason="the JAX export's tests need jax (armdyn[jax])")
-jax.config.update("jax_enable_x64", True)  # float64, as the accuracy targets are
-ca = pytest.importorskip("casadi", reason="the CasADi export's tests need casadi")
-torch = pytest.importorskip("torch", reason="the PyTorch export's tests need torch")
+pytestmark = [needs("jax", "the JAX export's tests need jax (armdyn[jax])"),
+              needs("casadi", "the CasADi export's tests need casadi"),
+              needs("torch", "the PyTorch export's tests need torch")]
+# Imported by the first test that runs, not at collection (LazyModule); JAX in float64, as
+# the accuracy targets are.
+jax = LazyModule("jax", lambda jax: jax.config.update("jax_enable_x64", True))
+ca = LazyModule("casadi")
+torch = LazyModule("torch")
+
+
+@pytest.fixture(autouse=True)
+def _frameworks():
+    """JAX (in float64), CasADi and PyTorch imported before a test runs exported code."""
+    for module in (jax, ca, torch):
+        module.load()
 
 LANGS = ("jax", "torch", "casadi")
 # The frame at the tip, one in the middle, and one fixed to the world (constant placement).
@@ -57,8 +68,16 @@ def close(actual, expected, what: str, rtol=RTOL) -> None:
     assert error <= rtol * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
 
 
-@pytest.mark.parametrize("robot", ("ur5", "panda"))
-@pytest.mark.parametrize("lang", LANGS)
+# JAX runs the printed frame programs op by op (7.6 s of CPU for Panda's): one arm (UR5) for
+# JAX, both for PyTorch and CasADi (the printer is the same for every arm), as
+# tests/export/test_python_exports.py does for the model's functions.
+ROBOT_LANGS = [pytest.param(lang, robot, marks=pytest.mark.skip(
+                   reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
+                   if (lang, robot) == ("jax", "panda") else ())
+               for lang in LANGS for robot in ("ur5", "panda")]
+
+
+@pytest.mark.parametrize("lang, robot", ROBOT_LANGS)
 def test_every_frame_quantity_matches_pinocchio(lang, robot):
     """Placement, Jacobian, velocity, spatial and classical acceleration and J̇ in the three
     references, the centre of mass and its Jacobian: Pinocchio's to 1e-12 relative."""
