@@ -46,30 +46,53 @@ def _states(arm, count: int, seed: int = 0):
 
 
 def jax_figures(arm, dyn, count: int) -> dict:
-    """µs per state of jit(vmap(M)), jit(vmap(tau)) against the C batch; compile seconds."""
+    """µs per state of jit(vmap(M)), jit(vmap(tau)) against the C batch; compile seconds.
+
+    The module's M and τ (the recursion over the bodies of a serial chain,
+    armdyn.codegen.python_recursion), and the same printed as one op per scalar
+    (``printed_*``: the programs, as the other functions are).
+    """
     import jax
 
     jax.config.update("jax_enable_x64", True)
     ns = dyn.to_jax()
+    printed = _printed_module(dyn)
     Q, DQ, DDQ = (jax.numpy.asarray(x) for x in _states(arm, count))
     q, dq, ddq = (np.asarray(x) for x in (Q, DQ, DDQ))
     out = {}
-    for name, function, arguments, theirs in (
-            ("M", ns.M, (Q,), lambda: dyn.M(q)),
-            ("tau", ns.tau, (Q, DQ, DDQ), lambda: dyn.tau(q, dq, ddq))):
-        start = time.perf_counter()
-        compiled = jax.jit(jax.vmap(function)).lower(*arguments).compile()
-        compile_seconds = time.perf_counter() - start
+    for name, arguments, theirs in (("M", (Q,), lambda: dyn.M(q)),
+                                    ("tau", (Q, DQ, DDQ), lambda: dyn.tau(q, dq, ddq))):
+        out[name] = {}
+        for prefix, module in (("", ns), ("printed_", printed)):
+            start = time.perf_counter()
+            compiled = jax.jit(jax.vmap(getattr(module, name))).lower(*arguments).compile()
+            compile_seconds = time.perf_counter() - start
 
-        def ours(compiled=compiled, arguments=arguments):
-            compiled(*arguments).block_until_ready()
+            def ours(compiled=compiled, arguments=arguments):
+                compiled(*arguments).block_until_ready()
 
-        timing = compare_batched({"jax": (ours, ours), "c": (theirs, theirs)}, count, repeats=7)
-        error = float(np.max(np.abs(np.asarray(compiled(*arguments)) - theirs())))
-        out[name] = {"jax_us": timing["jax"].median, "c_us": timing["c"].median,
-                     "jax_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count),
-                     "compile_s": compile_seconds, "max_abs_difference": error}
+            timing = compare_batched({"jax": (ours, ours), "c": (theirs, theirs)}, count,
+                                     repeats=7)
+            error = float(np.max(np.abs(np.asarray(compiled(*arguments)) - theirs())))
+            figures = {"jax_us": timing["jax"].median, "jax_cpu_us": _cpu_us(ours, count),
+                       "compile_s": compile_seconds, "max_abs_difference": error}
+            if not prefix:
+                figures.update(c_us=timing["c"].median, c_cpu_us=_cpu_us(theirs, count))
+            out[name].update({prefix + key: value for key, value in figures.items()})
     return out
+
+
+def _printed_module(dyn):
+    """The JAX module with M and τ printed as programs (no recursion), run as a module."""
+    import types
+
+    from armdyn.codegen.python_module import PythonModel
+
+    request = dyn._request
+    text = PythonModel(request.chain, request.method).source("jax", recursion=False)
+    module = types.ModuleType("printed")
+    exec(compile(text, "<printed>", "exec"), module.__dict__)  # noqa: S102 - armdyn's text
+    return module
 
 
 def _cpu_us(function, count: int, repeats: int = 5) -> float:
@@ -253,6 +276,20 @@ def markdown(results: dict) -> str:
                          f"{figure['jax_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
                          f"{_ratio(figure['jax_cpu_us'], figure['c_cpu_us'])} | "
                          f"{versus} | {figure['compile_s']:.2f} s |")
+    lines += ["", "JAX's M and τ are the recursion over the bodies (CRBA and RNEA, one "
+              "`jax.lax.scan` step per body); the same printed as one op per scalar, as before "
+              "(and as the module's other functions are), `jit(vmap(f))` in the same process:",
+              "", "| arm | quantity | printed µs/state | CPU time: printed / recursion µs/state | "
+              "jit compile: printed / recursion |", "|---|---|---|---|---|"]
+    for robot, entry in results["robots"].items():
+        for name in ("M", "tau"):
+            figure = entry["jax"][name]
+            if "printed_jax_us" not in figure:
+                continue
+            lines.append(f"| {robot} ({entry['dof']}) | {name} | {figure['printed_jax_us']:.3f} | "
+                         f"{figure['printed_jax_cpu_us']:.3f} / {figure['jax_cpu_us']:.3f} = "
+                         f"{_ratio(figure['printed_jax_cpu_us'], figure['jax_cpu_us'])} | "
+                         f"{figure['printed_compile_s']:.2f} s / {figure['compile_s']:.2f} s |")
     lines += ["", "CasADi, one call from Python, µs (`f(q)`: the plain call with NumPy arrays; "
               "`FastCall`: through the Function's buffer, the state copied into its input "
               "arrays; `compiled(f)`: CasADi's jit with gcc -O1):", "",

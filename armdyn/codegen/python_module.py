@@ -6,7 +6,9 @@ the target's template (``armdyn/codegen/templates/<target>_module.py``), whose m
 (``# armdyn: NAME`` to ``# armdyn: end``) receive the docstring, the constants and the
 functions; nothing printed is read back.
 
-* ``M(q)``, ``C(q, dq)``, ``g(q)``, ``tau(q, dq, ddq)``: the model's programs;
+* ``M(q)``, ``C(q, dq)``, ``g(q)``, ``tau(q, dq, ddq)``: the model's programs (JAX's M and
+  τ of a serial chain without parameters: the recursion of
+  :mod:`armdyn.codegen.python_recursion`);
 * ``ddq(q, dq, tau)``: the articulated-body program when the derivation has one
   (:mod:`armdyn.symbolic.forward`), else M ddq = τ − τ(q, dq, 0) by the framework's solver;
 * ``Minv(q)``: the framework's inverse of M;
@@ -30,6 +32,7 @@ from armdyn._version import __version__
 from armdyn.chain import Chain
 from armdyn.codegen.printer import number_text
 from armdyn.codegen.python_program import Kernel, function_text, prepare, signature
+from armdyn.codegen.python_recursion import function_texts, recursive, tables_text
 from armdyn.codegen.targets import Target, target
 from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 
@@ -124,13 +127,19 @@ class PythonModel:
         self.kernels = kernels
         self.prepared = [prepare(source, k) for source, k in self.kernels]
 
-    def source(self, lang: str, title: str = "") -> str:
-        """The module for ``lang`` (see :func:`module_source`)."""
+    def source(self, lang: str, title: str = "", recursion: bool = True) -> str:
+        """The module for ``lang`` (see :func:`module_source`).
+
+        ``recursion=False``: M and τ printed as programs for JAX too (benchmarks/exports.py
+        measures both).
+        """
         # Deferred: SymEngine's frame programs (about 65 ms to import), for generating only.
         from armdyn.codegen.python_frames import frame_functions
 
         chosen = target(lang)
-        functions = [function_text(source, k, chosen, prepared)
+        recursion = recursion and recursive(self.chain, chosen, self.parametric)
+        replaced = function_texts(_DOCS) if recursion else {}
+        functions = [replaced.get(k.name) or function_text(source, k, chosen, prepared)
                      for (source, k), prepared in zip(self.kernels, self.prepared)]
         functions += _composed(chosen, self.parametric, self.aba)
         names = list(FUNCTIONS)
@@ -141,8 +150,11 @@ class PythonModel:
             functions.append(frame_functions(chosen, self.frame_table, bool(chosen.prefix),
                                              self.parametric))
         constants = _constants(self.chain, self.parameters, self.regressor)
+        if recursion:
+            constants += tables_text(self.chain, self.joint_terms)
         docstring = _docstring(self.chain, chosen, self.parameters, self.joint_terms, names,
-                               title, self.aba, self.frame_table, self.parametric)
+                               title, self.aba, self.frame_table, self.parametric,
+                               recursion)
         return _fill(_template(chosen), {"docstring": docstring, "constants": constants,
                                          "functions": "\n\n".join(functions)})
 
@@ -303,7 +315,7 @@ def _constants(chain: Chain, parameters: ParameterMap | None, regressor) -> str:
 
 def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
                joint_terms: JointTerms | None, names: list, title: str, aba: bool,
-               frame_table: list, parametric: bool = False) -> str:
+               frame_table: list, parametric: bool = False, recursion: bool = False) -> str:
     framework = {"jax": "JAX", "torch": "PyTorch", "casadi": "CasADi"}[chosen.name]
     lines = [title or f"{chain.robot_name}: dynamics for {framework}, written by armdyn "
              f"{__version__}.", "",
@@ -333,6 +345,10 @@ def _docstring(chain: Chain, chosen: Target, parameters: ParameterMap | None,
             lines.append("p=None stands for NOMINAL.")
     lines += ["", "Functions: " + ", ".join(names) + "."]
     lines += ["", _USAGE[chosen.name]]
+    if recursion:
+        lines += ["", "M, tau: the composite-rigid-body and recursive Newton-Euler algorithms, "
+                  "one jax.lax.scan step per body of _BODIES (the other functions: the "
+                  "model's straight-line programs)."]
     lines += ["", "ddq: " + ("the articulated-body algorithm (no check that M is positive "
                               "definite)." if aba else f"a solve of M ddq = tau - C dq - g by "
                               f"{chosen.solver}.")]

@@ -35,6 +35,9 @@ class Target:
         barrier_every: statements between the template's ``_barrier`` lines (0: none), which
             keep XLA from fusing the whole program into one loop that recomputes every shared
             value in each of its uses (:mod:`armdyn.codegen.python_program`).
+        recursion: M and τ of a serial chain without parameters are the template's
+            recursion over the bodies (:mod:`armdyn.codegen.python_recursion`), not the
+            printed programs.
     """
 
     name: str
@@ -47,6 +50,7 @@ class Target:
     parameter_default: str = " = None"
     solver: str = ""
     barrier_every: int = 0
+    recursion: bool = False
 
 
 TARGETS = {
@@ -57,7 +61,7 @@ TARGETS = {
                   # measured on Panda's M and τ, jit(vmap), N = 10⁴: 10 ms a state without
                   # barriers; every 10, 25, 60, 150 statements: τ 8.0, 7.9, 10.7, 23 µs (the
                   # template's _barrier says what else was tried)
-                  barrier_every=25),
+                  barrier_every=25, recursion=True),
     "torch": Target("torch", "torch", "torch",
                     {"cos": "torch.cos", "sin": "torch.sin", "tan": "torch.tan",
                      "sign": "torch.sign"},

@@ -12,6 +12,7 @@ import sys
 import numpy as np
 import pytest
 
+import armdyn
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.reference import PinocchioReference
 from armdyn.description import Inertia, body_parameters
@@ -244,6 +245,33 @@ def test_jax_jit_vmap_and_batches_agree():
     np.testing.assert_allclose(np.asarray(nested).reshape(6, 6), np.asarray(batched),
                                rtol=1e-13, atol=1e-12)
     assert np.asarray(ns.M(q[0])).shape == (6, 6)
+
+
+def test_jax_recursive_mass_matrix_and_tau_with_joint_terms():
+    """JAX's M and τ of a serial chain are the recursion over the bodies (CRBA, RNEA by
+    lax.scan): on an arm with prismatic and continuous joints, armature and friction, they
+    equal the C model's to 1e-12 (one state, a (2, 3) batch, jit(vmap)); jacfwd of τ equals
+    tau_derivatives to 1e-10."""
+    import inspect
+
+    arm = armdyn.load_urdf(URDF_DIR.parent / "tests" / "data" / "mixed_joints.urdf", tip="l4")
+    terms = {"armature": np.linspace(0.05, 0.4, arm.dof), "viscous": "urdf", "coulomb": "urdf"}
+    dyn = arm.dynamics(joint_terms=terms)
+    assert dyn.joint_terms.armature and dyn.joint_terms.coulomb
+    ns = dyn.to_jax()
+    assert "_crba(" in inspect.getsource(ns.M) and "_rnea(" in inspect.getsource(ns.tau)
+    q, dq, ddq = (x[:6] for x in random_states(arm, 1, seed=21))
+    dq[0, 1] = 0.0  # sign(0) = 0 in the Coulomb term
+    for mine, theirs in ((ns.M(q), dyn.M(q)), (ns.tau(q, dq, ddq), dyn.tau(q, dq, ddq)),
+                         (jax.jit(jax.vmap(ns.tau))(q, dq, ddq), dyn.tau(q, dq, ddq)),
+                         (ns.M(q.reshape(2, 3, -1)), dyn.M(q).reshape(2, 3, arm.dof, arm.dof)),
+                         (ns.M(q[0]), dyn.M(q[0]))):
+        assert _worst((np.asarray(mine),), (theirs,), RTOL) <= 1.0
+    derivatives = jax.jacfwd(ns.tau, argnums=(0, 1, 2))(q[1], dq[1], ddq[1])
+    expected = dyn.tau_derivatives(q[1], dq[1], ddq[1])
+    assert _worst(tuple(np.asarray(d) for d in derivatives), expected, JACOBIAN_RTOL) <= 1.0
+    rigid = arm.dynamics().to_jax()
+    assert _worst((np.asarray(rigid.tau(q, dq, ddq)),), (dyn.tau(q, dq, ddq),), RTOL) > 1.0
 
 
 def test_float32_inputs_compute_in_float32():
