@@ -220,9 +220,16 @@ def torch_figures(arm, dyn, count: int) -> dict:
         dyn.tau(q, dq, ddq)
 
     timing = compare_batched({"torch": (ours, ours), "c": (theirs, theirs)}, count, repeats=5)
-    return {"device": device, "threads": torch.get_num_threads(),
-            "tau": {"torch_us": timing["torch"].median, "c_us": timing["c"].median,
-                    "torch_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count)}}
+    threads = torch.get_num_threads()
+    figures = {"torch_us": timing["torch"].median, "c_us": timing["c"].median,
+               "torch_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count)}
+    # one intra-op thread: ops on 10^4 values gain nothing from a second, which only spins
+    torch.set_num_threads(1)
+    try:
+        figures["torch_cpu_us_one_thread"] = _cpu_us(ours, count)
+    finally:
+        torch.set_num_threads(threads)
+    return {"device": device, "threads": threads, "tau": figures}
 
 
 def main(count: int = 10000) -> None:
@@ -312,15 +319,18 @@ def markdown(results: dict) -> str:
                          f"{figure['c']:.2f} | {figure['pinocchio']:.2f} | {versus} | "
                          f"{figure['compile_s']:.1f} s |")
     lines += ["", "| arm | device (threads) | PyTorch τ µs/state | C batch µs/state | "
-              "PyTorch / C (target ≤ 2×) | CPU time: PyTorch / C µs/state |",
-              "|---|---|---|---|---|---|"]
+              "PyTorch / C (target ≤ 2×) | CPU time: PyTorch / C µs/state | CPU time with one "
+              "thread: PyTorch / C |", "|---|---|---|---|---|---|---|"]
     for robot, entry in results["robots"].items():
         figure = entry["torch"]["tau"]
+        single = figure.get("torch_cpu_us_one_thread")
+        one = (f"{single:.3f} / {figure['c_cpu_us']:.3f} = "
+               f"{_ratio(single, figure['c_cpu_us'])}" if single else "–")
         lines.append(f"| {robot} | {entry['torch']['device']} ({entry['torch']['threads']}) | "
                      f"{figure['torch_us']:.3f} | {figure['c_us']:.3f} | "
                      f"{_ratio(figure['torch_us'], figure['c_us'])} | "
                      f"{figure['torch_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
-                     f"{_ratio(figure['torch_cpu_us'], figure['c_cpu_us'])} |")
+                     f"{_ratio(figure['torch_cpu_us'], figure['c_cpu_us'])} | {one} |")
     adam_said = [f"{robot}: {entry['adam_jax']['error']}" for robot, entry in
                  results["robots"].items() if entry["adam_jax"] and "error" in entry["adam_jax"]]
     measured = any(entry["adam_jax"] for entry in results["robots"].values())
