@@ -340,8 +340,12 @@ def check_urdf(urdf: str | os.PathLike, against: str | os.PathLike | None = None
     try:
         document = load_snapshot(path, _PENDING)
     except SnapshotError as exc:  # the hint's command, worked out only now that it is needed
-        command = _working_command(rewrite, urdf, path, base, tip, xacro_args, given,
-                                   _recorded_inputs(path))
+        recorded = _recorded_inputs(path)
+        root = root_joint if root_joint is not None else recorded.get("root_joint")
+        floating = isinstance(root, str) and root != "fixed"  # the command repeats it
+        command = _working_command(functools.partial(rewrite, root_joint=root) if floating
+                                   else rewrite, urdf, path, base, tip, xacro_args, given,
+                                   recorded)
         raise SnapshotError(exc.path, exc.problem,
                             exc.valid.replace(_PENDING, command)) from exc
     inputs = document["inputs"]

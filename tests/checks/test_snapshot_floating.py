@@ -207,3 +207,18 @@ def test_the_command_line_snapshots_and_checks_a_free_flyer(solo, tmp_path, caps
                      "--root-joint", "fixed"]) == 1
     printed = capsys.readouterr().out
     assert "root joint changed" in printed
+
+
+def test_the_rewrite_hint_of_an_unusable_snapshot_repeats_the_root_joint(solo, tmp_path,
+                                                                         capsys):
+    """A missing snapshot (root joint given) and a damaged one (root joint recorded): the
+    command that writes it again floats the base too."""
+    with pytest.raises(SnapshotError, match=r"does not exist.*root_joint='free-flyer'"):
+        check_urdf(solo["urdf"], tmp_path / "missing.dyn.json", root_joint="free-flyer")
+    damaged = tmp_path / "damaged.dyn.json"
+    damaged.write_text(solo["path"].read_text().replace('"samples": 4', '"samples": 5'))
+    with pytest.raises(SnapshotError, match=r"checksum.*root_joint='free-flyer'"):
+        check_urdf(solo["urdf"], damaged)
+    assert cli.main(["check", str(solo["urdf"]), "--against", str(damaged)]) == 3
+    assert "armdyn snapshot" in (err := capsys.readouterr().err) and \
+        "--root-joint free-flyer" in err, err
