@@ -17,6 +17,7 @@ engine stacks.
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import numpy as np
@@ -76,12 +77,21 @@ class FloatingRegressor:
             InputError: a bad input (lengths nq and nv), ``out``, or joint columns.
         """
         refuse_joint_columns(columns)
+        cut = virtual_columns(self.chain)
+        # One state of float64 arrays: mapped with Python floats, as tau's fast path (NumPy's
+        # per-call overhead on the base's few numbers is 100 times the kernel's time).
+        fast = self._fast_base(q, v, ddq) if out is None else None
+        if fast is not None:
+            shifted = ddq.copy()
+            shifted[:self._KV] -= self._fast_shift(v, fast[1])
+            with contextlib.suppress(InputError):  # a non-finite entry: said below
+                return np.ascontiguousarray(self.model.regressor(fast[0], v, shifted)[:, cut:])
         (q, v, ddq), batch = self._states([("q", q), ("v", v), ("ddq", ddq)])
         virtual, gravity = self._configuration(q)
         shifted = ddq.copy()
         shifted[:, :self._KV] -= self._base_acceleration(gravity, v)
-        Y = self.model.regressor(virtual, v, shifted, ())
-        return self._shaped(Y[..., virtual_columns(self.chain):], batch, out)
+        Y = self.model.regressor(virtual, v, shifted)  # no joint columns: the bodies' only
+        return self._shaped(Y[..., cut:], batch, out)
 
     def regressor_width(self, columns=None) -> int:
         """Columns of Y: ten per body, the base's included."""
@@ -89,6 +99,8 @@ class FloatingRegressor:
         return 10 * (self.chain.dof + 1)
 
     # provided by FloatingDynamics
+    _fast_base: Any
+    _fast_shift: Any
     _states: Any
     _configuration: Any
     _base_acceleration: Any

@@ -126,7 +126,8 @@ def test_random_floating_trees_regressor_and_base_parameters(tmp_path, root_join
 
 
 def test_a_floating_regressor_refuses_joint_columns_and_wrong_lengths(solo):
-    """Joint columns of a floating base: one line; a q as long as v: says it looks like a v."""
+    """Joint columns of a floating base: one line; a q as long as v: says it looks like a v;
+    a quaternion not of unit length: refused, never normalised."""
     arm, dyn, _, _ = solo
     q, v, a, _ = next(_states(arm, 1, 0))
     with pytest.raises(InputError, match=r"^regressor: joint columns .* of a floating base "
@@ -136,3 +137,7 @@ def test_a_floating_regressor_refuses_joint_columns_and_wrong_lengths(solo):
         arm.inertial_parameters(offset=True)
     with pytest.raises(InputError, match=r"q has 7 entries more than v.*looks like a v"):
         dyn.regressor(v, v, a)
+    q = q.copy()
+    q[3:7] *= 1.001  # one state of float64 arrays (the fast path) still refuses it
+    with pytest.raises(InputError, match=r"base quaternion .* has norm"):
+        dyn.regressor(q, v, a)
