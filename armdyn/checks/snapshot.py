@@ -13,8 +13,9 @@ Version 1 files (the chain without the per-link records) are still read
 A snapshot of a floating base (``load_urdf(..., root_joint="free-flyer")`` or ``"planar"``) is
 format version 3: ``inputs.root_joint`` names the root joint, the chain records the base
 body's mass properties, the states are Pinocchio's (q of nq entries with unit quaternions, dq
-and ddq of nv) and M, C, g, τ have nv rows. A fixed base's snapshot is written as version 2,
-as before (older armdyn reads it); a file without ``inputs.root_joint`` is of a fixed base.
+and ddq of nv), M, C, g, τ have nv rows and the frames' Jacobians (``frames=``) nv columns,
+the base's first. A fixed base's snapshot is written as version 2, as before (older armdyn
+reads it); a file without ``inputs.root_joint`` is of a fixed base.
 
 A snapshot of a parametric model (``armdyn snapshot URDF --parameters NAMES|FILE``) records
 in ``inputs.parameters`` the entries of ``p`` (``names``, ``nominal``) and, for a parameter
@@ -223,19 +224,20 @@ def make_snapshot(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_
         frames: link names (a list, or one comma-separated str): per frame armdyn's and
             Pinocchio's placement, Jacobian (world axes) and drift at the states are
             recorded too (``inputs.frames``, ``<source>.frames.<frame>``;
-            :func:`armdyn.checks.validate.frame_values`), and checked by ``check``.
+            :func:`armdyn.checks.validate.frame_values`), and checked by ``check``; on a
+            floating base the Jacobians have nv columns, the base's first (as Pinocchio's).
 
     Raises:
         FrameNotFoundError: an unknown frame (the message lists the closest).
         InputError: ``samples`` < 0, a value not finite, nominal values that do not
             reproduce the URDF (:func:`check_nominal`), a bad joint term, or joint terms
-            with parameters; frames or joint terms of a floating base (not recorded yet).
+            with parameters; joint terms of a floating base (not recorded yet).
     """
     refuse_mimic(arm.chain, "snapshot")
-    if arm.chain.floating and (frames or joint_terms):
-        raise InputError(f"snapshot: {'frames' if frames else 'joint terms'} of a floating "
-                         f"base (root_joint='{arm.chain.root_joint}') are not recorded yet; "
-                         "leave them out, or load the robot with root_joint='fixed'")
+    if arm.chain.floating and joint_terms:
+        raise InputError(f"snapshot: joint terms of a floating base (root_joint="
+                         f"'{arm.chain.root_joint}') are not recorded yet; leave them out, or "
+                         "load the robot with root_joint='fixed'")
     from armdyn.checks.reference import PinocchioReference  # imports Pinocchio (~0.1 s)
 
     if samples < 0:

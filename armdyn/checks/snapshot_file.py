@@ -43,9 +43,11 @@ DEFAULT_SAMPLES = 20
 DEFAULT_SEED = 0
 SNAPSHOT_QUANTITIES = ("M", "C", "g", "tau")
 # What a snapshot taken with frames records per frame (``<source>.frames.<frame>``), and the
-# shape of one state's value for n joints: placement, Jacobian (world axes), drift J̇ dq.
-FRAME_QUANTITIES = {"placement": lambda n: (4, 4), "jacobian": lambda n: (6, n),
-                    "drift": lambda n: (6,)}
+# shape of one state's value for nv velocity coordinates (n joints on a fixed base, the base's
+# and the joints' on a floating one, format version 3): placement, Jacobian (world axes) with
+# a column per coordinate, drift J̇ dq.
+FRAME_QUANTITIES = {"placement": lambda nv: (4, 4), "jacobian": lambda nv: (6, nv),
+                    "drift": lambda nv: (6,)}
 SOURCES = ("armdyn", "pinocchio")
 SOURCE_LABELS = {"armdyn": "armdyn", "pinocchio": "Pinocchio"}
 # The call that writes a snapshot, in hints where the URDF is not known (check_urdf gives the
@@ -247,8 +249,11 @@ def _read_values(document: dict, reader: _Reader, n: int,
     return arrays, values
 
 
-def _read_frames(document: dict, reader: _Reader, inputs: dict, count: int, n: int) -> dict:
-    """``{source: {frame: {quantity: array}}}`` of the frames ``inputs.frames`` names."""
+def _read_frames(document: dict, reader: _Reader, inputs: dict, count: int, nv: int) -> dict:
+    """``{source: {frame: {quantity: array}}}`` of the frames ``inputs.frames`` names.
+
+    ``nv``: the velocity coordinates (a floating base's six or three first).
+    """
     frames = inputs.get("frames", [])
     values: dict = {}
     for source in SOURCES if frames else ():
@@ -258,7 +263,7 @@ def _read_frames(document: dict, reader: _Reader, inputs: dict, count: int, n: i
             where = f"{source}.frames"
             record = reader.get(block, frame, dict, where)
             values[source][frame] = {
-                quantity: reader.array(record, quantity, (count, *shape(n)), f"{where}.{frame}")
+                quantity: reader.array(record, quantity, (count, *shape(nv)), f"{where}.{frame}")
                 for quantity, shape in FRAME_QUANTITIES.items()}
     return values
 
@@ -370,7 +375,8 @@ def read_document(document: Any, path: str | os.PathLike[str],
     inputs = _read_inputs(document, reader)
     root_joint = inputs.get("root_joint", FIXED_BASE)
     states, values = _read_values(document, reader, len(names), root_joint)
-    frames = _read_frames(document, reader, inputs, states["q"].shape[0], len(names))
+    frames = _read_frames(document, reader, inputs, states["q"].shape[0],
+                          states["dq"].shape[1])
     chain = _read_chain(document, reader, names, document["format_version"], root_joint)
     recorded_versions = reader.get(document, "versions", dict)
     return Recorded(document=document, joint_names=names, inputs=inputs,

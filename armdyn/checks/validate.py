@@ -202,8 +202,9 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
     """Per frame, placement, Jacobian (world axes) and drift of armdyn and of Pinocchio.
 
     Returns:
-        ``{"armdyn" | "pinocchio": {frame: {"placement": (S, 4, 4), "jacobian": (S, 6, n),
-        "drift": (S, 6)}}}`` at the S states ``states["q"]``, ``states["dq"]`` (ddq = 0).
+        ``{"armdyn" | "pinocchio": {frame: {"placement": (S, 4, 4), "jacobian": (S, 6, nv),
+        "drift": (S, 6)}}}`` at the S states ``states["q"]``, ``states["dq"]`` (ddq = 0);
+        nv = n on a fixed base, the base's columns first on a floating one (as Pinocchio's).
         Pinocchio's model is :func:`~armdyn.checks.reference.root_frame_reference` (frame
         placements depend on the first joint's place in the root frame).
     """
@@ -211,6 +212,7 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
 
     from armdyn.checks.reference import frame_id, root_frame_reference  # (the same import)
     from armdyn.compiled import frames as F
+    from armdyn.compiled.frame_floating import prepare_floating_frames
 
     ref = root_frame_reference(arm)
     model, data = ref.model, ref.data
@@ -218,10 +220,13 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
     aligned = pin.LOCAL_WORLD_ALIGNED
     # Mimic joints: the frame functions are those of the independent joints' model, mapped
     model_frames: Any = dynamics
-    F.frame_kernels(model_frames.model if arm.chain.mimic else dynamics).prepare(
-        [(name, kind, reference) for name in frames
-         for kind, reference in (("placement", None), ("jacobian", "local_world_aligned"),
-                                 ("classical", "local_world_aligned"))])
+    if arm.chain.floating:  # the virtual chain's kernels (nv columns: the base's first)
+        prepare_floating_frames(dynamics, frames)
+    else:
+        F.frame_kernels(model_frames.model if arm.chain.mimic else dynamics).prepare(
+            [(name, kind, reference) for name in frames
+             for kind, reference in (("placement", None), ("jacobian", "local_world_aligned"),
+                                     ("classical", "local_world_aligned"))])
     values: dict[str, dict] = {"armdyn": {}, "pinocchio": {}}
     for name in frames:
         i = frame_id(model, name)
@@ -250,8 +255,8 @@ def frame_values(arm: Arm, dynamics: Model, frames: list[str], states: dict) -> 
 
 
 def frame_labels(arm: Arm) -> list[str]:
-    """Names of the entries of a frame quantity's axes (4 × 4, 6 × n, 6): their indices."""
-    return [str(i) for i in range(max(6, arm.dof))]
+    """Names of the entries of a frame quantity's axes (4 × 4, 6 × nv, 6): their indices."""
+    return [str(i) for i in range(max(6, arm.chain.nv))]
 
 
 def frame_results(arm: Arm, dynamics: Model, frames: list[str], states: dict, rtol: float,

@@ -24,12 +24,14 @@ from armdyn.checks.snapshot import (
     make_snapshot,
     read_document,
     snapshot_urdf,
+    write_snapshot,
 )
 from armdyn.errors import InputError, SnapshotError
 from conftest import urdf_path
 from trees.random_trees import random_tree
 
 HAND_PICKED = 6
+FRAMES = ["FL_FOOT", "HR_FOOT", "base_link"]
 SAMPLES = 4
 BASE = ('<link name="base"><inertial><origin xyz="0.02 -0.01 0.03" rpy="0.4 -0.2 0.7"/>'
         '<mass value="2.5"/><inertia ixx="0.02" ixy="0.002" ixz="-0.001" iyy="0.03" '
@@ -149,13 +151,19 @@ def test_a_damaged_floating_snapshot_is_refused(solo, edit, match):
 
 
 def test_a_random_floating_tree_snapshot_checks_on_a_planar_base(tmp_path):
-    """A random tree on a planar base (q of n + 4, v of n + 3): the snapshot of the NumPy
-    backend passes its check with the compiled default backend."""
+    """A random tree on a planar base (q of n + 4, v of n + 3), with a frame: the snapshot of
+    the NumPy backend passes its check with the compiled default backend."""
     urdf = tmp_path / "tree.urdf"
     urdf.write_text(random_tree(5, 3, 7).replace('<link name="base"/>', BASE))
-    document, path = snapshot_urdf(urdf, samples=2, root_joint="planar", backend="numpy")
+    document, path = snapshot_urdf(urdf, samples=2, root_joint="planar", backend="numpy",
+                                   frames="j04_link")
     assert np.array(document["states"]["q"]).shape == (HAND_PICKED + 2, 9)
     assert np.array(document["pinocchio"]["C"]).shape == (HAND_PICKED + 2, 8, 8)
+    # the frame's Jacobian has the planar base's three columns: nv = 5 + 3
+    jacobian = np.array(document["armdyn"]["frames"]["j04_link"]["jacobian"])
+    assert jacobian.shape == (HAND_PICKED + 2, 6, 8)
+    np.testing.assert_allclose(jacobian, document["pinocchio"]["frames"]["j04_link"]["jacobian"],
+                               rtol=0, atol=1e-12)
     result = check_urdf(urdf, path)
     assert result.passed, result.message()
 
@@ -182,14 +190,94 @@ def test_a_wrong_floating_model_fails_its_check(solo):
     assert failed == {("g", "armdyn")}, result.message()
 
 
-def test_floating_frames_and_joint_terms_are_not_recorded_yet(solo):
-    """One line each, naming the root joint."""
+def test_floating_joint_terms_are_not_recorded_yet(solo):
+    """One line, naming the root joint."""
     arm = armdyn.load_urdf(solo["urdf"], root_joint="free-flyer")
-    with pytest.raises(InputError, match=r"^snapshot: frames of a floating base "
-                       r"\(root_joint='free-flyer'\) are not recorded yet"):
-        make_snapshot(arm, samples=0, frames=["FL_FOOT"])
-    with pytest.raises(InputError, match=r"^snapshot: joint terms of a floating base"):
+    with pytest.raises(InputError, match=r"^snapshot: joint terms of a floating base "
+                       r"\(root_joint='free-flyer'\) are not recorded yet") as caught:
         make_snapshot(arm, samples=0, joint_terms=["viscous"])
+    assert "\n" not in str(caught.value)
+
+
+@pytest.fixture(scope="module")
+def solo_frames(solo):
+    """solo12's free-flyer snapshot with frames (two feet and the base link itself)."""
+    arm = armdyn.load_urdf(solo["urdf"], root_joint="free-flyer")
+    document = make_snapshot(arm, samples=2, frames=FRAMES)
+    path = write_snapshot(document, solo["urdf"].parent / "solo12.frames.dyn.json")
+    return {"document": document, "path": path}
+
+
+def test_free_flyer_frames_are_recorded_as_pinocchios(solo, solo_frames):
+    """Per frame and library, the placement, the Jacobian in world axes with the base's six
+    columns first (6 × nv) and the drift at every state: both equal to what Pinocchio's own
+    free-flyer model gives at the recorded states (framesForwardKinematics, getFrameJacobian,
+    getFrameClassicalAcceleration at a = 0, LOCAL_WORLD_ALIGNED)."""
+    document = solo_frames["document"]
+    assert document["inputs"]["frames"] == FRAMES and document["format_version"] == 3
+    q, dq = np.array(document["states"]["q"]), np.array(document["states"]["dq"])
+    count, nv = dq.shape
+    model = pin.buildModelFromUrdf(str(solo["urdf"]), pin.JointModelFreeFlyer())
+    data = model.createData()
+    aligned = pin.LOCAL_WORLD_ALIGNED
+    for frame in FRAMES:
+        i = model.getFrameId(frame, pin.BODY)
+        recorded = {source: {k: np.array(v) for k, v in document[source]["frames"][frame].items()}
+                    for source in ("armdyn", "pinocchio")}
+        assert recorded["armdyn"]["jacobian"].shape == (count, 6, nv) == (count, 6, 18)
+        assert recorded["pinocchio"]["placement"].shape == (count, 4, 4)
+        assert recorded["armdyn"]["drift"].shape == (count, 6)
+        for s in range(count):
+            pin.computeJointJacobians(model, data, q[s])
+            pin.framesForwardKinematics(model, data, q[s])
+            expected = {"placement": data.oMf[i].homogeneous.copy(),
+                        "jacobian": pin.getFrameJacobian(model, data, i, aligned).copy()}
+            pin.forwardKinematics(model, data, q[s], dq[s], np.zeros(nv))
+            expected["drift"] = pin.getFrameClassicalAcceleration(model, data, i,
+                                                                  aligned).vector.copy()
+            for quantity, value in expected.items():
+                for source in ("armdyn", "pinocchio"):
+                    np.testing.assert_allclose(
+                        recorded[source][quantity][s], value, rtol=0,
+                        atol=1e-12 * max(1.0, np.abs(value).max()),
+                        err_msg=f"{source} {frame} {quantity} state {s}")
+    # the base link's placement is the base pose: q[:3] and the quaternion
+    np.testing.assert_allclose(np.array(document["armdyn"]["frames"]["base_link"]["placement"])
+                               [:, :3, 3], q[:, :3], rtol=0, atol=1e-15)
+
+
+def test_check_compares_the_free_flyer_frames(solo, solo_frames):
+    """``check`` of the same URDF passes with each frame's three rows for both libraries; the
+    rewrite command repeats the root joint and the frames."""
+    result = check_urdf(solo["urdf"], solo_frames["path"])
+    assert result.passed, result.message()
+    assert len(result.quantities) == 8 + 2 * 3 * len(FRAMES)
+    assert {q.quantity for q in result.quantities} >= {"FL_FOOT jacobian", "base_link drift"}
+    assert "root_joint='free-flyer'" in result.rewrite and "FL_FOOT" in result.rewrite
+
+
+def test_a_moved_foot_frame_fails_the_check_on_its_rows(solo, solo_frames, tmp_path):
+    """FL_FOOT 1 cm further down its leg, its inertial 1 cm up again: the dynamics are the same
+    (the foot's mass stays where it was), FL_FOOT's placement, Jacobian and drift are not, and
+    the check fails on exactly those rows of both libraries."""
+    text = solo["urdf"].read_text()
+    joint = text.index('<joint name="FL_ANKLE"')
+    old = 'xyz="0 0.008 -0.16"'
+    at = text.index(old, joint)
+    text = text[:at] + 'xyz="0 0.008 -0.17"' + text[at + len(old):]
+    link = text.index('<link name="FL_FOOT">')
+    old = 'xyz="0 0 0.00035767"'
+    at = text.index(old, link)
+    text = text[:at] + 'xyz="0 0 0.01035767"' + text[at + len(old):]
+    urdf = tmp_path / "solo12.urdf"
+    urdf.write_text(text)
+    result = check_urdf(urdf, solo_frames["path"])
+    assert not result.passed
+    failed = {(q.quantity, q.source) for q in result.quantities if not q.passed}
+    assert failed == {(f"FL_FOOT {quantity}", source)
+                      for quantity in ("placement", "jacobian", "drift")
+                      for source in ("armdyn", "pinocchio")}, result.message()
+    assert "FL_FOOT placement" in result.message()
 
 
 def test_the_command_line_snapshots_and_checks_a_free_flyer(solo, tmp_path, capsys):
@@ -222,3 +310,17 @@ def test_the_rewrite_hint_of_an_unusable_snapshot_repeats_the_root_joint(solo, t
     assert cli.main(["check", str(solo["urdf"]), "--against", str(damaged)]) == 3
     assert "armdyn snapshot" in (err := capsys.readouterr().err) and \
         "--root-joint free-flyer" in err, err
+
+
+def test_the_command_line_records_and_checks_free_flyer_frames(solo, tmp_path, capsys):
+    """``armdyn snapshot URDF --root-joint free-flyer --frames FL_FOOT`` writes the frame
+    (exit 0, named in the summary); ``armdyn check`` compares it (exit 0, its rows PASS)."""
+    out = tmp_path / "solo.dyn.json"
+    assert cli.main(["snapshot", str(solo["urdf"]), "--root-joint", "free-flyer",
+                     "--frames", "FL_FOOT", "--samples", "0", "-o", str(out)]) == 0
+    assert "frames FL_FOOT" in capsys.readouterr().out
+    assert json.loads(out.read_text())["inputs"]["frames"] == ["FL_FOOT"]
+    assert cli.main(["check", str(solo["urdf"]), "--against", str(out), "--json",
+                     str(tmp_path / "check.json")]) == 0
+    report = json.loads((tmp_path / "check.json").read_text())
+    assert "FL_FOOT jacobian" in json.dumps(report), report
