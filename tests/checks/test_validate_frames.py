@@ -1,5 +1,5 @@
 """validate(frames=...) and armdyn validate --frames: placement, Jacobian and drift per frame
-against Pinocchio, in the table, the JSON and the exit code."""
+against Pinocchio, in the table, the JSON and the exit code; on a fixed and a floating base."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import armdyn
 from armdyn.checks.validate import validate
 from armdyn.cli import main
 from armdyn.errors import FrameNotFoundError, InputError
@@ -80,3 +81,58 @@ def test_cli_frames(capsys, tmp_path):
     assert main(["validate", path, "--samples", "2", "--frames", "tool1"]) == 2
     error = capsys.readouterr().err.strip()
     assert "closest: tool0" in error and "\n" not in error
+
+
+def solo_free_flyer():
+    """solo12 of example-robot-data on a free-flyer base (its base link has a mass)."""
+    return armdyn.load_urdf(urdf_path("solo12"), root_joint="free-flyer")
+
+
+def test_floating_base_frames_match_pinocchio():
+    """On a free-flyer base each frame's three rows pass against Pinocchio's free-flyer model
+    (the Jacobian with the base's six columns first, 6 × 18), the base link's too."""
+    report = validate(solo_free_flyer(), samples=2, seed=1, derivatives=False,
+                      frames="FL_FOOT,base_link")
+    rows = report.quantities[-6:]
+    assert [q.name for q in rows] == ["FL_FOOT placement", "FL_FOOT jacobian", "FL_FOOT drift",
+                                      "base_link placement", "base_link jacobian",
+                                      "base_link drift"]
+    assert report.passed, report.table()
+    assert all(q.max_rel_error < 1e-12 for q in rows), report.table()
+    assert report.to_json()["inputs"]["frames"] == ["FL_FOOT", "base_link"]
+
+
+class _MovedFoot:
+    """solo12's floating model with FL_FOOT 1 cm lower in its leg's frame: its frames' chain
+    moved, everything else the model's own."""
+
+    def __init__(self, dyn):
+        chain = dyn.chain
+        bodies = tuple(replace(body, parts=tuple(
+            replace(part, origin_translation=part.origin_translation
+                    + np.array([0.0, 0.0, -0.01])) if part.link == "FL_FOOT" else part
+            for part in body.parts)) for body in chain.bodies)
+        self.chain = replace(chain, bodies=bodies)
+        self._dyn = dyn
+
+    def __getattr__(self, name):
+        return getattr(self._dyn, name)
+
+
+def test_a_moved_floating_frame_fails():
+    """A floating model whose FL_FOOT is 1 cm off fails FL_FOOT's rows, nothing else."""
+    arm = solo_free_flyer()
+    report = validate(arm, samples=2, seed=1, derivatives=False,
+                      dynamics=_MovedFoot(arm.dynamics(backend="numpy")),
+                      frames=["FL_FOOT", "HR_FOOT"])
+    assert set(report.failed()) == {"FL_FOOT placement", "FL_FOOT jacobian", "FL_FOOT drift"}
+
+
+def test_cli_floating_frames(capsys):
+    """``armdyn validate URDF --root-joint free-flyer --frames FL_FOOT`` adds the rows and
+    exits 0."""
+    code = main(["validate", str(urdf_path("solo12")), "--root-joint", "free-flyer",
+                 "--samples", "1", "--no-derivatives", "--frames", "FL_FOOT"])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "FL_FOOT jacobian" in out
