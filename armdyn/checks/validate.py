@@ -183,9 +183,18 @@ def validate(arm: Arm, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
 
 
 def checked_frame_names(arm: Arm, frames: Sequence[str] | str | None) -> list[str]:
-    """``frames`` as a list of link names, checked (FrameNotFoundError names the closest)."""
+    """``frames`` as a list of link names, checked (FrameNotFoundError names the closest).
+
+    Raises:
+        InputError: ``frames`` not link names; frames of a floating base with mimic joints
+            (not modelled yet).
+    """
     if frames is None:
         return []
+    if arm.chain.floating and arm.chain.mimic:
+        raise InputError(f"frames: not modelled for a floating base with mimic joints yet "
+                         f"(root_joint='{arm.chain.root_joint}'); load the robot with "
+                         "mimic=False (the default) or root_joint='fixed' for them")
     if isinstance(frames, str):
         frames = [name.strip() for name in frames.split(",") if name.strip()]
     if not isinstance(frames, (list, tuple)) or not all(isinstance(f, str) for f in frames):

@@ -136,3 +136,13 @@ def test_cli_floating_frames(capsys):
     out = capsys.readouterr().out
     assert code == 0, out
     assert "FL_FOOT jacobian" in out
+
+
+def test_floating_frames_with_mimic_joints_are_refused_in_one_line():
+    """A floating base with mimic joints has no frame functions yet: validate says so in one
+    line before computing anything (not an IndexError from deep inside)."""
+    arm = armdyn.load_urdf(urdf_path("panda"), root_joint="free-flyer", mimic=True)
+    with pytest.raises(InputError, match=r"^frames: not modelled for a floating base with "
+                       r"mimic joints yet \(root_joint='free-flyer'\)") as caught:
+        validate(arm, samples=1, frames="panda_hand")
+    assert "\n" not in str(caught.value)
