@@ -173,9 +173,9 @@ class MimicDynamics(MappedModel):
 
     def _frames_model(self):
         if self._kq:
-            raise InputError("frames: not modelled for a floating base yet (root_joint="
-                             f"'{self.chain.root_joint}'); load the robot with "
-                             "root_joint='fixed' (the default) for them")
+            raise InputError("frames: not modelled for a floating base with mimic joints yet "
+                             f"(root_joint='{self.chain.root_joint}'); load the robot with "
+                             "root_joint='fixed' (the default) or mimic=False for them")
         return self.model
 
     @property

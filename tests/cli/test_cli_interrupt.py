@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -48,11 +49,18 @@ def _running(pid: int) -> str | None:
 
 
 @pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task").is_dir(), reason="needs Linux's /proc")
+@pytest.mark.skipif(not (shutil.which("gcc") or shutil.which("cc")), reason="needs a C compiler")
 def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
     """SIGINT while the C compiler runs (a fresh cache): ``armdyn: interrupted``, exit 130, no
     compiler left running; the next run builds from that cache and passes, without a warning,
     and the one after it loads the model from the cache (no compiler job)."""
-    env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache")}
+    # The compiler as CC, each compile job 2 s slower: the interrupt lands while one runs even
+    # on a loaded machine (the run could otherwise end between seeing a job and the signal).
+    slow = tmp_path / "slow-cc"
+    slow.write_text('#!/bin/sh\ncase " $* " in *" -c "*) sleep 2;; esac\n'
+                    f'exec {shutil.which("gcc") or shutil.which("cc")} "$@"\n')
+    slow.chmod(0o755)
+    env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache"), "CC": str(slow)}
     argv = [sys.executable, "-m", "armdyn", "validate", PLANAR, "--samples", "2",
             "--backend", "c"]
     child = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE,
@@ -60,9 +68,9 @@ def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
     deadline = time.monotonic() + 300
     compilers = set()
     while not compilers and child.poll() is None and time.monotonic() < deadline:
-        compilers = _children(child.pid)
+        compilers = {pid for pid in _children(child.pid) if " -c " in (_running(pid) or "")}
         time.sleep(0.005)
-    assert compilers, "the build ended before a compiler job was seen"
+    assert compilers, "the build ended before a compile job was seen"
     compilers |= _descendants(child.pid)
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=120)
