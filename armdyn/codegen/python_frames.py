@@ -17,7 +17,7 @@ A parametric model's frames are the programs of its compiled frames
 (:func:`armdyn.symbolic.frames.parametric_frame_expressions`, as
 :mod:`armdyn.compiled.frame_parametric`): the joint origins among the parameters move them,
 and every frame function takes ``p`` last (``None``: the nominal values). It has no centre of
-mass yet (nor has the compiled parametric model).
+mass yet.
 """
 
 from __future__ import annotations
