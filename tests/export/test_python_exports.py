@@ -251,7 +251,7 @@ def test_jax_recursive_mass_matrix_and_tau_with_joint_terms():
     """JAX's M and τ of a serial chain are the recursion over the bodies (CRBA, RNEA by
     lax.scan): on an arm with prismatic and continuous joints, armature and friction, they
     equal the C model's to 1e-12 (one state, a (2, 3) batch, jit(vmap)); jacfwd of τ equals
-    tau_derivatives to 1e-10."""
+    tau_derivatives to 1e-10; called outside jit, they are compiled once per shape."""
     import inspect
 
     arm = armdyn.load_urdf(URDF_DIR.parent / "tests" / "data" / "mixed_joints.urdf", tip="l4")
@@ -272,6 +272,11 @@ def test_jax_recursive_mass_matrix_and_tau_with_joint_terms():
     assert _worst(tuple(np.asarray(d) for d in derivatives), expected, JACOBIAN_RTOL) <= 1.0
     rigid = arm.dynamics().to_jax()
     assert _worst((np.asarray(rigid.tau(q, dq, ddq)),), (dyn.tau(q, dq, ddq),), RTOL) > 1.0
+    # outside jit the recursion is compiled once per shape, not traced anew on each call
+    before = ns._rnea._cache_size()
+    ns.tau(q + 0.1, dq, ddq)
+    ns.tau(q - 0.1, dq, ddq)
+    assert ns._rnea._cache_size() == before
 
 
 def test_float32_inputs_compute_in_float32():

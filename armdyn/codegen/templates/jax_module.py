@@ -7,6 +7,7 @@ and its functions; everything else is copied as it is. Imports only JAX.
 """
 # armdyn: end
 
+import jax
 import jax.numpy as jnp
 from jax import lax
 
@@ -163,6 +164,9 @@ def _joint(body, c, s, q):
     return R, tuple(p[k] + (1 - r) * Oa[k] * q for k in range(3))
 
 
+# jit: compiled once per shape and dtype, also when called outside jit (lax.scan's step is
+# traced anew on every call otherwise: seconds a call); inside a jit or vmap it is inlined.
+@jax.jit
 def _rnea(q, dq, ddq):
     """The recursive Newton-Euler algorithm's tau (q, dq, ddq, tau of shape (n, ...))."""
     batch, dtype = q.shape[1:], q.dtype
@@ -208,6 +212,7 @@ def _rnea(q, dq, ddq):
     return tau + armature * ddq + viscous * dq + coulomb * jnp.sign(dq)
 
 
+@jax.jit
 def _crba(q):
     """M by the composite-rigid-body algorithm (q of shape (n, ...)), shape batch + (n, n).
 
