@@ -48,6 +48,21 @@ def _running(pid: int) -> str | None:
     return None if state in "ZX" else command
 
 
+def _sigint_default() -> None:
+    """In the child before exec: SIGINT unblocked and at its default action."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _signal_masks(pid: int) -> str:
+    """The process's blocked, ignored and caught signals (Linux's /proc), for a failure."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return "ended"
+    return " ".join(line for line in lines if line.startswith(("SigBlk", "SigIgn", "SigCgt")))
+
+
 @pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task").is_dir(), reason="needs Linux's /proc")
 @pytest.mark.skipif(not (shutil.which("gcc") or shutil.which("cc")), reason="needs a C compiler")
 def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
@@ -63,8 +78,10 @@ def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
     env = {**os.environ, "ARMDYN_CACHE_DIR": str(tmp_path / "cache"), "CC": str(slow)}
     argv = [sys.executable, "-m", "armdyn", "validate", PLANAR, "--samples", "2",
             "--backend", "c"]
+    # As a shell starts it: SIGINT neither blocked nor ignored (a pytest worker's may be, and a
+    # child inherits both).
     child = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+                             stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
     deadline = time.monotonic() + 300
     compilers = set()
     while not compilers and child.poll() is None and time.monotonic() < deadline:
@@ -72,9 +89,10 @@ def test_ctrl_c_while_compiling_is_one_line_and_exit_130(tmp_path):
         time.sleep(0.005)
     assert compilers, "the build ended before a compile job was seen"
     compilers |= _descendants(child.pid)
+    masks = _signal_masks(child.pid)
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=120)
-    assert (child.returncode, err) == (130, "armdyn: interrupted\n"), err
+    assert (child.returncode, err) == (130, "armdyn: interrupted\n"), (err, masks)
     assert not [_running(pid) for pid in compilers if _running(pid)]
     done = subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
     assert (done.returncode, done.stderr) == (0, ""), done.stderr

@@ -11,29 +11,16 @@ import sys
 
 import numpy as np
 import pytest
+from frameworks import MARKS, ca, frameworks_loaded, jax, torch  # noqa: F401 (autouse)
 
 import armdyn
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.reference import PinocchioReference
 from armdyn.description import Inertia, body_parameters
 from armdyn.errors import InputError
-from conftest import URDF_DIR, LazyModule, arm_of, needs, random_states
+from conftest import URDF_DIR, arm_of, random_states
 
-pytestmark = [needs("jax", "the JAX export's tests need jax (armdyn[jax])"),
-              needs("casadi", "the CasADi export's tests need casadi"),
-              needs("torch", "the PyTorch export's tests need torch")]
-# Imported by the first test that runs, not at collection (LazyModule); JAX in float64, as
-# the accuracy targets are.
-jax = LazyModule("jax", lambda jax: jax.config.update("jax_enable_x64", True))
-ca = LazyModule("casadi")
-torch = LazyModule("torch")
-
-
-@pytest.fixture(autouse=True)
-def _frameworks():
-    """JAX (in float64), CasADi and PyTorch imported before a test runs exported code."""
-    for module in (jax, ca, torch):
-        module.load()
+pytestmark = MARKS
 
 LANGS = ("jax", "torch", "casadi")
 ROBOTS = ("design_arm", "ur5", "panda")

@@ -9,6 +9,7 @@ import functools
 import numpy as np
 import pinocchio as pin
 import pytest
+from frameworks import MARKS, ca, frameworks_loaded, jax, torch  # noqa: F401 (autouse)
 
 import armdyn
 from armdyn.checks.parametric import sample_inputs
@@ -16,23 +17,9 @@ from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
 from armdyn.urdf.parameters import urdf_with_values
-from conftest import LazyModule, arm_of, needs, pinocchio_frames_at, random_states
+from conftest import arm_of, pinocchio_frames_at, random_states
 
-pytestmark = [needs("jax", "the JAX export's tests need jax (armdyn[jax])"),
-              needs("casadi", "the CasADi export's tests need casadi"),
-              needs("torch", "the PyTorch export's tests need torch")]
-# Imported by the first test that runs, not at collection (LazyModule); JAX in float64, as
-# the accuracy targets are.
-jax = LazyModule("jax", lambda jax: jax.config.update("jax_enable_x64", True))
-ca = LazyModule("casadi")
-torch = LazyModule("torch")
-
-
-@pytest.fixture(autouse=True)
-def _frameworks():
-    """JAX (in float64), CasADi and PyTorch imported before a test runs exported code."""
-    for module in (jax, ca, torch):
-        module.load()
+pytestmark = MARKS
 
 LANGS = ("jax", "torch", "casadi")
 # The frame at the tip, one in the middle, and one fixed to the world (constant placement).
