@@ -268,8 +268,8 @@ def test_jax_recursive_mass_matrix_and_tau_with_joint_terms():
     derivatives = jax.jacfwd(ns.tau, argnums=(0, 1, 2))(q[1], dq[1], ddq[1])
     expected = dyn.tau_derivatives(q[1], dq[1], ddq[1])
     assert _worst(tuple(np.asarray(d) for d in derivatives), expected, JACOBIAN_RTOL) <= 1.0
-    rigid = arm.dynamics().to_jax()
-    assert _worst((np.asarray(rigid.tau(q, dq, ddq)),), (dyn.tau(q, dq, ddq),), RTOL) > 1.0
+    # the terms matter at these states (so the equality above checks that JAX has them)
+    assert _worst((arm.dynamics().tau(q, dq, ddq),), (dyn.tau(q, dq, ddq),), RTOL) > 1.0
     # outside jit the recursion is compiled once per shape, not traced anew on each call
     before = ns._rnea._cache_size()
     ns.tau(q + 0.1, dq, ddq)
