@@ -108,9 +108,9 @@ class FloatingInputs:
         flat = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])
                                      ).reshape(-1, a.shape[-1]) for a in arrays]
         for (name, _), array in zip(named, flat):
-            bad = np.argwhere(~np.isfinite(array))
-            if bad.size:
-                s, k = bad[0]
+            finite = np.isfinite(array)
+            if not finite.all():  # (the entry is looked for only then)
+                s, k = np.argwhere(~finite)[0]
                 state = f" (state {s})" if array.shape[0] > 1 else ""
                 raise InputError(f"{name}: {array[s, k]} at entry {k}{state}; give finite "
                                  "values")
