@@ -101,12 +101,7 @@ def _recorded_parameters(path: Path):
 
 def _recorded_root_joint(path: Path) -> str | None:
     """The root joint an existing snapshot at ``path`` records (None: fixed, or none)."""
-    if not path.exists():
-        return None
-    try:
-        return load_snapshot(path).get("inputs", {}).get("root_joint")
-    except ArmdynError:
-        return None
+    return _recorded_inputs(path).get("root_joint")
 
 
 @pytest.fixture
