@@ -163,6 +163,19 @@ def pinocchio_fext(ref, q, frame: str, wrench, world_axes: bool) -> list:
     return fext
 
 
+def edited_reference(arm, dyn, p):
+    """Pinocchio's model (first joint at its place in the root) of the URDF with a parametric
+    model's values ``p`` written in."""
+    import armdyn
+    from armdyn.checks.reference import root_frame_reference
+    from armdyn.urdf.parameters import urdf_with_values
+
+    values = dyn.parameter_map.urdf_values(p)
+    edited = armdyn.load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
+                                     arm.chain.base, **arm.chain.selection)
+    return root_frame_reference(edited)
+
+
 def pinocchio_frames_at(ref, q, dq, ddq):
     """Pinocchio's ``ref.data`` with every frame quantity at one state of ours: placements,
     velocities and accelerations, the joint Jacobians and their time variation

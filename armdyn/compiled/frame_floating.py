@@ -32,7 +32,7 @@ import dataclasses
 import numpy as np
 
 from armdyn.chain import PLANAR_BASE, Frame, link_frames
-from armdyn.compiled.floating_state import rotation_matrices
+from armdyn.compiled.floating_state import rotation_matrices, skew
 from armdyn.compiled.frame_inputs import check_reference
 from armdyn.compiled.frame_kernels import WRENCH_REFERENCES, frame_kernels
 from armdyn.compiled.frame_wrenches import wrench_array
@@ -119,17 +119,9 @@ def _cross_matrices(motion: np.ndarray) -> np.ndarray:
     """[m]× (…, 6, 6) of motions m = [v; ω] (…, 6): the motion cross product m × ·."""
     v, w = motion[..., :3], motion[..., 3:]
     out = np.zeros(motion.shape[:-1] + (6, 6))
-    out[..., :3, :3] = out[..., 3:, 3:] = _skew(w)
-    out[..., :3, 3:] = _skew(v)
+    out[..., :3, :3] = out[..., 3:, 3:] = skew(w)
+    out[..., :3, 3:] = skew(v)
     return out
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    """[a]× of vectors (…, 3), (…, 3, 3)."""
-    x, y, z = np.moveaxis(a, -1, 0)
-    zero = np.zeros_like(x)
-    return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
-                     np.stack([-y, x, zero], -1)], -2)
 
 
 def _base_rate(dyn, v: np.ndarray) -> np.ndarray:
@@ -264,7 +256,7 @@ def floating_jacobian_dot(dyn, q, v, frame, reference="local_world_aligned", out
         velocity = _local_velocity(dyn, virtual, V, frame)
         if reference == "local_world_aligned":  # d/dt (R J) = R (J̇ + [ω]× J), half by half
             turn = np.zeros((J.shape[0], 6, 6))
-            turn[:, :3, :3] = turn[:, 3:, 3:] = _skew(velocity[:, 3:])
+            turn[:, :3, :3] = turn[:, 3:, 3:] = skew(velocity[:, 3:])
         else:  # d/dt (X J) = X (J̇ + [v]× J)
             turn = _cross_matrices(velocity)
         rate = _in_reference(reference, placement, rate + turn @ J)

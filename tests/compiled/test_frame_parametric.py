@@ -9,12 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import armdyn
 from armdyn.checks.parametric import sample_inputs
-from armdyn.checks.reference import frame_id, root_frame_reference
+from armdyn.checks.reference import frame_id
 from armdyn.errors import FrameNotFoundError, InputError, SingularJacobianError
-from armdyn.urdf.parameters import urdf_with_values
-from conftest import arm_of, dynamics_of, pinocchio_fext, pinocchio_frames_at
+from conftest import arm_of, dynamics_of, edited_reference, pinocchio_fext, pinocchio_frames_at
 
 RTOL = 1e-12  # exact on both sides: round-off relative to the quantity's size
 # The task inertia is an inverse of an inverse: its round-off grows with cond(J M⁻¹ Jᵀ).
@@ -27,14 +25,6 @@ def close(actual, expected, what: str, rtol: float = RTOL) -> None:
     scale = max(1.0, float(np.max(np.abs(expected))))
     error = float(np.max(np.abs(np.asarray(actual) - expected)))
     assert error <= rtol * scale, f"{what}: error {error:.3g} (scale {scale:.3g})"
-
-
-def edited_reference(arm, dyn, p):
-    """Pinocchio's model (first joint at its place in the root) of the URDF with p written in."""
-    values = dyn.parameter_map.urdf_values(p)
-    edited = armdyn.load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
-                                     arm.chain.base, **arm.chain.selection)
-    return root_frame_reference(edited)
 
 
 @pytest.mark.parametrize("robot, parameters, frames", [

@@ -11,13 +11,11 @@ import pinocchio as pin
 import pytest
 from frameworks import MARKS, ca, frameworks_loaded, jax, torch  # noqa: F401 (autouse)
 
-import armdyn
 from armdyn.checks.parametric import sample_inputs
 from armdyn.checks.reference import frame_id, root_frame_reference
 from armdyn.description import body_parameters
 from armdyn.errors import FrameNotFoundError, InputError
-from armdyn.urdf.parameters import urdf_with_values
-from conftest import arm_of, pinocchio_frames_at, random_states
+from conftest import arm_of, edited_reference, pinocchio_frames_at, random_states
 
 pytestmark = MARKS
 
@@ -223,14 +221,6 @@ def exported_parametric(lang: str):
     return dyn, getattr(dyn, f"to_{lang}")(frames=["tool0", "forearm_link", "world"])
 
 
-def _edited_reference(arm, dyn, p):
-    """Pinocchio's model (first joint at its place in the root) of the URDF with p written in."""
-    values = dyn.parameter_map.urdf_values(p)
-    edited = armdyn.load_urdf_string(urdf_with_values(arm.urdf_bytes, values, arm.source),
-                                     arm.chain.base, **arm.chain.selection)
-    return root_frame_reference(edited)
-
-
 @pytest.mark.parametrize("lang", LANGS)
 def test_parametric_frames_match_pinocchio_at_other_values(lang):
     """A parametric model's frame functions at random joint origins: Pinocchio's on the URDF
@@ -241,7 +231,7 @@ def test_parametric_frames_match_pinocchio_at_other_values(lang):
     plain = arm.dynamics()
     rng = np.random.default_rng(23)
     p = sample_inputs(arm, dyn.parameter_map, rng)
-    ref = _edited_reference(arm, dyn, p)
+    ref = edited_reference(arm, dyn, p)
     model, data = ref.model, ref.data
     q, dq, ddq = rng.uniform(-2, 2, (3, arm.dof))
     pinocchio_frames_at(ref, q, dq, ddq)
