@@ -189,6 +189,15 @@ class CheckResult:
         return (f"only Pinocchio's values changed, armdyn's did not: a change in Pinocchio "
                 f"({versions})")
 
+    def _compared(self) -> str:
+        """What was compared: ``"M, C, g, tau"``, and the recorded frames' quantities."""
+        frames = list(dict.fromkeys(q.quantity.rsplit(" ", 1)[0] for q in self.quantities
+                                    if " " in q.quantity))
+        if not frames:
+            return "M, C, g, tau"
+        return (f"M, C, g, tau and the placement, Jacobian and drift of frame"
+                f"{'s' if len(frames) != 1 else ''} {', '.join(frames)}")
+
     def message(self) -> str:
         """Readable text: verdict, what changed in the URDF per link, and per quantity."""
         tolerance = f"tolerance {self.atol:g} + {self.rtol:g}*|recorded|"
@@ -197,8 +206,8 @@ class CheckResult:
                 f"states, {tolerance}")
         lines = []
         if self.passed:
-            lines.append(f"PASS: {self.source} matches {self.snapshot}: M, C, g, tau of armdyn "
-                         f"and Pinocchio unchanged ({what})")
+            lines.append(f"PASS: {self.source} matches {self.snapshot}: {self._compared()} of "
+                         f"armdyn and Pinocchio unchanged ({what})")
         else:
             lines.append(f"FAIL: {self.source} differs from {self.snapshot} ({what})")
             if self.structure is not None:

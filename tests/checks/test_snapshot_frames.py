@@ -58,6 +58,8 @@ def test_round_trip_passes_with_the_frame_rows(recorded):
     assert result.passed, result.message()
     assert len(result.quantities) == 8 + 2 * 3 * len(FRAMES)
     assert {q.quantity for q in result.quantities} >= {"link2 placement", "link1 drift"}
+    assert ("M, C, g, tau and the placement, Jacobian and drift of frames link2, link1 of "
+            "armdyn and Pinocchio unchanged") in result.message().splitlines()[0]
 
 
 def test_moved_first_joint_fails_on_the_frames_alone(recorded, tmp_path):
