@@ -1,4 +1,4 @@
-"""armdyn: Euler-Lagrange dynamics of serial arms from URDF, validated against Pinocchio.
+"""armdyn: Euler-Lagrange dynamics of robots from URDF, validated against Pinocchio.
 
 The pipeline, one subpackage per stage, each importing only the earlier ones:
 :mod:`armdyn.urdf` (URDF → :class:`~armdyn.chain.Chain`) → :mod:`armdyn.symbolic` (the

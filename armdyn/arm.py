@@ -106,7 +106,7 @@ class ChainViews:
 
 
 class Arm(ChainViews):
-    """A serial arm loaded from URDF.
+    """A robot loaded from URDF: a serial arm or a kinematic tree, on a fixed or floating base.
 
     Attributes:
         chain: the kinematic chain (:class:`armdyn.chain.Chain`).

@@ -83,8 +83,9 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> _Parser:
     """The ``armdyn`` parser; its ``subcommands`` is ``{command: its subparser}``."""
-    parser = _Parser(prog="armdyn", description="Euler-Lagrange dynamics of serial arms from "
-                     "URDF, checked against Pinocchio.")
+    parser = _Parser(prog="armdyn", description="Euler-Lagrange dynamics of robots from URDF "
+                     "(serial arms, kinematic trees, floating bases), checked against "
+                     "Pinocchio.")
     parser.add_argument("--version", action="version", version=f"armdyn {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="tracebacks on errors")
     commands = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")

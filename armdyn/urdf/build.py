@@ -43,7 +43,7 @@ from armdyn.errors import (
     one_line,
 )
 from armdyn.urdf._xml import parse_xml
-from armdyn.urdf.checks import UNSUPPORTED_JOINT_TYPES, check_raw
+from armdyn.urdf.checks import JOINTS_MODELLED, UNSUPPORTED_JOINT_TYPES, check_raw
 from armdyn.urdf.tree import Tree, select_joints
 
 __all__ = ["AXIS_UNIT_TOL", "chain_and_document", "chain_from_string"]
@@ -177,8 +177,8 @@ def _off_chain(source: str, joint, modelled: str, carrier) -> UnsupportedJointEr
         source, "joint", joint.name,
         f"type '{joint.type}' is not supported where the chain moves: it is off {modelled}, "
         f"but its parent link '{joint.parent}' moves with chain joint '{carrier.name}'",
-        "make it a fixed joint (what locking it at its origin gives), or remove it; armdyn "
-        "models fixed-base serial arms: revolute, continuous, prismatic, fixed")
+        f"make it a fixed joint (what locking it at its origin gives), or remove it; "
+        f"{JOINTS_MODELLED}")
 
 
 # --------------------------------------------------------------------------- folding

@@ -31,6 +31,9 @@ __all__ = ["INERTIA_ATOL", "INERTIA_KEYS", "INERTIA_RTOL", "KNOWN_JOINT_TYPES", 
 
 KNOWN_JOINT_TYPES = ACTUATED_TYPES + ("fixed",)
 UNSUPPORTED_JOINT_TYPES = ("floating", "planar")
+# What a URDF's joints may be; a floating or planar base is the root joint, not a URDF joint.
+JOINTS_MODELLED = ("armdyn models a URDF's revolute, continuous, prismatic and fixed joints, "
+                   "and a floating or planar base as root_joint= on the URDF's root link")
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 LIMITED_TYPES = ("revolute", "prismatic")
 _EFFORT_VELOCITY = "effort=... velocity=..."
@@ -160,10 +163,13 @@ def unsupported_joint(source: str, name: str, kind: str,
     mobile or floating base): starting the chain there is the fix, and the message says so.
     ``note``: appended to the problem (why this joint).
     """
-    valid = "armdyn models fixed-base serial arms: revolute, continuous, prismatic, fixed"
+    valid = JOINTS_MODELLED
     if below is not None:
-        valid = (f"{valid}; for the arm on its {kind} base, start the chain below the joint: "
-                 f"base='{below}'")
+        root = "free-flyer" if kind == "floating" else "planar"
+        valid = (f"{valid}; for the robot on its {kind} base, make '{below}' the URDF's root "
+                 f"link (remove the joint and the links above it) and give "
+                 f"root_joint='{root}'; for it fixed where the joint puts it, start the chain "
+                 f"below the joint: base='{below}'")
     return UnsupportedJointError(source, "joint", name, f"type '{kind}' is not supported{note}",
                                  valid)
 

@@ -27,6 +27,11 @@ def test_floating_root_joint_suggests_the_base_below_it(kind, tmp_path, capsys):
     message = str(caught.value)
     assert message.startswith(f"mounted.urdf: joint 'mount': type '{kind}' is not supported")
     assert message.endswith("start the chain below the joint: base='base_link'")
+    root = {"floating": "free-flyer", "planar": "planar"}[kind]
+    assert (f"for the robot on its {kind} base, make 'base_link' the URDF's root link (remove "
+            f"the joint and the links above it) and give root_joint='{root}'") in message
+    floating = armdyn.load_urdf(urdf_path("planar_2r"), root_joint=root)  # the advice followed
+    assert floating.chain.root_joint == root and floating.chain.base == "base_link"
     path = tmp_path / "mounted.urdf"
     path.write_text(_on_a_base(kind))
     assert cli.main(["inspect", str(path)]) == cli.ExitCode.BAD_INPUT_FILE
