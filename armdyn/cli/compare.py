@@ -50,7 +50,7 @@ def run(args) -> int:
     functions = model_functions(args.model, arm)
     report = compare(arm, **functions, samples=args.samples, seed=args.seed, rtol=args.rtol,
                      atol=args.atol, model=args.model, xacro_args=arguments)
-    print(report.table(), file=options.table_stream(args))
+    print(options.shown(report.table()), file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)
 

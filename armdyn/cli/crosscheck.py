@@ -38,6 +38,6 @@ def run(args) -> int:
     arm = options.load_arm(args, "crosscheck")
     report = crosscheck(arm, engines, samples=args.samples, seed=args.seed, rtol=args.rtol,
                         atol=args.atol, backend=args.backend)
-    print(report.table(), file=options.table_stream(args))
+    print(options.shown(report.table()), file=options.table_stream(args))
     options.write_reports(report, args)
     return passed(report.passed)

@@ -54,7 +54,7 @@ def run(args) -> int:
     report = lint(path, base=args.base, tip=tip, mass=args.mass, ignore=ignore,
                   strict=args.strict, xacro_args=options.xacro_args(args),
                   package_paths=packages, **options.model_keywords(args))
-    print(flag_words(report.table()), file=options.table_stream(args))
+    print(options.shown(flag_words(report.table())), file=options.table_stream(args))
     if args.plot is not None:
         out = write_plot(path, report, args.plot, packages, options.xacro_args(args))
         print(f"wrote {out}", file=options.table_stream(args))

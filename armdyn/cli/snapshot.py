@@ -35,6 +35,7 @@ from armdyn.cli._options import (
     joint_terms_choice,
     model_keywords,
     resolve_input,
+    shown,
     table_stream,
     write_reports,
     xacro_args,
@@ -174,7 +175,7 @@ def run_check(args) -> int:
         if "records the armature" not in str(exc):
             raise
         raise UsageError(f"armdyn check: {exc}: give --joint-terms-file FILE") from exc
-    print(result.message(), file=table_stream(args))
+    print(shown(result.message()), file=table_stream(args))
     write_reports(result, args)
     return passed(result.passed)
 

@@ -47,7 +47,7 @@ def run(args) -> int:
                       backend=args.backend, xacro_args=arguments, parameters=args.parameters,
                       joint_terms=terms or None, derivatives=args.derivatives,
                       frames=args.frames)
-    print(report.table(), file=options.table_stream(args))
+    print(options.shown(report.table()), file=options.table_stream(args))
     note = arm.left_out_note(arm.joint_terms(terms or None) or None,
                              "--joint-terms viscous,coulomb" + (
                                  " and --root-joint fixed (not yet for a floating base)"

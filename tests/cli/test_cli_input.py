@@ -37,7 +37,10 @@ def test_inspect_derive_export_take_robot(capsys, tmp_path):
 
 
 def test_snapshot_and_check_take_robot(capsys, tmp_path, monkeypatch):
-    """snapshot --robot writes NAME.dyn.json in the current folder; check --robot finds it."""
+    """snapshot --robot writes NAME.dyn.json in the current folder; check --robot finds it;
+    their text names the robot (the JSON keeps the file's path)."""
+    from armdyn.urdf.example_robots import robot_urdf
+
     monkeypatch.chdir(tmp_path)
     code, out, err = run(capsys, "snapshot", "--robot", ROBOT, "--samples", "1")
     assert code == 0, err
@@ -45,6 +48,11 @@ def test_snapshot_and_check_take_robot(capsys, tmp_path, monkeypatch):
     code, out, err = run(capsys, "check", "--robot", ROBOT, "--json", "-")
     assert code == 0, err
     assert json.loads(out)["passed"] is True
+    assert json.loads(out)["urdf"] == str(robot_urdf(ROBOT))  # the file's path, in the JSON
+    code, out, err = run(capsys, "check", "--robot", ROBOT)  # the text names the robot
+    assert code == 0 and out.startswith(f"PASS: robot {ROBOT} ({robot_urdf(ROBOT).name}) "), out
+    code, out, err = run(capsys, "validate", "--robot", ROBOT, "--samples", "2")
+    assert code == 0 and f"PASS: robot {ROBOT} ({robot_urdf(ROBOT).name}): " in out, out
 
 
 def test_bench_takes_robot():
