@@ -29,7 +29,7 @@ from importlib import resources
 from pathlib import Path
 
 from armdyn._version import __version__
-from armdyn.chain import Chain
+from armdyn.chain import Chain, refuse_floating, refuse_mimic
 from armdyn.codegen.printer import number_text
 from armdyn.codegen.python_program import Kernel, function_text, prepare, signature
 from armdyn.codegen.python_recursion import function_texts, recursive, tables_text
@@ -106,6 +106,8 @@ class PythonModel:
         from armdyn.codegen.python_frames import frame_kernels
         from armdyn.symbolic.equations import derive
 
+        for refuse in (refuse_floating, refuse_mimic):
+            refuse(chain, "the JAX, PyTorch and CasADi exports")
         self.chain, self.parameters, self.joint_terms = chain, parameters, joint_terms
         derivation = derive(chain, method, space, parameters or (), joint_terms=joint_terms)
         self.aba = derivation.forward is not None

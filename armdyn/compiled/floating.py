@@ -31,7 +31,7 @@ import contextlib
 
 import numpy as np
 
-from armdyn.chain import PLANAR_BASE, Chain
+from armdyn.chain import PLANAR_BASE, Chain, refuse_floating
 from armdyn.compiled.floating_derivatives import FloatingDerivatives
 from armdyn.compiled.floating_frames import FloatingFrames
 from armdyn.compiled.floating_regressors import FloatingRegressor
@@ -68,6 +68,15 @@ __all__ = ["BASE_Q", "BASE_V", "QUATERNION_TOL", "FloatingDynamics", "FloatingIn
 
 # The Δ(v) of the free flyer's C (a module name, so that a test can leave it out).
 _coriolis_correction = coriolis_correction
+
+
+# A fixed-base model's functions a floating one does not have (yet).
+_NOT_OFFERED = ("to_jax", "to_torch", "to_casadi", "straight_line", "symbolic",
+                "kinetic_energy_regressor", "potential_energy_regressor")
+
+
+class _Refused(AttributeError):
+    """A function not modelled for a floating base (an AttributeError: ``hasattr`` is False)."""
 
 
 class FloatingInputs:
@@ -157,6 +166,14 @@ class FloatingDynamics(FloatingInputs, FloatingDerivatives, FloatingFrames, Floa
         self._gravity = np.asarray(chain.gravity, dtype=float)
         self._gravity_list = [float(x) for x in self._gravity]
         self._bind_c_entries()
+
+    def __getattr__(self, name: str):
+        if name in _NOT_OFFERED:  # a fixed base's functions not modelled here: say so
+            try:
+                refuse_floating(self.chain, name)
+            except InputError as refused:
+                raise _Refused(str(refused)) from None
+        raise AttributeError(name)
 
     def __reduce__(self):
         """Pickle (and deep-copy) as the chain and the virtual chain's model, bound again."""

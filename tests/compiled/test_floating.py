@@ -232,6 +232,29 @@ def test_fixed_base_features_refuse_a_floating_base(what, tmp_path):
         call()
 
 
+def test_a_floating_model_refuses_the_fixed_base_functions_it_has_not(tmp_path, capsys):
+    """to_jax, symbolic, the energy regressors...: an AttributeError naming the function and
+    the fix (hasattr is False), not Python's bare "no attribute"; the export command says it
+    in one line (it said "derive: ...")."""
+    from armdyn.cli import main
+
+    dyn = floating_arm("design_arm").dynamics(backend="numpy")
+    for name in ("to_jax", "to_casadi", "straight_line", "symbolic",
+                 "kinetic_energy_regressor"):
+        assert not hasattr(dyn, name)
+        with pytest.raises(AttributeError, match=rf"^{name}: not modelled for a floating base "
+                                                 r"yet \(root_joint='free-flyer'\)"):
+            getattr(dyn, name)
+    with pytest.raises(AttributeError, match=r"^no_such_thing$"):
+        dyn.no_such_thing  # noqa: B018 - the attribute error itself
+    code = main(["export", str(urdf_path("design_arm")), "--root-joint", "free-flyer",
+                 "--lang", "casadi", "-o", str(tmp_path / "m.py")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("armdyn: error: the JAX, PyTorch and CasADi exports: "
+                                        "not modelled for a floating base yet"), err
+    assert not (tmp_path / "m.py").exists()
+
+
 # --------------------------------------------------------------------------- planar
 
 
