@@ -85,11 +85,12 @@ def _barrier(values):
     with the identity matrix (exact: x·1 + Σ 0·y) is an operation it does not fuse through.
     ``jax.lax.optimization_barrier`` does not help (Panda's τ: 2.7 ms a state with it). The
     values go through in groups of ``_GROUP``: k values cost k·_GROUP multiplications a state
-    rather than k² (Panda's M 5.8 µs a state of CPU time instead of 7.5).
+    rather than k² (Panda's M 5.8 µs a state of CPU time instead of 7.5). A value of the
+    parameters alone (one set p for a batch of states) is broadcast to the batch's shape.
     """
     out = []
     for start in range(0, len(values), _GROUP):
-        part = values[start:start + _GROUP]
+        part = jnp.broadcast_arrays(*values[start:start + _GROUP])
         stacked = jnp.stack(part, axis=-1) @ jnp.eye(len(part), dtype=part[0].dtype)
         out += [stacked[..., k] for k in range(len(part))]
     return tuple(out)
