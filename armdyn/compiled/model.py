@@ -8,7 +8,7 @@ derivatives, :mod:`armdyn.compiled.families`).
 
 from __future__ import annotations
 
-from armdyn.compiled import python_export
+from armdyn.compiled import host_values, python_export
 from armdyn.compiled.families import Derivatives, Loader, ModelFunctions
 from armdyn.compiled.inputs import Inputs
 from armdyn.compiled.quantities import DERIVATIVE_QUANTITIES, QUANTITIES
@@ -137,7 +137,7 @@ class CompiledModel:
                               defaults)
         return "\n".join(lines) + "\n"
 
-    def to_jax(self, frames=None):
+    def to_jax(self, frames=None, *, values: str = "program"):
         """The model's functions for JAX: pure functions of jax arrays, ``p`` last.
 
         A module object with ``M, C, g, tau, ddq, Minv, tau_derivatives, ddq_derivatives,
@@ -152,22 +152,47 @@ class CompiledModel:
                 ``acceleration``, ``jacobian_dot``, and ``com``, ``com_jacobian``, as the
                 model's methods; a parametric model's take ``p`` last (None: the nominal
                 values) and it has no ``com`` yet.
+            values: ``"program"`` (default): every function is the printed program, which
+                runs wherever JAX does (GPU, TPU), serialises with ``jax.export`` and never
+                leaves the device. ``"compiled"``: the values of M, C, g, tau, ddq, Minv,
+                tau_derivatives, ddq_derivatives, g_derivative and (without parameters)
+                regressor come from this compiled model on the host, one call of its batch
+                kernel per ``jit``/``vmap`` batch (``jax.pure_callback``), computed in
+                float64 and cast to the inputs' dtype; their derivatives (``grad``,
+                ``jacfwd``, ``hessian``) are ``jax.jvp`` of the program (``jax.custom_jvp``),
+                at the program's speed. A state with a non-finite input gives NaN; where M
+                is not positive definite, ddq, Minv and ddq_derivatives are by an LU of M,
+                as the program's (NaN if singular). The frame functions keep the program.
+                Not the default: a host callback cannot be exported with ``jax.export``,
+                and on an accelerator it copies every batch to the host and back; on CPU it
+                is several times faster for batches (the guide's "Speed").
 
         Raises:
             MissingDependencyError: JAX is not installed (``pip install 'armdyn[jax]'``).
-            FrameNotFoundError: an unknown frame; InputError: ``frames`` not a list of names.
+            FrameNotFoundError: an unknown frame; InputError: ``frames`` not a list of names,
+                or ``values`` not one of the two.
         """
-        return python_export.namespace(self._request, "jax", frames)
+        return self._framework("jax", frames, values)
 
-    def to_torch(self, frames=None):
+    def to_torch(self, frames=None, *, values: str = "program"):
         """The model's functions for PyTorch: tensors of any leading batch shape, ``p`` last.
 
         As :meth:`to_jax`; autograd through every output, on the inputs' device.
+        ``values="compiled"``: on CPU tensors of float32 or float64, the values of the same
+        functions come from this compiled model (one ``torch.library.custom_op`` per function
+        and model, zero-copy NumPy views; ``torch.compile`` traces it without a graph break,
+        ``torch.func.vmap`` calls it once per batch), the gradients from
+        ``torch.func.vjp`` of the program; other devices and dtypes take the program.
 
         Raises:
             MissingDependencyError: PyTorch is not installed (``pip install 'armdyn[torch]'``).
         """
-        return python_export.namespace(self._request, "torch", frames)
+        return self._framework("torch", frames, values)
+
+    def _framework(self, lang: str, frames, values: str):
+        host_values.check_values(values)
+        program = python_export.namespace(self._request, lang, frames)
+        return program if values == "program" else host_values.hosted(self, program, lang)
 
     def to_casadi(self, frames=None):
         """The model's functions as ``casadi.Function`` objects (SX), ``p`` last.

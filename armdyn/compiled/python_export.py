@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import linecache
+import sys
 import threading
 import types
 from pathlib import Path
@@ -95,6 +96,9 @@ def namespace(request: BuildRequest, lang: str, frames: Any = None) -> types.Mod
     module.__file__ = filename
     exec(compile(text, filename, "exec"), module.__dict__)  # noqa: S102 - armdyn's own text
     setattr(module, "InputError", InputError)  # a ValueError, as the standalone one
+    # torch.compile imports the module of the functions it inlines by its name: the same
+    # text under one name, so the latest module of a name stands for every earlier one.
+    sys.modules[name] = module
     return module
 
 
