@@ -6,10 +6,12 @@ Writes benchmarks/results/exports.json and exports.md. Per state of a batch of N
 ``jit(vmap(f))`` of M and τ (compiled first, outputs ready: ``block_until_ready``) and PyTorch's
 τ (eager, on CUDA when available, printed), against armdyn's own C batch (``dyn.M(Q)``) of the
 same states; adam's JAX where ``import adam`` works (it is not a dependency; otherwise said).
-JAX's compile time (lower + compile of ``jit(vmap(f))``) for the 7-DoF Panda. CasADi: one call of
-the exported M and τ Functions from Python with NumPy arrays, against armdyn's C call and
-Pinocchio's, four ways (the plain call, FastCall, compiled, both). Medians of alternating
-repeats (armdyn.bench.timing), and for the batches the process's CPU time. No assertions.
+JAX's compile time (lower + compile of ``jit(vmap(f))``) for the 7-DoF Panda. The same
+JAX and PyTorch functions with ``values="compiled"`` (the C batch called from the
+framework). CasADi: one call of the exported M and τ Functions from Python with NumPy
+arrays, against armdyn's C call and Pinocchio's, four ways (the plain call, FastCall,
+compiled, both). Medians of alternating repeats (armdyn.bench.timing), and for the batches
+the process's CPU time. No assertions.
 """
 
 from __future__ import annotations
@@ -49,21 +51,23 @@ def jax_figures(arm, dyn, count: int) -> dict:
     """µs per state of jit(vmap(M)), jit(vmap(tau)) against the C batch; compile seconds.
 
     The module's M and τ (the recursion over the bodies of a serial chain,
-    armdyn.codegen.python_recursion), and the same printed as one op per scalar
-    (``printed_*``: the programs, as the other functions are).
+    armdyn.codegen.python_recursion), the same printed as one op per scalar (``printed_*``:
+    the programs, as the other functions are), and the values from the compiled model
+    (``compiled_*``: ``to_jax(values="compiled")``, the C batch from ``jax.pure_callback``).
     """
     import jax
 
     jax.config.update("jax_enable_x64", True)
     ns = dyn.to_jax()
     printed = _printed_module(dyn)
+    hosted = dyn.to_jax(values="compiled")
     Q, DQ, DDQ = (jax.numpy.asarray(x) for x in _states(arm, count))
     q, dq, ddq = (np.asarray(x) for x in (Q, DQ, DDQ))
     out = {}
     for name, arguments, theirs in (("M", (Q,), lambda: dyn.M(q)),
                                     ("tau", (Q, DQ, DDQ), lambda: dyn.tau(q, dq, ddq))):
         out[name] = {}
-        for prefix, module in (("", ns), ("printed_", printed)):
+        for prefix, module in (("", ns), ("printed_", printed), ("compiled_", hosted)):
             start = time.perf_counter()
             compiled = jax.jit(jax.vmap(getattr(module, name))).lower(*arguments).compile()
             compile_seconds = time.perf_counter() - start
@@ -203,7 +207,11 @@ def _buffered(fast):
 
 
 def torch_figures(arm, dyn, count: int) -> dict:
-    """µs per state of the exported τ on a batch (eager), against the C batch; the device."""
+    """µs per state of the exported τ on a batch (eager), against the C batch; the device.
+
+    Also τ and M of ``to_torch(values="compiled")`` (``compiled_*``: the C batch from a
+    ``torch.library.custom_op``; on CUDA the program).
+    """
     import torch
 
     device = "cuda" if torch.cuda.is_available() else "cpu"
@@ -219,17 +227,40 @@ def torch_figures(arm, dyn, count: int) -> dict:
     def theirs():
         dyn.tau(q, dq, ddq)
 
-    timing = compare_batched({"torch": (ours, ours), "c": (theirs, theirs)}, count, repeats=5)
+    hosted = dyn.to_torch(values="compiled")
+
+    def compiled():
+        hosted.tau(Q, DQ, DDQ)
+        if device == "cuda":
+            torch.cuda.synchronize()
+
+    def compiled_mass():
+        hosted.M(Q)
+        if device == "cuda":
+            torch.cuda.synchronize()
+
+    def mass():
+        dyn.M(q)
+
+    timing = compare_batched({"torch": (ours, ours), "c": (theirs, theirs),
+                              "compiled": (compiled, compiled)}, count, repeats=5)
     threads = torch.get_num_threads()
     figures = {"torch_us": timing["torch"].median, "c_us": timing["c"].median,
-               "torch_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count)}
+               "torch_cpu_us": _cpu_us(ours, count), "c_cpu_us": _cpu_us(theirs, count),
+               "compiled_torch_us": timing["compiled"].median,
+               "compiled_torch_cpu_us": _cpu_us(compiled, count)}
     # one intra-op thread: ops on 10^4 values gain nothing from a second, which only spins
     torch.set_num_threads(1)
     try:
         figures["torch_cpu_us_one_thread"] = _cpu_us(ours, count)
     finally:
         torch.set_num_threads(threads)
-    return {"device": device, "threads": threads, "tau": figures}
+    timing = compare_batched({"compiled": (compiled_mass, compiled_mass), "c": (mass, mass)},
+                             count, repeats=5)
+    masses = {"compiled_torch_us": timing["compiled"].median, "c_us": timing["c"].median,
+              "compiled_torch_cpu_us": _cpu_us(compiled_mass, count),
+              "c_cpu_us": _cpu_us(mass, count)}
+    return {"device": device, "threads": threads, "tau": figures, "M": masses}
 
 
 def main(count: int = 10000) -> None:
@@ -331,6 +362,37 @@ def markdown(results: dict) -> str:
                      f"{_ratio(figure['torch_us'], figure['c_us'])} | "
                      f"{figure['torch_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
                      f"{_ratio(figure['torch_cpu_us'], figure['c_cpu_us'])} | {one} |")
+    lines += ["", "The values from armdyn's compiled model (`to_jax(values=\"compiled\")`: the C "
+              "batch called once per batch from `jax.pure_callback`; `to_torch(values="
+              "\"compiled\")`: from a `torch.library.custom_op`; the derivatives still by the "
+              "program), the same states, the C batch beside them in the same process:", "",
+              "| arm | framework | quantity | µs/state | C batch µs/state | CPU time: framework / "
+              "C µs/state (target ≤ 2×) | / adam (target ≤ 0.05×) | jit compile |",
+              "|---|---|---|---|---|---|---|---|"]
+    for robot, entry in results["robots"].items():
+        for framework, name in (("JAX `jit(vmap)`", "M"), ("JAX `jit(vmap)`", "tau"),
+                                ("PyTorch", "M"), ("PyTorch", "tau")):
+            jax_row = framework.startswith("JAX")
+            figure = entry["jax"][name] if jax_row else entry["torch"].get(name, {})
+            key = "compiled_jax" if jax_row else "compiled_torch"
+            if f"{key}_us" not in figure:
+                continue
+            adam = entry["adam_jax"]
+            if not jax_row:
+                versus = "–"
+            elif adam and name in adam:
+                versus = _ratio(figure[f"{key}_us"], adam[name])
+            elif robot == "ur5":
+                versus = (f"{figure[f'{key}_us'] / ADAM_ISSUE[f'jax_{name}_us']:.3f}× of adam "
+                          "0.5's figure")
+            else:
+                versus = "adam not measured"
+            compile_s = f"{figure['compiled_compile_s']:.2f} s" if jax_row else "–"
+            lines.append(f"| {robot} ({entry['dof']}) | {framework} | {name} | "
+                         f"{figure[f'{key}_us']:.3f} | {figure['c_us']:.3f} | "
+                         f"{figure[f'{key}_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
+                         f"{_ratio(figure[f'{key}_cpu_us'], figure['c_cpu_us'])} | {versus} | "
+                         f"{compile_s} |")
     adam_said = [f"{robot}: {entry['adam_jax']['error']}" for robot, entry in
                  results["robots"].items() if entry["adam_jax"] and "error" in entry["adam_jax"]]
     measured = any(entry["adam_jax"] for entry in results["robots"].values())
