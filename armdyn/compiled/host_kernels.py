@@ -68,7 +68,7 @@ class HostKernels:
             self._kernels[name] = kernel
         return kernel
 
-    def evaluate(self, name: str, dtype, *arrays) -> np.ndarray:
+    def evaluate(self, name: str, dtype, *arrays, out: np.ndarray | None = None) -> np.ndarray:
         """Function ``name`` at the states (and ``p`` last), shape batch + :meth:`shape`.
 
         Args:
@@ -76,6 +76,8 @@ class HostKernels:
             arrays: the states, each of shape batch + (n,), and for a parametric model ``p``
                 of shape batch + (k,); any of the batch axes may be 1 (broadcast like
                 NumPy), ``p``'s batch all ones for one set for every state.
+            out: a writable array of the result's shape and ``dtype`` to write it into (a
+                C-contiguous float64 one: the kernel writes there, nothing copied).
         """
         n, shape = self.dof, self.shape(name)
         states = [np.asarray(a) for a in (arrays[:-1] if self.count else arrays)]
@@ -83,20 +85,28 @@ class HostKernels:
         batch = np.broadcast_shapes(*(a.shape[:-1] for a in states),
                                     *(() if p is None else (p.shape[:-1],)))
         count = int(np.prod(batch, dtype=np.int64))
-        out = np.empty((count, *shape))
+        if (out is not None and out.dtype == np.float64 and out.flags.c_contiguous
+                and out.shape == batch + shape):
+            result, direct = out.reshape((count, *shape)), True
+        else:
+            result, direct = np.empty((count, *shape)), False
         if count:
             flat = [_rows(a, batch, n) for a in states]
             extra = () if p is None else (
                 np.ascontiguousarray(p.reshape(self.count), dtype=np.float64)
                 if p.size == self.count else _rows(p, batch, self.count),)
             kernel = self.kernel(name)
-            code = kernel(*flat, *extra, out)
+            code = kernel(*flat, *extra, result)
             if code is None:  # pragma: no cover - the buffers were made right above
                 raise BackendError(f"internal error: kernel {name} refused its buffers")
             if code:
-                self._refused(name, flat, extra, out)
-        out = out.reshape(batch + shape)
-        return out if np.dtype(dtype) == np.float64 else out.astype(dtype)
+                self._refused(name, flat, extra, result)
+        result = result.reshape(batch + shape)
+        if out is not None:
+            if not direct:
+                out[...] = result
+            return out
+        return result if np.dtype(dtype) == np.float64 else result.astype(dtype)
 
     def _refused(self, name: str, flat: list, extra: tuple, out: np.ndarray) -> None:
         """The states the kernel refused, as the frameworks' programs give them.

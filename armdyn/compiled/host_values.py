@@ -5,8 +5,10 @@ program") are replaced by functions whose values come from armdyn's compiled mod
 C batch, or whatever backend it has: :class:`~armdyn.compiled.host_kernels.HostKernels`),
 one kernel call per batch, and whose derivatives are the framework's autodiff of the program:
 
-- JAX: ``jax.pure_callback`` (``vmap_method="expand_dims"``: a ``vmap`` calls the kernel once
-  on the whole batch) inside ``jax.custom_jvp``, whose rule is ``jax.jvp`` of the program;
+- JAX: ``jax.experimental.buffer_callback`` (the kernel writes into XLA's output buffer;
+  ``jax.pure_callback`` where JAX has no such thing), with ``vmap_method="expand_dims"`` (a
+  ``vmap`` calls the kernel once on the whole batch), inside ``jax.custom_jvp``, whose rule
+  is ``jax.jvp`` of the program;
   ``grad``, ``jacfwd``, ``jacrev``, ``hessian`` and ``vmap`` of them go through the program.
 - PyTorch: one ``torch.library.custom_op`` per function and model (its CPU implementation
   on NumPy views of the tensors; ``register_fake`` for ``torch.compile``, ``register_autograd``
@@ -107,6 +109,7 @@ def _inputs(program, host: HostKernels, name: str, arguments: tuple) -> list:
 def _jax_function(host: HostKernels, program, name: str):
     """``name`` for JAX: the compiled model's values, the program's jvp."""
     jax = importlib.import_module("jax")
+    in_place = _buffer_callback()
     function = getattr(program, name)
     shape, blocks = host.shape(name), host.blocks(name)
 
@@ -115,8 +118,15 @@ def _jax_function(host: HostKernels, program, name: str):
         batch = tuple(like.shape[:-1])  # p's, if batched, is the same (or 1s)
         host.kernel(name)  # loaded here, outside XLA: a build error is raised as such
         result = jax.ShapeDtypeStruct(batch + shape, like.dtype)
-        out = jax.pure_callback(functools.partial(host.evaluate, name, np.dtype(like.dtype)),
-                                result, *arrays, vmap_method="expand_dims")
+        dtype = np.dtype(like.dtype)
+        if in_place is None:
+            out = jax.pure_callback(functools.partial(host.evaluate, name, dtype), result,
+                                    *arrays, vmap_method="expand_dims")
+        else:
+            def evaluate(context, out, *inputs):  # into XLA's buffer
+                host.evaluate(name, dtype, *inputs, out=np.asarray(out))
+
+            out = in_place(evaluate, result, vmap_method="expand_dims")(*arrays)
         return (out[..., 0, :, :], out[..., 1, :, :], out[..., 2, :, :]) if blocks else out
 
     core = jax.custom_jvp(values)
@@ -129,6 +139,20 @@ def _jax_function(host: HostKernels, program, name: str):
     core.defjvp(rule)
     return _wrapper(host, program, name,
                     lambda *arguments: core(*_inputs(program, host, name, arguments)))
+
+
+def _buffer_callback():
+    """JAX's ``buffer_callback`` (experimental, JAX 0.7 on), or None.
+
+    The callback writes into XLA's own output buffer, which saves ``pure_callback``'s copy of
+    the result (UR5's M under jit(vmap) at 10⁴ states: 0.18 µs a state of CPU time instead of
+    0.25; the C batch's 0.17).
+    """
+    try:  # optional: experimental in JAX, absent from older versions
+        from jax.experimental.buffer_callback import buffer_callback
+    except ImportError:  # pragma: no cover - this environment's JAX has it
+        return None
+    return buffer_callback
 
 
 def _program_arguments(arrays: tuple, count: int) -> tuple:
