@@ -6,10 +6,10 @@ C batch, or whatever backend it has: :class:`~armdyn.compiled.host_kernels.HostK
 one kernel call per batch, and whose derivatives are the framework's autodiff of the program:
 
 - JAX: ``jax.experimental.buffer_callback`` (the kernel writes into XLA's output buffer;
-  ``jax.pure_callback`` where JAX has no such thing), with ``vmap_method="expand_dims"`` (a
-  ``vmap`` calls the kernel once on the whole batch), inside ``jax.custom_jvp``, whose rule
-  is ``jax.jvp`` of the program;
-  ``grad``, ``jacfwd``, ``jacrev``, ``hessian`` and ``vmap`` of them go through the program.
+  ``jax.pure_callback`` off CPU or where JAX has no such thing), with
+  ``vmap_method="expand_dims"`` (a ``vmap`` calls the kernel once on the whole batch),
+  inside ``jax.custom_jvp``, whose rule is ``jax.jvp`` of the program; ``grad``, ``jacfwd``,
+  ``jacrev``, ``hessian`` and ``vmap`` of them go through the program.
 - PyTorch: one ``torch.library.custom_op`` per function and model (its CPU implementation
   on NumPy views of the tensors; ``register_fake`` for ``torch.compile``, ``register_autograd``
   whose backward is ``torch.func.vjp`` of the program, ``register_vmap`` for ``torch.func``).
@@ -119,7 +119,7 @@ def _jax_function(host: HostKernels, program, name: str):
         host.kernel(name)  # loaded here, outside XLA: a build error is raised as such
         result = jax.ShapeDtypeStruct(batch + shape, like.dtype)
         dtype = np.dtype(like.dtype)
-        if in_place is None:
+        if in_place is None or jax.default_backend() != "cpu":  # a GPU's buffers: not NumPy's
             out = jax.pure_callback(functools.partial(host.evaluate, name, dtype), result,
                                     *arrays, vmap_method="expand_dims")
         else:

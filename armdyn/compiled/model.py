@@ -157,12 +157,13 @@ class CompiledModel:
                 leaves the device. ``"compiled"``: the values of M, C, g, tau, ddq, Minv,
                 tau_derivatives, ddq_derivatives, g_derivative and (without parameters)
                 regressor come from this compiled model on the host, one call of its batch
-                kernel per ``jit``/``vmap`` batch (``jax.pure_callback``), computed in
-                float64 and cast to the inputs' dtype; their derivatives (``grad``,
-                ``jacfwd``, ``hessian``) are ``jax.jvp`` of the program (``jax.custom_jvp``),
-                at the program's speed. A state with a non-finite input gives NaN; where M
-                is not positive definite, ddq, Minv and ddq_derivatives are by an LU of M,
-                as the program's (NaN if singular). The frame functions keep the program.
+                kernel per ``jit``/``vmap`` batch (``jax.experimental.buffer_callback``, or
+                ``jax.pure_callback`` off CPU), computed in float64 and cast to the inputs'
+                dtype; their derivatives (``grad``, ``jacfwd``, ``hessian``) are ``jax.jvp``
+                of the program (``jax.custom_jvp``), at the program's speed. A state with a
+                non-finite input gives NaN; where M is not positive definite, ddq, Minv and
+                ddq_derivatives are by an LU of M, as the program's (NaN if singular). The
+                frame functions keep the program.
                 Not the default: a host callback cannot be exported with ``jax.export``,
                 and on an accelerator it copies every batch to the host and back; on CPU it
                 is several times faster for batches (the guide's "Speed").
