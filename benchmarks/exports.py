@@ -53,7 +53,7 @@ def jax_figures(arm, dyn, count: int) -> dict:
     The module's M and τ (the recursion over the bodies of a serial chain,
     armdyn.codegen.python_recursion), the same printed as one op per scalar (``printed_*``:
     the programs, as the other functions are), and the values from the compiled model
-    (``compiled_*``: ``to_jax(values="compiled")``, the C batch from ``jax.pure_callback``).
+    (``compiled_*``: ``to_jax(values="compiled")``, the C batch from a JAX callback).
     """
     import jax
 
@@ -363,7 +363,8 @@ def markdown(results: dict) -> str:
                      f"{figure['torch_cpu_us']:.3f} / {figure['c_cpu_us']:.3f} = "
                      f"{_ratio(figure['torch_cpu_us'], figure['c_cpu_us'])} | {one} |")
     lines += ["", "The values from armdyn's compiled model (`to_jax(values=\"compiled\")`: the C "
-              "batch called once per batch from `jax.pure_callback`; `to_torch(values="
+              "batch called once per batch from `jax.experimental.buffer_callback`, writing into "
+              "XLA's output buffer; `to_torch(values="
               "\"compiled\")`: from a `torch.library.custom_op`; the derivatives still by the "
               "program), the same states, the C batch beside them in the same process:", "",
               "| arm | framework | quantity | µs/state | C batch µs/state | CPU time: framework / "
