@@ -79,11 +79,8 @@ class HostKernels:
             out: a writable array of the result's shape and ``dtype`` to write it into (a
                 C-contiguous float64 one: the kernel writes there, nothing copied).
         """
-        n, shape = self.dof, self.shape(name)
-        states = [np.asarray(a) for a in (arrays[:-1] if self.count else arrays)]
-        p = np.asarray(arrays[-1]) if self.count else None
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in states),
-                                    *(() if p is None else (p.shape[:-1],)))
+        batch, flat, extra = self._flat(arrays)
+        shape = self.shape(name)
         count = int(np.prod(batch, dtype=np.int64))
         if (out is not None and out.dtype == np.float64 and out.flags.c_contiguous
                 and out.shape == batch + shape):
@@ -91,22 +88,60 @@ class HostKernels:
         else:
             result, direct = np.empty((count, *shape)), False
         if count:
-            flat = [_rows(a, batch, n) for a in states]
-            extra = () if p is None else (
-                np.ascontiguousarray(p.reshape(self.count), dtype=np.float64)
-                if p.size == self.count else _rows(p, batch, self.count),)
             kernel = self.kernel(name)
             code = kernel(*flat, *extra, result)
             if code is None:  # pragma: no cover - the buffers were made right above
                 raise BackendError(f"internal error: kernel {name} refused its buffers")
             if code:
                 self._refused(name, flat, extra, result)
-        result = result.reshape(batch + shape)
-        if out is not None:
-            if not direct:
-                out[...] = result
-            return out
-        return result if np.dtype(dtype) == np.float64 else result.astype(dtype)
+        return _result(result.reshape(batch + shape), dtype, out, direct)
+
+    def evaluate_frame(self, kind: str, frame: str | None, reference, shape: tuple, dtype, *arrays,
+                       out: np.ndarray | None = None) -> np.ndarray:
+        """Frame quantity ``kind`` of ``frame``: the model's method on the states' rows.
+
+        Args:
+            kind: ``"placement"``, ``"jacobian"``, ``"velocity"``, ``"acceleration"``
+                (spatial), ``"classical"``, ``"jacobian_dot"``, ``"com"``, ``"com_jacobian"``.
+            frame, reference: as the model's methods take them (None where they take none).
+            shape: the result's shape for one state.
+            dtype, arrays, out: as for :meth:`evaluate`. A state with a non-finite input gives
+                NaN (the method would refuse the batch).
+        """
+        batch, flat, extra = self._flat(arrays)
+        count = int(np.prod(batch, dtype=np.int64))
+        result = np.full((count, *shape), np.nan)
+        if count:
+            finite = np.all(np.isfinite(np.stack(flat)), axis=(0, 2))
+            per_state = bool(extra) and extra[0].ndim == 2
+            if per_state:
+                finite &= np.all(np.isfinite(extra[0]), axis=1)
+            elif extra and not np.all(np.isfinite(extra[0])):
+                finite[:] = False
+            rows = slice(None) if finite.all() else np.flatnonzero(finite)
+            method = "acceleration" if kind == "classical" else kind
+            named = ({"classical": kind == "classical"}
+                     if kind in ("acceleration", "classical") else {})
+            if extra:
+                named["p"] = extra[0][rows] if per_state else extra[0]
+            static = [x for x in (frame, reference) if x is not None]
+            if np.any(finite):
+                result[rows] = getattr(self._model, method)(*(a[rows] for a in flat), *static,
+                                                            **named)
+        return _result(result.reshape(batch + shape), dtype, out, False)
+
+    def _flat(self, arrays) -> tuple[tuple, list, tuple]:
+        """(batch, the states as (N, n) rows, (p as (k,) or (N, k),) or ()) of ``arrays``."""
+        n = self.dof
+        states = [np.asarray(a) for a in (arrays[:-1] if self.count else arrays)]
+        p = np.asarray(arrays[-1]) if self.count else None
+        batch = np.broadcast_shapes(*(a.shape[:-1] for a in states),
+                                    *(() if p is None else (p.shape[:-1],)))
+        flat = [_rows(a, batch, n) for a in states]
+        extra = () if p is None else (
+            np.ascontiguousarray(p.reshape(self.count), dtype=np.float64)
+            if p.size == self.count else _rows(p, batch, self.count),)
+        return batch, flat, extra
 
     def _refused(self, name: str, flat: list, extra: tuple, out: np.ndarray) -> None:
         """The states the kernel refused, as the frameworks' programs give them.
@@ -170,6 +205,15 @@ class HostKernels:
             return ddq
         d = self._one("tau_derivatives", [q, dq, ddq], p)
         return np.stack([-inverse @ d[0], -inverse @ d[1], inverse])
+
+
+def _result(result: np.ndarray, dtype, out: np.ndarray | None, written: bool) -> np.ndarray:
+    """``result`` in ``dtype``, or written into ``out`` (unless it is there already)."""
+    if out is not None:
+        if not written:
+            out[...] = result
+        return out
+    return result if np.dtype(dtype) == np.float64 else result.astype(dtype)
 
 
 def _rows(array: np.ndarray, batch: tuple, width: int) -> np.ndarray:

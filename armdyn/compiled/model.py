@@ -162,8 +162,8 @@ class CompiledModel:
                 dtype; their derivatives (``grad``, ``jacfwd``, ``hessian``) are ``jax.jvp``
                 of the program (``jax.custom_jvp``), at the program's speed. A state with a
                 non-finite input gives NaN; where M is not positive definite, ddq, Minv and
-                ddq_derivatives are by an LU of M, as the program's (NaN if singular). The
-                frame functions keep the program.
+                ddq_derivatives are by an LU of M, as the program's (NaN if singular). With
+                ``frames=``, the frame functions' values are the model's frame methods'.
                 Not the default: a host callback cannot be exported with ``jax.export``,
                 and on an accelerator it copies every batch to the host and back; on CPU it
                 is several times faster for batches (the guide's "Speed").

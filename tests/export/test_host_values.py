@@ -1,7 +1,7 @@
 """``to_jax(values="compiled")`` and ``to_torch(values="compiled")``: the values from armdyn's
 compiled model (one kernel call per batch), against the C model and Pinocchio, with any batch
 shape and under jit/vmap; derivatives through the program against the analytic ones; a
-parametric model's p; float32; states the kernels refuse."""
+parametric model's p; float32; states the kernels refuse; the frame functions."""
 
 from __future__ import annotations
 
@@ -378,3 +378,51 @@ def test_jax_program_barrier_takes_values_of_the_parameters_alone():
     batch, alone = jax.numpy.arange(4.0), jax.numpy.asarray(2.5)
     out = jx.program._barrier((batch, alone, batch * 2))
     assert [np.asarray(x).tolist() for x in out] == [[0, 1, 2, 3], [2.5] * 4, [0, 2, 4, 6]]
+
+
+@pytest.mark.parametrize("lang", ("jax", "torch"))
+def test_frame_functions_take_the_compiled_frames(lang):
+    """With frames=: placement, jacobian, velocity, acceleration (classical and spatial),
+    jacobian_dot, com and com_jacobian equal the compiled model's bit for bit; a NaN state
+    gives NaN; the derivative of the position is the Jacobian's linear rows (the program's
+    autodiff); a parametric model's placement moves with a joint origin in p."""
+    arm = arm_of("planar_2r")
+    dyn = arm.dynamics()
+    ns = getattr(dyn, f"to_{lang}")(frames=["link2"], values="compiled")
+    q, dq, ddq, _ = (x[:4] for x in _states("planar_2r", seed=19))
+    convert = torch.as_tensor if lang == "torch" else np.asarray
+    Q, DQ, DDQ = (convert(x) for x in (q, dq, ddq))
+    for reference in ("world", "local", "local_world_aligned"):
+        for mine, theirs in (
+                (ns.placement(Q, "link2"), dyn.placement(q, "link2")),
+                (ns.jacobian(Q, "link2", reference), dyn.jacobian(q, "link2", reference)),
+                (ns.velocity(Q, DQ, "link2", reference),
+                 dyn.velocity(q, dq, "link2", reference)),
+                (ns.acceleration(Q, DQ, DDQ, "link2", reference),
+                 dyn.acceleration(q, dq, ddq, "link2", reference)),
+                (ns.acceleration(Q, DQ, DDQ, "link2", reference, False),
+                 dyn.acceleration(q, dq, ddq, "link2", reference, False)),
+                (ns.jacobian_dot(Q, DQ, "link2", reference),
+                 dyn.jacobian_dot(q, dq, "link2", reference)),
+                (ns.com(Q), dyn.com(q)), (ns.com_jacobian(Q), dyn.com_jacobian(q))):
+            np.testing.assert_array_equal(_numpy(mine)[0], theirs, err_msg=reference)
+    with pytest.raises(InputError, match="classical=3"):
+        ns.acceleration(Q, DQ, DDQ, "link2", "world", classical=3)
+    broken = q.copy()
+    broken[1, 0] = np.nan
+    (jacobian,) = _numpy(ns.jacobian(convert(broken), "link2"))
+    assert np.isnan(jacobian[1]).all() and not np.isnan(jacobian[[0, 2, 3]]).any()
+    if lang == "jax":
+        position = jax.jacfwd(lambda x: ns.placement(x, "link2")[:3, 3])(q[0])
+    else:
+        position = torch.autograd.functional.jacobian(
+            lambda x: ns.placement(x, "link2")[:3, 3], Q[0])
+    np.testing.assert_allclose(_numpy(position)[0], dyn.jacobian(q[0], "link2")[:3],
+                               rtol=JACOBIAN_RTOL, atol=1e-14)
+    calibrated = arm.dynamics(parameters=["joint2.origin.x"])
+    nc = getattr(calibrated, f"to_{lang}")(frames=["link2"], values="compiled")
+    longer = calibrated.nominal + 0.1
+    np.testing.assert_array_equal(_numpy(nc.placement(Q, "link2", convert(longer)))[0],
+                                  calibrated.placement(q, "link2", longer))
+    assert _worst(_numpy(nc.placement(Q, "link2", convert(longer))),
+                  (calibrated.placement(q, "link2"),), RTOL) > 1.0  # p moves the frame
