@@ -10,6 +10,8 @@ model finds M not positive definite (NaN where it is singular).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from armdyn.compiled.quantities import DERIVATIVE_QUANTITIES, QUANTITIES
@@ -81,7 +83,7 @@ class HostKernels:
         """
         batch, flat, extra = self._flat(arrays)
         shape = self.shape(name)
-        count = int(np.prod(batch, dtype=np.int64))
+        count = math.prod(batch)
         if (out is not None and out.dtype == np.float64 and out.flags.c_contiguous
                 and out.shape == batch + shape):
             result, direct = out.reshape((count, *shape)), True
@@ -109,7 +111,7 @@ class HostKernels:
                 NaN (the method would refuse the batch).
         """
         batch, flat, extra = self._flat(arrays)
-        count = int(np.prod(batch, dtype=np.int64))
+        count = math.prod(batch)
         result = np.full((count, *shape), np.nan)
         if count:
             finite = np.all(np.isfinite(np.stack(flat)), axis=(0, 2))
@@ -135,8 +137,9 @@ class HostKernels:
         n = self.dof
         states = [np.asarray(a) for a in (arrays[:-1] if self.count else arrays)]
         p = np.asarray(arrays[-1]) if self.count else None
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in states),
-                                    *(() if p is None else (p.shape[:-1],)))
+        shapes = [a.shape[:-1] for a in states] + ([] if p is None else [p.shape[:-1]])
+        batch = (shapes[0] if all(shape == shapes[0] for shape in shapes)
+                 else np.broadcast_shapes(*shapes))
         flat = [_rows(a, batch, n) for a in states]
         extra = () if p is None else (
             np.ascontiguousarray(p.reshape(self.count), dtype=np.float64)

@@ -289,7 +289,11 @@ def _torch_maker(model):
             if (like.device.type != "cpu" or like.dtype not in (torch.float32, torch.float64)
                     or not _vmap_at_most(torch)):
                 return spec.program(*_program_arguments(tuple(inputs), count))
-            out = op(*inputs)
+            if not (torch.compiler.is_compiling() or torch._C._are_functorch_transforms_active()
+                    or torch.is_grad_enabled() and any(t.requires_grad for t in inputs)):
+                out = _implementation(torch, spec, inputs)  # what the op does, less its dispatch
+            else:
+                out = op(*inputs)
             if spec.blocks:
                 return out[..., 0, :, :], out[..., 1, :, :], out[..., 2, :, :]
             return out
@@ -312,16 +316,21 @@ def _vmap_at_most(torch) -> bool:
     return all(level.key() == vmap for level in retrieve_all_functorch_interpreters())
 
 
+def _implementation(torch, spec: Spec, tensors):
+    """The op's CPU implementation: the host's values on NumPy views of the tensors."""
+    dtype = tensors[0].dtype
+    result = spec.evaluate(np.float64, *(t.detach().numpy() for t in tensors))
+    out = torch.from_numpy(result)  # the NumPy array's memory, no copy
+    return out if dtype == torch.float64 else out.to(dtype)
+
+
 def _torch_op(torch, spec: Spec, count: int, namespace: str):
     """The custom op of ``spec``: ``<namespace>::<label>``."""
     names = list(spec.inputs) + (["p"] if count else [])
     schema = "(" + ", ".join(f"Tensor {n}" for n in names) + ") -> Tensor"
 
     def implementation(*tensors):
-        dtype = tensors[0].dtype
-        result = spec.evaluate(np.float64, *(t.detach().numpy() for t in tensors))
-        out = torch.from_numpy(result)  # the NumPy array's memory, no copy
-        return out if dtype == torch.float64 else out.to(dtype)
+        return _implementation(torch, spec, tensors)
 
     op = torch.library.custom_op(f"{namespace}::{spec.label}", implementation,
                                  mutates_args=(), device_types="cpu", schema=schema)
