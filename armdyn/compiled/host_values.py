@@ -12,8 +12,10 @@ one kernel call per batch, and whose derivatives are the framework's autodiff of
   ``jacrev``, ``hessian`` and ``vmap`` of them go through the program.
 - PyTorch: one ``torch.library.custom_op`` per function and model (its CPU implementation
   on NumPy views of the tensors; ``register_fake`` for ``torch.compile``, ``register_autograd``
-  whose backward is ``torch.func.vjp`` of the program, ``register_vmap`` for ``torch.func``).
-  Tensors on another device, or of a dtype other than float32 and float64, take the program.
+  whose backward is ``torch.func.vjp`` of the program, ``register_vmap`` for ``torch.func``);
+  an eager call that needs no gradient runs the implementation without the op's dispatch.
+  Tensors on another device, or of a dtype other than float32 and float64, and the
+  ``torch.func`` transforms but ``vmap``, take the program.
 
 The frame functions (``placement``, ``jacobian``, ..., ``com``; ``frames=``) take their values
 from the model's frame methods (``dyn.placement`` ...) on the states' rows, the same way.
