@@ -313,8 +313,11 @@ def _vmap_at_most(torch) -> bool:
     """
     if not torch._C._are_functorch_transforms_active():
         return True
-    from torch._functorch.pyfunctorch import retrieve_all_functorch_interpreters  # private
-    vmap = torch._C._functorch.TransformType.Vmap
+    try:  # optional: torch's private API (2.13 has it); without it, the program
+        from torch._functorch.pyfunctorch import retrieve_all_functorch_interpreters
+        vmap = torch._C._functorch.TransformType.Vmap
+    except (ImportError, AttributeError):  # pragma: no cover - this environment's torch has it
+        return False
     return all(level.key() == vmap for level in retrieve_all_functorch_interpreters())
 
 
