@@ -45,8 +45,12 @@ def derivation(request: BuildRequest):
 
 
 def module_name(request: BuildRequest) -> str:
-    """The extension module's name (unique per cache key)."""
-    return f"armdyn_model_{request.key[:20]}"
+    """The extension module's name: the same for every model.
+
+    Each loads from a file of its own, and the object of its ``wrapper.c`` is shared
+    (:data:`~armdyn.compiled.c_extension.SHARED_UNITS`).
+    """
+    return "armdyn_model"
 
 
 def _derivative_outputs(program, backend: str) -> dict:

@@ -23,6 +23,7 @@ import signal
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -30,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from armdyn.codegen.template import template_bytes
+from armdyn.compiled.disk_cache import objects_folder, read_entry, store, write_meta
 from armdyn.errors import BackendError, CompilationError, InputError
 
 if TYPE_CHECKING:  # SymEngine (65 ms) behind these: only builds import them
@@ -265,36 +267,101 @@ def build_energy_extension(program: RegressorProgram, folder: Path, module: str,
     return compile_source(energy_units(program, module), folder, compiler)
 
 
+# The unit every extension has, the same text for each (wrapper.c): its object depends only on
+# its configuration header (the model's size and family; the module's name is the same for
+# every model), so it is compiled once per configuration and kept in the cache (objects/).
+# It was 0.28 s of gcc's CPU in every build (planar 2R: half of it; UR5: a seventh).
+SHARED_UNITS = ("wrapper.c",)
+
+
 def compile_source(source: ExtensionSource, folder: Path, compiler: list[str],
                    extra: dict | None = None) -> Path:
-    """Write the headers of ``source`` into ``folder``, then :func:`compile_units` its units."""
+    """Write the headers of ``source`` into ``folder``, then :func:`compile_units` its units.
+
+    The object of :data:`SHARED_UNITS` comes from the cache when a build with the same
+    text, headers, compiler and flags made it (:func:`copy_shared_object`).
+    """
     for name, text in source.headers.items():
         (folder / name).write_text(text)
-    return compile_units(source.units, folder, source.config.module, compiler, extra)
+    return compile_units(source.units, folder, source.config.module, compiler, extra,
+                         shared={name: source.headers for name in SHARED_UNITS})
 
 
 def compile_units(units: dict[str, str], folder: Path, module: str, compiler: list[str],
-                  extra: dict | None = None) -> Path:
+                  extra: dict | None = None, shared: dict | None = None) -> Path:
     """Write, compile (in parallel) and link C translation units into the extension ``module``.
 
-    ``extra``: flags after :func:`c_flags` for some units, ``{name: flags}``.
+    ``extra``: flags after :func:`c_flags` for some units, ``{name: flags}``. ``shared``:
+    units whose object is the same for every module compiled with the same text and these
+    headers, ``{name: {header: text}}``: taken from the cache's ``objects/`` when there,
+    else compiled and kept there.
 
     Raises:
         CompilationError: the compiler or the linker failed.
     """
     includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}"]
-    commands = []
+    commands, kept = [], []
     for name, text in units.items():
         source = folder / name
         source.write_text(text)
         large = LARGE_UNIT_FLAGS if text.count("\n") > LARGE_UNIT_LINES else ()
-        commands.append([*compiler, *c_flags(), *(extra or {}).get(name, ()), *large,
-                         *includes, "-c", str(source), "-o", str(source.with_suffix(".o"))])
+        flags = [*compiler, *c_flags(), *(extra or {}).get(name, ()), *large, *includes]
+        target = source.with_suffix(".o")
+        if shared and name in shared:
+            key = object_key(flags, text, shared[name])
+            if copy_shared_object(key, target):
+                continue
+            kept.append((key, target))
+        commands.append([*flags, "-c", str(source), "-o", str(target)])
     _run_all(commands, "C compilation")
+    for key, target in kept:
+        keep_shared_object(key, target)
     target = folder / f"{module}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
     _run_all([[*compiler, *link_flags(), *(str((folder / n).with_suffix(".o")) for n in units),
                "-o", str(target), "-lm"]], "linking")
     return target
+
+
+def object_key(command: list[str], text: str, headers: dict[str, str]) -> str:
+    """The cache key of a shared unit's object.
+
+    Its text, its headers, the command (compiler, flags, include folders), and the NumPy and
+    Python it is built against; as for the models' entries, not the compiler's version (C
+    objects of one ABI link together).
+    """
+    document = [text, sorted(headers.items()), command, np.__version__, sys.version,
+                sysconfig.get_platform()]
+    return hashlib.sha256(repr(document).encode()).hexdigest()[:32]
+
+
+def copy_shared_object(key: str, target: Path) -> bool:
+    """Copy the kept object ``key`` to ``target``; False when the cache has none (or is off)."""
+    root = objects_folder()
+    if root is None:
+        return False
+    found = read_entry(root / key, lambda meta: meta.get("key") == key, lambda path: path)
+    if found is None:
+        return False
+    try:
+        shutil.copyfile(found, target)
+    except OSError:
+        return False
+    return True
+
+
+def keep_shared_object(key: str, built: Path) -> None:
+    """Keep a shared unit's object in the cache (nothing when the cache is off or read-only)."""
+    root = objects_folder()
+    if root is None:
+        return
+    try:
+        with tempfile.TemporaryDirectory(prefix=".armdyn-object-", dir=root) as scratch:
+            folder = Path(scratch)
+            shutil.copyfile(built, folder / "unit.o")
+            write_meta(folder, folder / "unit.o", {"key": key})
+            store(folder, root / key, {})
+    except OSError:  # only a cache: the build goes on without keeping it
+        pass
 
 
 def _run_all(commands: list[list[str]], what: str) -> None:
@@ -351,13 +418,33 @@ def _summary(output: str, status: int) -> str:
     return line if len(line) <= 200 else line[:197] + "..."
 
 
+def import_name(path: Path, module: str) -> str:
+    """The name the extension ``module`` at ``path`` is imported as (unique per file).
+
+    ``module`` in a package named after the file: the symbol CPython looks its
+    initialisation up by is ``module``'s (the part after the last dot).
+    CPython keeps the single-phase extensions it has loaded by file and name; loaded from
+    that file again (a model's memo cleared, its cache entry read once more), the module is
+    rebuilt into ``sys.modules[name]``. Were that name ``armdyn_model`` for every file, it
+    would overwrite the functions of the model loaded last with this file's.
+    """
+    digest = hashlib.sha256(str(path).encode()).hexdigest()[:20]
+    return f"armdyn_file_{digest}.{module}"
+
+
 def load_extension(path: Path, module: str) -> ModuleType:
     """Import the built extension at ``path`` and set its batch threads.
+
+    It is imported as ``module`` inside a package name of its own file
+    (:func:`import_name`): every model's module is named ``armdyn_model``, and CPython,
+    importing a single-phase extension again from a file it has loaded before, fills
+    whichever module ``sys.modules`` holds under the name it is imported as. One name per
+    file keeps that module the file's own.
 
     Raises:
         BackendError: ``path`` is not an extension module Python can load.
     """
-    spec = importlib.util.spec_from_file_location(module, path)
+    spec = importlib.util.spec_from_file_location(import_name(path, module), path)
     if spec is None or spec.loader is None:
         raise BackendError(f"{path}: not an extension module Python can load; delete the "
                            "cache entry (ARMDYN_CACHE_DIR) to rebuild it")

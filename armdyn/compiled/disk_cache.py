@@ -5,9 +5,10 @@ folder per build request under ``models/``, named by its key (which the chain's 
 backend, the method and the armdyn version determine; parsed chains are under ``chains/``,
 see :mod:`armdyn.loading`). Entries are written to a temporary folder and renamed into place, so
 concurrent builders never see a half-written entry; an entry whose checksum or loading fails
-is evicted and rebuilt. Processes building the same entry at once take its lock in turn
-(``locks/``, an advisory ``flock`` released when the process ends), so the later ones load
-what the first built.
+is evicted and rebuilt. Objects every model's extension shares (its ``wrapper.c``, compiled
+once per configuration) are entries of ``objects/``. Processes building the same entry at
+once take its lock in turn (``locks/``, an advisory ``flock`` released when the process
+ends), so the later ones load what the first built.
 """
 
 from __future__ import annotations
@@ -35,6 +36,18 @@ def models_folder() -> Path | None:
     """The cache's ``models/`` folder, or None when the cache is off."""
     root = cache_dir()
     return root / "models" if root is not None else None
+
+
+def objects_folder() -> Path | None:
+    """The cache's ``objects/`` folder (compiled units models share), or None.
+
+    None: the cache is off or cannot be written.
+    """
+    root = cache_dir()
+    if root is None:
+        return None
+    folder = root / "objects"
+    return folder if cache_writable(folder) else None
 
 
 def file_sha256(path: Path) -> str:

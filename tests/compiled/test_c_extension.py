@@ -139,3 +139,75 @@ def test_concurrent_cold_loads_compile_once(fake_cc, monkeypatch):
     assert len(units) == 1, units
     assert sum(not d.from_cache for d in results) == 1
     assert isinstance(results[0], armdyn.compiled.Dynamics)
+
+
+def _heavier(tmp_path, factor: float):
+    """planar_2r with its first link's mass multiplied (the same size and functions)."""
+    from conftest import urdf_path
+
+    text = urdf_path("planar_2r").read_text()
+    assert text.count('<mass value="1.0"/>') == 1
+    path = tmp_path / f"heavier_{factor}.urdf"
+    path.write_text(text.replace('<mass value="1.0"/>', f'<mass value="{factor}"/>'))
+    return armdyn.load_urdf(path)
+
+
+def test_the_wrapper_is_compiled_once_for_models_of_one_size(fake_cc, tmp_path):
+    """Two models of the same size and family compile wrapper.c once (its object is kept in
+    the cache's objects/); both modules, of one name, load in one process and give their own
+    M, Pinocchio's."""
+    from armdyn.checks.reference import PinocchioReference
+
+    arms = [arm_of("planar_2r"), _heavier(tmp_path, 2.0)]
+    models = [compile_module.compile_dynamics(arm.chain, backend="c") for arm in arms]
+    wrappers = [line for line in fake_cc.read_text().splitlines() if "wrapper.c" in line]
+    assert len(wrappers) == 1, wrappers
+    assert len(list((tmp_path / "cache" / "objects").iterdir())) == 1
+    q = np.array([0.3, -0.7])
+    for arm, model in zip(arms, models):
+        np.testing.assert_allclose(model.M(q), PinocchioReference(arm).M(q), rtol=1e-12)
+    assert not np.allclose(models[0].M(q), models[1].M(q))
+
+
+def test_a_corrupt_kept_wrapper_object_is_compiled_again(fake_cc, tmp_path):
+    """A kept object whose bytes changed (its checksum fails) is evicted and compiled again,
+    never linked."""
+    from armdyn.checks.reference import PinocchioReference
+
+    compile_module.compile_dynamics(arm_of("planar_2r").chain, backend="c")
+    (entry,) = (tmp_path / "cache" / "objects").iterdir()
+    (entry / "unit.o").write_bytes(b"not an object file")
+    arm = _heavier(tmp_path, 3.0)
+    model = compile_module.compile_dynamics(arm.chain, backend="c")
+    wrappers = [line for line in fake_cc.read_text().splitlines() if "wrapper.c" in line]
+    assert len(wrappers) == 2, wrappers
+    q = np.array([0.3, -0.7])
+    np.testing.assert_allclose(model.M(q), PinocchioReference(arm).M(q), rtol=1e-12)
+
+
+def test_a_module_loaded_again_from_its_file_leaves_the_others_alone(fake_cc):
+    """A model loaded a second time from its cache file (the memo cleared, as the tests'
+    fixtures do) gives the other models' modules back untouched: a parametric model made
+    afterwards from the memo still takes p (CPython re-imports a single-phase extension it
+    has seen at that file into whatever module its name finds in sys.modules)."""
+    arm = arm_of("planar_2r")
+    q = np.array([0.3, 0.4])
+    compile_module.compile_dynamics(arm.chain, backend="c")  # built: loaded from scratch
+    plain_keys = set(compile_module._loaded)
+    for key in plain_keys:
+        del compile_module._loaded[key]
+    plain = compile_module.compile_dynamics(arm.chain, backend="c")  # its cache file
+    expected = plain.g(q)
+    space = arm.parameter_space
+    heavier = compile_module.compile_dynamics(arm.chain, backend="c", space=space,
+                                              parameters=["link2.mass"])
+    wanted = heavier.g(q, [1.0])
+    for key in plain_keys:
+        del compile_module._loaded[key]
+    again = compile_module.compile_dynamics(arm.chain, backend="c")  # that file again
+    np.testing.assert_array_equal(again.g(q), expected)
+    from_memo = compile_module.compile_dynamics(arm.chain, backend="c", space=space,
+                                                parameters=["link2.mass"])
+    np.testing.assert_array_equal(from_memo.g(q, [1.0]), wanted)
+    np.testing.assert_array_equal(heavier.g(q, [1.0]), wanted)
+    assert not np.array_equal(wanted, expected)
