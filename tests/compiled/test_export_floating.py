@@ -10,6 +10,7 @@ not a copy.
 from __future__ import annotations
 
 import ctypes
+import functools
 import shutil
 import subprocess
 
@@ -37,6 +38,7 @@ BASE = ('<link name="base"><inertial><origin xyz="0.02 -0.01 0.03" rpy="0.4 -0.2
         'iyz="0.001" izz="0.04"/></inertial></link>')
 
 
+@functools.lru_cache(maxsize=None)  # solo12's export compiled once per language (~5 s each)
 def _compile(folder, language):
     library = folder / f"libarm-{language}.so"
     if LANGUAGES[language]()[0] is None:
