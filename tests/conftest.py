@@ -20,6 +20,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 URDF_DIR = REPO / "urdf"
+# The armature of tests/data/mixed_joints.urdf (j1..j4) that its tests with joint terms share:
+# joint terms are compiled into the model as constants, so with the URDF's friction this is
+# one model (and one set of derivatives) for all of them.
+MIXED_ARMATURE = (0.05, 0.4, 0.02, 0.01)
 
 # Set before armdyn compiles anything: a fresh cache for the whole session, so that every
 # run exercises derivation and compilation from scratch once, and removed at the end.

@@ -11,7 +11,7 @@ import pytest
 
 import armdyn
 from armdyn.cli import main
-from conftest import REPO
+from conftest import MIXED_ARMATURE, REPO
 
 MIXED = str(REPO / "tests" / "data" / "mixed_joints.urdf")
 
@@ -28,7 +28,7 @@ def test_note_on_left_out_dynamics(capsys, monkeypatch, tmp_path, argv):
 # validate, export, snapshot, check, derive, bench take the model's joint terms as identify
 # does (issue 24, item 5): the URDF's <dynamics> for viscous and Coulomb friction, the
 # armature from the joint-terms file armdyn identify writes beside its URDF.
-ARMATURE = {"j1": 0.05, "j2": 0.4, "j3": 0.02, "j4": 0.01}
+ARMATURE = dict(zip(("j1", "j2", "j3", "j4"), MIXED_ARMATURE))
 ALL = "armature,viscous,coulomb"
 
 

@@ -13,7 +13,7 @@ import armdyn
 from armdyn.checks.reference import PinocchioReference
 from armdyn.errors import InputError
 from armdyn.urdf.joint_terms import JointTerms, left_out_note
-from conftest import REPO, arm_of, random_states
+from conftest import MIXED_ARMATURE, REPO, arm_of, random_states
 
 MIXED = REPO / "tests" / "data" / "mixed_joints.urdf"
 
@@ -64,7 +64,8 @@ def test_friction_closed_form(backend):
 def test_regressor_of_joint_terms():
     """Y @ π = τ with the joint terms' columns and values appended."""
     arm = armdyn.load_urdf(MIXED, tip="l4")
-    choice = {"armature": [0.1, 0.2, 0.3, 0.4], "viscous": "urdf", "coulomb": {"j3": 0.25}}
+    # the URDF's Coulomb friction given joint by joint (the model the other tests build)
+    choice = {"armature": list(MIXED_ARMATURE), "viscous": "urdf", "coulomb": {"j1": 1.5}}
     dyn = arm.dynamics(joint_terms=choice)
     pi, names = arm.inertial_parameters(choice)
     assert names[40:] == [f"{j}.{kind}" for kind in ("armature", "viscous", "coulomb")
@@ -106,7 +107,7 @@ def test_left_out_note():
 def test_derivatives_with_joint_terms(backend):
     """∂τ/∂dq includes fv (∂ sign(dq)/∂dq = 0 away from dq = 0), ∂τ/∂ddq = M + diag(Ia)."""
     arm = armdyn.load_urdf(MIXED, tip="l4")
-    dyn = arm.dynamics(backend=backend, joint_terms={"armature": [0.1, 0.2, 0.3, 0.4],
+    dyn = arm.dynamics(backend=backend, joint_terms={"armature": list(MIXED_ARMATURE),
                                                      "viscous": "urdf", "coulomb": "urdf"})
     q, dq, ddq = np.array([0.1, 0.2, 0.3, 0.4]), np.array([0.5, -0.4, 0.3, 0.2]), np.ones(4)
     _, tau_dq, M = dyn.tau_derivatives(q, dq, ddq)
@@ -116,7 +117,7 @@ def test_derivatives_with_joint_terms(backend):
     np.testing.assert_allclose(tau_dq, central, rtol=0, atol=1e-7)
     np.testing.assert_allclose(M, dyn.M(q), rtol=0, atol=1e-14)  # armature included
     np.testing.assert_allclose(np.diag(M - arm.dynamics(backend=backend).M(q)),
-                               [0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-14)
+                               MIXED_ARMATURE, rtol=0, atol=1e-14)
     rigid = arm.dynamics(backend=backend)
     np.testing.assert_allclose(tau_dq - rigid.tau_derivatives(q, dq, ddq)[1],
                                np.diag(dyn.joint_terms.viscous), rtol=0, atol=1e-12)

@@ -18,7 +18,7 @@ from armdyn.checks.parametric import parameter_references
 from armdyn.checks.reference import PinocchioReference
 from armdyn.description import Inertia, body_parameters
 from armdyn.errors import InputError
-from conftest import URDF_DIR, arm_of, random_states
+from conftest import MIXED_ARMATURE, URDF_DIR, arm_of, random_states
 
 pytestmark = MARKS
 
@@ -253,7 +253,7 @@ def test_jax_recursive_mass_matrix_and_tau_with_joint_terms():
     import inspect
 
     arm = armdyn.load_urdf(URDF_DIR.parent / "tests" / "data" / "mixed_joints.urdf", tip="l4")
-    terms = {"armature": np.linspace(0.05, 0.4, arm.dof), "viscous": "urdf", "coulomb": "urdf"}
+    terms = {"armature": MIXED_ARMATURE, "viscous": "urdf", "coulomb": "urdf"}
     dyn = arm.dynamics(joint_terms=terms)
     assert dyn.joint_terms.armature and dyn.joint_terms.coulomb
     ns = dyn.to_jax()
