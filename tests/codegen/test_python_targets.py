@@ -30,8 +30,8 @@ def test_barriers_change_no_value(monkeypatch):
     """Barriers every 2 statements (each passing the values used later) give the same bits as
     none: the live values are passed on, none lost."""
     jax.load()  # in float64 before the exported modules run
-    model = python_module.PythonModel(arm_of("design_arm").chain)
-    q, dq, ddq = random_states(arm_of("design_arm"), 2, seed=1)
+    model = python_module.PythonModel(arm_of("planar_2r").chain)
+    q, dq, ddq = random_states(arm_of("planar_2r"), 2, seed=1)
     modules = []
     for every in (0, 2):
         monkeypatch.setitem(TARGETS, "jax", dataclasses.replace(TARGETS["jax"],
