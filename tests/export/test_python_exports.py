@@ -34,16 +34,22 @@ JAX_SKIPS = {("test_every_function_matches_the_c_model", "panda"),
              ("test_autodiff_jacobians_equal_the_analytic_derivatives", "design_arm")}
 
 
-# JAX's one long case left: a slow test, run by .ci/run as its own step (pytest -m slow).
-JAX_SLOW = {("test_autodiff_jacobians_equal_the_analytic_derivatives", "ur5")}
+# JAX's long cases left: slow tests, run by .ci/run as their own step (pytest -m slow). UR5's
+# ten functions (~15 s: a jit compile each) are checked in the README's command on a 2-joint
+# arm (JAX_SMALL: the same printer and recursion, compiled in a third of the time).
+JAX_SLOW = {("test_autodiff_jacobians_equal_the_analytic_derivatives", "ur5"),
+            ("test_every_function_matches_the_c_model", "ur5")}
+JAX_SMALL = {"test_every_function_matches_the_c_model": "planar_2r"}
 
 
 def _robots_for(test: str) -> list:
-    return [pytest.param(lang, robot, marks=pytest.mark.skip(
-                reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
-                if lang == "jax" and (test, robot) in JAX_SKIPS
-                else pytest.mark.slow if lang == "jax" and (test, robot) in JAX_SLOW else ())
-            for lang in LANGS for robot in ROBOTS]
+    small = [pytest.param("jax", JAX_SMALL[test])] if test in JAX_SMALL else []
+    return small + [
+        pytest.param(lang, robot, marks=pytest.mark.skip(
+            reason="JAX's op-by-op cost: this arm is covered by PyTorch and CasADi here")
+            if lang == "jax" and (test, robot) in JAX_SKIPS
+            else pytest.mark.slow if lang == "jax" and (test, robot) in JAX_SLOW else ())
+        for lang in LANGS for robot in ROBOTS]
 # Both sides evaluate the same programs in float64: agreement is round-off (relative to each
 # block's largest entry).
 RTOL = 1e-12
