@@ -63,7 +63,10 @@ def floating_arm(robot: str, root_joint: str):
 
 
 @pytest.mark.parametrize("robot, root_joint, backend", [
-    ("solo12", "free-flyer", "c"), ("panda", "free-flyer", "numpy"),
+    # Panda on NumPy (~10 s of CPU: every frame's program derived and run in NumPy) is slow,
+    # run by .ci/run's own step; the random tree checks the same free flyer on NumPy here.
+    ("solo12", "free-flyer", "c"),
+    pytest.param("panda", "free-flyer", "numpy", marks=pytest.mark.slow),
     ("tree0", "free-flyer", "numpy"), ("tree1", "planar", "numpy"),
     ("design_arm", "planar", "numpy")])
 def test_every_frame_quantity_against_pinocchio(robot, root_joint, backend):
