@@ -127,8 +127,12 @@ def test_every_function_matches_the_c_model(lang, robot):
         assert _worst(mine, theirs, rtol) <= 1.0, name
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("lang", LANGS)
+# JAX against Pinocchio on the design arm and Panda (~4.5 s each: jit compiles of 6- and
+# 7-joint programs) in .ci/run's slow step; UR5 here, and PyTorch and CasADi (the same printed
+# programs) on all three.
+@pytest.mark.parametrize(("lang", "robot"), [
+    pytest.param(lang, robot, marks=pytest.mark.slow if lang == "jax" and robot != "ur5" else ())
+    for lang in LANGS for robot in ROBOTS])
 def test_model_functions_match_pinocchio(lang, robot):
     """M, C, g, τ (rnea) and ddq (aba) against Pinocchio state by state; a wrong state's
     reference is told apart."""
@@ -204,10 +208,12 @@ def _mass_columns(arm, names):
 @pytest.mark.parametrize("lang", LANGS)
 def test_gradient_in_the_masses_is_the_regressor(lang):
     """∂τ/∂m of a parametric model (autodiff through p) equals Y ∂π/∂m, the plain model's
-    regressor; p at other values than the URDF's."""
-    arm = arm_of("design_arm")
+    regressor; p at other values than the URDF's. JAX on planar_2r (the printer's path is the
+    same; its jit compiles of the 6-joint arm's derivatives took ~6 s)."""
+    robot = "planar_2r" if lang == "jax" else "design_arm"
+    arm = arm_of(robot)
     names = tuple(f"{body.links[0]}.mass" for body in arm.chain.bodies)
-    dyn, ns = exported("design_arm", lang, names)
+    dyn, ns = exported(robot, lang, names)
     regressor = arm.dynamics().regressor
     columns = _mass_columns(arm, names)
     q, dq, ddq = random_states(arm, 2, seed=5)  # hand-picked states (limits), then random
