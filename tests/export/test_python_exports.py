@@ -64,6 +64,11 @@ FUNCTIONS = ("M", "C", "g", "tau", "ddq", "Minv", "tau_derivatives", "ddq_deriva
 AMPLIFIED = ("ddq", "Minv", "ddq_derivatives")
 
 
+# UR5's parametric model of these tests (its payload, centres of mass and gravity): one build
+# and one module per language for the value, shape and naming checks alike.
+UR5_PARAMETERS = ("tool0.mass", "*.com.*", "gravity.*")
+
+
 @functools.lru_cache(maxsize=None)
 def exported(robot: str, lang: str, parameters: tuple = ()):
     arm = arm_of(robot)
@@ -230,8 +235,7 @@ def test_parametric_functions_match_pinocchio_at_other_values(lang):
     """UR5 with its payload, centres of mass and gravity as p: τ, M and ddq at random physical
     values equal Pinocchio's on the URDF with those values written in."""
     arm = arm_of("ur5")
-    parameters = ("tool0.mass", "*.com.*", "gravity.*")
-    dyn, ns = exported("ur5", lang, parameters)
+    dyn, ns = exported("ur5", lang, UR5_PARAMETERS)
     references, values = parameter_references(arm, dyn.parameter_map, sets=3, seed=2)
     q, dq, ddq = (x[-1:] for x in random_states(arm, 1, seed=9))  # a random state
     for reference, p in zip(references[1:], values[1:]):
@@ -304,7 +308,7 @@ def test_wrong_shapes_and_dtypes_are_refused(lang):
     """A state of the wrong length, states of different shapes or dtypes, p of a wrong shape:
     armdyn's InputError naming the argument, never a broadcast."""
     _, ns = exported("ur5", lang)
-    _, parametric = exported("ur5", lang, ("tool0.mass", "gravity.z"))
+    dyn, parametric = exported("ur5", lang, UR5_PARAMETERS)
     convert = torch.as_tensor if lang == "torch" else jax.numpy.asarray
     q = convert(np.zeros(6))
     with pytest.raises(InputError, match=r"q: shape \(5,\); give shape \(\.\.\., 6\)"):
@@ -313,7 +317,7 @@ def test_wrong_shapes_and_dtypes_are_refused(lang):
         ns.C(q, convert(np.zeros((3, 6))))
     with pytest.raises(InputError, match="ddq: dtype .*float32"):
         ns.tau(q, q, convert(np.zeros(6, dtype=np.float32)))
-    with pytest.raises(InputError, match=r"p: shape \(3,\); give \(2,\)"):
+    with pytest.raises(InputError, match=rf"p: shape \(3,\); give \({len(dyn.parameters)},\)"):
         parametric.tau(q, q, q, convert(np.zeros(3)))
     assert parametric.tau(q, q, q).shape == (6,)  # p=None: the nominal values
 
@@ -322,7 +326,7 @@ def test_casadi_functions_have_named_inputs_and_outputs():
     """The CasADi functions are SX Functions with the argument names; a parametric one takes p
     last; a wrong size is CasADi's own error."""
     _, ns = exported("ur5", "casadi")
-    _, parametric = exported("ur5", "casadi", ("tool0.mass", "gravity.z"))
+    _, parametric = exported("ur5", "casadi", UR5_PARAMETERS)
     assert ns.tau.name_in() == ["q", "dq", "ddq"] and ns.tau.name_out() == ["tau"]
     assert ns.tau_derivatives.name_out() == ["dtau_dq", "dtau_ddq", "M"]
     assert parametric.ddq.name_in() == ["q", "dq", "tau", "p"]
