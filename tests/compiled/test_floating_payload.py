@@ -39,7 +39,9 @@ def test_a_floating_robot_holds_a_payload(frame):
     model.appendBodyToJoint(model.frames[i].parentJoint, inertia, model.frames[i].placement)
     data = model.createData()
     reference = PinocchioReference(arm)
-    dyn, plain = held.dynamics(), arm.dynamics()
+    # the held model on the NumPy backend: what is checked is the payload's body (the C build
+    # of solo12 is the plain model's, shared with the other floating tests), ~6 s less each
+    dyn, plain = held.dynamics(backend="numpy"), arm.dynamics()
     rng = np.random.default_rng(3)
     for s in range(4):
         quaternion = rng.normal(size=4)
