@@ -98,7 +98,9 @@ def test_check_finds_a_changed_base_mass(solo, tmp_path):
     edited = text[:mass] + '<mass value="2.0"' + text[end:]
     urdf = tmp_path / "solo12.urdf"
     urdf.write_text(edited)
-    result = check_urdf(urdf, solo["path"])
+    # the edited robot on the NumPy backend: the check's comparison is what is tested, not a
+    # C build of a solo12 no other test uses (~5 s)
+    result = check_urdf(urdf, solo["path"], backend="numpy")
     assert not result.passed
     assert any(c.kind == "mass" and c.link == "base_link" for c in result.changes), \
         result.message()
