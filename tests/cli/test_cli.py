@@ -70,7 +70,10 @@ def test_validate_without_derivatives_builds_only_the_model(capsys, monkeypatch)
 def test_validate_robot_by_name(capsys):
     """--robot takes an example-robot-data robot, modelled whole with no options (Panda: the
     7-DoF arm and its two fingers, as Pinocchio's model of the URDF)."""
-    code, out, _ = run(capsys, "validate", "--robot", "panda", "--samples", "5")
+    # NumPy: what is checked is the named robot modelled whole (its 9-joint C build, model
+    # and derivatives, ~10 s, was used by no other test)
+    code, out, _ = run(capsys, "validate", "--robot", "panda", "--samples", "5", "--backend",
+                       "numpy")
     assert code == 0 and "panda (9 joints" in out
 
 
