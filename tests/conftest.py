@@ -36,16 +36,6 @@ if not _SESSION_CACHE:
     os.environ["ARMDYN_TEST_SESSION_CACHE"] = _SESSION_CACHE
     atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
 os.environ["ARMDYN_CACHE_DIR"] = _SESSION_CACHE
-# JAX's compiled programs kept for the session too (an empty folder of its own, removed at the
-# end): the export tests, the docs' pages and the examples compile the same programs in
-# several modules and processes (both workers, the written modules' subprocesses), and XLA
-# then compiles each once. The workers inherit it from their controller's environment.
-if not os.environ.get("PYTEST_XDIST_WORKER") and "JAX_COMPILATION_CACHE_DIR" not in os.environ:
-    _JAX_CACHE = tempfile.mkdtemp(prefix="armdyn-test-jax-")
-    atexit.register(shutil.rmtree, _JAX_CACHE, ignore_errors=True)
-    os.environ.update(JAX_COMPILATION_CACHE_DIR=_JAX_CACHE,
-                      JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
-                      JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0")
 
 # Arms of this repository, and of example-robot-data (loader name, tip link).
 LOCAL_ARMS = ("design_arm", "pendulum", "planar_2r")
