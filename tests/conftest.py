@@ -54,6 +54,26 @@ REAL_ARMS = {
 MAX_WORKERS = 4
 
 
+# Tests measured over ~4 s each (tests/long_tests.txt, node ids): marked slow, as those
+# marked in their own file are (tests/test_long_tests.py checks that each names a test).
+LONG_TESTS = REPO / "tests" / "long_tests.txt"
+
+
+def long_tests() -> set[str]:
+    """The node ids of tests/long_tests.txt (comments and blank lines skipped)."""
+    lines = (line.split("#", 1)[0].strip() for line in LONG_TESTS.read_text().splitlines())
+    return {line for line in lines if line}
+
+
+@pytest.hookimpl(tryfirst=True)  # before "-m 'not slow'" deselects by the marks
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of :data:`LONG_TESTS` slow."""
+    chosen = long_tests()
+    for item in items:
+        if item.nodeid in chosen:
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_xdist_auto_num_workers(config):
     """How many workers ``-n auto`` starts: the cores this process may use, at most 4."""
     return max(1, min(MAX_WORKERS, len(os.sched_getaffinity(0))

@@ -24,7 +24,7 @@ from armdyn.description import JointTerms, ParameterMap, ParameterSpace
 from armdyn.errors import InputError
 
 # Bump when generated code changes, so old cache entries are not reused.
-CODEGEN_VERSION = "16"
+CODEGEN_VERSION = "17"
 BACKENDS = ("c", "llvm", "numpy")
 # The families of kernels a request can name (each built apart, when first asked for, so that
 # M, C, g and τ cost nothing more).
