@@ -114,12 +114,8 @@ class HostKernels:
         count = math.prod(batch)
         result = np.full((count, *shape), np.nan)
         if count:
-            finite = np.all(np.isfinite(np.stack(flat)), axis=(0, 2))
+            finite = _finite_states(flat, extra)
             per_state = bool(extra) and extra[0].ndim == 2
-            if per_state:
-                finite &= np.all(np.isfinite(extra[0]), axis=1)
-            elif extra and not np.all(np.isfinite(extra[0])):
-                finite[:] = False
             rows = slice(None) if finite.all() else np.flatnonzero(finite)
             method = "acceleration" if kind == "classical" else kind
             named = ({"classical": kind == "classical"}
@@ -152,12 +148,8 @@ class HostKernels:
         NaN for a state with a non-finite input (or parameter); where M is not positive
         definite (``ddq``, ``Minv``, ``ddq_derivatives``), M⁻¹ by NumPy's LU.
         """
-        finite = np.all(np.isfinite(np.stack(flat)), axis=(0, 2))
+        finite = _finite_states(flat, extra)
         per_state = bool(extra) and extra[0].ndim == 2
-        if per_state:
-            finite &= np.all(np.isfinite(extra[0]), axis=1)
-        elif extra and not np.all(np.isfinite(extra[0])):
-            finite[:] = False
         out[~finite] = np.nan
         rows = np.flatnonzero(finite)
         if not rows.size:
@@ -227,3 +219,13 @@ def _rows(array: np.ndarray, batch: tuple, width: int) -> np.ndarray:
 
 
 __all__ = ["HostKernels"]
+
+
+def _finite_states(flat: list, extra: tuple) -> np.ndarray:
+    """Per state (row of ``flat``), whether its inputs and its parameters are all finite."""
+    finite = np.all(np.isfinite(np.stack(flat)), axis=(0, 2))
+    if extra and extra[0].ndim == 2:  # a set of parameters per state
+        finite &= np.all(np.isfinite(extra[0]), axis=1)
+    elif extra and not np.all(np.isfinite(extra[0])):
+        finite[:] = False
+    return finite

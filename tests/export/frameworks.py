@@ -24,3 +24,15 @@ def frameworks_loaded():
     """JAX (in float64), CasADi and PyTorch imported before a test runs exported code."""
     for module in (jax, ca, torch):
         module.load()
+
+
+def function_arguments(name, q, dq, ddq, tau):
+    """The inputs of the model function ``name`` among the state's arrays."""
+    return {"M": (q,), "C": (q, dq), "g": (q,), "tau": (q, dq, ddq), "ddq": (q, dq, tau),
+            "Minv": (q,), "tau_derivatives": (q, dq, ddq), "ddq_derivatives": (q, dq, tau),
+            "g_derivative": (q,), "regressor": (q, dq, ddq)}[name]
+
+
+def result_blocks(value) -> tuple:
+    """A function's result as a tuple of blocks (one block: a tuple of one)."""
+    return tuple(value) if isinstance(value, (tuple, list)) else (value,)

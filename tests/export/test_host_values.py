@@ -10,7 +10,14 @@ import time
 
 import numpy as np
 import pytest
-from frameworks import MARKS, frameworks_loaded, jax, torch  # noqa: F401 (autouse)
+from frameworks import (  # noqa: F401 (frameworks_loaded: autouse)
+    MARKS,
+    frameworks_loaded,
+    function_arguments,
+    jax,
+    result_blocks,
+    torch,
+)
 
 from armdyn.checks.parametric import parameter_references
 from armdyn.checks.reference import PinocchioReference
@@ -45,19 +52,9 @@ def hosted(robot: str, lang: str, parameters: tuple = ()):
     return dyn, getattr(dyn, f"to_{lang}")(values="compiled")
 
 
-def _arguments(name, q, dq, ddq, tau):
-    return {"M": (q,), "C": (q, dq), "g": (q,), "tau": (q, dq, ddq), "ddq": (q, dq, tau),
-            "Minv": (q,), "tau_derivatives": (q, dq, ddq), "ddq_derivatives": (q, dq, tau),
-            "g_derivative": (q,), "regressor": (q, dq, ddq)}[name]
-
-
-def _blocks(value) -> tuple:
-    return tuple(value) if isinstance(value, (tuple, list)) else (value,)
-
-
 def _numpy(value) -> tuple:
     return tuple(b.detach().numpy() if hasattr(b, "detach") else np.asarray(b)
-                 for b in _blocks(value))
+                 for b in result_blocks(value))
 
 
 def _worst(mine, theirs, rtol):
@@ -91,8 +88,8 @@ def test_jax_values_are_the_compiled_models_for_every_batch_shape():
     dyn, jx = hosted("design_arm", "jax")
     q, dq, ddq, tau = _states()
     for name in HOSTED:
-        arguments = _arguments(name, q, dq, ddq, tau)
-        expected = _blocks(getattr(dyn, name)(*arguments))
+        arguments = function_arguments(name, q, dq, ddq, tau)
+        expected = result_blocks(getattr(dyn, name)(*arguments))
         function = getattr(jx, name)
         transformed = [function, jax.jit(jax.vmap(function))]
         if name in ("tau", "tau_derivatives"):  # each transformation compiles: two functions
@@ -123,7 +120,7 @@ def test_jax_values_match_pinocchio():
                 "ddq": [reference.ddq(*s) for s in zip(q, dq, tau)]}
     kappa = max(np.linalg.cond(m) for m in expected["M"])
     for name, values in expected.items():
-        (mine,) = _numpy(jax.jit(jax.vmap(getattr(jx, name)))(*_arguments(name, q, dq, ddq,
+        (mine,) = _numpy(jax.jit(jax.vmap(getattr(jx, name)))(*function_arguments(name, q, dq, ddq,
                                                                          tau)))
         rtol = max(RTOL, CONDITION_FACTOR * np.finfo(float).eps * kappa) if name == "ddq" \
             else RTOL
@@ -221,9 +218,9 @@ def test_jax_refused_states_give_what_the_program_gives():
     q, dq, ddq, tau = _states()
     q[3, 2] = np.nan
     for name in ("M", "tau", "ddq", "ddq_derivatives"):
-        arguments = _arguments(name, q, dq, ddq, tau)
+        arguments = function_arguments(name, q, dq, ddq, tau)
         for block, expected in zip(_numpy(jax.jit(getattr(jx, name))(*arguments)),
-                                   _blocks(getattr(dyn, name)(*(a[:3] for a in arguments)))):
+                                   result_blocks(getattr(dyn, name)(*(a[:3] for a in arguments)))):
             assert np.isnan(block[3]).all(), name
             np.testing.assert_array_equal(block[:3], expected)
     heavy, jp = hosted("planar_2r", "jax", PARAMETERS)
@@ -250,8 +247,8 @@ def test_torch_values_are_the_compiled_models_for_every_batch_shape():
     dyn, tx = hosted("design_arm", "torch")
     q, dq, ddq, tau = _states()
     for name in HOSTED:
-        arguments = _arguments(name, q, dq, ddq, tau)
-        expected = _blocks(getattr(dyn, name)(*arguments))
+        arguments = function_arguments(name, q, dq, ddq, tau)
+        expected = result_blocks(getattr(dyn, name)(*arguments))
         function = getattr(tx, name)
         for got in (function(*_tensors(*arguments)),
                     torch.func.vmap(function)(*_tensors(*arguments))):
@@ -259,7 +256,7 @@ def test_torch_values_are_the_compiled_models_for_every_batch_shape():
                 np.testing.assert_array_equal(mine, theirs, err_msg=name)
         nested = _numpy(function(*_tensors(*(a.reshape(2, 4, -1) for a in arguments))))
         single = function(*_tensors(*(a[5] for a in arguments)))
-        for mine, one, theirs in zip(nested, _blocks(single), expected):
+        for mine, one, theirs in zip(nested, result_blocks(single), expected):
             np.testing.assert_array_equal(mine, theirs.reshape(2, 4, *theirs.shape[1:]))
             np.testing.assert_array_equal(one.numpy(), theirs[5])
             assert one.dtype == torch.float64

@@ -11,7 +11,15 @@ import sys
 
 import numpy as np
 import pytest
-from frameworks import MARKS, ca, frameworks_loaded, jax, torch  # noqa: F401 (autouse)
+from frameworks import (  # noqa: F401 (frameworks_loaded: autouse)
+    MARKS,
+    ca,
+    frameworks_loaded,
+    function_arguments,
+    jax,
+    result_blocks,
+    torch,
+)
 
 import armdyn
 from armdyn.checks.parametric import parameter_references
@@ -76,27 +84,17 @@ def exported(robot: str, lang: str, parameters: tuple = ()):
     return dyn, getattr(dyn, f"to_{lang}")()
 
 
-def _arguments(name, q, dq, ddq, tau):
-    return {"M": (q,), "C": (q, dq), "g": (q,), "tau": (q, dq, ddq), "ddq": (q, dq, tau),
-            "Minv": (q,), "tau_derivatives": (q, dq, ddq), "ddq_derivatives": (q, dq, tau),
-            "g_derivative": (q,), "regressor": (q, dq, ddq)}[name]
-
-
-def _blocks(value) -> tuple:
-    return tuple(value) if isinstance(value, (tuple, list)) else (value,)
-
-
 def evaluate(lang, function, arguments, shapes):
     """The function over a batch (N, n) as NumPy blocks of ``shapes`` (N, ...)."""
     if lang == "jax":
-        return tuple(np.asarray(b) for b in _blocks(function(*arguments)))
+        return tuple(np.asarray(b) for b in result_blocks(function(*arguments)))
     if lang == "torch":
-        return tuple(b.numpy() for b in _blocks(function(*(torch.as_tensor(a)
+        return tuple(b.numpy() for b in result_blocks(function(*(torch.as_tensor(a)
                                                              for a in arguments))))
     # CasADi: the columns of a mapped Function, one state per column
     count = arguments[0].shape[0]
     mapped = function.map(count)
-    results = _blocks(mapped(*(a.T for a in arguments)))
+    results = result_blocks(mapped(*(a.T for a in arguments)))
     out = []
     for block, shape in zip(results, shapes):
         block = np.array(block)  # (rows, N cols) of the stacked per-state results
@@ -124,8 +122,8 @@ def test_every_function_matches_the_c_model(lang, robot):
     tau = dyn.tau(q, dq, ddq)
     kappa = max(np.linalg.cond(m) for m in dyn.M(q))
     for name in FUNCTIONS:
-        arguments = _arguments(name, q, dq, ddq, tau)
-        theirs = _blocks(getattr(dyn, name)(*arguments))
+        arguments = function_arguments(name, q, dq, ddq, tau)
+        theirs = result_blocks(getattr(dyn, name)(*arguments))
         mine = evaluate(lang, getattr(ns, name), arguments, [b.shape[1:] for b in theirs])
         rtol = max(RTOL, CONDITION_FACTOR * np.finfo(float).eps * kappa) \
             if name in AMPLIFIED else RTOL
@@ -152,7 +150,7 @@ def test_model_functions_match_pinocchio(lang, robot):
     kappa = max(np.linalg.cond(m) for m in expected["M"])
     for name, values in expected.items():
         values = np.array(values)
-        arguments = _arguments(name, q, dq, ddq, tau)
+        arguments = function_arguments(name, q, dq, ddq, tau)
         (mine,) = evaluate(lang, getattr(ns, name), arguments, [values.shape[1:]])
         rtol = max(RTOL, CONDITION_FACTOR * np.finfo(float).eps * kappa) \
             if name in AMPLIFIED else RTOL
