@@ -435,11 +435,7 @@ def import_name(path: Path, module: str) -> str:
 def load_extension(path: Path, module: str) -> ModuleType:
     """Import the built extension at ``path`` and set its batch threads.
 
-    It is imported as ``module`` inside a package name of its own file
-    (:func:`import_name`): every model's module is named ``armdyn_model``, and CPython,
-    importing a single-phase extension again from a file it has loaded before, fills
-    whichever module ``sys.modules`` holds under the name it is imported as. One name per
-    file keeps that module the file's own.
+    It is imported under a name of its own file (:func:`import_name`, which says why).
 
     Raises:
         BackendError: ``path`` is not an extension module Python can load.
